@@ -1,0 +1,34 @@
+"""granstat: statistics of contact forces in static granular packs.
+
+Read or simulate contact forces into one canonical dataset, estimate the
+distribution P(f) of normalized normal forces f = F/<F>, and compare models.
+
+>>> import granstat as gs
+>>> gs.sources.available()          # doctest: +SKIP
+['csv', 'dem', 'lammps']
+"""
+
+from granstat import dataset, sources, stats
+from granstat import accessor as _accessor  # registers ds.granstat
+from granstat._version import __version__
+from granstat.dataset import from_snapshots, open_dataset as open, save, validate
+from granstat.errors import GranstatWarning, InputError
+from granstat.sources import ForceSource, load, open_source
+from granstat.stats import force_distribution
+
+__all__ = [
+    "__version__",
+    "ForceSource",
+    "GranstatWarning",
+    "InputError",
+    "dataset",
+    "force_distribution",
+    "from_snapshots",
+    "load",
+    "open",
+    "open_source",
+    "save",
+    "sources",
+    "stats",
+    "validate",
+]

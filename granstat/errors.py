@@ -1,0 +1,77 @@
+"""Errors raised by granstat.
+
+Every refusal of bad input is an :class:`InputError`, a :class:`ValueError`
+whose message names where the problem is: the file and, where it can, the
+line, column, timestep or parameter.  The command line prints it as a single
+line on stderr and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import os
+
+__all__ = ["InputError", "GranstatWarning"]
+
+
+class InputError(ValueError):
+    """Bad input: a file, a value or an option that granstat refuses.
+
+    Parameters
+    ----------
+    message
+        What is wrong, in words a user can act on.
+    file, line, column, timestep, parameter
+        Where it is wrong, as far as known.  ``line`` is 1-based.
+
+    The rendered message reads ``FILE:LINE: column C: message (timestep T)``
+    (the parts that are known), so editors and terminals can jump to it.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | os.PathLike | None = None,
+        line: int | None = None,
+        column: str | int | None = None,
+        timestep: int | None = None,
+        parameter: str | None = None,
+    ) -> None:
+        self.message = str(message)
+        self.file = None if file is None else os.fspath(file)
+        self.line = line
+        self.column = column
+        self.timestep = timestep
+        self.parameter = parameter
+        super().__init__(self._render())
+
+    def _render(self) -> str:
+        where = []
+        if self.file is not None:
+            where.append(self.file if self.line is None else f"{self.file}:{self.line}")
+        elif self.line is not None:
+            where.append(f"line {self.line}")
+        if self.column is not None:
+            where.append(f"column {self.column!r}" if isinstance(self.column, str) else f"column {self.column}")
+        if self.parameter is not None:
+            where.append(f"parameter {self.parameter!r}")
+        text = ": ".join(where + [self.message]) if where else self.message
+        if self.timestep is not None:
+            text += f" (timestep {self.timestep})"
+        return text
+
+    def __reduce__(self):  # keep keyword context through pickling (dask workers)
+        return (
+            _rebuild_input_error,
+            (self.message, self.file, self.line, self.column, self.timestep, self.parameter),
+        )
+
+
+def _rebuild_input_error(message, file, line, column, timestep, parameter):
+    return InputError(
+        message, file=file, line=line, column=column, timestep=timestep, parameter=parameter
+    )
+
+
+class GranstatWarning(UserWarning):
+    """Something granstat did on the user's behalf that they should know about."""

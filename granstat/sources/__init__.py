@@ -1,0 +1,14 @@
+"""Sources of contact forces: the :class:`ForceSource` base and the entry-point registry."""
+
+from granstat.sources.base import ForceSource
+from granstat.sources.registry import (
+    available,
+    broken,
+    get_source,
+    guess_source,
+    load,
+    open_source,
+    refresh,
+)
+
+__all__ = ["ForceSource", "available", "broken", "get_source", "guess_source", "load", "open_source", "refresh"]

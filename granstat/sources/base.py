@@ -1,0 +1,92 @@
+"""The :class:`ForceSource` base class that every source of contact forces subclasses.
+
+A source turns something (a file, a simulation, an instrument) into the
+canonical contact dataset.  The pattern is xarray's ``BackendEntrypoint``:
+
+* class variables describe it: ``name``, ``description``, ``url``,
+  ``file_extensions`` and ``requires`` (modules it needs, checked with
+  :func:`importlib.util.find_spec` without importing them);
+* ``__init__(self, path=None, *, option=default, ...)`` takes explicit
+  keyword options only, validates them, raises :class:`~granstat.InputError`
+  naming the bad parameter, and passes them to ``super().__init__`` so they
+  are recorded as provenance;
+* :meth:`guess_can_open` says cheaply whether a path looks like its input;
+* :meth:`_read` returns a dataset, built with
+  :func:`granstat.dataset.from_snapshots`.  The public :meth:`read` runs it,
+  stamps the provenance attributes and validates the result.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import os
+from typing import Any, ClassVar
+
+import xarray as xr
+
+from granstat.dataset import _jsonable, validate
+from granstat.errors import InputError
+
+__all__ = ["ForceSource"]
+
+
+class ForceSource:
+    """Base class of a source of contact forces (subclass it; see the module docstring)."""
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    url: ClassVar[str] = ""
+    file_extensions: ClassVar[tuple[str, ...]] = ()
+    requires: ClassVar[tuple[str, ...]] = ()
+    requires_path: ClassVar[bool] = True
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        for parameter in inspect.signature(cls.__init__).parameters.values():
+            if parameter.kind in (parameter.VAR_POSITIONAL, parameter.VAR_KEYWORD):
+                raise TypeError(
+                    f"{cls.__name__}.__init__ must take explicit keyword options, not "
+                    f"*args/**kwargs (granstat validates option names)"
+                )
+
+    def __init__(self, path: str | os.PathLike | None = None, **options: Any) -> None:
+        if self.requires_path and path is None:
+            raise InputError(f"source {self.name!r} needs a path to read", parameter="path")
+        if not self.requires_path and path is not None:
+            raise InputError(f"source {self.name!r} reads no file; got path {path!r}", parameter="path")
+        self.path = None if path is None else os.fspath(path)
+        self.options = dict(options)
+
+    @classmethod
+    def option_names(cls) -> list[str]:
+        """The keyword options ``__init__`` accepts."""
+        return [
+            p.name
+            for p in inspect.signature(cls.__init__).parameters.values()
+            if p.name not in ("self", "path")
+        ]
+
+    @classmethod
+    def guess_can_open(cls, path: str | os.PathLike) -> bool:
+        """Whether ``path`` looks like this source's input (default: extension match)."""
+        text = os.fspath(path).lower()
+        return bool(cls.file_extensions) and any(text.endswith(ext.lower()) for ext in cls.file_extensions)
+
+    def _read(self) -> xr.Dataset:
+        raise NotImplementedError(f"{type(self).__name__} must implement _read()")
+
+    def read(self) -> xr.Dataset:
+        """Read (or simulate) and return the validated canonical contact dataset."""
+        ds = self._read()
+        ds.attrs["source"] = self.name
+        options = dict(self.options)
+        if self.path is not None:
+            options = {"path": self.path, **options}
+        ds.attrs["source_options"] = json.dumps(_jsonable(options), sort_keys=True)
+        return validate(ds, file=self.path)
+
+    def __repr__(self) -> str:
+        options = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
+        path = f"{self.path!r}, " if self.path is not None else ""
+        return f"{type(self).__name__}({path}{options})"

@@ -1,0 +1,166 @@
+"""Discovery of sources through the ``granstat.sources`` entry-point group.
+
+Modelled on xarray's ``backends/plugins.py``: entry points are loaded once and
+cached (:func:`refresh` clears the cache); a plugin that fails to import
+becomes a :class:`RuntimeWarning` naming it, never a crash of the host; a
+duplicate name warns and the first one wins; errors list the available names
+and say whether a name is unknown or known but missing a dependency.
+"""
+
+from __future__ import annotations
+
+import functools
+import glob
+import importlib.util
+import inspect
+import os
+import warnings
+from importlib.metadata import entry_points
+from typing import Any
+
+import xarray as xr
+
+from granstat.errors import InputError
+from granstat.sources.base import ForceSource
+
+__all__ = ["available", "refresh", "get_source", "open_source", "load", "broken"]
+
+GROUP = "granstat.sources"
+
+
+@functools.lru_cache(maxsize=1)
+def _discover() -> tuple[dict[str, type[ForceSource]], dict[str, str]]:
+    sources: dict[str, type[ForceSource]] = {}
+    failures: dict[str, str] = {}
+    for ep in sorted(entry_points(group=GROUP), key=lambda e: e.name):
+        if ep.name in sources or ep.name in failures:
+            warnings.warn(
+                f"granstat source {ep.name!r} is registered twice; keeping the first, ignoring {ep.value}",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            continue
+        try:
+            cls = ep.load()
+        except Exception as error:  # a broken plugin must not break the host
+            failures[ep.name] = f"{ep.value} failed to import: {type(error).__name__}: {error}"
+            warnings.warn(
+                f"granstat source plugin {ep.name!r} ({ep.value}) could not be loaded: "
+                f"{type(error).__name__}: {error}",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            continue
+        if not (inspect.isclass(cls) and issubclass(cls, ForceSource)):
+            failures[ep.name] = f"{ep.value} is not a granstat.sources.ForceSource subclass"
+            warnings.warn(
+                f"granstat source plugin {ep.name!r} ({ep.value}) is not a ForceSource subclass; ignored",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            continue
+        sources[ep.name] = cls
+    return sources, failures
+
+
+def refresh() -> None:
+    """Forget the discovered sources (after installing a plugin in a running session)."""
+    _discover.cache_clear()
+
+
+def available() -> list[str]:
+    """Names of the sources that loaded, sorted."""
+    return sorted(_discover()[0])
+
+
+def broken() -> dict[str, str]:
+    """Registered sources that failed to load, name -> reason."""
+    return dict(_discover()[1])
+
+
+def _missing_requirements(cls: type[ForceSource]) -> list[str]:
+    return [module for module in cls.requires if importlib.util.find_spec(module) is None]
+
+
+def get_source(source: str | type[ForceSource]) -> type[ForceSource]:
+    """The source class for a registered name, or ``source`` itself if it is a class."""
+    if inspect.isclass(source):
+        if not issubclass(source, ForceSource):
+            raise InputError(f"{source!r} is not a ForceSource subclass", parameter="source")
+        cls = source
+    else:
+        sources, failures = _discover()
+        if source in failures:
+            raise InputError(
+                f"source {source!r} is installed but cannot be used: {failures[source]}",
+                parameter="source",
+            )
+        if source not in sources:
+            raise InputError(
+                f"unknown source {source!r}; available: {', '.join(sorted(sources)) or 'none'}",
+                parameter="source",
+            )
+        cls = sources[source]
+    missing = _missing_requirements(cls)
+    if missing:
+        raise InputError(
+            f"source {cls.name!r} is installed but needs {', '.join(missing)}, which "
+            f"{'is' if len(missing) == 1 else 'are'} not installed (pip install {' '.join(missing)})",
+            parameter="source",
+        )
+    return cls
+
+
+def open_source(
+    source: str | type[ForceSource], path: str | os.PathLike | None = None, **options: Any
+) -> ForceSource:
+    """Construct a source by name (or class) with validated keyword options."""
+    cls = get_source(source)
+    accepted = cls.option_names()
+    unknown = sorted(set(options) - set(accepted))
+    if unknown:
+        raise InputError(
+            f"source {cls.name!r} has no option{'s' if len(unknown) > 1 else ''} "
+            f"{', '.join(map(repr, unknown))}; its options are: {', '.join(accepted) or 'none'}",
+            parameter=unknown[0],
+        )
+    return cls(path, **options) if path is not None or cls.requires_path else cls(**options)
+
+
+def guess_source(path: str | os.PathLike) -> type[ForceSource]:
+    """The first source (by name) whose ``guess_can_open`` accepts ``path``."""
+    sources, _ = _discover()
+    matches = []
+    for name in sorted(sources):
+        cls = sources[name]
+        if not cls.requires_path:
+            continue
+        try:
+            if cls.guess_can_open(path):
+                matches.append(cls)
+        except Exception as error:  # a plugin's sniffing must not break guessing
+            warnings.warn(f"source {name!r} failed in guess_can_open({path!r}): {error}", RuntimeWarning, stacklevel=2)
+    if not matches:
+        raise InputError(
+            f"no source recognises this file; pass source= (available: {', '.join(sorted(sources))})",
+            file=os.fspath(path),
+        )
+    return matches[0]
+
+
+def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None, **options: Any) -> xr.Dataset:
+    """Read contact forces from ``path`` into the canonical dataset.
+
+    ``source`` is a registered name or a :class:`ForceSource` subclass; when
+    omitted it is guessed from the file, as xarray guesses engines.  The
+    netCDF files written by :func:`granstat.save` open directly.
+    """
+    text = os.fspath(path)
+    if not glob.has_magic(text) and not os.path.exists(text):
+        raise InputError("no such file", file=text)
+    if source is None and text.endswith(".nc") and not options:
+        from granstat.dataset import open_dataset
+
+        return open_dataset(text)
+    cls = guess_source(text) if source is None else get_source(source)
+    return open_source(cls, text, **options).read()

@@ -1,0 +1,167 @@
+"""P(f) estimation: histograms of normalized forces with counting errors.
+
+:func:`force_distribution` turns a sample of normalized forces f = F/<F>
+into an :class:`xarray.Dataset` along the dimension ``bin``:
+
+* ``count`` -- number of forces in each bin (bins are half open,
+  ``[left, right)``, except the last, which includes its right edge);
+* ``density`` -- P(f) = count / (N * width), where N is the size of the
+  whole sample, zeros included, so that ``sum(density * width)`` plus the
+  fraction of zero forces left out of logarithmic bins equals 1;
+* ``density_error`` -- the Poisson counting error sqrt(count) / (N * width);
+* ``center`` (arithmetic) and ``center_geometric`` (sqrt(left * right));
+* ``density_low`` / ``density_high`` -- an optional bootstrap band (the
+  central ``confidence`` interval of the density over resamples).
+
+Logarithmic bins span the smallest to the largest *positive* value, both
+included: no positive value is dropped.  Zeros cannot sit on a logarithmic
+axis; they are counted in the attribute ``zero_count`` (and ``zero_fraction``),
+never silently lost.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from granstat.errors import InputError
+
+__all__ = ["force_distribution", "bin_edges"]
+
+#: Half-width (in decades, or relative for linear bins) of the single bin used
+#: when every value is equal.
+_DEGENERATE_HALF_WIDTH = 0.05
+
+
+def bin_edges(values: np.ndarray, bins: int | np.ndarray = 30, spacing: str = "log") -> np.ndarray:
+    """Bin edges for ``values``: ``bins`` linear or logarithmic bins, or explicit edges.
+
+    Logarithmic edges run from the smallest to the largest positive value
+    (exactly, so both are inside); when all positive values are equal a single
+    bin of +-0.05 decades around them is used.  Linear edges run from 0 (or
+    the minimum if negative values are allowed elsewhere) to the maximum.
+    """
+    if spacing not in ("log", "linear"):
+        raise InputError(f"spacing must be 'log' or 'linear', got {spacing!r}", parameter="spacing")
+    if not np.isscalar(bins):
+        edges = np.asarray(bins, dtype=np.float64)
+        if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
+            raise InputError("explicit bin edges must be a strictly increasing 1-D array of >= 2 values", parameter="bins")
+        if spacing == "log" and edges[0] <= 0:
+            raise InputError("logarithmic bin edges must be positive", parameter="bins")
+        return edges
+    if isinstance(bins, bool) or int(bins) != bins or bins < 1:
+        raise InputError(f"bins must be a positive integer or an array of edges, got {bins!r}", parameter="bins")
+    bins = int(bins)
+    if spacing == "log":
+        positive = values[values > 0]
+        if positive.size == 0:
+            raise InputError("no positive values to place on logarithmic bins", parameter="values")
+        low, high = positive.min(), positive.max()
+        if low == high:
+            factor = 10.0**_DEGENERATE_HALF_WIDTH
+            return np.array([low / factor, high * factor])
+        edges = np.geomspace(low, high, bins + 1)
+        edges[0], edges[-1] = low, high
+        return edges
+    low = 0.0 if values.min() >= 0 else values.min()
+    high = values.max()
+    if low == high:
+        half = _DEGENERATE_HALF_WIDTH * (abs(high) if high != 0 else 1.0)
+        return np.array([low - half, high + half])
+    edges = np.linspace(low, high, bins + 1)
+    edges[0], edges[-1] = low, high
+    return edges
+
+
+def _histogram(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    counts, _ = np.histogram(values, bins=edges)
+    return counts.astype(np.int64)
+
+
+def force_distribution(
+    forces,
+    *,
+    bins: int | np.ndarray = 30,
+    spacing: str = "log",
+    bootstrap: int = 0,
+    confidence: float = 0.68,
+    seed: int | None = None,
+) -> xr.Dataset:
+    """Estimate P(f) from normalized forces.
+
+    Parameters
+    ----------
+    forces
+        1-D sample of normalized forces f >= 0 (dimensionless), finite.
+    bins
+        Number of bins, or explicit bin edges.
+    spacing
+        ``"log"`` (default) or ``"linear"`` bins.
+    bootstrap
+        Number of bootstrap resamples for the ``density_low`` /
+        ``density_high`` band (0: none).
+    confidence
+        Central probability of the bootstrap band (0.68: one sigma).
+    seed
+        Seed of the bootstrap's random generator.
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables along ``bin`` (see the module docstring) and the attributes
+        ``n_total``, ``n_in_bins``, ``zero_count``, ``zero_fraction``,
+        ``spacing``, ``normalization``.
+    """
+    values = np.asarray(forces, dtype=np.float64).reshape(-1)
+    if values.size == 0:
+        raise InputError("no forces to estimate P(f) from", parameter="forces")
+    if not np.all(np.isfinite(values)):
+        raise InputError(f"{int(np.sum(~np.isfinite(values)))} forces are not finite", parameter="forces")
+    if np.any(values < 0):
+        raise InputError(f"{int(np.sum(values < 0))} forces are negative", parameter="forces")
+    if not 0 < confidence < 1:
+        raise InputError(f"confidence must be in (0, 1), got {confidence}", parameter="confidence")
+    edges = bin_edges(values, bins, spacing)
+    counts = _histogram(values, edges)
+    n_total = values.size
+    width = np.diff(edges)
+    norm = n_total * width
+    zero_count = int(np.count_nonzero(values == 0))
+    left, right = edges[:-1], edges[1:]
+    geometric = np.sqrt(left * right) if left[0] > 0 else np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
+    data = {
+        "count": (("bin",), counts, {"units": "1", "long_name": "forces in bin"}),
+        "density": (("bin",), counts / norm, {"units": "1", "long_name": "P(f)"}),
+        "density_error": (("bin",), np.sqrt(counts) / norm, {"units": "1", "long_name": "Poisson error of P(f)"}),
+        "bin_left": (("bin",), left, {"units": "1", "long_name": "left bin edge"}),
+        "bin_right": (("bin",), right, {"units": "1", "long_name": "right bin edge"}),
+        "width": (("bin",), width, {"units": "1", "long_name": "bin width"}),
+    }
+    if bootstrap:
+        if isinstance(bootstrap, bool) or int(bootstrap) != bootstrap or bootstrap < 2:
+            raise InputError(f"bootstrap must be an integer >= 2 (or 0), got {bootstrap!r}", parameter="bootstrap")
+        rng = np.random.default_rng(seed)
+        resampled = np.empty((int(bootstrap), counts.size))
+        for r in range(int(bootstrap)):
+            sample = values[rng.integers(0, n_total, n_total)]
+            resampled[r] = _histogram(sample, edges) / norm
+        tail = (1 - confidence) / 2
+        low, high = np.quantile(resampled, [tail, 1 - tail], axis=0)
+        data["density_low"] = (("bin",), low, {"units": "1", "long_name": "P(f) bootstrap lower bound"})
+        data["density_high"] = (("bin",), high, {"units": "1", "long_name": "P(f) bootstrap upper bound"})
+    coords = {
+        "center": (("bin",), 0.5 * (left + right), {"units": "1", "long_name": "f (bin centre)"}),
+        "center_geometric": (("bin",), geometric, {"units": "1", "long_name": "f (geometric bin centre)"}),
+    }
+    attrs = {
+        "n_total": n_total,
+        "n_in_bins": int(counts.sum()),
+        "zero_count": zero_count,
+        "zero_fraction": zero_count / n_total,
+        "spacing": spacing,
+        "normalization": "density = count / (n_total * width); zeros count in n_total",
+    }
+    if bootstrap:
+        attrs.update(bootstrap=int(bootstrap), confidence=float(confidence))
+    return xr.Dataset(data, coords=coords, attrs=attrs)

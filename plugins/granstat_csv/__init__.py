@@ -1,0 +1,1 @@
+"""granstat_csv: the built-in 'csv' source of granstat (registered through the granstat.sources entry point)."""

@@ -1,0 +1,186 @@
+import json
+
+import netCDF4
+import numpy as np
+import pytest
+import xarray as xr
+
+import granstat as gs
+from granstat.dataset import from_snapshots, validate
+
+
+def _dataset(counts, rng=None, particles=False):
+    rng = rng or np.random.default_rng(0)
+    snaps = []
+    for k, n in enumerate(counts):
+        snaps.append(
+            {
+                "normal_force": rng.exponential(2.0, n),
+                "tangential_force": rng.exponential(0.5, n),
+                "particle_i": rng.integers(-4, 20, n),
+                "particle_j": rng.integers(0, 20, n),
+                "applied_load": 100.0 * k,
+                "timestep": 1000 * k,
+            }
+        )
+    kwargs = {}
+    if particles:
+        kwargs["particles"] = {
+            "particle_id": np.arange(20),
+            "radius": np.full(20, 0.005),
+            "mass": np.full(20, 0.004),
+            "x": rng.random((len(counts), 20)),
+            "z": rng.random((len(counts), 20)),
+        }
+    return from_snapshots(snaps, source="test", source_options={"seed": 1, "loads": [0, 1]}, **kwargs)
+
+
+def test_layout_is_cf_contiguous_ragged():
+    ds = _dataset([3, 0, 5])
+    assert ds.sizes["snapshot"] == 3 and ds.sizes["contact"] == 8
+    assert ds["contact_count"].attrs["sample_dimension"] == "contact"
+    assert ds["snapshot_index"].attrs["instance_dimension"] == "snapshot"
+    assert ds["snapshot_index"].values.tolist() == [0, 0, 0, 2, 2, 2, 2, 2]
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert json.loads(ds.attrs["source_options"]) == {"loads": [0, 1], "seed": 1}
+    for name, variable in ds.variables.items():
+        assert "units" in variable.attrs and "long_name" in variable.attrs, name
+    assert ds["normal_force"].attrs["units"] == "N"
+    assert ds["particle_i"].dtype == np.int64
+
+
+@pytest.mark.parametrize("counts", [[], [1], [0], [4, 0, 7, 1], [50] * 10])
+def test_round_trip_is_identical(tmp_path, counts):
+    ds = _dataset(counts, particles=bool(counts))
+    path = tmp_path / "pack.nc"
+    gs.save(ds, path)
+    back = gs.open(path)
+    xr.testing.assert_identical(back, ds)
+    for name in ds.variables:
+        assert back[name].dtype == ds[name].dtype
+        assert np.array_equal(back[name].values, ds[name].values, equal_nan=True)
+    plain = xr.open_dataset(path)
+    assert np.array_equal(plain["normal_force"].values, ds["normal_force"].values)
+    plain.close()
+    with netCDF4.Dataset(path) as handle:
+        assert handle.Conventions == "CF-1.10"
+        assert handle.variables["contact_count"].sample_dimension == "contact"
+
+
+def test_round_trip_keeps_nan_tangential(tmp_path):
+    ds = from_snapshots(
+        [{"normal_force": [1.0, 2.0], "tangential_force": [np.nan, 0.5]}], source="t"
+    )
+    gs.save(ds, tmp_path / "a.nc")
+    back = gs.open(tmp_path / "a.nc")
+    assert np.isnan(back["tangential_force"].values[0])
+    xr.testing.assert_identical(back, ds)
+
+
+def test_atomic_save_leaves_old_file_when_interrupted(tmp_path, monkeypatch):
+    path = tmp_path / "pack.nc"
+    gs.save(_dataset([2]), path)
+    before = path.read_bytes()
+
+    def explode(self, *args, **kwargs):
+        open(args[0], "wb").write(b"half written")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", explode)
+    with pytest.raises(KeyboardInterrupt):
+        gs.save(_dataset([5]), path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["pack.nc"]
+
+
+def test_open_refuses_missing_and_garbage(tmp_path):
+    with pytest.raises(gs.InputError, match="no such file"):
+        gs.open(tmp_path / "nope.nc")
+    (tmp_path / "junk.nc").write_text("not netcdf")
+    with pytest.raises(gs.InputError, match="junk.nc"):
+        gs.open(tmp_path / "junk.nc")
+
+
+def _broken(mutate):
+    ds = _dataset([3, 2]).copy(deep=True)
+    mutate(ds)
+    return ds
+
+
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda ds: ds["normal_force"].values.__setitem__(0, -1.0), "negative"),
+        (lambda ds: ds["normal_force"].values.__setitem__(1, np.inf), "non-finite"),
+        (lambda ds: ds["normal_force"].values.__setitem__(1, np.nan), "non-finite"),
+        (lambda ds: ds["tangential_force"].values.__setitem__(1, -2.0), "negative"),
+        (lambda ds: ds["contact_count"].values.__setitem__(0, 4), "sums to"),
+        (lambda ds: ds["contact_count"].values.__setitem__(slice(None), [2, 3]), "snapshot_index"),
+        (lambda ds: ds["contact_count"].values.__setitem__(slice(None), [-1, 6]), "negative"),
+        (lambda ds: ds["particle_i"].values.__setitem__(0, -9), "below -5"),
+        (lambda ds: (ds["particle_i"].values.__setitem__(0, -1), ds["particle_j"].values.__setitem__(0, -2)), "two walls"),
+        (lambda ds: ds["normal_force"].attrs.pop("units"), "units"),
+        (lambda ds: ds["contact_count"].attrs.pop("sample_dimension"), "sample_dimension"),
+        (lambda ds: ds.attrs.pop("source"), "source"),
+        (lambda ds: ds.attrs.__setitem__("source_options", "{not json"), "JSON"),
+    ],
+)
+def test_validate_rules(mutate, message):
+    with pytest.raises(gs.InputError, match=message):
+        validate(_broken(mutate))
+
+
+def test_validate_dtypes_and_required():
+    ds = _dataset([2])
+    with pytest.raises(gs.InputError, match="integer"):
+        validate(ds.assign(particle_i=ds["particle_i"].astype(float)))
+    with pytest.raises(gs.InputError, match="missing required variable 'normal_force'"):
+        validate(ds.drop_vars("normal_force"))
+    with pytest.raises(gs.InputError, match="xarray.Dataset"):
+        validate("nope")
+
+
+def test_from_snapshots_errors():
+    with pytest.raises(gs.InputError, match="has 2 values but normal_force has 3"):
+        from_snapshots([{"normal_force": [1, 2, 3], "particle_i": [1, 2]}], source="t")
+    with pytest.raises(gs.InputError, match="unknown variable 'colour'"):
+        from_snapshots([{"normal_force": [1.0], "colour": "red"}], source="t")
+    with pytest.raises(gs.InputError, match="whole numbers"):
+        from_snapshots([{"normal_force": [1.0], "particle_i": [1.5], "particle_j": [2]}], source="t")
+    ds = from_snapshots(
+        [{"normal_force": [1.0], "stiffness": ([5.0], {"units": "N m-1", "long_name": "contact stiffness"})}],
+        source="t",
+    )
+    assert ds["stiffness"].attrs["units"] == "N m-1"
+
+
+def test_accessor():
+    ds = _dataset([3, 0, 5])
+    acc = ds.granstat
+    assert acc.n_snapshots == 3
+    np.testing.assert_array_equal(acc.normal_forces(2), ds["normal_force"].values[3:])
+    f = acc.normalized_forces(0)
+    assert f.mean() == pytest.approx(1.0)
+    walls = acc.wall_mask(2)
+    f_bulk = acc.normalized_forces(2, exclude_walls=True)
+    assert f_bulk.size == (~walls).sum()
+    forces = acc.normal_forces(2)[~walls]
+    np.testing.assert_allclose(f_bulk, forces / forces.mean())
+    with pytest.raises(gs.InputError, match="no contacts"):
+        acc.normalized_forces(1)
+    with pytest.raises(gs.InputError, match="out of range"):
+        acc.snapshot(3)
+    one = acc.snapshot(2)
+    validate(one)
+    assert one.sizes["contact"] == 5 and float(one["applied_load"][0]) == 200.0
+    assert acc.snapshot(-1).sizes["contact"] == 5
+    summary = acc.describe()
+    assert summary["snapshots"] == 3 and summary["contacts"] == 8
+    assert summary["per_snapshot"][1]["contacts"] == 0
+    assert summary["source_options"]["seed"] == 1
+
+
+def test_normalized_forces_zero_mean():
+    ds = from_snapshots([{"normal_force": [0.0, 0.0]}], source="t")
+    with pytest.raises(gs.InputError, match="mean normal force"):
+        ds.granstat.normalized_forces(0)
