@@ -23,8 +23,9 @@ class InputError(ValueError):
     file, line, column, timestep, parameter
         Where it is wrong, as far as known.  ``line`` is 1-based.
 
-    The rendered message reads ``FILE:LINE: column C: message (timestep T)``
-    (the parts that are known), so editors and terminals can jump to it.
+    The rendered message puts the location first, as ``file:line``, then the
+    column, the message and the timestep (the parts that are known), so
+    editors and terminals can jump to it.
     """
 
     def __init__(

@@ -1,0 +1,43 @@
+"""Sphinx configuration of granstat's documentation (sphinx + sphinx-gallery + MyST)."""
+
+import os
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+import granstat  # noqa: E402
+
+project = "granstat"
+author = "granstat developers"
+release = granstat.__version__
+version = release
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.napoleon",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+    "sphinx_gallery.gen_gallery",
+    "myst_parser",
+]
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+autosummary_generate = True
+autodoc_default_options = {"members": True, "show-inheritance": True}
+autodoc_typehints = "none"
+napoleon_numpy_docstring = True
+myst_heading_anchors = 3
+suppress_warnings = ["myst.header", "config.cache"]
+exclude_patterns = ["_build", "benchmarks/*.md", "examples/scenes/*", "data/*", "auto_examples/*.ipynb",
+                    "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.md5", "auto_examples/*.json"]
+html_theme = "alabaster"
+html_static_path = ["_static"]
+
+sphinx_gallery_conf = {
+    "examples_dirs": "examples",
+    "gallery_dirs": "auto_examples",
+    "filename_pattern": r"/plot_",
+    "remove_config_comments": True,
+    "within_subsection_order": "FileNameSortKey",
+    "download_all_examples": False,
+    "plot_gallery": "True",
+}
