@@ -111,6 +111,28 @@ def _cmd_describe(args) -> int:
     return 0
 
 
+def _cmd_simulate(args) -> int:
+    options = parse_options(args.option)
+    for key in ("material", "loads", "particles", "seed", "friction", "youngs_modulus", "relaxation"):
+        value = getattr(args, key)
+        if value is not None:
+            options[key] = value
+    ds = gs.open_source(args.source, **options).read()
+    gs.save(ds, args.output)
+    print(
+        f"wrote {args.output}: {ds.sizes.get('snapshot', 0)} snapshots, "
+        f"{ds.sizes.get('contact', 0)} contacts (source {args.source!r})"
+    )
+    return 0
+
+
+def _float_list(text: str) -> list[float]:
+    try:
+        return [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="granstat", description="Statistics of contact forces in static granular packs."
@@ -135,6 +157,21 @@ def build_parser() -> argparse.ArgumentParser:
     _add_source_arguments(p)
     p.add_argument("--format", choices=("table", "json"), default="table")
     p.set_defaults(func=_cmd_describe)
+
+    p = sub.add_parser("simulate", help="run a simulated pack (the DEM) and write its contact dataset",
+                       description="Simulate a pack with a simulator source (default: the built-in DEM) and "
+                       "write its canonical netCDF dataset; with no option it runs the source's embedded default.")
+    p.add_argument("--source", default="dem", help="simulator source (default: dem)")
+    p.add_argument("--material", help="material preset (steel, elastomer)")
+    p.add_argument("--loads", type=_float_list, help="load steps in N, comma separated, e.g. 0,490,2000")
+    p.add_argument("--particles", type=int, help="number of particles")
+    p.add_argument("--seed", type=int, help="random seed of the packing")
+    p.add_argument("--friction", type=float, help="friction coefficient (overrides the preset)")
+    p.add_argument("--youngs-modulus", dest="youngs_modulus", type=float, help="Young's modulus in Pa")
+    p.add_argument("--relaxation", help='"dynamics" or an accelerated quasi-static mode')
+    p.add_argument("--option", action="append", metavar="KEY=VALUE", help="any other source option (repeatable)")
+    p.add_argument("-o", "--output", required=True, help="output netCDF file")
+    p.set_defaults(func=_cmd_simulate, outputs=("output",))
 
     for register in _EXTRA_COMMANDS:
         register(sub)
