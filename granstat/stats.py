@@ -17,6 +17,10 @@ Logarithmic bins span the smallest to the largest *positive* value, both
 included: no positive value is dropped.  Zeros cannot sit on a logarithmic
 axis; they are counted in the attribute ``zero_count`` (and ``zero_fraction``),
 never silently lost.
+
+:func:`pooled_force_distribution` averages the P(f) of several independent
+runs (the snapshots of a dataset, each normalized by its own mean force) on
+common bins, with the run-to-run standard error of the mean as error band.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ import xarray as xr
 
 from granstat.errors import InputError
 
-__all__ = ["force_distribution", "bin_edges"]
+__all__ = ["force_distribution", "pooled_force_distribution", "bin_edges"]
 
 #: Half-width (in decades, or relative for linear bins) of the single bin used
 #: when every value is equal.
@@ -164,4 +168,112 @@ def force_distribution(
     }
     if bootstrap:
         attrs.update(bootstrap=int(bootstrap), confidence=float(confidence))
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def pooled_force_distribution(
+    ds: xr.Dataset,
+    *,
+    snapshots=None,
+    bins: int | np.ndarray = 30,
+    spacing: str = "log",
+    exclude_walls: bool = False,
+) -> xr.Dataset:
+    r"""P(f) averaged over independent runs, with the run-to-run spread as error band.
+
+    Each selected snapshot r (one run) is normalized by its own mean force,
+    f = F / <F>_r (:meth:`ds.granstat.normalized_forces`), as in the
+    experiments of Vargas et al. (2003), Fig. 5.  All runs share one set of
+    bin edges, made by :func:`bin_edges` from the union of their normalized
+    forces (so no run's value falls outside).  Per run,
+
+    .. math:: P_r(f_b) = \frac{n_{r,b}}{N_r \, w_b},
+
+    with :math:`n_{r,b}` the count of run r in bin b, :math:`N_r` the run's
+    number of forces (zeros included) and :math:`w_b` the bin width.  The
+    pooled density is the unweighted mean over the R runs and its error the
+    standard error of that mean,
+
+    .. math:: \bar P(f_b) = \frac{1}{R} \sum_r P_r(f_b), \qquad
+              \sigma_{\bar P}(f_b) = \frac{s_b}{\sqrt{R}},
+
+    where :math:`s_b` is the sample standard deviation (ddof = 1) of the
+    :math:`P_r(f_b)` across runs (NaN when R = 1).
+
+    Parameters
+    ----------
+    ds
+        A canonical contact dataset; each snapshot is one run.
+    snapshots
+        Indices of the snapshots (runs) to pool; default all.
+    bins, spacing
+        As in :func:`force_distribution` (number of bins or explicit edges;
+        ``"log"`` or ``"linear"``).
+    exclude_walls
+        Normalize and count only particle-particle contacts.
+
+    Returns
+    -------
+    xarray.Dataset
+        Along ``bin``: ``density`` (mean), ``density_error`` (standard error
+        across runs), ``density_std`` (s_b), ``count`` (summed over runs),
+        ``bin_left``, ``bin_right``, ``width``; along ``(run, bin)``:
+        ``run_density`` and ``run_count``; along ``run``: ``snapshot``,
+        ``n_forces`` and ``zero_count``; coordinates ``center`` and
+        ``center_geometric``.  Attributes ``n_runs``, ``n_total``,
+        ``spacing``, ``normalization``, ``error``.
+    """
+    n_snapshots = ds.granstat.n_snapshots
+    if snapshots is None:
+        selected = list(range(n_snapshots))
+    else:
+        selected = [snapshots] if np.isscalar(snapshots) else list(snapshots)
+        selected = [ds.granstat._check(k) for k in selected]
+        if len(set(selected)) != len(selected):
+            raise InputError("a snapshot is selected twice (its run would count twice)", parameter="snapshots")
+    if not selected:
+        raise InputError("no snapshots (runs) to pool", parameter="snapshots")
+    samples = [ds.granstat.normalized_forces(k, exclude_walls=exclude_walls) for k in selected]
+    edges = bin_edges(np.concatenate(samples), bins, spacing)
+    width = np.diff(edges)
+    run_count = np.stack([_histogram(f, edges) for f in samples])
+    n_forces = np.array([f.size for f in samples], dtype=np.int64)
+    run_density = run_count / (n_forces[:, None] * width[None, :])
+    n_runs = len(selected)
+    mean = run_density.mean(axis=0)
+    if n_runs > 1:
+        std = run_density.std(axis=0, ddof=1)
+        error = std / np.sqrt(n_runs)
+    else:
+        std = np.full(width.size, np.nan)
+        error = np.full(width.size, np.nan)
+    left, right = edges[:-1], edges[1:]
+    geometric = np.sqrt(left * right) if left[0] > 0 else np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
+    data = {
+        "density": (("bin",), mean, {"units": "1", "long_name": "P(f), mean over runs"}),
+        "density_error": (("bin",), error, {"units": "1", "long_name": "standard error of the mean P(f) across runs"}),
+        "density_std": (("bin",), std, {"units": "1", "long_name": "standard deviation of P(f) across runs"}),
+        "count": (("bin",), run_count.sum(axis=0), {"units": "1", "long_name": "forces in bin, all runs"}),
+        "bin_left": (("bin",), left, {"units": "1", "long_name": "left bin edge"}),
+        "bin_right": (("bin",), right, {"units": "1", "long_name": "right bin edge"}),
+        "width": (("bin",), width, {"units": "1", "long_name": "bin width"}),
+        "run_density": (("run", "bin"), run_density, {"units": "1", "long_name": "P(f) of each run"}),
+        "run_count": (("run", "bin"), run_count, {"units": "1", "long_name": "forces in bin, per run"}),
+        "snapshot": (("run",), np.asarray(selected, dtype=np.int64), {"units": "1", "long_name": "snapshot of the run"}),
+        "n_forces": (("run",), n_forces, {"units": "1", "long_name": "forces of the run (zeros included)"}),
+        "zero_count": (("run",), np.array([int(np.count_nonzero(f == 0)) for f in samples], dtype=np.int64),
+                       {"units": "1", "long_name": "zero forces of the run"}),
+    }
+    coords = {
+        "center": (("bin",), 0.5 * (left + right), {"units": "1", "long_name": "f (bin centre)"}),
+        "center_geometric": (("bin",), geometric, {"units": "1", "long_name": "f (geometric bin centre)"}),
+    }
+    attrs = {
+        "n_runs": n_runs,
+        "n_total": int(n_forces.sum()),
+        "spacing": spacing,
+        "exclude_walls": int(bool(exclude_walls)),
+        "normalization": "f = F / <F> per run; run_density = count / (n_forces * width); density = mean over runs",
+        "error": "density_error = std(run_density, ddof=1) / sqrt(n_runs) (NaN for one run)",
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)

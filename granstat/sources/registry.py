@@ -152,9 +152,15 @@ def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None,
     """Read contact forces from ``path`` into the canonical dataset.
 
     ``source`` is a registered name or a :class:`ForceSource` subclass; when
-    omitted it is guessed from the file, as xarray guesses engines.  The
+    omitted it is guessed from the file, as xarray guesses engines.  ``path``
+    may be a list of files for sources that read several (``csv``).  The
     netCDF files written by :func:`granstat.save` open directly.
     """
+    if isinstance(path, (list, tuple)):  # several files, for sources that read a list (csv)
+        if not path:
+            raise InputError("an empty list of files", parameter="path")
+        cls = guess_source(path[0]) if source is None else get_source(source)
+        return open_source(cls, [os.fspath(p) for p in path], **options).read()
     text = os.fspath(path)
     if not glob.has_magic(text) and not os.path.exists(text):
         raise InputError("no such file", file=text)

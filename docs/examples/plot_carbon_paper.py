@@ -1,0 +1,58 @@
+"""
+Carbon-paper marks: from mark areas to a pooled P(f)
+====================================================
+
+Read three runs of (synthetic) carbon-paper marks with the ``csv`` source,
+convert each mark's area to a force through a single-bead calibration
+(monotone PCHIP interpolation, never extrapolated), normalize each run by its
+own mean force and average the three P(f) with the run-to-run standard error
+as the error band, as in the experiments of Vargas et al. (2003), Fig. 5.
+
+The data in ``docs/data/carbon_paper/`` are synthetic: bottom-wall forces of
+granstat's DEM turned into marks by a documented mark model
+(``tools/make_carbon_paper_example.py``; see the csv source page).
+"""
+
+import pathlib
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+import granstat as gs
+from granstat.stats import pooled_force_distribution
+
+here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
+folder = next(p / "data" / "carbon_paper" for p in (here, *here.parents) if (p / "data" / "carbon_paper").is_dir())
+
+ds = gs.load(str(folder / "marks_run*.csv"), source="csv",
+             calibration=folder / "calibration_area.csv", mark_units="mm2")
+print(ds.attrs["runs"], "| material:", ds.attrs["material"], "| synthetic:", bool(ds.attrs["synthetic"]))
+print("applied load per run (N):", ds["applied_load"].values)
+
+# %%
+# The calibration curve and the marks read through it
+cal = pd.read_csv(folder / "calibration_area.csv", comment="#")
+fig, ax = plt.subplots(figsize=(5, 4))
+ax.plot(cal["area_mm2"], cal["force"], "k+", label="calibration points (3 a load)")
+ax.plot(ds.attrs["calibration_measure"], ds.attrs["calibration_force"], "k-", lw=0.5, label="level means")
+order = np.argsort(ds["mark_measure"].values)
+ax.errorbar(ds["mark_measure"].values[order], ds["normal_force"].values[order],
+            yerr=ds["normal_force_uncertainty"].values[order], fmt=".", ms=3, alpha=0.5,
+            label="marks, +- one-mark uncertainty")
+ax.set(xlabel="mark area (mm$^2$)", ylabel="force (N)")
+ax.legend()
+fig.tight_layout()
+
+# %%
+# P(f) averaged over the three runs; the band is the standard error across runs
+pooled = pooled_force_distribution(ds, bins=10, spacing="log")
+fig, ax = plt.subplots(figsize=(5, 4))
+for k in range(pooled.sizes["run"]):
+    ax.plot(pooled["center_geometric"], pooled["run_density"][k], ".", alpha=0.4, label=ds.attrs["runs"].split(",")[k])
+ax.errorbar(pooled["center_geometric"], pooled["density"], yerr=pooled["density_error"], fmt="o-", color="k",
+            label="mean of 3 runs +- SEM")
+ax.set(xscale="log", yscale="log", xlabel="f = F / <F> (per run)", ylabel="P(f)")
+ax.legend(fontsize=8)
+fig.tight_layout()
+plt.show()

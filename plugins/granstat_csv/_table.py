@@ -1,0 +1,84 @@
+"""Line-level reading of delimited text tables, shared by marks, forces and calibration files.
+
+Lines starting with the comment character and blank lines are skipped; the
+delimiter is sniffed among ``, ; tab |`` and whitespace from the first table
+line unless given; ``.gz`` files are read transparently.  Nothing here reads a
+whole file into memory: rows are yielded one at a time with their 1-based
+line numbers, so every error can name the file and line.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Iterator
+
+from granstat.errors import InputError
+
+__all__ = ["FORCE_UNITS", "LENGTH_UNITS", "open_text", "iter_rows", "sniff_delimiter", "is_number"]
+
+#: Newtons per unit.
+FORCE_UNITS: dict[str, float] = {
+    "N": 1.0,
+    "kN": 1.0e3,
+    "mN": 1.0e-3,
+    "uN": 1.0e-6,
+    "lbf": 4.4482216152605,
+}
+#: Metres per unit.
+LENGTH_UNITS: dict[str, float] = {"m": 1.0, "cm": 1.0e-2, "mm": 1.0e-3, "um": 1.0e-6, "in": 0.0254}
+
+DELIMITERS = [",", ";", "\t", "|"]
+
+
+def open_text(path: str):
+    """Open a text table (``.gz`` by suffix), UTF-8 with an optional BOM."""
+    if path.endswith(".gz"):
+        import gzip
+
+        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8-sig", newline="")
+    return open(path, encoding="utf-8-sig", newline="")
+
+
+def sniff_delimiter(line: str) -> str:
+    """The most frequent of ``, ; tab |`` in ``line``, else ``"whitespace"``."""
+    counts = {d: line.count(d) for d in DELIMITERS}
+    best = max(counts, key=counts.get)
+    return best if counts[best] > 0 else "whitespace"
+
+
+def _split(number: int, line: str, delimiter: str) -> tuple[int, list[str]]:
+    text = line.rstrip("\r\n")
+    if delimiter == "whitespace":
+        return number, text.split()
+    return number, [field.strip() for field in next(csv.reader([text], delimiter=delimiter))]
+
+
+def iter_rows(path: str, *, delimiter: str | None, comment: str) -> Iterator[tuple[int, list[str]]]:
+    """Yield ``(line_number, fields)`` of the non-comment, non-blank lines of ``path``.
+
+    Raises :class:`InputError` naming the file when it holds no table line.
+    """
+    with open_text(path) as handle:
+        content = (
+            (n, line)
+            for n, line in enumerate(handle, start=1)
+            if line.strip() and not line.lstrip().startswith(comment)
+        )
+        first = next(content, None)
+        if first is None:
+            raise InputError("the file holds no table (only blank or comment lines)", file=path)
+        if delimiter is None:
+            delimiter = sniff_delimiter(first[1])
+        yield _split(first[0], first[1], delimiter)
+        for number, line in content:
+            yield _split(number, line, delimiter)
+
+
+def is_number(text: str) -> bool:
+    """Whether ``text`` parses as a float."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
