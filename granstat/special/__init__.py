@@ -8,6 +8,8 @@ parameter.  This package imports nothing else of granstat but
 :mod:`granstat.errors`.
 """
 
+from granstat.special.m_wright import log_mwright, mwright, mwright_tables
+from granstat.special.stfd import mittag_leffler, stfd_green
 from granstat.special.neutral import (
     log_neutral_density,
     neutral_cdf,
@@ -17,6 +19,11 @@ from granstat.special.neutral import (
 )
 
 __all__ = [
+    "log_mwright",
+    "mwright",
+    "mwright_tables",
+    "mittag_leffler",
+    "stfd_green",
     "log_neutral_density",
     "neutral_cdf",
     "neutral_density",

@@ -86,18 +86,18 @@ def neutral_density(x, alpha):
     Parameters
     ----------
     x : array_like
-        Real argument (any sign; the function depends on |x|), 1 (dimensionless,
+        Real argument (any sign; the function depends on ``|x|``), 1 (dimensionless,
         the similarity variable zeta of Eq. 11).
     alpha : float
         Order, 0 < alpha <= 2.  alpha = 2 returns the wave-front limit:
-        0 for |x| != 1 and +inf at |x| = 1.
+        0 for ``|x|`` != 1 and +inf at ``|x|`` = 1.
 
     Returns
     -------
     ndarray or float
         K_alpha(x) >= 0; K(0) is +inf for alpha < 1, 1/pi for alpha = 1 and 0
         for alpha > 1.  Relative error about 1e-15 (the conditioning near the
-        narrow peak at |x| = 1, which grows like 1/(2 - alpha), aside).
+        narrow peak at ``|x|`` = 1, which grows like 1/(2 - alpha), aside).
     """
     alpha = _check_alpha(alpha)
     xa = as_float_array(x)
@@ -124,8 +124,8 @@ def log_neutral_density(x, alpha):
     r"""Natural log of :math:`K_\alpha(x)` (see :func:`neutral_density`).
 
     Finite wherever K > 0, also where K itself under- or overflows
-    (|x| -> 0 or infinity): log K = log(sin(pi a/2)/pi) + log(w/|x|) - log((w-1)^2 + 4w cos^2(pi a/4)).
-    For alpha = 2 returns -inf away from |x| = 1 and +inf at |x| = 1.
+    (``|x|`` -> 0 or infinity): log K = log(sin(pi a/2)/pi) + log(w/``|x|``) - log((w-1)^2 + 4w cos^2(pi a/4)).
+    For alpha = 2 returns -inf away from ``|x|`` = 1 and +inf at ``|x|`` = 1.
     """
     alpha = _check_alpha(alpha)
     xa = as_float_array(x)
@@ -161,7 +161,7 @@ def neutral_cdf(x, alpha):
 
     .. math::  F(x) = \int_{-\infty}^{x} K_\alpha(t)\,dt,
 
-    closed form through u = |x|^alpha (module docstring): for 0 <= x <= 1,
+    closed form through u = ``|x|^alpha`` (module docstring): for 0 <= x <= 1,
     F = 1/2 + P(x^alpha), for x > 1, F = 1 - P(x^-alpha), and symmetrically for
     x < 0, so small tail probabilities keep their relative accuracy.  The
     folded (x >= 0) CDF used by the models is 2 F(x) - 1.  alpha = 2 gives the

@@ -1,0 +1,155 @@
+r"""Numba kernels for the space-time fractional Green function and Mittag-Leffler function.
+
+Both are positive integrals over the M-Wright function, evaluated in the
+variable u = log r by adaptive Gauss-Kronrod (7/15) quadrature:
+
+* for beta < alpha (Mellin convolution of the M-Wright function with the
+  neutral density, nu = beta/alpha):
+
+  .. math::  G_{\alpha,\beta}(x) = \int_0^\infty M_\nu(r)\,K_\alpha(x/r)\,\frac{dr}{r}
+             = \int_{-\infty}^{\infty} M_\nu(e^u)\,K_\alpha(x e^{-u})\,du ;
+
+* the Mittag-Leffler function as the Laplace transform of M_beta:
+
+  .. math::  E_\beta(-t) = \int_0^\infty M_\beta(r)\,e^{-t r}\,dr .
+
+M_nu comes from its per-nu Chebyshev interpolant (:mod:`._mwright_fast`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from granstat.special._mwright_fast import log_m_scalar
+
+# Gauss-Kronrod 7/15 nodes (on [-1, 1], non-negative half) and weights
+_XGK = np.array(
+    [
+        0.991455371120812639206854697526329,
+        0.949107912342758524526189684047851,
+        0.864864423359769072789712788640926,
+        0.741531185599394439863864773280788,
+        0.586087235467691130294144845693013,
+        0.405845151377397166906606412076961,
+        0.207784955007898467600689403773245,
+        0.000000000000000000000000000000000,
+    ]
+)
+_WGK = np.array(
+    [
+        0.022935322010529224963732008058970,
+        0.063092092629978553290700663189204,
+        0.104790010322250183839876322541518,
+        0.140653259715525918745189590510238,
+        0.169004726639267902826583426598550,
+        0.190350578064785409913256402421014,
+        0.204432940075298892414161999234649,
+        0.209482141084727828012999174891714,
+    ]
+)
+_WG = np.array(
+    [
+        0.129484966168869693270611432679082,
+        0.279705391489276667901467771423780,
+        0.381830050505118944950369775488975,
+        0.417959183673469387755102040816327,
+    ]
+)
+XGK = _XGK
+WGK = _WGK
+WG = _WG
+
+
+@njit(cache=True)
+def neutral_scalar(z, alpha, sin_half, cos_quarter):
+    """K_alpha(z) for z >= 0 (see granstat.special.neutral; alpha < 2)."""
+    if z == 0.0:
+        if alpha < 1.0:
+            return np.inf
+        return 1.0 / math.pi if alpha == 1.0 else 0.0
+    if z == np.inf:
+        return 0.0
+    lz = math.log(z)
+    if z <= 1.0:
+        w = z**alpha
+        wx = w / z if w >= 1e-290 else z ** (alpha - 1.0)
+    else:
+        w = z ** (-alpha)
+        wx = w / z
+    wm1 = math.expm1(-alpha * abs(lz))
+    return (sin_half / math.pi) * wx / (wm1 * wm1 + 4.0 * w * cos_quarter * cos_quarter)
+
+
+@njit(cache=True)
+def _integrand(kind, u, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi):
+    r = math.exp(u)
+    lm = log_m_scalar(r, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+    if lm == -np.inf:
+        return 0.0
+    if kind == 0:  # G_{alpha,beta}(x): M(e^u) K(x e^-u)
+        return math.exp(lm) * neutral_scalar(x / r, alpha, sin_half, cos_quarter)
+    # Mittag-Leffler E_beta(-x): M(e^u) exp(-x e^u) e^u
+    return math.exp(lm - x * r + u)
+
+
+@njit(cache=True)
+def _gk15(kind, a, b, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi):
+    c = 0.5 * (a + b)
+    hw = 0.5 * (b - a)
+    fc = _integrand(kind, c, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+    resk = fc * WGK[7]
+    resg = fc * WG[3]
+    for j in range(7):
+        dx = hw * XGK[j]
+        f1 = _integrand(kind, c - dx, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+        f2 = _integrand(kind, c + dx, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+        resk += WGK[j] * (f1 + f2)
+        if j % 2 == 1:
+            resg += WG[j // 2] * (f1 + f2)
+    return resk * hw, abs((resk - resg) * hw)
+
+
+@njit(cache=True)
+def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi, rel_tol):
+    """Globally adaptive GK15 over the panels given by sorted ``breaks``.
+
+    Bisects the panel with the largest error estimate until the summed error
+    estimate is below rel_tol * |integral| (or 4000 panels).
+    """
+    cap = 4000
+    lo = np.empty(cap)
+    hi = np.empty(cap)
+    val = np.empty(cap)
+    err = np.empty(cap)
+    n = 0
+    for k in range(breaks.shape[0] - 1):
+        if breaks[k + 1] > breaks[k]:
+            lo[n] = breaks[k]
+            hi[n] = breaks[k + 1]
+            val[n], err[n] = _gk15(kind, lo[n], hi[n], x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+            n += 1
+    while True:
+        total = 0.0
+        etot = 0.0
+        worst = 0
+        for k in range(n):
+            total += val[k]
+            etot += err[k]
+            if err[k] > err[worst]:
+                worst = k
+        if etot <= rel_tol * abs(total) or n + 1 >= cap or etot == 0.0:
+            return total
+        a = lo[worst]
+        b = hi[worst]
+        m = 0.5 * (a + b)
+        if not (m > a and m < b):  # cannot split further
+            return total
+        hi[worst] = m
+        val[worst], err[worst] = _gk15(kind, a, m, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+        lo[n] = m
+        hi[n] = b
+        val[n], err[n] = _gk15(kind, m, b, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+        n += 1

@@ -1,0 +1,267 @@
+r"""The M-Wright (Mainardi) function M_nu(x): vectorized wrappers.
+
+.. math::
+
+    M_\nu(x) = \sum_{n\ge 0} \frac{(-x)^n}{n!\,\Gamma(1 - \nu - \nu n)}
+             = \frac{1}{\pi}\sum_{n\ge 1}\frac{(-x)^{n-1}}{(n-1)!}\,
+               \Gamma(\nu n)\sin(\pi\nu n),
+    \qquad 0 < \nu < 1,\ x \ge 0
+
+(paper Eq. 7).  M_1/2(x) = exp(-x^2/4)/sqrt(pi), M_1/3(x) = 3^(2/3) Ai(x/3^(1/3)),
+M_nu -> exp(-x) as nu -> 0 and -> delta(x - 1) as nu -> 1, and
+integral_0^inf x^n M_nu(x) dx = n!/Gamma(nu n + 1).  The paper's
+time-fractional Green function (alpha = 2, beta = 2 nu) is M_nu(|x|)/2 on the
+real line, so these functions accept any real x and use |x|.
+
+Per nu, tables are built once and cached (series coefficients, the zeta
+lattice of the integral representation; see :mod:`._mwright_kernels`) and,
+for large arrays, a piecewise Chebyshev interpolant of log M_nu (see
+:mod:`._mwright_fast`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from granstat.special import _mwright_fast as F
+from granstat.special import _mwright_kernels as K
+from granstat.special._checks import as_float_array, check_order, scalar_or_array
+
+__all__ = ["mwright", "log_mwright", "mwright_tables", "mwright_interpolant"]
+
+_CACHE_SIZE = 64
+#: arrays at least this long build (once per nu) and use the Chebyshev interpolant
+FAST_MIN_SIZE = 2000
+_LOG_CUT = 790.0  # the interpolant covers log M >= ~ -790 (M underflows at -745)
+_TAIL_SPLIT = 40.0  # pieces with -log M above this interpolate log M + A_0 y
+
+
+@dataclass(frozen=True)
+class MWrightTables:
+    """Per-nu precomputed data of the accurate (slow) method."""
+
+    nu: float
+    coef_log_abs: np.ndarray
+    coef_sign: np.ndarray
+    log_weight: np.ndarray
+    exp_zeta: np.ndarray
+    count: int
+    series_x_max: float
+
+    def log_remainder(self, x: np.ndarray) -> np.ndarray:
+        """log M_nu(|x|) + A_0 |x|^(1/(1-nu)), the smooth remainder of the far tail."""
+        out = np.empty_like(x)
+        K.log_mwright_remainder(
+            x, self.nu, self.coef_log_abs, self.coef_sign, self.log_weight, self.exp_zeta, self.count,
+            self.series_x_max, out,
+        )
+        return out
+
+    def log_direct(self, x: np.ndarray) -> np.ndarray:
+        """log M_nu(|x|) by the accurate methods, for a 1-D float64 array."""
+        out = np.empty_like(x)
+        K.log_mwright_direct(
+            x, self.nu, self.coef_log_abs, self.coef_sign, self.log_weight, self.exp_zeta, self.count,
+            self.series_x_max, out,
+        )
+        return out
+
+
+_tables_cache: "OrderedDict[float, MWrightTables]" = OrderedDict()
+
+
+def mwright_tables(nu: float) -> MWrightTables:
+    """Build (or fetch from the per-nu cache) the tables of the accurate method."""
+    nu = float(nu)
+    hit = _tables_cache.get(nu)
+    if hit is not None:
+        _tables_cache.move_to_end(nu)
+        return hit
+    coef_log_abs = np.empty(K.SERIES_TERMS)
+    coef_sign = np.empty(K.SERIES_TERMS)
+    K.series_coeffs(nu, coef_log_abs, coef_sign)
+    dcoef = np.empty(K.LOGSINC_COEFFS.shape[0])
+    K.taylor_coeffs(nu, K.LOGSINC_COEFFS, dcoef)
+    p = nu / (1.0 - nu)
+    log_a0 = p * math.log(nu) + math.log1p(-nu)
+    series_x_max = K.SERIES_X_MAX if nu <= 0.99 else K.SERIES_X_MAX_NEAR_ONE
+    # smallest y handled by the quadrature is at x = series_x_max; for nu within
+    # ~1e-4 of 1 the cap leaves (0.9, ~1) to a truncated lattice (reduced accuracy)
+    zeta_max = -(log_a0 + math.log(series_x_max) / (1.0 - nu)) + K.LATTICE_TAIL_RIGHT + 2.0
+    zeta_max = min(zeta_max, K.LATTICE_ZETA_CAP)
+    n = int(math.ceil((zeta_max - K.LATTICE_ZETA_MIN) / K.LATTICE_STEP)) + 2
+    log_weight = np.empty(n)
+    exp_zeta = np.empty(n)
+    count = K.build_lattice(nu, dcoef, zeta_max, log_weight, exp_zeta)
+    tables = MWrightTables(nu, coef_log_abs, coef_sign, log_weight[:count], exp_zeta[:count], count, series_x_max)
+    _tables_cache[nu] = tables
+    if len(_tables_cache) > _CACHE_SIZE:
+        _tables_cache.popitem(last=False)
+    return tables
+
+
+@dataclass(frozen=True)
+class MWrightInterpolant:
+    """Piecewise Chebyshev interpolant of log M_nu on [0, x_hi] (see :mod:`._mwright_fast`)."""
+
+    nu: float
+    x_hi: float
+    lookup: np.ndarray
+    inv_cell: float
+    piece_lo: np.ndarray
+    piece_scale: np.ndarray
+    coefs: np.ndarray
+    piece_tail: np.ndarray
+    a0: float
+
+    @property
+    def n_pieces(self) -> int:
+        return self.coefs.shape[0]
+
+    def evaluate(self, x: np.ndarray, *, log: bool) -> np.ndarray:
+        out = np.empty_like(x)
+        beyond = np.empty(x.shape[0], dtype=np.uint8)
+        F.eval_interpolant(
+            x, self.lookup, self.inv_cell, self.piece_lo, self.piece_scale, self.coefs,
+            self.piece_tail, self.a0, self.nu / (1.0 - self.nu), self.x_hi, out, beyond,
+        )
+        if log:
+            if beyond.any():
+                idx = np.flatnonzero(beyond)
+                out[idx] = mwright_tables(self.nu).log_direct(np.ascontiguousarray(x[idx]))
+        else:
+            np.exp(out, out=out)  # NumPy's SIMD exp
+        return out
+
+
+_interp_cache: "OrderedDict[float, MWrightInterpolant]" = OrderedDict()
+_NODES = F.chebyshev_nodes(F.DEGREE)
+
+
+def _piece_tolerance(nu: float, values: np.ndarray) -> float:
+    """Allowed absolute error of log M on a piece (1e-12 relative in M, relaxed by the conditioning)."""
+    return max(5e-14, 8e-16 * float(np.min(np.abs(values))) / (1.0 - nu))
+
+
+def mwright_interpolant(nu: float) -> MWrightInterpolant:
+    """Build (or fetch from the per-nu cache) the Chebyshev interpolant of log M_nu."""
+    nu = float(nu)
+    hit = _interp_cache.get(nu)
+    if hit is not None:
+        _interp_cache.move_to_end(nu)
+        return hit
+    tables = mwright_tables(nu)
+    p = nu / (1.0 - nu)
+    a0 = math.exp(p * math.log(nu) + math.log1p(-nu))
+    x_hi = (_LOG_CUT / a0) ** (1.0 - nu)
+    # make sure log M(x_hi) is below the underflow of M
+    while tables.log_direct(np.array([x_hi]))[0] > -760.0:
+        x_hi *= 1.05
+    n1 = F.DEGREE + 1
+    pieces = []  # (lo, hi, coefs)
+    stack = [(0.0, x_hi, 0)]
+    coef = np.empty(n1)
+    while stack:
+        lo, hi, level = stack.pop()
+        xs = 0.5 * (hi - lo) * _NODES + 0.5 * (hi + lo)
+        vals = tables.log_direct(xs)
+        far = bool(np.min(np.abs(vals)) > _TAIL_SPLIT)
+        if far:  # interpolate the remainder; the leading term is added back exactly
+            vals = tables.log_remainder(xs)
+            tol = 5e-14 * max(1.0, float(np.max(np.abs(vals))))
+        else:
+            tol = _piece_tolerance(nu, vals)
+        F.chebyshev_coefficients(vals, coef)
+        tail = float(np.max(np.abs(coef[-3:])))
+        if tail <= tol or level >= F.MAX_LEVEL:
+            pieces.append((lo, hi, level, coef.copy(), far))
+        else:
+            mid = 0.5 * (lo + hi)
+            stack.append((mid, hi, level + 1))
+            stack.append((lo, mid, level + 1))
+    pieces.sort(key=lambda item: item[0])
+    finest = max(item[2] for item in pieces)
+    n_cells = 2**finest
+    cell = x_hi / n_cells
+    lookup = np.empty(n_cells, dtype=np.int32)
+    piece_lo = np.empty(len(pieces))
+    piece_scale = np.empty(len(pieces))
+    coefs = np.empty((len(pieces), n1))
+    piece_tail = np.zeros(len(pieces), dtype=np.uint8)
+    for k, (lo, hi, level, c, far) in enumerate(pieces):
+        piece_tail[k] = far
+        first = int(round(lo / cell))
+        last = int(round(hi / cell))
+        lookup[first:last] = k
+        piece_lo[k] = lo
+        piece_scale[k] = 2.0 / (hi - lo)
+        coefs[k] = c
+    interp = MWrightInterpolant(nu, x_hi, lookup, 1.0 / cell, piece_lo, piece_scale, coefs, piece_tail, a0)
+    _interp_cache[nu] = interp
+    if len(_interp_cache) > _CACHE_SIZE:
+        _interp_cache.popitem(last=False)
+    return interp
+
+
+def _evaluate(x, nu, *, log: bool):
+    nu = _check_nu(nu)
+    xa = as_float_array(x)
+    flat = np.ascontiguousarray(xa, dtype=np.float64).ravel()
+    if flat.size >= FAST_MIN_SIZE or nu in _interp_cache:
+        out = mwright_interpolant(nu).evaluate(flat, log=log)
+    else:
+        out = mwright_tables(nu).log_direct(flat)
+        if not log:
+            out = np.exp(out)
+    return scalar_or_array(out.reshape(xa.shape), x)
+
+
+def _check_nu(nu) -> float:
+    return check_order(nu, "nu", 0.0, 1.0)
+
+
+def log_mwright(x, nu):
+    r"""Natural logarithm of the M-Wright function, log M_nu(``|x|``).
+
+    Finite far beyond the underflow of M itself (likelihoods need it):
+    log M_nu(x) ~ -A_0 x^(1/(1-nu)) as x -> inf, A_0 = nu^(nu/(1-nu)) (1 - nu).
+
+    Parameters
+    ----------
+    x : array_like
+        Argument (dimensionless); ``|x|`` is used (the symmetric Green function).
+    nu : float
+        Order, 0 < nu < 1.
+
+    Returns
+    -------
+    ndarray or float
+        log M_nu(``|x|``): relative error of M within 1e-12 (10 x cond x 2.2e-16
+        in the far tail, where the condition number ``|x M'/M|`` exceeds 1e3).
+    """
+    return _evaluate(x, nu, log=True)
+
+
+def mwright(x, nu):
+    r"""The M-Wright (Mainardi) function M_nu(``|x|``), paper Eq. 7.
+
+    Parameters
+    ----------
+    x : array_like
+        Argument (dimensionless); the function is defined for x >= 0 and, for
+        convenience, evaluated at ``|x|`` (the paper's Green function is
+        M_nu(``|x|``)/2 on the real line).
+    nu : float
+        Order, 0 < nu < 1 (nu = beta/2 of the paper).
+
+    Returns
+    -------
+    ndarray or float
+        M_nu(``|x|``) >= 0, relative error within 1e-12 where M > 1e-300 (the
+        conditioning relaxation aside), 0 where it underflows; M(0) = 1/Gamma(1 - nu).
+    """
+    return _evaluate(x, nu, log=False)
