@@ -1,0 +1,231 @@
+"""``gs.fit``: fit models to every snapshot of a dataset, a sample or a binned P(f).
+
+>>> report = gs.fit(ds, models="all", method="mle")      # doctest: +SKIP
+>>> report.table                                          # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+import xarray as xr
+
+from granstat.errors import InputError
+from granstat.fit.bootstrap import parametric_bootstrap
+from granstat.fit.core import fit_histogram, fit_sample, prepare_sample
+from granstat.fit.report import FitReport
+from granstat.models import PAPER_MODELS, names as model_names
+from granstat.models import get as get_model
+
+__all__ = ["fit", "resolve_models"]
+
+
+def resolve_models(models) -> list[str]:
+    """``"all"``, ``"paper"``, a comma-separated string, a name, a model or a list -> model names/objects."""
+    if models is None or (isinstance(models, str) and models == "all"):
+        return model_names()
+    if isinstance(models, str) and models == "paper":
+        usable = [m for m in PAPER_MODELS if m in model_names()]
+        missing = [m for m in PAPER_MODELS if m not in usable]
+        if missing:
+            warnings.warn(f"paper models not available and skipped: {', '.join(missing)}", stacklevel=3)
+        return usable
+    if isinstance(models, str):
+        items = [m.strip() for m in models.split(",") if m.strip()]
+    elif isinstance(models, Sequence):
+        items = list(models)
+    else:
+        items = [models]
+    if not items:
+        raise InputError("no model given", parameter="models")
+    for item in items:
+        get_model(item)  # raises InputError naming the model
+    return items
+
+
+def _is_distribution(ds: xr.Dataset) -> bool:
+    return "bin" in ds.dims and ("count" in ds or "density" in ds) and "bin_left" in ds
+
+
+def _binned_arrays(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray, float]:
+    edges = np.append(ds["bin_left"].values, ds["bin_right"].values[-1])
+    n_total = float(ds.attrs.get("n_total", np.nan))
+    if "count" in ds:
+        counts = ds["count"].values.astype(np.float64)
+        if not np.isfinite(n_total):
+            n_total = float(counts.sum())
+    else:
+        if not np.isfinite(n_total):
+            raise InputError("a density-only P(f) needs the attribute n_total to turn densities into counts",
+                             parameter="n_total")
+        counts = ds["density"].values * np.diff(edges) * n_total
+    return edges, counts, n_total
+
+
+def fit(
+    data,
+    models="all",
+    *,
+    method: str = "mle",
+    snapshot: int | Sequence[int] | None = None,
+    exclude_walls: bool = False,
+    bins: int | np.ndarray = 30,
+    spacing: str = "log",
+    zeros: str = "drop",
+    min_forces: int = 10,
+    fix: dict | None = None,
+    free_amplitude: bool = False,
+    bootstrap: int = 0,
+    confidence: float = 0.95,
+    intervals: str = "wald",
+    n_total: float | None = None,
+    seed: int | None = 0,
+    progress: bool = False,
+) -> FitReport:
+    """Fit distribution models to normalized contact forces; returns a :class:`FitReport`.
+
+    Parameters
+    ----------
+    data
+        A contact dataset (every snapshot, or ``snapshot``), a 1-D array of
+        normalized forces, a P(f) dataset from
+        :func:`granstat.stats.force_distribution` (a binned fit), or a tuple
+        ``(edges, counts)`` of a published histogram (a binned fit).
+    models
+        ``"all"`` (every registered model), ``"paper"`` (the paper's six), a
+        comma-separated string, or a list of names / models.
+    method
+        ``"mle"`` (unbinned maximum likelihood; the default) or ``"binned"``
+        (Poisson likelihood of the histogram counts).
+    snapshot
+        One snapshot index or a list (default: all) of a contact dataset.
+    exclude_walls
+        Leave wall contacts out (forces normalized by the mean of the rest).
+    bins, spacing
+        The P(f) bins for chi2 and binned fits (as in ``force_distribution``).
+    zeros
+        ``"drop"`` (default: zero forces left out with a warning, counted as
+        ``n_zero``), ``"keep"`` or ``"error"``.
+    min_forces
+        Snapshots with fewer forces give ``success = False``.
+    fix
+        Parameters to hold fixed: ``{"q": {"k": 3}}`` per model, or
+        ``{"k": 3}`` for every model that has that parameter.
+    free_amplitude
+        Binned fits only: a free amplitude A on top of the normalized density
+        (the paper's convention for the Mueth forms).
+    bootstrap
+        Parametric-bootstrap replicates (MLE only) for p-values of KS and AD
+        and percentile intervals (0: none, p-values NaN).
+    confidence
+        Probability of the intervals.
+    intervals
+        ``"wald"`` or ``"profile"`` (replaced by bootstrap intervals when ``bootstrap`` > 0).
+    n_total
+        Binned input: N in E_j = N p_j (default: the P(f)'s ``n_total`` or the sum of the counts).
+    seed
+        Seed of the subsample search and the bootstrap.
+    progress
+        Show a progress bar (tqdm).
+    """
+    if method not in ("mle", "binned"):
+        raise InputError(f"method must be 'mle' or 'binned', got {method!r}", parameter="method")
+    if isinstance(bootstrap, bool) or int(bootstrap) != bootstrap or bootstrap < 0 or bootstrap == 1:
+        raise InputError(f"bootstrap must be 0 or an integer >= 2, got {bootstrap!r}", parameter="bootstrap")
+    if isinstance(min_forces, bool) or int(min_forces) != min_forces or min_forces < 2:
+        raise InputError(f"min_forces must be an integer >= 2, got {min_forces!r}", parameter="min_forces")
+    items = resolve_models(models)
+    instances = [get_model(m) for m in items]
+
+    def fix_for(model):
+        if not fix:
+            return None
+        if any(isinstance(v, dict) for v in fix.values()):
+            unknown = sorted(set(fix) - {m.name for m in instances})
+            if unknown:
+                raise InputError(f"fix names model {unknown[0]!r}, which is not being fitted", parameter="fix")
+            return fix.get(model.name)
+        return {p: v for p, v in fix.items() if p in model.parameters}
+
+    attrs = {"method": method, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
+             "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence}
+    samples: dict = {}
+    binned: dict = {}
+    if isinstance(data, xr.Dataset) and _is_distribution(data):
+        method_used = "binned"
+        if method != "binned":
+            warnings.warn("the data is a binned P(f): fitting with method='binned'", stacklevel=2)
+        edges, counts, total = _binned_arrays(data)
+        binned[0] = (edges, counts, total if n_total is None else n_total)
+    elif isinstance(data, xr.Dataset):
+        method_used = method
+        n = data.granstat.n_snapshots
+        if snapshot is None:
+            indices = list(range(n))
+        elif np.isscalar(snapshot):
+            indices = [data.granstat._check(snapshot)]
+        else:
+            indices = [data.granstat._check(k) for k in snapshot]
+        for k in indices:
+            samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
+        attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls)
+    elif isinstance(data, tuple) and len(data) == 2:
+        method_used = "binned"
+        edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
+        binned[0] = (edges, counts, n_total)
+    else:
+        method_used = method
+        samples[0] = np.asarray(data, dtype=np.float64)
+    attrs["method"] = method_used
+    jobs = [(k, m) for k in (samples or binned) for m in instances]
+    if progress:
+        from tqdm import tqdm
+
+        jobs = tqdm(jobs, desc="fit")
+    prepared = {}
+    results = []
+    report_data = {}
+    for k, f in samples.items():
+        prepared[k] = prepare_sample(f, zeros=zeros)
+        sample = prepared[k][0]
+        report_data[k] = {"forces": sample, "n_zero": prepared[k][1]}
+    for k, (edges, counts, total) in binned.items():
+        report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
+    for k, model in jobs:
+        try:
+            result = _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces,
+                              fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude)
+        except InputError as error:
+            if error.parameter in ("fix", "method", "intervals", "confidence", "bootstrap"):
+                raise
+            result = _error_result(model, method_used, error)
+        except Exception as error:  # a model's numerics failing must not lose the other fits
+            result = _error_result(model, method_used, error)
+        result.snapshot = k
+        results.append(result)
+    return FitReport(results, report_data, attrs)
+
+
+def _error_result(model, method, error):
+    from granstat.fit.core import _failed
+
+    free = [p for p in model.parameters if p not in model.fixed]
+    return _failed(model, method, 0, free, dict(model.fixed), f"error: {type(error).__name__}: {error}")
+
+
+def _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces, fix, confidence,
+             intervals, seed, bootstrap, instances, free_amplitude):
+    if k in samples:
+        result = fit_sample(model, None, method=method_used, bins=bins, spacing=spacing, zeros=zeros,
+                            min_forces=min_forces, fix=fix, confidence=confidence,
+                            intervals=intervals, seed=0 if seed is None else seed, _prepared=prepared[k])
+        if bootstrap and method_used == "mle":
+            rng_seed = None if seed is None else [seed, k, instances.index(model)]
+            parametric_bootstrap(model, result, int(bootstrap), seed=rng_seed, confidence=confidence)
+        return result
+    edges, counts, total = binned[k]
+    return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=free_amplitude,
+                         confidence=confidence, intervals=intervals)

@@ -1,0 +1,184 @@
+"""The model registry: built-in models plus the ``granstat.models`` entry-point group.
+
+Built-ins are listed here as name -> (module, class), checked with
+:func:`importlib.util.find_spec` and imported only when used (the
+``xarray.namedarray.utils.module_available`` pattern).  Third-party models
+register a :class:`~granstat.models.ForceModel` subclass in their own
+package::
+
+    [project.entry-points."granstat.models"]
+    lognormal = "mypkg.models:LogNormal"
+
+Entry points are read once and cached (:func:`refresh` clears the cache); a
+plugin that fails to import becomes a :class:`RuntimeWarning` naming it,
+never a crash of the host; a name registered twice (or shadowing a built-in)
+warns and the first one wins.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import importlib.util
+import inspect
+import warnings
+from importlib.metadata import entry_points
+
+from granstat.errors import InputError
+from granstat.models.base import ForceModel
+
+__all__ = ["GROUP", "BUILTIN_MODELS", "PAPER_MODELS", "names", "get", "get_model", "available_models",
+           "broken", "refresh"]
+
+GROUP = "granstat.models"
+
+#: name -> (module, class), in the order they are listed.
+BUILTIN_MODELS: dict[str, tuple[str, str]] = {
+    "gaussian": ("granstat.models.gaussian", "GaussianModel"),
+    "time-fractional": ("granstat.models.fractional", "TimeFractionalModel"),
+    "neutral-fractional": ("granstat.models.fractional", "NeutralFractionalModel"),
+    "space-time-fractional": ("granstat.models.fractional", "SpaceTimeFractionalModel"),
+    "q": ("granstat.models.q", "QModel"),
+    "q-k3": ("granstat.models.q", "QModelK3"),
+    "mueth": ("granstat.models.mueth", "MuethModel"),
+    "mueth-generalized": ("granstat.models.mueth", "MuethGeneralizedModel"),
+    "exponential": ("granstat.models.exponential", "ExponentialModel"),
+    "stretched-exponential": ("granstat.models.exponential", "StretchedExponentialModel"),
+}
+
+#: The six models the paper compares (Figs. 2-5).
+PAPER_MODELS = ("gaussian", "time-fractional", "neutral-fractional", "q", "mueth", "mueth-generalized")
+
+#: Functions of granstat.special a built-in needs (granstat's own numerics, so importing it to check is cheap).
+_BUILTIN_REQUIRES = {
+    "time-fractional": ("granstat.special:mwright", "granstat.special:log_mwright"),
+    "neutral-fractional": ("granstat.special:neutral_density", "granstat.special:log_neutral_density",
+                           "granstat.special:neutral_cdf", "granstat.special:neutral_sf",
+                           "granstat.special:neutral_ppf"),
+    "space-time-fractional": ("granstat.special:stfd_green",),
+}
+
+
+def _requirement_available(requirement: str) -> bool:
+    module, _, attr = requirement.partition(":")
+    if not _module_available(module):
+        return False
+    if not attr:
+        return True
+    try:
+        return hasattr(importlib.import_module(module), attr)
+    except Exception:  # a broken numerics module makes the model unusable, not the registry
+        return False
+
+
+def _module_available(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+@functools.lru_cache(maxsize=1)
+def _discover() -> tuple[dict[str, object], dict[str, str]]:
+    """name -> class (or (module, class) for unimported built-ins); name -> failure reason."""
+    found: dict[str, object] = {}
+    failures: dict[str, str] = {}
+    for name, target in BUILTIN_MODELS.items():
+        missing = [m for m in _BUILTIN_REQUIRES.get(name, ()) if not _requirement_available(m)]
+        if missing:
+            failures[name] = f"needs {', '.join(missing)}, which is not available"
+        else:
+            found[name] = target
+    for ep in sorted(entry_points(group=GROUP), key=lambda e: e.name):
+        if ep.name in found or ep.name in failures:
+            warnings.warn(
+                f"granstat model {ep.name!r} is registered twice; keeping the first, ignoring {ep.value}",
+                RuntimeWarning, stacklevel=2,
+            )
+            continue
+        try:
+            cls = ep.load()
+        except Exception as error:  # a broken plugin must not break the host
+            failures[ep.name] = f"{ep.value} failed to import: {type(error).__name__}: {error}"
+            warnings.warn(
+                f"granstat model plugin {ep.name!r} ({ep.value}) could not be loaded: "
+                f"{type(error).__name__}: {error}", RuntimeWarning, stacklevel=2,
+            )
+            continue
+        if not (inspect.isclass(cls) and issubclass(cls, ForceModel)):
+            failures[ep.name] = f"{ep.value} is not a granstat.models.ForceModel subclass"
+            warnings.warn(f"granstat model plugin {ep.name!r} ({ep.value}) is not a ForceModel subclass; ignored",
+                          RuntimeWarning, stacklevel=2)
+            continue
+        found[ep.name] = cls
+    return found, failures
+
+
+def refresh() -> None:
+    """Forget the discovered models (after installing a plugin in a running session)."""
+    _discover.cache_clear()
+    _load_class.cache_clear()
+
+
+def names() -> list[str]:
+    """Names of the usable models: the built-ins in their listed order, then plugins sorted."""
+    found, _ = _discover()
+    builtin = [n for n in BUILTIN_MODELS if n in found]
+    return builtin + sorted(n for n in found if n not in BUILTIN_MODELS)
+
+
+def broken() -> dict[str, str]:
+    """Registered models that cannot be used, name -> reason."""
+    return dict(_discover()[1])
+
+
+@functools.lru_cache(maxsize=None)
+def _load_class(name: str) -> type[ForceModel]:
+    found, failures = _discover()
+    if name in failures:
+        raise InputError(f"model {name!r} is installed but cannot be used: {failures[name]}", parameter="model")
+    if name not in found:
+        raise InputError(f"unknown model {name!r}; available: {', '.join(names()) or 'none'}", parameter="model")
+    target = found[name]
+    if isinstance(target, tuple):
+        module, attr = target
+        target = getattr(importlib.import_module(module), attr)
+    missing = [m for m in getattr(target, "requires", ()) if not _module_available(m)]
+    if missing:
+        raise InputError(
+            f"model {name!r} is installed but needs {', '.join(missing)}, which "
+            f"{'is' if len(missing) == 1 else 'are'} not installed (pip install {' '.join(missing)})",
+            parameter="model",
+        )
+    return target
+
+
+def get_model(model: str | type[ForceModel] | ForceModel) -> type[ForceModel]:
+    """The model class for a registered name (or the class of an instance, or a class itself)."""
+    if isinstance(model, ForceModel):
+        return type(model)
+    if inspect.isclass(model):
+        if not issubclass(model, ForceModel):
+            raise InputError(f"{model!r} is not a ForceModel subclass", parameter="model")
+        return model
+    if not isinstance(model, str):
+        raise InputError(f"a model is a name or a ForceModel, got {model!r}", parameter="model")
+    return _load_class(model)
+
+
+def get(model: str | type[ForceModel] | ForceModel) -> ForceModel:
+    """A ready-to-use model instance: ``gs.models.get("neutral-fractional").pdf(f, alpha=1.7, scale=1.0)``."""
+    if isinstance(model, ForceModel):
+        return model
+    return get_model(model)()
+
+
+def available_models() -> dict[str, type[ForceModel]]:
+    """name -> model class for every usable model (``lmfit.models.lmfit_models`` style)."""
+    out = {}
+    for name in names():
+        try:
+            out[name] = _load_class(name)
+        except InputError:
+            continue
+    return out

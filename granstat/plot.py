@@ -1,0 +1,171 @@
+"""Figures of P(f) and fitted models, in the layout of the paper's Figs. 2-4.
+
+Each snapshot is a row of three panels: P(f) on log-log axes and on
+semilog axes (log P, linear f), with the data's Poisson error bars and every
+fitted curve, and the normalized residuals (P_data - P_model) / error.
+Axis labels come from the variables' ``long_name``/``units`` attributes.
+
+Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot
+state, so any backend, Agg included, works, and nothing opens a window).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from granstat.errors import InputError
+
+__all__ = ["plot_fit", "plot_distribution", "label_from_attrs"]
+
+
+def label_from_attrs(da, fallback: str = "") -> str:
+    """``long_name [units]`` of a DataArray (units ``1`` left out), as xarray's plot labels."""
+    attrs = getattr(da, "attrs", {}) or {}
+    name = attrs.get("long_name") or attrs.get("standard_name") or getattr(da, "name", None) or fallback
+    units = attrs.get("units")
+    return f"{name} [{units}]" if units and units != "1" else str(name)
+
+
+def _distribution_from(entry: dict, bins, spacing):
+    """(centres, density, error, edges, n_total, P(f) dataset or None) for one report entry."""
+    from granstat.stats import force_distribution
+
+    if entry.get("forces") is not None:
+        dist = force_distribution(entry["forces"], bins=bins, spacing=spacing)
+        edges = np.append(dist["bin_left"].values, dist["bin_right"].values[-1])
+        centres = dist["center_geometric"].values if spacing == "log" else dist["center"].values
+        return centres, dist["density"].values, dist["density_error"].values, edges, dist.attrs["n_total"], dist
+    edges = np.asarray(entry["edges"], dtype=float)
+    counts = np.asarray(entry["counts"], dtype=float)
+    n_total = float(entry.get("n_total") or counts.sum())
+    width = np.diff(edges)
+    centres = np.sqrt(edges[:-1] * edges[1:]) if edges[0] > 0 else 0.5 * (edges[:-1] + edges[1:])
+    return centres, counts / (n_total * width), np.sqrt(counts) / (n_total * width), edges, n_total, None
+
+
+def _curve(model, result, f):
+    values = {p: result.params[p] for p in model.parameters}
+    y = model.pdf(f, values)
+    return y * result.params.get("amplitude", 1.0)
+
+
+def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spacing: str | None = None,
+             paper_curves=None, path: str | os.PathLike | None = None, figsize=None, dpi: int = 120):
+    """Plot each snapshot's P(f) with every successful fit and the residuals.
+
+    Parameters
+    ----------
+    report
+        A :class:`granstat.fit.FitReport`.
+    snapshot
+        One snapshot (default: all of them, one row each, at most 8).
+    models
+        Names of the fits to draw (default: every successful one).
+    bins, spacing
+        Bins of the plotted P(f) (default: those of the fit).
+    paper_curves
+        Curves in the paper's own convention, drawn dashed on top:
+        ``[(model name, {"alpha": 1.7, "D": 1.0, "z": 1.0}), ...]`` passed to
+        the model's ``paper_curve`` (the symmetric, unnormalized G on f >= 0
+        for the fractional models, a (1 - b e^(-c f^2)) e^(-d f) for Mueth).
+    path
+        Save the figure there (format from the suffix).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    from granstat.models import get as get_model
+
+    snapshots = report.snapshots if snapshot is None else [snapshot]
+    if snapshot is not None and snapshot not in report.snapshots:
+        raise InputError(f"the report has no snapshot {snapshot}; it has {report.snapshots}", parameter="snapshot")
+    if len(snapshots) > 8:
+        raise InputError(f"{len(snapshots)} snapshots: pick one (snapshot=K) or fit fewer", parameter="snapshot")
+    bins = report.attrs.get("bins", 30) if bins is None else bins
+    spacing = report.attrs.get("spacing", "log") if spacing is None else spacing
+    rows = len(snapshots)
+    fig = Figure(figsize=figsize or (13.0, 3.6 * rows), dpi=dpi, layout="constrained")
+    axes = fig.subplots(rows, 3, squeeze=False)
+    for row, k in enumerate(snapshots):
+        entry = report.data.get(k)
+        if entry is None:
+            raise InputError(f"the report keeps no data for snapshot {k}", parameter="snapshot")
+        centres, density, error, edges, n_total, dist = _distribution_from(entry, bins, spacing)
+        keep = density > 0
+        xlabel = label_from_attrs(dist["center"], "f") if dist is not None else "f"
+        xlabel = "normalized force f = F/<F>" if xlabel.startswith("f (") or xlabel == "f" else xlabel
+        ylabel = label_from_attrs(dist["density"], "P(f)") if dist is not None else "P(f)"
+        ax_log, ax_semi, ax_res = axes[row]
+        for ax in (ax_log, ax_semi):
+            ax.errorbar(centres[keep], density[keep], yerr=error[keep], fmt="o", ms=3.5, color="k",
+                        ecolor="0.4", capsize=1.5, label="data", zorder=3)
+        low = edges[0] if edges[0] > 0 else max(centres[keep].min() / 2, 1e-6)
+        grid_log = np.geomspace(low, edges[-1], 400)
+        grid_lin = np.linspace(0.0, edges[-1], 400)
+        chosen = [r for r in report.results if r.snapshot == k and r.success
+                  and (models is None or r.model in models)]
+        for i, result in enumerate(chosen):
+            model = get_model(result.model)
+            color = f"C{i % 10}"
+            label = f"{result.model} (AIC {result.aic:.1f})"
+            ax_log.plot(grid_log, _curve(model, result, grid_log), color=color, lw=1.4, label=label)
+            ax_semi.plot(grid_lin, _curve(model, result, grid_lin), color=color, lw=1.4, label=label)
+            predicted = _curve(model, result, centres)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                residual = np.where(error > 0, (density - predicted) / error, np.nan)
+            ax_res.plot(centres[keep], residual[keep], "o-", ms=3, lw=0.8, color=color, label=result.model)
+        for j, (name, params) in enumerate(paper_curves or []):
+            model = get_model(name)
+            text = ", ".join(f"{p}={v:g}" for p, v in params.items())
+            for ax, grid in ((ax_log, grid_log), (ax_semi, grid_lin)):
+                ax.plot(grid, model.paper_curve(grid, **params), ls="--", lw=1.2, color=f"C{(len(chosen) + j) % 10}",
+                        label=f"{name}, paper convention ({text})")
+        ax_log.set_xscale("log")
+        ax_log.set_yscale("log")
+        ax_semi.set_yscale("log")
+        positive = density[keep]
+        if positive.size:
+            for ax in (ax_log, ax_semi):
+                ax.set_ylim(positive.min() / 5, positive.max() * 3)
+        ax_res.set_xscale("log" if spacing == "log" else "linear")
+        ax_res.axhline(0.0, color="k", lw=0.8)
+        for ax in (ax_log, ax_semi, ax_res):
+            ax.set_xlabel(xlabel)
+        ax_log.set_ylabel(ylabel)
+        ax_semi.set_ylabel(ylabel)
+        ax_res.set_ylabel("(P_data - P_model) / error")
+        title = f"snapshot {k}: n = {int(n_total)}"
+        ax_log.set_title(title + " (log-log)")
+        ax_semi.set_title(title + " (semilog)")
+        ax_res.set_title("residuals")
+        ax_log.legend(fontsize=7, loc="lower left")
+    if path is not None:
+        fig.savefig(os.fspath(path))
+    return fig
+
+
+def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: str = "data"):
+    """Log-log P(f) of a sample of normalized forces (or a ``force_distribution`` dataset) with error bars."""
+    import xarray as xr
+    from matplotlib.figure import Figure
+
+    from granstat.stats import force_distribution
+
+    dist = forces if isinstance(forces, xr.Dataset) else force_distribution(forces, bins=bins, spacing=spacing)
+    if ax is None:
+        fig = Figure(figsize=(5, 4), layout="constrained")
+        ax = fig.subplots()
+    keep = dist["density"].values > 0
+    x = dist["center_geometric"].values if dist.attrs.get("spacing") == "log" else dist["center"].values
+    ax.errorbar(x[keep], dist["density"].values[keep], yerr=dist["density_error"].values[keep], fmt="o", ms=3.5,
+                label=label)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("normalized force f = F/<F>")
+    ax.set_ylabel(label_from_attrs(dist["density"], "P(f)"))
+    return ax

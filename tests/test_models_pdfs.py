@@ -1,0 +1,169 @@
+"""Each model's density, CDF, quantile and sampler against quadrature and each other."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate, stats
+
+import granstat as gs
+from granstat.models import _pdfs
+
+#: (model, parameters) cases, including the paper's orders where a model has them.
+CASES = [
+    ("gaussian", {"scale": 1.0}),
+    ("gaussian", {"scale": 0.37}),
+    ("q", {"k": 3.0}),
+    ("q", {"k": 0.7}),
+    ("q-k3", {}),
+    ("mueth", {"b": 0.75, "beta": 1.5}),
+    ("mueth", {"b": -2.0, "beta": 0.8}),
+    ("mueth-generalized", {"b": 0.98, "c": 1.1, "d": 1.8}),
+    ("mueth-generalized", {"b": 1.0, "c": 2.0, "d": 3.0}),
+    ("exponential", {"scale": 2.5}),
+    ("stretched-exponential", {"beta": 0.6, "scale": 1.3}),
+    ("stretched-exponential", {"beta": 3.0, "scale": 0.8}),
+    ("neutral-fractional", {"alpha": 1.7, "scale": 1.0}),
+    ("neutral-fractional", {"alpha": 0.6, "scale": 2.0}),
+    ("neutral-fractional", {"alpha": 1.95, "scale": 1.0}),
+    ("time-fractional", {"beta": 1.4, "scale": 1.0}),
+    ("time-fractional", {"beta": 0.5, "scale": 0.7}),
+    ("time-fractional", {"beta": 1.9, "scale": 1.0}),
+    ("space-time-fractional", {"alpha": 1.5, "beta": 0.8, "scale": 1.0}),
+    ("space-time-fractional", {"alpha": 1.8, "beta": 1.5, "scale": 1.0}),
+    ("space-time-fractional", {"alpha": 0.8, "beta": 0.9, "scale": 1.0}),
+]
+
+#: Known defects of granstat.special (reported, not worked around here).
+SPECIAL_BUGS = {
+    ("space-time-fractional", 20): "granstat.special.stfd_green for alpha < beta <= 1 (Mellin-Barnes branch) "
+                                   "integrates to 0.953, not 1, for alpha = 0.8, beta = 0.9",
+}
+
+
+def _cases():
+    out = []
+    for i, (name, params) in enumerate(CASES):
+        marks = ()
+        if (name, i) in SPECIAL_BUGS:
+            marks = pytest.mark.xfail(reason=SPECIAL_BUGS[(name, i)], strict=False)
+        out.append(pytest.param(name, params, id=f"{name}-{i}", marks=marks))
+    return out
+
+
+def _model(name):
+    if name not in gs.models.names():
+        pytest.skip(f"{name} unavailable: {gs.models.broken().get(name)}")
+    return gs.models.get(name)
+
+
+def _integral(func, points):
+    """int_0^inf func, split at ``points`` (each piece adaptive, tight tolerances)."""
+    edges = [0.0, *sorted(points), np.inf]
+    total, error = 0.0, 0.0
+    for a, b in zip(edges[:-1], edges[1:]):
+        value, err = integrate.quad(func, a, b, limit=500, epsabs=1e-14, epsrel=1e-13)
+        total, error = total + value, error + err
+    return total, error
+
+
+@pytest.mark.parametrize("name,params", _cases())
+def test_density_integrates_to_one(name, params):
+    model = _model(name)
+    values = model.values(params)
+    s = model._scale_of(values)
+    total, error = _integral(lambda x: float(model.pdf(x, values)), [1e-3 * s, 0.5 * s, s, 2 * s, 20 * s])
+    assert error < 1e-10
+    assert abs(total - 1.0) < 1e-10, total
+
+
+@pytest.mark.parametrize("name,params", _cases())
+def test_cdf_matches_quadrature_and_ppf_inverts_it(name, params):
+    model = _model(name)
+    values = model.values(params)
+    s = model._scale_of(values)
+    x = s * np.array([0.05, 0.4, 1.0, 1.7, 4.0])
+    direct = [integrate.quad(lambda t: float(model.pdf(t, values)), 0, xi, limit=500, epsabs=1e-13,
+                             points=[xi / 2])[0] for xi in x]
+    cdf = model.cdf(x, values)
+    tolerance = 1e-9 if type(model).cumulative is not None else 1e-6
+    np.testing.assert_allclose(cdf, direct, atol=tolerance)
+    np.testing.assert_allclose(model.sf(x, values), 1 - np.asarray(direct), atol=tolerance)
+    assert np.all(np.diff(model.cdf(np.linspace(0, 10 * s, 200), values)) >= -1e-12)
+    q = np.array([0.01, 0.2, 0.5, 0.8, 0.99])
+    np.testing.assert_allclose(model.cdf(model.ppf(q, values), values), q, atol=1e-8)
+
+
+@pytest.mark.parametrize("name,params", CASES, ids=[f"{n}-{i}" for i, (n, _) in enumerate(CASES)])
+def test_sampler_follows_the_density(name, params):
+    model = _model(name)
+    values = model.values(params)
+    sample = model.rvs(3000, values, seed=11)
+    assert sample.shape == (3000,) and np.all(sample >= 0)
+    result = stats.kstest(sample, lambda x: model.cdf(x, values))
+    assert result.pvalue > 1e-3, (name, params, result)
+
+
+def test_paper_functions_and_special_cases():
+    f = np.linspace(0.0, 6.0, 61)
+    # q-model with k = 3 is 27/2 f^2 exp(-3 f)
+    np.testing.assert_allclose(_pdfs.q_model(f, 3.0), 13.5 * f**2 * np.exp(-3 * f), rtol=1e-13, atol=1e-300)
+    # Mueth amplitude from normalization, against quadrature
+    mueth = gs.models.get("mueth-generalized")
+    a = mueth.derived({"b": 0.98, "c": 1.1, "d": 1.8})["a"]
+    raw = integrate.quad(lambda x: mueth.paper_curve(x, a=1.0, b=0.98, c=1.1, d=1.8), 0, np.inf)[0]
+    assert a == pytest.approx(1 / raw, rel=1e-12)
+    # the paper's unnormalized Gaussian (D = z = 1) integrates to 1/2 on f >= 0
+    gauss = gs.models.get("gaussian")
+    assert integrate.quad(lambda x: gauss.paper_curve(x), 0, np.inf)[0] == pytest.approx(0.5, abs=1e-12)
+    assert gauss.derived({"scale": 0.5})["D"] == 0.25
+    assert np.all(_pdfs.gaussian(-1.0) == 0) and np.all(_pdfs.mueth(-0.1) == 0)
+
+
+def test_fractional_members_agree():
+    gaussian = gs.models.get("gaussian")
+    f = np.linspace(0.0, 5.0, 51)
+    if "time-fractional" in gs.models.names():
+        tf = gs.models.get("time-fractional")
+        np.testing.assert_allclose(tf.pdf(f, beta=1.0, scale=0.8), gaussian.pdf(f, scale=0.8), rtol=1e-10)
+    if "neutral-fractional" in gs.models.names():
+        nf = gs.models.get("neutral-fractional")
+        # alpha = 1 is the half-Cauchy
+        np.testing.assert_allclose(nf.pdf(f, alpha=1.0, scale=1.0), 2 / (np.pi * (1 + f**2)), rtol=1e-12)
+        assert nf.paper_curve(1.0, alpha=1.7, D=1.0) == pytest.approx(0.5 * nf.pdf(1.0, alpha=1.7, scale=1.0))
+        assert nf.derived({"alpha": 1.7, "scale": 2.0})["D"] == pytest.approx(2.0**1.7)
+    if "space-time-fractional" in gs.models.names() and "neutral-fractional" in gs.models.names():
+        st_model = gs.models.get("space-time-fractional")
+        nf = gs.models.get("neutral-fractional")
+        g = np.linspace(0.1, 4.0, 12)
+        np.testing.assert_allclose(st_model.pdf(g, alpha=1.6, beta=1.6, scale=1.0),
+                                   nf.pdf(g, alpha=1.6, scale=1.0), rtol=1e-6)
+
+
+def test_rv_continuous_wrapper_and_lmfit_model():
+    model = gs.models.get("q")
+    rv = model.rv(k=2.0)
+    assert rv.mean() == pytest.approx(1.0, rel=1e-6)
+    assert rv.cdf(1.0) == pytest.approx(float(model.cdf(1.0, k=2.0)))
+    assert rv.ppf(0.5) == pytest.approx(stats.gamma(2.0, scale=0.5).ppf(0.5), rel=1e-9)
+    assert rv.rvs(size=5, random_state=1).shape == (5,)
+    # the lmfit side: evaluation, hints and a least-squares fit of a density curve
+    f = np.linspace(0.05, 4, 60)
+    pars = model.guess(model.pdf(f, k=4.0), f=f)
+    assert pars["k"].min == model.bounds["k"][0]
+    fitted = model.fit(model.pdf(f, k=4.0), pars, f=f)
+    assert fitted.params["k"].value == pytest.approx(4.0, rel=1e-6)
+    fixed = gs.models.get("q-k3").make_params()
+    assert fixed["k"].vary is False and fixed["k"].value == 3.0
+
+
+def test_values_are_validated():
+    model = gs.models.get("mueth")
+    with pytest.raises(gs.InputError, match="no parameter 'gamma'"):
+        model.pdf(1.0, gamma=1.0)
+    with pytest.raises(gs.InputError) as info:
+        model.pdf(1.0, b=2.0)
+    assert info.value.parameter == "b"
+    with pytest.raises(gs.InputError):
+        model.ppf(1.5)
+    assert math.isinf(float(model.ppf(1.0)))

@@ -1,0 +1,154 @@
+"""The model registry: built-ins, lookup errors, broken and third-party plugins."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import warnings
+
+import numpy as np
+import pytest
+
+import granstat as gs
+from granstat.models import registry
+
+
+def test_builtins_listed_in_order():
+    names = gs.models.names()
+    for name in ("gaussian", "q", "q-k3", "mueth", "mueth-generalized", "exponential", "stretched-exponential"):
+        assert name in names
+    order = [n for n in registry.BUILTIN_MODELS if n in names]
+    assert names[: len(order)] == order
+    assert set(gs.models.available_models()) == set(names)
+    for name, cls in gs.models.available_models().items():
+        assert cls.name == name and cls.equation and cls.parameters
+        assert issubclass(cls, gs.models.ForceModel)
+
+
+def test_lookup_accepts_names_classes_and_instances():
+    model = gs.models.get("q")
+    assert gs.models.get(model) is model
+    assert isinstance(gs.models.get(type(model)), type(model))
+    with pytest.raises(gs.InputError, match="unknown model 'nope'; available: gaussian"):
+        gs.models.get("nope")
+    with pytest.raises(gs.InputError):
+        gs.models.get(int)
+
+
+def test_broken_and_duplicate_plugins_warn(monkeypatch):
+    class FakeEP:
+        def __init__(self, name, value, target=None, error=None):
+            self.name, self.value, self._target, self._error = name, value, target, error
+
+        def load(self):
+            if self._error:
+                raise self._error
+            return self._target
+
+    fakes = [FakeEP("zzz", "zzz:Z", error=RuntimeError("boom")), FakeEP("q", "other:Q", object),
+             FakeEP("notamodel", "x:Y", int)]
+    monkeypatch.setattr(registry, "entry_points", lambda group: fakes)
+    registry.refresh()
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            names = gs.models.names()
+        text = " | ".join(str(w.message) for w in caught)
+        assert "zzz" in text and "boom" in text and "registered twice" in text and "notamodel" in text
+        assert "zzz" not in names and "notamodel" not in names
+        with pytest.raises(gs.InputError, match="installed but cannot be used.*boom"):
+            gs.models.get("zzz")
+        assert "zzz" in gs.models.broken()
+    finally:
+        monkeypatch.undo()
+        registry.refresh()
+
+
+PLUGIN_SETUP = """
+[build-system]
+requires = ["setuptools"]
+build-backend = "setuptools.build_meta"
+
+[project]
+name = "lognormal-model-test"
+version = "0.1"
+
+[project.entry-points."granstat.models"]
+lognormal = "lognormal_model_test.models:LogNormal"
+"""
+
+PLUGIN_SOURCE = '''
+import numpy as np
+from scipy import special as sc
+from granstat.models import ForceModel
+
+
+def lognormal_pdf(f, mu=0.0, sigma=1.0):
+    f = np.asarray(f, dtype=float)
+    with np.errstate(divide="ignore"):
+        z = (np.log(f) - mu) / sigma
+        return np.where(f > 0, np.exp(-0.5 * z * z) / (f * sigma * np.sqrt(2 * np.pi)), 0.0)
+
+
+def lognormal_cdf(f, mu=0.0, sigma=1.0):
+    f = np.maximum(np.asarray(f, dtype=float), 1e-300)
+    return 0.5 * sc.erfc(-(np.log(f) - mu) / (sigma * np.sqrt(2)))
+
+
+class LogNormal(ForceModel):
+    name = "lognormal"
+    description = "log-normal law (third-party test plugin)"
+    equation = "P(f) = exp(-(ln f - mu)^2 / (2 sigma^2)) / (f sigma sqrt(2 pi))"
+    parameters = ("mu", "sigma")
+    bounds = {"mu": (-5.0, 5.0), "sigma": (1e-3, 10.0)}
+    defaults = {"mu": 0.0, "sigma": 1.0}
+    density = staticmethod(lognormal_pdf)
+    cumulative = staticmethod(lognormal_cdf)
+
+    def initial_guess(self, f):
+        return {"mu": float(np.mean(np.log(f))), "sigma": float(np.std(np.log(f)))}
+'''
+
+
+@pytest.fixture(scope="module")
+def model_plugin_site(tmp_path_factory):
+    """pip-install (offline, --target) a throwaway package that registers a model."""
+    root = tmp_path_factory.mktemp("modelplugin")
+    package = root / "pkg"
+    (package / "lognormal_model_test").mkdir(parents=True)
+    (package / "pyproject.toml").write_text(PLUGIN_SETUP)
+    (package / "lognormal_model_test" / "__init__.py").write_text("")
+    (package / "lognormal_model_test" / "models.py").write_text(PLUGIN_SOURCE)
+    site = root / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+                    "--no-index", "--target", str(site), str(package)], check=True)
+    return site
+
+
+def test_third_party_model_is_listed_and_fits(model_plugin_site, tmp_path):
+    script = textwrap.dedent(
+        """
+        import json, numpy as np, warnings
+        warnings.simplefilter("ignore")
+        import granstat as gs
+        rng = np.random.default_rng(3)
+        f = rng.lognormal(-0.2, 0.5, 4000)
+        report = gs.fit(f, models=["lognormal", "gaussian"])
+        r = report.result("lognormal")
+        print(json.dumps({"names": gs.models.names(), "params": r.params, "stderr": r.stderr,
+                          "success": r.success, "rank": report.table.set_index("model")["rank_aic"].to_dict()}))
+        """
+    )
+    env = dict(os.environ, PYTHONPATH=str(model_plugin_site))
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True)
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert "lognormal" in result["names"] and result["names"][0] == "gaussian"
+    assert result["success"]
+    assert abs(result["params"]["mu"] - (-0.2)) < 4 * result["stderr"]["mu"] + 1e-3
+    assert abs(result["params"]["sigma"] - 0.5) < 4 * result["stderr"]["sigma"] + 1e-3
+    assert result["rank"] == {"lognormal": 1.0, "gaussian": 2.0}
+    # the CLI lists it too
+    out = subprocess.run([sys.executable, "-m", "granstat.cli", "models"], env=env, capture_output=True,
+                         text=True, check=True)
+    assert "lognormal" in out.stdout and "mu, sigma" in out.stdout
