@@ -1,0 +1,757 @@
+"""Scene set-up and the Python orchestration of the DEM runs.
+
+:class:`Scene` holds the particles and the box: a hexagonal lattice as wide as
+the box (``width_diameters`` particle diameters) with randomly removed sites,
+deterministic for a seed.  :class:`Simulation` owns the state arrays, the
+neighbour list and the contact histories, runs the numba kernels of
+:mod:`granstat_dem._kernels` in chunks, detects instabilities, decides when a
+load step is static and gathers snapshots.
+
+The paper's protocol (:meth:`Simulation.run_protocol`):
+
+1. *settle*: the lattice falls under gravity onto the bottom wall, the piston
+   held out of the way;
+2. for each load ``F`` (N): the piston (a rigid plate of mass ``M``) is put on
+   top of the pack (first step) and pushed down by ``F + M g``; the step runs
+   until the kinetic energy of the particles and the piston, maximised over a
+   check interval, falls below ``ke_threshold`` times the reference energy
+   ``E_ref = max(W, U)``, where ``W`` is the work done by gravity and the load
+   during the step and ``U`` the elastic energy stored in the contacts; then
+   one snapshot is taken (and, with ``force_tolerance``, once the piston's
+   contact force balances ``F + M g``).  Each step continues from the
+   previous state.  A step also ends when the unbalanced force ratio
+   ``sum |F_net| / sum |F_contact|`` stays below ``unbalanced_threshold`` at
+   two consecutive checks: a sphere rolling without slip on a flat wall (the
+   contact law has no rolling resistance) keeps its kinetic energy forever in
+   a static force network.
+
+Relaxation modes: ``"dynamics"`` integrates Newton's equations with the
+contact damping only; ``"quasistatic"`` adds Cundall's local non-viscous
+damping (every component of the net force ``F`` of a body becomes
+``F - c |F| sign(v)``, ``c = local_damping``), which vanishes in a static
+state, so the static states and the tangential histories (accumulated from
+the actual relative displacements) are those of a physical path, but the
+oscillations die in a few periods.
+
+Stability: the time step is ``safety_factor`` times the Rayleigh time
+``pi R sqrt(rho/G) / (0.1631 nu + 0.8766)`` unless given, and never more
+than ``contact_safety / omega_max`` of the most deformed contact (the Hertz
+stiffness grows with the overlap; this matters for soft, strongly deformed
+particles such as the elastomer).  A run whose
+relative overlap exceeds ``max_relative_overlap`` or whose kinetic energy
+exceeds twice all the energy ever put in raises :class:`granstat.InputError`
+(parameter ``timestep``) and produces no snapshot.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from granstat_dem import materials as _materials
+
+__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES"]
+
+RELAXATION_MODES = ("dynamics", "quasistatic")
+
+#: Wall ids of the canonical dataset, indexed by the kernels' wall numbers
+#: (left, right, bottom, piston).
+WALL_ID = np.array([-3, -4, -1, -2], dtype=np.int64)
+
+
+class SimulationInterrupted(Exception):
+    """Raised (with ``snapshots``) when a run was stopped by KeyboardInterrupt."""
+
+    def __init__(self, snapshots):
+        super().__init__(f"DEM run interrupted after {len(snapshots)} finished snapshot(s)")
+        self.snapshots = snapshots
+
+
+def _input_error(message, parameter):
+    from granstat.errors import InputError
+
+    return InputError(message, parameter=parameter)
+
+
+@dataclass
+class Scene:
+    """Particles in a box of width ``width`` (m) with walls at x = 0, x = width, z = 0.
+
+    Attributes
+    ----------
+    position : (N, 2) float array
+        Centres (x, z) in m.
+    radius, mass : (N,) float arrays
+        m and kg.
+    width : float
+        Box width (m).
+    material, wall_material : Material
+    piston_mass : float
+        Mass of the top plate (kg).
+    """
+
+    position: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    width: float
+    material: _materials.Material
+    wall_material: _materials.Material
+    piston_mass: float
+
+    @property
+    def n_particles(self) -> int:
+        return int(self.radius.size)
+
+    @classmethod
+    def hexagonal(
+        cls,
+        material: _materials.Material,
+        particles: int = 1032,
+        *,
+        seed: int = 0,
+        width_diameters: int = 30,
+        vacancy_fraction: float = 0.1,
+        size_spread: float = 0.0,
+        piston_mass: float | None = None,
+        wall_material: _materials.Material | None = None,
+    ) -> "Scene":
+        """A hexagonal lattice of the box width with random sites removed.
+
+        Rows alternate ``width_diameters`` and ``width_diameters - 1`` sites at
+        a spacing of the largest diameter ``d (1 + size_spread)``, the first
+        row resting on the bottom wall; rows are added until the lattice has
+        at least ``particles / (1 - vacancy_fraction)`` sites, then exactly
+        ``particles`` sites are kept at random (``numpy.random.default_rng(seed)``).
+        Radii are ``d/2`` or, with ``size_spread = s > 0``, uniform in
+        ``d/2 (1 - s, 1 + s)``.  The default piston mass is that of one layer
+        of particles, ``width_diameters`` times a particle's mass.
+        """
+        if particles < 1:
+            raise _input_error(f"particles must be >= 1, got {particles}", "particles")
+        if not 0.0 <= vacancy_fraction < 0.9:
+            raise _input_error(f"vacancy_fraction must be in [0, 0.9), got {vacancy_fraction}",
+                               "vacancy_fraction")
+        if not 0.0 <= size_spread < 0.5:
+            raise _input_error(f"size_spread must be in [0, 0.5), got {size_spread}", "size_spread")
+        if width_diameters < 2:
+            raise _input_error(f"width_diameters must be >= 2, got {width_diameters}", "width_diameters")
+        rng = np.random.default_rng(seed)
+        d = material.diameter
+        spacing = d * (1.0 + size_spread)
+        width = width_diameters * spacing
+        sites_needed = int(math.ceil(particles / (1.0 - vacancy_fraction)))
+        xs, zs = [], []
+        row = 0
+        while len(xs) < sites_needed:
+            z = 0.5 * spacing + row * spacing * math.sqrt(3.0) / 2.0
+            if row % 2 == 0:
+                x_row = 0.5 * spacing + spacing * np.arange(width_diameters)
+            else:
+                x_row = spacing + spacing * np.arange(width_diameters - 1)
+            xs.extend(x_row.tolist())
+            zs.extend([z] * x_row.size)
+            row += 1
+        sites = np.column_stack([xs, zs])
+        keep = np.sort(rng.choice(sites.shape[0], size=particles, replace=False))
+        position = np.ascontiguousarray(sites[keep])
+        if size_spread > 0.0:
+            radius = 0.5 * d * rng.uniform(1.0 - size_spread, 1.0 + size_spread, size=particles)
+        else:
+            radius = np.full(particles, 0.5 * d)
+        mass = material.density * 4.0 / 3.0 * np.pi * radius**3
+        if piston_mass is None:
+            piston_mass = width_diameters * material.density * 4.0 / 3.0 * np.pi * (0.5 * d) ** 3
+        return cls(
+            position=position,
+            radius=radius,
+            mass=mass,
+            width=float(width),
+            material=material,
+            wall_material=wall_material or _materials.WALL_STEEL,
+            piston_mass=float(piston_mass),
+        )
+
+
+class Simulation:
+    """A DEM run of a :class:`Scene`: state, neighbour list, histories and the protocol.
+
+    Parameters
+    ----------
+    scene : Scene
+    friction : float, optional
+        Coulomb coefficient (particle-particle and particle-wall); default the
+        material's.  ``0`` selects the frictionless kernels (no tangential
+        history, no rotation).
+    restitution : float, optional
+        Coefficient of restitution of the Tsuji damping; default the material's.
+    tangential_damping : float
+        eta_t / eta_n (LAMMPS ``mindlin`` damping factor), default 1.
+    gravity : float
+        m/s^2, along -z.
+    timestep : float, optional
+        s; default ``safety_factor`` times the Rayleigh time.
+    safety_factor : float
+        Fraction of the Rayleigh time used as time step (default 0.5, chosen in benchmarks/dem_accuracy.py).
+    contact_safety : float
+        With the default time step, the step is also kept below
+        ``contact_safety / omega_max`` of the current contacts
+        (:meth:`contact_timestep`; default 0.6).
+    relaxation : {"dynamics", "quasistatic"}
+    local_damping : float
+        Cundall's coefficient c in the quasi-static mode (default 0.3).
+    ke_threshold : float
+        Kinetic energy over reference energy below which a step is static.
+    force_tolerance : float or None
+        A load step is static only when, in addition, the piston's contact
+        force equals the load plus its weight within this relative tolerance
+        (None: KE criterion only).  Default 1e-3.
+    unbalanced_threshold : float or None
+        Alternative end of a step: the unbalanced force ratio
+        (:meth:`unbalanced_force_ratio`) below it at two consecutive checks
+        (and the piston balanced).  Needed because a sphere rolling without
+        slip on a flat wall keeps its kinetic energy forever (the contact law
+        has no rolling resistance) although the force network is static.
+        Default 1e-6; None: KE criterion only.
+    check_interval : int
+        Steps between two checks of the criterion (the KE is maximised over it).
+    max_time_per_load : float
+        s of simulated time after which an unfinished step is stopped with a warning.
+    max_relative_overlap : float
+        Bound on delta / (r_i + r_j) beyond which the run is declared unstable.
+    skin : float
+        Neighbour-list skin in particle diameters.
+    walls : sequence of str
+        Active walls among "left", "right", "bottom", "piston".
+    progress : bool
+        Show a tqdm bar per load step (with the kinetic energy).
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        *,
+        friction: float | None = None,
+        restitution: float | None = None,
+        tangential_damping: float = 1.0,
+        gravity: float = 9.81,
+        timestep: float | None = None,
+        safety_factor: float = 0.5,
+        contact_safety: float = 0.6,
+        relaxation: str = "quasistatic",
+        local_damping: float = 0.3,
+        ke_threshold: float = 1e-5,
+        force_tolerance: float | None = 1e-3,
+        unbalanced_threshold: float | None = 1e-6,
+        check_interval: int = 500,
+        max_time_per_load: float = 5.0,
+        max_relative_overlap: float = 0.2,
+        skin: float = 0.2,
+        walls=("left", "right", "bottom", "piston"),
+        progress: bool = False,
+    ) -> None:
+        from granstat_dem import _kernels as K
+
+        self._K = K
+        self.scene = scene
+        mat = scene.material
+        wmat = scene.wall_material
+        self.friction = mat.friction if friction is None else float(friction)
+        self.restitution = mat.restitution if restitution is None else float(restitution)
+        if self.friction < 0:
+            raise _input_error(f"friction must be >= 0, got {self.friction}", "friction")
+        if not 0.0 < self.restitution <= 1.0:
+            raise _input_error(f"restitution must be in (0, 1], got {self.restitution}", "restitution")
+        if relaxation not in RELAXATION_MODES:
+            raise _input_error(
+                f"unknown relaxation {relaxation!r}; available: {', '.join(RELAXATION_MODES)}",
+                "relaxation",
+            )
+        if not 0.0 <= local_damping < 1.0:
+            raise _input_error(f"local_damping must be in [0, 1), got {local_damping}", "local_damping")
+        if ke_threshold <= 0:
+            raise _input_error(f"ke_threshold must be > 0, got {ke_threshold}", "ke_threshold")
+        if check_interval < 1:
+            raise _input_error(f"check_interval must be >= 1, got {check_interval}", "check_interval")
+        self.relaxation = relaxation
+        self.ke_threshold = float(ke_threshold)
+        self.force_tolerance = None if force_tolerance is None else float(force_tolerance)
+        self.unbalanced_threshold = None if unbalanced_threshold is None else float(unbalanced_threshold)
+        self.check_interval = int(check_interval)
+        self.max_time_per_load = float(max_time_per_load)
+        self.progress = progress
+        rmin = float(scene.radius.min())
+        self.rayleigh_time = _materials.rayleigh_timestep(
+            rmin, mat.density, mat.youngs_modulus, mat.poisson_ratio
+        )
+        self.timestep_given = timestep is not None
+        if timestep is None:
+            if not 0 < safety_factor:
+                raise _input_error(f"safety_factor must be > 0, got {safety_factor}", "safety_factor")
+            timestep = safety_factor * self.rayleigh_time
+        if not (timestep > 0 and math.isfinite(timestep)):
+            raise _input_error(f"timestep must be a positive number of seconds, got {timestep}", "timestep")
+        self.timestep = float(timestep)
+        if not contact_safety > 0:
+            raise _input_error(f"contact_safety must be > 0, got {contact_safety}", "contact_safety")
+        self.contact_safety = float(contact_safety)
+
+        n = scene.n_particles
+        self.pos = np.array(scene.position, dtype=np.float64, order="C")
+        self.vel = np.zeros((n, 2))
+        self.radius = np.ascontiguousarray(scene.radius, dtype=np.float64)
+        self.mass = np.ascontiguousarray(scene.mass, dtype=np.float64)
+        self.inv_mass = 1.0 / self.mass
+        inertia = 0.4 * self.mass * self.radius**2
+        self.inv_inertia = 1.0 / inertia
+        self.force = np.zeros((n, 2))
+        self.frictional = self.friction > 0.0
+        self.omega = np.zeros(n)
+        self.torque = np.zeros(n)
+
+        p = np.zeros(K.N_PARAMS)
+        p[K.P_DT] = self.timestep
+        p[K.P_GRAVITY] = gravity
+        p[K.P_EPP] = _materials.effective_youngs_modulus(
+            mat.youngs_modulus, mat.poisson_ratio, mat.youngs_modulus, mat.poisson_ratio)
+        p[K.P_GPP] = _materials.effective_shear_modulus(
+            mat.youngs_modulus, mat.poisson_ratio, mat.youngs_modulus, mat.poisson_ratio)
+        p[K.P_EPW] = _materials.effective_youngs_modulus(
+            mat.youngs_modulus, mat.poisson_ratio, wmat.youngs_modulus, wmat.poisson_ratio)
+        p[K.P_GPW] = _materials.effective_shear_modulus(
+            mat.youngs_modulus, mat.poisson_ratio, wmat.youngs_modulus, wmat.poisson_ratio)
+        p[K.P_ALPHA] = 0.0 if self.restitution >= 1.0 else _materials.tsuji_damping_factor(self.restitution)
+        p[K.P_TDAMP] = tangential_damping
+        p[K.P_MUPP] = self.friction
+        p[K.P_MUPW] = self.friction
+        p[K.P_SKIN] = skin * 2.0 * float(np.mean(self.radius))
+        p[K.P_LOCAL] = local_damping if relaxation == "quasistatic" else 0.0
+        p[K.P_OVERLAP] = max_relative_overlap
+        mask = 0
+        for name in walls:
+            bit = {"left": 1, "right": 2, "bottom": 4, "piston": 8}.get(name)
+            if bit is None:
+                raise _input_error(f"unknown wall {name!r}", "walls")
+            mask |= bit
+        p[K.P_WALLS] = mask
+        self.params = p
+        self.wall_mask = mask
+
+        w = np.zeros(K.N_WALL)
+        w[K.W_LEFT] = 0.0
+        w[K.W_RIGHT] = scene.width
+        w[K.W_BOTTOM] = 0.0
+        w[K.W_PISTON] = float(np.max(self.pos[:, 1] + self.radius)) + 2.0 * float(self.radius.max())
+        w[K.W_PMASS] = scene.piston_mass
+        w[K.W_PFREE] = 0.0
+        self.wall = w
+        # piston disabled until the first load step
+        self.params[K.P_WALLS] = mask & ~8
+
+        self.normal_wall = np.zeros((n, 4))
+        self.tangential_wall = np.zeros((n, 4)) if self.frictional else None
+        self.cell_next = np.zeros(n, dtype=np.int64)
+        self.cell_head = np.zeros(max(64, 4 * n), dtype=np.int64)
+        self.pos_ref = self.pos.copy()
+        self.nbr_start = np.zeros(n + 1, dtype=np.int64)
+        self.tmp_start = np.zeros(n + 1, dtype=np.int64)
+        self._allocate_pairs(max(16, 8 * n))
+        self.diag = np.zeros(K.N_DIAG)
+        self.step_count = 0
+        self.time = 0.0
+        self.rebuilds = 0
+        # energy book-keeping for the blow-up check (J)
+        self.gravity_work = 0.0
+        #: particle positions (N, 2) at each snapshot taken
+        self.positions = []
+        self._initial_rebuild()
+
+    # -- state management -------------------------------------------------
+    def _allocate_pairs(self, capacity, keep=0):
+        old = getattr(self, "nbr_j", None)
+        self.nbr_j = np.zeros(capacity, dtype=np.int64)
+        self.tmp_j = np.zeros(capacity, dtype=np.int64)
+        self.tmp_t = np.zeros(capacity)
+        new_normal = np.zeros(capacity)
+        new_tangential = np.zeros(capacity) if self.frictional else None
+        if old is not None and keep:
+            self.nbr_j[:keep] = old[:keep]
+            new_normal[:keep] = self.normal_pair[:keep]
+            if self.frictional:
+                new_tangential[:keep] = self.tangential_pair[:keep]
+        self.normal_pair = new_normal
+        self.tangential_pair = new_tangential
+
+    def _rebuild(self):
+        K = self._K
+        while True:
+            npairs = K.rebuild(self.pos, self.radius, self.params, self.nbr_start, self.nbr_j,
+                               self.tangential_pair, self.normal_pair, self.tmp_start, self.tmp_j,
+                               self.tmp_t, self.cell_head, self.cell_next, self.pos_ref)
+            if npairs >= 0:
+                return npairs
+            self._allocate_pairs(int(-npairs * 1.5) + 16, keep=int(self.nbr_start[-1]))
+
+    def _initial_rebuild(self):
+        self._rebuild()
+        self.max_overlap_seen = self._compute_forces()
+        self.initial_energy = self.kinetic_energy() + self.elastic_energy()
+
+    def _compute_forces(self):
+        return self._K.compute_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.params,
+                                      self.wall, self.nbr_start, self.nbr_j, self.tangential_pair,
+                                      self.normal_pair, self.tangential_wall, self.normal_wall,
+                                      self.force, self.torque)
+
+    def set_velocities(self, velocity=None, omega=None):
+        """Set the particles' velocities (N, 2) (m/s) and angular velocities (rad/s)."""
+        if velocity is not None:
+            self.vel[:] = velocity
+        if omega is not None:
+            self.omega[:] = omega
+        self._compute_forces_keeping_history()
+        self.initial_energy = self.kinetic_energy() + self.elastic_energy()
+
+    @property
+    def n_pairs(self) -> int:
+        return int(self.nbr_start[-1])
+
+    def advance(self, nsteps: int):
+        """Run ``nsteps`` steps; raise InputError(parameter='timestep') if the run blows up.
+
+        Returns the maximum kinetic energy (J) seen during these steps.
+        """
+        K = self._K
+        done = 0
+        ke_max = 0.0
+        while done < nsteps:
+            self._limit_timestep()
+            dt = self.params[K.P_DT]
+            status = K.run(nsteps - done, self.pos, self.vel, self.omega, self.force, self.torque,
+                           self.radius, self.mass, self.inv_mass, self.inv_inertia, self.params, self.wall,
+                           self.nbr_start, self.nbr_j, self.tangential_pair, self.normal_pair,
+                           self.tangential_wall, self.normal_wall, self.tmp_start, self.tmp_j, self.tmp_t,
+                           self.cell_head, self.cell_next, self.pos_ref, self.diag)
+            steps = int(self.diag[K.D_STEPS])
+            done += steps
+            self.step_count += steps
+            self.time += steps * dt
+            self.max_overlap_seen = self.diag[K.D_OVERLAP_MAX]
+            self.rebuilds += int(self.diag[K.D_REBUILDS])
+            self.gravity_work += self.diag[K.D_GRAV_WORK]
+            ke_max = max(ke_max, self.diag[K.D_KE_MAX])
+            if status == K.UNSTABLE:
+                self._unstable(f"a relative overlap of {self.diag[K.D_OVERLAP_MAX]:.3g} "
+                               f"(bound {self.params[K.P_OVERLAP]:.3g}) or a non-finite energy")
+            if status == K.NEED_CAPACITY:
+                self._rebuild()
+        budget = self.initial_energy + max(self.gravity_work, 0.0) + max(self.wall[K.W_PWORK], 0.0)
+        ke = self.diag[K.D_KE]
+        if not math.isfinite(ke) or ke > 2.0 * budget + 1e-300:
+            self._unstable(f"a kinetic energy of {ke:.3g} J, more than twice the {budget:.3g} J put in")
+        self.last_ke = ke
+        return ke_max
+
+    def contact_timestep(self, relative_overlap: float) -> float:
+        """``contact_safety / omega_max`` (s) for contacts of the given relative overlap.
+
+        omega_max is the largest of the normal (``2 E* a / m*``) and the
+        tangential-rotational (``3.5 * 8 G* a / m*``) contact frequencies of
+        the smallest particle, for pairs (m* = m/2, R* = r/2) and walls
+        (m* = m, R* = r), with ``a = sqrt(R* delta)`` and
+        ``delta = relative_overlap * 2 r``.  The Rayleigh criterion ignores
+        that Hertz contacts stiffen as they deform (a ~ delta^(1/2)); soft
+        particles deformed by several percent need this bound.
+        """
+        K = self._K
+        if relative_overlap <= 0:
+            return math.inf
+        r = float(self.radius.min())
+        m = float(self.mass.min())
+        delta = relative_overlap * 2.0 * r
+        p = self.params
+        omega2 = 0.0
+        for estar, gstar, reff, meff in ((p[K.P_EPP], p[K.P_GPP], 0.5 * r, 0.5 * m),
+                                         (p[K.P_EPW], p[K.P_GPW], r, m)):
+            a = math.sqrt(reff * delta)
+            omega2 = max(omega2, 2.0 * estar * a / meff)
+            if self.frictional:
+                omega2 = max(omega2, 3.5 * 8.0 * gstar * a / meff)
+        return self.contact_safety / math.sqrt(omega2)
+
+    def _limit_timestep(self):
+        """With the default time step, cap it by :meth:`contact_timestep` of the current overlaps."""
+        if self.timestep_given:
+            return
+        K = self._K
+        self.params[K.P_DT] = min(self.timestep, self.contact_timestep(1.2 * self.max_overlap_seen))
+
+    @property
+    def current_timestep(self) -> float:
+        """The time step (s) of the last steps."""
+        return float(self.params[self._K.P_DT])
+
+    def _unstable(self, what):
+        dt = self.current_timestep
+        raise _input_error(
+            f"the DEM run became unstable at step {self.step_count} (t = {self.time:.4g} s): {what}. "
+            f"The time step {dt:.3g} s is above the stability limit; the Rayleigh time is "
+            f"{self.rayleigh_time:.3g} s, use a time step below ~0.5 of it "
+            f"(no snapshot of the exploded pack is kept)",
+            "timestep",
+        )
+
+    # -- energies and diagnostics ------------------------------------------
+    def kinetic_energy(self) -> float:
+        """Translational + rotational kinetic energy of the particles and the piston (J)."""
+        K = self._K
+        ke = 0.5 * float(np.sum(self.mass * np.sum(self.vel**2, axis=1)))
+        ke += 0.5 * float(np.sum(self.omega**2 / self.inv_inertia))
+        ke += 0.5 * self.wall[K.W_PMASS] * self.wall[K.W_PVEL] ** 2
+        return ke
+
+    def _pairs(self):
+        """Arrays (i, j, delta, n_x, n_z, dist) of the overlapping pairs."""
+        npairs = self.n_pairs
+        counts = np.diff(self.nbr_start)
+        i = np.repeat(np.arange(self.scene.n_particles), counts)
+        j = self.nbr_j[:npairs]
+        d = self.pos[j] - self.pos[i]
+        dist = np.hypot(d[:, 0], d[:, 1])
+        delta = self.radius[i] + self.radius[j] - dist
+        contact = delta > 0
+        k = np.flatnonzero(contact)
+        return k, i[k], j[k], delta[k], d[k] / dist[k, None]
+
+    def _wall_overlaps(self):
+        """(N, 4) overlaps with the left, right, bottom walls and the piston (m, <= 0: none)."""
+        K = self._K
+        r = self.radius
+        x = self.pos[:, 0]
+        z = self.pos[:, 1]
+        ov = np.column_stack([r - (x - self.wall[K.W_LEFT]), r - (self.wall[K.W_RIGHT] - x),
+                              r - (z - self.wall[K.W_BOTTOM]), r - (self.wall[K.W_PISTON] - z)])
+        mask = int(self.params[K.P_WALLS])
+        for b in range(4):
+            if not mask & (1 << b):
+                ov[:, b] = -1.0
+        return ov
+
+    def elastic_energy(self) -> float:
+        """Normal elastic energy sum (8/15) E* sqrt(R*) delta^(5/2) of all contacts (J)."""
+        K = self._K
+        k, i, j, delta, _ = self._pairs()
+        reff = self.radius[i] * self.radius[j] / (self.radius[i] + self.radius[j])
+        u = float(np.sum(8.0 / 15.0 * self.params[K.P_EPP] * np.sqrt(reff) * delta**2.5))
+        ov = self._wall_overlaps()
+        ov = np.where(ov > 0, ov, 0.0)
+        u += float(np.sum(8.0 / 15.0 * self.params[K.P_EPW] * np.sqrt(self.radius)[:, None] * ov**2.5))
+        return u
+
+    def potential_energy(self) -> float:
+        """Gravitational energy of the particles and the piston plus the load's potential (J)."""
+        K = self._K
+        g = self.params[K.P_GRAVITY]
+        e = g * float(np.sum(self.mass * self.pos[:, 1]))
+        if self.wall[K.W_PFREE] > 0.5:
+            e += (self.wall[K.W_PMASS] * g + self.wall[K.W_LOAD]) * self.wall[K.W_PISTON]
+        return e
+
+    def total_energy(self) -> float:
+        return self.kinetic_energy() + self.elastic_energy() + self.potential_energy()
+
+    # -- the protocol ------------------------------------------------------
+    def _relax(self, label):
+        """Run until KE_max(interval) < ke_threshold * max(W, U); return a dict of diagnostics."""
+        K = self._K
+        grav0 = self.gravity_work
+        piston0 = self.wall[K.W_PWORK]
+        t_end = self.time + self.max_time_per_load
+        steps = 0
+        bar = None
+        if self.progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=int(math.ceil(self.max_time_per_load / self.timestep)), desc=label, unit="step",
+                       leave=False, mininterval=0.5)
+        converged = False
+        force_static = 0
+        try:
+            while self.time < t_end:
+                n = self.check_interval
+                ke_max = self.advance(n)
+                steps += n
+                work = (self.gravity_work - grav0) + (self.wall[K.W_PWORK] - piston0)
+                ref = max(abs(work), self.elastic_energy())
+                if bar is not None:
+                    bar.update(n)
+                    bar.set_postfix(ke=f"{self.last_ke:.3g} J", ratio=f"{ke_max / ref if ref else 0:.2g}",
+                                    refresh=False)
+                balanced = self._piston_balanced()
+                if ref > 0 and ke_max < self.ke_threshold * ref and balanced:
+                    converged = True
+                    break
+                if self.unbalanced_threshold is not None and balanced \
+                        and self.unbalanced_force_ratio() < self.unbalanced_threshold:
+                    force_static += 1
+                    if force_static >= 2:
+                        converged = True
+                        break
+                else:
+                    force_static = 0
+        finally:
+            if bar is not None:
+                bar.close()
+        if not converged:
+            from granstat.errors import GranstatWarning
+
+            warnings.warn(
+                f"DEM {label} not static after {self.max_time_per_load:g} s of simulated time "
+                f"(kinetic energy {self.last_ke:.3g} J); the snapshot is taken anyway",
+                GranstatWarning,
+                stacklevel=3,
+            )
+        return {"steps": steps, "converged": converged}
+
+    def _piston_balanced(self) -> bool:
+        """|F_contacts - (load + M g)| <= force_tolerance (load + M g) for a free piston."""
+        K = self._K
+        if self.wall[K.W_PFREE] < 0.5 or self.force_tolerance is None:
+            return True
+        target = self.wall[K.W_LOAD] + self.wall[K.W_PMASS] * self.params[K.P_GRAVITY]
+        return abs(self.wall[K.W_PFORCE] - target) <= self.force_tolerance * abs(target)
+
+    def settle(self):
+        """Let the pack fall under gravity onto the bottom wall (piston held away)."""
+        return self._relax("settle")
+
+    def place_piston(self):
+        """Put the piston on top of the pack, at rest, and make it force-controlled."""
+        K = self._K
+        if not self.wall_mask & 8:
+            return
+        self.wall[K.W_PISTON] = float(np.max(self.pos[:, 1] + self.radius))
+        self.wall[K.W_PVEL] = 0.0
+        self.wall[K.W_PFREE] = 1.0
+        self.params[K.P_WALLS] = self.wall_mask
+        self._compute_forces_keeping_history()
+
+    def _compute_forces_keeping_history(self):
+        # recompute forces after a change of walls without advancing the tangential springs
+        dt = self.params[self._K.P_DT]
+        self.params[self._K.P_DT] = 0.0
+        try:
+            self._compute_forces()
+        finally:
+            self.params[self._K.P_DT] = dt
+
+    def load_step(self, load: float) -> dict:
+        """Apply ``load`` (N) on the piston, relax, and return the snapshot."""
+        K = self._K
+        if load < 0 or not math.isfinite(load):
+            raise _input_error(f"loads must be finite and >= 0 N, got {load}", "loads")
+        if self.wall[K.W_PFREE] < 0.5:
+            self.place_piston()
+        self.wall[K.W_LOAD] = float(load)
+        info = self._relax(f"load {load:g} N")
+        snap = self.snapshot()
+        snap["converged"] = (np.int8(info["converged"]), {"units": "1", "long_name": "load step reached the static criterion"})
+        return snap
+
+    def run_protocol(self, loads, *, settle=True) -> list:
+        """Settle, then one load step per entry of ``loads``; returns the snapshots.
+
+        Ctrl-C (KeyboardInterrupt) stops the run: :class:`SimulationInterrupted`
+        is raised carrying the snapshots finished so far.
+        """
+        snapshots = []
+        try:
+            if settle:
+                self.settle()
+            for load in loads:
+                snapshots.append(self.load_step(float(load)))
+        except KeyboardInterrupt:
+            raise SimulationInterrupted(snapshots) from None
+        return snapshots
+
+    # -- output ------------------------------------------------------------
+    def contacts(self) -> dict:
+        """Every contact (pairs first, then walls) with forces (N), ids and contact points (m)."""
+        K = self._K
+        k, i, j, delta, nvec = self._pairs()
+        fn = self.normal_pair[k]
+        ft = np.abs(self.tangential_pair[k]) if self.frictional else np.zeros(k.size)
+        ri = self.radius[i]
+        cpx = self.pos[i, 0] + (ri - 0.5 * delta) * nvec[:, 0]
+        cpz = self.pos[i, 1] + (ri - 0.5 * delta) * nvec[:, 1]
+        rel = delta / (ri + self.radius[j])
+        ov = self._wall_overlaps()
+        wi, ww = np.nonzero(ov > 0)
+        wdelta = ov[wi, ww]
+        normals = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
+        wr = self.radius[wi]
+        wfn = self.normal_wall[wi, ww]
+        wft = np.abs(self.tangential_wall[wi, ww]) if self.frictional else np.zeros(wi.size)
+        wcx = self.pos[wi, 0] + (wr - 0.5 * wdelta) * normals[ww, 0]
+        wcz = self.pos[wi, 1] + (wr - 0.5 * wdelta) * normals[ww, 1]
+        return {
+            "normal_force": np.concatenate([fn, wfn]),
+            "tangential_force": np.concatenate([ft, wft]),
+            "particle_i": np.concatenate([i + 1, wi + 1]).astype(np.int64),
+            "particle_j": np.concatenate([j + 1, WALL_ID[ww]]).astype(np.int64),
+            "contact_x": np.concatenate([cpx, wcx]),
+            "contact_y": np.zeros(k.size + wi.size),
+            "contact_z": np.concatenate([cpz, wcz]),
+            "overlap": np.concatenate([delta, wdelta]),
+            "relative_overlap": np.concatenate([rel, wdelta / (2.0 * wr)]),
+        }
+
+    def snapshot(self) -> dict:
+        """The current state as a snapshot mapping for :func:`granstat.dataset.from_snapshots`.
+
+        The relative overlap ("degree of deformation") of a contact is
+        ``delta / (r_i + r_j)`` for a pair and ``delta / (2 r_i)`` for a wall;
+        ``mean_relative_overlap`` and ``max_relative_overlap`` are over all
+        contacts of the snapshot.
+        """
+        K = self._K
+        c = self.contacts()
+        rel = c.pop("relative_overlap")
+        snap = dict(c)
+        snap.update(
+            applied_load=float(self.wall[K.W_LOAD]),
+            timestep=int(self.step_count),
+            time=float(self.time),
+            piston_position=float(self.wall[K.W_PISTON]) if self.wall[K.W_PFREE] > 0.5 else float("nan"),
+            mean_relative_overlap=float(rel.mean()) if rel.size else 0.0,
+            max_relative_overlap=float(rel.max()) if rel.size else 0.0,
+        )
+        snap["dt"] = (self.current_timestep, {"units": "s", "long_name": "integration time step"})
+        snap["kinetic_energy"] = (float(self.kinetic_energy()), {"units": "J", "long_name": "kinetic energy of particles and piston"})
+        self.positions.append(self.pos.copy())
+        return snap
+
+    # -- static checks -----------------------------------------------------
+    def unbalanced_force_ratio(self) -> float:
+        """sum_i |F_net,i| / sum_i |F_contacts,i|: 0 in a static pack (YADE's unbalanced force).
+
+        ``F_net`` includes gravity; the denominator sums, per particle, the
+        magnitudes of its contact forces (each pair counted on both particles).
+        """
+        K = self._K
+        net = float(np.sum(np.hypot(*self.net_forces().T)))
+        fn = self.normal_pair[: self.n_pairs]
+        total = 2.0 * float(np.sum(fn)) + float(np.sum(self.normal_wall))
+        if self.tangential_pair is not None:
+            total += 2.0 * float(np.sum(np.abs(self.tangential_pair[: self.n_pairs])))
+            total += float(np.sum(np.abs(self.tangential_wall)))
+        return net / total if total > 0 else math.inf
+
+    def net_forces(self) -> np.ndarray:
+        """(N, 2) net force on each particle including gravity (N)."""
+        K = self._K
+        f = self.force.copy()
+        f[:, 1] -= self.mass * self.params[K.P_GRAVITY]
+        return f

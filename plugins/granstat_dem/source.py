@@ -1,0 +1,281 @@
+"""The ``dem`` source: the paper's numerical compression test, simulated.
+
+``gs.open_source("dem", material="steel", loads=[0, 490, 2000], seed=1).read()``
+builds a hexagonal lattice of ``particles`` spheres in a box 30 diameters
+wide, settles it under gravity, loads it through a force-controlled piston and
+returns one snapshot per load with every contact (particle pairs and the walls:
+-1 bottom, -2 piston, -3 left, -4 right).  Physics, protocol and defaults:
+:mod:`granstat_dem.scene`, :mod:`granstat_dem._kernels`,
+:mod:`granstat_dem.materials`.
+
+Importing this module is cheap: the numba kernels are imported (and, the
+first time, compiled and cached) when a simulation runs.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+from granstat.errors import GranstatWarning, InputError
+from granstat.sources import ForceSource
+
+__all__ = ["DEMSource"]
+
+_RELAXATIONS = ("dynamics", "quasistatic")
+
+
+def _number(value, name, *, minimum=None, maximum=None, strict_min=False, allow_none=False):
+    if value is None and allow_none:
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}", parameter=name) from None
+    if not math.isfinite(number):
+        raise InputError(f"{name} must be finite, got {value!r}", parameter=name)
+    if minimum is not None and (number < minimum or (strict_min and number == minimum)):
+        op = ">" if strict_min else ">="
+        raise InputError(f"{name} must be {op} {minimum}, got {value!r}", parameter=name)
+    if maximum is not None and number > maximum:
+        raise InputError(f"{name} must be <= {maximum}, got {value!r}", parameter=name)
+    return number
+
+
+def _integer(value, name, *, minimum):
+    try:
+        number = float(value)
+        integer = int(number)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{name} must be an integer, got {value!r}", parameter=name) from None
+    if integer != number or integer < minimum:
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
+    return integer
+
+
+def _boolean(value, name):
+    if isinstance(value, str):
+        text = value.strip().lower()
+        if text in ("1", "true", "yes", "on"):
+            return True
+        if text in ("0", "false", "no", "off"):
+            return False
+        raise InputError(f"{name} must be true or false, got {value!r}", parameter=name)
+    return bool(value)
+
+
+class DEMSource(ForceSource):
+    """Soft-sphere DEM of the paper's compression test (Hertz-Mindlin, walls, piston).
+
+    Options
+    -------
+    material : {"steel", "elastomer"}
+        Table I preset (density, Poisson ratio, Young's modulus, friction,
+        restitution, diameter 1 cm; see :mod:`granstat_dem.materials`).
+    loads : sequence of float, optional
+        Loads on the piston (N), one snapshot each, applied in order.
+        Default: the material's sequence (steel 0, 490, 2000; elastomer 0, 0.5, 3).
+    particles : int
+        Number of spheres (default 1032).
+    seed : int
+        Seed of the removed lattice sites (and radii with ``size_spread``).
+    friction : float, optional
+        Coulomb coefficient, overriding the preset; 0 runs frictionless kernels.
+    youngs_modulus : float, optional
+        Particles' Young's modulus (Pa), overriding the preset.
+    relaxation : {"quasistatic", "dynamics"}
+        ``"quasistatic"`` (default) adds Cundall local damping so that each
+        load step comes to rest quickly; ``"dynamics"`` integrates the
+        undamped Newtonian motion with contact damping only.
+    restitution : float, optional
+        Normal coefficient of restitution (Tsuji damping), default the preset's 0.5.
+    timestep : float, optional
+        s; default ``safety_factor`` x the Rayleigh time.
+    safety_factor : float
+        Default 0.5 (see benchmarks/dem_accuracy.py).
+    ke_threshold : float
+        A load step is static when its kinetic energy stays below this fraction
+        of the work done in the step (or of the stored elastic energy). Default 1e-5.
+    vacancy_fraction : float
+        Fraction of lattice sites left empty (default 0.1).
+    size_spread : float
+        Relative half-width of a uniform radius distribution (default 0: monodisperse).
+    width_diameters : int
+        Box width in diameters (default 30).
+    piston_mass : float, optional
+        kg; default one layer of particles.
+    local_damping : float
+        Cundall coefficient of the quasi-static mode (default 0.3).
+    max_time_per_load : float
+        Simulated seconds after which an unfinished load step is stopped
+        with a warning (default 5).
+    progress : bool
+        tqdm progress bar per load step (default False).
+    """
+
+    name = "dem"
+    description = "built-in numba soft-sphere DEM of the paper's compression test (Hertz-Mindlin)"
+    url = ""
+    file_extensions = ()
+    requires_path = False
+
+    def __init__(
+        self,
+        path=None,
+        *,
+        material: str = "steel",
+        loads=None,
+        particles: int = 1032,
+        seed: int = 1,
+        friction: float | None = None,
+        youngs_modulus: float | None = None,
+        relaxation: str = "quasistatic",
+        restitution: float | None = None,
+        timestep: float | None = None,
+        safety_factor: float = 0.5,
+        ke_threshold: float = 1e-5,
+        vacancy_fraction: float = 0.1,
+        size_spread: float = 0.0,
+        width_diameters: int = 30,
+        piston_mass: float | None = None,
+        local_damping: float = 0.3,
+        max_time_per_load: float = 5.0,
+        progress: bool = False,
+    ):
+        from granstat_dem.materials import get_material
+
+        preset = get_material(material)
+        if loads is None:
+            loads = preset.loads
+        if isinstance(loads, str):
+            try:
+                loads = [float(x) for x in loads.replace(";", ",").split(",") if x.strip()]
+            except ValueError:
+                raise InputError(f"loads must be numbers separated by commas, got {loads!r}",
+                                 parameter="loads") from None
+        try:
+            loads = [float(x) for x in loads]
+        except (TypeError, ValueError):
+            raise InputError(f"loads must be a sequence of numbers (N), got {loads!r}", parameter="loads") from None
+        if not loads:
+            raise InputError("loads must hold at least one load (N)", parameter="loads")
+        for x in loads:
+            if not math.isfinite(x) or x < 0:
+                raise InputError(f"loads must be finite and >= 0 N, got {x!r}", parameter="loads")
+        particles_int = _integer(particles, "particles", minimum=1)
+        seed_int = _integer(seed, "seed", minimum=0)
+        friction = _number(friction, "friction", minimum=0.0, allow_none=True)
+        youngs_modulus = _number(youngs_modulus, "youngs_modulus", minimum=0.0, strict_min=True, allow_none=True)
+        if relaxation not in _RELAXATIONS:
+            raise InputError(f"unknown relaxation {relaxation!r}; available: {', '.join(_RELAXATIONS)}",
+                             parameter="relaxation")
+        restitution = _number(restitution, "restitution", minimum=0.0, maximum=1.0, strict_min=True,
+                              allow_none=True)
+        timestep = _number(timestep, "timestep", minimum=0.0, strict_min=True, allow_none=True)
+        safety_factor = _number(safety_factor, "safety_factor", minimum=0.0, strict_min=True)
+        ke_threshold = _number(ke_threshold, "ke_threshold", minimum=0.0, strict_min=True)
+        vacancy_fraction = _number(vacancy_fraction, "vacancy_fraction", minimum=0.0, maximum=0.89)
+        size_spread = _number(size_spread, "size_spread", minimum=0.0, maximum=0.49)
+        width_diameters = _integer(width_diameters, "width_diameters", minimum=2)
+        piston_mass = _number(piston_mass, "piston_mass", minimum=0.0, strict_min=True, allow_none=True)
+        local_damping = _number(local_damping, "local_damping", minimum=0.0, maximum=0.99)
+        max_time_per_load = _number(max_time_per_load, "max_time_per_load", minimum=0.0, strict_min=True)
+        super().__init__(
+            path,
+            material=preset.name,
+            loads=loads,
+            particles=particles_int,
+            seed=seed_int,
+            friction=friction,
+            youngs_modulus=youngs_modulus,
+            relaxation=relaxation,
+            restitution=restitution,
+            timestep=timestep,
+            safety_factor=safety_factor,
+            ke_threshold=ke_threshold,
+            vacancy_fraction=vacancy_fraction,
+            size_spread=size_spread,
+            width_diameters=int(width_diameters),
+            piston_mass=piston_mass,
+            local_damping=local_damping,
+            max_time_per_load=max_time_per_load,
+            progress=_boolean(progress, "progress"),
+        )
+
+    def simulation(self):
+        """The configured :class:`granstat_dem.scene.Simulation` (before any step)."""
+        from granstat_dem.materials import get_material
+        from granstat_dem.scene import Scene, Simulation
+
+        o = self.options
+        material = get_material(o["material"]).with_options(
+            youngs_modulus=o["youngs_modulus"], friction=o["friction"], restitution=o["restitution"]
+        )
+        scene = Scene.hexagonal(
+            material,
+            o["particles"],
+            seed=o["seed"],
+            width_diameters=o["width_diameters"],
+            vacancy_fraction=o["vacancy_fraction"],
+            size_spread=o["size_spread"],
+            piston_mass=o["piston_mass"],
+        )
+        return Simulation(
+            scene,
+            timestep=o["timestep"],
+            safety_factor=o["safety_factor"],
+            relaxation=o["relaxation"],
+            local_damping=o["local_damping"],
+            ke_threshold=o["ke_threshold"],
+            max_time_per_load=o["max_time_per_load"],
+            progress=o["progress"],
+        )
+
+    def _read(self):
+        import numpy as np
+
+        from granstat.dataset import from_snapshots
+        from granstat_dem.scene import SimulationInterrupted
+
+        sim = self.simulation()
+        interrupted = False
+        try:
+            snapshots = sim.run_protocol(self.options["loads"])
+        except SimulationInterrupted as stop:
+            snapshots = stop.snapshots
+            interrupted = True
+            if not snapshots:
+                raise KeyboardInterrupt from None
+            warnings.warn(
+                f"DEM run interrupted: keeping the {len(snapshots)} finished snapshot(s) of "
+                f"{len(self.options['loads'])}",
+                GranstatWarning,
+                stacklevel=2,
+            )
+        positions = np.stack(sim.positions[: len(snapshots)])
+        scene = sim.scene
+        particles = {
+            "particle_id": np.arange(1, scene.n_particles + 1),
+            "radius": scene.radius,
+            "mass": scene.mass,
+            "x": positions[:, :, 0],
+            "y": np.zeros(scene.n_particles),
+            "z": positions[:, :, 1],
+        }
+        mat = scene.material
+        attrs = {
+            "material": mat.name,
+            "youngs_modulus": mat.youngs_modulus,
+            "poisson_ratio": mat.poisson_ratio,
+            "density": mat.density,
+            "friction": sim.friction,
+            "restitution": sim.restitution,
+            "dt": sim.timestep,
+            "box_width": scene.width,
+            "piston_mass": scene.piston_mass,
+            "relaxation": sim.relaxation,
+            "interrupted": int(interrupted),
+            "geometry": "spheres in the vertical x-z plane (one particle deep), rotation about y",
+        }
+        return from_snapshots(snapshots, particles=particles, source=self.name,
+                              source_options=self.options, attrs=attrs)

@@ -1,0 +1,177 @@
+"""The DEM's numba kernels against plain NumPy references."""
+
+import math
+
+import numpy as np
+import pytest
+
+from granstat_dem import _kernels as K
+from granstat_dem import materials
+from granstat_dem.scene import Scene, Simulation
+
+
+def _random_scene(seed, n=40):
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(0.004, 0.006, n)
+    pos = np.column_stack([rng.uniform(0.0, 0.08, n), rng.uniform(0.0, 0.08, n)])
+    mass = 7900 * 4 / 3 * np.pi * r**3
+    scene = Scene(pos, r, mass, 0.08, materials.STEEL, materials.STEEL, 0.05)
+    return scene, rng
+
+
+def test_neighbour_list_matches_brute_force():
+    scene, _ = _random_scene(1, n=200)
+    skin = 0.002
+    n = scene.n_particles
+    start = np.zeros(n + 1, dtype=np.int64)
+    nbr = np.zeros(10 * n, dtype=np.int64)
+    head = np.zeros(16, dtype=np.int64)  # too few cells on purpose: the grid must coarsen
+    nxt = np.zeros(n, dtype=np.int64)
+    npairs = K.build_neighbours(scene.position, scene.radius, skin, start, nbr, head, nxt)
+    got = {(i, int(j)) for i in range(n) for j in nbr[start[i]:start[i + 1]]}
+    d = np.hypot(*(scene.position[:, None, :] - scene.position[None, :, :]).transpose(2, 0, 1))
+    lim = scene.radius[:, None] + scene.radius[None, :] + skin
+    ii, jj = np.nonzero(np.triu(d < lim, 1))
+    assert npairs == ii.size
+    assert got == set(zip(ii.tolist(), jj.tolist()))
+    for i in range(n):  # rows sorted (needed by the history merge)
+        row = nbr[start[i]:start[i + 1]]
+        assert np.all(np.diff(row) > 0)
+    small = np.zeros(npairs - 1, dtype=np.int64)
+    assert K.build_neighbours(scene.position, scene.radius, skin, start, small, head, nxt) == -npairs
+
+
+def _reference_forces(sim, history_pair, history_wall):
+    """NumPy re-implementation of the Hertz-Mindlin law of the kernels' docstring."""
+    p = sim.params
+    pos, vel, om, r, m = sim.pos, sim.vel, sim.omega, sim.radius, sim.mass
+    n = r.size
+    force = np.zeros((n, 2))
+    torque = np.zeros(n)
+    hist = {}
+    dt = p[K.P_DT]
+
+    def law(delta, reff, meff, estar, gstar, mu, rv, nvec, spin, old):
+        a = math.sqrt(reff * delta)
+        kn = 4 / 3 * estar * a
+        eta = p[K.P_ALPHA] * math.sqrt(meff * kn)
+        vn = rv @ nvec
+        fn = max(kn * delta - eta * vn, 0.0)
+        t = np.array([-nvec[1], nvec[0]])
+        vt = rv @ t - spin
+        spring = old + 8 * gstar * a * vt * dt
+        ft = spring + p[K.P_TDAMP] * eta * vt
+        if abs(ft) > mu * fn:
+            ft = math.copysign(mu * fn, ft)
+            spring = ft - p[K.P_TDAMP] * eta * vt
+        return fn, ft, spring, t
+
+    for i in range(n):
+        for j in range(i + 1, n):
+            dvec = pos[j] - pos[i]
+            dist = np.hypot(*dvec)
+            delta = r[i] + r[j] - dist
+            if delta <= 0:
+                continue
+            nvec = dvec / dist
+            fn, ft, spring, t = law(delta, r[i] * r[j] / (r[i] + r[j]), m[i] * m[j] / (m[i] + m[j]),
+                                    p[K.P_EPP], p[K.P_GPP], p[K.P_MUPP], vel[j] - vel[i], nvec,
+                                    om[i] * r[i] + om[j] * r[j], history_pair.get((i, j), 0.0))
+            f = -fn * nvec + ft * t
+            force[i] += f
+            force[j] -= f
+            torque[i] += r[i] * ft
+            torque[j] += r[j] * ft
+            hist[(i, j)] = spring
+    w = sim.wall
+    walls = [(0, r - (pos[:, 0] - w[K.W_LEFT]), (-1.0, 0.0), 0.0),
+             (1, r - (w[K.W_RIGHT] - pos[:, 0]), (1.0, 0.0), 0.0),
+             (2, r - (pos[:, 1] - w[K.W_BOTTOM]), (0.0, -1.0), 0.0),
+             (3, r - (w[K.W_PISTON] - pos[:, 1]), (0.0, 1.0), w[K.W_PVEL])]
+    wall_hist = np.zeros((n, 4))
+    piston = 0.0
+    for b, overlap, nvec, vz in walls:
+        nvec = np.array(nvec)
+        for i in np.flatnonzero(overlap > 0):
+            fn, ft, spring, t = law(overlap[i], r[i], m[i], p[K.P_EPW], p[K.P_GPW], p[K.P_MUPW],
+                                    np.array([0.0, vz]) - vel[i], nvec, om[i] * r[i], history_wall[i, b])
+            f = -fn * nvec + ft * t
+            force[i] += f
+            torque[i] += r[i] * ft
+            wall_hist[i, b] = spring
+            if b == 3:
+                piston -= f[1]
+    return force, torque, hist, wall_hist, piston
+
+
+def test_contact_forces_match_numpy_reference():
+    scene, rng = _random_scene(3)
+    sim = Simulation(scene, restitution=0.6, friction=0.4)
+    sim.wall[K.W_PISTON] = 0.075
+    sim.wall[K.W_PVEL] = -0.3
+    sim.params[K.P_WALLS] = 15
+    sim.vel[:] = rng.normal(0, 0.5, sim.vel.shape)
+    sim.omega[:] = rng.normal(0, 50.0, sim.omega.shape)
+    # a random history (large enough that some contacts slide)
+    start, nbr = sim.nbr_start, sim.nbr_j
+    history_pair = {}
+    for i in range(scene.n_particles):
+        for k in range(start[i], start[i + 1]):
+            sim.tangential_pair[k] = rng.normal(0, 2.0)
+            history_pair[(i, int(nbr[k]))] = sim.tangential_pair[k]
+    sim.tangential_wall[:] = rng.normal(0, 2.0, sim.tangential_wall.shape)
+    history_wall = sim.tangential_wall.copy()
+    force, torque, hist, wall_hist, piston = _reference_forces(sim, history_pair, history_wall)
+    sim._compute_forces()
+    np.testing.assert_allclose(sim.force, force, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(sim.torque, torque, rtol=1e-10, atol=1e-12)
+    assert sim.wall[K.W_PFORCE] == pytest.approx(piston, rel=1e-12)
+    for i in range(scene.n_particles):
+        for k in range(start[i], start[i + 1]):
+            assert sim.tangential_pair[k] == pytest.approx(hist.get((i, int(nbr[k])), 0.0), abs=1e-9)
+    np.testing.assert_allclose(sim.tangential_wall, wall_hist, atol=1e-9)
+    assert len(hist) > 20 and np.count_nonzero(wall_hist) > 5  # the test covers many contacts
+
+
+def test_frictionless_kernels_carry_no_history():
+    scene, rng = _random_scene(4)
+    sim = Simulation(scene, friction=0.0, restitution=0.6)
+    assert sim.tangential_pair is None and sim.tangential_wall is None
+    sim.vel[:] = rng.normal(0, 0.5, sim.vel.shape)
+    sim._compute_forces()
+    force, torque, *_ = _reference_forces(sim, {}, np.zeros((scene.n_particles, 4)))
+    np.testing.assert_allclose(sim.force, force, rtol=1e-10, atol=1e-9)
+    pack = Simulation(Scene.hexagonal(materials.STEEL, 40, seed=1, width_diameters=8), friction=0.0)
+    pack.advance(2000)
+    assert np.all(pack.omega == 0.0) and np.any(pack.vel != 0.0)
+
+
+def test_history_survives_neighbour_list_rebuilds():
+    scene = Scene.hexagonal(materials.STEEL, 60, seed=3, width_diameters=10)
+    sim = Simulation(scene, skin=0.02)  # a thin skin: many rebuilds while settling
+    sim.advance(20000)
+    assert sim.rebuilds > 5
+    before = dict()
+    start, nbr = sim.nbr_start, sim.nbr_j
+    for i in range(scene.n_particles):
+        for k in range(start[i], start[i + 1]):
+            before[(i, int(nbr[k]))] = (sim.tangential_pair[k], sim.normal_pair[k])
+    npairs = sim._rebuild()
+    assert npairs > 0
+    for i in range(scene.n_particles):
+        for k in range(start[i], start[i + 1]):
+            key = (i, int(nbr[k]))
+            if key in before:
+                assert (sim.tangential_pair[k], sim.normal_pair[k]) == before[key]
+    assert any(v[0] != 0 for v in before.values())
+
+
+def test_neighbour_capacity_grows_on_demand():
+    scene = Scene.hexagonal(materials.STEEL, 50, seed=1, width_diameters=10)
+    sim = Simulation(scene)
+    expected = sim.nbr_j[: sim.n_pairs].copy()
+    sim._allocate_pairs(4)
+    sim.nbr_start[:] = 0
+    sim._rebuild()  # NEED_CAPACITY: reallocates and builds again
+    assert sim.nbr_j.size >= sim.n_pairs > 4
+    np.testing.assert_array_equal(sim.nbr_j[: sim.n_pairs], expected)

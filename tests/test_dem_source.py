@@ -1,0 +1,141 @@
+"""The ``dem`` source: options, dataset, determinism, early stop, cheap import."""
+
+import os
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import granstat as gs
+from granstat.errors import GranstatWarning, InputError
+from granstat_dem.source import DEMSource
+
+SMALL = dict(particles=60, width_diameters=10)
+
+#: whole simulations: too slow in pure Python (the NUMBA_DISABLE_JIT=1 coverage job skips them)
+needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
+
+
+@pytest.fixture(scope="module")
+def steel_small():
+    return gs.open_source(DEMSource, material="steel", loads=[0, 490, 2000], seed=1, **SMALL).read()
+
+
+@needs_jit
+def test_dataset_has_one_snapshot_per_load_with_wall_contacts(steel_small):
+    ds = steel_small
+    gs.validate(ds)
+    assert ds.sizes["snapshot"] == 3
+    np.testing.assert_array_equal(ds["applied_load"].values, [0.0, 490.0, 2000.0])
+    assert ds.sizes["particle"] == 60
+    for k in range(3):
+        c = ds.isel(contact=ds["snapshot_index"].values == k)
+        ids = set(np.unique(c["particle_j"].values).tolist())
+        assert {-1, -2, -3, -4} <= ids  # bottom, piston, left and right walls
+        assert np.all(c["normal_force"].values >= 0)
+        piston = c["normal_force"].values[c["particle_j"].values == -2].sum()
+        load = ds["applied_load"].values[k] + ds.attrs["piston_mass"] * 9.81
+        assert piston == pytest.approx(load, rel=2e-3)
+    assert np.all(np.diff(ds["piston_position"].values) < 0)  # the piston goes down with the load
+    rel = ds["mean_relative_overlap"].values
+    assert np.all(np.diff(rel) > 0) and np.all(ds["max_relative_overlap"].values >= rel)
+    assert ds["x"].dims == ("snapshot", "particle")
+    assert np.all(ds["timestep"].values > 0) and np.all(np.diff(ds["timestep"].values) > 0)
+    assert ds.attrs["source"] == "dem"
+
+
+@needs_jit
+def test_same_seed_same_dataset_other_seed_other_pack(steel_small):
+    again = gs.open_source("dem", material="steel", loads=[0, 490, 2000], seed=1, **SMALL).read()
+    for name in ("normal_force", "tangential_force", "particle_i", "particle_j", "contact_x", "z"):
+        np.testing.assert_array_equal(again[name].values, steel_small[name].values)
+    other = gs.open_source("dem", material="steel", loads=[0], seed=2, **SMALL).read()
+    assert not np.array_equal(other["z"].values[0], steel_small["z"].values[0])
+
+
+@needs_jit
+def test_frictionless_elastomer_runs():
+    ds = gs.open_source("dem", material="elastomer", loads=[0.5], friction=0.0,
+                        relaxation="dynamics", **SMALL).read()
+    assert ds.sizes["snapshot"] == 1
+    assert np.all(ds["tangential_force"].values == 0.0)
+    assert ds.attrs["youngs_modulus"] == pytest.approx(3.15e6)
+    assert np.all(ds["converged"].values == 1)  # soft contacts: the time step follows the stiffness
+    assert ds["dt"].values[0] < ds.attrs["dt"]
+
+
+@needs_jit
+def test_progress_bar_shows_kinetic_energy(capsys):
+    gs.open_source("dem", loads=[0], progress=True, **SMALL).read()
+    err = capsys.readouterr().err
+    assert "settle" in err and "ke=" in err
+
+
+@pytest.mark.parametrize(
+    "options, parameter",
+    [
+        (dict(material="glass"), "material"),
+        (dict(loads=[0, -1]), "loads"),
+        (dict(loads="1,a"), "loads"),
+        (dict(particles=0), "particles"),
+        (dict(particles=2.5), "particles"),
+        (dict(seed=-1), "seed"),
+        (dict(friction=-0.1), "friction"),
+        (dict(youngs_modulus=0), "youngs_modulus"),
+        (dict(relaxation="fast"), "relaxation"),
+        (dict(timestep=float("nan")), "timestep"),
+        (dict(restitution=1.5), "restitution"),
+    ],
+)
+def test_bad_options_name_the_parameter(options, parameter):
+    with pytest.raises(InputError) as info:
+        DEMSource(**options)
+    assert info.value.parameter == parameter
+
+
+def test_loads_as_text_and_preset_default():
+    assert DEMSource(loads="0, 490,2000").options["loads"] == [0.0, 490.0, 2000.0]
+    assert DEMSource(material="elastomer").options["loads"] == [0.0, 0.5, 3.0]
+
+
+@needs_jit
+def test_unstable_time_step_raises_and_writes_nothing(tmp_path):
+    src = DEMSource(loads=[0], timestep=2e-5, **SMALL)
+    with pytest.raises(InputError) as info:
+        src.read()
+    assert info.value.parameter == "timestep"
+
+
+@needs_jit
+def test_keyboard_interrupt_keeps_finished_snapshots(monkeypatch):
+    from granstat_dem import scene
+
+    original = scene.Simulation.load_step
+    calls = []
+
+    def interrupted(self, load):
+        calls.append(load)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return original(self, load)
+
+    monkeypatch.setattr(scene.Simulation, "load_step", interrupted)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ds = gs.open_source("dem", loads=[0, 490, 2000], **SMALL).read()
+    assert ds.sizes["snapshot"] == 1 and ds.attrs["interrupted"] == 1
+    assert any(issubclass(w.category, GranstatWarning) for w in caught)
+
+
+def test_importing_the_source_is_cheap():
+    code = ("import sys, granstat_dem.source; "
+            "print(int('granstat_dem._kernels' in sys.modules), int('granstat_dem.scene' in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["0", "0"]
+
+
+def test_registered_as_dem():
+    assert gs.sources.get_source("dem") is DEMSource
+    assert DEMSource.requires_path is False
