@@ -1,0 +1,17 @@
+#!/bin/sh
+# Regenerate the LIGGGHTS fixtures of granstat's tests with the real engine.
+# Needs `liggghts` (Debian: apt-get install liggghts; made with LIGGGHTS-PUBLIC 3.8.0).
+# Writes contacts.dump.gz (dump local of compute pair/gran/local pos id force delta)
+# and atoms.dump.gz (dump custom with the stored wall forces).
+# stdbuf keeps LIGGGHTS' messages when it aborts (Open MPI drops them otherwise).
+set -eu
+here=$(cd "$(dirname "$0")" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+cp "$here/piston.stl" .
+stdbuf -o0 -e0 liggghts -in "$here/in.pack" -log none -screen none
+for kind in contacts atoms; do
+    gzip -9 -n -c "$kind.dump" > "$here/$kind.dump.gz"
+done
+ls -l "$here"/*.gz

@@ -1,0 +1,373 @@
+"""The LAMMPS dump reader (granstat_lammps.dump and its numba kernel): items, formats, broken input."""
+
+import gzip
+import os
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import granstat as gs
+from granstat.errors import GranstatWarning
+from granstat_lammps import _kernels
+from granstat_lammps.dump import index_frames, iter_frames, read_frame_at
+
+HEADER = "index c_prop[1] c_prop[2] c_pl[1] c_pl[2]"
+
+
+def frame_text(timestep, rows, *, header=HEADER, label="ENTRIES", count=None, box="ff ff pp",
+               bounds=("0 0.04", "0 0.07", "-0.001 0.001"), pre=""):
+    lines = [pre + "ITEM: TIMESTEP", str(timestep), f"ITEM: NUMBER OF {label}",
+             str(len(rows) if count is None else count), f"ITEM: BOX BOUNDS {box}", *bounds,
+             f"ITEM: {label} {header} "]
+    lines += [" ".join(map(str, r)) + " " for r in rows]  # LAMMPS writes a trailing blank
+    return "\n".join(lines) + "\n"
+
+
+def rows(n, seed=0):
+    rng = np.random.default_rng(seed)
+    return [[k + 1, int(rng.integers(1, 300)), int(rng.integers(1, 300)), f"{rng.uniform(0.001, 0.002):g}",
+             f"{rng.uniform(0, 0.01):g}"] for k in range(n)]
+
+
+def kparse(text: bytes, n_cols: int, parallel=False):
+    """The kernels on a block of text: (values, status, cols, exact) per row."""
+    buf = np.frombuffer(text, dtype=np.uint8)
+    ends = np.empty(text.count(b"\n") + 1, dtype=np.int64)
+    k, pos = _kernels.find_line_ends(buf, 0, buf.size, ends, 0)
+    if pos < buf.size:
+        ends[k] = buf.size
+        k += 1
+    ends = ends[:k]
+    out = np.empty((k, n_cols))
+    status, cols, exact = np.empty(k, np.int8), np.empty(k, np.int64), np.empty(k, np.int8)
+    kernel = _kernels.parse_lines_parallel if parallel else _kernels.parse_lines_serial
+    kernel(buf, 0, ends, out, status, cols, exact, _kernels.POW10)
+    return out, status, cols, exact
+
+
+def write(tmp_path, text, name="dump.local", mode="w"):
+    path = tmp_path / name
+    if name.endswith(".gz"):
+        with gzip.open(path, "wt") as handle:
+            handle.write(text)
+    else:
+        path.write_text(text)
+    return str(path)
+
+
+def assert_input_error(path, *, line, timestep, match, **kw):
+    with pytest.raises(gs.InputError, match=match) as info:
+        list(iter_frames(path, **kw))
+    error = info.value
+    assert error.file == path
+    assert error.line == line, str(error)
+    assert error.timestep == timestep, str(error)
+    return error
+
+
+# ------------------------------------------------------------------ kernel vs NumPy
+@pytest.mark.parametrize("parallel", [False, True])
+@pytest.mark.parametrize("fmt", ["%g", "%.10g", "%.16e", "%.3f", "%d"])
+def test_kernel_matches_strtod(fmt, parallel):
+    rng = np.random.default_rng(3)
+    values = rng.standard_normal((50, 7)) * 10.0 ** rng.integers(-12, 12, size=(50, 7))
+    if fmt == "%d":
+        values = np.rint(values * 1e-6)
+    text = "\n".join(" ".join(fmt % v for v in row) + "  \t" for row in values) + "\n"
+    out, status, _, exact_rows = kparse(text.encode(), values.shape[1], parallel)
+    assert out.shape == values.shape and not status.any()
+    exact = exact_rows.all()
+    reference = np.fromstring(text, sep=" ").reshape(values.shape)
+    if exact:
+        np.testing.assert_array_equal(out, reference)
+    else:  # off the fast path (17 digits, or an exponent beyond 1e+-22): still close
+        np.testing.assert_allclose(out, reference, rtol=1e-15)
+    if fmt in ("%g", "%.3f", "%d"):
+        assert exact
+    if fmt == "%.16e":
+        assert not exact
+
+
+@pytest.mark.parametrize("fmt", ["%g", "%.10g", "%.16e", "%.17g"])
+def test_reader_values_equal_strtod(tmp_path, fmt):
+    rng = np.random.default_rng(4)
+    values = rng.standard_normal((30, 5)) * 10.0 ** rng.integers(-30, 30, size=(30, 5))
+    path = write(tmp_path, frame_text(1, [[fmt % v for v in row] for row in values]))
+    data = next(iter_frames(path)).data
+    expected = np.array([[float(fmt % v) for v in row] for row in values])
+    np.testing.assert_array_equal(data, expected)
+
+
+def test_kernel_special_values_and_errors():
+    text = b"nan -nan inf -Inf 1e5 +2.5E-3 .5 5. -0\n"
+    out, status, _, _ = kparse(text, 9)
+    assert not status.any()
+    assert np.isnan(out[0, :2]).all() and out[0, 2] == np.inf and out[0, 3] == -np.inf
+    np.testing.assert_array_equal(out[0, 4:], [1e5, 2.5e-3, 0.5, 5.0, -0.0])
+    for bad, status_expected, col in [(b"1 2 x\n", 4, 2), (b"1 2\n", 2, 2), (b"1 2 3 4\n", 3, 3),
+                                      (b"1 2 1e\n", 4, 2), (b"1 - 3\n", 4, 1), (b"ITEM: TIMESTEP\n", 5, 0),
+                                      (b"1 2 3e+", 4, 2), (b"1 2 3x", 4, 2), (b"\x001 2 3\n", 4, 0)]:
+        _, status, cols, _ = kparse(bad, 3)
+        assert (status[0], cols[0]) == (status_expected, col), bad
+
+
+# ------------------------------------------------------------------ items and formats
+def test_items_units_time_triclinic_label_and_trailing_blanks(tmp_path):
+    text = ("ITEM: UNITS\nsi\nITEM: TIME\n0.25\n"
+            + frame_text(100, rows(3), box="xy xz yz ff ff pp",
+                         bounds=("0 4e-02 1e-3", "0 0.07 0", "-1e-03 1e-03 0"))
+            + frame_text(200, [], label="CONTACTS")
+            + frame_text(300, rows(2)).replace("\n", "\r\n"))
+    path = write(tmp_path, text)
+    frames = list(iter_frames(path))
+    assert [f.timestep for f in frames] == [100, 200, 300]
+    first = frames[0]
+    assert first.units == "si" and first.time == 0.25
+    assert first.boundary == ["ff", "ff", "pp"]
+    np.testing.assert_array_equal(first.tilt, [1e-3, 0, 0])
+    np.testing.assert_array_equal(first.box, [[0, 0.04], [0, 0.07], [-1e-3, 1e-3]])
+    assert first.columns == HEADER.split() and first.data.shape == (3, 5)
+    assert first.line == 1 and first.data_line == 14
+    assert frames[1].label == "CONTACTS" and frames[1].data.shape == (0, 5)
+    assert frames[2].data.shape == (2, 5)
+    np.testing.assert_array_equal(frames[0].data[:, 0], [1, 2, 3])
+
+
+def test_decimal_ids_and_counts_and_g_box(tmp_path):
+    text = frame_text(1.2e3, [[1.0, 17.000000, 2.0e1, 1e-3, 2e-3]], count="1.0",
+                      bounds=("0 4e-2", "0 7e-02", "-1e-3 1e-3"))
+    frames = list(iter_frames(write(tmp_path, text)))
+    assert frames[0].timestep == 1200
+    np.testing.assert_array_equal(frames[0].data[0, :3], [1, 17, 20])
+
+
+def test_offset_index_and_random_access(tmp_path):
+    text = "".join(frame_text(t, rows(4 + t, seed=t)) for t in range(5))
+    path = write(tmp_path, text)
+    index = index_frames(path)
+    assert [i.timestep for i in index] == list(range(5))
+    assert [i.count for i in index] == [4, 5, 6, 7, 8]
+    eager = list(iter_frames(path))
+    for info, frame in zip(index, eager):
+        again = read_frame_at(info)
+        assert again.timestep == frame.timestep and again.line == frame.line
+        np.testing.assert_array_equal(again.data, frame.data)
+
+
+@pytest.mark.parametrize("parallel_rows", [20000, 1])
+def test_frames_larger_than_the_read_buffer(tmp_path, monkeypatch, parallel_rows):
+    import granstat_lammps.dump as dump
+
+    monkeypatch.setattr(dump, "_CHUNK", 64)  # every frame spans many buffer refills
+    monkeypatch.setattr(dump, "PARALLEL_ROWS", parallel_rows)  # 1: the threaded kernel
+    text = "".join(frame_text(t, rows(40, seed=t)) for t in range(3))
+    path = write(tmp_path, text, "dump.local.gz")
+    frames = list(iter_frames(path))
+    assert [f.data.shape for f in frames] == [(40, 5)] * 3
+    reference = np.fromstring(" ".join(" ".join(map(str, r)) for r in rows(40, seed=2)), sep=" ")
+    np.testing.assert_array_equal(frames[2].data.ravel(), reference)
+    assert frames[2].line == 1 + 2 * (9 + 40)
+
+
+def test_zstd_and_series(tmp_path):
+    zstandard = pytest.importorskip("zstandard")
+    for t in (1000, 200, 30):  # numeric order, not text order
+        (tmp_path / f"dump.{t}.txt").write_text(frame_text(t, rows(3, seed=t)))
+    frames = list(iter_frames(str(tmp_path / "dump.*.txt")))
+    assert [f.timestep for f in frames] == [30, 200, 1000]
+    path = tmp_path / "dump.local.zst"
+    path.write_bytes(zstandard.ZstdCompressor().compress(frame_text(5, rows(6)).encode()))
+    assert list(iter_frames(str(path)))[0].data.shape == (6, 5)
+
+
+# ------------------------------------------------------------------ broken input
+def test_wrong_number_of_fields(tmp_path):
+    good = rows(4)
+    bad = good[:2] + [good[2][:4]] + good[3:]
+    path = write(tmp_path, frame_text(10, rows(2)) + frame_text(20, bad))
+    error = assert_input_error(path, line=9 + 2 + 9 + 3, timestep=20, match="4 fields")
+    assert "5" in str(error)
+    too_many = good[:1] + [good[1] + [7]] + good[2:]
+    path = write(tmp_path, frame_text(20, too_many), "b.local")
+    assert_input_error(path, line=11, timestep=20, match="more than the 5 fields")
+
+
+def test_non_numeric_value(tmp_path):
+    bad = rows(3)
+    bad[1][3] = "1.5e-3x"
+    path = write(tmp_path, frame_text(7, bad))
+    error = assert_input_error(path, line=11, timestep=7, match="not a number")
+    assert error.column == 4 and "1.5e-3x" in str(error)
+    path = write(tmp_path, frame_text("abc", rows(1)), "c.local")
+    assert_input_error(path, line=2, timestep=None, match="TIMESTEP must be a whole number")
+
+
+def test_number_of_entries_too_large_and_too_small(tmp_path):
+    path = write(tmp_path, frame_text(10, rows(3), count=5) + frame_text(20, rows(2)))
+    assert_input_error(path, line=13, timestep=10, match="says 5 rows but the frame has only 3")
+    path = write(tmp_path, frame_text(10, rows(3), count=2) + frame_text(20, rows(2)), "b.local")
+    assert_input_error(path, line=12, timestep=10, match="more rows than its NUMBER OF")
+    # too large in the last frame: the file ends early -> truncated
+    path = write(tmp_path, frame_text(10, rows(2)) + frame_text(20, rows(3), count=4), "c.local")
+    assert_input_error(path, line=23, timestep=20, match="truncated file.*3 of the 4 rows")  # its last line
+
+
+def test_missing_entries_header_and_number(tmp_path):
+    text = frame_text(10, rows(2)).replace(f"ITEM: ENTRIES {HEADER} \n", "") + frame_text(20, rows(1))
+    path = write(tmp_path, text)
+    assert_input_error(path, line=9, timestep=10, match="unexpected line")
+    text = frame_text(10, rows(2)).replace(f"ITEM: ENTRIES {HEADER} \n1", "ITEM: TIMESTEP\n1") 
+    path = write(tmp_path, text, "b.local")
+    assert_input_error(path, line=9, timestep=10, match="missing ITEM: ENTRIES header")
+    text = frame_text(10, rows(2)).replace("ITEM: NUMBER OF ENTRIES\n2\n", "")
+    path = write(tmp_path, text, "c.local")
+    assert_input_error(path, line=7, timestep=10, match="without a preceding ITEM: NUMBER OF")
+    text = frame_text(10, rows(2)).replace("ITEM: ENTRIES", "ITEM: ATOMZ")
+    path = write(tmp_path, text, "d.local")
+    assert_input_error(path, line=9, timestep=10, match="unknown item")
+
+
+def test_empty_and_not_a_dump(tmp_path):
+    for text in ("", "\n  \n"):
+        path = write(tmp_path, text, f"e{len(text)}.local")
+        with pytest.raises(gs.InputError, match="empty file") as info:
+            list(iter_frames(path))
+        assert info.value.file == path and info.value.line is not None
+    path = write(tmp_path, "id x y\n1 2 3\n", "f.local")
+    with pytest.raises(gs.InputError, match="not a LAMMPS dump file") as info:
+        list(iter_frames(path))
+    assert info.value.line == 1
+
+
+def test_truncated_last_frame_needs_the_option(tmp_path):
+    text = frame_text(10, rows(3)) + frame_text(20, rows(3))
+    cut = text[: text.rindex("\n", 0, len(text) - 30)]  # inside the last frame's rows
+    path = write(tmp_path, cut)
+    error = assert_input_error(path, line=cut.count("\n") + 1, timestep=20, match="truncated file")
+    assert "truncated='drop'" in str(error)
+    with pytest.warns(GranstatWarning, match=r"timestep 20\) is truncated"):
+        frames = list(iter_frames(path, truncated="drop"))
+    assert [f.timestep for f in frames] == [10]
+    # cut inside the header of the last frame
+    path = write(tmp_path, text[: text.index("ITEM: BOX", 200)], "b.local")
+    with pytest.raises(gs.InputError, match="truncated") as info:
+        list(iter_frames(path))
+    assert info.value.timestep == 20
+    with pytest.warns(GranstatWarning):
+        assert len(list(iter_frames(path, truncated="drop"))) == 1
+    with pytest.raises(gs.InputError, match="truncated must be"):
+        list(iter_frames(path, truncated="keep"))
+
+
+def test_gzip_cut_short(tmp_path):
+    text = "".join(frame_text(t, rows(200, seed=t)) for t in (1, 2, 3))
+    full = tmp_path / "full.local.gz"
+    with gzip.open(full, "wt") as handle:
+        handle.write(text)
+    data = full.read_bytes()
+    path = tmp_path / "cut.local.gz"
+    path.write_bytes(data[: int(len(data) * 0.8)])
+    with pytest.raises(gs.InputError, match="truncated file.*compressed stream ends early") as info:
+        list(iter_frames(str(path)))
+    assert info.value.file == str(path) and info.value.timestep == 3 and info.value.line > 400
+    with pytest.warns(GranstatWarning, match="truncated"):
+        frames = list(iter_frames(str(path), truncated="drop"))
+    assert [f.timestep for f in frames] == [1, 2]
+    corrupt = tmp_path / "corrupt.local.gz"
+    corrupt.write_bytes(data[:20] + bytes(200) + data[220:])
+    with pytest.raises(gs.InputError) as info:
+        list(iter_frames(str(corrupt)))
+    assert info.value.file == str(corrupt)
+
+
+def test_source_reports_file_line_timestep(tmp_path):
+    bad = rows(3)
+    bad[2][4] = "nope"
+    path = write(tmp_path, frame_text(99, bad))
+    with pytest.raises(gs.InputError) as info:
+        gs.load(path, source="lammps", pair_local="dist force")
+    text = str(info.value)
+    assert path in text and ":12:" in text and "timestep 99" in text
+
+
+# ------------------------------------------------------------------ fuzz
+_PIECES = st.sampled_from([
+    "ITEM: TIMESTEP\n", "ITEM: NUMBER OF ENTRIES\n", "ITEM: BOX BOUNDS ff ff pp\n", "ITEM: BOX BOUNDS xy xz yz pp pp pp\n",
+    f"ITEM: ENTRIES {HEADER}\n", "ITEM: TIME\n", "ITEM: UNITS\n", "ITEM: ATOMS id x\n", "ITEM:\n", "ITEM: \n",
+    "0 1\n", "1 2 3 4 5\n", "1 2 3 4 5 \n", "3\n", "-1\n", "1e400\n", "nan\n", "abc\n", "\n", " \t\n", "1 2 3\n",
+    "0 0.04 0.1\n", "\x00\xff\n", "ITEM: NUMBER OF\n", "2.5\n", "1 2 3 4 5 6\n",
+])
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(pieces=st.lists(_PIECES, max_size=30), cut=st.integers(0, 2000), seed_frame=st.booleans())
+def test_fuzz_only_input_errors(tmp_path_factory, pieces, cut, seed_frame):
+    text = (frame_text(5, rows(2)) if seed_frame else "") + "".join(pieces)
+    text = text[: max(cut, 0)] if cut < len(text) else text
+    path = tmp_path_factory.mktemp("fuzz") / "dump.local"
+    path.write_bytes(text.encode("latin-1"))
+    for truncated in ("raise", "drop"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GranstatWarning)
+            try:
+                for frame in iter_frames(str(path), truncated=truncated):
+                    assert frame.data.shape == (frame.data.shape[0], len(frame.columns))
+            except gs.InputError as error:
+                assert error.file == str(path)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GranstatWarning)
+            try:
+                index_frames(str(path), truncated=truncated)
+            except gs.InputError as error:
+                assert error.file == str(path)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(values=st.lists(st.floats(allow_nan=False, width=64), min_size=1, max_size=40),
+       fmt=st.sampled_from(["%r", "%g", "%.10g", "%.17g", "%.3e"]))
+def test_fuzz_numbers_match_float(tmp_path_factory, values, fmt):
+    """Every value the reader returns equals Python's float() of the token (fast path or strtod)."""
+    tokens = [(repr(v) if fmt == "%r" else fmt % v) for v in values]
+    text = " ".join(tokens) + "\n"
+    out, status, _, exact = kparse(text.encode(), len(values))
+    assert not status.any()
+    expected = np.array([float(w) for w in tokens])
+    if exact.all():
+        np.testing.assert_array_equal(out[0], expected)
+    header = " ".join(f"c_v[{k + 1}]" for k in range(len(values)))
+    path = tmp_path_factory.mktemp("num") / "dump.local"
+    path.write_text(frame_text(1, [tokens], header=header))
+    np.testing.assert_array_equal(next(iter_frames(str(path))).data[0], expected)
+
+
+def test_open_dask_is_lazy_and_matches_eager(tmp_path):
+    pytest.importorskip("dask")
+    from granstat_lammps.lazy import open_dask
+
+    text = "".join(frame_text(t, rows(5 + t, seed=t)) for t in range(4))
+    path = write(tmp_path, text, "dump.local.gz")
+    ds = open_dask(path, columns={"c_pl[1]": "dist", "c_pl[2]": "force"})
+    assert ds.row_count.values.tolist() == [5, 6, 7, 8] and ds.timestep.values.tolist() == [0, 1, 2, 3]
+    assert ds.normal_force.chunks == ((5, 6, 7, 8),)  # one chunk per frame, nothing read yet
+    eager = np.concatenate([f.data for f in iter_frames(path)])
+    np.testing.assert_array_equal(ds.normal_force.values, eager[:, 4])
+    np.testing.assert_array_equal(ds.particle_j.values, eager[:, 2])
+    assert ds.normal_force.attrs["units"] == "N" and ds.distance.attrs["units"] == "m"
+
+
+def test_parallel_kernel_reports_the_first_bad_row(tmp_path, monkeypatch):
+    import granstat_lammps.dump as dump
+
+    monkeypatch.setattr(dump, "PARALLEL_ROWS", 1)
+    good = rows(50)
+    bad = [list(r) for r in good]
+    bad[30][2] = "x"
+    bad[40] = bad[40][:3]
+    path = write(tmp_path, frame_text(3, bad))
+    error = assert_input_error(path, line=9 + 31, timestep=3, match="'x' is not a number")
+    assert error.column == 3
+    path = write(tmp_path, frame_text(3, good, count=60) + frame_text(4, good), "b.local")
+    assert_input_error(path, line=9 + 51, timestep=3, match="says 60 rows but the frame has only 50")
