@@ -1,0 +1,167 @@
+"""The step cache in the output folder: input hashes, manifests, atomic writes.
+
+A step is *fresh* when its manifest ``DIR/.granstat/steps/<step>.json`` holds
+the hash of its current inputs and every output it recorded is still there
+with the size and modification time it had when the step finished.  The
+manifest is removed before a step starts and written only after all of its
+outputs are complete (each written to a temporary file and renamed), so an
+interrupted step is never mistaken for a finished one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import glob
+import hashlib
+import json
+import math
+import os
+import tempfile
+import time
+from typing import Any
+
+from granstat._version import __version__
+
+__all__ = ["Step", "digest", "file_digest", "atomic_path", "Store", "META_DIR"]
+
+META_DIR = ".granstat"
+
+
+@dataclasses.dataclass
+class Step:
+    """One unit of work: its id, kind, upstream steps, parameters and outputs.
+
+    ``params`` are JSON-able and enter the hash; ``context`` carries what the
+    step needs but is not hashed as such (the source class: its name and
+    qualified name are in ``params``).  ``outputs`` are paths relative to the
+    output folder.
+    """
+
+    id: str
+    kind: str
+    deps: tuple[str, ...]
+    params: dict[str, Any]
+    outputs: tuple[str, ...]
+    context: dict[str, Any] = dataclasses.field(default_factory=dict)
+    hash_params: dict[str, Any] | None = None  # what enters the hash instead of params, if given
+    hash: str = ""
+
+
+def _canonical(value):
+    if isinstance(value, dict):
+        return {str(k): _canonical(v) for k, v in sorted(value.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(value, (list, tuple)):
+        return [_canonical(v) for v in value]
+    if isinstance(value, float):
+        if math.isnan(value) or math.isinf(value):
+            return {"float": repr(value)}
+        return value
+    if value is None or isinstance(value, (str, int, bool)):
+        return value
+    if hasattr(value, "item") and callable(value.item):  # numpy scalars
+        return _canonical(value.item())
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    return {"repr": repr(value)}  # TOML dates and times
+
+
+def digest(value) -> str:
+    """SHA-256 of the canonical JSON form of ``value`` (keys sorted, floats exact)."""
+    text = json.dumps(_canonical(value), sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def file_digest(path: str) -> dict[str, str]:
+    """SHA-256 of the contents of ``path`` (every match, for a glob pattern): path -> hex."""
+    paths = sorted(glob.glob(path)) if glob.has_magic(path) else [path]
+    result = {}
+    for item in paths:
+        if not os.path.isfile(item):
+            result[item] = "missing"
+            continue
+        sha = hashlib.sha256()
+        with open(item, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                sha.update(block)
+        result[item] = sha.hexdigest()
+    return result
+
+
+@contextlib.contextmanager
+def atomic_path(path: str):
+    """Yield a temporary path next to ``path`` (same extension); rename it over ``path`` on success."""
+    folder = os.path.dirname(os.path.abspath(path)) or "."
+    os.makedirs(folder, exist_ok=True)
+    suffix = os.path.splitext(path)[1]
+    fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=f".tmp{suffix}", dir=folder)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+class Store:
+    """Manifests of finished steps under ``root/.granstat/steps``."""
+
+    def __init__(self, root: str) -> None:
+        self.root = os.path.abspath(root)
+        self.meta = os.path.join(self.root, META_DIR, "steps")
+
+    def path(self, relative: str) -> str:
+        return os.path.join(self.root, relative)
+
+    def manifest_path(self, step_id: str) -> str:
+        return os.path.join(self.meta, step_id.replace("/", "__") + ".json")
+
+    def manifest(self, step_id: str) -> dict | None:
+        try:
+            with open(self.manifest_path(step_id), encoding="utf-8") as handle:
+                return json.load(handle)
+        except (OSError, ValueError):
+            return None
+
+    def is_fresh(self, step: Step) -> bool:
+        manifest = self.manifest(step.id)
+        if not manifest or manifest.get("hash") != step.hash:
+            return False
+        recorded = manifest.get("outputs", {})
+        if set(recorded) != set(step.outputs):
+            return False
+        for relative, info in recorded.items():
+            try:
+                stat = os.stat(self.path(relative))
+            except OSError:
+                return False
+            if stat.st_size != info.get("size") or stat.st_mtime_ns != info.get("mtime_ns"):
+                return False
+        return True
+
+    def forget(self, step_id: str) -> None:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(self.manifest_path(step_id))
+
+    def record(self, step: Step, seconds: float) -> None:
+        outputs = {}
+        for relative in step.outputs:
+            stat = os.stat(self.path(relative))
+            outputs[relative] = {"size": stat.st_size, "mtime_ns": stat.st_mtime_ns}
+        manifest = {
+            "step": step.id,
+            "kind": step.kind,
+            "hash": step.hash,
+            "deps": list(step.deps),
+            "params": step.params,
+            "outputs": outputs,
+            "granstat_version": __version__,
+            "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "seconds": round(seconds, 3),
+        }
+        os.makedirs(self.meta, exist_ok=True)
+        target = self.manifest_path(step.id)
+        with atomic_path(target) as tmp:
+            with open(tmp, "w", encoding="utf-8") as handle:
+                json.dump(manifest, handle, indent=1, sort_keys=True, default=repr)
