@@ -1,8 +1,10 @@
 """Sphinx configuration of granstat's documentation (sphinx + sphinx-gallery + MyST)."""
 
 import os
+import sys
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "_ext"))  # granstat_gallery
 
 import granstat  # noqa: E402
 
@@ -28,7 +30,8 @@ napoleon_numpy_docstring = True
 myst_heading_anchors = 3
 suppress_warnings = ["myst.header", "config.cache"]
 exclude_patterns = ["_build", "benchmarks/*.md", "examples/scenes/*", "data/*", "auto_examples/*.ipynb",
-                    "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.md5", "auto_examples/*.json"]
+                    "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.md5", "auto_examples/*.json",
+                    "_ext/*"]
 html_theme = "alabaster"
 html_static_path = ["_static"]
 
@@ -37,7 +40,10 @@ sphinx_gallery_conf = {
     "gallery_dirs": "auto_examples",
     "filename_pattern": r"/plot_",
     "remove_config_comments": True,
-    "within_subsection_order": "FileNameSortKey",
+    # the reading order of the tutorials (docs/_ext/granstat_gallery.py)
+    "within_subsection_order": "granstat_gallery.TutorialOrder",
+    # granstat's figures are built without pyplot: the first scraper saves them
+    "image_scrapers": ("granstat_gallery.figure_scraper", "matplotlib"),
     "download_all_examples": False,
     "plot_gallery": "True",
 }

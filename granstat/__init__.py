@@ -9,12 +9,17 @@ distribution P(f) of normalized normal forces f = F/<F>, and compare models.
 """
 
 from granstat import dataset, sources, stats
+from granstat import models
+from granstat import fit  # a callable module: gs.fit(ds, models=...)
+from granstat import plot
 from granstat import accessor as _accessor  # registers ds.granstat
 from granstat._version import __version__
 from granstat.dataset import from_snapshots, open_dataset as open, save, validate
 from granstat.errors import GranstatWarning, InputError
 from granstat.sources import ForceSource, load, open_source
 from granstat.stats import force_distribution
+from granstat import scene  # noqa: E402  (after the core it builds on)
+from granstat.scene import run_scene
 
 __all__ = [
     "__version__",
@@ -22,12 +27,17 @@ __all__ = [
     "GranstatWarning",
     "InputError",
     "dataset",
+    "fit",
     "force_distribution",
     "from_snapshots",
     "load",
+    "models",
     "open",
     "open_source",
+    "plot",
+    "run_scene",
     "save",
+    "scene",
     "sources",
     "stats",
     "validate",

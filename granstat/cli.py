@@ -182,6 +182,123 @@ def build_parser() -> argparse.ArgumentParser:
 _EXTRA_COMMANDS: list[Callable] = []
 
 
+# ---------------------------------------------------------------- models, fit, plot (the fitting issue)
+def _cmd_models(args) -> int:
+    classes = gs.models.available_models()
+    width = max((len(n) for n in classes), default=6)
+    for name, cls in classes.items():
+        free = [p for p in cls.parameters if p not in cls.fixed]
+        fixed = ", ".join(f"{p}={v:g}" for p, v in cls.fixed.items())
+        params = ", ".join(free) or "(none)"
+        print(f"{name:<{width}}  params: {params}{'  fixed: ' + fixed if fixed else ''}")
+        print(f"{'':<{width}}  {cls.equation}")
+        if args.verbose:
+            bounds = ", ".join(f"{p} in [{lo:g}, {hi:g}]" for p, (lo, hi) in cls.bounds.items() if p in free)
+            print(f"{'':<{width}}  {cls.description}; {bounds}")
+    for name, reason in gs.models.broken().items():
+        print(f"{name:<{width}}  BROKEN: {reason}")
+    return 0
+
+
+def _fit_from_args(args):
+    ds = gs.open(args.input) if args.input.endswith(".nc") and not args.source and not args.option else _load(args)
+    return gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
+                  exclude_walls=args.exclude_walls, bins=args.bins, bootstrap=args.bootstrap,
+                  zeros=args.zeros, seed=args.seed, intervals=args.intervals,
+                  free_amplitude=args.free_amplitude)
+
+
+def _cmd_fit(args) -> int:
+    report = _fit_from_args(args)
+    if args.output:
+        if args.output.endswith(".nc"):
+            report.to_netcdf(args.output)
+        else:
+            report.to_csv(args.output)
+    if args.format == "json":
+        print(json.dumps(report.to_json(), indent=2))
+    elif args.format == "csv":
+        print(report.table.to_csv(index=False), end="")
+    else:
+        print(report.format(criterion=args.sort))
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    report = _fit_from_args(args)
+    report.plot(path=args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _add_fit_arguments(p) -> None:
+    p.add_argument("input", help="a netCDF contact dataset or any input a source reads")
+    _add_source_arguments(p)
+    p.add_argument("--models", default="all", help="all, paper, or a comma-separated list (see granstat models)")
+    p.add_argument("--method", choices=("mle", "binned"), default="mle",
+                   help="unbinned maximum likelihood (default) or binned Poisson likelihood")
+    p.add_argument("--snapshot", type=int, default=None, help="fit only this snapshot (default: all)")
+    p.add_argument("--exclude-walls", action="store_true", help="leave wall contacts out")
+    p.add_argument("--bins", type=int, default=30, help="log bins of P(f) for chi2 and binned fits (30)")
+    p.add_argument("--bootstrap", type=int, default=0, help="parametric-bootstrap replicates for p-values (0)")
+    p.add_argument("--zeros", choices=("drop", "keep", "error"), default="drop", help="zero forces (drop)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the subsample search and bootstrap")
+    p.add_argument("--intervals", choices=("wald", "profile"), default="wald",
+                   help="confidence intervals without bootstrap (wald)")
+    p.add_argument("--free-amplitude", action="store_true",
+                   help="binned fits: a free amplitude on top of the normalized density (the paper's Mueth fits)")
+
+
+def _register_fit_commands(sub) -> None:
+    p = sub.add_parser("models", help="list the registered distribution models",
+                       description="List the registered models with their parameters and equations.")
+    p.add_argument("-v", "--verbose", action="store_true", help="also list descriptions and bounds")
+    p.set_defaults(func=_cmd_models)
+
+    p = sub.add_parser("fit", help="fit models to P(f) and print the goodness-of-fit table",
+                       description="Fit distribution models to each snapshot's normalized forces; "
+                                   "AIC = 2k - 2 lnL, BIC = k ln n - 2 lnL (lower is better).")
+    _add_fit_arguments(p)
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    p.add_argument("--sort", default="aic", choices=sorted(gs.fit.CRITERIA), help="criterion to sort by (aic)")
+    p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc)")
+    p.set_defaults(func=_cmd_fit, outputs=("output",))
+
+    p = sub.add_parser("plot", help="plot P(f) with every fitted model and residuals",
+                       description="Log-log and semilog P(f) with error bars, fitted curves and residuals.")
+    _add_fit_arguments(p)
+    p.set_defaults(models="paper")
+    p.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf, .svg)")
+    p.set_defaults(func=_cmd_plot, outputs=("output",))
+
+
+_EXTRA_COMMANDS.append(_register_fit_commands)
+
+
+def _cmd_run(args) -> int:
+    from granstat.scene import run_scene
+
+    run_scene(args.scene, scheduler=args.scheduler, workers=args.workers, force=args.force, dry_run=args.dry_run)
+    return 0
+
+
+def _register_run(sub) -> None:
+    p = sub.add_parser("run", help="run a scene file: a whole study, cached step by step",
+                       description="Run the study a scene file describes (docs/scenes.md): compute the steps "
+                       "whose inputs changed, skip the rest, print what was computed and skipped.")
+    p.add_argument("scene", help="the scene file (TOML)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="'serial', 'local' (a dask LocalCluster) or a dask scheduler address (tcp://host:8786); "
+                   "default: the scene's [run] scheduler, else a LocalCluster for a sweep with work to do")
+    p.add_argument("--workers", type=int, help="workers of the LocalCluster (default: CPU count, one per member at most)")
+    p.add_argument("--force", action="store_true", help="recompute every step")
+    p.add_argument("--dry-run", action="store_true", help="only print what would be computed")
+    p.set_defaults(func=_cmd_run)
+
+
+_EXTRA_COMMANDS.append(_register_run)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -1,0 +1,196 @@
+"""Speed and peak memory of granstat's LAMMPS dump local reader against OVITO's, side by side.
+
+Makes a synthetic multi-snapshot ``dump local`` file shaped like the output of
+``compute property/local patom1 patom2`` + ``compute pair/local dist force fx
+fy fz p1 .. p12`` (20 columns, LAMMPS' default ``%g`` format, trailing
+blanks) in /tmp (never in the repository), then reads every snapshot with
+
+* OVITO (``ovito.io.import_file(..., columns=...)`` and ``pipeline.compute(k)``
+  for every frame: its LAMMPS dump local reader, all 20 columns mapped to
+  bond properties);
+* granstat's parser (``granstat_lammps.dump.iter_frames``: every frame parsed
+  into one float64 array);
+* granstat's whole source (``gs.load(..., source="lammps", preset=...)``:
+  parsing plus the column interpretation and the canonical dataset).
+
+Each reading runs in its own fresh Python process (so peak RSS is that
+reader's), interleaved over the repetitions, with the numba kernel compiled
+and the imports done before the clock starts.  Prints MB/s for each, the
+ratio granstat / OVITO, and the peak RSS; ``--json`` prints one JSON object.
+
+    python benchmarks/lammps_read.py --mb 200 --repeat 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+
+import numpy as np
+
+HEADER = "index c_prop[1] c_prop[2] " + " ".join(f"c_pl[{k}]" for k in range(1, 18))
+OVITO_COLUMNS = ["Index", "Topology.A", "Topology.B", "Length", "Normal Force", "Fx", "Fy", "Fz"] + [
+    f"p{k}" for k in range(1, 13)]
+
+
+def make_file(path: str, target_mb: float, rows_per_frame: int, seed: int = 1) -> tuple[int, int]:
+    """Write the synthetic file; returns (frames, bytes)."""
+    rng = np.random.default_rng(seed)
+    n = rows_per_frame
+    ids = rng.integers(1, 200000, size=(n, 2))
+    values = np.empty((n, 17))
+    values[:, 0] = rng.uniform(1.8e-3, 2.2e-3, n)              # dist
+    values[:, 1] = rng.gamma(2.0, 5e-3, n)                      # force
+    direction = rng.normal(size=(n, 3))
+    direction[:, 2] = 0
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    values[:, 2:5] = direction * values[:, 1:2]                # fx fy fz
+    values[:, 5:8] = rng.normal(scale=1e-3, size=(n, 3))       # p1..p3
+    values[:, 8] = np.linalg.norm(values[:, 5:8], axis=1)      # p4
+    values[:, 9:13] = rng.normal(scale=1e-9, size=(n, 4))      # p5..p8
+    values[:, 13] = 0.0                                         # p9
+    values[:, 14:17] = -direction * values[:, 0:1]              # p10..p12
+    lines = []
+    for k in range(n):
+        lines.append(f"{k + 1} {ids[k, 0]} {ids[k, 1]} " + " ".join(f"{v:g}" for v in values[k]) + " \n")
+    block = "".join(lines).encode()
+    frames = max(1, int(round(target_mb * 1e6 / len(block))))
+    with open(path, "wb") as handle:
+        for frame in range(frames):
+            head = (f"ITEM: TIMESTEP\n{1000 * frame}\nITEM: NUMBER OF ENTRIES\n{n}\n"
+                    "ITEM: BOX BOUNDS ff ff pp\n0.0000000000000000e+00 4.0000000000000001e-01\n"
+                    "0.0000000000000000e+00 6.9999999999999996e-01\n-1.0000000000000000e-03 1.0000000000000000e-03\n"
+                    f"ITEM: ENTRIES {HEADER} \n")
+            handle.write(head.encode())
+            handle.write(block)
+    return frames, os.path.getsize(path)
+
+
+_RUNNER = textwrap.dedent(r"""
+    import json, resource, sys, time, os, tempfile
+    kind, path = sys.argv[1], sys.argv[2]
+    def rss_mb():
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    if kind == "ovito":
+        from ovito.io import import_file
+        columns = json.loads(sys.argv[3])
+        before = rss_mb()
+        t0 = time.perf_counter()
+        pipeline = import_file(path, columns=columns)
+        n = 0
+        rows = 0
+        for frame in range(pipeline.source.num_frames):
+            data = pipeline.compute(frame)
+            bonds = data.particles.bonds
+            rows += bonds.count
+            _ = bonds["Normal Force"][...]
+            n += 1
+        elapsed = time.perf_counter() - t0
+    else:
+        import numpy as np
+        from granstat_lammps.dump import iter_frames
+        import granstat as gs
+        # warm up: imports and the (cached) numba kernel, on a tiny file
+        tiny = os.path.join(tempfile.mkdtemp(), "tiny.local")
+        with open(tiny, "w") as h:
+            h.write("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS ff ff pp\n0 1\n0 1\n0 1\n"
+                    "ITEM: ENTRIES " + sys.argv[3] + "\n" + " ".join(["1"] * 20) + "\n")
+        import granstat_lammps.dump as dump
+        threshold, dump.PARALLEL_ROWS = dump.PARALLEL_ROWS, 1  # load both kernels (and numba's threads)
+        list(iter_frames(tiny))
+        dump.PARALLEL_ROWS = threshold
+        list(iter_frames(tiny))
+        if kind == "granstat-load":  # xarray imports its duck-array modules on first use
+            gs.load(tiny, source="lammps", preset="lammps-granular")
+        before = rss_mb()
+        t0 = time.perf_counter()
+        n = rows = 0
+        if kind == "granstat-parser":
+            for frame in iter_frames(path):
+                rows += frame.data.shape[0]
+                n += 1
+        else:
+            ds = gs.load(path, source="lammps", preset="lammps-granular")
+            rows = int(ds.sizes["contact"])
+            n = int(ds.sizes["snapshot"])
+        elapsed = time.perf_counter() - t0
+    print(json.dumps({"kind": kind, "seconds": elapsed, "frames": n, "rows": rows,
+                      "rss_before_mb": before, "peak_rss_mb": rss_mb()}))
+""")
+
+
+def run_one(kind: str, path: str) -> dict:
+    extra = json.dumps(OVITO_COLUMNS) if kind == "ovito" else HEADER
+    out = subprocess.run([sys.executable, "-c", _RUNNER, kind, path, extra], capture_output=True, text=True,
+                         check=False, timeout=1800)
+    if out.returncode != 0:
+        raise RuntimeError(f"{kind} failed:\n{out.stderr[-3000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--mb", type=float, default=200.0, help="size of the synthetic file (MB)")
+    parser.add_argument("--rows", type=int, default=100000, help="contacts per snapshot")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--keep", action="store_true", help="keep the synthetic file")
+    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--no-load", action="store_true", help="skip the whole-source (gs.load) reading")
+    args = parser.parse_args(argv)
+
+    folder = tempfile.mkdtemp(prefix="granstat-bench-", dir="/tmp")
+    path = os.path.join(folder, "contacts.dump")
+    frames, size = make_file(path, args.mb, args.rows)
+    size_mb = size / 1e6
+    kinds = ["ovito", "granstat-parser"] + ([] if args.no_load else ["granstat-load"])
+    results: dict[str, list[dict]] = {k: [] for k in kinds}
+    try:
+        for _ in range(args.repeat):
+            for kind in kinds:  # interleaved: the machine is shared and noisy
+                results[kind].append(run_one(kind, path))
+    finally:
+        if not args.keep:
+            os.unlink(path)
+            os.rmdir(folder)
+    summary = {"file_mb": size_mb, "frames": frames, "rows_per_frame": args.rows, "columns": 20,
+               "repeat": args.repeat, "machine": "2-core x86_64 VM, shared with other jobs"}
+    for kind, runs in results.items():
+        seconds = [r["seconds"] for r in runs]
+        assert all(r["frames"] == frames for r in runs), (kind, runs)
+        summary[kind] = {
+            "seconds_median": statistics.median(seconds),
+            "seconds_all": seconds,
+            "mb_per_s_median": size_mb / statistics.median(seconds),
+            "mb_per_s_best": size_mb / min(seconds),
+            "peak_rss_mb": max(r["peak_rss_mb"] for r in runs),
+            "rss_before_read_mb": min(r["rss_before_mb"] for r in runs),
+        }
+    per_run = [g["seconds"] / o["seconds"] for g, o in zip(results["granstat-parser"], results["ovito"])]
+    summary["speed_ratio_parser_vs_ovito_median"] = statistics.median([1 / r for r in per_run])
+    if "granstat-load" in results:
+        summary["speed_ratio_load_vs_ovito_median"] = statistics.median(
+            [o["seconds"] / g["seconds"] for g, o in zip(results["granstat-load"], results["ovito"])])
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"file: {size_mb:.1f} MB, {frames} snapshots x {args.rows} contacts x 20 columns (%g), "
+          f"{args.repeat} interleaved runs, each in a fresh process")
+    for kind in kinds:
+        s = summary[kind]
+        print(f"{kind:16s} {s['mb_per_s_median']:7.1f} MB/s median ({s['mb_per_s_best']:.1f} best)  "
+              f"peak RSS {s['peak_rss_mb']:.0f} MB (before reading {s['rss_before_read_mb']:.0f} MB)")
+    print(f"ratio granstat parser / OVITO (speed, median of per-run ratios): "
+          f"{summary['speed_ratio_parser_vs_ovito_median']:.2f}")
+    if "granstat-load" in results:
+        print(f"ratio granstat gs.load / OVITO: {summary['speed_ratio_load_vs_ovito_median']:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,123 @@
+"""
+Reading LAMMPS and LIGGGHTS dumps
+=================================
+
+Read the contact forces that LAMMPS (``compute pair/local``) and LIGGGHTS
+(``compute pair/gran/local``) write with ``dump local``, join them with the
+companion ``dump custom`` atom file to get the wall contacts, the load on the
+piston and the particle positions, and compare P(f) of the three files.
+
+The files are granstat's test fixtures (``tests/data/lammps`` and
+``tests/data/liggghts``): the same 2D pack of 320 steel spheres, settled
+under gravity and loaded by a piston at 0.05, 0.15 and 0.40 N, made by the
+real engines from the input scripts ``in.pack`` beside them (LAMMPS with
+``pair_style granular`` and ``gran/hooke/history``, LIGGGHTS with Hertz
+contacts). The options are described on the :doc:`/sources_lammps` page.
+"""
+
+import gzip
+import pathlib
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.collections import LineCollection
+
+import granstat as gs
+
+here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
+data = next(p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "lammps").is_dir())
+lammps, liggghts = data / "lammps", data / "liggghts"
+
+# %%
+# What a ``dump local`` file holds
+# --------------------------------
+# The header names the columns only by compute and index (``c_pl[3]``):
+# what each column means is in the input script, not in the file.
+with gzip.open(lammps / "contacts.granular.dump.gz", "rt") as handle:
+    print("".join(handle.readline() for _ in range(10)))
+print([line for line in (lammps / "in.pack").read_text().splitlines() if line.startswith("compute")][:3])
+
+# %%
+# So granstat is told the keyword list of the compute, as typed in the input
+# script: ``pair_local`` for ``compute pair/local`` (``property/local patom1
+# patom2`` gives the ids and is the default of ``property_local``). The
+# source is guessed from the file (its first line is ``ITEM: TIMESTEP``).
+pair_local = "dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12"
+pairs_only = gs.load(lammps / "contacts.granular.dump.gz", pair_local=pair_local)
+print(pd.DataFrame(pairs_only.granstat.describe()["per_snapshot"]).to_string(index=False))
+
+# %%
+# Walls and the piston: the atoms companion
+# -----------------------------------------
+# ``dump local`` of ``compute pair/local`` holds particle pairs only. The wall
+# contacts live in the atom file: LAMMPS ``fix wall/gran ... contacts`` stores
+# per atom a contact flag, the force and the contact point of each wall.
+# With ``atoms=`` granstat joins the two files by timestep, adds the wall
+# contacts (particle_j -1 bottom, -2 top (the piston), -3 left, -4 right), the
+# load on the piston (the sum of the normal forces on the top wall), the
+# contact points and the particle positions.
+granular = gs.load(lammps / "contacts.granular.dump.gz", pair_local=pair_local,
+                   atoms=lammps / "atoms.granular.dump.gz")
+print(pd.DataFrame(granular.granstat.describe()["per_snapshot"]).to_string(index=False))
+print("walls found from the wall normals:", granular.attrs["lammps_walls"])
+
+# %%
+# The other two files: ``pair_style gran/hooke/history`` has 10 extra values
+# instead of 12 (the preset ``lammps-gran-history`` sets ``pair_local``,
+# ``property_local`` and ``pair_style``), and LIGGGHTS'
+# ``compute pair/gran/local pos id force delta`` is read with
+# ``pair_gran_local`` (its atom file holds the wall forces of
+# ``fix wall/gran ... store_force yes``).
+hooke = gs.load(lammps / "contacts.hooke.dump.gz", preset="lammps-gran-history", atoms=lammps / "atoms.hooke.dump.gz")
+ligg = gs.load(liggghts / "contacts.dump.gz", pair_gran_local="pos id force delta", atoms=liggghts / "atoms.dump.gz")
+runs = {"LAMMPS granular": granular, "LAMMPS gran/hooke/history": hooke, "LIGGGHTS hertz": ligg}
+for label, ds in runs.items():
+    d = ds.granstat.describe()
+    print(f"{label:26s} {d['snapshots']} snapshots, {d['contacts']} contacts, "
+          f"loads {np.round(ds['applied_load'].values, 3)} N, variables: {len(ds.data_vars)}")
+
+# %%
+# Every variable carries units and a long name; the options are kept as
+# provenance and the dataset converts to netCDF losslessly (``gs.save``).
+print(ligg["normal_force"].attrs, ligg["applied_load"].attrs)
+print(ligg.attrs["source_options"])
+
+# %%
+# The force network
+# -----------------
+# A line between the centres of every pair in contact, its width proportional
+# to the normal force (the paper's Fig. 1), at the largest load.
+k = ligg.granstat.n_snapshots - 1
+snap = ligg.granstat.snapshot(k)
+index = {int(i): n for n, i in enumerate(ligg["particle_id"].values)}
+x, y = ligg["x"].values[k], ligg["y"].values[k]
+pairs = snap["particle_j"].values > 0
+i = np.array([index[int(p)] for p in snap["particle_i"].values[pairs]])
+j = np.array([index[int(p)] for p in snap["particle_j"].values[pairs]])
+force = snap["normal_force"].values[pairs]
+segments = np.stack([np.column_stack([x[i], y[i]]), np.column_stack([x[j], y[j]])], axis=1)
+fig, ax = plt.subplots(figsize=(4.2, 5))
+ax.add_collection(LineCollection(segments, linewidths=4 * force / force.max(), colors="k"))
+ax.set(xlim=(0, x.max() + 0.002), ylim=(0, y.max() + 0.002), aspect="equal", xlabel="x [m]", ylabel="y [m]",
+       title=f"LIGGGHTS, {float(ligg['applied_load'][k]):.2f} N on the piston")
+fig.tight_layout()
+
+# %%
+# P(f) of the three runs
+# ----------------------
+# At the largest load, normalized by each snapshot's mean force, with the wall
+# contacts (filled) and without them (open: ``exclude_walls=True``).
+fig, ax = plt.subplots(figsize=(5, 4))
+for n, (label, ds) in enumerate(runs.items()):
+    k = ds.granstat.n_snapshots - 1
+    for exclude, style in ((False, "o-"), (True, "o--")):
+        pdf = gs.force_distribution(ds.granstat.normalized_forces(k, exclude_walls=exclude), bins=12)
+        keep = pdf["density"] > 0
+        ax.errorbar(pdf["center_geometric"][keep], pdf["density"][keep], yerr=pdf["density_error"][keep],
+                    fmt=style, ms=4, color=f"C{n}", mfc="none" if exclude else f"C{n}",
+                    label=label if not exclude else None)
+ax.set(xscale="log", yscale="log", xlabel="f = F / <F>", ylabel="P(f)", title="largest load (open: no walls)")
+ax.legend(fontsize=8)
+fig.tight_layout()
+plt.show()
