@@ -8,16 +8,16 @@ distribution P(f) of normalized normal forces f = F/<F>, and compare models.
 ['csv', 'dem', 'lammps']
 """
 
-from granstat import dataset, sources, stats
+from granstat import accessor as _accessor  # registers ds.granstat
+from granstat import dataset, sources, special, stats
 from granstat import models
 from granstat import fit  # a callable module: gs.fit(ds, models=...)
 from granstat import plot
-from granstat import accessor as _accessor  # registers ds.granstat
 from granstat._version import __version__
 from granstat.dataset import from_snapshots, open_dataset as open, save, validate
 from granstat.errors import GranstatWarning, InputError
 from granstat.sources import ForceSource, load, open_source
-from granstat.stats import force_distribution
+from granstat.stats import force_distribution, pooled_force_distribution
 from granstat import scene  # noqa: E402  (after the core it builds on)
 from granstat.scene import run_scene
 
@@ -29,6 +29,7 @@ __all__ = [
     "dataset",
     "fit",
     "force_distribution",
+    "pooled_force_distribution",
     "from_snapshots",
     "load",
     "models",
@@ -39,6 +40,7 @@ __all__ = [
     "save",
     "scene",
     "sources",
+    "special",
     "stats",
     "validate",
 ]

@@ -1,0 +1,25 @@
+"""The documentation builds without warnings (sphinx -W); the gallery itself runs in test_gallery.py."""
+
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+DOCS = pathlib.Path(__file__).resolve().parents[1] / "docs"
+
+
+def test_docs_build_without_warnings(tmp_path):
+    pytest.importorskip("sphinx")
+    pytest.importorskip("sphinx_gallery")
+    pytest.importorskip("myst_parser")
+    source = tmp_path / "docs"  # build a copy: sphinx-gallery writes generated pages into its source tree
+    shutil.copytree(DOCS, source, ignore=shutil.ignore_patterns("_build", "auto_examples", "gen_modules"))
+    result = subprocess.run(
+        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-D", "plot_gallery=0",
+         "-d", str(tmp_path / "doctrees"), "-b", "html", str(source), str(tmp_path / "html")],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-5000:]
+    assert (tmp_path / "html" / "index.html").exists()
