@@ -14,9 +14,11 @@ blanks) in /tmp (never in the repository), then reads every snapshot with
   parsing plus the column interpretation and the canonical dataset).
 
 Each reading runs in its own fresh Python process (so peak RSS is that
-reader's), interleaved over the repetitions, with the numba kernel compiled
-and the imports done before the clock starts.  Prints MB/s for each, the
-ratio granstat / OVITO, and the peak RSS; ``--json`` prints one JSON object.
+reader's), interleaved over the repetitions, with the numba kernels compiled
+and the imports done before the clock starts.  Prints MB/s (wall clock) and
+MB per CPU-second (user + system time of the process: steadier than the wall
+clock on a shared machine) for each, the ratios granstat / OVITO, and the
+peak RSS; ``--json`` prints one JSON object.
 
     python benchmarks/lammps_read.py --mb 200 --repeat 3
 """
@@ -77,10 +79,14 @@ _RUNNER = textwrap.dedent(r"""
     kind, path = sys.argv[1], sys.argv[2]
     def rss_mb():
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    def cpu_s():
+        usage = resource.getrusage(resource.RUSAGE_SELF)
+        return usage.ru_utime + usage.ru_stime
     if kind == "ovito":
         from ovito.io import import_file
         columns = json.loads(sys.argv[3])
         before = rss_mb()
+        c0 = cpu_s()
         t0 = time.perf_counter()
         pipeline = import_file(path, columns=columns)
         n = 0
@@ -109,6 +115,7 @@ _RUNNER = textwrap.dedent(r"""
         if kind == "granstat-load":  # xarray imports its duck-array modules on first use
             gs.load(tiny, source="lammps", preset="lammps-granular")
         before = rss_mb()
+        c0 = cpu_s()
         t0 = time.perf_counter()
         n = rows = 0
         if kind == "granstat-parser":
@@ -120,7 +127,7 @@ _RUNNER = textwrap.dedent(r"""
             rows = int(ds.sizes["contact"])
             n = int(ds.sizes["snapshot"])
         elapsed = time.perf_counter() - t0
-    print(json.dumps({"kind": kind, "seconds": elapsed, "frames": n, "rows": rows,
+    print(json.dumps({"kind": kind, "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n, "rows": rows,
                       "rss_before_mb": before, "peak_rss_mb": rss_mb()}))
 """)
 
@@ -168,11 +175,15 @@ def main(argv=None) -> int:
             "seconds_all": seconds,
             "mb_per_s_median": size_mb / statistics.median(seconds),
             "mb_per_s_best": size_mb / min(seconds),
+            "cpu_seconds_median": statistics.median(r["cpu_seconds"] for r in runs),
+            "mb_per_cpu_s_median": size_mb / statistics.median(r["cpu_seconds"] for r in runs),
             "peak_rss_mb": max(r["peak_rss_mb"] for r in runs),
             "rss_before_read_mb": min(r["rss_before_mb"] for r in runs),
         }
     per_run = [g["seconds"] / o["seconds"] for g, o in zip(results["granstat-parser"], results["ovito"])]
     summary["speed_ratio_parser_vs_ovito_median"] = statistics.median([1 / r for r in per_run])
+    summary["cpu_ratio_parser_vs_ovito_median"] = statistics.median(
+        [o["cpu_seconds"] / g["cpu_seconds"] for g, o in zip(results["granstat-parser"], results["ovito"])])
     if "granstat-load" in results:
         summary["speed_ratio_load_vs_ovito_median"] = statistics.median(
             [o["seconds"] / g["seconds"] for g, o in zip(results["granstat-load"], results["ovito"])])
@@ -183,10 +194,12 @@ def main(argv=None) -> int:
           f"{args.repeat} interleaved runs, each in a fresh process")
     for kind in kinds:
         s = summary[kind]
-        print(f"{kind:16s} {s['mb_per_s_median']:7.1f} MB/s median ({s['mb_per_s_best']:.1f} best)  "
+        print(f"{kind:16s} {s['mb_per_s_median']:7.1f} MB/s median ({s['mb_per_s_best']:.1f} best), "
+              f"{s['mb_per_cpu_s_median']:.1f} MB per CPU-second  "
               f"peak RSS {s['peak_rss_mb']:.0f} MB (before reading {s['rss_before_read_mb']:.0f} MB)")
     print(f"ratio granstat parser / OVITO (speed, median of per-run ratios): "
-          f"{summary['speed_ratio_parser_vs_ovito_median']:.2f}")
+          f"{summary['speed_ratio_parser_vs_ovito_median']:.2f} wall clock, "
+          f"{summary['cpu_ratio_parser_vs_ovito_median']:.2f} CPU time")
     if "granstat-load" in results:
         print(f"ratio granstat gs.load / OVITO: {summary['speed_ratio_load_vs_ovito_median']:.2f}")
     return 0

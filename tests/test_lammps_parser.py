@@ -1,7 +1,6 @@
 """The LAMMPS dump reader (granstat_lammps.dump and its numba kernel): items, formats, broken input."""
 
 import gzip
-import os
 import warnings
 
 import numpy as np

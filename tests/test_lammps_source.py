@@ -125,8 +125,6 @@ def test_normal_force_from_total_force_projection():
     ft = np.linalg.norm(f - fn[:, None] * b / np.linalg.norm(b, axis=1)[:, None], axis=1)
     np.testing.assert_allclose(ds.tangential_force.values[:n], ft, rtol=1e-9, atol=1e-15)
     # the same contacts with branch vectors from the atom file instead of the pos group
-    from granstat_lammps.columns import PAIR_GRAN_LOCAL_GROUPS  # noqa: F401
-
     columns = {f"c_cpgl[{k}]": field for k, field in
                zip(range(7, 14), ["particle_i", "particle_j", "periodic", "force_x", "force_y", "force_z", "overlap"])}
     ds2 = gs.load(spec["path"], source="lammps", atoms=spec["atoms"], columns=columns, property_local=None)
@@ -167,12 +165,8 @@ def test_convert_and_fit_from_the_command_line(tmp_path):
     cmd = [sys.executable, "-m", "granstat.cli", "convert", spec["path"], "--source", "lammps",
            "--option", "preset=lammps-granular", "--option", f"atoms={spec['atoms']}", "-o", str(out)]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    if run.returncode != 0 and "No module named granstat.cli.__main__" in run.stderr:
-        from granstat.cli import main
-
-        assert main(cmd[3:]) == 0
-    else:
-        assert run.returncode == 0, run.stderr
+    assert run.returncode == 0, run.stderr
+    assert "3 snapshots" in run.stdout
     ds = gs.open(str(out))
     assert ds.sizes["snapshot"] == 3 and (ds.particle_j.values == -2).any()
     np.testing.assert_allclose(ds.applied_load.values, TARGET_LOADS, rtol=0.02)
@@ -314,3 +308,14 @@ def test_units_item_and_option(tmp_path):
     with pytest.raises(gs.InputError, match="UNITS 'lj' is not supported") as info:
         gs.load(str(path), source="lammps")
     assert info.value.timestep == 7
+
+
+def test_duplicate_pairs_are_dropped_and_counted(tmp_path):
+    path = _local(tmp_path, "patom1 patom2 force", [[1, 2, 1.0], [2, 1, 1.0], [2, 3, 2.0], [1, 2, 1.0]])
+    ds = gs.load(path, source="lammps")
+    assert ds.normal_force.values.tolist() == [1.0, 2.0]
+    assert ds.attrs["lammps_duplicate_pairs_dropped"] == 2
+    path = _local(tmp_path, "patom1 patom2 force", [[1, 2.5, 1.0]], "b.local")
+    with pytest.raises(gs.InputError, match="particle_j is not a positive whole number") as info:
+        gs.load(path, source="lammps")
+    assert info.value.line == 10 and info.value.column == "patom2"

@@ -10,10 +10,10 @@ tested against a NumPy reference (``np.fromstring``) in
 whitespace-separated text of the lines, ``n_cols`` numbers each, into a
 preallocated ``(n_rows, n_cols)`` float64 array.  A number is ``[+-]digits[.digits][(e|E)[+-]digits]`` or
 ``nan``/``inf`` (any case, optional sign, ``-nan`` as LAMMPS prints it).
-It is converted exactly (correctly rounded) on Clinger's fast path: at most
-15 significant digits and a decimal exponent within 22 of the point, where
-``mantissa * 10**e`` is one correctly rounded IEEE operation.  Tokens outside
-it (``%.16e``-style numbers with 17 digits) set the ``exact`` flag to 0 and
+It is converted exactly (correctly rounded) on Clinger's fast path: a
+decimal mantissa below 2**53 and a decimal exponent within 22 of the point,
+where ``mantissa * 10**e`` is one correctly rounded IEEE operation.  Tokens
+outside it (``%.16e``-style numbers with 17 digits) set the ``exact`` flag to 0 and
 the caller re-parses the block with the C library's ``strtod`` (numpy), so
 every value read equals what ``float(token)`` gives.
 
@@ -37,16 +37,6 @@ __all__ = ["parse_lines_parallel", "parse_lines_serial", "find_line_ends", "find
 
 #: Exact powers of ten 1e0 .. 1e22 (all exactly representable in float64).
 POW10 = np.array([10.0**k for k in range(23)], dtype=np.float64)
-
-_SPACE = 32
-_TAB = 9
-_CR = 13
-_LF = 10
-
-
-@njit(cache=True)
-def _is_blank(c):
-    return c == 32 or c == 9 or c == 13 or c == 11 or c == 12
 
 
 @njit(cache=True)
@@ -201,22 +191,19 @@ def _parse_line(buf, start, stop, out, row, pow10):
         elif c == 43:
             pos += 1
         mantissa = np.int64(0)
-        n_sig = 0
         exponent = 0
         n_digits = 0
-        overflow = False
+        overflow = False  # a non-zero digit did not fit in the 18 kept
         while pos < stop:
             d = np.int64(buf[pos]) - 48
             if d < 0 or d > 9:
                 break
+            if n_digits < 18:
+                mantissa = mantissa * 10 + d
+            else:
+                exponent += 1
+                overflow |= d != 0
             n_digits += 1
-            if mantissa != 0 or d != 0:
-                if n_sig < 18:
-                    mantissa = mantissa * 10 + d
-                    n_sig += 1
-                else:
-                    exponent += 1
-                    overflow = True
             pos += 1
         if pos < stop and buf[pos] == 46:
             pos += 1
@@ -224,16 +211,12 @@ def _parse_line(buf, start, stop, out, row, pow10):
                 d = np.int64(buf[pos]) - 48
                 if d < 0 or d > 9:
                     break
-                n_digits += 1
-                if mantissa != 0 or d != 0:
-                    if n_sig < 18:
-                        mantissa = mantissa * 10 + d
-                        n_sig += 1
-                        exponent -= 1
-                    else:
-                        overflow = True
-                else:
+                if n_digits < 18:
+                    mantissa = mantissa * 10 + d
                     exponent -= 1
+                else:
+                    overflow |= d != 0
+                n_digits += 1
                 pos += 1
         good = n_digits > 0
         if good and pos < stop and (buf[pos] == 101 or buf[pos] == 69):
@@ -266,7 +249,8 @@ def _parse_line(buf, start, stop, out, row, pow10):
                 value = 0.0
             else:
                 value = _scale(mantissa, exponent, pow10)
-                if overflow or n_sig > 15 or exponent < -22 or exponent > 22:
+                # exact (one correctly rounded operation) when the mantissa is exact in a double
+                if overflow or mantissa > 9007199254740992 or exponent < -22 or exponent > 22:
                     exact_all = 0
             out[row, col] = -value if negative else value
         else:

@@ -43,6 +43,7 @@ from __future__ import annotations
 import dataclasses
 import glob
 import io
+import mmap
 import os
 import re
 import warnings
@@ -186,6 +187,22 @@ class _Stream:
         self.eof = False
         self.line = line  # line number of the line starting at self.pos
         self.cut = None  # the EOFError of a compressed stream cut short, once seen
+        self.mm = None
+        self.released = 0
+        if isinstance(self.handle, io.BufferedReader) and not path.lower().endswith((".gz", ".zst", ".zstd")):
+            # a plain file: map it (no copies); pages already parsed are given back as we go
+            try:
+                size = os.fstat(self.handle.fileno()).st_size
+                if size:
+                    self.mm = mmap.mmap(self.handle.fileno(), 0, access=mmap.ACCESS_READ)
+            except (OSError, ValueError):
+                self.mm = None
+            if self.mm is not None:
+                self.arr = np.frombuffer(self.mm, dtype=np.uint8)
+                self.n = self.arr.size
+                self.eof = True
+                self.pos = min(offset, self.n)
+                return
         if offset:
             try:
                 self.handle.seek(offset)
@@ -196,7 +213,27 @@ class _Stream:
             self.base = offset
 
     def close(self):
+        if self.mm is not None:
+            self.arr = np.empty(0, dtype=np.uint8)
+            try:
+                self.mm.close()
+            except BufferError:  # a view is still alive somewhere; the mapping goes with it
+                pass
+            self.mm = None
         self.handle.close()
+
+    def release(self):
+        """Give the mapped pages before ``pos`` back to the system (keeps memory to about one frame)."""
+        if self.mm is None or not hasattr(self.mm, "madvise"):
+            return
+        page = mmap.PAGESIZE
+        upto = (self.pos // page) * page
+        if upto - self.released >= (1 << 24):
+            try:
+                self.mm.madvise(mmap.MADV_DONTNEED, self.released, upto - self.released)
+            except (OSError, ValueError, AttributeError):
+                return
+            self.released = upto
 
     def _room(self, keep_from: int, size: int) -> int:
         """Make room for ``size`` more bytes, keeping ``arr[keep_from:n]``; returns how far it moved."""
@@ -576,6 +613,7 @@ class _FrameReader:
         last = int(ends[-1])
         s.pos = last + 1 if last < s.n else last
         s.line += count
+        s.release()
         if not exact.all():  # a token off the fast path: re-parse with strtod (correctly rounded)
             values = np.fromstring(s.tail_bytes(block_start, s.pos), sep=" ")
             if values.size == count * n_cols:

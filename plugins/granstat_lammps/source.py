@@ -330,8 +330,14 @@ class LammpsSource(ForceSource):
         def vec(prefix):
             names = [prefix + c for c in ("x", "y", "z")]
             if all(n in mapping for n in names):
+                first = mapping[names[0]]
+                if [mapping[n] for n in names] == [first, first + 1, first + 2]:
+                    return data[:, first:first + 3]  # adjacent columns (the usual case): a view, no copy
                 return np.stack([data[:, mapping[n]] for n in names], axis=1)
             return None
+
+        def scaled(values, factor):
+            return values if factor == 1.0 else values * factor
 
         n = data.shape[0]
         ids_i, ids_j = col("particle_i"), col("particle_j")
@@ -345,7 +351,7 @@ class LammpsSource(ForceSource):
         # branch vector b = x_i - x_j (m)
         branch = vec("branch_")
         if branch is not None:
-            branch = branch * length
+            branch = scaled(branch, length)
         else:
             pos_i, pos_j = vec_pair(data, mapping, "_i"), vec_pair(data, mapping, "_j")
             if pos_i is not None and pos_j is not None:
@@ -356,15 +362,15 @@ class LammpsSource(ForceSource):
                 branch = atoms.position(ids_i, frame) - atoms.position(ids_j, frame)
                 branch = atoms.minimum_image(branch)
         distance = col("distance")
-        if distance is not None:
-            distance = distance * length
-        elif branch is not None:
-            distance = np.linalg.norm(branch, axis=1)
         unit = None
         if branch is not None:
-            norm = np.linalg.norm(branch, axis=1)
+            norm = np.sqrt(np.einsum("ij,ij->i", branch, branch))
             with np.errstate(invalid="ignore", divide="ignore"):
                 unit = branch / norm[:, None]
+        if distance is not None:
+            distance = scaled(distance, length)
+        elif branch is not None:
+            distance = norm
 
         fn_signed = col("normal_force")
         fn_vec = vec("normal_force_")
@@ -372,7 +378,7 @@ class LammpsSource(ForceSource):
         ft_vec = vec("tangential_force_")
         ft_mag = col("tangential_force")
         if fn_signed is not None:
-            normal = fn_signed * force_unit
+            normal = scaled(fn_signed, force_unit)
             if fn_vec is None and unit is not None:
                 fn_vec = normal[:, None] * unit / force_unit
         elif fn_vec is not None:
@@ -392,10 +398,11 @@ class LammpsSource(ForceSource):
         else:
             raise InputError(
                 "no normal force among the columns: need compute pair/local 'force' or 'fx fy fz', LIGGGHTS "
-                f"'force' or 'force_normal', or columns=; header: {' '.join(frame.columns)}", **where,
-                parameter="pair_local")
+                "'force' or 'force_normal': give pair_local= (the compute's keyword list), pair_gran_local=, "
+                f"columns=, or a preset ({', '.join(_columns.PRESETS)}); header: {' '.join(frame.columns)}",
+                **where, parameter="pair_local")
         if ft_mag is not None:
-            tangential = ft_mag * force_unit
+            tangential = scaled(ft_mag, force_unit)
         elif ft_vec is not None:
             tangential = np.linalg.norm(ft_vec, axis=1) * force_unit
         else:
@@ -431,21 +438,24 @@ class LammpsSource(ForceSource):
                 normal = np.where(tensile, 0.0, normal)
         # duplicate pairs (a pair listed twice, either order)
         lo, hi = np.minimum(ids_i, ids_j), np.maximum(ids_i, ids_j)
-        pair_key = lo.astype(np.int64) * (int(hi.max(initial=0)) + 7) + hi
-        _, first = np.unique(pair_key, return_index=True)
-        unique = np.zeros(n, dtype=bool)
-        unique[first] = True
-        counters["duplicates"] += int((~unique & keep).sum())
-        keep &= unique
+        pair_key = lo * (int(hi.max(initial=0)) + 1) + hi
+        ordered = np.sort(pair_key)
+        if ordered.size > 1 and (ordered[1:] == ordered[:-1]).any():  # rare: find and drop the repeats
+            _, first = np.unique(pair_key, return_index=True)
+            unique = np.zeros(n, dtype=bool)
+            unique[first] = True
+            counters["duplicates"] += int((~unique & keep).sum())
+            keep &= unique
 
+        sel = slice(None) if keep.all() else keep  # no copies when every row is kept
         snap: dict = {
-            "normal_force": normal[keep],
-            "particle_i": ids_i[keep],
-            "particle_j": ids_j[keep],
+            "normal_force": normal[sel],
+            "particle_i": ids_i[sel],
+            "particle_j": ids_j[sel],
             "timestep": frame.timestep,
         }
         if tangential is not None:
-            snap["tangential_force"] = tangential[keep]
+            snap["tangential_force"] = tangential[sel]
         if frame.time is not None:
             snap["time"] = frame.time * time_unit
         overlap = col("overlap")
@@ -455,9 +465,9 @@ class LammpsSource(ForceSource):
             overlap = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame) - distance
         extras = {}
         if f_total is not None:
-            extras["force"] = f_total * force_unit
+            extras["force"] = scaled(f_total, force_unit)
         if overlap is not None:
-            snap["overlap"] = overlap[keep]
+            snap["overlap"] = overlap[sel]
         if atoms is not None and unit is not None and overlap is not None:
             r_i = atoms.radius(ids_i, frame)
             point = atoms.position(ids_i, frame) - unit * (r_i - overlap / 2)[:, None]
@@ -465,7 +475,7 @@ class LammpsSource(ForceSource):
         if atoms is not None:
             r_sum = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame)
             if overlap is not None:
-                rel = overlap[keep] / r_sum[keep]
+                rel = overlap[sel] / r_sum[sel]
                 if rel.size:
                     snap["mean_relative_overlap"] = float(np.mean(rel))
                     snap["max_relative_overlap"] = float(np.max(rel))
@@ -487,13 +497,13 @@ class LammpsSource(ForceSource):
             for name in ("normal_force", "tangential_force", "particle_i", "particle_j"):
                 base = snap.get(name)
                 if base is None:
-                    base = np.full(int(keep.sum()), np.nan)
+                    base = np.full(int(np.count_nonzero(keep)), np.nan)
                 snap[name] = np.concatenate([base, walls[name][w_keep]])
             if "overlap" in snap:
                 snap["overlap"] = np.concatenate([snap["overlap"], walls["overlap"][w_keep]])
             for key in ("force", "contact"):
                 if pieces[key] is not None:
-                    pieces[key] = np.concatenate([pieces[key][keep], walls[key][w_keep]])
+                    pieces[key] = np.concatenate([pieces[key][sel], walls[key][w_keep]])
             top = walls["particle_j"][w_keep] == WALL_IDS["top"]
             if top.any():
                 snap["applied_load"] = float(walls["normal_force"][w_keep][top].sum())
@@ -501,7 +511,7 @@ class LammpsSource(ForceSource):
         else:
             for key in ("force", "contact"):
                 if pieces[key] is not None:
-                    pieces[key] = pieces[key][keep]
+                    pieces[key] = pieces[key][sel]
         if pieces["force"] is not None:
             for axis, c in enumerate("xyz"):
                 snap[f"force_{c}"] = (pieces["force"][:, axis],
@@ -509,6 +519,12 @@ class LammpsSource(ForceSource):
         if pieces["contact"] is not None:
             for axis, c in enumerate("xyz"):
                 snap[f"contact_{c}"] = pieces["contact"][:, axis]
+        # keep no views of the frame: it would stay in memory until the dataset is built
+        for key, value in snap.items():
+            values, attrs = value if isinstance(value, tuple) else (value, None)
+            if isinstance(values, np.ndarray) and np.may_share_memory(values, data):
+                values = values.copy()
+                snap[key] = values if attrs is None else (values, attrs)
         return snap
 
 
@@ -521,6 +537,10 @@ def vec_pair(data, mapping, suffix):
 
 def _ids(values: np.ndarray, name: str, frame: Frame, mapping) -> np.ndarray:
     """Particle ids from a float column (LIGGGHTS writes them as decimals)."""
+    if values.size and np.isfinite(values).all():
+        as_int = values.astype(np.int64)
+        if as_int.min() >= 1 and np.array_equal(as_int, values):  # the usual case: exact whole numbers
+            return as_int
     rounded = np.rint(values)
     bad = ~np.isfinite(values) | (np.abs(values - rounded) > 1e-6 * np.maximum(1.0, np.abs(values))) | (rounded < 1)
     if bad.any():

@@ -10,7 +10,8 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
 cp "$here/piston.stl" .
-stdbuf -o0 -e0 liggghts -in "$here/in.pack" -log none -screen none
+# (not -screen none: the STL reader of this version writes to the screen and crashes without one)
+stdbuf -o0 -e0 liggghts -in "$here/in.pack" -log none > liggghts.out 2>&1 || { tail -20 liggghts.out; exit 1; }
 for kind in contacts atoms; do
     gzip -9 -n -c "$kind.dump" > "$here/$kind.dump.gz"
 done
