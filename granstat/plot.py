@@ -17,7 +17,7 @@ import numpy as np
 
 from granstat.errors import InputError
 
-__all__ = ["plot_fit", "plot_distribution", "label_from_attrs"]
+__all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs"]
 
 
 def label_from_attrs(da, fallback: str = "") -> str:
@@ -168,4 +168,71 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
     ax.set_yscale("log")
     ax.set_xlabel("normalized force f = F/<F>")
     ax.set_ylabel(label_from_attrs(dist["density"], "P(f)"))
+    return ax
+
+
+def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float = 4.0, show_particles: bool = True,
+                  include_walls: bool = True, title: str | None = None):
+    """Draw the force network of one snapshot, as the paper's Fig. 1: a segment between the centres
+    of every two particles in contact, its width proportional to the normal force.
+
+    Needs particle positions ``x`` and ``z`` (m; ``y`` is used when there is no ``z``), ``radius``
+    and the contact ids.  A wall contact is drawn from the particle centre to the contact point
+    (``contact_x``/``contact_z``) when the dataset has it.  Widths are ``max_linewidth * F / max F``.
+    """
+    from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle
+    from matplotlib.collections import PatchCollection
+
+    k = ds.granstat._check(snapshot)
+    vertical = "z" if "z" in ds else "y"
+    for name in ("x", vertical, "particle_i", "particle_j"):
+        if name not in ds:
+            raise InputError(f"a force network needs {name!r} in the dataset", parameter="ds")
+    sl = ds.granstat.contact_slice(k)
+
+    def positions(name):
+        values = ds[name].values
+        return values[k] if values.ndim == 2 else values
+
+    x, z = positions("x"), positions(vertical)
+    ids = ds["particle_id"].values if "particle_id" in ds.coords else np.arange(x.size)
+    index = {int(pid): n for n, pid in enumerate(ids)}
+    force = ds["normal_force"].values[sl]
+    pi, pj = ds["particle_i"].values[sl], ds["particle_j"].values[sl]
+    segments, widths = [], []
+    fmax = force.max() if force.size and force.max() > 0 else 1.0
+    has_point = "contact_x" in ds and f"contact_{vertical}" in ds
+    for c in range(force.size):
+        a, b = int(pi[c]), int(pj[c])
+        if a >= 0 and b >= 0:
+            if a not in index or b not in index:
+                continue
+            segments.append([(x[index[a]], z[index[a]]), (x[index[b]], z[index[b]])])
+        elif include_walls and has_point:
+            p = a if a >= 0 else b
+            if p not in index:
+                continue
+            point = (ds["contact_x"].values[sl][c], ds[f"contact_{vertical}"].values[sl][c])
+            segments.append([(x[index[p]], z[index[p]]), point])
+        else:
+            continue
+        widths.append(max_linewidth * force[c] / fmax)
+    if ax is None:
+        fig = Figure(figsize=(5, 5), layout="constrained")
+        ax = fig.subplots()
+    if show_particles and "radius" in ds:
+        radius = positions("radius")
+        circles = [Circle((xi, zi), ri) for xi, zi, ri in zip(x, z, radius)]
+        ax.add_collection(PatchCollection(circles, facecolor="none", edgecolor="0.8", linewidth=0.3))
+    ax.add_collection(LineCollection(segments, linewidths=widths, colors="k", capstyle="round"))
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel(label_from_attrs(ds["x"], "x"))
+    ax.set_ylabel(label_from_attrs(ds[vertical], vertical))
+    if title is None and "applied_load" in ds:
+        title = f"applied load {float(ds['applied_load'].values[k]):g} N"
+    if title:
+        ax.set_title(title)
     return ax

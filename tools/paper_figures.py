@@ -1,0 +1,214 @@
+"""Figures and tables of the paper reproduction, from the results of the paper scene.
+
+    granstat run docs/examples/scenes/paper.toml          # the study (DEM ensembles + fits)
+    python tools/paper_figures.py results/paper           # Figs. 1-4 and the tables of docs/paper.md
+
+Writes ``docs/_static/paper_fig1.png`` (force networks), ``paper_fig2_steel.png``,
+``paper_fig3_elastomer.png`` (pooled P(f) per load with the maximum-likelihood fits
+and, dashed, the paper's own curves with D = z = 1), ``paper_fig4.png`` (q, Mueth
+generalized and fractional models at the largest load) and
+``docs/paper_tables.md`` (the tables included by docs/paper.md).  Nothing here
+is typed in by hand except the paper's published orders (``PAPER`` below, from
+shared/paper.md).
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+import granstat as gs
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+STATIC = ROOT / "docs" / "_static"
+
+#: The paper's fits by eye (Figs. 2-4): load -> (model, parameters of its own convention).
+PAPER = {
+    "steel": {0: ("gaussian", {"D": 1.0, "z": 1.0}),
+              490: ("time-fractional", {"beta": 1.4, "D": 1.0, "z": 1.0}),
+              2000: ("neutral-fractional", {"alpha": 1.7, "D": 1.0, "z": 1.0})},
+    "elastomer": {0: ("time-fractional", {"beta": 1.5, "D": 1.0, "z": 1.0}),
+                  0.5: ("neutral-fractional", {"alpha": 1.85, "D": 1.0, "z": 1.0}),
+                  3: ("neutral-fractional", {"alpha": 1.95, "D": 1.0, "z": 1.0})},
+}
+PAPER_MUETH = {"steel": {"a": 2.2, "b": 0.98, "c": 1.1, "d": 1.8}, "elastomer": {"a": 4.0, "b": 1.09, "c": 2.0, "d": 3.0}}
+PAPER_TEXT = {
+    "steel": {0: "Gaussian (alpha = 2, beta = 1)", 490: "time-fractional, beta = 1.4", 2000: "neutral, alpha = beta = 1.7"},
+    "elastomer": {0: "time-fractional, beta = 1.5", 0.5: "neutral, alpha = beta = 1.85", 3: "neutral, alpha = beta = 1.95"},
+}
+MODELS = ["gaussian", "time-fractional", "neutral-fractional", "q", "mueth", "mueth-generalized"]
+
+
+def _fmt(value, error=None, digits=3):
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return "-"
+    text = f"{value:.{digits}g}"
+    if error is not None and np.isfinite(error) and error > 0:
+        text += f" ± {error:.2g}"
+    return text
+
+
+def figure_networks(results: pathlib.Path) -> None:
+    fig = Figure(figsize=(13, 8.6), layout="constrained")
+    axes = fig.subplots(2, 3)
+    for row, material in enumerate(("steel", "elastomer")):
+        ds = gs.open(results / "data" / f"{material}_seed-1.nc")
+        for k in range(ds.granstat.n_snapshots):
+            load = float(ds["applied_load"].values[k])
+            gs.plot.force_network(ds, k, ax=axes[row, k], title=f"{material}, {load:g} N (seed 1)")
+    fig.savefig(STATIC / "paper_fig1.png", dpi=90)
+
+
+def figure_pooled(results: pathlib.Path, material: str) -> tuple[pd.DataFrame, object]:
+    ds = gs.open(results / "pooled" / f"{material}.nc")
+    report = gs.fit(ds, models=MODELS, method="mle")
+    fig = Figure(figsize=(13, 10.5), layout="constrained")
+    subfigs = fig.subfigures(ds.granstat.n_snapshots, 1)
+    for k, sub in enumerate(np.atleast_1d(subfigs)):
+        load = float(ds["applied_load"].values[k])
+        model, params = PAPER[material][_load_key(material, load)]
+        one = gs.plot.plot_fit(report, snapshot=k, paper_curves=[(model, params)])
+        one.savefig(STATIC / f"_tmp_{material}_{k}.png", dpi=80)
+        image = _read_png(STATIC / f"_tmp_{material}_{k}.png")
+        ax = sub.subplots()
+        ax.imshow(image)
+        ax.set_axis_off()
+        ax.set_title(f"{material}, {load:g} N: pooled seeds; dashed: the paper's {PAPER_TEXT[material][_load_key(material, load)]}")
+        (STATIC / f"_tmp_{material}_{k}.png").unlink()
+    number = {"steel": 2, "elastomer": 3}[material]
+    fig.savefig(STATIC / f"paper_fig{number}_{material}.png", dpi=100)
+    return report.table, report
+
+
+def figure_largest_load(reports: dict) -> None:
+    fig = Figure(figsize=(12, 4.6), layout="constrained")
+    axes = fig.subplots(1, 2)
+    for ax, material in zip(axes, ("steel", "elastomer")):
+        report = reports[material]
+        k = max(report.snapshots)
+        entry = report.data[k]
+        gs.plot.plot_distribution(entry["forces"], bins=30, ax=ax, label="DEM, pooled seeds")
+        f = np.geomspace(1e-3, max(entry["forces"].max(), 5), 400)
+        for name in ("q", "mueth-generalized", "neutral-fractional", "time-fractional"):
+            result = report.result(name, k)
+            if not result.success:
+                continue
+            model = gs.models.get(name)
+            ax.plot(f, model.pdf(f, {p: result.params[p] for p in model.parameters}), label=f"{name} (MLE)")
+        q3 = gs.models.get("q-k3") if "q-k3" in gs.models.names() else None
+        if q3 is not None:
+            ax.plot(f, q3.pdf(f, {}), ":", label="q, k = 3 (paper)")
+        mueth = gs.models.get("mueth-generalized")
+        ax.plot(f, mueth.paper_curve(f, **PAPER_MUETH[material]), "--", label="Mueth gen. (paper's values)")
+        load = list(PAPER[material])[-1]
+        model, params = PAPER[material][load]
+        ax.plot(f, gs.models.get(model).paper_curve(f, **{p: v for p, v in params.items()}), "--",
+                label=f"{model} (paper's values)")
+        ax.set_ylim(1e-4, 1e2)
+        ax.set_title(f"{material}, largest load ({load:g} N)")
+        ax.legend(fontsize=7)
+    fig.savefig(STATIC / "paper_fig4.png", dpi=100)
+
+
+def _load_key(material, load):
+    keys = list(PAPER[material])
+    return min(keys, key=lambda key: abs(key - load))
+
+
+def _read_png(path):
+    import matplotlib.image as mpimg
+
+    return mpimg.imread(path)
+
+
+def tables(results: pathlib.Path, pooled: dict) -> str:
+    members = pd.read_csv(results / "gof.csv")
+    out = []
+    out.append("### Fitted orders, seed by seed (mean ± standard deviation over the seeds) and pooled\n")
+    out.append("| material | load (N) | paper (by eye, D = z = 1) | time-fractional beta: seeds | pooled | "
+               "neutral alpha: seeds | pooled | seeds where beta hit its bound |")
+    out.append("|---|---|---|---|---|---|---|---|")
+    for material in ("steel", "elastomer"):
+        table = pooled[material]
+        for k, load in enumerate(PAPER[material]):
+            rows = members[(members["material"] == material) & (members["snapshot"] == k)]
+            tf = rows[rows["model"] == "time-fractional"]
+            nf = rows[rows["model"] == "neutral-fractional"]
+            p_tf = table[(table["snapshot"] == k) & (table["model"] == "time-fractional")].iloc[0]
+            p_nf = table[(table["snapshot"] == k) & (table["model"] == "neutral-fractional")].iloc[0]
+            at_bound = int(tf["message"].astype(str).str.contains("at bound").sum())
+            out.append(
+                f"| {material} | {load:g} | {PAPER_TEXT[material][load]} | "
+                f"{tf['beta'].mean():.2f} ± {tf['beta'].std():.2f} | {_fmt(p_tf['beta'], p_tf.get('beta_stderr'))} | "
+                f"{nf['alpha'].mean():.3f} ± {nf['alpha'].std():.3f} | {_fmt(p_nf['alpha'], p_nf.get('alpha_stderr'))} | "
+                f"{at_bound} of {len(tf)} |"
+            )
+    out.append("")
+    out.append("### Goodness of fit of the pooled snapshots (maximum likelihood)\n")
+    out.append("ΔAIC is AIC minus the best AIC of that snapshot (0 = best; > 10 = essentially no support). "
+               "KS is the Kolmogorov-Smirnov distance to the fitted CDF.\n")
+    header = "| material | load (N) | " + " | ".join(f"{m} ΔAIC / KS" for m in MODELS) + " |"
+    out.append(header)
+    out.append("|" + "---|" * (2 + len(MODELS)))
+    for material in ("steel", "elastomer"):
+        table = pooled[material]
+        for k, load in enumerate(PAPER[material]):
+            rows = table[table["snapshot"] == k].set_index("model")
+            best = rows["aic"].min()
+            cells = [f"{rows.loc[m, 'aic'] - best:.0f} / {rows.loc[m, 'ks_stat']:.3f}" if m in rows.index else "-" for m in MODELS]
+            out.append(f"| {material} | {load:g} | " + " | ".join(cells) + " |")
+    out.append("")
+    out.append("### Best model by AIC, counted over the seeds\n")
+    out.append("| material | load (N) | " + " | ".join(MODELS) + " |")
+    out.append("|" + "---|" * (2 + len(MODELS)))
+    for material in ("steel", "elastomer"):
+        for k, load in enumerate(PAPER[material]):
+            rows = members[(members["material"] == material) & (members["snapshot"] == k)]
+            winners = rows.loc[rows.groupby("member")["aic"].idxmin(), "model"].value_counts()
+            out.append(f"| {material} | {load:g} | " + " | ".join(str(int(winners.get(m, 0))) for m in MODELS) + " |")
+    out.append("")
+    out.append("### The packs (pooled seeds)\n")
+    out.append("| material | load (N) | contacts | wall contacts | mean force (N) | fraction of contacts with f < 0.01 | "
+               "mean / max relative overlap (seed 1) |")
+    out.append("|---|---|---|---|---|---|---|")
+    for material in ("steel", "elastomer"):
+        ds = gs.open(results / "pooled" / f"{material}.nc")
+        one = gs.open(results / "data" / f"{material}_seed-1.nc")
+        for k, load in enumerate(PAPER[material]):
+            forces = ds.granstat.normal_forces(k)
+            f = ds.granstat.normalized_forces(k)
+            walls = int(ds.granstat.wall_mask(k).sum())
+            overlap = (f"{float(one['mean_relative_overlap'].values[k]):.2g} / {float(one['max_relative_overlap'].values[k]):.2g}"
+                       if "mean_relative_overlap" in one else "-")
+            out.append(f"| {material} | {load:g} | {forces.size} | {walls} | {forces.mean():.3g} | "
+                       f"{np.mean(f < 0.01):.3f} | {overlap} |")
+    options = json.loads(gs.open(results / "data" / "steel_seed-1.nc").attrs["source_options"])
+    out.append("")
+    out.append(f"Source options of the steel members (seed 1): `{json.dumps(options, sort_keys=True)}`.")
+    return "\n".join(out) + "\n"
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    results = pathlib.Path(argv[0] if argv else "results/paper")
+    STATIC.mkdir(parents=True, exist_ok=True)
+    figure_networks(results)
+    pooled, reports = {}, {}
+    for material in ("steel", "elastomer"):
+        pooled[material], reports[material] = figure_pooled(results, material)
+    figure_largest_load(reports)
+    text = tables(results, pooled)
+    (ROOT / "docs" / "paper_tables.md").write_text(
+        "<!-- written by tools/paper_figures.py from the results of docs/examples/scenes/paper.toml -->\n\n" + text
+    )
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
