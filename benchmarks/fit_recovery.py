@@ -23,7 +23,7 @@ import numpy as np
 from scipy import stats
 
 import granstat as gs
-from granstat.fit import fit_sample
+from granstat.fitting import fit_sample
 
 TRUTH = {
     "time-fractional": {"beta": 1.4, "scale": 1.0},

@@ -11,7 +11,8 @@ distribution P(f) of normalized normal forces f = F/<F>, and compare models.
 from granstat import accessor as _accessor  # registers ds.granstat
 from granstat import dataset, sources, special, stats
 from granstat import models
-from granstat import fit  # a callable module: gs.fit(ds, models=...)
+from granstat import fitting
+from granstat.fitting import fit
 from granstat import plot
 from granstat._version import __version__
 from granstat.dataset import from_snapshots, open_dataset as open, save, validate
@@ -28,6 +29,7 @@ __all__ = [
     "InputError",
     "dataset",
     "fit",
+    "fitting",
     "force_distribution",
     "pooled_force_distribution",
     "from_snapshots",

@@ -260,7 +260,7 @@ def _register_fit_commands(sub) -> None:
                                    "AIC = 2k - 2 lnL, BIC = k ln n - 2 lnL (lower is better).")
     _add_fit_arguments(p)
     p.add_argument("--format", choices=("table", "csv", "json"), default="table")
-    p.add_argument("--sort", default="aic", choices=sorted(gs.fit.CRITERIA), help="criterion to sort by (aic)")
+    p.add_argument("--sort", default="aic", choices=sorted(gs.fitting.CRITERIA), help="criterion to sort by (aic)")
     p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc)")
     p.set_defaults(func=_cmd_fit, outputs=("output",))
 

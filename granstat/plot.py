@@ -58,7 +58,7 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
     Parameters
     ----------
     report
-        A :class:`granstat.fit.FitReport`.
+        A :class:`granstat.fitting.FitReport`.
     snapshot
         One snapshot (default: all of them, one row each, at most 8).
     models
@@ -110,7 +110,7 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
         chosen = [r for r in report.results if r.snapshot == k and r.success
                   and (models is None or r.model in models)]
         for i, result in enumerate(chosen):
-            model = get_model(result.model)
+            model = getattr(report, "model_objects", {}).get(result.model) or get_model(result.model)
             color = f"C{i % 10}"
             label = f"{result.model} (AIC {result.aic:.1f})"
             ax_log.plot(grid_log, _curve(model, result, grid_log), color=color, lw=1.4, label=label)
@@ -120,7 +120,7 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
                 residual = np.where(error > 0, (density - predicted) / error, np.nan)
             ax_res.plot(centres[keep], residual[keep], "o-", ms=3, lw=0.8, color=color, label=result.model)
         for j, (name, params) in enumerate(paper_curves or []):
-            model = get_model(name)
+            model = getattr(report, "model_objects", {}).get(name) or get_model(name)
             text = ", ".join(f"{p}={v:g}" for p, v in params.items())
             for ax, grid in ((ax_log, grid_log), (ax_semi, grid_lin)):
                 ax.plot(grid, model.paper_curve(grid, **params), ls="--", lw=1.2, color=f"C{(len(chosen) + j) % 10}",

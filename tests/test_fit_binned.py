@@ -7,7 +7,7 @@ import pytest
 from scipy import special as sc
 
 import granstat as gs
-from granstat.fit import bin_probabilities, fit_histogram
+from granstat.fitting import bin_probabilities, fit_histogram
 
 
 @pytest.fixture(scope="module")

@@ -1,15 +1,14 @@
 """Unbinned maximum likelihood: recovery, information criteria, failure reporting."""
 
 import math
-import warnings
 
 import numpy as np
 import pytest
 from scipy import stats
 
 import granstat as gs
-from granstat.fit import fit_sample
-from granstat.fit import gof
+from granstat.fitting import fit_sample
+from granstat.fitting import gof
 
 RECOVERY = [
     ("gaussian", {"scale": 0.8}),

@@ -10,7 +10,7 @@ import xarray as xr
 
 import granstat as gs
 from granstat.cli import main
-from granstat.fit import CRITERIA
+from granstat.fitting import CRITERIA
 
 MODELS = ["gaussian", "q", "q-k3", "mueth", "exponential"]
 
@@ -110,7 +110,7 @@ def test_dataset_snapshots_walls_and_options(dataset):
         gs.fit(dataset, models="q,nope")
     fixed = gs.fit(dataset, models=["q", "mueth"], fix={"q": {"k": 2.0}}, snapshot=0)
     assert fixed.result("q", 0).params["k"] == 2.0 and fixed.result("q", 0).nfree == 0
-    assert set(gs.fit.resolve_models("paper")) <= set(gs.models.PAPER_MODELS)
+    assert set(gs.fitting.resolve_models("paper")) <= set(gs.models.PAPER_MODELS)
 
 
 def test_cli_fit_json_on_a_csv_dataset(experimental_csv, tmp_path, capsys):

@@ -34,21 +34,8 @@ CASES = [
     ("space-time-fractional", {"alpha": 0.8, "beta": 0.9, "scale": 1.0}),
 ]
 
-#: Known defects of granstat.special (reported, not worked around here).
-SPECIAL_BUGS = {
-    ("space-time-fractional", 20): "granstat.special.stfd_green for alpha < beta <= 1 (Mellin-Barnes branch) "
-                                   "integrates to 0.953, not 1, for alpha = 0.8, beta = 0.9",
-}
-
-
 def _cases():
-    out = []
-    for i, (name, params) in enumerate(CASES):
-        marks = ()
-        if (name, i) in SPECIAL_BUGS:
-            marks = pytest.mark.xfail(reason=SPECIAL_BUGS[(name, i)], strict=False)
-        out.append(pytest.param(name, params, id=f"{name}-{i}", marks=marks))
-    return out
+    return [pytest.param(name, params, id=f"{name}-{i}") for i, (name, params) in enumerate(CASES)]
 
 
 def _model(name):

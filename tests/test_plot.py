@@ -56,3 +56,16 @@ def test_cli_plot(experimental_csv, tmp_path, capsys):
     assert main(["plot", str(experimental_csv), "--source", "csv", "--models", "nope", "-o",
                  str(tmp_path / "bad.png")]) == 2
     assert not (tmp_path / "bad.png").exists()
+
+
+def test_report_plot_draws_an_unregistered_model_class(rng):
+    import granstat as gs
+    from granstat.models.exponential import ExponentialModel
+
+    class ShiftedName(ExponentialModel):
+        name = "my-unregistered-exponential"
+
+    report = gs.fit(rng.exponential(size=500), models=[ShiftedName, "exponential"])
+    figure = report.plot()
+    labels = [line.get_label() for line in figure.axes[0].get_lines()]
+    assert any(label.startswith("my-unregistered-exponential") for label in labels)

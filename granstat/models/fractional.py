@@ -167,9 +167,25 @@ class SpaceTimeFractionalModel(ForceModel):
     density = staticmethod(_pdfs.space_time_fractional)
     log_density = staticmethod(_pdfs.space_time_fractional_logpdf)
 
+    #: |beta/alpha - 1| below this (but not 0) is excluded from fits: there the convolution
+    #: kernel M_(beta/alpha) is nearly a delta and granstat.special.stfd_green takes seconds
+    #: per point; that corner is the neutral model (alpha = beta), fitted as such.
+    neutral_band = 2e-3
+
     def constraint_ok(self, values):
         # G is a probability density for beta <= 1, or 1 < beta <= alpha
-        return values["beta"] <= 1.0 or values["beta"] <= values["alpha"]
+        alpha, beta = values["alpha"], values["beta"]
+        if not (beta <= 1.0 or beta <= alpha):
+            return False
+        return beta == alpha or abs(beta / alpha - 1.0) >= self.neutral_band
+
+    def notes(self, values):
+        """Remarks on a fitted point (the neutral corner), added to the fit's message."""
+        if abs(values["beta"] / values["alpha"] - 1.0) <= 1.5 * self.neutral_band:
+            return (f"beta/alpha = {values['beta'] / values['alpha']:.4f} is at the edge of the excluded band "
+                    f"|beta/alpha - 1| < {self.neutral_band:g}: the data prefer alpha = beta, "
+                    f"fit 'neutral-fractional'")
+        return ""
 
     def initial_guess(self, f):
         neutral = NeutralFractionalModel().initial_guess(f)

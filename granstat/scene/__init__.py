@@ -5,8 +5,8 @@ all of it up front, builds a graph of steps, and computes only the steps
 whose inputs changed since the last run.  The full guide, with a complete
 example, is ``docs/scenes.md``.
 
-Keys
-----
+.. rubric:: Keys
+
 ``[scene]`` (optional)
     ``name`` (string, default: the file's stem): the study's name, the label of
     a single-member run and the ``scene`` attribute of the outputs.
@@ -54,7 +54,7 @@ Keys
 ``[fit]`` (optional; without it nothing is fitted)
     ``models``: ``"all"``, a name, a comma list or a list of names
     (``gs.models.names()``).  ``method``: ``"mle"`` (default) or ``"binned"``.
-    ``[fit.options]``: further keyword arguments of :func:`granstat.fit`.
+    ``[fit.options]``: further keyword arguments of :func:`granstat.fitting`.
     ``pool`` (list of swept option names, e.g. ``["seed"]``): also fit the
     members that differ only in these options pooled together: step
     ``pool/<group>`` -> ``pooled/<group>.nc`` (snapshot k = the contacts of
@@ -70,8 +70,8 @@ Keys
     ``"pdf"``, ``"svg"``; default ``"png"`` when there is a ``[fit]``):
     ``report.plot()`` of each member's fit.  ``dpi`` (int, default 150).
 
-Steps and what is stored
-------------------------
+.. rubric:: Steps and what is stored
+
 Per member (its label is made of the swept values, e.g. ``steel_seed-2``):
 ``source/<member>`` -> ``data/<member>.nc``; ``fit/<member>`` ->
 ``fits/<member>.csv``, ``fits/<member>.nc``; ``figure/<member>`` ->
@@ -84,8 +84,8 @@ records the hash and the size and modification time of its outputs.  A step
 whose hash and outputs are unchanged is skipped; a changed option changes the
 hashes of exactly the steps downstream of it.
 
-Resuming
---------
+.. rubric:: Resuming
+
 Every finished step is kept: an interrupted run resumes with the first
 unfinished step.  A source that yields its snapshots one at a time resumes
 *within* a member, from its last finished snapshot: it declares the option
@@ -108,8 +108,8 @@ interrupted member restarts from its first load, every finished member, fit
 and output is kept, and a partial result (``interrupted`` attribute) is
 never stored.
 
-Sweeps
-------
+.. rubric:: Sweeps
+
 Members are independent: on dask, every step is a task depending on its
 upstream tasks, so the members' sources and fits run in parallel and the
 outputs wait for what they gather.  The combined ``dataset.nc`` is one
@@ -167,8 +167,13 @@ def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None 
     path = os.path.join(folder, "dataset.nc")
     if chunks is None:
         return open_dataset(path)
-    if not os.path.exists(path):
-        from granstat.errors import InputError
+    import importlib.util
 
+    from granstat.errors import InputError
+
+    if not os.path.exists(path):
         raise InputError("no combined dataset: run the scene first (granstat run)", file=path)
+    if importlib.util.find_spec("dask") is None:
+        raise InputError("lazy loading needs dask (pip install granstat[distributed]); or pass chunks=None",
+                         parameter="chunks")
     return xr.open_dataset(path, engine="netcdf4", decode_times=False, chunks=chunks)

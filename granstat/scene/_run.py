@@ -258,8 +258,14 @@ def run(
     workers = workers if workers is not None else scene.run.workers
     heavy = [s for s in to_run if s.kind in HEAVY_KINDS]
     if scheduler is None:
+        import importlib.util
+
         independent = len({s.id.split("/")[1] for s in heavy})
-        scheduler = "local" if independent >= 2 and len(scene.members) >= 2 else "serial"
+        parallel = independent >= 2 and len(scene.members) >= 2
+        if parallel and importlib.util.find_spec("distributed") is None:
+            say("note: 'distributed' is not installed (pip install granstat[distributed]): running serially")
+            parallel = False
+        scheduler = "local" if parallel else "serial"
     if not to_run:
         say(f"up to date: nothing to do ({len(skipped)} step(s) skipped) in {root}")
         return RunSummary(root, [], skipped, "none", time.perf_counter() - started)

@@ -473,7 +473,7 @@ def _read_fit(check: _Checker, table) -> FitSpec:
         raise check.error(f"must be one of {', '.join(FIT_METHODS)}, got {method!r}", path + ("method",))
     options = table.get("options", {})
     if not isinstance(options, dict):
-        raise check.error("must be a table of keyword arguments of granstat.fit", path + ("options",))
+        raise check.error("must be a table of keyword arguments of granstat.fitting", path + ("options",))
     for key in ("models", "method"):
         if key in options:
             raise check.error(f"give {key} as [fit] {key}, not in [fit.options]", path + ("options", key))
@@ -481,7 +481,7 @@ def _read_fit(check: _Checker, table) -> FitSpec:
     if accepted is not None:
         for key in options:
             if key not in accepted:
-                raise check.error(f"granstat.fit has no option {key!r}; its options are: {', '.join(accepted)}",
+                raise check.error(f"granstat.fitting has no option {key!r}; its options are: {', '.join(accepted)}",
                                   path + ("options", key), parameter=key)
     pool = table.get("pool", [])
     if isinstance(pool, str):
@@ -494,7 +494,7 @@ def _read_fit(check: _Checker, table) -> FitSpec:
 
 def _fit_options() -> list[str] | None:
     try:
-        from granstat.fit import fit
+        from granstat.fitting import fit
     except ImportError:
         return None
     parameters = inspect.signature(fit).parameters

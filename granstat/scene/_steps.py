@@ -135,14 +135,8 @@ def _assemble(step: Step, store: Store) -> str:
 
 
 def _fit_report(ds, params: dict):
-    import granstat
+    from granstat.fitting import fit
 
-    fit = getattr(granstat, "fit", None)
-    if fit is None or not callable(fit):
-        try:
-            from granstat.fit import fit  # type: ignore[no-redef]
-        except ImportError as error:
-            raise InputError(f"[fit] needs granstat.fit, which is not available ({error})", parameter="fit") from None
     return fit(ds, models=params["models"], method=params["method"], **params["options"])
 
 

@@ -1,7 +1,7 @@
 """The goodness-of-fit report: one row per (snapshot, model), ranked by each criterion.
 
-:class:`FitReport` holds the :class:`~granstat.fit.FitResult` objects of a
-:func:`granstat.fit` call and the data they were fitted to, and gives them
+:class:`FitReport` holds the :class:`~granstat.fitting.FitResult` objects of a
+:func:`granstat.fitting` call and the data they were fitted to, and gives them
 as a :class:`pandas.DataFrame` (:attr:`FitReport.table`), an
 :class:`xarray.Dataset` with dims ``snapshot``, ``model``, ``param``
 (:meth:`FitReport.to_xarray`), CSV, netCDF, JSON and a figure.
@@ -24,7 +24,7 @@ import pandas as pd
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.fit.core import FitResult
+from granstat.fitting.core import FitResult
 
 __all__ = ["FitReport", "CRITERIA", "STAT_COLUMNS"]
 
@@ -89,8 +89,11 @@ class FitReport:
 
     criteria = CRITERIA
 
-    def __init__(self, results: list[FitResult], data: dict | None = None, attrs: dict | None = None) -> None:
+    def __init__(self, results: list[FitResult], data: dict | None = None, attrs: dict | None = None,
+                 model_objects: dict | None = None) -> None:
         self.results = list(results)
+        #: the fitted model instances by name (plots use them, so unregistered models draw too)
+        self.model_objects = dict(model_objects or {})
         self.data = dict(data or {})
         self.attrs = dict(attrs or {})
         self._table: pd.DataFrame | None = None

@@ -282,7 +282,7 @@ def newton_refine(
     return out
 
 
-def near_bounds(values: dict, free: list[str], bounds: dict, rtol: float = 1e-4) -> list[str]:
+def near_bounds(values: dict, free: list[str], bounds: dict, rtol: float = 1e-5) -> list[str]:
     """Free parameters within ``rtol`` of the span of their bounds (in the optimizer's coordinates)."""
     if not free:
         return []

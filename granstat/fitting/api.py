@@ -6,7 +6,6 @@
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Sequence
 
@@ -14,9 +13,9 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.fit.bootstrap import parametric_bootstrap
-from granstat.fit.core import fit_histogram, fit_sample, prepare_sample
-from granstat.fit.report import FitReport
+from granstat.fitting.bootstrap import parametric_bootstrap
+from granstat.fitting.core import fit_histogram, fit_sample, prepare_sample
+from granstat.fitting.report import FitReport
 from granstat.models import PAPER_MODELS, names as model_names
 from granstat.models import get as get_model
 
@@ -206,11 +205,11 @@ def fit(
             result = _error_result(model, method_used, error)
         result.snapshot = k
         results.append(result)
-    return FitReport(results, report_data, attrs)
+    return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 
 
 def _error_result(model, method, error):
-    from granstat.fit.core import _failed
+    from granstat.fitting.core import _failed
 
     free = [p for p in model.parameters if p not in model.fixed]
     return _failed(model, method, 0, free, dict(model.fixed), f"error: {type(error).__name__}: {error}")

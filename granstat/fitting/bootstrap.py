@@ -11,13 +11,12 @@ refitted parameters is the bootstrap confidence interval.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from granstat.errors import InputError
-from granstat.fit import gof
-from granstat.fit.core import FitResult, _maximize
+from granstat.fitting import gof
+from granstat.fitting.core import FitResult, _maximize
 from granstat.models import ForceModel
 
 __all__ = ["parametric_bootstrap"]

@@ -12,7 +12,7 @@ For a sample x_(1) <= ... <= x_(n) and a model CDF F:
 
 P-values with fitted parameters are *not* the textbook ones (the parameters
 were fitted to the same data): granstat only reports them from a parametric
-bootstrap (:mod:`granstat.fit.bootstrap`), and NaN otherwise.
+bootstrap (:mod:`granstat.fitting.bootstrap`), and NaN otherwise.
 """
 
 from __future__ import annotations

@@ -42,8 +42,8 @@ from scipy import special as sc
 from scipy import stats as st
 
 from granstat.errors import GranstatWarning, InputError
-from granstat.fit import gof
-from granstat.fit._optimize import Minimum, hessian_stderr, minimize_nll, near_bounds, newton_refine
+from granstat.fitting import gof
+from granstat.fitting._optimize import Minimum, hessian_stderr, minimize_nll, near_bounds, newton_refine
 from granstat.models import ForceModel
 from granstat.models import get as get_model
 
@@ -201,7 +201,7 @@ def bin_probabilities(model: ForceModel, values: dict, edges: np.ndarray) -> np.
         out[positive] = half * (vals @ _GL_WEIGHTS)
     if np.any(~positive):
         a, b = left[~positive], right[~positive]
-        # 0-based bin: split off [0, b*1e-6] with the CDF table, integrate the rest in ln f
+        # a bin starting at f = 0 (linear bins): the model's CDF (closed form or its cached table)
         for j, (lo, hi) in zip(np.flatnonzero(~positive), zip(a, b)):
             out[j] = model.cdf(hi, values) - model.cdf(lo, values)
     return np.maximum(out, 0.0)
@@ -305,21 +305,28 @@ def _checked_loglik(model, f, values, surrogate, full_nll):
         if not np.isfinite(exact) or abs(exact - surrogate(values)) > _SURROGATE_TOLERANCE:
             return None, ""
         return exact, ""
-    approx = -_spline_negloglik(model, check)(values)  # spline over the subset's own range
     shape = {p: v for p, v in values.items() if p != "scale"}
     log_f = np.log(f)
-    spline = _log_density_spline(model, shape, float(log_f.min()) - math.log(values["scale"]),
-                                 float(log_f.max()) - math.log(values["scale"]))
-    if spline is None or not np.all(np.isfinite(exact_part)):
-        return None, ""
-    approx_part = spline(np.log(check) - math.log(values["scale"])) - math.log(values["scale"])
-    error = float(n * np.mean(np.abs(approx_part - exact_part)))
-    del approx
+    log_scale = math.log(values["scale"])
+    if not np.all(np.isfinite(exact_part)):
+        return None, "the exact density is not finite at some forces"
+    base_points = int(getattr(model, "spline_points", _SPLINE_POINTS))
+    for points in (base_points, 4 * base_points):  # a denser spline before giving up
+        spline = _log_density_spline(model, shape, float(log_f.min()) - log_scale, float(log_f.max()) - log_scale,
+                                     points=points)
+        if spline is None:
+            return None, "the log-density spline is not finite"
+        approx_part = spline(np.log(check) - log_scale) - log_scale
+        error = float(n * np.mean(np.abs(approx_part - exact_part)))
+        if np.isfinite(error) and error <= _SURROGATE_TOLERANCE:
+            value = -(float(np.sum(spline(log_f - log_scale))) - n * log_scale)
+            return value, (f"ln L from a {points}-point log-density spline (checked against the exact density "
+                           f"at {check.size} forces: estimated error {error:.1e})")
     if not np.isfinite(error) or error > _SURROGATE_TOLERANCE:
-        return None, ""
-    value = surrogate(values)
-    return value, (f"ln L from the log-density spline (checked against the exact density at {check.size} "
-                   f"forces: estimated error {error:.1e})")
+        return None, (f"the log-density spline differs from the exact density by an estimated {error:.2g} "
+                      f"in ln L (> {_SURROGATE_TOLERANCE}) and an exact evaluation of all {n} forces would "
+                      f"take ~{cost:.0f} s")
+    return None, "unreachable"  # pragma: no cover
 
 
 def _profile_search(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict, starts: list[dict]) -> Minimum:
@@ -344,7 +351,6 @@ def _profile_search(model: ForceModel, f: np.ndarray, free: list[str], fixed: di
     u_lo = max(centre - 4.0, math.log(low_s))
     u_hi = min(centre + 4.0, math.log(high_s)) if np.isfinite(high_s) else centre + 4.0
     t_lo, t_hi = float(log_f.min()) - u_hi, float(log_f.max()) - u_lo
-    evaluations = {"count": 0}
 
     def profile(shape_vector):
         shape = dict(fixed, **dict(zip(shapes, (float(v) for v in shape_vector))))
@@ -353,7 +359,6 @@ def _profile_search(model: ForceModel, f: np.ndarray, free: list[str], fixed: di
             return np.inf, centre
         spline = _log_density_spline(model, {p: v for p, v in shape.items() if p != "scale"}, t_lo, t_hi,
                                      points=search_points)
-        evaluations["count"] += 1
         if spline is None:
             return np.inf, centre
 
@@ -447,7 +452,11 @@ def _maximize(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
         surrogate = _spline_negloglik(model, f)
         refined = newton_refine(surrogate, search, free, bounds)
         exact, note = _checked_loglik(model, f, refined.values, surrogate, full_nll)
-        if exact is None:  # the surrogate disagrees with the exact likelihood: refine on the exact one
+        if exact is None and note:  # costly exact likelihood and a surrogate that fails its check
+            refined.success = False
+            refined.message = f"the likelihood could not be verified: {note}"
+            return refined, surrogate
+        if exact is None:  # the surrogate disagrees with the (affordable) exact likelihood: refine on it
             refined = newton_refine(full_nll, refined, free, bounds)
             refined.nll, refined.exact = full_nll(refined.values), True
             return refined, full_nll
@@ -596,6 +605,9 @@ def fit_sample(
         message += f"; at bound: {', '.join(minimum.at_bound)}"
     if minimum.distinct_optima:
         message += f"; {minimum.distinct_optima} of {minimum.n_converged} starts ended at worse local optima"
+    note = model.notes(values) if hasattr(model, "notes") else ""
+    if note:
+        message += f"; {note}"
     result = FitResult(
         model.name, "mle", dict(values), {p: (math.nan if p in free else None) for p in model.parameters},
         tuple(free), n, loglik=loglik, aic=2 * k - 2 * loglik, bic=k * math.log(n) - 2 * loglik,

@@ -1,0 +1,19 @@
+"""Fitting models to P(f): unbinned maximum likelihood, binned Poisson likelihood, goodness of fit.
+
+The entry point is :func:`granstat.fitting.api.fit`, exported as ``gs.fit``:
+``gs.fit(ds, models="all", method="mle")``.  (The package is called ``fitting``
+rather than ``fit`` so that ``gs.fit`` is a plain function, not a module.)
+
+Formulas (see :mod:`granstat.fitting.core`): AIC = 2k - 2 ln L, BIC = k ln n - 2 ln L,
+with k the number of free parameters and n the number of forces (MLE) or of
+counts (binned: n = sum of counts); ln L is granstat's own likelihood
+(unbinned: sum ln P(f_i); binned: the Poisson likelihood of the counts).
+"""
+
+from granstat.fitting.api import fit, resolve_models
+from granstat.fitting.bootstrap import parametric_bootstrap
+from granstat.fitting.core import FitResult, bin_probabilities, fit_histogram, fit_sample
+from granstat.fitting.report import CRITERIA, FitReport
+
+__all__ = ["CRITERIA", "FitReport", "FitResult", "bin_probabilities", "fit", "fit_histogram", "fit_sample",
+           "parametric_bootstrap", "resolve_models"]
