@@ -273,6 +273,11 @@ def test_second_run_does_nothing_and_says_up_to_date(tmp_path, csv_runs, capsys)
     assert ds.sizes["snapshot"] == 3 and ds.sizes["contact"] == 450
     stamps = {p: p.stat().st_mtime_ns for p in results.rglob("*") if p.is_file()}
 
+    lazy = gs.scene.open_results(path)  # dask-backed, read on demand
+    assert lazy["normal_force"].chunks is not None
+    assert lazy["normal_force"].values.tobytes() == ds["normal_force"].values.tobytes()
+    lazy.close()
+
     assert main(["run", str(path)]) == 0
     second = capsys.readouterr().out
     assert "up to date" in second and "computed" not in second
@@ -412,6 +417,16 @@ def test_sweep_on_two_worker_local_cluster_equals_serial_bit_for_bit(tmp_path):
             assert len(client.scheduler_info()["workers"]) == 2
             pids = client.run(os.getpid)
             assert os.getpid() not in pids.values() and len(set(pids.values())) == 2
+        # a step failing on a worker: the error comes back as itself, the finished steps are kept
+        crash_dir = tmp_path / "crash"
+        crash_dir.mkdir()
+        crash_path, _, marker = chain_scene(crash_dir, seeds="[1]")
+        marker.write_text("")
+        with pytest.raises(PowerCut, match="power cut at step 2"):
+            run_scene(crash_path, scheduler=cluster.scheduler_address, out=lambda text: None)
+        kept = {p.name for p in (crash_dir / "results" / ".granstat" / "steps").iterdir()}
+        assert {"source__a_seed-1__step-0.json", "source__a_seed-1__step-1.json"} <= kept
+        assert "source__a_seed-1__step-2.json" not in kept and "dataset.json" not in kept
     assert sorted(summary.computed) == sorted(serial.computed)
     assert any(line.startswith("running on dask scheduler") for line in printed)
 

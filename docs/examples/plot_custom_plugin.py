@@ -15,7 +15,6 @@ points.
 """
 
 import pathlib
-import shutil
 import sys
 import tempfile
 import types
@@ -25,7 +24,8 @@ import numpy as np
 import granstat as gs
 from granstat.models import ForceModel
 
-folder = pathlib.Path(tempfile.mkdtemp(prefix="granstat-plugin-"))
+workdir = tempfile.TemporaryDirectory(prefix="granstat-plugin-")  # removed at the end (or at exit)
+folder = pathlib.Path(workdir.name)
 
 # %%
 # A file to read
@@ -252,5 +252,5 @@ if site in sys.path:
 del sys.modules["granstat_photoelastic"]
 gs.sources.refresh()
 gs.models.refresh()
-shutil.rmtree(folder)
+workdir.cleanup()
 print("still registered:", "lognormal" in gs.models.names(), "photoelastic" in gs.sources.available())

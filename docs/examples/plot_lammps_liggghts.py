@@ -16,6 +16,7 @@ contacts). The options are described on the :doc:`/sources_lammps` page.
 """
 
 import gzip
+import json
 import pathlib
 
 import matplotlib.pyplot as plt
@@ -26,7 +27,9 @@ from matplotlib.collections import LineCollection
 import granstat as gs
 
 here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
-data = next(p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "lammps").is_dir())
+data = next((p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "lammps").is_dir()), None)
+if data is None:
+    raise FileNotFoundError("run this example inside a granstat source checkout: it reads tests/data/lammps")
 lammps, liggghts = data / "lammps", data / "liggghts"
 
 # %%
@@ -81,7 +84,8 @@ for label, ds in runs.items():
 # Every variable carries units and a long name; the options are kept as
 # provenance and the dataset converts to netCDF losslessly (``gs.save``).
 print(ligg["normal_force"].attrs, ligg["applied_load"].attrs)
-print(ligg.attrs["source_options"])
+options = json.loads(ligg.attrs["source_options"])  # every option, defaults included (paths shortened here)
+print({key: pathlib.Path(value).name if key in ("path", "atoms") else value for key, value in options.items()})
 
 # %%
 # The force network

@@ -14,8 +14,8 @@ ensemble: the numbers below carry the noise of ~550 contacts. The full
 reproduction (Figs. 2-4, steel and elastomer, eight seeds each) is one scene
 file, ``docs/examples/scenes/paper.toml``, run with
 ``granstat run docs/examples/scenes/paper.toml`` (see :doc:`/scenes`); its
-results and the discussion of where they agree with the paper are on the
-paper-reproduction page of these docs.
+results, with the discussion of where they agree with the paper and why
+they differ, are the paper-reproduction page (``docs/paper.md``).
 """
 
 import pathlib

@@ -60,6 +60,9 @@ fig.tight_layout()
 # ``models="paper"`` is the six models the paper compares (Gaussian,
 # time-fractional, neutral-fractional, q, Mueth and generalized Mueth);
 # ``method="mle"`` maximizes sum ln P(f_i) over the raw forces (no bins).
+# A parameter printed without an error ended on a bound of its range (the
+# fit still succeeds and its message says which): with a few hundred forces
+# some shapes are not constrained.
 report = gs.fit(ds, models="paper", method="mle")
 print(report.format(criterion="aic"))
 

@@ -23,9 +23,11 @@ from granstat import special
 # The series of Eq. 7, summed naively
 # -----------------------------------
 # M_nu(x) = sum_n (-x)^n / (n! Gamma(1 - nu - nu n)). Its terms alternate in
-# sign and grow to about e^x before they decay, so in double precision the
-# sum loses about log10(max term / M) digits: all of them once x reaches a
-# few units, while M itself decays like exp(-c x^(1/(1-nu))).
+# sign and, summed in magnitude, grow about as fast as M_nu decays, so a
+# float64 sum cancels catastrophically. For nu = 1/2 the terms are those of
+# exp(-x^2/4) = sum_m (-x^2/4)^m / m!, whose magnitudes add up to
+# exp(+x^2/4): the sum loses about x^2 / (2 ln 10) = 0.22 x^2 digits, all 16
+# of them near x = 8.6.
 
 
 def mwright_series(x, nu, terms=160):

@@ -25,7 +25,9 @@ import xarray as xr
 import granstat as gs
 
 here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
-data = next(p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "lammps").is_dir())
+data = next((p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "lammps").is_dir()), None)
+if data is None:
+    raise FileNotFoundError("run this example inside a granstat source checkout: it reads tests/data/lammps")
 pair_local = "dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12"
 runs = {
     "LAMMPS granular": gs.load(data / "lammps" / "contacts.granular.dump.gz", pair_local=pair_local,
@@ -135,6 +137,14 @@ run_of_contact = back["run"].isel(snapshot=back["snapshot_index"])
 print(back["tangential_force"].groupby(run_of_contact.rename("run")).mean().to_pandas().rename("mean |F_t| [N]"))
 
 # %%
+# :func:`granstat.scene.select` picks snapshots by coordinate and takes their
+# contacts along, so the result is again a valid contact dataset (the
+# accessor, ``gs.fit`` and ``gs.save`` work on it).
+largest = gs.scene.select(back, step=2)
+print(largest["run"].values, largest["contact_count"].values, largest.granstat.n_snapshots)
+gs.validate(largest)
+
+# %%
 # Plots labelled from the attributes
 # ----------------------------------
 # Per-snapshot reductions, reshaped to (run, step) with ``set_index`` and
@@ -149,8 +159,7 @@ for run in table["run"].values:
     line.plot.line(x="applied_load", marker="o", ax=ax1, label=run)
 ax1.set_title("mean contact force against load")
 ax1.legend(fontsize=8)
-back["normal_force"].where(back["step"].isel(snapshot=back["snapshot_index"]) == 2).plot.hist(
-    bins=np.geomspace(1e-6, 0.2, 30), ax=ax2, histtype="step")
+largest["normal_force"].plot.hist(bins=np.geomspace(1e-6, 0.2, 30), ax=ax2, histtype="step")
 ax2.set(xscale="log", yscale="log", title="largest load, all three runs")
 fig.tight_layout()
 plt.show()
