@@ -10,6 +10,7 @@ import warnings
 import pytest
 
 import granstat as gs
+from granstat import _plugins
 from granstat.models import registry
 
 
@@ -47,7 +48,7 @@ def test_broken_and_duplicate_plugins_warn(monkeypatch):
 
     fakes = [FakeEP("zzz", "zzz:Z", error=RuntimeError("boom")), FakeEP("q", "other:Q", object),
              FakeEP("notamodel", "x:Y", int)]
-    monkeypatch.setattr(registry, "entry_points", lambda group: fakes)
+    monkeypatch.setattr(_plugins, "entry_points", lambda group: fakes)
     registry.refresh()
     try:
         with warnings.catch_warnings(record=True) as caught:

@@ -6,6 +6,7 @@ import warnings
 import pytest
 
 import granstat as gs
+from granstat import _plugins
 from granstat.sources import ForceSource, registry
 
 
@@ -194,7 +195,7 @@ def test_broken_plugin_warning_in_process(monkeypatch):
     fakes = [FakeEP("csv", "granstat_csv.source:CSVSource", csv_cls),
              FakeEP("zzz", "zzz:Z", error=RuntimeError("boom")),
              FakeEP("csv", "other:CSV", csv_cls)]
-    monkeypatch.setattr(registry, "entry_points", lambda group: fakes)
+    monkeypatch.setattr(_plugins, "entry_points", lambda group: fakes)
     registry.refresh()
     try:
         with warnings.catch_warnings(record=True) as caught:

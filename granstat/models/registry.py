@@ -21,9 +21,8 @@ import functools
 import importlib
 import importlib.util
 import inspect
-import warnings
-from importlib.metadata import entry_points
 
+from granstat._plugins import load_group
 from granstat.errors import InputError
 from granstat.models.base import ForceModel
 
@@ -89,28 +88,9 @@ def _discover() -> tuple[dict[str, object], dict[str, str]]:
             failures[name] = f"needs {', '.join(missing)}, which is not available"
         else:
             found[name] = target
-    for ep in sorted(entry_points(group=GROUP), key=lambda e: e.name):
-        if ep.name in found or ep.name in failures:
-            warnings.warn(
-                f"granstat model {ep.name!r} is registered twice; keeping the first, ignoring {ep.value}",
-                RuntimeWarning, stacklevel=2,
-            )
-            continue
-        try:
-            cls = ep.load()
-        except Exception as error:  # a broken plugin must not break the host
-            failures[ep.name] = f"{ep.value} failed to import: {type(error).__name__}: {error}"
-            warnings.warn(
-                f"granstat model plugin {ep.name!r} ({ep.value}) could not be loaded: "
-                f"{type(error).__name__}: {error}", RuntimeWarning, stacklevel=2,
-            )
-            continue
-        if not (inspect.isclass(cls) and issubclass(cls, ForceModel)):
-            failures[ep.name] = f"{ep.value} is not a granstat.models.ForceModel subclass"
-            warnings.warn(f"granstat model plugin {ep.name!r} ({ep.value}) is not a ForceModel subclass; ignored",
-                          RuntimeWarning, stacklevel=2)
-            continue
-        found[ep.name] = cls
+    plugins, plugin_failures = load_group(GROUP, ForceModel, "model", taken=set(found) | set(failures))
+    found.update(plugins)
+    failures.update(plugin_failures)
     return found, failures
 
 

@@ -15,11 +15,11 @@ import importlib.util
 import inspect
 import os
 import warnings
-from importlib.metadata import entry_points
 from typing import Any
 
 import xarray as xr
 
+from granstat._plugins import load_group
 from granstat.errors import InputError
 from granstat.sources.base import ForceSource
 
@@ -30,37 +30,7 @@ GROUP = "granstat.sources"
 
 @functools.lru_cache(maxsize=1)
 def _discover() -> tuple[dict[str, type[ForceSource]], dict[str, str]]:
-    sources: dict[str, type[ForceSource]] = {}
-    failures: dict[str, str] = {}
-    for ep in sorted(entry_points(group=GROUP), key=lambda e: e.name):
-        if ep.name in sources or ep.name in failures:
-            warnings.warn(
-                f"granstat source {ep.name!r} is registered twice; keeping the first, ignoring {ep.value}",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            continue
-        try:
-            cls = ep.load()
-        except Exception as error:  # a broken plugin must not break the host
-            failures[ep.name] = f"{ep.value} failed to import: {type(error).__name__}: {error}"
-            warnings.warn(
-                f"granstat source plugin {ep.name!r} ({ep.value}) could not be loaded: "
-                f"{type(error).__name__}: {error}",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            continue
-        if not (inspect.isclass(cls) and issubclass(cls, ForceSource)):
-            failures[ep.name] = f"{ep.value} is not a granstat.sources.ForceSource subclass"
-            warnings.warn(
-                f"granstat source plugin {ep.name!r} ({ep.value}) is not a ForceSource subclass; ignored",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            continue
-        sources[ep.name] = cls
-    return sources, failures
+    return load_group(GROUP, ForceSource, "source")
 
 
 def refresh() -> None:
