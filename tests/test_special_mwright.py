@@ -168,3 +168,43 @@ def test_monotone_tail_and_positive(nu, depth):
     assert np.all(np.diff(tail) <= 1e-12 * np.maximum(1, np.abs(tail[1:])))
     if nu <= 1 / 3:
         assert mode == 0
+
+
+# ---------------------------------------------------------------- the fast (interpolated) path
+from granstat.special.m_wright import FAST_MIN_SIZE, mwright_interpolant  # noqa: E402
+
+
+@pytest.mark.parametrize("nu", [0.01, 0.15, 1 / 3, 0.5, 0.7, 0.9, 0.99])
+def test_interpolant_matches_accurate_method(nu):
+    interp = mwright_interpolant(nu)
+    x = np.linspace(0.0, interp.x_hi * 0.9999, 6001)
+    slow = mwright_tables(nu).log_direct(x)
+    fast = interp.evaluate(x, log=True)
+    allowed = np.maximum(1e-12, 10 * np.maximum(-slow, 1) / (1 - nu) * EPS)
+    assert np.all(np.abs(fast - slow) <= 0.25 * allowed)
+    beyond = np.array([interp.x_hi * 1.01, interp.x_hi * 3])
+    assert np.all(interp.evaluate(beyond, log=False) == 0.0)
+    np.testing.assert_array_equal(interp.evaluate(beyond, log=True), mwright_tables(nu).log_direct(beyond))
+
+
+def test_interpolant_against_mpmath_table():
+    data = _reference()
+    nus = data["mwright_nu"]
+    for nu in np.unique(nus):
+        sel = nus == nu
+        x = data["mwright_x"][sel]
+        logref = data["mwright_log"][sel]
+        got = mwright_interpolant(nu).evaluate(np.ascontiguousarray(x), log=True)
+        tol = np.array([_tolerance(nu, lr) for lr in logref])
+        assert np.all(np.abs(got - logref) <= tol * np.maximum(1.0, np.abs(logref)) * 0 + tol), (nu, x)
+
+
+def test_large_arrays_take_the_fast_path_and_agree():
+    nu = 0.62
+    x = np.linspace(0, 20, FAST_MIN_SIZE + 1)
+    fast = mwright(x, nu)  # builds the interpolant
+    assert nu in __import__("granstat.special.m_wright", fromlist=["_interp_cache"])._interp_cache
+    slow = np.exp(mwright_tables(nu).log_direct(x))
+    pos = slow > 1e-300
+    np.testing.assert_allclose(fast[pos], slow[pos], rtol=2e-12)
+    assert np.all(fast[~pos] < 1e-300)

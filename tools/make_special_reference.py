@@ -3,14 +3,19 @@
 Every value is computed twice with mpmath, at 40 and at 60 significant digits
 (plus whatever guard digits the method needs to absorb cancellation), and the
 script refuses to write a value on which the two passes disagree by more than
-1e-30 relative.  Methods are independent of granstat's own algorithms:
+1e-30 relative.  Nothing of granstat's code is used:
 
 * M-Wright M_nu(x): the power series (paper Eq. 7) summed with the working
-  precision raised by the size of its largest term over the result.
-* neutral density: the closed form of paper Eq. 10 in mpmath.
-* stfd_green G_{alpha,beta}(x): for 1 < alpha <= 2 the convergent power series
-  from the Mellin-Barnes integral (residues at s = -2m and s = 1 - alpha j),
-  for alpha <= 1 < ... see ``stfd_reference``; both at raised precision.
+  precision raised by the size of its largest term over the result; where
+  the series would need more than 3000 terms (far tails, nu near 1), mpmath
+  quadrature of the positive integral of Kanter's function instead (the
+  representation granstat's accurate method also uses, with an unrelated
+  quadrature; the two mpmath methods agree to ~1e-70 where both are cheap).
+* neutral density and CDF: the closed forms of paper Eq. 10 with 40 guard
+  digits (the denominator cancels near the narrow peak as alpha -> 2).
+* stfd_green G_{alpha,beta}(x): residue series of its Mellin-Barnes integral
+  (make_special_reference_stfd.py), convergent or, where only asymptotic,
+  cut far below its smallest term; points neither can afford are skipped.
 
 Usage::
 
@@ -65,9 +70,64 @@ def _mwright_series(x, nu, dps):
         return +s
 
 
+def _series_terms_needed(x, nu, dps):
+    """Rough number of series terms to reach 10^-dps of the result (0 if x == 0)."""
+    if x == 0:
+        return 0
+    a0 = nu ** (nu / (1 - nu)) * (1 - nu)
+    target = a0 * x ** (1 / (1 - nu)) / math.log(10) + dps + 30  # decades below the largest term
+    n = 1
+    while True:  # log10 |term_n| ~ n log10 x - (1 - nu) n log10 n + ... decreasing past the peak
+        lt = n * math.log10(x) + (math.lgamma(nu * (n + 1)) - math.lgamma(n + 1)) / math.log(10)
+        if n > 10 and lt < -target:
+            return n
+        n = int(n * 1.2) + 1
+        if n > 10**8:
+            return n
+
+
+def _mwright_integral(x, nu, dps):
+    """M_nu(x) from the positive integral of Kanter's function (module granstat.special._mwright_kernels).
+
+    M = x^(nu/(1-nu)) / (pi (1-nu)) int_0^pi A exp(-A y) dphi, y = x^(1/(1-nu)),
+    summed by mpmath's tanh-sinh rule on panels graded towards phi = 0 (where
+    the integrand of width ~ y^-1/2 sits for large y).
+    """
+    with mp.workdps(dps + 60):
+        x = mp.mpf(x)
+        nu = mp.mpf(nu)
+        p = nu / (1 - nu)
+        y = x ** (1 / (1 - nu))
+        a0 = nu**p * (1 - nu)
+
+        def excess(phi):  # A(phi) - A0 and A(phi)
+            a = (mp.sin(nu * phi) / mp.sin(phi)) ** p * mp.sin((1 - nu) * phi) / mp.sin(phi)
+            return a - a0, a
+
+        def f(phi):
+            if phi == 0:
+                return a0
+            d, a = excess(phi)
+            return a * mp.exp(-d * y)
+
+        w = 1 / mp.sqrt(y * a0)
+        pts = [mp.mpf(0)]
+        edge = w / 64
+        while edge < mp.pi / 2:
+            pts.append(edge)
+            edge *= 4
+        pts += [mp.pi / 2] + [mp.pi - mp.pi / 2**k for k in range(2, 16)] + [mp.pi]
+        val = mp.quad(f, pts)
+        return +(x**p / (mp.pi * (1 - nu)) * mp.exp(-a0 * y) * val)
+
+
 def mwright_reference(x, nu):
-    a = _mwright_series(x, nu, 40)
-    b = _mwright_series(x, nu, 60)
+    if _series_terms_needed(x, nu, 60) > 3000:
+        a = _mwright_integral(x, nu, 40)
+        b = _mwright_integral(x, nu, 60)
+    else:
+        a = _mwright_series(x, nu, 40)
+        b = _mwright_series(x, nu, 60)
     if b == 0 or abs((a - b) / b) > AGREE:
         raise RuntimeError(f"M-Wright reference passes disagree at nu={nu}, x={x}: {a} vs {b}")
     return b
@@ -90,26 +150,28 @@ def mwright_grid():
 
 # ----------------------------------------------------------------------------- neutral
 def neutral_reference(x, alpha, dps=60):
-    with mp.workdps(dps):
+    # 40 guard digits: near the narrow peak (alpha -> 2, x -> 1) the denominator
+    # 1 + 2 x^a cos + x^2a cancels by ~ (2 - alpha)^2 (x - 1)^2
+    with mp.workdps(dps + 40):
         x = abs(mp.mpf(x))
         a = mp.mpf(alpha)
         if x == 0:
             return mp.inf if a < 1 else (1 / mp.pi if a == 1 else mp.mpf(0))
-        return x ** (a - 1) * mp.sinpi(a / 2) / (1 + 2 * x**a * mp.cospi(a / 2) + x ** (2 * a)) / mp.pi
+        return +(x ** (a - 1) * mp.sinpi(a / 2) / (1 + 2 * x**a * mp.cospi(a / 2) + x ** (2 * a)) / mp.pi)
 
 
 def neutral_cdf_reference(x, alpha, dps=60):
     """CDF on the real line; mass (0,|x|) = atan2(u sin, 1 + u cos)/(alpha pi) (checked by quadrature in tests)."""
-    with mp.workdps(dps):
+    with mp.workdps(dps + 40):
         a = mp.mpf(alpha)
         x = mp.mpf(x)
         if abs(x) > 1:  # use x -> 1/x invariance to keep tail probabilities accurate
             u = abs(x) ** (-a)
             beyond = mp.atan2(u * mp.sinpi(a / 2), 1 + u * mp.cospi(a / 2)) / (a * mp.pi)
-            return beyond if x < 0 else 1 - beyond
+            return +(beyond if x < 0 else 1 - beyond)
         u = abs(x) ** a
         inner = mp.atan2(u * mp.sinpi(a / 2), 1 + u * mp.cospi(a / 2)) / (a * mp.pi)
-        return mp.mpf(1) / 2 + (inner if x >= 0 else -inner)
+        return +(mp.mpf(1) / 2 + (inner if x >= 0 else -inner))
 
 
 def neutral_grid():
@@ -182,12 +244,13 @@ def main(argv=None):
     args = parser.parse_args(argv)
     sections = set(args.only.split(","))
     out = pathlib.Path(args.out)
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+    new = build(sections)
     data = {}
-    if out.exists():
+    if out.exists():  # keep the sections not rebuilt (read at the end: runs may overlap)
         with np.load(out) as old:
             data = {k: old[k] for k in old.files}
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-    data.update(build(sections))
+    data.update(new)
     out.parent.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out, **data)
     print(f"wrote {out} ({out.stat().st_size} bytes)")

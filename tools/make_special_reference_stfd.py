@@ -52,21 +52,59 @@ def _terms_left(x, a, b):
         j += 1
 
 
-def _sum(x, a, b, dps, extra):
+def _asymptotic(x, a, b, dps, extra):
+    """beta < alpha, large x: the right (asymptotic) series cut at its smallest term.
+
+    Returns (value, size of the smallest term relative to the value)."""
+    with mp.workdps(dps + extra):
+        x = mp.mpf(x)
+        a = mp.mpf(a)
+        b = mp.mpf(b)
+        z = x ** (-a)
+        total = mp.mpf(0)
+        prev = mp.inf
+        j = 1
+        while True:
+            size = mp.gamma(1 + a * j) * mp.rgamma(1 + b * j) * z**j
+            if size > prev and j > 3:
+                break
+            total += (-1) ** (j + 1) * mp.sin(mp.pi * a * j / 2) * size
+            prev = size
+            j += 1
+            if j > 5000:
+                break
+        total = total / (mp.pi * x)
+        return +total, prev / (mp.pi * x) / abs(total)
+
+
+def _sum(x, a, b, dps, extra, left=None):
+    """Sum the left (x^(2m), x^(alpha j - 1)) or the right (x^(-alpha j)) residue series.
+
+    left=None picks the convergent one (left for beta < alpha).  For
+    alpha < beta the left series is asymptotic at small x: it is summed until
+    its terms fall below the requested accuracy, long before they grow again.
+    """
+    if left is None:
+        left = b < a
     with mp.workdps(dps + extra):
         x = mp.mpf(x)
         a = mp.mpf(a)
         b = mp.mpf(b)
         total = mp.mpf(0)
         biggest = mp.mpf(0)
-        if b < a:
+        if left:
             # magnitude of term m ~ |x|^(2m)/(2m)! Gamma(beta(2m+1)/alpha) -> decays eventually
+            small_run = 0  # terms vanish where 1/Gamma hits a pole: stop only after a run of small ones
             for term, size, n in _terms_left(x, a, b):
                 total += term
                 biggest = max(biggest, size)
                 if n > 10 and size < biggest * mp.mpf(10) ** (-(dps + extra)) and size < abs(total) * mp.mpf(10) ** (-dps - 10):
-                    break
-                if n > 200000:
+                    small_run += 1
+                    if small_run >= 40:
+                        break
+                else:
+                    small_run = 0
+                if n > 6000:
                     raise RuntimeError("left series did not converge")
         else:
             z = x ** (-a)
@@ -78,17 +116,36 @@ def _sum(x, a, b, dps, extra):
                 if j > 10 and size < biggest * mp.mpf(10) ** (-(dps + extra)) and size < abs(total) * mp.mpf(10) ** (-dps - 10):
                     break
                 j += 1
-                if j > 200000:
+                if j > 6000:
                     raise RuntimeError("right series did not converge")
             total = total / (mp.pi * x)
         return +total, biggest
 
 
 def green_reference(x, a, b, dps):
-    """G_{a,b}(x) to `dps` digits (precision raised until the cancellation is absorbed)."""
+    """G_{a,b}(x) to `dps` digits (precision raised until the cancellation is absorbed).
+
+    None where neither series is affordable to that accuracy.
+    """
     extra = 30
+    left = None
+    if a < b:
+        right_terms = (2.72 * x ** (-a)) ** (1.0 / (b - a))
+        if right_terms > 3000:
+            left = True  # small x: the asymptotic left series, cut far below its smallest term
+    if b < a:
+        nu = b / a
+        left_terms = (2.72 * x) ** (1.0 / (1.0 - nu)) / 2 + 60
+        if left_terms > 3000:
+            val, rel = _asymptotic(x, a, b, dps, 30)
+            if rel > mp.mpf(10) ** (-dps - 5):
+                return None
+            return val
     for _ in range(6):
-        val, biggest = _sum(x, a, b, dps, extra)
+        try:
+            val, biggest = _sum(x, a, b, dps, extra, left)
+        except RuntimeError:  # series not summable at an affordable cost here
+            return None
         if val == 0:
             extra *= 2
             continue
@@ -105,6 +162,9 @@ def stfd_section(agree):
         for x in XS:
             v40 = green_reference(x, a, b, 40)
             v60 = green_reference(x, a, b, 60)
+            if v40 is None or v60 is None:
+                print(f"stfd alpha={a} beta={b} x={x}: no affordable reference, skipped", flush=True)
+                continue
             if abs((v40 - v60) / v60) > agree:
                 raise RuntimeError(f"stfd reference passes disagree at x={x}, alpha={a}, beta={b}")
             if v60 < mp.mpf(10) ** -250:

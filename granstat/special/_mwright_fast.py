@@ -3,7 +3,10 @@ r"""Numba kernels of the fast M-Wright path: a piecewise Chebyshev interpolant o
 Per nu, [0, x_hi] (x_hi: log M_nu(x_hi) < -790, far past the underflow of M)
 is split dyadically until the Chebyshev expansion of log M_nu of degree
 ``DEGREE`` on every piece has negligible trailing coefficients; the node values
-come from the accurate method (:mod:`._mwright_kernels`).  Pieces are located
+come from the accurate method (:mod:`._mwright_kernels`), in the far tail as
+the smooth remainder log M + A_0 x^(1/(1-nu)) minus the leading term formed in
+extended precision (so they carry half an ulp of error, not the rounding of
+the large leading term).  Pieces are located
 in O(1) through a lookup table over the finest dyadic cells; each value costs
 one Clenshaw recurrence (DEGREE + 1 multiply-adds) and, for M itself, one exp.
 """
@@ -25,7 +28,7 @@ def chebyshev_nodes(degree: int = DEGREE) -> np.ndarray:
     return np.cos(np.pi * (np.arange(n) + 0.5) / n)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chebyshev_coefficients(values, out):
     """Coefficients c_j of sum' c_j T_j interpolating `values` at first-kind nodes (c_0 halved in)."""
     n = values.shape[0]
@@ -37,22 +40,8 @@ def chebyshev_coefficients(values, out):
     out[0] *= 0.5
 
 
-@njit(cache=True)
-def clenshaw(coefs, t):
-    """sum_j coefs[j] T_j(t), t in [-1, 1]."""
-    n = coefs.shape[0]
-    b1 = 0.0
-    b2 = 0.0
-    t2 = 2.0 * t
-    for j in range(n - 1, 0, -1):
-        b0 = coefs[j] + t2 * b1 - b2
-        b2 = b1
-        b1 = b0
-    return coefs[0] + t * b1 - b2
-
-
-@njit(cache=True, fastmath={"contract"})
-def log_m_scalar(x, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def log_m_scalar(x, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi):
     """log M_nu(x) for one 0 <= x < x_hi from the interpolant (-inf for x >= x_hi)."""
     if x >= x_hi:
         return -np.inf
@@ -69,24 +58,18 @@ def log_m_scalar(x, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, 
         b0 = coefs[p, j] + t2 * b1 - b2
         b2 = b1
         b1 = b0
-    v = coefs[p, 0] + t * b1 - b2
-    if piece_tail[p]:
-        v -= a0 * x * x**p_exp
-    return v
+    return coefs[p, 0] + t * b1 - b2
 
 
-@njit(cache=True, fastmath={"contract"})
-def eval_interpolant(xs, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi, out, beyond):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def eval_interpolant(xs, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi, out, beyond):
     """Write log M_nu(|xs|) from the interpolant into ``out``.
 
-    Pieces with ``piece_tail[k]`` hold the remainder log M + A_0 x x^p
-    (p = ``p_exp``, A_0 = ``a0``), the leading term being subtracted here.
     ``beyond[i]`` is set to 1 where |x| >= x_hi (log M there must come from the
     accurate method; ``out`` holds -inf there, so exp(out) = M = 0), else 0.
     Contraction to fused multiply-adds is the only fast-math licence taken.
     """
     n_cells = lookup.shape[0]
-    deg1 = coefs.shape[1]
     for i in range(xs.shape[0]):
         x = abs(xs[i])
         beyond[i] = 0
@@ -102,15 +85,11 @@ def eval_interpolant(xs, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_t
             cell = n_cells - 1
         p = lookup[cell]
         t = (x - piece_lo[p]) * piece_scale[p] - 1.0
-        # Clenshaw, inlined
         b1 = 0.0
         b2 = 0.0
         t2 = 2.0 * t
-        for j in range(deg1 - 1, 0, -1):
+        for j in range(DEGREE, 0, -1):  # DEGREE is a compile-time constant: unrolled
             b0 = coefs[p, j] + t2 * b1 - b2
             b2 = b1
             b1 = b0
-        v = coefs[p, 0] + t * b1 - b2
-        if piece_tail[p]:
-            v -= a0 * x * x**p_exp
-        out[i] = v
+        out[i] = coefs[p, 0] + t * b1 - b2

@@ -71,7 +71,7 @@ LATTICE_TAIL_RIGHT = 5.5  # window above the peak (double-exponential decay)
 TAYLOR_PHI_MAX = 0.6  # D(phi) by Taylor series below this
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sinpi(t):
     """sin(pi t) with exact argument reduction (exact zeros at integers)."""
     r = t - 2.0 * math.floor(0.5 * t + 0.5)  # r in [-1, 1)
@@ -84,7 +84,7 @@ def sinpi(t):
     return sgn * math.sin(math.pi * r)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def taylor_coeffs(nu, coeffs, out):
     """out[k-1] = c_2k of D(phi) = log(A/A_0) = sum c_2k phi^2k."""
     p = nu / (1.0 - nu)
@@ -92,7 +92,7 @@ def taylor_coeffs(nu, coeffs, out):
         out[k - 1] = coeffs[k - 1] * (p * (1.0 - nu ** (2 * k)) + 1.0 - (1.0 - nu) ** (2 * k))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def log_ratio_d(nu, phi, phic, dcoef):
     """D(phi) = log(A(phi)/A_0) and D'(phi); phic = pi - phi given accurately."""
     p = nu / (1.0 - nu)
@@ -115,7 +115,7 @@ def log_ratio_d(nu, phi, phic, dcoef):
     return d, dd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def invert_d(nu, target, dcoef):
     """phi (and pi - phi) with D(phi) = target > 0: safeguarded Newton on a bracket.
 
@@ -177,7 +177,7 @@ def invert_d(nu, target, dcoef):
     return math.pi - e, e, dd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def build_lattice(nu, dcoef, zeta_max, log_weight, exp_zeta):
     """Fill the zeta lattice zeta_j = ZETA_MIN + j h: log of A_j dphi/dzeta h, and e^zeta_j.
 
@@ -210,7 +210,7 @@ def build_lattice(nu, dcoef, zeta_max, log_weight, exp_zeta):
     return count
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def series_coeffs(nu, out_log_abs, out_sign):
     """log|c_n| and sign(c_n), c_n = 1/(n! Gamma(1 - nu - nu n))."""
     for n in range(out_log_abs.shape[0]):
@@ -224,7 +224,7 @@ def series_coeffs(nu, out_log_abs, out_sign):
             out_sign[n] = 1.0 if s > 0.0 else -1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def series_value(x, coef_log_abs, coef_sign):
     """sum_n c_n (-x)^n for 0 < x <= 0.9 (plain sum, terms from logs)."""
     lx = math.log(x)
@@ -241,14 +241,14 @@ def series_value(x, coef_log_abs, coef_sign):
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def log_integral(x, nu, log_weight, exp_zeta, count):
     """log M_nu(x) for x > 0 from the zeta-lattice quadrature (see module docstring)."""
     rest, a0y = log_integral_parts(x, nu, log_weight, exp_zeta, count)
     return rest - a0y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def log_integral_parts(x, nu, log_weight, exp_zeta, count):
     """(log M_nu(x) + A_0 y, A_0 y): the smooth remainder and the leading term, separately.
 
@@ -291,7 +291,15 @@ def log_integral_parts(x, nu, log_weight, exp_zeta, count):
     return -math.log(math.pi * (1.0 - nu)) + p * lx + m + math.log(s), a0y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def lattice_covers(x, nu, count):
+    """Whether the lattice reaches the quadrature window of x (False only for nu -> 1, x < 1)."""
+    p = nu / (1.0 - nu)
+    b = p * math.log(nu) + math.log1p(-nu) + math.log(x) / (1.0 - nu)  # log(A_0 y)
+    return -b + LATTICE_TAIL_RIGHT <= LATTICE_ZETA_MIN + (count - 1) * LATTICE_STEP
+
+
+@njit(cache=True, error_model="numpy")
 def log_mwright_direct(xs, nu, coef_log_abs, coef_sign, log_weight, exp_zeta, count, series_x_max, out):
     """out[i] = log M_nu(|xs[i]|) by the accurate methods (series or lattice quadrature)."""
     log_m0 = -math.lgamma(1.0 - nu)  # M(0) = 1/Gamma(1 - nu)
@@ -303,25 +311,27 @@ def log_mwright_direct(xs, nu, coef_log_abs, coef_sign, log_weight, exp_zeta, co
             out[i] = log_m0
         elif x == np.inf:
             out[i] = -np.inf
-        elif x <= series_x_max:
+        elif x <= series_x_max or not lattice_covers(x, nu, count):
+            # (the second case: nu within ~1e-4 of 1 and x just below the spike at 1,
+            # where the capped lattice ends; the series has positive terms there)
             out[i] = math.log(series_value(x, coef_log_abs, coef_sign))
         else:
             out[i] = log_integral(x, nu, log_weight, exp_zeta, count)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def leading_term(x, nu):
     """A_0 y = A_0 x x^p, p = nu/(1 - nu) (the saddle-point exponent of M_nu)."""
     p = nu / (1.0 - nu)
     return math.exp(p * math.log(nu) + math.log1p(-nu)) * x * x**p
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def log_mwright_remainder(xs, nu, coef_log_abs, coef_sign, log_weight, exp_zeta, count, series_x_max, out):
     """out[i] = log M_nu(|xs[i]|) + A_0 y (the remainder interpolated in the far tail)."""
     for i in range(xs.shape[0]):
         x = abs(xs[i])
-        if x <= series_x_max:
+        if x <= series_x_max or (x > 0.0 and not lattice_covers(x, nu, count)):
             v = -math.lgamma(1.0 - nu) if x == 0.0 else math.log(series_value(x, coef_log_abs, coef_sign))
             out[i] = v + leading_term(x, nu)
         else:

@@ -63,57 +63,50 @@ WGK = _WGK
 WG = _WG
 
 
-@njit(cache=True)
-def neutral_scalar(z, alpha, sin_half, cos_quarter):
-    """K_alpha(z) for z >= 0 (see granstat.special.neutral; alpha < 2)."""
-    if z == 0.0:
-        if alpha < 1.0:
-            return np.inf
-        return 1.0 / math.pi if alpha == 1.0 else 0.0
-    if z == np.inf:
-        return 0.0
-    lz = math.log(z)
-    if z <= 1.0:
-        w = z**alpha
-        wx = w / z if w >= 1e-290 else z ** (alpha - 1.0)
+@njit(cache=True, error_model="numpy")
+def log_neutral_scalar(lz, alpha, sin_half, cos_quarter):
+    """log K_alpha(z) from log z (no under/overflow of z itself; alpha < 2)."""
+    a = abs(lz)
+    w = math.exp(-alpha * a)  # min(z^alpha, z^-alpha)
+    wm1 = math.expm1(-alpha * a)
+    if w < 0.5:
+        log_denom = math.log1p(w * (w + 2.0 * (2.0 * cos_quarter * cos_quarter - 1.0)))
     else:
-        w = z ** (-alpha)
-        wx = w / z
-    wm1 = math.expm1(-alpha * abs(lz))
-    return (sin_half / math.pi) * wx / (wm1 * wm1 + 4.0 * w * cos_quarter * cos_quarter)
+        log_denom = math.log(wm1 * wm1 + 4.0 * w * cos_quarter * cos_quarter)
+    return math.log(sin_half / math.pi) - alpha * a - lz - log_denom
 
 
-@njit(cache=True)
-def _integrand(kind, u, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi):
+@njit(cache=True, error_model="numpy")
+def _integrand(kind, u, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi):
     r = math.exp(u)
-    lm = log_m_scalar(r, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+    lm = log_m_scalar(r, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
     if lm == -np.inf:
         return 0.0
-    if kind == 0:  # G_{alpha,beta}(x): M(e^u) K(x e^-u)
-        return math.exp(lm) * neutral_scalar(x / r, alpha, sin_half, cos_quarter)
+    if kind == 0:  # G_{alpha,beta}(x): M(e^u) K(x e^-u), here x holds log x
+        return math.exp(lm + log_neutral_scalar(x - u, alpha, sin_half, cos_quarter))
     # Mittag-Leffler E_beta(-x): M(e^u) exp(-x e^u) e^u
     return math.exp(lm - x * r + u)
 
 
-@njit(cache=True)
-def _gk15(kind, a, b, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi):
+@njit(cache=True, error_model="numpy")
+def _gk15(kind, a, b, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi):
     c = 0.5 * (a + b)
     hw = 0.5 * (b - a)
-    fc = _integrand(kind, c, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+    fc = _integrand(kind, c, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
     resk = fc * WGK[7]
     resg = fc * WG[3]
     for j in range(7):
         dx = hw * XGK[j]
-        f1 = _integrand(kind, c - dx, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
-        f2 = _integrand(kind, c + dx, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+        f1 = _integrand(kind, c - dx, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
+        f2 = _integrand(kind, c + dx, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
         resk += WGK[j] * (f1 + f2)
         if j % 2 == 1:
             resg += WG[j // 2] * (f1 + f2)
     return resk * hw, abs((resk - resg) * hw)
 
 
-@njit(cache=True)
-def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi, rel_tol):
+@njit(cache=True, error_model="numpy")
+def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi, rel_tol):
     """Globally adaptive GK15 over the panels given by sorted ``breaks``.
 
     Bisects the panel with the largest error estimate until the summed error
@@ -129,7 +122,7 @@ def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, lookup, inv
         if breaks[k + 1] > breaks[k]:
             lo[n] = breaks[k]
             hi[n] = breaks[k + 1]
-            val[n], err[n] = _gk15(kind, lo[n], hi[n], x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+            val[n], err[n] = _gk15(kind, lo[n], hi[n], x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
             n += 1
     while True:
         total = 0.0
@@ -148,8 +141,8 @@ def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, lookup, inv
         if not (m > a and m < b):  # cannot split further
             return total
         hi[worst] = m
-        val[worst], err[worst] = _gk15(kind, a, m, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+        val[worst], err[worst] = _gk15(kind, a, m, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
         lo[n] = m
         hi[n] = b
-        val[n], err[n] = _gk15(kind, m, b, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, piece_tail, a0, p_exp, x_hi)
+        val[n], err[n] = _gk15(kind, m, b, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
         n += 1

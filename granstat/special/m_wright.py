@@ -35,9 +35,9 @@ __all__ = ["mwright", "log_mwright", "mwright_tables", "mwright_interpolant"]
 
 _CACHE_SIZE = 64
 #: arrays at least this long build (once per nu) and use the Chebyshev interpolant
-FAST_MIN_SIZE = 2000
+FAST_MIN_SIZE = 500
 _LOG_CUT = 790.0  # the interpolant covers log M >= ~ -790 (M underflows at -745)
-_TAIL_SPLIT = 40.0  # pieces with -log M above this interpolate log M + A_0 y
+_TAIL_SPLIT = 40.0  # on pieces with -log M above this, node values use the extended-precision leading term
 
 
 @dataclass(frozen=True)
@@ -115,8 +115,6 @@ class MWrightInterpolant:
     piece_lo: np.ndarray
     piece_scale: np.ndarray
     coefs: np.ndarray
-    piece_tail: np.ndarray
-    a0: float
 
     @property
     def n_pieces(self) -> int:
@@ -126,8 +124,7 @@ class MWrightInterpolant:
         out = np.empty_like(x)
         beyond = np.empty(x.shape[0], dtype=np.uint8)
         F.eval_interpolant(
-            x, self.lookup, self.inv_cell, self.piece_lo, self.piece_scale, self.coefs,
-            self.piece_tail, self.a0, self.nu / (1.0 - self.nu), self.x_hi, out, beyond,
+            x, self.lookup, self.inv_cell, self.piece_lo, self.piece_scale, self.coefs, self.x_hi, out, beyond
         )
         if log:
             if beyond.any():
@@ -142,9 +139,27 @@ _interp_cache: "OrderedDict[float, MWrightInterpolant]" = OrderedDict()
 _NODES = F.chebyshev_nodes(F.DEGREE)
 
 
+def _cosine_matrix_ld(degree: int) -> np.ndarray:
+    """(2/n) cos(pi j (k + 1/2)/n), row 0 halved: values at first-kind nodes -> coefficients (long double)."""
+    n = degree + 1
+    j = np.arange(n, dtype=np.longdouble)[:, None]
+    k = np.arange(n, dtype=np.longdouble)[None, :]
+    pi = np.longdouble("3.14159265358979323846264338327950288")
+    mat = (2 / np.longdouble(n)) * np.cos(pi * j * (k + np.longdouble(0.5)) / n)
+    mat[0] *= np.longdouble(0.5)
+    return mat
+
+
+_COS_LD = _cosine_matrix_ld(F.DEGREE)
+
+
 def _piece_tolerance(nu: float, values: np.ndarray) -> float:
-    """Allowed absolute error of log M on a piece (1e-12 relative in M, relaxed by the conditioning)."""
-    return max(5e-14, 8e-16 * float(np.min(np.abs(values))) / (1.0 - nu))
+    """Target for the trailing Chebyshev coefficients of log M on a piece.
+
+    The allowed error of log M is max(1e-12, 10 cond 2.2e-16) with cond ~ |log M|/(1 - nu);
+    the target keeps a factor >= 5 below it.
+    """
+    return max(5e-14, 4e-16 * float(np.min(np.abs(values))) / (1.0 - nu))
 
 
 def mwright_interpolant(nu: float) -> MWrightInterpolant:
@@ -169,16 +184,21 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
         lo, hi, level = stack.pop()
         xs = 0.5 * (hi - lo) * _NODES + 0.5 * (hi + lo)
         vals = tables.log_direct(xs)
-        far = bool(np.min(np.abs(vals)) > _TAIL_SPLIT)
-        if far:  # interpolate the remainder; the leading term is added back exactly
-            vals = tables.log_remainder(xs)
-            tol = 5e-14 * max(1.0, float(np.max(np.abs(vals))))
+        if np.min(np.abs(vals)) > _TAIL_SPLIT:
+            # far tail: log M = remainder - A_0 x^(1/(1-nu)); the large leading term
+            # is formed in extended precision so the node values carry no more than
+            # half an ulp of error and the fit converges to the conditioning bound
+            xs_ld = xs.astype(np.longdouble)
+            lead = np.longdouble(a0) * xs_ld * xs_ld ** np.longdouble(p)
+            vals_ld = tables.log_remainder(xs).astype(np.longdouble) - lead
+            coef[:] = (_COS_LD @ vals_ld).astype(np.float64)
+            vals = vals_ld.astype(np.float64)
         else:
-            tol = _piece_tolerance(nu, vals)
-        F.chebyshev_coefficients(vals, coef)
+            F.chebyshev_coefficients(vals, coef)
+        tol = _piece_tolerance(nu, vals)
         tail = float(np.max(np.abs(coef[-3:])))
         if tail <= tol or level >= F.MAX_LEVEL:
-            pieces.append((lo, hi, level, coef.copy(), far))
+            pieces.append((lo, hi, level, coef.copy()))
         else:
             mid = 0.5 * (lo + hi)
             stack.append((mid, hi, level + 1))
@@ -191,16 +211,14 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
     piece_lo = np.empty(len(pieces))
     piece_scale = np.empty(len(pieces))
     coefs = np.empty((len(pieces), n1))
-    piece_tail = np.zeros(len(pieces), dtype=np.uint8)
-    for k, (lo, hi, level, c, far) in enumerate(pieces):
-        piece_tail[k] = far
+    for k, (lo, hi, level, c) in enumerate(pieces):
         first = int(round(lo / cell))
         last = int(round(hi / cell))
         lookup[first:last] = k
         piece_lo[k] = lo
         piece_scale[k] = 2.0 / (hi - lo)
         coefs[k] = c
-    interp = MWrightInterpolant(nu, x_hi, lookup, 1.0 / cell, piece_lo, piece_scale, coefs, piece_tail, a0)
+    interp = MWrightInterpolant(nu, x_hi, lookup, 1.0 / cell, piece_lo, piece_scale, coefs)
     _interp_cache[nu] = interp
     if len(_interp_cache) > _CACHE_SIZE:
         _interp_cache.popitem(last=False)

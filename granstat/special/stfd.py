@@ -60,7 +60,7 @@ def _check_orders(alpha, beta):
 
 def _interp_args(nu):
     it = mwright_interpolant(nu)
-    return it, (it.lookup, it.inv_cell, it.piece_lo, it.piece_scale, it.coefs, it.piece_tail, it.a0, nu / (1.0 - nu), it.x_hi)
+    return it, (it.lookup, it.inv_cell, it.piece_lo, it.piece_scale, it.coefs, it.x_hi)
 
 
 def _green_convolution(ax, alpha, beta):
@@ -69,6 +69,17 @@ def _green_convolution(ax, alpha, beta):
     it, args = _interp_args(nu)
     sin_half, cos_quarter = _neutral_constants(alpha)
     u_hi = math.log(it.x_hi)
+    # breakpoints at geometric distances around the peak of K_alpha(x e^-u) at
+    # u = log x (half width ~ pi (2 - alpha)/(2 alpha) in u, tiny as alpha -> 2)
+    # and around the peak of M_nu(e^u) near u = 0 (a spike as nu -> 1), so that
+    # the adaptive rule cannot step over either
+    half_width = math.pi * (2.0 - alpha) / (2.0 * alpha)
+    offsets_k = []
+    w = min(half_width, 1.0)
+    while w < 2.0:
+        offsets_k += [w, -w]
+        w *= 4.0
+    offsets_m = [s * 4.0**-k for k in range(0, 12) for s in (1.0, -1.0)]
     out = np.empty_like(ax)
     for i, x in enumerate(ax):
         if math.isnan(x):
@@ -82,9 +93,10 @@ def _green_convolution(ax, alpha, beta):
             continue
         lx = math.log(x)
         u_lo = min(lx, 0.0) - 45.0 / (1.0 + alpha) - 2.0
-        pts = sorted({u_lo, u_hi, *(p for p in (lx, 0.0, lx - 1.0, lx + 1.0) if u_lo < p < u_hi)})
+        cand = [lx, 0.0] + [lx + d for d in offsets_k] + [d for d in offsets_m]
+        pts = sorted({u_lo, u_hi, *(p for p in cand if u_lo < p < u_hi)})
         breaks = np.array(pts)
-        out[i] = S.adaptive_integral(0, breaks, x, alpha, sin_half, cos_quarter, *args, _REL_TOL)
+        out[i] = S.adaptive_integral(0, breaks, lx, alpha, sin_half, cos_quarter, *args, _REL_TOL)
     return out
 
 
@@ -151,11 +163,13 @@ def _green_mellin_barnes(ax, alpha, beta):
         t_max = 48.0 / kappa + 10.0 * delta
         t = np.arange(0.0, t_max + h, h)
         s = c + 1j * t
-        with np.errstate(all="ignore"):
-            f = np.exp(_log_mellin(s, alpha, beta) - s * lx).real
+        with np.errstate(all="ignore"):  # x^-c factored out: no overflow for tiny or huge x
+            f = np.exp(_log_mellin(s, alpha, beta) - 1j * t * lx).real
         f[~np.isfinite(f)] = 0.0
         f[0] *= 0.5
-        out[i] = h * f.sum() / math.pi
+        total = h * f.sum() / math.pi
+        log_g = -c * lx + math.log(total) if total > 0 else -math.inf
+        out[i] = math.exp(log_g) if log_g < 709.7 else math.inf
     return out
 
 

@@ -1,0 +1,88 @@
+"""Speed of granstat.special.mwright against NumPy's exp on the same array (same run).
+
+Baseline: ``numpy.exp`` over the same 1e6 values of x in [0, 20]; the two are
+timed interleaved, best of ``--repeat`` runs each, and the ratio is printed
+(target: mwright within 6x of exp, and >= 1e7 evaluations/s on one core).
+Also measured: the per-nu set-up (tables + Chebyshev interpolant, what a
+maximum-likelihood fit pays each time nu changes) and a fit-sized call of
+log_mwright with a fresh nu.
+
+    python benchmarks/special_speed.py [--n 1000000] [--repeat 15] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+from granstat.special import log_mwright, mwright  # noqa: E402
+from granstat.special import m_wright as _mw  # noqa: E402
+
+
+def _best(fn, repeat):
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=1_000_000)
+    parser.add_argument("--repeat", type=int, default=15)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(1)
+    x = rng.uniform(0.0, 20.0, args.n)
+    out = np.empty_like(x)
+    results = {"machine": f"{platform.machine()} {os.cpu_count()} cpus", "n": args.n, "rows": []}
+    for nu in (0.3, 0.5, 0.7, 0.75, 0.9):
+        mwright(x[:3000], nu)  # compile + build the interpolant for this nu
+        t_m, t_e = np.inf, np.inf
+        for _ in range(args.repeat):  # interleaved
+            t_m = min(t_m, _best(lambda: mwright(x, nu), 1))
+            t_e = min(t_e, _best(lambda: np.exp(-x, out=out), 1))
+        results["rows"].append(
+            {"nu": nu, "mwright_s": t_m, "exp_s": t_e, "ratio": t_m / t_e, "evals_per_s": args.n / t_m}
+        )
+    # per-nu set-up, fresh nu values (not cached)
+    setups = []
+    for k, nu in enumerate(np.linspace(0.05, 0.95, 19) + 1e-7):
+        t = time.perf_counter()
+        _mw.mwright_interpolant(float(nu))
+        setups.append(time.perf_counter() - t)
+    results["setup_s"] = {"median": float(np.median(setups)), "max": float(np.max(setups))}
+    # a fit-sized evaluation with a fresh nu each time (5000 forces)
+    f = rng.gamma(3.0, 1 / 3.0, 5000)
+    fit_times = []
+    for nu in np.linspace(0.55, 0.85, 7) + 3.3e-7:
+        t = time.perf_counter()
+        log_mwright(f, float(nu))
+        fit_times.append(time.perf_counter() - t)
+    results["fit_call_s"] = {"n": 5000, "median": float(np.median(fit_times))}
+    if args.json:
+        print(json.dumps(results))
+        return
+    print(f"# mwright speed, {args.n} values of x in [0, 20], best of {args.repeat} (interleaved with numpy.exp)")
+    print("| nu | mwright (ms) | numpy exp (ms) | ratio | evaluations/s |")
+    print("|---|---|---|---|---|")
+    for r in results["rows"]:
+        print(f"| {r['nu']} | {1e3 * r['mwright_s']:.2f} | {1e3 * r['exp_s']:.2f} | {r['ratio']:.2f} | {r['evals_per_s']:.3g} |")
+    print(
+        f"\nper-nu set-up (tables + interpolant, fresh nu): median {1e3 * results['setup_s']['median']:.2f} ms,"
+        f" max {1e3 * results['setup_s']['max']:.2f} ms"
+    )
+    print(f"log_mwright on 5000 forces with a fresh nu (set-up included): median {1e3 * results['fit_call_s']['median']:.2f} ms")
+
+
+if __name__ == "__main__":
+    main()
