@@ -84,14 +84,98 @@ def max_ks(result, reference):
     return max(ks_distance(f, g) for f, g in zip(result["forces"], reference["forces"]))
 
 
+def plot(rows, spread, reference, n, out):
+    """Two panels against the cost in steps (wall-clock time on a shared machine is noisy)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    ax1.axhspan(min(spread), max(spread), color="0.85", label="seed-to-seed spread")
+    markers = {"seed spread": "s", "time step": "o", "relaxation": "^", "KE threshold": "v", "default": "*"}
+    for group, marker in markers.items():
+        sel = [r for r in rows if r["group"] == group]
+        if not sel:
+            continue
+        x = [r["steps"] for r in sel]
+        size = 80 if marker == "*" else 30
+        ax1.scatter(x, [r["ks"] for r in sel], marker=marker, s=size, label=group)
+        ax2.scatter(x, [max(r["vertical"], 1e-12) for r in sel], marker=marker, s=size, label=group)
+        for r in sel:
+            ax1.annotate(r["setting"], (r["steps"], r["ks"]), fontsize=6)
+            ax2.annotate(r["setting"], (r["steps"], max(r["vertical"], 1e-12)), fontsize=6)
+    ax1.set_ylim(0.0, 1.15 * max(max(spread), max(r["ks"] for r in rows)))
+    for ax in (ax1, ax2):
+        ax.set_xlabel("time steps of the whole study (cost)")
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
+    ax1.set_ylabel("max KS distance of P(f) to the reference")
+    ax1.legend(fontsize=7, loc="lower left")
+    ax2.set_ylabel("vertical force-balance residual")
+    ax2.set_yscale("log")
+    fig.suptitle(f"granstat DEM, steel, {n} particles, loads 0/490/2000 N "
+                 f"(reference: {reference['steps']} steps, {reference['seconds']:.0f} s)", fontsize=9)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(out), exist_ok=True)
+    fig.savefig(out, dpi=120)
+
+
+def seed_study(n, seeds):
+    """Is the quasi-static P(f) within the seed-to-seed spread of the dynamics?
+
+    Runs seeds 1..S with ``relaxation="dynamics"`` and with the default
+    quasi-static mode; prints the max-over-loads KS distances of the pairs
+    dynamics/dynamics (different seeds), quasistatic/quasistatic (different
+    seeds), quasistatic/dynamics (different seeds) and quasistatic/dynamics
+    (same seed), with their run times.
+    """
+    import itertools
+
+    runs = {mode: [run(n, seed=s, relaxation=mode) for s in range(1, seeds + 1)]
+            for mode in ("dynamics", "quasistatic")}
+
+    def dist(a, b):
+        return max(ks_distance(f, g) for f, g in zip(a["forces"], b["forces"]))
+
+    dyn, qs = runs["dynamics"], runs["quasistatic"]
+    pairs = list(itertools.combinations(range(seeds), 2))
+    groups = {
+        "dynamics vs dynamics (other seed)": [dist(dyn[i], dyn[j]) for i, j in pairs],
+        "quasistatic vs quasistatic (other seed)": [dist(qs[i], qs[j]) for i, j in pairs],
+        "quasistatic vs dynamics (other seed)": [dist(qs[i], dyn[j]) for i in range(seeds)
+                                                 for j in range(seeds) if i != j],
+        "quasistatic vs dynamics (same seed)": [dist(qs[i], dyn[i]) for i in range(seeds)],
+    }
+    print(f"| pairs ({n} particles, seeds 1-{seeds}) | n | KS min | KS mean | KS max |")
+    print("|---|---|---|---|---|")
+    for label, values in groups.items():
+        print(f"| {label} | {len(values)} | {min(values):.3f} | {sum(values) / len(values):.3f} | "
+              f"{max(values):.3f} |")
+    for mode, rs in runs.items():
+        print(f"{mode}: mean run time {sum(r['seconds'] for r in rs) / seeds:.1f} s, "
+              f"mean steps {sum(r['steps'] for r in rs) / seeds:.0f}")
+    return groups
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--particles", type=int, default=1032)
     parser.add_argument("--quick", action="store_true", help="fewer settings (a smoke run)")
     parser.add_argument("--out", default=os.path.join(ROOT, "docs", "_static", "dem_accuracy.png"))
     parser.add_argument("--json", default=None, help="also write the rows to this JSON file")
+    parser.add_argument("--replot", default=None, help="only redraw the figure from a --json file")
+    parser.add_argument("--seed-study", type=int, default=0, metavar="S",
+                        help="instead: seeds 1..S in both modes, KS distances within and across modes")
     args = parser.parse_args(argv)
     n = args.particles
+    if args.seed_study:
+        return seed_study(n, args.seed_study)
+    if args.replot:
+        with open(args.replot) as f:
+            saved = json.load(f)
+        plot(saved["rows"], saved["spread"], saved["reference"], n, args.out)
+        print(f"figure: {args.out}")
+        return
 
     reference = run(n, relaxation="dynamics", safety_factor=0.15, ke_threshold=1e-7, force_tolerance=1e-4,
                     unbalanced_threshold=1e-8, max_time_per_load=1.5)
@@ -137,36 +221,7 @@ def main(argv=None):
             json.dump({"reference": {k: v for k, v in reference.items() if k != "forces"},
                        "spread": spread, "rows": rows}, f, indent=1)
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
-    ax1.axhspan(min(spread), max(spread), color="0.85", label="seed-to-seed spread")
-    markers = {"seed spread": "s", "time step": "o", "relaxation": "^", "KE threshold": "v", "default": "*"}
-    for group, marker in markers.items():
-        sel = [r for r in rows if r["group"] == group]
-        if not sel:
-            continue
-        x = [r["seconds"] for r in sel]
-        ax1.scatter(x, [r["ks"] for r in sel], marker=marker, s=60 if marker == "*" else 30, label=group)
-        ax2.scatter(x, [max(r["vertical"], 1e-12) for r in sel], marker=marker, s=60 if marker == "*" else 30,
-                    label=group)
-        for r in sel:
-            ax1.annotate(r["setting"], (r["seconds"], r["ks"]), fontsize=6)
-    ax1.set_xlabel("run time of the steel study (s)")
-    ax1.set_ylabel("max KS distance of P(f) to the reference")
-    ax1.set_ylim(0.0, 1.15 * max(max(spread), max(r["ks"] for r in rows)))
-    ax1.legend(fontsize=7, loc="lower right")
-    ax2.set_xlabel("run time of the steel study (s)")
-    ax2.set_ylabel("vertical force-balance residual")
-    ax2.set_yscale("log")
-    fig.suptitle(f"granstat DEM, steel, {n} particles, loads 0/490/2000 N "
-                 f"(reference {reference['seconds']:.0f} s)", fontsize=9)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    fig.savefig(args.out, dpi=120)
+    plot(rows, spread, reference, n, args.out)
     print(f"\nfigure: {args.out}")
 
 

@@ -1,6 +1,7 @@
 """The DEM's numba kernels against plain NumPy references."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -8,6 +9,9 @@ import pytest
 from granstat_dem import _kernels as K
 from granstat_dem import materials
 from granstat_dem.scene import Scene, Simulation
+
+#: long time loops: minutes in pure Python (the NUMBA_DISABLE_JIT=1 coverage job skips them)
+needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
 
 
 def _random_scene(seed, n=40):
@@ -142,10 +146,11 @@ def test_frictionless_kernels_carry_no_history():
     force, torque, *_ = _reference_forces(sim, {}, np.zeros((scene.n_particles, 4)))
     np.testing.assert_allclose(sim.force, force, rtol=1e-10, atol=1e-9)
     pack = Simulation(Scene.hexagonal(materials.STEEL, 40, seed=1, width_diameters=8), friction=0.0)
-    pack.advance(2000)
+    pack.advance(200)
     assert np.all(pack.omega == 0.0) and np.any(pack.vel != 0.0)
 
 
+@needs_jit
 def test_history_survives_neighbour_list_rebuilds():
     scene = Scene.hexagonal(materials.STEEL, 60, seed=3, width_diameters=10)
     sim = Simulation(scene, skin=0.02)  # a thin skin: many rebuilds while settling

@@ -63,7 +63,7 @@ def test_frictionless_elastomer_runs():
     assert np.all(ds["tangential_force"].values == 0.0)
     assert ds.attrs["youngs_modulus"] == pytest.approx(3.15e6)
     assert np.all(ds["converged"].values == 1)  # soft contacts: the time step follows the stiffness
-    assert ds["dt"].values[0] < ds.attrs["dt"]
+    assert ds["dt"].values[0] < ds.attrs["base_dt"]
 
 
 @needs_jit

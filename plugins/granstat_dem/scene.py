@@ -100,6 +100,7 @@ class Scene:
     material: _materials.Material
     wall_material: _materials.Material
     piston_mass: float
+    velocity: np.ndarray | None = None
 
     @property
     def n_particles(self) -> int:
@@ -117,6 +118,7 @@ class Scene:
         size_spread: float = 0.0,
         piston_mass: float | None = None,
         wall_material: _materials.Material | None = None,
+        initial_speed: float = 0.02,
     ) -> "Scene":
         """A hexagonal lattice of the box width with random sites removed.
 
@@ -128,6 +130,12 @@ class Scene:
         Radii are ``d/2`` or, with ``size_spread = s > 0``, uniform in
         ``d/2 (1 - s, 1 + s)``.  The default piston mass is that of one layer
         of particles, ``width_diameters`` times a particle's mass.
+        ``initial_speed`` (m/s, default 0.02, i.e. 6 % of sqrt(g d) for
+        d = 1 cm; 0 for none) gives every particle a random initial
+        velocity (normal components of standard deviation
+        ``initial_speed / sqrt(2)``, same generator): it breaks the lattice's
+        symmetry, so that spheres that fall exactly onto another one do not
+        balance there for a long time.
         """
         if particles < 1:
             raise _input_error(f"particles must be >= 1, got {particles}", "particles")
@@ -136,6 +144,8 @@ class Scene:
                                "vacancy_fraction")
         if not 0.0 <= size_spread < 0.5:
             raise _input_error(f"size_spread must be in [0, 0.5), got {size_spread}", "size_spread")
+        if not (initial_speed >= 0.0 and math.isfinite(initial_speed)):
+            raise _input_error(f"initial_speed must be >= 0 m/s, got {initial_speed}", "initial_speed")
         if width_diameters < 2:
             raise _input_error(f"width_diameters must be >= 2, got {width_diameters}", "width_diameters")
         rng = np.random.default_rng(seed)
@@ -164,7 +174,11 @@ class Scene:
         mass = material.density * 4.0 / 3.0 * np.pi * radius**3
         if piston_mass is None:
             piston_mass = width_diameters * material.density * 4.0 / 3.0 * np.pi * (0.5 * d) ** 3
+        velocity = None
+        if initial_speed > 0.0:
+            velocity = rng.normal(0.0, initial_speed / math.sqrt(2.0), size=(particles, 2))
         return cls(
+            velocity=velocity,
             position=position,
             radius=radius,
             mass=mass,
@@ -300,7 +314,7 @@ class Simulation:
 
         n = scene.n_particles
         self.pos = np.array(scene.position, dtype=np.float64, order="C")
-        self.vel = np.zeros((n, 2))
+        self.vel = np.zeros((n, 2)) if scene.velocity is None else np.array(scene.velocity, dtype=np.float64)
         self.radius = np.ascontiguousarray(scene.radius, dtype=np.float64)
         self.mass = np.ascontiguousarray(scene.mass, dtype=np.float64)
         self.inv_mass = 1.0 / self.mass
@@ -603,6 +617,7 @@ class Simulation:
                     force_static = 0
         finally:
             if bar is not None:
+                bar.set_postfix(ke=f"{getattr(self, 'last_ke', 0.0):.3g} J", static=converged)  # final state
                 bar.close()
         if not converged:
             from granstat.errors import GranstatWarning

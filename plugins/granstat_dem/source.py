@@ -89,6 +89,9 @@ class DEMSource(ForceSource):
         undamped Newtonian motion with contact damping only.
     restitution : float, optional
         Normal coefficient of restitution (Tsuji damping), default the preset's 0.5.
+    tangential_damping : float
+        eta_t / eta_n, the tangential damping relative to the normal one
+        (LAMMPS ``mindlin`` damping factor); default 1.
     timestep : float, optional
         s; default ``safety_factor`` x the Rayleigh time.
     safety_factor : float
@@ -100,6 +103,9 @@ class DEMSource(ForceSource):
         Fraction of lattice sites left empty (default 0.1).
     size_spread : float
         Relative half-width of a uniform radius distribution (default 0: monodisperse).
+    initial_speed : float
+        m/s; random initial velocities (seeded) that break the lattice's
+        symmetry so that the pack settles faster (default 0.02; 0: at rest).
     width_diameters : int
         Box width in diameters (default 30).
     piston_mass : float, optional
@@ -131,11 +137,13 @@ class DEMSource(ForceSource):
         youngs_modulus: float | None = None,
         relaxation: str = "quasistatic",
         restitution: float | None = None,
+        tangential_damping: float = 1.0,
         timestep: float | None = None,
         safety_factor: float = 0.5,
         ke_threshold: float = 1e-5,
         vacancy_fraction: float = 0.1,
         size_spread: float = 0.0,
+        initial_speed: float = 0.02,
         width_diameters: int = 30,
         piston_mass: float | None = None,
         local_damping: float = 0.3,
@@ -171,11 +179,13 @@ class DEMSource(ForceSource):
                              parameter="relaxation")
         restitution = _number(restitution, "restitution", minimum=0.0, maximum=1.0, strict_min=True,
                               allow_none=True)
+        tangential_damping = _number(tangential_damping, "tangential_damping", minimum=0.0)
         timestep = _number(timestep, "timestep", minimum=0.0, strict_min=True, allow_none=True)
         safety_factor = _number(safety_factor, "safety_factor", minimum=0.0, strict_min=True)
         ke_threshold = _number(ke_threshold, "ke_threshold", minimum=0.0, strict_min=True)
         vacancy_fraction = _number(vacancy_fraction, "vacancy_fraction", minimum=0.0, maximum=0.89)
         size_spread = _number(size_spread, "size_spread", minimum=0.0, maximum=0.49)
+        initial_speed = _number(initial_speed, "initial_speed", minimum=0.0)
         width_diameters = _integer(width_diameters, "width_diameters", minimum=2)
         piston_mass = _number(piston_mass, "piston_mass", minimum=0.0, strict_min=True, allow_none=True)
         local_damping = _number(local_damping, "local_damping", minimum=0.0, maximum=0.99)
@@ -190,11 +200,13 @@ class DEMSource(ForceSource):
             youngs_modulus=youngs_modulus,
             relaxation=relaxation,
             restitution=restitution,
+            tangential_damping=tangential_damping,
             timestep=timestep,
             safety_factor=safety_factor,
             ke_threshold=ke_threshold,
             vacancy_fraction=vacancy_fraction,
             size_spread=size_spread,
+            initial_speed=initial_speed,
             width_diameters=int(width_diameters),
             piston_mass=piston_mass,
             local_damping=local_damping,
@@ -218,10 +230,12 @@ class DEMSource(ForceSource):
             width_diameters=o["width_diameters"],
             vacancy_fraction=o["vacancy_fraction"],
             size_spread=o["size_spread"],
+            initial_speed=o["initial_speed"],
             piston_mass=o["piston_mass"],
         )
         return Simulation(
             scene,
+            tangential_damping=o["tangential_damping"],
             timestep=o["timestep"],
             safety_factor=o["safety_factor"],
             relaxation=o["relaxation"],
@@ -270,7 +284,7 @@ class DEMSource(ForceSource):
             "density": mat.density,
             "friction": sim.friction,
             "restitution": sim.restitution,
-            "dt": sim.timestep,
+            "base_dt": sim.timestep,  # s; each snapshot's variable dt is the step actually used
             "box_width": scene.width,
             "piston_mass": scene.piston_mass,
             "relaxation": sim.relaxation,
