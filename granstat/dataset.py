@@ -26,6 +26,7 @@ import datetime as _dt
 import json
 import os
 import tempfile
+import threading
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -45,6 +46,7 @@ __all__ = [
     "save",
     "open_dataset",
     "snapshot_offsets",
+    "NETCDF_LOCK",
 ]
 
 #: Ids of the boundaries in ``particle_i`` / ``particle_j``.
@@ -76,6 +78,10 @@ PARTICLE_VARIABLES: dict[str, tuple[str, str, str]] = {
     "y": ("f", "m", "particle position y"),
     "z": ("f", "m", "particle position z"),
 }
+#: netCDF-C and HDF5 are not thread-safe: every netCDF read and write of granstat in one
+#: process (threaded dask workers included) holds this lock.
+NETCDF_LOCK = threading.RLock()
+
 _REQUIRED = ("normal_force", "contact_count", "snapshot_index")
 _PROVENANCE = ("source", "source_options", "granstat_version", "created", "history", "Conventions")
 
@@ -414,7 +420,8 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
     fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=".nc.tmp", dir=folder)
     os.close(fd)
     try:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        with NETCDF_LOCK:
+            ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -428,7 +435,7 @@ def open_dataset(path: str | os.PathLike) -> xr.Dataset:
     if not os.path.exists(path):
         raise InputError("no such file", file=path)
     try:
-        with xr.open_dataset(path, engine="netcdf4", decode_times=False) as handle:
+        with NETCDF_LOCK, xr.open_dataset(path, engine="netcdf4", decode_times=False) as handle:
             ds = handle.load()
     except OSError as error:
         raise InputError(f"not a readable netCDF file ({error})", file=path) from None

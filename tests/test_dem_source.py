@@ -139,3 +139,22 @@ def test_importing_the_source_is_cheap():
 def test_registered_as_dem():
     assert gs.sources.get_source("dem") is DEMSource
     assert DEMSource.requires_path is False
+
+
+@needs_jit
+def test_load_steps_resume_bit_for_bit_from_a_pickled_state():
+    import pickle
+
+    source = gs.open_source("dem", material="steel", loads=[0, 200, 800], seed=5, **SMALL)
+    whole = source.read()
+    first = source.iter_steps()
+    ds0, state = next(first)
+    first.close()
+    state = pickle.loads(pickle.dumps(state))  # as a scene stores it between processes
+    rest = list(source.iter_steps(state))
+    assert len(rest) == 2
+    parts = [ds0] + [ds for ds, _ in rest]
+    for k, part in enumerate(parts):
+        np.testing.assert_array_equal(part["normal_force"].values, whole.granstat.normal_forces(k))
+        np.testing.assert_array_equal(part["x"].values[0], whole["x"].values[k])
+        assert float(part["applied_load"][0]) == float(whole["applied_load"][k])

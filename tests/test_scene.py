@@ -572,7 +572,9 @@ def test_tiny_dem_scene_with_fits(tmp_path):
         figures = false
         ''')
     first = run_scene(path, out=lambda text: None)
-    assert sorted(first.computed) == ["dataset", "fit/seed-2", "fit/seed-3", "source/seed-2", "source/seed-3", "table"]
+    # the dem source yields its loads one by one (iter_steps): each member is a chain of load steps
+    assert sorted(first.computed) == ["dataset", "fit/seed-2", "fit/seed-3", "source/seed-2", "source/seed-2/step-0",
+                                      "source/seed-3", "source/seed-3/step-0", "table"]
     ds = gs.open(tmp_path / "results" / "dataset.nc")
     assert list(ds["seed"].values) == [2, 3] and ds.attrs["material"] == "steel"
     assert ((ds["particle_i"].values < 0) | (ds["particle_j"].values < 0)).any()  # wall contacts came through

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from granstat.dataset import NETCDF_LOCK
 from granstat.errors import InputError
 from granstat.fitting.core import FitResult
 
@@ -272,7 +273,8 @@ class FitReport:
         path = os.fspath(path)
         tmp = path + ".part"
         try:
-            self.to_xarray().to_netcdf(tmp, engine="netcdf4")
+            with NETCDF_LOCK:
+                self.to_xarray().to_netcdf(tmp, engine="netcdf4")
             os.replace(tmp, path)
         finally:
             if os.path.exists(tmp):

@@ -102,11 +102,12 @@ States must pickle.  Such a member runs as steps ``source/<member>/step-<k>``
 (``data/<member>/step-<k>.nc``, state ``.granstat/state/<member>/step-<k>.pickle``)
 chained by their states, then ``source/<member>`` assembles them; the hash of
 step ``k`` sees the step list only up to entry ``k``, so editing the last load
-reruns only the last step.  A source without ``iter_steps`` (the ``dem``
-source at the time of writing) runs a member's loads in one step: an
-interrupted member restarts from its first load, every finished member, fit
-and output is kept, and a partial result (``interrupted`` attribute) is
-never stored.
+reruns only the last step.  The ``dem`` source does this (its state is the
+pickled simulation), so an interrupted DEM member resumes from its last
+finished load.  A source without ``iter_steps`` runs a member's steps in one
+go: an interrupted member restarts from its first step, every finished
+member, fit and output is kept, and a partial result (``interrupted``
+attribute) is never stored.
 
 .. rubric:: Sweeps
 

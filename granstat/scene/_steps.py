@@ -227,12 +227,13 @@ def _dataset(step: Step, store: Store) -> str:
 
     import xarray as xr
 
-    from granstat.dataset import save
+    from granstat.dataset import NETCDF_LOCK, save
     from granstat.scene._combine import combine_members
 
     members = step.params["members"]
     lazy = importlib.util.find_spec("dask") is not None  # dask is optional (granstat[distributed])
     with contextlib.ExitStack() as stack:
+        stack.enter_context(NETCDF_LOCK)  # the lazy reads below run inside save(): keep HDF5 to one thread
         if lazy:
             import dask
 
@@ -300,7 +301,10 @@ def _table_to_netcdf(table, path: str, params: dict) -> None:
         "fit_method": params["method"],
         "Conventions": "CF-1.10",
     })
-    ds.to_netcdf(path, engine="netcdf4", format="NETCDF4",
+    from granstat.dataset import NETCDF_LOCK
+
+    with NETCDF_LOCK:
+        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4",
                  encoding={name: {"_FillValue": None} for name in ds.variables})
 
 

@@ -675,6 +675,18 @@ class Simulation:
         snap["converged"] = (np.int8(info["converged"]), {"units": "1", "long_name": "load step reached the static criterion"})
         return snap
 
+    # -- pickling: a simulation's state carries over between processes (scene resume) --
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("_K", None)  # the kernels module: re-imported on unpickling
+        return state
+
+    def __setstate__(self, state):
+        from granstat_dem import _kernels as K
+
+        self.__dict__.update(state)
+        self._K = K
+
     def run_protocol(self, loads, *, settle=True) -> list:
         """Settle, then one load step per entry of ``loads``; returns the snapshots.
 

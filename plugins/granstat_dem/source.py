@@ -246,9 +246,6 @@ class DEMSource(ForceSource):
         )
 
     def _read(self):
-        import numpy as np
-
-        from granstat.dataset import from_snapshots
         from granstat_dem.scene import SimulationInterrupted
 
         sim = self.simulation()
@@ -266,7 +263,37 @@ class DEMSource(ForceSource):
                 GranstatWarning,
                 stacklevel=2,
             )
-        positions = np.stack(sim.positions[: len(snapshots)])
+        return self._dataset(sim, snapshots, sim.positions[: len(snapshots)], interrupted)
+
+    #: the option whose entries are the load steps: a scene runs (and resumes) them one by one
+    steps_option = "loads"
+
+    def iter_steps(self, state=None):
+        """Yield ``(one-snapshot dataset, state)`` per load step; ``state`` continues after its step.
+
+        ``iter_steps()`` settles the pack and runs the first load; ``iter_steps(state)`` with a
+        yielded (picklable) state continues with the next load, bit for bit as one uninterrupted
+        :meth:`read` would.  Scenes use it to resume an interrupted member from its last
+        finished snapshot.
+        """
+        loads = self.options["loads"]
+        if state is None:
+            sim = self.simulation()
+            sim.settle()
+            start = 0
+        else:
+            sim, previous = state
+            start = previous + 1
+        for index in range(start, len(loads)):
+            snapshot = sim.load_step(float(loads[index]))
+            yield self._dataset(sim, [snapshot], sim.positions[-1:], False), (sim, index)
+
+    def _dataset(self, sim, snapshots, positions, interrupted):
+        import numpy as np
+
+        from granstat.dataset import from_snapshots
+
+        positions = np.stack(positions)
         scene = sim.scene
         particles = {
             "particle_id": np.arange(1, scene.n_particles + 1),
