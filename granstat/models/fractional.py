@@ -167,7 +167,7 @@ class SpaceTimeFractionalModel(ForceModel):
     density = staticmethod(_pdfs.space_time_fractional)
     log_density = staticmethod(_pdfs.space_time_fractional_logpdf)
 
-    #: |beta/alpha - 1| below this (but not 0) is excluded from fits: there the convolution
+    #: ``|beta/alpha - 1|`` below this (but not 0) is excluded from fits: there the convolution
     #: kernel M_(beta/alpha) is nearly a delta and granstat.special.stfd_green takes seconds
     #: per point; that corner is the neutral model (alpha = beta), fitted as such.
     neutral_band = 2e-3

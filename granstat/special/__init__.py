@@ -7,15 +7,15 @@ out).  Bad orders (outside their range, NaN, not a real scalar) raise
 parameter.  This package imports nothing else of granstat but
 :mod:`granstat.errors`.
 
-* :func:`mwright`, :func:`log_mwright` -- the M-Wright function M_nu(|x|), 0 < nu < 1
-  (Eq. 7; the alpha = 2 Green function is M_(beta/2)(|x|)/2), module :mod:`.m_wright`
+* :func:`mwright`, :func:`log_mwright` -- the M-Wright function ``M_nu(|x|)``, 0 < nu < 1
+  (Eq. 7; the alpha = 2 Green function is ``M_(beta/2)(|x|)/2``), module :mod:`.m_wright`
   with the numba kernels in :mod:`._mwright_kernels` (accurate method) and
   :mod:`._mwright_fast` (per-nu Chebyshev interpolant).
 * :func:`neutral_density`, :func:`log_neutral_density`, :func:`neutral_cdf`,
   :func:`neutral_sf`, :func:`neutral_ppf` -- the neutral-fractional density K_alpha,
   0 < alpha <= 2 (Eq. 10), closed forms, module :mod:`.neutral`.
 * :func:`stfd_green` -- the space-time fractional Green function G_(alpha,beta)(x)
-  (Fourier transform E_beta(-|k|^alpha)), :func:`mittag_leffler` -- E_beta(z), z <= 0,
+  (Fourier transform ``E_beta(-|k|^alpha)``), :func:`mittag_leffler` -- E_beta(z), z <= 0,
   module :mod:`.stfd` (kernels in :mod:`._stfd_kernels`).
 * :func:`mwright_tables` -- the cached per-nu tables (for warming a cache or timing).
 
