@@ -15,6 +15,7 @@ header = (
     "same run. Each section names the machine it ran on and says which targets were met and which were\n"
     "missed. Assembled from `docs/benchmarks/*.md` by `tools/merge_benchmarks.py`.\n"
 )
-body = "\n\n".join(p.read_text().strip() for p in sections)
+# sections live one folder down: their relative image links point at ../_static
+body = "\n\n".join(p.read_text().strip().replace("](../_static/", "](_static/") for p in sections)
 (docs / "benchmarks.md").write_text(header + ("\n" + body + "\n" if body else ""))
 print(f"merged {len(sections)} sections: {', '.join(p.stem for p in sections)}")
