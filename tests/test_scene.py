@@ -608,3 +608,30 @@ def test_one_run_at_a_time_per_output_folder(tmp_path, csv_runs):
     lock.write_text(f"{socket.gethostname()} 999999999")  # a dead one left it behind
     assert len(run_scene(path, out=lambda text: None).computed) == 2
     assert not lock.exists()
+
+
+def test_force_network_figures(tmp_path):
+    if "dem" not in gs.sources.available():
+        pytest.skip("the dem source is not installed")
+    path = write(tmp_path / "net.toml", '''
+        [source]
+        name = "dem"
+        loads = [0, 100]
+        particles = 40
+        width_diameters = 8
+        seed = 4
+
+        [run]
+        scheduler = "serial"
+
+        [output]
+        networks = true
+        ''')
+    first = run_scene(path, out=lambda text: None)
+    assert [s for s in first.computed if s.startswith("network/")] == ["network/" + first.computed[0].split("/")[1]]
+    figures = list((tmp_path / "results" / "figures" / "network").glob("*.png"))
+    assert len(figures) == 1 and figures[0].stat().st_size > 1000
+    assert run_scene(path, out=lambda text: None).up_to_date
+    bad = write(tmp_path / "bad.toml", '[source]\nname = "dem"\n[output]\nnetworks = "yes"\n')
+    with pytest.raises(gs.InputError, match="output.networks"):
+        run_scene(bad, out=lambda text: None)

@@ -69,13 +69,16 @@ example, is ``docs/scenes.md``.
     ``gof.csv`` / ``gof.nc``.  ``figures`` (``true``, ``false``, ``"png"``,
     ``"pdf"``, ``"svg"``; default ``"png"`` when there is a ``[fit]``):
     ``report.plot()`` of each member's fit.  ``dpi`` (int, default 150).
+    ``networks`` (bool, default false): the force network of every snapshot
+    of each member (the paper's Fig. 1), ``figures/network/<member>.png``.
 
 .. rubric:: Steps and what is stored
 
 Per member (its label is made of the swept values, e.g. ``steel_seed-2``):
 ``source/<member>`` -> ``data/<member>.nc``; ``fit/<member>`` ->
 ``fits/<member>.csv``, ``fits/<member>.nc``; ``figure/<member>`` ->
-``figures/<member>.png``.  For the whole scene: ``dataset`` ->
+``figures/<member>.png``; ``network/<member>`` ->
+``figures/network/<member>.png``.  For the whole scene: ``dataset`` ->
 ``dataset.nc`` and ``table`` -> ``gof.csv``, ``gof.nc``.  Each step's hash is
 the SHA-256 of its kind, parameters (source name, class, options, input file
 contents; models, method; formats), the hashes of its upstream steps and

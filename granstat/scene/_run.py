@@ -98,6 +98,13 @@ def plan(scene: Scene) -> list[Step]:
                 hash_params={**params, "options": _portable(member.options, base)},
             ))
         source_ids[label] = f"source/{label}"
+        if scene.output.networks:
+            fmt = scene.output.figures or "png"
+            steps.append(Step(
+                id=f"network/{label}", kind="network", deps=(source_ids[label],),
+                params={"format": fmt, "dpi": scene.output.dpi},
+                outputs=(f"figures/network/{label}.{fmt}",), context={"dataset": f"data/{label}.nc"},
+            ))
         if scene.fit is not None:
             fit_params = {"models": scene.fit.models, "method": scene.fit.method, "options": dict(scene.fit.options)}
             fit_ids[label] = f"fit/{label}"

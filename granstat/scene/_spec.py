@@ -61,6 +61,7 @@ class OutputSpec:
     table: tuple[str, ...] = TABLE_FORMATS
     figures: str | None = "png"
     dpi: int = 150
+    networks: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -512,7 +513,7 @@ def _model_names() -> list[str] | None:
 
 def _read_output(check: _Checker, table, base: str, has_fit: bool) -> OutputSpec:
     path = ("output",)
-    check.table(table, path, ("dir", "dataset", "table", "figures", "dpi"))
+    check.table(table, path, ("dir", "dataset", "table", "figures", "dpi", "networks"))
     folder = check.typed(table, path, "dir", str, "results", "a folder name")
     if not folder:
         raise check.error("must not be empty", path + ("dir",))
@@ -540,5 +541,6 @@ def _read_output(check: _Checker, table, base: str, has_fit: bool) -> OutputSpec
     dpi = check.typed(table, path, "dpi", int, 150, "a whole number")
     if dpi < 10:
         raise check.error("must be at least 10", path + ("dpi",))
+    networks = check.typed(table, path, "networks", bool, False, "true or false")
     return OutputSpec(dir=_resolve_path(folder, base), dataset=dataset, table=tuple(dict.fromkeys(formats)),
-                      figures=figures, dpi=dpi)
+                      figures=figures, dpi=dpi, networks=networks)

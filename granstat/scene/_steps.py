@@ -195,6 +195,27 @@ def _figure(step: Step, store: Store) -> str:
     return ""
 
 
+def _network(step: Step, store: Store) -> str:
+    """The force network of every snapshot of a member (the paper's Fig. 1), one panel each."""
+    from matplotlib.figure import Figure
+
+    from granstat.dataset import open_dataset
+    from granstat.plot import force_network
+
+    ds = open_dataset(store.path(step.context["dataset"]))
+    n = max(ds.granstat.n_snapshots, 1)
+    figure = Figure(figsize=(4.3 * n, 4.6), layout="constrained")
+    axes = figure.subplots(1, n, squeeze=False)[0]
+    for k in range(ds.granstat.n_snapshots):
+        force_network(ds, k, ax=axes[k])
+    path = store.path(step.outputs[0])
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fmt = step.params["format"]
+    with atomic_path(path) as tmp:
+        figure.savefig(tmp, format=fmt, dpi=step.params["dpi"], metadata=_figure_metadata(fmt))
+    return f"{ds.granstat.n_snapshots} network(s)"
+
+
 def _as_figure(result):
     import matplotlib.pyplot as plt
 
@@ -363,6 +384,7 @@ _KINDS = {
     "assemble": _assemble,
     "fit": _fit,
     "figure": _figure,
+    "network": _network,
     "dataset": _dataset,
     "table": _table,
 }
