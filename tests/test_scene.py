@@ -545,9 +545,10 @@ def test_example_scenes_validate(name):
     scene = read_scene(os.path.join(EXAMPLES, name))
     assert scene.source_name == "dem" and scene.fit is not None
     if name == "paper.toml":
-        assert len(scene.members) == 16 and scene.fit.pool == ("seed",)
-        loads = {m.coords["material"]: m.options["loads"] for m in scene.members}
-        assert loads == {"steel": [0, 490, 2000], "elastomer": [0, 0.5, 3]}
+        assert len(scene.members) == 24 and scene.fit.pool == ("seed",)
+        loads = {m.coords["case"]: m.options["loads"] for m in scene.members}
+        assert loads == {"steel": [0, 490, 2000], "steel-soft": [0, 490, 2000], "elastomer": [0, 0.5, 3]}
+        assert {m.coords["youngs_modulus"] for m in scene.members if m.coords["case"] == "steel-soft"} == {2e9}
 
 
 def test_tiny_dem_scene_with_fits(tmp_path):

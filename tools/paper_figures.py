@@ -41,6 +41,8 @@ PAPER_TEXT = {
     "steel": {0: "Gaussian (alpha = 2, beta = 1)", 490: "time-fractional, beta = 1.4", 2000: "neutral, alpha = beta = 1.7"},
     "elastomer": {0: "time-fractional, beta = 1.5", 0.5: "neutral, alpha = beta = 1.85", 3: "neutral, alpha = beta = 1.95"},
 }
+#: scene cases -> the material whose paper values they are compared with
+CASES = {"steel": "steel", "steel-soft": "steel", "elastomer": "elastomer"}
 MODELS = ["gaussian", "time-fractional", "neutral-fractional", "q", "mueth", "mueth-generalized"]
 
 
@@ -64,8 +66,9 @@ def figure_networks(results: pathlib.Path) -> None:
     fig.savefig(STATIC / "paper_fig1.png", dpi=90)
 
 
-def figure_pooled(results: pathlib.Path, material: str) -> tuple[pd.DataFrame, object]:
-    ds = gs.open(results / "pooled" / f"{material}.nc")
+def figure_pooled(results: pathlib.Path, case: str) -> tuple[pd.DataFrame, object]:
+    material = CASES[case]
+    ds = gs.open(results / "pooled" / f"{case}.nc")
     report = gs.fit(ds, models=MODELS, method="mle")
     fig = Figure(figsize=(13, 10.5), layout="constrained")
     subfigs = fig.subfigures(ds.granstat.n_snapshots, 1)
@@ -73,15 +76,15 @@ def figure_pooled(results: pathlib.Path, material: str) -> tuple[pd.DataFrame, o
         load = float(ds["applied_load"].values[k])
         model, params = PAPER[material][_load_key(material, load)]
         one = gs.plot.plot_fit(report, snapshot=k, paper_curves=[(model, params)])
-        one.savefig(STATIC / f"_tmp_{material}_{k}.png", dpi=80)
-        image = _read_png(STATIC / f"_tmp_{material}_{k}.png")
+        one.savefig(STATIC / f"_tmp_{case}_{k}.png", dpi=80)
+        image = _read_png(STATIC / f"_tmp_{case}_{k}.png")
         ax = sub.subplots()
         ax.imshow(image)
         ax.set_axis_off()
-        ax.set_title(f"{material}, {load:g} N: pooled seeds; dashed: the paper's {PAPER_TEXT[material][_load_key(material, load)]}")
-        (STATIC / f"_tmp_{material}_{k}.png").unlink()
-    number = {"steel": 2, "elastomer": 3}[material]
-    fig.savefig(STATIC / f"paper_fig{number}_{material}.png", dpi=100)
+        ax.set_title(f"{case}, {load:g} N: pooled seeds; dashed: the paper's {PAPER_TEXT[material][_load_key(material, load)]}")
+        (STATIC / f"_tmp_{case}_{k}.png").unlink()
+    name = {"steel": "paper_fig2_steel", "steel-soft": "paper_fig2_steel_soft", "elastomer": "paper_fig3_elastomer"}[case]
+    fig.savefig(STATIC / f"{name}.png", dpi=100)
     return report.table, report
 
 
@@ -130,20 +133,20 @@ def tables(results: pathlib.Path, pooled: dict) -> str:
     members = pd.read_csv(results / "gof.csv")
     out = []
     out.append("### Fitted orders, seed by seed (mean ± standard deviation over the seeds) and pooled\n")
-    out.append("| material | load (N) | paper (by eye, D = z = 1) | time-fractional beta: seeds | pooled | "
+    out.append("| case | load (N) | paper (by eye, D = z = 1) | time-fractional beta: seeds | pooled | "
                "neutral alpha: seeds | pooled | seeds where beta hit its bound |")
     out.append("|---|---|---|---|---|---|---|---|")
-    for material in ("steel", "elastomer"):
-        table = pooled[material]
+    for case, material in CASES.items():
+        table = pooled[case]
         for k, load in enumerate(PAPER[material]):
-            rows = members[(members["material"] == material) & (members["snapshot"] == k)]
+            rows = members[(members["case"] == case) & (members["snapshot"] == k)]
             tf = rows[rows["model"] == "time-fractional"]
             nf = rows[rows["model"] == "neutral-fractional"]
             p_tf = table[(table["snapshot"] == k) & (table["model"] == "time-fractional")].iloc[0]
             p_nf = table[(table["snapshot"] == k) & (table["model"] == "neutral-fractional")].iloc[0]
             at_bound = int(tf["message"].astype(str).str.contains("at bound").sum())
             out.append(
-                f"| {material} | {load:g} | {PAPER_TEXT[material][load]} | "
+                f"| {case} | {load:g} | {PAPER_TEXT[material][load]} | "
                 f"{tf['beta'].mean():.2f} ± {tf['beta'].std():.2f} | {_fmt(p_tf['beta'], p_tf.get('beta_stderr'))} | "
                 f"{nf['alpha'].mean():.3f} ± {nf['alpha'].std():.3f} | {_fmt(p_nf['alpha'], p_nf.get('alpha_stderr'))} | "
                 f"{at_bound} of {len(tf)} |"
@@ -152,40 +155,40 @@ def tables(results: pathlib.Path, pooled: dict) -> str:
     out.append("### Goodness of fit of the pooled snapshots (maximum likelihood)\n")
     out.append("ΔAIC is AIC minus the best AIC of that snapshot (0 = best; > 10 = essentially no support). "
                "KS is the Kolmogorov-Smirnov distance to the fitted CDF.\n")
-    header = "| material | load (N) | " + " | ".join(f"{m} ΔAIC / KS" for m in MODELS) + " |"
+    header = "| case | load (N) | " + " | ".join(f"{m} ΔAIC / KS" for m in MODELS) + " |"
     out.append(header)
     out.append("|" + "---|" * (2 + len(MODELS)))
-    for material in ("steel", "elastomer"):
-        table = pooled[material]
+    for case, material in CASES.items():
+        table = pooled[case]
         for k, load in enumerate(PAPER[material]):
             rows = table[table["snapshot"] == k].set_index("model")
             best = rows["aic"].min()
             cells = [f"{rows.loc[m, 'aic'] - best:.0f} / {rows.loc[m, 'ks_stat']:.3f}" if m in rows.index else "-" for m in MODELS]
-            out.append(f"| {material} | {load:g} | " + " | ".join(cells) + " |")
+            out.append(f"| {case} | {load:g} | " + " | ".join(cells) + " |")
     out.append("")
     out.append("### Best model by AIC, counted over the seeds\n")
-    out.append("| material | load (N) | " + " | ".join(MODELS) + " |")
+    out.append("| case | load (N) | " + " | ".join(MODELS) + " |")
     out.append("|" + "---|" * (2 + len(MODELS)))
-    for material in ("steel", "elastomer"):
+    for case, material in CASES.items():
         for k, load in enumerate(PAPER[material]):
-            rows = members[(members["material"] == material) & (members["snapshot"] == k)]
+            rows = members[(members["case"] == case) & (members["snapshot"] == k)]
             winners = rows.loc[rows.groupby("member")["aic"].idxmin(), "model"].value_counts()
-            out.append(f"| {material} | {load:g} | " + " | ".join(str(int(winners.get(m, 0))) for m in MODELS) + " |")
+            out.append(f"| {case} | {load:g} | " + " | ".join(str(int(winners.get(m, 0))) for m in MODELS) + " |")
     out.append("")
     out.append("### The packs (pooled seeds)\n")
-    out.append("| material | load (N) | contacts | wall contacts | mean force (N) | fraction of contacts with f < 0.01 | "
+    out.append("| case | load (N) | contacts | wall contacts | mean force (N) | fraction of contacts with f < 0.01 | "
                "mean / max relative overlap (seed 1) |")
     out.append("|---|---|---|---|---|---|---|")
-    for material in ("steel", "elastomer"):
-        ds = gs.open(results / "pooled" / f"{material}.nc")
-        one = gs.open(results / "data" / f"{material}_seed-1.nc")
+    for case, material in CASES.items():
+        ds = gs.open(results / "pooled" / f"{case}.nc")
+        one = gs.open(results / "data" / f"{case}_seed-1.nc")
         for k, load in enumerate(PAPER[material]):
             forces = ds.granstat.normal_forces(k)
             f = ds.granstat.normalized_forces(k)
             walls = int(ds.granstat.wall_mask(k).sum())
             overlap = (f"{float(one['mean_relative_overlap'].values[k]):.2g} / {float(one['max_relative_overlap'].values[k]):.2g}"
                        if "mean_relative_overlap" in one else "-")
-            out.append(f"| {material} | {load:g} | {forces.size} | {walls} | {forces.mean():.3g} | "
+            out.append(f"| {case} | {load:g} | {forces.size} | {walls} | {forces.mean():.3g} | "
                        f"{np.mean(f < 0.01):.3f} | {overlap} |")
     options = json.loads(gs.open(results / "data" / "steel_seed-1.nc").attrs["source_options"])
     out.append("")
@@ -199,8 +202,8 @@ def main(argv=None) -> int:
     STATIC.mkdir(parents=True, exist_ok=True)
     figure_networks(results)
     pooled, reports = {}, {}
-    for material in ("steel", "elastomer"):
-        pooled[material], reports[material] = figure_pooled(results, material)
+    for case in CASES:
+        pooled[case], reports[case] = figure_pooled(results, case)
     figure_largest_load(reports)
     text = tables(results, pooled)
     (ROOT / "docs" / "paper_tables.md").write_text(
