@@ -11,6 +11,7 @@ import pytest
 
 import granstat as gs
 from granstat import _plugins
+from conftest import pip_install_throwaway
 from granstat.models import registry
 
 
@@ -114,16 +115,8 @@ class LogNormal(ForceModel):
 @pytest.fixture(scope="module")
 def model_plugin_site(tmp_path_factory):
     """pip-install (offline, --target) a throwaway package that registers a model."""
-    root = tmp_path_factory.mktemp("modelplugin")
-    package = root / "pkg"
-    (package / "lognormal_model_test").mkdir(parents=True)
-    (package / "pyproject.toml").write_text(PLUGIN_SETUP)
-    (package / "lognormal_model_test" / "__init__.py").write_text("")
-    (package / "lognormal_model_test" / "models.py").write_text(PLUGIN_SOURCE)
-    site = root / "site"
-    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-                    "--no-index", "--target", str(site), str(package)], check=True)
-    return site
+    return pip_install_throwaway(tmp_path_factory.mktemp("modelplugin"), PLUGIN_SETUP, "lognormal_model_test",
+                                 {"models": PLUGIN_SOURCE})
 
 
 def test_third_party_model_is_listed_and_fits(model_plugin_site, tmp_path):

@@ -6,6 +6,7 @@ import warnings
 import pytest
 
 import granstat as gs
+from conftest import pip_install_throwaway
 from granstat import _plugins
 from granstat.sources import ForceSource, registry
 
@@ -126,20 +127,10 @@ class PhotoelasticSource(ForceSource):
 @pytest.fixture(scope="module")
 def third_party_site(tmp_path_factory):
     """pip-install a throwaway third-party package (offline) into its own folder."""
-    root = tmp_path_factory.mktemp("thirdparty")
-    package = root / "pkg"
-    (package / "photoelastic_test").mkdir(parents=True)
-    (package / "pyproject.toml").write_text(PLUGIN_SETUP)
-    (package / "photoelastic_test" / "__init__.py").write_text("")
-    (package / "photoelastic_test" / "source.py").write_text(PLUGIN_SOURCE)
-    (package / "photoelastic_test" / "broken.py").write_text("raise ImportError('this plugin is broken on purpose')\n")
-    site = root / "site"
-    subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-         "--no-index", "--target", str(site), str(package)],
-        check=True,
+    return pip_install_throwaway(
+        tmp_path_factory.mktemp("thirdparty"), PLUGIN_SETUP, "photoelastic_test",
+        {"source": PLUGIN_SOURCE, "broken": "raise ImportError('this plugin is broken on purpose')\n"},
     )
-    return site
 
 
 def test_third_party_plugin_and_broken_plugin(third_party_site, tmp_path):
