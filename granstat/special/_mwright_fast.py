@@ -83,6 +83,8 @@ def eval_interpolant(xs, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi, o
         cell = int(x * inv_cell)
         if cell >= n_cells:
             cell = n_cells - 1
+        # the recurrence of log_m_scalar, written out again on purpose: calling a shared
+        # inlined kernel here measured ~5 % slower at nu = 0.5 (benchmarks/special_speed.py)
         p = lookup[cell]
         t = (x - piece_lo[p]) * piece_scale[p] - 1.0
         b1 = 0.0
