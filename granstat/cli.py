@@ -201,7 +201,7 @@ def _cmd_models(args) -> int:
 
 
 def _fit_from_args(args):
-    ds = gs.open(args.input) if args.input.endswith(".nc") and not args.source and not args.option else _load(args)
+    ds = _load(args)  # gs.load opens granstat's own .nc files directly
     return gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
                   exclude_walls=args.exclude_walls, bins=args.bins, bootstrap=args.bootstrap,
                   zeros=args.zeros, seed=args.seed, intervals=args.intervals,
