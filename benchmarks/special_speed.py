@@ -1,7 +1,11 @@
 """Speed of granstat.special.mwright against NumPy's exp on the same array (same run).
 
-Baseline: ``numpy.exp`` over the same 1e6 values of x in [0, 20]; the two are
-timed interleaved, best of ``--repeat`` runs each, and the ratio is printed
+Baseline: ``numpy.exp`` over the same 1e6 values of x in [0, 20], called like
+mwright, ``numpy.exp(x)`` (it returns a new array, as mwright does); also
+timed, for reference, ``numpy.exp(x, out=buffer)`` (no allocation) and
+``numpy.exp(-x, out=buffer)`` (the baseline of the first version of this
+script, which included the negation and its temporary array).  All are
+timed interleaved, best of ``--repeat`` runs each, and the ratios printed
 (target: mwright within 6x of exp, and >= 1e7 evaluations/s on one core).
 Also measured: the per-nu set-up (tables + Chebyshev interpolant, what a
 maximum-likelihood fit pays each time nu changes) and a fit-sized call of
@@ -47,12 +51,17 @@ def main(argv=None):
     results = {"machine": f"{platform.machine()} {os.cpu_count()} cpus", "n": args.n, "rows": []}
     for nu in (0.3, 0.5, 0.7, 0.75, 0.9):
         mwright(x[:3000], nu)  # compile + build the interpolant for this nu
-        t_m, t_e = np.inf, np.inf
+        t_m = t_e = t_o = t_n = np.inf
         for _ in range(args.repeat):  # interleaved
             t_m = min(t_m, _best(lambda: mwright(x, nu), 1))
-            t_e = min(t_e, _best(lambda: np.exp(-x, out=out), 1))
+            t_e = min(t_e, _best(lambda: np.exp(x), 1))
+            t_o = min(t_o, _best(lambda: np.exp(x, out=out), 1))
+            t_n = min(t_n, _best(lambda: np.exp(-x, out=out), 1))
         results["rows"].append(
-            {"nu": nu, "mwright_s": t_m, "exp_s": t_e, "ratio": t_m / t_e, "evals_per_s": args.n / t_m}
+            {
+                "nu": nu, "mwright_s": t_m, "exp_s": t_e, "ratio": t_m / t_e, "evals_per_s": args.n / t_m,
+                "exp_out_s": t_o, "ratio_exp_out": t_m / t_o, "exp_neg_s": t_n, "ratio_exp_neg": t_m / t_n,
+            }
         )
     # per-nu set-up, fresh nu values (not cached)
     setups = []
@@ -73,10 +82,17 @@ def main(argv=None):
         print(json.dumps(results))
         return
     print(f"# mwright speed, {args.n} values of x in [0, 20], best of {args.repeat} (interleaved with numpy.exp)")
-    print("| nu | mwright (ms) | numpy exp (ms) | ratio | evaluations/s |")
-    print("|---|---|---|---|---|")
+    print(
+        "| nu | mwright (ms) | np.exp(x) (ms) | ratio | evaluations/s |"
+        " np.exp(x, out=) (ms) | ratio to it | np.exp(-x, out=) (ms) | ratio to it |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in results["rows"]:
-        print(f"| {r['nu']} | {1e3 * r['mwright_s']:.2f} | {1e3 * r['exp_s']:.2f} | {r['ratio']:.2f} | {r['evals_per_s']:.3g} |")
+        print(
+            f"| {r['nu']} | {1e3 * r['mwright_s']:.2f} | {1e3 * r['exp_s']:.2f} | **{r['ratio']:.2f}** |"
+            f" {r['evals_per_s']:.3g} | {1e3 * r['exp_out_s']:.2f} | {r['ratio_exp_out']:.2f} |"
+            f" {1e3 * r['exp_neg_s']:.2f} | {r['ratio_exp_neg']:.2f} |"
+        )
     print(
         f"\nper-nu set-up (tables + interpolant, fresh nu): median {1e3 * results['setup_s']['median']:.2f} ms,"
         f" max {1e3 * results['setup_s']['max']:.2f} ms"

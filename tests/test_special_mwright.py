@@ -181,7 +181,10 @@ def test_interpolant_matches_accurate_method(nu):
     slow = mwright_tables(nu).log_direct(x)
     fast = interp.evaluate(x, log=True)
     allowed = np.maximum(1e-12, 10 * np.maximum(-slow, 1) / (1 - nu) * EPS)
-    assert np.all(np.abs(fast - slow) <= 0.25 * allowed)
+    # half the bound: the float64 evaluation of log M ~ -500 alone costs a few ulps
+    # (measured <= 0.38 of it at nu = 0.01), and the accurate method's own error
+    # (<= 0.12 of it against mpmath) must still fit in the other half
+    assert np.all(np.abs(fast - slow) <= 0.5 * allowed)
     beyond = np.array([interp.x_hi * 1.01, interp.x_hi * 3])
     assert np.all(interp.evaluate(beyond, log=False) == 0.0)
     np.testing.assert_array_equal(interp.evaluate(beyond, log=True), mwright_tables(nu).log_direct(beyond))
@@ -208,3 +211,27 @@ def test_large_arrays_take_the_fast_path_and_agree():
     pos = slow > 1e-300
     np.testing.assert_allclose(fast[pos], slow[pos], rtol=2e-12)
     assert np.all(fast[~pos] < 1e-300)
+
+
+@pytest.mark.parametrize("nu", [0.05, 0.5, 0.9, 0.999])
+def test_fast_path_edges(nu):
+    """Large arrays with NaN, +-inf, -0, negative x and the ends x_cut, x_hi of the pieces."""
+    interp = mwright_interpolant(nu)
+    ends = [interp.x_cut, np.nextafter(interp.x_cut, 0), interp.x_hi, np.nextafter(interp.x_hi, 0)]
+    grid = np.linspace(0.0, 1.2 * interp.x_hi, 1001)
+    x = np.concatenate([grid, -grid, ends, [-0.0, np.nan, np.inf, -np.inf]])
+    value, log_value = mwright(x, nu), log_mwright(x, nu)
+    nan = np.isnan(x)
+    assert np.all(np.isnan(value[nan])) and np.all(np.isnan(log_value[nan]))
+    finite = np.isfinite(x)
+    direct = mwright_tables(nu).log_direct(np.abs(x[finite]))
+    allowed = np.maximum(1e-12, 10 * np.maximum(-direct, 1) / (1 - nu) * EPS)
+    assert np.all(np.abs(log_value[finite] - direct) <= allowed)
+    v = value[finite]
+    assert np.all(v >= 0) and np.all(np.isfinite(v))
+    # exactly 0 from x_cut on (M < exp(-707) there), the accurate value before
+    beyond = np.abs(x[finite]) >= interp.x_cut
+    assert np.all(v[beyond] == 0.0) and np.all(direct[beyond] < -706.9)
+    np.testing.assert_allclose(np.log(v[~beyond]), direct[~beyond], rtol=0, atol=float(np.max(allowed)))
+    assert np.all(value[np.isinf(x)] == 0.0) and np.all(log_value[np.isinf(x)] == -np.inf)
+    np.testing.assert_array_equal(value[:1001], value[1001:2002])  # symmetric in x

@@ -10,7 +10,7 @@ parameter.  This package imports nothing else of granstat but
 * :func:`mwright`, :func:`log_mwright` -- the M-Wright function ``M_nu(|x|)``, 0 < nu < 1
   (Eq. 7; the alpha = 2 Green function is ``M_(beta/2)(|x|)/2``), module :mod:`.m_wright`
   with the numba kernels in :mod:`._mwright_kernels` (accurate method) and
-  :mod:`._mwright_fast` (per-nu Chebyshev interpolant).
+  :mod:`._mwright_fast` (per-nu piecewise polynomial interpolants of log M_nu).
 * :func:`neutral_density`, :func:`log_neutral_density`, :func:`neutral_cdf`,
   :func:`neutral_sf`, :func:`neutral_ppf` -- the neutral-fractional density K_alpha,
   0 < alpha <= 2 (Eq. 10), closed forms, module :mod:`.neutral`.

@@ -15,8 +15,11 @@ real line, so these functions accept any real x and use |x|.
 
 Per nu, tables are built once and cached (series coefficients, the zeta
 lattice of the integral representation; see :mod:`._mwright_kernels`) and,
-for large arrays, a piecewise Chebyshev interpolant of log M_nu (see
-:mod:`._mwright_fast`).
+for arrays of ``FAST_MIN_SIZE`` values or more, piecewise polynomial
+interpolants of log M_nu (degree 16 Chebyshev from the accurate method,
+re-expanded into degree-7 monomial pieces for arrays; see
+:mod:`._mwright_fast`).  M below exp(-707) ~ 9.1e-308 is returned as 0
+(absolute error < 1e-300; ``log_mwright`` stays finite there).
 """
 
 from __future__ import annotations
@@ -106,7 +109,15 @@ def mwright_tables(nu: float) -> MWrightTables:
 
 @dataclass(frozen=True)
 class MWrightInterpolant:
-    """Piecewise Chebyshev interpolant of log M_nu on [0, x_hi] (see :mod:`._mwright_fast`)."""
+    """Piecewise interpolants of log M_nu on [0, x_hi] (see :mod:`._mwright_fast`).
+
+    ``lookup``, ``inv_cell``, ``piece_lo``, ``piece_scale`` and ``coefs``: the
+    degree-16 Chebyshev pieces (scalar callers); ``eval_lookup`` (row offsets
+    per finest cell, uint32), ``eval_inv_cell`` and ``eval_rows`` (flat, per
+    piece [s_p, o_p, a_0 .. a_7]: log M = sum a_j t^j, t = x s_p + o_p): the
+    degree-7 pieces that arrays are evaluated with; ``x_cut``: where log M_nu
+    falls below ``LOG_FLOOR`` = -707 past the mode (M = 0 from there on).
+    """
 
     nu: float
     x_hi: float
@@ -115,23 +126,34 @@ class MWrightInterpolant:
     piece_lo: np.ndarray
     piece_scale: np.ndarray
     coefs: np.ndarray
+    eval_lookup: np.ndarray
+    eval_inv_cell: float
+    eval_rows: np.ndarray
+    x_cut: float
 
     @property
     def n_pieces(self) -> int:
         return self.coefs.shape[0]
 
+    @property
+    def n_eval_pieces(self) -> int:
+        return self.eval_rows.size // F.EVAL_ROW
+
     def evaluate(self, x: np.ndarray, *, log: bool) -> np.ndarray:
+        """log M_nu(|x|) or M_nu(|x|) for a contiguous float64 array ``x``."""
         out = np.empty_like(x)
-        beyond = np.empty(x.shape[0], dtype=np.uint8)
-        F.eval_interpolant(
-            x, self.lookup, self.inv_cell, self.piece_lo, self.piece_scale, self.coefs, self.x_hi, out, beyond
-        )
+        pieces = (self.eval_lookup, self.eval_inv_cell, self.eval_rows)
         if log:
-            if beyond.any():
-                idx = np.flatnonzero(beyond)
-                out[idx] = mwright_tables(self.nu).log_direct(np.ascontiguousarray(x[idx]))
+            x_last = np.nextafter(self.x_hi, 0.0)
+            if F.eval_log(x, *pieces, self.x_hi, x_last, out):
+                idx = np.flatnonzero(np.abs(x) >= self.x_hi)  # NaN stays NaN
+                if idx.size:
+                    out[idx] = mwright_tables(self.nu).log_direct(np.ascontiguousarray(x[idx]))
         else:
-            np.exp(out, out=out)  # NumPy's SIMD exp
+            n_over = F.eval_exp_argument(x, *pieces, self.x_cut, out)
+            np.exp(out, out=out)  # NumPy's SIMD exp: every argument >= LOG_FLOOR keeps it on its fast path
+            if n_over:
+                F.settle_beyond_cut(x, self.x_cut, out)
         return out
 
 
@@ -151,6 +173,8 @@ def _cosine_matrix_ld(degree: int) -> np.ndarray:
 
 
 _COS_LD = _cosine_matrix_ld(F.DEGREE)
+_COS_EVAL = _cosine_matrix_ld(F.EVAL_DEGREE).astype(np.float64)
+_TO_MONOMIAL_LD = F.chebyshev_to_monomial_matrix(F.EVAL_DEGREE, np.longdouble)
 
 
 def _piece_tolerance(nu: float, values: np.ndarray) -> float:
@@ -162,8 +186,54 @@ def _piece_tolerance(nu: float, values: np.ndarray) -> float:
     return max(5e-14, 4e-16 * float(np.min(np.abs(values))) / (1.0 - nu))
 
 
+def _lookup_table(x_hi: float, levels: np.ndarray) -> tuple[np.ndarray, float]:
+    """Piece index over the finest dyadic cells of [0, x_hi] for sorted dyadic pieces; 1/cell width."""
+    finest = int(levels.max())
+    lookup = np.repeat(np.arange(levels.size, dtype=np.int32), 2 ** (finest - levels))
+    return lookup, 2**finest / x_hi
+
+
+def _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, piece_level, coefs):
+    """The degree-7 monomial pieces (lookup of row offsets, 1/cell, rows) and x_cut."""
+    n1 = F.EVAL_DEGREE + 1
+    capacity = 4 * piece_lo.size * 8
+    while True:
+        out_lo = np.empty(capacity)
+        out_hi = np.empty(capacity)
+        out_level = np.empty(capacity, dtype=np.int64)
+        out_chebyshev = np.empty((capacity, n1))
+        count = F.refine_pieces(
+            piece_lo, piece_hi, piece_level.astype(np.int64), coefs, nu, _COS_EVAL,
+            F.EVAL_MAX_LEVEL, out_lo, out_hi, out_level, out_chebyshev,
+        )
+        if count <= capacity:
+            break
+        capacity = count
+    lo, hi, level = out_lo[:count], out_hi[:count], out_level[:count]
+    pieces, inv_cell = _lookup_table(x_hi, level)
+    # one more cell: x_last * inv_cell may round up to the cell count
+    lookup = (np.append(pieces, pieces[-1]) * F.EVAL_ROW).astype(np.uint32)
+    scale = 2.0 / (hi - lo)
+    # monomials formed in extended precision: one rounding per coefficient
+    monomial = (out_chebyshev[:count].astype(np.longdouble) @ _TO_MONOMIAL_LD.T).astype(np.float64)
+    rows = np.ascontiguousarray(np.column_stack([scale, -lo * scale - 1.0, monomial]).ravel())
+    # x_cut: log M = LOG_FLOOR past the mode; log M(0) = -log Gamma(1 - nu) > LOG_FLOOR and
+    # log M decreases beyond the mode, so {log M > LOG_FLOOR} is [0, x_cut)
+    x_last = np.nextafter(x_hi, 0.0)
+    a, b = 0.0, x_last
+    for _ in range(200):
+        mid = 0.5 * (a + b)
+        if mid <= a or mid >= b:
+            break
+        if F.log_m_at(mid, lookup, inv_cell, rows, x_last) > F.LOG_FLOOR:
+            a = mid
+        else:
+            b = mid
+    return lookup, inv_cell, rows, b
+
+
 def mwright_interpolant(nu: float) -> MWrightInterpolant:
-    """Build (or fetch from the per-nu cache) the Chebyshev interpolant of log M_nu."""
+    """Build (or fetch from the per-nu cache) the interpolants of log M_nu (see :class:`MWrightInterpolant`)."""
     nu = float(nu)
     hit = _interp_cache.get(nu)
     if hit is not None:
@@ -204,21 +274,13 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
             stack.append((mid, hi, level + 1))
             stack.append((lo, mid, level + 1))
     pieces.sort(key=lambda item: item[0])
-    finest = max(item[2] for item in pieces)
-    n_cells = 2**finest
-    cell = x_hi / n_cells
-    lookup = np.empty(n_cells, dtype=np.int32)
-    piece_lo = np.empty(len(pieces))
-    piece_scale = np.empty(len(pieces))
-    coefs = np.empty((len(pieces), n1))
-    for k, (lo, hi, level, c) in enumerate(pieces):
-        first = int(round(lo / cell))
-        last = int(round(hi / cell))
-        lookup[first:last] = k
-        piece_lo[k] = lo
-        piece_scale[k] = 2.0 / (hi - lo)
-        coefs[k] = c
-    interp = MWrightInterpolant(nu, x_hi, lookup, 1.0 / cell, piece_lo, piece_scale, coefs)
+    lookup, inv_cell = _lookup_table(x_hi, np.array([item[2] for item in pieces]))
+    piece_lo = np.array([item[0] for item in pieces])
+    piece_hi = np.array([item[1] for item in pieces])
+    piece_scale = 2.0 / (piece_hi - piece_lo)
+    coefs = np.array([item[3] for item in pieces])
+    eval_pieces = _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, np.array([item[2] for item in pieces]), coefs)
+    interp = MWrightInterpolant(nu, x_hi, lookup, inv_cell, piece_lo, piece_scale, coefs, *eval_pieces)
     _interp_cache[nu] = interp
     if len(_interp_cache) > _CACHE_SIZE:
         _interp_cache.popitem(last=False)
