@@ -213,7 +213,7 @@ def test_large_arrays_take_the_fast_path_and_agree():
     assert np.all(fast[~pos] < 1e-300)
 
 
-@pytest.mark.parametrize("nu", [0.05, 0.5, 0.9, 0.999])
+@pytest.mark.parametrize("nu", [0.05, 0.5, 0.9, 0.99])
 def test_fast_path_edges(nu):
     """Large arrays with NaN, +-inf, -0, negative x and the ends x_cut, x_hi of the pieces."""
     interp = mwright_interpolant(nu)
@@ -235,3 +235,21 @@ def test_fast_path_edges(nu):
     np.testing.assert_allclose(np.log(v[~beyond]), direct[~beyond], rtol=0, atol=float(np.max(allowed)))
     assert np.all(value[np.isinf(x)] == 0.0) and np.all(log_value[np.isinf(x)] == -np.inf)
     np.testing.assert_array_equal(value[:1001], value[1001:2002])  # symmetric in x
+
+
+def test_nu_next_to_one():
+    """1 - nu < 1e-5 is refused; just outside, the unconverged interpolant hands over to the accurate method."""
+    for fn in (mwright, log_mwright):
+        with pytest.raises(InputError) as info:
+            fn(np.ones(3), 1 - 1e-6)
+        assert info.value.parameter == "nu"
+    nu = 1 - 2e-5
+    interp = mwright_interpolant(nu)
+    assert not interp.converged and mwright_interpolant(0.99).converged
+    x = np.linspace(0.99, 1.0005, FAST_MIN_SIZE + 7)
+    np.testing.assert_array_equal(log_mwright(x, nu), mwright_tables(nu).log_direct(x))
+    # mass and mean of the spike (M is a probability density on x >= 0 with mean 1/Gamma(1 + nu))
+    grid = np.concatenate([np.linspace(0.0, 0.99, 20001)[:-1], np.linspace(0.99, 1.0 + 4e-3, 200001)])
+    m = mwright(grid, nu)
+    assert np.trapezoid(m, grid) == pytest.approx(1.0, abs=1e-6)
+    assert np.trapezoid(grid * m, grid) == pytest.approx(1 / math.gamma(1 + nu), abs=1e-6)

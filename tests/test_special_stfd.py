@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from granstat.errors import InputError
+from granstat.special.m_wright import NU_MAX
 from granstat.special import mittag_leffler, mwright, neutral_density, stfd_green
 from granstat.special.stfd import _green_convolution, _green_mellin_barnes
 
@@ -104,6 +105,10 @@ def test_bad_orders_raise(alpha, beta, name):
 )
 def test_stress_edges(alpha, beta_frac, x):
     beta = beta_frac * (alpha if alpha > 1 else 1.0)
+    if beta < alpha and beta / alpha > NU_MAX:  # the unresolved band next to beta = alpha
+        with pytest.raises(InputError):
+            stfd_green(x, alpha, beta)
+        return
     g = stfd_green(x, alpha, beta)
     assert g >= 0 and not math.isnan(g)
     if x > 0 and alpha < 2:
@@ -138,3 +143,25 @@ def test_kernel_neutral_matches_numpy_reference():
         got = np.array([log_neutral_scalar(v, alpha, s, c) for v in lz])
         want = log_neutral_density(np.exp(lz[np.abs(lz) < 700]), alpha)
         np.testing.assert_allclose(got[np.abs(lz) < 700], want, rtol=1e-13, atol=1e-12)
+
+
+def test_beta_next_to_alpha_is_refused_or_resolved():
+    """|1 - beta/alpha| < 1e-5 (not 0) is refused; just outside, G -> K_alpha linearly in 1 - beta/alpha."""
+    for alpha, beta in [(1.5, 1.5 * (1 - 1e-6)), (2.0, 2.0 * (1 - 3e-6)), (0.8, 0.8 * (1 - 5e-6))]:
+        with pytest.raises(InputError) as info:
+            stfd_green(1.0, alpha, beta)
+        assert info.value.parameter == "beta"
+    with pytest.raises(InputError) as info:
+        mittag_leffler(-1.0, 1 - 1e-6)
+    assert info.value.parameter == "beta"
+    # M_(1 - 2e-5) is beyond the finest interpolant piece: the accurate method is used
+    x = np.linspace(0.2, 3.0, 15)
+    k = neutral_density(x, 1.3)
+    dev = [stfd_green(x, 1.3, 1.3 * (1 - d)) / k - 1 for d in (2e-5, 4e-5)]
+    assert np.max(np.abs(dev[0])) < 1e-3
+    big = np.abs(dev[1]) > 1e-5
+    np.testing.assert_allclose(dev[1][big] / dev[0][big], 2.0, rtol=0.02)
+    # E_beta(-t) -> exp(-t), linearly in 1 - beta
+    t = np.array([0.1, 1.0, 5.0])
+    e = [mittag_leffler(-t, 1 - d) / np.exp(-t) - 1 for d in (2e-5, 4e-5)]
+    np.testing.assert_allclose(e[1] / e[0], 2.0, rtol=0.02)

@@ -100,7 +100,10 @@ def chebyshev_to_monomial_matrix(degree: int = EVAL_DEGREE, dtype=np.float64) ->
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def refine_pieces(piece_lo, piece_hi, piece_level, coefs, nu, cos_eval, max_level,
                   out_lo, out_hi, out_level, out_chebyshev):
-    """Re-expand the degree-16 pieces into degree-EVAL_DEGREE Chebyshev pieces; returns their count.
+    """Re-expand the degree-16 pieces into degree-EVAL_DEGREE Chebyshev pieces.
+
+    Returns (count, unconverged): the number of pieces and how many of them
+    stopped at ``max_level`` above their tolerance.
 
     Each piece [lo, hi] is halved until the trailing two Chebyshev coefficients
     of log M on it, computed from the degree-16 series at the EVAL_DEGREE + 1
@@ -119,6 +122,7 @@ def refine_pieces(piece_lo, piece_hi, piece_level, coefs, nu, cos_eval, max_leve
     stack_hi = np.empty(64)
     stack_level = np.empty(64, dtype=np.int64)
     count = 0
+    unconverged = 0
     capacity = out_lo.shape[0]
     for q in range(piece_lo.shape[0]):
         q_mid = 0.5 * (piece_lo[q] + piece_hi[q])
@@ -146,6 +150,8 @@ def refine_pieces(piece_lo, piece_hi, piece_level, coefs, nu, cos_eval, max_leve
             tol = 0.5 * max(5e-14, 4e-16 * smallest / (1.0 - nu))
             tail = max(abs(cheb[n1 - 1]), abs(cheb[n1 - 2]))
             if tail <= tol or level >= max_level or top >= 62:
+                if tail > tol:
+                    unconverged += 1
                 if count < capacity:
                     out_lo[count] = lo
                     out_hi[count] = hi
@@ -162,7 +168,7 @@ def refine_pieces(piece_lo, piece_hi, piece_level, coefs, nu, cos_eval, max_leve
                 stack_hi[top + 1] = mid
                 stack_level[top + 1] = level + 1
                 top += 2
-    return count
+    return count, unconverged
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")

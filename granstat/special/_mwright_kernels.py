@@ -300,23 +300,27 @@ def lattice_covers(x, nu, count):
 
 
 @njit(cache=True, error_model="numpy")
+def log_m_direct_scalar(x, nu, coef_log_abs, coef_sign, log_weight, exp_zeta, count, series_x_max):
+    """log M_nu(|x|) for one x by the accurate methods (series or lattice quadrature)."""
+    x = abs(x)
+    if x != x:
+        return np.nan
+    if x == 0.0:
+        return -math.lgamma(1.0 - nu)  # M(0) = 1/Gamma(1 - nu)
+    if x == np.inf:
+        return -np.inf
+    if x <= series_x_max or not lattice_covers(x, nu, count):
+        # (the second case: nu within ~1e-4 of 1 and x just below the spike at 1,
+        # where the capped lattice ends; the series has positive terms there)
+        return math.log(series_value(x, coef_log_abs, coef_sign))
+    return log_integral(x, nu, log_weight, exp_zeta, count)
+
+
+@njit(cache=True, error_model="numpy")
 def log_mwright_direct(xs, nu, coef_log_abs, coef_sign, log_weight, exp_zeta, count, series_x_max, out):
-    """out[i] = log M_nu(|xs[i]|) by the accurate methods (series or lattice quadrature)."""
-    log_m0 = -math.lgamma(1.0 - nu)  # M(0) = 1/Gamma(1 - nu)
+    """out[i] = log M_nu(|xs[i]|) by the accurate methods (:func:`log_m_direct_scalar`)."""
     for i in range(xs.shape[0]):
-        x = abs(xs[i])
-        if x != x:
-            out[i] = np.nan
-        elif x == 0.0:
-            out[i] = log_m0
-        elif x == np.inf:
-            out[i] = -np.inf
-        elif x <= series_x_max or not lattice_covers(x, nu, count):
-            # (the second case: nu within ~1e-4 of 1 and x just below the spike at 1,
-            # where the capped lattice ends; the series has positive terms there)
-            out[i] = math.log(series_value(x, coef_log_abs, coef_sign))
-        else:
-            out[i] = log_integral(x, nu, log_weight, exp_zeta, count)
+        out[i] = log_m_direct_scalar(xs[i], nu, coef_log_abs, coef_sign, log_weight, exp_zeta, count, series_x_max)
 
 
 @njit(cache=True, error_model="numpy")

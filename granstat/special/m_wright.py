@@ -32,7 +32,7 @@ import numpy as np
 
 from granstat.special import _mwright_fast as F
 from granstat.special import _mwright_kernels as K
-from granstat.special._checks import as_float_array, check_order, scalar_or_array
+from granstat.special._checks import InputError, as_float_array, check_order, scalar_or_array
 
 __all__ = ["mwright", "log_mwright", "mwright_tables", "mwright_interpolant"]
 
@@ -116,7 +116,10 @@ class MWrightInterpolant:
     per finest cell, uint32), ``eval_inv_cell`` and ``eval_rows`` (flat, per
     piece [s_p, o_p, a_0 .. a_7]: log M = sum a_j t^j, t = x s_p + o_p): the
     degree-7 pieces that arrays are evaluated with; ``x_cut``: where log M_nu
-    falls below ``LOG_FLOOR`` = -707 past the mode (M = 0 from there on).
+    falls below ``LOG_FLOOR`` = -707 past the mode (M = 0 from there on);
+    ``converged``: False when some piece reached the finest level allowed
+    without meeting its tolerance (nu within ~1e-5 of 1: the spike at x = 1 is
+    narrower than x_hi/2**14); callers then use the accurate method instead.
     """
 
     nu: float
@@ -130,6 +133,7 @@ class MWrightInterpolant:
     eval_inv_cell: float
     eval_rows: np.ndarray
     x_cut: float
+    converged: bool
 
     @property
     def n_pieces(self) -> int:
@@ -140,7 +144,13 @@ class MWrightInterpolant:
         return self.eval_rows.size // F.EVAL_ROW
 
     def evaluate(self, x: np.ndarray, *, log: bool) -> np.ndarray:
-        """log M_nu(|x|) or M_nu(|x|) for a contiguous float64 array ``x``."""
+        """log M_nu(|x|) or M_nu(|x|) for a contiguous float64 array ``x``.
+
+        Unconverged interpolants (see the class) hand the work to the accurate method.
+        """
+        if not self.converged:
+            out = mwright_tables(self.nu).log_direct(x)
+            return out if log else np.exp(out, out=out)
         out = np.empty_like(x)
         pieces = (self.eval_lookup, self.eval_inv_cell, self.eval_rows)
         if log:
@@ -194,7 +204,7 @@ def _lookup_table(x_hi: float, levels: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, piece_level, coefs):
-    """The degree-7 monomial pieces (lookup of row offsets, 1/cell, rows) and x_cut."""
+    """The degree-7 monomial pieces (lookup of row offsets, 1/cell, rows), x_cut, and whether all converged."""
     n1 = F.EVAL_DEGREE + 1
     capacity = 4 * piece_lo.size * 8
     while True:
@@ -202,7 +212,7 @@ def _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, piece_level, coefs):
         out_hi = np.empty(capacity)
         out_level = np.empty(capacity, dtype=np.int64)
         out_chebyshev = np.empty((capacity, n1))
-        count = F.refine_pieces(
+        count, unconverged = F.refine_pieces(
             piece_lo, piece_hi, piece_level.astype(np.int64), coefs, nu, _COS_EVAL,
             F.EVAL_MAX_LEVEL, out_lo, out_hi, out_level, out_chebyshev,
         )
@@ -229,7 +239,7 @@ def _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, piece_level, coefs):
             a = mid
         else:
             b = mid
-    return lookup, inv_cell, rows, b
+    return lookup, inv_cell, rows, b, unconverged == 0
 
 
 def mwright_interpolant(nu: float) -> MWrightInterpolant:
@@ -249,6 +259,7 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
     n1 = F.DEGREE + 1
     pieces = []  # (lo, hi, coefs)
     stack = [(0.0, x_hi, 0)]
+    converged = True
     coef = np.empty(n1)
     while stack:
         lo, hi, level = stack.pop()
@@ -268,6 +279,7 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
         tol = _piece_tolerance(nu, vals)
         tail = float(np.max(np.abs(coef[-3:])))
         if tail <= tol or level >= F.MAX_LEVEL:
+            converged = converged and tail <= tol
             pieces.append((lo, hi, level, coef.copy()))
         else:
             mid = 0.5 * (lo + hi)
@@ -280,7 +292,10 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
     piece_scale = 2.0 / (piece_hi - piece_lo)
     coefs = np.array([item[3] for item in pieces])
     eval_pieces = _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, np.array([item[2] for item in pieces]), coefs)
-    interp = MWrightInterpolant(nu, x_hi, lookup, inv_cell, piece_lo, piece_scale, coefs, *eval_pieces)
+    *eval_pieces, eval_converged = eval_pieces
+    interp = MWrightInterpolant(
+        nu, x_hi, lookup, inv_cell, piece_lo, piece_scale, coefs, *eval_pieces, converged and eval_converged
+    )
     _interp_cache[nu] = interp
     if len(_interp_cache) > _CACHE_SIZE:
         _interp_cache.popitem(last=False)
@@ -300,8 +315,21 @@ def _evaluate(x, nu, *, log: bool):
     return scalar_or_array(out.reshape(xa.shape), x)
 
 
-def _check_nu(nu) -> float:
-    return check_order(nu, "nu", 0.0, 1.0)
+#: orders closer to 1 are refused: there the spike of M_nu at x = 1 (height ~0.18/(1 - nu))
+#: is no longer resolved by the accurate method (its mass is off by 5.7e-6 at 1 - nu = 5e-6,
+#: by 2.6e-4 at 1e-6; within 4e-8 from 1e-5 on); the limit nu -> 1 is delta(x - 1)
+NU_MAX = 1.0 - 1e-5
+
+
+def _check_nu(nu, name: str = "nu") -> float:
+    nu = check_order(nu, name, 0.0, 1.0)
+    if nu > NU_MAX:
+        raise InputError(
+            f"{name} = {nu!r} is within 1e-5 of 1, where M_nu is a spike narrower than this "
+            f"implementation resolves (the limit is delta(x - 1)); use at most {NU_MAX!r}",
+            parameter=name,
+        )
+    return nu
 
 
 def log_mwright(x, nu):
