@@ -238,18 +238,33 @@ def test_fast_path_edges(nu):
 
 
 def test_nu_next_to_one():
-    """1 - nu < 1e-5 is refused; just outside, the unconverged interpolant hands over to the accurate method."""
+    """1 - nu < 1e-4 is refused; just outside, arrays use the degree-16 pieces where degree 7 fails."""
     for fn in (mwright, log_mwright):
         with pytest.raises(InputError) as info:
-            fn(np.ones(3), 1 - 1e-6)
+            fn(np.ones(3), 1 - 1e-5)
         assert info.value.parameter == "nu"
-    nu = 1 - 2e-5
-    interp = mwright_interpolant(nu)
-    assert not interp.converged and mwright_interpolant(0.99).converged
-    x = np.linspace(0.99, 1.0005, FAST_MIN_SIZE + 7)
-    np.testing.assert_array_equal(log_mwright(x, nu), mwright_tables(nu).log_direct(x))
-    # mass and mean of the spike (M is a probability density on x >= 0 with mean 1/Gamma(1 + nu))
-    grid = np.concatenate([np.linspace(0.0, 0.99, 20001)[:-1], np.linspace(0.99, 1.0 + 4e-3, 200001)])
-    m = mwright(grid, nu)
-    assert np.trapezoid(m, grid) == pytest.approx(1.0, abs=1e-6)
-    assert np.trapezoid(grid * m, grid) == pytest.approx(1 / math.gamma(1 + nu), abs=1e-6)
+    for nu in (0.9995, 1 - 1e-4):
+        interp = mwright_interpolant(nu)
+        assert not interp.converged  # the degree-7 pieces stop at their finest level there
+        x = np.linspace(0.0, interp.x_hi * 0.9999, 20001)
+        slow = mwright_tables(nu).log_direct(x)
+        allowed = np.maximum(1e-12, 10 * np.maximum(-slow, 1) / (1 - nu) * EPS)
+        assert np.all(np.abs(log_mwright(x, nu) - slow) <= 0.5 * allowed)
+        # mass and mean of the spike (a probability density on x >= 0, mean 1/Gamma(1 + nu))
+        grid = np.concatenate([np.linspace(0.0, 0.99, 20001)[:-1], np.linspace(0.99, 1.0 + 40 * (1 - nu), 200001)])
+        m = mwright(grid, nu)
+        assert np.trapezoid(m, grid) == pytest.approx(1.0, abs=1e-6)
+        assert np.trapezoid(grid * m, grid) == pytest.approx(1 / math.gamma(1 + nu), abs=1e-6)
+    assert mwright_interpolant(0.99).converged
+
+
+@settings(max_examples=60, deadline=None)
+@given(nu=st.floats(0.01, 0.99))
+def test_methods_meet_at_the_series_limit(nu):
+    """The series and the quadrature agree where they hand over (x = 0.5), also for nu one ulp
+    off a value with nu (n + 1) an integer (a near-zero coefficient once stopped the series)."""
+    for v in (nu, np.nextafter(nu, 1.0), np.nextafter(min(max(round(nu, 1), 0.1), 0.9), 1.0)):
+        tables = mwright_tables(float(v))
+        s = tables.series_x_max
+        below, above = tables.log_direct(np.array([s, np.nextafter(s, 1.0)]))
+        assert abs(above - below) <= 1e-13 * max(1.0, abs(below)), (v, above - below)

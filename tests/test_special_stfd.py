@@ -146,22 +146,21 @@ def test_kernel_neutral_matches_numpy_reference():
 
 
 def test_beta_next_to_alpha_is_refused_or_resolved():
-    """|1 - beta/alpha| < 1e-5 (not 0) is refused; just outside, G -> K_alpha linearly in 1 - beta/alpha."""
-    for alpha, beta in [(1.5, 1.5 * (1 - 1e-6)), (2.0, 2.0 * (1 - 3e-6)), (0.8, 0.8 * (1 - 5e-6))]:
+    """|1 - beta/alpha| < 1e-4 (not 0) is refused; just outside, G -> K_alpha linearly in 1 - beta/alpha."""
+    for alpha, beta in [(1.5, 1.5 * (1 - 1e-6)), (2.0, 2.0 * (1 - 3e-5)), (0.8, 0.8 * (1 - 5e-5))]:
         with pytest.raises(InputError) as info:
             stfd_green(1.0, alpha, beta)
         assert info.value.parameter == "beta"
     with pytest.raises(InputError) as info:
-        mittag_leffler(-1.0, 1 - 1e-6)
+        mittag_leffler(-1.0, 1 - 1e-5)
     assert info.value.parameter == "beta"
-    # M_(1 - 2e-5) is beyond the finest interpolant piece: the accurate method is used
     x = np.linspace(0.2, 3.0, 15)
     k = neutral_density(x, 1.3)
-    dev = [stfd_green(x, 1.3, 1.3 * (1 - d)) / k - 1 for d in (2e-5, 4e-5)]
-    assert np.max(np.abs(dev[0])) < 1e-3
+    dev = [stfd_green(x, 1.3, 1.3 * (1 - d)) / k - 1 for d in (2e-4, 4e-4)]
+    assert np.max(np.abs(dev[0])) < 1e-2
     big = np.abs(dev[1]) > 1e-5
     np.testing.assert_allclose(dev[1][big] / dev[0][big], 2.0, rtol=0.02)
     # E_beta(-t) -> exp(-t), linearly in 1 - beta
     t = np.array([0.1, 1.0, 5.0])
-    e = [mittag_leffler(-t, 1 - d) / np.exp(-t) - 1 for d in (2e-5, 4e-5)]
+    e = [mittag_leffler(-t, 1 - d) / np.exp(-t) - 1 for d in (2e-4, 4e-4)]
     np.testing.assert_allclose(e[1] / e[0], 2.0, rtol=0.02)

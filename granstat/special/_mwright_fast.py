@@ -41,6 +41,7 @@ EVAL_DEGREE = 7  # evaluation pieces: 8 monomial coefficients
 EVAL_MAX_LEVEL = 16  # finest evaluation piece: x_hi / 2**16
 EVAL_ROW = EVAL_DEGREE + 3  # per piece: s_p, o_p, a_0 .. a_7
 LOG_FLOOR = -707.0  # exp(LOG_FLOOR) = 9.1e-308 is still a normal number
+UNCONVERGED_FACTOR = 4.0  # a piece at the finest level with a tail above this x its tolerance fails
 
 
 def chebyshev_nodes(degree: int = DEGREE) -> np.ndarray:
@@ -84,6 +85,14 @@ def log_m_scalar(x, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi):
     return _chebyshev_value(coefs, p, (x - piece_lo[p]) * piece_scale[p] - 1.0)
 
 
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def eval_chebyshev(xs, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi, out):
+    """log M_nu(|xs|) from the degree-16 pieces (-inf beyond x_hi, NaN for NaN)."""
+    for i in range(xs.shape[0]):
+        x = abs(xs[i])
+        out[i] = log_m_scalar(x, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi) if x == x else x
+
+
 def chebyshev_to_monomial_matrix(degree: int = EVAL_DEGREE, dtype=np.float64) -> np.ndarray:
     """Matrix P with a = P c: power-basis coefficients of sum' c_j T_j (exact integers)."""
     n = degree + 1
@@ -107,8 +116,12 @@ def refine_pieces(piece_lo, piece_hi, piece_level, coefs, nu, cos_eval, max_leve
 
     Each piece [lo, hi] is halved until the trailing two Chebyshev coefficients
     of log M on it, computed from the degree-16 series at the EVAL_DEGREE + 1
-    first-kind nodes, are below the piece tolerance (that of the construction,
-    halved).  Pieces come out sorted by position.  Output rows beyond the
+    first-kind nodes, are below the piece tolerance (that of the construction:
+    a tighter one would chase the degree-16 series' own trailing terms, whose
+    T_16 wiggles near the ends of a piece are 1/256 of its width).  Pieces
+    stopped at ``max_level`` count as unconverged when their tail exceeds
+    ``UNCONVERGED_FACTOR`` times the tolerance (which is 5 to 20 times below
+    the accuracy bound).  Pieces come out sorted by position.  Output rows beyond the
     capacity of ``out_lo`` are not written: the count then exceeds it and the
     caller must retry with more room.
     """
@@ -147,10 +160,10 @@ def refine_pieces(piece_lo, piece_hi, piece_level, coefs, nu, cos_eval, max_leve
                 for k in range(n1):
                     s += cos_eval[j, k] * values[k]
                 cheb[j] = s
-            tol = 0.5 * max(5e-14, 4e-16 * smallest / (1.0 - nu))
+            tol = max(5e-14, 4e-16 * smallest / (1.0 - nu))
             tail = max(abs(cheb[n1 - 1]), abs(cheb[n1 - 2]))
             if tail <= tol or level >= max_level or top >= 62:
-                if tail > tol:
+                if tail > UNCONVERGED_FACTOR * tol:
                     unconverged += 1
                 if count < capacity:
                     out_lo[count] = lo

@@ -229,6 +229,7 @@ def series_value(x, coef_log_abs, coef_sign):
     """sum_n c_n (-x)^n for 0 < x <= 0.9 (plain sum, terms from logs)."""
     lx = math.log(x)
     total = 0.0
+    small = 0  # consecutive negligible terms
     for n in range(coef_log_abs.shape[0]):
         if coef_sign[n] == 0.0:
             continue
@@ -236,8 +237,15 @@ def series_value(x, coef_log_abs, coef_sign):
         if n % 2 == 1:
             t = -t
         total += coef_sign[n] * t
-        if n > 4 and t * coef_sign[n] != 0.0 and abs(t) < 1e-18 * abs(total):
-            break
+        # stop after three negligible terms in a row, not one: a coefficient is tiny
+        # wherever nu (n + 1) is within rounding of an integer (its sin factor), while
+        # the next ones are not (nu = 0.3 + 1 ulp stopped at n = 9 and lost 3e-10)
+        if n > 4 and abs(t) < 1e-18 * abs(total):
+            small += 1
+            if small >= 3:
+                break
+        else:
+            small = 0
     return total
 
 

@@ -13,10 +13,7 @@ variable u = log r by adaptive Gauss-Kronrod (7/15) quadrature:
 
   .. math::  E_\beta(-t) = \int_0^\infty M_\beta(r)\,e^{-t r}\,dr .
 
-M_nu comes from its per-nu degree-16 Chebyshev interpolant (:mod:`._mwright_fast`)
-or, where that interpolant could not resolve M_nu (nu within ~1e-5 of 1, a spike
-narrower than its finest piece), from the accurate method itself; ``m_args``
-carries both (see :func:`log_m_value`).
+M_nu comes from its per-nu Chebyshev interpolant (:mod:`._mwright_fast`).
 """
 
 from __future__ import annotations
@@ -27,7 +24,6 @@ import numpy as np
 from numba import njit
 
 from granstat.special._mwright_fast import log_m_scalar
-from granstat.special._mwright_kernels import log_m_direct_scalar
 
 # Gauss-Kronrod 7/15 nodes (on [-1, 1], non-negative half) and weights
 _XGK = np.array(
@@ -81,19 +77,9 @@ def log_neutral_scalar(lz, alpha, sin_half, cos_quarter):
 
 
 @njit(cache=True, error_model="numpy")
-def log_m_value(r, m_args):
-    """log M_nu(r) from ``m_args`` = (lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi,
-    direct, nu, coef_log_abs, coef_sign, log_weight, exp_zeta, count, series_x_max):
-    the interpolant, or the accurate method when ``direct``."""
-    if m_args[6]:
-        return log_m_direct_scalar(r, m_args[7], m_args[8], m_args[9], m_args[10], m_args[11], m_args[12], m_args[13])
-    return log_m_scalar(r, m_args[0], m_args[1], m_args[2], m_args[3], m_args[4], m_args[5])
-
-
-@njit(cache=True, error_model="numpy")
-def _integrand(kind, u, x, alpha, sin_half, cos_quarter, m_args):
+def _integrand(kind, u, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi):
     r = math.exp(u)
-    lm = log_m_value(r, m_args)
+    lm = log_m_scalar(r, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
     if lm == -np.inf:
         return 0.0
     if kind == 0:  # G_{alpha,beta}(x): M(e^u) K(x e^-u), here x holds log x
@@ -103,16 +89,16 @@ def _integrand(kind, u, x, alpha, sin_half, cos_quarter, m_args):
 
 
 @njit(cache=True, error_model="numpy")
-def _gk15(kind, a, b, x, alpha, sin_half, cos_quarter, m_args):
+def _gk15(kind, a, b, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi):
     c = 0.5 * (a + b)
     hw = 0.5 * (b - a)
-    fc = _integrand(kind, c, x, alpha, sin_half, cos_quarter, m_args)
+    fc = _integrand(kind, c, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
     resk = fc * WGK[7]
     resg = fc * WG[3]
     for j in range(7):
         dx = hw * XGK[j]
-        f1 = _integrand(kind, c - dx, x, alpha, sin_half, cos_quarter, m_args)
-        f2 = _integrand(kind, c + dx, x, alpha, sin_half, cos_quarter, m_args)
+        f1 = _integrand(kind, c - dx, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
+        f2 = _integrand(kind, c + dx, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
         resk += WGK[j] * (f1 + f2)
         if j % 2 == 1:
             resg += WG[j // 2] * (f1 + f2)
@@ -120,7 +106,7 @@ def _gk15(kind, a, b, x, alpha, sin_half, cos_quarter, m_args):
 
 
 @njit(cache=True, error_model="numpy")
-def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, m_args, rel_tol):
+def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi, rel_tol):
     """Globally adaptive GK15 over the panels given by sorted ``breaks``.
 
     Bisects the panel with the largest error estimate until the summed error
@@ -136,7 +122,7 @@ def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, m_args, rel
         if breaks[k + 1] > breaks[k]:
             lo[n] = breaks[k]
             hi[n] = breaks[k + 1]
-            val[n], err[n] = _gk15(kind, lo[n], hi[n], x, alpha, sin_half, cos_quarter, m_args)
+            val[n], err[n] = _gk15(kind, lo[n], hi[n], x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
             n += 1
     while True:
         total = 0.0
@@ -155,8 +141,8 @@ def adaptive_integral(kind, breaks, x, alpha, sin_half, cos_quarter, m_args, rel
         if not (m > a and m < b):  # cannot split further
             return total
         hi[worst] = m
-        val[worst], err[worst] = _gk15(kind, a, m, x, alpha, sin_half, cos_quarter, m_args)
+        val[worst], err[worst] = _gk15(kind, a, m, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
         lo[n] = m
         hi[n] = b
-        val[n], err[n] = _gk15(kind, m, b, x, alpha, sin_half, cos_quarter, m_args)
+        val[n], err[n] = _gk15(kind, m, b, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
         n += 1

@@ -117,9 +117,9 @@ class MWrightInterpolant:
     piece [s_p, o_p, a_0 .. a_7]: log M = sum a_j t^j, t = x s_p + o_p): the
     degree-7 pieces that arrays are evaluated with; ``x_cut``: where log M_nu
     falls below ``LOG_FLOOR`` = -707 past the mode (M = 0 from there on);
-    ``converged``: False when some piece reached the finest level allowed
-    without meeting its tolerance (nu within ~1e-5 of 1: the spike at x = 1 is
-    narrower than x_hi/2**14); callers then use the accurate method instead.
+    ``converged``: False when some degree-7 piece reached the finest level
+    allowed without meeting its tolerance (nu > ~0.998, where the spike at
+    x = 1 narrows); arrays are then evaluated on the degree-16 pieces.
     """
 
     nu: float
@@ -146,12 +146,17 @@ class MWrightInterpolant:
     def evaluate(self, x: np.ndarray, *, log: bool) -> np.ndarray:
         """log M_nu(|x|) or M_nu(|x|) for a contiguous float64 array ``x``.
 
-        Unconverged interpolants (see the class) hand the work to the accurate method.
+        Unconverged degree-7 pieces (see the class) hand the work to the degree-16 ones.
         """
-        if not self.converged:
-            out = mwright_tables(self.nu).log_direct(x)
-            return out if log else np.exp(out, out=out)
         out = np.empty_like(x)
+        if not self.converged:
+            F.eval_chebyshev(x, self.lookup, self.inv_cell, self.piece_lo, self.piece_scale, self.coefs, self.x_hi, out)
+            if log:
+                idx = np.flatnonzero(np.abs(x) >= self.x_hi)
+                if idx.size:
+                    out[idx] = mwright_tables(self.nu).log_direct(np.ascontiguousarray(x[idx]))
+                return out
+            return np.exp(out, out=out)
         pieces = (self.eval_lookup, self.eval_inv_cell, self.eval_rows)
         if log:
             x_last = np.nextafter(self.x_hi, 0.0)
@@ -259,7 +264,6 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
     n1 = F.DEGREE + 1
     pieces = []  # (lo, hi, coefs)
     stack = [(0.0, x_hi, 0)]
-    converged = True
     coef = np.empty(n1)
     while stack:
         lo, hi, level = stack.pop()
@@ -279,7 +283,6 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
         tol = _piece_tolerance(nu, vals)
         tail = float(np.max(np.abs(coef[-3:])))
         if tail <= tol or level >= F.MAX_LEVEL:
-            converged = converged and tail <= tol
             pieces.append((lo, hi, level, coef.copy()))
         else:
             mid = 0.5 * (lo + hi)
@@ -292,10 +295,7 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
     piece_scale = 2.0 / (piece_hi - piece_lo)
     coefs = np.array([item[3] for item in pieces])
     eval_pieces = _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, np.array([item[2] for item in pieces]), coefs)
-    *eval_pieces, eval_converged = eval_pieces
-    interp = MWrightInterpolant(
-        nu, x_hi, lookup, inv_cell, piece_lo, piece_scale, coefs, *eval_pieces, converged and eval_converged
-    )
+    interp = MWrightInterpolant(nu, x_hi, lookup, inv_cell, piece_lo, piece_scale, coefs, *eval_pieces)
     _interp_cache[nu] = interp
     if len(_interp_cache) > _CACHE_SIZE:
         _interp_cache.popitem(last=False)
@@ -303,7 +303,7 @@ def mwright_interpolant(nu: float) -> MWrightInterpolant:
 
 
 def _evaluate(x, nu, *, log: bool):
-    nu = _check_nu(nu)
+    nu = check_nu(nu)
     xa = as_float_array(x)
     flat = np.ascontiguousarray(xa, dtype=np.float64).ravel()
     if flat.size >= FAST_MIN_SIZE or nu in _interp_cache:
@@ -315,17 +315,20 @@ def _evaluate(x, nu, *, log: bool):
     return scalar_or_array(out.reshape(xa.shape), x)
 
 
-#: orders closer to 1 are refused: there the spike of M_nu at x = 1 (height ~0.18/(1 - nu))
-#: is no longer resolved by the accurate method (its mass is off by 5.7e-6 at 1 - nu = 5e-6,
-#: by 2.6e-4 at 1e-6; within 4e-8 from 1e-5 on); the limit nu -> 1 is delta(x - 1)
-NU_MAX = 1.0 - 1e-5
+#: orders closer to 1 are refused.  The spike of M_nu at x = 1 (height ~0.18/(1 - nu)) is
+#: resolved by the accurate method down to 1 - nu ~ 1e-5 (its mass is off by 5.7e-6 at
+#: 1 - nu = 5e-6, by 2.6e-4 at 1e-6), but the degree-16 interpolant, whose finest piece is
+#: x_hi/2**14, and hence stfd_green and mittag_leffler, only to ~3e-5 (0.45 of the accuracy
+#: bound at 1e-3, 0.10 at 1e-4; 120000x the bound at 1e-5); the limit nu -> 1 is delta(x - 1)
+NU_MAX = 1.0 - 1e-4
 
 
-def _check_nu(nu, name: str = "nu") -> float:
+def check_nu(nu, name: str = "nu") -> float:
+    """``nu`` as a float in (0, NU_MAX], or InputError naming ``name``."""
     nu = check_order(nu, name, 0.0, 1.0)
     if nu > NU_MAX:
         raise InputError(
-            f"{name} = {nu!r} is within 1e-5 of 1, where M_nu is a spike narrower than this "
+            f"{name} = {nu!r} is within {1 - NU_MAX:.0e} of 1, where M_nu is a spike narrower than this "
             f"implementation resolves (the limit is delta(x - 1)); use at most {NU_MAX!r}",
             parameter=name,
         )

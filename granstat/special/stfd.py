@@ -39,7 +39,7 @@ import scipy.special
 
 from granstat.special import _stfd_kernels as S
 from granstat.special._checks import InputError, as_float_array, check_order, scalar_or_array
-from granstat.special.m_wright import NU_MAX, _check_nu, mwright, mwright_interpolant, mwright_tables
+from granstat.special.m_wright import NU_MAX, check_nu, mwright, mwright_interpolant
 from granstat.special.neutral import _constants as _neutral_constants
 from granstat.special.neutral import neutral_density
 
@@ -57,22 +57,16 @@ def _check_orders(alpha, beta):
         )
     if beta < alpha and beta / alpha > NU_MAX:
         raise InputError(
-            f"beta/alpha = {beta / alpha!r} is within 1e-5 of 1 (but not 1): the M-Wright kernel "
-            f"M_(beta/alpha) is not resolved there; beta = alpha is the neutral density",
+            f"beta/alpha = {beta / alpha!r} is within {1 - NU_MAX:.0e} of 1 (but not 1): the M-Wright kernel "
+            f"M_(beta/alpha) is a spike not resolved there; beta = alpha is the neutral density",
             parameter="beta",
         )
     return alpha, beta
 
 
 def _interp_args(nu):
-    """The interpolant of M_nu and the ``m_args`` tuple of :func:`._stfd_kernels.log_m_value`."""
     it = mwright_interpolant(nu)
-    tab = mwright_tables(nu)
-    m_args = (
-        it.lookup, it.inv_cell, it.piece_lo, it.piece_scale, it.coefs, it.x_hi, not it.converged,
-        tab.nu, tab.coef_log_abs, tab.coef_sign, tab.log_weight, tab.exp_zeta, tab.count, tab.series_x_max,
-    )
-    return it, (m_args,)
+    return it, (it.lookup, it.inv_cell, it.piece_lo, it.piece_scale, it.coefs, it.x_hi)
 
 
 def _green_convolution(ax, alpha, beta):
@@ -252,7 +246,7 @@ def mittag_leffler(z, beta):
     """
     beta = check_order(beta, "beta", 0.0, 1.0, high_open=False)
     if beta != 1.0:
-        _check_nu(beta, "beta")
+        check_nu(beta, "beta")
     za = as_float_array(z, "z")
     if np.any(za > 0):
         raise InputError("mittag_leffler is implemented for z <= 0 only", parameter="z")
