@@ -156,3 +156,19 @@ def test_wrong_model_at_a_bound_says_so():
     result = fit_sample("time-fractional", f)
     assert result.success and "at bound: beta" in result.message
     assert math.isnan(result.stderr["beta"]) and np.isfinite(result.stderr["scale"])
+
+
+def test_hessian_holds_a_parameter_at_its_bound():
+    """A parameter within two steps of its bound is held; the others get the conditional covariance."""
+    from granstat.fitting._optimize import hessian_stderr
+
+    def nll(v):  # Gaussian in (a, b) with correlation: conditional variance of a given b is 1/4
+        a, b = v["a"] - 1.0, v["b"] - 0.5
+        return 0.5 * (4.0 * a * a + 2.0 * a * b + 3.0 * b * b)
+
+    cov, note = hessian_stderr(nll, {"a": 1.0, "b": 0.5}, ["a", "b"], {"b": (0.0, 1.0)})
+    np.testing.assert_allclose(cov, np.linalg.inv([[4.0, 1.0], [1.0, 3.0]]), rtol=1e-6)
+    assert note == ""
+    cov, note = hessian_stderr(nll, {"a": 1.0, "b": 1e-7}, ["a", "b"], {"b": (0.0, 1.0)})
+    assert cov[0, 0] == pytest.approx(0.25, rel=1e-6) and np.isnan(cov[1, 1]) and np.isnan(cov[0, 1])
+    assert "b held at its bound" in note

@@ -153,28 +153,42 @@ def hessian_stderr(
 ) -> tuple[np.ndarray, str]:
     """Covariance of the free parameters from the numerical Hessian of ``nll`` at ``values``.
 
-    Central differences with steps 1e-4 of each parameter's magnitude (kept
-    inside the bounds).  Returns (covariance, note); the covariance is NaN
-    where the Hessian is not positive definite.
+    Central differences with steps 1e-4 of each parameter's magnitude.  A
+    parameter closer to a bound than twice its step is held there (row and
+    column of the covariance NaN) and the others get the covariance
+    conditional on it: a step squeezed into the room left (2e-6 at a beta
+    that ran to its bound) would divide the likelihood's own rounding
+    (~1e-9 here, interpolated special functions) by its square.  Returns
+    (covariance, note); the covariance is NaN where the Hessian is not
+    positive definite.
     """
     k = len(free)
     if k == 0:
         return np.zeros((0, 0)), ""
-    x0 = np.array([values[p] for p in free], dtype=float)
-    steps = 1e-4 * np.maximum(np.abs(x0), 1e-2)
+    x_all = np.array([values[p] for p in free], dtype=float)
+    steps_all = 1e-4 * np.maximum(np.abs(x_all), 1e-2)
+    held = []
     for i, p in enumerate(free):
         lo, hi = bounds.get(p, (-np.inf, np.inf))
-        room = min(x0[i] - lo, hi - x0[i])
-        if room < 2 * steps[i]:
-            steps[i] = max(room / 2.0, 0.0)
+        if min(x_all[i] - lo, hi - x_all[i]) < 2 * steps_all[i]:
+            held.append(i)
+    moving = [i for i in range(k) if i not in held]
+    cov_all = np.full((k, k), np.nan)
+    note = ""
+    if held:
+        note = "standard errors with " + ", ".join(free[i] for i in held) + " held at its bound"
+    if not moving:
+        return cov_all, note or "a parameter sits on its bound: no standard error"
+    x0 = x_all[moving]
+    steps = steps_all[moving]
+    names = [free[i] for i in moving]
+    k = len(moving)
 
     def at(x):
         v = dict(values)
-        v.update(zip(free, x))
+        v.update(zip(names, x))
         return nll(v)
 
-    if np.any(steps <= 0):
-        return np.full((k, k), np.nan), "a parameter sits on its bound: no standard error"
     f0 = at(x0)
     hess = np.empty((k, k))
     for i in range(k):
@@ -188,15 +202,20 @@ def hessian_stderr(
             fpp, fpm = at(x0 + ei + ej), at(x0 + ei - ej)
             fmp, fmm = at(x0 - ei + ej), at(x0 - ei - ej)
             hess[i, j] = hess[j, i] = (fpp - fpm - fmp + fmm) / (4 * steps[i] * steps[j])
+
+    def joined(message):
+        return "; ".join(m for m in (note, message) if m)
+
     if not np.all(np.isfinite(hess)):
-        return np.full((k, k), np.nan), "the likelihood is not finite around the optimum: no standard errors"
+        return cov_all, joined("the likelihood is not finite around the optimum: no standard errors")
     try:
         eigenvalues = np.linalg.eigvalsh(hess)
         if np.min(eigenvalues) <= 0:
-            return np.full((k, k), np.nan), "the Hessian is not positive definite: no standard errors"
-        return np.linalg.inv(hess), ""
+            return cov_all, joined("the Hessian is not positive definite: no standard errors")
+        cov_all[np.ix_(moving, moving)] = np.linalg.inv(hess)
+        return cov_all, note
     except np.linalg.LinAlgError:
-        return np.full((k, k), np.nan), "the Hessian is singular: no standard errors"
+        return cov_all, joined("the Hessian is singular: no standard errors")
 
 
 def _grad_hess(at, x0, steps):

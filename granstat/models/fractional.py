@@ -167,10 +167,12 @@ class SpaceTimeFractionalModel(ForceModel):
     density = staticmethod(_pdfs.space_time_fractional)
     log_density = staticmethod(_pdfs.space_time_fractional_logpdf)
 
-    #: ``|beta/alpha - 1|`` below this (but not 0) is excluded from fits: there the convolution
-    #: kernel M_(beta/alpha) is nearly a delta and granstat.special.stfd_green takes seconds
-    #: per point; that corner is the neutral model (alpha = beta), fitted as such.
-    neutral_band = 2e-3
+    #: ``|beta/alpha - 1|`` below this (but not 0) is excluded from fits: within 1e-4 of 1 the
+    #: convolution kernel M_(beta/alpha) is a spike that granstat.special refuses (NU_MAX);
+    #: the band keeps twice that margin (stfd_green costs ~0.1 ms per point up to it, and
+    #: G/K_alpha - 1 is linear in 1 - beta/alpha there).  That corner is the neutral model
+    #: (alpha = beta), fitted as such.
+    neutral_band = 2e-4
 
     def constraint_ok(self, values):
         # G is a probability density for beta <= 1, or 1 < beta <= alpha
