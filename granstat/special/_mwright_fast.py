@@ -228,29 +228,38 @@ def eval_log(xs, lookup, inv_cell, rows, x_hi, x_last, out):
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
-def eval_exp_argument(xs, lookup, inv_cell, rows, x_cut, out):
+def eval_exp_argument(xs, lookup, inv_cell, rows, x_cut, out, keep):
     """Write max(log M_nu(|xs|), LOG_FLOOR) into ``out``, for NumPy's exp to finish.
 
-    Returns how many |x| are not below ``x_cut`` (NaN included): those must be
-    settled by :func:`settle_beyond_cut` after the exp.
+    ``keep[i]`` is 1 where |x| < x_cut, else 0.  Returns (n_over, n_nan): how
+    many |x| are not below ``x_cut`` (NaN included) and how many are NaN; after
+    the exp, :func:`apply_keep` zeroes the former and :func:`restore_nan` puts
+    the NaN back (each only when needed).
     """
     n_over = 0
+    n_nan = 0
     for i in range(xs.shape[0]):
         x = abs(xs[i])
         inside = x < x_cut
         xc = x if inside else x_cut
         y = _log_m_piece(xc, lookup, inv_cell, rows)
         out[i] = max(y, LOG_FLOOR)
+        keep[i] = inside
         n_over += 0 if inside else 1
-    return n_over
+        n_nan += 0 if x == x else 1
+    return n_over, n_nan
 
 
 @njit(cache=True, error_model="numpy")
-def settle_beyond_cut(xs, x_cut, out):
-    """M = 0 where |x| >= x_cut (M < exp(LOG_FLOOR) there), NaN where x is NaN.
+def apply_keep(keep, out):
+    """out *= keep: M = 0 where |x| >= x_cut (M < exp(LOG_FLOOR) there); vectorizes."""
+    for i in range(out.shape[0]):
+        out[i] *= keep[i]
 
-    Written as selects, not a branch: it vectorizes and random x cost no mispredictions.
-    """
+
+@njit(cache=True, error_model="numpy")
+def restore_nan(xs, out):
+    """NaN where x is NaN."""
     for i in range(xs.shape[0]):
-        x = abs(xs[i])
-        out[i] = out[i] if x < x_cut else (0.0 if x >= x_cut else x)
+        if xs[i] != xs[i]:
+            out[i] = xs[i]

@@ -165,10 +165,13 @@ class MWrightInterpolant:
                 if idx.size:
                     out[idx] = mwright_tables(self.nu).log_direct(np.ascontiguousarray(x[idx]))
         else:
-            n_over = F.eval_exp_argument(x, *pieces, self.x_cut, out)
+            keep = np.empty(x.shape[0], dtype=np.uint8)
+            n_over, n_nan = F.eval_exp_argument(x, *pieces, self.x_cut, out, keep)
             np.exp(out, out=out)  # NumPy's SIMD exp: every argument >= LOG_FLOOR keeps it on its fast path
             if n_over:
-                F.settle_beyond_cut(x, self.x_cut, out)
+                F.apply_keep(keep, out)
+                if n_nan:
+                    F.restore_nan(x, out)
         return out
 
 
