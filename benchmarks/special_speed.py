@@ -7,7 +7,7 @@ timed, for reference, ``numpy.exp(x, out=buffer)`` (no allocation) and
 script, which included the negation and its temporary array).  All are
 timed interleaved, best of ``--repeat`` runs each, and the ratios printed
 (target: mwright within 6x of exp, and >= 1e7 evaluations/s on one core).
-Also measured: the per-nu set-up (tables + Chebyshev interpolant, what a
+Also measured: the per-nu set-up (tables + interpolants, what a
 maximum-likelihood fit pays each time nu changes) and a fit-sized call of
 log_mwright with a fresh nu.
 

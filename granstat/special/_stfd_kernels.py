@@ -13,7 +13,7 @@ variable u = log r by adaptive Gauss-Kronrod (7/15) quadrature:
 
   .. math::  E_\beta(-t) = \int_0^\infty M_\beta(r)\,e^{-t r}\,dr .
 
-M_nu comes from its per-nu Chebyshev interpolant (:mod:`._mwright_fast`).
+M_nu comes from its per-nu degree-16 Chebyshev interpolant (:mod:`._mwright_fast`).
 """
 
 from __future__ import annotations

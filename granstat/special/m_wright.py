@@ -37,7 +37,7 @@ from granstat.special._checks import InputError, as_float_array, check_order, sc
 __all__ = ["mwright", "log_mwright", "mwright_tables", "mwright_interpolant"]
 
 _CACHE_SIZE = 64
-#: arrays at least this long build (once per nu) and use the Chebyshev interpolant
+#: arrays at least this long build (once per nu) and use the interpolants
 FAST_MIN_SIZE = 500
 _LOG_CUT = 790.0  # the interpolant covers log M >= ~ -790 (M underflows at -745)
 _TAIL_SPLIT = 40.0  # on pieces with -log M above this, node values use the extended-precision leading term
