@@ -171,6 +171,7 @@ def test_monotone_tail_and_positive(nu, depth):
 
 
 # ---------------------------------------------------------------- the fast (interpolated) path
+from granstat.special import _mwright_fast as F  # noqa: E402
 from granstat.special.m_wright import FAST_MIN_SIZE, mwright_interpolant  # noqa: E402
 
 
@@ -268,3 +269,21 @@ def test_methods_meet_at_the_series_limit(nu):
         s = tables.series_x_max
         below, above = tables.log_direct(np.array([s, np.nextafter(s, 1.0)]))
         assert abs(above - below) <= 1e-13 * max(1.0, abs(below)), (v, above - below)
+
+
+@settings(max_examples=30, deadline=None)
+@given(nu=st.floats(0.01, 0.99), seed=st.integers(0, 2**16))
+def test_fast_path_matches_accurate_method_for_any_nu(nu, seed):
+    """Both interpolants against the accurate method on random x, for random orders."""
+    interp = mwright_interpolant(nu)
+    x = np.random.default_rng(seed).uniform(0.0, interp.x_hi, 2000)
+    slow = mwright_tables(nu).log_direct(x)
+    allowed = np.maximum(1e-12, 10 * np.maximum(-slow, 1) / (1 - nu) * EPS)
+    assert np.all(np.abs(interp.evaluate(x, log=True) - slow) <= 0.5 * allowed)
+    value = interp.evaluate(x, log=False)
+    inside = np.abs(x) < interp.x_cut
+    np.testing.assert_allclose(value[inside], np.exp(slow[inside]), rtol=float(np.max(allowed)), atol=0)
+    assert np.all(value[~inside] == 0.0) and np.all(slow[~inside] < -706.9)
+    degree16 = np.array([F.log_m_scalar(v, interp.lookup, interp.inv_cell, interp.piece_lo, interp.piece_scale,
+                                        interp.coefs, interp.x_hi) for v in x[:200]])
+    assert np.all(np.abs(degree16 - slow[:200]) <= 0.5 * allowed[:200])
