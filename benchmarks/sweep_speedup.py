@@ -106,6 +106,7 @@ def main(argv=None) -> int:
     import distributed
 
     from granstat.scene import read_scene, run
+    from granstat.scene._run import HEAVY_KINDS
 
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
@@ -132,7 +133,7 @@ def main(argv=None) -> int:
         shares = {"serial": [], "dask": []}  # CPU time / wall time of the heavy steps: a core's share
 
         def share(summary, key):
-            heavy = [r for r in summary.steps if r["kind"] in ("source", "fit")]
+            heavy = [r for r in summary.steps if r["kind"] in HEAVY_KINDS]  # incl. the DEM's per-load steps
             shares[key].append(sum(r["cpu_seconds"] for r in heavy) / max(1e-9, sum(r["seconds"] for r in heavy)))
 
         cluster = distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
