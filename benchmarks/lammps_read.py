@@ -77,8 +77,9 @@ def make_file(path: str, target_mb: float, rows_per_frame: int, seed: int = 1) -
 _RUNNER = textwrap.dedent(r"""
     import json, resource, sys, time, os, tempfile
     kind, path = sys.argv[1], sys.argv[2]
-    def rss_mb():
-        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    def rss_mb():  # VmHWM: this process image's peak RSS (ru_maxrss would carry the parent's over exec)
+        with open("/proc/self/status") as status:
+            return next(int(l.split()[1]) for l in status if l.startswith("VmHWM:")) / 1024.0
     def cpu_s():
         usage = resource.getrusage(resource.RUSAGE_SELF)
         return usage.ru_utime + usage.ru_stime
@@ -187,6 +188,8 @@ def main(argv=None) -> int:
     if "granstat-load" in results:
         summary["speed_ratio_load_vs_ovito_median"] = statistics.median(
             [o["seconds"] / g["seconds"] for g, o in zip(results["granstat-load"], results["ovito"])])
+        summary["cpu_ratio_load_vs_ovito_median"] = statistics.median(
+            [o["cpu_seconds"] / g["cpu_seconds"] for g, o in zip(results["granstat-load"], results["ovito"])])
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
@@ -201,7 +204,9 @@ def main(argv=None) -> int:
           f"{summary['speed_ratio_parser_vs_ovito_median']:.2f} wall clock, "
           f"{summary['cpu_ratio_parser_vs_ovito_median']:.2f} CPU time")
     if "granstat-load" in results:
-        print(f"ratio granstat gs.load / OVITO: {summary['speed_ratio_load_vs_ovito_median']:.2f}")
+        print(f"ratio granstat gs.load / OVITO (speed, median of per-run ratios): "
+              f"{summary['speed_ratio_load_vs_ovito_median']:.2f} wall clock, "
+              f"{summary['cpu_ratio_load_vs_ovito_median']:.2f} CPU time")
     return 0
 
 

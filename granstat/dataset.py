@@ -125,6 +125,7 @@ def from_snapshots(
     source: str,
     source_options: Mapping[str, Any] | None = None,
     attrs: Mapping[str, Any] | None = None,
+    check: bool = True,
 ) -> xr.Dataset:
     """Build a validated canonical contact dataset from per-snapshot arrays.
 
@@ -147,6 +148,10 @@ def from_snapshots(
         Provenance: the source's name and the options it ran with (JSON-able).
     attrs
         Further global attributes (strings or numbers).
+    check
+        Run :func:`validate` on the result (default).  ``False`` only where
+        the caller validates it right after, as :meth:`ForceSource.read`
+        does with what a source's ``_read`` returns (one validation, not two).
     """
     snapshots = list(snapshots)
     counts = []
@@ -271,7 +276,8 @@ def from_snapshots(
     for key, value in dict(attrs or {}).items():
         global_attrs[key] = _attr_value(key, value)
     ds = xr.Dataset(data_vars, coords=coords, attrs=global_attrs)
-    validate(ds)
+    if check:
+        validate(ds)
     return ds
 
 
@@ -360,15 +366,8 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
         if name in ds.variables:
             if ds[name].dtype.kind != "f":
                 fail(f"{name!r} must be a float variable, has dtype {ds[name].dtype}", name)
-            values = ds[name].values
-            bad = ~np.isfinite(values)
-            if name == "tangential_force":
-                bad &= ~np.isnan(values)  # NaN marks "not known" for tangential forces
-            if bad.any():
-                fail(f"{name!r} has {int(bad.sum())} non-finite values (first at contact {int(np.argmax(bad))})", name)
-            negative = values < 0
-            if negative.any():
-                fail(f"{name!r} has {int(negative.sum())} negative values (first at contact {int(np.argmax(negative))})", name)
+            if not _is_dask(ds[name]):  # dask-backed values: checked block by block as they are computed
+                _check_forces(ds[name].values, name, file)
     counts = ds["contact_count"].values
     if (counts < 0).any():
         fail("'contact_count' has negative entries", "contact_count")
@@ -377,18 +376,12 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
         fail(f"'contact_count' sums to {int(counts.sum())} but there are {n_contacts} contacts", "contact_count")
     if ds["contact_count"].attrs.get("sample_dimension") != "contact":
         fail("'contact_count' needs attribute sample_dimension = 'contact'", "contact_count")
-    expected = np.repeat(np.arange(counts.size, dtype=np.int64), counts)
-    if not np.array_equal(ds["snapshot_index"].values, expected):
-        fail("'snapshot_index' disagrees with 'contact_count' (contacts must be ordered by snapshot)", "snapshot_index")
+    if not _is_dask(ds["snapshot_index"]):
+        _check_snapshot_index(ds["snapshot_index"].values, snapshot_offsets(counts), 0, file)
     if ("particle_i" in ds.variables) != ("particle_j" in ds.variables):
         fail("'particle_i' and 'particle_j' come together", "particle_i")
-    if "particle_i" in ds.variables:
-        for name in ("particle_i", "particle_j"):
-            if (ds[name].values < -5).any():
-                fail(f"{name!r} has ids below -5 (walls are -1..-5)", name)
-        both_walls = (ds["particle_i"].values < 0) & (ds["particle_j"].values < 0)
-        if both_walls.any():
-            fail(f"{int(both_walls.sum())} contacts are between two walls", "particle_i")
+    if "particle_i" in ds.variables and not (_is_dask(ds["particle_i"]) or _is_dask(ds["particle_j"])):
+        _check_ids(ds["particle_i"].values, ds["particle_j"].values, file)
     for name, variable in ds.variables.items():
         for key in ("units", "long_name"):
             if key not in variable.attrs:
@@ -403,12 +396,81 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
     return ds
 
 
+def _is_dask(variable) -> bool:
+    """Whether a variable's values are a lazy (dask) array, computed on demand."""
+    return variable.chunks is not None
+
+
+def _check_forces(values: np.ndarray, name: str, file=None, start: int = 0) -> None:
+    bad = ~np.isfinite(values)
+    if name == "tangential_force":
+        bad &= ~np.isnan(values)  # NaN marks "not known" for tangential forces
+    if bad.any():
+        raise InputError(f"{name!r} has {int(bad.sum())} non-finite values (first at contact "
+                         f"{start + int(np.argmax(bad))})", file=file, parameter=name)
+    negative = values < 0
+    if negative.any():
+        raise InputError(f"{name!r} has {int(negative.sum())} negative values (first at contact "
+                         f"{start + int(np.argmax(negative))})", file=file, parameter=name)
+
+
+def _check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, file=None) -> None:
+    expected = np.searchsorted(offsets, np.arange(start, start + values.size), side="right") - 1
+    if not np.array_equal(values, expected):
+        raise InputError("'snapshot_index' disagrees with 'contact_count' (contacts must be ordered by snapshot)",
+                         file=file, parameter="snapshot_index")
+
+
+def _check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file=None) -> None:
+    for name, values in (("particle_i", particle_i), ("particle_j", particle_j)):
+        if (values < -5).any():
+            raise InputError(f"{name!r} has ids below -5 (walls are -1..-5)", file=file, parameter=name)
+    both_walls = (particle_i < 0) & (particle_j < 0)
+    if both_walls.any():
+        raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")
+
+
+def _checked_blocks(ds: xr.Dataset, file=None) -> xr.Dataset:
+    """``ds`` with its dask-backed checked variables wrapped: each block runs :func:`validate`'s value
+    rules when it is computed (so a lazy dataset is checked while it is written, in one pass)."""
+    import dask.array as da
+
+    out = ds.copy()
+
+    def forces(block, name, block_info=None):
+        _check_forces(block, name, file, block_info[0]["array-location"][0][0] if block_info else 0)
+        return block
+
+    for name in ("normal_force", "tangential_force"):
+        if name in ds.variables and _is_dask(ds[name]):
+            out[name] = ds[name].copy(data=ds[name].data.map_blocks(forces, name, dtype=ds[name].dtype))
+    if _is_dask(ds["snapshot_index"]):
+        offsets = snapshot_offsets(ds["contact_count"].values)
+
+        def index(block, block_info=None):
+            _check_snapshot_index(block, offsets, block_info[0]["array-location"][0][0] if block_info else 0, file)
+            return block
+
+        out["snapshot_index"] = ds["snapshot_index"].copy(
+            data=ds["snapshot_index"].data.map_blocks(index, dtype=ds["snapshot_index"].dtype))
+    if "particle_i" in ds.variables and (_is_dask(ds["particle_i"]) or _is_dask(ds["particle_j"])):
+        def ids(block_i, block_j):
+            _check_ids(block_i, block_j, file)
+            return block_i
+
+        out["particle_i"] = ds["particle_i"].copy(data=da.map_blocks(
+            ids, da.asarray(ds["particle_i"].data), da.asarray(ds["particle_j"].data), dtype=ds["particle_i"].dtype))
+    return out
+
+
 def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
     """Write ``ds`` to a netCDF4 file, atomically.
 
     The dataset is validated, written to a temporary file in the target's
     folder and renamed over ``path`` only when complete, so an interrupted
-    save never leaves a half-written file in place.  No fill values are
+    save never leaves a half-written file in place.  A lazy (dask-backed)
+    dataset is written chunk by chunk (its values are checked as each chunk
+    is computed), so memory holds a few chunks, not the dataset.  No fill values are
     declared, so every stored number (NaN included) reads back bitwise equal.
     """
     path = os.fspath(path)
@@ -416,6 +478,8 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise InputError("folder does not exist", file=folder)
+    if any(_is_dask(variable) for variable in ds.variables.values()):
+        ds = _checked_blocks(ds, path)  # lazy values are checked while they are written, block by block
     encoding = {name: {"_FillValue": None} for name in ds.variables}
     fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=".nc.tmp", dir=folder)
     os.close(fd)

@@ -31,19 +31,24 @@ def rows(n, seed=0):
              f"{rng.uniform(0, 0.01):g}"] for k in range(n)]
 
 
-def kparse(text: bytes, n_cols: int, parallel=False):
+def kparse(text: bytes, n_cols: int, parallel=False, chunks=None):
     """The kernels on a block of text: (values, status, cols, exact) per row."""
     buf = np.frombuffer(text, dtype=np.uint8)
-    ends = np.empty(text.count(b"\n") + 1, dtype=np.int64)
-    k, pos = _kernels.find_line_ends(buf, 0, buf.size, ends, 0)
-    if pos < buf.size:
-        ends[k] = buf.size
+    k, pos = _kernels.find_line_ends_count(buf, 0, buf.size, text.count(b"\n") + 1)
+    assert k == text.count(b"\n") and (k == 0 or text[pos - 1:pos] == b"\n")
+    end = pos - 1 if k else 0
+    if pos < buf.size:  # a last line without a newline
+        end = buf.size
         k += 1
-    ends = ends[:k]
     out = np.empty((k, n_cols))
     status, cols, exact = np.empty(k, np.int8), np.empty(k, np.int64), np.empty(k, np.int8)
-    kernel = _kernels.parse_lines_parallel if parallel else _kernels.parse_lines_serial
-    kernel(buf, 0, ends, out, status, cols, exact, _kernels.POW10)
+    ends = np.empty(k, np.int64)
+    if parallel:
+        _kernels.parse_block_parallel(buf, 0, end, out, status, cols, exact, ends, chunks or 7, _kernels.POW10)
+    else:
+        _kernels.parse_block_serial(buf, 0, end, out, status, cols, exact, ends, 1, _kernels.POW10)
+    lines = text.split(b"\n")
+    np.testing.assert_array_equal(ends, np.cumsum([len(line) + 1 for line in lines[:k]]) - 1)  # newline or end
     return out, status, cols, exact
 
 
@@ -113,6 +118,89 @@ def test_kernel_special_values_and_errors():
         assert (status[0], cols[0]) == (status_expected, col), bad
 
 
+def test_parallel_block_parse_equals_serial_for_any_chunking():
+    """Byte ranges cut anywhere (mid-number, at newlines, blank and bad rows) give the serial result."""
+    rng = np.random.default_rng(11)
+    lines = []
+    for k in range(300):
+        n = 4 if k % 37 else int(rng.integers(2, 6))  # some rows with too few / too many fields
+        line = " ".join(f"{v:.{int(rng.integers(1, 9))}g}" for v in rng.standard_normal(n) * 10.0 ** rng.integers(-5, 5))
+        if k % 53 == 0:
+            line = ""  # a blank row
+        if k % 71 == 0:
+            line = "1 2 zz 4"
+        lines.append(line + " " * int(rng.integers(0, 3)))
+    for text in ("\n".join(lines) + "\n", "\n".join(lines)):
+        data = text.encode()
+        serial = kparse(data, 4)
+        for chunks in (1, 2, 3, 7, 64, 299, 300, 1000):
+            parallel = kparse(data, 4, parallel=True, chunks=chunks)
+            ok = serial[1] == 0
+            np.testing.assert_array_equal(parallel[0][ok], serial[0][ok])
+            for a, b in zip(parallel[1:], serial[1:]):
+                np.testing.assert_array_equal(a, b)
+        assert set(np.unique(serial[1])) == {0, 2, 3, 4}
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_blank_rows_at_the_end_of_a_block_are_rows(parallel):
+    for text, n in ((b"\n", 1), (b"1 2\n\n", 2), (b"1 2\n3 4\n \n", 3), (b"\n\n", 2)):
+        out, status, cols, _ = kparse(text, 2, parallel=parallel, chunks=3)
+        assert status.size == n and status[-1] == 2 and cols[-1] == 0, text
+        assert (status[:-1][np.array([bool(line.strip()) for line in text.split(b"\n")[:n - 1]], bool)] == 0).all()
+
+
+def test_a_blank_row_is_an_error_naming_its_line(tmp_path):
+    path = write(tmp_path, frame_text(7, [[1, 2, 3, "1e-3", "2e-3"]]).replace("1 2 3 1e-3 2e-3 ", ""))
+    assert_input_error(path, line=10, timestep=7, match="row has 0 fields")
+
+
+def test_find_line_ends_count_matches_a_byte_loop():
+    rng = np.random.default_rng(5)
+    raw = rng.choice(np.frombuffer(b"0123456789 .\n", np.uint8), size=5000, p=[0.06] * 10 + [0.2, 0.1, 0.1])
+    buf = np.ascontiguousarray(raw)
+    newlines = np.flatnonzero(buf == 10)
+    for _ in range(300):
+        start = int(rng.integers(0, 4000))
+        end = int(rng.integers(start, 5000))
+        need = int(rng.integers(0, 400))
+        found, pos = _kernels.find_line_ends_count(buf, start, end, need)
+        inside = newlines[(newlines >= start) & (newlines < end)]
+        assert found == min(need, inside.size)
+        assert pos == (int(inside[found - 1]) + 1 if found else start)
+
+
+def test_id_and_contact_row_kernels_match_numpy():
+    values = np.array([1.0, 17.0000001, 2e1, 3.5, 0.0, np.nan, 1e20, 12.0])
+    out = np.empty(values.size, np.int64)
+    assert _kernels.whole_ids(values[:3], out) == -1 and out[:3].tolist() == [1, 17, 20]
+    for k in (3, 4, 5, 6):
+        assert _kernels.whole_ids(values[k:], out) == 0
+    assert _kernels.whole_ids(values[1::3], out) == 1 and out[0] == 17  # strided (a column of a frame)
+    rng = np.random.default_rng(2)
+    normal = rng.normal(size=200)
+    normal[::9] = 0.0
+    tangential = np.abs(rng.normal(size=200))
+    tangential[::18] = 0.0
+    for has_tangential in (True, False):
+        t = tangential if has_tangential else np.zeros(200)
+        zero = (normal == 0) & (t == 0)
+        tensile = ~zero & (normal < 0)
+        for mode in (0, 1, 2):
+            keep, normal_out = np.empty(200, bool), np.empty(200)
+            result = _kernels.classify_contacts(normal, tangential, has_tangential, mode, keep, normal_out)
+            assert result == (-1, int(zero.sum()), int(tensile.sum()), int(np.argmax(tensile)))
+            np.testing.assert_array_equal(keep, ~zero & ~(tensile if mode == 1 else False))
+            np.testing.assert_array_equal(normal_out, np.where(tensile, 0.0, normal) if mode == 0 else normal)
+    bad = normal.copy()
+    bad[50] = np.inf
+    keep, normal_out = np.empty(200, bool), np.empty(200)
+    assert _kernels.classify_contacts(bad, tangential, True, 0, keep, normal_out)[0] == 50
+    bad_t = tangential.copy()
+    bad_t[20] = np.nan
+    assert _kernels.classify_contacts(normal, bad_t, True, 0, keep, normal_out)[0] == 20
+
+
 # ------------------------------------------------------------------ items and formats
 def test_items_units_time_triclinic_label_and_trailing_blanks(tmp_path):
     text = ("ITEM: UNITS\nsi\nITEM: TIME\n0.25\n"
@@ -162,6 +250,7 @@ def test_frames_larger_than_the_read_buffer(tmp_path, monkeypatch, parallel_rows
 
     monkeypatch.setattr(dump, "_CHUNK", 64)  # every frame spans many buffer refills
     monkeypatch.setattr(dump, "PARALLEL_ROWS", parallel_rows)  # 1: the threaded kernel
+    monkeypatch.setattr(dump, "CHUNK_BYTES", 100)  # ... over many byte ranges of a frame
     text = "".join(frame_text(t, rows(40, seed=t)) for t in range(3))
     path = write(tmp_path, text, "dump.local.gz")
     frames = list(iter_frames(path))
@@ -361,6 +450,7 @@ def test_parallel_kernel_reports_the_first_bad_row(tmp_path, monkeypatch):
     import granstat_lammps.dump as dump
 
     monkeypatch.setattr(dump, "PARALLEL_ROWS", 1)
+    monkeypatch.setattr(dump, "CHUNK_BYTES", 64)  # the bad rows fall in different byte ranges
     good = rows(50)
     bad = [list(r) for r in good]
     bad[30][2] = "x"
@@ -370,3 +460,24 @@ def test_parallel_kernel_reports_the_first_bad_row(tmp_path, monkeypatch):
     assert error.column == 3
     path = write(tmp_path, frame_text(3, good, count=60) + frame_text(4, good), "b.local")
     assert_input_error(path, line=9 + 51, timestep=3, match="says 60 rows but the frame has only 50")
+
+
+def test_threaded_kernel_only_from_threads_where_numba_allows_it(monkeypatch):
+    import threading
+
+    import numba
+
+    import granstat_lammps.dump as dump
+
+    seen = {}
+
+    def probe(layer):
+        monkeypatch.setattr(numba, "threading_layer", lambda: layer)
+        thread = threading.Thread(target=lambda: seen.__setitem__(layer, dump._threads_allowed()))
+        thread.start()
+        thread.join()
+
+    for layer in ("workqueue", "tbb", "omp"):
+        probe(layer)
+    assert seen == {"workqueue": False, "tbb": True, "omp": True}
+    assert dump._threads_allowed()  # the main thread always may

@@ -4,11 +4,14 @@ Kept small, on arrays and scalars only (no Python objects), cached, and
 tested against a NumPy reference (``np.fromstring``) in
 ``tests/test_lammps_parser.py``.
 
-``find_line_ends`` finds the newlines that end the rows of a frame, then
-``parse_lines_parallel`` (numba threads over rows) or ``parse_lines_serial``
-(the same function, compiled serial, for small frames) turn the
-whitespace-separated text of the lines, ``n_cols`` numbers each, into a
-preallocated ``(n_rows, n_cols)`` float64 array.  A number is ``[+-]digits[.digits][(e|E)[+-]digits]`` or
+``find_line_ends_count`` finds where the ``count`` rows of a frame end (it
+counts newlines eight bytes at a time, SWAR, at memory speed), then
+``parse_block_parallel`` (numba threads over byte ranges of the block) or
+``parse_block_serial`` (the same function, compiled serial, for small
+frames) turn the whitespace-separated text of the rows, ``n_cols`` numbers
+each, into a preallocated ``(n_rows, n_cols)`` float64 array in one pass over
+the bytes (each row is parsed up to its newline; no table of line ends is
+built first).  A number is ``[+-]digits[.digits][(e|E)[+-]digits]`` or
 ``nan``/``inf`` (any case, optional sign, ``-nan`` as LAMMPS prints it).
 It is converted exactly (correctly rounded) on Clinger's fast path: a
 decimal mantissa below 2**53 and a decimal exponent within 22 of the point,
@@ -33,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["parse_lines_parallel", "parse_lines_serial", "find_line_ends", "find_byte", "skip_lines", "POW10"]
+__all__ = ["parse_block_parallel", "parse_block_serial", "find_line_ends_count", "find_byte", "POW10"]
 
 #: Exact powers of ten 1e0 .. 1e22 (all exactly representable in float64).
 POW10 = np.array([10.0**k for k in range(23)], dtype=np.float64)
@@ -161,40 +164,41 @@ def _scale(mantissa, exponent, pow10):
 
 
 @njit(cache=True)
-def _parse_line(buf, start, stop, out, row, pow10):
-    """Parse the line ``buf[start:stop]`` (no newline in it) into ``out[row]``.
+def _is_blank(c):
+    return c == 32 or c == 9 or c == 13 or c == 11 or c == 12
 
-    Returns ``(status, col, exact)`` with the status codes of the module
-    docstring (0, 2, 3, 4 or 5).  Plain decimal numbers are converted while
-    they are scanned; anything else (``nan``, ``inf``, malformed tokens)
-    goes through ``_parse_token``.
+
+@njit(cache=True)
+def _parse_row(buf, pos, end, out, row, pow10):
+    """Parse the row starting at ``buf[pos]`` into ``out[row]``; it ends at a newline or at ``end``.
+
+    Returns ``(status, col, exact, newline)``: the status codes of the module
+    docstring (0, 2, 3, 4 or 5) with the 0-based column where it applies
+    (the field count for status 2), whether every value took the exact fast
+    path, and the position of the newline ending the row (``end`` when the
+    row runs to ``end``).  Plain decimal numbers are converted while they are
+    scanned (one pass over the bytes); anything else (``nan``, ``inf``,
+    malformed tokens) goes through ``_parse_token``.
     """
     n_cols = out.shape[1]
     exact_all = 1
     col = 0
-    pos = start
+    status = 0
     while True:
-        while pos < stop:
-            c = buf[pos]
-            if c == 32 or c == 9 or c == 13 or c == 11 or c == 12:
-                pos += 1
-            else:
-                break
-        if pos >= stop:
+        while pos < end and _is_blank(buf[pos]):
+            pos += 1
+        if pos >= end or buf[pos] == 10:
             break
         t = pos
         c = buf[pos]
-        negative = False
-        if c == 45:
-            negative = True
-            pos += 1
-        elif c == 43:
+        negative = c == 45
+        if negative or c == 43:
             pos += 1
         mantissa = np.int64(0)
         exponent = 0
         n_digits = 0
         overflow = False  # a non-zero digit did not fit in the 18 kept
-        while pos < stop:
+        while pos < end:
             d = np.int64(buf[pos]) - 48
             if d < 0 or d > 9:
                 break
@@ -205,9 +209,9 @@ def _parse_line(buf, start, stop, out, row, pow10):
                 overflow |= d != 0
             n_digits += 1
             pos += 1
-        if pos < stop and buf[pos] == 46:
+        if pos < end and buf[pos] == 46:
             pos += 1
-            while pos < stop:
+            while pos < end:
                 d = np.int64(buf[pos]) - 48
                 if d < 0 or d > 9:
                     break
@@ -219,17 +223,17 @@ def _parse_line(buf, start, stop, out, row, pow10):
                 n_digits += 1
                 pos += 1
         good = n_digits > 0
-        if good and pos < stop and (buf[pos] == 101 or buf[pos] == 69):
+        if good and pos < end and (buf[pos] | 32) == 101:  # e or E
             pos += 1
             sign = 1
-            if pos < stop and buf[pos] == 45:
+            if pos < end and buf[pos] == 45:
                 sign = -1
                 pos += 1
-            elif pos < stop and buf[pos] == 43:
+            elif pos < end and buf[pos] == 43:
                 pos += 1
             e = 0
             n_e = 0
-            while pos < stop:
+            while pos < end:
                 d = np.int64(buf[pos]) - 48
                 if d < 0 or d > 9:
                     break
@@ -239,12 +243,13 @@ def _parse_line(buf, start, stop, out, row, pow10):
                 pos += 1
             good = n_e > 0
             exponent += sign * e
-        if good and pos < stop:
+        if good and pos < end:
             c = buf[pos]
-            good = c == 32 or c == 9 or c == 13 or c == 11 or c == 12
+            good = c == 10 or _is_blank(c)
         if good:
             if col >= n_cols:
-                return 3, col, exact_all
+                status = 3
+                break
             if mantissa == 0:
                 value = 0.0
             else:
@@ -255,57 +260,149 @@ def _parse_line(buf, start, stop, out, row, pow10):
             out[row, col] = -value if negative else value
         else:
             pos = t
-            while pos < stop:
+            while pos < end:
                 c = buf[pos]
-                if c == 32 or c == 9 or c == 13 or c == 11 or c == 12:
+                if c == 10 or _is_blank(c):
                     break
                 pos += 1
             if col == 0 and pos - t >= 5 and buf[t] == 73 and buf[t + 1] == 84 and buf[t + 2] == 69 \
                     and buf[t + 3] == 77 and buf[t + 4] == 58:
-                return 5, 0, exact_all
+                status = 5
+                break
             if col >= n_cols:
-                return 3, col, exact_all
+                status = 3
+                break
             ok, value, exact = _parse_token(buf, t, pos, pow10)
             if not ok:
-                return 4, col, exact_all
+                status = 4
+                break
             out[row, col] = value
         col += 1
-    if col < n_cols:
-        return 2, col, exact_all
-    return 0, col, exact_all
+    if status == 0 and col < n_cols:
+        status = 2
+    while pos < end and buf[pos] != 10:
+        pos += 1
+    return status, col, exact_all, pos
 
 
 @njit(cache=True)
-def find_line_ends(buf, pos, end, ends, k0):
-    """Record the positions of newlines from ``pos`` into ``ends[k0:]``; returns (count, start of the next line)."""
-    k = k0
-    n = ends.size
-    while k < n:
-        q = pos
-        while q < end and buf[q] != 10:
-            q += 1
-        if q >= end:
-            break  # pos stays at the start of the incomplete line
-        ends[k] = q
-        k += 1
-        pos = q + 1
-    return k, pos
+def _newlines_in(buf, a, b):
+    """Number of newline bytes in ``buf[a:b]``: eight bytes at a time (SWAR), the ends byte by byte."""
+    count = 0
+    i = a
+    while i < b and (i & 7) != 0:
+        if buf[i] == 10:
+            count += 1
+        i += 1
+    words = (b - i) // 8
+    if words > 0:
+        w = buf[i:i + 8 * words].view(np.uint64)
+        low7 = np.uint64(0x7F7F7F7F7F7F7F7F)
+        newline = np.uint64(0x0A0A0A0A0A0A0A0A)
+        ones = np.uint64(0x0101010101010101)
+        for k in range(words):
+            v = w[k] ^ newline  # a zero byte where buf had a newline
+            t = ~((((v & low7) + low7) | v) | low7)  # the high bit of each zero byte
+            count += np.int64(((t >> np.uint64(7)) * ones) >> np.uint64(56))
+        i += 8 * words
+    while i < b:
+        if buf[i] == 10:
+            count += 1
+        i += 1
+    return count
 
 
-def _parse_lines_impl(buf, first, ends, out, status, cols, exact, pow10):
-    n = ends.size
-    for row in prange(n):
-        start = first if row == 0 else ends[row - 1] + 1
-        s, c, e = _parse_line(buf, start, ends[row], out, row, pow10)
-        status[row] = s
-        cols[row] = c
-        exact[row] = e
+@njit(cache=True)
+def find_line_ends_count(buf, pos, end, need):
+    """Skip ``need`` newlines from ``pos`` (eight bytes at a time where it can).
+
+    Returns ``(found, pos)``: the newlines found (``need`` or fewer, when
+    ``end`` comes first) and the start of the line after the last one found
+    (``pos`` stays at the start of an incomplete line).
+    """
+    found = 0
+    i = pos
+    while found < need and i < end and (i & 7) != 0:
+        if buf[i] == 10:
+            found += 1
+            pos = i + 1
+        i += 1
+    if found < need and end - i >= 8:
+        words = (end - i) // 8
+        w = buf[i:i + 8 * words].view(np.uint64)
+        low7 = np.uint64(0x7F7F7F7F7F7F7F7F)
+        newline = np.uint64(0x0A0A0A0A0A0A0A0A)
+        ones = np.uint64(0x0101010101010101)
+        k = 0
+        while k < words:
+            v = w[k] ^ newline
+            t = ~((((v & low7) + low7) | v) | low7)
+            n = np.int64(((t >> np.uint64(7)) * ones) >> np.uint64(56))
+            if found + n >= need:
+                break  # the need-th newline is in this word: find it byte by byte below
+            found += n
+            if n:  # remember the start of the line after the last newline of the word
+                for j in range(7, -1, -1):
+                    if buf[i + 8 * k + j] == 10:
+                        pos = i + 8 * k + j + 1
+                        break
+            k += 1
+        i += 8 * k
+    while found < need and i < end:
+        if buf[i] == 10:
+            found += 1
+            pos = i + 1
+        i += 1
+    return found, pos
 
 
-#: Parse whole lines whose ends are known, in parallel over rows (numba threads).
-parse_lines_parallel = njit(cache=True, parallel=True)(_parse_lines_impl)
+def _parse_block_impl(buf, start, end, out, status, cols, exact, ends, n_chunks, pow10):
+    """Parse the ``out.shape[0]`` rows of ``buf[start:end]`` (which holds exactly that many lines).
+
+    The block is cut into ``n_chunks`` byte ranges; the newlines before each
+    range are counted (eight bytes at a time) so that each range knows the
+    row its first line is, then the ranges are parsed independently (by
+    numba threads in the parallel variant).  A line belongs to the range its
+    first byte is in.  Writes per row the values, status, column and exact
+    flag, and ``ends[row]``, the position of the newline ending it (``end``
+    for a last row without one).
+    """
+    count = out.shape[0]
+    size = (end - start + n_chunks - 1) // n_chunks
+    rows_before = np.zeros(n_chunks + 1, dtype=np.int64)
+    for t in prange(n_chunks):
+        if t > 0:
+            a = min(end, start + t * size)
+            rows_before[t] = _newlines_in(buf, min(end, start + (t - 1) * size), a)
+    for t in range(1, n_chunks):
+        rows_before[t] += rows_before[t - 1]
+    for t in prange(n_chunks):
+        a = min(end, start + t * size)
+        b = min(end, a + size)
+        if t > 0 and a >= end:
+            continue  # past the block: the range that reaches ``end`` owns a last (empty) line there
+        row = rows_before[t]
+        p = a
+        if t > 0 and buf[a - 1] != 10:  # the first line here began in the range before
+            while p < b and buf[p] != 10:
+                p += 1
+            p += 1
+            row += 1
+        last = b == end  # this range also owns a line starting at ``end`` (an empty last row)
+        while row < count and (p < b or (last and p == end)):
+            s, c, e, q = _parse_row(buf, p, end, out, row, pow10)
+            status[row] = s
+            cols[row] = c
+            exact[row] = e
+            ends[row] = q
+            row += 1
+            p = q + 1
+
+
+#: Parse a block of rows in parallel over byte ranges (numba threads).
+parse_block_parallel = njit(cache=True, parallel=True)(_parse_block_impl)
 #: The same, serial (small frames, where threads cost more than they save).
-parse_lines_serial = njit(cache=True)(_parse_lines_impl)
+parse_block_serial = njit(cache=True)(_parse_block_impl)
 
 
 @njit(cache=True)
@@ -317,12 +414,60 @@ def find_byte(buf, pos, end, value):
     return -1
 
 
+# --------------------------------------------------------------------- contact rows
 @njit(cache=True)
-def skip_lines(buf, pos, end, n_lines):
-    """Advance past ``n_lines`` newlines from ``pos``; returns (pos, lines_skipped)."""
-    done = 0
-    while done < n_lines and pos < end:
-        if buf[pos] == 10:
-            done += 1
-        pos += 1
-    return pos, done
+def whole_ids(values, out):
+    """Particle ids from a float column: ``out[k] = rint(values[k])`` as int64.
+
+    An id must be a positive whole number, within ``1e-6 * max(1, |v|)`` of
+    one (LIGGGHTS writes ids with ``%.10g``) and below 2**62.  Returns the
+    first row that is not one (-1 when every row is).
+    """
+    for k in range(values.size):
+        v = values[k]
+        r = np.rint(v)
+        if not (r >= 1.0 and r < 4.611686018427388e18 and abs(v - r) <= 1e-6 * max(1.0, abs(v))):
+            return k  # NaN fails every comparison
+        out[k] = np.int64(r)
+    return -1
+
+
+@njit(cache=True)
+def classify_contacts(normal, tangential, has_tangential, tensile_mode, keep, normal_out):
+    """One pass over the rows of a frame: finite check, zero rows, tensile rows.
+
+    ``normal`` is the signed normal force (N, repulsive > 0) and ``tangential``
+    the tangential magnitude (ignored unless ``has_tangential``).  Writes
+    ``keep[k]`` (False for rows with zero normal and tangential force, the
+    neighbour pairs not in contact that ``compute pair/local`` lists, and,
+    with ``tensile_mode`` 1 ("drop"), for rows with a negative normal force)
+    and ``normal_out[k]`` (the normal force, negative values set to 0 with
+    ``tensile_mode`` 0 ("clip")).  Returns ``(first_nonfinite, zero_rows,
+    tensile_rows, first_tensile)`` (rows -1 when none); with ``tensile_mode``
+    2 ("raise") the caller raises on ``first_tensile``.
+    """
+    first_bad = -1
+    zeros = 0
+    tensile = 0
+    first_tensile = -1
+    for k in range(normal.size):
+        f = normal[k]
+        t = tangential[k] if has_tangential else 0.0
+        if first_bad < 0 and not (np.isfinite(f) and np.isfinite(t)):
+            first_bad = k
+        if f == 0.0 and t == 0.0:
+            keep[k] = False
+            zeros += 1
+            normal_out[k] = f
+            continue
+        keep[k] = True
+        if f < 0.0:
+            tensile += 1
+            if first_tensile < 0:
+                first_tensile = k
+            if tensile_mode == 0:
+                f = 0.0
+            elif tensile_mode == 1:
+                keep[k] = False
+        normal_out[k] = f
+    return first_bad, zeros, tensile, first_tensile

@@ -46,6 +46,7 @@ import io
 import mmap
 import os
 import re
+import threading
 import warnings
 import zlib
 from collections.abc import Iterator
@@ -70,6 +71,26 @@ TRUNCATED_CHOICES = ("raise", "drop")
 _CHUNK = 1 << 22  # 4 MiB reads
 #: Frames with at least this many rows are parsed by several numba threads.
 PARALLEL_ROWS = 20000
+#: Bytes of a frame's block parsed by one task of the threaded kernel (at most 64 tasks a frame).
+CHUNK_BYTES = 1 << 19
+
+
+def _threads_allowed() -> bool:
+    """Whether this thread may launch numba's threaded kernel.
+
+    Always from the main thread.  From other threads (dask's workers reading
+    lazy chunks side by side) only when numba's threading layer is already
+    chosen and is one that allows concurrent launches (tbb, omp): the
+    ``workqueue`` layer aborts the process on concurrent parallel calls.
+    """
+    if threading.current_thread() is threading.main_thread():
+        return True
+    try:
+        import numba
+
+        return numba.threading_layer() in ("tbb", "omp")
+    except (ValueError, ImportError):  # no threaded kernel has run yet: do not choose the layer from here
+        return False
 
 
 @dataclasses.dataclass
@@ -574,36 +595,40 @@ class _FrameReader:
         from granstat_lammps import _kernels
 
         s = self.stream
-        out = np.empty((count, n_cols), dtype=np.float64)
+        out = np.empty((count, n_cols), dtype=np.float64, order="F")  # columns contiguous: read by column after
         if count == 0:
             return out
-        ends = np.empty(count, dtype=np.int64)
         found = 0
         block_start = s.pos
         scan = s.pos
         while True:
-            found, scan = _kernels.find_line_ends(s.arr, scan, s.n, ends, found)
+            more, scan = _kernels.find_line_ends_count(s.arr, scan, s.n, count - found)
+            found += more
             if found == count:
+                end = scan - 1  # the newline of the last row
                 break
             if s.eof:
                 if scan < s.n and s.tail_bytes(scan).strip():  # a last line without a newline
-                    ends[found] = s.n
                     found += 1
-                    scan = s.n
                     if found == count:
+                        end = s.n
                         break
                 s.line += found
                 raise _Truncated(f"the file ends after {found} of the {count} rows of {label}")
             old = block_start
             block_start = s.grow(block_start)
-            ends[:found] -= old - block_start
             scan -= old - block_start
         view = s.arr
         status = np.empty(count, dtype=np.int8)
         cols = np.empty(count, dtype=np.int64)
         exact = np.empty(count, dtype=np.int8)
-        kernel = _kernels.parse_lines_parallel if count >= PARALLEL_ROWS else _kernels.parse_lines_serial
-        kernel(view, block_start, ends, out, status, cols, exact, _kernels.POW10)
+        ends = np.empty(count, dtype=np.int64)
+        if count >= PARALLEL_ROWS and _threads_allowed():
+            chunks = max(1, min(count, (end - block_start) // CHUNK_BYTES + 1, 64))
+            _kernels.parse_block_parallel(view, block_start, end, out, status, cols, exact, ends, chunks,
+                                          _kernels.POW10)
+        else:
+            _kernels.parse_block_serial(view, block_start, end, out, status, cols, exact, ends, 1, _kernels.POW10)
         bad = np.flatnonzero(status)
         if bad.size:
             row = int(bad[0])
@@ -641,12 +666,12 @@ class _FrameReader:
         raise AssertionError(f"unknown parser status {status}")
 
     def _skip_rows(self, count: int, timestep: int, label: str):
-        from granstat_lammps._kernels import skip_lines
+        from granstat_lammps._kernels import find_line_ends_count
 
         s = self.stream
         left = count
         while left:
-            pos, done = skip_lines(s.arr, s.pos, s.n, left)
+            done, pos = find_line_ends_count(s.arr, s.pos, s.n, left)
             s.pos = pos
             s.line += done
             left -= done

@@ -1,4 +1,29 @@
-"""Lazy (dask) reading of ``dump local`` files larger than memory.
+"""Lazy (dask) reading of dump files larger than memory.
+
+Two lazy views:
+
+* :func:`read_lazy` (what ``gs.load(path, source="lammps", ..., chunks="snapshot")``
+  returns): the **canonical contact dataset**, the same variables, values,
+  dims and attributes as the eager ``gs.load``, but every per-contact
+  variable (and the per-snapshot particle positions) is a dask array with
+  one chunk per snapshot.  The contact counts of the canonical dataset are
+  not in the file headers (zero-force neighbour rows and duplicate pairs are
+  dropped, wall contacts from the atom file added), so opening reads the
+  files once, one snapshot at a time, and keeps only the counts, the
+  per-snapshot scalars and where each frame is (byte offset, line,
+  timestep); computing a chunk reads that frame again from its offset
+  (:func:`granstat_lammps.dump.read_frame_at`), builds that one snapshot
+  exactly as the eager reader does and validates it
+  (:func:`granstat.dataset.from_snapshots`).  Broken input is an
+  :class:`~granstat.InputError` naming file, line and timestep, at opening
+  or, if the file changed since, when the chunk is computed.
+  ``gs.save(ds, "pack.nc")`` (and ``granstat convert --option chunks=snapshot``)
+  writes such a dataset chunk by chunk: memory holds a few snapshots, not the
+  file.  Compressed files work, but each chunk decompresses its file from the
+  start up to its frame: use plain files for large lazy reads.
+
+* :func:`open_dask`: the raw rows of a ``dump local`` file as dask arrays
+  (no canonical processing), e.g. for a quick histogram of a column.
 
 :func:`open_dask` indexes the file (or ``*`` series) once without parsing its
 numbers (:func:`granstat_lammps.dump.index_frames`), then returns an
@@ -23,14 +48,17 @@ neighbour pairs); derive what you need, e.g.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import WALL_IDS, from_snapshots
 from granstat.errors import InputError
 from granstat_lammps import columns as _columns
-from granstat_lammps.dump import FrameInfo, index_frames, read_frame_at
+from granstat_lammps.dump import Frame, FrameInfo, index_frames, read_frame_at
 
-__all__ = ["open_dask"]
+__all__ = ["open_dask", "read_lazy"]
 
 
 def _read_block(info: FrameInfo, n_cols: int) -> np.ndarray:
@@ -113,3 +141,115 @@ def _units(field: str) -> str:
     if "(" in meaning and meaning.endswith(")"):
         return meaning[meaning.rindex("(") + 1:-1]
     return "1"
+
+
+# --------------------------------------------------------------------- the canonical dataset, lazily
+def _info(frame: Frame) -> FrameInfo:
+    return FrameInfo(frame.file, frame.offset, frame.line, frame.timestep, frame.data.shape[0], frame.columns,
+                     frame.label)
+
+
+def _stub(value):
+    """A per-contact array made empty (the schema, not the values: a new array, no view that would keep
+    the snapshot's memory alive); scalars as they are."""
+    if isinstance(value, tuple):
+        values, attrs = value
+        return (np.empty(0, dtype=np.asarray(values).dtype), attrs) if np.ndim(values) == 1 else value
+    return np.empty(0, dtype=np.asarray(value).dtype) if np.ndim(value) == 1 else value
+
+
+def read_lazy(source) -> xr.Dataset:
+    """The canonical dataset of a :class:`~granstat_lammps.source.LammpsSource`, dask-backed (module docstring)."""
+    try:
+        import dask
+        import dask.array as da
+    except ImportError:  # pragma: no cover - dask is an optional dependency
+        raise InputError("chunks='snapshot' needs dask: pip install dask", parameter="chunks") from None
+    from granstat_lammps.source import _AtomFrame
+
+    state = source._new_state()
+    plans = []
+    stubs = []
+    first_atoms = None
+    for frame, mapping, atoms, units in source._walk(state):
+        snap = source._snapshot(frame, mapping, atoms, units, state["counters"], state["wall_info"])
+        if atoms is not None:
+            if first_atoms is None:
+                first_atoms = atoms
+            elif not np.array_equal(atoms.sorted_ids, first_atoms.sorted_ids):
+                raise InputError("the atom file holds different atoms at different timesteps; granstat needs the "
+                                 "same particles in every snapshot", file=atoms.frame.file, line=atoms.frame.line,
+                                 timestep=atoms.frame.timestep, parameter="atoms")
+        plans.append({"frame": _info(frame), "atoms": _info(atoms.frame) if atoms is not None else None,
+                      "mapping": mapping, "units": units, "count": int(np.asarray(snap["normal_force"]).size),
+                      "has_xyz": atoms is not None and atoms.xyz is not None})
+        stubs.append({name: _stub(value) for name, value in snap.items()})
+        del snap, frame, atoms  # one snapshot at a time
+    particles = None
+    if first_atoms is not None:
+        f = first_atoms
+        particles = {"particle_id": f.sorted_ids}
+        if f.radii is not None:
+            particles["radius"] = f.radii[f.order]
+        if f.masses is not None:
+            particles["mass"] = f.masses[f.order]
+        if f.xyz is not None:  # placeholders of the right shape (no memory); made lazy below
+            shape = (len(plans), f.sorted_ids.size)
+            particles["x"] = particles["y"] = particles["z"] = np.broadcast_to(np.float64(0.0), shape)
+        first_atoms = None
+    template = source._finish(stubs, particles, state, stacklevel=5)
+    has_applied_load = "applied_load" in template.variables
+    wall_info = dict(state["wall_info"])
+    contact_names = [n for n, v in template.variables.items() if v.dims == ("contact",) and n != "snapshot_index"]
+    kinds = {n: template[n].dtype for n in contact_names}
+
+    def snapshot_arrays(k):
+        plan = plans[k]
+        frame = read_frame_at(plan["frame"])
+        atoms = _AtomFrame(read_frame_at(plan["atoms"]), plan["units"]) if plan["atoms"] is not None else None
+        counters = {"tensile": 0, "zero": 0, "duplicates": 0}
+        snap = source._snapshot(frame, plan["mapping"], atoms, plan["units"], counters, dict(wall_info))
+        if has_applied_load:
+            snap.setdefault("applied_load", 0.0)
+        count = int(np.asarray(snap["normal_force"]).size)
+        if count != plan["count"]:
+            raise InputError(f"the file changed since it was opened: {count} contacts at this timestep, "
+                             f"{plan['count']} before", file=frame.file, line=frame.line, timestep=frame.timestep)
+        one = from_snapshots([snap], source=source.name, check=True)  # this snapshot, validated
+        out = {}
+        for name in contact_names:
+            if name in one.variables:
+                out[name] = one[name].values.astype(kinds[name], copy=False)
+            elif name in ("particle_i", "particle_j"):
+                out[name] = np.full(count, WALL_IDS["other"], dtype=np.int64)
+            else:
+                out[name] = np.full(count, np.nan, dtype=kinds[name])
+        if plan["has_xyz"]:
+            xyz = atoms.xyz[atoms.order]
+            for axis, c in enumerate("xyz"):
+                out[c] = xyz[:, axis]
+        return out
+
+    token = dask.base.tokenize(source.path, sorted(os.stat(f).st_mtime_ns for f in {p["frame"].file for p in plans}),
+                               repr(source.options))
+    delayed = [dask.delayed(snapshot_arrays, pure=False)(k, dask_key_name=f"lammps-snapshot-{token}-{k}")
+               for k in range(len(plans))]
+    variables = {}
+    for name, variable in template.variables.items():
+        if name in contact_names:
+            parts = [da.from_delayed(d[name], shape=(p["count"],), dtype=kinds[name]) for d, p in zip(delayed, plans)]
+            data = da.concatenate(parts) if len(parts) > 1 else parts[0]
+        elif name == "snapshot_index":
+            parts = [da.full(p["count"], k, dtype=np.int64) for k, p in enumerate(plans)]
+            data = da.concatenate(parts) if len(parts) > 1 else parts[0]
+        elif name == "contact_count":
+            data = np.asarray([p["count"] for p in plans], dtype=np.int64)
+        elif name in ("x", "y", "z") and variable.dims == ("snapshot", "particle"):
+            n = variable.shape[1]
+            parts = [da.from_delayed(d[name], shape=(n,), dtype=np.float64)[None, :] for d in delayed]
+            data = da.concatenate(parts, axis=0) if len(parts) > 1 else parts[0]
+        else:
+            data = variable.data
+        variables[name] = xr.Variable(variable.dims, data, variable.attrs)
+    coords = {name: variables.pop(name) for name in template.coords}
+    return xr.Dataset(variables, coords=coords, attrs=template.attrs)

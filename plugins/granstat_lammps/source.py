@@ -54,6 +54,7 @@ import numpy as np
 from granstat.dataset import WALL_IDS, from_snapshots
 from granstat.errors import GranstatWarning, InputError
 from granstat.sources import ForceSource
+from granstat_lammps import _kernels
 from granstat_lammps import columns as _columns
 from granstat_lammps.dump import TRUNCATED_CHOICES, Frame, expand_series, iter_frames
 
@@ -140,6 +141,14 @@ class LammpsSource(ForceSource):
     tensile : {"clip", "drop", "raise"}
         Contacts whose normal force is negative (attractive, or damping while
         separating): set to 0 and counted (default), dropped and counted, or an error.
+    chunks : {None, "snapshot"}
+        ``None`` (default): read everything into memory.  ``"snapshot"``: a
+        lazy dataset, the same canonical dataset with dask arrays of one chunk
+        per snapshot (:func:`granstat_lammps.lazy.read_lazy`): opening reads
+        the files once, one snapshot at a time, keeping only the per-snapshot
+        counts and scalars; each chunk is read again from its offset when
+        computed.  ``gs.save`` / ``granstat convert`` then write it snapshot
+        by snapshot, in memory bounded by a few snapshots.
     """
 
     name = "lammps"
@@ -163,6 +172,7 @@ class LammpsSource(ForceSource):
         units: str | None = None,
         truncated: str = "raise",
         tensile: str = "clip",
+        chunks: str | None = None,
     ) -> None:
         if preset is not None:
             if preset not in _columns.PRESETS:
@@ -207,6 +217,9 @@ class LammpsSource(ForceSource):
                              parameter="truncated")
         if tensile not in ("clip", "drop", "raise"):
             raise InputError(f"tensile must be 'clip', 'drop' or 'raise', got {tensile!r}", parameter="tensile")
+        if chunks not in (None, "snapshot"):
+            raise InputError(f"chunks must be None (read into memory) or 'snapshot' (lazy, one dask chunk per "
+                             f"snapshot), got {chunks!r}", parameter="chunks")
         super().__init__(
             path,
             pair_local=pair_local,
@@ -220,6 +233,7 @@ class LammpsSource(ForceSource):
             units=units,
             truncated=truncated,
             tensile=tensile,
+            chunks=chunks,
         )
         expand_series(self.path)
         if atoms is not None:
@@ -246,20 +260,19 @@ class LammpsSource(ForceSource):
         return bool(_SNIFF.match(head))
 
     # ------------------------------------------------------------------
-    def _read(self):
+    def _walk(self, state: dict):
+        """Yield ``(frame, mapping, atoms, units)`` for each snapshot, the atom frame joined by timestep.
+
+        One frame (and one atom frame) at a time: memory is bounded by a snapshot.
+        """
         opts = self.options
         truncated = opts["truncated"]
         atoms_iter = None
         if opts["atoms"] is not None:
             atoms_iter = iter_frames(os.fspath(opts["atoms"]), truncated=truncated)
         pending_atoms: Frame | None = None
-        snapshots = []
-        particle_frames = []
-        counters = {"tensile": 0, "zero": 0, "duplicates": 0}
         mapping_cache: dict[tuple, dict[str, int]] = {}
         unit_name = opts["units"]
-        wall_info: dict[str, dict] = {}
-        units_used: set[str] = set()
         for frame in iter_frames(self.path, truncated=truncated):
             key = tuple(frame.columns)
             if key not in mapping_cache:
@@ -274,7 +287,7 @@ class LammpsSource(ForceSource):
                 )
             mapping = mapping_cache[key]
             units = unit_name or frame.units or "si"
-            units_used.add(units)
+            state["units_used"].add(units)
             if units not in UNIT_SYSTEMS:
                 raise InputError(f"ITEM: UNITS {units!r} is not supported ({', '.join(UNIT_SYSTEMS)})",
                                  file=frame.file, line=frame.line, timestep=frame.timestep)
@@ -292,22 +305,28 @@ class LammpsSource(ForceSource):
                         f"(next one is {pending_atoms.timestep})",
                         file=frame.file, line=frame.line, timestep=frame.timestep, parameter="atoms")
                 atoms = _AtomFrame(pending_atoms, UNIT_SYSTEMS[units])
-                particle_frames.append(atoms)
-            snap = self._snapshot(frame, mapping, atoms, UNIT_SYSTEMS[units], counters, wall_info)
-            snapshots.append(snap)
+            yield frame, mapping, atoms, UNIT_SYSTEMS[units]
+
+    @staticmethod
+    def _new_state() -> dict:
+        return {"counters": {"tensile": 0, "zero": 0, "duplicates": 0}, "wall_info": {}, "units_used": set()}
+
+    def _finish(self, snapshots: list, particles, state: dict, stacklevel: int = 4):
+        """The dataset of the snapshots: provenance attributes, the tensile warning, from_snapshots."""
+        opts = self.options
         if not snapshots:
             raise InputError("no frames in the file", file=self.path)
         if any("applied_load" in s for s in snapshots):
             for s in snapshots:
                 s.setdefault("applied_load", 0.0)
-        particles = _particles(particle_frames) if particle_frames else None
+        counters, wall_info = state["counters"], state["wall_info"]
         attrs = {
             "lammps_pair_style": opts["pair_style"],
             "lammps_tensile_contacts": counters["tensile"],
             "lammps_tensile_handling": opts["tensile"],
             "lammps_zero_force_rows_dropped": counters["zero"],
             "lammps_duplicate_pairs_dropped": counters["duplicates"],
-            "lammps_units": ", ".join(sorted(units_used)),
+            "lammps_units": ", ".join(sorted(state["units_used"])),
         }
         if wall_info:
             attrs["lammps_walls"] = {k: v["wall"] for k, v in wall_info.items()}
@@ -315,8 +334,25 @@ class LammpsSource(ForceSource):
             warnings.warn(
                 f"{self.path}: {counters['tensile']} contact(s) had a negative (tensile) normal force; "
                 f"tensile={opts['tensile']!r} {'set them to 0' if opts['tensile'] == 'clip' else 'dropped them'}",
-                GranstatWarning, stacklevel=3)
-        return from_snapshots(snapshots, particles=particles, source=self.name, source_options=opts, attrs=attrs)
+                GranstatWarning, stacklevel=stacklevel)
+        # validated once, by ForceSource.read (which calls _read), not here and again there
+        return from_snapshots(snapshots, particles=particles, source=self.name, source_options=opts, attrs=attrs,
+                              check=False)
+
+    def _read(self):
+        if self.options["chunks"] is not None:
+            from granstat_lammps.lazy import read_lazy
+
+            return read_lazy(self)
+        state = self._new_state()
+        snapshots = []
+        particle_frames = []
+        for frame, mapping, atoms, units in self._walk(state):
+            if atoms is not None:
+                particle_frames.append(atoms)
+            snapshots.append(self._snapshot(frame, mapping, atoms, units, state["counters"], state["wall_info"]))
+        particles = _particles(particle_frames) if particle_frames else None
+        return self._finish(snapshots, particles, state)
 
     # ------------------------------------------------------------------
     def _snapshot(self, frame: Frame, mapping: dict[str, int], atoms, units, counters, wall_info) -> dict:
@@ -361,16 +397,21 @@ class LammpsSource(ForceSource):
             elif atoms is not None:
                 branch = atoms.position(ids_i, frame) - atoms.position(ids_j, frame)
                 branch = atoms.minimum_image(branch)
-        distance = col("distance")
-        unit = None
-        if branch is not None:
-            norm = np.sqrt(np.einsum("ij,ij->i", branch, branch))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                unit = branch / norm[:, None]
-        if distance is not None:
-            distance = scaled(distance, length)
-        elif branch is not None:
-            distance = norm
+        lazy: dict = {}
+
+        def branch_norm():  # |b| and the unit vector n = b / |b|, made only where needed
+            if "unit" not in lazy:
+                lazy["norm"] = lazy["unit"] = None
+                if branch is not None:
+                    norm = np.sqrt(np.einsum("ij,ij->i", branch, branch))
+                    with np.errstate(invalid="ignore", divide="ignore"):
+                        lazy["unit"] = branch / norm[:, None]
+                    lazy["norm"] = norm
+            return lazy["norm"], lazy["unit"]
+
+        def distance():
+            d = col("distance")
+            return scaled(d, length) if d is not None else branch_norm()[0]
 
         fn_signed = col("normal_force")
         fn_vec = vec("normal_force_")
@@ -379,12 +420,14 @@ class LammpsSource(ForceSource):
         ft_mag = col("tangential_force")
         if fn_signed is not None:
             normal = scaled(fn_signed, force_unit)
-            if fn_vec is None and unit is not None:
-                fn_vec = normal[:, None] * unit / force_unit
+            if fn_vec is None and ft_vec is not None and branch is not None:
+                fn_vec = normal[:, None] * branch_norm()[1] / force_unit
         elif fn_vec is not None:
+            unit = branch_norm()[1]
             normal = (np.einsum("ij,ij->i", fn_vec, unit) if unit is not None
                       else np.linalg.norm(fn_vec, axis=1)) * force_unit
         elif f_total is not None:
+            unit = branch_norm()[1]
             if unit is None:
                 raise InputError(
                     "the total contact force needs a branch vector to give the normal force: dump the "
@@ -407,35 +450,32 @@ class LammpsSource(ForceSource):
             tangential = np.linalg.norm(ft_vec, axis=1) * force_unit
         else:
             tangential = None
+        if f_total is None and fn_vec is None and branch is not None and ft_mag is not None and not ft_mag.any():
+            fn_vec = normal[:, None] * branch_norm()[1] / force_unit
         if f_total is None and fn_vec is not None and ft_vec is not None:
             f_total = fn_vec + ft_vec
         elif f_total is None and fn_vec is not None and ft_mag is not None and not ft_mag.any():
             f_total = fn_vec
-        bad = ~np.isfinite(normal)
-        if tangential is not None:
-            bad |= ~np.isfinite(tangential)
-        if bad.any():
-            k = int(np.argmax(bad))
+
+        # one pass (numba): non-finite forces, zero rows (neighbour pairs not in contact), tensile rows
+        keep = np.empty(n, dtype=np.bool_)
+        normal_out = np.empty(n, dtype=np.float64)
+        mode = self.options["tensile"]
+        first_bad, zeros, tensile, first_tensile = _kernels.classify_contacts(
+            normal, tangential if tangential is not None else normal, tangential is not None,
+            {"clip": 0, "drop": 1, "raise": 2}[mode], keep, normal_out)
+        if first_bad >= 0:
+            k = first_bad
             raise InputError(f"non-finite force ({normal[k]}) in row {k + 1}", file=frame.file,
                              line=frame.data_line + k, timestep=frame.timestep)
-
-        keep = np.ones(n, dtype=bool)
-        zero = (normal == 0) & ((tangential == 0) if tangential is not None else True)
-        keep &= ~zero
-        counters["zero"] += int(zero.sum())
-        tensile = keep & (normal < 0)
-        if tensile.any():
-            counters["tensile"] += int(tensile.sum())
-            mode = self.options["tensile"]
-            if mode == "raise":
-                k = int(np.argmax(tensile))
-                raise InputError(f"negative (tensile) normal force {normal[k]:g} N in row {k + 1} "
-                                 "(tensile='clip' or 'drop' to accept)", file=frame.file,
-                                 line=frame.data_line + k, timestep=frame.timestep, parameter="tensile")
-            if mode == "drop":
-                keep &= ~tensile
-            else:
-                normal = np.where(tensile, 0.0, normal)
+        counters["zero"] += zeros
+        counters["tensile"] += tensile
+        if tensile and mode == "raise":
+            k = first_tensile
+            raise InputError(f"negative (tensile) normal force {normal[k]:g} N in row {k + 1} "
+                             "(tensile='clip' or 'drop' to accept)", file=frame.file,
+                             line=frame.data_line + k, timestep=frame.timestep, parameter="tensile")
+        normal = normal_out
         # duplicate pairs (a pair listed twice, either order)
         lo, hi = np.minimum(ids_i, ids_j), np.maximum(ids_i, ids_j)
         pair_key = lo * (int(hi.max(initial=0)) + 1) + hi
@@ -461,16 +501,16 @@ class LammpsSource(ForceSource):
         overlap = col("overlap")
         if overlap is not None:
             overlap = overlap * length
-        elif atoms is not None and distance is not None:
-            overlap = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame) - distance
+        elif atoms is not None and distance() is not None:
+            overlap = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame) - distance()
         extras = {}
         if f_total is not None:
             extras["force"] = scaled(f_total, force_unit)
         if overlap is not None:
             snap["overlap"] = overlap[sel]
-        if atoms is not None and unit is not None and overlap is not None:
+        if atoms is not None and branch is not None and overlap is not None:
             r_i = atoms.radius(ids_i, frame)
-            point = atoms.position(ids_i, frame) - unit * (r_i - overlap / 2)[:, None]
+            point = atoms.position(ids_i, frame) - branch_norm()[1] * (r_i - overlap / 2)[:, None]
             extras["contact"] = point
         if atoms is not None:
             r_sum = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame)
@@ -536,20 +576,15 @@ def vec_pair(data, mapping, suffix):
 
 
 def _ids(values: np.ndarray, name: str, frame: Frame, mapping) -> np.ndarray:
-    """Particle ids from a float column (LIGGGHTS writes them as decimals)."""
-    if values.size and np.isfinite(values).all():
-        as_int = values.astype(np.int64)
-        if as_int.min() >= 1 and np.array_equal(as_int, values):  # the usual case: exact whole numbers
-            return as_int
-    rounded = np.rint(values)
-    bad = ~np.isfinite(values) | (np.abs(values - rounded) > 1e-6 * np.maximum(1.0, np.abs(values))) | (rounded < 1)
-    if bad.any():
-        k = int(np.argmax(bad))
+    """Particle ids from a float column (LIGGGHTS writes them as decimals), one numba pass."""
+    out = np.empty(values.size, dtype=np.int64)
+    k = _kernels.whole_ids(values, out)
+    if k >= 0:
         raise InputError(
             f"{name} is not a positive whole number: {values[k]!r} in row {k + 1} (LIGGGHTS: write ids "
             "with %.10g, its %d prints garbage)", file=frame.file, line=frame.data_line + k,
             column=frame.columns[mapping[name]], timestep=frame.timestep)
-    return rounded.astype(np.int64)
+    return out
 
 
 class _AtomFrame:
