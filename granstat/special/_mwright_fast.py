@@ -16,16 +16,18 @@ interpolant serves scalar callers (:func:`log_m_scalar`, the integrands of
 Evaluation of arrays: every degree-16 piece is re-expanded, from its own
 Chebyshev series (no further calls to the accurate method), into dyadic
 sub-pieces of degree ``EVAL_DEGREE`` = 7 that meet the same tolerance, stored as
-monomials in the local variable t = x s_p + o_p (one cache line of 8
-coefficients per piece) and evaluated by Estrin's scheme: depth 3 instead of a
-16-step dependent recurrence, 8 coefficient loads instead of 17.  The lookup,
+monomials in the local variable t = x s_p + o_p (one row of ``EVAL_ROW`` = 10
+numbers per piece: s_p, o_p, a_0 .. a_7) and evaluated by Estrin's scheme:
+depth 3 instead of a 16-step dependent recurrence, 8 coefficient loads
+instead of 17.  Where they cannot meet it (nu > ~0.998, near the spike) the
+array is evaluated on the degree-16 pieces (:func:`eval_chebyshev`).  The lookup,
 the clamping at the ends and the selection of the result are branch-free, so
 random x cost no mispredictions.  For M itself the kernel writes
 max(log M, ``LOG_FLOOR``) and NumPy's SIMD exp does the rest: its fast path
 holds only for results above ~1e-307 (exp(-709) is ~70x slower per value
 here), so values past ``x_cut``, where log M < ``LOG_FLOOR`` = -707
 (M < 9.1e-308, below the 1e-300 of the accuracy target), are set to 0
-afterwards, and only when there are any.
+afterwards by a multiply with a mask the kernel writes, only when there are any.
 """
 
 from __future__ import annotations
