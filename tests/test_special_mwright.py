@@ -239,14 +239,14 @@ def test_fast_path_edges(nu):
 
 
 def test_nu_next_to_one():
-    """1 - nu < 1e-4 is refused; just outside, arrays use the degree-16 pieces where degree 7 fails."""
+    """1 - nu < 1e-4 is refused; just outside, arrays use the degree-16 pieces where degree 6 fails."""
     for fn in (mwright, log_mwright):
         with pytest.raises(InputError) as info:
             fn(np.ones(3), 1 - 1e-5)
         assert info.value.parameter == "nu"
     for nu in (0.9995, 1 - 1e-4):
         interp = mwright_interpolant(nu)
-        assert not interp.converged  # the degree-7 pieces stop at their finest level there
+        assert not interp.converged  # the degree-6 pieces stop at their finest level there
         x = np.linspace(0.0, interp.x_hi * 0.9999, 20001)
         slow = mwright_tables(nu).log_direct(x)
         allowed = np.maximum(1e-12, 10 * np.maximum(-slow, 1) / (1 - nu) * EPS)

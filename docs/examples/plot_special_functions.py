@@ -115,7 +115,7 @@ print(f"alpha = 1.8, beta = 0.9: mass on x > 0 = {mass:.6f} (the tail beyond 1e4
 # -----
 # ``special.mwright`` builds per-order tables once (cached), and for arrays of
 # 500 points or more piecewise polynomial interpolants of log M_nu (degree 16
-# Chebyshev, re-expanded into degree-7 pieces for arrays); later calls with
+# Chebyshev, re-expanded into degree-6 pieces for arrays); later calls with
 # the same order only evaluate. The naive series costs its number
 # of terms per point, whatever the accuracy it delivers. Timings on this
 # machine (noisy: best of 3):

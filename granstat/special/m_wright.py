@@ -17,7 +17,7 @@ Per nu, tables are built once and cached (series coefficients, the zeta
 lattice of the integral representation; see :mod:`._mwright_kernels`) and,
 for arrays of ``FAST_MIN_SIZE`` values or more, piecewise polynomial
 interpolants of log M_nu (degree 16 Chebyshev from the accurate method,
-re-expanded into degree-7 monomial pieces for arrays; see
+re-expanded into degree-6 monomial pieces for arrays; see
 :mod:`._mwright_fast`).  M below exp(-707) ~ 9.1e-308 is returned as 0
 (absolute error < 1e-300; ``log_mwright`` stays finite there).
 """
@@ -114,10 +114,10 @@ class MWrightInterpolant:
     ``lookup``, ``inv_cell``, ``piece_lo``, ``piece_scale`` and ``coefs``: the
     degree-16 Chebyshev pieces (scalar callers); ``eval_lookup`` (row offsets
     per finest cell, uint32), ``eval_inv_cell`` and ``eval_rows`` (flat, per
-    piece [s_p, o_p, a_0 .. a_7]: log M = sum a_j t^j, t = x s_p + o_p): the
-    degree-7 pieces that arrays are evaluated with; ``x_cut``: where log M_nu
+    piece [s_p, o_p, a_0 .. a_6]: log M = sum a_j t^j, t = x s_p + o_p): the
+    degree-6 pieces that arrays are evaluated with; ``x_cut``: where log M_nu
     falls below ``LOG_FLOOR`` = -707 past the mode (M = 0 from there on);
-    ``converged``: False when some degree-7 piece reached the finest level
+    ``converged``: False when some degree-6 piece reached the finest level
     allowed without meeting its tolerance (nu > ~0.998, where the spike at
     x = 1 narrows); arrays are then evaluated on the degree-16 pieces.
     """
@@ -146,7 +146,7 @@ class MWrightInterpolant:
     def evaluate(self, x: np.ndarray, *, log: bool) -> np.ndarray:
         """log M_nu(|x|) or M_nu(|x|) for a contiguous float64 array ``x``.
 
-        Unconverged degree-7 pieces (see the class) hand the work to the degree-16 ones.
+        Unconverged degree-6 pieces (see the class) hand the work to the degree-16 ones.
         """
         out = np.empty_like(x)
         if not self.converged:
@@ -212,7 +212,7 @@ def _lookup_table(x_hi: float, levels: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, piece_level, coefs):
-    """The degree-7 monomial pieces (lookup of row offsets, 1/cell, rows), x_cut, and whether all converged."""
+    """The degree-6 monomial pieces (lookup of row offsets, 1/cell, rows), x_cut, and whether all converged."""
     n1 = F.EVAL_DEGREE + 1
     capacity = 4 * piece_lo.size * 8
     while True:
