@@ -149,7 +149,7 @@ def _info(frame: Frame) -> FrameInfo:
                      frame.label)
 
 
-def _stub(value):
+def _schema_only(value):
     """A per-contact array made empty (the schema, not the values: a new array, no view that would keep
     the snapshot's memory alive); scalars as they are."""
     if isinstance(value, tuple):
@@ -169,7 +169,7 @@ def read_lazy(source) -> xr.Dataset:
 
     state = source._new_state()
     plans = []
-    stubs = []
+    schemas = []
     first_atoms = None
     for frame, mapping, atoms, units in source._walk(state):
         snap = source._snapshot(frame, mapping, atoms, units, state["counters"], state["wall_info"])
@@ -183,7 +183,7 @@ def read_lazy(source) -> xr.Dataset:
         plans.append({"frame": _info(frame), "atoms": _info(atoms.frame) if atoms is not None else None,
                       "mapping": mapping, "units": units, "count": int(np.asarray(snap["normal_force"]).size),
                       "has_xyz": atoms is not None and atoms.xyz is not None})
-        stubs.append({name: _stub(value) for name, value in snap.items()})
+        schemas.append({name: _schema_only(value) for name, value in snap.items()})
         del snap, frame, atoms  # one snapshot at a time
     particles = None
     if first_atoms is not None:
@@ -193,11 +193,11 @@ def read_lazy(source) -> xr.Dataset:
             particles["radius"] = f.radii[f.order]
         if f.masses is not None:
             particles["mass"] = f.masses[f.order]
-        if f.xyz is not None:  # placeholders of the right shape (no memory); made lazy below
+        if f.xyz is not None:  # zero arrays of the right shape (a broadcast: no memory), made lazy below
             shape = (len(plans), f.sorted_ids.size)
             particles["x"] = particles["y"] = particles["z"] = np.broadcast_to(np.float64(0.0), shape)
         first_atoms = None
-    template = source._finish(stubs, particles, state, stacklevel=5)
+    template = source._finish(schemas, particles, state, stacklevel=5)
     has_applied_load = "applied_load" in template.variables
     wall_info = dict(state["wall_info"])
     contact_names = [n for n, v in template.variables.items() if v.dims == ("contact",) and n != "snapshot_index"]
