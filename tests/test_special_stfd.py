@@ -164,3 +164,15 @@ def test_beta_next_to_alpha_is_refused_or_resolved():
     t = np.array([0.1, 1.0, 5.0])
     e = [mittag_leffler(-t, 1 - d) / np.exp(-t) - 1 for d in (2e-4, 4e-4)]
     np.testing.assert_allclose(e[1] / e[0], 2.0, rtol=0.02)
+
+
+def test_alpha_next_to_two_is_linear_in_two_minus_alpha():
+    """G_(2 - eps, beta) -> M_(beta/2)/2 linearly in eps, down to eps = 1e-11 (the peak of K_alpha,
+    of width ~eps, is integrated in a variable centred on it, free of the rounding of log x)."""
+    x = np.array([0.1, 0.5, 1.0, 2.0, 3.0])
+    for beta in (0.8, 1.4):
+        limit = 0.5 * mwright(x, beta / 2)
+        slope = (stfd_green(x, 2 - 1e-6, beta) / limit - 1) / 1e-6
+        for eps in (1e-8, 1e-10, 1e-11):
+            np.testing.assert_allclose((stfd_green(x, 2 - eps, beta) / limit - 1) / eps, slope,
+                                       rtol=0, atol=5e-3 * np.max(np.abs(slope)) + 1e-12 / eps)

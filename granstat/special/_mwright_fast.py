@@ -85,7 +85,17 @@ def log_m_scalar(x, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi):
         return -np.inf
     cell = min(int(x * inv_cell), lookup.shape[0] - 1)
     p = lookup[cell]
-    return _chebyshev_value(coefs, p, (x - piece_lo[p]) * piece_scale[p] - 1.0)
+    t = (x - piece_lo[p]) * piece_scale[p] - 1.0
+    # the recurrence of _chebyshev_value, written out: calling it from here made the
+    # quadrature of stfd_green, whose integrand this is, about 2x slower (numba 0.68)
+    b1 = 0.0
+    b2 = 0.0
+    t2 = 2.0 * t
+    for j in range(coefs.shape[1] - 1, 0, -1):
+        b0 = coefs[p, j] + t2 * b1 - b2
+        b2 = b1
+        b1 = b0
+    return coefs[p, 0] + t * b1 - b2
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")

@@ -7,7 +7,8 @@ variable u = log r by adaptive Gauss-Kronrod (7/15) quadrature:
   neutral density, nu = beta/alpha):
 
   .. math::  G_{\alpha,\beta}(x) = \int_0^\infty M_\nu(r)\,K_\alpha(x/r)\,\frac{dr}{r}
-             = \int_{-\infty}^{\infty} M_\nu(e^u)\,K_\alpha(x e^{-u})\,du ;
+             = \int_{-\infty}^{\infty} M_\nu(x e^v)\,K_\alpha(e^{-v})\,dv
+             \quad (v = u - \log x) ;
 
 * the Mittag-Leffler function as the Laplace transform of M_beta:
 
@@ -78,13 +79,18 @@ def log_neutral_scalar(lz, alpha, sin_half, cos_quarter):
 
 @njit(cache=True, error_model="numpy")
 def _integrand(kind, u, x, alpha, sin_half, cos_quarter, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi):
-    r = math.exp(u)
+    # kind 0, G_{alpha,beta}(x): ``x`` holds log x and ``u`` the variable v = u - log x,
+    # M(x e^v) K(e^-v), centred on the peak of K, whose width ~ pi (2 - alpha)/(2 alpha)
+    # shrinks to nothing as alpha -> 2: written as u - log x its nodes would carry the
+    # rounding of log x (1e-16 against a width of 1e-10: ~1e-6 of K per node).
+    # kind 1, Mittag-Leffler E_beta(-x): M(e^u) exp(-x e^u) e^u.
+    log_r = x + u if kind == 0 else u
+    r = math.exp(log_r)
     lm = log_m_scalar(r, lookup, inv_cell, piece_lo, piece_scale, coefs, x_hi)
     if lm == -np.inf:
         return 0.0
-    if kind == 0:  # G_{alpha,beta}(x): M(e^u) K(x e^-u), here x holds log x
-        return math.exp(lm + log_neutral_scalar(x - u, alpha, sin_half, cos_quarter))
-    # Mittag-Leffler E_beta(-x): M(e^u) exp(-x e^u) e^u
+    if kind == 0:
+        return math.exp(lm + log_neutral_scalar(-u, alpha, sin_half, cos_quarter))
     return math.exp(lm - x * r + u)
 
 

@@ -98,9 +98,11 @@ def _green_convolution(ax, alpha, beta):
             out[i] = 0.0
             continue
         lx = math.log(x)
-        u_lo = min(lx, 0.0) - 45.0 / (1.0 + alpha) - 2.0
-        cand = [lx, 0.0] + [lx + d for d in offsets_k] + [d for d in offsets_m]
-        pts = sorted({u_lo, u_hi, *(p for p in cand if u_lo < p < u_hi)})
+        # the kernel integrates in v = u - log x (the peak of K at v = 0, that of M at v = -log x)
+        v_lo = min(lx, 0.0) - 45.0 / (1.0 + alpha) - 2.0 - lx
+        v_hi = u_hi - lx
+        cand = [0.0, -lx] + offsets_k + [d - lx for d in offsets_m]
+        pts = sorted({v_lo, v_hi, *(p for p in cand if v_lo < p < v_hi)})
         breaks = np.array(pts)
         out[i] = S.adaptive_integral(0, breaks, lx, alpha, sin_half, cos_quarter, *args, _REL_TOL)
     return out
