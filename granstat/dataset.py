@@ -22,6 +22,7 @@ identical attributes).
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import json
 import os
@@ -430,6 +431,12 @@ def _check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file=None) -> Non
         raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")
 
 
+def _synchronous_dask():
+    import dask
+
+    return dask.config.set(scheduler="synchronous")
+
+
 def _checked_blocks(ds: xr.Dataset, file=None) -> xr.Dataset:
     """``ds`` with its dask-backed checked variables wrapped: each block runs :func:`validate`'s value
     rules when it is computed (so a lazy dataset is checked while it is written, in one pass)."""
@@ -478,14 +485,22 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise InputError("folder does not exist", file=folder)
-    if any(_is_dask(variable) for variable in ds.variables.values()):
+    lazy = any(_is_dask(variable) for variable in ds.variables.values())
+    if lazy:
         ds = _checked_blocks(ds, path)  # lazy values are checked while they are written, block by block
     encoding = {name: {"_FillValue": None} for name in ds.variables}
     fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=".nc.tmp", dir=folder)
     os.close(fd)
     try:
         with NETCDF_LOCK:
-            ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+            # A lazy dataset is written one block at a time, on this thread: with dask's thread
+            # pool a block that fails leaves its siblings running, and one of them reopens the
+            # file in mode "a", which netCDF4 takes as "create", after the temporary file was
+            # removed.  The writes are serialized by the file lock anyway, and one block at a
+            # time bounds the memory.  (compute=False + .compute() would leave the file open
+            # on failure: to_netcdf closes it only when it computes itself.)
+            with _synchronous_dask() if lazy else contextlib.nullcontext():
+                ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

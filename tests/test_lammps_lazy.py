@@ -156,6 +156,35 @@ def test_a_file_changed_after_opening_fails_when_computed_naming_file_line_times
     assert info.value.file == path and info.value.timestep == 200
 
 
+def test_failed_lazy_save_leaves_no_file_behind(tmp_path):
+    """A block that fails must not leave slower sibling blocks running: one of them would
+    reopen the removed temporary file in netCDF4's mode "a", which creates it again."""
+    import time
+
+    path = synthetic(tmp_path, n_frames=3)
+    eager = gs.load(path, source="lammps", columns=COLUMNS, tensile="drop")
+    n = eager.sizes["contact"]
+
+    def slow_unless_first(block, block_info=None):
+        if block_info[0]["array-location"][0][0] == 0:
+            block = block.copy()
+            block[0] = -1.0  # the first block fails its check at once
+        else:
+            time.sleep(0.2)  # the others are still being computed when it does
+        return block
+
+    bad = eager.chunk({"contact": 4})
+    bad["normal_force"] = ("contact", bad.normal_force.data.map_blocks(slow_unless_first, dtype=np.float64),
+                           eager.normal_force.attrs)
+    with pytest.raises(gs.InputError, match="negative values \\(first at contact 0\\)"):
+        gs.save(bad, tmp_path / "bad.nc")
+    time.sleep(0.5)  # give any block still running the time to touch the file
+    assert [p for p in os.listdir(tmp_path) if p.endswith((".tmp", ".nc"))] == []
+    open_files = [os.readlink(f"/proc/self/fd/{fd}") for fd in os.listdir("/proc/self/fd")
+                  if os.path.exists(f"/proc/self/fd/{fd}")]
+    assert not [f for f in open_files if ".granstat-" in f]
+
+
 def test_validate_does_not_compute_and_save_checks_every_block(tmp_path):
     path = synthetic(tmp_path, n_frames=3)
     eager = gs.load(path, source="lammps", columns=COLUMNS, tensile="drop")
