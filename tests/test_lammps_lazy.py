@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 
 import numpy as np
 import pytest
@@ -159,8 +160,6 @@ def test_a_file_changed_after_opening_fails_when_computed_naming_file_line_times
 def test_failed_lazy_save_leaves_no_file_behind(tmp_path):
     """A block that fails must not leave slower sibling blocks running: one of them would
     reopen the removed temporary file in netCDF4's mode "a", which creates it again."""
-    import time
-
     path = synthetic(tmp_path, n_frames=3)
     eager = gs.load(path, source="lammps", columns=COLUMNS, tensile="drop")
     n = eager.sizes["contact"]
