@@ -13,7 +13,7 @@ from granstat import dataset, sources, special, stats
 from granstat import models
 from granstat import fitting
 from granstat.fitting import fit
-from granstat import plot
+from granstat import plot, plot_style
 from granstat._version import __version__
 from granstat.dataset import from_snapshots, open_dataset as open, save, validate
 from granstat.errors import GranstatWarning, InputError
@@ -38,6 +38,7 @@ __all__ = [
     "open",
     "open_source",
     "plot",
+    "plot_style",
     "run_scene",
     "save",
     "scene",

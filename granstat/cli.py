@@ -225,9 +225,14 @@ def _cmd_fit(args) -> int:
 
 
 def _cmd_plot(args) -> int:
+    from granstat.plot import figure_format
+    from granstat.plot_style import check_style
+
+    fmt = figure_format(args.output, args.figure_format)  # before any work: a bad name costs nothing
+    check_style(args.style)
     report = _fit_from_args(args)
-    report.plot(path=args.output)
-    print(f"wrote {args.output}")
+    report.plot(path=args.output, format=fmt, style=args.style, dpi=args.dpi)
+    print(f"wrote {args.output} ({fmt}{', style ' + args.style if args.style else ''})")
     return 0
 
 
@@ -269,6 +274,10 @@ def _register_fit_commands(sub) -> None:
     _add_fit_arguments(p)
     p.set_defaults(models="paper")
     p.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf, .svg)")
+    p.add_argument("--format", dest="figure_format", choices=("png", "pdf", "svg"),
+                   help="figure format (default: from the suffix of -o)")
+    p.add_argument("--style", help="paper, talk, a matplotlib style name or a .mplstyle file")
+    p.add_argument("--dpi", type=float, help="resolution of PNG output (default: the style's, 150; paper 300)")
     p.set_defaults(func=_cmd_plot, outputs=("output",))
 
 

@@ -1,25 +1,153 @@
-"""Figures of P(f) and fitted models, in the layout of the paper's Figs. 2-4.
+"""Figures of P(f), fitted models and force networks, in the layout of the paper's Figs. 1-4.
 
-Each snapshot is a row of three panels: P(f) on log-log axes and on
-semilog axes (log P, linear f), with the data's Poisson error bars and every
-fitted curve, and the normalized residuals (P_data - P_model) / error.
-Axis labels come from the variables' ``long_name``/``units`` attributes.
+Each snapshot of a fit is a row of three panels:
 
-Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot
-state, so any backend, Agg included, works, and nothing opens a window).
+* **log-log** P(f) on the fit's bins, with 68 % Poisson (Garwood) intervals,
+  which never reach zero, so no error bar falls off a log axis; bins holding
+  a single contact are drawn hollow and empty bins as grey marks on the
+  bottom edge (they cannot sit on a log axis, and are not hidden); zero
+  forces, which no log axis shows, are counted in the panel;
+* **semilog** P(f) (log P, linear f) on linear bins of its own, so weak
+  contacts are not a stack of log bins at f = 0; the panel starts where the
+  data have mass (leading bins that together hold less than
+  ``semilog_min_share`` of the contacts are left out) and says in the panel
+  which share of the contacts lies below its left edge;
+* **residuals** (n - mu) / sqrt(mu) of every model on the log bins, as points
+  (no lines across gaps; each model its own marker), with the +-2 band; the
+  symmetric range is set by a robust quantile of all residuals, so one bin
+  cannot set it, and points beyond it are drawn at the edge as triangles.
+
+The legend of each row stands outside the data, to the right of the row.
+Colours, line styles and markers come from :mod:`granstat.plot_style`, so a
+model looks the same in every figure; ``style=`` applies ``"paper"``,
+``"talk"`` or any matplotlib style while drawing and saving.
+
+Every function returns the :class:`matplotlib.figure.Figure` (built without
+pyplot state: any backend works and nothing opens a window), takes ``ax=`` or
+``axes=`` to draw into a figure of the user's own, and writes PNG, PDF or SVG
+through :func:`save_figure` (atomic; the format from the suffix or
+``format=``).  Axis labels come from the variables' ``long_name``/``units``.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.plot_style import DATA, model_style, paper_curve_style, style_context
+from granstat.plot_style import _resolve as _resolve_style
 
-__all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs"]
+__all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs", "save_figure", "figure_format",
+           "FIGURE_FORMATS"]
+
+#: The formats :func:`save_figure` writes.
+FIGURE_FORMATS = ("png", "pdf", "svg")
+_FORCE_LABEL = "normalized force f = F/⟨F⟩"
 
 
+# ----------------------------------------------------------------------------- files
+def figure_format(path, format: str | None = None) -> str:
+    """The format a figure at ``path`` is written in: ``format``, else the suffix; an InputError otherwise.
+
+    Called before any drawing, so a bad name costs nothing.
+    """
+    if path is None:
+        raise InputError("a figure needs a path to be written to", parameter="path")
+    text = os.fspath(path)
+    suffix = os.path.splitext(text)[1].lower().lstrip(".")
+    if format is not None:
+        if not isinstance(format, str) or format.lower() not in FIGURE_FORMATS:
+            raise InputError(f"unknown figure format {format!r}; use {', '.join(FIGURE_FORMATS)}", parameter="format")
+        format = format.lower()
+        if suffix and suffix != format:
+            raise InputError(f"the suffix .{suffix} contradicts format={format!r}", file=text)
+        return format
+    if suffix not in FIGURE_FORMATS:
+        what = f"unknown figure suffix .{suffix}" if suffix else "no figure suffix"
+        raise InputError(f"{what}: name the file .png, .pdf or .svg (or pass a format)", file=text)
+    return suffix
+
+
+def _metadata(fmt: str) -> dict:
+    # no dates or versions in the files: the same figure gives the same bytes
+    if fmt == "png":
+        return {"Software": None}
+    if fmt == "pdf":
+        return {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None}
+    if fmt == "svg":
+        return {"Date": None, "Creator": None}
+    return {}
+
+
+def save_figure(fig, path, format: str | None = None, *, dpi: float | None = None, style=None) -> str:
+    """Write ``fig`` to ``path`` (PNG, PDF or SVG) atomically; return the path.
+
+    The figure goes to a unique temporary file in the target folder, which is
+    renamed over ``path`` (:func:`os.replace`) only once it is complete; on
+    any failure the temporary file is removed and ``path`` is untouched.  The
+    files carry no dates and SVG ids are salted with a fixed string, so the
+    same figure gives the same bytes.  ``style``
+    (default: the style the figure was drawn with) is in effect while saving,
+    for the settings matplotlib reads then (``savefig.dpi``, PDF font type).
+    """
+    fmt = figure_format(path, format)
+    target = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(target))
+    if not os.path.isdir(folder):
+        raise InputError("the folder of the figure does not exist", file=target)
+    fig = _root_figure(fig)
+    style = getattr(fig, "_granstat_style", None) if style is None else style
+    fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=f".tmp.{fmt}", dir=folder)
+    os.close(fd)
+    try:
+        with style_context(style):
+            import matplotlib as mpl
+
+            if fmt == "svg" and mpl.rcParams["svg.hashsalt"] is None:
+                mpl.rcParams["svg.hashsalt"] = "granstat"  # fixed ids: the same figure, the same bytes
+            kwargs = {"format": fmt, "metadata": _metadata(fmt)}
+            if dpi is not None:
+                kwargs["dpi"] = dpi
+            fig.savefig(tmp, **kwargs)
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return target
+
+
+def _root_figure(obj):
+    get = getattr(obj, "get_figure", None)
+    if get is not None:
+        try:
+            root = get(root=True)
+        except TypeError:  # matplotlib < 3.10
+            root = get()
+            while getattr(root, "figure", root) is not root:
+                root = root.figure
+        if root is not None:
+            return root
+    return obj
+
+
+def _new_figure(figsize, dpi=None):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize, dpi=dpi, layout="constrained")
+
+
+def _finish(fig, style, path, format, dpi, created=True):
+    if created or getattr(fig, "_granstat_style", None) is None:
+        fig._granstat_style = style  # what save_figure applies later (PDF font type, dpi)
+    if path is not None:
+        save_figure(fig, path, format, dpi=dpi, style=style)
+    return fig
+
+
+# ----------------------------------------------------------------------------- labels
 def label_from_attrs(da, fallback: str = "") -> str:
     """``long_name [units]`` of a DataArray (units ``1`` left out), as xarray's plot labels."""
     attrs = getattr(da, "attrs", {}) or {}
@@ -28,32 +156,160 @@ def label_from_attrs(da, fallback: str = "") -> str:
     return f"{name} [{units}]" if units and units != "1" else str(name)
 
 
-def _distribution_from(entry: dict, bins, spacing):
-    """(centres, density, error, edges, n_total, P(f) dataset or None) for one report entry."""
-    from granstat.stats import force_distribution
+def _thin_log_ticks(ax, axis: str, width_in: float) -> None:
+    """At most as many labelled decades as fit the panel (no colliding tick labels)."""
+    import matplotlib as mpl
+    from matplotlib.ticker import LogLocator, NullFormatter
+
+    size = mpl.rcParams[f"{axis}tick.labelsize"]
+    size = mpl.font_manager.FontProperties(size=size).get_size_in_points()
+    label_in = (3.6 if axis == "x" else 1.8) * size / 72.0  # "10^-6" is about 3.6 em wide, 1.8 em tall
+    numticks = max(3, int(width_in / label_in))
+    target = ax.xaxis if axis == "x" else ax.yaxis
+    target.set_major_locator(LogLocator(base=10.0, numticks=numticks))
+    target.set_minor_locator(LogLocator(base=10.0, subs=np.arange(2, 10) * 0.1, numticks=100))
+    target.set_minor_formatter(NullFormatter())
+
+
+# ----------------------------------------------------------------------------- data
+def _garwood(counts):
+    """68 % central Poisson interval of each count (Garwood 1936): (low, high), low > 0 for n >= 1."""
+    from scipy.stats import chi2
+
+    n = np.asarray(counts, dtype=float)
+    low = np.where(n > 0, 0.5 * chi2.ppf(0.16, 2 * np.maximum(n, 1e-300)), 0.0)
+    high = 0.5 * chi2.ppf(0.84, 2 * (n + 1))
+    return low, high
+
+
+def _log_bins(entry: dict, bins, spacing):
+    """(edges, counts, N, zero count) of a report entry on the fit's bins."""
+    from granstat.stats import bin_edges
 
     if entry.get("forces") is not None:
-        dist = force_distribution(entry["forces"], bins=bins, spacing=spacing)
-        edges = np.append(dist["bin_left"].values, dist["bin_right"].values[-1])
-        centres = dist["center_geometric"].values if spacing == "log" else dist["center"].values
-        return centres, dist["density"].values, dist["density_error"].values, edges, dist.attrs["n_total"], dist
+        forces = np.asarray(entry["forces"], dtype=float)
+        positive = forces[forces > 0]
+        if positive.size == 0:
+            raise InputError("no positive forces to plot", parameter="report")
+        edges = bin_edges(positive, bins, spacing)
+        counts, _ = np.histogram(positive, bins=edges)
+        zeros = int(entry.get("n_zero") or 0) + int(forces.size - positive.size)
+        return edges, counts.astype(float), float(forces.size), zeros
     edges = np.asarray(entry["edges"], dtype=float)
     counts = np.asarray(entry["counts"], dtype=float)
     n_total = float(entry.get("n_total") or counts.sum())
-    width = np.diff(edges)
-    centres = np.sqrt(edges[:-1] * edges[1:]) if edges[0] > 0 else 0.5 * (edges[:-1] + edges[1:])
-    return centres, counts / (n_total * width), np.sqrt(counts) / (n_total * width), edges, n_total, None
+    return edges, counts, n_total, 0
+
+
+def _centres(edges):
+    left, right = edges[:-1], edges[1:]
+    return np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
+
+
+def _semilog_bins(entry: dict, log_edges, log_counts, bins, min_share: float):
+    """(edges, counts, N, share below the first edge) for the semilog panel.
+
+    Linear bins of the forces (their own: log bins put every weak contact in a
+    stack at f = 0); leading bins that together hold less than ``min_share``
+    of the contacts are left out and their share returned.
+    """
+    if entry.get("forces") is not None:
+        forces = np.asarray(entry["forces"], dtype=float)
+        n = int(bins) if np.isscalar(bins) else max(len(bins) - 1, 5)
+        high = float(forces.max()) if forces.size else 1.0
+        edges = np.linspace(0.0, high if high > 0 else 1.0, n + 1)
+        counts, _ = np.histogram(forces, bins=edges)
+        counts = counts.astype(float)
+        total = float(forces.size)
+    else:
+        edges, counts = np.asarray(log_edges, dtype=float), np.asarray(log_counts, dtype=float)
+        total = float(entry.get("n_total") or counts.sum())
+    cumulative = np.cumsum(counts)
+    first = int(np.searchsorted(cumulative, min_share * total, side="right"))
+    first = min(first, counts.size - 1)
+    below = float(cumulative[first - 1]) / total if first > 0 else 0.0
+    return edges[first:], counts[first:], total, below
+
+
+def _draw_data(ax, centres, counts, widths, n_total, *, label="data", empty=True):
+    """P(f) with Garwood intervals; single-count bins hollow, empty ones marked on the bottom edge."""
+    import matplotlib as mpl
+
+    density = counts / (n_total * widths)
+    low, high = _garwood(counts)
+    lower = density - low / (n_total * widths)
+    upper = high / (n_total * widths) - density
+    ms = mpl.rcParams["lines.markersize"]
+    full = counts >= 2
+    one = counts == 1
+    handles = []
+    if np.any(full):
+        h = ax.errorbar(centres[full], density[full], yerr=[lower[full], upper[full]], fmt=DATA["marker"], ms=ms,
+                        color=DATA["color"], ecolor=DATA["ecolor"], elinewidth=0.8, label=f"{label} (68 % Poisson)",
+                        zorder=4)
+        handles.append(h)
+    if np.any(one):
+        h = ax.errorbar(centres[one], density[one], yerr=[lower[one], upper[one]], fmt=DATA["marker"], ms=ms,
+                        mfc="white", mec=DATA["color"], color=DATA["color"], ecolor=DATA["ecolor"], elinewidth=0.8,
+                        label="1 contact in bin", zorder=4)
+        handles.append(h)
+    if empty and np.any(counts == 0):
+        h, = ax.plot(centres[counts == 0], np.zeros(int(np.sum(counts == 0))), ls="none",
+                     marker=DATA["empty_marker"], ms=ms, mfc="none", mec=DATA["empty_color"], clip_on=False,
+                     transform=ax.get_xaxis_transform(), label="empty bin", zorder=4)
+        handles.append(h)
+    positive = counts > 0
+    if np.any(positive):
+        floor = np.min((low / (n_total * widths))[positive])
+        ceiling = np.max((high / (n_total * widths))[positive])
+        ax.set_ylim(floor / 2.0, ceiling * 2.0)
+    return handles
 
 
 def _curve(model, result, f):
     values = {p: result.params[p] for p in model.parameters}
-    y = model.pdf(f, values)
+    with np.errstate(all="ignore"):
+        y = np.asarray(model.pdf(f, values), dtype=float)
     return y * result.params.get("amplitude", 1.0)
 
 
+def _expected(model, result, edges, n_total):
+    from granstat.fitting.core import bin_probabilities
+
+    values = {p: result.params[p] for p in model.parameters}
+    with np.errstate(all="ignore"):
+        p = bin_probabilities(model, values, edges)
+    return n_total * result.params.get("amplitude", 1.0) * p
+
+
+def _model_object(report, name):
+    from granstat.models import get as get_model
+
+    return getattr(report, "model_objects", {}).get(name) or get_model(name)
+
+
+def _delta_label(name, delta):
+    if not np.isfinite(delta):
+        return name
+    return f"{name}  ΔAIC {delta:.1f}" if delta < 10 else f"{name}  ΔAIC {delta:.0f}"
+
+
+# ----------------------------------------------------------------------------- P(f) with fits
+def _check_axes(axes, rows):
+    array = np.asarray(axes, dtype=object)
+    if array.ndim == 1:
+        array = array.reshape(1, -1)
+    if array.shape != (rows, 3):
+        raise InputError(f"axes must be {rows} row(s) of 3 axes (log-log, semilog, residuals), got shape "
+                         f"{array.shape}", parameter="axes")
+    return array
+
+
 def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spacing: str | None = None,
-             paper_curves=None, path: str | os.PathLike | None = None, figsize=None, dpi: int = 120):
-    """Plot each snapshot's P(f) with every successful fit and the residuals.
+             paper_curves=None, axes=None, style=None, path: str | os.PathLike | None = None,
+             format: str | None = None, figsize=None, dpi: float | None = None, semilog_min_share: float = 0.005,
+             residual_quantile: float = 0.9, legend: bool = True):
+    """Plot each snapshot's P(f) with every successful fit and the residuals (see the module docstring).
 
     Parameters
     ----------
@@ -64,127 +320,244 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
     models
         Names of the fits to draw (default: every successful one).
     bins, spacing
-        Bins of the plotted P(f) (default: those of the fit).
+        Bins of the log-log panel and the residuals (default: those of the fit).
     paper_curves
-        Curves in the paper's own convention, drawn dashed on top:
+        Curves in the paper's own convention, drawn as a pale band of the
+        model's colour behind the fits:
         ``[(model name, {"alpha": 1.7, "D": 1.0, "z": 1.0}), ...]`` passed to
         the model's ``paper_curve`` (the symmetric, unnormalized G on f >= 0
         for the fractional models, a (1 - b e^(-c f^2)) e^(-d f) for Mueth).
-    path
-        Save the figure there (format from the suffix).
+    axes
+        Draw into these axes: one row of 3 (log-log, semilog, residuals) per
+        snapshot, as a (rows, 3) array (or 3 axes for one snapshot).
+    style
+        ``"paper"``, ``"talk"``, a matplotlib style name, a ``.mplstyle`` path,
+        a dict of rcParams or a list of them (:func:`granstat.plot_style.style_context`).
+    path, format
+        Save the figure there (:func:`save_figure`; the format from the suffix
+        unless ``format`` is given).  Checked before any drawing.
+    figsize, dpi
+        Size (default: the style's figure width, a row 0.32 of it tall) and
+        the resolution of raster output (default: the style's ``savefig.dpi``).
+    semilog_min_share
+        The semilog panel starts at the first linear bin from which on the
+        data hold all but this share of the contacts (the share below is
+        written in the panel).
+    residual_quantile
+        The residual range is +-max(3, 1.25 x this quantile of |residual|).
+    legend
+        Draw each row's legend to the right of its residual panel.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    from matplotlib.figure import Figure
+    import matplotlib as mpl
+    from matplotlib.lines import Line2D
 
-    from granstat.models import get as get_model
-
+    if path is not None:
+        figure_format(path, format)
+    _resolve_style(style)
     snapshots = report.snapshots if snapshot is None else [snapshot]
     if snapshot is not None and snapshot not in report.snapshots:
         raise InputError(f"the report has no snapshot {snapshot}; it has {report.snapshots}", parameter="snapshot")
     if len(snapshots) > 8:
         raise InputError(f"{len(snapshots)} snapshots: pick one (snapshot=K) or fit fewer", parameter="snapshot")
+    if not 0 <= semilog_min_share < 1:
+        raise InputError(f"must be in [0, 1), got {semilog_min_share!r}", parameter="semilog_min_share")
+    if not 0 < residual_quantile <= 1:
+        raise InputError(f"must be in (0, 1], got {residual_quantile!r}", parameter="residual_quantile")
+    unknown = sorted(set(models or ()) - set(report.models))
+    if unknown:
+        raise InputError(f"the report has no fit of {', '.join(unknown)}; it has {', '.join(report.models)}",
+                         parameter="models")
     bins = report.attrs.get("bins", 30) if bins is None else bins
     spacing = report.attrs.get("spacing", "log") if spacing is None else spacing
     rows = len(snapshots)
-    fig = Figure(figsize=figsize or (13.0, 3.6 * rows), dpi=dpi, layout="constrained")
-    axes = fig.subplots(rows, 3, squeeze=False)
-    for row, k in enumerate(snapshots):
-        entry = report.data.get(k)
-        if entry is None:
-            raise InputError(f"the report keeps no data for snapshot {k}", parameter="snapshot")
-        centres, density, error, edges, n_total, dist = _distribution_from(entry, bins, spacing)
-        keep = density > 0
-        xlabel = label_from_attrs(dist["center"], "f") if dist is not None else "f"
-        xlabel = "normalized force f = F/<F>" if xlabel.startswith("f (") or xlabel == "f" else xlabel
-        ylabel = label_from_attrs(dist["density"], "P(f)") if dist is not None else "P(f)"
-        ax_log, ax_semi, ax_res = axes[row]
-        for ax in (ax_log, ax_semi):
-            ax.errorbar(centres[keep], density[keep], yerr=error[keep], fmt="o", ms=3.5, color="k",
-                        ecolor="0.4", capsize=1.5, label="data", zorder=3)
-        low = edges[0] if edges[0] > 0 else max(centres[keep].min() / 2, 1e-6)
-        grid_log = np.geomspace(low, edges[-1], 400)
-        grid_lin = np.linspace(0.0, edges[-1], 400)
-        chosen = [r for r in report.results if r.snapshot == k and r.success
-                  and (models is None or r.model in models)]
-        for i, result in enumerate(chosen):
-            model = getattr(report, "model_objects", {}).get(result.model) or get_model(result.model)
-            color = f"C{i % 10}"
-            label = f"{result.model} (AIC {result.aic:.1f})"
-            ax_log.plot(grid_log, _curve(model, result, grid_log), color=color, lw=1.4, label=label)
-            ax_semi.plot(grid_lin, _curve(model, result, grid_lin), color=color, lw=1.4, label=label)
-            predicted = _curve(model, result, centres)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                residual = np.where(error > 0, (density - predicted) / error, np.nan)
-            ax_res.plot(centres[keep], residual[keep], "o-", ms=3, lw=0.8, color=color, label=result.model)
-        for j, (name, params) in enumerate(paper_curves or []):
-            model = getattr(report, "model_objects", {}).get(name) or get_model(name)
-            text = ", ".join(f"{p}={v:g}" for p, v in params.items())
-            for ax, grid in ((ax_log, grid_log), (ax_semi, grid_lin)):
-                ax.plot(grid, model.paper_curve(grid, **params), ls="--", lw=1.2, color=f"C{(len(chosen) + j) % 10}",
-                        label=f"{name}, paper convention ({text})")
-        ax_log.set_xscale("log")
-        ax_log.set_yscale("log")
-        ax_semi.set_yscale("log")
-        positive = density[keep]
-        if positive.size:
-            for ax in (ax_log, ax_semi):
-                ax.set_ylim(positive.min() / 5, positive.max() * 3)
-        ax_res.set_xscale("log" if spacing == "log" else "linear")
-        ax_res.axhline(0.0, color="k", lw=0.8)
-        for ax in (ax_log, ax_semi, ax_res):
-            ax.set_xlabel(xlabel)
-        ax_log.set_ylabel(ylabel)
-        ax_semi.set_ylabel(ylabel)
-        ax_res.set_ylabel("(P_data - P_model) / error")
-        title = f"snapshot {k}: n = {int(n_total)}"
-        ax_log.set_title(title + " (log-log)")
-        ax_semi.set_title(title + " (semilog)")
-        ax_res.set_title("residuals")
-        ax_log.legend(fontsize=7, loc="lower left")
-    if path is not None:
-        fig.savefig(os.fspath(path))
-    return fig
+    with style_context(style):
+        if axes is None:
+            width = float(mpl.rcParams["figure.figsize"][0])
+            fig = _new_figure(figsize or (width, 0.32 * width * rows + 0.1))
+            grid = fig.subplots(rows, 3, squeeze=False)
+        else:
+            grid = _check_axes(axes, rows)
+            fig = _root_figure(grid[0, 0])
+        panel_in = fig.get_size_inches()[0] / (4.4 if legend else 3.3)
+        for row, k in enumerate(snapshots):
+            entry = report.data.get(k)
+            if entry is None:
+                raise InputError(f"the report keeps no data for snapshot {k}", parameter="snapshot")
+            chosen = [r for r in report.results if r.snapshot == k and r.success
+                      and (models is None or r.model in models)]
+            _plot_row(grid[row], report, k, entry, chosen, bins, spacing, paper_curves, semilog_min_share,
+                      residual_quantile, legend, panel_in, Line2D)
+    return _finish(fig, style, path, format, dpi, created=axes is None)
 
 
-def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: str = "data"):
-    """Log-log P(f) of a sample of normalized forces (or a ``force_distribution`` dataset) with error bars."""
+def _plot_row(axes, report, k, entry, chosen, bins, spacing, paper_curves, min_share, quantile, legend, panel_in,
+              Line2D):
+    import matplotlib as mpl
+
+    ax_log, ax_semi, ax_res = axes
+    edges, counts, n_total, zeros = _log_bins(entry, bins, spacing)
+    widths = np.diff(edges)
+    centres = _centres(edges)
+    ax_log.set_xscale("log" if edges[0] > 0 else "linear")
+    ax_log.set_yscale("log")
+    handles = _draw_data(ax_log, centres, counts, widths, n_total)
+    s_edges, s_counts, s_total, below = _semilog_bins(entry, edges, counts, bins, min_share)
+    ax_semi.set_yscale("log")
+    _draw_data(ax_semi, 0.5 * (s_edges[:-1] + s_edges[1:]), s_counts, np.diff(s_edges), s_total)
+    ax_semi.set_xlim(s_edges[0], s_edges[-1])
+    if below > 0:
+        ax_semi.annotate(f"← {100 * below:.2g} % of contacts\n    at f < {s_edges[0]:.2g}", xy=(0.02, 0.03),
+                         xycoords="axes fraction", ha="left", va="bottom", fontsize="small")
+    if zeros:
+        share = zeros / (n_total + int(entry.get("n_zero") or 0))
+        ax_log.annotate(f"{zeros} zero forces ({100 * share:.2g} %)\noff the log axis", xy=(0.03, 0.03),
+                        xycoords="axes fraction", ha="left", va="bottom", fontsize="small")
+    low = edges[0] if edges[0] > 0 else max(centres[counts > 0].min() / 2, 1e-6)
+    grid_log = np.geomspace(low, edges[-1], 400) if edges[0] > 0 else np.linspace(edges[0], edges[-1], 400)
+    grid_lin = np.linspace(s_edges[0], s_edges[-1], 400)
+    best = min((r.aic for r in chosen if np.isfinite(r.aic)), default=np.nan)
+    lw = mpl.rcParams["lines.linewidth"]
+    residuals = []
+    for result in chosen:
+        model = _model_object(report, result.model)
+        st = model_style(result.model)
+        label = _delta_label(result.model, result.aic - best)
+        line, = ax_log.plot(grid_log, _curve(model, result, grid_log), color=st["color"], ls=st["linestyle"], lw=lw,
+                            label=label, zorder=3)
+        ax_semi.plot(grid_lin, _curve(model, result, grid_lin), color=st["color"], ls=st["linestyle"], lw=lw,
+                     label=label, zorder=3)
+        handles.append(Line2D([], [], color=st["color"], ls=st["linestyle"], lw=lw, marker=st["marker"],
+                              ms=mpl.rcParams["lines.markersize"], label=label))
+        mu = _expected(model, result, edges, n_total)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(mu > 0, (counts - mu) / np.sqrt(mu), np.nan)
+        residuals.append((st, r))
+    for name, params in paper_curves or []:
+        model = _model_object(report, name)
+        text = ", ".join(f"{p}={v:g}" for p, v in params.items())
+        label = f"{name}, paper's\nconvention ({text})"
+        for ax, grid in ((ax_log, grid_log), (ax_semi, grid_lin)):
+            with np.errstate(all="ignore"):
+                ax.plot(grid, model.paper_curve(grid, **params), label=label, zorder=2, **paper_curve_style(name))
+        handles.append(Line2D([], [], label=label, **paper_curve_style(name)))
+    _draw_residuals(ax_res, centres, edges, residuals, quantile)
+    ax_res.set_xscale(ax_log.get_xscale())
+    for ax in (ax_log, ax_res):
+        if ax.get_xscale() == "log":
+            _thin_log_ticks(ax, "x", panel_in)
+    for ax in (ax_log, ax_semi):
+        _thin_log_ticks(ax, "y", panel_in * 0.8)
+    for ax in (ax_log, ax_semi, ax_res):
+        ax.set_xlabel(_FORCE_LABEL)
+    ax_log.set_ylabel("P(f)")
+    ax_semi.set_ylabel("P(f)")
+    ax_res.set_ylabel("(n − μ) / √μ")
+    ax_log.set_title(f"snapshot {k}, n = {int(n_total)}: log bins")
+    ax_semi.set_title("linear bins")
+    ax_res.set_title("residuals, ±2 shaded")
+    if legend:
+        ax_res.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.04, 1.0), borderaxespad=0.0,
+                      title=f"snapshot {k}", alignment="left")
+
+
+def _draw_residuals(ax, centres, edges, residuals, quantile):
+    """Residual points per model, dodged in x, on a robust symmetric range; clipped ones at the edge."""
+    import matplotlib as mpl
+
+    values = np.concatenate([np.abs(r[np.isfinite(r)]) for _, r in residuals]) if residuals else np.array([])
+    limit = max(3.0, 1.25 * float(np.quantile(values, quantile))) if values.size else 3.0
+    limit = float(np.ceil(limit))
+    ax.axhspan(-2.0, 2.0, color="0.88", lw=0, zorder=0)
+    ax.axhline(0.0, color="0.3", lw=0.6, zorder=1)
+    log = edges[0] > 0
+    step = np.diff(np.log(edges)) if log else np.diff(edges)
+    n = len(residuals)
+    ms = mpl.rcParams["lines.markersize"] * 0.9
+    for i, (st, r) in enumerate(residuals):
+        shift = (i - (n - 1) / 2) * 0.5 / max(n, 1)  # spread the models over half a bin
+        x = centres * np.exp(shift * step) if log else centres + shift * step
+        ok = np.isfinite(r)
+        inside = ok & (np.abs(r) <= limit)
+        ax.plot(x[inside], r[inside], ls="none", marker=st["marker"], ms=ms, color=st["color"], mec=st["color"],
+                mfc=st["color"], zorder=3)
+        for sign, marker in ((1, "^"), (-1, "v")):
+            out = ok & (sign * r > limit)
+            if np.any(out):
+                ax.plot(x[out], np.full(int(out.sum()), sign * limit), ls="none", marker=marker, ms=ms * 1.1,
+                        mfc="white", mec=st["color"], clip_on=False, zorder=4)
+    ax.set_ylim(-limit, limit)
+    if limit > 3:
+        ax.annotate(f"range ±{limit:g}; △▽ beyond", xy=(0.98, 0.03), xycoords="axes fraction", ha="right",
+                    va="bottom", fontsize="small", color="0.3")
+
+
+# ----------------------------------------------------------------------------- one distribution
+def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: str = "data", style=None,
+                      path=None, format: str | None = None, dpi: float | None = None):
+    """Log-log P(f) of a sample of normalized forces (or a ``force_distribution`` dataset).
+
+    68 % Poisson (Garwood) intervals; single-count bins hollow, empty bins
+    marked on the bottom edge (as in :func:`plot_fit`).  Returns the Figure
+    (of ``ax`` when given).
+    """
     import xarray as xr
-    from matplotlib.figure import Figure
 
     from granstat.stats import force_distribution
 
+    if path is not None:
+        figure_format(path, format)
+    _resolve_style(style)
     dist = forces if isinstance(forces, xr.Dataset) else force_distribution(forces, bins=bins, spacing=spacing)
-    if ax is None:
-        fig = Figure(figsize=(5, 4), layout="constrained")
-        ax = fig.subplots()
-    keep = dist["density"].values > 0
-    x = dist["center_geometric"].values if dist.attrs.get("spacing") == "log" else dist["center"].values
-    ax.errorbar(x[keep], dist["density"].values[keep], yerr=dist["density_error"].values[keep], fmt="o", ms=3.5,
-                label=label)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("normalized force f = F/<F>")
-    ax.set_ylabel(label_from_attrs(dist["density"], "P(f)"))
-    return ax
+    created = ax is None
+    with style_context(style):
+        if ax is None:
+            import matplotlib as mpl
+
+            width = float(mpl.rcParams["figure.figsize"][0]) * 0.5
+            fig = _new_figure((width, 0.8 * width))
+            ax = fig.subplots()
+        fig = _root_figure(ax)
+        edges = np.append(dist["bin_left"].values, dist["bin_right"].values[-1])
+        counts = dist["count"].values.astype(float) if "count" in dist else \
+            dist["density"].values * np.diff(edges) * float(dist.attrs["n_total"])
+        n_total = float(dist.attrs.get("n_total", counts.sum()))
+        log = dist.attrs.get("spacing", spacing) == "log"
+        x = dist["center_geometric"].values if log else dist["center"].values
+        _draw_data(ax, x, counts, np.diff(edges), n_total, label=label)
+        ax.set_xscale("log" if log else "linear")
+        ax.set_yscale("log")
+        ax.set_xlabel(_FORCE_LABEL)
+        ax.set_ylabel(label_from_attrs(dist["density"], "P(f)"))
+        zeros = int(dist.attrs.get("zero_count", 0) or 0)
+        if zeros and log:
+            ax.annotate(f"{zeros} zero forces ({100 * zeros / n_total:.2g} %)\noff the log axis", xy=(0.03, 0.03),
+                        xycoords="axes fraction", ha="left", va="bottom", fontsize="small")
+    return _finish(fig, style, path, format, dpi, created=created)
 
 
-def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float = 4.0, show_particles: bool = True,
-                  include_walls: bool = True, title: str | None = None):
+# ----------------------------------------------------------------------------- networks
+def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None = None,
+                  show_particles: bool = True, include_walls: bool = True, title: str | None = None, style=None,
+                  path=None, format: str | None = None, dpi: float | None = None):
     """Draw the force network of one snapshot, as the paper's Fig. 1: a segment between the centres
     of every two particles in contact, its width proportional to the normal force.
 
     Needs particle positions ``x`` and ``z`` (m; ``y`` is used when there is no ``z``), ``radius``
     and the contact ids.  A wall contact is drawn from the particle centre to the contact point
-    (``contact_x``/``contact_z``) when the dataset has it.  Widths are ``max_linewidth * F / max F``.
+    (``contact_x``/``contact_z``) when the dataset has it.  Widths are ``max_linewidth * F / max F``
+    (default: 3 x the style's line width).  Returns the Figure (of ``ax`` when given).
     """
-    from matplotlib.collections import LineCollection
-    from matplotlib.figure import Figure
+    import matplotlib as mpl
+    from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle
-    from matplotlib.collections import PatchCollection
 
+    if path is not None:
+        figure_format(path, format)
+    _resolve_style(style)
     k = ds.granstat._check(snapshot)
     vertical = "z" if "z" in ds else "y"
     for name in ("x", vertical, "particle_i", "particle_j"):
@@ -201,8 +574,7 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float = 4.0,
     index = {int(pid): n for n, pid in enumerate(ids)}
     force = ds["normal_force"].values[sl]
     pi, pj = ds["particle_i"].values[sl], ds["particle_j"].values[sl]
-    segments, widths = [], []
-    fmax = force.max() if force.size and force.max() > 0 else 1.0
+    segments, forces = [], []
     has_point = "contact_x" in ds and f"contact_{vertical}" in ds
     for c in range(force.size):
         a, b = int(pi[c]), int(pj[c])
@@ -218,21 +590,30 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float = 4.0,
             segments.append([(x[index[p]], z[index[p]]), point])
         else:
             continue
-        widths.append(max_linewidth * force[c] / fmax)
-    if ax is None:
-        fig = Figure(figsize=(5, 5), layout="constrained")
-        ax = fig.subplots()
-    if show_particles and "radius" in ds:
-        radius = positions("radius")
-        circles = [Circle((xi, zi), ri) for xi, zi, ri in zip(x, z, radius)]
-        ax.add_collection(PatchCollection(circles, facecolor="none", edgecolor="0.8", linewidth=0.3))
-    ax.add_collection(LineCollection(segments, linewidths=widths, colors="k", capstyle="round"))
-    ax.set_aspect("equal")
-    ax.autoscale_view()
-    ax.set_xlabel(label_from_attrs(ds["x"], "x"))
-    ax.set_ylabel(label_from_attrs(ds[vertical], vertical))
-    if title is None and "applied_load" in ds:
-        title = f"applied load {float(ds['applied_load'].values[k]):g} N"
-    if title:
-        ax.set_title(title)
-    return ax
+        forces.append(force[c])
+    forces = np.asarray(forces, dtype=float)
+    fmax = forces.max() if forces.size and forces.max() > 0 else 1.0
+    created = ax is None
+    with style_context(style):
+        if max_linewidth is None:
+            max_linewidth = 3.0 * mpl.rcParams["lines.linewidth"]
+        if ax is None:
+            side = float(mpl.rcParams["figure.figsize"][0]) * 0.45
+            fig = _new_figure((side, side))
+            ax = fig.subplots()
+        fig = _root_figure(ax)
+        if show_particles and "radius" in ds:
+            radius = positions("radius")
+            circles = [Circle((xi, zi), ri) for xi, zi, ri in zip(x, z, radius)]
+            ax.add_collection(PatchCollection(circles, facecolor="none", edgecolor="0.8", linewidth=0.3))
+        ax.add_collection(LineCollection(segments, linewidths=max_linewidth * forces / fmax, colors=DATA["color"],
+                                         capstyle="round"))
+        ax.set_aspect("equal")
+        ax.autoscale_view()
+        ax.set_xlabel(label_from_attrs(ds["x"], "x"))
+        ax.set_ylabel(label_from_attrs(ds[vertical], vertical))
+        if title is None and "applied_load" in ds:
+            title = f"applied load {float(ds['applied_load'].values[k]):g} N"
+        if title:
+            ax.set_title(title)
+    return _finish(fig, style, path, format, dpi, created=created)

@@ -179,6 +179,17 @@ BAD_SCENES = [
     ('[source]\nname = "csv"\npath = "run1.csv"\n[fit]\nmethod = "chi-by-eye"\n', 5, ["fit.method", "mle", "binned"]),
     ('[source]\nname = "csv"\npath = "run1.csv"\n[fit]\nmodel = "q"\n', 5, ["fit.model", "unknown key", "models"]),
     ('[source]\nname = "csv"\npath = "run1.csv"\n[output]\nfigures = true\n', 5, ["output.figures", "[fit]"]),
+    ('[source]\nname = "csv"\npath = "run1.csv"\n[fit]\n[output]\nfigures = "jpg"\n', 6, ["output.figures", "pdf"]),
+    ('[source]\nname = "csv"\npath = "run1.csv"\n[fit]\n[output.figures]\nformat = "tiff"\n', 6,
+     ["output.figures.format", "png, pdf, svg"]),
+    ('[source]\nname = "csv"\npath = "run1.csv"\n[fit]\n[output.figures]\nformat = "pdf"\nstyle = "glossy"\n', 7,
+     ["output.figures.style", "unknown style 'glossy'", "paper"]),
+    ('[source]\nname = "csv"\npath = "run1.csv"\n[fit]\n[output.figures]\nstyle = "none.mplstyle"\n', 6,
+     ["output.figures.style", "no such style file"]),
+    ('[source]\nname = "csv"\npath = "run1.csv"\n[fit]\n[output.figures]\ncolour = "red"\n', 6,
+     ["output.figures.colour", "unknown key", "format, style"]),
+    ('[source]\nname = "csv"\npath = "run1.csv"\n[fit]\n[output]\nfigures = { format = "pdf", style = 3 }\n', 6,
+     ["output.figures.style", "style name"]),
     ('[source]\nname = "csv"\npath = "run1.csv"\n[run]\nworkers = 0\n', 5, ["run.workers", "at least 1"]),
     ('[source]\nname = "csv"\npath = "run1.csv"\n[run]\nprocesses = "yes"\n', 5, ["run.processes", "true or false"]),
     ('[source]\nname = "csv"\npath = "run1.csv"\n[sweep]\nscheduler = "local"\n[run]\nscheduler = "local"\n', 5,
@@ -491,6 +502,40 @@ def test_fit_table_and_figures_rerun_only_what_their_options_touch(tmp_path):
         "figure/scene", "fit/scene", "table"]
     assert set(__import__("pandas").read_csv(results / "gof.csv")["model"]) == {"gaussian"}
     assert run_scene(scene('["gaussian"]', 70), out=lambda text: None).up_to_date
+
+
+def test_figures_take_a_format_and_a_style(tmp_path):
+    def scene(figures):
+        return write(tmp_path / "scene.toml", f'''
+            [source]
+            name = "{CHAIN}"
+            seed = 1
+            loads = [0, 1]
+
+            [fit]
+            models = ["exponential"]
+
+            [output]
+            dpi = 60
+            figures = {figures}
+            ''')
+
+    style = tmp_path / "house.mplstyle"
+    style.write_text("axes.labelsize: 11\n")
+    first = run_scene(scene('{ format = "pdf", style = "paper" }'), out=lambda text: None)
+    assert "figure/scene" in first.computed
+    pdf = (tmp_path / "results" / "figures" / "scene.pdf").read_bytes()
+    assert pdf.startswith(b"%PDF") and b"/FontFile2" in pdf  # the paper style's TrueType fonts
+    assert run_scene(scene('{ format = "pdf", style = "talk" }'), out=lambda text: None).computed == ["figure/scene"]
+    assert run_scene(scene('{ format = "pdf", style = "house.mplstyle" }'),
+                     out=lambda text: None).computed == ["figure/scene"]
+    assert run_scene(scene('{ format = "pdf", style = "house.mplstyle" }'), out=lambda text: None).up_to_date
+    style.write_text("axes.labelsize: 12\n")  # the style file's contents enter the hash
+    assert run_scene(scene('{ format = "pdf", style = "house.mplstyle" }'),
+                     out=lambda text: None).computed == ["figure/scene"]
+    svg = run_scene(scene('{ format = "svg" }'), out=lambda text: None)
+    assert svg.computed == ["figure/scene"]
+    assert (tmp_path / "results" / "figures" / "scene.svg").read_text().lstrip().startswith("<?xml")
 
 
 def test_pooled_fit_gathers_the_seeds_of_each_case(tmp_path):

@@ -67,8 +67,10 @@ example, is ``docs/scenes.md``.
     ``dataset.nc``.  ``table`` (list of ``"csv"``, ``"netcdf"``; default both
     when there is a ``[fit]``): the goodness-of-fit table of all members,
     ``gof.csv`` / ``gof.nc``.  ``figures`` (``true``, ``false``, ``"png"``,
-    ``"pdf"``, ``"svg"``; default ``"png"`` when there is a ``[fit]``):
-    ``report.plot()`` of each member's fit.  ``dpi`` (int, default 150).
+    ``"pdf"``, ``"svg"``, or a table ``{ format = "pdf", style = "paper" }``;
+    default ``"png"`` when there is a ``[fit]``): ``report.plot()`` of each
+    member's fit, in that format and style (``"paper"``, ``"talk"``, a
+    matplotlib style name or a ``.mplstyle`` file relative to the scene file).  ``dpi`` (int, default 150).
     ``networks`` (bool, default false): the force network of every snapshot
     of each member (the paper's Fig. 1), ``figures/network/<member>.png``.
 

@@ -102,7 +102,7 @@ def plan(scene: Scene) -> list[Step]:
             fmt = scene.output.figures or "png"
             steps.append(Step(
                 id=f"network/{label}", kind="network", deps=(source_ids[label],),
-                params={"format": fmt, "dpi": scene.output.dpi},
+                params=_figure_params(scene, fmt), hash_params=_figure_hash_params(scene, fmt),
                 outputs=(f"figures/network/{label}.{fmt}",), context={"dataset": f"data/{label}.nc"},
             ))
         if scene.fit is not None:
@@ -117,7 +117,7 @@ def plan(scene: Scene) -> list[Step]:
                 fmt = scene.output.figures
                 steps.append(Step(
                     id=f"figure/{label}", kind="figure", deps=(fit_ids[label],),
-                    params={"format": fmt, "dpi": scene.output.dpi},
+                    params=_figure_params(scene, fmt), hash_params=_figure_hash_params(scene, fmt),
                     outputs=(f"figures/{label}.{fmt}",),
                     context={"report": f"{META_DIR}/objects/fit-{label}.pickle", "dataset": f"data/{label}.nc",
                              "fit_params": fit_params},
@@ -143,7 +143,7 @@ def plan(scene: Scene) -> list[Step]:
             fmt = scene.output.figures
             steps.append(Step(
                 id=f"figure/pooled/{group}", kind="figure", deps=(f"fit/pooled/{group}",),
-                params={"format": fmt, "dpi": scene.output.dpi}, outputs=(f"figures/pooled/{group}.{fmt}",),
+                params=_figure_params(scene, fmt), hash_params=_figure_hash_params(scene, fmt), outputs=(f"figures/pooled/{group}.{fmt}",),
                 context={"report": f"{META_DIR}/objects/fit-pooled-{group}.pickle",
                          "dataset": f"pooled/{group}.nc", "fit_params": fit_params},
             ))
@@ -184,6 +184,23 @@ def plan(scene: Scene) -> list[Step]:
         })
         by_id[step.id] = step
     return steps
+
+
+def _figure_params(scene: Scene, fmt: str) -> dict:
+    """Parameters of a figure or network step: format, dpi and (when given) the style."""
+    params = {"format": fmt, "dpi": scene.output.dpi}
+    if scene.output.figure_style is not None:
+        params["style"] = scene.output.figure_style
+    return params
+
+
+def _figure_hash_params(scene: Scene, fmt: str) -> dict | None:
+    """A style file enters the hash by its contents, not by where it lies (None: hash the params)."""
+    style = scene.output.figure_style
+    if style is None or not os.path.isfile(style):
+        return None
+    return {**_figure_params(scene, fmt), "style": {"file": os.path.basename(style),
+                                                     "sha256": next(iter(file_digest(style).values()))}}
 
 
 def _relative(path: str, base: str) -> str:

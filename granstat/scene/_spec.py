@@ -33,6 +33,7 @@ TABLES = ("scene", "source", "sweep", "run", "fit", "output")
 RUN_KEYS = ("scheduler", "workers", "threads_per_worker", "processes")
 TABLE_FORMATS = ("csv", "netcdf")
 FIGURE_FORMATS = ("png", "pdf", "svg")
+FIGURE_KEYS = ("format", "style")
 FIT_METHODS = ("mle", "binned")
 _LABEL_SAFE = re.compile(r"[^A-Za-z0-9.+=-]+")
 
@@ -62,6 +63,7 @@ class OutputSpec:
     figures: str | None = "png"
     dpi: int = 150
     networks: bool = False
+    figure_style: str | None = None  # a style name, or the absolute path of a .mplstyle file
 
 
 @dataclasses.dataclass(frozen=True)
@@ -529,13 +531,22 @@ def _read_output(check: _Checker, table, base: str, has_fit: bool) -> OutputSpec
     if formats and not has_fit:
         raise check.error("the goodness-of-fit table needs a [fit] table", path + ("table",))
     figures = table.get("figures", "png" if has_fit else False)
+    figure_style = None
+    if isinstance(figures, dict):  # figures = { format = "pdf", style = "paper" } or [output.figures]
+        fpath = path + ("figures",)
+        check.table(figures, fpath, FIGURE_KEYS)
+        figure_style = _read_figure_style(check, figures, fpath, base)
+        figures = check.typed(figures, fpath, "format", str, "png", "one of " + ", ".join(FIGURE_FORMATS))
+        if figures not in FIGURE_FORMATS:
+            raise check.error(f"must be one of {', '.join(FIGURE_FORMATS)}, got {figures!r}", fpath + ("format",))
     if figures is True:
         figures = "png"
     if figures is False:
         figures = None
     if figures is not None:
         if not isinstance(figures, str) or figures not in FIGURE_FORMATS:
-            raise check.error(f"must be true, false or one of {', '.join(FIGURE_FORMATS)}", path + ("figures",))
+            raise check.error(f"must be true, false, one of {', '.join(FIGURE_FORMATS)} or a table with the keys "
+                              f"{', '.join(FIGURE_KEYS)}", path + ("figures",))
         if not has_fit:
             raise check.error("figures show the fits: they need a [fit] table", path + ("figures",))
     dpi = check.typed(table, path, "dpi", int, 150, "a whole number")
@@ -543,4 +554,24 @@ def _read_output(check: _Checker, table, base: str, has_fit: bool) -> OutputSpec
         raise check.error("must be at least 10", path + ("dpi",))
     networks = check.typed(table, path, "networks", bool, False, "true or false")
     return OutputSpec(dir=_resolve_path(folder, base), dataset=dataset, table=tuple(dict.fromkeys(formats)),
-                      figures=figures, dpi=dpi, networks=networks)
+                      figures=figures, dpi=dpi, networks=networks, figure_style=figure_style)
+
+
+def _read_figure_style(check: _Checker, table: dict, path: tuple, base: str) -> str | None:
+    """``style``: a granstat or matplotlib style name, or a .mplstyle file (relative to the scene file)."""
+    if "style" not in table:
+        return None
+    style = table["style"]
+    if not isinstance(style, str) or not style:
+        raise check.error(f"must be a style name or a .mplstyle file, got {style!r}", path + ("style",))
+    from granstat.plot_style import STYLES, check_style
+
+    if style not in STYLES and (style.endswith(".mplstyle") or os.path.sep in style):
+        style = _resolve_path(style, base)
+        if not os.path.isfile(style):
+            raise check.error(f"no such style file {style}", path + ("style",))
+    try:
+        check_style(style)
+    except InputError as error:
+        raise check.error(error.message, path + ("style",)) from None
+    return style

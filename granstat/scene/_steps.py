@@ -176,22 +176,14 @@ def _load_report(step: Step, store: Store):
 
 
 def _figure(step: Step, store: Store) -> str:
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "cairo"):
-        with contextlib.suppress(Exception):
-            matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    from granstat.plot import save_figure
 
     report = _load_report(step, store)
-    result = report.plot()
-    figure = _as_figure(result)
+    style = step.params.get("style")
+    figure = _as_figure(report.plot(style=style))
     path = store.path(step.outputs[0])
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    fmt = step.params["format"]
-    with atomic_path(path) as tmp:
-        figure.savefig(tmp, format=fmt, dpi=step.params["dpi"], metadata=_figure_metadata(fmt))
-    plt.close(figure)
+    save_figure(figure, path, step.params["format"], dpi=step.params["dpi"], style=style)
     return ""
 
 
@@ -200,25 +192,25 @@ def _network(step: Step, store: Store) -> str:
     from matplotlib.figure import Figure
 
     from granstat.dataset import open_dataset
-    from granstat.plot import force_network
+    from granstat.plot import force_network, save_figure
+    from granstat.plot_style import style_context
 
     ds = open_dataset(store.path(step.context["dataset"]))
     n = max(ds.granstat.n_snapshots, 1)
-    figure = Figure(figsize=(4.3 * n, 4.6), layout="constrained")
-    axes = figure.subplots(1, n, squeeze=False)[0]
-    for k in range(ds.granstat.n_snapshots):
-        force_network(ds, k, ax=axes[k])
+    style = step.params.get("style")
+    with style_context(style):
+        figure = Figure(figsize=(4.3 * n, 4.6), layout="constrained")
+        axes = figure.subplots(1, n, squeeze=False)[0]
+        for k in range(ds.granstat.n_snapshots):
+            force_network(ds, k, ax=axes[k], style=style)
     path = store.path(step.outputs[0])
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    fmt = step.params["format"]
-    with atomic_path(path) as tmp:
-        figure.savefig(tmp, format=fmt, dpi=step.params["dpi"], metadata=_figure_metadata(fmt))
+    save_figure(figure, path, step.params["format"], dpi=step.params["dpi"], style=style)
     return f"{ds.granstat.n_snapshots} network(s)"
 
 
 def _as_figure(result):
-    import matplotlib.pyplot as plt
-
+    """The Figure a plot returned (granstat's plots return one; a plugin's may return axes)."""
     if hasattr(result, "savefig"):
         return result
     for candidate in (result, *(result if isinstance(result, (list, tuple)) else ())):
@@ -229,18 +221,7 @@ def _as_figure(result):
             return figure
     if hasattr(result, "flat"):  # an array of axes
         return result.flat[0].figure
-    return plt.gcf()
-
-
-def _figure_metadata(fmt: str) -> dict:
-    # no creation dates in the files: the same inputs give the same bytes
-    if fmt == "png":
-        return {"Software": None}
-    if fmt == "pdf":
-        return {"CreationDate": None, "ModDate": None, "Producer": None, "Creator": None}
-    if fmt == "svg":
-        return {"Date": None, "Creator": None}
-    return {}
+    raise TypeError(f"report.plot() returned {type(result).__name__}, not a matplotlib Figure")
 
 
 def _dataset(step: Step, store: Store) -> str:
