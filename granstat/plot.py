@@ -6,18 +6,19 @@ Each snapshot of a fit is a row of three panels:
   which never reach zero, so no error bar falls off a log axis; bins holding
   a single contact are drawn hollow and empty bins as grey marks on the
   bottom edge (they cannot sit on a log axis, and are not hidden); zero
-  forces, which no log axis shows, are counted in the panel;
+  forces, which no log axis shows, are counted in the legend;
 * **semilog** P(f) (log P, linear f) on linear bins of its own, so weak
   contacts are not a stack of log bins at f = 0; the panel starts where the
   data have mass (leading bins that together hold less than
-  ``semilog_min_share`` of the contacts are left out) and says in the panel
+  ``semilog_min_share`` of the contacts are left out) and the legend says
   which share of the contacts lies below its left edge;
 * **residuals** (n - mu) / sqrt(mu) of every model on the log bins, as points
   (no lines across gaps; each model its own marker), with the +-2 band; the
   symmetric range is set by a robust quantile of all residuals, so one bin
-  cannot set it, and points beyond it are drawn at the edge as triangles.
+  cannot set it, and points beyond it are drawn at the edge as hollow triangles.
 
-The legend of each row stands outside the data, to the right of the row.
+The legend of each row stands outside the data, to the right of the row, and
+nothing is written over the data: what a panel leaves out is said in the legend.
 Colours, line styles and markers come from :mod:`granstat.plot_style`, so a
 model looks the same in every figure; ``style=`` applies ``"paper"``,
 ``"talk"`` or any matplotlib style while drawing and saving.
@@ -42,6 +43,9 @@ from granstat.plot_style import _resolve as _resolve_style
 
 __all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs", "save_figure", "figure_format",
            "FIGURE_FORMATS"]
+
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)  # read once, at import (os.umask can only be read by setting it)
 
 #: The formats :func:`save_figure` writes.
 FIGURE_FORMATS = ("png", "pdf", "svg")
@@ -112,6 +116,8 @@ def save_figure(fig, path, format: str | None = None, *, dpi: float | None = Non
             if dpi is not None:
                 kwargs["dpi"] = dpi
             fig.savefig(tmp, **kwargs)
+        # mkstemp makes the file 0600: give it the mode of the file it replaces, else that of a new file
+        os.chmod(tmp, os.stat(target).st_mode & 0o7777 if os.path.exists(target) else 0o666 & ~_UMASK)
         os.replace(tmp, target)
     finally:
         if os.path.exists(tmp):
@@ -266,6 +272,12 @@ def _draw_data(ax, centres, counts, widths, n_total, *, label="data", empty=True
     return handles
 
 
+def _note(ax, text):
+    """An entry without a mark, in the axes' legend handles (so ``ax.legend()`` shows it too)."""
+    line, = ax.plot([], [], ls="none", marker="none", label=text)
+    return line
+
+
 def _curve(model, result, f):
     values = {p: result.params[p] for p in model.parameters}
     with np.errstate(all="ignore"):
@@ -342,7 +354,7 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
     semilog_min_share
         The semilog panel starts at the first linear bin from which on the
         data hold all but this share of the contacts (the share below is
-        written in the panel).
+        said in the legend).
     residual_quantile
         The residual range is +-max(3, 1.25 x this quantile of |residual|).
     legend
@@ -409,13 +421,12 @@ def _plot_row(axes, report, k, entry, chosen, bins, spacing, paper_curves, min_s
     ax_semi.set_yscale("log")
     _draw_data(ax_semi, 0.5 * (s_edges[:-1] + s_edges[1:]), s_counts, np.diff(s_edges), s_total)
     ax_semi.set_xlim(s_edges[0], s_edges[-1])
+    notes = []  # what the panels leave out, said in the legend (nothing is written over the data)
     if below > 0:
-        ax_semi.annotate(f"← {100 * below:.2g} % of contacts\n    at f < {s_edges[0]:.2g}", xy=(0.02, 0.03),
-                         xycoords="axes fraction", ha="left", va="bottom", fontsize="small")
+        notes.append(_note(ax_semi, f"semilog: {100 * below:.2g} % of contacts at f < {s_edges[0]:.2g}"))
     if zeros:
         share = zeros / (n_total + int(entry.get("n_zero") or 0))
-        ax_log.annotate(f"{zeros} zero forces ({100 * share:.2g} %)\noff the log axis", xy=(0.03, 0.03),
-                        xycoords="axes fraction", ha="left", va="bottom", fontsize="small")
+        notes.append(_note(ax_log, f"{zeros} zero forces ({100 * share:.2g} %) not on log axes"))
     low = edges[0] if edges[0] > 0 else max(centres[counts > 0].min() / 2, 1e-6)
     grid_log = np.geomspace(low, edges[-1], 400) if edges[0] > 0 else np.linspace(edges[0], edges[-1], 400)
     grid_lin = np.linspace(s_edges[0], s_edges[-1], 400)
@@ -444,7 +455,11 @@ def _plot_row(axes, report, k, entry, chosen, bins, spacing, paper_curves, min_s
             with np.errstate(all="ignore"):
                 ax.plot(grid, model.paper_curve(grid, **params), label=label, zorder=2, **paper_curve_style(name))
         handles.append(Line2D([], [], label=label, **paper_curve_style(name)))
-    _draw_residuals(ax_res, centres, edges, residuals, quantile)
+    limit, clipped = _draw_residuals(ax_res, centres, edges, residuals, quantile)
+    if clipped:
+        handles.append(Line2D([], [], ls="none", marker="^", mfc="white", mec="0.3",
+                              label=f"residual beyond ±{limit:g}, at the edge"))
+    handles.extend(notes)
     ax_res.set_xscale(ax_log.get_xscale())
     for ax in (ax_log, ax_res):
         if ax.get_xscale() == "log":
@@ -456,12 +471,12 @@ def _plot_row(axes, report, k, entry, chosen, bins, spacing, paper_curves, min_s
     ax_log.set_ylabel("P(f)")
     ax_semi.set_ylabel("P(f)")
     ax_res.set_ylabel("(n − μ) / √μ")
-    ax_log.set_title(f"snapshot {k}, n = {int(n_total)}: log bins")
-    ax_semi.set_title("linear bins")
-    ax_res.set_title("residuals, ±2 shaded")
+    ax_log.set_title("log-log")
+    ax_semi.set_title("semilog")
+    ax_res.set_title("residuals (±2 shaded)")
     if legend:
         ax_res.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.04, 1.0), borderaxespad=0.0,
-                      title=f"snapshot {k}", alignment="left")
+                      title=f"snapshot {k}, n = {int(n_total)}", alignment="left")
 
 
 def _draw_residuals(ax, centres, edges, residuals, quantile):
@@ -477,11 +492,13 @@ def _draw_residuals(ax, centres, edges, residuals, quantile):
     step = np.diff(np.log(edges)) if log else np.diff(edges)
     n = len(residuals)
     ms = mpl.rcParams["lines.markersize"] * 0.9
+    clipped = False
     for i, (st, r) in enumerate(residuals):
         shift = (i - (n - 1) / 2) * 0.5 / max(n, 1)  # spread the models over half a bin
         x = centres * np.exp(shift * step) if log else centres + shift * step
         ok = np.isfinite(r)
         inside = ok & (np.abs(r) <= limit)
+        clipped = clipped or bool(np.any(ok & ~inside))
         ax.plot(x[inside], r[inside], ls="none", marker=st["marker"], ms=ms, color=st["color"], mec=st["color"],
                 mfc=st["color"], zorder=3)
         for sign, marker in ((1, "^"), (-1, "v")):
@@ -490,9 +507,7 @@ def _draw_residuals(ax, centres, edges, residuals, quantile):
                 ax.plot(x[out], np.full(int(out.sum()), sign * limit), ls="none", marker=marker, ms=ms * 1.1,
                         mfc="white", mec=st["color"], clip_on=False, zorder=4)
     ax.set_ylim(-limit, limit)
-    if limit > 3:
-        ax.annotate(f"range ±{limit:g}; △▽ beyond", xy=(0.98, 0.03), xycoords="axes fraction", ha="right",
-                    va="bottom", fontsize="small", color="0.3")
+    return limit, clipped
 
 
 # ----------------------------------------------------------------------------- one distribution
@@ -534,8 +549,7 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
         ax.set_ylabel(label_from_attrs(dist["density"], "P(f)"))
         zeros = int(dist.attrs.get("zero_count", 0) or 0)
         if zeros and log:
-            ax.annotate(f"{zeros} zero forces ({100 * zeros / n_total:.2g} %)\noff the log axis", xy=(0.03, 0.03),
-                        xycoords="axes fraction", ha="left", va="bottom", fontsize="small")
+            _note(ax, f"{zeros} zero forces ({100 * zeros / n_total:.2g} %) not on the log axis")
     return _finish(fig, style, path, format, dpi, created=created)
 
 

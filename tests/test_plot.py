@@ -139,11 +139,12 @@ def test_semilog_starts_where_the_data_have_mass_and_says_what_it_left_out(rng):
     fig = gs.fit(f, models=["exponential"]).plot()
     semi = fig.axes[1]
     assert semi.get_xlim()[0] == pytest.approx(1.0, abs=0.11)  # linear bins of 0.1 from 0: bin 10
-    texts = [t.get_text() for t in semi.texts]
-    assert any("0.3 % of contacts" in t for t in texts), texts
-    # without the gap nothing is left out and nothing is written
+    labels = _legend_labels(fig)
+    assert "semilog: 0.3 % of contacts at f < 1" in labels, labels
+    assert not semi.texts  # said in the legend, not written over the data
+    # without the gap nothing is left out and nothing is said
     fig = gs.fit(rng.exponential(size=1000), models=["exponential"]).plot()
-    assert fig.axes[1].get_xlim()[0] == 0 and not fig.axes[1].texts
+    assert fig.axes[1].get_xlim()[0] == 0 and not any("semilog:" in t for t in _legend_labels(fig))
 
 
 def test_log_panel_marks_empty_and_single_count_bins(rng):
@@ -151,6 +152,7 @@ def test_log_panel_marks_empty_and_single_count_bins(rng):
     fig = gs.fit(f, models=["exponential"], bins=30).plot()
     labels = _legend_labels(fig)
     assert "empty bin" in labels and "1 contact in bin" in labels
+    assert any(label.startswith("residual beyond ±") for label in labels)  # the outlier bin is clipped
     log = fig.axes[0]
     empty = [line for line in log.lines if line.get_label() == "empty bin"][0]
     assert empty.get_marker() == "v" and np.all(empty.get_ydata() == 0)  # on the bottom edge (axes coords)
@@ -167,7 +169,9 @@ def test_zero_forces_are_counted_in_the_log_panel(rng):
     with pytest.warns(gs.GranstatWarning):
         report = gs.fit(f, models=["exponential"])
     fig = report.plot()
-    assert any("10 zero forces (1 %)" in t.get_text() for t in fig.axes[0].texts)
+    assert "10 zero forces (1 %) not on log axes" in _legend_labels(fig)
+    fig = gs.plot.plot_distribution(f)
+    assert "10 zero forces (1 %) not on the log axis" in fig.axes[0].get_legend_handles_labels()[1]
 
 
 def test_axes_argument_draws_into_the_users_figure(report):
@@ -206,6 +210,12 @@ def test_save_figure_formats(report, tmp_path, suffix, magic):
     save_figure(draw(), tmp_path / "noext2", format=suffix)
     assert (tmp_path / "noext").read_bytes() == (tmp_path / "noext2").read_bytes()
     assert sorted(os.listdir(tmp_path)) == sorted([f"f.{suffix}", "noext", "noext2"])  # no temporary left
+    umask = os.umask(0)
+    os.umask(umask)
+    assert os.stat(path).st_mode & 0o777 == 0o666 & ~umask  # not mkstemp's 0600
+    os.chmod(path, 0o640)
+    save_figure(draw(), path)
+    assert os.stat(path).st_mode & 0o777 == 0o640  # a replaced file keeps its mode
 
 
 def test_bad_figure_names_are_refused_before_any_work(report, tmp_path, monkeypatch):
@@ -278,6 +288,10 @@ def test_tick_labels_do_not_collide(report, style):
             boxes = [b for b in boxes if ax.get_window_extent(renderer).expanded(1.5, 1.5).overlaps(b)]
             for a, b in zip(boxes, boxes[1:]):
                 assert not a.overlaps(b), f"{style}: tick labels {axis.__name__} collide on {ax.get_title()!r}"
+    titles = [ax.title.get_window_extent(renderer) for ax in fig.axes]
+    for i, a in enumerate(titles):
+        for b in titles[i + 1:]:
+            assert not a.overlaps(b), f"{style}: panel titles collide"
 
 
 def test_style_context_refuses_unknown_styles():
