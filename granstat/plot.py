@@ -426,7 +426,8 @@ def _plot_row(axes, report, k, entry, chosen, bins, spacing, paper_curves, min_s
         notes.append(_note(ax_semi, f"semilog: {100 * below:.2g} % of contacts at f < {s_edges[0]:.2g}"))
     if zeros:
         share = zeros / (n_total + int(entry.get("n_zero") or 0))
-        notes.append(_note(ax_log, f"{zeros} zero forces ({100 * share:.2g} %) not on log axes"))
+        plural = "s" if zeros > 1 else ""
+        notes.append(_note(ax_log, f"{zeros} zero force{plural} ({100 * share:.2g} %) not on log axes"))
     low = edges[0] if edges[0] > 0 else max(centres[counts > 0].min() / 2, 1e-6)
     grid_log = np.geomspace(low, edges[-1], 400) if edges[0] > 0 else np.linspace(edges[0], edges[-1], 400)
     grid_lin = np.linspace(s_edges[0], s_edges[-1], 400)
@@ -549,7 +550,8 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
         ax.set_ylabel(label_from_attrs(dist["density"], "P(f)"))
         zeros = int(dist.attrs.get("zero_count", 0) or 0)
         if zeros and log:
-            _note(ax, f"{zeros} zero forces ({100 * zeros / n_total:.2g} %) not on the log axis")
+            plural = "s" if zeros > 1 else ""
+            _note(ax, f"{zeros} zero force{plural} ({100 * zeros / n_total:.2g} %) not on the log axis")
     return _finish(fig, style, path, format, dpi, created=created)
 
 

@@ -143,7 +143,8 @@ def plan(scene: Scene) -> list[Step]:
             fmt = scene.output.figures
             steps.append(Step(
                 id=f"figure/pooled/{group}", kind="figure", deps=(f"fit/pooled/{group}",),
-                params=_figure_params(scene, fmt), hash_params=_figure_hash_params(scene, fmt), outputs=(f"figures/pooled/{group}.{fmt}",),
+                params=_figure_params(scene, fmt), hash_params=_figure_hash_params(scene, fmt),
+                outputs=(f"figures/pooled/{group}.{fmt}",),
                 context={"report": f"{META_DIR}/objects/fit-pooled-{group}.pickle",
                          "dataset": f"pooled/{group}.nc", "fit_params": fit_params},
             ))
