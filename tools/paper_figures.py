@@ -3,9 +3,12 @@
     granstat run docs/examples/scenes/paper.toml          # the study (DEM ensembles + fits)
     python tools/paper_figures.py results/paper           # Figs. 1-4 and the tables of docs/paper.md
 
-Writes ``docs/_static/paper_fig1.png`` (force networks), ``paper_fig2_steel.png``,
-``paper_fig3_elastomer.png`` (pooled P(f) per load with the maximum-likelihood fits
-and, dashed, the paper's own curves with D = z = 1), ``paper_fig4.png`` (q, Mueth
+Writes, each as PNG (the docs page) and PDF (vector, for print), drawn with
+``style="paper"`` (:mod:`granstat.plot_style`: the models keep their colours
+across all four figures): ``docs/_static/paper_fig1`` (force networks),
+``paper_fig2_steel``, ``paper_fig2_steel_soft``, ``paper_fig3_elastomer`` (pooled
+P(f) per load with the maximum-likelihood fits and, as a pale band of the model's
+colour, the paper's own curve with D = z = 1), ``paper_fig4`` (q, Mueth
 generalized and fractional models at the largest load) and
 ``docs/paper_tables.md`` (the tables included by docs/paper.md).  Nothing here
 is typed in by hand except the paper's published orders (``PAPER`` below, from
@@ -23,9 +26,13 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 import granstat as gs
+from granstat.plot_style import style_context
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STATIC = ROOT / "docs" / "_static"
+#: The page figures are drawn in the paper style (7 in wide, 8 pt text); PNG for the docs, PDF for print.
+STYLE = "paper"
+PNG_DPI = 200
 
 #: The paper's fits by eye (Figs. 2-4): load -> (model, parameters of its own convention).
 PAPER = {
@@ -55,78 +62,97 @@ def _fmt(value, error=None, digits=3):
     return text
 
 
+def _save(fig, name: str) -> None:
+    """The page figure as PNG (for the docs page) and PDF (vector, for a paper), through the atomic writer."""
+    gs.plot.save_figure(fig, STATIC / f"{name}.png", dpi=PNG_DPI, style=STYLE)
+    gs.plot.save_figure(fig, STATIC / f"{name}.pdf", style=STYLE)
+
+
 def figure_networks(results: pathlib.Path) -> None:
-    fig = Figure(figsize=(13, 8.6), layout="constrained")
-    axes = fig.subplots(2, 3)
-    for row, material in enumerate(("steel", "elastomer")):
-        ds = gs.open(results / "data" / f"{material}_seed-1.nc")
-        for k in range(ds.granstat.n_snapshots):
-            load = float(ds["applied_load"].values[k])
-            gs.plot.force_network(ds, k, ax=axes[row, k], title=f"{material}, {load:g} N (seed 1)")
-    fig.savefig(STATIC / "paper_fig1.png", dpi=90)
+    with style_context(STYLE):
+        fig = Figure(figsize=(7.0, 5.2), layout="constrained")
+        axes = fig.subplots(2, 3)
+        for row, material in enumerate(("steel", "elastomer")):
+            ds = gs.open(results / "data" / f"{material}_seed-1.nc")
+            for k in range(ds.granstat.n_snapshots):
+                load = float(ds["applied_load"].values[k])
+                gs.plot.force_network(ds, k, ax=axes[row, k], title=f"{material}, {load:g} N (seed 1)", style=STYLE)
+                if k:
+                    axes[row, k].set_ylabel("")
+            for k in range(ds.granstat.n_snapshots, 3):
+                axes[row, k].set_axis_off()
+    _save(fig, "paper_fig1")
 
 
 def figure_pooled(results: pathlib.Path, case: str) -> tuple[pd.DataFrame, object]:
     material = CASES[case]
     ds = gs.open(results / "pooled" / f"{case}.nc")
     report = gs.fit(ds, models=MODELS, method="mle")
-    fig = Figure(figsize=(13, 10.5), layout="constrained")
-    subfigs = fig.subfigures(ds.granstat.n_snapshots, 1)
-    for k, sub in enumerate(np.atleast_1d(subfigs)):
-        load = float(ds["applied_load"].values[k])
-        model, params = PAPER[material][_load_key(material, load)]
-        one = gs.plot.plot_fit(report, snapshot=k, paper_curves=[(model, params)])
-        one.savefig(STATIC / f"_tmp_{case}_{k}.png", dpi=80)
-        image = _read_png(STATIC / f"_tmp_{case}_{k}.png")
-        ax = sub.subplots()
-        ax.imshow(image)
-        ax.set_axis_off()
-        ax.set_title(f"{case}, {load:g} N: pooled seeds; dashed: the paper's {PAPER_TEXT[material][_load_key(material, load)]}")
-        (STATIC / f"_tmp_{case}_{k}.png").unlink()
+    n = ds.granstat.n_snapshots
+    with style_context(STYLE):
+        fig = Figure(figsize=(7.0, 2.45 * n), layout="constrained")
+        for k, sub in enumerate(np.atleast_1d(fig.subfigures(n, 1))):
+            load = float(ds["applied_load"].values[k])
+            key = _load_key(material, load)
+            model, params = PAPER[material][key]
+            gs.plot.plot_fit(report, snapshot=k, axes=sub.subplots(1, 3), paper_curves=[(model, params)], style=STYLE)
+            sub.suptitle(f"{case}, {load:g} N, pooled seeds; pale band: the paper's {PAPER_TEXT[material][key]}",
+                         x=0.01, ha="left", fontsize="medium")
     name = {"steel": "paper_fig2_steel", "steel-soft": "paper_fig2_steel_soft", "elastomer": "paper_fig3_elastomer"}[case]
-    fig.savefig(STATIC / f"{name}.png", dpi=100)
+    _save(fig, name)
     return report.table, report
 
 
 def figure_largest_load(reports: dict) -> None:
-    fig = Figure(figsize=(12, 4.6), layout="constrained")
-    axes = fig.subplots(1, 2)
-    for ax, material in zip(axes, ("steel", "elastomer")):
-        report = reports[material]
-        k = max(report.snapshots)
-        entry = report.data[k]
-        gs.plot.plot_distribution(entry["forces"], bins=30, ax=ax, label="DEM, pooled seeds")
-        f = np.geomspace(1e-3, max(entry["forces"].max(), 5), 400)
-        for name in ("q", "mueth-generalized", "neutral-fractional", "time-fractional"):
-            result = report.result(name, k)
-            if not result.success:
-                continue
-            model = gs.models.get(name)
-            ax.plot(f, model.pdf(f, {p: result.params[p] for p in model.parameters}), label=f"{name} (MLE)")
-        q3 = gs.models.get("q-k3") if "q-k3" in gs.models.names() else None
-        if q3 is not None:
-            ax.plot(f, q3.pdf(f, {}), ":", label="q, k = 3 (paper)")
-        mueth = gs.models.get("mueth-generalized")
-        ax.plot(f, mueth.paper_curve(f, **PAPER_MUETH[material]), "--", label="Mueth gen. (paper's values)")
-        load = list(PAPER[material])[-1]
-        model, params = PAPER[material][load]
-        ax.plot(f, gs.models.get(model).paper_curve(f, **{p: v for p, v in params.items()}), "--",
-                label=f"{model} (paper's values)")
-        ax.set_ylim(1e-4, 1e2)
-        ax.set_title(f"{material}, largest load ({load:g} N)")
-        ax.legend(fontsize=7)
-    fig.savefig(STATIC / "paper_fig4.png", dpi=100)
+    from matplotlib.lines import Line2D
+
+    from granstat.plot_style import model_style, paper_curve_style
+
+    with style_context(STYLE):
+        fig = Figure(figsize=(7.0, 2.9), layout="constrained")
+        axes = fig.subplots(1, 2, sharey=True)
+        handles = {}
+        for ax, material in zip(axes, ("steel", "elastomer")):
+            report = reports[material]
+            k = max(report.snapshots)
+            entry = report.data[k]
+            gs.plot.plot_distribution(entry["forces"], bins=30, ax=ax, label="DEM, pooled seeds", style=STYLE)
+            positive = entry["forces"][entry["forces"] > 0]
+            f = np.geomspace(positive.min(), max(positive.max(), 5), 400)  # the curves span the data
+            for name in ("q", "mueth-generalized", "neutral-fractional", "time-fractional"):
+                result = report.result(name, k)
+                if not result.success:
+                    continue
+                model = gs.models.get(name)
+                st = model_style(name)
+                ax.plot(f, model.pdf(f, {p: result.params[p] for p in model.parameters}), color=st["color"],
+                        ls=st["linestyle"], label=f"{name} (MLE)")
+            if "q-k3" in gs.models.names():
+                st = model_style("q-k3")
+                ax.plot(f, gs.models.get("q-k3").pdf(f, {}), color=st["color"], ls=st["linestyle"],
+                        label="q, k = 3 (paper)")
+            mueth = gs.models.get("mueth-generalized")
+            ax.plot(f, mueth.paper_curve(f, **PAPER_MUETH[material]), label="mueth-generalized (paper's values)",
+                    **paper_curve_style("mueth-generalized"))
+            load = list(PAPER[material])[-1]
+            model, params = PAPER[material][load]
+            ax.plot(f, gs.models.get(model).paper_curve(f, **params), label=f"{model} (paper's values)",
+                    **paper_curve_style(model))
+            ax.set_ylim(bottom=1e-4)  # the top stays the data's: no point is cut off
+            ax.set_title(f"{material}, largest load ({load:g} N)")
+            for handle, label in zip(*ax.get_legend_handles_labels()):
+                handles.setdefault(label, handle)
+        axes[1].set_ylabel("")
+        data = ("DEM", "1 contact", "empty", "zero")
+        data_first = sorted(handles, key=lambda label: next((i for i, d in enumerate(data) if label.startswith(d)),
+                                                            len(data)))
+        fig.legend([handles[label] for label in data_first], data_first, loc="outside right upper")
+    _save(fig, "paper_fig4")
 
 
 def _load_key(material, load):
     keys = list(PAPER[material])
     return min(keys, key=lambda key: abs(key - load))
-
-
-def _read_png(path):
-    import matplotlib.image as mpimg
-
-    return mpimg.imread(path)
 
 
 def tables(results: pathlib.Path, pooled: dict) -> str:
