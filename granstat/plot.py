@@ -14,8 +14,9 @@ Each snapshot of a fit is a row of three panels:
   which share of the contacts lies below its left edge;
 * **residuals** (n - mu) / sqrt(mu) of every model on the log bins, as points
   (no lines across gaps; each model its own marker), with the +-2 band; the
-  symmetric range is set by a robust quantile of all residuals, so one bin
-  cannot set it, and points beyond it are drawn at the edge as hollow triangles.
+  symmetric range is set by a robust quantile of each model's residuals (the
+  median over the models), so neither one bin nor one model far off can set
+  it, and points beyond it are drawn at the edge as hollow triangles.
 
 The legend of each row stands outside the data, to the right of the row, and
 nothing is written over the data: what a panel leaves out is said in the legend.
@@ -163,18 +164,35 @@ def label_from_attrs(da, fallback: str = "") -> str:
 
 
 def _thin_log_ticks(ax, axis: str, width_in: float) -> None:
-    """At most as many labelled decades as fit the panel (no colliding tick labels)."""
+    """Log ticks whose labels fit the panel (call once the limits are set).
+
+    Over 2 decades or more: as many labelled decades as fit.  Under 2 decades
+    (one decade label or none would be left): labels at 1, 2, 5 (or 1, 3, or
+    1) times the powers of ten, written as plain numbers (0.2, 0.5, 1, 2, 5),
+    as many as fit.
+    """
     import matplotlib as mpl
-    from matplotlib.ticker import LogLocator, NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     size = mpl.rcParams[f"{axis}tick.labelsize"]
     size = mpl.font_manager.FontProperties(size=size).get_size_in_points()
-    label_in = (3.6 if axis == "x" else 1.8) * size / 72.0  # "10^-6" is about 3.6 em wide, 1.8 em tall
-    numticks = max(3, int(width_in / label_in))
     target = ax.xaxis if axis == "x" else ax.yaxis
-    target.set_major_locator(LogLocator(base=10.0, numticks=numticks))
+    low, high = sorted(ax.get_xlim() if axis == "x" else ax.get_ylim())
     target.set_minor_locator(LogLocator(base=10.0, subs=np.arange(2, 10) * 0.1, numticks=100))
     target.set_minor_formatter(NullFormatter())
+    if low > 0 and np.log10(high / low) < 2:
+        label_in = (2.8 if axis == "x" else 1.8) * size / 72.0  # "0.05" is about 2.8 em wide
+        fit = max(2, int(width_in / label_in))
+        decades = np.arange(np.floor(np.log10(low)), np.ceil(np.log10(high)) + 1)
+        for subs in ((1.0, 2.0, 5.0), (1.0, 3.0), (1.0,)):
+            ticks = [m * 10.0**d for d in decades for m in subs]
+            if sum(low <= t <= high for t in ticks) <= fit:
+                break
+        target.set_major_locator(LogLocator(base=10.0, subs=subs, numticks=100))
+        target.set_major_formatter(FuncFormatter(lambda value, pos: f"{value:g}"))
+        return
+    label_in = (3.6 if axis == "x" else 1.8) * size / 72.0  # "10^-6" is about 3.6 em wide, 1.8 em tall
+    target.set_major_locator(LogLocator(base=10.0, numticks=max(3, int(width_in / label_in))))
 
 
 # ----------------------------------------------------------------------------- data
@@ -356,7 +374,9 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
         data hold all but this share of the contacts (the share below is
         said in the legend).
     residual_quantile
-        The residual range is +-max(3, 1.25 x this quantile of |residual|).
+        The residual range is +-max(3, 1.25 x the median over the models of
+        this quantile of each model's |residual| (the lower median for an even
+        number of models)); points beyond are drawn at the edge.
     legend
         Draw each row's legend to the right of its residual panel.
 
@@ -484,8 +504,10 @@ def _draw_residuals(ax, centres, edges, residuals, quantile):
     """Residual points per model, dodged in x, on a robust symmetric range; clipped ones at the edge."""
     import matplotlib as mpl
 
-    values = np.concatenate([np.abs(r[np.isfinite(r)]) for _, r in residuals]) if residuals else np.array([])
-    limit = max(3.0, 1.25 * float(np.quantile(values, quantile))) if values.size else 3.0
+    # each model's quantile of |r|, then the median over the models: neither one bin nor one model far off
+    # (the q-model with k = 3, say) sets the range; what lies beyond is drawn at the edge
+    scales = [float(np.quantile(np.abs(r[np.isfinite(r)]), quantile)) for _, r in residuals if np.isfinite(r).any()]
+    limit = max(3.0, 1.25 * sorted(scales)[(len(scales) - 1) // 2]) if scales else 3.0  # the lower median
     limit = float(np.ceil(limit))
     ax.axhspan(-2.0, 2.0, color="0.88", lw=0, zorder=0)
     ax.axhline(0.0, color="0.3", lw=0.6, zorder=1)
@@ -546,6 +568,10 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
         _draw_data(ax, x, counts, np.diff(edges), n_total, label=label)
         ax.set_xscale("log" if log else "linear")
         ax.set_yscale("log")
+        width = ax.get_position().width * fig.get_size_inches()[0]
+        if log:
+            _thin_log_ticks(ax, "x", width)
+        _thin_log_ticks(ax, "y", ax.get_position().height * fig.get_size_inches()[1])
         ax.set_xlabel(_FORCE_LABEL)
         ax.set_ylabel(label_from_attrs(dist["density"], "P(f)"))
         zeros = int(dist.attrs.get("zero_count", 0) or 0)

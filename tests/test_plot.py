@@ -127,6 +127,20 @@ def test_residuals_are_points_with_a_robust_range_and_the_band():
     assert any(np.isclose(p.get_y(), -2) and np.isclose(p.get_height(), 4) for p in ax.patches)  # the +-2 band
 
 
+def test_one_model_far_off_does_not_set_the_residual_range():
+    fig = Figure()
+    ax = fig.subplots()
+    rng = np.random.default_rng(0)
+    edges = np.geomspace(0.01, 10, 31)
+    centres = np.sqrt(edges[:-1] * edges[1:])
+    good = [(model_style(name), rng.normal(size=30)) for name in ("q", "gaussian")]
+    bad = (model_style("q-k3"), 80 + rng.normal(size=30))
+    limit, clipped = _draw_residuals(ax, centres, edges, good + [bad], 0.9)
+    assert limit <= 5 and clipped and ax.get_ylim() == (-limit, limit)
+    limit, _ = _draw_residuals(Figure().subplots(), centres, edges, good[:1] + [bad], 0.9)
+    assert limit <= 5  # of two models, the one far off does not set the range either
+
+
 def test_report_residuals_are_not_joined_by_lines(report):
     fig = report.plot(snapshot=0)
     res = fig.axes[2]
@@ -278,16 +292,27 @@ def test_styles_paper_talk_and_any_matplotlib_style(report, tmp_path):
         report.plot(style={"axes.nonsense": 1})
 
 
+@pytest.fixture(scope="module")
+def narrow_report():
+    """Forces within 1.5 decades: the log axes then label minor ticks too."""
+    return gs.fit(np.random.default_rng(2).gamma(20, 1 / 20, 500), models=["gaussian", "q"])
+
+
 @pytest.mark.parametrize("style", [None, "paper", "talk"])
-def test_tick_labels_do_not_collide(report, style):
-    fig = report.plot(style=style)
+@pytest.mark.parametrize("which", ["report", "narrow_report"])
+def test_tick_labels_do_not_collide(request, which, style):
+    fig = request.getfixturevalue(which).plot(style=style)
     renderer = _render(fig)
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
-            boxes = [t.get_window_extent(renderer) for t in axis.get_ticklabels() if t.get_visible() and t.get_text()]
-            boxes = [b for b in boxes if ax.get_window_extent(renderer).expanded(1.5, 1.5).overlaps(b)]
+            low, high = sorted(axis.get_view_interval())
+            ticks = [t for t in axis.get_major_ticks() + axis.get_minor_ticks()
+                     if low <= t.get_loc() <= high and t.label1.get_visible() and t.label1.get_text()]
+            boxes = sorted((t.label1.get_window_extent(renderer) for t in ticks), key=lambda b: (b.x0, b.y0))
             for a, b in zip(boxes, boxes[1:]):
-                assert not a.overlaps(b), f"{style}: tick labels {axis.__name__} collide on {ax.get_title()!r}"
+                assert not a.overlaps(b), f"{style}: tick labels {axis.__name__} collide on {ax.get_title(loc='left')!r}"
+            if axis.get_scale() == "log":
+                assert len(boxes) >= 2, f"{style}: fewer than 2 tick labels on a log axis of {ax.get_title()!r}"
     titles = [ax.title.get_window_extent(renderer) for ax in fig.axes]
     for i, a in enumerate(titles):
         for b in titles[i + 1:]:

@@ -182,17 +182,22 @@ print(report.format())
 
 # %%
 # The fitted model is a distribution like any other: draw the data and the
-# curves of the first snapshot.
+# curves of the first snapshot, each model in its granstat colour and line
+# style (``granstat.plot_style.model_style``; an unregistered name such as
+# ``lognormal`` gets a fixed one of its own, the same in every figure).
 from granstat.plot import plot_distribution  # noqa: E402
+from granstat.plot_style import model_style  # noqa: E402
 
-ax = plot_distribution(ds.granstat.normalized_forces(0), bins=20)
+fig = plot_distribution(ds.granstat.normalized_forces(0), bins=20)
+ax = fig.axes[0]
 grid = np.geomspace(0.03, 8, 200)
 for name in ("lognormal", "q", "exponential"):
     fitted = report.result(name, snapshot=0)
     curve = model.pdf(grid, fitted.params) if name == "lognormal" else gs.models.get(name).pdf(grid, fitted.params)
-    ax.plot(grid, curve, label=f"{name} (AIC {fitted.aic:.0f})")
+    style = model_style(name)
+    ax.plot(grid, curve, color=style["color"], ls=style["linestyle"], label=f"{name} (AIC {fitted.aic:.0f})")
 ax.set_ylim(1e-4, 3)
-ax.legend(fontsize=8)
+ax.legend(loc="lower left")
 
 # %%
 # Registering both from your package

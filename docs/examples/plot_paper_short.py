@@ -76,7 +76,7 @@ for load, rows in fractional.groupby("load_N"):
 # Fig. 4 at the largest load
 # --------------------------
 # The neutral-fractional, q (k = 3) and generalized Mueth fits at 2000 N, with
-# the paper's curves for steel at 2000 N dashed (neutral alpha = beta = 1.7,
+# the paper's curves for steel at 2000 N as pale bands of the model's colour (neutral alpha = beta = 1.7,
 # D = z = 1; generalized Mueth a = 2.2, b = 0.98, c = 1.1, d = 1.8). The
 # paper's fractional curve is the symmetric density on f >= 0, so it
 # integrates to 1/2 there: it sits below a normalized P(f) by a factor of 2.
