@@ -375,7 +375,7 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
         said in the legend).
     residual_quantile
         The residual range is +-max(3, 1.25 x the median over the models of
-        this quantile of each model's |residual| (the lower median for an even
+        this quantile of each model's absolute residuals (the lower median for an even
         number of models)); points beyond are drawn at the edge.
     legend
         Draw each row's legend to the right of its residual panel.
