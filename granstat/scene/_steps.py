@@ -199,7 +199,10 @@ def _network(step: Step, store: Store) -> str:
     n = max(ds.granstat.n_snapshots, 1)
     style = step.params.get("style")
     with style_context(style):
-        figure = Figure(figsize=(4.3 * n, 4.6), layout="constrained")
+        import matplotlib as mpl
+
+        width = float(mpl.rcParams["figure.figsize"][0])  # the style's figure width, shared by the panels
+        figure = Figure(figsize=(width, 1.15 * width / n + 0.3), layout="constrained")
         axes = figure.subplots(1, n, squeeze=False)[0]
         for k in range(ds.granstat.n_snapshots):
             force_network(ds, k, ax=axes[k], style=style)
