@@ -234,7 +234,8 @@ def _semilog_bins(entry: dict, log_edges, log_counts, bins, min_share: float):
     """(edges, counts, N, share below the first edge) for the semilog panel.
 
     Linear bins of the forces (their own: log bins put every weak contact in a
-    stack at f = 0); leading bins that together hold less than ``min_share``
+    stack at f = 0), or, where only counts are kept, the fit's bins merged to
+    at least a linear bin's width; leading bins that together hold less than ``min_share``
     of the contacts are left out and their share returned.
     """
     if entry.get("forces") is not None:
@@ -245,14 +246,28 @@ def _semilog_bins(entry: dict, log_edges, log_counts, bins, min_share: float):
         counts, _ = np.histogram(forces, bins=edges)
         counts = counts.astype(float)
         total = float(forces.size)
-    else:
-        edges, counts = np.asarray(log_edges, dtype=float), np.asarray(log_counts, dtype=float)
+    else:  # only counts: merge neighbouring bins (exactly, counts add) to at least a linear bin's width
+        edges, counts = _merge_to_width(np.asarray(log_edges, dtype=float), np.asarray(log_counts, dtype=float),
+                                        int(bins) if np.isscalar(bins) else 30)
         total = float(entry.get("n_total") or counts.sum())
     cumulative = np.cumsum(counts)
     first = int(np.searchsorted(cumulative, min_share * total, side="right"))
     first = min(first, counts.size - 1)
     below = float(cumulative[first - 1]) / total if first > 0 else 0.0
     return edges[first:], counts[first:], total, below
+
+
+def _merge_to_width(edges, counts, n):
+    """Join neighbouring bins until each spans at least (range / n): log bins made fit for a linear axis."""
+    target = (edges[-1] - edges[0]) / max(n, 1)
+    keep, start = [0], 0
+    for j in range(1, edges.size):
+        if edges[j] - edges[start] >= target * (1 - 1e-12) or j == edges.size - 1:
+            keep.append(j)
+            start = j
+    keep = np.asarray(keep)
+    merged = np.add.reduceat(counts, keep[:-1]) if counts.size else counts
+    return edges[keep], merged.astype(float)
 
 
 def _draw_data(ax, centres, counts, widths, n_total, *, label="data", empty=True):

@@ -207,6 +207,11 @@ def test_plot_distribution_and_binned_report(tmp_path):
     dist = gs.force_distribution(f, bins=20)
     fig = gs.fit(dist, models=["q"], method="binned").plot()
     assert len(fig.axes) == 3
+    # only counts kept: the semilog panel merges the log bins (no stack of narrow bins at f = 0)
+    semi = fig.axes[1]
+    x = np.sort(np.concatenate([c.lines[0].get_xdata() for c in semi.containers]))
+    edges = np.append(dist["bin_left"].values, dist["bin_right"].values[-1])
+    assert x.size < 20 and np.all(np.diff(x) >= 0.5 * (edges[-1] - edges[0]) / 20)
     fig = gs.plot.plot_distribution(f, path=tmp_path / "d.svg")
     assert isinstance(fig, Figure) and fig.axes[0].get_xscale() == "log"
     assert (tmp_path / "d.svg").read_text().lstrip().startswith("<?xml")
