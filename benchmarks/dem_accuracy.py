@@ -8,7 +8,7 @@ stated).  Its error is measured two ways:
 * **P(f)**: the two-sample Kolmogorov-Smirnov distance between the run's
   normalised particle-particle normal forces f = F/<F> and those of a
   converged *reference* run (dynamics, 0.15 x the Rayleigh time step,
-  ke_threshold 1e-7, force tolerance 1e-4, unbalanced force 1e-8), maximised over the three loads;
+  ke_threshold 1e-7, force tolerance 1e-4, balance tolerance 1e-6), maximised over the three loads;
   the settings vary one at a time around the defaults (quasistatic,
   c = 0.3, 0.5 x the Rayleigh time, ke_threshold 1e-5);
 * **force balance**: the relative residual of the vertical balance of the whole
@@ -178,7 +178,7 @@ def main(argv=None):
         return
 
     reference = run(n, relaxation="dynamics", safety_factor=0.15, ke_threshold=1e-7, force_tolerance=1e-4,
-                    unbalanced_threshold=1e-8, max_time_per_load=1.5)
+                    balance_tolerance=1e-6, max_time_per_load=1.5)
     print(f"reference: {reference['seconds']:.1f} s, {reference['steps']} steps", file=sys.stderr)
     rows = []
 

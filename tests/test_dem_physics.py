@@ -131,21 +131,31 @@ def test_impact_time_step_convergence_is_second_order():
     assert np.all(order < 2.6), order
 
 
-def _small_pack(friction, load, *, n=45, width=9, seed=2, ke_threshold=1e-9):
+def _small_pack(friction, load, *, n=45, width=9, seed=2):
     scene = Scene.hexagonal(materials.STEEL.with_options(friction=friction), n, seed=seed,
                             width_diameters=width)
-    sim = Simulation(scene, friction=friction, ke_threshold=ke_threshold, check_interval=2000)
+    sim = Simulation(scene, friction=friction, check_interval=2000)
     sim.settle()
-    sim.load_step(load)
-    return sim
+    return sim, sim.load_step(load)
 
 
 @needs_jit
 @pytest.mark.parametrize("friction", [0.0, 0.29])
 def test_static_force_balance_of_a_loaded_pack(friction):
+    """A finished load step balances the pack and every load-bearing particle, on any CPU.
+
+    The step ends only when the stop criterion holds (module docstring of
+    granstat_dem.scene): every particle with at least zmin contacts (3 without
+    friction, 2 with) after the iterative removal of rattlers has a net force below
+    ``balance_tolerance`` (1e-4) of the force per particle, and the pack's
+    vertical balance holds to the same fraction.  So the checks below follow
+    from the criterion, not from the trajectory one CPU happened to take
+    (which decides only how many steps it takes to get there).  The rattlers
+    are named by that rule and left out of the per-particle check only.
+    """
     load = 20.0
-    sim = _small_pack(friction, load)
-    snap = sim.snapshot()
+    sim, snap = _small_pack(friction, load)
+    assert snap["converged"][0] == 1
     fn = snap["normal_force"]
     pj = snap["particle_j"]
     weight = float(sim.mass.sum() * 9.81)
@@ -153,11 +163,16 @@ def test_static_force_balance_of_a_loaded_pack(friction):
     piston = fn[pj == -2].sum()
     bottom = fn[pj == -1].sum()
     assert piston == pytest.approx(load + piston_weight, rel=1e-3)
+    tolerance = sim.balance_tolerance
+    assert tolerance == 1e-4
+    # the pack balances to 1e-4 of what it carries (the rattlers included)
+    assert snap["vertical_force_residual"][0] < tolerance
+    carried = weight + piston
     if friction == 0.0:
         assert np.all(snap["tangential_force"] == 0.0)
         assert sim.tangential_pair is None
         assert np.all(sim.omega == 0.0)
-        assert bottom == pytest.approx(weight + piston, rel=1e-3)
+        assert bottom == pytest.approx(weight + piston, abs=tolerance * carried)
     else:
         # the side walls carry part of the weight through friction (vertical tangential force)
         side = np.isin(pj, (-3, -4))
@@ -166,10 +181,51 @@ def test_static_force_balance_of_a_loaded_pack(friction):
         w = np.where(pj[side] == -3, K.WALL_LEFT, K.WALL_RIGHT)
         # upward friction from the walls on the particles (t_z = n_x for n = -x / +x)
         side_up = float(np.sum(sim.tangential_wall[i, w] * np.where(w == K.WALL_LEFT, -1.0, 1.0)))
-        assert bottom + side_up == pytest.approx(weight + piston, rel=1e-3)
+        assert bottom + side_up == pytest.approx(weight + piston, abs=tolerance * carried)
         assert abs(side_up) > 1e-3 * weight  # the friction test is not vacuous
+    # every load-bearing particle is balanced to 1e-4 of the force per particle; the rule that
+    # names the rattlers: fewer than zmin contacts once the other rattlers' contacts are gone
+    rattler = sim.rattlers()
+    assert sim.backbone_contacts == (2 if friction else 3)
+    counts = sim.contact_counts()
+    assert np.all(counts[~rattler] >= sim.backbone_contacts) and rattler.sum() < 10
+    unit = carried / sim.scene.n_particles
+    assert sim.reference_force() == pytest.approx(unit, rel=1e-3)
     net = np.hypot(*sim.net_forces().T)
-    assert np.all(net < 1e-3 * sim.mass * 9.81)
+    if friction:
+        net = np.maximum(net, np.abs(sim.torque) / sim.radius)
+    assert np.all(net[~rattler] < tolerance * sim.reference_force())
+    assert snap["max_force_imbalance"][0] == pytest.approx(net[~rattler].max() / sim.reference_force())
+    assert snap["unbalanced_force_ratio"][0] < tolerance
+    # the criterion is not vacuous: the load-bearing particles carry far more than the tolerance
+    assert np.count_nonzero(~rattler) > 30
+
+
+def test_rattlers_are_removed_iteratively():
+    """Hand-made network: a chain hanging off a caged pair, walls never removed."""
+    from granstat_dem.scene import rattlers
+
+    # 0-1-2-3 a triangle 0,1,2 plus 3 touching only 2; 4 touching only the bottom wall;
+    # 5-6 touching only each other; 7 touching nothing
+    i = np.array([0, 1, 2, 2, 5])
+    j = np.array([1, 2, 0, 3, 6])
+    walls = np.array([1, 1, 0, 0, 1, 0, 0, 0])
+    got = rattlers(i, j, walls, zmin=2)
+    assert got.tolist() == [False, False, False, True, True, True, True, True]
+    # zmin = 3: 2 has 3 contacts but loses 3; then 2 has only 2 (0, 1): removed, and so on
+    got3 = rattlers(i, j, walls, zmin=3)
+    assert got3.tolist() == [True] * 8
+    # walls keep a particle: 0 and 1 with 2 wall contacts each survive zmin = 3 with their bond
+    got_walls = rattlers(np.array([0]), np.array([1]), np.array([2, 2, 0]), zmin=3)
+    assert got_walls.tolist() == [False, False, True]
+
+
+def test_balance_tolerance_is_validated():
+    scene = Scene.hexagonal(materials.STEEL, 10, seed=1, width_diameters=6)
+    for bad in (0.0, -1e-4, math.nan, math.inf):
+        with pytest.raises(InputError) as info:
+            Simulation(scene, balance_tolerance=bad)
+        assert info.value.parameter == "balance_tolerance"
 
 
 @needs_jit

@@ -12,18 +12,44 @@ The paper's protocol (:meth:`Simulation.run_protocol`):
 1. *settle*: the lattice falls under gravity onto the bottom wall, the piston
    held out of the way;
 2. for each load ``F`` (N): the piston (a rigid plate of mass ``M``) is put on
-   top of the pack (first step) and pushed down by ``F + M g``; the step runs
-   until the kinetic energy of the particles and the piston, maximised over a
-   check interval, falls below ``ke_threshold`` times the reference energy
-   ``E_ref = max(W, U)``, where ``W`` is the work done by gravity and the load
-   during the step and ``U`` the elastic energy stored in the contacts; then
-   one snapshot is taken (and, with ``force_tolerance``, once the piston's
-   contact force balances ``F + M g``).  Each step continues from the
-   previous state.  A step also ends when the unbalanced force ratio
-   ``sum |F_net| / sum |F_contact|`` stays below ``unbalanced_threshold`` at
-   two consecutive checks: a sphere rolling without slip on a flat wall (the
-   contact law has no rolling resistance) keeps its kinetic energy forever in
-   a static force network.
+   top of the pack (first step) and pushed down by ``F + M g``; each step
+   continues from the previous state and runs until it is *static* (below),
+   then one snapshot is taken.
+
+A step is static when, at two consecutive checks (``check_interval`` steps
+apart), all of these hold:
+
+- **force balance**: the net force (contacts and gravity) on every
+  load-bearing particle is below ``balance_tolerance`` times the force the
+  pack carries per particle, ``F_ref = (W + F_p) / N`` (``W`` the particles'
+  weight, ``F_p`` the load plus the piston's weight, ``N`` the number of
+  particles; the mean contact force where there is neither), and with
+  friction its net torque below ``balance_tolerance F_ref r_i``.  The
+  load-bearing particles are those left with at least ``zmin`` contacts
+  (walls included) after the iterative removal of :func:`rattlers`: the
+  fewest that can hold a disk in place, d + 1 = 3 without friction, 2 with.
+  The others (*rattlers*) carry at most their own weight: a frictionless
+  sphere on two others may creep for a long time before it balances, and a
+  sphere on one contact, rolling without slip, oscillates for ever (the
+  contact law has no rolling resistance).  A load-bearing particle that is
+  still sliding (in ``"dynamics"``, a sphere squeezed between two neighbours
+  can slide down between them for seconds) keeps the step going until
+  ``max_time_per_load``, and the snapshot says so (``converged = 0``);
+- **pack balance**: the residual of the pack's vertical force balance,
+  ``|bottom + side-wall friction - weight - piston| / (W + F_p)``
+  (:meth:`Simulation.vertical_force_residual`, which includes the rattlers),
+  is below ``balance_tolerance`` too;
+- **rest**: the kinetic energy of the load-bearing particles and of the
+  piston is below ``ke_threshold`` times the reference
+  energy ``E_ref = max(W, U)``, where ``W`` is the work done by gravity and
+  the load during the step and ``U`` the elastic energy stored in the
+  contacts;
+- **piston**: the piston's contact force balances ``F + M g`` within
+  ``force_tolerance``.
+
+The snapshot records what was reached: ``converged``, ``max_force_imbalance``,
+``unbalanced_force_ratio`` (YADE's), ``vertical_force_residual`` and the
+kinetic energy.
 
 Relaxation modes: ``"dynamics"`` integrates Newton's equations with the
 contact damping only; ``"quasistatic"`` adds Cundall's local non-viscous
@@ -53,7 +79,7 @@ import numpy as np
 
 from granstat_dem import materials as _materials
 
-__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES"]
+__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES", "rattlers"]
 
 RELAXATION_MODES = ("dynamics", "quasistatic")
 
@@ -217,18 +243,18 @@ class Simulation:
     local_damping : float
         Cundall's coefficient c in the quasi-static mode (default 0.3).
     ke_threshold : float
-        Kinetic energy over reference energy below which a step is static.
+        Kinetic energy of the load-bearing particles and the piston over the
+        reference energy below which a step is at rest (default 1e-5).
     force_tolerance : float or None
-        A load step is static only when, in addition, the piston's contact
-        force equals the load plus its weight within this relative tolerance
-        (None: KE criterion only).  Default 1e-3.
-    unbalanced_threshold : float or None
-        Alternative end of a step: the unbalanced force ratio
-        (:meth:`unbalanced_force_ratio`) below it at two consecutive checks
-        (and the piston balanced).  Needed because a sphere rolling without
-        slip on a flat wall keeps its kinetic energy forever (the contact law
-        has no rolling resistance) although the force network is static.
-        Default 1e-6; None: KE criterion only.
+        The piston's contact force must equal the load plus its weight within
+        this relative tolerance (None: not checked).  Default 1e-3.
+    balance_tolerance : float
+        Largest net force on a load-bearing particle of a static step, in units
+        of the force the pack carries per particle ``(W + F_p) / N`` (and net
+        torque in units of that force times the radius), and largest residual
+        of the pack's vertical force balance relative to ``W + F_p``; default
+        1e-4 (module docstring).  The criterion holds by construction in the
+        snapshot, whatever floating-point path (CPU, compiler) led to it.
     check_interval : int
         Steps between two checks of the criterion (the KE is maximised over it).
     max_time_per_load : float
@@ -258,7 +284,7 @@ class Simulation:
         local_damping: float = 0.3,
         ke_threshold: float = 1e-5,
         force_tolerance: float | None = 1e-3,
-        unbalanced_threshold: float | None = 1e-6,
+        balance_tolerance: float = 1e-4,
         check_interval: int = 500,
         max_time_per_load: float = 5.0,
         max_relative_overlap: float = 0.2,
@@ -287,12 +313,15 @@ class Simulation:
             raise _input_error(f"local_damping must be in [0, 1), got {local_damping}", "local_damping")
         if ke_threshold <= 0:
             raise _input_error(f"ke_threshold must be > 0, got {ke_threshold}", "ke_threshold")
+        if not (balance_tolerance > 0 and math.isfinite(balance_tolerance)):
+            raise _input_error(f"balance_tolerance must be a positive number, got {balance_tolerance}",
+                               "balance_tolerance")
         if check_interval < 1:
             raise _input_error(f"check_interval must be >= 1, got {check_interval}", "check_interval")
         self.relaxation = relaxation
         self.ke_threshold = float(ke_threshold)
         self.force_tolerance = None if force_tolerance is None else float(force_tolerance)
-        self.unbalanced_threshold = None if unbalanced_threshold is None else float(unbalanced_threshold)
+        self.balance_tolerance = float(balance_tolerance)
         self.check_interval = int(check_interval)
         self.max_time_per_load = float(max_time_per_load)
         self.progress = progress
@@ -578,7 +607,7 @@ class Simulation:
 
     # -- the protocol ------------------------------------------------------
     def _relax(self, label):
-        """Run until KE_max(interval) < ke_threshold * max(W, U); return a dict of diagnostics."""
+        """Run until the step is static (module docstring); return a dict of diagnostics."""
         K = self._K
         grav0 = self.gravity_work
         piston0 = self.wall[K.W_PWORK]
@@ -591,30 +620,27 @@ class Simulation:
             bar = tqdm(total=int(math.ceil(self.max_time_per_load / self.timestep)), desc=label, unit="step",
                        leave=False, mininterval=0.5)
         converged = False
-        force_static = 0
+        static_checks = 0
         try:
             while self.time < t_end:
                 n = self.check_interval
-                ke_max = self.advance(n)
+                self.advance(n)
                 steps += n
                 work = (self.gravity_work - grav0) + (self.wall[K.W_PWORK] - piston0)
                 ref = max(abs(work), self.elastic_energy())
+                ke = self.load_bearing_kinetic_energy()
+                imbalance = self.max_force_imbalance()
                 if bar is not None:
                     bar.update(n)
-                    bar.set_postfix(ke=f"{self.last_ke:.3g} J", ratio=f"{ke_max / ref if ref else 0:.2g}",
-                                    refresh=False)
-                balanced = self._piston_balanced()
-                if ref > 0 and ke_max < self.ke_threshold * ref and balanced:
+                    bar.set_postfix(ke=f"{ke:.3g} J", imbalance=f"{imbalance:.2g}", refresh=False)
+                static = (ref > 0 and ke < self.ke_threshold * ref
+                          and imbalance < self.balance_tolerance
+                          and self.vertical_force_residual() < self.balance_tolerance
+                          and self._piston_balanced())
+                static_checks = static_checks + 1 if static else 0
+                if static_checks >= 2:
                     converged = True
                     break
-                if self.unbalanced_threshold is not None and balanced \
-                        and self.unbalanced_force_ratio() < self.unbalanced_threshold:
-                    force_static += 1
-                    if force_static >= 2:
-                        converged = True
-                        break
-                else:
-                    force_static = 0
         finally:
             if bar is not None:
                 bar.set_postfix(ke=f"{getattr(self, 'last_ke', 0.0):.3g} J", static=converged)  # final state
@@ -624,7 +650,10 @@ class Simulation:
 
             warnings.warn(
                 f"DEM {label} not static after {self.max_time_per_load:g} s of simulated time "
-                f"(kinetic energy {self.last_ke:.3g} J); the snapshot is taken anyway",
+                f"(largest net force on a load-bearing particle {self.max_force_imbalance():.3g} of the "
+                f"force per particle, vertical balance {self.vertical_force_residual():.3g}, "
+                f"tolerance {self.balance_tolerance:g}; kinetic energy {self.last_ke:.3g} J); "
+                f"the snapshot is taken anyway, marked converged = 0",
                 GranstatWarning,
                 stacklevel=3,
             )
@@ -673,6 +702,12 @@ class Simulation:
         info = self._relax(f"load {load:g} N")
         snap = self.snapshot()
         snap["converged"] = (np.int8(info["converged"]), {"units": "1", "long_name": "load step reached the static criterion"})
+        snap["max_force_imbalance"] = (self.max_force_imbalance(), {
+            "units": "1", "long_name": "largest net force on a load-bearing particle over (weight + piston force) / N"})
+        snap["unbalanced_force_ratio"] = (self.unbalanced_force_ratio(), {
+            "units": "1", "long_name": "mean net force on the load-bearing particles over the mean contact force"})
+        snap["vertical_force_residual"] = (self.vertical_force_residual(), {
+            "units": "1", "long_name": "|bottom + side walls - weight - piston| / (weight + piston)"})
         return snap
 
     # -- pickling: a simulation's state carries over between processes (scene resume) --
@@ -761,20 +796,100 @@ class Simulation:
         return snap
 
     # -- static checks -----------------------------------------------------
-    def unbalanced_force_ratio(self) -> float:
-        """sum_i |F_net,i| / sum_i |F_contacts,i|: 0 in a static pack (YADE's unbalanced force).
+    def contact_counts(self) -> np.ndarray:
+        """(N,) number of contacts of each particle, walls included."""
+        n = self.scene.n_particles
+        _, i, j, _, _ = self._pairs()
+        counts = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
+        return counts + np.count_nonzero(self._wall_overlaps() > 0, axis=1)
 
-        ``F_net`` includes gravity; the denominator sums, per particle, the
-        magnitudes of its contact forces (each pair counted on both particles).
+    @property
+    def backbone_contacts(self) -> int:
+        """zmin of the static criterion: d + 1 = 3 contacts without friction, 2 with."""
+        return 2 if self.frictional else 3
+
+    def rattlers(self) -> np.ndarray:
+        """(N,) bool: the particles left out of the force criterion (:func:`rattlers` with :attr:`backbone_contacts`)."""
+        _, i, j, _, _ = self._pairs()
+        walls = np.count_nonzero(self._wall_overlaps() > 0, axis=1)
+        return rattlers(i, j, walls, zmin=self.backbone_contacts)
+
+    def load_bearing_kinetic_energy(self) -> float:
+        """Kinetic energy (J) of the particles that are not rattlers, and of the piston."""
+        K = self._K
+        keep = ~self.rattlers()
+        ke = 0.5 * float(np.sum(self.mass[keep] * np.sum(self.vel[keep] ** 2, axis=1)))
+        ke += 0.5 * float(np.sum(self.omega[keep] ** 2 / self.inv_inertia[keep]))
+        return ke + 0.5 * self.wall[K.W_PMASS] * self.wall[K.W_PVEL] ** 2
+
+    def _mean_contact_force(self) -> float:
+        """Mean magnitude (N) of the contact forces (pairs and walls), 0 without contacts."""
+        fn = self.normal_pair[: self.n_pairs]
+        fn = fn[fn > 0]
+        wall = self.normal_wall[self.normal_wall > 0]
+        count = fn.size + wall.size
+        return float(fn.sum() + wall.sum()) / count if count else 0.0
+
+    def reference_force(self) -> float:
+        """``F_ref = (W + F_p) / N`` (N): the force the pack carries per particle.
+
+        ``W`` is the particles' weight and ``F_p`` the load plus the piston's
+        weight once the piston is on; the mean contact force when both are 0
+        (no gravity, no load), and 0 without any contact either.
         """
         K = self._K
-        net = float(np.sum(np.hypot(*self.net_forces().T)))
-        fn = self.normal_pair[: self.n_pairs]
-        total = 2.0 * float(np.sum(fn)) + float(np.sum(self.normal_wall))
-        if self.tangential_pair is not None:
-            total += 2.0 * float(np.sum(np.abs(self.tangential_pair[: self.n_pairs])))
-            total += float(np.sum(np.abs(self.tangential_wall)))
-        return net / total if total > 0 else math.inf
+        g = abs(self.params[K.P_GRAVITY])
+        total = float(self.mass.sum()) * g
+        if self.wall[K.W_PFREE] > 0.5:
+            total += self.wall[K.W_LOAD] + self.wall[K.W_PMASS] * g
+        if total > 0:
+            return total / self.scene.n_particles
+        return self._mean_contact_force()
+
+    def force_imbalance(self) -> np.ndarray:
+        """(N,) net force on each particle (contacts and gravity) over :meth:`reference_force`.
+
+        With friction, the larger of that and the net torque over
+        ``F_ref r_i``.  0 for every particle of a static pack.
+        """
+        unit = self.reference_force()
+        net = np.hypot(*self.net_forces().T)
+        if self.frictional:
+            net = np.maximum(net, np.abs(self.torque) / self.radius)
+        if unit > 0:
+            return net / unit
+        return np.where(net > 0, np.inf, 0.0)
+
+    def max_force_imbalance(self) -> float:
+        """The largest :meth:`force_imbalance` of a load-bearing particle (the static criterion's measure)."""
+        ratio = self.force_imbalance()[~self.rattlers()]
+        return float(ratio.max()) if ratio.size else 0.0
+
+    def unbalanced_force_ratio(self) -> float:
+        """YADE's unbalanced force: mean |F_net| of the load-bearing particles over the mean contact force.
+
+        Rattlers (:meth:`rattlers`) are left out of the mean; ``inf`` without
+        contacts.  0 in a static pack.
+        """
+        keep = ~self.rattlers()
+        mean_contact = self._mean_contact_force()
+        if not keep.any() or mean_contact == 0:
+            return math.inf
+        net = np.hypot(*self.net_forces()[keep].T)
+        return float(net.mean()) / mean_contact
+
+    def vertical_force_residual(self) -> float:
+        """``|sum_i F_net,z,i| / (weight + piston force)``: the pack's vertical force balance.
+
+        The pair forces cancel in the sum, which is therefore the bottom
+        wall's force plus the side walls' vertical friction minus the weight
+        and the piston's force on the pack.
+        """
+        K = self._K
+        weight = float(self.mass.sum()) * self.params[K.P_GRAVITY]
+        piston = float(self.normal_wall[:, K.WALL_PISTON].sum()) if self.wall[K.W_PFREE] > 0.5 else 0.0
+        total = weight + piston
+        return abs(float(self.net_forces()[:, 1].sum())) / total if total > 0 else 0.0
 
     def net_forces(self) -> np.ndarray:
         """(N, 2) net force on each particle including gravity (N)."""
@@ -782,3 +897,26 @@ class Simulation:
         f = self.force.copy()
         f[:, 1] -= self.mass * self.params[K.P_GRAVITY]
         return f
+
+
+def rattlers(particle_i: np.ndarray, particle_j: np.ndarray, wall_contacts: np.ndarray, zmin: int) -> np.ndarray:
+    """Rattlers: particles left with fewer than ``zmin`` contacts after iterative removal.
+
+    ``particle_i``, ``particle_j`` are the 0-based indices of the particle
+    pairs in contact, ``wall_contacts`` (N,) each particle's number of wall
+    contacts (walls are never removed).  A particle with fewer than ``zmin``
+    contacts is removed with its contacts, which may leave a neighbour below
+    ``zmin``; this repeats until no particle is left below it.  Returns an
+    (N,) bool array.  Each sweep costs O(N + N_c).
+    """
+    n = wall_contacts.size
+    rattler = np.zeros(n, dtype=bool)
+    alive = np.ones(particle_i.size, dtype=bool)
+    while True:
+        i, j = particle_i[alive], particle_j[alive]
+        z = wall_contacts + np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
+        new = (z < zmin) & ~rattler
+        if not new.any():
+            return rattler
+        rattler |= new
+        alive &= ~(rattler[particle_i] | rattler[particle_j])

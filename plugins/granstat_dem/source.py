@@ -97,8 +97,17 @@ class DEMSource(ForceSource):
     safety_factor : float
         Default 0.5 (see benchmarks/dem_accuracy.py).
     ke_threshold : float
-        A load step is static when its kinetic energy stays below this fraction
-        of the work done in the step (or of the stored elastic energy). Default 1e-5.
+        A load step is at rest when the kinetic energy of its load-bearing
+        particles (rattlers excluded) is below this fraction of the work done
+        in the step (or of the stored elastic energy). Default 1e-5.
+    balance_tolerance : float
+        A load step is static only when, in addition, the net force on every
+        load-bearing particle (rattlers left out) is below this fraction of
+        the force the pack carries per particle, (weight + piston force) / N
+        (default 1e-4: it bounds the pack's vertical force balance to the same
+        fraction; :mod:`granstat_dem.scene`).  Each snapshot records
+        ``converged``, ``max_force_imbalance``, ``unbalanced_force_ratio`` and
+        ``vertical_force_residual``.
     vacancy_fraction : float
         Fraction of lattice sites left empty (default 0.1).
     size_spread : float
@@ -141,6 +150,7 @@ class DEMSource(ForceSource):
         timestep: float | None = None,
         safety_factor: float = 0.5,
         ke_threshold: float = 1e-5,
+        balance_tolerance: float = 1e-4,
         vacancy_fraction: float = 0.1,
         size_spread: float = 0.0,
         initial_speed: float = 0.02,
@@ -183,6 +193,7 @@ class DEMSource(ForceSource):
         timestep = _number(timestep, "timestep", minimum=0.0, strict_min=True, allow_none=True)
         safety_factor = _number(safety_factor, "safety_factor", minimum=0.0, strict_min=True)
         ke_threshold = _number(ke_threshold, "ke_threshold", minimum=0.0, strict_min=True)
+        balance_tolerance = _number(balance_tolerance, "balance_tolerance", minimum=0.0, strict_min=True)
         vacancy_fraction = _number(vacancy_fraction, "vacancy_fraction", minimum=0.0, maximum=0.89)
         size_spread = _number(size_spread, "size_spread", minimum=0.0, maximum=0.49)
         initial_speed = _number(initial_speed, "initial_speed", minimum=0.0)
@@ -204,6 +215,7 @@ class DEMSource(ForceSource):
             timestep=timestep,
             safety_factor=safety_factor,
             ke_threshold=ke_threshold,
+            balance_tolerance=balance_tolerance,
             vacancy_fraction=vacancy_fraction,
             size_spread=size_spread,
             initial_speed=initial_speed,
@@ -241,6 +253,7 @@ class DEMSource(ForceSource):
             relaxation=o["relaxation"],
             local_damping=o["local_damping"],
             ke_threshold=o["ke_threshold"],
+            balance_tolerance=o["balance_tolerance"],
             max_time_per_load=o["max_time_per_load"],
             progress=o["progress"],
         )
