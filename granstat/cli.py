@@ -14,11 +14,12 @@ import warnings
 from collections.abc import Callable, Sequence
 
 import granstat as gs
-from granstat.errors import InputError
+from granstat.errors import InputError, OutputError
 
 __all__ = ["main"]
 
 EXIT_BAD_INPUT = 2
+EXIT_IO_ERROR = 1
 
 
 def _parse_value(text: str):
@@ -54,6 +55,37 @@ def _load(args):
     return gs.load(args.input, source=args.source, **parse_options(args.option))
 
 
+def _inputs(args) -> list:
+    """Every file the command reads: the input (pattern) and any option value naming an existing file."""
+    found = []
+    if getattr(args, "input", None):
+        found.append(args.input)
+    try:
+        options = parse_options(getattr(args, "option", None))
+    except InputError:
+        options = {}
+    for value in options.values():
+        for item in value if isinstance(value, list) else [value]:
+            if isinstance(item, str) and item and (os.path.exists(item) or any(c in item for c in "*?[")):
+                found.append(item)
+    return found
+
+
+def _check_outputs(args) -> None:
+    """Refuse, before any work, an output that cannot be written or would replace an input."""
+    from granstat._output import check_output
+
+    for name in getattr(args, "outputs", ()):
+        path = getattr(args, name, None)
+        if path is None:
+            continue
+        check_output(path, inputs=_inputs(args), parameter=f"--{name}")
+        if args.command == "plot" and name == "output":
+            from granstat.plot import figure_format
+
+            figure_format(path)
+
+
 def _cmd_sources(args) -> int:
     classes = {name: gs.sources.get_source(name) for name in gs.sources.available()}
     width = max((len(n) for n in classes), default=6)
@@ -69,7 +101,7 @@ def _cmd_sources(args) -> int:
 
 def _cmd_convert(args) -> int:
     ds = _load(args)
-    gs.save(ds, args.output)
+    gs.save(ds, args.output)  # refuses an output that is one of the files ds was read from
     print(f"wrote {args.output}: {ds.sizes.get('snapshot', 0)} snapshots, {ds.sizes.get('contact', 0)} contacts")
     return 0
 
@@ -134,7 +166,7 @@ def _float_list(text: str) -> list[float]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="granstat", description="Statistics of contact forces in static granular packs."
     )
     parser.add_argument("--version", action="version", version=f"granstat {gs.__version__}")
@@ -201,6 +233,9 @@ def _cmd_models(args) -> int:
 
 
 def _fit_from_args(args):
+    from granstat.stats import check_bins
+
+    check_bins(args.bins)  # before reading the input
     ds = _load(args)  # gs.load opens granstat's own .nc files directly
     return gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
                   exclude_walls=args.exclude_walls, bins=args.bins, bootstrap=args.bootstrap,
@@ -212,9 +247,9 @@ def _cmd_fit(args) -> int:
     report = _fit_from_args(args)
     if args.output:
         if args.output.endswith(".nc"):
-            report.to_netcdf(args.output)
+            report.to_netcdf(args.output, inputs=_inputs(args))
         else:
-            report.to_csv(args.output)
+            report.to_csv(args.output, inputs=_inputs(args))
     if args.format == "json":
         print(json.dumps(report.to_json(), indent=2))
     elif args.format == "csv":
@@ -225,8 +260,10 @@ def _cmd_fit(args) -> int:
 
 
 def _cmd_plot(args) -> int:
+    from granstat.plot import save_figure
+
     report = _fit_from_args(args)
-    report.plot(path=args.output)
+    save_figure(report.plot(), args.output, inputs=_inputs(args))
     print(f"wrote {args.output}")
     return 0
 
@@ -299,24 +336,48 @@ def _register_run(sub) -> None:
 _EXTRA_COMMANDS.append(_register_run)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as one line (``granstat CMD: error: ...``, exit 2); --help keeps the usage."""
+
+    def error(self, message):  # noqa: D401  (argparse's hook)
+        print(f"{self.prog}: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    outputs = [getattr(args, name) for name in getattr(args, "outputs", ()) if getattr(args, name, None)]
-    existed = {path: os.path.exists(path) for path in outputs}
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:
+        return int(stop.code or 0) if isinstance(stop.code, int) or stop.code is None else EXIT_BAD_INPUT
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
+            _check_outputs(args)
             return int(args.func(args) or 0)
     except InputError as error:
-        for path in outputs:
-            if not existed[path] and os.path.exists(path):
-                os.unlink(path)
-        print(f"granstat {args.command}: error: {error}", file=sys.stderr)
+        print(f"granstat {args.command}: error: {_one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OSError as error:  # a real I/O failure (a full disk, an I/O error): still one line
+        text = str(error) if isinstance(error, OutputError) else _os_error_text(error)
+        print(f"granstat {args.command}: error: {_one_line(text)}", file=sys.stderr)
+        return EXIT_IO_ERROR
+    except MemoryError:
+        print(f"granstat {args.command}: error: out of memory", file=sys.stderr)
+        return EXIT_IO_ERROR
     except KeyboardInterrupt:
         print(f"granstat {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _one_line(error) -> str:
+    return " ".join(str(error).split())
+
+
+def _os_error_text(error: OSError) -> str:
+    if error.filename is not None:
+        return f"{error.filename}: {error.strerror or error}"
+    return str(error)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -474,24 +474,24 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
     """Write ``ds`` to a netCDF4 file, atomically.
 
     The dataset is validated, written to a temporary file in the target's
-    folder and renamed over ``path`` only when complete, so an interrupted
-    save never leaves a half-written file in place.  A lazy (dask-backed)
+    folder and renamed over ``path`` only when complete
+    (:func:`granstat._output.atomic_output`), so an interrupted save never
+    leaves a half-written file in place, and an output that is one of the
+    files the dataset was read from is refused.  A lazy (dask-backed)
     dataset is written chunk by chunk (its values are checked as each chunk
     is computed), so memory holds a few chunks, not the dataset.  No fill values are
     declared, so every stored number (NaN included) reads back bitwise equal.
     """
-    path = os.fspath(path)
+    from granstat._output import atomic_output, check_output, input_files
+
+    inputs = input_files(ds)
+    check_output(path, inputs=inputs, parameter="path")  # before the (possibly long) validation
     validate(ds)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise InputError("folder does not exist", file=folder)
     lazy = any(_is_dask(variable) for variable in ds.variables.values())
     if lazy:
-        ds = _checked_blocks(ds, path)  # lazy values are checked while they are written, block by block
+        ds = _checked_blocks(ds, os.fspath(path))  # lazy values are checked while they are written, block by block
     encoding = {name: {"_FillValue": None} for name in ds.variables}
-    fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=".nc.tmp", dir=folder)
-    os.close(fd)
-    try:
+    with atomic_output(path, inputs=inputs, parameter="path") as tmp:
         with NETCDF_LOCK:
             # A lazy dataset is written one block at a time, on this thread: with dask's thread
             # pool a block that fails leaves its siblings running, and one of them reopens the
@@ -501,11 +501,6 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
             # on failure: to_netcdf closes it only when it computes itself.)
             with _synchronous_dask() if lazy else contextlib.nullcontext():
                 ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def open_dataset(path: str | os.PathLike) -> xr.Dataset:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["InputError", "GranstatWarning"]
+__all__ = ["InputError", "OutputError", "GranstatWarning"]
 
 
 class InputError(ValueError):
@@ -72,6 +72,30 @@ def _rebuild_input_error(message, file, line, column, timestep, parameter):
     return InputError(
         message, file=file, line=line, column=column, timestep=timestep, parameter=parameter
     )
+
+
+class OutputError(OSError):
+    """A real failure to write an output (a full disk, a file-size limit, an I/O error).
+
+    The message names the file; the old file, if any, is unchanged and no
+    temporary file is left (see :mod:`granstat._output`).  The command line
+    prints it as one line and exits with status 1.
+    """
+
+    def __init__(self, message: str, *, file: str | os.PathLike | None = None) -> None:
+        self.message = str(message)
+        self.file = None if file is None else os.fspath(file)
+        super().__init__(f"{self.file}: {self.message}" if self.file else self.message)
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+    def __reduce__(self):
+        return (_rebuild_output_error, (self.message, self.file))
+
+
+def _rebuild_output_error(message, file):
+    return OutputError(message, file=file)
 
 
 class GranstatWarning(UserWarning):

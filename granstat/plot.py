@@ -17,7 +17,11 @@ import numpy as np
 
 from granstat.errors import InputError
 
-__all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs"]
+__all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs", "save_figure", "check_dpi",
+           "figure_format"]
+
+#: the largest resolution a figure is drawn at (dots per inch): 13 in x 2000 dpi is 26 000 pixels
+MAX_DPI = 2000
 
 
 def label_from_attrs(da, fallback: str = "") -> str:
@@ -81,6 +85,16 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
 
     from granstat.models import get as get_model
 
+    dpi = check_dpi(dpi)
+    if path is not None:
+        from granstat._output import check_output
+
+        check_output(path, parameter="path")
+        figure_format(path)
+    if bins is not None:
+        from granstat.stats import check_bins
+
+        check_bins(bins)
     snapshots = report.snapshots if snapshot is None else [snapshot]
     if snapshot is not None and snapshot not in report.snapshots:
         raise InputError(f"the report has no snapshot {snapshot}; it has {report.snapshots}", parameter="snapshot")
@@ -145,8 +159,47 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
         ax_res.set_title("residuals")
         ax_log.legend(fontsize=7, loc="lower left")
     if path is not None:
-        fig.savefig(os.fspath(path))
+        save_figure(fig, path)
     return fig
+
+
+def check_dpi(dpi, parameter: str = "dpi") -> float:
+    """A resolution in dots per inch: a number in [1, MAX_DPI]; anything else is an InputError."""
+    import math
+
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.integer, np.floating)):
+        raise InputError(f"dpi must be a number of dots per inch, got {dpi!r}", parameter=parameter)
+    if not (math.isfinite(dpi) and 1 <= dpi <= MAX_DPI):
+        raise InputError(f"dpi must be between 1 and {MAX_DPI}, got {dpi!r}", parameter=parameter)
+    return float(dpi)
+
+
+def figure_format(path, parameter: str | None = "path") -> str:
+    """The matplotlib format of ``path``'s final suffix; an unknown one is an InputError."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    text = os.fspath(path)
+    suffix = os.path.splitext(text)[1].lower().lstrip(".")
+    supported = FigureCanvasBase.get_supported_filetypes()
+    if suffix not in supported:
+        shown = f"{suffix!r}" if suffix else "no suffix"
+        raise InputError(f"unknown figure format ({shown}); use one of {', '.join(sorted(supported))}",
+                         file=text, parameter=None if text else parameter)
+    return suffix
+
+
+def save_figure(fig, path, *, inputs=(), fmt: str | None = None, **kwargs) -> None:
+    """``fig.savefig`` into a temporary file renamed over ``path`` (:mod:`granstat._output`).
+
+    The format is ``fmt`` or that of ``path``'s final suffix (the temporary
+    file's own name does not decide it).
+    """
+    from granstat._output import atomic_output, check_output
+
+    check_output(path, inputs=inputs, parameter="path")
+    fmt = fmt or figure_format(path)
+    with atomic_output(path, inputs=inputs, parameter="path") as tmp:
+        fig.savefig(tmp, format=fmt, **kwargs)
 
 
 def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: str = "data"):

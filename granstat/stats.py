@@ -25,12 +25,57 @@ common bins, with the run-to-run standard error of the mean as error band.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
 
-__all__ = ["force_distribution", "pooled_force_distribution", "bin_edges"]
+__all__ = ["force_distribution", "pooled_force_distribution", "bin_edges", "check_bins", "MAX_BINS"]
+
+#: The most bins a P(f) may have: more than any sample of contact forces fills, and a
+#: bound on the memory a typo (``bins = 2e9``) would take.
+MAX_BINS = 100_000
+
+
+def check_bins(bins, spacing: str | None = None, parameter: str = "bins"):
+    """``bins`` as the integer number of bins or a float array of edges; bad values are an InputError.
+
+    A count is an integer (not a bool, not a string) in ``[1, MAX_BINS]``;
+    explicit edges are a strictly increasing, finite 1-D sequence of at least
+    two values (positive for ``spacing="log"``).  Checked before any work.
+    """
+    if spacing is not None and spacing not in ("log", "linear"):
+        raise InputError(f"spacing must be 'log' or 'linear', got {spacing!r}", parameter="spacing")
+    if isinstance(bins, (str, bytes)) or isinstance(bins, (bool, np.bool_)) or bins is None:
+        raise InputError(f"bins must be a positive integer or a list of increasing edges, got {bins!r}",
+                         parameter=parameter)
+    if np.isscalar(bins):
+        try:
+            number = float(bins)
+        except (TypeError, ValueError):
+            number = math.nan
+        if not math.isfinite(number) or number != int(number) or not 1 <= number <= MAX_BINS:
+            raise InputError(f"bins must be an integer between 1 and {MAX_BINS}, got {bins!r}", parameter=parameter)
+        return int(number)
+    try:
+        edges = np.asarray(bins, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"bin edges must be numbers, got {bins!r}", parameter=parameter) from None
+    if edges.ndim != 1 or edges.size < 2 or edges.size > MAX_BINS + 1:
+        raise InputError(f"explicit bin edges must be a 1-D list of 2 to {MAX_BINS + 1} values, got shape "
+                         f"{edges.shape}", parameter=parameter)
+    if not np.all(np.isfinite(edges)):
+        raise InputError("bin edges must be finite", parameter=parameter)
+    steps = np.diff(edges)
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        raise InputError(f"bin edges must be strictly increasing; edge {k + 1} ({edges[k + 1]:g}) does not exceed "
+                         f"edge {k} ({edges[k]:g})", parameter=parameter)
+    if spacing == "log" and edges[0] <= 0:
+        raise InputError("logarithmic bin edges must be positive", parameter=parameter)
+    return edges
 
 #: Half-width (in decades, or relative for linear bins) of the single bin used
 #: when every value is equal.
@@ -47,16 +92,9 @@ def bin_edges(values: np.ndarray, bins: int | np.ndarray = 30, spacing: str = "l
     """
     if spacing not in ("log", "linear"):
         raise InputError(f"spacing must be 'log' or 'linear', got {spacing!r}", parameter="spacing")
+    bins = check_bins(bins, spacing)
     if not np.isscalar(bins):
-        edges = np.asarray(bins, dtype=np.float64)
-        if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
-            raise InputError("explicit bin edges must be a strictly increasing 1-D array of >= 2 values", parameter="bins")
-        if spacing == "log" and edges[0] <= 0:
-            raise InputError("logarithmic bin edges must be positive", parameter="bins")
-        return edges
-    if isinstance(bins, bool) or int(bins) != bins or bins < 1:
-        raise InputError(f"bins must be a positive integer or an array of edges, got {bins!r}", parameter="bins")
-    bins = int(bins)
+        return bins
     if spacing == "log":
         positive = values[values > 0]
         if positive.size == 0:

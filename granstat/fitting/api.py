@@ -19,7 +19,7 @@ from granstat.fitting.report import FitReport
 from granstat.models import PAPER_MODELS, names as model_names
 from granstat.models import get as get_model
 
-__all__ = ["fit", "resolve_models"]
+__all__ = ["fit", "resolve_models", "check_fit_options"]
 
 
 def resolve_models(models) -> list[str]:
@@ -62,6 +62,50 @@ def _binned_arrays(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray, float]:
                              parameter="n_total")
         counts = ds["density"].values * np.diff(edges) * n_total
     return edges, counts, n_total
+
+
+def _whole(value, name, minimum, *, also=()):
+    if isinstance(value, (bool, str, bytes)) or value is None:
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
+    try:
+        ok = float(value) == int(value) and (int(value) >= minimum or int(value) in also)
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
+    return int(value)
+
+
+def check_fit_options(**options) -> dict:
+    """Refuse bad options of :func:`fit` before any work; returns them normalized.
+
+    ``fit`` calls it first; scene validation calls it on ``[fit.options]`` before
+    any source runs.  Options not checked here are checked where they are used.
+    """
+    out = dict(options)
+    if "method" in options and options["method"] not in ("mle", "binned"):
+        raise InputError(f"method must be 'mle' or 'binned', got {options['method']!r}", parameter="method")
+    if "bootstrap" in options:
+        value = _whole(options["bootstrap"], "bootstrap", 2, also=(0,))
+        out["bootstrap"] = value
+    if "min_forces" in options:
+        out["min_forces"] = _whole(options["min_forces"], "min_forces", 2)
+    if "spacing" in options and options["spacing"] not in ("log", "linear"):
+        raise InputError(f"spacing must be 'log' or 'linear', got {options['spacing']!r}", parameter="spacing")
+    if "bins" in options:
+        from granstat.stats import check_bins
+
+        out["bins"] = check_bins(options["bins"], options.get("spacing", "log"))
+    if "zeros" in options and options["zeros"] not in ("drop", "keep", "error"):
+        raise InputError(f"zeros must be 'drop', 'keep' or 'error', got {options['zeros']!r}", parameter="zeros")
+    if "intervals" in options and options["intervals"] not in ("wald", "profile"):
+        raise InputError(f"intervals must be 'wald' or 'profile', got {options['intervals']!r}",
+                         parameter="intervals")
+    if "confidence" in options:
+        c = options["confidence"]
+        if isinstance(c, (bool, str)) or not isinstance(c, (int, float)) or not 0 < c < 1:
+            raise InputError(f"confidence must be a probability in (0, 1), got {c!r}", parameter="confidence")
+    return out
 
 
 def fit(
@@ -130,12 +174,8 @@ def fit(
     progress
         Show a progress bar (tqdm).
     """
-    if method not in ("mle", "binned"):
-        raise InputError(f"method must be 'mle' or 'binned', got {method!r}", parameter="method")
-    if isinstance(bootstrap, bool) or int(bootstrap) != bootstrap or bootstrap < 0 or bootstrap == 1:
-        raise InputError(f"bootstrap must be 0 or an integer >= 2, got {bootstrap!r}", parameter="bootstrap")
-    if isinstance(min_forces, bool) or int(min_forces) != min_forces or min_forces < 2:
-        raise InputError(f"min_forces must be an integer >= 2, got {min_forces!r}", parameter="min_forces")
+    bins = check_fit_options(method=method, bootstrap=bootstrap, min_forces=min_forces, bins=bins,
+                             spacing=spacing, zeros=zeros, intervals=intervals)["bins"]
     items = resolve_models(models)
     instances = [get_model(m) for m in items]
 
@@ -198,7 +238,7 @@ def fit(
             result = _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces,
                               fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude)
         except InputError as error:
-            if error.parameter in ("fix", "method", "intervals", "confidence", "bootstrap"):
+            if error.parameter in ("fix", "method", "intervals", "confidence", "bootstrap", "bins", "spacing"):
                 raise
             result = _error_result(model, method_used, error)
         except Exception as error:  # a model's numerics failing must not lose the other fits

@@ -179,9 +179,17 @@ class FitReport:
         table.attrs.update(criteria=dict(CRITERIA), formulas=FORMULAS, **self.attrs)
         return table
 
-    def to_csv(self, path: str | os.PathLike, **kwargs) -> None:
-        """Write :attr:`table` as CSV (first lines ``# criterion: direction`` comments are not added)."""
-        self.table.to_csv(path, index=False, **kwargs)
+    def to_csv(self, path: str | os.PathLike, *, inputs=(), **kwargs) -> None:
+        """Write :attr:`table` as CSV (first lines ``# criterion: direction`` comments are not added).
+
+        Written atomically (:func:`granstat._output.atomic_output`); ``inputs``
+        (keyword) lists files the output must not replace.
+        """
+        from granstat._output import atomic_output
+
+        table = self.table
+        with atomic_output(path, inputs=inputs, parameter="path") as tmp:
+            table.to_csv(tmp, index=False, **kwargs)
 
     def to_json(self) -> list[dict]:
         """One JSON-ready object per (snapshot, model) (``granstat fit --format json``), ranks included."""
@@ -268,17 +276,14 @@ class FitReport:
         attrs.update(criteria=json.dumps(CRITERIA), formulas=FORMULAS)
         return xr.Dataset(data, coords={"snapshot": snapshots, "model": models, "param": params}, attrs=attrs)
 
-    def to_netcdf(self, path: str | os.PathLike) -> None:
-        """Write :meth:`to_xarray` to netCDF4 (numbers, not pickled objects)."""
-        path = os.fspath(path)
-        tmp = path + ".part"
-        try:
+    def to_netcdf(self, path: str | os.PathLike, *, inputs=()) -> None:
+        """Write :meth:`to_xarray` to netCDF4 (numbers, not pickled objects), atomically."""
+        from granstat._output import atomic_output
+
+        ds = self.to_xarray()
+        with atomic_output(path, inputs=inputs, parameter="path") as tmp:
             with NETCDF_LOCK:
-                self.to_xarray().to_netcdf(tmp, engine="netcdf4")
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+                ds.to_netcdf(tmp, engine="netcdf4")
 
     # ------------------------------------------------------------------ text
     def format(self, criterion: str = "aic") -> str:

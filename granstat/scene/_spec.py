@@ -484,6 +484,16 @@ def _read_fit(check: _Checker, table) -> FitSpec:
             if key not in accepted:
                 raise check.error(f"granstat.fitting has no option {key!r}; its options are: {', '.join(accepted)}",
                                   path + ("options", key), parameter=key)
+    try:
+        from granstat.fitting.api import check_fit_options
+    except ImportError:
+        check_fit_options = None
+    if check_fit_options is not None:
+        try:
+            check_fit_options(method=method, **options)
+        except InputError as error:
+            where = path + ("options", error.parameter) if error.parameter in options else path + ("options",)
+            raise check.error(error.message, where, parameter=error.parameter) from None
     pool = table.get("pool", [])
     if isinstance(pool, str):
         pool = [pool]
@@ -539,8 +549,13 @@ def _read_output(check: _Checker, table, base: str, has_fit: bool) -> OutputSpec
         if not has_fit:
             raise check.error("figures show the fits: they need a [fit] table", path + ("figures",))
     dpi = check.typed(table, path, "dpi", int, 150, "a whole number")
-    if dpi < 10:
-        raise check.error("must be at least 10", path + ("dpi",))
+    from granstat.plot import MAX_DPI
+
+    if dpi < 10 or dpi > MAX_DPI:
+        raise check.error(f"must be between 10 and {MAX_DPI}, got {dpi}", path + ("dpi",))
+    resolved = _resolve_path(folder, base)
+    if os.path.exists(resolved) and not os.path.isdir(resolved):
+        raise check.error(f"{resolved} is a file, not a folder", path + ("dir",))
     networks = check.typed(table, path, "networks", bool, False, "true or false")
     return OutputSpec(dir=_resolve_path(folder, base), dataset=dataset, table=tuple(dict.fromkeys(formats)),
                       figures=figures, dpi=dpi, networks=networks)

@@ -17,7 +17,6 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 import time
 from typing import Any
 
@@ -90,18 +89,15 @@ def file_digest(path: str) -> dict[str, str]:
 
 @contextlib.contextmanager
 def atomic_path(path: str):
-    """Yield a temporary path next to ``path`` (same extension); rename it over ``path`` on success."""
-    folder = os.path.dirname(os.path.abspath(path)) or "."
-    os.makedirs(folder, exist_ok=True)
-    suffix = os.path.splitext(path)[1]
-    fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=f".tmp{suffix}", dir=folder)
-    os.close(fd)
-    try:
+    """Yield a temporary path next to ``path`` (same extension); renamed over ``path`` on success.
+
+    :func:`granstat._output.atomic_output` with the folder created: the scene's
+    own output tree.
+    """
+    from granstat._output import atomic_output
+
+    with atomic_output(path, parameter=None, makedirs=True) as tmp:
         yield tmp
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 class Store:

@@ -1,0 +1,87 @@
+"""A bad option is bad input: refused up front (Python, command line, scene), never a FAILED row."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import granstat as gs
+from granstat.cli import main
+from granstat.scene import read_scene
+
+
+@pytest.fixture
+def forces():
+    return np.random.default_rng(0).gamma(2.0, 0.5, 300)
+
+
+@pytest.mark.parametrize("bins", [0, -5, 2e9, 2.5, "30", True, None, [1.0, 0.5, 2.0], [0.1], [0.1, np.nan],
+                                  [[0.1, 0.2]]])
+def test_fit_refuses_bad_bins_before_any_fit(forces, bins, monkeypatch):
+    from granstat.fitting import api
+
+    monkeypatch.setattr(api, "_fit_one", lambda *a, **k: pytest.fail("a fit ran with bad bins"))
+    with pytest.raises(gs.InputError) as info:
+        gs.fit(forces, models="gaussian", bins=bins)
+    assert info.value.parameter == "bins"
+
+
+def test_decreasing_edges_name_the_edge(forces):
+    with pytest.raises(gs.InputError, match="edge 2"):
+        gs.fit(forces, models="gaussian", bins=[0.1, 0.5, 0.4, 2.0])
+
+
+def test_good_bins_still_fit(forces):
+    report = gs.fit(forces, models="gaussian", bins=np.geomspace(0.01, 10, 12))
+    assert bool(report.table["success"].iloc[0])
+    assert gs.fit(forces, models="gaussian", bins=12.0).attrs["bins"] == 12
+
+
+@pytest.mark.parametrize("value", ["0", "-5"])
+def test_cli_bins_refused_before_reading(tmp_path, capsys, value):
+    missing = tmp_path / "never-read.csv"  # the option is checked first: the file is never opened
+    out = tmp_path / "t.csv"
+    assert main(["fit", str(missing), f"--bins={value}", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bins" in err[0] and "never-read" not in err[0]
+    assert not out.exists()
+
+
+def test_plot_refuses_bad_dpi_and_bins(forces):
+    report = gs.fit(forces, models="gaussian")
+    for dpi in (0, 100000, "high", True):
+        with pytest.raises(gs.InputError) as info:
+            report.plot(dpi=dpi)
+        assert info.value.parameter == "dpi"
+    with pytest.raises(gs.InputError):
+        report.plot(bins=0)
+
+
+def write(path, text):
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("extra, line, words", [
+    ('[fit]\nmodels = "gaussian"\n[fit.options]\nbins = "thirty"\n', 7, ["bins"]),
+    ('[fit]\nmodels = "gaussian"\n[fit.options]\nbins = [1.0, 0.5]\n', 7, ["increasing"]),
+    ('[fit]\nmodels = "gaussian"\n[fit.options]\nbootstrap = -1\n', 7, ["bootstrap"]),
+    ('[fit]\nmodels = "gaussian"\n[output]\ndpi = 100000\n', 7, ["dpi", "between"]),
+])
+def test_scene_options_are_refused_with_their_line(tmp_path, extra, line, words):
+    (tmp_path / "run.csv").write_text("F\n1\n2\n3\n")
+    path = write(tmp_path / "scene.toml", '[source]\nname = "csv"\npath = "run.csv"\n' + extra)
+    with pytest.raises(gs.InputError) as info:
+        read_scene(path)
+    assert info.value.file == str(path) and info.value.line == line, str(info.value)
+    for word in words:
+        assert word in str(info.value)
+
+
+def test_scene_output_dir_that_is_a_file_is_refused(tmp_path):
+    (tmp_path / "run.csv").write_text("F\n1\n2\n3\n")
+    (tmp_path / "results").write_text("not a folder")
+    path = write(tmp_path / "scene.toml", '[source]\nname = "csv"\npath = "run.csv"\n[output]\ndir = "results"\n')
+    with pytest.raises(gs.InputError, match="is a file") as info:
+        read_scene(path)
+    assert info.value.line == 5
