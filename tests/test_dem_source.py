@@ -142,19 +142,84 @@ def test_registered_as_dem():
 
 
 @needs_jit
-def test_load_steps_resume_bit_for_bit_from_a_pickled_state():
-    import pickle
+def test_load_steps_resume_bit_for_bit_from_a_stored_state(tmp_path):
+    from granstat.scene._state import load_state, save_state
 
     source = gs.open_source("dem", material="steel", loads=[0, 200, 800], seed=5, **SMALL)
     whole = source.read()
     first = source.iter_steps()
     ds0, state = next(first)
     first.close()
-    state = pickle.loads(pickle.dumps(state))  # as a scene stores it between processes
-    rest = list(source.iter_steps(state))
+    assert all(isinstance(v, (np.ndarray, np.generic, int, float, bool, str, list, type(None)))
+               for v in state.values())  # plain arrays and numbers, no object to pickle
+    save_state(str(tmp_path / "step-0.npz"), state)  # as a scene stores it between processes
+    state = load_state(str(tmp_path / "step-0.npz"))
+    rest = list(gs.open_source("dem", material="steel", loads=[0, 200, 800], seed=5, **SMALL).iter_steps(state))
     assert len(rest) == 2
     parts = [ds0] + [ds for ds, _ in rest]
     for k, part in enumerate(parts):
-        np.testing.assert_array_equal(part["normal_force"].values, whole.granstat.normal_forces(k))
-        np.testing.assert_array_equal(part["x"].values[0], whole["x"].values[k])
+        for name in ("normal_force", "tangential_force", "particle_i", "particle_j", "contact_x"):
+            sl = whole.granstat.contact_slice(k)
+            assert part[name].values.tobytes() == whole[name].values[sl].tobytes(), name
+        assert part["x"].values[0].tobytes() == whole["x"].values[k].tobytes()
+        assert int(part["timestep"][0]) == int(whole["timestep"][k])
         assert float(part["applied_load"][0]) == float(whole["applied_load"][k])
+
+
+def test_a_stored_state_that_does_not_fit_the_scene_is_refused():
+    source = gs.open_source("dem", loads=[0, 200], **SMALL)
+    with pytest.raises(InputError, match="does not match"):
+        next(source.iter_steps({"load_index": 0, "pos": np.zeros((3, 2))}))
+
+
+# -- bounds before anything is allocated, and a budget per load step ----------------------------------------
+
+
+@pytest.mark.parametrize("options, parameter", [
+    (dict(particles=True), "particles"),
+    (dict(seed=True), "seed"),
+    (dict(particles=10**9), "particles"),
+    (dict(youngs_modulus=1e30), "youngs_modulus"),
+    (dict(timestep=1e-12), "timestep"),
+    (dict(max_steps_per_load=0), "max_steps_per_load"),
+    (dict(max_wall_time_per_load=-1), "max_wall_time_per_load"),
+])
+def test_absurd_sizes_and_stiffnesses_are_refused_up_front(options, parameter):
+    with pytest.raises(InputError) as info:
+        DEMSource(**options)
+    assert info.value.parameter == parameter
+
+
+def test_memory_is_estimated_against_what_is_available(monkeypatch):
+    from granstat_dem import source as module
+
+    monkeypatch.setattr(module, "_available_memory", lambda: 10 * 2**20)
+    DEMSource(particles=1000)  # about 2 MB
+    with pytest.raises(InputError, match="GiB of memory") as info:
+        DEMSource(particles=100_000)
+    assert info.value.parameter == "particles"
+
+
+def test_youngs_modulus_message_says_what_the_time_step_becomes():
+    with pytest.raises(InputError) as info:
+        DEMSource(youngs_modulus=1e30)
+    text = str(info.value)
+    assert "time step of" in text and "max_steps_per_load" in text and "2e+11" in text
+
+
+@needs_jit
+@pytest.mark.parametrize("option, value", [("max_steps_per_load", 1000), ("max_wall_time_per_load", 1e-9)])
+def test_a_load_step_over_its_budget_stops_with_a_message(option, value):
+    # the time step can fall during a run (stiffening contacts): the budget holds whatever it becomes
+    sim = gs.open_source("dem", loads=[0], **SMALL).simulation()
+    setattr(sim, option, value)
+    with pytest.raises(InputError) as info:
+        sim.run_protocol([0.0])
+    assert info.value.parameter == option and "stopped" in str(info.value) and "settle" in str(info.value)
+    assert sim.step_count <= (value if option == "max_steps_per_load" else sim.check_interval)
+
+
+def test_the_budget_options_reach_the_simulation():
+    sim = gs.open_source("dem", loads=[0], max_steps_per_load=12_345_678, max_wall_time_per_load=60.0,
+                         **SMALL).simulation()
+    assert sim.max_steps_per_load == 12_345_678 and sim.max_wall_time_per_load == 60.0

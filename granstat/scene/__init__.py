@@ -101,12 +101,15 @@ that lists its steps and a generator over them::
 
 ``iter_steps(None)`` starts at the first step; ``iter_steps(state)`` with a
 state it yielded continues with the step after the one that yielded it.
-States must pickle.  Such a member runs as steps ``source/<member>/step-<k>``
-(``data/<member>/step-<k>.nc``, state ``.granstat/state/<member>/step-<k>.pickle``)
+A state is a dict of NumPy arrays and scalars (strings, None and lists of
+arrays too): it is stored as ``.npz`` without pickles
+(:mod:`granstat.scene._state`), since nothing in the results folder is ever
+unpickled.  Such a member runs as steps ``source/<member>/step-<k>``
+(``data/<member>/step-<k>.nc``, state ``.granstat/state/<member>/step-<k>.npz``)
 chained by their states, then ``source/<member>`` assembles them; the hash of
 step ``k`` sees the step list only up to entry ``k``, so editing the last load
 reruns only the last step.  The ``dem`` source does this (its state is the
-pickled simulation), so an interrupted DEM member resumes from its last
+simulation's arrays and counters, :meth:`Simulation.get_state`), so an interrupted DEM member resumes from its last
 finished load.  A source without ``iter_steps`` runs a member's steps in one
 go: an interrupted member restarts from its first step, every finished
 member, fit and output is kept, and a partial result (``interrupted``

@@ -76,9 +76,9 @@ def plan(scene: Scene) -> list[Step]:
                     params={**identity, "member": label, "options": options, "steps_option": steps_option,
                             "steps_prefix": values[: index + 1], "index": index, "step_value": value,
                             "files": files},
-                    outputs=(f"data/{label}/step-{index}.nc", f"{META_DIR}/state/{label}/step-{index}.pickle"),
+                    outputs=(f"data/{label}/step-{index}.nc", f"{META_DIR}/state/{label}/step-{index}.npz"),
                     context={"source_class": scene.source_class,
-                             "previous_state": f"{META_DIR}/state/{label}/step-{index - 1}.pickle"},
+                             "previous_state": f"{META_DIR}/state/{label}/step-{index - 1}.npz"},
                 )
                 # the hash sees only the steps so far: editing a later entry keeps this one
                 step.hash_params = {k: v for k, v in step.params.items() if k != "options"}
@@ -110,7 +110,7 @@ def plan(scene: Scene) -> list[Step]:
             fit_ids[label] = f"fit/{label}"
             steps.append(Step(
                 id=f"fit/{label}", kind="fit", deps=(source_ids[label],), params=fit_params,
-                outputs=(f"fits/{label}.csv", f"fits/{label}.nc", f"{META_DIR}/objects/fit-{label}.pickle"),
+                outputs=(f"fits/{label}.csv", f"fits/{label}.nc", f"{META_DIR}/objects/fit-{label}.npz"),
                 context={"dataset": f"data/{label}.nc"},
             ))
             if scene.output.figures:
@@ -119,7 +119,7 @@ def plan(scene: Scene) -> list[Step]:
                     id=f"figure/{label}", kind="figure", deps=(fit_ids[label],),
                     params={"format": fmt, "dpi": scene.output.dpi},
                     outputs=(f"figures/{label}.{fmt}",),
-                    context={"report": f"{META_DIR}/objects/fit-{label}.pickle", "dataset": f"data/{label}.nc",
+                    context={"report": f"{META_DIR}/objects/fit-{label}.npz", "dataset": f"data/{label}.nc",
                              "fit_params": fit_params},
                 ))
     members = [{"label": m.label, "coords": m.coords, "options": m.options} for m in scene.members]
@@ -136,7 +136,7 @@ def plan(scene: Scene) -> list[Step]:
         steps.append(Step(
             id=f"fit/pooled/{group}", kind="fit", deps=(f"pool/{group}",), params=fit_params,
             outputs=(f"fits/pooled/{group}.csv", f"fits/pooled/{group}.nc",
-                     f"{META_DIR}/objects/fit-pooled-{group}.pickle"),
+                     f"{META_DIR}/objects/fit-pooled-{group}.npz"),
             context={"dataset": f"pooled/{group}.nc"},
         ))
         if scene.output.figures:
@@ -144,7 +144,7 @@ def plan(scene: Scene) -> list[Step]:
             steps.append(Step(
                 id=f"figure/pooled/{group}", kind="figure", deps=(f"fit/pooled/{group}",),
                 params={"format": fmt, "dpi": scene.output.dpi}, outputs=(f"figures/pooled/{group}.{fmt}",),
-                context={"report": f"{META_DIR}/objects/fit-pooled-{group}.pickle",
+                context={"report": f"{META_DIR}/objects/fit-pooled-{group}.npz",
                          "dataset": f"pooled/{group}.nc", "fit_params": fit_params},
             ))
     if scene.output.dataset:

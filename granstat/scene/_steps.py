@@ -10,13 +10,15 @@ Kinds (outputs relative to the output folder ``DIR``):
     one step of a resumable source (see :mod:`granstat.scene`): the state of
     the previous step is read back, ``iter_steps(state)`` yields the next
     snapshot -> ``data/<member>/step-<k>.nc`` and its state
-    ``.granstat/state/<member>/step-<k>.pickle``.
+    ``.granstat/state/<member>/step-<k>.npz`` (:mod:`granstat.scene._state`:
+    plain arrays, never a pickle).
 ``assemble``
     the steps of one member concatenated -> ``data/<member>.nc``.
 ``fit``
     ``gs.fit(ds, models=..., method=..., **options)`` -> ``fits/<member>.csv``,
     ``fits/<member>.nc`` (the report's ``to_csv`` / ``to_netcdf``) and the
-    report pickled for the figure step, ``.granstat/objects/fit-<member>.pickle``.
+    report's numbers for the figure step, ``.granstat/objects/fit-<member>.npz``
+    (JSON and arrays: nothing in the results folder is ever unpickled).
 ``figure``
     ``report.plot()`` -> ``figures/<member>.<format>``.
 ``dataset``
@@ -29,12 +31,14 @@ Kinds (outputs relative to the output folder ``DIR``):
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import json
 import os
-import pickle
 import time
 from typing import Any
 
 from granstat.errors import InputError
+from granstat.scene._state import load_state, save_state
 from granstat.scene._store import Step, Store, atomic_path
 
 __all__ = ["execute", "StepResult"]
@@ -91,8 +95,11 @@ def _source_step(step: Step, store: Store) -> str:
     previous = step.context.get("previous_state")
     state = None
     if index > 0:
-        with open(store.path(previous), "rb") as handle:
-            state = pickle.load(handle)
+        try:
+            state = load_state(store.path(previous))  # arrays only: a planted file cannot run code
+        except InputError as error:
+            raise InputError(f"{error.message}; the state of step {index - 1} is damaged or was not written by "
+                             f"granstat: rerun with --force", file=error.file) from None
     source = _open_source(step)
     iterator = source.iter_steps(state)
     try:
@@ -108,10 +115,12 @@ def _source_step(step: Step, store: Store) -> str:
     ds, new_state = item
     _check_complete(ds, step)
     data_path, state_path = (store.path(p) for p in step.outputs)
-    os.makedirs(os.path.dirname(state_path), exist_ok=True)
-    with atomic_path(state_path) as tmp:
-        with open(tmp, "wb") as handle:
-            pickle.dump(new_state, handle, protocol=pickle.HIGHEST_PROTOCOL)
+    try:
+        save_state(state_path, new_state)
+    except TypeError as error:
+        raise InputError(f"source {step.params['source']!r}: its iter_steps state cannot be stored without "
+                         f"pickling ({error}); a state is a dict of arrays and scalars",
+                         parameter=step.params["steps_option"]) from None
     os.makedirs(os.path.dirname(data_path), exist_ok=True)
     save(ds, data_path)
     return f"{step.params['steps_option']}[{index}] = {step.params['step_value']!r}, {ds.sizes.get('contact', 0)} contacts"
@@ -145,30 +154,87 @@ def _fit(step: Step, store: Store) -> str:
 
     ds = open_dataset(store.path(step.context["dataset"]))
     report = _fit_report(ds, step.params)
-    csv_path, nc_path, pickle_path = (store.path(p) for p in step.outputs)
-    for path in (csv_path, nc_path, pickle_path):
+    csv_path, nc_path, report_path = (store.path(p) for p in step.outputs)
+    for path in (csv_path, nc_path, report_path):
         os.makedirs(os.path.dirname(path), exist_ok=True)
-    with atomic_path(csv_path) as tmp:
-        report.to_csv(tmp)
-    with atomic_path(nc_path) as tmp:
-        report.to_netcdf(tmp)
-    with atomic_path(pickle_path) as tmp:
-        with open(tmp, "wb") as handle:
-            try:
-                pickle.dump(report, handle, protocol=pickle.HIGHEST_PROTOCOL)
-            except Exception:  # an unpicklable report: the figure step refits instead
-                handle.truncate(0)
+    report.to_csv(csv_path)  # each written atomically (granstat._output)
+    report.to_netcdf(nc_path)
+    save_state(report_path, _report_state(report))
     table = getattr(report, "table", None)
     rows = len(table) if table is not None else 0
     return f"{rows} row(s)"
 
 
+def _jsonable(value):
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return {"__array__": value.tolist()}
+    if isinstance(value, np.generic):
+        return value.item()
+    if value is None or isinstance(value, (str, int, float, bool)):
+        return value
+    return repr(value)
+
+
+def _report_state(report) -> dict:
+    """A fit report as JSON (results, attrs) and arrays (the fitted data), for :func:`save_state`."""
+    import numpy as np
+
+    results = [_jsonable(dataclasses.asdict(r)) for r in report.results]
+    state = {"results": json.dumps(results), "attrs": json.dumps(_jsonable(report.attrs))}
+    entries = {}
+    for k, entry in report.data.items():
+        kinds = {}
+        for name, value in entry.items():
+            key = f"data-{k}-{name}"
+            if isinstance(value, np.ndarray):
+                state[key] = value
+                kinds[name] = "array"
+            else:
+                kinds[name] = _jsonable(value)
+        entries[str(k)] = kinds
+    state["data"] = json.dumps(entries)
+    return state
+
+
+def _unjson(value):
+    import numpy as np
+
+    if isinstance(value, dict):
+        if set(value) == {"__array__"}:
+            return np.asarray(value["__array__"], dtype=np.float64)
+        return {k: _unjson(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_unjson(v) for v in value]
+    return value
+
+
+def _report_from_state(state: dict):
+    from granstat.fitting import FitReport, FitResult
+
+    fields = {f.name for f in dataclasses.fields(FitResult)}
+    results = []
+    for item in json.loads(state["results"]):
+        item = {k: _unjson(v) for k, v in item.items() if k in fields}
+        if isinstance(item.get("free"), list):
+            item["free"] = tuple(item["free"])
+        results.append(FitResult(**item))
+    data = {}
+    for k, kinds in json.loads(state["data"]).items():
+        data[int(k)] = {name: (state[f"data-{k}-{name}"] if kind == "array" else kind) for name, kind in kinds.items()}
+    return FitReport(results, data, _unjson(json.loads(state["attrs"])))
+
+
 def _load_report(step: Step, store: Store):
-    """The fit's report from its pickle, or (pickle unusable) fitted again from the dataset."""
+    """The fit's report from its stored numbers, or (unusable) fitted again from the dataset."""
     try:
-        with open(store.path(step.context["report"]), "rb") as handle:
-            return pickle.load(handle)
-    except Exception:
+        return _report_from_state(load_state(store.path(step.context["report"])))
+    except (InputError, KeyError, TypeError, ValueError):
         from granstat.dataset import open_dataset
 
         ds = open_dataset(store.path(step.context["dataset"]))
@@ -183,14 +249,15 @@ def _figure(step: Step, store: Store) -> str:
             matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
+    from granstat.plot import save_figure
+
     report = _load_report(step, store)
     result = report.plot()
     figure = _as_figure(result)
     path = store.path(step.outputs[0])
     os.makedirs(os.path.dirname(path), exist_ok=True)
     fmt = step.params["format"]
-    with atomic_path(path) as tmp:
-        figure.savefig(tmp, format=fmt, dpi=step.params["dpi"], metadata=_figure_metadata(fmt))
+    save_figure(figure, path, fmt=fmt, dpi=step.params["dpi"], metadata=_figure_metadata(fmt))
     plt.close(figure)
     return ""
 
@@ -200,7 +267,7 @@ def _network(step: Step, store: Store) -> str:
     from matplotlib.figure import Figure
 
     from granstat.dataset import open_dataset
-    from granstat.plot import force_network
+    from granstat.plot import force_network, save_figure
 
     ds = open_dataset(store.path(step.context["dataset"]))
     n = max(ds.granstat.n_snapshots, 1)
@@ -211,8 +278,7 @@ def _network(step: Step, store: Store) -> str:
     path = store.path(step.outputs[0])
     os.makedirs(os.path.dirname(path), exist_ok=True)
     fmt = step.params["format"]
-    with atomic_path(path) as tmp:
-        figure.savefig(tmp, format=fmt, dpi=step.params["dpi"], metadata=_figure_metadata(fmt))
+    save_figure(figure, path, fmt=fmt, dpi=step.params["dpi"], metadata=_figure_metadata(fmt))
     return f"{ds.granstat.n_snapshots} network(s)"
 
 

@@ -441,6 +441,7 @@ class Simulation:
         done = 0
         ke_max = 0.0
         while done < nsteps:
+            self._check_budget()
             self._limit_timestep()
             dt = self.params[K.P_DT]
             status = K.run(nsteps - done, self.pos, self.vel, self.omega, self.force, self.torque,
@@ -467,6 +468,41 @@ class Simulation:
             self._unstable(f"a kinetic energy of {ke:.3g} J, more than twice the {budget:.3g} J put in")
         self.last_ke = ke
         return ke_max
+
+    # -- the budget of a load step (LAMMPS users know it as fix halt) ------
+    #: steps one load step (or the settling) may take before the run is stopped; None: no bound
+    max_steps_per_load: int | None = 50_000_000
+    #: wall-clock seconds one load step may take before the run is stopped; None: no bound
+    max_wall_time_per_load: float | None = None
+
+    def start_budget(self, label: str = "load step") -> None:
+        """Start the budget of steps and wall-clock time of the next settle or load step."""
+        import time as _time
+
+        self._budget_label = str(label)
+        self._budget_step0 = int(self.step_count)
+        self._budget_clock0 = _time.monotonic()
+
+    def _check_budget(self) -> None:
+        import time as _time
+
+        label = getattr(self, "_budget_label", "run")
+        used = int(self.step_count) - int(getattr(self, "_budget_step0", 0))
+        limit = self.max_steps_per_load
+        where = (f"at step {self.step_count} (t = {self.time:.4g} s, time step {self.current_timestep:.3g} s, "
+                 f"Rayleigh time {self.rayleigh_time:.3g} s)")
+        if limit is not None and used >= limit:
+            raise _input_error(
+                f"DEM {label} stopped: {used} steps without reaching the static criterion, the budget of "
+                f"max_steps_per_load = {limit} {where}; raise max_steps_per_load, lower max_time_per_load, "
+                f"or check youngs_modulus and timestep", "max_steps_per_load")
+        wall = self.max_wall_time_per_load
+        clock0 = getattr(self, "_budget_clock0", None)
+        if wall is not None and clock0 is not None and used > 0 and _time.monotonic() - clock0 > wall:
+            raise _input_error(
+                f"DEM {label} stopped: more than max_wall_time_per_load = {wall:g} s of wall-clock time "
+                f"({used} steps) {where}; raise max_wall_time_per_load, or check youngs_modulus and timestep",
+                "max_wall_time_per_load")
 
     def contact_timestep(self, relative_overlap: float) -> float:
         """``contact_safety / omega_max`` (s) for contacts of the given relative overlap.
@@ -675,6 +711,48 @@ class Simulation:
         snap["converged"] = (np.int8(info["converged"]), {"units": "1", "long_name": "load step reached the static criterion"})
         return snap
 
+    # -- the state as plain arrays and numbers (scene resume: stored as .npz, never pickled) --
+    #: attributes rebuilt from the options, not stored in a state
+    _CONFIGURATION = ("_K", "scene", "progress")
+
+    def get_state(self) -> dict:
+        """Every evolving attribute as arrays and scalars: ``{name: value}``.
+
+        Arrays are copied; scalars keep their Python or NumPy type and lists of
+        arrays (the snapshots' positions) stay lists, so that
+        :meth:`set_state` on a simulation built from the same options continues
+        bit for bit.  The scene and the kernels module are configuration: they
+        come from the options, not from the state.
+        """
+        state = {}
+        for name, value in self.__dict__.items():
+            if name in self._CONFIGURATION:
+                continue
+            if isinstance(value, np.ndarray):
+                state[name] = value.copy()
+            elif value is None or isinstance(value, (bool, int, float, str, np.generic)):
+                state[name] = value
+            elif isinstance(value, list) and all(isinstance(v, np.ndarray) for v in value):
+                state[name] = [v.copy() for v in value]
+            elif isinstance(value, tuple) and all(isinstance(v, str) for v in value):
+                continue  # configuration tuples (e.g. wall names) come from the options
+            else:
+                raise TypeError(f"Simulation.{name} ({type(value).__name__}) has no array form for a state")
+        return state
+
+    def set_state(self, state: dict) -> None:
+        """Continue from :meth:`get_state` of a simulation built with the same options."""
+        n = self.scene.n_particles
+        pos = state.get("pos")
+        if not isinstance(pos, np.ndarray) or pos.shape != (n, 2):
+            raise _input_error(f"the stored state does not match this scene ({n} particles)", "particles")
+        for name, value in state.items():
+            if name in self._CONFIGURATION:
+                continue
+            if isinstance(value, np.ndarray):
+                value = np.ascontiguousarray(value)
+            setattr(self, name, value)
+
     # -- pickling: a simulation's state carries over between processes (scene resume) --
     def __getstate__(self):
         state = self.__dict__.copy()
@@ -696,8 +774,10 @@ class Simulation:
         snapshots = []
         try:
             if settle:
+                self.start_budget("settle")
                 self.settle()
             for load in loads:
+                self.start_budget(f"load {float(load):g} N")
                 snapshots.append(self.load_step(float(load)))
         except KeyboardInterrupt:
             raise SimulationInterrupted(snapshots) from None

@@ -15,6 +15,7 @@ first time, compiled and cached) when a simulation runs.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 
 from granstat.errors import GranstatWarning, InputError
@@ -28,6 +29,8 @@ _RELAXATIONS = ("dynamics", "quasistatic")
 def _number(value, name, *, minimum=None, maximum=None, strict_min=False, allow_none=False):
     if value is None and allow_none:
         return None
+    if isinstance(value, bool):  # true is not 1 (a TOML or --option typo)
+        raise InputError(f"{name} must be a number, got {value!r}", parameter=name)
     try:
         number = float(value)
     except (TypeError, ValueError):
@@ -43,6 +46,8 @@ def _number(value, name, *, minimum=None, maximum=None, strict_min=False, allow_
 
 
 def _integer(value, name, *, minimum):
+    if isinstance(value, bool):  # particles = true is not 1 particle
+        raise InputError(f"{name} must be an integer, got {value!r}", parameter=name)
     try:
         number = float(value)
         integer = int(number)
@@ -51,6 +56,33 @@ def _integer(value, name, *, minimum):
     if integer != number or integer < minimum:
         raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
     return integer
+
+
+def _available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def memory_estimate(particles: int, snapshots: int) -> int:
+    """Bytes a run of ``particles`` spheres and ``snapshots`` load steps needs (a lower bound).
+
+    Per particle: the state arrays of :class:`granstat_dem.scene.Simulation` (~232 B),
+    the neighbour list at its initial capacity of 8 pairs per particle grown once by 1.5
+    (5 arrays of 8 B: ~480 B), the lattice set-up (~150 B); per snapshot the positions
+    (16 B) and about 3 contacts of 9 values, twice (the dataset is assembled from them).
+    """
+    per_particle = 232 + int(8 * 1.5 * 5 * 8) + 150 + snapshots * (16 + 2 * 3 * 9 * 8)
+    return int(particles) * per_particle
 
 
 def _boolean(value, name):
@@ -62,6 +94,12 @@ def _boolean(value, name):
             return False
         raise InputError(f"{name} must be true or false, got {value!r}", parameter=name)
     return bool(value)
+
+
+def _rayleigh(radius, material) -> float:
+    from granstat_dem.materials import rayleigh_timestep
+
+    return rayleigh_timestep(radius, material.density, material.youngs_modulus, material.poisson_ratio)
 
 
 class DEMSource(ForceSource):
@@ -115,6 +153,17 @@ class DEMSource(ForceSource):
     max_time_per_load : float
         Simulated seconds after which an unfinished load step is stopped
         with a warning (default 5).
+    max_steps_per_load : int
+        Steps one load step (or the settling) may take; beyond it the run is
+        stopped with an :class:`InputError` naming the option, like LAMMPS's
+        ``fix halt`` (default 50 000 000).  A run whose ``max_time_per_load``
+        needs more steps than this at its time step (an absurd modulus or
+        time step) is refused before it starts.
+    max_wall_time_per_load : float, optional
+        Wall-clock seconds one load step may take before the run is stopped
+        (default: no bound).
+    The memory a run needs (:func:`memory_estimate`) is checked against the
+    available memory before anything is allocated.
     progress : bool
         tqdm progress bar per load step (default False).
     """
@@ -148,6 +197,8 @@ class DEMSource(ForceSource):
         piston_mass: float | None = None,
         local_damping: float = 0.3,
         max_time_per_load: float = 5.0,
+        max_steps_per_load: int = 50_000_000,
+        max_wall_time_per_load: float | None = None,
         progress: bool = False,
     ):
         from granstat_dem.materials import get_material
@@ -190,6 +241,31 @@ class DEMSource(ForceSource):
         piston_mass = _number(piston_mass, "piston_mass", minimum=0.0, strict_min=True, allow_none=True)
         local_damping = _number(local_damping, "local_damping", minimum=0.0, maximum=0.99)
         max_time_per_load = _number(max_time_per_load, "max_time_per_load", minimum=0.0, strict_min=True)
+        max_steps_per_load = _integer(max_steps_per_load, "max_steps_per_load", minimum=1)
+        max_wall_time_per_load = _number(max_wall_time_per_load, "max_wall_time_per_load", minimum=0.0,
+                                         strict_min=True, allow_none=True)
+        needed = memory_estimate(particles_int, len(loads))
+        available = _available_memory()
+        if available is not None and needed > available:
+            raise InputError(f"{particles_int} particles need about {needed / 2**30:.3g} GiB of memory; "
+                             f"{available / 2**30:.3g} GiB are available", parameter="particles")
+        material_used = preset.with_options(youngs_modulus=youngs_modulus, friction=friction,
+                                            restitution=restitution)
+        if timestep is None:
+            rmin = 0.5 * material_used.diameter * (1.0 - size_spread)
+            dt = safety_factor * _rayleigh(rmin, material_used)
+            cause = (f"youngs_modulus = {material_used.youngs_modulus:.3g} Pa (the {preset.name} preset's is "
+                     f"{preset.youngs_modulus:.3g} Pa) gives a time step of {dt:.3g} s")
+        else:
+            dt = timestep
+            cause = f"timestep = {dt:.3g} s"
+        implied = max_time_per_load / dt if dt > 0 else math.inf
+        if not implied <= max_steps_per_load:
+            raise InputError(f"{cause}: max_time_per_load = {max_time_per_load:g} s would take {implied:.3g} "
+                             f"steps per load, more than max_steps_per_load = {max_steps_per_load}; check the "
+                             f"value, or lower max_time_per_load or raise max_steps_per_load",
+                             parameter="timestep" if timestep is not None else
+                             ("youngs_modulus" if youngs_modulus is not None else "max_time_per_load"))
         super().__init__(
             path,
             material=preset.name,
@@ -211,6 +287,8 @@ class DEMSource(ForceSource):
             piston_mass=piston_mass,
             local_damping=local_damping,
             max_time_per_load=max_time_per_load,
+            max_steps_per_load=max_steps_per_load,
+            max_wall_time_per_load=max_wall_time_per_load,
             progress=_boolean(progress, "progress"),
         )
 
@@ -233,7 +311,7 @@ class DEMSource(ForceSource):
             initial_speed=o["initial_speed"],
             piston_mass=o["piston_mass"],
         )
-        return Simulation(
+        sim = Simulation(
             scene,
             tangential_damping=o["tangential_damping"],
             timestep=o["timestep"],
@@ -244,6 +322,9 @@ class DEMSource(ForceSource):
             max_time_per_load=o["max_time_per_load"],
             progress=o["progress"],
         )
+        sim.max_steps_per_load = o.get("max_steps_per_load", sim.max_steps_per_load)
+        sim.max_wall_time_per_load = o.get("max_wall_time_per_load")
+        return sim
 
     def _read(self):
         from granstat_dem.scene import SimulationInterrupted
@@ -272,21 +353,31 @@ class DEMSource(ForceSource):
         """Yield ``(one-snapshot dataset, state)`` per load step; ``state`` continues after its step.
 
         ``iter_steps()`` settles the pack and runs the first load; ``iter_steps(state)`` with a
-        yielded (picklable) state continues with the next load, bit for bit as one uninterrupted
-        :meth:`read` would.  Scenes use it to resume an interrupted member from its last
+        yielded state continues with the next load, bit for bit as one uninterrupted
+        :meth:`read` would.  A state is a dict of arrays and scalars
+        (:meth:`Simulation.get_state` and ``load_index``), never a pickled object: scenes
+        store it as ``.npz`` and use it to resume an interrupted member from its last
         finished snapshot.
         """
         loads = self.options["loads"]
+        sim = self.simulation()
         if state is None:
-            sim = self.simulation()
+            sim.start_budget("settle")
             sim.settle()
             start = 0
         else:
-            sim, previous = state
+            state = dict(state)
+            try:
+                previous = int(state.pop("load_index"))
+            except (KeyError, TypeError, ValueError):
+                raise InputError("the stored DEM state has no load_index", parameter="loads") from None
+            sim.set_state(state)
             start = previous + 1
         for index in range(start, len(loads)):
+            sim.start_budget(f"load {loads[index]:g} N")
             snapshot = sim.load_step(float(loads[index]))
-            yield self._dataset(sim, [snapshot], sim.positions[-1:], False), (sim, index)
+            yield (self._dataset(sim, [snapshot], sim.positions[-1:], False),
+                   {**sim.get_state(), "load_index": index})
 
     def _dataset(self, sim, snapshots, positions, interrupted):
         import numpy as np
