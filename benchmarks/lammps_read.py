@@ -46,6 +46,7 @@ def make_file(path: str, target_mb: float, rows_per_frame: int, seed: int = 1) -
     rng = np.random.default_rng(seed)
     n = rows_per_frame
     ids = rng.integers(1, 200000, size=(n, 2))
+    ids[ids[:, 0] == ids[:, 1], 1] += 1  # no atom in contact with itself (granstat refuses that)
     values = np.empty((n, 17))
     values[:, 0] = rng.uniform(1.8e-3, 2.2e-3, n)              # dist
     values[:, 1] = rng.gamma(2.0, 5e-3, n)                      # force

@@ -85,7 +85,13 @@ class GranstatAccessor:
             forces = forces[~self.wall_mask(k)]
         if forces.size == 0:
             raise InputError(f"snapshot {k} has no contacts to normalize", parameter="snapshot")
-        mean = forces.mean()
+        with np.errstate(over="ignore"):
+            mean = forces.mean()
+        if not np.isfinite(mean) and np.all(np.isfinite(forces)):
+            # the sum overflows (forces near the float64 limit): scale first, so f keeps its values
+            top = forces.max()
+            scaled = forces / top
+            return scaled / scaled.mean()
         if not mean > 0:
             raise InputError(f"snapshot {k}: mean normal force is {mean}, cannot normalize", parameter="snapshot")
         return forces / mean
@@ -101,7 +107,7 @@ class GranstatAccessor:
                 "contacts": int(forces.size),
                 "min_force": float(forces.min()) if forces.size else float("nan"),
                 "max_force": float(forces.max()) if forces.size else float("nan"),
-                "mean_force": float(forces.mean()) if forces.size else float("nan"),
+                "mean_force": _mean(forces),
                 "zero_forces": int(np.count_nonzero(forces == 0)),
             }
             if "particle_i" in ds:
@@ -126,3 +132,15 @@ class GranstatAccessor:
             "history": ds.attrs.get("history"),
             "per_snapshot": rows,
         }
+
+
+def _mean(forces: np.ndarray) -> float:
+    """The mean of finite forces, also where their sum overflows float64."""
+    if not forces.size:
+        return float("nan")
+    with np.errstate(over="ignore"):
+        mean = forces.mean()
+    if not np.isfinite(mean) and np.all(np.isfinite(forces)):
+        top = forces.max()
+        return float(top * (forces / top).mean())
+    return float(mean)

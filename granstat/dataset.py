@@ -336,7 +336,9 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
     float dtypes; ``contact_count`` is non-negative, sums to the number of
     contacts and agrees with ``snapshot_index`` (contiguous, ordered);
     ``normal_force`` (and ``tangential_force`` where given) is finite and
-    non-negative; particle ids are integers, walls negative from -1 to -5;
+    non-negative; particle ids are integers, walls negative from -1 to -5, no
+    particle in contact with itself; ``radius`` and ``mass`` (where given) are
+    positive (NaN where unknown);
     every variable has ``units`` and ``long_name``; the provenance attributes
     are present.  Raises :class:`InputError` saying which rule failed.
     """
@@ -383,6 +385,14 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
         fail("'particle_i' and 'particle_j' come together", "particle_i")
     if "particle_i" in ds.variables and not (_is_dask(ds["particle_i"]) or _is_dask(ds["particle_j"])):
         _check_ids(ds["particle_i"].values, ds["particle_j"].values, file)
+    for name in ("radius", "mass"):
+        if name in ds.variables and ds[name].dtype.kind in "fiu" and not _is_dask(ds[name]):
+            values = ds[name].values
+            bad = (values <= 0) | np.isinf(values) if values.dtype.kind == "f" else values <= 0  # NaN: unknown
+            if bad.any():
+                value = values.ravel()[int(np.flatnonzero(bad.ravel())[0])]
+                fail(f"{name!r} must be > 0 (NaN where unknown); {int(bad.sum())} value(s) are not (the first: "
+                     f"{value!r})", name)
     for name, variable in ds.variables.items():
         for key in ("units", "long_name"):
             if key not in variable.attrs:
@@ -429,6 +439,11 @@ def _check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file=None) -> Non
     both_walls = (particle_i < 0) & (particle_j < 0)
     if both_walls.any():
         raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")
+    itself = particle_i == particle_j
+    if itself.any():
+        k = int(np.flatnonzero(itself)[0])
+        raise InputError(f"{int(itself.sum())} contact(s) of a particle with itself (the first: contact {k}, "
+                         f"particle {int(particle_i[k])})", file=file, parameter="particle_j")
 
 
 def _synchronous_dask():

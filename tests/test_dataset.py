@@ -18,7 +18,7 @@ def _dataset(counts, rng=None, particles=False):
                 "normal_force": rng.exponential(2.0, n),
                 "tangential_force": rng.exponential(0.5, n),
                 "particle_i": rng.integers(-4, 20, n),
-                "particle_j": rng.integers(0, 20, n),
+                "particle_j": rng.integers(20, 40, n),  # never particle_i: no contact of a particle with itself
                 "applied_load": 100.0 * k,
                 "timestep": 1000 * k,
             }
@@ -119,6 +119,8 @@ def _broken(mutate):
         (lambda ds: ds["contact_count"].values.__setitem__(slice(None), [-1, 6]), "negative"),
         (lambda ds: ds["particle_i"].values.__setitem__(0, -9), "below -5"),
         (lambda ds: (ds["particle_i"].values.__setitem__(0, -1), ds["particle_j"].values.__setitem__(0, -2)), "two walls"),
+        (lambda ds: (ds["particle_i"].values.__setitem__(2, 7), ds["particle_j"].values.__setitem__(2, 7)),
+         "with itself"),
         (lambda ds: ds["normal_force"].attrs.pop("units"), "units"),
         (lambda ds: ds["contact_count"].attrs.pop("sample_dimension"), "sample_dimension"),
         (lambda ds: ds.attrs.pop("source"), "source"),
@@ -128,6 +130,16 @@ def _broken(mutate):
 def test_validate_rules(mutate, message):
     with pytest.raises(gs.InputError, match=message):
         validate(_broken(mutate))
+
+
+@pytest.mark.parametrize("value", [-0.005, 0.0, np.inf])
+def test_validate_refuses_a_radius_that_is_not_positive(value):
+    ds = _dataset([3, 2], particles=True)
+    ds["radius"].values[4] = value
+    with pytest.raises(gs.InputError, match="'radius' must be > 0"):
+        validate(ds)
+    ds["radius"].values[4] = np.nan  # unknown: allowed
+    validate(ds)
 
 
 def test_validate_dtypes_and_required():

@@ -302,7 +302,8 @@ def test_units_item_and_option(tmp_path):
     np.testing.assert_allclose(ds.normal_force.values, [3e-3])  # dyne -> N
     np.testing.assert_allclose(ds.tangential_force.values, [1e-4])
     assert ds.attrs["lammps_units"] == "cgs" and ds.time.values.tolist() == [2.5]
-    ds = gs.load(str(path), source="lammps", units="si")
+    with pytest.warns(gs.GranstatWarning, match=r"ITEM: UNITS cgs but units='si' was given: the option wins"):
+        ds = gs.load(str(path), source="lammps", units="si")
     np.testing.assert_allclose(ds.normal_force.values, [300.0])
     path.write_text(text.replace("cgs", "lj"))
     with pytest.raises(gs.InputError, match="UNITS 'lj' is not supported") as info:

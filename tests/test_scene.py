@@ -52,6 +52,7 @@ class ChainSource(ForceSource):
         load = o["loads"][k]
         forces = rng.gamma(2.0, 0.5, o["contacts"]) * (1.0 + load)
         ids = rng.integers(1, 100, size=(2, o["contacts"]))
+        ids[1] += 100  # no contact of a particle with itself
         return {"normal_force": forces, "particle_i": ids[0], "particle_j": ids[1], "applied_load": load,
                 "timestep": 1000 * (k + 1)}
 

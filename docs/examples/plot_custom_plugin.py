@@ -38,6 +38,7 @@ lines = ["# photoelastic force list v1 (frame disk_a disk_b force_mN)"]
 for frame in range(3):
     n = 400 + 50 * frame
     disks = rng.integers(1, 300, size=(n, 2))
+    disks[disks[:, 0] == disks[:, 1], 1] += 1  # a disk does not touch itself
     disks[rng.uniform(size=n) < 0.05, 1] = -1  # a few contacts with the bottom wall
     force_mN = 40.0 * (1 + frame) * rng.lognormal(mean=0.0, sigma=0.6, size=n)
     lines += [f"{frame} {a} {b} {F:.5f}" for (a, b), F in zip(disks, force_mN)]

@@ -210,7 +210,9 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
             raise InputError("read_scene needs a path or text")
         if not os.path.exists(file):
             raise InputError("no such scene file", file=file)
-        with open(file, encoding="utf-8") as handle:
+        from granstat.sources.reading import reading
+
+        with reading(file), open(file, encoding="utf-8") as handle:
             text = handle.read()
     data, lines = parse(text, file)
     check = _Checker(file, lines)
@@ -321,6 +323,15 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
             combos = list(zip(*(merged[k] for k in axes)))
         else:
             combos = list(itertools.product(*(merged[k] for k in axes)))
+        seen: dict[str, int] = {}
+        for position, combo in enumerate(combos):
+            text = repr(combo)
+            if text in seen:  # the same member twice would be pooled (and counted) twice
+                key = next((k for k in axes if len(merged[k]) != len({repr(v) for v in merged[k]})), axes[0])
+                shown = ", ".join(f"{k} = {v!r}" for k, v in zip(axes, combo))
+                raise check.error(f"the sweep has the member {shown} twice (each member must differ: "
+                                  f"it would be counted twice)", origin[key], parameter=key)
+            seen[text] = position
         case_coords: dict[str, Any] = {}
         case_parts: list[str] = []
         if len(cases) > 1:

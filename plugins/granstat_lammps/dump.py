@@ -595,9 +595,10 @@ class _FrameReader:
         from granstat_lammps import _kernels
 
         s = self.stream
-        out = np.empty((count, n_cols), dtype=np.float64, order="F")  # columns contiguous: read by column after
         if count == 0:
-            return out
+            return np.empty((0, n_cols), dtype=np.float64, order="F")
+        # Nothing of the size of ``count`` is allocated before ``count`` rows were found: a header that
+        # claims 10^12 entries is a truncated frame, not a MemoryError.
         found = 0
         block_start = s.pos
         scan = s.pos
@@ -619,6 +620,7 @@ class _FrameReader:
             block_start = s.grow(block_start)
             scan -= old - block_start
         view = s.arr
+        out = np.empty((count, n_cols), dtype=np.float64, order="F")  # columns contiguous: read by column after
         status = np.empty(count, dtype=np.int8)
         cols = np.empty(count, dtype=np.int64)
         exact = np.empty(count, dtype=np.int8)

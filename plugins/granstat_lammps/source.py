@@ -286,6 +286,19 @@ class LammpsSource(ForceSource):
                     file=frame.file,
                 )
             mapping = mapping_cache[key]
+            previous = state.get("previous_timestep")
+            if previous is not None and frame.timestep <= previous:
+                what = "the same frame twice?" if frame.timestep == previous else "timesteps go backwards:"
+                raise InputError(f"timestep {frame.timestep} follows timestep {previous} ({what} frames must "
+                                 f"come in increasing timesteps; a restart that resets the step counter belongs "
+                                 f"in a file of its own)", file=frame.file, line=frame.line, timestep=frame.timestep)
+            state["previous_timestep"] = frame.timestep
+            if unit_name is not None and frame.units is not None and frame.units != unit_name \
+                    and not state.get("units_warned"):
+                state["units_warned"] = True
+                warnings.warn(f"{frame.file}:{frame.line}: the file says ITEM: UNITS {frame.units} but units="
+                              f"{unit_name!r} was given: the option wins (values read as {unit_name!r})",
+                              GranstatWarning, stacklevel=4)
             units = unit_name or frame.units or "si"
             state["units_used"].add(units)
             if units not in UNIT_SYSTEMS:
@@ -294,7 +307,13 @@ class LammpsSource(ForceSource):
             atoms = None
             if atoms_iter is not None:
                 while pending_atoms is None or pending_atoms.timestep < frame.timestep:
+                    last = pending_atoms
                     pending_atoms = next(atoms_iter, None)
+                    if last is not None and pending_atoms is not None and pending_atoms.timestep <= last.timestep:
+                        raise InputError(f"timestep {pending_atoms.timestep} follows timestep {last.timestep} in the "
+                                         f"atom file (frames must come in increasing timesteps)",
+                                         file=pending_atoms.file, line=pending_atoms.line,
+                                         timestep=pending_atoms.timestep, parameter="atoms")
                     if pending_atoms is None:
                         raise InputError(
                             f"the atom file {opts['atoms']} has no frame of timestep {frame.timestep}",
@@ -383,6 +402,12 @@ class LammpsSource(ForceSource):
                 f"header: {' '.join(frame.columns)}", **where, parameter="property_local")
         ids_i = _ids(ids_i, "particle_i", frame, mapping)
         ids_j = _ids(ids_j, "particle_j", frame, mapping)
+        itself = ids_i == ids_j
+        if itself.any():
+            k = int(np.flatnonzero(itself)[0])
+            raise InputError(f"row {k + 1} is a contact of atom {int(ids_i[k])} with itself (are the id columns "
+                             f"right?)", file=frame.file, line=frame.data_line + k, timestep=frame.timestep,
+                             column=frame.columns[mapping["particle_j"]])
 
         # branch vector b = x_i - x_j (m)
         branch = vec("branch_")
@@ -515,6 +540,8 @@ class LammpsSource(ForceSource):
         if atoms is not None:
             r_sum = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame)
             if overlap is not None:
+                _check_overlaps(overlap[sel], r_sum[sel], frame, mapping, np.flatnonzero(keep)
+                                if sel is not slice(None) else None)
                 rel = overlap[sel] / r_sum[sel]
                 if rel.size:
                     snap["mean_relative_overlap"] = float(np.mean(rel))
@@ -568,6 +595,27 @@ class LammpsSource(ForceSource):
         return snap
 
 
+#: the share of contacts (with a force) whose particles do not overlap beyond which the columns are wrong
+NEGATIVE_OVERLAP_SHARE = 0.5
+
+
+def _check_overlaps(overlap, r_sum, frame: Frame, mapping, rows) -> None:
+    """Refuse a frame where most contacts with a force have particles apart (swapped columns, wrong radii)."""
+    if overlap.size == 0:
+        return
+    apart = overlap < -1e-6 * r_sum
+    share = float(np.count_nonzero(apart)) / overlap.size
+    if share > NEGATIVE_OVERLAP_SHARE:
+        k = int(np.flatnonzero(apart)[0])
+        row = int(rows[k]) if rows is not None else k
+        used = ", ".join(f"{name} = {frame.columns[i]}" for name, i in sorted(mapping.items(), key=lambda kv: kv[1])
+                         if name in ("distance", "normal_force", "overlap"))
+        raise InputError(f"{share:.0%} of the contacts have particles further apart than their radii (row "
+                         f"{row + 1}: overlap {overlap[k]:.3g} m): are the columns in the order of the compute's "
+                         f"keywords (pair_local=, columns=)? read as {used}",
+                         file=frame.file, line=frame.data_line + row, timestep=frame.timestep)
+
+
 def vec_pair(data, mapping, suffix):
     names = [c + suffix for c in ("x", "y", "z")]
     if all(n in mapping for n in names):
@@ -616,6 +664,13 @@ class _AtomFrame:
                 break
         self.radii = frame.column("radius") * length if "radius" in cols else (
             frame.column("diameter") * length / 2 if "diameter" in cols else None)
+        if self.radii is not None:
+            bad = ~(self.radii > 0) | ~np.isfinite(self.radii)
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise InputError(f"atom {int(self.ids[k])} has radius {self.radii[k]:g} m; radii must be positive",
+                                 file=frame.file, line=frame.data_line + k, timestep=frame.timestep,
+                                 column="radius" if "radius" in cols else "diameter", parameter="atoms")
         self.masses = frame.column("mass") * mass_unit if "mass" in cols else None
         self.box = frame.box * length if frame.box is not None else None
         self.periodic = [bool(b) and b[0] == "p" for b in (frame.boundary or [])]

@@ -1,0 +1,110 @@
+"""LAMMPS dumps that used to give silently wrong results or a MemoryError: refused or warned, naming the place."""
+
+from __future__ import annotations
+
+import gzip
+import tracemalloc
+
+import numpy as np
+import pytest
+
+import granstat as gs
+from granstat_lammps.dump import iter_frames
+
+
+def frame(timestep, header, rows, count=None, units=None):
+    lines = ([f"ITEM: UNITS", units] if units else []) + [
+        "ITEM: TIMESTEP", str(timestep), "ITEM: NUMBER OF ENTRIES", str(len(rows) if count is None else count),
+        "ITEM: BOX BOUNDS ff ff ff", "0 0.1", "0 0.1", "-0.001 0.001", f"ITEM: ENTRIES {header}"]
+    return "\n".join(lines + [" ".join(map(str, r)) for r in rows]) + "\n"
+
+
+def atoms(timestep, rows):
+    lines = ["ITEM: TIMESTEP", str(timestep), "ITEM: NUMBER OF ATOMS", str(len(rows)),
+             "ITEM: BOX BOUNDS ff ff ff", "0 0.1", "0 0.1", "-0.001 0.001", "ITEM: ATOMS id x y z radius"]
+    return "\n".join(lines + [" ".join(map(str, r)) for r in rows]) + "\n"
+
+
+CONTACTS = [[1, 2, 0.0019, 1.5, 0.1], [2, 3, 0.00195, 2.5, 0.2]]
+ATOMS = [[1, 0.010, 0.010, 0.0, 0.001], [2, 0.0119, 0.010, 0.0, 0.001], [3, 0.01385, 0.010, 0.0, 0.001]]
+HEADER = "c_prl[1] c_prl[2] c_pl[1] c_pl[2] c_pl[3]"
+OPTIONS = dict(property_local="patom1 patom2", pair_local="dist force p4")
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def test_a_header_claiming_1e12_entries_is_refused_before_allocating(tmp_path):
+    text = frame(0, HEADER, CONTACTS, count=10**12)
+    for name, data in (("huge.local", text.encode()), ("huge.local.gz", gzip.compress(text.encode()))):
+        path = tmp_path / name
+        path.write_bytes(data)
+        tracemalloc.start()
+        try:
+            with pytest.raises(gs.InputError, match="2 of the 1000000000000 rows") as info:
+                list(iter_frames(str(path)))
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        assert peak < 50 * 2**20 and info.value.file == str(path) and info.value.timestep == 0
+
+
+@pytest.mark.parametrize("timesteps, words", [((0, 0), "same frame twice"), ((100, 50), "go backwards")])
+def test_repeated_or_backward_timesteps_are_refused(tmp_path, timesteps, words):
+    path = write(tmp_path, "c.local", "".join(frame(t, HEADER, CONTACTS) for t in timesteps))
+    with pytest.raises(gs.InputError, match=words) as info:
+        gs.load(path, source="lammps", **OPTIONS)
+    assert info.value.file == path and info.value.line == 12 and info.value.timestep == timesteps[1]
+
+
+def test_backward_timesteps_in_the_atom_file_blame_the_atom_file(tmp_path):
+    contacts = write(tmp_path, "c.local", "".join(frame(t, HEADER, CONTACTS) for t in (0, 100, 200)))
+    atom_file = write(tmp_path, "a.dump", "".join(atoms(t, ATOMS) for t in (0, 100, 50, 200)))
+    with pytest.raises(gs.InputError, match="follows timestep 100 in the atom file") as info:
+        gs.load(contacts, source="lammps", atoms=atom_file, **OPTIONS)
+    assert info.value.file == atom_file and info.value.timestep == 50
+    # and contact frames that go backwards blame the contacts file, not the atom file
+    contacts = write(tmp_path, "d.local", "".join(frame(t, HEADER, CONTACTS) for t in (100, 0)))
+    atom_file = write(tmp_path, "b.dump", "".join(atoms(t, ATOMS) for t in (0, 100)))
+    with pytest.raises(gs.InputError, match="go backwards") as info:
+        gs.load(contacts, source="lammps", atoms=atom_file, **OPTIONS)
+    assert info.value.file == contacts
+
+
+def test_a_contact_of_a_particle_with_itself_is_refused_with_its_line(tmp_path):
+    path = write(tmp_path, "c.local", frame(0, HEADER, [[1, 2, 0.0019, 1.5, 0.1], [3, 3, 0.0, 2.5, 0.1]]))
+    with pytest.raises(gs.InputError, match="atom 3 with itself") as info:
+        gs.load(path, source="lammps", **OPTIONS)
+    assert info.value.line == 11
+
+
+def test_a_negative_radius_in_the_atom_file_is_refused(tmp_path):
+    contacts = write(tmp_path, "c.local", frame(0, HEADER, CONTACTS))
+    bad = [list(r) for r in ATOMS]
+    bad[1][4] = -0.001
+    atom_file = write(tmp_path, "a.dump", atoms(0, bad))
+    with pytest.raises(gs.InputError, match="atom 2 has radius -0.001") as info:
+        gs.load(contacts, source="lammps", atoms=atom_file, **OPTIONS)
+    assert info.value.file == atom_file and info.value.line == 11
+
+
+def test_swapped_dist_and_force_columns_are_refused(tmp_path):
+    contacts = write(tmp_path, "c.local", frame(0, HEADER, CONTACTS))
+    atom_file = write(tmp_path, "a.dump", atoms(0, ATOMS))
+    ds = gs.load(contacts, source="lammps", atoms=atom_file, **OPTIONS)  # the right order reads
+    assert (ds["overlap"].values[ds["particle_j"].values > 0] > 0).all()
+    with pytest.raises(gs.InputError, match="further apart than their radii.*pair_local") as info:
+        gs.load(contacts, source="lammps", atoms=atom_file, property_local="patom1 patom2",
+                pair_local="force dist p4")
+    assert info.value.file == contacts
+
+
+def test_units_in_the_file_against_the_option_warn_which_wins(tmp_path):
+    path = write(tmp_path, "c.local", frame(0, "patom1 patom2 force", [[1, 2, 300.0]], units="cgs"))
+    with pytest.warns(gs.GranstatWarning, match="ITEM: UNITS cgs but units='si' was given: the option wins"):
+        ds = gs.load(path, source="lammps", units="si")
+    assert ds["normal_force"].values.tolist() == [300.0]
+    assert gs.load(path, source="lammps")["normal_force"].values.tolist() == [pytest.approx(3e-3)]
