@@ -1,6 +1,7 @@
 """Sources of contact forces: the :class:`ForceSource` base and the entry-point registry."""
 
 from granstat.sources.base import ForceSource
+from granstat.sources.reading import reading
 from granstat.sources.registry import (
     available,
     broken,
@@ -11,4 +12,4 @@ from granstat.sources.registry import (
     refresh,
 )
 
-__all__ = ["ForceSource", "available", "broken", "get_source", "guess_source", "load", "open_source", "refresh"]
+__all__ = ["ForceSource", "reading", "available", "broken", "get_source", "guess_source", "load", "open_source", "refresh"]

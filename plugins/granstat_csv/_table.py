@@ -14,6 +14,7 @@ import io
 from collections.abc import Iterator
 
 from granstat.errors import InputError
+from granstat.sources import reading
 
 __all__ = ["FORCE_UNITS", "LENGTH_UNITS", "open_text", "iter_rows", "sniff_delimiter", "is_number"]
 
@@ -32,12 +33,15 @@ DELIMITERS = [",", ";", "\t", "|"]
 
 
 def open_text(path: str):
-    """Open a text table (``.gz`` by suffix), UTF-8 with an optional BOM."""
+    """Open a text table (``.gz`` by suffix): UTF-8 with an optional BOM, or UTF-16 with its BOM."""
     if path.endswith(".gz"):
         import gzip
 
         return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8-sig", newline="")
-    return open(path, encoding="utf-8-sig", newline="")
+    with open(path, "rb") as probe:
+        start = probe.read(2)
+    encoding = "utf-16" if start in (b"\xff\xfe", b"\xfe\xff") else "utf-8-sig"
+    return open(path, encoding=encoding, newline="")
 
 
 def sniff_delimiter(line: str) -> str:
@@ -59,20 +63,24 @@ def iter_rows(path: str, *, delimiter: str | None, comment: str) -> Iterator[tup
 
     Raises :class:`InputError` naming the file when it holds no table line.
     """
-    with open_text(path) as handle:
+    with reading(path) as where, open_text(path) as handle:
         content = (
             (n, line)
             for n, line in enumerate(handle, start=1)
             if line.strip() and not line.lstrip().startswith(comment)
         )
+        where.line = 1
         first = next(content, None)
         if first is None:
             raise InputError("the file holds no table (only blank or comment lines)", file=path)
         if delimiter is None:
             delimiter = sniff_delimiter(first[1])
+        where.line = first[0]
         yield _split(first[0], first[1], delimiter)
         for number, line in content:
+            where.line = number
             yield _split(number, line, delimiter)
+        where.line = None
 
 
 def is_number(text: str) -> bool:

@@ -34,6 +34,7 @@ import re
 from typing import Any
 
 from granstat.errors import InputError
+from granstat.sources import reading
 
 from ._table import FORCE_UNITS, LENGTH_UNITS
 
@@ -124,14 +125,15 @@ def read_sidecar(path: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
     if not os.path.exists(path):
         raise InputError("metadata file does not exist", file=path, parameter="metadata")
     try:
-        if path.endswith(".json"):
-            with open(path, encoding="utf-8") as handle:
-                content = json.load(handle)
-        else:
-            import tomllib
+        with reading(path):
+            if path.endswith(".json"):
+                with open(path, encoding="utf-8") as handle:
+                    content = json.load(handle)
+            else:
+                import tomllib
 
-            with open(path, "rb") as handle:
-                content = tomllib.load(handle)
+                with open(path, "rb") as handle:
+                    content = tomllib.load(handle)
     except json.JSONDecodeError as error:
         raise InputError(f"not valid JSON: {error.msg}", file=path, line=error.lineno) from None
     except ValueError as error:  # tomllib.TOMLDecodeError is a ValueError; its message has the line

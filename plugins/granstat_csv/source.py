@@ -49,6 +49,10 @@ from .metadata import METADATA_KEYS, check_value, find_sidecar, read_sidecar
 __all__ = ["CSVSource", "FORCE_UNITS"]
 
 _FORCE_NAME = re.compile(r"(^|[_\s])(normal[_\s]?force|force|fn|f_n|f)([_\s(\[]|$)", re.IGNORECASE)
+#: A unit at the end of a column name: ``force (kN)``, ``F [mN]``.
+_HEADER_UNIT = re.compile(r"[(\[]\s*([A-Za-zµμ]+)\s*[)\]]\s*$")
+_UNIT_ALIASES = {**{u: u for u in FORCE_UNITS}, "n": "N", "KN": "kN", "kn": "kN", "µN": "uN", "μN": "uN",
+                 "LBF": "lbf", "Lbf": "lbf"}
 _MARK_NAMES = ("mark_area", "area", "mark_darkness", "darkness", "mark_intensity", "intensity")
 #: Metadata columns found by name: column name -> (key, units appended to the text).
 _METADATA_COLUMNS = {
@@ -72,7 +76,9 @@ class CSVSource(ForceSource):
         column named like a force (``normal_force``, ``force``, ``F``, ``Fn``),
         else the only numeric column.  Not with ``calibration``.
     units : {"N", "kN", "mN", "uN", "lbf"}
-        Units of the force column, or of the calibration's force column (converted to N).  Default N.
+        Units of the force column, or of the calibration's force column (converted to N).  Default:
+        the unit the column's header names (``force (kN)``, ``F [mN]``), else N.  Given and different
+        from the header's, the option wins, with a warning.
     run_column : str, optional
         Column whose value labels the run: each run becomes a snapshot, in
         order of first appearance (per file, files in order).
@@ -125,7 +131,7 @@ class CSVSource(ForceSource):
         path=None,
         *,
         force_column: str | int | None = None,
-        units: str = "N",
+        units: str | None = None,
         run_column: str | None = None,
         delimiter: str | None = None,
         comment: str = "#",
@@ -144,7 +150,7 @@ class CSVSource(ForceSource):
         metadata=None,
         metadata_columns=None,
     ) -> None:
-        if units not in FORCE_UNITS:
+        if units is not None and units not in FORCE_UNITS:
             raise InputError(
                 f"unknown force units {units!r}; use one of {', '.join(FORCE_UNITS)}", parameter="units"
             )
@@ -154,6 +160,11 @@ class CSVSource(ForceSource):
             raise InputError("delimiter must be a string", parameter="delimiter")
         if delimiter in ("\\t", "tab"):
             delimiter = "\t"
+        if delimiter is not None and delimiter != "whitespace" and len(delimiter) != 1:
+            raise InputError(f"delimiter must be one character (or 'whitespace', 'tab'), got {delimiter!r}",
+                             parameter="delimiter")
+        if delimiter is not None and delimiter.strip() == "" and delimiter != "\t" and delimiter != "whitespace":
+            delimiter = "whitespace"
         if not isinstance(comment, str) or len(comment) != 1:
             raise InputError("comment must be a single character", parameter="comment")
         if outside_calibration not in ("raise", "clip"):
@@ -371,7 +382,8 @@ class CSVSource(ForceSource):
             i: v for i, v in self._metadata_indices(path, header).items()
             if i not in (value_index, run_index) and i not in optional.values()
         }
-        factor = FORCE_UNITS[self.options["units"]]
+        unit = self._unit(path, header, value_index, optional["tangential_force"], first_line, calibration)
+        factor = FORCE_UNITS[unit]
         skip = self.options["on_bad_row"] == "skip"
         clip = self.options["outside_calibration"] == "clip"
         runs: dict[str, dict[str, Any]] = {}
@@ -439,6 +451,9 @@ class CSVSource(ForceSource):
                 clipped["lines"].append((path, line))
                 value = min(max(value, low), high)
             run = fields[run_index] if run_index is not None else ""
+            if run_index is not None and run == "":
+                bad(line, "empty run label (every row of a run names it)", header[run_index])
+                continue
             store = runs.get(run)
             if store is None:
                 store = runs[run] = {"value": [], "lines": [], "metadata": {}, **{k: [] for k in values}}
@@ -461,12 +476,45 @@ class CSVSource(ForceSource):
             "run_column": header[run_index] if run_index is not None else None,
             "load_column": header[optional["applied_load"]] if optional["applied_load"] is not None else None,
             "factor": factor,
+            "unit": unit,
         }
         return list(runs.items()), info
 
+    def _unit(self, path, header, value_index, tangential_index, line, calibration) -> str:
+        """The force unit: the option, else the one the force column's header names, else N."""
+        given = self.options["units"]
+        if calibration is not None:
+            return given or "N"
+        named = {}
+        for index in (value_index, tangential_index):
+            if index is None:
+                continue
+            match = _HEADER_UNIT.search(header[index])
+            if match:
+                unit = _UNIT_ALIASES.get(match.group(1))
+                if unit is None:
+                    raise InputError(f"the header names the unit {match.group(1)!r}, which granstat does not know "
+                                     f"({', '.join(FORCE_UNITS)}); give units=", file=path, line=line,
+                                     column=header[index], parameter="units")
+                named[header[index]] = unit
+        if len(set(named.values())) > 1:
+            raise InputError(f"the force columns name different units ({named}); give units= and one unit",
+                             file=path, line=line, parameter="units")
+        header_unit = next(iter(named.values()), None)
+        if given is not None:
+            if header_unit is not None and header_unit != given:
+                import warnings
+
+                from granstat.errors import GranstatWarning
+
+                warnings.warn(f"{path}:{line}: the header says {header_unit} ({header[value_index]!r}) but "
+                              f"units={given!r} was given: the option wins", GranstatWarning, stacklevel=5)
+            return given
+        return header_unit or "N"
+
     # -- all files -----------------------------------------------------
     def _read(self):
-        factor = FORCE_UNITS[self.options["units"]]
+        factor = FORCE_UNITS[self.options["units"] or "N"]
         calibration = None
         if self.options["calibration"] is not None:
             calibration = read_calibration(
@@ -613,7 +661,7 @@ class CSVSource(ForceSource):
                 attrs["clipped_lines"] = ",".join(
                     (f"{os.path.basename(p)}:{n}" if multi else str(n)) for p, n in lines[:1000]
                 )
-        attrs["force_units_in_file"] = self.options["units"]
+        attrs["force_units_in_file"] = ",".join(sorted({info.get("unit", "N") for info in infos}))
         attrs["skipped_rows"] = len(skipped)
         attrs["skipped_lines"] = ",".join(skipped_text[:1000])
         run_columns = sorted({info["run_column"] for info in infos if info["run_column"]})
