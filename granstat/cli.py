@@ -350,11 +350,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as stop:
         return int(stop.code or 0) if isinstance(stop.code, int) or stop.code is None else EXIT_BAD_INPUT
+    caught: list = []
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("default")
             _check_outputs(args)
-            return int(args.func(args) or 0)
+            code = int(args.func(args) or 0)
+        for item in _unique(caught):  # after a success: each warning one line; a refusal shows only itself
+            print(f"granstat {args.command}: warning: {_one_line(item.message)}", file=sys.stderr)
+        return code
     except InputError as error:
         print(f"granstat {args.command}: error: {_one_line(error)}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -368,6 +372,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"granstat {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _unique(caught) -> list:
+    seen, out = set(), []
+    for item in caught:
+        key = (item.category, str(item.message))
+        if key not in seen:
+            seen.add(key)
+            out.append(item)
+    return out
 
 
 def _one_line(error) -> str:

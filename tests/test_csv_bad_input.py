@@ -163,3 +163,15 @@ def test_an_unreadable_file_is_one_line_even_as_root(tmp_path):
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2 and len(lines) == 1, result.stderr
     assert "permission denied" in lines[0] and str(path) in lines[0]
+
+
+def test_warnings_do_not_add_lines_to_a_refusal(tmp_path, capsys):
+    path = tmp_path / "f.csv"
+    path.write_text("id,force (kN)\n1,2.0\n2,oops\n")  # a warning (units) comes before the refusal (line 3)
+    assert main(["describe", str(path), "--option", "units=N"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "f.csv:3" in err[0]
+    path.write_text("id,force (kN)\n1,2.0\n2,3.0\n")
+    assert main(["describe", str(path), "--option", "units=N"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("granstat describe: warning:") and "option wins" in err[0]

@@ -108,3 +108,20 @@ def test_units_in_the_file_against_the_option_warn_which_wins(tmp_path):
         ds = gs.load(path, source="lammps", units="si")
     assert ds["normal_force"].values.tolist() == [300.0]
     assert gs.load(path, source="lammps")["normal_force"].values.tolist() == [pytest.approx(3e-3)]
+
+
+def test_a_nan_in_the_atom_file_names_the_atom_file(tmp_path):
+    contacts = write(tmp_path, "c.local", frame(0, HEADER, CONTACTS))
+    bad = [list(r) for r in ATOMS]
+    bad[2][1] = "nan"
+    atom_file = write(tmp_path, "a.dump", atoms(0, bad))
+    with pytest.raises(gs.InputError, match="atom 3 has a non-finite x y z") as info:
+        gs.load(contacts, source="lammps", atoms=atom_file, **OPTIONS)
+    assert info.value.file == atom_file and info.value.line == 12
+
+
+def test_a_non_finite_tangential_force_is_reported_with_its_own_value(tmp_path):
+    path = write(tmp_path, "c.local", frame(0, HEADER, [[1, 2, 0.0019, 1.5, 0.1], [2, 3, 0.0019, 2.5, "inf"]]))
+    with pytest.raises(gs.InputError, match=r"non-finite tangential force \(inf\) in row 2") as info:
+        gs.load(path, source="lammps", **OPTIONS)
+    assert info.value.line == 11

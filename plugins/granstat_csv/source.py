@@ -589,7 +589,8 @@ class CSVSource(ForceSource):
         attrs.update(_metadata_attrs(metadata_per_snapshot))
         if metadata_files:
             attrs["metadata_files"] = json.dumps([os.path.abspath(p) for p in metadata_files])
-        return from_snapshots(snapshots, source=self.name, source_options=self.options, attrs=attrs)
+        # validated once by ForceSource.read, which names the file in what it refuses
+        return from_snapshots(snapshots, source=self.name, source_options=self.options, attrs=attrs, check=False)
 
     def _snapshot(self, path, store, calibration, info, run) -> dict[str, Any]:
         factor = info["factor"]

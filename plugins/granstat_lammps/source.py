@@ -491,7 +491,8 @@ class LammpsSource(ForceSource):
             {"clip": 0, "drop": 1, "raise": 2}[mode], keep, normal_out)
         if first_bad >= 0:
             k = first_bad
-            raise InputError(f"non-finite force ({normal[k]}) in row {k + 1}", file=frame.file,
+            which, value = ("normal", normal[k]) if not np.isfinite(normal[k]) else ("tangential", tangential[k])
+            raise InputError(f"non-finite {which} force ({value}) in row {k + 1}", file=frame.file,
                              line=frame.data_line + k, timestep=frame.timestep)
         counters["zero"] += zeros
         counters["tensile"] += tensile
@@ -672,6 +673,11 @@ class _AtomFrame:
                                  file=frame.file, line=frame.data_line + k, timestep=frame.timestep,
                                  column="radius" if "radius" in cols else "diameter", parameter="atoms")
         self.masses = frame.column("mass") * mass_unit if "mass" in cols else None
+        for name, values in (("x y z", self.xyz), ("mass", self.masses)):
+            if values is not None and not np.all(np.isfinite(values)):
+                k = int(np.flatnonzero((~np.isfinite(values.reshape(values.shape[0], -1))).any(axis=1))[0])
+                raise InputError(f"atom {int(self.ids[k])} has a non-finite {name}", file=frame.file,
+                                 line=frame.data_line + k, timestep=frame.timestep, parameter="atoms")
         self.box = frame.box * length if frame.box is not None else None
         self.periodic = [bool(b) and b[0] == "p" for b in (frame.boundary or [])]
         # 2D if every atom has the same z and the box is thin in z
