@@ -356,8 +356,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.simplefilter("default")
             _check_outputs(args)
             code = int(args.func(args) or 0)
-        for item in _unique(caught):  # after a success: each warning one line; a refusal shows only itself
-            print(f"granstat {args.command}: warning: {_one_line(item.message)}", file=sys.stderr)
+        _reissue(_unique(caught), args.command)  # after a success only: a refusal shows nothing but itself
         return code
     except InputError as error:
         print(f"granstat {args.command}: error: {_one_line(error)}", file=sys.stderr)
@@ -372,6 +371,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"granstat {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _reissue(caught, command: str) -> None:
+    """Warn again (so callers' filters and recorders see them), each printed as one line."""
+    original = warnings.formatwarning
+    warnings.formatwarning = lambda message, *rest, **kw: f"granstat {command}: warning: {_one_line(message)}\n"
+    try:
+        for item in caught:
+            warnings.warn_explicit(item.message, item.category, item.filename, item.lineno)
+    finally:
+        warnings.formatwarning = original
 
 
 def _unique(caught) -> list:

@@ -172,6 +172,8 @@ def test_warnings_do_not_add_lines_to_a_refusal(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "f.csv:3" in err[0]
     path.write_text("id,force (kN)\n1,2.0\n2,3.0\n")
-    assert main(["describe", str(path), "--option", "units=N"]) == 0
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("granstat describe: warning:") and "option wins" in err[0]
+    result = subprocess.run([sys.executable, "-m", "granstat.cli", "describe", str(path), "--option", "units=N"],
+                            capture_output=True, text=True, timeout=300)
+    err = result.stderr.strip().splitlines()
+    assert result.returncode == 0 and len(err) == 1, result.stderr
+    assert err[0].startswith("granstat describe: warning:") and "option wins" in err[0]

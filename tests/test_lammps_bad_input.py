@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gzip
+import json
 import tracemalloc
 
 import numpy as np
@@ -125,3 +126,56 @@ def test_a_non_finite_tangential_force_is_reported_with_its_own_value(tmp_path):
     with pytest.raises(gs.InputError, match=r"non-finite tangential force \(inf\) in row 2") as info:
         gs.load(path, source="lammps", **OPTIONS)
     assert info.value.line == 11
+
+
+@pytest.mark.parametrize("layout", ["lammps", "liggghts"])
+def test_one_wall_fix_for_both_side_walls_gives_left_and_right(tmp_path, layout):
+    # fix ws all wall/gran ... xplane 0.0 0.1 contacts: one fix, two walls; each contact by its own normal
+    r = 0.001
+    rows = [[1, 0.0009, 0.01, 0.0, r], [2, 0.0991, 0.01, 0.0, r], [3, 0.05, 0.0009, 0.0, r], [4, 0.05, 0.05, 0, r]]
+    if layout == "lammps":
+        header = "id x y z radius " + " ".join(f"f_ws[{k}]" for k in range(1, 9))
+        walls = [[1, 2.0, 0, 0, 0.0, 0.01, 0, r], [1, -3.0, 0, 0, 0.1, 0.01, 0, r], [0] * 8, [0] * 8]
+    else:
+        header = "id x y z radius f_force_ws[1] f_force_ws[2] f_force_ws[3]"
+        walls = [[2.0, 0, 0], [-3.0, 0, 0], [0, 0, 0], [0, 0, 0]]
+    table = [a + w for a, w in zip(rows, walls)]
+    text = atoms(0, table).replace("ITEM: ATOMS id x y z radius", f"ITEM: ATOMS {header}")
+    atom_file = write(tmp_path, "a.dump", text)
+    contacts = write(tmp_path, "c.local", frame(0, HEADER, [[3, 4, 0.0491, 0.0, 0.0]]))
+    ds = gs.load(contacts, source="lammps", atoms=atom_file, **OPTIONS, tensile="drop")
+    walls_of = dict(zip(ds["particle_i"].values.tolist(), ds["particle_j"].values.tolist()))
+    assert walls_of[1] == -3 and walls_of[2] == -4  # left, right (not -5, "other")
+    assert json.loads(ds.attrs["lammps_walls"]) == {"ws": [-4, -3]}
+    forces = dict(zip(ds["particle_i"].values.tolist(), ds["normal_force"].values.tolist()))
+    assert forces[1] == pytest.approx(2.0) and forces[2] == pytest.approx(3.0)
+
+
+def test_every_liggghts_group_and_contact_point_from_a_real_dump():
+    import os
+
+    path = os.path.join(os.path.dirname(__file__), "data", "liggghts", "allgroups.local.gz")
+    groups = "contactPoint delta contactArea history torque force_tangential force_normal force id vel pos"
+    ds = gs.load(path, source="lammps", pair_gran_local=groups)  # any order: the compute's is fixed
+    raw = next(iter_frames(path)).data
+    assert ds.sizes["contact"] == raw.shape[0] == 95
+    np.testing.assert_array_equal(ds["contact_x"].values, raw[:, 32])
+    np.testing.assert_array_equal(ds["overlap"].values, raw[:, 31])
+    # the contact point lies between the centres, and the normal force is |force_normal|
+    mid = 0.5 * (raw[:, 0:3] + raw[:, 3:6])
+    assert np.abs(raw[:, 32:35] - mid).max() < 2e-5
+    np.testing.assert_allclose(ds["normal_force"].values, np.linalg.norm(raw[:, 18:21], axis=1), rtol=1e-6)
+    with pytest.raises(gs.InputError, match="make 32 columns but the compute has 35"):
+        gs.load(path, source="lammps", pair_gran_local=groups.replace("history ", ""))
+    with pytest.raises(gs.InputError, match="known: .*contactPoint"):
+        gs.load(path, source="lammps", pair_gran_local="pos contactpoint")
+
+
+def test_property_local_with_more_keywords_than_the_default_says_which_option(tmp_path):
+    header = "index c_prl[1] c_prl[2] c_prl[3] c_prl[4] c_pl[1] c_pl[2] c_pl[3]"
+    path = write(tmp_path, "c.local", frame(0, header, [[1, 1, 2, 1, 1, 0.0019, 1.5, 0.1]]))
+    with pytest.raises(gs.InputError, match=r"c_prl \(4 columns.*give property_local=") as info:
+        gs.load(path, source="lammps", pair_local="dist force p4")
+    assert info.value.parameter == "property_local"
+    ds = gs.load(path, source="lammps", pair_local="dist force p4", property_local="patom1 patom2 ptype1 ptype2")
+    assert ds["normal_force"].values.tolist() == [1.5]

@@ -11,7 +11,8 @@ the third value of compute ``pl``.  This module turns a header into *fields*
 * the output groups of LIGGGHTS ``compute pair/gran/local``
   (``pair_gran_local="pos id force delta"``), which the compute always writes
   in its own fixed order (pos, vel, id, force, force_normal,
-  force_tangential, torque, history, contactArea, delta, heatFlux), whatever
+  force_tangential, torque, history, contactArea, delta, contactPoint,
+  heatFlux; checked on a LIGGGHTS 3.8 dump of every group), whatever
   order the keywords were typed in; ``history`` has as many columns as the
   pair style keeps, found from the column count;
 * column names that already say what they are (``dump_modify colname``, or
@@ -105,6 +106,7 @@ for _prefix, _meaning in [
     ("force_", "total contact force on i (N)"),
     ("tangential_force_", "tangential force vector on i (N)"),
     ("branch_", "x_i - x_j (m)"),
+    ("contact_", "contact point (m)"),
     ("rolling_torque_", "rolling torque on i (N m)"),
     ("torque_", "torque on i over diameter (N)"),
 ]:
@@ -167,7 +169,8 @@ PAIR_GRAN_LOCAL_GROUPS: dict[str, tuple[str, ...] | None] = {
     "history": None,  # as many columns as the pair style keeps
     "contactArea": ("contact_area",),
     "delta": ("overlap",),
-    "heatFlux": ("heat_flux",),
+    "contactPoint": ("contact_x", "contact_y", "contact_z"),  # LIGGGHTS 3.8 (checked on a real dump)
+    "heatFlux": ("heat_flux",),  # the compute writes it last
 }
 _LIGGGHTS_DEFAULT = ("pos", "vel", "id", "force", "torque", "history", "contactArea")
 
@@ -391,9 +394,28 @@ def resolve_columns(
             raise InputError(
                 f"several computes in the header have the {len(prop_fields)} columns of property_local "
                 f"({', '.join(matches)}); give columns= to say which", file=file, parameter="property_local")
+    def unexplained() -> str:
+        left = [(g, c) for g, c in groups.items() if g not in taken_groups]
+        return ", ".join(f"{g} ({len(c)} columns: {columns[c[0][0]]} .. {columns[c[-1][0]]})" for g, c in left)
+
     if pair_fields:
-        group = _pick_group(groups, len(pair_fields), taken_groups, "pair_local", "pair_local", file)
+        try:
+            group = _pick_group(groups, len(pair_fields), taken_groups, "pair_local", "pair_local", file)
+        except InputError as error:
+            if prop_fields and not any(f in mapping for f in prop_fields) and unexplained():
+                raise InputError(
+                    f"{error.message}; and property_local ({len(prop_fields)} keywords: "
+                    f"{' '.join(property_local)}) explains no compute either: the header shows {unexplained()}; "
+                    f"give property_local= (your compute property/local's keywords, e.g. 'patom1 patom2 ptype1 "
+                    f"ptype2') and pair_local=", file=file, parameter="property_local") from None
+            raise
         assign(pair_fields, group)
+    if prop_fields and "particle_i" not in mapping and any(g not in taken_groups for g in groups):
+        raise InputError(
+            f"property_local has {len(prop_fields)} keywords ({' '.join(property_local)}) but no compute of "
+            f"{len(prop_fields)} columns is left for it; the header shows {unexplained()} besides the pair/local "
+            f"compute: give property_local= with your compute property/local's keywords (e.g. 'patom1 patom2 "
+            f"ptype1 ptype2')", file=file, parameter="property_local")
     # 4. names that say what they are
     for position, name in enumerate(columns):
         if position in taken_columns:

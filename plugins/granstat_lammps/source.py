@@ -534,7 +534,10 @@ class LammpsSource(ForceSource):
             extras["force"] = scaled(f_total, force_unit)
         if overlap is not None:
             snap["overlap"] = overlap[sel]
-        if atoms is not None and branch is not None and overlap is not None:
+        point_given = vec("contact_")
+        if point_given is not None:  # LIGGGHTS contactPoint
+            extras["contact"] = scaled(point_given, length)
+        elif atoms is not None and branch is not None and overlap is not None:
             r_i = atoms.radius(ids_i, frame)
             point = atoms.position(ids_i, frame) - branch_norm()[1] * (r_i - overlap / 2)[:, None]
             extras["contact"] = point
@@ -768,36 +771,53 @@ class _AtomFrame:
                 force_all = block * self.force_unit
                 in_contact = np.any(force_all != 0, axis=1)
                 force = force_all[in_contact]
-                total = force.sum(axis=0)
-                axis = int(np.argmax(np.abs(total))) if force.size else self.vertical
-                direction = np.zeros(3)
-                direction[axis] = 1.0 if total[axis] >= 0 else -1.0
-                normal = np.broadcast_to(direction, force.shape).copy()
+                # the wall's axis: the one the forces push along most; each contact's own sign says which
+                # side (one fix for both side walls, as xplane 0.0 0.305 writes them, has two)
+                axis = int(np.argmax(np.abs(force).sum(axis=0))) if force.size else self.vertical
+                normal = np.zeros(force.shape)
+                normal[:, axis] = np.where(force[:, axis] >= 0, 1.0, -1.0)
                 radius = self.radii[in_contact] if self.radii is not None else np.zeros(force.shape[0])
                 centre = self.xyz[in_contact]
                 point = centre - normal * radius[:, None]
                 overlap = np.full(force.shape[0], np.nan)
             if fix in walls_option:
-                wall = walls_option[fix]
-            elif fix in wall_info:
-                wall = wall_info[fix]["wall"]
+                wall = np.full(force.shape[0], walls_option[fix], dtype=np.int64)
             elif force.shape[0]:
-                wall = _wall_from_normal(normal.mean(axis=0), self.vertical)
+                wall = _walls_from_normals(normal, self.vertical)  # each contact by its own normal
             else:
                 continue
-            wall_info[fix] = {"wall": wall, "layout": layout}
+            seen = set(wall_info.get(fix, {}).get("walls", ())) | {int(w) for w in np.unique(wall)}
+            wall_info[fix] = {"wall": min(seen) if len(seen) == 1 else sorted(seen), "walls": sorted(seen),
+                              "layout": layout}
             fn = np.einsum("ij,ij->i", force, normal)
             ft = np.linalg.norm(force - fn[:, None] * normal, axis=1)
             parts["normal_force"].append(fn)
             parts["tangential_force"].append(ft)
             parts["particle_i"].append(self.ids[in_contact])
-            parts["particle_j"].append(np.full(fn.size, wall, dtype=np.int64))
+            parts["particle_j"].append(wall)
             parts["force"].append(force)
             parts["contact"].append(point)
             parts["overlap"].append(overlap)
         if not parts["normal_force"]:
             return {"normal_force": np.zeros(0)}
         return {k: np.concatenate(v) for k, v in parts.items()}
+
+
+def _walls_from_normals(normals: np.ndarray, vertical: int) -> np.ndarray:
+    """Wall id of each contact from its unit normal (wall into the pack): bottom/top, left/right, other."""
+    normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    axis = np.argmax(np.abs(normals), axis=1)
+    component = normals[np.arange(normals.shape[0]), axis]
+    up = component > 0
+    ids = np.full(normals.shape[0], WALL_IDS["other"], dtype=np.int64)
+    clear = np.isfinite(component) & (np.abs(component) >= 0.9)
+    vertical_wall = clear & (axis == vertical)
+    ids[vertical_wall & up] = WALL_IDS["bottom"]
+    ids[vertical_wall & ~up] = WALL_IDS["top"]
+    side = clear & (axis == 0) & (axis != vertical)
+    ids[side & up] = WALL_IDS["left"]
+    ids[side & ~up] = WALL_IDS["right"]
+    return ids
 
 
 def _wall_from_normal(normal: np.ndarray, vertical: int) -> int:
