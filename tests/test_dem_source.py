@@ -223,3 +223,15 @@ def test_the_budget_options_reach_the_simulation():
     sim = gs.open_source("dem", loads=[0], max_steps_per_load=12_345_678, max_wall_time_per_load=60.0,
                          **SMALL).simulation()
     assert sim.max_steps_per_load == 12_345_678 and sim.max_wall_time_per_load == 60.0
+
+
+@needs_jit
+@pytest.mark.parametrize("options, parameter, words", [
+    (dict(loads=[0], youngs_modulus=1e4), "youngs_modulus", "far outside the steel preset"),
+    (dict(loads=[0, 1e13]), "loads", "far above the steel preset's range"),
+    (dict(loads=[0], timestep=2e-5), "timestep", "you set is above the stability limit"),
+])
+def test_an_unstable_run_says_what_made_it_so(options, parameter, words):
+    with pytest.raises(InputError, match=words) as info:
+        gs.open_source("dem", **SMALL, **options).read()
+    assert info.value.parameter == parameter

@@ -85,3 +85,24 @@ def test_scene_output_dir_that_is_a_file_is_refused(tmp_path):
     with pytest.raises(gs.InputError, match="is a file") as info:
         read_scene(path)
     assert info.value.line == 5
+
+
+def test_an_unreachable_scheduler_names_the_scene_line_and_leaves_no_folder(tmp_path):
+    pytest.importorskip("distributed")
+    from granstat.scene import run_scene
+
+    (tmp_path / "run.csv").write_text("F\n1\n2\n3\n")
+    path = write(tmp_path / "scene.toml", '[source]\nname = "csv"\npath = "run.csv"\n'
+                 '[run]\nscheduler = "tcp://127.0.0.1:9"\n')  # port 9 (discard): nothing listens
+    with pytest.raises(gs.InputError, match="cannot reach the dask scheduler") as info:
+        run_scene(path, out=lambda text: None)
+    assert info.value.file == str(path) and info.value.line == 5
+    assert not (tmp_path / "results").exists()
+
+
+@pytest.mark.parametrize("name", [":Class", "module:", ".rel:Class"])
+def test_a_plugin_source_path_without_a_module_is_refused(tmp_path, name):
+    path = write(tmp_path / "scene.toml", f'[source]\nname = "{name}"\n')
+    with pytest.raises(gs.InputError, match="package.module:Class") as info:
+        read_scene(path)
+    assert info.value.line == 2

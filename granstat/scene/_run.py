@@ -281,6 +281,17 @@ def run(
             say(f"would run {step.id}")
         say(f"dry run: {len(to_run)} step(s) to compute, {len(skipped)} up to date")
         return RunSummary(root, [], skipped, scheduler, time.perf_counter() - started)
+    prepared = None
+    if scheduler not in ("serial", "none", "sync", "synchronous"):
+        # reach the scheduler before anything is written: a wrong address leaves no empty state folder
+        try:
+            prepared = _client_for(scheduler, workers, scene, len(heavy))
+        except InputError as error:
+            line = scene.lines.line(("run", "scheduler")) if scene.run.scheduler == scheduler else None
+            if line is not None and scene.file is not None:
+                raise InputError(f"run.scheduler: {error.message}", file=scene.file, line=line,
+                                 parameter="scheduler") from None
+            raise
     os.makedirs(root, exist_ok=True)
     computed: list[str] = []
     records: list[dict] = []
@@ -291,12 +302,17 @@ def run(
         computed.append(result["id"])
         records.append(dict(result))
 
-    with _lock(root):
+    with contextlib.ExitStack() as stack:
+        if prepared is not None:  # closed however the run ends (closing twice is harmless)
+            stack.callback(prepared[0].close)
+            if prepared[1] is not None:
+                stack.callback(prepared[1].close)
+        stack.enter_context(_lock(root))
         if scheduler in ("serial", "none", "sync", "synchronous"):
             description = "serial"
             _run_serial(to_run, root, done)
         else:
-            description = _run_dask(to_run, root, done, scheduler, workers, scene, say)
+            description = _run_dask(to_run, root, done, prepared, say)
     seconds = time.perf_counter() - started
     say(f"done: {len(computed)} step(s) computed, {len(skipped)} skipped ({description}, {seconds:.1f} s) in {root}")
     return RunSummary(root, computed, skipped, description, seconds, records)
@@ -384,13 +400,13 @@ def _client_for(scheduler: str, workers: int | None, scene: Scene, n_tasks: int)
     return client, None, f"dask scheduler {scheduler}"
 
 
-def _run_dask(to_run: list[Step], root: str, done, scheduler: str, workers, scene: Scene, say) -> str:
+def _run_dask(to_run: list[Step], root: str, done, prepared, say) -> str:
+    """Run the steps on the client of :func:`_client_for` (``prepared``), which it closes."""
     from distributed import as_completed
 
     from granstat.scene._steps import execute
 
-    heavy = sum(1 for s in to_run if s.kind in HEAVY_KINDS)
-    client, cluster, description = _client_for(scheduler, workers, scene, heavy)
+    client, cluster, description = prepared
     say(f"running on {description}")
     token = uuid.uuid4().hex[:8]
     futures = {}

@@ -152,9 +152,11 @@ def resolve_source_class(name: str):
 
     if ":" in name:
         module_name, _, attribute = name.partition(":")
+        if not module_name.strip() or not attribute.strip() or module_name.startswith("."):
+            raise InputError(f"a plugin source is 'package.module:Class'; got {name!r}", parameter="source")
         try:
             module = importlib.import_module(module_name)
-        except ImportError as error:
+        except (ImportError, ValueError) as error:
             raise InputError(f"cannot import {module_name!r} ({error})", parameter="source") from None
         cls = getattr(module, attribute, None)
         if cls is None:

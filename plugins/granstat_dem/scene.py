@@ -545,13 +545,39 @@ class Simulation:
 
     def _unstable(self, what):
         dt = self.current_timestep
+        cause, parameter = self._instability_cause()
         raise _input_error(
             f"the DEM run became unstable at step {self.step_count} (t = {self.time:.4g} s): {what}. "
-            f"The time step {dt:.3g} s is above the stability limit; the Rayleigh time is "
-            f"{self.rayleigh_time:.3g} s, use a time step below ~0.5 of it "
-            f"(no snapshot of the exploded pack is kept)",
-            "timestep",
+            f"{cause} (no snapshot of the exploded pack is kept)",
+            parameter,
         )
+
+    def _instability_cause(self) -> tuple[str, str]:
+        """What most likely made the run unstable, in words, and the option to change."""
+        K = self._K
+        dt = self.current_timestep
+        limit = 0.5 * self.rayleigh_time
+        if self.timestep_given and dt > limit:
+            return (f"The time step {dt:.3g} s you set is above the stability limit: the Rayleigh time is "
+                    f"{self.rayleigh_time:.3g} s, use a time step below ~{limit:.3g} s", "timestep")
+        mat = self.scene.material
+        try:
+            preset = _materials.get_material(mat.name)
+        except Exception:  # a material that is not a preset: nothing to compare with
+            preset = None
+        if preset is not None:
+            ratio = mat.youngs_modulus / preset.youngs_modulus
+            if not 1e-2 <= ratio <= 1e2:
+                return (f"youngs_modulus = {mat.youngs_modulus:.3g} Pa is far outside the {preset.name} preset's "
+                        f"{preset.youngs_modulus:.3g} Pa (x{ratio:.3g}): the pack deforms beyond what the contact "
+                        f"law and the time step ({dt:.3g} s) can follow", "youngs_modulus")
+            load = float(self.wall[K.W_LOAD])
+            top = max([float(x) for x in preset.loads] + [0.0])
+            if top > 0 and load > 100 * top:
+                return (f"the load {load:g} N is far above the {preset.name} preset's range (up to {top:g} N): "
+                        f"the particles overlap beyond what the contact law can follow", "loads")
+        return (f"The time step {dt:.3g} s is above the stability limit; the Rayleigh time is "
+                f"{self.rayleigh_time:.3g} s, use a time step below ~0.5 of it", "timestep")
 
     # -- energies and diagnostics ------------------------------------------
     def kinetic_energy(self) -> float:
