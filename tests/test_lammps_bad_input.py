@@ -179,3 +179,17 @@ def test_property_local_with_more_keywords_than_the_default_says_which_option(tm
     assert info.value.parameter == "property_local"
     ds = gs.load(path, source="lammps", pair_local="dist force p4", property_local="patom1 patom2 ptype1 ptype2")
     assert ds["normal_force"].values.tolist() == [1.5]
+
+
+def test_real_lammps_xplane_lo_hi_fix_gives_left_and_right_walls():
+    import os
+
+    here = os.path.join(os.path.dirname(__file__), "data", "lammps")  # made by in.xplane (real LAMMPS)
+    ds = gs.load(os.path.join(here, "contacts.xplane.dump.gz"), source="lammps",
+                 atoms=os.path.join(here, "atoms.xplane.dump.gz"), preset="lammps-granular")
+    pj, pi = ds["particle_j"].values, ds["particle_i"].values
+    assert json.loads(ds.attrs["lammps_walls"]) == {"wb": -1, "ws": [-4, -3]}
+    assert not (pj == -5).any() and (pj == -3).any() and (pj == -4).any()
+    x = dict(zip(ds["particle_id"].values.tolist(), ds["x"].values[0].tolist()))
+    width = 0.020
+    assert all(x[i] < width / 2 for i in pi[pj == -3]) and all(x[i] > width / 2 for i in pi[pj == -4])

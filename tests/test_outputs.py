@@ -175,19 +175,20 @@ def _limited(limit):
     return preexec
 
 
-@pytest.mark.parametrize("command, name", [
-    (["convert"], "out.nc"),
-    (["fit", "--models", "gaussian"], "table.nc"),
-    (["plot", "--models", "gaussian"], "fig.png"),
+@pytest.mark.parametrize("command, name, limit", [
+    (["convert"], "out.nc", 8192),
+    (["fit", "--models", "gaussian"], "table.nc", 8192),
+    (["fit", "--models", "gaussian"], "table.csv", 256),  # the table is small: a smaller disk
+    (["plot", "--models", "gaussian"], "fig.png", 8192),
 ])
-def test_a_full_disk_leaves_the_old_output_intact_and_no_temporary(tmp_path, command, name):
+def test_a_full_disk_leaves_the_old_output_intact_and_no_temporary(tmp_path, command, name, limit):
     source = write_csv(tmp_path / "in.csv", n=20000)
     target = tmp_path / name
     target.write_bytes(b"the old file")
     env = dict(os.environ, MPLBACKEND="Agg")
     result = subprocess.run([sys.executable, "-m", "granstat.cli", command[0], str(source), *command[1:],
                              "-o", str(target)], capture_output=True, text=True, env=env,
-                            preexec_fn=_limited(8192), timeout=600)
+                            preexec_fn=_limited(limit), timeout=600)
     assert result.returncode == 1, result.stderr
     line = one_error_line(result.stderr, command[0])
     assert name in line

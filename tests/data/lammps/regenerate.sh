@@ -14,4 +14,9 @@ for style in granular hooke; do
         gzip -9 -n -c "$kind.$style.dump" > "$here/$kind.$style.dump.gz"
     done
 done
+# one fix wall/gran ... xplane 0 W contacts for both side walls (in.xplane)
+lmp -in "$here/in.xplane" -log none -screen none
+for kind in contacts atoms; do
+    gzip -9 -n -c "$kind.xplane.dump" > "$here/$kind.xplane.dump.gz"
+done
 ls -l "$here"/*.gz
