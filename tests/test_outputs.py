@@ -252,3 +252,12 @@ def test_argparse_errors_are_one_line_exit_2(argv, capsys):
 def test_help_keeps_the_usage(capsys):
     assert main(["fit", "--help"]) == 0
     assert "usage:" in capsys.readouterr().out
+
+
+def test_report_to_csv_still_writes_to_an_open_stream():
+    import io
+
+    report = gs.fit(np.random.default_rng(0).gamma(2.0, 0.5, 200), models="gaussian")
+    buffer = io.StringIO()
+    report.to_csv(buffer)
+    assert buffer.getvalue().startswith("snapshot,model")

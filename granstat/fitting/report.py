@@ -188,6 +188,9 @@ class FitReport:
         from granstat._output import atomic_output
 
         table = self.table
+        if hasattr(path, "write"):  # an open text stream (sys.stdout, io.StringIO): nothing to replace
+            table.to_csv(path, index=False, **kwargs)
+            return
         with atomic_output(path, inputs=inputs, parameter="path") as tmp:
             table.to_csv(tmp, index=False, **kwargs)
 
