@@ -326,10 +326,18 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
         else:
             combos = list(itertools.product(*(merged[k] for k in axes)))
         seen: dict[str, int] = {}
+        def same_key(value):  # 1 and 1.0 are the same member; True is not 1
+            if isinstance(value, (list, tuple)):
+                return tuple(same_key(v) for v in value)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                return ("number", float(value))
+            return (type(value).__name__, repr(value))
+
         for position, combo in enumerate(combos):
-            text = repr(combo)
+            text = repr(same_key(combo))
             if text in seen:  # the same member twice would be pooled (and counted) twice
-                key = next((k for k in axes if len(merged[k]) != len({repr(v) for v in merged[k]})), axes[0])
+                key = next((k for k in axes if len(merged[k]) != len({repr(same_key(v)) for v in merged[k]})),
+                           axes[0])
                 shown = ", ".join(f"{k} = {v!r}" for k, v in zip(axes, combo))
                 raise check.error(f"the sweep has the member {shown} twice (each member must differ: "
                                   f"it would be counted twice)", origin[key], parameter=key)
