@@ -76,9 +76,9 @@ def plan(scene: Scene) -> list[Step]:
                     params={**identity, "member": label, "options": options, "steps_option": steps_option,
                             "steps_prefix": values[: index + 1], "index": index, "step_value": value,
                             "files": files},
-                    outputs=(f"data/{label}/step-{index}.nc", f"{META_DIR}/state/{label}/step-{index}.pickle"),
+                    outputs=(f"data/{label}/step-{index}.nc", f"{META_DIR}/state/{label}/step-{index}.npz"),
                     context={"source_class": scene.source_class,
-                             "previous_state": f"{META_DIR}/state/{label}/step-{index - 1}.pickle"},
+                             "previous_state": f"{META_DIR}/state/{label}/step-{index - 1}.npz"},
                 )
                 # the hash sees only the steps so far: editing a later entry keeps this one
                 step.hash_params = {k: v for k, v in step.params.items() if k != "options"}
@@ -110,7 +110,7 @@ def plan(scene: Scene) -> list[Step]:
             fit_ids[label] = f"fit/{label}"
             steps.append(Step(
                 id=f"fit/{label}", kind="fit", deps=(source_ids[label],), params=fit_params,
-                outputs=(f"fits/{label}.csv", f"fits/{label}.nc", f"{META_DIR}/objects/fit-{label}.pickle"),
+                outputs=(f"fits/{label}.csv", f"fits/{label}.nc", f"{META_DIR}/objects/fit-{label}.npz"),
                 context={"dataset": f"data/{label}.nc"},
             ))
             if scene.output.figures:
@@ -119,7 +119,7 @@ def plan(scene: Scene) -> list[Step]:
                     id=f"figure/{label}", kind="figure", deps=(fit_ids[label],),
                     params={"format": fmt, "dpi": scene.output.dpi},
                     outputs=(f"figures/{label}.{fmt}",),
-                    context={"report": f"{META_DIR}/objects/fit-{label}.pickle", "dataset": f"data/{label}.nc",
+                    context={"report": f"{META_DIR}/objects/fit-{label}.npz", "dataset": f"data/{label}.nc",
                              "fit_params": fit_params},
                 ))
     members = [{"label": m.label, "coords": m.coords, "options": m.options} for m in scene.members]
@@ -136,7 +136,7 @@ def plan(scene: Scene) -> list[Step]:
         steps.append(Step(
             id=f"fit/pooled/{group}", kind="fit", deps=(f"pool/{group}",), params=fit_params,
             outputs=(f"fits/pooled/{group}.csv", f"fits/pooled/{group}.nc",
-                     f"{META_DIR}/objects/fit-pooled-{group}.pickle"),
+                     f"{META_DIR}/objects/fit-pooled-{group}.npz"),
             context={"dataset": f"pooled/{group}.nc"},
         ))
         if scene.output.figures:
@@ -144,7 +144,7 @@ def plan(scene: Scene) -> list[Step]:
             steps.append(Step(
                 id=f"figure/pooled/{group}", kind="figure", deps=(f"fit/pooled/{group}",),
                 params={"format": fmt, "dpi": scene.output.dpi}, outputs=(f"figures/pooled/{group}.{fmt}",),
-                context={"report": f"{META_DIR}/objects/fit-pooled-{group}.pickle",
+                context={"report": f"{META_DIR}/objects/fit-pooled-{group}.npz",
                          "dataset": f"pooled/{group}.nc", "fit_params": fit_params},
             ))
     if scene.output.dataset:
@@ -281,6 +281,17 @@ def run(
             say(f"would run {step.id}")
         say(f"dry run: {len(to_run)} step(s) to compute, {len(skipped)} up to date")
         return RunSummary(root, [], skipped, scheduler, time.perf_counter() - started)
+    prepared = None
+    if scheduler not in ("serial", "none", "sync", "synchronous"):
+        # reach the scheduler before anything is written: a wrong address leaves no empty state folder
+        try:
+            prepared = _client_for(scheduler, workers, scene, len(heavy))
+        except InputError as error:
+            line = scene.lines.line(("run", "scheduler")) if scene.run.scheduler == scheduler else None
+            if line is not None and scene.file is not None:
+                raise InputError(f"run.scheduler: {error.message}", file=scene.file, line=line,
+                                 parameter="scheduler") from None
+            raise
     os.makedirs(root, exist_ok=True)
     computed: list[str] = []
     records: list[dict] = []
@@ -291,12 +302,17 @@ def run(
         computed.append(result["id"])
         records.append(dict(result))
 
-    with _lock(root):
+    with contextlib.ExitStack() as stack:
+        if prepared is not None:  # closed however the run ends (closing twice is harmless)
+            stack.callback(prepared[0].close)
+            if prepared[1] is not None:
+                stack.callback(prepared[1].close)
+        stack.enter_context(_lock(root))
         if scheduler in ("serial", "none", "sync", "synchronous"):
             description = "serial"
             _run_serial(to_run, root, done)
         else:
-            description = _run_dask(to_run, root, done, scheduler, workers, scene, say)
+            description = _run_dask(to_run, root, done, prepared, say)
     seconds = time.perf_counter() - started
     say(f"done: {len(computed)} step(s) computed, {len(skipped)} skipped ({description}, {seconds:.1f} s) in {root}")
     return RunSummary(root, computed, skipped, description, seconds, records)
@@ -384,13 +400,13 @@ def _client_for(scheduler: str, workers: int | None, scene: Scene, n_tasks: int)
     return client, None, f"dask scheduler {scheduler}"
 
 
-def _run_dask(to_run: list[Step], root: str, done, scheduler: str, workers, scene: Scene, say) -> str:
+def _run_dask(to_run: list[Step], root: str, done, prepared, say) -> str:
+    """Run the steps on the client of :func:`_client_for` (``prepared``), which it closes."""
     from distributed import as_completed
 
     from granstat.scene._steps import execute
 
-    heavy = sum(1 for s in to_run if s.kind in HEAVY_KINDS)
-    client, cluster, description = _client_for(scheduler, workers, scene, heavy)
+    client, cluster, description = prepared
     say(f"running on {description}")
     token = uuid.uuid4().hex[:8]
     futures = {}

@@ -470,6 +470,7 @@ class Simulation:
         done = 0
         ke_max = 0.0
         while done < nsteps:
+            self._check_budget()
             self._limit_timestep()
             dt = self.params[K.P_DT]
             status = K.run(nsteps - done, self.pos, self.vel, self.omega, self.force, self.torque,
@@ -496,6 +497,41 @@ class Simulation:
             self._unstable(f"a kinetic energy of {ke:.3g} J, more than twice the {budget:.3g} J put in")
         self.last_ke = ke
         return ke_max
+
+    # -- the budget of a load step (LAMMPS users know it as fix halt) ------
+    #: steps one load step (or the settling) may take before the run is stopped; None: no bound
+    max_steps_per_load: int | None = 50_000_000
+    #: wall-clock seconds one load step may take before the run is stopped; None: no bound
+    max_wall_time_per_load: float | None = None
+
+    def start_budget(self, label: str = "load step") -> None:
+        """Start the budget of steps and wall-clock time of the next settle or load step."""
+        import time as _time
+
+        self._budget_label = str(label)
+        self._budget_step0 = int(self.step_count)
+        self._budget_clock0 = _time.monotonic()
+
+    def _check_budget(self) -> None:
+        import time as _time
+
+        label = getattr(self, "_budget_label", "run")
+        used = int(self.step_count) - int(getattr(self, "_budget_step0", 0))
+        limit = self.max_steps_per_load
+        where = (f"at step {self.step_count} (t = {self.time:.4g} s, time step {self.current_timestep:.3g} s, "
+                 f"Rayleigh time {self.rayleigh_time:.3g} s)")
+        if limit is not None and used >= limit:
+            raise _input_error(
+                f"DEM {label} stopped: {used} steps without reaching the static criterion, the budget of "
+                f"max_steps_per_load = {limit} {where}; raise max_steps_per_load, lower max_time_per_load, "
+                f"or check youngs_modulus and timestep", "max_steps_per_load")
+        wall = self.max_wall_time_per_load
+        clock0 = getattr(self, "_budget_clock0", None)
+        if wall is not None and clock0 is not None and used > 0 and _time.monotonic() - clock0 > wall:
+            raise _input_error(
+                f"DEM {label} stopped: more than max_wall_time_per_load = {wall:g} s of wall-clock time "
+                f"({used} steps) {where}; raise max_wall_time_per_load, or check youngs_modulus and timestep",
+                "max_wall_time_per_load")
 
     def contact_timestep(self, relative_overlap: float) -> float:
         """``contact_safety / omega_max`` (s) for contacts of the given relative overlap.
@@ -538,13 +574,39 @@ class Simulation:
 
     def _unstable(self, what):
         dt = self.current_timestep
+        cause, parameter = self._instability_cause()
         raise _input_error(
             f"the DEM run became unstable at step {self.step_count} (t = {self.time:.4g} s): {what}. "
-            f"The time step {dt:.3g} s is above the stability limit; the Rayleigh time is "
-            f"{self.rayleigh_time:.3g} s, use a time step below ~0.5 of it "
-            f"(no snapshot of the exploded pack is kept)",
-            "timestep",
+            f"{cause} (no snapshot of the exploded pack is kept)",
+            parameter,
         )
+
+    def _instability_cause(self) -> tuple[str, str]:
+        """What most likely made the run unstable, in words, and the option to change."""
+        K = self._K
+        dt = self.current_timestep
+        limit = 0.5 * self.rayleigh_time
+        if self.timestep_given and dt > limit:
+            return (f"The time step {dt:.3g} s you set is above the stability limit: the Rayleigh time is "
+                    f"{self.rayleigh_time:.3g} s, use a time step below ~{limit:.3g} s", "timestep")
+        mat = self.scene.material
+        try:
+            preset = _materials.get_material(mat.name)
+        except Exception:  # a material that is not a preset: nothing to compare with
+            preset = None
+        if preset is not None:
+            ratio = mat.youngs_modulus / preset.youngs_modulus
+            if not 1e-2 <= ratio <= 1e2:
+                return (f"youngs_modulus = {mat.youngs_modulus:.3g} Pa is far outside the {preset.name} preset's "
+                        f"{preset.youngs_modulus:.3g} Pa (x{ratio:.3g}): the pack deforms beyond what the contact "
+                        f"law and the time step ({dt:.3g} s) can follow", "youngs_modulus")
+            load = float(self.wall[K.W_LOAD])
+            top = max([float(x) for x in preset.loads] + [0.0])
+            if top > 0 and load > 100 * top:
+                return (f"the load {load:g} N is far above the {preset.name} preset's range (up to {top:g} N): "
+                        f"the particles overlap beyond what the contact law can follow", "loads")
+        return (f"The time step {dt:.3g} s is above the stability limit; the Rayleigh time is "
+                f"{self.rayleigh_time:.3g} s, use a time step below ~0.5 of it", "timestep")
 
     # -- energies and diagnostics ------------------------------------------
     def kinetic_energy(self) -> float:
@@ -710,6 +772,48 @@ class Simulation:
             "units": "1", "long_name": "|bottom + side walls - weight - piston| / (weight + piston)"})
         return snap
 
+    # -- the state as plain arrays and numbers (scene resume: stored as .npz, never pickled) --
+    #: attributes rebuilt from the options, not stored in a state
+    _CONFIGURATION = ("_K", "scene", "progress")
+
+    def get_state(self) -> dict:
+        """Every evolving attribute as arrays and scalars: ``{name: value}``.
+
+        Arrays are copied; scalars keep their Python or NumPy type and lists of
+        arrays (the snapshots' positions) stay lists, so that
+        :meth:`set_state` on a simulation built from the same options continues
+        bit for bit.  The scene and the kernels module are configuration: they
+        come from the options, not from the state.
+        """
+        state = {}
+        for name, value in self.__dict__.items():
+            if name in self._CONFIGURATION:
+                continue
+            if isinstance(value, np.ndarray):
+                state[name] = value.copy()
+            elif value is None or isinstance(value, (bool, int, float, str, np.generic)):
+                state[name] = value
+            elif isinstance(value, list) and all(isinstance(v, np.ndarray) for v in value):
+                state[name] = [v.copy() for v in value]
+            elif isinstance(value, tuple) and all(isinstance(v, str) for v in value):
+                continue  # configuration tuples (e.g. wall names) come from the options
+            else:
+                raise TypeError(f"Simulation.{name} ({type(value).__name__}) has no array form for a state")
+        return state
+
+    def set_state(self, state: dict) -> None:
+        """Continue from :meth:`get_state` of a simulation built with the same options."""
+        n = self.scene.n_particles
+        pos = state.get("pos")
+        if not isinstance(pos, np.ndarray) or pos.shape != (n, 2):
+            raise _input_error(f"the stored state does not match this scene ({n} particles)", "particles")
+        for name, value in state.items():
+            if name in self._CONFIGURATION:
+                continue
+            if isinstance(value, np.ndarray):
+                value = np.ascontiguousarray(value)
+            setattr(self, name, value)
+
     # -- pickling: a simulation's state carries over between processes (scene resume) --
     def __getstate__(self):
         state = self.__dict__.copy()
@@ -731,8 +835,10 @@ class Simulation:
         snapshots = []
         try:
             if settle:
+                self.start_budget("settle")
                 self.settle()
             for load in loads:
+                self.start_budget(f"load {float(load):g} N")
                 snapshots.append(self.load_step(float(load)))
         except KeyboardInterrupt:
             raise SimulationInterrupted(snapshots) from None
