@@ -336,7 +336,9 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
     float dtypes; ``contact_count`` is non-negative, sums to the number of
     contacts and agrees with ``snapshot_index`` (contiguous, ordered);
     ``normal_force`` (and ``tangential_force`` where given) is finite and
-    non-negative; particle ids are integers, walls negative from -1 to -5;
+    non-negative; particle ids are integers, walls negative from -1 to -5, no
+    particle in contact with itself; ``radius`` and ``mass`` (where given) are
+    positive (NaN where unknown);
     every variable has ``units`` and ``long_name``; the provenance attributes
     are present.  Raises :class:`InputError` saying which rule failed.
     """
@@ -383,6 +385,14 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
         fail("'particle_i' and 'particle_j' come together", "particle_i")
     if "particle_i" in ds.variables and not (_is_dask(ds["particle_i"]) or _is_dask(ds["particle_j"])):
         _check_ids(ds["particle_i"].values, ds["particle_j"].values, file)
+    for name in ("radius", "mass"):
+        if name in ds.variables and ds[name].dtype.kind in "fiu" and not _is_dask(ds[name]):
+            values = ds[name].values
+            bad = (values <= 0) | np.isinf(values) if values.dtype.kind == "f" else values <= 0  # NaN: unknown
+            if bad.any():
+                value = values.ravel()[int(np.flatnonzero(bad.ravel())[0])]
+                fail(f"{name!r} must be > 0 (NaN where unknown); {int(bad.sum())} value(s) are not (the first: "
+                     f"{value!r})", name)
     for name, variable in ds.variables.items():
         for key in ("units", "long_name"):
             if key not in variable.attrs:
@@ -429,6 +439,11 @@ def _check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file=None) -> Non
     both_walls = (particle_i < 0) & (particle_j < 0)
     if both_walls.any():
         raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")
+    itself = particle_i == particle_j
+    if itself.any():
+        k = int(np.flatnonzero(itself)[0])
+        raise InputError(f"{int(itself.sum())} contact(s) of a particle with itself (the first: contact {k}, "
+                         f"particle {int(particle_i[k])})", file=file, parameter="particle_j")
 
 
 def _synchronous_dask():
@@ -474,24 +489,24 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
     """Write ``ds`` to a netCDF4 file, atomically.
 
     The dataset is validated, written to a temporary file in the target's
-    folder and renamed over ``path`` only when complete, so an interrupted
-    save never leaves a half-written file in place.  A lazy (dask-backed)
+    folder and renamed over ``path`` only when complete
+    (:func:`granstat._output.atomic_output`), so an interrupted save never
+    leaves a half-written file in place, and an output that is one of the
+    files the dataset was read from is refused.  A lazy (dask-backed)
     dataset is written chunk by chunk (its values are checked as each chunk
     is computed), so memory holds a few chunks, not the dataset.  No fill values are
     declared, so every stored number (NaN included) reads back bitwise equal.
     """
-    path = os.fspath(path)
+    from granstat._output import atomic_output, check_output, input_files
+
+    inputs = input_files(ds)
+    check_output(path, inputs=inputs, parameter="path")  # before the (possibly long) validation
     validate(ds)
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise InputError("folder does not exist", file=folder)
     lazy = any(_is_dask(variable) for variable in ds.variables.values())
     if lazy:
-        ds = _checked_blocks(ds, path)  # lazy values are checked while they are written, block by block
+        ds = _checked_blocks(ds, os.fspath(path))  # lazy values are checked while they are written, block by block
     encoding = {name: {"_FillValue": None} for name in ds.variables}
-    fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=".nc.tmp", dir=folder)
-    os.close(fd)
-    try:
+    with atomic_output(path, inputs=inputs, parameter="path") as tmp:
         with NETCDF_LOCK:
             # A lazy dataset is written one block at a time, on this thread: with dask's thread
             # pool a block that fails leaves its siblings running, and one of them reopens the
@@ -501,11 +516,6 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
             # on failure: to_netcdf closes it only when it computes itself.)
             with _synchronous_dask() if lazy else contextlib.nullcontext():
                 ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def open_dataset(path: str | os.PathLike) -> xr.Dataset:

@@ -34,7 +34,6 @@ through :func:`save_figure` (atomic; the format from the suffix or
 from __future__ import annotations
 
 import os
-import tempfile
 
 import numpy as np
 
@@ -43,24 +42,23 @@ from granstat.plot_style import DATA, model_style, paper_curve_style, style_cont
 from granstat.plot_style import _resolve as _resolve_style
 
 __all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs", "save_figure", "figure_format",
-           "FIGURE_FORMATS"]
-
-_UMASK = os.umask(0o022)
-os.umask(_UMASK)  # read once, at import (os.umask can only be read by setting it)
+           "check_dpi", "FIGURE_FORMATS"]
 
 #: The formats :func:`save_figure` writes.
 FIGURE_FORMATS = ("png", "pdf", "svg")
+#: the largest resolution a figure is drawn at (dots per inch): 13 in x 2000 dpi is 26 000 pixels
+MAX_DPI = 2000
 _FORCE_LABEL = "normalized force f = F/⟨F⟩"
 
 
 # ----------------------------------------------------------------------------- files
-def figure_format(path, format: str | None = None) -> str:
-    """The format a figure at ``path`` is written in: ``format``, else the suffix; an InputError otherwise.
+def figure_format(path, format: str | None = None, parameter: str | None = "path") -> str:
+    """The format a figure at ``path`` is written in: ``format``, else the final suffix; an InputError otherwise.
 
     Called before any drawing, so a bad name costs nothing.
     """
     if path is None:
-        raise InputError("a figure needs a path to be written to", parameter="path")
+        raise InputError("a figure needs a path to be written to", parameter=parameter)
     text = os.fspath(path)
     suffix = os.path.splitext(text)[1].lower().lstrip(".")
     if format is not None:
@@ -71,9 +69,21 @@ def figure_format(path, format: str | None = None) -> str:
             raise InputError(f"the suffix .{suffix} contradicts format={format!r}", file=text)
         return format
     if suffix not in FIGURE_FORMATS:
-        what = f"unknown figure suffix .{suffix}" if suffix else "no figure suffix"
-        raise InputError(f"{what}: name the file .png, .pdf or .svg (or pass a format)", file=text)
+        shown = f"suffix .{suffix}" if suffix else "no suffix"
+        raise InputError(f"unknown figure format ({shown}): name the file .png, .pdf or .svg (or pass a format)",
+                         file=text, parameter=None if text else parameter)
     return suffix
+
+
+def check_dpi(dpi, parameter: str = "dpi") -> float:
+    """A resolution in dots per inch: a number in [1, MAX_DPI]; anything else is an InputError."""
+    import math
+
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.integer, np.floating)):
+        raise InputError(f"dpi must be a number of dots per inch, got {dpi!r}", parameter=parameter)
+    if not (math.isfinite(dpi) and 1 <= dpi <= MAX_DPI):
+        raise InputError(f"dpi must be between 1 and {MAX_DPI}, got {dpi!r}", parameter=parameter)
+    return float(dpi)
 
 
 def _metadata(fmt: str) -> dict:
@@ -87,43 +97,41 @@ def _metadata(fmt: str) -> dict:
     return {}
 
 
-def save_figure(fig, path, format: str | None = None, *, dpi: float | None = None, style=None) -> str:
+def save_figure(fig, path, format: str | None = None, *, dpi: float | None = None, style=None, inputs=(),
+                fmt: str | None = None, **kwargs) -> str:
     """Write ``fig`` to ``path`` (PNG, PDF or SVG) atomically; return the path.
 
-    The figure goes to a unique temporary file in the target folder, which is
-    renamed over ``path`` (:func:`os.replace`) only once it is complete; on
-    any failure the temporary file is removed and ``path`` is untouched.  The
-    files carry no dates and SVG ids are salted with a fixed string, so the
-    same figure gives the same bytes.  ``style``
-    (default: the style the figure was drawn with) is in effect while saving,
-    for the settings matplotlib reads then (``savefig.dpi``, PDF font type).
+    The format is ``format`` (or its alias ``fmt``), else that of ``path``'s
+    final suffix.  The figure goes through :func:`granstat._output.atomic_output`:
+    a unique temporary file in the target folder, renamed over ``path`` only
+    once it is complete; on any failure it is removed and ``path`` is
+    untouched; a path that is one of ``inputs`` is refused.  The files carry
+    no dates and SVG ids are salted with a fixed string, so the same figure
+    gives the same bytes.  ``style`` (default: the style the figure was drawn
+    with) is in effect while saving, for the settings matplotlib reads then
+    (``savefig.dpi``, PDF font type).  Further keywords go to ``savefig``.
     """
-    fmt = figure_format(path, format)
-    target = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(target))
-    if not os.path.isdir(folder):
-        raise InputError("the folder of the figure does not exist", file=target)
+    from granstat._output import atomic_output, check_output
+
+    if format is not None and fmt is not None and format != fmt:
+        raise InputError(f"format={format!r} and fmt={fmt!r} disagree", parameter="format")
+    fmt = figure_format(path, format or fmt)
+    if dpi is not None:
+        dpi = check_dpi(dpi)
+    check_output(path, inputs=inputs, parameter="path")
     fig = _root_figure(fig)
     style = getattr(fig, "_granstat_style", None) if style is None else style
-    fd, tmp = tempfile.mkstemp(prefix=".granstat-", suffix=f".tmp.{fmt}", dir=folder)
-    os.close(fd)
-    try:
-        with style_context(style):
-            import matplotlib as mpl
+    with style_context(style):
+        import matplotlib as mpl
 
-            if fmt == "svg" and mpl.rcParams["svg.hashsalt"] is None:
-                mpl.rcParams["svg.hashsalt"] = "granstat"  # fixed ids: the same figure, the same bytes
-            kwargs = {"format": fmt, "metadata": _metadata(fmt)}
-            if dpi is not None:
-                kwargs["dpi"] = dpi
-            fig.savefig(tmp, **kwargs)
-        # mkstemp makes the file 0600: give it the mode of the file it replaces, else that of a new file
-        os.chmod(tmp, os.stat(target).st_mode & 0o7777 if os.path.exists(target) else 0o666 & ~_UMASK)
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
+        if fmt == "svg" and mpl.rcParams["svg.hashsalt"] is None:
+            mpl.rcParams["svg.hashsalt"] = "granstat"  # fixed ids: the same figure, the same bytes
+        options = {"format": fmt, "metadata": _metadata(fmt), **kwargs}
+        if dpi is not None:
+            options["dpi"] = dpi
+        with atomic_output(path, inputs=inputs, parameter="path") as tmp:
+            fig.savefig(tmp, **options)
+    return os.fspath(path)
 
 
 def _root_figure(obj):
@@ -402,8 +410,17 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
     import matplotlib as mpl
     from matplotlib.lines import Line2D
 
+    if dpi is not None:
+        dpi = check_dpi(dpi)
     if path is not None:
+        from granstat._output import check_output
+
+        check_output(path, parameter="path")
         figure_format(path, format)
+    if bins is not None:
+        from granstat.stats import check_bins
+
+        check_bins(bins)
     _resolve_style(style)
     snapshots = report.snapshots if snapshot is None else [snapshot]
     if snapshot is not None and snapshot not in report.snapshots:

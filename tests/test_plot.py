@@ -244,13 +244,13 @@ def test_bad_figure_names_are_refused_before_any_work(report, tmp_path, monkeypa
         raise AssertionError("drew before checking the path")
 
     monkeypatch.setattr(plot, "_plot_row", boom)
-    with pytest.raises(gs.InputError, match="fig.jpg.*unknown figure suffix .jpg"):
+    with pytest.raises(gs.InputError, match=r"fig.jpg: unknown figure format \(suffix .jpg\)"):
         report.plot(path=tmp_path / "fig.jpg")
     with pytest.raises(gs.InputError, match="contradicts"):
         report.plot(path=tmp_path / "fig.png", format="pdf")
     with pytest.raises(gs.InputError, match="format"):
         figure_format(tmp_path / "fig", "tiff")
-    with pytest.raises(gs.InputError, match="no figure suffix"):
+    with pytest.raises(gs.InputError, match="no suffix"):
         figure_format(tmp_path / "fig")
     with pytest.raises(gs.InputError, match="style"):
         report.plot(style="no-such-style")
@@ -355,7 +355,7 @@ def test_cli_plot_pdf_paper_style_and_format(experimental_csv, tmp_path, capsys)
     capsys.readouterr()
     assert main(args + ["-o", str(tmp_path / "fig.jpg")]) == 2
     err = capsys.readouterr().err
-    assert "fig.jpg" in err and "unknown figure suffix" in err
+    assert "fig.jpg" in err and "unknown figure format (suffix .jpg)" in err
     assert main(args + ["-o", str(tmp_path / "x.png"), "--style", "nope"]) == 2
     assert "unknown style 'nope'" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix != ".csv") == ["fig", "fig.pdf"]

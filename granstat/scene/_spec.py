@@ -154,9 +154,11 @@ def resolve_source_class(name: str):
 
     if ":" in name:
         module_name, _, attribute = name.partition(":")
+        if not module_name.strip() or not attribute.strip() or module_name.startswith("."):
+            raise InputError(f"a plugin source is 'package.module:Class'; got {name!r}", parameter="source")
         try:
             module = importlib.import_module(module_name)
-        except ImportError as error:
+        except (ImportError, ValueError) as error:
             raise InputError(f"cannot import {module_name!r} ({error})", parameter="source") from None
         cls = getattr(module, attribute, None)
         if cls is None:
@@ -212,7 +214,9 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
             raise InputError("read_scene needs a path or text")
         if not os.path.exists(file):
             raise InputError("no such scene file", file=file)
-        with open(file, encoding="utf-8") as handle:
+        from granstat.sources.reading import reading
+
+        with reading(file), open(file, encoding="utf-8") as handle:
             text = handle.read()
     data, lines = parse(text, file)
     check = _Checker(file, lines)
@@ -323,6 +327,23 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
             combos = list(zip(*(merged[k] for k in axes)))
         else:
             combos = list(itertools.product(*(merged[k] for k in axes)))
+        seen: dict[str, int] = {}
+        def same_key(value):  # 1 and 1.0 are the same member; True is not 1
+            if isinstance(value, (list, tuple)):
+                return tuple(same_key(v) for v in value)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                return ("number", float(value))
+            return (type(value).__name__, repr(value))
+
+        for position, combo in enumerate(combos):
+            text = repr(same_key(combo))
+            if text in seen:  # the same member twice would be pooled (and counted) twice
+                key = next((k for k in axes if len(merged[k]) != len({repr(same_key(v)) for v in merged[k]})),
+                           axes[0])
+                shown = ", ".join(f"{k} = {v!r}" for k, v in zip(axes, combo))
+                raise check.error(f"the sweep has the member {shown} twice (each member must differ: "
+                                  f"it would be counted twice)", origin[key], parameter=key)
+            seen[text] = position
         case_coords: dict[str, Any] = {}
         case_parts: list[str] = []
         if len(cases) > 1:
@@ -486,6 +507,16 @@ def _read_fit(check: _Checker, table) -> FitSpec:
             if key not in accepted:
                 raise check.error(f"granstat.fitting has no option {key!r}; its options are: {', '.join(accepted)}",
                                   path + ("options", key), parameter=key)
+    try:
+        from granstat.fitting.api import check_fit_options
+    except ImportError:
+        check_fit_options = None
+    if check_fit_options is not None:
+        try:
+            check_fit_options(method=method, **options)
+        except InputError as error:
+            where = path + ("options", error.parameter) if error.parameter in options else path + ("options",)
+            raise check.error(error.message, where, parameter=error.parameter) from None
     pool = table.get("pool", [])
     if isinstance(pool, str):
         pool = [pool]
@@ -550,8 +581,13 @@ def _read_output(check: _Checker, table, base: str, has_fit: bool) -> OutputSpec
         if not has_fit:
             raise check.error("figures show the fits: they need a [fit] table", path + ("figures",))
     dpi = check.typed(table, path, "dpi", int, 150, "a whole number")
-    if dpi < 10:
-        raise check.error("must be at least 10", path + ("dpi",))
+    from granstat.plot import MAX_DPI
+
+    if dpi < 10 or dpi > MAX_DPI:
+        raise check.error(f"must be between 10 and {MAX_DPI}, got {dpi}", path + ("dpi",))
+    resolved = _resolve_path(folder, base)
+    if os.path.exists(resolved) and not os.path.isdir(resolved):
+        raise check.error(f"{resolved} is a file, not a folder", path + ("dir",))
     networks = check.typed(table, path, "networks", bool, False, "true or false")
     return OutputSpec(dir=_resolve_path(folder, base), dataset=dataset, table=tuple(dict.fromkeys(formats)),
                       figures=figures, dpi=dpi, networks=networks, figure_style=figure_style)

@@ -286,6 +286,19 @@ class LammpsSource(ForceSource):
                     file=frame.file,
                 )
             mapping = mapping_cache[key]
+            previous = state.get("previous_timestep")
+            if previous is not None and frame.timestep <= previous:
+                what = "the same frame twice?" if frame.timestep == previous else "timesteps go backwards:"
+                raise InputError(f"timestep {frame.timestep} follows timestep {previous} ({what} frames must "
+                                 f"come in increasing timesteps; a restart that resets the step counter belongs "
+                                 f"in a file of its own)", file=frame.file, line=frame.line, timestep=frame.timestep)
+            state["previous_timestep"] = frame.timestep
+            if unit_name is not None and frame.units is not None and frame.units != unit_name \
+                    and not state.get("units_warned"):
+                state["units_warned"] = True
+                warnings.warn(f"{frame.file}:{frame.line}: the file says ITEM: UNITS {frame.units} but units="
+                              f"{unit_name!r} was given: the option wins (values read as {unit_name!r})",
+                              GranstatWarning, stacklevel=4)
             units = unit_name or frame.units or "si"
             state["units_used"].add(units)
             if units not in UNIT_SYSTEMS:
@@ -294,7 +307,13 @@ class LammpsSource(ForceSource):
             atoms = None
             if atoms_iter is not None:
                 while pending_atoms is None or pending_atoms.timestep < frame.timestep:
+                    last = pending_atoms
                     pending_atoms = next(atoms_iter, None)
+                    if last is not None and pending_atoms is not None and pending_atoms.timestep <= last.timestep:
+                        raise InputError(f"timestep {pending_atoms.timestep} follows timestep {last.timestep} in the "
+                                         f"atom file (frames must come in increasing timesteps)",
+                                         file=pending_atoms.file, line=pending_atoms.line,
+                                         timestep=pending_atoms.timestep, parameter="atoms")
                     if pending_atoms is None:
                         raise InputError(
                             f"the atom file {opts['atoms']} has no frame of timestep {frame.timestep}",
@@ -383,6 +402,12 @@ class LammpsSource(ForceSource):
                 f"header: {' '.join(frame.columns)}", **where, parameter="property_local")
         ids_i = _ids(ids_i, "particle_i", frame, mapping)
         ids_j = _ids(ids_j, "particle_j", frame, mapping)
+        itself = ids_i == ids_j
+        if itself.any():
+            k = int(np.flatnonzero(itself)[0])
+            raise InputError(f"row {k + 1} is a contact of atom {int(ids_i[k])} with itself (are the id columns "
+                             f"right?)", file=frame.file, line=frame.data_line + k, timestep=frame.timestep,
+                             column=frame.columns[mapping["particle_j"]])
 
         # branch vector b = x_i - x_j (m)
         branch = vec("branch_")
@@ -466,7 +491,8 @@ class LammpsSource(ForceSource):
             {"clip": 0, "drop": 1, "raise": 2}[mode], keep, normal_out)
         if first_bad >= 0:
             k = first_bad
-            raise InputError(f"non-finite force ({normal[k]}) in row {k + 1}", file=frame.file,
+            which, value = ("normal", normal[k]) if not np.isfinite(normal[k]) else ("tangential", tangential[k])
+            raise InputError(f"non-finite {which} force ({value}) in row {k + 1}", file=frame.file,
                              line=frame.data_line + k, timestep=frame.timestep)
         counters["zero"] += zeros
         counters["tensile"] += tensile
@@ -508,13 +534,18 @@ class LammpsSource(ForceSource):
             extras["force"] = scaled(f_total, force_unit)
         if overlap is not None:
             snap["overlap"] = overlap[sel]
-        if atoms is not None and branch is not None and overlap is not None:
+        point_given = vec("contact_")
+        if point_given is not None:  # LIGGGHTS contactPoint
+            extras["contact"] = scaled(point_given, length)
+        elif atoms is not None and branch is not None and overlap is not None:
             r_i = atoms.radius(ids_i, frame)
             point = atoms.position(ids_i, frame) - branch_norm()[1] * (r_i - overlap / 2)[:, None]
             extras["contact"] = point
         if atoms is not None:
             r_sum = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame)
             if overlap is not None:
+                _check_overlaps(overlap[sel], r_sum[sel], frame, mapping, np.flatnonzero(keep)
+                                if sel is not slice(None) else None)
                 rel = overlap[sel] / r_sum[sel]
                 if rel.size:
                     snap["mean_relative_overlap"] = float(np.mean(rel))
@@ -568,6 +599,27 @@ class LammpsSource(ForceSource):
         return snap
 
 
+#: the share of contacts (with a force) whose particles do not overlap beyond which the columns are wrong
+NEGATIVE_OVERLAP_SHARE = 0.5
+
+
+def _check_overlaps(overlap, r_sum, frame: Frame, mapping, rows) -> None:
+    """Refuse a frame where most contacts with a force have particles apart (swapped columns, wrong radii)."""
+    if overlap.size == 0:
+        return
+    apart = overlap < -1e-6 * r_sum
+    share = float(np.count_nonzero(apart)) / overlap.size
+    if share > NEGATIVE_OVERLAP_SHARE:
+        k = int(np.flatnonzero(apart)[0])
+        row = int(rows[k]) if rows is not None else k
+        used = ", ".join(f"{name} = {frame.columns[i]}" for name, i in sorted(mapping.items(), key=lambda kv: kv[1])
+                         if name in ("distance", "normal_force", "overlap"))
+        raise InputError(f"{share:.0%} of the contacts have particles further apart than their radii (row "
+                         f"{row + 1}: overlap {overlap[k]:.3g} m): are the columns in the order of the compute's "
+                         f"keywords (pair_local=, columns=)? read as {used}",
+                         file=frame.file, line=frame.data_line + row, timestep=frame.timestep)
+
+
 def vec_pair(data, mapping, suffix):
     names = [c + suffix for c in ("x", "y", "z")]
     if all(n in mapping for n in names):
@@ -616,7 +668,19 @@ class _AtomFrame:
                 break
         self.radii = frame.column("radius") * length if "radius" in cols else (
             frame.column("diameter") * length / 2 if "diameter" in cols else None)
+        if self.radii is not None:
+            bad = ~(self.radii > 0) | ~np.isfinite(self.radii)
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise InputError(f"atom {int(self.ids[k])} has radius {self.radii[k]:g} m; radii must be positive",
+                                 file=frame.file, line=frame.data_line + k, timestep=frame.timestep,
+                                 column="radius" if "radius" in cols else "diameter", parameter="atoms")
         self.masses = frame.column("mass") * mass_unit if "mass" in cols else None
+        for name, values in (("x y z", self.xyz), ("mass", self.masses)):
+            if values is not None and not np.all(np.isfinite(values)):
+                k = int(np.flatnonzero((~np.isfinite(values.reshape(values.shape[0], -1))).any(axis=1))[0])
+                raise InputError(f"atom {int(self.ids[k])} has a non-finite {name}", file=frame.file,
+                                 line=frame.data_line + k, timestep=frame.timestep, parameter="atoms")
         self.box = frame.box * length if frame.box is not None else None
         self.periodic = [bool(b) and b[0] == "p" for b in (frame.boundary or [])]
         # 2D if every atom has the same z and the box is thin in z
@@ -707,36 +771,53 @@ class _AtomFrame:
                 force_all = block * self.force_unit
                 in_contact = np.any(force_all != 0, axis=1)
                 force = force_all[in_contact]
-                total = force.sum(axis=0)
-                axis = int(np.argmax(np.abs(total))) if force.size else self.vertical
-                direction = np.zeros(3)
-                direction[axis] = 1.0 if total[axis] >= 0 else -1.0
-                normal = np.broadcast_to(direction, force.shape).copy()
+                # the wall's axis: the one the forces push along most; each contact's own sign says which
+                # side (one fix for both side walls, as xplane 0.0 0.305 writes them, has two)
+                axis = int(np.argmax(np.abs(force).sum(axis=0))) if force.size else self.vertical
+                normal = np.zeros(force.shape)
+                normal[:, axis] = np.where(force[:, axis] >= 0, 1.0, -1.0)
                 radius = self.radii[in_contact] if self.radii is not None else np.zeros(force.shape[0])
                 centre = self.xyz[in_contact]
                 point = centre - normal * radius[:, None]
                 overlap = np.full(force.shape[0], np.nan)
             if fix in walls_option:
-                wall = walls_option[fix]
-            elif fix in wall_info:
-                wall = wall_info[fix]["wall"]
+                wall = np.full(force.shape[0], walls_option[fix], dtype=np.int64)
             elif force.shape[0]:
-                wall = _wall_from_normal(normal.mean(axis=0), self.vertical)
+                wall = _walls_from_normals(normal, self.vertical)  # each contact by its own normal
             else:
                 continue
-            wall_info[fix] = {"wall": wall, "layout": layout}
+            seen = set(wall_info.get(fix, {}).get("walls", ())) | {int(w) for w in np.unique(wall)}
+            wall_info[fix] = {"wall": min(seen) if len(seen) == 1 else sorted(seen), "walls": sorted(seen),
+                              "layout": layout}
             fn = np.einsum("ij,ij->i", force, normal)
             ft = np.linalg.norm(force - fn[:, None] * normal, axis=1)
             parts["normal_force"].append(fn)
             parts["tangential_force"].append(ft)
             parts["particle_i"].append(self.ids[in_contact])
-            parts["particle_j"].append(np.full(fn.size, wall, dtype=np.int64))
+            parts["particle_j"].append(wall)
             parts["force"].append(force)
             parts["contact"].append(point)
             parts["overlap"].append(overlap)
         if not parts["normal_force"]:
             return {"normal_force": np.zeros(0)}
         return {k: np.concatenate(v) for k, v in parts.items()}
+
+
+def _walls_from_normals(normals: np.ndarray, vertical: int) -> np.ndarray:
+    """Wall id of each contact from its unit normal (wall into the pack): bottom/top, left/right, other."""
+    normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    axis = np.argmax(np.abs(normals), axis=1)
+    component = normals[np.arange(normals.shape[0]), axis]
+    up = component > 0
+    ids = np.full(normals.shape[0], WALL_IDS["other"], dtype=np.int64)
+    clear = np.isfinite(component) & (np.abs(component) >= 0.9)
+    vertical_wall = clear & (axis == vertical)
+    ids[vertical_wall & up] = WALL_IDS["bottom"]
+    ids[vertical_wall & ~up] = WALL_IDS["top"]
+    side = clear & (axis == 0) & (axis != vertical)
+    ids[side & up] = WALL_IDS["left"]
+    ids[side & ~up] = WALL_IDS["right"]
+    return ids
 
 
 def _wall_from_normal(normal: np.ndarray, vertical: int) -> int:
