@@ -40,6 +40,7 @@ from granstat.errors import InputError
 __all__ = [
     "WALL_IDS",
     "CONTACT_VARIABLES",
+    "CONTACT_VECTORS",
     "SNAPSHOT_VARIABLES",
     "PARTICLE_VARIABLES",
     "from_snapshots",
@@ -63,6 +64,17 @@ CONTACT_VARIABLES: dict[str, tuple[str, str, str]] = {
     "contact_y": ("f", "m", "contact point y"),
     "contact_z": ("f", "m", "contact point z"),
     "overlap": ("f", "m", "normal overlap of the two bodies"),
+    "force_x": ("f", "N", "contact force on particle_i, x component"),
+    "force_y": ("f", "N", "contact force on particle_i, y component"),
+    "force_z": ("f", "N", "contact force on particle_i, z component"),
+    "branch_x": ("f", "m", "branch vector from particle_i to particle_j (or the contact point), x"),
+    "branch_y": ("f", "m", "branch vector from particle_i to particle_j (or the contact point), y"),
+    "branch_z": ("f", "m", "branch vector from particle_i to particle_j (or the contact point), z"),
+}
+#: The optional per-contact vectors: each comes as its three components or not at all.
+CONTACT_VECTORS: dict[str, tuple[str, str, str]] = {
+    "force": ("force_x", "force_y", "force_z"),
+    "branch": ("branch_x", "branch_y", "branch_z"),
 }
 SNAPSHOT_VARIABLES: dict[str, tuple[str, str, str]] = {
     "applied_load": ("f", "N", "external load on the piston"),
@@ -71,6 +83,7 @@ SNAPSHOT_VARIABLES: dict[str, tuple[str, str, str]] = {
     "piston_position": ("f", "m", "height of the piston"),
     "mean_relative_overlap": ("f", "1", "mean overlap over particle diameter"),
     "max_relative_overlap": ("f", "1", "maximum overlap over particle diameter"),
+    "box_volume": ("f", "m^3", "volume of the box holding the pack (its area, units m^2, in 2D)"),
 }
 PARTICLE_VARIABLES: dict[str, tuple[str, str, str]] = {
     "radius": ("f", "m", "particle radius"),
@@ -336,8 +349,10 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
     float dtypes; ``contact_count`` is non-negative, sums to the number of
     contacts and agrees with ``snapshot_index`` (contiguous, ordered);
     ``normal_force`` (and ``tangential_force`` where given) is finite and
-    non-negative; particle ids are integers, walls negative from -1 to -5;
-    every variable has ``units`` and ``long_name``; the provenance attributes
+    non-negative; the per-contact vectors ``force_x/y/z`` and ``branch_x/y/z``
+    come with all three components, along ``contact``, as floats that are
+    finite or NaN (unknown), never infinite; ``box_volume`` is > 0 or NaN;
+    particle ids are integers, walls negative from -1 to -5; every variable has ``units`` and ``long_name``; the provenance attributes
     are present.  Raises :class:`InputError` saying which rule failed.
     """
 
@@ -363,6 +378,26 @@ def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:
     for name in ("particle_i", "particle_j", "contact_count", "snapshot_index"):
         if name in ds.variables and ds[name].dtype.kind not in "iu":
             fail(f"{name!r} must be an integer variable, has dtype {ds[name].dtype}", name)
+    for vector, names in CONTACT_VECTORS.items():
+        present = [name for name in names if name in ds.variables]
+        if present and len(present) != 3:
+            fail(f"the {vector} vector needs all of {', '.join(names)}; the dataset has only "
+                 f"{', '.join(present)}", present[0])
+        for name in present:
+            if ds[name].dims != ("contact",):
+                fail(f"{name!r} must have dims ('contact',), has {ds[name].dims}", name)
+            if ds[name].dtype.kind != "f":
+                fail(f"{name!r} must be a float variable, has dtype {ds[name].dtype}", name)
+            if not _is_dask(ds[name]):
+                _check_vector(ds[name].values, name, file)
+    if "box_volume" in ds.variables:
+        volume = ds["box_volume"]
+        if volume.dims != ("snapshot",):
+            fail(f"'box_volume' must have dims ('snapshot',), has {volume.dims}", "box_volume")
+        if not _is_dask(volume):
+            values = np.asarray(volume.values, dtype=np.float64)
+            if np.any(~np.isnan(values) & ~(values > 0)) or np.any(np.isinf(values)):
+                fail("'box_volume' must be > 0 and finite (NaN where unknown)", "box_volume")
     for name in ("normal_force", "tangential_force"):
         if name in ds.variables:
             if ds[name].dtype.kind != "f":
@@ -413,6 +448,15 @@ def _check_forces(values: np.ndarray, name: str, file=None, start: int = 0) -> N
     if negative.any():
         raise InputError(f"{name!r} has {int(negative.sum())} negative values (first at contact "
                          f"{start + int(np.argmax(negative))})", file=file, parameter=name)
+
+
+def _check_vector(values: np.ndarray, name: str, file=None, start: int = 0) -> None:
+    """A vector component: finite, or NaN where the source does not know it (never +-inf)."""
+    bad = np.isinf(values)
+    if bad.any():
+        raise InputError(f"{name!r} has {int(bad.sum())} infinite values (first at contact "
+                         f"{start + int(np.argmax(bad))}); NaN marks an unknown component",
+                         file=file, parameter=name)
 
 
 def _check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, file=None) -> None:

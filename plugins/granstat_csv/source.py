@@ -364,6 +364,21 @@ class CSVSource(ForceSource):
         }
         if (optional["particle_i"] is None) != (optional["particle_j"] is None):
             raise InputError("particle ids need both particle_i and particle_j columns", file=path)
+        # the per-contact vectors, found by name only: force_x/y/z (or fx fy fz; the force on
+        # particle_i, in `units`) and branch_x/y/z (m, from particle_i to particle_j or the contact point)
+        lowered = [h.lower() for h in header]
+        for vector, aliases in (("force", ("force_{}", "f{}")), ("branch", ("branch_{}",))):
+            found = {}
+            for c in "xyz":
+                names = [alias.format(c) for alias in aliases]
+                found[c] = next((lowered.index(n) for n in names if n in lowered), None)
+            present = [c for c, index in found.items() if index is not None]
+            if present and len(present) != 3:
+                raise InputError(f"the {vector} vector needs the columns {vector}_x, {vector}_y and {vector}_z; "
+                                 f"the table has only {', '.join(vector + '_' + c for c in present)}",
+                                 file=path, line=first_line)
+            for c, index in found.items():
+                optional[f"{vector}_{c}"] = index
         run_index = None
         if self.options["run_column"] is not None:
             run_index = self._column_index(path, header, self.options["run_column"], "run_column")
@@ -572,9 +587,12 @@ class CSVSource(ForceSource):
         if "particle_i" in store:
             snap["particle_i"] = np.asarray(store["particle_i"]).astype(np.int64)
             snap["particle_j"] = np.asarray(store["particle_j"]).astype(np.int64)
-        for axis in ("contact_x", "contact_y", "contact_z"):
+        for axis in ("contact_x", "contact_y", "contact_z", "branch_x", "branch_y", "branch_z"):
             if axis in store:
-                snap[axis] = np.asarray(store[axis])
+                snap[axis] = np.asarray(store[axis], dtype=np.float64)
+        for axis in ("force_x", "force_y", "force_z"):
+            if axis in store:
+                snap[axis] = np.asarray(store[axis], dtype=np.float64) * factor
         if "applied_load" in store:
             loads = np.unique(store["applied_load"])
             if loads.size > 1:

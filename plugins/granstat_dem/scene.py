@@ -705,11 +705,21 @@ class Simulation:
 
     # -- output ------------------------------------------------------------
     def contacts(self) -> dict:
-        """Every contact (pairs first, then walls) with forces (N), ids and contact points (m)."""
+        """Every contact (pairs first, then walls) with forces (N), ids, contact points and vectors (m).
+
+        The vectors live in the x-z plane (``force_y = branch_y = 0``).  With ``n`` the unit vector
+        from particle i to j (or from i towards the wall) and ``t = (-n_z, n_x)``, the total force on
+        i is ``F = -f_n n + f_t t``: ``f_n`` the normal force and ``f_t`` the signed tangential
+        spring of the history (the kernels' ``F_t = spring + eta_t v_t``, whose damping part
+        vanishes in a static pack).  The branch vector runs from the centre of i to the centre of
+        j, or to the contact point for a wall.  Per particle, the force vectors plus gravity sum to
+        the net force (0 in a settled pack).
+        """
         K = self._K
         k, i, j, delta, nvec = self._pairs()
         fn = self.normal_pair[k]
-        ft = np.abs(self.tangential_pair[k]) if self.frictional else np.zeros(k.size)
+        ft_signed = self.tangential_pair[k] if self.frictional else np.zeros(k.size)
+        ft = np.abs(ft_signed)
         ri = self.radius[i]
         cpx = self.pos[i, 0] + (ri - 0.5 * delta) * nvec[:, 0]
         cpz = self.pos[i, 1] + (ri - 0.5 * delta) * nvec[:, 1]
@@ -720,9 +730,17 @@ class Simulation:
         normals = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
         wr = self.radius[wi]
         wfn = self.normal_wall[wi, ww]
-        wft = np.abs(self.tangential_wall[wi, ww]) if self.frictional else np.zeros(wi.size)
+        wft_signed = self.tangential_wall[wi, ww] if self.frictional else np.zeros(wi.size)
+        wft = np.abs(wft_signed)
         wcx = self.pos[wi, 0] + (wr - 0.5 * wdelta) * normals[ww, 0]
         wcz = self.pos[wi, 1] + (wr - 0.5 * wdelta) * normals[ww, 1]
+        wn = normals[ww]
+        # F = -f_n n + f_t t, t = (-n_z, n_x): as the kernels add it to the particle
+        fx = np.concatenate([-fn * nvec[:, 0] - ft_signed * nvec[:, 1], -wfn * wn[:, 0] - wft_signed * wn[:, 1]])
+        fz = np.concatenate([-fn * nvec[:, 1] + ft_signed * nvec[:, 0], -wfn * wn[:, 1] + wft_signed * wn[:, 0]])
+        d = self.pos[j] - self.pos[i]
+        bx = np.concatenate([d[:, 0], wcx - self.pos[wi, 0]])
+        bz = np.concatenate([d[:, 1], wcz - self.pos[wi, 1]])
         return {
             "normal_force": np.concatenate([fn, wfn]),
             "tangential_force": np.concatenate([ft, wft]),
@@ -732,6 +750,12 @@ class Simulation:
             "contact_y": np.zeros(k.size + wi.size),
             "contact_z": np.concatenate([cpz, wcz]),
             "overlap": np.concatenate([delta, wdelta]),
+            "force_x": fx,
+            "force_y": np.zeros(k.size + wi.size),
+            "force_z": fz,
+            "branch_x": bx,
+            "branch_y": np.zeros(k.size + wi.size),
+            "branch_z": bz,
             "relative_overlap": np.concatenate([rel, wdelta / (2.0 * wr)]),
         }
 
@@ -755,6 +779,10 @@ class Simulation:
             mean_relative_overlap=float(rel.mean()) if rel.size else 0.0,
             max_relative_overlap=float(rel.max()) if rel.size else 0.0,
         )
+        if self.wall[K.W_PFREE] > 0.5:  # the box the particles are in: width x (piston - bottom), an area
+            area = self.scene.width * (self.wall[K.W_PISTON] - self.wall[K.W_BOTTOM])
+            snap["box_volume"] = (float(area), {"units": "m^2", "long_name": "area of the box in the x-z plane "
+                                                "(walls to the piston)"})
         snap["dt"] = (self.current_timestep, {"units": "s", "long_name": "integration time step"})
         snap["kinetic_energy"] = (float(self.kinetic_energy()), {"units": "J", "long_name": "kinetic energy of particles and piston"})
         self.positions.append(self.pos.copy())

@@ -317,6 +317,7 @@ class DEMSource(ForceSource):
             "relaxation": sim.relaxation,
             "interrupted": int(interrupted),
             "geometry": "spheres in the vertical x-z plane (one particle deep), rotation about y",
+            "spatial_axes": "x z",
         }
         return from_snapshots(snapshots, particles=particles, source=self.name,
                               source_options=self.options, attrs=attrs)

@@ -521,7 +521,9 @@ class LammpsSource(ForceSource):
                     snap["max_relative_overlap"] = float(np.max(rel))
         # wall contacts from the atom file
         walls = atoms.wall_contacts(self._walls, wall_info, frame) if atoms is not None else None
-        pieces = {"force": extras.get("force"), "contact": extras.get("contact")}
+        # the dataset's branch vector runs from i to j: -b
+        pieces = {"force": extras.get("force"), "contact": extras.get("contact"),
+                  "branch": -branch if branch is not None else None}
         if walls is not None and walls["normal_force"].size:
             w_keep = np.ones(walls["normal_force"].size, dtype=bool)
             w_tensile = walls["normal_force"] < 0
@@ -541,7 +543,7 @@ class LammpsSource(ForceSource):
                 snap[name] = np.concatenate([base, walls[name][w_keep]])
             if "overlap" in snap:
                 snap["overlap"] = np.concatenate([snap["overlap"], walls["overlap"][w_keep]])
-            for key in ("force", "contact"):
+            for key in ("force", "contact", "branch"):
                 if pieces[key] is not None:
                     pieces[key] = np.concatenate([pieces[key][sel], walls[key][w_keep]])
             top = walls["particle_j"][w_keep] == WALL_IDS["top"]
@@ -549,7 +551,7 @@ class LammpsSource(ForceSource):
                 snap["applied_load"] = float(walls["normal_force"][w_keep][top].sum())
                 snap["piston_position"] = float(np.mean(walls["contact"][w_keep][top][:, atoms.vertical]))
         else:
-            for key in ("force", "contact"):
+            for key in ("force", "contact", "branch"):
                 if pieces[key] is not None:
                     pieces[key] = pieces[key][sel]
         if pieces["force"] is not None:
@@ -559,6 +561,21 @@ class LammpsSource(ForceSource):
         if pieces["contact"] is not None:
             for axis, c in enumerate("xyz"):
                 snap[f"contact_{c}"] = pieces["contact"][:, axis]
+        if pieces["branch"] is not None:
+            for axis, c in enumerate("xyz"):
+                snap[f"branch_{c}"] = pieces["branch"][:, axis]
+        if frame.box is not None:
+            extent = np.diff(frame.box[:, :2], axis=1)[:, 0] * length
+            if atoms is not None:
+                two_d = atoms.vertical == 1  # every atom at the same z: dimension 2, in x-y
+            else:
+                two_d = branch is not None and branch.shape[0] > 0 and not branch[:, 2].any()
+            if two_d:  # the box's area
+                snap["box_volume"] = (float(extent[0] * extent[1]),
+                                      {"units": "m^2", "long_name": "area of the simulation box (x-y)"})
+            else:
+                snap["box_volume"] = (float(np.prod(extent)), {"units": "m^3",
+                                                               "long_name": "volume of the simulation box"})
         # keep no views of the frame: it would stay in memory until the dataset is built
         for key, value in snap.items():
             values, attrs = value if isinstance(value, tuple) else (value, None)
@@ -689,7 +706,7 @@ class _AtomFrame:
             return None
         data = self.frame.data
         parts = {k: [] for k in ("normal_force", "tangential_force", "particle_i", "particle_j", "force",
-                                  "contact", "overlap")}
+                                  "contact", "overlap", "branch")}
         for fix, (layout, positions) in groups.items():
             block = data[:, positions]
             if layout == "lammps-contacts":
@@ -734,6 +751,7 @@ class _AtomFrame:
             parts["force"].append(force)
             parts["contact"].append(point)
             parts["overlap"].append(overlap)
+            parts["branch"].append(point - centre)  # centre to the contact point
         if not parts["normal_force"]:
             return {"normal_force": np.zeros(0)}
         return {k: np.concatenate(v) for k, v in parts.items()}
