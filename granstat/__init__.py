@@ -14,6 +14,7 @@ from granstat import models
 from granstat import fitting
 from granstat.fitting import fit
 from granstat import plot
+from granstat import network
 from granstat._version import __version__
 from granstat.dataset import from_snapshots, open_dataset as open, save, validate
 from granstat.errors import GranstatWarning, InputError
@@ -35,6 +36,7 @@ __all__ = [
     "from_snapshots",
     "load",
     "models",
+    "network",
     "open",
     "open_source",
     "plot",

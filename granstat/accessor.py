@@ -90,6 +90,30 @@ class GranstatAccessor:
             raise InputError(f"snapshot {k}: mean normal force is {mean}, cannot normalize", parameter="snapshot")
         return forces / mean
 
+    def rattlers(self, k: int, zmin: int | None = None) -> xr.DataArray:
+        """Rattlers of snapshot ``k``: a boolean per particle (coordinate ``particle_id``).
+
+        Iterative removal of particles with fewer than ``zmin`` contacts (walls
+        counted, never removed); default ``zmin`` d + 1 frictionless, 2 with
+        friction.  See :func:`granstat.network.coordination`.
+        """
+        from granstat.network import coordination
+
+        k = self._check(k)
+        return coordination(self.snapshot(k), zmin=zmin)["rattler"].isel(snapshot=0)
+
+    def stress(self, k: int, volume=None, walls: bool = True) -> xr.DataArray:
+        """Love-Weber stress tensor (row, column) of snapshot ``k`` (Pa, N/m in 2D; compression positive).
+
+        See :func:`granstat.network.stress`.
+        """
+        from granstat.network import stress
+
+        k = self._check(k)
+        if volume is None and "box_volume" in self._ds:
+            volume = float(self._ds["box_volume"].values[k])
+        return stress(self.snapshot(k), volume=volume, walls=walls).isel(snapshot=0)
+
     def describe(self) -> dict:
         """Summary: snapshots, contacts, force range and mean per snapshot, units, provenance."""
         ds = self._ds

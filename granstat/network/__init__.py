@@ -1,0 +1,49 @@
+"""Contact-network statistics: the network that carries P(f).
+
+Every function takes a canonical contact dataset (all its snapshots) and
+returns xarray objects with units and long names; the dimension (2D or 3D) and
+the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
+
+* :func:`coordination` -- contacts per particle, rattlers (iterative, ``zmin``), Z, P(z);
+* :func:`stress`, :func:`particle_stress`, :func:`principal_stresses` -- the Love-Weber stress;
+* :func:`fabric`, :func:`anisotropy` -- fabric tensors, anisotropies, the stress-force-fabric check;
+* :func:`strong_weak` -- Radjai's strong and weak networks;
+* :func:`orientation` -- contact and force roses (``granstat.plot.rose`` draws them);
+* :func:`mobilization` -- friction mobilization f_t / (mu f_n);
+* :func:`small_force_exponent` -- theta of P(f) ~ f^theta, binning-free, with its error;
+* :func:`walls` -- what each wall carries;
+* :func:`summary` -- every per-snapshot scalar in one Dataset.
+
+The sign conventions are those of LAMMPS's pair virial: compression positive.
+"""
+
+from granstat.network.coordination import coordination, rattler_mask
+from granstat.network.exponent import power_law_exponent, small_force_exponent
+from granstat.network.fabric import FABRIC_KINDS, anisotropy, fabric
+from granstat.network.friction import mobilization
+from granstat.network.orientation import orientation
+from granstat.network.stress import particle_stress, principal_stresses, stress
+from granstat.network.subnetworks import strong_weak
+from granstat.network.summary import SUMMARY_VARIABLES, summary
+from granstat.network.walls import walls
+from granstat.network._common import spatial_axes
+
+__all__ = [
+    "FABRIC_KINDS",
+    "SUMMARY_VARIABLES",
+    "anisotropy",
+    "coordination",
+    "fabric",
+    "mobilization",
+    "orientation",
+    "particle_stress",
+    "power_law_exponent",
+    "principal_stresses",
+    "rattler_mask",
+    "small_force_exponent",
+    "spatial_axes",
+    "stress",
+    "strong_weak",
+    "summary",
+    "walls",
+]

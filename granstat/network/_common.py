@@ -1,0 +1,285 @@
+"""Shared plumbing of :mod:`granstat.network`: one snapshot's contacts as plain arrays.
+
+:func:`snapshot_contacts` turns snapshot ``k`` of a canonical contact dataset
+into a :class:`Contacts` record (particle rows, wall ids, forces, branch and
+force vectors restricted to the axes present).  Every statistic of the package
+(and the force chains and fields built on it) starts from it, so the rules
+live in one place:
+
+* particles are the dataset's ``particle_id`` coordinate where it exists (so
+  particles without contacts are known), else the positive ids that occur in
+  any contact;
+* the axes are the global attribute ``spatial_axes`` (``"x z"`` for the DEM),
+  else those along which a branch vector or a particle position varies (2D
+  LAMMPS packs lie in x-y); at least two are kept (x, y, z order);
+* the branch vector ``l`` (centre of i to centre of j, or to the contact point
+  for a wall) is ``branch_x/y/z``, else made from the particle positions and,
+  for walls, the contact points (or the wall's normal and the radius); the force
+  ``f`` on particle i is ``force_x/y/z``, else ``-F_n l/|l|`` where no
+  tangential force is known or it is zero (frictionless data).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from granstat.errors import InputError
+
+AXES = ("x", "y", "z")
+#: wall id -> name, as in interfaces.md (and granstat.dataset.WALL_IDS)
+WALL_NAMES = {-1: "bottom", -2: "top", -3: "left", -4: "right", -5: "other"}
+
+
+def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
+    """The axes the pack lives in: ``("x", "z")`` (DEM), ``("x", "y")`` (2D LAMMPS), ``("x", "y", "z")``."""
+    given = ds.attrs.get("spatial_axes")
+    if given is not None:
+        axes = tuple(str(given).replace(",", " ").split())
+        if not axes or len(axes) > 3 or any(a not in AXES for a in axes) or len(set(axes)) != len(axes):
+            raise InputError(f"attribute spatial_axes must name 2 or 3 of x, y, z, got {given!r}",
+                             parameter="spatial_axes")
+        return tuple(a for a in AXES if a in axes)
+    varying = []
+    for a in AXES:
+        moves = False
+        name = f"branch_{a}"
+        if name in ds.variables:
+            values = np.asarray(ds[name].values)
+            moves = bool(np.any(np.nan_to_num(values) != 0.0))
+        if not moves and a in ds.variables:
+            values = np.asarray(ds[a].values, dtype=np.float64)
+            finite = values[np.isfinite(values)]
+            moves = bool(finite.size and np.ptp(finite) > 0)
+        if moves:
+            varying.append(a)
+    for a in AXES:  # a line of particles (or nothing known): still a plane
+        if len(varying) >= 2:
+            break
+        if a not in varying:
+            varying.append(a)
+    return tuple(a for a in AXES if a in varying)
+
+
+def up_axis(axes: tuple[str, ...]) -> int:
+    """Position of the vertical axis in ``axes``: z where present, else the last (y of a 2D x-y pack)."""
+    return axes.index("z") if "z" in axes else len(axes) - 1
+
+
+def particle_ids(ds: xr.Dataset) -> np.ndarray:
+    """Sorted ids of the particles (the ``particle_id`` coordinate, else the ids seen in contacts)."""
+    if "particle_id" in ds.coords or "particle_id" in ds.variables:
+        ids = np.asarray(ds["particle_id"].values, dtype=np.int64)
+        if np.any(np.diff(np.sort(ids)) == 0):
+            raise InputError("particle_id lists an id twice", parameter="particle_id")
+        return ids
+    if "particle_i" not in ds.variables:
+        raise InputError("the network needs particle ids: the dataset has no particle_i / particle_j",
+                         parameter="particle_i")
+    both = np.concatenate([ds["particle_i"].values, ds["particle_j"].values])
+    return np.unique(both[both > 0]).astype(np.int64)
+
+
+def volume_units(d: int) -> str:
+    return "m^2" if d == 2 else "m^3"
+
+
+def stress_units(d: int) -> str:
+    return "N/m" if d == 2 else "Pa"
+
+
+@dataclass
+class Contacts:
+    """One snapshot's contacts as arrays (``n`` contacts, ``d`` axes).
+
+    ``i``, ``j``: rows of the particles in :attr:`ids` (``-1`` for a wall);
+    ``wall``: the wall id (-1..-5) of a wall contact, 0 for a pair; ``fn``,
+    ``ft``: normal and tangential force magnitudes (N; ``ft`` NaN where
+    unknown); ``force`` (n, d): the force on i (N) and ``branch`` (n, d): from i
+    to j or to the contact point (m), None unless asked for.  Wall contacts are
+    stored with the particle as ``i`` (a contact listed wall-first is turned
+    round: ``force`` and ``branch`` change sign, the branch then running from
+    the particle's centre to the contact point).
+    """
+
+    k: int
+    ids: np.ndarray
+    axes: tuple
+    i: np.ndarray
+    j: np.ndarray
+    wall: np.ndarray
+    fn: np.ndarray
+    ft: np.ndarray
+    force: np.ndarray | None = None
+    branch: np.ndarray | None = None
+
+    @property
+    def n(self) -> int:
+        return int(self.fn.size)
+
+    @property
+    def d(self) -> int:
+        return len(self.axes)
+
+    @property
+    def pair(self) -> np.ndarray:
+        return self.wall == 0
+
+
+def _rows(ids: np.ndarray, values: np.ndarray, k: int) -> np.ndarray:
+    """Rows of ``values`` (particle ids, > 0) in the sorted ``ids``; walls (<= 0) become -1."""
+    order = np.argsort(ids, kind="stable")
+    sorted_ids = ids[order]
+    out = np.full(values.size, -1, dtype=np.int64)
+    particle = values > 0
+    if particle.any():
+        pos = np.searchsorted(sorted_ids, values[particle])
+        pos = np.clip(pos, 0, max(sorted_ids.size - 1, 0))
+        if sorted_ids.size == 0 or np.any(sorted_ids[pos] != values[particle]):
+            bad = values[particle][(sorted_ids.size == 0) | (sorted_ids[pos] != values[particle])][0]
+            raise InputError(f"snapshot {k}: a contact names particle {int(bad)}, which is not in particle_id",
+                             parameter="particle_id")
+        out[particle] = order[pos]
+    return out
+
+
+def _particle_values(ds: xr.Dataset, name: str, k: int) -> np.ndarray | None:
+    if name not in ds.variables:
+        return None
+    var = ds[name]
+    if "snapshot" in var.dims:
+        return np.asarray(var.isel(snapshot=k).values, dtype=np.float64)
+    return np.asarray(var.values, dtype=np.float64)
+
+
+def positions(ds: xr.Dataset, k: int, axes) -> np.ndarray | None:
+    """(N, d) particle positions of snapshot ``k`` (m), or None."""
+    cols = [_particle_values(ds, a, k) for a in axes]
+    if any(c is None for c in cols):
+        return None
+    return np.stack(cols, axis=1)
+
+
+def radii(ds: xr.Dataset, k: int) -> np.ndarray | None:
+    return _particle_values(ds, "radius", k)
+
+
+def snapshot_contacts(ds: xr.Dataset, k: int, *, vectors: bool = False, what: str = "this statistic",
+                      ids: np.ndarray | None = None, axes: tuple | None = None) -> Contacts:
+    """Snapshot ``k`` of ``ds`` as a :class:`Contacts` record; ``vectors=True`` also makes force and branch.
+
+    Raises :class:`InputError` naming what ``what`` needs and the dataset lacks
+    (particle ids, force or branch vectors and how to get them, NaN components).
+    """
+    if "particle_i" not in ds.variables:
+        raise InputError(f"{what} needs the particle ids of the contacts (particle_i, particle_j)",
+                         parameter="particle_i")
+    sl = ds.granstat.contact_slice(k)
+    k = ds.granstat._check(k)
+    ids = particle_ids(ds) if ids is None else ids
+    axes = spatial_axes(ds) if axes is None else axes
+    pi = np.asarray(ds["particle_i"].values[sl], dtype=np.int64)
+    pj = np.asarray(ds["particle_j"].values[sl], dtype=np.int64)
+    fn = np.asarray(ds["normal_force"].values[sl], dtype=np.float64)
+    ft = (np.asarray(ds["tangential_force"].values[sl], dtype=np.float64) if "tangential_force" in ds.variables
+          else np.full(fn.size, np.nan))
+    flip = pi < 0  # a wall listed first: make the particle i
+    i_ids = np.where(flip, pj, pi)
+    j_ids = np.where(flip, pi, pj)
+    wall = np.where(j_ids < 0, j_ids, 0)
+    contacts = Contacts(k=k, ids=ids, axes=axes, i=_rows(ids, i_ids, k), j=_rows(ids, j_ids, k),
+                        wall=wall, fn=fn, ft=ft)
+    if vectors:
+        sign = np.where(flip, -1.0, 1.0)[:, None]
+        contacts.branch = _branch(ds, k, sl, contacts, what) * sign
+        contacts.force = _force(ds, sl, contacts, what, flip)
+    return contacts
+
+
+def _components(ds, prefix, sl, axes):
+    names = [f"{prefix}_{a}" for a in axes]
+    if not all(n in ds.variables for n in names):
+        return None
+    return np.stack([np.asarray(ds[n].values[sl], dtype=np.float64) for n in names], axis=1)
+
+
+def _branch(ds, k, sl, c: Contacts, what) -> np.ndarray:
+    """Branch vectors in the dataset's own orientation (before turning wall-first contacts round)."""
+    branch = _components(ds, "branch", sl, c.axes)
+    missing = np.ones(c.n, dtype=bool) if branch is None else ~np.all(np.isfinite(branch), axis=1)
+    if not missing.any():
+        return branch
+    if branch is None:
+        branch = np.full((c.n, c.d), np.nan)
+    pos = positions(ds, k, c.axes)
+    if pos is None:
+        raise InputError(
+            f"{what} needs branch vectors: the dataset has no branch_x/y/z"
+            f"{' (or NaN ones)' if branch is not None else ''} and no particle positions "
+            f"({', '.join(c.axes)}) to make them from", parameter="branch_x")
+    pi = np.asarray(ds["particle_i"].values[sl], dtype=np.int64)
+    pair = missing & (c.wall == 0)
+    sign = np.where(pi < 0, -1.0, 1.0)  # dataset orientation: from particle_i
+    branch[pair] = (pos[c.j[pair]] - pos[c.i[pair]]) * sign[pair, None]
+    walls = missing & (c.wall != 0)
+    if walls.any():
+        point = _components(ds, "contact", sl, c.axes)
+        lever = np.full((int(walls.sum()), c.d), np.nan)
+        if point is not None:
+            lever = point[walls] - pos[c.i[walls]]
+        bad = ~np.all(np.isfinite(lever), axis=1)
+        if bad.any():
+            r = radii(ds, k)
+            if r is None:
+                raise InputError(f"{what} needs the branch vectors of wall contacts: give branch_x/y/z, "
+                                 "contact_x/y/z or particle radii", parameter="branch_x")
+            overlap = (np.asarray(ds["overlap"].values[sl], dtype=np.float64)[walls] if "overlap" in ds.variables
+                       else np.zeros(int(walls.sum())))
+            overlap = np.nan_to_num(overlap)
+            up = up_axis(c.axes)
+            normal = np.zeros((int(walls.sum()), c.d))  # from the particle towards the wall
+            wid = c.wall[walls]
+            normal[wid == -1, up] = -1.0
+            normal[wid == -2, up] = 1.0
+            normal[wid == -3, 0] = -1.0
+            normal[wid == -4, 0] = 1.0
+            unknown = bad & (wid == -5)
+            if unknown.any():
+                raise InputError(f"{what}: {int(unknown.sum())} contact(s) with wall -5 ('other') have no branch "
+                                 "vector or contact point, so their lever arm is unknown", parameter="branch_x")
+            arm = (r[c.i[walls]] - 0.5 * overlap)[:, None] * normal
+            lever[bad] = arm[bad]
+        branch[walls] = lever * sign[walls, None]
+    return branch
+
+
+def _force(ds, sl, c: Contacts, what, flip) -> np.ndarray:
+    force = _components(ds, "force", sl, c.axes)
+    if force is not None:
+        bad = ~np.all(np.isfinite(force), axis=1)
+        if bad.any():
+            raise InputError(f"{what}: {int(bad.sum())} contact(s) of snapshot {c.k} have NaN force components "
+                             f"(first at contact {sl.start + int(np.argmax(bad))})", parameter="force_x")
+        return force * np.where(flip, -1.0, 1.0)[:, None]
+    if np.all(np.isnan(c.ft)) or not np.any(np.nan_to_num(c.ft)):
+        length = np.linalg.norm(c.branch, axis=1)
+        if np.any(length == 0):
+            raise InputError(f"{what}: a contact of snapshot {c.k} has a zero branch vector, so the "
+                             "direction of its force is unknown", parameter="branch_x")
+        return -c.fn[:, None] * c.branch / length[:, None]
+    raise InputError(f"{what} needs the contact force vectors force_x/y/z: the dataset has tangential forces "
+                     "but not their directions (LAMMPS: dump fx fy fz and p1 p2 p3; LIGGGHTS: the force group)",
+                     parameter="force_x")
+
+
+def unit_and_length(branch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n, d) unit vectors ``l / |l|`` and lengths ``|l|`` (m); a zero branch is an InputError."""
+    length = np.sqrt(np.einsum("ij,ij->i", branch, branch))
+    if np.any(length == 0):
+        raise InputError("a contact has a zero branch vector (coincident centres): its direction is unknown",
+                         parameter="branch_x")
+    return branch / length[:, None], length
+

@@ -1,0 +1,159 @@
+"""Coordination numbers and rattlers.
+
+A particle's coordination number z is its number of contacts, wall contacts
+included (every contact the dataset lists counts, as LAMMPS ``compute
+contact/atom`` counts overlaps).  Rattlers are found iteratively: every
+particle with fewer than ``zmin`` contacts is removed with its contacts, which
+lowers its neighbours' z, and so on until no particle is left below ``zmin``
+(a peeling of the contact graph, O(N_p + N_c) in :mod:`granstat.network._kernels`).
+Walls are never removed.  The backbone is what remains.
+
+Default ``zmin``, per snapshot: ``d + 1`` for frictionless data (no
+tangential force known, or all zero: a frictionless particle needs d + 1
+contacts to be stable), ``2`` with friction (the usual criterion for
+frictional packs: a particle with one contact cannot be loaded in
+equilibrium).  The choice changes a lot: see ``docs/paper.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from granstat.errors import InputError
+from granstat.network import _kernels
+from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes
+
+__all__ = ["coordination", "rattler_mask", "default_zmin", "criterion_text"]
+
+
+def default_zmin(ds: xr.Dataset, k: int, d: int) -> int:
+    """d + 1 for frictionless snapshot ``k`` (tangential forces absent, NaN or all zero), else 2."""
+    if "tangential_force" not in ds.variables:
+        return d + 1
+    ft = np.asarray(ds["tangential_force"].values[ds.granstat.contact_slice(k)])
+    return 2 if np.any(np.nan_to_num(ft) > 0) else d + 1
+
+
+def criterion_text(zmin: int, default: bool, d: int) -> str:
+    why = (" (default: d + 1 for frictionless data)" if zmin == d + 1 else " (default: 2 with friction)") \
+        if default else " (given)"
+    return f"iterative removal of particles with fewer than zmin = {zmin} contacts, walls counted{why}"
+
+
+def _check_zmin(zmin):
+    if zmin is None:
+        return None
+    if isinstance(zmin, bool) or int(zmin) != zmin or zmin < 0:
+        raise InputError(f"zmin must be a whole number >= 0, got {zmin!r}", parameter="zmin")
+    return int(zmin)
+
+
+def _peel(c, zmin):
+    n_p = c.ids.size
+    n_c = c.n
+    contacts = np.zeros(n_p, dtype=np.int64)
+    backbone = np.zeros(n_p, dtype=np.int64)
+    rattler = np.zeros(n_p, dtype=np.bool_)
+    keep = np.zeros(n_c, dtype=np.bool_)
+    _kernels.remove_rattlers(n_p, c.i, c.j, zmin, contacts, backbone, rattler, keep,
+                             np.empty(n_p, dtype=np.int64), np.empty(n_p + 1, dtype=np.int64),
+                             np.empty(2 * n_c, dtype=np.int64), np.empty(n_p, dtype=np.int64))
+    return contacts, backbone, rattler, keep
+
+
+def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):
+    """Snapshot ``k``: ``(rattler per particle, backbone mask per contact, zmin used, criterion text)``.
+
+    The contact mask is True for contacts between two backbone particles or a
+    backbone particle and a wall (the contacts ``gs.fit(..., exclude_rattlers=True)`` keeps).
+    """
+    zmin = _check_zmin(zmin)
+    axes = spatial_axes(ds)
+    c = snapshot_contacts(ds, k, what="the rattler search", axes=axes)
+    z = default_zmin(ds, c.k, len(axes)) if zmin is None else zmin
+    _, _, rattler, keep = _peel(c, z)
+    return rattler, keep, z, criterion_text(z, zmin is None, len(axes))
+
+
+def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
+    """Contacts per particle, rattlers and the mean coordination of every snapshot.
+
+    Returns a Dataset with
+
+    * ``contacts`` (snapshot, particle): z_p, contacts of each particle, walls included;
+    * ``backbone_contacts`` (snapshot, particle): its contacts left after the rattler removal (0 for rattlers);
+    * ``rattler`` (snapshot, particle): True for rattlers;
+    * ``z_mean`` (snapshot): Z = (1/N_p) sum_p z_p = (2 N_pp + N_pw) / N_p over all particles;
+    * ``z_backbone`` (snapshot): the same over the backbone (its particles and contacts);
+    * ``rattler_fraction`` (snapshot): N_rattlers / N_p;
+    * ``rattler_contact_fraction`` (snapshot): share of the contacts that touch a rattler;
+    * ``coordination_distribution`` (snapshot, coordination_number): P(z), the fraction of particles with z contacts;
+    * ``particle_count``, ``zmin`` (snapshot);
+
+    with coordinate ``particle_id``.  ``zmin``: see the module docstring (default
+    d + 1 frictionless, 2 frictional, per snapshot; the criterion is in each
+    variable's ``rattler_criterion`` attribute).  A snapshot without contacts
+    gives NaN means and zero counts.
+    """
+    zmin_given = _check_zmin(zmin)
+    axes = spatial_axes(ds)
+    d = len(axes)
+    ids = particle_ids(ds)
+    n_s = ds.granstat.n_snapshots
+    n_p = ids.size
+    contacts = np.zeros((n_s, n_p), dtype=np.int64)
+    backbone = np.zeros((n_s, n_p), dtype=np.int64)
+    rattler = np.zeros((n_s, n_p), dtype=bool)
+    z_mean = np.full(n_s, np.nan)
+    z_back = np.full(n_s, np.nan)
+    r_frac = np.full(n_s, np.nan)
+    rc_frac = np.full(n_s, np.nan)
+    zmins = np.zeros(n_s, dtype=np.int64)
+    criteria = []
+    for k in range(n_s):
+        c = snapshot_contacts(ds, k, what="coordination", ids=ids, axes=axes)
+        z = default_zmin(ds, k, d) if zmin_given is None else zmin_given
+        zmins[k] = z
+        criteria.append(criterion_text(z, zmin_given is None, d))
+        contacts[k], backbone[k], rattler[k], keep = _peel(c, z)
+        if n_p:
+            z_mean[k] = contacts[k].sum() / n_p
+            r_frac[k] = rattler[k].sum() / n_p
+            alive = ~rattler[k]
+            if alive.any():
+                z_back[k] = backbone[k][alive].sum() / alive.sum()
+        if c.n:
+            rc_frac[k] = float(np.count_nonzero(~keep)) / c.n
+    zmax = int(contacts.max(initial=0))
+    dist = np.full((n_s, zmax + 1), np.nan)
+    for k in range(n_s):
+        if n_p:
+            dist[k] = np.bincount(contacts[k], minlength=zmax + 1)[: zmax + 1] / n_p
+    criterion = criteria[0] if len(set(criteria)) == 1 else "; ".join(
+        f"snapshot {k}: {text}" for k, text in enumerate(criteria))
+    common = {"rattler_criterion": criterion}
+    return xr.Dataset(
+        {
+            "contacts": (("snapshot", "particle"), contacts,
+                         {"units": "1", "long_name": "contacts per particle (walls included)"}),
+            "backbone_contacts": (("snapshot", "particle"), backbone,
+                                  {"units": "1", "long_name": "contacts per particle in the backbone", **common}),
+            "rattler": (("snapshot", "particle"), rattler, {"units": "1", "long_name": "rattler", **common}),
+            "z_mean": ("snapshot", z_mean, {"units": "1", "long_name": "mean coordination number Z"}),
+            "z_backbone": ("snapshot", z_back, {"units": "1", "long_name": "mean coordination of the backbone",
+                                                **common}),
+            "rattler_fraction": ("snapshot", r_frac, {"units": "1", "long_name": "fraction of rattlers", **common}),
+            "rattler_contact_fraction": ("snapshot", rc_frac, {"units": "1", "long_name":
+                                                               "fraction of contacts touching a rattler", **common}),
+            "coordination_distribution": (("snapshot", "coordination_number"), dist,
+                                          {"units": "1", "long_name": "fraction of particles with z contacts P(z)"}),
+            "particle_count": ("snapshot", np.full(n_s, n_p, dtype=np.int64),
+                               {"units": "1", "long_name": "number of particles"}),
+            "zmin": ("snapshot", zmins, {"units": "1", "long_name": "rattler criterion: fewest contacts kept",
+                                         **common}),
+        },
+        coords={"particle_id": ("particle", ids, {"units": "1", "long_name": "particle id"}),
+                "coordination_number": ("coordination_number", np.arange(zmax + 1), {"units": "1", "long_name": "coordination number z"})},
+        attrs={"rattler_criterion": criterion, "spatial_axes": " ".join(axes)},
+    )

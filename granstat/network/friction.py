@@ -1,0 +1,102 @@
+"""Friction mobilization: how close each contact is to sliding.
+
+    m_c = f_t / (mu f_n)
+
+per contact (Coulomb: m <= 1; m = 1 slides).  ``mu`` is an argument or the
+dataset's ``friction`` attribute (the DEM's).  Contacts with f_n = 0 have no
+mobilization (NaN, left out of the statistics).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from granstat.errors import InputError
+
+__all__ = ["mobilization", "friction_coefficient"]
+
+
+def friction_coefficient(ds: xr.Dataset, mu=None) -> float:
+    """``mu`` if given, else the ``friction`` attribute; InputError if neither or not > 0."""
+    if mu is None:
+        mu = ds.attrs.get("friction")
+        if mu is None:
+            raise InputError("friction mobilization needs the friction coefficient: pass mu= (the dataset has no "
+                             "'friction' attribute)", parameter="mu")
+    mu = float(mu)
+    if not (np.isfinite(mu) and mu > 0):
+        raise InputError(f"friction mobilization needs a friction coefficient mu > 0, got {mu} (frictionless data "
+                         "has no mobilization)", parameter="mu")
+    return mu
+
+
+def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 20, walls: bool = True) -> xr.Dataset:
+    """Friction mobilization of every contact and its statistics per snapshot.
+
+    Returns a Dataset with ``mobilization`` (contact) m = f_t / (mu f_n);
+    ``mobilization_density`` (snapshot, mobilization_bin): its distribution on
+    [0, 1] (values above 1 by round-off go into the last bin);
+    ``sliding_fraction`` (snapshot): the share of contacts with m >= 1 - tolerance;
+    ``mean_mobilization`` (snapshot); and ``joint_density`` (snapshot,
+    fn_bin, ft_bin): the joint distribution of (f_n, f_t) / <f_n> on [0, 4] x
+    [0, 4 mu].  ``walls=False`` leaves the wall contacts out of the
+    per-snapshot statistics.
+    """
+    if "tangential_force" not in ds.variables:
+        raise InputError("friction mobilization needs the tangential forces (tangential_force)",
+                         parameter="tangential_force")
+    mu = friction_coefficient(ds, mu)
+    if not (0 <= tolerance < 1):
+        raise InputError(f"tolerance must be in [0, 1), got {tolerance}", parameter="tolerance")
+    fn = np.asarray(ds["normal_force"].values, dtype=np.float64)
+    ft = np.asarray(ds["tangential_force"].values, dtype=np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        m = np.where(fn > 0, ft / (mu * fn), np.nan)
+    n_s = ds.granstat.n_snapshots
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    density = np.full((n_s, bins), np.nan)
+    sliding = np.full(n_s, np.nan)
+    mean = np.full(n_s, np.nan)
+    jedges_n = np.linspace(0.0, 4.0, 21)
+    jedges_t = np.linspace(0.0, 4.0 * mu, 21)
+    joint = np.full((n_s, 20, 20), np.nan)
+    for k in range(n_s):
+        sl = ds.granstat.contact_slice(k)
+        mk = m[sl]
+        if not walls and "particle_i" in ds.variables:
+            mk = mk[~ds.granstat.wall_mask(k)]
+        mk = mk[np.isfinite(mk)]
+        if mk.size == 0:
+            continue
+        hist, _ = np.histogram(np.minimum(mk, 1.0), bins=edges)
+        density[k] = hist / mk.size / np.diff(edges)
+        sliding[k] = np.count_nonzero(mk >= 1.0 - tolerance) / mk.size
+        mean[k] = mk.mean()
+        fk, tk = fn[sl], ft[sl]
+        ok = np.isfinite(tk)
+        if walls is False and "particle_i" in ds.variables:
+            ok &= ~ds.granstat.wall_mask(k)
+        if ok.any() and fk[ok].mean() > 0:
+            scale = fk[ok].mean()
+            h2, _, _ = np.histogram2d(fk[ok] / scale, tk[ok] / scale, bins=[jedges_n, jedges_t])
+            joint[k] = h2 / ok.sum() / (np.diff(jedges_n)[:, None] * np.diff(jedges_t)[None, :])
+    return xr.Dataset(
+        {
+            "mobilization": ("contact", m, {"units": "1", "long_name": "friction mobilization f_t / (mu f_n)"}),
+            "mobilization_density": (("snapshot", "mobilization_bin"), density,
+                                     {"units": "1", "long_name": "distribution of the mobilization"}),
+            "sliding_fraction": ("snapshot", sliding, {"units": "1", "long_name": "fraction of sliding contacts",
+                                                       "tolerance": tolerance}),
+            "mean_mobilization": ("snapshot", mean, {"units": "1", "long_name": "mean friction mobilization"}),
+            "joint_density": (("snapshot", "fn_bin", "ft_bin"), joint,
+                              {"units": "1", "long_name": "joint density of (f_n, f_t) / <f_n>"}),
+        },
+        coords={
+            "mobilization_bin": ("mobilization_bin", 0.5 * (edges[1:] + edges[:-1]),
+                                 {"units": "1", "long_name": "mobilization"}),
+            "fn_bin": ("fn_bin", 0.5 * (jedges_n[1:] + jedges_n[:-1]), {"units": "1", "long_name": "f_n / <f_n>"}),
+            "ft_bin": ("ft_bin", 0.5 * (jedges_t[1:] + jedges_t[:-1]), {"units": "1", "long_name": "f_t / <f_n>"}),
+        },
+        attrs={"mu": mu, "walls": int(bool(walls))},
+    )

@@ -1,0 +1,211 @@
+"""The Love-Weber contact stress of a pack and of each particle, and its principal values.
+
+For the contacts c of a snapshot, with ``l_c`` the branch vector (from the
+centre of particle i to the centre of j, or to the contact point for a wall)
+and ``f_c`` the force on i,
+
+    sigma_ab = -(1/V) sum_c l_c,a f_c,b                                   (1)
+
+compression positive.  This is LAMMPS's pair virial (``compute pressure NULL
+pair``: ``sum (x_i - x_j)_a f_b / V``, ``x_i - x_j = -l``): row a is the branch
+component, column b the force component.  In 2D, V is the area and sigma is in
+N/m.  The pair terms are (1) over particle-particle contacts; with the walls,
+(1) also sums the wall contacts with their lever arms, and in a static pack
+``sigma V = -sum_walls x_c (x) f_c + sum_p x_p (x) m_p g_vec`` (the moment of the
+external forces: the boundary check of ``tests/test_network_dem.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from granstat.errors import InputError
+from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
+                                      stress_units, volume_units)
+
+__all__ = ["stress", "particle_stress", "principal_stresses", "snapshot_stress", "volumes"]
+
+
+def volumes(ds: xr.Dataset, volume=None, d: int | None = None) -> np.ndarray:
+    """One volume (m^3; area in m^2 in 2D) per snapshot: ``volume`` (a number or one per snapshot) or ``box_volume``."""
+    n_s = ds.granstat.n_snapshots
+    if volume is None:
+        if "box_volume" not in ds.variables:
+            raise InputError("the stress needs a volume: pass volume= (m^3, or the area in m^2 in 2D) or use a "
+                             "dataset whose source knows its box (box_volume)", parameter="volume")
+        values = np.asarray(ds["box_volume"].values, dtype=np.float64)
+        if np.any(np.isnan(values)):
+            raise InputError(f"box_volume is unknown (NaN) for snapshot(s) "
+                             f"{', '.join(map(str, np.flatnonzero(np.isnan(values))[:5]))}: pass volume=",
+                             parameter="volume")
+    else:
+        values = np.broadcast_to(np.asarray(volume, dtype=np.float64), (n_s,)).copy() if np.ndim(volume) == 0 \
+            else np.asarray(volume, dtype=np.float64)
+        if values.shape != (n_s,):
+            raise InputError(f"volume must be one number or one per snapshot ({n_s}), got shape {values.shape}",
+                             parameter="volume")
+    if not np.all(np.isfinite(values) & (values > 0)):
+        raise InputError(f"volume must be > 0 and finite, got {values[~(np.isfinite(values) & (values > 0))][0]}",
+                         parameter="volume")
+    return values
+
+
+def snapshot_stress(c, walls: bool = True) -> np.ndarray:
+    """(d, d) ``-sum_c l_c (x) f_c`` (N m; divide by V) of a :class:`~granstat.network._common.Contacts`."""
+    sel = slice(None) if walls else c.pair
+    return -np.einsum("ca,cb->ab", c.branch[sel], c.force[sel])
+
+
+def _tensor(values, axes, units, long_name, attrs=None):
+    return xr.DataArray(values, dims=("snapshot", "row", "column"), coords={"row": list(axes), "column": list(axes)},
+                        attrs={"units": units, "long_name": long_name, **(attrs or {})})
+
+
+def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
+    """The Love-Weber stress tensor (1) of every snapshot: DataArray (snapshot, row, column).
+
+    Parameters
+    ----------
+    volume
+        V (m^3, or the area in m^2 in 2D): a number or one per snapshot; default
+        the dataset's ``box_volume``.
+    walls
+        Include the wall contacts (default).  ``walls=False`` is the pair
+        virial of LAMMPS's ``compute pressure NULL pair``.
+
+    Units Pa (N/m in 2D), compression positive; ``row``/``column`` are the axes
+    present.  Needs the force and branch vectors (or what makes them: positions,
+    and force vectors unless the data is frictionless), else :class:`InputError`
+    says what is missing.  A snapshot without contacts gives NaN.
+    """
+    axes = spatial_axes(ds)
+    d = len(axes)
+    vol = volumes(ds, volume, d)
+    ids = particle_ids(ds)
+    n_s = ds.granstat.n_snapshots
+    out = np.full((n_s, d, d), np.nan)
+    for k in range(n_s):
+        c = snapshot_contacts(ds, k, vectors=True, what="the stress", ids=ids, axes=axes)
+        if c.n == 0 or (not walls and not c.pair.any()):
+            continue
+        out[k] = snapshot_stress(c, walls) / vol[k]
+    return _tensor(out, axes, stress_units(d), "Love-Weber contact stress (compression positive)",
+                   {"walls": int(bool(walls)), "volume": vol if n_s != 1 else float(vol[0]),
+                    "volume_units": volume_units(d), "spatial_axes": " ".join(axes)})
+
+
+def particle_stress(ds: xr.Dataset) -> xr.DataArray:
+    """Per-particle stress, DataArray (snapshot, particle, row, column) with coordinate ``particle_id``.
+
+        sigma^p_ab = -(1/V_p) sum_{c in p} r^{pc}_a f^{pc}_b
+
+    where ``f^{pc}`` is the force on p at contact c and ``r^{pc}`` the lever arm
+    from p's centre to the contact point: ``contact_x/y/z - x_p`` where known,
+    else ``(r_p - overlap/2) n`` along the line of centres (``n`` towards the
+    other body; overlap 0 where unknown); for a wall contact the branch vector.
+    ``V_p = 4/3 pi r^3`` in 3D, ``pi r^2`` in 2D (units Pa, or N/m in 2D);
+    compression positive.  In a static pack ``sum_p V_p sigma^p`` is the pack's
+    ``sigma V`` of (1) with the walls counted (the body forces aside): the
+    pair terms of the two particles add up to ``-l (x) f``.
+    Particles without contacts have zero stress.
+    """
+    axes = spatial_axes(ds)
+    d = len(axes)
+    ids = particle_ids(ds)
+    n_s = ds.granstat.n_snapshots
+    n_p = ids.size
+    out = np.zeros((n_s, n_p, d, d))
+    for k in range(n_s):
+        c = snapshot_contacts(ds, k, vectors=True, what="the particle stress", ids=ids, axes=axes)
+        r = radii(ds, k)
+        if r is None:
+            raise InputError("the particle stress needs the particle radii (radius)", parameter="radius")
+        sl = ds.granstat.contact_slice(k)
+        arm_i, arm_j = _lever_arms(ds, k, sl, c, r, axes)
+        pair = c.pair
+        flat = np.empty((n_p, d, d))
+        for a in range(d):
+            for b in range(d):
+                value = -np.bincount(c.i, weights=arm_i[:, a] * c.force[:, b], minlength=n_p)
+                value -= np.bincount(c.j[pair], weights=arm_j[pair, a] * -c.force[pair, b], minlength=n_p)
+                flat[:, a, b] = value
+        vp = (4.0 / 3.0) * np.pi * r**3 if d == 3 else np.pi * r**2
+        out[k] = flat / vp[:, None, None]
+    return xr.DataArray(out, dims=("snapshot", "particle", "row", "column"),
+                        coords={"particle_id": ("particle", ids, {"units": "1", "long_name": "particle id"}),
+                                "row": list(axes), "column": list(axes)},
+                        attrs={"units": stress_units(d), "long_name": "particle stress (compression positive)",
+                               "spatial_axes": " ".join(axes)})
+
+
+def _lever_arms(ds, k, sl, c, r, axes):
+    """(n, d) lever arms of i and of j (rows of pairs only meaningful for j)."""
+    unit = c.branch / np.linalg.norm(c.branch, axis=1)[:, None]
+    names = [f"contact_{a}" for a in axes]
+    arm_i = np.full((c.n, len(axes)), np.nan)
+    arm_j = np.full((c.n, len(axes)), np.nan)
+    pos = positions(ds, k, axes)
+    if pos is not None and all(n in ds.variables for n in names):
+        point = np.stack([np.asarray(ds[n].values[sl], dtype=np.float64) for n in names], axis=1)
+        arm_i = point - pos[c.i]
+        pair = c.pair
+        arm_j[pair] = point[pair] - pos[c.j[pair]]
+    overlap = (np.nan_to_num(np.asarray(ds["overlap"].values[sl], dtype=np.float64)) if "overlap" in ds.variables
+               else np.zeros(c.n))
+    bad_i = ~np.all(np.isfinite(arm_i), axis=1)
+    wall = ~c.pair
+    arm_i[bad_i & wall] = c.branch[bad_i & wall]
+    fill = bad_i & c.pair
+    arm_i[fill] = (r[c.i[fill]] - 0.5 * overlap[fill])[:, None] * unit[fill]
+    bad_j = c.pair & ~np.all(np.isfinite(arm_j), axis=1)
+    arm_j[bad_j] = -(r[c.j[bad_j]] - 0.5 * overlap[bad_j])[:, None] * unit[bad_j]
+    arm_j[wall] = 0.0
+    return arm_i, arm_j
+
+
+def principal_stresses(tensor: xr.DataArray) -> xr.Dataset:
+    """Principal values and directions, pressure and q/p of a stress DataArray (..., row, column).
+
+    The symmetric part is diagonalised; ``principal_stress`` (..., principal) is
+    sorted from the most compressive (``principal = 0``) down, with unit
+    ``principal_direction`` (..., principal, component).  ``pressure`` p =
+    trace / d; deviatoric ``q`` = (sigma_1 - sigma_2)/2 in 2D and
+    sqrt(3/2 s:s) (von Mises) in 3D; ``q_over_p``.
+    """
+    values = np.asarray(tensor.values, dtype=np.float64)
+    d = values.shape[-1]
+    sym = 0.5 * (values + np.swapaxes(values, -1, -2))
+    finite = np.all(np.isfinite(sym), axis=(-1, -2))
+    eigval = np.full(sym.shape[:-1], np.nan)
+    eigvec = np.full(sym.shape, np.nan)
+    if finite.any():
+        w, v = np.linalg.eigh(sym[finite])
+        eigval[finite] = w[..., ::-1]
+        eigvec[finite] = np.swapaxes(v[..., ::-1], -1, -2)  # [..., principal, component]
+    p = np.trace(sym, axis1=-2, axis2=-1) / d
+    dev = sym - p[..., None, None] * np.eye(d)
+    if d == 2:
+        q = 0.5 * (eigval[..., 0] - eigval[..., 1])
+    else:
+        q = np.sqrt(1.5 * np.einsum("...ab,...ab->...", dev, dev))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = q / p
+    lead = tensor.dims[:-2]
+    axes = list(tensor.coords["row"].values) if "row" in tensor.coords else [str(a) for a in range(d)]
+    units = tensor.attrs.get("units", "Pa")
+    coords = {name: tensor.coords[name] for name in tensor.coords if set(tensor.coords[name].dims) <= set(lead)}
+    return xr.Dataset(
+        {
+            "principal_stress": (lead + ("principal",), eigval,
+                                 {"units": units, "long_name": "principal stress (most compressive first)"}),
+            "principal_direction": (lead + ("principal", "component"), eigvec,
+                                    {"units": "1", "long_name": "principal direction (unit vector)"}),
+            "pressure": (lead, p, {"units": units, "long_name": "pressure p = trace / d"}),
+            "deviatoric_stress": (lead, q, {"units": units, "long_name":
+                                            "deviatoric stress q" + (" = (s1 - s2)/2" if d == 2 else
+                                                                     " = sqrt(3/2 s:s)")}),
+            "q_over_p": (lead, ratio, {"units": "1", "long_name": "deviatoric ratio q/p"}),
+        },
+        coords={**coords, "principal": np.arange(d), "component": axes},
+    )
