@@ -1,0 +1,81 @@
+"""granstat.network against LAMMPS itself (tests/data/lammps/network, issue 11).
+
+``in.network`` (LAMMPS 29 Sep 2021, ``regenerate.sh``) compresses a periodic
+pack of frictional polydisperse spheres (2D: 100 disks in x-y; 3D: 216
+spheres) until they overlap and dumps, at one step, the contacts
+(``compute pair/local ... fx fy fz p1..p12``: the normal and tangential force
+vectors and the branch vector), the atoms with ``compute contact/atom``, and the
+six components of ``compute pressure NULL pair`` (the pair virial over the box
+volume, the area in 2D).  The pack is not static (LAMMPS's virial identity
+holds at any instant), so the stress is not symmetric: LAMMPS reports
+``sum (x_i - x_j)_a f_b`` for a <= b, which is ``sigma[a, b]`` (row: branch).
+"""
+
+import os
+
+import numpy as np
+import pytest
+
+import granstat as gs
+from granstat_lammps.dump import iter_frames
+
+DATA = os.path.join(os.path.dirname(__file__), "data", "lammps", "network")
+PAIRS = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
+
+
+def _load(dim):
+    return gs.load(os.path.join(DATA, f"contacts.{dim}d.dump.gz"), source="lammps", preset="lammps-granular",
+                   atoms=os.path.join(DATA, f"atoms.{dim}d.dump.gz"))
+
+
+@pytest.fixture(scope="module", params=[2, 3])
+def pack(request):
+    dim = request.param
+    pressure = np.loadtxt(os.path.join(DATA, f"pressure.{dim}d.txt"))
+    return dim, _load(dim), pressure
+
+
+def test_pack_dimension_and_box(pack):
+    dim, ds, pressure = pack
+    assert gs.network.spatial_axes(ds) == (("x", "y") if dim == 2 else ("x", "y", "z"))
+    assert float(ds.box_volume.values[0]) == pytest.approx(pressure[6], rel=1e-12)
+    assert ds.box_volume.attrs["units"] == ("m^2" if dim == 2 else "m^3")
+    assert ds.sizes["contact"] > 100
+    assert np.any(ds.tangential_force.values > 1e-3 * ds.normal_force.values)  # friction is in the test
+
+
+def test_stress_without_walls_is_lammps_pair_virial(pack):
+    dim, ds, pressure = pack
+    sigma = gs.network.stress(ds, walls=False)  # V: the box the dump gives
+    s = sigma.values[0]
+    names = ["xx", "yy", "zz", "xy", "xz", "yz"]
+    scale = np.abs(pressure[:6]).max()
+    assert scale > 0
+    for name, value in zip(names, pressure[:6]):
+        a, b = PAIRS[name]
+        if dim == 2 and "z" in name:
+            assert value == 0.0
+            continue
+        assert abs(s[a, b] - value) <= 1e-9 * scale, (name, s[a, b], value)
+    # the scalar pressure of LAMMPS: trace / d
+    p = gs.network.principal_stresses(sigma).pressure.values[0]
+    assert p == pytest.approx(np.mean(pressure[:dim]), rel=1e-9)
+
+
+def test_contacts_per_particle_are_lammps_contact_atom(pack):
+    dim, ds, _ = pack
+    frame = next(iter_frames(os.path.join(DATA, f"atoms.{dim}d.dump.gz")))
+    ids = frame.column("id").astype(np.int64)
+    lammps = frame.column("c_cont").astype(np.int64)
+    co = gs.network.coordination(ds)
+    ours = dict(zip(co.particle_id.values.tolist(), co["contacts"].values[0].tolist()))
+    np.testing.assert_array_equal([ours[i] for i in ids], lammps)
+    assert float(co.z_mean.values[0]) == pytest.approx(lammps.mean())
+
+
+def test_summary_on_the_lammps_packs(pack):
+    dim, ds, pressure = pack
+    s = gs.network.summary(ds)
+    assert s.attrs["dimension"] == dim
+    assert float(s.pressure_pairs.values[0]) == pytest.approx(np.mean(pressure[:dim]), rel=1e-9)
+    assert 0 < float(s.strong_contact_fraction.values[0]) < 0.6
