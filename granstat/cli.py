@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
+
+import numpy as np
 
 import granstat as gs
 from granstat.errors import InputError
@@ -203,7 +206,8 @@ def _cmd_models(args) -> int:
 def _fit_from_args(args):
     ds = _load(args)  # gs.load opens granstat's own .nc files directly
     return gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
-                  exclude_walls=args.exclude_walls, bins=args.bins, bootstrap=args.bootstrap,
+                  exclude_walls=args.exclude_walls, exclude_rattlers=args.exclude_rattlers, zmin=args.zmin,
+                  bins=args.bins, bootstrap=args.bootstrap,
                   zeros=args.zeros, seed=args.seed, intervals=args.intervals,
                   free_amplitude=args.free_amplitude)
 
@@ -239,6 +243,10 @@ def _add_fit_arguments(p) -> None:
                    help="unbinned maximum likelihood (default) or binned Poisson likelihood")
     p.add_argument("--snapshot", type=int, default=None, help="fit only this snapshot (default: all)")
     p.add_argument("--exclude-walls", action="store_true", help="leave wall contacts out")
+    p.add_argument("--exclude-rattlers", action="store_true",
+                   help="fit the backbone only: leave out the contacts of rattlers (see granstat network)")
+    p.add_argument("--zmin", type=int, default=None,
+                   help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
     p.add_argument("--bins", type=int, default=30, help="log bins of P(f) for chi2 and binned fits (30)")
     p.add_argument("--bootstrap", type=int, default=0, help="parametric-bootstrap replicates for p-values (0)")
     p.add_argument("--zeros", choices=("drop", "keep", "error"), default="drop", help="zero forces (drop)")
@@ -273,6 +281,67 @@ def _register_fit_commands(sub) -> None:
 
 
 _EXTRA_COMMANDS.append(_register_fit_commands)
+
+
+def _cmd_network(args) -> int:
+    ds = _load(args)
+    summary = gs.network.summary(ds, zmin=args.zmin)
+    frame = summary.to_dataframe()
+    if args.format == "csv":
+        print(frame.to_csv(), end="")
+    elif args.format == "json":
+        rows = [{"snapshot": int(k), **{name: _json_number(v) for name, v in row.items()}}
+                for k, row in zip(frame.index, frame.to_dict(orient="records"))]
+        units = {name: summary[name].attrs.get("units") for name in summary.data_vars}
+        print(json.dumps({"rattler_criterion": summary.attrs["rattler_criterion"],
+                          "spatial_axes": summary.attrs["spatial_axes"], "skipped": summary.attrs["skipped"],
+                          "units": units, "snapshots": rows}, indent=2))
+    else:
+        print(f"network of {args.input}: {summary.attrs['dimension']}D ({summary.attrs['spatial_axes']}), "
+              f"{summary.sizes['snapshot']} snapshot(s)")
+        print(f"rattlers: {summary.attrs['rattler_criterion']}")
+        if summary.attrs["skipped"] != "nothing":
+            print(f"not computed: {summary.attrs['skipped']}")
+        names = list(frame.columns)
+        width = max(len(f"{n} ({summary[n].attrs.get('units', '')})") if n in summary else len(n) for n in names)
+        print(f"{'snapshot':<{width}}  " + "  ".join(f"{k:>12d}" for k in frame.index))
+        for name in names:
+            units = summary[name].attrs.get("units", "") if name in summary.variables else ""
+            label = f"{name} ({units})" if units and units != "1" else name
+            print(f"{label:<{width}}  " + "  ".join(f"{_fmt_number(v):>12}" for v in frame[name]))
+    return 0
+
+
+def _json_number(value):
+    value = value.item() if hasattr(value, "item") else value
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _fmt_number(value) -> str:
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    value = float(value)
+    if not math.isfinite(value):
+        return "nan"
+    return f"{value:.6g}"
+
+
+def _register_network(sub) -> None:
+    p = sub.add_parser("network", help="contact-network statistics of each snapshot (granstat.network.summary)",
+                       description="Print every per-snapshot network scalar: coordination and rattlers, "
+                       "stress, fabric anisotropies, strong/weak networks, friction mobilization, the "
+                       "small-force exponent theta, wall loads (granstat.network.summary).")
+    p.add_argument("input", help="a netCDF contact dataset or any input a source reads")
+    _add_source_arguments(p)
+    p.add_argument("--zmin", type=int, default=None,
+                   help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    p.set_defaults(func=_cmd_network)
+
+
+_EXTRA_COMMANDS.append(_register_network)
 
 
 def _cmd_run(args) -> int:

@@ -17,7 +17,7 @@ import numpy as np
 
 from granstat.errors import InputError
 
-__all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs"]
+__all__ = ["plot_fit", "plot_distribution", "force_network", "rose", "label_from_attrs"]
 
 
 def label_from_attrs(da, fallback: str = "") -> str:
@@ -172,13 +172,16 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
 
 
 def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float = 4.0, show_particles: bool = True,
-                  include_walls: bool = True, title: str | None = None):
+                  include_walls: bool = True, title: str | None = None, rattlers=None):
     """Draw the force network of one snapshot, as the paper's Fig. 1: a segment between the centres
     of every two particles in contact, its width proportional to the normal force.
 
-    Needs particle positions ``x`` and ``z`` (m; ``y`` is used when there is no ``z``), ``radius``
+    Needs particle positions ``x`` and ``z`` (m; ``y`` is used when there is no ``z`` or every
+    ``z`` is the same, as in 2D LAMMPS packs), ``radius``
     and the contact ids.  A wall contact is drawn from the particle centre to the contact point
     (``contact_x``/``contact_z``) when the dataset has it.  Widths are ``max_linewidth * F / max F``.
+    ``rattlers``: ``True`` (found by :func:`granstat.network.coordination` with its default
+    ``zmin``), an int (that ``zmin``) or a boolean per particle: rattlers are drawn filled in red.
     """
     from matplotlib.collections import LineCollection
     from matplotlib.figure import Figure
@@ -186,7 +189,7 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float = 4.0,
     from matplotlib.collections import PatchCollection
 
     k = ds.granstat._check(snapshot)
-    vertical = "z" if "z" in ds else "y"
+    vertical = "z" if "z" in ds and np.ptp(np.nan_to_num(np.asarray(ds["z"].values))) > 0 else "y"
     for name in ("x", vertical, "particle_i", "particle_j"):
         if name not in ds:
             raise InputError(f"a force network needs {name!r} in the dataset", parameter="ds")
@@ -226,6 +229,20 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float = 4.0,
         radius = positions("radius")
         circles = [Circle((xi, zi), ri) for xi, zi, ri in zip(x, z, radius)]
         ax.add_collection(PatchCollection(circles, facecolor="none", edgecolor="0.8", linewidth=0.3))
+    if rattlers is not None and rattlers is not False:
+        if rattlers is True or isinstance(rattlers, (int, np.integer)):
+            from granstat.network import coordination
+
+            zmin = None if rattlers is True else int(rattlers)
+            mask = coordination(ds.granstat.snapshot(k), zmin=zmin)["rattler"].values[0]
+        else:
+            mask = np.asarray(rattlers, dtype=bool)
+        if mask.shape != x.shape:
+            raise InputError(f"rattlers must be one boolean per particle ({x.size}), got shape {mask.shape}",
+                             parameter="rattlers")
+        radius = positions("radius") if "radius" in ds else np.full(x.size, 0.01 * np.ptp(x))
+        marked = [Circle((xi, zi), ri) for xi, zi, ri in zip(x[mask], z[mask], radius[mask])]
+        ax.add_collection(PatchCollection(marked, facecolor="tab:red", edgecolor="none", alpha=0.6))
     ax.add_collection(LineCollection(segments, linewidths=widths, colors="k", capstyle="round"))
     ax.set_aspect("equal")
     ax.autoscale_view()
@@ -235,4 +252,41 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float = 4.0,
         title = f"applied load {float(ds['applied_load'].values[k]):g} N"
     if title:
         ax.set_title(title)
+    return ax
+
+
+def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", ax=None, title: str | None = None):
+    """A rose diagram (polar bars) of :func:`granstat.network.orientation` for one snapshot.
+
+    ``variable``: any (snapshot, angle) variable of it (``contact_density``,
+    ``mean_normal_force``, ``mean_tangential_force``, ...).  In 2D the angle is
+    the contact direction in the pack's plane (0 to 180 degrees, drawn with its
+    mirror image, since a contact has no sense); in 3D the angle from the
+    vertical, drawn in the four quadrants with 0 at the top.  Returns the polar axes.
+    """
+    from matplotlib.figure import Figure
+
+    if variable not in orientation or orientation[variable].dims != ("snapshot", "angle"):
+        names = [n for n, v in orientation.data_vars.items() if v.dims == ("snapshot", "angle")]
+        raise InputError(f"rose: {variable!r} is not an angle variable of the orientation data; "
+                         f"use one of {', '.join(names)}", parameter="variable")
+    n = orientation.sizes["snapshot"]
+    if not -n <= snapshot < n:
+        raise InputError(f"snapshot {snapshot} out of range: the data has {n}", parameter="snapshot")
+    values = np.nan_to_num(orientation[variable].values[snapshot])
+    left = np.radians(orientation["angle_left"].values)
+    width = np.radians(orientation["angle_right"].values) - left
+    if ax is None:
+        fig = Figure(figsize=(4.5, 4.5), layout="constrained")
+        ax = fig.add_subplot(projection="polar")
+    three_d = "vertical" in orientation["angle"].attrs.get("long_name", "")
+    if three_d:
+        ax.set_theta_zero_location("N")
+        starts = [left, -left - width, np.pi - left - width, np.pi + left]
+    else:
+        starts = [left, left + np.pi]
+    for start in starts:
+        ax.bar(start, values, width=width, align="edge", color="tab:blue", edgecolor="k", linewidth=0.4)
+    label = label_from_attrs(orientation[variable], variable)
+    ax.set_title(title if title is not None else label, fontsize=9)
     return ax

@@ -71,6 +71,8 @@ def fit(
     method: str = "mle",
     snapshot: int | Sequence[int] | None = None,
     exclude_walls: bool = False,
+    exclude_rattlers: bool = False,
+    zmin: int | None = None,
     bins: int | np.ndarray = 30,
     spacing: str = "log",
     zeros: str = "drop",
@@ -103,6 +105,13 @@ def fit(
         One snapshot index or a list (default: all) of a contact dataset.
     exclude_walls
         Leave wall contacts out (forces normalized by the mean of the rest).
+    exclude_rattlers
+        Fit the backbone only: leave out every contact of a rattler (found
+        iteratively with ``zmin``, :func:`granstat.network.coordination`;
+        forces normalized by the mean of the rest).  The criterion is in the
+        report's attrs (``rattler_criterion``, also ``report.table.attrs``).
+    zmin
+        The rattler criterion (default: d + 1 for frictionless data, 2 with friction).
     bins, spacing
         The P(f) bins for chi2 and binned fits (as in ``force_distribution``).
     zeros
@@ -168,9 +177,21 @@ def fit(
             indices = [data.granstat._check(snapshot)]
         else:
             indices = [data.granstat._check(k) for k in snapshot]
+        criteria = {}
         for k in indices:
-            samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
-        attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls)
+            if exclude_rattlers:
+                samples[k], criteria[k] = _backbone_forces(data, k, exclude_walls, zmin)
+            else:
+                samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
+        attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls,
+                     exclude_rattlers=bool(exclude_rattlers))
+        if exclude_rattlers:
+            texts = set(criteria.values())
+            attrs["rattler_criterion"] = texts.pop() if len(texts) == 1 else "; ".join(
+                f"snapshot {k}: {t}" for k, t in criteria.items())
+    elif exclude_rattlers:
+        raise InputError("exclude_rattlers needs a contact dataset with particle ids (rattlers are found "
+                         "from the contact network), not forces alone", parameter="exclude_rattlers")
     elif isinstance(data, tuple) and len(data) == 2:
         method_used = "binned"
         edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
@@ -206,6 +227,20 @@ def fit(
         result.snapshot = k
         results.append(result)
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
+
+
+def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):
+    """f = F/<F> of the backbone's contacts of snapshot ``k`` and the rattler criterion's text."""
+    from granstat.network import rattler_mask  # the network sits beside fitting, not below it
+
+    _, keep, _, text = rattler_mask(data, k, zmin)
+    if exclude_walls:
+        keep = keep & ~data.granstat.wall_mask(k)
+    forces = data.granstat.normal_forces(k)[keep]
+    if forces.size == 0 or not forces.mean() > 0:
+        raise InputError(f"snapshot {k}: no backbone contact with a force is left ({text})",
+                         parameter="exclude_rattlers")
+    return forces / forces.mean(), text
 
 
 def _error_result(model, method, error):

@@ -105,6 +105,18 @@ def plan(scene: Scene) -> list[Step]:
                 params={"format": fmt, "dpi": scene.output.dpi},
                 outputs=(f"figures/network/{label}.{fmt}",), context={"dataset": f"data/{label}.nc"},
             ))
+        if scene.network is not None:
+            fmt = scene.output.figures or "png"
+            spec = scene.network
+            outputs = (f"network/{label}.nc", f"network/{label}.csv")
+            if spec.roses:
+                outputs += (f"figures/roses/{label}.{fmt}",)
+            steps.append(Step(
+                id=f"network-stats/{label}", kind="network-stats", deps=(source_ids[label],),
+                params={"zmin": spec.zmin, "roses": spec.roses, "bins": spec.bins, "threshold": spec.threshold,
+                        "format": fmt, "dpi": scene.output.dpi},
+                outputs=outputs, context={"dataset": f"data/{label}.nc"},
+            ))
         if scene.fit is not None:
             fit_params = {"models": scene.fit.models, "method": scene.fit.method, "options": dict(scene.fit.options)}
             fit_ids[label] = f"fit/{label}"

@@ -20,7 +20,7 @@ from typing import Any
 from granstat.errors import InputError
 from granstat.scene._toml import LineMap, parse
 
-__all__ = ["Scene", "Member", "FitSpec", "OutputSpec", "RunSpec", "read_scene", "FILE_OPTIONS"]
+__all__ = ["Scene", "Member", "FitSpec", "NetworkSpec", "OutputSpec", "RunSpec", "read_scene", "FILE_OPTIONS"]
 
 #: Source options that name files: relative values are taken from the scene
 #: file's folder and the files' contents enter the step hash.
@@ -29,7 +29,7 @@ FILE_OPTIONS = ("path", "calibration", "atoms")
 #: source adds its own in a ``list_options`` class attribute.  Options whose
 #: default is a list or whose annotation names a sequence count too.
 LIST_OPTIONS = ("loads",)
-TABLES = ("scene", "source", "sweep", "run", "fit", "output")
+TABLES = ("scene", "source", "sweep", "run", "fit", "network", "output")
 RUN_KEYS = ("scheduler", "workers", "threads_per_worker", "processes")
 TABLE_FORMATS = ("csv", "netcdf")
 FIGURE_FORMATS = ("png", "pdf", "svg")
@@ -52,6 +52,16 @@ class FitSpec:
     method: str = "mle"
     options: dict[str, Any] = dataclasses.field(default_factory=dict)
     pool: tuple[str, ...] = ()  # swept coordinates whose members are also fitted pooled
+
+
+@dataclasses.dataclass(frozen=True)
+class NetworkSpec:
+    """``[network]``: the contact-network summary of each member (``granstat.network.summary``) and its roses."""
+
+    zmin: int | None = None
+    roses: bool = True
+    bins: int = 18
+    threshold: float = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,6 +98,7 @@ class Scene:
     run: RunSpec
     lines: LineMap
     varying_case_keys: tuple[str, ...] = ()
+    network: NetworkSpec | None = None
 
     @property
     def resumable(self) -> bool:
@@ -383,6 +394,9 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
                 raise check.error(f"can only pool over a swept option; swept here: "
                                   f"{', '.join(k for k in swept if k != 'case') or 'none'}", ("fit", "pool"))
 
+    # [network]
+    network = _read_network(check, data["network"]) if "network" in data else None
+
     # [output]
     output = _read_output(check, data.get("output", {}), base, fit is not None)
 
@@ -399,6 +413,7 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
         run=run_spec,
         lines=lines,
         varying_case_keys=tuple(varying_case_keys),
+        network=network,
     )
 
 
@@ -454,7 +469,7 @@ def _read_run(check: _Checker, values: dict[str, tuple]) -> RunSpec:
 
 def _read_fit(check: _Checker, table) -> FitSpec:
     path = ("fit",)
-    check.table(table, path, ("models", "method", "options", "pool"))
+    check.table(table, path, ("models", "method", "options", "pool", "exclude_rattlers", "zmin"))
     models = table.get("models", "all")
     if isinstance(models, str):
         names = None if models == "all" else [m.strip() for m in models.split(",") if m.strip()]
@@ -475,9 +490,20 @@ def _read_fit(check: _Checker, table) -> FitSpec:
     options = table.get("options", {})
     if not isinstance(options, dict):
         raise check.error("must be a table of keyword arguments of granstat.fitting", path + ("options",))
+    for key in ("models", "method", "exclude_rattlers", "zmin"):
+        if key in options and key in table:
+            raise check.error(f"give {key} as [fit] {key} or in [fit.options], not both", path + ("options", key))
     for key in ("models", "method"):
         if key in options:
             raise check.error(f"give {key} as [fit] {key}, not in [fit.options]", path + ("options", key))
+    options = dict(options)
+    if "exclude_rattlers" in table:  # fit the backbone only (granstat.network's rattlers)
+        options["exclude_rattlers"] = check.typed(table, path, "exclude_rattlers", bool, False, "true or false")
+    if "zmin" in table:
+        zmin = check.typed(table, path, "zmin", int, None, "a whole number")
+        if zmin < 0:
+            raise check.error("must be >= 0", path + ("zmin",))
+        options["zmin"] = zmin
     accepted = _fit_options()
     if accepted is not None:
         for key in options:
@@ -491,6 +517,22 @@ def _read_fit(check: _Checker, table) -> FitSpec:
         raise check.error("must be a list of swept option names, e.g. [\"seed\"]", path + ("pool",))
     return FitSpec(models=models if names is None else names, method=method, options=dict(options),
                    pool=tuple(pool))
+
+
+def _read_network(check: _Checker, table) -> NetworkSpec:
+    path = ("network",)
+    check.table(table, path, ("zmin", "roses", "bins", "threshold"))
+    zmin = check.typed(table, path, "zmin", int, None, "a whole number")
+    if zmin is not None and zmin < 0:
+        raise check.error("must be >= 0", path + ("zmin",))
+    roses = check.typed(table, path, "roses", bool, True, "true or false")
+    bins = check.typed(table, path, "bins", int, 18, "a whole number")
+    if bins < 1:
+        raise check.error("must be >= 1", path + ("bins",))
+    threshold = check.typed(table, path, "threshold", (int, float), 1.0, "a number")
+    if not threshold >= 0:
+        raise check.error("must be >= 0", path + ("threshold",))
+    return NetworkSpec(zmin=zmin, roses=roses, bins=bins, threshold=float(threshold))
 
 
 def _fit_options() -> list[str] | None:

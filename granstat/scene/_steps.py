@@ -21,6 +21,9 @@ Kinds (outputs relative to the output folder ``DIR``):
     ``report.plot()`` -> ``figures/<member>.<format>``.
 ``dataset``
     every member's dataset combined (:mod:`granstat.scene._combine`) -> ``dataset.nc``.
+``network-stats``
+    ``granstat.network.summary(ds, zmin=..., threshold=...)`` -> ``network/<member>.nc``,
+    ``network/<member>.csv`` and (``roses``) ``figures/roses/<member>.<format>``.
 ``table``
     every member's goodness-of-fit table, with the member's sweep values as
     columns -> ``gof.csv`` and ``gof.nc``.
@@ -216,6 +219,45 @@ def _network(step: Step, store: Store) -> str:
     return f"{ds.granstat.n_snapshots} network(s)"
 
 
+def _network_stats(step: Step, store: Store) -> str:
+    """``granstat.network.summary`` of a member -> netCDF + CSV, and the contact roses of each snapshot."""
+    from granstat import network
+    from granstat.dataset import open_dataset
+
+    ds = open_dataset(store.path(step.context["dataset"]))
+    params = step.params
+    summary = network.summary(ds, zmin=params["zmin"], threshold=params["threshold"])
+    summary.attrs["scene_member"] = ds.attrs.get("scene_member", "")
+    nc_path, csv_path = (store.path(p) for p in step.outputs[:2])
+    os.makedirs(os.path.dirname(nc_path), exist_ok=True)
+    with atomic_path(nc_path) as tmp:
+        summary.to_netcdf(tmp, engine="netcdf4")
+    with atomic_path(csv_path) as tmp:
+        summary.to_dataframe().to_csv(tmp)
+    note = f"{summary.sizes['snapshot']} snapshot(s)"
+    if params["roses"]:
+        from matplotlib.figure import Figure
+
+        from granstat.plot import rose
+
+        orientation = network.orientation(ds, bins=params["bins"])
+        n = max(ds.granstat.n_snapshots, 1)
+        figure = Figure(figsize=(3.2 * n, 6.4), layout="constrained")
+        for k in range(ds.granstat.n_snapshots):
+            load = f" ({float(ds['applied_load'].values[k]):g} N)" if "applied_load" in ds else ""
+            rose(orientation, k, ax=figure.add_subplot(2, n, k + 1, projection="polar"),
+                 title=f"contacts, snapshot {k}{load}")
+            rose(orientation, k, variable="mean_normal_force",
+                 ax=figure.add_subplot(2, n, n + k + 1, projection="polar"), title="mean normal force [N]")
+        path = store.path(step.outputs[2])
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        fmt = params["format"]
+        with atomic_path(path) as tmp:
+            figure.savefig(tmp, format=fmt, dpi=params["dpi"], metadata=_figure_metadata(fmt))
+        note += ", roses"
+    return note
+
+
 def _as_figure(result):
     import matplotlib.pyplot as plt
 
@@ -378,6 +420,7 @@ def _pool(step: Step, store: Store) -> str:
 
 
 _KINDS = {
+    "network-stats": _network_stats,
     "pool": _pool,
     "source": _source,
     "source-step": _source_step,
