@@ -130,19 +130,37 @@ class Contacts:
 
 
 def _rows(ids: np.ndarray, values: np.ndarray, k: int) -> np.ndarray:
-    """Rows of ``values`` (particle ids, > 0) in the sorted ``ids``; walls (<= 0) become -1."""
-    order = np.argsort(ids, kind="stable")
-    sorted_ids = ids[order]
+    """Rows of ``values`` (particle ids, > 0) in ``ids``; walls (<= 0) become -1.
+
+    Ids ``first .. first + N - 1`` in order (every source writes them so) are a
+    subtraction; other ids a lookup table (when the largest id is below 8 N)
+    or a binary search.
+    """
     out = np.full(values.size, -1, dtype=np.int64)
     particle = values > 0
-    if particle.any():
-        pos = np.searchsorted(sorted_ids, values[particle])
-        pos = np.clip(pos, 0, max(sorted_ids.size - 1, 0))
-        if sorted_ids.size == 0 or np.any(sorted_ids[pos] != values[particle]):
-            bad = values[particle][(sorted_ids.size == 0) | (sorted_ids[pos] != values[particle])][0]
-            raise InputError(f"snapshot {k}: a contact names particle {int(bad)}, which is not in particle_id",
-                             parameter="particle_id")
-        out[particle] = order[pos]
+    if not particle.any():
+        return out
+    wanted = values[particle]
+    n = ids.size
+    lo, hi = (int(wanted.min()), int(wanted.max()))
+    if n and ids[0] + n - 1 == ids[-1] and np.all(np.diff(ids) == 1):
+        rows = wanted - ids[0]
+        bad = (rows < 0) | (rows >= n)
+    elif n and 0 <= ids.min() and max(hi, int(ids.max())) < 8 * n + 1024:
+        table = np.full(max(hi, int(ids.max())) + 1, -1, dtype=np.int64)
+        table[ids] = np.arange(n)
+        rows = table[wanted]
+        bad = rows < 0
+    else:
+        order = np.argsort(ids, kind="stable")
+        sorted_ids = ids[order]
+        pos = np.clip(np.searchsorted(sorted_ids, wanted), 0, max(n - 1, 0))
+        bad = (sorted_ids[pos] != wanted) if n else np.ones(wanted.size, dtype=bool)
+        rows = order[pos] if n else pos
+    if np.any(bad):
+        raise InputError(f"snapshot {k}: a contact names particle {int(wanted[np.argmax(bad)])}, which is not in "
+                         f"particle_id", parameter="particle_id")
+    out[particle] = rows
     return out
 
 
@@ -277,7 +295,7 @@ def _force(ds, sl, c: Contacts, what, flip) -> np.ndarray:
 
 def unit_and_length(branch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(n, d) unit vectors ``l / |l|`` and lengths ``|l|`` (m); a zero branch is an InputError."""
-    length = np.sqrt(np.einsum("ij,ij->i", branch, branch))
+    length = np.sqrt(np.sum(branch * branch, axis=1))
     if np.any(length == 0):
         raise InputError("a contact has a zero branch vector (coincident centres): its direction is unknown",
                          parameter="branch_x")

@@ -39,30 +39,35 @@ _LONG = {"contact": "contact fabric tensor (Satake)", "normal_force": "normal-fo
 
 
 def fabric_tensors(c, select=None) -> dict:
-    """The four fabrics (d, d) and N_c, <l>, <f_n> and ``sum |l| n (x) g`` of contacts ``c[select]``."""
+    """The four fabrics (d, d) and N_c, <l>, <f_n> and ``sum |l| n (x) g`` of contacts ``c[select]``.
+
+    ``select``: a boolean mask or None (all); the sums are matrix products (BLAS), O(N_c d^2).
+    """
     d = c.d
-    sel = slice(None) if select is None else select
-    unit, length = unit_and_length(c.branch[sel]) if c.branch[sel].size else (np.zeros((0, d)), np.zeros(0))
-    g = -c.force[sel]
-    fn = np.einsum("ca,ca->c", g, unit)
-    gt = g - fn[:, None] * unit
-    n_c = unit.shape[0]
+    if select is not None and not np.all(select):
+        branch, g = c.branch[select], -c.force[select]
+    else:
+        branch, g = c.branch, -c.force
+    n_c = branch.shape[0]
     out = {"n_contacts": n_c}
     if n_c == 0:
         nan = np.full((d, d), np.nan)
         out.update(contact=nan, normal_force=nan, tangential_force=nan, branch=nan, mean_length=np.nan,
                    mean_normal_force=np.nan, exact=nan)
         return out
+    unit, length = unit_and_length(branch)
+    fn = np.sum(g * unit, axis=1)
+    gt = g - fn[:, None] * unit
     mean_fn = fn.mean()
     mean_l = length.mean()
-    out["contact"] = np.einsum("ca,cb->ab", unit, unit) / n_c
+    out["contact"] = (unit.T @ unit) / n_c
     with np.errstate(invalid="ignore", divide="ignore"):
-        out["normal_force"] = np.einsum("c,ca,cb->ab", fn, unit, unit) / (n_c * mean_fn)
-        out["tangential_force"] = np.einsum("ca,cb->ab", unit, gt) / (n_c * mean_fn)
-    out["branch"] = np.einsum("c,ca,cb->ab", length, unit, unit) / (n_c * mean_l)
+        out["normal_force"] = ((unit * fn[:, None]).T @ unit) / (n_c * mean_fn)
+        out["tangential_force"] = (unit.T @ gt) / (n_c * mean_fn)
+    out["branch"] = (branch.T @ unit) / (n_c * mean_l)
     out["mean_length"] = mean_l
     out["mean_normal_force"] = mean_fn
-    out["exact"] = np.einsum("c,ca,cb->ab", length, unit, g)
+    out["exact"] = branch.T @ g
     return out
 
 

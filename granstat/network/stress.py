@@ -53,8 +53,10 @@ def volumes(ds: xr.Dataset, volume=None, d: int | None = None) -> np.ndarray:
 
 def snapshot_stress(c, walls: bool = True) -> np.ndarray:
     """(d, d) ``-sum_c l_c (x) f_c`` (N m; divide by V) of a :class:`~granstat.network._common.Contacts`."""
-    sel = slice(None) if walls else c.pair
-    return -np.einsum("ca,cb->ab", c.branch[sel], c.force[sel])
+    if walls or c.pair.all():
+        return -(c.branch.T @ c.force)
+    sel = c.pair
+    return -(c.branch[sel].T @ c.force[sel])
 
 
 def _tensor(values, axes, units, long_name, attrs=None):

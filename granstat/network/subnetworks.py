@@ -14,8 +14,8 @@ import xarray as xr
 
 from granstat.errors import InputError
 from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes
-from granstat.network.fabric import anisotropy_of, fabric_tensors
-from granstat.network.stress import principal_stresses, snapshot_stress
+from granstat.network._common import unit_and_length
+from granstat.network.fabric import _scalar
 
 __all__ = ["strong_weak", "split_one"]
 
@@ -57,13 +57,30 @@ def strong_weak(ds: xr.Dataset, threshold: float = 1.0, walls: bool = False) -> 
                              "split": "strong: F_n / <F_n> > threshold"})
 
 
+def _p_q(tensor):
+    """Pressure and deviatoric stress (as :func:`principal_stresses`) of a (d, d) array."""
+    d = tensor.shape[0]
+    sym = 0.5 * (tensor + tensor.T)
+    p = np.trace(sym) / d
+    if d == 2:
+        w = np.linalg.eigvalsh(sym)
+        return p, 0.5 * (w[-1] - w[0])
+    dev = sym - p * np.eye(d)
+    return p, float(np.sqrt(1.5 * np.sum(dev * dev)))
+
+
 def split_one(c, threshold: float = 1.0, walls: bool = False) -> dict:
-    """The strong/weak statistics of one snapshot's contacts ``c``: name -> [strong, weak]."""
+    """The strong/weak statistics of one snapshot's contacts ``c``: name -> [strong, weak].
+
+    The strong network's sums are made once; the weak network's are the total's
+    minus them (one pass over the strong contacts, none over the weak ones).
+    """
     d = c.d
     out = {name: np.full(2, np.nan) for name in ("contact_fraction", "pressure_share", "deviatoric_share",
                                                  "q_over_p", "anisotropy_contact", "direction_contact")}
     use = np.ones(c.n, dtype=bool) if walls else c.pair
-    if not use.any():
+    n_use = int(use.sum())
+    if not n_use:
         return out
     fn = c.fn[use]
     mean = fn.mean()
@@ -71,28 +88,31 @@ def split_one(c, threshold: float = 1.0, walls: bool = False) -> dict:
         return out
     strong = np.zeros(c.n, dtype=bool)
     strong[use] = fn / mean > threshold
-    weak = use & ~strong
-    axes = c.axes
-    total = principal_stresses(_as_tensor(snapshot_stress(_subset(c, use), True), axes))
-    for col, mask in enumerate((strong, weak)):
-        out["contact_fraction"][col] = mask.sum() / use.sum()
-        if not mask.any():
+    n_strong = int(strong.sum())
+    if use.all():
+        branch, force = c.branch, c.force
+    else:
+        branch, force = c.branch[use], c.force[use]
+    unit, _ = unit_and_length(branch)
+    total_stress = -(branch.T @ force)
+    total_fabric = unit.T @ unit
+    s_branch, s_force, s_unit = branch[strong[use]], force[strong[use]], unit[strong[use]]
+    stress = {"strong": -(s_branch.T @ s_force)}
+    stress["weak"] = total_stress - stress["strong"]
+    fabric = {"strong": s_unit.T @ s_unit}
+    fabric["weak"] = total_fabric - fabric["strong"]
+    counts = {"strong": n_strong, "weak": n_use - n_strong}
+    p_total, q_total = _p_q(total_stress)
+    for col, name in enumerate(("strong", "weak")):
+        out["contact_fraction"][col] = counts[name] / n_use
+        if not counts[name]:
             continue
-        sub = _subset(c, mask)
-        s = principal_stresses(_as_tensor(snapshot_stress(sub, True), axes))
-        out["pressure_share"][col] = float(s.pressure / total.pressure)
-        out["deviatoric_share"][col] = float(s.deviatoric_stress / total.deviatoric_stress)
-        out["q_over_p"][col] = float(s.q_over_p)
-        out["anisotropy_contact"][col], out["direction_contact"][col] = anisotropy_of(fabric_tensors(sub), d)["contact"]
+        p, q = _p_q(stress[name])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out["pressure_share"][col] = p / p_total
+            out["deviatoric_share"][col] = q / q_total
+            out["q_over_p"][col] = q / p
+        factor = 4.0 if d == 2 else 7.5
+        a = factor * (fabric[name] / counts[name] - np.eye(d) / d)
+        out["anisotropy_contact"][col], out["direction_contact"][col] = _scalar(a)
     return out
-
-
-def _as_tensor(values, axes):
-    return xr.DataArray(values, dims=("row", "column"), coords={"row": list(axes), "column": list(axes)})
-
-
-def _subset(c, mask):
-    from dataclasses import replace
-
-    return replace(c, i=c.i[mask], j=c.j[mask], wall=c.wall[mask], fn=c.fn[mask], ft=c.ft[mask],
-                   force=c.force[mask], branch=c.branch[mask])

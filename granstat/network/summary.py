@@ -95,13 +95,15 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     vectors_ok = True
     criteria = []
     for k in range(n_s):
-        c = snapshot_contacts(ds, k, what="the summary", ids=ids, axes=axes)
+        c = None
         if vectors_ok:
             try:
                 c = snapshot_contacts(ds, k, vectors=True, what="the summary", ids=ids, axes=axes)
             except InputError as error:
                 vectors_ok = False
                 skipped.append(f"stress, fabric and strong/weak networks: {error.message}")
+        if c is None:
+            c = snapshot_contacts(ds, k, what="the summary", ids=ids, axes=axes)
         z = default_zmin(ds, k, d) if zmin_given is None else zmin_given
         criteria.append(criterion_text(z, zmin_given is None, d))
         v = {name: values[name] for name in values}
