@@ -67,6 +67,11 @@ def _tensor(values, axes, units, long_name, attrs=None):
 def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
     """The Love-Weber stress tensor (1) of every snapshot: DataArray (snapshot, row, column).
 
+    Units Pa (N/m in 2D), compression positive; ``row``/``column`` are the axes
+    present.  Needs the force and branch vectors (or what makes them: positions,
+    and force vectors unless the data is frictionless), else :class:`InputError`
+    says what is missing.  A snapshot without contacts gives NaN.
+
     Parameters
     ----------
     volume
@@ -75,11 +80,6 @@ def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
     walls
         Include the wall contacts (default).  ``walls=False`` is the pair
         virial of LAMMPS's ``compute pressure NULL pair``.
-
-    Units Pa (N/m in 2D), compression positive; ``row``/``column`` are the axes
-    present.  Needs the force and branch vectors (or what makes them: positions,
-    and force vectors unless the data is frictionless), else :class:`InputError`
-    says what is missing.  A snapshot without contacts gives NaN.
     """
     axes = spatial_axes(ds)
     d = len(axes)
