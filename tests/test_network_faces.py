@@ -152,3 +152,41 @@ def test_rose_and_force_network_with_rattlers(pack):
     assert red and len(red[0].get_paths()) == n_rattlers
     with pytest.raises(gs.InputError, match="variable"):
         rose(gs.network.orientation(pack), 0, variable="force_density")
+
+
+def test_pooled_members_keep_their_own_particles(tmp_path):
+    # two packs with the same ids: a triangle 1-2-3 (each z = 2) and, in the second, a dangling 4
+    (tmp_path / "a.csv").write_text("F,particle_i,particle_j\n1.0,1,2\n2.0,2,3\n1.5,3,1\n")
+    (tmp_path / "b.csv").write_text("F,particle_i,particle_j\n1.0,1,2\n2.0,2,3\n1.5,3,1\n0.5,3,4\n")
+    scene = _write(tmp_path / "scene.toml", '''
+        [source]
+        name = "csv"
+        path = ["a.csv", "b.csv"]
+
+        [fit]
+        models = "gaussian"
+        pool = ["path"]
+        exclude_rattlers = true
+        zmin = 2
+
+        [fit.options]
+        min_forces = 2
+
+        [output]
+        figures = false
+
+        [run]
+        scheduler = "serial"
+        ''')
+    summary = run_scene(scene, out=lambda text: None)
+    pooled_id = [s for s in summary.computed if s.startswith("pool/")][0].split("/", 1)[1]
+    pooled = gs.open(tmp_path / "results" / "pooled" / f"{pooled_id}.nc")
+    # the second pack's ids are offset by 1 + the largest id (4)
+    assert sorted(set(pooled.particle_i.values) | set(pooled.particle_j.values)) == [1, 2, 3, 6, 7, 8, 9]
+    co = gs.network.coordination(pooled, zmin=2)
+    ids = co.particle_id.values
+    assert set(ids[co.rattler.values[0]]) == {9}  # only the dangling sphere of the second pack
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "results" / "gof_pooled.csv")
+    assert list(table["nobs"]) == [6]  # 3 + 3 backbone contacts: the dangling one is left out

@@ -390,11 +390,18 @@ def _pool(step: Step, store: Store) -> str:
         )
     n_snapshots = counts.pop()
     shared = [name for name in CONTACT_VARIABLES if all(name in ds.variables for ds in datasets)]
+    # particle ids made distinct per member (member m's ids + m * stride; walls keep their negative ids),
+    # so the pooled contact network is the members' disjoint union (rattlers, coordination stay per pack)
+    stride = 1 + max((int(max(ds[n].values.max(initial=0) for n in ("particle_i", "particle_j")))
+                      for ds in datasets if "particle_i" in ds.variables), default=0)
     snapshots = []
     for k in range(n_snapshots):
         snapshot = {}
         for name in shared:
-            snapshot[name] = np.concatenate([ds[name].values[ds.granstat.contact_slice(k)] for ds in datasets])
+            parts = [ds[name].values[ds.granstat.contact_slice(k)] for ds in datasets]
+            if name in ("particle_i", "particle_j"):
+                parts = [np.where(part > 0, part + m * stride, part) for m, part in enumerate(parts)]
+            snapshot[name] = np.concatenate(parts)
         if all("applied_load" in ds.variables for ds in datasets):
             loads = np.array([ds["applied_load"].values[k] for ds in datasets])
             if np.all(loads == loads[0]):
