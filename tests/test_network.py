@@ -503,3 +503,24 @@ def test_network_outputs_round_trip_through_netcdf(tmp_path):
     s.to_netcdf(tmp_path / "summary.nc")
     back = xr.open_dataset(tmp_path / "summary.nc").load()
     xr.testing.assert_allclose(back, s)
+
+
+def test_csv_vector_columns(tmp_path):
+    """The csv source reads force_x/y/z (in `units`) and branch_x/y/z (m): the square lattice's contacts."""
+    ds = square_lattice()
+    lines = ["F,particle_i,particle_j,fx,fy,fz,branch_x,branch_y,branch_z"]
+    for c in range(ds.sizes["contact"]):
+        row = [ds[n].values[c] for n in ("normal_force", "particle_i", "particle_j", "force_x", "force_y",
+                                          "force_z", "branch_x", "branch_y", "branch_z")]
+        lines.append(",".join(str(v) for v in row))
+    path = tmp_path / "lattice.csv"
+    path.write_text("\n".join(lines) + "\n")
+    read = gs.load(path, source="csv", units="kN")
+    np.testing.assert_allclose(read.force_y.values, 1000 * ds.force_y.values)
+    np.testing.assert_allclose(read.branch_x.values, ds.branch_x.values)
+    sigma = gs.network.stress(read, volume=SQ * SQ)
+    assert val(sigma.sel(row="y", column="y")) == pytest.approx(1000 * 2.0)  # 2 kN per unit length
+    half = tmp_path / "half.csv"
+    half.write_text("F,fx,fy\n1,0,1\n")
+    with pytest.raises(gs.InputError, match="force_z"):
+        gs.load(half, source="csv")

@@ -79,3 +79,31 @@ def test_summary_on_the_lammps_packs(pack):
     assert s.attrs["dimension"] == dim
     assert float(s.pressure_pairs.values[0]) == pytest.approx(np.mean(pressure[:dim]), rel=1e-9)
     assert 0 < float(s.strong_contact_fraction.values[0]) < 0.6
+
+
+def test_liggghts_pack_stress_from_its_own_columns():
+    """LIGGGHTS ``pair/gran/local pos id force``: sigma = sum (x_i - x_j) (x) F_i / A, from the raw columns."""
+    folder = os.path.join(os.path.dirname(__file__), "data", "liggghts")
+    contacts = os.path.join(folder, "contacts.dump.gz")
+    ds = gs.load(contacts, source="lammps", pair_gran_local="pos id force delta",
+                 atoms=os.path.join(folder, "atoms.dump.gz"))
+    assert gs.network.spatial_axes(ds) == ("x", "y")
+    sigma = gs.network.stress(ds, walls=False)
+    frames = list(iter_frames(contacts))
+    assert len(frames) == ds.sizes["snapshot"]
+    for k, frame in enumerate(frames):
+        data = frame.data
+        area = np.prod(np.diff(frame.box[:2], axis=1))
+        branch = data[:, 0:2] - data[:, 3:5]  # x_i - x_j
+        force = data[:, 9:11]  # on i
+        expected = branch.T @ force / area
+        np.testing.assert_allclose(sigma.values[k], expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+    summary = gs.network.summary(ds)
+    assert np.all(summary.pressure.values > 0) and np.all(summary.z_mean.values > 3)
+    # a static pack: the walls carry the pack's weight plus the piston's push
+    walls = gs.network.walls(ds)
+    weight = float(ds["mass"].values.sum() * 9.81)
+    up = walls.force_y.sel(wall=["bottom", "left", "right"]).sum("wall").values
+    top = -walls.force_y.sel(wall="top").values
+    np.testing.assert_allclose(up - top, weight, rtol=1e-3)
+    np.testing.assert_allclose(top, ds.applied_load.values, rtol=1e-9)

@@ -1,0 +1,101 @@
+"""The paper's steel fits with and without rattlers (issue 11): a table for docs/paper.md.
+
+Reads the member datasets of a scene run of the paper's steel packs (``data/<member>.nc``:
+the steel case of ``docs/examples/scenes/paper.toml``, 1032 spheres, 8 seeds,
+0/490/2000 N) and, for each rattler criterion (none, zmin = 2, zmin = 3), fits
+the paper's six models to the pooled backbone forces of each load (every seed's
+f = F/<F> over its own backbone, then pooled), fits the time-fractional model to
+each seed alone (how many end at the bound beta = 0.02), and measures the
+small-force exponent theta of the pooled forces.  Writes ``docs/paper_rattlers.md``.
+
+    granstat run steel.toml            # a scene with the steel case only (or the paper scene itself)
+    python tools/paper_rattlers.py results [--out docs/paper_rattlers.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import os
+
+import numpy as np
+
+import granstat as gs
+
+MODELS = ["gaussian", "time-fractional", "neutral-fractional", "q", "mueth", "mueth-generalized"]
+CRITERIA = [("none", None), ("zmin = 2", 2), ("zmin = 3", 3)]
+BETA_BOUND = 0.02
+
+
+def backbone_forces(ds, k, zmin):
+    forces = ds.granstat.normal_forces(k)
+    n_rattlers = 0
+    if zmin is not None:
+        rattler, keep, _, _ = gs.network.rattler_mask(ds, k, zmin)
+        forces = forces[keep]
+        n_rattlers = int(rattler.sum())
+    return forces / forces.mean(), n_rattlers
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", help="the scene's output folder (with data/<member>.nc)")
+    parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), os.pardir, "docs",
+                                                      "paper_rattlers.md"))
+    parser.add_argument("--pattern", default="*seed-*.nc", help="member files under data/ (default *seed-*.nc)")
+    args = parser.parse_args(argv)
+    files = sorted(p for p in glob.glob(os.path.join(args.results, "data", args.pattern)) if "steel-soft" not in p
+                   and "elastomer" not in p)
+    members = [gs.open(p) for p in files]
+    if not members:
+        raise SystemExit(f"no member datasets matching {args.pattern} in {args.results}/data")
+    loads = members[0]["applied_load"].values
+    rows = []
+    for k, load in enumerate(loads):
+        for name, zmin in CRITERIA:
+            samples, rattlers, betas = [], [], []
+            for ds in members:
+                f, n_r = backbone_forces(ds, k, zmin)
+                samples.append(f)
+                rattlers.append(n_r / ds.sizes["particle"])
+                one = gs.fit(f, models="time-fractional").table.iloc[0]
+                betas.append(float(one["beta"]))
+            pooled = np.concatenate(samples)
+            report = gs.fit(pooled, models=MODELS)
+            table = report.table.set_index("model")
+            best = table["aic"].idxmin()
+            delta = table.loc["time-fractional", "aic"] - table.loc[best, "aic"]
+            beta = table.loc["time-fractional", "beta"]
+            beta_err = table.loc["time-fractional", "beta_stderr"]
+            theta = gs.network.power_law_exponent(pooled, fraction=0.1)
+            rows.append({
+                "load": float(load), "criterion": name,
+                "rattlers": f"{np.mean(rattlers):.3f} ± {np.std(rattlers):.3f}" if zmin is not None else "-",
+                "contacts": pooled.size, "weak": f"{np.mean(pooled < 0.01):.3f}",
+                "beta": (f"{beta:.3f} ± {beta_err:.3f}" if beta > BETA_BOUND + 1e-6 else f"{beta:.2f} (bound)"),
+                "at_bound": f"{sum(b <= BETA_BOUND + 1e-6 for b in betas)} of {len(betas)}",
+                "best": f"{best} ({delta:.0f})",
+                "theta": f"{theta['theta']:.2f} ± {theta['theta_stderr']:.2f}",
+            })
+            print(rows[-1], flush=True)
+    lines = [
+        "<!-- written by tools/paper_rattlers.py from the steel packs of docs/examples/scenes/paper.toml -->",
+        "",
+        f"Steel, 1032 spheres, {len(members)} seeds; forces f = F/<F> of each seed's backbone, pooled; "
+        "rattlers removed iteratively (walls counted, never removed).",
+        "",
+        "| load (N) | rattler criterion | rattler fraction (seeds) | contacts kept (pooled) | share f < 0.01 | "
+        "time-fractional beta (pooled) | seeds at the bound | best by AIC (ΔAIC of time-fractional) | "
+        "theta (pooled, smallest 10 %) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['load']:g} | {r['criterion']} | {r['rattlers']} | {r['contacts']} | {r['weak']} | "
+                     f"{r['beta']} | {r['at_bound']} | {r['best']} | {r['theta']} |")
+    with open(args.out, "w", encoding="utf-8") as handle:
+        handle.write("\n".join(lines) + "\n")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
