@@ -21,7 +21,6 @@ live in one place:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
