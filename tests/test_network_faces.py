@@ -190,3 +190,14 @@ def test_pooled_members_keep_their_own_particles(tmp_path):
 
     table = pd.read_csv(tmp_path / "results" / "gof_pooled.csv")
     assert list(table["nobs"]) == [6]  # 3 + 3 backbone contacts: the dangling one is left out
+
+
+def test_paper_network_scene_validates():
+    from granstat.scene import read_scene
+
+    if "dem" not in gs.sources.available():
+        pytest.skip("the dem source is not installed")
+    path = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "examples", "scenes",
+                        "paper_steel_network.toml")
+    scene = read_scene(path)
+    assert len(scene.members) == 8 and scene.network.zmin == 3 and scene.fit is None

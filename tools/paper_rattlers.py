@@ -5,7 +5,7 @@ the steel case of ``docs/examples/scenes/paper.toml``, 1032 spheres, 8 seeds,
 0/490/2000 N) and, for each rattler criterion (none, zmin = 2, zmin = 3), fits
 the paper's six models to the pooled backbone forces of each load (every seed's
 f = F/<F> over its own backbone, then pooled), fits the time-fractional model to
-each seed alone (how many end at the bound beta = 0.02), and measures the
+each seed alone (how many end at the bound beta = 0.02: granstat's "at bound: beta"), and measures the
 small-force exponent theta of the pooled forces.  Writes ``docs/paper_rattlers.md``.
 
     granstat run steel.toml            # a scene with the steel case only (or the paper scene itself)
@@ -24,7 +24,6 @@ import granstat as gs
 
 MODELS = ["gaussian", "time-fractional", "neutral-fractional", "q", "mueth", "mueth-generalized"]
 CRITERIA = [("none", None), ("zmin = 2", 2), ("zmin = 3", 3)]
-BETA_BOUND = 0.02
 
 
 def backbone_forces(ds, k, zmin):
@@ -59,7 +58,7 @@ def main(argv=None):
                 samples.append(f)
                 rattlers.append(n_r / ds.sizes["particle"])
                 one = gs.fit(f, models="time-fractional").table.iloc[0]
-                betas.append(float(one["beta"]))
+                betas.append("at bound: beta" in str(one["message"]))
             pooled = np.concatenate(samples)
             report = gs.fit(pooled, models=MODELS)
             table = report.table.set_index("model")
@@ -67,13 +66,14 @@ def main(argv=None):
             delta = table.loc["time-fractional", "aic"] - table.loc[best, "aic"]
             beta = table.loc["time-fractional", "beta"]
             beta_err = table.loc["time-fractional", "beta_stderr"]
+            pooled_bound = "at bound: beta" in str(table.loc["time-fractional", "message"])
             theta = gs.network.power_law_exponent(pooled, fraction=0.1)
             rows.append({
                 "load": float(load), "criterion": name,
                 "rattlers": f"{np.mean(rattlers):.3f} ± {np.std(rattlers):.3f}" if zmin is not None else "-",
                 "contacts": pooled.size, "weak": f"{np.mean(pooled < 0.01):.3f}",
-                "beta": (f"{beta:.3f} ± {beta_err:.3f}" if beta > BETA_BOUND + 1e-6 else f"{beta:.2f} (bound)"),
-                "at_bound": f"{sum(b <= BETA_BOUND + 1e-6 for b in betas)} of {len(betas)}",
+                "beta": f"{beta:.2f} (at the bound)" if pooled_bound else f"{beta:.3f} ± {beta_err:.3f}",
+                "at_bound": f"{sum(betas)} of {len(betas)}",
                 "best": f"{best} ({delta:.0f})",
                 "theta": f"{theta['theta']:.2f} ± {theta['theta_stderr']:.2f}",
             })
