@@ -355,6 +355,22 @@ def test_strong_and_weak_networks_of_the_square_lattice():
     assert val(strong.q_over_p) == pytest.approx(1.0)  # uniaxial: only vertical contacts
     assert val(strong.anisotropy_contact) == pytest.approx(2.0)  # all contacts along one direction
     assert val(strong.direction_contact) == pytest.approx(90.0)
+    np.testing.assert_allclose(strong.fabric.values[0], [[0, 0], [0, 1]], atol=1e-12)  # all vertical
+    np.testing.assert_allclose(weak.fabric.values[0], [[1, 0], [0, 0]], atol=1e-12)  # all horizontal
+
+
+def test_principal_directions_of_particle_stresses():
+    """What the force chains build on: the most compressive direction of each particle's stress."""
+    ps = gs.network.particle_stress(square_lattice(2.0, 1.0))
+    principal = gs.network.principal_stresses(ps)
+    assert principal.principal_stress.dims == ("snapshot", "particle", "principal")
+    assert "particle_id" in principal.coords
+    np.testing.assert_allclose(np.abs(principal.principal_direction.values[0, :, 0]), [[0, 1]] * SQ * SQ,
+                               atol=1e-12)
+    area = math.pi * 0.25
+    # each particle: two vertical contacts of fv at lever 0.5, two horizontal of fh
+    np.testing.assert_allclose(principal.principal_stress.values[0], [[2 * 0.5 * 2.0 / area,
+                                                                        2 * 0.5 * 1.0 / area]] * SQ * SQ)
 
 
 def test_orientation_of_the_square_lattice():

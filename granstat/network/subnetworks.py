@@ -26,8 +26,9 @@ def strong_weak(ds: xr.Dataset, threshold: float = 1.0, walls: bool = False) -> 
     Returns a Dataset (snapshot, network = ["strong", "weak"]): ``contact_fraction``,
     ``pressure_share`` (p of the sub-network's contacts over p of all, from the
     stress sums (1), so V cancels), ``deviatoric_share`` (the same for q),
-    ``q_over_p`` of the sub-network's stress, ``anisotropy_contact`` (a_c of its
-    contact fabric) and in 2D ``direction_contact`` (degrees).  ``walls``:
+    ``q_over_p`` of the sub-network's stress, ``fabric`` (snapshot, network, row,
+    column: its contact fabric, trace 1), ``anisotropy_contact`` (a_c of that
+    fabric) and in 2D ``direction_contact`` (degrees).  ``walls``:
     include wall contacts (default: pairs only).  ``<F_n>`` is over the
     contacts used.
     """
@@ -40,10 +41,14 @@ def strong_weak(ds: xr.Dataset, threshold: float = 1.0, walls: bool = False) -> 
     fields = ("contact_fraction", "pressure_share", "deviatoric_share", "q_over_p", "anisotropy_contact",
               "direction_contact")
     out = {name: np.full((n_s, 2), np.nan) for name in fields}
+    fabric = np.full((n_s, 2, d, d), np.nan)
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the strong and weak networks", ids=ids, axes=axes)
         for name, values in split_one(c, threshold, walls).items():
-            out[name][k] = values
+            if name == "fabric":
+                fabric[k] = values
+            else:
+                out[name][k] = values
     attrs = {"contact_fraction": ("1", "fraction of the contacts"),
              "pressure_share": ("1", "share of the pressure carried"),
              "deviatoric_share": ("1", "share of the deviatoric stress carried"),
@@ -52,7 +57,9 @@ def strong_weak(ds: xr.Dataset, threshold: float = 1.0, walls: bool = False) -> 
              "direction_contact": ("degree", "direction of the contact anisotropy")}
     data = {name: (("snapshot", "network"), out[name], {"units": attrs[name][0], "long_name": attrs[name][1]})
             for name in fields if d == 2 or name != "direction_contact"}
-    return xr.Dataset(data, coords={"network": ["strong", "weak"]},
+    data["fabric"] = (("snapshot", "network", "row", "column"), fabric,
+                      {"units": "1", "long_name": "contact fabric of the sub-network (trace 1)"})
+    return xr.Dataset(data, coords={"network": ["strong", "weak"], "row": list(axes), "column": list(axes)},
                       attrs={"threshold": float(threshold), "walls": int(bool(walls)),
                              "split": "strong: F_n / <F_n> > threshold"})
 
@@ -115,4 +122,5 @@ def split_one(c, threshold: float = 1.0, walls: bool = False) -> dict:
         factor = 4.0 if d == 2 else 7.5
         a = factor * (fabric[name] / counts[name] - np.eye(d) / d)
         out["anisotropy_contact"][col], out["direction_contact"][col] = _scalar(a)
+        out.setdefault("fabric", np.full((2, d, d), np.nan))[col] = fabric[name] / counts[name]
     return out
