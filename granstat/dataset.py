@@ -148,10 +148,12 @@ def from_snapshots(
     snapshots
         One mapping per snapshot.  ``normal_force`` (N, 1-D) is required;
         contact arrays (``tangential_force``, ``particle_i``, ``particle_j``,
-        ``contact_x/y/z``, ``overlap``) must have its length; scalars
-        (``applied_load``, ``timestep``, ``time``, ``piston_position``,
-        ``mean_relative_overlap``, ``max_relative_overlap``) are one value per
-        snapshot.  Missing ids become -5 ("other"); missing snapshot scalars
+        ``contact_x/y/z``, ``overlap``, ``force_x/y/z`` (N, on particle_i),
+        ``branch_x/y/z`` (m, from particle_i to particle_j or the contact
+        point)) must have its length; scalars (``applied_load``, ``timestep``,
+        ``time``, ``piston_position``, ``mean_relative_overlap``,
+        ``max_relative_overlap``, ``box_volume`` (m^3; pass ``(value, attrs)``
+        with units m^2 for the area of a 2D box)) are one value per snapshot.  Missing ids become -5 ("other"); missing snapshot scalars
         become NaN (floats) or -1 (``timestep``) when another snapshot has them.
         Extra variables are ``(values, {"units": ..., "long_name": ...})``.
     particles
