@@ -117,3 +117,15 @@ def test_summary_and_rattlers_of_a_dem_pack(pack):
     if frictional:
         assert 0 <= float(s.sliding_fraction.values[0]) <= 1
         assert float(s.mean_mobilization.values[0]) <= 1 + 1e-9
+
+
+@needs_jit
+def test_the_dem_source_writes_vectors_axes_and_box():
+    ds = gs.open_source("dem", material="steel", loads=[20.0], particles=45, width_diameters=9, seed=2).read()
+    assert ds.attrs["spatial_axes"] == "x z" and gs.network.spatial_axes(ds) == ("x", "z")
+    assert ds.box_volume.attrs["units"] == "m^2"
+    assert float(ds.box_volume.values[0]) == pytest.approx(ds.attrs["box_width"] * float(ds.piston_position[0]))
+    assert np.all(ds.force_y.values == 0) and np.abs(ds.force_z.values).max() > 0
+    s = gs.network.summary(ds)
+    assert s.pressure.attrs["units"] == "N/m" and float(s.pressure.values[0]) > 0
+    assert float(s.load_top.values[0]) == pytest.approx(20.0 + ds.attrs["piston_mass"] * G, rel=1e-3)
