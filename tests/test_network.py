@@ -496,7 +496,11 @@ def test_bad_input_names_what_is_missing():
         gs.network.particle_stress(ds.drop_vars("radius"))
     with pytest.raises(gs.InputError, match="zmin"):
         gs.network.coordination(ds, zmin=1.5)
-    s = gs.network.summary(no_positions)  # what can be computed is, the rest is named
+    ids_only = square_lattice(vectors=False).drop_vars(["x", "y", "z"])  # frictionless, dimension unknown
+    with pytest.raises(gs.InputError, match="give zmin"):
+        gs.network.coordination(ids_only)
+    assert gs.network.coordination(ids_only, zmin=3)["contacts"].values.min() == 4
+    s = gs.network.summary(no_positions, zmin=3)  # what can be computed is, the rest is named
     assert "z_mean" in s and "pressure" not in s and "branch" in s.attrs["skipped"]
 
 

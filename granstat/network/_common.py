@@ -63,6 +63,12 @@ def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
     return tuple(a for a in AXES if a in varying)
 
 
+def dimension_known(ds: xr.Dataset) -> bool:
+    """Whether the data says its dimension: ``spatial_axes``, branch vectors or particle positions."""
+    return ("spatial_axes" in ds.attrs or any(f"branch_{a}" in ds.variables for a in AXES)
+            or any(a in ds.variables for a in AXES))
+
+
 def up_axis(axes: tuple[str, ...]) -> int:
     """Position of the vertical axis in ``axes``: z where present, else the last (y of a 2D x-y pack)."""
     return axes.index("z") if "z" in axes else len(axes) - 1

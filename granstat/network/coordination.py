@@ -22,17 +22,28 @@ import xarray as xr
 
 from granstat.errors import InputError
 from granstat.network import _kernels
-from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes
+from granstat.network._common import dimension_known, particle_ids, snapshot_contacts, spatial_axes
 
 __all__ = ["coordination", "rattler_mask", "default_zmin", "criterion_text"]
 
 
 def default_zmin(ds: xr.Dataset, k: int, d: int) -> int:
-    """d + 1 for frictionless snapshot ``k`` (tangential forces absent, NaN or all zero), else 2."""
-    if "tangential_force" not in ds.variables:
-        return d + 1
-    ft = np.asarray(ds["tangential_force"].values[ds.granstat.contact_slice(k)])
-    return 2 if np.any(np.nan_to_num(ft) > 0) else d + 1
+    """d + 1 for frictionless snapshot ``k`` (tangential forces absent, NaN or all zero), else 2.
+
+    A frictionless dataset that does not say its dimension (no ``spatial_axes``,
+    vectors or positions) is an :class:`InputError` asking for ``zmin``.
+    """
+    frictional = False
+    if "tangential_force" in ds.variables:
+        ft = np.asarray(ds["tangential_force"].values[ds.granstat.contact_slice(k)])
+        frictional = bool(np.any(np.nan_to_num(ft) > 0))
+    if frictional:
+        return 2
+    if not dimension_known(ds):
+        raise InputError("the default rattler criterion of frictionless data is d + 1, but the dataset does not "
+                         "say its dimension (no positions, branch vectors or spatial_axes attribute): give zmin",
+                         parameter="zmin")
+    return d + 1
 
 
 def criterion_text(zmin: int, default: bool, d: int) -> str:
