@@ -202,8 +202,13 @@ def test_static_force_balance_of_a_loaded_pack(friction):
 
 
 def test_rattlers_are_removed_iteratively():
-    """Hand-made network: a chain hanging off a caged pair, walls never removed."""
-    from granstat_dem.scene import rattlers
+    """Hand-made network (the DEM's criterion uses gs.network.find_rattlers): walls never removed."""
+    from granstat.network import find_rattlers
+
+    def rattlers(i, j, walls, zmin):
+        rows = np.repeat(np.arange(walls.size), walls)  # one wall contact (j = -1) per count
+        return find_rattlers(walls.size, np.concatenate([i, rows]), np.concatenate([j, -np.ones(rows.size, int)]),
+                             zmin)[0]
 
     # 0-1-2-3 a triangle 0,1,2 plus 3 touching only 2; 4 touching only the bottom wall;
     # 5-6 touching only each other; 7 touching nothing

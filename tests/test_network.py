@@ -544,3 +544,22 @@ def test_csv_vector_columns(tmp_path):
     half.write_text("F,fx,fy\n1,0,1\n")
     with pytest.raises(gs.InputError, match="force_z"):
         gs.load(half, source="csv")
+
+
+def test_find_rattlers_on_bare_arrays_matches_the_reference_sweep():
+    from granstat.network._kernels import remove_rattlers_reference
+
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        n = 40
+        i = rng.integers(0, n, 90)
+        j = np.where(rng.random(90) < 0.2, -1, rng.integers(0, n, 90))
+        j = np.where(j == i, -1, j)
+        rattler, keep = gs.network.find_rattlers(n, i, j, 3)
+        expected, expected_keep = remove_rattlers_reference(n, i, j, 3)
+        np.testing.assert_array_equal(rattler, expected)
+        np.testing.assert_array_equal(keep, expected_keep)
+    with pytest.raises(gs.InputError, match="particle rows"):
+        gs.network.find_rattlers(3, np.array([0]), np.array([5]), 2)
+    with pytest.raises(gs.InputError, match="same length"):
+        gs.network.find_rattlers(3, np.array([0, 1]), np.array([2]), 2)

@@ -17,7 +17,7 @@ the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
 The sign conventions are those of LAMMPS's pair virial: compression positive.
 """
 
-from granstat.network.coordination import coordination, rattler_mask
+from granstat.network.coordination import coordination, find_rattlers, rattler_mask
 from granstat.network.exponent import power_law_exponent, small_force_exponent
 from granstat.network.fabric import FABRIC_KINDS, anisotropy, fabric
 from granstat.network.friction import mobilization
@@ -34,6 +34,7 @@ __all__ = [
     "anisotropy",
     "coordination",
     "fabric",
+    "find_rattlers",
     "mobilization",
     "orientation",
     "particle_stress",

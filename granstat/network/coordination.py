@@ -61,16 +61,41 @@ def _check_zmin(zmin):
 
 
 def _peel(c, zmin):
-    n_p = c.ids.size
-    n_c = c.n
+    return _peel_rows(c.ids.size, c.i, c.j, zmin)
+
+
+def _peel_rows(n_p, i, j, zmin):
+    n_c = i.size
     contacts = np.zeros(n_p, dtype=np.int64)
     backbone = np.zeros(n_p, dtype=np.int64)
     rattler = np.zeros(n_p, dtype=np.bool_)
     keep = np.zeros(n_c, dtype=np.bool_)
-    _kernels.remove_rattlers(n_p, c.i, c.j, zmin, contacts, backbone, rattler, keep,
+    _kernels.remove_rattlers(n_p, i, j, zmin, contacts, backbone, rattler, keep,
                              np.empty(n_p, dtype=np.int64), np.empty(n_p + 1, dtype=np.int64),
                              np.empty(2 * n_c, dtype=np.int64), np.empty(n_p, dtype=np.int64))
     return contacts, backbone, rattler, keep
+
+
+def find_rattlers(n_particles: int, particle_i, particle_j, zmin: int):
+    """Iterative rattler removal on bare arrays: ``(rattler per particle, backbone mask per contact)``.
+
+    ``particle_i``, ``particle_j`` are 0-based particle rows of each contact,
+    ``particle_j = -1`` for a wall (a wall counts as a contact and is never
+    removed).  A particle with fewer than ``zmin`` contacts is removed with its
+    contacts, which may leave a neighbour below ``zmin``; this repeats until no
+    particle is left below it.  O(N_p + N_c) (numba).  For simulations that
+    check their own state (the DEM's stop criterion) without building a
+    dataset; :func:`coordination` is the same on a dataset.
+    """
+    i = np.ascontiguousarray(particle_i, dtype=np.int64)
+    j = np.ascontiguousarray(particle_j, dtype=np.int64)
+    if i.shape != j.shape or i.ndim != 1:
+        raise InputError("particle_i and particle_j must be 1-D arrays of the same length", parameter="particle_i")
+    if i.size and (i.min() < 0 or i.max() >= n_particles or j.max() >= n_particles or j.min() < -1):
+        raise InputError(f"particle rows must lie in [0, {n_particles}) (particle_j = -1 for a wall)",
+                         parameter="particle_i")
+    _, _, rattler, keep = _peel_rows(int(n_particles), i, j, int(zmin))
+    return rattler, keep
 
 
 def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):

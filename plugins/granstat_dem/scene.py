@@ -26,7 +26,8 @@ apart), all of these hold:
   particles; the mean contact force where there is neither), and with
   friction its net torque below ``balance_tolerance F_ref r_i``.  The
   load-bearing particles are those left with at least ``zmin`` contacts
-  (walls included) after the iterative removal of :func:`rattlers`: the
+  (walls included) after the iterative removal of rattlers
+  (:func:`granstat.network.find_rattlers`): the
   fewest that can hold a disk in place, d + 1 = 3 without friction, 2 with.
   The others (*rattlers*) carry at most their own weight: a frictionless
   sphere on two others may creep for a long time before it balances, and a
@@ -79,7 +80,7 @@ import numpy as np
 
 from granstat_dem import materials as _materials
 
-__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES", "rattlers"]
+__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES"]
 
 RELAXATION_MODES = ("dynamics", "quasistatic")
 
@@ -943,10 +944,18 @@ class Simulation:
         return 2 if self.frictional else 3
 
     def rattlers(self) -> np.ndarray:
-        """(N,) bool: the particles left out of the force criterion (:func:`rattlers` with :attr:`backbone_contacts`)."""
+        """(N,) bool: the particles left out of the force criterion.
+
+        :func:`granstat.network.find_rattlers` (iterative removal, walls never
+        removed) with ``zmin`` = :attr:`backbone_contacts`.
+        """
+        from granstat.network import find_rattlers
+
         _, i, j, _, _ = self._pairs()
-        walls = np.count_nonzero(self._wall_overlaps() > 0, axis=1)
-        return rattlers(i, j, walls, zmin=self.backbone_contacts)
+        wall_rows, _ = np.nonzero(self._wall_overlaps() > 0)
+        rattler, _ = find_rattlers(self.scene.n_particles, np.concatenate([i, wall_rows]),
+                                   np.concatenate([j, np.full(wall_rows.size, -1)]), self.backbone_contacts)
+        return rattler
 
     def load_bearing_kinetic_energy(self) -> float:
         """Kinetic energy (J) of the particles that are not rattlers, and of the piston."""
@@ -1031,26 +1040,3 @@ class Simulation:
         f = self.force.copy()
         f[:, 1] -= self.mass * self.params[K.P_GRAVITY]
         return f
-
-
-def rattlers(particle_i: np.ndarray, particle_j: np.ndarray, wall_contacts: np.ndarray, zmin: int) -> np.ndarray:
-    """Rattlers: particles left with fewer than ``zmin`` contacts after iterative removal.
-
-    ``particle_i``, ``particle_j`` are the 0-based indices of the particle
-    pairs in contact, ``wall_contacts`` (N,) each particle's number of wall
-    contacts (walls are never removed).  A particle with fewer than ``zmin``
-    contacts is removed with its contacts, which may leave a neighbour below
-    ``zmin``; this repeats until no particle is left below it.  Returns an
-    (N,) bool array.  Each sweep costs O(N + N_c).
-    """
-    n = wall_contacts.size
-    rattler = np.zeros(n, dtype=bool)
-    alive = np.ones(particle_i.size, dtype=bool)
-    while True:
-        i, j = particle_i[alive], particle_j[alive]
-        z = wall_contacts + np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
-        new = (z < zmin) & ~rattler
-        if not new.any():
-            return rattler
-        rattler |= new
-        alive &= ~(rattler[particle_i] | rattler[particle_j])
