@@ -38,10 +38,10 @@ import os
 import numpy as np
 
 from granstat.errors import InputError
-from granstat.plot_style import DATA, model_style, paper_curve_style, style_context
+from granstat.plot_style import DATA, RATTLER_COLOR, ROSE_COLOR, model_style, paper_curve_style, style_context
 from granstat.plot_style import _resolve as _resolve_style
 
-__all__ = ["plot_fit", "plot_distribution", "force_network", "label_from_attrs", "save_figure", "figure_format",
+__all__ = ["plot_fit", "plot_distribution", "force_network", "rose", "label_from_attrs", "save_figure", "figure_format",
            "check_dpi", "FIGURE_FORMATS"]
 
 #: The formats :func:`save_figure` writes.
@@ -616,14 +616,18 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
 # ----------------------------------------------------------------------------- networks
 def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None = None,
                   show_particles: bool = True, include_walls: bool = True, title: str | None = None, style=None,
-                  path=None, format: str | None = None, dpi: float | None = None):
+                  path=None, format: str | None = None, dpi: float | None = None, rattlers=None):
     """Draw the force network of one snapshot, as the paper's Fig. 1: a segment between the centres
     of every two particles in contact, its width proportional to the normal force.
 
-    Needs particle positions ``x`` and ``z`` (m; ``y`` is used when there is no ``z``), ``radius``
+    Needs particle positions ``x`` and ``z`` (m; ``y`` is used when there is no ``z`` or every
+    ``z`` is the same, as in 2D LAMMPS packs), ``radius``
     and the contact ids.  A wall contact is drawn from the particle centre to the contact point
     (``contact_x``/``contact_z``) when the dataset has it.  Widths are ``max_linewidth * F / max F``
-    (default: 3 x the style's line width).  Returns the Figure (of ``ax`` when given).
+    (default: 3 x the style's line width).
+    ``rattlers``: ``True`` (found by :func:`granstat.network.coordination` with its default
+    ``zmin``), an int (that ``zmin``) or a boolean per particle: rattlers are drawn filled in
+    vermillion.  Returns the Figure (of ``ax`` when given).
     """
     import matplotlib as mpl
     from matplotlib.collections import LineCollection, PatchCollection
@@ -633,7 +637,7 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
         figure_format(path, format)
     _resolve_style(style)
     k = ds.granstat._check(snapshot)
-    vertical = "z" if "z" in ds else "y"
+    vertical = "z" if "z" in ds and np.ptp(np.nan_to_num(np.asarray(ds["z"].values))) > 0 else "y"
     for name in ("x", vertical, "particle_i", "particle_j"):
         if name not in ds:
             raise InputError(f"a force network needs {name!r} in the dataset", parameter="ds")
@@ -667,6 +671,18 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
         forces.append(force[c])
     forces = np.asarray(forces, dtype=float)
     fmax = forces.max() if forces.size and forces.max() > 0 else 1.0
+    mask = None
+    if rattlers is not None and rattlers is not False:
+        if rattlers is True or isinstance(rattlers, (int, np.integer)):
+            from granstat.network import coordination
+
+            zmin = None if rattlers is True else int(rattlers)
+            mask = coordination(ds.granstat.snapshot(k), zmin=zmin)["rattler"].values[0]
+        else:
+            mask = np.asarray(rattlers, dtype=bool)
+        if mask.shape != x.shape:
+            raise InputError(f"rattlers must be one boolean per particle ({x.size}), got shape {mask.shape}",
+                             parameter="rattlers")
     created = ax is None
     with style_context(style):
         if max_linewidth is None:
@@ -680,6 +696,10 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
             radius = positions("radius")
             circles = [Circle((xi, zi), ri) for xi, zi, ri in zip(x, z, radius)]
             ax.add_collection(PatchCollection(circles, facecolor="none", edgecolor="0.8", linewidth=0.3))
+        if rattlers is not None and rattlers is not False:
+            radius = positions("radius") if "radius" in ds else np.full(x.size, 0.01 * np.ptp(x))
+            marked = [Circle((xi, zi), ri) for xi, zi, ri in zip(x[mask], z[mask], radius[mask])]
+            ax.add_collection(PatchCollection(marked, facecolor=RATTLER_COLOR, edgecolor="none", alpha=0.6))
         ax.add_collection(LineCollection(segments, linewidths=max_linewidth * forces / fmax, colors=DATA["color"],
                                          capstyle="round"))
         ax.set_aspect("equal")
@@ -690,4 +710,53 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
             title = f"applied load {float(ds['applied_load'].values[k]):g} N"
         if title:
             ax.set_title(title)
+    return _finish(fig, style, path, format, dpi, created=created)
+
+
+def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", ax=None, title: str | None = None,
+         style=None, path=None, format: str | None = None, dpi: float | None = None):
+    """A rose diagram (polar bars) of :func:`granstat.network.orientation` for one snapshot.
+
+    ``variable``: any (snapshot, angle) variable of it (``contact_density``,
+    ``mean_normal_force``, ``mean_tangential_force``, ...).  In 2D the angle is
+    the contact direction in the pack's plane (0 to 180 degrees, drawn with its
+    mirror image, since a contact has no sense); in 3D the angle from the
+    vertical, drawn in the four quadrants with 0 at the top.  ``ax`` must be
+    polar.  Bars in :data:`granstat.plot_style.ROSE_COLOR`.  Returns the Figure
+    (of ``ax`` when given; the polar axes are ``fig.axes[0]`` of a new one).
+    """
+    import matplotlib as mpl
+
+    if path is not None:
+        figure_format(path, format)
+    _resolve_style(style)
+    if variable not in orientation or orientation[variable].dims != ("snapshot", "angle"):
+        names = [n for n, v in orientation.data_vars.items() if v.dims == ("snapshot", "angle")]
+        raise InputError(f"rose: {variable!r} is not an angle variable of the orientation data; "
+                         f"use one of {', '.join(names)}", parameter="variable")
+    n = orientation.sizes["snapshot"]
+    if not -n <= snapshot < n:
+        raise InputError(f"snapshot {snapshot} out of range: the data has {n}", parameter="snapshot")
+    if ax is not None and getattr(ax, "name", None) != "polar":
+        raise InputError("a rose needs polar axes (add_subplot(projection='polar'))", parameter="ax")
+    values = np.nan_to_num(orientation[variable].values[snapshot])
+    left = np.radians(orientation["angle_left"].values)
+    width = np.radians(orientation["angle_right"].values) - left
+    created = ax is None
+    with style_context(style):
+        if ax is None:
+            side = float(mpl.rcParams["figure.figsize"][0]) * 0.45
+            fig = _new_figure((side, side))
+            ax = fig.add_subplot(projection="polar")
+        fig = _root_figure(ax)
+        three_d = "vertical" in orientation["angle"].attrs.get("long_name", "")
+        if three_d:
+            ax.set_theta_zero_location("N")
+            starts = [left, -left - width, np.pi - left - width, np.pi + left]
+        else:
+            starts = [left, left + np.pi]
+        for start in starts:
+            ax.bar(start, values, width=width, align="edge", color=ROSE_COLOR, edgecolor=DATA["color"],
+                   linewidth=0.4)
+        ax.set_title(title if title is not None else label_from_attrs(orientation[variable], variable))
     return _finish(fig, style, path, format, dpi, created=created)

@@ -35,7 +35,7 @@ from collections.abc import Mapping
 from granstat.errors import InputError
 
 __all__ = [
-    "OKABE_ITO", "DATA", "PAPER_CURVE", "MODEL_STYLES", "STYLES", "BASE",
+    "OKABE_ITO", "DATA", "RATTLER_COLOR", "ROSE_COLOR", "PAPER_CURVE", "MODEL_STYLES", "STYLES", "BASE",
     "model_style", "paper_curve_style", "register_model_style", "style_context", "check_style",
 ]
 
@@ -61,6 +61,10 @@ DATA = {
     "empty_color": "#777777",
     "empty_marker": "v",
 }
+
+#: Rattlers in a force network (filled discs) and the bars of a rose diagram.
+RATTLER_COLOR = _C["vermillion"]
+ROSE_COLOR = _C["blue"]
 
 #: model name -> {"color", "linestyle", "marker"}: the same in every figure.
 MODEL_STYLES: dict[str, dict] = {

@@ -23,6 +23,9 @@ Kinds (outputs relative to the output folder ``DIR``):
     ``report.plot()`` -> ``figures/<member>.<format>``.
 ``dataset``
     every member's dataset combined (:mod:`granstat.scene._combine`) -> ``dataset.nc``.
+``network-stats``
+    ``granstat.network.summary(ds, zmin=..., threshold=...)`` -> ``network/<member>.nc``,
+    ``network/<member>.csv`` and (``roses``) ``figures/roses/<member>.<format>``.
 ``table``
     every member's goodness-of-fit table, with the member's sweep values as
     columns -> ``gof.csv`` and ``gof.nc``.
@@ -278,6 +281,43 @@ def _network(step: Step, store: Store) -> str:
     return f"{ds.granstat.n_snapshots} network(s)"
 
 
+def _network_stats(step: Step, store: Store) -> str:
+    """``granstat.network.summary`` of a member -> netCDF + CSV, and the contact roses of each snapshot."""
+    from granstat import network
+    from granstat.dataset import open_dataset
+
+    ds = open_dataset(store.path(step.context["dataset"]))
+    params = step.params
+    summary = network.summary(ds, zmin=params["zmin"], threshold=params["threshold"])
+    summary.attrs["scene_member"] = ds.attrs.get("scene_member", "")
+    nc_path, csv_path = (store.path(p) for p in step.outputs[:2])
+    os.makedirs(os.path.dirname(nc_path), exist_ok=True)
+    with atomic_path(nc_path) as tmp:
+        summary.to_netcdf(tmp, engine="netcdf4")
+    with atomic_path(csv_path) as tmp:
+        summary.to_dataframe().to_csv(tmp)
+    note = f"{summary.sizes['snapshot']} snapshot(s)"
+    if params["roses"]:
+        from matplotlib.figure import Figure
+
+        from granstat.plot import rose, save_figure
+
+        orientation = network.orientation(ds, bins=params["bins"])
+        n = max(ds.granstat.n_snapshots, 1)
+        figure = Figure(figsize=(3.2 * n, 6.4), layout="constrained")
+        for k in range(ds.granstat.n_snapshots):
+            load = f" ({float(ds['applied_load'].values[k]):g} N)" if "applied_load" in ds else ""
+            rose(orientation, k, ax=figure.add_subplot(2, n, k + 1, projection="polar"),
+                 title=f"contacts, snapshot {k}{load}")
+            rose(orientation, k, variable="mean_normal_force",
+                 ax=figure.add_subplot(2, n, n + k + 1, projection="polar"), title="mean normal force [N]")
+        path = store.path(step.outputs[2])
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        save_figure(figure, path, params["format"], dpi=params["dpi"], style=params.get("style"))
+        note += ", roses"
+    return note
+
+
 def _as_figure(result):
     """The Figure a plot returned (granstat's plots return one; a plugin's may return axes)."""
     if hasattr(result, "savefig"):
@@ -398,11 +438,18 @@ def _pool(step: Step, store: Store) -> str:
         )
     n_snapshots = counts.pop()
     shared = [name for name in CONTACT_VARIABLES if all(name in ds.variables for ds in datasets)]
+    # particle ids made distinct per member (member m's ids + m * stride; walls keep their negative ids),
+    # so the pooled contact network is the members' disjoint union (rattlers, coordination stay per pack)
+    stride = 1 + max((int(max(ds[n].values.max(initial=0) for n in ("particle_i", "particle_j")))
+                      for ds in datasets if "particle_i" in ds.variables), default=0)
     snapshots = []
     for k in range(n_snapshots):
         snapshot = {}
         for name in shared:
-            snapshot[name] = np.concatenate([ds[name].values[ds.granstat.contact_slice(k)] for ds in datasets])
+            parts = [ds[name].values[ds.granstat.contact_slice(k)] for ds in datasets]
+            if name in ("particle_i", "particle_j"):
+                parts = [np.where(part > 0, part + m * stride, part) for m, part in enumerate(parts)]
+            snapshot[name] = np.concatenate(parts)
         if all("applied_load" in ds.variables for ds in datasets):
             loads = np.array([ds["applied_load"].values[k] for ds in datasets])
             if np.all(loads == loads[0]):
@@ -428,6 +475,7 @@ def _pool(step: Step, store: Store) -> str:
 
 
 _KINDS = {
+    "network-stats": _network_stats,
     "pool": _pool,
     "source": _source,
     "source-step": _source_step,

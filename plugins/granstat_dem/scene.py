@@ -26,7 +26,8 @@ apart), all of these hold:
   particles; the mean contact force where there is neither), and with
   friction its net torque below ``balance_tolerance F_ref r_i``.  The
   load-bearing particles are those left with at least ``zmin`` contacts
-  (walls included) after the iterative removal of :func:`rattlers`: the
+  (walls included) after the iterative removal of rattlers
+  (:func:`granstat.network.find_rattlers`): the
   fewest that can hold a disk in place, d + 1 = 3 without friction, 2 with.
   The others (*rattlers*) carry at most their own weight: a frictionless
   sphere on two others may creep for a long time before it balances, and a
@@ -79,7 +80,7 @@ import numpy as np
 
 from granstat_dem import materials as _materials
 
-__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES", "rattlers"]
+__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES"]
 
 RELAXATION_MODES = ("dynamics", "quasistatic")
 
@@ -846,11 +847,21 @@ class Simulation:
 
     # -- output ------------------------------------------------------------
     def contacts(self) -> dict:
-        """Every contact (pairs first, then walls) with forces (N), ids and contact points (m)."""
+        """Every contact (pairs first, then walls) with forces (N), ids, contact points and vectors (m).
+
+        The vectors live in the x-z plane (``force_y = branch_y = 0``).  With ``n`` the unit vector
+        from particle i to j (or from i towards the wall) and ``t = (-n_z, n_x)``, the total force on
+        i is ``F = -f_n n + f_t t``: ``f_n`` the normal force and ``f_t`` the signed tangential
+        spring of the history (the kernels' ``F_t = spring + eta_t v_t``, whose damping part
+        vanishes in a static pack).  The branch vector runs from the centre of i to the centre of
+        j, or to the contact point for a wall.  Per particle, the force vectors plus gravity sum to
+        the net force (0 in a settled pack).
+        """
         K = self._K
         k, i, j, delta, nvec = self._pairs()
         fn = self.normal_pair[k]
-        ft = np.abs(self.tangential_pair[k]) if self.frictional else np.zeros(k.size)
+        ft_signed = self.tangential_pair[k] if self.frictional else np.zeros(k.size)
+        ft = np.abs(ft_signed)
         ri = self.radius[i]
         cpx = self.pos[i, 0] + (ri - 0.5 * delta) * nvec[:, 0]
         cpz = self.pos[i, 1] + (ri - 0.5 * delta) * nvec[:, 1]
@@ -861,9 +872,17 @@ class Simulation:
         normals = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
         wr = self.radius[wi]
         wfn = self.normal_wall[wi, ww]
-        wft = np.abs(self.tangential_wall[wi, ww]) if self.frictional else np.zeros(wi.size)
+        wft_signed = self.tangential_wall[wi, ww] if self.frictional else np.zeros(wi.size)
+        wft = np.abs(wft_signed)
         wcx = self.pos[wi, 0] + (wr - 0.5 * wdelta) * normals[ww, 0]
         wcz = self.pos[wi, 1] + (wr - 0.5 * wdelta) * normals[ww, 1]
+        wn = normals[ww]
+        # F = -f_n n + f_t t, t = (-n_z, n_x): as the kernels add it to the particle
+        fx = np.concatenate([-fn * nvec[:, 0] - ft_signed * nvec[:, 1], -wfn * wn[:, 0] - wft_signed * wn[:, 1]])
+        fz = np.concatenate([-fn * nvec[:, 1] + ft_signed * nvec[:, 0], -wfn * wn[:, 1] + wft_signed * wn[:, 0]])
+        d = self.pos[j] - self.pos[i]
+        bx = np.concatenate([d[:, 0], wcx - self.pos[wi, 0]])
+        bz = np.concatenate([d[:, 1], wcz - self.pos[wi, 1]])
         return {
             "normal_force": np.concatenate([fn, wfn]),
             "tangential_force": np.concatenate([ft, wft]),
@@ -873,6 +892,12 @@ class Simulation:
             "contact_y": np.zeros(k.size + wi.size),
             "contact_z": np.concatenate([cpz, wcz]),
             "overlap": np.concatenate([delta, wdelta]),
+            "force_x": fx,
+            "force_y": np.zeros(k.size + wi.size),
+            "force_z": fz,
+            "branch_x": bx,
+            "branch_y": np.zeros(k.size + wi.size),
+            "branch_z": bz,
             "relative_overlap": np.concatenate([rel, wdelta / (2.0 * wr)]),
         }
 
@@ -896,6 +921,10 @@ class Simulation:
             mean_relative_overlap=float(rel.mean()) if rel.size else 0.0,
             max_relative_overlap=float(rel.max()) if rel.size else 0.0,
         )
+        if self.wall[K.W_PFREE] > 0.5:  # the box the particles are in: width x (piston - bottom), an area
+            area = self.scene.width * (self.wall[K.W_PISTON] - self.wall[K.W_BOTTOM])
+            snap["box_volume"] = (float(area), {"units": "m^2", "long_name": "area of the box in the x-z plane "
+                                                "(walls to the piston)"})
         snap["dt"] = (self.current_timestep, {"units": "s", "long_name": "integration time step"})
         snap["kinetic_energy"] = (float(self.kinetic_energy()), {"units": "J", "long_name": "kinetic energy of particles and piston"})
         self.positions.append(self.pos.copy())
@@ -915,10 +944,18 @@ class Simulation:
         return 2 if self.frictional else 3
 
     def rattlers(self) -> np.ndarray:
-        """(N,) bool: the particles left out of the force criterion (:func:`rattlers` with :attr:`backbone_contacts`)."""
+        """(N,) bool: the particles left out of the force criterion.
+
+        :func:`granstat.network.find_rattlers` (iterative removal, walls never
+        removed) with ``zmin`` = :attr:`backbone_contacts`.
+        """
+        from granstat.network import find_rattlers
+
         _, i, j, _, _ = self._pairs()
-        walls = np.count_nonzero(self._wall_overlaps() > 0, axis=1)
-        return rattlers(i, j, walls, zmin=self.backbone_contacts)
+        wall_rows, _ = np.nonzero(self._wall_overlaps() > 0)
+        rattler, _ = find_rattlers(self.scene.n_particles, np.concatenate([i, wall_rows]),
+                                   np.concatenate([j, np.full(wall_rows.size, -1)]), self.backbone_contacts)
+        return rattler
 
     def load_bearing_kinetic_energy(self) -> float:
         """Kinetic energy (J) of the particles that are not rattlers, and of the piston."""
@@ -1003,26 +1040,3 @@ class Simulation:
         f = self.force.copy()
         f[:, 1] -= self.mass * self.params[K.P_GRAVITY]
         return f
-
-
-def rattlers(particle_i: np.ndarray, particle_j: np.ndarray, wall_contacts: np.ndarray, zmin: int) -> np.ndarray:
-    """Rattlers: particles left with fewer than ``zmin`` contacts after iterative removal.
-
-    ``particle_i``, ``particle_j`` are the 0-based indices of the particle
-    pairs in contact, ``wall_contacts`` (N,) each particle's number of wall
-    contacts (walls are never removed).  A particle with fewer than ``zmin``
-    contacts is removed with its contacts, which may leave a neighbour below
-    ``zmin``; this repeats until no particle is left below it.  Returns an
-    (N,) bool array.  Each sweep costs O(N + N_c).
-    """
-    n = wall_contacts.size
-    rattler = np.zeros(n, dtype=bool)
-    alive = np.ones(particle_i.size, dtype=bool)
-    while True:
-        i, j = particle_i[alive], particle_j[alive]
-        z = wall_contacts + np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
-        new = (z < zmin) & ~rattler
-        if not new.any():
-            return rattler
-        rattler |= new
-        alive &= ~(rattler[particle_i] | rattler[particle_j])
