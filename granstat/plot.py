@@ -758,5 +758,8 @@ def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", a
         for start in starts:
             ax.bar(start, values, width=width, align="edge", color=ROSE_COLOR, edgecolor=DATA["color"],
                    linewidth=0.4)
+        from matplotlib.ticker import MaxNLocator
+
+        ax.yaxis.set_major_locator(MaxNLocator(3))  # three radial labels: fewer figures drawn over the bars
         ax.set_title(title if title is not None else label_from_attrs(orientation[variable], variable))
     return _finish(fig, style, path, format, dpi, created=created)
