@@ -222,16 +222,18 @@ class _UniformSpline:
     """A natural cubic spline on a uniform grid, evaluated with O(1) indexing (fast for 1e5 points)."""
 
     def __init__(self, t0: float, step: float, coefficients: np.ndarray):
-        # one extra (repeated) interval so that t = t_hi indexes inside the table
         self.t0, self.step = t0, step
-        self.c = np.ascontiguousarray(np.concatenate([coefficients, coefficients[:, -1:]], axis=1))
+        self.c = np.ascontiguousarray(coefficients)
+        #: number of intervals; position ``last`` is the last knot t_hi
         self.last = coefficients.shape[1]
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         position = (t - self.t0) * (1.0 / self.step)
         if position.min() < 0 or position.max() > self.last:  # outside the grid: clamp (extrapolate)
             position = np.clip(position, 0.0, float(self.last))
-        index = position.astype(np.int64)
+        # the last knot (position == last) is the right end of the last interval, d = step there:
+        # indexing a repeated interval at d = 0 returned the value of the knot before
+        index = np.minimum(position.astype(np.int64), self.last - 1)
         d = (position - index) * self.step
         c0, c1, c2, c3 = self.c
         return ((c0[index] * d + c1[index]) * d + c2[index]) * d + c3[index]
