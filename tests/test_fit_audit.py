@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy import integrate
 from scipy.interpolate import CubicSpline
 
 import granstat as gs
@@ -25,3 +26,38 @@ def test_uniform_spline_is_exact_at_every_knot_including_the_last():
     t = np.linspace(0.0, 1.0, 101)
     np.testing.assert_allclose(spline(t), CubicSpline(grid, grid**2)(t), atol=1e-14)
     assert spline(np.array([1.5]))[0] == pytest.approx(1.0) and spline(np.array([-0.5]))[0] == pytest.approx(0.0)
+
+
+# --------------------------------------------------------------------------- (2) numerical CDF knots
+@pytest.mark.parametrize("name,params", [
+    ("time-fractional", {"beta": 1.4, "scale": 1.0}),
+    ("time-fractional", {"beta": 0.5, "scale": 0.7}),
+    ("space-time-fractional", {"alpha": 1.6, "beta": 0.9, "scale": 1.3}),
+])
+def test_numerical_cdf_near_the_merged_knots(name, params):
+    """Around x = 0.1 scale (the knot geometric and linear panels share) and x = 10 scale (its image in
+    u = 1/x), the interpolated CDF and sf agree with quadrature of the pdf."""
+    model = _model(name)
+    values = model.values(params)
+    s = values["scale"]
+    pdf = lambda t: float(model.pdf(t, values))  # noqa: E731
+    x = s * np.array([0.095, 0.0999, 0.1, 0.1001, 0.103])
+    direct = np.array([integrate.quad(pdf, 0, xi, epsabs=1e-15, epsrel=1e-13, limit=200)[0] for xi in x])
+    np.testing.assert_allclose(model.cdf(x, values), direct, rtol=0, atol=1e-8)
+    # the slope of the CDF at the knot is the density (it was off by 8-26 %)
+    h = 1e-6 * s
+    slope = (model.cdf(0.1 * s + h, values) - model.cdf(0.1 * s - h, values)) / (2 * h)
+    assert slope == pytest.approx(pdf(0.1 * s), rel=1e-3)
+    x = s * np.array([9.5, 9.99, 10.0, 10.01, 10.3])
+    tail = np.array([integrate.quad(pdf, xi, 4 * xi, epsabs=0, epsrel=1e-12, limit=200)[0]
+                     + integrate.quad(pdf, 4 * xi, np.inf, epsabs=0, epsrel=1e-12, limit=200)[0] for xi in x])
+    measurable = tail > 1e-30  # the light M-Wright tails underflow the sf tables far out
+    np.testing.assert_allclose(model.sf(x, values)[measurable], tail[measurable], rtol=1e-4, atol=0)
+
+
+def test_merge_knots():
+    from granstat.models.base import _LOWER_EDGES, merge_knots
+
+    assert np.all(np.diff(_LOWER_EDGES) > 1e-6 * _LOWER_EDGES[1:])
+    merged = merge_knots(np.array([0.3, 0.1, 0.09999999999999999, 0.0, 0.2]))
+    np.testing.assert_array_equal(merged, [0.0, 0.09999999999999999, 0.2, 0.3])

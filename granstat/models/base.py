@@ -64,10 +64,28 @@ lmfit.Parameters
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(12)
 
 
+def merge_knots(knots: np.ndarray, rtol: float = 1e-6) -> np.ndarray:
+    """Sorted knots with near-duplicates merged: a knot within ``rtol`` (relative) of the one kept
+    before it is dropped.
+
+    ``np.unique`` keeps 0.09999999999999999 and 0.1 (geometric and linear grids meeting): a
+    panel of width 1.4e-17 whose end values differ by the quadrature's rounding gives a
+    monotone interpolant a near-infinite slope there (CDF errors of 1e-4 around the knot).
+    """
+    knots = np.sort(np.asarray(knots, dtype=np.float64).ravel())
+    if knots.size == 0:
+        return knots
+    kept = [knots[0]]
+    for x in knots[1:]:
+        if x - kept[-1] > rtol * max(abs(x), abs(kept[-1])):
+            kept.append(x)
+    return np.array(kept)
+
+
 def _panel_edges() -> np.ndarray:
     near = np.geomspace(1e-10, 1.0, 161)
     bulk = np.linspace(0.01, 1.0, 199)
-    return np.unique(np.concatenate([[0.0], near, bulk]))
+    return merge_knots(np.concatenate([[0.0], near, bulk]))
 
 
 _LOWER_EDGES = _panel_edges()  # in x = f/scale, 0 .. 1
@@ -83,6 +101,45 @@ def _panel_integrals(func: Callable[[np.ndarray], np.ndarray], edges: np.ndarray
     return np.concatenate([[0.0], np.cumsum(half * (values @ _GL_WEIGHTS))])
 
 
+class _LogHermite:
+    """Interpolant of a nondecreasing cumulative integral C(x) >= 0 from its values and exact slopes.
+
+    A cubic Hermite spline of ln C with slopes C'/C (the integrand over the integral): fourth-order
+    accurate, and relative rather than absolute, so a steep light tail (sf ~ exp(-x^(4/3))) is as
+    accurate as the bulk; a monotone PCHIP of C itself, which estimates the slopes from the values,
+    was off by 1e-2 relative there.  Below the first knot where C > 0 it is continued as a power
+    law with the exponent x C'/C of that knot.  Where the integrand is not finite at a knot (a
+    density with a pole at 0) the PCHIP slope of ln C stands in.
+    """
+
+    def __init__(self, knots: np.ndarray, values: np.ndarray, slopes: np.ndarray):
+        from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+
+        positive = values > 0
+        self.knots = knots[positive]
+        log_values = np.log(values[positive])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            log_slopes = np.asarray(slopes, dtype=np.float64)[positive] / values[positive]
+        bad = ~np.isfinite(log_slopes) | (log_slopes < 0)
+        if np.any(bad) and self.knots.size > 1:
+            log_slopes = np.where(bad, PchipInterpolator(self.knots, log_values).derivative()(self.knots),
+                                  log_slopes)
+        self.first_value = float(values[positive][0])
+        self.exponent = max(float(self.knots[0] * log_slopes[0]), 0.0) if self.knots.size else 0.0
+        self.top = float(self.knots[-1]) if self.knots.size else 0.0
+        self._spline = CubicHermiteSpline(self.knots, log_values, log_slopes) if self.knots.size > 1 else None
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        if self._spline is None:
+            return np.zeros(x.shape)
+        inside = x >= self.knots[0]
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore", under="ignore"):
+            head = self.first_value * np.power(np.maximum(x, 0.0) / self.knots[0], self.exponent)
+            body = np.exp(self._spline(np.clip(x, self.knots[0], self.top)))
+        return np.where(inside, body, np.where(x > 0, head, 0.0))
+
+
 class _NumericCDF:
     """CDF of a density on [0, inf) by Gauss-Legendre panels, interpolated monotonically.
 
@@ -93,8 +150,6 @@ class _NumericCDF:
     """
 
     def __init__(self, standard_pdf: Callable[[np.ndarray], np.ndarray]):
-        from scipy.interpolate import PchipInterpolator
-
         lower = _panel_integrals(standard_pdf, _LOWER_EDGES)
 
         def tail_integrand(u):
@@ -105,8 +160,8 @@ class _NumericCDF:
         self.total = float(lower[-1] + upper[-1])
         # normalize away the (tiny) quadrature error so F runs exactly from 0 to 1
         with np.errstate(all="ignore"):
-            self._lower = PchipInterpolator(_LOWER_EDGES, lower / self.total)
-            self._upper = PchipInterpolator(_UPPER_EDGES, upper / self.total)
+            self._lower = _LogHermite(_LOWER_EDGES, lower / self.total, standard_pdf(_LOWER_EDGES) / self.total)
+            self._upper = _LogHermite(_UPPER_EDGES, upper / self.total, tail_integrand(_UPPER_EDGES) / self.total)
 
     def cdf(self, x: np.ndarray) -> np.ndarray:
         x = np.maximum(np.asarray(x, dtype=np.float64), 0.0)
