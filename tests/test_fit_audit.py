@@ -61,3 +61,54 @@ def test_merge_knots():
     assert np.all(np.diff(_LOWER_EDGES) > 1e-6 * _LOWER_EDGES[1:])
     merged = merge_knots(np.array([0.3, 0.1, 0.09999999999999999, 0.0, 0.2]))
     np.testing.assert_array_equal(merged, [0.0, 0.09999999999999999, 0.2, 0.3])
+
+
+# --------------------------------------------------------------------------- (3) means that do not exist
+@pytest.mark.parametrize("name,params", [
+    ("neutral-fractional", {"alpha": 0.8, "scale": 1.0}),   # gave -3.54
+    ("neutral-fractional", {"alpha": 1.0, "scale": 1.0}),   # the folded Cauchy law: gave 92.3
+    ("space-time-fractional", {"alpha": 0.8, "beta": 0.9, "scale": 1.0}),
+])
+def test_mean_is_infinite_where_the_tail_makes_it_diverge(name, params):
+    model = _model(name)
+    assert model.tail_index(model.values(params)) <= 1.0
+    assert model.mean(params) == math.inf
+
+
+@pytest.mark.parametrize("name,params", [
+    ("gaussian", {"scale": 0.37}), ("exponential", {"scale": 2.5}),
+    ("stretched-exponential", {"beta": 0.6, "scale": 1.3}), ("q", {"k": 0.7}),
+    ("mueth", {"b": -2.0, "beta": 0.8}), ("mueth-generalized", {"b": 0.98, "c": 1.1, "d": 1.8}),
+    ("neutral-fractional", {"alpha": 1.3, "scale": 2.0}), ("time-fractional", {"beta": 0.5, "scale": 0.7}),
+    ("space-time-fractional", {"alpha": 1.8, "beta": 1.5, "scale": 1.2}),
+])
+def test_finite_means_match_quadrature(name, params):
+    model = _model(name)
+    values = model.values(params)
+    s = model._scale_of(values)
+    pieces = [(0, s), (s, 10 * s), (10 * s, 1e3 * s), (1e3 * s, np.inf)]
+    direct = sum(integrate.quad(lambda x: x * float(model.pdf(x, values)), a, b, limit=500, epsabs=1e-13,
+                                epsrel=1e-12)[0] for a, b in pieces)
+    assert model.mean(values) == pytest.approx(direct, rel=1e-7)
+
+
+def test_default_tail_index_is_estimated_from_the_density():
+    from granstat.models import ForceModel
+
+    neutral = _model("neutral-fractional")
+    for alpha in (0.7, 1.0, 1.6):
+        assert ForceModel.tail_index(neutral, neutral.values(alpha=alpha)) == pytest.approx(alpha, abs=1e-5)
+    for name in ("gaussian", "mueth-generalized", "time-fractional"):
+        model = _model(name)
+        assert ForceModel.tail_index(model, model.values()) == math.inf
+
+
+def test_fit_table_reports_the_implied_mean():
+    f = _model("neutral-fractional").rvs(1500, alpha=0.9, scale=1.0, seed=1)
+    report = gs.fit(f, models=["neutral-fractional", "q", "gaussian"])
+    table = report.table.set_index("model")
+    assert table.loc["neutral-fractional", "mean"] == math.inf  # alpha ~ 0.9
+    assert table.loc["q", "mean"] == pytest.approx(1.0)
+    gauss = report.result("gaussian")
+    assert table.loc["gaussian", "mean"] == pytest.approx(2 * gauss.params["scale"] / math.sqrt(math.pi))
+    assert "mean=inf" in report.format()

@@ -479,6 +479,17 @@ def _maximize(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
     return newton_refine(full_nll, best, free, bounds), full_nll
 
 
+def derived_values(model: ForceModel, values: dict) -> dict[str, float]:
+    """The model's derived values plus ``mean``, the mean of f the fitted law implies (``inf`` where its
+    tail makes it diverge, NaN where the values leave the bounds)."""
+    out = {k: float(v) for k, v in model.derived(values).items()}
+    try:
+        out["mean"] = float(model.mean(values))
+    except InputError:
+        out["mean"] = math.nan
+    return out
+
+
 def _finish(model, result: FitResult, sample_sorted: np.ndarray | None, edges, counts, n_total,
             nll_for_curvature, confidence: float) -> FitResult:
     """Standard errors, derived values, chi2, KS, AD and Wald intervals."""
@@ -497,19 +508,21 @@ def _finish(model, result: FitResult, sample_sorted: np.ndarray | None, edges, c
     for p in free:
         result.ci_low[p] = values[p] - z * result.stderr[p]
         result.ci_high[p] = values[p] + z * result.stderr[p]
-    # derived values and their delta-method errors
+    # derived values (the implied mean among them) and their delta-method errors
+    shape = {p: values[p] for p in model.parameters}
     try:
-        result.derived = {k: float(v) for k, v in model.derived(values).items()}
+        result.derived = derived_values(model, shape)
         if result.derived and free and np.all(np.isfinite(cov)):
             grads = []
             for p in free:
                 h = 1e-6 * max(abs(values[p]), 1e-3)
-                up = model.derived({**values, p: values[p] + h})
-                down = model.derived({**values, p: values[p] - h})
+                up = derived_values(model, {**shape, p: values[p] + h})
+                down = derived_values(model, {**shape, p: values[p] - h})
                 grads.append({k: (up[k] - down[k]) / (2 * h) for k in result.derived})
             for k in result.derived:
                 g = np.array([grads[i][k] for i in range(len(free))])
-                result.derived_stderr[k] = float(math.sqrt(max(g @ cov @ g, 0.0)))
+                variance = float(g @ cov @ g) if np.all(np.isfinite(g)) else math.nan
+                result.derived_stderr[k] = math.sqrt(max(variance, 0.0)) if math.isfinite(variance) else math.nan
     except (InputError, ValueError, ZeroDivisionError, OverflowError):
         pass
     if edges is not None and counts is not None:

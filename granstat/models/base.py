@@ -350,11 +350,49 @@ class ForceModel(lmfit.Model):
         values = self.values(params, **kwargs)
         return _model_distribution(self)(**{p: values[p] for p in self.parameters})
 
+    def tail_index(self, values: dict[str, float]) -> float:
+        """The order r of the power-law tail P(f) ~ f^-(1+r): moments E f^m exist only for m < r.
+
+        ``inf`` for a tail that falls faster than every power (exponential, Gaussian,
+        stretched exponential, M-Wright).  Built-in models give it exactly (the neutral
+        law: r = alpha).  The default estimates it from the density itself: the local
+        exponent -d ln P / d ln f - 1 at f = 1e6 and 1e8 scales; a density that has
+        underflowed there, or whose exponent still grows, has no power-law tail (inf).
+        Override it where the tail is known.
+        """
+        scale = self._scale_of(values)
+        x = scale * np.array([1e6, 1.1e6, 1e8, 1.1e8])
+        with np.errstate(all="ignore"):
+            logp = np.asarray(self.logpdf(x, values), dtype=float)
+        if not np.all(np.isfinite(logp)):
+            return math.inf
+        near = -(logp[1] - logp[0]) / math.log(1.1) - 1.0
+        far = -(logp[3] - logp[2]) / math.log(1.1) - 1.0
+        if far > near + 0.05 or far > 50:
+            return math.inf
+        return max(float(far), 0.0)
+
+    def mean_standard(self, values: dict[str, float]) -> float | None:
+        """The mean in closed form where the model has one (None: by quadrature); never called where
+        the tail makes the mean infinite."""
+        return None
+
     def mean(self, params: dict | None = None, /, **kwargs: float) -> float:
-        """Mean of f under the model (numerical quadrature)."""
+        """Mean of f under the model; ``inf`` where it diverges.
+
+        The mean exists only where the tail index (:meth:`tail_index`) exceeds 1: the
+        neutral-fractional law at alpha <= 1 (alpha = 1 is the folded Cauchy law), the
+        space-time law at alpha <= 1 have an infinite mean.  Elsewhere: the closed form
+        (:meth:`mean_standard`) or quadrature.
+        """
         from scipy.integrate import quad
 
         values = self.values(params, **kwargs)
+        if not self.tail_index(values) > 1.0:
+            return math.inf
+        closed = self.mean_standard(values)
+        if closed is not None:
+            return float(closed)
         scale = self._scale_of(values)
         head = quad(lambda x: x * self.pdf(x, values), 0, scale, limit=200)[0]
         tail = quad(lambda x: x * self.pdf(x, values), scale, np.inf, limit=200)[0]

@@ -8,6 +8,8 @@ profiles it out and searches beta alone.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy import special as sc
 
@@ -41,6 +43,12 @@ class ExponentialModel(ForceModel):
     def sample(self, size, values, rng):
         return rng.exponential(values["scale"], size)
 
+    def tail_index(self, values):
+        return math.inf
+
+    def mean_standard(self, values):
+        return values["scale"]
+
 
 class StretchedExponentialModel(ForceModel):
     """P(f) = beta / (s Gamma(1/beta)) exp(-(f/s)^beta) (generalized gamma with d = p)."""
@@ -73,6 +81,10 @@ class StretchedExponentialModel(ForceModel):
         beta, scale = values["beta"], values["scale"]
         return scale * rng.gamma(1.0 / beta, 1.0, size) ** (1.0 / beta)
 
-    def derived(self, values):
+    def tail_index(self, values):
+        return math.inf
+
+    def mean_standard(self, values):
+        """<f> = s Gamma(2/beta) / Gamma(1/beta)."""
         b, s = values["beta"], values["scale"]
-        return {"mean": float(s * np.exp(sc.gammaln(2 / b) - sc.gammaln(1 / b)))}
+        return float(s * np.exp(sc.gammaln(2 / b) - sc.gammaln(1 / b)))

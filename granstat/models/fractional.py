@@ -102,6 +102,13 @@ class TimeFractionalModel(ForceModel):
             return np.abs(rng.normal(0.0, math.sqrt(2.0), size)) * scale
         return scale * mwright_variates(nu, size, rng)
 
+    def tail_index(self, values):
+        return math.inf  # M_nu(x) ~ exp(-c x^(1/(1-nu))): every moment exists
+
+    def mean_standard(self, values):
+        """<f> = s / Gamma(nu + 1) (moments of M_nu: n! / Gamma(nu n + 1))."""
+        return values["scale"] / math.gamma(0.5 * values["beta"] + 1.0)
+
     def derived(self, values):
         return {"D": values["scale"] ** 2, "alpha": 2.0, "nu": 0.5 * values["beta"]}
 
@@ -144,6 +151,16 @@ class NeutralFractionalModel(ForceModel):
             if abs(alpha - guess["alpha"]) > 0.15:
                 starts.append(self._clip({"alpha": alpha, "scale": guess["scale"]}))
         return starts
+
+    def tail_index(self, values):
+        """K(zeta) ~ zeta^(alpha - 1) / zeta^(2 alpha) = zeta^-(1 + alpha): r = alpha."""
+        return values["alpha"]
+
+    def mean_standard(self, values):
+        """<f> = 2 s / (alpha sin(pi/alpha)) for alpha > 1 (u = zeta^alpha turns the integral into
+        int_0^inf u^(1/alpha) du / (1 + 2 u cos(pi alpha/2) + u^2))."""
+        alpha = values["alpha"]
+        return 2.0 * values["scale"] / (alpha * math.sin(math.pi / alpha))
 
     def derived(self, values):
         return {"D": values["scale"] ** values["alpha"], "beta": values["alpha"]}
@@ -217,6 +234,19 @@ class SpaceTimeFractionalModel(ForceModel):
             tau = mwright_variates(beta, size, rng)
             return scale * np.abs(tau ** (1.0 / alpha) * symmetric_stable_variates(alpha, size, rng))
         return scale * np.abs(symmetric_stable_variates(alpha, size, rng))  # beta = 1 > alpha
+
+    def tail_index(self, values):
+        """G ~ f^-(1 + alpha) for alpha < 2 (the Riesz derivative's stable tail); alpha = 2: M-Wright tail."""
+        return values["alpha"] if values["alpha"] < 2.0 else math.inf
+
+    def mean_standard(self, values):
+        """beta <= alpha: X = s R |Y| (the sampler's Mellin convolution), so <f> = s <R> <|Y|> with
+        <R> = 1 / Gamma(beta/alpha + 1) (R ~ M_(beta/alpha)) and <|Y|> = 2 / (alpha sin(pi/alpha))
+        (the folded neutral law; 1 at alpha = 2).  alpha < beta <= 1 has alpha < 1: no mean."""
+        alpha, beta = values["alpha"], values["beta"]
+        if beta > alpha:
+            return None
+        return values["scale"] / math.gamma(beta / alpha + 1.0) * 2.0 / (alpha * math.sin(math.pi / alpha))
 
     def derived(self, values):
         return {"D": values["scale"] ** values["alpha"]}

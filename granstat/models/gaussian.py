@@ -7,6 +7,8 @@ on f >= 0).  Maximum likelihood is closed form: s^2 = <f^2> / 2.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from granstat.models import _pdfs
@@ -38,6 +40,13 @@ class GaussianModel(ForceModel):
 
     def sample(self, size, values, rng):
         return np.abs(rng.normal(0.0, np.sqrt(2.0) * values["scale"], size))
+
+    def tail_index(self, values):
+        return math.inf
+
+    def mean_standard(self, values):
+        """<f> = 2 s / sqrt(pi)."""
+        return 2.0 * values["scale"] / math.sqrt(math.pi)
 
     def derived(self, values):
         return {"D": values["scale"] ** 2, "alpha": 2.0, "beta": 1.0}

@@ -11,6 +11,8 @@ and is reported as a derived value.  b <= 1 keeps P(f) >= 0 at f = 0.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from granstat.models import _pdfs
@@ -82,6 +84,15 @@ class MuethGeneralizedModel(ForceModel):
                 out = np.concatenate([out, draw[keep]])
             return out[:size]
         return self.ppf(rng.uniform(size=size), values)
+
+    def tail_index(self, values):
+        return math.inf
+
+    def mean_standard(self, values):
+        """<f> = [1/d^2 - b (1 - d I(c, d)) / (2 c)] / Z, I(c, d) = int_0^inf exp(-c f^2 - d f) df."""
+        b, c, d = self._bcd(values)
+        integral = _pdfs._gauss_exp_integral(c, d)
+        return float((1.0 / d**2 - b * (1.0 - d * integral) / (2.0 * c)) / _pdfs.mueth_normalization(b, c, d))
 
     def _scale_of(self, values):
         return 1.0 / self._bcd(values)[2]

@@ -7,6 +7,8 @@ through <f> and <ln f>, so the fit is a one-dimensional search.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy import special as sc
 
@@ -53,6 +55,13 @@ class QModel(ForceModel):
     def sample(self, size, values, rng):
         k = values["k"]
         return rng.gamma(k, 1.0 / k, size)
+
+    def tail_index(self, values):
+        return math.inf
+
+    def mean_standard(self, values):
+        """<f> = 1 for every k (a gamma law of shape k and rate k)."""
+        return 1.0
 
     def derived(self, values):
         return {"variance": 1.0 / values["k"]}
