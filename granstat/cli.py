@@ -243,8 +243,9 @@ def _add_fit_arguments(p) -> None:
     p.add_argument("--bootstrap", type=int, default=0, help="parametric-bootstrap replicates for p-values (0)")
     p.add_argument("--zeros", choices=("drop", "keep", "error"), default="drop", help="zero forces (drop)")
     p.add_argument("--seed", type=int, default=0, help="seed of the subsample search and bootstrap")
-    p.add_argument("--intervals", choices=("wald", "profile"), default="wald",
-                   help="confidence intervals without bootstrap (wald)")
+    p.add_argument("--intervals", choices=("auto", "wald", "profile"), default="auto",
+                   help="confidence intervals without bootstrap (auto: each model's choice from the coverage "
+                        "study; every interval stays within the bounds)")
     p.add_argument("--free-amplitude", action="store_true",
                    help="binned fits: a free amplitude on top of the normalized density (the paper's Mueth fits)")
 

@@ -79,7 +79,7 @@ def fit(
     free_amplitude: bool = False,
     bootstrap: int = 0,
     confidence: float = 0.95,
-    intervals: str = "wald",
+    intervals: str = "auto",
     n_total: float | None = None,
     seed: int | None = 0,
     progress: bool = False,
@@ -122,7 +122,11 @@ def fit(
     confidence
         Probability of the intervals.
     intervals
-        ``"wald"`` or ``"profile"`` (replaced by bootstrap intervals when ``bootstrap`` > 0).
+        ``"auto"`` (default: each model's choice for the sample size, from the coverage study in
+        docs/fitting.md), ``"wald"`` or ``"profile"`` (replaced by bootstrap intervals when
+        ``bootstrap`` > 0).  Every interval respects the parameter's bounds: a Wald interval that
+        would cross one is replaced by the profile-likelihood interval, which ends at the bound
+        where the data allow every value up to it.
     n_total
         Binned input: N in E_j = N p_j (default: the P(f)'s ``n_total`` or the sum of the counts).
     seed

@@ -548,7 +548,7 @@ def fit_sample(
     min_forces: int = 10,
     fix: dict | None = None,
     confidence: float = 0.95,
-    intervals: str = "wald",
+    intervals: str = "auto",
     seed: int = 0,
     _prepared: tuple[np.ndarray, int] | None = None,
 ) -> FitResult:
@@ -575,7 +575,10 @@ def fit_sample(
     confidence
         Probability of the confidence intervals (0.95).
     intervals
-        ``"wald"`` (from the standard errors) or ``"profile"`` (profile likelihood).
+        ``"auto"`` (the model's :meth:`~granstat.models.ForceModel.interval_method` for n forces),
+        ``"wald"`` (from the standard errors) or ``"profile"`` (profile likelihood).  Either way a
+        Wald interval that would cross a bound, or belongs to an estimate on a bound, is replaced
+        by the profile interval, and every interval lies within the bounds.
     seed
         Seed of the subsample used for the multi-start search on large samples.
     """
@@ -584,8 +587,8 @@ def fit_sample(
     model = get_model(model)
     if method not in ("mle", "binned"):
         raise InputError(f"method must be 'mle' or 'binned', got {method!r}", parameter="method")
-    if intervals not in ("wald", "profile"):
-        raise InputError(f"intervals must be 'wald' or 'profile', got {intervals!r}", parameter="intervals")
+    if intervals not in ("wald", "profile", "auto"):
+        raise InputError(f"intervals must be 'wald', 'profile' or 'auto', got {intervals!r}", parameter="intervals")
     if not 0 < confidence < 1:
         raise InputError(f"confidence must be in (0, 1), got {confidence}", parameter="confidence")
     f, n_zero = _prepared if _prepared is not None else prepare_sample(forces, zeros=zeros)
@@ -634,21 +637,26 @@ def fit_sample(
     for p in minimum.at_bound:
         result.stderr[p] = math.nan
         result.ci_low[p] = result.ci_high[p] = math.nan
-    if intervals == "profile":
-        _profile_intervals(model, result, curvature_nll, fixed)
+    _bounded_intervals(model, result, curvature_nll, fixed, _interval_method(model, intervals, n))
     return result
 
 
-def _profile_intervals(model: ForceModel, result: FitResult, nll, fixed: dict) -> None:
-    """Profile-likelihood intervals: where min over the other parameters of -ln L rises by chi2_1/2."""
+def _profile_intervals(model: ForceModel, result: FitResult, nll, fixed: dict,
+                       only: list[str] | None = None) -> None:
+    """Profile-likelihood intervals: where min over the other parameters of -ln L rises by chi2_1/2.
+
+    Searched within the parameter's bounds: where the profile stays below the threshold up to a
+    bound, the interval ends at that bound (a one-sided interval for an estimate on or near it).
+    ``only``: the parameters to do (the others keep their Wald intervals).
+    """
     from scipy.optimize import brentq
 
     free = list(result.free)
     threshold = 0.5 * st.chi2.ppf(result.confidence, 1)
     best = nll(result.params)
     bounds = {p: model.bounds.get(p, (-np.inf, np.inf)) for p in free}
-    result.ci_method = "profile"
-    for p in free:
+    todo = free if only is None else [p for p in free if p in only]
+    for p in todo:
         others = [q for q in free if q != p]
 
         def profile(value, p=p, others=others):
@@ -661,31 +669,104 @@ def _profile_intervals(model: ForceModel, result: FitResult, nll, fixed: dict) -
             return v - best - threshold
 
         se = result.stderr[p]
-        step = se if np.isfinite(se) and se > 0 else 0.1 * max(abs(result.params[p]), 1e-2)
+        x = result.params[p]
+        step = se if np.isfinite(se) and se > 0 else 0.1 * max(abs(x), 1e-2)
         lo_b, hi_b = bounds[p]
         for side, target in (("low", -1), ("high", 1)):
-            x = result.params[p]
             edge = lo_b if side == "low" else hi_b
-            bracket = None
-            for mult in (1.0, 2.0, 4.0, 8.0):
+            bracket, value = None, math.nan
+            for mult in 2.0 ** np.arange(11):  # 1 .. 1024 standard errors (a Hessian near a bound can be far off)
                 trial = x + target * mult * step
                 if (side == "low" and trial <= edge) or (side == "high" and trial >= edge):
-                    trial = edge + (1e-9 * abs(edge) if side == "low" else -1e-9 * abs(edge))
-                    if profile(trial) < 0:
-                        break
-                    bracket = trial
+                    if profile(edge) < 0:
+                        value = float(edge)  # the data allow every value up to the bound
+                    else:
+                        bracket = edge
                     break
                 if profile(trial) >= 0:
                     bracket = trial
                     break
-            if bracket is None:
-                value = math.nan
-            else:
+            if bracket is not None:
                 try:
                     value = brentq(profile, min(x, bracket), max(x, bracket), xtol=1e-6 * max(abs(step), 1e-12))
                 except ValueError:
                     value = math.nan
             (result.ci_low if side == "low" else result.ci_high)[p] = value
+    if set(todo) == set(free):
+        result.ci_method = "profile"
+    elif todo:
+        result.ci_method = f"wald; profile for {', '.join(todo)}"
+
+
+class _WithBounds:
+    """A model seen with extra bounds (the binned fit's free amplitude)."""
+
+    def __init__(self, model, bounds):
+        self._model, self.bounds = model, bounds
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
+
+
+def _interval_method(model: ForceModel, intervals: str, n: int) -> str:
+    """``"wald"`` or ``"profile"``: as asked, or (``"auto"``) the model's choice for n forces
+    (:meth:`~granstat.models.ForceModel.interval_method`, from the coverage study)."""
+    if intervals == "auto":
+        return model.interval_method(n)
+    return intervals
+
+
+def _transformed_wald(model: ForceModel, result: FitResult, names: list[str]) -> None:
+    """Wald intervals in y = logit((x - low) / (high - low)) (or log(x - low), log(high - x) for one
+    finite bound), mapped back: they lie within the bounds.  An estimate on a bound gets the bound
+    as one end and no other (NaN)."""
+    z = st.norm.ppf(0.5 + result.confidence / 2)
+    for p in names:
+        x, se = result.params[p], result.stderr.get(p, math.nan)
+        low, high = model.bounds.get(p, (-np.inf, np.inf))
+        if not (low < x < high) or not np.isfinite(se):
+            result.ci_low[p] = float(low) if x - low <= high - x else math.nan
+            result.ci_high[p] = float(high) if high - x < x - low else math.nan
+            continue
+        if np.isfinite(low) and np.isfinite(high):
+            u = (x - low) / (high - low)
+            y, dy = math.log(u / (1 - u)), 1.0 / ((high - low) * u * (1 - u))
+            back = lambda t: low + (high - low) / (1.0 + math.exp(-t))  # noqa: E731
+        elif np.isfinite(low):
+            y, dy, back = math.log(x - low), 1.0 / (x - low), (lambda t: low + math.exp(t))
+        else:
+            y, dy, back = math.log(high - x), -1.0 / (high - x), (lambda t: high - math.exp(t))
+        ends = sorted((back(y - z * se * abs(dy)), back(y + z * se * abs(dy))))
+        result.ci_low[p], result.ci_high[p] = float(ends[0]), float(ends[1])
+    result.ci_method = f"wald; transformed wald for {', '.join(names)}"
+
+
+def _bounded_intervals(model: ForceModel, result: FitResult, nll, fixed: dict, intervals: str) -> None:
+    """Make every interval respect the bounds: profile intervals for all parameters
+    (``intervals="profile"``) or for those whose Wald interval crosses a bound or whose estimate sits
+    on one; then clip to the bounds (a profile endpoint never leaves them; this guards the rest)."""
+    free = list(result.free)
+    if intervals == "profile":
+        _profile_intervals(model, result, nll, fixed)
+    else:
+        crossing = []
+        for p in free:
+            low, high = model.bounds.get(p, (-np.inf, np.inf))
+            lo, hi = result.ci_low.get(p, math.nan), result.ci_high.get(p, math.nan)
+            if p in result.info.get("at_bound", []) or lo < low or hi > high:
+                crossing.append(p)
+        if crossing and model.expensive and len(free) > 2:
+            # each profile point re-optimizes two or more costly parameters (minutes for the space-time
+            # law): a Wald interval in a coordinate that maps onto the bounds instead
+            _transformed_wald(model, result, crossing)
+        elif crossing:
+            _profile_intervals(model, result, nll, fixed, only=crossing)
+    for p in free:
+        low, high = model.bounds.get(p, (-np.inf, np.inf))
+        if p in result.ci_low and np.isfinite(result.ci_low[p]):
+            result.ci_low[p] = float(min(max(result.ci_low[p], low), high))
+        if p in result.ci_high and np.isfinite(result.ci_high[p]):
+            result.ci_high[p] = float(min(max(result.ci_high[p], low), high))
 
 
 # --------------------------------------------------------------------------- binned
@@ -698,7 +779,7 @@ def fit_histogram(
     fix: dict | None = None,
     free_amplitude: bool = False,
     confidence: float = 0.95,
-    intervals: str = "wald",
+    intervals: str = "auto",
     _sample: np.ndarray | None = None,
 ) -> FitResult:
     """Fit a model to binned counts with the Poisson likelihood (see the module docstring).
@@ -710,6 +791,8 @@ def fit_histogram(
     (E_j = A N p_j), the paper's convention for the Mueth forms.
     """
     model = get_model(model)
+    if intervals not in ("wald", "profile", "auto"):
+        raise InputError(f"intervals must be 'wald', 'profile' or 'auto', got {intervals!r}", parameter="intervals")
     edges = np.asarray(edges, dtype=np.float64).reshape(-1)
     counts = np.asarray(counts, dtype=np.float64).reshape(-1)
     if edges.size != counts.size + 1:
@@ -788,6 +871,10 @@ def fit_histogram(
     for p in minimum.at_bound:
         result.stderr[p] = math.nan
         result.ci_low[p] = result.ci_high[p] = math.nan
-    if intervals == "profile":
-        _profile_intervals(model, result, nll, fixed)
+    if free_amplitude:  # the amplitude is no parameter of the model: give the model its bound too
+        model_bounds = dict(model.bounds, amplitude=bounds["amplitude"])
+        _bounded_intervals(_WithBounds(model, model_bounds), result, nll, fixed,
+                           _interval_method(model, intervals, nobs))
+    else:
+        _bounded_intervals(model, result, nll, fixed, _interval_method(model, intervals, nobs))
     return result

@@ -209,6 +209,10 @@ class ForceModel(lmfit.Model):
     #: Points of that spline (uniform in ln f over the data's range).
     spline_points: ClassVar[int] = 1500
 
+    #: ``intervals="auto"`` gives profile-likelihood intervals to samples of fewer forces than this
+    #: (Wald intervals above); set per model from ``benchmarks/fit_coverage.py`` (docs/fitting.md).
+    profile_below: ClassVar[int] = 0
+
     density: ClassVar[Callable]
     log_density: ClassVar[Callable | None] = None
     cumulative: ClassVar[Callable | None] = None
@@ -349,6 +353,11 @@ class ForceModel(lmfit.Model):
         """A frozen :class:`scipy.stats.rv_continuous` for these parameters (pdf, cdf, ppf, rvs, moments)."""
         values = self.values(params, **kwargs)
         return _model_distribution(self)(**{p: values[p] for p in self.parameters})
+
+    def interval_method(self, n: int) -> str:
+        """The interval method ``intervals="auto"`` uses for a sample of ``n`` forces: ``"profile"``
+        below :attr:`profile_below`, else ``"wald"`` (the coverage study's choice)."""
+        return "profile" if n < self.profile_below else "wald"
 
     def tail_index(self, values: dict[str, float]) -> float:
         """The order r of the power-law tail P(f) ~ f^-(1+r): moments E f^m exist only for m < r.
