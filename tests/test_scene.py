@@ -508,13 +508,31 @@ def test_pooled_fit_gathers_the_seeds_of_each_case(tmp_path):
     results = tmp_path / "results"
     pooled = gs.open(results / "pooled" / "a.nc")
     members = [gs.open(results / "data" / f"a_seed-{s}.nc") for s in (1, 2)]
-    assert pooled.sizes["snapshot"] == 3
+    assert pooled.sizes["snapshot"] == 3 and pooled.attrs["pool_normalize"] == "member"
     for k in range(3):
-        expected = np.concatenate([m.granstat.normal_forces(k) for m in members])
-        assert pooled.granstat.normal_forces(k).tobytes() == expected.tobytes()
+        # the paper's way: each member normalized by its own mean before pooling
+        expected = np.concatenate([m.granstat.normalized_forces(k) for m in members])
+        np.testing.assert_allclose(pooled.granstat.normalized_forces(k), expected, rtol=1e-13)
+        raw = np.concatenate([m.granstat.normal_forces(k) for m in members])
+        assert pooled.granstat.normal_forces(k).mean() == pytest.approx(raw.mean(), rel=1e-13)
+        assert not np.allclose(pooled.granstat.normalized_forces(k), raw / raw.mean(), rtol=1e-6)
     assert list(pooled["applied_load"].values) == [0.0, 1.0, 2.0]
     table = __import__("pandas").read_csv(results / "gof_pooled.csv")
     assert list(table["member"]) == ["a"] * 3 + ["b"] * 2 and "seed" not in table.columns
+
+    (tmp_path / "raw").mkdir()
+    raw_path = write(tmp_path / "raw" / "scene.toml", path.read_text().replace(
+        'pool = ["seed"]', 'pool = ["seed"]\npool_normalize = "pooled"'))
+    run_scene(raw_path, out=lambda text: None)
+    raw_pooled = gs.open(tmp_path / "raw" / "results" / "pooled" / "a.nc")
+    for k in range(3):
+        expected = np.concatenate([m.granstat.normal_forces(k) for m in members])
+        assert raw_pooled.granstat.normal_forces(k).tobytes() == expected.tobytes()
+    for key, value, message in (("pool_normalize", '"seed"', "must be one of member, pooled"),
+                                ("mean_one", '"yes"', "must be true or false")):
+        bad = write(tmp_path / "bad.toml", path.read_text().replace('pool = ["seed"]', f'pool = ["seed"]\n{key} = {value}'))
+        with pytest.raises(gs.InputError, match=message):
+            read_scene(bad)
 
     bad = write(tmp_path / "bad.toml", path.read_text().replace('pool = ["seed"]', 'pool = ["contacts"]'))
     with pytest.raises(gs.InputError, match="can only pool over a swept option; swept here: seed") as info:

@@ -48,6 +48,15 @@ def _source_identity(scene: Scene) -> dict:
     }
 
 
+def _fit_params(fit) -> dict:
+    """The fit step's parameters (what its hash covers): ``mean_one`` only where set, so that the
+    fits of scenes written before it keep their hashes."""
+    options = dict(fit.options)
+    if fit.mean_one:
+        options["mean_one"] = True
+    return {"models": fit.models, "method": fit.method, "options": options}
+
+
 def plan(scene: Scene) -> list[Step]:
     """Every step of ``scene`` in an order where each comes after its upstream steps, hashed."""
     steps: list[Step] = []
@@ -106,7 +115,7 @@ def plan(scene: Scene) -> list[Step]:
                 outputs=(f"figures/network/{label}.{fmt}",), context={"dataset": f"data/{label}.nc"},
             ))
         if scene.fit is not None:
-            fit_params = {"models": scene.fit.models, "method": scene.fit.method, "options": dict(scene.fit.options)}
+            fit_params = _fit_params(scene.fit)
             fit_ids[label] = f"fit/{label}"
             steps.append(Step(
                 id=f"fit/{label}", kind="fit", deps=(source_ids[label],), params=fit_params,
@@ -128,10 +137,12 @@ def plan(scene: Scene) -> list[Step]:
     for group, (coords, labels) in groups.items():
         steps.append(Step(
             id=f"pool/{group}", kind="pool", deps=tuple(source_ids[m] for m in labels),
-            params={"group": group, "members": labels, "coords": coords, "pooled_over": list(scene.fit.pool)},
+            params={"group": group, "members": labels, "coords": coords, "pooled_over": list(scene.fit.pool),
+                    "normalize": scene.fit.pool_normalize,
+                    "exclude_walls": bool(scene.fit.options.get("exclude_walls", False))},
             outputs=(f"pooled/{group}.nc",), context={"datasets": [f"data/{m}.nc" for m in labels]},
         ))
-        fit_params = {"models": scene.fit.models, "method": scene.fit.method, "options": dict(scene.fit.options)}
+        fit_params = _fit_params(scene.fit)
         pooled_fit_ids.append(f"fit/pooled/{group}")
         steps.append(Step(
             id=f"fit/pooled/{group}", kind="fit", deps=(f"pool/{group}",), params=fit_params,

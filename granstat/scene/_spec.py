@@ -34,6 +34,7 @@ RUN_KEYS = ("scheduler", "workers", "threads_per_worker", "processes")
 TABLE_FORMATS = ("csv", "netcdf")
 FIGURE_FORMATS = ("png", "pdf", "svg")
 FIT_METHODS = ("mle", "binned")
+POOL_NORMALIZATIONS = ("member", "pooled")
 _LABEL_SAFE = re.compile(r"[^A-Za-z0-9.+=-]+")
 
 
@@ -52,6 +53,8 @@ class FitSpec:
     method: str = "mle"
     options: dict[str, Any] = dataclasses.field(default_factory=dict)
     pool: tuple[str, ...] = ()  # swept coordinates whose members are also fitted pooled
+    pool_normalize: str = "member"  # "member": each member by its own mean (the paper); "pooled": raw forces
+    mean_one: bool = False  # fit the mean-one versions of the models (gs.fit(..., mean_one=True))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -454,7 +457,7 @@ def _read_run(check: _Checker, values: dict[str, tuple]) -> RunSpec:
 
 def _read_fit(check: _Checker, table) -> FitSpec:
     path = ("fit",)
-    check.table(table, path, ("models", "method", "options", "pool"))
+    check.table(table, path, ("models", "method", "options", "pool", "pool_normalize", "mean_one"))
     models = table.get("models", "all")
     if isinstance(models, str):
         names = None if models == "all" else [m.strip() for m in models.split(",") if m.strip()]
@@ -475,7 +478,7 @@ def _read_fit(check: _Checker, table) -> FitSpec:
     options = table.get("options", {})
     if not isinstance(options, dict):
         raise check.error("must be a table of keyword arguments of granstat.fitting", path + ("options",))
-    for key in ("models", "method"):
+    for key in ("models", "method", "mean_one"):
         if key in options:
             raise check.error(f"give {key} as [fit] {key}, not in [fit.options]", path + ("options", key))
     accepted = _fit_options()
@@ -489,8 +492,13 @@ def _read_fit(check: _Checker, table) -> FitSpec:
         pool = [pool]
     if not isinstance(pool, list) or not all(isinstance(p, str) for p in pool):
         raise check.error("must be a list of swept option names, e.g. [\"seed\"]", path + ("pool",))
+    pool_normalize = check.typed(table, path, "pool_normalize", str, "member", "a string")
+    if pool_normalize not in POOL_NORMALIZATIONS:
+        raise check.error(f"must be one of {', '.join(POOL_NORMALIZATIONS)}, got {pool_normalize!r}",
+                          path + ("pool_normalize",))
+    mean_one = check.typed(table, path, "mean_one", bool, False, "true or false")
     return FitSpec(models=models if names is None else names, method=method, options=dict(options),
-                   pool=tuple(pool))
+                   pool=tuple(pool), pool_normalize=pool_normalize, mean_one=mean_one)
 
 
 def _fit_options() -> list[str] | None:

@@ -329,8 +329,20 @@ def _table_to_netcdf(table, path: str, params: dict) -> None:
                  encoding={name: {"_FillValue": None} for name in ds.variables})
 
 
+#: contact variables that are forces (N): rescaled together by the member normalization
+_FORCE_VARIABLES = ("normal_force", "tangential_force", "force_x", "force_y", "force_z")
+
+
 def _pool(step: Step, store: Store) -> str:
-    """Snapshot k of the group = the contacts of snapshot k of every member, one after the other."""
+    """Snapshot k of the group = the contacts of snapshot k of every member, one after the other.
+
+    ``normalize = "member"`` (the default, the paper's way): each member's forces of snapshot k
+    are multiplied by <F>_pooled / <F>_member, so that the fit's normalization of the pooled
+    snapshot by its mean gives every contact f = F / <F>_member, each member normalized by its own
+    mean (the pooled mean is unchanged by that rescaling).  The means are those the fit takes
+    (wall contacts left out with ``exclude_walls``).  ``"pooled"``: the raw forces, all members
+    divided by the pooled mean.
+    """
     import json
 
     import numpy as np
@@ -348,11 +360,30 @@ def _pool(step: Step, store: Store) -> str:
         )
     n_snapshots = counts.pop()
     shared = [name for name in CONTACT_VARIABLES if all(name in ds.variables for ds in datasets)]
+    normalize = step.params.get("normalize", "pooled")
+    exclude_walls = bool(step.params.get("exclude_walls", False))
     snapshots = []
+    factors = []
     for k in range(n_snapshots):
         snapshot = {}
+        if normalize == "member":
+            used = [ds.granstat.normal_forces(k)[~ds.granstat.wall_mask(k)] if exclude_walls
+                    else ds.granstat.normal_forces(k) for ds in datasets]
+            means = np.array([u.mean() if u.size else np.nan for u in used])
+            sizes = np.array([u.size for u in used])
+            if np.any(~(means > 0) & (sizes > 0)):
+                raise InputError(f"cannot normalize the members of group {step.params['group']!r} at snapshot {k}: "
+                                 f"a member's mean normal force is not positive", parameter="pool_normalize")
+            pooled_mean = float(np.sum(np.nan_to_num(means) * sizes) / max(sizes.sum(), 1))
+            scale = np.where(sizes > 0, pooled_mean / np.where(means > 0, means, 1.0), 1.0)
+        else:
+            scale = np.ones(len(datasets))
+        factors.append([float(v) for v in scale])
         for name in shared:
-            snapshot[name] = np.concatenate([ds[name].values[ds.granstat.contact_slice(k)] for ds in datasets])
+            parts = [ds[name].values[ds.granstat.contact_slice(k)] for ds in datasets]
+            if name in _FORCE_VARIABLES and normalize == "member":
+                parts = [part * factor for part, factor in zip(parts, scale)]
+            snapshot[name] = np.concatenate(parts)
         if all("applied_load" in ds.variables for ds in datasets):
             loads = np.array([ds["applied_load"].values[k] for ds in datasets])
             if np.all(loads == loads[0]):
@@ -362,7 +393,12 @@ def _pool(step: Step, store: Store) -> str:
         "scene_group": step.params["group"],
         "pooled_members": json.dumps(members),
         "pooled_over": json.dumps(step.params["pooled_over"]),
-        "pooling": "snapshot k holds the contacts of snapshot k of every member (raw forces, N)",
+        "pooling": ("snapshot k holds the contacts of snapshot k of every member; "
+                    + ("each member's forces times <F>_pooled / <F>_member (member_scale), so that f = F/<F> "
+                       "of the pooled snapshot is each member's own F/<F>_member" if normalize == "member"
+                       else "raw forces (N), normalized by the pooled mean")),
+        "pool_normalize": normalize,
+        "member_scale": json.dumps(factors),
     }
     for key in ("material",):
         values = {ds.attrs.get(key) for ds in datasets}
