@@ -18,7 +18,13 @@ size where Wald coverage falls short (``ForceModel.profile_below``); this
 script is how that size was chosen (docs/fitting.md).
 
     nice -n 10 python benchmarks/fit_coverage.py [--fits 200] [--sizes 500,1000,2000]
-        [--models mueth-generalized,time-fractional] [--jobs 2] [--json]
+        [--models mueth-generalized,time-fractional] [--profile-fits K] [--profile-models NAMES]
+        [--jobs 2] [--json]
+
+The "done when" check of issue 14 (120 time-fractional fits of n = 2000, all
+with standard errors, pull s.d. within 0.85-1.15) is
+
+    nice -n 10 python benchmarks/fit_coverage.py --models time-fractional --sizes 2000 --fits 120 --methods wald
 """
 
 from __future__ import annotations
@@ -48,7 +54,7 @@ def one_fit(task):
     import granstat as gs
     from granstat.fitting import fit_sample
 
-    model_name, n, i, seed, methods = task
+    model_name, n, i, seed, methods, profile_fits = task
     model = gs.models.get(model_name)
     truth = TRUTH[model_name]
     sample = model.rvs(n, truth, seed=np.random.default_rng([seed, n, i]))
@@ -65,7 +71,7 @@ def one_fit(task):
                    wald={p: (wald.params[p] - Z95 * wald.stderr[p], wald.params[p] + Z95 * wald.stderr[p])
                          for p in truth},
                    bounded={p: (wald.ci_low[p], wald.ci_high[p]) for p in truth})
-        if "profile" in methods:
+        if "profile" in methods and i < profile_fits:
             start = time.perf_counter()
             prof = fit_sample(model, sample, intervals="profile")
             out["seconds_profile"] = time.perf_counter() - start
@@ -85,19 +91,28 @@ def summarize(model_name, n, fits):
         row[f"{p}_pull_mean"] = float(np.mean(pulls)) if pulls.size else math.nan
         row[f"{p}_pull_sd"] = float(np.std(pulls, ddof=1)) if pulls.size > 1 else math.nan
         for method in ("wald", "bounded", "profile"):
-            if not ok or method not in ok[0]:
+            # the fits that have this method's interval (profile: the first --profile-fits replicates)
+            these = [f for f in fits if method in f or (not f["success"] and (method != "profile" or f["i"] < row_profile(fits)))]
+            done = [f for f in these if f["success"]]
+            if not done:
                 continue
             hits = [np.isfinite(f[method][p][0]) and np.isfinite(f[method][p][1])
-                    and f[method][p][0] <= v <= f[method][p][1] for f in ok]
-            row[f"{p}_{method}"] = float(np.sum(hits)) / len(fits)
+                    and f[method][p][0] <= v <= f[method][p][1] for f in done]
+            row[f"{p}_{method}"] = float(np.sum(hits)) / len(these)
+            row[f"{method}_fits"] = len(these)
             crossing = [f[method][p][0] < gs_bounds(model_name, p)[0] or f[method][p][1] > gs_bounds(model_name, p)[1]
-                        for f in ok]
+                        for f in done]
             row[f"{p}_{method}_past_bound"] = int(np.sum(crossing))
     for key in ("seconds_wald", "seconds_profile"):
         values = [f[key] for f in ok if key in f]
         if values:
             row[key] = float(np.mean(values))
     return row
+
+
+def row_profile(fits):
+    """How many replicates got profile intervals (the first ones)."""
+    return 1 + max([f["i"] for f in fits if "profile" in f], default=-1)
 
 
 def gs_bounds(model_name, p):
@@ -112,6 +127,9 @@ def main(argv=None):
     parser.add_argument("--sizes", default="500,1000,2000")
     parser.add_argument("--models", default="mueth-generalized,time-fractional")
     parser.add_argument("--methods", default="wald,profile", help="wald (and bounded) always; add profile")
+    parser.add_argument("--profile-fits", type=int, default=None,
+                        help="profile intervals for the first K replicates only (default: all)")
+    parser.add_argument("--profile-models", default=None, help="profile only these models (default: all)")
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--json", action="store_true")
@@ -123,7 +141,10 @@ def main(argv=None):
     start = time.perf_counter()
     for model_name in models:
         for n in sizes:
-            tasks = [(model_name, n, i, args.seed, methods) for i in range(args.fits)]
+            profile_fits = args.fits if args.profile_fits is None else args.profile_fits
+            if args.profile_models is not None and model_name not in args.profile_models.split(","):
+                profile_fits = 0
+            tasks = [(model_name, n, i, args.seed, methods, profile_fits) for i in range(args.fits)]
             if args.jobs > 1:
                 with ProcessPoolExecutor(args.jobs) as pool:
                     fits = list(pool.map(one_fit, tasks, chunksize=4))
@@ -144,7 +165,7 @@ def format_row(row):
     parts = [f"{row['model']} n={row['n']}: {row['fits']} fits, {row['failed']} failed, "
              f"{row['without_stderr']} without stderr"]
     for p in truth:
-        cov = ", ".join(f"{m} {100 * row[f'{p}_{m}']:.1f}%"
+        cov = ", ".join(f"{m} {100 * row[f'{p}_{m}']:.1f}% of {row[f'{m}_fits']}"
                         + (f" ({row[f'{p}_{m}_past_bound']} past a bound)" if row.get(f'{p}_{m}_past_bound') else "")
                         for m in ("wald", "bounded", "profile") if f"{p}_{m}" in row)
         parts.append(f"  {p}: pull mean {row[f'{p}_pull_mean']:+.3f} sd {row[f'{p}_pull_sd']:.3f}; coverage {cov}")

@@ -654,3 +654,23 @@ def test_force_network_figures(tmp_path):
     bad = write(tmp_path / "bad.toml", '[source]\nname = "dem"\n[output]\nnetworks = "yes"\n')
     with pytest.raises(gs.InputError, match="output.networks"):
         run_scene(bad, out=lambda text: None)
+
+
+def test_fit_mean_one_key(tmp_path):
+    extra = '''
+        [fit]
+        models = ["gaussian", "q"]
+        mean_one = true
+
+        [output]
+        figures = false
+        '''
+    path, _, _ = chain_scene(tmp_path, extra=extra)
+    run_scene(path, out=lambda text: None)
+    table = __import__("pandas").read_csv(tmp_path / "results" / "gof.csv")
+    assert table["mean_one"].all() and table["success"].all()
+    np.testing.assert_allclose(table["mean"], 1.0, rtol=1e-9)
+    assert set(table.loc[table["model"] == "gaussian", "nfree"]) == {0}
+    bad = write(tmp_path / "bad.toml", path.read_text().replace("mean_one = true", "[fit.options]\nmean_one = true"))
+    with pytest.raises(gs.InputError, match="give mean_one as"):
+        read_scene(bad)

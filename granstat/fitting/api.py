@@ -83,6 +83,7 @@ def fit(
     n_total: float | None = None,
     seed: int | None = 0,
     progress: bool = False,
+    mean_one: bool = False,
 ) -> FitReport:
     """Fit distribution models to normalized contact forces; returns a :class:`FitReport`.
 
@@ -133,6 +134,12 @@ def fit(
         Seed of the subsample search and the bootstrap.
     progress
         Show a progress bar (tqdm).
+    mean_one
+        Fit the mean-one versions of the models (:func:`granstat.models.mean_one`): the
+        parameter ``mean_one_parameter`` (the scale, Mueth's beta, the generalized form's d) fixed
+        by <f> = 1, one free parameter fewer, searched only where the mean is finite.  A model
+        without such a version gets a failed row that says so.  The table's ``mean`` column is
+        each fitted law's implied mean in both modes; ``mean_one`` says which mode ran.
     """
     if method not in ("mle", "binned"):
         raise InputError(f"method must be 'mle' or 'binned', got {method!r}", parameter="method")
@@ -140,8 +147,22 @@ def fit(
         raise InputError(f"bootstrap must be 0 or an integer >= 2, got {bootstrap!r}", parameter="bootstrap")
     if isinstance(min_forces, bool) or int(min_forces) != min_forces or min_forces < 2:
         raise InputError(f"min_forces must be an integer >= 2, got {min_forces!r}", parameter="min_forces")
+    if not isinstance(mean_one, (bool, np.bool_)):
+        raise InputError(f"mean_one must be True or False, got {mean_one!r}", parameter="mean_one")
     items = resolve_models(models)
     instances = [get_model(m) for m in items]
+    refused: dict[str, str] = {}
+    if mean_one:
+        from granstat.models import mean_one as mean_one_version
+
+        converted = []
+        for model in instances:
+            try:
+                converted.append(mean_one_version(model))
+            except InputError as error:
+                refused[model.name] = f"skipped: {error}"
+                converted.append(model)
+        instances = converted
 
     def fix_for(model):
         if not fix:
@@ -154,7 +175,8 @@ def fit(
         return {p: v for p, v in fix.items() if p in model.parameters}
 
     attrs = {"method": method, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
-             "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence}
+             "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence,
+             "mean_one": bool(mean_one)}
     samples: dict = {}
     binned: dict = {}
     if isinstance(data, xr.Dataset) and _is_distribution(data):
@@ -198,6 +220,15 @@ def fit(
     for k, (edges, counts, total) in binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
+        if model.name in refused:
+            from granstat.fitting.core import _failed
+
+            result = _failed(model, method_used, 0, list(model.free_parameters), dict(model.fixed),
+                             refused[model.name])
+            result.snapshot = k
+            result.info["mean_one"] = True
+            results.append(result)
+            continue
         try:
             result = _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces,
                               fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude)
@@ -208,6 +239,10 @@ def fit(
         except Exception as error:  # a model's numerics failing must not lose the other fits
             result = _error_result(model, method_used, error)
         result.snapshot = k
+        result.info["mean_one"] = bool(mean_one)
+        if mean_one and not result.success:
+            result.message += ("; mean-one version: searched only where the mean is finite "
+                               "(tail index > 1)") if "mean-one" not in result.message else ""
         results.append(result)
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 

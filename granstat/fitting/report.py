@@ -147,7 +147,8 @@ class FitReport:
     def _build_table(self) -> pd.DataFrame:
         rows = []
         for r in self.results:
-            row = {"snapshot": r.snapshot, "model": r.model, "method": r.method, "success": r.success}
+            row = {"snapshot": r.snapshot, "model": r.model, "method": r.method, "success": r.success,
+                   "mean_one": bool(r.info.get("mean_one", False))}
             for name in STAT_COLUMNS:
                 row[name] = getattr(r, name)
             for p, v in r.params.items():
@@ -173,7 +174,7 @@ class FitReport:
                 ranks[np.asarray(table.index.get_indexer(index))] = _rank(values, direction)
             table[f"rank_{criterion}"] = ranks
         # order: identification, statistics, ranks, then parameters
-        first = ["snapshot", "model", "method", "success", *STAT_COLUMNS, *[f"rank_{c}" for c in CRITERIA]]
+        first = ["snapshot", "model", "method", "success", "mean_one", *STAT_COLUMNS, *[f"rank_{c}" for c in CRITERIA]]
         rest = [c for c in table.columns if c not in first and c not in ("ci_method", "message")]
         table = table[first + rest + ["ci_method", "message"]]
         table.attrs.update(criteria=dict(CRITERIA), formulas=FORMULAS, **self.attrs)

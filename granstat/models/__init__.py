@@ -15,6 +15,7 @@ curve fitting and a distribution (``cdf``, ``ppf``, ``rvs``, ``rv()`` as
 """
 
 from granstat.models.base import ForceModel
+from granstat.models.meanone import mean_one
 from granstat.models.registry import (
     BUILTIN_MODELS,
     PAPER_MODELS,
@@ -26,5 +27,5 @@ from granstat.models.registry import (
     refresh,
 )
 
-__all__ = ["ForceModel", "BUILTIN_MODELS", "PAPER_MODELS", "available_models", "broken", "get", "get_model",
+__all__ = ["ForceModel", "mean_one", "BUILTIN_MODELS", "PAPER_MODELS", "available_models", "broken", "get", "get_model",
            "names", "refresh"]

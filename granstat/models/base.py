@@ -212,6 +212,12 @@ class ForceModel(lmfit.Model):
     #: ``intervals="auto"`` gives profile-likelihood intervals to samples of fewer forces than this
     #: (Wald intervals above); set per model from ``benchmarks/fit_coverage.py`` (docs/fitting.md).
     profile_below: ClassVar[int] = 0
+    #: The parameter that <f> = 1 fixes in the mean-one version (:func:`granstat.models.mean_one`):
+    #: the scale by default; None (or a name the model lacks): no mean-one version.
+    mean_one_parameter: ClassVar[str | None] = "scale"
+    #: True where the mean is 1 for every parameter value (the q-model): the model is its own
+    #: mean-one version.
+    mean_is_one: ClassVar[bool] = False
 
     density: ClassVar[Callable]
     log_density: ClassVar[Callable | None] = None

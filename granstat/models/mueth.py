@@ -40,6 +40,7 @@ class MuethGeneralizedModel(ForceModel):
     density = staticmethod(_pdfs.mueth_generalized)
     log_density = staticmethod(_pdfs.mueth_generalized_logpdf)
     cumulative = staticmethod(_pdfs.mueth_generalized_cdf)
+    mean_one_parameter = "d"  # the exponential decay rate: <f> falls as d grows
 
     def _bcd(self, values):
         return values["b"], values["c"], values["d"]
@@ -119,6 +120,7 @@ class MuethModel(MuethGeneralizedModel):
     density = staticmethod(_pdfs.mueth)
     log_density = staticmethod(_pdfs.mueth_logpdf)
     cumulative = staticmethod(_pdfs.mueth_cdf)
+    mean_one_parameter = "beta"
 
     def _bcd(self, values):
         return values["b"], 1.0, values["beta"]

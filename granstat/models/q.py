@@ -31,6 +31,7 @@ class QModel(ForceModel):
     log_density = staticmethod(_pdfs.q_model_logpdf)
     cumulative = staticmethod(_pdfs.q_model_cdf)
     quantile = staticmethod(_pdfs.q_model_ppf)
+    mean_is_one = True  # a gamma law of shape k and rate k
 
     def initial_guess(self, f):
         # moments of the gamma law with mean 1: var = 1/k (on the data's own scale)
