@@ -144,3 +144,44 @@ def test_cli_models(capsys):
     for name in gs.models.names():
         assert name in out
     assert "P(f) = k^k / Gamma(k) f^(k-1) exp(-k f)" in out and "k in [" in out
+
+
+def test_report_renders_as_html(report):
+    from html.parser import HTMLParser
+
+    text = report._repr_html_()
+
+    class Checker(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.stack, self.rows, self.cells = [], 0, []
+
+        def handle_starttag(self, tag, attrs):
+            if tag not in ("br",):
+                self.stack.append(tag)
+            self.rows += tag == "tr"
+
+        def handle_endtag(self, tag):
+            assert self.stack and self.stack.pop() == tag, f"unbalanced </{tag}>"
+
+        def handle_data(self, data):
+            self.cells.append(data)
+
+    checker = Checker()
+    checker.feed(text)
+    checker.close()
+    assert checker.stack == []  # every tag closed
+    # a header row plus one row per (snapshot, model)
+    assert checker.rows == len(report.snapshots) + len(report.results)
+    data = " ".join(checker.cells)
+    for r in report.results:
+        assert r.model in data
+        if r.success:
+            assert f"{r.aic:.5g}" in data
+    assert "lower is better" in data and "best by AIC" in data
+    # messages are escaped: a model message with markup cannot break the table
+    import dataclasses
+
+    marked = gs.fitting.FitReport([dataclasses.replace(report.results[0], message="<script>x</script>")],
+                                  attrs=report.attrs)
+    assert "<script>" not in marked._repr_html_() and "&lt;script&gt;" in marked._repr_html_()

@@ -145,6 +145,16 @@ print(largest["run"].values, largest["contact_count"].values, largest.granstat.n
 gs.validate(largest)
 
 # %%
+# Fits in the notebook
+# --------------------
+# ``gs.fit`` takes the selection like any contact dataset; in Jupyter (and on
+# this page) the report renders as an HTML table, one collapsible table per
+# snapshot sorted by AIC, the way xarray renders a Dataset
+# (``FitReport._repr_html_``); ``print(report)`` gives the same as text.
+report = gs.fit(largest, models=["gaussian", "q", "mueth"])
+report
+
+# %%
 # Plots labelled from the attributes
 # ----------------------------------
 # Per-snapshot reductions, reshaped to (run, step) with ``set_index`` and
