@@ -185,3 +185,19 @@ def test_report_renders_as_html(report):
     marked = gs.fitting.FitReport([dataclasses.replace(report.results[0], message="<script>x</script>")],
                                   attrs=report.attrs)
     assert "<script>" not in marked._repr_html_() and "&lt;script&gt;" in marked._repr_html_()
+
+
+def test_akaike_weights_and_winners(report):
+    table = report.table
+    for snapshot, part in table.groupby("snapshot"):
+        ok = part[part["success"]]
+        np.testing.assert_allclose(ok["delta_aic"], ok["aic"] - ok["aic"].min())
+        weights = np.exp(-0.5 * (ok["aic"] - ok["aic"].min()))
+        np.testing.assert_allclose(ok["akaike_weight"], weights / weights.sum())
+        assert part.loc[~part["success"], "akaike_weight"].isna().all()
+    winners = report.winners()
+    assert list(winners["snapshot"]) == report.snapshots
+    for _, row in winners.iterrows():
+        assert row["winner_aic"] == report.best("aic", row["snapshot"]).model
+        assert row["winner_bic"] == report.best("bic", row["snapshot"]).model
+        assert row["margin_aic"] >= 0 and 0 < row["akaike_weight"] <= 1

@@ -136,6 +136,25 @@ class FitReport:
                              parameter="criterion")
         return self.result(rows.sort_values(f"rank_{criterion}").iloc[0]["model"], snapshot)
 
+    def winners(self) -> pd.DataFrame:
+        """One row per snapshot: the best model by AIC and by BIC, the AIC winner's Akaike weight and
+        the Delta AIC / Delta BIC of the runner-up (the evidence between the two best)."""
+        table = self.table
+        rows = []
+        for snapshot in self.snapshots:
+            part = table[(table["snapshot"] == snapshot) & table["success"]]
+            row = {"snapshot": snapshot}
+            for criterion in ("aic", "bic"):
+                ranked = part.dropna(subset=[criterion]).sort_values(criterion)
+                row[f"winner_{criterion}"] = ranked["model"].iloc[0] if len(ranked) else None
+                row[f"runner_up_{criterion}"] = ranked["model"].iloc[1] if len(ranked) > 1 else None
+                row[f"margin_{criterion}"] = (float(ranked[criterion].iloc[1] - ranked[criterion].iloc[0])
+                                              if len(ranked) > 1 else math.nan)
+            best = part[part["model"] == row["winner_aic"]]
+            row["akaike_weight"] = float(best["akaike_weight"].iloc[0]) if len(best) else math.nan
+            rows.append(row)
+        return pd.DataFrame(rows)
+
     # ------------------------------------------------------------------ table
     @property
     def table(self) -> pd.DataFrame:
@@ -173,8 +192,23 @@ class FitReport:
                 values = np.where(table.loc[index, "success"].to_numpy(dtype=bool), values, np.nan)
                 ranks[np.asarray(table.index.get_indexer(index))] = _rank(values, direction)
             table[f"rank_{criterion}"] = ranks
+        # evidence between the models of a snapshot: differences to the best and Akaike weights
+        for criterion in ("aic", "bic"):
+            table[f"delta_{criterion}"] = np.nan
+        table["akaike_weight"] = np.nan
+        for _, index in table.groupby("snapshot", dropna=False).groups.items():
+            ok = table.loc[index, "success"].to_numpy(dtype=bool)
+            for criterion in ("aic", "bic"):
+                values = np.where(ok, table.loc[index, criterion].to_numpy(dtype=float), np.nan)
+                if np.any(np.isfinite(values)):
+                    table.loc[index, f"delta_{criterion}"] = values - np.nanmin(values)
+            delta = table.loc[index, "delta_aic"].to_numpy(dtype=float)
+            if np.any(np.isfinite(delta)):
+                weights = np.where(np.isfinite(delta), np.exp(-0.5 * np.nan_to_num(delta, nan=np.inf)), 0.0)
+                table.loc[index, "akaike_weight"] = np.where(np.isfinite(delta), weights / weights.sum(), np.nan)
         # order: identification, statistics, ranks, then parameters
-        first = ["snapshot", "model", "method", "success", "mean_one", *STAT_COLUMNS, *[f"rank_{c}" for c in CRITERIA]]
+        first = ["snapshot", "model", "method", "success", "mean_one", *STAT_COLUMNS, *[f"rank_{c}" for c in CRITERIA],
+                 "delta_aic", "delta_bic", "akaike_weight"]
         rest = [c for c in table.columns if c not in first and c not in ("ci_method", "message")]
         table = table[first + rest + ["ci_method", "message"]]
         table.attrs.update(criteria=dict(CRITERIA), formulas=FORMULAS, **self.attrs)
@@ -352,7 +386,7 @@ def _report_html(report: "FitReport") -> str:
             + (", mean-one versions" if report.attrs.get("mean_one") else "") + "</div>")
     if table.empty:
         return head + "<div>(no fits)</div></div>"
-    columns = ["model", "ok", "n", "k", "lnL", "AIC", "BIC", "rank AIC", "rank BIC", "KS", "AD", "mean",
+    columns = ["model", "ok", "n", "k", "lnL", "AIC", "BIC", "&Delta;AIC", "w(AIC)", "rank BIC", "KS", "AD", "mean",
                "parameters"]
     parts = [head]
     for snapshot in report.snapshots:
@@ -371,7 +405,8 @@ def _report_html(report: "FitReport") -> str:
                 params = f"failed: {esc(r.message)}"
             css = "gs-failed" if not r.success else ("gs-best" if row["rank_aic"] == 1 else "")
             cells = [esc(r.model), "yes" if r.success else "no", str(int(row["nobs"])), str(int(row["nfree"])),
-                     _num(row["loglik"]), _num(row["aic"]), _num(row["bic"]), _rank_text(row["rank_aic"]),
+                     _num(row["loglik"]), _num(row["aic"]), _num(row["bic"]), _num(row["delta_aic"]),
+                     (f"{row['akaike_weight']:.3f}" if np.isfinite(row["akaike_weight"]) else "-"),
                      _rank_text(row["rank_bic"]), _num(row["ks_stat"]), _num(row["ad_stat"]),
                      _num(row["mean"]) if "mean" in row else "-"]
             tds = "".join(f"<td class='gs-l'>{c}</td>" if i == 0 else f"<td>{c}</td>" for i, c in enumerate(cells))
