@@ -201,3 +201,24 @@ def test_akaike_weights_and_winners(report):
         assert row["winner_aic"] == report.best("aic", row["snapshot"]).model
         assert row["winner_bic"] == report.best("bic", row["snapshot"]).model
         assert row["margin_aic"] >= 0 and 0 < row["akaike_weight"] <= 1
+
+
+def test_ensemble_selection_seed_level_uncertainties():
+    rng = np.random.default_rng(3)
+    # 6 seeds of a q-model pack (k = 3) whose mean forces differ by 20 % (members normalized by their own)
+    members = [rng.gamma(3.0, 1 / 3.0, 400) * scale for scale in (1.0, 1.2, 0.8, 1.1, 0.9, 1.05)]
+    out = gs.fitting.ensemble_selection(members, models=["q", "gaussian", "exponential"], n_boot=200, seed=1)
+    models = out["models"].set_index("model")
+    assert models["p_win_aic"].sum() == pytest.approx(1.0) and models["p_win_bic"].sum() == pytest.approx(1.0)
+    assert out["winners"]["winner_aic"].iloc[0] == "q" and models.loc["q", "p_win_aic"] > 0.9
+    params = out["params"].set_index(["model", "param"])
+    k = params.loc[("q", "k")]
+    assert k["seeds"] == 6 and k["seed_sd"] > 0
+    assert k["seed_stderr"] == pytest.approx(k["seed_sd"] / np.sqrt(6))
+    assert k["ratio_to_wald"] == pytest.approx(k["seed_stderr"] / k["pooled_stderr"])
+    # each member is normalized by its own mean: rescaling one member changes nothing
+    members[2] = members[2] * 7.0
+    again = gs.fitting.ensemble_selection(members, models=["q"], n_boot=10, fit_members=False)
+    assert again["params"]["pooled"].iloc[0] == pytest.approx(k["pooled"], rel=1e-6)
+    with pytest.raises(gs.InputError, match="at least 2 members"):
+        gs.fitting.ensemble_selection(members[:1], models=["q"])

@@ -12,8 +12,9 @@ counts (binned: n = sum of counts); ln L is granstat's own likelihood
 
 from granstat.fitting.api import fit, resolve_models
 from granstat.fitting.bootstrap import parametric_bootstrap
+from granstat.fitting.ensemble import ensemble_selection
 from granstat.fitting.core import FitResult, bin_probabilities, fit_histogram, fit_sample
 from granstat.fitting.report import CRITERIA, FitReport
 
-__all__ = ["CRITERIA", "FitReport", "FitResult", "bin_probabilities", "fit", "fit_histogram", "fit_sample",
+__all__ = ["CRITERIA", "FitReport", "FitResult", "bin_probabilities", "ensemble_selection", "fit", "fit_histogram", "fit_sample",
            "parametric_bootstrap", "resolve_models"]
