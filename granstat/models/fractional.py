@@ -240,8 +240,8 @@ class SpaceTimeFractionalModel(ForceModel):
         return values["alpha"] if values["alpha"] < 2.0 else math.inf
 
     def mean_standard(self, values):
-        """beta <= alpha: X = s R |Y| (the sampler's Mellin convolution), so <f> = s <R> <|Y|> with
-        <R> = 1 / Gamma(beta/alpha + 1) (R ~ M_(beta/alpha)) and <|Y|> = 2 / (alpha sin(pi/alpha))
+        """beta <= alpha: X = s R ``|Y|`` (the sampler's Mellin convolution), so <f> = s <R> <``|Y|``> with
+        <R> = 1 / Gamma(beta/alpha + 1) (R ~ M_(beta/alpha)) and <``|Y|``> = 2 / (alpha sin(pi/alpha))
         (the folded neutral law; 1 at alpha = 2).  alpha < beta <= 1 has alpha < 1: no mean."""
         alpha, beta = values["alpha"], values["beta"]
         if beta > alpha:
