@@ -126,7 +126,8 @@ def test_intervals_never_cross_a_bound():
             result = gs.fitting.fit_sample(model, f, intervals=intervals)
             b, se = result.params["b"], result.stderr["b"]
             crossed += b + 1.96 * se > 1.0
-            assert "profile for b" in result.ci_method
+            # intervals="auto" profiles every parameter of this model below n = 2000
+            assert ("profile for b" in result.ci_method) if intervals == "wald" else result.ci_method == "profile"
             for p in result.free:
                 low, high = model.bounds[p]
                 assert low <= result.ci_low[p] <= result.params[p] <= result.ci_high[p] <= high, (seed, p)
@@ -155,3 +156,15 @@ def test_transformed_wald_interval_maps_onto_the_bounds():
     # small errors: the plain Wald interval
     assert result.ci_low["scale"] == pytest.approx(1.0 - 1.96 * 0.02, rel=1e-3)
     assert "transformed wald for alpha, scale" in result.ci_method
+
+
+def test_auto_intervals_follow_the_coverage_study():
+    generalized = _model("mueth-generalized")
+    assert generalized.interval_method(1000) == "profile" and generalized.interval_method(2000) == "wald"
+    assert _model("time-fractional").interval_method(500) == "wald"
+    f = generalized.rvs(800, b=0.9, c=2.0, d=1.8, seed=4)
+    auto = gs.fitting.fit_sample(generalized, f)
+    profile = gs.fitting.fit_sample(generalized, f, intervals="profile")
+    assert auto.ci_method == "profile"
+    for p in auto.free:
+        assert auto.ci_low[p] == pytest.approx(profile.ci_low[p]) and auto.ci_high[p] == pytest.approx(profile.ci_high[p])

@@ -41,6 +41,9 @@ class MuethGeneralizedModel(ForceModel):
     log_density = staticmethod(_pdfs.mueth_generalized_logpdf)
     cumulative = staticmethod(_pdfs.mueth_generalized_cdf)
     mean_one_parameter = "d"  # the exponential decay rate: <f> falls as d grows
+    #: below 2000 forces the Wald error of d is too small (pull s.d. 1.21-1.32, coverage 89.5-92.5 %)
+    #: and profile intervals cover 95.0-96.7 % on the same samples (docs/fitting.md, fit_coverage.py)
+    profile_below = 2000
 
     def _bcd(self, values):
         return values["b"], values["c"], values["d"]
@@ -121,6 +124,7 @@ class MuethModel(MuethGeneralizedModel):
     log_density = staticmethod(_pdfs.mueth_logpdf)
     cumulative = staticmethod(_pdfs.mueth_cdf)
     mean_one_parameter = "beta"
+    profile_below = 0  # not inherited from the generalized form: its coverage was not measured
 
     def _bcd(self, values):
         return values["b"], 1.0, values["beta"]
