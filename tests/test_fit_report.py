@@ -144,3 +144,81 @@ def test_cli_models(capsys):
     for name in gs.models.names():
         assert name in out
     assert "P(f) = k^k / Gamma(k) f^(k-1) exp(-k f)" in out and "k in [" in out
+
+
+def test_report_renders_as_html(report):
+    from html.parser import HTMLParser
+
+    text = report._repr_html_()
+
+    class Checker(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.stack, self.rows, self.cells = [], 0, []
+
+        def handle_starttag(self, tag, attrs):
+            if tag not in ("br",):
+                self.stack.append(tag)
+            self.rows += tag == "tr"
+
+        def handle_endtag(self, tag):
+            assert self.stack and self.stack.pop() == tag, f"unbalanced </{tag}>"
+
+        def handle_data(self, data):
+            self.cells.append(data)
+
+    checker = Checker()
+    checker.feed(text)
+    checker.close()
+    assert checker.stack == []  # every tag closed
+    # a header row plus one row per (snapshot, model)
+    assert checker.rows == len(report.snapshots) + len(report.results)
+    data = " ".join(checker.cells)
+    for r in report.results:
+        assert r.model in data
+        if r.success:
+            assert f"{r.aic:.5g}" in data
+    assert "lower is better" in data and "best by AIC" in data
+    # messages are escaped: a model message with markup cannot break the table
+    import dataclasses
+
+    marked = gs.fitting.FitReport([dataclasses.replace(report.results[0], message="<script>x</script>")],
+                                  attrs=report.attrs)
+    assert "<script>" not in marked._repr_html_() and "&lt;script&gt;" in marked._repr_html_()
+
+
+def test_akaike_weights_and_winners(report):
+    table = report.table
+    for snapshot, part in table.groupby("snapshot"):
+        ok = part[part["success"]]
+        np.testing.assert_allclose(ok["delta_aic"], ok["aic"] - ok["aic"].min())
+        weights = np.exp(-0.5 * (ok["aic"] - ok["aic"].min()))
+        np.testing.assert_allclose(ok["akaike_weight"], weights / weights.sum())
+        assert part.loc[~part["success"], "akaike_weight"].isna().all()
+    winners = report.winners()
+    assert list(winners["snapshot"]) == report.snapshots
+    for _, row in winners.iterrows():
+        assert row["winner_aic"] == report.best("aic", row["snapshot"]).model
+        assert row["winner_bic"] == report.best("bic", row["snapshot"]).model
+        assert row["margin_aic"] >= 0 and 0 < row["akaike_weight"] <= 1
+
+
+def test_ensemble_selection_seed_level_uncertainties():
+    rng = np.random.default_rng(3)
+    # 6 seeds of a q-model pack (k = 3) whose mean forces differ by 20 % (members normalized by their own)
+    members = [rng.gamma(3.0, 1 / 3.0, 400) * scale for scale in (1.0, 1.2, 0.8, 1.1, 0.9, 1.05)]
+    out = gs.fitting.ensemble_selection(members, models=["q", "gaussian", "exponential"], n_boot=200, seed=1)
+    models = out["models"].set_index("model")
+    assert models["p_win_aic"].sum() == pytest.approx(1.0) and models["p_win_bic"].sum() == pytest.approx(1.0)
+    assert out["winners"]["winner_aic"].iloc[0] == "q" and models.loc["q", "p_win_aic"] > 0.9
+    params = out["params"].set_index(["model", "param"])
+    k = params.loc[("q", "k")]
+    assert k["seeds"] == 6 and k["seed_sd"] > 0
+    assert k["seed_stderr"] == pytest.approx(k["seed_sd"] / np.sqrt(6))
+    assert k["ratio_to_wald"] == pytest.approx(k["seed_stderr"] / k["pooled_stderr"])
+    # each member is normalized by its own mean: rescaling one member changes nothing
+    members[2] = members[2] * 7.0
+    again = gs.fitting.ensemble_selection(members, models=["q"], n_boot=10, fit_members=False)
+    assert again["params"]["pooled"].iloc[0] == pytest.approx(k["pooled"], rel=1e-6)
+    with pytest.raises(gs.InputError, match="at least 2 members"):
+        gs.fitting.ensemble_selection(members[:1], models=["q"])

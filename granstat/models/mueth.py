@@ -11,6 +11,8 @@ and is reported as a derived value.  b <= 1 keeps P(f) >= 0 at f = 0.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from granstat.models import _pdfs
@@ -38,6 +40,10 @@ class MuethGeneralizedModel(ForceModel):
     density = staticmethod(_pdfs.mueth_generalized)
     log_density = staticmethod(_pdfs.mueth_generalized_logpdf)
     cumulative = staticmethod(_pdfs.mueth_generalized_cdf)
+    mean_one_parameter = "d"  # the exponential decay rate: <f> falls as d grows
+    #: below 2000 forces the Wald error of d is too small (pull s.d. 1.21-1.32, coverage 89.5-92.5 %)
+    #: and profile intervals cover 95.0-96.7 % on the same samples (docs/fitting.md, fit_coverage.py)
+    profile_below = 2000
 
     def _bcd(self, values):
         return values["b"], values["c"], values["d"]
@@ -83,6 +89,15 @@ class MuethGeneralizedModel(ForceModel):
             return out[:size]
         return self.ppf(rng.uniform(size=size), values)
 
+    def tail_index(self, values):
+        return math.inf
+
+    def mean_standard(self, values):
+        """<f> = [1/d^2 - b (1 - d I(c, d)) / (2 c)] / Z, I(c, d) = int_0^inf exp(-c f^2 - d f) df."""
+        b, c, d = self._bcd(values)
+        integral = _pdfs._gauss_exp_integral(c, d)
+        return float((1.0 / d**2 - b * (1.0 - d * integral) / (2.0 * c)) / _pdfs.mueth_normalization(b, c, d))
+
     def _scale_of(self, values):
         return 1.0 / self._bcd(values)[2]
 
@@ -108,6 +123,8 @@ class MuethModel(MuethGeneralizedModel):
     density = staticmethod(_pdfs.mueth)
     log_density = staticmethod(_pdfs.mueth_logpdf)
     cumulative = staticmethod(_pdfs.mueth_cdf)
+    mean_one_parameter = "beta"
+    profile_below = 0  # not inherited from the generalized form: its coverage was not measured
 
     def _bcd(self, values):
         return values["b"], 1.0, values["beta"]
