@@ -98,8 +98,8 @@ def check_fit_options(**options) -> dict:
         out["bins"] = check_bins(options["bins"], options.get("spacing", "log"))
     if "zeros" in options and options["zeros"] not in ("drop", "keep", "error"):
         raise InputError(f"zeros must be 'drop', 'keep' or 'error', got {options['zeros']!r}", parameter="zeros")
-    if "intervals" in options and options["intervals"] not in ("wald", "profile"):
-        raise InputError(f"intervals must be 'wald' or 'profile', got {options['intervals']!r}",
+    if "intervals" in options and options["intervals"] not in ("auto", "wald", "profile"):
+        raise InputError(f"intervals must be 'auto', 'wald' or 'profile', got {options['intervals']!r}",
                          parameter="intervals")
     if "confidence" in options:
         c = options["confidence"]
@@ -125,10 +125,11 @@ def fit(
     free_amplitude: bool = False,
     bootstrap: int = 0,
     confidence: float = 0.95,
-    intervals: str = "wald",
+    intervals: str = "auto",
     n_total: float | None = None,
     seed: int | None = 0,
     progress: bool = False,
+    mean_one: bool = False,
 ) -> FitReport:
     """Fit distribution models to normalized contact forces; returns a :class:`FitReport`.
 
@@ -175,18 +176,42 @@ def fit(
     confidence
         Probability of the intervals.
     intervals
-        ``"wald"`` or ``"profile"`` (replaced by bootstrap intervals when ``bootstrap`` > 0).
+        ``"auto"`` (default: each model's choice for the sample size, from the coverage study in
+        docs/fitting.md), ``"wald"`` or ``"profile"`` (replaced by bootstrap intervals when
+        ``bootstrap`` > 0).  Every interval respects the parameter's bounds: a Wald interval that
+        would cross one is replaced by the profile-likelihood interval, which ends at the bound
+        where the data allow every value up to it.
     n_total
         Binned input: N in E_j = N p_j (default: the P(f)'s ``n_total`` or the sum of the counts).
     seed
         Seed of the subsample search and the bootstrap.
     progress
         Show a progress bar (tqdm).
+    mean_one
+        Fit the mean-one versions of the models (:func:`granstat.models.mean_one`): the
+        parameter ``mean_one_parameter`` (the scale, Mueth's beta, the generalized form's d) fixed
+        by <f> = 1, one free parameter fewer, searched only where the mean is finite.  A model
+        without such a version gets a failed row that says so.  The table's ``mean`` column is
+        each fitted law's implied mean in both modes; ``mean_one`` says which mode ran.
     """
     bins = check_fit_options(method=method, bootstrap=bootstrap, min_forces=min_forces, bins=bins,
                              spacing=spacing, zeros=zeros, intervals=intervals)["bins"]
+    if not isinstance(mean_one, (bool, np.bool_)):
+        raise InputError(f"mean_one must be True or False, got {mean_one!r}", parameter="mean_one")
     items = resolve_models(models)
     instances = [get_model(m) for m in items]
+    refused: dict[str, str] = {}
+    if mean_one:
+        from granstat.models import mean_one as mean_one_version
+
+        converted = []
+        for model in instances:
+            try:
+                converted.append(mean_one_version(model))
+            except InputError as error:
+                refused[model.name] = f"skipped: {error}"
+                converted.append(model)
+        instances = converted
 
     def fix_for(model):
         if not fix:
@@ -199,7 +224,8 @@ def fit(
         return {p: v for p, v in fix.items() if p in model.parameters}
 
     attrs = {"method": method, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
-             "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence}
+             "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence,
+             "mean_one": bool(mean_one)}
     samples: dict = {}
     binned: dict = {}
     if isinstance(data, xr.Dataset) and _is_distribution(data):
@@ -255,6 +281,15 @@ def fit(
     for k, (edges, counts, total) in binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
+        if model.name in refused:
+            from granstat.fitting.core import _failed
+
+            result = _failed(model, method_used, 0, list(model.free_parameters), dict(model.fixed),
+                             refused[model.name])
+            result.snapshot = k
+            result.info["mean_one"] = True
+            results.append(result)
+            continue
         try:
             result = _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces,
                               fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude)
@@ -265,6 +300,10 @@ def fit(
         except Exception as error:  # a model's numerics failing must not lose the other fits
             result = _error_result(model, method_used, error)
         result.snapshot = k
+        result.info["mean_one"] = bool(mean_one)
+        if mean_one and not result.success:
+            result.message += ("; mean-one version: searched only where the mean is finite "
+                               "(tail index > 1)") if "mean-one" not in result.message else ""
         results.append(result)
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 

@@ -7,6 +7,8 @@ through <f> and <ln f>, so the fit is a one-dimensional search.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy import special as sc
 
@@ -29,6 +31,7 @@ class QModel(ForceModel):
     log_density = staticmethod(_pdfs.q_model_logpdf)
     cumulative = staticmethod(_pdfs.q_model_cdf)
     quantile = staticmethod(_pdfs.q_model_ppf)
+    mean_is_one = True  # a gamma law of shape k and rate k
 
     def initial_guess(self, f):
         # moments of the gamma law with mean 1: var = 1/k (on the data's own scale)
@@ -53,6 +56,13 @@ class QModel(ForceModel):
     def sample(self, size, values, rng):
         k = values["k"]
         return rng.gamma(k, 1.0 / k, size)
+
+    def tail_index(self, values):
+        return math.inf
+
+    def mean_standard(self, values):
+        """<f> = 1 for every k (a gamma law of shape k and rate k)."""
+        return 1.0
 
     def derived(self, values):
         return {"variance": 1.0 / values["k"]}
