@@ -12,7 +12,11 @@ the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
 * :func:`mobilization` -- friction mobilization f_t / (mu f_n);
 * :func:`small_force_exponent` -- theta of P(f) ~ f^theta, binning-free, with its error;
 * :func:`walls` -- what each wall carries;
-* :func:`summary` -- every per-snapshot scalar in one Dataset.
+* :func:`summary` -- every per-snapshot scalar in one Dataset;
+* :func:`force_chains`, :func:`percolation` -- Peters' force chains, clusters of strong contacts;
+* :func:`fields`, :func:`depth_profile` -- coarse-grained density and stress (Gaussian or Lucy kernel);
+* :func:`wall_profile`, :func:`janssen`, :func:`janssen_fit`, :func:`wall_force_distribution` -- the walls;
+* :func:`force_correlation` -- spatial correlation of forces and particle stresses, correlation length.
 
 The sign conventions are those of LAMMPS's pair virial: compression positive.
 """
@@ -27,9 +31,25 @@ from granstat.network.subnetworks import strong_weak
 from granstat.network.summary import SUMMARY_VARIABLES, summary
 from granstat.network.walls import walls
 from granstat.network._common import spatial_axes
+from granstat.network.chains import force_chains, percolation
+from granstat.network.correlations import correlation_length, force_correlation
+from granstat.network.fields import KERNELS, depth_profile, fields
+from granstat.network.janssen import janssen, janssen_fit, janssen_stress, wall_force_distribution, wall_profile
 
 __all__ = [
     "FABRIC_KINDS",
+    "KERNELS",
+    "correlation_length",
+    "depth_profile",
+    "fields",
+    "force_chains",
+    "force_correlation",
+    "janssen",
+    "janssen_fit",
+    "janssen_stress",
+    "percolation",
+    "wall_force_distribution",
+    "wall_profile",
     "SUMMARY_VARIABLES",
     "anisotropy",
     "coordination",
