@@ -224,7 +224,7 @@ def _weights(ds, k):
 
 
 def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", g: float = G,
-            top_stress: str | float | None = "fit", hydraulic_radius: float | None = None) -> xr.Dataset:
+            top_stress: str | float | None = "load", hydraulic_radius: float | None = None) -> xr.Dataset:
     """The Janssen fit (1) of the side walls and the bottom's consistency check, per snapshot.
 
     The left and right walls' normal stress profiles (:func:`wall_profile`)
@@ -233,8 +233,8 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     (m g summed over the extent of the pack; N/m^3, N/m^2 in 2D) and the
     hydraulic radius A/P (2D: W/2 with W the pack's width; 3D: the box's
     horizontal area over its perimeter, or ``hydraulic_radius``).
-    ``top_stress``: ``"fit"`` (default: sigma_0 free), ``"load"`` (the
-    applied load over the cross-section) or a number.
+    ``top_stress``: ``"load"`` (default: sigma_0 = the top wall's push, or the
+    applied load, over the cross-section), ``"fit"`` (sigma_0 free) or a number.
 
     Returns a Dataset along ``snapshot``: ``saturation_length`` (m), ``k_mu``,
     ``janssen_K``, ``wall_mu``, ``top_stress`` with ``*_stderr``,
@@ -244,7 +244,8 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     ``weight`` (N), ``piston_load`` (N: the top wall's downward push, else the
     applied load), and ``balance_residual`` = (bottom + side - weight - piston)
     / (weight + piston).  Snapshots whose side walls have no contacts get NaN
-    fit values and ``side_wall_contacts`` = 0.
+    fit values and ``side_wall_contacts`` = 0; without particle masses (``mass``) the fit is
+    not made (NaN) and ``weight`` is NaN.
     """
     axes = spatial_axes(ds)
     d = len(axes)

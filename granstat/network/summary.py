@@ -61,7 +61,7 @@ for _name in ("bottom", "top", "left", "right", "other"):
 
 
 def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, threshold: float = 1.0,
-            fraction: float = 0.1, tolerance: float = 1e-3) -> xr.Dataset:
+            fraction: float = 0.1, tolerance: float = 1e-3, chains: bool = True) -> xr.Dataset:
     """Every per-snapshot network scalar (``SUMMARY_VARIABLES``), as a Dataset along ``snapshot``.
 
     ``zmin``: the rattler criterion (:func:`~granstat.network.coordination`);
@@ -72,6 +72,9 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     Fabric and strong/weak statistics are over particle pairs; the stress
     with the walls counted; theta over the backbone's contacts (``theta``) and
     over all (``theta_all``).  A snapshot with no contacts gives NaN and counts of 0.
+    ``chains``: also the force-chain count and mean length, the Janssen K mu of
+    the side walls and the force correlation length
+    (:data:`granstat.network.chain_summary.CHAIN_SUMMARY_VARIABLES`).
     """
     zmin_given = _check_zmin(zmin)
     axes = spatial_axes(ds)
@@ -202,4 +205,9 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     if "applied_load" in ds.variables:
         coords["applied_load"] = ("snapshot", np.asarray(ds["applied_load"].values),
                                   dict(ds["applied_load"].attrs))
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    out = xr.Dataset(data, coords=coords, attrs=attrs)
+    if chains:
+        from granstat.network.chain_summary import add_chain_statistics
+
+        out = add_chain_statistics(ds, out)
+    return out

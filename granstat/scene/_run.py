@@ -111,10 +111,15 @@ def plan(scene: Scene) -> list[Step]:
             outputs = (f"network/{label}.nc", f"network/{label}.csv")
             if spec.roses:
                 outputs += (f"figures/roses/{label}.{fmt}",)
+            if spec.chains:
+                outputs += (f"network/{label}-chains.nc", f"figures/chains/{label}.{fmt}")
+            if spec.fields is not None:
+                outputs += (f"network/{label}-fields.nc", f"figures/fields/{label}.{fmt}")
             steps.append(Step(
                 id=f"network-stats/{label}", kind="network-stats", deps=(source_ids[label],),
                 params={"zmin": spec.zmin, "roses": spec.roses, "bins": spec.bins, "threshold": spec.threshold,
-                        "format": fmt, "dpi": scene.output.dpi},
+                        "format": fmt, "dpi": scene.output.dpi, "chains": spec.chains,
+                        "fields": list(spec.fields) if spec.fields is not None else None},
                 outputs=outputs, context={"dataset": f"data/{label}.nc"},
             ))
         if scene.fit is not None:

@@ -62,6 +62,8 @@ class NetworkSpec:
     roses: bool = True
     bins: int = 18
     threshold: float = 1.0
+    chains: bool = False  # Peters' force chains (granstat.network.force_chains) + their figure
+    fields: tuple | None = None  # (kernel, width in diameters): coarse-grained stress map and depth profile
 
 
 @dataclasses.dataclass(frozen=True)
@@ -521,7 +523,7 @@ def _read_fit(check: _Checker, table) -> FitSpec:
 
 def _read_network(check: _Checker, table) -> NetworkSpec:
     path = ("network",)
-    check.table(table, path, ("zmin", "roses", "bins", "threshold"))
+    check.table(table, path, ("zmin", "roses", "bins", "threshold", "chains", "fields"))
     zmin = check.typed(table, path, "zmin", int, None, "a whole number")
     if zmin is not None and zmin < 0:
         raise check.error("must be >= 0", path + ("zmin",))
@@ -532,7 +534,29 @@ def _read_network(check: _Checker, table) -> NetworkSpec:
     threshold = check.typed(table, path, "threshold", (int, float), 1.0, "a number")
     if not threshold >= 0:
         raise check.error("must be >= 0", path + ("threshold",))
-    return NetworkSpec(zmin=zmin, roses=roses, bins=bins, threshold=float(threshold))
+    chains = check.typed(table, path, "chains", bool, False, "true or false")
+    fields = None
+    if "fields" in table:
+        fields = _read_fields(check, table["fields"], path + ("fields",))
+    return NetworkSpec(zmin=zmin, roses=roses, bins=bins, threshold=float(threshold), chains=chains, fields=fields)
+
+
+def _read_fields(check: _Checker, table, path) -> tuple | None:
+    """``fields = {kernel = "gaussian", width = 2}`` (width in mean diameters, > 0), or ``false``."""
+    if table is False:
+        return None
+    if table is True:
+        table = {}
+    check.table(table, path, ("kernel", "width"))
+    from granstat.network.fields import KERNELS
+
+    kernel = check.typed(table, path, "kernel", str, "gaussian", "a kernel name")
+    if kernel not in KERNELS:
+        raise check.error(f"unknown kernel {kernel!r}; the kernels are: {', '.join(KERNELS)}", path + ("kernel",))
+    width = check.typed(table, path, "width", (int, float), 2.0, "a number (mean particle diameters)")
+    if not width > 0:
+        raise check.error(f"must be > 0 (mean particle diameters), got {width!r}", path + ("width",))
+    return (kernel, float(width))
 
 
 def _fit_options() -> list[str] | None:

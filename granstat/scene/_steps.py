@@ -23,7 +23,8 @@ Kinds (outputs relative to the output folder ``DIR``):
     every member's dataset combined (:mod:`granstat.scene._combine`) -> ``dataset.nc``.
 ``network-stats``
     ``granstat.network.summary(ds, zmin=..., threshold=...)`` -> ``network/<member>.nc``,
-    ``network/<member>.csv`` and (``roses``) ``figures/roses/<member>.<format>``.
+    ``network/<member>.csv`` and (``roses``) ``figures/roses/<member>.<format>``; with ``chains`` and
+    ``fields`` also the force chains and the coarse-grained fields (:mod:`granstat.scene._chain_steps`).
 ``table``
     every member's goodness-of-fit table, with the member's sweep values as
     columns -> ``gof.csv`` and ``gof.nc``.
@@ -255,6 +256,10 @@ def _network_stats(step: Step, store: Store) -> str:
         with atomic_path(path) as tmp:
             figure.savefig(tmp, format=fmt, dpi=params["dpi"], metadata=_figure_metadata(fmt))
         note += ", roses"
+    if params.get("chains") or params.get("fields"):
+        from granstat.scene._chain_steps import chains_and_fields
+
+        note += ", " + chains_and_fields(step, store, ds)
     return note
 
 

@@ -1,0 +1,67 @@
+"""The force-chain, Janssen and correlation scalars that :func:`granstat.network.summary` adds.
+
+Kept apart from ``summary.py`` so that each statistic's rules live with it:
+what cannot be computed (no radii for the chains, no side-wall contacts or no
+masses for Janssen, no positions for the correlations) is left out, and the
+summary's ``skipped`` attribute says what and why.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from granstat.errors import InputError
+
+__all__ = ["CHAIN_SUMMARY_VARIABLES", "add_chain_statistics"]
+
+#: name -> (units, long_name)
+CHAIN_SUMMARY_VARIABLES = {
+    "n_chains": ("1", "number of force chains (Peters et al. 2005)"),
+    "mean_chain_length": ("1", "mean force-chain length (particles)"),
+    "chain_force_fraction": ("1", "share of sum F_n carried by the force chains"),
+    "janssen_k_mu": ("1", "Janssen K mu of the side walls"),
+    "janssen_k_mu_stderr": ("1", "standard error of Janssen K mu"),
+    "saturation_length": ("m", "Janssen saturation length"),
+    "side_wall_share": ("1", "side walls' share of weight + piston"),
+    "correlation_length": ("m", "correlation length of the normal forces"),
+}
+
+
+def add_chain_statistics(ds: xr.Dataset, out: xr.Dataset) -> xr.Dataset:
+    """``out`` (a summary) with the variables of :data:`CHAIN_SUMMARY_VARIABLES` that ``ds`` allows."""
+    from granstat.network.chains import force_chains
+    from granstat.network.correlations import force_correlation
+    from granstat.network.janssen import janssen
+
+    skipped = [] if out.attrs.get("skipped", "nothing") == "nothing" else [out.attrs["skipped"]]
+    values = {}
+    try:
+        ch = force_chains(ds)
+        values["n_chains"] = ch.n_chains.values
+        values["mean_chain_length"] = ch.mean_chain_length.values
+        values["chain_force_fraction"] = ch.chain_force_fraction.values
+    except InputError as error:
+        skipped.append(f"force chains: {error.message}")
+    try:
+        j = janssen(ds)
+        if int(j.side_wall_contacts.sum()) == 0:
+            skipped.append("Janssen fit: no side-wall contacts")
+        elif np.isnan(j.weight.values).all():
+            skipped.append("Janssen fit: no particle masses (mass), so no bulk unit weight")
+        else:
+            values["janssen_k_mu"] = j.k_mu.values
+            values["janssen_k_mu_stderr"] = j.k_mu_stderr.values
+            values["saturation_length"] = j.saturation_length.values
+        values["side_wall_share"] = j.side_wall_share.values
+    except InputError as error:
+        skipped.append(f"Janssen fit: {error.message}")
+    try:
+        values["correlation_length"] = force_correlation(ds).correlation_length.values
+    except InputError as error:
+        skipped.append(f"correlation length: {error.message}")
+    for name, array in values.items():
+        units, long_name = CHAIN_SUMMARY_VARIABLES[name]
+        out[name] = ("snapshot", np.asarray(array), {"units": units, "long_name": long_name})
+    out.attrs["skipped"] = "; ".join(skipped) if skipped else "nothing"
+    return out
