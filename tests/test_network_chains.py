@@ -394,3 +394,36 @@ def test_force_correlation_of_a_dataset():
     assert int(part.point_count.values[0]) == 16 and np.isnan(part.correlation.values).all()  # equal pressures: var 0
     with pytest.raises(gs.InputError, match="of must be"):
         gs.network.force_correlation(ds, of="walls")
+
+
+# -- empty input --------------------------------------------------------------------------
+
+def test_empty_and_wall_only_snapshots_give_zero_counts():
+    ds = columns()
+    empty = {"normal_force": np.zeros(0), "particle_i": np.zeros(0, np.int64), "particle_j": np.zeros(0, np.int64)}
+    for c in "xyz":
+        empty[f"force_{c}"] = np.zeros(0)
+        empty[f"branch_{c}"] = np.zeros(0)
+    wall_only = {"normal_force": np.array([1.0]), "particle_i": np.array([1]), "particle_j": np.array([-1]),
+                 "force_x": np.zeros(1), "force_y": np.ones(1), "force_z": np.zeros(1),
+                 "branch_x": np.zeros(1), "branch_y": np.array([-0.5]), "branch_z": np.zeros(1)}
+    first = {name: ds[name].values for name in ds.data_vars if ds[name].dims == ("contact",)
+             and name != "snapshot_index"}
+    particles = {name: ds[name].values for name in ("particle_id", "radius", "x", "y", "z", "mass")}
+    both = gs.from_snapshots([first, empty, wall_only], particles=particles, source="test",
+                             attrs={"spatial_axes": "x y"})
+    ch = gs.network.force_chains(both)
+    assert ch.n_chains.values.tolist() == [1, 0, 0]
+    assert (ch.contact_chain.values[both.granstat.contact_slice(2)] == -1).all()
+    p = gs.network.percolation(both, thresholds=[0.5])
+    assert p.largest_cluster.values[1:, 0].tolist() == [1, 1] and p.cluster_count.values[1:, 0].tolist() == [0, 0]
+    f = gs.network.fields(both, width=0.5, units="m")
+    assert (f.stress.isel(snapshot=1).values == 0).all()
+    prof = gs.network.depth_profile(both, width=0.5, units="m")
+    assert (prof.vertical_stress.isel(snapshot=1).values == 0).all()
+    j = gs.network.janssen(both, bin_width=1.0)
+    assert j.side_wall_contacts.values[1:].tolist() == [0, 0] and np.isnan(j.k_mu.values[1:]).all()
+    corr = gs.network.force_correlation(both)
+    assert corr.point_count.values[1:].tolist() == [0, 0] and np.isnan(corr.correlation_length.values[1:]).all()
+    s = gs.network.summary(both)
+    assert s.n_chains.values.tolist() == [1, 0, 0]
