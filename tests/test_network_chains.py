@@ -427,3 +427,27 @@ def test_empty_and_wall_only_snapshots_give_zero_counts():
     assert corr.point_count.values[1:].tolist() == [0, 0] and np.isnan(corr.correlation_length.values[1:]).all()
     s = gs.network.summary(both)
     assert s.n_chains.values.tolist() == [1, 0, 0]
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_most_compressive_kernel_matches_eigh(d, rng):
+    from granstat.network.chains import _most_compressive
+
+    a = rng.normal(size=(2000, d, d))
+    w, vec = np.linalg.eigh(0.5 * (a + np.swapaxes(a, 1, 2)))
+    s1, v = _most_compressive(a)
+    np.testing.assert_allclose(s1, w[:, -1], rtol=1e-9, atol=1e-9)
+    gap = w[:, -1] - w[:, -2]
+    ok = gap > 1e-3
+    np.testing.assert_allclose(np.abs(np.einsum("nd,nd->n", v, vec[:, :, -1]))[ok], 1.0, atol=1e-8)
+    # diagonal, degenerate and isotropic tensors: a unit eigenvector of the largest eigenvalue
+    special = np.array([np.diag(np.r_[1.0, 3.0, 2.0][:d]), np.eye(d) * 2.0,
+                        np.diag(np.r_[3.0, 3.0, 1.0][:d]) if d == 3 else np.diag([1.0, 1.0]),
+                        np.full((d, d), 1.0), np.full((d, d), np.nan)])
+    s1, v = _most_compressive(special)
+    ref = np.linalg.eigvalsh(special[:-1])[:, -1]
+    np.testing.assert_allclose(s1[:-1], ref, rtol=1e-12)
+    sym = special[:-1]
+    np.testing.assert_allclose(np.einsum("nab,nb->na", sym, v[:-1]), s1[:-1, None] * v[:-1], atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(v[:-1], axis=1), 1.0)
+    assert np.isnan(s1[-1]) and np.isnan(v[-1]).all()

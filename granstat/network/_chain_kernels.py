@@ -203,3 +203,133 @@ def line_profile(z, h0, width, cutoff, kernel, zi, lz, values, out):
                 continue
             for v in range(n_v):
                 out[k, v] += w * values[c, v]
+
+
+@njit(cache=True)
+def _largest_eigenpair_3(a, b, c, d, e, f, out_v):
+    """Largest eigenvalue of the symmetric [[a, b, c], [b, d, e], [c, e, f]] (Smith's trigonometric
+    formula) and its unit eigenvector into ``out_v`` (the largest cross product of two rows of
+    A - lambda I; in a degenerate eigenspace some unit vector of it)."""
+    p1 = b * b + c * c + e * e
+    scale = p1 + a * a + d * d + f * f
+    if p1 <= 1e-30 * scale or scale == 0.0:
+        lam = a
+        k = 0
+        if d > lam:
+            lam = d
+            k = 1
+        if f > lam:
+            lam = f
+            k = 2
+        out_v[0] = 0.0
+        out_v[1] = 0.0
+        out_v[2] = 0.0
+        out_v[k] = 1.0
+        return lam
+    q = (a + d + f) / 3.0
+    p2 = (a - q) ** 2 + (d - q) ** 2 + (f - q) ** 2 + 2.0 * p1
+    p = math.sqrt(p2 / 6.0)
+    ba = (a - q) / p
+    bd = (d - q) / p
+    bf = (f - q) / p
+    bb = b / p
+    bc = c / p
+    be = e / p
+    r = 0.5 * (ba * (bd * bf - be * be) - bb * (bb * bf - be * bc) + bc * (bb * be - bd * bc))
+    if r <= -1.0:
+        phi = math.pi / 3.0
+    elif r >= 1.0:
+        phi = 0.0
+    else:
+        phi = math.acos(r) / 3.0
+    lam = q + 2.0 * p * math.cos(phi)
+    r0x, r0y, r0z = a - lam, b, c
+    r1x, r1y, r1z = b, d - lam, e
+    r2x, r2y, r2z = c, e, f - lam
+    best = -1.0
+    vx = 0.0
+    vy = 0.0
+    vz = 0.0
+    for pair in range(3):
+        if pair == 0:
+            ux, uy, uz, wx, wy, wz = r0x, r0y, r0z, r1x, r1y, r1z
+        elif pair == 1:
+            ux, uy, uz, wx, wy, wz = r0x, r0y, r0z, r2x, r2y, r2z
+        else:
+            ux, uy, uz, wx, wy, wz = r1x, r1y, r1z, r2x, r2y, r2z
+        cx = uy * wz - uz * wy
+        cy = uz * wx - ux * wz
+        cz = ux * wy - uy * wx
+        n2 = cx * cx + cy * cy + cz * cz
+        if n2 > best:
+            best = n2
+            vx, vy, vz = cx, cy, cz
+    if best <= 1e-20 * scale * scale:
+        # a double largest eigenvalue: A - lambda I has rank 1; any vector orthogonal to its largest row
+        n0 = r0x * r0x + r0y * r0y + r0z * r0z
+        n1 = r1x * r1x + r1y * r1y + r1z * r1z
+        n2_ = r2x * r2x + r2y * r2y + r2z * r2z
+        ux, uy, uz = r0x, r0y, r0z
+        if n1 > n0 and n1 >= n2_:
+            ux, uy, uz = r1x, r1y, r1z
+        elif n2_ > n0 and n2_ > n1:
+            ux, uy, uz = r2x, r2y, r2z
+        if abs(ux) <= abs(uy) and abs(ux) <= abs(uz):  # cross with the least aligned axis
+            vx, vy, vz = 0.0, uz, -uy
+        elif abs(uy) <= abs(uz):
+            vx, vy, vz = -uz, 0.0, ux
+        else:
+            vx, vy, vz = uy, -ux, 0.0
+        best = vx * vx + vy * vy + vz * vz
+        if best == 0.0:
+            vx, vy, vz, best = 0.0, 0.0, 1.0, 1.0
+    norm = math.sqrt(best)
+    out_v[0] = vx / norm
+    out_v[1] = vy / norm
+    out_v[2] = vz / norm
+    return lam
+
+
+@njit(cache=True)
+def most_compressive(sigma, s1, v):
+    """For each (d, d) tensor of ``sigma`` (n, d, d), d = 2 or 3: the largest eigenvalue of its symmetric
+    part into ``s1`` and the unit eigenvector into ``v`` (n, d); NaN where the tensor is not finite."""
+    n = sigma.shape[0]
+    d = sigma.shape[1]
+    tmp = np.empty(3)
+    for k in range(n):
+        finite = True
+        for a in range(d):
+            for b in range(d):
+                if not math.isfinite(sigma[k, a, b]):
+                    finite = False
+        if not finite:
+            s1[k] = np.nan
+            for a in range(d):
+                v[k, a] = np.nan
+            continue
+        if d == 2:
+            a_ = sigma[k, 0, 0]
+            d_ = sigma[k, 1, 1]
+            b_ = 0.5 * (sigma[k, 0, 1] + sigma[k, 1, 0])
+            half = 0.5 * (a_ - d_)
+            lam = 0.5 * (a_ + d_) + math.sqrt(half * half + b_ * b_)
+            x1, y1 = b_, lam - a_
+            x2, y2 = lam - d_, b_
+            n1 = x1 * x1 + y1 * y1
+            n2 = x2 * x2 + y2 * y2
+            if n2 > n1:
+                x1, y1, n1 = x2, y2, n2
+            if n1 == 0.0:  # isotropic: every direction is principal
+                x1, y1, n1 = 0.0, 1.0, 1.0
+            norm = math.sqrt(n1)
+            s1[k] = lam
+            v[k, 0] = x1 / norm
+            v[k, 1] = y1 / norm
+        else:
+            s1[k] = _largest_eigenpair_3(sigma[k, 0, 0], 0.5 * (sigma[k, 0, 1] + sigma[k, 1, 0]),
+                                         0.5 * (sigma[k, 0, 2] + sigma[k, 2, 0]), sigma[k, 1, 1],
+                                         0.5 * (sigma[k, 1, 2] + sigma[k, 2, 1]), sigma[k, 2, 2], tmp)
+            v[k, 0] = tmp[0]
+            v[k, 1] = tmp[1]
+            v[k, 2] = tmp[2]

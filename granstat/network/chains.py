@@ -84,15 +84,19 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
 
 
 def _most_compressive(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """sigma_1 (N_p,) and unit v (N_p, d) of the symmetric part of each (d, d) tensor."""
-    sym = 0.5 * (sigma + np.swapaxes(sigma, -1, -2))
-    s1 = np.full(sym.shape[0], np.nan)
-    v = np.full(sym.shape[:2], np.nan)
-    ok = np.all(np.isfinite(sym), axis=(1, 2))
-    if ok.any():
-        w, vec = np.linalg.eigh(sym[ok])
-        s1[ok] = w[:, -1]
-        v[ok] = vec[:, :, -1]
+    """sigma_1 (N_p,) and unit v (N_p, d) of the symmetric part of each (d, d) tensor (closed form, numba).
+
+    2D: the larger root of the characteristic polynomial; 3D: Smith's
+    trigonometric formula, the eigenvector from cross products of the rows of
+    sigma - sigma_1 I.  Checked against ``numpy.linalg.eigh`` in the tests.
+    """
+    from granstat.network._chain_kernels import most_compressive
+
+    sigma = np.ascontiguousarray(sigma, dtype=np.float64)
+    s1 = np.empty(sigma.shape[0])
+    v = np.empty(sigma.shape[:2])
+    if sigma.shape[0]:
+        most_compressive(sigma, s1, v)
     return s1, v
 
 

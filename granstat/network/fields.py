@@ -136,6 +136,34 @@ def _gauss_legendre(n):
     return 0.5 * (x + 1.0), 0.5 * w
 
 
+class _Convolution:
+    """Linear convolution of (padded grid..., values) arrays with one kernel, its FFT made once.
+
+    The output is the ``"same"``-mode convolution restricted to the unpadded
+    cells ``pad .. pad + n_cells``; FFT sizes are ``scipy.fft.next_fast_len`` of
+    the full linear size (no wrap-around).
+    """
+
+    def __init__(self, kern, shape, pad, n_cells):
+        from scipy import fft
+
+        self.fft = fft
+        self.d = kern.ndim
+        self.size = [fft.next_fast_len(int(s + k - 1), real=True) for s, k in zip(shape, kern.shape)]
+        self.axes = tuple(range(self.d))
+        self.kernel = fft.rfftn(kern, s=self.size, axes=self.axes)[..., None]
+        half = kern.shape[0] // 2
+        self.crop = tuple(slice(pad + half, pad + half + n) for n in n_cells)
+
+    def __call__(self, cube):
+        out = np.zeros(tuple(s.stop - s.start for s in self.crop) + (cube.shape[-1],))
+        live = np.flatnonzero(np.any(cube.reshape(-1, cube.shape[-1]) != 0, axis=0))
+        if live.size:
+            spectrum = self.fft.rfftn(cube[..., live], s=self.size, axes=self.axes) * self.kernel
+            out[..., live] = self.fft.irfftn(spectrum, s=self.size, axes=self.axes)[self.crop]
+        return out
+
+
 def _line_sources(c, pos, walls: bool):
     """Starts (particle i's centre), branch vectors and the d*d values -l_a f_b of the contacts kept."""
     keep = np.ones(c.n, dtype=bool) if walls else c.pair.copy()
@@ -196,8 +224,6 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     if int(np.prod(n_cells)) > 50_000_000:
         raise InputError(f"the grid would have {int(np.prod(n_cells))} cells: choose a larger spacing",
                          parameter="spacing")
-    from scipy.signal import fftconvolve
-
     from granstat.network._chain_kernels import deposit_lines
 
     kern = _discrete_kernel(kernel_id, w, h, d)
@@ -210,7 +236,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     has_mass = "mass" in ds.variables
     density = np.zeros((n_s, *n_cells)) if has_mass else None
     dropped = np.zeros(1, dtype=np.int64)
-    crop = tuple(slice(pad, pad + n) for n in n_cells)
+    convolve = _Convolution(kern, shape, pad, n_cells)
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the coarse-grained stress", ids=ids, axes=axes)
         pos = positions(ds, k, axes)
@@ -224,11 +250,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             nodes, weights = _gauss_legendre(int(min(64, max(2, math.ceil(2.0 * lmax / h)))))
             deposit_lines(origin, h, shape, np.ascontiguousarray(start), np.ascontiguousarray(branch),
                           np.ascontiguousarray(values), nodes, weights, grid, dropped)
-        cube = grid.reshape(*shape, d * d)
-        for v in range(d * d):
-            if np.any(cube[..., v]):
-                smooth = fftconvolve(cube[..., v], kern, mode="same")
-                stress[k][(..., v // d, v % d)] = smooth[crop]
+        stress[k] = convolve(grid.reshape(*shape, d * d)).reshape(*n_cells, d, d)
         if has_mass:
             m = np.asarray(ds["mass"].isel(snapshot=k).values if "snapshot" in ds["mass"].dims
                            else ds["mass"].values, dtype=float)
@@ -236,7 +258,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             mgrid = np.zeros((int(np.prod(shape)), 1))
             deposit_lines(origin, h, shape, np.ascontiguousarray(pos[ok]), np.zeros((int(ok.sum()), d)),
                           np.ascontiguousarray(m[ok, None]), np.zeros(1), np.ones(1), mgrid, dropped)
-            density[k] = fftconvolve(mgrid.reshape(*shape), kern, mode="same")[crop]
+            density[k] = convolve(mgrid.reshape(*shape, 1))[..., 0]
     centres = {a: (a, lo[n] + (np.arange(n_cells[n]) + 0.5) * h, {"units": "m", "long_name": f"{a} (cell centre)"})
                for n, a in enumerate(axes)}
     dims = ("snapshot",) + axes
