@@ -1,0 +1,121 @@
+"""
+Force chains, stress fields and the walls
+=========================================
+
+Where the load of a static pack goes in space.  This example finds the force
+chains of Peters et al. (2005) in a small DEM pack and in the LIGGGHTS test
+fixture (``tests/data/liggghts``), draws them over the force network, follows
+the percolation of the strong contacts, coarse-grains the contact stress into a
+map and a depth profile (checked against the weight and the load), fits
+Janssen's law to the side walls and measures the spatial correlation of the
+contact forces.
+"""
+
+import pathlib
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import granstat as gs
+
+here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
+data = next((p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "liggghts").is_dir()),
+            None)
+if data is None:
+    raise FileNotFoundError("run this example inside a granstat source checkout: it reads tests/data/liggghts")
+
+# %%
+# Two packs
+# ---------
+# A DEM pack of 120 steel spheres in the x-z plane under 0 and 200 N, and the
+# LIGGGHTS pack of 320 spheres in x-y at three piston loads (written by
+# ``compute pair/gran/local pos id force``: force and branch vectors).
+dem = gs.open_source("dem", material="steel", loads=[0, 200], particles=120, width_diameters=10, seed=3).read()
+liggghts = gs.load(data / "liggghts" / "contacts.dump.gz", source="lammps", pair_gran_local="pos id force delta",
+                   atoms=str(data / "liggghts" / "atoms.dump.gz"))
+
+# %%
+# Force chains
+# ------------
+# A contact links two particles when it lies within 45 degrees of both
+# particles' most compressive principal stress directions, and both carry more
+# than the mean most compressive stress; chains have at least 3 particles.
+# They follow the strong contacts (the wide segments) of the paper's Fig. 1.
+for name, ds in (("DEM", dem), ("LIGGGHTS", liggghts)):
+    ch = gs.network.force_chains(ds)
+    print(f"{name}: chains {ch.n_chains.values}, mean length {np.round(ch.mean_chain_length.values, 1)} particles, "
+          f"they carry {np.round(100 * ch.chain_force_fraction.values, 1)} % of sum F_n "
+          f"with {np.round(100 * ch.chain_contact_fraction.values, 1)} % of the contacts")
+fig, axes = plt.subplots(1, 2, figsize=(10, 5), layout="constrained")
+gs.network.plot_chains(dem, 1, ax=axes[0])
+gs.network.plot_chains(liggghts, 2, ax=axes[1])
+
+# %%
+# Percolation of the strong contacts
+# ----------------------------------
+# The simpler view: keep the contacts with f = F/<F> above a threshold and
+# measure the largest cluster they connect.
+fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
+for name, ds, k in (("DEM 200 N", dem, 1), ("LIGGGHTS 0.4 N", liggghts, 2)):
+    p = gs.network.percolation(ds)
+    ax.plot(p.threshold, p.largest_cluster_fraction.isel(snapshot=k), label=name)
+ax.set_xlabel("threshold f = F / <F>")
+ax.set_ylabel("fraction of particles in the largest cluster")
+ax.legend()
+
+# %%
+# Coarse-grained stress: a map and a depth profile
+# ------------------------------------------------
+# A Gaussian kernel of width 1 diameter.  Integrated over the domain the field
+# is the Love-Weber stress times the volume; across the cross-section, the
+# vertical stress times the width is what the contacts at that height carry:
+# the load on the top plus the weight above, less what the side walls hold by
+# friction.
+grid = gs.network.fields(dem, width=1.0)
+fig, axes = plt.subplots(1, 2, figsize=(10, 4.5), layout="constrained")
+gs.network.plot_stress_field(grid, 1, ax=axes[0])
+profile = gs.network.depth_profile(dem, width=1.0)
+gs.network.plot_depth_profile(profile, ax=axes[1], variable="vertical_load")
+# The map stops at the pack's edge, where part of the kernels' weight lies outside; on a grid
+# reaching 5 widths beyond, the integral is the Love-Weber sum to rounding:
+d = 2 * float(dem.radius.mean())
+lo = [float(dem[a].min()) - 6 * d for a in ("x", "z")]
+hi = [float(dem[a].max()) + 6 * d for a in ("x", "z")]
+wide = gs.network.fields(dem, width=1.0, bounds=list(zip(lo, hi)))
+total = wide.stress.sum(("x", "z")).values[1] * wide.attrs["cell_volume"]
+love_weber = gs.network.stress(dem, volume=1.0).values[1]
+print("field integral / Love-Weber sum:", np.round(total / love_weber, 9).tolist())
+
+# %%
+# The walls and Janssen's law
+# ---------------------------
+# The side walls' normal stress against depth, fitted with Janssen's profile
+# (the top stress fixed by the piston's push, the unit weight from the masses):
+# the saturation length lambda and K mu = R_h / lambda, with their errors.  The
+# bottom carries the weight and the piston less the side walls' share.  In a
+# pack of a dozen rows the wall stress hardly decays over its height, and the
+# errors say that lambda is not determined here; the paper's packs are taller
+# (docs/paper.md).
+j = gs.network.janssen(dem)
+print(j[["k_mu", "k_mu_stderr", "saturation_length", "side_wall_share", "balance_residual"]].to_dataframe())
+fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
+gs.network.plot_janssen(dem, 1, result=j, ax=ax)
+bottom = gs.network.wall_force_distribution(dem, "bottom", bins=10)
+print("bottom wall: contacts", bottom.contacts.values, "mean force [N]", np.round(bottom.mean_force.values, 3))
+
+# %%
+# Spatial force correlations
+# --------------------------
+# The Pearson correlation of the normal forces of contact pairs against their
+# distance, and the correlation length (its integral to the first zero).
+fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
+for name, ds, k in (("DEM 200 N", dem, 1), ("LIGGGHTS 0.4 N", liggghts, 2)):
+    corr = gs.network.force_correlation(ds, max_distance=6.0)
+    d = 2 * float(ds.radius.mean())
+    ax.plot(corr.distance / d, corr.correlation.isel(snapshot=k),
+            label=f"{name}: xi = {float(corr.correlation_length[k]) / d:.2f} d")
+ax.axhline(0, color="0.6", lw=0.8)
+ax.set_xlabel("distance [mean diameters]")
+ax.set_ylabel("C(r) of the normal forces")
+ax.legend()
+plt.show()
