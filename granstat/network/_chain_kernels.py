@@ -333,3 +333,26 @@ def most_compressive(sigma, s1, v):
             v[k, 0] = tmp[0]
             v[k, 1] = tmp[1]
             v[k, 2] = tmp[2]
+
+
+@njit(cache=True)
+def accumulate_particle_moments(i, j, arm_i, arm_j, force, out):
+    """``out[p, a, b] -= arm[a] f[b]`` summed over p's contacts: the particle stress times V_p.
+
+    Contact c adds ``-arm_i[c] (x) force[c]`` to particle ``i[c]`` and, when
+    ``j[c] >= 0`` (a pair), ``+arm_j[c] (x) force[c]`` to ``j[c]`` (the force on
+    j is ``-force[c]``).  ``out`` (N_p, d, d) is zeroed here.
+    """
+    d = force.shape[1]
+    for p in range(out.shape[0]):
+        for a in range(d):
+            for b in range(d):
+                out[p, a, b] = 0.0
+    for c in range(i.size):
+        p = i[c]
+        q = j[c]
+        for a in range(d):
+            for b in range(d):
+                out[p, a, b] -= arm_i[c, a] * force[c, b]
+                if q >= 0:
+                    out[q, a, b] += arm_j[c, a] * force[c, b]

@@ -71,13 +71,12 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
     n_p = c.ids.size
     sl = ds.granstat.contact_slice(k)
     arm_i, arm_j = _lever_arms(ds, k, sl, c, r, axes)
-    pair = c.pair
+    from granstat.network._chain_kernels import accumulate_particle_moments
+
     flat = np.empty((n_p, d, d))
-    for a in range(d):
-        for b in range(d):
-            value = -np.bincount(c.i, weights=arm_i[:, a] * c.force[:, b], minlength=n_p)
-            value += np.bincount(c.j[pair], weights=arm_j[pair, a] * c.force[pair, b], minlength=n_p)
-            flat[:, a, b] = value
+    j = np.where(c.pair, c.j, -1)
+    accumulate_particle_moments(c.i, j, np.ascontiguousarray(arm_i), np.ascontiguousarray(arm_j),
+                                np.ascontiguousarray(c.force), flat)
     vp = (4.0 / 3.0) * np.pi * r**3 if d == 3 else np.pi * r**2
     with np.errstate(invalid="ignore", divide="ignore"):
         return flat / vp[:, None, None]

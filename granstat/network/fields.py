@@ -26,7 +26,7 @@ kernels smooth alike):
   (the cutoff whose variance per axis is w^2).
 
 **On a grid** (:func:`fields`): the line integrals (2) are sampled at
-Gauss-Legendre nodes along each branch (spacing below half a cell), each
+Gauss-Legendre nodes along each branch (at most w/2 apart), each
 sample shared among the 2^d nearest grid nodes (cloud-in-cell), and the grid
 convolved with the kernel sampled on the grid and normalised to a discrete
 integral of 1 (FFT).  The sum over cells times the cell volume is then exactly
@@ -137,23 +137,30 @@ def _gauss_legendre(n):
 
 
 class _Convolution:
-    """Linear convolution of (padded grid..., values) arrays with one kernel, its FFT made once.
+    """Convolution of (padded grid..., values) arrays with one kernel, its FFT made once.
 
-    The output is the ``"same"``-mode convolution restricted to the unpadded
-    cells ``pad .. pad + n_cells``; FFT sizes are ``scipy.fft.next_fast_len`` of
-    the full linear size (no wrap-around).
+    The grid is padded by more than the kernel's half-width, so a circular
+    convolution of the grid's own size (``scipy.fft.next_fast_len``) is the
+    linear one on the unpadded cells ``pad .. pad + n_cells``, which are kept:
+    the wrap-around only reaches the padding.
     """
 
     def __init__(self, kern, shape, pad, n_cells):
         from scipy import fft
 
+        half = kern.shape[0] // 2
+        if pad < half:
+            raise ValueError("the padding must exceed the kernel's half-width")
         self.fft = fft
         self.d = kern.ndim
-        self.size = [fft.next_fast_len(int(s + k - 1), real=True) for s, k in zip(shape, kern.shape)]
+        self.size = [fft.next_fast_len(int(s), real=True) for s in shape]
         self.axes = tuple(range(self.d))
-        self.kernel = fft.rfftn(kern, s=self.size, axes=self.axes)[..., None]
-        half = kern.shape[0] // 2
-        self.crop = tuple(slice(pad + half, pad + half + n) for n in n_cells)
+        wrapped = np.zeros(self.size)
+        offsets = np.arange(-half, half + 1)
+        index = np.ix_(*[offsets % n for n in self.size])
+        wrapped[index] = kern  # the kernel's centre at index 0
+        self.kernel = fft.rfftn(wrapped, axes=self.axes)[..., None]
+        self.crop = tuple(slice(pad, pad + n) for n in n_cells)
 
     def __call__(self, cube):
         out = np.zeros(tuple(s.stop - s.start for s in self.crop) + (cube.shape[-1],))
@@ -247,7 +254,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         if c.n:
             start, branch, values = _line_sources(c, pos, walls)
             lmax = float(np.sqrt((branch**2).sum(axis=1)).max(initial=0.0))
-            nodes, weights = _gauss_legendre(int(min(64, max(2, math.ceil(2.0 * lmax / h)))))
+            nodes, weights = _gauss_legendre(int(min(64, max(2, math.ceil(2.0 * lmax / w)))))
             deposit_lines(origin, h, shape, np.ascontiguousarray(start), np.ascontiguousarray(branch),
                           np.ascontiguousarray(values), nodes, weights, grid, dropped)
         stress[k] = convolve(grid.reshape(*shape, d * d)).reshape(*n_cells, d, d)
