@@ -176,18 +176,45 @@ def _pdf(u, width, kernel):
 
 
 @njit(cache=True)
-def line_profile(z, h0, width, cutoff, kernel, zi, lz, values, out):
-    """1D coarse-graining of line sources along one axis, exactly.
+def _table(u, lo, du, values):
+    """Linear interpolation in ``values`` tabulated at lo + k du; clamped to the ends."""
+    x = (u - lo) / du
+    if x <= 0.0:
+        return values[0]
+    n = values.size - 1
+    if x >= n:
+        return values[n]
+    k = int(x)
+    t = x - k
+    return values[k] + t * (values[k + 1] - values[k])
+
+
+@njit(cache=True)
+def cdf_table(width, kernel, cutoff, n, cdf, pdf):
+    """The 1D kernel's CDF and density at n points from -cutoff to +cutoff (for :func:`line_profile`)."""
+    du = 2.0 * cutoff / (n - 1)
+    for k in range(n):
+        u = -cutoff + k * du
+        cdf[k] = _cdf(u, width, kernel)
+        pdf[k] = _pdf(u, width, kernel)
+
+
+@njit(cache=True)
+def line_profile(z, h0, width, cutoff, cdf, pdf, zi, lz, values, out):
+    """1D coarse-graining of line sources along one axis, through the kernel's CDF.
 
     ``out[k, v] += values[c, v] * int_0^1 phi(z[k] - zi[c] - s lz[c]) ds`` for
     every grid point z[k] (uniform, spacing ``h0``) within ``cutoff`` of the
-    segment; the integral is ``(Phi(z - zi) - Phi(z - zi - lz)) / lz`` (Phi the
-    kernel's CDF), or ``phi`` at the segment's middle where ``|lz|`` is below
-    1e-3 of the width (error below 1e-7 relative).  Point sources: ``lz = 0``.
+    segment; the integral is ``(Phi(z - zi) - Phi(z - zi - lz)) / lz``, or
+    ``phi`` at the segment's middle where ``|lz|`` is below 1e-3 of the width
+    (error below 1e-7 relative).  Point sources: ``lz = 0``.  ``cdf``, ``pdf``:
+    Phi and phi tabulated on [-cutoff, cutoff] (:func:`cdf_table`; linear
+    interpolation, 4097 points: error ~1e-8 of the total).
     """
     n_z = z.size
     n_v = values.shape[1]
     z0 = z[0]
+    du = 2.0 * cutoff / (cdf.size - 1)
     for c in range(zi.size):
         a = min(zi[c], zi[c] + lz[c]) - cutoff
         b = max(zi[c], zi[c] + lz[c]) + cutoff
@@ -196,9 +223,9 @@ def line_profile(z, h0, width, cutoff, kernel, zi, lz, values, out):
         small = abs(lz[c]) < 1e-3 * width
         for k in range(k0, k1 + 1):
             if small:
-                w = _pdf(z[k] - zi[c] - 0.5 * lz[c], width, kernel)
+                w = _table(z[k] - zi[c] - 0.5 * lz[c], -cutoff, du, pdf)
             else:
-                w = (_cdf(z[k] - zi[c], width, kernel) - _cdf(z[k] - zi[c] - lz[c], width, kernel)) / lz[c]
+                w = (_table(z[k] - zi[c], -cutoff, du, cdf) - _table(z[k] - zi[c] - lz[c], -cutoff, du, cdf)) / lz[c]
             if w == 0.0:
                 continue
             for v in range(n_v):

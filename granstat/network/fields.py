@@ -36,7 +36,7 @@ the default h = w/2).  O(N_c + M log M) for M cells.
 
 **Along depth** (:func:`depth_profile`): the fields averaged over the
 horizontal cross-section A, with a 1D kernel along the vertical and the line
-integral done exactly through the kernel's CDF Phi:
+integral done through the kernel's CDF Phi (tabulated at 4097 points, ~1e-8):
 ``l_z int_0^1 phi(z - z_i - s l_z) ds = Phi(z - z_i) - Phi(z - z_j)``.  So in a
 static pack ``sigma_zz(z) A`` is exactly what the contacts above z carry: the
 load on the top plus the weight above, minus the share taken by side-wall
@@ -310,7 +310,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
 
     ``width``, ``units``, ``spacing`` as in :func:`fields` (default spacing w/4),
     1D kernel along the vertical (z, or y of a 2D x-y pack); the line integrals
-    are exact (module docstring).  ``area``: A in m^2 (m in 2D); default the
+    are done through the kernel's CDF (module docstring).  ``area``: A in m^2 (m in 2D); default the
     DEM's ``box_width`` or the particles' horizontal extent.
 
     Returns a Dataset along the vertical axis (cell centres, m, from the
@@ -334,10 +334,13 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
         raise InputError("the depth profile has no cells: the particles have no vertical extent",
                          parameter="spacing")
     z = lo[up] + (np.arange(n_z) + 0.5) * h
-    from granstat.network._chain_kernels import line_profile
+    from granstat.network._chain_kernels import cdf_table, line_profile
 
     kw = w if kernel_id == 0 else LUCY_CUTOFF[1] * w
     cutoff = _cutoff(kernel_id, w, 1)
+    cdf = np.empty(4097)
+    pdf = np.empty(4097)
+    cdf_table(kw, kernel_id, cutoff, cdf.size, cdf, pdf)
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots
     out = np.zeros((n_s, n_z, d * d))
@@ -351,13 +354,13 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
                              parameter=axes[up])
         if c.n:
             start, branch, values = _line_sources(c, pos, walls)
-            line_profile(z, h, kw, cutoff, kernel_id, np.ascontiguousarray(start[:, up]),
+            line_profile(z, h, kw, cutoff, cdf, pdf, np.ascontiguousarray(start[:, up]),
                          np.ascontiguousarray(branch[:, up]), np.ascontiguousarray(values), out[k])
         if has_mass:
             m = np.asarray(ds["mass"].isel(snapshot=k).values if "snapshot" in ds["mass"].dims
                            else ds["mass"].values, dtype=float)
             ok = np.isfinite(m) & np.isfinite(pos[:, up])
-            line_profile(z, h, kw, cutoff, kernel_id, np.ascontiguousarray(pos[ok, up]), np.zeros(int(ok.sum())),
+            line_profile(z, h, kw, cutoff, cdf, pdf, np.ascontiguousarray(pos[ok, up]), np.zeros(int(ok.sum())),
                          np.ascontiguousarray(m[ok, None]), dens[k])
     out /= a_cs
     dens /= a_cs

@@ -1,0 +1,112 @@
+"""Force chains and the Janssen fit of the side walls for the paper's packs (issue 12): a table for docs/paper.md.
+
+Reads the member datasets of a scene run of the paper's packs (``data/<case>_seed-<n>.nc``, the
+cases and seeds of ``docs/examples/scenes/paper.toml``: 1032 spheres, 8 seeds, steel, soft steel
+and elastomer at three loads) and, per case and load, over the seeds: the number of Peters force
+chains (``gs.network.force_chains`` with its defaults), their mean length, the share of sum F_n they
+carry, the side walls' share of weight + piston and the bottom's balance residual
+(``gs.network.janssen``), and the Janssen fit of the side walls' normal stress pooled over the seeds
+(the seeds' profiles averaged bin by bin, errors in quadrature; sigma_0 = the piston's push over
+the width, gamma from the masses): saturation length lambda, K mu = R_h / lambda, K and mu, with
+their errors and chi^2 / dof.  Writes ``docs/paper_chains.md``.
+
+    granstat run scene.toml      # the paper scene (or a copy without [fit]: only the datasets are read)
+    python tools/paper_chains.py RESULTS [--out docs/paper_chains.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import os
+import re
+
+import numpy as np
+
+import granstat as gs
+from granstat.network.janssen import SIDE_WALLS, janssen_fit, wall_profile
+
+
+def _fmt(mean, sd, digits=2):
+    return f"{mean:.{digits}f} ± {sd:.{digits}f}"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", help="the scene's output folder (with data/<member>.nc)")
+    parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), os.pardir, "docs", "paper_chains.md"))
+    args = parser.parse_args(argv)
+    files = sorted(glob.glob(os.path.join(args.results, "data", "*_seed-*.nc")))
+    cases = {}
+    for path in files:
+        case = re.sub(r"_seed-\d+\.nc$", "", os.path.basename(path))
+        cases.setdefault(case, []).append(path)
+    if not cases:
+        raise SystemExit(f"no member datasets in {args.results}/data")
+    chain_rows, janssen_rows = [], []
+    for case in ("steel", "steel-soft", "elastomer"):
+        if case not in cases:
+            continue
+        members = [gs.open(p) for p in cases[case]]
+        per = [(gs.network.force_chains(ds), gs.network.janssen(ds)) for ds in members]
+        profiles = [[wall_profile(ds, w) for w in SIDE_WALLS] for ds in members]
+        loads = members[0].applied_load.values
+        for k, load in enumerate(loads):
+            n = np.array([float(c.n_chains.values[k]) for c, _ in per])
+            length = np.array([float(c.mean_chain_length.values[k]) for c, _ in per])
+            share = np.array([float(c.chain_force_fraction.values[k]) for c, _ in per])
+            frac = np.array([float(c.chain_particle_fraction.values[k]) for c, _ in per])
+            side = np.array([float(j.side_wall_share.values[k]) for _, j in per])
+            resid = np.array([float(j.balance_residual.values[k]) for _, j in per])
+            chain_rows.append(f"| {case} | {load:g} | {_fmt(n.mean(), n.std(ddof=1), 1)} | "
+                              f"{_fmt(np.nanmean(length), np.nanstd(length, ddof=1), 1)} | "
+                              f"{_fmt(100 * frac.mean(), 100 * frac.std(ddof=1), 1)} | "
+                              f"{_fmt(100 * share.mean(), 100 * share.std(ddof=1), 1)} | "
+                              f"{_fmt(100 * side.mean(), 100 * side.std(ddof=1), 1)} | {np.abs(resid).max():.1e} |")
+            # the side walls pooled over walls and seeds, bin by bin
+            sn = np.zeros(profiles[0][0].sizes["position"])
+            se2 = np.zeros_like(sn)
+            count = np.zeros_like(sn)
+            for walls in profiles:
+                for p in walls:
+                    sn += np.nan_to_num(p.normal_stress.values[k])
+                    se2 += np.nan_to_num(p.normal_stress_stderr.values[k]) ** 2
+                    count += p.contacts.values[k]
+            m = len(profiles) * len(SIDE_WALLS)
+            sn, se = sn / m, np.sqrt(se2) / m
+            j0 = per[0][1]
+            gamma = float(np.mean([j.unit_weight.values[k] for _, j in per]))
+            piston = float(np.mean([j.piston_load.values[k] for _, j in per]))
+            fit = janssen_fit(profiles[0][0].position.values[count > 0], sn[count > 0], se[count > 0],
+                              unit_weight=gamma, hydraulic_radius=j0.attrs["hydraulic_radius"],
+                              top_stress=piston / j0.attrs["cross_section"])
+            janssen_rows.append(
+                f"| {case} | {load:g} | {int(count.sum())} | {fit['saturation_length'] * 100:.3g} ± "
+                f"{fit['saturation_length_stderr'] * 100:.2g} | {fit['k_mu']:.3g} ± {fit['k_mu_stderr']:.2g} | "
+                f"{fit['K']:.3g} ± {fit['K_stderr']:.2g} | {fit['mu']:.3g} ± {fit['mu_stderr']:.2g} | "
+                f"{fit['chi2']:.1f} / {fit['dof']} |")
+    text = [
+        "| case | load (N) | chains | mean length (spheres) | spheres in chains (%) | "
+        "share of sum F_n (%) | side walls' share (%) | max abs balance residual |",
+        "|---|---|---|---|---|---|---|---|",
+        *chain_rows,
+        "",
+        "Mean ± standard deviation over the seeds: Peters force chains (45 degrees, sigma_1 above the mean, at "
+        "least 3 spheres); the side walls' share of weight + piston; the residual of bottom + side walls = weight + "
+        "piston.",
+        "",
+        "| case | load (N) | side-wall contacts (all seeds) | lambda (cm) | K mu | K | mu | chi^2 / dof |",
+        "|---|---|---|---|---|---|---|---|",
+        *janssen_rows,
+        "",
+        "Janssen fit of the side walls' normal stress against depth (bins of 2 diameters), pooled over the two "
+        "walls and the seeds, sigma_0 = the piston's push over the width, gamma = the pack's weight over its area; "
+        "errors from the fit's covariance.",
+    ]
+    with open(args.out, "w") as handle:
+        handle.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
+if __name__ == "__main__":
+    main()
