@@ -109,3 +109,27 @@ def test_liggghts_fixture_chains_fields_walls():
     assert float(prof.vertical_load.isel(snapshot=-1).max()) > 0.5 * float(ds.applied_load.values[-1])
     corr = gs.network.force_correlation(ds)
     assert np.isfinite(corr.correlation_length.values).all() and (corr.correlation_length.values > 0).all()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_lammps_periodic_packs_chains_fields_correlation(dim):
+    """The LAMMPS packs of tests/data/lammps/network (periodic, no walls), 2D and 3D."""
+    from test_network_lammps import _load
+
+    ds = _load(dim)
+    ch = gs.network.force_chains(ds)
+    assert (ch.n_chains.values >= 1).all()
+    assert (ch.chain_length.values[ch.chain_length.values >= 0] >= 3).all()
+    f = gs.network.fields(ds, width=1.0)
+    assert f.stress.dims == ("snapshot",) + gs.network.spatial_axes(ds) + ("row", "column")
+    # periodic packs: the grid holds every line source, so the field integral is the pair virial sigma V
+    lo = [float(ds[a].min()) - 8 * float(ds.radius.max()) * 4 for a in gs.network.spatial_axes(ds)]
+    hi = [float(ds[a].max()) + 8 * float(ds.radius.max()) * 4 for a in gs.network.spatial_axes(ds)]
+    wide = gs.network.fields(ds, width=1.0, bounds=list(zip(lo, hi)))
+    total = wide.stress.sum(gs.network.spatial_axes(ds)).values * wide.attrs["cell_volume"]
+    expected = gs.network.stress(ds, volume=1.0, walls=False).values
+    np.testing.assert_allclose(total, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+    j = gs.network.janssen(ds)
+    assert (j.side_wall_contacts.values == 0).all() and np.isnan(j.k_mu.values).all()
+    corr = gs.network.force_correlation(ds)
+    assert (corr.point_count.values > 100).all()
