@@ -3,7 +3,7 @@
 **Force chains.**  After J. F. Peters, M. Muthuswamy, J. Wibowo and A. Tordesillas,
 "Characterization of force chains in granular material", Phys. Rev. E 72,
 041307 (2005).  For every particle p of a snapshot the particle stress
-(:func:`granstat.network.particle_stress`)
+(:func:`granstat.network.particle_stress`)::
 
     sigma^p = -(1/V_p) sum_{c in p} r^{pc} (x) f^{pc}          (Pa; N/m in 2D)
 
@@ -13,7 +13,7 @@ is diagonalised; sigma^p_1 is its most compressive principal stress and
 (``min_stress="mean"``, Peters' criterion), a given stress (Pa, N/m in 2D),
 or 0 (``min_stress=None``: every particle in compression, as the batch runs
 of Force-Chain Finder).  A particle-particle contact c between loaded i and j,
-of unit direction ``n_c = l_c / |l_c|``, *links* them when
+of unit direction ``n_c = l_c / |l_c|``, *links* them when::
 
     |n_c . v^i| >= cos(angle)  and  |n_c . v^j| >= cos(angle)              (1)
 

@@ -2,14 +2,14 @@
 
 For points ``x_a`` carrying values ``v_a`` (normal-force magnitudes at the
 contact points, or particle pressures at the particle centres), with mean
-``<v>`` and variance ``var(v)`` over all points of the snapshot,
+``<v>`` and variance ``var(v)`` over all points of the snapshot ::
 
     C(r) = sum_{a<b: |x_a - x_b| in bin(r)} (v_a - <v>)(v_b - <v>) / (N_pairs(r) var(v))      (1)
 
 over distance bins ``[r_k, r_k + dr)`` from 0 to ``max_distance``: C is the
 Pearson correlation of the pairs at distance r (1 for perfectly correlated, 0
 for independent values); bins without pairs are NaN.  The correlation length
-is the integral of C from 0 to its first zero crossing,
+is the integral of C from 0 to its first zero crossing ::
 
     xi = int_0^{r_0} C(r) dr,   C(0) = 1                                     (2)
 

@@ -3,7 +3,7 @@
 The continuum fields of a discrete pack, after I. Goldhirsch, Granular Matter
 12, 239 (2010) and T. Weinhart et al., Granular Matter 14, 289 (2012) (the
 method of MercuryCG), with a coarse-graining kernel phi of width w
-(integral 1):
+(integral 1)::
 
     rho(r)      = sum_p m_p phi(r - r_p)                                      (1)
     sigma(r)_ab = -sum_c l_c,a f_c,b  int_0^1 phi(r - r_i - s l_c) ds          (2)

@@ -5,7 +5,7 @@ left, -4 right, -5 other) are binned by their contact point (the particle's
 centre plus its branch vector): side walls by depth below the top of the pack,
 the bottom and top walls along the first horizontal axis.  In a bin of extent
 ``dh`` on a wall of length ``L`` out of the plane, the normal and tangential
-stresses are
+stresses are::
 
     sigma_n = sum F_n / (dh L),     tau = sum f_t,up / (dh L)
 
@@ -20,7 +20,7 @@ contact's force an independent draw).
 radius R_h = A/P: W/2 for a 2D column of width W), bulk unit weight
 gamma = rho_b g, wall friction mu and Janssen's ratio K = sigma_h / sigma_v,
 the vertical stress at depth h under a top stress sigma_0 obeys
-d sigma_v / dh = gamma - (K mu / R_h) sigma_v, so the wall's normal stress is
+d sigma_v / dh = gamma - (K mu / R_h) sigma_v, so the wall's normal stress is::
 
     sigma_n(h) = K [gamma lambda + (sigma_0 - gamma lambda) exp(-h / lambda)],
     lambda = R_h / (K mu)                                                    (1)
