@@ -49,6 +49,7 @@ def main(argv=None):
             continue
         members = [gs.open(p) for p in cases[case]]
         per = [(gs.network.force_chains(ds), gs.network.janssen(ds)) for ds in members]
+        side_normal = [gs.network.walls(ds).normal_load.sel(wall=list(SIDE_WALLS)).sum("wall").values for ds in members]
         profiles = [[wall_profile(ds, w) for w in SIDE_WALLS] for ds in members]
         loads = members[0].applied_load.values
         for k, load in enumerate(loads):
@@ -58,11 +59,13 @@ def main(argv=None):
             frac = np.array([float(c.chain_particle_fraction.values[k]) for c, _ in per])
             side = np.array([float(j.side_wall_share.values[k]) for _, j in per])
             resid = np.array([float(j.balance_residual.values[k]) for _, j in per])
+            mobilized = np.array([float(j.side_wall_load.values[k]) / sn_[k] for (_, j), sn_ in zip(per, side_normal)])
             chain_rows.append(f"| {case} | {load:g} | {_fmt(n.mean(), n.std(ddof=1), 1)} | "
                               f"{_fmt(np.nanmean(length), np.nanstd(length, ddof=1), 1)} | "
                               f"{_fmt(100 * frac.mean(), 100 * frac.std(ddof=1), 1)} | "
                               f"{_fmt(100 * share.mean(), 100 * share.std(ddof=1), 1)} | "
-                              f"{_fmt(100 * side.mean(), 100 * side.std(ddof=1), 1)} | {np.abs(resid).max():.1e} |")
+                              f"{_fmt(100 * side.mean(), 100 * side.std(ddof=1), 1)} | "
+                              f"{_fmt(mobilized.mean(), mobilized.std(ddof=1), 2)} | {np.abs(resid).max():.1e} |")
             # the side walls pooled over walls and seeds, bin by bin
             sn = np.zeros(profiles[0][0].sizes["position"])
             se2 = np.zeros_like(sn)
@@ -87,12 +90,13 @@ def main(argv=None):
                 f"{fit['chi2']:.1f} / {fit['dof']} |")
     text = [
         "| case | load (N) | chains | mean length (spheres) | spheres in chains (%) | "
-        "share of sum F_n (%) | side walls' share (%) | max abs balance residual |",
-        "|---|---|---|---|---|---|---|---|",
+        "share of sum F_n (%) | side walls' share (%) | side-wall friction ratio | max abs balance residual |",
+        "|---|---|---|---|---|---|---|---|---|",
         *chain_rows,
         "",
         "Mean ± standard deviation over the seeds: Peters force chains (45 degrees, sigma_1 above the mean, at "
-        "least 3 spheres); the side walls' share of weight + piston; the residual of bottom + side walls = weight + "
+        "least 3 spheres); the side walls' share of weight + piston; the side walls' friction ratio (their upward "
+        "friction over their normal load: mu where friction is fully mobilized); the residual of bottom + side walls = weight + "
         "piston.",
         "",
         "| case | load (N) | side-wall contacts (all seeds) | lambda (cm) | K mu | K | mu | chi^2 / dof |",
