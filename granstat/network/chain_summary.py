@@ -28,6 +28,10 @@ CHAIN_SUMMARY_VARIABLES = {
 }
 
 
+class _Skip(Exception):
+    pass
+
+
 def add_chain_statistics(ds: xr.Dataset, out: xr.Dataset) -> xr.Dataset:
     """``out`` (a summary) with the variables of :data:`CHAIN_SUMMARY_VARIABLES` that ``ds`` allows."""
     from granstat.network.chains import force_chains
@@ -43,7 +47,12 @@ def add_chain_statistics(ds: xr.Dataset, out: xr.Dataset) -> xr.Dataset:
         values["chain_force_fraction"] = ch.chain_force_fraction.values
     except InputError as error:
         skipped.append(f"force chains: {error.message}")
+    ends = np.concatenate([np.asarray(ds["particle_i"].values), np.asarray(ds["particle_j"].values)]) \
+        if "particle_i" in ds.variables else np.zeros(0, dtype=np.int64)
     try:
+        if not np.isin(ends, (-3, -4)).any():  # nothing to fit: say so without the work
+            skipped.append("Janssen fit: no side-wall contacts")
+            raise _Skip
         j = janssen(ds)
         if int(j.side_wall_contacts.sum()) == 0:
             skipped.append("Janssen fit: no side-wall contacts")
@@ -54,6 +63,8 @@ def add_chain_statistics(ds: xr.Dataset, out: xr.Dataset) -> xr.Dataset:
             values["janssen_k_mu_stderr"] = j.k_mu_stderr.values
             values["saturation_length"] = j.saturation_length.values
         values["side_wall_share"] = j.side_wall_share.values
+    except _Skip:
+        pass
     except InputError as error:
         skipped.append(f"Janssen fit: {error.message}")
     try:
