@@ -25,7 +25,8 @@ Kinds (outputs relative to the output folder ``DIR``):
     every member's dataset combined (:mod:`granstat.scene._combine`) -> ``dataset.nc``.
 ``network-stats``
     ``granstat.network.summary(ds, zmin=..., threshold=...)`` -> ``network/<member>.nc``,
-    ``network/<member>.csv`` and (``roses``) ``figures/roses/<member>.<format>``.
+    ``network/<member>.csv`` and (``roses``) ``figures/roses/<member>.<format>``; with ``chains`` and
+    ``fields`` also the force chains and the coarse-grained fields (:mod:`granstat.scene._chain_steps`).
 ``table``
     every member's goodness-of-fit table, with the member's sweep values as
     columns -> ``gof.csv`` and ``gof.nc``.
@@ -315,6 +316,10 @@ def _network_stats(step: Step, store: Store) -> str:
         os.makedirs(os.path.dirname(path), exist_ok=True)
         save_figure(figure, path, params["format"], dpi=params["dpi"], style=params.get("style"))
         note += ", roses"
+    if params.get("chains") or params.get("fields"):
+        from granstat.scene._chain_steps import chains_and_fields
+
+        note += ", " + chains_and_fields(step, store, ds)
     return note
 
 
