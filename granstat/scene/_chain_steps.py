@@ -25,7 +25,10 @@ def chains_and_fields(step, store, ds) -> str:
     from matplotlib.figure import Figure
 
     from granstat import network
-    from granstat.scene._steps import _figure_metadata, atomic_path
+    from granstat.dataset import NETCDF_LOCK
+    from granstat.plot import save_figure
+    from granstat.plot_style import style_context
+    from granstat.scene._store import atomic_path
 
     params = step.params
     label = os.path.splitext(os.path.basename(step.outputs[0]))[0]
@@ -34,39 +37,42 @@ def chains_and_fields(step, store, ds) -> str:
     n = max(ds.granstat.n_snapshots, 1)
     two_d = len(network.spatial_axes(ds)) == 2
 
+    style = params.get("style")
+
     def save(figure, path):
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        with atomic_path(path) as tmp:
-            figure.savefig(tmp, format=fmt, dpi=params["dpi"], metadata=_figure_metadata(fmt))
+        save_figure(figure, path, fmt, dpi=params["dpi"], style=style)
+
+    def write_netcdf(path, *parts):
+        with NETCDF_LOCK, atomic_path(path) as tmp:
+            for k, (dataset, group) in enumerate(parts):
+                dataset.to_netcdf(tmp, mode="w" if k == 0 else "a", group=group, engine="netcdf4")
 
     if params.get("chains"):
         chains = network.force_chains(ds)
-        path = _output(step, store, f"{label}-chains.nc")
-        with atomic_path(path) as tmp:
-            chains.to_netcdf(tmp, engine="netcdf4")
-        figure = Figure(figsize=(4.5 * n, 4.5), layout="constrained")
-        for k in range(ds.granstat.n_snapshots):
-            ax = figure.add_subplot(1, n, k + 1)
-            if two_d:
-                network.plot_chains(ds, k, chains=chains, ax=ax)
-            else:
-                ax.bar(chains.chain_size.values, chains.chain_length_distribution.values[k])
-                ax.set_xlabel("chain length (particles)")
-                ax.set_ylabel("chains")
+        write_netcdf(_output(step, store, f"{label}-chains.nc"), (chains, None))
+        with style_context(style):
+            figure = Figure(figsize=(4.5 * n, 4.5), layout="constrained")
+            for k in range(ds.granstat.n_snapshots):
+                ax = figure.add_subplot(1, n, k + 1)
+                if two_d:
+                    network.plot_chains(ds, k, chains=chains, ax=ax)
+                else:
+                    ax.bar(chains.chain_size.values, chains.chain_length_distribution.values[k])
+                    ax.set_xlabel("chain length (particles)")
+                    ax.set_ylabel("chains")
         save(figure, _output(step, store, f"chains/{label}.{fmt}"))
         notes.append(f"chains {'/'.join(str(int(v)) for v in chains.n_chains.values)}")
     if params.get("fields"):
         kernel, width = params["fields"]
         grid = network.fields(ds, kernel=kernel, width=width)
         profile = network.depth_profile(ds, kernel=kernel, width=width)
-        path = _output(step, store, f"{label}-fields.nc")
-        with atomic_path(path) as tmp:
-            grid.to_netcdf(tmp, engine="netcdf4")
-            profile.to_netcdf(tmp, mode="a", group="depth_profile", engine="netcdf4")
-        figure = Figure(figsize=(4.5 * (n + 1), 4.5), layout="constrained")
-        for k in range(ds.granstat.n_snapshots):
-            network.plot_stress_field(grid, k, ax=figure.add_subplot(1, n + 1, k + 1))
-        network.plot_depth_profile(profile, ax=figure.add_subplot(1, n + 1, n + 1))
+        write_netcdf(_output(step, store, f"{label}-fields.nc"), (grid, None), (profile, "depth_profile"))
+        with style_context(style):
+            figure = Figure(figsize=(4.5 * (n + 1), 4.5), layout="constrained")
+            for k in range(ds.granstat.n_snapshots):
+                network.plot_stress_field(grid, k, ax=figure.add_subplot(1, n + 1, k + 1))
+            network.plot_depth_profile(profile, ax=figure.add_subplot(1, n + 1, n + 1))
         save(figure, _output(step, store, f"fields/{label}.{fmt}"))
         notes.append(f"fields ({kernel}, w = {width:g} d)")
     return ", ".join(notes)

@@ -293,7 +293,9 @@ def _network_stats(step: Step, store: Store) -> str:
     summary.attrs["scene_member"] = ds.attrs.get("scene_member", "")
     nc_path, csv_path = (store.path(p) for p in step.outputs[:2])
     os.makedirs(os.path.dirname(nc_path), exist_ok=True)
-    with atomic_path(nc_path) as tmp:
+    from granstat.dataset import NETCDF_LOCK
+
+    with NETCDF_LOCK, atomic_path(nc_path) as tmp:
         summary.to_netcdf(tmp, engine="netcdf4")
     with atomic_path(csv_path) as tmp:
         summary.to_dataframe().to_csv(tmp)
