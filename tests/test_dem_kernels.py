@@ -92,8 +92,29 @@ def _reference_forces(sim, history_pair, history_wall):
              (1, r - (w[K.W_RIGHT] - pos[:, 0]), (1.0, 0.0), 0.0),
              (2, r - (pos[:, 1] - w[K.W_BOTTOM]), (0.0, -1.0), 0.0),
              (3, r - (w[K.W_PISTON] - pos[:, 1]), (0.0, 1.0), w[K.W_PVEL])]
-    wall_hist = np.zeros((n, 4))
+    wall_hist = np.zeros((n, K.N_WALL_SLOTS))
     piston = 0.0
+    if sim.piston_x.size:  # the piston's spheres (R* and m* of two bodies, history column 3 + k % 2)
+        walls = walls[:3]
+        rp = w[K.W_PRADIUS]
+        centre = w[K.W_PISTON] + rp
+        for i in range(n):
+            for k, xk in enumerate(sim.piston_x):
+                dvec = np.array([xk, centre]) - pos[i]
+                dist = np.hypot(*dvec)
+                delta = r[i] + rp - dist
+                if delta <= 0:
+                    continue
+                nvec = dvec / dist
+                slot = 3 + k % 2
+                fn, ft, spring, t = law(delta, r[i] * rp / (r[i] + rp), m[i] * w[K.W_PMASS] / (m[i] + w[K.W_PMASS]),
+                                        p[K.P_EPW], p[K.P_GPW], p[K.P_MUPW], np.array([0.0, w[K.W_PVEL]]) - vel[i],
+                                        nvec, om[i] * r[i], history_wall[i, slot])
+                f = -fn * nvec + ft * t
+                force[i] += f
+                torque[i] += r[i] * ft
+                wall_hist[i, slot] = spring
+                piston -= f[1]
     for b, overlap, nvec, vz in walls:
         nvec = np.array(nvec)
         for i in np.flatnonzero(overlap > 0):
@@ -133,8 +154,45 @@ def test_contact_forces_match_numpy_reference():
     for i in range(scene.n_particles):
         for k in range(start[i], start[i + 1]):
             assert sim.tangential_pair[k] == pytest.approx(hist.get((i, int(nbr[k])), 0.0), abs=1e-9)
-    np.testing.assert_allclose(sim.tangential_wall, wall_hist, atol=1e-9)
+    np.testing.assert_allclose(sim.tangential_wall[:, :4], wall_hist[:, :4], atol=1e-9)
     assert len(hist) > 20 and np.count_nonzero(wall_hist) > 5  # the test covers many contacts
+
+
+def test_sphere_piston_and_wall_material_match_numpy_reference():
+    """The piston's spheres (pair law against a moving rigid row) and a wall material of its own."""
+    scene, rng = _random_scene(5, n=60)
+    scene.piston = "spheres"
+    scene.wall_material = materials.STEEL.with_options(youngs_modulus=3e9, poisson_ratio=0.2)
+    scene.piston_mass = 0.3
+    sim = Simulation(scene, restitution=0.6, friction=0.4, wall_friction=0.15)
+    assert sim.piston_x.size == int(0.08 / (2 * scene.radius.mean())) and sim.params[K.P_MUPW] == 0.15
+    assert sim.piston_x[0] == pytest.approx(scene.radius.mean()) and np.ptp(np.diff(sim.piston_x)) < 1e-12
+    assert sim.params[K.P_EPW] == pytest.approx(materials.effective_youngs_modulus(2e11, 0.29, 3e9, 0.2))
+    sim.wall[K.W_PISTON] = 0.070
+    sim.wall[K.W_PVEL] = -0.3
+    sim.params[K.P_WALLS] = 15
+    sim.vel[:] = rng.normal(0, 0.5, sim.vel.shape)
+    sim.omega[:] = rng.normal(0, 50.0, sim.omega.shape)
+    sim.tangential_wall[:] = rng.normal(0, 0.5, sim.tangential_wall.shape)
+    history_wall = sim.tangential_wall.copy()
+    start, nbr = sim.nbr_start, sim.nbr_j
+    history_pair = {(i, int(nbr[k])): sim.tangential_pair[k] for i in range(scene.n_particles)
+                    for k in range(start[i], start[i + 1])}
+    force, torque, _, wall_hist, piston = _reference_forces(sim, history_pair, history_wall)
+    sim._compute_forces()
+    np.testing.assert_allclose(sim.force, force, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(sim.torque, torque, rtol=1e-10, atol=1e-12)
+    assert sim.wall[K.W_PFORCE] == pytest.approx(piston, rel=1e-12)
+    slots = sim.tangential_wall[:, 3:]
+    np.testing.assert_allclose(slots, wall_hist[:, 3:], atol=1e-9)
+    touching = np.count_nonzero(wall_hist[:, 3:])
+    assert touching >= 3 and abs(piston) > 0  # some particles touch the piston's spheres
+    # the snapshot's contacts with the piston are those of the reference, with wall id -2
+    contacts = sim.contacts()
+    top = contacts["particle_j"] == -2
+    assert np.count_nonzero(top) == touching
+    np.testing.assert_allclose(np.sort(contacts["normal_force"][top]),
+                               np.sort(sim.normal_wall[:, 3:][sim.normal_wall[:, 3:] > 0]))
 
 
 def test_frictionless_kernels_carry_no_history():

@@ -11,6 +11,19 @@ a rigid plate of mass ``wall[W_PMASS]`` moving vertically under gravity, the
 applied load ``wall[W_LOAD]`` (N, downwards) and the particles' contact
 forces when ``wall[W_PFREE] = 1`` (force control), fixed when 0.
 
+The piston is either that plate or, when ``piston_x`` is not empty, a rigid
+row of spheres of radius ``wall[W_PRADIUS]`` centred at ``(piston_x[k],
+wall[W_PISTON] + wall[W_PRADIUS])``: ``wall[W_PISTON]`` is then the lowest
+point of the row, and the spheres move with the piston (vertically, no
+rotation), as a LAMMPS ``fix rigid`` row constrained to vertical motion.  A
+particle-piston-sphere contact follows the pair law below with the wall
+material's moduli and friction (``P_EPW``, ``P_GPW``, ``P_MUPW``),
+``R* = r_i r_p / (r_i + r_p)`` and ``m* = m_i M / (m_i + M)`` (``M`` the
+piston's mass, as LAMMPS uses the rigid body's mass); its histories live in
+columns ``WALL_PISTON + k % 2`` of ``normal_wall``/``tangential_wall`` (a
+sphere touches at most two neighbouring piston spheres, of different
+parity), the plate uses column ``WALL_PISTON`` only.
+
 Contact law (pair i-j or sphere-wall, the wall being a body of infinite
 radius and mass), overlap ``delta = r_i + r_j - |x_j - x_i|`` > 0, unit normal
 ``n`` from i to j, tangent ``t = (-n_z, n_x)``::
@@ -64,7 +77,8 @@ W_PMASS = 6
 W_LOAD = 7
 W_PFREE = 8
 W_PWORK = 9  # work (J) done on the piston by gravity and load, accumulated
-N_WALL = 10
+W_PRADIUS = 10  # radius (m) of the piston's spheres (with a sphere piston)
+N_WALL = 11
 
 # indices into the ``params`` array
 P_DT = 0
@@ -101,6 +115,8 @@ WALL_LEFT = 0
 WALL_RIGHT = 1
 WALL_BOTTOM = 2
 WALL_PISTON = 3
+#: columns of the per-particle wall histories: the four walls and the second piston-sphere slot
+N_WALL_SLOTS = 5
 
 
 @njit(cache=True)
@@ -246,19 +262,21 @@ def rebuild(pos, radius, params, nbr_start, nbr_j, tangential_pair, normal_pair,
 
 
 @njit(cache=True)
-def _wall_contact(i, w, delta, nx, nz, vwx, vwz, pos, vel, omega, radius, mass,
+def _wall_contact(i, w, delta, nx, nz, vwx, vwz, reff, meff, pos, vel, omega, radius, mass,
                   params, force, torque, tangential_wall, normal_wall):
     """Hertz-Mindlin contact of particle i with wall w (overlap delta > 0).
 
     ``n`` points from the particle to the wall, ``(vwx, vwz)`` is the wall's
-    velocity.  Updates the particle's force/torque, the wall's histories, and
-    returns the force (fx, fz) exerted *on the wall*.
+    velocity (a body that does not rotate), ``reff`` and ``meff`` the R* (m)
+    and m* (kg) of the contact (``r_i`` and ``m_i`` for a flat wall), ``w``
+    the history column.  Updates the particle's force/torque, the wall's
+    histories, and returns the force (fx, fz) exerted *on the wall*.
     """
     r = radius[i]
     estar = params[P_EPW]
-    a = math.sqrt(r * delta)
+    a = math.sqrt(reff * delta)
     kn = (4.0 / 3.0) * estar * a
-    eta = params[P_ALPHA] * math.sqrt(mass[i] * kn)
+    eta = params[P_ALPHA] * math.sqrt(meff * kn)
     rvx = vwx - vel[i, 0]
     rvz = vwz - vel[i, 1]
     vn = rvx * nx + rvz * nz
@@ -295,10 +313,11 @@ def _wall_contact(i, w, delta, nx, nz, vwx, vwz, pos, vel, omega, radius, mass,
 
 @njit(cache=True)
 def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j,
-                   tangential_pair, normal_pair, tangential_wall, normal_wall, force, torque):
+                   tangential_pair, normal_pair, tangential_wall, normal_wall, force, torque, piston_x):
     """Contact forces (N) and torques (N m) on every particle; returns max delta/(r_i + r_j).
 
-    Also sets ``wall[W_PFORCE]``, the particles' upward force on the piston.
+    Also sets ``wall[W_PFORCE]``, the particles' upward force on the piston
+    (the plate, or the row of spheres at ``piston_x`` when it is not empty).
     """
     n = pos.shape[0]
     for i in range(n):
@@ -394,7 +413,7 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
         if mask & 1:
             delta = r - (x - xl)
             if delta > 0.0:
-                _wall_contact(i, WALL_LEFT, delta, -1.0, 0.0, 0.0, 0.0, pos, vel, omega, radius, mass,
+                _wall_contact(i, WALL_LEFT, delta, -1.0, 0.0, 0.0, 0.0, r, mass[i], pos, vel, omega, radius, mass,
                               params, force, torque, tangential_wall, normal_wall)
                 if 0.5 * delta / r > rel_max:
                     rel_max = 0.5 * delta / r
@@ -405,7 +424,7 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
         if mask & 2:
             delta = r - (xr - x)
             if delta > 0.0:
-                _wall_contact(i, WALL_RIGHT, delta, 1.0, 0.0, 0.0, 0.0, pos, vel, omega, radius, mass,
+                _wall_contact(i, WALL_RIGHT, delta, 1.0, 0.0, 0.0, 0.0, r, mass[i], pos, vel, omega, radius, mass,
                               params, force, torque, tangential_wall, normal_wall)
                 if 0.5 * delta / r > rel_max:
                     rel_max = 0.5 * delta / r
@@ -416,7 +435,7 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
         if mask & 4:
             delta = r - (z - zb)
             if delta > 0.0:
-                _wall_contact(i, WALL_BOTTOM, delta, 0.0, -1.0, 0.0, 0.0, pos, vel, omega, radius, mass,
+                _wall_contact(i, WALL_BOTTOM, delta, 0.0, -1.0, 0.0, 0.0, r, mass[i], pos, vel, omega, radius, mass,
                               params, force, torque, tangential_wall, normal_wall)
                 if 0.5 * delta / r > rel_max:
                     rel_max = 0.5 * delta / r
@@ -424,11 +443,17 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
                 normal_wall[i, WALL_BOTTOM] = 0.0
                 if tangential_wall is not None:
                     tangential_wall[i, WALL_BOTTOM] = 0.0
-        if mask & 8:
+        if mask & 8 and piston_x.shape[0] > 0:
+            fup, rel = _piston_spheres(i, zp, vp, wall[W_PRADIUS], wall[W_PMASS], piston_x, pos, vel, omega,
+                                       radius, mass, params, force, torque, tangential_wall, normal_wall)
+            fpiston += fup
+            if rel > rel_max:
+                rel_max = rel
+        elif mask & 8:
             delta = r - (zp - z)
             if delta > 0.0:
-                fwx, fwz = _wall_contact(i, WALL_PISTON, delta, 0.0, 1.0, 0.0, vp, pos, vel, omega, radius,
-                                         mass, params, force, torque, tangential_wall, normal_wall)
+                fwx, fwz = _wall_contact(i, WALL_PISTON, delta, 0.0, 1.0, 0.0, vp, r, mass[i], pos, vel, omega,
+                                         radius, mass, params, force, torque, tangential_wall, normal_wall)
                 fpiston += fwz
                 if 0.5 * delta / r > rel_max:
                     rel_max = 0.5 * delta / r
@@ -441,9 +466,58 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
 
 
 @njit(cache=True)
+def _piston_spheres(i, zp, vp, rp, pmass, piston_x, pos, vel, omega, radius, mass, params, force, torque,
+                    tangential_wall, normal_wall):
+    """Contacts of particle i with the piston's spheres (module docstring).
+
+    Returns their upward force on the piston (N) and the largest relative
+    overlap ``delta / (r_i + r_p)``.
+
+    The spheres are centred at ``(piston_x[k], zp + rp)`` and move at ``(0, vp)``;
+    a slot (history column ``WALL_PISTON + k % 2``) without contact is reset to 0.
+    """
+    r = radius[i]
+    zc = zp + rp
+    dz = zc - pos[i, 1]
+    used0 = False
+    used1 = False
+    fup = 0.0
+    rel_max = 0.0
+    if dz < r + rp:
+        rsum = r + rp
+        reff = r * rp / rsum
+        meff = mass[i] * pmass / (mass[i] + pmass)
+        for k in range(piston_x.shape[0]):
+            dx = piston_x[k] - pos[i, 0]
+            d2 = dx * dx + dz * dz
+            if d2 >= rsum * rsum:
+                continue
+            dist = math.sqrt(d2)
+            if (rsum - dist) / rsum > rel_max:
+                rel_max = (rsum - dist) / rsum
+            slot = WALL_PISTON + (k % 2)
+            if slot == WALL_PISTON:
+                used0 = True
+            else:
+                used1 = True
+            fwx, fwz = _wall_contact(i, slot, rsum - dist, dx / dist, dz / dist, 0.0, vp, reff, meff, pos, vel,
+                                     omega, radius, mass, params, force, torque, tangential_wall, normal_wall)
+            fup += fwz
+    if not used0:
+        normal_wall[i, WALL_PISTON] = 0.0
+        if tangential_wall is not None:
+            tangential_wall[i, WALL_PISTON] = 0.0
+    if not used1:
+        normal_wall[i, WALL_PISTON + 1] = 0.0
+        if tangential_wall is not None:
+            tangential_wall[i, WALL_PISTON + 1] = 0.0
+    return fup, rel_max
+
+
+@njit(cache=True)
 def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_inertia, params, wall,
         nbr_start, nbr_j, tangential_pair, normal_pair, tangential_wall, normal_wall,
-        tmp_start, tmp_j, tmp_t, cell_head, cell_next, pos_ref, diag):
+        tmp_start, tmp_j, tmp_t, cell_head, cell_next, pos_ref, diag, piston_x):
     """Advance ``nsteps`` velocity-Verlet steps; ``force``/``torque`` must hold F(t) on entry.
 
     Returns a status: ``OK``; ``NEED_CAPACITY`` (the neighbour list needs more
@@ -538,7 +612,8 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
         if disp2 > trigger2:
             need_rebuild = True
         rel = compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j,
-                             tangential_pair, normal_pair, tangential_wall, normal_wall, force, torque)
+                             tangential_pair, normal_pair, tangential_wall, normal_wall, force, torque,
+                             piston_x)
         if rel > rel_seen:
             rel_seen = rel
         # second kick

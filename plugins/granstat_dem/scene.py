@@ -79,7 +79,8 @@ import numpy as np
 
 from granstat_dem import materials as _materials
 
-__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES", "rattlers"]
+__all__ = ["Scene", "Simulation", "SimulationInterrupted", "RELAXATION_MODES", "PISTONS", "rattlers",
+           "piston_sphere_positions"]
 
 RELAXATION_MODES = ("dynamics", "quasistatic")
 
@@ -116,7 +117,13 @@ class Scene:
         Box width (m).
     material, wall_material : Material
     piston_mass : float
-        Mass of the top plate (kg).
+        Mass of the piston (kg).
+    piston : {"plate", "spheres"}
+        The piston: a flat rigid plate, or a rigid row of ``floor(width / d)``
+        spheres of the grains' mean diameter ``d`` spanning the box (centres
+        from ``d/2`` to ``width - d/2``), moving vertically only
+        (:func:`piston_sphere_positions`; contacts with either are contacts
+        with the top wall, id -2).
     """
 
     position: np.ndarray
@@ -127,6 +134,8 @@ class Scene:
     wall_material: _materials.Material
     piston_mass: float
     velocity: np.ndarray | None = None
+    piston: str = "plate"
+    omega: np.ndarray | None = None
 
     @property
     def n_particles(self) -> int:
@@ -145,12 +154,18 @@ class Scene:
         piston_mass: float | None = None,
         wall_material: _materials.Material | None = None,
         initial_speed: float = 0.02,
+        lattice_spacing: float = 1.0,
+        piston: str = "plate",
     ) -> "Scene":
         """A hexagonal lattice of the box width with random sites removed.
 
-        Rows alternate ``width_diameters`` and ``width_diameters - 1`` sites at
-        a spacing of the largest diameter ``d (1 + size_spread)``, the first
-        row resting on the bottom wall; rows are added until the lattice has
+        The box is ``width_diameters`` largest diameters ``D = d (1 +
+        size_spread)`` wide (any positive length, not necessarily whole); the
+        rows, at a spacing ``lattice_spacing D``, alternate ``n`` and ``n - 1``
+        sites, ``n`` the most that fit (:func:`granstat_dem.packing.hexagonal_sites`:
+        each row centred, the first at half a spacing above the bottom wall;
+        with the defaults, rows of ``width_diameters`` sites wall to wall);
+        rows are added until the lattice has
         at least ``particles / (1 - vacancy_fraction)`` sites, then exactly
         ``particles`` sites are kept at random (``numpy.random.default_rng(seed)``).
         Radii are ``d/2`` or, with ``size_spread = s > 0``, uniform in
@@ -172,25 +187,22 @@ class Scene:
             raise _input_error(f"size_spread must be in [0, 0.5), got {size_spread}", "size_spread")
         if not (initial_speed >= 0.0 and math.isfinite(initial_speed)):
             raise _input_error(f"initial_speed must be >= 0 m/s, got {initial_speed}", "initial_speed")
-        if width_diameters < 2:
+        if not width_diameters >= 2:
             raise _input_error(f"width_diameters must be >= 2, got {width_diameters}", "width_diameters")
+        if not (1.0 <= lattice_spacing < 10.0):
+            raise _input_error(f"lattice_spacing must be in [1, 10) diameters, got {lattice_spacing}",
+                               "lattice_spacing")
+        if lattice_spacing + 1.0 > width_diameters:
+            raise _input_error(f"a box {width_diameters:g} diameters wide holds fewer than 2 lattice sites of "
+                               f"spacing {lattice_spacing:g}", "lattice_spacing")
+        from granstat_dem.packing import hexagonal_sites
+
         rng = np.random.default_rng(seed)
         d = material.diameter
-        spacing = d * (1.0 + size_spread)
-        width = width_diameters * spacing
+        dmax = d * (1.0 + size_spread)
+        width = width_diameters * dmax
         sites_needed = int(math.ceil(particles / (1.0 - vacancy_fraction)))
-        xs, zs = [], []
-        row = 0
-        while len(xs) < sites_needed:
-            z = 0.5 * spacing + row * spacing * math.sqrt(3.0) / 2.0
-            if row % 2 == 0:
-                x_row = 0.5 * spacing + spacing * np.arange(width_diameters)
-            else:
-                x_row = spacing + spacing * np.arange(width_diameters - 1)
-            xs.extend(x_row.tolist())
-            zs.extend([z] * x_row.size)
-            row += 1
-        sites = np.column_stack([xs, zs])
+        sites = hexagonal_sites(width, dmax, lattice_spacing * dmax, sites_needed)
         keep = np.sort(rng.choice(sites.shape[0], size=particles, replace=False))
         position = np.ascontiguousarray(sites[keep])
         if size_spread > 0.0:
@@ -212,7 +224,23 @@ class Scene:
             material=material,
             wall_material=wall_material or _materials.WALL_STEEL,
             piston_mass=float(piston_mass),
+            piston=piston,
         )
+
+
+PISTONS = ("plate", "spheres")
+
+
+def piston_sphere_positions(width: float, diameter: float) -> np.ndarray:
+    """x (m) of the ``floor(width / diameter)`` spheres of a sphere piston spanning a box ``width`` (m) wide.
+
+    Centres evenly spaced from ``diameter / 2`` to ``width - diameter / 2``
+    (a box 30.5 d wide gets 30 spheres 1.017 d apart).
+    """
+    count = int(math.floor(width / diameter * (1.0 + 1e-9)))
+    if count < 2:
+        raise _input_error(f"a box {width:g} m wide holds fewer than 2 piston spheres of {diameter:g} m", "piston")
+    return 0.5 * diameter + (width - diameter) * np.arange(count) / (count - 1)
 
 
 class Simulation:
@@ -263,6 +291,14 @@ class Simulation:
         Bound on delta / (r_i + r_j) beyond which the run is declared unstable.
     skin : float
         Neighbour-list skin in particle diameters.
+    wall_friction : float, optional
+        Coulomb coefficient of particle-wall contacts (side walls, bottom,
+        piston); default the particles' ``friction``.  Needs ``friction > 0``
+        (the frictionless kernels have no tangential forces).
+    load_ramp : float
+        s; each load step approaches its load linearly from the previous one
+        over this time (:func:`granstat_dem.protocol.ramp_load`) before the
+        static criterion is checked; 0 (default) applies it at once.
     walls : sequence of str
         Active walls among "left", "right", "bottom", "piston".
     progress : bool
@@ -291,6 +327,8 @@ class Simulation:
         skin: float = 0.2,
         walls=("left", "right", "bottom", "piston"),
         progress: bool = False,
+        wall_friction: float | None = None,
+        load_ramp: float = 0.0,
     ) -> None:
         from granstat_dem import _kernels as K
 
@@ -318,6 +356,17 @@ class Simulation:
                                "balance_tolerance")
         if check_interval < 1:
             raise _input_error(f"check_interval must be >= 1, got {check_interval}", "check_interval")
+        self.wall_friction = self.friction if wall_friction is None else float(wall_friction)
+        if not (self.wall_friction >= 0 and math.isfinite(self.wall_friction)):
+            raise _input_error(f"wall_friction must be >= 0, got {wall_friction}", "wall_friction")
+        if self.wall_friction > 0 and self.friction == 0:
+            raise _input_error("wall_friction > 0 needs friction > 0 (frictionless kernels have no tangential "
+                               "forces)", "wall_friction")
+        if not (load_ramp >= 0 and math.isfinite(load_ramp)):
+            raise _input_error(f"load_ramp must be >= 0 s, got {load_ramp}", "load_ramp")
+        self.load_ramp = float(load_ramp)
+        if scene.piston not in PISTONS:
+            raise _input_error(f"unknown piston {scene.piston!r}; available: {', '.join(PISTONS)}", "piston")
         self.relaxation = relaxation
         self.ke_threshold = float(ke_threshold)
         self.force_tolerance = None if force_tolerance is None else float(force_tolerance)
@@ -344,6 +393,7 @@ class Simulation:
         n = scene.n_particles
         self.pos = np.array(scene.position, dtype=np.float64, order="C")
         self.vel = np.zeros((n, 2)) if scene.velocity is None else np.array(scene.velocity, dtype=np.float64)
+        omega0 = None if scene.omega is None else np.array(scene.omega, dtype=np.float64)
         self.radius = np.ascontiguousarray(scene.radius, dtype=np.float64)
         self.mass = np.ascontiguousarray(scene.mass, dtype=np.float64)
         self.inv_mass = 1.0 / self.mass
@@ -351,7 +401,7 @@ class Simulation:
         self.inv_inertia = 1.0 / inertia
         self.force = np.zeros((n, 2))
         self.frictional = self.friction > 0.0
-        self.omega = np.zeros(n)
+        self.omega = np.zeros(n) if omega0 is None or not self.frictional else omega0
         self.torque = np.zeros(n)
 
         p = np.zeros(K.N_PARAMS)
@@ -368,7 +418,7 @@ class Simulation:
         p[K.P_ALPHA] = 0.0 if self.restitution >= 1.0 else _materials.tsuji_damping_factor(self.restitution)
         p[K.P_TDAMP] = tangential_damping
         p[K.P_MUPP] = self.friction
-        p[K.P_MUPW] = self.friction
+        p[K.P_MUPW] = self.wall_friction
         p[K.P_SKIN] = skin * 2.0 * float(np.mean(self.radius))
         p[K.P_LOCAL] = local_damping if relaxation == "quasistatic" else 0.0
         p[K.P_OVERLAP] = max_relative_overlap
@@ -389,12 +439,17 @@ class Simulation:
         w[K.W_PISTON] = float(np.max(self.pos[:, 1] + self.radius)) + 2.0 * float(self.radius.max())
         w[K.W_PMASS] = scene.piston_mass
         w[K.W_PFREE] = 0.0
+        if scene.piston == "spheres":
+            w[K.W_PRADIUS] = float(np.mean(self.radius))
+            self.piston_x = piston_sphere_positions(scene.width, 2.0 * w[K.W_PRADIUS])
+        else:
+            self.piston_x = np.zeros(0)
         self.wall = w
         # piston disabled until the first load step
         self.params[K.P_WALLS] = mask & ~8
 
-        self.normal_wall = np.zeros((n, 4))
-        self.tangential_wall = np.zeros((n, 4)) if self.frictional else None
+        self.normal_wall = np.zeros((n, K.N_WALL_SLOTS))
+        self.tangential_wall = np.zeros((n, K.N_WALL_SLOTS)) if self.frictional else None
         self.cell_next = np.zeros(n, dtype=np.int64)
         self.cell_head = np.zeros(max(64, 4 * n), dtype=np.int64)
         self.pos_ref = self.pos.copy()
@@ -446,7 +501,7 @@ class Simulation:
         return self._K.compute_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.params,
                                       self.wall, self.nbr_start, self.nbr_j, self.tangential_pair,
                                       self.normal_pair, self.tangential_wall, self.normal_wall,
-                                      self.force, self.torque)
+                                      self.force, self.torque, self.piston_x)
 
     def set_velocities(self, velocity=None, omega=None):
         """Set the particles' velocities (N, 2) (m/s) and angular velocities (rad/s)."""
@@ -476,7 +531,7 @@ class Simulation:
                            self.radius, self.mass, self.inv_mass, self.inv_inertia, self.params, self.wall,
                            self.nbr_start, self.nbr_j, self.tangential_pair, self.normal_pair,
                            self.tangential_wall, self.normal_wall, self.tmp_start, self.tmp_j, self.tmp_t,
-                           self.cell_head, self.cell_next, self.pos_ref, self.diag)
+                           self.cell_head, self.cell_next, self.pos_ref, self.diag, self.piston_x)
             steps = int(self.diag[K.D_STEPS])
             done += steps
             self.step_count += steps
@@ -580,7 +635,32 @@ class Simulation:
         for b in range(4):
             if not mask & (1 << b):
                 ov[:, b] = -1.0
+        if self.piston_x.size:
+            ov[:, K.WALL_PISTON] = -1.0  # the piston's spheres: _piston_contacts
         return ov
+
+    def _piston_contacts(self):
+        """Arrays (i, k, delta, n) of the contacts of particles i with the piston's spheres k.
+
+        ``n`` (unit, from the particle to the sphere) and the overlap ``delta``
+        (m); empty for a plate or a piston not yet placed.
+        """
+        K = self._K
+        if not self.piston_x.size or not int(self.params[K.P_WALLS]) & 8:
+            return (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros((0, 2)))
+        rp = self.wall[K.W_PRADIUS]
+        dx = self.piston_x[None, :] - self.pos[:, :1]
+        dz = np.broadcast_to((self.wall[K.W_PISTON] + rp) - self.pos[:, 1:2], dx.shape)
+        dist = np.hypot(dx, dz)
+        delta = self.radius[:, None] + rp - dist
+        i, k = np.nonzero(delta > 0)
+        d = dist[i, k]
+        return i, k, delta[i, k], np.column_stack([dx[i, k] / d, dz[i, k] / d])
+
+    def _piston_contact_counts(self) -> np.ndarray:
+        """(N,) number of contacts of each particle with the piston's spheres."""
+        i = self._piston_contacts()[0]
+        return np.bincount(i, minlength=self.scene.n_particles)
 
     def elastic_energy(self) -> float:
         """Normal elastic energy sum (8/15) E* sqrt(R*) delta^(5/2) of all contacts (J)."""
@@ -591,6 +671,11 @@ class Simulation:
         ov = self._wall_overlaps()
         ov = np.where(ov > 0, ov, 0.0)
         u += float(np.sum(8.0 / 15.0 * self.params[K.P_EPW] * np.sqrt(self.radius)[:, None] * ov**2.5))
+        pi, _, pdelta, _ = self._piston_contacts()
+        if pi.size:
+            rp = self.wall[K.W_PRADIUS]
+            reff = self.radius[pi] * rp / (self.radius[pi] + rp)
+            u += float(np.sum(8.0 / 15.0 * self.params[K.P_EPW] * np.sqrt(reff) * pdelta**2.5))
         return u
 
     def potential_energy(self) -> float:
@@ -698,7 +783,9 @@ class Simulation:
             raise _input_error(f"loads must be finite and >= 0 N, got {load}", "loads")
         if self.wall[K.W_PFREE] < 0.5:
             self.place_piston()
-        self.wall[K.W_LOAD] = float(load)
+        from granstat_dem.protocol import ramp_load
+
+        ramp_load(self, float(load), self.load_ramp)
         info = self._relax(f"load {load:g} N")
         snap = self.snapshot()
         snap["converged"] = (np.int8(info["converged"]), {"units": "1", "long_name": "load step reached the static criterion"})
@@ -758,6 +845,20 @@ class Simulation:
         wft = np.abs(self.tangential_wall[wi, ww]) if self.frictional else np.zeros(wi.size)
         wcx = self.pos[wi, 0] + (wr - 0.5 * wdelta) * normals[ww, 0]
         wcz = self.pos[wi, 1] + (wr - 0.5 * wdelta) * normals[ww, 1]
+        wrel = wdelta / (2.0 * wr)
+        pi, pk, pdelta, pn = self._piston_contacts()
+        if pi.size:  # the piston's spheres: history column WALL_PISTON + k % 2
+            slot = K.WALL_PISTON + pk % 2
+            pr = self.radius[pi]
+            wi = np.concatenate([wi, pi])
+            ww = np.concatenate([ww, np.full(pi.size, K.WALL_PISTON)])
+            wdelta = np.concatenate([wdelta, pdelta])
+            wfn = np.concatenate([wfn, self.normal_wall[pi, slot]])
+            wft = np.concatenate([wft, np.abs(self.tangential_wall[pi, slot]) if self.frictional
+                                  else np.zeros(pi.size)])
+            wcx = np.concatenate([wcx, self.pos[pi, 0] + (pr - 0.5 * pdelta) * pn[:, 0]])
+            wcz = np.concatenate([wcz, self.pos[pi, 1] + (pr - 0.5 * pdelta) * pn[:, 1]])
+            wrel = np.concatenate([wrel, pdelta / (pr + self.wall[K.W_PRADIUS])])
         return {
             "normal_force": np.concatenate([fn, wfn]),
             "tangential_force": np.concatenate([ft, wft]),
@@ -767,7 +868,7 @@ class Simulation:
             "contact_y": np.zeros(k.size + wi.size),
             "contact_z": np.concatenate([cpz, wcz]),
             "overlap": np.concatenate([delta, wdelta]),
-            "relative_overlap": np.concatenate([rel, wdelta / (2.0 * wr)]),
+            "relative_overlap": np.concatenate([rel, wrel]),
         }
 
     def snapshot(self) -> dict:
@@ -801,7 +902,7 @@ class Simulation:
         n = self.scene.n_particles
         _, i, j, _, _ = self._pairs()
         counts = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
-        return counts + np.count_nonzero(self._wall_overlaps() > 0, axis=1)
+        return counts + np.count_nonzero(self._wall_overlaps() > 0, axis=1) + self._piston_contact_counts()
 
     @property
     def backbone_contacts(self) -> int:
@@ -811,7 +912,7 @@ class Simulation:
     def rattlers(self) -> np.ndarray:
         """(N,) bool: the particles left out of the force criterion (:func:`rattlers` with :attr:`backbone_contacts`)."""
         _, i, j, _, _ = self._pairs()
-        walls = np.count_nonzero(self._wall_overlaps() > 0, axis=1)
+        walls = np.count_nonzero(self._wall_overlaps() > 0, axis=1) + self._piston_contact_counts()
         return rattlers(i, j, walls, zmin=self.backbone_contacts)
 
     def load_bearing_kinetic_energy(self) -> float:
@@ -887,7 +988,7 @@ class Simulation:
         """
         K = self._K
         weight = float(self.mass.sum()) * self.params[K.P_GRAVITY]
-        piston = float(self.normal_wall[:, K.WALL_PISTON].sum()) if self.wall[K.W_PFREE] > 0.5 else 0.0
+        piston = float(self.wall[K.W_PFORCE]) if self.wall[K.W_PFREE] > 0.5 else 0.0
         total = weight + piston
         return abs(float(self.net_forces()[:, 1].sum())) / total if total > 0 else 0.0
 
