@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 from granstat._version import __version__
 from granstat.errors import InputError
-from granstat.scene._spec import FILE_OPTIONS, Scene
+from granstat.scene._spec import FILE_OPTIONS, Scene, is_file_option
 from granstat.scene._store import META_DIR, Step, Store, digest, file_digest
 
 __all__ = ["plan", "run", "RunSummary"]
@@ -58,9 +58,9 @@ def plan(scene: Scene) -> list[Step]:
     base = os.path.dirname(os.path.abspath(scene.file)) if scene.file else os.getcwd()
     for member in scene.members:
         files = {}
-        for key in FILE_OPTIONS:
+        for key in FILE_OPTIONS + tuple(getattr(scene.source_class, "file_options", ())):
             value = member.options.get(key)
-            if isinstance(value, str):
+            if isinstance(value, str) and is_file_option(scene.source_class, key, value):
                 files[key] = {_relative(path, base): sha for path, sha in file_digest(value).items()}
         label = member.label
         if steps_option is not None and isinstance(member.options.get(steps_option), list):
@@ -83,7 +83,7 @@ def plan(scene: Scene) -> list[Step]:
                 # the hash sees only the steps so far: editing a later entry keeps this one
                 step.hash_params = {k: v for k, v in step.params.items() if k != "options"}
                 step.hash_params["options"] = _portable(
-                    {k: v for k, v in options.items() if k != steps_option}, base)
+                    {k: v for k, v in options.items() if k != steps_option}, base, scene.source_class)
                 steps.append(step)
                 part_ids.append(step_id)
                 parts.append(step.outputs[0])
@@ -95,7 +95,7 @@ def plan(scene: Scene) -> list[Step]:
             steps.append(Step(
                 id=f"source/{label}", kind="source", deps=(), params=params,
                 outputs=(f"data/{label}.nc",), context={"source_class": scene.source_class},
-                hash_params={**params, "options": _portable(member.options, base)},
+                hash_params={**params, "options": _portable(member.options, base, scene.source_class)},
             ))
         source_ids[label] = f"source/{label}"
         if scene.output.networks:
@@ -152,7 +152,7 @@ def plan(scene: Scene) -> list[Step]:
         steps.append(Step(
             id="dataset", kind="dataset", deps=tuple(source_ids.values()), params=params,
             outputs=("dataset.nc",), context={"datasets": [f"data/{m.label}.nc" for m in scene.members]},
-            hash_params={**params, "members": [{**m, "options": _portable(m["options"], base)} for m in members]},
+            hash_params={**params, "members": [{**m, "options": _portable(m["options"], base, scene.source_class)} for m in members]},
         ))
     if scene.fit is not None and scene.output.table:
         names = {"csv": "gof.csv", "netcdf": "gof.nc"}
@@ -193,9 +193,10 @@ def _relative(path: str, base: str) -> str:
         return path
 
 
-def _portable(options: dict, base: str) -> dict:
+def _portable(options: dict, base: str, cls=None) -> dict:
     """Options with file paths relative to the scene's folder: moving a project keeps its cache."""
-    return {k: (_relative(v, base) if k in FILE_OPTIONS and isinstance(v, str) else v) for k, v in options.items()}
+    return {k: (_relative(v, base) if isinstance(v, str) and is_file_option(cls, k, v) else v)
+            for k, v in options.items()}
 
 
 def _pool_groups(scene: Scene) -> dict[str, tuple[dict, list[str]]]:

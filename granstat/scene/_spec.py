@@ -25,6 +25,18 @@ __all__ = ["Scene", "Member", "FitSpec", "OutputSpec", "RunSpec", "read_scene", 
 #: Source options that name files: relative values are taken from the scene
 #: file's folder and the files' contents enter the step hash.
 FILE_OPTIONS = ("path", "calibration", "atoms")
+#: A source adds its own in a ``file_options`` class attribute; such an option
+#: names a file unless its value is one of the source's ``option_keywords[key]``
+#: (the ``dem`` source's ``initial`` is a file, or "lattice" / "poured").
+
+
+def is_file_option(cls, key: str, value) -> bool:
+    """Whether option ``key = value`` of source ``cls`` names a file (resolved, hashed by content)."""
+    if key in FILE_OPTIONS:
+        return True
+    if key not in getattr(cls, "file_options", ()) or not isinstance(value, str):
+        return False
+    return value not in getattr(cls, "option_keywords", {}).get(key, ())
 #: Source options that take a list themselves (interfaces.md: ``loads``); a
 #: source adds its own in a ``list_options`` class attribute.  Options whose
 #: default is a list or whose annotation names a sequence count too.
@@ -362,7 +374,7 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
     seen: dict[str, int] = {}
     for options, coords, origin_items, parts in members_raw:
         origin = dict(origin_items)
-        resolved = {k: (_resolve_path(v, base) if k in FILE_OPTIONS else v) for k, v in options.items()}
+        resolved = {k: (_resolve_path(v, base) if is_file_option(cls, k, v) else v) for k, v in options.items()}
         label = "_".join(parts) or _format_value(name)
         if label in seen:
             seen[label] += 1

@@ -23,6 +23,26 @@ from granstat.sources import ForceSource
 __all__ = ["DEMSource"]
 
 _RELAXATIONS = ("dynamics", "quasistatic")
+_PISTONS = ("plate", "spheres")
+_PROTOCOLS = ("lattice", "poured")
+
+
+def _initial(value):
+    """``"lattice"``, ``"poured"`` or the path (str) of an existing file; InputError otherwise."""
+    import os
+
+    if value is None:
+        return "lattice"
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if not isinstance(value, str):
+        raise InputError(f"initial must be 'lattice', 'poured' or a file path, got {value!r}", parameter="initial")
+    if value in _PROTOCOLS:
+        return value
+    if not os.path.isfile(value):
+        raise InputError(f"initial {value!r} is neither 'lattice', 'poured' nor an existing file (a LAMMPS data "
+                         f"file or a granstat dataset)", file=value, parameter="initial")
+    return os.path.abspath(value)
 
 
 def _number(value, name, *, minimum=None, maximum=None, strict_min=False, allow_none=False):
@@ -115,10 +135,36 @@ class DEMSource(ForceSource):
     initial_speed : float
         m/s; random initial velocities (seeded) that break the lattice's
         symmetry so that the pack settles faster (default 0.02; 0: at rest).
-    width_diameters : int
-        Box width in diameters (default 30).
+    width_diameters : float
+        Box width in (largest) diameters, not necessarily whole (default 30).
+    lattice_spacing : float
+        Spacing of the lattice's sites in (largest) diameters (default 1:
+        rows of ``width_diameters`` spheres touching wall to wall; the LAMMPS
+        user's lattice has 1.01 in a box 30.5 wide).
+    initial : str
+        ``"lattice"`` (default: the hexagonal lattice above), ``"poured"``
+        (``particles`` spheres placed at random in a tall column, seeded,
+        released at rest and settled: :func:`granstat_dem.packing.poured_scene`),
+        or the path of a LAMMPS data file (``atom_style sphere``) or a granstat
+        dataset whose spheres, box and velocities start the run
+        (:mod:`granstat_dem.initial`; ``particles``, ``seed``,
+        ``vacancy_fraction``, ``size_spread``, ``width_diameters``,
+        ``lattice_spacing`` and ``initial_speed`` are then not used).
+    wall_youngs_modulus, wall_poisson_ratio : float, optional
+        The walls' (and piston's) material, Pa and 1; default steel
+        (2e11 Pa, 0.29).
+    wall_friction : float, optional
+        Particle-wall Coulomb coefficient; default the particles' ``friction``.
+    piston : {"plate", "spheres"}
+        A flat rigid plate (default) or a rigid row of spheres of the grains'
+        diameter spanning the box, moving vertically only, as LAMMPS users
+        build it with ``fix rigid`` (:mod:`granstat_dem._kernels`).
     piston_mass : float, optional
         kg; default one layer of particles.
+    load_ramp : float
+        s; each load is approached linearly from the previous one over this
+        time before the static criterion is checked (default 0: at once;
+        :mod:`granstat_dem.protocol`).
     local_damping : float
         Cundall coefficient of the quasi-static mode (default 0.3).
     max_time_per_load : float
@@ -154,11 +200,18 @@ class DEMSource(ForceSource):
         vacancy_fraction: float = 0.1,
         size_spread: float = 0.0,
         initial_speed: float = 0.02,
-        width_diameters: int = 30,
+        width_diameters: float = 30,
         piston_mass: float | None = None,
         local_damping: float = 0.3,
         max_time_per_load: float = 5.0,
         progress: bool = False,
+        initial: str = "lattice",
+        wall_youngs_modulus: float | None = None,
+        wall_poisson_ratio: float | None = None,
+        wall_friction: float | None = None,
+        piston: str = "plate",
+        load_ramp: float = 0.0,
+        lattice_spacing: float = 1.0,
     ):
         from granstat_dem.materials import get_material
 
@@ -197,7 +250,22 @@ class DEMSource(ForceSource):
         vacancy_fraction = _number(vacancy_fraction, "vacancy_fraction", minimum=0.0, maximum=0.89)
         size_spread = _number(size_spread, "size_spread", minimum=0.0, maximum=0.49)
         initial_speed = _number(initial_speed, "initial_speed", minimum=0.0)
-        width_diameters = _integer(width_diameters, "width_diameters", minimum=2)
+        width_diameters = _number(width_diameters, "width_diameters", minimum=2.0)
+        if width_diameters == int(width_diameters):
+            width_diameters = int(width_diameters)
+        lattice_spacing = _number(lattice_spacing, "lattice_spacing", minimum=1.0, maximum=10.0)
+        if lattice_spacing + 1.0 > width_diameters:
+            raise InputError(f"lattice_spacing {lattice_spacing:g} leaves fewer than 2 sites in a box "
+                             f"{width_diameters:g} diameters wide", parameter="lattice_spacing")
+        initial = _initial(initial)
+        wall_youngs_modulus = _number(wall_youngs_modulus, "wall_youngs_modulus", minimum=0.0, strict_min=True,
+                                      allow_none=True)
+        wall_poisson_ratio = _number(wall_poisson_ratio, "wall_poisson_ratio", minimum=-1.0, maximum=0.5,
+                                     strict_min=True, allow_none=True)
+        wall_friction = _number(wall_friction, "wall_friction", minimum=0.0, allow_none=True)
+        if piston not in _PISTONS:
+            raise InputError(f"unknown piston {piston!r}; available: {', '.join(_PISTONS)}", parameter="piston")
+        load_ramp = _number(load_ramp, "load_ramp", minimum=0.0)
         piston_mass = _number(piston_mass, "piston_mass", minimum=0.0, strict_min=True, allow_none=True)
         local_damping = _number(local_damping, "local_damping", minimum=0.0, maximum=0.99)
         max_time_per_load = _number(max_time_per_load, "max_time_per_load", minimum=0.0, strict_min=True)
@@ -219,11 +287,18 @@ class DEMSource(ForceSource):
             vacancy_fraction=vacancy_fraction,
             size_spread=size_spread,
             initial_speed=initial_speed,
-            width_diameters=int(width_diameters),
+            width_diameters=width_diameters,
             piston_mass=piston_mass,
             local_damping=local_damping,
             max_time_per_load=max_time_per_load,
             progress=_boolean(progress, "progress"),
+            initial=initial,
+            wall_youngs_modulus=wall_youngs_modulus,
+            wall_poisson_ratio=wall_poisson_ratio,
+            wall_friction=wall_friction,
+            piston=piston,
+            load_ramp=load_ramp,
+            lattice_spacing=lattice_spacing,
         )
 
     def simulation(self):
@@ -232,19 +307,41 @@ class DEMSource(ForceSource):
         from granstat_dem.scene import Scene, Simulation
 
         o = self.options
+        from granstat_dem.materials import WALL_STEEL
+
         material = get_material(o["material"]).with_options(
             youngs_modulus=o["youngs_modulus"], friction=o["friction"], restitution=o["restitution"]
         )
-        scene = Scene.hexagonal(
-            material,
-            o["particles"],
-            seed=o["seed"],
-            width_diameters=o["width_diameters"],
-            vacancy_fraction=o["vacancy_fraction"],
-            size_spread=o["size_spread"],
-            initial_speed=o["initial_speed"],
-            piston_mass=o["piston_mass"],
-        )
+        wall = WALL_STEEL.with_options(youngs_modulus=o.get("wall_youngs_modulus"),
+                                       poisson_ratio=o.get("wall_poisson_ratio"))
+        initial = o.get("initial", "lattice")
+        piston = o.get("piston", "plate")
+        if initial == "lattice":
+            scene = Scene.hexagonal(
+                material,
+                o["particles"],
+                seed=o["seed"],
+                width_diameters=o["width_diameters"],
+                vacancy_fraction=o["vacancy_fraction"],
+                size_spread=o["size_spread"],
+                initial_speed=o["initial_speed"],
+                piston_mass=o["piston_mass"],
+                wall_material=wall,
+                lattice_spacing=o.get("lattice_spacing", 1.0),
+                piston=piston,
+            )
+        elif initial == "poured":
+            from granstat_dem.packing import poured_scene
+
+            scene = poured_scene(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
+                                 size_spread=o["size_spread"], piston_mass=o["piston_mass"], wall_material=wall,
+                                 piston=piston)
+        else:
+            from granstat_dem.initial import read_initial, scene_from_state
+
+            state = read_initial(initial, density=material.density)
+            scene = scene_from_state(state, material, wall_material=wall, piston=piston,
+                                     piston_mass=o["piston_mass"])
         return Simulation(
             scene,
             tangential_damping=o["tangential_damping"],
@@ -256,6 +353,8 @@ class DEMSource(ForceSource):
             balance_tolerance=o["balance_tolerance"],
             max_time_per_load=o["max_time_per_load"],
             progress=o["progress"],
+            wall_friction=o.get("wall_friction"),
+            load_ramp=o.get("load_ramp", 0.0),
         )
 
     def _read(self):
@@ -277,6 +376,11 @@ class DEMSource(ForceSource):
                 stacklevel=2,
             )
         return self._dataset(sim, snapshots, sim.positions[: len(snapshots)], interrupted)
+
+    #: options that name a file (scenes resolve them from the scene's folder and hash the file),
+    #: except for these keywords
+    file_options = ("initial",)
+    option_keywords = {"initial": _PROTOCOLS}
 
     #: the option whose entries are the load steps: a scene runs (and resumes) them one by one
     steps_option = "loads"
@@ -327,6 +431,10 @@ class DEMSource(ForceSource):
             "base_dt": sim.timestep,  # s; each snapshot's variable dt is the step actually used
             "box_width": scene.width,
             "piston_mass": scene.piston_mass,
+            "piston": scene.piston,
+            "wall_youngs_modulus": scene.wall_material.youngs_modulus,
+            "wall_poisson_ratio": scene.wall_material.poisson_ratio,
+            "wall_friction": sim.wall_friction,
             "relaxation": sim.relaxation,
             "interrupted": int(interrupted),
             "geometry": "spheres in the vertical x-z plane (one particle deep), rotation about y",

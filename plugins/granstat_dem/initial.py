@@ -1,0 +1,265 @@
+"""Start a DEM run from a given state: a LAMMPS data file or a granstat dataset.
+
+:func:`read_initial` returns the positions, radii, masses (and velocities)
+of the spheres and the box width, from
+
+* a LAMMPS data file (``read_data`` format) with ``atom_style sphere``
+  (``Atoms # sphere`` lines ``id type diameter density x y z [nx ny nz]``;
+  the density is the sphere's, kg/m^3, ``m = rho pi d^3 / 6``), an optional
+  ``Velocities`` section (``id vx vy vz wx wy wz``; velocities are zero
+  otherwise); LAMMPS's 2D x-y plane is granstat's x-z plane (``z = y``,
+  ``omega = w_z``).  The side walls are at ``xlo`` and ``xhi`` and the
+  bottom wall at ``ylo`` (granstat puts them at x = 0, x = width, z = 0:
+  positions are shifted by ``(xlo, ylo)``); the box may be any width.
+* a granstat contact dataset (netCDF, as written by ``granstat simulate`` or
+  :func:`granstat.dataset.save`) with the particle variables ``radius``,
+  ``x``, ``z`` (and ``mass``, else from the material's density) and the
+  attribute ``box_width``: the last snapshot's positions, velocities zero.
+
+Refused with :class:`granstat.InputError` naming the file (and line): an
+atom style other than ``sphere``, a malformed or missing section or header,
+spheres that cross a wall by more than ``tolerance`` of their diameter,
+pairs of spheres overlapping by more than ``tolerance`` of ``r_i + r_j``,
+and a 3D data file (``z`` not 0 for every atom).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["InitialState", "read_initial", "read_lammps_data", "read_dataset_state", "OVERLAP_TOLERANCE"]
+
+#: default bound on overlaps (relative to r_i + r_j for pairs, to the diameter for walls)
+OVERLAP_TOLERANCE = 1e-3
+
+_HEADER = re.compile(r"^\s*([-+0-9.eE]+)\s+([-+0-9.eE]+)\s+(xlo xhi|ylo yhi|zlo zhi)\s*$")
+_COUNT = re.compile(r"^\s*(\d+)\s+(atoms|atom types)\s*$")
+_SECTIONS = ("Atoms", "Velocities", "Masses", "Bonds", "Angles", "Dihedrals", "Impropers", "Ellipsoids",
+             "Lines", "Triangles", "Bodies", "Pair Coeffs", "PairIJ Coeffs", "Bond Coeffs", "Angle Coeffs")
+
+
+@dataclass
+class InitialState:
+    """Spheres read from a file: (x, z) positions (m), radii (m), masses (kg), the box.
+
+    ``velocity`` (N, 2) m/s and ``omega`` (N,) rad/s are None when the file
+    has none; ``ids`` are the file's ids (rows sorted by id); ``source`` the file.
+    """
+
+    position: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    width: float
+    velocity: np.ndarray | None
+    omega: np.ndarray | None
+    ids: np.ndarray
+    source: str
+
+
+def _error(message, path, line=None):
+    from granstat.errors import InputError
+
+    return InputError(message, file=str(path), line=line, parameter="initial")
+
+
+def read_initial(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
+    """Read a LAMMPS data file or a granstat dataset (netCDF, by its magic bytes or suffix)."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise _error(f"no such file: {path!r} (initial is a LAMMPS data file, a granstat dataset, "
+                     f"'lattice' or 'poured')", path)
+    with open(path, "rb") as f:
+        magic = f.read(4)
+    if magic[:3] == b"CDF" or magic == b"\x89HDF" or path.endswith((".nc", ".nc4")):
+        return read_dataset_state(path, density=density, tolerance=tolerance)
+    return read_lammps_data(path, tolerance=tolerance)
+
+
+def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
+    """Read an ``atom_style sphere`` LAMMPS data file (module docstring)."""
+    path = os.fspath(path)
+    box, natoms = {}, None
+    atoms, atom_lines, velocities = [], [], {}
+    section, style = None, None
+    with open(path) as f:
+        first = True
+        for lineno, raw in enumerate(f, start=1):
+            if first:  # the title line
+                first = False
+                continue
+            text, _, comment = raw.partition("#")
+            text = text.strip()
+            if not text:
+                continue
+            name = next((s for s in _SECTIONS if text == s), None)
+            if name is not None:
+                section = name
+                if name == "Atoms":
+                    style = comment.strip().split()[0] if comment.strip() else None
+                    if style not in (None, "sphere"):
+                        raise _error(f"atom style {style!r} is not supported: initial reads atom_style sphere "
+                                     f"(id type diameter density x y z)", path, lineno)
+                continue
+            if section is None:
+                m = _HEADER.match(text)
+                if m:
+                    box[m.group(3)] = (float(m.group(1)), float(m.group(2)))
+                    continue
+                m = _COUNT.match(text)
+                if m:
+                    if m.group(2) == "atoms":
+                        natoms = int(m.group(1))
+                    continue
+                if re.match(r"^\s*[-+0-9.eE]+(\s+[-+0-9.eE]+)*\s+[a-z ]+$", text):
+                    continue  # other header keywords (bonds, xy xz yz, ...)
+                raise _error(f"cannot read header line {text!r}", path, lineno)
+            fields = text.split()
+            if section == "Atoms":
+                if len(fields) not in (7, 10):
+                    raise _error(f"an atom_style sphere line has 7 (or 10 with image flags) columns "
+                                 f"'id type diameter density x y z', got {len(fields)}: unknown atom style",
+                                 path, lineno)
+                try:
+                    atoms.append([float(v) for v in fields[:7]])
+                except ValueError:
+                    raise _error(f"not a number in atom line {text!r}", path, lineno) from None
+                atom_lines.append(lineno)
+            elif section == "Velocities":
+                if len(fields) != 7:
+                    raise _error(f"a sphere Velocities line has 7 columns 'id vx vy vz wx wy wz', got "
+                                 f"{len(fields)}", path, lineno)
+                try:
+                    velocities[int(fields[0])] = ([float(v) for v in fields[1:]], lineno)
+                except ValueError:
+                    raise _error(f"not a number in velocity line {text!r}", path, lineno) from None
+    for key in ("xlo xhi", "ylo yhi"):
+        if key not in box:
+            raise _error(f"the header has no '{key}' line (the walls come from the box)", path)
+    if not atoms:
+        raise _error("no Atoms section", path)
+    if natoms is not None and natoms != len(atoms):
+        raise _error(f"the header says {natoms} atoms, the Atoms section has {len(atoms)}", path)
+    table = np.asarray(atoms)
+    lines = np.asarray(atom_lines)
+    order = np.argsort(table[:, 0], kind="stable")
+    table, lines = table[order], lines[order]
+    ids = table[:, 0].astype(np.int64)
+    dup = np.flatnonzero(np.diff(ids) == 0)
+    if dup.size:
+        raise _error(f"atom id {ids[dup[0]]} appears twice", path, int(lines[dup[0] + 1]))
+    diameter, density = table[:, 2], table[:, 3]
+    bad = np.flatnonzero(~((diameter > 0) & (density > 0) & np.isfinite(table).all(axis=1)))
+    if bad.size:
+        raise _error("diameter and density must be positive finite numbers", path, int(lines[bad[0]]))
+    flat = np.flatnonzero(table[:, 6] != 0.0)
+    if flat.size:
+        raise _error(f"atom {ids[flat[0]]} has z = {table[flat[0], 6]:g}: initial reads 2D packs (z = 0)",
+                     path, int(lines[flat[0]]))
+    (xlo, xhi), (ylo, _) = box["xlo xhi"], box["ylo yhi"]
+    radius = 0.5 * diameter
+    position = np.column_stack([table[:, 4] - xlo, table[:, 5] - ylo])
+    velocity = omega = None
+    if velocities:
+        velocity = np.zeros((ids.size, 2))
+        omega = np.zeros(ids.size)
+        index = {int(a): k for k, a in enumerate(ids)}
+        for atom, (values, lineno) in velocities.items():
+            if atom not in index:
+                raise _error(f"velocity of atom {atom}, which is not in the Atoms section", path, lineno)
+            velocity[index[atom]] = values[0], values[1]
+            omega[index[atom]] = values[5]
+    mass = density * math.pi / 6.0 * diameter**3
+    _check_geometry(position, radius, xhi - xlo, path, lines, tolerance)
+    return InitialState(position=position, radius=radius, mass=mass, width=float(xhi - xlo),
+                        velocity=velocity, omega=omega, ids=ids, source=path)
+
+
+def read_dataset_state(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
+    """The last snapshot's spheres of a granstat dataset (module docstring)."""
+    from granstat.dataset import open_dataset
+
+    path = os.fspath(path)
+    ds = open_dataset(path)
+    try:
+        missing = [v for v in ("radius", "x", "z") if v not in ds.variables]
+        if missing:
+            raise _error(f"the dataset has no particle variable(s) {', '.join(missing)} (initial needs "
+                         f"positions x, z and radius)", path)
+        width = ds.attrs.get("box_width")
+        if width is None:
+            raise _error("the dataset has no 'box_width' attribute (the side walls)", path)
+
+        def last(name):
+            values = np.asarray(ds[name].values, dtype=float)
+            return values[-1] if values.ndim == 2 else values
+
+        radius, x, z = last("radius"), last("x"), last("z")
+        if "mass" in ds.variables:
+            mass = last("mass")
+        elif density is not None:
+            mass = density * 4.0 / 3.0 * np.pi * radius**3
+        else:
+            raise _error("the dataset has no 'mass' variable", path)
+        ids = (np.asarray(ds["particle_id"].values, dtype=np.int64) if "particle_id" in ds.variables
+               else np.arange(1, radius.size + 1))
+    finally:
+        ds.close()
+    position = np.column_stack([x, z])
+    _check_geometry(position, radius, float(width), path, None, tolerance)
+    return InitialState(position=position, radius=radius, mass=mass, width=float(width), velocity=None,
+                        omega=None, ids=ids, source=path)
+
+
+def _check_geometry(position, radius, width, path, lines, tolerance):
+    """Spheres inside the box (walls at x = 0, width and z = 0) and no overlap beyond ``tolerance``."""
+    from scipy.spatial import cKDTree
+
+    def where(k):
+        return None if lines is None else int(lines[k])
+
+    if not width > 0:
+        raise _error(f"the box width must be > 0, got {width:g} m", path)
+    x, z = position[:, 0], position[:, 1]
+    slack = tolerance * 2.0 * radius
+    out = np.flatnonzero((x - radius < -slack) | (x + radius > width + slack) | (z - radius < -slack))
+    if out.size:
+        k = out[0]
+        raise _error(f"sphere {k + 1} (x = {x[k]:.6g} m, z = {z[k]:.6g} m, r = {radius[k]:.6g} m) is outside "
+                     f"the box (walls at x = 0 and {width:.6g} m, z = 0, after the shift to xlo, ylo)",
+                     path, where(k))
+    tree = cKDTree(position)
+    pairs = tree.query_pairs(2.0 * float(radius.max()), output_type="ndarray")
+    if pairs.size:
+        i, j = pairs[:, 0], pairs[:, 1]
+        rsum = radius[i] + radius[j]
+        rel = (rsum - np.hypot(*(position[i] - position[j]).T)) / rsum
+        bad = np.flatnonzero(rel > tolerance)
+        if bad.size:
+            k = bad[np.argmax(np.maximum(i[bad], j[bad]) == np.maximum(i[bad], j[bad]).min())]
+            a, b = sorted((int(i[k]), int(j[k])))
+            raise _error(f"spheres {a + 1} and {b + 1} overlap by {rel[k]:.3g} of r_i + r_j (tolerance "
+                         f"{tolerance:g})", path, where(b))
+
+
+def scene_from_state(state: InitialState, material, *, wall_material=None, piston="plate", piston_mass=None):
+    """A :class:`granstat_dem.scene.Scene` of the state's spheres, box and velocities.
+
+    ``material`` gives the contact law (the file's masses are kept);
+    the default piston mass is one layer of spheres, ``floor(width / d)``
+    times the mean mass (``d`` the mean diameter).
+    """
+    from granstat_dem.materials import WALL_STEEL
+    from granstat_dem.scene import Scene
+
+    if piston_mass is None:
+        layer = int(math.floor(state.width / (2.0 * float(np.mean(state.radius))) * (1.0 + 1e-9)))
+        piston_mass = max(layer, 1) * float(np.mean(state.mass))
+    return Scene(position=np.ascontiguousarray(state.position), radius=np.ascontiguousarray(state.radius),
+                 mass=np.ascontiguousarray(state.mass), width=state.width, material=material,
+                 wall_material=wall_material or WALL_STEEL, piston_mass=float(piston_mass),
+                 velocity=state.velocity, piston=piston, omega=state.omega)
