@@ -42,12 +42,18 @@ def hexagonal_sites(width: float, diameter: float, spacing: float, sites: int) -
     n = lattice_rows(width, diameter, spacing)
     if n < 2:
         raise ValueError(f"a box {width:g} m wide holds fewer than 2 spheres of {diameter:g} m")
+    # room left beside a long row's n spacings, split between the two sides (0 when they fill the box;
+    # written so that a box of n spacings gives exactly the x = spacing (k + 1/2) of a wall-to-wall row)
+    margin = 0.5 * (width - n * spacing)
     xs, zs = [], []
     row = 0
     while len(xs) < sites:
-        count = n if row % 2 == 0 else n - 1
-        x0 = 0.5 * width - 0.5 * (count - 1) * spacing
-        xs.extend((x0 + spacing * np.arange(count)).tolist())
+        if row % 2 == 0:
+            x_row = margin + 0.5 * spacing + spacing * np.arange(n)
+        else:
+            x_row = margin + spacing + spacing * np.arange(n - 1)
+        count = x_row.size
+        xs.extend(x_row.tolist())
         zs.extend([0.5 * spacing + row * spacing * math.sqrt(3.0) / 2.0] * count)
         row += 1
     return np.column_stack([xs, zs])
