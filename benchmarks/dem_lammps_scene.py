@@ -112,6 +112,8 @@ def run_granstat(args):
     for seed in args.seeds:
         work = tempfile.mkdtemp(prefix=f"gs_scene_{seed}_")
         data, _, width, npist = write_inputs(work, seed, args)
+        if args.data:  # the very files LAMMPS read
+            data = os.path.join(args.data, f"data.lattice.{seed}")
         t0 = time.perf_counter()
         ds = gs.open_source("dem", initial=data, youngs_modulus=PHYSICS["E"], wall_youngs_modulus=PHYSICS["E"],
                             wall_poisson_ratio=PHYSICS["nu"], wall_friction=PHYSICS["mu"],
@@ -179,6 +181,7 @@ def main(argv=None):
     parser.add_argument("--maxsteps", type=int, default=500000)
     parser.add_argument("--max-time", type=float, default=10.0)
     parser.add_argument("--lmp", default="lmp")
+    parser.add_argument("--data", help="granstat: read data.lattice.<seed> from this folder instead of writing them")
     parser.add_argument("--out", default=os.path.join(SCENE, "results"))
     args = parser.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
