@@ -264,6 +264,7 @@ def test_poured_pack_settles_into_a_less_ordered_pack():
     assert json.loads(poured.attrs["source_options"])["initial"] == "poured"
 
 
+@needs_jit
 def test_cli_takes_the_scene_options(tmp_path):
     path = tmp_path / "data.lattice"
     _lattice_file(path, keep=12, rows=4)
