@@ -18,7 +18,10 @@ example, is ``docs/scenes.md``.
     subclass that is not registered.
     ``path`` (string): the input file (or file pattern) of a file source,
     relative to the scene file's folder.  ``calibration`` and ``atoms`` are
-    resolved the same way; the contents of these files enter the hash.
+    resolved the same way, and so are the options a source lists in its
+    ``file_options`` (the ``dem`` source's ``initial``) unless the value is one
+    of its keywords (``"lattice"``, ``"poured"``); the contents of these files
+    enter the hash.
     Every other key is an option of the source, named and typed as in
     Python (``gs.open_source(name, **options)``; list them with
     ``granstat sources -v``).  A **list where the option takes a single
