@@ -240,7 +240,7 @@ def _check_geometry(position, radius, width, path, lines, tolerance):
         rel = (rsum - np.hypot(*(position[i] - position[j]).T)) / rsum
         bad = np.flatnonzero(rel > tolerance)
         if bad.size:
-            k = bad[np.argmax(np.maximum(i[bad], j[bad]) == np.maximum(i[bad], j[bad]).min())]
+            k = bad[np.argmin(np.maximum(i[bad], j[bad]))]  # the pair completed first in the file
             a, b = sorted((int(i[k]), int(j[k])))
             raise _error(f"spheres {a + 1} and {b + 1} overlap by {rel[k]:.3g} of r_i + r_j (tolerance "
                          f"{tolerance:g})", path, where(b))

@@ -11,10 +11,17 @@ The paper's protocol (:meth:`Simulation.run_protocol`):
 
 1. *settle*: the lattice falls under gravity onto the bottom wall, the piston
    held out of the way;
-2. for each load ``F`` (N): the piston (a rigid plate of mass ``M``) is put on
-   top of the pack (first step) and pushed down by ``F + M g``; each step
-   continues from the previous state and runs until it is *static* (below),
-   then one snapshot is taken.
+2. for each load ``F`` (N): the piston (a rigid plate of mass ``M``, or with
+   ``Scene.piston = "spheres"`` a rigid row of spheres moving vertically) is
+   put on top of the pack (first step) and pushed down by ``F + M g``, the load
+   approached linearly from the previous one over ``load_ramp`` seconds
+   (:func:`granstat_dem.protocol.ramp_load`; 0: at once); each step continues
+   from the previous state and runs until it is *static* (below), then one
+   snapshot is taken.
+
+The particles start from a lattice (:meth:`Scene.hexagonal`), a poured
+column (:func:`granstat_dem.packing.poured_scene`) or a given state
+(:mod:`granstat_dem.initial`: a LAMMPS data file or a granstat dataset).
 
 A step is static when, at two consecutive checks (``check_interval`` steps
 apart), all of these hold:
