@@ -129,3 +129,38 @@ def test_the_dem_source_writes_vectors_axes_and_box():
     s = gs.network.summary(ds)
     assert s.pressure.attrs["units"] == "N/m" and float(s.pressure.values[0]) > 0
     assert float(s.load_top.values[0]) == pytest.approx(20.0 + ds.attrs["piston_mass"] * G, rel=1e-3)
+
+
+@needs_jit
+def test_force_vectors_of_a_sphere_piston_are_the_kernels_forces():
+    """With piston="spheres" the piston's contacts (id -2) carry vectors too: they sum to the DEM's forces."""
+    import warnings
+
+    source = gs.open_source("dem", particles=40, width_diameters=8, loads=[20.0], piston="spheres",
+                            load_ramp=0.01)
+    sim = source.simulation()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim.settle()
+        snap = sim.load_step(20.0)
+    n = sim.scene.n_particles
+    i = snap["particle_i"] - 1
+    j = snap["particle_j"]
+    total = np.zeros((n, 2))
+    np.add.at(total[:, 0], i, snap["force_x"])
+    np.add.at(total[:, 1], i, snap["force_z"])
+    pair = j > 0
+    np.add.at(total[:, 0], j[pair] - 1, -snap["force_x"][pair])
+    np.add.at(total[:, 1], j[pair] - 1, -snap["force_z"][pair])
+    assert np.count_nonzero(j == -2) >= 4  # several particles touch the piston's spheres
+    weight = float(sim.mass[0] * G)
+    # the vectors carry the tangential springs, the kernels' forces also their viscous part (up to ~1e-6 N
+    # here, 3e-5 of a weight, at the stop criterion's residual velocities)
+    np.testing.assert_allclose(total, sim.force, atol=1e-4 * weight)
+    # a wrong sign of the piston spheres' tangential vectors would be off by twice their ~0.5 N
+    under_piston = np.unique(i[j == -2])
+    np.testing.assert_allclose(total[under_piston], sim.force[under_piston], atol=1e-5 * weight)
+    assert np.abs(snap["force_z"]).max() > 10 * weight  # the test is not vacuous
+    top = j == -2
+    # the piston's spheres push down: their vertical force on the pack is the load plus the piston's weight
+    assert -snap["force_z"][top].sum() == pytest.approx(20.0 + sim.scene.piston_mass * G, rel=1e-3)
