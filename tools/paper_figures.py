@@ -158,7 +158,7 @@ def _load_key(material, load):
 def tables(results: pathlib.Path, pooled: dict) -> str:
     members = pd.read_csv(results / "gof.csv")
     out = []
-    out.append("### Fitted orders, seed by seed (mean ± standard deviation over the seeds) and pooled\n")
+    out.append("### Table 1: fitted orders, seed by seed (mean ± standard deviation over the seeds) and pooled\n")
     out.append("| case | load (N) | paper (by eye, D = z = 1) | time-fractional beta: seeds | pooled | "
                "neutral alpha: seeds | pooled | seeds where beta hit its bound |")
     out.append("|---|---|---|---|---|---|---|---|")
@@ -178,7 +178,7 @@ def tables(results: pathlib.Path, pooled: dict) -> str:
                 f"{at_bound} of {len(tf)} |"
             )
     out.append("")
-    out.append("### Goodness of fit of the pooled snapshots (maximum likelihood)\n")
+    out.append("### Table 2: goodness of fit of the pooled snapshots (maximum likelihood)\n")
     out.append("ΔAIC is AIC minus the best AIC of that snapshot (0 = best; > 10 = essentially no support). "
                "KS is the Kolmogorov-Smirnov distance to the fitted CDF.\n")
     header = "| case | load (N) | " + " | ".join(f"{m} ΔAIC / KS" for m in MODELS) + " |"
@@ -192,7 +192,7 @@ def tables(results: pathlib.Path, pooled: dict) -> str:
             cells = [f"{rows.loc[m, 'aic'] - best:.0f} / {rows.loc[m, 'ks_stat']:.3f}" if m in rows.index else "-" for m in MODELS]
             out.append(f"| {case} | {load:g} | " + " | ".join(cells) + " |")
     out.append("")
-    out.append("### Best model by AIC, counted over the seeds\n")
+    out.append("### Table 3: best model by AIC, counted over the seeds\n")
     out.append("| case | load (N) | " + " | ".join(MODELS) + " |")
     out.append("|" + "---|" * (2 + len(MODELS)))
     for case, material in CASES.items():
@@ -201,7 +201,7 @@ def tables(results: pathlib.Path, pooled: dict) -> str:
             winners = rows.loc[rows.groupby("member")["aic"].idxmin(), "model"].value_counts()
             out.append(f"| {case} | {load:g} | " + " | ".join(str(int(winners.get(m, 0))) for m in MODELS) + " |")
     out.append("")
-    out.append("### The packs (pooled seeds)\n")
+    out.append("### Table 4: the packs (pooled seeds)\n")
     out.append("| case | load (N) | contacts | wall contacts | mean force (N) | fraction of contacts with f < 0.01 | "
                "mean / max relative overlap (seed 1) |")
     out.append("|---|---|---|---|---|---|---|")
