@@ -53,7 +53,7 @@ def _g(value, digits=3):
 
 
 def _shares(models: pd.DataFrame, column: str) -> str:
-    rows = models[models[column] > 0].sort_values(column, ascending=False)
+    rows = models[models[column] >= 0.005].sort_values(column, ascending=False)
     return ", ".join(f"{r.model} {r[column]:.2f}" for _, r in rows.iterrows()) or "-"
 
 
@@ -131,7 +131,7 @@ def main(argv=None) -> int:
         f"Pooled fit of the {n_seeds} seeds of each (case, load), each seed normalized by its own mean "
         "(`gs.fitting.ensemble_selection`). Winner by AIC (its margin Delta AIC to the runner-up, and its Akaike "
         f"weight) and by BIC; the share of wins when the {n_seeds} seeds are drawn with replacement "
-        f"({args.boot} draws, every model at its pooled estimate).",
+        f"({args.boot} draws, every model at its pooled estimate; shares below 0.005 left out).",
         "",
         "| case | load (N) | AIC winner (Delta AIC to runner-up; weight) | BIC winner (Delta BIC to runner-up) | "
         "seed bootstrap: share of AIC wins | share of BIC wins |",
