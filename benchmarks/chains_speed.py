@@ -51,7 +51,7 @@ def main(argv=None):
         "depth_profile (gaussian, w = 1 d)": lambda: net.depth_profile(ds, width=1.0),
         "force_correlation (20,000 points)": lambda: net.force_correlation(ds),
         "summary(chains=False) (issue 11's scalars)": lambda: net.summary(ds, chains=False),
-        "summary (with chains, Janssen, correlation)": lambda: net.summary(ds),
+        "summary (with chains, Janssen, correlation)": lambda: net.summary(ds, chains=True),
     }
     rows = {}
     for name, function in functions.items():

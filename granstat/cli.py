@@ -331,7 +331,7 @@ _EXTRA_COMMANDS.append(_register_fit_commands)
 
 def _cmd_network(args) -> int:
     ds = _load(args)
-    summary = gs.network.summary(ds, zmin=args.zmin)
+    summary = gs.network.summary(ds, zmin=args.zmin, chains=args.chains)
     frame = summary.to_dataframe()
     if args.format == "csv":
         print(frame.to_csv(), end="")
@@ -383,6 +383,8 @@ def _register_network(sub) -> None:
     _add_source_arguments(p)
     p.add_argument("--zmin", type=int, default=None,
                    help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
+    p.add_argument("--chains", action="store_true",
+                   help="also the force chains, the Janssen fit of the side walls and the force correlation length")
     p.add_argument("--format", choices=("table", "csv", "json"), default="table")
     p.set_defaults(func=_cmd_network)
 

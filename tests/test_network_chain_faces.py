@@ -25,7 +25,7 @@ def pack():
 
 
 def test_summary_gains_chains_janssen_and_correlation(pack):
-    s = gs.network.summary(pack)
+    s = gs.network.summary(pack, chains=True)
     chains = gs.network.force_chains(pack)
     np.testing.assert_array_equal(s.n_chains.values, chains.n_chains.values)
     np.testing.assert_allclose(s.mean_chain_length.values, chains.mean_chain_length.values)
@@ -35,18 +35,20 @@ def test_summary_gains_chains_janssen_and_correlation(pack):
     np.testing.assert_allclose(s.correlation_length.values,
                                gs.network.force_correlation(pack).correlation_length.values)
     assert s.correlation_length.attrs["units"] == "m"
-    assert "n_chains" not in gs.network.summary(pack, chains=False)
+    assert "n_chains" not in gs.network.summary(pack)  # off by default (the scene's chains key too)
     # a lattice without masses: chains yes, Janssen skipped and said so
-    s = gs.network.summary(square_lattice(fv=2.0, fh=1.0))
+    s = gs.network.summary(square_lattice(fv=2.0, fh=1.0), chains=True)
     assert int(s.n_chains.values[0]) == 0 and "janssen_k_mu" not in s
 
 
 def test_cli_network_shows_the_chain_statistics(pack, capsys):
     assert main(["network", CONTACTS, *OPTIONS, "--format", "json"]) == 0
+    assert "n_chains" not in json.loads(capsys.readouterr().out)["snapshots"][0]
+    assert main(["network", CONTACTS, *OPTIONS, "--chains", "--format", "json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["snapshots"][0]["n_chains"] == int(gs.network.force_chains(pack).n_chains.values[0])
     assert "janssen_k_mu" in data["snapshots"][0] and data["units"]["correlation_length"] == "m"
-    assert main(["network", CONTACTS, *OPTIONS]) == 0
+    assert main(["network", CONTACTS, *OPTIONS, "--chains"]) == 0
     out = capsys.readouterr().out
     assert "n_chains" in out and "janssen_k_mu" in out and "correlation_length (m)" in out
 

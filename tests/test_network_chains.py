@@ -425,7 +425,7 @@ def test_empty_and_wall_only_snapshots_give_zero_counts():
     assert j.side_wall_contacts.values[1:].tolist() == [0, 0] and np.isnan(j.k_mu.values[1:]).all()
     corr = gs.network.force_correlation(both)
     assert corr.point_count.values[1:].tolist() == [0, 0] and np.isnan(corr.correlation_length.values[1:]).all()
-    s = gs.network.summary(both)
+    s = gs.network.summary(both, chains=True)
     assert s.n_chains.values.tolist() == [1, 0, 0]
 
 

@@ -61,7 +61,7 @@ for _name in ("bottom", "top", "left", "right", "other"):
 
 
 def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, threshold: float = 1.0,
-            fraction: float = 0.1, tolerance: float = 1e-3, chains: bool = True) -> xr.Dataset:
+            fraction: float = 0.1, tolerance: float = 1e-3, chains: bool = False) -> xr.Dataset:
     """Every per-snapshot network scalar (``SUMMARY_VARIABLES``), as a Dataset along ``snapshot``.
 
     ``zmin``: the rattler criterion (:func:`~granstat.network.coordination`);
@@ -74,7 +74,9 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     over all (``theta_all``).  A snapshot with no contacts gives NaN and counts of 0.
     ``chains``: also the force-chain count and mean length, the Janssen K mu of
     the side walls and the force correlation length
-    (:data:`granstat.network.chain_summary.CHAIN_SUMMARY_VARIABLES`).
+    (:data:`granstat.network.chain_summary.CHAIN_SUMMARY_VARIABLES`).  Off by
+    default, like the scene's ``[network] chains``: these spatial statistics
+    take ~3x the time of all the others together (docs/benchmarks.md).
     """
     zmin_given = _check_zmin(zmin)
     axes = spatial_axes(ds)

@@ -289,7 +289,8 @@ def _network_stats(step: Step, store: Store) -> str:
 
     ds = open_dataset(store.path(step.context["dataset"]))
     params = step.params
-    summary = network.summary(ds, zmin=params["zmin"], threshold=params["threshold"])
+    summary = network.summary(ds, zmin=params["zmin"], threshold=params["threshold"],
+                              chains=bool(params.get("chains")))
     summary.attrs["scene_member"] = ds.attrs.get("scene_member", "")
     nc_path, csv_path = (store.path(p) for p in step.outputs[:2])
     os.makedirs(os.path.dirname(nc_path), exist_ok=True)
