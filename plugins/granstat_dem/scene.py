@@ -726,11 +726,6 @@ class Simulation:
         d = dist[i, k]
         return i, k, delta[i, k], np.column_stack([dx[i, k] / d, dz[i, k] / d])
 
-    def _piston_contact_counts(self) -> np.ndarray:
-        """(N,) number of contacts of each particle with the piston's spheres."""
-        i = self._piston_contacts()[0]
-        return np.bincount(i, minlength=self.scene.n_particles)
-
     def elastic_energy(self) -> float:
         """Normal elastic energy sum (8/15) E* sqrt(R*) delta^(5/2) of all contacts (J)."""
         K = self._K
@@ -782,8 +777,9 @@ class Simulation:
                 steps += n
                 work = (self.gravity_work - grav0) + (self.wall[K.W_PWORK] - piston0)
                 ref = max(abs(work), self.elastic_energy())
-                ke = self.load_bearing_kinetic_energy()
-                imbalance = self.max_force_imbalance()
+                rattler = self.rattlers()
+                ke = self.load_bearing_kinetic_energy(rattler)
+                imbalance = self.max_force_imbalance(rattler)
                 if bar is not None:
                     bar.update(n)
                     bar.set_postfix(ke=f"{ke:.3g} J", imbalance=f"{imbalance:.2g}", refresh=False)
@@ -1040,12 +1036,18 @@ class Simulation:
         return snap
 
     # -- static checks -----------------------------------------------------
+    def _contact_rows(self):
+        """(i, j): 0-based particle rows of every contact, ``j = -1`` for a wall (a piston sphere is the top wall)."""
+        _, i, j, _, _ = self._pairs()
+        wall_rows, _ = np.nonzero(self._wall_overlaps() > 0)
+        wall_rows = np.concatenate([wall_rows, self._piston_contacts()[0]])
+        return np.concatenate([i, wall_rows]), np.concatenate([j, np.full(wall_rows.size, -1)])
+
     def contact_counts(self) -> np.ndarray:
         """(N,) number of contacts of each particle, walls included."""
         n = self.scene.n_particles
-        _, i, j, _, _ = self._pairs()
-        counts = np.bincount(i, minlength=n) + np.bincount(j, minlength=n)
-        return counts + np.count_nonzero(self._wall_overlaps() > 0, axis=1) + self._piston_contact_counts()
+        i, j = self._contact_rows()
+        return np.bincount(i, minlength=n) + np.bincount(j[j >= 0], minlength=n)
 
     @property
     def backbone_contacts(self) -> int:
@@ -1060,17 +1062,16 @@ class Simulation:
         """
         from granstat.network import find_rattlers
 
-        _, i, j, _, _ = self._pairs()
-        wall_rows, _ = np.nonzero(self._wall_overlaps() > 0)
-        wall_rows = np.concatenate([wall_rows, self._piston_contacts()[0]])  # a piston sphere is the top wall
-        rattler, _ = find_rattlers(self.scene.n_particles, np.concatenate([i, wall_rows]),
-                                   np.concatenate([j, np.full(wall_rows.size, -1)]), self.backbone_contacts)
-        return rattler
+        i, j = self._contact_rows()
+        return find_rattlers(self.scene.n_particles, i, j, self.backbone_contacts)[0]
 
-    def load_bearing_kinetic_energy(self) -> float:
-        """Kinetic energy (J) of the particles that are not rattlers, and of the piston."""
+    def load_bearing_kinetic_energy(self, rattler=None) -> float:
+        """Kinetic energy (J) of the particles that are not rattlers, and of the piston.
+
+        ``rattler``: :meth:`rattlers`, when the caller has it already.
+        """
         K = self._K
-        keep = ~self.rattlers()
+        keep = ~(self.rattlers() if rattler is None else rattler)
         ke = 0.5 * float(np.sum(self.mass[keep] * np.sum(self.vel[keep] ** 2, axis=1)))
         ke += 0.5 * float(np.sum(self.omega[keep] ** 2 / self.inv_inertia[keep]))
         return ke + 0.5 * self.wall[K.W_PMASS] * self.wall[K.W_PVEL] ** 2
@@ -1113,9 +1114,12 @@ class Simulation:
             return net / unit
         return np.where(net > 0, np.inf, 0.0)
 
-    def max_force_imbalance(self) -> float:
-        """The largest :meth:`force_imbalance` of a load-bearing particle (the static criterion's measure)."""
-        ratio = self.force_imbalance()[~self.rattlers()]
+    def max_force_imbalance(self, rattler=None) -> float:
+        """The largest :meth:`force_imbalance` of a load-bearing particle (the static criterion's measure).
+
+        ``rattler``: :meth:`rattlers`, when the caller has it already.
+        """
+        ratio = self.force_imbalance()[~(self.rattlers() if rattler is None else rattler)]
         return float(ratio.max()) if ratio.size else 0.0
 
     def unbalanced_force_ratio(self) -> float:
