@@ -38,7 +38,8 @@ class GranstatAccessor:
         """Number of snapshots."""
         return int(self._ds.sizes.get("snapshot", 0))
 
-    def _check(self, k: int) -> int:
+    def check_snapshot(self, k: int) -> int:
+        """``k`` as a snapshot position in ``0..n_snapshots-1`` (negative counts from the end), or an InputError."""
         n = self.n_snapshots
         if not isinstance(k, (int, np.integer)) or isinstance(k, bool):
             raise InputError(f"snapshot index must be an integer, got {k!r}", parameter="snapshot")
@@ -48,7 +49,7 @@ class GranstatAccessor:
 
     def contact_slice(self, k: int) -> slice:
         """The ``contact`` positions of snapshot ``k``."""
-        k = self._check(k)
+        k = self.check_snapshot(k)
         return slice(int(self.offsets[k]), int(self.offsets[k + 1]))
 
     def snapshot(self, k: int) -> xr.Dataset:
@@ -57,7 +58,7 @@ class GranstatAccessor:
         The result keeps the ``snapshot`` dimension (length 1), so it is
         itself a valid contact dataset.
         """
-        k = self._check(k)
+        k = self.check_snapshot(k)
         return self._ds.isel(contact=self.contact_slice(k), snapshot=[k]).assign(
             snapshot_index=lambda d: xr.zeros_like(d["snapshot_index"])
         )
@@ -105,7 +106,7 @@ class GranstatAccessor:
         """
         from granstat.network import coordination
 
-        k = self._check(k)
+        k = self.check_snapshot(k)
         return coordination(self.snapshot(k), zmin=zmin)["rattler"].isel(snapshot=0)
 
     def stress(self, k: int, volume=None, walls: bool = True) -> xr.DataArray:
@@ -115,7 +116,7 @@ class GranstatAccessor:
         """
         from granstat.network import stress
 
-        k = self._check(k)
+        k = self.check_snapshot(k)
         if volume is None and "box_volume" in self._ds:
             volume = float(self._ds["box_volume"].values[k])
         return stress(self.snapshot(k), volume=volume, walls=walls).isel(snapshot=0)

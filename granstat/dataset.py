@@ -283,7 +283,7 @@ def from_snapshots(
         "Conventions": "CF-1.10",
         "title": "granstat contact dataset",
         "source": str(source),
-        "source_options": json.dumps(_jsonable(dict(source_options or {})), sort_keys=True),
+        "source_options": json.dumps(to_jsonable(dict(source_options or {})), sort_keys=True),
         "granstat_version": __version__,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "history": f"{_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}: "
@@ -316,11 +316,11 @@ def _as_int64(values: np.ndarray, name: str) -> np.ndarray:
     raise InputError(f"{name!r} must hold integers, got dtype {values.dtype}", parameter=name)
 
 
-def _jsonable(value):
+def to_jsonable(value):
     if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [to_jsonable(v) for v in value]
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, np.ndarray):
@@ -341,7 +341,7 @@ def _attr_value(key, value):
         isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) for v in value
     ):
         return np.asarray(value)
-    return json.dumps(_jsonable(value), sort_keys=True)
+    return json.dumps(to_jsonable(value), sort_keys=True)
 
 
 def validate(ds: xr.Dataset, *, file: str | None = None) -> xr.Dataset:

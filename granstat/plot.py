@@ -39,7 +39,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.plot_style import DATA, RATTLER_COLOR, ROSE_COLOR, model_style, paper_curve_style, style_context
-from granstat.plot_style import _resolve as _resolve_style
+from granstat.plot_style import resolve_style
 
 __all__ = ["plot_fit", "plot_distribution", "force_network", "rose", "label_from_attrs", "save_figure", "figure_format",
            "check_dpi", "FIGURE_FORMATS"]
@@ -421,7 +421,7 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
         from granstat.stats import check_bins
 
         check_bins(bins)
-    _resolve_style(style)
+    resolve_style(style)
     snapshots = report.snapshots if snapshot is None else [snapshot]
     if snapshot is not None and snapshot not in report.snapshots:
         raise InputError(f"the report has no snapshot {snapshot}; it has {report.snapshots}", parameter="snapshot")
@@ -580,7 +580,7 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
 
     if path is not None:
         figure_format(path, format)
-    _resolve_style(style)
+    resolve_style(style)
     dist = forces if isinstance(forces, xr.Dataset) else force_distribution(forces, bins=bins, spacing=spacing)
     created = ax is None
     with style_context(style):
@@ -635,8 +635,8 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
 
     if path is not None:
         figure_format(path, format)
-    _resolve_style(style)
-    k = ds.granstat._check(snapshot)
+    resolve_style(style)
+    k = ds.granstat.check_snapshot(snapshot)
     vertical = "z" if "z" in ds and np.ptp(np.nan_to_num(np.asarray(ds["z"].values))) > 0 else "y"
     for name in ("x", vertical, "particle_i", "particle_j"):
         if name not in ds:
@@ -729,7 +729,7 @@ def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", a
 
     if path is not None:
         figure_format(path, format)
-    _resolve_style(style)
+    resolve_style(style)
     if variable not in orientation or orientation[variable].dims != ("snapshot", "angle"):
         names = [n for n, v in orientation.data_vars.items() if v.dims == ("snapshot", "angle")]
         raise InputError(f"rose: {variable!r} is not an angle variable of the orientation data; "

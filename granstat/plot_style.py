@@ -196,7 +196,7 @@ STYLES: dict[str, dict] = {
 }
 
 
-def _resolve(style):
+def resolve_style(style):
     """``style`` as something :func:`matplotlib.style.context` takes, or an InputError."""
     import matplotlib.style as mstyle
 
@@ -225,7 +225,7 @@ def _resolve(style):
     if isinstance(style, (list, tuple)):
         out = []
         for item in style:
-            out.extend(_resolve(item))
+            out.extend(resolve_style(item))
         return out
     raise InputError(f"a style is a name, a path, a dict of rcParams or a list of them; got {type(style).__name__}",
                      parameter="style")
@@ -243,7 +243,7 @@ def style_context(style=None):
     import matplotlib as mpl
     import matplotlib.style as mstyle
 
-    resolved = _resolve(style)
+    resolved = resolve_style(style)
     with mpl.rc_context({**BASE, "axes.prop_cycle": _cycle()}):
         try:
             context = mstyle.context(resolved)

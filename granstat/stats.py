@@ -266,7 +266,7 @@ def pooled_force_distribution(
         selected = list(range(n_snapshots))
     else:
         selected = [snapshots] if np.isscalar(snapshots) else list(snapshots)
-        selected = [ds.granstat._check(k) for k in selected]
+        selected = [ds.granstat.check_snapshot(k) for k in selected]
         if len(set(selected)) != len(selected):
             raise InputError("a snapshot is selected twice (its run would count twice)", parameter="snapshots")
     if not selected:

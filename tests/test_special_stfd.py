@@ -135,10 +135,10 @@ def test_mittag_leffler():
 
 def test_kernel_neutral_matches_numpy_reference():
     from granstat.special._stfd_kernels import log_neutral_scalar
-    from granstat.special.neutral import _constants, log_neutral_density
+    from granstat.special.neutral import log_neutral_density, series_constants
 
     for alpha in [0.05, 0.7, 1.0, 1.6, 1.999]:
-        s, c = _constants(alpha)
+        s, c = series_constants(alpha)
         lz = np.linspace(-700, 700, 2001)
         got = np.array([log_neutral_scalar(v, alpha, s, c) for v in lz])
         want = log_neutral_density(np.exp(lz[np.abs(lz) < 700]), alpha)

@@ -240,9 +240,9 @@ def fit(
         if snapshot is None:
             indices = list(range(n))
         elif np.isscalar(snapshot):
-            indices = [data.granstat._check(snapshot)]
+            indices = [data.granstat.check_snapshot(snapshot)]
         else:
-            indices = [data.granstat._check(k) for k in snapshot]
+            indices = [data.granstat.check_snapshot(k) for k in snapshot]
         criteria = {}
         for k in indices:
             if exclude_rattlers:

@@ -415,8 +415,8 @@ def _starts_for(model: ForceModel, sample: np.ndarray, free: list[str], fixed: d
     starts = []
     for start in model.starts(sample):
         s = {p: start.get(p, model.defaults.get(p, 1.0)) for p in free}
-        starts.append(model._clip(s))
-    return starts or [model._clip({p: model.defaults.get(p, 1.0) for p in free})]
+        starts.append(model.clip_to_bounds(s))
+    return starts or [model.clip_to_bounds({p: model.defaults.get(p, 1.0) for p in free})]
 
 
 def _free_and_fixed(model: ForceModel, fix: dict | None) -> tuple[list[str], dict]:
@@ -438,7 +438,7 @@ def _maximize(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
     closed = model.closed_form_mle(f) if not fixed or set(fixed) <= set(model.fixed) else None
     full_nll = model.negloglik_factory(f)
     if closed is not None and set(closed) == set(free):
-        values = {**fixed, **model._clip(closed)}
+        values = {**fixed, **model.clip_to_bounds(closed)}
         value = full_nll(values)
         return Minimum(values, value, bool(np.isfinite(value)), "closed form", 1, 1), full_nll
     starts = starts or _starts_for(model, f, free, fixed)
@@ -623,7 +623,7 @@ def fit_sample(
         message += f"; at bound: {', '.join(minimum.at_bound)}"
     if minimum.distinct_optima:
         message += f"; {minimum.distinct_optima} of {minimum.n_converged} starts ended at worse local optima"
-    note = model.notes(values) if hasattr(model, "notes") else ""
+    note = model.notes(values)
     if note:
         message += f"; {note}"
     result = FitResult(

@@ -273,6 +273,11 @@ class ForceModel(lmfit.Model):
                 return False
         return self.constraint_ok(values)
 
+    def notes(self, values: dict[str, float]) -> str:
+        """A short remark on the fitted ``values`` for the fit message (e.g. a range
+        where the density is only known numerically), or ``""``."""
+        return ""
+
     def constraint_ok(self, values: dict[str, float]) -> bool:
         """Constraints beyond the box bounds (override, e.g. beta <= alpha)."""
         return True
@@ -453,7 +458,7 @@ class ForceModel(lmfit.Model):
 
     def starts(self, f: np.ndarray) -> list[dict[str, float]]:
         """Several starting points for a multi-start fit: the guess and spread shape values."""
-        guess = self._clip(self.initial_guess(f))
+        guess = self.clip_to_bounds(self.initial_guess(f))
         starts = [guess]
         for p in self.free_parameters:
             if p == "scale":
@@ -463,10 +468,10 @@ class ForceModel(lmfit.Model):
                 for frac in (0.25, 0.75):
                     start = dict(guess)
                     start[p] = low + frac * (high - low)
-                    starts.append(self._clip(start))
+                    starts.append(self.clip_to_bounds(start))
         return starts
 
-    def _clip(self, values: dict[str, float]) -> dict[str, float]:
+    def clip_to_bounds(self, values: dict[str, float]) -> dict[str, float]:
         out = {}
         for p, v in values.items():
             low, high = self.bounds.get(p, (-np.inf, np.inf))
@@ -491,7 +496,7 @@ class ForceModel(lmfit.Model):
         if sample.size == 0:
             raise InputError("no positive, finite values to guess parameters from", parameter="data")
         pars = self.make_params()
-        for p, v in self._clip(self.initial_guess(sample)).items():
+        for p, v in self.clip_to_bounds(self.initial_guess(sample)).items():
             pars[f"{self.prefix}{p}"].value = v
         return lmfit.models.update_param_vals(pars, self.prefix, **kws)
 

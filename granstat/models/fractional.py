@@ -88,12 +88,12 @@ class TimeFractionalModel(ForceModel):
         return {"beta": 2.0 * best, "scale": float(np.mean(f) * math.gamma(best + 1.0))}
 
     def starts(self, f):
-        guess = self._clip(self.initial_guess(f))
+        guess = self.clip_to_bounds(self.initial_guess(f))
         starts = [guess]
         for beta in (0.6, 1.0, 1.5, 1.9):
             if abs(beta - guess["beta"]) > 0.15:
                 nu = beta / 2
-                starts.append(self._clip({"beta": beta, "scale": float(np.mean(f) * math.gamma(nu + 1.0))}))
+                starts.append(self.clip_to_bounds({"beta": beta, "scale": float(np.mean(f) * math.gamma(nu + 1.0))}))
         return starts
 
     def sample(self, size, values, rng):
@@ -145,11 +145,11 @@ class NeutralFractionalModel(ForceModel):
         return {"alpha": alpha, "scale": float(np.median(f))}
 
     def starts(self, f):
-        guess = self._clip(self.initial_guess(f))
+        guess = self.clip_to_bounds(self.initial_guess(f))
         starts = [guess]
         for alpha in (0.8, 1.4, 1.9):
             if abs(alpha - guess["alpha"]) > 0.15:
-                starts.append(self._clip({"alpha": alpha, "scale": guess["scale"]}))
+                starts.append(self.clip_to_bounds({"alpha": alpha, "scale": guess["scale"]}))
         return starts
 
     def tail_index(self, values):
@@ -217,7 +217,7 @@ class SpaceTimeFractionalModel(ForceModel):
             {"alpha": neutral["alpha"], "beta": min(neutral["alpha"], 1.97), "scale": neutral["scale"]},
             {"alpha": 1.99, "beta": min(timef["beta"], 1.97), "scale": timef["scale"]},
         ]
-        return [self._clip(s) for s in starts if self.constraint_ok(s)]
+        return [self.clip_to_bounds(s) for s in starts if self.constraint_ok(s)]
 
     def sample(self, size, values, rng):
         alpha, beta, scale = values["alpha"], values["beta"], values["scale"]

@@ -194,11 +194,11 @@ def _mean_one_class(base_cls: type[ForceModel]) -> type[ForceModel]:
         for start in base.starts(f):
             trial = {p: start[p] for p in names if p in start}
             if constraint_ok(self, trial):
-                out.append(self._clip(trial))
+                out.append(self.clip_to_bounds(trial))
         if not out:  # every start of the base model has an infinite mean: the middle of each range
             mid = {p: 0.5 * (self.bounds[p][0] + self.bounds[p][1]) if all(np.isfinite(self.bounds[p]))
                    else self.defaults.get(p, 1.0) for p in names}
-            out.append(self._clip(mid))
+            out.append(self.clip_to_bounds(mid))
         return out
 
     def initial_guess(self, f):
@@ -208,7 +208,7 @@ def _mean_one_class(base_cls: type[ForceModel]) -> type[ForceModel]:
         return base.paper_curve(f, **params)
 
     def notes(self, values):
-        text = base.notes(full(values)) if hasattr(base, "notes") and full(values) is not None else ""
+        text = base.notes(full(values)) if full(values) is not None else ""
         return text
 
     namespace.update(constraint_ok=constraint_ok, tail_index=tail_index, mean_standard=mean_standard,

@@ -53,7 +53,7 @@ class MuethGeneralizedModel(ForceModel):
 
     def starts(self, f):
         d = _moment_start(f)
-        return [self._clip(s) for s in (
+        return [self.clip_to_bounds(s) for s in (
             {"b": 0.7, "c": 1.0, "d": d},
             {"b": 0.95, "c": 2.0, "d": d},
             {"b": 0.3, "c": 0.5, "d": d},
@@ -134,7 +134,7 @@ class MuethModel(MuethGeneralizedModel):
 
     def starts(self, f):
         d = _moment_start(f)
-        return [self._clip(s) for s in ({"b": 0.7, "beta": d}, {"b": 0.95, "beta": d}, {"b": -1.0, "beta": d})]
+        return [self.clip_to_bounds(s) for s in ({"b": 0.7, "beta": d}, {"b": 0.95, "beta": d}, {"b": -1.0, "beta": d})]
 
     def paper_curve(self, f, a=1.0, b=0.75, beta=1.5):
         """The paper's unnormalized curve a (1 - b exp(-f^2)) exp(-beta f)."""

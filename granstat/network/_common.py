@@ -201,7 +201,7 @@ def snapshot_contacts(ds: xr.Dataset, k: int, *, vectors: bool = False, what: st
         raise InputError(f"{what} needs the particle ids of the contacts (particle_i, particle_j)",
                          parameter="particle_i")
     sl = ds.granstat.contact_slice(k)
-    k = ds.granstat._check(k)
+    k = ds.granstat.check_snapshot(k)
     ids = particle_ids(ds) if ids is None else ids
     axes = spatial_axes(ds) if axes is None else axes
     pi = np.asarray(ds["particle_i"].values[sl], dtype=np.int64)

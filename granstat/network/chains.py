@@ -61,7 +61,7 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
     The definition of :func:`granstat.network.particle_stress` (lever arms from
     the centre to the contact point), for one snapshot.
     """
-    from granstat.network.stress import _lever_arms
+    from granstat.network.stress import lever_arms
 
     r = radii(ds, k)
     if r is None:
@@ -70,7 +70,7 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
     d = len(axes)
     n_p = c.ids.size
     sl = ds.granstat.contact_slice(k)
-    arm_i, arm_j = _lever_arms(ds, k, sl, c, r, axes)
+    arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes)
     from granstat.network._chain_kernels import accumulate_particle_moments
 
     flat = np.empty((n_p, d, d))

@@ -52,7 +52,7 @@ def criterion_text(zmin: int, default: bool, d: int) -> str:
     return f"iterative removal of particles with fewer than zmin = {zmin} contacts, walls counted{why}"
 
 
-def _check_zmin(zmin):
+def check_zmin(zmin):
     if zmin is None:
         return None
     if isinstance(zmin, bool) or int(zmin) != zmin or zmin < 0:
@@ -60,7 +60,7 @@ def _check_zmin(zmin):
     return int(zmin)
 
 
-def _peel(c, zmin):
+def peel(c, zmin):
     return _peel_rows(c.ids.size, c.i, c.j, zmin)
 
 
@@ -104,11 +104,11 @@ def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):
     The contact mask is True for contacts between two backbone particles or a
     backbone particle and a wall (the contacts ``gs.fit(..., exclude_rattlers=True)`` keeps).
     """
-    zmin = _check_zmin(zmin)
+    zmin = check_zmin(zmin)
     axes = spatial_axes(ds)
     c = snapshot_contacts(ds, k, what="the rattler search", axes=axes)
     z = default_zmin(ds, c.k, len(axes)) if zmin is None else zmin
-    _, _, rattler, keep = _peel(c, z)
+    _, _, rattler, keep = peel(c, z)
     return rattler, keep, z, criterion_text(z, zmin is None, len(axes))
 
 
@@ -132,7 +132,7 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     variable's ``rattler_criterion`` attribute).  A snapshot without contacts
     gives NaN means and zero counts.
     """
-    zmin_given = _check_zmin(zmin)
+    zmin_given = check_zmin(zmin)
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
@@ -152,7 +152,7 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         z = default_zmin(ds, k, d) if zmin_given is None else zmin_given
         zmins[k] = z
         criteria.append(criterion_text(z, zmin_given is None, d))
-        contacts[k], backbone[k], rattler[k], keep = _peel(c, z)
+        contacts[k], backbone[k], rattler[k], keep = peel(c, z)
         if n_p:
             z_mean[k] = contacts[k].sum() / n_p
             r_frac[k] = rattler[k].sum() / n_p

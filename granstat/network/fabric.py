@@ -103,7 +103,7 @@ def _deviator(t):
     return t - np.trace(t) / d * np.eye(d)
 
 
-def _scalar(a):
+def as_scalar(a):
     """2D: the positive eigenvalue of a traceless symmetric a and its direction (deg); 3D: sqrt(3/2 a:a)."""
     if not np.all(np.isfinite(a)):
         return np.nan, np.nan
@@ -123,7 +123,7 @@ def anisotropy_of(tensors: dict, d: int) -> dict:
         "tangential_force": factor * 0.5 * (tensors["tangential_force"] + tensors["tangential_force"].T),
         "branch": factor * _deviator(tensors["branch"]) - a_c,
     }
-    return {name: _scalar(value) for name, value in parts.items()}
+    return {name: as_scalar(value) for name, value in parts.items()}
 
 
 def anisotropy(ds: xr.Dataset, walls: bool = False) -> xr.Dataset:

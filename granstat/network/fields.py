@@ -113,7 +113,7 @@ def _discrete_kernel(kernel_id: int, w: float, h: float, d: int) -> np.ndarray:
     return k / (k.sum() * h**d)
 
 
-def _extent(ds, axes):
+def box_extent(ds, axes):
     """Per axis (lo, hi) of the particles (centre -/+ radius) over every snapshot."""
     lo = np.full(len(axes), np.inf)
     hi = np.full(len(axes), -np.inf)
@@ -217,7 +217,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     w = kernel_width(ds, width, units)
     h = w / 2.0 if spacing is None else kernel_width(ds, spacing, units)
     if bounds is None:
-        lo, hi = _extent(ds, axes)
+        lo, hi = box_extent(ds, axes)
     else:
         b = np.asarray(bounds, dtype=float)
         if b.shape != (d, 2) or not np.all(np.isfinite(b)):
@@ -296,7 +296,7 @@ def cross_section(ds: xr.Dataset, axes, area=None) -> float:
     if d == 2 and "box_width" in ds.attrs:
         return float(ds.attrs["box_width"])
     up = up_axis(axes)
-    lo, hi = _extent(ds, axes)
+    lo, hi = box_extent(ds, axes)
     side = [hi[a] - lo[a] for a in range(d) if a != up]
     value = float(np.prod(side))
     if not value > 0:
@@ -328,7 +328,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     w = kernel_width(ds, width, units)
     h = w / 4.0 if spacing is None else kernel_width(ds, spacing, units)
     a_cs = cross_section(ds, axes, area)
-    lo, hi = _extent(ds, axes)
+    lo, hi = box_extent(ds, axes)
     n_z = int(np.ceil((hi[up] - lo[up]) / h - 1e-9)) if hi[up] > lo[up] else 0
     if n_z < 1:
         raise InputError("the depth profile has no cells: the particles have no vertical extent",

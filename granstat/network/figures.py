@@ -49,7 +49,7 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
     axes_names = spatial_axes(ds)
     if len(axes_names) != 2:
         raise InputError("plot_chains draws 2D packs; for a 3D pack plot a slice", parameter="ds")
-    k = ds.granstat._check(snapshot)
+    k = ds.granstat.check_snapshot(snapshot)
     ch = force_chains(ds) if chains is None else chains
     fig, ax = _axes(ax)
     force_network(ds, k, ax=ax, rattlers=rattlers, title=title)
@@ -128,7 +128,7 @@ def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None
     Janssen fit (1) of :func:`granstat.network.janssen` (computed when ``result`` is None)."""
     from granstat.network.janssen import SIDE_WALLS, janssen, janssen_stress, wall_profile
 
-    k = ds.granstat._check(snapshot)
+    k = ds.granstat.check_snapshot(snapshot)
     res = janssen(ds, bin_width=bin_width) if result is None else result
     profiles = [wall_profile(ds, w, bin_width=bin_width) for w in SIDE_WALLS]
     sn = sum(np.nan_to_num(p.normal_stress.values[k]) for p in profiles) / len(profiles)

@@ -44,7 +44,7 @@ import xarray as xr
 
 from granstat.errors import InputError
 from granstat.network._common import WALL_NAMES, particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
-from granstat.network.fields import _extent, kernel_width
+from granstat.network.fields import box_extent, kernel_width
 from granstat.network.walls import walls
 
 __all__ = ["wall_profile", "janssen_fit", "janssen", "wall_force_distribution", "janssen_stress", "G"]
@@ -127,7 +127,7 @@ def janssen_fit(depth, stress, stress_err, *, unit_weight: float, hydraulic_radi
 
 
 def _wall_geometry(ds, axes):
-    lo, hi = _extent(ds, axes)
+    lo, hi = box_extent(ds, axes)
     return lo, hi
 
 
@@ -250,7 +250,7 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     axes = spatial_axes(ds)
     d = len(axes)
     up = up_axis(axes)
-    lo, hi = _extent(ds, axes)
+    lo, hi = box_extent(ds, axes)
     horizontal = [a for a in range(d) if a != up]
     widths = [hi[a] - lo[a] for a in horizontal]
     if hydraulic_radius is None:

@@ -124,7 +124,7 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
         if r is None:
             raise InputError("the particle stress needs the particle radii (radius)", parameter="radius")
         sl = ds.granstat.contact_slice(k)
-        arm_i, arm_j = _lever_arms(ds, k, sl, c, r, axes)
+        arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes)
         pair = c.pair
         flat = np.empty((n_p, d, d))
         for a in range(d):
@@ -141,7 +141,7 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
                                "spatial_axes": " ".join(axes)})
 
 
-def _lever_arms(ds, k, sl, c, r, axes):
+def lever_arms(ds, k, sl, c, r, axes):
     """(n, d) lever arms of i and of j (rows of pairs only meaningful for j)."""
     unit = c.branch / np.linalg.norm(c.branch, axis=1)[:, None]
     names = [f"contact_{a}" for a in axes]

@@ -15,7 +15,7 @@ import xarray as xr
 from granstat.errors import InputError
 from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes
 from granstat.network._common import unit_and_length
-from granstat.network.fabric import _scalar
+from granstat.network.fabric import as_scalar
 
 __all__ = ["strong_weak", "split_one"]
 
@@ -121,6 +121,6 @@ def split_one(c, threshold: float = 1.0, walls: bool = False) -> dict:
             out["q_over_p"][col] = q / p
         factor = 4.0 if d == 2 else 7.5
         a = factor * (fabric[name] / counts[name] - np.eye(d) / d)
-        out["anisotropy_contact"][col], out["direction_contact"][col] = _scalar(a)
+        out["anisotropy_contact"][col], out["direction_contact"][col] = as_scalar(a)
         out.setdefault("fabric", np.full((2, d, d), np.nan))[col] = fabric[name] / counts[name]
     return out

@@ -14,7 +14,7 @@ import xarray as xr
 
 from granstat.errors import InputError
 from granstat.network._common import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
-from granstat.network.coordination import _check_zmin, _peel, criterion_text, default_zmin
+from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors
 from granstat.network.friction import friction_coefficient
@@ -78,7 +78,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     default, like the scene's ``[network] chains``: these spatial statistics
     take ~3x the time of all the others together (docs/benchmarks.md).
     """
-    zmin_given = _check_zmin(zmin)
+    zmin_given = check_zmin(zmin)
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
@@ -116,7 +116,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
         v["wall_contact_count"][k] = np.count_nonzero(~c.pair)
         v["particle_count"][k] = ids.size
         v["zmin"][k] = z
-        contacts, backbone, rattler, keep = _peel(c, z)
+        contacts, backbone, rattler, keep = peel(c, z)
         if ids.size:
             v["z_mean"][k] = contacts.sum() / ids.size
             v["rattler_fraction"][k] = rattler.mean()

@@ -31,7 +31,7 @@ import numpy as np
 import xarray as xr
 
 from granstat._version import __version__
-from granstat.dataset import _jsonable
+from granstat.dataset import to_jsonable
 
 __all__ = ["combine_members", "select", "COORD_ATTRS"]
 
@@ -181,7 +181,7 @@ def combine_members(
         "Conventions": "CF-1.10",
         "title": "granstat sweep dataset" if len(datasets) > 1 else "granstat contact dataset",
         "source": source,
-        "source_options": json.dumps(_jsonable({"members": dict(member_options or {})}), sort_keys=True),
+        "source_options": json.dumps(to_jsonable({"members": dict(member_options or {})}), sort_keys=True),
         "granstat_version": __version__,
         "created": now,
         "history": f"{now}: combined by granstat {__version__} run of scene {scene!r} from "

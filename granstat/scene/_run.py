@@ -247,7 +247,7 @@ def _portable(options: dict, base: str, cls=None) -> dict:
 
 def _pool_groups(scene: Scene) -> dict[str, tuple[dict, list[str]]]:
     """Members that differ only in the pooled coordinates: group label -> (shared coords, member labels)."""
-    from granstat.scene._spec import _label_part
+    from granstat.scene._spec import label_part
 
     groups: dict[str, tuple[dict, list[str]]] = {}
     for member in scene.members:
@@ -256,7 +256,7 @@ def _pool_groups(scene: Scene) -> dict[str, tuple[dict, list[str]]]:
         for key, value in coords.items():
             if value is None or (key != "case" and "case" in coords and key in scene.varying_case_keys):
                 continue
-            parts.append(str(value) if key == "case" else _label_part(key, value))
+            parts.append(str(value) if key == "case" else label_part(key, value))
         label = "_".join(parts) or "all"
         groups.setdefault(label, (coords, []))[1].append(member.label)
     return groups

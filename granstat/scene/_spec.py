@@ -378,10 +378,10 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
             case_coords["case"] = case.get("label", str(index))
         for key in varying_case_keys:
             value = merged.get(key)
-            if _scalar(value):
+            if _is_scalar(value):
                 case_coords[key] = value
                 if "label" not in case and key not in axes:
-                    case_parts.append(_label_part(key, value))
+                    case_parts.append(label_part(key, value))
         if len(cases) > 1 and ("label" in case or not case_parts):
             case_parts = [_format_value(case_coords["case"])]
         for combo in combos:
@@ -390,9 +390,9 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
             parts = list(case_parts)
             for key, value in zip(axes, combo):
                 options[key] = value
-                if _scalar(value):
+                if _is_scalar(value):
                     coords[key] = value
-                parts.append(_label_part(key, value))
+                parts.append(label_part(key, value))
             members_raw.append((options, coords, tuple(origin.items()), parts))
 
     # labels, path resolution, and option validation by constructing each member's source
@@ -457,11 +457,11 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
     )
 
 
-def _scalar(value) -> bool:
+def _is_scalar(value) -> bool:
     return isinstance(value, (str, int, float, bool))
 
 
-def _label_part(key: str, value) -> str:
+def label_part(key: str, value) -> str:
     if key == "path":
         return _format_value(os.path.splitext(os.path.basename(str(value)))[0])
     if isinstance(value, list):

@@ -169,13 +169,13 @@ def _fit(step: Step, store: Store) -> str:
     return f"{rows} row(s)"
 
 
-def _jsonable(value):
+def _state_jsonable(value):
     import numpy as np
 
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): _state_jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [_state_jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
         return {"__array__": value.tolist()}
     if isinstance(value, np.generic):
@@ -189,8 +189,8 @@ def _report_state(report) -> dict:
     """A fit report as JSON (results, attrs) and arrays (the fitted data), for :func:`save_state`."""
     import numpy as np
 
-    results = [_jsonable(dataclasses.asdict(r)) for r in report.results]
-    state = {"results": json.dumps(results), "attrs": json.dumps(_jsonable(report.attrs))}
+    results = [_state_jsonable(dataclasses.asdict(r)) for r in report.results]
+    state = {"results": json.dumps(results), "attrs": json.dumps(_state_jsonable(report.attrs))}
     entries = {}
     for k, entry in report.data.items():
         kinds = {}
@@ -200,7 +200,7 @@ def _report_state(report) -> dict:
                 state[key] = value
                 kinds[name] = "array"
             else:
-                kinds[name] = _jsonable(value)
+                kinds[name] = _state_jsonable(value)
         entries[str(k)] = kinds
     state["data"] = json.dumps(entries)
     return state

@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 
 import xarray as xr
 
-from granstat.dataset import _jsonable, validate
+from granstat.dataset import to_jsonable, validate
 from granstat.errors import InputError
 
 __all__ = ["ForceSource"]
@@ -83,7 +83,7 @@ class ForceSource:
         options = dict(self.options)
         if self.path is not None:
             options = {"path": self.path, **options}
-        ds.attrs["source_options"] = json.dumps(_jsonable(options), sort_keys=True)
+        ds.attrs["source_options"] = json.dumps(to_jsonable(options), sort_keys=True)
         return validate(ds, file=self.path)
 
     def __repr__(self) -> str:

@@ -54,7 +54,7 @@ __all__ = [
 ]
 
 
-def _constants(alpha: float):
+def series_constants(alpha: float):
     """(sin(pi a/2), cos(pi a/4)) computed without cancellation near a = 2."""
     if alpha <= 1.0:
         sin_half = math.sin(0.5 * math.pi * alpha)
@@ -106,7 +106,7 @@ def neutral_density(x, alpha):
         out = np.where(ax == 1.0, np.inf, 0.0)
         out = np.where(np.isnan(ax), np.nan, out)
         return scalar_or_array(out, x)
-    sin_half, cos_quarter = _constants(alpha)
+    sin_half, cos_quarter = series_constants(alpha)
     inside, w, w_minus_1, _ = _pieces(ax, alpha)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         # w/|x| = |x|**(alpha -/+ 1), formed as a quotient: the rounded exponent
@@ -134,7 +134,7 @@ def log_neutral_density(x, alpha):
         out = np.where(ax == 1.0, np.inf, -np.inf)
         out = np.where(np.isnan(ax), np.nan, out)
         return scalar_or_array(out, x)
-    sin_half, cos_quarter = _constants(alpha)
+    sin_half, cos_quarter = series_constants(alpha)
     inside, w, w_minus_1, log_ax = _pieces(ax, alpha)
     c = 2.0 * cos_quarter * cos_quarter - 1.0  # cos(pi alpha/2)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -174,7 +174,7 @@ def neutral_cdf(x, alpha):
         out = np.where(xa < -1.0, 0.0, np.where(xa < 1.0, 0.5, 1.0))
         out = np.where(np.isnan(xa), np.nan, out)
         return scalar_or_array(out, x)
-    sin_half, cos_quarter = _constants(alpha)
+    sin_half, cos_quarter = series_constants(alpha)
     inside, w, w_minus_1, _ = _pieces(ax, alpha)
     with np.errstate(invalid="ignore"):
         p = _mass(w, w_minus_1, alpha, sin_half, cos_quarter)

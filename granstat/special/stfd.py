@@ -40,7 +40,7 @@ import scipy.special
 from granstat.special import _stfd_kernels as S
 from granstat.special._checks import InputError, as_float_array, check_order, scalar_or_array
 from granstat.special.m_wright import NU_MAX, check_nu, mwright, mwright_interpolant
-from granstat.special.neutral import _constants as _neutral_constants
+from granstat.special.neutral import series_constants as _neutral_constants
 from granstat.special.neutral import neutral_density
 
 __all__ = ["stfd_green", "mittag_leffler"]

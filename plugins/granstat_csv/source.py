@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from granstat.dataset import _jsonable, from_snapshots
+from granstat.dataset import to_jsonable, from_snapshots
 from granstat.errors import InputError
 from granstat.sources import ForceSource
 
@@ -235,7 +235,7 @@ class CSVSource(ForceSource):
         if self._path_list is not None:  # record every file given, not only the first
             options = json.loads(ds.attrs["source_options"])
             options["path"] = self._path_list
-            ds.attrs["source_options"] = json.dumps(_jsonable(options), sort_keys=True)
+            ds.attrs["source_options"] = json.dumps(to_jsonable(options), sort_keys=True)
         return ds
 
     # -- columns -------------------------------------------------------
