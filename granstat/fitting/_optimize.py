@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize
 
-__all__ = ["Minimum", "minimize_nll", "hessian_stderr", "newton_refine", "near_bounds"]
+__all__ = ["Minimum", "minimize_nll", "hessian_stderr", "newton_refine", "near_bounds", "refine_minimum"]
 
 _PENALTY = 1e30
 
@@ -299,6 +299,63 @@ def newton_refine(
     out = Minimum(values, float(best), True, minimum.message, minimum.n_starts, minimum.n_converged,
                   minimum.distinct_optima, list(minimum.at_bound))
     return out
+
+
+def refine_minimum(
+    nll: Callable[[dict], float], minimum: Minimum, free: list[str], bounds: dict, *, scale: float = 1.0,
+) -> Minimum:
+    """:func:`newton_refine`, and where it ends with a parameter on a bound, the rest re-optimized there.
+
+    Newton steps stop at a bound, so a parameter that the search left on a bound
+    (a time-fractional beta at 0.02, a Mueth b at 1) kept the other values the
+    search had found, often on a subsample or a surrogate: the maximum of ln L
+    with that parameter on its bound was never sought.  Here the parameters on
+    a bound are held, the others are minimized (Nelder-Mead from the current
+    point, then Newton), and a Nelder-Mead of every free parameter from that
+    point may still leave the bound; the lowest ``nll`` wins.  ``scale`` is the
+    number of observations (the optimizer's tolerances are per observation).
+    """
+    out = newton_refine(nll, minimum, free, bounds)
+    if not out.success:
+        return out
+    held = near_bounds(out.values, free, bounds)
+    others = [p for p in free if p not in held]
+    if not held or not others:
+        return out
+    here = {p: v for p, v in out.values.items() if p not in others}
+    start = {p: out.values[p] for p in others}
+    candidates = [out]
+    sub = minimize_nll(nll, others, here, bounds, [start], scale=scale, polish=False)
+    if sub.success:
+        sub = newton_refine(nll, sub, others, bounds)
+        candidates.append(sub)
+        if _leaves_bound(nll, sub, held, bounds):  # ln L rises into the box: search every parameter again
+            whole = minimize_nll(nll, free, {p: v for p, v in out.values.items() if p not in free}, bounds,
+                                 [{p: sub.values[p] for p in free}], scale=scale, polish=False)
+            if whole.success:
+                candidates.append(newton_refine(nll, whole, free, bounds))
+    best = min(candidates, key=lambda m: m.nll if np.isfinite(m.nll) else np.inf)
+    if best is out:
+        return out
+    value = nll(best.values)
+    return Minimum(dict(best.values), float(value), bool(np.isfinite(value)), out.message, out.n_starts,
+                   out.n_converged, out.distinct_optima, near_bounds(best.values, free, bounds))
+
+
+def _leaves_bound(nll: Callable[[dict], float], minimum: Minimum, held: list[str], bounds: dict) -> bool:
+    """Whether moving a held parameter off its bound (by 1e-3 of its span, or of its value for an open
+    box) lowers ``nll``: then the bound is no constrained optimum."""
+    for p in held:
+        low, high = bounds.get(p, (-np.inf, np.inf))
+        x = minimum.values[p]
+        if low > 0 and high / low > 1e3:  # a scale-like parameter: a relative step
+            inward = 1e-3 * x if x - low <= high - x else -1e-3 * x
+        else:
+            span = (high - low) if np.isfinite(high - low) else max(abs(x), 1.0)
+            inward = 1e-3 * span if x - low <= high - x else -1e-3 * span
+        if nll({**minimum.values, p: x + inward}) < minimum.nll:
+            return True
+    return False
 
 
 def near_bounds(values: dict, free: list[str], bounds: dict, rtol: float = 1e-5) -> list[str]:

@@ -42,7 +42,9 @@ def parametric_bootstrap(model: ForceModel, result: FitResult, n_replicates: int
         sample = model.rvs(n, result.params, seed=rng)
         sample = sample[sample > 0]  # a continuous law: exact zeros only from underflow
         if free:
-            minimum, _ = _maximize(model, sample, free, fixed, starts=[start], rng_seed=b)
+            # from the estimate, without the nested mean-one fit (it would multiply the cost of a replicate
+            # of the generalized Mueth form by five; a replicate starts next to its own maximum)
+            minimum, _ = _maximize(model, sample, free, fixed, starts=[start], rng_seed=b, nested=False)
             if not minimum.success or not np.isfinite(minimum.nll):
                 failures += 1
                 continue

@@ -43,7 +43,8 @@ from scipy import stats as st
 
 from granstat.errors import GranstatWarning, InputError
 from granstat.fitting import gof
-from granstat.fitting._optimize import Minimum, hessian_stderr, minimize_nll, near_bounds, newton_refine
+from granstat.fitting._optimize import (Minimum, hessian_stderr, minimize_nll, near_bounds, newton_refine,
+                                       refine_minimum)
 from granstat.models import ForceModel
 from granstat.models import get as get_model
 
@@ -430,9 +431,9 @@ def _free_and_fixed(model: ForceModel, fix: dict | None) -> tuple[list[str], dic
     return free, fixed
 
 
-def _maximize(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
-              starts: list[dict] | None = None, rng_seed: int = 0) -> tuple[Minimum, Any]:
-    """Multi-start MLE; returns (minimum, NLL used for the curvature)."""
+def _search(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
+            starts: list[dict] | None = None, rng_seed: int = 0) -> tuple[Minimum, Any]:
+    """Multi-start MLE from the model's starts; returns (minimum, NLL used for the curvature)."""
     n = f.size
     bounds = {p: model.bounds.get(p, (-np.inf, np.inf)) for p in free}
     closed = model.closed_form_mle(f) if not fixed or set(fixed) <= set(model.fixed) else None
@@ -452,14 +453,14 @@ def _maximize(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
         if not search.success:
             return search, full_nll
         surrogate = _spline_negloglik(model, f)
-        refined = newton_refine(surrogate, search, free, bounds)
+        refined = refine_minimum(surrogate, search, free, bounds, scale=n)
         exact, note = _checked_loglik(model, f, refined.values, surrogate, full_nll)
         if exact is None and note:  # costly exact likelihood and a surrogate that fails its check
             refined.success = False
             refined.message = f"the likelihood could not be verified: {note}"
             return refined, surrogate
         if exact is None:  # the surrogate disagrees with the (affordable) exact likelihood: refine on it
-            refined = newton_refine(full_nll, refined, free, bounds)
+            refined = refine_minimum(full_nll, refined, free, bounds, scale=n)
             refined.nll, refined.exact = full_nll(refined.values), True
             return refined, full_nll
         refined.nll, refined.exact = exact, True
@@ -474,9 +475,74 @@ def _maximize(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
         refine_nll = _spline_negloglik(model, f) if model.expensive and "scale" in free else full_nll
         if not search.success:
             return minimize_nll(refine_nll, free, fixed, bounds, starts, scale=n), refine_nll
-        return newton_refine(refine_nll, search, free, bounds), refine_nll
+        return refine_minimum(refine_nll, search, free, bounds, scale=n), refine_nll
     best = minimize_nll(full_nll, free, fixed, bounds, starts, scale=n, polish=False)
-    return newton_refine(full_nll, best, free, bounds), full_nll
+    return refine_minimum(full_nll, best, free, bounds, scale=n), full_nll
+
+
+def _maximize(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
+              starts: list[dict] | None = None, rng_seed: int = 0, nested: bool = True) -> tuple[Minimum, Any]:
+    """Multi-start MLE that ends at least as high as the nested mean-one optimum.
+
+    The mean-one version of the model (:func:`granstat.models.mean_one`) is the
+    free model on the surface <f> = 1, so the free maximum of ln L can never lie
+    below the mean-one maximum.  With ``nested`` the mean-one version is fitted
+    too, and where its optimum (mapped to every parameter) has a lower NLL than
+    the free search's end point, the free fit restarts from it.  Returns
+    (minimum, NLL used for the curvature).
+    """
+    minimum, nll = _search(model, f, free, fixed, starts, rng_seed)
+    if nested:
+        minimum = _not_below_mean_one(model, f, free, fixed, minimum, nll, rng_seed)
+    return minimum, nll
+
+
+#: ln L by which the mean-one optimum must beat the free search to restart from it
+_NESTED_TOLERANCE = 1e-3
+
+
+def _not_below_mean_one(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict, minimum: Minimum, nll,
+                        rng_seed: int) -> Minimum:
+    """The free minimum, restarted from the mean-one optimum where that one lies lower (see :func:`_maximize`)."""
+    from granstat.models import mean_one
+
+    eliminated = model.mean_one_parameter
+    if model.mean_is_one or eliminated is None or eliminated not in free or len(free) < 2:
+        return minimum
+    if model.expensive and len(free) > 2:
+        # the mean-one fit of a costly density with two shape parameters is a search on the exact
+        # density without the profiled scale (minutes for the space-time law): not done
+        return minimum
+    try:
+        nested = mean_one(model)
+    except InputError:
+        return minimum
+    nested_free = [p for p in free if p != eliminated]
+    nested_fixed = {p: v for p, v in fixed.items() if p in nested.parameters}
+    inner, _ = _maximize(nested, f, nested_free, nested_fixed, rng_seed=rng_seed, nested=False)
+    if not inner.success or not np.isfinite(inner.nll):
+        return minimum
+    point = {**fixed, **nested.full_values({p: inner.values[p] for p in nested.parameters})}
+    point = {**point, **model.clip_to_bounds({p: point[p] for p in free})}
+    here = nll(minimum.values) if minimum.success else math.inf
+    there = nll(point)
+    if not there < here - _NESTED_TOLERANCE:
+        return minimum
+    bounds = {p: model.bounds.get(p, (-np.inf, np.inf)) for p in free}
+    restart = minimize_nll(nll, free, fixed, bounds, [{p: point[p] for p in free}], scale=f.size)
+    restart = refine_minimum(nll, restart, free, bounds, scale=f.size)
+    if not restart.success or not restart.nll <= there:
+        restart = Minimum(point, there, True, "converged", 1, 1)
+    restart.values = {**fixed, **restart.values}
+    restart.nll = float(nll(restart.values))
+    gain = (here - restart.nll) if np.isfinite(here) else math.inf
+    restart.message = (f"{minimum.message if minimum.success else 'converged'}; restarted from the mean-one "
+                       f"optimum (ln L higher by {gain:.3g} than the free search's end)")
+    restart.n_starts = minimum.n_starts + 1
+    restart.n_converged = minimum.n_converged + 1
+    restart.distinct_optima = minimum.distinct_optima + 1
+    restart.at_bound = near_bounds(restart.values, free, bounds)
+    return restart
 
 
 def derived_values(model: ForceModel, values: dict) -> dict[str, float]:

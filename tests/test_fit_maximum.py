@@ -1,0 +1,90 @@
+"""The free fit finds the maximum (issue 14, "free fits that miss the maximum").
+
+The mean-one version of a model is nested in the free one (the free model on the
+surface <f> = 1), so the free maximum of ln L is never below the mean-one maximum.
+Each sample below is a fixed draw where the search of the code before this test
+ended below it: at a bound without re-optimizing the other parameters there, or at
+a worse local optimum.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+import granstat as gs
+
+
+def _sample(name, params, seed, n=2000):
+    if name not in gs.models.names():
+        pytest.skip(f"{name} unavailable: {gs.models.broken().get(name)}")
+    f = gs.models.get(name).rvs(n, params, seed=np.random.default_rng(seed))
+    return f / f.mean()
+
+
+def _free_and_mean_one(f, model):
+    free = gs.fit(f, models=[model]).result(model)
+    nested = gs.fit(f, models=[model], mean_one=True).result(model)
+    assert free.success and nested.success
+    return free, nested
+
+
+def _best_at(model, f, held, other):
+    """max ln L over ``other`` with ``held`` fixed (a bounded 1-D search on the exact likelihood)."""
+    nll = gs.models.get(model).negloglik_factory(f)
+    res = minimize_scalar(lambda v: nll({**held, other: v}), bounds=(0.2, 5.0), method="bounded",
+                          options={"xatol": 1e-9})
+    return -float(res.fun), float(res.x)
+
+
+def test_time_fractional_at_the_beta_bound_reoptimizes_the_scale():
+    # heavy-tailed forces: beta runs to its bound 0.02; the scale was left where the (tail-clipped)
+    # spline surrogate had put it, ln L 5.2 below the mean-one fit's
+    f = _sample("neutral-fractional", {"alpha": 1.2, "scale": 1.0}, seed=2)
+    free, nested = _free_and_mean_one(f, "time-fractional")
+    assert "at bound: beta" in free.message
+    assert free.loglik >= nested.loglik - 1e-6
+    beta = free.params["beta"]
+    best, scale = _best_at("time-fractional", f, {"beta": beta}, "scale")
+    assert free.loglik == pytest.approx(best, abs=1e-4)
+    assert free.params["scale"] == pytest.approx(scale, rel=1e-4)
+
+
+def test_mueth_at_the_b_bound_reoptimizes_beta():
+    # b ended at its bound 1 with beta where Nelder-Mead left it: ln L 3.3 below the mean-one fit's;
+    # with beta re-optimized the maximum lies just inside the bound
+    f = _sample("neutral-fractional", {"alpha": 1.7, "scale": 1.0}, seed=0)
+    free, nested = _free_and_mean_one(f, "mueth")
+    assert free.params["b"] == pytest.approx(1.0, abs=5e-3)
+    assert free.loglik >= nested.loglik - 1e-6
+    at_bound, _ = _best_at("mueth", f, {"b": 1.0}, "beta")
+    assert free.loglik >= at_bound - 1e-6
+    best, beta = _best_at("mueth", f, {"b": free.params["b"]}, "beta")
+    assert free.loglik == pytest.approx(best, abs=1e-4)
+    assert free.params["beta"] == pytest.approx(beta, rel=1e-4)
+
+
+def test_generalized_mueth_leaves_a_worse_local_optimum():
+    # exponential forces: the search stopped at b = 0.074, c = 1.40, d = 1.02, ln L 0.40 below the
+    # mean-one optimum; restarted from it, the free fit ends higher
+    f = _sample("exponential", {"scale": 1.0}, seed=1)
+    free, nested = _free_and_mean_one(f, "mueth-generalized")
+    assert free.loglik >= nested.loglik - 1e-6
+    assert math.isfinite(free.aic) and free.aic <= nested.aic + 2.0 + 2e-6
+
+
+@pytest.mark.parametrize("truth,params,seed", [
+    ("neutral-fractional", {"alpha": 1.7, "scale": 1.0}, 0),
+    ("neutral-fractional", {"alpha": 1.2, "scale": 1.0}, 2),
+    ("exponential", {"scale": 1.0}, 1),
+])
+def test_no_mean_one_fit_beats_the_free_fit_by_more_than_its_penalty(truth, params, seed):
+    """AIC: the mean-one model has one parameter fewer, so it can win by at most 2."""
+    f = _sample(truth, params, seed)
+    models = ["time-fractional", "neutral-fractional", "mueth", "mueth-generalized"]
+    free = gs.fit(f, models=models).table.set_index("model")
+    nested = gs.fit(f, models=models, mean_one=True).table.set_index("model")
+    for m in models:
+        assert nested.loc[m, "loglik"] <= free.loc[m, "loglik"] + 1e-6, m
+        assert free.loc[m, "aic"] - nested.loc[m, "aic"] <= 2.0 + 2e-6, m
