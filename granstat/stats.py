@@ -32,7 +32,8 @@ import xarray as xr
 
 from granstat.errors import InputError
 
-__all__ = ["force_distribution", "pooled_force_distribution", "bin_edges", "check_bins", "MAX_BINS"]
+__all__ = ["force_distribution", "pooled_force_distribution", "bin_edges", "geometric_bin_centres", "check_bins",
+           "MAX_BINS"]
 
 #: The most bins a P(f) may have: more than any sample of contact forces fills, and a
 #: bound on the memory a typo (``bins = 2e9``) would take.
@@ -80,6 +81,34 @@ def check_bins(bins, spacing: str | None = None, parameter: str = "bins"):
 #: Half-width (in decades, or relative for linear bins) of the single bin used
 #: when every value is equal.
 _DEGENERATE_HALF_WIDTH = 0.05
+
+
+def geometric_bin_centres(edges) -> np.ndarray:
+    r"""The geometric centre of each bin, the point a logarithmic axis puts in the middle.
+
+    .. math::
+
+        c_i = \sqrt{e_i \, e_{i+1}} \quad (e_i > 0), \qquad
+        c_i = \tfrac{1}{2} (e_i + e_{i+1}) \quad (e_i \le 0),
+
+    the arithmetic centre standing in for a bin that starts at or below zero
+    (linear bins from f = 0), where the geometric one is 0 or undefined.
+
+    Parameters
+    ----------
+    edges : array_like, shape (n + 1,)
+        Increasing bin edges, in the units of the forces (1 for normalized forces f = F/<F>).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The bin centres, in the units of ``edges``.
+    """
+    edges = np.asarray(edges, dtype=float)
+    left, right = edges[:-1], edges[1:]
+    if left.size and left[0] > 0:
+        return np.sqrt(left * right)
+    return np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
 
 
 def bin_edges(values: np.ndarray, bins: int | np.ndarray = 30, spacing: str = "log") -> np.ndarray:
@@ -171,7 +200,7 @@ def force_distribution(
     norm = n_total * width
     zero_count = int(np.count_nonzero(values == 0))
     left, right = edges[:-1], edges[1:]
-    geometric = np.sqrt(left * right) if left[0] > 0 else np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
+    geometric = geometric_bin_centres(edges)
     data = {
         "count": (("bin",), counts, {"units": "1", "long_name": "forces in bin"}),
         "density": (("bin",), counts / norm, {"units": "1", "long_name": "P(f)"}),
@@ -286,7 +315,7 @@ def pooled_force_distribution(
         std = np.full(width.size, np.nan)
         error = np.full(width.size, np.nan)
     left, right = edges[:-1], edges[1:]
-    geometric = np.sqrt(left * right) if left[0] > 0 else np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
+    geometric = geometric_bin_centres(edges)
     data = {
         "density": (("bin",), mean, {"units": "1", "long_name": "P(f), mean over runs"}),
         "density_error": (("bin",), error, {"units": "1", "long_name": "standard error of the mean P(f) across runs"}),
