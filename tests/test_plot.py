@@ -9,7 +9,8 @@ from matplotlib.figure import Figure
 
 import granstat as gs
 from granstat.cli import main
-from granstat.plot import _draw_residuals, figure_format, save_figure
+from granstat.plot import figure_format, save_figure
+from granstat.plot.fit_report import draw_residuals
 from granstat.plot_style import MODEL_STYLES, PAPER_CURVE, STYLES, model_style, style_context
 
 
@@ -116,7 +117,7 @@ def test_residuals_are_points_with_a_robust_range_and_the_band():
     r[12] = np.nan  # an empty model bin
     edges = np.geomspace(0.01, 10, 31)
     centres = np.sqrt(edges[:-1] * edges[1:])
-    _draw_residuals(ax, centres, edges, [(model_style("q"), r)], 0.9)
+    draw_residuals(ax, centres, edges, [(model_style("q"), r)], 0.9)
     low, high = ax.get_ylim()
     assert low == -high and 3 <= high <= 5  # the outlier does not set the range
     points = [line for line in ax.lines if line.get_marker() not in ("None", "", None)]
@@ -135,9 +136,9 @@ def test_one_model_far_off_does_not_set_the_residual_range():
     centres = np.sqrt(edges[:-1] * edges[1:])
     good = [(model_style(name), rng.normal(size=30)) for name in ("q", "gaussian")]
     bad = (model_style("q-k3"), 80 + rng.normal(size=30))
-    limit, clipped = _draw_residuals(ax, centres, edges, good + [bad], 0.9)
+    limit, clipped = draw_residuals(ax, centres, edges, good + [bad], 0.9)
     assert limit <= 5 and clipped and ax.get_ylim() == (-limit, limit)
-    limit, _ = _draw_residuals(Figure().subplots(), centres, edges, good[:1] + [bad], 0.9)
+    limit, _ = draw_residuals(Figure().subplots(), centres, edges, good[:1] + [bad], 0.9)
     assert limit <= 5  # of two models, the one far off does not set the range either
 
 
@@ -238,7 +239,7 @@ def test_save_figure_formats(report, tmp_path, suffix, magic):
 
 
 def test_bad_figure_names_are_refused_before_any_work(report, tmp_path, monkeypatch):
-    import granstat.plot as plot
+    import granstat.plot.fit_report as plot
 
     def boom(*args, **kwargs):
         raise AssertionError("drew before checking the path")

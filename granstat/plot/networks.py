@@ -1,0 +1,163 @@
+"""Figures of the contact network: the force network of a snapshot (the paper's Fig. 1) and roses."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from granstat.errors import InputError
+from granstat.plot.axes import label_from_attrs
+from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
+from granstat.plot_style import DATA, RATTLER_COLOR, ROSE_COLOR, resolve_style, style_context
+
+__all__ = ["force_network", "rose"]
+
+
+def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None = None,
+                  show_particles: bool = True, include_walls: bool = True, title: str | None = None, style=None,
+                  path=None, format: str | None = None, dpi: float | None = None, rattlers=None):
+    """Draw the force network of one snapshot, as the paper's Fig. 1: a segment between the centres
+    of every two particles in contact, its width proportional to the normal force.
+
+    Needs particle positions ``x`` and ``z`` (m; ``y`` is used when there is no ``z`` or every
+    ``z`` is the same, as in 2D LAMMPS packs), ``radius``
+    and the contact ids.  A wall contact is drawn from the particle centre to the contact point
+    (``contact_x``/``contact_z``) when the dataset has it.  Widths are ``max_linewidth * F / max F``
+    (default: 3 x the style's line width).
+    ``rattlers``: ``True`` (found by :func:`granstat.network.coordination` with its default
+    ``zmin``), an int (that ``zmin``) or a boolean per particle: rattlers are drawn filled in
+    vermillion.  Returns the Figure (of ``ax`` when given).
+    """
+    import matplotlib as mpl
+    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.patches import Circle
+
+    if path is not None:
+        figure_format(path, format)
+    resolve_style(style)
+    k = ds.granstat.check_snapshot(snapshot)
+    vertical = "z" if "z" in ds and np.ptp(np.nan_to_num(np.asarray(ds["z"].values))) > 0 else "y"
+    for name in ("x", vertical, "particle_i", "particle_j"):
+        if name not in ds:
+            raise InputError(f"a force network needs {name!r} in the dataset", parameter="ds")
+    sl = ds.granstat.contact_slice(k)
+
+    def positions(name):
+        values = ds[name].values
+        return values[k] if values.ndim == 2 else values
+
+    x, z = positions("x"), positions(vertical)
+    ids = ds["particle_id"].values if "particle_id" in ds.coords else np.arange(x.size)
+    index = {int(pid): n for n, pid in enumerate(ids)}
+    force = ds["normal_force"].values[sl]
+    pi, pj = ds["particle_i"].values[sl], ds["particle_j"].values[sl]
+    segments, forces = [], []
+    has_point = "contact_x" in ds and f"contact_{vertical}" in ds
+    for c in range(force.size):
+        a, b = int(pi[c]), int(pj[c])
+        if a >= 0 and b >= 0:
+            if a not in index or b not in index:
+                continue
+            segments.append([(x[index[a]], z[index[a]]), (x[index[b]], z[index[b]])])
+        elif include_walls and has_point:
+            p = a if a >= 0 else b
+            if p not in index:
+                continue
+            point = (ds["contact_x"].values[sl][c], ds[f"contact_{vertical}"].values[sl][c])
+            segments.append([(x[index[p]], z[index[p]]), point])
+        else:
+            continue
+        forces.append(force[c])
+    forces = np.asarray(forces, dtype=float)
+    fmax = forces.max() if forces.size and forces.max() > 0 else 1.0
+    mask = None
+    if rattlers is not None and rattlers is not False:
+        if rattlers is True or isinstance(rattlers, (int, np.integer)):
+            from granstat.network import coordination
+
+            zmin = None if rattlers is True else int(rattlers)
+            mask = coordination(ds.granstat.snapshot(k), zmin=zmin)["rattler"].values[0]
+        else:
+            mask = np.asarray(rattlers, dtype=bool)
+        if mask.shape != x.shape:
+            raise InputError(f"rattlers must be one boolean per particle ({x.size}), got shape {mask.shape}",
+                             parameter="rattlers")
+    created = ax is None
+    with style_context(style):
+        if max_linewidth is None:
+            max_linewidth = 3.0 * mpl.rcParams["lines.linewidth"]
+        if ax is None:
+            side = float(mpl.rcParams["figure.figsize"][0]) * 0.45
+            fig = new_figure((side, side))
+            ax = fig.subplots()
+        fig = root_figure(ax)
+        if show_particles and "radius" in ds:
+            radius = positions("radius")
+            circles = [Circle((xi, zi), ri) for xi, zi, ri in zip(x, z, radius)]
+            ax.add_collection(PatchCollection(circles, facecolor="none", edgecolor="0.8", linewidth=0.3))
+        if rattlers is not None and rattlers is not False:
+            radius = positions("radius") if "radius" in ds else np.full(x.size, 0.01 * np.ptp(x))
+            marked = [Circle((xi, zi), ri) for xi, zi, ri in zip(x[mask], z[mask], radius[mask])]
+            ax.add_collection(PatchCollection(marked, facecolor=RATTLER_COLOR, edgecolor="none", alpha=0.6))
+        ax.add_collection(LineCollection(segments, linewidths=max_linewidth * forces / fmax, colors=DATA["color"],
+                                         capstyle="round"))
+        ax.set_aspect("equal")
+        ax.autoscale_view()
+        ax.set_xlabel(label_from_attrs(ds["x"], "x"))
+        ax.set_ylabel(label_from_attrs(ds[vertical], vertical))
+        if title is None and "applied_load" in ds:
+            title = f"applied load {float(ds['applied_load'].values[k]):g} N"
+        if title:
+            ax.set_title(title)
+    return finish_figure(fig, style, path, format, dpi, created=created)
+
+
+def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", ax=None, title: str | None = None,
+         style=None, path=None, format: str | None = None, dpi: float | None = None):
+    """A rose diagram (polar bars) of :func:`granstat.network.orientation` for one snapshot.
+
+    ``variable``: any (snapshot, angle) variable of it (``contact_density``,
+    ``mean_normal_force``, ``mean_tangential_force``, ...).  In 2D the angle is
+    the contact direction in the pack's plane (0 to 180 degrees, drawn with its
+    mirror image, since a contact has no sense); in 3D the angle from the
+    vertical, drawn in the four quadrants with 0 at the top.  ``ax`` must be
+    polar.  Bars in :data:`granstat.plot_style.ROSE_COLOR`.  Returns the Figure
+    (of ``ax`` when given; the polar axes are ``fig.axes[0]`` of a new one).
+    """
+    import matplotlib as mpl
+
+    if path is not None:
+        figure_format(path, format)
+    resolve_style(style)
+    if variable not in orientation or orientation[variable].dims != ("snapshot", "angle"):
+        names = [n for n, v in orientation.data_vars.items() if v.dims == ("snapshot", "angle")]
+        raise InputError(f"rose: {variable!r} is not an angle variable of the orientation data; "
+                         f"use one of {', '.join(names)}", parameter="variable")
+    n = orientation.sizes["snapshot"]
+    if not -n <= snapshot < n:
+        raise InputError(f"snapshot {snapshot} out of range: the data has {n}", parameter="snapshot")
+    if ax is not None and getattr(ax, "name", None) != "polar":
+        raise InputError("a rose needs polar axes (add_subplot(projection='polar'))", parameter="ax")
+    values = np.nan_to_num(orientation[variable].values[snapshot])
+    left = np.radians(orientation["angle_left"].values)
+    width = np.radians(orientation["angle_right"].values) - left
+    created = ax is None
+    with style_context(style):
+        if ax is None:
+            side = float(mpl.rcParams["figure.figsize"][0]) * 0.45
+            fig = new_figure((side, side))
+            ax = fig.add_subplot(projection="polar")
+        fig = root_figure(ax)
+        three_d = "vertical" in orientation["angle"].attrs.get("long_name", "")
+        if three_d:
+            ax.set_theta_zero_location("N")
+            starts = [left, -left - width, np.pi - left - width, np.pi + left]
+        else:
+            starts = [left, left + np.pi]
+        for start in starts:
+            ax.bar(start, values, width=width, align="edge", color=ROSE_COLOR, edgecolor=DATA["color"],
+                   linewidth=0.4)
+        from matplotlib.ticker import MaxNLocator
+
+        ax.yaxis.set_major_locator(MaxNLocator(3))  # three radial labels: fewer figures drawn over the bars
+        ax.set_title(title if title is not None else label_from_attrs(orientation[variable], variable))
+    return finish_figure(fig, style, path, format, dpi, created=created)
