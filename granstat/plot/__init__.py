@@ -49,4 +49,4 @@ from granstat.plot.fit_report import plot_fit
 from granstat.plot.networks import force_network, rose
 
 __all__ = ["plot_fit", "plot_distribution", "force_network", "rose", "label_from_attrs", "save_figure", "figure_format",
-           "check_dpi", "FIGURE_FORMATS"]
+           "check_dpi", "FIGURE_FORMATS", "MAX_DPI"]
