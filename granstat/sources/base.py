@@ -10,6 +10,10 @@ canonical contact dataset.  The pattern is xarray's ``BackendEntrypoint``:
   keyword options only, validates them, raises :class:`~granstat.InputError`
   naming the bad parameter, and passes them to ``super().__init__`` so they
   are recorded as provenance;
+* ``path`` is one file, or, for a source with ``several_paths = True``, a
+  list of files read together into one dataset (a CSV run per file, say): the
+  base keeps them all in :attr:`paths` (``path`` is the first) and records
+  the whole list as the ``path`` of the provenance;
 * :meth:`guess_can_open` says cheaply whether a path looks like its input;
 * :meth:`_read` returns a dataset, built with
   :func:`granstat.dataset.from_snapshots`.  The public :meth:`read` runs it,
@@ -40,6 +44,8 @@ class ForceSource:
     file_extensions: ClassVar[tuple[str, ...]] = ()
     requires: ClassVar[tuple[str, ...]] = ()
     requires_path: ClassVar[bool] = True
+    #: Whether ``path`` may be a list of files, read in order into one dataset (see :attr:`paths`).
+    several_paths: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs) -> None:
         super().__init_subclass__(**kwargs)
@@ -50,12 +56,22 @@ class ForceSource:
                     f"*args/**kwargs (granstat validates option names)"
                 )
 
-    def __init__(self, path: str | os.PathLike | None = None, **options: Any) -> None:
+    def __init__(self, path: str | os.PathLike | list | tuple | None = None, **options: Any) -> None:
         if self.requires_path and path is None:
             raise InputError(f"source {self.name!r} needs a path to read", parameter="path")
         if not self.requires_path and path is not None:
             raise InputError(f"source {self.name!r} reads no file; got path {path!r}", parameter="path")
-        self.path = None if path is None else os.fspath(path)
+        self._several = isinstance(path, (list, tuple))
+        if self._several:
+            if not self.several_paths:
+                raise InputError(f"source {self.name!r} reads one file at a time; got a list of {len(path)}",
+                                 parameter="path")
+            if not path:
+                raise InputError("an empty list of files", parameter="path")
+            self.paths: tuple[str, ...] = tuple(_fspath(p) for p in path)
+        else:
+            self.paths = () if path is None else (_fspath(path),)
+        self.path = self.paths[0] if self.paths else None
         self.options = dict(options)
 
     @classmethod
@@ -68,8 +84,14 @@ class ForceSource:
         ]
 
     @classmethod
-    def guess_can_open(cls, path: str | os.PathLike) -> bool:
-        """Whether ``path`` looks like this source's input (default: extension match)."""
+    def guess_can_open(cls, path: str | os.PathLike | list | tuple) -> bool:
+        """Whether ``path`` looks like this source's input (default: extension match).
+
+        A list of paths is this source's input when the source reads several
+        files (``several_paths``) and each of them looks like its input.
+        """
+        if isinstance(path, (list, tuple)):
+            return cls.several_paths and bool(path) and all(cls.guess_can_open(p) for p in path)
         text = os.fspath(path).lower()
         return bool(cls.file_extensions) and any(text.endswith(ext.lower()) for ext in cls.file_extensions)
 
@@ -82,11 +104,19 @@ class ForceSource:
         ds.attrs["source"] = self.name
         options = dict(self.options)
         if self.path is not None:
-            options = {"path": self.path, **options}
+            options = {"path": list(self.paths) if self._several else self.path, **options}
         ds.attrs["source_options"] = json.dumps(to_jsonable(options), sort_keys=True)
         return validate(ds, file=self.path)
 
     def __repr__(self) -> str:
         options = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
-        path = f"{self.path!r}, " if self.path is not None else ""
+        shown = list(self.paths) if self._several else self.path
+        path = f"{shown!r}, " if shown is not None else ""
         return f"{type(self).__name__}({path}{options})"
+
+
+def _fspath(value) -> str:
+    try:
+        return os.fspath(value)
+    except TypeError:
+        raise InputError(f"a path must be a string or path-like, got {value!r}", parameter="path") from None
