@@ -250,6 +250,11 @@ def test_metadata_option_per_run_tables_and_conflicts(tmp_path, calibration):
     with pytest.raises(gs.InputError, match="run 'r9'.*no such run") as info:
         gs.load(path, calibration=calibration, run_column="run")
     assert info.value.file == str(tmp_path / "runs.csv.meta.toml")
+    (tmp_path / "runs.csv.meta.toml").unlink()
+    write(tmp_path / "exp.toml", "[runs.r7]\napplied_load = 900\n")  # metadata= names a run no table has
+    with pytest.raises(gs.InputError, match=r"run 'r7', but no table has such a run \(runs: r1, r2, r3\)") as info:
+        gs.load(path, calibration=calibration, run_column="run", metadata=meta)
+    assert info.value.file == str(meta)
 
 
 @pytest.mark.parametrize(

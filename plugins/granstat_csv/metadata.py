@@ -23,6 +23,10 @@ table ``[runs.<label>]`` (JSON: ``"runs": {"<label>": {...}}``) applies to
 the run with that label only.  A string or number that differs between runs
 is stored as ``<key>_per_snapshot`` (a JSON list, one entry per snapshot)
 instead of ``<key>``.
+
+Values given twice (a sidecar and ``metadata=``, a column and a sidecar) must
+agree (:func:`merge_metadata`, :func:`check_agreement`; floats to 1e-12
+relative, so ``"4.76 mm"`` equals ``0.00476``).
 """
 
 from __future__ import annotations
@@ -38,7 +42,8 @@ from granstat.sources import reading
 
 from ._table import FORCE_UNITS, LENGTH_UNITS
 
-__all__ = ["METADATA_KEYS", "RESERVED_ATTRS", "find_sidecar", "read_sidecar", "check_value"]
+__all__ = ["METADATA_KEYS", "RESERVED_ATTRS", "find_sidecar", "read_sidecar", "check_value", "parse_metadata_columns",
+           "same_value", "merge_metadata", "check_agreement", "metadata_attrs"]
 
 #: Documented keys and their kinds.
 METADATA_KEYS: dict[str, str] = {
@@ -154,3 +159,74 @@ def read_sidecar(path: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
             continue
         common[key] = check_value(key, value, file=path)
     return common, per_run
+
+
+def parse_metadata_columns(value) -> dict[str, str | int]:
+    """The ``metadata_columns`` option as {key: column}: from a dict, ``"key=column,..."`` or a list of such items."""
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        value = [part for part in value.split(",") if part.strip()]
+    if isinstance(value, (list, tuple)):
+        mapping = {}
+        for item in value:
+            key, sep, column = str(item).partition("=")
+            if not sep or not key.strip() or not column.strip():
+                raise InputError(f"metadata_columns expects KEY=COLUMN items, got {item!r}", parameter="metadata_columns")
+            mapping[key.strip()] = column.strip()
+        value = mapping
+    if not isinstance(value, dict):
+        raise InputError("metadata_columns must be a dict or 'key=column,...'", parameter="metadata_columns")
+    for key in value:
+        if key not in METADATA_KEYS:
+            check_value(key, "", file=None)  # refuses reserved or malformed names
+    return dict(value)
+
+
+def same_value(a, b) -> bool:
+    """Equal metadata values (floats to 1e-12 relative, so 4.76 mm equals 0.00476 m)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=1e-12)
+    return a == b
+
+
+def check_agreement(key, old, new, file, line, column) -> None:
+    """Refuse a value ``new`` of ``key`` (from a table's column or row) that differs from the metadata file's ``old``."""
+    if old is None:
+        return
+    if not same_value(old, new):
+        raise InputError(
+            f"metadata {key!r} is {new!r} here but {old!r} in the metadata file; they must agree",
+            file=file, line=line, column=column,
+        )
+
+
+def merge_metadata(sources: list[tuple[dict[str, Any], str | None]]) -> dict[str, Any]:
+    """Merge (entries, file) pairs in order; a key given twice with different values is refused naming both files."""
+    merged: dict[str, Any] = {}
+    origin: dict[str, str | None] = {}
+    for entries, path in sources:
+        for key, value in entries.items():
+            if key in merged:
+                old = merged[key]
+                if not same_value(old, value):
+                    raise InputError(
+                        f"metadata {key!r} is {value!r} here but {old!r} in {origin[key]}; they must agree",
+                        file=path,
+                    )
+            merged[key] = value
+            origin[key] = path
+    return merged
+
+
+def metadata_attrs(per_snapshot: list[dict[str, Any]]) -> dict[str, Any]:
+    """Attributes from per-snapshot metadata: ``key`` when equal everywhere, else ``key_per_snapshot``."""
+    attrs: dict[str, Any] = {}
+    keys = sorted({k for meta in per_snapshot for k in meta} - {"applied_load"})
+    for key in keys:
+        values = [meta.get(key) for meta in per_snapshot]
+        if all(v is not None for v in values) and all(same_value(v, values[0]) for v in values):
+            attrs[key] = values[0]
+        else:
+            attrs[f"{key}_per_snapshot"] = json.dumps(values)
+    return attrs
