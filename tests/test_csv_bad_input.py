@@ -39,6 +39,26 @@ def test_units_option_against_the_header_warns_that_the_option_wins(tmp_path):
     np.testing.assert_allclose(ds["normal_force"].values, np.round(values, 6))
 
 
+def test_the_unit_warning_names_the_line_that_reads(tmp_path):
+    text, _ = forces_text(header="force (kN)")
+    (tmp_path / "f.csv").write_text(text)
+    source = gs.open_source("csv", tmp_path / "f.csv", units="N")
+    with pytest.warns(gs.GranstatWarning, match="the option wins") as record:
+        source.read()
+    assert record[0].filename == __file__
+
+
+@pytest.mark.parametrize("value", ["1.5", "nan", "inf", "-inf"])
+def test_an_id_that_is_not_a_whole_number_is_refused_with_its_line(tmp_path, value):
+    (tmp_path / "ids.csv").write_text(f"F,particle_i,particle_j\n1,1,2\n2,{value},3\n3,4,5\n")
+    with pytest.raises(gs.InputError, match="is not a whole number") as info:
+        gs.load(tmp_path / "ids.csv")
+    assert info.value.line == 3 and info.value.column == "particle_i"
+    ds = gs.load(tmp_path / "ids.csv", on_bad_row="skip")
+    assert ds.attrs["skipped_lines"] == "3"
+    np.testing.assert_array_equal(ds["particle_i"].values, [1, 4])
+
+
 def test_an_unknown_unit_in_the_header_is_refused(tmp_path):
     text, _ = forces_text(header="force (dyn)")
     (tmp_path / "f.csv").write_text(text)

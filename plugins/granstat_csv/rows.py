@@ -94,6 +94,8 @@ def _gather(path, rows, columns: TableColumns, options: dict, calibration, skipp
     value_name = header[value_index]
     what = "force" if calibration is None else "mark measure"
     low, high = calibration.measure_range if calibration is not None else (None, None)
+    checks = _optional_checks(columns.optional)
+    metadata_columns = list(columns.metadata.items())
 
     def bad(line, message, column=None):
         if skip:
@@ -120,7 +122,7 @@ def _gather(path, rows, columns: TableColumns, options: dict, calibration, skipp
         if calibration is None and value < 0:
             bad(line, f"force {text!r} is negative", value_name)
             continue
-        values = _optional_values(fields, header, columns.optional, line, bad)
+        values = _optional_values(fields, header, checks, line, bad)
         if values is None:
             continue
         if calibration is not None and not low <= value <= high:
@@ -146,7 +148,7 @@ def _gather(path, rows, columns: TableColumns, options: dict, calibration, skipp
         store["lines"].append(line)
         for key, v in values.items():
             store[key].append(v)
-        for index, (key, suffix) in columns.metadata.items():
+        for index, (key, suffix) in metadata_columns:
             seen = store["metadata"].get(key)
             if seen is None:
                 store["metadata"][key] = (fields[index], suffix, line, header[index])
@@ -159,21 +161,26 @@ def _gather(path, rows, columns: TableColumns, options: dict, calibration, skipp
     return runs
 
 
-def _optional_values(fields, header, optional: dict, line: int, bad) -> dict[str, float] | None:
+def _optional_checks(optional: dict[str, int | None]) -> list[tuple[str, int, str | None]]:
+    """(variable, column, check) of each optional column present, in order; check ``"id"`` (a whole
+    number), ``"tangential"`` (finite, >= 0) or None (a number).  Worked out once per table, not per row."""
+    return [(key, index, "id" if key.startswith("particle") else "tangential" if key == "tangential_force" else None)
+            for key, index in optional.items() if index is not None]
+
+
+def _optional_values(fields, header, checks, line: int, bad) -> dict[str, float] | None:
     """The optional columns' values of one row; None (after ``bad``) for a row to leave out."""
     values: dict[str, float] = {}
-    for key, index in optional.items():
-        if index is None:
-            continue
+    for key, index, check in checks:
         try:
-            values[key] = float(fields[index])
+            value = values[key] = float(fields[index])
         except ValueError:
             bad(line, f"{fields[index]!r} is not a number", header[index])
             return None
-        if key.startswith("particle") and values[key] != round(values[key]):
+        if check == "id" and not (math.isfinite(value) and value == round(value)):
             bad(line, f"id {fields[index]!r} is not a whole number", header[index])
             return None
-        if key == "tangential_force" and not (values[key] >= 0 and math.isfinite(values[key])):
+        if check == "tangential" and not (value >= 0 and math.isfinite(value)):
             bad(line, f"tangential force {fields[index]!r} must be finite and >= 0", header[index])
             return None
     return values
