@@ -34,7 +34,6 @@ def garwood_interval(counts):
     return low, high
 
 
-
 def draw_density(ax, centres, counts, widths, n_total, *, label="data", empty=True):
     """P(f) with Garwood intervals; single-count bins hollow, empty ones marked on the bottom edge."""
     import matplotlib as mpl
@@ -68,7 +67,6 @@ def draw_density(ax, centres, counts, widths, n_total, *, label="data", empty=Tr
         ceiling = np.max((high / (n_total * widths))[positive])
         ax.set_ylim(floor / 2.0, ceiling * 2.0)
     return handles
-
 
 
 def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: str = "data", style=None,

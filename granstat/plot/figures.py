@@ -26,7 +26,6 @@ MAX_DPI = 2000
 FORCE_LABEL = "normalized force f = F/⟨F⟩"
 
 
-
 def figure_format(path, format: str | None = None, parameter: str | None = "path") -> str:
     """The format a figure at ``path`` is written in: ``format``, else the final suffix; an InputError otherwise.
 

@@ -23,15 +23,13 @@ from granstat.plot.axes import FORCE_LABEL, legend_note, thin_log_ticks
 from granstat.plot.distribution import draw_density
 from granstat.plot.figures import check_dpi, figure_format, finish_figure, new_figure, root_figure
 from granstat.plot_style import model_style, paper_curve_style, resolve_style, style_context
-from granstat.stats import geometric_bin_centres
+from granstat.stats import bin_edges, geometric_bin_centres
 
 __all__ = ["plot_fit", "draw_residuals"]
 
 
 def _log_bins(entry: dict, bins, spacing):
     """(edges, counts, N, zero count) of a report entry on the fit's bins."""
-    from granstat.stats import bin_edges
-
     if entry.get("forces") is not None:
         forces = np.asarray(entry["forces"], dtype=float)
         positive = forces[forces > 0]
@@ -45,7 +43,6 @@ def _log_bins(entry: dict, bins, spacing):
     counts = np.asarray(entry["counts"], dtype=float)
     n_total = float(entry.get("n_total") or counts.sum())
     return edges, counts, n_total, 0
-
 
 
 def _semilog_bins(entry: dict, log_edges, log_counts, bins, min_share: float):
@@ -88,7 +85,6 @@ def _merge_to_width(edges, counts, n):
     return edges[keep], merged.astype(float)
 
 
-
 def _curve(model, result, f):
     values = {p: result.params[p] for p in model.parameters}
     with np.errstate(all="ignore"):
@@ -115,7 +111,6 @@ def _delta_label(name, delta):
     if not np.isfinite(delta):
         return name
     return f"{name}  ΔAIC {delta:.1f}" if delta < 10 else f"{name}  ΔAIC {delta:.0f}"
-
 
 
 def _check_axes(axes, rows):
