@@ -56,7 +56,11 @@ import xarray as xr
 from granstat.dataset import WALL_IDS, from_snapshots
 from granstat.errors import InputError
 from granstat_lammps import columns as _columns
+from granstat_lammps.atoms import AtomFrame, check_same_atoms, particle_data
+from granstat_lammps.contacts import ReadState, contact_snapshot
 from granstat_lammps.dump import Frame, FrameInfo, index_frames, read_frame_at
+from granstat_lammps.options import DEFAULT_PROPERTY_LOCAL, column_recipe
+from granstat_lammps.reader import build_dataset, walk_frames
 
 __all__ = ["open_dask", "read_lazy"]
 
@@ -73,28 +77,33 @@ def open_dask(
     path: str,
     *,
     pair_local=None,
-    property_local="patom1 patom2",
+    property_local=DEFAULT_PROPERTY_LOCAL,
     pair_gran_local=None,
     columns=None,
     preset: str | None = None,
     pair_style: str | None = None,
     truncated: str = "raise",
 ) -> xr.Dataset:
-    """A lazy, dask-backed view of a ``dump local`` file or series (see the module docstring)."""
+    """A lazy, dask-backed view of a ``dump local`` file or series (see the module docstring).
+
+    The options mean what they mean for the ``lammps`` source
+    (:class:`~granstat_lammps.source.LammpsSource`; a preset fills in only
+    the options not given: :func:`granstat_lammps.options.column_recipe`).
+
+    Returns
+    -------
+    xarray.Dataset
+        One variable per mapped field along ``row`` (the file's own units),
+        ``row_count(frame)`` and ``timestep(frame)``.
+    """
     try:
         import dask
         import dask.array as da
     except ImportError:  # pragma: no cover - dask is an optional dependency
         raise InputError("lazy reading needs dask: pip install dask", parameter="lazy") from None
-    if preset is not None:
-        if preset not in _columns.PRESETS:
-            raise InputError(f"unknown preset {preset!r}; known: {', '.join(_columns.PRESETS)}", parameter="preset")
-        recipe = _columns.PRESETS[preset]
-        pair_local = pair_local if pair_local is not None else recipe.get("pair_local")
-        pair_gran_local = pair_gran_local if pair_gran_local is not None else recipe.get("pair_gran_local")
-        pair_style = pair_style if pair_style is not None else recipe.get("pair_style")
-        property_local = recipe.get("property_local", property_local)
-    pair_style = pair_style or "granular"
+    recipe = column_recipe(pair_local=pair_local, property_local=property_local, pair_gran_local=pair_gran_local,
+                           preset=preset, pair_style=pair_style)
+    pair_style = recipe.pair_style
     index = index_frames(path, truncated=truncated)
     if not index:
         raise InputError("no frames in the file", file=path)
@@ -107,9 +116,9 @@ def open_dask(
                 file=info.file, line=info.line, timestep=info.timestep)
     mapping = _columns.resolve_columns(
         header,
-        pair_local=_columns.split_keywords(pair_local, "pair_local") if pair_local is not None else None,
-        property_local=_columns.split_keywords(property_local, "property_local") if property_local else None,
-        pair_gran_local=_columns.split_keywords(pair_gran_local, "pair_gran_local") if pair_gran_local else None,
+        pair_local=recipe.pair_local_words,
+        property_local=recipe.property_local_words,
+        pair_gran_local=recipe.pair_gran_local_words,
         explicit=columns,
         pair_style=pair_style,
         file=index[0].file,
@@ -159,27 +168,36 @@ def _schema_only(value):
 
 
 def read_lazy(source) -> xr.Dataset:
-    """The canonical dataset of a :class:`~granstat_lammps.source.LammpsSource`, dask-backed (module docstring)."""
+    """The canonical dataset of a :class:`~granstat_lammps.source.LammpsSource`, dask-backed (module docstring).
+
+    Parameters
+    ----------
+    source : LammpsSource
+        The source (its ``config``, ``options``, ``name`` and ``path``).
+
+    Returns
+    -------
+    xarray.Dataset
+        The eager dataset's variables and attributes; the per-contact variables
+        and the positions are dask arrays of one chunk per snapshot.
+    """
     try:
         import dask
         import dask.array as da
     except ImportError:  # pragma: no cover - dask is an optional dependency
         raise InputError("chunks='snapshot' needs dask: pip install dask", parameter="chunks") from None
-    from granstat_lammps.source import _AtomFrame
-
-    state = source._new_state()
+    config = source.config
+    state = ReadState()
     plans = []
     schemas = []
     first_atoms = None
-    for frame, mapping, atoms, units in source._walk(state):
-        snap = source._snapshot(frame, mapping, atoms, units, state["counters"], state["wall_info"])
+    for frame, mapping, atoms, units in walk_frames(config, state):
+        snap = contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile, walls=config.walls)
         if atoms is not None:
             if first_atoms is None:
                 first_atoms = atoms
-            elif not np.array_equal(atoms.sorted_ids, first_atoms.sorted_ids):
-                raise InputError("the atom file holds different atoms at different timesteps; granstat needs the "
-                                 "same particles in every snapshot", file=atoms.frame.file, line=atoms.frame.line,
-                                 timestep=atoms.frame.timestep, parameter="atoms")
+            else:
+                check_same_atoms(first_atoms, atoms)
         plans.append({"frame": _info(frame), "atoms": _info(atoms.frame) if atoms is not None else None,
                       "mapping": mapping, "units": units, "count": int(np.asarray(snap["normal_force"]).size),
                       "has_xyz": atoms is not None and atoms.xyz is not None})
@@ -187,28 +205,23 @@ def read_lazy(source) -> xr.Dataset:
         del snap, frame, atoms  # one snapshot at a time
     particles = None
     if first_atoms is not None:
-        f = first_atoms
-        particles = {"particle_id": f.sorted_ids}
-        if f.radii is not None:
-            particles["radius"] = f.radii[f.order]
-        if f.masses is not None:
-            particles["mass"] = f.masses[f.order]
-        if f.xyz is not None:  # zero arrays of the right shape (a broadcast: no memory), made lazy below
-            shape = (len(plans), f.sorted_ids.size)
+        particles = particle_data([first_atoms], positions=False)
+        if first_atoms.xyz is not None:  # zero arrays of the right shape (a broadcast: no memory), made lazy below
+            shape = (len(plans), first_atoms.sorted_ids.size)
             particles["x"] = particles["y"] = particles["z"] = np.broadcast_to(np.float64(0.0), shape)
         first_atoms = None
-    template = source._finish(schemas, particles, state, stacklevel=5)
+    template = build_dataset(schemas, particles, config, state, source=source.name, source_options=source.options)
     has_applied_load = "applied_load" in template.variables
-    wall_info = dict(state["wall_info"])
+    wall_info = dict(state.wall_info)
     contact_names = [n for n, v in template.variables.items() if v.dims == ("contact",) and n != "snapshot_index"]
     kinds = {n: template[n].dtype for n in contact_names}
 
     def snapshot_arrays(k):
         plan = plans[k]
         frame = read_frame_at(plan["frame"])
-        atoms = _AtomFrame(read_frame_at(plan["atoms"]), plan["units"]) if plan["atoms"] is not None else None
-        counters = {"tensile": 0, "zero": 0, "duplicates": 0}
-        snap = source._snapshot(frame, plan["mapping"], atoms, plan["units"], counters, dict(wall_info))
+        atoms = AtomFrame(read_frame_at(plan["atoms"]), plan["units"]) if plan["atoms"] is not None else None
+        snap = contact_snapshot(frame, plan["mapping"], atoms, plan["units"], ReadState(wall_info=dict(wall_info)),
+                                tensile=config.tensile, walls=config.walls)
         if has_applied_load:
             snap.setdefault("applied_load", 0.0)
         count = int(np.asarray(snap["normal_force"]).size)

@@ -1,0 +1,244 @@
+"""The options of the ``lammps`` source: presets, keyword lists, walls, units, checked once.
+
+Both readers (the eager :class:`~granstat_lammps.source.LammpsSource` and the
+raw-row view :func:`granstat_lammps.lazy.open_dask`) resolve a preset and the
+keyword lists with the same function, :func:`column_recipe`, so a preset
+means the same in both: it fills in the options the user did **not** give,
+and every option the user gave wins over it.
+
+``property_local`` has a default (``"patom1 patom2"``, what most input
+scripts use) that a preset may replace, and ``None`` means "no ``compute
+property/local`` in the file" (the ids come from ``columns=``).  To tell the
+default from the same words typed by the user, the default is the
+:class:`PresetDefault` string :data:`DEFAULT_PROPERTY_LOCAL`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from collections.abc import Mapping
+
+import numpy as np
+
+from granstat.dataset import WALL_IDS
+from granstat.errors import InputError
+from granstat_lammps import columns as _columns
+
+__all__ = [
+    "UNIT_SYSTEMS",
+    "TENSILE_CHOICES",
+    "CHUNKS_CHOICES",
+    "PresetDefault",
+    "DEFAULT_PROPERTY_LOCAL",
+    "ColumnRecipe",
+    "column_recipe",
+    "parse_walls",
+    "ReaderConfig",
+]
+
+#: LAMMPS unit systems -> (metres per length unit, newtons per force unit, kg per mass unit, s per time unit).
+UNIT_SYSTEMS: dict[str, tuple[float, float, float, float]] = {
+    "si": (1.0, 1.0, 1.0, 1.0),
+    "cgs": (1.0e-2, 1.0e-5, 1.0e-3, 1.0),
+    "micro": (1.0e-6, 1.0e-9, 1.0e-15, 1.0e-6),
+    "nano": (1.0e-9, 1.0e-12, 1.0e-21, 1.0e-9),
+}
+#: What to do with a negative (tensile) normal force: set it to 0, drop the contact, or refuse the file.
+TENSILE_CHOICES = ("clip", "drop", "raise")
+#: ``chunks``: None (read into memory) or "snapshot" (lazy, one dask chunk per snapshot).
+CHUNKS_CHOICES = (None, "snapshot")
+#: Wall names accepted by ``walls=`` -> wall id of the canonical dataset.
+WALL_NAMES = {**WALL_IDS, "piston": -2}
+
+
+class PresetDefault(str):
+    """A default option value that a preset may replace (a user-given value of the same text may not)."""
+
+    __slots__ = ()
+
+
+#: The default of ``property_local``: ``compute property/local patom1 patom2``.
+DEFAULT_PROPERTY_LOCAL = PresetDefault("patom1 patom2")
+
+
+@dataclasses.dataclass(frozen=True)
+class ColumnRecipe:
+    """What the columns of a ``dump local`` file are, as the user (or a preset) said.
+
+    The ``*_local`` fields are the options as given (strings or lists, for
+    provenance); :attr:`pair_local_words` etc. are the checked keyword lists
+    that :func:`granstat_lammps.columns.resolve_columns` takes.
+    """
+
+    pair_local: str | list | None
+    property_local: str | list | None
+    pair_gran_local: str | list | None
+    pair_style: str
+    pair_local_words: list[str] | None
+    property_local_words: list[str] | None
+    pair_gran_local_words: list[str] | None
+
+
+def _given_or_preset(value, recipe: Mapping, key: str):
+    """The user's value, or the preset's where the user gave none.
+
+    "None given" is ``None`` for the options whose default is None, and the
+    :class:`PresetDefault` for ``property_local`` (whose None the user types
+    to say "no compute property/local").
+    """
+    unset = isinstance(value, PresetDefault) if key == "property_local" else value is None
+    return recipe.get(key, value) if unset else value
+
+
+def column_recipe(
+    *,
+    pair_local=None,
+    property_local=DEFAULT_PROPERTY_LOCAL,
+    pair_gran_local=None,
+    preset: str | None = None,
+    pair_style: str | None = None,
+) -> ColumnRecipe:
+    """Resolve a preset and check the keyword lists (one function for every reader).
+
+    Parameters
+    ----------
+    pair_local, property_local, pair_gran_local : str or list of str, optional
+        The keyword lists of ``compute pair/local``, ``compute property/local``
+        and the LIGGGHTS ``compute pair/gran/local`` groups.
+        ``property_local=None`` says there is no ``compute property/local``.
+    preset : str, optional
+        A name of :data:`granstat_lammps.columns.PRESETS`; it sets the options
+        the user did not give (``None``, or ``property_local`` left at its
+        default), never one the user gave (``property_local=None`` included).
+    pair_style : str, optional
+        Which pair style wrote the file (the meaning of ``pN``); default
+        ``"granular"``.
+
+    Returns
+    -------
+    ColumnRecipe
+
+    Raises
+    ------
+    InputError
+        Naming the parameter: an unknown preset, pair style, keyword or group,
+        or both ``pair_local`` and ``pair_gran_local``.
+    """
+    if preset is not None:
+        if preset not in _columns.PRESETS:
+            raise InputError(f"unknown preset {preset!r}; known: {', '.join(_columns.PRESETS)}",
+                             parameter="preset")
+        recipe = _columns.PRESETS[preset]
+        pair_local = _given_or_preset(pair_local, recipe, "pair_local")
+        property_local = _given_or_preset(property_local, recipe, "property_local")
+        pair_gran_local = _given_or_preset(pair_gran_local, recipe, "pair_gran_local")
+        pair_style = _given_or_preset(pair_style, recipe, "pair_style")
+    if pair_style is None:
+        pair_style = "granular"
+    if pair_style not in _columns.PAIR_STYLE_EXTRAS:
+        raise InputError(f"unknown pair_style {pair_style!r}; known: {', '.join(_columns.PAIR_STYLE_EXTRAS)}",
+                         parameter="pair_style")
+    pair_words = _columns.split_keywords(pair_local, "pair_local") if pair_local is not None else None
+    property_words = (_columns.split_keywords(property_local, "property_local")
+                      if property_local is not None else None)
+    gran_words = (_columns.split_keywords(pair_gran_local, "pair_gran_local")
+                  if pair_gran_local is not None else None)
+    if pair_words:
+        _columns.pair_local_fields(pair_words, pair_style)
+    if property_words:
+        _columns.property_local_fields(property_words)
+    if gran_words:
+        bad = [w for w in gran_words if w not in _columns.PAIR_GRAN_LOCAL_GROUPS]
+        if bad:
+            raise InputError(f"unknown compute pair/gran/local group(s) {', '.join(bad)}; known: "
+                             f"{', '.join(_columns.PAIR_GRAN_LOCAL_GROUPS)}", parameter="pair_gran_local")
+    if pair_words and gran_words:
+        raise InputError("give pair_local (LAMMPS) or pair_gran_local (LIGGGHTS), not both",
+                         parameter="pair_gran_local")
+    if isinstance(property_local, PresetDefault):  # from here on a plain value (provenance, JSON)
+        property_local = str(property_local)
+    return ColumnRecipe(pair_local, property_local, pair_gran_local, pair_style, pair_words, property_words,
+                        gran_words)
+
+
+def parse_walls(value) -> dict[str, int]:
+    """The ``walls`` option -> {fix id: wall id}.
+
+    Parameters
+    ----------
+    value : str or mapping or None
+        ``"wb=bottom wt=top"`` (pairs separated by blanks or commas), or
+        ``{"wb": "bottom", "wt": -2}``; a ``f_`` prefix of a fix id is dropped.
+        Walls are named (bottom, top, piston, left, right, other) or numbered
+        (-1 .. -5, the wall ids of the canonical dataset).
+
+    Returns
+    -------
+    dict
+        Fix id -> wall id (empty for None).
+    """
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        pairs = [p for p in re.split(r"[\s,]+", value.strip()) if p]
+        items = []
+        for pair in pairs:
+            key, sep, name = pair.partition("=")
+            if not sep:
+                raise InputError(f"walls: expected FIX=WALL pairs (e.g. 'wb=bottom wt=top'), got {pair!r}",
+                                 parameter="walls")
+            items.append((key, name))
+    elif isinstance(value, Mapping):
+        items = list(value.items())
+    else:
+        raise InputError("walls must be a mapping or a 'FIX=WALL ...' string", parameter="walls")
+    out = {}
+    for key, name in items:
+        key = str(key)
+        key = key[2:] if key.startswith("f_") else key
+        if isinstance(name, (int, np.integer)) or (isinstance(name, str) and re.fullmatch(r"-?\d+", name)):
+            wall = int(name)
+        elif str(name).lower() in WALL_NAMES:
+            wall = WALL_NAMES[str(name).lower()]
+        else:
+            raise InputError(f"walls: unknown wall {name!r}; use bottom, top, piston, left, right, other or -1..-5",
+                             parameter="walls")
+        if not -5 <= wall <= -1:
+            raise InputError(f"walls: wall ids are -1..-5, got {wall}", parameter="walls")
+        out[key] = wall
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class ReaderConfig:
+    """Everything a reader needs to turn the files into snapshots, checked.
+
+    Attributes
+    ----------
+    path : str
+        The ``dump local`` file or ``*`` series.
+    recipe : ColumnRecipe
+        What the columns are.
+    columns : dict or None
+        The explicit ``columns=`` map (header name or 1-based number -> keyword or field).
+    atoms : str or None
+        The companion ``dump custom`` file or series.
+    walls : dict
+        Fix id -> wall id, from :func:`parse_walls`.
+    units : str or None
+        The unit system the user gave (None: the file's ``ITEM: UNITS``, else si).
+    truncated : {"raise", "drop"}
+        What a truncated last frame is.
+    tensile : {"clip", "drop", "raise"}
+        What a negative normal force is.
+    """
+
+    path: str
+    recipe: ColumnRecipe
+    columns: dict | None
+    atoms: str | None
+    walls: dict
+    units: str | None
+    truncated: str
+    tensile: str

@@ -1,0 +1,142 @@
+"""Reading the files into snapshots: the walk over the frames, and the dataset the snapshots make.
+
+Both readers run the same steps: :func:`walk_frames` yields each contact frame
+with its column map, its atom frame (joined by timestep) and its unit system;
+:func:`granstat_lammps.contacts.contact_snapshot` turns it into a snapshot;
+:func:`build_dataset` makes the canonical dataset of the snapshots with the
+reading's ``lammps_*`` attributes.  :func:`read_eager` does it all in memory;
+:func:`granstat_lammps.lazy.read_lazy` keeps only the counts and builds each
+snapshot again when its dask chunk is computed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import xarray as xr
+
+from granstat.dataset import from_snapshots
+from granstat.errors import InputError
+from granstat_lammps import columns as _columns
+from granstat_lammps._warnings import warn_user
+from granstat_lammps.atoms import AtomFrame, AtomFrameJoin, particle_data
+from granstat_lammps.contacts import ReadState, contact_snapshot
+from granstat_lammps.dump import Frame, iter_frames
+from granstat_lammps.options import UNIT_SYSTEMS, ReaderConfig
+
+__all__ = ["walk_frames", "dataset_attrs", "build_dataset", "read_eager"]
+
+
+def walk_frames(config: ReaderConfig, state: ReadState) -> Iterator[tuple[Frame, dict, AtomFrame | None, tuple]]:
+    """Yield ``(frame, mapping, atoms, units)`` for each snapshot of the files.
+
+    One frame (and one atom frame) at a time: memory is bounded by a snapshot.
+
+    Parameters
+    ----------
+    config : ReaderConfig
+        The checked options.
+    state : ReadState
+        Updated: the previous timestep, the unit systems used, the units warning.
+
+    Yields
+    ------
+    frame : Frame
+        The contact frame.
+    mapping : dict
+        Field -> column position of its header (resolved once per distinct header).
+    atoms : AtomFrame or None
+        The atom frame of its timestep.
+    units : tuple of float
+        (m, N, kg, s) per unit of the files: ``units=``, else the file's
+        ``ITEM: UNITS``, else si.
+
+    Raises
+    ------
+    InputError
+        Naming file, line and timestep: timesteps not increasing, unknown
+        units, an atom file without the frame's timestep.
+    """
+    recipe = config.recipe
+    atom_join = AtomFrameJoin(config.atoms, config.truncated) if config.atoms is not None else None
+    mapping_cache: dict[tuple, dict[str, int]] = {}
+    for frame in iter_frames(config.path, truncated=config.truncated):
+        key = tuple(frame.columns)
+        if key not in mapping_cache:
+            mapping_cache[key] = _columns.resolve_columns(
+                frame.columns,
+                pair_local=recipe.pair_local_words,
+                property_local=recipe.property_local_words,
+                pair_gran_local=recipe.pair_gran_local_words,
+                explicit=config.columns,
+                pair_style=recipe.pair_style,
+                file=frame.file,
+            )
+        previous = state.previous_timestep
+        if previous is not None and frame.timestep <= previous:
+            what = "the same frame twice?" if frame.timestep == previous else "timesteps go backwards:"
+            raise InputError(f"timestep {frame.timestep} follows timestep {previous} ({what} frames must "
+                             f"come in increasing timesteps; a restart that resets the step counter belongs "
+                             f"in a file of its own)", file=frame.file, line=frame.line, timestep=frame.timestep)
+        state.previous_timestep = frame.timestep
+        if config.units is not None and frame.units is not None and frame.units != config.units \
+                and not state.units_warned:
+            state.units_warned = True
+            warn_user(f"{frame.file}:{frame.line}: the file says ITEM: UNITS {frame.units} but units="
+                      f"{config.units!r} was given: the option wins (values read as {config.units!r})")
+        units = config.units or frame.units or "si"
+        state.units_used.add(units)
+        if units not in UNIT_SYSTEMS:
+            raise InputError(f"ITEM: UNITS {units!r} is not supported ({', '.join(UNIT_SYSTEMS)})",
+                             file=frame.file, line=frame.line, timestep=frame.timestep)
+        atoms = atom_join.frame_at(frame, UNIT_SYSTEMS[units]) if atom_join is not None else None
+        yield frame, mapping_cache[key], atoms, UNIT_SYSTEMS[units]
+
+
+def dataset_attrs(config: ReaderConfig, state: ReadState) -> dict:
+    """The ``lammps_*`` attributes of the dataset: pair style, what was counted and dropped, units, walls."""
+    attrs = {
+        "lammps_pair_style": config.recipe.pair_style,
+        "lammps_tensile_contacts": state.tensile,
+        "lammps_tensile_handling": config.tensile,
+        "lammps_zero_force_rows_dropped": state.zero,
+        "lammps_duplicate_pairs_dropped": state.duplicates,
+        "lammps_units": ", ".join(sorted(state.units_used)),
+    }
+    if state.wall_info:
+        attrs["lammps_walls"] = {k: v["wall"] for k, v in state.wall_info.items()}
+    return attrs
+
+
+def build_dataset(snapshots: list[dict], particles: dict | None, config: ReaderConfig, state: ReadState, *,
+                  source: str, source_options: dict) -> xr.Dataset:
+    """The canonical dataset of the snapshots (not validated: the source's ``read`` validates it once).
+
+    Warns (:class:`granstat.errors.GranstatWarning`) when contacts had a
+    tensile normal force, saying what was done with them.
+    """
+    if not snapshots:
+        raise InputError("no frames in the file", file=config.path)
+    if any("applied_load" in s for s in snapshots):
+        for s in snapshots:
+            s.setdefault("applied_load", 0.0)
+    if state.tensile:
+        done = "set them to 0" if config.tensile == "clip" else "dropped them"
+        warn_user(f"{config.path}: {state.tensile} contact(s) had a negative (tensile) normal force; "
+                  f"tensile={config.tensile!r} {done}")
+    return from_snapshots(snapshots, particles=particles, source=source, source_options=source_options,
+                          attrs=dataset_attrs(config, state), check=False)
+
+
+def read_eager(config: ReaderConfig, *, source: str, source_options: dict) -> xr.Dataset:
+    """Every snapshot of the files, in memory, as the canonical dataset (not yet validated)."""
+    state = ReadState()
+    snapshots = []
+    atom_frames = []
+    for frame, mapping, atoms, units in walk_frames(config, state):
+        if atoms is not None:
+            atom_frames.append(atoms)
+        snapshots.append(contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile,
+                                          walls=config.walls))
+    particles = particle_data(atom_frames) if atom_frames else None
+    return build_dataset(snapshots, particles, config, state, source=source, source_options=source_options)
