@@ -13,6 +13,11 @@ blanks) in /tmp (never in the repository), then reads every snapshot with
 * granstat's whole source (``gs.load(..., source="lammps", preset=...)``:
   parsing plus the column interpretation and the canonical dataset).
 
+OVITO is skipped when it is not installed.  ``--baseline DIR`` adds a fourth
+reading: ``gs.load`` of another granstat tree (e.g. a ``git worktree`` of
+``main``), run with ``DIR`` and ``DIR/plugins`` first on ``PYTHONPATH``, so a
+change to the reader is measured against the code before it in the same run.
+
 Each reading runs in its own fresh Python process (so peak RSS is that
 reader's), interleaved over the repetitions, with the numba kernels compiled
 and the imports done before the clock starts.  Prints MB/s (wall clock) and
@@ -21,11 +26,13 @@ clock on a shared machine) for each, the ratios granstat / OVITO, and the
 peak RSS; ``--json`` prints one JSON object.
 
     python benchmarks/lammps_read.py --mb 200 --repeat 3
+    python benchmarks/lammps_read.py --mb 100 --repeat 7 --baseline /path/to/granstat-main
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import statistics
@@ -104,17 +111,19 @@ _RUNNER = textwrap.dedent(r"""
         import numpy as np
         from granstat_lammps.dump import iter_frames
         import granstat as gs
-        # warm up: imports and the (cached) numba kernel, on a tiny file
+        # warm up: imports and the (cached) numba kernels, on a tiny file of two rows (one row would be
+        # typed as a C-contiguous array, the real frames as Fortran-ordered ones: another compilation)
         tiny = os.path.join(tempfile.mkdtemp(), "tiny.local")
         with open(tiny, "w") as h:
-            h.write("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS ff ff pp\n0 1\n0 1\n0 1\n"
-                    "ITEM: ENTRIES " + sys.argv[3] + "\n" + " ".join(["1"] * 20) + "\n")
+            h.write("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS ff ff pp\n0 1\n0 1\n0 1\n"
+                    "ITEM: ENTRIES " + sys.argv[3] + "\n" + "".join(f"{k} {k} {k + 1} " + " ".join(["1"] * 17) + "\n"
+                                                            for k in (1, 2)))
         import granstat_lammps.dump as dump
         threshold, dump.PARALLEL_ROWS = dump.PARALLEL_ROWS, 1  # load both kernels (and numba's threads)
         list(iter_frames(tiny))
         dump.PARALLEL_ROWS = threshold
         list(iter_frames(tiny))
-        if kind == "granstat-load":  # xarray imports its duck-array modules on first use
+        if kind.startswith("granstat-load"):  # xarray imports its duck-array modules on first use
             gs.load(tiny, source="lammps", preset="lammps-granular")
         before = rss_mb()
         c0 = cpu_s()
@@ -129,15 +138,22 @@ _RUNNER = textwrap.dedent(r"""
             rows = int(ds.sizes["contact"])
             n = int(ds.sizes["snapshot"])
         elapsed = time.perf_counter() - t0
-    print(json.dumps({"kind": kind, "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n, "rows": rows,
+    code = None if kind == "ovito" else os.path.dirname(sys.modules["granstat_lammps"].__file__)
+    print(json.dumps({"kind": kind, "code": code, "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n, "rows": rows,
                       "rss_before_mb": before, "peak_rss_mb": rss_mb()}))
 """)
 
 
-def run_one(kind: str, path: str) -> dict:
+def run_one(kind: str, path: str, baseline: str | None = None) -> dict:
+    """One reading in a fresh process; ``granstat-load-baseline`` runs the tree ``baseline``."""
     extra = json.dumps(OVITO_COLUMNS) if kind == "ovito" else HEADER
+    env = dict(os.environ)
+    if kind == "granstat-load-baseline":
+        tree = os.path.abspath(baseline)
+        env["PYTHONPATH"] = os.pathsep.join([tree, os.path.join(tree, "plugins")] +
+                                            ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     out = subprocess.run([sys.executable, "-c", _RUNNER, kind, path, extra], capture_output=True, text=True,
-                         check=False, timeout=1800)
+                         check=False, timeout=1800, env=env)
     if out.returncode != 0:
         raise RuntimeError(f"{kind} failed:\n{out.stderr[-3000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -151,26 +167,34 @@ def main(argv=None) -> int:
     parser.add_argument("--keep", action="store_true", help="keep the synthetic file")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--no-load", action="store_true", help="skip the whole-source (gs.load) reading")
+    parser.add_argument("--baseline", metavar="DIR", help="also time gs.load of the granstat tree DIR")
     args = parser.parse_args(argv)
+    if args.baseline is not None and args.no_load:
+        parser.error("--baseline compares gs.load: drop --no-load")
+    has_ovito = importlib.util.find_spec("ovito") is not None
 
     folder = tempfile.mkdtemp(prefix="granstat-bench-", dir="/tmp")
     path = os.path.join(folder, "contacts.dump")
     frames, size = make_file(path, args.mb, args.rows)
     size_mb = size / 1e6
-    kinds = ["ovito", "granstat-parser"] + ([] if args.no_load else ["granstat-load"])
+    kinds = (["ovito"] if has_ovito else []) + ["granstat-parser"] + ([] if args.no_load else ["granstat-load"])
+    if args.baseline is not None:
+        kinds.append("granstat-load-baseline")
     results: dict[str, list[dict]] = {k: [] for k in kinds}
     try:
         for _ in range(args.repeat):
             for kind in kinds:  # interleaved: the machine is shared and noisy
-                results[kind].append(run_one(kind, path))
+                results[kind].append(run_one(kind, path, args.baseline))
     finally:
         if not args.keep:
             os.unlink(path)
             os.rmdir(folder)
     summary = {"file_mb": size_mb, "frames": frames, "rows_per_frame": args.rows, "columns": 20,
-               "repeat": args.repeat, "machine": "2-core x86_64 VM, shared with other jobs"}
+               "repeat": args.repeat, "machine": "2-core x86_64 VM, shared with other jobs", "ovito": has_ovito}
     for kind, runs in results.items():
         seconds = [r["seconds"] for r in runs]
+        codes = {r["code"] for r in runs}
+        assert len(codes) == 1, (kind, codes)
         assert all(r["frames"] == frames for r in runs), (kind, runs)
         summary[kind] = {
             "seconds_median": statistics.median(seconds),
@@ -181,16 +205,21 @@ def main(argv=None) -> int:
             "mb_per_cpu_s_median": size_mb / statistics.median(r["cpu_seconds"] for r in runs),
             "peak_rss_mb": max(r["peak_rss_mb"] for r in runs),
             "rss_before_read_mb": min(r["rss_before_mb"] for r in runs),
+            "code": codes.pop(),
         }
-    per_run = [g["seconds"] / o["seconds"] for g, o in zip(results["granstat-parser"], results["ovito"])]
-    summary["speed_ratio_parser_vs_ovito_median"] = statistics.median([1 / r for r in per_run])
-    summary["cpu_ratio_parser_vs_ovito_median"] = statistics.median(
-        [o["cpu_seconds"] / g["cpu_seconds"] for g, o in zip(results["granstat-parser"], results["ovito"])])
-    if "granstat-load" in results:
-        summary["speed_ratio_load_vs_ovito_median"] = statistics.median(
-            [o["seconds"] / g["seconds"] for g, o in zip(results["granstat-load"], results["ovito"])])
-        summary["cpu_ratio_load_vs_ovito_median"] = statistics.median(
-            [o["cpu_seconds"] / g["cpu_seconds"] for g, o in zip(results["granstat-load"], results["ovito"])])
+
+    def ratio(fast: str, slow: str, key: str) -> float:  # speed of `fast` over `slow`, median of per-run ratios
+        return statistics.median([s[key] / f[key] for f, s in zip(results[fast], results[slow])])
+
+    pairs = []
+    if has_ovito:
+        pairs += [("parser", "granstat-parser", "ovito")] + ([] if args.no_load else [("load", "granstat-load", "ovito")])
+    if args.baseline is not None:
+        pairs.append(("load_vs_baseline", "granstat-load", "granstat-load-baseline"))
+    for label, fast, slow in pairs:
+        name = label if label == "load_vs_baseline" else f"{label}_vs_ovito"
+        summary[f"speed_ratio_{name}_median"] = ratio(fast, slow, "seconds")
+        summary[f"cpu_ratio_{name}_median"] = ratio(fast, slow, "cpu_seconds")
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0
@@ -201,13 +230,13 @@ def main(argv=None) -> int:
         print(f"{kind:16s} {s['mb_per_s_median']:7.1f} MB/s median ({s['mb_per_s_best']:.1f} best), "
               f"{s['mb_per_cpu_s_median']:.1f} MB per CPU-second  "
               f"peak RSS {s['peak_rss_mb']:.0f} MB (before reading {s['rss_before_read_mb']:.0f} MB)")
-    print(f"ratio granstat parser / OVITO (speed, median of per-run ratios): "
-          f"{summary['speed_ratio_parser_vs_ovito_median']:.2f} wall clock, "
-          f"{summary['cpu_ratio_parser_vs_ovito_median']:.2f} CPU time")
-    if "granstat-load" in results:
-        print(f"ratio granstat gs.load / OVITO (speed, median of per-run ratios): "
-              f"{summary['speed_ratio_load_vs_ovito_median']:.2f} wall clock, "
-              f"{summary['cpu_ratio_load_vs_ovito_median']:.2f} CPU time")
+    if not has_ovito:
+        print("OVITO is not installed: no OVITO reading (pip install ovito)")
+    for label, fast, slow in pairs:
+        name = label if label == "load_vs_baseline" else f"{label}_vs_ovito"
+        print(f"ratio {fast} / {slow} (speed, median of per-run ratios): "
+              f"{summary[f'speed_ratio_{name}_median']:.2f} wall clock, "
+              f"{summary[f'cpu_ratio_{name}_median']:.2f} CPU time")
     return 0
 
 
