@@ -118,10 +118,13 @@ _RUNNER = textwrap.dedent(r"""
             h.write("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS ff ff pp\n0 1\n0 1\n0 1\n"
                     "ITEM: ENTRIES " + sys.argv[3] + "\n" + "".join(f"{k} {k} {k + 1} " + " ".join(["1"] * 17) + "\n"
                                                             for k in (1, 2)))
-        import granstat_lammps.dump as dump
-        threshold, dump.PARALLEL_ROWS = dump.PARALLEL_ROWS, 1  # load both kernels (and numba's threads)
+        try:
+            import granstat_lammps.rows as knobs
+        except ImportError:  # a tree from before the row parser had its own module (--baseline)
+            import granstat_lammps.dump as knobs
+        threshold, knobs.PARALLEL_ROWS = knobs.PARALLEL_ROWS, 1  # load both kernels (and numba's threads)
         list(iter_frames(tiny))
-        dump.PARALLEL_ROWS = threshold
+        knobs.PARALLEL_ROWS = threshold
         list(iter_frames(tiny))
         if kind.startswith("granstat-load"):  # xarray imports its duck-array modules on first use
             gs.load(tiny, source="lammps", preset="lammps-granular")
@@ -139,7 +142,8 @@ _RUNNER = textwrap.dedent(r"""
             n = int(ds.sizes["snapshot"])
         elapsed = time.perf_counter() - t0
     code = None if kind == "ovito" else os.path.dirname(sys.modules["granstat_lammps"].__file__)
-    print(json.dumps({"kind": kind, "code": code, "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n, "rows": rows,
+    print(json.dumps({"kind": kind, "code": code, "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n,
+                      "rows": rows,
                       "rss_before_mb": before, "peak_rss_mb": rss_mb()}))
 """)
 
@@ -213,7 +217,9 @@ def main(argv=None) -> int:
 
     pairs = []
     if has_ovito:
-        pairs += [("parser", "granstat-parser", "ovito")] + ([] if args.no_load else [("load", "granstat-load", "ovito")])
+        pairs.append(("parser", "granstat-parser", "ovito"))
+        if not args.no_load:
+            pairs.append(("load", "granstat-load", "ovito"))
     if args.baseline is not None:
         pairs.append(("load_vs_baseline", "granstat-load", "granstat-load-baseline"))
     for label, fast, slow in pairs:

@@ -246,11 +246,12 @@ def test_offset_index_and_random_access(tmp_path):
 
 @pytest.mark.parametrize("parallel_rows", [20000, 1])
 def test_frames_larger_than_the_read_buffer(tmp_path, monkeypatch, parallel_rows):
-    import granstat_lammps.dump as dump
+    import granstat_lammps.rows as rows_module
+    import granstat_lammps.stream as stream
 
-    monkeypatch.setattr(dump, "_CHUNK", 64)  # every frame spans many buffer refills
-    monkeypatch.setattr(dump, "PARALLEL_ROWS", parallel_rows)  # 1: the threaded kernel
-    monkeypatch.setattr(dump, "CHUNK_BYTES", 100)  # ... over many byte ranges of a frame
+    monkeypatch.setattr(stream, "READ_CHUNK", 64)  # every frame spans many buffer refills
+    monkeypatch.setattr(rows_module, "PARALLEL_ROWS", parallel_rows)  # 1: the threaded kernel
+    monkeypatch.setattr(rows_module, "CHUNK_BYTES", 100)  # ... over many byte ranges of a frame
     text = "".join(frame_text(t, rows(40, seed=t)) for t in range(3))
     path = write(tmp_path, text, "dump.local.gz")
     frames = list(iter_frames(path))
@@ -447,10 +448,10 @@ def test_open_dask_is_lazy_and_matches_eager(tmp_path):
 
 
 def test_parallel_kernel_reports_the_first_bad_row(tmp_path, monkeypatch):
-    import granstat_lammps.dump as dump
+    import granstat_lammps.rows as rows_module
 
-    monkeypatch.setattr(dump, "PARALLEL_ROWS", 1)
-    monkeypatch.setattr(dump, "CHUNK_BYTES", 64)  # the bad rows fall in different byte ranges
+    monkeypatch.setattr(rows_module, "PARALLEL_ROWS", 1)
+    monkeypatch.setattr(rows_module, "CHUNK_BYTES", 64)  # the bad rows fall in different byte ranges
     good = rows(50)
     bad = [list(r) for r in good]
     bad[30][2] = "x"
@@ -467,17 +468,17 @@ def test_threaded_kernel_only_from_threads_where_numba_allows_it(monkeypatch):
 
     import numba
 
-    import granstat_lammps.dump as dump
+    import granstat_lammps.rows as rows_module
 
     seen = {}
 
     def probe(layer):
         monkeypatch.setattr(numba, "threading_layer", lambda: layer)
-        thread = threading.Thread(target=lambda: seen.__setitem__(layer, dump._threads_allowed()))
+        thread = threading.Thread(target=lambda: seen.__setitem__(layer, rows_module.threads_allowed()))
         thread.start()
         thread.join()
 
     for layer in ("workqueue", "tbb", "omp"):
         probe(layer)
     assert seen == {"workqueue": False, "tbb": True, "omp": True}
-    assert dump._threads_allowed()  # the main thread always may
+    assert rows_module.threads_allowed()  # the main thread always may

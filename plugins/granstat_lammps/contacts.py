@@ -36,8 +36,9 @@ from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 from granstat_lammps import _kernels
 from granstat_lammps import columns as _columns
-from granstat_lammps.atoms import AtomFrame, particle_ids, wall_contacts
+from granstat_lammps.atoms import AtomFrame, particle_ids
 from granstat_lammps.dump import Frame
+from granstat_lammps.walls import wall_contacts
 
 __all__ = ["ReadState", "contact_snapshot", "check_overlaps", "NEGATIVE_OVERLAP_SHARE"]
 
@@ -56,7 +57,7 @@ class ReadState:
         Contacts with a negative normal force; rows with zero normal and
         tangential force (dropped); repeated pairs (dropped).
     wall_info : dict
-        Wall fix id -> {"wall", "walls", "layout"} (:func:`granstat_lammps.atoms.wall_contacts`).
+        Wall fix id -> {"wall", "walls", "layout"} (:func:`granstat_lammps.walls.wall_contacts`).
     units_used : set of str
         The unit systems the frames were read in.
     previous_timestep : int or None

@@ -38,7 +38,7 @@ from collections.abc import Mapping
 
 from granstat.errors import InputError
 from granstat.sources import ForceSource
-from granstat_lammps.dump import TRUNCATED_CHOICES, expand_series, open_binary
+from granstat_lammps.dump import TRUNCATED_CHOICES
 from granstat_lammps.options import (
     CHUNKS_CHOICES,
     DEFAULT_PROPERTY_LOCAL,
@@ -49,6 +49,7 @@ from granstat_lammps.options import (
     parse_walls,
 )
 from granstat_lammps.reader import read_eager
+from granstat_lammps.stream import expand_series, open_binary
 
 __all__ = ["LammpsSource", "UNIT_SYSTEMS"]
 

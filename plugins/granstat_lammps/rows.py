@@ -1,0 +1,165 @@
+"""The rows of a frame: found, then parsed into one float64 array by the numba kernels.
+
+:func:`read_rows` scans for the ``count`` line ends (eight bytes at a time),
+then parses every number of the block in one pass, serially or split into byte
+ranges for numba's threads (frames of :data:`PARALLEL_ROWS` rows or more);
+tokens off the fast path are parsed again with ``strtod`` (correctly rounded).
+A bad row is an :class:`~granstat.InputError` naming file, line, column and
+timestep; rows missing at the end of the file raise
+:class:`~granstat_lammps.stream.TruncatedInput`.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from granstat.errors import InputError
+from granstat_lammps import _kernels
+from granstat_lammps.stream import ByteStream, TruncatedInput
+
+__all__ = ["PARALLEL_ROWS", "CHUNK_BYTES", "threads_allowed", "read_rows", "skip_rows"]
+
+#: Frames with at least this many rows are parsed by several numba threads.
+PARALLEL_ROWS = 20000
+#: Bytes of a frame's block parsed by one task of the threaded kernel (at most 64 tasks a frame).
+CHUNK_BYTES = 1 << 19
+
+
+def threads_allowed() -> bool:
+    """Whether this thread may launch numba's threaded kernel.
+
+    Always from the main thread.  From other threads (dask's workers reading
+    lazy chunks side by side) only when numba's threading layer is already
+    chosen and is one that allows concurrent launches (tbb, omp): the
+    ``workqueue`` layer aborts the process on concurrent parallel calls.
+    """
+    if threading.current_thread() is threading.main_thread():
+        return True
+    try:
+        import numba
+
+        return numba.threading_layer() in ("tbb", "omp")
+    except (ValueError, ImportError):  # no threaded kernel has run yet: do not choose the layer from here
+        return False
+
+
+def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label: str) -> np.ndarray:
+    """Parse the ``count`` rows of a frame that start at the stream's position.
+
+    Parameters
+    ----------
+    stream : ByteStream
+        Positioned at the first row; left after the last one.
+    count, n_cols : int
+        Rows (the frame's ``NUMBER OF``) and columns (its header).
+    timestep : int
+        For the error messages.
+    label : str
+        The word after ``NUMBER OF`` (ENTRIES, ATOMS, ...), for the messages.
+
+    Returns
+    -------
+    ndarray, shape (count, n_cols), float64, Fortran order
+        Columns contiguous: the readers take the frame column by column.
+
+    Raises
+    ------
+    InputError
+        At the first bad row (wrong number of fields, a value that is not a
+        number, an ITEM: line before ``count`` rows).
+    TruncatedInput
+        When the file ends before ``count`` rows.
+    """
+    s = stream
+    if count == 0:
+        return np.empty((0, n_cols), dtype=np.float64, order="F")
+    # Nothing of the size of ``count`` is allocated before ``count`` rows were found: a header that
+    # claims 10^12 entries is a truncated frame, not a MemoryError.
+    found = 0
+    block_start = s.pos
+    scan = s.pos
+    while True:
+        more, scan = _kernels.find_line_ends_count(s.arr, scan, s.n, count - found)
+        found += more
+        if found == count:
+            end = scan - 1  # the newline of the last row
+            break
+        if s.eof:
+            if scan < s.n and s.tail_bytes(scan).strip():  # a last line without a newline
+                found += 1
+                if found == count:
+                    end = s.n
+                    break
+            s.line += found
+            raise TruncatedInput(f"the file ends after {found} of the {count} rows of {label}")
+        old = block_start
+        block_start = s.grow(block_start)
+        scan -= old - block_start
+    view = s.arr
+    out = np.empty((count, n_cols), dtype=np.float64, order="F")  # columns contiguous: read by column after
+    status = np.empty(count, dtype=np.int8)
+    cols = np.empty(count, dtype=np.int64)
+    exact = np.empty(count, dtype=np.int8)
+    ends = np.empty(count, dtype=np.int64)
+    if count >= PARALLEL_ROWS and threads_allowed():
+        chunks = max(1, min(count, (end - block_start) // CHUNK_BYTES + 1, 64))
+        _kernels.parse_block_parallel(view, block_start, end, out, status, cols, exact, ends, chunks,
+                                      _kernels.POW10)
+    else:
+        _kernels.parse_block_serial(view, block_start, end, out, status, cols, exact, ends, 1, _kernels.POW10)
+    bad = np.flatnonzero(status)
+    if bad.size:
+        row = int(bad[0])
+        start = block_start if row == 0 else int(ends[row - 1]) + 1
+        _row_error(s.path, int(status[row]), int(cols[row]), row, s.tail_bytes(start, int(ends[row])),
+                   s.line + row, count, n_cols, timestep, label)
+    last = int(ends[-1])
+    s.pos = last + 1 if last < s.n else last
+    s.line += count
+    s.release()
+    if not exact.all():  # a token off the fast path: re-parse with strtod (correctly rounded)
+        values = np.fromstring(s.tail_bytes(block_start, s.pos), sep=" ")
+        if values.size == count * n_cols:
+            out[...] = values.reshape(count, n_cols)
+    return out
+
+
+def _row_error(path, status, col, row, text, line_no, count, n_cols, timestep, label):
+    """Raise the InputError of the parser's status for a bad row."""
+    shown = text.strip()[:80].decode(errors="replace")
+    if status == 2:
+        raise InputError(f"row has {col} fields, the header names {n_cols}: {shown!r}",
+                         file=path, line=line_no, timestep=timestep)
+    if status == 3:
+        raise InputError(f"row has more than the {n_cols} fields the header names: {shown!r}",
+                         file=path, line=line_no, timestep=timestep)
+    if status == 4:
+        words = text.split()
+        bad = words[col].decode(errors="replace") if col < len(words) else "?"
+        raise InputError(f"value {bad!r} is not a number (field {col + 1} of {n_cols})",
+                         file=path, line=line_no, column=col + 1, timestep=timestep)
+    if status == 5:
+        raise InputError(
+            f"NUMBER OF {label} says {count} rows but the frame has only {row} "
+            f"(an ITEM: line comes after row {row})",
+            file=path, line=line_no, timestep=timestep)
+    raise AssertionError(f"unknown parser status {status}")
+
+
+def skip_rows(stream: ByteStream, count: int, label: str) -> None:
+    """Move the stream past ``count`` rows without parsing them (the offset index)."""
+    s = stream
+    left = count
+    while left:
+        done, pos = _kernels.find_line_ends_count(s.arr, s.pos, s.n, left)
+        s.pos = pos
+        s.line += done
+        left -= done
+        if left and not s.fill():
+            if left == 1 and s.n and s.arr[s.n - 1] != 10:  # last line without a newline
+                s.line += 1
+                s.pos = s.n
+                return
+            raise TruncatedInput(f"the file ends after {count - left} of the {count} rows of {label}")
