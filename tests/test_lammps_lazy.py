@@ -244,3 +244,23 @@ def test_opening_lazily_keeps_no_snapshot_in_memory(tmp_path):
     assert eager.nbytes > 5e6  # 160 000 contacts
     assert peak < 0.4 * eager.nbytes and held < 0.3 * eager.nbytes, (held, peak, eager.nbytes)  # graph, counts
     np.testing.assert_array_equal(lazy.normal_force.values, eager.normal_force.values)
+
+
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_warnings_name_the_line_of_the_caller_in_both_readers(tmp_path, chunks):
+    """The tensile, units and truncated-frame warnings point at the user's gs.load line, eager or lazy."""
+    path = synthetic(tmp_path)
+    with open(path, "a") as handle:  # a last frame cut short, and a unit system the option overrides
+        handle.write("ITEM: UNITS\ncgs\nITEM: TIMESTEP\n900\nITEM: NUMBER OF ENTRIES\n5\n")
+    text = open(path).read().replace("ITEM: TIMESTEP\n0\n", "ITEM: UNITS\ncgs\nITEM: TIMESTEP\n0\n", 1)
+    with open(path, "w") as handle:
+        handle.write(text)
+    with pytest.warns(gs.errors.GranstatWarning) as record:
+        gs.load(path, source="lammps", columns=COLUMNS, chunks=chunks, truncated="drop", units="si")  # this line
+    messages = {w.message.args[0].split(";")[0].split(":")[-1].strip()[:30]: w for w in record}
+    assert len(record) == 3, [str(w.message) for w in record]
+    for w in record:
+        assert w.filename == __file__, (str(w.message), w.filename)
+        assert open(__file__).read().splitlines()[w.lineno - 1].endswith("# this line")
+    assert any("tensile" in str(w.message) for w in record) and any("truncated" in str(w.message) for w in record)
+    assert any("ITEM: UNITS cgs" in str(w.message) for w in record) and messages

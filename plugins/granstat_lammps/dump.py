@@ -144,13 +144,13 @@ class _FrameReader:
     """The item-driven state machine over one file."""
 
     def __init__(self, path: str, *, truncated: str = "raise", offset: int = 0, line: int = 1,
-                 parse: bool = True):
+                 parse: bool = True, mapped: bool = True):
         if truncated not in TRUNCATED_CHOICES:
             raise InputError(f"truncated must be one of {TRUNCATED_CHOICES}, got {truncated!r}",
                              parameter="truncated")
         self.path = path
         self.truncated = truncated
-        self.stream = ByteStream(path, offset=offset, line=line)
+        self.stream = ByteStream(path, offset=offset, line=line, mapped=mapped)
         self.parse = parse
         self.frames_read = 0
         self.last_timestep = None
@@ -359,8 +359,14 @@ def index_frames(path: str, *, truncated: str = "raise") -> list[FrameInfo]:
 
 
 def read_frame_at(info: FrameInfo) -> Frame:
-    """Read the frame an index entry points to."""
-    reader = _FrameReader(info.file, offset=info.offset, line=info.line)
+    """Read the frame an index entry points to.
+
+    The file is read, not memory-mapped: a lazy chunk is read long after the
+    file was indexed, and a file rewritten meanwhile (truncated while a
+    sibling chunk reads it) must give an :class:`~granstat.InputError`, not
+    a crash.
+    """
+    reader = _FrameReader(info.file, offset=info.offset, line=info.line, mapped=False)
     try:
         frame = reader._next_frame()
     finally:

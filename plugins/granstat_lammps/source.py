@@ -15,11 +15,14 @@ LIGGGHTS ``fix wall/gran ... store_force yes`` (3 columns ``f_force_ID[1..3]``))
 
 The modules, in the order the data flow through them:
 
-* :mod:`granstat_lammps.options`: presets, keyword lists, walls, units, checked once;
-* :mod:`granstat_lammps.dump`: the item-driven parser of the text dumps;
+* :mod:`granstat_lammps.stream`, :mod:`granstat_lammps.rows` and
+  :mod:`granstat_lammps.dump`: the bytes of the files, the rows of a frame,
+  and the item-driven parser of the text dumps over them;
 * :mod:`granstat_lammps.columns`: what each column means (keyword lists,
   presets, ``dump_modify colname`` names, or ``columns=``);
-* :mod:`granstat_lammps.atoms`: the atom file joined by timestep, and its wall contacts;
+* :mod:`granstat_lammps.options`: presets, keyword lists, walls, units, checked once;
+* :mod:`granstat_lammps.atoms`: the atom file joined by timestep, and
+  :mod:`granstat_lammps.walls` its wall contacts;
 * :mod:`granstat_lammps.contacts`: the contacts of one frame (forces, branch
   vectors, overlaps, walls), in SI units;
 * :mod:`granstat_lammps.reader`: the walk over the frames and the dataset

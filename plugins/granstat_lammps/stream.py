@@ -81,13 +81,18 @@ def expand_series(pattern: str) -> list[str]:
 class ByteStream:
     """A byte buffer over a (possibly compressed) file, tracking line numbers.
 
-    The bytes live in a NumPy ``uint8`` array filled with ``readinto`` (one
-    copy from the file), so the kernels read them in place; ``n`` bytes are
-    valid, ``pos`` is the read position, ``base`` the file offset of
-    ``arr[0]``.
+    The bytes live in a NumPy ``uint8`` array, so the kernels read them in
+    place: a plain file is memory-mapped (``mapped=True``, no copy), a
+    compressed one (or any file with ``mapped=False``) filled with
+    ``readinto``; ``n`` bytes are valid, ``pos`` is the read position,
+    ``base`` the file offset of ``arr[0]``.
+
+    A mapped file that another process truncates while it is read kills the
+    reader (SIGBUS), where a read just ends early; the lazy chunks, read
+    while the user may rewrite the file, are therefore not mapped.
     """
 
-    def __init__(self, path: str, offset: int = 0, line: int = 1):
+    def __init__(self, path: str, offset: int = 0, line: int = 1, *, mapped: bool = True):
         self.path = path
         self.handle = open_binary(path)
         self.arr = np.empty(0, dtype=np.uint8)
@@ -99,7 +104,8 @@ class ByteStream:
         self.cut = None  # the EOFError of a compressed stream cut short, once seen
         self.mm = None
         self.released = 0
-        if isinstance(self.handle, io.BufferedReader) and not path.lower().endswith((".gz", ".zst", ".zstd")):
+        if mapped and isinstance(self.handle, io.BufferedReader) \
+                and not path.lower().endswith((".gz", ".zst", ".zstd")):
             # a plain file: map it (no copies); pages already parsed are given back as we go
             try:
                 size = os.fstat(self.handle.fileno()).st_size
