@@ -257,10 +257,11 @@ def test_warnings_name_the_line_of_the_caller_in_both_readers(tmp_path, chunks):
         handle.write(text)
     with pytest.warns(gs.errors.GranstatWarning) as record:
         gs.load(path, source="lammps", columns=COLUMNS, chunks=chunks, truncated="drop", units="si")  # this line
-    messages = {w.message.args[0].split(";")[0].split(":")[-1].strip()[:30]: w for w in record}
-    assert len(record) == 3, [str(w.message) for w in record]
+    texts = sorted(str(w.message) for w in record)
+    assert len(texts) == 3, texts
+    for kind in ("ITEM: UNITS cgs", "negative (tensile)", "is truncated"):
+        assert sum(kind in text for text in texts) == 1, (kind, texts)
+    source_lines = open(__file__).read().splitlines()
     for w in record:
         assert w.filename == __file__, (str(w.message), w.filename)
-        assert open(__file__).read().splitlines()[w.lineno - 1].endswith("# this line")
-    assert any("tensile" in str(w.message) for w in record) and any("truncated" in str(w.message) for w in record)
-    assert any("ITEM: UNITS cgs" in str(w.message) for w in record) and messages
+        assert source_lines[w.lineno - 1].endswith("# this line"), (str(w.message), w.lineno)
