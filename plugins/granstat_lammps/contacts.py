@@ -374,6 +374,7 @@ def contact_snapshot(frame: Frame, mapping: dict[str, int], atoms: AtomFrame | N
         snap["tangential_force"] = tangential[sel]
     if frame.time is not None:
         snap["time"] = frame.time * time_unit
+    r_i, r_j = (atoms.radius(ids_i, frame), atoms.radius(ids_j, frame)) if atoms is not None else (None, None)
     overlap = fields.column("overlap")
     if overlap is not None:
         overlap = overlap * length
@@ -381,20 +382,18 @@ def contact_snapshot(frame: Frame, mapping: dict[str, int], atoms: AtomFrame | N
         distance = fields.column("distance")
         distance = _scaled(distance, length) if distance is not None else branch.norm
         if distance is not None:
-            overlap = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame) - distance
+            overlap = r_i + r_j - distance
     if overlap is not None:
         snap["overlap"] = overlap[sel]
     point = fields.vector("contact_")
     if point is not None:  # LIGGGHTS contactPoint
         point = _scaled(point, length)
     elif atoms is not None and branch.vectors is not None and overlap is not None:
-        r_i = atoms.radius(ids_i, frame)
         point = atoms.position(ids_i, frame) - branch.unit * (r_i - overlap / 2)[:, None]
     if atoms is not None:
-        r_sum = atoms.radius(ids_i, frame) + atoms.radius(ids_j, frame)
+        r_sum = r_i + r_j
         if overlap is not None:
-            check_overlaps(overlap[sel], r_sum[sel], frame, mapping,
-                           np.flatnonzero(keep) if sel is not slice(None) else None)
+            check_overlaps(overlap[sel], r_sum[sel], frame, mapping, None if keep.all() else np.flatnonzero(keep))
             rel = overlap[sel] / r_sum[sel]
             if rel.size:
                 snap["mean_relative_overlap"] = float(np.mean(rel))
