@@ -14,7 +14,7 @@ from granstat_lammps.dump import iter_frames
 
 
 def frame(timestep, header, rows, count=None, units=None):
-    lines = ([f"ITEM: UNITS", units] if units else []) + [
+    lines = (["ITEM: UNITS", units] if units else []) + [
         "ITEM: TIMESTEP", str(timestep), "ITEM: NUMBER OF ENTRIES", str(len(rows) if count is None else count),
         "ITEM: BOX BOUNDS ff ff ff", "0 0.1", "0 0.1", "-0.001 0.001", f"ITEM: ENTRIES {header}"]
     return "\n".join(lines + [" ".join(map(str, r)) for r in rows]) + "\n"

@@ -162,7 +162,6 @@ def test_failed_lazy_save_leaves_no_file_behind(tmp_path):
     reopen the removed temporary file in netCDF4's mode "a", which creates it again."""
     path = synthetic(tmp_path, n_frames=3)
     eager = gs.load(path, source="lammps", columns=COLUMNS, tensile="drop")
-    n = eager.sizes["contact"]
 
     def slow_unless_first(block, block_info=None):
         if block_info[0]["array-location"][0][0] == 0:
