@@ -38,7 +38,7 @@ def main(argv=None):
         groups[re.sub(r"_?seed-\d+\.nc$", "", path.rsplit("/", 1)[-1]) or "all"].append(path)
     rows = []
     for case, paths in groups.items():
-        datasets = [gs.open(p) for p in paths]
+        datasets = [gs.load_dataset(p) for p in paths]
         for k in range(datasets[0].sizes["snapshot"]):
             out = gs.fitting.ensemble_selection([ds.granstat.normal_forces(k) for ds in datasets],
                                                 models=args.models.split(","), n_boot=args.boot,

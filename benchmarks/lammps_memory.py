@@ -68,7 +68,7 @@ def same_values(a: str, b: str) -> bool:
 
     import granstat as gs
 
-    x, y = gs.open(a), gs.open(b)
+    x, y = gs.load_dataset(a), gs.load_dataset(b)
     return list(x.variables) == list(y.variables) and all(
         np.array_equal(x[v].values, y[v].values, equal_nan=x[v].dtype.kind == "f") for v in x.variables)
 

@@ -51,7 +51,7 @@ def main(argv=None):
     models = [m.strip() for m in args.models.split(",")]
     rows = []
     for case, paths in groups_of(args.members).items():
-        datasets = [gs.open(p) for p in paths]
+        datasets = [gs.load_dataset(p) for p in paths]
         for k in range(datasets[0].sizes["snapshot"]):
             forces = [ds.granstat.normal_forces(k) for ds in datasets]
             means = np.array([f.mean() for f in forces])

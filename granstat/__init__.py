@@ -6,7 +6,14 @@ distribution P(f) of normalized normal forces f = F/<F>, and compare models.
 >>> import granstat as gs
 >>> gs.sources.available()          # doctest: +SKIP
 ['csv', 'dem', 'lammps']
+
+Datasets on disk are netCDF4 files: :func:`save` writes one,
+:func:`load_dataset` reads it into memory and :func:`open_dataset` opens it
+lazily (the values read when used), as the functions of the same names in
+xarray.
 """
+
+import warnings as _warnings
 
 from granstat import accessor as _accessor  # registers ds.granstat
 from granstat import dataset, sources, special, stats
@@ -16,7 +23,7 @@ from granstat.fitting import fit
 from granstat import plot, plot_style
 from granstat import network
 from granstat._version import __version__
-from granstat.dataset import from_snapshots, open_dataset as open, save, validate
+from granstat.dataset import from_snapshots, load_dataset, open_dataset, save, validate
 from granstat.errors import GranstatWarning, InputError
 from granstat.sources import ForceSource, load, open_source
 from granstat.stats import force_distribution, pooled_force_distribution
@@ -35,9 +42,10 @@ __all__ = [
     "pooled_force_distribution",
     "from_snapshots",
     "load",
+    "load_dataset",
     "models",
     "network",
-    "open",
+    "open_dataset",
     "open_source",
     "plot",
     "plot_style",
@@ -49,3 +57,25 @@ __all__ = [
     "stats",
     "validate",
 ]
+
+
+def __getattr__(name: str):
+    """``granstat.open``: the deprecated name of :func:`load_dataset` (kept out of ``__all__``).
+
+    Reached only for names the module does not define, so ``from granstat
+    import *`` never shadows the built-in :func:`open`.
+    """
+    if name == "open":
+        return _deprecated_open
+    raise AttributeError(f"module 'granstat' has no attribute {name!r}")
+
+
+def _deprecated_open(path):
+    """Read a contact dataset into memory: deprecated, use :func:`granstat.load_dataset`."""
+    _warnings.warn(
+        "granstat.open is deprecated: use granstat.load_dataset (eager, as xarray.load_dataset) "
+        "or granstat.open_dataset (lazy, backed by the file)",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return load_dataset(path)

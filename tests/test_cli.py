@@ -23,7 +23,7 @@ def test_convert_and_describe(experimental_csv, tmp_path, capsys):
     out_path = tmp_path / "forces.nc"
     code = main(["convert", str(experimental_csv), "--option", "units=kN", "--option", "run_column=run", "-o", str(out_path)])
     assert code == 0 and out_path.exists()
-    ds = gs.open(out_path)
+    ds = gs.load_dataset(out_path)
     assert ds.sizes["snapshot"] == 2
     capsys.readouterr()
     assert main(["describe", str(out_path), "--format", "json"]) == 0

@@ -229,7 +229,7 @@ def test_sidecar_metadata_toml_and_json(tmp_path, calibration):
     assert len(json.loads(ds.attrs["metadata_files"])) == 2
     out = tmp_path / "marks.nc"
     gs.save(ds, out)
-    back = gs.open(out)
+    back = gs.load_dataset(out)
     assert back.attrs["material"] == "steel"
     np.testing.assert_array_equal(back["normal_force_uncertainty"], ds["normal_force_uncertainty"])
 
@@ -343,7 +343,7 @@ def test_cli_converts_a_glob_of_mark_files(tmp_path, calibration):
     code = main(["convert", str(tmp_path / "m*.csv"), "--source", "csv", "--option", f"calibration={calibration}",
                  "--option", "outside_calibration=clip", "-o", str(out)])
     assert code == 0
-    ds = gs.open(out)
+    ds = gs.load_dataset(out)
     assert ds.sizes["snapshot"] == 2 and ds.attrs["clipped_lines"] == "m2.csv:3"
 
 

@@ -54,7 +54,7 @@ def test_round_trip_is_identical(tmp_path, counts):
     ds = _dataset(counts, particles=bool(counts))
     path = tmp_path / "pack.nc"
     gs.save(ds, path)
-    back = gs.open(path)
+    back = gs.load_dataset(path)
     xr.testing.assert_identical(back, ds)
     for name in ds.variables:
         assert back[name].dtype == ds[name].dtype
@@ -72,7 +72,7 @@ def test_round_trip_keeps_nan_tangential(tmp_path):
         [{"normal_force": [1.0, 2.0], "tangential_force": [np.nan, 0.5]}], source="t"
     )
     gs.save(ds, tmp_path / "a.nc")
-    back = gs.open(tmp_path / "a.nc")
+    back = gs.load_dataset(tmp_path / "a.nc")
     assert np.isnan(back["tangential_force"].values[0])
     xr.testing.assert_identical(back, ds)
 
@@ -95,10 +95,10 @@ def test_atomic_save_leaves_old_file_when_interrupted(tmp_path, monkeypatch):
 
 def test_open_refuses_missing_and_garbage(tmp_path):
     with pytest.raises(gs.InputError, match="no such file"):
-        gs.open(tmp_path / "nope.nc")
+        gs.load_dataset(tmp_path / "nope.nc")
     (tmp_path / "junk.nc").write_text("not netcdf")
     with pytest.raises(gs.InputError, match="junk.nc"):
-        gs.open(tmp_path / "junk.nc")
+        gs.load_dataset(tmp_path / "junk.nc")
 
 
 def _broken(mutate):
@@ -196,3 +196,79 @@ def test_normalized_forces_zero_mean():
     ds = from_snapshots([{"normal_force": [0.0, 0.0]}], source="t")
     with pytest.raises(gs.InputError, match="mean normal force"):
         ds.granstat.normalized_forces(0)
+
+
+def test_load_dataset_is_eager_and_closes_the_file(tmp_path):
+    ds = _dataset([3, 2], particles=True)
+    path = tmp_path / "pack.nc"
+    gs.save(ds, path)
+    back = gs.load_dataset(path)
+    assert back.encoding == {}
+    path.unlink()  # every value is in memory already
+    xr.testing.assert_identical(back, ds)
+    gs.save(back, path)
+
+
+def test_open_dataset_is_lazy_and_backed_by_the_file(tmp_path):
+    ds = _dataset([3, 2], particles=True)
+    path = tmp_path / "pack.nc"
+    gs.save(ds, path)
+    lazy = gs.open_dataset(path)
+    try:
+        assert lazy.encoding["source"] == str(path)
+        assert not lazy["normal_force"].variable._in_memory  # read when used, not at open
+        xr.testing.assert_identical(lazy.load(), ds)
+        with pytest.raises(gs.InputError, match="input file"):
+            gs.save(lazy, path)  # the output would replace the file the dataset reads from
+    finally:
+        lazy.close()
+    chunked = gs.open_dataset(path, chunks={"contact": 2})
+    try:
+        assert chunked["normal_force"].chunks == ((2, 2, 1),)
+        gs.save(chunked, tmp_path / "copy.nc")
+    finally:
+        chunked.close()
+    xr.testing.assert_identical(gs.load_dataset(tmp_path / "copy.nc"), ds)
+
+
+def test_open_dataset_checks_the_structure_now_and_the_values_on_save(tmp_path):
+    ds = _dataset([3, 2])
+    bad = ds.copy(deep=True)
+    bad["normal_force"].values[1] = -1.0
+    path = tmp_path / "bad.nc"
+    bad.to_netcdf(path)
+    with pytest.raises(gs.InputError, match="negative"):
+        gs.load_dataset(path)
+    lazy = gs.open_dataset(path)  # the values are not read yet
+    try:
+        with pytest.raises(gs.InputError, match="negative"):
+            gs.save(lazy, tmp_path / "out.nc")
+    finally:
+        lazy.close()
+    assert not (tmp_path / "out.nc").exists()
+    del ds.attrs["source"]
+    ds.to_netcdf(tmp_path / "no_source.nc")
+    with pytest.raises(gs.InputError, match="no_source.nc.*'source'"):
+        gs.open_dataset(tmp_path / "no_source.nc")
+    with pytest.raises(gs.InputError, match="no such file"):
+        gs.open_dataset(tmp_path / "nope.nc")
+
+
+def test_open_is_the_deprecated_load_dataset_and_not_exported(tmp_path):
+    ds = _dataset([2])
+    gs.save(ds, tmp_path / "a.nc")
+    with pytest.warns(DeprecationWarning, match="load_dataset"):
+        back = gs.open(tmp_path / "a.nc")
+    xr.testing.assert_identical(back, ds)
+    assert "open" not in gs.__all__ and {"load_dataset", "open_dataset"} <= set(gs.__all__)
+    namespace = {}
+    exec("from granstat import *", namespace)
+    assert "open" not in namespace
+
+
+def test_dataset_modules_keep_their_public_names():
+    import granstat.dataset as dataset
+
+    for name in dataset.__all__:
+        assert getattr(dataset, name) is not None, name
+    assert dataset.validate is validate and dataset.from_snapshots is from_snapshots

@@ -276,7 +276,7 @@ def test_cli_takes_the_scene_options(tmp_path):
         cmd += ["--option", option]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
-    ds = gs.open(out)
+    ds = gs.load_dataset(out)
     options = json.loads(ds.attrs["source_options"])
     assert options["piston"] == "spheres" and options["load_ramp"] == 0.01
     assert options["initial"] == str(path) and ds.sizes["particle"] == 12

@@ -107,7 +107,7 @@ def test_lazy_drops_and_counts_like_eager_and_saves_the_same_file(tmp_path):
     assert_same(eager, lazy)
     gs.save(eager, tmp_path / "eager.nc")
     gs.save(lazy, tmp_path / "lazy.nc")
-    assert_same(gs.open(tmp_path / "eager.nc"), gs.open(tmp_path / "lazy.nc"))
+    assert_same(gs.load_dataset(tmp_path / "eager.nc"), gs.load_dataset(tmp_path / "lazy.nc"))
 
 
 def test_convert_command_streams_a_lazy_source(tmp_path, capsys):
@@ -121,7 +121,7 @@ def test_convert_command_streams_a_lazy_source(tmp_path, capsys):
     assert status == 0 and "3 snapshots" in capsys.readouterr().out
     with pytest.warns(gs.errors.GranstatWarning):
         eager = gs.load(path, source="lammps", columns=COLUMNS)
-    written = gs.open(out)
+    written = gs.load_dataset(out)
     for name in eager.variables:
         np.testing.assert_array_equal(written[name].values, eager[name].values, err_msg=name)
 
@@ -214,7 +214,7 @@ def test_validate_does_not_compute_and_save_checks_every_block(tmp_path):
     with pytest.raises(gs.InputError, match="snapshot_index"):
         gs.save(shifted, out)
     gs.save(eager.chunk({"contact": 4}), out)  # a good chunked dataset writes
-    np.testing.assert_array_equal(gs.open(out).normal_force.values, eager.normal_force.values)
+    np.testing.assert_array_equal(gs.load_dataset(out).normal_force.values, eager.normal_force.values)
 
 
 def test_chunks_option_is_checked(tmp_path):

@@ -167,7 +167,7 @@ def test_convert_and_fit_from_the_command_line(tmp_path):
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "3 snapshots" in run.stdout
-    ds = gs.open(str(out))
+    ds = gs.load_dataset(str(out))
     assert ds.sizes["snapshot"] == 3 and (ds.particle_j.values == -2).any()
     np.testing.assert_allclose(ds.applied_load.values, TARGET_LOADS, rtol=0.02)
     report = gs.fit(ds, models=["gaussian"], method="mle")

@@ -138,7 +138,7 @@ def test_convert_then_fit(tmp_path, capsys):
                  "--option", f"atoms={ATOMS}", "-o", str(out)])
     assert code == 0 and out.exists()
     assert "3 snapshots" in capsys.readouterr().out
-    ds = gs.open(str(out))
+    ds = gs.load_dataset(str(out))
     assert ds.sizes["particle"] == 320 and (ds.particle_j.values == -2).any()
     np.testing.assert_allclose(ds.applied_load.values, TARGET_LOADS, rtol=0.02)
     assert np.all(ds.z.values == 0.0)

@@ -180,7 +180,7 @@ def test_pooled_members_keep_their_own_particles(tmp_path):
         ''')
     summary = run_scene(scene, out=lambda text: None)
     pooled_id = [s for s in summary.computed if s.startswith("pool/")][0].split("/", 1)[1]
-    pooled = gs.open(tmp_path / "results" / "pooled" / f"{pooled_id}.nc")
+    pooled = gs.load_dataset(tmp_path / "results" / "pooled" / f"{pooled_id}.nc")
     # the second pack's ids are offset by 1 + the largest id (4)
     assert sorted(set(pooled.particle_i.values) | set(pooled.particle_j.values)) == [1, 2, 3, 6, 7, 8, 9]
     co = gs.network.coordination(pooled, zmin=2)

@@ -125,7 +125,7 @@ def test_save_refuses_to_overwrite_the_file_a_dataset_was_opened_from(tmp_path):
     with xr.open_dataset(tmp_path / "a.nc", engine="netcdf4", chunks={}) as lazy:  # still reading from a.nc
         with pytest.raises(InputError, match="input"):
             gs.save(lazy, tmp_path / "a.nc")
-    loaded = gs.open(tmp_path / "a.nc")  # in memory, the file closed: writing it back is safe and allowed
+    loaded = gs.load_dataset(tmp_path / "a.nc")  # in memory, the file closed: writing it back is safe and allowed
     gs.save(loaded, tmp_path / "a.nc")
     before = (tmp_path / "a.nc").read_bytes()
     with pytest.raises(InputError, match="input"):

@@ -280,7 +280,7 @@ def test_second_run_does_nothing_and_says_up_to_date(tmp_path, csv_runs, capsys)
     first = capsys.readouterr().out
     assert first.count("computed  ") == 4 and "done: 4 step(s) computed, 0 skipped" in first
     results = tmp_path / "results"
-    ds = gs.open(results / "dataset.nc")
+    ds = gs.load_dataset(results / "dataset.nc")
     assert list(ds["path"].values) == ["run1.csv", "run2.csv", "run3.csv"]
     assert ds.sizes["snapshot"] == 3 and ds.sizes["contact"] == 450
     stamps = {p: p.stat().st_mtime_ns for p in results.rglob("*") if p.is_file()}
@@ -345,11 +345,11 @@ def test_editing_one_load_reruns_exactly_its_dependent_steps(tmp_path):
     assert sorted(second.computed) == [
         "dataset", "source/a_seed-1", "source/a_seed-1/step-2", "source/a_seed-2", "source/a_seed-2/step-2"]
     assert sorted(log_lines(log)) == ["seed=1 step=2", "seed=2 step=2"]
-    ds = gs.open(tmp_path / "results" / "dataset.nc")
+    ds = gs.load_dataset(tmp_path / "results" / "dataset.nc")
     a1 = gs.scene.select(ds, member="a_seed-1")
     assert list(a1["applied_load"].values) == [0.0, 1.0, 2.5]
     gs.validate(a1)
-    assert a1.granstat.normal_forces(2).tobytes() == gs.open(
+    assert a1.granstat.normal_forces(2).tobytes() == gs.load_dataset(
         tmp_path / "results" / "data" / "a_seed-1.nc").granstat.normal_forces(2).tobytes()
     both = gs.scene.select(ds, case="a", member_snapshot=[0, 2])
     assert both.sizes["snapshot"] == 4 and list(both["seed"].values) == [1, 1, 2, 2]
@@ -398,12 +398,12 @@ def test_interrupted_run_resumes_from_its_last_finished_snapshot(tmp_path):
     assert "source/a_seed-1/step-0" in resumed.skipped and "source/a_seed-1/step-1" in resumed.skipped
     assert log_lines(log)[0] == "seed=1 step=2"  # picked up where it stopped, nothing redone
     assert len(log_lines(log)) == 10 - 2
-    ours = gs.open(work / "results" / "dataset.nc")
-    reference = gs.open(reference_dir / "results" / "dataset.nc")
+    ours = gs.load_dataset(work / "results" / "dataset.nc")
+    reference = gs.load_dataset(reference_dir / "results" / "dataset.nc")
     same_bits(ours, reference)
     # and the assembled member equals the source read in one piece
     whole = ChainSource(seed=1, contacts=200, loads=[0, 1, 2]).read()
-    member = gs.open(work / "results" / "data" / "a_seed-1.nc")
+    member = gs.load_dataset(work / "results" / "data" / "a_seed-1.nc")
     for name in ("normal_force", "particle_i", "applied_load", "contact_count", "timestep"):
         assert member[name].values.tobytes() == whole[name].values.tobytes()
 
@@ -448,12 +448,12 @@ def test_sweep_on_two_worker_local_cluster_equals_serial_bit_for_bit(tmp_path):
     threaded = run_scene(thread_dir / "scene.toml", out=lambda text: None)
     assert threaded.scheduler == "LocalCluster, 2 worker threads"
 
-    reference = gs.open(serial_dir / "results" / "dataset.nc")
+    reference = gs.load_dataset(serial_dir / "results" / "dataset.nc")
     for folder in (dask_dir, thread_dir):
-        same_bits(gs.open(folder / "results" / "dataset.nc"), reference)
+        same_bits(gs.load_dataset(folder / "results" / "dataset.nc"), reference)
         for member in reference["member"].values:
-            same_bits(gs.open(folder / "results" / "data" / f"{member}.nc"),
-                      gs.open(serial_dir / "results" / "data" / f"{member}.nc"))
+            same_bits(gs.load_dataset(folder / "results" / "data" / f"{member}.nc"),
+                      gs.load_dataset(serial_dir / "results" / "data" / f"{member}.nc"))
     assert reference.sizes["snapshot"] == 3 * 3 + 3 * 2
     assert sorted(json.loads(reference.attrs["members"])) == sorted(
         f"{c}_seed-{s}" for c in "ab" for s in (1, 2, 3))
@@ -495,7 +495,7 @@ def test_fit_table_and_figures_rerun_only_what_their_options_touch(tmp_path):
     import xarray as xr
     with xr.open_dataset(results / "gof.nc") as gof:
         assert gof.sizes["row"] == len(table) and list(gof["member"].values[:1]) == ["scene"]
-    report = gs.fit(gs.open(results / "data" / "scene.nc"), models=["gaussian", "exponential"], method="mle")
+    report = gs.fit(gs.load_dataset(results / "data" / "scene.nc"), models=["gaussian", "exponential"], method="mle")
     assert np.allclose(table["aic"].to_numpy(), report.table["aic"].to_numpy(), rtol=0, atol=0)
 
     assert run_scene(scene('["gaussian", "exponential"]', 70), out=lambda text: None).computed == ["figure/scene"]
@@ -552,8 +552,8 @@ def test_pooled_fit_gathers_the_seeds_of_each_case(tmp_path):
     summary = run_scene(path, out=lambda text: None)
     assert {"pool/a", "pool/b", "fit/pooled/a", "fit/pooled/b", "table/pooled"} <= set(summary.computed)
     results = tmp_path / "results"
-    pooled = gs.open(results / "pooled" / "a.nc")
-    members = [gs.open(results / "data" / f"a_seed-{s}.nc") for s in (1, 2)]
+    pooled = gs.load_dataset(results / "pooled" / "a.nc")
+    members = [gs.load_dataset(results / "data" / f"a_seed-{s}.nc") for s in (1, 2)]
     assert pooled.sizes["snapshot"] == 3 and pooled.attrs["pool_normalize"] == "member"
     for k in range(3):
         # the paper's way: each member normalized by its own mean before pooling
@@ -570,7 +570,7 @@ def test_pooled_fit_gathers_the_seeds_of_each_case(tmp_path):
     raw_path = write(tmp_path / "raw" / "scene.toml", path.read_text().replace(
         'pool = ["seed"]', 'pool = ["seed"]\npool_normalize = "pooled"'))
     run_scene(raw_path, out=lambda text: None)
-    raw_pooled = gs.open(tmp_path / "raw" / "results" / "pooled" / "a.nc")
+    raw_pooled = gs.load_dataset(tmp_path / "raw" / "results" / "pooled" / "a.nc")
     for k in range(3):
         expected = np.concatenate([m.granstat.normal_forces(k) for m in members])
         assert raw_pooled.granstat.normal_forces(k).tobytes() == expected.tobytes()
@@ -640,11 +640,11 @@ def test_tiny_dem_scene_with_fits(tmp_path):
     # the dem source yields its loads one by one (iter_steps): each member is a chain of load steps
     assert sorted(first.computed) == ["dataset", "fit/seed-2", "fit/seed-3", "source/seed-2", "source/seed-2/step-0",
                                       "source/seed-3", "source/seed-3/step-0", "table"]
-    ds = gs.open(tmp_path / "results" / "dataset.nc")
+    ds = gs.load_dataset(tmp_path / "results" / "dataset.nc")
     assert list(ds["seed"].values) == [2, 3] and ds.attrs["material"] == "steel"
     assert ((ds["particle_i"].values < 0) | (ds["particle_j"].values < 0)).any()  # wall contacts came through
     for k, seed in enumerate((2, 3)):
-        alone = gs.open(tmp_path / "results" / "data" / f"seed-{seed}.nc")
+        alone = gs.load_dataset(tmp_path / "results" / "data" / f"seed-{seed}.nc")
         assert ds.granstat.normal_forces(k).tobytes() == alone.granstat.normal_forces(0).tobytes()
     assert run_scene(path, out=lambda text: None).up_to_date
 

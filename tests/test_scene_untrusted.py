@@ -152,7 +152,7 @@ def test_a_planted_state_runs_no_code_and_the_step_names_the_file(tmp_path):
     assert not marker.exists()
     forced = run_scene(scene(tmp_path, loads="[0, 1, 3]"), force=True, out=lambda text: None)
     assert "source/scene/step-2" in forced.computed and not marker.exists()
-    ds = gs.open(results / "dataset.nc")
+    ds = gs.load_dataset(results / "dataset.nc")
     whole = StepSource(loads=[0, 1, 3]).read()
     assert ds["normal_force"].values.tobytes() == whole["normal_force"].values.tobytes()
     assert json.loads(ds.attrs["members"]) == ["scene"]

@@ -47,7 +47,7 @@ def main(argv=None):
     for case in ("steel", "steel-soft", "elastomer"):
         if case not in cases:
             continue
-        members = [gs.open(p) for p in cases[case]]
+        members = [gs.load_dataset(p) for p in cases[case]]
         per = [(gs.network.force_chains(ds), gs.network.janssen(ds)) for ds in members]
         side_normal = [gs.network.walls(ds).normal_load.sel(wall=list(SIDE_WALLS)).sum("wall").values for ds in members]
         profiles = [[wall_profile(ds, w) for w in SIDE_WALLS] for ds in members]

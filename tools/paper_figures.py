@@ -73,7 +73,7 @@ def figure_networks(results: pathlib.Path) -> None:
         fig = Figure(figsize=(7.0, 5.2), layout="constrained")
         axes = fig.subplots(2, 3)
         for row, material in enumerate(("steel", "elastomer")):
-            ds = gs.open(results / "data" / f"{material}_seed-1.nc")
+            ds = gs.load_dataset(results / "data" / f"{material}_seed-1.nc")
             for k in range(ds.granstat.n_snapshots):
                 load = float(ds["applied_load"].values[k])
                 gs.plot.force_network(ds, k, ax=axes[row, k], title=f"{material}, {load:g} N (seed 1)", style=STYLE)
@@ -86,7 +86,7 @@ def figure_networks(results: pathlib.Path) -> None:
 
 def figure_pooled(results: pathlib.Path, case: str) -> tuple[pd.DataFrame, object]:
     material = CASES[case]
-    ds = gs.open(results / "pooled" / f"{case}.nc")
+    ds = gs.load_dataset(results / "pooled" / f"{case}.nc")
     report = gs.fit(ds, models=MODELS, method="mle")
     n = ds.granstat.n_snapshots
     with style_context(STYLE):
@@ -206,8 +206,8 @@ def tables(results: pathlib.Path, pooled: dict) -> str:
                "mean / max relative overlap (seed 1) |")
     out.append("|---|---|---|---|---|---|---|")
     for case, material in CASES.items():
-        ds = gs.open(results / "pooled" / f"{case}.nc")
-        one = gs.open(results / "data" / f"{case}_seed-1.nc")
+        ds = gs.load_dataset(results / "pooled" / f"{case}.nc")
+        one = gs.load_dataset(results / "data" / f"{case}_seed-1.nc")
         for k, load in enumerate(PAPER[material]):
             forces = ds.granstat.normal_forces(k)
             f = ds.granstat.normalized_forces(k)
@@ -216,7 +216,7 @@ def tables(results: pathlib.Path, pooled: dict) -> str:
                        if "mean_relative_overlap" in one else "-")
             out.append(f"| {case} | {load:g} | {forces.size} | {walls} | {forces.mean():.3g} | "
                        f"{np.mean(f < 0.01):.3f} | {overlap} |")
-    options = json.loads(gs.open(results / "data" / "steel_seed-1.nc").attrs["source_options"])
+    options = json.loads(gs.load_dataset(results / "data" / "steel_seed-1.nc").attrs["source_options"])
     out.append("")
     out.append(f"Source options of the steel members (seed 1): `{json.dumps(options, sort_keys=True)}`.")
     return "\n".join(out) + "\n"

@@ -45,7 +45,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     files = sorted(p for p in glob.glob(os.path.join(args.results, "data", args.pattern)) if "steel-soft" not in p
                    and "elastomer" not in p)
-    members = [gs.open(p) for p in files]
+    members = [gs.load_dataset(p) for p in files]
     if not members:
         raise SystemExit(f"no member datasets matching {args.pattern} in {args.results}/data")
     loads = members[0]["applied_load"].values

@@ -68,7 +68,7 @@ def main(argv=None) -> int:
     rows_winners, rows_delta, rows_orders, rows_mean = [], [], [], []
     start = time.perf_counter()
     for case, paths in _members(results).items():
-        datasets = [gs.open(p) for p in paths]
+        datasets = [gs.load_dataset(p) for p in paths]
         for k in range(datasets[0].sizes["snapshot"]):
             load = float(datasets[0]["applied_load"].values[k])
             forces = [ds.granstat.normal_forces(k) for ds in datasets]

@@ -6,7 +6,7 @@ A contact dataset is an ordinary :class:`xarray.Dataset`, so the whole of
 xarray works on it. This session groups contacts by snapshot through
 ``snapshot_index``, checks the force balance on the walls, combines three runs
 into one dataset with a ``run`` coordinate, writes it to netCDF and reads it
-back (``gs.save`` / ``gs.open``), and lets xarray label the plots from the
+back (``gs.save`` / ``gs.load_dataset``), and lets xarray label the plots from the
 variables' ``long_name`` and ``units`` attributes.
 
 The runs are granstat's LAMMPS and LIGGGHTS test fixtures (the same 2D pack
@@ -117,12 +117,12 @@ print(combined[["normal_force", "contact_count", "applied_load"]])
 # A netCDF round trip
 # -------------------
 # ``gs.save`` writes netCDF4 atomically and declares no fill values, so every
-# number reads back bitwise equal; ``gs.open`` validates what it reads.
+# number reads back bitwise equal; ``gs.load_dataset`` validates what it reads.
 with tempfile.TemporaryDirectory() as folder:
     path = pathlib.Path(folder) / "three_runs.nc"
     gs.save(combined, path)
     print(f"{path.name}: {path.stat().st_size / 1024:.0f} KiB")
-    back = gs.open(path)
+    back = gs.load_dataset(path)
 xr.testing.assert_identical(back, combined)
 print("identical after the round trip")
 

@@ -165,11 +165,11 @@ def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None 
 
     With ``chunks`` (default ``"auto"``) the arrays are dask-backed and read on
     demand, so a sweep larger than memory can be analysed piece by piece;
-    ``chunks=None`` loads it into memory (like :func:`granstat.open`).
+    ``chunks=None`` loads it into memory (like :func:`granstat.load_dataset`).
     """
     import xarray as xr
 
-    from granstat.dataset import open_dataset
+    from granstat.dataset import load_dataset
 
     if isinstance(where, Scene):
         folder = where.output.dir
@@ -178,7 +178,7 @@ def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None 
         folder = read_scene(where).output.dir if where.endswith(".toml") else where
     path = os.path.join(folder, "dataset.nc")
     if chunks is None:
-        return open_dataset(path)
+        return load_dataset(path)
     import importlib.util
 
     from granstat.errors import InputError

@@ -131,10 +131,10 @@ def _source_step(step: Step, store: Store) -> str:
 
 
 def _assemble(step: Step, store: Store) -> str:
-    from granstat.dataset import open_dataset, save
+    from granstat.dataset import load_dataset, save
     from granstat.scene._combine import combine_members
 
-    parts = [open_dataset(store.path(p)) for p in step.context["parts"]]
+    parts = [load_dataset(store.path(p)) for p in step.context["parts"]]
     combined = combine_members(parts, [f"step-{k}" for k in range(len(parts))], [{} for _ in parts],
                                source=parts[0].attrs.get("source", ""), scene=step.params["member"])
     combined = combined.drop_vars(["member", "member_snapshot"])
@@ -154,9 +154,9 @@ def _fit_report(ds, params: dict):
 
 
 def _fit(step: Step, store: Store) -> str:
-    from granstat.dataset import open_dataset
+    from granstat.dataset import load_dataset
 
-    ds = open_dataset(store.path(step.context["dataset"]))
+    ds = load_dataset(store.path(step.context["dataset"]))
     report = _fit_report(ds, step.params)
     csv_path, nc_path, report_path = (store.path(p) for p in step.outputs)
     for path in (csv_path, nc_path, report_path):
@@ -239,9 +239,9 @@ def _load_report(step: Step, store: Store):
     try:
         return _report_from_state(load_state(store.path(step.context["report"])))
     except (InputError, KeyError, TypeError, ValueError):
-        from granstat.dataset import open_dataset
+        from granstat.dataset import load_dataset
 
-        ds = open_dataset(store.path(step.context["dataset"]))
+        ds = load_dataset(store.path(step.context["dataset"]))
         return _fit_report(ds, step.context["fit_params"])
 
 
@@ -261,11 +261,11 @@ def _network(step: Step, store: Store) -> str:
     """The force network of every snapshot of a member (the paper's Fig. 1), one panel each."""
     from matplotlib.figure import Figure
 
-    from granstat.dataset import open_dataset
+    from granstat.dataset import load_dataset
     from granstat.plot import force_network, save_figure
     from granstat.plot_style import style_context
 
-    ds = open_dataset(store.path(step.context["dataset"]))
+    ds = load_dataset(store.path(step.context["dataset"]))
     n = max(ds.granstat.n_snapshots, 1)
     style = step.params.get("style")
     with style_context(style):
@@ -285,9 +285,9 @@ def _network(step: Step, store: Store) -> str:
 def _network_stats(step: Step, store: Store) -> str:
     """``granstat.network.summary`` of a member -> netCDF + CSV, and the contact roses of each snapshot."""
     from granstat import network
-    from granstat.dataset import open_dataset
+    from granstat.dataset import load_dataset
 
-    ds = open_dataset(store.path(step.context["dataset"]))
+    ds = load_dataset(store.path(step.context["dataset"]))
     params = step.params
     summary = network.summary(ds, zmin=params["zmin"], threshold=params["threshold"],
                               chains=bool(params.get("chains")))
@@ -360,7 +360,7 @@ def _dataset(step: Step, store: Store) -> str:
             stack.enter_context(dask.config.set(scheduler="synchronous"))
         opened = []
         for path in step.context["datasets"]:
-            handle = xr.open_dataset(store.path(path), engine="netcdf4", decode_times=False,
+            handle = xr.load_dataset(store.path(path), engine="netcdf4", decode_times=False,
                                      chunks={} if lazy else None)
             stack.callback(handle.close)
             opened.append(handle)
@@ -445,9 +445,9 @@ def _pool(step: Step, store: Store) -> str:
 
     import numpy as np
 
-    from granstat.dataset import CONTACT_VARIABLES, from_snapshots, open_dataset, save
+    from granstat.dataset import CONTACT_VARIABLES, from_snapshots, load_dataset, save
 
-    datasets = [open_dataset(store.path(p)) for p in step.context["datasets"]]
+    datasets = [load_dataset(store.path(p)) for p in step.context["datasets"]]
     members = step.params["members"]
     counts = {int(ds.sizes.get("snapshot", 0)) for ds in datasets}
     if len(counts) != 1:

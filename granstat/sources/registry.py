@@ -135,8 +135,8 @@ def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None,
     if not glob.has_magic(text) and not os.path.exists(text):
         raise InputError("no such file", file=text)
     if source is None and text.endswith(".nc") and not options:
-        from granstat.dataset import open_dataset
+        from granstat.dataset import load_dataset
 
-        return open_dataset(text)
+        return load_dataset(text)
     cls = guess_source(text) if source is None else get_source(source)
     return open_source(cls, text, **options).read()

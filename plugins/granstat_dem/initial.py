@@ -181,10 +181,10 @@ def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialSt
 
 def read_dataset_state(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
     """The last snapshot's spheres of a granstat dataset (module docstring)."""
-    from granstat.dataset import open_dataset
+    from granstat.dataset import load_dataset
 
     path = os.fspath(path)
-    ds = open_dataset(path)
+    ds = load_dataset(path)
     try:
         missing = [v for v in ("radius", "x", "z") if v not in ds.variables]
         if missing:

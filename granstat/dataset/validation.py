@@ -1,0 +1,250 @@
+"""Validation of the canonical contact dataset: :func:`validate` and its value rules.
+
+The structural rules (variables, dims, dtypes, attributes, counts) need only
+the dataset's metadata and ``contact_count``; the value rules (forces finite
+and non-negative, ordered snapshot index, wall ids, positive radii and
+masses) read every contact.  Each value rule is a function over a NumPy
+block, so a lazy (dask-backed) dataset is checked block by block while it is
+computed (:func:`checked_blocks`), in the same pass that writes it.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import xarray as xr
+
+from granstat.dataset.schema import CONTACT_VECTORS, PROVENANCE_ATTRIBUTES, REQUIRED_VARIABLES, snapshot_offsets
+from granstat.errors import InputError
+
+__all__ = [
+    "validate",
+    "is_lazy",
+    "check_forces",
+    "check_vector",
+    "check_snapshot_index",
+    "check_ids",
+    "checked_blocks",
+]
+
+
+def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) -> xr.Dataset:
+    """Check that ``ds`` is a canonical contact dataset; return it unchanged.
+
+    Rules: the required variables exist with the right dims and integer or
+    float dtypes; ``contact_count`` is non-negative, sums to the number of
+    contacts and agrees with ``snapshot_index`` (contiguous, ordered);
+    ``normal_force`` (and ``tangential_force`` where given) is finite and
+    non-negative; the per-contact vectors ``force_x/y/z`` and ``branch_x/y/z``
+    come with all three components, along ``contact``, as floats that are
+    finite or NaN (unknown), never infinite; ``box_volume`` is > 0 or NaN;
+    particle ids are integers, walls negative from -1 to -5, no particle in
+    contact with itself; ``radius`` and ``mass`` (where given) are positive
+    (NaN where unknown); every variable has ``units`` and ``long_name``; the
+    provenance attributes are present.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The dataset to check.
+    file : str, optional
+        The file it was read from, named in the error.
+    values : bool
+        Also run the value rules on every contact (default).  ``False``
+        checks the structure alone (dims, dtypes, attributes, counts), as
+        :func:`~granstat.dataset.open_dataset` does for a file whose values
+        are read on demand.  The value rules of dask-backed variables are
+        always deferred: :func:`checked_blocks` runs them as blocks are
+        computed.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``ds`` itself.
+
+    Raises
+    ------
+    granstat.InputError
+        Naming the rule that failed, the variable and the file.
+    """
+
+    def deferred(variable) -> bool:
+        return not values or is_lazy(variable)
+
+    def fail(message, parameter=None):
+        raise InputError(message, file=file, parameter=parameter)
+
+    if not isinstance(ds, xr.Dataset):
+        fail(f"expected an xarray.Dataset, got {type(ds).__name__}")
+    for name in REQUIRED_VARIABLES:
+        if name not in ds.variables:
+            fail(f"missing required variable {name!r}", name)
+    dims = {
+        "normal_force": ("contact",),
+        "tangential_force": ("contact",),
+        "particle_i": ("contact",),
+        "particle_j": ("contact",),
+        "snapshot_index": ("contact",),
+        "contact_count": ("snapshot",),
+    }
+    for name, want in dims.items():
+        if name in ds.variables and ds[name].dims != want:
+            fail(f"{name!r} must have dims {want}, has {ds[name].dims}", name)
+    for name in ("particle_i", "particle_j", "contact_count", "snapshot_index"):
+        if name in ds.variables and ds[name].dtype.kind not in "iu":
+            fail(f"{name!r} must be an integer variable, has dtype {ds[name].dtype}", name)
+    for vector, names in CONTACT_VECTORS.items():
+        present = [name for name in names if name in ds.variables]
+        if present and len(present) != 3:
+            fail(f"the {vector} vector needs all of {', '.join(names)}; the dataset has only "
+                 f"{', '.join(present)}", present[0])
+        for name in present:
+            if ds[name].dims != ("contact",):
+                fail(f"{name!r} must have dims ('contact',), has {ds[name].dims}", name)
+            if ds[name].dtype.kind != "f":
+                fail(f"{name!r} must be a float variable, has dtype {ds[name].dtype}", name)
+            if not deferred(ds[name]):
+                check_vector(ds[name].values, name, file)
+    if "box_volume" in ds.variables:
+        volume = ds["box_volume"]
+        if volume.dims != ("snapshot",):
+            fail(f"'box_volume' must have dims ('snapshot',), has {volume.dims}", "box_volume")
+        if not deferred(volume):
+            data = np.asarray(volume.values, dtype=np.float64)
+            if np.any(~np.isnan(data) & ~(data > 0)) or np.any(np.isinf(data)):
+                fail("'box_volume' must be > 0 and finite (NaN where unknown)", "box_volume")
+    for name in ("normal_force", "tangential_force"):
+        if name in ds.variables:
+            if ds[name].dtype.kind != "f":
+                fail(f"{name!r} must be a float variable, has dtype {ds[name].dtype}", name)
+            if not deferred(ds[name]):  # dask-backed values: checked block by block as they are computed
+                check_forces(ds[name].values, name, file)
+    counts = ds["contact_count"].values
+    if (counts < 0).any():
+        fail("'contact_count' has negative entries", "contact_count")
+    n_contacts = ds.sizes.get("contact", 0)
+    if int(counts.sum()) != n_contacts:
+        fail(f"'contact_count' sums to {int(counts.sum())} but there are {n_contacts} contacts", "contact_count")
+    if ds["contact_count"].attrs.get("sample_dimension") != "contact":
+        fail("'contact_count' needs attribute sample_dimension = 'contact'", "contact_count")
+    if not deferred(ds["snapshot_index"]):
+        check_snapshot_index(ds["snapshot_index"].values, snapshot_offsets(counts), 0, file)
+    if ("particle_i" in ds.variables) != ("particle_j" in ds.variables):
+        fail("'particle_i' and 'particle_j' come together", "particle_i")
+    if "particle_i" in ds.variables and not (deferred(ds["particle_i"]) or deferred(ds["particle_j"])):
+        check_ids(ds["particle_i"].values, ds["particle_j"].values, file)
+    for name in ("radius", "mass"):
+        if name in ds.variables and ds[name].dtype.kind in "fiu" and not deferred(ds[name]):
+            data = ds[name].values
+            bad = (data <= 0) | np.isinf(data) if data.dtype.kind == "f" else data <= 0  # NaN: unknown
+            if bad.any():
+                value = data.ravel()[int(np.flatnonzero(bad.ravel())[0])]
+                fail(f"{name!r} must be > 0 (NaN where unknown); {int(bad.sum())} value(s) are not (the first: "
+                     f"{value!r})", name)
+    for name, variable in ds.variables.items():
+        for key in ("units", "long_name"):
+            if key not in variable.attrs:
+                fail(f"variable {name!r} has no {key!r} attribute", name)
+    for key in PROVENANCE_ATTRIBUTES:
+        if key not in ds.attrs:
+            fail(f"missing global attribute {key!r}", key)
+    try:
+        json.loads(ds.attrs["source_options"])
+    except (TypeError, ValueError):
+        fail("global attribute 'source_options' must be a JSON string", "source_options")
+    return ds
+
+
+def is_lazy(variable: xr.Variable | xr.DataArray) -> bool:
+    """Whether a variable's values are a lazy (dask) array, computed on demand."""
+    return variable.chunks is not None
+
+
+def check_forces(values: np.ndarray, name: str, file: str | None = None, start: int = 0) -> None:
+    """Forces (N) are finite and >= 0; NaN marks an unknown ``tangential_force``.
+
+    ``start`` is the ``contact`` position of ``values[0]`` (a block of a lazy
+    variable), named in the error.
+    """
+    bad = ~np.isfinite(values)
+    if name == "tangential_force":
+        bad &= ~np.isnan(values)  # NaN marks "not known" for tangential forces
+    if bad.any():
+        raise InputError(f"{name!r} has {int(bad.sum())} non-finite values (first at contact "
+                         f"{start + int(np.argmax(bad))})", file=file, parameter=name)
+    negative = values < 0
+    if negative.any():
+        raise InputError(f"{name!r} has {int(negative.sum())} negative values (first at contact "
+                         f"{start + int(np.argmax(negative))})", file=file, parameter=name)
+
+
+def check_vector(values: np.ndarray, name: str, file: str | None = None, start: int = 0) -> None:
+    """A vector component: finite, or NaN where the source does not know it (never +-inf)."""
+    bad = np.isinf(values)
+    if bad.any():
+        raise InputError(f"{name!r} has {int(bad.sum())} infinite values (first at contact "
+                         f"{start + int(np.argmax(bad))}); NaN marks an unknown component",
+                         file=file, parameter=name)
+
+
+def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, file: str | None = None) -> None:
+    """``snapshot_index`` of contacts ``start, start + 1, ...`` agrees with the offsets of ``contact_count``."""
+    expected = np.searchsorted(offsets, np.arange(start, start + values.size), side="right") - 1
+    if not np.array_equal(values, expected):
+        raise InputError("'snapshot_index' disagrees with 'contact_count' (contacts must be ordered by snapshot)",
+                         file=file, parameter="snapshot_index")
+
+
+def check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file: str | None = None) -> None:
+    """Particle ids: walls -1..-5, never two walls in one contact, no particle in contact with itself."""
+    for name, values in (("particle_i", particle_i), ("particle_j", particle_j)):
+        if (values < -5).any():
+            raise InputError(f"{name!r} has ids below -5 (walls are -1..-5)", file=file, parameter=name)
+    both_walls = (particle_i < 0) & (particle_j < 0)
+    if both_walls.any():
+        raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")
+    itself = particle_i == particle_j
+    if itself.any():
+        k = int(np.flatnonzero(itself)[0])
+        raise InputError(f"{int(itself.sum())} contact(s) of a particle with itself (the first: contact {k}, "
+                         f"particle {int(particle_i[k])})", file=file, parameter="particle_j")
+
+
+def checked_blocks(ds: xr.Dataset, file: str | None = None) -> xr.Dataset:
+    """``ds`` with its dask-backed variables wrapped so that each block is checked as it is computed.
+
+    The forces, the snapshot index and the particle ids of a lazy dataset
+    run :func:`validate`'s value rules block by block, so the dataset is
+    checked while it is written, in one pass over the data.
+    """
+    import dask.array as da
+
+    out = ds.copy()
+
+    def forces(block, name, block_info=None):
+        check_forces(block, name, file, block_info[0]["array-location"][0][0] if block_info else 0)
+        return block
+
+    for name in ("normal_force", "tangential_force"):
+        if name in ds.variables and is_lazy(ds[name]):
+            out[name] = ds[name].copy(data=ds[name].data.map_blocks(forces, name, dtype=ds[name].dtype))
+    if is_lazy(ds["snapshot_index"]):
+        offsets = snapshot_offsets(ds["contact_count"].values)
+
+        def index(block, block_info=None):
+            check_snapshot_index(block, offsets, block_info[0]["array-location"][0][0] if block_info else 0, file)
+            return block
+
+        out["snapshot_index"] = ds["snapshot_index"].copy(
+            data=ds["snapshot_index"].data.map_blocks(index, dtype=ds["snapshot_index"].dtype))
+    if "particle_i" in ds.variables and (is_lazy(ds["particle_i"]) or is_lazy(ds["particle_j"])):
+        def ids(block_i, block_j):
+            check_ids(block_i, block_j, file)
+            return block_i
+
+        out["particle_i"] = ds["particle_i"].copy(data=da.map_blocks(
+            ids, da.asarray(ds["particle_i"].data), da.asarray(ds["particle_j"].data), dtype=ds["particle_i"].dtype))
+    return out
+
+
