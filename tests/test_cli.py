@@ -73,3 +73,56 @@ def test_console_script_installed():
     exe = which("granstat") or os.path.join(os.path.dirname(sys.executable), "granstat")
     result = subprocess.run([exe, "--version"], capture_output=True, text=True)
     assert result.returncode == 0 and result.stdout.startswith("granstat ")
+
+
+def test_simulate_arguments_come_from_the_sources_option_help(tmp_path, capsys):
+    from granstat.cli import build_parser
+
+    class Toy(gs.ForceSource):
+        name = "toy"
+        requires_path = False
+        option_help = {"grains": "number of grains", "sizes": "grain sizes in m, comma separated",
+                       "label": "a name", "dry": "no fluid"}
+
+        def __init__(self, path=None, *, grains: int = 3, sizes: list[float] | None = None, label="a",
+                     dry: bool = True, hidden: float = 1.0):
+            super().__init__(path, grains=grains, sizes=sizes, label=label, dry=dry, hidden=hidden)
+
+    assert Toy.option_types() == {"grains": int, "sizes": list[float], "label": str, "dry": bool,
+                                  "hidden": float}
+    parser = build_parser(simulator=Toy)
+    args = parser.parse_args(["simulate", "--grains", "7", "--sizes", "0.001,0.002", "--dry", "false",
+                              "-o", str(tmp_path / "t.nc")])
+    assert (args.grains, args.sizes, args.dry, args.label) == (7, [0.001, 0.002], False, None)
+    assert args.simulator_options == ("grains", "sizes", "label", "dry")
+    with pytest.raises(SystemExit):
+        parser.parse_args(["simulate", "--hidden", "2", "-o", "t.nc"])  # not declared: only --option
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        parser.parse_args(["simulate", "--help"])
+    help_text = capsys.readouterr().out
+    assert "--grains GRAINS" in help_text and "grain sizes in m, comma separated" in help_text
+    assert "--hidden" not in help_text
+
+    with pytest.raises(TypeError, match="option_help names missing"):
+        class Bad(gs.ForceSource):
+            option_help = {"grains": "number of grains", "missing": "?"}
+
+            def __init__(self, path=None, *, grains: int = 3):
+                super().__init__(path, grains=grains)
+
+
+def test_simulate_help_lists_the_dem_options():
+    dem = gs.sources.get_source("dem")
+    result = run(["simulate", "--help"])
+    assert result.returncode == 0
+    text = " ".join(result.stdout.split())
+    for name, help_text in dem.option_help.items():
+        assert f"--{name.replace('_', '-')}" in text and " ".join(help_text.split()) in text, name
+    assert {"material", "loads", "particles", "seed", "friction", "youngs_modulus", "relaxation"} <= set(dem.option_help)
+
+
+def test_simulate_of_an_unknown_source_exits_2(tmp_path):
+    result = run(["simulate", "--source", "nope", "--material", "steel", "-o", str(tmp_path / "o.nc")])
+    assert result.returncode == 2 and "unknown source 'nope'" in result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "o.nc").exists()

@@ -4,8 +4,10 @@ A source turns something (a file, a simulation, an instrument) into the
 canonical contact dataset.  The pattern is xarray's ``BackendEntrypoint``:
 
 * class variables describe it: ``name``, ``description``, ``url``,
-  ``file_extensions`` and ``requires`` (modules it needs, checked with
-  :func:`importlib.util.find_spec` without importing them);
+  ``file_extensions``, ``requires`` (modules it needs, checked with
+  :func:`importlib.util.find_spec` without importing them) and
+  ``option_help`` (the options users set most, with a line of help each:
+  the command line builds its arguments from it);
 * ``__init__(self, path=None, *, option=default, ...)`` takes explicit
   keyword options only, validates them, raises :class:`~granstat.InputError`
   naming the bad parameter, and passes them to ``super().__init__`` so they
@@ -21,6 +23,7 @@ from __future__ import annotations
 import inspect
 import json
 import os
+import typing
 from typing import Any, ClassVar
 
 import xarray as xr
@@ -40,6 +43,12 @@ class ForceSource:
     file_extensions: ClassVar[tuple[str, ...]] = ()
     requires: ClassVar[tuple[str, ...]] = ()
     requires_path: ClassVar[bool] = True
+    #: The options users set most often, each with one line of help (option name -> help text).
+    #: ``granstat simulate`` turns each into an argument ``--name`` (underscores written as
+    #: hyphens) whose value has the type of the option's annotation in ``__init__``
+    #: (:meth:`option_types`); every option stays reachable through ``--option KEY=VALUE``.
+    #: The names must be options of ``__init__`` (checked when the class is defined).
+    option_help: ClassVar[dict[str, str]] = {}
 
     def __init_subclass__(cls, **kwargs) -> None:
         super().__init_subclass__(**kwargs)
@@ -49,6 +58,10 @@ class ForceSource:
                     f"{cls.__name__}.__init__ must take explicit keyword options, not "
                     f"*args/**kwargs (granstat validates option names)"
                 )
+        unknown = sorted(set(cls.option_help) - set(cls.option_names()))
+        if unknown:
+            raise TypeError(f"{cls.__name__}.option_help names {', '.join(unknown)}, which "
+                            f"{cls.__name__}.__init__ does not take")
 
     def __init__(self, path: str | os.PathLike | None = None, **options: Any) -> None:
         if self.requires_path and path is None:
@@ -66,6 +79,33 @@ class ForceSource:
             for p in inspect.signature(cls.__init__).parameters.values()
             if p.name not in ("self", "path")
         ]
+
+    @classmethod
+    def option_types(cls) -> dict[str, Any]:
+        """The type of each keyword option (name -> type), from the annotations of ``__init__``.
+
+        ``Optional`` is dropped (``float | None`` gives ``float``); an option
+        without an annotation takes the type of its default, and an option
+        with neither (or whose annotation cannot be resolved) is ``None``:
+        of no declared type.
+        """
+        try:
+            hints = typing.get_type_hints(cls.__init__)
+        except Exception:  # an annotation naming what the module imports only for type checkers
+            hints = {}
+        types: dict[str, Any] = {}
+        for parameter in inspect.signature(cls.__init__).parameters.values():
+            if parameter.name in ("self", "path"):
+                continue
+            hint = hints.get(parameter.name)
+            if hint is not None:
+                members = [arg for arg in typing.get_args(hint) if arg is not type(None)]
+                if type(None) in typing.get_args(hint) and len(members) == 1:
+                    hint = members[0]
+            elif parameter.default is not parameter.empty and parameter.default is not None:
+                hint = type(parameter.default)
+            types[parameter.name] = hint
+        return types
 
     @classmethod
     def guess_can_open(cls, path: str | os.PathLike) -> bool:

@@ -228,13 +228,22 @@ class DEMSource(ForceSource):
     url = ""
     file_extensions = ()
     requires_path = False
+    option_help = {
+        "material": "material preset (steel, elastomer)",
+        "loads": "load steps in N, comma separated, e.g. 0,490,2000",
+        "particles": "number of particles",
+        "seed": "random seed of the packing",
+        "friction": "friction coefficient (overrides the preset)",
+        "youngs_modulus": "Young's modulus in Pa",
+        "relaxation": '"dynamics" or an accelerated quasi-static mode',
+    }
 
     def __init__(
         self,
         path=None,
         *,
         material: str = "steel",
-        loads=None,
+        loads: list[float] | None = None,
         particles: int = 1032,
         seed: int = 1,
         friction: float | None = None,

@@ -1,0 +1,74 @@
+"""``granstat network``: the per-snapshot contact-network scalars of :func:`granstat.network.summary`."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+import granstat as gs
+from granstat.cli.arguments import add_source_arguments, load_input
+
+__all__ = ["add_network_command"]
+
+
+def _cmd_network(args) -> int:
+    ds = load_input(args)
+    summary = gs.network.summary(ds, zmin=args.zmin, chains=args.chains)
+    frame = summary.to_dataframe()
+    if args.format == "csv":
+        print(frame.to_csv(), end="")
+    elif args.format == "json":
+        rows = [{"snapshot": int(k), **{name: _json_number(v) for name, v in row.items()}}
+                for k, row in zip(frame.index, frame.to_dict(orient="records"))]
+        units = {name: summary[name].attrs.get("units") for name in summary.data_vars}
+        print(json.dumps({"rattler_criterion": summary.attrs["rattler_criterion"],
+                          "spatial_axes": summary.attrs["spatial_axes"], "skipped": summary.attrs["skipped"],
+                          "units": units, "snapshots": rows}, indent=2))
+    else:
+        print(f"network of {args.input}: {summary.attrs['dimension']}D ({summary.attrs['spatial_axes']}), "
+              f"{summary.sizes['snapshot']} snapshot(s)")
+        print(f"rattlers: {summary.attrs['rattler_criterion']}")
+        if summary.attrs["skipped"] != "nothing":
+            print(f"not computed: {summary.attrs['skipped']}")
+        names = list(frame.columns)
+        width = max(len(f"{n} ({summary[n].attrs.get('units', '')})") if n in summary else len(n) for n in names)
+        print(f"{'snapshot':<{width}}  " + "  ".join(f"{k:>12d}" for k in frame.index))
+        for name in names:
+            units = summary[name].attrs.get("units", "") if name in summary.variables else ""
+            label = f"{name} ({units})" if units and units != "1" else name
+            print(f"{label:<{width}}  " + "  ".join(f"{_fmt_number(v):>12}" for v in frame[name]))
+    return 0
+
+
+def _json_number(value):
+    value = value.item() if hasattr(value, "item") else value
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _fmt_number(value) -> str:
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    value = float(value)
+    if not math.isfinite(value):
+        return "nan"
+    return f"{value:.6g}"
+
+
+def add_network_command(sub) -> None:
+    """``granstat network FILE [--zmin N] [--chains] [--format table|csv|json]``."""
+    p = sub.add_parser("network", help="contact-network statistics of each snapshot (granstat.network.summary)",
+                       description="Print every per-snapshot network scalar: coordination and rattlers, "
+                       "stress, fabric anisotropies, strong/weak networks, friction mobilization, the "
+                       "small-force exponent theta, wall loads (granstat.network.summary).")
+    p.add_argument("input", help="a netCDF contact dataset or any input a source reads")
+    add_source_arguments(p)
+    p.add_argument("--zmin", type=int, default=None,
+                   help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
+    p.add_argument("--chains", action="store_true",
+                   help="also the force chains, the Janssen fit of the side walls and the force correlation length")
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    p.set_defaults(func=_cmd_network)
