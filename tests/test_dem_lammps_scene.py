@@ -28,7 +28,7 @@ HERE = os.path.join(os.path.dirname(__file__), "data", "lammps_scene", "ci60")
 SEEDS = (1, 2, 3, 4)
 LOADS = (0.0, 490.0)
 
-needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
+from helpers import needs_jit
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,6 @@
 """Validation of the DEM against known answers (tiny scenes; the long checks live in benchmarks/)."""
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -12,7 +11,7 @@ from granstat_dem import materials
 from granstat_dem.scene import Scene, Simulation
 
 #: long time loops: minutes in pure Python (the NUMBA_DISABLE_JIT=1 coverage job skips them)
-needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
+from helpers import needs_jit
 
 GLASS = materials.Material("glass", 2800.0, 4.8e10, 0.2, 0.0, 1.0, 0.02)
 ALUMINIUM = materials.Material("Al alloy", 2699.0, 7.0e10, 0.3, 0.0, 1.0, 0.2)

@@ -17,7 +17,7 @@ from granstat_dem.packing import hexagonal_sites, poured_positions, write_lammps
 from granstat_dem.protocol import ramp_load
 from granstat_dem.scene import Scene, Simulation, piston_sphere_positions
 
-needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
+from helpers import needs_jit
 
 D = 0.01  # m
 #: the LAMMPS user's scene (issue 13) at tiny size

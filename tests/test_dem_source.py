@@ -1,6 +1,5 @@
 """The ``dem`` source: options, dataset, determinism, early stop, cheap import."""
 
-import os
 import subprocess
 import sys
 import warnings
@@ -15,7 +14,7 @@ from granstat_dem.source import DEMSource
 SMALL = dict(particles=60, width_diameters=10)
 
 #: whole simulations: too slow in pure Python (the NUMBA_DISABLE_JIT=1 coverage job skips them)
-needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
+from helpers import needs_jit
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,6 @@ component is, without friction, the simple form "horizontal stress times height
 = what the right wall carries", sigma_xx H = F_right (the left wall is at x = 0).
 """
 
-import os
 
 import numpy as np
 import pytest
@@ -21,7 +20,7 @@ import granstat as gs
 from granstat_dem import materials
 from granstat_dem.scene import Scene, Simulation
 
-needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
+from helpers import needs_jit
 G = 9.81
 
 

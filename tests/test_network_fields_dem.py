@@ -17,7 +17,8 @@ import pytest
 from scipy.stats import norm
 
 import granstat as gs
-from test_network_dem import G, _pack, needs_jit
+from helpers import needs_jit
+from test_network_dem import G, _pack
 
 LIGGGHTS = os.path.join(os.path.dirname(__file__), "data", "liggghts")
 

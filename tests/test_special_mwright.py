@@ -1,7 +1,6 @@
 """Tests of granstat.special.mwright: the M-Wright (Mainardi) function (paper Eq. 7)."""
 
 import math
-import pathlib
 
 import numpy as np
 import pytest
@@ -14,8 +13,8 @@ from granstat.errors import InputError
 from granstat.special import log_mwright, mwright
 
 from granstat.special.m_wright import mwright_tables
+from helpers import special_reference
 
-REF = pathlib.Path(__file__).parent / "data" / "special_reference.npz"
 EPS = 2.2e-16
 
 
@@ -25,17 +24,8 @@ def _tolerance(nu, log_ref):
     return max(1e-12, 10 * cond * EPS)
 
 
-def _reference():
-    if not REF.exists():
-        pytest.skip("reference table missing: run tools/make_special_reference.py")
-    data = np.load(REF)
-    if "mwright_nu" not in data.files:
-        pytest.skip("no M-Wright section in the reference table")
-    return data
-
-
 def test_against_mpmath_table():
-    data = _reference()
+    data = special_reference("mwright")
     nus = data["mwright_nu"]
     for nu in np.unique(nus):
         sel = nus == nu
@@ -192,7 +182,7 @@ def test_interpolant_matches_accurate_method(nu):
 
 
 def test_interpolant_against_mpmath_table():
-    data = _reference()
+    data = special_reference("mwright")
     nus = data["mwright_nu"]
     for nu in np.unique(nus):
         sel = nus == nu

@@ -1,7 +1,6 @@
 """Tests of granstat.special.neutral: the neutral-fractional density (paper Eqs. 9-11)."""
 
 import math
-import pathlib
 
 import mpmath as mp
 import numpy as np
@@ -17,18 +16,9 @@ from granstat.special import (
     neutral_ppf,
     neutral_sf,
 )
+from helpers import special_reference
 
-REF = pathlib.Path(__file__).parent / "data" / "special_reference.npz"
 EPS = 2.2e-16
-
-
-def _reference():
-    if not REF.exists():
-        pytest.skip("reference table missing: run tools/make_special_reference.py")
-    data = np.load(REF)
-    if "neutral_alpha" not in data.files:
-        pytest.skip("no neutral section in the reference table")
-    return data
 
 
 def _peak_condition(x, alpha):
@@ -40,7 +30,7 @@ def _peak_condition(x, alpha):
 
 
 def test_density_against_mpmath_table():
-    data = _reference()
+    data = special_reference("neutral")
     worst = 0.0
     for alpha, x, ref, logref in zip(data["neutral_alpha"], data["neutral_x"], data["neutral_value"], data["neutral_log"]):
         got = neutral_density(x, alpha)
@@ -59,7 +49,7 @@ def test_density_against_mpmath_table():
 
 
 def test_cdf_against_mpmath_table():
-    data = _reference()
+    data = special_reference("neutral")
     for alpha, x, cn, cp in zip(data["neutral_alpha"], data["neutral_x"], data["neutral_cdf_neg"], data["neutral_cdf_pos"]):
         lo = neutral_cdf(-x, alpha)
         hi = neutral_cdf(x, alpha)

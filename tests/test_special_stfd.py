@@ -1,7 +1,6 @@
 """Tests of granstat.special.stfd: the space-time fractional Green function and E_beta."""
 
 import math
-import pathlib
 
 import numpy as np
 import pytest
@@ -14,16 +13,12 @@ from granstat.errors import InputError
 from granstat.special.m_wright import NU_MAX
 from granstat.special import mittag_leffler, mwright, neutral_density, stfd_green
 from granstat.special.stfd import _green_convolution, _green_mellin_barnes
+from helpers import special_reference
 
-REF = pathlib.Path(__file__).parent / "data" / "special_reference.npz"
 
 
 def test_against_mpmath_table():
-    if not REF.exists():
-        pytest.skip("reference table missing: run tools/make_special_reference.py")
-    data = np.load(REF)
-    if "stfd_alpha" not in data.files:
-        pytest.skip("no stfd section in the reference table")
+    data = special_reference("stfd")
     worst = 0.0
     for a, b in sorted(set(zip(data["stfd_alpha"], data["stfd_beta"]))):
         sel = (data["stfd_alpha"] == a) & (data["stfd_beta"] == b)
