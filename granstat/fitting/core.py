@@ -99,7 +99,7 @@ class FitResult:
         return len(self.free)
 
     def as_json(self) -> dict:
-        """The ``granstat fit --format json`` object (interfaces.md keys, then extras)."""
+        """The ``granstat fit --format json`` object (the keys docs/fitting.md lists, then extras)."""
 
         def clean(v):
             if v is None:

@@ -29,7 +29,7 @@ import xarray as xr
 from granstat.errors import InputError
 
 AXES = ("x", "y", "z")
-#: wall id -> name, as in interfaces.md (and granstat.dataset.WALL_IDS)
+#: wall id -> name, the inverse of granstat.dataset.WALL_IDS (docs/dataset.md)
 WALL_NAMES = {-1: "bottom", -2: "top", -3: "left", -4: "right", -5: "other"}
 
 

@@ -37,7 +37,7 @@ def is_file_option(cls, key: str, value) -> bool:
     if key not in getattr(cls, "file_options", ()) or not isinstance(value, str):
         return False
     return value not in getattr(cls, "option_keywords", {}).get(key, ())
-#: Source options that take a list themselves (interfaces.md: ``loads``); a
+#: Source options that take a list themselves (``loads``; docs/scenes.md, sweeps); a
 #: source adds its own in a ``list_options`` class attribute.  Options whose
 #: default is a list or whose annotation names a sequence count too.
 LIST_OPTIONS = ("loads",)

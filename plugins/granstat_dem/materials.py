@@ -6,7 +6,7 @@ coefficient are garbled in the OCR.  The choices made here, all exposed as
 options of the ``dem`` source:
 
 * **steel** Young's modulus ``E = 2.0e11 Pa`` (real steel).  The OCR reads
-  "103" GPa; steel is 190-210 GPa, and the reference LAMMPS runs of the issue
+  "103" GPa; steel is 190-210 GPa, and the LAMMPS user's reference runs
   use 2e11 Pa.  With this stiffness the mean relative overlap at 2000 N is
   ~1e-4, far below the paper's quoted 0.5-2.5 % "degree of deformation": the
   paper's figure is reproduced only with a ~100x softer steel

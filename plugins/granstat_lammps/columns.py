@@ -51,9 +51,8 @@ force-balance test of ``tests/test_lammps_source.py``:
 * ``pair_style granular`` (12 extra values): ``p1 p2 p3`` tangential force
   on i, ``p4`` its magnitude, ``p5 p6 p7`` rolling torque on i, ``p8`` its
   magnitude, ``p9`` magnitude of the twisting torque, ``p10 p11 p12`` the
-  branch vector ``x_i - x_j``.  (The keyword list in issue 6 said p1-p3 were
-  the normal force vector; the real output shows they are the tangential
-  force: the normal force vector is ``fx fy fz``, and the force balance only
+  branch vector ``x_i - x_j``.  (p1-p3 are easily taken for the normal
+  force vector; the real output shows they are the tangential force: the normal force vector is ``fx fy fz``, and the force balance only
   closes with p1-p3 added as the tangential part.)
 * ``gran/hooke``, ``gran/hooke/history``, ``gran/hertz/history`` (10 extra
   values): ``p1 p2 p3`` tangential force on i, ``p4`` its magnitude; ``p5 ..
