@@ -121,6 +121,15 @@ def _histogram(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
     return counts.astype(np.int64)
 
 
+def _bin_variables(edges: np.ndarray) -> dict:
+    """The ``bin_left``, ``bin_right`` and ``width`` variables of a P(f) on ``edges`` (f, dimensionless)."""
+    return {
+        "bin_left": (("bin",), edges[:-1], {"units": "1", "long_name": "left bin edge"}),
+        "bin_right": (("bin",), edges[1:], {"units": "1", "long_name": "right bin edge"}),
+        "width": (("bin",), np.diff(edges), {"units": "1", "long_name": "bin width"}),
+    }
+
+
 def force_distribution(
     forces,
     *,
@@ -176,9 +185,7 @@ def force_distribution(
         "count": (("bin",), counts, {"units": "1", "long_name": "forces in bin"}),
         "density": (("bin",), counts / norm, {"units": "1", "long_name": "P(f)"}),
         "density_error": (("bin",), np.sqrt(counts) / norm, {"units": "1", "long_name": "Poisson error of P(f)"}),
-        "bin_left": (("bin",), left, {"units": "1", "long_name": "left bin edge"}),
-        "bin_right": (("bin",), right, {"units": "1", "long_name": "right bin edge"}),
-        "width": (("bin",), width, {"units": "1", "long_name": "bin width"}),
+        **_bin_variables(edges),
     }
     if bootstrap:
         if isinstance(bootstrap, bool) or int(bootstrap) != bootstrap or bootstrap < 2:
@@ -292,9 +299,7 @@ def pooled_force_distribution(
         "density_error": (("bin",), error, {"units": "1", "long_name": "standard error of the mean P(f) across runs"}),
         "density_std": (("bin",), std, {"units": "1", "long_name": "standard deviation of P(f) across runs"}),
         "count": (("bin",), run_count.sum(axis=0), {"units": "1", "long_name": "forces in bin, all runs"}),
-        "bin_left": (("bin",), left, {"units": "1", "long_name": "left bin edge"}),
-        "bin_right": (("bin",), right, {"units": "1", "long_name": "right bin edge"}),
-        "width": (("bin",), width, {"units": "1", "long_name": "bin width"}),
+        **_bin_variables(edges),
         "run_density": (("run", "bin"), run_density, {"units": "1", "long_name": "P(f) of each run"}),
         "run_count": (("run", "bin"), run_count, {"units": "1", "long_name": "forces in bin, per run"}),
         "snapshot": (("run",), np.asarray(selected, dtype=np.int64), {"units": "1", "long_name": "snapshot of the run"}),
