@@ -25,12 +25,12 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 autosummary_generate = True
 autodoc_default_options = {"members": True, "show-inheritance": True}
-autodoc_typehints = "none"
+autodoc_typehints = "description"  # the annotations of a signature, listed with its parameters
 napoleon_numpy_docstring = True
 napoleon_custom_sections = [("Options", "params_style")]  # sources list their keyword options there
 myst_heading_anchors = 3
 suppress_warnings = ["myst.header", "config.cache"]
-exclude_patterns = ["_build", "paper_tables.md", "paper_rattlers.md", "paper_chains.md", "benchmarks/*.md", "examples/scenes/*", "data/*", "auto_examples/*.ipynb",
+exclude_patterns = ["_build", "paper_tables.md", "paper_rattlers.md", "paper_chains.md", "benchmarks/*.md", "examples/scenes/*", "auto_examples/*.ipynb",
                     "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.md5", "auto_examples/*.json",
                     "_ext/*"]
 html_theme = "alabaster"

@@ -16,7 +16,7 @@ xarray.
 import warnings as _warnings
 
 from granstat import accessor as _accessor  # registers ds.granstat
-from granstat import dataset, sources, special, stats
+from granstat import dataset, datasets, sources, special, stats
 from granstat import models
 from granstat import fitting
 from granstat.fitting import fit
@@ -36,6 +36,7 @@ __all__ = [
     "GranstatWarning",
     "InputError",
     "dataset",
+    "datasets",
     "fit",
     "fitting",
     "force_distribution",

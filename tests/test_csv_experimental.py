@@ -347,7 +347,7 @@ def test_cli_converts_a_glob_of_mark_files(tmp_path, calibration):
     assert ds.sizes["snapshot"] == 2 and ds.attrs["clipped_lines"] == "m2.csv:3"
 
 
-DATA = pathlib.Path(__file__).resolve().parents[1] / "docs" / "data" / "carbon_paper"
+DATA = gs.datasets.carbon_paper()
 
 
 def test_shipped_synthetic_example_recovers_its_true_forces():

@@ -3,26 +3,20 @@ Force chains, stress fields and the walls
 =========================================
 
 Where the load of a static pack goes in space.  This example finds the force
-chains of Peters et al. (2005) in a small DEM pack and in the LIGGGHTS test
-fixture (``tests/data/liggghts``), draws them over the force network, follows
+chains of Peters et al. (2005) in a small DEM pack and in the LIGGGHTS pack
+that ships with granstat (:func:`granstat.datasets.liggghts_pack`), draws them over the force network, follows
 the percolation of the strong contacts, coarse-grains the contact stress into a
 map and a depth profile (checked against the weight and the load), fits
 Janssen's law to the side walls and measures the spatial correlation of the
 contact forces.
 """
 
-import pathlib
-
 import matplotlib.pyplot as plt
 import numpy as np
 
 import granstat as gs
 
-here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
-data = next((p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "liggghts").is_dir()),
-            None)
-if data is None:
-    raise FileNotFoundError("run this example inside a granstat source checkout: it reads tests/data/liggghts")
+data = gs.datasets.liggghts_pack()
 
 # %%
 # Two packs
@@ -31,8 +25,8 @@ if data is None:
 # LIGGGHTS pack of 320 spheres in x-y at three piston loads (written by
 # ``compute pair/gran/local pos id force``: force and branch vectors).
 dem = gs.open_source("dem", material="steel", loads=[0, 200], particles=120, width_diameters=10, seed=3).read()
-liggghts = gs.load(data / "liggghts" / "contacts.dump.gz", source="lammps", pair_gran_local="pos id force delta",
-                   atoms=str(data / "liggghts" / "atoms.dump.gz"))
+liggghts = gs.load(data / "contacts.dump.gz", source="lammps", pair_gran_local="pos id force delta",
+                   atoms=str(data / "atoms.dump.gz"))
 
 # %%
 # Force chains

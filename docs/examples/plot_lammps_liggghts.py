@@ -7,8 +7,8 @@ Read the contact forces that LAMMPS (``compute pair/local``) and LIGGGHTS
 companion ``dump custom`` atom file to get the wall contacts, the load on the
 piston and the particle positions, and compare P(f) of the three files.
 
-The files are granstat's test fixtures (``tests/data/lammps`` and
-``tests/data/liggghts``): the same 2D pack of 320 steel spheres, settled
+The files ship with granstat (:func:`granstat.datasets.lammps_pack` and
+:func:`granstat.datasets.liggghts_pack`, copies of the test fixtures): the same 2D pack of 320 steel spheres, settled
 under gravity and loaded by a piston at 0.05, 0.15 and 0.40 N, made by the
 real engines from the input scripts ``in.pack`` beside them (LAMMPS with
 ``pair_style granular`` and ``gran/hooke/history``, LIGGGHTS with Hertz
@@ -26,11 +26,7 @@ from matplotlib.collections import LineCollection
 
 import granstat as gs
 
-here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
-data = next((p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "lammps").is_dir()), None)
-if data is None:
-    raise FileNotFoundError("run this example inside a granstat source checkout: it reads tests/data/lammps")
-lammps, liggghts = data / "lammps", data / "liggghts"
+lammps, liggghts = gs.datasets.lammps_pack(), gs.datasets.liggghts_pack()
 
 # %%
 # What a ``dump local`` file holds

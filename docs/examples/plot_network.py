@@ -7,22 +7,18 @@ particles are rattlers, how many contacts each one has, how the stress and the
 fabric of the pack look, which contacts form the strong network, how far
 friction is mobilized and how P(f) behaves at small forces.  This example
 computes all of it with :mod:`granstat.network` for a small DEM pack and for
-the 2D LAMMPS test fixture (``tests/data/lammps``), draws the force network
+the 2D LAMMPS pack that ships with granstat
+(:func:`granstat.datasets.lammps_pack`), draws the force network
 with its rattlers, the contact and force roses, checks the stress against
 what the walls carry, and measures the small-force exponent theta.
 """
-
-import pathlib
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 import granstat as gs
 
-here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
-data = next((p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "lammps").is_dir()), None)
-if data is None:
-    raise FileNotFoundError("run this example inside a granstat source checkout: it reads tests/data/lammps")
+data = gs.datasets.lammps_pack()
 
 # %%
 # Two packs
@@ -32,8 +28,8 @@ if data is None:
 # DEM writes every contact's force vector and branch vector; LAMMPS gives them
 # through ``compute pair/local ... fx fy fz p1 p2 p3 p10 p11 p12``.
 dem = gs.open_source("dem", material="steel", loads=[0, 200], particles=120, width_diameters=10, seed=3).read()
-lammps = gs.load(data / "lammps" / "contacts.granular.dump.gz", source="lammps", preset="lammps-granular",
-                 atoms=str(data / "lammps" / "atoms.granular.dump.gz"))
+lammps = gs.load(data / "contacts.granular.dump.gz", source="lammps", preset="lammps-granular",
+                 atoms=str(data / "atoms.granular.dump.gz"))
 for name, ds in (("DEM", dem), ("LAMMPS", lammps)):
     print(f"{name}: axes {gs.network.spatial_axes(ds)}, {ds.sizes['snapshot']} snapshots, "
           f"{ds.sizes['contact']} contacts")

@@ -18,17 +18,13 @@ results, with the discussion of where they agree with the paper and why
 they differ, are the paper-reproduction page (``docs/paper.md``).
 """
 
-import pathlib
-
-import numpy as np
-
 import granstat as gs
 
-here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
-scene = next((p / "scenes" / "paper.toml" for p in (here, here / "examples", here / "docs" / "examples")
-              if (p / "scenes" / "paper.toml").exists()), None)
-if scene is not None:  # the full study, for reference
-    print("".join(line + "\n" for line in scene.read_text().splitlines() if line and not line.startswith("#")))
+# %%
+# The full study, for reference: ``docs/examples/scenes/paper.toml``
+#
+# .. literalinclude:: /examples/scenes/paper.toml
+#    :language: toml
 
 # %%
 # Simulate

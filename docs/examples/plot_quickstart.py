@@ -7,15 +7,12 @@ the forces of each run by that run's mean, and plot the estimated
 distribution P(f) on logarithmic bins with Poisson error bars.
 """
 
-import pathlib
-
 import matplotlib.pyplot as plt
 
 import granstat as gs
 
-# The example table ships with granstat's docs (it says it is synthetic).
-here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
-table = next(p / "data" / "synthetic_forces.csv" for p in (here, *here.parents) if (p / "data" / "synthetic_forces.csv").exists())
+# The example table ships with granstat (:mod:`granstat.datasets`; it says it is synthetic).
+table = gs.datasets.synthetic_forces()
 
 ds = gs.load(table, run_column="run")
 print(ds.granstat.describe()["per_snapshot"])

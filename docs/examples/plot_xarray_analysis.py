@@ -9,7 +9,7 @@ into one dataset with a ``run`` coordinate, writes it to netCDF and reads it
 back (``gs.save`` / ``gs.load_dataset``), and lets xarray label the plots from the
 variables' ``long_name`` and ``units`` attributes.
 
-The runs are granstat's LAMMPS and LIGGGHTS test fixtures (the same 2D pack
+The runs are the LAMMPS and LIGGGHTS files of :mod:`granstat.datasets` (the same 2D pack
 of 320 steel spheres under three piston loads, made by two engines with three
 contact laws; see :doc:`/auto_examples/plot_lammps_liggghts`).
 """
@@ -24,18 +24,15 @@ import xarray as xr
 
 import granstat as gs
 
-here = pathlib.Path(__file__).resolve().parent if "__file__" in globals() else pathlib.Path.cwd()
-data = next((p / "tests" / "data" for p in (here, *here.parents) if (p / "tests" / "data" / "lammps").is_dir()), None)
-if data is None:
-    raise FileNotFoundError("run this example inside a granstat source checkout: it reads tests/data/lammps")
+lammps, liggghts = gs.datasets.lammps_pack(), gs.datasets.liggghts_pack()
 pair_local = "dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12"
 runs = {
-    "LAMMPS granular": gs.load(data / "lammps" / "contacts.granular.dump.gz", pair_local=pair_local,
-                               atoms=data / "lammps" / "atoms.granular.dump.gz"),
-    "LAMMPS hooke": gs.load(data / "lammps" / "contacts.hooke.dump.gz", preset="lammps-gran-history",
-                            atoms=data / "lammps" / "atoms.hooke.dump.gz"),
-    "LIGGGHTS hertz": gs.load(data / "liggghts" / "contacts.dump.gz", pair_gran_local="pos id force delta",
-                              atoms=data / "liggghts" / "atoms.dump.gz"),
+    "LAMMPS granular": gs.load(lammps / "contacts.granular.dump.gz", pair_local=pair_local,
+                               atoms=lammps / "atoms.granular.dump.gz"),
+    "LAMMPS hooke": gs.load(lammps / "contacts.hooke.dump.gz", preset="lammps-gran-history",
+                            atoms=lammps / "atoms.hooke.dump.gz"),
+    "LIGGGHTS hertz": gs.load(liggghts / "contacts.dump.gz", pair_gran_local="pos id force delta",
+                              atoms=liggghts / "atoms.dump.gz"),
 }
 ds = runs["LIGGGHTS hertz"]
 
