@@ -1,7 +1,6 @@
 """The DEM's numba kernels against plain NumPy references."""
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -10,8 +9,7 @@ from granstat_dem import _kernels as K
 from granstat_dem import materials
 from granstat_dem.scene import Scene, Simulation
 
-#: long time loops: minutes in pure Python (the NUMBA_DISABLE_JIT=1 coverage job skips them)
-needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
+from helpers import needs_jit  # long time loops: minutes in pure Python (the NUMBA_DISABLE_JIT=1 job skips them)
 
 
 def _random_scene(seed, n=40):
