@@ -119,6 +119,42 @@ WALL_PISTON = 3
 N_WALL_SLOTS = 5
 
 
+@njit(cache=True, inline="always")
+def cundall_damped(acceleration, velocity, local):
+    """One component of an acceleration under Cundall's local non-viscous damping.
+
+    Returns ``a - c |a| sign(v)`` for the component ``a`` (m/s^2 or rad/s^2)
+    of a body moving at ``v`` (m/s or rad/s) along it, ``c = local``
+    (0 <= c < 1): the damping opposes the motion and vanishes with the net
+    force.  ``a`` itself when ``c = 0`` or ``v = 0``.
+    """
+    if local > 0.0:
+        if velocity > 0.0:
+            return acceleration - local * abs(acceleration)
+        if velocity < 0.0:
+            return acceleration + local * abs(acceleration)
+    return acceleration
+
+
+@njit(cache=True, inline="always")
+def write_diagnostics(diag, steps, ke_max, ke, overlap_max, rebuilds, gravity_work):
+    """Fill the ``diag`` output of :func:`run` (indices ``D_*``): steps, energies (J), overlap, rebuilds."""
+    diag[D_STEPS] = steps
+    diag[D_KE_MAX] = ke_max
+    diag[D_KE] = ke
+    diag[D_OVERLAP_MAX] = overlap_max
+    diag[D_REBUILDS] = rebuilds
+    diag[D_GRAV_WORK] = gravity_work
+
+
+@njit(cache=True)
+def clear_wall_history(i, w, tangential_wall, normal_wall):
+    """Particle i does not touch wall column w: its normal force and tangential spring there become 0."""
+    normal_wall[i, w] = 0.0
+    if tangential_wall is not None:
+        tangential_wall[i, w] = 0.0
+
+
 @njit(cache=True)
 def build_neighbours(pos, radius, skin, nbr_start, nbr_j, cell_head, cell_next):
     """Build the CSR Verlet list of pairs i < j with |x_j - x_i| < r_i + r_j + skin.
@@ -418,9 +454,7 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
                 if 0.5 * delta / r > rel_max:
                     rel_max = 0.5 * delta / r
             else:
-                normal_wall[i, WALL_LEFT] = 0.0
-                if tangential_wall is not None:
-                    tangential_wall[i, WALL_LEFT] = 0.0
+                clear_wall_history(i, WALL_LEFT, tangential_wall, normal_wall)
         if mask & 2:
             delta = r - (xr - x)
             if delta > 0.0:
@@ -429,9 +463,7 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
                 if 0.5 * delta / r > rel_max:
                     rel_max = 0.5 * delta / r
             else:
-                normal_wall[i, WALL_RIGHT] = 0.0
-                if tangential_wall is not None:
-                    tangential_wall[i, WALL_RIGHT] = 0.0
+                clear_wall_history(i, WALL_RIGHT, tangential_wall, normal_wall)
         if mask & 4:
             delta = r - (z - zb)
             if delta > 0.0:
@@ -440,9 +472,7 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
                 if 0.5 * delta / r > rel_max:
                     rel_max = 0.5 * delta / r
             else:
-                normal_wall[i, WALL_BOTTOM] = 0.0
-                if tangential_wall is not None:
-                    tangential_wall[i, WALL_BOTTOM] = 0.0
+                clear_wall_history(i, WALL_BOTTOM, tangential_wall, normal_wall)
         if mask & 8 and piston_x.shape[0] > 0:
             fup, rel = _piston_spheres(i, zp, vp, wall[W_PRADIUS], wall[W_PMASS], piston_x, pos, vel, omega,
                                        radius, mass, params, force, torque, tangential_wall, normal_wall)
@@ -458,9 +488,7 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
                 if 0.5 * delta / r > rel_max:
                     rel_max = 0.5 * delta / r
             else:
-                normal_wall[i, WALL_PISTON] = 0.0
-                if tangential_wall is not None:
-                    tangential_wall[i, WALL_PISTON] = 0.0
+                clear_wall_history(i, WALL_PISTON, tangential_wall, normal_wall)
     wall[W_PFORCE] = fpiston
     return rel_max
 
@@ -504,13 +532,9 @@ def _piston_spheres(i, zp, vp, rp, pmass, piston_x, pos, vel, omega, radius, mas
                                      omega, radius, mass, params, force, torque, tangential_wall, normal_wall)
             fup += fwz
     if not used0:
-        normal_wall[i, WALL_PISTON] = 0.0
-        if tangential_wall is not None:
-            tangential_wall[i, WALL_PISTON] = 0.0
+        clear_wall_history(i, WALL_PISTON, tangential_wall, normal_wall)
     if not used1:
-        normal_wall[i, WALL_PISTON + 1] = 0.0
-        if tangential_wall is not None:
-            tangential_wall[i, WALL_PISTON + 1] = 0.0
+        clear_wall_history(i, WALL_PISTON + 1, tangential_wall, normal_wall)
     return fup, rel_max
 
 
@@ -550,12 +574,7 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
             npairs = rebuild(pos, radius, params, nbr_start, nbr_j, tangential_pair, normal_pair,
                              tmp_start, tmp_j, tmp_t, cell_head, cell_next, pos_ref)
             if npairs < 0:
-                diag[D_STEPS] = step
-                diag[D_KE_MAX] = ke_max
-                diag[D_KE] = ke
-                diag[D_OVERLAP_MAX] = rel_seen
-                diag[D_REBUILDS] = rebuilds
-                diag[D_GRAV_WORK] = grav_work
+                write_diagnostics(diag, step, ke_max, ke, rel_seen, rebuilds, grav_work)
                 return NEED_CAPACITY
             rebuilds += 1
             need_rebuild = False
@@ -566,15 +585,8 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
             az = force[i, 1] * inv_mass[i] - g
             vx = vel[i, 0]
             vz = vel[i, 1]
-            if local > 0.0:
-                if vx > 0.0:
-                    ax -= local * abs(ax)
-                elif vx < 0.0:
-                    ax += local * abs(ax)
-                if vz > 0.0:
-                    az -= local * abs(az)
-                elif vz < 0.0:
-                    az += local * abs(az)
+            ax = cundall_damped(ax, vx, local)
+            az = cundall_damped(az, vz, local)
             vx += half * ax
             vz += half * az
             vel[i, 0] = vx
@@ -591,20 +603,12 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
             for i in range(n):
                 al = torque[i] * inv_inertia[i]
                 w = omega[i]
-                if local > 0.0:
-                    if w > 0.0:
-                        al -= local * abs(al)
-                    elif w < 0.0:
-                        al += local * abs(al)
+                al = cundall_damped(al, w, local)
                 omega[i] = w + half * al
         if pfree:
             ap = (wall[W_PFORCE] - wall[W_LOAD]) / pmass - g
             vp = wall[W_PVEL]
-            if local > 0.0:
-                if vp > 0.0:
-                    ap -= local * abs(ap)
-                elif vp < 0.0:
-                    ap += local * abs(ap)
+            ap = cundall_damped(ap, vp, local)
             vp += half * ap
             wall[W_PVEL] = vp
             wall[W_PISTON] += dt * vp
@@ -623,15 +627,8 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
             az = force[i, 1] * inv_mass[i] - g
             vx = vel[i, 0]
             vz = vel[i, 1]
-            if local > 0.0:
-                if vx > 0.0:
-                    ax -= local * abs(ax)
-                elif vx < 0.0:
-                    ax += local * abs(ax)
-                if vz > 0.0:
-                    az -= local * abs(az)
-                elif vz < 0.0:
-                    az += local * abs(az)
+            ax = cundall_damped(ax, vx, local)
+            az = cundall_damped(az, vz, local)
             vx += half * ax
             vz += half * az
             vel[i, 0] = vx
@@ -641,11 +638,7 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
             for i in range(n):
                 al = torque[i] * inv_inertia[i]
                 w = omega[i]
-                if local > 0.0:
-                    if w > 0.0:
-                        al -= local * abs(al)
-                    elif w < 0.0:
-                        al += local * abs(al)
+                al = cundall_damped(al, w, local)
                 w += half * al
                 omega[i] = w
                 if inv_inertia[i] > 0.0:
@@ -653,11 +646,7 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
         if pfree:
             ap = (wall[W_PFORCE] - wall[W_LOAD]) / pmass - g
             vp = wall[W_PVEL]
-            if local > 0.0:
-                if vp > 0.0:
-                    ap -= local * abs(ap)
-                elif vp < 0.0:
-                    ap += local * abs(ap)
+            ap = cundall_damped(ap, vp, local)
             vp += half * ap
             wall[W_PVEL] = vp
             ke += pmass * vp * vp
@@ -665,30 +654,15 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
         if ke > ke_max:
             ke_max = ke
         if rel_seen > bound or not (ke < np.inf):
-            diag[D_STEPS] = step + 1
-            diag[D_KE_MAX] = ke_max
-            diag[D_KE] = ke
-            diag[D_OVERLAP_MAX] = rel_seen
-            diag[D_REBUILDS] = rebuilds
-            diag[D_GRAV_WORK] = grav_work
+            write_diagnostics(diag, step + 1, ke_max, ke, rel_seen, rebuilds, grav_work)
             return UNSTABLE
     if need_rebuild:
         # leave a fresh list behind so that the state between calls is always valid
         npairs = rebuild(pos, radius, params, nbr_start, nbr_j, tangential_pair, normal_pair,
                          tmp_start, tmp_j, tmp_t, cell_head, cell_next, pos_ref)
         if npairs < 0:
-            diag[D_STEPS] = nsteps
-            diag[D_KE_MAX] = ke_max
-            diag[D_KE] = ke
-            diag[D_OVERLAP_MAX] = rel_seen
-            diag[D_REBUILDS] = rebuilds
-            diag[D_GRAV_WORK] = grav_work
+            write_diagnostics(diag, nsteps, ke_max, ke, rel_seen, rebuilds, grav_work)
             return NEED_CAPACITY
         rebuilds += 1
-    diag[D_STEPS] = nsteps
-    diag[D_KE_MAX] = ke_max
-    diag[D_KE] = ke
-    diag[D_OVERLAP_MAX] = rel_seen
-    diag[D_REBUILDS] = rebuilds
-    diag[D_GRAV_WORK] = grav_work
+    write_diagnostics(diag, nsteps, ke_max, ke, rel_seen, rebuilds, grav_work)
     return OK
