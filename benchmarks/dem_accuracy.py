@@ -45,11 +45,12 @@ def run(particles, seed=1, **options):
     """Run the steel study; returns (seconds, per-load forces, balances)."""
     from granstat_dem import _kernels as K
     from granstat_dem.materials import STEEL
-    from granstat_dem.scene import Scene, Simulation
+    from granstat_dem.pack import Pack
+    from granstat_dem.simulation import Simulation
 
-    scene = Scene.hexagonal(STEEL, particles, seed=seed)
+    pack = Pack.hexagonal(STEEL, particles, seed=seed)
     t0 = time.perf_counter()
-    sim = Simulation(scene, **options)
+    sim = Simulation(pack, **options)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sim.settle()
@@ -61,7 +62,7 @@ def run(particles, seed=1, **options):
             forces.append(snap["normal_force"][pp])
             g = sim.params[K.P_GRAVITY]
             weight = float(sim.mass.sum() * g)
-            target = load + sim.scene.piston_mass * g
+            target = load + sim.pack.piston_mass * g
             fp = float(sim.normal_wall[:, K.WALL_PISTON].sum())
             bottom = float(sim.normal_wall[:, K.WALL_BOTTOM].sum())
             side = 0.0

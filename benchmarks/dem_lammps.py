@@ -36,9 +36,9 @@ from dem_speed import settled_pack, time_steps  # noqa: E402
 
 def write_data(sim, path):
     """LAMMPS ``atom_style sphere`` data file of the pack (LAMMPS y = granstat z)."""
-    n = sim.scene.n_particles
+    n = sim.pack.n_particles
     ytop = float(sim.wall[3])
-    width = float(sim.scene.width)
+    width = float(sim.pack.width)
     d = 2 * sim.radius
     volume = 4.0 / 3.0 * np.pi * sim.radius**3
     density = sim.mass / volume
@@ -88,7 +88,7 @@ def main(argv=None):
 
     sim = settled_pack("steel", args.particles, seed=1, load=490.0)
     sim.advance(10)
-    mat = sim.scene.material
+    mat = sim.pack.material
     workdir = tempfile.mkdtemp(prefix="granstat_lammps_")
     data = os.path.join(workdir, "pack.data")
     ytop, width = write_data(sim, data)

@@ -32,11 +32,12 @@ sys.path.insert(0, os.path.join(os.path.dirname(HERE), "plugins"))
 def settled_pack(material="steel", particles=1032, seed=1, load=490.0, ke_threshold=1e-3, **options):
     """A Simulation of the paper's pack, settled and loaded with ``load`` N."""
     from granstat_dem.materials import get_material
-    from granstat_dem.scene import Scene, Simulation
+    from granstat_dem.pack import Pack
+    from granstat_dem.simulation import Simulation
 
     mat = get_material(material)
-    scene = Scene.hexagonal(mat, particles, seed=seed)
-    sim = Simulation(scene, ke_threshold=ke_threshold, **options)
+    pack = Pack.hexagonal(mat, particles, seed=seed)
+    sim = Simulation(pack, ke_threshold=ke_threshold, **options)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sim.settle()

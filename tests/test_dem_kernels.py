@@ -8,7 +8,8 @@ import pytest
 
 from granstat_dem import _kernels as K
 from granstat_dem import materials
-from granstat_dem.scene import Scene, Simulation
+from granstat_dem.pack import Pack
+from granstat_dem.simulation import Simulation
 
 #: long time loops: minutes in pure Python (the NUMBA_DISABLE_JIT=1 coverage job skips them)
 needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
@@ -19,7 +20,7 @@ def _random_scene(seed, n=40):
     r = rng.uniform(0.004, 0.006, n)
     pos = np.column_stack([rng.uniform(0.0, 0.08, n), rng.uniform(0.0, 0.08, n)])
     mass = 7900 * 4 / 3 * np.pi * r**3
-    scene = Scene(pos, r, mass, 0.08, materials.STEEL, materials.STEEL, 0.05)
+    scene = Pack(pos, r, mass, 0.08, materials.STEEL, materials.STEEL, 0.05)
     return scene, rng
 
 
@@ -147,7 +148,7 @@ def test_contact_forces_match_numpy_reference():
     sim.tangential_wall[:] = rng.normal(0, 2.0, sim.tangential_wall.shape)
     history_wall = sim.tangential_wall.copy()
     force, torque, hist, wall_hist, piston = _reference_forces(sim, history_pair, history_wall)
-    sim._compute_forces()
+    sim.compute_forces()
     np.testing.assert_allclose(sim.force, force, rtol=1e-10, atol=1e-9)
     np.testing.assert_allclose(sim.torque, torque, rtol=1e-10, atol=1e-12)
     assert sim.wall[K.W_PFORCE] == pytest.approx(piston, rel=1e-12)
@@ -179,7 +180,7 @@ def test_sphere_piston_and_wall_material_match_numpy_reference():
     history_pair = {(i, int(nbr[k])): sim.tangential_pair[k] for i in range(scene.n_particles)
                     for k in range(start[i], start[i + 1])}
     force, torque, _, wall_hist, piston = _reference_forces(sim, history_pair, history_wall)
-    sim._compute_forces()
+    sim.compute_forces()
     np.testing.assert_allclose(sim.force, force, rtol=1e-10, atol=1e-9)
     np.testing.assert_allclose(sim.torque, torque, rtol=1e-10, atol=1e-12)
     assert sim.wall[K.W_PFORCE] == pytest.approx(piston, rel=1e-12)
@@ -200,17 +201,17 @@ def test_frictionless_kernels_carry_no_history():
     sim = Simulation(scene, friction=0.0, restitution=0.6)
     assert sim.tangential_pair is None and sim.tangential_wall is None
     sim.vel[:] = rng.normal(0, 0.5, sim.vel.shape)
-    sim._compute_forces()
+    sim.compute_forces()
     force, torque, *_ = _reference_forces(sim, {}, np.zeros((scene.n_particles, 4)))
     np.testing.assert_allclose(sim.force, force, rtol=1e-10, atol=1e-9)
-    pack = Simulation(Scene.hexagonal(materials.STEEL, 40, seed=1, width_diameters=8), friction=0.0)
+    pack = Simulation(Pack.hexagonal(materials.STEEL, 40, seed=1, width_diameters=8), friction=0.0)
     pack.advance(200)
     assert np.all(pack.omega == 0.0) and np.any(pack.vel != 0.0)
 
 
 @needs_jit
 def test_history_survives_neighbour_list_rebuilds():
-    scene = Scene.hexagonal(materials.STEEL, 60, seed=3, width_diameters=10)
+    scene = Pack.hexagonal(materials.STEEL, 60, seed=3, width_diameters=10)
     sim = Simulation(scene, skin=0.02)  # a thin skin: many rebuilds while settling
     sim.advance(20000)
     assert sim.rebuilds > 5
@@ -219,7 +220,7 @@ def test_history_survives_neighbour_list_rebuilds():
     for i in range(scene.n_particles):
         for k in range(start[i], start[i + 1]):
             before[(i, int(nbr[k]))] = (sim.tangential_pair[k], sim.normal_pair[k])
-    npairs = sim._rebuild()
+    npairs = sim.rebuild_neighbours()
     assert npairs > 0
     for i in range(scene.n_particles):
         for k in range(start[i], start[i + 1]):
@@ -230,11 +231,11 @@ def test_history_survives_neighbour_list_rebuilds():
 
 
 def test_neighbour_capacity_grows_on_demand():
-    scene = Scene.hexagonal(materials.STEEL, 50, seed=1, width_diameters=10)
+    scene = Pack.hexagonal(materials.STEEL, 50, seed=1, width_diameters=10)
     sim = Simulation(scene)
     expected = sim.nbr_j[: sim.n_pairs].copy()
     sim._allocate_pairs(4)
     sim.nbr_start[:] = 0
-    sim._rebuild()  # NEED_CAPACITY: reallocates and builds again
+    sim.rebuild_neighbours()  # NEED_CAPACITY: reallocates and builds again
     assert sim.nbr_j.size >= sim.n_pairs > 4
     np.testing.assert_array_equal(sim.nbr_j[: sim.n_pairs], expected)

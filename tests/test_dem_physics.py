@@ -9,7 +9,8 @@ import pytest
 from granstat.errors import InputError
 from granstat_dem import _kernels as K
 from granstat_dem import materials
-from granstat_dem.scene import Scene, Simulation
+from granstat_dem.pack import Pack
+from granstat_dem.simulation import Simulation
 
 #: long time loops: minutes in pure Python (the NUMBA_DISABLE_JIT=1 coverage job skips them)
 needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
@@ -23,7 +24,7 @@ def _two_body(material, wall_material, position, velocity, timestep, walls):
     r = 0.5 * material.diameter
     n = position.shape[0]
     mass = np.full(n, material.density * 4.0 / 3.0 * math.pi * r**3)
-    scene = Scene(position, np.full(n, r), mass, 10.0, material, wall_material, 1.0)
+    scene = Pack(position, np.full(n, r), mass, 10.0, material, wall_material, 1.0)
     sim = Simulation(scene, friction=0.0, restitution=1.0, gravity=0.0, timestep=timestep,
                      walls=walls, relaxation="dynamics", max_relative_overlap=0.5)
     sim.set_velocities(velocity)
@@ -76,7 +77,7 @@ def test_sphere_at_rest_on_bottom_wall():
     steel = materials.STEEL
     r = 0.5 * steel.diameter
     m = steel.density * 4.0 / 3.0 * math.pi * r**3
-    scene = Scene(np.array([[0.1, r]]), np.array([r]), np.array([m]), 0.2, steel, steel, 1.0)
+    scene = Pack(np.array([[0.1, r]]), np.array([r]), np.array([m]), 0.2, steel, steel, 1.0)
     sim = Simulation(scene, walls=("bottom",), relaxation="quasistatic")
     sim.advance(40000)
     e_star = materials.effective_youngs_modulus(steel.youngs_modulus, steel.poisson_ratio,
@@ -132,7 +133,7 @@ def test_impact_time_step_convergence_is_second_order():
 
 
 def _small_pack(friction, load, *, n=45, width=9, seed=2):
-    scene = Scene.hexagonal(materials.STEEL.with_options(friction=friction), n, seed=seed,
+    scene = Pack.hexagonal(materials.STEEL.with_options(friction=friction), n, seed=seed,
                             width_diameters=width)
     sim = Simulation(scene, friction=friction, check_interval=2000)
     sim.settle()
@@ -145,7 +146,7 @@ def test_static_force_balance_of_a_loaded_pack(friction):
     """A finished load step balances the pack and every load-bearing particle, on any CPU.
 
     The step ends only when the stop criterion holds (module docstring of
-    granstat_dem.scene): every particle with at least zmin contacts (3 without
+    granstat_dem.balance): every particle with at least zmin contacts (3 without
     friction, 2 with) after the iterative removal of rattlers has a net force below
     ``balance_tolerance`` (1e-4) of the force per particle, and the pack's
     vertical balance holds to the same fraction.  So the checks below follow
@@ -159,7 +160,7 @@ def test_static_force_balance_of_a_loaded_pack(friction):
     fn = snap["normal_force"]
     pj = snap["particle_j"]
     weight = float(sim.mass.sum() * 9.81)
-    piston_weight = sim.scene.piston_mass * 9.81
+    piston_weight = sim.pack.piston_mass * 9.81
     piston = fn[pj == -2].sum()
     bottom = fn[pj == -1].sum()
     assert piston == pytest.approx(load + piston_weight, rel=1e-3)
@@ -189,7 +190,7 @@ def test_static_force_balance_of_a_loaded_pack(friction):
     assert sim.backbone_contacts == (2 if friction else 3)
     counts = sim.contact_counts()
     assert np.all(counts[~rattler] >= sim.backbone_contacts) and rattler.sum() < 10
-    unit = carried / sim.scene.n_particles
+    unit = carried / sim.pack.n_particles
     assert sim.reference_force() == pytest.approx(unit, rel=1e-3)
     net = np.hypot(*sim.net_forces().T)
     if friction:
@@ -226,7 +227,7 @@ def test_rattlers_are_removed_iteratively():
 
 
 def test_balance_tolerance_is_validated():
-    scene = Scene.hexagonal(materials.STEEL, 10, seed=1, width_diameters=6)
+    scene = Pack.hexagonal(materials.STEEL, 10, seed=1, width_diameters=6)
     for bad in (0.0, -1e-4, math.nan, math.inf):
         with pytest.raises(InputError) as info:
             Simulation(scene, balance_tolerance=bad)
@@ -235,7 +236,7 @@ def test_balance_tolerance_is_validated():
 
 @needs_jit
 def test_energy_conserved_without_damping_and_friction():
-    scene = Scene.hexagonal(materials.STEEL, 30, seed=4, width_diameters=8, vacancy_fraction=0.4)
+    scene = Pack.hexagonal(materials.STEEL, 30, seed=4, width_diameters=8, vacancy_fraction=0.4)
     drifts = []
     for factor in (0.2, 0.1):
         sim = Simulation(scene, friction=0.0, restitution=1.0, relaxation="dynamics",
@@ -259,7 +260,7 @@ def test_energy_conserved_without_damping_and_friction():
 
 
 def test_too_large_a_time_step_is_detected():
-    scene = Scene.hexagonal(materials.STEEL, 40, seed=1, width_diameters=8)
+    scene = Pack.hexagonal(materials.STEEL, 40, seed=1, width_diameters=8)
     sim = Simulation(scene, timestep=4.0 * materials.rayleigh_timestep(0.005, 7900.0, 2e11, 0.29))
     with pytest.raises(InputError) as info:
         sim.settle()
@@ -268,11 +269,11 @@ def test_too_large_a_time_step_is_detected():
 
 
 def test_contact_time_step_bound_follows_hertz_stiffness():
-    scene = Scene.hexagonal(materials.ELASTOMER, 20, seed=1, width_diameters=6)
+    scene = Pack.hexagonal(materials.ELASTOMER, 20, seed=1, width_diameters=6)
     sim = Simulation(scene)
     # omega ~ a^(1/2) ~ delta^(1/4): 16x the overlap halves the bound
     assert sim.contact_timestep(0.0016) == pytest.approx(0.5 * sim.contact_timestep(0.0001), rel=1e-12)
     assert sim.contact_timestep(0.0) == math.inf
     sim.max_overlap_seen = 0.05
-    sim._limit_timestep()
+    sim.limit_timestep()
     assert sim.current_timestep == pytest.approx(sim.contact_timestep(0.06)) and sim.current_timestep < sim.timestep

@@ -15,7 +15,8 @@ from granstat_dem import materials
 from granstat_dem.initial import read_initial, read_lammps_data
 from granstat_dem.packing import hexagonal_sites, poured_positions, write_lammps_data
 from granstat_dem.protocol import ramp_load
-from granstat_dem.scene import Scene, Simulation, piston_sphere_positions
+from granstat_dem.pack import Pack, piston_sphere_positions
+from granstat_dem.simulation import Simulation
 
 needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
 
@@ -61,14 +62,14 @@ def test_lattice_rows_for_any_box_width():
     assert first[0, 0] >= D / 2 and first[-1, 0] <= 30.5 * D - D / 2
     assert rows[1] - rows[0] == pytest.approx(1.01 * D * np.sqrt(3) / 2)
     # the default lattice is unchanged: spacing d, 30 sites from wall to wall
-    scene = Scene.hexagonal(materials.STEEL, 100, seed=1, initial_speed=0.0)
+    scene = Pack.hexagonal(materials.STEEL, 100, seed=1, initial_speed=0.0)
     assert scene.width == pytest.approx(0.30)
     assert scene.position[:, 0].min() >= D / 2 - 1e-12 and scene.position[:, 0].max() <= 0.30 - D / 2 + 1e-12
-    wide = Scene.hexagonal(materials.STEEL, 100, seed=1, width_diameters=15.5, lattice_spacing=1.01)
+    wide = Pack.hexagonal(materials.STEEL, 100, seed=1, width_diameters=15.5, lattice_spacing=1.01)
     assert wide.width == pytest.approx(0.155)
     assert np.all(wide.position[:, 0] - D / 2 >= 0) and np.all(wide.position[:, 0] + D / 2 <= 0.155)
     with pytest.raises(InputError) as err:
-        Scene.hexagonal(materials.STEEL, 10, lattice_spacing=0.9)
+        Pack.hexagonal(materials.STEEL, 10, lattice_spacing=0.9)
     assert err.value.parameter == "lattice_spacing"
 
 
@@ -148,10 +149,10 @@ def test_wall_material_and_friction_reach_the_kernels(tmp_path):
     steel = gs.open_source("dem", initial=str(path), youngs_modulus=1e9).simulation()
     assert steel.params[K.P_EPW] == pytest.approx(materials.effective_youngs_modulus(1e9, 0.29, 2e11, 0.29))
     assert steel.params[K.P_MUPW] == steel.params[K.P_MUPP]  # default: the grains' friction
-    assert sim.scene.piston == "spheres" and sim.load_ramp == 0.05
+    assert sim.pack.piston == "spheres" and sim.load_ramp == 0.05
     np.testing.assert_allclose(sim.piston_x, piston_sphere_positions(0.065, D))
     assert sim.piston_x.size == 6
-    assert sim.scene.piston_mass == pytest.approx(6 * 7900 * np.pi / 6 * D**3)  # one layer of spheres
+    assert sim.pack.piston_mass == pytest.approx(6 * 7900 * np.pi / 6 * D**3)  # one layer of spheres
     with pytest.raises(InputError) as err:
         gs.open_source("dem", friction=0.0, wall_friction=0.2).simulation()
     assert err.value.parameter == "wall_friction"
@@ -165,7 +166,7 @@ def test_piston_sphere_row_spans_the_box():
 
 @needs_jit
 def test_load_ramp_is_linear_and_ends_at_the_load():
-    scene = Scene.hexagonal(materials.STEEL.with_options(youngs_modulus=1e9), 30, seed=2, width_diameters=6,
+    scene = Pack.hexagonal(materials.STEEL.with_options(youngs_modulus=1e9), 30, seed=2, width_diameters=6,
                             initial_speed=0.0)
     sim = Simulation(scene, relaxation="quasistatic")
     sim.settle()

@@ -110,9 +110,9 @@ def test_unstable_time_step_raises_and_writes_nothing(tmp_path):
 
 @needs_jit
 def test_keyboard_interrupt_keeps_finished_snapshots(monkeypatch):
-    from granstat_dem import scene
+    from granstat_dem.simulation import Simulation
 
-    original = scene.Simulation.load_step
+    original = Simulation.load_step
     calls = []
 
     def interrupted(self, load):
@@ -121,7 +121,7 @@ def test_keyboard_interrupt_keeps_finished_snapshots(monkeypatch):
             raise KeyboardInterrupt
         return original(self, load)
 
-    monkeypatch.setattr(scene.Simulation, "load_step", interrupted)
+    monkeypatch.setattr(Simulation, "load_step", interrupted)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ds = gs.open_source("dem", loads=[0, 490, 2000], **SMALL).read()
@@ -131,7 +131,7 @@ def test_keyboard_interrupt_keeps_finished_snapshots(monkeypatch):
 
 def test_importing_the_source_is_cheap():
     code = ("import sys, granstat_dem.source; "
-            "print(int('granstat_dem._kernels' in sys.modules), int('granstat_dem.scene' in sys.modules))")
+            "print(int('granstat_dem._kernels' in sys.modules), int('granstat_dem.simulation' in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["0", "0"]
 
@@ -191,9 +191,9 @@ def test_absurd_sizes_and_stiffnesses_are_refused_up_front(options, parameter):
 
 
 def test_memory_is_estimated_against_what_is_available(monkeypatch):
-    from granstat_dem import source as module
+    from granstat_dem import options as module
 
-    monkeypatch.setattr(module, "_available_memory", lambda: 10 * 2**20)
+    monkeypatch.setattr(module, "available_memory", lambda: 10 * 2**20)
     DEMSource(particles=1000)  # about 2 MB
     with pytest.raises(InputError, match="GiB of memory") as info:
         DEMSource(particles=100_000)

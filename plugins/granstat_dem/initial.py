@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["InitialState", "read_initial", "read_lammps_data", "read_dataset_state", "OVERLAP_TOLERANCE"]
+__all__ = ["InitialState", "read_initial", "pack_from_state", "read_lammps_data", "read_dataset_state",
+           "OVERLAP_TOLERANCE"]
 
 #: default bound on overlaps (relative to r_i + r_j for pairs, to the diameter for walls)
 OVERLAP_TOLERANCE = 1e-3
@@ -246,20 +247,29 @@ def _check_geometry(position, radius, width, path, lines, tolerance):
                          f"{tolerance:g})", path, where(b))
 
 
-def scene_from_state(state: InitialState, material, *, wall_material=None, piston="plate", piston_mass=None):
-    """A :class:`granstat_dem.scene.Scene` of the state's spheres, box and velocities.
+def pack_from_state(state: InitialState, material, *, wall_material=None, piston="plate", piston_mass=None):
+    """A :class:`granstat_dem.pack.Pack` of the state's spheres, box and velocities.
 
     ``material`` gives the contact law (the file's masses are kept);
     the default piston mass is one layer of spheres, ``floor(width / d)``
     times the mean mass (``d`` the mean diameter).
     """
     from granstat_dem.materials import WALL_STEEL
-    from granstat_dem.scene import Scene
+    from granstat_dem.pack import Pack
 
     if piston_mass is None:
         layer = int(math.floor(state.width / (2.0 * float(np.mean(state.radius))) * (1.0 + 1e-9)))
         piston_mass = max(layer, 1) * float(np.mean(state.mass))
-    return Scene(position=np.ascontiguousarray(state.position), radius=np.ascontiguousarray(state.radius),
-                 mass=np.ascontiguousarray(state.mass), width=state.width, material=material,
-                 wall_material=wall_material or WALL_STEEL, piston_mass=float(piston_mass),
-                 velocity=state.velocity, piston=piston, omega=state.omega)
+    return Pack(position=np.ascontiguousarray(state.position), radius=np.ascontiguousarray(state.radius),
+                mass=np.ascontiguousarray(state.mass), width=state.width, material=material,
+                wall_material=wall_material or WALL_STEEL, piston_mass=float(piston_mass),
+                velocity=state.velocity, piston=piston, omega=state.omega)
+
+
+def scene_from_state(*args, **kwargs):
+    """Deprecated name of :func:`pack_from_state`."""
+    import warnings
+
+    warnings.warn("granstat_dem.initial.scene_from_state is deprecated; use pack_from_state", DeprecationWarning,
+                  stacklevel=2)
+    return pack_from_state(*args, **kwargs)

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-__all__ = ["hexagonal_sites", "lattice_rows", "write_lammps_data"]
+__all__ = ["hexagonal_sites", "lattice_rows", "poured_positions", "write_lammps_data"]
 
 
 def lattice_rows(width: float, diameter: float, spacing: float) -> int:
@@ -130,29 +130,12 @@ def poured_positions(width: float, radius: np.ndarray, rng, *, fraction: float =
     return placed
 
 
-def poured_scene(material, particles: int, *, seed: int = 0, width_diameters: float = 30, size_spread: float = 0.0,
-                 piston_mass=None, wall_material=None, piston: str = "plate"):
-    """A :class:`granstat_dem.scene.Scene` of ``particles`` spheres placed by :func:`poured_positions`, at rest.
+def poured_scene(*args, **kwargs):
+    """Deprecated: :meth:`granstat_dem.pack.Pack.poured`."""
+    import warnings
 
-    The box is ``width_diameters`` largest diameters wide, radii as in
-    :meth:`granstat_dem.scene.Scene.hexagonal` (``numpy.random.default_rng(seed)``
-    draws the radii, then the positions); the pack forms when the
-    simulation's settle step lets the spheres fall.  Default piston mass:
-    ``width_diameters`` spheres.
-    """
-    from granstat_dem.materials import WALL_STEEL
-    from granstat_dem.scene import Scene
+    from granstat_dem.pack import Pack
 
-    rng = np.random.default_rng(seed)
-    d = material.diameter
-    width = width_diameters * d * (1.0 + size_spread)
-    if size_spread > 0.0:
-        radius = 0.5 * d * rng.uniform(1.0 - size_spread, 1.0 + size_spread, size=particles)
-    else:
-        radius = np.full(particles, 0.5 * d)
-    position = poured_positions(width, radius, rng)
-    mass = material.density * 4.0 / 3.0 * np.pi * radius**3
-    if piston_mass is None:
-        piston_mass = width_diameters * material.density * 4.0 / 3.0 * np.pi * (0.5 * d) ** 3
-    return Scene(position=position, radius=radius, mass=mass, width=float(width), material=material,
-                 wall_material=wall_material or WALL_STEEL, piston_mass=float(piston_mass), piston=piston)
+    warnings.warn("granstat_dem.packing.poured_scene is deprecated; use granstat_dem.pack.Pack.poured",
+                  DeprecationWarning, stacklevel=2)
+    return Pack.poured(*args, **kwargs)

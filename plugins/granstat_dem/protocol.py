@@ -1,4 +1,17 @@
-"""Load-step protocol helpers of the DEM: the linear load ramp.
+"""The load protocol of the DEM: settle, place the piston, ramp and hold each load until static.
+
+The paper's protocol (:func:`run_protocol`):
+
+1. *settle* (:func:`settle`): the pack falls under gravity onto the bottom
+   wall, the piston held out of the way;
+2. for each load ``F`` (N; :func:`load_step`): the piston (a rigid plate of
+   mass ``M``, or with ``Pack.piston = "spheres"`` a rigid row of spheres
+   moving vertically) is put on top of the pack (first step,
+   :func:`place_piston`) and pushed down by ``F + M g``, the load approached
+   linearly from the previous one over ``load_ramp`` seconds
+   (:func:`ramp_load`; 0: at once); each step continues from the previous
+   state and runs until it is *static* (:func:`relax`, the criterion of
+   :mod:`granstat_dem.balance`), then one snapshot is taken.
 
 :func:`ramp_load` takes the piston's load ``F`` (N) from its current value
 ``F_0`` to ``F_1`` linearly over ``duration`` (s) of simulated time, as a
@@ -13,18 +26,36 @@ chunk's middle), which for ramps of hundreds of steps or more is
 indistinguishable from a per-step ramp; the ramp ends at the first step
 boundary at or after ``t_0 + T``, the load then exactly ``F_1``.  The time step
 may change during the ramp (the simulation's contact time-step bound).  The
-static criterion of :class:`granstat_dem.scene.Simulation` is checked only
-after the ramp.
+static criterion is checked only after the ramp.
+
+Every function takes a :class:`granstat_dem.simulation.Simulation` ``sim``
+and advances it.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 
-__all__ = ["ramp_load", "RAMP_INCREMENTS"]
+import numpy as np
+
+from granstat.errors import GranstatWarning, InputError
+from granstat_dem import _kernels as K
+from granstat_dem import balance
+
+__all__ = ["SimulationInterrupted", "ramp_load", "RAMP_INCREMENTS", "relax", "settle", "place_piston",
+           "load_step", "run_protocol"]
 
 #: largest number of load increments of one ramp
 RAMP_INCREMENTS = 250
+
+
+class SimulationInterrupted(Exception):
+    """Raised (with ``snapshots``) when a run was stopped by KeyboardInterrupt."""
+
+    def __init__(self, snapshots):
+        super().__init__(f"DEM run interrupted after {len(snapshots)} finished snapshot(s)")
+        self.snapshots = snapshots
 
 
 def ramp_load(sim, target: float, duration: float) -> int:
@@ -34,7 +65,6 @@ def ramp_load(sim, target: float, duration: float) -> int:
     steps run (0 when ``duration`` is 0 or the load does not change: the
     load is then set at once).
     """
-    K = sim._K
     start = float(sim.wall[K.W_LOAD])
     if duration <= 0 or target == start:
         sim.wall[K.W_LOAD] = float(target)
@@ -44,7 +74,7 @@ def ramp_load(sim, target: float, duration: float) -> int:
     piece = duration / RAMP_INCREMENTS
     done = 0
     while sim.time < t_end * (1.0 - 1e-12):
-        sim._limit_timestep()  # the step advance() will take
+        sim.limit_timestep()  # the step advance() will take
         dt = sim.current_timestep
         n = max(1, int(math.ceil(min(piece, t_end - sim.time) / dt * (1.0 - 1e-9))))
         mid = (sim.time - t0 + 0.5 * n * dt) / duration
@@ -53,3 +83,120 @@ def ramp_load(sim, target: float, duration: float) -> int:
         done += n
     sim.wall[K.W_LOAD] = float(target)
     return done
+
+
+def relax(sim, label: str) -> dict:
+    """Run ``sim`` until the step is static (:mod:`granstat_dem.balance`) or ``max_time_per_load`` has passed.
+
+    Returns ``{"steps": steps run, "converged": bool}``; an unfinished step
+    warns (:class:`granstat.errors.GranstatWarning`) with the measures it reached.
+    """
+    grav0 = sim.gravity_work
+    piston0 = sim.wall[K.W_PWORK]
+    t_end = sim.time + sim.max_time_per_load
+    steps = 0
+    bar = None
+    if sim.progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=int(math.ceil(sim.max_time_per_load / sim.timestep)), desc=label, unit="step",
+                   leave=False, mininterval=0.5)
+    converged = False
+    static_checks = 0
+    try:
+        while sim.time < t_end:
+            n = sim.check_interval
+            sim.advance(n)
+            steps += n
+            work = (sim.gravity_work - grav0) + (sim.wall[K.W_PWORK] - piston0)
+            ref = max(abs(work), sim.elastic_energy())
+            rattler = balance.rattlers(sim)
+            ke = balance.load_bearing_kinetic_energy(sim, rattler)
+            imbalance = balance.max_force_imbalance(sim, rattler)
+            if bar is not None:
+                bar.update(n)
+                bar.set_postfix(ke=f"{ke:.3g} J", imbalance=f"{imbalance:.2g}", refresh=False)
+            static = (ref > 0 and ke < sim.ke_threshold * ref
+                      and imbalance < sim.balance_tolerance
+                      and balance.vertical_force_residual(sim) < sim.balance_tolerance
+                      and balance.piston_balanced(sim))
+            static_checks = static_checks + 1 if static else 0
+            if static_checks >= 2:
+                converged = True
+                break
+    finally:
+        if bar is not None:
+            bar.set_postfix(ke=f"{getattr(sim, 'last_ke', 0.0):.3g} J", static=converged)  # final state
+            bar.close()
+    if not converged:
+        warnings.warn(
+            f"DEM {label} not static after {sim.max_time_per_load:g} s of simulated time "
+            f"(largest net force on a load-bearing particle {balance.max_force_imbalance(sim):.3g} of the "
+            f"force per particle, vertical balance {balance.vertical_force_residual(sim):.3g}, "
+            f"tolerance {sim.balance_tolerance:g}; kinetic energy {sim.last_ke:.3g} J); "
+            f"the snapshot is taken anyway, marked converged = 0",
+            GranstatWarning,
+            stacklevel=4,
+        )
+    return {"steps": steps, "converged": converged}
+
+
+def settle(sim) -> dict:
+    """Let the pack fall under gravity onto the bottom wall (piston held away) until static: :func:`relax`."""
+    return relax(sim, "settle")
+
+
+def place_piston(sim) -> None:
+    """Put the piston on top of the pack, at rest, and make it force-controlled (nothing without a piston)."""
+    if not sim.wall_mask & 8:
+        return
+    sim.wall[K.W_PISTON] = float(np.max(sim.pos[:, 1] + sim.radius))
+    sim.wall[K.W_PVEL] = 0.0
+    sim.wall[K.W_PFREE] = 1.0
+    sim.params[K.P_WALLS] = sim.wall_mask
+    sim.refresh_forces()
+
+
+def load_step(sim, load: float) -> dict:
+    """Apply ``load`` (N) on the piston (ramped over ``sim.load_ramp``), relax, and return the snapshot.
+
+    The snapshot (:func:`granstat_dem.snapshot.take_snapshot`) also records
+    ``converged`` and the static criterion's measures it reached.
+    """
+    from granstat_dem.snapshot import take_snapshot
+
+    if load < 0 or not math.isfinite(load):
+        raise InputError(f"loads must be finite and >= 0 N, got {load}", parameter="loads")
+    if sim.wall[K.W_PFREE] < 0.5:
+        sim.place_piston()
+    ramp_load(sim, float(load), sim.load_ramp)
+    info = relax(sim, f"load {load:g} N")
+    snap = take_snapshot(sim)
+    snap["converged"] = (np.int8(info["converged"]), {"units": "1",
+                                                      "long_name": "load step reached the static criterion"})
+    snap["max_force_imbalance"] = (balance.max_force_imbalance(sim), {
+        "units": "1", "long_name": "largest net force on a load-bearing particle over (weight + piston force) / N"})
+    snap["unbalanced_force_ratio"] = (balance.unbalanced_force_ratio(sim), {
+        "units": "1", "long_name": "mean net force on the load-bearing particles over the mean contact force"})
+    snap["vertical_force_residual"] = (balance.vertical_force_residual(sim), {
+        "units": "1", "long_name": "|bottom + side walls - weight - piston| / (weight + piston)"})
+    return snap
+
+
+def run_protocol(sim, loads, *, settle=True) -> list:
+    """Settle, then one load step per entry of ``loads`` (N); returns the snapshots.
+
+    Ctrl-C (KeyboardInterrupt) stops the run: :class:`SimulationInterrupted`
+    is raised carrying the snapshots finished so far.
+    """
+    snapshots = []
+    try:
+        if settle:
+            sim.start_budget("settle")
+            sim.settle()
+        for load in loads:
+            sim.start_budget(f"load {float(load):g} N")
+            snapshots.append(sim.load_step(float(load)))
+    except KeyboardInterrupt:
+        raise SimulationInterrupted(snapshots) from None
+    return snapshots

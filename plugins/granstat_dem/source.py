@@ -4,9 +4,13 @@
 builds a hexagonal lattice of ``particles`` spheres in a box 30 diameters
 wide, settles it under gravity, loads it through a force-controlled piston and
 returns one snapshot per load with every contact (particle pairs and the walls:
--1 bottom, -2 piston, -3 left, -4 right).  Physics, protocol and defaults:
-:mod:`granstat_dem.scene`, :mod:`granstat_dem._kernels`,
-:mod:`granstat_dem.materials`.
+-1 bottom, -2 piston, -3 left, -4 right).  The options are checked by
+:mod:`granstat_dem.options`; the pack is built by :class:`granstat_dem.pack.Pack`
+(a lattice or a poured column, laid out by :mod:`granstat_dem.packing`) or
+:mod:`granstat_dem.initial` (a given state), run by :mod:`granstat_dem.simulation` through the load
+protocol of :mod:`granstat_dem.protocol`; physics and defaults:
+:mod:`granstat_dem._kernels`, :mod:`granstat_dem.balance` (the static
+criterion), :mod:`granstat_dem.materials`.
 
 Importing this module is cheap: the numba kernels are imported (and, the
 first time, compiled and cached) when a simulation runs.
@@ -14,112 +18,13 @@ first time, compiled and cached) when a simulation runs.
 
 from __future__ import annotations
 
-import math
-import os
 import warnings
 
 from granstat.errors import GranstatWarning, InputError
 from granstat.sources import ForceSource
+from granstat_dem.options import INITIAL_PROTOCOLS, memory_estimate, validate_options
 
-__all__ = ["DEMSource"]
-
-_RELAXATIONS = ("dynamics", "quasistatic")
-_PISTONS = ("plate", "spheres")
-_PROTOCOLS = ("lattice", "poured")
-
-
-def _initial(value):
-    """``"lattice"``, ``"poured"`` or the path (str) of an existing file; InputError otherwise."""
-    import os
-
-    if value is None:
-        return "lattice"
-    if isinstance(value, os.PathLike):
-        value = os.fspath(value)
-    if not isinstance(value, str):
-        raise InputError(f"initial must be 'lattice', 'poured' or a file path, got {value!r}", parameter="initial")
-    if value in _PROTOCOLS:
-        return value
-    if not os.path.isfile(value):
-        raise InputError(f"initial {value!r} is neither 'lattice', 'poured' nor an existing file (a LAMMPS data "
-                         f"file or a granstat dataset)", file=value, parameter="initial")
-    return os.path.abspath(value)
-
-
-def _number(value, name, *, minimum=None, maximum=None, strict_min=False, allow_none=False):
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool):  # true is not 1 (a TOML or --option typo)
-        raise InputError(f"{name} must be a number, got {value!r}", parameter=name)
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}", parameter=name) from None
-    if not math.isfinite(number):
-        raise InputError(f"{name} must be finite, got {value!r}", parameter=name)
-    if minimum is not None and (number < minimum or (strict_min and number == minimum)):
-        op = ">" if strict_min else ">="
-        raise InputError(f"{name} must be {op} {minimum}, got {value!r}", parameter=name)
-    if maximum is not None and number > maximum:
-        raise InputError(f"{name} must be <= {maximum}, got {value!r}", parameter=name)
-    return number
-
-
-def _integer(value, name, *, minimum):
-    if isinstance(value, bool):  # particles = true is not 1 particle
-        raise InputError(f"{name} must be an integer, got {value!r}", parameter=name)
-    try:
-        number = float(value)
-        integer = int(number)
-    except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{name} must be an integer, got {value!r}", parameter=name) from None
-    if integer != number or integer < minimum:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
-    return integer
-
-
-def _available_memory() -> int | None:
-    """Bytes of memory available to a new allocation (Linux MemAvailable), or None if unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as handle:
-            for line in handle:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
-def memory_estimate(particles: int, snapshots: int) -> int:
-    """Bytes a run of ``particles`` spheres and ``snapshots`` load steps needs (a lower bound).
-
-    Per particle: the state arrays of :class:`granstat_dem.scene.Simulation` (~232 B),
-    the neighbour list at its initial capacity of 8 pairs per particle grown once by 1.5
-    (5 arrays of 8 B: ~480 B), the lattice set-up (~150 B); per snapshot the positions
-    (16 B) and about 3 contacts of 9 values, twice (the dataset is assembled from them).
-    """
-    per_particle = 232 + int(8 * 1.5 * 5 * 8) + 150 + snapshots * (16 + 2 * 3 * 9 * 8)
-    return int(particles) * per_particle
-
-
-def _boolean(value, name):
-    if isinstance(value, str):
-        text = value.strip().lower()
-        if text in ("1", "true", "yes", "on"):
-            return True
-        if text in ("0", "false", "no", "off"):
-            return False
-        raise InputError(f"{name} must be true or false, got {value!r}", parameter=name)
-    return bool(value)
-
-
-def _rayleigh(radius, material) -> float:
-    from granstat_dem.materials import rayleigh_timestep
-
-    return rayleigh_timestep(radius, material.density, material.youngs_modulus, material.poisson_ratio)
+__all__ = ["DEMSource", "memory_estimate"]
 
 
 class DEMSource(ForceSource):
@@ -163,7 +68,7 @@ class DEMSource(ForceSource):
         load-bearing particle (rattlers left out) is below this fraction of
         the force the pack carries per particle, (weight + piston force) / N
         (default 1e-4: it bounds the pack's vertical force balance to the same
-        fraction; :mod:`granstat_dem.scene`).  Each snapshot records
+        fraction; :mod:`granstat_dem.balance`).  Each snapshot records
         ``converged``, ``max_force_imbalance``, ``unbalanced_force_ratio`` and
         ``vertical_force_residual``.
     vacancy_fraction : float
@@ -182,7 +87,7 @@ class DEMSource(ForceSource):
     initial : str
         ``"lattice"`` (default: the hexagonal lattice above), ``"poured"``
         (``particles`` spheres placed at random in a tall column, seeded,
-        released at rest and settled: :func:`granstat_dem.packing.poured_scene`),
+        released at rest and settled: :meth:`granstat_dem.pack.Pack.poured`),
         or the path of a LAMMPS data file (``atom_style sphere``) or a granstat
         dataset whose spheres, box and velocities start the run
         (:mod:`granstat_dem.initial`; ``particles``, ``seed``,
@@ -264,129 +169,24 @@ class DEMSource(ForceSource):
         load_ramp: float = 0.0,
         lattice_spacing: float = 1.0,
     ):
-        from granstat_dem.materials import get_material
+        super().__init__(path, **validate_options(
+            material=material, loads=loads, particles=particles, seed=seed, friction=friction,
+            youngs_modulus=youngs_modulus, relaxation=relaxation, restitution=restitution,
+            tangential_damping=tangential_damping, timestep=timestep, safety_factor=safety_factor,
+            ke_threshold=ke_threshold, balance_tolerance=balance_tolerance, vacancy_fraction=vacancy_fraction,
+            size_spread=size_spread, initial_speed=initial_speed, width_diameters=width_diameters,
+            piston_mass=piston_mass, local_damping=local_damping, max_time_per_load=max_time_per_load,
+            max_steps_per_load=max_steps_per_load, max_wall_time_per_load=max_wall_time_per_load,
+            progress=progress, initial=initial, wall_youngs_modulus=wall_youngs_modulus,
+            wall_poisson_ratio=wall_poisson_ratio, wall_friction=wall_friction, piston=piston,
+            load_ramp=load_ramp, lattice_spacing=lattice_spacing))
 
-        preset = get_material(material)
-        if loads is None:
-            loads = preset.loads
-        if isinstance(loads, str):
-            try:
-                loads = [float(x) for x in loads.replace(";", ",").split(",") if x.strip()]
-            except ValueError:
-                raise InputError(f"loads must be numbers separated by commas, got {loads!r}",
-                                 parameter="loads") from None
-        try:
-            loads = [float(x) for x in loads]
-        except (TypeError, ValueError):
-            raise InputError(f"loads must be a sequence of numbers (N), got {loads!r}", parameter="loads") from None
-        if not loads:
-            raise InputError("loads must hold at least one load (N)", parameter="loads")
-        for x in loads:
-            if not math.isfinite(x) or x < 0:
-                raise InputError(f"loads must be finite and >= 0 N, got {x!r}", parameter="loads")
-        particles_int = _integer(particles, "particles", minimum=1)
-        seed_int = _integer(seed, "seed", minimum=0)
-        friction = _number(friction, "friction", minimum=0.0, allow_none=True)
-        youngs_modulus = _number(youngs_modulus, "youngs_modulus", minimum=0.0, strict_min=True, allow_none=True)
-        if relaxation not in _RELAXATIONS:
-            raise InputError(f"unknown relaxation {relaxation!r}; available: {', '.join(_RELAXATIONS)}",
-                             parameter="relaxation")
-        restitution = _number(restitution, "restitution", minimum=0.0, maximum=1.0, strict_min=True,
-                              allow_none=True)
-        tangential_damping = _number(tangential_damping, "tangential_damping", minimum=0.0)
-        timestep = _number(timestep, "timestep", minimum=0.0, strict_min=True, allow_none=True)
-        safety_factor = _number(safety_factor, "safety_factor", minimum=0.0, strict_min=True)
-        ke_threshold = _number(ke_threshold, "ke_threshold", minimum=0.0, strict_min=True)
-        balance_tolerance = _number(balance_tolerance, "balance_tolerance", minimum=0.0, strict_min=True)
-        vacancy_fraction = _number(vacancy_fraction, "vacancy_fraction", minimum=0.0, maximum=0.89)
-        size_spread = _number(size_spread, "size_spread", minimum=0.0, maximum=0.49)
-        initial_speed = _number(initial_speed, "initial_speed", minimum=0.0)
-        width_diameters = _number(width_diameters, "width_diameters", minimum=2.0)
-        if width_diameters == int(width_diameters):
-            width_diameters = int(width_diameters)
-        lattice_spacing = _number(lattice_spacing, "lattice_spacing", minimum=1.0, maximum=10.0)
-        if lattice_spacing + 1.0 > width_diameters:
-            raise InputError(f"lattice_spacing {lattice_spacing:g} leaves fewer than 2 sites in a box "
-                             f"{width_diameters:g} diameters wide", parameter="lattice_spacing")
-        initial = _initial(initial)
-        wall_youngs_modulus = _number(wall_youngs_modulus, "wall_youngs_modulus", minimum=0.0, strict_min=True,
-                                      allow_none=True)
-        wall_poisson_ratio = _number(wall_poisson_ratio, "wall_poisson_ratio", minimum=-1.0, maximum=0.5,
-                                     strict_min=True, allow_none=True)
-        wall_friction = _number(wall_friction, "wall_friction", minimum=0.0, allow_none=True)
-        if piston not in _PISTONS:
-            raise InputError(f"unknown piston {piston!r}; available: {', '.join(_PISTONS)}", parameter="piston")
-        load_ramp = _number(load_ramp, "load_ramp", minimum=0.0)
-        piston_mass = _number(piston_mass, "piston_mass", minimum=0.0, strict_min=True, allow_none=True)
-        local_damping = _number(local_damping, "local_damping", minimum=0.0, maximum=0.99)
-        max_time_per_load = _number(max_time_per_load, "max_time_per_load", minimum=0.0, strict_min=True)
-        max_steps_per_load = _integer(max_steps_per_load, "max_steps_per_load", minimum=1)
-        max_wall_time_per_load = _number(max_wall_time_per_load, "max_wall_time_per_load", minimum=0.0,
-                                         strict_min=True, allow_none=True)
-        needed = memory_estimate(particles_int, len(loads))
-        available = _available_memory()
-        if available is not None and needed > available:
-            raise InputError(f"{particles_int} particles need about {needed / 2**30:.3g} GiB of memory; "
-                             f"{available / 2**30:.3g} GiB are available", parameter="particles")
-        material_used = preset.with_options(youngs_modulus=youngs_modulus, friction=friction,
-                                            restitution=restitution)
-        if timestep is None:
-            rmin = 0.5 * material_used.diameter * (1.0 - size_spread)
-            dt = safety_factor * _rayleigh(rmin, material_used)
-            cause = (f"youngs_modulus = {material_used.youngs_modulus:.3g} Pa (the {preset.name} preset's is "
-                     f"{preset.youngs_modulus:.3g} Pa) gives a time step of {dt:.3g} s")
-        else:
-            dt = timestep
-            cause = f"timestep = {dt:.3g} s"
-        implied = max_time_per_load / dt if dt > 0 else math.inf
-        if not implied <= max_steps_per_load:
-            raise InputError(f"{cause}: max_time_per_load = {max_time_per_load:g} s would take {implied:.3g} "
-                             f"steps per load, more than max_steps_per_load = {max_steps_per_load}; check the "
-                             f"value, or lower max_time_per_load or raise max_steps_per_load",
-                             parameter="timestep" if timestep is not None else
-                             ("youngs_modulus" if youngs_modulus is not None else "max_time_per_load"))
-        super().__init__(
-            path,
-            material=preset.name,
-            loads=loads,
-            particles=particles_int,
-            seed=seed_int,
-            friction=friction,
-            youngs_modulus=youngs_modulus,
-            relaxation=relaxation,
-            restitution=restitution,
-            tangential_damping=tangential_damping,
-            timestep=timestep,
-            safety_factor=safety_factor,
-            ke_threshold=ke_threshold,
-            balance_tolerance=balance_tolerance,
-            vacancy_fraction=vacancy_fraction,
-            size_spread=size_spread,
-            initial_speed=initial_speed,
-            width_diameters=width_diameters,
-            piston_mass=piston_mass,
-            local_damping=local_damping,
-            max_time_per_load=max_time_per_load,
-            max_steps_per_load=max_steps_per_load,
-            max_wall_time_per_load=max_wall_time_per_load,
-            progress=_boolean(progress, "progress"),
-            initial=initial,
-            wall_youngs_modulus=wall_youngs_modulus,
-            wall_poisson_ratio=wall_poisson_ratio,
-            wall_friction=wall_friction,
-            piston=piston,
-            load_ramp=load_ramp,
-            lattice_spacing=lattice_spacing,
-        )
-
-    def simulation(self):
-        """The configured :class:`granstat_dem.scene.Simulation` (before any step)."""
-        from granstat_dem.materials import get_material
-        from granstat_dem.scene import Scene, Simulation
+    def pack(self):
+        """The :class:`granstat_dem.pack.Pack` the options describe: a lattice, a poured column or a file's state."""
+        from granstat_dem.materials import WALL_STEEL, get_material
+        from granstat_dem.pack import Pack
 
         o = self.options
-        from granstat_dem.materials import WALL_STEEL
-
         material = get_material(o["material"]).with_options(
             youngs_modulus=o["youngs_modulus"], friction=o["friction"], restitution=o["restitution"]
         )
@@ -395,7 +195,7 @@ class DEMSource(ForceSource):
         initial = o.get("initial", "lattice")
         piston = o.get("piston", "plate")
         if initial == "lattice":
-            scene = Scene.hexagonal(
+            return Pack.hexagonal(
                 material,
                 o["particles"],
                 seed=o["seed"],
@@ -408,20 +208,22 @@ class DEMSource(ForceSource):
                 lattice_spacing=o.get("lattice_spacing", 1.0),
                 piston=piston,
             )
-        elif initial == "poured":
-            from granstat_dem.packing import poured_scene
+        if initial == "poured":
+            return Pack.poured(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
+                               size_spread=o["size_spread"], piston_mass=o["piston_mass"], wall_material=wall,
+                               piston=piston)
+        from granstat_dem.initial import pack_from_state, read_initial
 
-            scene = poured_scene(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
-                                 size_spread=o["size_spread"], piston_mass=o["piston_mass"], wall_material=wall,
-                                 piston=piston)
-        else:
-            from granstat_dem.initial import read_initial, scene_from_state
+        state = read_initial(initial, density=material.density)
+        return pack_from_state(state, material, wall_material=wall, piston=piston, piston_mass=o["piston_mass"])
 
-            state = read_initial(initial, density=material.density)
-            scene = scene_from_state(state, material, wall_material=wall, piston=piston,
-                                     piston_mass=o["piston_mass"])
+    def simulation(self):
+        """The configured :class:`granstat_dem.simulation.Simulation` (before any step)."""
+        from granstat_dem.simulation import Simulation
+
+        o = self.options
         sim = Simulation(
-            scene,
+            self.pack(),
             tangential_damping=o["tangential_damping"],
             timestep=o["timestep"],
             safety_factor=o["safety_factor"],
@@ -439,7 +241,7 @@ class DEMSource(ForceSource):
         return sim
 
     def _read(self):
-        from granstat_dem.scene import SimulationInterrupted
+        from granstat_dem.protocol import SimulationInterrupted
 
         sim = self.simulation()
         interrupted = False
@@ -461,7 +263,7 @@ class DEMSource(ForceSource):
     #: options that name a file (scenes resolve them from the scene's folder and hash the file),
     #: except for these keywords
     file_options = ("initial",)
-    option_keywords = {"initial": _PROTOCOLS}
+    option_keywords = {"initial": INITIAL_PROTOCOLS}
 
     #: the option whose entries are the load steps: a scene runs (and resumes) them one by one
     steps_option = "loads"
@@ -502,16 +304,16 @@ class DEMSource(ForceSource):
         from granstat.dataset import from_snapshots
 
         positions = np.stack(positions)
-        scene = sim.scene
+        pack = sim.pack
         particles = {
-            "particle_id": np.arange(1, scene.n_particles + 1),
-            "radius": scene.radius,
-            "mass": scene.mass,
+            "particle_id": np.arange(1, pack.n_particles + 1),
+            "radius": pack.radius,
+            "mass": pack.mass,
             "x": positions[:, :, 0],
-            "y": np.zeros(scene.n_particles),
+            "y": np.zeros(pack.n_particles),
             "z": positions[:, :, 1],
         }
-        mat = scene.material
+        mat = pack.material
         attrs = {
             "material": mat.name,
             "youngs_modulus": mat.youngs_modulus,
@@ -520,11 +322,11 @@ class DEMSource(ForceSource):
             "friction": sim.friction,
             "restitution": sim.restitution,
             "base_dt": sim.timestep,  # s; each snapshot's variable dt is the step actually used
-            "box_width": scene.width,
-            "piston_mass": scene.piston_mass,
-            "piston": scene.piston,
-            "wall_youngs_modulus": scene.wall_material.youngs_modulus,
-            "wall_poisson_ratio": scene.wall_material.poisson_ratio,
+            "box_width": pack.width,
+            "piston_mass": pack.piston_mass,
+            "piston": pack.piston,
+            "wall_youngs_modulus": pack.wall_material.youngs_modulus,
+            "wall_poisson_ratio": pack.wall_material.poisson_ratio,
             "wall_friction": sim.wall_friction,
             "relaxation": sim.relaxation,
             "interrupted": int(interrupted),

@@ -1,0 +1,295 @@
+"""The DEM's options, checked in one place: names, bounds and the refusals of bad values.
+
+Every bound of an option is written once, in :data:`BOUNDS`; :func:`check`
+applies it, and :func:`validate_options` checks a whole set of ``dem`` source
+options (:class:`granstat_dem.source.DEMSource`) before anything is
+allocated.  The builders and the simulation (:class:`granstat_dem.pack.Pack`,
+:class:`granstat_dem.simulation.Simulation`), which can be used without the
+source, refuse bad arguments through the same :func:`check`, so that a value
+is accepted or refused alike whichever way it arrives.  A refusal is a
+:class:`granstat.InputError` naming the option (its ``parameter``).
+
+Importing this module is cheap (no numba, no NumPy).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+from granstat.errors import InputError
+
+__all__ = [
+    "RELAXATION_MODES",
+    "PISTONS",
+    "INITIAL_PROTOCOLS",
+    "Bound",
+    "BOUNDS",
+    "check",
+    "check_number",
+    "check_integer",
+    "check_boolean",
+    "check_choice",
+    "check_initial",
+    "check_lattice_fits",
+    "parse_loads",
+    "memory_estimate",
+    "available_memory",
+    "validate_options",
+]
+
+#: ``relaxation``: Newton's equations with contact damping only, or with Cundall's local damping added
+RELAXATION_MODES = ("dynamics", "quasistatic")
+#: ``piston``: a flat rigid plate or a rigid row of spheres
+PISTONS = ("plate", "spheres")
+#: ``initial`` keywords (anything else is a file: a LAMMPS data file or a granstat dataset)
+INITIAL_PROTOCOLS = ("lattice", "poured")
+
+
+@dataclass(frozen=True)
+class Bound:
+    """The interval a numeric option must lie in.
+
+    ``minimum``/``maximum`` (None: unbounded) are inclusive unless
+    ``strict_min``/``strict_max``; ``optional`` options also accept None
+    (the default taken from a preset or computed).  Every bound is also
+    finite.
+    """
+
+    minimum: float | None = None
+    maximum: float | None = None
+    strict_min: bool = False
+    strict_max: bool = False
+    optional: bool = False
+
+
+#: The bounds of the numeric options, by name (units in :class:`granstat_dem.source.DEMSource`).
+BOUNDS: dict[str, Bound] = {
+    "friction": Bound(0.0, optional=True),
+    "youngs_modulus": Bound(0.0, strict_min=True, optional=True),
+    "restitution": Bound(0.0, 1.0, strict_min=True, optional=True),
+    "tangential_damping": Bound(0.0),
+    "timestep": Bound(0.0, strict_min=True, optional=True),
+    "safety_factor": Bound(0.0, strict_min=True),
+    "contact_safety": Bound(0.0, strict_min=True),
+    "ke_threshold": Bound(0.0, strict_min=True),
+    "balance_tolerance": Bound(0.0, strict_min=True),
+    "vacancy_fraction": Bound(0.0, 0.9, strict_max=True),
+    "size_spread": Bound(0.0, 0.5, strict_max=True),
+    "initial_speed": Bound(0.0),
+    "width_diameters": Bound(2.0),
+    "lattice_spacing": Bound(1.0, 10.0, strict_max=True),
+    "wall_youngs_modulus": Bound(0.0, strict_min=True, optional=True),
+    "wall_poisson_ratio": Bound(-1.0, 0.5, strict_min=True, optional=True),
+    "wall_friction": Bound(0.0, optional=True),
+    "load_ramp": Bound(0.0),
+    "piston_mass": Bound(0.0, strict_min=True, optional=True),
+    "local_damping": Bound(0.0, 1.0, strict_max=True),
+    "max_time_per_load": Bound(0.0, strict_min=True),
+    "max_wall_time_per_load": Bound(0.0, strict_min=True, optional=True),
+}
+
+
+def check_number(value, name: str, bound: Bound = Bound()) -> float | None:
+    """``value`` as a finite float inside ``bound``; InputError naming ``name`` otherwise.
+
+    A boolean is refused (``true`` is not 1: a TOML or ``--option`` typo);
+    None passes only for an optional bound.
+    """
+    if value is None and bound.optional:
+        return None
+    if isinstance(value, bool):
+        raise InputError(f"{name} must be a number, got {value!r}", parameter=name)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number, got {value!r}", parameter=name) from None
+    if not math.isfinite(number):
+        raise InputError(f"{name} must be finite, got {value!r}", parameter=name)
+    low, high = bound.minimum, bound.maximum
+    if low is not None and (number < low or (bound.strict_min and number == low)):
+        raise InputError(f"{name} must be {'>' if bound.strict_min else '>='} {low:g}, got {value!r}",
+                         parameter=name)
+    if high is not None and (number > high or (bound.strict_max and number == high)):
+        raise InputError(f"{name} must be {'<' if bound.strict_max else '<='} {high:g}, got {value!r}",
+                         parameter=name)
+    return number
+
+
+def check(name: str, value) -> float | None:
+    """``value`` of the numeric option ``name``, checked against :data:`BOUNDS`."""
+    return check_number(value, name, BOUNDS[name])
+
+
+def check_integer(value, name: str, *, minimum: int) -> int:
+    """``value`` as an int >= ``minimum`` (a whole float such as 1e3 is accepted, a boolean is not)."""
+    if isinstance(value, bool):
+        raise InputError(f"{name} must be an integer, got {value!r}", parameter=name)
+    try:
+        number = float(value)
+        integer = int(number)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{name} must be an integer, got {value!r}", parameter=name) from None
+    if integer != number or integer < minimum:
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
+    return integer
+
+
+def check_boolean(value, name: str) -> bool:
+    """``value`` as a bool; the strings 1/true/yes/on and 0/false/no/off are accepted too."""
+    if isinstance(value, str):
+        text = value.strip().lower()
+        if text in ("1", "true", "yes", "on"):
+            return True
+        if text in ("0", "false", "no", "off"):
+            return False
+        raise InputError(f"{name} must be true or false, got {value!r}", parameter=name)
+    return bool(value)
+
+
+def check_choice(value, name: str, choices) -> str:
+    """``value`` if it is one of ``choices``; InputError listing them otherwise."""
+    if value not in choices:
+        raise InputError(f"unknown {name} {value!r}; available: {', '.join(choices)}", parameter=name)
+    return value
+
+
+def check_initial(value) -> str:
+    """``"lattice"``, ``"poured"`` or the absolute path of an existing file; InputError otherwise."""
+    if value is None:
+        return "lattice"
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if not isinstance(value, str):
+        raise InputError(f"initial must be 'lattice', 'poured' or a file path, got {value!r}", parameter="initial")
+    if value in INITIAL_PROTOCOLS:
+        return value
+    if not os.path.isfile(value):
+        raise InputError(f"initial {value!r} is neither 'lattice', 'poured' nor an existing file (a LAMMPS data "
+                         f"file or a granstat dataset)", file=value, parameter="initial")
+    return os.path.abspath(value)
+
+
+def check_lattice_fits(lattice_spacing: float, width_diameters: float) -> None:
+    """A box ``width_diameters`` wide must hold at least 2 lattice sites ``lattice_spacing`` apart."""
+    if lattice_spacing + 1.0 > width_diameters:
+        raise InputError(f"lattice_spacing {lattice_spacing:g} leaves fewer than 2 sites in a box "
+                         f"{width_diameters:g} diameters wide", parameter="lattice_spacing")
+
+
+def parse_loads(loads) -> list[float]:
+    """The load steps (N) as a non-empty list of finite floats >= 0 (a string: comma separated)."""
+    if isinstance(loads, str):
+        try:
+            loads = [float(x) for x in loads.replace(";", ",").split(",") if x.strip()]
+        except ValueError:
+            raise InputError(f"loads must be numbers separated by commas, got {loads!r}",
+                             parameter="loads") from None
+    try:
+        loads = [float(x) for x in loads]
+    except (TypeError, ValueError):
+        raise InputError(f"loads must be a sequence of numbers (N), got {loads!r}", parameter="loads") from None
+    if not loads:
+        raise InputError("loads must hold at least one load (N)", parameter="loads")
+    for x in loads:
+        if not math.isfinite(x) or x < 0:
+            raise InputError(f"loads must be finite and >= 0 N, got {x!r}", parameter="loads")
+    return loads
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def memory_estimate(particles: int, snapshots: int) -> int:
+    """Bytes a run of ``particles`` spheres and ``snapshots`` load steps needs (a lower bound).
+
+    Per particle: the state arrays of :class:`granstat_dem.simulation.Simulation` (~232 B),
+    the neighbour list at its initial capacity of 8 pairs per particle grown once by 1.5
+    (5 arrays of 8 B: ~480 B), the lattice set-up (~150 B); per snapshot the positions
+    (16 B) and about 3 contacts of 9 values, twice (the dataset is assembled from them).
+    """
+    per_particle = 232 + int(8 * 1.5 * 5 * 8) + 150 + snapshots * (16 + 2 * 3 * 9 * 8)
+    return int(particles) * per_particle
+
+
+def _check_memory(particles: int, snapshots: int) -> None:
+    needed = memory_estimate(particles, snapshots)
+    available = available_memory()
+    if available is not None and needed > available:
+        raise InputError(f"{particles} particles need about {needed / 2**30:.3g} GiB of memory; "
+                         f"{available / 2**30:.3g} GiB are available", parameter="particles")
+
+
+def _check_steps_per_load(options: dict, preset) -> None:
+    """Refuse a run whose ``max_time_per_load`` needs more than ``max_steps_per_load`` steps at its time step."""
+    from granstat_dem.materials import rayleigh_timestep
+
+    timestep = options["timestep"]
+    material = preset.with_options(youngs_modulus=options["youngs_modulus"], friction=options["friction"],
+                                   restitution=options["restitution"])
+    if timestep is None:
+        rmin = 0.5 * material.diameter * (1.0 - options["size_spread"])
+        dt = options["safety_factor"] * rayleigh_timestep(rmin, material.density, material.youngs_modulus,
+                                                          material.poisson_ratio)
+        cause = (f"youngs_modulus = {material.youngs_modulus:.3g} Pa (the {preset.name} preset's is "
+                 f"{preset.youngs_modulus:.3g} Pa) gives a time step of {dt:.3g} s")
+    else:
+        dt = timestep
+        cause = f"timestep = {dt:.3g} s"
+    implied = options["max_time_per_load"] / dt if dt > 0 else math.inf
+    limit = options["max_steps_per_load"]
+    if not implied <= limit:
+        parameter = ("timestep" if timestep is not None else
+                     "youngs_modulus" if options["youngs_modulus"] is not None else "max_time_per_load")
+        raise InputError(f"{cause}: max_time_per_load = {options['max_time_per_load']:g} s would take "
+                         f"{implied:.3g} steps per load, more than max_steps_per_load = {limit}; check the "
+                         f"value, or lower max_time_per_load or raise max_steps_per_load", parameter=parameter)
+
+
+def validate_options(**options) -> dict:
+    """Every option of the ``dem`` source checked and normalised; InputError naming the first bad one.
+
+    Takes the keyword arguments of :class:`granstat_dem.source.DEMSource`
+    (all of them) and returns them in canonical form: the preset's name, the
+    loads as a list of floats (the preset's when None), integers as int,
+    numbers as float (a whole ``width_diameters`` as int), ``initial`` as a
+    keyword or an absolute path, ``progress`` as a bool.  Beyond the bounds
+    of :data:`BOUNDS` it refuses a run that would not fit in the available
+    memory (:func:`memory_estimate`) and one whose ``max_time_per_load``
+    needs more than ``max_steps_per_load`` steps at its time step.
+    """
+    from granstat_dem.materials import get_material
+
+    o = dict(options)
+    preset = get_material(o["material"])
+    o["material"] = preset.name
+    o["loads"] = parse_loads(preset.loads if o["loads"] is None else o["loads"])
+    o["particles"] = check_integer(o["particles"], "particles", minimum=1)
+    o["seed"] = check_integer(o["seed"], "seed", minimum=0)
+    o["relaxation"] = check_choice(o["relaxation"], "relaxation", RELAXATION_MODES)
+    o["piston"] = check_choice(o["piston"], "piston", PISTONS)
+    for name in BOUNDS:
+        if name in o:
+            o[name] = check(name, o[name])
+    if o["width_diameters"] == int(o["width_diameters"]):
+        o["width_diameters"] = int(o["width_diameters"])
+    check_lattice_fits(o["lattice_spacing"], o["width_diameters"])
+    o["initial"] = check_initial(o["initial"])
+    o["max_steps_per_load"] = check_integer(o["max_steps_per_load"], "max_steps_per_load", minimum=1)
+    o["progress"] = check_boolean(o["progress"], "progress")
+    _check_memory(o["particles"], len(o["loads"]))
+    _check_steps_per_load(o, preset)
+    return o

@@ -1,0 +1,115 @@
+"""When a DEM run must slow down or stop: the contact time-step bound, instabilities, budgets.
+
+Stability: the time step is ``safety_factor`` times the Rayleigh time
+``pi R sqrt(rho/G) / (0.1631 nu + 0.8766)`` unless given, and never more
+than ``contact_safety / omega_max`` of the most deformed contact
+(:func:`contact_timestep`: the Hertz stiffness grows with the overlap; this
+matters for soft, strongly deformed particles such as the elastomer).  A run
+whose relative overlap exceeds ``max_relative_overlap`` or whose kinetic
+energy exceeds twice all the energy ever put in raises
+:class:`granstat.InputError` naming the option most likely at fault
+(:func:`instability_cause`: ``timestep``, ``youngs_modulus`` or ``loads``)
+and produces no snapshot.
+
+Budgets (LAMMPS users know them as ``fix halt``): a settle or load step that
+takes more than ``max_steps_per_load`` steps or ``max_wall_time_per_load``
+seconds of wall-clock time is stopped (:func:`check_budget`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from granstat.errors import InputError
+from granstat_dem import _kernels as K
+from granstat_dem import materials
+
+__all__ = ["contact_timestep", "instability_cause", "unstable_error", "check_budget"]
+
+
+def contact_timestep(sim, relative_overlap: float) -> float:
+    """``contact_safety / omega_max`` (s) for contacts of the given relative overlap.
+
+    omega_max is the largest of the normal (``2 E* a / m*``) and the
+    tangential-rotational (``3.5 * 8 G* a / m*``) contact frequencies of
+    the smallest particle of ``sim``, for pairs (m* = m/2, R* = r/2) and walls
+    (m* = m, R* = r), with ``a = sqrt(R* delta)`` and
+    ``delta = relative_overlap * 2 r``.  The Rayleigh criterion ignores
+    that Hertz contacts stiffen as they deform (a ~ delta^(1/2)); soft
+    particles deformed by several percent need this bound.  ``inf`` for no overlap.
+    """
+    if relative_overlap <= 0:
+        return math.inf
+    r = float(sim.radius.min())
+    m = float(sim.mass.min())
+    delta = relative_overlap * 2.0 * r
+    p = sim.params
+    omega2 = 0.0
+    for estar, gstar, reff, meff in ((p[K.P_EPP], p[K.P_GPP], 0.5 * r, 0.5 * m),
+                                     (p[K.P_EPW], p[K.P_GPW], r, m)):
+        a = math.sqrt(reff * delta)
+        omega2 = max(omega2, 2.0 * estar * a / meff)
+        if sim.frictional:
+            omega2 = max(omega2, 3.5 * 8.0 * gstar * a / meff)
+    return sim.contact_safety / math.sqrt(omega2)
+
+
+def instability_cause(sim) -> tuple[str, str]:
+    """What most likely made ``sim`` unstable, in words, and the option to change."""
+    dt = sim.current_timestep
+    limit = 0.5 * sim.rayleigh_time
+    if sim.timestep_given and dt > limit:
+        return (f"The time step {dt:.3g} s you set is above the stability limit: the Rayleigh time is "
+                f"{sim.rayleigh_time:.3g} s, use a time step below ~{limit:.3g} s", "timestep")
+    mat = sim.pack.material
+    try:
+        preset = materials.get_material(mat.name)
+    except Exception:  # a material that is not a preset: nothing to compare with
+        preset = None
+    if preset is not None:
+        ratio = mat.youngs_modulus / preset.youngs_modulus
+        if not 1e-2 <= ratio <= 1e2:
+            return (f"youngs_modulus = {mat.youngs_modulus:.3g} Pa is far outside the {preset.name} preset's "
+                    f"{preset.youngs_modulus:.3g} Pa (x{ratio:.3g}): the pack deforms beyond what the contact "
+                    f"law and the time step ({dt:.3g} s) can follow", "youngs_modulus")
+        load = float(sim.wall[K.W_LOAD])
+        top = max([float(x) for x in preset.loads] + [0.0])
+        if top > 0 and load > 100 * top:
+            return (f"the load {load:g} N is far above the {preset.name} preset's range (up to {top:g} N): "
+                    f"the particles overlap beyond what the contact law can follow", "loads")
+    return (f"The time step {dt:.3g} s is above the stability limit; the Rayleigh time is "
+            f"{sim.rayleigh_time:.3g} s, use a time step below ~0.5 of it", "timestep")
+
+
+def unstable_error(sim, what: str) -> InputError:
+    """The InputError of a run that became unstable (``what``: the symptom), naming the likely cause."""
+    cause, parameter = instability_cause(sim)
+    return InputError(
+        f"the DEM run became unstable at step {sim.step_count} (t = {sim.time:.4g} s): {what}. "
+        f"{cause} (no snapshot of the exploded pack is kept)",
+        parameter=parameter,
+    )
+
+
+def check_budget(sim, label: str, step0: int, clock0: float | None) -> None:
+    """Stop ``sim`` (InputError) when the step begun at ``step0`` (``time.monotonic()`` ``clock0``) is over budget.
+
+    The budgets are ``sim.max_steps_per_load`` steps and
+    ``sim.max_wall_time_per_load`` seconds of wall-clock time (None: no bound).
+    """
+    used = int(sim.step_count) - int(step0)
+    limit = sim.max_steps_per_load
+    where = (f"at step {sim.step_count} (t = {sim.time:.4g} s, time step {sim.current_timestep:.3g} s, "
+             f"Rayleigh time {sim.rayleigh_time:.3g} s)")
+    if limit is not None and used >= limit:
+        raise InputError(
+            f"DEM {label} stopped: {used} steps without reaching the static criterion, the budget of "
+            f"max_steps_per_load = {limit} {where}; raise max_steps_per_load, lower max_time_per_load, "
+            f"or check youngs_modulus and timestep", parameter="max_steps_per_load")
+    wall = sim.max_wall_time_per_load
+    if wall is not None and clock0 is not None and used > 0 and time.monotonic() - clock0 > wall:
+        raise InputError(
+            f"DEM {label} stopped: more than max_wall_time_per_load = {wall:g} s of wall-clock time "
+            f"({used} steps) {where}; raise max_wall_time_per_load, or check youngs_modulus and timestep",
+            parameter="max_wall_time_per_load")

@@ -1,0 +1,163 @@
+"""The DEM plugin's layout: one bound per option, the kernels' small helpers, the deprecated names."""
+
+import ast
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+from granstat.dataset import WALL_IDS
+from granstat.errors import InputError
+from granstat_dem import _kernels as K
+from granstat_dem import materials
+from granstat_dem.options import BOUNDS, check
+from granstat_dem.pack import Pack
+from granstat_dem.source import DEMSource
+
+PLUGIN = os.path.join(os.path.dirname(__file__), "..", "plugins", "granstat_dem")
+
+
+# -- options: every bound written once, the same refusal whichever way a value arrives ------------------------
+
+
+@pytest.mark.parametrize("name, bad, good", [
+    ("vacancy_fraction", 0.9, 0.895),
+    ("size_spread", 0.5, 0.495),
+    ("lattice_spacing", 10.0, 1.5),
+    ("initial_speed", -1e-3, 0.0),
+    ("width_diameters", 1.9, 2.5),
+])
+def test_the_lattice_builder_and_the_source_share_each_bound(name, bad, good):
+    with pytest.raises(InputError) as direct:
+        Pack.hexagonal(materials.STEEL, 10, **{name: bad})
+    with pytest.raises(InputError) as source:
+        DEMSource(particles=10, **{name: bad})
+    assert direct.value.parameter == source.value.parameter == name
+    Pack.hexagonal(materials.STEEL, 10, **{name: good})
+    assert DEMSource(particles=10, **{name: good}).options[name] == good
+
+
+@pytest.mark.parametrize("name, bad", [("local_damping", 1.0), ("ke_threshold", 0.0), ("balance_tolerance", -1.0),
+                                       ("load_ramp", float("nan")), ("restitution", 0.0)])
+def test_the_simulation_and_the_source_share_each_bound(name, bad):
+    from granstat_dem.simulation import Simulation
+
+    pack = Pack.hexagonal(materials.STEEL, 10, seed=1, width_diameters=6)
+    with pytest.raises(InputError) as direct:
+        Simulation(pack, **{name: bad})
+    with pytest.raises(InputError) as source:
+        DEMSource(**{name: bad})
+    assert direct.value.parameter == source.value.parameter == name
+
+
+def test_bounds_refuse_booleans_and_accept_none_only_where_optional():
+    with pytest.raises(InputError, match="must be a number"):
+        check("friction", True)
+    assert check("friction", None) is None and BOUNDS["friction"].optional
+    with pytest.raises(InputError):
+        check("load_ramp", None)
+
+
+def test_unknown_choices_list_the_available_ones():
+    with pytest.raises(InputError, match="available: dynamics, quasistatic") as info:
+        DEMSource(relaxation="fast")
+    assert info.value.parameter == "relaxation"
+    with pytest.raises(InputError, match="available: plate, spheres"):
+        Pack.hexagonal(materials.STEEL, 10, piston="cone")
+
+
+# -- the kernels' helpers against plain NumPy --------------------------------------------------------------
+
+
+def test_cundall_damping_helper_is_the_local_damping_law():
+    from numba import njit
+
+    @njit
+    def apply(a, v, c):
+        out = np.empty_like(a)
+        for k in range(a.size):
+            out[k] = K.cundall_damped(a[k], v[k], c)
+        return out
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=200)
+    v = rng.normal(size=200)
+    v[::7] = 0.0
+    for c in (0.0, 0.3, 0.9):
+        np.testing.assert_array_equal(apply(a, v, c), a - c * np.abs(a) * np.sign(v))
+
+
+def test_kernel_wall_numbers_map_to_the_datasets_wall_ids():
+    from granstat_dem.snapshot import KERNEL_WALL_IDS
+
+    assert KERNEL_WALL_IDS[K.WALL_LEFT] == WALL_IDS["left"] and KERNEL_WALL_IDS[K.WALL_RIGHT] == WALL_IDS["right"]
+    assert KERNEL_WALL_IDS[K.WALL_BOTTOM] == WALL_IDS["bottom"] and KERNEL_WALL_IDS[K.WALL_PISTON] == WALL_IDS["top"]
+
+
+def test_every_kernel_is_cached():
+    tree = ast.parse(open(os.path.join(PLUGIN, "_kernels.py")).read())
+    decorated = 0
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef):
+            for dec in node.decorator_list:
+                assert isinstance(dec, ast.Call) and any(
+                    kw.arg == "cache" and kw.value.value is True for kw in dec.keywords), node.name
+                decorated += 1
+    assert decorated >= 8
+
+
+def test_no_private_name_is_imported_across_modules():
+    modules = {name[:-3] for name in os.listdir(PLUGIN) if name.endswith(".py")}
+    assert {"_kernels", "options", "pack", "simulation", "protocol", "balance", "contacts"} <= modules
+    for name in sorted(modules):
+        tree = ast.parse(open(os.path.join(PLUGIN, name + ".py")).read())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                for alias in node.names:
+                    private_module = node.module == "granstat_dem" and alias.name in modules
+                    assert private_module or not alias.name.startswith("_"), \
+                        f"{name}.py imports {alias.name} from {node.module}"
+
+
+# -- the old names still work, with a DeprecationWarning ----------------------------------------------------
+
+
+def test_the_old_scene_module_names_warn_and_still_work():
+    from granstat_dem import scene
+    from granstat_dem.simulation import Simulation
+
+    with pytest.warns(DeprecationWarning, match="granstat_dem.pack.Pack"):
+        assert scene.Scene is Pack
+    with pytest.warns(DeprecationWarning):
+        assert scene.Simulation is Simulation
+    with pytest.warns(DeprecationWarning):
+        assert tuple(scene.WALL_ID) == (-3, -4, -1, -2)
+    with pytest.raises(AttributeError):
+        scene.Nothing  # noqa: B018
+
+
+def test_the_old_builder_names_warn_and_build_the_same_pack():
+    from granstat_dem.initial import InitialState, pack_from_state, scene_from_state
+    from granstat_dem.packing import poured_scene
+
+    with pytest.warns(DeprecationWarning, match="Pack.poured"):
+        old = poured_scene(materials.STEEL, 12, seed=2, width_diameters=6)
+    np.testing.assert_array_equal(old.position, Pack.poured(materials.STEEL, 12, seed=2, width_diameters=6).position)
+    state = InitialState(position=old.position, radius=old.radius, mass=old.mass, width=old.width, velocity=None,
+                         omega=None, ids=np.arange(1, 13), source="test")
+    with pytest.warns(DeprecationWarning, match="pack_from_state"):
+        assert scene_from_state(state, materials.STEEL).piston_mass == pack_from_state(state, materials.STEEL).piston_mass
+
+
+def test_simulation_scene_attribute_is_the_pack_with_a_warning():
+    from granstat_dem.simulation import Simulation
+
+    pack = Pack.hexagonal(materials.STEEL, 10, seed=1, width_diameters=6)
+    sim = Simulation(pack)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert sim.pack is pack
+    with pytest.warns(DeprecationWarning):
+        assert sim.scene is pack
+    assert "pack" not in sim.get_state() and "scene" not in sim.get_state()
