@@ -95,29 +95,41 @@ def test_kernel_wall_numbers_map_to_the_datasets_wall_ids():
     assert KERNEL_WALL_IDS[K.WALL_BOTTOM] == WALL_IDS["bottom"] and KERNEL_WALL_IDS[K.WALL_PISTON] == WALL_IDS["top"]
 
 
+def _modules():
+    """{dotted name relative to the plugin: path} of every module of granstat_dem, the kernels' package included."""
+    found = {}
+    for folder, _, files in os.walk(PLUGIN):
+        for name in files:
+            if name.endswith(".py"):
+                rel = os.path.relpath(os.path.join(folder, name), PLUGIN)[:-3].replace(os.sep, ".")
+                found[rel.removesuffix(".__init__")] = os.path.join(folder, name)
+    return found
+
+
 def test_every_kernel_is_cached():
-    tree = ast.parse(open(os.path.join(PLUGIN, "_kernels.py")).read())
     decorated = 0
-    for node in tree.body:
-        if isinstance(node, ast.FunctionDef):
-            for dec in node.decorator_list:
-                assert isinstance(dec, ast.Call) and any(
-                    kw.arg == "cache" and kw.value.value is True for kw in dec.keywords), node.name
-                decorated += 1
-    assert decorated >= 8
+    for name, path in _modules().items():
+        if not name.startswith("_kernels"):
+            continue
+        for node in ast.parse(open(path).read()).body:
+            if isinstance(node, ast.FunctionDef):
+                for dec in node.decorator_list:
+                    assert isinstance(dec, ast.Call) and any(
+                        kw.arg == "cache" and kw.value.value is True for kw in dec.keywords), node.name
+                    decorated += 1
+    assert decorated >= 10
 
 
 def test_no_private_name_is_imported_across_modules():
-    modules = {name[:-3] for name in os.listdir(PLUGIN) if name.endswith(".py")}
-    assert {"_kernels", "options", "pack", "simulation", "protocol", "balance", "contacts"} <= modules
-    for name in sorted(modules):
-        tree = ast.parse(open(os.path.join(PLUGIN, name + ".py")).read())
-        for node in ast.walk(tree):
+    modules = _modules()
+    assert {"_kernels", "_kernels.integrator", "options", "pack", "simulation", "protocol", "balance"} <= set(modules)
+    for name, path in sorted(modules.items()):
+        for node in ast.walk(ast.parse(open(path).read())):
             if isinstance(node, ast.ImportFrom):
                 for alias in node.names:
-                    private_module = node.module == "granstat_dem" and alias.name in modules
+                    private_module = f"{node.module}.{alias.name}".removeprefix("granstat_dem.") in modules
                     assert private_module or not alias.name.startswith("_"), \
-                        f"{name}.py imports {alias.name} from {node.module}"
+                        f"{name} imports {alias.name} from {node.module}"
 
 
 # -- the old names still work, with a DeprecationWarning ----------------------------------------------------
