@@ -1,4 +1,4 @@
-"""The Python orchestration of a DEM run: state arrays, neighbour list, time stepping, stability.
+"""The Python orchestration of a DEM run: state arrays, neighbour list, time stepping.
 
 :class:`Simulation` owns the state of a run of a :class:`granstat_dem.pack.Pack`
 (positions, velocities, forces, the neighbour list and the contact
@@ -12,7 +12,9 @@ from that state lives apart, as functions of the simulation:
   force imbalance, vertical force balance);
 - :mod:`granstat_dem.protocol`: the paper's protocol (settle, place the
   piston, ramp and hold each load until static);
-- :mod:`granstat_dem.snapshot`: the contact table and snapshot of a state.
+- :mod:`granstat_dem.snapshot`: the contact table and snapshot of a state;
+- :mod:`granstat_dem.stability`: the time-step bound, instabilities and budgets;
+- :mod:`granstat_dem.state`: the state as plain arrays, for scene resume.
 
 The methods of the same names below call them, so that a simulation reads as
 one object (``sim.settle()``, ``sim.load_step(490.0)``, ``sim.snapshot()``).
@@ -24,23 +26,20 @@ damping (every component of the net force ``F`` of a body becomes
 state, so the static states and the tangential histories (accumulated from
 the actual relative displacements) are those of a physical path, but the
 oscillations die in a few periods.
-
-Time-step bound, instabilities and budgets: :mod:`granstat_dem.stability`.
 """
 
 from __future__ import annotations
 
 import math
-import time as _time
+import time
 import warnings
 
 import numpy as np
 
 from granstat.errors import InputError
 from granstat_dem import _kernels as K
-from granstat_dem import balance, contacts, protocol, snapshot, stability
+from granstat_dem import balance, contacts, materials, protocol, snapshot, stability
 from granstat_dem import state as state_module
-from granstat_dem import materials as _materials
 from granstat_dem.options import PISTONS, RELAXATION_MODES, check, check_choice
 from granstat_dem.pack import Pack, piston_sphere_positions
 from granstat_dem.protocol import SimulationInterrupted
@@ -165,7 +164,7 @@ class Simulation:
         self.max_time_per_load = float(max_time_per_load)
         self.progress = progress
         rmin = float(pack.radius.min())
-        self.rayleigh_time = _materials.rayleigh_timestep(
+        self.rayleigh_time = materials.rayleigh_timestep(
             rmin, mat.density, mat.youngs_modulus, mat.poisson_ratio
         )
         self.timestep_given = timestep is not None
@@ -191,15 +190,15 @@ class Simulation:
         p = np.zeros(K.N_PARAMS)
         p[K.P_DT] = self.timestep
         p[K.P_GRAVITY] = gravity
-        p[K.P_EPP] = _materials.effective_youngs_modulus(
+        p[K.P_EPP] = materials.effective_youngs_modulus(
             mat.youngs_modulus, mat.poisson_ratio, mat.youngs_modulus, mat.poisson_ratio)
-        p[K.P_GPP] = _materials.effective_shear_modulus(
+        p[K.P_GPP] = materials.effective_shear_modulus(
             mat.youngs_modulus, mat.poisson_ratio, mat.youngs_modulus, mat.poisson_ratio)
-        p[K.P_EPW] = _materials.effective_youngs_modulus(
+        p[K.P_EPW] = materials.effective_youngs_modulus(
             mat.youngs_modulus, mat.poisson_ratio, wmat.youngs_modulus, wmat.poisson_ratio)
-        p[K.P_GPW] = _materials.effective_shear_modulus(
+        p[K.P_GPW] = materials.effective_shear_modulus(
             mat.youngs_modulus, mat.poisson_ratio, wmat.youngs_modulus, wmat.poisson_ratio)
-        p[K.P_ALPHA] = 0.0 if self.restitution >= 1.0 else _materials.tsuji_damping_factor(self.restitution)
+        p[K.P_ALPHA] = 0.0 if self.restitution >= 1.0 else materials.tsuji_damping_factor(self.restitution)
         p[K.P_TDAMP] = tangential_damping
         p[K.P_MUPP] = self.friction
         p[K.P_MUPW] = self.wall_friction
@@ -361,7 +360,7 @@ class Simulation:
         """Start the budget of steps and wall-clock time of the next settle or load step."""
         self._budget_label = str(label)
         self._budget_step0 = int(self.step_count)
-        self._budget_clock0 = _time.monotonic()
+        self._budget_clock0 = time.monotonic()
 
     def _check_budget(self) -> None:
         stability.check_budget(self, getattr(self, "_budget_label", "run"), getattr(self, "_budget_step0", 0),
