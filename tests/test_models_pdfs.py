@@ -39,8 +39,8 @@ def _cases():
 
 
 def _model(name):
-    if name not in gs.models.names():
-        pytest.skip(f"{name} unavailable: {gs.models.broken().get(name)}")
+    """The registered model; a model the registry lost is a failure, never a skip."""
+    assert name in gs.models.names(), f"{name} is not usable: {gs.models.broken().get(name, 'not registered')}"
     return gs.models.get(name)
 
 
@@ -58,7 +58,7 @@ def _integral(func, points):
 def test_density_integrates_to_one(name, params):
     model = _model(name)
     values = model.values(params)
-    s = model._scale_of(values)
+    s = model.scale_of(values)
     total, error = _integral(lambda x: float(model.pdf(x, values)), [1e-3 * s, 0.5 * s, s, 2 * s, 20 * s])
     assert error < 1e-10
     assert abs(total - 1.0) < 1e-10, total
@@ -68,7 +68,7 @@ def test_density_integrates_to_one(name, params):
 def test_cdf_matches_quadrature_and_ppf_inverts_it(name, params):
     model = _model(name)
     values = model.values(params)
-    s = model._scale_of(values)
+    s = model.scale_of(values)
     x = s * np.array([0.05, 0.4, 1.0, 1.7, 4.0])
     direct = [integrate.quad(lambda t: float(model.pdf(t, values)), 0, xi, limit=500, epsabs=1e-13,
                              points=[xi / 2])[0] for xi in x]
@@ -108,23 +108,19 @@ def test_paper_functions_and_special_cases():
 
 
 def test_fractional_members_agree():
-    gaussian = gs.models.get("gaussian")
+    gaussian = _model("gaussian")
     f = np.linspace(0.0, 5.0, 51)
-    if "time-fractional" in gs.models.names():
-        tf = gs.models.get("time-fractional")
-        np.testing.assert_allclose(tf.pdf(f, beta=1.0, scale=0.8), gaussian.pdf(f, scale=0.8), rtol=1e-10)
-    if "neutral-fractional" in gs.models.names():
-        nf = gs.models.get("neutral-fractional")
-        # alpha = 1 is the half-Cauchy
-        np.testing.assert_allclose(nf.pdf(f, alpha=1.0, scale=1.0), 2 / (np.pi * (1 + f**2)), rtol=1e-12)
-        assert nf.paper_curve(1.0, alpha=1.7, D=1.0) == pytest.approx(0.5 * nf.pdf(1.0, alpha=1.7, scale=1.0))
-        assert nf.derived({"alpha": 1.7, "scale": 2.0})["D"] == pytest.approx(2.0**1.7)
-    if "space-time-fractional" in gs.models.names() and "neutral-fractional" in gs.models.names():
-        st_model = gs.models.get("space-time-fractional")
-        nf = gs.models.get("neutral-fractional")
-        g = np.linspace(0.1, 4.0, 12)
-        np.testing.assert_allclose(st_model.pdf(g, alpha=1.6, beta=1.6, scale=1.0),
-                                   nf.pdf(g, alpha=1.6, scale=1.0), rtol=1e-6)
+    tf = _model("time-fractional")
+    np.testing.assert_allclose(tf.pdf(f, beta=1.0, scale=0.8), gaussian.pdf(f, scale=0.8), rtol=1e-10)
+    nf = _model("neutral-fractional")
+    # alpha = 1 is the half-Cauchy
+    np.testing.assert_allclose(nf.pdf(f, alpha=1.0, scale=1.0), 2 / (np.pi * (1 + f**2)), rtol=1e-12)
+    assert nf.paper_curve(1.0, alpha=1.7, D=1.0) == pytest.approx(0.5 * nf.pdf(1.0, alpha=1.7, scale=1.0))
+    assert nf.derived({"alpha": 1.7, "scale": 2.0})["D"] == pytest.approx(2.0**1.7)
+    st_model = _model("space-time-fractional")
+    g = np.linspace(0.1, 4.0, 12)
+    np.testing.assert_allclose(st_model.pdf(g, alpha=1.6, beta=1.6, scale=1.0),
+                               nf.pdf(g, alpha=1.6, scale=1.0), rtol=1e-6)
 
 
 def test_rv_continuous_wrapper_and_lmfit_model():
@@ -154,3 +150,67 @@ def test_values_are_validated():
     with pytest.raises(gs.InputError):
         model.ppf(1.5)
     assert math.isinf(float(model.ppf(1.0)))
+
+
+def test_distribution_is_vectorized_over_shape_parameters():
+    q = _model("q")
+    dist = q.rv(k=1.0).dist
+    # one x, two values of k: each element with its own k (not the first k twice)
+    np.testing.assert_allclose(dist.pdf([0.5, 0.5], [1, 3]), [q.pdf(0.5, k=1.0), q.pdf(0.5, k=3.0)], rtol=1e-14)
+    # broadcasting a column of shapes against a row of forces, every method
+    nf = _model("neutral-fractional")
+    ndist = nf.rv(alpha=1.5, scale=1.0).dist
+    alpha = np.array([[0.6], [1.2], [1.9]])
+    x = np.array([0.3, 1.0, 4.0])
+    scale = np.array([1.0, 2.0, 0.5])
+    for method, reference in (("pdf", nf.pdf), ("logpdf", nf.logpdf), ("cdf", nf.cdf), ("sf", nf.sf)):
+        got = getattr(ndist, method)(x, alpha, scale=scale)  # the model's scale is scipy's scale
+        expected = np.array([[reference(x[j], alpha=a, scale=scale[j]) for j in range(3)] for a in alpha[:, 0]])
+        np.testing.assert_allclose(got, expected, rtol=1e-12, err_msg=method)
+    p = np.array([0.1, 0.5, 0.9])
+    expected = np.array([[nf.ppf(p[j], alpha=a, scale=1.0) for j in range(3)] for a in alpha[:, 0]])
+    np.testing.assert_allclose(ndist.ppf(p, alpha), expected, rtol=1e-12)
+    # a model with a numerical CDF (no closed form), two shape values in one call
+    tf = _model("time-fractional")
+    tdist = tf.rv(beta=1.0, scale=1.0).dist
+    np.testing.assert_allclose(tdist.cdf([1.0, 1.0], [0.5, 1.5]),
+                               [tf.cdf(1.0, beta=0.5, scale=1.0), tf.cdf(1.0, beta=1.5, scale=1.0)], rtol=1e-12)
+    # out-of-bounds shape values are nan element by element (scipy's badvalue), the others computed
+    out = dist.pdf([0.5, 0.5], [3.0, -1.0])
+    assert out[0] == pytest.approx(float(q.pdf(0.5, k=3.0))) and np.isnan(out[1])
+    # sampling with one k per column follows each k (variance 1/k of the gamma law with mean 1)
+    draws = dist.rvs([1.0, 50.0], size=(20000, 2), random_state=np.random.default_rng(5))
+    assert draws.shape == (20000, 2)
+    np.testing.assert_allclose(draws.var(axis=0), [1.0, 1 / 50.0], rtol=0.08)
+    np.testing.assert_allclose(draws.mean(axis=0), [1.0, 1.0], rtol=0.03)
+
+
+def test_distribution_uses_only_public_scipy_mechanisms():
+    from granstat.models import distribution
+
+    dist = _model("space-time-fractional").rv(alpha=1.5, beta=0.8, scale=1.0).dist
+    assert dist.shapes == "alpha, beta" and dist.numargs == 2
+    assert "_shape_info" not in vars(type(dist)) and "_ShapeInfo" not in vars(distribution)
+    # the constraint beta <= 1 or beta <= alpha is part of the argument check
+    assert np.isnan(dist.pdf(1.0, 1.2, 1.5)) and np.isfinite(dist.pdf(1.0, 1.5, 1.2))
+    with pytest.raises(ValueError, match="not yet supported"):
+        stats.fit(dist, np.ones(10))
+
+
+@pytest.mark.parametrize("name,params", [("gaussian", {"scale": 2.0}), ("exponential", {"scale": 0.5}),
+                                         ("neutral-fractional", {"alpha": 1.6, "scale": 1.7}),
+                                         ("mueth", {"b": 0.75, "beta": 1.5}), ("q-k3", {})])
+def test_frozen_distribution_matches_the_model(name, params):
+    """Every model freezes (a parameter named scale is scipy's scale) and agrees with itself."""
+    model = _model(name)
+    values = model.values(params)
+    rv = model.rv(values)
+    x = np.array([0.1, 0.8, 2.5])
+    np.testing.assert_allclose(rv.pdf(x), model.pdf(x, values), rtol=1e-12)
+    np.testing.assert_allclose(rv.logpdf(x), model.logpdf(x, values), rtol=1e-12)
+    np.testing.assert_allclose(rv.cdf(x), model.cdf(x, values), rtol=1e-9)
+    np.testing.assert_allclose(rv.sf(x), model.sf(x, values), rtol=1e-9)
+    np.testing.assert_allclose(rv.ppf([0.2, 0.7]), model.ppf([0.2, 0.7], values), rtol=1e-8)
+    if math.isfinite(model.mean(values)):
+        assert rv.mean() == pytest.approx(model.mean(values), rel=1e-6)
+    assert rv.rvs(size=(4, 3), random_state=2).shape == (4, 3)

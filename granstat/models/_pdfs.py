@@ -23,6 +23,7 @@ __all__ = [
     "stretched_exponential_ppf",
     "q_model", "q_model_logpdf", "q_model_cdf", "q_model_ppf",
     "mueth_generalized", "mueth_generalized_logpdf", "mueth_generalized_cdf", "mueth_normalization",
+    "gauss_exp_integral",
     "mueth", "mueth_logpdf", "mueth_cdf",
     "time_fractional", "time_fractional_logpdf",
     "neutral_fractional", "neutral_fractional_logpdf", "neutral_fractional_cdf", "neutral_fractional_sf", "neutral_fractional_ppf",
@@ -138,14 +139,14 @@ def q_model_ppf(q, k=3.0):
 
 
 # --------------------------------------------------------------------------- Mueth
-def _gauss_exp_integral(c, d):
+def gauss_exp_integral(c, d):
     """I(c, d) = int_0^inf exp(-c f^2 - d f) df = sqrt(pi / (4 c)) erfcx(d / (2 sqrt c))."""
     return np.sqrt(np.pi / (4.0 * c)) * sc.erfcx(d / (2.0 * np.sqrt(c)))
 
 
 def mueth_normalization(b, c, d):
     """Z = int_0^inf (1 - b exp(-c f^2)) exp(-d f) df = 1/d - b I(c, d); the amplitude is a = 1/Z."""
-    return 1.0 / d - b * _gauss_exp_integral(c, d)
+    return 1.0 / d - b * gauss_exp_integral(c, d)
 
 
 def mueth_generalized(f, b=0.5, c=1.0, d=1.5):

@@ -167,9 +167,9 @@ def _mean_one_class(base_cls: type[ForceModel]) -> type[ForceModel]:
         values = full(values)
         return math.nan if values is None else base.mean(values)
 
-    def _scale_of(self, values):
+    def scale_of(self, values):
         values = full(values)
-        return 1.0 if values is None else base._scale_of(values)
+        return 1.0 if values is None else base.scale_of(values)
 
     def negloglik_factory(self, f):
         base_nll = base.negloglik_factory(f)
@@ -212,7 +212,7 @@ def _mean_one_class(base_cls: type[ForceModel]) -> type[ForceModel]:
         return text
 
     namespace.update(constraint_ok=constraint_ok, tail_index=tail_index, mean_standard=mean_standard,
-                     _scale_of=_scale_of, negloglik_factory=negloglik_factory, derived=derived, sample=sample,
+                     scale_of=scale_of, negloglik_factory=negloglik_factory, derived=derived, sample=sample,
                      starts=starts, initial_guess=initial_guess, paper_curve=paper_curve, notes=notes)
     return type(f"MeanOne{base_cls.__name__}", (ForceModel,), namespace)
 
