@@ -5,15 +5,47 @@ becomes a :class:`RuntimeWarning` naming it, never a crash of the host; an
 object that is not a subclass of the expected base is refused with a warning;
 a name registered twice warns and the first one wins.  This module imports
 nothing of granstat, so every layer may use it.
+
+Both registries, :mod:`granstat.sources` and :mod:`granstat.models`, list and
+look up their plugins the same way:
+
+=================================  =================================================
+``available()``                    names of the usable plugins (a list of str)
+``broken()``                       registered but unusable plugins, name -> reason
+``refresh()``                      forget the cached discovery (after a pip install)
+``get_source(x)`` / ``get_model(x)``  the class for a name (or a class, or an instance)
+``open_source(x, ...)`` / ``get(x, ...)``  a ready instance (the convenience)
+=================================  =================================================
 """
 
 from __future__ import annotations
 
+import importlib.util
 import inspect
 import warnings
 from importlib.metadata import entry_points
 
-__all__ = ["load_group"]
+__all__ = ["load_group", "missing_modules", "missing_modules_message"]
+
+
+def missing_modules(modules) -> list[str]:
+    """The modules of ``modules`` that are not installed (checked with
+    :func:`importlib.util.find_spec`, never imported)."""
+    missing = []
+    for module in modules:
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            missing.append(module)
+    return missing
+
+
+def missing_modules_message(kind: str, name: str, missing: list[str]) -> str:
+    """The refusal of a plugin whose dependencies are not installed, with the pip command."""
+    return (f"{kind} {name!r} is installed but needs {', '.join(missing)}, which "
+            f"{'is' if len(missing) == 1 else 'are'} not installed (pip install {' '.join(missing)})")
 
 
 def load_group(group: str, base: type, kind: str, taken=()) -> tuple[dict[str, type], dict[str, str]]:

@@ -40,7 +40,7 @@ def _cases():
 
 def _model(name):
     """The registered model; a model the registry lost is a failure, never a skip."""
-    assert name in gs.models.names(), f"{name} is not usable: {gs.models.broken().get(name, 'not registered')}"
+    assert name in gs.models.available(), f"{name} is not usable: {gs.models.broken().get(name, 'not registered')}"
     return gs.models.get(name)
 
 

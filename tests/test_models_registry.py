@@ -21,10 +21,33 @@ def test_builtins_listed_in_order():
         assert name in names
     order = [n for n in registry.BUILTIN_MODELS if n in names]
     assert names[: len(order)] == order
-    assert set(gs.models.available_models()) == set(names)
-    for name, cls in gs.models.available_models().items():
+    assert gs.models.available() == names
+    for name in names:
+        cls = gs.models.get_model(name)
         assert cls.name == name and cls.equation and cls.parameters
         assert issubclass(cls, gs.models.ForceModel)
+
+
+def test_models_and_sources_are_listed_the_same_way():
+    """available() names, get_source/get_model classes, get/open_source instances, broken() reasons."""
+    for listing in (gs.models.available(), gs.sources.available()):
+        assert isinstance(listing, list) and listing and all(isinstance(n, str) for n in listing)
+    for registry_module in (gs.models, gs.sources):
+        assert isinstance(registry_module.broken(), dict) and callable(registry_module.refresh)
+    assert gs.models.get_model("q") is gs.models.get_model(gs.models.get("q"))
+    source_cls = gs.sources.get_source("csv")
+    assert isinstance(source_cls, type) and gs.sources.get_source(source_cls) is source_cls
+    model = gs.models.get("q", prefix="a_")
+    assert model.prefix == "a_" and "a_k" in model.make_params()
+    with pytest.raises(gs.InputError, match="with a model instance"):
+        gs.models.get(model, prefix="b_")
+
+
+def test_available_models_is_deprecated_but_works():
+    with pytest.warns(DeprecationWarning, match="available_models"):
+        classes = gs.models.available_models()
+    assert list(classes) == gs.models.available()
+    assert classes["q"] is gs.models.get_model("q")
 
 
 def test_lookup_accepts_names_classes_and_instances():

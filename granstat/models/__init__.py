@@ -1,7 +1,7 @@
 """Distribution models of normalized contact forces P(f), f = F/<F> >= 0.
 
 >>> import granstat as gs
->>> gs.models.names()[:3]
+>>> gs.models.available()[:3]
 ['gaussian', 'time-fractional', 'neutral-fractional']
 >>> model = gs.models.get("neutral-fractional")
 >>> float(model.pdf(1.0, alpha=1.7, scale=1.0))  # doctest: +ELLIPSIS
@@ -10,15 +10,29 @@
 Every model is a normalized density on f >= 0 (the fractional ones are the
 paper's symmetric Green functions folded, 2 G), an :class:`lmfit.Model` for
 curve fitting and a distribution (``cdf``, ``ppf``, ``rvs``, ``rv()`` as
-:class:`scipy.stats.rv_continuous`).  The pure functions are in
-:mod:`granstat.models._pdfs`; the registry in :mod:`granstat.models.registry`.
+:class:`scipy.stats.rv_continuous`).
+
+The modules, one job each:
+
+* :mod:`granstat.models._pdfs`: the pure density, CDF and quantile functions;
+* :mod:`granstat.models.base`: :class:`ForceModel`, the thin lmfit model and distribution;
+* :mod:`granstat.models.hooks`: what fitting may ask of a model (:class:`Fittable`) and the
+  defaults (:class:`FittingHooks`);
+* :mod:`granstat.models.numeric_cdf`: the numerical CDF of a density without a closed form;
+* :mod:`granstat.models.distribution`: the :class:`scipy.stats.rv_continuous` view;
+* :mod:`granstat.models.registry`: :func:`available`, :func:`broken`, :func:`get_model`
+  (a class), :func:`get` (an instance), :func:`refresh`, as :mod:`granstat.sources` lists sources;
+* one module per family: ``gaussian``, ``fractional``, ``q``, ``mueth``, ``exponential``,
+  and ``meanone`` (the versions with <f> = 1).
 """
 
 from granstat.models.base import ForceModel
+from granstat.models.hooks import Fittable, FittingHooks
 from granstat.models.meanone import mean_one
 from granstat.models.registry import (
     BUILTIN_MODELS,
     PAPER_MODELS,
+    available,
     available_models,
     broken,
     get,
@@ -27,5 +41,5 @@ from granstat.models.registry import (
     refresh,
 )
 
-__all__ = ["ForceModel", "mean_one", "BUILTIN_MODELS", "PAPER_MODELS", "available_models", "broken", "get", "get_model",
-           "names", "refresh"]
+__all__ = ["ForceModel", "Fittable", "FittingHooks", "mean_one", "BUILTIN_MODELS", "PAPER_MODELS", "available",
+           "available_models", "broken", "get", "get_model", "names", "refresh"]

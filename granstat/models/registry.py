@@ -13,21 +13,29 @@ Entry points are read once and cached (:func:`refresh` clears the cache); a
 plugin that fails to import becomes a :class:`RuntimeWarning` naming it,
 never a crash of the host; a name registered twice (or shadowing a built-in)
 warns and the first one wins.
+
+The listing follows the pattern of :mod:`granstat.sources` (see
+:mod:`granstat._plugins`): :func:`available` lists the names, :func:`broken`
+the unusable ones, :func:`get_model` gives the class and :func:`get` an
+instance.  :func:`names` is :func:`available` under the name scripts have
+used from the start; ``available_models()`` (a name -> class dict) is
+deprecated.
 """
 
 from __future__ import annotations
 
 import functools
 import importlib
-import importlib.util
 import inspect
+import warnings
+from typing import Any
 
-from granstat._plugins import load_group
+from granstat._plugins import load_group, missing_modules, missing_modules_message
 from granstat.errors import InputError
 from granstat.models.base import ForceModel
 
-__all__ = ["GROUP", "BUILTIN_MODELS", "PAPER_MODELS", "names", "get", "get_model", "available_models",
-           "broken", "refresh"]
+__all__ = ["GROUP", "BUILTIN_MODELS", "PAPER_MODELS", "available", "names", "get", "get_model",
+           "available_models", "broken", "refresh"]
 
 GROUP = "granstat.models"
 
@@ -60,20 +68,13 @@ _BUILTIN_REQUIRES = {
 
 def _requirement_available(requirement: str) -> bool:
     module, _, attr = requirement.partition(":")
-    if not _module_available(module):
+    if missing_modules([module]):
         return False
     if not attr:
         return True
     try:
         return hasattr(importlib.import_module(module), attr)
     except Exception:  # a broken numerics module makes the model unusable, not the registry
-        return False
-
-
-def _module_available(module: str) -> bool:
-    try:
-        return importlib.util.find_spec(module) is not None
-    except (ImportError, ValueError):
         return False
 
 
@@ -100,11 +101,22 @@ def refresh() -> None:
     _load_class.cache_clear()
 
 
-def names() -> list[str]:
-    """Names of the usable models: the built-ins in their listed order, then plugins sorted."""
+def available() -> list[str]:
+    """Names of the usable models: the built-ins in their listed order, then plugins sorted.
+
+    Returns
+    -------
+    list of str
+        The names :func:`get` and :func:`get_model` accept.
+    """
     found, _ = _discover()
     builtin = [n for n in BUILTIN_MODELS if n in found]
     return builtin + sorted(n for n in found if n not in BUILTIN_MODELS)
+
+
+def names() -> list[str]:
+    """The same list as :func:`available` (``gs.models.names()``, the name scripts use)."""
+    return available()
 
 
 def broken() -> dict[str, str]:
@@ -118,18 +130,14 @@ def _load_class(name: str) -> type[ForceModel]:
     if name in failures:
         raise InputError(f"model {name!r} is installed but cannot be used: {failures[name]}", parameter="model")
     if name not in found:
-        raise InputError(f"unknown model {name!r}; available: {', '.join(names()) or 'none'}", parameter="model")
+        raise InputError(f"unknown model {name!r}; available: {', '.join(available()) or 'none'}", parameter="model")
     target = found[name]
     if isinstance(target, tuple):
         module, attr = target
         target = getattr(importlib.import_module(module), attr)
-    missing = [m for m in getattr(target, "requires", ()) if not _module_available(m)]
+    missing = missing_modules(target.requires)
     if missing:
-        raise InputError(
-            f"model {name!r} is installed but needs {', '.join(missing)}, which "
-            f"{'is' if len(missing) == 1 else 'are'} not installed (pip install {' '.join(missing)})",
-            parameter="model",
-        )
+        raise InputError(missing_modules_message("model", name, missing), parameter="model")
     return target
 
 
@@ -146,17 +154,37 @@ def get_model(model: str | type[ForceModel] | ForceModel) -> type[ForceModel]:
     return _load_class(model)
 
 
-def get(model: str | type[ForceModel] | ForceModel) -> ForceModel:
-    """A ready-to-use model instance: ``gs.models.get("neutral-fractional").pdf(f, alpha=1.7, scale=1.0)``."""
+def get(model: str | type[ForceModel] | ForceModel, **options: Any) -> ForceModel:
+    """A ready-to-use model instance: ``gs.models.get("neutral-fractional").pdf(f, alpha=1.7, scale=1.0)``.
+
+    Parameters
+    ----------
+    model : str, ForceModel subclass or ForceModel
+        A registered name (:func:`available`), a class, or an instance (returned as it is).
+    **options
+        Passed to the class (lmfit's ``prefix``, ``nan_policy``); not with an instance.
+
+    Returns
+    -------
+    ForceModel
+    """
     if isinstance(model, ForceModel):
+        if options:
+            raise InputError(f"options {', '.join(sorted(options))} were given with a model instance; pass a "
+                             f"name or a class", parameter=sorted(options)[0])
         return model
-    return get_model(model)()
+    return get_model(model)(**options)
 
 
 def available_models() -> dict[str, type[ForceModel]]:
-    """name -> model class for every usable model (``lmfit.models.lmfit_models`` style)."""
+    """Deprecated: name -> model class for every usable model.
+
+    Use ``{name: get_model(name) for name in available()}``; this dict goes in the next release.
+    """
+    warnings.warn("granstat.models.available_models() is deprecated; use available() for the names and "
+                  "get_model(name) for a class", DeprecationWarning, stacklevel=2)
     out = {}
-    for name in names():
+    for name in available():
         try:
             out[name] = _load_class(name)
         except InputError:

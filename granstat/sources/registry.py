@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import functools
 import glob
-import importlib.util
 import inspect
 import os
 import warnings
@@ -19,7 +18,7 @@ from typing import Any
 
 import xarray as xr
 
-from granstat._plugins import load_group
+from granstat._plugins import load_group, missing_modules, missing_modules_message
 from granstat.errors import InputError
 from granstat.sources.base import ForceSource
 
@@ -39,7 +38,7 @@ def refresh() -> None:
 
 
 def available() -> list[str]:
-    """Names of the sources that loaded, sorted."""
+    """Names of the usable sources, sorted (the listing both registries share: :mod:`granstat._plugins`)."""
     return sorted(_discover()[0])
 
 
@@ -48,12 +47,11 @@ def broken() -> dict[str, str]:
     return dict(_discover()[1])
 
 
-def _missing_requirements(cls: type[ForceSource]) -> list[str]:
-    return [module for module in cls.requires if importlib.util.find_spec(module) is None]
-
-
-def get_source(source: str | type[ForceSource]) -> type[ForceSource]:
-    """The source class for a registered name, or ``source`` itself if it is a class."""
+def get_source(source: str | type[ForceSource] | ForceSource) -> type[ForceSource]:
+    """The source class for a registered name, or ``source`` itself if it is a class (the class of
+    an instance); :func:`open_source` makes the instance."""
+    if isinstance(source, ForceSource):
+        source = type(source)
     if inspect.isclass(source):
         if not issubclass(source, ForceSource):
             raise InputError(f"{source!r} is not a ForceSource subclass", parameter="source")
@@ -71,13 +69,9 @@ def get_source(source: str | type[ForceSource]) -> type[ForceSource]:
                 parameter="source",
             )
         cls = sources[source]
-    missing = _missing_requirements(cls)
+    missing = missing_modules(cls.requires)
     if missing:
-        raise InputError(
-            f"source {cls.name!r} is installed but needs {', '.join(missing)}, which "
-            f"{'is' if len(missing) == 1 else 'are'} not installed (pip install {' '.join(missing)})",
-            parameter="source",
-        )
+        raise InputError(missing_modules_message("source", cls.name, missing), parameter="source")
     return cls
 
 
