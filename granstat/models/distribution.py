@@ -58,7 +58,7 @@ class ForceDistribution(stats.rv_continuous):
         return self(*shapes, scale=values["scale"]) if self.standard else self(*shapes)
 
     # ------------------------------------------------------------------ shape parameters
-    def shape_values(self, args) -> tuple[np.ndarray, list[dict[str, float]]]:
+    def shape_values(self, args) -> tuple[np.ndarray | None, list[dict[str, float]]]:
         """The distinct shape-parameter combinations among broadcast ``args``.
 
         Parameters
@@ -68,22 +68,32 @@ class ForceDistribution(stats.rv_continuous):
 
         Returns
         -------
-        inverse : numpy.ndarray
-            For each element of the broadcast shape (raveled), the index of its combination.
+        inverse : numpy.ndarray or None
+            For each element of the broadcast shape (raveled), the index of its combination;
+            None where every element has the same combination (the frozen case).
         combinations : list of dict
             The distinct combinations as complete model values (``scale`` = 1 where the model
             has one), ``parameter -> value``.
         """
-        if not args:
-            return np.zeros(1, dtype=np.intp), [dict(self.standard)]
-        arrays = np.broadcast_arrays(*[np.asarray(a, dtype=np.float64) for a in args])
-        rows = np.stack([a.ravel() for a in arrays], axis=1)
-        if rows.shape[0] == 0:
+        arrays = [np.asarray(a, dtype=np.float64) for a in args]
+        if any(a.size == 0 for a in arrays):
             return np.zeros(0, dtype=np.intp), []
-        if np.all(rows == rows[0]):  # the frozen case: one evaluation
-            unique, inverse = rows[:1], np.zeros(rows.shape[0], dtype=np.intp)
+        firsts = [float(a.flat[0]) for a in arrays]
+        if all(a.size == 1 or not np.any(a != first) for a, first in zip(arrays, firsts)):
+            return None, [dict(zip(self.shape_names, firsts), **self.standard)]  # one evaluation
+        rows = np.stack([a.ravel() for a in np.broadcast_arrays(*arrays)], axis=1)
+        if rows.shape[1] == 1:
+            levels, inverse = np.unique(rows[:, 0], return_inverse=True)
+            unique = levels[:, None]
         else:
-            unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+            # one integer code per row from the codes of its columns: 1-D sorts, ~20x faster than
+            # np.unique(rows, axis=0), which sorts the rows as opaque bytes
+            codes = np.zeros(rows.shape[0], dtype=np.int64)
+            for column in rows.T:
+                levels, level = np.unique(column, return_inverse=True)
+                codes = codes * levels.size + level.ravel()
+            _, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
+            unique = rows[first]
         return inverse.ravel(), [dict(zip(self.shape_names, row.tolist()), **self.standard) for row in unique]
 
     def _args_shape(self, args) -> tuple[int, ...]:
@@ -109,7 +119,7 @@ class ForceDistribution(stats.rv_continuous):
         x = np.asarray(x, dtype=np.float64)
         shape = np.broadcast_shapes(x.shape, self._args_shape(args))
         inverse, combinations = self.shape_values(args)
-        if len(combinations) == 1:
+        if inverse is None:
             out = np.asarray(method(x, combinations[0]), dtype=np.float64)
             return out if out.shape == shape else np.array(np.broadcast_to(out, shape))
         flat_x = np.broadcast_to(x, shape).ravel()
@@ -123,6 +133,8 @@ class ForceDistribution(stats.rv_continuous):
     def _argcheck(self, *args):
         inverse, combinations = self.shape_values(args)
         ok = np.array([self.model.in_bounds(values) for values in combinations], dtype=bool)
+        if inverse is None:
+            return np.full(self._args_shape(args), ok[0])
         return ok[inverse].reshape(self._args_shape(args))
 
     # ------------------------------------------------------------------ the distribution
@@ -143,7 +155,7 @@ class ForceDistribution(stats.rv_continuous):
 
     def _rvs(self, *args, size=None, random_state=None):
         inverse, combinations = self.shape_values(args)
-        if len(combinations) == 1:
+        if inverse is None:
             return self.model.rvs(size, combinations[0], seed=random_state)
         rng = np.random.default_rng(random_state)
         inverse = np.broadcast_to(inverse.reshape(self._args_shape(args)), size).ravel()
