@@ -15,13 +15,13 @@ curve fitting and a distribution (``cdf``, ``ppf``, ``rvs``, ``rv()`` as
 The modules, one job each:
 
 * :mod:`granstat.models._pdfs`: the pure density, CDF and quantile functions;
-* :mod:`granstat.models.base`: :class:`ForceModel`, the thin lmfit model and distribution;
-* :mod:`granstat.models.hooks`: what fitting may ask of a model (:class:`Fittable`) and the
-  defaults (:class:`FittingHooks`);
+* :mod:`granstat.models.base`: :class:`~granstat.models.ForceModel`, the thin lmfit model and distribution;
+* :mod:`granstat.models.hooks`: what fitting may ask of a model
+  (:class:`~granstat.models.hooks.Fittable`) and the defaults (:class:`~granstat.models.hooks.FittingHooks`);
 * :mod:`granstat.models.numeric_cdf`: the numerical CDF of a density without a closed form;
 * :mod:`granstat.models.distribution`: the :class:`scipy.stats.rv_continuous` view;
-* :mod:`granstat.models.registry`: :func:`available`, :func:`broken`, :func:`get_model`
-  (a class), :func:`get` (an instance), :func:`refresh`, as :mod:`granstat.sources` lists sources;
+* :mod:`granstat.models.registry`: ``available``, ``broken``, ``get_model``
+  (a class), ``get`` (an instance), ``refresh``, as :mod:`granstat.sources` lists sources;
 * one module per family: ``gaussian``, ``fractional``, ``q``, ``mueth``, ``exponential``,
   and ``meanone`` (the versions with <f> = 1).
 """

@@ -11,33 +11,33 @@ mixin that gives :class:`~granstat.models.ForceModel` a default for each, so
 that a model overrides only what it knows better (a closed-form MLE, sufficient
 statistics, a known tail).
 
-=======================  ==================================================================
-member                   returns (``values``: every parameter, free and fixed, by name)
-=======================  ==================================================================
-``parameters``           names of the density's parameters, in order (class attribute)
-``bounds``, ``defaults``  ``name -> (low, high)``, ``name -> value`` (class attributes)
-``fixed``                ``name -> value`` of the parameters held fixed (class attribute)
-``free_parameters``      the parameters a fit adjusts (``parameters`` minus ``fixed``)
-``values(params)``       complete, validated values (raises InputError out of bounds)
-``expensive``            True: one density evaluation is costly; search on a spline surrogate
-``spline_points``        points of that surrogate (uniform in ln f over the data)
-``profile_below``        ``intervals="auto"`` uses profile intervals below this sample size
-``in_bounds(values)``    bool: every value in its bounds and ``constraint_ok``
-``constraint_ok(v)``     bool: constraints beyond the box bounds (e.g. beta <= alpha)
-``clip_to_bounds(v)``    the values moved just inside their bounds (a start for a search)
-``initial_guess(f)``     a data-driven start for the free parameters from a raw sample
-``starts(f)``            several starts for a multi-start search
-``closed_form_mle(f)``   the MLE in closed form, or None
-``negloglik_factory(f)`` a function ``values -> -sum ln P(f_i)`` (+inf where L = 0)
-``interval_method(n)``   ``"profile"`` or ``"wald"`` for a sample of n forces
-``tail_index(values)``   r of the tail P(f) ~ f^-(1+r) (``inf``: lighter than any power)
-``scale_of(values)``     the natural scale of f (in units of <F>) for these values
-``derived(values)``      further reported quantities, ``name -> value``
-``notes(values)``        a remark for the fit message, or ``""``
-``pdf``, ``logpdf``,     the distribution (``granstat.models.ForceModel``)
+==========================  ==================================================================
+member                      returns (``values``: every parameter, free and fixed, by name)
+==========================  ==================================================================
+``parameters``              names of the density's parameters, in order (class attribute)
+``bounds``, ``defaults``    ``name -> (low, high)``, ``name -> value`` (class attributes)
+``fixed``                   ``name -> value`` of the parameters held fixed (class attribute)
+``free_parameters``         the parameters a fit adjusts (``parameters`` minus ``fixed``)
+``values(params)``          complete, validated values (raises InputError out of bounds)
+``expensive``               True: one density evaluation is costly; search on a spline surrogate
+``spline_points``           points of that surrogate (uniform in ln f over the data)
+``profile_below``           ``intervals="auto"`` uses profile intervals below this sample size
+``in_bounds(values)``       bool: every value in its bounds and ``constraint_ok``
+``constraint_ok(v)``        bool: constraints beyond the box bounds (e.g. beta <= alpha)
+``clip_to_bounds(v)``       the values moved just inside their bounds (a start for a search)
+``initial_guess(f)``        a data-driven start for the free parameters from a raw sample
+``starts(f)``               several starts for a multi-start search
+``closed_form_mle(f)``      the MLE in closed form, or None
+``negloglik_factory(f)``    a function ``values -> -sum ln P(f_i)`` (+inf where L = 0)
+``interval_method(n)``      ``"profile"`` or ``"wald"`` for a sample of n forces
+``tail_index(values)``      r of the tail P(f) ~ f^-(1+r) (``inf``: lighter than any power)
+``scale_of(values)``        the natural scale of f (in units of <F>) for these values
+``derived(values)``         further reported quantities, ``name -> value``
+``notes(values)``           a remark for the fit message, or ``""``
+``pdf``, ``logpdf``,        the distribution (``granstat.models.ForceModel``)
 ``cdf``, ``sf``,
 ``rvs``, ``mean``
-=======================  ==================================================================
+==========================  ==================================================================
 
 The fitting code calls nothing else on a model, so a model written against
 this table fits without knowing how granstat fits.
