@@ -9,13 +9,13 @@ nothing of granstat, so every layer may use it.
 Both registries, :mod:`granstat.sources` and :mod:`granstat.models`, list and
 look up their plugins the same way:
 
-=================================  =================================================
-``available()``                    names of the usable plugins (a list of str)
-``broken()``                       registered but unusable plugins, name -> reason
-``refresh()``                      forget the cached discovery (after a pip install)
-``get_source(x)`` / ``get_model(x)``  the class for a name (or a class, or an instance)
+=========================================  =================================================
+``available()``                            names of the usable plugins (a list of str)
+``broken()``                               registered but unusable plugins, name -> reason
+``refresh()``                              forget the cached discovery (after a pip install)
+``get_source(x)`` / ``get_model(x)``       the class for a name (or a class, or an instance)
 ``open_source(x, ...)`` / ``get(x, ...)``  a ready instance (the convenience)
-=================================  =================================================
+=========================================  =================================================
 """
 
 from __future__ import annotations
