@@ -168,3 +168,24 @@ def test_third_party_model_is_listed_and_fits(model_plugin_site, tmp_path):
     out = subprocess.run([sys.executable, "-m", "granstat.cli", "models"], env=env, capture_output=True,
                          text=True, check=True)
     assert "lognormal" in out.stdout and "mu, sigma" in out.stdout
+
+
+def test_every_model_meets_the_fitting_protocol_and_fitting_calls_only_it():
+    """What granstat.fitting calls on a model is declared in granstat.models.hooks.Fittable."""
+    import pathlib
+    import re
+
+    from granstat.models.hooks import Fittable
+
+    for name in gs.models.available():
+        assert isinstance(gs.models.get(name), Fittable), name
+    assert isinstance(gs.models.mean_one("neutral-fractional"), Fittable)
+    declared = {n for klass in Fittable.__mro__ for n in vars(klass)} | set(Fittable.__annotations__)
+    fitting = pathlib.Path(gs.__file__).parent / "fitting"
+    called = set()
+    for path in fitting.glob("*.py"):
+        text = path.read_text()
+        called |= set(re.findall(r"\bmodel\.(\w+)", text)) | set(re.findall(r"type\(model\)\.(\w+)", text))
+        called |= set(re.findall(r"getattr\(model, \"(\w+)\"", text))
+    assert called, "no model calls found in granstat/fitting: the scan is broken"
+    assert called <= declared, f"granstat.fitting calls undeclared model members: {sorted(called - declared)}"

@@ -34,6 +34,9 @@ member                      returns (``values``: every parameter, free and fixed
 ``scale_of(values)``        the natural scale of f (in units of <F>) for these values
 ``derived(values)``         further reported quantities, ``name -> value``
 ``notes(values)``           a remark for the fit message, or ``""``
+``density``                 the pure density ``(f, **values)`` (class attribute)
+``log_density``             its logarithm, or None: the spline surrogate evaluates it
+``cumulative``              the CDF ``(f, **values)``, or None
 ``pdf``, ``logpdf``,        the distribution (``granstat.models.ForceModel``)
 ``cdf``, ``sf``,
 ``rvs``, ``mean``
@@ -66,6 +69,9 @@ class Fittable(Protocol):
     expensive: bool
     spline_points: int
     profile_below: int
+    density: Callable
+    log_density: Callable | None
+    cumulative: Callable | None
 
     @property
     def free_parameters(self) -> tuple[str, ...]: ...
