@@ -18,14 +18,15 @@ import pytest
 
 import granstat as gs
 from granstat_dem import materials
-from granstat_dem.scene import Scene, Simulation
+from granstat_dem.pack import Pack
+from granstat_dem.simulation import Simulation
 
 from helpers import needs_jit
 G = 9.81
 
 
 def _pack(friction, load=20.0):
-    scene = Scene.hexagonal(materials.STEEL.with_options(friction=friction), 45, seed=2, width_diameters=9)
+    scene = Pack.hexagonal(materials.STEEL.with_options(friction=friction), 45, seed=2, width_diameters=9)
     sim = Simulation(scene, friction=friction, ke_threshold=1e-9, check_interval=2000)
     sim.settle()
     snap = sim.load_step(load)
@@ -95,7 +96,7 @@ def test_stress_with_walls_is_the_moment_of_the_external_forces(pack):
         assert sigma[0, 0] * height == pytest.approx(right, rel=2e-3)
     # the piston carries the load plus its weight; the walls balance all the weight
     top = float(walls.force_z.sel(wall="top").values[0])
-    assert -top == pytest.approx(20.0 + sim.scene.piston_mass * G, rel=1e-3)
+    assert -top == pytest.approx(20.0 + sim.pack.piston_mass * G, rel=1e-3)
     assert float(walls.force_z.sum("wall").values[0]) == pytest.approx(sim.mass.sum() * G, rel=2e-3)
 
 
@@ -142,7 +143,7 @@ def test_force_vectors_of_a_sphere_piston_are_the_kernels_forces():
         warnings.simplefilter("ignore")
         sim.settle()
         snap = sim.load_step(20.0)
-    n = sim.scene.n_particles
+    n = sim.pack.n_particles
     i = snap["particle_i"] - 1
     j = snap["particle_j"]
     total = np.zeros((n, 2))
@@ -162,4 +163,4 @@ def test_force_vectors_of_a_sphere_piston_are_the_kernels_forces():
     assert np.abs(snap["force_z"]).max() > 10 * weight  # the test is not vacuous
     top = j == -2
     # the piston's spheres push down: their vertical force on the pack is the load plus the piston's weight
-    assert -snap["force_z"][top].sum() == pytest.approx(20.0 + sim.scene.piston_mass * G, rel=1e-3)
+    assert -snap["force_z"][top].sum() == pytest.approx(20.0 + sim.pack.piston_mass * G, rel=1e-3)

@@ -11,7 +11,7 @@ __all__ = ["add_fit_commands", "add_fit_arguments"]
 
 
 def _cmd_models(args) -> int:
-    classes = gs.models.available_models()
+    classes = {name: gs.models.get_model(name) for name in gs.models.available()}
     width = max((len(n) for n in classes), default=6)
     for name, cls in classes.items():
         free = [p for p in cls.parameters if p not in cls.fixed]
