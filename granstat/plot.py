@@ -327,7 +327,7 @@ def _curve(model, result, f):
 
 
 def _expected(model, result, edges, n_total):
-    from granstat.fitting.core import bin_probabilities
+    from granstat.fitting.probabilities import bin_probabilities
 
     values = {p: result.params[p] for p in model.parameters}
     with np.errstate(all="ignore"):

@@ -8,7 +8,7 @@ from scipy import integrate
 from scipy.interpolate import CubicSpline
 
 import granstat as gs
-from granstat.fitting.core import _UniformSpline
+from granstat.fitting.surrogate import UniformSpline
 
 
 def _model(name):
@@ -20,7 +20,7 @@ def _model(name):
 # --------------------------------------------------------------------------- (1) spline end point
 def test_uniform_spline_is_exact_at_every_knot_including_the_last():
     grid = np.linspace(0.0, 1.0, 11)
-    spline = _UniformSpline(0.0, 0.1, CubicSpline(grid, grid**2).c)
+    spline = UniformSpline(0.0, 0.1, CubicSpline(grid, grid**2).c)
     np.testing.assert_allclose(spline(grid), grid**2, rtol=0, atol=1e-14)  # t = 1 gave 0.81
     # between the knots it is scipy's spline; beyond the ends it clamps to the end values
     t = np.linspace(0.0, 1.0, 101)
@@ -146,12 +146,13 @@ def test_estimate_on_a_bound_gets_a_one_sided_profile_interval():
 
 
 def test_transformed_wald_interval_maps_onto_the_bounds():
-    from granstat.fitting.core import FitResult, _transformed_wald
+    from granstat.fitting import FitResult
+    from granstat.fitting.intervals import transformed_wald
 
     model = _model("space-time-fractional")
     result = FitResult(model.name, "mle", {"alpha": 1.95, "beta": 1.2, "scale": 1.0},
                        {"alpha": 0.1, "beta": 0.05, "scale": 0.02}, ("alpha", "beta", "scale"), 100)
-    _transformed_wald(model, result, ["alpha", "scale"])
+    transformed_wald(model, result, ["alpha", "scale"])
     assert model.bounds["alpha"][0] < result.ci_low["alpha"] < 1.95 < result.ci_high["alpha"] < 2.0
     # small errors: the plain Wald interval
     assert result.ci_low["scale"] == pytest.approx(1.0 - 1.96 * 0.02, rel=1e-3)

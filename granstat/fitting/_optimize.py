@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize
 
-__all__ = ["Minimum", "minimize_nll", "hessian_stderr", "newton_refine", "near_bounds", "refine_minimum"]
+__all__ = ["Minimum", "gradient_hessian", "hessian_stderr", "minimize_nll", "near_bounds", "newton_refine",
+           "refine_minimum"]
 
 _PENALTY = 1e30
 
@@ -189,19 +190,7 @@ def hessian_stderr(
         v.update(zip(names, x))
         return nll(v)
 
-    f0 = at(x0)
-    hess = np.empty((k, k))
-    for i in range(k):
-        ei = np.zeros(k)
-        ei[i] = steps[i]
-        fp, fm = at(x0 + ei), at(x0 - ei)
-        hess[i, i] = (fp - 2 * f0 + fm) / steps[i] ** 2
-        for j in range(i + 1, k):
-            ej = np.zeros(k)
-            ej[j] = steps[j]
-            fpp, fpm = at(x0 + ei + ej), at(x0 + ei - ej)
-            fmp, fmm = at(x0 - ei + ej), at(x0 - ei - ej)
-            hess[i, j] = hess[j, i] = (fpp - fpm - fmp + fmm) / (4 * steps[i] * steps[j])
+    _, _, hess = gradient_hessian(at, x0, steps)
 
     def joined(message):
         return "; ".join(m for m in (note, message) if m)
@@ -218,7 +207,15 @@ def hessian_stderr(
         return cov_all, joined("the Hessian is singular: no standard errors")
 
 
-def _grad_hess(at, x0, steps):
+def gradient_hessian(at: Callable[[np.ndarray], float], x0: np.ndarray,
+                     steps: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    r"""(f(x0), gradient, Hessian) of ``at`` by central differences with ``steps`` h_i.
+
+    g_i = [f(x + h_i e_i) - f(x - h_i e_i)] / (2 h_i),
+    H_ii = [f(x + h_i e_i) - 2 f(x) + f(x - h_i e_i)] / h_i^2,
+    H_ij = [f(x + h_i e_i + h_j e_j) - f(x + h_i e_i - h_j e_j) - f(x - h_i e_i + h_j e_j)
+    + f(x - h_i e_i - h_j e_j)] / (4 h_i h_j): 2k^2 + 1 evaluations.
+    """
     k = x0.size
     f0 = at(x0)
     grad = np.empty(k)
@@ -268,7 +265,7 @@ def newton_refine(
         steps = 1e-4 * np.maximum(np.abs(x), 1e-2)
         if np.any(x - steps <= lows) or np.any(x + steps >= highs):
             break
-        f0, grad, hess = _grad_hess(at, x, steps)
+        f0, grad, hess = gradient_hessian(at, x, steps)
         if not (np.all(np.isfinite(grad)) and np.all(np.isfinite(hess))):
             break
         try:

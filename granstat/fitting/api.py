@@ -14,7 +14,10 @@ import xarray as xr
 
 from granstat.errors import InputError
 from granstat.fitting.bootstrap import parametric_bootstrap
-from granstat.fitting.core import fit_histogram, fit_sample, prepare_sample
+from granstat.fitting.binned import fit_histogram
+from granstat.fitting.mle import fit_sample
+from granstat.fitting.result import failed_result
+from granstat.fitting.sample import prepare_sample
 from granstat.fitting.report import FitReport
 from granstat.models import PAPER_MODELS, names as model_names
 from granstat.models import get as get_model
@@ -282,9 +285,7 @@ def fit(
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
         if model.name in refused:
-            from granstat.fitting.core import _failed
-
-            result = _failed(model, method_used, 0, list(model.free_parameters), dict(model.fixed),
+            result = failed_result(model, method_used, 0, list(model.free_parameters), dict(model.fixed),
                              refused[model.name])
             result.snapshot = k
             result.info["mean_one"] = True
@@ -323,18 +324,19 @@ def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):
 
 
 def _error_result(model, method, error):
-    from granstat.fitting.core import _failed
-
     free = [p for p in model.parameters if p not in model.fixed]
-    return _failed(model, method, 0, free, dict(model.fixed), f"error: {type(error).__name__}: {error}")
+    return failed_result(model, method, 0, free, dict(model.fixed), f"error: {type(error).__name__}: {error}")
 
 
 def _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces, fix, confidence,
              intervals, seed, bootstrap, instances, free_amplitude):
     if k in samples:
-        result = fit_sample(model, None, method=method_used, bins=bins, spacing=spacing, zeros=zeros,
+        sample, n_zero = prepared[k]
+        # the sample is checked already (zeros dropped or kept as asked): fit it as it is
+        result = fit_sample(model, sample, method=method_used, bins=bins, spacing=spacing, zeros="keep",
                             min_forces=min_forces, fix=fix, confidence=confidence,
-                            intervals=intervals, seed=0 if seed is None else seed, _prepared=prepared[k])
+                            intervals=intervals, seed=0 if seed is None else seed)
+        result.n_zero = n_zero
         if bootstrap and method_used == "mle":
             rng_seed = None if seed is None else [seed, k, instances.index(model)]
             parametric_bootstrap(model, result, int(bootstrap), seed=rng_seed, confidence=confidence)

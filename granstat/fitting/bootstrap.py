@@ -16,7 +16,8 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.fitting import gof
-from granstat.fitting.core import FitResult, _maximize
+from granstat.fitting.maximize import maximize_likelihood
+from granstat.fitting.result import FitResult
 from granstat.models import ForceModel
 
 __all__ = ["parametric_bootstrap"]
@@ -44,7 +45,7 @@ def parametric_bootstrap(model: ForceModel, result: FitResult, n_replicates: int
         if free:
             # from the estimate, without the nested mean-one fit (it would multiply the cost of a replicate
             # of the generalized Mueth form by five; a replicate starts next to its own maximum)
-            minimum, _ = _maximize(model, sample, free, fixed, starts=[start], rng_seed=b, nested=False)
+            minimum, _ = maximize_likelihood(model, sample, free, fixed, starts=[start], rng_seed=b, nested=False)
             if not minimum.success or not np.isfinite(minimum.nll):
                 failures += 1
                 continue

@@ -25,7 +25,7 @@ import xarray as xr
 
 from granstat.dataset import NETCDF_LOCK
 from granstat.errors import InputError
-from granstat.fitting.core import FitResult
+from granstat.fitting.result import FitResult
 
 __all__ = ["FitReport", "CRITERIA", "STAT_COLUMNS"]
 
