@@ -43,7 +43,7 @@ def test_published_histogram_arrays_and_free_amplitude(mueth_sample):
     counts = density * np.diff(edges) * mueth_sample.size
     report = gs.fit((edges, counts), models="mueth-generalized", free_amplitude=True)
     result = report.results[0]
-    assert result.success and result.nfree == 4 and "amplitude" in result.params
+    assert result.success and result.nvarys == 4 and "amplitude" in result.params
     assert result.params["amplitude"] == pytest.approx(1.0, abs=5 * result.stderr["amplitude"])
     assert result.derived["a"] == pytest.approx(4.0, rel=0.1)
 

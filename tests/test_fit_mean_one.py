@@ -66,7 +66,7 @@ def test_fit_mean_one_table():
     free, fixed = gs.fit(f, models=models), gs.fit(f, models=models, mean_one=True)
     a, b = free.table.set_index("model"), fixed.table.set_index("model")
     assert not a["mean_one"].any() and b["mean_one"].all()
-    assert list(b["nfree"]) == [0, 1, 1, 1] and list(a["nfree"]) == [1, 2, 1, 2]
+    assert list(b["nvarys"]) == [0, 1, 1, 1] and list(a["nvarys"]) == [1, 2, 1, 2]
     np.testing.assert_allclose(b["mean"], 1.0, rtol=1e-8)
     assert a.loc["gaussian", "mean"] != pytest.approx(1.0, rel=1e-3)  # the free Gaussian's mean is not 1
     assert b.loc["q", "loglik"] == pytest.approx(a.loc["q", "loglik"], rel=1e-12)

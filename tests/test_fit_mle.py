@@ -47,7 +47,7 @@ def test_recovers_parameters_within_errors(name, true):
     assert result.loglik == pytest.approx(loglik, rel=1e-12)
     assert result.aic == pytest.approx(2 * k - 2 * loglik)
     assert result.bic == pytest.approx(k * math.log(f.size) - 2 * loglik)
-    assert result.nobs == f.size and result.nfree == k
+    assert result.nobs == f.size and result.nvarys == k
     # the statistics are those of scipy on the fitted CDF
     ks = stats.kstest(f, lambda x: model.cdf(x, result.params)).statistic
     assert result.ks_stat == pytest.approx(ks, rel=1e-6, abs=1e-9)

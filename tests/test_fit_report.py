@@ -109,7 +109,7 @@ def test_dataset_snapshots_walls_and_options(dataset):
     with pytest.raises(gs.InputError, match="unknown model"):
         gs.fit(dataset, models="q,nope")
     fixed = gs.fit(dataset, models=["q", "mueth"], fix={"q": {"k": 2.0}}, snapshot=0)
-    assert fixed.result("q", 0).params["k"] == 2.0 and fixed.result("q", 0).nfree == 0
+    assert fixed.result("q", 0).params["k"] == 2.0 and fixed.result("q", 0).nvarys == 0
     assert set(gs.fitting.resolve_models("paper")) <= set(gs.models.PAPER_MODELS)
 
 

@@ -716,7 +716,7 @@ def test_fit_mean_one_key(tmp_path):
     table = __import__("pandas").read_csv(tmp_path / "results" / "gof.csv")
     assert table["mean_one"].all() and table["success"].all()
     np.testing.assert_allclose(table["mean"], 1.0, rtol=1e-9)
-    assert set(table.loc[table["model"] == "gaussian", "nfree"]) == {0}
+    assert set(table.loc[table["model"] == "gaussian", "nvarys"]) == {0}
     bad = write(tmp_path / "bad.toml", path.read_text().replace("mean_one = true", "[fit.options]\nmean_one = true"))
     with pytest.raises(gs.InputError, match="give mean_one as"):
         read_scene(bad)

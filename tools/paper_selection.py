@@ -86,7 +86,7 @@ def main(argv=None) -> int:
                 if name not in m.index:
                     cells.append("-")
                     continue
-                cells.append(f"{m.loc[name, 'nfree']} | {m.loc[name, 'delta_aic']:.0f} / "
+                cells.append(f"{m.loc[name, 'nvarys']} | {m.loc[name, 'delta_aic']:.0f} / "
                              f"{m.loc[name, 'bic'] - m['bic'].min():.0f} / {m.loc[name, 'akaike_weight']:.2g}")
             rows_delta.append(f"| {case} | {load:g} | " + " | ".join(cells) + " |")
             seeds = members_gof[(members_gof["case"] == case) & (members_gof["snapshot"] == k)]

@@ -64,7 +64,7 @@ table = report.table.copy()
 table.insert(0, "load_N", ds["applied_load"].values[table["snapshot"].to_numpy()])
 for criterion in ("aic", "bic"):
     table[f"d{criterion.upper()}"] = table[criterion] - table.groupby("snapshot")[criterion].transform("min")
-print(table[["load_N", "model", "nfree", "dAIC", "dBIC", "ks_stat"]].sort_values(["load_N", "dAIC"])
+print(table[["load_N", "model", "nvarys", "dAIC", "dBIC", "ks_stat"]].sort_values(["load_N", "dAIC"])
       .to_string(index=False, float_format="%.3g"))
 fractional = table[table["model"].isin(["gaussian", "time-fractional", "neutral-fractional"])]
 for load, rows in fractional.groupby("load_N"):

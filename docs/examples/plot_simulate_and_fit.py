@@ -70,7 +70,7 @@ print(report.format(criterion="aic"))
 # The same numbers as a :class:`pandas.DataFrame` (one row per snapshot and
 # model; ``report.to_csv(path)`` and ``report.to_netcdf(path)`` write it).
 # Lower AIC and BIC are better; rank 1 is the best model of its snapshot.
-columns = ["snapshot", "model", "nfree", "loglik", "aic", "bic", "ks_stat", "rank_aic", "rank_bic"]
+columns = ["snapshot", "model", "nvarys", "loglik", "aic", "bic", "ks_stat", "rank_aic", "rank_bic"]
 print(report.table[columns].sort_values(["snapshot", "rank_aic"]).to_string(index=False, float_format="%.4g"))
 for k in report.snapshots:
     best = report.best("aic", snapshot=k)

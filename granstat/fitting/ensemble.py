@@ -76,7 +76,7 @@ def ensemble_selection(members, models="paper", *, n_boot: int = 1000, seed: int
         pooled = fit(np.concatenate(normalized), models=models, mean_one=mean_one)
     results = [r for r in pooled.results if r.success]
     names = [r.model for r in results]
-    k = np.array([r.nfree for r in results], dtype=float)
+    k = np.array([r.nvarys for r in results], dtype=float)
     # log-likelihood contributions of each member under each model at the pooled estimate
     contributions = np.empty((len(normalized), len(results)))
     for j, r in enumerate(results):
@@ -96,7 +96,7 @@ def ensemble_selection(members, models="paper", *, n_boot: int = 1000, seed: int
     table = pooled.table.set_index("model")
     model_rows = []
     for j, name in enumerate(names):
-        model_rows.append({"model": name, "nfree": int(k[j]), "loglik": table.loc[name, "loglik"],
+        model_rows.append({"model": name, "nvarys": int(k[j]), "loglik": table.loc[name, "loglik"],
                            "aic": table.loc[name, "aic"], "bic": table.loc[name, "bic"],
                            "delta_aic": table.loc[name, "delta_aic"], "akaike_weight": table.loc[name, "akaike_weight"],
                            "p_win_aic": wins["aic"][j] / n_boot, "p_win_bic": wins["bic"][j] / n_boot})

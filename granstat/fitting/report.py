@@ -41,12 +41,12 @@ CRITERIA: dict[str, str] = {
     "ad_pvalue": "higher",
 }
 
-STAT_COLUMNS = ("nobs", "nfree", "loglik", "aic", "bic", "chi2", "redchi", "chi2_dof", "ks_stat", "ks_pvalue",
+STAT_COLUMNS = ("nobs", "nvarys", "loglik", "aic", "bic", "chi2", "redchi", "chi2_dof", "ks_stat", "ks_pvalue",
                 "ad_stat", "ad_pvalue", "n_zero")
 
 _STAT_ATTRS = {
     "nobs": ("1", "number of observations n (forces, or the sum of the counts for a binned fit)"),
-    "nfree": ("1", "number of free parameters k"),
+    "nvarys": ("1", "number of free (varied) parameters k; lmfit's nvarys (the key was nfree before)"),
     "loglik": ("1", "maximized log-likelihood ln L"),
     "aic": ("1", "Akaike information criterion 2k - 2 ln L (lower is better)"),
     "bic": ("1", "Bayesian information criterion k ln n - 2 ln L (lower is better)"),
@@ -346,7 +346,7 @@ class FitReport:
             if not r.success:
                 text = f"FAILED: {r.message}"
             lines.append([str(row["snapshot"]), row["model"], "yes" if r.success else "no", str(int(row["nobs"])),
-                          str(int(row["nfree"])), _num(row["loglik"]), _num(row["aic"]), _num(row["bic"]),
+                          str(int(row["nvarys"])), _num(row["loglik"]), _num(row["aic"]), _num(row["bic"]),
                           _num(row["redchi"]), _num(row["ks_stat"]), _num(row["ad_stat"]),
                           _rank_text(row["rank_aic"]), _rank_text(row["rank_bic"]), text])
         widths = [max(len(h), *(len(line[i]) for line in lines)) for i, h in enumerate(header[:-1])]
@@ -412,7 +412,7 @@ def _report_html(report: "FitReport") -> str:
             else:
                 params = f"failed: {esc(r.message)}"
             css = "gs-failed" if not r.success else ("gs-best" if row["rank_aic"] == 1 else "")
-            cells = [esc(r.model), "yes" if r.success else "no", str(int(row["nobs"])), str(int(row["nfree"])),
+            cells = [esc(r.model), "yes" if r.success else "no", str(int(row["nobs"])), str(int(row["nvarys"])),
                      _num(row["loglik"]), _num(row["aic"]), _num(row["bic"]), _num(row["delta_aic"]),
                      (f"{row['akaike_weight']:.3f}" if np.isfinite(row["akaike_weight"]) else "-"),
                      _rank_text(row["rank_bic"]), _num(row["ks_stat"]), _num(row["ad_stat"]),

@@ -6,12 +6,15 @@ scalar-objective statistics), with k free parameters and n observations:
 .. math:: \mathrm{AIC} = 2k - 2\ln L, \qquad \mathrm{BIC} = k\ln n - 2\ln L
 
 (lower is better for both; n is the number of forces of an MLE fit, the sum of
-the counts of a binned one).
+the counts of a binned one).  k is :attr:`FitResult.nvarys`, lmfit's name
+(lmfit's ``nfree`` is the degrees of freedom n - k, so granstat's old
+``nfree`` is kept only as a deprecated alias).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,8 +69,17 @@ class FitResult:
     info: dict[str, Any] = field(default_factory=dict)
 
     @property
-    def nfree(self) -> int:
+    def nvarys(self) -> int:
+        """k, the number of free (varied) parameters, lmfit's ``nvarys``; AIC = 2k - 2 ln L."""
         return len(self.free)
+
+    @property
+    def nfree(self) -> int:
+        """Deprecated name of :attr:`nvarys` (lmfit's ``nfree`` is the degrees of freedom n - k)."""
+        warnings.warn("FitResult.nfree is deprecated: it is the number of free parameters, which lmfit calls "
+                      "nvarys (lmfit's nfree is the degrees of freedom); use FitResult.nvarys", FutureWarning,
+                      stacklevel=2)
+        return self.nvarys
 
     def as_json(self) -> dict:
         """The ``granstat fit --format json`` object (interfaces.md keys, then extras)."""
@@ -94,7 +106,7 @@ class FitResult:
             "success": bool(self.success),
             "message": self.message,
             "loglik": clean(self.loglik),
-            "nfree": self.nfree,
+            "nvarys": self.nvarys,
             "ad_stat": clean(self.ad_stat),
             "ad_pvalue": clean(self.ad_pvalue),
             "derived": {k: clean(v) for k, v in self.derived.items()},

@@ -1,0 +1,65 @@
+"""The fitting package's seams (issue 16): public maximizer, the nvarys key, the deprecated names."""
+
+import importlib
+import json
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import granstat as gs
+from granstat.fitting import FitResult, failed_result, maximize_likelihood
+
+
+def _result(**kw):
+    return FitResult("q", "mle", {"k": 2.0}, {"k": 0.1}, ("k",), 100, loglik=-50.0, success=True, **kw)
+
+
+def test_nvarys_is_the_number_of_free_parameters_and_nfree_is_deprecated():
+    result = _result()
+    assert result.nvarys == 1
+    with pytest.warns(FutureWarning, match="nvarys"):
+        assert result.nfree == 1
+    obj = result.as_json()
+    assert obj["nvarys"] == 1 and "nfree" not in obj
+    json.dumps(obj)
+
+
+def test_the_table_and_the_dataset_carry_nvarys():
+    f = gs.models.get("q").rvs(400, k=2.0, seed=5)
+    report = gs.fit(f / f.mean(), models=["q", "gaussian"])
+    table = report.table.set_index("model")
+    assert "nfree" not in table.columns and list(table["nvarys"]) == [1, 1]
+    ds = report.to_xarray()
+    assert ds["nvarys"].attrs["long_name"].startswith("number of free") and int(ds["nvarys"].sum()) == 2
+    assert [o["nvarys"] for o in report.to_json()] == [1, 1]
+
+
+def test_the_old_module_still_imports_with_a_deprecation_warning():
+    sys.modules.pop("granstat.fitting.core", None)
+    with pytest.warns(DeprecationWarning, match="granstat.fitting.core is deprecated"):
+        core = importlib.import_module("granstat.fitting.core")
+    assert core.fit_sample is gs.fitting.fit_sample and core.FitResult is FitResult
+
+
+def test_the_public_maximizer_and_failed_result():
+    model = gs.models.get("mueth")
+    f = model.rvs(1500, b=0.75, beta=1.5, seed=7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        minimum, nll = maximize_likelihood(model, f, ["b", "beta"], {})
+    assert minimum.success and minimum.nll == pytest.approx(nll(minimum.values))
+    fitted = gs.fitting.fit_sample(model, f)
+    assert -minimum.nll == pytest.approx(fitted.loglik, abs=1e-6)
+    assert minimum.values["b"] == pytest.approx(fitted.params["b"], rel=1e-6)
+    failed = failed_result(model, "mle", 3, ["b", "beta"], {}, "too few")
+    assert not failed.success and failed.message == "too few" and np.isnan(failed.params["b"])
+    assert failed.stderr == {"b": pytest.approx(np.nan, nan_ok=True), "beta": pytest.approx(np.nan, nan_ok=True)}
+
+
+def test_fit_sample_and_fit_histogram_take_no_private_keywords():
+    import inspect
+
+    for function in (gs.fitting.fit_sample, gs.fitting.fit_histogram, maximize_likelihood):
+        assert not [p for p in inspect.signature(function).parameters if p.startswith("_")], function.__name__
