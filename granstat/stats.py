@@ -32,7 +32,8 @@ import xarray as xr
 
 from granstat.errors import InputError
 
-__all__ = ["force_distribution", "pooled_force_distribution", "bin_edges", "check_bins", "MAX_BINS"]
+__all__ = ["force_distribution", "pooled_force_distribution", "bin_edges", "geometric_bin_centres", "check_bins",
+           "MAX_BINS"]
 
 #: The most bins a P(f) may have: more than any sample of contact forces fills, and a
 #: bound on the memory a typo (``bins = 2e9``) would take.
@@ -82,6 +83,34 @@ def check_bins(bins, spacing: str | None = None, parameter: str = "bins"):
 _DEGENERATE_HALF_WIDTH = 0.05
 
 
+def geometric_bin_centres(edges) -> np.ndarray:
+    r"""The geometric centre of each bin, the point a logarithmic axis puts in the middle.
+
+    .. math::
+
+        c_i = \sqrt{e_i \, e_{i+1}} \quad (e_i > 0), \qquad
+        c_i = \tfrac{1}{2} (e_i + e_{i+1}) \quad (e_i \le 0),
+
+    the arithmetic centre standing in for a bin that starts at or below zero
+    (linear bins from f = 0), where the geometric one is 0 or undefined.
+
+    Parameters
+    ----------
+    edges : array_like, shape (n + 1,)
+        Increasing bin edges, in the units of the forces (1 for normalized forces f = F/<F>).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The bin centres, in the units of ``edges``.
+    """
+    edges = np.asarray(edges, dtype=float)
+    left, right = edges[:-1], edges[1:]
+    if left.size and left[0] > 0:
+        return np.sqrt(left * right)
+    return np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
+
+
 def bin_edges(values: np.ndarray, bins: int | np.ndarray = 30, spacing: str = "log") -> np.ndarray:
     """Bin edges for ``values``: ``bins`` linear or logarithmic bins, or explicit edges.
 
@@ -119,6 +148,15 @@ def bin_edges(values: np.ndarray, bins: int | np.ndarray = 30, spacing: str = "l
 def _histogram(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
     counts, _ = np.histogram(values, bins=edges)
     return counts.astype(np.int64)
+
+
+def _bin_variables(edges: np.ndarray) -> dict:
+    """The ``bin_left``, ``bin_right`` and ``width`` variables of a P(f) on ``edges`` (f, dimensionless)."""
+    return {
+        "bin_left": (("bin",), edges[:-1], {"units": "1", "long_name": "left bin edge"}),
+        "bin_right": (("bin",), edges[1:], {"units": "1", "long_name": "right bin edge"}),
+        "width": (("bin",), np.diff(edges), {"units": "1", "long_name": "bin width"}),
+    }
 
 
 def force_distribution(
@@ -171,14 +209,12 @@ def force_distribution(
     norm = n_total * width
     zero_count = int(np.count_nonzero(values == 0))
     left, right = edges[:-1], edges[1:]
-    geometric = np.sqrt(left * right) if left[0] > 0 else np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
+    geometric = geometric_bin_centres(edges)
     data = {
         "count": (("bin",), counts, {"units": "1", "long_name": "forces in bin"}),
         "density": (("bin",), counts / norm, {"units": "1", "long_name": "P(f)"}),
         "density_error": (("bin",), np.sqrt(counts) / norm, {"units": "1", "long_name": "Poisson error of P(f)"}),
-        "bin_left": (("bin",), left, {"units": "1", "long_name": "left bin edge"}),
-        "bin_right": (("bin",), right, {"units": "1", "long_name": "right bin edge"}),
-        "width": (("bin",), width, {"units": "1", "long_name": "bin width"}),
+        **_bin_variables(edges),
     }
     if bootstrap:
         if isinstance(bootstrap, bool) or int(bootstrap) != bootstrap or bootstrap < 2:
@@ -286,15 +322,13 @@ def pooled_force_distribution(
         std = np.full(width.size, np.nan)
         error = np.full(width.size, np.nan)
     left, right = edges[:-1], edges[1:]
-    geometric = np.sqrt(left * right) if left[0] > 0 else np.where(left > 0, np.sqrt(np.abs(left * right)), 0.5 * (left + right))
+    geometric = geometric_bin_centres(edges)
     data = {
         "density": (("bin",), mean, {"units": "1", "long_name": "P(f), mean over runs"}),
         "density_error": (("bin",), error, {"units": "1", "long_name": "standard error of the mean P(f) across runs"}),
         "density_std": (("bin",), std, {"units": "1", "long_name": "standard deviation of P(f) across runs"}),
         "count": (("bin",), run_count.sum(axis=0), {"units": "1", "long_name": "forces in bin, all runs"}),
-        "bin_left": (("bin",), left, {"units": "1", "long_name": "left bin edge"}),
-        "bin_right": (("bin",), right, {"units": "1", "long_name": "right bin edge"}),
-        "width": (("bin",), width, {"units": "1", "long_name": "bin width"}),
+        **_bin_variables(edges),
         "run_density": (("run", "bin"), run_density, {"units": "1", "long_name": "P(f) of each run"}),
         "run_count": (("run", "bin"), run_count, {"units": "1", "long_name": "forces in bin, per run"}),
         "snapshot": (("run",), np.asarray(selected, dtype=np.int64), {"units": "1", "long_name": "snapshot of the run"}),

@@ -229,7 +229,7 @@ def test_sidecar_metadata_toml_and_json(tmp_path, calibration):
     assert len(json.loads(ds.attrs["metadata_files"])) == 2
     out = tmp_path / "marks.nc"
     gs.save(ds, out)
-    back = gs.open(out)
+    back = gs.load_dataset(out)
     assert back.attrs["material"] == "steel"
     np.testing.assert_array_equal(back["normal_force_uncertainty"], ds["normal_force_uncertainty"])
 
@@ -250,6 +250,11 @@ def test_metadata_option_per_run_tables_and_conflicts(tmp_path, calibration):
     with pytest.raises(gs.InputError, match="run 'r9'.*no such run") as info:
         gs.load(path, calibration=calibration, run_column="run")
     assert info.value.file == str(tmp_path / "runs.csv.meta.toml")
+    (tmp_path / "runs.csv.meta.toml").unlink()
+    write(tmp_path / "exp.toml", "[runs.r7]\napplied_load = 900\n")  # metadata= names a run no table has
+    with pytest.raises(gs.InputError, match=r"run 'r7', but no table has such a run \(runs: r1, r2, r3\)") as info:
+        gs.load(path, calibration=calibration, run_column="run", metadata=meta)
+    assert info.value.file == str(meta)
 
 
 @pytest.mark.parametrize(
@@ -343,11 +348,11 @@ def test_cli_converts_a_glob_of_mark_files(tmp_path, calibration):
     code = main(["convert", str(tmp_path / "m*.csv"), "--source", "csv", "--option", f"calibration={calibration}",
                  "--option", "outside_calibration=clip", "-o", str(out)])
     assert code == 0
-    ds = gs.open(out)
+    ds = gs.load_dataset(out)
     assert ds.sizes["snapshot"] == 2 and ds.attrs["clipped_lines"] == "m2.csv:3"
 
 
-DATA = pathlib.Path(__file__).resolve().parents[1] / "docs" / "data" / "carbon_paper"
+DATA = gs.datasets.carbon_paper()
 
 
 def test_shipped_synthetic_example_recovers_its_true_forces():

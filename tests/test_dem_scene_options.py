@@ -17,7 +17,7 @@ from granstat_dem.packing import hexagonal_sites, poured_positions, write_lammps
 from granstat_dem.protocol import ramp_load
 from granstat_dem.scene import Scene, Simulation, piston_sphere_positions
 
-needs_jit = pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="too slow without the JIT")
+from helpers import needs_jit
 
 D = 0.01  # m
 #: the LAMMPS user's scene (issue 13) at tiny size
@@ -276,7 +276,7 @@ def test_cli_takes_the_scene_options(tmp_path):
         cmd += ["--option", option]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
-    ds = gs.open(out)
+    ds = gs.load_dataset(out)
     options = json.loads(ds.attrs["source_options"])
     assert options["piston"] == "spheres" and options["load_ramp"] == 0.01
     assert options["initial"] == str(path) and ds.sizes["particle"] == 12

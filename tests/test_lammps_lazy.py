@@ -107,7 +107,7 @@ def test_lazy_drops_and_counts_like_eager_and_saves_the_same_file(tmp_path):
     assert_same(eager, lazy)
     gs.save(eager, tmp_path / "eager.nc")
     gs.save(lazy, tmp_path / "lazy.nc")
-    assert_same(gs.open(tmp_path / "eager.nc"), gs.open(tmp_path / "lazy.nc"))
+    assert_same(gs.load_dataset(tmp_path / "eager.nc"), gs.load_dataset(tmp_path / "lazy.nc"))
 
 
 def test_convert_command_streams_a_lazy_source(tmp_path, capsys):
@@ -121,7 +121,7 @@ def test_convert_command_streams_a_lazy_source(tmp_path, capsys):
     assert status == 0 and "3 snapshots" in capsys.readouterr().out
     with pytest.warns(gs.errors.GranstatWarning):
         eager = gs.load(path, source="lammps", columns=COLUMNS)
-    written = gs.open(out)
+    written = gs.load_dataset(out)
     for name in eager.variables:
         np.testing.assert_array_equal(written[name].values, eager[name].values, err_msg=name)
 
@@ -162,7 +162,6 @@ def test_failed_lazy_save_leaves_no_file_behind(tmp_path):
     reopen the removed temporary file in netCDF4's mode "a", which creates it again."""
     path = synthetic(tmp_path, n_frames=3)
     eager = gs.load(path, source="lammps", columns=COLUMNS, tensile="drop")
-    n = eager.sizes["contact"]
 
     def slow_unless_first(block, block_info=None):
         if block_info[0]["array-location"][0][0] == 0:
@@ -214,7 +213,7 @@ def test_validate_does_not_compute_and_save_checks_every_block(tmp_path):
     with pytest.raises(gs.InputError, match="snapshot_index"):
         gs.save(shifted, out)
     gs.save(eager.chunk({"contact": 4}), out)  # a good chunked dataset writes
-    np.testing.assert_array_equal(gs.open(out).normal_force.values, eager.normal_force.values)
+    np.testing.assert_array_equal(gs.load_dataset(out).normal_force.values, eager.normal_force.values)
 
 
 def test_chunks_option_is_checked(tmp_path):
@@ -244,3 +243,24 @@ def test_opening_lazily_keeps_no_snapshot_in_memory(tmp_path):
     assert eager.nbytes > 5e6  # 160 000 contacts
     assert peak < 0.4 * eager.nbytes and held < 0.3 * eager.nbytes, (held, peak, eager.nbytes)  # graph, counts
     np.testing.assert_array_equal(lazy.normal_force.values, eager.normal_force.values)
+
+
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_warnings_name_the_line_of_the_caller_in_both_readers(tmp_path, chunks):
+    """The tensile, units and truncated-frame warnings point at the user's gs.load line, eager or lazy."""
+    path = synthetic(tmp_path)
+    with open(path, "a") as handle:  # a last frame cut short, and a unit system the option overrides
+        handle.write("ITEM: UNITS\ncgs\nITEM: TIMESTEP\n900\nITEM: NUMBER OF ENTRIES\n5\n")
+    text = open(path).read().replace("ITEM: TIMESTEP\n0\n", "ITEM: UNITS\ncgs\nITEM: TIMESTEP\n0\n", 1)
+    with open(path, "w") as handle:
+        handle.write(text)
+    with pytest.warns(gs.errors.GranstatWarning) as record:
+        gs.load(path, source="lammps", columns=COLUMNS, chunks=chunks, truncated="drop", units="si")  # this line
+    texts = sorted(str(w.message) for w in record)
+    assert len(texts) == 3, texts
+    for kind in ("ITEM: UNITS cgs", "negative (tensile)", "is truncated"):
+        assert sum(kind in text for text in texts) == 1, (kind, texts)
+    source_lines = open(__file__).read().splitlines()
+    for w in record:
+        assert w.filename == __file__, (str(w.message), w.filename)
+        assert source_lines[w.lineno - 1].endswith("# this line"), (str(w.message), w.lineno)
