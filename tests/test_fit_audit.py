@@ -56,9 +56,9 @@ def test_numerical_cdf_near_the_merged_knots(name, params):
 
 
 def test_merge_knots():
-    from granstat.models.base import _LOWER_EDGES, merge_knots
+    from granstat.models.numeric_cdf import LOWER_EDGES, merge_knots
 
-    assert np.all(np.diff(_LOWER_EDGES) > 1e-6 * _LOWER_EDGES[1:])
+    assert np.all(np.diff(LOWER_EDGES) > 1e-6 * LOWER_EDGES[1:])
     merged = merge_knots(np.array([0.3, 0.1, 0.09999999999999999, 0.0, 0.2]))
     np.testing.assert_array_equal(merged, [0.0, 0.09999999999999999, 0.2, 0.3])
 
@@ -85,7 +85,7 @@ def test_mean_is_infinite_where_the_tail_makes_it_diverge(name, params):
 def test_finite_means_match_quadrature(name, params):
     model = _model(name)
     values = model.values(params)
-    s = model._scale_of(values)
+    s = model.scale_of(values)
     pieces = [(0, s), (s, 10 * s), (10 * s, 1e3 * s), (1e3 * s, np.inf)]
     direct = sum(integrate.quad(lambda x: x * float(model.pdf(x, values)), a, b, limit=500, epsabs=1e-13,
                                 epsrel=1e-12)[0] for a, b in pieces)

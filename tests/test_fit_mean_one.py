@@ -33,7 +33,7 @@ def test_mean_one_version_has_one_parameter_fewer_and_mean_one(name, shape, fixe
     # the density is the base model's at the solved value, and its mean (by quadrature) is 1
     f = np.array([0.1, 0.7, 1.3, 3.0])
     np.testing.assert_allclose(model.pdf(f, values), base.pdf(f, full), rtol=1e-14)
-    s = base._scale_of(full)
+    s = base.scale_of(full)
     pieces = [(0, s), (s, 10 * s), (10 * s, 1e3 * s), (1e3 * s, np.inf)]
     first = sum(integrate.quad(lambda x: x * float(base.pdf(x, full)), a, b, limit=500, epsabs=1e-12)[0]
                 for a, b in pieces)

@@ -43,12 +43,9 @@ import numpy as np
 from granstat.errors import InputError
 from granstat.models.distribution import model_distribution
 from granstat.models.hooks import FittingHooks
-from granstat.models.numeric_cdf import LOWER_EDGES, NumericCDF, merge_knots
+from granstat.models.numeric_cdf import NumericCDF, merge_knots
 
 __all__ = ["ForceModel", "COMMON_GUESS_DOC", "merge_knots"]
-
-#: The panel edges of the numerical CDF under the name tests/test_fit_audit.py imports.
-_LOWER_EDGES = LOWER_EDGES
 
 COMMON_GUESS_DOC = """Estimate initial parameter values from data.
 

@@ -22,6 +22,8 @@ member                      returns (``values``: every parameter, free and fixed
 ``expensive``               True: one density evaluation is costly; search on a spline surrogate
 ``spline_points``           points of that surrogate (uniform in ln f over the data)
 ``profile_below``           ``intervals="auto"`` uses profile intervals below this sample size
+``mean_one_parameter``      the parameter <f> = 1 fixes in the mean-one version, or None
+``mean_is_one``             True: the mean is 1 for every value (the model is its own mean-one version)
 ``in_bounds(values)``       bool: every value in its bounds and ``constraint_ok``
 ``constraint_ok(v)``        bool: constraints beyond the box bounds (e.g. beta <= alpha)
 ``clip_to_bounds(v)``       the values moved just inside their bounds (a start for a search)
@@ -69,6 +71,8 @@ class Fittable(Protocol):
     expensive: bool
     spline_points: int
     profile_below: int
+    mean_one_parameter: str | None
+    mean_is_one: bool
     density: Callable
     log_density: Callable | None
     cumulative: Callable | None
