@@ -77,6 +77,14 @@ example, is ``docs/scenes.md``.
     ``networks`` (bool, default false): the force network of every snapshot
     of each member (the paper's Fig. 1), ``figures/network/<member>.png``.
 
+``[[post]]`` (optional, array of tables)
+    scripts run with this Python after every other step, to regenerate
+    documents from the results: ``script`` (relative to the scene file),
+    ``name``, ``args`` (``{output}``, ``{scene_dir}`` substituted),
+    ``outputs`` and ``inputs`` (relative to the scene file); see
+    :mod:`granstat.scene._post`.  A failed script is reported with its stderr
+    and the run ends with :class:`PostStepFailed` after every other step.
+
 .. rubric:: Steps and what is stored
 
 Per member (its label is made of the swept values, e.g. ``steel_seed-2``):
@@ -139,11 +147,12 @@ from __future__ import annotations
 import os
 
 from granstat.scene._combine import select
+from granstat.scene._post import PostStepFailed
 from granstat.scene._run import RunSummary, plan, run
 from granstat.scene._spec import FILE_OPTIONS, Member, Scene, read_scene
 
-__all__ = ["FILE_OPTIONS", "Member", "RunSummary", "Scene", "open_results", "plan", "read_scene", "run",
-           "run_scene", "select"]
+__all__ = ["FILE_OPTIONS", "Member", "PostStepFailed", "RunSummary", "Scene", "open_results", "plan", "read_scene",
+           "run", "run_scene", "select"]
 
 
 def run_scene(

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 from granstat._version import __version__
 from granstat.errors import InputError
+from granstat.scene._post import PostStepFailed, post_steps, relative_path
 from granstat.scene._spec import FILE_OPTIONS, Scene, is_file_option
 from granstat.scene._store import META_DIR, Step, Store, digest, file_digest
 
@@ -31,6 +32,7 @@ class RunSummary:
     scheduler: str
     seconds: float
     steps: list[dict] = dataclasses.field(default_factory=list)  # per computed step: seconds, cpu_seconds
+    failed: dict[str, str] = dataclasses.field(default_factory=dict)  # post step id -> why it failed
 
     @property
     def up_to_date(self) -> bool:
@@ -70,7 +72,7 @@ def plan(scene: Scene) -> list[Step]:
         for key in FILE_OPTIONS + tuple(getattr(scene.source_class, "file_options", ())):
             value = member.options.get(key)
             if isinstance(value, str) and is_file_option(scene.source_class, key, value):
-                files[key] = {_relative(path, base): sha for path, sha in file_digest(value).items()}
+                files[key] = {relative_path(path, base): sha for path, sha in file_digest(value).items()}
         label = member.label
         if steps_option is not None and isinstance(member.options.get(steps_option), list):
             values = member.options[steps_option]
@@ -201,6 +203,8 @@ def plan(scene: Scene) -> list[Step]:
             outputs=tuple(names[f] for f in scene.output.table),
             context={"tables": [f"fits/pooled/{g}.csv" for g in groups]},
         ))
+    if scene.post:  # the [[post]] scripts: downstream of every other step
+        steps += post_steps(scene.post, root=scene.output.dir, base=base, upstream=list(steps))
     by_id: dict[str, Step] = {}
     for step in steps:
         hashed = step.params if step.hash_params is None else step.hash_params
@@ -232,16 +236,9 @@ def _figure_hash_params(scene: Scene, fmt: str) -> dict | None:
                                                      "sha256": next(iter(file_digest(style).values()))}}
 
 
-def _relative(path: str, base: str) -> str:
-    try:
-        return os.path.relpath(path, base)
-    except ValueError:  # another drive
-        return path
-
-
 def _portable(options: dict, base: str, cls=None) -> dict:
     """Options with file paths relative to the scene's folder: moving a project keeps its cache."""
-    return {k: (_relative(v, base) if isinstance(v, str) and is_file_option(cls, k, v) else v)
+    return {k: (relative_path(v, base) if isinstance(v, str) and is_file_option(cls, k, v) else v)
             for k, v in options.items()}
 
 
@@ -303,6 +300,8 @@ def run(
         stale = {s.id for s in steps}
     else:
         stale = {s.id for s in steps if not store.is_fresh(s)}
+        # a post step reads the scene's outputs: it runs again whenever any of them is computed
+        stale |= {s.id for s in steps if s.kind == "post" and stale.intersection(s.deps)}
     # a step is computed when it is stale; its outputs must be readable by the steps after it
     to_run = [s for s in steps if s.id in stale]
     skipped = [s.id for s in steps if s.id not in stale]
@@ -328,8 +327,10 @@ def run(
             say(f"would run {step.id}")
         say(f"dry run: {len(to_run)} step(s) to compute, {len(skipped)} up to date")
         return RunSummary(root, [], skipped, scheduler, time.perf_counter() - started)
+    post = [s for s in to_run if s.kind == "post"]  # run in this process after the others
+    to_run = [s for s in to_run if s.kind != "post"]
     prepared = None
-    if scheduler not in ("serial", "none", "sync", "synchronous"):
+    if to_run and scheduler not in ("serial", "none", "sync", "synchronous"):
         # reach the scheduler before anything is written: a wrong address leaves no empty state folder
         try:
             prepared = _client_for(scheduler, workers, scene, len(heavy))
@@ -342,6 +343,7 @@ def run(
     os.makedirs(root, exist_ok=True)
     computed: list[str] = []
     records: list[dict] = []
+    failed: dict[str, str] = {}
 
     def done(result) -> None:
         note = f", {result['note']}" if result.get("note") else ""
@@ -355,14 +357,25 @@ def run(
             if prepared[1] is not None:
                 stack.callback(prepared[1].close)
         stack.enter_context(_lock(root))
-        if scheduler in ("serial", "none", "sync", "synchronous"):
+        if not to_run:
+            description = "serial"
+        elif scheduler in ("serial", "none", "sync", "synchronous"):
             description = "serial"
             _run_serial(to_run, root, done)
         else:
             description = _run_dask(to_run, root, done, prepared, say)
+        _run_post(post, root, done, failed, say)
     seconds = time.perf_counter() - started
-    say(f"done: {len(computed)} step(s) computed, {len(skipped)} skipped ({description}, {seconds:.1f} s) in {root}")
-    return RunSummary(root, computed, skipped, description, seconds, records)
+    failures = f", {len(failed)} failed" if failed else ""
+    say(f"done: {len(computed)} step(s) computed, {len(skipped)} skipped{failures} ({description}, {seconds:.1f} s) "
+        f"in {root}")
+    summary = RunSummary(root, computed, skipped, description, seconds, records, failed)
+    if failed:
+        first = next(s for s in post if s.id in failed)
+        raise PostStepFailed(f"{len(failed)} post step(s) failed ({', '.join(failed)}); every other result is kept, "
+                             f"the scripts' stderr is printed above", failures=failed, summary=summary,
+                             file=scene.file, line=first.context.get("line"))
+    return summary
 
 
 @contextlib.contextmanager
@@ -416,6 +429,18 @@ def _run_serial(to_run: list[Step], root: str, done) -> None:
 
     for step in to_run:
         done(execute(step, root))
+
+
+def _run_post(post: list[Step], root: str, done, failed: dict[str, str], say) -> None:
+    """Run the post steps in this process, one after the other; a failure is printed and kept in ``failed``."""
+    from granstat.scene._steps import execute
+
+    for step in post:
+        try:
+            done(execute(step, root))
+        except PostStepFailed as error:
+            failed.update(error.failures)
+            say(f"FAILED    {step.id}  ({error.failures[step.id]})")
 
 
 def _client_for(scheduler: str, workers: int | None, scene: Scene, n_tasks: int):

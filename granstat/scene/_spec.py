@@ -18,6 +18,7 @@ import re
 from typing import Any
 
 from granstat.errors import InputError
+from granstat.scene._post import read_post
 from granstat.scene._toml import LineMap, parse
 
 __all__ = ["Scene", "Member", "FitSpec", "NetworkSpec", "OutputSpec", "RunSpec", "read_scene", "FILE_OPTIONS"]
@@ -41,7 +42,7 @@ def is_file_option(cls, key: str, value) -> bool:
 #: source adds its own in a ``list_options`` class attribute.  Options whose
 #: default is a list or whose annotation names a sequence count too.
 LIST_OPTIONS = ("loads",)
-TABLES = ("scene", "source", "sweep", "run", "fit", "network", "output")
+TABLES = ("scene", "source", "sweep", "run", "fit", "network", "output", "post")
 RUN_KEYS = ("scheduler", "workers", "threads_per_worker", "processes")
 TABLE_FORMATS = ("csv", "netcdf")
 FIGURE_FORMATS = ("png", "pdf", "svg")
@@ -118,6 +119,7 @@ class Scene:
     lines: LineMap
     varying_case_keys: tuple[str, ...] = ()
     network: NetworkSpec | None = None
+    post: tuple = ()  # the [[post]] scripts (granstat.scene._post.PostSpec), run after every other step
 
     @property
     def resumable(self) -> bool:
@@ -440,6 +442,9 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
     # [output]
     output = _read_output(check, data.get("output", {}), base, fit is not None)
 
+    # [[post]]
+    post = read_post(data.get("post", []), error=check.error, base=base, line=lines.line)
+
     return Scene(
         file=file,
         name=name,
@@ -454,6 +459,7 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
         lines=lines,
         varying_case_keys=tuple(varying_case_keys),
         network=network,
+        post=post,
     )
 
 

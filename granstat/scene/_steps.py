@@ -30,6 +30,9 @@ Kinds (outputs relative to the output folder ``DIR``):
 ``table``
     every member's goodness-of-fit table, with the member's sweep values as
     columns -> ``gof.csv`` and ``gof.nc``.
+``post``
+    a ``[[post]]`` script of the scene, run with this Python after every other
+    step -> the files it declares (:mod:`granstat.scene._post`).
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ import time
 from typing import Any
 
 from granstat.errors import InputError
+from granstat.scene._post import run_post
 from granstat.scene._state import load_state, save_state
 from granstat.scene._store import Step, Store, atomic_path
 
@@ -528,4 +532,5 @@ _KINDS = {
     "network": _network,
     "dataset": _dataset,
     "table": _table,
+    "post": run_post,
 }
