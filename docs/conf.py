@@ -30,7 +30,7 @@ napoleon_numpy_docstring = True
 napoleon_custom_sections = [("Options", "params_style")]  # sources list their keyword options there
 myst_heading_anchors = 3
 suppress_warnings = ["myst.header", "config.cache"]
-exclude_patterns = ["_build", "paper_tables.md", "paper_rattlers.md", "paper_chains.md", "benchmarks/*.md", "examples/scenes/*", "data/*", "auto_examples/*.ipynb",
+exclude_patterns = ["_build", "paper_tables.md", "paper_selection.md", "paper_rattlers.md", "paper_chains.md", "fitting_selection.md", "benchmarks/*.md", "examples/scenes/*", "data/*", "auto_examples/*.ipynb",
                     "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.md5", "auto_examples/*.json",
                     "_ext/*"]
 html_theme = "alabaster"

@@ -184,3 +184,28 @@ def test_bad_post_tables_name_key_and_line(tmp_path, text, line, words):
     assert info.value.line == line and str(info.value).startswith(f"{path}:{line}:"), str(info.value)
     for word in words:
         assert word in str(info.value), (word, str(info.value))
+
+
+def test_the_paper_scene_regenerates_the_paper_documents():
+    if "dem" not in gs.sources.available():
+        pytest.skip("the dem source is not installed")
+    root = os.path.normpath(os.path.join(os.path.dirname(__file__), os.pardir))
+    scene = read_scene(os.path.join(root, "docs", "examples", "scenes", "paper.toml"))
+    scripts = {spec.name: os.path.relpath(spec.script, root) for spec in scene.post}
+    assert scripts == {"figures": "tools/paper_figures.py", "selection": "tools/paper_selection.py",
+                       "rattlers": "tools/paper_rattlers.py", "chains": "tools/paper_chains.py"}
+    outputs = {os.path.relpath(p, root) for spec in scene.post for p in spec.outputs}
+    for name in ("paper_tables", "paper_selection", "paper_rattlers", "paper_chains", "fitting_selection"):
+        assert f"docs/{name}.md" in outputs
+    assert {f"docs/_static/paper_fig{n}.png" for n in ("1", "2_steel", "2_steel_soft", "3_elastomer", "4")} <= outputs
+    for spec in scene.post:  # each script writes where the scene says it does
+        assert all(arg.startswith("{output}") or arg.startswith("{scene_dir}") or arg.startswith("--")
+                   for arg in spec.args), spec
+        for arg in spec.args:
+            if arg.startswith("{scene_dir}"):  # a file it writes, or the folder of some
+                written = os.path.normpath(arg.format(output="", scene_dir=os.path.dirname(scene.file)))
+                assert written in spec.outputs or any(os.path.dirname(p) == written for p in spec.outputs), arg
+    for page in ("paper.md", "fitting.md"):  # the pages include what the scene regenerates
+        text = open(os.path.join(root, "docs", page), encoding="utf-8").read()
+        includes = {line.split()[-1] for line in text.splitlines() if line.startswith("```{include}")}
+        assert includes <= {os.path.basename(p) for p in outputs}, (page, includes)

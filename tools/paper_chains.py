@@ -10,8 +10,8 @@ carry, the side walls' share of weight + piston and the bottom's balance residua
 the width, gamma from the masses): saturation length lambda, K mu = R_h / lambda, K and mu, with
 their errors and chi^2 / dof.  Writes ``docs/paper_chains.md``.
 
-    granstat run scene.toml      # the paper scene (or a copy without [fit]: only the datasets are read)
-    python tools/paper_chains.py RESULTS [--out docs/paper_chains.md]
+    granstat run docs/examples/scenes/paper.toml      # the paper scene runs this script as its post/chains
+    python tools/paper_chains.py RESULTS [--out docs/paper_chains.md]   # or by hand (a copy without [fit] serves)
 """
 
 from __future__ import annotations
@@ -89,6 +89,8 @@ def main(argv=None):
                 f"{fit['K']:.3g} ± {fit['K_stderr']:.2g} | {fit['mu']:.3g} ± {fit['mu_stderr']:.2g} | "
                 f"{fit['chi2']:.1f} / {fit['dof']} |")
     text = [
+        "<!-- written by tools/paper_chains.py from the results of docs/examples/scenes/paper.toml -->",
+        "",
         "| case | load (N) | chains | mean length (spheres) | spheres in chains (%) | "
         "share of sum F_n (%) | side walls' share (%) | side-wall friction ratio | max abs balance residual |",
         "|---|---|---|---|---|---|---|---|---|",

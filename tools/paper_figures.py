@@ -1,7 +1,7 @@
 """Figures and tables of the paper reproduction, from the results of the paper scene.
 
-    granstat run docs/examples/scenes/paper.toml          # the study (DEM ensembles + fits)
-    python tools/paper_figures.py results/paper           # Figs. 1-4 and the tables of docs/paper.md
+    granstat run docs/examples/scenes/paper.toml      # the study (DEM ensembles + fits), then this script
+    python tools/paper_figures.py docs/examples/scenes/results/paper   # or by hand, on its results
 
 Writes, each as PNG (the docs page) and PDF (vector, for print), drawn with
 ``style="paper"`` (:mod:`granstat.plot_style`: the models keep their colours
@@ -10,13 +10,15 @@ across all four figures): ``docs/_static/paper_fig1`` (force networks),
 P(f) per load with the maximum-likelihood fits and, as a pale band of the model's
 colour, the paper's own curve with D = z = 1), ``paper_fig4`` (q, Mueth
 generalized and fractional models at the largest load) and
-``docs/paper_tables.md`` (the tables included by docs/paper.md).  Nothing here
+``docs/paper_tables.md`` (the tables included by docs/paper.md): the ``post/figures`` step of
+the paper scene.  Nothing here
 is typed in by hand except the paper's published orders (``PAPER`` below, from
 shared/paper.md).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import pathlib
 import sys
@@ -62,13 +64,13 @@ def _fmt(value, error=None, digits=3):
     return text
 
 
-def _save(fig, name: str) -> None:
+def _save(fig, folder: pathlib.Path, name: str) -> None:
     """The page figure as PNG (for the docs page) and PDF (vector, for a paper), through the atomic writer."""
-    gs.plot.save_figure(fig, STATIC / f"{name}.png", dpi=PNG_DPI, style=STYLE)
-    gs.plot.save_figure(fig, STATIC / f"{name}.pdf", style=STYLE)
+    gs.plot.save_figure(fig, folder / f"{name}.png", dpi=PNG_DPI, style=STYLE)
+    gs.plot.save_figure(fig, folder / f"{name}.pdf", style=STYLE)
 
 
-def figure_networks(results: pathlib.Path) -> None:
+def figure_networks(results: pathlib.Path, folder: pathlib.Path) -> None:
     with style_context(STYLE):
         fig = Figure(figsize=(7.0, 5.2), layout="constrained")
         axes = fig.subplots(2, 3)
@@ -81,10 +83,10 @@ def figure_networks(results: pathlib.Path) -> None:
                     axes[row, k].set_ylabel("")
             for k in range(ds.granstat.n_snapshots, 3):
                 axes[row, k].set_axis_off()
-    _save(fig, "paper_fig1")
+    _save(fig, folder, "paper_fig1")
 
 
-def figure_pooled(results: pathlib.Path, case: str) -> tuple[pd.DataFrame, object]:
+def figure_pooled(results: pathlib.Path, case: str, folder: pathlib.Path) -> tuple[pd.DataFrame, object]:
     material = CASES[case]
     ds = gs.open(results / "pooled" / f"{case}.nc")
     report = gs.fit(ds, models=MODELS, method="mle")
@@ -99,11 +101,11 @@ def figure_pooled(results: pathlib.Path, case: str) -> tuple[pd.DataFrame, objec
             sub.suptitle(f"{case}, {load:g} N, pooled seeds; pale band: the paper's {PAPER_TEXT[material][key]}",
                          x=0.01, ha="left", fontsize="medium")
     name = {"steel": "paper_fig2_steel", "steel-soft": "paper_fig2_steel_soft", "elastomer": "paper_fig3_elastomer"}[case]
-    _save(fig, name)
+    _save(fig, folder, name)
     return report.table, report
 
 
-def figure_largest_load(reports: dict) -> None:
+def figure_largest_load(reports: dict, folder: pathlib.Path) -> None:
     from matplotlib.lines import Line2D
 
     from granstat.plot_style import model_style, paper_curve_style
@@ -147,7 +149,7 @@ def figure_largest_load(reports: dict) -> None:
         data_first = sorted(handles, key=lambda label: next((i for i, d in enumerate(data) if label.startswith(d)),
                                                             len(data)))
         fig.legend([handles[label] for label in data_first], data_first, loc="outside right upper")
-    _save(fig, "paper_fig4")
+    _save(fig, folder, "paper_fig4")
 
 
 def _load_key(material, load):
@@ -223,16 +225,22 @@ def tables(results: pathlib.Path, pooled: dict) -> str:
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    results = pathlib.Path(argv[0] if argv else "results/paper")
-    STATIC.mkdir(parents=True, exist_ok=True)
-    figure_networks(results)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", nargs="?", default="docs/examples/scenes/results/paper",
+                        help="the paper scene's output folder")
+    parser.add_argument("--figures", default=str(STATIC), help="the folder of the figures (default docs/_static)")
+    parser.add_argument("--out", default=str(ROOT / "docs" / "paper_tables.md"), help="Tables 1-4 (Markdown)")
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    results = pathlib.Path(args.results)
+    folder = pathlib.Path(args.figures)
+    folder.mkdir(parents=True, exist_ok=True)
+    figure_networks(results, folder)
     pooled, reports = {}, {}
     for case in CASES:
-        pooled[case], reports[case] = figure_pooled(results, case)
-    figure_largest_load(reports)
+        pooled[case], reports[case] = figure_pooled(results, case, folder)
+    figure_largest_load(reports, folder)
     text = tables(results, pooled)
-    (ROOT / "docs" / "paper_tables.md").write_text(
+    pathlib.Path(args.out).write_text(
         "<!-- written by tools/paper_figures.py from the results of docs/examples/scenes/paper.toml -->\n\n" + text
     )
     print(text)

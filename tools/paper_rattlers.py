@@ -8,8 +8,8 @@ f = F/<F> over its own backbone, then pooled), fits the time-fractional model to
 each seed alone (how many end at the bound beta = 0.02: granstat's "at bound: beta"), and measures the
 small-force exponent theta of the pooled forces.  Writes ``docs/paper_rattlers.md``.
 
-    granstat run steel.toml            # a scene with the steel case only (or the paper scene itself)
-    python tools/paper_rattlers.py results [--out docs/paper_rattlers.md]
+    granstat run docs/examples/scenes/paper.toml      # the paper scene runs this script as its post/rattlers
+    python tools/paper_rattlers.py RESULTS [--out docs/paper_rattlers.md]   # or by hand, on a scene's results
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Model selection of the paper reproduction over its seed ensembles: docs/paper_selection.md.
 
-    granstat run docs/examples/scenes/paper.toml                # the study (DEM ensembles + fits)
-    python tools/paper_selection.py results/paper [--boot 1000] # the tables of docs/paper_selection.md
+    granstat run docs/examples/scenes/paper.toml      # the study (DEM ensembles + fits), then this script
+    python tools/paper_selection.py docs/examples/scenes/results/paper [--boot 1000]   # or by hand
 
 For every (case, load) of the paper scene, :func:`granstat.fitting.ensemble_selection`
 on the 8 member datasets (``data/<case>_seed-<s>.nc``; each seed normalized by its own
@@ -13,6 +13,12 @@ scene's ``gof.csv``: the same per-seed normalization, so the member fits are not
 repeated) against the pooled Wald errors. Then the pooled data fitted with
 ``mean_one=True``: the implied mean of each free fit and the mean-one fits' AIC
 against the free ones. Nothing here is typed in by hand.
+
+With ``--fitting-out`` (default ``docs/fitting_selection.md``) it also writes the
+ensemble-selection tables that ``docs/fitting.md`` includes: the winners with
+their bootstrap shares, and the seed-to-seed errors of four orders against the
+pooled Wald errors.  ``docs/examples/scenes/paper.toml`` runs this script as
+one of its ``[[post]]`` steps.
 """
 
 from __future__ import annotations
@@ -37,6 +43,8 @@ CASES = ["steel", "steel-soft", "elastomer"]
 #: the orders whose seed-to-seed errors are tabulated: (model, parameter)
 ORDERS = [("time-fractional", "beta"), ("neutral-fractional", "alpha"), ("q", "k"), ("mueth", "b"),
           ("mueth-generalized", "b"), ("mueth-generalized", "c")]
+#: the orders of the seed-error table of docs/fitting.md
+FITTING_ORDERS = [("time-fractional", "beta"), ("neutral-fractional", "alpha"), ("q", "k"), ("mueth", "b")]
 
 
 def _members(results: pathlib.Path) -> dict:
@@ -62,10 +70,13 @@ def main(argv=None) -> int:
     parser.add_argument("results", nargs="?", default="results/paper", help="the paper scene's output folder")
     parser.add_argument("--boot", type=int, default=1000, help="seed-level bootstrap draws (default 1000)")
     parser.add_argument("--out", default=str(ROOT / "docs" / "paper_selection.md"))
+    parser.add_argument("--fitting-out", default=str(ROOT / "docs" / "fitting_selection.md"),
+                        help="the ensemble-selection tables included by docs/fitting.md")
     args = parser.parse_args(argv)
     results = pathlib.Path(args.results)
     members_gof = pd.read_csv(results / "gof.csv")
     rows_winners, rows_delta, rows_orders, rows_mean = [], [], [], []
+    fitting_winners, fitting_orders = [], []
     start = time.perf_counter()
     for case, paths in _members(results).items():
         datasets = [gs.open(p) for p in paths]
@@ -80,6 +91,9 @@ def main(argv=None) -> int:
                 f"| {case} | {load:g} | {w['winner_aic']} ({w['margin_aic']:.1f} to {w['runner_up_aic']}; "
                 f"weight {w['akaike_weight']:.3f}) | {w['winner_bic']} ({w['margin_bic']:.1f} to {w['runner_up_bic']}) | "
                 f"{_shares(models, 'p_win_aic')} | {_shares(models, 'p_win_bic')} |")
+            fitting_winners.append(
+                f"| {case}, {load:g} N | {w['winner_aic']} ({w['margin_aic']:.1f} to {w['runner_up_aic']}, "
+                f"{w['akaike_weight']:.3f}) | {w['winner_bic']} | {_shares(models, 'p_win_aic')} |")
             m = models.set_index("model")
             cells = []
             for name in MODELS:
@@ -90,7 +104,7 @@ def main(argv=None) -> int:
                              f"{m.loc[name, 'bic'] - m['bic'].min():.0f} / {m.loc[name, 'akaike_weight']:.2g}")
             rows_delta.append(f"| {case} | {load:g} | " + " | ".join(cells) + " |")
             seeds = members_gof[(members_gof["case"] == case) & (members_gof["snapshot"] == k)]
-            cells = []
+            cells, short = [], []
             for name, p in ORDERS:
                 pooled = tab.loc[name, p] if name in tab.index and p in tab.columns else math.nan
                 wald = tab.loc[name, f"{p}_stderr"] if f"{p}_stderr" in tab.columns else math.nan
@@ -107,6 +121,11 @@ def main(argv=None) -> int:
                 if at_bound:
                     text += f", {at_bound} seeds at bound"
                 cells.append(text)
+                if (name, p) in FITTING_ORDERS:
+                    short.append(f"{_g(pooled)} ± {_g(se, 2)} "
+                                 + (f"({_g(ratio, 2)} x)" if np.isfinite(ratio) else "(Wald -)")
+                                 + (", at bound" if pooled_bound else ""))
+            fitting_orders.append(f"| {case}, {load:g} N | " + " | ".join(short) + " |")
             rows_orders.append(f"| {case} | {load:g} | {len(paths)} | " + " | ".join(cells) + " |")
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -169,6 +188,23 @@ def main(argv=None) -> int:
     ]
     pathlib.Path(args.out).write_text("\n".join(text))
     print("\n".join(text))
+    fitting = [
+        "<!-- written by tools/paper_selection.py from the results of docs/examples/scenes/paper.toml -->",
+        "",
+        "| case, load | AIC winner (Delta AIC to runner-up, weight) | BIC winner | seed bootstrap: share of AIC wins |",
+        "|---|---|---|---|",
+        *fitting_winners,
+        "",
+        f"Seed-to-seed errors of the pooled orders against the pooled Wald errors (pooled estimate ± "
+        f"s.d./sqrt({n_seeds}) of the seeds fitted alone, and its ratio to the Wald error; \"at bound\": the pooled "
+        "fit ends on a parameter bound, where neither error means much):",
+        "",
+        "| case, load | " + " | ".join(f"{m} {p}" for m, p in FITTING_ORDERS) + " |",
+        "|---|" + "---|" * len(FITTING_ORDERS),
+        *fitting_orders,
+        "",
+    ]
+    pathlib.Path(args.fitting_out).write_text("\n".join(fitting))
     return 0
 
 
