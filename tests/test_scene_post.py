@@ -209,3 +209,4 @@ def test_the_paper_scene_regenerates_the_paper_documents():
         text = open(os.path.join(root, "docs", page), encoding="utf-8").read()
         includes = {line.split()[-1] for line in text.splitlines() if line.startswith("```{include}")}
         assert includes <= {os.path.basename(p) for p in outputs}, (page, includes)
+    assert "fitting_selection.md" in open(os.path.join(root, "docs", "fitting.md"), encoding="utf-8").read()
