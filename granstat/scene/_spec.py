@@ -46,12 +46,13 @@ from granstat.scene._sections import (
     read_output,
     read_run,
 )
+from granstat.scene._post import read_post
 from granstat.scene._toml import LineMap, parse
 
 __all__ = ["Scene", "Member", "FitSpec", "NetworkSpec", "OutputSpec", "RunSpec", "read_scene", "FILE_OPTIONS",
            "LIST_OPTIONS", "is_file_option", "expects_list", "label_part", "resolve_source_class"]
 
-TABLES = ("scene", "source", "sweep", "run", "fit", "network", "output")
+TABLES = ("scene", "source", "sweep", "run", "fit", "network", "output", "post")
 
 
 @dataclasses.dataclass
@@ -71,6 +72,7 @@ class Scene:
     lines: LineMap
     varying_case_keys: tuple[str, ...] = ()
     network: NetworkSpec | None = None
+    post: tuple = ()  # the [[post]] scripts (granstat.scene._post.PostSpec), run after every other step
 
     @property
     def resumable(self) -> bool:
@@ -132,6 +134,9 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
     # [output]
     output = read_output(check, data.get("output", {}), base, fit is not None)
 
+    # [[post]]
+    post = read_post(data.get("post", []), error=check.error, base=base, line=lines.line)
+
     return Scene(
         file=file,
         name=name,
@@ -146,6 +151,7 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
         lines=lines,
         varying_case_keys=tuple(varying_case_keys(cases, base_options)),
         network=network,
+        post=post,
     )
 
 
