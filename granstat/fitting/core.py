@@ -1,4 +1,4 @@
-"""Deprecated: the old home of the one-model fits, now split by job (issue 16).
+"""Deprecated: the old home of the one-model fits, now split by job (docs/architecture.md).
 
 ``granstat.fitting.core`` held ten jobs in one file; they now live in
 :mod:`~granstat.fitting.result` (FitResult and its JSON),

@@ -25,21 +25,11 @@ import xarray as xr
 
 from granstat.dataset import NETCDF_LOCK
 from granstat.errors import InputError
+from granstat.fitting.criteria import CRITERIA, FORMULAS
+from granstat.fitting.report_text import report_html, report_text
 from granstat.fitting.result import FitResult
 
 __all__ = ["FitReport", "CRITERIA", "STAT_COLUMNS"]
-
-#: criterion -> "lower" or "higher" (which is better).
-CRITERIA: dict[str, str] = {
-    "aic": "lower",
-    "bic": "lower",
-    "loglik": "higher",
-    "chi2": "lower",
-    "ks_stat": "lower",
-    "ad_stat": "lower",
-    "ks_pvalue": "higher",
-    "ad_pvalue": "higher",
-}
 
 STAT_COLUMNS = ("nobs", "nvarys", "loglik", "aic", "bic", "chi2", "redchi", "chi2_dof", "ks_stat", "ks_pvalue",
                 "ad_stat", "ad_pvalue", "n_zero")
@@ -59,10 +49,6 @@ _STAT_ATTRS = {
     "ad_pvalue": ("1", "parametric-bootstrap p-value of A^2 (NaN without bootstrap)"),
     "n_zero": ("1", "zero forces in the sample (left out of the likelihood with zeros='drop')"),
 }
-
-FORMULAS = ("AIC = 2k - 2 ln L; BIC = k ln n - 2 ln L; k = free parameters; n = forces (mle) or sum of counts "
-            "(binned); ln L unbinned: sum ln P(f_i); binned Poisson: sum [O ln E - E - ln O!]")
-
 
 def _rank(values: np.ndarray, direction: str) -> np.ndarray:
     out = np.full(values.shape, np.nan)
@@ -326,8 +312,6 @@ class FitReport:
     # ------------------------------------------------------------------ text
     def format(self, criterion: str = "aic") -> str:
         """A plain-text table, sorted by ``criterion`` within each snapshot, with the criteria's directions."""
-        from granstat.fitting.report_text import report_text
-
         return report_text(self, criterion)
 
     def __repr__(self) -> str:
@@ -336,8 +320,6 @@ class FitReport:
     def _repr_html_(self) -> str:
         """The report as HTML for Jupyter (xarray's pattern): a header with the provenance, then one
         collapsible table per snapshot, sorted by AIC, with the criteria's directions."""
-        from granstat.fitting.report_text import report_html
-
         return report_html(self)
 
     # ------------------------------------------------------------------ figure

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from granstat.fitting.report import CRITERIA, FORMULAS
+from granstat.fitting.criteria import CRITERIA, FORMULAS
 
 if TYPE_CHECKING:
     from granstat.fitting.report import FitReport
