@@ -95,7 +95,8 @@ def fit_histogram(
             value = float(np.sum(expected) - np.sum(sc.xlogy(counts, expected)) + log_factorial)
         return value if np.isfinite(value) else np.inf
 
-    # starts from a pseudo-sample at the bin centres
+    # starts from a pseudo-sample at the bin centres (not stats.geometric_bin_centres on purpose: with
+    # linear bins from 0 every bin, not only the first, takes its arithmetic centre, as the starts always did)
     centres = np.sqrt(edges[:-1] * edges[1:]) if edges[0] > 0 else 0.5 * (edges[:-1] + edges[1:])
     reps = np.maximum(0, np.round(counts / max(counts.max(), 1) * 2000)).astype(int)
     pseudo = np.repeat(centres, reps)
