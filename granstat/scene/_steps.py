@@ -18,9 +18,13 @@ Kinds (outputs relative to the output folder ``DIR``):
     ``gs.fit(ds, models=..., method=..., **options)`` -> ``fits/<member>.csv``,
     ``fits/<member>.nc`` (the report's ``to_csv`` / ``to_netcdf``) and the
     report's numbers for the figure step, ``.granstat/objects/fit-<member>.npz``
-    (JSON and arrays: nothing in the results folder is ever unpickled).
+    (JSON and arrays: nothing in the results folder is ever unpickled;
+    :mod:`granstat.scene._report_state`).
 ``figure``
     ``report.plot()`` -> ``figures/<member>.<format>``.
+``pool``
+    the members of a group, snapshot by snapshot, in one dataset ->
+    ``pooled/<group>.nc`` (:mod:`granstat.scene._pool_step`).
 ``dataset``
     every member's dataset combined (:mod:`granstat.scene._combine`) -> ``dataset.nc``.
 ``network-stats``
@@ -38,14 +42,14 @@ Kinds (outputs relative to the output folder ``DIR``):
 from __future__ import annotations
 
 import contextlib
-import dataclasses
-import json
 import os
 import time
 from typing import Any
 
 from granstat.errors import InputError
+from granstat.scene._pool_step import pool
 from granstat.scene._post import run_post
+from granstat.scene._report_state import fit_report, load_report, report_state
 from granstat.scene._state import load_state, save_state
 from granstat.scene._store import Step, Store, atomic_path
 
@@ -151,108 +155,27 @@ def _assemble(step: Step, store: Store) -> str:
     return f"{len(parts)} step(s) assembled"
 
 
-def _fit_report(ds, params: dict):
-    from granstat.fitting import fit
-
-    return fit(ds, models=params["models"], method=params["method"], **params["options"])
-
-
 def _fit(step: Step, store: Store) -> str:
     from granstat.dataset import load_dataset
 
     ds = load_dataset(store.path(step.context["dataset"]))
-    report = _fit_report(ds, step.params)
+    report = fit_report(ds, step.params)
     csv_path, nc_path, report_path = (store.path(p) for p in step.outputs)
     for path in (csv_path, nc_path, report_path):
         os.makedirs(os.path.dirname(path), exist_ok=True)
     report.to_csv(csv_path)  # each written atomically (granstat._output)
     report.to_netcdf(nc_path)
-    save_state(report_path, _report_state(report))
+    save_state(report_path, report_state(report))
     table = getattr(report, "table", None)
     rows = len(table) if table is not None else 0
     return f"{rows} row(s)"
 
 
-def _state_jsonable(value):
-    import numpy as np
-
-    if isinstance(value, dict):
-        return {str(k): _state_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_state_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return {"__array__": value.tolist()}
-    if isinstance(value, np.generic):
-        return value.item()
-    if value is None or isinstance(value, (str, int, float, bool)):
-        return value
-    return repr(value)
-
-
-def _report_state(report) -> dict:
-    """A fit report as JSON (results, attrs) and arrays (the fitted data), for :func:`save_state`."""
-    import numpy as np
-
-    results = [_state_jsonable(dataclasses.asdict(r)) for r in report.results]
-    state = {"results": json.dumps(results), "attrs": json.dumps(_state_jsonable(report.attrs))}
-    entries = {}
-    for k, entry in report.data.items():
-        kinds = {}
-        for name, value in entry.items():
-            key = f"data-{k}-{name}"
-            if isinstance(value, np.ndarray):
-                state[key] = value
-                kinds[name] = "array"
-            else:
-                kinds[name] = _state_jsonable(value)
-        entries[str(k)] = kinds
-    state["data"] = json.dumps(entries)
-    return state
-
-
-def _unjson(value):
-    import numpy as np
-
-    if isinstance(value, dict):
-        if set(value) == {"__array__"}:
-            return np.asarray(value["__array__"], dtype=np.float64)
-        return {k: _unjson(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_unjson(v) for v in value]
-    return value
-
-
-def _report_from_state(state: dict):
-    from granstat.fitting import FitReport, FitResult
-
-    fields = {f.name for f in dataclasses.fields(FitResult)}
-    results = []
-    for item in json.loads(state["results"]):
-        item = {k: _unjson(v) for k, v in item.items() if k in fields}
-        if isinstance(item.get("free"), list):
-            item["free"] = tuple(item["free"])
-        results.append(FitResult(**item))
-    data = {}
-    for k, kinds in json.loads(state["data"]).items():
-        data[int(k)] = {name: (state[f"data-{k}-{name}"] if kind == "array" else kind) for name, kind in kinds.items()}
-    return FitReport(results, data, _unjson(json.loads(state["attrs"])))
-
-
-def _load_report(step: Step, store: Store):
-    """The fit's report from its stored numbers, or (unusable) fitted again from the dataset."""
-    try:
-        return _report_from_state(load_state(store.path(step.context["report"])))
-    except (InputError, KeyError, TypeError, ValueError):
-        from granstat.dataset import load_dataset
-
-        ds = load_dataset(store.path(step.context["dataset"]))
-        return _fit_report(ds, step.context["fit_params"])
-
 
 def _figure(step: Step, store: Store) -> str:
     from granstat.plot import save_figure
 
-    report = _load_report(step, store)
+    report = load_report(step, store)
     style = step.params.get("style")
     figure = _as_figure(report.plot(style=style))
     path = store.path(step.outputs[0])
@@ -433,99 +356,10 @@ def _table_to_netcdf(table, path: str, params: dict) -> None:
                  encoding={name: {"_FillValue": None} for name in ds.variables})
 
 
-#: contact variables that are forces (N): rescaled together by the member normalization
-_FORCE_VARIABLES = ("normal_force", "tangential_force", "force_x", "force_y", "force_z")
-
-
-def _pool(step: Step, store: Store) -> str:
-    """Snapshot k of the group = the contacts of snapshot k of every member, one after the other.
-
-    ``normalize = "member"`` (the default, the paper's way): each member's forces of snapshot k
-    are multiplied by <F>_pooled / <F>_member, so that the fit's normalization of the pooled
-    snapshot by its mean gives every contact f = F / <F>_member, each member normalized by its own
-    mean (the pooled mean is unchanged by that rescaling).  The means are those the fit takes
-    (wall contacts left out with ``exclude_walls``).  ``"pooled"``: the raw forces, all members
-    divided by the pooled mean.
-    """
-    import json
-
-    import numpy as np
-
-    from granstat.dataset import CONTACT_VARIABLES, from_snapshots, load_dataset, save
-
-    datasets = [load_dataset(store.path(p)) for p in step.context["datasets"]]
-    members = step.params["members"]
-    counts = {int(ds.sizes.get("snapshot", 0)) for ds in datasets}
-    if len(counts) != 1:
-        raise InputError(
-            f"cannot pool {', '.join(members)}: they have different numbers of snapshots "
-            f"({', '.join(str(int(ds.sizes.get('snapshot', 0))) for ds in datasets)})",
-            parameter="pool",
-        )
-    n_snapshots = counts.pop()
-    shared = [name for name in CONTACT_VARIABLES if all(name in ds.variables for ds in datasets)]
-    # particle ids made distinct per member (member m's ids + m * stride; walls keep their negative ids),
-    # so the pooled contact network is the members' disjoint union (rattlers, coordination stay per pack)
-    stride = 1 + max((int(max(ds[n].values.max(initial=0) for n in ("particle_i", "particle_j")))
-                      for ds in datasets if "particle_i" in ds.variables), default=0)
-    normalize = step.params.get("normalize", "pooled")
-    exclude_walls = bool(step.params.get("exclude_walls", False))
-    snapshots = []
-    factors = []
-    for k in range(n_snapshots):
-        snapshot = {}
-        if normalize == "member":
-            used = [ds.granstat.normal_forces(k)[~ds.granstat.wall_mask(k)] if exclude_walls
-                    else ds.granstat.normal_forces(k) for ds in datasets]
-            means = np.array([u.mean() if u.size else np.nan for u in used])
-            sizes = np.array([u.size for u in used])
-            if np.any(~(means > 0) & (sizes > 0)):
-                raise InputError(f"cannot normalize the members of group {step.params['group']!r} at snapshot {k}: "
-                                 f"a member's mean normal force is not positive", parameter="pool_normalize")
-            pooled_mean = float(np.sum(np.nan_to_num(means) * sizes) / max(sizes.sum(), 1))
-            scale = np.where(sizes > 0, pooled_mean / np.where(means > 0, means, 1.0), 1.0)
-        else:
-            scale = np.ones(len(datasets))
-        factors.append([float(v) for v in scale])
-        for name in shared:
-            parts = [ds[name].values[ds.granstat.contact_slice(k)] for ds in datasets]
-            if name in ("particle_i", "particle_j"):
-                parts = [np.where(part > 0, part + m * stride, part) for m, part in enumerate(parts)]
-            if name in _FORCE_VARIABLES and normalize == "member":
-                parts = [part * factor for part, factor in zip(parts, scale)]
-            snapshot[name] = np.concatenate(parts)
-        if all("applied_load" in ds.variables for ds in datasets):
-            loads = np.array([ds["applied_load"].values[k] for ds in datasets])
-            if np.all(loads == loads[0]):
-                snapshot["applied_load"] = float(loads[0])
-        snapshots.append(snapshot)
-    attrs = {
-        "scene_group": step.params["group"],
-        "pooled_members": json.dumps(members),
-        "pooled_over": json.dumps(step.params["pooled_over"]),
-        "pooling": ("snapshot k holds the contacts of snapshot k of every member; "
-                    + ("each member's forces times <F>_pooled / <F>_member (member_scale), so that f = F/<F> "
-                       "of the pooled snapshot is each member's own F/<F>_member" if normalize == "member"
-                       else "raw forces (N), normalized by the pooled mean")),
-        "pool_normalize": normalize,
-        "member_scale": json.dumps(factors),
-    }
-    for key in ("material",):
-        values = {ds.attrs.get(key) for ds in datasets}
-        if len(values) == 1 and None not in values:
-            attrs[key] = values.pop()
-    options = {"members": {m: json.loads(ds.attrs.get("source_options", "{}")) for m, ds in zip(members, datasets)}}
-    pooled = from_snapshots(snapshots, source=datasets[0].attrs.get("source", ""), source_options=options,
-                            attrs=attrs)
-    path = store.path(step.outputs[0])
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    save(pooled, path)
-    return f"{len(members)} member(s), {n_snapshots} snapshot(s), {pooled.sizes.get('contact', 0)} contacts"
-
 
 _KINDS = {
     "network-stats": _network_stats,
-    "pool": _pool,
+    "pool": pool,
     "source": _source,
     "source-step": _source_step,
     "assemble": _assemble,
