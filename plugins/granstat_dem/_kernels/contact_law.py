@@ -187,6 +187,8 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
     zp = wall[W_PISTON]
     vp = wall[W_PVEL]
     fpiston = 0.0
+    # the walls stay written out one by one (repeated on purpose): each has its own overlap
+    # formula, outward normal and id
     for i in range(n):
         r = radius[i]
         x = pos[i, 0]

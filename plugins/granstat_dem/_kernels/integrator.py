@@ -133,7 +133,8 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
                              piston_x)
         if rel > rel_seen:
             rel_seen = rel
-        # second kick
+        # second kick (repeated on purpose beside the first: that one also drifts and tracks the
+        # displacement for the neighbour list, this one sums the kinetic energy)
         ke = 0.0
         for i in range(n):
             ax = force[i, 0] * inv_mass[i]
