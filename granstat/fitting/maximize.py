@@ -39,9 +39,8 @@ def starts_for(model: ForceModel, sample: np.ndarray, free: list[str], fixed: di
     return starts or [model.clip_to_bounds({p: model.defaults.get(p, 1.0) for p in free})]
 
 
-
 def search_maximum(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
-            starts: list[dict] | None = None, rng_seed: int = 0) -> tuple[Minimum, Any]:
+                   starts: list[dict] | None = None, rng_seed: int = 0) -> tuple[Minimum, Any]:
     """Multi-start MLE from the model's starts (or ``starts``); returns (minimum, NLL used for the curvature).
 
     Closed form where the model has one; for a costly density with a free ``scale`` the
