@@ -39,6 +39,13 @@ def starts_for(model: ForceModel, sample: np.ndarray, free: list[str], fixed: di
     return starts or [model.clip_to_bounds({p: model.defaults.get(p, 1.0) for p in free})]
 
 
+def _subsample(f: np.ndarray, rng_seed: int) -> np.ndarray:
+    """``f``, or a random subsample of :data:`SUBSAMPLE_SIZE` of its forces when it has more."""
+    if f.size <= SUBSAMPLE_SIZE:
+        return f
+    return f[np.random.default_rng(rng_seed).choice(f.size, SUBSAMPLE_SIZE, replace=False)]
+
+
 def search_maximum(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
                    starts: list[dict] | None = None, rng_seed: int = 0) -> tuple[Minimum, Any]:
     """Multi-start MLE from the model's starts (or ``starts``); returns (minimum, NLL used for the curvature).
@@ -59,12 +66,7 @@ def search_maximum(model: ForceModel, f: np.ndarray, free: list[str], fixed: dic
         return Minimum(values, value, bool(np.isfinite(value)), "closed form", 1, 1), full_nll
     starts = starts or starts_for(model, f, free, fixed)
     if model.expensive and "scale" in free:
-        if n > SUBSAMPLE_SIZE:
-            rng = np.random.default_rng(rng_seed)
-            search_sample = f[rng.choice(n, SUBSAMPLE_SIZE, replace=False)]
-        else:
-            search_sample = f
-        search = profile_search(model, search_sample, free, fixed, starts)
+        search = profile_search(model, _subsample(f, rng_seed), free, fixed, starts)
         if not search.success:
             return search, full_nll
         surrogate = spline_negloglik(model, f)
@@ -83,8 +85,7 @@ def search_maximum(model: ForceModel, f: np.ndarray, free: list[str], fixed: dic
             refined.message = f"{refined.message}; {note}"
         return refined, surrogate
     if n > SUBSAMPLE_SIZE:
-        rng = np.random.default_rng(rng_seed)
-        sub = f[rng.choice(n, SUBSAMPLE_SIZE, replace=False)]
+        sub = _subsample(f, rng_seed)
         search = minimize_nll(model.negloglik_factory(sub), free, fixed, bounds, starts, scale=sub.size,
                               polish=False)
         refine_nll = spline_negloglik(model, f) if model.expensive and "scale" in free else full_nll
