@@ -123,7 +123,8 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
             if (~rattler).any():
                 v["z_backbone"][k] = backbone[~rattler].mean()
         for wid, name in WALL_NAMES.items():
-            v[f"load_{name}"][k] = c.fn[c.wall == wid].sum()
+            if f"load_{name}" in v:  # the front and back walls of a 3D column: gs.network.walls
+                v[f"load_{name}"][k] = c.fn[c.wall == wid].sum()
         if c.n == 0:
             continue
         v["rattler_contact_fraction"][k] = np.count_nonzero(~keep) / c.n

@@ -11,10 +11,12 @@ from granstat.network._common import AXES, WALL_NAMES, particle_ids, snapshot_co
 __all__ = ["walls"]
 
 WALL_ORDER = ("bottom", "top", "left", "right", "other")
+#: a 3D pack (axes x, y, z) has a front and a back wall too
+WALL_ORDER_3D = WALL_ORDER + ("front", "back")
 
 
 def walls(ds: xr.Dataset) -> xr.Dataset:
-    """Dataset (snapshot, wall = bottom, top, left, right, other).
+    """Dataset (snapshot, wall = bottom, top, left, right, other; and front, back for a 3D pack).
 
     ``contacts`` (int): contacts with the wall; ``normal_load`` (N): the sum of
     their normal forces; ``force_x/y/z`` (N): the total force the wall exerts on
@@ -27,11 +29,12 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
         raise InputError("the wall loads need the particle ids (particle_i, particle_j: walls are negative)",
                          parameter="particle_i")
     axes = spatial_axes(ds)
+    order = WALL_ORDER_3D if len(axes) == 3 else WALL_ORDER
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots
-    count = np.zeros((n_s, 5), dtype=np.int64)
-    load = np.zeros((n_s, 5))
-    force = np.zeros((n_s, 5, 3))
+    count = np.zeros((n_s, len(order)), dtype=np.int64)
+    load = np.zeros((n_s, len(order)))
+    force = np.zeros((n_s, len(order), 3))
     why = None
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="the wall loads", ids=ids, axes=axes)
@@ -40,7 +43,7 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
                 c = snapshot_contacts(ds, k, vectors=True, what="the wall forces", ids=ids, axes=axes)
             except InputError as error:
                 why = str(error)
-        for col, name in enumerate(WALL_ORDER):
+        for col, name in enumerate(order):
             wid = {v: key for key, v in WALL_NAMES.items()}[name]
             mask = c.wall == wid
             count[k, col] = mask.sum()
@@ -59,4 +62,4 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
                                      {"units": "N", "long_name": f"force of the wall on the particles, {axis}"})
     else:
         attrs["force_components"] = f"not computed: {why}"
-    return xr.Dataset(data, coords={"wall": list(WALL_ORDER)}, attrs=attrs)
+    return xr.Dataset(data, coords={"wall": list(order)}, attrs=attrs)

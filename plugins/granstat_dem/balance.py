@@ -47,11 +47,17 @@ import math
 import numpy as np
 
 from granstat_dem import _kernels as K
-from granstat_dem.contacts import contact_rows
 
 __all__ = ["backbone_contacts", "rattlers", "load_bearing_kinetic_energy", "mean_contact_force",
            "reference_force", "net_forces", "force_imbalance", "max_force_imbalance", "unbalanced_force_ratio",
            "vertical_force_residual", "piston_balanced"]
+
+
+def _magnitudes(vectors: np.ndarray) -> np.ndarray:
+    """|v| of each row of (N, 2) (``np.hypot``, as the 2D criterion always computed it) or (N, 3) vectors."""
+    if vectors.shape[1] == 2:
+        return np.hypot(*vectors.T)
+    return np.sqrt(np.sum(vectors * vectors, axis=1))
 
 
 def backbone_contacts(frictional: bool) -> int:
@@ -67,7 +73,7 @@ def rattlers(sim) -> np.ndarray:
     """
     from granstat.network import find_rattlers
 
-    i, j = contact_rows(sim)
+    i, j = sim.contact_rows()
     return find_rattlers(sim.pack.n_particles, i, j, backbone_contacts(sim.frictional))[0]
 
 
@@ -78,7 +84,10 @@ def load_bearing_kinetic_energy(sim, rattler=None) -> float:
     """
     keep = ~(rattlers(sim) if rattler is None else rattler)
     ke = 0.5 * float(np.sum(sim.mass[keep] * np.sum(sim.vel[keep] ** 2, axis=1)))
-    ke += 0.5 * float(np.sum(sim.omega[keep] ** 2 / sim.inv_inertia[keep]))
+    spin = sim.omega[keep] ** 2
+    if spin.ndim == 2:  # 3D: angular velocity vectors
+        spin = np.sum(spin, axis=1)
+    ke += 0.5 * float(np.sum(spin / sim.inv_inertia[keep]))
     return ke + 0.5 * sim.wall[K.W_PMASS] * sim.wall[K.W_PVEL] ** 2
 
 
@@ -108,9 +117,12 @@ def reference_force(sim) -> float:
 
 
 def net_forces(sim) -> np.ndarray:
-    """(N, 2) net force (N) on each particle, contacts and gravity."""
+    """(N, 2) or (N, 3) net force (N) on each particle, contacts and gravity (along the last axis, z)."""
     f = sim.force.copy()
-    f[:, 1] -= sim.mass * sim.params[K.P_GRAVITY]
+    f[:, -1] -= sim.mass * sim.params[K.P_GRAVITY]
+    gravity_x = getattr(sim, "gravity_x", 0.0)
+    if gravity_x:
+        f[:, 0] += sim.mass * gravity_x
     return f
 
 
@@ -121,9 +133,9 @@ def force_imbalance(sim) -> np.ndarray:
     ``F_ref r_i``.  0 for every particle of a static pack.
     """
     unit = reference_force(sim)
-    net = np.hypot(*net_forces(sim).T)
+    net = _magnitudes(net_forces(sim))
     if sim.frictional:
-        net = np.maximum(net, np.abs(sim.torque) / sim.radius)
+        net = np.maximum(net, (np.abs(sim.torque) if sim.torque.ndim == 1 else _magnitudes(sim.torque)) / sim.radius)
     if unit > 0:
         return net / unit
     return np.where(net > 0, np.inf, 0.0)
@@ -148,7 +160,7 @@ def unbalanced_force_ratio(sim) -> float:
     mean_contact = mean_contact_force(sim)
     if not keep.any() or mean_contact == 0:
         return math.inf
-    net = np.hypot(*net_forces(sim)[keep].T)
+    net = _magnitudes(net_forces(sim)[keep])
     return float(net.mean()) / mean_contact
 
 
@@ -162,7 +174,7 @@ def vertical_force_residual(sim) -> float:
     weight = float(sim.mass.sum()) * sim.params[K.P_GRAVITY]
     piston = float(sim.wall[K.W_PFORCE]) if sim.wall[K.W_PFREE] > 0.5 else 0.0
     total = weight + piston
-    return abs(float(net_forces(sim)[:, 1].sum())) / total if total > 0 else 0.0
+    return abs(float(net_forces(sim)[:, -1].sum())) / total if total > 0 else 0.0
 
 
 def piston_balanced(sim) -> bool:

@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["InitialState", "read_initial", "pack_from_state", "read_lammps_data", "read_dataset_state",
+__all__ = ["InitialState", "read_initial", "pack_from_state", "read_lammps_data", "parse_lammps_data",
+           "read_dataset_state",
            "OVERLAP_TOLERANCE"]
 
 #: default bound on overlaps (relative to r_i + r_j for pairs, to the diameter for walls)
@@ -84,6 +85,37 @@ def read_initial(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) ->
 def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
     """Read an ``atom_style sphere`` LAMMPS data file (module docstring)."""
     path = os.fspath(path)
+    box, table, lines, ids, velocities = parse_lammps_data(path)
+    flat = np.flatnonzero(table[:, 6] != 0.0)
+    if flat.size:
+        raise _error(f"atom {ids[flat[0]]} has z = {table[flat[0], 6]:g}: initial reads 2D packs (z = 0)",
+                     path, int(lines[flat[0]]))
+    (xlo, xhi), (ylo, _) = box["xlo xhi"], box["ylo yhi"]
+    diameter, density = table[:, 2], table[:, 3]
+    radius = 0.5 * diameter
+    position = np.column_stack([table[:, 4] - xlo, table[:, 5] - ylo])
+    velocity = omega = None
+    if velocities:
+        velocity = np.zeros((ids.size, 2))
+        omega = np.zeros(ids.size)
+        for row, values in velocities.items():
+            velocity[row] = values[0], values[1]
+            omega[row] = values[5]
+    mass = density * math.pi / 6.0 * diameter**3
+    _check_geometry(position, radius, xhi - xlo, path, lines, tolerance)
+    return InitialState(position=position, radius=radius, mass=mass, width=float(xhi - xlo),
+                        velocity=velocity, omega=omega, ids=ids, source=path)
+
+
+def parse_lammps_data(path):
+    """The sections of an ``atom_style sphere`` data file: ``(box, table, lines, ids, velocities)``.
+
+    ``box`` maps ``"xlo xhi"`` (and ``"ylo yhi"``, ``"zlo zhi"`` where given)
+    to bounds; ``table`` (N, 7) the Atoms rows ``id type diameter density x y z``
+    sorted by id, ``lines`` their line numbers, ``ids`` the ids; ``velocities``
+    maps a row of ``table`` to its ``vx vy vz wx wy wz``.  Refuses (InputError
+    naming the file and line) what :func:`read_lammps_data` refuses, but a 3D pack.
+    """
     box, natoms = {}, None
     atoms, atom_lines, velocities = [], [], {}
     section, style = None, None
@@ -157,27 +189,14 @@ def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialSt
     bad = np.flatnonzero(~((diameter > 0) & (density > 0) & np.isfinite(table).all(axis=1)))
     if bad.size:
         raise _error("diameter and density must be positive finite numbers", path, int(lines[bad[0]]))
-    flat = np.flatnonzero(table[:, 6] != 0.0)
-    if flat.size:
-        raise _error(f"atom {ids[flat[0]]} has z = {table[flat[0], 6]:g}: initial reads 2D packs (z = 0)",
-                     path, int(lines[flat[0]]))
-    (xlo, xhi), (ylo, _) = box["xlo xhi"], box["ylo yhi"]
-    radius = 0.5 * diameter
-    position = np.column_stack([table[:, 4] - xlo, table[:, 5] - ylo])
-    velocity = omega = None
+    rows = {}
     if velocities:
-        velocity = np.zeros((ids.size, 2))
-        omega = np.zeros(ids.size)
         index = {int(a): k for k, a in enumerate(ids)}
         for atom, (values, lineno) in velocities.items():
             if atom not in index:
                 raise _error(f"velocity of atom {atom}, which is not in the Atoms section", path, lineno)
-            velocity[index[atom]] = values[0], values[1]
-            omega[index[atom]] = values[5]
-    mass = density * math.pi / 6.0 * diameter**3
-    _check_geometry(position, radius, xhi - xlo, path, lines, tolerance)
-    return InitialState(position=position, radius=radius, mass=mass, width=float(xhi - xlo),
-                        velocity=velocity, omega=omega, ids=ids, source=path)
+            rows[index[atom]] = values
+    return box, table, lines, ids, rows
 
 
 def read_dataset_state(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:

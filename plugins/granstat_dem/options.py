@@ -23,6 +23,10 @@ from granstat.errors import InputError
 __all__ = [
     "RELAXATION_MODES",
     "PISTONS",
+    "DIMENSIONS",
+    "PERIODIC_SIDES",
+    "DEFAULT_WIDTH_DIAMETERS",
+    "check_periodic",
     "INITIAL_PROTOCOLS",
     "Bound",
     "BOUNDS",
@@ -43,6 +47,12 @@ __all__ = [
 RELAXATION_MODES = ("dynamics", "quasistatic")
 #: ``piston``: a flat rigid plate or a rigid row of spheres
 PISTONS = ("plate", "spheres")
+#: ``dimension``: the paper's one-particle-deep bed in the x-z plane, or a 3D column
+DIMENSIONS = (2, 3)
+#: ``periodic`` (3D): which side boundaries are periodic instead of walls
+PERIODIC_SIDES = ("none", "x", "y", "xy")
+#: default ``width_diameters`` per dimension (a 2D box 30 diameters wide; a 3D column 10 x 10)
+DEFAULT_WIDTH_DIAMETERS = {2: 30, 3: 10}
 #: ``initial`` keywords (anything else is a file: a LAMMPS data file or a granstat dataset)
 INITIAL_PROTOCOLS = ("lattice", "poured")
 
@@ -88,6 +98,10 @@ BOUNDS: dict[str, Bound] = {
     "local_damping": Bound(0.0, 1.0, strict_max=True),
     "max_time_per_load": Bound(0.0, strict_min=True),
     "max_wall_time_per_load": Bound(0.0, strict_min=True, optional=True),
+    "poisson_ratio": Bound(-1.0, 0.5, strict_min=True, strict_max=True, optional=True),
+    "density": Bound(0.0, strict_min=True, optional=True),
+    "lattice_jitter": Bound(0.0, 0.5),
+    "rolling_friction": Bound(0.0),
 }
 
 
@@ -171,6 +185,17 @@ def check_initial(value) -> str:
     return os.path.abspath(value)
 
 
+def check_periodic(value) -> tuple[bool, bool]:
+    """``periodic`` ("none", "x", "y", "xy", or None / False for none) as (periodic in x, periodic in y)."""
+    if value is None or value is False:
+        value = "none"
+    if value is True:
+        value = "xy"
+    text = str(value).strip().lower()
+    check_choice(text, "periodic", PERIODIC_SIDES)
+    return ("x" in text, "y" in text)
+
+
 def check_lattice_fits(lattice_spacing: float, width_diameters: float) -> None:
     """A box ``width_diameters`` wide must hold at least 2 lattice sites ``lattice_spacing`` apart."""
     if lattice_spacing + 1.0 > width_diameters:
@@ -213,20 +238,29 @@ def available_memory() -> int | None:
         return None
 
 
-def memory_estimate(particles: int, snapshots: int) -> int:
-    """Bytes a run of ``particles`` spheres and ``snapshots`` load steps needs (a lower bound).
+def memory_estimate(particles: int, snapshots: int, dimension: int = 2) -> int:
+    """Bytes a run of ``particles`` spheres and ``snapshots`` load steps needs (a lower bound), linear in N.
 
-    Per particle: the state arrays of :class:`granstat_dem.simulation.Simulation` (~232 B),
+    2D, per particle: the state arrays of :class:`granstat_dem.simulation.Simulation` (~232 B),
     the neighbour list at its initial capacity of 8 pairs per particle grown once by 1.5
     (5 arrays of 8 B: ~480 B), the lattice set-up (~150 B); per snapshot the positions
     (16 B) and about 3 contacts of 9 values, twice (the dataset is assembled from them).
+    3D (:class:`granstat_dem.simulation3d.Simulation3D`), per particle: six (N, 3) state
+    arrays and four (N,) ones (176 B), the cell list (40 B), 9 wall columns of a normal
+    force and a displacement vector (288 B), the neighbour list of 8 pairs grown once by
+    1.5, each pair 80 B (j twice, the normal force twice, the displacement vector
+    twice: 960 B), the set-up (~150 B); per snapshot the positions (24 B) and about 4
+    contacts of 15 values, twice.
     """
+    if dimension == 3:
+        per_particle = 176 + 40 + 288 + int(8 * 1.5 * 80) + 150 + snapshots * (24 + 2 * 4 * 15 * 8)
+        return int(particles) * per_particle
     per_particle = 232 + int(8 * 1.5 * 5 * 8) + 150 + snapshots * (16 + 2 * 3 * 9 * 8)
     return int(particles) * per_particle
 
 
-def _check_memory(particles: int, snapshots: int) -> None:
-    needed = memory_estimate(particles, snapshots)
+def _check_memory(particles: int, snapshots: int, dimension: int = 2) -> None:
+    needed = memory_estimate(particles, snapshots, dimension)
     available = available_memory()
     if available is not None and needed > available:
         raise InputError(f"{particles} particles need about {needed / 2**30:.3g} GiB of memory; "
@@ -239,7 +273,8 @@ def _check_steps_per_load(options: dict, preset) -> None:
 
     timestep = options["timestep"]
     material = preset.with_options(youngs_modulus=options["youngs_modulus"], friction=options["friction"],
-                                   restitution=options["restitution"])
+                                   restitution=options["restitution"], poisson_ratio=options.get("poisson_ratio"),
+                                   density=options.get("density"))
     if timestep is None:
         rmin = 0.5 * material.diameter * (1.0 - options["size_spread"])
         dt = options["safety_factor"] * rayleigh_timestep(rmin, material.density, material.youngs_modulus,
@@ -276,6 +311,21 @@ def validate_options(**options) -> dict:
     o = dict(options)
     preset = get_material(o["material"])
     o["material"] = preset.name
+    if isinstance(o.get("dimension"), str) and o["dimension"].strip() in ("2", "3"):
+        o["dimension"] = int(o["dimension"])
+    o["dimension"] = check_integer(o.get("dimension", 2), "dimension", minimum=2)
+    if o["dimension"] not in DIMENSIONS:
+        raise InputError(f"dimension must be 2 or 3, got {o['dimension']!r}", parameter="dimension")
+    if o.get("width_diameters") is None:
+        o["width_diameters"] = DEFAULT_WIDTH_DIAMETERS[o["dimension"]]
+    periodic = check_periodic(o.get("periodic"))
+    if o["dimension"] == 2 and any(periodic):
+        raise InputError("periodic side boundaries need dimension = 3", parameter="periodic")
+    o["periodic"] = "".join(a for a, p in zip("xy", periodic) if p) or "none"
+    o["settled_snapshot"] = check_boolean(o.get("settled_snapshot", False), "settled_snapshot")
+    if o["dimension"] == 2 and o.get("rolling_friction", 0.0):
+        raise InputError("rolling_friction needs dimension = 3 (the 2D kernels have none)",
+                         parameter="rolling_friction")
     o["loads"] = parse_loads(preset.loads if o["loads"] is None else o["loads"])
     o["particles"] = check_integer(o["particles"], "particles", minimum=1)
     o["seed"] = check_integer(o["seed"], "seed", minimum=0)
@@ -286,10 +336,14 @@ def validate_options(**options) -> dict:
             o[name] = check(name, o[name])
     if o["width_diameters"] == int(o["width_diameters"]):
         o["width_diameters"] = int(o["width_diameters"])
-    check_lattice_fits(o["lattice_spacing"], o["width_diameters"])
+    if o["dimension"] == 2:
+        check_lattice_fits(o["lattice_spacing"], o["width_diameters"])
+    elif o["lattice_spacing"] > o["width_diameters"]:
+        raise InputError(f"lattice_spacing {o['lattice_spacing']:g} leaves no site in a column "
+                         f"{o['width_diameters']:g} diameters wide", parameter="lattice_spacing")
     o["initial"] = check_initial(o["initial"])
     o["max_steps_per_load"] = check_integer(o["max_steps_per_load"], "max_steps_per_load", minimum=1)
     o["progress"] = check_boolean(o["progress"], "progress")
-    _check_memory(o["particles"], len(o["loads"]))
+    _check_memory(o["particles"], len(o["loads"]) + int(o["settled_snapshot"]), o["dimension"])
     _check_steps_per_load(o, preset)
     return o

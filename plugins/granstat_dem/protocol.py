@@ -44,7 +44,7 @@ from granstat_dem import _kernels as K
 from granstat_dem import balance
 
 __all__ = ["SimulationInterrupted", "ramp_load", "RAMP_INCREMENTS", "relax", "settle", "place_piston",
-           "load_step", "run_protocol"]
+           "static_snapshot", "settled_snapshot", "load_step", "run_protocol"]
 
 #: largest number of load increments of one ramp
 RAMP_INCREMENTS = 250
@@ -157,21 +157,9 @@ def place_piston(sim) -> None:
     sim.refresh_forces()
 
 
-def load_step(sim, load: float) -> dict:
-    """Apply ``load`` (N) on the piston (ramped over ``sim.load_ramp``), relax, and return the snapshot.
-
-    The snapshot (:func:`granstat_dem.snapshot.take_snapshot`) also records
-    ``converged`` and the static criterion's measures it reached.
-    """
-    from granstat_dem.snapshot import take_snapshot
-
-    if load < 0 or not math.isfinite(load):
-        raise InputError(f"loads must be finite and >= 0 N, got {load}", parameter="loads")
-    if sim.wall[K.W_PFREE] < 0.5:
-        sim.place_piston()
-    ramp_load(sim, float(load), sim.load_ramp)
-    info = relax(sim, f"load {load:g} N")
-    snap = take_snapshot(sim)
+def static_snapshot(sim, info: dict) -> dict:
+    """``sim.snapshot()`` with ``converged`` (from :func:`relax`'s ``info``) and the static criterion's measures."""
+    snap = sim.snapshot()
     snap["converged"] = (np.int8(info["converged"]), {"units": "1",
                                                       "long_name": "load step reached the static criterion"})
     snap["max_force_imbalance"] = (balance.max_force_imbalance(sim), {
@@ -183,8 +171,35 @@ def load_step(sim, load: float) -> dict:
     return snap
 
 
-def run_protocol(sim, loads, *, settle=True) -> list:
+def settled_snapshot(sim) -> dict:
+    """Settle ``sim`` (:func:`settle`) and return the snapshot of the settled pack, before any piston.
+
+    What a LAMMPS user writes after the settling run: the grains under their
+    own weight only (``applied_load`` 0, ``piston_position`` NaN).  The
+    snapshot taken at 0 N of :func:`load_step` carries the piston's weight.
+    """
+    return static_snapshot(sim, settle(sim))
+
+
+def load_step(sim, load: float) -> dict:
+    """Apply ``load`` (N) on the piston (ramped over ``sim.load_ramp``), relax, and return the snapshot.
+
+    The snapshot (``sim.snapshot()``: :func:`granstat_dem.snapshot.take_snapshot`
+    in 2D) also records ``converged`` and the static criterion's measures it
+    reached (:func:`static_snapshot`).
+    """
+    if load < 0 or not math.isfinite(load):
+        raise InputError(f"loads must be finite and >= 0 N, got {load}", parameter="loads")
+    if sim.wall[K.W_PFREE] < 0.5:
+        sim.place_piston()
+    ramp_load(sim, float(load), sim.load_ramp)
+    return static_snapshot(sim, relax(sim, f"load {load:g} N"))
+
+
+def run_protocol(sim, loads, *, settle=True, settled=False) -> list:
     """Settle, then one load step per entry of ``loads`` (N); returns the snapshots.
+
+    ``settled=True`` adds the snapshot of the settled pack first (:func:`settled_snapshot`).
 
     Ctrl-C (KeyboardInterrupt) stops the run: :class:`SimulationInterrupted`
     is raised carrying the snapshots finished so far.
@@ -193,7 +208,10 @@ def run_protocol(sim, loads, *, settle=True) -> list:
     try:
         if settle:
             sim.start_budget("settle")
-            sim.settle()
+            if settled:
+                snapshots.append(settled_snapshot(sim))
+            else:
+                sim.settle()
         for load in loads:
             sim.start_budget(f"load {float(load):g} N")
             snapshots.append(sim.load_step(float(load)))

@@ -431,9 +431,12 @@ class Simulation:
         """Apply ``load`` (N), relax, return the snapshot: :func:`~granstat_dem.protocol.load_step`."""
         return protocol.load_step(self, load)
 
-    def run_protocol(self, loads, *, settle=True) -> list:
-        """Settle, then one load step per load; the snapshots: :func:`~granstat_dem.protocol.run_protocol`."""
-        return protocol.run_protocol(self, loads, settle=settle)
+    def run_protocol(self, loads, *, settle=True, settled=False) -> list:
+        """Settle (``settled``: with a snapshot of the settled pack), then one load step per load; the snapshots.
+
+        :func:`~granstat_dem.protocol.run_protocol`.
+        """
+        return protocol.run_protocol(self, loads, settle=settle, settled=settled)
 
     # -- contacts and snapshots (granstat_dem.contacts, granstat_dem.snapshot) --
     def contacts(self) -> dict:
@@ -447,6 +450,10 @@ class Simulation:
     def contact_counts(self) -> np.ndarray:
         """(N,) number of contacts of each particle, walls included."""
         return contacts.contact_counts(self)
+
+    def contact_rows(self):
+        """``(i, j)``: 0-based rows of every contact, ``j = -1`` for a wall: :func:`granstat_dem.contacts.contact_rows`."""
+        return contacts.contact_rows(self)
 
     # -- the static criterion (granstat_dem.balance) -----------------------------
     @property

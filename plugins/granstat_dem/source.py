@@ -126,6 +126,29 @@ class DEMSource(ForceSource):
     available memory before anything is allocated.
     progress : bool
         tqdm progress bar per load step (default False).
+    dimension : {2, 3}
+        2 (default): the paper's one-particle-deep bed in the x-z plane; 3: spheres
+        in a rectangular column with four side walls (x = 0, L; y = 0, L) and a
+        bottom, gravity along -z (:mod:`granstat_dem.simulation3d`).  In 3D
+        ``initial="lattice"`` is a loose simple-cubic lattice with vacancies and
+        jitter, ``width_diameters`` (default 10) is the side of the square column,
+        the sphere piston is a square grid of spheres, and the walls are named
+        bottom, piston (top), left, right, front, back (ids -1, -2, -3, -4, -6, -7).
+    poisson_ratio, density : float, optional
+        The grains' Poisson ratio (1) and density (kg/m^3), overriding the preset;
+        a LAMMPS data file's per-atom density wins over ``density``.
+    settled_snapshot : bool
+        First snapshot of the settled pack before the piston is placed (as a
+        LAMMPS user takes it; default False: the first snapshot is that of the
+        first load, with the piston's weight on the pack).
+    periodic : {"none", "x", "y", "xy"}
+        3D: side boundaries that are periodic instead of walls (default none).
+    lattice_jitter : float
+        3D lattice: each centre moves by up to this fraction of the largest
+        diameter along each axis (at most half the gap between sites; default 0.05).
+    rolling_friction : float
+        3D: rolling-resistance coefficient mu_r (default 0: none, as LAMMPS's
+        scene; :mod:`granstat_dem._kernels.contact_law3d`).
     """
 
     name = "dem"
@@ -141,6 +164,8 @@ class DEMSource(ForceSource):
         "friction": "friction coefficient (overrides the preset)",
         "youngs_modulus": "Young's modulus in Pa",
         "relaxation": '"dynamics" or an accelerated quasi-static mode',
+        "dimension": "2 (a bed in the x-z plane) or 3 (a column of spheres)",
+        "settled_snapshot": "true: a first snapshot of the settled pack before the piston",
     }
 
     def __init__(
@@ -163,7 +188,7 @@ class DEMSource(ForceSource):
         vacancy_fraction: float = 0.1,
         size_spread: float = 0.0,
         initial_speed: float = 0.02,
-        width_diameters: float = 30,
+        width_diameters: float | None = None,
         piston_mass: float | None = None,
         local_damping: float = 0.3,
         max_time_per_load: float = 5.0,
@@ -177,6 +202,13 @@ class DEMSource(ForceSource):
         piston: str = "plate",
         load_ramp: float = 0.0,
         lattice_spacing: float = 1.0,
+        dimension: int = 2,
+        poisson_ratio: float | None = None,
+        density: float | None = None,
+        settled_snapshot: bool = False,
+        periodic: str = "none",
+        lattice_jitter: float = 0.05,
+        rolling_friction: float = 0.0,
     ):
         super().__init__(path, **validate_options(
             material=material, loads=loads, particles=particles, seed=seed, friction=friction,
@@ -188,19 +220,51 @@ class DEMSource(ForceSource):
             max_steps_per_load=max_steps_per_load, max_wall_time_per_load=max_wall_time_per_load,
             progress=progress, initial=initial, wall_youngs_modulus=wall_youngs_modulus,
             wall_poisson_ratio=wall_poisson_ratio, wall_friction=wall_friction, piston=piston,
-            load_ramp=load_ramp, lattice_spacing=lattice_spacing))
+            load_ramp=load_ramp, lattice_spacing=lattice_spacing, dimension=dimension, poisson_ratio=poisson_ratio,
+            density=density, settled_snapshot=settled_snapshot, periodic=periodic, lattice_jitter=lattice_jitter,
+            rolling_friction=rolling_friction))
+
+    def _material(self):
+        """The grains' material: the preset with the options' overrides."""
+        from granstat_dem.materials import get_material
+
+        o = self.options
+        return get_material(o["material"]).with_options(
+            youngs_modulus=o["youngs_modulus"], friction=o["friction"], restitution=o["restitution"],
+            poisson_ratio=o.get("poisson_ratio"), density=o.get("density"))
+
+    def _pack3d(self, material, wall):
+        """The 3D :class:`granstat_dem.pack3d.Pack3D` of the options."""
+        from granstat_dem.options import check_periodic
+        from granstat_dem.pack3d import Pack3D
+
+        o = self.options
+        periodic = check_periodic(o["periodic"])
+        common = dict(piston_mass=o["piston_mass"], wall_material=wall, piston=o["piston"])
+        if o["initial"] == "lattice":
+            return Pack3D.lattice(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
+                                  vacancy_fraction=o["vacancy_fraction"], size_spread=o["size_spread"],
+                                  lattice_spacing=o["lattice_spacing"], jitter=o["lattice_jitter"],
+                                  initial_speed=o["initial_speed"], periodic=periodic, **common)
+        if o["initial"] == "poured":
+            return Pack3D.poured(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
+                                 size_spread=o["size_spread"], periodic=periodic, **common)
+        from granstat_dem.initial3d import pack3d_from_state, read_lammps_data3d
+
+        state = read_lammps_data3d(o["initial"], periodic=periodic)
+        return pack3d_from_state(state, material, periodic=periodic, **common)
 
     def pack(self):
         """The :class:`granstat_dem.pack.Pack` the options describe: a lattice, a poured column or a file's state."""
-        from granstat_dem.materials import WALL_STEEL, get_material
+        from granstat_dem.materials import WALL_STEEL
         from granstat_dem.pack import Pack
 
         o = self.options
-        material = get_material(o["material"]).with_options(
-            youngs_modulus=o["youngs_modulus"], friction=o["friction"], restitution=o["restitution"]
-        )
+        material = self._material()
         wall = WALL_STEEL.with_options(youngs_modulus=o.get("wall_youngs_modulus"),
                                        poisson_ratio=o.get("wall_poisson_ratio"))
+        if o.get("dimension", 2) == 3:
+            return self._pack3d(material, wall)
         initial = o.get("initial", "lattice")
         piston = o.get("piston", "plate")
         if initial == "lattice":
@@ -227,10 +291,15 @@ class DEMSource(ForceSource):
         return pack_from_state(state, material, wall_material=wall, piston=piston, piston_mass=o["piston_mass"])
 
     def simulation(self):
-        """The configured :class:`granstat_dem.simulation.Simulation` (before any step)."""
+        """The configured :class:`granstat_dem.simulation.Simulation` (``Simulation3D`` in 3D; before any step)."""
         from granstat_dem.simulation import Simulation
 
         o = self.options
+        extra = {}
+        if o.get("dimension", 2) == 3:
+            from granstat_dem.simulation3d import Simulation3D as Simulation
+
+            extra["rolling_friction"] = o["rolling_friction"]
         sim = Simulation(
             self.pack(),
             tangential_damping=o["tangential_damping"],
@@ -244,6 +313,7 @@ class DEMSource(ForceSource):
             progress=o["progress"],
             wall_friction=o.get("wall_friction"),
             load_ramp=o.get("load_ramp", 0.0),
+            **extra,
         )
         sim.max_steps_per_load = o.get("max_steps_per_load", sim.max_steps_per_load)
         sim.max_wall_time_per_load = o.get("max_wall_time_per_load")
@@ -255,7 +325,7 @@ class DEMSource(ForceSource):
         sim = self.simulation()
         interrupted = False
         try:
-            snapshots = sim.run_protocol(self.options["loads"])
+            snapshots = sim.run_protocol(self.options["loads"], settled=self.options.get("settled_snapshot", False))
         except SimulationInterrupted as stop:
             snapshots = stop.snapshots
             interrupted = True
@@ -291,8 +361,14 @@ class DEMSource(ForceSource):
         sim = self.simulation()
         if state is None:
             sim.start_budget("settle")
-            sim.settle()
             start = 0
+            if self.options.get("settled_snapshot", False):
+                from granstat_dem.protocol import settled_snapshot
+
+                snapshot = settled_snapshot(sim)
+                yield (self._dataset(sim, [snapshot], sim.positions[-1:], False), {**sim.get_state(), "load_index": -1})
+            else:
+                sim.settle()
         else:
             state = dict(state)
             try:
@@ -314,6 +390,8 @@ class DEMSource(ForceSource):
 
         positions = np.stack(positions)
         pack = sim.pack
+        if positions.shape[-1] == 3:
+            return self._dataset3d(sim, snapshots, positions, interrupted)
         particles = {
             "particle_id": np.arange(1, pack.n_particles + 1),
             "radius": pack.radius,
@@ -344,3 +422,29 @@ class DEMSource(ForceSource):
         }
         return from_snapshots(snapshots, particles=particles, source=self.name,
                               source_options=self.options, attrs=attrs)
+
+    def _dataset3d(self, sim, snapshots, positions, interrupted):
+        """The dataset of a 3D run: positions x, y, z per snapshot, the column's geometry in the attributes."""
+        import numpy as np
+
+        from granstat.dataset import from_snapshots
+
+        pack = sim.pack
+        particles = {"particle_id": np.arange(1, pack.n_particles + 1), "radius": pack.radius, "mass": pack.mass,
+                     "x": positions[:, :, 0], "y": positions[:, :, 1], "z": positions[:, :, 2]}
+        mat = pack.material
+        attrs = {
+            "material": mat.name, "youngs_modulus": mat.youngs_modulus, "poisson_ratio": mat.poisson_ratio,
+            "density": mat.density, "friction": sim.friction, "restitution": sim.restitution,
+            "rolling_friction": sim.rolling_friction, "base_dt": sim.timestep,
+            "box_width": float(pack.box[0]), "box_depth": float(pack.box[1]),
+            "periodic": self.options.get("periodic", "none"), "piston_mass": pack.piston_mass, "piston": pack.piston,
+            "wall_youngs_modulus": pack.wall_material.youngs_modulus,
+            "wall_poisson_ratio": pack.wall_material.poisson_ratio, "wall_friction": sim.wall_friction,
+            "relaxation": sim.relaxation, "interrupted": int(interrupted), "dimension": 3,
+            "geometry": "spheres in a rectangular column (side walls x = 0, box_width and y = 0, box_depth unless "
+                        "periodic; bottom z = 0), gravity along -z",
+            "spatial_axes": "x y z",
+        }
+        return from_snapshots(snapshots, particles=particles, source=self.name, source_options=self.options,
+                              attrs=attrs)

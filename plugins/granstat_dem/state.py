@@ -54,7 +54,7 @@ def restore_state(sim, state: dict) -> None:
     """
     n = sim.pack.n_particles
     pos = state.get("pos")
-    if not isinstance(pos, np.ndarray) or pos.shape != (n, 2):
+    if not isinstance(pos, np.ndarray) or pos.shape != (n, sim.pos.shape[1]):
         raise InputError(f"the stored state does not match this scene ({n} particles)", parameter="particles")
     for name, value in state.items():
         if name in CONFIGURATION or name in _OLD_CONFIGURATION:
