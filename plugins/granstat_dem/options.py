@@ -204,7 +204,9 @@ def check_lattice_fits(lattice_spacing: float, width_diameters: float) -> None:
 
 
 def parse_loads(loads) -> list[float]:
-    """The load steps (N) as a non-empty list of finite floats >= 0 (a string: comma separated)."""
+    """The load steps (N) as a non-empty list of finite floats >= 0 (a string: comma separated; a number: one load)."""
+    if isinstance(loads, (int, float)) and not isinstance(loads, bool):
+        loads = [loads]  # ``--option loads=490`` arrives as a number
     if isinstance(loads, str):
         try:
             loads = [float(x) for x in loads.replace(";", ",").split(",") if x.strip()]
