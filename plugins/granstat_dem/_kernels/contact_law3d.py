@@ -159,17 +159,6 @@ def _clear(i, slot, tangential_wall, normal_wall):
 
 
 @njit(cache=True)
-def _flat_wall(i, slot, delta, nx, ny, nz, vwz, mass, vel, omega, radius, params, force, torque,
-               tangential_wall, normal_wall):
-    """A flat wall (R* = r_i, m* = m_i) when it overlaps particle i, else its history cleared; the force on i."""
-    if delta > 0.0:
-        return _body_contact(i, slot, delta, nx, ny, nz, vwz, radius[i], mass[i], vel, omega, radius, params,
-                             force, torque, tangential_wall, normal_wall)
-    _clear(i, slot, tangential_wall, normal_wall)
-    return 0.0, 0.0, 0.0
-
-
-@njit(cache=True)
 def _piston_spheres(i, pos, vel, omega, radius, mass, params, wall, piston_xy, piston_slot, force, torque,
                     tangential_wall, normal_wall):
     """Contacts of particle i with the piston's spheres; (their upward force on the piston (N), max relative overlap).
@@ -321,29 +310,44 @@ def compute_forces3d(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr
         z = pos[i, 2]
         if mask & 1:
             delta = r - (x - wall[W_LEFT])
-            _flat_wall(i, WALL_LEFT, delta, 1.0, 0.0, 0.0, 0.0, mass, vel, omega, radius, params, force, torque,
-                       tangential_wall, normal_wall)
-            rel_max = max(rel_max, 0.5 * delta / r)
+            if delta > 0.0:
+                _body_contact(i, WALL_LEFT, delta, 1.0, 0.0, 0.0, 0.0, r, mass[i], vel, omega, radius, params,
+                              force, torque, tangential_wall, normal_wall)
+                rel_max = max(rel_max, 0.5 * delta / r)
+            else:
+                _clear(i, WALL_LEFT, tangential_wall, normal_wall)
         if mask & 2:
             delta = r - (wall[W_RIGHT] - x)
-            _flat_wall(i, WALL_RIGHT, delta, -1.0, 0.0, 0.0, 0.0, mass, vel, omega, radius, params, force, torque,
-                       tangential_wall, normal_wall)
-            rel_max = max(rel_max, 0.5 * delta / r)
+            if delta > 0.0:
+                _body_contact(i, WALL_RIGHT, delta, -1.0, 0.0, 0.0, 0.0, r, mass[i], vel, omega, radius, params,
+                              force, torque, tangential_wall, normal_wall)
+                rel_max = max(rel_max, 0.5 * delta / r)
+            else:
+                _clear(i, WALL_RIGHT, tangential_wall, normal_wall)
         if mask & 16:
             delta = r - (y - wall[W_FRONT])
-            _flat_wall(i, WALL_FRONT, delta, 0.0, 1.0, 0.0, 0.0, mass, vel, omega, radius, params, force, torque,
-                       tangential_wall, normal_wall)
-            rel_max = max(rel_max, 0.5 * delta / r)
+            if delta > 0.0:
+                _body_contact(i, WALL_FRONT, delta, 0.0, 1.0, 0.0, 0.0, r, mass[i], vel, omega, radius, params,
+                              force, torque, tangential_wall, normal_wall)
+                rel_max = max(rel_max, 0.5 * delta / r)
+            else:
+                _clear(i, WALL_FRONT, tangential_wall, normal_wall)
         if mask & 32:
             delta = r - (wall[W_BACK] - y)
-            _flat_wall(i, WALL_BACK, delta, 0.0, -1.0, 0.0, 0.0, mass, vel, omega, radius, params, force, torque,
-                       tangential_wall, normal_wall)
-            rel_max = max(rel_max, 0.5 * delta / r)
+            if delta > 0.0:
+                _body_contact(i, WALL_BACK, delta, 0.0, -1.0, 0.0, 0.0, r, mass[i], vel, omega, radius, params,
+                              force, torque, tangential_wall, normal_wall)
+                rel_max = max(rel_max, 0.5 * delta / r)
+            else:
+                _clear(i, WALL_BACK, tangential_wall, normal_wall)
         if mask & 4:
             delta = r - (z - wall[W_BOTTOM])
-            _flat_wall(i, WALL_BOTTOM, delta, 0.0, 0.0, 1.0, 0.0, mass, vel, omega, radius, params, force,
-                       torque, tangential_wall, normal_wall)
-            rel_max = max(rel_max, 0.5 * delta / r)
+            if delta > 0.0:
+                _body_contact(i, WALL_BOTTOM, delta, 0.0, 0.0, 1.0, 0.0, r, mass[i], vel, omega, radius, params,
+                              force, torque, tangential_wall, normal_wall)
+                rel_max = max(rel_max, 0.5 * delta / r)
+            else:
+                _clear(i, WALL_BOTTOM, tangential_wall, normal_wall)
         if mask & 8:
             if piston_xy.shape[0] > 0:
                 fup, rel = _piston_spheres(i, pos, vel, omega, radius, mass, params, wall, piston_xy, piston_slot,
@@ -352,9 +356,12 @@ def compute_forces3d(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr
                 rel_max = max(rel_max, rel)
             else:
                 delta = r - (zp - z)
-                fx, fy, fz = _flat_wall(i, WALL_PISTON, delta, 0.0, 0.0, -1.0, vp, mass, vel, omega, radius,
-                                        params, force, torque, tangential_wall, normal_wall)
-                fpiston -= fz
-                rel_max = max(rel_max, 0.5 * delta / r)
+                if delta > 0.0:
+                    fx, fy, fz = _body_contact(i, WALL_PISTON, delta, 0.0, 0.0, -1.0, vp, r, mass[i], vel, omega,
+                                               radius, params, force, torque, tangential_wall, normal_wall)
+                    fpiston -= fz
+                    rel_max = max(rel_max, 0.5 * delta / r)
+                else:
+                    _clear(i, WALL_PISTON, tangential_wall, normal_wall)
     wall[W_PFORCE] = fpiston
     return rel_max
