@@ -95,7 +95,7 @@ def contact_rows(sim):
 def contact_counts(sim) -> np.ndarray:
     """(N,) number of contacts of each particle, walls included."""
     n = sim.pack.n_particles
-    i, j = contact_rows(sim)
+    i, j = sim.contact_rows()
     return np.bincount(i, minlength=n) + np.bincount(j[j >= 0], minlength=n)
 
 

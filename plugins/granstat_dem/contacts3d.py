@@ -6,7 +6,8 @@ read its arrays and change nothing), as :mod:`granstat_dem.contacts` in 2D:
 - :func:`overlapping_pairs`: the overlapping pairs of the neighbour list (minimum image);
 - :func:`wall_overlaps`: each particle's overlap with the flat walls, by history column;
 - :func:`piston_sphere_contacts`: the contacts with a sphere piston's grid;
-- :func:`contact_rows`, :func:`contact_counts`: who touches whom, walls included;
+- :func:`contact_rows`: who touches whom, walls included (``sim.contact_counts()`` counts them with
+  :func:`granstat_dem.contacts.contact_counts`);
 - :func:`elastic_energy`: the Hertz energy stored in all of them.
 """
 
@@ -17,7 +18,7 @@ import numpy as np
 from granstat_dem._kernels import layout3d as L
 
 __all__ = ["FLAT_WALL_SLOTS", "minimum_image", "overlapping_pairs", "wall_overlaps", "piston_sphere_contacts",
-           "contact_rows", "contact_counts", "elastic_energy"]
+           "contact_rows", "elastic_energy"]
 
 #: the flat walls' history columns and their unit normals into the particle (left, right, bottom, plate, front, back)
 FLAT_WALL_SLOTS = np.array([L.WALL_LEFT, L.WALL_RIGHT, L.WALL_BOTTOM, L.WALL_PISTON, L.WALL_FRONT, L.WALL_BACK])
@@ -89,13 +90,6 @@ def contact_rows(sim):
     rows, _ = np.nonzero(wall_overlaps(sim) > 0)
     rows = np.concatenate([rows, piston_sphere_contacts(sim)[0]])
     return np.concatenate([i, rows]), np.concatenate([j, np.full(rows.size, -1)])
-
-
-def contact_counts(sim) -> np.ndarray:
-    """(N,) number of contacts of each particle, walls included."""
-    n = sim.pack.n_particles
-    i, j = contact_rows(sim)
-    return np.bincount(i, minlength=n) + np.bincount(j[j >= 0], minlength=n)
 
 
 def elastic_energy(sim) -> float:

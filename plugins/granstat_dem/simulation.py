@@ -325,11 +325,7 @@ class Simulation:
             self._check_budget()
             self.limit_timestep()
             dt = self.params[K.P_DT]
-            status = K.run(nsteps - done, self.pos, self.vel, self.omega, self.force, self.torque,
-                           self.radius, self.mass, self.inv_mass, self.inv_inertia, self.params, self.wall,
-                           self.nbr_start, self.nbr_j, self.tangential_pair, self.normal_pair,
-                           self.tangential_wall, self.normal_wall, self.tmp_start, self.tmp_j, self.tmp_t,
-                           self.cell_head, self.cell_next, self.pos_ref, self.diag, self.piston_x)
+            status = self._run_kernel(nsteps - done)
             steps = int(self.diag[K.D_STEPS])
             done += steps
             self.step_count += steps
@@ -349,6 +345,13 @@ class Simulation:
             self._unstable(f"a kinetic energy of {ke:.3g} J, more than twice the {budget:.3g} J put in")
         self.last_ke = ke
         return ke_max
+
+    def _run_kernel(self, nsteps: int) -> int:
+        """The time loop's kernel on the state arrays (:func:`granstat_dem._kernels.run`): its status."""
+        return K.run(nsteps, self.pos, self.vel, self.omega, self.force, self.torque, self.radius, self.mass,
+                     self.inv_mass, self.inv_inertia, self.params, self.wall, self.nbr_start, self.nbr_j,
+                     self.tangential_pair, self.normal_pair, self.tangential_wall, self.normal_wall, self.tmp_start,
+                     self.tmp_j, self.tmp_t, self.cell_head, self.cell_next, self.pos_ref, self.diag, self.piston_x)
 
     # -- the budget of a load step (LAMMPS users know it as fix halt) ------
     #: steps one load step (or the settling) may take before the run is stopped; None: no bound

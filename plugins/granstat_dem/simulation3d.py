@@ -28,8 +28,6 @@ LAMMPS, whose ``fix halt`` sums the kinetic energy of all atoms, needs a quench.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from granstat.errors import InputError
@@ -221,35 +219,6 @@ class Simulation3D(Simulation):
                                   self.tmp_h, self.cell_head, self.cell_next, self.pos_ref, self.diag,
                                   self.piston_xy, self.piston_slot)
 
-    def advance(self, nsteps: int):
-        """Run ``nsteps`` steps; InputError (parameter='timestep') if the run blows up; the largest KE (J)."""
-        done = 0
-        ke_max = 0.0
-        while done < nsteps:
-            self._check_budget()
-            self.limit_timestep()
-            dt = self.params[L.P_DT]
-            status = self._run_kernel(nsteps - done)
-            steps = int(self.diag[L.D_STEPS])
-            done += steps
-            self.step_count += steps
-            self.time += steps * dt
-            self.max_overlap_seen = self.diag[L.D_OVERLAP_MAX]
-            self.rebuilds += int(self.diag[L.D_REBUILDS])
-            self.gravity_work += self.diag[L.D_GRAV_WORK]
-            ke_max = max(ke_max, self.diag[L.D_KE_MAX])
-            if status == L.UNSTABLE:
-                self._unstable(f"a relative overlap of {self.diag[L.D_OVERLAP_MAX]:.3g} "
-                               f"(bound {self.params[L.P_OVERLAP]:.3g}) or a non-finite energy")
-            if status == L.NEED_CAPACITY:
-                self.rebuild_neighbours()
-        budget = self.initial_energy + max(self.gravity_work, 0.0) + max(self.wall[L.W_PWORK], 0.0)
-        ke = self.diag[L.D_KE]
-        if not math.isfinite(ke) or ke > 2.0 * budget + 1e-300:
-            self._unstable(f"a kinetic energy of {ke:.3g} J, more than twice the {budget:.3g} J put in")
-        self.last_ke = ke
-        return ke_max
-
     # -- energies (J) ------------------------------------------------------------------
     def kinetic_energy(self) -> float:
         """Translational + rotational kinetic energy of the particles and the piston (J)."""
@@ -291,10 +260,6 @@ class Simulation3D(Simulation):
     def snapshot(self) -> dict:
         """The current state as a snapshot mapping: :func:`granstat_dem.snapshot3d.take_snapshot`."""
         return snapshot3d.take_snapshot(self)
-
-    def contact_counts(self) -> np.ndarray:
-        """(N,) number of contacts of each particle, walls included."""
-        return contacts3d.contact_counts(self)
 
     def net_forces(self) -> np.ndarray:
         """(N, 3) net force on each particle including gravity (N)."""

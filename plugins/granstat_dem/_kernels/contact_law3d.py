@@ -152,6 +152,7 @@ def _body_contact(i, slot, delta, nx, ny, nz, vwz, reff, meff, vel, omega, radiu
 
 @njit(cache=True, inline="always")
 def _clear(i, slot, tangential_wall, normal_wall):
+    """Particle i does not touch column ``slot``: its normal force and displacement become 0."""
     normal_wall[i, slot] = 0.0
     tangential_wall[i, slot, 0] = 0.0
     tangential_wall[i, slot, 1] = 0.0
@@ -252,9 +253,10 @@ def compute_forces3d(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr
                 tangential_pair[k, 2] = 0.0
                 continue
             dist = math.sqrt(rsq)
-            nx = dx / dist
-            ny = dy / dist
-            nz = dz / dist
+            inverse = 1.0 / dist
+            nx = dx * inverse
+            ny = dy * inverse
+            nz = dz * inverse
             delta = rsum - dist
             if delta / rsum > rel_max:
                 rel_max = delta / rsum
