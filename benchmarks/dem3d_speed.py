@@ -75,7 +75,7 @@ def lammps_speed(lmp, data, steps):
     return atoms * nsteps / cpu_seconds, cpu_seconds, seconds, atoms
 
 
-def granstat_simulation(data):
+def granstat_simulation(data, skin=0.1):
     """The Simulation3D of ``data`` with the LAMMPS scene's physics (no piston)."""
     from granstat_dem.initial3d import pack3d_from_state, read_lammps_data3d
     from granstat_dem.materials import Material
@@ -83,7 +83,7 @@ def granstat_simulation(data):
 
     grain = Material("grain", 2500.0, 1e9, 0.3, 0.3, 0.5, 0.01)
     pack = pack3d_from_state(read_lammps_data3d(data), grain, wall_material=grain)
-    return Simulation3D(pack, relaxation="dynamics", timestep=5e-6,
+    return Simulation3D(pack, relaxation="dynamics", timestep=5e-6, skin=skin,
                         walls=("left", "right", "front", "back", "bottom"))
 
 

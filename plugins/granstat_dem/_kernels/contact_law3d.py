@@ -64,12 +64,12 @@ def hertz_mindlin(nx, ny, nz, delta, vrx, vry, vrz, wrx, wry, wrz, reff, meff, e
     if dt > 0.0:
         rsht = hx * nx + hy * ny + hz * nz
         if abs(rsht) * kt > 1e-10 * fscrit:
-            shrmag = math.sqrt(hx * hx + hy * hy + hz * hz)
+            before = hx * hx + hy * hy + hz * hz
             hx -= rsht * nx
             hy -= rsht * ny
             hz -= rsht * nz
-            prjmag = math.sqrt(hx * hx + hy * hy + hz * hz)
-            scale = shrmag / prjmag if prjmag > 0.0 else 0.0
+            after = hx * hx + hy * hy + hz * hz
+            scale = math.sqrt(before / after) if after > 0.0 else 0.0
             hx *= scale
             hy *= scale
             hz *= scale
@@ -80,10 +80,10 @@ def hertz_mindlin(nx, ny, nz, delta, vrx, vry, vrz, wrx, wry, wrz, reff, meff, e
     fsx = -kt * hx - etat * vtx
     fsy = -kt * hy - etat * vty
     fsz = -kt * hz - etat * vtz
-    fs = math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz)
-    if fs > fscrit:
+    fs2 = fsx * fsx + fsy * fsy + fsz * fsz
+    if fs2 > fscrit * fscrit:
         if hx != 0.0 or hy != 0.0 or hz != 0.0:
-            ratio = fscrit / fs
+            ratio = fscrit / math.sqrt(fs2)
             fsx *= ratio
             fsy *= ratio
             fsz *= ratio
