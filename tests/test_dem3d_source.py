@@ -61,9 +61,9 @@ def test_the_scene_resumes_a_3d_member_bit_for_bit(small3d):
     src = gs.open_source("dem", settled_snapshot=True, **SMALL3D)
     steps = src.iter_steps()
     first, state = next(steps)
-    assert np.isnan(first["piston_position"].values[0])
+    assert first.sizes["snapshot"] == 2 and np.isnan(first["piston_position"].values[0])
     second, state = next(gs.open_source("dem", settled_snapshot=True, **SMALL3D).iter_steps(state))
-    sel = small3d["snapshot_index"].values == 1
+    sel = small3d["snapshot_index"].values == 2
     np.testing.assert_array_equal(second["normal_force"].values, small3d["normal_force"].values[sel])
 
 
@@ -143,3 +143,19 @@ def test_the_command_line_runs_3d(tmp_path):
     assert code == 0
     ds = gs.load_dataset(str(out))
     assert ds.sizes["snapshot"] == 2 and ds.attrs["spatial_axes"] == "x y z"
+
+
+@needs_jit
+def test_a_scene_runs_a_3d_column(tmp_path):
+    from granstat.scene import run_scene
+
+    scene = tmp_path / "column.toml"
+    scene.write_text('[scene]\nname = "column"\n\n[source]\nname = "dem"\ndimension = 3\nparticles = 20\n'
+                     'width_diameters = 3\nyoungs_modulus = 1e8\nloads = [2, 8]\nsettled_snapshot = true\n'
+                     'piston = "spheres"\nseed = [1, 2]\n\n[run]\nscheduler = "serial"\n\n'
+                     '[output]\ndir = "out"\ndataset = true\n')
+    summary = run_scene(scene, out=lambda text: None)
+    assert not summary.up_to_date
+    ds = gs.scene.open_results(scene).load()
+    assert ds.sizes["snapshot"] == 6 and ds.attrs.get("spatial_axes", "x y z") == "x y z"
+    assert run_scene(scene, out=lambda text: None).up_to_date

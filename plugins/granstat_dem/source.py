@@ -350,6 +350,9 @@ class DEMSource(ForceSource):
     def iter_steps(self, state=None):
         """Yield ``(one-snapshot dataset, state)`` per load step; ``state`` continues after its step.
 
+        With ``settled_snapshot`` the first dataset holds two snapshots: the settled pack's and the
+        first load's.
+
         ``iter_steps()`` settles the pack and runs the first load; ``iter_steps(state)`` with a
         yielded state continues with the next load, bit for bit as one uninterrupted
         :meth:`read` would.  A state is a dict of arrays and scalars
@@ -359,14 +362,14 @@ class DEMSource(ForceSource):
         """
         loads = self.options["loads"]
         sim = self.simulation()
+        settled = []
         if state is None:
             sim.start_budget("settle")
             start = 0
             if self.options.get("settled_snapshot", False):
                 from granstat_dem.protocol import settled_snapshot
 
-                snapshot = settled_snapshot(sim)
-                yield (self._dataset(sim, [snapshot], sim.positions[-1:], False), {**sim.get_state(), "load_index": -1})
+                settled = [settled_snapshot(sim)]  # goes with the first load's: one yield per load
             else:
                 sim.settle()
         else:
@@ -379,9 +382,10 @@ class DEMSource(ForceSource):
             start = previous + 1
         for index in range(start, len(loads)):
             sim.start_budget(f"load {loads[index]:g} N")
-            snapshot = sim.load_step(float(loads[index]))
-            yield (self._dataset(sim, [snapshot], sim.positions[-1:], False),
+            snapshots = settled + [sim.load_step(float(loads[index]))]
+            yield (self._dataset(sim, snapshots, sim.positions[-len(snapshots):], False),
                    {**sim.get_state(), "load_index": index})
+            settled = []
 
     def _dataset(self, sim, snapshots, positions, interrupted):
         import numpy as np
