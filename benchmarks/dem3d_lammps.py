@@ -118,7 +118,7 @@ def compare(args):
             for k in key:
                 s = table["snapshots"][k]
                 total = s["weight"] + (load + args.piston_weight if load > 0 else 0.0)
-                out.append((s["bottom_load"] / total, -s["side_friction_z"] / total))
+                out.append((s["bottom_load"] / total, s["side_friction_z"] / total))
             return np.array(out).mean(axis=0)
 
         gb, gside = shares(ours)
