@@ -159,3 +159,20 @@ def test_a_scene_runs_a_3d_column(tmp_path):
     ds = gs.scene.open_results(scene).load()
     assert ds.sizes["snapshot"] == 6 and ds.attrs.get("spatial_axes", "x y z") == "x y z"
     assert run_scene(scene, out=lambda text: None).up_to_date
+
+
+@needs_jit
+def test_2d_takes_poisson_ratio_density_and_a_settled_snapshot():
+    src = gs.open_source("dem", particles=30, width_diameters=8, youngs_modulus=1e8, poisson_ratio=0.25,
+                         density=2000.0, loads=[10.0], settled_snapshot=True)
+    pack = src.pack()
+    assert pack.material.poisson_ratio == 0.25 and pack.material.density == 2000.0
+    np.testing.assert_allclose(pack.mass, 2000.0 * 4.0 / 3.0 * np.pi * pack.radius**3)
+    ds = src.read()
+    assert ds.sizes["snapshot"] == 2 and list(ds["converged"].values) == [1, 1]
+    assert np.isnan(ds["piston_position"].values[0])
+    first = ds["particle_j"].values[ds["snapshot_index"].values == 0]
+    assert -2 not in set(first) and -2 in set(ds["particle_j"].values[ds["snapshot_index"].values == 1])
+    weight = float(ds["mass"].sum()) * 9.81
+    bottom = ds["normal_force"].values[(ds["snapshot_index"].values == 0) & (ds["particle_j"].values == -1)]
+    assert bottom.sum() <= weight * 1.0001  # the settled pack carries its weight only (side walls take a part)
