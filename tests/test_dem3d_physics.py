@@ -213,3 +213,26 @@ def test_sphere_piston_grid_and_walls_carry_ids_and_torque_balance():
     np.testing.assert_allclose(snap["force_x"][top].sum(), 0.0, atol=1e-9)
     assert snap["normal_force"][snap["particle_j"] == -1][0] == pytest.approx(
         1.0 + 0.01 * 9.81 + _sphere_mass(GRAIN, r) * 9.81, rel=1e-4)
+
+
+@needs_jit
+@pytest.mark.parametrize("rolling_friction", [0.0, 0.05])
+def test_a_rolling_sphere_rolls_for_ever_without_rolling_resistance(rolling_friction):
+    # rolling without slip on the floor at 0.1 m/s: no force acts, so without rolling resistance it keeps
+    # rolling; with mu_r the torque mu_r R* m g decelerates it at (5/7) mu_r g until it stops
+    r, speed = 0.005, 0.1
+    m = _sphere_mass(GRAIN, r)
+    e_star = materials.effective_youngs_modulus(1e9, 0.3, 1e9, 0.3)
+    rest = (3.0 * m * 9.81 / (4.0 * e_star * math.sqrt(r))) ** (2.0 / 3.0)
+    pack = _pack(GRAIN, [0.01, 0.05, r - rest], r, box=(10.0, 0.1))
+    pack.velocity = np.array([[speed, 0.0, 0.0]])
+    pack.omega = np.array([[0.0, speed / r, 0.0]])
+    sim = Simulation3D(pack, walls=("bottom",), relaxation="dynamics", timestep=2e-6,
+                       rolling_friction=rolling_friction)
+    sim.advance(25000)  # 0.05 s
+    if rolling_friction == 0.0:
+        assert sim.vel[0, 0] == pytest.approx(speed, rel=1e-3)
+    else:
+        assert sim.vel[0, 0] == pytest.approx(speed - 5.0 / 7.0 * rolling_friction * 9.81 * 0.05, rel=2e-2)
+        sim.advance(125000)  # 0.3 s: stopped at 0.1 / (0.35 m/s^2) = 0.286 s, and stays at rest
+        assert abs(sim.vel[0, 0]) < 1e-4 and abs(sim.omega[0, 1]) * r < 1e-4
