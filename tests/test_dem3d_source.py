@@ -176,3 +176,12 @@ def test_2d_takes_poisson_ratio_density_and_a_settled_snapshot():
     weight = float(ds["mass"].sum()) * 9.81
     bottom = ds["normal_force"].values[(ds["snapshot_index"].values == 0) & (ds["particle_j"].values == -1)]
     assert bottom.sum() <= weight * 1.0001  # the settled pack carries its weight only (side walls take a part)
+
+
+@needs_jit
+def test_janssen_counts_the_four_side_walls_of_a_3d_column(small3d):
+    j = gs.network.janssen(small3d)
+    np.testing.assert_allclose(j["balance_residual"].values, 0.0, atol=1e-3)
+    w = gs.network.walls(small3d)
+    four = sum(w.force_z.sel(wall=name) for name in ("left", "right", "front", "back")).values
+    np.testing.assert_allclose(j["side_wall_load"].values, four, rtol=1e-12)

@@ -166,12 +166,14 @@ def wall_profile(ds: xr.Dataset, wall: str = "left", *, bin_width: float = 2.0, 
     horizontal = [a for a in range(d) if a != up]
     dh = kernel_width(ds, bin_width, units)
     lo, hi = _wall_geometry(ds, axes)
-    side = wall in ("left", "right", "other")
+    side = wall in ("left", "right", "other", "front", "back")
     along = up if side else horizontal[0]
     if d == 2:
         length = 1.0
     elif wall_length is not None:
         length = float(wall_length)
+    elif wall in ("front", "back"):  # the front/back walls of a 3D column face y: their length runs along x
+        length = float(hi[horizontal[0]] - lo[horizontal[0]])
     else:  # left/right walls face x: their length runs along the other horizontal axis (y), as the bins of bottom/top
         length = float(hi[horizontal[-1]] - lo[horizontal[-1]])
     if not length > 0:
@@ -264,8 +266,9 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     else:
         cross = float(np.prod(widths))
     height = hi[up] - lo[up]
-    profiles = [wall_profile(ds, w, bin_width=bin_width, units=units) for w in SIDE_WALLS]
     walls_ds = walls(ds)
+    side_walls = SIDE_WALLS + tuple(w for w in ("front", "back") if w in walls_ds.wall.values)  # a 3D column's four
+    profiles = [wall_profile(ds, w, bin_width=bin_width, units=units) for w in side_walls]
     n_s = ds.granstat.n_snapshots
     names = ("saturation_length", "k_mu", "K", "mu", "top_stress")
     fit = {n: np.full(n_s, np.nan) for n in names}
@@ -278,7 +281,7 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     f_name = f"force_{axes[up]}"
     have_forces = f_name in walls_ds
     bottom = walls_ds[f_name].sel(wall="bottom").values if have_forces else np.full(n_s, np.nan)
-    side = (walls_ds[f_name].sel(wall=list(SIDE_WALLS)).sum("wall").values if have_forces
+    side = (walls_ds[f_name].sel(wall=list(side_walls)).sum("wall").values if have_forces
             else np.full(n_s, np.nan))
     piston = -walls_ds[f_name].sel(wall="top").values if have_forces else np.full(n_s, np.nan)
     applied = np.asarray(ds["applied_load"].values, dtype=float) if "applied_load" in ds.variables else None
