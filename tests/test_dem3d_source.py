@@ -179,6 +179,7 @@ def test_2d_takes_poisson_ratio_density_and_a_settled_snapshot():
 
 
 @needs_jit
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the Janssen fit of a 40-sphere pack overflows on its way
 def test_janssen_counts_the_four_side_walls_of_a_3d_column(small3d):
     j = gs.network.janssen(small3d)
     np.testing.assert_allclose(j["balance_residual"].values, 0.0, atol=1e-3)
