@@ -13,8 +13,6 @@ lazily (the values read when used), as the functions of the same names in
 xarray.
 """
 
-import warnings as _warnings
-
 from granstat import accessor as _accessor  # registers ds.granstat
 from granstat import dataset, datasets, sources, special, stats
 from granstat import models
@@ -59,24 +57,3 @@ __all__ = [
     "validate",
 ]
 
-
-def __getattr__(name: str):
-    """``granstat.open``: the deprecated name of :func:`load_dataset` (kept out of ``__all__``).
-
-    Reached only for names the module does not define, so ``from granstat
-    import *`` never shadows the built-in :func:`open`.
-    """
-    if name == "open":
-        return _deprecated_open
-    raise AttributeError(f"module 'granstat' has no attribute {name!r}")
-
-
-def _deprecated_open(path):
-    """Read a contact dataset into memory: deprecated, use :func:`granstat.load_dataset`."""
-    _warnings.warn(
-        "granstat.open is deprecated: use granstat.load_dataset (eager, as xarray.load_dataset) "
-        "or granstat.open_dataset (lazy, backed by the file)",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    return load_dataset(path)

@@ -254,12 +254,8 @@ def test_open_dataset_checks_the_structure_now_and_the_values_on_save(tmp_path):
         gs.open_dataset(tmp_path / "nope.nc")
 
 
-def test_open_is_the_deprecated_load_dataset_and_not_exported(tmp_path):
-    ds = _dataset([2])
-    gs.save(ds, tmp_path / "a.nc")
-    with pytest.warns(DeprecationWarning, match="load_dataset"):
-        back = gs.open(tmp_path / "a.nc")
-    xr.testing.assert_identical(back, ds)
+def test_open_is_not_a_name_of_granstat():
+    assert not hasattr(gs, "open")
     assert "open" not in gs.__all__ and {"load_dataset", "open_dataset"} <= set(gs.__all__)
     namespace = {}
     exec("from granstat import *", namespace)

@@ -132,44 +132,22 @@ def test_no_private_name_is_imported_across_modules():
                         f"{name} imports {alias.name} from {node.module}"
 
 
-# -- the old names still work, with a DeprecationWarning ----------------------------------------------------
+def test_the_old_names_are_gone():
+    import importlib
 
-
-def test_the_old_scene_module_names_warn_and_still_work():
-    from granstat_dem import scene
+    from granstat_dem import initial, packing
     from granstat_dem.simulation import Simulation
 
-    with pytest.warns(DeprecationWarning, match="granstat_dem.pack.Pack"):
-        assert scene.Scene is Pack
-    with pytest.warns(DeprecationWarning):
-        assert scene.Simulation is Simulation
-    with pytest.warns(DeprecationWarning):
-        assert tuple(scene.WALL_ID) == (-3, -4, -1, -2)
-    with pytest.raises(AttributeError):
-        scene.Nothing  # noqa: B018
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("granstat_dem.scene")
+    assert not hasattr(packing, "poured_scene") and not hasattr(initial, "scene_from_state")
+    assert not hasattr(Simulation, "scene")
 
 
-def test_the_old_builder_names_warn_and_build_the_same_pack():
-    from granstat_dem.initial import InitialState, pack_from_state, scene_from_state
-    from granstat_dem.packing import poured_scene
-
-    with pytest.warns(DeprecationWarning, match="Pack.poured"):
-        old = poured_scene(materials.STEEL, 12, seed=2, width_diameters=6)
-    np.testing.assert_array_equal(old.position, Pack.poured(materials.STEEL, 12, seed=2, width_diameters=6).position)
-    state = InitialState(position=old.position, radius=old.radius, mass=old.mass, width=old.width, velocity=None,
-                         omega=None, ids=np.arange(1, 13), source="test")
-    with pytest.warns(DeprecationWarning, match="pack_from_state"):
-        assert scene_from_state(state, materials.STEEL).piston_mass == pack_from_state(state, materials.STEEL).piston_mass
-
-
-def test_simulation_scene_attribute_is_the_pack_with_a_warning():
+def test_simulation_keeps_its_pack_out_of_the_state():
     from granstat_dem.simulation import Simulation
 
     pack = Pack.hexagonal(materials.STEEL, 10, seed=1, width_diameters=6)
     sim = Simulation(pack)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        assert sim.pack is pack
-    with pytest.warns(DeprecationWarning):
-        assert sim.scene is pack
+    assert sim.pack is pack
     assert "pack" not in sim.get_state() and "scene" not in sim.get_state()

@@ -2,7 +2,6 @@
 
 import importlib
 import json
-import sys
 import warnings
 
 import numpy as np
@@ -16,11 +15,9 @@ def _result(**kw):
     return FitResult("q", "mle", {"k": 2.0}, {"k": 0.1}, ("k",), 100, loglik=-50.0, success=True, **kw)
 
 
-def test_nvarys_is_the_number_of_free_parameters_and_nfree_is_deprecated():
+def test_nvarys_is_the_number_of_free_parameters():
     result = _result()
     assert result.nvarys == 1
-    with pytest.warns(FutureWarning, match="nvarys"):
-        assert result.nfree == 1
     obj = result.as_json()
     assert obj["nvarys"] == 1 and "nfree" not in obj
     json.dumps(obj)
@@ -36,11 +33,9 @@ def test_the_table_and_the_dataset_carry_nvarys():
     assert [o["nvarys"] for o in report.to_json()] == [1, 1]
 
 
-def test_the_old_module_still_imports_with_a_deprecation_warning():
-    sys.modules.pop("granstat.fitting.core", None)
-    with pytest.warns(DeprecationWarning, match="granstat.fitting.core is deprecated"):
-        core = importlib.import_module("granstat.fitting.core")
-    assert core.fit_sample is gs.fitting.fit_sample and core.FitResult is FitResult
+def test_the_old_module_is_gone():
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("granstat.fitting.core")
 
 
 def test_the_public_maximizer_and_failed_result():

@@ -43,11 +43,8 @@ def test_models_and_sources_are_listed_the_same_way():
         gs.models.get(model, prefix="b_")
 
 
-def test_available_models_is_deprecated_but_works():
-    with pytest.warns(DeprecationWarning, match="available_models"):
-        classes = gs.models.available_models()
-    assert list(classes) == gs.models.available()
-    assert classes["q"] is gs.models.get_model("q")
+def test_available_models_is_gone():
+    assert not hasattr(gs.models, "available_models")
 
 
 def test_lookup_accepts_names_classes_and_instances():

@@ -7,14 +7,12 @@ scalar-objective statistics), with k free parameters and n observations:
 
 (lower is better for both; n is the number of forces of an MLE fit, the sum of
 the counts of a binned one).  k is :attr:`FitResult.nvarys`, lmfit's name
-(lmfit's ``nfree`` is the degrees of freedom n - k, so granstat's old
-``nfree`` is kept only as a deprecated alias).
+(lmfit's ``nfree`` is the degrees of freedom n - k).
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -72,14 +70,6 @@ class FitResult:
     def nvarys(self) -> int:
         """k, the number of free (varied) parameters, lmfit's ``nvarys``; AIC = 2k - 2 ln L."""
         return len(self.free)
-
-    @property
-    def nfree(self) -> int:
-        """Deprecated name of :attr:`nvarys` (lmfit's ``nfree`` is the degrees of freedom n - k)."""
-        warnings.warn("FitResult.nfree is deprecated: it is the number of free parameters, which lmfit calls "
-                      "nvarys (lmfit's nfree is the degrees of freedom); use FitResult.nvarys", FutureWarning,
-                      stacklevel=2)
-        return self.nvarys
 
     def as_json(self) -> dict:
         """The ``granstat fit --format json`` object (the keys docs/fitting.md lists, then extras)."""

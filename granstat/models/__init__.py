@@ -33,7 +33,6 @@ from granstat.models.registry import (
     BUILTIN_MODELS,
     PAPER_MODELS,
     available,
-    available_models,
     broken,
     get,
     get_model,
@@ -42,4 +41,4 @@ from granstat.models.registry import (
 )
 
 __all__ = ["ForceModel", "Fittable", "FittingHooks", "mean_one", "BUILTIN_MODELS", "PAPER_MODELS", "available",
-           "available_models", "broken", "get", "get_model", "names", "refresh"]
+           "broken", "get", "get_model", "names", "refresh"]

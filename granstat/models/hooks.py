@@ -246,14 +246,6 @@ class FittingHooks:
         where the model has one, else 1 (override: Mueth's 1/d).  The numerical CDF works in f/s."""
         return float(values.get("scale", 1.0))
 
-    def _scale_of(self, values: dict[str, float]) -> float:
-        """Deprecated spelling of :meth:`scale_of` (kept for callers written before it was public)."""
-        import warnings
-
-        warnings.warn("ForceModel._scale_of is deprecated; use ForceModel.scale_of", DeprecationWarning,
-                      stacklevel=2)
-        return self.scale_of(values)
-
     def tail_index(self, values: dict[str, float]) -> float:
         """The order r of the power-law tail P(f) ~ f^-(1+r): moments E f^m exist only for m < r.
 

@@ -18,8 +18,7 @@ The listing follows the pattern of :mod:`granstat.sources` (see
 :mod:`granstat._plugins`): :func:`available` lists the names, :func:`broken`
 the unusable ones, :func:`get_model` gives the class and :func:`get` an
 instance.  :func:`names` is :func:`available` under the name scripts have
-used from the start; ``available_models()`` (a name -> class dict) is
-deprecated.
+used from the start.
 """
 
 from __future__ import annotations
@@ -27,7 +26,6 @@ from __future__ import annotations
 import functools
 import importlib
 import inspect
-import warnings
 from typing import Any
 
 from granstat._plugins import load_group, missing_modules, missing_modules_message
@@ -35,7 +33,7 @@ from granstat.errors import InputError
 from granstat.models.base import ForceModel
 
 __all__ = ["GROUP", "BUILTIN_MODELS", "PAPER_MODELS", "available", "names", "get", "get_model",
-           "available_models", "broken", "refresh"]
+           "broken", "refresh"]
 
 GROUP = "granstat.models"
 
@@ -174,19 +172,3 @@ def get(model: str | type[ForceModel] | ForceModel, **options: Any) -> ForceMode
                              f"name or a class", parameter=sorted(options)[0])
         return model
     return get_model(model)(**options)
-
-
-def available_models() -> dict[str, type[ForceModel]]:
-    """Deprecated: name -> model class for every usable model.
-
-    Use ``{name: get_model(name) for name in available()}``; this dict goes in the next release.
-    """
-    warnings.warn("granstat.models.available_models() is deprecated; use available() for the names and "
-                  "get_model(name) for a class", DeprecationWarning, stacklevel=2)
-    out = {}
-    for name in available():
-        try:
-            out[name] = _load_class(name)
-        except InputError:
-            continue
-    return out

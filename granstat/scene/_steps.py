@@ -310,8 +310,6 @@ def _table(step: Step, store: Store) -> str:
     frames = []
     for member, path in zip(members, step.context["tables"]):
         frame = pd.read_csv(store.path(path))
-        if "nfree" in frame.columns and "nvarys" not in frame.columns:  # a member table written before the rename
-            frame = frame.rename(columns={"nfree": "nvarys"})
         extra = {"member": member["label"], **{k: v for k, v in member["coords"].items()}}
         for position, (key, value) in enumerate(extra.items()):
             column = key if key not in frame.columns else f"sweep_{key}"

@@ -265,11 +265,3 @@ def pack_from_state(state: InitialState, material, *, wall_material=None, piston
                 wall_material=wall_material or WALL_STEEL, piston_mass=float(piston_mass),
                 velocity=state.velocity, piston=piston, omega=state.omega)
 
-
-def scene_from_state(*args, **kwargs):
-    """Deprecated name of :func:`pack_from_state`."""
-    import warnings
-
-    warnings.warn("granstat_dem.initial.scene_from_state is deprecated; use pack_from_state", DeprecationWarning,
-                  stacklevel=2)
-    return pack_from_state(*args, **kwargs)

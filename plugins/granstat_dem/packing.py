@@ -129,13 +129,3 @@ def poured_positions(width: float, radius: np.ndarray, rng, *, fraction: float =
         count += 1
     return placed
 
-
-def poured_scene(*args, **kwargs):
-    """Deprecated: :meth:`granstat_dem.pack.Pack.poured`."""
-    import warnings
-
-    from granstat_dem.pack import Pack
-
-    warnings.warn("granstat_dem.packing.poured_scene is deprecated; use granstat_dem.pack.Pack.poured",
-                  DeprecationWarning, stacklevel=2)
-    return Pack.poured(*args, **kwargs)

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 
 import numpy as np
 
@@ -250,12 +249,6 @@ class Simulation:
         self.rebuild_neighbours()
         self.max_overlap_seen = self.compute_forces()
         self.initial_energy = self.kinetic_energy() + self.elastic_energy()
-
-    @property
-    def scene(self) -> Pack:
-        """Deprecated name of :attr:`pack`."""
-        warnings.warn("Simulation.scene is deprecated; use Simulation.pack", DeprecationWarning, stacklevel=2)
-        return self.pack
 
     # -- state arrays and the neighbour list --------------------------------
     def _allocate_pairs(self, capacity, keep=0):
