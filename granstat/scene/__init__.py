@@ -144,8 +144,13 @@ lazily (dask-backed arrays) for sweeps larger than memory.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
+import xarray as xr
+
+from granstat.dataset import load_dataset
+from granstat.errors import InputError
 from granstat.scene._combine import select
 from granstat.scene._post import PostStepFailed
 from granstat.scene._run import RunSummary, plan, run
@@ -176,10 +181,6 @@ def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None 
     demand, so a sweep larger than memory can be analysed piece by piece;
     ``chunks=None`` loads it into memory (like :func:`granstat.load_dataset`).
     """
-    import xarray as xr
-
-    from granstat.dataset import load_dataset
-
     if isinstance(where, Scene):
         folder = where.output.dir
     else:
@@ -188,9 +189,6 @@ def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None 
     path = os.path.join(folder, "dataset.nc")
     if chunks is None:
         return load_dataset(path)
-    import importlib.util
-
-    from granstat.errors import InputError
 
     if not os.path.exists(path):
         raise InputError("no combined dataset: run the scene first (granstat run)", file=path)

@@ -12,6 +12,14 @@ from __future__ import annotations
 
 import os
 
+from matplotlib.figure import Figure
+
+from granstat import network
+from granstat.dataset import NETCDF_LOCK
+from granstat.plot import save_figure
+from granstat.plot_style import style_context
+from granstat.scene._store import atomic_path
+
 
 def _output(step, store, suffix):
     for path in step.outputs:
@@ -22,14 +30,6 @@ def _output(step, store, suffix):
 
 def chains_and_fields(step, store, ds) -> str:
     """Write what ``step.params['chains']`` / ``['fields']`` ask for; returns a note for the run's log."""
-    from matplotlib.figure import Figure
-
-    from granstat import network
-    from granstat.dataset import NETCDF_LOCK
-    from granstat.plot import save_figure
-    from granstat.plot_style import style_context
-    from granstat.scene._store import atomic_path
-
     params = step.params
     label = os.path.splitext(os.path.basename(step.outputs[0]))[0]
     fmt = params["format"]

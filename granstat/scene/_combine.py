@@ -31,7 +31,8 @@ import numpy as np
 import xarray as xr
 
 from granstat._version import __version__
-from granstat.dataset import to_jsonable
+from granstat.dataset import snapshot_offsets, to_jsonable, validate
+from granstat.errors import InputError
 
 __all__ = ["combine_members", "select", "COORD_ATTRS"]
 
@@ -102,8 +103,6 @@ def combine_members(
     scene: str = "",
 ) -> xr.Dataset:
     """One contact dataset from the members' datasets (see the module docstring)."""
-    from granstat.dataset import validate
-
     if not datasets:
         raise ValueError("no datasets to combine")
     n_snapshots = [int(ds.sizes.get("snapshot", 0)) for ds in datasets]
@@ -206,9 +205,6 @@ def select(ds: xr.Dataset, **coords) -> xr.Dataset:
     values per coordinate (``member``, ``member_snapshot``, ``seed``, ...).
     Contacts follow their snapshots (CF ragged layout kept).
     """
-    from granstat.dataset import snapshot_offsets
-    from granstat.errors import InputError
-
     keep = np.ones(int(ds.sizes.get("snapshot", 0)), dtype=bool)
     for name, wanted in coords.items():
         if name not in ds.variables or ds[name].dims != ("snapshot",):

@@ -31,6 +31,7 @@ from typing import Any
 from granstat.errors import InputError
 from granstat.scene._checks import Checker, resolve_path
 from granstat.scene._source_options import expects_list, is_file_option
+from granstat.sources import open_source
 
 __all__ = ["Member", "DraftMember", "is_sweep", "format_value", "label_part", "varying_case_keys",
            "expand_cases", "swept_coordinates", "build_members", "validate_member"]
@@ -243,8 +244,6 @@ def build_members(check: Checker, cls, drafts: list[DraftMember], name: str, bas
 
 def validate_member(check: Checker, cls, options: dict, origin: dict) -> None:
     """Construct the member's source from ``options``; its refusal names the key (and line) it came from."""
-    from granstat.sources import open_source
-
     options = dict(options)
     path = options.pop("path", None)
     if cls.requires_path and path is None:

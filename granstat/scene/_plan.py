@@ -14,7 +14,7 @@ import sys
 
 from granstat._version import __version__
 from granstat.scene._post import post_steps, relative_path
-from granstat.scene._spec import FILE_OPTIONS, Scene, is_file_option
+from granstat.scene._spec import FILE_OPTIONS, Scene, is_file_option, label_part
 from granstat.scene._store import META_DIR, Step, digest, file_digest
 
 __all__ = ["plan", "source_identity", "fit_params", "figure_params", "figure_hash_params", "portable", "pool_groups"]
@@ -225,8 +225,6 @@ def portable(options: dict, base: str, cls=None) -> dict:
 
 def pool_groups(scene: Scene) -> dict[str, tuple[dict, list[str]]]:
     """Members that differ only in the pooled coordinates: group label -> (shared coords, member labels)."""
-    from granstat.scene._spec import label_part
-
     groups: dict[str, tuple[dict, list[str]]] = {}
     for member in scene.members:
         coords = {k: v for k, v in member.coords.items() if k not in scene.fit.pool}

@@ -6,6 +6,9 @@ from __future__ import annotations
 import json
 import os
 
+import numpy as np
+
+from granstat.dataset import CONTACT_VARIABLES, from_snapshots, load_dataset, save
 from granstat.errors import InputError
 from granstat.scene._store import Step, Store
 
@@ -25,10 +28,6 @@ def pool(step: Step, store: Store) -> str:
     (wall contacts left out with ``exclude_walls``).  ``"pooled"``: the raw forces, all members
     divided by the pooled mean.
     """
-    import numpy as np
-
-    from granstat.dataset import CONTACT_VARIABLES, from_snapshots, load_dataset, save
-
     datasets = [load_dataset(store.path(p)) for p in step.context["datasets"]]
     members = step.params["members"]
     counts = {int(ds.sizes.get("snapshot", 0)) for ds in datasets}

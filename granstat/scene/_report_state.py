@@ -12,7 +12,11 @@ from __future__ import annotations
 import dataclasses
 import json
 
+import numpy as np
+
+from granstat.dataset import load_dataset
 from granstat.errors import InputError
+from granstat.fitting import FitReport, FitResult, fit
 from granstat.scene._state import load_state
 from granstat.scene._store import Step, Store
 
@@ -21,15 +25,11 @@ __all__ = ["fit_report", "state_jsonable", "report_state", "unjson", "report_fro
 
 def fit_report(ds, params: dict):
     """``granstat.fit`` of ``ds`` with a fit step's parameters (``models``, ``method``, ``options``)."""
-    from granstat.fitting import fit
-
     return fit(ds, models=params["models"], method=params["method"], **params["options"])
 
 
 def state_jsonable(value):
     """``value`` as JSON types: arrays as ``{"__array__": list}``, NumPy scalars as Python ones, others by repr."""
-    import numpy as np
-
     if isinstance(value, dict):
         return {str(k): state_jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -45,8 +45,6 @@ def state_jsonable(value):
 
 def report_state(report) -> dict:
     """A fit report as JSON (results, attrs) and arrays (the fitted data), for :func:`save_state`."""
-    import numpy as np
-
     results = [state_jsonable(dataclasses.asdict(r)) for r in report.results]
     state = {"results": json.dumps(results), "attrs": json.dumps(state_jsonable(report.attrs))}
     entries = {}
@@ -66,8 +64,6 @@ def report_state(report) -> dict:
 
 def unjson(value):
     """The inverse of :func:`state_jsonable` for what it can invert: ``{"__array__": list}`` -> float64 array."""
-    import numpy as np
-
     if isinstance(value, dict):
         if set(value) == {"__array__"}:
             return np.asarray(value["__array__"], dtype=np.float64)
@@ -79,8 +75,6 @@ def unjson(value):
 
 def report_from_state(state: dict):
     """The :class:`~granstat.fitting.FitReport` that :func:`report_state` stored (unknown result fields dropped)."""
-    from granstat.fitting import FitReport, FitResult
-
     fields = {f.name for f in dataclasses.fields(FitResult)}
     results = []
     for item in json.loads(state["results"]):
@@ -99,7 +93,5 @@ def load_report(step: Step, store: Store):
     try:
         return report_from_state(load_state(store.path(step.context["report"])))
     except (InputError, KeyError, TypeError, ValueError):
-        from granstat.dataset import load_dataset
-
         ds = load_dataset(store.path(step.context["dataset"]))
         return fit_report(ds, step.context["fit_params"])

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import importlib.util
+import logging
 import os
+import socket
 import time
 import uuid
 from collections.abc import Callable
@@ -14,6 +17,7 @@ from granstat.errors import InputError
 from granstat.scene._plan import plan
 from granstat.scene._post import PostStepFailed
 from granstat.scene._spec import Scene
+from granstat.scene._steps import execute
 from granstat.scene._store import META_DIR, Step, Store
 
 __all__ = ["plan", "run", "RunSummary"]
@@ -92,8 +96,6 @@ def run(
     workers = workers if workers is not None else scene.run.workers
     heavy = [s for s in to_run if s.kind in HEAVY_KINDS]
     if scheduler is None:
-        import importlib.util
-
         independent = len({s.id.split("/")[1] for s in heavy})
         parallel = independent >= 2 and len(scene.members) >= 2
         if parallel and importlib.util.find_spec("distributed") is None:
@@ -162,8 +164,6 @@ def run(
 @contextlib.contextmanager
 def _lock(root: str):
     """One ``granstat run`` at a time per output folder (``DIR/.granstat/lock`` holds host and pid)."""
-    import socket
-
     folder = os.path.join(root, META_DIR)
     os.makedirs(folder, exist_ok=True)
     path = os.path.join(folder, "lock")
@@ -206,16 +206,12 @@ def _alive(pid: int) -> bool:
 
 
 def _run_serial(to_run: list[Step], root: str, done) -> None:
-    from granstat.scene._steps import execute
-
     for step in to_run:
         done(execute(step, root))
 
 
 def _run_post(post: list[Step], root: str, done, failed: dict[str, str], say) -> None:
     """Run the post steps in this process, one after the other; a failure is printed and kept in ``failed``."""
-    from granstat.scene._steps import execute
-
     for step in post:
         try:
             done(execute(step, root))
@@ -234,8 +230,6 @@ def _client_for(scheduler: str, workers: int | None, scene: Scene, n_tasks: int)
             parameter="scheduler",
         ) from None
     if scheduler == "local":
-        import logging
-
         n_workers = workers or _default_workers(n_tasks)
         cluster = LocalCluster(
             n_workers=n_workers,
@@ -256,8 +250,6 @@ def _client_for(scheduler: str, workers: int | None, scene: Scene, n_tasks: int)
 def _run_dask(to_run: list[Step], root: str, done, prepared, say) -> str:
     """Run the steps on the client of :func:`_client_for` (``prepared``), which it closes."""
     from distributed import as_completed
-
-    from granstat.scene._steps import execute
 
     client, cluster, description = prepared
     say(f"running on {description}")

@@ -13,7 +13,13 @@ import inspect
 import os
 from typing import Any
 
+from granstat import models
 from granstat.errors import InputError
+from granstat.fitting import fit
+from granstat.fitting.api import check_fit_options
+from granstat.network.fields import KERNELS
+from granstat.plot import MAX_DPI
+from granstat.plot_style import STYLES, check_style
 from granstat.scene._checks import Checker, resolve_path
 
 __all__ = ["RUN_KEYS", "TABLE_FORMATS", "FIGURE_FORMATS", "FIGURE_KEYS", "FIT_METHODS", "POOL_NORMALIZATIONS",
@@ -133,15 +139,10 @@ def read_fit(check: Checker, table) -> FitSpec:
                 raise check.error(f"granstat.fitting has no option {key!r}; its options are: {', '.join(accepted)}",
                                   path + ("options", key), parameter=key)
     try:
-        from granstat.fitting.api import check_fit_options
-    except ImportError:
-        check_fit_options = None
-    if check_fit_options is not None:
-        try:
-            check_fit_options(method=method, **options)
-        except InputError as error:
-            where = path + ("options", error.parameter) if error.parameter in options else path + ("options",)
-            raise check.error(error.message, where, parameter=error.parameter) from None
+        check_fit_options(method=method, **options)
+    except InputError as error:
+        where = path + ("options", error.parameter) if error.parameter in options else path + ("options",)
+        raise check.error(error.message, where, parameter=error.parameter) from None
     pool = table.get("pool", [])
     if isinstance(pool, str):
         pool = [pool]
@@ -183,7 +184,6 @@ def _read_fields(check: Checker, table, path) -> tuple | None:
     if table is True:
         table = {}
     check.table(table, path, ("kernel", "width"))
-    from granstat.network.fields import KERNELS
 
     kernel = check.typed(table, path, "kernel", str, "gaussian", "a kernel name")
     if kernel not in KERNELS:
@@ -194,22 +194,13 @@ def _read_fields(check: Checker, table, path) -> tuple | None:
     return (kernel, float(width))
 
 
-def _fit_options() -> list[str] | None:
-    try:
-        from granstat.fitting import fit
-    except ImportError:
-        return None
+def _fit_options() -> list[str]:
     parameters = inspect.signature(fit).parameters
     return [n for n, p in parameters.items() if p.kind == p.KEYWORD_ONLY and n not in ("models", "method")]
 
 
-def _model_names() -> list[str] | None:
-    try:
-        from granstat import models
-    except ImportError:
-        return None
-    names = getattr(models, "names", None)
-    return list(names()) if callable(names) else None
+def _model_names() -> list[str]:
+    return list(models.names())
 
 
 def read_output(check: Checker, table, base: str, has_fit: bool) -> OutputSpec:
@@ -249,7 +240,6 @@ def read_output(check: Checker, table, base: str, has_fit: bool) -> OutputSpec:
         if not has_fit:
             raise check.error("figures show the fits: they need a [fit] table", path + ("figures",))
     dpi = check.typed(table, path, "dpi", int, 150, "a whole number")
-    from granstat.plot import MAX_DPI
 
     if dpi < 10 or dpi > MAX_DPI:
         raise check.error(f"must be between 10 and {MAX_DPI}, got {dpi}", path + ("dpi",))
@@ -268,7 +258,6 @@ def _read_figure_style(check: Checker, table: dict, path: tuple, base: str) -> s
     style = table["style"]
     if not isinstance(style, str) or not style:
         raise check.error(f"must be a style name or a .mplstyle file, got {style!r}", path + ("style",))
-    from granstat.plot_style import STYLES, check_style
 
     if style not in STYLES and (style.endswith(".mplstyle") or os.path.sep in style):
         style = resolve_path(style, base)

@@ -14,6 +14,7 @@ import importlib
 import inspect
 import re
 
+from granstat import sources
 from granstat.errors import InputError
 
 __all__ = ["FILE_OPTIONS", "LIST_OPTIONS", "is_file_option", "expects_list", "steps_option", "resolve_source_class"]
@@ -70,8 +71,6 @@ def expects_list(cls, option: str) -> bool:
 
 def resolve_source_class(name: str):
     """A registered source name, or ``"package.module:Class"`` for an unregistered class."""
-    from granstat import sources
-
     if ":" in name:
         module_name, _, attribute = name.partition(":")
         if not module_name.strip() or not attribute.strip() or module_name.startswith("."):

@@ -48,6 +48,7 @@ from granstat.scene._sections import (
 )
 from granstat.scene._post import read_post
 from granstat.scene._toml import LineMap, parse
+from granstat.sources.reading import reading
 
 __all__ = ["Scene", "Member", "FitSpec", "NetworkSpec", "OutputSpec", "RunSpec", "read_scene", "FILE_OPTIONS",
            "LIST_OPTIONS", "is_file_option", "expects_list", "label_part", "resolve_source_class"]
@@ -92,8 +93,6 @@ def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None
             raise InputError("read_scene needs a path or text")
         if not os.path.exists(file):
             raise InputError("no such scene file", file=file)
-        from granstat.sources.reading import reading
-
         with reading(file), open(file, encoding="utf-8") as handle:
             text = handle.read()
     data, lines = parse(text, file)

@@ -42,16 +42,30 @@ Kinds (outputs relative to the output folder ``DIR``):
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import os
 import time
 from typing import Any
 
+import matplotlib as mpl
+import numpy as np
+import pandas as pd
+import xarray as xr
+from matplotlib.figure import Figure
+
+from granstat import network
+from granstat.dataset import NETCDF_LOCK, load_dataset, save
 from granstat.errors import InputError
+from granstat.plot import force_network, rose, save_figure
+from granstat.plot_style import style_context
+from granstat.scene._chain_steps import chains_and_fields
+from granstat.scene._combine import combine_members
 from granstat.scene._pool_step import pool
 from granstat.scene._post import run_post
 from granstat.scene._report_state import fit_report, load_report, report_state
 from granstat.scene._state import load_state, save_state
 from granstat.scene._store import Step, Store, atomic_path
+from granstat.sources import open_source
 
 __all__ = ["execute", "StepResult"]
 
@@ -76,8 +90,6 @@ def execute(step: Step, root: str, *upstream: Any) -> StepResult:
 
 
 def _open_source(step: Step):
-    from granstat.sources import open_source
-
     options = dict(step.params["options"])
     path = options.pop("path", None)
     return open_source(step.context["source_class"], path, **options)
@@ -89,8 +101,6 @@ def _check_complete(ds, step: Step) -> None:
 
 
 def _source(step: Step, store: Store) -> str:
-    from granstat.dataset import save
-
     ds = _open_source(step).read()
     _check_complete(ds, step)
     ds.attrs["scene_member"] = step.params["member"]
@@ -101,8 +111,6 @@ def _source(step: Step, store: Store) -> str:
 
 
 def _source_step(step: Step, store: Store) -> str:
-    from granstat.dataset import save
-
     index = step.params["index"]
     previous = step.context.get("previous_state")
     state = None
@@ -139,9 +147,6 @@ def _source_step(step: Step, store: Store) -> str:
 
 
 def _assemble(step: Step, store: Store) -> str:
-    from granstat.dataset import load_dataset, save
-    from granstat.scene._combine import combine_members
-
     parts = [load_dataset(store.path(p)) for p in step.context["parts"]]
     combined = combine_members(parts, [f"step-{k}" for k in range(len(parts))], [{} for _ in parts],
                                source=parts[0].attrs.get("source", ""), scene=step.params["member"])
@@ -156,8 +161,6 @@ def _assemble(step: Step, store: Store) -> str:
 
 
 def _fit(step: Step, store: Store) -> str:
-    from granstat.dataset import load_dataset
-
     ds = load_dataset(store.path(step.context["dataset"]))
     report = fit_report(ds, step.params)
     csv_path, nc_path, report_path = (store.path(p) for p in step.outputs)
@@ -173,8 +176,6 @@ def _fit(step: Step, store: Store) -> str:
 
 
 def _figure(step: Step, store: Store) -> str:
-    from granstat.plot import save_figure
-
     report = load_report(step, store)
     style = step.params.get("style")
     figure = _as_figure(report.plot(style=style))
@@ -186,18 +187,10 @@ def _figure(step: Step, store: Store) -> str:
 
 def _network(step: Step, store: Store) -> str:
     """The force network of every snapshot of a member (the paper's Fig. 1), one panel each."""
-    from matplotlib.figure import Figure
-
-    from granstat.dataset import load_dataset
-    from granstat.plot import force_network, save_figure
-    from granstat.plot_style import style_context
-
     ds = load_dataset(store.path(step.context["dataset"]))
     n = max(ds.granstat.n_snapshots, 1)
     style = step.params.get("style")
     with style_context(style):
-        import matplotlib as mpl
-
         width = float(mpl.rcParams["figure.figsize"][0])  # the style's figure width, shared by the panels
         figure = Figure(figsize=(width, 1.15 * width / n + 0.3), layout="constrained")
         axes = figure.subplots(1, n, squeeze=False)[0]
@@ -211,9 +204,6 @@ def _network(step: Step, store: Store) -> str:
 
 def _network_stats(step: Step, store: Store) -> str:
     """``granstat.network.summary`` of a member -> netCDF + CSV, and the contact roses of each snapshot."""
-    from granstat import network
-    from granstat.dataset import load_dataset
-
     ds = load_dataset(store.path(step.context["dataset"]))
     params = step.params
     summary = network.summary(ds, zmin=params["zmin"], threshold=params["threshold"],
@@ -221,7 +211,6 @@ def _network_stats(step: Step, store: Store) -> str:
     summary.attrs["scene_member"] = ds.attrs.get("scene_member", "")
     nc_path, csv_path = (store.path(p) for p in step.outputs[:2])
     os.makedirs(os.path.dirname(nc_path), exist_ok=True)
-    from granstat.dataset import NETCDF_LOCK
 
     with NETCDF_LOCK, atomic_path(nc_path) as tmp:
         summary.to_netcdf(tmp, engine="netcdf4")
@@ -229,10 +218,6 @@ def _network_stats(step: Step, store: Store) -> str:
         summary.to_dataframe().to_csv(tmp)
     note = f"{summary.sizes['snapshot']} snapshot(s)"
     if params["roses"]:
-        from matplotlib.figure import Figure
-
-        from granstat.plot import rose, save_figure
-
         orientation = network.orientation(ds, bins=params["bins"])
         n = max(ds.granstat.n_snapshots, 1)
         figure = Figure(figsize=(3.2 * n, 6.4), layout="constrained")
@@ -247,8 +232,6 @@ def _network_stats(step: Step, store: Store) -> str:
         save_figure(figure, path, params["format"], dpi=params["dpi"], style=params.get("style"))
         note += ", roses"
     if params.get("chains") or params.get("fields"):
-        from granstat.scene._chain_steps import chains_and_fields
-
         note += ", " + chains_and_fields(step, store, ds)
     return note
 
@@ -269,13 +252,6 @@ def _as_figure(result):
 
 
 def _dataset(step: Step, store: Store) -> str:
-    import importlib.util
-
-    import xarray as xr
-
-    from granstat.dataset import NETCDF_LOCK, save
-    from granstat.scene._combine import combine_members
-
     members = step.params["members"]
     lazy = importlib.util.find_spec("dask") is not None  # dask is optional (granstat[distributed])
     with contextlib.ExitStack() as stack:
@@ -304,8 +280,6 @@ def _dataset(step: Step, store: Store) -> str:
 
 
 def _table(step: Step, store: Store) -> str:
-    import pandas as pd
-
     members = step.params["members"]
     frames = []
     for member, path in zip(members, step.context["tables"]):
@@ -329,9 +303,6 @@ def _table(step: Step, store: Store) -> str:
 
 def _table_to_netcdf(table, path: str, params: dict) -> None:
     """The combined table as a netCDF file: one variable per column along ``row``."""
-    import numpy as np
-    import xarray as xr
-
     data_vars = {}
     for column in table.columns:
         values = table[column].to_numpy()
@@ -347,7 +318,6 @@ def _table_to_netcdf(table, path: str, params: dict) -> None:
         "fit_method": params["method"],
         "Conventions": "CF-1.10",
     })
-    from granstat.dataset import NETCDF_LOCK
 
     with NETCDF_LOCK:
         ds.to_netcdf(path, engine="netcdf4", format="NETCDF4",

@@ -20,6 +20,7 @@ import os
 import time
 from typing import Any
 
+from granstat._output import atomic_output
 from granstat._version import __version__
 
 __all__ = ["Step", "digest", "file_digest", "atomic_path", "Store", "META_DIR"]
@@ -94,8 +95,6 @@ def atomic_path(path: str):
     :func:`granstat._output.atomic_output` with the folder created: the scene's
     own output tree.
     """
-    from granstat._output import atomic_output
-
     with atomic_output(path, parameter=None, makedirs=True) as tmp:
         yield tmp
 
