@@ -7,7 +7,7 @@
 For each seed a hexagonal lattice (spacing 1.01 d, ``--rows`` rows alternating
 n and n - 1 sites in a box ``--width`` diameters wide, ``--particles`` sites
 kept at random) is written as a LAMMPS ``atom_style sphere`` data file
-(:func:`granstat_dem.packing.write_lammps_data`).  ``lammps`` runs
+(:func:`granstat_dem.placement.write_lammps_data`).  ``lammps`` runs
 ``tests/data/lammps_scene/in.scene`` on it (one rank; the piston a rigid row
 of floor(width) spheres), ``granstat`` runs ``gs.open_source("dem",
 initial=<file>, ...)`` with the same physics (E = 1e9 Pa, nu 0.29, friction
@@ -42,7 +42,7 @@ PHYSICS = dict(E=1e9, nu=0.29, e=0.5, mu=0.29, density=7900.0, diameter=0.01)
 
 def lattice(seed, particles, width_d, rows, spacing_d=1.01):
     """Positions (N, 2), radii and masses of the seed's lattice; box width (m)."""
-    from granstat_dem.packing import hexagonal_sites, lattice_rows
+    from granstat_dem.placement import hexagonal_sites, lattice_rows
 
     d = PHYSICS["diameter"]
     width = width_d * d
@@ -57,7 +57,7 @@ def lattice(seed, particles, width_d, rows, spacing_d=1.01):
 
 
 def write_inputs(workdir, seed, args):
-    from granstat_dem.packing import write_lammps_data
+    from granstat_dem.placement import write_lammps_data
 
     pos, radius, mass, width = lattice(seed, args.particles, args.width, args.rows)
     data = os.path.join(workdir, f"data.lattice.{seed}")

@@ -14,11 +14,11 @@ xarray.
 """
 
 from granstat import accessor as _accessor  # registers ds.granstat
-from granstat import dataset, datasets, sources, special, stats
+from granstat import data, dataset, sources, special, stats
 from granstat import models
 from granstat import fitting
 from granstat.fitting import fit
-from granstat import plot, plot_style
+from granstat import plot
 from granstat import network
 from granstat._version import __version__
 from granstat.dataset import from_snapshots, load_dataset, open_dataset, save, validate
@@ -34,7 +34,7 @@ __all__ = [
     "GranstatWarning",
     "InputError",
     "dataset",
-    "datasets",
+    "data",
     "fit",
     "fitting",
     "force_distribution",
@@ -47,7 +47,6 @@ __all__ = [
     "open_dataset",
     "open_source",
     "plot",
-    "plot_style",
     "run_scene",
     "save",
     "scene",

@@ -352,7 +352,7 @@ def test_cli_converts_a_glob_of_mark_files(tmp_path, calibration):
     assert ds.sizes["snapshot"] == 2 and ds.attrs["clipped_lines"] == "m2.csv:3"
 
 
-DATA = gs.datasets.carbon_paper()
+DATA = gs.data.carbon_paper()
 
 
 def test_shipped_synthetic_example_recovers_its_true_forces():

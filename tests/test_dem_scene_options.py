@@ -13,7 +13,7 @@ from granstat.errors import InputError
 from granstat_dem import _kernels as K
 from granstat_dem import materials
 from granstat_dem.initial import read_initial, read_lammps_data
-from granstat_dem.packing import hexagonal_sites, poured_positions, write_lammps_data
+from granstat_dem.placement import hexagonal_sites, poured_positions, write_lammps_data
 from granstat_dem.protocol import ramp_load
 from granstat_dem.pack import Pack, piston_sphere_positions
 from granstat_dem.simulation import Simulation

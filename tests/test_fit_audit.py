@@ -147,7 +147,7 @@ def test_estimate_on_a_bound_gets_a_one_sided_profile_interval():
 
 def test_transformed_wald_interval_maps_onto_the_bounds():
     from granstat.fitting import FitResult
-    from granstat.fitting.intervals import transformed_wald
+    from granstat.fitting.uncertainty import transformed_wald
 
     model = _model("space-time-fractional")
     result = FitResult(model.name, "mle", {"alpha": 1.95, "beta": 1.2, "scale": 1.0},

@@ -160,7 +160,7 @@ def test_wrong_model_at_a_bound_says_so():
 
 def test_hessian_holds_a_parameter_at_its_bound():
     """A parameter within two steps of its bound is held; the others get the conditional covariance."""
-    from granstat.fitting._optimize import hessian_stderr
+    from granstat.fitting.optimize import hessian_stderr
 
     def nll(v):  # Gaussian in (a, b) with correlation: conditional variance of a given b is 1/4
         a, b = v["a"] - 1.0, v["b"] - 0.5

@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 
 import granstat as gs
-from granstat.network import _kernels
+from granstat.network import _rattler_kernels
 
 def val(x):
     """The one number in x (a scalar, or an array or DataArray of size 1)."""
@@ -202,9 +202,9 @@ def test_rattler_kernel_matches_the_reference_sweep(rng):
         backbone = np.zeros(n_p, np.int64)
         rattler = np.zeros(n_p, bool)
         keep = np.zeros(n_c, bool)
-        _kernels.remove_rattlers(n_p, i, j, zmin, contacts, backbone, rattler, keep, np.empty(n_p, np.int64),
+        _rattler_kernels.remove_rattlers(n_p, i, j, zmin, contacts, backbone, rattler, keep, np.empty(n_p, np.int64),
                                  np.empty(n_p + 1, np.int64), np.empty(2 * n_c, np.int64), np.empty(n_p, np.int64))
-        ref_rattler, ref_keep = _kernels.remove_rattlers_reference(n_p, i, j, zmin)
+        ref_rattler, ref_keep = _rattler_kernels.remove_rattlers_reference(n_p, i, j, zmin)
         np.testing.assert_array_equal(rattler, ref_rattler)
         np.testing.assert_array_equal(keep, ref_keep)
         assert np.all(backbone[~rattler] >= zmin)
@@ -547,7 +547,7 @@ def test_csv_vector_columns(tmp_path):
 
 
 def test_find_rattlers_on_bare_arrays_matches_the_reference_sweep():
-    from granstat.network._kernels import remove_rattlers_reference
+    from granstat.network._rattler_kernels import remove_rattlers_reference
 
     rng = np.random.default_rng(3)
     for _ in range(10):

@@ -29,7 +29,7 @@ def pack():
 
 
 def _wall_points(ds, axes):
-    from granstat.network._common import positions, snapshot_contacts
+    from granstat.network.contacts import positions, snapshot_contacts
 
     c = snapshot_contacts(ds, 0, vectors=True)
     pos = positions(ds, 0, axes)
@@ -57,7 +57,7 @@ def test_depth_profile_of_a_static_pack_carries_load_and_weight(pack):
     gaps = np.diff(rows)
     middle = np.argmin(np.abs(rows[:-1] - 0.5 * (zp.min() + zp.max())) - 1e3 * (gaps > 0.5 * gaps.max()))
     mid = 0.5 * (rows[middle] + rows[middle + 1])
-    wall = gs.network._common.snapshot_contacts(ds, 0)
+    wall = gs.network.contacts.snapshot_contacts(ds, 0)
     wall_ids = wall.wall[~wall.pair]
     above = (points[:, 1] > mid) & np.isin(wall_ids, [-3, -4])
     piston = -force[wall_ids == -2, 1].sum()  # the load plus the piston plate's own weight

@@ -11,7 +11,7 @@ import granstat as gs
 from granstat.cli import main
 from granstat.plot import figure_format, save_figure
 from granstat.plot.fit_report import draw_residuals
-from granstat.plot_style import MODEL_STYLES, PAPER_CURVE, STYLES, model_style, style_context
+from granstat.plot.style import MODEL_STYLES, PAPER_CURVE, STYLES, model_style, style_context
 
 
 @pytest.fixture(scope="module")
@@ -97,13 +97,13 @@ def test_model_styles_are_distinct_and_fixed_for_unknown_names():
     assert len(pairs) == len(MODEL_STYLES)
     assert model_style("my-model") == model_style("my-model")  # the same in every run (crc32, not hash())
     assert mpl.colors.is_color_like(model_style("my-model")["color"])
-    gs.plot_style.register_model_style("my-model", color="#123456", linestyle=":", marker="s")
+    gs.plot.style.register_model_style("my-model", color="#123456", linestyle=":", marker="s")
     try:
         assert model_style("my-model") == {"color": "#123456", "linestyle": ":", "marker": "s"}
     finally:
         del MODEL_STYLES["my-model"]
     with pytest.raises(gs.InputError, match="colour"):
-        gs.plot_style.register_model_style("x", color="not-a-colour")
+        gs.plot.style.register_model_style("x", color="not-a-colour")
     with pytest.raises(gs.InputError, match="name"):
         model_style("")
 

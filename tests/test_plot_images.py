@@ -26,7 +26,7 @@ from matplotlib.testing.compare import compare_images
 
 import granstat as gs
 from granstat.plot import save_figure
-from granstat.plot_style import MODEL_STYLES
+from granstat.plot.style import MODEL_STYLES
 
 BASELINES = pathlib.Path(__file__).parent / "baseline_images"
 REGENERATE = os.environ.get("GRANSTAT_REGENERATE_BASELINES") == "1"

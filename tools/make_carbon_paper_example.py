@@ -1,4 +1,4 @@
-"""Write granstat/datasets/carbon_paper/: a SYNTHETIC carbon-paper experiment (marks, calibrations, metadata).
+"""Write granstat/data/carbon_paper/: a SYNTHETIC carbon-paper experiment (marks, calibrations, metadata).
 
 Nothing here is measured.  The files imitate the experiment of Vargas et al.
 (2003), Fig. 5 -- beads on carbon paper on the bottom piston, three independent
@@ -32,7 +32,7 @@ Calibration
     repeats each, measured with the mark model above: ``calibration_area.csv``
     (area in mm^2, force in N) and ``calibration_darkness.csv``.
 
-Outputs (in ``granstat/datasets/carbon_paper/``)
+Outputs (in ``granstat/data/carbon_paper/``)
     ``marks_run{1,2,3}.csv`` (x in m, area in mm^2, darkness), a
     ``marks_run{k}.csv.meta.toml`` sidecar for each, the two calibration
     tables and ``true_forces.csv`` (run, x, the force the marks were made
@@ -60,7 +60,7 @@ REPEATS = 3
 SEEDS = (1, 2, 3)
 LOAD = 800.0  # N on the piston
 WIDTH_DIAMETERS = 100
-OUT = pathlib.Path(__file__).resolve().parents[1] / "granstat" / "datasets" / "carbon_paper"
+OUT = pathlib.Path(__file__).resolve().parents[1] / "granstat" / "data" / "carbon_paper"
 
 
 def true_area(force):

@@ -1,4 +1,4 @@
-"""Write granstat/datasets/synthetic_forces.csv: a SYNTHETIC table used by the README's first command.
+"""Write granstat/data/synthetic_forces.csv: a SYNTHETIC table used by the README's first command.
 
 The forces are drawn (seed 2003) from the q-model density with k = 3,
 P(f) = 27/2 f^2 exp(-3 f), times a mean force of 12 N, in three runs of 400
@@ -10,7 +10,7 @@ import pathlib
 import numpy as np
 
 rng = np.random.default_rng(2003)
-path = pathlib.Path(__file__).resolve().parents[1] / "granstat" / "datasets" / "synthetic_forces.csv"
+path = pathlib.Path(__file__).resolve().parents[1] / "granstat" / "data" / "synthetic_forces.csv"
 lines = [
     "# SYNTHETIC contact forces (not measured): q-model k = 3 samples, mean 12 N, seed 2003",
     "# made by tools/make_synthetic_csv.py",

@@ -4,7 +4,7 @@
     python tools/paper_figures.py docs/examples/scenes/results/paper   # or by hand, on its results
 
 Writes, each as PNG (the docs page) and PDF (vector, for print), drawn with
-``style="paper"`` (:mod:`granstat.plot_style`: the models keep their colours
+``style="paper"`` (:mod:`granstat.plot.style`: the models keep their colours
 across all four figures): ``docs/_static/paper_fig1`` (force networks),
 ``paper_fig2_steel``, ``paper_fig2_steel_soft``, ``paper_fig3_elastomer`` (pooled
 P(f) per load with the maximum-likelihood fits and, as a pale band of the model's
@@ -28,7 +28,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 import granstat as gs
-from granstat.plot_style import style_context
+from granstat.plot.style import style_context
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STATIC = ROOT / "docs" / "_static"
@@ -108,7 +108,7 @@ def figure_pooled(results: pathlib.Path, case: str, folder: pathlib.Path) -> tup
 def figure_largest_load(reports: dict, folder: pathlib.Path) -> None:
     from matplotlib.lines import Line2D
 
-    from granstat.plot_style import model_style, paper_curve_style
+    from granstat.plot.style import model_style, paper_curve_style
 
     with style_context(STYLE):
         fig = Figure(figsize=(7.0, 2.9), layout="constrained")

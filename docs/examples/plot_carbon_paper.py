@@ -8,7 +8,7 @@ convert each mark's area to a force through a single-bead calibration
 own mean force and average the three P(f) with the run-to-run standard error
 as the error band, as in the experiments of Vargas et al. (2003), Fig. 5.
 
-The data (:func:`granstat.datasets.carbon_paper`) are synthetic: bottom-wall forces of
+The data (:func:`granstat.data.carbon_paper`) are synthetic: bottom-wall forces of
 granstat's DEM turned into marks by a documented mark model
 (``tools/make_carbon_paper_example.py``; see the csv source page).
 """
@@ -20,7 +20,7 @@ import pandas as pd
 import granstat as gs
 from granstat.stats import pooled_force_distribution
 
-folder = gs.datasets.carbon_paper()
+folder = gs.data.carbon_paper()
 
 ds = gs.load(str(folder / "marks_run*.csv"), source="csv",
              calibration=folder / "calibration_area.csv", mark_units="mm2")

@@ -4,7 +4,7 @@ Force chains, stress fields and the walls
 
 Where the load of a static pack goes in space.  This example finds the force
 chains of Peters et al. (2005) in a small DEM pack and in the LIGGGHTS pack
-that ships with granstat (:func:`granstat.datasets.liggghts_pack`), draws them over the force network, follows
+that ships with granstat (:func:`granstat.data.liggghts_pack`), draws them over the force network, follows
 the percolation of the strong contacts, coarse-grains the contact stress into a
 map and a depth profile (checked against the weight and the load), fits
 Janssen's law to the side walls and measures the spatial correlation of the
@@ -16,7 +16,7 @@ import numpy as np
 
 import granstat as gs
 
-data = gs.datasets.liggghts_pack()
+data = gs.data.liggghts_pack()
 
 # %%
 # Two packs

@@ -184,10 +184,10 @@ print(report.format())
 # %%
 # The fitted model is a distribution like any other: draw the data and the
 # curves of the first snapshot, each model in its granstat colour and line
-# style (``granstat.plot_style.model_style``; an unregistered name such as
+# style (``granstat.plot.style.model_style``; an unregistered name such as
 # ``lognormal`` gets a fixed one of its own, the same in every figure).
 from granstat.plot import plot_distribution  # noqa: E402
-from granstat.plot_style import model_style  # noqa: E402
+from granstat.plot.style import model_style  # noqa: E402
 
 fig = plot_distribution(ds.granstat.normalized_forces(0), bins=20)
 ax = fig.axes[0]

@@ -7,8 +7,8 @@ Read the contact forces that LAMMPS (``compute pair/local``) and LIGGGHTS
 companion ``dump custom`` atom file to get the wall contacts, the load on the
 piston and the particle positions, and compare P(f) of the three files.
 
-The files ship with granstat (:func:`granstat.datasets.lammps_pack` and
-:func:`granstat.datasets.liggghts_pack`, copies of the test fixtures): the same 2D pack of 320 steel spheres, settled
+The files ship with granstat (:func:`granstat.data.lammps_pack` and
+:func:`granstat.data.liggghts_pack`, copies of the test fixtures): the same 2D pack of 320 steel spheres, settled
 under gravity and loaded by a piston at 0.05, 0.15 and 0.40 N, made by the
 real engines from the input scripts ``in.pack`` beside them (LAMMPS with
 ``pair_style granular`` and ``gran/hooke/history``, LIGGGHTS with Hertz
@@ -26,7 +26,7 @@ from matplotlib.collections import LineCollection
 
 import granstat as gs
 
-lammps, liggghts = gs.datasets.lammps_pack(), gs.datasets.liggghts_pack()
+lammps, liggghts = gs.data.lammps_pack(), gs.data.liggghts_pack()
 
 # %%
 # What a ``dump local`` file holds

@@ -8,7 +8,7 @@ fabric of the pack look, which contacts form the strong network, how far
 friction is mobilized and how P(f) behaves at small forces.  This example
 computes all of it with :mod:`granstat.network` for a small DEM pack and for
 the 2D LAMMPS pack that ships with granstat
-(:func:`granstat.datasets.lammps_pack`), draws the force network
+(:func:`granstat.data.lammps_pack`), draws the force network
 with its rattlers, the contact and force roses, checks the stress against
 what the walls carry, and measures the small-force exponent theta.
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 import granstat as gs
 
-data = gs.datasets.lammps_pack()
+data = gs.data.lammps_pack()
 
 # %%
 # Two packs

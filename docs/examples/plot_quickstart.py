@@ -11,8 +11,8 @@ import matplotlib.pyplot as plt
 
 import granstat as gs
 
-# The example table ships with granstat (:mod:`granstat.datasets`; it says it is synthetic).
-table = gs.datasets.synthetic_forces()
+# The example table ships with granstat (:mod:`granstat.data`; it says it is synthetic).
+table = gs.data.synthetic_forces()
 
 ds = gs.load(table, run_column="run")
 print(ds.granstat.describe()["per_snapshot"])

@@ -9,7 +9,7 @@ into one dataset with a ``run`` coordinate, writes it to netCDF and reads it
 back (``gs.save`` / ``gs.load_dataset``), and lets xarray label the plots from the
 variables' ``long_name`` and ``units`` attributes.
 
-The runs are the LAMMPS and LIGGGHTS files of :mod:`granstat.datasets` (the same 2D pack
+The runs are the LAMMPS and LIGGGHTS files of :mod:`granstat.data` (the same 2D pack
 of 320 steel spheres under three piston loads, made by two engines with three
 contact laws; see :doc:`/auto_examples/plot_lammps_liggghts`).
 """
@@ -24,7 +24,7 @@ import xarray as xr
 
 import granstat as gs
 
-lammps, liggghts = gs.datasets.lammps_pack(), gs.datasets.liggghts_pack()
+lammps, liggghts = gs.data.lammps_pack(), gs.data.liggghts_pack()
 pair_local = "dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12"
 runs = {
     "LAMMPS granular": gs.load(lammps / "contacts.granular.dump.gz", pair_local=pair_local,

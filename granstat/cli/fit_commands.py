@@ -57,7 +57,7 @@ def _cmd_fit(args) -> int:
 
 def _cmd_plot(args) -> int:
     from granstat.plot import figure_format, save_figure
-    from granstat.plot_style import check_style
+    from granstat.plot.style import check_style
 
     fmt = figure_format(args.output, args.figure_format)  # before any work: a bad name costs nothing
     check_style(args.style)

@@ -25,7 +25,7 @@ The LAMMPS and LIGGGHTS files are copies of the test fixtures of
 same bytes.
 
 >>> import granstat as gs
->>> ds = gs.load(gs.datasets.synthetic_forces(), run_column="run")   # doctest: +SKIP
+>>> ds = gs.load(gs.data.synthetic_forces(), run_column="run")   # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ _HERE = pathlib.Path(__file__).resolve().parent
 
 
 def data_dir() -> pathlib.Path:
-    """The folder that holds the shipped files (the installed ``granstat/datasets``)."""
+    """The folder that holds the shipped files (the installed ``granstat/data``)."""
     return _HERE
 
 

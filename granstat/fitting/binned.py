@@ -19,9 +19,9 @@ from scipy import special as sc
 
 from granstat.errors import InputError
 from granstat.fitting import gof
-from granstat.fitting._optimize import minimize_nll, near_bounds
+from granstat.fitting.optimize import minimize_nll, near_bounds
 from granstat.fitting.finish import finish_fit
-from granstat.fitting.intervals import intervals_at_optimum
+from granstat.fitting.uncertainty import intervals_at_optimum
 from granstat.fitting.maximize import starts_for
 from granstat.fitting.probabilities import bin_probabilities
 from granstat.fitting.result import FitResult, failed_result, information_criteria

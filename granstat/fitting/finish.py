@@ -10,7 +10,7 @@ from scipy import stats as st
 
 from granstat.errors import InputError
 from granstat.fitting import gof
-from granstat.fitting._optimize import hessian_stderr
+from granstat.fitting.optimize import hessian_stderr
 from granstat.fitting.probabilities import expected_counts
 from granstat.fitting.result import FitResult
 from granstat.models import ForceModel

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from granstat.errors import InputError
-from granstat.fitting._optimize import Minimum, minimize_nll, near_bounds, refine_minimum
+from granstat.fitting.optimize import Minimum, minimize_nll, near_bounds, refine_minimum
 from granstat.fitting.profile_search import profile_search
 from granstat.fitting.surrogate import checked_loglik, spline_negloglik
 from granstat.models import ForceModel
@@ -54,7 +54,7 @@ def search_maximum(model: ForceModel, f: np.ndarray, free: list[str], fixed: dic
     profile search on the spline surrogate (:func:`~granstat.fitting.profile_search.profile_search`);
     otherwise bounded Nelder-Mead from every start.  Above :data:`SUBSAMPLE_SIZE` forces the
     search runs on a random subsample (seeded by ``rng_seed``) and the best point is refined on
-    the full sample (:func:`~granstat.fitting._optimize.refine_minimum`).
+    the full sample (:func:`~granstat.fitting.optimize.refine_minimum`).
     """
     n = f.size
     bounds = {p: model.bounds.get(p, (-np.inf, np.inf)) for p in free}

@@ -7,7 +7,7 @@ sample's histogram to :func:`granstat.fitting.binned.fit_histogram`.
 
 Standard errors are the square roots of the diagonal of the inverse Hessian of -ln L at
 the optimum; intervals are Wald, profile likelihood or transformed Wald so that every
-interval respects the bounds (:mod:`granstat.fitting.intervals`).  A fit that cannot be
+interval respects the bounds (:mod:`granstat.fitting.uncertainty`).  A fit that cannot be
 trusted says so: ``success = False`` with a ``message`` (too few forces, all forces equal,
 a likelihood that is zero at every start, an optimizer that failed); a fit whose optimum
 lies on a bound succeeds but says which parameter is there and reports no standard error
@@ -21,10 +21,10 @@ import math
 import numpy as np
 
 from granstat.errors import InputError
-from granstat.fitting._optimize import near_bounds
+from granstat.fitting.optimize import near_bounds
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.finish import finish_fit
-from granstat.fitting.intervals import intervals_at_optimum
+from granstat.fitting.uncertainty import intervals_at_optimum
 from granstat.fitting.maximize import maximize_likelihood
 from granstat.fitting.result import FitResult, failed_result, information_criteria
 from granstat.fitting.sample import check_intervals, degenerate_reason, free_and_fixed, prepare_sample

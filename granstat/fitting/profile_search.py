@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from granstat.fitting._optimize import Minimum
+from granstat.fitting.optimize import Minimum
 from granstat.fitting.surrogate import log_density_spline
 from granstat.models import ForceModel
 

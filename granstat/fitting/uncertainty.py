@@ -18,7 +18,7 @@ import math
 import numpy as np
 from scipy import stats as st
 
-from granstat.fitting._optimize import minimize_nll
+from granstat.fitting.optimize import minimize_nll
 from granstat.fitting.result import FitResult
 from granstat.models import ForceModel
 

@@ -2,7 +2,7 @@
 
 Every function takes a canonical contact dataset (all its snapshots) and
 returns xarray objects with units and long names; the dimension (2D or 3D) and
-the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
+the axes come from the data (:func:`~granstat.network.contacts.spatial_axes`).
 
 * :func:`coordination` -- contacts per particle, rattlers (iterative, ``zmin``), Z, P(z);
 * :func:`stress`, :func:`particle_stress`, :func:`principal_stresses` -- the Love-Weber stress;
@@ -31,11 +31,11 @@ from granstat.network.stress import particle_stress, principal_stresses, stress
 from granstat.network.subnetworks import strong_weak
 from granstat.network.summary import SUMMARY_VARIABLES, summary
 from granstat.network.walls import walls
-from granstat.network._common import spatial_axes
+from granstat.network.contacts import spatial_axes
 from granstat.network.chains import force_chains, percolation
 from granstat.network.correlations import correlation_length, force_correlation
 from granstat.network.fields import KERNELS, depth_profile, fields
-from granstat.network.figures import plot_chains, plot_depth_profile, plot_janssen, plot_stress_field
+from granstat.plot.network_statistics import plot_chains, plot_depth_profile, plot_janssen, plot_stress_field
 from granstat.network.janssen import janssen, janssen_fit, janssen_stress, wall_force_distribution, wall_profile
 
 __all__ = [

@@ -49,7 +49,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from granstat.errors import InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
+from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       unit_and_length, up_axis)
 
 __all__ = ["force_chains", "percolation", "snapshot_particle_stress", "chains_of"]

@@ -5,7 +5,7 @@ included (every contact the dataset lists counts, as LAMMPS ``compute
 contact/atom`` counts overlaps).  Rattlers are found iteratively: every
 particle with fewer than ``zmin`` contacts is removed with its contacts, which
 lowers its neighbours' z, and so on until no particle is left below ``zmin``
-(a peeling of the contact graph, O(N_p + N_c) in :mod:`granstat.network._kernels`).
+(a peeling of the contact graph, O(N_p + N_c) in :mod:`granstat.network._rattler_kernels`).
 Walls are never removed.  The backbone is what remains.
 
 Default ``zmin``, per snapshot: ``d + 1`` for frictionless data (no
@@ -21,8 +21,8 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network import _kernels
-from granstat.network._common import dimension_known, particle_ids, snapshot_contacts, spatial_axes
+from granstat.network import _rattler_kernels
+from granstat.network.contacts import dimension_known, particle_ids, snapshot_contacts, spatial_axes
 
 __all__ = ["coordination", "rattler_mask", "default_zmin", "criterion_text"]
 
@@ -70,7 +70,7 @@ def _peel_rows(n_p, i, j, zmin):
     backbone = np.zeros(n_p, dtype=np.int64)
     rattler = np.zeros(n_p, dtype=np.bool_)
     keep = np.zeros(n_c, dtype=np.bool_)
-    _kernels.remove_rattlers(n_p, i, j, zmin, contacts, backbone, rattler, keep,
+    _rattler_kernels.remove_rattlers(n_p, i, j, zmin, contacts, backbone, rattler, keep,
                              np.empty(n_p, dtype=np.int64), np.empty(n_p + 1, dtype=np.int64),
                              np.empty(2 * n_c, dtype=np.int64), np.empty(n_p, dtype=np.int64))
     return contacts, backbone, rattler, keep

@@ -30,7 +30,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import particle_ids, positions, radii, snapshot_contacts, spatial_axes
+from granstat.network.contacts import particle_ids, positions, radii, snapshot_contacts, spatial_axes
 from granstat.network.fields import kernel_width
 
 __all__ = ["correlation", "force_correlation", "correlation_length"]

@@ -29,7 +29,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes, unit_and_length
+from granstat.network.contacts import particle_ids, snapshot_contacts, spatial_axes, unit_and_length
 
 __all__ = ["fabric", "anisotropy", "FABRIC_KINDS", "fabric_tensors"]
 

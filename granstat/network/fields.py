@@ -51,7 +51,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
+from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, up_axis)
 
 __all__ = ["fields", "depth_profile", "KERNELS", "kernel_width", "cross_section"]

@@ -43,7 +43,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import WALL_NAMES, particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
+from granstat.network.contacts import WALL_NAMES, particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
 from granstat.network.fields import box_extent, kernel_width
 from granstat.network.walls import walls
 

@@ -14,13 +14,13 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes, unit_and_length, up_axis
+from granstat.network.contacts import particle_ids, snapshot_contacts, spatial_axes, unit_and_length, up_axis
 
 __all__ = ["orientation", "contact_angles"]
 
 
 def contact_angles(c) -> np.ndarray:
-    """Folded contact angles (degrees) of a :class:`~granstat.network._common.Contacts` with vectors."""
+    """Folded contact angles (degrees) of a :class:`~granstat.network.contacts.Contacts` with vectors."""
     unit, _ = unit_and_length(c.branch) if c.n else (np.zeros((0, c.d)), None)
     if c.d == 2:
         return np.degrees(np.arctan2(unit[:, 1], unit[:, 0])) % 180.0

@@ -21,7 +21,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
+from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, volume_units)
 
 __all__ = ["stress", "particle_stress", "principal_stresses", "snapshot_stress", "volumes"]
@@ -52,7 +52,7 @@ def volumes(ds: xr.Dataset, volume=None, d: int | None = None) -> np.ndarray:
 
 
 def snapshot_stress(c, walls: bool = True) -> np.ndarray:
-    """(d, d) ``-sum_c l_c (x) f_c`` (N m; divide by V) of a :class:`~granstat.network._common.Contacts`."""
+    """(d, d) ``-sum_c l_c (x) f_c`` (N m; divide by V) of a :class:`~granstat.network.contacts.Contacts`."""
     if walls or c.pair.all():
         return -(c.branch.T @ c.force)
     sel = c.pair

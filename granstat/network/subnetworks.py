@@ -13,8 +13,8 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes
-from granstat.network._common import unit_and_length
+from granstat.network.contacts import particle_ids, snapshot_contacts, spatial_axes
+from granstat.network.contacts import unit_and_length
 from granstat.network.fabric import as_scalar
 
 __all__ = ["strong_weak", "split_one"]

@@ -1,7 +1,7 @@
 """``summary(ds)``: every per-snapshot scalar of the network statistics in one Dataset.
 
 One pass per snapshot: the contacts are turned into arrays once
-(:func:`granstat.network._common.snapshot_contacts`) and every statistic is
+(:func:`granstat.network.contacts.snapshot_contacts`) and every statistic is
 made from them.  What cannot be computed from the data (no volume, no
 vectors, no friction coefficient) is left out, and the attribute ``skipped``
 says what and why: never a column of silent NaN.
@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
+from granstat.network.contacts import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
 from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors

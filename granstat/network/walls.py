@@ -6,7 +6,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import AXES, WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes
+from granstat.network.contacts import AXES, WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes
 
 __all__ = ["walls"]
 

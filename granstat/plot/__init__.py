@@ -20,7 +20,7 @@ Each snapshot of a fit is a row of three panels:
 
 The legend of each row stands outside the data, to the right of the row, and
 nothing is written over the data: what a panel leaves out is said in the legend.
-Colours, line styles and markers come from :mod:`granstat.plot_style`, so a
+Colours, line styles and markers come from :mod:`granstat.plot.style`, so a
 model looks the same in every figure; ``style=`` applies ``"paper"``,
 ``"talk"`` or any matplotlib style while drawing and saving.
 

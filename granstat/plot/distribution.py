@@ -19,7 +19,7 @@ import numpy as np
 
 from granstat.plot.axes import FORCE_LABEL, label_from_attrs, legend_note, thin_log_ticks
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
-from granstat.plot_style import DATA, resolve_style, style_context
+from granstat.plot.style import DATA, resolve_style, style_context
 
 __all__ = ["garwood_interval", "draw_density", "plot_distribution"]
 

@@ -14,7 +14,7 @@ import os
 import numpy as np
 
 from granstat.errors import InputError
-from granstat.plot_style import style_context
+from granstat.plot.style import style_context
 
 __all__ = ["FIGURE_FORMATS", "MAX_DPI", "figure_format", "check_dpi", "save_figure", "root_figure", "new_figure",
            "finish_figure"]

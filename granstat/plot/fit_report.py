@@ -22,7 +22,7 @@ from granstat.errors import InputError
 from granstat.plot.axes import FORCE_LABEL, legend_note, thin_log_ticks
 from granstat.plot.distribution import draw_density
 from granstat.plot.figures import check_dpi, figure_format, finish_figure, new_figure, root_figure
-from granstat.plot_style import model_style, paper_curve_style, resolve_style, style_context
+from granstat.plot.style import model_style, paper_curve_style, resolve_style, style_context
 from granstat.stats import bin_edges, geometric_bin_centres
 
 __all__ = ["plot_fit", "draw_residuals"]
@@ -150,7 +150,7 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
         snapshot, as a (rows, 3) array (or 3 axes for one snapshot).
     style
         ``"paper"``, ``"talk"``, a matplotlib style name, a ``.mplstyle`` path,
-        a dict of rcParams or a list of them (:func:`granstat.plot_style.style_context`).
+        a dict of rcParams or a list of them (:func:`granstat.plot.style.style_context`).
     path, format
         Save the figure there (:func:`save_figure`; the format from the suffix
         unless ``format`` is given).  Checked before any drawing.

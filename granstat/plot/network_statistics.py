@@ -42,7 +42,7 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
     from matplotlib import colormaps
     from matplotlib.collections import LineCollection
 
-    from granstat.network._common import positions, spatial_axes, up_axis
+    from granstat.network.contacts import positions, spatial_axes, up_axis
     from granstat.network.chains import force_chains
     from granstat.plot import force_network
 

@@ -7,7 +7,7 @@ import numpy as np
 from granstat.errors import InputError
 from granstat.plot.axes import label_from_attrs
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
-from granstat.plot_style import DATA, RATTLER_COLOR, ROSE_COLOR, resolve_style, style_context
+from granstat.plot.style import DATA, RATTLER_COLOR, ROSE_COLOR, resolve_style, style_context
 
 __all__ = ["force_network", "rose"]
 
@@ -120,7 +120,7 @@ def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", a
     the contact direction in the pack's plane (0 to 180 degrees, drawn with its
     mirror image, since a contact has no sense); in 3D the angle from the
     vertical, drawn in the four quadrants with 0 at the top.  ``ax`` must be
-    polar.  Bars in :data:`granstat.plot_style.ROSE_COLOR`.  Returns the Figure
+    polar.  Bars in :data:`granstat.plot.style.ROSE_COLOR`.  Returns the Figure
     (of ``ax`` when given; the polar axes are ``fig.axes[0]`` of a new one).
     """
     import matplotlib as mpl

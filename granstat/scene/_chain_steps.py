@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from granstat import network
 from granstat.dataset import NETCDF_LOCK
 from granstat.plot import save_figure
-from granstat.plot_style import style_context
+from granstat.plot.style import style_context
 from granstat.scene._store import atomic_path
 
 

@@ -19,7 +19,7 @@ from granstat.fitting import fit
 from granstat.fitting.api import check_fit_options
 from granstat.network.fields import KERNELS
 from granstat.plot import MAX_DPI
-from granstat.plot_style import STYLES, check_style
+from granstat.plot.style import STYLES, check_style
 from granstat.scene._checks import Checker, resolve_path
 
 __all__ = ["RUN_KEYS", "TABLE_FORMATS", "FIGURE_FORMATS", "FIGURE_KEYS", "FIT_METHODS", "POOL_NORMALIZATIONS",

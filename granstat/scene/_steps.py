@@ -57,7 +57,7 @@ from granstat import network
 from granstat.dataset import NETCDF_LOCK, load_dataset, save
 from granstat.errors import InputError
 from granstat.plot import force_network, rose, save_figure
-from granstat.plot_style import style_context
+from granstat.plot.style import style_context
 from granstat.scene._chain_steps import chains_and_fields
 from granstat.scene._combine import combine_members
 from granstat.scene._pool_step import pool

@@ -23,7 +23,7 @@ import numpy as np
 from granstat.errors import InputError
 from granstat_dem import materials as _materials
 from granstat_dem.options import PISTONS, check, check_choice, check_lattice_fits
-from granstat_dem.packing import hexagonal_sites, poured_positions
+from granstat_dem.placement import hexagonal_sites, poured_positions
 
 __all__ = ["Pack", "PISTONS", "piston_sphere_positions", "sphere_sizes", "layer_mass"]
 
@@ -93,7 +93,7 @@ class Pack:
         The box is ``width_diameters`` largest diameters ``D = d (1 +
         size_spread)`` wide (any length of at least 2, not necessarily whole); the
         rows, at a spacing ``lattice_spacing D``, alternate ``n`` and ``n - 1``
-        sites, ``n`` the most that fit (:func:`granstat_dem.packing.hexagonal_sites`:
+        sites, ``n`` the most that fit (:func:`granstat_dem.placement.hexagonal_sites`:
         each row centred, the first at half a spacing above the bottom wall;
         with the defaults, rows of ``width_diameters`` sites wall to wall);
         rows are added until the lattice has
@@ -151,7 +151,7 @@ class Pack:
     def poured(cls, material: _materials.Material, particles: int, *, seed: int = 0, width_diameters: float = 30,
                size_spread: float = 0.0, piston_mass: float | None = None,
                wall_material: _materials.Material | None = None, piston: str = "plate") -> "Pack":
-        """``particles`` spheres placed at random in a tall column (:func:`granstat_dem.packing.poured_positions`), at rest.
+        """``particles`` spheres placed at random in a tall column (:func:`granstat_dem.placement.poured_positions`), at rest.
 
         The box is ``width_diameters`` largest diameters wide, radii as in
         :meth:`hexagonal` (``numpy.random.default_rng(seed)`` draws the radii,

@@ -6,7 +6,7 @@ wide, settles it under gravity, loads it through a force-controlled piston and
 returns one snapshot per load with every contact (particle pairs and the walls:
 -1 bottom, -2 piston, -3 left, -4 right).  The options are checked by
 :mod:`granstat_dem.options`; the pack is built by :class:`granstat_dem.pack.Pack`
-(a lattice or a poured column, laid out by :mod:`granstat_dem.packing`) or
+(a lattice or a poured column, laid out by :mod:`granstat_dem.placement`) or
 :mod:`granstat_dem.initial` (a given state), run by :mod:`granstat_dem.simulation` through the load
 protocol of :mod:`granstat_dem.protocol`; physics and defaults:
 :mod:`granstat_dem._kernels`, :mod:`granstat_dem.balance` (the static
