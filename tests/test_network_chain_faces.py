@@ -110,7 +110,7 @@ def test_scene_chain_keys_are_validated_with_their_line(tmp_path, network, match
 def test_figures_take_ax_and_return_the_figure(pack):
     from matplotlib.figure import Figure
 
-    fig = gs.network.plot_chains(pack, 2)
+    fig = gs.plot.plot_chains(pack, 2)
     assert isinstance(fig, Figure)
     ax = fig.axes[0]
     n_links = int((gs.network.force_chains(pack).contact_chain.values[pack.granstat.contact_slice(2)] >= 0).sum())
@@ -118,10 +118,26 @@ def test_figures_take_ax_and_return_the_figure(pack):
     f = gs.network.fields(pack, width=2)
     parent = Figure()
     ax = parent.subplots()
-    assert gs.network.plot_stress_field(f, 1, ax=ax) is parent
-    assert isinstance(gs.network.plot_stress_field(f, 0, component=("y", "y")), Figure)
-    assert isinstance(gs.network.plot_depth_profile(gs.network.depth_profile(pack)), Figure)
-    fig = gs.network.plot_janssen(pack, 2)
+    assert gs.plot.plot_stress_field(f, 1, ax=ax) is parent
+    assert isinstance(gs.plot.plot_stress_field(f, 0, component=("y", "y")), Figure)
+    assert isinstance(gs.plot.plot_depth_profile(gs.network.depth_profile(pack)), Figure)
+    fig = gs.plot.plot_janssen(pack, 2)
     assert fig.axes[0].get_lines()  # the fit is drawn
     with pytest.raises(gs.InputError, match="component"):
-        gs.network.plot_stress_field(f.drop_vars("density"), component="density")
+        gs.plot.plot_stress_field(f.drop_vars("density"), component="density")
+
+
+def test_network_figures_take_a_style_and_a_path_like_every_figure(pack, tmp_path):
+    chains = gs.network.force_chains(pack)
+    fig = gs.plot.plot_chain_lengths(chains, 2, style="talk", path=tmp_path / "lengths.svg")
+    assert fig._granstat_style == "talk" and (tmp_path / "lengths.svg").stat().st_size > 0
+    heights = [p.get_height() for p in fig.axes[0].patches]
+    assert heights == list(chains.chain_length_distribution.values[2])
+    gs.plot.plot_janssen(pack, 2, path=tmp_path / "janssen.png", dpi=50)
+    assert (tmp_path / "janssen.png").read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(gs.InputError, match="figure format"):  # refused before any drawing
+        gs.plot.plot_chains(pack, 2, chains=chains, path=tmp_path / "chains.txt")
+    with pytest.raises(gs.InputError):
+        gs.plot.plot_depth_profile(gs.network.depth_profile(pack), style="no-such-style")
+    assert not (tmp_path / "chains.txt").exists()
+    assert not hasattr(gs.network, "plot_chains")  # the figures live in gs.plot only

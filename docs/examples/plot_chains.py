@@ -41,8 +41,8 @@ for name, ds in (("DEM", dem), ("LIGGGHTS", liggghts)):
           f"they carry {np.round(100 * ch.chain_force_fraction.values, 1)} % of sum F_n "
           f"with {np.round(100 * ch.chain_contact_fraction.values, 1)} % of the contacts")
 fig, axes = plt.subplots(1, 2, figsize=(10, 5), layout="constrained")
-gs.network.plot_chains(dem, 1, ax=axes[0])
-gs.network.plot_chains(liggghts, 2, ax=axes[1])
+gs.plot.plot_chains(dem, 1, ax=axes[0])
+gs.plot.plot_chains(liggghts, 2, ax=axes[1])
 
 # %%
 # Percolation of the strong contacts
@@ -67,9 +67,9 @@ ax.legend()
 # friction.
 grid = gs.network.fields(dem, width=1.0)
 fig, axes = plt.subplots(1, 2, figsize=(10, 4.5), layout="constrained")
-gs.network.plot_stress_field(grid, 1, ax=axes[0])
+gs.plot.plot_stress_field(grid, 1, ax=axes[0])
 profile = gs.network.depth_profile(dem, width=1.0)
-gs.network.plot_depth_profile(profile, ax=axes[1], variable="vertical_load")
+gs.plot.plot_depth_profile(profile, ax=axes[1], variable="vertical_load")
 # The map stops at the pack's edge, where part of the kernels' weight lies outside; on a grid
 # reaching 5 widths beyond, the integral is the Love-Weber sum to rounding:
 d = 2 * float(dem.radius.mean())
@@ -93,7 +93,7 @@ print("field integral / Love-Weber sum:", np.round(total / love_weber, 9).tolist
 j = gs.network.janssen(dem)
 print(j[["k_mu", "k_mu_stderr", "saturation_length", "side_wall_share", "balance_residual"]].to_dataframe())
 fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
-gs.network.plot_janssen(dem, 1, result=j, ax=ax)
+gs.plot.plot_janssen(dem, 1, result=j, ax=ax)
 bottom = gs.network.wall_force_distribution(dem, "bottom", bins=10)
 print("bottom wall: contacts", bottom.contacts.values, "mean force [N]", np.round(bottom.mean_force.values, 3))
 

@@ -17,7 +17,10 @@ the axes come from the data (:func:`~granstat.network.contacts.spatial_axes`).
 * :func:`fields`, :func:`depth_profile` -- coarse-grained density and stress (Gaussian or Lucy kernel);
 * :func:`wall_profile`, :func:`janssen`, :func:`janssen_fit`, :func:`wall_force_distribution` -- the walls;
 * :func:`force_correlation` -- spatial correlation of forces and particle stresses, correlation length;
-* :func:`plot_chains`, :func:`plot_stress_field`, :func:`plot_depth_profile`, :func:`plot_janssen` -- their figures.
+
+Their figures are in :mod:`granstat.plot` (``gs.plot.plot_chains``, ``plot_chain_lengths``,
+``plot_stress_field``, ``plot_depth_profile``, ``plot_janssen``, ``force_network``, ``rose``): the
+network never imports the plotting layer.
 
 The sign conventions are those of LAMMPS's pair virial: compression positive.
 """
@@ -35,7 +38,6 @@ from granstat.network.contacts import spatial_axes
 from granstat.network.chains import force_chains, percolation
 from granstat.network.correlations import correlation_length, force_correlation
 from granstat.network.fields import KERNELS, depth_profile, fields
-from granstat.plot.network_statistics import plot_chains, plot_depth_profile, plot_janssen, plot_stress_field
 from granstat.network.janssen import janssen, janssen_fit, janssen_stress, wall_force_distribution, wall_profile
 
 __all__ = [
@@ -50,10 +52,6 @@ __all__ = [
     "janssen_fit",
     "janssen_stress",
     "percolation",
-    "plot_chains",
-    "plot_depth_profile",
-    "plot_janssen",
-    "plot_stress_field",
     "wall_force_distribution",
     "wall_profile",
     "SUMMARY_VARIABLES",

@@ -39,14 +39,27 @@ The package, one job per module:
 * :mod:`granstat.plot.distribution` -- P(f) as points with Poisson intervals,
   :func:`plot_distribution`;
 * :mod:`granstat.plot.fit_report` -- :func:`plot_fit`, the rows of a fit report;
-* :mod:`granstat.plot.networks` -- :func:`force_network` and :func:`rose`.
+* :mod:`granstat.plot.networks` -- :func:`force_network` and :func:`rose`;
+* :mod:`granstat.plot.network_statistics` -- the figures of :mod:`granstat.network`'s statistics:
+  :func:`plot_chains`, :func:`plot_chain_lengths`, :func:`plot_stress_field`,
+  :func:`plot_depth_profile`, :func:`plot_janssen`;
+* :mod:`granstat.plot.style` -- the visual language: model colours, the
+  ``"paper"`` and ``"talk"`` styles.
 """
 
 from granstat.plot.axes import label_from_attrs
 from granstat.plot.distribution import plot_distribution
 from granstat.plot.figures import FIGURE_FORMATS, MAX_DPI, check_dpi, figure_format, save_figure
 from granstat.plot.fit_report import plot_fit
+from granstat.plot.network_statistics import (
+    plot_chain_lengths,
+    plot_chains,
+    plot_depth_profile,
+    plot_janssen,
+    plot_stress_field,
+)
 from granstat.plot.networks import force_network, rose
 
-__all__ = ["plot_fit", "plot_distribution", "force_network", "rose", "label_from_attrs", "save_figure", "figure_format",
-           "check_dpi", "FIGURE_FORMATS", "MAX_DPI"]
+__all__ = ["plot_fit", "plot_distribution", "force_network", "rose", "plot_chains", "plot_chain_lengths",
+           "plot_stress_field", "plot_depth_profile", "plot_janssen", "label_from_attrs", "save_figure",
+           "figure_format", "check_dpi", "FIGURE_FORMATS", "MAX_DPI"]

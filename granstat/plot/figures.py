@@ -23,7 +23,6 @@ __all__ = ["FIGURE_FORMATS", "MAX_DPI", "figure_format", "check_dpi", "save_figu
 FIGURE_FORMATS = ("png", "pdf", "svg")
 #: the largest resolution a figure is drawn at (dots per inch): 13 in x 2000 dpi is 26 000 pixels
 MAX_DPI = 2000
-FORCE_LABEL = "normalized force f = F/⟨F⟩"
 
 
 def figure_format(path, format: str | None = None, parameter: str | None = "path") -> str:

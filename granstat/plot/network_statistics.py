@@ -1,37 +1,51 @@
-"""Figures of the force chains, the coarse-grained stress and the Janssen profile (matplotlib, imported lazily).
+"""Figures of the network statistics: force chains, coarse-grained stress, the depth profile, Janssen.
 
-Each function takes ``ax=`` (an existing Axes) or makes its own Figure
-(``matplotlib.figure.Figure``, no pyplot state), and returns the Figure.
-Labels come from the variables' ``long_name`` and ``units``.
+Built like every figure of :mod:`granstat.plot`: each function takes ``ax=``
+(an existing Axes) or makes its own Figure (:func:`~granstat.plot.figures.new_figure`,
+no pyplot state), ``style=`` (``"paper"``, ``"talk"`` or a matplotlib style,
+in effect while drawing and saving) and ``path=`` (written through
+:func:`~granstat.plot.figures.save_figure`, with ``format=`` and ``dpi=``), and
+returns the Figure.  Labels come from the variables' ``long_name`` and ``units``
+(:func:`~granstat.plot.axes.label_from_attrs`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import xarray as xr
+from matplotlib import colormaps
+from matplotlib.collections import LineCollection
 
 from granstat.errors import InputError
+from granstat.network.chains import force_chains
+from granstat.network.contacts import positions, spatial_axes, up_axis
+from granstat.network.janssen import SIDE_WALLS, janssen, janssen_stress, wall_profile
+from granstat.plot.axes import label_from_attrs
+from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
+from granstat.plot.networks import force_network
+from granstat.plot.style import resolve_style, style_context
 
-__all__ = ["plot_chains", "plot_stress_field", "plot_depth_profile", "plot_janssen"]
+__all__ = ["plot_chains", "plot_chain_lengths", "plot_stress_field", "plot_depth_profile", "plot_janssen"]
 
 
-def _axes(ax, figsize=(5, 5)):
+def _start(path, format, style):
+    """Checks made before any drawing: the figure's format (when it is written) and the style."""
+    if path is not None:
+        figure_format(path, format)
+    resolve_style(style)
+
+
+def _axes(ax, figsize):
+    """(figure, axes): those of ``ax``, else a new Figure of ``figsize`` (in) with one Axes."""
     if ax is not None:
-        return ax.figure, ax
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize, layout="constrained")
+        return root_figure(ax), ax
+    fig = new_figure(figsize)
     return fig, fig.subplots()
 
 
-def _label(da) -> str:
-    units = da.attrs.get("units", "")
-    name = da.attrs.get("long_name", da.name or "")
-    return f"{name} [{units}]" if units and units != "1" else name
-
-
 def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None = None, ax=None,
-                rattlers=True, title: str | None = None, cmap: str = "tab20", linewidth: float = 3.0):
+                rattlers=True, title: str | None = None, cmap: str = "tab20", linewidth: float = 3.0,
+                style=None, path=None, format: str | None = None, dpi: float | None = None):
     """The force network (grey, width by force) with the force chains drawn over it, one colour per chain.
 
     ``chains``: the result of :func:`granstat.network.force_chains` (computed
@@ -39,19 +53,22 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
     :func:`granstat.plot.force_network` (drawn filled in red).  The chain
     links are drawn between the particle centres.  2D packs (x-z or x-y).
     """
-    from matplotlib import colormaps
-    from matplotlib.collections import LineCollection
-
-    from granstat.network.contacts import positions, spatial_axes, up_axis
-    from granstat.network.chains import force_chains
-    from granstat.plot import force_network
-
+    _start(path, format, style)
     axes_names = spatial_axes(ds)
     if len(axes_names) != 2:
         raise InputError("plot_chains draws 2D packs; for a 3D pack plot a slice", parameter="ds")
     k = ds.granstat.check_snapshot(snapshot)
     ch = force_chains(ds) if chains is None else chains
-    fig, ax = _axes(ax)
+    created = ax is None
+    with style_context(style):
+        fig, ax = _axes(ax, (5, 5))
+        _draw_chains(ds, k, ch, ax, rattlers, title, cmap, linewidth)
+    return finish_figure(fig, style, path, format, dpi, created=created)
+
+
+def _draw_chains(ds, k, ch, ax, rattlers, title, cmap, linewidth):
+    """Snapshot ``k``'s force network into ``ax`` in grey, and the chain links of ``ch`` over it in colour."""
+    axes_names = spatial_axes(ds)
     force_network(ds, k, ax=ax, rattlers=rattlers, title=title)
     for coll in ax.collections:  # the network in grey, so that the chains stand out
         if isinstance(coll, LineCollection):
@@ -75,14 +92,32 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
         ax.add_collection(LineCollection(segments, colors=colours, linewidths=linewidth, zorder=3))
     n = int(ch.n_chains.values[k])
     ax.set_title(title or f"{n} force chain{'s' if n != 1 else ''} (Peters et al. 2005), snapshot {k}")
-    return fig
+
+
+def plot_chain_lengths(chains: xr.Dataset, snapshot: int = 0, *, ax=None, style=None, path=None,
+                       format: str | None = None, dpi: float | None = None):
+    """The number of force chains of each length (particles) in one snapshot, as bars: the chains' figure
+    of a 3D pack, where :func:`plot_chains` cannot draw the network in a plane."""
+    _start(path, format, style)
+    n = chains.sizes["snapshot"]
+    if not -n <= snapshot < n:
+        raise InputError(f"snapshot {snapshot} out of range: the chains have {n}", parameter="snapshot")
+    created = ax is None
+    with style_context(style):
+        fig, ax = _axes(ax, (5, 4))
+        ax.bar(chains.chain_size.values, chains.chain_length_distribution.values[snapshot])
+        ax.set_xlabel("chain length (particles)")
+        ax.set_ylabel("chains")
+    return finish_figure(fig, style, path, format, dpi, created=created)
 
 
 def plot_stress_field(fields: xr.Dataset, snapshot: int = 0, *, component="pressure", ax=None, cmap="viridis",
-                      slice_at: float | None = None):
+                      slice_at: float | None = None, style=None, path=None, format: str | None = None,
+                      dpi: float | None = None):
     """A map of a coarse-grained field (:func:`granstat.network.fields`): ``component`` is ``"pressure"``,
     ``"density"`` or a (row, column) pair such as ``("z", "z")``.  3D fields are cut at ``slice_at``
     (m) along y (default its middle)."""
+    _start(path, format, style)
     if component in ("pressure", "density"):
         if component not in fields:
             raise InputError(f"the fields have no {component!r}", parameter="component")
@@ -96,38 +131,45 @@ def plot_stress_field(fields: xr.Dataset, snapshot: int = 0, *, component="press
         y = fields["y"].values
         da = da.sel(y=y[len(y) // 2] if slice_at is None else slice_at, method="nearest")
         axes = [a for a in axes if a != "y"]
-    fig, ax = _axes(ax, figsize=(5.5, 5))
-    mesh = ax.pcolormesh(fields[axes[0]].values, fields[axes[1]].values, da.transpose(axes[1], axes[0]).values,
-                         cmap=cmap, shading="auto")
-    fig.colorbar(mesh, ax=ax, label=_label(da))
-    ax.set_aspect("equal")
-    ax.set_xlabel(f"{axes[0]} [m]")
-    ax.set_ylabel(f"{axes[1]} [m]")
-    ax.set_title(f"{fields.attrs.get('kernel', '')} kernel, w = {fields.attrs.get('width', float('nan')):.3g} m")
-    return fig
+    created = ax is None
+    with style_context(style):
+        fig, ax = _axes(ax, (5.5, 5))
+        mesh = ax.pcolormesh(fields[axes[0]].values, fields[axes[1]].values,
+                             da.transpose(axes[1], axes[0]).values, cmap=cmap, shading="auto")
+        fig.colorbar(mesh, ax=ax, label=label_from_attrs(da))
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{axes[0]} [m]")
+        ax.set_ylabel(f"{axes[1]} [m]")
+        ax.set_title(f"{fields.attrs.get('kernel', '')} kernel, "
+                     f"w = {fields.attrs.get('width', float('nan')):.3g} m")
+    return finish_figure(fig, style, path, format, dpi, created=created)
 
 
-def plot_depth_profile(profile: xr.Dataset, snapshot=None, *, ax=None, variable: str = "vertical_stress"):
+def plot_depth_profile(profile: xr.Dataset, snapshot=None, *, ax=None, variable: str = "vertical_stress",
+                       style=None, path=None, format: str | None = None, dpi: float | None = None):
     """``variable`` of :func:`granstat.network.depth_profile` against depth (down the page), every snapshot
     or the ones given, labelled by the applied load where known."""
-    fig, ax = _axes(ax, figsize=(4.5, 5))
+    _start(path, format, style)
     da = profile[variable]
     snaps = range(da.sizes["snapshot"]) if snapshot is None else np.atleast_1d(snapshot)
-    for k in snaps:
-        ax.plot(da.isel(snapshot=int(k)).values, profile["depth"].values, label=f"snapshot {int(k)}")
-    ax.invert_yaxis()
-    ax.set_xlabel(_label(da))
-    ax.set_ylabel("depth below the top [m]")
-    ax.legend(fontsize="small")
-    return fig
+    created = ax is None
+    with style_context(style):
+        fig, ax = _axes(ax, (4.5, 5))
+        for k in snaps:
+            ax.plot(da.isel(snapshot=int(k)).values, profile["depth"].values, label=f"snapshot {int(k)}")
+        ax.invert_yaxis()
+        ax.set_xlabel(label_from_attrs(da))
+        ax.set_ylabel("depth below the top [m]")
+        ax.legend(fontsize="small")
+    return finish_figure(fig, style, path, format, dpi, created=created)
 
 
 def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None = None, ax=None,
-                 bin_width: float = 2.0):
+                 bin_width: float = 2.0, style=None, path=None, format: str | None = None,
+                 dpi: float | None = None):
     """The side walls' normal stress against depth (points with error bars, both walls pooled) and the
     Janssen fit (1) of :func:`granstat.network.janssen` (computed when ``result`` is None)."""
-    from granstat.network.janssen import SIDE_WALLS, janssen, janssen_stress, wall_profile
-
+    _start(path, format, style)
     k = ds.granstat.check_snapshot(snapshot)
     res = janssen(ds, bin_width=bin_width) if result is None else result
     profiles = [wall_profile(ds, w, bin_width=bin_width) for w in SIDE_WALLS]
@@ -135,16 +177,18 @@ def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None
     se = np.sqrt(sum(np.nan_to_num(p.normal_stress_stderr.values[k]) ** 2 for p in profiles)) / len(profiles)
     used = sum(p.contacts.values[k] for p in profiles) > 0
     depth = profiles[0].position.values
-    fig, ax = _axes(ax, figsize=(5, 4))
-    ax.errorbar(depth[used], sn[used], yerr=se[used], fmt="o", label="side walls")
     r = res.isel(snapshot=k)
-    if np.isfinite(float(r.k_mu)):
-        h = np.linspace(0, depth.max() + 0.5 * profiles[0].attrs["bin_width"], 200)
-        ax.plot(h, janssen_stress(h, float(r.janssen_K), float(r.saturation_length), float(r.top_stress),
-                                  float(r.unit_weight)),
-                label=(f"Janssen: K mu = {float(r.k_mu):.3g} +- {float(r.k_mu_stderr):.2g}, "
-                       f"lambda = {float(r.saturation_length):.3g} m"))
-    ax.set_xlabel("depth below the top [m]")
-    ax.set_ylabel(_label(profiles[0].normal_stress).replace("left", "side"))
-    ax.legend(fontsize="small")
-    return fig
+    created = ax is None
+    with style_context(style):
+        fig, ax = _axes(ax, (5, 4))
+        ax.errorbar(depth[used], sn[used], yerr=se[used], fmt="o", label="side walls")
+        if np.isfinite(float(r.k_mu)):
+            h = np.linspace(0, depth.max() + 0.5 * profiles[0].attrs["bin_width"], 200)
+            ax.plot(h, janssen_stress(h, float(r.janssen_K), float(r.saturation_length), float(r.top_stress),
+                                      float(r.unit_weight)),
+                    label=(f"Janssen: K mu = {float(r.k_mu):.3g} +- {float(r.k_mu_stderr):.2g}, "
+                           f"lambda = {float(r.saturation_length):.3g} m"))
+        ax.set_xlabel("depth below the top [m]")
+        ax.set_ylabel(label_from_attrs(profiles[0].normal_stress).replace("left", "side"))
+        ax.legend(fontsize="small")
+    return finish_figure(fig, style, path, format, dpi, created=created)

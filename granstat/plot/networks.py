@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.network import coordination
 from granstat.plot.axes import label_from_attrs
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
 from granstat.plot.style import DATA, RATTLER_COLOR, ROSE_COLOR, resolve_style, style_context
@@ -72,8 +73,6 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
     mask = None
     if rattlers is not None and rattlers is not False:
         if rattlers is True or isinstance(rattlers, (int, np.integer)):
-            from granstat.network import coordination
-
             zmin = None if rattlers is True else int(rattlers)
             mask = coordination(ds.granstat.snapshot(k), zmin=zmin)["rattler"].values[0]
         else:

@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from granstat import network
 from granstat.dataset import NETCDF_LOCK
-from granstat.plot import save_figure
+from granstat.plot import plot_chain_lengths, plot_chains, plot_depth_profile, plot_stress_field, save_figure
 from granstat.plot.style import style_context
 from granstat.scene._store import atomic_path
 
@@ -56,11 +56,9 @@ def chains_and_fields(step, store, ds) -> str:
             for k in range(ds.granstat.n_snapshots):
                 ax = figure.add_subplot(1, n, k + 1)
                 if two_d:
-                    network.plot_chains(ds, k, chains=chains, ax=ax)
+                    plot_chains(ds, k, chains=chains, ax=ax)
                 else:
-                    ax.bar(chains.chain_size.values, chains.chain_length_distribution.values[k])
-                    ax.set_xlabel("chain length (particles)")
-                    ax.set_ylabel("chains")
+                    plot_chain_lengths(chains, k, ax=ax)
         save(figure, _output(step, store, f"chains/{label}.{fmt}"))
         notes.append(f"chains {'/'.join(str(int(v)) for v in chains.n_chains.values)}")
     if params.get("fields"):
@@ -71,8 +69,8 @@ def chains_and_fields(step, store, ds) -> str:
         with style_context(style):
             figure = Figure(figsize=(4.5 * (n + 1), 4.5), layout="constrained")
             for k in range(ds.granstat.n_snapshots):
-                network.plot_stress_field(grid, k, ax=figure.add_subplot(1, n + 1, k + 1))
-            network.plot_depth_profile(profile, ax=figure.add_subplot(1, n + 1, n + 1))
+                plot_stress_field(grid, k, ax=figure.add_subplot(1, n + 1, k + 1))
+            plot_depth_profile(profile, ax=figure.add_subplot(1, n + 1, n + 1))
         save(figure, _output(step, store, f"fields/{label}.{fmt}"))
         notes.append(f"fields ({kernel}, w = {width:g} d)")
     return ", ".join(notes)
