@@ -106,3 +106,20 @@ def test_the_default_is_a_plain_string_once_resolved():
     assert info.value.parameter == "preset"
     with pytest.raises(gs.InputError, match="not both"):
         column_recipe(pair_local="force", pair_gran_local="pos id force")
+
+
+def test_open_dask_takes_the_column_options_of_the_one_list_and_refuses_the_canonical_ones(tmp_path):
+    import inspect
+
+    from granstat_lammps.options import reader_config
+    from granstat_lammps.source import LammpsSource
+
+    path = dump_local(tmp_path)
+    source_options = set(inspect.signature(LammpsSource.__init__).parameters) - {"self", "path", "chunks"}
+    assert source_options == set(inspect.signature(reader_config).parameters) - {"path"}
+    for name, value in (("units", "si"), ("tensile", "drop"), ("atoms", path), ("walls", {"1": "bottom"})):
+        with pytest.raises(gs.InputError, match=f"{name} does not apply") as info:
+            open_dask(path, preset=PRESET, **{name: value})
+        assert info.value.parameter == name
+    with pytest.raises(gs.InputError, match="truncated"):
+        open_dask(path, preset=PRESET, truncated="ignore")

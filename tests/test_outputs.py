@@ -261,3 +261,32 @@ def test_report_to_csv_still_writes_to_an_open_stream():
     buffer = io.StringIO()
     report.to_csv(buffer)
     assert buffer.getvalue().startswith("snapshot,model")
+
+
+def test_write_netcdf_is_the_one_locked_atomic_netcdf_writer(tmp_path, monkeypatch):
+    import xarray as xr
+
+    from granstat.dataset import NETCDF_LOCK, write_netcdf
+
+    path = tmp_path / "deep" / "fields.nc"
+    grid = xr.Dataset({"pressure": ("x", np.arange(3.0))})
+    profile = xr.Dataset({"depth": ("z", np.arange(2.0))})
+    write_netcdf(path, grid, groups={"depth_profile": profile}, makedirs=True)
+    assert xr.load_dataset(path)["pressure"].values.tolist() == [0.0, 1.0, 2.0]
+    assert xr.load_dataset(path, group="depth_profile")["depth"].values.tolist() == [0.0, 1.0]
+    held = []
+    original = xr.Dataset.to_netcdf
+
+    def spy(self, *args, **kwargs):
+        held.append(NETCDF_LOCK._is_owned())
+        if kwargs.get("group") == "broken":
+            raise RuntimeError("disk gone")
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", spy)
+    with pytest.raises(RuntimeError, match="disk gone"):
+        write_netcdf(path, grid * 2, groups={"broken": profile})
+    assert held == [True, True]  # every write under the lock
+    monkeypatch.undo()
+    assert xr.load_dataset(path)["pressure"].values.tolist() == [0.0, 1.0, 2.0]  # the old file intact
+    assert sorted(p.name for p in path.parent.iterdir()) == ["fields.nc"]  # no temporary left

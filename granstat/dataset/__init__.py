@@ -41,7 +41,7 @@ from granstat.dataset.schema import (
 )
 from granstat.dataset.validation import validate
 from granstat.dataset.building import from_snapshots, to_jsonable
-from granstat.dataset.netcdf import NETCDF_LOCK, load_dataset, open_dataset, save
+from granstat.dataset.netcdf import NETCDF_LOCK, load_dataset, open_dataset, save, write_netcdf
 
 __all__ = [
     "WALL_IDS",
@@ -55,6 +55,7 @@ __all__ = [
     "to_jsonable",
     "validate",
     "save",
+    "write_netcdf",
     "load_dataset",
     "open_dataset",
     "snapshot_offsets",

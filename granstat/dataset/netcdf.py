@@ -1,5 +1,10 @@
 """netCDF4 files of contact datasets: :func:`save` (atomic), :func:`load_dataset` (eager), :func:`open_dataset` (lazy).
 
+Every netCDF file granstat writes (datasets, fit reports, a scene's tables,
+network summaries, chains and fields) goes through :func:`write_netcdf`: one
+temporary file renamed over the target (:func:`granstat._output.atomic_output`),
+written under :data:`NETCDF_LOCK`.
+
 The names mean what they mean in xarray: :func:`load_dataset` reads the
 whole file into memory and closes it; :func:`open_dataset` returns a dataset
 backed by the file, whose values are read when they are used.  The round
@@ -15,10 +20,11 @@ import threading
 
 import xarray as xr
 
+from granstat._output import atomic_output, check_output, input_files
 from granstat.dataset.validation import checked_blocks, is_lazy, validate
 from granstat.errors import InputError
 
-__all__ = ["NETCDF_LOCK", "save", "load_dataset", "open_dataset"]
+__all__ = ["NETCDF_LOCK", "save", "write_netcdf", "load_dataset", "open_dataset"]
 
 #: netCDF-C and HDF5 are not thread-safe: every netCDF read and write of granstat in one
 #: process (threaded dask workers included) holds this lock.
@@ -30,6 +36,24 @@ def _synchronous_dask():
     import dask
 
     return dask.config.set(scheduler="synchronous")
+
+
+def write_netcdf(path: str | os.PathLike, ds: xr.Dataset, *, groups: dict[str, xr.Dataset] | None = None,
+                 encoding: dict | None = None, inputs=(), parameter: str | None = "path", makedirs: bool = False,
+                 synchronous: bool = False) -> None:
+    """Write ``ds`` (and each of ``groups``, group name -> dataset) to a netCDF4 file, atomically, under the lock.
+
+    The file appears at ``path`` only once complete (a failure leaves the old
+    file, if any, unchanged; :func:`granstat._output.atomic_output` with
+    ``inputs``, ``parameter`` and ``makedirs``), and every netCDF call holds
+    :data:`NETCDF_LOCK`.  ``synchronous``: compute a lazy (dask) dataset on this
+    thread, block by block (see :func:`save`).
+    """
+    with atomic_output(path, inputs=inputs, parameter=parameter, makedirs=makedirs) as tmp:
+        with NETCDF_LOCK, _synchronous_dask() if synchronous else contextlib.nullcontext():
+            ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+            for group, part in (groups or {}).items():
+                part.to_netcdf(tmp, mode="a", group=group, engine="netcdf4", format="NETCDF4")
 
 
 def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
@@ -61,8 +85,6 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
         The disk failed (full, a file-size limit, an I/O error); the old
         file, if any, is unchanged.
     """
-    from granstat._output import atomic_output, check_output, input_files
-
     inputs = input_files(ds)
     check_output(path, inputs=inputs, parameter="path")  # before the (possibly long) validation
     validate(ds)
@@ -70,16 +92,13 @@ def save(ds: xr.Dataset, path: str | os.PathLike) -> None:
     if lazy:
         ds = checked_blocks(ds, os.fspath(path))  # lazy values are checked while they are written, block by block
     encoding = {name: {"_FillValue": None} for name in ds.variables}
-    with atomic_output(path, inputs=inputs, parameter="path") as tmp:
-        with NETCDF_LOCK:
-            # A lazy dataset is written one block at a time, on this thread: with dask's thread
-            # pool a block that fails leaves its siblings running, and one of them reopens the
-            # file in mode "a", which netCDF4 takes as "create", after the temporary file was
-            # removed.  The writes are serialized by the file lock anyway, and one block at a
-            # time bounds the memory.  (compute=False + .compute() would leave the file open
-            # on failure: to_netcdf closes it only when it computes itself.)
-            with _synchronous_dask() if lazy else contextlib.nullcontext():
-                ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+    # A lazy dataset is written one block at a time, on this thread: with dask's thread
+    # pool a block that fails leaves its siblings running, and one of them reopens the
+    # file in mode "a", which netCDF4 takes as "create", after the temporary file was
+    # removed.  The writes are serialized by the file lock anyway, and one block at a
+    # time bounds the memory.  (compute=False + .compute() would leave the file open
+    # on failure: to_netcdf closes it only when it computes itself.)
+    write_netcdf(path, ds, encoding=encoding, inputs=inputs, synchronous=lazy)
 
 
 def _existing(path: str | os.PathLike) -> str:

@@ -23,7 +23,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from granstat.dataset import NETCDF_LOCK
+from granstat._output import atomic_output
+from granstat.dataset import write_netcdf
 from granstat.errors import InputError
 from granstat.fitting.criteria import CRITERIA, FORMULAS
 from granstat.fitting.report_text import report_html, report_text
@@ -206,8 +207,6 @@ class FitReport:
         Written atomically (:func:`granstat._output.atomic_output`); ``inputs``
         (keyword) lists files the output must not replace.
         """
-        from granstat._output import atomic_output
-
         table = self.table
         if hasattr(path, "write"):  # an open text stream (sys.stdout, io.StringIO): nothing to replace
             table.to_csv(path, index=False, **kwargs)
@@ -302,12 +301,7 @@ class FitReport:
 
     def to_netcdf(self, path: str | os.PathLike, *, inputs=()) -> None:
         """Write :meth:`to_xarray` to netCDF4 (numbers, not pickled objects), atomically."""
-        from granstat._output import atomic_output
-
-        ds = self.to_xarray()
-        with atomic_output(path, inputs=inputs, parameter="path") as tmp:
-            with NETCDF_LOCK:
-                ds.to_netcdf(tmp, engine="netcdf4")
+        write_netcdf(path, self.to_xarray(), inputs=inputs)
 
     # ------------------------------------------------------------------ text
     def format(self, criterion: str = "aic") -> str:

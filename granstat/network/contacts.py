@@ -26,11 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 
 AXES = ("x", "y", "z")
 #: wall id -> name, the inverse of granstat.dataset.WALL_IDS (docs/dataset.md)
-WALL_NAMES = {-1: "bottom", -2: "top", -3: "left", -4: "right", -5: "other"}
+WALL_NAMES = {wall_id: name for name, wall_id in WALL_IDS.items()}
 
 
 def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:

@@ -42,15 +42,15 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat.network.contacts import WALL_NAMES, particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
+from granstat.network.contacts import particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
 from granstat.network.fields import box_extent, kernel_width
 from granstat.network.walls import walls
 
 __all__ = ["wall_profile", "janssen_fit", "janssen", "wall_force_distribution", "janssen_stress", "G"]
 
 G = 9.81
-_WALL_IDS = {name: wid for wid, name in WALL_NAMES.items()}
 SIDE_WALLS = ("left", "right")
 
 
@@ -157,9 +157,9 @@ def wall_profile(ds: xr.Dataset, wall: str = "left", *, bin_width: float = 2.0, 
     walls, along the wall for bottom/top), ``tangential_stress_stderr``.  A wall
     with no contacts gives zero contacts and NaN stresses.
     """
-    if wall not in _WALL_IDS:
-        raise InputError(f"wall must be one of {', '.join(_WALL_IDS)}, got {wall!r}", parameter="wall")
-    wid = _WALL_IDS[wall]
+    if wall not in WALL_IDS:
+        raise InputError(f"wall must be one of {', '.join(WALL_IDS)}, got {wall!r}", parameter="wall")
+    wid = WALL_IDS[wall]
     axes = spatial_axes(ds)
     d = len(axes)
     up = up_axis(axes)
@@ -346,8 +346,8 @@ def wall_force_distribution(ds: xr.Dataset, wall: str = "bottom", *, bins: int =
     of all snapshots), ``contacts`` and ``mean_force`` (snapshot, N); a wall with
     no contacts gives counts of 0 and NaN densities.
     """
-    if wall not in _WALL_IDS:
-        raise InputError(f"wall must be one of {', '.join(_WALL_IDS)}, got {wall!r}", parameter="wall")
+    if wall not in WALL_IDS:
+        raise InputError(f"wall must be one of {', '.join(WALL_IDS)}, got {wall!r}", parameter="wall")
     if isinstance(bins, bool) or int(bins) != bins or bins < 1:
         raise InputError(f"bins must be a whole number >= 1, got {bins!r}", parameter="bins")
     axes = spatial_axes(ds)
@@ -356,7 +356,7 @@ def wall_force_distribution(ds: xr.Dataset, wall: str = "bottom", *, bins: int =
     forces = []
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="the wall force distribution", ids=ids, axes=axes)
-        forces.append(c.fn[c.wall == _WALL_IDS[wall]])
+        forces.append(c.fn[c.wall == WALL_IDS[wall]])
     scaled = [f / f.mean() if f.size and f.mean() > 0 else np.zeros(0) for f in forces]
     top = max([float(s.max()) for s in scaled if s.size], default=1.0)
     edges = np.linspace(0.0, top, int(bins) + 1)

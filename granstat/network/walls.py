@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat.network.contacts import AXES, WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes
+from granstat.network.contacts import AXES, particle_ids, snapshot_contacts, spatial_axes
 
 __all__ = ["walls"]
 
@@ -41,7 +42,7 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
             except InputError as error:
                 why = str(error)
         for col, name in enumerate(WALL_ORDER):
-            wid = {v: key for key, v in WALL_NAMES.items()}[name]
+            wid = WALL_IDS[name]
             mask = c.wall == wid
             count[k, col] = mask.sum()
             load[k, col] = c.fn[mask].sum()

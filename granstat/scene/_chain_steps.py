@@ -15,10 +15,9 @@ import os
 from matplotlib.figure import Figure
 
 from granstat import network
-from granstat.dataset import NETCDF_LOCK
+from granstat.dataset import write_netcdf
 from granstat.plot import plot_chain_lengths, plot_chains, plot_depth_profile, plot_stress_field, save_figure
 from granstat.plot.style import style_context
-from granstat.scene._store import atomic_path
 
 
 def _output(step, store, suffix):
@@ -43,14 +42,9 @@ def chains_and_fields(step, store, ds) -> str:
         os.makedirs(os.path.dirname(path), exist_ok=True)
         save_figure(figure, path, fmt, dpi=params["dpi"], style=style)
 
-    def write_netcdf(path, *parts):
-        with NETCDF_LOCK, atomic_path(path) as tmp:
-            for k, (dataset, group) in enumerate(parts):
-                dataset.to_netcdf(tmp, mode="w" if k == 0 else "a", group=group, engine="netcdf4")
-
     if params.get("chains"):
         chains = network.force_chains(ds)
-        write_netcdf(_output(step, store, f"{label}-chains.nc"), (chains, None))
+        write_netcdf(_output(step, store, f"{label}-chains.nc"), chains, parameter=None, makedirs=True)
         with style_context(style):
             figure = Figure(figsize=(4.5 * n, 4.5), layout="constrained")
             for k in range(ds.granstat.n_snapshots):
@@ -65,7 +59,8 @@ def chains_and_fields(step, store, ds) -> str:
         kernel, width = params["fields"]
         grid = network.fields(ds, kernel=kernel, width=width)
         profile = network.depth_profile(ds, kernel=kernel, width=width)
-        write_netcdf(_output(step, store, f"{label}-fields.nc"), (grid, None), (profile, "depth_profile"))
+        write_netcdf(_output(step, store, f"{label}-fields.nc"), grid, groups={"depth_profile": profile},
+                     parameter=None, makedirs=True)
         with style_context(style):
             figure = Figure(figsize=(4.5 * (n + 1), 4.5), layout="constrained")
             for k in range(ds.granstat.n_snapshots):

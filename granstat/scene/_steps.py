@@ -54,7 +54,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from granstat import network
-from granstat.dataset import NETCDF_LOCK, load_dataset, save
+from granstat.dataset import NETCDF_LOCK, load_dataset, save, write_netcdf
 from granstat.errors import InputError
 from granstat.plot import force_network, rose, save_figure
 from granstat.plot.style import style_context
@@ -212,8 +212,7 @@ def _network_stats(step: Step, store: Store) -> str:
     nc_path, csv_path = (store.path(p) for p in step.outputs[:2])
     os.makedirs(os.path.dirname(nc_path), exist_ok=True)
 
-    with NETCDF_LOCK, atomic_path(nc_path) as tmp:
-        summary.to_netcdf(tmp, engine="netcdf4")
+    write_netcdf(nc_path, summary, parameter=None, makedirs=True)
     with atomic_path(csv_path) as tmp:
         summary.to_dataframe().to_csv(tmp)
     note = f"{summary.sizes['snapshot']} snapshot(s)"
@@ -293,11 +292,11 @@ def _table(step: Step, store: Store) -> str:
     rows = len(table)
     for fmt, relative in zip(step.params["formats"], step.outputs):
         path = store.path(relative)
-        with atomic_path(path) as tmp:
-            if fmt == "csv":
+        if fmt == "csv":
+            with atomic_path(path) as tmp:
                 table.to_csv(tmp, index=False)
-            else:
-                _table_to_netcdf(table, tmp, step.params)
+        else:
+            _table_to_netcdf(table, path, step.params)
     return f"{rows} row(s) from {len(members)} member(s)"
 
 
@@ -318,10 +317,8 @@ def _table_to_netcdf(table, path: str, params: dict) -> None:
         "fit_method": params["method"],
         "Conventions": "CF-1.10",
     })
-
-    with NETCDF_LOCK:
-        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4",
-                 encoding={name: {"_FillValue": None} for name in ds.variables})
+    write_netcdf(path, ds, encoding={name: {"_FillValue": None} for name in ds.variables}, parameter=None,
+                 makedirs=True)
 
 
 

@@ -59,10 +59,13 @@ from granstat_lammps import columns as _columns
 from granstat_lammps.atoms import AtomFrame, check_same_atoms, particle_data
 from granstat_lammps.contacts import ReadState, contact_snapshot
 from granstat_lammps.dump import Frame, FrameInfo, index_frames, read_frame_at
-from granstat_lammps.options import DEFAULT_PROPERTY_LOCAL, column_recipe
+from granstat_lammps.options import reader_config
 from granstat_lammps.reader import build_dataset, walk_frames
 
 __all__ = ["open_dask", "read_lazy"]
+
+#: reader options that shape the canonical dataset only (not the raw rows of :func:`open_dask`)
+_CANONICAL_ONLY = ("atoms", "walls", "units", "tensile")
 
 
 def _read_block(info: FrameInfo, n_cols: int) -> np.ndarray:
@@ -73,22 +76,16 @@ def _read_block(info: FrameInfo, n_cols: int) -> np.ndarray:
     return frame.data
 
 
-def open_dask(
-    path: str,
-    *,
-    pair_local=None,
-    property_local=DEFAULT_PROPERTY_LOCAL,
-    pair_gran_local=None,
-    columns=None,
-    preset: str | None = None,
-    pair_style: str | None = None,
-    truncated: str = "raise",
-) -> xr.Dataset:
+def open_dask(path: str, **options) -> xr.Dataset:
     """A lazy, dask-backed view of a ``dump local`` file or series (see the module docstring).
 
-    The options mean what they mean for the ``lammps`` source
-    (:class:`~granstat_lammps.source.LammpsSource`; a preset fills in only
-    the options not given: :func:`granstat_lammps.options.column_recipe`).
+    ``options`` are the column options of the ``lammps`` source, checked by
+    :func:`granstat_lammps.options.reader_config` (where their list lives):
+    ``pair_local``, ``property_local``, ``pair_gran_local``, ``columns``,
+    ``preset``, ``pair_style``, ``truncated`` (a preset fills in only the
+    options not given: :func:`granstat_lammps.options.column_recipe`).  The
+    raw rows stay in the file's own units and carry no particle data, so
+    ``atoms``, ``walls``, ``units`` and ``tensile`` are refused.
 
     Returns
     -------
@@ -101,10 +98,14 @@ def open_dask(
         import dask.array as da
     except ImportError:  # pragma: no cover - dask is an optional dependency
         raise InputError("lazy reading needs dask: pip install dask", parameter="lazy") from None
-    recipe = column_recipe(pair_local=pair_local, property_local=property_local, pair_gran_local=pair_gran_local,
-                           preset=preset, pair_style=pair_style)
+    for name in _CANONICAL_ONLY:
+        if name in options:
+            raise InputError(f"open_dask gives the raw rows in the file's own units: {name} does not apply "
+                             "(read the canonical dataset with gs.load(..., chunks='snapshot'))", parameter=name)
+    config = reader_config(path, **options)
+    recipe, columns = config.recipe, config.columns
     pair_style = recipe.pair_style
-    index = index_frames(path, truncated=truncated)
+    index = index_frames(path, truncated=config.truncated)
     if not index:
         raise InputError("no frames in the file", file=path)
     header = index[0].columns

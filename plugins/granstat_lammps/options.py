@@ -16,6 +16,7 @@ default from the same words typed by the user, the default is the
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 from collections.abc import Mapping
 
@@ -24,6 +25,7 @@ import numpy as np
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 from granstat_lammps import columns as _columns
+from granstat_lammps.dump import TRUNCATED_CHOICES
 
 __all__ = [
     "UNIT_SYSTEMS",
@@ -35,6 +37,7 @@ __all__ = [
     "column_recipe",
     "parse_walls",
     "ReaderConfig",
+    "reader_config",
 ]
 
 #: LAMMPS unit systems -> (metres per length unit, newtons per force unit, kg per mass unit, s per time unit).
@@ -242,3 +245,45 @@ class ReaderConfig:
     units: str | None
     truncated: str
     tensile: str
+
+
+def reader_config(
+    path: str | None,
+    *,
+    pair_local=None,
+    property_local=DEFAULT_PROPERTY_LOCAL,
+    pair_gran_local=None,
+    columns=None,
+    preset: str | None = None,
+    pair_style: str | None = None,
+    atoms: str | None = None,
+    walls=None,
+    units: str | None = None,
+    truncated: str = "raise",
+    tensile: str = "clip",
+) -> ReaderConfig:
+    """Every option of a reader checked, in one place: the list of options the ``lammps`` source and
+    :func:`granstat_lammps.lazy.open_dask` take (their meanings: :class:`~granstat_lammps.source.LammpsSource`).
+    ``path`` (the file or series) may be None while the source has not resolved it yet.
+
+    Raises
+    ------
+    InputError
+        Naming the parameter (see :func:`column_recipe` and :func:`parse_walls`).
+    """
+    recipe = column_recipe(pair_local=pair_local, property_local=property_local,
+                           pair_gran_local=pair_gran_local, preset=preset, pair_style=pair_style)
+    if columns is not None and not isinstance(columns, Mapping):
+        raise InputError("columns must be a mapping {header name or number: keyword or field}",
+                         parameter="columns")
+    walls_by_fix = parse_walls(walls)
+    if units is not None and units not in UNIT_SYSTEMS:
+        raise InputError(f"unknown units {units!r}; known: {', '.join(UNIT_SYSTEMS)}", parameter="units")
+    if truncated not in TRUNCATED_CHOICES:
+        raise InputError(f"truncated must be one of {', '.join(TRUNCATED_CHOICES)}, got {truncated!r}",
+                         parameter="truncated")
+    if tensile not in TENSILE_CHOICES:
+        raise InputError(f"tensile must be 'clip', 'drop' or 'raise', got {tensile!r}", parameter="tensile")
+    return ReaderConfig(path=path, recipe=recipe, columns=dict(columns) if columns is not None else None,
+                        atoms=os.fspath(atoms) if atoms is not None else None, walls=walls_by_fix, units=units,
+                        truncated=truncated, tensile=tensile)

@@ -35,22 +35,13 @@ that have top-wall contacts.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
-from collections.abc import Mapping
 
 from granstat.errors import InputError
 from granstat.sources import ForceSource
-from granstat_lammps.dump import TRUNCATED_CHOICES
-from granstat_lammps.options import (
-    CHUNKS_CHOICES,
-    DEFAULT_PROPERTY_LOCAL,
-    TENSILE_CHOICES,
-    UNIT_SYSTEMS,
-    ReaderConfig,
-    column_recipe,
-    parse_walls,
-)
+from granstat_lammps.options import CHUNKS_CHOICES, DEFAULT_PROPERTY_LOCAL, UNIT_SYSTEMS, reader_config
 from granstat_lammps.reader import read_eager
 from granstat_lammps.stream import expand_series, open_binary
 
@@ -129,19 +120,11 @@ class LammpsSource(ForceSource):
         tensile: str = "clip",
         chunks: str | None = None,
     ) -> None:
-        recipe = column_recipe(pair_local=pair_local, property_local=property_local,
-                               pair_gran_local=pair_gran_local, preset=preset, pair_style=pair_style)
-        if columns is not None and not isinstance(columns, Mapping):
-            raise InputError("columns must be a mapping {header name or number: keyword or field}",
-                             parameter="columns")
-        walls_by_fix = parse_walls(walls)
-        if units is not None and units not in UNIT_SYSTEMS:
-            raise InputError(f"unknown units {units!r}; known: {', '.join(UNIT_SYSTEMS)}", parameter="units")
-        if truncated not in TRUNCATED_CHOICES:
-            raise InputError(f"truncated must be one of {', '.join(TRUNCATED_CHOICES)}, got {truncated!r}",
-                             parameter="truncated")
-        if tensile not in TENSILE_CHOICES:
-            raise InputError(f"tensile must be 'clip', 'drop' or 'raise', got {tensile!r}", parameter="tensile")
+        config = reader_config(None, pair_local=pair_local,
+                               property_local=property_local, pair_gran_local=pair_gran_local, columns=columns,
+                               preset=preset, pair_style=pair_style, atoms=atoms, walls=walls, units=units,
+                               truncated=truncated, tensile=tensile)
+        recipe = config.recipe
         if chunks not in CHUNKS_CHOICES:
             raise InputError(f"chunks must be None (read into memory) or 'snapshot' (lazy, one dask chunk per "
                              f"snapshot), got {chunks!r}", parameter="chunks")
@@ -164,10 +147,7 @@ class LammpsSource(ForceSource):
         if atoms is not None:
             expand_series(os.fspath(atoms))
         #: The checked options the readers take (:class:`granstat_lammps.options.ReaderConfig`).
-        self.config = ReaderConfig(
-            path=self.path, recipe=recipe, columns=self.options["columns"],
-            atoms=os.fspath(atoms) if atoms is not None else None, walls=walls_by_fix, units=units,
-            truncated=truncated, tensile=tensile)
+        self.config = dataclasses.replace(config, path=self.path)
 
     @classmethod
     def guess_can_open(cls, path) -> bool:
