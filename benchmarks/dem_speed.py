@@ -28,6 +28,8 @@ import warnings
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "plugins"))
 
+from timing import best_of  # noqa: E402
+
 
 def settled_pack(material="steel", particles=1032, seed=1, load=490.0, ke_threshold=1e-3, **options):
     """A Simulation of the paper's pack, settled and loaded with ``load`` N."""
@@ -47,12 +49,7 @@ def settled_pack(material="steel", particles=1032, seed=1, load=490.0, ke_thresh
 
 def time_steps(sim, steps, repeats=1):
     """Best wall-clock seconds of ``steps`` steps over ``repeats`` runs (state advances)."""
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        sim.advance(steps)
-        best = min(best, time.perf_counter() - t0)
-    return best
+    return best_of(lambda: sim.advance(steps), repeats)
 
 
 def main(argv=None):

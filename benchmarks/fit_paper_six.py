@@ -10,19 +10,10 @@ Compare with a baseline tree by running it with that tree first on PYTHONPATH, i
 from __future__ import annotations
 
 import argparse
-import time
 import warnings
 
 import granstat as gs
-
-
-def _best(func, repeats):
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        func()
-        best = min(best, time.perf_counter() - start)
-    return best
+from timing import best_of
 
 
 def main(argv=None):
@@ -36,8 +27,8 @@ def main(argv=None):
         f = gs.models.get("neutral-fractional").rvs(n, alpha=1.7, scale=1.0, seed=2026)
         f = f / f.mean()
         for mean_one in (False, True):
-            six = _best(lambda: gs.fit(f, models=paper, mean_one=mean_one), args.repeats)
-            per = {m: round(_best(lambda: gs.fit(f, models=[m], mean_one=mean_one), args.repeats), 3) for m in paper}
+            six = best_of(lambda: gs.fit(f, models=paper, mean_one=mean_one), args.repeats)
+            per = {m: round(best_of(lambda: gs.fit(f, models=[m], mean_one=mean_one), args.repeats), 3) for m in paper}
             print(f"n={n} mean_one={mean_one}: six models best of {args.repeats}: {six:.3f} s; per model {per}",
                   flush=True)
 

@@ -16,21 +16,12 @@ import argparse
 import json
 import platform
 import statistics
-import time
 import warnings
 
 from scipy import stats
 
 import granstat as gs
-
-
-def _time(func, repeats):
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return times
+from timing import times
 
 
 def main(argv=None):
@@ -56,14 +47,14 @@ def main(argv=None):
         return stats.gamma.fit(forces)
 
     # warm-up (imports, numba compilation, caches), timed separately
-    cold = _time(fit_paper, 1)[0]
+    cold = times(fit_paper, 1)[0]
     paper_times, base_times, all_times, per_model = [], [], [], {}
     for _ in range(args.repeats):  # interleaved with the baseline
-        base_times += _time(baseline, 1)
-        paper_times += _time(fit_paper, 1)
-    all_times = _time(fit_all, 1)
+        base_times += times(baseline, 1)
+        paper_times += times(fit_paper, 1)
+    all_times = times(fit_all, 1)
     for name in everything:
-        per_model[name] = min(_time(lambda: gs.fit(forces, models=[name]).table, 1))
+        per_model[name] = min(times(lambda: gs.fit(forces, models=[name]).table, 1))
     table = gs.fit(forces, models=everything).table
     result = {
         "machine": f"{platform.machine()} {platform.system()}, shared 2-core VM",

@@ -21,7 +21,6 @@ import argparse
 import json
 import os
 import platform
-import time
 import warnings
 
 import numpy as np
@@ -29,15 +28,7 @@ import numpy as np
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import granstat as gs  # noqa: E402
-
-
-def _best(fn, repeat):
-    best = np.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
+from timing import best_of  # noqa: E402
 
 
 def _row(name, n, slow_n, repeat):
@@ -45,7 +36,7 @@ def _row(name, n, slow_n, repeat):
     values = model.values()
     probe = model.rvs(1000, values, seed=1)
     type(model).density(probe, **values)  # compile and build tables before timing the probe
-    if _best(lambda: type(model).density(probe, **values), 1) > 0.02:
+    if best_of(lambda: type(model).density(probe, **values), 1) > 0.02:
         n = min(n, slow_n)
     f = np.sort(model.rvs(n, values, seed=1))
     density, log_density = type(model).density, type(model).log_density or type(model).density
@@ -81,7 +72,7 @@ def _row(name, n, slow_n, repeat):
             if fn is not None:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    best[k] = min(best[k], _best(fn, 1))
+                    best[k] = min(best[k], best_of(fn, 1))
     row = {"model": name, "n": n, **{f"{k}_s": (v if np.isfinite(v) else None) for k, v in best.items()}}
     row["pdf_ratio"] = best["pdf"] / best["density"]
     row["logpdf_ratio"] = best["logpdf"] / best["log_density"]

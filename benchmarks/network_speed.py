@@ -32,6 +32,7 @@ for _name in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "M
 import numpy as np  # noqa: E402
 
 import granstat as gs  # noqa: E402
+from timing import times  # noqa: E402
 
 
 def synthetic_pack(n: int = 70, seed: int = 1):
@@ -84,12 +85,8 @@ def synthetic_pack(n: int = 70, seed: int = 1):
 
 def timed(function, repeats):
     function()  # warm: numba compilation or cache load
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times), statistics.median(times)
+    runs = times(function, repeats)
+    return min(runs), statistics.median(runs)
 
 
 def main(argv=None):

@@ -28,15 +28,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 from granstat.special import log_mwright, mwright  # noqa: E402
 from granstat.special import m_wright as _mw  # noqa: E402
-
-
-def _best(fn, repeat):
-    best = np.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+from timing import best_of  # noqa: E402
 
 
 def main(argv=None):
@@ -53,10 +45,10 @@ def main(argv=None):
         mwright(x[:3000], nu)  # compile + build the interpolant for this nu
         t_m = t_e = t_o = t_n = np.inf
         for _ in range(args.repeat):  # interleaved
-            t_m = min(t_m, _best(lambda: mwright(x, nu), 1))
-            t_e = min(t_e, _best(lambda: np.exp(x), 1))
-            t_o = min(t_o, _best(lambda: np.exp(x, out=out), 1))
-            t_n = min(t_n, _best(lambda: np.exp(-x, out=out), 1))
+            t_m = min(t_m, best_of(lambda: mwright(x, nu), 1))
+            t_e = min(t_e, best_of(lambda: np.exp(x), 1))
+            t_o = min(t_o, best_of(lambda: np.exp(x, out=out), 1))
+            t_n = min(t_n, best_of(lambda: np.exp(-x, out=out), 1))
         results["rows"].append(
             {
                 "nu": nu, "mwright_s": t_m, "exp_s": t_e, "ratio": t_m / t_e, "evals_per_s": args.n / t_m,
