@@ -15,11 +15,11 @@ def _result(**kw):
     return FitResult("q", "mle", {"k": 2.0}, {"k": 0.1}, ("k",), 100, loglik=-50.0, success=True, **kw)
 
 
-def test_nvarys_is_the_number_of_free_parameters():
-    result = _result()
+def test_nvarys_is_the_number_of_free_parameters_and_nfree_the_degrees_of_freedom():
+    result = _result(nfree=7)
     assert result.nvarys == 1
     obj = result.as_json()
-    assert obj["nvarys"] == 1 and "nfree" not in obj
+    assert obj["nvarys"] == 1 and obj["nfree"] == 7
     json.dumps(obj)
 
 
@@ -27,7 +27,11 @@ def test_the_table_and_the_dataset_carry_nvarys():
     f = gs.models.get("q").rvs(400, k=2.0, seed=5)
     report = gs.fit(f / f.mean(), models=["q", "gaussian"])
     table = report.table.set_index("model")
-    assert "nfree" not in table.columns and list(table["nvarys"]) == [1, 1]
+    assert list(table["nvarys"]) == [1, 1]
+    # lmfit's meanings: nfree = data points (the pooled bins of chi2) - nvarys, redchi = chisqr / nfree
+    assert (table["nfree"] > 0).all()
+    np.testing.assert_allclose(table["redchi"], table["chi2"] / table["nfree"])
+    assert "chi2_dof" not in table.columns
     ds = report.to_xarray()
     assert ds["nvarys"].attrs["long_name"].startswith("number of free") and int(ds["nvarys"].sum()) == 2
     assert [o["nvarys"] for o in report.to_json()] == [1, 1]

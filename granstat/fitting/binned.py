@@ -131,7 +131,7 @@ def fit_histogram(
     result = finish_fit(model, result, np.sort(sample) if sample is not None else None, None, None, n_total,
                         nll, confidence)
     expected = values.get("amplitude", 1.0) * n_total * bin_probabilities(model, shape, edges)
-    result.chi2, result.redchi, result.chi2_dof = gof.pearson_chi2(counts, expected, k)
+    result.chi2, result.redchi, result.nfree = gof.pearson_chi2(counts, expected, k)
     if free_amplitude:
         derived = model.derived(shape)
         if "a" in derived:

@@ -73,7 +73,7 @@ def finish_fit(model: ForceModel, result: FitResult, sample_sorted: np.ndarray |
         pass
     if edges is not None and counts is not None:
         expected = expected_counts(model, values, edges, n_total)
-        result.chi2, result.redchi, result.chi2_dof = gof.pearson_chi2(counts, expected, len(free))
+        result.chi2, result.redchi, result.nfree = gof.pearson_chi2(counts, expected, len(free))
     if sample_sorted is not None and sample_sorted.size:
         cdf = model.cdf(sample_sorted, values)
         sf = model.sf(sample_sorted, values)

@@ -32,18 +32,19 @@ from granstat.fitting.result import FitResult
 
 __all__ = ["FitReport", "CRITERIA", "STAT_COLUMNS"]
 
-STAT_COLUMNS = ("nobs", "nvarys", "loglik", "aic", "bic", "chi2", "redchi", "chi2_dof", "ks_stat", "ks_pvalue",
+STAT_COLUMNS = ("nobs", "nvarys", "loglik", "aic", "bic", "chi2", "redchi", "nfree", "ks_stat", "ks_pvalue",
                 "ad_stat", "ad_pvalue", "n_zero")
 
 _STAT_ATTRS = {
     "nobs": ("1", "number of observations n (forces, or the sum of the counts for a binned fit)"),
-    "nvarys": ("1", "number of free (varied) parameters k; lmfit's nvarys (the key was nfree before)"),
+    "nvarys": ("1", "number of free (varied) parameters k; lmfit's nvarys"),
     "loglik": ("1", "maximized log-likelihood ln L"),
     "aic": ("1", "Akaike information criterion 2k - 2 ln L (lower is better)"),
     "bic": ("1", "Bayesian information criterion k ln n - 2 ln L (lower is better)"),
-    "chi2": ("1", "Pearson chi-square of the binned estimate, sum (O - E)^2 / E, bins pooled to E >= 5"),
-    "redchi": ("1", "reduced chi-square chi2 / (pooled bins - k)"),
-    "chi2_dof": ("1", "degrees of freedom of chi2 (pooled bins minus k)"),
+    "chi2": ("1", "Pearson chi-square of the binned estimate, sum (O - E)^2 / E, bins pooled to E >= 5; "
+                  "lmfit's chisqr"),
+    "redchi": ("1", "reduced chi-square chi2 / nfree; lmfit's redchi"),
+    "nfree": ("1", "degrees of freedom of chi2, pooled bins minus k; lmfit's nfree (data points minus nvarys)"),
     "ks_stat": ("1", "Kolmogorov-Smirnov statistic"),
     "ks_pvalue": ("1", "parametric-bootstrap p-value of the KS statistic (NaN without bootstrap)"),
     "ad_stat": ("1", "Anderson-Darling statistic A^2"),

@@ -7,7 +7,9 @@ scalar-objective statistics), with k free parameters and n observations:
 
 (lower is better for both; n is the number of forces of an MLE fit, the sum of
 the counts of a binned one).  k is :attr:`FitResult.nvarys`, lmfit's name
-(lmfit's ``nfree`` is the degrees of freedom n - k).
+The chi-square counts mean what they mean in lmfit: :attr:`FitResult.chi2` is
+lmfit's ``chisqr``, :attr:`FitResult.nfree` its ``nfree`` (the degrees of
+freedom, here the pooled bins minus k) and ``redchi = chi2 / nfree``.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ class FitResult:
     bic: float = math.nan
     chi2: float = math.nan
     redchi: float = math.nan
-    chi2_dof: int = 0
+    nfree: int = 0
     ks_stat: float = math.nan
     ks_pvalue: float = math.nan
     ad_stat: float = math.nan
@@ -97,6 +99,7 @@ class FitResult:
             "message": self.message,
             "loglik": clean(self.loglik),
             "nvarys": self.nvarys,
+            "nfree": int(self.nfree),
             "ad_stat": clean(self.ad_stat),
             "ad_pvalue": clean(self.ad_pvalue),
             "derived": {k: clean(v) for k, v in self.derived.items()},
