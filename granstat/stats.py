@@ -30,6 +30,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import check_snapshot, n_snapshots, normalized_forces
 from granstat.errors import InputError
 
 __all__ = ["force_distribution", "pooled_force_distribution", "bin_edges", "geometric_bin_centres", "check_bins",
@@ -297,17 +298,17 @@ def pooled_force_distribution(
         ``center_geometric``.  Attributes ``n_runs``, ``n_total``,
         ``spacing``, ``normalization``, ``error``.
     """
-    n_snapshots = ds.granstat.n_snapshots
+    count = n_snapshots(ds)
     if snapshots is None:
-        selected = list(range(n_snapshots))
+        selected = list(range(count))
     else:
         selected = [snapshots] if np.isscalar(snapshots) else list(snapshots)
-        selected = [ds.granstat.check_snapshot(k) for k in selected]
+        selected = [check_snapshot(ds, k) for k in selected]
         if len(set(selected)) != len(selected):
             raise InputError("a snapshot is selected twice (its run would count twice)", parameter="snapshots")
     if not selected:
         raise InputError("no snapshots (runs) to pool", parameter="snapshots")
-    samples = [ds.granstat.normalized_forces(k, exclude_walls=exclude_walls) for k in selected]
+    samples = [normalized_forces(ds, k, exclude_walls=exclude_walls) for k in selected]
     edges = bin_edges(np.concatenate(samples), bins, spacing)
     width = np.diff(edges)
     run_count = np.stack([_histogram(f, edges) for f in samples])

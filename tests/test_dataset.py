@@ -268,3 +268,21 @@ def test_dataset_modules_keep_their_public_names():
     for name in dataset.__all__:
         assert getattr(dataset, name) is not None, name
     assert dataset.validate is validate and dataset.from_snapshots is from_snapshots
+
+
+def test_the_accessor_hands_off_to_the_plain_snapshot_functions():
+    import granstat.dataset as dataset
+
+    ds = _dataset([3, 0, 2])
+    for k in (0, 2, -1):
+        assert ds.granstat.contact_slice(k) == dataset.contact_slice(ds, k)
+        np.testing.assert_array_equal(ds.granstat.normalized_forces(k), dataset.normalized_forces(ds, k))
+        xr.testing.assert_identical(ds.granstat.snapshot(k), dataset.select_snapshot(ds, k))
+    assert json.dumps(ds.granstat.describe(), default=str) == json.dumps(dataset.describe(ds), default=str)
+    keep = np.array([True, False, True])
+    forces = dataset.normal_forces(ds, 0)
+    np.testing.assert_allclose(dataset.normalized_forces(ds, 0, mask=keep), forces[keep] / forces[keep].mean())
+    with pytest.raises(gs.InputError, match="one boolean per contact") as info:
+        dataset.normalized_forces(ds, 0, mask=keep[:2])
+    assert info.value.parameter == "mask"
+    assert not hasattr(ds.granstat, "rattlers") and not hasattr(ds.granstat, "stress")  # network's, not the accessor's

@@ -173,8 +173,11 @@ def test_planted_rattlers_are_found_and_only_they():
     assert set(ids[co2.rattler.values[0]]) == {100, 101, 102, 103}
     # zmin = 5: everything goes (a lattice particle has 4 contacts)
     assert gs.network.coordination(ds, zmin=5).rattler.values.all()
-    # the accessor shortcut
-    assert set(ids[ds.granstat.rattlers(0).values]) == {100, 101, 102, 103}
+    # the backbone's dataset: the rattlers' contacts left out, the counts follow
+    bb = gs.network.backbone(ds, zmin=3)
+    assert int(bb.contact_count.sum()) == bb.sizes["contact"] < ds.sizes["contact"]
+    assert not set(bb.particle_i.values) & {100, 101, 102, 103} and not set(bb.particle_j.values) & {100, 101, 102, 103}
+    assert "zmin = 3" in bb.attrs["rattler_criterion"]
 
 
 def test_rattler_removal_is_iterative_along_a_dangling_chain():
@@ -252,8 +255,6 @@ def test_square_lattice_stress_is_the_applied_load():
     assert val(p.pressure) == pytest.approx((fv + fh) / 2)
     assert val(p.q_over_p) == pytest.approx((fv - fh) / (fv + fh))
     np.testing.assert_allclose(np.abs(p.principal_direction.values[0, 0]), [0, 1])  # most compressive: y
-    # the accessor shortcut
-    np.testing.assert_allclose(ds.granstat.stress(0).values, s)
 
 
 def test_stress_with_tangential_forces_and_without_vectors():

@@ -1,4 +1,4 @@
-"""The faces of granstat.network: gs.fit(exclude_rattlers=...), the CLI and scene [network] (issue 11)."""
+"""The faces of granstat.network: gs.fit of the backbone, the CLI and scene [network] (issue 11)."""
 
 import json
 import os
@@ -26,7 +26,7 @@ def test_fit_exclude_rattlers_fits_the_backbone_and_names_the_criterion(pack):
     co = gs.network.coordination(pack, zmin=2)
     assert co.rattler.values[0].sum() >= 3  # the frictional criterion finds a few rattlers in this 2D pack
     everything = gs.fit(pack, models="gaussian", snapshot=0)
-    backbone = gs.fit(pack, models="gaussian", snapshot=0, exclude_rattlers=True, zmin=2)
+    backbone = gs.fit(gs.network.backbone(pack, zmin=2), models="gaussian", snapshot=0)
     _, keep, _, _ = gs.network.rattler_mask(pack, 0, zmin=2)
     assert backbone.table["nobs"].iloc[0] == np.count_nonzero(keep & (pack.granstat.normal_forces(0) > 0))
     assert backbone.table["nobs"].iloc[0] < everything.table["nobs"].iloc[0]
@@ -34,8 +34,17 @@ def test_fit_exclude_rattlers_fits_the_backbone_and_names_the_criterion(pack):
     assert "zmin = 2" in backbone.attrs["rattler_criterion"]
     assert "zmin = 2" in backbone.table.attrs["rattler_criterion"]
     assert "rattler_criterion" not in everything.attrs
-    with pytest.raises(gs.InputError, match="exclude_rattlers"):
-        gs.fit(np.array([0.5, 1.0, 1.5]), models="gaussian", exclude_rattlers=True)
+    # the same contacts through a mask along `contact`: the same forces, so the same fit
+    full = np.zeros(pack.sizes["contact"], dtype=bool)
+    full[pack.granstat.contact_slice(0)] = keep
+    masked = gs.fit(pack, models="gaussian", snapshot=0, mask=full)
+    assert masked.attrs["mask"] is True
+    np.testing.assert_array_equal(masked.data[0]["forces"], backbone.data[0]["forces"])
+    assert masked.table["loglik"].iloc[0] == backbone.table["loglik"].iloc[0]
+    with pytest.raises(gs.InputError, match="mask"):
+        gs.fit(np.array([0.5, 1.0, 1.5]), models="gaussian", mask=np.ones(3, dtype=bool))
+    with pytest.raises(gs.InputError, match="one boolean per contact"):
+        gs.fit(pack, models="gaussian", mask=keep)
 
 
 def test_cli_fit_exclude_rattlers(capsys):

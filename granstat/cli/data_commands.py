@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from granstat.dataset import describe
 import granstat as gs
 from granstat.cli.arguments import add_source_arguments, load_input, option_converter, parse_options
 
@@ -71,7 +72,7 @@ def _cell(value) -> str:
 
 def _cmd_describe(args) -> int:
     ds = load_input(args)
-    summary = ds.granstat.describe()
+    summary = describe(ds)
     if args.format == "json":
         print(json.dumps(summary, indent=2, default=str))
     else:

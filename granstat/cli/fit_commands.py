@@ -32,9 +32,10 @@ def _fit_from_args(args):
 
     check_bins(args.bins)  # before reading the input
     ds = load_input(args)  # gs.load opens granstat's own .nc files directly
+    if args.exclude_rattlers:
+        ds = gs.network.backbone(ds, args.zmin)
     return gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
-                  exclude_walls=args.exclude_walls, exclude_rattlers=args.exclude_rattlers, zmin=args.zmin,
-                  bins=args.bins, bootstrap=args.bootstrap,
+                  exclude_walls=args.exclude_walls, bins=args.bins, bootstrap=args.bootstrap,
                   zeros=args.zeros, seed=args.seed, intervals=args.intervals,
                   free_amplitude=args.free_amplitude)
 

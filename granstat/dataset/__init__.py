@@ -24,7 +24,11 @@ One job per module:
   file in the same folder, then a rename), :func:`load_dataset` (eager, as
   :func:`xarray.load_dataset`) and :func:`open_dataset` (lazy, backed by the
   file, as :func:`xarray.open_dataset`).  The round trip is lossless
-  (bitwise equal values, identical attributes).
+  (bitwise equal values, identical attributes);
+* :mod:`granstat.dataset.snapshots`: a snapshot's contacts (:func:`contact_slice`,
+  :func:`select_snapshot`), its forces (:func:`normal_forces`,
+  :func:`normalized_forces` with a mask, :func:`wall_mask`) and
+  :func:`describe`: what library code calls, and ``ds.granstat`` hands off to.
 
 Every public name is importable from :mod:`granstat.dataset` itself.
 """
@@ -42,6 +46,16 @@ from granstat.dataset.schema import (
 from granstat.dataset.validation import validate
 from granstat.dataset.building import from_snapshots, to_jsonable
 from granstat.dataset.netcdf import NETCDF_LOCK, load_dataset, open_dataset, save, write_netcdf
+from granstat.dataset.snapshots import (
+    check_snapshot,
+    contact_slice,
+    describe,
+    n_snapshots,
+    normal_forces,
+    normalized_forces,
+    select_snapshot,
+    wall_mask,
+)
 
 __all__ = [
     "WALL_IDS",
@@ -60,4 +74,12 @@ __all__ = [
     "open_dataset",
     "snapshot_offsets",
     "NETCDF_LOCK",
+    "n_snapshots",
+    "check_snapshot",
+    "contact_slice",
+    "select_snapshot",
+    "normal_forces",
+    "wall_mask",
+    "normalized_forces",
+    "describe",
 ]

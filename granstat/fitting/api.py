@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import check_snapshot, contact_slice, n_snapshots, normalized_forces
 from granstat.errors import InputError
 from granstat.fitting.bootstrap import parametric_bootstrap
 from granstat.fitting.binned import fit_histogram
@@ -21,8 +23,10 @@ from granstat.fitting.sample import prepare_sample
 from granstat.fitting.report import FitReport
 from granstat.models import PAPER_MODELS, names as model_names
 from granstat.models import get as get_model
+from granstat.models import mean_one as mean_one_version
+from granstat.stats import check_bins
 
-__all__ = ["fit", "resolve_models", "check_fit_options"]
+__all__ = ["fit", "fit_input", "FitInput", "FitOptions", "resolve_models", "check_fit_options"]
 
 
 def resolve_models(models) -> list[str]:
@@ -96,8 +100,6 @@ def check_fit_options(**options) -> dict:
     if "spacing" in options and options["spacing"] not in ("log", "linear"):
         raise InputError(f"spacing must be 'log' or 'linear', got {options['spacing']!r}", parameter="spacing")
     if "bins" in options:
-        from granstat.stats import check_bins
-
         out["bins"] = check_bins(options["bins"], options.get("spacing", "log"))
     if "zeros" in options and options["zeros"] not in ("drop", "keep", "error"):
         raise InputError(f"zeros must be 'drop', 'keep' or 'error', got {options['zeros']!r}", parameter="zeros")
@@ -118,8 +120,7 @@ def fit(
     method: str = "mle",
     snapshot: int | Sequence[int] | None = None,
     exclude_walls: bool = False,
-    exclude_rattlers: bool = False,
-    zmin: int | None = None,
+    mask=None,
     bins: int | np.ndarray = 30,
     spacing: str = "log",
     zeros: str = "drop",
@@ -139,10 +140,10 @@ def fit(
     Parameters
     ----------
     data
-        A contact dataset (every snapshot, or ``snapshot``), a 1-D array of
-        normalized forces, a P(f) dataset from
-        :func:`granstat.stats.force_distribution` (a binned fit), or a tuple
-        ``(edges, counts)`` of a published histogram (a binned fit).
+        A contact dataset (every snapshot, or ``snapshot``; the backbone's alone is
+        ``gs.network.backbone(ds, zmin)``), a 1-D array of normalized forces, a P(f)
+        dataset from :func:`granstat.stats.force_distribution` (a binned fit), or a
+        tuple ``(edges, counts)`` of a published histogram (a binned fit).
     models
         ``"all"`` (every registered model), ``"paper"`` (the paper's six), a
         comma-separated string, or a list of names / models.
@@ -153,13 +154,12 @@ def fit(
         One snapshot index or a list (default: all) of a contact dataset.
     exclude_walls
         Leave wall contacts out (forces normalized by the mean of the rest).
-    exclude_rattlers
-        Fit the backbone only: leave out every contact of a rattler (found
-        iteratively with ``zmin``, :func:`granstat.network.coordination`;
-        forces normalized by the mean of the rest).  The criterion is in the
-        report's attrs (``rattler_criterion``, also ``report.table.attrs``).
-    zmin
-        The rattler criterion (default: d + 1 for frictionless data, 2 with friction).
+    mask
+        A contact dataset's contacts to fit: one boolean per contact (along
+        ``contact``, True = kept), forces normalized by the mean of the kept ones.
+        The backbone (rattlers left out, :func:`granstat.network.backbone`) is the
+        dataset to fit for P(f) of the backbone: its ``rattler_criterion`` goes into
+        the report's attrs (also ``report.table.attrs``).
     bins, spacing
         The P(f) bins for chi2 and binned fits (as in ``force_distribution``).
     zeros
@@ -205,8 +205,6 @@ def fit(
     instances = [get_model(m) for m in items]
     refused: dict[str, str] = {}
     if mean_one:
-        from granstat.models import mean_one as mean_one_version
-
         converted = []
         for model in instances:
             try:
@@ -226,62 +224,27 @@ def fit(
             return fix.get(model.name)
         return {p: v for p, v in fix.items() if p in model.parameters}
 
-    attrs = {"method": method, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
+    given = fit_input(data, method, snapshot=snapshot, exclude_walls=exclude_walls, mask=mask, n_total=n_total)
+    method_used = given.method
+    attrs = {"method": method_used, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
              "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence,
-             "mean_one": bool(mean_one)}
-    samples: dict = {}
-    binned: dict = {}
-    if isinstance(data, xr.Dataset) and _is_distribution(data):
-        method_used = "binned"
-        if method != "binned":
-            warnings.warn("the data is a binned P(f): fitting with method='binned'", stacklevel=2)
-        edges, counts, total = _binned_arrays(data)
-        binned[0] = (edges, counts, total if n_total is None else n_total)
-    elif isinstance(data, xr.Dataset):
-        method_used = method
-        n = data.granstat.n_snapshots
-        if snapshot is None:
-            indices = list(range(n))
-        elif np.isscalar(snapshot):
-            indices = [data.granstat.check_snapshot(snapshot)]
-        else:
-            indices = [data.granstat.check_snapshot(k) for k in snapshot]
-        criteria = {}
-        for k in indices:
-            if exclude_rattlers:
-                samples[k], criteria[k] = _backbone_forces(data, k, exclude_walls, zmin)
-            else:
-                samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
-        attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls,
-                     exclude_rattlers=bool(exclude_rattlers))
-        if exclude_rattlers:
-            texts = set(criteria.values())
-            attrs["rattler_criterion"] = texts.pop() if len(texts) == 1 else "; ".join(
-                f"snapshot {k}: {t}" for k, t in criteria.items())
-    elif exclude_rattlers:
-        raise InputError("exclude_rattlers needs a contact dataset with particle ids (rattlers are found "
-                         "from the contact network), not forces alone", parameter="exclude_rattlers")
-    elif isinstance(data, tuple) and len(data) == 2:
-        method_used = "binned"
-        edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
-        binned[0] = (edges, counts, n_total)
-    else:
-        method_used = method
-        samples[0] = np.asarray(data, dtype=np.float64)
-    attrs["method"] = method_used
-    jobs = [(k, m) for k in (samples or binned) for m in instances]
+             "mean_one": bool(mean_one), **given.attrs}
+    options = FitOptions(method=method_used, bins=bins, spacing=spacing, min_forces=min_forces,
+                         confidence=confidence, intervals=intervals, seed=seed, bootstrap=int(bootstrap),
+                         free_amplitude=free_amplitude)
+    jobs = [(k, m) for k in (given.samples or given.binned) for m in instances]
     if progress:
-        from tqdm import tqdm
+        from tqdm import tqdm  # the progress bar only when asked for
 
         jobs = tqdm(jobs, desc="fit")
     prepared = {}
     results = []
     report_data = {}
-    for k, f in samples.items():
+    for k, f in given.samples.items():
         prepared[k] = prepare_sample(f, zeros=zeros)
         sample = prepared[k][0]
         report_data[k] = {"forces": sample, "n_zero": prepared[k][1]}
-    for k, (edges, counts, total) in binned.items():
+    for k, (edges, counts, total) in given.binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
         if model.name in refused:
@@ -292,8 +255,8 @@ def fit(
             results.append(result)
             continue
         try:
-            result = _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces,
-                              fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude)
+            result = _fit_one(model, instances.index(model), k, prepared.get(k), given.binned.get(k),
+                              fix_for(model), options)
         except InputError as error:
             if error.parameter in ("fix", "method", "intervals", "confidence", "bootstrap", "bins", "spacing"):
                 raise
@@ -309,18 +272,86 @@ def fit(
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 
 
-def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):
-    """f = F/<F> of the backbone's contacts of snapshot ``k`` and the rattler criterion's text."""
-    from granstat.network import rattler_mask  # the network sits beside fitting, not below it
+@dataclass
+class FitInput:
+    """What :func:`fit` was given, as one of its two kinds of work: samples or histograms."""
 
-    _, keep, _, text = rattler_mask(data, k, zmin)
-    if exclude_walls:
-        keep = keep & ~data.granstat.wall_mask(k)
-    forces = data.granstat.normal_forces(k)[keep]
-    if forces.size == 0 or not forces.mean() > 0:
-        raise InputError(f"snapshot {k}: no backbone contact with a force is left ({text})",
-                         parameter="exclude_rattlers")
-    return forces / forces.mean(), text
+    #: the method that runs: the one asked for, or ``"binned"`` for a histogram
+    method: str
+    #: snapshot -> normalized forces f (an unbinned sample)
+    samples: dict[int, np.ndarray] = field(default_factory=dict)
+    #: snapshot -> (bin edges, counts, N of E_j = N p_j)
+    binned: dict[int, tuple] = field(default_factory=dict)
+    #: what the report's attrs add about the input
+    attrs: dict = field(default_factory=dict)
+
+
+def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, mask=None,
+              n_total: float | None = None) -> FitInput:
+    """:func:`fit`'s four kinds of input, told apart in one place.
+
+    A P(f) dataset (``bin`` dimension, counts or densities) and a tuple
+    ``(edges, counts)`` are binned fits; a contact dataset gives each selected
+    snapshot's normalized forces (walls left out with ``exclude_walls``, only the
+    contacts of ``mask`` with one); anything else is a sample of normalized forces.
+    """
+    if mask is not None and not (isinstance(data, xr.Dataset) and not _is_distribution(data)):
+        raise InputError("mask selects contacts of a contact dataset, not of forces alone or a histogram",
+                         parameter="mask")
+    if isinstance(data, xr.Dataset) and _is_distribution(data):
+        if method != "binned":
+            warnings.warn("the data is a binned P(f): fitting with method='binned'", stacklevel=3)
+        edges, counts, total = _binned_arrays(data)
+        return FitInput("binned", binned={0: (edges, counts, total if n_total is None else n_total)})
+    if isinstance(data, xr.Dataset):
+        n = n_snapshots(data)
+        if snapshot is None:
+            indices = list(range(n))
+        elif np.isscalar(snapshot):
+            indices = [check_snapshot(data, snapshot)]
+        else:
+            indices = [check_snapshot(data, k) for k in snapshot]
+        keep = _contact_mask(data, mask)
+        samples = {k: normalized_forces(data, k, exclude_walls=exclude_walls,
+                                        mask=None if keep is None else keep[contact_slice(data, k)])
+                   for k in indices}
+        attrs = {"source": data.attrs.get("source"), "exclude_walls": exclude_walls,
+                 "exclude_rattlers": "rattler_criterion" in data.attrs, "mask": keep is not None}
+        if "rattler_criterion" in data.attrs:  # a backbone from gs.network.backbone
+            attrs["rattler_criterion"] = data.attrs["rattler_criterion"]
+        return FitInput(method, samples=samples, attrs=attrs)
+    if isinstance(data, tuple) and len(data) == 2:
+        edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
+        return FitInput("binned", binned={0: (edges, counts, n_total)})
+    return FitInput(method, samples={0: np.asarray(data, dtype=np.float64)})
+
+
+def _contact_mask(data: xr.Dataset, mask) -> np.ndarray | None:
+    """``mask`` as one boolean per contact of ``data`` (None: every contact), or an InputError."""
+    if mask is None:
+        return None
+    if isinstance(mask, xr.DataArray) and mask.dims != ("contact",):
+        raise InputError(f"mask must lie along 'contact', got dims {mask.dims}", parameter="mask")
+    keep = np.asarray(mask)
+    if keep.dtype != bool or keep.shape != (int(data.sizes.get("contact", 0)),):
+        raise InputError(f"mask must be one boolean per contact ({int(data.sizes.get('contact', 0))}), got "
+                         f"{keep.dtype} of shape {keep.shape}", parameter="mask")
+    return keep
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """What every (snapshot, model) fit of one :func:`fit` call shares (its arguments, checked)."""
+
+    method: str
+    bins: int | np.ndarray
+    spacing: str
+    min_forces: int
+    confidence: float
+    intervals: str
+    seed: int | None
+    bootstrap: int
+    free_amplitude: bool
 
 
 def _error_result(model, method, error):
@@ -328,19 +359,21 @@ def _error_result(model, method, error):
     return failed_result(model, method, 0, free, dict(model.fixed), f"error: {type(error).__name__}: {error}")
 
 
-def _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces, fix, confidence,
-             intervals, seed, bootstrap, instances, free_amplitude):
-    if k in samples:
-        sample, n_zero = prepared[k]
+def _fit_one(model, model_index: int, k: int, prepared: tuple | None, binned: tuple | None, fix,
+             options: FitOptions):
+    """One model on snapshot ``k``: its checked sample ``prepared`` (sample, zeros dropped), else its
+    histogram ``binned`` (edges, counts, N)."""
+    if prepared is not None:
+        sample, n_zero = prepared
         # the sample is checked already (zeros dropped or kept as asked): fit it as it is
-        result = fit_sample(model, sample, method=method_used, bins=bins, spacing=spacing, zeros="keep",
-                            min_forces=min_forces, fix=fix, confidence=confidence,
-                            intervals=intervals, seed=0 if seed is None else seed)
+        result = fit_sample(model, sample, method=options.method, bins=options.bins, spacing=options.spacing,
+                            zeros="keep", min_forces=options.min_forces, fix=fix, confidence=options.confidence,
+                            intervals=options.intervals, seed=0 if options.seed is None else options.seed)
         result.n_zero = n_zero
-        if bootstrap and method_used == "mle":
-            rng_seed = None if seed is None else [seed, k, instances.index(model)]
-            parametric_bootstrap(model, result, int(bootstrap), seed=rng_seed, confidence=confidence)
+        if options.bootstrap and options.method == "mle":
+            rng_seed = None if options.seed is None else [options.seed, k, model_index]
+            parametric_bootstrap(model, result, options.bootstrap, seed=rng_seed, confidence=options.confidence)
         return result
-    edges, counts, total = binned[k]
-    return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=free_amplitude,
-                         confidence=confidence, intervals=intervals)
+    edges, counts, total = binned
+    return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=options.free_amplitude,
+                         confidence=options.confidence, intervals=options.intervals)

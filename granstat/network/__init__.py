@@ -5,6 +5,7 @@ returns xarray objects with units and long names; the dimension (2D or 3D) and
 the axes come from the data (:func:`~granstat.network.contacts.spatial_axes`).
 
 * :func:`coordination` -- contacts per particle, rattlers (iterative, ``zmin``), Z, P(z);
+* :func:`backbone` -- the contact dataset without the rattlers' contacts (``gs.fit`` of it: P(f) of the backbone);
 * :func:`stress`, :func:`particle_stress`, :func:`principal_stresses` -- the Love-Weber stress;
 * :func:`fabric`, :func:`anisotropy` -- fabric tensors, anisotropies, the stress-force-fabric check;
 * :func:`strong_weak` -- Radjai's strong and weak networks;
@@ -25,7 +26,7 @@ network never imports the plotting layer.
 The sign conventions are those of LAMMPS's pair virial: compression positive.
 """
 
-from granstat.network.coordination import coordination, find_rattlers, rattler_mask
+from granstat.network.coordination import backbone, coordination, find_rattlers, rattler_mask
 from granstat.network.exponent import power_law_exponent, small_force_exponent
 from granstat.network.fabric import FABRIC_KINDS, anisotropy, fabric
 from granstat.network.friction import mobilization
@@ -56,6 +57,7 @@ __all__ = [
     "wall_profile",
     "SUMMARY_VARIABLES",
     "anisotropy",
+    "backbone",
     "coordination",
     "fabric",
     "find_rattlers",

@@ -48,6 +48,7 @@ import xarray as xr
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       unit_and_length, up_axis)
@@ -69,7 +70,7 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
                          parameter="radius")
     d = len(axes)
     n_p = c.ids.size
-    sl = ds.granstat.contact_slice(k)
+    sl = contact_slice(ds, k)
     arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes)
     from granstat.network._chain_kernels import accumulate_particle_moments
 
@@ -234,7 +235,7 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
     d = len(axes)
     up = up_axis(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_p = ids.size
     labels = np.full((n_s, n_p), -1, dtype=np.int64)
     contact_chain = np.full(ds.sizes.get("contact", 0), -1, dtype=np.int64)
@@ -248,7 +249,7 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
         res = chains_of(c, s1, v, positions(ds, k, axes), angle=angle, s_min=thresholds[k],
                         min_length=min_length, up=up)
         labels[k] = res["label"]
-        sl = ds.granstat.contact_slice(k)
+        sl = contact_slice(ds, k)
         contact_chain[sl] = res["contact_label"]
         results.append(res)
     n_max = max([r["n_chains"] for r in results], default=0)
@@ -344,7 +345,7 @@ def percolation(ds: xr.Dataset, thresholds=None) -> xr.Dataset:
     axes = spatial_axes(ds)
     up = up_axis(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_p = ids.size
     largest = np.zeros((n_s, t.size), dtype=np.int64)
     count = np.zeros((n_s, t.size), dtype=np.int64)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import WALL_IDS
+from granstat.dataset import WALL_IDS, check_snapshot, contact_slice
 from granstat.errors import InputError
 
 AXES = ("x", "y", "z")
@@ -201,8 +201,8 @@ def snapshot_contacts(ds: xr.Dataset, k: int, *, vectors: bool = False, what: st
     if "particle_i" not in ds.variables:
         raise InputError(f"{what} needs the particle ids of the contacts (particle_i, particle_j)",
                          parameter="particle_i")
-    sl = ds.granstat.contact_slice(k)
-    k = ds.granstat.check_snapshot(k)
+    sl = contact_slice(ds, k)
+    k = check_snapshot(ds, k)
     ids = particle_ids(ds) if ids is None else ids
     axes = spatial_axes(ds) if axes is None else axes
     pi = np.asarray(ds["particle_i"].values[sl], dtype=np.int64)

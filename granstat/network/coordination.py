@@ -20,11 +20,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
 from granstat.network import _rattler_kernels
 from granstat.network.contacts import dimension_known, particle_ids, snapshot_contacts, spatial_axes
 
-__all__ = ["coordination", "rattler_mask", "default_zmin", "criterion_text"]
+__all__ = ["coordination", "rattler_mask", "backbone", "default_zmin", "criterion_text"]
 
 
 def default_zmin(ds: xr.Dataset, k: int, d: int) -> int:
@@ -35,7 +36,7 @@ def default_zmin(ds: xr.Dataset, k: int, d: int) -> int:
     """
     frictional = False
     if "tangential_force" in ds.variables:
-        ft = np.asarray(ds["tangential_force"].values[ds.granstat.contact_slice(k)])
+        ft = np.asarray(ds["tangential_force"].values[contact_slice(ds, k)])
         frictional = bool(np.any(np.nan_to_num(ft) > 0))
     if frictional:
         return 2
@@ -102,7 +103,7 @@ def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):
     """Snapshot ``k``: ``(rattler per particle, backbone mask per contact, zmin used, criterion text)``.
 
     The contact mask is True for contacts between two backbone particles or a
-    backbone particle and a wall (the contacts ``gs.fit(..., exclude_rattlers=True)`` keeps).
+    backbone particle and a wall (the contacts :func:`backbone` keeps).
     """
     zmin = check_zmin(zmin)
     axes = spatial_axes(ds)
@@ -110,6 +111,32 @@ def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):
     z = default_zmin(ds, c.k, len(axes)) if zmin is None else zmin
     _, _, rattler, keep = peel(c, z)
     return rattler, keep, z, criterion_text(z, zmin is None, len(axes))
+
+
+def backbone(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
+    """The backbone's contact dataset: ``ds`` without the contacts of its rattlers, every snapshot.
+
+    The contacts kept are those of :func:`rattler_mask` (between two backbone
+    particles, or a backbone particle and a wall); ``contact_count`` follows,
+    the particle data stay.  The attribute ``rattler_criterion`` says which
+    criterion ran (per snapshot where they differ).  ``gs.fit(gs.network.backbone(ds))``
+    fits P(f) of the backbone, normalized by the backbone's own mean force, and
+    names the criterion in the report.
+    """
+    n = n_snapshots(ds)
+    keep = np.zeros(int(ds.sizes.get("contact", 0)), dtype=bool)
+    counts = np.zeros(n, dtype=np.int64)
+    texts = {}
+    for k in range(n):
+        _, mask, _, texts[k] = rattler_mask(ds, k, zmin)
+        keep[contact_slice(ds, k)] = mask
+        counts[k] = int(np.count_nonzero(mask))
+    out = ds.isel(contact=np.flatnonzero(keep))
+    out["contact_count"] = out["contact_count"].copy(data=counts)
+    unique = set(texts.values())
+    out.attrs["rattler_criterion"] = unique.pop() if len(unique) == 1 else "; ".join(
+        f"snapshot {k}: {text}" for k, text in texts.items())
+    return out
 
 
 def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
@@ -136,7 +163,7 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_p = ids.size
     contacts = np.zeros((n_s, n_p), dtype=np.int64)
     backbone = np.zeros((n_s, n_p), dtype=np.int64)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import particle_ids, positions, radii, snapshot_contacts, spatial_axes
 from granstat.network.fields import kernel_width
@@ -126,7 +127,7 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
     centres = 0.5 * (edges[1:] + edges[:-1])
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     corr = np.full((n_s, centres.size), np.nan)
     pairs = np.zeros((n_s, centres.size), dtype=np.int64)
     length = np.full(n_s, np.nan)

@@ -25,6 +25,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots, normal_forces
 from granstat.errors import InputError
 from granstat.network.coordination import rattler_mask
 
@@ -69,13 +70,13 @@ def small_force_exponent(ds: xr.Dataset, *, exclude_rattlers: bool = True, zmin:
     ``zmin``, the criterion in the attrs).  Too few forces give NaN with
     ``n_used`` 0.
     """
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     rows = {name: np.full(n_s, np.nan) for name in ("theta", "theta_stderr", "f_low", "f_high")}
     n_used = np.zeros(n_s, dtype=np.int64)
     n_zero = np.zeros(n_s, dtype=np.int64)
     criteria = set()
     for k in range(n_s):
-        forces = ds.granstat.normal_forces(k)
+        forces = normal_forces(ds, k)
         if exclude_rattlers:
             _, keep, _, text = rattler_mask(ds, k, zmin)
             criteria.add(text)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import particle_ids, snapshot_contacts, spatial_axes, unit_and_length
 
@@ -88,7 +89,7 @@ def fabric(ds: xr.Dataset, kind: str = "contact", walls: bool = False) -> xr.Dat
     kind = _kind(kind)
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     out = np.full((n_s, len(axes), len(axes)), np.nan)
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what=f"the {kind} fabric", ids=ids, axes=axes)
@@ -140,7 +141,7 @@ def anisotropy(ds: xr.Dataset, walls: bool = False) -> xr.Dataset:
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     names = ("contact", "normal_force", "tangential_force", "branch")
     amp = {n: np.full(n_s, np.nan) for n in names}
     direction = {n: np.full(n_s, np.nan) for n in names}

@@ -50,6 +50,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, up_axis)
@@ -117,7 +118,7 @@ def box_extent(ds, axes):
     """Per axis (lo, hi) of the particles (centre -/+ radius) over every snapshot."""
     lo = np.full(len(axes), np.inf)
     hi = np.full(len(axes), -np.inf)
-    for k in range(ds.granstat.n_snapshots):
+    for k in range(n_snapshots(ds)):
         pos = positions(ds, k, axes)
         if pos is None:
             raise InputError(f"coarse-grained fields need the particle positions ({', '.join(axes)})",
@@ -238,7 +239,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     shape = n_cells + 2 * pad
     origin = lo - pad * h + 0.5 * h  # the first node (a cell centre of the padded grid)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     stress = np.zeros((n_s, *n_cells, d, d))
     has_mass = "mass" in ds.variables
     density = np.zeros((n_s, *n_cells)) if has_mass else None
@@ -342,7 +343,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     pdf = np.empty(4097)
     cdf_table(kw, kernel_id, cutoff, cdf.size, cdf, pdf)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     out = np.zeros((n_s, n_z, d * d))
     dens = np.zeros((n_s, n_z, 1))
     has_mass = "mass" in ds.variables

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import contact_slice, n_snapshots, wall_mask
 from granstat.errors import InputError
 
 __all__ = ["mobilization", "friction_coefficient"]
@@ -53,7 +54,7 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
     ft = np.asarray(ds["tangential_force"].values, dtype=np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         m = np.where(fn > 0, ft / (mu * fn), np.nan)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     edges = np.linspace(0.0, 1.0, bins + 1)
     density = np.full((n_s, bins), np.nan)
     sliding = np.full(n_s, np.nan)
@@ -62,10 +63,10 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
     jedges_t = np.linspace(0.0, 4.0 * mu, 21)
     joint = np.full((n_s, 20, 20), np.nan)
     for k in range(n_s):
-        sl = ds.granstat.contact_slice(k)
+        sl = contact_slice(ds, k)
         mk = m[sl]
         if not walls and "particle_i" in ds.variables:
-            mk = mk[~ds.granstat.wall_mask(k)]
+            mk = mk[~wall_mask(ds, k)]
         mk = mk[np.isfinite(mk)]
         if mk.size == 0:
             continue
@@ -76,7 +77,7 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
         fk, tk = fn[sl], ft[sl]
         ok = np.isfinite(tk)
         if walls is False and "particle_i" in ds.variables:
-            ok &= ~ds.granstat.wall_mask(k)
+            ok &= ~wall_mask(ds, k)
         if ok.any() and fk[ok].mean() > 0:
             scale = fk[ok].mean()
             h2, _, _ = np.histogram2d(fk[ok] / scale, tk[ok] / scale, bins=[jedges_n, jedges_t])

@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import WALL_IDS
+from granstat.dataset import WALL_IDS, n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
 from granstat.network.fields import box_extent, kernel_width
@@ -180,7 +180,7 @@ def wall_profile(ds: xr.Dataset, wall: str = "left", *, bin_width: float = 2.0, 
     n_bins = max(1, int(np.ceil(extent / dh - 1e-9)))
     edges = np.arange(n_bins + 1) * dh
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     count = np.zeros((n_s, n_bins), dtype=np.int64)
     sn = np.full((n_s, n_bins), np.nan)
     sn_e = np.full((n_s, n_bins), np.nan)
@@ -266,7 +266,7 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     height = hi[up] - lo[up]
     profiles = [wall_profile(ds, w, bin_width=bin_width, units=units) for w in SIDE_WALLS]
     walls_ds = walls(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     names = ("saturation_length", "k_mu", "K", "mu", "top_stress")
     fit = {n: np.full(n_s, np.nan) for n in names}
     err = {n: np.full(n_s, np.nan) for n in names}
@@ -352,7 +352,7 @@ def wall_force_distribution(ds: xr.Dataset, wall: str = "bottom", *, bins: int =
         raise InputError(f"bins must be a whole number >= 1, got {bins!r}", parameter="bins")
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     forces = []
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="the wall force distribution", ids=ids, axes=axes)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import particle_ids, snapshot_contacts, spatial_axes, unit_and_length, up_axis
 
@@ -50,7 +51,7 @@ def orientation(ds: xr.Dataset, bins: int = 18, force_bins=None, walls: bool = F
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     if d == 2:
         edges = np.linspace(0.0, 180.0, bins + 1)
         measure = np.diff(edges)  # degrees

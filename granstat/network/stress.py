@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, volume_units)
@@ -29,7 +30,7 @@ __all__ = ["stress", "particle_stress", "principal_stresses", "snapshot_stress",
 
 def volumes(ds: xr.Dataset, volume=None, d: int | None = None) -> np.ndarray:
     """One volume (m^3; area in m^2 in 2D) per snapshot: ``volume`` (a number or one per snapshot) or ``box_volume``."""
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     if volume is None:
         if "box_volume" not in ds.variables:
             raise InputError("the stress needs a volume: pass volume= (m^3, or the area in m^2 in 2D) or use a "
@@ -85,7 +86,7 @@ def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
     d = len(axes)
     vol = volumes(ds, volume, d)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     out = np.full((n_s, d, d), np.nan)
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the stress", ids=ids, axes=axes)
@@ -115,7 +116,7 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_p = ids.size
     out = np.zeros((n_s, n_p, d, d))
     for k in range(n_s):
@@ -123,7 +124,7 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
         r = radii(ds, k)
         if r is None:
             raise InputError("the particle stress needs the particle radii (radius)", parameter="radius")
-        sl = ds.granstat.contact_slice(k)
+        sl = contact_slice(ds, k)
         arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes)
         pair = c.pair
         flat = np.empty((n_p, d, d))

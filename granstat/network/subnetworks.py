@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import particle_ids, snapshot_contacts, spatial_axes
 from granstat.network.contacts import unit_and_length
@@ -37,7 +38,7 @@ def strong_weak(ds: xr.Dataset, threshold: float = 1.0, walls: bool = False) -> 
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     fields = ("contact_fraction", "pressure_share", "deviatoric_share", "q_over_p", "anisotropy_contact",
               "direction_contact")
     out = {name: np.full((n_s, 2), np.nan) for name in fields}

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
 from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
@@ -82,7 +83,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     skipped = []
     try:
         vol = volumes(ds, volume, d)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import WALL_IDS
+from granstat.dataset import WALL_IDS, n_snapshots
 from granstat.errors import InputError
 from granstat.network.contacts import AXES, particle_ids, snapshot_contacts, spatial_axes
 
@@ -29,7 +29,7 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
                          parameter="particle_i")
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     count = np.zeros((n_s, 5), dtype=np.int64)
     load = np.zeros((n_s, 5))
     force = np.zeros((n_s, 5, 3))

@@ -16,6 +16,7 @@ import xarray as xr
 from matplotlib import colormaps
 from matplotlib.collections import LineCollection
 
+from granstat.dataset import check_snapshot, contact_slice
 from granstat.errors import InputError
 from granstat.network.chains import force_chains
 from granstat.network.contacts import positions, spatial_axes, up_axis
@@ -57,7 +58,7 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
     axes_names = spatial_axes(ds)
     if len(axes_names) != 2:
         raise InputError("plot_chains draws 2D packs; for a 3D pack plot a slice", parameter="ds")
-    k = ds.granstat.check_snapshot(snapshot)
+    k = check_snapshot(ds, snapshot)
     ch = force_chains(ds) if chains is None else chains
     created = ax is None
     with style_context(style):
@@ -76,7 +77,7 @@ def _draw_chains(ds, k, ch, ax, rattlers, title, cmap, linewidth):
     pos = positions(ds, k, axes_names)
     up = up_axis(axes_names)
     horizontal = 1 - up
-    sl = ds.granstat.contact_slice(k)
+    sl = contact_slice(ds, k)
     label = ch.contact_chain.values[sl]
     pi = ds.particle_i.values[sl]
     pj = ds.particle_j.values[sl]
@@ -170,7 +171,7 @@ def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None
     """The side walls' normal stress against depth (points with error bars, both walls pooled) and the
     Janssen fit (1) of :func:`granstat.network.janssen` (computed when ``result`` is None)."""
     _start(path, format, style)
-    k = ds.granstat.check_snapshot(snapshot)
+    k = check_snapshot(ds, snapshot)
     res = janssen(ds, bin_width=bin_width) if result is None else result
     profiles = [wall_profile(ds, w, bin_width=bin_width) for w in SIDE_WALLS]
     sn = sum(np.nan_to_num(p.normal_stress.values[k]) for p in profiles) / len(profiles)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from granstat.dataset import check_snapshot, contact_slice, select_snapshot
 from granstat.errors import InputError
 from granstat.network import coordination
 from granstat.plot.axes import label_from_attrs
@@ -35,12 +36,12 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
     if path is not None:
         figure_format(path, format)
     resolve_style(style)
-    k = ds.granstat.check_snapshot(snapshot)
+    k = check_snapshot(ds, snapshot)
     vertical = "z" if "z" in ds and np.ptp(np.nan_to_num(np.asarray(ds["z"].values))) > 0 else "y"
     for name in ("x", vertical, "particle_i", "particle_j"):
         if name not in ds:
             raise InputError(f"a force network needs {name!r} in the dataset", parameter="ds")
-    sl = ds.granstat.contact_slice(k)
+    sl = contact_slice(ds, k)
 
     def positions(name):
         values = ds[name].values
@@ -74,7 +75,7 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
     if rattlers is not None and rattlers is not False:
         if rattlers is True or isinstance(rattlers, (int, np.integer)):
             zmin = None if rattlers is True else int(rattlers)
-            mask = coordination(ds.granstat.snapshot(k), zmin=zmin)["rattler"].values[0]
+            mask = coordination(select_snapshot(ds, k), zmin=zmin)["rattler"].values[0]
         else:
             mask = np.asarray(rattlers, dtype=bool)
         if mask.shape != x.shape:

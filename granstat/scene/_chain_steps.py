@@ -15,7 +15,7 @@ import os
 from matplotlib.figure import Figure
 
 from granstat import network
-from granstat.dataset import write_netcdf
+from granstat.dataset import n_snapshots, write_netcdf
 from granstat.plot import plot_chain_lengths, plot_chains, plot_depth_profile, plot_stress_field, save_figure
 from granstat.plot.style import style_context
 
@@ -33,7 +33,7 @@ def chains_and_fields(step, store, ds) -> str:
     label = os.path.splitext(os.path.basename(step.outputs[0]))[0]
     fmt = params["format"]
     notes = []
-    n = max(ds.granstat.n_snapshots, 1)
+    n = max(n_snapshots(ds), 1)
     two_d = len(network.spatial_axes(ds)) == 2
 
     style = params.get("style")
@@ -47,7 +47,7 @@ def chains_and_fields(step, store, ds) -> str:
         write_netcdf(_output(step, store, f"{label}-chains.nc"), chains, parameter=None, makedirs=True)
         with style_context(style):
             figure = Figure(figsize=(4.5 * n, 4.5), layout="constrained")
-            for k in range(ds.granstat.n_snapshots):
+            for k in range(n_snapshots(ds)):
                 ax = figure.add_subplot(1, n, k + 1)
                 if two_d:
                     plot_chains(ds, k, chains=chains, ax=ax)
@@ -63,7 +63,7 @@ def chains_and_fields(step, store, ds) -> str:
                      parameter=None, makedirs=True)
         with style_context(style):
             figure = Figure(figsize=(4.5 * (n + 1), 4.5), layout="constrained")
-            for k in range(ds.granstat.n_snapshots):
+            for k in range(n_snapshots(ds)):
                 plot_stress_field(grid, k, ax=figure.add_subplot(1, n + 1, k + 1))
             plot_depth_profile(profile, ax=figure.add_subplot(1, n + 1, n + 1))
         save(figure, _output(step, store, f"fields/{label}.{fmt}"))

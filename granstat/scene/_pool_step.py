@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from granstat.dataset import CONTACT_VARIABLES, from_snapshots, load_dataset, save
+from granstat.dataset import CONTACT_VARIABLES, contact_slice, from_snapshots, load_dataset, normal_forces, save, wall_mask
 from granstat.errors import InputError
 from granstat.scene._store import Step, Store
 
@@ -50,8 +50,8 @@ def pool(step: Step, store: Store) -> str:
     for k in range(n_snapshots):
         snapshot = {}
         if normalize == "member":
-            used = [ds.granstat.normal_forces(k)[~ds.granstat.wall_mask(k)] if exclude_walls
-                    else ds.granstat.normal_forces(k) for ds in datasets]
+            used = [normal_forces(ds, k)[~wall_mask(ds, k)] if exclude_walls
+                    else normal_forces(ds, k) for ds in datasets]
             means = np.array([u.mean() if u.size else np.nan for u in used])
             sizes = np.array([u.size for u in used])
             if np.any(~(means > 0) & (sizes > 0)):
@@ -63,7 +63,7 @@ def pool(step: Step, store: Store) -> str:
             scale = np.ones(len(datasets))
         factors.append([float(v) for v in scale])
         for name in shared:
-            parts = [ds[name].values[ds.granstat.contact_slice(k)] for ds in datasets]
+            parts = [ds[name].values[contact_slice(ds, k)] for ds in datasets]
             if name in ("particle_i", "particle_j"):
                 parts = [np.where(part > 0, part + m * stride, part) for m, part in enumerate(parts)]
             if name in FORCE_VARIABLES and normalize == "member":

@@ -17,6 +17,7 @@ import numpy as np
 from granstat.dataset import load_dataset
 from granstat.errors import InputError
 from granstat.fitting import FitReport, FitResult, fit
+from granstat.network import backbone
 from granstat.scene._state import load_state
 from granstat.scene._store import Step, Store
 
@@ -24,8 +25,15 @@ __all__ = ["fit_report", "state_jsonable", "report_state", "unjson", "report_fro
 
 
 def fit_report(ds, params: dict):
-    """``granstat.fit`` of ``ds`` with a fit step's parameters (``models``, ``method``, ``options``)."""
-    return fit(ds, models=params["models"], method=params["method"], **params["options"])
+    """``granstat.fit`` of ``ds`` with a fit step's parameters (``models``, ``method``, ``options``).
+
+    ``exclude_rattlers`` (with ``zmin``) fits the backbone, :func:`granstat.network.backbone`.
+    """
+    options = dict(params["options"])
+    exclude_rattlers, zmin = options.pop("exclude_rattlers", False), options.pop("zmin", None)
+    if exclude_rattlers:
+        ds = backbone(ds, zmin)
+    return fit(ds, models=params["models"], method=params["method"], **options)
 
 
 def state_jsonable(value):

@@ -195,8 +195,10 @@ def _read_fields(check: Checker, table, path) -> tuple | None:
 
 
 def _fit_options() -> list[str]:
+    """The keys of [fit.options]: granstat.fit's keywords, and the scene's backbone keys (its ``fit_report``)."""
     parameters = inspect.signature(fit).parameters
-    return [n for n, p in parameters.items() if p.kind == p.KEYWORD_ONLY and n not in ("models", "method")]
+    return [n for n, p in parameters.items() if p.kind == p.KEYWORD_ONLY and n not in ("models", "method", "mask")
+            ] + ["exclude_rattlers", "zmin"]
 
 
 def _model_names() -> list[str]:

@@ -54,7 +54,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from granstat import network
-from granstat.dataset import NETCDF_LOCK, load_dataset, save, write_netcdf
+from granstat.dataset import NETCDF_LOCK, load_dataset, n_snapshots, save, write_netcdf
 from granstat.errors import InputError
 from granstat.plot import force_network, rose, save_figure
 from granstat.plot.style import style_context
@@ -188,18 +188,18 @@ def _figure(step: Step, store: Store) -> str:
 def _network(step: Step, store: Store) -> str:
     """The force network of every snapshot of a member (the paper's Fig. 1), one panel each."""
     ds = load_dataset(store.path(step.context["dataset"]))
-    n = max(ds.granstat.n_snapshots, 1)
+    n = max(n_snapshots(ds), 1)
     style = step.params.get("style")
     with style_context(style):
         width = float(mpl.rcParams["figure.figsize"][0])  # the style's figure width, shared by the panels
         figure = Figure(figsize=(width, 1.15 * width / n + 0.3), layout="constrained")
         axes = figure.subplots(1, n, squeeze=False)[0]
-        for k in range(ds.granstat.n_snapshots):
+        for k in range(n_snapshots(ds)):
             force_network(ds, k, ax=axes[k], style=style)
     path = store.path(step.outputs[0])
     os.makedirs(os.path.dirname(path), exist_ok=True)
     save_figure(figure, path, step.params["format"], dpi=step.params["dpi"], style=style)
-    return f"{ds.granstat.n_snapshots} network(s)"
+    return f"{n_snapshots(ds)} network(s)"
 
 
 def _network_stats(step: Step, store: Store) -> str:
@@ -218,9 +218,9 @@ def _network_stats(step: Step, store: Store) -> str:
     note = f"{summary.sizes['snapshot']} snapshot(s)"
     if params["roses"]:
         orientation = network.orientation(ds, bins=params["bins"])
-        n = max(ds.granstat.n_snapshots, 1)
+        n = max(n_snapshots(ds), 1)
         figure = Figure(figsize=(3.2 * n, 6.4), layout="constrained")
-        for k in range(ds.granstat.n_snapshots):
+        for k in range(n_snapshots(ds)):
             load = f" ({float(ds['applied_load'].values[k]):g} N)" if "applied_load" in ds else ""
             rose(orientation, k, ax=figure.add_subplot(2, n, k + 1, projection="polar"),
                  title=f"contacts, snapshot {k}{load}")
