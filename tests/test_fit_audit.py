@@ -8,7 +8,7 @@ from scipy import integrate
 from scipy.interpolate import CubicSpline
 
 import granstat as gs
-from granstat.fitting.surrogate import UniformSpline
+from granstat.fitting.optimize import UniformSpline
 
 
 def _model(name):

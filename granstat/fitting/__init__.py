@@ -11,15 +11,15 @@ counts (binned: n = sum of counts); ln L is granstat's own likelihood
 """
 
 from granstat.fitting.api import fit, resolve_models
-from granstat.fitting.bootstrap import parametric_bootstrap
-from granstat.fitting.ensemble import ensemble_selection
 from granstat.fitting.binned import fit_histogram
-from granstat.fitting.maximize import maximize_likelihood
+from granstat.fitting.ensemble import ensemble_selection
+from granstat.fitting.gof import bin_probabilities
 from granstat.fitting.mle import fit_sample
-from granstat.fitting.probabilities import bin_probabilities
+from granstat.fitting.optimize import maximize_likelihood
+from granstat.fitting.report import CRITERIA, FitReport
 from granstat.fitting.result import FitResult, failed_result
 from granstat.fitting.sample import prepare_sample
-from granstat.fitting.report import CRITERIA, FitReport
+from granstat.fitting.uncertainty import parametric_bootstrap
 
 __all__ = ["CRITERIA", "FitReport", "FitResult", "bin_probabilities", "ensemble_selection", "failed_result", "fit",
            "fit_histogram", "fit_sample", "maximize_likelihood", "parametric_bootstrap", "prepare_sample",

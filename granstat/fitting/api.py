@@ -15,15 +15,13 @@ import xarray as xr
 
 from granstat.dataset import check_snapshot, contact_slice, n_snapshots, normalized_forces
 from granstat.errors import InputError
-from granstat.fitting.bootstrap import parametric_bootstrap
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
+from granstat.fitting.report import FitReport
 from granstat.fitting.result import failed_result
 from granstat.fitting.sample import prepare_sample
-from granstat.fitting.report import FitReport
-from granstat.models import PAPER_MODELS, names as model_names
-from granstat.models import get as get_model
-from granstat.models import mean_one as mean_one_version
+from granstat.fitting.uncertainty import parametric_bootstrap
+from granstat.models import PAPER_MODELS, get as get_model, mean_one as mean_one_version, names as model_names
 from granstat.stats import check_bins
 
 __all__ = ["fit", "fit_input", "FitInput", "FitOptions", "resolve_models", "check_fit_options"]

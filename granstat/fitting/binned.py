@@ -1,7 +1,7 @@
 r"""Binned Poisson likelihood of one model on histogram counts: :func:`fit_histogram`.
 
 On the counts O_j of bins [e_j, e_{j+1}) with expectations :math:`E_j = N\,p_j(\theta)`,
-:math:`p_j` the model's probability of the bin (:func:`~granstat.fitting.probabilities.bin_probabilities`)
+:math:`p_j` the model's probability of the bin (:func:`~granstat.fitting.gof.bin_probabilities`)
 and N the total count (times a free amplitude A with ``free_amplitude=True``):
 
 .. math:: \ln L = \sum_j [O_j \ln E_j - E_j - \ln O_j!]
@@ -19,15 +19,12 @@ from scipy import special as sc
 
 from granstat.errors import InputError
 from granstat.fitting import gof
-from granstat.fitting.optimize import minimize_nll, near_bounds
-from granstat.fitting.finish import finish_fit
-from granstat.fitting.uncertainty import intervals_at_optimum
-from granstat.fitting.maximize import starts_for
-from granstat.fitting.probabilities import bin_probabilities
+from granstat.fitting.gof import bin_probabilities
+from granstat.fitting.optimize import minimize_nll, near_bounds, starts_for
 from granstat.fitting.result import FitResult, failed_result, information_criteria
 from granstat.fitting.sample import check_intervals, free_and_fixed
-from granstat.models import ForceModel
-from granstat.models import get as get_model
+from granstat.fitting.uncertainty import finish_fit, intervals_at_optimum
+from granstat.models import ForceModel, get as get_model
 
 __all__ = ["fit_histogram"]
 

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from granstat.errors import InputError
+from granstat.fitting.api import fit
 
 __all__ = ["ensemble_selection"]
 
@@ -57,8 +58,6 @@ def ensemble_selection(members, models="paper", *, n_boot: int = 1000, seed: int
         seed mean, s.d., s.d./sqrt(n_seeds) and its ratio to the Wald error; ``"report"``: the
         pooled :class:`~granstat.fitting.FitReport`.
     """
-    from granstat.fitting.api import fit
-
     arrays = [np.asarray(m, dtype=np.float64).ravel() for m in members]
     if len(arrays) < 2:
         raise InputError("an ensemble needs at least 2 members", parameter="members")

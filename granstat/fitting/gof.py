@@ -1,4 +1,4 @@
-"""Goodness-of-fit statistics, computed by granstat from a fitted model.
+r"""Goodness-of-fit statistics, computed by granstat from a fitted model, and the bins' probabilities.
 
 For a sample x_(1) <= ... <= x_(n) and a model CDF F:
 
@@ -7,20 +7,26 @@ For a sample x_(1) <= ... <= x_(n) and a model CDF F:
   with 1 - F taken from the model's survival function (no cancellation in the tail).
 * Pearson chi-square on the binned estimate P(f): chi2 = sum_i (O_i - E_i)^2 / E_i over
   the bins with E_i > 0, where O_i are the counts of :func:`granstat.stats.force_distribution`
-  and E_i = N_total * (probability of bin i under the model); the reduced
-  chi-square is chi2 / (n_bins - k), k the number of free parameters.
+  and E_i = N p_i, N the number of forces and p_i = \int_{e_i}^{e_{i+1}} P(f)\,df the
+  probability of bin i under the model (:func:`bin_probabilities`, :func:`expected_counts`);
+  the reduced chi-square is chi2 / nfree, nfree = n_bins - k (lmfit's names), k the number
+  of free parameters.
 
 P-values with fitted parameters are *not* the textbook ones (the parameters
 were fitted to the same data): granstat only reports them from a parametric
-bootstrap (:mod:`granstat.fitting.bootstrap`), and NaN otherwise.
+bootstrap (:func:`granstat.fitting.uncertainty.parametric_bootstrap`), and NaN otherwise.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ks_statistic", "ad_statistic", "pearson_chi2", "pool_bins"]
+from granstat.models import ForceModel
 
+__all__ = ["ks_statistic", "ad_statistic", "pearson_chi2", "pool_bins", "bin_probabilities", "expected_counts"]
+
+
+# ---------------------------------------------------------------------- the statistics
 
 def ks_statistic(cdf_sorted: np.ndarray) -> float:
     """Kolmogorov-Smirnov statistic from the model CDF at the sorted sample."""
@@ -83,3 +89,44 @@ def pearson_chi2(observed: np.ndarray, expected: np.ndarray, n_free: int, *, min
         chi2 = float("inf")
     dof = int(expected.size) - int(n_free)
     return chi2, (chi2 / dof if dof > 0 else float("nan")), dof
+
+
+# ---------------------------------------------------------------------- probabilities of bins under a model
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(10)
+
+
+def bin_probabilities(model: ForceModel, values: dict, edges: np.ndarray) -> np.ndarray:
+    """Probability of each bin [e_j, e_j+1) under the model.
+
+    CDF differences where the model has a closed-form CDF; otherwise
+    10-point Gauss-Legendre quadrature of the density per bin (in ln f for
+    positive edges, so log bins are integrated accurately).
+    """
+    edges = np.asarray(edges, dtype=np.float64)
+    if type(model).cumulative is not None:
+        cdf = model.cdf(edges, values)
+        return np.maximum(np.diff(cdf), 0.0)
+    left, right = edges[:-1], edges[1:]
+    density = type(model).density
+    out = np.empty(left.size)
+    positive = left > 0
+    if np.any(positive):
+        a, b = np.log(left[positive]), np.log(right[positive])
+        half = 0.5 * (b - a)
+        t = (0.5 * (a + b))[:, None] + half[:, None] * _GL_NODES[None, :]
+        x = np.exp(t)
+        with np.errstate(invalid="ignore", over="ignore"):
+            vals = np.nan_to_num(density(x.ravel(), **values).reshape(x.shape) * x, nan=0.0)
+        out[positive] = half * (vals @ _GL_WEIGHTS)
+    if np.any(~positive):
+        a, b = left[~positive], right[~positive]
+        # a bin starting at f = 0 (linear bins): the model's CDF (closed form or its cached table)
+        for j, (lo, hi) in zip(np.flatnonzero(~positive), zip(a, b)):
+            out[j] = model.cdf(hi, values) - model.cdf(lo, values)
+    return np.maximum(out, 0.0)
+
+
+def expected_counts(model: ForceModel, values: dict, edges: np.ndarray, n_total: float) -> np.ndarray:
+    """E_j = N p_j: the expected count of each bin for N = ``n_total`` forces."""
+    return n_total * bin_probabilities(model, values, edges)

@@ -21,15 +21,13 @@ import math
 import numpy as np
 
 from granstat.errors import InputError
-from granstat.fitting.optimize import near_bounds
 from granstat.fitting.binned import fit_histogram
-from granstat.fitting.finish import finish_fit
-from granstat.fitting.uncertainty import intervals_at_optimum
-from granstat.fitting.maximize import maximize_likelihood
+from granstat.fitting.optimize import maximize_likelihood, near_bounds
 from granstat.fitting.result import FitResult, failed_result, information_criteria
 from granstat.fitting.sample import check_intervals, degenerate_reason, free_and_fixed, prepare_sample
-from granstat.models import ForceModel
-from granstat.models import get as get_model
+from granstat.fitting.uncertainty import finish_fit, intervals_at_optimum
+from granstat.models import ForceModel, get as get_model
+from granstat.stats import bin_edges
 
 __all__ = ["fit_sample"]
 
@@ -78,8 +76,6 @@ def fit_sample(
     seed
         Seed of the subsample used for the multi-start search on large samples.
     """
-    from granstat.stats import bin_edges
-
     model = get_model(model)
     if method not in ("mle", "binned"):
         raise InputError(f"method must be 'mle' or 'binned', got {method!r}", parameter="method")

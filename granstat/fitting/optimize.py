@@ -1,26 +1,59 @@
-"""Bounded multi-start minimization of a negative log-likelihood and its curvature.
+r"""The maximum of a likelihood: from a model and a sample to the parameters that maximize ln L.
 
-The free parameters are moved to a better-conditioned coordinate (log for
-a positive parameter whose bounds span more than three decades, the
-parameter itself otherwise) and minimized with bounded Nelder-Mead from
-every start of the model (derivative-free: robust where the likelihood is
-flat, multimodal or has a narrow peak), then refined by Newton steps on the
-numerical Hessian (:func:`newton_refine`).  Standard errors come from the
-inverse of the numerical Hessian of the NLL in the natural parameters
-(central differences).  Nothing here knows a model's equations.
+ln L = sum_i ln P(f_i; theta) over the free parameters theta, with the others
+fixed.  One job, in the order a fit runs it:
+
+* **The driver.**  :func:`maximize_likelihood` is the one entry point (the fits,
+  the bootstrap and the API call it): a multi-start search
+  (:func:`search_maximum`), refinement on the full sample, re-optimization of
+  the other parameters where one ends on a bound, and a final check against the
+  nested mean-one fit, whose maximum the free one can never lie below.
+* **The bounded minimizer.**  The free parameters are moved to a
+  better-conditioned coordinate (log for a positive parameter whose bounds span
+  more than three decades, the parameter itself otherwise) and -ln L is
+  minimized with bounded Nelder-Mead from every start of the model
+  (derivative-free: robust where the likelihood is flat, multimodal or has a
+  narrow peak), then refined by Newton steps on the numerical Hessian
+  (:func:`newton_refine`).  Standard errors come from the inverse of the
+  numerical Hessian of the NLL in the natural parameters (central differences,
+  :func:`hessian_stderr`).  This part knows no model's equations.
+* **The surrogate of a costly density with a scale.**  For P(f) = k(f/s)/s the
+  log-likelihood of n forces is
+
+  .. math:: \ln L = \sum_i \ln k(e^{\ln f_i - \ln s}) - n \ln s,
+
+  so one cubic spline of ln k(e^t) on a uniform grid in t = ln x
+  (``model.spline_points`` points, :class:`UniformSpline`) gives ln L at any
+  scale without evaluating the density again.  It is used to search and refine;
+  the reported ln L is the exact one wherever that is affordable, and
+  :func:`checked_loglik` otherwise checks the spline against the exact density
+  before trusting it.
+* **The profiled-scale search** (:func:`profile_search`): for each trial shape
+  the standardized log-density is splined once (:func:`log_density_spline`) and
+  the best ln(scale) follows from a one-dimensional search that evaluates only
+  the spline.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy import optimize
 
+from granstat.errors import InputError
+from granstat.models import ForceModel, mean_one
+
 __all__ = ["Minimum", "gradient_hessian", "hessian_stderr", "minimize_nll", "near_bounds", "newton_refine",
-           "refine_minimum"]
+           "refine_minimum", "UniformSpline", "log_density_spline", "spline_negloglik", "checked_loglik",
+           "profile_search", "SUBSAMPLE_SIZE", "maximize_likelihood", "search_maximum", "starts_for"]
+
+
+# ---------------------------------------------------------------------- the bounded minimizer and its curvature
 
 _PENALTY = 1e30
 
@@ -367,3 +400,366 @@ def near_bounds(values: dict, free: list[str], bounds: dict, rtol: float = 1e-5)
         if (np.isfinite(lo) and xi - lo <= rtol * span) or (np.isfinite(hi) and hi - xi <= rtol * span):
             out.append(p)
     return out
+
+
+# ---------------------------------------------------------------------- the surrogate of a costly density
+
+#: Values below max - _SPLINE_FLOOR are clipped (no ringing from astronomically small tails).
+_SPLINE_FLOOR = 200.0
+
+
+class UniformSpline:
+    """A natural cubic spline on a uniform grid, evaluated with O(1) indexing (fast for 1e5 points)."""
+
+    def __init__(self, t0: float, step: float, coefficients: np.ndarray):
+        self.t0, self.step = t0, step
+        self.c = np.ascontiguousarray(coefficients)
+        #: number of intervals; position ``last`` is the last knot t_hi
+        self.last = coefficients.shape[1]
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        position = (t - self.t0) * (1.0 / self.step)
+        if position.min() < 0 or position.max() > self.last:  # outside the grid: clamp (extrapolate)
+            position = np.clip(position, 0.0, float(self.last))
+        # the last knot (position == last) is the right end of the last interval, d = step there:
+        # indexing a repeated interval at d = 0 returned the value of the knot before
+        index = np.minimum(position.astype(np.int64), self.last - 1)
+        d = (position - index) * self.step
+        c0, c1, c2, c3 = self.c
+        return ((c0[index] * d + c1[index]) * d + c2[index]) * d + c3[index]
+
+
+def log_density_spline(model: ForceModel, shape: dict, t_lo: float, t_hi: float, points: int | None = None):
+    """Cubic spline of ln k(e^t) = ln P(e^t; shape, scale = 1) on [t_lo, t_hi] (None if not finite)."""
+    from scipy.interpolate import CubicSpline
+
+    points = int(points or model.spline_points)
+    grid = np.linspace(t_lo, t_hi, points)
+    log_density = type(model).log_density or (lambda x, **v: np.log(type(model).density(x, **v)))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        logk = np.asarray(log_density(np.exp(grid), **dict(shape, scale=1.0)), dtype=float)
+    if np.any(np.isnan(logk)) or not np.any(np.isfinite(logk)):
+        return None
+    top = float(np.max(logk[np.isfinite(logk)]))
+    logk = np.maximum(np.where(np.isfinite(logk), logk, -np.inf), top - _SPLINE_FLOOR)
+    spline = CubicSpline(grid, logk)
+    return UniformSpline(float(grid[0]), float(grid[1] - grid[0]), spline.c)
+
+
+def spline_negloglik(model: ForceModel, f: np.ndarray):
+    """A fast ``values -> -ln L`` for costly densities with a ``scale``: a cubic spline of the
+    standardized log-density in ln x on a grid covering the data, evaluated at the data.
+
+    An approximation used to search and refine; the report's ln L is always
+    the exact one, and a fit whose surrogate and exact ln L disagree is
+    refined again on the exact likelihood.
+    """
+    log_f = np.log(f)
+    t_min, t_max = float(log_f.min()), float(log_f.max())
+    n = f.size
+
+    def nll(values):
+        if not model.constraint_ok(values):
+            return np.inf
+        log_scale = math.log(values["scale"])
+        spline = log_density_spline(model, {p: v for p, v in values.items() if p != "scale"},
+                                     t_min - log_scale, t_max - log_scale)
+        if spline is None:
+            return np.inf
+        value = -(float(np.sum(spline(log_f - log_scale))) - n * log_scale)
+        return value if np.isfinite(value) else np.inf
+
+    return nll
+
+
+#: Above this estimated cost (s) of one exact evaluation on the full sample, ln L is
+#: taken from the spline surrogate after checking it against the exact density.
+_EXACT_BUDGET_SECONDS = 1.0
+_CHECK_POINTS = 1000
+#: Largest accepted estimated error of the surrogate's ln L.
+_SURROGATE_TOLERANCE = 0.05
+
+
+def checked_loglik(model: ForceModel, f: np.ndarray, values: dict, surrogate, full_nll) -> tuple[float | None, str]:
+    """(-ln L, note) at ``values``: exact where affordable, else the surrogate checked against the exact
+    density at a random subset (estimated total error n * mean |error| <= 0.05); None if it fails the check."""
+    n = f.size
+    rng = np.random.default_rng(12345)
+    check = f[rng.choice(n, min(n, _CHECK_POINTS), replace=False)] if n > _CHECK_POINTS else f
+    start = time.perf_counter()
+    with np.errstate(divide="ignore", invalid="ignore"):
+        exact_part = np.asarray(model.logpdf(check, values), dtype=float)
+    cost = (time.perf_counter() - start) * n / check.size
+    if cost <= _EXACT_BUDGET_SECONDS or n <= _CHECK_POINTS:
+        exact = full_nll(values)
+        if not np.isfinite(exact) or abs(exact - surrogate(values)) > _SURROGATE_TOLERANCE:
+            return None, ""
+        return exact, ""
+    shape = {p: v for p, v in values.items() if p != "scale"}
+    log_f = np.log(f)
+    log_scale = math.log(values["scale"])
+    if not np.all(np.isfinite(exact_part)):
+        return None, "the exact density is not finite at some forces"
+    base_points = int(model.spline_points)
+    for points in (base_points, 4 * base_points):  # a denser spline before giving up
+        spline = log_density_spline(model, shape, float(log_f.min()) - log_scale, float(log_f.max()) - log_scale,
+                                     points=points)
+        if spline is None:
+            return None, "the log-density spline is not finite"
+        approx_part = spline(np.log(check) - log_scale) - log_scale
+        error = float(n * np.mean(np.abs(approx_part - exact_part)))
+        if np.isfinite(error) and error <= _SURROGATE_TOLERANCE:
+            value = -(float(np.sum(spline(log_f - log_scale))) - n * log_scale)
+            return value, (f"ln L from a {points}-point log-density spline (checked against the exact density "
+                           f"at {check.size} forces: estimated error {error:.1e})")
+    if not np.isfinite(error) or error > _SURROGATE_TOLERANCE:
+        return None, (f"the log-density spline differs from the exact density by an estimated {error:.2g} "
+                      f"in ln L (> {_SURROGATE_TOLERANCE}) and an exact evaluation of all {n} forces would "
+                      f"take ~{cost:.0f} s")
+    return None, "unreachable"  # pragma: no cover
+
+
+# ---------------------------------------------------------------------- the profiled-scale search
+
+def profile_search(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict, starts: list[dict]) -> Minimum:
+    """Global search for costly densities with a ``scale``: the scale is profiled out.
+
+    For each trial shape (the free parameters other than ``scale``) the
+    standardized log-density is splined once on a grid in ln x, and the
+    best ln(scale) follows from a bounded one-dimensional search that only
+    evaluates the spline.  One shape parameter: a scan over its bounds (12
+    values) then a bounded Brent search around the best; several: Nelder-Mead
+    on the profile from every start.
+    """
+    from scipy.optimize import minimize_scalar
+
+    shapes = [p for p in free if p != "scale"]
+    log_f = np.log(f)
+    n = f.size
+    # the search needs the optimum's neighbourhood, not its last digit: a coarser spline
+    search_points = max(200, int(model.spline_points) // 2)
+    low_s, high_s = model.bounds.get("scale", (1e-300, np.inf))
+    centre = float(np.median([math.log(s["scale"]) for s in starts]))
+    u_lo = max(centre - 4.0, math.log(low_s))
+    u_hi = min(centre + 4.0, math.log(high_s)) if np.isfinite(high_s) else centre + 4.0
+    t_lo, t_hi = float(log_f.min()) - u_hi, float(log_f.max()) - u_lo
+
+    def profile(shape_vector):
+        shape = dict(fixed, **dict(zip(shapes, (float(v) for v in shape_vector))))
+        check = dict(shape, scale=1.0)
+        if not model.in_bounds(check):
+            return np.inf, centre
+        spline = log_density_spline(model, {p: v for p, v in shape.items() if p != "scale"}, t_lo, t_hi,
+                                     points=search_points)
+        if spline is None:
+            return np.inf, centre
+
+        def g(u):
+            return -float(np.sum(spline(log_f - u))) + n * u
+
+        res = minimize_scalar(g, bounds=(u_lo, u_hi), method="bounded", options={"xatol": 1e-6})
+        return (float(res.fun) if np.isfinite(res.fun) else np.inf), float(res.x)
+
+    def as_minimum(shape_vector, value, u, message):
+        values = dict(fixed, **dict(zip(shapes, (float(v) for v in shape_vector))), scale=math.exp(u))
+        return Minimum(values, value, bool(np.isfinite(value)), message, len(starts), 1)
+
+    if len(shapes) == 1:
+        p = shapes[0]
+        low, high = model.bounds[p]
+        grid = np.linspace(low, high, 14)[1:-1]
+        scanned = [profile([v])[0] for v in grid]
+        if not np.any(np.isfinite(scanned)):
+            return Minimum({**fixed, **{q: math.nan for q in free}}, math.inf, False,
+                           "the likelihood is zero (or not finite) across the parameter range", len(grid), 0)
+        i = int(np.nanargmin(scanned))
+        a = grid[i - 1] if i > 0 else low + 1e-6 * (high - low)
+        b = grid[i + 1] if i < grid.size - 1 else high - 1e-6 * (high - low)
+        res = minimize_scalar(lambda v: profile([v])[0], bounds=(a, b), method="bounded", options={"xatol": 1e-7})
+        value, u = profile([res.x])
+        local = sum(1 for j in range(1, len(scanned) - 1)
+                    if scanned[j] < scanned[j - 1] and scanned[j] < scanned[j + 1] and j != i)
+        out = as_minimum([res.x], value, u, "converged (profile search)")
+        out.distinct_optima = local
+        out.n_starts = len(grid)
+        return out
+    from scipy.optimize import minimize
+
+    best = None
+    for start in starts:
+        x0 = np.array([start[p] for p in shapes])
+        res = minimize(lambda v: min(profile(v)[0], 1e300), x0, method="Nelder-Mead",
+                       bounds=[model.bounds[p] for p in shapes], options={"xatol": 1e-4, "fatol": 1e-4,
+                                                                         "maxiter": 300})
+        value, u = profile(res.x)
+        if best is None or value < best[0]:
+            best = (value, res.x, u)
+    if best is None or not np.isfinite(best[0]):
+        return Minimum({**fixed, **{q: math.nan for q in free}}, math.inf, False,
+                       "the likelihood is zero (or not finite) at every start", len(starts), 0)
+    return as_minimum(best[1], best[0], best[2], "converged (profile search)")
+
+
+# ---------------------------------------------------------------------- the maximum-likelihood driver
+
+#: Above this many forces the multi-start search runs on a random subsample of
+#: this size, and only the best point is refined on the full sample.
+SUBSAMPLE_SIZE = 3000
+
+
+def starts_for(model: ForceModel, sample: np.ndarray, free: list[str], fixed: dict) -> list[dict]:
+    """The model's starts (:meth:`~granstat.models.ForceModel.starts`) for the ``free`` parameters,
+    inside the bounds (the defaults where the model gives none)."""
+    starts = []
+    for start in model.starts(sample):
+        s = {p: start.get(p, model.defaults.get(p, 1.0)) for p in free}
+        starts.append(model.clip_to_bounds(s))
+    return starts or [model.clip_to_bounds({p: model.defaults.get(p, 1.0) for p in free})]
+
+
+def _subsample(f: np.ndarray, rng_seed: int) -> np.ndarray:
+    """``f``, or a random subsample of :data:`SUBSAMPLE_SIZE` of its forces when it has more."""
+    if f.size <= SUBSAMPLE_SIZE:
+        return f
+    return f[np.random.default_rng(rng_seed).choice(f.size, SUBSAMPLE_SIZE, replace=False)]
+
+
+def search_maximum(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict,
+                   starts: list[dict] | None = None, rng_seed: int = 0) -> tuple[Minimum, Any]:
+    """Multi-start MLE from the model's starts (or ``starts``); returns (minimum, NLL used for the curvature).
+
+    Closed form where the model has one; for a costly density with a free ``scale`` the
+    profile search on the spline surrogate (:func:`~granstat.fitting.optimize.profile_search`);
+    otherwise bounded Nelder-Mead from every start.  Above :data:`SUBSAMPLE_SIZE` forces the
+    search runs on a random subsample (seeded by ``rng_seed``) and the best point is refined on
+    the full sample (:func:`~granstat.fitting.optimize.refine_minimum`).
+    """
+    n = f.size
+    bounds = {p: model.bounds.get(p, (-np.inf, np.inf)) for p in free}
+    closed = model.closed_form_mle(f) if not fixed or set(fixed) <= set(model.fixed) else None
+    full_nll = model.negloglik_factory(f)
+    if closed is not None and set(closed) == set(free):
+        values = {**fixed, **model.clip_to_bounds(closed)}
+        value = full_nll(values)
+        return Minimum(values, value, bool(np.isfinite(value)), "closed form", 1, 1), full_nll
+    starts = starts or starts_for(model, f, free, fixed)
+    if model.expensive and "scale" in free:
+        search = profile_search(model, _subsample(f, rng_seed), free, fixed, starts)
+        if not search.success:
+            return search, full_nll
+        surrogate = spline_negloglik(model, f)
+        refined = refine_minimum(surrogate, search, free, bounds, scale=n)
+        exact, note = checked_loglik(model, f, refined.values, surrogate, full_nll)
+        if exact is None and note:  # costly exact likelihood and a surrogate that fails its check
+            refined.success = False
+            refined.message = f"the likelihood could not be verified: {note}"
+            return refined, surrogate
+        if exact is None:  # the surrogate disagrees with the (affordable) exact likelihood: refine on it
+            refined = refine_minimum(full_nll, refined, free, bounds, scale=n)
+            refined.nll, refined.exact = full_nll(refined.values), True
+            return refined, full_nll
+        refined.nll, refined.exact = exact, True
+        if note:
+            refined.message = f"{refined.message}; {note}"
+        return refined, surrogate
+    if n > SUBSAMPLE_SIZE:
+        sub = _subsample(f, rng_seed)
+        search = minimize_nll(model.negloglik_factory(sub), free, fixed, bounds, starts, scale=sub.size,
+                              polish=False)
+        refine_nll = spline_negloglik(model, f) if model.expensive and "scale" in free else full_nll
+        if not search.success:
+            return minimize_nll(refine_nll, free, fixed, bounds, starts, scale=n), refine_nll
+        return refine_minimum(refine_nll, search, free, bounds, scale=n), refine_nll
+    best = minimize_nll(full_nll, free, fixed, bounds, starts, scale=n, polish=False)
+    return refine_minimum(full_nll, best, free, bounds, scale=n), full_nll
+
+
+def maximize_likelihood(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict, *,
+                        starts: list[dict] | None = None, rng_seed: int = 0,
+                        nested: bool = True) -> tuple[Minimum, Callable[[dict], float]]:
+    """Multi-start MLE that ends at least as high as the nested mean-one optimum.
+
+    The mean-one version of the model (:func:`granstat.models.mean_one`) is the
+    free model on the surface <f> = 1, so the free maximum of ln L can never lie
+    below the mean-one maximum.  With ``nested`` the mean-one version is fitted
+    too, and where its optimum (mapped to every parameter) has a lower NLL than
+    the free search's end point, the free fit restarts from it.  Returns
+    (minimum, NLL used for the curvature).
+
+    Parameters
+    ----------
+    model : ForceModel
+        The model; its ``negloglik_factory``, ``starts``, ``closed_form_mle`` and bounds are used.
+    f : ndarray
+        Normalized forces f > 0 (dimensionless), already checked
+        (:func:`~granstat.fitting.sample.prepare_sample`).
+    free : list of str
+        The parameters to vary.
+    fixed : dict
+        Values of the other parameters.
+    starts : list of dict, optional
+        Starts of the search (default: the model's); a bootstrap refit passes the estimate.
+    rng_seed : int
+        Seed of the subsample of a large sample.
+    nested : bool
+        Also fit the mean-one version and restart from its optimum where it lies higher.
+
+    Returns
+    -------
+    minimum : Minimum
+        ``values`` (every parameter), ``nll`` = -ln L, ``success``, ``message``, ``at_bound``;
+        ``exact`` says whether ``nll`` is the exact likelihood of the full sample.
+    nll : callable
+        The -ln L (exact or the spline surrogate) for the curvature at the optimum.
+    """
+    minimum, nll = search_maximum(model, f, free, fixed, starts, rng_seed)
+    if nested:
+        minimum = _not_below_mean_one(model, f, free, fixed, minimum, nll, rng_seed)
+    return minimum, nll
+
+
+#: ln L by which the mean-one optimum must beat the free search to restart from it
+_NESTED_TOLERANCE = 1e-3
+
+
+def _not_below_mean_one(model: ForceModel, f: np.ndarray, free: list[str], fixed: dict, minimum: Minimum, nll,
+                        rng_seed: int) -> Minimum:
+    """The free minimum, restarted from the mean-one optimum where that one lies lower (see
+    :func:`maximize_likelihood`)."""
+    eliminated = model.mean_one_parameter
+    if model.mean_is_one or eliminated is None or eliminated not in free or len(free) < 2:
+        return minimum
+    if model.expensive and len(free) > 2:
+        # the mean-one fit of a costly density with two shape parameters is a search on the exact
+        # density without the profiled scale (minutes for the space-time law): not done
+        return minimum
+    try:
+        nested = mean_one(model)
+    except InputError:
+        return minimum
+    nested_free = [p for p in free if p != eliminated]
+    nested_fixed = {p: v for p, v in fixed.items() if p in nested.parameters}
+    inner, _ = maximize_likelihood(nested, f, nested_free, nested_fixed, rng_seed=rng_seed, nested=False)
+    if not inner.success or not np.isfinite(inner.nll):
+        return minimum
+    point = {**fixed, **nested.full_values({p: inner.values[p] for p in nested.parameters})}
+    point = {**point, **model.clip_to_bounds({p: point[p] for p in free})}
+    here = nll(minimum.values) if minimum.success else math.inf
+    there = nll(point)
+    if not there < here - _NESTED_TOLERANCE:
+        return minimum
+    bounds = {p: model.bounds.get(p, (-np.inf, np.inf)) for p in free}
+    restart = minimize_nll(nll, free, fixed, bounds, [{p: point[p] for p in free}], scale=f.size)
+    restart = refine_minimum(nll, restart, free, bounds, scale=f.size)
+    if not restart.success or not restart.nll <= there:
+        restart = Minimum(point, there, True, "converged", 1, 1)
+    restart.values = {**fixed, **restart.values}
+    restart.nll = float(nll(restart.values))
+    gain = (here - restart.nll) if np.isfinite(here) else math.inf
+    restart.message = (f"{minimum.message if minimum.success else 'converged'}; restarted from the mean-one "
+                       f"optimum (ln L higher by {gain:.3g} than the free search's end)")
+    restart.n_starts = minimum.n_starts + 1
+    restart.n_converged = minimum.n_converged + 1
+    restart.distinct_optima = minimum.distinct_optima + 1
+    restart.at_bound = near_bounds(restart.values, free, bounds)
+    return restart

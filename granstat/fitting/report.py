@@ -26,9 +26,8 @@ import xarray as xr
 from granstat._output import atomic_output
 from granstat.dataset import write_netcdf
 from granstat.errors import InputError
-from granstat.fitting.criteria import CRITERIA, FORMULAS
 from granstat.fitting.report_text import report_html, report_text
-from granstat.fitting.result import FitResult
+from granstat.fitting.result import CRITERIA, FORMULAS, FitResult
 
 __all__ = ["FitReport", "CRITERIA", "STAT_COLUMNS"]
 

@@ -3,12 +3,13 @@ table Jupyter shows (:meth:`FitReport._repr_html_`, xarray's pattern)."""
 
 from __future__ import annotations
 
+import html
 import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from granstat.fitting.criteria import CRITERIA, FORMULAS
+from granstat.fitting.result import CRITERIA, FORMULAS
 
 if TYPE_CHECKING:
     from granstat.fitting.report import FitReport
@@ -64,8 +65,6 @@ _HTML_STYLE = """<style>
 
 def report_html(report: FitReport) -> str:
     """The report as HTML for Jupyter (:meth:`FitReport._repr_html_`): one collapsible table per snapshot."""
-    import html
-
     esc = html.escape
     table = report.table
     head = (f"<div class='gs-fit'>{_HTML_STYLE}<div><b>granstat.FitReport</b>: {len(report.snapshots)} "

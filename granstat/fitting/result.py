@@ -1,4 +1,4 @@
-r"""The result of one fit: :class:`FitResult`, its JSON object and the information criteria.
+r"""The result of one fit: :class:`FitResult`, its JSON object, the information criteria and their directions.
 
 AIC and BIC are computed here from granstat's own ln L (never from lmfit's
 scalar-objective statistics), with k free parameters and n observations:
@@ -6,10 +6,12 @@ scalar-objective statistics), with k free parameters and n observations:
 .. math:: \mathrm{AIC} = 2k - 2\ln L, \qquad \mathrm{BIC} = k\ln n - 2\ln L
 
 (lower is better for both; n is the number of forces of an MLE fit, the sum of
-the counts of a binned one).  k is :attr:`FitResult.nvarys`, lmfit's name
+the counts of a binned one).  k is :attr:`FitResult.nvarys`, lmfit's name.
 The chi-square counts mean what they mean in lmfit: :attr:`FitResult.chi2` is
 lmfit's ``chisqr``, :attr:`FitResult.nfree` its ``nfree`` (the degrees of
 freedom, here the pooled bins minus k) and ``redchi = chi2 / nfree``.
+:data:`CRITERIA` says which way each criterion a report ranks by is better, and
+:data:`FORMULAS` how it is computed.
 """
 
 from __future__ import annotations
@@ -22,8 +24,10 @@ import numpy as np
 
 from granstat.models import ForceModel
 
-__all__ = ["FitResult", "failed_result", "information_criteria"]
+__all__ = ["FitResult", "failed_result", "information_criteria", "CRITERIA", "FORMULAS"]
 
+
+# ---------------------------------------------------------------------- the result of one fit
 
 def information_criteria(loglik: float, k: int, n: float) -> tuple[float, float]:
     """(AIC, BIC) = (2k - 2 ln L, k ln n - 2 ln L) for k free parameters and n observations (n >= 1)."""
@@ -136,3 +140,20 @@ def failed_result(model: ForceModel, method: str, nobs: int, free, fixed: dict, 
     stderr = {p: (math.nan if p in free else None) for p in model.parameters}
     return FitResult(model.name, method, params, stderr, tuple(free), nobs, success=False, message=reason, **kw)
 
+
+# ---------------------------------------------------------------------- the criteria a report ranks by
+
+#: criterion -> "lower" or "higher" (which is better).
+CRITERIA: dict[str, str] = {
+    "aic": "lower",
+    "bic": "lower",
+    "loglik": "higher",
+    "chi2": "lower",
+    "ks_stat": "lower",
+    "ad_stat": "lower",
+    "ks_pvalue": "higher",
+    "ad_pvalue": "higher",
+}
+
+FORMULAS = ("AIC = 2k - 2 ln L; BIC = k ln n - 2 ln L; k = free parameters; n = forces (mle) or sum of counts "
+            "(binned); ln L unbinned: sum ln P(f_i); binned Poisson: sum [O ln E - E - ln O!]")

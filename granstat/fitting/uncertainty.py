@@ -1,14 +1,29 @@
-r"""Confidence intervals that respect the bounds: profile likelihood and transformed Wald.
+r"""How well a fit pins its parameters down: standard errors, intervals, the bootstrap.
 
-* Profile: the interval of a parameter p is where
-  :math:`\min_{\theta_{-p}} [-\ln L(p, \theta_{-p})] - (-\ln L_{max}) \le \chi^2_1(c)/2`,
-  the other parameters re-optimized at each p; searched within the bounds, so it
-  ends at a bound where the data allow every value up to it.
-* Transformed Wald: the Wald interval in y = logit((x - low)/(high - low)) (or the log
-  of the distance to one finite bound), mapped back, so it lies within the bounds.
+Every fit ends here, at its optimum:
 
-:func:`bounded_intervals` picks them per parameter (a Wald interval that crosses a
-bound, or an estimate on one); :func:`intervals_at_optimum` is the step every fit ends with.
+* **Standard errors and the goodness of fit** (:func:`finish_fit`): the inverse
+  Hessian's standard errors, the delta method for derived values
+  (:func:`derived_values`), Wald intervals and the goodness-of-fit statistics
+  (chi2, KS, AD).
+* **Intervals that respect the bounds** (:func:`intervals_at_optimum`, the step
+  every fit ends with; :func:`bounded_intervals` picks per parameter, where a
+  Wald interval crosses a bound or an estimate lies on one):
+
+  * Profile: the interval of a parameter p is where
+    :math:`\min_{\theta_{-p}} [-\ln L(p, \theta_{-p})] - (-\ln L_{max}) \le \chi^2_1(c)/2`,
+    the other parameters re-optimized at each p; searched within the bounds, so it
+    ends at a bound where the data allow every value up to it.
+  * Transformed Wald: the Wald interval in y = logit((x - low)/(high - low)) (or the log
+    of the distance to one finite bound), mapped back, so it lies within the bounds.
+
+* **The parametric bootstrap** (:func:`parametric_bootstrap`): for a model fitted
+  to n forces with parameters theta_hat, each of B replicates draws n forces from
+  the model at theta_hat, refits the model by the same maximum likelihood and
+  recomputes the KS and Anderson-Darling statistics.  The p-values are
+  (1 + #{T_b >= T}) / (B + 1) (the ``scipy.stats.goodness_of_fit`` recipe: valid
+  with fitted parameters, unlike the textbook KS p-value), and the ``confidence``
+  percentile interval of the refitted parameters is the bootstrap confidence interval.
 """
 
 from __future__ import annotations
@@ -18,13 +33,18 @@ import math
 import numpy as np
 from scipy import stats as st
 
-from granstat.fitting.optimize import minimize_nll
+from granstat.errors import InputError
+from granstat.fitting import gof
+from granstat.fitting.gof import expected_counts
+from granstat.fitting.optimize import hessian_stderr, maximize_likelihood, minimize_nll
 from granstat.fitting.result import FitResult
 from granstat.models import ForceModel
 
 __all__ = ["WithBounds", "bounded_intervals", "interval_method", "intervals_at_optimum", "profile_intervals",
-           "transformed_wald"]
+           "transformed_wald", "derived_values", "finish_fit", "parametric_bootstrap"]
 
+
+# ---------------------------------------------------------------------- confidence intervals that respect the bounds
 
 def profile_intervals(model: ForceModel, result: FitResult, nll, fixed: dict,
                        only: list[str] | None = None) -> None:
@@ -169,4 +189,127 @@ def intervals_at_optimum(model: ForceModel, result: FitResult, at_bound: list[st
         result.ci_low[p] = result.ci_high[p] = math.nan
     seen = WithBounds(model, dict(model.bounds, **extra_bounds)) if extra_bounds else model
     bounded_intervals(seen, result, nll, fixed, interval_method(model, intervals, n))
+    return result
+
+
+# ---------------------------------------------------------------------- standard errors, derived values and goodness of fit at the optimum
+
+def derived_values(model: ForceModel, values: dict) -> dict[str, float]:
+    """The model's derived values plus ``mean``, the mean of f the fitted law implies (``inf`` where its
+    tail makes it diverge, NaN where the values leave the bounds)."""
+    out = {k: float(v) for k, v in model.derived(values).items()}
+    try:
+        out["mean"] = float(model.mean(values))
+    except InputError:
+        out["mean"] = math.nan
+    return out
+
+
+def finish_fit(model: ForceModel, result: FitResult, sample_sorted: np.ndarray | None, edges, counts, n_total,
+               nll_for_curvature, confidence: float) -> FitResult:
+    r"""Standard errors, derived values, chi2, KS, AD and Wald intervals of a fit at its optimum (in place).
+
+    Covariance C = H^{-1}, H the numerical Hessian of -ln L (``nll_for_curvature``) at the optimum
+    in the free parameters; stderr_p = sqrt(C_pp); Wald interval x_p -/+ z stderr_p with
+    z = Phi^{-1}((1 + confidence)/2).  Derived values g (the model's, and the implied mean) get the
+    delta-method error sqrt(grad g^T C grad g).  chi2 needs ``edges`` and ``counts`` (Pearson, with
+    the expected counts of ``n_total`` forces); KS and AD need the sorted sample.
+    """
+    values = result.params
+    free = list(result.free)
+    notes = [result.message] if result.message else []
+    bounds = {p: model.bounds.get(p, (-np.inf, np.inf)) for p in free}
+    cov, note = hessian_stderr(nll_for_curvature, values, free, bounds)
+    if note:
+        notes.append(note)
+    result.covariance = cov
+    for i, p in enumerate(free):
+        result.stderr[p] = float(math.sqrt(cov[i, i])) if np.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.nan
+    z = st.norm.ppf(0.5 + confidence / 2)
+    result.confidence = confidence
+    for p in free:
+        result.ci_low[p] = values[p] - z * result.stderr[p]
+        result.ci_high[p] = values[p] + z * result.stderr[p]
+    # derived values (the implied mean among them) and their delta-method errors
+    shape = {p: values[p] for p in model.parameters}
+    try:
+        result.derived = derived_values(model, shape)
+        if result.derived and free and np.all(np.isfinite(cov)):
+            grads = []
+            for p in free:
+                h = 1e-6 * max(abs(values[p]), 1e-3)
+                up = derived_values(model, {**shape, p: values[p] + h})
+                down = derived_values(model, {**shape, p: values[p] - h})
+                grads.append({k: (up[k] - down[k]) / (2 * h) for k in result.derived})
+            for k in result.derived:
+                g = np.array([grads[i][k] for i in range(len(free))])
+                variance = float(g @ cov @ g) if np.all(np.isfinite(g)) else math.nan
+                result.derived_stderr[k] = math.sqrt(max(variance, 0.0)) if math.isfinite(variance) else math.nan
+    except (InputError, ValueError, ZeroDivisionError, OverflowError):
+        pass
+    if edges is not None and counts is not None:
+        expected = expected_counts(model, values, edges, n_total)
+        result.chi2, result.redchi, result.nfree = gof.pearson_chi2(counts, expected, len(free))
+    if sample_sorted is not None and sample_sorted.size:
+        cdf = model.cdf(sample_sorted, values)
+        sf = model.sf(sample_sorted, values)
+        result.ks_stat = gof.ks_statistic(cdf)
+        result.ad_stat = gof.ad_statistic(cdf, sf)
+    result.message = "; ".join(dict.fromkeys(m for m in notes if m))
+    return result
+
+
+# ---------------------------------------------------------------------- the parametric bootstrap
+
+def parametric_bootstrap(model: ForceModel, result: FitResult, n_replicates: int, *,
+                         seed=None, confidence: float | None = None) -> FitResult:
+    """Add bootstrap ``ks_pvalue``, ``ad_pvalue`` and percentile intervals to an MLE ``result`` (in place)."""
+    if isinstance(n_replicates, bool) or int(n_replicates) != n_replicates or n_replicates < 2:
+        raise InputError(f"bootstrap must be an integer >= 2 (or 0), got {n_replicates!r}", parameter="bootstrap")
+    if not result.success or result.method != "mle":
+        return result
+    confidence = result.confidence if confidence is None else confidence
+    rng = np.random.default_rng(seed)
+    free = list(result.free)
+    fixed = {p: v for p, v in result.params.items() if p not in free}
+    start = {p: result.params[p] for p in free}
+    n = result.nobs
+    ks, ad = [], []
+    draws = {p: [] for p in free}
+    failures = 0
+    for b in range(int(n_replicates)):
+        sample = model.rvs(n, result.params, seed=rng)
+        sample = sample[sample > 0]  # a continuous law: exact zeros only from underflow
+        if free:
+            # from the estimate, without the nested mean-one fit (it would multiply the cost of a replicate
+            # of the generalized Mueth form by five; a replicate starts next to its own maximum)
+            minimum, _ = maximize_likelihood(model, sample, free, fixed, starts=[start], rng_seed=b, nested=False)
+            if not minimum.success or not np.isfinite(minimum.nll):
+                failures += 1
+                continue
+            values = minimum.values
+        else:
+            values = dict(result.params)
+        x = np.sort(sample)
+        cdf, sf = model.cdf(x, values), model.sf(x, values)
+        ks.append(gof.ks_statistic(cdf))
+        ad.append(gof.ad_statistic(cdf, sf))
+        for p in free:
+            draws[p].append(values[p])
+    done = len(ks)
+    if done < 2:
+        result.message += f"; bootstrap: {failures} of {n_replicates} refits failed"
+        return result
+    ks, ad = np.array(ks), np.array(ad)
+    result.ks_pvalue = float((1 + np.sum(ks >= result.ks_stat)) / (done + 1))
+    result.ad_pvalue = float((1 + np.sum(ad >= result.ad_stat)) / (done + 1))
+    tail = (1 - confidence) / 2
+    for p in free:
+        low, high = np.quantile(draws[p], [tail, 1 - tail])
+        result.ci_low[p], result.ci_high[p] = float(low), float(high)
+    result.ci_method = "bootstrap"
+    result.confidence = confidence
+    result.info["bootstrap"] = int(done)
+    if failures:
+        result.message += f"; bootstrap: {failures} of {n_replicates} refits failed and were left out"
     return result
