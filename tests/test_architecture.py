@@ -1,7 +1,11 @@
 """The import rules of docs/architecture.md, checked on the source tree (no import is executed).
 
-* no cycle among the modules' top-level imports (imports inside functions, the lazy
-  convenience methods such as ``FitReport.plot``, are allowed to point upwards);
+* every import counts, at the top of a module or inside a function: an import
+  inside a function is allowed only where :data:`INSIDE_FUNCTIONS` lists it (the one
+  hand-off upwards, ``FitReport.plot``) or for an optional or heavy dependency loaded
+  when used (:data:`LAZY_DEPENDENCIES`), so the graph this test sees is the real one;
+* no cycle among the modules' imports, those inside functions included (the
+  hand-off of :data:`INSIDE_FUNCTIONS` is the one edge left out: it points up by design);
 * no private name (``_x``) imported from another module: a module that others use
   gives the names they use public spellings (private *modules*, such as the numba
   ``_kernels``, are fine);
@@ -19,6 +23,15 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PLUGINS = ("granstat_dem", "granstat_lammps", "granstat_csv")
 PACKAGES = ("granstat", *PLUGINS)
+
+#: granstat's own imports that may sit inside a function: (module, imported module) -> why.
+INSIDE_FUNCTIONS = {
+    # a user expects report.plot(), as xarray's Dataset.plot: the one hand-off from fitting up to the figures
+    ("granstat.fitting.report", "granstat.plot"): "FitReport.plot",
+}
+#: Third-party modules that may be imported inside a function: optional (dask, distributed, tqdm,
+#: the zstd codecs) or heavy to import (matplotlib and its cycler, scipy's submodules), loaded when used.
+LAZY_DEPENDENCIES = ("dask", "distributed", "tqdm", "pyzstd", "zstandard", "matplotlib", "cycler", "scipy")
 
 
 def _modules() -> dict[str, pathlib.Path]:
@@ -46,11 +59,23 @@ def _top_level(tree: ast.Module):
         yield from ast.walk(node)
 
 
+def _everywhere(tree: ast.Module):
+    """Every node but those under ``if TYPE_CHECKING:`` (annotations only: never run)."""
+    stack = list(tree.body)
+    while stack:
+        node = stack.pop()
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            stack.extend(node.orelse)
+            continue
+        yield node
+        stack.extend(ast.iter_child_nodes(node))
+
+
 def _imports(module: str, path: pathlib.Path, top_level_only: bool):
     """(imported module, imported name or None) of ``module``'s granstat/plugin imports."""
     # (a submodule imported by name, ``from granstat_dem import _kernels``, comes as (module, None))
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    nodes = _top_level(tree) if top_level_only else ast.walk(tree)
+    nodes = _top_level(tree) if top_level_only else _everywhere(tree)
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     for node in nodes:
         if isinstance(node, ast.ImportFrom):
@@ -74,12 +99,28 @@ def _imports(module: str, path: pathlib.Path, top_level_only: bool):
                     yield alias.name, None
 
 
-def _graph() -> dict[str, set[str]]:
+def _graph(top_level_only: bool = False) -> dict[str, set[str]]:
+    """Module -> the granstat and plugin modules it imports (inside functions too, but the hand-off)."""
     graph: dict[str, set[str]] = {m: set() for m in MODULES}
     for module, path in MODULES.items():
-        for target, _ in _imports(module, path, top_level_only=True):
-            graph[module].add(target)
+        for target, _ in _imports(module, path, top_level_only=top_level_only):
+            if (module, target) not in INSIDE_FUNCTIONS:
+                graph[module].add(target)
     return graph
+
+
+def _imports_inside_functions(path: pathlib.Path):
+    """(line, imported module) of every import statement inside a function body of ``path``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for function in ast.walk(tree):
+        if not isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for node in ast.walk(function):
+            if isinstance(node, ast.ImportFrom):
+                yield node.lineno, ("." * node.level) + (node.module or "")
+            elif isinstance(node, ast.Import):
+                for alias in node.names:
+                    yield node.lineno, alias.name
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -134,7 +175,39 @@ def test_cycle_finder_finds_a_cycle():
 
 
 def test_no_import_cycle_at_module_level():
+    assert _cycles(_graph(top_level_only=True)) == []
+
+
+def test_no_import_cycle_through_the_imports_inside_functions():
     assert _cycles(_graph()) == []
+
+
+def test_imports_inside_functions_are_only_the_listed_ones():
+    wrong = []
+    for module, path in MODULES.items():
+        package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+        for line, target in _imports_inside_functions(path):
+            if target.startswith("."):
+                level = len(target) - len(target.lstrip("."))
+                parts = package.split(".")
+                target = ".".join(parts[: len(parts) - level + 1] + [target.lstrip(".")]).rstrip(".")
+            if target.split(".")[0] in LAZY_DEPENDENCIES or (module, target) in INSIDE_FUNCTIONS:
+                continue
+            wrong.append(f"{path.relative_to(ROOT)}:{line} imports {target} inside a function")
+    assert wrong == [], "move these imports to the top of their modules (or list them, with the reason):\n" + "\n".join(wrong)
+
+
+def test_the_hand_off_is_still_where_the_list_says():
+    for (module, target), what in INSIDE_FUNCTIONS.items():
+        inside = {t for _, t in _imports_inside_functions(MODULES[module])}
+        assert target in inside, f"{what}: {module} no longer imports {target}; drop it from INSIDE_FUNCTIONS"
+
+
+def test_the_network_and_fitting_never_import_the_figures():
+    wrong = [f"{module} imports {target}" for module, targets in _graph().items()
+             if module.split(".")[:2] in (["granstat", "network"], ["granstat", "fitting"])
+             for target in targets if target == "granstat.plot" or target.startswith("granstat.plot.")]
+    assert wrong == []
 
 
 def test_no_private_name_crosses_a_module():
@@ -166,3 +239,12 @@ def test_the_core_never_imports_a_plugin():
     wrong = [f"{module} imports {target}" for module, path in MODULES.items() if module.split(".")[0] == "granstat"
              for target, _ in _imports(module, path, top_level_only=False) if target.split(".")[0] in PLUGINS]
     assert wrong == []
+
+
+def test_the_scan_sees_imports_inside_functions_and_skips_type_checking(tmp_path):
+    path = tmp_path / "example.py"
+    path.write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from granstat.plot import plot_fit\n"
+                    "def f():\n    import numpy\n    from granstat.network import coordination\n")
+    assert list(_imports_inside_functions(path)) == [(5, "numpy"), (6, "granstat.network")]
+    found = {target for target, _ in _imports("granstat.example", path, top_level_only=False)}
+    assert found == {"granstat.network.coordination"}  # a submodule; the TYPE_CHECKING import is no edge

@@ -17,7 +17,9 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import granstat as gs
+from granstat._output import check_output
 from granstat.errors import InputError
+from granstat.plot import figure_format
 
 __all__ = [
     "parse_value",
@@ -125,14 +127,10 @@ def input_files(args: argparse.Namespace) -> list:
 
 def check_outputs(args: argparse.Namespace) -> None:
     """Refuse, before any work, an output that cannot be written or would replace an input."""
-    from granstat._output import check_output
-
     for name in getattr(args, "outputs", ()):
         path = getattr(args, name, None)
         if path is None:
             continue
         check_output(path, inputs=input_files(args), parameter=f"--{name}")
         if args.command == "plot" and name == "output":
-            from granstat.plot import figure_format
-
             figure_format(path, getattr(args, "figure_format", None))

@@ -6,6 +6,9 @@ import json
 
 import granstat as gs
 from granstat.cli.arguments import add_source_arguments, input_files, load_input
+from granstat.plot import figure_format, save_figure
+from granstat.plot.style import check_style
+from granstat.stats import check_bins
 
 __all__ = ["add_fit_commands", "add_fit_arguments"]
 
@@ -28,8 +31,6 @@ def _cmd_models(args) -> int:
 
 
 def _fit_from_args(args):
-    from granstat.stats import check_bins
-
     check_bins(args.bins)  # before reading the input
     ds = load_input(args)  # gs.load opens granstat's own .nc files directly
     if args.exclude_rattlers:
@@ -57,9 +58,6 @@ def _cmd_fit(args) -> int:
 
 
 def _cmd_plot(args) -> int:
-    from granstat.plot import figure_format, save_figure
-    from granstat.plot.style import check_style
-
     fmt = figure_format(args.output, args.figure_format)  # before any work: a bad name costs nothing
     check_style(args.style)
     report = _fit_from_args(args)

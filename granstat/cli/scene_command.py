@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+from granstat.scene import run_scene
+
 __all__ = ["add_run_command"]
 
 
 def _cmd_run(args) -> int:
-    from granstat.scene import run_scene
-
     run_scene(args.scene, scheduler=args.scheduler, workers=args.workers, force=args.force, dry_run=args.dry_run)
     return 0
 

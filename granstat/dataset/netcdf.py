@@ -15,6 +15,7 @@ attributes): no fill values are declared.
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import os
 import threading
 
@@ -176,8 +177,6 @@ def open_dataset(path: str | os.PathLike, *, chunks: int | str | dict | None = N
     """
     path = _existing(path)
     if chunks is not None:
-        import importlib.util
-
         if importlib.util.find_spec("dask") is None:
             raise InputError("chunks need dask (pip install granstat[distributed]); or pass chunks=None",
                              parameter="chunks")

@@ -482,7 +482,7 @@ _SURROGATE_TOLERANCE = 0.05
 
 def checked_loglik(model: ForceModel, f: np.ndarray, values: dict, surrogate, full_nll) -> tuple[float | None, str]:
     """(-ln L, note) at ``values``: exact where affordable, else the surrogate checked against the exact
-    density at a random subset (estimated total error n * mean |error| <= 0.05); None if it fails the check."""
+    density at a random subset (estimated total error ``n * mean(abs(error)) <= 0.05``); None if it fails the check."""
     n = f.size
     rng = np.random.default_rng(12345)
     check = f[rng.choice(n, min(n, _CHECK_POINTS), replace=False)] if n > _CHECK_POINTS else f

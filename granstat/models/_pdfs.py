@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import special as sc
 
+from granstat import special
+
 __all__ = [
     "gaussian", "gaussian_logpdf", "gaussian_cdf", "gaussian_ppf",
     "exponential", "exponential_logpdf", "exponential_cdf", "exponential_ppf",
@@ -195,8 +197,6 @@ def mueth_cdf(f, b=0.75, beta=1.5):
 
 # --------------------------------------------------------------------------- fractional family
 def _special():
-    from granstat import special
-
     return special
 
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.models.base import ForceModel
+from granstat.models.registry import get_model
 
 __all__ = ["mean_one", "solve_mean_one"]
 
@@ -221,6 +222,4 @@ def mean_one(model) -> ForceModel:
     """The mean-one version of ``model`` (a name, class or instance): ``mean_one_parameter`` fixed by
     <f> = 1, one free parameter fewer; the model itself where its mean is 1 for every parameter value
     (q).  Raises :class:`InputError` for a model that names no such parameter."""
-    from granstat.models.registry import get_model
-
     return _mean_one_class(get_model(model))()

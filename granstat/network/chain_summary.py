@@ -12,6 +12,9 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network.chains import force_chains
+from granstat.network.correlations import force_correlation
+from granstat.network.janssen import janssen
 
 __all__ = ["CHAIN_SUMMARY_VARIABLES", "add_chain_statistics"]
 
@@ -34,10 +37,6 @@ class _Skip(Exception):
 
 def add_chain_statistics(ds: xr.Dataset, out: xr.Dataset) -> xr.Dataset:
     """``out`` (a summary) with the variables of :data:`CHAIN_SUMMARY_VARIABLES` that ``ds`` allows."""
-    from granstat.network.chains import force_chains
-    from granstat.network.correlations import force_correlation
-    from granstat.network.janssen import janssen
-
     skipped = [] if out.attrs.get("skipped", "nothing") == "nothing" else [out.attrs["skipped"]]
     values = {}
     try:

@@ -50,8 +50,10 @@ from scipy.sparse.csgraph import connected_components
 
 from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
+from granstat.network._chain_kernels import accumulate_particle_moments, most_compressive, percolation_sweep
 from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       unit_and_length, up_axis)
+from granstat.network.stress import lever_arms
 
 __all__ = ["force_chains", "percolation", "snapshot_particle_stress", "chains_of"]
 
@@ -62,8 +64,6 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
     The definition of :func:`granstat.network.particle_stress` (lever arms from
     the centre to the contact point), for one snapshot.
     """
-    from granstat.network.stress import lever_arms
-
     r = radii(ds, k)
     if r is None:
         raise InputError("force chains need the particle radii (radius): the particle stress is per volume",
@@ -72,7 +72,6 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
     n_p = c.ids.size
     sl = contact_slice(ds, k)
     arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes)
-    from granstat.network._chain_kernels import accumulate_particle_moments
 
     flat = np.empty((n_p, d, d))
     j = np.where(c.pair, c.j, -1)
@@ -90,8 +89,6 @@ def _most_compressive(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     trigonometric formula, the eigenvector from cross products of the rows of
     sigma - sigma_1 I.  Checked against ``numpy.linalg.eigh`` in the tests.
     """
-    from granstat.network._chain_kernels import most_compressive
-
     sigma = np.ascontiguousarray(sigma, dtype=np.float64)
     s1 = np.empty(sigma.shape[0])
     v = np.empty(sigma.shape[:2])
@@ -315,8 +312,6 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
 
 def _largest_clusters(n_p, order, i, j, height, spread, n_thresholds_at):
     """Union-find over the contacts in ``order`` (strongest first); see :func:`percolation`."""
-    from granstat.network._chain_kernels import percolation_sweep
-
     largest = np.zeros(n_thresholds_at.size, dtype=np.int64)
     clusters = np.zeros(n_thresholds_at.size, dtype=np.int64)
     spanning = np.zeros(n_thresholds_at.size, dtype=np.bool_)

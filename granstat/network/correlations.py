@@ -31,6 +31,7 @@ import xarray as xr
 
 from granstat.dataset import n_snapshots
 from granstat.errors import InputError
+from granstat.network.chains import snapshot_particle_stress
 from granstat.network.contacts import particle_ids, positions, radii, snapshot_contacts, spatial_axes
 from granstat.network.fields import kernel_width
 
@@ -140,8 +141,6 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
             points = _contact_points(ds, k, c, axes)[keep]
             values = c.fn[keep]
         else:
-            from granstat.network.chains import snapshot_particle_stress
-
             c = snapshot_contacts(ds, k, vectors=True, what="the particle-stress correlation", ids=ids, axes=axes)
             sigma = snapshot_particle_stress(ds, k, c, axes)
             pos = positions(ds, k, axes)

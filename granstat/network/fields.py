@@ -52,6 +52,7 @@ import xarray as xr
 
 from granstat.dataset import n_snapshots
 from granstat.errors import InputError
+from granstat.network._chain_kernels import cdf_table, deposit_lines, line_profile
 from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, up_axis)
 
@@ -232,7 +233,6 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     if int(np.prod(n_cells)) > 50_000_000:
         raise InputError(f"the grid would have {int(np.prod(n_cells))} cells: choose a larger spacing",
                          parameter="spacing")
-    from granstat.network._chain_kernels import deposit_lines
 
     kern = _discrete_kernel(kernel_id, w, h, d)
     pad = kern.shape[0] // 2 + 1
@@ -335,7 +335,6 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
         raise InputError("the depth profile has no cells: the particles have no vertical extent",
                          parameter="spacing")
     z = lo[up] + (np.arange(n_z) + 0.5) * h
-    from granstat.network._chain_kernels import cdf_table, line_profile
 
     kw = w if kernel_id == 0 else LUCY_CUTOFF[1] * w
     cutoff = _cutoff(kernel_id, w, 1)

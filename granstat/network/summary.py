@@ -14,8 +14,9 @@ import xarray as xr
 
 from granstat.dataset import n_snapshots
 from granstat.errors import InputError
+from granstat.network.chain_summary import add_chain_statistics
 from granstat.network.contacts import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
-from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
+from granstat.network.coordination import check_zmin, criterion_text, default_zmin, peel
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors
 from granstat.network.friction import friction_coefficient
@@ -210,7 +211,5 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
                                   dict(ds["applied_load"].attrs))
     out = xr.Dataset(data, coords=coords, attrs=attrs)
     if chains:
-        from granstat.network.chain_summary import add_chain_statistics
-
         out = add_chain_statistics(ds, out)
     return out

@@ -16,10 +16,12 @@ edge (they cannot sit on a log axis, and are not hidden).
 from __future__ import annotations
 
 import numpy as np
+import xarray as xr
 
 from granstat.plot.axes import FORCE_LABEL, label_from_attrs, legend_note, thin_log_ticks
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
 from granstat.plot.style import DATA, resolve_style, style_context
+from granstat.stats import force_distribution
 
 __all__ = ["garwood_interval", "draw_density", "plot_distribution"]
 
@@ -77,10 +79,6 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
     marked on the bottom edge (as in :func:`plot_fit`).  Returns the Figure
     (of ``ax`` when given).
     """
-    import xarray as xr
-
-    from granstat.stats import force_distribution
-
     if path is not None:
         figure_format(path, format)
     resolve_style(style)

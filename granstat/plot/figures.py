@@ -9,10 +9,12 @@ through :func:`save_figure` when a path is given.
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
+from granstat._output import atomic_output, check_output
 from granstat.errors import InputError
 from granstat.plot.style import style_context
 
@@ -50,8 +52,6 @@ def figure_format(path, format: str | None = None, parameter: str | None = "path
 
 def check_dpi(dpi, parameter: str = "dpi") -> float:
     """A resolution in dots per inch: a number in [1, MAX_DPI]; anything else is an InputError."""
-    import math
-
     if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.integer, np.floating)):
         raise InputError(f"dpi must be a number of dots per inch, got {dpi!r}", parameter=parameter)
     if not (math.isfinite(dpi) and 1 <= dpi <= MAX_DPI):
@@ -84,8 +84,6 @@ def save_figure(fig, path, format: str | None = None, *, dpi: float | None = Non
     with) is in effect while saving, for the settings matplotlib reads then
     (``savefig.dpi``, PDF font type).  Further keywords go to ``savefig``.
     """
-    from granstat._output import atomic_output, check_output
-
     if format is not None and fmt is not None and format != fmt:
         raise InputError(f"format={format!r} and fmt={fmt!r} disagree", parameter="format")
     fmt = figure_format(path, format or fmt)

@@ -18,12 +18,15 @@ import os
 
 import numpy as np
 
+from granstat._output import check_output
 from granstat.errors import InputError
+from granstat.fitting import bin_probabilities
+from granstat.models import get as get_model
 from granstat.plot.axes import FORCE_LABEL, legend_note, thin_log_ticks
 from granstat.plot.distribution import draw_density
 from granstat.plot.figures import check_dpi, figure_format, finish_figure, new_figure, root_figure
 from granstat.plot.style import model_style, paper_curve_style, resolve_style, style_context
-from granstat.stats import bin_edges, geometric_bin_centres
+from granstat.stats import bin_edges, check_bins, geometric_bin_centres
 
 __all__ = ["plot_fit", "draw_residuals"]
 
@@ -93,8 +96,6 @@ def _curve(model, result, f):
 
 
 def _expected(model, result, edges, n_total):
-    from granstat.fitting import bin_probabilities
-
     values = {p: result.params[p] for p in model.parameters}
     with np.errstate(all="ignore"):
         p = bin_probabilities(model, values, edges)
@@ -102,8 +103,6 @@ def _expected(model, result, edges, n_total):
 
 
 def _model_object(report, name):
-    from granstat.models import get as get_model
-
     return getattr(report, "model_objects", {}).get(name) or get_model(name)
 
 
@@ -178,13 +177,9 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
     if dpi is not None:
         dpi = check_dpi(dpi)
     if path is not None:
-        from granstat._output import check_output
-
         check_output(path, parameter="path")
         figure_format(path, format)
     if bins is not None:
-        from granstat.stats import check_bins
-
         check_bins(bins)
     resolve_style(style)
     snapshots = report.snapshots if snapshot is None else [snapshot]

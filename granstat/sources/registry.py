@@ -19,6 +19,7 @@ from typing import Any
 import xarray as xr
 
 from granstat._plugins import load_group, missing_modules, missing_modules_message
+from granstat.dataset import load_dataset
 from granstat.errors import InputError
 from granstat.sources.base import ForceSource
 
@@ -129,8 +130,6 @@ def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None,
     if not glob.has_magic(text) and not os.path.exists(text):
         raise InputError("no such file", file=text)
     if source is None and text.endswith(".nc") and not options:
-        from granstat.dataset import load_dataset
-
         return load_dataset(text)
     cls = guess_source(text) if source is None else get_source(source)
     return open_source(cls, text, **options).read()

@@ -10,6 +10,7 @@ line numbers, so every error can name the file and line.
 from __future__ import annotations
 
 import csv
+import gzip
 import io
 from collections.abc import Iterator
 
@@ -35,8 +36,6 @@ DELIMITERS = [",", ";", "\t", "|"]
 def open_text(path: str):
     """Open a text table (``.gz`` by suffix): UTF-8 with an optional BOM, or UTF-16 with its BOM."""
     if path.endswith(".gz"):
-        import gzip
-
         return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8-sig", newline="")
     with open(path, "rb") as probe:
         start = probe.read(2)

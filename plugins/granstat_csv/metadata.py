@@ -35,12 +35,12 @@ import json
 import math
 import os
 import re
+import tomllib
 from typing import Any
 
+from ._table import FORCE_UNITS, LENGTH_UNITS
 from granstat.errors import InputError
 from granstat.sources import reading
-
-from ._table import FORCE_UNITS, LENGTH_UNITS
 
 __all__ = ["METADATA_KEYS", "RESERVED_ATTRS", "find_sidecar", "read_sidecar", "check_value", "parse_metadata_columns",
            "same_value", "merge_metadata", "check_agreement", "metadata_attrs"]
@@ -135,8 +135,6 @@ def read_sidecar(path: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
                 with open(path, encoding="utf-8") as handle:
                     content = json.load(handle)
             else:
-                import tomllib
-
                 with open(path, "rb") as handle:
                     content = tomllib.load(handle)
     except json.JSONDecodeError as error:

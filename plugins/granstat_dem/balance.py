@@ -46,6 +46,7 @@ import math
 
 import numpy as np
 
+from granstat.network import find_rattlers
 from granstat_dem import _kernels as K
 from granstat_dem.contacts import contact_rows
 
@@ -65,8 +66,6 @@ def rattlers(sim) -> np.ndarray:
     :func:`granstat.network.find_rattlers` (iterative removal, walls never
     removed) with ``zmin`` = :func:`backbone_contacts`.
     """
-    from granstat.network import find_rattlers
-
     i, j = contact_rows(sim)
     return find_rattlers(sim.pack.n_particles, i, j, backbone_contacts(sim.frictional))[0]
 

@@ -32,6 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from granstat.dataset import load_dataset
+from granstat.errors import InputError
+from granstat_dem.materials import WALL_STEEL
+from granstat_dem.pack import Pack
+
 __all__ = ["InitialState", "read_initial", "pack_from_state", "read_lammps_data", "read_dataset_state",
            "OVERLAP_TOLERANCE"]
 
@@ -63,8 +68,6 @@ class InitialState:
 
 
 def _error(message, path, line=None):
-    from granstat.errors import InputError
-
     return InputError(message, file=str(path), line=line, parameter="initial")
 
 
@@ -182,8 +185,6 @@ def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialSt
 
 def read_dataset_state(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
     """The last snapshot's spheres of a granstat dataset (module docstring)."""
-    from granstat.dataset import load_dataset
-
     path = os.fspath(path)
     ds = load_dataset(path)
     try:
@@ -254,9 +255,6 @@ def pack_from_state(state: InitialState, material, *, wall_material=None, piston
     the default piston mass is one layer of spheres, ``floor(width / d)``
     times the mean mass (``d`` the mean diameter).
     """
-    from granstat_dem.materials import WALL_STEEL
-    from granstat_dem.pack import Pack
-
     if piston_mass is None:
         layer = int(math.floor(state.width / (2.0 * float(np.mean(state.radius))) * (1.0 + 1e-9)))
         piston_mass = max(layer, 1) * float(np.mean(state.mass))

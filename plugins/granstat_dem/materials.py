@@ -35,6 +35,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from granstat.errors import InputError
+
 __all__ = [
     "Material",
     "PRESETS",
@@ -120,8 +122,6 @@ PRESETS = {"steel": STEEL, "elastomer": ELASTOMER}
 
 def get_material(name: str) -> Material:
     """Return the preset called ``name`` (``steel`` or ``elastomer``)."""
-    from granstat.errors import InputError
-
     try:
         return PRESETS[str(name).lower()]
     except KeyError:

@@ -19,6 +19,7 @@ import os
 from dataclasses import dataclass
 
 from granstat.errors import InputError
+from granstat_dem.materials import get_material, rayleigh_timestep
 
 __all__ = [
     "RELAXATION_MODES",
@@ -235,8 +236,6 @@ def _check_memory(particles: int, snapshots: int) -> None:
 
 def _check_steps_per_load(options: dict, preset) -> None:
     """Refuse a run whose ``max_time_per_load`` needs more than ``max_steps_per_load`` steps at its time step."""
-    from granstat_dem.materials import rayleigh_timestep
-
     timestep = options["timestep"]
     material = preset.with_options(youngs_modulus=options["youngs_modulus"], friction=options["friction"],
                                    restitution=options["restitution"])
@@ -271,8 +270,6 @@ def validate_options(**options) -> dict:
     memory (:func:`memory_estimate`) and one whose ``max_time_per_load``
     needs more than ``max_steps_per_load`` steps at its time step.
     """
-    from granstat_dem.materials import get_material
-
     o = dict(options)
     preset = get_material(o["material"])
     o["material"] = preset.name

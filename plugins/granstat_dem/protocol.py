@@ -40,8 +40,8 @@ import warnings
 import numpy as np
 
 from granstat.errors import GranstatWarning, InputError
-from granstat_dem import _kernels as K
-from granstat_dem import balance
+from granstat_dem import _kernels as K, balance
+from granstat_dem.snapshot import take_snapshot
 
 __all__ = ["SimulationInterrupted", "ramp_load", "RAMP_INCREMENTS", "relax", "settle", "place_piston",
            "load_step", "run_protocol"]
@@ -163,8 +163,6 @@ def load_step(sim, load: float) -> dict:
     The snapshot (:func:`granstat_dem.snapshot.take_snapshot`) also records
     ``converged`` and the static criterion's measures it reached.
     """
-    from granstat_dem.snapshot import take_snapshot
-
     if load < 0 or not math.isfinite(load):
         raise InputError(f"loads must be finite and >= 0 N, got {load}", parameter="loads")
     if sim.wall[K.W_PFREE] < 0.5:

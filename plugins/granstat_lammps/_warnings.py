@@ -6,6 +6,7 @@ import inspect
 import os
 import warnings
 
+import granstat
 from granstat.errors import GranstatWarning
 
 __all__ = ["warn_user"]
@@ -15,8 +16,6 @@ _PLUGIN = os.path.dirname(os.path.abspath(__file__))
 
 def _inside_granstat(filename: str) -> bool:
     """Whether a stack frame's file is granstat's or this plugin's (the code a warning should not name)."""
-    import granstat
-
     core = os.path.dirname(os.path.abspath(granstat.__file__))
     path = os.path.abspath(filename)
     return path.startswith(_PLUGIN + os.sep) or path.startswith(core + os.sep)

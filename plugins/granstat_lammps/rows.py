@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import threading
 
+import numba
 import numpy as np
 
 from granstat.errors import InputError
@@ -38,8 +39,6 @@ def threads_allowed() -> bool:
     if threading.current_thread() is threading.main_thread():
         return True
     try:
-        import numba
-
         return numba.threading_layer() in ("tbb", "omp")
     except (ValueError, ImportError):  # no threaded kernel has run yet: do not choose the layer from here
         return False

@@ -41,6 +41,7 @@ import re
 
 from granstat.errors import InputError
 from granstat.sources import ForceSource
+from granstat_lammps.lazy import read_lazy
 from granstat_lammps.options import CHUNKS_CHOICES, DEFAULT_PROPERTY_LOCAL, UNIT_SYSTEMS, reader_config
 from granstat_lammps.reader import read_eager
 from granstat_lammps.stream import expand_series, open_binary
@@ -168,7 +169,5 @@ class LammpsSource(ForceSource):
 
     def _read(self):
         if self.options["chunks"] is not None:
-            from granstat_lammps.lazy import read_lazy
-
             return read_lazy(self)
         return read_eager(self.config, source=self.name, source_options=self.options)

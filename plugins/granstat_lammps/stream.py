@@ -10,6 +10,7 @@ compressed ones) that the numba kernels read in place, and counts lines.
 from __future__ import annotations
 
 import glob
+import gzip
 import io
 import mmap
 import os
@@ -19,6 +20,7 @@ import zlib
 import numpy as np
 
 from granstat.errors import InputError
+from granstat_lammps._kernels import find_byte
 
 __all__ = ["open_binary", "expand_series", "ByteStream", "TruncatedInput", "READ_CHUNK"]
 
@@ -31,8 +33,6 @@ def open_binary(path: str):
     lower = path.lower()
     try:
         if lower.endswith(".gz"):
-            import gzip
-
             return gzip.open(path, "rb")
         if lower.endswith((".zst", ".zstd")):
             try:
@@ -227,8 +227,6 @@ class ByteStream:
 
     def readline(self) -> bytes | None:
         """The next line without its newline, or None at end of file."""
-        from granstat_lammps._kernels import find_byte
-
         while True:
             nl = find_byte(self.arr, self.pos, self.n, 10)
             if nl >= 0:
