@@ -7,6 +7,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow  # a whole sphinx build; CI runs it (deselect with -m "not slow")
+
 DOCS = pathlib.Path(__file__).resolve().parents[1] / "docs"
 
 

@@ -7,6 +7,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow  # every example as a script; CI runs them (deselect with -m "not slow")
+
 EXAMPLES = sorted((pathlib.Path(__file__).resolve().parents[1] / "docs" / "examples").glob("plot_*.py"))
 
 

@@ -8,7 +8,7 @@ functions folded onto f >= 0 (2 G), with the similarity variable
 zeta = f / scale, scale = (D z^beta)^(1/alpha) (paper Eqs. 5-12).
 
 Nothing here fits, validates or knows about the registry: these are the
-equations, checked against quadrature in ``tests/test_models_pdfs.py``.
+equations, checked against quadrature in ``tests/models/test_pdfs.py``.
 """
 
 from __future__ import annotations

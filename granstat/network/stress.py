@@ -12,7 +12,7 @@ component, column b the force component.  In 2D, V is the area and sigma is in
 N/m.  The pair terms are (1) over particle-particle contacts; with the walls,
 (1) also sums the wall contacts with their lever arms, and in a static pack
 ``sigma V = -sum_walls x_c (x) f_c - sum_p x_p (x) m_p g_vec`` (the moment of the
-external forces: the boundary check of ``tests/test_network_dem.py``).
+external forces: the boundary check of ``tests/network/test_network_dem.py``).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Kept small, on arrays and scalars only (no Python objects), cached, and
 tested against a NumPy reference (``np.fromstring``) in
-``tests/test_lammps_parser.py``.
+``tests/plugins/lammps/test_lammps_parser.py``.
 
 ``find_line_ends_count`` finds where the ``count`` rows of a frame end (it
 counts newlines eight bytes at a time, SWAR, at memory speed), then

@@ -42,7 +42,7 @@ Fields and their meaning (vectors are the force exerted **on particle i**):
 
 What ``compute pair/local`` writes for the granular pair styles
 (``pair->single()``), checked on real LAMMPS 29 Sep 2021 output with the
-force-balance test of ``tests/test_lammps_source.py``:
+force-balance test of ``tests/plugins/lammps/test_lammps_source.py``:
 
 * ``force`` is the normal force only (``Fntot``, repulsive positive, damping
   included) and ``fx fy fz`` the normal force vector on atom i

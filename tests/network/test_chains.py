@@ -1,9 +1,9 @@
 """Force chains, percolation, coarse-grained fields, walls/Janssen and force correlations (issue 12).
 
-Constructed packs with known answers (the lattices of tests/test_network.py,
+Constructed packs with known answers (the lattices of tests/network/test_network.py,
 plus columns of different strength, a zig-zag chain and a periodic square
 lattice), synthetic Janssen profiles and correlated sequences; the physics
-checks on a settled DEM pack are in tests/test_network_fields_dem.py.
+checks on a settled DEM pack are in tests/network/test_fields.py.
 """
 
 import math

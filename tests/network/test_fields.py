@@ -1,6 +1,6 @@
 """Chains, fields and walls on a settled DEM pack and on the LIGGGHTS fixture (issue 12): physics with tolerances.
 
-The DEM pack of tests/test_network_dem.py (45 steel spheres, frictional, piston
+The DEM pack of tests/network/test_network_dem.py (45 steel spheres, frictional, piston
 load 20 N).  In a static pack the cross-section average of the coarse-grained
 vertical stress is exactly (fields.py, the CDF form of the line integral)
 
@@ -17,10 +17,10 @@ import pytest
 from scipy.stats import norm
 
 import granstat as gs
-from helpers import needs_jit
+from helpers import TESTS, needs_jit
 from test_network_dem import G, _pack
 
-LIGGGHTS = os.path.join(os.path.dirname(__file__), "data", "liggghts")
+LIGGGHTS = os.path.join(TESTS, "data", "liggghts")
 
 
 @pytest.fixture(scope="module")

@@ -12,8 +12,9 @@ import granstat as gs
 from granstat.cli import main
 from granstat.scene import run_scene
 from test_network import square_lattice
+from helpers import TESTS
 
-LIGGGHTS = os.path.join(os.path.dirname(__file__), "data", "liggghts")
+LIGGGHTS = os.path.join(TESTS, "data", "liggghts")
 CONTACTS = os.path.join(LIGGGHTS, "contacts.dump.gz")
 ATOMS = os.path.join(LIGGGHTS, "atoms.dump.gz")
 OPTIONS = ["--source", "lammps", "--option", "pair_gran_local=pos id force delta", "--option", f"atoms={ATOMS}"]

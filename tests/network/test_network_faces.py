@@ -10,8 +10,9 @@ import pytest
 import granstat as gs
 from granstat.cli import main
 from granstat.scene import run_scene
+from helpers import TESTS
 
-LAMMPS = os.path.join(os.path.dirname(__file__), "data", "lammps")
+LAMMPS = os.path.join(TESTS, "data", "lammps")
 CONTACTS = os.path.join(LAMMPS, "contacts.granular.dump.gz")
 ATOMS = os.path.join(LAMMPS, "atoms.granular.dump.gz")
 OPTIONS = ["--option", "preset=lammps-granular", "--option", f"atoms={ATOMS}"]
@@ -206,7 +207,7 @@ def test_paper_network_scene_validates():
 
     if "dem" not in gs.sources.available():
         pytest.skip("the dem source is not installed")
-    path = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "examples", "scenes",
+    path = os.path.join(TESTS, os.pardir, "docs", "examples", "scenes",
                         "paper_steel_network.toml")
     scene = read_scene(path)
     assert len(scene.members) == 8 and scene.network.zmin == 3 and scene.fit is None

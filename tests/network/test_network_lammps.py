@@ -18,8 +18,9 @@ import pytest
 
 import granstat as gs
 from granstat_lammps.dump import iter_frames
+from helpers import TESTS
 
-DATA = os.path.join(os.path.dirname(__file__), "data", "lammps", "network")
+DATA = os.path.join(TESTS, "data", "lammps", "network")
 PAIRS = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
 
@@ -83,7 +84,7 @@ def test_summary_on_the_lammps_packs(pack):
 
 def test_liggghts_pack_stress_from_its_own_columns():
     """LIGGGHTS ``pair/gran/local pos id force``: sigma = sum (x_i - x_j) (x) F_i / A, from the raw columns."""
-    folder = os.path.join(os.path.dirname(__file__), "data", "liggghts")
+    folder = os.path.join(TESTS, "data", "liggghts")
     contacts = os.path.join(folder, "contacts.dump.gz")
     ds = gs.load(contacts, source="lammps", pair_gran_local="pos id force delta",
                  atoms=os.path.join(folder, "atoms.dump.gz"))

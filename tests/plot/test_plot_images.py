@@ -10,7 +10,7 @@ and a ``-failed-diff`` image stay in pytest's temporary folder.
 
 After an intended change to a figure, regenerate the baselines and look at them::
 
-    GRANSTAT_REGENERATE_BASELINES=1 python -m pytest tests/test_plot_images.py
+    GRANSTAT_REGENERATE_BASELINES=1 python -m pytest tests/plot/test_plot_images.py
     git diff --stat tests/baseline_images/
 """
 
@@ -27,8 +27,9 @@ from matplotlib.testing.compare import compare_images
 import granstat as gs
 from granstat.plot import save_figure
 from granstat.plot.style import MODEL_STYLES
+from helpers import TESTS
 
-BASELINES = pathlib.Path(__file__).parent / "baseline_images"
+BASELINES = TESTS / "baseline_images"
 REGENERATE = os.environ.get("GRANSTAT_REGENERATE_BASELINES") == "1"
 TOL = 2.0
 DPI = 60

@@ -11,6 +11,7 @@ import pytest
 import granstat as gs
 from granstat.cli import main
 from granstat.scene import PostStepFailed, read_scene, run_scene
+from helpers import TESTS
 
 #: A tiny post script: lists the scene's data files and the mean force of each into its output file,
 #: and logs every run of itself (one line) next to the scene, so the tests can count its runs.
@@ -189,7 +190,7 @@ def test_bad_post_tables_name_key_and_line(tmp_path, text, line, words):
 def test_the_paper_scene_regenerates_the_paper_documents():
     if "dem" not in gs.sources.available():
         pytest.skip("the dem source is not installed")
-    root = os.path.normpath(os.path.join(os.path.dirname(__file__), os.pardir))
+    root = os.path.normpath(os.path.join(TESTS, os.pardir))
     scene = read_scene(os.path.join(root, "docs", "examples", "scenes", "paper.toml"))
     scripts = {spec.name: os.path.relpath(spec.script, root) for spec in scene.post}
     assert scripts == {"figures": "tools/paper_figures.py", "selection": "tools/paper_selection.py",

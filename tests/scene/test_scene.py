@@ -11,67 +11,9 @@ import pytest
 
 import granstat as gs
 from granstat.cli import main
-from granstat.dataset import from_snapshots
 from granstat.scene import read_scene, run_scene
 from granstat.scene._toml import key_lines
-from granstat.sources import ForceSource
-
-
-class PowerCut(RuntimeError):
-    """Stands for a crash or a killed job in the middle of a run."""
-
-
-class ChainSource(ForceSource):
-    """Synthetic packs whose every load step continues the random state of the previous one.
-
-    Each step's forces are drawn from the generator left by the step before,
-    so a resumed run equals an uninterrupted one only if the state really
-    chains.  Every snapshot computed is logged (one line) to ``log``; with the
-    file ``fail_marker`` present, the step ``fail_at`` raises :class:`PowerCut`.
-    """
-
-    name = "chain"
-    description = "test source: chained synthetic load steps"
-    requires_path = False
-    steps_option = "loads"
-
-    def __init__(self, path=None, *, seed: int = 1, contacts: int = 300, loads=(0.0, 1.0, 2.0), log: str = "",
-                 fail_at: int = -1, fail_marker: str = ""):
-        if not isinstance(seed, int) or seed < 0:
-            raise gs.InputError(f"seed must be a non-negative integer, got {seed!r}", parameter="seed")
-        super().__init__(path, seed=seed, contacts=contacts, loads=[float(x) for x in loads], log=log,
-                         fail_at=fail_at, fail_marker=fail_marker)
-
-    def _snapshot(self, k, rng):
-        o = self.options
-        if o["log"]:
-            with open(o["log"], "a") as handle:
-                handle.write(f"seed={o['seed']} step={k}\n")
-        if k == o["fail_at"] and o["fail_marker"] and os.path.exists(o["fail_marker"]):
-            raise PowerCut(f"power cut at step {k}")
-        load = o["loads"][k]
-        forces = rng.gamma(2.0, 0.5, o["contacts"]) * (1.0 + load)
-        ids = rng.integers(1, 100, size=(2, o["contacts"]))
-        ids[1] += 100  # no contact of a particle with itself
-        return {"normal_force": forces, "particle_i": ids[0], "particle_j": ids[1], "applied_load": load,
-                "timestep": 1000 * (k + 1)}
-
-    def _read(self):
-        rng = np.random.default_rng(self.options["seed"])
-        snapshots = [self._snapshot(k, rng) for k in range(len(self.options["loads"]))]
-        return from_snapshots(snapshots, source=self.name, source_options=self.options)
-
-    def iter_steps(self, state=None):
-        rng = np.random.default_rng(self.options["seed"])
-        k = 0
-        if state is not None:
-            k = state["next"]
-            rng.bit_generator.state = state["rng"]
-        while k < len(self.options["loads"]):
-            snapshot = self._snapshot(k, rng)
-            k += 1
-            yield (from_snapshots([snapshot], source=self.name, source_options=self.options),
-                   {"next": k, "rng": rng.bit_generator.state})
+from helpers import ChainSource, PowerCut, TESTS
 
 
 class PlainSource(ChainSource):
@@ -81,7 +23,7 @@ class PlainSource(ChainSource):
     steps_option = None
 
 
-CHAIN = f"{__name__}:ChainSource"
+CHAIN = "helpers:ChainSource"  # the fake resumable source the tests share (tests/helpers.py)
 PLAIN = f"{__name__}:PlainSource"
 
 
@@ -411,6 +353,7 @@ def test_interrupted_run_resumes_from_its_last_finished_snapshot(tmp_path):
 # -- sweeps on dask.distributed ----------------------------------------------------------------------
 
 
+@pytest.mark.slow  # a two-worker dask cluster; CI runs it (deselect with -m "not slow")
 def test_sweep_on_two_worker_local_cluster_equals_serial_bit_for_bit(tmp_path):
     distributed = pytest.importorskip("distributed")
     serial_dir, dask_dir, thread_dir = (tmp_path / n for n in ("serial", "dask", "threads"))
@@ -599,7 +542,7 @@ def test_cli_dry_run_force_and_bad_workers(tmp_path, csv_runs, capsys):
     assert "workers must be a whole number >= 1" in capsys.readouterr().err
 
 
-EXAMPLES = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "examples", "scenes")
+EXAMPLES = os.path.join(TESTS, os.pardir, "docs", "examples", "scenes")
 
 
 @pytest.mark.parametrize("name", ["steel_small.toml", "paper.toml"])

@@ -9,7 +9,7 @@ specs), written once by the reader before its sweep expansion moved into
 expand, or in a default, shows here as a difference naming the scene.
 
 To rewrite the file after an intended change of the specs, run
-``GRANSTAT_WRITE_SCENE_SPECS=1 pytest tests/test_scene_specs.py`` and review
+``GRANSTAT_WRITE_SCENE_SPECS=1 pytest tests/scene/test_spec.py`` and review
 the diff of the JSON file.
 """
 
@@ -23,8 +23,9 @@ import pytest
 
 import granstat as gs
 from granstat.scene import read_scene
+from helpers import TESTS
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+HERE = TESTS
 ROOT = os.path.dirname(HERE)
 EXAMPLES = os.path.join(ROOT, "docs", "examples", "scenes")
 STORED = os.path.join(HERE, "data", "scene_specs.json")

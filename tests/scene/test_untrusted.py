@@ -11,10 +11,9 @@ import numpy as np
 import pytest
 
 import granstat as gs
-from granstat.dataset import from_snapshots
 from granstat.scene import run_scene
 from granstat.scene._state import load_state, save_state
-from granstat.sources import ForceSource
+from helpers import ChainSource
 
 
 class Planted:
@@ -33,46 +32,11 @@ def _touch(path):
     return {}
 
 
-class StepSource(ForceSource):
-    """Load steps drawn from a generator whose state is handed on from step to step."""
-
-    name = "steps-untrusted"
-    description = "test source: chained steps"
-    requires_path = False
-    steps_option = "loads"
-
-    def __init__(self, path=None, *, seed: int = 1, loads=(0.0, 1.0)):
-        super().__init__(path, seed=seed, loads=[float(x) for x in loads])
-
-    def _snapshot(self, k, rng):
-        forces = rng.gamma(2.0, 0.5, 300) * (1.0 + self.options["loads"][k])
-        ids = rng.integers(1, 100, size=(2, 300))
-        return {"normal_force": forces, "particle_i": ids[0], "particle_j": ids[1] + 100,
-                "applied_load": self.options["loads"][k]}
-
-    def _read(self):
-        rng = np.random.default_rng(self.options["seed"])
-        return from_snapshots([self._snapshot(k, rng) for k in range(len(self.options["loads"]))],
-                              source=self.name, source_options=self.options)
-
-    def iter_steps(self, state=None):
-        rng = np.random.default_rng(self.options["seed"])
-        k = 0
-        if state is not None:
-            k = state["next"]
-            rng.bit_generator.state = state["rng"]
-        while k < len(self.options["loads"]):
-            snapshot = self._snapshot(k, rng)
-            k += 1
-            yield (from_snapshots([snapshot], source=self.name, source_options=self.options),
-                   {"next": k, "rng": rng.bit_generator.state})
-
-
 def scene(tmp_path, *, loads="[0, 1, 2]", dpi=60):
     path = tmp_path / "scene.toml"
     path.write_text(textwrap.dedent(f'''
         [source]
-        name = "{__name__}:StepSource"
+        name = "helpers:ChainSource"
         loads = {loads}
 
         [fit]
@@ -153,6 +117,6 @@ def test_a_planted_state_runs_no_code_and_the_step_names_the_file(tmp_path):
     forced = run_scene(scene(tmp_path, loads="[0, 1, 3]"), force=True, out=lambda text: None)
     assert "source/scene/step-2" in forced.computed and not marker.exists()
     ds = gs.load_dataset(results / "dataset.nc")
-    whole = StepSource(loads=[0, 1, 3]).read()
+    whole = ChainSource(loads=[0, 1, 3]).read()
     assert ds["normal_force"].values.tobytes() == whole["normal_force"].values.tobytes()
     assert json.loads(ds.attrs["members"]) == ["scene"]

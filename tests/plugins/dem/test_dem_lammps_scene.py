@@ -23,12 +23,11 @@ import pytest
 from scipy.stats import ks_2samp
 
 import granstat as gs
+from helpers import TESTS, needs_jit
 
-HERE = os.path.join(os.path.dirname(__file__), "data", "lammps_scene", "ci60")
+HERE = os.path.join(TESTS, "data", "lammps_scene", "ci60")
 SEEDS = (1, 2, 3, 4)
 LOADS = (0.0, 490.0)
-
-from helpers import needs_jit
 
 
 @pytest.fixture(scope="module")

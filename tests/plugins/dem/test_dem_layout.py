@@ -14,8 +14,9 @@ from granstat_dem import materials
 from granstat_dem.options import BOUNDS, check
 from granstat_dem.pack import Pack
 from granstat_dem.source import DEMSource
+from helpers import TESTS
 
-PLUGIN = os.path.join(os.path.dirname(__file__), "..", "plugins", "granstat_dem")
+PLUGIN = os.path.join(TESTS, "..", "plugins", "granstat_dem")
 
 
 # -- options: every bound written once, the same refusal whichever way a value arrives ------------------------

@@ -11,6 +11,7 @@ import pytest
 
 import granstat as gs
 from granstat_lammps.dump import iter_frames
+from helpers import TESTS
 
 
 def frame(timestep, header, rows, count=None, units=None):
@@ -154,7 +155,7 @@ def test_one_wall_fix_for_both_side_walls_gives_left_and_right(tmp_path, layout)
 def test_every_liggghts_group_and_contact_point_from_a_real_dump():
     import os
 
-    path = os.path.join(os.path.dirname(__file__), "data", "liggghts", "allgroups.local.gz")
+    path = os.path.join(TESTS, "data", "liggghts", "allgroups.local.gz")
     groups = "contactPoint delta contactArea history torque force_tangential force_normal force id vel pos"
     ds = gs.load(path, source="lammps", pair_gran_local=groups)  # any order: the compute's is fixed
     raw = next(iter_frames(path)).data
@@ -184,7 +185,7 @@ def test_property_local_with_more_keywords_than_the_default_says_which_option(tm
 def test_real_lammps_xplane_lo_hi_fix_gives_left_and_right_walls():
     import os
 
-    here = os.path.join(os.path.dirname(__file__), "data", "lammps")  # made by in.xplane (real LAMMPS)
+    here = os.path.join(TESTS, "data", "lammps")  # made by in.xplane (real LAMMPS)
     ds = gs.load(os.path.join(here, "contacts.xplane.dump.gz"), source="lammps",
                  atoms=os.path.join(here, "atoms.xplane.dump.gz"), preset="lammps-granular")
     pj, pi = ds["particle_j"].values, ds["particle_i"].values

@@ -20,8 +20,9 @@ import pytest
 
 import granstat as gs
 from granstat_lammps.dump import iter_frames
+from helpers import TESTS
 
-DATA = os.path.join(os.path.dirname(__file__), "data", "lammps", "colname")
+DATA = os.path.join(TESTS, "data", "lammps", "colname")
 CONTACTS = os.path.join(DATA, "contacts.dump.gz")
 ATOMS = os.path.join(DATA, "atoms.dump.gz")
 NAMES = "index patom1 patom2 dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12".split()

@@ -22,8 +22,9 @@ from granstat.dataset import validate
 
 dask = pytest.importorskip("dask")
 import dask.array as da  # noqa: E402
+from helpers import TESTS
 
-HERE = os.path.dirname(__file__)
+HERE = TESTS
 LAMMPS = os.path.join(HERE, "data", "lammps")
 LIGGGHTS = os.path.join(HERE, "data", "liggghts")
 pytestmark = pytest.mark.filterwarnings("ignore:.*tensile.*:granstat.errors.GranstatWarning")

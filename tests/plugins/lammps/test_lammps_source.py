@@ -20,8 +20,9 @@ import granstat as gs
 from granstat_lammps import columns as lcolumns
 from granstat_lammps.dump import iter_frames
 from granstat_lammps.source import LammpsSource
+from helpers import TESTS
 
-HERE = os.path.dirname(__file__)
+HERE = TESTS
 LAMMPS = os.path.join(HERE, "data", "lammps")
 LIGGGHTS = os.path.join(HERE, "data", "liggghts")
 TARGET_LOADS = [0.05, 0.15, 0.40]

@@ -19,8 +19,9 @@ import pytest
 import granstat as gs
 from granstat.cli import main
 from granstat_lammps.dump import iter_frames
+from helpers import TESTS
 
-DATA = os.path.join(os.path.dirname(__file__), "data", "liggghts")
+DATA = os.path.join(TESTS, "data", "liggghts")
 CONTACTS = os.path.join(DATA, "contacts.dump.gz")
 ATOMS = os.path.join(DATA, "atoms.dump.gz")
 OPTIONS = dict(pair_gran_local="pos id force delta")

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Regenerate the LAMMPS fixtures of tests/test_network_lammps.py with the real engine.
+# Regenerate the LAMMPS fixtures of tests/network/test_network_lammps.py with the real engine.
 # Needs `lmp` (Debian: apt-get install lammps; made with LAMMPS 29 Sep 2021 - Update 2).
 # Writes contacts.<d>d.dump.gz, atoms.<d>d.dump.gz and pressure.<d>d.txt for d = 2, 3.
 set -eu
