@@ -286,3 +286,18 @@ def test_the_accessor_hands_off_to_the_plain_snapshot_functions():
         dataset.normalized_forces(ds, 0, mask=keep[:2])
     assert info.value.parameter == "mask"
     assert not hasattr(ds.granstat, "rattlers") and not hasattr(ds.granstat, "stress")  # network's, not the accessor's
+
+
+def test_forces_whose_sum_overflows_keep_their_normalized_values():
+    rng = np.random.default_rng(0)
+    raw = rng.gamma(2.0, 0.5, 400)
+    huge = raw * 1e306  # the sum overflows float64; every force is finite
+    ds = gs.from_snapshots([{"normal_force": huge}, {"normal_force": raw}], source="test")
+    with np.errstate(over="raise"):
+        f_huge = ds.granstat.normalized_forces(0)
+    np.testing.assert_allclose(f_huge, ds.granstat.normalized_forces(1), rtol=1e-12)
+    assert np.isfinite(ds.granstat.describe()["per_snapshot"][0]["mean_force"])
+    report = gs.fit(ds, models="gaussian")
+    assert report.table["success"].all()
+    a, b = (report.result("gaussian", k).params for k in (0, 1))
+    assert a == pytest.approx(b, rel=1e-9)

@@ -11,9 +11,11 @@ import math
 
 import numpy as np
 import pytest
+from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize_scalar
 
 import granstat as gs
+from granstat.fitting.optimize import UniformSpline
 
 
 def _sample(name, params, seed, n=2000):
@@ -88,3 +90,14 @@ def test_no_mean_one_fit_beats_the_free_fit_by_more_than_its_penalty(truth, para
     for m in models:
         assert nested.loc[m, "loglik"] <= free.loc[m, "loglik"] + 1e-6, m
         assert free.loc[m, "aic"] - nested.loc[m, "aic"] <= 2.0 + 2e-6, m
+
+
+# --------------------------------------------------------------------------- (1) spline end point
+def test_uniform_spline_is_exact_at_every_knot_including_the_last():
+    grid = np.linspace(0.0, 1.0, 11)
+    spline = UniformSpline(0.0, 0.1, CubicSpline(grid, grid**2).c)
+    np.testing.assert_allclose(spline(grid), grid**2, rtol=0, atol=1e-14)  # t = 1 gave 0.81
+    # between the knots it is scipy's spline; beyond the ends it clamps to the end values
+    t = np.linspace(0.0, 1.0, 101)
+    np.testing.assert_allclose(spline(t), CubicSpline(grid, grid**2)(t), atol=1e-14)
+    assert spline(np.array([1.5]))[0] == pytest.approx(1.0) and spline(np.array([-0.5]))[0] == pytest.approx(0.0)

@@ -222,3 +222,20 @@ def test_ensemble_selection_seed_level_uncertainties():
     assert again["params"]["pooled"].iloc[0] == pytest.approx(k["pooled"], rel=1e-6)
     with pytest.raises(gs.InputError, match="at least 2 members"):
         gs.fitting.ensemble_selection(members[:1], models=["q"])
+
+
+def _model(name):
+    if name not in gs.models.names():
+        pytest.skip(f"{name} unavailable: {gs.models.broken().get(name)}")
+    return gs.models.get(name)
+
+
+def test_fit_table_reports_the_implied_mean():
+    f = _model("neutral-fractional").rvs(1500, alpha=0.9, scale=1.0, seed=1)
+    report = gs.fit(f, models=["neutral-fractional", "q", "gaussian"])
+    table = report.table.set_index("model")
+    assert table.loc["neutral-fractional", "mean"] == math.inf  # alpha ~ 0.9
+    assert table.loc["q", "mean"] == pytest.approx(1.0)
+    gauss = report.result("gaussian")
+    assert table.loc["gaussian", "mean"] == pytest.approx(2 * gauss.params["scale"] / math.sqrt(math.pi))
+    assert "mean=inf" in report.format()

@@ -214,3 +214,78 @@ def test_frozen_distribution_matches_the_model(name, params):
     if math.isfinite(model.mean(values)):
         assert rv.mean() == pytest.approx(model.mean(values), rel=1e-6)
     assert rv.rvs(size=(4, 3), random_state=2).shape == (4, 3)
+
+
+# --------------------------------------------------------------------------- (2) numerical CDF knots
+@pytest.mark.parametrize("name,params", [
+    ("time-fractional", {"beta": 1.4, "scale": 1.0}),
+    ("time-fractional", {"beta": 0.5, "scale": 0.7}),
+    ("space-time-fractional", {"alpha": 1.6, "beta": 0.9, "scale": 1.3}),
+])
+def test_numerical_cdf_near_the_merged_knots(name, params):
+    """Around x = 0.1 scale (the knot geometric and linear panels share) and x = 10 scale (its image in
+    u = 1/x), the interpolated CDF and sf agree with quadrature of the pdf."""
+    model = _model(name)
+    values = model.values(params)
+    s = values["scale"]
+    pdf = lambda t: float(model.pdf(t, values))  # noqa: E731
+    x = s * np.array([0.095, 0.0999, 0.1, 0.1001, 0.103])
+    direct = np.array([integrate.quad(pdf, 0, xi, epsabs=1e-15, epsrel=1e-13, limit=200)[0] for xi in x])
+    np.testing.assert_allclose(model.cdf(x, values), direct, rtol=0, atol=1e-8)
+    # the slope of the CDF at the knot is the density (it was off by 8-26 %)
+    h = 1e-6 * s
+    slope = (model.cdf(0.1 * s + h, values) - model.cdf(0.1 * s - h, values)) / (2 * h)
+    assert slope == pytest.approx(pdf(0.1 * s), rel=1e-3)
+    x = s * np.array([9.5, 9.99, 10.0, 10.01, 10.3])
+    tail = np.array([integrate.quad(pdf, xi, 4 * xi, epsabs=0, epsrel=1e-12, limit=200)[0]
+                     + integrate.quad(pdf, 4 * xi, np.inf, epsabs=0, epsrel=1e-12, limit=200)[0] for xi in x])
+    measurable = tail > 1e-30  # the light M-Wright tails underflow the sf tables far out
+    np.testing.assert_allclose(model.sf(x, values)[measurable], tail[measurable], rtol=1e-4, atol=0)
+
+
+def test_merge_knots():
+    from granstat.models.numeric_cdf import LOWER_EDGES, merge_knots
+
+    assert np.all(np.diff(LOWER_EDGES) > 1e-6 * LOWER_EDGES[1:])
+    merged = merge_knots(np.array([0.3, 0.1, 0.09999999999999999, 0.0, 0.2]))
+    np.testing.assert_array_equal(merged, [0.0, 0.09999999999999999, 0.2, 0.3])
+
+
+# --------------------------------------------------------------------------- (3) means that do not exist
+@pytest.mark.parametrize("name,params", [
+    ("neutral-fractional", {"alpha": 0.8, "scale": 1.0}),   # gave -3.54
+    ("neutral-fractional", {"alpha": 1.0, "scale": 1.0}),   # the folded Cauchy law: gave 92.3
+    ("space-time-fractional", {"alpha": 0.8, "beta": 0.9, "scale": 1.0}),
+])
+def test_mean_is_infinite_where_the_tail_makes_it_diverge(name, params):
+    model = _model(name)
+    assert model.tail_index(model.values(params)) <= 1.0
+    assert model.mean(params) == math.inf
+
+
+@pytest.mark.parametrize("name,params", [
+    ("gaussian", {"scale": 0.37}), ("exponential", {"scale": 2.5}),
+    ("stretched-exponential", {"beta": 0.6, "scale": 1.3}), ("q", {"k": 0.7}),
+    ("mueth", {"b": -2.0, "beta": 0.8}), ("mueth-generalized", {"b": 0.98, "c": 1.1, "d": 1.8}),
+    ("neutral-fractional", {"alpha": 1.3, "scale": 2.0}), ("time-fractional", {"beta": 0.5, "scale": 0.7}),
+    ("space-time-fractional", {"alpha": 1.8, "beta": 1.5, "scale": 1.2}),
+])
+def test_finite_means_match_quadrature(name, params):
+    model = _model(name)
+    values = model.values(params)
+    s = model.scale_of(values)
+    pieces = [(0, s), (s, 10 * s), (10 * s, 1e3 * s), (1e3 * s, np.inf)]
+    direct = sum(integrate.quad(lambda x: x * float(model.pdf(x, values)), a, b, limit=500, epsabs=1e-13,
+                                epsrel=1e-12)[0] for a, b in pieces)
+    assert model.mean(values) == pytest.approx(direct, rel=1e-7)
+
+
+def test_default_tail_index_is_estimated_from_the_density():
+    from granstat.models import ForceModel
+
+    neutral = _model("neutral-fractional")
+    for alpha in (0.7, 1.0, 1.6):
+        assert ForceModel.tail_index(neutral, neutral.values(alpha=alpha)) == pytest.approx(alpha, abs=1e-5)
+    for name in ("gaussian", "mueth-generalized", "time-fractional"):
+        model = _model(name)
+        assert ForceModel.tail_index(model, model.values()) == math.inf

@@ -202,3 +202,16 @@ def test_scene_text_parses_to_its_stored_spec(results, key, tmp_path):
         (tmp_path / name).write_text("force\n1.0\n2.0\n")
     scene = read_scene(text=textwrap.dedent(TEXTS[key]), base_dir=str(tmp_path))
     _check(results, f"text:{key}", spec(scene, str(tmp_path)))
+
+
+def test_identical_sweep_members_are_refused_with_their_line(tmp_path):
+    (tmp_path / "scene.toml").write_text('[source]\nname = "dem"\nparticles = 40\nseed = [1, 2, 1]\n')
+    with pytest.raises(gs.InputError, match="twice") as info:
+        read_scene(tmp_path / "scene.toml")
+    assert info.value.line == 4 and info.value.parameter == "seed"
+    (tmp_path / "float.toml").write_text('[source]\nname = "dem"\nparticles = 40\nseed = [1, 1.0]\n')
+    with pytest.raises(gs.InputError, match="twice"):
+        read_scene(tmp_path / "float.toml")
+    (tmp_path / "zip.toml").write_text('[source]\nname = "dem"\nparticles = 40\nseed = [1, 1]\n'
+                                       'material = ["steel", "elastomer"]\n[sweep]\nmode = "zip"\n')
+    assert len(read_scene(tmp_path / "zip.toml").members) == 2  # zipped: the members differ

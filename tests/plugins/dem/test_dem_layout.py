@@ -6,15 +6,15 @@ import warnings
 
 import numpy as np
 import pytest
+from helpers import TESTS
 
+import granstat as gs
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat_dem import _kernels as K
-from granstat_dem import materials
+from granstat_dem import _kernels as K, materials
 from granstat_dem.options import BOUNDS, check
 from granstat_dem.pack import Pack
 from granstat_dem.source import DEMSource
-from helpers import TESTS
 
 PLUGIN = os.path.join(TESTS, "..", "plugins", "granstat_dem")
 
@@ -136,12 +136,13 @@ def test_no_private_name_is_imported_across_modules():
 def test_the_old_names_are_gone():
     import importlib
 
-    from granstat_dem import initial, packing
+    from granstat_dem import initial, placement
     from granstat_dem.simulation import Simulation
 
-    with pytest.raises(ModuleNotFoundError):
-        importlib.import_module("granstat_dem.scene")
-    assert not hasattr(packing, "poured_scene") and not hasattr(initial, "scene_from_state")
+    for old in ("granstat_dem.scene", "granstat_dem.packing"):  # the shim, and packing's old name (placement)
+        with pytest.raises(ModuleNotFoundError):
+            importlib.import_module(old)
+    assert not hasattr(placement, "poured_scene") and not hasattr(initial, "scene_from_state")
     assert not hasattr(Simulation, "scene")
 
 
@@ -152,3 +153,9 @@ def test_simulation_keeps_its_pack_out_of_the_state():
     sim = Simulation(pack)
     assert sim.pack is pack
     assert "pack" not in sim.get_state() and "scene" not in sim.get_state()
+
+
+def test_particles_true_is_not_one_particle():
+    with pytest.raises(gs.InputError, match="particles must be an integer") as info:
+        gs.open_source("dem", particles=True)
+    assert info.value.parameter == "particles"
