@@ -28,6 +28,12 @@ PACKAGES = ("granstat", *PLUGINS)
 INSIDE_FUNCTIONS = {
     # a user expects report.plot(), as xarray's Dataset.plot: the one hand-off from fitting up to the figures
     ("granstat.fitting.report", "granstat.plot"): "FitReport.plot",
+    # the numba DEM (kernels, simulation) loads when a pack is built or run, not when the source class is
+    # listed or its options checked (granstat sources, granstat simulate --help)
+    ("granstat_dem.source", "granstat_dem.pack"): "DEMSource.pack",
+    ("granstat_dem.source", "granstat_dem.initial"): "DEMSource.pack",
+    ("granstat_dem.source", "granstat_dem.simulation"): "DEMSource.simulation",
+    ("granstat_dem.source", "granstat_dem.protocol"): "DEMSource._read",
 }
 #: Third-party modules that may be imported inside a function: optional (dask, distributed, tqdm,
 #: the zstd codecs) or heavy to import (matplotlib and its cycler, scipy's submodules), loaded when used.

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from matplotlib import colormaps
-from matplotlib.collections import LineCollection
 
 from granstat.dataset import check_snapshot, contact_slice
 from granstat.errors import InputError
@@ -69,6 +67,9 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
 
 def _draw_chains(ds, k, ch, ax, rattlers, title, cmap, linewidth):
     """Snapshot ``k``'s force network into ``ax`` in grey, and the chain links of ``ch`` over it in colour."""
+    from matplotlib import colormaps  # matplotlib's drawing modules load with the first figure
+    from matplotlib.collections import LineCollection
+
     axes_names = spatial_axes(ds)
     force_network(ds, k, ax=ax, rattlers=rattlers, title=title)
     for coll in ax.collections:  # the network in grey, so that the chains stand out

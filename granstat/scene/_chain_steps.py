@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import os
 
-from matplotlib.figure import Figure
-
 from granstat import network
 from granstat.dataset import n_snapshots, write_netcdf
 from granstat.plot import plot_chain_lengths, plot_chains, plot_depth_profile, plot_stress_field, save_figure
@@ -29,6 +27,8 @@ def _output(step, store, suffix):
 
 def chains_and_fields(step, store, ds) -> str:
     """Write what ``step.params['chains']`` / ``['fields']`` ask for; returns a note for the run's log."""
+    from matplotlib.figure import Figure  # matplotlib's drawing modules load with the first figure
+
     params = step.params
     label = os.path.splitext(os.path.basename(step.outputs[0]))[0]
     fmt = params["format"]

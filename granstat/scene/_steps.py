@@ -47,11 +47,9 @@ import os
 import time
 from typing import Any
 
-import matplotlib as mpl
 import numpy as np
 import pandas as pd
 import xarray as xr
-from matplotlib.figure import Figure
 
 from granstat import network
 from granstat.dataset import NETCDF_LOCK, load_dataset, n_snapshots, save, write_netcdf
@@ -187,6 +185,9 @@ def _figure(step: Step, store: Store) -> str:
 
 def _network(step: Step, store: Store) -> str:
     """The force network of every snapshot of a member (the paper's Fig. 1), one panel each."""
+    import matplotlib as mpl  # matplotlib's drawing modules load with the first figure
+    from matplotlib.figure import Figure
+
     ds = load_dataset(store.path(step.context["dataset"]))
     n = max(n_snapshots(ds), 1)
     style = step.params.get("style")
@@ -217,6 +218,8 @@ def _network_stats(step: Step, store: Store) -> str:
         summary.to_dataframe().to_csv(tmp)
     note = f"{summary.sizes['snapshot']} snapshot(s)"
     if params["roses"]:
+        from matplotlib.figure import Figure  # matplotlib's drawing modules load with the first figure
+
         orientation = network.orientation(ds, bins=params["bins"])
         n = max(n_snapshots(ds), 1)
         figure = Figure(figsize=(3.2 * n, 6.4), layout="constrained")

@@ -25,12 +25,8 @@ import numpy as np
 from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
 from granstat.sources import ForceSource
-from granstat_dem.initial import pack_from_state, read_initial
 from granstat_dem.materials import WALL_STEEL, get_material
 from granstat_dem.options import INITIAL_PROTOCOLS, memory_estimate, validate_options
-from granstat_dem.pack import Pack
-from granstat_dem.protocol import SimulationInterrupted
-from granstat_dem.simulation import Simulation
 
 __all__ = ["DEMSource", "memory_estimate"]
 
@@ -200,6 +196,8 @@ class DEMSource(ForceSource):
 
     def pack(self):
         """The :class:`granstat_dem.pack.Pack` the options describe: a lattice, a poured column or a file's state."""
+        from granstat_dem.pack import Pack  # the numba DEM loads when a pack is built, not with the source class
+
         o = self.options
         material = get_material(o["material"]).with_options(
             youngs_modulus=o["youngs_modulus"], friction=o["friction"], restitution=o["restitution"]
@@ -227,11 +225,15 @@ class DEMSource(ForceSource):
                                size_spread=o["size_spread"], piston_mass=o["piston_mass"], wall_material=wall,
                                piston=piston)
 
+        from granstat_dem.initial import pack_from_state, read_initial  # the numba DEM: as above
+
         state = read_initial(initial, density=material.density)
         return pack_from_state(state, material, wall_material=wall, piston=piston, piston_mass=o["piston_mass"])
 
     def simulation(self):
         """The configured :class:`granstat_dem.simulation.Simulation` (before any step)."""
+        from granstat_dem.simulation import Simulation  # the numba DEM: as above
+
         o = self.options
         sim = Simulation(
             self.pack(),
@@ -252,6 +254,8 @@ class DEMSource(ForceSource):
         return sim
 
     def _read(self):
+        from granstat_dem.protocol import SimulationInterrupted  # the numba DEM: as above
+
         sim = self.simulation()
         interrupted = False
         try:
