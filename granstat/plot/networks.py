@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from granstat.dataset import check_snapshot, contact_slice, select_snapshot
 from granstat.errors import InputError
+from granstat.network import coordination
 from granstat.plot.axes import label_from_attrs
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
-from granstat.plot_style import DATA, RATTLER_COLOR, ROSE_COLOR, resolve_style, style_context
+from granstat.plot.style import DATA, RATTLER_COLOR, ROSE_COLOR, resolve_style, style_context
 
 __all__ = ["force_network", "rose"]
 
@@ -34,12 +36,12 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
     if path is not None:
         figure_format(path, format)
     resolve_style(style)
-    k = ds.granstat.check_snapshot(snapshot)
+    k = check_snapshot(ds, snapshot)
     vertical = "z" if "z" in ds and np.ptp(np.nan_to_num(np.asarray(ds["z"].values))) > 0 else "y"
     for name in ("x", vertical, "particle_i", "particle_j"):
         if name not in ds:
             raise InputError(f"a force network needs {name!r} in the dataset", parameter="ds")
-    sl = ds.granstat.contact_slice(k)
+    sl = contact_slice(ds, k)
 
     def positions(name):
         values = ds[name].values
@@ -72,10 +74,8 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
     mask = None
     if rattlers is not None and rattlers is not False:
         if rattlers is True or isinstance(rattlers, (int, np.integer)):
-            from granstat.network import coordination
-
             zmin = None if rattlers is True else int(rattlers)
-            mask = coordination(ds.granstat.snapshot(k), zmin=zmin)["rattler"].values[0]
+            mask = coordination(select_snapshot(ds, k), zmin=zmin)["rattler"].values[0]
         else:
             mask = np.asarray(rattlers, dtype=bool)
         if mask.shape != x.shape:
@@ -120,7 +120,7 @@ def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", a
     the contact direction in the pack's plane (0 to 180 degrees, drawn with its
     mirror image, since a contact has no sense); in 3D the angle from the
     vertical, drawn in the four quadrants with 0 at the top.  ``ax`` must be
-    polar.  Bars in :data:`granstat.plot_style.ROSE_COLOR`.  Returns the Figure
+    polar.  Bars in :data:`granstat.plot.style.ROSE_COLOR`.  Returns the Figure
     (of ``ax`` when given; the polar axes are ``fig.axes[0]`` of a new one).
     """
     import matplotlib as mpl

@@ -46,6 +46,7 @@ import math
 
 import numpy as np
 
+from granstat.network import find_rattlers
 from granstat_dem import _kernels as K
 
 __all__ = ["backbone_contacts", "rattlers", "load_bearing_kinetic_energy", "mean_contact_force",
@@ -71,8 +72,6 @@ def rattlers(sim) -> np.ndarray:
     :func:`granstat.network.find_rattlers` (iterative removal, walls never
     removed) with ``zmin`` = :func:`backbone_contacts`.
     """
-    from granstat.network import find_rattlers
-
     i, j = sim.contact_rows()
     return find_rattlers(sim.pack.n_particles, i, j, backbone_contacts(sim.frictional))[0]
 

@@ -21,7 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from granstat.errors import InputError
 from granstat_dem.initial import OVERLAP_TOLERANCE, parse_lammps_data
+from granstat_dem.materials import WALL_STEEL
+from granstat_dem.pack3d import Pack3D
 
 __all__ = ["InitialState3D", "read_lammps_data3d", "pack3d_from_state"]
 
@@ -41,8 +44,6 @@ class InitialState3D:
 
 
 def _error(message, path, line=None):
-    from granstat.errors import InputError
-
     return InputError(message, file=str(path), line=line, parameter="initial")
 
 
@@ -114,9 +115,6 @@ def pack3d_from_state(state: InitialState3D, material, *, periodic=(False, False
     Default piston mass: one layer, ``floor(L_x / d) floor(L_y / d)`` spheres of
     the mean diameter ``d`` and mean mass.
     """
-    from granstat_dem.materials import WALL_STEEL
-    from granstat_dem.pack3d import Pack3D
-
     if piston_mass is None:
         d = 2.0 * float(np.mean(state.radius))
         layer = max(int(math.floor(state.box[0] / d * (1 + 1e-9))), 1) * max(

@@ -40,8 +40,7 @@ import warnings
 import numpy as np
 
 from granstat.errors import GranstatWarning, InputError
-from granstat_dem import _kernels as K
-from granstat_dem import balance
+from granstat_dem import _kernels as K, balance
 
 __all__ = ["SimulationInterrupted", "ramp_load", "RAMP_INCREMENTS", "relax", "settle", "place_piston",
            "static_snapshot", "settled_snapshot", "load_step", "run_protocol"]

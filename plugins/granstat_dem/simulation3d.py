@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from granstat.errors import InputError
-from granstat_dem import contacts3d, materials, snapshot3d
+from granstat_dem import balance, contacts3d, materials, snapshot3d
 from granstat_dem._kernels import contact_law3d, integrator3d, neighbours3d
 from granstat_dem._kernels import layout3d as L
 from granstat_dem.options import PISTONS, RELAXATION_MODES, check, check_choice
@@ -263,6 +263,4 @@ class Simulation3D(Simulation):
 
     def net_forces(self) -> np.ndarray:
         """(N, 3) net force on each particle including gravity (N)."""
-        from granstat_dem import balance
-
         return balance.net_forces(self)

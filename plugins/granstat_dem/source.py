@@ -6,7 +6,7 @@ wide, settles it under gravity, loads it through a force-controlled piston and
 returns one snapshot per load with every contact (particle pairs and the walls:
 -1 bottom, -2 piston, -3 left, -4 right).  The options are checked by
 :mod:`granstat_dem.options`; the pack is built by :class:`granstat_dem.pack.Pack`
-(a lattice or a poured column, laid out by :mod:`granstat_dem.packing`) or
+(a lattice or a poured column, laid out by :mod:`granstat_dem.placement`) or
 :mod:`granstat_dem.initial` (a given state), run by :mod:`granstat_dem.simulation` through the load
 protocol of :mod:`granstat_dem.protocol`; physics and defaults:
 :mod:`granstat_dem._kernels`, :mod:`granstat_dem.balance` (the static
@@ -20,9 +20,13 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
+
+from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
 from granstat.sources import ForceSource
-from granstat_dem.options import INITIAL_PROTOCOLS, memory_estimate, validate_options
+from granstat_dem.materials import WALL_STEEL, get_material
+from granstat_dem.options import INITIAL_PROTOCOLS, check_periodic, memory_estimate, validate_options
 
 __all__ = ["DEMSource", "memory_estimate"]
 
@@ -226,8 +230,6 @@ class DEMSource(ForceSource):
 
     def _material(self):
         """The grains' material: the preset with the options' overrides."""
-        from granstat_dem.materials import get_material
-
         o = self.options
         return get_material(o["material"]).with_options(
             youngs_modulus=o["youngs_modulus"], friction=o["friction"], restitution=o["restitution"],
@@ -235,8 +237,7 @@ class DEMSource(ForceSource):
 
     def _pack3d(self, material, wall):
         """The 3D :class:`granstat_dem.pack3d.Pack3D` of the options."""
-        from granstat_dem.options import check_periodic
-        from granstat_dem.pack3d import Pack3D
+        from granstat_dem.pack3d import Pack3D  # the numba DEM: as in pack()
 
         o = self.options
         periodic = check_periodic(o["periodic"])
@@ -249,15 +250,14 @@ class DEMSource(ForceSource):
         if o["initial"] == "poured":
             return Pack3D.poured(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
                                  size_spread=o["size_spread"], periodic=periodic, **common)
-        from granstat_dem.initial3d import pack3d_from_state, read_lammps_data3d
+        from granstat_dem.initial3d import pack3d_from_state, read_lammps_data3d  # the numba DEM: as in pack()
 
         state = read_lammps_data3d(o["initial"], periodic=periodic)
         return pack3d_from_state(state, material, periodic=periodic, **common)
 
     def pack(self):
         """The :class:`granstat_dem.pack.Pack` the options describe: a lattice, a poured column or a file's state."""
-        from granstat_dem.materials import WALL_STEEL
-        from granstat_dem.pack import Pack
+        from granstat_dem.pack import Pack  # the numba DEM loads when a pack is built, not with the source class
 
         o = self.options
         material = self._material()
@@ -285,19 +285,20 @@ class DEMSource(ForceSource):
             return Pack.poured(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
                                size_spread=o["size_spread"], piston_mass=o["piston_mass"], wall_material=wall,
                                piston=piston)
-        from granstat_dem.initial import pack_from_state, read_initial
+
+        from granstat_dem.initial import pack_from_state, read_initial  # the numba DEM: as above
 
         state = read_initial(initial, density=material.density)
         return pack_from_state(state, material, wall_material=wall, piston=piston, piston_mass=o["piston_mass"])
 
     def simulation(self):
         """The configured :class:`granstat_dem.simulation.Simulation` (``Simulation3D`` in 3D; before any step)."""
-        from granstat_dem.simulation import Simulation
+        from granstat_dem.simulation import Simulation  # the numba DEM: as above
 
         o = self.options
         extra = {}
         if o.get("dimension", 2) == 3:
-            from granstat_dem.simulation3d import Simulation3D as Simulation
+            from granstat_dem.simulation3d import Simulation3D as Simulation  # the numba DEM: as above
 
             extra["rolling_friction"] = o["rolling_friction"]
         sim = Simulation(
@@ -320,7 +321,7 @@ class DEMSource(ForceSource):
         return sim
 
     def _read(self):
-        from granstat_dem.protocol import SimulationInterrupted
+        from granstat_dem.protocol import SimulationInterrupted  # the numba DEM: as above
 
         sim = self.simulation()
         interrupted = False
@@ -367,7 +368,7 @@ class DEMSource(ForceSource):
             sim.start_budget("settle")
             start = 0
             if self.options.get("settled_snapshot", False):
-                from granstat_dem.protocol import settled_snapshot
+                from granstat_dem.protocol import settled_snapshot  # the numba DEM: as in _read
 
                 settled = [settled_snapshot(sim)]  # goes with the first load's: one yield per load
             else:
@@ -388,10 +389,6 @@ class DEMSource(ForceSource):
             settled = []
 
     def _dataset(self, sim, snapshots, positions, interrupted):
-        import numpy as np
-
-        from granstat.dataset import from_snapshots
-
         positions = np.stack(positions)
         pack = sim.pack
         if positions.shape[-1] == 3:
@@ -429,10 +426,6 @@ class DEMSource(ForceSource):
 
     def _dataset3d(self, sim, snapshots, positions, interrupted):
         """The dataset of a 3D run: positions x, y, z per snapshot, the column's geometry in the attributes."""
-        import numpy as np
-
-        from granstat.dataset import from_snapshots
-
         pack = sim.pack
         particles = {"particle_id": np.arange(1, pack.n_particles + 1), "radius": pack.radius, "mass": pack.mass,
                      "x": positions[:, :, 0], "y": positions[:, :, 1], "z": positions[:, :, 2]}
