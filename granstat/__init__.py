@@ -25,7 +25,7 @@ from granstat import network
 from granstat._version import __version__
 from granstat.dataset import from_snapshots, load_dataset, open_dataset, save, validate
 from granstat.errors import GranstatWarning, InputError
-from granstat.sources import ForceSource, load, open_source
+from granstat.sources import ForceSource, SteppedSource, load, open_source
 from granstat.stats import force_distribution, pooled_force_distribution
 from granstat import scene  # noqa: E402  (after the core it builds on)
 from granstat.scene import run_scene
@@ -33,6 +33,7 @@ from granstat.scene import run_scene
 __all__ = [
     "__version__",
     "ForceSource",
+    "SteppedSource",
     "GranstatWarning",
     "InputError",
     "dataset",

@@ -17,11 +17,12 @@ example, is ``docs/scenes.md``.
     or ``"package.module:Class"`` for a :class:`~granstat.ForceSource`
     subclass that is not registered.
     ``path`` (string): the input file (or file pattern) of a file source,
-    relative to the scene file's folder.  ``calibration`` and ``atoms`` are
-    resolved the same way, and so are the options a source lists in its
-    ``file_options`` (the ``dem`` source's ``initial``) unless the value is one
-    of its keywords (``"lattice"``, ``"poured"``); the contents of these files
-    enter the hash.
+    relative to the scene file's folder.  The options a source declares in
+    its ``file_options`` (the ``csv`` source's ``calibration`` and
+    ``metadata``, the ``lammps`` source's ``atoms``, the ``dem`` source's
+    ``initial``) are resolved the same way unless the value is one of the
+    source's ``option_keywords`` (``"lattice"``, ``"poured"``); the contents of
+    these files enter the hash.
     Every other key is an option of the source, named and typed as in
     Python (``gs.open_source(name, **options)``; list them with
     ``granstat sources -v``).  A **list where the option takes a single
@@ -107,10 +108,14 @@ unfinished step.  A source that yields its snapshots one at a time resumes
 *within* a member, from its last finished snapshot: it declares the option
 that lists its steps and a generator over them::
 
-    class MySource(ForceSource):
+    class MySource(SteppedSource):         # granstat.SteppedSource
         steps_option = "loads"             # the list option whose entries are steps
-        def iter_steps(self, state=None):  # yields (one-snapshot dataset, state)
-            ...
+        def simulator(self): ...           # an object with get_state() / set_state(state)
+        def advance(self, simulator, load): ...   # one step: its snapshot
+
+(``docs/sources.md`` has the whole example).  :class:`~granstat.SteppedSource`
+turns the hooks into ``iter_steps(state=None)``, which yields
+``(one-snapshot dataset, state)``.
 
 ``iter_steps(None)`` starts at the first step; ``iter_steps(state)`` with a
 state it yielded continues with the step after the one that yielded it.
@@ -149,9 +154,9 @@ import os
 from granstat.scene._combine import select
 from granstat.scene._post import PostStepFailed
 from granstat.scene._run import RunSummary, plan, run
-from granstat.scene._spec import FILE_OPTIONS, Member, Scene, read_scene
+from granstat.scene._spec import Member, Scene, read_scene
 
-__all__ = ["FILE_OPTIONS", "Member", "PostStepFailed", "RunSummary", "Scene", "open_results", "plan", "read_scene",
+__all__ = ["Member", "PostStepFailed", "RunSummary", "Scene", "open_results", "plan", "read_scene",
            "run", "run_scene", "select"]
 
 

@@ -14,7 +14,7 @@ import sys
 
 from granstat._version import __version__
 from granstat.scene._post import post_steps, relative_path
-from granstat.scene._spec import FILE_OPTIONS, Scene, is_file_option
+from granstat.scene._spec import Scene, file_options, is_file_option
 from granstat.scene._store import META_DIR, Step, digest, file_digest
 
 __all__ = ["plan", "source_identity", "fit_params", "figure_params", "figure_hash_params", "portable", "pool_groups"]
@@ -50,7 +50,7 @@ def plan(scene: Scene) -> list[Step]:
     base = os.path.dirname(os.path.abspath(scene.file)) if scene.file else os.getcwd()
     for member in scene.members:
         files = {}
-        for key in FILE_OPTIONS + tuple(getattr(scene.source_class, "file_options", ())):
+        for key in file_options(scene.source_class):
             value = member.options.get(key)
             if isinstance(value, str) and is_file_option(scene.source_class, key, value):
                 files[key] = {relative_path(path, base): sha for path, sha in file_digest(value).items()}

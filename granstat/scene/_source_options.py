@@ -5,7 +5,9 @@ A scene names its source by a registered name or as ``"package.module:Class"``
 name files (:func:`is_file_option`: resolved against the scene file's folder,
 and hashed by content), which take a list themselves (:func:`expects_list`:
 then only a list of lists is a sweep), and which one, if any, the source
-yields step by step (:func:`steps_option`).
+yields step by step (:func:`steps_option`).  Each source declares them on its
+class (:class:`granstat.ForceSource`'s ``file_options``, ``option_keywords``,
+``list_options``, ``steps_option``); nothing here knows a plugin.
 """
 
 from __future__ import annotations
@@ -16,42 +18,29 @@ import re
 
 from granstat.errors import InputError
 
-__all__ = ["FILE_OPTIONS", "LIST_OPTIONS", "is_file_option", "expects_list", "steps_option", "resolve_source_class"]
+__all__ = ["file_options", "is_file_option", "expects_list", "steps_option", "resolve_source_class"]
 
-#: Source options that name files: relative values are taken from the scene
-#: file's folder and the files' contents enter the step hash.
-FILE_OPTIONS = ("path", "calibration", "atoms")
-#: A source adds its own in a ``file_options`` class attribute; such an option
-#: names a file unless its value is one of the source's ``option_keywords[key]``
-#: (the ``dem`` source's ``initial`` is a file, or "lattice" / "poured").
-
-#: Source options that take a list themselves (``loads``); a source adds its
-#: own in a ``list_options`` class attribute.  Options whose default is a list
-#: or whose annotation names a sequence count too.
-LIST_OPTIONS = ("loads",)
 _SEQUENCE_WORDS = re.compile(r"\b(list|List|Sequence|tuple|Tuple|Iterable|Collection)\b")
+
+
+def file_options(cls) -> tuple[str, ...]:
+    """The options of source ``cls`` that may name a file: ``path`` and its declared ``file_options``."""
+    return ("path",) + tuple(cls.file_options)
 
 
 def is_file_option(cls, key: str, value) -> bool:
     """Whether option ``key = value`` of source ``cls`` names a file (resolved, hashed by content)."""
-    if key in FILE_OPTIONS:
-        return True
-    if key not in getattr(cls, "file_options", ()) or not isinstance(value, str):
-        return False
-    return value not in getattr(cls, "option_keywords", {}).get(key, ())
+    return cls.is_file_option(key, value)
 
 
 def steps_option(cls) -> str | None:
     """The option whose values the source yields one step at a time (``iter_steps``), or None."""
-    option = getattr(cls, "steps_option", None)
-    if isinstance(option, str) and callable(getattr(cls, "iter_steps", None)):
-        return option
-    return None
+    return cls.steps_option
 
 
 def expects_list(cls, option: str) -> bool:
     """Whether a source option takes a list itself (then a list of lists is a sweep)."""
-    if option == steps_option(cls) or option in LIST_OPTIONS or option in getattr(cls, "list_options", ()):
+    if option == steps_option(cls) or option in cls.list_options:
         return True
     try:
         parameter = inspect.signature(cls.__init__).parameters.get(option)

@@ -28,9 +28,8 @@ from granstat.scene._members import (
     varying_case_keys,
 )
 from granstat.scene._source_options import (
-    FILE_OPTIONS,
-    LIST_OPTIONS,
     expects_list,
+    file_options,
     is_file_option,
     resolve_source_class,
     steps_option,
@@ -49,8 +48,8 @@ from granstat.scene._sections import (
 from granstat.scene._post import read_post
 from granstat.scene._toml import LineMap, parse
 
-__all__ = ["Scene", "Member", "FitSpec", "NetworkSpec", "OutputSpec", "RunSpec", "read_scene", "FILE_OPTIONS",
-           "LIST_OPTIONS", "is_file_option", "expects_list", "label_part", "resolve_source_class"]
+__all__ = ["Scene", "Member", "FitSpec", "NetworkSpec", "OutputSpec", "RunSpec", "read_scene", "file_options",
+           "is_file_option", "expects_list", "label_part", "resolve_source_class"]
 
 TABLES = ("scene", "source", "sweep", "run", "fit", "network", "output", "post")
 

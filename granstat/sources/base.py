@@ -20,6 +20,14 @@ canonical contact dataset.  The pattern is xarray's ``BackendEntrypoint``:
 * :meth:`_read` returns a dataset, built with
   :func:`granstat.dataset.from_snapshots`.  The public :meth:`read` runs it,
   stamps the provenance attributes and validates the result.
+
+What a scene (:mod:`granstat.scene`) and the command line read of a source
+is declared here, with its default, so that a plugin sets only what differs:
+``file_options`` and ``option_keywords`` (which options name files),
+``list_options`` (which take a list themselves), ``steps_option`` and
+:meth:`ForceSource.iter_steps` (a source that runs step by step and resumes:
+subclass :class:`SteppedSource`).  :func:`granstat.testing.check_source`
+checks a plugin against all of it; ``docs/sources.md`` shows how to write one.
 """
 
 from __future__ import annotations
@@ -28,6 +36,7 @@ import inspect
 import json
 import os
 import typing
+from collections.abc import Iterator, Mapping
 from typing import Any, ClassVar
 
 import xarray as xr
@@ -35,7 +44,7 @@ import xarray as xr
 from granstat.dataset import to_jsonable, validate
 from granstat.errors import InputError
 
-__all__ = ["ForceSource"]
+__all__ = ["ForceSource", "SteppedSource"]
 
 
 class ForceSource:
@@ -55,19 +64,50 @@ class ForceSource:
     #: (:meth:`option_types`); every option stays reachable through ``--option KEY=VALUE``.
     #: The names must be options of ``__init__`` (checked when the class is defined).
     option_help: ClassVar[dict[str, str]] = {}
+    #: Options (beyond ``path``) whose string value names a file: a scene resolves a relative
+    #: value against the scene file's folder and hashes the file's contents into its cache keys.
+    #: ``("atoms",)`` for the ``lammps`` source's companion atom dump, ``()`` for none.
+    file_options: ClassVar[tuple[str, ...]] = ()
+    #: For a file option that also takes keywords, the values that are keywords, not files
+    #: (option name -> keywords): the ``dem`` source's ``initial`` is a file, or "lattice" / "poured".
+    option_keywords: ClassVar[Mapping[str, tuple[str, ...]]] = {}
+    #: Options that take a list themselves (the ``dem`` source's ``loads``): in a scene a list of
+    #: them is one value and only a list of lists is a sweep.  Options whose default is a list or
+    #: whose annotation names a sequence count as well, without being listed.
+    list_options: ClassVar[tuple[str, ...]] = ()
+    #: The list option whose entries the source runs one at a time through :meth:`iter_steps`
+    #: (a scene stores each step and resumes an interrupted run from the last one), or None: the
+    #: source makes its whole dataset in one :meth:`read`.  Set by :class:`SteppedSource`.
+    steps_option: ClassVar[str | None] = None
 
     def __init_subclass__(cls, **kwargs) -> None:
         super().__init_subclass__(**kwargs)
+        if cls.__dict__.get("_base_of_sources", False):  # SteppedSource itself: its subclasses are checked
+            return
         for parameter in inspect.signature(cls.__init__).parameters.values():
             if parameter.kind in (parameter.VAR_POSITIONAL, parameter.VAR_KEYWORD):
                 raise TypeError(
                     f"{cls.__name__}.__init__ must take explicit keyword options, not "
                     f"*args/**kwargs (granstat validates option names)"
                 )
-        unknown = sorted(set(cls.option_help) - set(cls.option_names()))
-        if unknown:
-            raise TypeError(f"{cls.__name__}.option_help names {', '.join(unknown)}, which "
-                            f"{cls.__name__}.__init__ does not take")
+        options = set(cls.option_names())
+        for attribute in ("option_help", "file_options", "option_keywords", "list_options"):
+            unknown = sorted(set(getattr(cls, attribute)) - options)
+            if unknown:
+                raise TypeError(f"{cls.__name__}.{attribute} names {', '.join(unknown)}, which "
+                                f"{cls.__name__}.__init__ does not take")
+        for key in cls.option_keywords:
+            if key not in cls.file_options:
+                raise TypeError(f"{cls.__name__}.option_keywords names {key}, which is not one of its file_options")
+        if isinstance(cls.file_options, str) or isinstance(cls.list_options, str):
+            raise TypeError(f"{cls.__name__}.file_options and list_options are tuples of names, not a string")
+        if cls.steps_option is not None:
+            if cls.steps_option not in options:
+                raise TypeError(f"{cls.__name__}.steps_option names {cls.steps_option}, which "
+                                f"{cls.__name__}.__init__ does not take")
+            if cls.iter_steps is ForceSource.iter_steps:
+                raise TypeError(f"{cls.__name__} sets steps_option but does not implement iter_steps "
+                                f"(subclass granstat.SteppedSource)")
 
     def __init__(self, path: str | os.PathLike | list | tuple | None = None, **options: Any) -> None:
         if self.requires_path and path is None:
@@ -135,6 +175,26 @@ class ForceSource:
         text = os.fspath(path).lower()
         return bool(cls.file_extensions) and any(text.endswith(ext.lower()) for ext in cls.file_extensions)
 
+    @classmethod
+    def is_file_option(cls, key: str, value: Any) -> bool:
+        """Whether option ``key = value`` names a file (``path``, or one of :attr:`file_options` whose
+        value is not one of its :attr:`option_keywords`)."""
+        if key == "path":
+            return True
+        if key not in cls.file_options or not isinstance(value, (str, os.PathLike)):
+            return False
+        return os.fspath(value) not in cls.option_keywords.get(key, ())
+
+    def iter_steps(self, state: Mapping[str, Any] | None = None) -> Iterator[tuple[xr.Dataset, dict]]:
+        """Yield ``(one-snapshot dataset, state)`` per entry of :attr:`steps_option`, for a stepped source.
+
+        ``iter_steps()`` starts at the first step; ``iter_steps(state)``, with a state it yielded,
+        continues after that step, as one uninterrupted run would.  A state is a flat mapping of
+        numpy arrays and scalars (no pickled objects: scenes store it as ``.npz``).  Sources that
+        read a file have no steps; :class:`SteppedSource` implements it from three hooks.
+        """
+        raise NotImplementedError(f"source {self.name!r} does not run step by step (steps_option is None)")
+
     def _read(self) -> xr.Dataset:
         raise NotImplementedError(f"{type(self).__name__} must implement _read()")
 
@@ -160,3 +220,79 @@ def _fspath(value) -> str:
         return os.fspath(value)
     except TypeError:
         raise InputError(f"a path must be a string or path-like, got {value!r}", parameter="path") from None
+
+
+class SteppedSource(ForceSource):
+    """Base of a source that simulates step by step (one snapshot per entry of ``steps_option``) and resumes.
+
+    The pattern of the ``dem`` source: a *simulator* object holds the evolving state and can
+    give it out and take it back as a flat mapping of arrays (``get_state()`` /
+    ``set_state(state)``).  A subclass sets :attr:`steps_option` (a list option of
+    ``__init__``) and implements
+
+    * :meth:`simulator`: a new simulator, before any step;
+    * :meth:`begin`: prepare it for the first step (settle a pack, say; default nothing);
+    * :meth:`advance`: run one step to the value of the option and return the snapshot (the
+      mapping :func:`granstat.dataset.from_snapshots` takes);
+
+    and may override :meth:`dataset` (default: ``from_snapshots(snapshots)`` with the
+    provenance).  :meth:`iter_steps` and :meth:`_read` follow from them: a resumed run sets
+    the stored state on a new simulator (``set_state``) and continues with the next step,
+    so that a scene can cache each step and resume an interrupted run bit for bit.
+    """
+
+    _base_of_sources: ClassVar[bool] = True
+    #: The key of the step index in a state (the index of the last finished step).
+    state_index_key: ClassVar[str] = "step_index"
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        cls._base_of_sources = False
+        if cls.steps_option is None:
+            raise TypeError(f"{cls.__name__} subclasses SteppedSource but sets no steps_option")
+        super().__init_subclass__(**kwargs)
+
+    def step_values(self) -> list:
+        """The entries of :attr:`steps_option`, in order."""
+        values = self.options[self.steps_option]
+        return list(values) if isinstance(values, (list, tuple)) else [values]
+
+    def simulator(self):
+        """A new simulator (an object with ``get_state()`` and ``set_state(state)``), before any step."""
+        raise NotImplementedError(f"{type(self).__name__} must implement simulator()")
+
+    def begin(self, simulator) -> None:
+        """Prepare a new simulator for the first step (default: nothing)."""
+
+    def advance(self, simulator, value) -> Mapping[str, Any]:
+        """Run one step to ``value`` (an entry of :attr:`steps_option`) and return its snapshot."""
+        raise NotImplementedError(f"{type(self).__name__} must implement advance()")
+
+    def dataset(self, simulator, snapshots: list) -> xr.Dataset:
+        """The dataset of ``snapshots``, the last ones the simulator ran (default: no particle data)."""
+        from granstat.dataset import from_snapshots
+
+        return from_snapshots(snapshots, source=self.name, source_options=self.options, check=False)
+
+    def iter_steps(self, state: Mapping[str, Any] | None = None) -> Iterator[tuple[xr.Dataset, dict]]:
+        values = self.step_values()
+        simulator = self.simulator()
+        if state is None:
+            self.begin(simulator)
+            start = 0
+        else:
+            state = dict(state)
+            try:
+                start = int(state.pop(self.state_index_key)) + 1
+            except (KeyError, TypeError, ValueError):
+                raise InputError(f"the stored state of source {self.name!r} has no {self.state_index_key}",
+                                 parameter=self.steps_option) from None
+            simulator.set_state(state)
+        for index in range(start, len(values)):
+            snapshot = self.advance(simulator, values[index])
+            yield self.dataset(simulator, [snapshot]), {**simulator.get_state(), self.state_index_key: index}
+
+    def _read(self) -> xr.Dataset:
+        simulator = self.simulator()
+        self.begin(simulator)
+        snapshots = [self.advance(simulator, value) for value in self.step_values()]
+        return self.dataset(simulator, snapshots)

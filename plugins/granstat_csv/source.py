@@ -114,6 +114,7 @@ class CSVSource(ForceSource):
     url = "https://granstat.readthedocs.io/en/latest/sources.html#csv"
     file_extensions = (".csv", ".tsv", ".csv.gz", ".tsv.gz")
     several_paths = True
+    file_options = ("calibration", "metadata")
 
     def __init__(
         self,

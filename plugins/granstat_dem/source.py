@@ -21,13 +21,13 @@ from __future__ import annotations
 import warnings
 
 from granstat.errors import GranstatWarning, InputError
-from granstat.sources import ForceSource
+from granstat.sources import SteppedSource
 from granstat_dem.options import INITIAL_PROTOCOLS, memory_estimate, validate_options
 
 __all__ = ["DEMSource", "memory_estimate"]
 
 
-class DEMSource(ForceSource):
+class DEMSource(SteppedSource):
     """Soft-sphere DEM of the paper's compression test (Hertz-Mindlin, walls, piston).
 
     Options
@@ -275,37 +275,26 @@ class DEMSource(ForceSource):
     option_keywords = {"initial": INITIAL_PROTOCOLS}
 
     #: the option whose entries are the load steps: a scene runs (and resumes) them one by one
+    #: through :meth:`iter_steps` (:class:`granstat.SteppedSource`), bit for bit as one
+    #: uninterrupted :meth:`read` would.  A state is :meth:`Simulation.get_state`'s dict of
+    #: arrays and scalars and ``load_index``, never a pickled object.
     steps_option = "loads"
+    state_index_key = "load_index"
 
-    def iter_steps(self, state=None):
-        """Yield ``(one-snapshot dataset, state)`` per load step; ``state`` continues after its step.
+    def simulator(self):
+        return self.simulation()
 
-        ``iter_steps()`` settles the pack and runs the first load; ``iter_steps(state)`` with a
-        yielded state continues with the next load, bit for bit as one uninterrupted
-        :meth:`read` would.  A state is a dict of arrays and scalars
-        (:meth:`Simulation.get_state` and ``load_index``), never a pickled object: scenes
-        store it as ``.npz`` and use it to resume an interrupted member from its last
-        finished snapshot.
-        """
-        loads = self.options["loads"]
-        sim = self.simulation()
-        if state is None:
-            sim.start_budget("settle")
-            sim.settle()
-            start = 0
-        else:
-            state = dict(state)
-            try:
-                previous = int(state.pop("load_index"))
-            except (KeyError, TypeError, ValueError):
-                raise InputError("the stored DEM state has no load_index", parameter="loads") from None
-            sim.set_state(state)
-            start = previous + 1
-        for index in range(start, len(loads)):
-            sim.start_budget(f"load {loads[index]:g} N")
-            snapshot = sim.load_step(float(loads[index]))
-            yield (self._dataset(sim, [snapshot], sim.positions[-1:], False),
-                   {**sim.get_state(), "load_index": index})
+    def begin(self, sim) -> None:
+        """Settle the pack under gravity before the first load."""
+        sim.start_budget("settle")
+        sim.settle()
+
+    def advance(self, sim, load):
+        sim.start_budget(f"load {load:g} N")
+        return sim.load_step(float(load))
+
+    def dataset(self, sim, snapshots):
+        return self._dataset(sim, snapshots, sim.positions[-len(snapshots):], False)
 
     def _dataset(self, sim, snapshots, positions, interrupted):
         import numpy as np

@@ -111,6 +111,7 @@ class LammpsSource(ForceSource):
     url = "https://docs.lammps.org/compute_pair_local.html"
     file_extensions = (".dump", ".lammpstrj", ".local", ".dump.gz", ".lammpstrj.gz", ".local.gz",
                        ".dump.zst", ".lammpstrj.zst", ".local.zst")
+    file_options = ("atoms",)
 
     def __init__(
         self,
