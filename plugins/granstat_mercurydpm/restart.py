@@ -1,0 +1,344 @@
+"""The ``.restart`` file of MercuryDPM, every version: the state of a run at one time.
+
+Three layouts, told apart by the first line (``DPMBase::read``):
+
+* the keyword format, first line ``MercuryDPM <version> name <name> ...``
+  (version 1.0 and 0.14; the older ``restart_version 1.0`` spelling too):
+  the box, time, dimensions and gravity, ``Species``, ``Walls``,
+  ``Boundaries``, ``Particles`` (``BaseParticle id k indSpecies s position x y
+  z ... radius r invMass 1/m ...``) and ``Interactions`` (``<Type>Interaction
+  particleIds P I ... contactPoint cx cy cz force fx fy fz ...`` or
+  ``particleWallIds P W ...``; ``force`` acts on ``P``).  Every object is a
+  line of keywords and values, read by keyword, so fields a later version
+  adds are passed over;
+* ``restart_version 3`` (Mercury before 2014, ``DPMBase::readOld``): a header
+  of ``name``, ``xmin .. zmax``, ``dt``, ``t``, ``dim``, ``gravity``, ...;
+  ``Species`` lines (``k <stiffness> disp ... rho ...``), ``Walls``
+  (``InfiniteWall normal nx ny nz position p``, ``FiniteWall numFiniteWalls
+  ...``), ``Boundaries`` (``PeriodicBoundary normal ... shift sx sy sz``) and
+  ``Particles`` (``x y z vx vy vz r ex ey ez wx wy wz invMass invInertia
+  nContacts [12 numbers per contact] indSpecies``, after the particle's type
+  words).  It stores no interactions: their forces are in the ``.fstat``
+  written with it.
+
+:func:`read_restart` returns a :class:`Restart`; errors name the file and line.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from granstat.errors import InputError
+from granstat.sources import reading
+
+__all__ = ["Restart", "read_restart", "restart_version"]
+
+SECTIONS = ("Species", "Walls", "Boundaries", "Particles", "Interactions")
+
+
+@dataclass
+class Restart:
+    """What a restart file holds (arrays in the file's units; ids as written)."""
+
+    file: str
+    version: str
+    name: str
+    time: float
+    dimension: int
+    box_min: np.ndarray
+    box_max: np.ndarray
+    gravity: np.ndarray
+    species: list = field(default_factory=list)
+    walls: list = field(default_factory=list)  # dicts: id, type, force (3) or None, normal (3) or None
+    periodic_shifts: list = field(default_factory=list)
+    particle_id: np.ndarray = None
+    position: np.ndarray = None
+    velocity: np.ndarray = None
+    radius: np.ndarray = None
+    inverse_mass: np.ndarray = None
+    particle_species: np.ndarray = None
+    #: interactions (keyword format only): the first id, the partner (particle or wall id), a wall flag,
+    #: contact point and force on the first, and the interaction's type
+    first: np.ndarray = None
+    partner: np.ndarray = None
+    with_wall: np.ndarray = None
+    contact_point: np.ndarray = None
+    force: np.ndarray = None
+    interaction_types: list = field(default_factory=list)
+
+    @property
+    def stores_interactions(self) -> bool:
+        return self.first is not None
+
+
+def restart_version(first_line: str) -> str | None:
+    """The restart version a first line announces (``"1.0"``, ``"0.14"``, ``"3"``), or None."""
+    words = first_line.split()
+    if len(words) >= 2 and words[0] in ("MercuryDPM", "restart_version"):
+        return words[1]
+    return None
+
+
+def _values(words, key, count, file, line, *, required=True):
+    """The ``count`` numbers after keyword ``key`` in a line's words."""
+    try:
+        at = words.index(key)
+    except ValueError:
+        if not required:
+            return None
+        raise InputError(f"no {key!r} on this line", file=file, line=line) from None
+    chunk = words[at + 1:at + 1 + count]
+    try:
+        values = [float(w) for w in chunk]
+    except ValueError:
+        bad = next(w for w in chunk if not _is_number(w))
+        raise InputError(f"{key} {' '.join(chunk)}: {bad!r} is not a number", file=file, line=line,
+                         column=words.index(bad, at) + 1) from None
+    if len(values) < count:
+        raise InputError(f"{key} needs {count} numbers, the line ends after {len(values)} (a file cut short?)",
+                         file=file, line=line)
+    return values
+
+
+def _is_number(word) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def read_restart(path: str) -> Restart:
+    """Read a MercuryDPM restart file of any version (see the module docstring)."""
+    with reading(path) as where:
+        with open(path, encoding="utf-8") as handle:
+            lines = handle.read().splitlines()
+        where.line = None
+    if not lines:
+        raise InputError("the file is empty", file=path)
+    version = restart_version(lines[0])
+    if version is None:
+        raise InputError("not a MercuryDPM restart file: the first word is neither 'MercuryDPM' nor "
+                         "'restart_version'", file=path, line=1)
+    if version == "3":
+        return _read_version3(path, lines)
+    if version in ("1", "2") or not _is_number(version):
+        raise InputError(f"restart version {version} is not one granstat reads (3, 0.14 and 1.0 are)",
+                         file=path, line=1)
+    return _read_keywords(path, lines, version)
+
+
+def _section_starts(path, lines, first) -> dict[str, tuple[int, int]]:
+    """The line index and count of each section header (``Walls 6``) from line ``first`` on."""
+    found = {}
+    for index in range(first, len(lines)):
+        words = lines[index].split()
+        if len(words) == 2 and words[0] in SECTIONS and words[0] not in found:
+            try:
+                found[words[0]] = (index, int(words[1]))
+            except ValueError:
+                raise InputError(f"{words[0]} must be followed by a count, not {words[1]!r}", file=path,
+                                 line=index + 1) from None
+    return found
+
+
+def _block(path, lines, sections, name, *, until=None):
+    """The lines of section ``name``: its count's lines (Species: up to the next section)."""
+    if name not in sections:
+        return []
+    index, count = sections[name]
+    if until is not None:
+        later = [i for n, (i, _) in sections.items() if i > index]
+        stop = min(later) if later else len(lines)
+        return [(k + 1, lines[k]) for k in range(index + 1, stop)]
+    if index + count >= len(lines) + 0 and index + count > len(lines) - 1:
+        raise InputError(f"{name} {count}: the file ends after {len(lines) - index - 1} of them (a file cut "
+                         f"short?)", file=path, line=len(lines))
+    return [(k + 1, lines[k]) for k in range(index + 1, index + 1 + count)]
+
+
+def _header(path, lines) -> tuple[dict, int]:
+    """Keyword -> values of the lines before the first section (keyword format)."""
+    values: dict[str, list[str]] = {}
+    for index, text in enumerate(lines):
+        words = text.split()
+        if words and words[0] in SECTIONS:
+            return values, index
+        key = None
+        for word in words:
+            if _is_number(word) and key is not None:
+                values[key].append(word)
+            else:
+                key = word
+                values.setdefault(key, [])
+    raise InputError("no Species, Walls or Particles in the file (a file cut short?)", file=path, line=len(lines))
+
+
+def _read_keywords(path, lines, version) -> Restart:
+    head, first = _header(path, lines)
+
+    def number(key, count=1):
+        words = head.get(key)
+        if words is None or len(words) < count:
+            raise InputError(f"the header has no {key!r}", file=path)
+        return [float(w) for w in words[:count]]
+
+    name_words = lines[0].split()
+    name = name_words[name_words.index("name") + 1] if "name" in name_words[:-1] else ""
+    box_min = np.array([number("xMin")[0], number("yMin")[0], number("zMin")[0]])
+    box_max = np.array([number("xMax")[0], number("yMax")[0], number("zMax")[0]])
+    dimension = int(number("systemDimensions")[0])
+    gravity = np.array(number("gravity", 3))
+    time = number("time")[0]
+    sections = _section_starts(path, lines, first)
+    for needed in ("Walls", "Particles"):
+        if needed not in sections:
+            raise InputError(f"no {needed!r} section (a file cut short?)", file=path, line=len(lines))
+    restart = Restart(path, version, name, time, dimension, box_min, box_max, gravity)
+    for line_no, text in _block(path, lines, sections, "Species", until=True):
+        words = text.split()
+        if words:
+            restart.species.append({"type": words[0], **_keyword_numbers(words[1:])})
+    for line_no, text in _block(path, lines, sections, "Walls"):
+        words = text.split()
+        if not words:
+            raise InputError("an empty line among the walls", file=path, line=line_no)
+        wall_id = _values(words, "id", 1, path, line_no)[0]
+        force = _values(words, "force", 3, path, line_no, required=False)
+        restart.walls.append({"id": int(wall_id), "type": words[0], "force": force, "line": line_no})
+    for line_no, text in _block(path, lines, sections, "Boundaries"):
+        words = text.split()
+        if words and "Periodic" in words[0]:
+            shift = _values(words, "shift", 3, path, line_no, required=False)
+            if shift is not None:
+                restart.periodic_shifts.append(shift)
+    rows = _block(path, lines, sections, "Particles")
+    n = len(rows)
+    ids = np.empty(n, dtype=np.int64)
+    position = np.empty((n, 3))
+    velocity = np.full((n, 3), np.nan)
+    radius = np.empty(n)
+    inverse_mass = np.full(n, np.nan)
+    species = np.zeros(n, dtype=np.int64)
+    for k, (line_no, text) in enumerate(rows):
+        words = text.split()
+        ids[k] = int(_values(words, "id", 1, path, line_no)[0])
+        position[k] = _values(words, "position", 3, path, line_no)
+        radius[k] = _values(words, "radius", 1, path, line_no)[0]
+        moving = _values(words, "velocity", 3, path, line_no, required=False)
+        if moving is not None:
+            velocity[k] = moving
+        inverse = _values(words, "invMass", 1, path, line_no, required=False)
+        if inverse is not None:
+            inverse_mass[k] = inverse[0]
+        kind = _values(words, "indSpecies", 1, path, line_no, required=False)
+        species[k] = int(kind[0]) if kind is not None else 0
+    restart.particle_id, restart.position, restart.velocity = ids, position, velocity
+    restart.radius, restart.inverse_mass, restart.particle_species = radius, inverse_mass, species
+    rows = _block(path, lines, sections, "Interactions")
+    m = len(rows)
+    first_ids = np.empty(m, dtype=np.int64)
+    partner = np.empty(m, dtype=np.int64)
+    with_wall = np.zeros(m, dtype=bool)
+    contact = np.empty((m, 3))
+    force = np.empty((m, 3))
+    for k, (line_no, text) in enumerate(rows):
+        words = text.split()
+        if "particleWallIds" in words:
+            pair = _values(words, "particleWallIds", 2, path, line_no)
+            with_wall[k] = True
+        elif "particleIds" in words:
+            pair = _values(words, "particleIds", 2, path, line_no)
+        else:
+            raise InputError("an interaction line has particleIds or particleWallIds", file=path, line=line_no)
+        first_ids[k], partner[k] = int(pair[0]), int(pair[1])
+        contact[k] = _values(words, "contactPoint", 3, path, line_no)
+        force[k] = _values(words, "force", 3, path, line_no)
+        restart.interaction_types.append(words[0])
+    if "Interactions" in sections:
+        restart.first, restart.partner, restart.with_wall = first_ids, partner, with_wall
+        restart.contact_point, restart.force = contact, force
+    return restart
+
+
+def _keyword_numbers(words) -> dict:
+    """``key value key value ...`` -> {key: number or list of numbers} (words that are not numbers are keys)."""
+    out: dict = {}
+    key = None
+    for word in words:
+        if _is_number(word) and key is not None:
+            out.setdefault(key, []).append(float(word))
+        else:
+            key = word
+    return {k: (v[0] if len(v) == 1 else v) for k, v in out.items()}
+
+
+def _read_version3(path, lines) -> Restart:
+    sections = _section_starts(path, lines, 1)
+    if "Particles" not in sections:
+        raise InputError("no 'Particles' section (a file cut short?)", file=path, line=len(lines))
+    first = min(index for index, _ in sections.values())
+    head = _keyword_numbers(" ".join(lines[:first]).split()[2:])
+
+    def number(key, count=1):
+        value = head.get(key)
+        values = value if isinstance(value, list) else [value]
+        if value is None or len(values) < count:
+            raise InputError(f"the header has no {key!r}", file=path)
+        return values[:count] if count > 1 else values[0]
+
+    name_words = " ".join(lines[:first]).split()
+    name = name_words[name_words.index("name") + 1] if "name" in name_words else ""
+    restart = Restart(path, "3", name, number("t"), int(number("dim")),
+                      np.array([number("xmin"), number("ymin"), number("zmin")]),
+                      np.array([number("xmax"), number("ymax"), number("zmax")]),
+                      np.array(number("gravity", 3)))
+    for line_no, text in _block(path, lines, sections, "Species", until=True):
+        words = text.split()
+        if words:
+            restart.species.append({"type": "LinearViscoelasticSpecies (restart version 3)",
+                                    **_keyword_numbers(words)})
+    for line_no, text in _block(path, lines, sections, "Walls"):
+        words = text.split()
+        restart.walls.append({"id": len(restart.walls), "type": words[0] if words else "", "force": None,
+                              "line": line_no})
+    for line_no, text in _block(path, lines, sections, "Boundaries"):
+        words = text.split()
+        if words and "Periodic" in words[0]:
+            shift = _values(words, "shift", 3, path, line_no, required=False)
+            if shift is not None:
+                restart.periodic_shifts.append(shift)
+    rows = _block(path, lines, sections, "Particles")
+    n = len(rows)
+    position = np.empty((n, 3))
+    velocity = np.empty((n, 3))
+    radius = np.empty(n)
+    inverse_mass = np.empty(n)
+    species = np.zeros(n, dtype=np.int64)
+    for k, (line_no, text) in enumerate(rows):
+        words = text.split()
+        skip = 0
+        while skip < len(words) and not _is_number(words[skip]):
+            skip += 1  # the particle's type words (TSP BP)
+        try:
+            numbers = [float(w) for w in words[skip:]]
+        except ValueError:
+            bad = next(w for w in words[skip:] if not _is_number(w))
+            raise InputError(f"{bad!r} is not a number in a particle line", file=path, line=line_no,
+                             column=words.index(bad, skip) + 1) from None
+        if len(numbers) < 16:
+            raise InputError(f"a version-3 particle line has at least 16 numbers (x y z vx vy vz r ex ey ez wx wy "
+                             f"wz invMass invInertia nContacts), this one {len(numbers)}", file=path, line=line_no)
+        contacts = int(numbers[15])
+        if len(numbers) < 17 + 12 * contacts:
+            raise InputError(f"a particle line with {contacts} contacts has {17 + 12 * contacts} numbers, this "
+                             f"one {len(numbers)}", file=path, line=line_no)
+        position[k], velocity[k], radius[k] = numbers[0:3], numbers[3:6], numbers[6]
+        inverse_mass[k] = numbers[13]
+        species[k] = int(numbers[16 + 12 * contacts])
+    restart.particle_id = np.arange(n, dtype=np.int64)  # old files number particles by their order
+    restart.position, restart.velocity, restart.radius = position, velocity, radius
+    restart.inverse_mass, restart.particle_species = inverse_mass, species
+    return restart

@@ -1,0 +1,65 @@
+"""The rows of a block of text, parsed by the numba kernels, their errors named by file, line and column.
+
+:func:`block_rows` turns the bytes of a frame's rows into a float64 array of
+``(rows, columns)``; a row with too few or too many fields, a field that is
+not a number, or a block that ends before its rows do (a file cut short) is an
+:class:`~granstat.InputError` naming the file, the line and the column
+(1-based), in one line.  :func:`open_bytes` maps a file into memory (no copy:
+a file larger than memory is read page by page as the kernels walk it).
+"""
+
+from __future__ import annotations
+
+import mmap
+import os
+
+import numpy as np
+
+from granstat.errors import InputError
+from granstat.sources import reading
+from granstat_mercurydpm import _kernels as K
+
+__all__ = ["open_bytes", "block_rows", "line_of"]
+
+
+def open_bytes(path: str) -> np.ndarray:
+    """The bytes of ``path`` as a read-only uint8 array (memory-mapped; empty files give an empty array)."""
+    with reading(path):
+        with open(path, "rb") as handle:
+            size = os.fstat(handle.fileno()).st_size
+            if size == 0:
+                return np.zeros(0, dtype=np.uint8)
+            mapped = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
+    return np.frombuffer(mapped, dtype=np.uint8)
+
+
+def line_of(buf: np.ndarray, start: int, first_line: int, pos: int) -> int:
+    """The line number of byte ``pos``, given that ``start`` begins line ``first_line``."""
+    return first_line + int(K.count_newlines(buf, start, pos))
+
+
+def block_rows(buf: np.ndarray, start: int, end: int, n_rows: int, n_cols: int, *, file: str, first_line: int,
+               what: str) -> np.ndarray:
+    """``n_rows`` rows of ``n_cols`` numbers from ``buf[start:end]``; ``what`` names the rows in errors."""
+    values, status, row, col, stop = K.parse_rows(buf, start, end, n_rows, n_cols)
+    if status == K.OK:
+        return values
+    line = line_of(buf, start, first_line, min(stop, end))
+    if status == K.TOO_FEW_ROWS:
+        raise InputError(f"the file ends after {row} of the {n_rows} {what} rows (a file cut short?)", file=file,
+                         line=line)
+    if status == K.BAD_NUMBER:
+        begin = stop
+        while begin > start and buf[begin - 1] > 32:
+            begin -= 1
+        finish = stop
+        while finish < end and buf[finish] > 32:
+            finish += 1
+        token = bytes(buf[begin:finish]).decode("utf-8", "replace")
+        raise InputError(f"{token!r} is not a number ({what} row)", file=file, line=line, column=col + 1)
+    if status == K.TOO_FEW:
+        cut = " (the last line of the file: a file cut short?)" if stop >= end and end == buf.size else ""
+        raise InputError(f"the row ends after {col} fields; a {what} row has {n_cols}{cut}", file=file, line=line,
+                         column=col + 1)
+    raise InputError(f"a {what} row has {n_cols} fields, this one has more", file=file, line=line,
+                     column=n_cols + 1)
