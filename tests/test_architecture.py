@@ -17,7 +17,7 @@ import pathlib
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PLUGINS = ("granstat_dem", "granstat_lammps", "granstat_csv")
+PLUGINS = ("granstat_dem", "granstat_lammps", "granstat_csv", "granstat_mercurydpm")
 PACKAGES = ("granstat", *PLUGINS)
 
 

@@ -60,7 +60,15 @@ _TO_NEWTON = {"N": 1.0, "mN": 1e-3}
 
 
 class PhotoelasticSource(gs.ForceSource):
-    """Force lists of photoelastic-disk experiments (frame, disk_a, disk_b, force)."""
+    """Force lists of photoelastic-disk experiments (frame, disk_a, disk_b, force).
+
+    Options
+    -------
+    units : {"mN", "N"}
+        Units of the force column.
+    min_force : float
+        Contacts below this force (N) are left out.
+    """
 
     name = "photoelastic"
     description = "photoelastic-disk force lists (frame disk_a disk_b force)"
@@ -88,7 +96,7 @@ class PhotoelasticSource(gs.ForceSource):
 
     def _read(self):
         rows = []
-        with open(self.path) as handle:
+        with gs.sources.reading(self.path), open(self.path) as handle:  # a missing file: an InputError naming it
             for number, line in enumerate(handle, start=1):
                 if line.startswith("#") or not line.strip():
                     continue
@@ -99,6 +107,8 @@ class PhotoelasticSource(gs.ForceSource):
                     rows.append((int(fields[0]), int(fields[1]), int(fields[2]), float(fields[3])))
                 except ValueError:
                     raise gs.InputError(f"not a number: {line.strip()!r}", file=self.path, line=number) from None
+        if not rows:
+            raise gs.InputError("no contacts in the file", file=self.path)
         table = np.array(rows, dtype=float)
         force = table[:, 3] * _TO_NEWTON[self.options["units"]]
         keep = force >= self.options["min_force"]
@@ -127,6 +137,17 @@ for bad in ({"units": "kN"}, {"unit": "mN"}):
         gs.open_source(PhotoelasticSource, path, **bad)
     except gs.InputError as error:
         print("InputError:", error)
+
+# %%
+# Before registering it, check it: :func:`granstat.testing.check_source` runs
+# the checks every built-in source passes (the declarations, the dataset and
+# its provenance, and the refusals of an unknown option, a missing file, an
+# empty one and one cut short), and says which one fails. ``docs/sources.md``
+# is the whole contract, with a simulator and one that resumes.
+from granstat.testing import check_model, check_source  # noqa: E402
+
+check_source(PhotoelasticSource, path)
+print("check_source: passed")
 
 # %%
 # A model
@@ -171,6 +192,7 @@ class LogNormal(ForceModel):
 
 
 model = LogNormal()
+check_model(LogNormal)  # bounds and defaults, a density that integrates to 1, cdf, ppf and rvs that agree
 print(model, "normalized:", float(model.cdf(np.inf, mu=0.1, sigma=0.5)), "mean:", round(model.mean(mu=-0.18, sigma=0.6), 4))
 
 # %%
