@@ -232,3 +232,16 @@ def test_detection_and_the_lazy_series():
 def test_check_source_passes_on_the_mercurydpm_source():
     check_source("mercurydpm", CUBIC)
     check_source("mercurydpm", POLY + ".fstat")
+
+
+def test_a_pair_whose_rows_are_apart_or_disagree(pair):
+    tmp_path, fstat = pair
+    lines = fstat.splitlines(keepends=True)
+    apart = lines[:3] + [lines[3], lines[5], lines[6], lines[4]] + lines[7:]  # (0, 1) ... (1, 0)
+    path = _copy(tmp_path, "run.fstat", "".join(apart))
+    ds, reference = gs.load(path), gs.load(TWO + ".fstat")
+    assert list(ds.contact_count.values) == [3, 3]
+    np.testing.assert_array_equal(np.sort(ds.normal_force.values[:3]), np.sort(reference.normal_force.values[:3]))
+    path = _copy(tmp_path, "run.fstat", fstat.replace("0 1 0 0.5 0.4995 0.9985 0.001 0 2 ", "0 1 0 0.5 0.4995 0.9985 0.001 0 2.5 "))
+    with pytest.raises(InputError, match=r"run.fstat:5: column 9: the two rows of the pair \(1, 0\) disagree on fn \(2 and 2.5\)"):
+        gs.load(path)

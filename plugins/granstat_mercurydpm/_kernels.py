@@ -13,9 +13,9 @@ digits) and a power of ten, within one unit in the last place of
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-__all__ = ["parse_rows", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS"]
+__all__ = ["parse_rows", "parse_rows_parallel", "count_rows", "comment_lines", "skip_lines", "count_newlines", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS"]
 
 OK, BAD_NUMBER, TOO_FEW, TOO_MANY, TOO_FEW_ROWS = 0, 1, 2, 3, 4
 
@@ -100,45 +100,6 @@ def _number(buf, pos, end, pow10):
 
 
 @njit(cache=True)
-def parse_rows(buf, start, end, n_rows, n_cols):
-    """Parse ``n_rows`` rows of ``n_cols`` fields from ``buf[start:end]`` (blank lines are skipped).
-
-    Returns ``(values, status, row, col, stop)``: ``values`` (n_rows, n_cols) float64;
-    ``status`` one of OK, BAD_NUMBER, TOO_FEW (fields in row ``row``), TOO_MANY,
-    TOO_FEW_ROWS (the block ends after ``row`` rows); ``row`` (0-based, counting
-    non-blank rows) and ``col`` (0-based field) of the first problem; ``stop`` the
-    byte after the last row read.
-    """
-    out = np.empty((n_rows, n_cols))
-    pow10 = _POW10
-    pos = start
-    row = 0
-    while row < n_rows:
-        # skip blank space before the row (blank lines too)
-        while pos < end and buf[pos] <= 32:
-            pos += 1
-        if pos >= end:
-            return out, TOO_FEW_ROWS, row, 0, pos
-        col = 0
-        while True:
-            while pos < end and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
-                pos += 1
-            if pos >= end or buf[pos] == 10:
-                break
-            if col == n_cols:
-                return out, TOO_MANY, row, col, pos
-            value, pos, ok = _number(buf, pos, end, pow10)
-            if not ok:
-                return out, BAD_NUMBER, row, col, pos
-            out[row, col] = value
-            col += 1
-        if col < n_cols:
-            return out, TOO_FEW, row, col, pos
-        row += 1
-    return out, OK, row, 0, pos
-
-
-@njit(cache=True)
 def count_rows(buf, start, end):
     """The number of non-blank lines in ``buf[start:end]``."""
     rows = 0
@@ -156,26 +117,185 @@ def count_rows(buf, start, end):
     return rows
 
 
+def _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, first_row, stop_at, chunk_row):
+    """Parse rows ``first_row`` on of ``buf[start:end]`` into ``out`` until ``stop_at`` bytes or ``n_rows`` rows.
+
+    Plain decimal numbers are converted while they are scanned (one pass);
+    ``nan``/``inf`` and anything else go through :func:`_number`.  Writes the
+    outcome in ``status`` = (code, row, col, stop); returns nothing.
+    """
+    pow10 = _POW10
+    pos = start
+    row = first_row
+    while row < n_rows and pos < stop_at:
+        while pos < end and buf[pos] <= 32:
+            pos += 1
+        if pos >= end:
+            if row < n_rows and stop_at >= end:
+                status[0], status[1], status[2], status[3] = TOO_FEW_ROWS, row, 0, pos
+                return
+            break
+        col = 0
+        while True:
+            while pos < end and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
+                pos += 1
+            if pos >= end or buf[pos] == 10:
+                break
+            if col == n_cols:
+                status[0], status[1], status[2], status[3] = TOO_MANY, row, col, pos
+                return
+            begin = pos
+            negative = buf[pos] == 45
+            if negative or buf[pos] == 43:
+                pos += 1
+            mantissa = np.int64(0)
+            exponent = 0
+            digits = 0
+            while pos < end:
+                d = np.int64(buf[pos]) - 48
+                if d < 0 or d > 9:
+                    break
+                if digits < 18:
+                    mantissa = mantissa * 10 + d
+                else:
+                    exponent += 1
+                digits += 1
+                pos += 1
+            if pos < end and buf[pos] == 46:
+                pos += 1
+                while pos < end:
+                    d = np.int64(buf[pos]) - 48
+                    if d < 0 or d > 9:
+                        break
+                    if digits < 18:
+                        mantissa = mantissa * 10 + d
+                        exponent -= 1
+                    digits += 1
+                    pos += 1
+            good = digits > 0
+            if good and pos < end and (buf[pos] | 32) == 101:
+                pos += 1
+                sign = 1
+                if pos < end and (buf[pos] == 45 or buf[pos] == 43):
+                    sign = -1 if buf[pos] == 45 else 1
+                    pos += 1
+                e = 0
+                n_e = 0
+                while pos < end:
+                    d = np.int64(buf[pos]) - 48
+                    if d < 0 or d > 9:
+                        break
+                    if e < 100000:
+                        e = e * 10 + d
+                    n_e += 1
+                    pos += 1
+                good = n_e > 0
+                exponent += sign * e
+            if good and (pos >= end or buf[pos] <= 32):
+                value = _scaled(mantissa, exponent, pow10)
+                out[row, col] = -value if negative else value
+            else:
+                value, pos, ok = _number(buf, begin, end, pow10)  # nan, inf, or not a number
+                if not ok:
+                    status[0], status[1], status[2], status[3] = BAD_NUMBER, row, col, pos
+                    return
+                out[row, col] = value
+            col += 1
+        if col < n_cols:
+            status[0], status[1], status[2], status[3] = TOO_FEW, row, col, pos
+            return
+        row += 1
+    chunk_row[0] = row
+    status[3] = pos
+
+
+@njit(cache=True)
+def parse_rows(buf, start, end, n_rows, n_cols):
+    """Parse ``n_rows`` rows of ``n_cols`` fields from ``buf[start:end]`` (blank lines are skipped).
+
+    Returns ``(values, status, row, col, stop)``: ``values`` (n_rows, n_cols) float64;
+    ``status`` one of OK, BAD_NUMBER, TOO_FEW (fields in row ``row``), TOO_MANY,
+    TOO_FEW_ROWS (the block ends after ``row`` rows); ``row`` (0-based, counting
+    non-blank rows) and ``col`` (0-based field) of the first problem; ``stop`` the
+    byte after the last row read.
+    """
+    out = np.empty((n_rows, n_cols))
+    status = np.zeros(4, dtype=np.int64)
+    chunk_row = np.zeros(1, dtype=np.int64)
+    _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, 0, end, chunk_row)
+    if status[0] == OK and chunk_row[0] < n_rows:
+        return out, TOO_FEW_ROWS, chunk_row[0], 0, status[3]
+    return out, status[0], status[1], status[2], status[3]
+
+
+_parse_rows_impl = njit(cache=True)(_parse_rows_impl)
+
+
+@njit(cache=True, parallel=True)
+def parse_rows_parallel(buf, start, end, n_rows, n_cols, n_chunks):
+    """:func:`parse_rows` over ``n_chunks`` byte ranges cut at line starts, parsed by numba threads."""
+    out = np.empty((n_rows, n_cols))
+    size = (end - start + n_chunks - 1) // n_chunks
+    cuts = np.empty(n_chunks + 1, dtype=np.int64)
+    cuts[0] = start
+    cuts[n_chunks] = end
+    for t in range(1, n_chunks):
+        p = min(end, start + t * size)
+        while p < end and buf[p - 1] != 10:
+            p += 1
+        cuts[t] = max(p, cuts[t - 1])
+    counts = np.zeros(n_chunks + 1, dtype=np.int64)
+    for t in prange(n_chunks):
+        counts[t + 1] = count_rows(buf, cuts[t], cuts[t + 1])
+    for t in range(n_chunks):
+        counts[t + 1] += counts[t]
+    statuses = np.zeros((n_chunks, 4), dtype=np.int64)
+    rows = np.zeros((n_chunks, 1), dtype=np.int64)
+    for t in prange(n_chunks):
+        first = min(counts[t], n_rows)
+        _parse_rows_impl(buf, cuts[t], end, n_rows, n_cols, out, statuses[t], first,
+                         cuts[t + 1] if t + 1 < n_chunks else end, rows[t])
+    for t in range(n_chunks):
+        if statuses[t, 0] != OK:
+            return out, statuses[t, 0], statuses[t, 1], statuses[t, 2], statuses[t, 3]
+    if rows[n_chunks - 1, 0] < n_rows:
+        return out, TOO_FEW_ROWS, rows[n_chunks - 1, 0], 0, end
+    return out, OK, n_rows, 0, statuses[n_chunks - 1, 3]
+
+
 @njit(cache=True)
 def comment_lines(buf, start, end):
-    """Where the lines starting with ``#`` are: ``(starts, ends, line_numbers)`` (ends at the newline,
-    line numbers 1-based), from ``buf[start:end]`` whose first byte starts line 1."""
+    """Where the lines starting with ``#`` are: ``(starts, ends, line_numbers, rows_after)`` (ends at the
+    newline, line numbers 1-based, then the non-blank lines after each up to the next ``#`` line), from
+    ``buf[start:end]`` whose first byte starts line 1."""
     starts = []
     ends = []
     lines = []
+    after = []
     line = 1
     pos = start
     while pos < end:
-        eol = pos
-        while eol < end and buf[eol] != 10:
-            eol += 1
         if buf[pos] == 35:
+            eol = pos
+            while eol < end and buf[eol] != 10:
+                eol += 1
             starts.append(pos)
             ends.append(eol)
             lines.append(line)
+            after.append(0)
+        else:
+            eol = pos
+            while eol < end and buf[eol] <= 32 and buf[eol] != 10:  # leading blanks
+                eol += 1
+            blank = eol >= end or buf[eol] == 10
+            while eol < end and buf[eol] != 10:
+                eol += 1
+            if not blank and len(after) > 0:
+                after[-1] += 1
         line += 1
         pos = eol + 1
-    return np.array(starts, dtype=np.int64), np.array(ends, dtype=np.int64), np.array(lines, dtype=np.int64)
+    return (np.array(starts, dtype=np.int64), np.array(ends, dtype=np.int64), np.array(lines, dtype=np.int64),
+            np.array(after, dtype=np.int64))
 
 
 @njit(cache=True)
@@ -202,3 +322,31 @@ def count_newlines(buf, start, end):
         if buf[pos] == 10:
             n += 1
     return n
+
+
+@njit(cache=True)
+def adjacent_pairs(i, j):
+    """Keep mask of a frame's rows when each pair's two rows follow each other, as MercuryDPM writes them.
+
+    Returns ``(keep, partner)``: ``keep[k]`` for a wall row (j < 0), a pair row without its
+    mirror next to it, or the first row of a mirrored pair (i, j) (j, i); ``partner[k]`` the
+    mirror's row (-1 if none).  Whether a pair is still kept twice (its rows not adjacent) is
+    for the caller to check.
+    """
+    n = i.size
+    keep = np.zeros(n, dtype=np.bool_)
+    partner = np.full(n, -1, dtype=np.int64)
+    k = 0
+    while k < n:
+        if j[k] < 0:
+            keep[k] = True
+            k += 1
+            continue
+        if k + 1 < n and j[k + 1] >= 0 and i[k + 1] == j[k] and j[k + 1] == i[k]:
+            keep[k] = True
+            partner[k] = k + 1
+            k += 2
+            continue
+        keep[k] = True  # a partner that is fixed or a periodic ghost: one row only
+        k += 1
+    return keep, partner

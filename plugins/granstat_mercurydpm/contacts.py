@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from granstat.errors import InputError
+from granstat_mercurydpm import _kernels as K
 
 __all__ = ["TENSILE_CHOICES", "fstat_contacts", "fstat_snapshot", "restart_contacts", "restart_snapshot",
            "apply_tensile", "minimum_image"]
@@ -51,11 +52,48 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
     i = i_float.astype(np.int64)
     j = j_float.astype(np.int64)
     wall = j < 0
+    keep, partner = K.adjacent_pairs(i, j)  # MercuryDPM writes a pair's two rows one after the other
+    kept = np.flatnonzero(keep & ~wall)
+    lo, hi = np.minimum(i[kept], j[kept]), np.maximum(i[kept], j[kept])
+    if (lo == hi).any():
+        k = int(kept[np.flatnonzero(lo == hi)[0]])
+        raise InputError(f"particle {i[k]} in contact with itself", file=frame.file, line=frame.line + k, column=3)
+    key = np.sort(lo * (int(hi.max(initial=0)) + 1) + hi)
+    if (key[1:] == key[:-1]).any():  # rows of a pair apart from each other: pair them by sorting
+        return _sorted_contacts(rows, frame, i, j, wall)
+    a = np.flatnonzero(partner >= 0)
+    _check_mirrors(rows, frame, i, j, a, partner[a])
+    return _contacts(rows, np.flatnonzero(keep), i, j, wall)
+
+
+def _check_mirrors(rows, frame, i, j, a, b) -> None:
+    """The two rows of each pair agree on fn and ft."""
+    for column, name in ((8, "fn"), (9, "ft")):
+        scale = np.maximum(np.abs(rows[a, column]), np.abs(rows[b, column]))
+        differ = np.abs(rows[a, column] - rows[b, column]) > PAIR_TOLERANCE * scale + 1e-300
+        if differ.any():
+            first = np.flatnonzero(differ)[0]
+            k = int(b[first])
+            raise InputError(f"the two rows of the pair ({i[k]}, {j[k]}) disagree on {name} "
+                             f"({rows[a[first], column]:.10g} and {rows[k, column]:.10g})",
+                             file=frame.file, line=frame.line + k, column=column + 1)
+
+
+def _contacts(rows, keep, i, j, wall) -> dict:
+    r = rows[keep]
+    with_wall = wall[keep]
+    return {
+        "row": keep, "i": i[keep], "j": j[keep], "with_wall": with_wall,
+        "wall_index": np.where(with_wall, -j[keep] - 1, -1),
+        "fn": r[:, 8], "ft": r[:, 9], "overlap": r[:, 6], "point": r[:, 3:6],
+        "normal": r[:, 10:13], "tangent": r[:, 13:16],
+    }
+
+
+def _sorted_contacts(rows, frame, i, j, wall) -> dict:
+    """One row per pair when a pair's two rows are not next to each other (found by sorting)."""
     pairs = np.flatnonzero(~wall)
     lo, hi = np.minimum(i[pairs], j[pairs]), np.maximum(i[pairs], j[pairs])
-    if (lo == hi).any():
-        k = int(pairs[np.flatnonzero(lo == hi)[0]])
-        raise InputError(f"particle {i[k]} in contact with itself", file=frame.file, line=frame.line + k, column=3)
     order = np.lexsort((i[pairs] > j[pairs], hi, lo))
     ranked = pairs[order]
     lo, hi = lo[order], hi[order]
@@ -68,24 +106,8 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
         raise InputError(f"the pair ({min(i[k], j[k])}, {max(i[k], j[k])}) is written more than twice in one frame",
                          file=frame.file, line=frame.line + k)
     twice = starts[sizes == 2]
-    a, b = ranked[twice], ranked[twice + 1]
-    for column, name in ((8, "fn"), (9, "ft")):
-        scale = np.maximum(np.abs(rows[a, column]), np.abs(rows[b, column]))
-        differ = np.abs(rows[a, column] - rows[b, column]) > PAIR_TOLERANCE * scale + 1e-300
-        if differ.any():
-            k = int(b[np.flatnonzero(differ)[0]])
-            raise InputError(f"the two rows of the pair ({i[k]}, {j[k]}) disagree on {name} "
-                             f"({rows[a[np.flatnonzero(differ)[0]], column]:.10g} and {rows[k, column]:.10g})",
-                             file=frame.file, line=frame.line + k, column=column + 1)
-    keep = np.sort(np.concatenate([ranked[starts], np.flatnonzero(wall)]))
-    r = rows[keep]
-    with_wall = wall[keep]
-    return {
-        "row": keep, "i": i[keep], "j": j[keep], "with_wall": with_wall,
-        "wall_index": np.where(with_wall, -j[keep] - 1, -1),
-        "fn": r[:, 8], "ft": r[:, 9], "overlap": r[:, 6], "point": r[:, 3:6],
-        "normal": r[:, 10:13], "tangent": r[:, 13:16],
-    }
+    _check_mirrors(rows, frame, i, j, ranked[twice], ranked[twice + 1])
+    return _contacts(rows, np.sort(np.concatenate([ranked[starts], np.flatnonzero(wall)])), i, j, wall)
 
 
 def apply_tensile(contacts: dict, tensile: str, *, file: str, line) -> tuple[dict, int]:

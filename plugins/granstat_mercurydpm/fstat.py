@@ -95,7 +95,7 @@ def index_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "r
     buf = open_bytes(path) if buf is None else buf
     if buf.size == 0:
         raise InputError("the file is empty", file=path)
-    starts, ends, lines = K.comment_lines(buf, 0, buf.size)
+    starts, ends, lines, after = K.comment_lines(buf, 0, buf.size)
     if starts.size == 0 or starts[0] != 0:
         raise InputError("not a MercuryDPM .fstat file: it does not start with a '# t fstatVersion' line",
                          file=path, line=1)
@@ -117,7 +117,7 @@ def index_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "r
         end = int(starts[k + 3]) if k + 3 < starts.size else buf.size
         version = int(first[1]) if len(first) > 1 and math.isfinite(first[1]) else 0
         frames.append(FstatFrame(path, first[0], version, tuple(box[:6]), start, end, int(lines[k + 2]) + 1,
-                                 int(K.count_rows(buf, start, end)), int(lines[k])))
+                                 int(after[k + 2]), int(lines[k])))
         k += 3
     return frames
 

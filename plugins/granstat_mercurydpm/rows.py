@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import mmap
 import os
+import threading
 
 import numpy as np
 
@@ -19,7 +20,12 @@ from granstat.errors import InputError
 from granstat.sources import reading
 from granstat_mercurydpm import _kernels as K
 
-__all__ = ["open_bytes", "block_rows", "line_of"]
+__all__ = ["open_bytes", "block_rows", "line_of", "PARALLEL_ROWS"]
+
+#: Blocks of at least this many rows are parsed by numba's threads (in the main thread only: the lazy
+#: reader's chunks run in dask's threads, where a second numba thread pool is not safe with every
+#: threading layer).
+PARALLEL_ROWS = 20000
 
 
 def open_bytes(path: str) -> np.ndarray:
@@ -41,7 +47,10 @@ def line_of(buf: np.ndarray, start: int, first_line: int, pos: int) -> int:
 def block_rows(buf: np.ndarray, start: int, end: int, n_rows: int, n_cols: int, *, file: str, first_line: int,
                what: str) -> np.ndarray:
     """``n_rows`` rows of ``n_cols`` numbers from ``buf[start:end]``; ``what`` names the rows in errors."""
-    values, status, row, col, stop = K.parse_rows(buf, start, end, n_rows, n_cols)
+    if n_rows >= PARALLEL_ROWS and threading.current_thread() is threading.main_thread():
+        values, status, row, col, stop = K.parse_rows_parallel(buf, start, end, n_rows, n_cols, os.cpu_count() or 1)
+    else:
+        values, status, row, col, stop = K.parse_rows(buf, start, end, n_rows, n_cols)
     if status == K.OK:
         return values
     line = line_of(buf, start, first_line, min(stop, end))
