@@ -28,7 +28,8 @@ def test_an_unknown_name_is_an_input_error_listing_the_files():
         gs.datasets.file("nope.csv")
 
 
-@pytest.mark.parametrize("name", [n for n in gs.datasets.names() if n.split("/")[0] in ("lammps", "liggghts")])
+@pytest.mark.parametrize("name", [n for n in gs.datasets.names()
+                                  if n.split("/")[0] in ("lammps", "liggghts", "mercurydpm")])
 def test_the_dump_copies_are_the_test_fixtures(name):
     assert gs.datasets.file(name).read_bytes() == (FIXTURES / name).read_bytes()
 

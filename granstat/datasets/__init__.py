@@ -17,12 +17,15 @@ function                      what it is
                               atom companions, and the input script ``in.pack``
 :func:`liggghts_pack`         the same pack run by LIGGGHTS (Hertz contacts): ``dump local`` of
                               ``compute pair/gran/local``, its atom companion and ``in.pack``
+:func:`mercurydpm_run`        two MercuryDPM self-tests (BSD-3, notice beside them): a 2D
+                              ``.fstat`` + ``.data`` series and its ``.restart``, and the
+                              restart of a static 3D cubic pack
 ============================  ===============================================================
 
 The LAMMPS and LIGGGHTS files are copies of the test fixtures of
 ``tests/data/lammps`` and ``tests/data/liggghts`` (made by the real engines;
-``regenerate.sh`` there); the test suite checks that the copies are the
-same bytes.
+``regenerate.sh`` there), the MercuryDPM files of ``tests/data/mercurydpm``; the
+test suite checks that the copies are the same bytes.
 
 >>> import granstat as gs
 >>> ds = gs.load(gs.datasets.synthetic_forces(), run_column="run")   # doctest: +SKIP
@@ -34,7 +37,8 @@ import pathlib
 
 from granstat.errors import InputError
 
-__all__ = ["data_dir", "file", "names", "synthetic_forces", "carbon_paper", "lammps_pack", "liggghts_pack"]
+__all__ = ["data_dir", "file", "names", "synthetic_forces", "carbon_paper", "lammps_pack", "liggghts_pack",
+           "mercurydpm_run"]
 
 _HERE = pathlib.Path(__file__).resolve().parent
 
@@ -105,3 +109,15 @@ def liggghts_pack() -> pathlib.Path:
     script ``in.pack``.
     """
     return file("liggghts/in.pack").parent
+
+
+def mercurydpm_run() -> pathlib.Path:
+    """The folder of two MercuryDPM self-tests' outputs (MercuryDPM's BSD-3 licence: ``LICENSE.MercuryDPM.txt``).
+
+    ``PolydisperseInsertionBoundarySelfTest.fstat`` with its ``.data`` (127
+    bidisperse discs inserted into a 2D box of 4 walls, 26 output times: a
+    dense gas, not a static pack) and its ``.restart`` (t = 0.5), and
+    ``CubicPackingSelfTest.restart`` (a static simple-cubic pack of 125
+    spheres on a bottom wall under gravity); docs/sources_mercurydpm.md.
+    """
+    return file("mercurydpm/CubicPackingSelfTest.restart").parent
