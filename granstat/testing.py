@@ -22,8 +22,9 @@ What :func:`check_source` checks:
 * the **dataset** ``read()`` returns: it passes :func:`granstat.validate`;
   every variable has ``units`` and ``long_name``; the CF contiguous ragged
   layout (``contact_count`` sums to the contacts, ``sample_dimension``,
-  ``snapshot_index`` in order); ``particle_i`` is a particle and walls are the
-  negative ids of :data:`granstat.dataset.WALL_IDS`; it saves to netCDF and
+  ``snapshot_index`` in order); ``particle_i`` is a particle with a positive id
+  (the network reads ids <= 0 as walls) and walls are the negative ids of
+  :data:`granstat.dataset.WALL_IDS`; it saves to netCDF and
   loads back equal;
 * the **provenance**: ``source`` is the source's name, ``source_options`` the
   JSON of the options and the path, ``granstat_version``, ``created``,
@@ -158,7 +159,9 @@ def check_dataset(cls, sample_path=None, options=None) -> None:
         "snapshot_index runs over the snapshots in order"
     if "particle_i" in ds.variables:
         i, j = np.asarray(ds.particle_i.values), np.asarray(ds.particle_j.values)
-        assert (i >= 0).all(), "particle_i is a particle (a wall is particle_j)"
+        assert (i >= 1).all(), ("particle_i is a particle, with a positive id (a wall is particle_j; "
+                                "granstat.network reads ids <= 0 as walls)")
+        assert (j != 0).all(), "particle_j is a positive particle id or a negative wall id, never 0"
         walls = set(np.unique(j[j < 0]).tolist())
         assert walls <= set(WALL_IDS.values()), f"wall ids {sorted(walls)} are not among {WALL_IDS}"
     with tempfile.TemporaryDirectory() as folder:

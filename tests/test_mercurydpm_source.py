@@ -46,7 +46,7 @@ def test_the_fstat_series_agrees_with_an_independent_parse():
         walls = rows[rows[:, 2] < 0]
         # each pair twice, so the contacts are the walls plus half the pair rows
         assert int(ds.contact_count[k]) == walls.shape[0] + pairs.shape[0] // 2
-        i, j = ds.particle_i.values[sl], ds.particle_j.values[sl]
+        i, j = ds.particle_i.values[sl] - 1, ds.particle_j.values[sl] - 1  # MercuryDPM's index + 1
         fx, fy = ds.force_x.values[sl], ds.force_y.values[sl]
         for row in walls:
             m = (i == row[1]) & (ds.wall_index.values[sl] == -row[2] - 1)
@@ -109,7 +109,7 @@ def test_an_old_version_3_restart_takes_its_contacts_from_its_fstat():
     assert ds.sizes["particle"] == 107 and json.loads(ds.attrs["periodic_shifts"]) == [[0, 0.003, 0], [0.005, 0, 0]]
     # the contact point lies r_i - delta/2 from i's centre along the normal, across the periodic boundaries too
     x = np.stack([ds.x.values[0], ds.y.values[0], ds.z.values[0]], axis=1)
-    i = ds.particle_i.values
+    i = ds.particle_i.values - 1
     to_point = np.stack([ds.contact_x.values, ds.contact_y.values, ds.contact_z.values], axis=1) - x[i]
     expected = ds.radius.values[i] - 0.5 * ds.overlap.values
     np.testing.assert_allclose(np.linalg.norm(to_point, axis=1), expected, rtol=2e-3)  # restart positions: 8 digits
@@ -128,7 +128,7 @@ def test_a_version_3_restart_without_its_fstat_is_refused(tmp_path):
 @pytest.mark.parametrize("version", ["v014", "v10"])
 def test_the_older_keyword_restarts_read_the_same_state(version):
     ds = gs.load(f"{TWO}_{version}.restart")
-    assert list(ds.particle_j.values) == [1, -1, -6]  # bottom wall (normal -z), front wall (normal -y)
+    assert list(ds.particle_j.values) == [2, -1, -6]  # bottom wall (normal -z), front wall (normal -y)
     np.testing.assert_allclose(ds.normal_force.values, [2.5, 3.5, 1.0], rtol=1e-5)
     assert list(ds.fixed.values) == [0, 1] and np.isnan(ds.mass.values[1])
     walls = gs.network.walls(ds)
@@ -139,7 +139,7 @@ def test_the_older_keyword_restarts_read_the_same_state(version):
 def test_a_3d_pair_of_files_walls_by_normals_and_the_tensile_policy():
     ds = gs.load(TWO + ".fstat")
     assert list(ds.contact_count.values) == [3, 3] and ds.attrs["spatial_axes"] == "x y z"
-    assert list(ds.particle_j.values[:3]) == [1, -1, -6]
+    assert list(ds.particle_j.values[:3]) == [2, -1, -6] and list(ds.particle_id.values) == [1, 2]
     np.testing.assert_allclose(ds.force_z.values[:3], [-2.0, 3.0, 0.0])  # on particle 0 from 1; the wall pushes up
     np.testing.assert_allclose(ds.force_y.values[2], 1.0)
     np.testing.assert_allclose(ds.branch_z.values[:2], [0.999, -0.4995])

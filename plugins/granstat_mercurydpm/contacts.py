@@ -19,6 +19,9 @@ From a ``.fstat`` frame (:func:`fstat_contacts`, then :func:`fstat_snapshot`):
   centres (of a periodic image, for a pair across a periodic boundary), the
   point at ``r_i - delta/2`` from ``i``'s centre towards the partner.
 
+Particle ids are MercuryDPM's index (``.fstat``) or id (restart) plus one
+(:data:`ID_OFFSET`): granstat's ids are positive.
+
 From a restart (:func:`restart_snapshot`): ``force`` acts on the first id,
 the normal is along the line of centres (the minimum image across the
 periodic boundaries), and for a wall along the line from the centre to the
@@ -33,10 +36,12 @@ import numpy as np
 from granstat.errors import InputError
 from granstat_mercurydpm import _kernels as K
 
-__all__ = ["TENSILE_CHOICES", "fstat_contacts", "fstat_snapshot", "restart_contacts", "restart_snapshot",
+__all__ = ["ID_OFFSET", "TENSILE_CHOICES", "fstat_contacts", "fstat_snapshot", "restart_contacts", "restart_snapshot",
            "apply_tensile", "minimum_image"]
 
 TENSILE_CHOICES = ("clip", "drop", "raise")
+#: granstat's particle ids are positive (the network reads ids <= 0 as walls): MercuryDPM's index or id + 1.
+ID_OFFSET = 1
 #: Relative tolerance on the two rows of a pair (the file's 10 significant digits).
 PAIR_TOLERANCE = 1e-8
 
@@ -153,12 +158,12 @@ def fstat_snapshot(contacts: dict, version: int, radius: np.ndarray, position: n
         x_i = _lookup_rows(position, i) if position is not None else np.full((i.size, 3), np.nan)
         toward = np.where(with_wall, 1.0, -1.0)[:, None] * n
         point = x_i + (r_i - 0.5 * overlap)[:, None] * toward
-    particle_j = j.copy()
+    particle_j = j + 1  # granstat's ids are positive: MercuryDPM's index + 1 (ID_OFFSET)
     particle_j[with_wall] = wall_ids
     return {
         "normal_force": contacts["fn"].astype(np.float64),
         "tangential_force": contacts["ft"].astype(np.float64),
-        "particle_i": i, "particle_j": particle_j,
+        "particle_i": i + ID_OFFSET, "particle_j": particle_j,
         "overlap": overlap,
         "force_x": force[:, 0], "force_y": force[:, 1], "force_z": force[:, 2],
         "branch_x": branch[:, 0], "branch_y": branch[:, 1], "branch_z": branch[:, 2],
@@ -237,12 +242,12 @@ def restart_contacts(restart) -> dict:
 
 def restart_snapshot(contacts: dict, wall_ids: np.ndarray) -> dict:
     """The snapshot of a restart's contacts (after :func:`apply_tensile`); ``wall_ids`` for its wall contacts."""
-    particle_j = contacts["j"].copy()
+    particle_j = contacts["j"] + ID_OFFSET
     particle_j[contacts["with_wall"]] = wall_ids
     force, branch, point = contacts["force"], contacts["branch"], contacts["point"]
     return {
         "normal_force": contacts["fn"], "tangential_force": contacts["ft"],
-        "particle_i": contacts["i"], "particle_j": particle_j, "overlap": contacts["overlap"],
+        "particle_i": contacts["i"] + ID_OFFSET, "particle_j": particle_j, "overlap": contacts["overlap"],
         "force_x": force[:, 0], "force_y": force[:, 1], "force_z": force[:, 2],
         "branch_x": branch[:, 0], "branch_y": branch[:, 1], "branch_z": branch[:, 2],
         "contact_x": point[:, 0], "contact_y": point[:, 1], "contact_z": point[:, 2],

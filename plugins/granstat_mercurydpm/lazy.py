@@ -20,6 +20,7 @@ import xarray as xr
 
 from granstat.dataset import from_snapshots
 from granstat.errors import InputError
+from granstat_mercurydpm.contacts import ID_OFFSET
 from granstat_mercurydpm.reader import attributes, frame_plan, snapshot_of, snapshot_scalars
 from granstat_mercurydpm.datafile import data_rows, particle_columns
 
@@ -55,7 +56,9 @@ def read_lazy(source) -> xr.Dataset:
     columns = particle_columns(widest.dimension)
     n = plan.n_particles
     axes = "xy" if plan.dimension == 2 else "xyz"
-    particles = {"particle_id": np.arange(n, dtype=np.int64),
+    particles = {"particle_id": np.arange(n, dtype=np.int64) + ID_OFFSET,
+                 "mercurydpm_id": (np.arange(n, dtype=np.int64),
+                                   {"units": "1", "long_name": "MercuryDPM's own particle id (index in a .fstat)"}),
                  "radius": rows[:, columns["radius"]] * config.length_unit,
                  "species": (rows[:, columns["species"]].astype(np.int64),
                              {"units": "1", "long_name": "MercuryDPM species index"})}

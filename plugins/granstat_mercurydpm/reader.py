@@ -28,6 +28,7 @@ import numpy as np
 from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
 from granstat_mercurydpm.contacts import (
+    ID_OFFSET,
     apply_tensile,
     fstat_contacts,
     fstat_snapshot,
@@ -258,7 +259,8 @@ def particle_data(plan: Plan, buf_cache: dict | None = None) -> dict:
             species[: info.particles] = s
         mass = fixed = None
     length = config.length_unit
-    out = {"particle_id": ids, "radius": radius * length,
+    out = {"particle_id": ids + ID_OFFSET, "radius": radius * length,
+           "mercurydpm_id": (ids, {"units": "1", "long_name": "MercuryDPM's own particle id (index in a .fstat)"}),
            "species": (species, {"units": "1", "long_name": "MercuryDPM species index"})}
     axes = "xy" if plan.dimension == 2 else "xyz"
     for a, name in enumerate(axes):
@@ -279,6 +281,7 @@ def attributes(plan: Plan) -> dict:
         "mercurydpm_units": (f"MercuryDPM has no units: lengths were multiplied by length_unit = "
                              f"{config.length_unit:g} m and forces by force_unit = {config.force_unit:g} N"),
         "tensile_contacts": int(plan.tensile_count),
+        "particle_ids": "MercuryDPM's particle index (.fstat, .data) or id (restart) + 1: granstat's ids are positive",
     }
     if config.kind != "restart":
         attrs["fstat_version"] = int(plan.frames[0].version) if plan.frames else 1
