@@ -25,7 +25,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat_mercurydpm import _kernels as K
-from granstat_mercurydpm.rows import block_rows, open_bytes
+from granstat_mercurydpm.rows import block_rows, is_number, open_bytes
 
 __all__ = ["FSTAT_COLUMNS", "FstatFrame", "index_fstat", "fstat_rows", "looks_like_fstat"]
 
@@ -55,21 +55,13 @@ def _numbers(text: str, file: str, line: int, least: int) -> list[float]:
     try:
         values = [float(w) for w in words]
     except ValueError:
-        bad = next(k for k, w in enumerate(words) if not _is_number(w))
+        bad = next(k for k, w in enumerate(words) if not is_number(w))
         raise InputError(f"{words[bad]!r} is not a number in a frame header line", file=file, line=line,
                          column=bad + 2) from None
     if len(values) < least:
         raise InputError(f"a frame header line here has {least} numbers, this one {len(values)}", file=file,
                          line=line)
     return values
-
-
-def _is_number(word: str) -> bool:
-    try:
-        float(word)
-    except ValueError:
-        return False
-    return True
 
 
 def looks_like_fstat(head: bytes) -> bool:

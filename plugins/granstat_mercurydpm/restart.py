@@ -32,6 +32,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources import reading
+from granstat_mercurydpm.rows import is_number
 
 __all__ = ["Restart", "read_restart", "restart_version"]
 
@@ -93,21 +94,13 @@ def _values(words, key, count, file, line, *, required=True):
     try:
         values = [float(w) for w in chunk]
     except ValueError:
-        bad = next(w for w in chunk if not _is_number(w))
+        bad = next(w for w in chunk if not is_number(w))
         raise InputError(f"{key} {' '.join(chunk)}: {bad!r} is not a number", file=file, line=line,
                          column=words.index(bad, at) + 1) from None
     if len(values) < count:
         raise InputError(f"{key} needs {count} numbers, the line ends after {len(values)} (a file cut short?)",
                          file=file, line=line)
     return values
-
-
-def _is_number(word) -> bool:
-    try:
-        float(word)
-    except ValueError:
-        return False
-    return True
 
 
 def read_restart(path: str) -> Restart:
@@ -124,7 +117,7 @@ def read_restart(path: str) -> Restart:
                          "'restart_version'", file=path, line=1)
     if version == "3":
         return _read_version3(path, lines)
-    if version in ("1", "2") or not _is_number(version):
+    if version in ("1", "2") or not is_number(version):
         raise InputError(f"restart version {version} is not one granstat reads (3, 0.14 and 1.0 are)",
                          file=path, line=1)
     return _read_keywords(path, lines, version)
@@ -168,7 +161,7 @@ def _header(path, lines) -> tuple[dict, int]:
             return values, index
         key = None
         for word in words:
-            if _is_number(word) and key is not None:
+            if is_number(word) and key is not None:
                 values[key].append(word)
             else:
                 key = word
@@ -208,12 +201,7 @@ def _read_keywords(path, lines, version) -> Restart:
         wall_id = _values(words, "id", 1, path, line_no)[0]
         force = _values(words, "force", 3, path, line_no, required=False)
         restart.walls.append({"id": int(wall_id), "type": words[0], "force": force, "line": line_no})
-    for line_no, text in _block(path, lines, sections, "Boundaries"):
-        words = text.split()
-        if words and "Periodic" in words[0]:
-            shift = _values(words, "shift", 3, path, line_no, required=False)
-            if shift is not None:
-                restart.periodic_shifts.append(shift)
+    restart.periodic_shifts = _periodic_shifts(path, lines, sections)
     rows = _block(path, lines, sections, "Particles")
     n = len(rows)
     ids = np.empty(n, dtype=np.int64)
@@ -263,12 +251,24 @@ def _read_keywords(path, lines, version) -> Restart:
     return restart
 
 
+def _periodic_shifts(path, lines, sections) -> list:
+    """The shift vectors of the periodic boundaries (``PeriodicBoundary ... shift sx sy sz``)."""
+    shifts = []
+    for line_no, text in _block(path, lines, sections, "Boundaries"):
+        words = text.split()
+        if words and "Periodic" in words[0]:
+            shift = _values(words, "shift", 3, path, line_no, required=False)
+            if shift is not None:
+                shifts.append(shift)
+    return shifts
+
+
 def _keyword_numbers(words) -> dict:
     """``key value key value ...`` -> {key: number or list of numbers} (words that are not numbers are keys)."""
     out: dict = {}
     key = None
     for word in words:
-        if _is_number(word) and key is not None:
+        if is_number(word) and key is not None:
             out.setdefault(key, []).append(float(word))
         else:
             key = word
@@ -304,12 +304,7 @@ def _read_version3(path, lines) -> Restart:
         words = text.split()
         restart.walls.append({"id": len(restart.walls), "type": words[0] if words else "", "force": None,
                               "line": line_no})
-    for line_no, text in _block(path, lines, sections, "Boundaries"):
-        words = text.split()
-        if words and "Periodic" in words[0]:
-            shift = _values(words, "shift", 3, path, line_no, required=False)
-            if shift is not None:
-                restart.periodic_shifts.append(shift)
+    restart.periodic_shifts = _periodic_shifts(path, lines, sections)
     rows = _block(path, lines, sections, "Particles")
     n = len(rows)
     position = np.empty((n, 3))
@@ -320,12 +315,12 @@ def _read_version3(path, lines) -> Restart:
     for k, (line_no, text) in enumerate(rows):
         words = text.split()
         skip = 0
-        while skip < len(words) and not _is_number(words[skip]):
+        while skip < len(words) and not is_number(words[skip]):
             skip += 1  # the particle's type words (TSP BP)
         try:
             numbers = [float(w) for w in words[skip:]]
         except ValueError:
-            bad = next(w for w in words[skip:] if not _is_number(w))
+            bad = next(w for w in words[skip:] if not is_number(w))
             raise InputError(f"{bad!r} is not a number in a particle line", file=path, line=line_no,
                              column=words.index(bad, skip) + 1) from None
         if len(numbers) < 16:

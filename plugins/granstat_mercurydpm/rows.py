@@ -20,12 +20,13 @@ from granstat.errors import InputError
 from granstat.sources import reading
 from granstat_mercurydpm import _kernels as K
 
-__all__ = ["open_bytes", "block_rows", "line_of", "PARALLEL_ROWS"]
+__all__ = ["open_bytes", "block_rows", "line_of", "is_number", "PARALLEL_ROWS"]
 
 #: Blocks of at least this many rows are parsed by numba's threads (in the main thread only: the lazy
 #: reader's chunks run in dask's threads, where a second numba thread pool is not safe with every
-#: threading layer).
-PARALLEL_ROWS = 20000
+#: threading layer).  On the shared 2-core VM of docs/benchmarks/mercurydpm.md two threads read a
+#: 92 000-row frame 1.5x slower than one, so only very large frames use them.
+PARALLEL_ROWS = 200_000
 
 
 def open_bytes(path: str) -> np.ndarray:
@@ -37,6 +38,15 @@ def open_bytes(path: str) -> np.ndarray:
                 return np.zeros(0, dtype=np.uint8)
             mapped = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
     return np.frombuffer(mapped, dtype=np.uint8)
+
+
+def is_number(word: str) -> bool:
+    """Whether a word of a header line is a number (``float`` accepts it)."""
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
 
 
 def line_of(buf: np.ndarray, start: int, first_line: int, pos: int) -> int:
