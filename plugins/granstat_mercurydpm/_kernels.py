@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["parse_rows", "parse_rows_parallel", "count_rows", "comment_lines", "skip_lines", "count_newlines", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS"]
+__all__ = ["parse_rows", "parse_rows_parallel", "parse_frame_rows", "count_rows", "comment_lines", "skip_lines", "count_newlines", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS"]
 
 OK, BAD_NUMBER, TOO_FEW, TOO_MANY, TOO_FEW_ROWS = 0, 1, 2, 3, 4
 
@@ -117,19 +117,25 @@ def count_rows(buf, start, end):
     return rows
 
 
-def _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, first_row, stop_at, chunk_row):
+def _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, first_row, stop_at, chunk_row, until_comment):
     """Parse rows ``first_row`` on of ``buf[start:end]`` into ``out`` until ``stop_at`` bytes or ``n_rows`` rows.
 
     Plain decimal numbers are converted while they are scanned (one pass);
     ``nan``/``inf`` and anything else go through :func:`_number`.  Writes the
-    outcome in ``status`` = (code, row, col, stop); returns nothing.
+    outcome in ``status`` = (code, row, col, stop, newlines passed) and the rows reached in
+    ``chunk_row[0]``.  With ``until_comment``, a line starting with ``#`` or the
+    end of the data ends the rows without an error.
     """
     pow10 = _POW10
     pos = start
     row = first_row
     while row < n_rows and pos < stop_at:
         while pos < end and buf[pos] <= 32:
+            if buf[pos] == 10:
+                status[4] += 1
             pos += 1
+        if until_comment and (pos >= end or buf[pos] == 35):
+            break
         if pos >= end:
             if row < n_rows and stop_at >= end:
                 status[0], status[1], status[2], status[3] = TOO_FEW_ROWS, row, 0, pos
@@ -220,9 +226,9 @@ def parse_rows(buf, start, end, n_rows, n_cols):
     byte after the last row read.
     """
     out = np.empty((n_rows, n_cols))
-    status = np.zeros(4, dtype=np.int64)
+    status = np.zeros(5, dtype=np.int64)
     chunk_row = np.zeros(1, dtype=np.int64)
-    _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, 0, end, chunk_row)
+    _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, 0, end, chunk_row, False)
     if status[0] == OK and chunk_row[0] < n_rows:
         return out, TOO_FEW_ROWS, chunk_row[0], 0, status[3]
     return out, status[0], status[1], status[2], status[3]
@@ -249,12 +255,12 @@ def parse_rows_parallel(buf, start, end, n_rows, n_cols, n_chunks):
         counts[t + 1] = count_rows(buf, cuts[t], cuts[t + 1])
     for t in range(n_chunks):
         counts[t + 1] += counts[t]
-    statuses = np.zeros((n_chunks, 4), dtype=np.int64)
+    statuses = np.zeros((n_chunks, 5), dtype=np.int64)
     rows = np.zeros((n_chunks, 1), dtype=np.int64)
     for t in prange(n_chunks):
         first = min(counts[t], n_rows)
         _parse_rows_impl(buf, cuts[t], end, n_rows, n_cols, out, statuses[t], first,
-                         cuts[t + 1] if t + 1 < n_chunks else end, rows[t])
+                         cuts[t + 1] if t + 1 < n_chunks else end, rows[t], False)
     for t in range(n_chunks):
         if statuses[t, 0] != OK:
             return out, statuses[t, 0], statuses[t, 1], statuses[t, 2], statuses[t, 3]
@@ -350,3 +356,34 @@ def adjacent_pairs(i, j):
         keep[k] = True  # a partner that is fixed or a periodic ghost: one row only
         k += 1
     return keep, partner
+
+
+@njit(cache=True)
+def parse_frame_rows(buf, start, end, n_cols, capacity):
+    """Parse the rows from ``start`` up to the next line starting with ``#`` (or ``end``), in one pass.
+
+    Returns ``(values, rows, status, row, col, stop, newlines)``: ``values`` has at least ``rows``
+    rows (grown by doubling from ``capacity``); ``stop`` is where the rows end (the next ``#``
+    line, or ``end``) and ``newlines`` how many line ends lie before it; ``status``, ``row`` and
+    ``col`` as for :func:`parse_rows`.
+    """
+    out = np.empty((max(capacity, 1), n_cols))
+    status = np.zeros(5, dtype=np.int64)
+    chunk_row = np.zeros(1, dtype=np.int64)
+    rows = 0
+    pos = start
+    newlines = 0
+    while True:
+        status[:] = 0
+        chunk_row[0] = rows
+        _parse_rows_impl(buf, pos, end, out.shape[0], n_cols, out, status, rows, end, chunk_row, True)
+        newlines += status[4]
+        if status[0] != OK:
+            return out, rows, status[0], status[1], status[2], status[3], newlines
+        rows = chunk_row[0]
+        pos = status[3]
+        if rows < out.shape[0]:
+            return out, rows, OK, rows, 0, pos, newlines
+        grown = np.empty((2 * out.shape[0], n_cols))  # full: the frame goes on
+        grown[:rows] = out[:rows]
+        out = grown

@@ -126,3 +126,69 @@ def fstat_rows(frame: FstatFrame, buf: np.ndarray | None = None) -> np.ndarray:
                          line=frame.header_line)
     return block_rows(buf, frame.start, frame.end, frame.rows, 16, file=frame.file, first_line=frame.line,
                       what=".fstat")
+
+
+def _header_line(buf, pos: int) -> tuple[int, int]:
+    """(start, end) of the line at ``pos`` (end at its newline or the end of the data)."""
+    end = pos
+    size = buf.size
+    while end < size and buf[end] != 10:
+        end += 1
+    return pos, end
+
+
+def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "raise"):
+    """Every frame of a ``.fstat`` with its rows, in one pass over the file: ``[(FstatFrame, rows)]``.
+
+    The same frames and rows as :func:`index_fstat` then :func:`fstat_rows`, read as the eager
+    reader needs them: each frame's rows are parsed while its end is found.  With
+    ``truncated="drop"`` a last frame cut short is left out: then the second value is the
+    refusal it would have been (the caller warns), else None.
+    """
+    buf = open_bytes(path) if buf is None else buf
+    size = buf.size
+    if size == 0:
+        raise InputError("the file is empty", file=path)
+    out = []
+    pos, line, capacity = 0, 1, 4096
+    while pos < size:
+        while pos < size and buf[pos] <= 32:  # blank lines before a header
+            line += int(buf[pos] == 10)
+            pos += 1
+        if pos >= size:
+            break
+        header = []
+        for m in range(3):
+            start, end = _header_line(buf, pos)
+            if start >= size or buf[start] != 35:
+                if not out and m == 0:
+                    raise InputError("not a MercuryDPM .fstat file: it does not start with a '# t fstatVersion' "
+                                     "line", file=path, line=line)
+                cut = start >= size
+                if cut and truncated == "drop":
+                    return out, "the file ends inside a frame header"
+                raise InputError("a frame header is three '#' lines (time, box, radii)"
+                                 + ("; the file ends inside this one (a file cut short?)" if cut else ""),
+                                 file=path, line=line + m - (1 if cut else 0))
+            header.append(bytes(buf[start:end]).decode("ascii", "replace"))
+            pos = min(end + 1, size)
+        first = _numbers(header[0], path, line, 1)
+        box = _numbers(header[1], path, line + 1, 6)
+        _numbers(header[2], path, line + 2, 2)
+        version = int(first[1]) if len(first) > 1 and math.isfinite(first[1]) else 0
+        rows_line = line + 3
+        values, count, status, row, col, stop, newlines = K.parse_frame_rows(buf, pos, size, 16, capacity)
+        if status != K.OK:
+            try:
+                block_rows(buf, pos, size, row + 1, 16, file=path, first_line=rows_line, what=".fstat")  # raises
+            except InputError as error:
+                last_line = int(K.count_rows(buf, _header_line(buf, int(stop))[1], size)) == 0
+                if truncated == "drop" and last_line:
+                    return out, error.message
+                raise
+        frame = FstatFrame(path, first[0], version, tuple(box[:6]), pos, int(stop), rows_line, int(count), line)
+        out.append((frame, values[:count]))
+        capacity = max(4096, int(count) + 1)
+        line = rows_line + int(newlines)
+        pos = int(stop)
+    return out, None

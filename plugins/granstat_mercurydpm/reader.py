@@ -36,7 +36,7 @@ from granstat_mercurydpm.contacts import (
     restart_snapshot,
 )
 from granstat_mercurydpm.datafile import data_rows, index_data, particle_columns
-from granstat_mercurydpm.fstat import FstatFrame, fstat_rows, index_fstat
+from granstat_mercurydpm.fstat import FstatFrame, fstat_rows, index_fstat, read_fstat
 from granstat_mercurydpm.restart import Restart, read_restart
 from granstat_mercurydpm.rows import open_bytes
 from granstat_mercurydpm.walls import WallNames
@@ -113,8 +113,8 @@ def _particle_table(info, buf_cache) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return position, rows[:, columns["radius"]], rows[:, columns["species"]].astype(np.int64)
 
 
-def _fstat_contacts(frame, config, buf):
-    rows = fstat_rows(frame, buf)
+def _fstat_contacts(frame, config, buf, rows=None):
+    rows = fstat_rows(frame, buf) if rows is None else rows
     contacts = fstat_contacts(rows, frame)
     return apply_tensile(contacts, config.tensile, file=frame.file, line=lambda c, k: frame.line + int(c["row"][k]))
 
@@ -151,7 +151,16 @@ def frame_plan(config: Config, *, keep_contacts: bool = False) -> tuple[Plan, li
         _name_walls(plan, names)
         return plan, [contacts]
     buf = open_bytes(config.fstat)
-    frames = _usable(index_fstat(config.fstat, buf, truncated=config.truncated), config, buf)
+    if keep_contacts:  # the eager read: each frame's rows parsed as its end is found (one pass)
+        pairs, dropped = read_fstat(config.fstat, buf, truncated=config.truncated)
+        if dropped is not None:
+            warnings.warn(f"{config.fstat}: the last frame is cut short and is left out ({dropped})",
+                          GranstatWarning, stacklevel=3)
+        frames = [frame for frame, _ in pairs]
+        parsed = {id(frame): rows for frame, rows in pairs}
+    else:
+        frames = _usable(index_fstat(config.fstat, buf, truncated=config.truncated), config, buf)
+        parsed = {}
     if config.kind == "restart3":
         times = np.array([f.time for f in frames])
         match = np.flatnonzero(np.abs(times - restart.time) <= TIME_TOLERANCE * max(1.0, abs(restart.time)))
@@ -171,7 +180,7 @@ def frame_plan(config: Config, *, keep_contacts: bool = False) -> tuple[Plan, li
     names = WallNames(dimension)
     counts, kept, tensile = [], [], 0
     for frame in frames:
-        contacts, clipped = _fstat_contacts(frame, config, buf)
+        contacts, clipped = _fstat_contacts(frame, config, buf, parsed.pop(id(frame), None))
         tensile += clipped
         walls = contacts["with_wall"]
         names.add(contacts["wall_index"][walls], contacts["normal"][walls])
