@@ -103,6 +103,7 @@ def test_the_static_cubic_pack_carries_its_weight_on_the_bottom_wall():
 def test_an_old_version_3_restart_takes_its_contacts_from_its_fstat():
     ds = gs.load(CHUTE)
     assert ds.attrs["mercurydpm_restart_version"] == "3" and ds.attrs["fstat_version"] == 0
+    assert ds.attrs["friction"] == 0.5  # the species' mu, for gs.network's friction mobilization
     rows = independent_fstat(os.path.join(HERE, "chute_periodic.fstat"))[0.100008]
     pairs = rows[rows[:, 2] >= 0]
     assert ds.sizes["contact"] == len({(min(a, b), max(a, b)) for a, b in pairs[:, 1:3].astype(int)})

@@ -302,6 +302,10 @@ def attributes(plan: Plan) -> dict:
             "gravity": " ".join(f"{g:g}" for g in restart.gravity),
             "periodic_shifts": json.dumps(restart.periodic_shifts),
         })
+        friction = {s.get("slidingFrictionCoefficient", s.get("mu")) for s in restart.species
+                    if not s["type"].endswith("MixedSpecies")}
+        if len(friction) == 1 and isinstance(next(iter(friction)), float):
+            attrs["friction"] = next(iter(friction))  # one sliding friction for every species (gs.network)
         forces = {str(w["id"]): w["force"] for w in restart.walls if w["force"] is not None}
         if forces:
             attrs["mercurydpm_wall_forces"] = json.dumps(forces, sort_keys=True)
