@@ -11,8 +11,8 @@ the CF-1.10 *contiguous ragged array* layout (CF conventions, section 9.3.3):
 * ``snapshot_index(contact)`` (attribute ``instance_dimension = "snapshot"``)
   is the redundant inverse map (section 9.3.4) that makes ``groupby`` easy.
 
-Wall ids are negative: -1 bottom, -2 top (piston), -3 left, -4 right,
--5 any other boundary.
+Wall ids are negative, named by their outward normals: -1 bottom, -2 top (piston), -3 left,
+-4 right, -5 any other boundary, -6 front and -7 back (the -y and +y walls of a 3D box).
 
 One job per module:
 
