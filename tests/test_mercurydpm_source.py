@@ -246,3 +246,28 @@ def test_a_pair_whose_rows_are_apart_or_disagree(pair):
     path = _copy(tmp_path, "run.fstat", fstat.replace("0 1 0 0.5 0.4995 0.9985 0.001 0 2 ", "0 1 0 0.5 0.4995 0.9985 0.001 0 2.5 "))
     with pytest.raises(InputError, match=r"run.fstat:5: column 9: the two rows of the pair \(1, 0\) disagree on fn \(2 and 2.5\)"):
         gs.load(path)
+
+
+def test_the_ene_file_numbers_follow_from_the_restart():
+    """MercuryDPM's own .ene at t = 0.5: centre of mass, kinetic and elastic energy (SOURCES.md)."""
+    from granstat_mercurydpm.restart import read_restart
+
+    ds = gs.load(POLY + ".restart")
+    last = open(POLY + ".ene").read().split("\n")[-2].split()
+    kinetic, elastic, com_x, com_y = float(last[2]), float(last[4]), float(last[5]), float(last[6])
+    mass = ds.mass.values
+    assert (mass * ds.x.values[0]).sum() / mass.sum() == pytest.approx(com_x, rel=1e-9)
+    assert (mass * ds.y.values[0]).sum() / mass.sum() == pytest.approx(com_y, rel=1e-9)
+    velocity = read_restart(POLY + ".restart").velocity
+    assert 0.5 * (mass[:, None] * velocity ** 2).sum() == pytest.approx(kinetic, rel=1e-9)
+    # the elastic energy sum of k delta^2 / 2 checks every overlap (walls have species 0)
+    species = {(s["type"].endswith("MixedSpecies"), s.get("id"), frozenset((s.get("idA"), s.get("idB")))): s
+               for s in json.loads(ds.attrs["mercurydpm_species"])}
+    stiffness = {}
+    for (mixed, sid, pair), s in species.items():
+        stiffness[frozenset(pair) if mixed else frozenset((sid,))] = s["stiffness"]
+    kind = ds.species.values
+    i, j = ds.particle_i.values - 1, ds.particle_j.values
+    energy = sum(0.5 * stiffness[frozenset((float(kind[a]), float(kind[b - 1]) if b > 0 else 0.0))] * d ** 2
+                 for a, b, d in zip(i, j, ds.overlap.values))
+    assert energy == pytest.approx(elastic, rel=1e-9)
