@@ -197,6 +197,11 @@ def main(argv=None) -> int:
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
         for label, _, _, _, stats, _ in rows:
             f = stats["f"]
+            if stats["distinct"] <= 10:  # a lattice's few force values: their shares, not a density
+                values, counts = np.unique(np.round(f, 6), return_counts=True)
+                ax.semilogy(values, counts / f.size, "x", ms=7, mew=2,
+                            label=f"{label}: {values.size} values, share of the {stats['contacts']} contacts")
+                continue
             edges = np.linspace(0, max(4.0, float(f.max()) + 0.1), 25)
             density, _ = np.histogram(f, bins=edges, density=True)
             centres = 0.5 * (edges[1:] + edges[:-1])
