@@ -37,7 +37,9 @@ What :func:`check_source` checks:
   the file; a file option given a missing file is refused naming that file;
 * for a source that runs step by step (``steps_option``): ``iter_steps()``
   yields one snapshot per step, the same as ``read()``, and resumes from the
-  state it yields.
+  state it yields;
+* for a source with a ``chunks`` option: ``chunks="snapshot"`` gives a
+  dataset equal to the eager one, dask-backed for a series of snapshots.
 """
 
 from __future__ import annotations
@@ -290,8 +292,25 @@ def check_steps(cls, sample_path=None, options=None) -> None:
             "a resumed run differs from the uninterrupted one"
 
 
+def check_lazy(cls, sample_path=None, options=None) -> None:
+    """A source with a ``chunks`` option reads lazily (``chunks="snapshot"``) the same dataset it reads eagerly."""
+    if "chunks" not in cls.option_names() or (options or {}).get("chunks") is not None:
+        return
+    eager = _read(cls, sample_path, options)
+    lazy = _read(cls, sample_path, {**dict(options or {}), "chunks": "snapshot"})
+    assert set(lazy.data_vars) == set(eager.data_vars), "the lazy dataset has other variables than the eager one"
+    if eager.sizes["snapshot"] > 1:  # one snapshot may be read at once
+        assert any(getattr(v.data, "chunks", None) is not None for v in lazy.data_vars.values()), \
+            "chunks='snapshot' gives no dask-backed variable for a series"
+    for name in eager.data_vars:
+        a, b = np.asarray(eager[name].values), np.asarray(lazy[name].values)
+        assert a.shape == b.shape and np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), \
+            f"variable {name!r} differs between the lazy and the eager read"
+
+
 SOURCE_CHECKS = (check_declarations, check_dataset, check_provenance, check_detection, check_unknown_option,
-                 check_missing_file, check_empty_and_truncated_file, check_file_options_are_paths, check_steps)
+                 check_missing_file, check_empty_and_truncated_file, check_file_options_are_paths, check_steps,
+                 check_lazy)
 
 
 def source_checks(cls, sample_path=None, **options) -> Iterator[tuple[str, Callable[[], None]]]:
