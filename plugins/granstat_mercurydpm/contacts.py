@@ -57,7 +57,9 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
     i = i_float.astype(np.int64)
     j = j_float.astype(np.int64)
     wall = j < 0
-    keep, partner = K.adjacent_pairs(i, j)  # MercuryDPM writes a pair's two rows one after the other
+    # MercuryDPM writes a pair's two rows one after the other: pair them, and check them, in one pass
+    keep, partner, mismatch, column = K.adjacent_pairs(i, j, np.ascontiguousarray(rows[:, 8]),
+                                                       np.ascontiguousarray(rows[:, 9]), PAIR_TOLERANCE)
     kept = np.flatnonzero(keep & ~wall)
     lo, hi = np.minimum(i[kept], j[kept]), np.maximum(i[kept], j[kept])
     if (lo == hi).any():
@@ -66,8 +68,8 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
     key = np.sort(lo * (int(hi.max(initial=0)) + 1) + hi)
     if (key[1:] == key[:-1]).any():  # rows of a pair apart from each other: pair them by sorting
         return _sorted_contacts(rows, frame, i, j, wall)
-    a = np.flatnonzero(partner >= 0)
-    _check_mirrors(rows, frame, i, j, a, partner[a])
+    if mismatch >= 0:
+        _check_mirrors(rows, frame, i, j, np.array([mismatch - 1]), np.array([mismatch]))  # raises, naming it
     return _contacts(rows, np.flatnonzero(keep), i, j, wall)
 
 
@@ -85,7 +87,7 @@ def _check_mirrors(rows, frame, i, j, a, b) -> None:
 
 
 def _contacts(rows, keep, i, j, wall) -> dict:
-    r = rows[keep]
+    r = np.take(rows, keep, axis=0)  # several times faster than rows[keep] for a (n, 16) block
     with_wall = wall[keep]
     return {
         "row": keep, "i": i[keep], "j": j[keep], "with_wall": with_wall,
