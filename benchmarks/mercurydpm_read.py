@@ -31,12 +31,12 @@ import platform
 import statistics
 import sys
 import tempfile
-import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from lammps_read import make_file as make_lammps_file  # noqa: E402
+from timing import best_of  # noqa: E402
 
 
 def make_mercurydpm(folder: str, target_mb: float, particles: int, seed: int = 1) -> tuple[str, int, int]:
@@ -122,10 +122,7 @@ def main(argv=None) -> int:
         speeds = {name: [] for name in readers}
         for _ in range(args.repeat):
             for name, (read, rows) in readers.items():
-                start = time.perf_counter()
-                ds = read()
-                speeds[name].append(rows / (time.perf_counter() - start))
-                del ds
+                speeds[name].append(rows / best_of(read))
         ratios = [m / lmp for m, lmp in zip(speeds["mercurydpm"], speeds["lammps"])]
         result = {
             "machine": f"{platform.machine()} {os.cpu_count()} CPUs, {platform.python_implementation()} "

@@ -55,13 +55,17 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from granstat import models
+from granstat.dataset import WALL_IDS, contact_slice, load_dataset, save, to_jsonable, validate
+from granstat.errors import InputError
+from granstat.sources import ForceSource, get_source, open_source
+
 __all__ = ["check_source", "check_model", "source_checks", "model_checks"]
 
 PROVENANCE = ("source", "source_options", "granstat_version", "created", "history", "Conventions")
 
 
 def _source_class(cls):
-    from granstat.sources import ForceSource, get_source
 
     if isinstance(cls, str) or isinstance(cls, ForceSource):
         return get_source(cls)
@@ -69,13 +73,11 @@ def _source_class(cls):
 
 
 def _open(cls, path, options):
-    from granstat.sources import open_source
 
     return open_source(cls, path, **options) if cls.requires_path else open_source(cls, **options)
 
 
 def _input_error(call: Callable, what: str):
-    from granstat.errors import InputError
 
     try:
         call()
@@ -120,14 +122,12 @@ def check_declarations(cls, sample_path=None, options=None) -> None:
         assert default is None or isinstance(default, (list, tuple)), f"list option {name!r}: default a list or None"
     if cls.steps_option is not None:
         assert cls.steps_option in names, "steps_option names an option"
-        from granstat.sources import ForceSource
 
         assert cls.iter_steps is not ForceSource.iter_steps, "a source with steps_option implements iter_steps"
 
 
 def check_file_options_are_paths(cls, sample_path=None, options=None) -> None:
     """A file option given a file that does not exist is refused, naming that file."""
-    from granstat.sources import ForceSource
 
     options = dict(options or {})
     for name in cls.file_options:
@@ -146,11 +146,9 @@ def _read(cls, sample_path, options):
 
 def check_dataset(cls, sample_path=None, options=None) -> None:
     """What ``read()`` returns: valid, with units, ragged layout, particle and wall ids, a netCDF round trip."""
-    import granstat as gs
-    from granstat.dataset import WALL_IDS
 
     ds = _read(cls, sample_path, options)
-    gs.validate(ds)
+    validate(ds)
     for name, variable in ds.variables.items():
         assert "units" in variable.attrs, f"variable {name!r} has no units"
         assert "long_name" in variable.attrs, f"variable {name!r} has no long_name"
@@ -168,8 +166,8 @@ def check_dataset(cls, sample_path=None, options=None) -> None:
         assert walls <= set(WALL_IDS.values()), f"wall ids {sorted(walls)} are not among {WALL_IDS}"
     with tempfile.TemporaryDirectory() as folder:
         target = os.path.join(folder, "check.nc")
-        gs.save(ds, target)
-        back = gs.load_dataset(target)
+        save(ds, target)
+        back = load_dataset(target)
         for name in ds.data_vars:
             a, b = np.asarray(ds[name].values), np.asarray(back[name].values)
             assert a.shape == b.shape and (np.array_equal(a, b, equal_nan=a.dtype.kind == "f")), \
@@ -178,7 +176,6 @@ def check_dataset(cls, sample_path=None, options=None) -> None:
 
 def check_provenance(cls, sample_path=None, options=None) -> None:
     """The provenance attributes, the options recorded as JSON, the same contacts when read twice."""
-    from granstat.dataset import to_jsonable
 
     source = _open(cls, sample_path, dict(options or {}))
     ds = source.read()
@@ -281,7 +278,7 @@ def check_steps(cls, sample_path=None, options=None) -> None:
     assert len(steps) == whole.sizes["snapshot"], "iter_steps yields one dataset per step"
     for k, (part, state) in enumerate(steps):
         assert part.sizes["snapshot"] == 1, "each step is a one-snapshot dataset"
-        sl = whole.granstat.contact_slice(k)
+        sl = contact_slice(whole, k)
         assert np.array_equal(part.normal_force.values, whole.normal_force.values[sl]), \
             f"step {k} differs from snapshot {k} of read()"
         assert isinstance(state, dict), "a state is a dict of arrays and scalars"
@@ -346,7 +343,6 @@ def check_source(cls, sample_path=None, **options) -> None:
 
 # ----------------------------------------------------------------------------------------- models
 def _model(cls):
-    from granstat import models
 
     if isinstance(cls, str):
         return models.get(cls)

@@ -10,7 +10,7 @@ from granstat import ForceSource, InputError
 from granstat.testing import check_model, check_source, model_checks, source_checks
 from helpers import needs_jit
 
-DATA = os.path.dirname(gs.datasets.__file__)
+DATA = os.path.dirname(gs.data.__file__)
 LAMMPS = os.path.join(DATA, "lammps")
 PAIR_LOCAL = "dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12"
 

@@ -46,8 +46,8 @@ def packs():
     """(label, engine, source, path, options, note) of every pack the page compares."""
     import granstat as gs
 
-    lammps = gs.datasets.lammps_pack()
-    mercury = gs.datasets.mercurydpm_run()
+    lammps = gs.data.lammps_pack()
+    mercury = gs.data.mercurydpm_run()
     yade = _yade_folder()
     out = [
         ("LAMMPS 2D pack", "LAMMPS", "lammps", lammps / "contacts.granular.dump.gz",
@@ -71,7 +71,7 @@ def statistics(ds):
     import granstat as gs
 
     k = ds.sizes["snapshot"] - 1
-    one = ds.granstat.snapshot(k) if hasattr(ds.granstat, "snapshot") else ds
+    one = ds.granstat.snapshot(k)
     force = np.asarray(one.normal_force.values, dtype=float)
     mean = force.mean()
     f = force / mean

@@ -6,7 +6,7 @@ The ``mercurydpm`` source reads what a MercuryDPM run writes: the ``.fstat``
 file (the contacts at every output time) with its ``.data`` (the particles),
 or a ``.restart`` (the whole state at one time, every interaction with its
 force), of any restart version. Here, two of MercuryDPM's own self-tests that
-ship with granstat (:func:`granstat.datasets.mercurydpm_run`): a 2D box being
+ship with granstat (:func:`granstat.data.mercurydpm_run`): a 2D box being
 filled with 127 bidisperse discs (26 output times), and a static 3D cubic
 pack of 125 spheres on a floor. The conventions the reader relies on (pairs
 written twice, wall rows with the opposite sign, walls named by their
@@ -15,13 +15,14 @@ normals) are on the docs/sources_mercurydpm.md page.
 
 import json
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 import granstat as gs
 from granstat.testing import check_source
 
-run = gs.datasets.mercurydpm_run()
+run = gs.data.mercurydpm_run()
 
 # %%
 # Read
@@ -67,6 +68,15 @@ report = gs.fit(late, models=["exponential", "gaussian", "q"], method="mle")
 print(report.format())
 
 # %%
+# The pooled P(f) with the three fits and their residuals (``gs.plot.plot_fit``),
+# and the force network of the last output time (``gs.plot.force_network``:
+# each segment's width is its normal force; the walls' contacts reach the box).
+fig = gs.plot.plot_fit(report)
+fig, ax = plt.subplots(figsize=(5, 5), layout="constrained")
+last = series.sizes["snapshot"] - 1
+gs.plot.force_network(series, last, ax=ax, title=f"MercuryDPM insertion, t = {float(series.time[last]):g}")
+
+# %%
 # The network summary
 # -------------------
 # The cubic pack is static: its 25 bottom spheres carry the whole column onto
@@ -79,3 +89,5 @@ print("force on the floor:", float(gs.network.walls(cubic).force_z.sel(wall="bot
 # %%
 # The source passes granstat's plugin checks on these files too.
 check_source("mercurydpm", run / "CubicPackingSelfTest.restart")
+
+plt.show()

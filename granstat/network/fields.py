@@ -50,8 +50,10 @@ import math
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
+from granstat.network._chain_kernels import cdf_table, deposit_lines, line_profile
+from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, up_axis)
 
 __all__ = ["fields", "depth_profile", "KERNELS", "kernel_width", "cross_section"]
@@ -117,7 +119,7 @@ def box_extent(ds, axes):
     """Per axis (lo, hi) of the particles (centre -/+ radius) over every snapshot."""
     lo = np.full(len(axes), np.inf)
     hi = np.full(len(axes), -np.inf)
-    for k in range(ds.granstat.n_snapshots):
+    for k in range(n_snapshots(ds)):
         pos = positions(ds, k, axes)
         if pos is None:
             raise InputError(f"coarse-grained fields need the particle positions ({', '.join(axes)})",
@@ -231,14 +233,13 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     if int(np.prod(n_cells)) > 50_000_000:
         raise InputError(f"the grid would have {int(np.prod(n_cells))} cells: choose a larger spacing",
                          parameter="spacing")
-    from granstat.network._chain_kernels import deposit_lines
 
     kern = _discrete_kernel(kernel_id, w, h, d)
     pad = kern.shape[0] // 2 + 1
     shape = n_cells + 2 * pad
     origin = lo - pad * h + 0.5 * h  # the first node (a cell centre of the padded grid)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     stress = np.zeros((n_s, *n_cells, d, d))
     has_mass = "mass" in ds.variables
     density = np.zeros((n_s, *n_cells)) if has_mass else None
@@ -334,7 +335,6 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
         raise InputError("the depth profile has no cells: the particles have no vertical extent",
                          parameter="spacing")
     z = lo[up] + (np.arange(n_z) + 0.5) * h
-    from granstat.network._chain_kernels import cdf_table, line_profile
 
     kw = w if kernel_id == 0 else LUCY_CUTOFF[1] * w
     cutoff = _cutoff(kernel_id, w, 1)
@@ -342,7 +342,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     pdf = np.empty(4097)
     cdf_table(kw, kernel_id, cutoff, cdf.size, cdf, pdf)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     out = np.zeros((n_s, n_z, d * d))
     dens = np.zeros((n_s, n_z, 1))
     has_mass = "mass" in ds.variables

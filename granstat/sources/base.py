@@ -41,7 +41,7 @@ from typing import Any, ClassVar
 
 import xarray as xr
 
-from granstat.dataset import to_jsonable, validate
+from granstat.dataset import from_snapshots, to_jsonable, validate
 from granstat.errors import InputError
 
 __all__ = ["ForceSource", "SteppedSource"]
@@ -269,8 +269,6 @@ class SteppedSource(ForceSource):
 
     def dataset(self, simulator, snapshots: list) -> xr.Dataset:
         """The dataset of ``snapshots``, the last ones the simulator ran (default: no particle data)."""
-        from granstat.dataset import from_snapshots
-
         return from_snapshots(snapshots, source=self.name, source_options=self.options, check=False)
 
     def iter_steps(self, state: Mapping[str, Any] | None = None) -> Iterator[tuple[xr.Dataset, dict]]:

@@ -21,8 +21,8 @@ import xarray as xr
 from granstat.dataset import from_snapshots
 from granstat.errors import InputError
 from granstat_mercurydpm.contacts import ID_OFFSET
-from granstat_mercurydpm.reader import attributes, frame_plan, snapshot_of, snapshot_scalars
 from granstat_mercurydpm.datafile import data_rows, particle_columns
+from granstat_mercurydpm.reader import attributes, frame_plan, read_eager, snapshot_of, snapshot_scalars
 
 __all__ = ["read_lazy"]
 
@@ -43,8 +43,6 @@ def read_lazy(source) -> xr.Dataset:
         raise InputError("chunks='snapshot' needs dask: pip install dask", parameter="chunks") from None
     config = source.config
     if config.kind != "fstat":
-        from granstat_mercurydpm.reader import read_eager
-
         return read_eager(config, source=source.name, source_options=source.options)  # one snapshot: nothing to defer
     plan, _ = frame_plan(config)
     n_snapshots = len(plan.frames)

@@ -27,6 +27,7 @@ import numpy as np
 
 from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
+from granstat.sources import reading
 from granstat_mercurydpm.contacts import (
     ID_OFFSET,
     apply_tensile,
@@ -37,7 +38,7 @@ from granstat_mercurydpm.contacts import (
 )
 from granstat_mercurydpm.datafile import data_rows, index_data, particle_columns
 from granstat_mercurydpm.fstat import FstatFrame, fstat_rows, index_fstat, read_fstat
-from granstat_mercurydpm.restart import Restart, read_restart
+from granstat_mercurydpm.restart import Restart, read_restart, restart_version
 from granstat_mercurydpm.rows import open_bytes
 from granstat_mercurydpm.walls import WallNames
 
@@ -323,10 +324,6 @@ def read_eager(config: Config, *, source: str, source_options: dict):
 
 def input_kind(path: str) -> str:
     """"restart", "restart3" or "fstat", from the first bytes of ``path``."""
-    from granstat.sources import reading
-
-    from granstat_mercurydpm.restart import restart_version
-
     with reading(path):
         with open(path, "rb") as handle:
             head = handle.read(256)

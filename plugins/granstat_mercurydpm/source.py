@@ -27,6 +27,7 @@ from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat_mercurydpm.contacts import TENSILE_CHOICES
 from granstat_mercurydpm.fstat import looks_like_fstat
+from granstat_mercurydpm.lazy import read_lazy
 from granstat_mercurydpm.reader import Config, companion, input_kind, read_eager
 from granstat_mercurydpm.restart import restart_version
 
@@ -137,8 +138,6 @@ class MercuryDPMSource(ForceSource):
 
     def _read(self):
         if self.options["chunks"] is not None:
-            from granstat_mercurydpm.lazy import read_lazy
-
             return read_lazy(self)
         return read_eager(self.config, source=self.name, source_options=self.options)
 
