@@ -7,10 +7,11 @@ import pytest
 
 import granstat as gs
 from granstat import ForceSource, InputError
+from granstat.models import ForceModel
 from granstat.testing import check_model, check_source, model_checks, source_checks
 from helpers import needs_jit
 
-DATA = os.path.dirname(gs.data.__file__)
+DATA = str(gs.data.data_dir())
 LAMMPS = os.path.join(DATA, "lammps")
 PAIR_LOCAL = "dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12"
 
@@ -97,8 +98,6 @@ def test_check_model_passes_on_a_fractional_model():
 
 
 def test_check_model_catches_a_density_that_is_not_normalized():
-    from granstat.models import ForceModel
-
     class Twice(ForceModel):
         name = "twice"
         description = "twice the exponential"

@@ -10,8 +10,10 @@ import pytest
 import granstat as gs
 from granstat import InputError
 from granstat.testing import check_source
+from granstat_mercurydpm.restart import read_restart
+from helpers import TESTS
 
-HERE = os.path.join(os.path.dirname(__file__), "data", "mercurydpm")
+HERE = os.path.join(TESTS, "data", "mercurydpm")
 POLY = os.path.join(HERE, "PolydisperseInsertionBoundarySelfTest")
 CUBIC = os.path.join(HERE, "CubicPackingSelfTest.restart")
 CHUTE = os.path.join(HERE, "chute_periodic.restart")
@@ -250,8 +252,6 @@ def test_a_pair_whose_rows_are_apart_or_disagree(pair):
 
 def test_the_ene_file_numbers_follow_from_the_restart():
     """MercuryDPM's own .ene at t = 0.5: centre of mass, kinetic and elastic energy (SOURCES.md)."""
-    from granstat_mercurydpm.restart import read_restart
-
     ds = gs.load(POLY + ".restart")
     last = open(POLY + ".ene").read().split("\n")[-2].split()
     kinetic, elastic, com_x, com_y = float(last[2]), float(last[4]), float(last[5]), float(last[6])
