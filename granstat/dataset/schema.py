@@ -24,7 +24,8 @@ __all__ = [
 ]
 
 #: Ids of the boundaries in ``particle_i`` / ``particle_j``.
-WALL_IDS: dict[str, int] = {"bottom": -1, "top": -2, "left": -3, "right": -4, "other": -5}
+#: The walls are named by their inward normals: bottom +z (+y in 2D), top -z, left +x, right -x, front +y, back -y.
+WALL_IDS: dict[str, int] = {"bottom": -1, "top": -2, "left": -3, "right": -4, "other": -5, "front": -6, "back": -7}
 
 #: Per-contact variables (dimension ``contact``): name -> (dtype kind, units, long_name).
 CONTACT_VARIABLES: dict[str, tuple[str, str, str]] = {

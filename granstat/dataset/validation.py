@@ -15,7 +15,7 @@ import json
 import numpy as np
 import xarray as xr
 
-from granstat.dataset.schema import CONTACT_VECTORS, PROVENANCE_ATTRIBUTES, REQUIRED_VARIABLES, snapshot_offsets
+from granstat.dataset.schema import CONTACT_VECTORS, PROVENANCE_ATTRIBUTES, REQUIRED_VARIABLES, WALL_IDS, snapshot_offsets
 from granstat.errors import InputError
 
 __all__ = [
@@ -39,7 +39,7 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
     non-negative; the per-contact vectors ``force_x/y/z`` and ``branch_x/y/z``
     come with all three components, along ``contact``, as floats that are
     finite or NaN (unknown), never infinite; ``box_volume`` is > 0 or NaN;
-    particle ids are integers, walls negative from -1 to -5, no particle in
+    particle ids are integers, walls negative from -1 to -7, no particle in
     contact with itself; ``radius`` and ``mass`` (where given) are positive
     (NaN where unknown); every variable has ``units`` and ``long_name``; the
     provenance attributes are present.
@@ -197,10 +197,11 @@ def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, fi
 
 
 def check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file: str | None = None) -> None:
-    """Particle ids: walls -1..-5, never two walls in one contact, no particle in contact with itself."""
+    """Particle ids: walls -1..-7, never two walls in one contact, no particle in contact with itself."""
+    lowest = min(WALL_IDS.values())
     for name, values in (("particle_i", particle_i), ("particle_j", particle_j)):
-        if (values < -5).any():
-            raise InputError(f"{name!r} has ids below -5 (walls are -1..-5)", file=file, parameter=name)
+        if (values < lowest).any():
+            raise InputError(f"{name!r} has ids below {lowest} (walls are -1..{lowest})", file=file, parameter=name)
     both_walls = (particle_i < 0) & (particle_j < 0)
     if both_walls.any():
         raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")

@@ -30,7 +30,7 @@ from granstat.errors import InputError
 
 AXES = ("x", "y", "z")
 #: wall id -> name, the inverse of granstat.dataset.WALL_IDS (docs/dataset.md)
-WALL_NAMES = {-1: "bottom", -2: "top", -3: "left", -4: "right", -5: "other"}
+WALL_NAMES = {-1: "bottom", -2: "top", -3: "left", -4: "right", -5: "other", -6: "front", -7: "back"}
 
 
 def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:

@@ -10,11 +10,11 @@ from granstat.network._common import AXES, WALL_NAMES, particle_ids, snapshot_co
 
 __all__ = ["walls"]
 
-WALL_ORDER = ("bottom", "top", "left", "right", "other")
+WALL_ORDER = ("bottom", "top", "left", "right", "front", "back", "other")
 
 
 def walls(ds: xr.Dataset) -> xr.Dataset:
-    """Dataset (snapshot, wall = bottom, top, left, right, other).
+    """Dataset (snapshot, wall = bottom, top, left, right, front, back, other).
 
     ``contacts`` (int): contacts with the wall; ``normal_load`` (N): the sum of
     their normal forces; ``force_x/y/z`` (N): the total force the wall exerts on
@@ -29,9 +29,9 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots
-    count = np.zeros((n_s, 5), dtype=np.int64)
-    load = np.zeros((n_s, 5))
-    force = np.zeros((n_s, 5, 3))
+    count = np.zeros((n_s, len(WALL_ORDER)), dtype=np.int64)
+    load = np.zeros((n_s, len(WALL_ORDER)))
+    force = np.zeros((n_s, len(WALL_ORDER), 3))
     why = None
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="the wall loads", ids=ids, axes=axes)

@@ -1,0 +1,134 @@
+"""A series of snapshots (one file or one frame each) as the canonical dataset, eagerly or lazily.
+
+A reader of an engine's series (a VTK file per output step, a contact CSV
+per frame, the frames of a PeGS2 adjacency list) knows how to read one
+snapshot: ``read_snapshot(frame)`` returns the mapping
+:func:`granstat.dataset.from_snapshots` takes.  :func:`series_dataset`
+makes the whole dataset of the frames:
+
+* ``lazy=False``: every snapshot read into memory, stacked;
+* ``lazy=True``: the same variables, values and attributes, every
+  per-contact variable a dask array with one chunk per snapshot.  Opening
+  reads each frame once, keeping only its contact count and its scalars;
+  computing a chunk reads that frame again and validates it.  Memory holds a
+  few snapshots, not the series (``gs.save`` writes it chunk by chunk).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from granstat.dataset import WALL_IDS, from_snapshots
+from granstat.errors import InputError
+
+__all__ = ["series_dataset", "file_token"]
+
+
+def _schema_only(value):
+    """A per-contact array made empty (its dtype kept); a scalar as it is."""
+    if isinstance(value, tuple):
+        values, attrs = value
+        return (np.empty(0, dtype=np.asarray(values).dtype), attrs) if np.ndim(values) == 1 else value
+    return np.empty(0, dtype=np.asarray(value).dtype) if np.ndim(value) == 1 else value
+
+
+def _scalars_only(snapshot: Mapping[str, Any]) -> dict[str, Any]:
+    return {name: _schema_only(value) for name, value in snapshot.items()}
+
+
+def series_dataset(frames: Sequence[Any], read_snapshot: Callable[[Any], Mapping[str, Any]], *, source: str,
+                   source_options: Mapping[str, Any] | None = None, particles: Mapping[str, Any] | None = None,
+                   attrs: Mapping[str, Any] | None = None, lazy: bool = False,
+                   token: Any = None) -> xr.Dataset:
+    """The canonical dataset of ``frames``, each read by ``read_snapshot`` (see the module docstring).
+
+    Parameters
+    ----------
+    frames : sequence
+        What ``read_snapshot`` takes, one per snapshot (a path, a frame number...).
+    read_snapshot : callable
+        ``frame -> mapping`` of one snapshot's arrays and scalars (from_snapshots' input).
+    source, source_options, particles, attrs
+        As for :func:`granstat.dataset.from_snapshots`.
+    lazy : bool
+        Dask-backed per-contact variables, one chunk per snapshot.
+    token : object, optional
+        What identifies the input for dask's keys (e.g. the paths and their
+        modification times); default the frames' repr.
+
+    Returns
+    -------
+    xarray.Dataset
+        Not yet validated when eager (the caller's :meth:`ForceSource.read` does it).
+    """
+    if not frames:
+        raise InputError("no snapshots to read", parameter="path")
+    if not lazy:
+        return from_snapshots([read_snapshot(frame) for frame in frames], particles=particles, source=source,
+                              source_options=source_options, attrs=attrs, check=False)
+    import dask
+    import dask.array as da
+
+    counts, schemas = [], []
+    for frame in frames:
+        snapshot = read_snapshot(frame)
+        counts.append(int(np.asarray(snapshot["normal_force"]).size))
+        schemas.append(_scalars_only(snapshot))
+        del snapshot  # one snapshot at a time
+    template = from_snapshots(schemas, particles=particles, source=source, source_options=source_options,
+                              attrs=attrs, check=False)
+    contact_names = [n for n, v in template.variables.items() if v.dims == ("contact",) and n != "snapshot_index"]
+    kinds = {n: template[n].dtype for n in contact_names}
+
+    def snapshot_arrays(k):
+        snapshot = read_snapshot(frames[k])
+        count = int(np.asarray(snapshot["normal_force"]).size)
+        if count != counts[k]:
+            raise InputError(f"the input changed since it was opened: {count} contacts in snapshot {k}, "
+                             f"{counts[k]} before", parameter="path")
+        one = from_snapshots([snapshot], source=source, check=True)
+        out = {}
+        for name in contact_names:
+            if name in one.variables:
+                out[name] = one[name].values.astype(kinds[name], copy=False)
+            elif name in ("particle_i", "particle_j"):
+                out[name] = np.full(count, WALL_IDS["other"], dtype=np.int64)
+            else:
+                out[name] = np.full(count, np.nan, dtype=kinds[name])
+        return out
+
+    key = dask.base.tokenize(source, repr(frames) if token is None else token, repr(dict(source_options or {})))
+    delayed = [dask.delayed(snapshot_arrays, pure=False)(k, dask_key_name=f"{source}-snapshot-{key}-{k}")
+               for k in range(len(frames))]
+    variables = {}
+    for name, variable in template.variables.items():
+        if name in contact_names:
+            parts = [da.from_delayed(d[name], shape=(n,), dtype=kinds[name]) for d, n in zip(delayed, counts)]
+            data = da.concatenate(parts) if len(parts) > 1 else parts[0]
+        elif name == "snapshot_index":
+            parts = [da.full(n, k, dtype=np.int64) for k, n in enumerate(counts)]
+            data = da.concatenate(parts) if len(parts) > 1 else parts[0]
+        elif name == "contact_count":
+            data = np.asarray(counts, dtype=np.int64)
+        else:
+            data = variable.data
+        variables[name] = xr.Variable(variable.dims, data, variable.attrs)
+    coords = {name: variables.pop(name) for name in template.coords}
+    return xr.Dataset(variables, coords=coords, attrs=template.attrs)
+
+
+def file_token(paths: Sequence[str]) -> tuple:
+    """The paths with their sizes and modification times (a dask token that changes with the files)."""
+    out = []
+    for path in paths:
+        try:
+            stat = os.stat(path)
+            out.append((path, stat.st_size, stat.st_mtime_ns))
+        except OSError:
+            out.append((path, None, None))
+    return tuple(out)

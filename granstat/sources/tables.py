@@ -1,0 +1,141 @@
+"""Fast reading of the numeric text tables engines write, with one-line errors naming file, line and column.
+
+Engine outputs (YADE's text exports, DEM-Engine and Chrono::GPU contact CSVs,
+PeGS2's adjacency lists) are rectangular tables of numbers, perhaps with a
+header line, comment lines and a few text columns.  :func:`read_table` reads
+one with pandas' C parser (the fast path: millions of rows per second) and,
+when that fails or leaves holes, scans the file again line by line
+(:func:`locate_bad_cell`) to say exactly where it is wrong: a row with the
+wrong number of columns (a truncated last line among them), or a cell that
+is not a number.  Nothing is dropped or filled in silently.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from collections.abc import Sequence
+
+import numpy as np
+
+from granstat.errors import InputError
+from granstat.sources.reading import reading
+
+__all__ = ["read_table", "locate_bad_cell"]
+
+
+def _split(text: str, delimiter: str | None) -> list[str]:
+    if delimiter is None:
+        return text.split()
+    return [field.strip() for field in text.split(delimiter)]
+
+
+def _is_number(text: str) -> bool:
+    try:
+        return bool(np.isfinite(float(text)))
+    except ValueError:
+        return False
+
+
+def locate_bad_cell(path: str, names: Sequence[str], *, delimiter: str | None, comment: str | None,
+                    skip_lines: int, text_columns: Sequence[str] = ()) -> InputError:
+    """The :class:`InputError` for the first row of ``path`` that is not a row of ``names`` numbers.
+
+    ``skip_lines`` lines (the header) are passed over; blank lines and lines
+    starting with ``comment`` too.  Columns named in ``text_columns`` may hold
+    any text.  Returns the error (the caller raises it); when every row is
+    good, an error saying the table could not be parsed, naming the file.
+    """
+    text_set = set(text_columns)
+    with reading(path) as where, open(path, encoding="utf-8", newline="") as handle:
+        for where.line, raw in enumerate(handle, start=1):
+            if where.line <= skip_lines:
+                continue
+            line = raw.rstrip("\r\n")
+            if not line.strip() or (comment and line.lstrip().startswith(comment)):
+                continue
+            fields = _split(line, delimiter)
+            if len(fields) != len(names):
+                cut = "" if raw.endswith("\n") else " (the last line has no line end: a file cut short?)"
+                return InputError(f"{len(fields)} columns, expected {len(names)} ({', '.join(names)}){cut}",
+                                  file=path, line=where.line, column=len(fields) + 1 if len(fields) < len(names)
+                                  else len(names) + 1)
+            for number, (name, field) in enumerate(zip(names, fields), start=1):
+                if name not in text_set and not _is_number(field):
+                    return InputError(f"{field!r} is not a finite number (column {number} of {len(names)})",
+                                      file=path, line=where.line, column=name)
+    return InputError("cannot parse the table (no single bad cell found)", file=path)
+
+
+def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str | None = ",",
+               comment: str | None = None, skip_lines: int = 0,
+               text_columns: Sequence[str] = ()) -> dict[str, np.ndarray]:
+    """Read a numeric text table into one array per column (float64; text columns as str arrays).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (plain text, UTF-8).
+    names : sequence of str
+        The names of the columns, in order: every row must have exactly these.
+    delimiter : str or None
+        The field separator (spaces around it are allowed); None: runs of
+        whitespace.
+    comment : str, optional
+        Lines starting with it are skipped (a comment in the middle of a row is not allowed).
+    skip_lines : int
+        Lines at the top that are not rows (the header).
+    text_columns : sequence of str
+        Columns that hold text, not numbers.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One array per name, all of the same length (zero when the table has no rows).
+
+    Raises
+    ------
+    InputError
+        Naming file, line and column: a row with another number of columns (a
+        truncated last line too), a cell that is not a number, a file that
+        cannot be read.
+    """
+    import pandas as pd
+
+    path = os.fspath(path)
+    names = list(names)
+    text_set = set(text_columns)
+    dtype = {name: (object if name in text_set else np.float64) for name in names}
+    with reading(path) as _:
+        with open(path, "rb") as handle:
+            data = handle.read()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        with reading(path):
+            raise error
+    if delimiter is None:
+        options = {"sep": r"\s+"}
+    else:
+        options = {"sep": delimiter, "skipinitialspace": True}
+    try:
+        frame = pd.read_csv(io.StringIO(text), header=None, names=names, dtype=dtype, skiprows=skip_lines,
+                            comment=comment, skip_blank_lines=True, engine="c", na_filter=bool(text_set),
+                            index_col=False, **options)
+    except pd.errors.EmptyDataError:
+        return {name: np.zeros(0, dtype=object if name in text_set else np.float64) for name in names}
+    except (ValueError, pd.errors.ParserError):
+        raise locate_bad_cell(path, names, delimiter=delimiter, comment=comment, skip_lines=skip_lines,
+                              text_columns=text_columns) from None
+    columns = {name: frame[name].to_numpy() for name in names}
+    holes = np.zeros(len(frame), dtype=bool)
+    for name in names:
+        holes |= pd.isna(frame[name]).to_numpy()
+    if holes.any() or (len(frame) and not text.endswith(("\n", "\r"))):
+        # a short row (pandas fills it with NaN) or a last line without its end; a NaN the file
+        # wrote itself ("nan") is a number, and then the scan finds nothing wrong
+        error = locate_bad_cell(path, names, delimiter=delimiter, comment=comment, skip_lines=skip_lines,
+                                text_columns=text_columns)
+        if error.line is not None:
+            raise error
+    return columns
