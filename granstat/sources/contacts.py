@@ -1,0 +1,69 @@
+"""What engine readers share once the numbers are read: the tensile policy and walls named by their normals.
+
+* :func:`apply_tensile`: contacts whose normal force is negative (a fitted
+  photoelastic force, cohesion, damping while separating) are set to 0 and
+  counted (``"clip"``), dropped (``"drop"``) or refused (``"raise"``), the
+  ``tensile`` option every reader of granstat takes;
+* :func:`wall_from_normal`: the canonical wall id of a plane from its
+  inward normal (the direction from the wall into the pack): +z bottom, -z
+  top, +x left, -x right, +y front, -y back; any other direction is
+  "other" (-5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from granstat.dataset import WALL_IDS
+from granstat.errors import InputError
+
+__all__ = ["TENSILE_CHOICES", "check_tensile", "apply_tensile", "wall_from_normal", "AXIS_WALLS"]
+
+#: The values of the ``tensile`` option.
+TENSILE_CHOICES = ("clip", "drop", "raise")
+#: (axis, sign of the inward normal) -> wall name.
+AXIS_WALLS = {(2, 1): "bottom", (2, -1): "top", (0, 1): "left", (0, -1): "right", (1, 1): "front", (1, -1): "back"}
+
+
+def check_tensile(tensile: str) -> str:
+    """The ``tensile`` option, checked."""
+    if tensile not in TENSILE_CHOICES:
+        raise InputError(f"tensile must be 'clip', 'drop' or 'raise', got {tensile!r}", parameter="tensile")
+    return tensile
+
+
+def apply_tensile(normal_force: np.ndarray, tensile: str, *, file: str | None = None,
+                  lines: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(rows kept, their normal forces, number of tensile contacts) under the ``tensile`` policy.
+
+    ``normal_force`` (N) is signed, compression positive.  ``lines`` (the
+    file line of each row) lets ``"raise"`` name the first tensile row.
+    """
+    normal_force = np.asarray(normal_force, dtype=np.float64)
+    negative = normal_force < 0
+    count = int(negative.sum())
+    if not count:
+        return np.ones(normal_force.size, dtype=bool), normal_force, 0
+    if tensile == "raise":
+        k = int(np.flatnonzero(negative)[0])
+        raise InputError(f"{count} contact(s) with a negative (tensile) normal force, the first {normal_force[k]:g} N; "
+                         f"pass tensile='clip' (set to 0) or 'drop'", file=file,
+                         line=None if lines is None else int(lines[k]), parameter="tensile")
+    if tensile == "drop":
+        return ~negative, normal_force[~negative], count
+    return np.ones(normal_force.size, dtype=bool), np.where(negative, 0.0, normal_force), count
+
+
+def wall_from_normal(normal, *, tolerance: float = 1e-3) -> int:
+    """The wall id of a plane whose inward normal (into the pack) is ``normal`` (2 or 3 components)."""
+    n = np.asarray(normal, dtype=np.float64).reshape(-1)
+    length = np.linalg.norm(n)
+    if not np.isfinite(length) or length == 0:
+        return WALL_IDS["other"]
+    n = n / length
+    if n.size == 2:  # 2D: y is up
+        n = np.array([n[0], 0.0, n[1]])
+    axis = int(np.argmax(np.abs(n)))
+    if abs(abs(n[axis]) - 1.0) > tolerance:
+        return WALL_IDS["other"]
+    return WALL_IDS[AXIS_WALLS[(axis, 1 if n[axis] > 0 else -1)]]

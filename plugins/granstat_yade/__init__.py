@@ -1,0 +1,1 @@
+"""granstat's YADE source (``source="yade"``): text, VTK and live-session contacts of YADE scenes."""

@@ -1,0 +1,203 @@
+"""YADE's interactions as one snapshot of the canonical dataset.
+
+YADE stores an interaction once, with ``id1 < id2`` (a wall, created
+first, is id1), and gives ``i.phys.normalForce`` and ``i.phys.shearForce``
+as the force **on id2**; ``i.geom.normal`` points from id1 to id2.  In the
+canonical dataset ``particle_i`` is id2 (the sphere of a wall contact) and
+``particle_j`` id1, so the force on ``particle_i`` is ``fn + fs`` as YADE
+writes it (an interaction whose id2 is not a sphere is turned round:
+``particle_i = id1`` and the force ``-(fn + fs)``).  The normal force is
+``fn . n`` (positive in compression: YADE's repulsive ``fn`` points along
+``n`` onto id2), the tangential force ``|fs|``, the overlap
+``penetrationDepth``.  Branch vectors run from the centre of
+``particle_i`` to that of ``particle_j``, or, for a wall, to the contact
+point (``i.geom.contactPoint``; without it ``x_i - (r_i - overlap/2) n``).
+
+A wall body becomes the canonical wall of its inward normal (the mean
+``n`` of its contacts, from the wall into the pack): +z bottom, -z top,
++x left, -x right, +y front, -y back, anything else "other"
+(:func:`granstat.sources.contacts.wall_from_normal`); ``walls=`` names
+them by hand.  YADE's ``getStress`` uses the wall's ``state.pos`` as its
+"centre" instead, which is why that tensor is not symmetric; the branch
+vector to the contact point is the one :mod:`granstat.network` uses.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from granstat.dataset import WALL_IDS
+from granstat.errors import InputError
+from granstat.sources.contacts import apply_tensile, wall_from_normal
+
+__all__ = ["Bodies", "contact_snapshot", "wall_names"]
+
+
+class Bodies:
+    """The bodies of a YADE scene: ``ids`` (sorted), positions (m), radii (m, 0 for a boundary), masses, spheres."""
+
+    def __init__(self, ids, positions, radius, mass=None, is_sphere=None, *, file: str | None = None,
+                 complete: bool = True):
+        ids = np.asarray(ids, dtype=np.int64)
+        order = np.argsort(ids, kind="stable")
+        self.ids = ids[order]
+        if self.ids.size and np.any(np.diff(self.ids) == 0):
+            k = int(np.flatnonzero(np.diff(self.ids) == 0)[0])
+            raise InputError(f"body id {int(self.ids[k])} appears twice", file=file, column="id")
+        self.positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)[order]
+        self.radius = np.asarray(radius, dtype=np.float64)[order]
+        self.mass = None if mass is None else np.asarray(mass, dtype=np.float64)[order]
+        self.is_sphere = (self.radius > 0) if is_sphere is None else np.asarray(is_sphere, dtype=bool)[order]
+        self.file = file
+        #: Whether every body is listed (a bodies table), or only the spheres (the boundaries then come from the
+        #: interactions: granstat_yade.reader._with_boundaries).
+        self.complete = complete
+
+    def rows(self, ids: np.ndarray, *, file: str | None, lines=None, column: str) -> np.ndarray:
+        """Rows of ``ids`` in the bodies; an id that is not a body is an InputError naming its line."""
+        rows = np.searchsorted(self.ids, ids)
+        rows = np.minimum(rows, max(self.ids.size - 1, 0))
+        bad = (self.ids.size == 0) | (self.ids[rows] != ids) if self.ids.size else np.ones(ids.size, dtype=bool)
+        if np.any(bad):
+            k = int(np.flatnonzero(bad)[0])
+            where = self.file or "the bodies"
+            raise InputError(f"body {int(ids[k])} is not among the {self.ids.size} bodies of {where}", file=file,
+                             line=None if lines is None else int(lines[k]), column=column)
+        return rows
+
+    def particles(self) -> dict:
+        """The particle variables of the spheres (ids, radius, mass, x, y, z), for from_snapshots."""
+        keep = self.is_sphere
+        out = {"particle_id": self.ids[keep], "radius": self.radius[keep],
+               "x": self.positions[keep, 0], "y": self.positions[keep, 1], "z": self.positions[keep, 2]}
+        if self.mass is not None:
+            out["mass"] = self.mass[keep]
+        return out
+
+
+def wall_names(value) -> dict[int, int]:
+    """The ``walls`` option: body id -> wall name ("bottom", ...) or id (-1..-7), as body id -> wall id."""
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        pairs = [item.split("=", 1) for item in value.replace(",", " ").split()]
+        if any(len(pair) != 2 for pair in pairs):
+            raise InputError("walls is 'BODY=NAME ...', e.g. '0=bottom 1=left'", parameter="walls")
+        value = dict(pairs)
+    if not isinstance(value, Mapping):
+        raise InputError("walls must map body ids to wall names, e.g. {0: 'bottom'}", parameter="walls")
+    out = {}
+    for body, name in value.items():
+        try:
+            body = int(body)
+        except (TypeError, ValueError):
+            raise InputError(f"walls: {body!r} is not a body id", parameter="walls") from None
+        if isinstance(name, str) and name.lower() in WALL_IDS:
+            out[body] = WALL_IDS[name.lower()]
+        elif not isinstance(name, str) and int(name) in WALL_IDS.values():
+            out[body] = int(name)
+        else:
+            raise InputError(f"walls: unknown wall {name!r} for body {body}; names: {', '.join(WALL_IDS)}",
+                             parameter="walls")
+    return out
+
+
+def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile: str, walls: Mapping[int, int],
+                     file: str | None = None, tensile_count: list | None = None) -> dict:
+    """One snapshot (from_snapshots' mapping) of YADE interactions (see the module docstring).
+
+    ``table`` holds ``id1``, ``id2`` and the force on id2: ``fn`` (m, 3) or
+    ``fn_norm`` (m,), ``fs`` (m, 3) or ``fs_norm`` (m,); optionally ``n`` (m, 3:
+    the unit normal id1 -> id2), ``cp`` (m, 3: contact points), ``depth``
+    (penetration depths), ``line`` (file lines, for errors),
+    ``positions1``/``positions2`` (the positions the file itself gives) and
+    ``shift`` (m, 3: a periodic cell's ``hSize . cellDist`` of each pair).
+    """
+    id1 = np.asarray(table["id1"], dtype=np.int64)
+    id2 = np.asarray(table["id2"], dtype=np.int64)
+    lines = table.get("line")
+    row1 = bodies.rows(id1, file=file, lines=lines, column="id1")
+    row2 = bodies.rows(id2, file=file, lines=lines, column="id2")
+    sphere1, sphere2 = bodies.is_sphere[row1], bodies.is_sphere[row2]
+    both_walls = ~sphere1 & ~sphere2
+    if both_walls.any():
+        k = int(np.flatnonzero(both_walls)[0])
+        raise InputError(f"an interaction between two bodies that are not spheres ({int(id1[k])}, {int(id2[k])})",
+                         file=file, line=None if lines is None else int(lines[k]))
+    flip = ~sphere2  # id2 is a boundary: particle_i is id1
+    x1 = bodies.positions[row1]
+    x2 = bodies.positions[row2]
+    n = table.get("n")
+    if n is None:
+        n = x2 - x1
+        with np.errstate(invalid="ignore", divide="ignore"):
+            n = n / np.linalg.norm(n, axis=1)[:, None]
+    else:
+        n = np.asarray(n, dtype=np.float64)
+    fn = table.get("fn")
+    fs = table.get("fs")
+    if fn is not None:
+        fn = np.asarray(fn, dtype=np.float64)
+        signed = np.einsum("ij,ij->i", fn, n)
+        bad = ~np.isfinite(signed) & np.isfinite(fn).all(axis=1)  # no normal (a wall without n): |fn|
+        signed = np.where(bad, np.linalg.norm(fn, axis=1), signed)
+    else:
+        signed = np.asarray(table["fn_norm"], dtype=np.float64)
+    tangential = (np.linalg.norm(np.asarray(fs, dtype=np.float64), axis=1) if fs is not None
+                  else np.asarray(table["fs_norm"], dtype=np.float64) if "fs_norm" in table else None)
+    keep, normal, count = apply_tensile(signed, tensile, file=file, lines=lines)
+    if tensile_count is not None:
+        tensile_count.append(count)
+
+    i_rows = np.where(flip, row1, row2)
+    j_rows = np.where(flip, row2, row1)
+    wall = ~(sphere1 & sphere2)
+    wall_rows = np.where(flip, row2, row1)
+    ids_i = bodies.ids[i_rows]
+    ids_j = bodies.ids[j_rows].copy()
+    # the wall of each boundary body, named by its inward normal (from the wall into the pack)
+    inward = np.where(flip[:, None], -n, n)
+    for body_row in np.unique(wall_rows[wall]):
+        body = int(bodies.ids[body_row])
+        mask = wall & (wall_rows == body_row)
+        if body in walls:
+            wid = walls[body]
+        else:
+            mean = np.nanmean(inward[mask], axis=0) if np.isfinite(inward[mask]).any() else np.full(3, np.nan)
+            wid = wall_from_normal(mean)
+        ids_j[mask] = wid
+    xi = bodies.positions[i_rows]
+    branch = bodies.positions[j_rows] - xi
+    shift = table.get("shift")
+    if shift is not None:  # a periodic pair: id2 seen from id1 across the cell, x2 + hSize . cellDist
+        branch[~wall] -= np.asarray(shift, dtype=np.float64)[~wall]
+    cp = table.get("cp")
+    depth = table.get("depth")
+    if wall.any():
+        if cp is not None:
+            lever = np.asarray(cp, dtype=np.float64)[wall] - xi[wall]
+        else:
+            overlap = np.zeros(int(wall.sum())) if depth is None else np.asarray(depth, dtype=np.float64)[wall]
+            lever = -(bodies.radius[i_rows][wall] - overlap / 2)[:, None] * inward[wall]
+        branch[wall] = lever
+    snap = {"normal_force": normal, "particle_i": ids_i[keep], "particle_j": ids_j[keep],
+            "branch_x": branch[keep, 0], "branch_y": branch[keep, 1], "branch_z": branch[keep, 2]}
+    if tangential is not None:
+        snap["tangential_force"] = tangential[keep]
+    if fn is not None and fs is not None:
+        force = np.where(flip[:, None], -1.0, 1.0) * (fn + np.asarray(fs, dtype=np.float64))
+        if tensile == "clip" and count:  # a clipped contact carries no normal force
+            negative = signed < 0
+            force[negative] -= np.where(flip[negative, None], -1.0, 1.0) * fn[negative]
+        snap.update(force_x=force[keep, 0], force_y=force[keep, 1], force_z=force[keep, 2])
+    if cp is not None:
+        cp = np.asarray(cp, dtype=np.float64)
+        snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])
+    if depth is not None:
+        snap["overlap"] = np.asarray(depth, dtype=np.float64)[keep]
+    top = snap["particle_j"] == WALL_IDS["top"]
+    if top.any():
+        snap["applied_load"] = float(snap["normal_force"][top].sum())
+    return snap
