@@ -92,7 +92,8 @@ def open_source(
 
 
 def guess_source(path: str | os.PathLike) -> type[ForceSource]:
-    """The first source (by name) whose ``guess_can_open`` accepts ``path``."""
+    """The first source (by name) whose ``guess_can_open`` accepts ``path``; sources that look at the
+    content (their own ``guess_can_open``) come before those that match the extension alone."""
     sources, _ = _discover()
     matches = []
     for name in sorted(sources):
@@ -109,7 +110,13 @@ def guess_source(path: str | os.PathLike) -> type[ForceSource]:
             f"no source recognises this file; pass source= (available: {', '.join(sorted(sources))})",
             file=os.fspath(path),
         )
-    return matches[0]
+    # a source that recognised the file by its content (its own guess_can_open) wins over one that
+    # accepts any file of the extension (the default): a DEM-Engine contact CSV is not a generic table
+    return sorted(matches, key=_by_extension_only)[0]
+
+
+def _by_extension_only(cls: type[ForceSource]) -> bool:
+    return getattr(cls.guess_can_open, "__func__", None) is ForceSource.guess_can_open.__func__
 
 
 def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None, **options: Any) -> xr.Dataset:

@@ -1,0 +1,257 @@
+"""The ``deme`` source: DEM-Engine (DEME, Chrono's GPU DEM) contact CSVs and sphere files.
+
+``DEMSolver::WriteContactFile`` (``DEMDynamicThread::writeContactsAsCsv``)
+writes one comma-separated header line, no spaces, with the groups its
+``SetContactOutputContent`` flags ask for, in this fixed order::
+
+    contact_type[,A,B][,geoA,geoB][,f_x,f_y,f_z][,X,Y,Z][,n_x,n_y,n_z][,torque_x,torque_y,torque_z][,<wildcards>]
+
+(the default: ``contact_type,A,B,geoA,geoB,f_x,f_y,f_z,X,Y,Z`` and the
+contact wildcards of the model, in alphabetical order).  ``contact_type`` is
+``SS`` (sphere-sphere), ``SM`` (sphere-mesh) or ``SA`` (sphere-analytical
+object: plane, plate, cylinder...); ``geoA`` is a sphere, ``geoB`` a sphere,
+a triangle or an analytical entity; ``A``/``B`` are their owners.  ``f`` is
+the contact force **on A** (B gets -f), ``X,Y,Z`` the contact point and
+``n`` = normalize(contact point - centre of A), A's outward normal.
+
+In the dataset ``particle_i`` is geoA (the sphere: row geoA of the sphere
+file; the owner ``A`` where the file has no geometry ids), ``particle_j``
+geoB for a sphere, or the wall of an ``SA``/``SM`` entity named by its
+inward normal (-n, the mean over its contacts: +z bottom, -z top, +x left,
+-x right, +y front, -y back, else "other").  The force on ``particle_i`` is
+``f``; the normal force ``-f.n`` (compression positive), the tangential force
+``|f - (f.n) n|``; the branch vector ``x_B - x_A`` for a pair, the contact
+point minus ``x_A`` for a wall; the overlap of a pair ``r_A + r_B - |x_B - x_A|``.
+Without ``n`` columns the normal comes from the positions (``spheres=``):
+the contact point minus the centre of A.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from granstat.dataset import WALL_IDS
+from granstat.errors import InputError
+from granstat.sources import ForceSource
+from granstat.sources.contacts import apply_tensile, check_tensile, wall_from_normal
+from granstat.sources.series import file_token, series_dataset
+from granstat.sources.tables import read_table
+from granstat_chrono.files import (UNITS, body_ids, check_units, expand, first_line_starts, header_of, read_spheres,
+                                   step_of)
+
+__all__ = ["DemeSource", "CONTACT_TYPES", "read_contacts"]
+
+#: DEM-Engine's contact types: sphere-sphere, sphere-mesh, sphere-analytical.
+CONTACT_TYPES = ("SS", "SM", "SA")
+_NUMERIC = ("A", "B", "geoA", "geoB", "f_x", "f_y", "f_z", "X", "Y", "Z", "n_x", "n_y", "n_z")
+
+
+def read_contacts(path: str) -> dict[str, np.ndarray]:
+    """The columns of a DEM-Engine contact CSV (every column of its header; ``contact_type`` as text)."""
+    names = header_of(path)
+    if names[0] != "contact_type":
+        raise InputError(f"a DEM-Engine contact file starts with the column contact_type; its header is "
+                         f"{','.join(names)}", file=path, line=1)
+    for group in (("f_x", "f_y", "f_z"),):
+        if not all(name in names for name in group):
+            raise InputError("the file has no contact forces f_x,f_y,f_z (SetContactOutputContent must include "
+                             "FORCE)", file=path, line=1)
+    if not (("geoA" in names and "geoB" in names) or ("A" in names and "B" in names)):
+        raise InputError("the file names no bodies: it needs geoA,geoB (GEO_ID) or A,B (OWNER)", file=path, line=1)
+    if len(set(names)) != len(names):
+        raise InputError(f"a column appears twice in the header {','.join(names)}", file=path, line=1)
+    text = [name for name in names if name not in _NUMERIC]
+    table = read_table(path, names, delimiter=",", skip_lines=1, text_columns=text)
+    kinds = table["contact_type"].astype(str)
+    bad = ~np.isin(kinds, CONTACT_TYPES)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError(f"unknown contact_type {str(kinds[k])!r} (DEM-Engine writes SS, SM, SA)", file=path, line=k + 2,
+                         column="contact_type")
+    table["contact_type"] = kinds
+    return table
+
+
+def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, walls: dict) -> dict:
+    """One snapshot of a DEM-Engine contact file (see the module docstring), in SI units."""
+    length, force_unit = UNITS[units]
+    table = read_contacts(path)
+    m = table["contact_type"].size
+    lines = np.arange(m) + 2
+    geo = "geoA" in table
+    id_a = body_ids(path, table["geoA" if geo else "A"], "geoA" if geo else "A")
+    id_b = body_ids(path, table["geoB" if geo else "B"], "geoB" if geo else "B")
+    pair = table["contact_type"] == "SS"
+    f = np.column_stack([table["f_x"], table["f_y"], table["f_z"]]) * force_unit
+    cp = (np.column_stack([table["X"], table["Y"], table["Z"]]) * length
+          if all(c in table for c in "XYZ") else None)
+    xyz = None
+    if spheres is not None:
+        n_spheres = spheres["radius"].size
+        for ids, name, mask in ((id_a, "geoA", np.ones(m, bool)), (id_b, "geoB", pair)):
+            outside = mask & (ids >= n_spheres)
+            if outside.any():
+                k = int(np.flatnonzero(outside)[0])
+                raise InputError(f"sphere {int(ids[k])} is not in the sphere file ({n_spheres} spheres)", file=path,
+                                 line=int(lines[k]), column=name if geo else name[-1])
+        xyz = np.column_stack([spheres["x"], spheres["y"], spheres["z"]])
+    if all(f"n_{a}" in table for a in "xyz"):
+        n = np.column_stack([table[f"n_{a}"] for a in "xyz"])
+    elif xyz is not None and cp is not None:
+        n = cp - xyz[id_a]
+        n /= np.linalg.norm(n, axis=1)[:, None]
+    elif xyz is not None and not (~pair).any():
+        n = xyz[id_b] - xyz[id_a]
+        n /= np.linalg.norm(n, axis=1)[:, None]
+    else:
+        raise InputError("the normal direction is unknown: the file has no n_x,n_y,n_z (SetContactOutputContent "
+                         "NORMAL) and no sphere file was given (spheres=)", file=path, parameter="spheres")
+    fn_signed = -np.einsum("ij,ij->i", f, n)
+    keep, normal, _ = apply_tensile(fn_signed, tensile, file=path, lines=lines)
+    tangential_vector = f + fn_signed[:, None] * n
+    force = f.copy()
+    if tensile == "clip":
+        negative = fn_signed < 0
+        force[negative] += fn_signed[negative, None] * n[negative]  # no normal force left: the tangential part
+    particle_j = id_b.copy()
+    inward = -n
+    for kind in ("SA", "SM"):
+        rows = table["contact_type"] == kind
+        for entity in np.unique(id_b[rows]):
+            mask = rows & (id_b == entity)
+            key = (kind, int(entity))
+            particle_j[mask] = walls.get(key, wall_from_normal(inward[mask].mean(axis=0)))
+    snap = {"normal_force": normal, "tangential_force": np.linalg.norm(tangential_vector, axis=1)[keep],
+            "particle_i": id_a[keep], "particle_j": particle_j[keep],
+            "force_x": force[keep, 0], "force_y": force[keep, 1], "force_z": force[keep, 2]}
+    if cp is not None:
+        snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])
+    if xyz is not None:
+        xa = xyz[id_a]
+        branch = np.where(pair[:, None], xyz[np.where(pair, id_b, 0)] - xa, np.nan)
+        if cp is not None:
+            branch[~pair] = cp[~pair] - xa[~pair]
+        if not np.isnan(branch).any():
+            snap.update(branch_x=branch[keep, 0], branch_y=branch[keep, 1], branch_z=branch[keep, 2])
+        r = spheres["radius"]
+        overlap = np.where(pair, r[id_a] + r[np.where(pair, id_b, 0)] - np.linalg.norm(xyz[np.where(pair, id_b, 0)] - xa,
+                                                                                      axis=1), np.nan)
+        snap["overlap"] = overlap[keep]
+    top = snap["particle_j"] == WALL_IDS["top"]
+    if top.any():
+        snap["applied_load"] = float(snap["normal_force"][top].sum())
+    step = step_of(path)
+    if step is not None:
+        snap["timestep"] = step
+    return snap
+
+
+def parse_walls(value) -> dict:
+    """The ``walls`` option: ``"SA:0=bottom SA:1=top"`` or ``{("SA", 0): "bottom"}`` -> {(type, id): wall id}."""
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        pairs = [item.split("=", 1) for item in value.split()]
+        if any(len(p) != 2 or ":" not in p[0] for p in pairs):
+            raise InputError("walls is 'SA:ID=NAME ...', e.g. 'SA:0=bottom SM:12=other'", parameter="walls")
+        value = {tuple(k.split(":", 1)): v for k, v in pairs}
+    out = {}
+    for key, name in dict(value).items():
+        kind, entity = (key.split(":", 1) if isinstance(key, str) else key)
+        if kind not in ("SA", "SM") or str(entity).strip().lstrip("-").isdigit() is False:
+            raise InputError(f"walls: {key!r} is not 'SA:ID' or 'SM:ID'", parameter="walls")
+        if str(name).lower() not in WALL_IDS:
+            raise InputError(f"walls: unknown wall {name!r}; names: {', '.join(WALL_IDS)}", parameter="walls")
+        out[(kind, int(entity))] = WALL_IDS[str(name).lower()]
+    return out
+
+
+class DemeSource(ForceSource):
+    """DEM-Engine contact CSVs (see the module docstring).
+
+    Options
+    -------
+    spheres : str, optional
+        The ``WriteSphereFile`` CSV of the same frame (``X,Y,Z,r``...), or a
+        ``*`` pattern with one per contact file: positions, radii, branch
+        vectors, overlaps.
+    units : {"si", "cgs"}
+        The units of the files (default si, as DEM-Engine's demos).
+    walls : dict or str, optional
+        ``"SA:0=bottom"``: the wall of an analytical (``SA``) or mesh (``SM``)
+        entity; default named by its normal.
+    tensile : {"clip", "drop", "raise"}
+        Contacts with an attractive normal force (cohesive models).
+    chunks : {None, "snapshot"}
+        A lazy dataset, one dask chunk per file of a series.
+    """
+
+    name = "deme"
+    description = "DEM-Engine (DEME) contact CSV files (WriteContactFile) with their sphere files"
+    url = "https://github.com/projectchrono/DEM-Engine"
+    file_extensions = (".csv",)
+    file_options = ("spheres",)
+    option_help = {"spheres": "the WriteSphereFile CSV of the same frame (positions and radii)",
+                   "units": "units of the files: si (default) or cgs"}
+
+    def __init__(self, path=None, *, spheres: str | None = None, units: str = "si", walls=None,
+                 tensile: str = "clip", chunks: str | None = None) -> None:
+        check_units(units, required=True)
+        if chunks not in (None, "snapshot"):
+            raise InputError(f"chunks must be None or 'snapshot', got {chunks!r}", parameter="chunks")
+        super().__init__(path, spheres=spheres, units=units, walls=walls, tensile=check_tensile(tensile),
+                         chunks=chunks)
+        self._walls = parse_walls(walls)
+        files = expand(self.path)
+        if spheres is None:
+            sphere_files = [None] * len(files)
+        else:
+            sphere_files = expand(os.fspath(spheres), parameter="spheres")
+            if len(sphere_files) == 1:
+                sphere_files = sphere_files * len(files)
+            elif len(sphere_files) != len(files):
+                raise InputError(f"{len(sphere_files)} sphere files for {len(files)} contact files",
+                                 parameter="spheres")
+        self._frames = list(zip(files, sphere_files))
+
+    @classmethod
+    def guess_can_open(cls, path) -> bool:
+        return first_line_starts(path, "contact_type,")
+
+    def _spheres(self, path):
+        return None if path is None else read_spheres(path, length=UNITS[self.options["units"]][0])
+
+    def _read_one(self, frame):
+        path, spheres = frame
+        return deme_snapshot(path, self._spheres(spheres), units=self.options["units"],
+                             tensile=self.options["tensile"], walls=self._walls)
+
+    def _read(self):
+        return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
+                              particles=particles_of(self._frames, self._spheres),
+                              attrs={"deme_force_convention": "f is the force on A (particle_i = geoA)"},
+                              lazy=self.options["chunks"] == "snapshot",
+                              token=file_token([f for pair in self._frames for f in pair if f]))
+
+
+def particles_of(frames, read) -> dict | None:
+    """Radii of the first sphere file, positions of each (snapshot, particle); None without sphere files."""
+    if frames[0][1] is None:
+        return None
+    first = read(frames[0][1])
+    out = {"particle_id": first["particle_id"], "radius": first["radius"]}
+    if len(frames) == 1:
+        out.update(x=first["x"], y=first["y"], z=first["z"])
+        return out
+    stacks = {a: [] for a in "xyz"}
+    for _, path in frames:
+        spheres = first if path == frames[0][1] else read(path)
+        if spheres["radius"].size != first["radius"].size:
+            raise InputError(f"{spheres['radius'].size} spheres here, {first['radius'].size} in the first file",
+                             file=path)
+        for a in "xyz":
+            stacks[a].append(spheres[a])
+    out.update({a: np.vstack(stacks[a]) for a in "xyz"})
+    return out
