@@ -38,18 +38,24 @@ def _is_number(text: str) -> bool:
 
 
 def locate_bad_cell(path: str, names: Sequence[str], *, delimiter: str | None, comment: str | None,
-                    skip_lines: int, text_columns: Sequence[str] = ()) -> InputError:
+                    skip_lines: int, text_columns: Sequence[str] = (), text: str | None = None,
+                    first_line: int = 1) -> InputError:
     """The :class:`InputError` for the first row of ``path`` that is not a row of ``names`` numbers.
 
     ``skip_lines`` lines (the header) are passed over; blank lines and lines
     starting with ``comment`` too.  Columns named in ``text_columns`` may hold
-    any text.  Returns the error (the caller raises it); when every row is
-    good, an error saying the table could not be parsed, naming the file.
+    any text.  ``text`` (a part of the file whose first line is line
+    ``first_line``) is scanned instead of the whole file.  Returns the error
+    (the caller raises it); when every row is good, an error saying the table
+    could not be parsed, naming the file.
     """
     text_set = set(text_columns)
-    with reading(path) as where, open(path, encoding="utf-8", newline="") as handle:
-        for where.line, raw in enumerate(handle, start=1):
-            if where.line <= skip_lines:
+    with reading(path) as where:
+        if text is None:
+            with open(path, encoding="utf-8", newline="") as handle:
+                text = handle.read()
+        for where.line, raw in enumerate(text.splitlines(keepends=True), start=first_line):
+            if where.line < first_line + skip_lines:
                 continue
             line = raw.rstrip("\r\n")
             if not line.strip() or (comment and line.lstrip().startswith(comment)):
@@ -68,8 +74,8 @@ def locate_bad_cell(path: str, names: Sequence[str], *, delimiter: str | None, c
 
 
 def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str | None = ",",
-               comment: str | None = None, skip_lines: int = 0,
-               text_columns: Sequence[str] = ()) -> dict[str, np.ndarray]:
+               comment: str | None = None, skip_lines: int = 0, text_columns: Sequence[str] = (),
+               span: tuple[int, int, int] | None = None) -> dict[str, np.ndarray]:
     """Read a numeric text table into one array per column (float64; text columns as str arrays).
 
     Parameters
@@ -87,6 +93,10 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
         Lines at the top that are not rows (the header).
     text_columns : sequence of str
         Columns that hold text, not numbers.
+    span : (int, int, int), optional
+        ``(first byte, end byte, line number of the first byte)``: read only
+        that part of the file (one frame of a long file), its errors naming
+        the lines of the whole file.
 
     Returns
     -------
@@ -106,9 +116,15 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
     names = list(names)
     text_set = set(text_columns)
     dtype = {name: (object if name in text_set else np.float64) for name in names}
+    first_line = 1
     with reading(path) as _:
         with open(path, "rb") as handle:
-            data = handle.read()
+            if span is None:
+                data = handle.read()
+            else:
+                handle.seek(span[0])
+                data = handle.read(span[1] - span[0])
+                first_line = span[2]
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
@@ -126,7 +142,7 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
         return {name: np.zeros(0, dtype=object if name in text_set else np.float64) for name in names}
     except (ValueError, pd.errors.ParserError):
         raise locate_bad_cell(path, names, delimiter=delimiter, comment=comment, skip_lines=skip_lines,
-                              text_columns=text_columns) from None
+                              text_columns=text_columns, text=text, first_line=first_line) from None
     columns = {name: frame[name].to_numpy() for name in names}
     holes = np.zeros(len(frame), dtype=bool)
     for name in names:
@@ -135,7 +151,7 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
         # a short row (pandas fills it with NaN) or a last line without its end; a NaN the file
         # wrote itself ("nan") is a number, and then the scan finds nothing wrong
         error = locate_bad_cell(path, names, delimiter=delimiter, comment=comment, skip_lines=skip_lines,
-                                text_columns=text_columns)
+                                text_columns=text_columns, text=text, first_line=first_line)
         if error.line is not None:
             raise error
     return columns

@@ -1,0 +1,117 @@
+"""One frame of PeGS2 contact forces as a snapshot of the canonical (2D) dataset.
+
+Each adjacency row ``frame, id1, id2, Ft, Fn`` is diskSolve's fit of the
+fringe pattern of disc ``id1`` at its contact with ``id2`` (-1: the
+boundary): ``Fn = f cos(alpha)``, ``Ft = f sin(alpha)``, in newtons.  A
+contact between two discs is usually fitted twice, once on each disc: the
+rows (i, j) and (j, i) are two **independent measurements**, not an
+equal-and-opposite pair.  ``pairs`` says what the dataset holds:
+
+* ``"both"`` (default): every row is a contact (``particle_i`` the fitted
+  disc), the two fits of a pair as two entries; ``fit_disagreement`` (N) is
+  this fit's ``Fn`` minus the other fit's (NaN for a wall or a pair fitted
+  once).  P(f) then weighs every measurement; the network statistics count
+  a pair fitted twice twice (use ``"mean"`` for them);
+* ``"mean"``: one contact per pair, the mean of its fits (``Fn`` and
+  ``|Ft|``), ``fit_disagreement`` = ``|Fn_ij - Fn_ji|`` and ``fit_count``
+  (1 or 2) per contact.
+
+A negative fitted ``Fn`` (PeGS2 keeps fits with ``fmin < |f| < fmax``) goes
+through the ``tensile`` policy first, fit by fit.  Positions come from the
+centres in pixels, image y pointing down: ``x = x_px s``, ``y = -y_px s``
+with ``s`` the metres per pixel, so y points up.  A boundary row becomes the
+wall of the disc's ``edge`` flag: -1 left, 1 right, 2 bottom (the image's
+bottom rows), -2 top, 0 "other"; its branch vector is the radius towards that
+wall (NaN for "other").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from granstat.dataset import WALL_IDS
+from granstat.errors import InputError
+from granstat.sources.contacts import apply_tensile
+
+__all__ = ["PAIRS_CHOICES", "EDGE_WALLS", "frame_snapshot", "frame_particles"]
+
+PAIRS_CHOICES = ("both", "mean")
+#: PeGS2 edge flag -> (wall id, outward direction (x, y) with y up)
+EDGE_WALLS = {-1: (WALL_IDS["left"], (-1.0, 0.0)), 1: (WALL_IDS["right"], (1.0, 0.0)),
+              2: (WALL_IDS["bottom"], (0.0, -1.0)), -2: (WALL_IDS["top"], (0.0, 1.0)),
+              0: (WALL_IDS["other"], (np.nan, np.nan))}
+_DISAGREEMENT = {"units": "N", "long_name": "normal force of this fit minus that of the other disc's fit of the pair"}
+_DISAGREEMENT_MEAN = {"units": "N", "long_name": "absolute difference of the two fits' normal forces of the pair"}
+_FIT_COUNT = {"units": "1", "long_name": "number of PeGS2 fits averaged into the contact (1 or 2)"}
+
+
+def frame_particles(positions: dict, scale: float) -> dict:
+    """Ids, x, y (m, y up) and radius (m) of one frame's discs, sorted by id."""
+    order = np.argsort(positions["id"], kind="stable")
+    ids = positions["id"][order]
+    if np.any(np.diff(ids) == 0):
+        k = int(np.flatnonzero(np.diff(ids) == 0)[0])
+        raise InputError(f"particle {int(ids[k])} has two centres", line=int(positions["line"][order][k + 1]),
+                         column="id")
+    return {"particle_id": ids, "x": positions["x"][order] * scale, "y": -positions["y"][order] * scale,
+            "radius": positions["r"][order] * scale, "edge": positions["edge"][order]}
+
+
+def _rows_of(ids: np.ndarray, wanted: np.ndarray, *, file, lines, column, frame, where) -> np.ndarray:
+    rows = np.searchsorted(ids, wanted)
+    rows = np.minimum(rows, ids.size - 1)
+    bad = ids[rows] != wanted
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError(f"particle {int(wanted[k])} of frame {frame} has no centre in {where}", file=file,
+                         line=int(lines[k]), column=column)
+    return rows
+
+
+def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, file: str, frame: int,
+                   where: str) -> dict:
+    """The snapshot of one frame's adjacency ``rows`` with the frame's ``particles`` (see the module docstring)."""
+    keep, fn, _ = apply_tensile(rows["Fn"], tensile, file=file, lines=rows["line"])
+    id1, id2 = rows["id1"][keep], rows["id2"][keep]
+    ft = np.abs(rows["Ft"][keep])
+    lines = rows["line"][keep]
+    ids = particles["particle_id"]
+    r1 = _rows_of(ids, id1, file=file, lines=lines, column="id1", frame=frame, where=where)
+    wall = id2 == -1
+    r2 = np.zeros_like(r1)
+    r2[~wall] = _rows_of(ids, id2[~wall], file=file, lines=lines[~wall], column="id2", frame=frame, where=where)
+    xy = np.column_stack([particles["x"], particles["y"]])
+    edge = particles["edge"][r1]
+    unknown = wall & ~np.isin(edge, list(EDGE_WALLS))
+    if unknown.any():
+        k = int(np.flatnonzero(unknown)[0])
+        raise InputError(f"particle {int(id1[k])} has edge flag {int(edge[k])} (PeGS2 writes -2, -1, 0, 1, 2)",
+                         file=file, line=int(lines[k]), column="id2")
+    wall_id = np.array([EDGE_WALLS.get(int(e), EDGE_WALLS[0])[0] for e in edge], dtype=np.int64)
+    outward = np.array([EDGE_WALLS.get(int(e), EDGE_WALLS[0])[1] for e in edge], dtype=np.float64).reshape(-1, 2)
+    branch = xy[r2] - xy[r1]
+    branch[wall] = particles["radius"][r1][wall, None] * outward[wall]
+    particle_j = np.where(wall, wall_id, id2)
+    # the other fit of each pair: row of (id2, id1)
+    key = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(id1, id2)) if b != -1}
+    partner = np.array([key.get((int(b), int(a)), -1) if b != -1 else -1 for a, b in zip(id1, id2)], dtype=np.int64)
+    if pairs == "both":
+        disagreement = np.where(partner >= 0, fn - fn[np.maximum(partner, 0)], np.nan)
+        return {"normal_force": fn, "tangential_force": ft, "particle_i": id1, "particle_j": particle_j,
+                "branch_x": branch[:, 0], "branch_y": branch[:, 1], "branch_z": np.zeros(id1.size),
+                "fit_disagreement": (disagreement, _DISAGREEMENT),
+                "timestep": frame}
+    first = (partner < 0) | (np.arange(id1.size) < partner)  # each pair once: its first row
+    other = np.maximum(partner, 0)
+    two = partner >= 0
+    mean_fn = np.where(two, (fn + fn[other]) / 2, fn)
+    mean_ft = np.where(two, (ft + ft[other]) / 2, ft)
+    gap = np.where(two, np.abs(fn - fn[other]), np.nan)
+    low = np.where(wall, id1, np.minimum(id1, id2))
+    swap = ~wall & (id1 > id2)
+    return {"normal_force": mean_fn[first], "tangential_force": mean_ft[first], "particle_i": low[first],
+            "particle_j": np.where(wall, wall_id, np.maximum(id1, id2))[first],
+            "branch_x": np.where(swap, -branch[:, 0], branch[:, 0])[first],
+            "branch_y": np.where(swap, -branch[:, 1], branch[:, 1])[first], "branch_z": np.zeros(int(first.sum())),
+            "fit_disagreement": (gap[first], _DISAGREEMENT_MEAN),
+            "fit_count": (np.where(two, 2, 1)[first].astype(np.float64), _FIT_COUNT), "timestep": frame}
