@@ -125,33 +125,41 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
                 handle.seek(span[0])
                 data = handle.read(span[1] - span[0])
                 first_line = span[2]
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        with reading(path):
-            raise error
     if delimiter is None:
         options = {"sep": r"\s+"}
     else:
         options = {"sep": delimiter, "skipinitialspace": True}
     try:
-        frame = pd.read_csv(io.StringIO(text), header=None, names=names, dtype=dtype, skiprows=skip_lines,
+        frame = pd.read_csv(io.BytesIO(data), header=None, names=names, dtype=dtype, skiprows=skip_lines,
                             comment=comment, skip_blank_lines=True, engine="c", na_filter=bool(text_set),
-                            index_col=False, **options)
+                            index_col=False, encoding="utf-8", **options)
     except pd.errors.EmptyDataError:
         return {name: np.zeros(0, dtype=object if name in text_set else np.float64) for name in names}
+    except UnicodeDecodeError as error:
+        with reading(path):
+            raise error
     except (ValueError, pd.errors.ParserError):
-        raise locate_bad_cell(path, names, delimiter=delimiter, comment=comment, skip_lines=skip_lines,
-                              text_columns=text_columns, text=text, first_line=first_line) from None
+        raise _bad_cell(path, data, names, delimiter, comment, skip_lines, text_columns, first_line) from None
     columns = {name: frame[name].to_numpy() for name in names}
-    holes = np.zeros(len(frame), dtype=bool)
-    for name in names:
+    numeric = [name for name in names if name not in text_set]
+    holes = np.isnan(frame[numeric].to_numpy(dtype=np.float64)).any(axis=1) if numeric else np.zeros(len(frame), bool)
+    for name in text_set:
         holes |= pd.isna(frame[name]).to_numpy()
-    if holes.any() or (len(frame) and not text.endswith(("\n", "\r"))):
+    if holes.any() or (len(frame) and not data.endswith((b"\n", b"\r"))):
         # a short row (pandas fills it with NaN) or a last line without its end; a NaN the file
         # wrote itself ("nan") is a number, and then the scan finds nothing wrong
-        error = locate_bad_cell(path, names, delimiter=delimiter, comment=comment, skip_lines=skip_lines,
-                                text_columns=text_columns, text=text, first_line=first_line)
+        error = _bad_cell(path, data, names, delimiter, comment, skip_lines, text_columns, first_line)
         if error.line is not None:
             raise error
     return columns
+
+
+def _bad_cell(path, data: bytes, names, delimiter, comment, skip_lines, text_columns, first_line) -> InputError:
+    """The error of the first bad row of ``data`` (the bytes read, starting at line ``first_line``)."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        with reading(path):
+            raise error
+    return locate_bad_cell(path, names, delimiter=delimiter, comment=comment, skip_lines=skip_lines,
+                           text_columns=text_columns, text=text, first_line=first_line)

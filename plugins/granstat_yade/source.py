@@ -112,6 +112,9 @@ class YadeSource(ForceSource):
         return False
 
     def _read_one(self, frame):
+        first = self.__dict__.pop("_first", None)
+        if first is not None and first[0] == frame:  # the snapshot _read has just read for the bodies
+            return first[1]
         path, particles = frame
         snap, _ = read_snapshot(path, particles, first_id=self.options["first_id"], tensile=self.options["tensile"],
                                 walls=self._walls, tensile_count=self.tensile_counts)
@@ -119,9 +122,12 @@ class YadeSource(ForceSource):
 
     def _read(self):
         path, particles = self._frames[0]
-        _, bodies = read_snapshot(path, particles, first_id=self.options["first_id"], tensile=self.options["tensile"],
-                                  walls=self._walls)
         lazy = self.options["chunks"] == "snapshot"
+        snap, bodies = read_snapshot(path, particles, first_id=self.options["first_id"],
+                                     tensile=self.options["tensile"], walls=self._walls,
+                                     tensile_count=self.tensile_counts)
+        if not lazy:
+            self._first = (self._frames[0], snap)
         attrs = {"yade_force_convention": "YADE's i.phys forces are on id2; particle_i is id2 (or id1 when id2 is a "
                                           "boundary, the force then reversed)"}
         return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
