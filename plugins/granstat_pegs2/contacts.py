@@ -68,6 +68,17 @@ def _rows_of(ids: np.ndarray, wanted: np.ndarray, *, file, lines, column, frame,
     return rows
 
 
+def _partners(id1: np.ndarray, id2: np.ndarray) -> np.ndarray:
+    """For each row (i, j) the row of (j, i), or -1 (a wall, or a pair fitted once)."""
+    span = int(max(id1.max(initial=0), id2.max(initial=0))) + 2
+    code = id1 * span + id2
+    reverse = id2 * span + id1
+    order = np.argsort(code, kind="stable")
+    at = np.minimum(np.searchsorted(code[order], reverse), max(code.size - 1, 0))
+    found = (code.size > 0) & (code[order][at] == reverse) & (id2 != -1) if code.size else np.zeros(0, bool)
+    return np.where(found, order[at], -1) if code.size else np.zeros(0, dtype=np.int64)
+
+
 def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, file: str, frame: int,
                    where: str) -> dict:
     """The snapshot of one frame's adjacency ``rows`` with the frame's ``particles`` (see the module docstring)."""
@@ -93,8 +104,7 @@ def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, fil
     branch[wall] = particles["radius"][r1][wall, None] * outward[wall]
     particle_j = np.where(wall, wall_id, id2)
     # the other fit of each pair: row of (id2, id1)
-    key = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(id1, id2)) if b != -1}
-    partner = np.array([key.get((int(b), int(a)), -1) if b != -1 else -1 for a, b in zip(id1, id2)], dtype=np.int64)
+    partner = _partners(id1, id2)
     if pairs == "both":
         disagreement = np.where(partner >= 0, fn - fn[np.maximum(partner, 0)], np.nan)
         return {"normal_force": fn, "tangential_force": ft, "particle_i": id1, "particle_j": particle_j,

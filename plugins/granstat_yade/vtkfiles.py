@@ -146,6 +146,9 @@ def read_vtk(path: str) -> VtkContents:
     return contents
 
 
+_NUMBER_START = (b"-", b"+", b".", b"0", b"1", b"2", b"3", b"4", b"5", b"6", b"7", b"8", b"9")
+
+
 def _check_legacy_complete(path: str, contents: VtkContents) -> None:
     """Refuse a legacy ASCII file with fewer numbers than its arrays declare.
 
@@ -162,13 +165,12 @@ def _check_legacy_complete(path: str, contents: VtkContents) -> None:
     expected += sum(v.size for v in contents.cell_data.values())
     if contents.lines is not None:
         expected += contents.lines.size + contents.lines.shape[0]  # "2 a b" per line
-    found = 0
-    last_line = 0
     with open(path, "rb") as handle:
-        for number, raw in enumerate(handle, start=1):
-            if number > 4 and raw[:1] in b"-+.0123456789" and raw.strip():
-                found += len(raw.split())
-                last_line = number
+        data = handle.read()
+    lines = data.split(b"\n")[4:]  # the data lines: those that start like a number
+    numbers = [line for line in lines if line[:1] in _NUMBER_START and line.strip()]
+    found = sum(len(line.split()) for line in numbers)
+    last_line = 4 + max((k for k, line in enumerate(lines, start=1) if line.strip()), default=0)
     if found < expected:
         raise InputError(f"the file holds {found} numbers where its header declares {expected}: a file cut short",
                          file=path, line=last_line + 1)

@@ -1,0 +1,252 @@
+"""Contact rows per second of the engine readers (yade, deme, chrono, pegs2), against the LAMMPS reader.
+
+For each reader a synthetic file of about ``--mb`` megabytes is written in /tmp
+(never in the repository), in the engine's own layout and number format:
+
+* ``yade``: the ``O.interactions`` text (15 columns, Python ``repr``: 17
+  significant digits) with its bodies table;
+* ``yade-vtk``: ``export.VTKExporter.exportInteractions`` legacy VTK
+  (``%g``), with its spheres file (read through the ``vtk`` package);
+* ``deme``: ``writeContactsAsCsv`` with the default columns
+  (``contact_type,A,B,geoA,geoB,f_x,f_y,f_z,X,Y,Z`` + 4 wildcards, ``%g``)
+  with a ``WriteSphereFile`` CSV;
+* ``chrono``: ``WriteContactInfoFile`` (``bi, bj, n_mag, fx, fy, fz, mx, my,
+  mz``, ``%g``) with a ``WriteParticleFile`` CSV;
+* ``pegs2``: an ``Adjacency_list.txt`` (``writematrix``: 15 significant
+  digits) of 100 frames with ``particle_positions.txt``;
+
+and the baseline, a LAMMPS ``dump local`` file of the same size
+(``benchmarks/lammps_read.py``'s: 20 columns, ``%g``, 10 000 contacts a
+frame) read by ``gs.load(..., source="lammps", preset="lammps-granular")``.
+Each reading runs in its own fresh Python process, which reads the file once
+untimed (imports, entry points, numba's kernels, the page cache) and then
+once on the clock; the repetitions are interleaved; the median
+rows per second of each reader and its ratio to the LAMMPS reader's (the
+median of the per-repetition ratios) are printed, ``--json`` as one object.
+
+    python benchmarks/engines_read.py --mb 40 --repeat 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from lammps_read import HEADER, make_file as make_lammps  # noqa: E402
+
+N_PARTICLES = 20000
+
+
+def _pairs(rng, n):
+    i = rng.integers(0, N_PARTICLES, n)
+    j = (i + rng.integers(1, N_PARTICLES, n)) % N_PARTICLES
+    return i, j
+
+
+def _rows_for(target_mb: float, bytes_per_row: float) -> int:
+    return max(1000, int(target_mb * 1e6 / bytes_per_row))
+
+
+def make_yade(folder, target_mb, rng):
+    positions = rng.uniform(0, 0.1, (N_PARTICLES, 3))
+    body = "".join(f"{k + 5} Sphere {x!r} {y!r} {z!r} 0.0012 6e-06 0 0 0 0 0 0\n" for k, (x, y, z) in
+                   enumerate(positions.tolist()))
+    walls = "".join(f"{k} Wall 0.0 0.0 0.0 0.0 0.0 0 0 0 0 0 0\n" for k in range(5))
+    with open(os.path.join(folder, "b-bodies.txt"), "w") as h:
+        h.write("# bench\n# id shape x y z radius mass vx vy vz Fx Fy Fz\n" + walls + body)
+    n = _rows_for(target_mb, 300)
+    i, j = _pairs(rng, n)
+    a, b = np.minimum(i, j) + 5, np.maximum(i, j) + 5
+    normal = positions[b - 5] - positions[a - 5]
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    fn = normal * rng.gamma(2.0, 0.01, n)[:, None]
+    fs = rng.normal(scale=1e-3, size=(n, 3))
+    cp = (positions[a - 5] + positions[b - 5]) / 2
+    depth = rng.uniform(1e-8, 1e-6, n)
+    table = np.column_stack([fn, fs, cp, normal, depth])
+    path = os.path.join(folder, "b-interactions.txt")
+    with open(path, "w") as h:
+        h.write("# bench; iter 1 time 0.5\n# id1 id2 fn_x fn_y fn_z fs_x fs_y fs_z cp_x cp_y cp_z n_x n_y n_z "
+                "penetrationDepth\n")
+        for k in range(n):
+            h.write(f"{a[k]} {b[k]} " + " ".join(repr(float(v)) for v in table[k]) + "\n")
+    return path, {"source": "yade"}
+
+
+def make_yade_vtk(folder, target_mb, rng):
+    positions = rng.uniform(0, 0.1, (N_PARTICLES, 3))
+    with open(os.path.join(folder, "b-spheres-00000000.vtk"), "w") as h:
+        h.write(f"# vtk DataFile Version 3.0.\nbench\nASCII\n\nDATASET POLYDATA\nPOINTS {N_PARTICLES} double\n")
+        h.write("".join(f"{x:g} {y:g} {z:g}\n" for x, y, z in positions))
+        h.write(f"\nPOINT_DATA {N_PARTICLES}\nSCALARS radius double 1\nLOOKUP_TABLE default\n")
+        h.write("0.0012\n" * N_PARTICLES)
+        h.write("\nSCALARS id double 1\nLOOKUP_TABLE default\n" + "".join(f"{k}\n" for k in range(N_PARTICLES)))
+    n = _rows_for(target_mb, 190)
+    i, j = _pairs(rng, n)
+    normal = positions[j] - positions[i]
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    fn = normal * rng.gamma(2.0, 0.01, n)[:, None]
+    path = os.path.join(folder, "b-intrs-00000000.vtk")
+    with open(path, "w") as h:
+        h.write(f"# vtk DataFile Version 3.0.\nbench\nASCII\n\nDATASET POLYDATA\nPOINTS {2 * n} double\n")
+        ends = np.empty((2 * n, 3))
+        ends[0::2], ends[1::2] = positions[i], positions[j]
+        h.write("".join(f"{x:g} {y:g} {z:g}\n" for x, y, z in ends))
+        h.write(f"\nLINES {n} {3 * n}\n" + "".join(f"2 {2 * k} {2 * k + 1}\n" for k in range(n)))
+        h.write(f"\n\nCELL_DATA {n}\n\nVECTORS normalForce double\n" + "".join(f"{x:g} {y:g} {z:g}\n" for x, y, z in fn))
+        for name, values in (("id1", i), ("id2", j)):
+            h.write(f"\nSCALARS {name} double 1\nLOOKUP_TABLE default\n" + "".join(f"{v}\n" for v in values))
+    return path, {"source": "yade"}
+
+
+def make_deme(folder, target_mb, rng):
+    positions = rng.uniform(0, 0.1, (N_PARTICLES, 3))
+    spheres = os.path.join(folder, "spheres.csv")
+    with open(spheres, "w") as h:
+        h.write("X,Y,Z,r\n" + "".join(f"{x:g},{y:g},{z:g},0.0012\n" for x, y, z in positions))
+    n = _rows_for(target_mb, 110)
+    i, j = _pairs(rng, n)
+    normal = positions[j] - positions[i]
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    f = -normal * rng.gamma(2.0, 0.01, n)[:, None]
+    cp = (positions[i] + positions[j]) / 2
+    path = os.path.join(folder, "DEMdemo_contact_0001.csv")
+    with open(path, "w") as h:
+        h.write("contact_type,A,B,geoA,geoB,f_x,f_y,f_z,X,Y,Z,delta_tan_x,delta_tan_y,delta_tan_z,delta_time\n")
+        for k in range(n):
+            h.write(f"SS,{i[k]},{j[k]},{i[k]},{j[k]},{f[k, 0]:g},{f[k, 1]:g},{f[k, 2]:g},{cp[k, 0]:g},{cp[k, 1]:g},"
+                    f"{cp[k, 2]:g},0,0,0,0.125\n")
+    return path, {"source": "deme", "spheres": spheres}
+
+
+def make_chrono(folder, target_mb, rng):
+    positions = rng.uniform(0, 10, (N_PARTICLES, 3))
+    particles = os.path.join(folder, "step000001.csv")
+    with open(particles, "w") as h:
+        h.write("x,y,z,absv\n" + "".join(f"{x:g},{y:g},{z:g},0\n" for x, y, z in positions))
+    n = _rows_for(target_mb, 85)
+    i, j = _pairs(rng, n)
+    a, b = np.minimum(i, j), np.maximum(i, j)
+    values = np.column_stack([rng.gamma(2.0, 1000.0, n), rng.normal(scale=50, size=(n, 3)), np.zeros((n, 3))])
+    path = os.path.join(folder, "contact000001.csv")
+    with open(path, "w") as h:
+        h.write("bi, bj, n_mag, fx, fy, fz, mx, my, mz\n")
+        for k in range(n):
+            h.write(f"{a[k]}, {b[k]}, " + ", ".join(f"{v:g}" for v in values[k]) + "\n")
+    return path, {"source": "chrono", "units": "cgs", "particles": particles, "radius": 0.1}
+
+
+def make_pegs2(folder, target_mb, rng):
+    frames = 100
+    n = _rows_for(target_mb, 55) // frames
+    discs = 2000
+    with open(os.path.join(folder, "particle_positions.txt"), "w") as h:
+        for frame in range(1, frames + 1):
+            xy = rng.uniform(0, 4000, (discs, 2))
+            h.write("".join(f"{frame},{k + 1},{x:.15g},{y:.15g},51,0\n" for k, (x, y) in enumerate(xy)))
+    with open(os.path.join(folder, "contactDetect_params.txt"), "w") as h:
+        h.write("metersperpixel\t4.375e-05\t\n")
+    path = os.path.join(folder, "Adjacency_list.txt")
+    with open(path, "w") as h:
+        for frame in range(1, frames + 1):
+            i = rng.integers(1, discs + 1, n)
+            j = (i % discs) + 1
+            ft, fn = rng.normal(scale=0.002, size=n), rng.gamma(2.0, 0.01, n)
+            h.write("".join(f"{frame},{i[k]},{j[k]},{ft[k]:.15g},{fn[k]:.15g}\n" for k in range(n)))
+    return path, {"source": "pegs2"}
+
+
+MAKERS = {"yade": make_yade, "yade-vtk": make_yade_vtk, "deme": make_deme, "chrono": make_chrono,
+          "pegs2": make_pegs2}
+
+_RUNNER = textwrap.dedent(r"""
+    import json, os, sys, time, resource
+    import granstat as gs
+    kind, path, options = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
+    options.pop("header", None)
+    gs.load(path, **options)  # warm up: imports, entry points, numba kernels, the file in the page cache
+    def cpu_s():
+        usage = resource.getrusage(resource.RUSAGE_SELF)
+        return usage.ru_utime + usage.ru_stime
+    c0 = cpu_s()
+    t0 = time.perf_counter()
+    ds = gs.load(path, **options)
+    elapsed = time.perf_counter() - t0
+    print(json.dumps({"kind": kind, "seconds": elapsed, "cpu_seconds": cpu_s() - c0,
+                      "rows": int(ds.sizes["contact"]), "snapshots": int(ds.sizes["snapshot"])}))
+""")
+
+
+def run_one(kind: str, path: str, options: dict) -> dict:
+    out = subprocess.run([sys.executable, "-c", _RUNNER, kind, path, json.dumps(options)], capture_output=True,
+                         text=True, check=False, timeout=1800)
+    if out.returncode != 0:
+        raise RuntimeError(f"{kind} failed:\n{out.stderr[-3000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--mb", type=float, default=40.0, help="size of each synthetic file (MB)")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--readers", default=",".join(MAKERS), help="comma-separated: " + ", ".join(MAKERS))
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    readers = [r for r in args.readers.split(",") if r]
+    if "yade-vtk" in readers and importlib.util.find_spec("vtk") is None:
+        readers.remove("yade-vtk")
+    folder = tempfile.mkdtemp(prefix="granstat-engines-", dir="/tmp")
+    rng = np.random.default_rng(1)
+    try:
+        files = {}
+        for reader in readers:
+            sub = os.path.join(folder, reader)
+            os.mkdir(sub)
+            files[reader] = MAKERS[reader](sub, args.mb, rng)
+        lammps_path = os.path.join(folder, "contacts.dump")
+        make_lammps(lammps_path, args.mb, 10000)
+        files["lammps"] = (lammps_path, {"source": "lammps", "preset": "lammps-granular", "header": HEADER})
+        sizes = {k: os.path.getsize(p) / 1e6 for k, (p, _) in files.items()}
+        results = {k: [] for k in files}
+        for _ in range(args.repeat):
+            for kind, (path, options) in files.items():  # interleaved: the machine is shared and noisy
+                results[kind].append(run_one(kind, path, dict(options)))
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    summary = {"file_mb": sizes, "repeat": args.repeat, "readers": {}}
+    lammps = [r["rows"] / r["seconds"] for r in results["lammps"]]
+    lammps_cpu = [r["rows"] / r["cpu_seconds"] for r in results["lammps"]]
+    for kind, runs in results.items():
+        rates = [r["rows"] / r["seconds"] for r in runs]
+        cpu_rates = [r["rows"] / r["cpu_seconds"] for r in runs]
+        summary["readers"][kind] = {
+            "rows": runs[0]["rows"], "snapshots": runs[0]["snapshots"], "mb": sizes[kind],
+            "rows_per_second": statistics.median(rates), "rows_per_cpu_second": statistics.median(cpu_rates),
+            "mb_per_second": statistics.median([sizes[kind] / r["seconds"] for r in runs]),
+            "ratio_to_lammps": statistics.median([a / b for a, b in zip(rates, lammps)]),
+            "cpu_ratio_to_lammps": statistics.median([a / b for a, b in zip(cpu_rates, lammps_cpu)]),
+        }
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    print(f"{'reader':10} {'MB':>6} {'rows':>9} {'rows/s':>10} {'rows/CPU-s':>11} {'MB/s':>6} {'ratio':>6} "
+          f"{'CPU ratio':>9}")
+    for kind, s in summary["readers"].items():
+        print(f"{kind:10} {s['mb']:6.1f} {s['rows']:9d} {s['rows_per_second']:10.0f} {s['rows_per_cpu_second']:11.0f} "
+              f"{s['mb_per_second']:6.1f} {s['ratio_to_lammps']:6.2f} {s['cpu_ratio_to_lammps']:9.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
