@@ -46,6 +46,7 @@ from granstat.sources import ForceSource
 from ._table import FORCE_UNITS
 from .files import expand_paths
 from .metadata import parse_metadata_columns
+from .presets import preset_options
 from .runs import read_tables
 
 __all__ = ["CSVSource", "FORCE_UNITS"]
@@ -107,6 +108,9 @@ class CSVSource(ForceSource):
         Metadata columns beyond those found by name (``material``,
         ``container``, ``bead_diameter`` in m, ``bead_diameter_mm``):
         ``{"material": "Mat"}`` or ``"material=Mat,container=Cyl"``.
+    preset : str, optional
+        Column names of an engine's table export (:data:`granstat_csv.presets.PRESETS`:
+        ``"pfc"``); a column option given wins.
     """
 
     name = "csv"
@@ -138,7 +142,16 @@ class CSVSource(ForceSource):
         mark_units: str = "1",
         metadata=None,
         metadata_columns=None,
+        preset: str | None = None,
     ) -> None:
+        recipe = preset_options(preset)  # a column option given wins over the preset's
+        force_column = recipe.get("force_column") if force_column is None else force_column
+        tangential_column = recipe.get("tangential_column") if tangential_column is None else tangential_column
+        particle_i_column = recipe.get("particle_i_column") if particle_i_column is None else particle_i_column
+        particle_j_column = recipe.get("particle_j_column") if particle_j_column is None else particle_j_column
+        x_column = recipe.get("x_column") if x_column is None else x_column
+        y_column = recipe.get("y_column") if y_column is None else y_column
+        z_column = recipe.get("z_column") if z_column is None else z_column
         if units is not None and units not in FORCE_UNITS:
             raise InputError(
                 f"unknown force units {units!r}; use one of {', '.join(FORCE_UNITS)}", parameter="units"
@@ -204,6 +217,7 @@ class CSVSource(ForceSource):
             mark_units=mark_units,
             metadata=metadata,
             metadata_columns=metadata_columns or None,
+            preset=preset,
         )
         self.files = expand_paths(self.paths)
 
