@@ -23,8 +23,8 @@ __all__ = [
     "snapshot_offsets",
 ]
 
-#: Ids of the boundaries in ``particle_i`` / ``particle_j``.
-#: The walls are named by their inward normals: bottom +z (+y in 2D), top -z, left +x, right -x, front +y, back -y.
+#: Ids of the boundaries in ``particle_i`` / ``particle_j``: named by their outward normals (bottom -z
+#: or -y in 2D, top +z, left -x, right +x, front -y and back +y of a 3D box), -5 for any other boundary.
 WALL_IDS: dict[str, int] = {"bottom": -1, "top": -2, "left": -3, "right": -4, "other": -5, "front": -6, "back": -7}
 
 #: Per-contact variables (dimension ``contact``): name -> (dtype kind, units, long_name).

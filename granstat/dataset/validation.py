@@ -15,7 +15,13 @@ import json
 import numpy as np
 import xarray as xr
 
-from granstat.dataset.schema import CONTACT_VECTORS, PROVENANCE_ATTRIBUTES, REQUIRED_VARIABLES, WALL_IDS, snapshot_offsets
+from granstat.dataset.schema import (
+    CONTACT_VECTORS,
+    PROVENANCE_ATTRIBUTES,
+    REQUIRED_VARIABLES,
+    WALL_IDS,
+    snapshot_offsets,
+)
 from granstat.errors import InputError
 
 __all__ = [
@@ -197,11 +203,12 @@ def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, fi
 
 
 def check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file: str | None = None) -> None:
-    """Particle ids: walls -1..-7, never two walls in one contact, no particle in contact with itself."""
+    """Particle ids: walls -1..-7 (``WALL_IDS``), never two walls in one contact, no particle in contact with itself."""
     lowest = min(WALL_IDS.values())
     for name, values in (("particle_i", particle_i), ("particle_j", particle_j)):
         if (values < lowest).any():
-            raise InputError(f"{name!r} has ids below {lowest} (walls are -1..{lowest})", file=file, parameter=name)
+            raise InputError(f"{name!r} has ids below {lowest} (walls are -1..{lowest}: {WALL_IDS})", file=file,
+                             parameter=name)
     both_walls = (particle_i < 0) & (particle_j < 0)
     if both_walls.any():
         raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")

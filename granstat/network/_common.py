@@ -101,7 +101,7 @@ class Contacts:
     """One snapshot's contacts as arrays (``n`` contacts, ``d`` axes).
 
     ``i``, ``j``: rows of the particles in :attr:`ids` (``-1`` for a wall);
-    ``wall``: the wall id (-1..-5) of a wall contact, 0 for a pair; ``fn``,
+    ``wall``: the wall id (-1..-7) of a wall contact, 0 for a pair; ``fn``,
     ``ft``: normal and tangential force magnitudes (N; ``ft`` NaN where
     unknown); ``force`` (n, d): the force on i (N) and ``branch`` (n, d): from i
     to j or to the contact point (m), None unless asked for.  Wall contacts are
@@ -269,9 +269,14 @@ def _branch(ds, k, sl, c: Contacts, what) -> np.ndarray:
             normal[wid == -2, up] = 1.0
             normal[wid == -3, 0] = -1.0
             normal[wid == -4, 0] = 1.0
-            unknown = bad & (wid == -5)
+            depth = "y" in c.axes and c.axes.index("y") != up  # a 3D box has a front (-y) and a back (+y)
+            if depth:
+                normal[wid == -6, c.axes.index("y")] = -1.0
+                normal[wid == -7, c.axes.index("y")] = 1.0
+            unknown = bad & ((wid == -5) | ((wid <= -6) & (not depth)))
             if unknown.any():
-                raise InputError(f"{what}: {int(unknown.sum())} contact(s) with wall -5 ('other') have no branch "
+                raise InputError(f"{what}: {int(unknown.sum())} contact(s) with wall -5 ('other', or a front or back "
+                                 "wall of a pack without that axis) have no branch "
                                  "vector or contact point, so their lever arm is unknown", parameter="branch_x")
             arm = (r[c.i[walls]] - 0.5 * overlap)[:, None] * normal
             lever[bad] = arm[bad]
