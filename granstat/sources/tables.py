@@ -125,6 +125,9 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
                 handle.seek(span[0])
                 data = handle.read(span[1] - span[0])
                 first_line = span[2]
+    fast = _read_fast(path, data, names, text_set, delimiter, comment, skip_lines, text_columns, first_line)
+    if fast is not None:
+        return fast
     if delimiter is None:
         options = {"sep": r"\s+"}
     else:
@@ -152,6 +155,49 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
         if error.line is not None:
             raise error
     return columns
+
+
+def _read_fast(path, data: bytes, names, text_set, delimiter, comment, skip_lines, text_columns, first_line):
+    """The table parsed by the numba kernel, or None where it cannot be exact (numbers off Clinger's fast path,
+    long text fields): then pandas' parser reads it.  A malformed row is the InputError naming it."""
+    from granstat.sources._table_kernels import POW10, parse_table
+
+    buf = np.frombuffer(data, dtype=np.uint8)
+    start = 0
+    for _ in range(skip_lines):
+        newline = data.find(b"\n", start)
+        start = buf.size if newline < 0 else newline + 1
+    n_rows = data.count(b"\n", start) + 1
+    is_text = np.array([name in text_set for name in names], dtype=np.bool_)
+    out = np.empty((n_rows, len(names)), dtype=np.float64)
+    codes = np.zeros((n_rows, len(names)), dtype=np.int64)
+    rows, status, _, _, _ = parse_table(buf, start, 0 if delimiter is None else ord(delimiter),
+                                        0 if comment is None else ord(comment), is_text, out, codes, POW10)
+    if status in (1, 5):
+        return None
+    if status != 0:
+        error = _bad_cell(path, data, names, delimiter, comment, skip_lines, text_columns, first_line)
+        if error.line is None:  # the kernel and the scan disagree: let pandas read it
+            return None
+        raise error
+    columns = {}
+    for k, name in enumerate(names):
+        if name in text_set:
+            unique, inverse = np.unique(codes[:rows, k], return_inverse=True)
+            words = np.array([_word(int(code), path) for code in unique], dtype=object)
+            columns[name] = words[inverse]
+        else:
+            columns[name] = out[:rows, k].copy() if rows < n_rows // 2 else out[:rows, k]
+    return columns
+
+
+def _word(code: int, path) -> str:
+    raw = code.to_bytes(8, "big").lstrip(b"\x00")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        with reading(path):
+            raise error
 
 
 def _bad_cell(path, data: bytes, names, delimiter, comment, skip_lines, text_columns, first_line) -> InputError:

@@ -1,0 +1,68 @@
+"""granstat.sources.tables.read_table: every number read is float(token) exactly, every bad row is named."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import granstat as gs
+from granstat.sources.tables import read_table
+
+
+def _tokens(rng, n):
+    values = np.concatenate([rng.normal(size=n) * 10.0 ** rng.integers(-30, 30, n), rng.integers(-10**6, 10**6, n),
+                             rng.uniform(0, 1, n)])
+    formats = ["{:g}", "{:.6e}", "{:.15g}", "{!r}", "{:.3f}", "{:+.2E}", "{:.0f}", "{:.17g}"]
+    return [formats[k % len(formats)].format(float(v)) for k, v in enumerate(values)]
+
+
+@pytest.mark.parametrize("delimiter, sep", [(",", ","), (None, " "), (",", ", "), ("\t", "\t")])
+def test_every_value_is_float_of_its_token(tmp_path, delimiter, sep):
+    rng = np.random.default_rng(7)
+    tokens = _tokens(rng, 2000)
+    tokens += ["0", "-0.0", "007", "1e5", ".5", "5.", "-.25e-3", "1E+22", "9007199254740993", "1e-22", "1e23", "0.000"]
+    tokens = tokens[: len(tokens) // 4 * 4]
+    rows = [tokens[k:k + 4] for k in range(0, len(tokens), 4)]
+    path = tmp_path / "t.txt"
+    path.write_text("# a comment\n\n" + "\n".join(sep.join(r) for r in rows) + "\n")
+    table = read_table(path, ["a", "b", "c", "d"], delimiter=delimiter, comment="#")
+    got = np.column_stack([table[n] for n in "abcd"])
+    expected = np.array([[float(t) for t in r] for r in rows])
+    assert got.tobytes() == expected.tobytes()  # bit for bit, the signs of zeros too
+
+
+def test_fast_path_alone_and_text_columns(tmp_path):
+    path = tmp_path / "c.csv"
+    path.write_text("kind,x\nSS,1.5\nSA,-2\nSS,3e-3\n")
+    table = read_table(path, ["kind", "x"], delimiter=",", skip_lines=1, text_columns=["kind"])
+    assert list(table["kind"]) == ["SS", "SA", "SS"]
+    np.testing.assert_array_equal(table["x"], [1.5, -2.0, 3e-3])
+    path.write_text("kind,x\nSphere,1\nPolyhedra,2\n")  # a text field longer than 8 bytes: the other parser
+    table = read_table(path, ["kind", "x"], delimiter=",", skip_lines=1, text_columns=["kind"])
+    assert list(table["kind"]) == ["Sphere", "Polyhedra"]
+
+
+@pytest.mark.parametrize("body, message", [
+    ("1,2,3\n4,5\n", r":2: column 3: 2 columns, expected 3"),
+    ("1,2,3\n4,5,6,7\n", r":2: column 4: 4 columns, expected 3"),
+    ("1,2,3\n4,x,6\n", r":2: column 'b': 'x' is not a finite number"),
+    ("1,2,3\n4,,6\n", r":2: column 'b': '' is not a finite number"),
+    ("1,2,3\n4,inf,6\n", r":2: column 'b': 'inf' is not a finite number"),
+    ("1,2,3\n4,5", r":2: column 3: 2 columns, expected 3 .*cut short"),
+    ("1,2,3\n4,0.12345678901234567,6\n7,8\n", r":3: column 3: 2 columns"),
+])
+def test_bad_rows_are_named(tmp_path, body, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(body)
+    with pytest.raises(gs.InputError, match=message):
+        read_table(path, ["a", "b", "c"], delimiter=",")
+
+
+def test_a_span_names_the_lines_of_the_whole_file(tmp_path):
+    path = tmp_path / "s.csv"
+    path.write_text("1,2\n3,4\n5,x\n")
+    start = len("1,2\n3,4\n")
+    with pytest.raises(gs.InputError, match=r"s.csv:3: column 'b'"):
+        read_table(path, ["a", "b"], span=(start, path.stat().st_size, 3))
+    table = read_table(path, ["a", "b"], span=(4, 8, 2))
+    np.testing.assert_array_equal(table["a"], [3.0])
