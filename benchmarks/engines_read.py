@@ -24,7 +24,11 @@ once on the clock; the repetitions are interleaved; the median
 rows per second of each reader and its ratio to the LAMMPS reader's (the
 median of the per-repetition ratios) are printed, ``--json`` as one object.
 
-    python benchmarks/engines_read.py --mb 40 --repeat 3
+``--lammps-repr`` adds the LAMMPS reader on its own layout written with
+17-digit numbers, the number format of YADE's text: what a reader pays for
+exact decimal conversion off the fast path.
+
+    python benchmarks/engines_read.py --mb 40 --repeat 3 --lammps-repr
 """
 
 from __future__ import annotations
@@ -167,6 +171,26 @@ def make_pegs2(folder, target_mb, rng):
     return path, {"source": "pegs2"}
 
 
+def make_lammps_repr(path, target_mb, rng):
+    """The LAMMPS baseline's layout with every number written as Python's repr (17 significant digits): the
+    number format of YADE's interactions text, read by the LAMMPS reader."""
+    n = 10000
+    ids = rng.integers(1, 200000, size=(n, 2))
+    ids[ids[:, 0] == ids[:, 1], 1] += 1
+    values = rng.normal(scale=1e-3, size=(n, 17))
+    values[:, 1] = rng.gamma(2.0, 5e-3, n)
+    block = "".join(f"{k + 1} {ids[k, 0]} {ids[k, 1]} " + " ".join(repr(float(v)) for v in values[k]) + "\n"
+                    for k in range(n)).encode()
+    frames = max(1, int(round(target_mb * 1e6 / len(block))))
+    with open(path, "wb") as handle:
+        for frame in range(frames):
+            handle.write((f"ITEM: TIMESTEP\n{1000 * frame}\nITEM: NUMBER OF ENTRIES\n{n}\n"
+                          "ITEM: BOX BOUNDS ff ff pp\n0 0.4\n0 0.7\n-0.001 0.001\n"
+                          f"ITEM: ENTRIES {HEADER} \n").encode())
+            handle.write(block)
+    return path, {"source": "lammps", "preset": "lammps-granular"}
+
+
 MAKERS = {"yade": make_yade, "yade-vtk": make_yade_vtk, "deme": make_deme, "chrono": make_chrono,
           "pegs2": make_pegs2}
 
@@ -202,6 +226,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--readers", default=",".join(MAKERS), help="comma-separated: " + ", ".join(MAKERS))
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--lammps-repr", action="store_true",
+                        help="also time the LAMMPS reader on its layout written with 17-digit numbers (YADE's format)")
     args = parser.parse_args(argv)
     readers = [r for r in args.readers.split(",") if r]
     if "yade-vtk" in readers and importlib.util.find_spec("vtk") is None:
@@ -217,6 +243,8 @@ def main(argv=None) -> int:
         lammps_path = os.path.join(folder, "contacts.dump")
         make_lammps(lammps_path, args.mb, 10000)
         files["lammps"] = (lammps_path, {"source": "lammps", "preset": "lammps-granular", "header": HEADER})
+        if args.lammps_repr:
+            files["lammps-repr"] = make_lammps_repr(os.path.join(folder, "repr.dump"), args.mb, rng)
         sizes = {k: os.path.getsize(p) / 1e6 for k, (p, _) in files.items()}
         results = {k: [] for k in files}
         for _ in range(args.repeat):

@@ -1,9 +1,10 @@
 """Numba kernel of :func:`granstat.sources.tables.read_table`: a delimited table of numbers in one pass.
 
-``parse_table`` walks the bytes of a table once, row by row (a row ends at
-``\\n``; ``\\r`` before it is dropped; blank lines and lines starting with the
-comment byte are skipped), splits each at the delimiter byte (or at runs of
-blanks), strips blanks around each field and converts it.  A number is
+``parse_lines_*`` parse the lines of a table (their starts and ends found by
+the caller with NumPy), each into its own row, threads over the lines:
+each line is split at the delimiter byte (or at runs of blanks), blanks
+around each field are dropped (``\\r`` too) and the field converted; a blank
+line or one starting with the comment byte gets status -1.  A number is
 ``[+-]digits[.digits][(e|E)[+-]digits]``; it is converted exactly (correctly
 rounded) on Clinger's fast path: a decimal mantissa below 2**53 and a
 decimal exponent within 22 of the point, where ``mantissa * 10**e`` (or
@@ -12,8 +13,7 @@ decimal exponent within 22 of the point, where ``mantissa * 10**e`` (or
 is flagged and the caller converts the table with another, exact parser.  A
 text column (``is_text``) keeps its field's first 8 bytes as an integer code.
 
-Status (returned with the row and the 0-based column where it applies):
-0 parsed; 1 a number off the fast path (use the exact parser);
+Status per line (with the 0-based column where it applies): -1 blank or comment; 0 parsed; 1 a number off the fast path (use the exact parser);
 2 fewer fields than columns; 3 more; 4 a field that is not a number;
 5 a text field longer than 8 bytes (use the other parser).
 """
@@ -21,9 +21,9 @@ Status (returned with the row and the 0-based column where it applies):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-__all__ = ["parse_table", "POW10"]
+__all__ = ["parse_lines_parallel", "parse_lines_serial", "POW10"]
 
 #: Exact powers of ten 1e0 .. 1e22.
 POW10 = np.array([10.0**k for k in range(23)], dtype=np.float64)
@@ -107,79 +107,67 @@ def _number(buf, a, b, pow10):
 
 
 @njit(cache=True)
-def parse_table(buf, start, delimiter, comment, is_text, out, codes, pow10):
-    """Parse the rows of ``buf[start:]`` into ``out`` (rows, columns) and ``codes`` (rows, columns).
-
-    ``delimiter``: the byte between fields, or 0 for runs of blanks; ``comment``:
-    the byte that starts a comment line, or 0.  Returns (rows, status, row, column,
-    line): the rows parsed, and where parsing stopped (``line`` counts the lines of
-    ``buf[start:]`` from 1).
-    """
+def _parse_line(buf, pos, end, delimiter, comment, is_text, out, codes, row, pow10):
+    """Parse one line buf[pos:end] into row ``row``: (status, column); status -1 for a blank or comment line."""
     n_cols = out.shape[1]
-    n = buf.size
-    pos = start
-    row = 0
-    line = 0
-    while pos < n:
-        line += 1
-        end = pos
-        while end < n and buf[end] != 10:
-            end += 1
-        stop = end
-        while stop > pos and _blank(buf[stop - 1]):
-            stop -= 1
-        first = pos
-        while first < stop and _blank(buf[first]):
-            first += 1
-        if first == stop or (comment != 0 and buf[first] == comment):
-            pos = end + 1
-            continue
-        if row >= out.shape[0]:
-            return row, 3, row, n_cols, line
-        col = 0
-        i = first
-        while True:
-            # one field: [i, j)
-            if delimiter == 0:
-                j = i
-                while j < stop and not _blank(buf[j]):
-                    j += 1
-                after = j
-                while after < stop and _blank(buf[after]):
-                    after += 1
-                last = after >= stop
-            else:
-                j = i
-                while j < stop and buf[j] != delimiter:
-                    j += 1
-                after = j + 1
-                last = j >= stop
-            a = i
-            while a < j and _blank(buf[a]):
-                a += 1
-            b = j
-            while b > a and _blank(buf[b - 1]):
-                b -= 1
-            if col >= n_cols:
-                return row, 3, row, col, line
-            if is_text[col]:
-                if b - a > 8:
-                    return row, 5, row, col, line
-                code = 0
-                for k in range(a, b):
-                    code = code * 256 + buf[k]
-                codes[row, col] = code
-            else:
-                status, value = _number(buf, a, b, pow10)
-                if status != 0:
-                    return row, status, row, col, line
-                out[row, col] = value
-            col += 1
-            if last:
+    i = pos
+    while i < end and _blank(buf[i]):
+        i += 1
+    if i >= end or (comment != 0 and buf[i] == comment):
+        return -1, 0
+    col = 0
+    while True:
+        while i < end and _blank(buf[i]):
+            i += 1
+        # the field runs to the delimiter (or a blank, for runs of blanks)
+        j = i
+        if delimiter == 0:
+            while j < end and not _blank(buf[j]):
+                j += 1
+        else:
+            while j < end and buf[j] != delimiter:
+                j += 1
+        b = j
+        while b > i and _blank(buf[b - 1]):
+            b -= 1
+        if col >= n_cols:
+            return 3, col
+        if is_text[col]:
+            if b - i > 8:
+                return 5, col
+            code = 0
+            for k in range(i, b):
+                code = code * 256 + buf[k]
+            codes[row, col] = code
+        else:
+            status, value = _number(buf, i, b, pow10)
+            if status != 0:
+                return status, col
+            out[row, col] = value
+        col += 1
+        if delimiter == 0:
+            while j < end and _blank(buf[j]):
+                j += 1
+            if j >= end:
                 break
-            i = after
-        if col < n_cols:
-            return row, 2, row, col, line
-        row += 1
-        pos = end + 1
-    return row, 0, row, 0, line
+            i = j
+        else:
+            if j >= end:
+                break
+            i = j + 1
+    if col < n_cols:
+        return 2, col
+    return 0, col
+
+
+def _parse_lines_impl(buf, starts, ends, delimiter, comment, is_text, out, codes, status, columns, pow10):
+    for k in prange(starts.size):
+        status[k], columns[k] = _parse_line(buf, starts[k], ends[k], delimiter, comment, is_text, out, codes, k,
+                                            pow10)
+
+
+#: Each line into its own row (``out`` and ``codes`` have a row per line; blank and comment lines get
+#: status -1 and are dropped by the caller), numba threads over the lines.
+parse_lines_parallel = njit(cache=True, parallel=True)(_parse_lines_impl)
+#: The same, serial (small tables: no thread start-up).
+parse_lines_serial = njit(cache=True)(_parse_lines_impl)

@@ -160,34 +160,45 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
 def _read_fast(path, data: bytes, names, text_set, delimiter, comment, skip_lines, text_columns, first_line):
     """The table parsed by the numba kernel, or None where it cannot be exact (numbers off Clinger's fast path,
     long text fields): then pandas' parser reads it.  A malformed row is the InputError naming it."""
-    from granstat.sources._table_kernels import POW10, parse_table
+    from granstat.sources._table_kernels import POW10, parse_lines_parallel, parse_lines_serial
 
     buf = np.frombuffer(data, dtype=np.uint8)
-    start = 0
-    for _ in range(skip_lines):
-        newline = data.find(b"\n", start)
-        start = buf.size if newline < 0 else newline + 1
-    n_rows = data.count(b"\n", start) + 1
+    ends = np.flatnonzero(buf == 10)
+    starts = np.concatenate([[0], ends + 1])
+    ends = np.concatenate([ends, [buf.size]])
+    if starts.size > 1 and starts[-1] == buf.size:  # the file ends with its line end
+        starts, ends = starts[:-1], ends[:-1]
+    starts, ends = starts[skip_lines:], ends[skip_lines:]
+    n_lines = starts.size
     is_text = np.array([name in text_set for name in names], dtype=np.bool_)
-    out = np.empty((n_rows, len(names)), dtype=np.float64)
-    codes = np.zeros((n_rows, len(names)), dtype=np.int64)
-    rows, status, _, _, _ = parse_table(buf, start, 0 if delimiter is None else ord(delimiter),
-                                        0 if comment is None else ord(comment), is_text, out, codes, POW10)
-    if status in (1, 5):
-        return None
-    if status != 0:
+    out = np.empty((n_lines, len(names)), dtype=np.float64)
+    codes = np.zeros((n_lines, len(names)), dtype=np.int64)
+    status = np.empty(n_lines, dtype=np.int64)
+    where = np.empty(n_lines, dtype=np.int64)
+    kernel = parse_lines_parallel if n_lines > 20000 else parse_lines_serial
+    kernel(buf, starts, ends, 0 if delimiter is None else ord(delimiter), 0 if comment is None else ord(comment),
+           is_text, out, codes, status, where, POW10)
+    kept = status >= 0
+    malformed = status > 1
+    malformed &= status != 5
+    if malformed.any():
         error = _bad_cell(path, data, names, delimiter, comment, skip_lines, text_columns, first_line)
         if error.line is None:  # the kernel and the scan disagree: let pandas read it
             return None
         raise error
+    if (status == 1).any() or (status == 5).any():
+        return None  # exact numbers off the fast path, or long text fields: pandas' parser
+    rows = int(kept.sum())
+    if rows != n_lines:
+        out, codes = out[kept], codes[kept]
     columns = {}
     for k, name in enumerate(names):
         if name in text_set:
-            unique, inverse = np.unique(codes[:rows, k], return_inverse=True)
+            unique, inverse = np.unique(codes[:, k], return_inverse=True)
             words = np.array([_word(int(code), path) for code in unique], dtype=object)
             columns[name] = words[inverse]
         else:
-            columns[name] = out[:rows, k].copy() if rows < n_rows // 2 else out[:rows, k]
+            columns[name] = np.ascontiguousarray(out[:, k])
     return columns
 
 
