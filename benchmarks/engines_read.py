@@ -177,8 +177,18 @@ def make_lammps_repr(path, target_mb, rng):
     n = 10000
     ids = rng.integers(1, 200000, size=(n, 2))
     ids[ids[:, 0] == ids[:, 1], 1] += 1
-    values = rng.normal(scale=1e-3, size=(n, 17))
+    values = np.empty((n, 17))  # the columns of lammps_read.make_file, at full precision
+    values[:, 0] = rng.uniform(1.8e-3, 2.2e-3, n)
     values[:, 1] = rng.gamma(2.0, 5e-3, n)
+    direction = rng.normal(size=(n, 3))
+    direction[:, 2] = 0
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    values[:, 2:5] = direction * values[:, 1:2]
+    values[:, 5:8] = rng.normal(scale=1e-3, size=(n, 3))
+    values[:, 8] = np.linalg.norm(values[:, 5:8], axis=1)
+    values[:, 9:13] = rng.normal(scale=1e-9, size=(n, 4))
+    values[:, 13] = 0.0
+    values[:, 14:17] = -direction * values[:, 0:1]
     block = "".join(f"{k + 1} {ids[k, 0]} {ids[k, 1]} " + " ".join(repr(float(v)) for v in values[k]) + "\n"
                     for k in range(n)).encode()
     frames = max(1, int(round(target_mb * 1e6 / len(block))))

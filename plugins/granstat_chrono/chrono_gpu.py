@@ -141,7 +141,10 @@ class ChronoSource(ForceSource):
     def _particles(self, path):
         if path is None:
             return None
-        return read_spheres(path, length=UNITS[self.options["units"]][0], radius=self.options["radius"])
+        cache = self.__dict__.setdefault("_particle_cache", {})  # particles_of and the snapshots read each file
+        if path not in cache:
+            cache[path] = read_spheres(path, length=UNITS[self.options["units"]][0], radius=self.options["radius"])
+        return cache[path]
 
     def _read_one(self, frame):
         path, particles = frame
@@ -149,6 +152,7 @@ class ChronoSource(ForceSource):
                                tensile=self.options["tensile"])
 
     def _read(self):
+        self.__dict__.pop("_particle_cache", None)
         return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
                               particles=particles_of(self._frames, self._particles),
                               attrs={"chrono_force_convention": "n_mag along p_bi - p_bj and (fx, fy, fz) on bi"},

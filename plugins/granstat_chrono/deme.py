@@ -221,7 +221,12 @@ class DemeSource(ForceSource):
         return first_line_starts(path, "contact_type,")
 
     def _spheres(self, path):
-        return None if path is None else read_spheres(path, length=UNITS[self.options["units"]][0])
+        if path is None:
+            return None
+        cache = self.__dict__.setdefault("_sphere_cache", {})  # particles_of and the snapshots read each file
+        if path not in cache:
+            cache[path] = read_spheres(path, length=UNITS[self.options["units"]][0])
+        return cache[path]
 
     def _read_one(self, frame):
         path, spheres = frame
@@ -229,6 +234,7 @@ class DemeSource(ForceSource):
                              tensile=self.options["tensile"], walls=self._walls)
 
     def _read(self):
+        self.__dict__.pop("_sphere_cache", None)
         return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
                               particles=particles_of(self._frames, self._spheres),
                               attrs={"deme_force_convention": "f is the force on A (particle_i = geoA)"},
