@@ -40,6 +40,8 @@ PAIRS_CHOICES = ("both", "mean")
 EDGE_WALLS = {-1: (WALL_IDS["left"], (-1.0, 0.0)), 1: (WALL_IDS["right"], (1.0, 0.0)),
               2: (WALL_IDS["bottom"], (0.0, -1.0)), -2: (WALL_IDS["top"], (0.0, 1.0)),
               0: (WALL_IDS["other"], (np.nan, np.nan))}
+_EDGE_IDS = np.array([EDGE_WALLS[e][0] for e in (-2, -1, 0, 1, 2)], dtype=np.int64)
+_EDGE_OUTWARD = np.array([EDGE_WALLS[e][1] for e in (-2, -1, 0, 1, 2)], dtype=np.float64)
 _DISAGREEMENT = {"units": "N", "long_name": "normal force of this fit minus that of the other disc's fit of the pair"}
 _DISAGREEMENT_MEAN = {"units": "N", "long_name": "absolute difference of the two fits' normal forces of the pair"}
 _FIT_COUNT = {"units": "1", "long_name": "number of PeGS2 fits averaged into the contact (1 or 2)"}
@@ -98,8 +100,10 @@ def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, fil
         k = int(np.flatnonzero(unknown)[0])
         raise InputError(f"particle {int(id1[k])} has edge flag {int(edge[k])} (PeGS2 writes -2, -1, 0, 1, 2)",
                          file=file, line=int(lines[k]), column="id2")
-    wall_id = np.array([EDGE_WALLS.get(int(e), EDGE_WALLS[0])[0] for e in edge], dtype=np.int64)
-    outward = np.array([EDGE_WALLS.get(int(e), EDGE_WALLS[0])[1] for e in edge], dtype=np.float64).reshape(-1, 2)
+    known = np.isin(edge, list(EDGE_WALLS))
+    index = np.where(known, edge + 2, 2)  # edge -2..2 -> 0..4; an unknown flag (a pair row) as 0
+    wall_id = _EDGE_IDS[index]
+    outward = _EDGE_OUTWARD[index]
     branch = xy[r2] - xy[r1]
     branch[wall] = particles["radius"][r1][wall, None] * outward[wall]
     particle_j = np.where(wall, wall_id, id2)

@@ -70,8 +70,8 @@ def read_adjacency(path: str, span: tuple[int, int, int] | None = None) -> dict[
     return table
 
 
-def frame_spans(path: str, table: dict[str, np.ndarray]) -> list[tuple[int, tuple[int, int, int]]]:
-    """(frame, (first byte, end byte, first line)) of each frame of an adjacency list read whole.
+def frame_spans(path: str, table: dict[str, np.ndarray]) -> list[tuple[int, tuple[int, int, int], tuple[int, int]]]:
+    """(frame, (first byte, end byte, first line), (first row, end row)) of each frame of an adjacency list.
 
     The frames must come in blocks (the master list is written frame by frame).
     """
@@ -94,7 +94,7 @@ def frame_spans(path: str, table: dict[str, np.ndarray]) -> list[tuple[int, tupl
         seen.add(frame)
         first_line, last_line = int(lines[a]), int(lines[b - 1])
         end = int(starts[last_line]) if last_line < starts.size else data.size
-        spans.append((frame, (int(starts[first_line - 1]), end, first_line)))
+        spans.append((frame, (int(starts[first_line - 1]), end, first_line), (int(a), int(b))))
     return spans
 
 
@@ -105,11 +105,14 @@ def read_positions(path: str) -> dict[int, dict[str, np.ndarray]]:
     frames = _integers(path, table["frame"], "frame", lines)
     ids = _integers(path, table["id"], "id", lines)
     edge = _integers(path, table["edge"], "edge", lines)
+    order = np.argsort(frames, kind="stable")
+    unique, first = np.unique(frames[order], return_index=True)
+    bounds = np.concatenate([first, [frames.size]])
     out = {}
-    for frame in np.unique(frames):
-        mask = frames == frame
-        out[int(frame)] = {"id": ids[mask], "x": table["x"][mask], "y": table["y"][mask], "r": table["r"][mask],
-                           "edge": edge[mask], "line": lines[mask]}
+    for k, frame in enumerate(unique):
+        rows = order[bounds[k]:bounds[k + 1]]
+        out[int(frame)] = {"id": ids[rows], "x": table["x"][rows], "y": table["y"][rows], "r": table["r"][rows],
+                           "edge": edge[rows], "line": lines[rows]}
     return out
 
 

@@ -125,9 +125,9 @@ class PegsSource(ForceSource):
                 frames.append((path, int(frame), None))
                 continue
             table = read_adjacency(path)
-            for frame, span in frame_spans(path, table):
+            for frame, span, (a, b) in frame_spans(path, table):
                 frames.append((path, frame, span))
-                cache[(path, frame)] = {k: v[table["frame"] == frame] for k, v in table.items()}
+                cache[(path, frame)] = {k: v[a:b] for k, v in table.items()}
         seen = set()
         for path, frame, span in frames:
             if frame in seen:
