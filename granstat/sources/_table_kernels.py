@@ -36,9 +36,9 @@ def _blank(c):
 
 
 @njit(cache=True)
-def _number(buf, a, b, pow10):
-    """(status, value) of buf[a:b] (no blanks inside): 0 exact, 1 off the fast path, 4 not a number."""
-    i = a
+def _number_at(buf, i, b, pow10):
+    """(status, value, end) of the number starting at buf[i] (it ends at the first byte that is not part of
+    it, at most b): status 0 exact, 1 off the fast path, 4 no number here."""
     negative = False
     if i < b and (buf[i] == 45 or buf[i] == 43):
         negative = buf[i] == 45
@@ -50,15 +50,13 @@ def _number(buf, a, b, pow10):
     seen = False
     while i < b and 48 <= buf[i] <= 57:
         seen = True
-        if mantissa == 0 and buf[i] == 48:
-            i += 1
-            continue
-        if digits < 18:
-            mantissa = mantissa * 10 + (buf[i] - 48)
-            digits += 1
-        else:
-            big = True
-            exponent += 1
+        if mantissa != 0 or buf[i] != 48:
+            if digits < 18:
+                mantissa = mantissa * 10 + (buf[i] - 48)
+                digits += 1
+            else:
+                big = True
+                exponent += 1
         i += 1
     if i < b and buf[i] == 46:
         i += 1
@@ -66,9 +64,7 @@ def _number(buf, a, b, pow10):
             seen = True
             if mantissa == 0 and buf[i] == 48:
                 exponent -= 1
-                i += 1
-                continue
-            if digits < 18:
+            elif digits < 18:
                 mantissa = mantissa * 10 + (buf[i] - 48)
                 digits += 1
                 exponent -= 1
@@ -76,7 +72,7 @@ def _number(buf, a, b, pow10):
                 big = True
             i += 1
     if not seen:
-        return 4, 0.0
+        return 4, 0.0, i
     if i < b and (buf[i] == 101 or buf[i] == 69):
         i += 1
         sign = 1
@@ -85,25 +81,23 @@ def _number(buf, a, b, pow10):
                 sign = -1
             i += 1
         if i >= b or not (48 <= buf[i] <= 57):
-            return 4, 0.0
+            return 4, 0.0, i
         e = 0
         while i < b and 48 <= buf[i] <= 57:
             if e < 100000:
                 e = e * 10 + (buf[i] - 48)
             i += 1
         exponent += sign * e
-    if i != b:
-        return 4, 0.0
     if mantissa == 0 and not big:
-        return 0, -0.0 if negative else 0.0
+        return 0, -0.0 if negative else 0.0, i
     if big or mantissa >= _LIMIT or exponent > 22 or exponent < -22:
-        return 1, 0.0
+        return 1, 0.0, i
     value = float(mantissa)
     if exponent >= 0:
         value = value * pow10[exponent]
     else:
         value = value / pow10[-exponent]
-    return 0, -value if negative else value
+    return 0, -value if negative else value, i
 
 
 @njit(cache=True)
@@ -119,20 +113,19 @@ def _parse_line(buf, pos, end, delimiter, comment, is_text, out, codes, row, pow
     while True:
         while i < end and _blank(buf[i]):
             i += 1
-        # the field runs to the delimiter (or a blank, for runs of blanks)
-        j = i
-        if delimiter == 0:
-            while j < end and not _blank(buf[j]):
-                j += 1
-        else:
-            while j < end and buf[j] != delimiter:
-                j += 1
-        b = j
-        while b > i and _blank(buf[b - 1]):
-            b -= 1
         if col >= n_cols:
             return 3, col
-        if is_text[col]:
+        if is_text[col]:  # the field runs to the delimiter (or a blank, for runs of blanks)
+            j = i
+            if delimiter == 0:
+                while j < end and not _blank(buf[j]):
+                    j += 1
+            else:
+                while j < end and buf[j] != delimiter:
+                    j += 1
+            b = j
+            while b > i and _blank(buf[b - 1]):
+                b -= 1
             if b - i > 8:
                 return 5, col
             code = 0
@@ -140,21 +133,24 @@ def _parse_line(buf, pos, end, delimiter, comment, is_text, out, codes, row, pow
                 code = code * 256 + buf[k]
             codes[row, col] = code
         else:
-            status, value = _number(buf, i, b, pow10)
-            if status != 0:
-                return status, col
+            status, value, j = _number_at(buf, i, end, pow10)
+            if status == 4:
+                return 4, col
+            if status == 1:
+                return 1, col
             out[row, col] = value
+            if j < end and not _blank(buf[j]) and buf[j] != delimiter:
+                return 4, col  # the field goes on after its number
         col += 1
-        if delimiter == 0:
-            while j < end and _blank(buf[j]):
-                j += 1
-            if j >= end:
-                break
-            i = j
-        else:
-            if j >= end:
-                break
-            i = j + 1
+        while j < end and _blank(buf[j]):
+            j += 1
+        if j >= end:
+            break
+        if delimiter != 0:
+            if buf[j] != delimiter:
+                return 4, col - 1
+            j += 1
+        i = j
     if col < n_cols:
         return 2, col
     return 0, col
