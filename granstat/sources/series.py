@@ -16,7 +16,9 @@ makes the whole dataset of the frames:
 
 from __future__ import annotations
 
+import glob
 import os
+import re
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -26,7 +28,9 @@ import xarray as xr
 from granstat.dataset import WALL_IDS, from_snapshots
 from granstat.errors import InputError
 
-__all__ = ["series_dataset", "file_token"]
+__all__ = ["series_dataset", "file_token", "expand_pattern", "step_of"]
+
+_NUMBER = re.compile(r"(\d+)(?!.*\d)")
 
 
 def _schema_only(value):
@@ -132,3 +136,21 @@ def file_token(paths: Sequence[str]) -> tuple:
         except OSError:
             out.append((path, None, None))
     return tuple(out)
+
+
+def step_of(path: str) -> int | None:
+    """The last number in a file's name (an output counter or a step), or None."""
+    match = _NUMBER.search(os.path.basename(path))
+    return int(match.group(1)) if match else None
+
+
+def expand_pattern(path, *, parameter: str = "path") -> list[str]:
+    """``path`` itself, or the files a ``*``/``?`` pattern matches, in the order of the last number in their
+    names (``out-2.vtk`` before ``out-10.vtk``), then by name; no match is an InputError."""
+    path = os.fspath(path)
+    if not glob.has_magic(path):
+        return [path]
+    files = glob.glob(path)
+    if not files:
+        raise InputError("no file matches the pattern", file=path, parameter=parameter)
+    return sorted(files, key=lambda f: (step_of(f) is None, step_of(f) or 0, f))

@@ -14,21 +14,20 @@
 
 from __future__ import annotations
 
-import glob
 import os
-import re
 
 import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources.reading import reading
+from granstat.sources.series import expand_pattern as expand
+from granstat.sources.series import step_of
 from granstat.sources.tables import read_table
 
 __all__ = ["UNITS", "check_units", "expand", "step_of", "header_of", "read_spheres", "body_ids", "first_line_starts"]
 
 #: unit system -> (metres per length unit, newtons per force unit)
 UNITS = {"si": (1.0, 1.0), "cgs": (1e-2, 1e-5)}
-_NUMBER = re.compile(r"(\d+)(?!.*\d)")
 
 
 def check_units(units, *, required: bool = False) -> str | None:
@@ -39,23 +38,6 @@ def check_units(units, *, required: bool = False) -> str | None:
     if units is not None and units not in UNITS:
         raise InputError(f"units must be one of {', '.join(UNITS)}, got {units!r}", parameter="units")
     return units
-
-
-def step_of(path: str) -> int | None:
-    """The last number in the file's name (the frame counter), or None."""
-    match = _NUMBER.search(os.path.basename(path))
-    return int(match.group(1)) if match else None
-
-
-def expand(path: str, *, parameter: str = "path") -> list[str]:
-    """``path`` itself, or the files a ``*``/``?`` pattern matches, in the order of their numbers."""
-    path = os.fspath(path)
-    if not glob.has_magic(path):
-        return [path]
-    files = glob.glob(path)
-    if not files:
-        raise InputError("no file matches the pattern", file=path, parameter=parameter)
-    return sorted(files, key=lambda f: (step_of(f) is None, step_of(f) or 0, f))
 
 
 def header_of(path: str) -> list[str]:

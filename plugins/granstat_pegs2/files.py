@@ -25,6 +25,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources.reading import reading
+from granstat.sources.series import expand_pattern as expand
 from granstat.sources.tables import read_table
 
 __all__ = ["ADJACENCY_COLUMNS", "POSITION_COLUMNS", "CENTER_COLUMNS", "read_adjacency", "frame_spans",
@@ -34,17 +35,6 @@ ADJACENCY_COLUMNS = ("frame", "id1", "id2", "Ft", "Fn")
 POSITION_COLUMNS = ("frame", "id", "x", "y", "r", "edge")
 CENTER_COLUMNS = ("x", "y", "r", "edge")
 _STEM = re.compile(r"^(?P<stem>.+?)_Adjacency\.txt$", re.IGNORECASE)
-
-
-def expand(path: str, *, parameter: str = "path") -> list[str]:
-    """``path`` itself, or the files a ``*``/``?`` pattern matches, sorted by name (PeGS2 numbers its images)."""
-    path = os.fspath(path)
-    if not glob.has_magic(path):
-        return [path]
-    files = sorted(glob.glob(path))
-    if not files:
-        raise InputError("no file matches the pattern", file=path, parameter=parameter)
-    return files
 
 
 def _integers(path: str, values: np.ndarray, name: str, lines: np.ndarray) -> np.ndarray:

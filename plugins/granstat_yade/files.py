@@ -14,35 +14,16 @@ A path with ``*`` or ``?`` is a series, sorted by the number in the names.
 
 from __future__ import annotations
 
-import glob
 import os
-import re
 
-from granstat.errors import InputError
+from granstat.sources.series import expand_pattern as expand
+from granstat.sources.series import step_of
 
 __all__ = ["expand", "companion", "step_of", "VTK_EXTENSIONS"]
 
 VTK_EXTENSIONS = (".vtk", ".vtp", ".vtu")
-_NUMBER = re.compile(r"(\d+)(?!.*\d)")
 _COMPANIONS = (("-interactions.txt", "-bodies.txt"), ("-intrs-", "-spheres-"), ("-cps-", "-spheres-"),
                ("intrs.", "spheres."))
-
-
-def step_of(path: str) -> int | None:
-    """The last number in the file's name (VTKRecorder's iteration, VTKExporter's counter), or None."""
-    match = _NUMBER.search(os.path.basename(path))
-    return int(match.group(1)) if match else None
-
-
-def expand(path: str, *, parameter: str = "path") -> list[str]:
-    """The files of ``path``: itself, or the files a ``*``/``?`` pattern matches, in the order of their numbers."""
-    path = os.fspath(path)
-    if not glob.has_magic(path):
-        return [path]
-    files = glob.glob(path)
-    if not files:
-        raise InputError("no file matches the pattern", file=path, parameter=parameter)
-    return sorted(files, key=lambda f: (step_of(f) is None, step_of(f) or 0, f))
 
 
 def companion(path: str) -> str | None:
