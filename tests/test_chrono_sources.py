@@ -79,9 +79,9 @@ def test_deme_default_columns_agree_with_the_law_that_made_them(deme_files):
     expected_fn = [np.dot(-f, n) for _, _, _, f, _, n in rows]
     np.testing.assert_allclose(ds.normal_force.values, expected_fn, rtol=2e-5)
     np.testing.assert_allclose(ds.tangential_force.values[:3], [0.1 * v for v in expected_fn[:3]], rtol=2e-4)
-    np.testing.assert_array_equal(ds.particle_i.values, [0, 0, 1, 0, 1, 0])
+    np.testing.assert_array_equal(ds.particle_i.values, [1, 1, 2, 1, 2, 1])  # geoA + 1: granstat's ids are > 0
     walls = gs.dataset.WALL_IDS
-    np.testing.assert_array_equal(ds.particle_j.values, [1, 2, 2, walls["bottom"], walls["bottom"], walls["left"]])
+    np.testing.assert_array_equal(ds.particle_j.values, [2, 3, 3, walls["bottom"], walls["bottom"], walls["left"]])
     np.testing.assert_allclose(ds.branch_x.values[:3], [CENTRES[b, 0] - CENTRES[a, 0] for a, b in
                                                          ((0, 1), (0, 2), (1, 2))], rtol=1e-5, atol=1e-9)
     np.testing.assert_allclose(ds.force_z.values, [f[2] for *_, f, _, _ in rows], rtol=1e-5, atol=1e-9)
@@ -103,7 +103,7 @@ def test_deme_stored_example_file(tmp_path):
     (tmp_path / "s.csv").write_text("X,Y,Z,r\n0,0,-8.0,2.0\n0,0,-4.0,2.0\n")
     ds = gs.load(DATA / "example_cnt_pairs.csv", spheres=tmp_path / "s.csv")
     np.testing.assert_array_equal(ds.normal_force.values, [853410.0, 1.70689e06])
-    np.testing.assert_array_equal(ds.particle_j.values, [1, gs.dataset.WALL_IDS["bottom"]])
+    np.testing.assert_array_equal(ds.particle_j.values, [2, gs.dataset.WALL_IDS["bottom"]])
     with pytest.raises(gs.InputError, match="normal direction is unknown"):
         gs.load(DATA / "example_cnt_pairs.csv")
     sphere_file = DATA / "DEMdemo_output_0000.head300.csv"
@@ -197,6 +197,10 @@ def test_chrono_refusals(tmp_path):
         gs.load(tmp_path / "self.csv", source="chrono", units="cgs")
 
 
-def test_check_source_when_the_contract_has_it(deme_files):
+def test_check_source_when_the_contract_has_it(deme_files, tmp_path):
     testing = pytest.importorskip("granstat.testing")
-    testing.check_source(gs.sources.get_source("deme"), str(deme_files[0]))
+    testing.check_source(gs.sources.get_source("deme"), str(deme_files[0]), spheres=str(deme_files[1]))
+    _write_chrono(tmp_path / "contact000012.csv")
+    _write_particles(tmp_path / "step000012.csv")
+    testing.check_source(gs.sources.get_source("chrono"), str(tmp_path / "contact000012.csv"), units="cgs",
+                         particles=str(tmp_path / "step000012.csv"), radius=1.0)

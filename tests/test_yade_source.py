@@ -44,9 +44,9 @@ def pack():
 def test_interactions_agree_with_an_independent_parse(pack):
     bodies, id1, id2, v = _independent()
     assert pack.sizes["contact"] == REF["nRealInteractions"] == id1.size
-    np.testing.assert_array_equal(pack.particle_i.values, id2)  # the force is on id2 (a sphere here)
+    np.testing.assert_array_equal(pack.particle_i.values, id2 + 1)  # the force is on id2 (a sphere here)
     wall = id1 < 5
-    assert np.all(pack.particle_j.values[~wall] == id1[~wall])
+    assert np.all(pack.particle_j.values[~wall] == id1[~wall] + 1)  # particle ids: YADE's ids + 1
     names = {WALL_BODY[k]: gs.dataset.WALL_IDS[k] for k in WALL_BODY}
     assert np.all(pack.particle_j.values[wall] == [names[b] for b in id1[wall]])
     fn, fs, n = v[:, 0:3], v[:, 3:6], v[:, 9:12]
@@ -216,7 +216,8 @@ def test_tensile_policy(tmp_path):
 
 def test_check_source_when_the_contract_has_it():
     testing = pytest.importorskip("granstat.testing")
-    testing.check_source(gs.sources.get_source("yade"), BASE + "-interactions.txt")
+    for name in ("-interactions.txt", "-intrs-00000000.vtk", "-vtkrec-intrs.342000.vtp"):
+        testing.check_source(gs.sources.get_source("yade"), BASE + name)
 
 
 @pytest.mark.skipif(shutil.which("yade") is None, reason="YADE is not installed")

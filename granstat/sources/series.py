@@ -28,7 +28,7 @@ import xarray as xr
 from granstat.dataset import WALL_IDS, from_snapshots
 from granstat.errors import InputError
 
-__all__ = ["series_dataset", "file_token", "expand_pattern", "step_of"]
+__all__ = ["series_dataset", "file_token", "expand_pattern", "step_of", "existing_files"]
 
 _NUMBER = re.compile(r"(\d+)(?!.*\d)")
 
@@ -154,3 +154,13 @@ def expand_pattern(path, *, parameter: str = "path") -> list[str]:
     if not files:
         raise InputError("no file matches the pattern", file=path, parameter=parameter)
     return sorted(files, key=lambda f: (step_of(f) is None, step_of(f) or 0, f))
+
+
+def existing_files(value, parameter: str) -> list[str]:
+    """The files a file option names (a path or a ``*`` pattern); one that does not exist is an InputError."""
+    files = expand_pattern(os.fspath(value), parameter=parameter)
+    for path in files:
+        if not os.path.isfile(path):
+            raise InputError("is a folder, not a file" if os.path.isdir(path) else "no such file", file=path,
+                             parameter=parameter)
+    return files

@@ -13,7 +13,7 @@ asserts it), so positions (``particles=``, the ``WriteParticleFile`` CSV
 ``x,y,z,...`` of the same frame) give the force vectors, branch vectors and
 overlaps; Chrono::GPU's spheres share one radius (``radius=``, file units).
 
-In the dataset ``particle_i`` is bi, ``particle_j`` bj; the normal force is
+In the dataset ``particle_i`` is bi + 1, ``particle_j`` bj + 1 (granstat's ids are positive); the normal force is
 ``n_mag``, the tangential force ``|(fx, fy, fz)|``, the force on bi
 ``n_mag (p_bi - p_bj)/|p_bi - p_bj| + (fx, fy, fz)``, the branch vector
 ``p_bj - p_bi`` and the overlap ``2 r - |p_bj - p_bi|``.
@@ -28,11 +28,11 @@ import numpy as np
 from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.contacts import apply_tensile, check_tensile
-from granstat.sources.series import file_token, series_dataset
+from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import read_table
 from granstat_chrono.deme import particles_of
-from granstat_chrono.files import (UNITS, body_ids, check_units, expand, first_line_starts, header_of, read_spheres,
-                                   step_of)
+from granstat_chrono.files import (ID_OFFSET, UNITS, body_ids, check_units, expand, first_line_starts, header_of,
+                                   read_spheres, step_of)
 
 __all__ = ["ChronoSource", "HEADERS", "chrono_snapshot"]
 
@@ -57,7 +57,7 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
         raise InputError(f"sphere {int(bi[k])} in contact with itself", file=path, line=int(lines[k]), column="bj")
     magnitude = table["n_mag"] * force_unit
     keep, normal, _ = apply_tensile(magnitude, tensile, file=path, lines=lines)
-    snap = {"normal_force": normal, "particle_i": bi[keep], "particle_j": bj[keep]}
+    snap = {"normal_force": normal, "particle_i": bi[keep] + ID_OFFSET, "particle_j": bj[keep] + ID_OFFSET}
     friction = (np.column_stack([table["fx"], table["fy"], table["fz"]]) * force_unit if "fx" in table else None)
     if friction is not None:
         snap["tangential_force"] = np.linalg.norm(friction, axis=1)[keep]
@@ -127,7 +127,7 @@ class ChronoSource(ForceSource):
         if particles is None:
             others = [None] * len(files)
         else:
-            others = expand(os.fspath(particles), parameter="particles")
+            others = existing_files(particles, "particles")
             if len(others) == 1:
                 others = others * len(files)
             elif len(others) != len(files):
@@ -155,6 +155,7 @@ class ChronoSource(ForceSource):
         self.__dict__.pop("_particle_cache", None)
         return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
                               particles=particles_of(self._frames, self._particles),
-                              attrs={"chrono_force_convention": "n_mag along p_bi - p_bj and (fx, fy, fz) on bi"},
+                              attrs={"chrono_force_convention": "n_mag along p_bi - p_bj and (fx, fy, fz) on bi",
+                                     "particle_id_offset": ID_OFFSET},
                               lazy=self.options["chunks"] == "snapshot",
                               token=file_token([f for pair in self._frames for f in pair if f]))

@@ -14,9 +14,9 @@ a triangle or an analytical entity; ``A``/``B`` are their owners.  ``f`` is
 the contact force **on A** (B gets -f), ``X,Y,Z`` the contact point and
 ``n`` = normalize(contact point - centre of A), A's outward normal.
 
-In the dataset ``particle_i`` is geoA (the sphere: row geoA of the sphere
-file; the owner ``A`` where the file has no geometry ids), ``particle_j``
-geoB for a sphere, or the wall of an ``SA``/``SM`` entity named by its
+In the dataset ``particle_i`` is geoA + 1 (the sphere: row geoA of the sphere
+file; the owner ``A`` where the file has no geometry ids; granstat's ids are
+positive), ``particle_j`` geoB + 1 for a sphere, or the wall of an ``SA``/``SM`` entity named by its
 inward normal (-n, the mean over its contacts: +z bottom, -z top, +x left,
 -x right, +y front, -y back, else "other").  The force on ``particle_i`` is
 ``f``; the normal force ``-f.n`` (compression positive), the tangential force
@@ -36,10 +36,10 @@ from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.contacts import apply_tensile, check_tensile, wall_from_normal
-from granstat.sources.series import file_token, series_dataset
+from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import read_table
-from granstat_chrono.files import (UNITS, body_ids, check_units, expand, first_line_starts, header_of, read_spheres,
-                                   step_of)
+from granstat_chrono.files import (ID_OFFSET, UNITS, body_ids, check_units, expand, first_line_starts, header_of,
+                                   read_spheres, step_of)
 
 __all__ = ["DemeSource", "CONTACT_TYPES", "read_contacts"]
 
@@ -123,8 +123,9 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
             mask = rows & (id_b == entity)
             key = (kind, int(entity))
             particle_j[mask] = walls.get(key, wall_from_normal(inward[mask].mean(axis=0)))
+    particle_j = np.where(pair, particle_j + ID_OFFSET, particle_j)
     snap = {"normal_force": normal, "tangential_force": np.linalg.norm(tangential_vector, axis=1)[keep],
-            "particle_i": id_a[keep], "particle_j": particle_j[keep],
+            "particle_i": id_a[keep] + ID_OFFSET, "particle_j": particle_j[keep],
             "force_x": force[keep, 0], "force_y": force[keep, 1], "force_z": force[keep, 2]}
     if cp is not None:
         snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])
@@ -208,7 +209,7 @@ class DemeSource(ForceSource):
         if spheres is None:
             sphere_files = [None] * len(files)
         else:
-            sphere_files = expand(os.fspath(spheres), parameter="spheres")
+            sphere_files = existing_files(spheres, "spheres")
             if len(sphere_files) == 1:
                 sphere_files = sphere_files * len(files)
             elif len(sphere_files) != len(files):
@@ -237,7 +238,8 @@ class DemeSource(ForceSource):
         self.__dict__.pop("_sphere_cache", None)
         return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
                               particles=particles_of(self._frames, self._spheres),
-                              attrs={"deme_force_convention": "f is the force on A (particle_i = geoA)"},
+                              attrs={"deme_force_convention": "f is the force on A (particle_i = geoA + 1)",
+                                     "particle_id_offset": ID_OFFSET},
                               lazy=self.options["chunks"] == "snapshot",
                               token=file_token([f for pair in self._frames for f in pair if f]))
 

@@ -24,8 +24,11 @@ from granstat.sources.series import expand_pattern as expand
 from granstat.sources.series import step_of
 from granstat.sources.tables import read_table
 
-__all__ = ["UNITS", "check_units", "expand", "step_of", "header_of", "read_spheres", "body_ids", "first_line_starts"]
+__all__ = ["ID_OFFSET", "UNITS", "check_units", "expand", "step_of", "header_of", "read_spheres", "body_ids", "first_line_starts"]
 
+#: granstat's particle ids are positive (ids <= 0 are walls): sphere k (0-based, as both engines count) is
+#: particle k + 1.
+ID_OFFSET = 1
 #: unit system -> (metres per length unit, newtons per force unit)
 UNITS = {"si": (1.0, 1.0), "cgs": (1e-2, 1e-5)}
 
@@ -73,7 +76,7 @@ def read_spheres(path: str, *, length: float, radius: float | None = None) -> di
         raise InputError(f"sphere {k} has radius {r[k] / length:g} (must be > 0)", file=path, line=k + 2,
                          column=radius_name or "radius")
     return {"x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2], "radius": r,
-            "particle_id": np.arange(xyz.shape[0], dtype=np.int64)}
+            "particle_id": np.arange(xyz.shape[0], dtype=np.int64) + ID_OFFSET}
 
 
 def body_ids(path: str, values: np.ndarray, name: str) -> np.ndarray:

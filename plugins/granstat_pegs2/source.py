@@ -21,7 +21,7 @@ import numpy as np
 from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.contacts import check_tensile
-from granstat.sources.series import file_token, series_dataset
+from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat_pegs2.contacts import PAIRS_CHOICES, frame_particles, frame_snapshot
 from granstat_pegs2.files import (expand, find_positions, frame_spans, meters_per_pixel_beside, read_adjacency,
                                   read_centers, read_positions)
@@ -55,7 +55,7 @@ class PegsSource(ForceSource):
     name = "pegs2"
     description = "PeGS2 photoelastic contact forces (Adjacency_list.txt, *_Adjacency.txt, *_solved.mat)"
     url = "https://github.com/DanielsNonlinearLab/PeGS2"
-    file_extensions = ("_adjacency.txt", "adjacency_list.txt", "_solved.mat")
+    file_extensions = (".txt", ".mat")
     file_options = ("centers",)
     option_help = {"centers": "particle_positions.txt or <image>_centers.txt (default: found beside)",
                    "meters_per_pixel": "the image scale (default: metersperpixel of a *_params.txt beside)",
@@ -80,6 +80,8 @@ class PegsSource(ForceSource):
         super().__init__(path, centers=centers, meters_per_pixel=meters_per_pixel, pairs=pairs,
                          tensile=check_tensile(tensile), frame=frame, chunks=chunks)
         self._files = expand(self.path)
+        if centers is not None:
+            existing_files(centers, "centers")
 
     @classmethod
     def guess_can_open(cls, path) -> bool:

@@ -13,7 +13,8 @@ writes it (an interaction whose id2 is not a sphere is turned round:
 ``particle_i`` to that of ``particle_j``, or, for a wall, to the contact
 point (``i.geom.contactPoint``; without it ``x_i - (r_i - overlap/2) n``).
 
-A wall body becomes the canonical wall of its inward normal (the mean
+Particle ids are YADE's body ids + 1 (:data:`ID_OFFSET`: granstat's ids
+are positive, and YADE numbers its bodies from 0).  A wall body becomes the canonical wall of its inward normal (the mean
 ``n`` of its contacts, from the wall into the pack): +z bottom, -z top,
 +x left, -x right, +y front, -y back, anything else "other"
 (:func:`granstat.sources.contacts.wall_from_normal`); ``walls=`` names
@@ -32,7 +33,10 @@ from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 from granstat.sources.contacts import apply_tensile, wall_from_normal
 
-__all__ = ["Bodies", "contact_snapshot", "wall_names"]
+__all__ = ["Bodies", "contact_snapshot", "wall_names", "ID_OFFSET"]
+
+#: granstat's particle ids are positive (ids <= 0 are walls): a YADE body's particle id is its id + 1.
+ID_OFFSET = 1
 
 
 class Bodies:
@@ -70,7 +74,7 @@ class Bodies:
     def particles(self) -> dict:
         """The particle variables of the spheres (ids, radius, mass, x, y, z), for from_snapshots."""
         keep = self.is_sphere
-        out = {"particle_id": self.ids[keep], "radius": self.radius[keep],
+        out = {"particle_id": self.ids[keep] + ID_OFFSET, "radius": self.radius[keep],
                "x": self.positions[keep, 0], "y": self.positions[keep, 1], "z": self.positions[keep, 2]}
         if self.mass is not None:
             out["mass"] = self.mass[keep]
@@ -155,8 +159,8 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
     j_rows = np.where(flip, row2, row1)
     wall = ~(sphere1 & sphere2)
     wall_rows = np.where(flip, row2, row1)
-    ids_i = bodies.ids[i_rows]
-    ids_j = bodies.ids[j_rows].copy()
+    ids_i = bodies.ids[i_rows] + ID_OFFSET
+    ids_j = bodies.ids[j_rows] + ID_OFFSET
     # the wall of each boundary body, named by its inward normal (from the wall into the pack)
     inward = np.where(flip[:, None], -n, n)
     for body_row in np.unique(wall_rows[wall]):

@@ -89,7 +89,8 @@ def from_collected(state: dict, *, walls=None, tensile: str = "clip"):
     snap["timestep"] = int(state["iter"])
     snap["time"] = float(state["time"])
     options = {"walls": walls, "tensile": tensile}
-    attrs = {"yade_iter": int(state["iter"]), "yade_periodic": int(bool(state.get("periodic")))}
+    attrs = {"yade_iter": int(state["iter"]), "yade_periodic": int(bool(state.get("periodic"))),
+             "particle_id_offset": 1, "particle_id_note": "particle_id = YADE body id + 1"}
     if state.get("cell"):
         attrs["yade_cell_hsize"] = state["cell"]
     return from_snapshots([snap], particles=bodies.particles(), source="yade", source_options=options, attrs=attrs)

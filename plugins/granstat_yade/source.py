@@ -29,7 +29,7 @@ import numpy as np
 from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.contacts import check_tensile
-from granstat.sources.series import file_token, series_dataset
+from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat_yade.contacts import wall_names
 from granstat_yade.files import VTK_EXTENSIONS, expand
 from granstat_yade.reader import particles_path, read_particles, read_snapshot
@@ -66,7 +66,7 @@ class YadeSource(ForceSource):
     name = "yade"
     description = "YADE O.interactions text, export.VTKExporter and VTKRecorder files, textExt spheres"
     url = "https://yade-dem.org/doc/yade.export.html"
-    file_extensions = (".vtk", ".vtp", "-interactions.txt")
+    file_extensions = (".txt", ".vtk", ".vtp")
     requires = ()
     file_options = ("bodies", "spheres")
     option_help = {
@@ -88,6 +88,8 @@ class YadeSource(ForceSource):
         self._files = expand(self.path)
         given = bodies if bodies is not None else spheres
         parameter = "bodies" if bodies is not None else "spheres"
+        if given is not None:
+            existing_files(given, parameter)
         if given is not None and any(c in os.fspath(given) for c in "*?["):
             particles = expand(os.fspath(given), parameter=parameter)
             if len(particles) != len(self._files):
@@ -129,7 +131,8 @@ class YadeSource(ForceSource):
         if not lazy:
             self._first = (self._frames[0], snap)
         attrs = {"yade_force_convention": "YADE's i.phys forces are on id2; particle_i is id2 (or id1 when id2 is a "
-                                          "boundary, the force then reversed)"}
+                                          "boundary, the force then reversed)",
+                 "particle_id_offset": 1, "particle_id_note": "particle_id = YADE body id + 1"}
         return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
                               particles=self._particles(bodies), attrs=attrs,
                               lazy=lazy, token=file_token([f for pair in self._frames for f in pair if f]))
