@@ -12,7 +12,7 @@ the CF-1.10 *contiguous ragged array* layout (CF conventions, section 9.3.3):
   is the redundant inverse map (section 9.3.4) that makes ``groupby`` easy.
 
 Wall ids are negative: -1 bottom, -2 top (piston), -3 left, -4 right,
--5 any other boundary, -6 front, -7 back (named by their inward normals).
+-5 any other boundary, -6 front (the -y wall of a 3D box), -7 back (+y).
 
 One job per module:
 
