@@ -2,9 +2,10 @@
 
 Every function takes a canonical contact dataset (all its snapshots) and
 returns xarray objects with units and long names; the dimension (2D or 3D) and
-the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
+the axes come from the data (:func:`~granstat.network.contacts.spatial_axes`).
 
 * :func:`coordination` -- contacts per particle, rattlers (iterative, ``zmin``), Z, P(z);
+* :func:`backbone` -- the contact dataset without the rattlers' contacts (``gs.fit`` of it: P(f) of the backbone);
 * :func:`stress`, :func:`particle_stress`, :func:`principal_stresses` -- the Love-Weber stress;
 * :func:`fabric`, :func:`anisotropy` -- fabric tensors, anisotropies, the stress-force-fabric check;
 * :func:`strong_weak` -- Radjai's strong and weak networks;
@@ -17,12 +18,15 @@ the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
 * :func:`fields`, :func:`depth_profile` -- coarse-grained density and stress (Gaussian or Lucy kernel);
 * :func:`wall_profile`, :func:`janssen`, :func:`janssen_fit`, :func:`wall_force_distribution` -- the walls;
 * :func:`force_correlation` -- spatial correlation of forces and particle stresses, correlation length;
-* :func:`plot_chains`, :func:`plot_stress_field`, :func:`plot_depth_profile`, :func:`plot_janssen` -- their figures.
+
+Their figures are in :mod:`granstat.plot` (``gs.plot.plot_chains``, ``plot_chain_lengths``,
+``plot_stress_field``, ``plot_depth_profile``, ``plot_janssen``, ``force_network``, ``rose``): the
+network never imports the plotting layer.
 
 The sign conventions are those of LAMMPS's pair virial: compression positive.
 """
 
-from granstat.network.coordination import coordination, find_rattlers, rattler_mask
+from granstat.network.coordination import backbone, coordination, find_rattlers, rattler_mask
 from granstat.network.exponent import power_law_exponent, small_force_exponent
 from granstat.network.fabric import FABRIC_KINDS, anisotropy, fabric
 from granstat.network.friction import mobilization
@@ -31,11 +35,10 @@ from granstat.network.stress import particle_stress, principal_stresses, stress
 from granstat.network.subnetworks import strong_weak
 from granstat.network.summary import SUMMARY_VARIABLES, summary
 from granstat.network.walls import walls
-from granstat.network._common import spatial_axes
+from granstat.network.contacts import spatial_axes
 from granstat.network.chains import force_chains, percolation
 from granstat.network.correlations import correlation_length, force_correlation
 from granstat.network.fields import KERNELS, depth_profile, fields
-from granstat.network.figures import plot_chains, plot_depth_profile, plot_janssen, plot_stress_field
 from granstat.network.janssen import janssen, janssen_fit, janssen_stress, wall_force_distribution, wall_profile
 
 __all__ = [
@@ -50,14 +53,11 @@ __all__ = [
     "janssen_fit",
     "janssen_stress",
     "percolation",
-    "plot_chains",
-    "plot_depth_profile",
-    "plot_janssen",
-    "plot_stress_field",
     "wall_force_distribution",
     "wall_profile",
     "SUMMARY_VARIABLES",
     "anisotropy",
+    "backbone",
     "coordination",
     "fabric",
     "find_rattlers",

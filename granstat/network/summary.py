@@ -1,7 +1,7 @@
 """``summary(ds)``: every per-snapshot scalar of the network statistics in one Dataset.
 
 One pass per snapshot: the contacts are turned into arrays once
-(:func:`granstat.network._common.snapshot_contacts`) and every statistic is
+(:func:`granstat.network.contacts.snapshot_contacts`) and every statistic is
 made from them.  What cannot be computed from the data (no volume, no
 vectors, no friction coefficient) is left out, and the attribute ``skipped``
 says what and why: never a column of silent NaN.
@@ -12,9 +12,11 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
-from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
+from granstat.network.chain_summary import add_chain_statistics
+from granstat.network.contacts import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
+from granstat.network.coordination import check_zmin, criterion_text, default_zmin, peel
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors
 from granstat.network.friction import friction_coefficient
@@ -82,7 +84,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     skipped = []
     try:
         vol = volumes(ds, volume, d)
@@ -209,7 +211,5 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
                                   dict(ds["applied_load"].attrs))
     out = xr.Dataset(data, coords=coords, attrs=attrs)
     if chains:
-        from granstat.network.chain_summary import add_chain_statistics
-
         out = add_chain_statistics(ds, out)
     return out

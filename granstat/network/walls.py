@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import WALL_IDS, n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import AXES, WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes
+from granstat.network.contacts import AXES, particle_ids, snapshot_contacts, spatial_axes
 
 __all__ = ["walls"]
 
@@ -28,7 +29,7 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
                          parameter="particle_i")
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     count = np.zeros((n_s, len(WALL_ORDER)), dtype=np.int64)
     load = np.zeros((n_s, len(WALL_ORDER)))
     force = np.zeros((n_s, len(WALL_ORDER), 3))
@@ -41,7 +42,7 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
             except InputError as error:
                 why = str(error)
         for col, name in enumerate(WALL_ORDER):
-            wid = {v: key for key, v in WALL_NAMES.items()}[name]
+            wid = WALL_IDS[name]
             mask = c.wall == wid
             count[k, col] = mask.sum()
             load[k, col] = c.fn[mask].sum()

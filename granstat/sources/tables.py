@@ -17,8 +17,10 @@ import os
 from collections.abc import Sequence
 
 import numpy as np
+import pandas as pd
 
 from granstat.errors import InputError
+from granstat.sources._table_kernels import POW10, parse_lines_parallel, parse_lines_serial
 from granstat.sources.reading import reading
 
 __all__ = ["read_table", "locate_bad_cell"]
@@ -110,8 +112,6 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
         truncated last line too), a cell that is not a number, a file that
         cannot be read.
     """
-    import pandas as pd
-
     path = os.fspath(path)
     names = list(names)
     text_set = set(text_columns)
@@ -162,8 +162,6 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
 def _read_fast(path, data: bytes, names, text_set, delimiter, comment, skip_lines, text_columns, first_line):
     """The table parsed by the numba kernel, or None where it cannot be exact (numbers off Clinger's fast path,
     long text fields): then pandas' parser reads it.  A malformed row is the InputError naming it."""
-    from granstat.sources._table_kernels import POW10, parse_lines_parallel, parse_lines_serial
-
     buf = np.frombuffer(data, dtype=np.uint8)
     ends = np.flatnonzero(buf == 10)
     starts = np.concatenate([[0], ends + 1])

@@ -27,6 +27,7 @@ from granstat.errors import InputError
 from granstat.sources.reading import reading
 from granstat.sources.series import expand_pattern as expand
 from granstat.sources.tables import read_table
+from granstat_pegs2.matfile import read_mat_particles
 
 __all__ = ["ADJACENCY_COLUMNS", "POSITION_COLUMNS", "CENTER_COLUMNS", "read_adjacency", "frame_spans",
            "read_positions", "read_centers", "meters_per_pixel_beside", "find_positions", "expand"]
@@ -109,8 +110,6 @@ def read_positions(path: str) -> dict[int, dict[str, np.ndarray]]:
 def read_centers(path: str) -> dict[str, np.ndarray]:
     """particleDetect's ``<image>_centers.txt`` (x, y, r in px, edge); ids are the row numbers 1, 2, ..."""
     if path.lower().endswith(".mat"):
-        from granstat_pegs2.matfile import read_mat_particles
-
         return read_mat_particles(path)
     table = read_table(path, CENTER_COLUMNS, delimiter=",")
     lines = 1 + np.arange(table["x"].size)

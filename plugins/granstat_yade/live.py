@@ -20,6 +20,8 @@ YADE's interaction does (``i.cellDist``): ``x1 - (x2 + hSize . cellDist)``.
 
 from __future__ import annotations
 
+import numpy as np
+
 __all__ = ["collect", "from_collected", "from_yade"]
 
 
@@ -68,8 +70,6 @@ def collect(O) -> dict:  # noqa: N803 - YADE's name for the Omega object
 
 def from_collected(state: dict, *, walls=None, tensile: str = "clip"):
     """The canonical dataset of what :func:`collect` returned."""
-    import numpy as np
-
     from granstat.dataset import from_snapshots
     from granstat.sources.contacts import check_tensile
     from granstat_yade.contacts import Bodies, contact_snapshot, wall_names

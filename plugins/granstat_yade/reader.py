@@ -10,7 +10,7 @@ import numpy as np
 from granstat.errors import InputError
 from granstat.sources.reading import reading
 from granstat_yade.contacts import Bodies, contact_snapshot
-from granstat_yade.files import VTK_EXTENSIONS, step_of
+from granstat_yade.files import VTK_EXTENSIONS, companion, step_of
 from granstat_yade.text import read_bodies, read_interactions, read_textext, sniff_text
 from granstat_yade.vtkfiles import read_vtk
 
@@ -200,8 +200,6 @@ def _with_boundaries(bodies: Bodies, contacts: dict, contents) -> Bodies:
 
 def particles_path(path: str, given: str | None) -> str | None:
     """The particles file of an interactions file: the given one, or its companion by name."""
-    from granstat_yade.files import companion
-
     if given is not None:
         return os.fspath(given)
     return companion(path)
