@@ -9,14 +9,14 @@ law on known geometry, written to 6 significant digits as the engines' default s
 
 from __future__ import annotations
 
-import pathlib
 
 import numpy as np
 import pytest
 
 import granstat as gs
+from helpers import TESTS
 
-DATA = pathlib.Path(__file__).parent / "data" / "deme"
+DATA = TESTS / "data" / "deme"
 
 #: three spheres on a floor (z = 0) against a side wall (x = 0): centres and radii (SI)
 CENTRES = np.array([[0.0098, 0.02, 0.0099], [0.0296, 0.02, 0.0099], [0.0197, 0.02, 0.0268]])

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import granstat as gs
+from helpers import ROOT
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 FIXTURES = ROOT.parent / "shared" / "fixtures" / "pegs2"
 needs_fixtures = pytest.mark.skipif(not (FIXTURES / "Adjacency_list.txt").is_file(),
                                     reason="PeGS2's CC BY-NC-SA files are not here (../shared/fixtures/pegs2)")

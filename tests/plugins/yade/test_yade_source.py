@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import pathlib
 import shutil
 import subprocess
 
@@ -13,8 +12,9 @@ import numpy as np
 import pytest
 
 import granstat as gs
+from helpers import ROOT, TESTS
 
-DATA = pathlib.Path(__file__).parent / "data" / "yade"
+DATA = TESTS / "data" / "yade"
 BASE = str(DATA / "yade_settled_s1")
 REF = json.loads((DATA / "yade_settled_s1-yade_reference.json").read_text())
 #: the fixture's walls (SOURCES.md): 0 bottom z=0, 1 x=0, 2 x=0.04, 3 y=0, 4 y=0.04
@@ -227,9 +227,8 @@ def test_live_session_equals_its_files_and_yades_numbers(tmp_path):
     periodic cell whose pairs cross its boundaries)."""
     from granstat_yade.live import from_collected
 
-    root = pathlib.Path(__file__).resolve().parents[1]
-    env = dict(os.environ, OUT=str(tmp_path / "c"), PLUGINS=str(root / "plugins"))
-    run = subprocess.run(["yade", "-j1", "-n", "-x", str(root / "tools" / "yade_live_check.py")], env=env,
+    env = dict(os.environ, OUT=str(tmp_path / "c"), PLUGINS=str(ROOT / "plugins"))
+    run = subprocess.run(["yade", "-j1", "-n", "-x", str(ROOT / "tools" / "yade_live_check.py")], env=env,
                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     state = json.loads((tmp_path / "c-walls.json").read_text())
