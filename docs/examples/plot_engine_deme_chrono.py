@@ -4,8 +4,8 @@ DEM-Engine and Chrono::GPU contact files
 
 DEM-Engine (DEME) and Chrono::GPU need a CUDA GPU, and no pack written by
 either is stored anywhere (``tests/data/deme/SOURCES.md``).  This example
-reads DEME's own example contact file, then writes the YADE pack of the
-previous example in both engines' documented layouts (``writeContactsAsCsv``
+reads DEME's own example contact file (:func:`granstat.data.deme_contact_pairs`),
+then writes the YADE pack of the previous example (:func:`granstat.data.yade_pack`) in both engines' documented layouts (``writeContactsAsCsv``
 with the default columns and ``WriteSphereFile``; ``WriteContactInfoFile``
 and ``WriteParticleFile``, in CGS), reads them back with the ``deme`` and
 ``chrono`` sources and checks that P(f) and the network come out the same.
@@ -20,12 +20,7 @@ import numpy as np
 
 import granstat as gs
 
-try:
-    here = pathlib.Path(__file__).resolve().parent
-except NameError:  # run in a notebook from docs/examples
-    here = pathlib.Path.cwd()
-data = here.parents[1] / "tests" / "data"
-yade = gs.load(data / "yade" / "yade_settled_s1-interactions.txt")
+yade = gs.load(gs.data.yade_pack() / "yade_settled_s1-interactions.txt")
 
 # %%
 # DEME's own example file
@@ -35,7 +30,7 @@ yade = gs.load(data / "yade" / "yade_settled_s1-interactions.txt")
 # sphere 1 on top of it (the positions are ours).
 folder = pathlib.Path(tempfile.mkdtemp())
 (folder / "spheres.csv").write_text("X,Y,Z,r\n0,0,-8.0,2.0\n0,0,-4.0,2.0\n")
-example = gs.load(data / "deme" / "example_cnt_pairs.csv", spheres=folder / "spheres.csv")
+example = gs.load(gs.data.deme_contact_pairs(), spheres=folder / "spheres.csv")
 print(example[["normal_force", "particle_i", "particle_j"]].to_dataframe())
 
 # %%
@@ -80,6 +75,6 @@ for name, ds in (("yade pairs", yade.isel(contact=np.flatnonzero(pairs))), ("dem
 report = gs.fit(deme, models=["gaussian", "q"], method="mle")
 print(report.table[["model", "aic", "ks_stat"]].to_string(index=False))
 print(gs.network.summary(deme)[["z_mean", "rattler_fraction"]].to_dataframe().round(3).T)
-fig = report.plot()
+fig = gs.plot.plot_fit(report)
 fig.suptitle("the YADE pack read as DEM-Engine files (sphere-sphere contacts)")
 plt.show()

@@ -48,6 +48,8 @@ else:
     print(report.table[["snapshot", "model", "aic", "ks_stat"]].to_string(index=False))
     print(gs.network.summary(mean)[["z_mean", "rattler_fraction", "load_bottom", "load_top"]]
           .to_dataframe().round(4).T)
+    fig = gs.plot.plot_fit(report, snapshot=0)
+    fig.suptitle("PeGS2's sample pack, the first frame: P(f) of both fits of every pair")
     fig, ax = plt.subplots(figsize=(4.5, 4), layout="constrained")
     ax.scatter(fn[twice], gap[twice], s=12)
     ax.set(xlabel="mean of the two fits, Fn [N]", ylabel="|Fn_ij - Fn_ji| [N]", title="PeGS2: the two fits of a pair")

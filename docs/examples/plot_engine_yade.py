@@ -3,7 +3,8 @@ Reading a YADE pack
 ===================
 
 A static pack made by YADE itself (Debian's yade 2023.02a, the script
-``tests/data/yade/make_yade_pack.py``): 400 spheres settled by gravity in a
+``tests/data/yade/make_yade_pack.py``), shipped with granstat
+(:func:`granstat.data.yade_pack`): 400 spheres settled by gravity in a
 40 mm box with five walls.  Read its ``O.interactions`` text with the bodies
 table, check it against YADE's own numbers on the same state, fit P(f) and
 summarize the contact network.  The ``yade`` source is described on the
@@ -11,19 +12,13 @@ summarize the contact network.  The ``yade`` source is described on the
 """
 
 import json
-import pathlib
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 import granstat as gs
 
-try:
-    here = pathlib.Path(__file__).resolve().parent
-except NameError:  # run in a notebook from docs/examples
-    here = pathlib.Path.cwd()
-data = here.parents[1] / "tests" / "data" / "yade"
-base = data / "yade_settled_s1"
+base = gs.data.yade_pack() / "yade_settled_s1"
 
 # %%
 # Read and describe
@@ -53,6 +48,6 @@ report = gs.fit(ds, models=["gaussian", "q", "neutral-fractional"], method="mle"
 print(report.table[["model", "aic", "ks_stat"]].to_string(index=False))
 summary = gs.network.summary(ds, zmin=2)
 print(summary[["z_mean", "z_backbone", "rattler_fraction", "strong_contact_fraction"]].to_dataframe().round(3).T)
-fig = report.plot()
+fig = gs.plot.plot_fit(report)
 fig.suptitle("YADE pack, 400 spheres: P(f)")
 plt.show()

@@ -17,11 +17,16 @@ function                      what it is
                               atom companions, and the input script ``in.pack``
 :func:`liggghts_pack`         the same pack run by LIGGGHTS (Hertz contacts): ``dump local`` of
                               ``compute pair/gran/local``, its atom companion and ``in.pack``
+:func:`yade_pack`             400 spheres settled by YADE in a box with five walls: the
+                              ``O.interactions`` text, the bodies table and YADE's own numbers
+:func:`deme_contact_pairs`    DEM-Engine's own example contact file (two contacts, BSD-3)
 ============================  ===============================================================
 
 The LAMMPS and LIGGGHTS files are copies of the test fixtures of
 ``tests/data/lammps`` and ``tests/data/liggghts`` (made by the real engines;
-``regenerate.sh`` there); the test suite checks that the copies are the
+``regenerate.sh`` there), the YADE and DEM-Engine files copies of those of
+``tests/data/yade`` and ``tests/data/deme`` (their origins and licences in the
+``NOTICE.md`` beside them); the test suite checks that the copies are the
 same bytes.
 
 >>> import granstat as gs
@@ -34,7 +39,8 @@ import pathlib
 
 from granstat.errors import InputError
 
-__all__ = ["data_dir", "file", "names", "synthetic_forces", "carbon_paper", "lammps_pack", "liggghts_pack"]
+__all__ = ["data_dir", "file", "names", "synthetic_forces", "carbon_paper", "lammps_pack", "liggghts_pack", "yade_pack",
+           "deme_contact_pairs"]
 
 _HERE = pathlib.Path(__file__).resolve().parent
 
@@ -105,3 +111,30 @@ def liggghts_pack() -> pathlib.Path:
     script ``in.pack``.
     """
     return file("liggghts/in.pack").parent
+
+
+def yade_pack() -> pathlib.Path:
+    """The folder of a static pack made by YADE (Debian's yade 2023.02a): 400 spheres settled by gravity.
+
+    A 40 mm box with five walls (bodies 0-4: bottom, left, right, front, back).
+    ``yade_settled_s1-interactions.txt`` (``O.interactions``: the force on
+    ``id2``) with ``yade_settled_s1-bodies.txt`` (read them with
+    ``gs.load(folder / "yade_settled_s1-interactions.txt", source="yade",
+    bodies=folder / "yade_settled_s1-bodies.txt")``), and
+    ``yade_settled_s1-yade_reference.json``: YADE's own ``getStress``,
+    ``fabricTensor``, ``avgNumInteractions`` and wall forces on the same state.
+    The script that made them is ``tests/data/yade/make_yade_pack.py``; the
+    ``yade`` source is on the docs/sources_engines.md page.
+    """
+    return file("yade/yade_settled_s1-interactions.txt").parent
+
+
+def deme_contact_pairs() -> pathlib.Path:
+    """DEM-Engine's own example contact CSV (``data/sim_data/example_cnt_pairs.csv``, BSD-3; ``deme/NOTICE.md``).
+
+    Two contacts in DEM-Engine's 2022 column set (``contact_type, geoA, geoB,
+    f_x, f_y, f_z, X, Y, Z, ...``; no owner ids, no normals): sphere 0 on
+    sphere 1 and sphere 0 on an analytical plane.  The ``deme`` source needs
+    the sphere positions beside it (``spheres=``).
+    """
+    return file("deme/example_cnt_pairs.csv")
