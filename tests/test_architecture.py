@@ -21,7 +21,8 @@ import pathlib
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PLUGINS = ("granstat_dem", "granstat_lammps", "granstat_csv", "granstat_mercurydpm")
+PLUGINS = ("granstat_dem", "granstat_lammps", "granstat_csv", "granstat_mercurydpm", "granstat_yade", "granstat_chrono",
+           "granstat_pegs2")
 PACKAGES = ("granstat", *PLUGINS)
 
 #: granstat's own imports that may sit inside a function: (module, imported module) -> why.
@@ -34,10 +35,16 @@ INSIDE_FUNCTIONS = {
     ("granstat_dem.source", "granstat_dem.initial"): "DEMSource.pack",
     ("granstat_dem.source", "granstat_dem.simulation"): "DEMSource.simulation",
     ("granstat_dem.source", "granstat_dem.protocol"): "DEMSource._read",
+    # collect(O) runs in YADE's own Python, where numpy is (YADE needs it) but granstat's dependencies
+    # (xarray, numba) may not be: granstat loads only when from_collected builds the dataset
+    ("granstat_yade.live", "granstat.dataset"): "from_collected",
+    ("granstat_yade.live", "granstat.sources.contacts"): "from_collected",
+    ("granstat_yade.live", "granstat_yade.contacts"): "from_collected",
 }
 #: Third-party modules that may be imported inside a function: optional (dask, distributed, tqdm,
-#: the zstd codecs) or heavy to import (matplotlib and its cycler, scipy's submodules), loaded when used.
-LAZY_DEPENDENCIES = ("dask", "distributed", "tqdm", "pyzstd", "zstandard", "matplotlib", "cycler", "scipy")
+#: the zstd codecs, vtk for YADE's VTK files) or heavy to import (matplotlib and its cycler, scipy's
+#: submodules), loaded when used.
+LAZY_DEPENDENCIES = ("dask", "distributed", "tqdm", "pyzstd", "zstandard", "vtk", "matplotlib", "cycler", "scipy")
 
 
 def _modules() -> dict[str, pathlib.Path]:

@@ -20,12 +20,17 @@ function                      what it is
 :func:`mercurydpm_run`        two MercuryDPM self-tests (BSD-3, notice beside them): a 2D
                               ``.fstat`` + ``.data`` series and its ``.restart``, and the
                               restart of a static 3D cubic pack
+:func:`yade_pack`             400 spheres settled by YADE in a box with five walls: the
+                              ``O.interactions`` text, the bodies table and YADE's own numbers
+:func:`deme_contact_pairs`    DEM-Engine's own example contact file (two contacts, BSD-3)
 ============================  ===============================================================
 
 The LAMMPS and LIGGGHTS files are copies of the test fixtures of
 ``tests/data/lammps`` and ``tests/data/liggghts`` (made by the real engines;
-``regenerate.sh`` there), the MercuryDPM files of ``tests/data/mercurydpm``; the
-test suite checks that the copies are the same bytes.
+``regenerate.sh`` there), the MercuryDPM files of ``tests/data/mercurydpm``, the
+YADE and DEM-Engine files copies of those of ``tests/data/yade`` and
+``tests/data/deme`` (their origins and licences in the ``NOTICE.md`` beside
+them); the test suite checks that the copies are the same bytes.
 
 >>> import granstat as gs
 >>> ds = gs.load(gs.data.synthetic_forces(), run_column="run")   # doctest: +SKIP
@@ -38,7 +43,7 @@ import pathlib
 from granstat.errors import InputError
 
 __all__ = ["data_dir", "file", "names", "synthetic_forces", "carbon_paper", "lammps_pack", "liggghts_pack",
-           "mercurydpm_run"]
+           "mercurydpm_run", "yade_pack", "deme_contact_pairs"]
 
 _HERE = pathlib.Path(__file__).resolve().parent
 
@@ -121,3 +126,30 @@ def mercurydpm_run() -> pathlib.Path:
     spheres on a bottom wall under gravity); docs/sources_mercurydpm.md.
     """
     return file("mercurydpm/CubicPackingSelfTest.restart").parent
+
+
+def yade_pack() -> pathlib.Path:
+    """The folder of a static pack made by YADE (Debian's yade 2023.02a): 400 spheres settled by gravity.
+
+    A 40 mm box with five walls (bodies 0-4: bottom, left, right, front, back).
+    ``yade_settled_s1-interactions.txt`` (``O.interactions``: the force on
+    ``id2``) with ``yade_settled_s1-bodies.txt`` (read them with
+    ``gs.load(folder / "yade_settled_s1-interactions.txt", source="yade",
+    bodies=folder / "yade_settled_s1-bodies.txt")``), and
+    ``yade_settled_s1-yade_reference.json``: YADE's own ``getStress``,
+    ``fabricTensor``, ``avgNumInteractions`` and wall forces on the same state.
+    The script that made them is ``tests/data/yade/make_yade_pack.py``; the
+    ``yade`` source is on the docs/sources_engines.md page.
+    """
+    return file("yade/yade_settled_s1-interactions.txt").parent
+
+
+def deme_contact_pairs() -> pathlib.Path:
+    """DEM-Engine's own example contact CSV (``data/sim_data/example_cnt_pairs.csv``, BSD-3; ``deme/NOTICE.md``).
+
+    Two contacts in DEM-Engine's 2022 column set (``contact_type, geoA, geoB,
+    f_x, f_y, f_z, X, Y, Z, ...``; no owner ids, no normals): sphere 0 on
+    sphere 1 and sphere 0 on an analytical plane.  The ``deme`` source needs
+    the sphere positions beside it (``spheres=``).
+    """
+    return file("deme/example_cnt_pairs.csv")
