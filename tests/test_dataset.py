@@ -117,7 +117,7 @@ def _broken(mutate):
         (lambda ds: ds["contact_count"].values.__setitem__(0, 4), "sums to"),
         (lambda ds: ds["contact_count"].values.__setitem__(slice(None), [2, 3]), "snapshot_index"),
         (lambda ds: ds["contact_count"].values.__setitem__(slice(None), [-1, 6]), "negative"),
-        (lambda ds: ds["particle_i"].values.__setitem__(0, -9), "below -5"),
+        (lambda ds: ds["particle_i"].values.__setitem__(0, -9), "below -7"),
         (lambda ds: (ds["particle_i"].values.__setitem__(0, -1), ds["particle_j"].values.__setitem__(0, -2)), "two walls"),
         (lambda ds: (ds["particle_i"].values.__setitem__(2, 7), ds["particle_j"].values.__setitem__(2, 7)),
          "with itself"),

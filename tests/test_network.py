@@ -388,9 +388,9 @@ def test_orientation_of_the_square_lattice():
 def test_walls_carry_the_load():
     fv, fh = 2.0, 1.0
     w = gs.network.walls(square_lattice(fv, fh))
-    assert list(w.wall.values) == ["bottom", "top", "left", "right", "other"]
-    np.testing.assert_array_equal(w.contacts.values[0], [SQ, SQ, SQ, SQ, 0])
-    np.testing.assert_allclose(w.normal_load.values[0], [SQ * fv, SQ * fv, SQ * fh, SQ * fh, 0])
+    assert list(w.wall.values) == ["bottom", "top", "left", "right", "front", "back", "other"]
+    np.testing.assert_array_equal(w.contacts.values[0], [SQ, SQ, SQ, SQ, 0, 0, 0])
+    np.testing.assert_allclose(w.normal_load.values[0], [SQ * fv, SQ * fv, SQ * fh, SQ * fh, 0, 0, 0])
     assert val(w.force_y.sel(wall="bottom")) == pytest.approx(SQ * fv)  # pushes the particles up
     assert val(w.force_y.sel(wall="top")) == pytest.approx(-SQ * fv)
     assert val(w.force_x.sel(wall="left")) == pytest.approx(SQ * fh)

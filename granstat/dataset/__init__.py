@@ -12,13 +12,17 @@ the CF-1.10 *contiguous ragged array* layout (CF conventions, section 9.3.3):
   is the redundant inverse map (section 9.3.4) that makes ``groupby`` easy.
 
 Wall ids are negative: -1 bottom, -2 top (piston), -3 left, -4 right,
--5 any other boundary.
+-5 any other boundary, -6 front, -7 back (3D walls normal to y).  The box of
+each snapshot (bounds and periodic axes, where the source knows it) is
+``box_lower``, ``box_upper``, ``box_periodic`` (snapshot, axis);
+:func:`snapshot_box` returns it with its minimum image.
 
 One job per module:
 
 * :mod:`granstat.dataset.schema`: the variables, their units and long names,
   the wall ids, :func:`snapshot_offsets`;
 * :mod:`granstat.dataset.building`: :func:`from_snapshots`, :func:`to_jsonable`;
+* :mod:`granstat.dataset.box`: :class:`Box`, :func:`snapshot_box`, :func:`minimum_image`;
 * :mod:`granstat.dataset.validation`: :func:`validate` and its value rules;
 * :mod:`granstat.dataset.netcdf`: :func:`save` (netCDF4, atomic: a temporary
   file in the same folder, then a rename), :func:`load_dataset` (eager, as
@@ -30,6 +34,10 @@ Every public name is importable from :mod:`granstat.dataset` itself.
 """
 
 from granstat.dataset.schema import (
+    BOX_AXES,
+    BOX_VARIABLES,
+    PARTICLE_ROLES,
+    WALL_NAMES,
     CONTACT_VARIABLES,
     CONTACT_VECTORS,
     PARTICLE_VARIABLES,
@@ -40,11 +48,19 @@ from granstat.dataset.schema import (
     snapshot_offsets,
 )
 from granstat.dataset.validation import validate
+from granstat.dataset.box import Box, minimum_image, snapshot_box
 from granstat.dataset.building import from_snapshots, to_jsonable
 from granstat.dataset.netcdf import NETCDF_LOCK, load_dataset, open_dataset, save
 
 __all__ = [
     "WALL_IDS",
+    "WALL_NAMES",
+    "BOX_AXES",
+    "BOX_VARIABLES",
+    "PARTICLE_ROLES",
+    "Box",
+    "snapshot_box",
+    "minimum_image",
     "CONTACT_VARIABLES",
     "CONTACT_VECTORS",
     "SNAPSHOT_VARIABLES",

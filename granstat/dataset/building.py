@@ -19,7 +19,8 @@ import numpy as np
 import xarray as xr
 
 from granstat._version import __version__
-from granstat.dataset.schema import CONTACT_VARIABLES, PARTICLE_VARIABLES, SNAPSHOT_VARIABLES, WALL_IDS
+from granstat.dataset.box import box_variables
+from granstat.dataset.schema import BOX_AXES, CONTACT_VARIABLES, PARTICLE_VARIABLES, SNAPSHOT_VARIABLES, WALL_IDS
 from granstat.dataset.validation import validate
 from granstat.errors import InputError
 
@@ -47,6 +48,10 @@ def _split_value(name: str, value: Any, table: Mapping[str, tuple[str, str, str]
     array = np.asarray(value)
     if kind == "f":
         array = array.astype(np.float64, copy=False)
+    elif kind == "s":
+        array = array.astype(str)
+    elif kind == "i":
+        array = _as_int64(array, name)
     return array, {"units": units, "long_name": long_name}
 
 
@@ -72,13 +77,18 @@ def from_snapshots(
         ``time``, ``piston_position``, ``mean_relative_overlap``,
         ``max_relative_overlap``, ``box_volume`` (m^3; pass ``(value, attrs)``
         with units m^2 for the area of a 2D box)) are one value per snapshot.
+        The box: ``box_lower``, ``box_upper`` (m, 3 values: x, y, z; NaN
+        where unknown) and ``box_periodic`` (3 booleans); a snapshot without
+        them has NaN bounds and no periodic axis when another has them.
         Missing ids become -5 ("other"); missing snapshot scalars become NaN
         (floats) or -1 (``timestep``) when another snapshot has them.  Extra
         variables are ``(values, {"units": ..., "long_name": ...})``.
     particles : mapping, optional
         Particle data: ``particle_id`` (ids), ``radius`` (m), ``mass`` (kg),
         and ``x``, ``y``, ``z`` (m) with dims ``(particle,)`` or
-        ``(snapshot, particle)``.
+        ``(snapshot, particle)``; ``particle_role`` (strings: "grain", or the
+        body the particle belongs to, such as "piston") and ``particle_type``
+        (the source's own type, whole numbers).
     source : str
         Provenance: the source's name.
     source_options : mapping, optional
@@ -104,7 +114,16 @@ def from_snapshots(
     column_attrs: dict[str, dict] = {}
     scalars: dict[str, list[Any]] = {}
     scalar_attrs: dict[str, dict] = {}
+    boxes: dict[str, list] = {}
     for k, snap in enumerate(snapshots):
+        snap = dict(snap)
+        for name in ("box_lower", "box_upper", "box_periodic"):
+            if name in snap:
+                value = np.asarray(snap.pop(name)).reshape(-1)
+                if value.size != 3:
+                    raise InputError(f"snapshot {k}: {name!r} needs 3 values (x, y, z), got {value.size}",
+                                     parameter=name)
+                boxes.setdefault(name, [None] * len(snapshots))[k] = value
         if "normal_force" not in snap:
             raise InputError(f"snapshot {k} has no 'normal_force'", parameter="normal_force")
         normal_force = np.asarray(snap["normal_force"], dtype=np.float64).reshape(-1)
@@ -156,6 +175,16 @@ def from_snapshots(
             values = np.asarray([np.nan if p is None else p for p in parts], dtype=np.float64)
         data_vars[name] = xr.Variable(("snapshot",), values, scalar_attrs[name])
 
+    if boxes:
+        if "box_lower" not in boxes or "box_upper" not in boxes:
+            raise InputError("the box needs both box_lower and box_upper", parameter="box_lower")
+        filled = {name: [np.full(3, fill) if part is None else part for part in boxes.get(name, [None] * len(snapshots))]
+                  for name, fill in (("box_lower", np.nan), ("box_upper", np.nan), ("box_periodic", 0))}
+        periodic = np.stack(filled["box_periodic"])
+        if periodic.dtype.kind == "f" and np.any(np.isnan(periodic)):
+            raise InputError("box_periodic must be booleans", parameter="box_periodic")
+        data_vars.update(box_variables(np.stack(filled["box_lower"]).astype(np.float64),
+                                       np.stack(filled["box_upper"]).astype(np.float64), periodic.astype(bool)))
     if "normal_force" not in data_vars:  # no snapshots at all
         kind, units, long_name = CONTACT_VARIABLES["normal_force"]
         data_vars["normal_force"] = xr.Variable(
@@ -173,6 +202,8 @@ def from_snapshots(
     )
 
     coords: dict[str, xr.Variable] = {}
+    if boxes:
+        coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
     if particles:
         particles = dict(particles)
         ids = particles.pop("particle_id", None)

@@ -1,7 +1,8 @@
 """The schema of the canonical contact dataset: its variables, units, wall ids and ragged layout.
 
 Each table maps a variable name to ``(dtype kind, units, long_name)``: the
-kind is ``"f"`` (stored as float64) or ``"i"`` (int64).  Contacts of all
+kind is ``"f"`` (stored as float64), ``"i"`` (int64), ``"b"`` (int8 flags) or
+``"s"`` (strings).  Contacts of all
 snapshots are stacked along ``contact`` in the CF-1.10 contiguous ragged
 layout, so the contacts of snapshot ``k`` are
 ``contact[offset[k]:offset[k + 1]]`` with the offsets of
@@ -14,6 +15,10 @@ import numpy as np
 
 __all__ = [
     "WALL_IDS",
+    "WALL_NAMES",
+    "BOX_VARIABLES",
+    "BOX_AXES",
+    "PARTICLE_ROLES",
     "CONTACT_VARIABLES",
     "CONTACT_VECTORS",
     "SNAPSHOT_VARIABLES",
@@ -24,7 +29,26 @@ __all__ = [
 ]
 
 #: Ids of the boundaries in ``particle_i`` / ``particle_j``.
-WALL_IDS: dict[str, int] = {"bottom": -1, "top": -2, "left": -3, "right": -4, "other": -5}
+#: -1 bottom, -2 top (piston), -3 left and -4 right (normal to x), -6 front and -7 back (3D walls
+#: normal to y), -5 any other boundary.
+WALL_IDS: dict[str, int] = {"bottom": -1, "top": -2, "left": -3, "right": -4, "other": -5, "front": -6,
+                            "back": -7}
+#: wall id -> name, the inverse of :data:`WALL_IDS`.
+WALL_NAMES: dict[int, str] = {wid: name for name, wid in WALL_IDS.items()}
+#: The lowest wall id.
+LOWEST_WALL_ID = min(WALL_IDS.values())
+
+#: The axes of the box variables (coordinate ``axis``).
+BOX_AXES: tuple[str, ...] = ("x", "y", "z")
+#: The box of each snapshot (dims ``(snapshot, axis)``): name -> (dtype kind, units, long_name).
+#: ``box_periodic`` is int8 with CF flags (``flag_values = 0, 1``, ``flag_meanings = "bounded periodic"``).
+BOX_VARIABLES: dict[str, tuple[str, str, str]] = {
+    "box_lower": ("f", "m", "lower bound of the box along the axis"),
+    "box_upper": ("f", "m", "upper bound of the box along the axis"),
+    "box_periodic": ("b", "1", "whether the box is periodic along the axis"),
+}
+#: The role every source gives a particle that belongs to no named body (``particle_role``).
+PARTICLE_ROLES: tuple[str, ...] = ("grain", "piston")
 
 #: Per-contact variables (dimension ``contact``): name -> (dtype kind, units, long_name).
 CONTACT_VARIABLES: dict[str, tuple[str, str, str]] = {
@@ -65,6 +89,8 @@ PARTICLE_VARIABLES: dict[str, tuple[str, str, str]] = {
     "x": ("f", "m", "particle position x"),
     "y": ("f", "m", "particle position y"),
     "z": ("f", "m", "particle position z"),
+    "particle_role": ("s", "1", "role of the particle: grain, or the body it belongs to (such as piston)"),
+    "particle_type": ("i", "1", "the source's own type of the particle (LAMMPS atom type)"),
 }
 #: The variables every contact dataset has.
 REQUIRED_VARIABLES: tuple[str, ...] = ("normal_force", "contact_count", "snapshot_index")

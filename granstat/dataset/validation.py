@@ -15,7 +15,8 @@ import json
 import numpy as np
 import xarray as xr
 
-from granstat.dataset.schema import CONTACT_VECTORS, PROVENANCE_ATTRIBUTES, REQUIRED_VARIABLES, snapshot_offsets
+from granstat.dataset.schema import (BOX_AXES, BOX_VARIABLES, CONTACT_VECTORS, LOWEST_WALL_ID, PROVENANCE_ATTRIBUTES,
+                                     REQUIRED_VARIABLES, snapshot_offsets)
 from granstat.errors import InputError
 
 __all__ = [
@@ -39,7 +40,11 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
     non-negative; the per-contact vectors ``force_x/y/z`` and ``branch_x/y/z``
     come with all three components, along ``contact``, as floats that are
     finite or NaN (unknown), never infinite; ``box_volume`` is > 0 or NaN;
-    particle ids are integers, walls negative from -1 to -5, no particle in
+    the box (``box_lower``, ``box_upper``, ``box_periodic``, where given)
+    comes whole, with dims (snapshot, axis) and ``axis`` = x, y, z, lower <
+    upper where both are known, periodic flags 0 or 1 and known bounds along
+    every periodic axis; ``particle_role`` (where given) is strings along
+    ``particle``; particle ids are integers, walls negative from -1 to -7, no particle in
     contact with itself; ``radius`` and ``mass`` (where given) are positive
     (NaN where unknown); every variable has ``units`` and ``long_name``; the
     provenance attributes are present.
@@ -114,6 +119,12 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
             data = np.asarray(volume.values, dtype=np.float64)
             if np.any(~np.isnan(data) & ~(data > 0)) or np.any(np.isinf(data)):
                 fail("'box_volume' must be > 0 and finite (NaN where unknown)", "box_volume")
+    _check_box(ds, fail, deferred)
+    if "particle_role" in ds.variables:
+        role = ds["particle_role"]
+        if role.dims != ("particle",) or role.dtype.kind not in "UO":
+            fail(f"'particle_role' must be strings along ('particle',), has dims {role.dims} and dtype {role.dtype}",
+                 "particle_role")
     for name in ("normal_force", "tangential_force"):
         if name in ds.variables:
             if ds[name].dtype.kind != "f":
@@ -154,6 +165,38 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
     except (TypeError, ValueError):
         fail("global attribute 'source_options' must be a JSON string", "source_options")
     return ds
+
+
+def _check_box(ds: xr.Dataset, fail, deferred) -> None:
+    present = [name for name in BOX_VARIABLES if name in ds.variables]
+    if not present:
+        return
+    if len(present) != len(BOX_VARIABLES):
+        fail(f"the box needs all of {', '.join(BOX_VARIABLES)}; the dataset has only {', '.join(present)}", present[0])
+    for name in BOX_VARIABLES:
+        if ds[name].dims != ("snapshot", "axis"):
+            fail(f"{name!r} must have dims ('snapshot', 'axis'), has {ds[name].dims}", name)
+    if "axis" not in ds.coords or [str(a) for a in ds["axis"].values] != list(BOX_AXES):
+        fail("the box needs the coordinate axis = x, y, z", "box_lower")
+    if ds["box_periodic"].dtype.kind not in "iub":
+        fail(f"'box_periodic' must be an integer flag variable, has dtype {ds['box_periodic'].dtype}", "box_periodic")
+    if any(deferred(ds[name]) for name in BOX_VARIABLES):
+        return
+    lower = np.asarray(ds["box_lower"].values, dtype=np.float64)
+    upper = np.asarray(ds["box_upper"].values, dtype=np.float64)
+    periodic = np.asarray(ds["box_periodic"].values)
+    if np.any(np.isinf(lower)) or np.any(np.isinf(upper)):
+        fail("the box bounds must be finite (NaN where unknown)", "box_lower")
+    both = np.isfinite(lower) & np.isfinite(upper)
+    if np.any(both & ~(upper > lower)):
+        k, a = np.argwhere(both & ~(upper > lower))[0]
+        fail(f"snapshot {k}: the box's upper bound along {BOX_AXES[a]} ({upper[k, a]!r} m) is not above its lower "
+             f"bound ({lower[k, a]!r} m)", "box_upper")
+    if np.any((periodic != 0) & (periodic != 1)):
+        fail("'box_periodic' must be 0 (bounded) or 1 (periodic)", "box_periodic")
+    if np.any((periodic == 1) & ~both):
+        k, a = np.argwhere((periodic == 1) & ~both)[0]
+        fail(f"snapshot {k}: the box is periodic along {BOX_AXES[a]} but its bounds are unknown", "box_periodic")
 
 
 def is_lazy(variable: xr.Variable | xr.DataArray) -> bool:
@@ -197,10 +240,11 @@ def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, fi
 
 
 def check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file: str | None = None) -> None:
-    """Particle ids: walls -1..-5, never two walls in one contact, no particle in contact with itself."""
+    """Particle ids: walls -1..-7, never two walls in one contact, no particle in contact with itself."""
     for name, values in (("particle_i", particle_i), ("particle_j", particle_j)):
-        if (values < -5).any():
-            raise InputError(f"{name!r} has ids below -5 (walls are -1..-5)", file=file, parameter=name)
+        if (values < LOWEST_WALL_ID).any():
+            raise InputError(f"{name!r} has ids below {LOWEST_WALL_ID} (walls are -1..{LOWEST_WALL_ID})", file=file,
+                             parameter=name)
     both_walls = (particle_i < 0) & (particle_j < 0)
     if both_walls.any():
         raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")

@@ -16,7 +16,10 @@ live in one place:
   for a wall) is ``branch_x/y/z``, else made from the particle positions and,
   for walls, the contact points (or the wall's normal and the radius); the force
   ``f`` on particle i is ``force_x/y/z``, else ``-F_n l/|l|`` where no
-  tangential force is known or it is zero (frictionless data).
+  tangential force is known or it is zero (frictionless data);
+* every difference of positions (branch vectors from positions, wall lever arms
+  from contact points) takes the minimum image across the box's periodic axes
+  (:func:`granstat.dataset.snapshot_box`).
 """
 
 from __future__ import annotations
@@ -26,11 +29,20 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import WALL_NAMES, minimum_image, snapshot_box
 from granstat.errors import InputError
 
 AXES = ("x", "y", "z")
-#: wall id -> name, the inverse of granstat.dataset.WALL_IDS (docs/dataset.md)
-WALL_NAMES = {-1: "bottom", -2: "top", -3: "left", -4: "right", -5: "other"}
+__all__ = ["AXES", "WALL_NAMES", "Contacts", "snapshot_contacts", "periods", "minimum_image"]
+
+
+def periods(ds: xr.Dataset, k: int, axes) -> np.ndarray:
+    """(d,) periods (m) of snapshot ``k`` along ``axes``: the box length along a periodic axis, else 0.
+
+    Zeros where the dataset has no box: :func:`granstat.dataset.minimum_image` is then the identity.
+    """
+    box = snapshot_box(ds, k)
+    return np.zeros(len(axes)) if box is None else box.periods(axes)
 
 
 def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
@@ -101,7 +113,7 @@ class Contacts:
     """One snapshot's contacts as arrays (``n`` contacts, ``d`` axes).
 
     ``i``, ``j``: rows of the particles in :attr:`ids` (``-1`` for a wall);
-    ``wall``: the wall id (-1..-5) of a wall contact, 0 for a pair; ``fn``,
+    ``wall``: the wall id (-1..-7) of a wall contact, 0 for a pair; ``fn``,
     ``ft``: normal and tangential force magnitudes (N; ``ft`` NaN where
     unknown); ``force`` (n, d): the force on i (N) and ``branch`` (n, d): from i
     to j or to the contact point (m), None unless asked for.  Wall contacts are
@@ -246,13 +258,14 @@ def _branch(ds, k, sl, c: Contacts, what) -> np.ndarray:
     pi = np.asarray(ds["particle_i"].values[sl], dtype=np.int64)
     pair = missing & (c.wall == 0)
     sign = np.where(pi < 0, -1.0, 1.0)  # dataset orientation: from particle_i
-    branch[pair] = (pos[c.j[pair]] - pos[c.i[pair]]) * sign[pair, None]
+    period = periods(ds, k, c.axes)
+    branch[pair] = minimum_image(pos[c.j[pair]] - pos[c.i[pair]], period) * sign[pair, None]
     walls = missing & (c.wall != 0)
     if walls.any():
         point = _components(ds, "contact", sl, c.axes)
         lever = np.full((int(walls.sum()), c.d), np.nan)
         if point is not None:
-            lever = point[walls] - pos[c.i[walls]]
+            lever = minimum_image(point[walls] - pos[c.i[walls]], period)
         bad = ~np.all(np.isfinite(lever), axis=1)
         if bad.any():
             r = radii(ds, k)
@@ -269,6 +282,14 @@ def _branch(ds, k, sl, c: Contacts, what) -> np.ndarray:
             normal[wid == -2, up] = 1.0
             normal[wid == -3, 0] = -1.0
             normal[wid == -4, 0] = 1.0
+            if "y" in c.axes and c.axes.index("y") != up:  # front (y low) and back (y high): 3D walls normal to y
+                normal[wid == -6, c.axes.index("y")] = -1.0
+                normal[wid == -7, c.axes.index("y")] = 1.0
+            unknown_wall = bad & ~np.any(normal != 0, axis=1) & (wid != -5)
+            if unknown_wall.any():
+                raise InputError(f"{what}: {int(unknown_wall.sum())} wall contact(s) (wall "
+                                 f"{int(wid[unknown_wall][0])}) have no branch vector or contact point and their "
+                                 "wall is not normal to an axis of the pack", parameter="branch_x")
             unknown = bad & (wid == -5)
             if unknown.any():
                 raise InputError(f"{what}: {int(unknown.sum())} contact(s) with wall -5 ('other') have no branch "

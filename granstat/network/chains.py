@@ -49,17 +49,18 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from granstat.errors import InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
-                                      unit_and_length, up_axis)
+from granstat.network._common import (minimum_image, particle_ids, periods, positions, radii, snapshot_contacts,
+                                      spatial_axes, unit_and_length, up_axis)
 
 __all__ = ["force_chains", "percolation", "snapshot_particle_stress", "chains_of"]
 
 
-def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
+def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes, lever_arm: str = "contact_point") -> np.ndarray:
     """(N_p, d, d) particle stress of snapshot ``k`` (Pa; N/m in 2D) from a Contacts record with vectors.
 
     The definition of :func:`granstat.network.particle_stress` (lever arms from
-    the centre to the contact point), for one snapshot.
+    the centre to the contact point, or ``lever_arm="overlap"``: ``(r -
+    overlap/2)`` along the line of centres), for one snapshot.
     """
     from granstat.network.stress import lever_arms
 
@@ -70,7 +71,7 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes) -> np.ndarray:
     d = len(axes)
     n_p = c.ids.size
     sl = ds.granstat.contact_slice(k)
-    arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes)
+    arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes, lever_arm)
     from granstat.network._chain_kernels import accumulate_particle_moments
 
     flat = np.empty((n_p, d, d))
@@ -99,6 +100,38 @@ def _most_compressive(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return s1, v
 
 
+def _most_compressive_raw(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """sigma_1 (N_p,) and unit v (N_p, d) of the raw (non-symmetric) tensors, as Force-Chain Finder takes them.
+
+    The eigenvalues of each tensor (LAPACK ``geev``); sigma_1 is the largest
+    real one (compression positive: FCF's most negative eigenvalue of its
+    tension-positive tensor), v its eigenvector (real, unit).  A tensor with
+    no real eigenvalue (2D only) or with NaN entries gives NaN.
+    """
+    n, d = sigma.shape[0], sigma.shape[-1]
+    s1 = np.full(n, np.nan)
+    v = np.full((n, d), np.nan)
+    finite = np.all(np.isfinite(sigma), axis=(1, 2))
+    if finite.any():
+        w, vec = np.linalg.eig(sigma[finite])
+        real = np.abs(w.imag) <= 1e-15  # FCF's epsilon: a real eigenvalue of a real matrix has imag exactly 0
+        candidate = np.where(real, w.real, -np.inf)
+        best = np.argmax(candidate, axis=1)
+        rows = np.arange(best.size)
+        value = candidate[rows, best]
+        direction = vec[rows, :, best].real
+        norm = np.linalg.norm(direction, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            direction = direction / norm[:, None]
+        value = np.where(np.isfinite(value), value, np.nan)
+        s1[finite] = value
+        v[finite] = direction
+    return s1, v
+
+
+TENSORS = ("symmetric", "raw")
+
+
 def _threshold(s1: np.ndarray, min_stress) -> float:
     if min_stress is None:
         return 0.0
@@ -114,11 +147,15 @@ def _threshold(s1: np.ndarray, min_stress) -> float:
     return value
 
 
-def chains_of(c, s1, v, pos, *, angle: float, s_min: float, min_length: int, up: int):
+def chains_of(c, s1, v, pos, *, angle: float, s_min: float, min_length: int, up: int, period=None):
     """Peters' chains of one snapshot (arrays in, dict of arrays out): the kernel of :func:`force_chains`.
 
     ``c``: Contacts with vectors; ``s1``, ``v``: most compressive principal stress
-    and direction per particle; ``pos`` (N_p, d) centres or None.
+    and direction per particle; ``pos`` (N_p, d) centres or None; ``period``
+    (d,) the box's periods (m, 0 along bounded axes): a chain's centres are
+    taken at their minimum image from its first particle, so a chain that
+    crosses a periodic face keeps its extent (exact for chains shorter than
+    half the box).
     """
     n_p = c.ids.size
     loaded = np.isfinite(s1) & (s1 > s_min) & (s1 > 0)
@@ -165,7 +202,14 @@ def chains_of(c, s1, v, pos, *, angle: float, s_min: float, min_length: int, up:
         direction *= np.where(direction[:, up] < 0, -1.0, 1.0)[:, None]
         if pos is not None:
             member = label >= 0
-            proj = np.einsum("nd,nd->n", pos[member], direction[label[member]])
+            centres = pos[member]
+            if period is not None and np.any(period > 0):
+                first = np.full(n_chains, -1, dtype=np.int64)
+                rows = np.flatnonzero(member)
+                first[label[rows[::-1]]] = rows[::-1]  # the lowest row of each chain
+                ref = pos[first[label[member]]]
+                centres = ref + minimum_image(centres - ref, period)
+            proj = np.einsum("nd,nd->n", centres, direction[label[member]])
             hi = np.full(n_chains, -np.inf)
             lo = np.full(n_chains, np.inf)
             np.maximum.at(hi, label[member], proj)
@@ -194,11 +238,26 @@ def _check_chain_arguments(angle, min_length):
         raise InputError(f"min_length must be a whole number >= 2, got {min_length!r}", parameter="min_length")
 
 
-def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_length: int = 3) -> xr.Dataset:
+def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_length: int = 3,
+                 tensor: str = "symmetric", lever_arm: str = "contact_point") -> xr.Dataset:
     """Force chains of every snapshot after Peters et al. (2005): see the module docstring for the criterion (1).
 
     Parameters
     ----------
+    tensor
+        ``"symmetric"`` (default): diagonalise the symmetric part of each
+        particle stress; ``"raw"``: the raw (non-symmetric) tensor, its
+        largest real eigenvalue and that eigenvector, as Force-Chain Finder
+        does.
+    lever_arm
+        ``"contact_point"`` (default): from the centre to the contact point
+        where known, else ``(r - overlap/2)`` along the line of centres;
+        ``"overlap"``: always ``(r - overlap/2)`` along the line of centres
+        (Force-Chain Finder's lever arm).  With ``tensor="raw"``,
+        ``lever_arm="overlap"``, ``min_stress=None`` and ``angle`` = 45, 30
+        or 22.5 degrees, the chains of Force-Chain Finder's own periodic
+        LIGGGHTS pack are FCF's, particle for particle
+        (``tests/test_network_fcf.py``).
     angle
         Largest angle (degrees) between a contact and the most compressive
         principal directions of both its particles for the contact to link them.
@@ -230,6 +289,8 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
     with no contacts has ``n_chains = 0``.
     """
     _check_chain_arguments(angle, min_length)
+    if tensor not in TENSORS:
+        raise InputError(f"tensor must be one of {', '.join(TENSORS)}, got {tensor!r}", parameter="tensor")
     axes = spatial_axes(ds)
     d = len(axes)
     up = up_axis(axes)
@@ -242,11 +303,11 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
     thresholds = np.full(n_s, np.nan)
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the force chains", ids=ids, axes=axes)
-        sigma = snapshot_particle_stress(ds, k, c, axes)
-        s1, v = _most_compressive(sigma)
+        sigma = snapshot_particle_stress(ds, k, c, axes, lever_arm)
+        s1, v = _most_compressive(sigma) if tensor == "symmetric" else _most_compressive_raw(sigma)
         thresholds[k] = _threshold(s1, min_stress)
         res = chains_of(c, s1, v, positions(ds, k, axes), angle=angle, s_min=thresholds[k],
-                        min_length=min_length, up=up)
+                        min_length=min_length, up=up, period=periods(ds, k, axes))
         labels[k] = res["label"]
         sl = ds.granstat.contact_slice(k)
         contact_chain[sl] = res["contact_label"]
@@ -308,7 +369,8 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
                 "chain_size": ("chain_size", np.arange(size_max + 1), {"units": "1", "long_name":
                                                                        "chain length (particles)"})},
         attrs={"criterion": criterion, "angle": float(angle), "min_length": int(min_length),
-               "min_stress": "none" if min_stress is None else str(min_stress), "spatial_axes": " ".join(axes)},
+               "min_stress": "none" if min_stress is None else str(min_stress), "spatial_axes": " ".join(axes),
+               "tensor": tensor, "lever_arm": lever_arm},
     )
 
 

@@ -30,17 +30,32 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import particle_ids, positions, radii, snapshot_contacts, spatial_axes
+from granstat.network._common import (minimum_image, particle_ids, periods, positions, radii, snapshot_contacts,
+                                      spatial_axes)
 from granstat.network.fields import kernel_width
 
 __all__ = ["correlation", "force_correlation", "correlation_length"]
 
 
-def correlation(points: np.ndarray, values: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """C(r) of (1) on the bins ``edges`` (m) for (n, d) ``points`` and (n,) ``values``: (C, pairs per bin)."""
+def correlation(points: np.ndarray, values: np.ndarray, edges: np.ndarray,
+                period: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """C(r) of (1) on the bins ``edges`` (m) for (n, d) ``points`` and (n,) ``values``: (C, pairs per bin).
+
+    ``period`` (d,): the box's periods (m; 0 along a bounded axis): distances
+    are then minimum-image distances (the k-d tree's toroidal ``boxsize``).
+    """
     from scipy.spatial import cKDTree
 
     points = np.asarray(points, dtype=float)
+    boxsize = None
+    if period is not None and np.any(np.asarray(period) > 0) and points.shape[0]:
+        period = np.asarray(period, dtype=float)
+        lo = points.min(axis=0)
+        points = points - lo
+        # periodic axes: fold into [0, L); bounded ones: a torus wider than the points plus the largest distance
+        boxsize = np.where(period > 0, period, np.ptp(points, axis=0) + 2.0 * float(edges[-1]) + 1.0)
+        points = np.mod(points, boxsize)
+        points[points >= boxsize] = 0.0
     values = np.asarray(values, dtype=float)
     n_bins = edges.size - 1
     c = np.full(n_bins, np.nan)
@@ -51,10 +66,13 @@ def correlation(points: np.ndarray, values: np.ndarray, edges: np.ndarray) -> tu
     if not var > 0:
         return c, count
     dv = values - values.mean()
-    pairs = cKDTree(points).query_pairs(float(edges[-1]), output_type="ndarray")
+    pairs = cKDTree(points, boxsize=boxsize).query_pairs(float(edges[-1]), output_type="ndarray")
     if pairs.size == 0:
         return c, count
-    r = np.sqrt(np.sum((points[pairs[:, 0]] - points[pairs[:, 1]]) ** 2, axis=1))
+    delta = points[pairs[:, 0]] - points[pairs[:, 1]]
+    if boxsize is not None:
+        delta = minimum_image(delta, np.where(period > 0, boxsize, 0.0))
+    r = np.sqrt(np.sum(delta**2, axis=1))
     b = np.searchsorted(edges, r, side="right") - 1
     ok = (b >= 0) & (b < n_bins)
     count = np.bincount(b[ok], minlength=n_bins)
@@ -153,7 +171,7 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
             pick = np.sort(rng.choice(values.size, size=int(max_points), replace=False))
             points, values = points[pick], values[pick]
         npts[k] = values.size
-        corr[k], pairs[k] = correlation(points, values, edges)
+        corr[k], pairs[k] = correlation(points, values, edges, periods(ds, k, axes))
         length[k] = correlation_length(centres, corr[k])
     what = "normal-force magnitudes at contact points" if of == "contacts" else "particle pressures"
     return xr.Dataset(

@@ -145,7 +145,7 @@ class _Convolution:
     the wrap-around only reaches the padding.
     """
 
-    def __init__(self, kern, shape, pad, n_cells):
+    def __init__(self, kern, shape, pad, n_cells, periodic=None):
         from scipy import fft
 
         half = kern.shape[0] // 2
@@ -153,14 +153,17 @@ class _Convolution:
             raise ValueError("the padding must exceed the kernel's half-width")
         self.fft = fft
         self.d = kern.ndim
-        self.size = [fft.next_fast_len(int(s), real=True) for s in shape]
+        periodic = np.zeros(self.d, dtype=bool) if periodic is None else np.asarray(periodic, dtype=bool)
+        # a periodic axis: the folded grid of its n cells, convolved circularly with period n
+        self.size = [int(n) if p else fft.next_fast_len(int(s), real=True)
+                     for s, n, p in zip(shape, n_cells, periodic)]
         self.axes = tuple(range(self.d))
         wrapped = np.zeros(self.size)
         offsets = np.arange(-half, half + 1)
         index = np.ix_(*[offsets % n for n in self.size])
-        wrapped[index] = kern  # the kernel's centre at index 0
+        np.add.at(wrapped, index, kern)  # the kernel's centre at index 0 (its images summed on a short period)
         self.kernel = fft.rfftn(wrapped, axes=self.axes)[..., None]
-        self.crop = tuple(slice(pad, pad + n) for n in n_cells)
+        self.crop = tuple(slice(0, n) if p else slice(pad, pad + n) for n, p in zip(n_cells, periodic))
 
     def __call__(self, cube):
         out = np.zeros(tuple(s.stop - s.start for s in self.crop) + (cube.shape[-1],))
@@ -169,6 +172,52 @@ class _Convolution:
             spectrum = self.fft.rfftn(cube[..., live], s=self.size, axes=self.axes) * self.kernel
             out[..., live] = self.fft.irfftn(spectrum, s=self.size, axes=self.axes)[self.crop]
         return out
+
+
+def _fold(cube: np.ndarray, periodic, pad: int, n_cells) -> np.ndarray:
+    """The padded grid (cells..., values) with its cells along each periodic axis summed modulo the period.
+
+    Cell ``pad + m`` of a periodic axis of ``n`` cells is the box's cell ``m mod n``:
+    what the line sources deposited past a periodic face comes back on the other side.
+    """
+    for a, p in enumerate(periodic):
+        if not p:
+            continue
+        n = int(n_cells[a])
+        index = (np.arange(cube.shape[a]) - pad) % n
+        folded = np.zeros(cube.shape[:a] + (n,) + cube.shape[a + 1:])
+        np.add.at(folded, (slice(None),) * a + (index,), cube)
+        cube = folded
+    return cube
+
+
+def _periodic_grid(ds, axes, h):
+    """(periodic (d,) bool, lo, hi, h) of the grid along the box's periodic axes, or None without one.
+
+    The grid spans the box along a periodic axis, so the spacing is the
+    nearest below ``h`` that divides its length (the same for every periodic axis).
+    """
+    from granstat.dataset import snapshot_box
+
+    first = snapshot_box(ds, 0) if ds.granstat.n_snapshots else None
+    if first is None or not first.is_periodic:
+        return None
+    period = first.periods(axes)
+    periodic = period > 0
+    if not periodic.any():
+        return None
+    for k in range(1, ds.granstat.n_snapshots):
+        if not np.allclose(snapshot_box(ds, k).periods(axes), period, rtol=1e-12, atol=0.0):
+            raise InputError("the periodic box changes between snapshots: coarse-grain one snapshot at a time "
+                             "(ds.granstat.snapshot(k)) or pass bounds=", parameter="bounds")
+    lengths = period[periodic]
+    h_new = float(lengths[0] / math.ceil(lengths[0] / h - 1e-9))
+    counts = lengths / h_new
+    if np.any(np.abs(counts - np.rint(counts)) > 1e-6):
+        raise InputError(f"the periodic box's lengths {lengths.tolist()} m have no common grid spacing near "
+                         f"{h:g} m: pass spacing= (in m, with units='m') dividing each", parameter="spacing")
+    rows = [("x", "y", "z").index(a) for a in axes]
+    return periodic, first.lower[rows], first.upper[rows], h_new
 
 
 def _line_sources(c, pos, walls: bool):
@@ -195,7 +244,10 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         Cell size h (same units as ``width``); default w/2.
     bounds
         ``[(lo, hi), ...]`` per axis (m): the region of the grid; default the
-        particles' extent (centres -/+ radii) over all snapshots.  Sources
+        particles' extent (centres -/+ radii) over all snapshots, and the box
+        along its periodic axes: there the kernel is periodic (a source's
+        images across the faces count, and the spacing is made to divide the
+        box's length).  Sources
         outside it still count (the grid is padded by the kernel's cutoff),
         and the field is given on its cells only.
     walls
@@ -216,8 +268,14 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     d = len(axes)
     w = kernel_width(ds, width, units)
     h = w / 2.0 if spacing is None else kernel_width(ds, spacing, units)
+    periodic = np.zeros(d, dtype=bool)
     if bounds is None:
         lo, hi = box_extent(ds, axes)
+        grid = _periodic_grid(ds, axes, h)
+        if grid is not None:
+            periodic, box_lo, box_hi, h = grid
+            lo = np.where(periodic, box_lo, lo)
+            hi = np.where(periodic, box_hi, hi)
     else:
         b = np.asarray(bounds, dtype=float)
         if b.shape != (d, 2) or not np.all(np.isfinite(b)):
@@ -243,13 +301,17 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     has_mass = "mass" in ds.variables
     density = np.zeros((n_s, *n_cells)) if has_mass else None
     dropped = np.zeros(1, dtype=np.int64)
-    convolve = _Convolution(kern, shape, pad, n_cells)
+    convolve = _Convolution(kern, shape, pad, n_cells, periodic)
+    if periodic.any():
+        from granstat.dataset import snapshot_box
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the coarse-grained stress", ids=ids, axes=axes)
         pos = positions(ds, k, axes)
         if pos is None:
             raise InputError(f"the coarse-grained stress needs the particle positions ({', '.join(axes)})",
                              parameter=axes[0])
+        if periodic.any():  # the centres into the box along its periodic axes: their images fold back
+            pos = snapshot_box(ds, k).wrap(pos, axes)
         grid = np.zeros((int(np.prod(shape)), d * d))
         if c.n:
             start, branch, values = _line_sources(c, pos, walls)
@@ -257,7 +319,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             nodes, weights = _gauss_legendre(int(min(64, max(2, math.ceil(2.0 * lmax / w)))))
             deposit_lines(origin, h, shape, np.ascontiguousarray(start), np.ascontiguousarray(branch),
                           np.ascontiguousarray(values), nodes, weights, grid, dropped)
-        stress[k] = convolve(grid.reshape(*shape, d * d)).reshape(*n_cells, d, d)
+        stress[k] = convolve(_fold(grid.reshape(*shape, d * d), periodic, pad, n_cells)).reshape(*n_cells, d, d)
         if has_mass:
             m = np.asarray(ds["mass"].isel(snapshot=k).values if "snapshot" in ds["mass"].dims
                            else ds["mass"].values, dtype=float)
@@ -265,7 +327,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             mgrid = np.zeros((int(np.prod(shape)), 1))
             deposit_lines(origin, h, shape, np.ascontiguousarray(pos[ok]), np.zeros((int(ok.sum()), d)),
                           np.ascontiguousarray(m[ok, None]), np.zeros(1), np.ones(1), mgrid, dropped)
-            density[k] = convolve(mgrid.reshape(*shape, 1))[..., 0]
+            density[k] = convolve(_fold(mgrid.reshape(*shape, 1), periodic, pad, n_cells))[..., 0]
     centres = {a: (a, lo[n] + (np.arange(n_cells[n]) + 0.5) * h, {"units": "m", "long_name": f"{a} (cell centre)"})
                for n, a in enumerate(axes)}
     dims = ("snapshot",) + axes
@@ -282,7 +344,8 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     return xr.Dataset(data, coords={**centres, "row": list(axes), "column": list(axes)},
                       attrs={"kernel": kernel, "width": w, "width_units": "m", "spacing": h,
                              "cell_volume": h**d, "walls": int(bool(walls)), "dropped": int(dropped[0]),
-                             "spatial_axes": " ".join(axes)})
+                             "spatial_axes": " ".join(axes),
+                             "periodic_axes": " ".join(a for a, p in zip(axes, periodic) if p)})
 
 
 def cross_section(ds: xr.Dataset, axes, area=None) -> float:

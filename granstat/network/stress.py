@@ -21,8 +21,8 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
-                                      stress_units, volume_units)
+from granstat.network._common import (minimum_image, particle_ids, periods, positions, radii, snapshot_contacts,
+                                      spatial_axes, stress_units, volume_units)
 
 __all__ = ["stress", "particle_stress", "principal_stresses", "snapshot_stress", "volumes"]
 
@@ -141,18 +141,31 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
                                "spatial_axes": " ".join(axes)})
 
 
-def lever_arms(ds, k, sl, c, r, axes):
-    """(n, d) lever arms of i and of j (rows of pairs only meaningful for j)."""
+LEVER_ARMS = ("contact_point", "overlap")
+
+
+def lever_arms(ds, k, sl, c, r, axes, lever_arm: str = "contact_point"):
+    """(n, d) lever arms of i and of j (m; rows of pairs only meaningful for j).
+
+    ``lever_arm="contact_point"``: ``contact - x_p`` (minimum image across
+    periodic axes) where the contact points are known, else ``(r_p -
+    overlap/2) n``; ``"overlap"``: always ``(r_p - overlap/2) n`` along the line
+    of centres, as Force-Chain Finder does.  Wall contacts: the branch vector.
+    """
+    if lever_arm not in LEVER_ARMS:
+        raise InputError(f"lever_arm must be one of {', '.join(LEVER_ARMS)}, got {lever_arm!r}",
+                         parameter="lever_arm")
     unit = c.branch / np.linalg.norm(c.branch, axis=1)[:, None]
     names = [f"contact_{a}" for a in axes]
     arm_i = np.full((c.n, len(axes)), np.nan)
     arm_j = np.full((c.n, len(axes)), np.nan)
     pos = positions(ds, k, axes)
-    if pos is not None and all(n in ds.variables for n in names):
+    if lever_arm == "contact_point" and pos is not None and all(n in ds.variables for n in names):
         point = np.stack([np.asarray(ds[n].values[sl], dtype=np.float64) for n in names], axis=1)
-        arm_i = point - pos[c.i]
+        period = periods(ds, k, axes)
+        arm_i = minimum_image(point - pos[c.i], period)
         pair = c.pair
-        arm_j[pair] = point[pair] - pos[c.j[pair]]
+        arm_j[pair] = minimum_image(point[pair] - pos[c.j[pair]], period)
     overlap = (np.nan_to_num(np.asarray(ds["overlap"].values[sl], dtype=np.float64)) if "overlap" in ds.variables
                else np.zeros(c.n))
     bad_i = ~np.all(np.isfinite(arm_i), axis=1)

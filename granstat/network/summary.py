@@ -56,7 +56,7 @@ SUMMARY_VARIABLES = {
     "theta_all": ("1", "small-force exponent theta (every contact)"),
     "theta_all_stderr": ("1", "standard error of theta (every contact)"),
 }
-for _name in ("bottom", "top", "left", "right", "other"):
+for _name in WALL_NAMES.values():
     SUMMARY_VARIABLES[f"load_{_name}"] = ("N", f"normal load on the {_name} wall")
 
 

@@ -5,16 +5,18 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat.network._common import AXES, WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes
+from granstat.network._common import AXES, particle_ids, snapshot_contacts, spatial_axes
 
 __all__ = ["walls"]
 
-WALL_ORDER = ("bottom", "top", "left", "right", "other")
+#: the walls in the order of the ``wall`` coordinate: those of granstat.dataset.WALL_IDS, "other" last
+WALL_ORDER = tuple(sorted(WALL_IDS, key=lambda name: (name == "other", -WALL_IDS[name])))
 
 
 def walls(ds: xr.Dataset) -> xr.Dataset:
-    """Dataset (snapshot, wall = bottom, top, left, right, other).
+    """Dataset (snapshot, wall = bottom, top, left, right, front, back, other).
 
     ``contacts`` (int): contacts with the wall; ``normal_load`` (N): the sum of
     their normal forces; ``force_x/y/z`` (N): the total force the wall exerts on
@@ -29,9 +31,10 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots
-    count = np.zeros((n_s, 5), dtype=np.int64)
-    load = np.zeros((n_s, 5))
-    force = np.zeros((n_s, 5, 3))
+    n_w = len(WALL_ORDER)
+    count = np.zeros((n_s, n_w), dtype=np.int64)
+    load = np.zeros((n_s, n_w))
+    force = np.zeros((n_s, n_w, 3))
     why = None
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="the wall loads", ids=ids, axes=axes)
@@ -41,7 +44,7 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
             except InputError as error:
                 why = str(error)
         for col, name in enumerate(WALL_ORDER):
-            wid = {v: key for key, v in WALL_NAMES.items()}[name]
+            wid = WALL_IDS[name]
             mask = c.wall == wid
             count[k, col] = mask.sum()
             load[k, col] = c.fn[mask].sum()
