@@ -68,7 +68,7 @@ def assert_same(eager: xr.Dataset, lazy: xr.Dataset):
     for name in eager.variables:
         assert eager[name].dims == lazy[name].dims, name
         assert eager[name].dtype == lazy[name].dtype, name
-        assert eager[name].attrs == lazy[name].attrs, name
+        assert xr.core.utils.dict_equiv(eager[name].attrs, lazy[name].attrs), name
         np.testing.assert_array_equal(eager[name].values, lazy[name].values, err_msg=name)
     skip = ("created", "history", "source_options")
     assert {k: v for k, v in eager.attrs.items() if k not in skip} == \

@@ -8,6 +8,7 @@ import textwrap
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import granstat as gs
 from granstat.cli import main
@@ -108,7 +109,7 @@ def same_bits(a, b):
             assert list(va.values.ravel()) == list(vb.values.ravel()), name
         else:
             assert va.values.tobytes() == vb.values.tobytes(), name
-        assert va.attrs == vb.attrs, name
+        assert xr.core.utils.dict_equiv(va.attrs, vb.attrs), name
     strip = ("created", "history", "source_options")
     assert {k: v for k, v in a.attrs.items() if k not in strip} == {k: v for k, v in b.attrs.items() if k not in strip}
 

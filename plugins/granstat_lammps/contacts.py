@@ -14,7 +14,7 @@ the file's convention and ``n = b / |b|``:
   a normal force vector, else ``F . n`` of the total force vector (LIGGGHTS
   ``force``); ``b`` comes from the ``p10..p12`` columns (pair_style granular),
   the LIGGGHTS ``pos`` group, or the atom positions (minimum image across
-  periodic boundaries);
+  the periodic axes of ``ITEM: BOX BOUNDS``, with or without an atom file);
 * tangential force = ``p4``, else ``|F_t|``, else ``|F - (F . n) n|``;
 * overlap ``r_i + r_j - |b|`` and contact point ``x_i - n (r_i - overlap / 2)``
   where the radii are known;
@@ -40,7 +40,7 @@ from granstat_lammps.atoms import AtomFrame, particle_ids
 from granstat_lammps.dump import Frame
 from granstat_lammps.walls import wall_contacts
 
-__all__ = ["ReadState", "contact_snapshot", "check_overlaps", "NEGATIVE_OVERLAP_SHARE"]
+__all__ = ["ReadState", "contact_snapshot", "check_overlaps", "frame_box", "minimum_image", "NEGATIVE_OVERLAP_SHARE"]
 
 #: the share of contacts (with a force) whose particles do not overlap beyond which the columns are wrong
 NEGATIVE_OVERLAP_SHARE = 0.5
@@ -145,15 +145,57 @@ def _contact_ids(frame: Frame, fields: _FrameFields, where: dict) -> tuple[np.nd
     return ids_i, ids_j
 
 
-def _branch(frame, fields, atoms, ids_i, ids_j, length) -> _Branch:
-    """b = x_i - x_j (m): the branch columns, the pair's positions, or the atom file's positions."""
+def frame_box(frame: Frame, length: float) -> dict | None:
+    """The frame's ``ITEM: BOX BOUNDS`` as the dataset's box: ``box_lower``, ``box_upper`` (m), ``box_periodic``.
+
+    An axis is periodic when its boundary flags start with ``p`` (``pp``; ``ff``,
+    ``fs``, ``fm``, ``ss``, ... are bounded).  A triclinic box with a nonzero
+    tilt (or a general triclinic one, ``abc origin``) is refused: its dump
+    bounds are the bounding box, not the cell, and the minimum image across a
+    tilted cell is not the per-axis one.  None where the frame has no box.
+    """
+    if frame.box is None:
+        return None
+    where = {"file": frame.file, "line": frame.line, "timestep": frame.timestep}
+    if frame.box.shape != (3, 2):
+        raise InputError("a general triclinic box (BOX BOUNDS abc origin) is not supported: granstat's minimum "
+                         "image is per axis; write the dump from an orthogonal box", **where)
+    if frame.tilt is not None and np.any(frame.tilt != 0):
+        raise InputError(f"a triclinic box with tilt factors xy xz yz = {' '.join(f'{t:g}' for t in frame.tilt)} "
+                         "is not supported: its BOX BOUNDS are the bounding box, and the minimum image across a "
+                         "tilted cell is not the per-axis one; write the dump from an orthogonal box", **where)
+    flags = list(frame.boundary or [])
+    if flags and len(flags) != 3:
+        raise InputError(f"BOX BOUNDS needs 3 boundary flags (x y z), got {' '.join(flags)!r}", **where)
+    periodic = np.array([bool(f) and f[0].lower() == "p" for f in flags] if flags else [False] * 3)
+    return {"box_lower": frame.box[:, 0] * length, "box_upper": frame.box[:, 1] * length,
+            "box_periodic": periodic}
+
+
+def minimum_image(branch: np.ndarray, box: dict | None) -> np.ndarray:
+    """Branch vectors (m, (n, 3), changed in place) folded to the nearest image across the periodic axes."""
+    if box is None:
+        return branch
+    for axis in range(3):
+        if box["box_periodic"][axis]:
+            size = box["box_upper"][axis] - box["box_lower"][axis]
+            branch[:, axis] -= size * np.rint(branch[:, axis] / size)
+    return branch
+
+
+def _branch(frame, fields, atoms, ids_i, ids_j, length, box=None) -> _Branch:
+    """b = x_i - x_j (m): the branch columns, the pair's positions, or the atom file's positions.
+
+    Differences of positions take the minimum image across the box's periodic
+    axes (the atom file's box, else the contact file's own ``BOX BOUNDS``).
+    """
     branch = fields.vector("branch_")
     if branch is not None:
         return _Branch(_scaled(branch, length))
     pos_i, pos_j = fields.vector(suffix="_i"), fields.vector(suffix="_j")
     if pos_i is not None and pos_j is not None:
         branch = (pos_i - pos_j) * length
-        return _Branch(atoms.minimum_image(branch) if atoms is not None else branch)
+        return _Branch(atoms.minimum_image(branch) if atoms is not None else minimum_image(branch, box))
     if atoms is not None:
         return _Branch(atoms.minimum_image(atoms.position(ids_i, frame) - atoms.position(ids_j, frame)))
     return _Branch(None)
@@ -349,7 +391,8 @@ def contact_snapshot(frame: Frame, mapping: dict[str, int], atoms: AtomFrame | N
         where known, ``tangential_force``, ``time`` (s), ``overlap`` (m),
         ``force_x/y/z`` (N), ``contact_x/y/z``, ``branch_x/y/z`` (m),
         ``mean_relative_overlap``, ``max_relative_overlap``, ``applied_load``
-        (N), ``piston_position`` (m), ``box_volume``; no array shares memory
+        (N), ``piston_position`` (m), ``box_volume``, and the box
+        (``box_lower``, ``box_upper`` (m), ``box_periodic``: :func:`frame_box`); no array shares memory
         with the frame.
 
     Raises
@@ -363,7 +406,8 @@ def contact_snapshot(frame: Frame, mapping: dict[str, int], atoms: AtomFrame | N
     where = {"file": frame.file, "line": frame.data_line, "timestep": frame.timestep}
     fields = _FrameFields(frame, mapping)
     ids_i, ids_j = _contact_ids(frame, fields, where)
-    branch = _branch(frame, fields, atoms, ids_i, ids_j, length)
+    box = frame_box(frame, length)
+    branch = _branch(frame, fields, atoms, ids_i, ids_j, length, box)
     normal, tangential, f_total = _forces(frame, fields, branch, force_unit, where)
     keep, normal = _kept_rows(frame, normal, tangential, ids_i, ids_j, tensile, state)
 
@@ -416,8 +460,9 @@ def contact_snapshot(frame: Frame, mapping: dict[str, int], atoms: AtomFrame | N
         if pieces[key] is not None:
             for axis, c in enumerate("xyz"):
                 snap[f"{key}_{c}"] = pieces[key][:, axis]
-    if frame.box is not None:
+    if box is not None:
         snap["box_volume"] = _box_volume(frame, atoms, branch.vectors, length)
+        snap.update(box)
     # keep no views of the frame: it would stay in memory until the dataset is built
     for key, value in snap.items():
         values, attrs = value if isinstance(value, tuple) else (value, None)

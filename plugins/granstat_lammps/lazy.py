@@ -201,7 +201,8 @@ def read_lazy(source) -> xr.Dataset:
         plans.append({"frame": _info(frame), "atoms": _info(atoms.frame) if atoms is not None else None,
                       "mapping": mapping, "units": units, "count": int(np.asarray(snap["normal_force"]).size),
                       "has_xyz": atoms is not None and atoms.xyz is not None})
-        schemas.append({name: _schema_only(value) for name, value in snap.items()})
+        schemas.append({name: value if name.startswith("box_") else _schema_only(value)  # the box: 3 values
+                        for name, value in snap.items()})
         del snap, frame, atoms  # one snapshot at a time
     particles = None
     if first_atoms is not None:

@@ -10,7 +10,8 @@
 Each contact gets the wall id of the ``walls=`` option, or the one its normal
 ``n`` (from the wall into the pack) says: ``n`` along "up" (y in 2D, z in 3D)
 is the bottom (-1), against it the top (-2, the piston); along +x the left
-wall (-3), -x the right (-4); anything else "other" (-5).  The normal force
+wall (-3), -x the right (-4); in 3D +y the front (-6), -y the back (-7);
+anything else "other" (-5).  The normal force
 is ``F . n``, the tangential force ``|F - (F . n) n|``.
 """
 
@@ -150,8 +151,9 @@ def walls_from_normals(normals: np.ndarray, vertical: int) -> np.ndarray:
     Returns
     -------
     ndarray of int64
-        -1 bottom (normal up), -2 top (down), -3 left (+x), -4 right (-x), -5
-        other (no component of magnitude 0.9 or more, or along the third axis).
+        -1 bottom (normal up), -2 top (down), -3 left (+x), -4 right (-x),
+        in 3D -6 front (+y) and -7 back (-y), -5 other (no component of
+        magnitude 0.9 or more, or along z in 2D).
     """
     normals = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
     axis = np.argmax(np.abs(normals), axis=1)
@@ -165,4 +167,7 @@ def walls_from_normals(normals: np.ndarray, vertical: int) -> np.ndarray:
     side = clear & (axis == 0) & (axis != vertical)
     ids[side & up] = WALL_IDS["left"]
     ids[side & ~up] = WALL_IDS["right"]
+    depth = clear & (axis == 1) & (vertical == 2)  # 3D walls normal to y
+    ids[depth & up] = WALL_IDS["front"]
+    ids[depth & ~up] = WALL_IDS["back"]
     return ids
