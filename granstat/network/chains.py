@@ -113,7 +113,8 @@ def _most_compressive_raw(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     v = np.full((n, d), np.nan)
     finite = np.all(np.isfinite(sigma), axis=(1, 2))
     if finite.any():
-        w, vec = np.linalg.eig(sigma[finite])
+        # FCF's tensor is sum f (x) lever arm: the transpose of granstat's lever arm (x) force
+        w, vec = np.linalg.eig(np.swapaxes(sigma[finite], -1, -2))
         real = np.abs(w.imag) <= 1e-15  # FCF's epsilon: a real eigenvalue of a real matrix has imag exactly 0
         candidate = np.where(real, w.real, -np.inf)
         best = np.argmax(candidate, axis=1)
