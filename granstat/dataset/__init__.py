@@ -23,6 +23,8 @@ One job per module:
   the wall ids, :func:`snapshot_offsets`;
 * :mod:`granstat.dataset.building`: :func:`from_snapshots`, :func:`to_jsonable`;
 * :mod:`granstat.dataset.box`: :class:`Box`, :func:`snapshot_box`, :func:`minimum_image`;
+* :mod:`granstat.dataset.bodies`: :func:`grains_only` (the pack without its
+  pistons and rigid bodies made of particles, ``particle_role``);
 * :mod:`granstat.dataset.validation`: :func:`validate` and its value rules;
 * :mod:`granstat.dataset.netcdf`: :func:`save` (netCDF4, atomic: a temporary
   file in the same folder, then a rename), :func:`load_dataset` (eager, as
@@ -49,6 +51,7 @@ from granstat.dataset.schema import (
 )
 from granstat.dataset.validation import validate
 from granstat.dataset.box import Box, minimum_image, snapshot_box
+from granstat.dataset.bodies import grains_only
 from granstat.dataset.building import from_snapshots, to_jsonable
 from granstat.dataset.netcdf import NETCDF_LOCK, load_dataset, open_dataset, save
 
@@ -61,6 +64,7 @@ __all__ = [
     "Box",
     "snapshot_box",
     "minimum_image",
+    "grains_only",
     "CONTACT_VARIABLES",
     "CONTACT_VECTORS",
     "SNAPSHOT_VARIABLES",

@@ -20,6 +20,13 @@ the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
 * :func:`plot_chains`, :func:`plot_stress_field`, :func:`plot_depth_profile`, :func:`plot_janssen` -- their figures.
 
 The sign conventions are those of LAMMPS's pair virial: compression positive.
+
+Grains only by default: on a dataset whose ``particle_role`` names particles
+that are not grains (a piston made of spheres), every function above that
+takes a dataset takes the grains alone (``grains_only=True``), counts the
+body's contacts with grains as wall contacts (the piston's as the top wall's:
+its load is measured from its contacts), warns, and puts
+``left_out_particles`` on its result (:mod:`granstat.network._grains`).
 """
 
 from granstat.network.coordination import coordination, find_rattlers, rattler_mask
@@ -37,6 +44,15 @@ from granstat.network.correlations import correlation_length, force_correlation
 from granstat.network.fields import KERNELS, depth_profile, fields
 from granstat.network.figures import plot_chains, plot_depth_profile, plot_janssen, plot_stress_field
 from granstat.network.janssen import janssen, janssen_fit, janssen_stress, wall_force_distribution, wall_profile
+from granstat.network._grains import takes_grains
+
+# grains only by default: every function of a pack takes the grains alone and says what it left out
+(coordination, rattler_mask, stress, particle_stress, fabric, anisotropy, strong_weak, orientation, mobilization,
+ small_force_exponent, walls, summary, force_chains, percolation, fields, depth_profile, wall_profile, janssen,
+ wall_force_distribution, force_correlation, plot_chains, plot_janssen) = map(takes_grains, (
+    coordination, rattler_mask, stress, particle_stress, fabric, anisotropy, strong_weak, orientation, mobilization,
+    small_force_exponent, walls, summary, force_chains, percolation, fields, depth_profile, wall_profile, janssen,
+    wall_force_distribution, force_correlation, plot_chains, plot_janssen))
 
 __all__ = [
     "FABRIC_KINDS",

@@ -77,6 +77,8 @@ class AtomFrame:
         Positions (m).
     radii, masses : ndarray or None
         Radii (m) and masses (kg).
+    types : ndarray of int64 or None
+        The atom types (the ``type`` column).
     box : ndarray (3, 2) or None
         Box bounds (m).
     periodic : list of bool
@@ -118,6 +120,9 @@ class AtomFrame:
                                  file=frame.file, line=frame.data_line + k, timestep=frame.timestep,
                                  column="radius" if "radius" in cols else "diameter", parameter="atoms")
         self.masses = frame.column("mass") * mass_unit if "mass" in cols else None
+        self.types = None
+        if "type" in cols:
+            self.types = particle_ids(frame.column("type"), "type", frame, "type")  # whole numbers >= 1
         for name, values in (("x y z", self.xyz), ("mass", self.masses)):
             if values is not None and not np.all(np.isfinite(values)):
                 k = int(np.flatnonzero((~np.isfinite(values.reshape(values.shape[0], -1))).any(axis=1))[0])
@@ -232,7 +237,8 @@ def particle_data(frames: list[AtomFrame], *, positions: bool = True) -> dict:
     Returns
     -------
     dict
-        ``particle_id`` and, where known, ``radius`` (m), ``mass`` (kg), ``x/y/z``.
+        ``particle_id`` and, where known, ``radius`` (m), ``mass`` (kg),
+        ``particle_type`` (the atom type), ``x/y/z``.
     """
     first = frames[0]
     for other in frames[1:]:
@@ -242,6 +248,8 @@ def particle_data(frames: list[AtomFrame], *, positions: bool = True) -> dict:
         out["radius"] = first.radii[first.order]
     if first.masses is not None:
         out["mass"] = first.masses[first.order]
+    if first.types is not None:
+        out["particle_type"] = first.types[first.order]
     if positions and first.xyz is not None:
         xyz = np.stack([f.xyz[f.order] for f in frames])
         out["x"], out["y"], out["z"] = xyz[..., 0], xyz[..., 1], xyz[..., 2]

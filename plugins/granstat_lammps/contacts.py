@@ -64,6 +64,9 @@ class ReadState:
         The timestep of the last frame read (frames must come in increasing timesteps).
     units_warned : bool
         Whether the "file says other units than units=" warning was given.
+    types : dict
+        Atom id -> atom type, from the ``ptype1 ptype2`` columns of ``compute
+        property/local`` (the particle types where there is no atom file).
     """
 
     tensile: int = 0
@@ -73,6 +76,34 @@ class ReadState:
     units_used: set = dataclasses.field(default_factory=set)
     previous_timestep: int | None = None
     units_warned: bool = False
+    types: dict = dataclasses.field(default_factory=dict)
+
+
+def _record_types(frame: Frame, fields, ids_i, ids_j, state: ReadState) -> None:
+    """Learn atom id -> type from the ``ptype1 ptype2`` columns; an atom of two types is an error."""
+    type_i, type_j = fields.column("type_i"), fields.column("type_j")
+    if type_i is None or type_j is None:
+        return
+    ids = np.concatenate([ids_i, ids_j])
+    types = np.concatenate([type_i, type_j])
+    if types.size and (not np.all(np.isfinite(types)) or np.any(types != np.rint(types)) or np.any(types < 1)):
+        raise InputError("the atom type columns (ptype1 ptype2) must hold whole numbers >= 1", file=frame.file,
+                         line=frame.data_line, timestep=frame.timestep, parameter="property_local")
+    order = np.lexsort((types, ids))
+    ids, types = ids[order], types[order].astype(np.int64)
+    first = np.ones(ids.size, dtype=bool)
+    first[1:] = ids[1:] != ids[:-1]
+    twice = ~first & (types != np.roll(types, 1))
+    if twice.any():
+        atom = int(ids[np.flatnonzero(twice)[0]])
+        raise InputError(f"atom {atom} has two types in the ptype1 ptype2 columns", file=frame.file,
+                         line=frame.data_line, timestep=frame.timestep, parameter="property_local")
+    for atom, kind in zip(ids[first].tolist(), types[first].tolist()):
+        known = state.types.setdefault(atom, kind)
+        if known != kind:
+            raise InputError(f"atom {atom} is of type {known} in an earlier frame and of type {kind} here",
+                             file=frame.file, line=frame.data_line, timestep=frame.timestep,
+                             parameter="property_local")
 
 
 class _FrameFields:
@@ -406,6 +437,7 @@ def contact_snapshot(frame: Frame, mapping: dict[str, int], atoms: AtomFrame | N
     where = {"file": frame.file, "line": frame.data_line, "timestep": frame.timestep}
     fields = _FrameFields(frame, mapping)
     ids_i, ids_j = _contact_ids(frame, fields, where)
+    _record_types(frame, fields, ids_i, ids_j, state)
     box = frame_box(frame, length)
     branch = _branch(frame, fields, atoms, ids_i, ids_j, length, box)
     normal, tangential, f_total = _forces(frame, fields, branch, force_unit, where)

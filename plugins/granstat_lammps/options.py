@@ -22,6 +22,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from granstat.dataset import WALL_IDS
+from granstat.dataset.schema import LOWEST_WALL_ID
 from granstat.errors import InputError
 from granstat_lammps import columns as _columns
 
@@ -34,6 +35,7 @@ __all__ = [
     "ColumnRecipe",
     "column_recipe",
     "parse_walls",
+    "parse_roles",
     "ReaderConfig",
 ]
 
@@ -170,8 +172,8 @@ def parse_walls(value) -> dict[str, int]:
     value : str or mapping or None
         ``"wb=bottom wt=top"`` (pairs separated by blanks or commas), or
         ``{"wb": "bottom", "wt": -2}``; a ``f_`` prefix of a fix id is dropped.
-        Walls are named (bottom, top, piston, left, right, other) or numbered
-        (-1 .. -5, the wall ids of the canonical dataset).
+        Walls are named (bottom, top, piston, left, right, front, back, other)
+        or numbered (-1 .. -7, the wall ids of the canonical dataset).
 
     Returns
     -------
@@ -202,11 +204,62 @@ def parse_walls(value) -> dict[str, int]:
         elif str(name).lower() in WALL_NAMES:
             wall = WALL_NAMES[str(name).lower()]
         else:
-            raise InputError(f"walls: unknown wall {name!r}; use bottom, top, piston, left, right, other or -1..-5",
+            raise InputError(f"walls: unknown wall {name!r}; use {', '.join(WALL_NAMES)} or -1..{LOWEST_WALL_ID}",
                              parameter="walls")
-        if not -5 <= wall <= -1:
-            raise InputError(f"walls: wall ids are -1..-5, got {wall}", parameter="walls")
+        if not LOWEST_WALL_ID <= wall <= -1:
+            raise InputError(f"walls: wall ids are -1..{LOWEST_WALL_ID}, got {wall}", parameter="walls")
         out[key] = wall
+    return out
+
+
+def parse_roles(value) -> dict[int, str]:
+    """The ``roles`` option -> {atom type: role}.
+
+    Parameters
+    ----------
+    value : str or mapping or None
+        ``"piston=2"`` or ``"piston=2,3 lid=4"`` (ROLE=TYPE[,TYPE...] pairs
+        separated by blanks), or ``{"piston": [2, 3]}`` / ``{"piston": 2}``.
+        Atom types not named are grains.
+
+    Returns
+    -------
+    dict
+        Atom type -> role (empty for None: every particle a grain).
+    """
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        items = []
+        for pair in (p for p in value.split() if p):
+            role, sep, types = pair.partition("=")
+            if not sep or not role or not types:
+                raise InputError(f"roles: expected ROLE=TYPE[,TYPE...] pairs (e.g. 'piston=2'), got {pair!r}",
+                                 parameter="roles")
+            items.append((role, types.split(",")))
+    elif isinstance(value, Mapping):
+        items = [(role, types if isinstance(types, (list, tuple, np.ndarray)) else [types])
+                 for role, types in value.items()]
+    else:
+        raise InputError("roles must be a mapping {role: atom type(s)} or a 'ROLE=TYPE,...' string",
+                         parameter="roles")
+    out: dict[int, str] = {}
+    for role, types in items:
+        role = str(role)
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", role):
+            raise InputError(f"roles: a role is a name (such as piston), got {role!r}", parameter="roles")
+        for t in types:
+            if isinstance(t, str) and not re.fullmatch(r"\d+", t.strip()):
+                raise InputError(f"roles: atom types are whole numbers >= 1, got {t!r} for {role!r}",
+                                 parameter="roles")
+            kind = int(t)
+            if kind < 1 or kind != float(t):
+                raise InputError(f"roles: atom types are whole numbers >= 1, got {t!r} for {role!r}",
+                                 parameter="roles")
+            if kind in out and out[kind] != role:
+                raise InputError(f"roles: atom type {kind} is given two roles ({out[kind]}, {role})",
+                                 parameter="roles")
+            out[kind] = role
     return out
 
 
@@ -232,6 +285,8 @@ class ReaderConfig:
         What a truncated last frame is.
     tensile : {"clip", "drop", "raise"}
         What a negative normal force is.
+    roles : dict
+        Atom type -> role, from :func:`parse_roles` (types not named: grains).
     """
 
     path: str
@@ -242,3 +297,4 @@ class ReaderConfig:
     units: str | None
     truncated: str
     tensile: str
+    roles: dict = dataclasses.field(default_factory=dict)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
+import numpy as np
 import xarray as xr
 
 from granstat.dataset import from_snapshots
@@ -108,6 +109,33 @@ def dataset_attrs(config: ReaderConfig, state: ReadState) -> dict:
     return attrs
 
 
+def _with_roles(particles: dict | None, config: ReaderConfig, state: ReadState) -> dict | None:
+    """The particle data with ``particle_type`` (the atom file's, else ``ptype1 ptype2``) and ``particle_role``."""
+    if particles is None and state.types:  # no atom file: the particles named by the ptype columns
+        ids = np.fromiter(sorted(state.types), dtype=np.int64, count=len(state.types))
+        particles = {"particle_id": ids, "particle_type": np.asarray([state.types[i] for i in ids.tolist()])}
+    if particles is None:
+        if config.roles:
+            raise InputError("roles needs the atom types: an atom file with a type column (atoms=) or the "
+                             "ptype1 ptype2 columns of compute property/local", file=config.path, parameter="roles")
+        return None
+    particles = dict(particles)
+    if "particle_type" not in particles:
+        if config.roles:
+            raise InputError("roles needs the atom types: the atom file has no type column (dump custom ... type)",
+                             file=config.atoms or config.path, parameter="roles")
+        particles["particle_role"] = np.full(np.asarray(particles["particle_id"]).size, "grain")
+        return particles
+    types = np.asarray(particles["particle_type"], dtype=np.int64)
+    missing = sorted(set(config.roles) - set(np.unique(types).tolist()))
+    if missing:
+        raise InputError(f"roles names atom type(s) {', '.join(map(str, missing))}, which no atom has (types: "
+                         f"{', '.join(map(str, np.unique(types).tolist()))})", file=config.atoms or config.path,
+                         parameter="roles")
+    particles["particle_role"] = np.asarray([config.roles.get(t, "grain") for t in types.tolist()], dtype=str)
+    return particles
+
+
 def build_dataset(snapshots: list[dict], particles: dict | None, config: ReaderConfig, state: ReadState, *,
                   source: str, source_options: dict) -> xr.Dataset:
     """The canonical dataset of the snapshots (not validated: the source's ``read`` validates it once).
@@ -120,6 +148,7 @@ def build_dataset(snapshots: list[dict], particles: dict | None, config: ReaderC
     if any("applied_load" in s for s in snapshots):
         for s in snapshots:
             s.setdefault("applied_load", 0.0)
+    particles = _with_roles(particles, config, state)
     if state.tensile:
         done = "set them to 0" if config.tensile == "clip" else "dropped them"
         warn_user(f"{config.path}: {state.tensile} contact(s) had a negative (tensile) normal force; "

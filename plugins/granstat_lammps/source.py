@@ -49,6 +49,7 @@ from granstat_lammps.options import (
     UNIT_SYSTEMS,
     ReaderConfig,
     column_recipe,
+    parse_roles,
     parse_walls,
 )
 from granstat_lammps.reader import read_eager
@@ -104,6 +105,14 @@ class LammpsSource(ForceSource):
         counts and scalars; each chunk is read again from its offset when
         computed.  ``gs.save`` / ``granstat convert`` then write it snapshot
         by snapshot, in memory bounded by a few snapshots.
+    roles : dict or str, optional
+        Which atom types are bodies rather than grains: ``"piston=2"`` or
+        ``{"piston": [2, 3]}``.  The dataset's ``particle_type`` is the atom
+        type (the atom file's ``type`` column, else ``ptype1 ptype2`` of
+        ``compute property/local``) and ``particle_role`` is the role of its
+        type, "grain" for the types not named.  The network and the fits then
+        take the grains alone, the piston's contacts counting as the top
+        wall's (:func:`granstat.dataset.grains_only`).
     """
 
     name = "lammps"
@@ -128,6 +137,7 @@ class LammpsSource(ForceSource):
         truncated: str = "raise",
         tensile: str = "clip",
         chunks: str | None = None,
+        roles=None,
     ) -> None:
         recipe = column_recipe(pair_local=pair_local, property_local=property_local,
                                pair_gran_local=pair_gran_local, preset=preset, pair_style=pair_style)
@@ -135,6 +145,7 @@ class LammpsSource(ForceSource):
             raise InputError("columns must be a mapping {header name or number: keyword or field}",
                              parameter="columns")
         walls_by_fix = parse_walls(walls)
+        roles_by_type = parse_roles(roles)
         if units is not None and units not in UNIT_SYSTEMS:
             raise InputError(f"unknown units {units!r}; known: {', '.join(UNIT_SYSTEMS)}", parameter="units")
         if truncated not in TRUNCATED_CHOICES:
@@ -159,6 +170,7 @@ class LammpsSource(ForceSource):
             truncated=truncated,
             tensile=tensile,
             chunks=chunks,
+            roles=roles,
         )
         expand_series(self.path)
         if atoms is not None:
@@ -167,7 +179,7 @@ class LammpsSource(ForceSource):
         self.config = ReaderConfig(
             path=self.path, recipe=recipe, columns=self.options["columns"],
             atoms=os.fspath(atoms) if atoms is not None else None, walls=walls_by_fix, units=units,
-            truncated=truncated, tensile=tensile)
+            truncated=truncated, tensile=tensile, roles=roles_by_type)
 
     @classmethod
     def guess_can_open(cls, path) -> bool:
