@@ -104,7 +104,9 @@ def take_snapshot(sim) -> dict:
     (N), ``timestep`` (the step count), ``time`` (s), ``piston_position`` (m,
     NaN before the piston is placed), ``mean_relative_overlap`` and
     ``max_relative_overlap`` over all contacts, ``box_volume`` (m^2, the box's
-    area walls to piston, once the piston is on), ``dt`` (s) and
+    area walls to piston, once the piston is on), the box (``box_lower``,
+    ``box_upper``: x between the side walls, z from the bottom to the piston,
+    y unknown; ``box_periodic``: none), ``dt`` (s) and
     ``kinetic_energy`` (J).  Also appends the positions to ``sim.positions``.
     """
     c = contact_table(sim)
@@ -122,6 +124,12 @@ def take_snapshot(sim) -> dict:
         area = sim.pack.width * (sim.wall[K.W_PISTON] - sim.wall[K.W_BOTTOM])
         snap["box_volume"] = (float(area), {"units": "m^2", "long_name": "area of the box in the x-z plane "
                                             "(walls to the piston)"})
+    # the box: x between the side walls, z from the bottom to the piston (unknown before it is placed); the
+    # pack is one particle deep in y (no bounds); no axis is periodic
+    piston = float(sim.wall[K.W_PISTON]) if sim.wall[K.W_PFREE] > 0.5 else float("nan")
+    snap["box_lower"] = np.array([float(sim.wall[K.W_LEFT]), np.nan, float(sim.wall[K.W_BOTTOM])])
+    snap["box_upper"] = np.array([float(sim.wall[K.W_RIGHT]), np.nan, piston])
+    snap["box_periodic"] = np.zeros(3, dtype=bool)
     snap["dt"] = (sim.current_timestep, {"units": "s", "long_name": "integration time step"})
     snap["kinetic_energy"] = (float(sim.kinetic_energy()), {"units": "J",
                                                             "long_name": "kinetic energy of particles and piston"})

@@ -321,6 +321,8 @@ class DEMSource(ForceSource):
             "x": positions[:, :, 0],
             "y": np.zeros(pack.n_particles),
             "z": positions[:, :, 1],
+            # every particle is a grain: the piston (a plate, or spheres: piston="spheres") is the top wall (-2)
+            "particle_role": np.full(pack.n_particles, "grain"),
         }
         mat = pack.material
         attrs = {
