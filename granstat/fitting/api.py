@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from granstat.errors import InputError
+from granstat.errors import GranstatWarning, InputError
 from granstat.fitting.bootstrap import parametric_bootstrap
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
@@ -133,6 +133,7 @@ def fit(
     seed: int | None = 0,
     progress: bool = False,
     mean_one: bool = False,
+    grains_only: bool = True,
 ) -> FitReport:
     """Fit distribution models to normalized contact forces; returns a :class:`FitReport`.
 
@@ -160,6 +161,13 @@ def fit(
         report's attrs (``rattler_criterion``, also ``report.table.attrs``).
     zmin
         The rattler criterion (default: d + 1 for frictionless data, 2 with friction).
+    grains_only
+        A contact dataset whose ``particle_role`` names particles that are not
+        grains (a piston of spheres): fit the grains' contacts, the body's
+        contacts with grains counted as wall contacts (so ``exclude_walls``
+        leaves them out too) and the contacts inside the body dropped
+        (:func:`granstat.dataset.grains_only`), with a warning; the report's
+        attrs say ``left_out_particles``.  ``False`` fits every contact.
     bins, spacing
         The P(f) bins for chi2 and binned fits (as in ``force_distribution``).
     zeros
@@ -239,6 +247,13 @@ def fit(
         binned[0] = (edges, counts, total if n_total is None else n_total)
     elif isinstance(data, xr.Dataset):
         method_used = method
+        if grains_only:
+            from granstat.dataset.bodies import describe, grains_only as _grains_only
+
+            data, left_out = _grains_only(data)
+            if left_out is not None:
+                warnings.warn(f"fit: {describe(left_out)}", GranstatWarning, stacklevel=2)
+                attrs["left_out_particles"] = left_out["left_out_particles"]
         n = data.granstat.n_snapshots
         if snapshot is None:
             indices = list(range(n))
