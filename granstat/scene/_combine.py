@@ -14,7 +14,8 @@ carries the coordinates
   ``ds.where(ds.material == "steel")`` work.
 
 Contact variables that some members lack are filled (NaN for floats, -5 for
-ids); particle data are kept when every member has the same particles
+ids); the box (``box_lower``, ``box_upper``, ``box_periodic``) where every
+member has one; particle data are kept when every member has the same particles
 (``particle_id``), with per-member values broadcast to
 ``(snapshot, particle)`` where they differ, and otherwise left in the member
 files (attribute ``particle_data``).  Arrays stay dask-backed when the
@@ -133,6 +134,12 @@ def combine_members(
 
     attrs_extra: dict[str, str] = {}
     coord_vars: dict[str, xr.Variable] = {}
+    box_names = ("box_lower", "box_upper", "box_periodic")
+    if all(all(name in ds.variables for name in box_names) for ds in datasets):  # the box of every snapshot
+        for name in box_names:
+            data_vars[name] = xr.Variable.concat([ds[name].variable for ds in datasets], dim="snapshot")
+            data_vars[name].attrs = dict(datasets[0][name].attrs)
+        coord_vars["axis"] = datasets[0]["axis"].variable.copy()
     particle_names = sorted(
         {name for ds in datasets for name, var in ds.variables.items() if "particle" in var.dims and name != "particle_id"}
     )
