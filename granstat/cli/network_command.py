@@ -25,6 +25,7 @@ def _cmd_network(args) -> int:
         units = {name: summary[name].attrs.get("units") for name in summary.data_vars}
         print(json.dumps({"rattler_criterion": summary.attrs["rattler_criterion"],
                           "spatial_axes": summary.attrs["spatial_axes"], "skipped": summary.attrs["skipped"],
+                          "left_out_particles": int(summary.attrs.get("left_out_particles", 0)),
                           "units": units, "snapshots": rows}, indent=2))
     else:
         print(f"network of {args.input}: {summary.attrs['dimension']}D ({summary.attrs['spatial_axes']}), "
@@ -32,6 +33,9 @@ def _cmd_network(args) -> int:
         print(f"rattlers: {summary.attrs['rattler_criterion']}")
         if summary.attrs["skipped"] != "nothing":
             print(f"not computed: {summary.attrs['skipped']}")
+        if summary.attrs.get("left_out_particles"):
+            print(f"left out: {summary.attrs['left_out_particles']} particle(s) that are not grains "
+                  f"({summary.attrs.get('left_out_roles', '')}; their contacts with grains count as wall contacts)")
         names = list(frame.columns)
         width = max(len(f"{n} ({summary[n].attrs.get('units', '')})") if n in summary else len(n) for n in names)
         print(f"{'snapshot':<{width}}  " + "  ".join(f"{k:>12d}" for k in frame.index))
