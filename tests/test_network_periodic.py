@@ -26,9 +26,13 @@ SPACING = 0.99 * 2 * RADIUS
 BOX = 10 * 2 * RADIUS  # 10 diameters per axis
 
 
-def _pack(shift_axis: int | None = None, *, periodic=(True, True, True)):
+def _pack(shift_axis: int | None = None, *, periodic=(True, True, True), plane: bool = False):
+    """The pack (module docstring); ``plane``: a 2D pack in the x-z plane (y = 0), periodic along x only."""
     rng = np.random.default_rng(7)
     grid = np.stack(np.meshgrid(*[np.arange(N_SIDE)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+    if plane:
+        grid = grid[grid[:, 1] == 0]
+        periodic = (True, False, False)
     centre = 0.5 * BOX - 0.5 * (N_SIDE - 1) * SPACING
     pos = centre + grid * SPACING + rng.uniform(-2e-6, 2e-6, size=grid.shape)
     n = pos.shape[0]
@@ -46,7 +50,7 @@ def _pack(shift_axis: int | None = None, *, periodic=(True, True, True)):
     unit = branch / distance[:, None]
     overlap = 2 * RADIUS - distance
     fn = rng.lognormal(0.0, 0.6, size=pi.size)
-    tangent = np.cross(unit, rng.standard_normal((pi.size, 3)))
+    tangent = np.cross(unit, rng.standard_normal((pi.size, 3)) * (np.array([0.0, 1.0, 0.0]) if plane else 1.0))
     tangent /= np.linalg.norm(tangent, axis=1)[:, None]
     ft = 0.3 * fn * rng.uniform(size=pi.size)
     force = -fn[:, None] * unit + ft[:, None] * tangent  # on i, pushed away from j
@@ -62,12 +66,19 @@ def _pack(shift_axis: int | None = None, *, periodic=(True, True, True)):
     for a, name in enumerate("xyz"):
         snap[f"force_{name}"] = force[:, a]
         snap[f"contact_{name}"] = point[:, a]
+    if plane:
+        pos[:, 1] = 0.0
+        point[:, 1] = 0.0
+        snap["force_y"] = np.zeros(pi.size)
+        snap["contact_y"] = np.zeros(pi.size)
+        snap["box_lower"], snap["box_upper"] = np.array([0.0, np.nan, 0.0]), np.array([BOX, np.nan, BOX])
     particles = {"particle_id": np.arange(1, n + 1), "radius": np.full(n, RADIUS), "mass": np.full(n, 1e-6),
                  "x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2]}
-    return from_snapshots([snap], particles=particles, source="test")
+    return from_snapshots([snap], particles=particles, source="test",
+                          attrs={"spatial_axes": "x z"} if plane else None)
 
 
-def _numbers(ds):
+def _numbers(ds, axes=("x", "y", "z")):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         chains = gs.network.force_chains(ds, min_stress=None)
@@ -75,12 +86,12 @@ def _numbers(ds):
         corr = gs.network.force_correlation(ds, max_distance=4.0)
     return {
         "z_mean": gs.network.coordination(ds).z_mean.values,
-        "stress": gs.network.stress(ds, volume=BOX**3).values,
+        "stress": gs.network.stress(ds, volume=BOX ** len(axes)).values,
         "particle_stress": gs.network.particle_stress(ds).values,
         "fabric": gs.network.fabric(ds).values,
         "chain": chains.chain.values,
         "chain_extent": chains.chain_extent.values,
-        "fields_integral": fields.stress.sum(dim=("x", "y", "z")).values * fields.attrs["cell_volume"],
+        "fields_integral": fields.stress.sum(dim=axes).values * fields.attrs["cell_volume"],
         "correlation": corr.correlation.values,
         "pair_count": corr.pair_count.values,
     }
@@ -105,6 +116,20 @@ def test_a_pack_split_across_a_periodic_face_gives_the_numbers_of_the_unsplit_pa
         else:
             scale = np.nanmax(np.abs(value))
             np.testing.assert_allclose(got[name], value, rtol=0, atol=1e-9 * scale, err_msg=name)
+
+
+def test_a_2d_pack_split_across_its_periodic_face():
+    """The x-z plane (the DEM's), periodic along x only: the k-d tree and the kernel mix periodic and bounded."""
+    unsplit = _numbers(_pack(plane=True), ("x", "z"))
+    split = _pack(0, plane=True)
+    assert np.ptp(split.x.values) > 0.8 * BOX
+    got = _numbers(split, ("x", "z"))
+    assert unsplit["stress"].shape == (1, 2, 2) and unsplit["chain"].max() >= 1
+    for name, value in unsplit.items():
+        if name in ("chain", "pair_count", "z_mean"):
+            np.testing.assert_array_equal(got[name], value, err_msg=name)
+        else:
+            np.testing.assert_allclose(got[name], value, rtol=0, atol=1e-9 * np.nanmax(np.abs(value)), err_msg=name)
 
 
 def test_the_fields_integral_is_the_love_weber_sum_on_a_split_pack(unsplit):
