@@ -264,7 +264,7 @@ def fit(
         criteria = {}
         for k in indices:
             if exclude_rattlers:
-                samples[k], criteria[k] = _backbone_forces(data, k, exclude_walls, zmin)
+                samples[k], criteria[k] = _backbone_forces(data, k, exclude_walls, zmin, grains_only)
             else:
                 samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
         attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls,
@@ -324,11 +324,11 @@ def fit(
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 
 
-def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):
+def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin, grains_only: bool = True):
     """f = F/<F> of the backbone's contacts of snapshot ``k`` and the rattler criterion's text."""
     from granstat.network import rattler_mask  # the network sits beside fitting, not below it
 
-    _, keep, _, text = rattler_mask(data, k, zmin)
+    _, keep, _, text = rattler_mask(data, k, zmin, grains_only=grains_only)
     if exclude_walls:
         keep = keep & ~data.granstat.wall_mask(k)
     forces = data.granstat.normal_forces(k)[keep]

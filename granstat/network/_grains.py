@@ -31,8 +31,7 @@ def takes_grains(func):
     @functools.wraps(func)
     def wrapper(ds, *args, grains_only: bool = True, **kwargs):
         record = None
-        take_grains = grains_only
-        if take_grains and isinstance(ds, xr.Dataset) and LEFT_OUT_ATTRIBUTE not in ds.attrs:
+        if grains_only and isinstance(ds, xr.Dataset) and LEFT_OUT_ATTRIBUTE not in ds.attrs:
             ds, record = _grains_only(ds)
             if record is not None:
                 warnings.warn(f"{func.__name__}: {describe(record)}", GranstatWarning, stacklevel=2)
