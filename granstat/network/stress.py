@@ -97,7 +97,7 @@ def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
                     "volume_units": volume_units(d), "spatial_axes": " ".join(axes)})
 
 
-def particle_stress(ds: xr.Dataset) -> xr.DataArray:
+def particle_stress(ds: xr.Dataset, lever_arm: str = "contact_point") -> xr.DataArray:
     """Per-particle stress, DataArray (snapshot, particle, row, column) with coordinate ``particle_id``.
 
         sigma^p_ab = -(1/V_p) sum_{c in p} r^{pc}_a f^{pc}_b
@@ -106,6 +106,9 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
     from p's centre to the contact point: ``contact_x/y/z - x_p`` where known,
     else ``(r_p - overlap/2) n`` along the line of centres (``n`` towards the
     other body; overlap 0 where unknown); for a wall contact the branch vector.
+    ``lever_arm="overlap"`` takes ``(r_p - overlap/2) n`` always (Force-Chain
+    Finder's lever arm).  Differences of positions take the minimum image
+    across the box's periodic axes.
     ``V_p = 4/3 pi r^3`` in 3D, ``pi r^2`` in 2D (units Pa, or N/m in 2D);
     compression positive.  In a static pack ``sum_p V_p sigma^p`` is the pack's
     ``sigma V`` of (1) with the walls counted (the body forces aside): the
@@ -124,7 +127,7 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
         if r is None:
             raise InputError("the particle stress needs the particle radii (radius)", parameter="radius")
         sl = ds.granstat.contact_slice(k)
-        arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes)
+        arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes, lever_arm)
         pair = c.pair
         flat = np.empty((n_p, d, d))
         for a in range(d):
@@ -138,7 +141,7 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
                         coords={"particle_id": ("particle", ids, {"units": "1", "long_name": "particle id"}),
                                 "row": list(axes), "column": list(axes)},
                         attrs={"units": stress_units(d), "long_name": "particle stress (compression positive)",
-                               "spatial_axes": " ".join(axes)})
+                               "spatial_axes": " ".join(axes), "lever_arm": lever_arm})
 
 
 LEVER_ARMS = ("contact_point", "overlap")
