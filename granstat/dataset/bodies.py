@@ -85,9 +85,10 @@ def grains_only(ds: xr.Dataset) -> tuple[xr.Dataset, dict | None]:
     convert = bi ^ bj
     record["body_contacts_as_walls"] = int(convert.sum())
     record["body_contacts_dropped"] = int(drop.sum())
+    wall_of = {p: body_wall_id(role) for p, role in lookup.items()}
     new_i, new_j = pi.copy(), pj.copy()
-    for index, side in ((np.flatnonzero(convert & bi), new_i), (np.flatnonzero(convert & bj), new_j)):
-        side[index] = [body_wall_id(lookup[int(p)]) for p in (pi if side is new_i else pj)[index]]
+    new_i[convert & bi] = [wall_of[int(p)] for p in pi[convert & bi]]
+    new_j[convert & bj] = [wall_of[int(p)] for p in pj[convert & bj]]
     out = out.copy()
     out["particle_i"] = ds["particle_i"].copy(data=new_i)
     out["particle_j"] = ds["particle_j"].copy(data=new_j)
