@@ -16,6 +16,7 @@ import os
 
 import numpy as np
 
+from granstat.dataset import minimum_image
 from granstat.errors import InputError
 from granstat_lammps import _kernels
 from granstat_lammps.dump import Frame, iter_frames
@@ -162,14 +163,12 @@ class AtomFrame:
         return self.radii[self.rows(ids, frame)]
 
     def minimum_image(self, branch: np.ndarray) -> np.ndarray:
-        """Branch vectors (m, (n, 3), changed in place) wrapped to the nearest image along periodic axes."""
-        if self.box is None:
+        """Branch vectors (m, (n, 3)) wrapped to the nearest image along the periodic axes (a new array)."""
+        if self.box is None or not any(self.periodic[:3]):
             return branch
-        for axis, periodic in enumerate(self.periodic[:3]):
-            if periodic:
-                size = self.box[axis, 1] - self.box[axis, 0]
-                branch[:, axis] -= size * np.rint(branch[:, axis] / size)
-        return branch
+        periodic = np.zeros(3, dtype=bool)
+        periodic[: len(self.periodic[:3])] = self.periodic[:3]
+        return minimum_image(branch, np.where(periodic, self.box[:, 1] - self.box[:, 0], 0.0))
 
 
 class AtomFrameJoin:

@@ -33,6 +33,7 @@ import dataclasses
 import numpy as np
 
 from granstat.dataset import WALL_IDS
+from granstat.dataset import minimum_image as _minimum_image
 from granstat.errors import InputError
 from granstat_lammps import _kernels
 from granstat_lammps import columns as _columns
@@ -204,14 +205,11 @@ def frame_box(frame: Frame, length: float) -> dict | None:
 
 
 def minimum_image(branch: np.ndarray, box: dict | None) -> np.ndarray:
-    """Branch vectors (m, (n, 3), changed in place) folded to the nearest image across the periodic axes."""
-    if box is None:
+    """Branch vectors (m, (n, 3)) folded to the nearest image across the periodic axes of :func:`frame_box`."""
+    if box is None or not np.any(box["box_periodic"]):
         return branch
-    for axis in range(3):
-        if box["box_periodic"][axis]:
-            size = box["box_upper"][axis] - box["box_lower"][axis]
-            branch[:, axis] -= size * np.rint(branch[:, axis] / size)
-    return branch
+    periods = np.where(box["box_periodic"], box["box_upper"] - box["box_lower"], 0.0)
+    return _minimum_image(branch, periods)
 
 
 def _branch(frame, fields, atoms, ids_i, ids_j, length, box=None) -> _Branch:
