@@ -94,3 +94,16 @@ def test_a_pair_across_a_periodic_face_without_an_atom_file():
     assert np.all(alone.normal_force.values > 0)
     np.testing.assert_allclose(alone.normal_force.values, joined.normal_force.values, rtol=1e-12)
     np.testing.assert_allclose(branch, np.stack([joined[f"branch_{a}"].values for a in "xyz"], axis=1), rtol=1e-12)
+
+
+def test_the_periodic_fields_keep_the_love_weber_sum_on_fcf_s_pack():
+    """Periodic in x, y and z (a 1.1-diameter-thick slab): each axis has its own spacing; nothing is lost."""
+    ds = _load(4000)
+    fields = gs.network.fields(ds, width=1.0)
+    assert fields.attrs["periodic_axes"] == "x y z"
+    assert fields.sizes["z"] == 3 and fields.attrs["spacing"][2] == pytest.approx(0.0055 / 3)
+    integral = fields.stress.sum(dim=("x", "y", "z")).values[0] * fields.attrs["cell_volume"]
+    love_weber = gs.network.stress(ds, volume=1.0).values[0]
+    np.testing.assert_allclose(integral, love_weber, rtol=0, atol=1e-12 * np.abs(love_weber).max())
+    np.testing.assert_allclose(fields.x.values[[0, -1]], [0.022 + 0.5 * fields.attrs["spacing"][0],
+                                                        0.124059 - 0.5 * fields.attrs["spacing"][0]])

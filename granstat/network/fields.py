@@ -46,11 +46,12 @@ friction (the Janssen effect), each smoothed by Phi.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import xarray as xr
 
-from granstat.errors import InputError
+from granstat.errors import GranstatWarning, InputError
 from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, up_axis)
 
@@ -98,19 +99,30 @@ def _cutoff(kernel_id: int, w: float, d: int) -> float:
     return GAUSS_CUTOFF * w if kernel_id == 0 else LUCY_CUTOFF[d] * w
 
 
-def _discrete_kernel(kernel_id: int, w: float, h: float, d: int) -> np.ndarray:
-    """The kernel sampled at the grid offsets within its cutoff, normalised to sum(K) h^d = 1."""
+def _discrete_kernel(kernel_id: int, w: float, h, d: int) -> np.ndarray:
+    """The kernel sampled at the grid offsets within its cutoff, normalised to sum(K) h^d = 1.
+
+    ``h``: one spacing, or one per axis (a periodic box's axes have their own).
+    """
     c = _cutoff(kernel_id, w, d)
-    m = int(math.ceil(c / h))
-    offsets = np.arange(-m, m + 1) * h
-    grids = np.meshgrid(*([offsets] * d), indexing="ij")
+    spacing = np.broadcast_to(np.asarray(h, dtype=np.float64), (d,))
+    if np.all(spacing == spacing[0]):
+        h = float(spacing[0])
+        m = int(math.ceil(c / h))
+        offsets = np.arange(-m, m + 1) * h
+        grids = np.meshgrid(*([offsets] * d), indexing="ij")
+        volume = h**d
+    else:
+        grids = np.meshgrid(*[np.arange(-math.ceil(c / ha), math.ceil(c / ha) + 1) * ha for ha in spacing],
+                            indexing="ij")
+        volume = float(np.prod(spacing))
     r = np.sqrt(sum(g * g for g in grids))
     if kernel_id == 0:
         k = np.where(r < c, np.exp(-0.5 * (r / w) ** 2), 0.0)
     else:
         t = r / c
         k = np.where(t < 1.0, (1 + 3 * t) * (1 - t) ** 3, 0.0)
-    return k / (k.sum() * h**d)
+    return k / (k.sum() * volume)
 
 
 def box_extent(ds, axes):
@@ -148,8 +160,8 @@ class _Convolution:
     def __init__(self, kern, shape, pad, n_cells, periodic=None):
         from scipy import fft
 
-        half = kern.shape[0] // 2
-        if pad < half:
+        halves = [n // 2 for n in kern.shape]
+        if pad < max(halves):
             raise ValueError("the padding must exceed the kernel's half-width")
         self.fft = fft
         self.d = kern.ndim
@@ -159,8 +171,7 @@ class _Convolution:
                      for s, n, p in zip(shape, n_cells, periodic)]
         self.axes = tuple(range(self.d))
         wrapped = np.zeros(self.size)
-        offsets = np.arange(-half, half + 1)
-        index = np.ix_(*[offsets % n for n in self.size])
+        index = np.ix_(*[np.arange(-half, half + 1) % n for half, n in zip(halves, self.size)])
         np.add.at(wrapped, index, kern)  # the kernel's centre at index 0 (its images summed on a short period)
         self.kernel = fft.rfftn(wrapped, axes=self.axes)[..., None]
         self.crop = tuple(slice(0, n) if p else slice(pad, pad + n) for n, p in zip(n_cells, periodic))
@@ -192,10 +203,11 @@ def _fold(cube: np.ndarray, periodic, pad: int, n_cells) -> np.ndarray:
 
 
 def _periodic_grid(ds, axes, h):
-    """(periodic (d,) bool, lo, hi, h) of the grid along the box's periodic axes, or None without one.
+    """(periodic (d,) bool, lo, hi, spacing (d,)) of the grid along the box's periodic axes, or None without one.
 
-    The grid spans the box along a periodic axis, so the spacing is the
-    nearest below ``h`` that divides its length (the same for every periodic axis).
+    The grid spans the box along a periodic axis, so the spacing along it is
+    the nearest below ``h`` that divides its length (each periodic axis its own).
+    A box that changes between snapshots gives None and a warning (one grid cannot span them all).
     """
     from granstat.dataset import snapshot_box
 
@@ -208,16 +220,15 @@ def _periodic_grid(ds, axes, h):
         return None
     for k in range(1, ds.granstat.n_snapshots):
         if not np.allclose(snapshot_box(ds, k).periods(axes), period, rtol=1e-12, atol=0.0):
-            raise InputError("the periodic box changes between snapshots: coarse-grain one snapshot at a time "
-                             "(ds.granstat.snapshot(k)) or pass bounds=", parameter="bounds")
-    lengths = period[periodic]
-    h_new = float(lengths[0] / math.ceil(lengths[0] / h - 1e-9))
-    counts = lengths / h_new
-    if np.any(np.abs(counts - np.rint(counts)) > 1e-6):
-        raise InputError(f"the periodic box's lengths {lengths.tolist()} m have no common grid spacing near "
-                         f"{h:g} m: pass spacing= (in m, with units='m') dividing each", parameter="spacing")
+            warnings.warn("fields: the periodic box changes between snapshots, so one grid cannot span it: the "
+                          "grid is bounded (the kernel's images across the periodic faces are not counted); "
+                          "coarse-grain one snapshot at a time (ds.granstat.snapshot(k)) for "
+                          "the periodic kernel", GranstatWarning, stacklevel=3)
+            return None
+    spacing = np.full(len(axes), float(h))
+    spacing[periodic] = period[periodic] / np.ceil(period[periodic] / h - 1e-9)
     rows = [("x", "y", "z").index(a) for a in axes]
-    return periodic, first.lower[rows], first.upper[rows], h_new
+    return periodic, first.lower[rows], first.upper[rows], spacing
 
 
 def _line_sources(c, pos, walls: bool):
@@ -269,11 +280,12 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     w = kernel_width(ds, width, units)
     h = w / 2.0 if spacing is None else kernel_width(ds, spacing, units)
     periodic = np.zeros(d, dtype=bool)
+    step = np.full(d, h)  # the spacing along each axis
     if bounds is None:
         lo, hi = box_extent(ds, axes)
         grid = _periodic_grid(ds, axes, h)
         if grid is not None:
-            periodic, box_lo, box_hi, h = grid
+            periodic, box_lo, box_hi, step = grid
             lo = np.where(periodic, box_lo, lo)
             hi = np.where(periodic, box_hi, hi)
     else:
@@ -282,7 +294,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             raise InputError(f"bounds must be {d} pairs (lo, hi) in m, one per axis {', '.join(axes)}",
                              parameter="bounds")
         lo, hi = b[:, 0], b[:, 1]
-    n_cells = np.where(hi > lo, np.ceil((hi - lo) / h - 1e-9), 0).astype(np.int64)
+    n_cells = np.where(hi > lo, np.ceil((hi - lo) / step - 1e-9), 0).astype(np.int64)
     if not np.isfinite(lo).all() or np.any(n_cells < 1):
         raise InputError(f"the grid has no cells: bounds {list(zip(lo.tolist(), hi.tolist()))} with spacing "
                          f"{h:g} m", parameter="bounds")
@@ -291,10 +303,10 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
                          parameter="spacing")
     from granstat.network._chain_kernels import deposit_lines
 
-    kern = _discrete_kernel(kernel_id, w, h, d)
-    pad = kern.shape[0] // 2 + 1
+    kern = _discrete_kernel(kernel_id, w, step, d)
+    pad = max(kern.shape) // 2 + 1
     shape = n_cells + 2 * pad
-    origin = lo - pad * h + 0.5 * h  # the first node (a cell centre of the padded grid)
+    origin = lo - pad * step + 0.5 * step  # the first node (a cell centre of the padded grid)
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots
     stress = np.zeros((n_s, *n_cells, d, d))
@@ -317,7 +329,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             start, branch, values = _line_sources(c, pos, walls)
             lmax = float(np.sqrt((branch**2).sum(axis=1)).max(initial=0.0))
             nodes, weights = _gauss_legendre(int(min(64, max(2, math.ceil(2.0 * lmax / w)))))
-            deposit_lines(origin, h, shape, np.ascontiguousarray(start), np.ascontiguousarray(branch),
+            deposit_lines(origin, step, shape, np.ascontiguousarray(start), np.ascontiguousarray(branch),
                           np.ascontiguousarray(values), nodes, weights, grid, dropped)
         stress[k] = convolve(_fold(grid.reshape(*shape, d * d), periodic, pad, n_cells)).reshape(*n_cells, d, d)
         if has_mass:
@@ -325,10 +337,11 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
                            else ds["mass"].values, dtype=float)
             ok = np.isfinite(m) & np.all(np.isfinite(pos), axis=1)
             mgrid = np.zeros((int(np.prod(shape)), 1))
-            deposit_lines(origin, h, shape, np.ascontiguousarray(pos[ok]), np.zeros((int(ok.sum()), d)),
+            deposit_lines(origin, step, shape, np.ascontiguousarray(pos[ok]), np.zeros((int(ok.sum()), d)),
                           np.ascontiguousarray(m[ok, None]), np.zeros(1), np.ones(1), mgrid, dropped)
             density[k] = convolve(_fold(mgrid.reshape(*shape, 1), periodic, pad, n_cells))[..., 0]
-    centres = {a: (a, lo[n] + (np.arange(n_cells[n]) + 0.5) * h, {"units": "m", "long_name": f"{a} (cell centre)"})
+    centres = {a: (a, lo[n] + (np.arange(n_cells[n]) + 0.5) * step[n], {"units": "m", "long_name":
+                                                                          f"{a} (cell centre)"})
                for n, a in enumerate(axes)}
     dims = ("snapshot",) + axes
     su = stress_units(d)
@@ -342,8 +355,9 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         data["density"] = (dims, density, {"units": "kg/m^3" if d == 3 else "kg/m^2",
                                            "long_name": "coarse-grained mass density"})
     return xr.Dataset(data, coords={**centres, "row": list(axes), "column": list(axes)},
-                      attrs={"kernel": kernel, "width": w, "width_units": "m", "spacing": h,
-                             "cell_volume": h**d, "walls": int(bool(walls)), "dropped": int(dropped[0]),
+                      attrs={"kernel": kernel, "width": w, "width_units": "m",
+                             "spacing": h if np.all(step == h) else step,
+                             "cell_volume": h**d if np.all(step == h) else float(np.prod(step)), "walls": int(bool(walls)), "dropped": int(dropped[0]),
                              "spatial_axes": " ".join(axes),
                              "periodic_axes": " ".join(a for a, p in zip(axes, periodic) if p)})
 
