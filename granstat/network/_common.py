@@ -33,7 +33,6 @@ from granstat.dataset import WALL_NAMES, minimum_image, snapshot_box
 from granstat.errors import InputError
 
 AXES = ("x", "y", "z")
-__all__ = ["AXES", "WALL_NAMES", "Contacts", "snapshot_contacts", "periods", "minimum_image"]
 
 
 def periods(ds: xr.Dataset, k: int, axes) -> np.ndarray:
