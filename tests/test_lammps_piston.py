@@ -100,3 +100,13 @@ def test_summary_and_fit_say_what_they_left_out(pack):
     grains = (pack.particle_i.values > 0) & (pack.particle_i.values <= 300) & (pack.particle_j.values > 0) & (
         pack.particle_j.values <= 300)
     assert int(report.table.nobs.iloc[0]) == int(grains[pack.granstat.contact_slice(1)].sum())
+
+
+def test_the_lazy_reading_carries_the_box_and_the_roles(pack):
+    pytest.importorskip("dask")
+    lazy = _load(roles="piston=2", chunks="snapshot")
+    for name in ("box_lower", "box_upper", "box_periodic", "particle_role", "particle_type"):
+        np.testing.assert_array_equal(lazy[name].values, pack[name].values, err_msg=name)
+    assert lazy.box_periodic.values.tolist() == [[0, 0, 1], [0, 0, 1]]  # boundary f f p
+    co = _quiet(gs.network.coordination, lazy)
+    assert co.attrs["left_out_particles"] == 15
