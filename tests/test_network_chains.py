@@ -376,11 +376,12 @@ def test_correlation_length_of_an_exponentially_correlated_sequence(rng):
     pts = np.stack([np.arange(n) * a, np.zeros(n)], axis=1)
     edges = np.arange(0, 30.5, 1.0) - 0.5
     edges[0] = 0.0
-    c, _ = gs.network.correlations.correlation(pts, x, edges)
-    centres = np.r_[0.25, np.arange(1, 30)]
+    c, pairs = gs.network.correlations.correlation(pts, x, edges)
     np.testing.assert_allclose(c[1:6], rho ** np.arange(1, 6), atol=0.03)
-    xi = gs.network.correlation_length(centres, c)
-    np.testing.assert_allclose(xi, -a / math.log(rho), rtol=0.12)
+    xi = gs.network.correlation_length(edges, c, pairs)
+    np.testing.assert_allclose(xi, -a / math.log(rho), rtol=0.06)
+    fit = gs.network.correlation_length(edges, c, pairs, method="exponential")
+    np.testing.assert_allclose(fit, -a / math.log(rho), rtol=0.06)
 
 
 def test_force_correlation_of_a_dataset():

@@ -8,16 +8,25 @@ contact points, or particle pressures at the particle centres), with mean
 
 over distance bins ``[r_k, r_k + dr)`` from 0 to ``max_distance``: C is the
 Pearson correlation of the pairs at distance r (1 for perfectly correlated, 0
-for independent values); bins without pairs are NaN.  The correlation length
-is the integral of C from 0 to its first zero crossing ::
+for independent values); bins without pairs are NaN.  For independent values
+the pair products are uncorrelated, so C of a bin with N pairs has the
+standard error 1/sqrt(N) about 0: a bin is *correlated* when
+C > 2/sqrt(N).  The correlation length is made from the measured bins only
+(no anchor at C(0) = 1, which the data does not show: the first bin of a real
+pack holds 0.08-0.23)::
 
-    xi = int_0^{r_0} C(r) dr,   C(0) = 1                                     (2)
+    xi = int_0^{r_0} C(r) dr                                                 (2)
 
-(trapezoidal over the bin centres, from (0, 1)), which is xi for
-``C = exp(-r/xi)`` when r_0 and max_distance lie well beyond xi.  Pairs come
+with C constant over each bin (the midpoint rule), the first measured bin's C
+taken down to r = 0, and r_0 the lower edge of the first bin that is not
+correlated (the first zero, to the data's precision).  Independent values give
+xi = 0 (no bin correlated); ``C = exp(-r/xi)`` gives xi to O(dr^2/xi^2) plus the
+tail below the noise.  ``method="exponential"`` instead fits ln C = ln A - r/xi
+to the correlated bins (weights N C^2, the inverse variance of ln C), which
+needs two of them (else NaN; none: 0).  Pairs come
 from a k-d tree (``scipy.spatial.cKDTree.query_pairs``); with more than
 ``max_points`` points a random subset of that many (fixed seed) is used, so
-the cost stays bounded (the attribute ``points_used`` says how many).
+the cost stays bounded (the variable ``point_count`` says how many).
 
 Contact points: the particle's centre plus ``r_i / (r_i + r_j)`` of the branch
 vector for a pair (the contact point of touching spheres), the branch's end for
@@ -33,7 +42,7 @@ from granstat.errors import InputError
 from granstat.network._common import particle_ids, positions, radii, snapshot_contacts, spatial_axes
 from granstat.network.fields import kernel_width
 
-__all__ = ["correlation", "force_correlation", "correlation_length"]
+__all__ = ["correlation", "force_correlation", "correlation_length", "correlated_bins", "CORRELATION_METHODS"]
 
 
 def correlation(points: np.ndarray, values: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -64,24 +73,56 @@ def correlation(points: np.ndarray, values: np.ndarray, edges: np.ndarray) -> tu
     return c, count
 
 
-def correlation_length(r: np.ndarray, c: np.ndarray) -> float:
-    """xi of (2): the trapezoidal integral of C from (0, 1) over the bin centres ``r`` up to the first C <= 0."""
-    r = np.asarray(r, dtype=float)
+CORRELATION_METHODS = ("integral", "exponential")
+#: a bin is correlated when C exceeds this many standard errors 1/sqrt(N_pairs) of independent values
+SIGNIFICANCE = 2.0
+
+
+def correlated_bins(c: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Indices of the run of correlated bins (C > 2/sqrt(N)) from the first measured bin on."""
     c = np.asarray(c, dtype=float)
-    ok = np.isfinite(c)
-    r, c = r[ok], c[ok]
-    if not r.size:
-        return np.nan
-    xs, ys = [0.0], [1.0]
-    for x, y in zip(r, c):
-        if y <= 0:  # interpolate to the zero crossing
-            x0, y0 = xs[-1], ys[-1]
-            xs.append(x0 + (x - x0) * y0 / (y0 - y) if y0 != y else x)
-            ys.append(0.0)
+    pairs = np.asarray(pairs, dtype=float)
+    measured = np.flatnonzero(np.isfinite(c) & (pairs > 0))
+    run = []
+    for b in measured:
+        if not c[b] > SIGNIFICANCE / np.sqrt(pairs[b]):
             break
-        xs.append(x)
-        ys.append(y)
-    return float(np.trapezoid(ys, xs) if hasattr(np, "trapezoid") else np.trapz(ys, xs))
+        run.append(b)
+    return np.asarray(run, dtype=np.int64)
+
+
+def correlation_length(edges: np.ndarray, c: np.ndarray, pairs: np.ndarray, method: str = "integral") -> float:
+    """xi (m) of (2) from C on the bins ``edges`` (m) with ``pairs`` pairs per bin (module docstring).
+
+    ``method="integral"``: the integral of the measured C up to the first bin
+    that is not correlated; ``"exponential"``: the decay length of a weighted
+    fit of ln C to the correlated bins (NaN with fewer than two).  No bin
+    correlated gives 0; no bin measured, NaN.
+    """
+    if method not in CORRELATION_METHODS:
+        raise InputError(f"method must be one of {', '.join(CORRELATION_METHODS)}, got {method!r}",
+                         parameter="method")
+    edges = np.asarray(edges, dtype=float)
+    c = np.asarray(c, dtype=float)
+    pairs = np.asarray(pairs, dtype=float)
+    if edges.size != c.size + 1 or pairs.size != c.size:
+        raise InputError("correlation_length needs one more edge than bins and a pair count per bin",
+                         parameter="edges")
+    if not np.any(np.isfinite(c) & (pairs > 0)):
+        return np.nan
+    run = correlated_bins(c, pairs)
+    if run.size == 0:
+        return 0.0
+    if method == "integral":
+        widths = np.diff(edges)[run]
+        widths[0] = edges[run[0] + 1]  # the first measured bin's C down to r = 0
+        return float(np.sum(c[run] * widths))
+    if run.size < 2:
+        return np.nan
+    r = 0.5 * (edges[run] + edges[run + 1])
+    weight = pairs[run] * c[run] ** 2
+    slope = np.polyfit(r, np.log(c[run]), 1, w=np.sqrt(weight))[0]
+    return float(-1.0 / slope) if slope < 0 else np.inf
 
 
 def _contact_points(ds, k, c, axes):
@@ -102,7 +143,7 @@ def _contact_points(ds, k, c, axes):
 
 def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float = 0.5,
                       max_distance: float = 10.0, units: str = "diameter", walls: bool = False,
-                      max_points: int = 20000) -> xr.Dataset:
+                      max_points: int = 20000, method: str = "integral") -> xr.Dataset:
     """C(r) of (1) and xi of (2) for each snapshot.
 
     ``of="contacts"``: normal-force magnitudes at the contact points;
@@ -112,8 +153,11 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
     Dataset with ``correlation`` (snapshot, distance), ``pair_count``
     (snapshot, distance), ``correlation_length`` (snapshot, m) and
     ``point_count`` (snapshot); a snapshot with fewer than two points gives
-    NaN and counts of 0.
+    NaN and counts of 0.  ``method``: how xi is made from C (module docstring).
     """
+    if method not in CORRELATION_METHODS:
+        raise InputError(f"method must be one of {', '.join(CORRELATION_METHODS)}, got {method!r}",
+                         parameter="method")
     if of not in ("contacts", "particles"):
         raise InputError(f"of must be 'contacts' or 'particles', got {of!r}", parameter="of")
     dr = kernel_width(ds, bin_width, units)
@@ -154,14 +198,16 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
             points, values = points[pick], values[pick]
         npts[k] = values.size
         corr[k], pairs[k] = correlation(points, values, edges)
-        length[k] = correlation_length(centres, corr[k])
+        length[k] = correlation_length(edges, corr[k], pairs[k], method)
     what = "normal-force magnitudes at contact points" if of == "contacts" else "particle pressures"
     return xr.Dataset(
         {"correlation": (("snapshot", "distance"), corr, {"units": "1", "long_name": f"correlation of {what}"}),
          "pair_count": (("snapshot", "distance"), pairs, {"units": "1", "long_name": "pairs in the bin"}),
-         "correlation_length": ("snapshot", length, {"units": "m", "long_name": "correlation length xi"}),
+         "correlation_length": ("snapshot", length, {"units": "m", "long_name": "correlation length xi",
+                                                       "method": method}),
          "point_count": ("snapshot", npts, {"units": "1", "long_name": "points used"})},
         coords={"distance": ("distance", centres, {"units": "m", "long_name": "distance (bin centre)"})},
         attrs={"of": of, "bin_width": dr, "max_distance": float(edges[-1]), "max_points": int(max_points),
-               "walls": int(bool(walls)), "spatial_axes": " ".join(axes)},
+               "walls": int(bool(walls)), "spatial_axes": " ".join(axes), "method": method,
+               "significance": f"a bin is correlated when C > {SIGNIFICANCE:g}/sqrt(pairs in the bin)"},
     )

@@ -21,6 +21,10 @@ cos 2(theta - theta_c)) / 2 pi`` gives the scalar ``a_c`` (the positive eigenval
 of ``a^c``) and the direction ``theta_c``, and to first order
 ``q/p ~ (a_c + a_n + a_t)/2``; in 3D the scalar is the invariant
 ``sqrt(3/2 a:a)`` and ``q/p ~ (2/5)(a_c + a_n + a_t)`` (axisymmetric states).
+The amplitudes add with the sign of their directions: :func:`q_over_p_fabric`
+sums the tensors, so a contact anisotropy across the force anisotropy
+subtracts (60 vertical contacts of force 1 and 40 horizontal of force 2: a_c =
+0.4 vertical, a_n = 0.686 horizontal, q/p = (0.686 - 0.4)/2 = 0.143, the stress's).
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ import xarray as xr
 from granstat.errors import InputError
 from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes, unit_and_length
 
-__all__ = ["fabric", "anisotropy", "FABRIC_KINDS", "fabric_tensors"]
+__all__ = ["fabric", "anisotropy", "FABRIC_KINDS", "fabric_tensors", "q_over_p_fabric"]
 
 FABRIC_KINDS = ("contact", "normal_force", "tangential_force", "branch")
 _LONG = {"contact": "contact fabric tensor (Satake)", "normal_force": "normal-force fabric tensor",
@@ -113,17 +117,38 @@ def as_scalar(a):
     return float(np.sqrt(1.5 * np.sum(a * a))), np.nan
 
 
-def anisotropy_of(tensors: dict, d: int) -> dict:
-    """Scalar anisotropies a_c, a_n, a_t, a_l (and 2D directions) from :func:`fabric_tensors`."""
+def anisotropy_tensors(tensors: dict, d: int) -> dict:
+    """The traceless anisotropy tensors a^c, a^n, a^t, a^l (d, d) from :func:`fabric_tensors`."""
     factor = 4.0 if d == 2 else 7.5
     a_c = factor * _deviator(tensors["contact"])
-    parts = {
+    return {
         "contact": a_c,
         "normal_force": factor * _deviator(tensors["normal_force"]) - a_c,
         "tangential_force": factor * 0.5 * (tensors["tangential_force"] + tensors["tangential_force"].T),
         "branch": factor * _deviator(tensors["branch"]) - a_c,
     }
-    return {name: as_scalar(value) for name, value in parts.items()}
+
+
+def anisotropy_of(tensors: dict, d: int) -> dict:
+    """Scalar anisotropies a_c, a_n, a_t, a_l (and 2D directions) from :func:`fabric_tensors`."""
+    return {name: as_scalar(value) for name, value in anisotropy_tensors(tensors, d).items()}
+
+
+def q_over_p_fabric(tensors: dict, d: int) -> float:
+    """q/p of the stress-force-fabric relation: the anisotropies added as tensors, with their directions.
+
+    ``a^c + a^n + a^t = A dev(chi^n + sym chi^t)`` (the a^c terms cancel), so in
+    2D q/p = a/2 and in 3D q/p = (2/5) sqrt(3/2 a:a) of the sum a: the
+    Rothenburg-Bathurst sum ``(a_c cos 2(theta_c - theta_s) + a_n cos 2(theta_n -
+    theta_s) + ...)/2`` in which an anisotropy across the others subtracts.  It is
+    exactly the q/p of ``(N_c <l> <f_n>/V)(chi^n + chi^t)`` (its distance from the
+    stress is ``stress_force_fabric_error``); adding the unsigned amplitudes
+    overstates q/p wherever the directions differ.
+    """
+    parts = anisotropy_tensors(tensors, d)
+    total = parts["contact"] + parts["normal_force"] + parts["tangential_force"]
+    amplitude = as_scalar(total)[0]
+    return amplitude / 2.0 if d == 2 else 0.4 * amplitude
 
 
 def anisotropy(ds: xr.Dataset, walls: bool = False) -> xr.Dataset:
@@ -145,6 +170,7 @@ def anisotropy(ds: xr.Dataset, walls: bool = False) -> xr.Dataset:
     amp = {n: np.full(n_s, np.nan) for n in names}
     direction = {n: np.full(n_s, np.nan) for n in names}
     err = np.full(n_s, np.nan)
+    ratio = np.full(n_s, np.nan)
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the fabric anisotropy", ids=ids, axes=axes)
         t = fabric_tensors(c, None if walls else c.pair)
@@ -152,10 +178,10 @@ def anisotropy(ds: xr.Dataset, walls: bool = False) -> xr.Dataset:
             continue
         for name, (a, theta) in anisotropy_of(t, d).items():
             amp[name][k], direction[name][k] = a, theta
+        ratio[k] = q_over_p_fabric(t, d)
         approx = t["n_contacts"] * t["mean_length"] * t["mean_normal_force"] * (t["normal_force"] + t["tangential_force"])
         norm = np.linalg.norm(t["exact"])
         err[k] = np.linalg.norm(approx - t["exact"]) / norm if norm > 0 else np.nan
-    total = amp["contact"] + amp["normal_force"] + amp["tangential_force"]
     data = {}
     for name in names:
         data[f"anisotropy_{name}"] = ("snapshot", amp[name], {"units": "1", "long_name":
@@ -163,8 +189,8 @@ def anisotropy(ds: xr.Dataset, walls: bool = False) -> xr.Dataset:
         if d == 2:
             data[f"direction_{name}"] = ("snapshot", direction[name], {"units": "degree", "long_name":
                                                                         f"direction of the {name.replace('_', '-')} anisotropy"})
-    data["q_over_p_fabric"] = ("snapshot", total / 2.0 if d == 2 else 0.4 * total,
-                               {"units": "1", "long_name": "q/p from the anisotropies (first order)"})
+    data["q_over_p_fabric"] = ("snapshot", ratio, {"units": "1", "long_name":
+                                                    "q/p from the anisotropies, added with their directions"})
     data["stress_force_fabric_error"] = ("snapshot", err, {"units": "1", "long_name":
                                                            "relative error of the stress-force-fabric relation"})
     return xr.Dataset(data, attrs={"walls": int(bool(walls)), "spatial_axes": " ".join(axes)})

@@ -16,7 +16,7 @@ from granstat.errors import InputError
 from granstat.network._common import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
 from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
 from granstat.network.exponent import power_law_exponent
-from granstat.network.fabric import anisotropy_of, fabric_tensors
+from granstat.network.fabric import anisotropy_of, fabric_tensors, q_over_p_fabric
 from granstat.network.friction import friction_coefficient
 from granstat.network.stress import principal_stresses, snapshot_stress, volumes
 from granstat.network.subnetworks import split_one
@@ -43,7 +43,7 @@ SUMMARY_VARIABLES = {
     "anisotropy_tangential_force": ("1", "tangential-force anisotropy a_t"),
     "anisotropy_branch": ("1", "branch anisotropy a_l"),
     "direction_contact": ("degree", "direction of the contact anisotropy"),
-    "q_over_p_fabric": ("1", "q/p from the anisotropies (first order)"),
+    "q_over_p_fabric": ("1", "q/p from the anisotropies, added with their directions"),
     "stress_force_fabric_error": ("1", "relative error of the stress-force-fabric relation"),
     "strong_contact_fraction": ("1", "fraction of contacts in the strong network"),
     "strong_pressure_share": ("1", "share of the pressure carried by the strong network"),
@@ -160,8 +160,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
                 v[f"anisotropy_{name}"][k] = a
                 if name == "contact":
                     v["direction_contact"][k] = theta
-            total = v["anisotropy_contact"][k] + v["anisotropy_normal_force"][k] + v["anisotropy_tangential_force"][k]
-            v["q_over_p_fabric"][k] = total / 2.0 if d == 2 else 0.4 * total
+            v["q_over_p_fabric"][k] = q_over_p_fabric(t, d)
             approx = t["n_contacts"] * t["mean_length"] * t["mean_normal_force"] * (
                 t["normal_force"] + t["tangential_force"])
             norm = np.linalg.norm(t["exact"])
