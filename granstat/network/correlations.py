@@ -18,11 +18,12 @@ pack holds 0.08-0.23)::
     xi = int_0^{r_0} C(r) dr                                                 (2)
 
 with C constant over each bin (the midpoint rule), the first measured bin's C
-taken down to r = 0, and r_0 the lower edge of the first bin that is not
-correlated (the first zero, to the data's precision).  Independent values give
-xi = 0 (no bin correlated); ``C = exp(-r/xi)`` gives xi to O(dr^2/xi^2) plus the
-tail below the noise.  ``method="exponential"`` instead fits ln C = ln A - r/xi
-to the correlated bins (weights N C^2, the inverse variance of ln C), which
+taken down to r = 0, and r_0 the lower edge of the first bin with C <= 0 (the
+first zero); xi = 0 when none of those bins is correlated (nothing above the
+noise of independent values, which then give xi = 0).  ``C = exp(-r/xi)``
+gives xi to O(dr^2/xi^2) plus the tail beyond r_0.  ``method="exponential"``
+instead fits ln C = ln A - r/xi to the correlated bins before r_0 (weights
+N C^2, the inverse variance of ln C), which
 needs two of them (else NaN; none: 0).  Pairs come
 from a k-d tree (``scipy.spatial.cKDTree.query_pairs``); with more than
 ``max_points`` points a random subset of that many (fixed seed) is used, so
@@ -78,26 +79,30 @@ CORRELATION_METHODS = ("integral", "exponential")
 SIGNIFICANCE = 2.0
 
 
-def correlated_bins(c: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """Indices of the run of correlated bins (C > 2/sqrt(N)) from the first measured bin on."""
+def correlated_bins(c: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The bins of (2): those from the first measured bin up to the first with C <= 0, and which are correlated.
+
+    Returns (indices of the run, mask of the run's bins with C > 2/sqrt(N)).
+    """
     c = np.asarray(c, dtype=float)
     pairs = np.asarray(pairs, dtype=float)
     measured = np.flatnonzero(np.isfinite(c) & (pairs > 0))
     run = []
     for b in measured:
-        if not c[b] > SIGNIFICANCE / np.sqrt(pairs[b]):
+        if not c[b] > 0:
             break
         run.append(b)
-    return np.asarray(run, dtype=np.int64)
+    run = np.asarray(run, dtype=np.int64)
+    return run, c[run] > SIGNIFICANCE / np.sqrt(pairs[run])
 
 
 def correlation_length(edges: np.ndarray, c: np.ndarray, pairs: np.ndarray, method: str = "integral") -> float:
     """xi (m) of (2) from C on the bins ``edges`` (m) with ``pairs`` pairs per bin (module docstring).
 
-    ``method="integral"``: the integral of the measured C up to the first bin
-    that is not correlated; ``"exponential"``: the decay length of a weighted
-    fit of ln C to the correlated bins (NaN with fewer than two).  No bin
-    correlated gives 0; no bin measured, NaN.
+    ``method="integral"``: the integral of the measured C up to its first
+    zero; ``"exponential"``: the decay length of a weighted fit of ln C to the
+    correlated bins before it (NaN with fewer than two).  No bin correlated
+    before the first zero gives 0; no bin measured, NaN.
     """
     if method not in CORRELATION_METHODS:
         raise InputError(f"method must be one of {', '.join(CORRELATION_METHODS)}, got {method!r}",
@@ -110,13 +115,14 @@ def correlation_length(edges: np.ndarray, c: np.ndarray, pairs: np.ndarray, meth
                          parameter="edges")
     if not np.any(np.isfinite(c) & (pairs > 0)):
         return np.nan
-    run = correlated_bins(c, pairs)
-    if run.size == 0:
+    run, correlated = correlated_bins(c, pairs)
+    if not correlated.any():
         return 0.0
     if method == "integral":
         widths = np.diff(edges)[run]
         widths[0] = edges[run[0] + 1]  # the first measured bin's C down to r = 0
         return float(np.sum(c[run] * widths))
+    run = run[correlated]
     if run.size < 2:
         return np.nan
     r = 0.5 * (edges[run] + edges[run + 1])

@@ -3,7 +3,9 @@
     m_c = f_t / (mu f_n)
 
 per contact (Coulomb: m <= 1; m = 1 slides).  ``mu`` is an argument or the
-dataset's ``friction`` attribute (the DEM's).  Contacts with f_n = 0 have no
+dataset's ``friction`` attribute (the DEM's); a wall contact takes the wall's
+coefficient, ``wall_mu`` or the dataset's ``wall_friction`` attribute, and the
+grains' only where neither is known.  Contacts with f_n = 0 have no
 mobilization (NaN, left out of the statistics).
 """
 
@@ -14,7 +16,7 @@ import xarray as xr
 
 from granstat.errors import InputError
 
-__all__ = ["mobilization", "friction_coefficient"]
+__all__ = ["mobilization", "friction_coefficient", "wall_friction_coefficient", "contact_friction"]
 
 
 def friction_coefficient(ds: xr.Dataset, mu=None) -> float:
@@ -31,7 +33,29 @@ def friction_coefficient(ds: xr.Dataset, mu=None) -> float:
     return mu
 
 
-def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 20, walls: bool = True) -> xr.Dataset:
+def wall_friction_coefficient(ds: xr.Dataset, mu: float, wall_mu=None) -> float:
+    """The particle-wall coefficient: ``wall_mu``, else the ``wall_friction`` attribute, else the grains' ``mu``."""
+    if wall_mu is None:
+        wall_mu = ds.attrs.get("wall_friction")
+        if wall_mu is None:
+            return mu
+    try:
+        value = float(wall_mu)
+    except (TypeError, ValueError):
+        raise InputError(f"wall_mu must be a number, got {wall_mu!r}", parameter="wall_mu") from None
+    if not (np.isfinite(value) and value >= 0):
+        raise InputError(f"the wall friction coefficient must be >= 0, got {wall_mu!r}", parameter="wall_mu")
+    return value
+
+
+def contact_friction(particle_i, particle_j, mu: float, wall_mu: float) -> np.ndarray:
+    """Per contact: ``wall_mu`` where one end is a wall (a negative id), ``mu`` between particles."""
+    wall = (np.asarray(particle_i) < 0) | (np.asarray(particle_j) < 0)
+    return np.where(wall, wall_mu, mu)
+
+
+def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 20, walls: bool = True,
+                 wall_mu=None) -> xr.Dataset:
     """Friction mobilization of every contact and its statistics per snapshot.
 
     Returns a Dataset with ``mobilization`` (contact) m = f_t / (mu f_n);
@@ -41,18 +65,23 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
     ``mean_mobilization`` (snapshot); and ``joint_density`` (snapshot,
     fn_bin, ft_bin): the joint distribution of (f_n, f_t) / <f_n> on [0, 4] x
     [0, 4 mu].  ``walls=False`` leaves the wall contacts out of the
-    per-snapshot statistics.
+    per-snapshot statistics.  Wall contacts are measured against ``wall_mu``
+    (default the dataset's ``wall_friction``, else ``mu``): a frictionless wall
+    (0) gives them no mobilization (NaN).
     """
     if "tangential_force" not in ds.variables:
         raise InputError("friction mobilization needs the tangential forces (tangential_force)",
                          parameter="tangential_force")
     mu = friction_coefficient(ds, mu)
+    wall_mu = wall_friction_coefficient(ds, mu, wall_mu)
     if not (0 <= tolerance < 1):
         raise InputError(f"tolerance must be in [0, 1), got {tolerance}", parameter="tolerance")
     fn = np.asarray(ds["normal_force"].values, dtype=np.float64)
     ft = np.asarray(ds["tangential_force"].values, dtype=np.float64)
+    per_contact = (contact_friction(ds["particle_i"].values, ds["particle_j"].values, mu, wall_mu)
+                   if "particle_i" in ds.variables else np.full(fn.size, mu))
     with np.errstate(invalid="ignore", divide="ignore"):
-        m = np.where(fn > 0, ft / (mu * fn), np.nan)
+        m = np.where((fn > 0) & (per_contact > 0), ft / (per_contact * fn), np.nan)
     n_s = ds.granstat.n_snapshots
     edges = np.linspace(0.0, 1.0, bins + 1)
     density = np.full((n_s, bins), np.nan)
@@ -98,5 +127,5 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
             "fn_bin": ("fn_bin", 0.5 * (jedges_n[1:] + jedges_n[:-1]), {"units": "1", "long_name": "f_n / <f_n>"}),
             "ft_bin": ("ft_bin", 0.5 * (jedges_t[1:] + jedges_t[:-1]), {"units": "1", "long_name": "f_t / <f_n>"}),
         },
-        attrs={"mu": mu, "walls": int(bool(walls))},
+        attrs={"mu": mu, "wall_mu": wall_mu, "walls": int(bool(walls))},
     )

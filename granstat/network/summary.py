@@ -17,7 +17,7 @@ from granstat.network._common import WALL_NAMES, particle_ids, snapshot_contacts
 from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors, q_over_p_fabric
-from granstat.network.friction import friction_coefficient
+from granstat.network.friction import friction_coefficient, wall_friction_coefficient
 from granstat.network.stress import principal_stresses, snapshot_stress, volumes
 from granstat.network.subnetworks import split_one
 
@@ -60,13 +60,14 @@ for _name in ("bottom", "top", "left", "right", "other"):
     SUMMARY_VARIABLES[f"load_{_name}"] = ("N", f"normal load on the {_name} wall")
 
 
-def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, threshold: float = 1.0,
+def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wall_mu=None, threshold: float = 1.0,
             fraction: float = 0.1, tolerance: float = 1e-3, chains: bool = False) -> xr.Dataset:
     """Every per-snapshot network scalar (``SUMMARY_VARIABLES``), as a Dataset along ``snapshot``.
 
     ``zmin``: the rattler criterion (:func:`~granstat.network.coordination`);
     ``volume``: as in :func:`~granstat.network.stress` (default ``box_volume``);
-    ``mu``: friction coefficient (default the dataset's ``friction``);
+    ``mu``: friction coefficient (default the dataset's ``friction``); ``wall_mu``:
+    that of the wall contacts (default the dataset's ``wall_friction``, else ``mu``);
     ``threshold``: strong/weak split in f = F/<F>; ``fraction``: the range of
     the small-force exponent; ``tolerance``: sliding when m >= 1 - tolerance.
     Fabric and strong/weak statistics are over particle pairs; the stress
@@ -93,6 +94,8 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
         mu_value = friction_coefficient(ds, mu) if "tangential_force" in ds.variables else None
         if mu_value is None:
             skipped.append("friction mobilization: no tangential forces")
+        else:
+            wall_mu_value = wall_friction_coefficient(ds, mu_value, wall_mu)
     except InputError as error:
         mu_value = None
         skipped.append(f"friction mobilization: {error.message}")
@@ -135,8 +138,9 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
             est = power_law_exponent(kept / kept.mean(), fraction=fraction)
             v["theta"][k], v["theta_stderr"][k], v["theta_n_used"][k] = est["theta"], est["theta_stderr"], est["n_used"]
         if mu_value is not None:
+            mu_c = np.where(c.pair, mu_value, wall_mu_value)
             with np.errstate(invalid="ignore", divide="ignore"):
-                m = np.where(c.fn > 0, c.ft / (mu_value * c.fn), np.nan)
+                m = np.where((c.fn > 0) & (mu_c > 0), c.ft / (mu_c * c.fn), np.nan)
             m = m[np.isfinite(m)]
             if m.size:
                 v["sliding_fraction"][k] = np.count_nonzero(m >= 1.0 - tolerance) / m.size
@@ -199,6 +203,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
              "skipped": "; ".join(skipped) if skipped else "nothing"}
     if mu_value is not None:
         attrs["mu"] = mu_value
+        attrs["wall_mu"] = wall_mu_value
     for key in ("source", "material"):
         if key in ds.attrs:
             attrs[key] = ds.attrs[key]
