@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from granstat.errors import InputError
+from granstat.errors import GranstatWarning, InputError
 from granstat.fitting.bootstrap import parametric_bootstrap
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
@@ -22,7 +22,7 @@ from granstat.fitting.report import FitReport
 from granstat.models import PAPER_MODELS, names as model_names
 from granstat.models import get as get_model
 
-__all__ = ["fit", "resolve_models", "check_fit_options"]
+__all__ = ["fit", "resolve_models", "check_fit_options", "kept_contacts_text"]
 
 
 def resolve_models(models) -> list[str]:
@@ -231,6 +231,7 @@ def fit(
              "mean_one": bool(mean_one)}
     samples: dict = {}
     binned: dict = {}
+    contacts: dict = {}  # snapshot -> contacts before any was left out (the table's n_total)
     if isinstance(data, xr.Dataset) and _is_distribution(data):
         method_used = "binned"
         if method != "binned":
@@ -246,12 +247,19 @@ def fit(
             indices = [data.granstat.check_snapshot(snapshot)]
         else:
             indices = [data.granstat.check_snapshot(k) for k in snapshot]
-        criteria = {}
+        criteria, zmins = {}, {}
         for k in indices:
             if exclude_rattlers:
-                samples[k], criteria[k] = _backbone_forces(data, k, exclude_walls, zmin)
+                samples[k], criteria[k], zmins[k] = _backbone_forces(data, k, exclude_walls, zmin)
             else:
                 samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
+            contacts[k] = int(data.granstat.normal_forces(k).size)
+        if exclude_walls or exclude_rattlers:
+            needed = max(len(m.free_parameters) for m in instances) + 2  # k parameters need n > k + 1 (AICc)
+            left_out = kept_contacts_text(samples, contacts, exclude_walls, zmins)
+            attrs["left_out"] = left_out
+            _refuse_small_samples(samples, contacts, max(min_forces, needed), exclude_walls, exclude_rattlers, zmins)
+            warnings.warn(left_out, GranstatWarning, stacklevel=2)
         attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls,
                      exclude_rattlers=bool(exclude_rattlers))
         if exclude_rattlers:
@@ -280,7 +288,7 @@ def fit(
     for k, f in samples.items():
         prepared[k] = prepare_sample(f, zeros=zeros)
         sample = prepared[k][0]
-        report_data[k] = {"forces": sample, "n_zero": prepared[k][1]}
+        report_data[k] = {"forces": sample, "n_zero": prepared[k][1], "n_contacts": contacts.get(k, f.size)}
     for k, (edges, counts, total) in binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
@@ -309,18 +317,61 @@ def fit(
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 
 
+def _left_out_reason(exclude_walls: bool, zmins: dict, k) -> str:
+    """What a fit left out of snapshot ``k``: "rattlers with zmin = 3", "wall contacts" or both."""
+    parts = []
+    if k in zmins:
+        parts.append(f"rattlers with zmin = {zmins[k]}")
+    if exclude_walls:
+        parts.append("wall contacts")
+    return " and ".join(parts)
+
+
+def kept_contacts_text(samples: dict, contacts: dict, exclude_walls: bool, zmins: dict) -> str:
+    """"kept 50 of 1850 contacts (2.7 %): rattlers with zmin = 3" for each snapshot of a fit that left
+    contacts out (the warning of :func:`fit`, the report's ``left_out`` attribute)."""
+    parts = []
+    for k, sample in samples.items():
+        total = contacts[k]
+        share = 100.0 * sample.size / total if total else 0.0
+        parts.append(f"snapshot {k}: kept {sample.size} of {total} contacts ({share:.3g} %): "
+                     f"left out {_left_out_reason(exclude_walls, zmins, k)}")
+    if len(parts) > 4:  # many snapshots: the extremes, not a wall of text
+        sizes = [samples[k].size / max(contacts[k], 1) for k in samples]
+        low, high = int(np.argmin(sizes)), int(np.argmax(sizes))
+        parts = [f"{len(parts)} snapshots; fewest kept: {parts[low]}; most kept: {parts[high]}"]
+    return "; ".join(parts)
+
+
+def _refuse_small_samples(samples, contacts, needed, exclude_walls, exclude_rattlers, zmins) -> None:
+    """Refuse a fit whose exclusions leave a snapshot fewer contacts than its models can bear: ``needed``,
+    the larger of ``min_forces`` and the most free parameters of a model plus two."""
+    for k, sample in samples.items():
+        if sample.size >= needed:
+            continue
+        change = []
+        if exclude_rattlers:
+            change.append("a lower zmin or exclude_rattlers=False")
+        if exclude_walls:
+            change.append("exclude_walls=False")
+        raise InputError(
+            f"snapshot {k}: leaving out {_left_out_reason(exclude_walls, zmins, k)} keeps {sample.size} of "
+            f"{contacts[k]} contacts, fewer than the {needed} its models need (min_forces, or the free parameters + 2); use "
+            f"{' or '.join(change)}", parameter="zmin" if exclude_rattlers else "exclude_walls")
+
+
 def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):
-    """f = F/<F> of the backbone's contacts of snapshot ``k`` and the rattler criterion's text."""
+    """f = F/<F> of the backbone's contacts of snapshot ``k``, the rattler criterion's text and its zmin."""
     from granstat.network import rattler_mask  # the network sits beside fitting, not below it
 
-    _, keep, _, text = rattler_mask(data, k, zmin)
+    _, keep, z, text = rattler_mask(data, k, zmin)
     if exclude_walls:
         keep = keep & ~data.granstat.wall_mask(k)
     forces = data.granstat.normal_forces(k)[keep]
     if forces.size == 0 or not forces.mean() > 0:
         raise InputError(f"snapshot {k}: no backbone contact with a force is left ({text})",
                          parameter="exclude_rattlers")
-    return forces / forces.mean(), text
+    return forces / forces.mean(), text, z
 
 
 def _error_result(model, method, error):
