@@ -30,7 +30,7 @@ def test_summary_gains_chains_janssen_and_correlation(pack):
     np.testing.assert_array_equal(s.n_chains.values, chains.n_chains.values)
     np.testing.assert_allclose(s.mean_chain_length.values, chains.mean_chain_length.values)
     j = gs.network.janssen(pack)
-    np.testing.assert_allclose(s.janssen_k_mu.values, j.k_mu.values)
+    np.testing.assert_allclose(s.janssen_K.values, j.janssen_K.values)
     np.testing.assert_allclose(s.side_wall_share.values, j.side_wall_share.values)
     np.testing.assert_allclose(s.correlation_length.values,
                                gs.network.force_correlation(pack).correlation_length.values)
@@ -38,7 +38,7 @@ def test_summary_gains_chains_janssen_and_correlation(pack):
     assert "n_chains" not in gs.network.summary(pack)  # off by default (the scene's chains key too)
     # a lattice without masses: chains yes, Janssen skipped and said so
     s = gs.network.summary(square_lattice(fv=2.0, fh=1.0), chains=True)
-    assert int(s.n_chains.values[0]) == 0 and "janssen_k_mu" not in s
+    assert int(s.n_chains.values[0]) == 0 and "janssen_K" not in s
 
 
 def test_cli_network_shows_the_chain_statistics(pack, capsys):
@@ -47,10 +47,10 @@ def test_cli_network_shows_the_chain_statistics(pack, capsys):
     assert main(["network", CONTACTS, *OPTIONS, "--chains", "--format", "json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["snapshots"][0]["n_chains"] == int(gs.network.force_chains(pack).n_chains.values[0])
-    assert "janssen_k_mu" in data["snapshots"][0] and data["units"]["correlation_length"] == "m"
+    assert "janssen_K" in data["snapshots"][0] and data["units"]["correlation_length"] == "m"
     assert main(["network", CONTACTS, *OPTIONS, "--chains"]) == 0
     out = capsys.readouterr().out
-    assert "n_chains" in out and "janssen_k_mu" in out and "correlation_length (m)" in out
+    assert "n_chains" in out and "janssen_K" in out and "correlation_length (m)" in out
 
 
 def _write(path, text):

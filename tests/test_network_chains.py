@@ -312,9 +312,9 @@ def test_janssen_fit_recovers_known_parameters(rng):
         assert np.mean(np.abs(p) < 1) > 0.55, k
     # K mu = R_h / lambda with its propagated error
     r = gs.network.janssen_fit(depth, clean, err, unit_weight=gamma, hydraulic_radius=rh)
-    np.testing.assert_allclose(r["k_mu"], rh / truth["saturation_length"], rtol=1e-6)
-    np.testing.assert_allclose(r["mu"], rh / truth["saturation_length"] / truth["K"], rtol=1e-6)
-    assert r["k_mu_stderr"] > 0 and r["chi2"] < 1e-6
+    np.testing.assert_allclose(r["wall_coupling"], rh / truth["saturation_length"], rtol=1e-6)
+    np.testing.assert_allclose(r["wall_stress_ratio"], rh / truth["saturation_length"] / truth["K"], rtol=1e-6)
+    assert r["wall_coupling_stderr"] > 0 and r["chi2"] < 1e-6
     # too few points: no fit, no crash
     r = gs.network.janssen_fit(depth[:2], clean[:2], err[:2], unit_weight=gamma, hydraulic_radius=rh)
     assert not r["success"] and np.isnan(r["K"])
@@ -423,7 +423,7 @@ def test_empty_and_wall_only_snapshots_give_zero_counts():
     prof = gs.network.depth_profile(both, width=0.5, units="m")
     assert (prof.vertical_stress.isel(snapshot=1).values == 0).all()
     j = gs.network.janssen(both, bin_width=1.0)
-    assert j.side_wall_contacts.values[1:].tolist() == [0, 0] and np.isnan(j.k_mu.values[1:]).all()
+    assert j.side_wall_contacts.values[1:].tolist() == [0, 0] and np.isnan(j.wall_coupling.values[1:]).all()
     corr = gs.network.force_correlation(both)
     assert corr.point_count.values[1:].tolist() == [0, 0] and np.isnan(corr.correlation_length.values[1:]).all()
     s = gs.network.summary(both, chains=True)

@@ -131,6 +131,6 @@ def test_lammps_periodic_packs_chains_fields_correlation(dim):
     expected = gs.network.stress(ds, volume=1.0, walls=False).values
     np.testing.assert_allclose(total, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
     j = gs.network.janssen(ds)
-    assert (j.side_wall_contacts.values == 0).all() and np.isnan(j.k_mu.values).all()
+    assert (j.side_wall_contacts.values == 0).all() and np.isnan(j.wall_coupling.values).all()
     corr = gs.network.force_correlation(ds)
     assert (corr.point_count.values > 100).all()

@@ -7,7 +7,7 @@ chains (``gs.network.force_chains`` with its defaults), their mean length, the s
 carry, the side walls' share of weight + piston and the bottom's balance residual
 (``gs.network.janssen``), and the Janssen fit of the side walls' normal stress pooled over the seeds
 (the seeds' profiles averaged bin by bin, errors in quadrature; sigma_0 = the piston's push over
-the width, gamma from the masses): saturation length lambda, K mu = R_h / lambda, K and mu, with
+the width, gamma from the masses): saturation length lambda, the wall coupling R_h / lambda, K and the wall stress ratio R_h / (K lambda), with
 their errors and chi^2 / dof.  Writes ``docs/paper_chains.md``.
 
     granstat run docs/examples/scenes/paper.toml      # the paper scene runs this script as its post/chains
@@ -83,11 +83,14 @@ def main(argv=None):
             fit = janssen_fit(profiles[0][0].position.values[count > 0], sn[count > 0], se[count > 0],
                               unit_weight=gamma, hydraulic_radius=j0.attrs["hydraulic_radius"],
                               top_stress=piston / j0.attrs["cross_section"])
-            janssen_rows.append(
-                f"| {case} | {load:g} | {int(count.sum())} | {fit['saturation_length'] * 100:.3g} ± "
-                f"{fit['saturation_length_stderr'] * 100:.2g} | {fit['k_mu']:.3g} ± {fit['k_mu_stderr']:.2g} | "
-                f"{fit['K']:.3g} ± {fit['K_stderr']:.2g} | {fit['mu']:.3g} ± {fit['mu_stderr']:.2g} | "
-                f"{fit['chi2']:.1f} / {fit['dof']} |")
+            if fit["saturation_length_determined"]:
+                lam = (f"{fit['saturation_length'] * 100:.3g} ± {fit['saturation_length_stderr'] * 100:.2g} | "
+                       f"{fit['wall_coupling']:.3g} ± {fit['wall_coupling_stderr']:.2g} | "
+                       f"{fit['K']:.3g} ± {fit['K_stderr']:.2g} | {fit['wall_stress_ratio']:.3g} ± "
+                       f"{fit['wall_stress_ratio_stderr']:.2g}")
+            else:  # the pack is too short to show saturation: K with lambda -> infinity
+                lam = f"not determined | - | {fit['K']:.3g} ± {fit['K_stderr']:.2g} (lambda -> inf) | -"
+            janssen_rows.append(f"| {case} | {load:g} | {int(count.sum())} | {lam} | {fit['chi2']:.1f} / {fit['dof']} |")
     text = [
         "<!-- written by tools/paper_chains.py from the results of docs/examples/scenes/paper.toml -->",
         "",
@@ -101,7 +104,7 @@ def main(argv=None):
         "friction over their normal load: mu where friction is fully mobilized); the residual of bottom + side walls = weight + "
         "piston.",
         "",
-        "| case | load (N) | side-wall contacts (all seeds) | lambda (cm) | K mu | K | mu | chi^2 / dof |",
+        "| case | load (N) | side-wall contacts (all seeds) | lambda (cm) | R_h/lambda | K | R_h/(K lambda) | chi^2 / dof |",
         "|---|---|---|---|---|---|---|---|",
         *janssen_rows,
         "",

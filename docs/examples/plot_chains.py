@@ -85,13 +85,14 @@ print("field integral / Love-Weber sum:", np.round(total / love_weber, 9).tolist
 # ---------------------------
 # The side walls' normal stress against depth, fitted with Janssen's profile
 # (the top stress fixed by the piston's push, the unit weight from the masses):
-# the saturation length lambda and K mu = R_h / lambda, with their errors.  The
+# K, and the saturation length lambda where the profile determines it (else NaN
+# and janssen_not_determined says why), with their errors.  The
 # bottom carries the weight and the piston less the side walls' share.  In a
 # pack of a dozen rows the wall stress hardly decays over its height, and the
 # errors say that lambda is not determined here; the paper's packs are taller
 # (docs/paper.md).
 j = gs.network.janssen(dem)
-print(j[["k_mu", "k_mu_stderr", "saturation_length", "side_wall_share", "balance_residual"]].to_dataframe())
+print(j[["janssen_K", "janssen_K_stderr", "saturation_length", "side_wall_share", "balance_residual"]].to_dataframe())
 fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
 gs.network.plot_janssen(dem, 1, result=j, ax=ax)
 bottom = gs.network.wall_force_distribution(dem, "bottom", bins=10)

@@ -39,6 +39,8 @@ def _cmd_network(args) -> int:
             units = summary[name].attrs.get("units", "") if name in summary.variables else ""
             label = f"{name} ({units})" if units and units != "1" else name
             print(f"{label:<{width}}  " + "  ".join(f"{_fmt_number(v):>12}" for v in frame[name]))
+        if any(not math.isfinite(float(v)) for name in names for v in frame[name]):
+            print("-: not determined by the data (the 'not computed' line says why)")
     return 0
 
 
@@ -54,7 +56,7 @@ def _fmt_number(value) -> str:
         return str(int(value))
     value = float(value)
     if not math.isfinite(value):
-        return "nan"
+        return "-"  # not determined (NaN): the table's footnote and the summary's skipped say why
     return f"{value:.6g}"
 
 

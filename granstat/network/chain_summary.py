@@ -20,9 +20,11 @@ CHAIN_SUMMARY_VARIABLES = {
     "n_chains": ("1", "number of force chains (Peters et al. 2005)"),
     "mean_chain_length": ("1", "mean force-chain length (particles)"),
     "chain_force_fraction": ("1", "share of sum F_n carried by the force chains"),
-    "janssen_k_mu": ("1", "Janssen K mu of the side walls"),
-    "janssen_k_mu_stderr": ("1", "standard error of Janssen K mu"),
-    "saturation_length": ("m", "Janssen saturation length"),
+    "janssen_K": ("1", "Janssen ratio K of the side walls"),
+    "janssen_K_stderr": ("1", "standard error of the Janssen ratio K"),
+    "janssen_wall_coupling": ("1", "Janssen wall coupling R_h / lambda (NaN: not determined)"),
+    "janssen_wall_coupling_stderr": ("1", "standard error of the Janssen wall coupling"),
+    "saturation_length": ("m", "Janssen saturation length (NaN: not determined)"),
     "side_wall_share": ("1", "side walls' share of weight + piston"),
     "correlation_length": ("m", "correlation length of the normal forces"),
 }
@@ -59,9 +61,14 @@ def add_chain_statistics(ds: xr.Dataset, out: xr.Dataset) -> xr.Dataset:
         elif np.isnan(j.weight.values).all():
             skipped.append("Janssen fit: no particle masses (mass), so no bulk unit weight")
         else:
-            values["janssen_k_mu"] = j.k_mu.values
-            values["janssen_k_mu_stderr"] = j.k_mu_stderr.values
+            values["janssen_K"] = j.janssen_K.values
+            values["janssen_K_stderr"] = j.janssen_K_stderr.values
+            values["janssen_wall_coupling"] = j.wall_coupling.values
+            values["janssen_wall_coupling_stderr"] = j.wall_coupling_stderr.values
             values["saturation_length"] = j.saturation_length.values
+            why = [f"snapshot {k}: {text}" for k, text in enumerate(j.janssen_not_determined.values) if text]
+            if why:
+                skipped.append("Janssen fit: " + "; ".join(why))
         values["side_wall_share"] = j.side_wall_share.values
     except _Skip:
         pass

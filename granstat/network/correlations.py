@@ -19,7 +19,8 @@ pack holds 0.08-0.23)::
 
 with C constant over each bin (the midpoint rule), the first measured bin's C
 taken down to r = 0, and r_0 the lower edge of the first bin with C <= 0 (the
-first zero); xi = 0 when none of those bins is correlated (nothing above the
+first zero; C averaged with the next bin by pair counts, so that a bin of a
+few pairs cannot end it alone); xi = 0 when none of those bins is correlated (nothing above the
 noise of independent values, which then give xi = 0).  ``C = exp(-r/xi)``
 gives xi to O(dr^2/xi^2) plus the tail beyond r_0.  ``method="exponential"``
 instead fits ln C = ln A - r/xi to the correlated bins before r_0 (weights
@@ -80,16 +81,20 @@ SIGNIFICANCE = 2.0
 
 
 def correlated_bins(c: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The bins of (2): those from the first measured bin up to the first with C <= 0, and which are correlated.
+    """The bins of (2): from the first measured bin up to the first zero, and which of them are correlated.
 
+    The first zero is the first bin at which C, averaged with the next
+    measured bin (weighted by their pair counts), is <= 0: a bin of a few
+    pairs (the shortest distances hold few) cannot end the run alone.
     Returns (indices of the run, mask of the run's bins with C > 2/sqrt(N)).
     """
     c = np.asarray(c, dtype=float)
     pairs = np.asarray(pairs, dtype=float)
     measured = np.flatnonzero(np.isfinite(c) & (pairs > 0))
     run = []
-    for b in measured:
-        if not c[b] > 0:
+    for n, b in enumerate(measured):
+        both = measured[n:n + 2]
+        if not np.sum(c[both] * pairs[both]) > 0:
             break
         run.append(b)
     run = np.asarray(run, dtype=np.int64)
@@ -121,7 +126,7 @@ def correlation_length(edges: np.ndarray, c: np.ndarray, pairs: np.ndarray, meth
     if method == "integral":
         widths = np.diff(edges)[run]
         widths[0] = edges[run[0] + 1]  # the first measured bin's C down to r = 0
-        return float(np.sum(c[run] * widths))
+        return float(max(np.sum(c[run] * widths), 0.0))
     run = run[correlated]
     if run.size < 2:
         return np.nan

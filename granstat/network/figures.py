@@ -138,12 +138,17 @@ def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None
     fig, ax = _axes(ax, figsize=(5, 4))
     ax.errorbar(depth[used], sn[used], yerr=se[used], fmt="o", label="side walls")
     r = res.isel(snapshot=k)
-    if np.isfinite(float(r.k_mu)):
+    if np.isfinite(float(r.janssen_K)):
         h = np.linspace(0, depth.max() + 0.5 * profiles[0].attrs["bin_width"], 200)
-        ax.plot(h, janssen_stress(h, float(r.janssen_K), float(r.saturation_length), float(r.top_stress),
-                                  float(r.unit_weight)),
-                label=(f"Janssen: K mu = {float(r.k_mu):.3g} +- {float(r.k_mu_stderr):.2g}, "
-                       f"lambda = {float(r.saturation_length):.3g} m"))
+        lam = float(r.saturation_length)
+        if np.isfinite(lam):
+            curve = janssen_stress(h, float(r.janssen_K), lam, float(r.top_stress), float(r.unit_weight))
+            text = (f"Janssen: K = {float(r.janssen_K):.3g} +- {float(r.janssen_K_stderr):.2g}, "
+                    f"lambda = {lam:.3g} m")
+        else:  # lambda not determined: K with lambda -> infinity (no wall support within the errors)
+            curve = float(r.janssen_K) * (float(r.top_stress) + float(r.unit_weight) * h)
+            text = f"K (sigma_0 + gamma h): K = {float(r.janssen_K):.3g}, lambda not determined"
+        ax.plot(h, curve, label=text)
     ax.set_xlabel("depth below the top [m]")
     ax.set_ylabel(_label(profiles[0].normal_stress).replace("left", "side"))
     ax.legend(fontsize="small")

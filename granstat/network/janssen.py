@@ -18,17 +18,25 @@ contact's force an independent draw).
 
 **Janssen.**  For a column of cross-section A and perimeter P (hydraulic
 radius R_h = A/P: W/2 for a 2D column of width W), bulk unit weight
-gamma = rho_b g, wall friction mu and Janssen's ratio K = sigma_h / sigma_v,
+gamma = rho_b g, Janssen's ratio K = sigma_h / sigma_v and a wall that holds
+the pack up with a shear stress tau_w = m sigma_n (m the wall's stress
+ratio: the friction coefficient mu only where every wall contact slides),
 the vertical stress at depth h under a top stress sigma_0 obeys
-d sigma_v / dh = gamma - (K mu / R_h) sigma_v, so the wall's normal stress is::
+d sigma_v / dh = gamma - (K m / R_h) sigma_v, so the wall's normal stress is::
 
     sigma_n(h) = K [gamma lambda + (sigma_0 - gamma lambda) exp(-h / lambda)],
-    lambda = R_h / (K mu)                                                    (1)
+    lambda = R_h / (K m)                                                     (1)
 
 (lambda the saturation length).  :func:`janssen_fit` fits (1) for K,
-lambda and sigma_0 by weighted least squares (``scipy.optimize.curve_fit``,
-``absolute_sigma=True``), gamma known; it reports ``K mu = R_h / lambda`` and
-``mu = K mu / K`` with errors from the covariance (first-order propagation).
+lambda and sigma_0 by weighted least squares, gamma known, profiling chi^2
+over lambda (at fixed lambda (1) is linear in K and K sigma_0); it reports
+the wall coupling ``R_h / lambda`` (= K m) and the wall stress ratio
+``m = R_h / (K lambda)`` with errors from the covariance (first-order
+propagation), the K-lambda correlation and the profile intervals.  lambda is
+fitted only where the data bound it: a pack far shorter than lambda shows no
+saturation, and then K is reported with lambda -> infinity and sigma_0 given.
+:func:`janssen` also gives the side walls' *measured* stress ratio, their
+upward friction over their normal load, to set against the fitted m.
 
 **The bottom.**  In a static pack the walls carry what gravity and the
 piston put in: ``F_bottom + F_side,up = W + F_piston`` (W the particles'
@@ -38,6 +46,7 @@ Janssen effect: the fraction of the push the side walls take).
 """
 
 from __future__ import annotations
+
 
 import numpy as np
 import xarray as xr
@@ -60,70 +69,301 @@ def janssen_stress(depth, K, saturation_length, top_stress, unit_weight):
     return K * (gl + (top_stress - gl) * np.exp(-np.asarray(depth, dtype=float) / saturation_length))
 
 
+#: the saturation lengths the profile is scanned over, in units of the depth span of the data
+_LAMBDA_GRID = np.logspace(-2.5, 4.0, 391)
+#: a covariance whose correlation matrix has an eigenvalue below this is singular: its directions are not fixed
+_CONDITION = 1e-10
+FIT_NAMES = ("K", "saturation_length", "top_stress", "wall_coupling", "wall_stress_ratio")
+
+
+def _saturated_basis(h, lam, unit_weight):
+    """(gamma lambda (1 - e^(-h/lambda)), e^(-h/lambda)) per depth and saturation length; lambda = inf: (gamma h, 1)."""
+    lam = np.atleast_1d(np.asarray(lam, dtype=float))[:, None]
+    with np.errstate(over="ignore", invalid="ignore"):
+        x = h[None, :] / lam
+        growth = np.where(np.isinf(lam), unit_weight * h[None, :], -unit_weight * lam * np.expm1(-x))
+        decay = np.where(np.isinf(lam), 1.0, np.exp(-x))
+    return growth, decay
+
+
+def _profile(h, s, w, lam, unit_weight, top_stress, K=None):
+    """chi^2 at each saturation length ``lam``, minimised over the linear parameters; also those parameters.
+
+    sigma_n = K growth + (K sigma_0) decay is linear in K (sigma_0 given) or in
+    (K, K sigma_0) (sigma_0 free): variable projection, one weighted least
+    squares per lambda.  ``K`` given: only sigma_0 is free (the profile in K).
+    Returns (chi2, K, sigma_0) arrays over ``lam``.
+    """
+    growth, decay = _saturated_basis(h, lam, unit_weight)
+    if K is not None:  # the profile in K: sigma_0 the only linear parameter (or none)
+        if top_stress is not None:
+            model = K * (growth + top_stress * decay)
+            return np.sum(w * (s - model) ** 2, axis=1), np.full(len(growth), K), np.full(len(growth), top_stress)
+        r = s - K * growth
+        a = np.sum(w * decay * decay, axis=1)
+        ks0 = np.sum(w * decay * r, axis=1) / a
+        chi2 = np.sum(w * (r - ks0[:, None] * decay) ** 2, axis=1)
+        return chi2, np.full(len(growth), K), ks0 / K if K else np.full(len(growth), np.nan)
+    if top_stress is not None:
+        b = growth + top_stress * decay
+        bb = np.sum(w * b * b, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            k = np.sum(w * b * s, axis=1) / bb
+        chi2 = np.sum(w * (s - k[:, None] * b) ** 2, axis=1)
+        return chi2, k, np.full(len(growth), top_stress)
+    # two columns: normal equations [[gg, gd], [gd, dd]] (K, K sigma_0) = (gs, ds)
+    gg = np.sum(w * growth * growth, axis=1)
+    gd = np.sum(w * growth * decay, axis=1)
+    dd = np.sum(w * decay * decay, axis=1)
+    gs_ = np.sum(w * growth * s, axis=1)
+    ds_ = np.sum(w * decay * s, axis=1)
+    det = gg * dd - gd * gd
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = (dd * gs_ - gd * ds_) / det
+        ks0 = (gg * ds_ - gd * gs_) / det
+        s0 = ks0 / k
+    chi2 = np.sum(w * (s - k[:, None] * growth - ks0[:, None] * decay) ** 2, axis=1)
+    chi2 = np.where(np.isfinite(chi2) & (det > 0), chi2, np.inf)
+    return chi2, k, s0
+
+
+def _crossing(f, level, a, b):
+    """The point between a and b where f crosses ``level`` (f(a) < level <= f(b)), by bisection in log space."""
+    from scipy.optimize import brentq
+
+    return float(np.exp(brentq(lambda t: f(np.exp(t)) - level, np.log(a), np.log(b), xtol=1e-6)))
+
+
+def _empty_fit(n_points, message):
+    out = {}
+    for n in FIT_NAMES:
+        out[n] = np.nan
+        out[f"{n}_stderr"] = np.nan
+    out.update(K_interval=(np.nan, np.nan), saturation_length_interval=(np.nan, np.nan),
+               K_saturation_length_correlation=np.nan, saturation_length_determined=False,
+               chi2=np.nan, dof=0, n_points=int(n_points), success=False, message=message, not_determined={})
+    return out
+
+
 def janssen_fit(depth, stress, stress_err, *, unit_weight: float, hydraulic_radius: float,
                 top_stress: float | None = None) -> dict:
     """Fit the Janssen profile (1) to a wall's normal stress against depth.
 
     ``depth`` (m), ``stress`` and ``stress_err`` (its standard errors, > 0), as
     many; ``unit_weight`` gamma = rho_b g (N/m^3; N/m^2 in 2D); ``hydraulic_radius``
-    R_h = A/P (m); ``top_stress`` sigma_0 fixed if given, else fitted.  Returns
-    a dict: ``K``, ``saturation_length`` (m), ``top_stress``, their ``*_stderr``,
-    ``k_mu`` = R_h / lambda and ``mu`` = k_mu / K with errors, ``chi2``, ``dof``,
-    ``n_points``, ``success`` and ``message``.  Fewer points than free
-    parameters + 1, or a failed fit, give NaN values and ``success = False``.
-    """
-    from scipy.optimize import curve_fit
+    R_h = A/P (m); ``top_stress`` sigma_0 given (0 for a pack under gravity
+    alone), else fitted.
 
+    The fit profiles chi^2 over the saturation length lambda (the model is
+    linear in K and K sigma_0 at fixed lambda: one weighted least squares per
+    lambda on a grid from 0.003 to 10^4 depth spans, then refined), so no start
+    value divides by anything.  lambda is *determined* when its profile
+    interval (chi^2 within 1 of its minimum) is bounded on both sides; a pack
+    far shorter than sigma_0 / gamma or lambda shows no curvature, lambda is then
+    NaN (``not_determined`` says why) and K is fitted with lambda -> infinity
+    (sigma_n = K (sigma_0 + gamma h): no wall support within the errors).  Where
+    lambda is determined the errors are the covariance's (Wald), and a
+    covariance that is singular or ill-conditioned (scipy gives zero variance
+    to directions the data cannot fix) leaves its parameters NaN, never 0.
+
+    Returns a dict: ``K``, ``saturation_length`` (m), ``top_stress`` and their
+    ``*_stderr``; ``K_interval`` and ``saturation_length_interval`` (the
+    profile-likelihood 68 % intervals, chi^2 + 1); ``K_saturation_length_correlation``
+    (from the covariance: K and lambda trade off, typically -0.8 to -0.9);
+    ``wall_coupling`` = R_h / lambda and ``wall_stress_ratio`` = R_h / (K lambda)
+    (the ratio of the wall's shear to normal stress that the fit implies: a
+    friction coefficient only where every wall contact slides) with errors;
+    ``chi2``, ``dof``, ``n_points``, ``success``, ``message`` and
+    ``not_determined`` (name -> reason).  Fewer points than free parameters + 1
+    give NaN values and ``success = False``.
+    """
+    from scipy.optimize import minimize_scalar
+
+    for name, value in (("unit_weight", unit_weight), ("hydraulic_radius", hydraulic_radius)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise InputError(f"janssen_fit: {name} must be a number, got {value!r}", parameter=name)
+    if not (np.isfinite(unit_weight) and unit_weight >= 0 and np.isfinite(hydraulic_radius) and hydraulic_radius > 0):
+        raise InputError("janssen_fit needs unit_weight >= 0 and hydraulic_radius > 0", parameter="unit_weight")
+    if top_stress is not None:
+        if isinstance(top_stress, bool) or not isinstance(top_stress, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(top_stress):
+            raise InputError(f"janssen_fit: top_stress must be a finite number or None, got {top_stress!r}",
+                             parameter="top_stress")
+        top_stress = float(top_stress)
     h = np.asarray(depth, dtype=float)
     s = np.asarray(stress, dtype=float)
     e = np.asarray(stress_err, dtype=float)
     ok = np.isfinite(h) & np.isfinite(s) & np.isfinite(e) & (e > 0)
     h, s, e = h[ok], s[ok], e[ok]
     names = ["K", "saturation_length"] + ([] if top_stress is not None else ["top_stress"])
-    out = {n: np.nan for n in ("K", "saturation_length", "top_stress", "k_mu", "mu")}
-    out.update({f"{n}_stderr": np.nan for n in ("K", "saturation_length", "top_stress", "k_mu", "mu")})
-    out.update(chi2=np.nan, dof=0, n_points=int(h.size), success=False, message="")
-    if not (np.isfinite(unit_weight) and unit_weight >= 0 and np.isfinite(hydraulic_radius) and hydraulic_radius > 0):
-        raise InputError("janssen_fit needs unit_weight >= 0 and hydraulic_radius > 0", parameter="unit_weight")
     if h.size < len(names) + 1:
-        out["message"] = f"{h.size} usable point(s) for {len(names)} parameters"
+        return _empty_fit(h.size, f"{h.size} usable point(s) for {len(names)} parameters")
+    span = float(np.ptp(h))
+    if not span > 0:
+        return _empty_fit(h.size, "every point at one depth: no profile to fit")
+    w = 1.0 / e**2
+    out = _empty_fit(h.size, "")
+    grid = span * _LAMBDA_GRID
+    chi2_grid, _, _ = _profile(h, s, w, grid, unit_weight, top_stress)
+    chi2_inf, k_inf, s0_inf = (v[0] for v in _profile(h, s, w, [np.inf], unit_weight, top_stress))
+    best = int(np.argmin(chi2_grid))
+
+    def chi2_of(lam):
+        values = _profile(h, s, w, np.atleast_1d(lam), unit_weight, top_stress)[0]
+        return values if np.ndim(lam) else float(values[0])
+
+    lo, hi = grid[max(best - 1, 0)], grid[min(best + 1, grid.size - 1)]
+    refined = minimize_scalar(lambda t: chi2_of(np.exp(t)), bounds=(np.log(lo), np.log(hi)), method="bounded",
+                              options={"xatol": 1e-8})
+    lam_best = float(np.exp(refined.x))
+    chi2_min = min(float(refined.fun), float(chi2_grid.min()))
+    level = chi2_min + 1.0
+    upper_bounded = chi2_inf > level and chi2_grid[-1] > level
+    lower_bounded = bool(np.any(chi2_grid[:best + 1] > level))
+    reasons = {}
+    if not (upper_bounded and lower_bounded):
+        rise = max(min(chi2_inf, chi2_grid[-1]) - chi2_min, 0.0)
+        side = (f"the data cannot exclude lambda -> infinity: chi^2 there exceeds its minimum by {rise:.2g} < 1"
+                if not upper_bounded else "the data do not bound lambda from below")
+        reasons["saturation_length"] = f"not determined: {side} (depth span {span:.3g} m)"
+        reasons["wall_coupling"] = reasons["wall_stress_ratio"] = "not determined: needs the saturation length"
+        out["not_determined"] = reasons
+        if top_stress is None and unit_weight == 0:
+            reasons["K"] = reasons["top_stress"] = "not determined: without weight only K sigma_0 is measured"
+            out["message"] = "; ".join(f"{n} {r}" for n, r in reasons.items())
+            return out
+        # lambda -> infinity: sigma_n = K (sigma_0 + gamma h), linear in K (and K sigma_0)
+        growth, decay = _saturated_basis(h, [np.inf], unit_weight)
+        design = np.stack([growth[0] + (top_stress if top_stress is not None else 0.0) * decay[0]]
+                          + ([] if top_stress is not None else [decay[0]]), axis=1)
+        cov = np.linalg.pinv((design * w[:, None]).T @ design)
+        out["K"], out["K_stderr"] = float(k_inf), float(np.sqrt(cov[0, 0]))
+        if top_stress is None:  # (K, K sigma_0) -> sigma_0 = (K sigma_0) / K
+            ks0 = k_inf * s0_inf
+            grad = np.array([-ks0 / k_inf**2, 1.0 / k_inf])
+            out["top_stress"], out["top_stress_stderr"] = float(s0_inf), float(np.sqrt(grad @ cov @ grad))
+        else:
+            out["top_stress"], out["top_stress_stderr"] = top_stress, 0.0
+        out["K_interval"] = (out["K"] - out["K_stderr"], out["K"] + out["K_stderr"])
+        if lower_bounded:  # lambda is at least ...: the lower end of its interval is measured
+            out["saturation_length_interval"] = (_interval(chi2_of, level, lam_best, grid)[0], np.inf)
+        resid = (s - design @ np.linalg.lstsq(design * np.sqrt(w)[:, None], s * np.sqrt(w), rcond=None)[0]) \
+            * np.sqrt(w)
+        out["chi2"] = float(resid @ resid)
+        out["dof"] = int(h.size - design.shape[1])
+        out["success"] = True
+        out["message"] = ("fitted K" + ("" if top_stress is not None else ", top_stress")
+                          + " with lambda -> infinity; saturation_length " + reasons["saturation_length"])
         return out
-    span = max(float(np.ptp(h)), 1e-12)
+    out["saturation_length_determined"] = True
+    _, k_best, s0_best = (v[0] for v in _profile(h, s, w, [lam_best], unit_weight, top_stress))
 
     def model(x, K, lam, s0=top_stress):
         return janssen_stress(x, K, lam, s0, unit_weight)
 
-    s_top = float(s[np.argmin(h)])
-    guess_s0 = top_stress if top_stress is not None else max(abs(s_top), 1e-300) * 2.0
-    lam0 = span
-    k0 = max(abs(s_top) / max(abs(guess_s0), 1e-300), 1e-3)
-    p0 = [k0, lam0] + ([] if top_stress is not None else [guess_s0])
-    lower = [0.0, 1e-6 * span] + ([] if top_stress is not None else [0.0])
-    upper = [np.inf, 1e6 * span] + ([] if top_stress is not None else [np.inf])
-    try:
-        popt, pcov = curve_fit(model, h, s, p0=p0, sigma=e, absolute_sigma=True, bounds=(lower, upper),
-                               max_nfev=20000)
-    except (RuntimeError, ValueError) as error:
-        out["message"] = str(error)
-        return out
-    perr = np.sqrt(np.clip(np.diag(pcov), 0, np.inf)) if np.all(np.isfinite(pcov)) else np.full(len(popt), np.nan)
+    popt = np.array([k_best, lam_best] + ([] if top_stress is not None else [s0_best]), dtype=float)
+    pcov = _covariance(h, w, popt, unit_weight, top_stress)
+    variances = np.diag(pcov)
+    singular = not (np.all(np.isfinite(pcov)) and np.all(variances > 0))
+    if not singular:
+        scale = np.sqrt(variances)
+        corr = pcov / np.outer(scale, scale)
+        singular = bool(np.linalg.eigvalsh(corr).min() < _CONDITION)
+    perr = np.sqrt(variances) if not singular else np.full(len(popt), np.nan)
     for n, v, err in zip(names, popt, perr):
         out[n], out[f"{n}_stderr"] = float(v), float(err)
+        if singular:
+            reasons[n] = "standard error not determined: the covariance is singular or ill-conditioned"
     if top_stress is not None:
-        out["top_stress"], out["top_stress_stderr"] = float(top_stress), 0.0
-    K, lam = popt[0], popt[1]
-    out["k_mu"] = hydraulic_radius / lam
-    out["k_mu_stderr"] = hydraulic_radius * perr[1] / lam**2
-    out["mu"] = out["k_mu"] / K if K > 0 else np.nan
-    # mu = R_h / (K lambda): gradient (-mu/K, -mu/lambda) over (K, lambda)
-    grad = np.array([-out["mu"] / K, -out["mu"] / lam]) if K > 0 else np.full(2, np.nan)
-    out["mu_stderr"] = float(np.sqrt(max(grad @ pcov[:2, :2] @ grad, 0.0))) if K > 0 else np.nan
+        out["top_stress"], out["top_stress_stderr"] = top_stress, 0.0
+    K, lam = float(popt[0]), float(popt[1])
+    if not singular:
+        out["K_saturation_length_correlation"] = float(pcov[0, 1] / (perr[0] * perr[1]))
+    # profile intervals: lambda from chi2(lambda); K from chi2 minimised over lambda at fixed K
+    out["saturation_length_interval"] = _interval(chi2_of, level, lam, grid)
+    out["K_interval"] = _k_interval(h, s, w, grid, unit_weight, top_stress, K, level,
+                                    perr[0] if not singular else 0.1 * K + 1e-12)
+    out["wall_coupling"] = hydraulic_radius / lam
+    out["wall_stress_ratio"] = out["wall_coupling"] / K if K > 0 else np.nan
+    if not singular:
+        out["wall_coupling_stderr"] = hydraulic_radius * perr[1] / lam**2
+        grad = np.array([-out["wall_stress_ratio"] / K, -out["wall_stress_ratio"] / lam]) if K > 0 else None
+        out["wall_stress_ratio_stderr"] = (float(np.sqrt(max(grad @ pcov[:2, :2] @ grad, 0.0))) if grad is not None
+                                           else np.nan)
+    else:
+        reasons["wall_coupling"] = reasons["wall_stress_ratio"] = reasons["saturation_length"]
     resid = (s - model(h, *popt)) / e
     out["chi2"] = float(resid @ resid)
     out["dof"] = int(h.size - len(popt))
     out["success"] = True
-    out["message"] = "fitted " + ", ".join(names)
+    out["not_determined"] = reasons
+    out["message"] += "fitted " + ", ".join(names) + ("" if not reasons else "; " + "; ".join(
+        f"{n}: {r}" for n, r in reasons.items()))
     return out
+
+
+def _covariance(h, w, params, unit_weight, top_stress):
+    """(J^T W J)^-1 of (1) at ``params`` (K, lambda[, sigma_0]) with the analytic Jacobian; NaN where singular."""
+    K, lam = params[0], params[1]
+    s0 = top_stress if top_stress is not None else params[2]
+    e = np.exp(-h / lam)
+    gl = unit_weight * lam
+    columns = [gl + (s0 - gl) * e,
+               K * (unit_weight * (1.0 - e) + (s0 - gl) * e * h / lam**2)]
+    if top_stress is None:
+        columns.append(K * e)
+    jac = np.stack(columns, axis=1)
+    fisher = (jac * w[:, None]).T @ jac
+    try:
+        cov = np.linalg.inv(fisher)
+    except np.linalg.LinAlgError:
+        return np.full(fisher.shape, np.nan)
+    return cov if np.all(np.isfinite(cov)) else np.full(fisher.shape, np.nan)
+
+
+def _interval(chi2_of, level, best, grid):
+    """(lo, hi) where chi2_of crosses ``level`` on either side of ``best`` (inf / 0 where it does not)."""
+    values = chi2_of(grid)
+    below, above = grid < best, grid > best
+    lo_pts = grid[below & (values > level)]
+    hi_pts = grid[above & (values > level)]
+    lo = _crossing(lambda x: chi2_of(x), level, best, lo_pts[-1]) if lo_pts.size else 0.0
+    hi = _crossing(lambda x: chi2_of(x), level, best, hi_pts[0]) if hi_pts.size else np.inf
+    return (lo, hi)
+
+
+def _k_interval(h, s, w, grid, unit_weight, top_stress, K, level, step):
+    """The profile interval of K: chi^2 minimised over lambda (and sigma_0) at fixed K, crossing ``level``."""
+    from scipy.optimize import brentq
+
+    from scipy.optimize import minimize_scalar
+
+    def chi2_k(k):
+        values = _profile(h, s, w, grid, unit_weight, top_stress, K=k)[0]
+        b = int(np.argmin(values))
+        lo, hi = grid[max(b - 1, 0)], grid[min(b + 1, grid.size - 1)]
+        refined = minimize_scalar(lambda t: float(_profile(h, s, w, [np.exp(t)], unit_weight, top_stress, K=k)[0][0]),
+                                  bounds=(np.log(lo), np.log(hi)), method="bounded", options={"xatol": 1e-9})
+        return min(float(refined.fun), float(values[b]))
+
+    if not chi2_k(K) < level:
+        return (np.nan, np.nan)
+
+    def side(sign):
+        width = step
+        for _ in range(60):
+            x = K + sign * width
+            if sign < 0 and x <= 0:
+                tiny = 1e-12 * K
+                return 0.0 if chi2_k(tiny) <= level else float(brentq(lambda k: chi2_k(k) - level, tiny, K,
+                                                                       xtol=1e-9 * K))
+            if chi2_k(x) > level:
+                a, b = (x, K) if sign < 0 else (K, x)
+                return float(brentq(lambda k: chi2_k(k) - level, a, b, xtol=1e-6 * step))
+            width *= 2.0
+        return -np.inf if sign < 0 else np.inf
+
+    return (side(-1), side(+1))
 
 
 def _wall_geometry(ds, axes):
@@ -223,6 +463,33 @@ def _weights(ds, k):
     return np.asarray(m.isel(snapshot=k).values if "snapshot" in m.dims else m.values, dtype=float)
 
 
+def _side_perimeter(ds, axes, horizontal, widths):
+    """3D: the length of the side walls that bound the pack, from the walls its contacts touch.
+
+    Walls -3/-4 (left/right) face the first horizontal axis, each as long as the
+    pack's width along the second; "other" walls (-5) count on the faces their
+    contacts' branch vectors point to (a periodic axis has none).  Returns
+    (perimeter in m, a description).
+    """
+    ends = np.concatenate([np.asarray(ds["particle_i"].values), np.asarray(ds["particle_j"].values)])
+    faces = []
+    for wid, name in ((-3, "left"), (-4, "right")):
+        if np.any(ends == wid):
+            faces.append((name, widths[1]))
+    other = (np.asarray(ds["particle_i"].values) == -5) | (np.asarray(ds["particle_j"].values) == -5)
+    if other.any() and all(f"branch_{axes[a]}" in ds.variables for a in horizontal):
+        sign = np.where(np.asarray(ds["particle_i"].values)[other] == -5, -1.0, 1.0)
+        bx = np.asarray(ds[f"branch_{axes[horizontal[0]]}"].values)[other] * sign
+        by = np.asarray(ds[f"branch_{axes[horizontal[1]]}"].values)[other] * sign
+        along_second = np.abs(by) > np.abs(bx)
+        for mask, name in ((along_second & (by < 0), f"{axes[horizontal[1]]}-low"),
+                           (along_second & (by > 0), f"{axes[horizontal[1]]}-high")):
+            if mask.any():
+                faces.append((name, widths[0]))
+    perimeter = float(sum(length for _, length in faces))
+    return perimeter, ", ".join(name for name, _ in faces) or "none"
+
+
 def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", g: float = G,
             top_stress: str | float | None = "load", hydraulic_radius: float | None = None) -> xr.Dataset:
     """The Janssen fit (1) of the side walls and the bottom's consistency check, per snapshot.
@@ -231,15 +498,25 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     are pooled (their bins summed, errors in quadrature, the stress per wall)
     and fitted with ``gamma`` = the particles' weight over the volume they fill
     (m g summed over the extent of the pack; N/m^3, N/m^2 in 2D) and the
-    hydraulic radius A/P (2D: W/2 with W the pack's width; 3D: the box's
-    horizontal area over its perimeter, or ``hydraulic_radius``).
+    hydraulic radius A/P (2D: W/2 with W the pack's width; 3D: the horizontal
+    area over the length of the side walls the data has, attribute
+    ``side_walls``: two facing walls give A/(2 L), four the box's A/(2(Lx + Ly));
+    or ``hydraulic_radius``).
     ``top_stress``: ``"load"`` (default: sigma_0 = the top wall's push, or the
-    applied load, over the cross-section), ``"fit"`` (sigma_0 free) or a number.
+    applied load, over the cross-section; 0 under gravity alone), ``"fit"``
+    (sigma_0 free) or a number.
 
-    Returns a Dataset along ``snapshot``: ``saturation_length`` (m), ``k_mu``,
-    ``janssen_K``, ``wall_mu``, ``top_stress`` with ``*_stderr``,
-    ``janssen_chi2``, ``janssen_dof``; ``side_wall_load`` (N: the side walls'
-    upward friction), ``side_wall_share`` (of weight + piston),
+    Returns a Dataset along ``snapshot``: ``janssen_K``, ``saturation_length``
+    (m), ``top_stress``, ``wall_coupling`` (R_h / lambda) and
+    ``wall_stress_ratio`` (R_h / (K lambda)), each with ``*_stderr``;
+    ``janssen_K_interval`` and ``saturation_length_interval`` (snapshot,
+    bound: profile intervals), ``janssen_K_saturation_length_correlation``,
+    ``janssen_not_determined`` (what the fit could not determine and why:
+    lambda where the pack is too short to show saturation, then K is fitted
+    with sigma_0 given and lambda -> infinity), ``janssen_chi2``,
+    ``janssen_dof``; ``side_wall_load`` (N: the side walls' upward friction),
+    ``measured_wall_stress_ratio`` (that over their normal load),
+    ``side_wall_share`` (of weight + piston),
     ``bottom_load`` (N: the bottom's vertical force on the pack),
     ``weight`` (N), ``piston_load`` (N: the top wall's downward push, else the
     applied load), and ``balance_residual`` = (bottom + side - weight - piston)
@@ -253,22 +530,25 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     lo, hi = box_extent(ds, axes)
     horizontal = [a for a in range(d) if a != up]
     widths = [hi[a] - lo[a] for a in horizontal]
-    if hydraulic_radius is None:
-        if d == 2:
-            width = float(ds.attrs.get("box_width", widths[0]))
-            hydraulic_radius = width / 2.0
-            cross = width
-        else:
-            cross = widths[0] * widths[1]
-            hydraulic_radius = cross / (2.0 * (widths[0] + widths[1]))
+    if d == 2:
+        cross = float(ds.attrs.get("box_width", widths[0]))
+        perimeter, bounding = 2.0, "2D: both side walls"
     else:
         cross = float(np.prod(widths))
+        perimeter, bounding = _side_perimeter(ds, axes, horizontal, widths)
+    if hydraulic_radius is None:  # no side walls: nothing to fit (every snapshot has 0 side-wall contacts)
+        hydraulic_radius = cross / perimeter if perimeter > 0 else np.nan
+    else:
+        bounding = "given"
     height = hi[up] - lo[up]
     profiles = [wall_profile(ds, w, bin_width=bin_width, units=units) for w in SIDE_WALLS]
     walls_ds = walls(ds)
     n_s = ds.granstat.n_snapshots
-    names = ("saturation_length", "k_mu", "K", "mu", "top_stress")
+    names = FIT_NAMES
     fit = {n: np.full(n_s, np.nan) for n in names}
+    reasons = [""] * n_s
+    corr = np.full(n_s, np.nan)
+    intervals = {n: np.full((n_s, 2), np.nan) for n in ("K", "saturation_length")}
     err = {n: np.full(n_s, np.nan) for n in names}
     chi2 = np.full(n_s, np.nan)
     dof = np.zeros(n_s, dtype=np.int64)
@@ -280,6 +560,7 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     bottom = walls_ds[f_name].sel(wall="bottom").values if have_forces else np.full(n_s, np.nan)
     side = (walls_ds[f_name].sel(wall=list(SIDE_WALLS)).sum("wall").values if have_forces
             else np.full(n_s, np.nan))
+    side_normal = walls_ds["normal_load"].sel(wall=list(SIDE_WALLS)).sum("wall").values
     piston = -walls_ds[f_name].sel(wall="top").values if have_forces else np.full(n_s, np.nan)
     applied = np.asarray(ds["applied_load"].values, dtype=float) if "applied_load" in ds.variables else None
     for k in range(n_s):
@@ -307,17 +588,34 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
         for n_ in names:
             fit[n_][k], err[n_][k] = r[n_], r[f"{n_}_stderr"]
         chi2[k], dof[k] = r["chi2"], r["dof"]
+        corr[k] = r["K_saturation_length_correlation"]
+        for n_ in intervals:
+            intervals[n_][k] = r[f"{n_}_interval"]
+        reasons[k] = "; ".join(f"{n_}: {why}" for n_, why in r["not_determined"].items()) or (
+            "" if r["success"] else r["message"])
     total = weight + piston
     stress_u = "N/m" if d == 2 else "Pa"
-    long = {"saturation_length": ("m", "Janssen saturation length lambda = R_h / (K mu)"),
-            "k_mu": ("1", "Janssen K mu = R_h / lambda"), "K": ("1", "Janssen ratio K = sigma_h / sigma_v"),
-            "mu": ("1", "wall friction mu from the Janssen fit"), "top_stress": (stress_u, "Janssen top stress sigma_0")}
+    long = {"saturation_length": ("m", "Janssen saturation length lambda = R_h / (K m)"),
+            "wall_coupling": ("1", "Janssen wall coupling R_h / lambda (= K m)"),
+            "K": ("1", "Janssen ratio K = sigma_h / sigma_v"),
+            "wall_stress_ratio": ("1", "wall shear over normal stress implied by the Janssen fit, R_h / (K lambda)"),
+            "top_stress": (stress_u, "Janssen top stress sigma_0")}
     data = {}
     for n_ in names:
-        key = {"K": "janssen_K", "mu": "wall_mu"}.get(n_, n_)
+        key = {"K": "janssen_K"}.get(n_, n_)
         u, text = long[n_]
         data[key] = ("snapshot", fit[n_], {"units": u, "long_name": text})
         data[f"{key}_stderr"] = ("snapshot", err[n_], {"units": u, "long_name": f"standard error of {key}"})
+    for n_, (u, text) in (("K", ("1", "profile interval of janssen_K (chi^2 + 1)")),
+                          ("saturation_length", ("m", "profile interval of the saturation length (chi^2 + 1)"))):
+        key = {"K": "janssen_K"}.get(n_, n_)
+        data[f"{key}_interval"] = (("snapshot", "bound"), intervals[n_], {"units": u, "long_name": text})
+    data["janssen_K_saturation_length_correlation"] = ("snapshot", corr, {
+        "units": "1", "long_name": "correlation of K and lambda in the Janssen fit"})
+    data["janssen_not_determined"] = ("snapshot", np.array(reasons, dtype=object), {
+        "units": "1", "long_name": "what the Janssen fit could not determine, and why (empty: everything)"})
+    with np.errstate(invalid="ignore", divide="ignore"):
+        measured = side / side_normal
     data.update({
         "janssen_chi2": ("snapshot", chi2, {"units": "1", "long_name": "chi^2 of the Janssen fit"}),
         "janssen_dof": ("snapshot", dof, {"units": "1", "long_name": "degrees of freedom of the Janssen fit"}),
@@ -332,8 +630,12 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
                              {"units": "1", "long_name": "(bottom + side - weight - piston) / (weight + piston)"}),
         "unit_weight": ("snapshot", gamma, {"units": "N/m^2" if d == 2 else "N/m^3",
                                             "long_name": "bulk unit weight gamma"}),
+        "measured_wall_stress_ratio": ("snapshot", measured, {
+            "units": "1", "long_name": "side walls' upward friction over their normal load (measured)"}),
     })
-    return xr.Dataset(data, attrs={"hydraulic_radius": float(hydraulic_radius), "cross_section": float(cross),
+    return xr.Dataset(data, coords={"bound": ["lower", "upper"]},
+                      attrs={"hydraulic_radius": float(hydraulic_radius), "cross_section": float(cross),
+                             "side_walls": bounding,
                                    "bin_width": profiles[0].attrs["bin_width"], "g": float(g),
                                    "top_stress": str(top_stress), "spatial_axes": " ".join(axes)})
 
