@@ -15,6 +15,8 @@ __all__ = ["add_network_command"]
 
 def _cmd_network(args) -> int:
     ds = load_input(args)
+    if args.axes is not None:
+        ds.attrs["spatial_axes"] = args.axes
     summary = gs.network.summary(ds, zmin=args.zmin, chains=args.chains)
     frame = summary.to_dataframe()
     if args.format == "csv":
@@ -24,11 +26,13 @@ def _cmd_network(args) -> int:
                 for k, row in zip(frame.index, frame.to_dict(orient="records"))]
         units = {name: summary[name].attrs.get("units") for name in summary.data_vars}
         print(json.dumps({"rattler_criterion": summary.attrs["rattler_criterion"],
-                          "spatial_axes": summary.attrs["spatial_axes"], "skipped": summary.attrs["skipped"],
+                          "spatial_axes": summary.attrs["spatial_axes"],
+                          "spatial_axes_reason": summary.attrs["spatial_axes_reason"], "skipped": summary.attrs["skipped"],
                           "units": units, "snapshots": rows}, indent=2))
     else:
         print(f"network of {args.input}: {summary.attrs['dimension']}D ({summary.attrs['spatial_axes']}), "
               f"{summary.sizes['snapshot']} snapshot(s)")
+        print(f"axes: {summary.attrs['spatial_axes_reason']} (--axes to state them)")
         print(f"rattlers: {summary.attrs['rattler_criterion']}")
         if summary.attrs["skipped"] != "nothing":
             print(f"not computed: {summary.attrs['skipped']}")
@@ -72,5 +76,8 @@ def add_network_command(sub) -> None:
                    help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
     p.add_argument("--chains", action="store_true",
                    help="also the force chains, the Janssen fit of the side walls and the force correlation length")
+    p.add_argument("--axes", default=None, metavar="'x y'",
+                   help="the axes the pack lives in, e.g. 'x y' for a monolayer (default: detected from the spread "
+                        "of the positions against the radii)")
     p.add_argument("--format", choices=("table", "csv", "json"), default="table")
     p.set_defaults(func=_cmd_network)

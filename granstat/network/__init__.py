@@ -31,7 +31,7 @@ from granstat.network.stress import particle_stress, principal_stresses, stress
 from granstat.network.subnetworks import strong_weak
 from granstat.network.summary import SUMMARY_VARIABLES, summary
 from granstat.network.walls import walls
-from granstat.network._common import spatial_axes
+from granstat.network._common import axes_and_reason, spatial_axes
 from granstat.network.chains import force_chains, percolation
 from granstat.network.correlations import correlation_length, force_correlation
 from granstat.network.fields import KERNELS, depth_profile, fields
@@ -69,6 +69,7 @@ __all__ = [
     "rattler_mask",
     "small_force_exponent",
     "spatial_axes",
+    "axes_and_reason",
     "stress",
     "strong_weak",
     "summary",

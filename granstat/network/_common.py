@@ -10,8 +10,9 @@ live in one place:
   particles without contacts are known), else the positive ids that occur in
   any contact;
 * the axes are the global attribute ``spatial_axes`` (``"x z"`` for the DEM),
-  else those along which a branch vector or a particle position varies (2D
-  LAMMPS packs lie in x-y); at least two are kept (x, y, z order);
+  else those along which the pack extends by more than a mean radius (2D
+  LAMMPS packs lie in x-y; a monolayer whose z varies a little is 2D); at
+  least two are kept (x, y, z order): :func:`axes_and_reason`;
 * the branch vector ``l`` (centre of i to centre of j, or to the contact point
   for a wall) is ``branch_x/y/z``, else made from the particle positions and,
   for walls, the contact points (or the wall's normal and the radius); the force
@@ -33,34 +34,89 @@ AXES = ("x", "y", "z")
 WALL_NAMES = {-1: "bottom", -2: "top", -3: "left", -4: "right", -5: "other"}
 
 
-def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
-    """The axes the pack lives in: ``("x", "z")`` (DEM), ``("x", "y")`` (2D LAMMPS), ``("x", "y", "z")``."""
+#: an axis along which the particle centres spread less than this many mean radii is flat: the pack is one
+#: particle deep along it (two layers of touching spheres differ by at least 0.71 diameters, 1.4 radii)
+MONOLAYER_SPREAD = 1.0
+
+
+def _given_axes(ds: xr.Dataset):
     given = ds.attrs.get("spatial_axes")
+    if given is None:
+        return None
+    axes = tuple(str(given).replace(",", " ").split())
+    if len(axes) not in (2, 3) or any(a not in AXES for a in axes) or len(set(axes)) != len(axes):
+        raise InputError(f"attribute spatial_axes must name 2 or 3 of x, y, z, got {given!r}",
+                         parameter="spatial_axes")
+    return tuple(a for a in AXES if a in axes)
+
+
+def _spread(ds: xr.Dataset, a: str) -> tuple[float, str]:
+    """(spread in m, what it is of) along axis ``a``: of the particle centres, else of the branch vectors."""
+    if a in ds.variables:
+        values = np.asarray(ds[a].values, dtype=np.float64)
+        finite = values[np.isfinite(values)]
+        if finite.size:
+            return float(np.ptp(finite)), "centres"
+    name = f"branch_{a}"
+    if name in ds.variables:
+        values = np.abs(np.nan_to_num(np.asarray(ds[name].values, dtype=np.float64)))
+        if values.size:
+            return float(values.max()), "branch vectors"
+    return 0.0, "nothing"
+
+
+def axes_and_reason(ds: xr.Dataset) -> tuple[tuple[str, ...], str]:
+    """The axes the pack lives in and why (the text results carry as ``spatial_axes_reason``).
+
+    In order: the attribute ``spatial_axes`` (the user's or the source's: the
+    DEM's ``"x z"``); else every axis along which the pack extends, an axis
+    being flat where the centres (else the branch vectors) spread by less than
+    ``MONOLAYER_SPREAD`` mean radii (a monolayer, or a pack one particle deep,
+    whose z varies a little is 2D) or not at all; the attribute ``dimension = 2``
+    (LAMMPS ``dimension 2``, where a source knows it) drops the flattest of
+    three.  At least two axes are kept (x, y, z order).
+    """
+    given = _given_axes(ds)
     if given is not None:
-        axes = tuple(str(given).replace(",", " ").split())
-        if not axes or len(axes) > 3 or any(a not in AXES for a in axes) or len(set(axes)) != len(axes):
-            raise InputError(f"attribute spatial_axes must name 2 or 3 of x, y, z, got {given!r}",
-                             parameter="spatial_axes")
-        return tuple(a for a in AXES if a in axes)
-    varying = []
+        return given, "given (attribute spatial_axes)"
+    r = None
+    if "radius" in ds.variables:
+        values = np.asarray(ds["radius"].values, dtype=np.float64)
+        values = values[np.isfinite(values) & (values > 0)]
+        r = float(values.mean()) if values.size else None
+    spreads = {a: _spread(ds, a) for a in AXES}
+    limit = MONOLAYER_SPREAD * r if r is not None else 0.0
+    varying = [a for a in AXES if spreads[a][0] > limit]
+    notes = []
     for a in AXES:
-        moves = False
-        name = f"branch_{a}"
-        if name in ds.variables:
-            values = np.asarray(ds[name].values)
-            moves = bool(np.any(np.nan_to_num(values) != 0.0))
-        if not moves and a in ds.variables:
-            values = np.asarray(ds[a].values, dtype=np.float64)
-            finite = values[np.isfinite(values)]
-            moves = bool(finite.size and np.ptp(finite) > 0)
-        if moves:
-            varying.append(a)
-    for a in AXES:  # a line of particles (or nothing known): still a plane
+        spread, what = spreads[a]
+        if a not in varying and what != "nothing" and spread > 0:
+            notes.append(f"{a} is flat: its {what} spread by {spread:.3g} m, less than "
+                         f"{MONOLAYER_SPREAD:g} mean radius ({limit:.3g} m), so the pack is one particle deep")
+    dimension = ds.attrs.get("dimension")
+    if len(varying) == 3 and dimension is not None and str(dimension).strip() == "2":
+        flattest = min(varying, key=lambda a: spreads[a][0])
+        varying.remove(flattest)
+        notes.append(f"{flattest} dropped: the source says dimension 2")
+    for a in sorted(AXES, key=lambda a: -spreads[a][0]):  # a line of particles (or nothing known): still a plane
         if len(varying) >= 2:
             break
         if a not in varying:
             varying.append(a)
-    return tuple(a for a in AXES if a in varying)
+    axes = tuple(a for a in AXES if a in varying)
+    reason = "; ".join(notes) if notes else (
+        "every axis along which the pack extends" if any(s[1] != "nothing" for s in spreads.values())
+        else "no positions or branch vectors: x y assumed")
+    return axes, reason
+
+
+def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
+    """The axes the pack lives in: ``("x", "z")`` (DEM), ``("x", "y")`` (2D LAMMPS, monolayers), ``("x", "y", "z")``.
+
+    A user states them with ``ds.attrs["spatial_axes"] = "x y"``; else they are
+    detected (:func:`axes_and_reason`, whose text every result carries).
+    """
+    return axes_and_reason(ds)[0]
 
 
 def dimension_known(ds: xr.Dataset) -> bool:

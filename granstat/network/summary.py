@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
+from granstat.network._common import WALL_NAMES, axes_and_reason, particle_ids, snapshot_contacts, stress_units
 from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors, q_over_p_fabric
@@ -80,7 +80,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
     take ~3x the time of all the others together (docs/benchmarks.md).
     """
     zmin_given = check_zmin(zmin)
-    axes = spatial_axes(ds)
+    axes, axes_reason = axes_and_reason(ds)
     d = len(axes)
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots
@@ -198,7 +198,8 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
         f"snapshot {k}: {text}" for k, text in enumerate(criteria))
     if not criteria:
         criterion = "none (no snapshots)"
-    attrs = {"rattler_criterion": criterion, "spatial_axes": " ".join(axes), "dimension": d,
+    attrs = {"rattler_criterion": criterion, "spatial_axes": " ".join(axes), "spatial_axes_reason": axes_reason,
+             "dimension": d,
              "strong_threshold": float(threshold), "theta_fraction": float(fraction),
              "skipped": "; ".join(skipped) if skipped else "nothing"}
     if mu_value is not None:
