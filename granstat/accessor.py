@@ -112,13 +112,13 @@ class GranstatAccessor:
     def stress(self, k: int, volume=None, walls: bool = True) -> xr.DataArray:
         """Love-Weber stress tensor (row, column) of snapshot ``k`` (Pa, N/m in 2D; compression positive).
 
-        See :func:`granstat.network.stress`.
+        See :func:`granstat.network.stress` (``volume``: default the pack's, ``"box"``, or a number).
         """
         from granstat.network import stress
 
         k = self.check_snapshot(k)
-        if volume is None and "box_volume" in self._ds:
-            volume = float(self._ds["box_volume"].values[k])
+        if volume is not None and not isinstance(volume, str) and np.ndim(volume) == 1:
+            volume = np.asarray(volume, dtype=float)[k]
         return stress(self.snapshot(k), volume=volume, walls=walls).isel(snapshot=0)
 
     def describe(self) -> dict:

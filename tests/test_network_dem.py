@@ -78,7 +78,7 @@ def test_stress_with_walls_is_the_moment_of_the_external_forces(pack):
     width = float(ds.attrs["box_width"])
     height = float(ds.piston_position.values[0])
     assert area == pytest.approx(width * height)
-    sigma = gs.network.stress(ds).values[0]  # N/m, walls counted, V = the box area
+    sigma = gs.network.stress(ds, volume="box").values[0]  # N/m, walls counted, V = the box area
     wall = ds.particle_j.values < 0
     point = np.stack([ds.contact_x.values[wall], ds.contact_z.values[wall]], axis=1)
     force = np.stack([ds.force_x.values[wall], ds.force_z.values[wall]], axis=1)

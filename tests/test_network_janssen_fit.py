@@ -70,7 +70,7 @@ def test_lammps_fixture_never_gives_an_error_of_zero():
 
 def test_gravity_only_pack_is_fitted():
     """A pack under its own weight (top stress 0): janssen() was NaN for every such pack."""
-    ds = _lammps().isel(snapshot=[0])
+    ds = _lammps().granstat.snapshot(0)
     rng = np.random.default_rng(1)
     h, s, e = _profile(rng, 0.0, lam=0.05, depth=np.linspace(0.002, 0.2, 25))
     r = gs.network.janssen_fit(h, s, e, unit_weight=GAMMA, hydraulic_radius=RH, top_stress=0.0)

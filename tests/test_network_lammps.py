@@ -46,7 +46,7 @@ def test_pack_dimension_and_box(pack):
 
 def test_stress_without_walls_is_lammps_pair_virial(pack):
     dim, ds, pressure = pack
-    sigma = gs.network.stress(ds, walls=False)  # V: the box the dump gives
+    sigma = gs.network.stress(ds, volume="box", walls=False)  # V: the box, as LAMMPS divides by it
     s = sigma.values[0]
     names = ["xx", "yy", "zz", "xy", "xz", "yz"]
     scale = np.abs(pressure[:6]).max()
@@ -88,7 +88,7 @@ def test_liggghts_pack_stress_from_its_own_columns():
     ds = gs.load(contacts, source="lammps", pair_gran_local="pos id force delta",
                  atoms=os.path.join(folder, "atoms.dump.gz"))
     assert gs.network.spatial_axes(ds) == ("x", "y")
-    sigma = gs.network.stress(ds, walls=False)
+    sigma = gs.network.stress(ds, volume="box", walls=False)  # divided by the box, as this check
     frames = list(iter_frames(contacts))
     assert len(frames) == ds.sizes["snapshot"]
     for k, frame in enumerate(frames):

@@ -31,6 +31,7 @@ from granstat.network.stress import particle_stress, principal_stresses, stress
 from granstat.network.subnetworks import strong_weak
 from granstat.network.summary import SUMMARY_VARIABLES, summary
 from granstat.network.walls import walls
+from granstat.network.volume import pack_bounds, particle_volumes, volume_choice
 from granstat.network._common import axes_and_reason, spatial_axes
 from granstat.network.chains import force_chains, percolation
 from granstat.network.correlations import correlation_length, force_correlation
@@ -70,6 +71,9 @@ __all__ = [
     "small_force_exponent",
     "spatial_axes",
     "axes_and_reason",
+    "pack_bounds",
+    "particle_volumes",
+    "volume_choice",
     "stress",
     "strong_weak",
     "summary",

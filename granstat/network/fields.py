@@ -54,7 +54,7 @@ from granstat.errors import InputError
 from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, up_axis)
 
-__all__ = ["fields", "depth_profile", "KERNELS", "kernel_width", "cross_section"]
+__all__ = ["fields", "depth_profile", "KERNELS", "kernel_width"]
 
 KERNELS = ("gaussian", "lucy")
 #: Lucy's cutoff over its standard deviation per axis, by dimension
@@ -285,25 +285,6 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
                              "spatial_axes": " ".join(axes)})
 
 
-def cross_section(ds: xr.Dataset, axes, area=None) -> float:
-    """The horizontal cross-section A (m; m^2 in 3D): ``area``, else ``box_width`` (2D), else the particles' extent."""
-    d = len(axes)
-    if area is not None:
-        value = float(area)
-        if not np.isfinite(value) or value <= 0:
-            raise InputError(f"area must be > 0, got {area!r}", parameter="area")
-        return value
-    if d == 2 and "box_width" in ds.attrs:
-        return float(ds.attrs["box_width"])
-    up = up_axis(axes)
-    lo, hi = box_extent(ds, axes)
-    side = [hi[a] - lo[a] for a in range(d) if a != up]
-    value = float(np.prod(side))
-    if not value > 0:
-        raise InputError("the cross-section is unknown: pass area=", parameter="area")
-    return value
-
-
 def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, *, units: str = "diameter",
                   spacing: float | None = None, walls: bool = True, area=None) -> xr.Dataset:
     """The fields (1), (2) averaged over the horizontal cross-section A, against height and depth.
@@ -311,7 +292,8 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     ``width``, ``units``, ``spacing`` as in :func:`fields` (default spacing w/4),
     1D kernel along the vertical (z, or y of a 2D x-y pack); the line integrals
     are done through the kernel's CDF (module docstring).  ``area``: A in m^2 (m in 2D); default the
-    DEM's ``box_width`` or the particles' horizontal extent.
+    pack's horizontal bounds per snapshot (the side walls, else the particles' extent:
+    :func:`granstat.network.volume.cross_sections`, as the stress and the Janssen fit).
 
     Returns a Dataset along the vertical axis (cell centres, m, from the
     lowest particle bottom to the highest particle top) with coordinate
@@ -327,7 +309,9 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     up = up_axis(axes)
     w = kernel_width(ds, width, units)
     h = w / 4.0 if spacing is None else kernel_width(ds, spacing, units)
-    a_cs = cross_section(ds, axes, area)
+    from granstat.network.volume import cross_sections
+
+    a_cs = cross_sections(ds, axes, area)
     lo, hi = box_extent(ds, axes)
     n_z = int(np.ceil((hi[up] - lo[up]) / h - 1e-9)) if hi[up] > lo[up] else 0
     if n_z < 1:
@@ -362,8 +346,8 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
             ok = np.isfinite(m) & np.isfinite(pos[:, up])
             line_profile(z, h, kw, cutoff, cdf, pdf, np.ascontiguousarray(pos[ok, up]), np.zeros(int(ok.sum())),
                          np.ascontiguousarray(m[ok, None]), dens[k])
-    out /= a_cs
-    dens /= a_cs
+    out /= a_cs[:, None, None]
+    dens /= a_cs[:, None, None]
     tensor = out.reshape(n_s, n_z, d, d)
     name = axes[up]
     su = stress_units(d)
@@ -372,7 +356,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
                    {"units": su, "long_name": "coarse-grained contact stress, cross-section average"}),
         "vertical_stress": (("snapshot", name), tensor[:, :, up, up],
                             {"units": su, "long_name": f"vertical stress sigma_{name}{name}"}),
-        "vertical_load": (("snapshot", name), tensor[:, :, up, up] * a_cs,
+        "vertical_load": (("snapshot", name), tensor[:, :, up, up] * a_cs[:, None],
                           {"units": "N", "long_name": "vertical load across the height"}),
     }
     if has_mass:
@@ -382,6 +366,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
                                     "depth": (name, hi[up] - z, {"units": "m", "long_name":
                                                                  "depth below the top of the pack"}),
                                     "row": list(axes), "column": list(axes)},
-                      attrs={"kernel": kernel, "width": w, "spacing": h, "area": a_cs,
+                      attrs={"kernel": kernel, "width": w, "spacing": h,
+                             "area": a_cs if a_cs.size != 1 else float(a_cs[0]),
                              "area_units": "m" if d == 2 else "m^2", "walls": int(bool(walls)),
                              "spatial_axes": " ".join(axes)})

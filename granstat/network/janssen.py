@@ -54,6 +54,7 @@ import xarray as xr
 from granstat.errors import InputError
 from granstat.network._common import WALL_NAMES, particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
 from granstat.network.fields import box_extent, kernel_width
+from granstat.network.volume import cross_sections, pack_bounds, volume_attrs, volume_choice
 from granstat.network.walls import walls
 
 __all__ = ["wall_profile", "janssen_fit", "janssen", "wall_force_distribution", "janssen_stress", "G"]
@@ -491,13 +492,16 @@ def _side_perimeter(ds, axes, horizontal, widths):
 
 
 def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", g: float = G,
-            top_stress: str | float | None = "load", hydraulic_radius: float | None = None) -> xr.Dataset:
+            top_stress: str | float | None = "load", hydraulic_radius: float | None = None,
+            volume=None) -> xr.Dataset:
     """The Janssen fit (1) of the side walls and the bottom's consistency check, per snapshot.
 
     The left and right walls' normal stress profiles (:func:`wall_profile`)
     are pooled (their bins summed, errors in quadrature, the stress per wall)
     and fitted with ``gamma`` = the particles' weight over the volume they fill
-    (m g summed over the extent of the pack; N/m^3, N/m^2 in 2D) and the
+    (``volume`` as in :func:`~granstat.network.stress`: default the pack's, the
+    walls' box where walls bound it; N/m^3, N/m^2 in 2D), sigma_0 over the
+    pack's cross-section (the same bounds) and the
     hydraulic radius A/P (2D: W/2 with W the pack's width; 3D: the horizontal
     area over the length of the side walls the data has, attribute
     ``side_walls``: two facing walls give A/(2 L), four the box's A/(2(Lx + Ly));
@@ -527,20 +531,20 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     axes = spatial_axes(ds)
     d = len(axes)
     up = up_axis(axes)
-    lo, hi = box_extent(ds, axes)
+    lo, hi, _ = pack_bounds(ds, 0, axes)
     horizontal = [a for a in range(d) if a != up]
     widths = [hi[a] - lo[a] for a in horizontal]
+    crosses = cross_sections(ds, axes)  # the pack's, per snapshot: as the stress and the depth profile
+    vol, volume_method, volume_detail = volume_choice(ds, volume, axes)
+    cross = float(crosses[0])
     if d == 2:
-        cross = float(ds.attrs.get("box_width", widths[0]))
         perimeter, bounding = 2.0, "2D: both side walls"
     else:
-        cross = float(np.prod(widths))
         perimeter, bounding = _side_perimeter(ds, axes, horizontal, widths)
     if hydraulic_radius is None:  # no side walls: nothing to fit (every snapshot has 0 side-wall contacts)
         hydraulic_radius = cross / perimeter if perimeter > 0 else np.nan
     else:
         bounding = "given"
-    height = hi[up] - lo[up]
     profiles = [wall_profile(ds, w, bin_width=bin_width, units=units) for w in SIDE_WALLS]
     walls_ds = walls(ds)
     n_s = ds.granstat.n_snapshots
@@ -567,7 +571,7 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
         m = _weights(ds, k)
         if m is not None:
             weight[k] = float(np.nansum(m)) * g
-            gamma[k] = weight[k] / (cross * height)
+            gamma[k] = weight[k] / vol[k]
         if have_forces and walls_ds["contacts"].sel(wall="top").values[k] == 0 and applied is not None:
             piston[k] = applied[k] if np.isfinite(applied[k]) else piston[k]
         n = sum(p.contacts.values[k] for p in profiles)
@@ -580,7 +584,7 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
         if top_stress == "fit":
             s0 = None
         elif top_stress == "load":
-            s0 = piston[k] / cross if np.isfinite(piston[k]) else None
+            s0 = piston[k] / crosses[k] if np.isfinite(piston[k]) else None
         else:
             s0 = float(top_stress)
         r = janssen_fit(profiles[0].position.values[used], sn[used], se[used], unit_weight=gamma[k],
@@ -635,6 +639,7 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     })
     return xr.Dataset(data, coords={"bound": ["lower", "upper"]},
                       attrs={"hydraulic_radius": float(hydraulic_radius), "cross_section": float(cross),
+                             **volume_attrs(vol, volume_method, volume_detail, d),
                              "side_walls": bounding,
                                    "bin_width": profiles[0].attrs["bin_width"], "g": float(g),
                                    "top_stress": str(top_stress), "spatial_axes": " ".join(axes)})

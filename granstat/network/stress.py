@@ -22,33 +22,10 @@ import xarray as xr
 
 from granstat.errors import InputError
 from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
-                                      stress_units, volume_units)
+                                      stress_units)
+from granstat.network.volume import particle_volumes, volume_attrs, volume_choice
 
-__all__ = ["stress", "particle_stress", "principal_stresses", "snapshot_stress", "volumes"]
-
-
-def volumes(ds: xr.Dataset, volume=None, d: int | None = None) -> np.ndarray:
-    """One volume (m^3; area in m^2 in 2D) per snapshot: ``volume`` (a number or one per snapshot) or ``box_volume``."""
-    n_s = ds.granstat.n_snapshots
-    if volume is None:
-        if "box_volume" not in ds.variables:
-            raise InputError("the stress needs a volume: pass volume= (m^3, or the area in m^2 in 2D) or use a "
-                             "dataset whose source knows its box (box_volume)", parameter="volume")
-        values = np.asarray(ds["box_volume"].values, dtype=np.float64)
-        if np.any(np.isnan(values)):
-            raise InputError(f"box_volume is unknown (NaN) for snapshot(s) "
-                             f"{', '.join(map(str, np.flatnonzero(np.isnan(values))[:5]))}: pass volume=",
-                             parameter="volume")
-    else:
-        values = np.broadcast_to(np.asarray(volume, dtype=np.float64), (n_s,)).copy() if np.ndim(volume) == 0 \
-            else np.asarray(volume, dtype=np.float64)
-        if values.shape != (n_s,):
-            raise InputError(f"volume must be one number or one per snapshot ({n_s}), got shape {values.shape}",
-                             parameter="volume")
-    if not np.all(np.isfinite(values) & (values > 0)):
-        raise InputError(f"volume must be > 0 and finite, got {values[~(np.isfinite(values) & (values > 0))][0]}",
-                         parameter="volume")
-    return values
+__all__ = ["stress", "particle_stress", "principal_stresses", "snapshot_stress"]
 
 
 def snapshot_stress(c, walls: bool = True) -> np.ndarray:
@@ -75,29 +52,34 @@ def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
     Parameters
     ----------
     volume
-        V (m^3, or the area in m^2 in 2D): a number or one per snapshot; default
-        the dataset's ``box_volume``.
+        V (m^3, or the area in m^2 in 2D): default (None or ``"pack"``) the
+        volume the particles occupy (the walls' box where walls bound it, per
+        axis, else the particles' extent: :mod:`granstat.network.volume`);
+        ``"box"``: the source's ``box_volume`` (LAMMPS's pressure divides by it);
+        ``"voronoi"``: the sum of the Laguerre cells; a number or one per
+        snapshot.  The result's attributes ``volume``, ``volume_method`` and
+        ``volume_bounds`` say which.
     walls
         Include the wall contacts (default).  ``walls=False`` is the pair
         virial of LAMMPS's ``compute pressure NULL pair``.
     """
     axes = spatial_axes(ds)
     d = len(axes)
-    vol = volumes(ds, volume, d)
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots
     out = np.full((n_s, d, d), np.nan)
-    for k in range(n_s):
+    for k in range(n_s):  # the moments first: what the data lacks for them is said before the volume
         c = snapshot_contacts(ds, k, vectors=True, what="the stress", ids=ids, axes=axes)
         if c.n == 0 or (not walls and not c.pair.any()):
             continue
-        out[k] = snapshot_stress(c, walls) / vol[k]
+        out[k] = snapshot_stress(c, walls)
+    vol, method, detail = volume_choice(ds, volume, axes)
+    out /= vol[:, None, None]
     return _tensor(out, axes, stress_units(d), "Love-Weber contact stress (compression positive)",
-                   {"walls": int(bool(walls)), "volume": vol if n_s != 1 else float(vol[0]),
-                    "volume_units": volume_units(d), "spatial_axes": " ".join(axes)})
+                   {"walls": int(bool(walls)), **volume_attrs(vol, method, detail, d), "spatial_axes": " ".join(axes)})
 
 
-def particle_stress(ds: xr.Dataset) -> xr.DataArray:
+def particle_stress(ds: xr.Dataset, volume: str = "sphere") -> xr.DataArray:
     """Per-particle stress, DataArray (snapshot, particle, row, column) with coordinate ``particle_id``.
 
         sigma^p_ab = -(1/V_p) sum_{c in p} r^{pc}_a f^{pc}_b
@@ -106,8 +88,10 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
     from p's centre to the contact point: ``contact_x/y/z - x_p`` where known,
     else ``(r_p - overlap/2) n`` along the line of centres (``n`` towards the
     other body; overlap 0 where unknown); for a wall contact the branch vector.
-    ``V_p = 4/3 pi r^3`` in 3D, ``pi r^2`` in 2D (units Pa, or N/m in 2D);
-    compression positive.  In a static pack ``sum_p V_p sigma^p`` is the pack's
+    ``V_p = 4/3 pi r^3`` in 3D, ``pi r^2`` in 2D (``volume="sphere"``, default)
+    or the particle's radical Voronoi cell (``volume="voronoi"``: then
+    ``sum_p V_p sigma^p`` divided by the pack's volume is the pack's stress;
+    needs ``granstat[voronoi]``); units Pa, or N/m in 2D; compression positive.  In a static pack ``sum_p V_p sigma^p`` is the pack's
     ``sigma V`` of (1) with the walls counted (the body forces aside): the
     pair terms of the two particles add up to ``-l (x) f``.
     Particles without contacts have zero stress.
@@ -118,6 +102,9 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
     n_s = ds.granstat.n_snapshots
     n_p = ids.size
     out = np.zeros((n_s, n_p, d, d))
+    cells = particle_volumes(ds, "voronoi").values if volume == "voronoi" else None
+    if volume not in ("sphere", "voronoi"):
+        raise InputError(f"volume must be 'sphere' or 'voronoi', got {volume!r}", parameter="volume")
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the particle stress", ids=ids, axes=axes)
         r = radii(ds, k)
@@ -132,13 +119,13 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
                 value = -np.bincount(c.i, weights=arm_i[:, a] * c.force[:, b], minlength=n_p)
                 value -= np.bincount(c.j[pair], weights=arm_j[pair, a] * -c.force[pair, b], minlength=n_p)
                 flat[:, a, b] = value
-        vp = (4.0 / 3.0) * np.pi * r**3 if d == 3 else np.pi * r**2
+        vp = cells[k] if cells is not None else ((4.0 / 3.0) * np.pi * r**3 if d == 3 else np.pi * r**2)
         out[k] = flat / vp[:, None, None]
     return xr.DataArray(out, dims=("snapshot", "particle", "row", "column"),
                         coords={"particle_id": ("particle", ids, {"units": "1", "long_name": "particle id"}),
                                 "row": list(axes), "column": list(axes)},
                         attrs={"units": stress_units(d), "long_name": "particle stress (compression positive)",
-                               "spatial_axes": " ".join(axes)})
+                               "particle_volume": volume, "spatial_axes": " ".join(axes)})
 
 
 def lever_arms(ds, k, sl, c, r, axes):

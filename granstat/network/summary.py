@@ -18,7 +18,8 @@ from granstat.network.coordination import check_zmin, peel, criterion_text, defa
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors, q_over_p_fabric
 from granstat.network.friction import friction_coefficient, wall_friction_coefficient
-from granstat.network.stress import principal_stresses, snapshot_stress, volumes
+from granstat.network.stress import principal_stresses, snapshot_stress
+from granstat.network.volume import volume_attrs, volume_choice
 from granstat.network.subnetworks import split_one
 
 __all__ = ["summary", "SUMMARY_VARIABLES"]
@@ -65,7 +66,8 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
     """Every per-snapshot network scalar (``SUMMARY_VARIABLES``), as a Dataset along ``snapshot``.
 
     ``zmin``: the rattler criterion (:func:`~granstat.network.coordination`);
-    ``volume``: as in :func:`~granstat.network.stress` (default ``box_volume``);
+    ``volume``: as in :func:`~granstat.network.stress` (default the pack's volume; attributes
+    ``volume``, ``volume_method``, ``volume_bounds``);
     ``mu``: friction coefficient (default the dataset's ``friction``); ``wall_mu``:
     that of the wall contacts (default the dataset's ``wall_friction``, else ``mu``);
     ``threshold``: strong/weak split in f = F/<F>; ``fraction``: the range of
@@ -86,7 +88,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
     n_s = ds.granstat.n_snapshots
     skipped = []
     try:
-        vol = volumes(ds, volume, d)
+        vol, volume_method, volume_detail = volume_choice(ds, volume, axes)
     except InputError as error:
         vol = None
         skipped.append(f"stress (pressure, q/p, pressure_pairs): {error.message}")
@@ -202,6 +204,8 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
              "dimension": d,
              "strong_threshold": float(threshold), "theta_fraction": float(fraction),
              "skipped": "; ".join(skipped) if skipped else "nothing"}
+    if vol is not None:
+        attrs.update(volume_attrs(vol, volume_method, volume_detail, d))
     if mu_value is not None:
         attrs["mu"] = mu_value
         attrs["wall_mu"] = wall_mu_value
