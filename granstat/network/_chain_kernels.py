@@ -81,10 +81,11 @@ def deposit_lines(lo, h, shape, start, branch, values, nodes, weights, grid, dro
     Contact c runs from ``start[c]`` along ``branch[c]`` (m); at the quadrature
     nodes ``s_q`` (in [0, 1], weights ``w_q`` summing to 1) the values
     ``values[c, :]`` times ``w_q`` are shared among the 2^d nearest grid
-    nodes (linear weights; grid node n of axis a sits at ``lo[a] + n h``).
+    nodes (linear weights; grid node n of axis a sits at ``lo[a] + n h[a]``).
     A point whose stencil leaves the grid is counted in ``dropped[0]`` and not
     deposited.  ``grid`` has shape (n_0, [n_1, [n_2]], n_values) flattened to
-    (cells, n_values).  Point sources: ``branch`` zero and one node.
+    (cells, n_values).  Point sources: ``branch`` zero and one node.  ``h``:
+    the spacing per axis (m).
     """
     d = lo.size
     n_v = values.shape[1]
@@ -100,7 +101,7 @@ def deposit_lines(lo, h, shape, start, branch, values, nodes, weights, grid, dro
             f1 = 0.0
             f2 = 0.0
             for a in range(d):
-                u = (start[c, a] + s * branch[c, a] - lo[a]) / h
+                u = (start[c, a] + s * branch[c, a] - lo[a]) / h[a]
                 n = int(math.floor(u))
                 if n < 0 or n + 1 >= shape[a]:
                     inside = False

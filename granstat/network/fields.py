@@ -98,19 +98,34 @@ def _cutoff(kernel_id: int, w: float, d: int) -> float:
     return GAUSS_CUTOFF * w if kernel_id == 0 else LUCY_CUTOFF[d] * w
 
 
-def _discrete_kernel(kernel_id: int, w: float, h: float, d: int) -> np.ndarray:
-    """The kernel sampled at the grid offsets within its cutoff, normalised to sum(K) h^d = 1."""
+def _discrete_kernel(kernel_id: int, w: float, h, d: int) -> np.ndarray:
+    """The kernel sampled at the grid offsets within its cutoff, normalised to sum(K) prod(h) = 1.
+
+    ``h``: the spacing, one per axis (or one for all).
+    """
+    h = np.broadcast_to(np.asarray(h, dtype=float), (d,))
     c = _cutoff(kernel_id, w, d)
-    m = int(math.ceil(c / h))
-    offsets = np.arange(-m, m + 1) * h
-    grids = np.meshgrid(*([offsets] * d), indexing="ij")
+    offsets = [np.arange(-int(math.ceil(c / ha)), int(math.ceil(c / ha)) + 1) * ha for ha in h]
+    grids = np.meshgrid(*offsets, indexing="ij")
     r = np.sqrt(sum(g * g for g in grids))
     if kernel_id == 0:
         k = np.where(r < c, np.exp(-0.5 * (r / w) ** 2), 0.0)
     else:
         t = r / c
         k = np.where(t < 1.0, (1 + 3 * t) * (1 - t) ** 3, 0.0)
-    return k / (k.sum() * h**d)
+    return k / (k.sum() * float(np.prod(h)))
+
+
+def pack_extent(ds, axes):
+    """Per axis (lo, hi) of the pack's bounds (:func:`granstat.network.volume.pack_bounds`) over every snapshot."""
+    from granstat.network.volume import pack_bounds
+
+    lo = np.full(len(axes), np.inf)
+    hi = np.full(len(axes), -np.inf)
+    for k in range(ds.granstat.n_snapshots):
+        a, b, _ = pack_bounds(ds, k, axes)
+        lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+    return lo, hi
 
 
 def box_extent(ds, axes):
@@ -136,39 +151,84 @@ def _gauss_legendre(n):
     return 0.5 * (x + 1.0), 0.5 * w
 
 
+BOUNDARIES = ("mirror", "truncate", "none")
+
+
 class _Convolution:
     """Convolution of (padded grid..., values) arrays with one kernel, its FFT made once.
 
-    The grid is padded by more than the kernel's half-width, so a circular
-    convolution of the grid's own size (``scipy.fft.next_fast_len``) is the
-    linear one on the unpadded cells ``pad .. pad + n_cells``, which are kept:
-    the wrap-around only reaches the padding.
+    The grid is padded by more than the kernel's half-width along each axis,
+    so a circular convolution of the grid's own size
+    (``scipy.fft.next_fast_len``) is the linear one on the padded cells: the
+    wrap-around only reaches the padding.  What falls on the padding is then
+    handled by the boundary rule: ``"mirror"`` reflects it about the grid's
+    faces into the cells (MercuryCG's mirrored kernel: each source gains its
+    images across the faces), ``"none"`` drops it (the field's integral then
+    falls short near the faces).  ``"truncate"`` divides each node's deposit by
+    the share of its kernel that lies on the cells before convolving (the
+    truncated kernel renormalised to 1).  Both keep the integral.
     """
 
-    def __init__(self, kern, shape, pad, n_cells):
+    def __init__(self, kern, shape, pad, n_cells, boundary="mirror", cell_volume=1.0):
         from scipy import fft
 
-        half = kern.shape[0] // 2
-        if pad < half:
+        halves = [k // 2 for k in kern.shape]
+        if np.any(np.asarray(pad) < np.asarray(halves)):
             raise ValueError("the padding must exceed the kernel's half-width")
         self.fft = fft
         self.d = kern.ndim
         self.size = [fft.next_fast_len(int(s), real=True) for s in shape]
         self.axes = tuple(range(self.d))
         wrapped = np.zeros(self.size)
-        offsets = np.arange(-half, half + 1)
-        index = np.ix_(*[offsets % n for n in self.size])
+        index = np.ix_(*[np.arange(-half, half + 1) % n for half, n in zip(halves, self.size)])
         wrapped[index] = kern  # the kernel's centre at index 0
         self.kernel = fft.rfftn(wrapped, axes=self.axes)[..., None]
-        self.crop = tuple(slice(pad, pad + n) for n in n_cells)
+        self.pad = [int(p) for p in np.broadcast_to(np.asarray(pad), (self.d,))]
+        self.n_cells = [int(n) for n in n_cells]
+        self.shape = tuple(int(s) for s in shape)
+        self.boundary = boundary
+        self.crop = tuple(slice(p, p + n) for p, n in zip(self.pad, self.n_cells))
+        self._share = None
+        self.cell_volume = float(cell_volume)
 
-    def __call__(self, cube):
-        out = np.zeros(tuple(s.stop - s.start for s in self.crop) + (cube.shape[-1],))
+    def _full(self, cube):
+        out = np.zeros(self.shape + (cube.shape[-1],))
         live = np.flatnonzero(np.any(cube.reshape(-1, cube.shape[-1]) != 0, axis=0))
         if live.size:
             spectrum = self.fft.rfftn(cube[..., live], s=self.size, axes=self.axes) * self.kernel
-            out[..., live] = self.fft.irfftn(spectrum, s=self.size, axes=self.axes)[self.crop]
+            full = self.fft.irfftn(spectrum, s=self.size, axes=self.axes)
+            out[..., live] = full[tuple(slice(0, s) for s in self.shape)]
         return out
+
+    def _fold(self, full):
+        """Reflect what lies on the padding about the faces into the cells (repeatedly, for wide kernels)."""
+        for a in range(self.d):
+            n, p = self.n_cells[a], self.pad[a]
+            t = np.mod(np.arange(full.shape[a]) - p, 2 * n)
+            target = np.where(t < n, t, 2 * n - 1 - t)
+            moved = np.zeros(full.shape[:a] + (n,) + full.shape[a + 1:])
+            np.add.at(np.moveaxis(moved, a, 0), target, np.moveaxis(full, a, 0))
+            full = moved
+        return full
+
+    def renormalise(self, cube):
+        """Divide each node's deposit by the share of its kernel that falls on the cells (``truncate``)."""
+        if self._share is None:
+            inside = np.zeros(self.shape + (1,))
+            inside[self.crop] = 1.0
+            # a symmetric kernel: the correlation is the convolution; sum(K) h^d = 1
+            self._share = self._full(inside)[..., 0] * self.cell_volume
+        with np.errstate(invalid="ignore", divide="ignore"):
+            scale = np.where(self._share > 1e-12, 1.0 / self._share, 0.0)
+        return cube * scale[..., None]
+
+    def __call__(self, cube):
+        if self.boundary == "truncate":
+            cube = self.renormalise(cube)
+        full = self._full(cube)
+        if self.boundary == "mirror":
+            return self._fold(full)
+        return full[self.crop]
 
 
 def _line_sources(c, pos, walls: bool):
@@ -181,7 +241,7 @@ def _line_sources(c, pos, walls: bool):
 
 
 def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, units: str = "diameter",
-           spacing: float | None = None, bounds=None, walls: bool = True) -> xr.Dataset:
+           spacing: float | None = None, bounds=None, walls: bool = True, boundary: str = "mirror") -> xr.Dataset:
     """Coarse-grained density (1) and contact stress (2) on a regular grid, per snapshot.
 
     Parameters
@@ -192,12 +252,24 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         The kernel's standard deviation w, in mean particle diameters
         (``units="diameter"``, default) or in m (``units="m"``); > 0.
     spacing
-        Cell size h (same units as ``width``); default w/2.
+        Cell size h (same units as ``width``); default w/2.  Along each axis
+        the cells are made a little smaller where needed (at most h) so that
+        the bounds are cell faces.
     bounds
         ``[(lo, hi), ...]`` per axis (m): the region of the grid; default the
-        particles' extent (centres -/+ radii) over all snapshots.  Sources
-        outside it still count (the grid is padded by the kernel's cutoff),
-        and the field is given on its cells only.
+        pack's bounds over all snapshots (the walls where walls bound it, else
+        the particles' extent: :func:`granstat.network.volume.pack_bounds`, the
+        region the stress divides by).  Sources outside it still count (the
+        grid is padded by the kernel's cutoff).
+    boundary
+        What happens to the kernel across the bounds (MercuryCG's
+        boundary-corrected kernels): ``"mirror"`` (default: the kernel's part
+        beyond a face is reflected back, as if each source had its mirror image
+        there; a uniform pack stays uniform up to a wall), ``"truncate"`` (the
+        kernel cut at the faces and renormalised to 1 for each source), or
+        ``"none"`` (cut and lost: near a face the field falls to about half).
+        With ``mirror`` and ``truncate`` the field's integral over the cells is
+        the Love-Weber sum (and the total mass) of the sources inside.
     walls
         Include the wall contacts (with their lever arm to the contact point).
 
@@ -208,33 +280,36 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         ``pressure`` (snapshot, <axes>) = trace/d, and ``density`` (kg/m^3;
         kg/m^2 in 2D) where the dataset has particle masses; coordinates the
         cell centres (m).  Attributes: kernel, width (m), spacing (m),
-        cell_volume, and ``dropped``: line samples outside the padded grid
-        (0 with the default bounds).
+        cell_volume, spacing (per axis), boundary, and ``dropped``: line
+        samples outside the padded grid (0 with the default bounds).
     """
     kernel_id = _check_kernel(kernel)
+    if boundary not in BOUNDARIES:
+        raise InputError(f"boundary must be one of {', '.join(BOUNDARIES)}, got {boundary!r}", parameter="boundary")
     axes = spatial_axes(ds)
     d = len(axes)
     w = kernel_width(ds, width, units)
-    h = w / 2.0 if spacing is None else kernel_width(ds, spacing, units)
+    h_max = w / 2.0 if spacing is None else kernel_width(ds, spacing, units)
     if bounds is None:
-        lo, hi = box_extent(ds, axes)
+        lo, hi = pack_extent(ds, axes)
     else:
         b = np.asarray(bounds, dtype=float)
         if b.shape != (d, 2) or not np.all(np.isfinite(b)):
             raise InputError(f"bounds must be {d} pairs (lo, hi) in m, one per axis {', '.join(axes)}",
                              parameter="bounds")
         lo, hi = b[:, 0], b[:, 1]
-    n_cells = np.where(hi > lo, np.ceil((hi - lo) / h - 1e-9), 0).astype(np.int64)
+    n_cells = np.where(hi > lo, np.ceil((hi - lo) / h_max - 1e-9), 0).astype(np.int64)
     if not np.isfinite(lo).all() or np.any(n_cells < 1):
         raise InputError(f"the grid has no cells: bounds {list(zip(lo.tolist(), hi.tolist()))} with spacing "
-                         f"{h:g} m", parameter="bounds")
+                         f"{h_max:g} m", parameter="bounds")
+    h = (hi - lo) / n_cells  # per axis, <= h_max: the bounds are cell faces
     if int(np.prod(n_cells)) > 50_000_000:
         raise InputError(f"the grid would have {int(np.prod(n_cells))} cells: choose a larger spacing",
                          parameter="spacing")
     from granstat.network._chain_kernels import deposit_lines
 
     kern = _discrete_kernel(kernel_id, w, h, d)
-    pad = kern.shape[0] // 2 + 1
+    pad = np.array([k // 2 + 1 for k in kern.shape], dtype=np.int64)
     shape = n_cells + 2 * pad
     origin = lo - pad * h + 0.5 * h  # the first node (a cell centre of the padded grid)
     ids = particle_ids(ds)
@@ -243,7 +318,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     has_mass = "mass" in ds.variables
     density = np.zeros((n_s, *n_cells)) if has_mass else None
     dropped = np.zeros(1, dtype=np.int64)
-    convolve = _Convolution(kern, shape, pad, n_cells)
+    convolve = _Convolution(kern, shape, pad, n_cells, boundary, float(np.prod(h)))
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the coarse-grained stress", ids=ids, axes=axes)
         pos = positions(ds, k, axes)
@@ -266,7 +341,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             deposit_lines(origin, h, shape, np.ascontiguousarray(pos[ok]), np.zeros((int(ok.sum()), d)),
                           np.ascontiguousarray(m[ok, None]), np.zeros(1), np.ones(1), mgrid, dropped)
             density[k] = convolve(mgrid.reshape(*shape, 1))[..., 0]
-    centres = {a: (a, lo[n] + (np.arange(n_cells[n]) + 0.5) * h, {"units": "m", "long_name": f"{a} (cell centre)"})
+    centres = {a: (a, lo[n] + (np.arange(n_cells[n]) + 0.5) * h[n], {"units": "m", "long_name": f"{a} (cell centre)"})
                for n, a in enumerate(axes)}
     dims = ("snapshot",) + axes
     su = stress_units(d)
@@ -280,8 +355,9 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         data["density"] = (dims, density, {"units": "kg/m^3" if d == 3 else "kg/m^2",
                                            "long_name": "coarse-grained mass density"})
     return xr.Dataset(data, coords={**centres, "row": list(axes), "column": list(axes)},
-                      attrs={"kernel": kernel, "width": w, "width_units": "m", "spacing": h,
-                             "cell_volume": h**d, "walls": int(bool(walls)), "dropped": int(dropped[0]),
+                      attrs={"kernel": kernel, "width": w, "width_units": "m", "spacing": h if d > 1 else float(h[0]),
+                             "cell_volume": float(np.prod(h)), "boundary": boundary, "bounds": np.r_[lo, hi],
+                             "walls": int(bool(walls)), "dropped": int(dropped[0]),
                              "spatial_axes": " ".join(axes)})
 
 
