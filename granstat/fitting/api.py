@@ -21,6 +21,7 @@ from granstat.fitting.sample import prepare_sample
 from granstat.fitting.report import FitReport
 from granstat.models import PAPER_MODELS, names as model_names
 from granstat.models import get as get_model
+from granstat.provenance import platform_json
 
 __all__ = ["fit", "resolve_models", "check_fit_options", "kept_contacts_text"]
 
@@ -277,6 +278,7 @@ def fit(
         method_used = method
         samples[0] = np.asarray(data, dtype=np.float64)
     attrs["method"] = method_used
+    attrs["platform"] = platform_json()  # where the fit ran (granstat.provenance)
     jobs = [(k, m) for k in (samples or binned) for m in instances]
     if progress:
         from tqdm import tqdm

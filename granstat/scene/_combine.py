@@ -31,6 +31,7 @@ import numpy as np
 import xarray as xr
 
 from granstat._version import __version__
+from granstat.provenance import platform_json
 from granstat.dataset import to_jsonable
 
 __all__ = ["combine_members", "select", "COORD_ATTRS"]
@@ -183,6 +184,7 @@ def combine_members(
         "source": source,
         "source_options": json.dumps(to_jsonable({"members": dict(member_options or {})}), sort_keys=True),
         "granstat_version": __version__,
+        "platform": platform_json(),
         "created": now,
         "history": f"{now}: combined by granstat {__version__} run of scene {scene!r} from "
         f"{len(datasets)} member dataset(s)",

@@ -21,6 +21,7 @@ import time
 from typing import Any
 
 from granstat._version import __version__
+from granstat.provenance import platform_info
 
 __all__ = ["Step", "digest", "file_digest", "atomic_path", "Store", "META_DIR"]
 
@@ -153,6 +154,7 @@ class Store:
             "params": step.params,
             "outputs": outputs,
             "granstat_version": __version__,
+            "platform": platform_info(),
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "seconds": round(seconds, 3),
         }

@@ -34,6 +34,7 @@ import xarray as xr
 
 from granstat.dataset import to_jsonable, validate
 from granstat.errors import InputError
+from granstat.provenance import platform_json
 
 __all__ = ["ForceSource"]
 
@@ -146,6 +147,7 @@ class ForceSource:
         if self.path is not None:
             options = {"path": list(self.paths) if self._several else self.path, **options}
         ds.attrs["source_options"] = json.dumps(to_jsonable(options), sort_keys=True)
+        ds.attrs["platform"] = platform_json()  # CPU, its features, numpy/numba versions (granstat.provenance)
         return validate(ds, file=self.path)
 
     def __repr__(self) -> str:
