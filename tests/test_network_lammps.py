@@ -107,3 +107,19 @@ def test_liggghts_pack_stress_from_its_own_columns():
     top = -walls.force_y.sel(wall="top").values
     np.testing.assert_allclose(up - top, weight, rtol=1e-3)
     np.testing.assert_allclose(top, ds.applied_load.values, rtol=1e-9)
+
+
+def test_lammps_contact_atom_counts_pairs_only_in_a_walled_pack():
+    """compute contact/atom does not count fix wall/gran contacts: granstat's pair_contacts equal it, per particle."""
+    folder = os.path.join(os.path.dirname(__file__), "data", "lammps", "contact_atom")
+    ds = gs.load(os.path.join(folder, "contacts.granular.dump.gz"), source="lammps", preset="lammps-granular",
+                 atoms=os.path.join(folder, "atoms.granular.dump.gz"))
+    frame = next(iter_frames(os.path.join(folder, "atoms.granular.dump.gz")))
+    lammps = dict(zip(frame.column("id").astype(np.int64).tolist(), frame.column("c_cont").astype(np.int64).tolist()))
+    co = gs.network.coordination(ds)
+    ids = co.particle_id.values.tolist()
+    expected = np.array([lammps[i] for i in ids])
+    np.testing.assert_array_equal(co.pair_contacts.values[0], expected)  # all 320 particles
+    walls = co["contacts"].values[0] - co.pair_contacts.values[0]
+    assert walls.sum() == int((ds.particle_j.values < 0).sum() + (ds.particle_i.values < 0).sum()) > 0
+    assert np.count_nonzero(co["contacts"].values[0] != expected) == np.count_nonzero(walls)  # 32 touch a wall

@@ -118,6 +118,8 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     Returns a Dataset with
 
     * ``contacts`` (snapshot, particle): z_p, contacts of each particle, walls included;
+    * ``pair_contacts`` (snapshot, particle): its particle-particle contacts only, what LAMMPS's
+      ``compute contact/atom`` counts (it does not see ``fix wall/gran`` contacts);
     * ``backbone_contacts`` (snapshot, particle): its contacts left after the rattler removal (0 for rattlers);
     * ``rattler`` (snapshot, particle): True for rattlers;
     * ``z_mean`` (snapshot): Z = (1/N_p) sum_p z_p = (2 N_pp + N_pw) / N_p over all particles;
@@ -139,6 +141,7 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     n_s = ds.granstat.n_snapshots
     n_p = ids.size
     contacts = np.zeros((n_s, n_p), dtype=np.int64)
+    pair_contacts = np.zeros((n_s, n_p), dtype=np.int64)
     backbone = np.zeros((n_s, n_p), dtype=np.int64)
     rattler = np.zeros((n_s, n_p), dtype=bool)
     z_mean = np.full(n_s, np.nan)
@@ -153,6 +156,8 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         zmins[k] = z
         criteria.append(criterion_text(z, zmin_given is None, d))
         contacts[k], backbone[k], rattler[k], keep = peel(c, z)
+        if n_p and c.pair.any():
+            pair_contacts[k] = np.bincount(np.concatenate([c.i[c.pair], c.j[c.pair]]), minlength=n_p)
         if n_p:
             z_mean[k] = contacts[k].sum() / n_p
             r_frac[k] = rattler[k].sum() / n_p
@@ -173,6 +178,9 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         {
             "contacts": (("snapshot", "particle"), contacts,
                          {"units": "1", "long_name": "contacts per particle (walls included)"}),
+            "pair_contacts": (("snapshot", "particle"), pair_contacts,
+                              {"units": "1", "long_name": "particle-particle contacts per particle (LAMMPS "
+                               "compute contact/atom)"}),
             "backbone_contacts": (("snapshot", "particle"), backbone,
                                   {"units": "1", "long_name": "contacts per particle in the backbone", **common}),
             "rattler": (("snapshot", "particle"), rattler, {"units": "1", "long_name": "rattler", **common}),
