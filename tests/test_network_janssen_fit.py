@@ -70,13 +70,19 @@ def test_lammps_fixture_never_gives_an_error_of_zero():
 
 def test_gravity_only_pack_is_fitted():
     """A pack under its own weight (top stress 0): janssen() was NaN for every such pack."""
-    ds = _lammps().granstat.snapshot(0)
+    folder = os.path.join(LAMMPS, "contact_atom")  # the pack of in.pack settled, the piston not touching it
+    ds = gs.load(os.path.join(folder, "contacts.granular.dump.gz"), source="lammps", preset="lammps-granular",
+                 atoms=os.path.join(folder, "atoms.granular.dump.gz"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        j = gs.network.janssen(ds)
+    assert float(j.piston_load[0]) == 0.0 and int(j.side_wall_contacts[0]) > 0
+    assert np.isfinite(j.janssen_K.values).all() and (j.janssen_K_stderr.values > 0).all()
+    assert np.isnan(j.saturation_length.values).all() and "not determined" in str(j.janssen_not_determined.values[0])
     rng = np.random.default_rng(1)
     h, s, e = _profile(rng, 0.0, lam=0.05, depth=np.linspace(0.002, 0.2, 25))
     r = gs.network.janssen_fit(h, s, e, unit_weight=GAMMA, hydraulic_radius=RH, top_stress=0.0)
-    assert r["success"] and np.isfinite(r["K"])
-    j = gs.network.janssen(ds, top_stress=0.0)
-    assert np.isfinite(j.janssen_K.values).all() and (j.janssen_K_stderr.values > 0).all()
+    assert r["success"] and abs(r["K"] - 0.6) < 3 * r["K_stderr"]
 
 
 def test_network_chains_cli_shows_no_overflow_and_no_nan(capsys):
