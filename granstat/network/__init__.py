@@ -2,10 +2,13 @@
 
 Every function takes a canonical contact dataset (all its snapshots) and
 returns xarray objects with units and long names; the dimension (2D or 3D) and
-the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
+the axes come from the data (:func:`spatial_axes`, :func:`axes_and_reason`: a
+monolayer is 2D) or from the attribute ``spatial_axes``.
 
 * :func:`coordination` -- contacts per particle, rattlers (iterative, ``zmin``), Z, P(z);
 * :func:`stress`, :func:`particle_stress`, :func:`principal_stresses` -- the Love-Weber stress;
+* :func:`volume_choice`, :func:`pack_bounds`, :func:`particle_volumes` -- the volume it divides by (the
+  pack's by default) and Laguerre cells;
 * :func:`fabric`, :func:`anisotropy` -- fabric tensors, anisotropies, the stress-force-fabric check;
 * :func:`strong_weak` -- Radjai's strong and weak networks;
 * :func:`orientation` -- contact and force roses (``granstat.plot.rose`` draws them);
@@ -14,7 +17,8 @@ the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
 * :func:`walls` -- what each wall carries;
 * :func:`summary` -- every per-snapshot scalar in one Dataset;
 * :func:`force_chains`, :func:`percolation` -- Peters' force chains, clusters of strong contacts;
-* :func:`fields`, :func:`depth_profile` -- coarse-grained density and stress (Gaussian or Lucy kernel);
+* :func:`fields`, :func:`depth_profile` -- coarse-grained density and stress (Gaussian or Lucy kernel,
+  mirrored or truncated at the walls);
 * :func:`wall_profile`, :func:`janssen`, :func:`janssen_fit`, :func:`wall_force_distribution` -- the walls;
 * :func:`force_correlation` -- spatial correlation of forces and particle stresses, correlation length;
 * :func:`plot_chains`, :func:`plot_stress_field`, :func:`plot_depth_profile`, :func:`plot_janssen` -- their figures.
