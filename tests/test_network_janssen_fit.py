@@ -95,7 +95,7 @@ def test_network_chains_cli_shows_no_overflow_and_no_nan(capsys):
     captured = capsys.readouterr()
     text = captured.out + captured.err
     assert "overflow" not in text and "nan" not in text
-    assert "saturation_length: not determined" in text
+    assert "saturation length and the wall coupling are not determined in snapshot(s) 0, 1, 2" in text
     assert "janssen_K " in text
 
 

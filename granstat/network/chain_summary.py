@@ -66,9 +66,11 @@ def add_chain_statistics(ds: xr.Dataset, out: xr.Dataset) -> xr.Dataset:
             values["janssen_wall_coupling"] = j.wall_coupling.values
             values["janssen_wall_coupling_stderr"] = j.wall_coupling_stderr.values
             values["saturation_length"] = j.saturation_length.values
-            why = [f"snapshot {k}: {text}" for k, text in enumerate(j.janssen_not_determined.values) if text]
-            if why:
-                skipped.append("Janssen fit: " + "; ".join(why))
+            undetermined = [str(k) for k, text in enumerate(j.janssen_not_determined.values) if text]
+            if undetermined:
+                skipped.append(f"Janssen fit: the saturation length and the wall coupling are not determined in "
+                               f"snapshot(s) {', '.join(undetermined)}: the side walls' stress profile does not "
+                               "bound lambda (gs.network.janssen(ds).janssen_not_determined says why per snapshot)")
         values["side_wall_share"] = j.side_wall_share.values
     except _Skip:
         pass
