@@ -47,6 +47,8 @@ def main(argv=None):
         "force_chains": lambda: net.force_chains(ds),
         "percolation (61 thresholds)": lambda: net.percolation(ds),
         "fields (gaussian, w = 2 d)": lambda: net.fields(ds, width=2.0),
+        "fields (gaussian, w = 2 d, boundary=none)": lambda: net.fields(ds, width=2.0, boundary="none"),
+        "fields (gaussian, w = 2 d, boundary=truncate)": lambda: net.fields(ds, width=2.0, boundary="truncate"),
         "fields (lucy, w = 2 d)": lambda: net.fields(ds, kernel="lucy", width=2.0),
         "depth_profile (gaussian, w = 1 d)": lambda: net.depth_profile(ds, width=1.0),
         "force_correlation (20,000 points)": lambda: net.force_correlation(ds),

@@ -27,7 +27,8 @@ def _cmd_network(args) -> int:
         units = {name: summary[name].attrs.get("units") for name in summary.data_vars}
         print(json.dumps({"rattler_criterion": summary.attrs["rattler_criterion"],
                           "spatial_axes": summary.attrs["spatial_axes"],
-                          "spatial_axes_reason": summary.attrs["spatial_axes_reason"], "skipped": summary.attrs["skipped"],
+                          "spatial_axes_reason": summary.attrs["spatial_axes_reason"],
+                          "skipped": summary.attrs["skipped"],
                           "units": units, "snapshots": rows}, indent=2))
     else:
         print(f"network of {args.input}: {summary.attrs['dimension']}D ({summary.attrs['spatial_axes']}), "

@@ -207,7 +207,10 @@ class _Convolution:
             t = np.mod(np.arange(full.shape[a]) - p, 2 * n)
             target = np.where(t < n, t, 2 * n - 1 - t)
             moved = np.zeros(full.shape[:a] + (n,) + full.shape[a + 1:])
-            np.add.at(np.moveaxis(moved, a, 0), target, np.moveaxis(full, a, 0))
+            into, source = np.moveaxis(moved, a, 0), np.moveaxis(full, a, 0)
+            into += source[p:p + n]  # the cells themselves
+            for index in (*range(p), *range(p + n, full.shape[a])):  # the padding, slab by slab
+                into[target[index]] += source[index]
             full = moved
         return full
 

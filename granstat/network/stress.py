@@ -91,7 +91,8 @@ def particle_stress(ds: xr.Dataset, volume: str = "sphere") -> xr.DataArray:
     ``V_p = 4/3 pi r^3`` in 3D, ``pi r^2`` in 2D (``volume="sphere"``, default)
     or the particle's radical Voronoi cell (``volume="voronoi"``: then
     ``sum_p V_p sigma^p`` divided by the pack's volume is the pack's stress;
-    needs ``granstat[voronoi]``); units Pa, or N/m in 2D; compression positive.  In a static pack ``sum_p V_p sigma^p`` is the pack's
+    needs ``granstat[voronoi]``); units Pa, or N/m in 2D; compression
+    positive.  In a static pack ``sum_p V_p sigma^p`` is the pack's
     ``sigma V`` of (1) with the walls counted (the body forces aside): the
     pair terms of the two particles add up to ``-l (x) f``.
     Particles without contacts have zero stress.

@@ -124,7 +124,8 @@ def _has_walls(ds: xr.Dataset, k: int) -> bool:
     if "particle_i" not in ds.variables:
         return False
     sl = ds.granstat.contact_slice(k)
-    return bool(np.any(np.asarray(ds["particle_i"].values[sl]) < 0) or np.any(np.asarray(ds["particle_j"].values[sl]) < 0))
+    return bool(np.any(np.asarray(ds["particle_i"].values[sl]) < 0)
+                or np.any(np.asarray(ds["particle_j"].values[sl]) < 0))
 
 
 def volume_choice(ds: xr.Dataset, volume=None, axes=None) -> tuple[np.ndarray, str, str]:
