@@ -565,7 +565,7 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     side = (walls_ds[f_name].sel(wall=list(SIDE_WALLS)).sum("wall").values if have_forces
             else np.full(n_s, np.nan))
     side_normal = walls_ds["normal_load"].sel(wall=list(SIDE_WALLS)).sum("wall").values
-    piston = -walls_ds[f_name].sel(wall="top").values if have_forces else np.full(n_s, np.nan)
+    piston = 0.0 - walls_ds[f_name].sel(wall="top").values if have_forces else np.full(n_s, np.nan)  # no -0.0
     applied = np.asarray(ds["applied_load"].values, dtype=float) if "applied_load" in ds.variables else None
     for k in range(n_s):
         m = _weights(ds, k)
