@@ -312,9 +312,9 @@ def test_janssen_fit_recovers_known_parameters(rng):
         assert np.mean(np.abs(p) < 1) > 0.55, k
     # K mu = R_h / lambda with its propagated error
     r = gs.network.janssen_fit(depth, clean, err, unit_weight=gamma, hydraulic_radius=rh)
-    np.testing.assert_allclose(r["k_mu"], rh / truth["saturation_length"], rtol=1e-6)
-    np.testing.assert_allclose(r["mu"], rh / truth["saturation_length"] / truth["K"], rtol=1e-6)
-    assert r["k_mu_stderr"] > 0 and r["chi2"] < 1e-6
+    np.testing.assert_allclose(r["wall_coupling"], rh / truth["saturation_length"], rtol=1e-6)
+    np.testing.assert_allclose(r["wall_stress_ratio"], rh / truth["saturation_length"] / truth["K"], rtol=1e-6)
+    assert r["wall_coupling_stderr"] > 0 and r["chi2"] < 1e-6
     # too few points: no fit, no crash
     r = gs.network.janssen_fit(depth[:2], clean[:2], err[:2], unit_weight=gamma, hydraulic_radius=rh)
     assert not r["success"] and np.isnan(r["K"])
@@ -376,11 +376,12 @@ def test_correlation_length_of_an_exponentially_correlated_sequence(rng):
     pts = np.stack([np.arange(n) * a, np.zeros(n)], axis=1)
     edges = np.arange(0, 30.5, 1.0) - 0.5
     edges[0] = 0.0
-    c, _ = gs.network.correlations.correlation(pts, x, edges)
-    centres = np.r_[0.25, np.arange(1, 30)]
+    c, pairs = gs.network.correlations.correlation(pts, x, edges)
     np.testing.assert_allclose(c[1:6], rho ** np.arange(1, 6), atol=0.03)
-    xi = gs.network.correlation_length(centres, c)
-    np.testing.assert_allclose(xi, -a / math.log(rho), rtol=0.12)
+    xi = gs.network.correlation_length(edges, c, pairs)
+    np.testing.assert_allclose(xi, -a / math.log(rho), rtol=0.06)
+    fit = gs.network.correlation_length(edges, c, pairs, method="exponential")
+    np.testing.assert_allclose(fit, -a / math.log(rho), rtol=0.06)
 
 
 def test_force_correlation_of_a_dataset():
@@ -422,7 +423,7 @@ def test_empty_and_wall_only_snapshots_give_zero_counts():
     prof = gs.network.depth_profile(both, width=0.5, units="m")
     assert (prof.vertical_stress.isel(snapshot=1).values == 0).all()
     j = gs.network.janssen(both, bin_width=1.0)
-    assert j.side_wall_contacts.values[1:].tolist() == [0, 0] and np.isnan(j.k_mu.values[1:]).all()
+    assert j.side_wall_contacts.values[1:].tolist() == [0, 0] and np.isnan(j.wall_coupling.values[1:]).all()
     corr = gs.network.force_correlation(both)
     assert corr.point_count.values[1:].tolist() == [0, 0] and np.isnan(corr.correlation_length.values[1:]).all()
     s = gs.network.summary(both, chains=True)

@@ -25,7 +25,12 @@ def _load(step, atoms=True):
     options = {"pair_gran_local": "pos id force delta"}
     if atoms:
         options["atoms"] = str(DATA / f"compress{step}.liggghts.gz")
-    return gs.load(str(DATA / f"pair{step}.txt.gz"), source="lammps", **options)
+    ds = gs.load(str(DATA / f"pair{step}.txt.gz"), source="lammps", **options)
+    # FCF works in 3D; granstat reads this slab one particle deep as a monolayer in x-y (its z spreads by 0.22
+    # radius), where the 2D tensor gives other chains at 2 of the 6 (step, angle): 31 for 30 at pi/6 on step 2000,
+    # 44 for 45 at pi/4 on step 4000. State FCF's axes
+    ds.attrs["spatial_axes"] = "x y z"
+    return ds
 
 
 @pytest.fixture(scope="module", params=STEPS, ids=[f"step{s}" for s in STEPS])

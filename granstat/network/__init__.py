@@ -2,10 +2,13 @@
 
 Every function takes a canonical contact dataset (all its snapshots) and
 returns xarray objects with units and long names; the dimension (2D or 3D) and
-the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
+the axes come from the data (:func:`spatial_axes`, :func:`axes_and_reason`: a
+monolayer is 2D) or from the attribute ``spatial_axes``.
 
 * :func:`coordination` -- contacts per particle, rattlers (iterative, ``zmin``), Z, P(z);
 * :func:`stress`, :func:`particle_stress`, :func:`principal_stresses` -- the Love-Weber stress;
+* :func:`volume_choice`, :func:`pack_bounds`, :func:`particle_volumes` -- the volume it divides by (the
+  pack's by default) and Laguerre cells;
 * :func:`fabric`, :func:`anisotropy` -- fabric tensors, anisotropies, the stress-force-fabric check;
 * :func:`strong_weak` -- Radjai's strong and weak networks;
 * :func:`orientation` -- contact and force roses (``granstat.plot.rose`` draws them);
@@ -14,7 +17,8 @@ the axes come from the data (:func:`~granstat.network._common.spatial_axes`).
 * :func:`walls` -- what each wall carries;
 * :func:`summary` -- every per-snapshot scalar in one Dataset;
 * :func:`force_chains`, :func:`percolation` -- Peters' force chains, clusters of strong contacts;
-* :func:`fields`, :func:`depth_profile` -- coarse-grained density and stress (Gaussian or Lucy kernel);
+* :func:`fields`, :func:`depth_profile` -- coarse-grained density and stress (Gaussian or Lucy kernel,
+  mirrored or truncated at the walls);
 * :func:`wall_profile`, :func:`janssen`, :func:`janssen_fit`, :func:`wall_force_distribution` -- the walls;
 * :func:`force_correlation` -- spatial correlation of forces and particle stresses, correlation length;
 * :func:`plot_chains`, :func:`plot_stress_field`, :func:`plot_depth_profile`, :func:`plot_janssen` -- their figures.
@@ -38,7 +42,8 @@ from granstat.network.stress import particle_stress, principal_stresses, stress
 from granstat.network.subnetworks import strong_weak
 from granstat.network.summary import SUMMARY_VARIABLES, summary
 from granstat.network.walls import walls
-from granstat.network._common import spatial_axes
+from granstat.network.volume import pack_bounds, particle_volumes, volume_choice
+from granstat.network._common import axes_and_reason, spatial_axes
 from granstat.network.chains import force_chains, percolation
 from granstat.network.correlations import correlation_length, force_correlation
 from granstat.network.fields import KERNELS, depth_profile, fields
@@ -49,10 +54,12 @@ from granstat.network._grains import takes_grains
 # grains only by default: every function of a pack takes the grains alone and says what it left out
 (coordination, rattler_mask, stress, particle_stress, fabric, anisotropy, strong_weak, orientation, mobilization,
  small_force_exponent, walls, summary, force_chains, percolation, fields, depth_profile, wall_profile, janssen,
- wall_force_distribution, force_correlation, plot_chains, plot_janssen) = map(takes_grains, (
+ wall_force_distribution, force_correlation, plot_chains, plot_janssen, pack_bounds, particle_volumes,
+ volume_choice) = map(takes_grains, (
     coordination, rattler_mask, stress, particle_stress, fabric, anisotropy, strong_weak, orientation, mobilization,
     small_force_exponent, walls, summary, force_chains, percolation, fields, depth_profile, wall_profile, janssen,
-    wall_force_distribution, force_correlation, plot_chains, plot_janssen))
+    wall_force_distribution, force_correlation, plot_chains, plot_janssen, pack_bounds, particle_volumes,
+    volume_choice))
 
 __all__ = [
     "FABRIC_KINDS",
@@ -85,6 +92,10 @@ __all__ = [
     "rattler_mask",
     "small_force_exponent",
     "spatial_axes",
+    "axes_and_reason",
+    "pack_bounds",
+    "particle_volumes",
+    "volume_choice",
     "stress",
     "strong_weak",
     "summary",

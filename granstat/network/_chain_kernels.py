@@ -82,7 +82,7 @@ def deposit_lines(lo, h, shape, start, branch, values, nodes, weights, grid, dro
     nodes ``s_q`` (in [0, 1], weights ``w_q`` summing to 1) the values
     ``values[c, :]`` times ``w_q`` are shared among the 2^d nearest grid
     nodes (linear weights; grid node n of axis a sits at ``lo[a] + n h[a]``, ``h`` the
-    spacing along each axis).
+    spacing along each axis, m).
     A point whose stencil leaves the grid is counted in ``dropped[0]`` and not
     deposited.  ``grid`` has shape (n_0, [n_1, [n_2]], n_values) flattened to
     (cells, n_values).  Point sources: ``branch`` zero and one node.
