@@ -23,6 +23,19 @@ import functools
 import json
 import os
 import platform as _platform
+from importlib import metadata
+
+try:  # numba's LLVM binding (loaded with numba); absent only where numba cannot be imported
+    import llvmlite.binding as llvm
+except ImportError:  # pragma: no cover - numba is a dependency
+    llvm = None
+try:  # the SIMD extensions NumPy found (numpy >= 2: numpy._core; before: numpy.core)
+    from numpy._core._multiarray_umath import __cpu_features__ as NUMPY_CPU_FEATURES
+except ImportError:  # pragma: no cover - numpy < 2
+    try:
+        from numpy.core._multiarray_umath import __cpu_features__ as NUMPY_CPU_FEATURES
+    except ImportError:
+        NUMPY_CPU_FEATURES = None
 
 __all__ = ["platform_info", "platform_json"]
 
@@ -39,8 +52,6 @@ def _cpu_model() -> str:
 
 
 def _version(name: str) -> str | None:
-    from importlib import metadata
-
     try:
         return metadata.version(name)
     except metadata.PackageNotFoundError:
@@ -48,9 +59,7 @@ def _version(name: str) -> str | None:
 
 
 def _llvm() -> tuple[str | None, str | None]:
-    try:
-        import llvmlite.binding as llvm
-    except ImportError:
+    if llvm is None:
         return None, None
     name = os.environ.get("NUMBA_CPU_NAME") or llvm.get_host_cpu_name()
     if os.environ.get("NUMBA_CPU_NAME"):
@@ -63,14 +72,9 @@ def _llvm() -> tuple[str | None, str | None]:
 
 
 def _numpy_simd() -> str | None:
-    try:
-        from numpy._core._multiarray_umath import __cpu_features__
-    except ImportError:
-        try:
-            from numpy.core._multiarray_umath import __cpu_features__
-        except ImportError:
-            return None
-    return " ".join(name for name, present in __cpu_features__.items() if present)
+    if NUMPY_CPU_FEATURES is None:
+        return None
+    return " ".join(name for name, present in NUMPY_CPU_FEATURES.items() if present)
 
 
 @functools.lru_cache(maxsize=1)

@@ -3,9 +3,9 @@
 import json
 
 import numpy as np
-import pytest
 
 import granstat as gs
+from granstat import provenance
 from granstat.provenance import platform_info
 
 KEYS = {"cpu", "machine", "cores", "llvm_cpu", "llvm_features", "numpy_simd", "python", "numpy", "numba",
@@ -41,16 +41,15 @@ def test_source_read_and_fit_record_the_platform(tmp_path):
     assert "platform" in report.to_xarray().attrs
 
 
-@pytest.mark.parametrize("missing", ["llvmlite.binding"])
-def test_platform_without_llvmlite(monkeypatch, missing):
-    import sys
-
-    from granstat import provenance
-
+def test_platform_without_llvmlite_or_numpy_simd(monkeypatch):
+    """Without llvmlite's binding (numba not importable) or NumPy's CPU table, the record says None there."""
+    monkeypatch.delenv("NUMBA_CPU_NAME", raising=False)  # CI's NUMBA_CPU_NAME=generic would name the CPU
     provenance._static.cache_clear()
-    monkeypatch.setitem(sys.modules, missing, None)
+    monkeypatch.setattr(provenance, "llvm", None)
+    monkeypatch.setattr(provenance, "NUMPY_CPU_FEATURES", None)
     try:
         info = provenance.platform_info()
-        assert info["llvm_cpu"] is None and info["numpy"] == np.__version__
+        assert info["llvm_cpu"] is None and info["llvm_features"] is None and info["numpy_simd"] is None
+        assert info["numpy"] == np.__version__
     finally:
         provenance._static.cache_clear()

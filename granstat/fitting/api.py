@@ -8,22 +8,25 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import check_snapshot, contact_slice, grains_only as take_grains, n_snapshots, normalized_forces
+from granstat.dataset.bodies import describe as describe_left_out
 from granstat.errors import GranstatWarning, InputError
-from granstat.fitting.bootstrap import parametric_bootstrap
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
+from granstat.fitting.report import FitReport
 from granstat.fitting.result import failed_result
 from granstat.fitting.sample import prepare_sample
-from granstat.fitting.report import FitReport
-from granstat.models import PAPER_MODELS, names as model_names
-from granstat.models import get as get_model
+from granstat.fitting.uncertainty import parametric_bootstrap
+from granstat.models import PAPER_MODELS, get as get_model, mean_one as mean_one_version, names as model_names
 from granstat.provenance import platform_json
+from granstat.stats import check_bins
 
-__all__ = ["fit", "resolve_models", "check_fit_options", "kept_contacts_text"]
+__all__ = ["fit", "fit_input", "FitInput", "FitOptions", "resolve_models", "check_fit_options", "kept_contacts_text"]
 
 
 def resolve_models(models) -> list[str]:
@@ -97,8 +100,6 @@ def check_fit_options(**options) -> dict:
     if "spacing" in options and options["spacing"] not in ("log", "linear"):
         raise InputError(f"spacing must be 'log' or 'linear', got {options['spacing']!r}", parameter="spacing")
     if "bins" in options:
-        from granstat.stats import check_bins
-
         out["bins"] = check_bins(options["bins"], options.get("spacing", "log"))
     if "zeros" in options and options["zeros"] not in ("drop", "keep", "error"):
         raise InputError(f"zeros must be 'drop', 'keep' or 'error', got {options['zeros']!r}", parameter="zeros")
@@ -119,8 +120,7 @@ def fit(
     method: str = "mle",
     snapshot: int | Sequence[int] | None = None,
     exclude_walls: bool = False,
-    exclude_rattlers: bool = False,
-    zmin: int | None = None,
+    mask=None,
     bins: int | np.ndarray = 30,
     spacing: str = "log",
     zeros: str = "drop",
@@ -141,10 +141,10 @@ def fit(
     Parameters
     ----------
     data
-        A contact dataset (every snapshot, or ``snapshot``), a 1-D array of
-        normalized forces, a P(f) dataset from
-        :func:`granstat.stats.force_distribution` (a binned fit), or a tuple
-        ``(edges, counts)`` of a published histogram (a binned fit).
+        A contact dataset (every snapshot, or ``snapshot``; the backbone's alone is
+        ``gs.network.backbone(ds, zmin)``), a 1-D array of normalized forces, a P(f)
+        dataset from :func:`granstat.stats.force_distribution` (a binned fit), or a
+        tuple ``(edges, counts)`` of a published histogram (a binned fit).
     models
         ``"all"`` (every registered model), ``"paper"`` (the paper's six), a
         comma-separated string, or a list of names / models.
@@ -155,20 +155,12 @@ def fit(
         One snapshot index or a list (default: all) of a contact dataset.
     exclude_walls
         Leave wall contacts out (forces normalized by the mean of the rest).
-    exclude_rattlers
-        Fit the backbone only: leave out every contact of a rattler (found
-        iteratively with ``zmin``, :func:`granstat.network.coordination`;
-        forces normalized by the mean of the rest).  The criterion is in the
-        report's attrs (``rattler_criterion``, also ``report.table.attrs``).
-    zmin
-        The rattler criterion (default: d + 1 for frictionless data, 2 with friction).
-    grains_only
-        A contact dataset whose ``particle_role`` names particles that are not
-        grains (a piston of spheres): fit the grains' contacts, the body's
-        contacts with grains counted as wall contacts (so ``exclude_walls``
-        leaves them out too) and the contacts inside the body dropped
-        (:func:`granstat.dataset.grains_only`), with a warning; the report's
-        attrs say ``left_out_particles``.  ``False`` fits every contact.
+    mask
+        A contact dataset's contacts to fit: one boolean per contact (along
+        ``contact``, True = kept), forces normalized by the mean of the kept ones.
+        The backbone (rattlers left out, :func:`granstat.network.backbone`) is the
+        dataset to fit for P(f) of the backbone: its ``rattler_criterion`` goes into
+        the report's attrs (also ``report.table.attrs``).
     bins, spacing
         The P(f) bins for chi2 and binned fits (as in ``force_distribution``).
     zeros
@@ -205,6 +197,17 @@ def fit(
         by <f> = 1, one free parameter fewer, searched only where the mean is finite.  A model
         without such a version gets a failed row that says so.  The table's ``mean`` column is
         each fitted law's implied mean in both modes; ``mean_one`` says which mode ran.
+    grains_only
+        A contact dataset whose ``particle_role`` names particles that are not
+        grains (a piston of spheres): fit the grains' contacts, the body's
+        contacts with grains counted as wall contacts (so ``exclude_walls``
+        leaves them out too) and the contacts inside the body dropped
+        (:func:`granstat.dataset.grains_only`), with a warning; the report's
+        attrs say ``left_out_particles``.  ``False`` fits every contact.
+
+    A fit that leaves contacts out (``exclude_walls``, ``mask``, a backbone) warns how
+    many of each snapshot's contacts it kept and why (the report's ``left_out``
+    attribute), and refuses a snapshot left with fewer contacts than its models bear.
     """
     bins = check_fit_options(method=method, bootstrap=bootstrap, min_forces=min_forces, bins=bins,
                              spacing=spacing, zeros=zeros, intervals=intervals)["bins"]
@@ -214,8 +217,6 @@ def fit(
     instances = [get_model(m) for m in items]
     refused: dict[str, str] = {}
     if mean_one:
-        from granstat.models import mean_one as mean_one_version
-
         converted = []
         for model in instances:
             try:
@@ -235,78 +236,34 @@ def fit(
             return fix.get(model.name)
         return {p: v for p, v in fix.items() if p in model.parameters}
 
-    attrs = {"method": method, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
+    given = fit_input(data, method, snapshot=snapshot, exclude_walls=exclude_walls, mask=mask, n_total=n_total,
+                      grains_only=grains_only)
+    method_used = given.method
+    attrs = {"method": method_used, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
              "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence,
-             "mean_one": bool(mean_one)}
-    samples: dict = {}
-    binned: dict = {}
-    contacts: dict = {}  # snapshot -> contacts before any was left out (the table's n_total)
-    if isinstance(data, xr.Dataset) and _is_distribution(data):
-        method_used = "binned"
-        if method != "binned":
-            warnings.warn("the data is a binned P(f): fitting with method='binned'", stacklevel=2)
-        edges, counts, total = _binned_arrays(data)
-        binned[0] = (edges, counts, total if n_total is None else n_total)
-    elif isinstance(data, xr.Dataset):
-        method_used = method
-        if grains_only:
-            from granstat.dataset.bodies import describe, grains_only as _grains_only
-
-            data, left_out = _grains_only(data)
-            if left_out is not None:
-                warnings.warn(f"fit: {describe(left_out)}", GranstatWarning, stacklevel=2)
-                attrs["left_out_particles"] = left_out["left_out_particles"]
-        n = data.granstat.n_snapshots
-        if snapshot is None:
-            indices = list(range(n))
-        elif np.isscalar(snapshot):
-            indices = [data.granstat.check_snapshot(snapshot)]
-        else:
-            indices = [data.granstat.check_snapshot(k) for k in snapshot]
-        criteria, zmins = {}, {}
-        for k in indices:
-            if exclude_rattlers:
-                samples[k], criteria[k], zmins[k] = _backbone_forces(data, k, exclude_walls, zmin, grains_only)
-            else:
-                samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
-            contacts[k] = int(data.granstat.normal_forces(k).size)
-        if exclude_walls or exclude_rattlers:
-            needed = max(len(m.free_parameters) for m in instances) + 2  # k parameters need n > k + 1 (AICc)
-            left_out = kept_contacts_text(samples, contacts, exclude_walls, zmins)
-            attrs["left_out"] = left_out
-            _refuse_small_samples(samples, contacts, max(min_forces, needed), exclude_walls, exclude_rattlers, zmins)
-            warnings.warn(left_out, GranstatWarning, stacklevel=2)
-        attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls,
-                     exclude_rattlers=bool(exclude_rattlers))
-        if exclude_rattlers:
-            texts = set(criteria.values())
-            attrs["rattler_criterion"] = texts.pop() if len(texts) == 1 else "; ".join(
-                f"snapshot {k}: {t}" for k, t in criteria.items())
-    elif exclude_rattlers:
-        raise InputError("exclude_rattlers needs a contact dataset with particle ids (rattlers are found "
-                         "from the contact network), not forces alone", parameter="exclude_rattlers")
-    elif isinstance(data, tuple) and len(data) == 2:
-        method_used = "binned"
-        edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
-        binned[0] = (edges, counts, n_total)
-    else:
-        method_used = method
-        samples[0] = np.asarray(data, dtype=np.float64)
-    attrs["method"] = method_used
+             "mean_one": bool(mean_one), **given.attrs}
+    if given.left_out_reasons:
+        needed = max(len(m.free_parameters) for m in instances) + 2  # k parameters need n > k + 1 (AICc)
+        attrs["left_out"] = kept_contacts_text(given.samples, given.contacts, given.left_out_reasons)
+        _refuse_small_samples(given, max(min_forces, needed))
+        warnings.warn(attrs["left_out"], GranstatWarning, stacklevel=2)
     attrs["platform"] = platform_json()  # where the fit ran (granstat.provenance)
-    jobs = [(k, m) for k in (samples or binned) for m in instances]
+    options = FitOptions(method=method_used, bins=bins, spacing=spacing, min_forces=min_forces,
+                         confidence=confidence, intervals=intervals, seed=seed, bootstrap=int(bootstrap),
+                         free_amplitude=free_amplitude)
+    jobs = [(k, m) for k in (given.samples or given.binned) for m in instances]
     if progress:
-        from tqdm import tqdm
+        from tqdm import tqdm  # the progress bar only when asked for
 
         jobs = tqdm(jobs, desc="fit")
     prepared = {}
     results = []
     report_data = {}
-    for k, f in samples.items():
+    for k, f in given.samples.items():
         prepared[k] = prepare_sample(f, zeros=zeros)
         sample = prepared[k][0]
-        report_data[k] = {"forces": sample, "n_zero": prepared[k][1], "n_contacts": contacts.get(k, f.size)}
-    for k, (edges, counts, total) in binned.items():
+        report_data[k] = {"forces": sample, "n_zero": prepared[k][1], "n_contacts": given.contacts.get(k, f.size)}
+    for k, (edges, counts, total) in given.binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
         if model.name in refused:
@@ -317,8 +274,8 @@ def fit(
             results.append(result)
             continue
         try:
-            result = _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces,
-                              fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude)
+            result = _fit_one(model, instances.index(model), k, prepared.get(k), given.binned.get(k),
+                              fix_for(model), options)
         except InputError as error:
             if error.parameter in ("fix", "method", "intervals", "confidence", "bootstrap", "bins", "spacing"):
                 raise
@@ -334,25 +291,102 @@ def fit(
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 
 
-def _left_out_reason(exclude_walls: bool, zmins: dict, k) -> str:
-    """What a fit left out of snapshot ``k``: "rattlers with zmin = 3", "wall contacts" or both."""
-    parts = []
-    if k in zmins:
-        parts.append(f"rattlers with zmin = {zmins[k]}")
-    if exclude_walls:
-        parts.append("wall contacts")
-    return " and ".join(parts)
+@dataclass
+class FitInput:
+    """What :func:`fit` was given, as one of its two kinds of work: samples or histograms."""
+
+    #: the method that runs: the one asked for, or ``"binned"`` for a histogram
+    method: str
+    #: snapshot -> normalized forces f (an unbinned sample)
+    samples: dict[int, np.ndarray] = field(default_factory=dict)
+    #: snapshot -> (bin edges, counts, N of E_j = N p_j)
+    binned: dict[int, tuple] = field(default_factory=dict)
+    #: what the report's attrs add about the input
+    attrs: dict = field(default_factory=dict)
+    #: snapshot -> its contacts before any was left out (a backbone's: before its rattlers left)
+    contacts: dict[int, int] = field(default_factory=dict)
+    #: snapshot -> what was left out of it ("rattlers with zmin = 3", "wall contacts"); empty: nothing
+    left_out_reasons: dict[int, str] = field(default_factory=dict)
 
 
-def kept_contacts_text(samples: dict, contacts: dict, exclude_walls: bool, zmins: dict) -> str:
-    """"kept 50 of 1850 contacts (2.7 %): rattlers with zmin = 3" for each snapshot of a fit that left
-    contacts out (the warning of :func:`fit`, the report's ``left_out`` attribute)."""
+def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, mask=None,
+              n_total: float | None = None, grains_only: bool = True) -> FitInput:
+    """:func:`fit`'s four kinds of input, told apart in one place.
+
+    A P(f) dataset (``bin`` dimension, counts or densities) and a tuple
+    ``(edges, counts)`` are binned fits; a contact dataset gives each selected
+    snapshot's normalized forces (walls left out with ``exclude_walls``, only the
+    contacts of ``mask`` with one; the grains alone with ``grains_only``, a body's
+    contacts with grains counted as wall contacts); anything else is a sample of
+    normalized forces.
+    """
+    if mask is not None and not (isinstance(data, xr.Dataset) and not _is_distribution(data)):
+        raise InputError("mask selects contacts of a contact dataset, not of forces alone or a histogram",
+                         parameter="mask")
+    if isinstance(data, xr.Dataset) and _is_distribution(data):
+        if method != "binned":
+            warnings.warn("the data is a binned P(f): fitting with method='binned'", stacklevel=3)
+        edges, counts, total = _binned_arrays(data)
+        return FitInput("binned", binned={0: (edges, counts, total if n_total is None else n_total)})
+    if isinstance(data, xr.Dataset):
+        attrs = {}
+        if grains_only:
+            given_contacts = int(data.sizes.get("contact", 0))
+            data, record = take_grains(data)
+            if mask is not None and int(data.sizes.get("contact", 0)) != given_contacts:
+                raise InputError("mask selects contacts of the dataset as given, and grains_only dropped the "
+                                 "contacts inside a body: pass grains_only=False with this mask, or a mask of "
+                                 "gs.dataset.grains_only(ds)[0]", parameter="mask")
+            if record is not None:
+                warnings.warn(f"fit: {describe_left_out(record)}", GranstatWarning, stacklevel=3)
+                attrs["left_out_particles"] = record["left_out_particles"]
+        n = n_snapshots(data)
+        if snapshot is None:
+            indices = list(range(n))
+        elif np.isscalar(snapshot):
+            indices = [check_snapshot(data, snapshot)]
+        else:
+            indices = [check_snapshot(data, k) for k in snapshot]
+        keep = _contact_mask(data, mask)
+        samples = {k: normalized_forces(data, k, exclude_walls=exclude_walls,
+                                        mask=None if keep is None else keep[contact_slice(data, k)])
+                   for k in indices}
+        backbone = "rattler_criterion" in data.attrs  # a backbone from gs.network.backbone
+        attrs.update({"source": data.attrs.get("source"), "exclude_walls": exclude_walls,
+                      "exclude_rattlers": backbone, "mask": keep is not None})
+        if backbone:
+            attrs["rattler_criterion"] = data.attrs["rattler_criterion"]
+        contacts, reasons = {}, {}
+        before = np.atleast_1d(data.attrs.get("contacts_before_backbone", [])).astype(np.int64)
+        zmins = np.atleast_1d(data.attrs.get("rattler_zmin", [])).astype(np.int64)
+        for k in indices:
+            here = int(data["contact_count"].values[k]) if "contact_count" in data.variables else samples[k].size
+            contacts[k] = int(before[k]) if backbone and before.size == n else here
+            parts = []
+            if backbone:
+                parts.append(f"rattlers with zmin = {int(zmins[k])}" if zmins.size == n else "rattlers")
+            if exclude_walls:
+                parts.append("wall contacts")
+            if keep is not None:
+                parts.append("the contacts mask= leaves out")
+            if parts:
+                reasons[k] = " and ".join(parts)
+        return FitInput(method, samples=samples, attrs=attrs, contacts=contacts, left_out_reasons=reasons)
+    if isinstance(data, tuple) and len(data) == 2:
+        edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
+        return FitInput("binned", binned={0: (edges, counts, n_total)})
+    return FitInput(method, samples={0: np.asarray(data, dtype=np.float64)})
+
+
+def kept_contacts_text(samples: dict, contacts: dict, reasons: dict) -> str:
+    """"snapshot 0: kept 50 of 1850 contacts (2.7 %): left out rattlers with zmin = 3" for each snapshot of
+    a fit that left contacts out (the warning of :func:`fit`, the report's ``left_out`` attribute)."""
     parts = []
     for k, sample in samples.items():
         total = contacts[k]
         share = 100.0 * sample.size / total if total else 0.0
         parts.append(f"snapshot {k}: kept {sample.size} of {total} contacts ({share:.3g} %): "
-                     f"left out {_left_out_reason(exclude_walls, zmins, k)}")
+                     f"left out {reasons.get(k, 'nothing')}")
     if len(parts) > 4:  # many snapshots: the extremes, not a wall of text
         sizes = [samples[k].size / max(contacts[k], 1) for k in samples]
         low, high = int(np.argmin(sizes)), int(np.argmax(sizes))
@@ -360,35 +394,53 @@ def kept_contacts_text(samples: dict, contacts: dict, exclude_walls: bool, zmins
     return "; ".join(parts)
 
 
-def _refuse_small_samples(samples, contacts, needed, exclude_walls, exclude_rattlers, zmins) -> None:
+def _refuse_small_samples(given: FitInput, needed: int) -> None:
     """Refuse a fit whose exclusions leave a snapshot fewer contacts than its models can bear: ``needed``,
     the larger of ``min_forces`` and the most free parameters of a model plus two."""
-    for k, sample in samples.items():
-        if sample.size >= needed:
+    for k, sample in given.samples.items():
+        if sample.size >= needed or k not in given.left_out_reasons:
             continue
+        reason = given.left_out_reasons[k]
         change = []
-        if exclude_rattlers:
-            change.append("a lower zmin or exclude_rattlers=False")
-        if exclude_walls:
+        if "rattlers" in reason:
+            change.append("a backbone of a lower zmin or the whole dataset")
+        if "wall contacts" in reason:
             change.append("exclude_walls=False")
+        if "mask" in reason:
+            change.append("a mask that keeps more")
         raise InputError(
-            f"snapshot {k}: leaving out {_left_out_reason(exclude_walls, zmins, k)} keeps {sample.size} of "
-            f"{contacts[k]} contacts, fewer than the {needed} its models need (min_forces, or the free parameters + 2); use "
-            f"{' or '.join(change)}", parameter="zmin" if exclude_rattlers else "exclude_walls")
+            f"snapshot {k}: leaving out {reason} keeps {sample.size} of {given.contacts[k]} contacts, fewer "
+            f"than the {needed} its models need (min_forces, or the free parameters + 2); use "
+            f"{' or '.join(change)}",
+            parameter="zmin" if "rattlers" in reason else "exclude_walls" if "wall" in reason else "mask")
 
 
-def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin, grains_only: bool = True):
-    """f = F/<F> of the backbone's contacts of snapshot ``k``, the rattler criterion's text and its zmin."""
-    from granstat.network import rattler_mask  # the network sits beside fitting, not below it
+def _contact_mask(data: xr.Dataset, mask) -> np.ndarray | None:
+    """``mask`` as one boolean per contact of ``data`` (None: every contact), or an InputError."""
+    if mask is None:
+        return None
+    if isinstance(mask, xr.DataArray) and mask.dims != ("contact",):
+        raise InputError(f"mask must lie along 'contact', got dims {mask.dims}", parameter="mask")
+    keep = np.asarray(mask)
+    if keep.dtype != bool or keep.shape != (int(data.sizes.get("contact", 0)),):
+        raise InputError(f"mask must be one boolean per contact ({int(data.sizes.get('contact', 0))}), got "
+                         f"{keep.dtype} of shape {keep.shape}", parameter="mask")
+    return keep
 
-    _, keep, z, text = rattler_mask(data, k, zmin, grains_only=grains_only)
-    if exclude_walls:
-        keep = keep & ~data.granstat.wall_mask(k)
-    forces = data.granstat.normal_forces(k)[keep]
-    if forces.size == 0 or not forces.mean() > 0:
-        raise InputError(f"snapshot {k}: no backbone contact with a force is left ({text})",
-                         parameter="exclude_rattlers")
-    return forces / forces.mean(), text, z
+
+@dataclass(frozen=True)
+class FitOptions:
+    """What every (snapshot, model) fit of one :func:`fit` call shares (its arguments, checked)."""
+
+    method: str
+    bins: int | np.ndarray
+    spacing: str
+    min_forces: int
+    confidence: float
+    intervals: str
+    seed: int | None
+    bootstrap: int
+    free_amplitude: bool
 
 
 def _error_result(model, method, error):
@@ -396,19 +448,21 @@ def _error_result(model, method, error):
     return failed_result(model, method, 0, free, dict(model.fixed), f"error: {type(error).__name__}: {error}")
 
 
-def _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces, fix, confidence,
-             intervals, seed, bootstrap, instances, free_amplitude):
-    if k in samples:
-        sample, n_zero = prepared[k]
+def _fit_one(model, model_index: int, k: int, prepared: tuple | None, binned: tuple | None, fix,
+             options: FitOptions):
+    """One model on snapshot ``k``: its checked sample ``prepared`` (sample, zeros dropped), else its
+    histogram ``binned`` (edges, counts, N)."""
+    if prepared is not None:
+        sample, n_zero = prepared
         # the sample is checked already (zeros dropped or kept as asked): fit it as it is
-        result = fit_sample(model, sample, method=method_used, bins=bins, spacing=spacing, zeros="keep",
-                            min_forces=min_forces, fix=fix, confidence=confidence,
-                            intervals=intervals, seed=0 if seed is None else seed)
+        result = fit_sample(model, sample, method=options.method, bins=options.bins, spacing=options.spacing,
+                            zeros="keep", min_forces=options.min_forces, fix=fix, confidence=options.confidence,
+                            intervals=options.intervals, seed=0 if options.seed is None else options.seed)
         result.n_zero = n_zero
-        if bootstrap and method_used == "mle":
-            rng_seed = None if seed is None else [seed, k, instances.index(model)]
-            parametric_bootstrap(model, result, int(bootstrap), seed=rng_seed, confidence=confidence)
+        if options.bootstrap and options.method == "mle":
+            rng_seed = None if options.seed is None else [options.seed, k, model_index]
+            parametric_bootstrap(model, result, options.bootstrap, seed=rng_seed, confidence=options.confidence)
         return result
-    edges, counts, total = binned[k]
-    return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=free_amplitude,
-                         confidence=confidence, intervals=intervals)
+    edges, counts, total = binned
+    return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=options.free_amplitude,
+                         confidence=options.confidence, intervals=options.intervals)

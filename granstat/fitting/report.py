@@ -23,26 +23,27 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from granstat.dataset import NETCDF_LOCK
+from granstat._output import atomic_output
+from granstat.dataset import write_netcdf
 from granstat.errors import InputError
-from granstat.fitting.criteria import CRITERIA, FORMULAS
 from granstat.fitting.report_text import report_html, report_text
-from granstat.fitting.result import FitResult
+from granstat.fitting.result import CRITERIA, FORMULAS, FitResult
 
 __all__ = ["FitReport", "CRITERIA", "STAT_COLUMNS"]
 
-STAT_COLUMNS = ("nobs", "nvarys", "loglik", "aic", "bic", "chi2", "redchi", "chi2_dof", "ks_stat", "ks_pvalue",
+STAT_COLUMNS = ("nobs", "nvarys", "loglik", "aic", "bic", "chi2", "redchi", "nfree", "ks_stat", "ks_pvalue",
                 "ad_stat", "ad_pvalue", "n_zero")
 
 _STAT_ATTRS = {
     "nobs": ("1", "number of observations n (forces, or the sum of the counts for a binned fit)"),
-    "nvarys": ("1", "number of free (varied) parameters k; lmfit's nvarys (the key was nfree before)"),
+    "nvarys": ("1", "number of free (varied) parameters k; lmfit's nvarys"),
     "loglik": ("1", "maximized log-likelihood ln L"),
     "aic": ("1", "Akaike information criterion 2k - 2 ln L (lower is better)"),
     "bic": ("1", "Bayesian information criterion k ln n - 2 ln L (lower is better)"),
-    "chi2": ("1", "Pearson chi-square of the binned estimate, sum (O - E)^2 / E, bins pooled to E >= 5"),
-    "redchi": ("1", "reduced chi-square chi2 / (pooled bins - k)"),
-    "chi2_dof": ("1", "degrees of freedom of chi2 (pooled bins minus k)"),
+    "chi2": ("1", "Pearson chi-square of the binned estimate, sum (O - E)^2 / E, bins pooled to E >= 5; "
+                  "lmfit's chisqr"),
+    "redchi": ("1", "reduced chi-square chi2 / nfree; lmfit's redchi"),
+    "nfree": ("1", "degrees of freedom of chi2, pooled bins minus k; lmfit's nfree (data points minus nvarys)"),
     "ks_stat": ("1", "Kolmogorov-Smirnov statistic"),
     "ks_pvalue": ("1", "parametric-bootstrap p-value of the KS statistic (NaN without bootstrap)"),
     "ad_stat": ("1", "Anderson-Darling statistic A^2"),
@@ -206,8 +207,6 @@ class FitReport:
         Written atomically (:func:`granstat._output.atomic_output`); ``inputs``
         (keyword) lists files the output must not replace.
         """
-        from granstat._output import atomic_output
-
         table = self.table
         if hasattr(path, "write"):  # an open text stream (sys.stdout, io.StringIO): nothing to replace
             table.to_csv(path, index=False, **kwargs)
@@ -302,12 +301,7 @@ class FitReport:
 
     def to_netcdf(self, path: str | os.PathLike, *, inputs=()) -> None:
         """Write :meth:`to_xarray` to netCDF4 (numbers, not pickled objects), atomically."""
-        from granstat._output import atomic_output
-
-        ds = self.to_xarray()
-        with atomic_output(path, inputs=inputs, parameter="path") as tmp:
-            with NETCDF_LOCK:
-                ds.to_netcdf(tmp, engine="netcdf4")
+        write_netcdf(path, self.to_xarray(), inputs=inputs)
 
     # ------------------------------------------------------------------ text
     def format(self, criterion: str = "aic") -> str:

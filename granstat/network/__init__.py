@@ -2,10 +2,12 @@
 
 Every function takes a canonical contact dataset (all its snapshots) and
 returns xarray objects with units and long names; the dimension (2D or 3D) and
-the axes come from the data (:func:`spatial_axes`, :func:`axes_and_reason`: a
-monolayer is 2D) or from the attribute ``spatial_axes``.
+the axes come from the data (:func:`~granstat.network.contacts.spatial_axes`,
+:func:`~granstat.network.contacts.axes_and_reason`: a monolayer is 2D) or from
+the attribute ``spatial_axes``.
 
 * :func:`coordination` -- contacts per particle, rattlers (iterative, ``zmin``), Z, P(z);
+* :func:`backbone` -- the contact dataset without the rattlers' contacts (``gs.fit`` of it: P(f) of the backbone);
 * :func:`stress`, :func:`particle_stress`, :func:`principal_stresses` -- the Love-Weber stress;
 * :func:`volume_choice`, :func:`pack_bounds`, :func:`particle_volumes` -- the volume it divides by (the
   pack's by default) and Laguerre cells;
@@ -21,7 +23,10 @@ monolayer is 2D) or from the attribute ``spatial_axes``.
   mirrored or truncated at the walls);
 * :func:`wall_profile`, :func:`janssen`, :func:`janssen_fit`, :func:`wall_force_distribution` -- the walls;
 * :func:`force_correlation` -- spatial correlation of forces and particle stresses, correlation length;
-* :func:`plot_chains`, :func:`plot_stress_field`, :func:`plot_depth_profile`, :func:`plot_janssen` -- their figures.
+
+Their figures are in :mod:`granstat.plot` (``gs.plot.plot_chains``, ``plot_chain_lengths``,
+``plot_stress_field``, ``plot_depth_profile``, ``plot_janssen``, ``force_network``, ``rose``): the
+network never imports the plotting layer.
 
 The sign conventions are those of LAMMPS's pair virial: compression positive.
 
@@ -33,7 +38,7 @@ its load is measured from its contacts), warns, and puts
 ``left_out_particles`` on its result (:mod:`granstat.network._grains`).
 """
 
-from granstat.network.coordination import coordination, find_rattlers, rattler_mask
+from granstat.network.coordination import backbone, coordination, find_rattlers, rattler_mask
 from granstat.network.exponent import power_law_exponent, small_force_exponent
 from granstat.network.fabric import FABRIC_KINDS, anisotropy, fabric
 from granstat.network.friction import mobilization
@@ -43,23 +48,21 @@ from granstat.network.subnetworks import strong_weak
 from granstat.network.summary import SUMMARY_VARIABLES, summary
 from granstat.network.walls import walls
 from granstat.network.volume import pack_bounds, particle_volumes, volume_choice
-from granstat.network._common import axes_and_reason, spatial_axes
+from granstat.network.contacts import axes_and_reason, spatial_axes
 from granstat.network.chains import force_chains, percolation
 from granstat.network.correlations import correlation_length, force_correlation
 from granstat.network.fields import KERNELS, depth_profile, fields
-from granstat.network.figures import plot_chains, plot_depth_profile, plot_janssen, plot_stress_field
 from granstat.network.janssen import janssen, janssen_fit, janssen_stress, wall_force_distribution, wall_profile
 from granstat.network._grains import takes_grains
 
 # grains only by default: every function of a pack takes the grains alone and says what it left out
-(coordination, rattler_mask, stress, particle_stress, fabric, anisotropy, strong_weak, orientation, mobilization,
- small_force_exponent, walls, summary, force_chains, percolation, fields, depth_profile, wall_profile, janssen,
- wall_force_distribution, force_correlation, plot_chains, plot_janssen, pack_bounds, particle_volumes,
+(backbone, coordination, rattler_mask, stress, particle_stress, fabric, anisotropy, strong_weak, orientation,
+ mobilization, small_force_exponent, walls, summary, force_chains, percolation, fields, depth_profile, wall_profile,
+ janssen, wall_force_distribution, force_correlation, pack_bounds, particle_volumes,
  volume_choice) = map(takes_grains, (
-    coordination, rattler_mask, stress, particle_stress, fabric, anisotropy, strong_weak, orientation, mobilization,
-    small_force_exponent, walls, summary, force_chains, percolation, fields, depth_profile, wall_profile, janssen,
-    wall_force_distribution, force_correlation, plot_chains, plot_janssen, pack_bounds, particle_volumes,
-    volume_choice))
+    backbone, coordination, rattler_mask, stress, particle_stress, fabric, anisotropy, strong_weak, orientation,
+    mobilization, small_force_exponent, walls, summary, force_chains, percolation, fields, depth_profile, wall_profile,
+    janssen, wall_force_distribution, force_correlation, pack_bounds, particle_volumes, volume_choice))
 
 __all__ = [
     "FABRIC_KINDS",
@@ -73,14 +76,11 @@ __all__ = [
     "janssen_fit",
     "janssen_stress",
     "percolation",
-    "plot_chains",
-    "plot_depth_profile",
-    "plot_janssen",
-    "plot_stress_field",
     "wall_force_distribution",
     "wall_profile",
     "SUMMARY_VARIABLES",
     "anisotropy",
+    "backbone",
     "coordination",
     "fabric",
     "find_rattlers",

@@ -48,9 +48,12 @@ import xarray as xr
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import (minimum_image, particle_ids, periods, positions, radii, snapshot_contacts,
-                                      spatial_axes, unit_and_length, up_axis)
+from granstat.network._chain_kernels import accumulate_particle_moments, most_compressive, percolation_sweep
+from granstat.network.contacts import (minimum_image, particle_ids, periods, positions, radii, snapshot_contacts,
+                                       spatial_axes, unit_and_length, up_axis)
+from granstat.network.stress import lever_arms
 
 __all__ = ["force_chains", "percolation", "snapshot_particle_stress", "chains_of"]
 
@@ -62,17 +65,14 @@ def snapshot_particle_stress(ds: xr.Dataset, k: int, c, axes, lever_arm: str = "
     the centre to the contact point, or ``lever_arm="overlap"``: ``(r -
     overlap/2)`` along the line of centres), for one snapshot.
     """
-    from granstat.network.stress import lever_arms
-
     r = radii(ds, k)
     if r is None:
         raise InputError("force chains need the particle radii (radius): the particle stress is per volume",
                          parameter="radius")
     d = len(axes)
     n_p = c.ids.size
-    sl = ds.granstat.contact_slice(k)
+    sl = contact_slice(ds, k)
     arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes, lever_arm)
-    from granstat.network._chain_kernels import accumulate_particle_moments
 
     flat = np.empty((n_p, d, d))
     j = np.where(c.pair, c.j, -1)
@@ -90,8 +90,6 @@ def _most_compressive(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     trigonometric formula, the eigenvector from cross products of the rows of
     sigma - sigma_1 I.  Checked against ``numpy.linalg.eigh`` in the tests.
     """
-    from granstat.network._chain_kernels import most_compressive
-
     sigma = np.ascontiguousarray(sigma, dtype=np.float64)
     s1 = np.empty(sigma.shape[0])
     v = np.empty(sigma.shape[:2])
@@ -258,7 +256,7 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
         ``lever_arm="overlap"``, ``min_stress=None`` and ``angle`` = 45, 30
         or 22.5 degrees, the chains of Force-Chain Finder's own periodic
         LIGGGHTS pack are FCF's, particle for particle
-        (``tests/test_network_fcf.py``).
+        (``tests/network/test_fcf.py``).
     angle
         Largest angle (degrees) between a contact and the most compressive
         principal directions of both its particles for the contact to link them.
@@ -296,7 +294,7 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
     d = len(axes)
     up = up_axis(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_p = ids.size
     labels = np.full((n_s, n_p), -1, dtype=np.int64)
     contact_chain = np.full(ds.sizes.get("contact", 0), -1, dtype=np.int64)
@@ -310,7 +308,7 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
         res = chains_of(c, s1, v, positions(ds, k, axes), angle=angle, s_min=thresholds[k],
                         min_length=min_length, up=up, period=periods(ds, k, axes))
         labels[k] = res["label"]
-        sl = ds.granstat.contact_slice(k)
+        sl = contact_slice(ds, k)
         contact_chain[sl] = res["contact_label"]
         results.append(res)
     n_max = max([r["n_chains"] for r in results], default=0)
@@ -377,8 +375,6 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
 
 def _largest_clusters(n_p, order, i, j, height, spread, n_thresholds_at):
     """Union-find over the contacts in ``order`` (strongest first); see :func:`percolation`."""
-    from granstat.network._chain_kernels import percolation_sweep
-
     largest = np.zeros(n_thresholds_at.size, dtype=np.int64)
     clusters = np.zeros(n_thresholds_at.size, dtype=np.int64)
     spanning = np.zeros(n_thresholds_at.size, dtype=np.bool_)
@@ -407,7 +403,7 @@ def percolation(ds: xr.Dataset, thresholds=None) -> xr.Dataset:
     axes = spatial_axes(ds)
     up = up_axis(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_p = ids.size
     largest = np.zeros((n_s, t.size), dtype=np.int64)
     count = np.zeros((n_s, t.size), dtype=np.int64)

@@ -51,9 +51,12 @@ import warnings
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots, snapshot_box
 from granstat.errors import GranstatWarning, InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
-                                      stress_units, up_axis)
+from granstat.network._chain_kernels import cdf_table, deposit_lines, line_profile
+from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
+                                       stress_units, up_axis)
+from granstat.network.volume import cross_sections, pack_bounds
 
 __all__ = ["fields", "depth_profile", "KERNELS", "kernel_width"]
 
@@ -119,11 +122,9 @@ def _discrete_kernel(kernel_id: int, w: float, h, d: int) -> np.ndarray:
 
 def pack_extent(ds, axes):
     """Per axis (lo, hi) of the pack's bounds (:func:`granstat.network.volume.pack_bounds`) over every snapshot."""
-    from granstat.network.volume import pack_bounds
-
     lo = np.full(len(axes), np.inf)
     hi = np.full(len(axes), -np.inf)
-    for k in range(ds.granstat.n_snapshots):
+    for k in range(n_snapshots(ds)):
         a, b, _ = pack_bounds(ds, k, axes)
         lo, hi = np.minimum(lo, a), np.maximum(hi, b)
     return lo, hi
@@ -133,7 +134,7 @@ def box_extent(ds, axes):
     """Per axis (lo, hi) of the particles (centre -/+ radius) over every snapshot."""
     lo = np.full(len(axes), np.inf)
     hi = np.full(len(axes), -np.inf)
-    for k in range(ds.granstat.n_snapshots):
+    for k in range(n_snapshots(ds)):
         pos = positions(ds, k, axes)
         if pos is None:
             raise InputError(f"coarse-grained fields need the particle positions ({', '.join(axes)})",
@@ -270,16 +271,14 @@ def _periodic_grid(ds, axes):
     divides its length, as along every axis).  A box that changes between
     snapshots gives None and a warning (one grid cannot span them all).
     """
-    from granstat.dataset import snapshot_box
-
-    first = snapshot_box(ds, 0) if ds.granstat.n_snapshots else None
+    first = snapshot_box(ds, 0) if n_snapshots(ds) else None
     if first is None or not first.is_periodic:
         return None
     period = first.periods(axes)
     periodic = period > 0
     if not periodic.any():
         return None
-    for k in range(1, ds.granstat.n_snapshots):
+    for k in range(1, n_snapshots(ds)):
         if not np.allclose(snapshot_box(ds, k).periods(axes), period, rtol=1e-12, atol=0.0):
             warnings.warn("fields: the periodic box changes between snapshots, so one grid cannot span it: the "
                           "grid is bounded (the kernel's images across the periodic faces are not counted); "
@@ -376,21 +375,18 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     if int(np.prod(n_cells)) > 50_000_000:
         raise InputError(f"the grid would have {int(np.prod(n_cells))} cells: choose a larger spacing",
                          parameter="spacing")
-    from granstat.network._chain_kernels import deposit_lines
 
     kern = _discrete_kernel(kernel_id, w, h, d)
     pad = np.array([k // 2 + 1 for k in kern.shape], dtype=np.int64)
     shape = n_cells + 2 * pad
     origin = lo - pad * h + 0.5 * h  # the first node (a cell centre of the padded grid)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     stress = np.zeros((n_s, *n_cells, d, d))
     has_mass = "mass" in ds.variables
     density = np.zeros((n_s, *n_cells)) if has_mass else None
     dropped = np.zeros(1, dtype=np.int64)
     convolve = _Convolution(kern, shape, pad, n_cells, boundary, float(np.prod(h)), periodic)
-    if periodic.any():
-        from granstat.dataset import snapshot_box
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the coarse-grained stress", ids=ids, axes=axes)
         pos = positions(ds, k, axes)
@@ -461,8 +457,6 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     up = up_axis(axes)
     w = kernel_width(ds, width, units)
     h = w / 4.0 if spacing is None else kernel_width(ds, spacing, units)
-    from granstat.network.volume import cross_sections
-
     a_cs = cross_sections(ds, axes, area)
     lo, hi = box_extent(ds, axes)
     n_z = int(np.ceil((hi[up] - lo[up]) / h - 1e-9)) if hi[up] > lo[up] else 0
@@ -470,7 +464,6 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
         raise InputError("the depth profile has no cells: the particles have no vertical extent",
                          parameter="spacing")
     z = lo[up] + (np.arange(n_z) + 0.5) * h
-    from granstat.network._chain_kernels import cdf_table, line_profile
 
     kw = w if kernel_id == 0 else LUCY_CUTOFF[1] * w
     cutoff = _cutoff(kernel_id, w, 1)
@@ -478,7 +471,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     pdf = np.empty(4097)
     cdf_table(kw, kernel_id, cutoff, cdf.size, cdf, pdf)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     out = np.zeros((n_s, n_z, d * d))
     dens = np.zeros((n_s, n_z, 1))
     has_mass = "mass" in ds.variables

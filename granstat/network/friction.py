@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import contact_slice, n_snapshots, wall_mask
 from granstat.errors import InputError
 
 __all__ = ["mobilization", "friction_coefficient", "wall_friction_coefficient", "contact_friction"]
@@ -82,7 +83,7 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
                    if "particle_i" in ds.variables else np.full(fn.size, mu))
     with np.errstate(invalid="ignore", divide="ignore"):
         m = np.where((fn > 0) & (per_contact > 0), ft / (per_contact * fn), np.nan)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     edges = np.linspace(0.0, 1.0, bins + 1)
     density = np.full((n_s, bins), np.nan)
     sliding = np.full(n_s, np.nan)
@@ -91,10 +92,10 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
     jedges_t = np.linspace(0.0, 4.0 * mu, 21)
     joint = np.full((n_s, 20, 20), np.nan)
     for k in range(n_s):
-        sl = ds.granstat.contact_slice(k)
+        sl = contact_slice(ds, k)
         mk = m[sl]
         if not walls and "particle_i" in ds.variables:
-            mk = mk[~ds.granstat.wall_mask(k)]
+            mk = mk[~wall_mask(ds, k)]
         mk = mk[np.isfinite(mk)]
         if mk.size == 0:
             continue
@@ -105,7 +106,7 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
         fk, tk = fn[sl], ft[sl]
         ok = np.isfinite(tk)
         if walls is False and "particle_i" in ds.variables:
-            ok &= ~ds.granstat.wall_mask(k)
+            ok &= ~wall_mask(ds, k)
         if ok.any() and fk[ok].mean() > 0:
             scale = fk[ok].mean()
             h2, _, _ = np.histogram2d(fk[ok] / scale, tk[ok] / scale, bins=[jedges_n, jedges_t])

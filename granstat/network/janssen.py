@@ -51,8 +51,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import WALL_IDS, n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import WALL_NAMES, particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
+from granstat.network.contacts import particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
 from granstat.network.fields import box_extent, kernel_width
 from granstat.network.volume import cross_sections, pack_bounds, volume_attrs, volume_choice
 from granstat.network.walls import walls
@@ -60,7 +61,6 @@ from granstat.network.walls import walls
 __all__ = ["wall_profile", "janssen_fit", "janssen", "wall_force_distribution", "janssen_stress", "G"]
 
 G = 9.81
-_WALL_IDS = {name: wid for wid, name in WALL_NAMES.items()}
 #: the walls binned by depth: left/right face the first horizontal axis, front/back y (3D)
 SIDE_WALLS = ("left", "right", "front", "back")
 
@@ -401,9 +401,9 @@ def wall_profile(ds: xr.Dataset, wall: str = "left", *, bin_width: float = 2.0, 
     walls, along the wall for bottom/top), ``tangential_stress_stderr``.  A wall
     with no contacts gives zero contacts and NaN stresses.
     """
-    if wall not in _WALL_IDS:
-        raise InputError(f"wall must be one of {', '.join(_WALL_IDS)}, got {wall!r}", parameter="wall")
-    wid = _WALL_IDS[wall]
+    if wall not in WALL_IDS:
+        raise InputError(f"wall must be one of {', '.join(WALL_IDS)}, got {wall!r}", parameter="wall")
+    wid = WALL_IDS[wall]
     axes = spatial_axes(ds)
     d = len(axes)
     up = up_axis(axes)
@@ -425,7 +425,7 @@ def wall_profile(ds: xr.Dataset, wall: str = "left", *, bin_width: float = 2.0, 
     n_bins = max(1, int(np.ceil(extent / dh - 1e-9)))
     edges = np.arange(n_bins + 1) * dh
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     count = np.zeros((n_s, n_bins), dtype=np.int64)
     sn = np.full((n_s, n_bins), np.nan)
     sn_e = np.full((n_s, n_bins), np.nan)
@@ -553,12 +553,12 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     else:
         bounding = "given"
     ends = np.concatenate([np.asarray(ds["particle_i"].values), np.asarray(ds["particle_j"].values)])
-    present = [w for w in SIDE_WALLS if np.any(ends == _WALL_IDS[w])] or list(SIDE_WALLS[:2])
+    present = [w for w in SIDE_WALLS if np.any(ends == WALL_IDS[w])] or list(SIDE_WALLS[:2])
     profiles = [wall_profile(ds, w, bin_width=bin_width, units=units) for w in present]
     # the walls' bins pooled as force over area: each wall's stress weighted by its area (dh L)
     areas = np.array([p.attrs["bin_width"] * p.attrs["wall_length"] for p in profiles])
     walls_ds = walls(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     names = FIT_NAMES
     fit = {n: np.full(n_s, np.nan) for n in names}
     reasons = [""] * n_s
@@ -665,17 +665,17 @@ def wall_force_distribution(ds: xr.Dataset, wall: str = "bottom", *, bins: int =
     of all snapshots), ``contacts`` and ``mean_force`` (snapshot, N); a wall with
     no contacts gives counts of 0 and NaN densities.
     """
-    if wall not in _WALL_IDS:
-        raise InputError(f"wall must be one of {', '.join(_WALL_IDS)}, got {wall!r}", parameter="wall")
+    if wall not in WALL_IDS:
+        raise InputError(f"wall must be one of {', '.join(WALL_IDS)}, got {wall!r}", parameter="wall")
     if isinstance(bins, bool) or int(bins) != bins or bins < 1:
         raise InputError(f"bins must be a whole number >= 1, got {bins!r}", parameter="bins")
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     forces = []
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="the wall force distribution", ids=ids, axes=axes)
-        forces.append(c.fn[c.wall == _WALL_IDS[wall]])
+        forces.append(c.fn[c.wall == WALL_IDS[wall]])
     scaled = [f / f.mean() if f.size and f.mean() > 0 else np.zeros(0) for f in forces]
     top = max([float(s.max()) for s in scaled if s.size], default=1.0)
     edges = np.linspace(0.0, top, int(bins) + 1)

@@ -34,11 +34,11 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import snapshot_box
+from granstat.dataset import contact_slice, n_snapshots, snapshot_box
 from granstat.dataset.schema import BOX_AXES
 from granstat.errors import InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
-                                      up_axis, volume_units)
+from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
+                                       up_axis, volume_units)
 
 __all__ = ["VOLUME_METHODS", "box_bounds", "pack_bounds", "volume_choice", "particle_volumes", "cross_sections"]
 
@@ -78,7 +78,7 @@ def pack_bounds(ds: xr.Dataset, k: int, axes=None, contacts=None) -> tuple[np.nd
 
     Module docstring: walls where they bound a side, the box along a
     periodic axis, else the particles' extent.  ``contacts``: the snapshot's
-    :class:`~granstat.network._common.Contacts` with vectors, if already made.
+    :class:`~granstat.network.contacts.Contacts` with vectors, if already made.
     """
     axes = spatial_axes(ds) if axes is None else tuple(axes)
     d = len(axes)
@@ -124,7 +124,7 @@ def pack_bounds(ds: xr.Dataset, k: int, axes=None, contacts=None) -> tuple[np.nd
 def _has_walls(ds: xr.Dataset, k: int) -> bool:
     if "particle_i" not in ds.variables:
         return False
-    sl = ds.granstat.contact_slice(k)
+    sl = contact_slice(ds, k)
     return bool(np.any(np.asarray(ds["particle_i"].values[sl]) < 0)
                 or np.any(np.asarray(ds["particle_j"].values[sl]) < 0))
 
@@ -137,7 +137,7 @@ def volume_choice(ds: xr.Dataset, volume=None, axes=None) -> tuple[np.ndarray, s
     Laguerre cells: the pack's bounds tiled), or a number / one per snapshot.
     """
     axes = spatial_axes(ds) if axes is None else tuple(axes)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     if isinstance(volume, str):
         if volume not in VOLUME_METHODS:
             raise InputError(f"volume must be a number, one per snapshot, or one of {', '.join(VOLUME_METHODS)}; "
@@ -205,7 +205,7 @@ def cross_sections(ds: xr.Dataset, axes=None, area=None) -> np.ndarray:
     by the same region the stress does.
     """
     axes = spatial_axes(ds) if axes is None else tuple(axes)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     if area is not None:
         try:
             value = float(area)
@@ -255,7 +255,7 @@ def particle_volumes(ds: xr.Dataset, method: str = "voronoi") -> xr.DataArray:
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     out = np.full((n_s, ids.size), np.nan)
     pyvoro = _voronoi_module() if method == "voronoi" else None
     for k in range(n_s):

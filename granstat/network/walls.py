@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import WALL_IDS
+from granstat.dataset import WALL_IDS, n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import AXES, particle_ids, snapshot_contacts, spatial_axes
+from granstat.network.contacts import AXES, particle_ids, snapshot_contacts, spatial_axes
 
 __all__ = ["walls"]
 
@@ -30,7 +30,7 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
                          parameter="particle_i")
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_w = len(WALL_ORDER)
     count = np.zeros((n_s, n_w), dtype=np.int64)
     load = np.zeros((n_s, n_w))

@@ -6,7 +6,7 @@ wide, settles it under gravity, loads it through a force-controlled piston and
 returns one snapshot per load with every contact (particle pairs and the walls:
 -1 bottom, -2 piston, -3 left, -4 right).  The options are checked by
 :mod:`granstat_dem.options`; the pack is built by :class:`granstat_dem.pack.Pack`
-(a lattice or a poured column, laid out by :mod:`granstat_dem.packing`) or
+(a lattice or a poured column, laid out by :mod:`granstat_dem.placement`) or
 :mod:`granstat_dem.initial` (a given state), run by :mod:`granstat_dem.simulation` through the load
 protocol of :mod:`granstat_dem.protocol`; physics and defaults:
 :mod:`granstat_dem._kernels`, :mod:`granstat_dem.balance` (the static
@@ -20,8 +20,12 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
+
+from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
 from granstat.sources import ForceSource
+from granstat_dem.materials import WALL_STEEL, get_material
 from granstat_dem.options import INITIAL_PROTOCOLS, memory_estimate, validate_options
 
 __all__ = ["DEMSource", "memory_estimate"]
@@ -192,8 +196,7 @@ class DEMSource(ForceSource):
 
     def pack(self):
         """The :class:`granstat_dem.pack.Pack` the options describe: a lattice, a poured column or a file's state."""
-        from granstat_dem.materials import WALL_STEEL, get_material
-        from granstat_dem.pack import Pack
+        from granstat_dem.pack import Pack  # the numba DEM loads when a pack is built, not with the source class
 
         o = self.options
         material = get_material(o["material"]).with_options(
@@ -221,14 +224,15 @@ class DEMSource(ForceSource):
             return Pack.poured(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
                                size_spread=o["size_spread"], piston_mass=o["piston_mass"], wall_material=wall,
                                piston=piston)
-        from granstat_dem.initial import pack_from_state, read_initial
+
+        from granstat_dem.initial import pack_from_state, read_initial  # the numba DEM: as above
 
         state = read_initial(initial, density=material.density)
         return pack_from_state(state, material, wall_material=wall, piston=piston, piston_mass=o["piston_mass"])
 
     def simulation(self):
         """The configured :class:`granstat_dem.simulation.Simulation` (before any step)."""
-        from granstat_dem.simulation import Simulation
+        from granstat_dem.simulation import Simulation  # the numba DEM: as above
 
         o = self.options
         sim = Simulation(
@@ -250,7 +254,7 @@ class DEMSource(ForceSource):
         return sim
 
     def _read(self):
-        from granstat_dem.protocol import SimulationInterrupted
+        from granstat_dem.protocol import SimulationInterrupted  # the numba DEM: as above
 
         sim = self.simulation()
         interrupted = False
@@ -308,10 +312,6 @@ class DEMSource(ForceSource):
                    {**sim.get_state(), "load_index": index})
 
     def _dataset(self, sim, snapshots, positions, interrupted):
-        import numpy as np
-
-        from granstat.dataset import from_snapshots
-
         positions = np.stack(positions)
         pack = sim.pack
         particles = {

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Regenerate the LAMMPS pack with a piston of particles (tests/test_lammps_piston.py) with the real engine.
+# Regenerate the LAMMPS pack with a piston of particles (tests/plugins/lammps/test_piston.py) with the real engine.
 # Needs `lmp` (Debian: apt-get install lammps; made with LAMMPS 29 Sep 2021 - Update 2) and granstat
 # installed (the lattice comes from benchmarks/dem_lammps_scene.py: 300 spheres, 15.5 d wide, 21 rows,
 # seed 1; its piston: a rigid row of 15 spheres, atom type 2).
