@@ -42,9 +42,10 @@ INSIDE_FUNCTIONS = {
     ("granstat_yade.live", "granstat_yade.contacts"): "from_collected",
 }
 #: Third-party modules that may be imported inside a function: optional (dask, distributed, tqdm,
-#: the zstd codecs, vtk for YADE's VTK files) or heavy to import (matplotlib and its cycler, scipy's
-#: submodules), loaded when used.
-LAZY_DEPENDENCIES = ("dask", "distributed", "tqdm", "pyzstd", "zstandard", "vtk", "matplotlib", "cycler", "scipy")
+#: the zstd codecs, vtk for YADE's VTK files, pyvoro for the Laguerre cells of granstat[voronoi]) or heavy
+#: to import (matplotlib and its cycler, scipy's submodules), loaded when used.
+LAZY_DEPENDENCIES = ("dask", "distributed", "tqdm", "pyzstd", "zstandard", "vtk", "pyvoro", "matplotlib", "cycler",
+                     "scipy")
 
 
 def _modules() -> dict[str, pathlib.Path]:

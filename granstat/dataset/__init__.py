@@ -11,14 +11,20 @@ the CF-1.10 *contiguous ragged array* layout (CF conventions, section 9.3.3):
 * ``snapshot_index(contact)`` (attribute ``instance_dimension = "snapshot"``)
   is the redundant inverse map (section 9.3.4) that makes ``groupby`` easy.
 
-Wall ids are negative, named by their outward normals: -1 bottom, -2 top (piston), -3 left,
--4 right, -5 any other boundary, -6 front and -7 back (the -y and +y walls of a 3D box).
+Wall ids are negative: -1 bottom, -2 top (piston), -3 left, -4 right,
+-5 any other boundary, -6 front, -7 back (3D walls normal to y).  The box of
+each snapshot (bounds and periodic axes, where the source knows it) is
+``box_lower``, ``box_upper``, ``box_periodic`` (snapshot, axis);
+:func:`snapshot_box` returns it with its minimum image.
 
 One job per module:
 
 * :mod:`granstat.dataset.schema`: the variables, their units and long names,
   the wall ids, :func:`snapshot_offsets`;
 * :mod:`granstat.dataset.building`: :func:`from_snapshots`, :func:`to_jsonable`;
+* :mod:`granstat.dataset.box`: :class:`Box`, :func:`snapshot_box`, :func:`minimum_image`;
+* :mod:`granstat.dataset.bodies`: :func:`grains_only` (the pack without its
+  pistons and rigid bodies made of particles, ``particle_role``);
 * :mod:`granstat.dataset.validation`: :func:`validate` and its value rules;
 * :mod:`granstat.dataset.netcdf`: :func:`save` (netCDF4, atomic: a temporary
   file in the same folder, then a rename), :func:`load_dataset` (eager, as
@@ -34,6 +40,10 @@ Every public name is importable from :mod:`granstat.dataset` itself.
 """
 
 from granstat.dataset.schema import (
+    BOX_AXES,
+    BOX_VARIABLES,
+    PARTICLE_ROLES,
+    WALL_NAMES,
     CONTACT_VARIABLES,
     CONTACT_VECTORS,
     PARTICLE_VARIABLES,
@@ -44,6 +54,8 @@ from granstat.dataset.schema import (
     snapshot_offsets,
 )
 from granstat.dataset.validation import validate
+from granstat.dataset.box import Box, minimum_image, snapshot_box
+from granstat.dataset.bodies import grains_only
 from granstat.dataset.building import from_snapshots, to_jsonable
 from granstat.dataset.netcdf import NETCDF_LOCK, load_dataset, open_dataset, save, write_netcdf
 from granstat.dataset.snapshots import (
@@ -59,6 +71,14 @@ from granstat.dataset.snapshots import (
 
 __all__ = [
     "WALL_IDS",
+    "WALL_NAMES",
+    "BOX_AXES",
+    "BOX_VARIABLES",
+    "PARTICLE_ROLES",
+    "Box",
+    "snapshot_box",
+    "minimum_image",
+    "grains_only",
     "CONTACT_VARIABLES",
     "CONTACT_VECTORS",
     "SNAPSHOT_VARIABLES",

@@ -10,13 +10,17 @@ live in one place:
   particles without contacts are known), else the positive ids that occur in
   any contact;
 * the axes are the global attribute ``spatial_axes`` (``"x z"`` for the DEM),
-  else those along which a branch vector or a particle position varies (2D
-  LAMMPS packs lie in x-y); at least two are kept (x, y, z order);
+  else those along which the pack extends by more than a mean radius (2D
+  LAMMPS packs lie in x-y; a monolayer whose z varies a little is 2D); at
+  least two are kept (x, y, z order): :func:`axes_and_reason`;
 * the branch vector ``l`` (centre of i to centre of j, or to the contact point
   for a wall) is ``branch_x/y/z``, else made from the particle positions and,
   for walls, the contact points (or the wall's normal and the radius); the force
   ``f`` on particle i is ``force_x/y/z``, else ``-F_n l/|l|`` where no
-  tangential force is known or it is zero (frictionless data).
+  tangential force is known or it is zero (frictionless data);
+* every difference of positions (branch vectors from positions, wall lever arms
+  from contact points) takes the minimum image across the box's periodic axes
+  (:func:`granstat.dataset.snapshot_box`).
 """
 
 from __future__ import annotations
@@ -26,42 +30,104 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import WALL_IDS, check_snapshot, contact_slice
+from granstat.dataset import WALL_NAMES, check_snapshot, contact_slice, minimum_image, snapshot_box
 from granstat.errors import InputError
 
 AXES = ("x", "y", "z")
-#: wall id -> name, the inverse of granstat.dataset.WALL_IDS (docs/dataset.md)
-WALL_NAMES = {wall_id: name for name, wall_id in WALL_IDS.items()}
 
 
-def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
-    """The axes the pack lives in: ``("x", "z")`` (DEM), ``("x", "y")`` (2D LAMMPS), ``("x", "y", "z")``."""
+def periods(ds: xr.Dataset, k: int, axes) -> np.ndarray:
+    """(d,) periods (m) of snapshot ``k`` along ``axes``: the box length along a periodic axis, else 0.
+
+    Zeros where the dataset has no box: :func:`granstat.dataset.minimum_image` is then the identity.
+    """
+    box = snapshot_box(ds, k)
+    return np.zeros(len(axes)) if box is None else box.periods(axes)
+
+
+#: an axis along which the particle centres spread less than this many mean radii is flat: the pack is one
+#: particle deep along it (two layers of touching spheres differ by at least 0.71 diameters, 1.4 radii)
+MONOLAYER_SPREAD = 1.0
+
+
+def _given_axes(ds: xr.Dataset):
     given = ds.attrs.get("spatial_axes")
+    if given is None:
+        return None
+    axes = tuple(str(given).replace(",", " ").split())
+    if len(axes) not in (2, 3) or any(a not in AXES for a in axes) or len(set(axes)) != len(axes):
+        raise InputError(f"attribute spatial_axes must name 2 or 3 of x, y, z, got {given!r}",
+                         parameter="spatial_axes")
+    return tuple(a for a in AXES if a in axes)
+
+
+def _spread(ds: xr.Dataset, a: str) -> tuple[float, str]:
+    """(spread in m, what it is of) along axis ``a``: of the particle centres, else of the branch vectors."""
+    if a in ds.variables:
+        values = np.asarray(ds[a].values, dtype=np.float64)
+        finite = values[np.isfinite(values)]
+        if finite.size:
+            return float(np.ptp(finite)), "centres"
+    name = f"branch_{a}"
+    if name in ds.variables:
+        values = np.abs(np.nan_to_num(np.asarray(ds[name].values, dtype=np.float64)))
+        if values.size:
+            return float(values.max()), "branch vectors"
+    return 0.0, "nothing"
+
+
+def axes_and_reason(ds: xr.Dataset) -> tuple[tuple[str, ...], str]:
+    """The axes the pack lives in and why (the text results carry as ``spatial_axes_reason``).
+
+    In order: the attribute ``spatial_axes`` (the user's or the source's: the
+    DEM's ``"x z"``); else every axis along which the pack extends, an axis
+    being flat where the centres (else the branch vectors) spread by less than
+    ``MONOLAYER_SPREAD`` mean radii (a monolayer, or a pack one particle deep,
+    whose z varies a little is 2D) or not at all; the attribute ``dimension = 2``
+    (LAMMPS ``dimension 2``, where a source knows it) drops the flattest of
+    three.  At least two axes are kept (x, y, z order).
+    """
+    given = _given_axes(ds)
     if given is not None:
-        axes = tuple(str(given).replace(",", " ").split())
-        if not axes or len(axes) > 3 or any(a not in AXES for a in axes) or len(set(axes)) != len(axes):
-            raise InputError(f"attribute spatial_axes must name 2 or 3 of x, y, z, got {given!r}",
-                             parameter="spatial_axes")
-        return tuple(a for a in AXES if a in axes)
-    varying = []
+        return given, "given (attribute spatial_axes)"
+    r = None
+    if "radius" in ds.variables:
+        values = np.asarray(ds["radius"].values, dtype=np.float64)
+        values = values[np.isfinite(values) & (values > 0)]
+        r = float(values.mean()) if values.size else None
+    spreads = {a: _spread(ds, a) for a in AXES}
+    limit = MONOLAYER_SPREAD * r if r is not None else 0.0
+    varying = [a for a in AXES if spreads[a][0] > limit]
+    notes = []
     for a in AXES:
-        moves = False
-        name = f"branch_{a}"
-        if name in ds.variables:
-            values = np.asarray(ds[name].values)
-            moves = bool(np.any(np.nan_to_num(values) != 0.0))
-        if not moves and a in ds.variables:
-            values = np.asarray(ds[a].values, dtype=np.float64)
-            finite = values[np.isfinite(values)]
-            moves = bool(finite.size and np.ptp(finite) > 0)
-        if moves:
-            varying.append(a)
-    for a in AXES:  # a line of particles (or nothing known): still a plane
+        spread, what = spreads[a]
+        if a not in varying and what != "nothing" and spread > 0:
+            notes.append(f"{a} is flat: its {what} spread by {spread:.3g} m, less than "
+                         f"{MONOLAYER_SPREAD:g} mean radius ({limit:.3g} m), so the pack is one particle deep")
+    dimension = ds.attrs.get("dimension")
+    if len(varying) == 3 and dimension is not None and str(dimension).strip() == "2":
+        flattest = min(varying, key=lambda a: spreads[a][0])
+        varying.remove(flattest)
+        notes.append(f"{flattest} dropped: the source says dimension 2")
+    for a in sorted(AXES, key=lambda a: -spreads[a][0]):  # a line of particles (or nothing known): still a plane
         if len(varying) >= 2:
             break
         if a not in varying:
             varying.append(a)
-    return tuple(a for a in AXES if a in varying)
+    axes = tuple(a for a in AXES if a in varying)
+    reason = "; ".join(notes) if notes else (
+        "every axis along which the pack extends" if any(s[1] != "nothing" for s in spreads.values())
+        else "no positions or branch vectors: x y assumed")
+    return axes, reason
+
+
+def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
+    """The axes the pack lives in: ``("x", "z")`` (DEM), ``("x", "y")`` (2D LAMMPS, monolayers), ``("x", "y", "z")``.
+
+    A user states them with ``ds.attrs["spatial_axes"] = "x y"``; else they are
+    detected (:func:`axes_and_reason`, whose text every result carries).
+    """
+    return axes_and_reason(ds)[0]
 
 
 def dimension_known(ds: xr.Dataset) -> bool:
@@ -247,13 +313,14 @@ def _branch(ds, k, sl, c: Contacts, what) -> np.ndarray:
     pi = np.asarray(ds["particle_i"].values[sl], dtype=np.int64)
     pair = missing & (c.wall == 0)
     sign = np.where(pi < 0, -1.0, 1.0)  # dataset orientation: from particle_i
-    branch[pair] = (pos[c.j[pair]] - pos[c.i[pair]]) * sign[pair, None]
+    period = periods(ds, k, c.axes)
+    branch[pair] = minimum_image(pos[c.j[pair]] - pos[c.i[pair]], period) * sign[pair, None]
     walls = missing & (c.wall != 0)
     if walls.any():
         point = _components(ds, "contact", sl, c.axes)
         lever = np.full((int(walls.sum()), c.d), np.nan)
         if point is not None:
-            lever = point[walls] - pos[c.i[walls]]
+            lever = minimum_image(point[walls] - pos[c.i[walls]], period)
         bad = ~np.all(np.isfinite(lever), axis=1)
         if bad.any():
             r = radii(ds, k)
@@ -270,14 +337,17 @@ def _branch(ds, k, sl, c: Contacts, what) -> np.ndarray:
             normal[wid == -2, up] = 1.0
             normal[wid == -3, 0] = -1.0
             normal[wid == -4, 0] = 1.0
-            depth = "y" in c.axes and c.axes.index("y") != up  # a 3D box has a front (-y) and a back (+y)
-            if depth:
+            if "y" in c.axes and c.axes.index("y") != up:  # front (y low) and back (y high): 3D walls normal to y
                 normal[wid == -6, c.axes.index("y")] = -1.0
                 normal[wid == -7, c.axes.index("y")] = 1.0
-            unknown = bad & ((wid == -5) | ((wid <= -6) & (not depth)))
+            unknown_wall = bad & ~np.any(normal != 0, axis=1) & (wid != -5)
+            if unknown_wall.any():
+                raise InputError(f"{what}: {int(unknown_wall.sum())} wall contact(s) (wall "
+                                 f"{int(wid[unknown_wall][0])}) have no branch vector or contact point and their "
+                                 "wall is not normal to an axis of the pack", parameter="branch_x")
+            unknown = bad & (wid == -5)
             if unknown.any():
-                raise InputError(f"{what}: {int(unknown.sum())} contact(s) with wall -5 ('other', or a front or back "
-                                 "wall of a pack without that axis) have no branch "
+                raise InputError(f"{what}: {int(unknown.sum())} contact(s) with wall -5 ('other') have no branch "
                                  "vector or contact point, so their lever arm is unknown", parameter="branch_x")
             arm = (r[c.i[walls]] - 0.5 * overlap)[:, None] * normal
             lever[bad] = arm[bad]

@@ -46,17 +46,19 @@ friction (the Janssen effect), each smoothed by Phi.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import n_snapshots
-from granstat.errors import InputError
+from granstat.dataset import n_snapshots, snapshot_box
+from granstat.errors import GranstatWarning, InputError
 from granstat.network._chain_kernels import cdf_table, deposit_lines, line_profile
 from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
-                                      stress_units, up_axis)
+                                       stress_units, up_axis)
+from granstat.network.volume import cross_sections, pack_bounds
 
-__all__ = ["fields", "depth_profile", "KERNELS", "kernel_width", "cross_section"]
+__all__ = ["fields", "depth_profile", "KERNELS", "kernel_width"]
 
 KERNELS = ("gaussian", "lucy")
 #: Lucy's cutoff over its standard deviation per axis, by dimension
@@ -100,19 +102,32 @@ def _cutoff(kernel_id: int, w: float, d: int) -> float:
     return GAUSS_CUTOFF * w if kernel_id == 0 else LUCY_CUTOFF[d] * w
 
 
-def _discrete_kernel(kernel_id: int, w: float, h: float, d: int) -> np.ndarray:
-    """The kernel sampled at the grid offsets within its cutoff, normalised to sum(K) h^d = 1."""
+def _discrete_kernel(kernel_id: int, w: float, h, d: int) -> np.ndarray:
+    """The kernel sampled at the grid offsets within its cutoff, normalised to sum(K) prod(h) = 1.
+
+    ``h``: the spacing, one per axis (or one for all).
+    """
+    h = np.broadcast_to(np.asarray(h, dtype=float), (d,))
     c = _cutoff(kernel_id, w, d)
-    m = int(math.ceil(c / h))
-    offsets = np.arange(-m, m + 1) * h
-    grids = np.meshgrid(*([offsets] * d), indexing="ij")
+    offsets = [np.arange(-int(math.ceil(c / ha)), int(math.ceil(c / ha)) + 1) * ha for ha in h]
+    grids = np.meshgrid(*offsets, indexing="ij")
     r = np.sqrt(sum(g * g for g in grids))
     if kernel_id == 0:
         k = np.where(r < c, np.exp(-0.5 * (r / w) ** 2), 0.0)
     else:
         t = r / c
         k = np.where(t < 1.0, (1 + 3 * t) * (1 - t) ** 3, 0.0)
-    return k / (k.sum() * h**d)
+    return k / (k.sum() * float(np.prod(h)))
+
+
+def pack_extent(ds, axes):
+    """Per axis (lo, hi) of the pack's bounds (:func:`granstat.network.volume.pack_bounds`) over every snapshot."""
+    lo = np.full(len(axes), np.inf)
+    hi = np.full(len(axes), -np.inf)
+    for k in range(n_snapshots(ds)):
+        a, b, _ = pack_bounds(ds, k, axes)
+        lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+    return lo, hi
 
 
 def box_extent(ds, axes):
@@ -138,39 +153,140 @@ def _gauss_legendre(n):
     return 0.5 * (x + 1.0), 0.5 * w
 
 
-class _Convolution:
-    """Convolution of (padded grid..., values) arrays with one kernel, its FFT made once.
+BOUNDARIES = ("mirror", "truncate", "none")
 
-    The grid is padded by more than the kernel's half-width, so a circular
-    convolution of the grid's own size (``scipy.fft.next_fast_len``) is the
-    linear one on the unpadded cells ``pad .. pad + n_cells``, which are kept:
-    the wrap-around only reaches the padding.
+
+class _Convolution:
+    """Convolution of (grid..., values) arrays with one kernel, its FFT made once.
+
+    Along a bounded axis the grid is padded by more than the kernel's
+    half-width, so a circular convolution of the grid's own size
+    (``scipy.fft.next_fast_len``) is the linear one on the padded cells: the
+    wrap-around only reaches the padding.  What falls on the padding is then
+    handled by the boundary rule: ``"mirror"`` reflects it about the grid's
+    faces into the cells (MercuryCG's mirrored kernel: each source gains its
+    images across the faces), ``"none"`` drops it (the field's integral then
+    falls short near the faces).  ``"truncate"`` divides each node's deposit by
+    the share of its kernel that lies on the cells before convolving (the
+    truncated kernel renormalised to 1).  Both keep the integral.
+
+    Along a periodic axis (``periodic``) the input comes folded to the box's
+    ``n`` cells (:func:`_fold_periodic`) and the convolution is circular with
+    period ``n``: the kernel's images across the periodic faces count, and no
+    boundary rule applies there.
     """
 
-    def __init__(self, kern, shape, pad, n_cells):
+    def __init__(self, kern, shape, pad, n_cells, boundary="mirror", cell_volume=1.0, periodic=None):
         from scipy import fft
 
-        half = kern.shape[0] // 2
-        if pad < half:
+        halves = [k // 2 for k in kern.shape]
+        if np.any(np.asarray(pad) < np.asarray(halves)):
             raise ValueError("the padding must exceed the kernel's half-width")
         self.fft = fft
         self.d = kern.ndim
-        self.size = [fft.next_fast_len(int(s), real=True) for s in shape]
+        self.periodic = (np.zeros(self.d, dtype=bool) if periodic is None
+                         else np.asarray(periodic, dtype=bool).reshape(self.d))
+        self.n_cells = [int(n) for n in n_cells]
+        # the working grid: a periodic axis folded to its n cells, a bounded one padded
+        self.shape = tuple(n if p else int(s) for s, n, p in zip(shape, self.n_cells, self.periodic))
+        self.size = [n if p else fft.next_fast_len(s, real=True)
+                     for s, n, p in zip(self.shape, self.n_cells, self.periodic)]
         self.axes = tuple(range(self.d))
         wrapped = np.zeros(self.size)
-        offsets = np.arange(-half, half + 1)
-        index = np.ix_(*[offsets % n for n in self.size])
-        wrapped[index] = kern  # the kernel's centre at index 0
+        index = np.ix_(*[np.arange(-half, half + 1) % n for half, n in zip(halves, self.size)])
+        np.add.at(wrapped, index, kern)  # the kernel's centre at index 0 (its images summed on a short period)
         self.kernel = fft.rfftn(wrapped, axes=self.axes)[..., None]
-        self.crop = tuple(slice(pad, pad + n) for n in n_cells)
+        self.pad = [0 if p else int(q) for q, p in zip(np.broadcast_to(np.asarray(pad), (self.d,)), self.periodic)]
+        self.boundary = boundary
+        self.crop = tuple(slice(p, p + n) for p, n in zip(self.pad, self.n_cells))
+        self._share = None
+        self.cell_volume = float(cell_volume)
 
-    def __call__(self, cube):
-        out = np.zeros(tuple(s.stop - s.start for s in self.crop) + (cube.shape[-1],))
+    def _full(self, cube):
+        out = np.zeros(self.shape + (cube.shape[-1],))
         live = np.flatnonzero(np.any(cube.reshape(-1, cube.shape[-1]) != 0, axis=0))
         if live.size:
             spectrum = self.fft.rfftn(cube[..., live], s=self.size, axes=self.axes) * self.kernel
-            out[..., live] = self.fft.irfftn(spectrum, s=self.size, axes=self.axes)[self.crop]
+            full = self.fft.irfftn(spectrum, s=self.size, axes=self.axes)
+            out[..., live] = full[tuple(slice(0, s) for s in self.shape)]
         return out
+
+    def _fold(self, full):
+        """Reflect what lies on the padding about the bounded faces into the cells (repeatedly, for wide kernels)."""
+        for a in range(self.d):
+            if self.periodic[a]:  # already the box's cells
+                continue
+            n, p = self.n_cells[a], self.pad[a]
+            t = np.mod(np.arange(full.shape[a]) - p, 2 * n)
+            target = np.where(t < n, t, 2 * n - 1 - t)
+            moved = np.zeros(full.shape[:a] + (n,) + full.shape[a + 1:])
+            into, source = np.moveaxis(moved, a, 0), np.moveaxis(full, a, 0)
+            into += source[p:p + n]  # the cells themselves
+            for index in (*range(p), *range(p + n, full.shape[a])):  # the padding, slab by slab
+                into[target[index]] += source[index]
+            full = moved
+        return full
+
+    def renormalise(self, cube):
+        """Divide each node's deposit by the share of its kernel that falls on the cells (``truncate``)."""
+        if self._share is None:
+            inside = np.zeros(self.shape + (1,))
+            inside[self.crop] = 1.0
+            # a symmetric kernel: the correlation is the convolution; sum(K) h^d = 1
+            self._share = self._full(inside)[..., 0] * self.cell_volume
+        with np.errstate(invalid="ignore", divide="ignore"):
+            scale = np.where(self._share > 1e-12, 1.0 / self._share, 0.0)
+        return cube * scale[..., None]
+
+    def __call__(self, cube):
+        if self.boundary == "truncate":
+            cube = self.renormalise(cube)
+        full = self._full(cube)
+        if self.boundary == "mirror":
+            return self._fold(full)
+        return full[self.crop]
+
+
+def _fold_periodic(cube: np.ndarray, periodic, pad, n_cells) -> np.ndarray:
+    """The padded grid (cells..., values) with its cells along each periodic axis summed modulo the period.
+
+    Cell ``pad[a] + m`` of a periodic axis of ``n`` cells is the box's cell ``m mod n``:
+    what the line sources deposited past a periodic face comes back on the other side.
+    """
+    for a, p in enumerate(periodic):
+        if not p:
+            continue
+        n = int(n_cells[a])
+        index = (np.arange(cube.shape[a]) - int(pad[a])) % n
+        folded = np.zeros(cube.shape[:a] + (n,) + cube.shape[a + 1:])
+        np.add.at(folded, (slice(None),) * a + (index,), cube)
+        cube = folded
+    return cube
+
+
+def _periodic_grid(ds, axes):
+    """(periodic (d,) bool, lo, hi) of the box along its periodic axes, or None without one.
+
+    The grid spans the box along a periodic axis (the spacing along it then
+    divides its length, as along every axis).  A box that changes between
+    snapshots gives None and a warning (one grid cannot span them all).
+    """
+    first = snapshot_box(ds, 0) if n_snapshots(ds) else None
+    if first is None or not first.is_periodic:
+        return None
+    period = first.periods(axes)
+    periodic = period > 0
+    if not periodic.any():
+        return None
+    for k in range(1, n_snapshots(ds)):
+        if not np.allclose(snapshot_box(ds, k).periods(axes), period, rtol=1e-12, atol=0.0):
+            warnings.warn("fields: the periodic box changes between snapshots, so one grid cannot span it: the "
+                          "grid is bounded (the kernel's images across the periodic faces are not counted); "
+                          "coarse-grain one snapshot at a time (ds.granstat.snapshot(k)) for "
+                          "the periodic kernel", GranstatWarning, stacklevel=3)
+            return None
+    rows = [("x", "y", "z").index(a) for a in axes]
+    return periodic, first.lower[rows], first.upper[rows]
 
 
 def _line_sources(c, pos, walls: bool):
@@ -183,7 +299,7 @@ def _line_sources(c, pos, walls: bool):
 
 
 def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, units: str = "diameter",
-           spacing: float | None = None, bounds=None, walls: bool = True) -> xr.Dataset:
+           spacing: float | None = None, bounds=None, walls: bool = True, boundary: str = "mirror") -> xr.Dataset:
     """Coarse-grained density (1) and contact stress (2) on a regular grid, per snapshot.
 
     Parameters
@@ -194,12 +310,28 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         The kernel's standard deviation w, in mean particle diameters
         (``units="diameter"``, default) or in m (``units="m"``); > 0.
     spacing
-        Cell size h (same units as ``width``); default w/2.
+        Cell size h (same units as ``width``); default w/2.  Along each axis
+        the cells are made a little smaller where needed (at most h) so that
+        the bounds are cell faces (along a periodic axis: the spacing divides
+        the box's length).
     bounds
         ``[(lo, hi), ...]`` per axis (m): the region of the grid; default the
-        particles' extent (centres -/+ radii) over all snapshots.  Sources
-        outside it still count (the grid is padded by the kernel's cutoff),
-        and the field is given on its cells only.
+        pack's bounds over all snapshots (the walls where walls bound it, else
+        the particles' extent: :func:`granstat.network.volume.pack_bounds`, the
+        region the stress divides by), and the box along its periodic axes:
+        there the kernel is periodic (a source's images across the faces
+        count).  Sources outside the bounds still count (the grid is padded by
+        the kernel's cutoff).  Given bounds make every axis bounded.
+    boundary
+        What happens to the kernel across the bounded faces (MercuryCG's
+        boundary-corrected kernels; a periodic axis has no faces): ``"mirror"``
+        (default: the kernel's part beyond a face is reflected back, as if each
+        source had its mirror image there; a uniform pack stays uniform up to
+        a wall), ``"truncate"`` (the kernel cut at the faces and renormalised
+        to 1 for each source), or ``"none"`` (cut and lost: near a face the
+        field falls to about half).  With ``mirror`` and ``truncate`` the
+        field's integral over the cells is the Love-Weber sum (and the total
+        mass) of the sources inside.
     walls
         Include the wall contacts (with their lever arm to the contact point).
 
@@ -209,33 +341,43 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         ``stress`` (snapshot, <axes>, row, column) in Pa (N/m in 2D),
         ``pressure`` (snapshot, <axes>) = trace/d, and ``density`` (kg/m^3;
         kg/m^2 in 2D) where the dataset has particle masses; coordinates the
-        cell centres (m).  Attributes: kernel, width (m), spacing (m),
-        cell_volume, and ``dropped``: line samples outside the padded grid
-        (0 with the default bounds).
+        cell centres (m).  Attributes: kernel, width (m), spacing (m, per
+        axis), cell_volume, boundary, bounds, ``periodic_axes`` (where the
+        kernel is periodic), and ``dropped``: line samples outside the padded
+        grid (0 with the default bounds).
     """
     kernel_id = _check_kernel(kernel)
+    if boundary not in BOUNDARIES:
+        raise InputError(f"boundary must be one of {', '.join(BOUNDARIES)}, got {boundary!r}", parameter="boundary")
     axes = spatial_axes(ds)
     d = len(axes)
     w = kernel_width(ds, width, units)
-    h = w / 2.0 if spacing is None else kernel_width(ds, spacing, units)
+    h_max = w / 2.0 if spacing is None else kernel_width(ds, spacing, units)
+    periodic = np.zeros(d, dtype=bool)
     if bounds is None:
-        lo, hi = box_extent(ds, axes)
+        lo, hi = pack_extent(ds, axes)
+        grid = _periodic_grid(ds, axes)
+        if grid is not None:
+            periodic, box_lo, box_hi = grid
+            lo = np.where(periodic, box_lo, lo)
+            hi = np.where(periodic, box_hi, hi)
     else:
         b = np.asarray(bounds, dtype=float)
         if b.shape != (d, 2) or not np.all(np.isfinite(b)):
             raise InputError(f"bounds must be {d} pairs (lo, hi) in m, one per axis {', '.join(axes)}",
                              parameter="bounds")
         lo, hi = b[:, 0], b[:, 1]
-    n_cells = np.where(hi > lo, np.ceil((hi - lo) / h - 1e-9), 0).astype(np.int64)
+    n_cells = np.where(hi > lo, np.ceil((hi - lo) / h_max - 1e-9), 0).astype(np.int64)
     if not np.isfinite(lo).all() or np.any(n_cells < 1):
         raise InputError(f"the grid has no cells: bounds {list(zip(lo.tolist(), hi.tolist()))} with spacing "
-                         f"{h:g} m", parameter="bounds")
+                         f"{h_max:g} m", parameter="bounds")
+    h = (hi - lo) / n_cells  # per axis, <= h_max: the bounds are cell faces
     if int(np.prod(n_cells)) > 50_000_000:
         raise InputError(f"the grid would have {int(np.prod(n_cells))} cells: choose a larger spacing",
                          parameter="spacing")
 
     kern = _discrete_kernel(kernel_id, w, h, d)
-    pad = kern.shape[0] // 2 + 1
+    pad = np.array([k // 2 + 1 for k in kern.shape], dtype=np.int64)
     shape = n_cells + 2 * pad
     origin = lo - pad * h + 0.5 * h  # the first node (a cell centre of the padded grid)
     ids = particle_ids(ds)
@@ -244,13 +386,15 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
     has_mass = "mass" in ds.variables
     density = np.zeros((n_s, *n_cells)) if has_mass else None
     dropped = np.zeros(1, dtype=np.int64)
-    convolve = _Convolution(kern, shape, pad, n_cells)
+    convolve = _Convolution(kern, shape, pad, n_cells, boundary, float(np.prod(h)), periodic)
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the coarse-grained stress", ids=ids, axes=axes)
         pos = positions(ds, k, axes)
         if pos is None:
             raise InputError(f"the coarse-grained stress needs the particle positions ({', '.join(axes)})",
                              parameter=axes[0])
+        if periodic.any():  # the centres into the box along its periodic axes: their images fold back
+            pos = snapshot_box(ds, k).wrap(pos, axes)
         grid = np.zeros((int(np.prod(shape)), d * d))
         if c.n:
             start, branch, values = _line_sources(c, pos, walls)
@@ -258,7 +402,8 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             nodes, weights = _gauss_legendre(int(min(64, max(2, math.ceil(2.0 * lmax / w)))))
             deposit_lines(origin, h, shape, np.ascontiguousarray(start), np.ascontiguousarray(branch),
                           np.ascontiguousarray(values), nodes, weights, grid, dropped)
-        stress[k] = convolve(grid.reshape(*shape, d * d)).reshape(*n_cells, d, d)
+        folded = _fold_periodic(grid.reshape(*shape, d * d), periodic, pad, n_cells)
+        stress[k] = convolve(folded).reshape(*n_cells, d, d)
         if has_mass:
             m = np.asarray(ds["mass"].isel(snapshot=k).values if "snapshot" in ds["mass"].dims
                            else ds["mass"].values, dtype=float)
@@ -266,8 +411,8 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             mgrid = np.zeros((int(np.prod(shape)), 1))
             deposit_lines(origin, h, shape, np.ascontiguousarray(pos[ok]), np.zeros((int(ok.sum()), d)),
                           np.ascontiguousarray(m[ok, None]), np.zeros(1), np.ones(1), mgrid, dropped)
-            density[k] = convolve(mgrid.reshape(*shape, 1))[..., 0]
-    centres = {a: (a, lo[n] + (np.arange(n_cells[n]) + 0.5) * h, {"units": "m", "long_name": f"{a} (cell centre)"})
+            density[k] = convolve(_fold_periodic(mgrid.reshape(*shape, 1), periodic, pad, n_cells))[..., 0]
+    centres = {a: (a, lo[n] + (np.arange(n_cells[n]) + 0.5) * h[n], {"units": "m", "long_name": f"{a} (cell centre)"})
                for n, a in enumerate(axes)}
     dims = ("snapshot",) + axes
     su = stress_units(d)
@@ -281,28 +426,11 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         data["density"] = (dims, density, {"units": "kg/m^3" if d == 3 else "kg/m^2",
                                            "long_name": "coarse-grained mass density"})
     return xr.Dataset(data, coords={**centres, "row": list(axes), "column": list(axes)},
-                      attrs={"kernel": kernel, "width": w, "width_units": "m", "spacing": h,
-                             "cell_volume": h**d, "walls": int(bool(walls)), "dropped": int(dropped[0]),
-                             "spatial_axes": " ".join(axes)})
-
-
-def cross_section(ds: xr.Dataset, axes, area=None) -> float:
-    """The horizontal cross-section A (m; m^2 in 3D): ``area``, else ``box_width`` (2D), else the particles' extent."""
-    d = len(axes)
-    if area is not None:
-        value = float(area)
-        if not np.isfinite(value) or value <= 0:
-            raise InputError(f"area must be > 0, got {area!r}", parameter="area")
-        return value
-    if d == 2 and "box_width" in ds.attrs:
-        return float(ds.attrs["box_width"])
-    up = up_axis(axes)
-    lo, hi = box_extent(ds, axes)
-    side = [hi[a] - lo[a] for a in range(d) if a != up]
-    value = float(np.prod(side))
-    if not value > 0:
-        raise InputError("the cross-section is unknown: pass area=", parameter="area")
-    return value
+                      attrs={"kernel": kernel, "width": w, "width_units": "m", "spacing": h if d > 1 else float(h[0]),
+                             "cell_volume": float(np.prod(h)), "boundary": boundary, "bounds": np.r_[lo, hi],
+                             "walls": int(bool(walls)), "dropped": int(dropped[0]),
+                             "spatial_axes": " ".join(axes),
+                             "periodic_axes": " ".join(a for a, p in zip(axes, periodic) if p)})
 
 
 def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, *, units: str = "diameter",
@@ -312,7 +440,8 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     ``width``, ``units``, ``spacing`` as in :func:`fields` (default spacing w/4),
     1D kernel along the vertical (z, or y of a 2D x-y pack); the line integrals
     are done through the kernel's CDF (module docstring).  ``area``: A in m^2 (m in 2D); default the
-    DEM's ``box_width`` or the particles' horizontal extent.
+    pack's horizontal bounds per snapshot (the side walls, else the particles' extent:
+    :func:`granstat.network.volume.cross_sections`, as the stress and the Janssen fit).
 
     Returns a Dataset along the vertical axis (cell centres, m, from the
     lowest particle bottom to the highest particle top) with coordinate
@@ -328,7 +457,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     up = up_axis(axes)
     w = kernel_width(ds, width, units)
     h = w / 4.0 if spacing is None else kernel_width(ds, spacing, units)
-    a_cs = cross_section(ds, axes, area)
+    a_cs = cross_sections(ds, axes, area)
     lo, hi = box_extent(ds, axes)
     n_z = int(np.ceil((hi[up] - lo[up]) / h - 1e-9)) if hi[up] > lo[up] else 0
     if n_z < 1:
@@ -362,8 +491,8 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
             ok = np.isfinite(m) & np.isfinite(pos[:, up])
             line_profile(z, h, kw, cutoff, cdf, pdf, np.ascontiguousarray(pos[ok, up]), np.zeros(int(ok.sum())),
                          np.ascontiguousarray(m[ok, None]), dens[k])
-    out /= a_cs
-    dens /= a_cs
+    out /= a_cs[:, None, None]
+    dens /= a_cs[:, None, None]
     tensor = out.reshape(n_s, n_z, d, d)
     name = axes[up]
     su = stress_units(d)
@@ -372,7 +501,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
                    {"units": su, "long_name": "coarse-grained contact stress, cross-section average"}),
         "vertical_stress": (("snapshot", name), tensor[:, :, up, up],
                             {"units": su, "long_name": f"vertical stress sigma_{name}{name}"}),
-        "vertical_load": (("snapshot", name), tensor[:, :, up, up] * a_cs,
+        "vertical_load": (("snapshot", name), tensor[:, :, up, up] * a_cs[:, None],
                           {"units": "N", "long_name": "vertical load across the height"}),
     }
     if has_mass:
@@ -382,6 +511,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
                                     "depth": (name, hi[up] - z, {"units": "m", "long_name":
                                                                  "depth below the top of the pack"}),
                                     "row": list(axes), "column": list(axes)},
-                      attrs={"kernel": kernel, "width": w, "spacing": h, "area": a_cs,
+                      attrs={"kernel": kernel, "width": w, "spacing": h,
+                             "area": a_cs if a_cs.size != 1 else float(a_cs[0]),
                              "area_units": "m" if d == 2 else "m^2", "walls": int(bool(walls)),
                              "spatial_axes": " ".join(axes)})

@@ -11,7 +11,8 @@ from granstat.network.contacts import AXES, particle_ids, snapshot_contacts, spa
 
 __all__ = ["walls"]
 
-WALL_ORDER = ("bottom", "top", "left", "right", "front", "back", "other")
+#: the walls in the order of the ``wall`` coordinate: those of granstat.dataset.WALL_IDS, "other" last
+WALL_ORDER = tuple(sorted(WALL_IDS, key=lambda name: (name == "other", -WALL_IDS[name])))
 
 
 def walls(ds: xr.Dataset) -> xr.Dataset:
@@ -30,9 +31,10 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
     n_s = n_snapshots(ds)
-    count = np.zeros((n_s, len(WALL_ORDER)), dtype=np.int64)
-    load = np.zeros((n_s, len(WALL_ORDER)))
-    force = np.zeros((n_s, len(WALL_ORDER), 3))
+    n_w = len(WALL_ORDER)
+    count = np.zeros((n_s, n_w), dtype=np.int64)
+    load = np.zeros((n_s, n_w))
+    force = np.zeros((n_s, n_w, 3))
     why = None
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="the wall loads", ids=ids, axes=axes)

@@ -22,6 +22,7 @@ from typing import Any
 
 from granstat._output import atomic_output
 from granstat._version import __version__
+from granstat.provenance import platform_info
 
 __all__ = ["Step", "digest", "file_digest", "atomic_path", "Store", "META_DIR"]
 
@@ -152,6 +153,7 @@ class Store:
             "params": step.params,
             "outputs": outputs,
             "granstat_version": __version__,
+            "platform": platform_info(),
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "seconds": round(seconds, 3),
         }

@@ -16,6 +16,7 @@ import os
 
 import numpy as np
 
+from granstat.dataset import minimum_image
 from granstat.errors import InputError
 from granstat_lammps import _kernels
 from granstat_lammps.dump import Frame, iter_frames
@@ -77,6 +78,8 @@ class AtomFrame:
         Positions (m).
     radii, masses : ndarray or None
         Radii (m) and masses (kg).
+    types : ndarray of int64 or None
+        The atom types (the ``type`` column).
     box : ndarray (3, 2) or None
         Box bounds (m).
     periodic : list of bool
@@ -118,6 +121,9 @@ class AtomFrame:
                                  file=frame.file, line=frame.data_line + k, timestep=frame.timestep,
                                  column="radius" if "radius" in cols else "diameter", parameter="atoms")
         self.masses = frame.column("mass") * mass_unit if "mass" in cols else None
+        self.types = None
+        if "type" in cols:
+            self.types = particle_ids(frame.column("type"), "type", frame, "type")  # whole numbers >= 1
         for name, values in (("x y z", self.xyz), ("mass", self.masses)):
             if values is not None and not np.all(np.isfinite(values)):
                 k = int(np.flatnonzero((~np.isfinite(values.reshape(values.shape[0], -1))).any(axis=1))[0])
@@ -157,14 +163,12 @@ class AtomFrame:
         return self.radii[self.rows(ids, frame)]
 
     def minimum_image(self, branch: np.ndarray) -> np.ndarray:
-        """Branch vectors (m, (n, 3), changed in place) wrapped to the nearest image along periodic axes."""
-        if self.box is None:
+        """Branch vectors (m, (n, 3)) wrapped to the nearest image along the periodic axes (a new array)."""
+        if self.box is None or not any(self.periodic[:3]):
             return branch
-        for axis, periodic in enumerate(self.periodic[:3]):
-            if periodic:
-                size = self.box[axis, 1] - self.box[axis, 0]
-                branch[:, axis] -= size * np.rint(branch[:, axis] / size)
-        return branch
+        periodic = np.zeros(3, dtype=bool)
+        periodic[: len(self.periodic[:3])] = self.periodic[:3]
+        return minimum_image(branch, np.where(periodic, self.box[:, 1] - self.box[:, 0], 0.0))
 
 
 class AtomFrameJoin:
@@ -232,7 +236,8 @@ def particle_data(frames: list[AtomFrame], *, positions: bool = True) -> dict:
     Returns
     -------
     dict
-        ``particle_id`` and, where known, ``radius`` (m), ``mass`` (kg), ``x/y/z``.
+        ``particle_id`` and, where known, ``radius`` (m), ``mass`` (kg),
+        ``particle_type`` (the atom type), ``x/y/z``.
     """
     first = frames[0]
     for other in frames[1:]:
@@ -242,6 +247,8 @@ def particle_data(frames: list[AtomFrame], *, positions: bool = True) -> dict:
         out["radius"] = first.radii[first.order]
     if first.masses is not None:
         out["mass"] = first.masses[first.order]
+    if first.types is not None:
+        out["particle_type"] = first.types[first.order]
     if positions and first.xyz is not None:
         xyz = np.stack([f.xyz[f.order] for f in frames])
         out["x"], out["y"], out["z"] = xyz[..., 0], xyz[..., 1], xyz[..., 2]

@@ -65,7 +65,7 @@ from granstat_lammps.reader import build_dataset, walk_frames
 __all__ = ["open_dask", "read_lazy"]
 
 #: reader options that shape the canonical dataset only (not the raw rows of :func:`open_dask`)
-_CANONICAL_ONLY = ("atoms", "walls", "units", "tensile")
+_CANONICAL_ONLY = ("atoms", "walls", "units", "tensile", "roles")
 
 
 def _read_block(info: FrameInfo, n_cols: int) -> np.ndarray:
@@ -202,7 +202,8 @@ def read_lazy(source) -> xr.Dataset:
         plans.append({"frame": _info(frame), "atoms": _info(atoms.frame) if atoms is not None else None,
                       "mapping": mapping, "units": units, "count": int(np.asarray(snap["normal_force"]).size),
                       "has_xyz": atoms is not None and atoms.xyz is not None})
-        schemas.append({name: _schema_only(value) for name, value in snap.items()})
+        schemas.append({name: value if name.startswith("box_") else _schema_only(value)  # the box: 3 values
+                        for name, value in snap.items()})
         del snap, frame, atoms  # one snapshot at a time
     particles = None
     if first_atoms is not None:

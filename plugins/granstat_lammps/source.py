@@ -96,6 +96,14 @@ class LammpsSource(ForceSource):
         counts and scalars; each chunk is read again from its offset when
         computed.  ``gs.save`` / ``granstat convert`` then write it snapshot
         by snapshot, in memory bounded by a few snapshots.
+    roles : dict or str, optional
+        Which atom types are bodies rather than grains: ``"piston=2"`` or
+        ``{"piston": [2, 3]}``.  The dataset's ``particle_type`` is the atom
+        type (the atom file's ``type`` column, else ``ptype1 ptype2`` of
+        ``compute property/local``) and ``particle_role`` is the role of its
+        type, "grain" for the types not named.  The network and the fits then
+        take the grains alone, the piston's contacts counting as the top
+        wall's (:func:`granstat.dataset.grains_only`).
     """
 
     name = "lammps"
@@ -121,11 +129,12 @@ class LammpsSource(ForceSource):
         truncated: str = "raise",
         tensile: str = "clip",
         chunks: str | None = None,
+        roles=None,
     ) -> None:
         config = reader_config(None, pair_local=pair_local,
                                property_local=property_local, pair_gran_local=pair_gran_local, columns=columns,
                                preset=preset, pair_style=pair_style, atoms=atoms, walls=walls, units=units,
-                               truncated=truncated, tensile=tensile)
+                               truncated=truncated, tensile=tensile, roles=roles)
         recipe = config.recipe
         if chunks not in CHUNKS_CHOICES:
             raise InputError(f"chunks must be None (read into memory) or 'snapshot' (lazy, one dask chunk per "
@@ -144,6 +153,7 @@ class LammpsSource(ForceSource):
             truncated=truncated,
             tensile=tensile,
             chunks=chunks,
+            roles=roles,
         )
         expand_series(self.path)
         if atoms is not None:
