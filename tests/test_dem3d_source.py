@@ -36,7 +36,14 @@ def test_a_3d_column_gives_one_static_snapshot_per_load_with_3d_vectors(small3d)
     assert -2 not in set(ds["particle_j"].values[ds["snapshot_index"].values == 0])  # no piston when settled
     assert (ds["vertical_force_residual"].values < 1e-4).all()
     w = gs.network.walls(ds)
-    assert list(w.wall.values) == ["bottom", "top", "left", "right", "other", "front", "back"]
+    assert list(w.wall.values) == ["bottom", "top", "left", "right", "front", "back", "other"]
+    # the box: the column's sides, the bottom, the piston once it is placed; no periodic side
+    box = gs.dataset.snapshot_box(ds, 1)
+    np.testing.assert_allclose(box.lower, [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(box.upper, [ds.attrs["box_width"], ds.attrs["box_depth"],
+                                           ds["piston_position"].values[1]])
+    assert np.isnan(gs.dataset.snapshot_box(ds, 0).upper[2]) and not ds["box_periodic"].values.any()
+    assert (ds["particle_role"].values == "grain").all()
     weight = float(ds["mass"].sum()) * 9.81
     piston_mass = ds.attrs["piston_mass"]
     for k, load in enumerate([0.0, 5.0, 20.0]):
@@ -76,6 +83,7 @@ def test_periodic_sides_have_no_side_walls(initial):
     ids = set(np.unique(ds["particle_j"].values[ds["particle_j"].values < 0]))
     assert ids == {-1, -2}
     assert ds.attrs["periodic"] == "xy"
+    np.testing.assert_array_equal(ds["box_periodic"].values[0], [1, 1, 0])
     top = ds["particle_j"].values == -2
     assert ds["normal_force"].values[top].sum() >= 10.0
 

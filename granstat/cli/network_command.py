@@ -15,6 +15,8 @@ __all__ = ["add_network_command"]
 
 def _cmd_network(args) -> int:
     ds = load_input(args)
+    if args.axes is not None:
+        ds.attrs["spatial_axes"] = args.axes
     summary = gs.network.summary(ds, zmin=args.zmin, chains=args.chains)
     frame = summary.to_dataframe()
     if args.format == "csv":
@@ -24,14 +26,21 @@ def _cmd_network(args) -> int:
                 for k, row in zip(frame.index, frame.to_dict(orient="records"))]
         units = {name: summary[name].attrs.get("units") for name in summary.data_vars}
         print(json.dumps({"rattler_criterion": summary.attrs["rattler_criterion"],
-                          "spatial_axes": summary.attrs["spatial_axes"], "skipped": summary.attrs["skipped"],
+                          "spatial_axes": summary.attrs["spatial_axes"],
+                          "spatial_axes_reason": summary.attrs["spatial_axes_reason"],
+                          "skipped": summary.attrs["skipped"],
+                          "left_out_particles": int(summary.attrs.get("left_out_particles", 0)),
                           "units": units, "snapshots": rows}, indent=2))
     else:
         print(f"network of {args.input}: {summary.attrs['dimension']}D ({summary.attrs['spatial_axes']}), "
               f"{summary.sizes['snapshot']} snapshot(s)")
+        print(f"axes: {summary.attrs['spatial_axes_reason']} (--axes to state them)")
         print(f"rattlers: {summary.attrs['rattler_criterion']}")
         if summary.attrs["skipped"] != "nothing":
             print(f"not computed: {summary.attrs['skipped']}")
+        if summary.attrs.get("left_out_particles"):
+            print(f"left out: {summary.attrs['left_out_particles']} particle(s) that are not grains "
+                  f"({summary.attrs.get('left_out_roles', '')}; their contacts with grains count as wall contacts)")
         names = list(frame.columns)
         width = max(len(f"{n} ({summary[n].attrs.get('units', '')})") if n in summary else len(n) for n in names)
         print(f"{'snapshot':<{width}}  " + "  ".join(f"{k:>12d}" for k in frame.index))
@@ -39,6 +48,8 @@ def _cmd_network(args) -> int:
             units = summary[name].attrs.get("units", "") if name in summary.variables else ""
             label = f"{name} ({units})" if units and units != "1" else name
             print(f"{label:<{width}}  " + "  ".join(f"{_fmt_number(v):>12}" for v in frame[name]))
+        if any(not math.isfinite(float(v)) for name in names for v in frame[name]):
+            print("-: not determined by the data (the 'not computed' line says why)")
     return 0
 
 
@@ -54,7 +65,7 @@ def _fmt_number(value) -> str:
         return str(int(value))
     value = float(value)
     if not math.isfinite(value):
-        return "nan"
+        return "-"  # not determined (NaN): the table's footnote and the summary's skipped say why
     return f"{value:.6g}"
 
 
@@ -70,5 +81,8 @@ def add_network_command(sub) -> None:
                    help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
     p.add_argument("--chains", action="store_true",
                    help="also the force chains, the Janssen fit of the side walls and the force correlation length")
+    p.add_argument("--axes", default=None, metavar="'x y'",
+                   help="the axes the pack lives in, e.g. 'x y' for a monolayer (default: detected from the spread "
+                        "of the positions against the radii)")
     p.add_argument("--format", choices=("table", "csv", "json"), default="table")
     p.set_defaults(func=_cmd_network)

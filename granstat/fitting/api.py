@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import check_snapshot, contact_slice, n_snapshots, normalized_forces
-from granstat.errors import InputError
+from granstat.dataset import check_snapshot, contact_slice, grains_only as take_grains, n_snapshots, normalized_forces
+from granstat.dataset.bodies import describe as describe_left_out
+from granstat.errors import GranstatWarning, InputError
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
 from granstat.fitting.report import FitReport
@@ -22,9 +23,10 @@ from granstat.fitting.result import failed_result
 from granstat.fitting.sample import prepare_sample
 from granstat.fitting.uncertainty import parametric_bootstrap
 from granstat.models import PAPER_MODELS, get as get_model, mean_one as mean_one_version, names as model_names
+from granstat.provenance import platform_json
 from granstat.stats import check_bins
 
-__all__ = ["fit", "fit_input", "FitInput", "FitOptions", "resolve_models", "check_fit_options"]
+__all__ = ["fit", "fit_input", "FitInput", "FitOptions", "resolve_models", "check_fit_options", "kept_contacts_text"]
 
 
 def resolve_models(models) -> list[str]:
@@ -132,6 +134,7 @@ def fit(
     seed: int | None = 0,
     progress: bool = False,
     mean_one: bool = False,
+    grains_only: bool = True,
 ) -> FitReport:
     """Fit distribution models to normalized contact forces; returns a :class:`FitReport`.
 
@@ -194,6 +197,17 @@ def fit(
         by <f> = 1, one free parameter fewer, searched only where the mean is finite.  A model
         without such a version gets a failed row that says so.  The table's ``mean`` column is
         each fitted law's implied mean in both modes; ``mean_one`` says which mode ran.
+    grains_only
+        A contact dataset whose ``particle_role`` names particles that are not
+        grains (a piston of spheres): fit the grains' contacts, the body's
+        contacts with grains counted as wall contacts (so ``exclude_walls``
+        leaves them out too) and the contacts inside the body dropped
+        (:func:`granstat.dataset.grains_only`), with a warning; the report's
+        attrs say ``left_out_particles``.  ``False`` fits every contact.
+
+    A fit that leaves contacts out (``exclude_walls``, ``mask``, a backbone) warns how
+    many of each snapshot's contacts it kept and why (the report's ``left_out``
+    attribute), and refuses a snapshot left with fewer contacts than its models bear.
     """
     bins = check_fit_options(method=method, bootstrap=bootstrap, min_forces=min_forces, bins=bins,
                              spacing=spacing, zeros=zeros, intervals=intervals)["bins"]
@@ -222,11 +236,18 @@ def fit(
             return fix.get(model.name)
         return {p: v for p, v in fix.items() if p in model.parameters}
 
-    given = fit_input(data, method, snapshot=snapshot, exclude_walls=exclude_walls, mask=mask, n_total=n_total)
+    given = fit_input(data, method, snapshot=snapshot, exclude_walls=exclude_walls, mask=mask, n_total=n_total,
+                      grains_only=grains_only)
     method_used = given.method
     attrs = {"method": method_used, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
              "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence,
              "mean_one": bool(mean_one), **given.attrs}
+    if given.left_out_reasons:
+        needed = max(len(m.free_parameters) for m in instances) + 2  # k parameters need n > k + 1 (AICc)
+        attrs["left_out"] = kept_contacts_text(given.samples, given.contacts, given.left_out_reasons)
+        _refuse_small_samples(given, max(min_forces, needed))
+        warnings.warn(attrs["left_out"], GranstatWarning, stacklevel=2)
+    attrs["platform"] = platform_json()  # where the fit ran (granstat.provenance)
     options = FitOptions(method=method_used, bins=bins, spacing=spacing, min_forces=min_forces,
                          confidence=confidence, intervals=intervals, seed=seed, bootstrap=int(bootstrap),
                          free_amplitude=free_amplitude)
@@ -241,7 +262,7 @@ def fit(
     for k, f in given.samples.items():
         prepared[k] = prepare_sample(f, zeros=zeros)
         sample = prepared[k][0]
-        report_data[k] = {"forces": sample, "n_zero": prepared[k][1]}
+        report_data[k] = {"forces": sample, "n_zero": prepared[k][1], "n_contacts": given.contacts.get(k, f.size)}
     for k, (edges, counts, total) in given.binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
@@ -282,16 +303,22 @@ class FitInput:
     binned: dict[int, tuple] = field(default_factory=dict)
     #: what the report's attrs add about the input
     attrs: dict = field(default_factory=dict)
+    #: snapshot -> its contacts before any was left out (a backbone's: before its rattlers left)
+    contacts: dict[int, int] = field(default_factory=dict)
+    #: snapshot -> what was left out of it ("rattlers with zmin = 3", "wall contacts"); empty: nothing
+    left_out_reasons: dict[int, str] = field(default_factory=dict)
 
 
 def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, mask=None,
-              n_total: float | None = None) -> FitInput:
+              n_total: float | None = None, grains_only: bool = True) -> FitInput:
     """:func:`fit`'s four kinds of input, told apart in one place.
 
     A P(f) dataset (``bin`` dimension, counts or densities) and a tuple
     ``(edges, counts)`` are binned fits; a contact dataset gives each selected
     snapshot's normalized forces (walls left out with ``exclude_walls``, only the
-    contacts of ``mask`` with one); anything else is a sample of normalized forces.
+    contacts of ``mask`` with one; the grains alone with ``grains_only``, a body's
+    contacts with grains counted as wall contacts); anything else is a sample of
+    normalized forces.
     """
     if mask is not None and not (isinstance(data, xr.Dataset) and not _is_distribution(data)):
         raise InputError("mask selects contacts of a contact dataset, not of forces alone or a histogram",
@@ -302,6 +329,17 @@ def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, 
         edges, counts, total = _binned_arrays(data)
         return FitInput("binned", binned={0: (edges, counts, total if n_total is None else n_total)})
     if isinstance(data, xr.Dataset):
+        attrs = {}
+        if grains_only:
+            given_contacts = int(data.sizes.get("contact", 0))
+            data, record = take_grains(data)
+            if mask is not None and int(data.sizes.get("contact", 0)) != given_contacts:
+                raise InputError("mask selects contacts of the dataset as given, and grains_only dropped the "
+                                 "contacts inside a body: pass grains_only=False with this mask, or a mask of "
+                                 "gs.dataset.grains_only(ds)[0]", parameter="mask")
+            if record is not None:
+                warnings.warn(f"fit: {describe_left_out(record)}", GranstatWarning, stacklevel=3)
+                attrs["left_out_particles"] = record["left_out_particles"]
         n = n_snapshots(data)
         if snapshot is None:
             indices = list(range(n))
@@ -313,15 +351,68 @@ def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, 
         samples = {k: normalized_forces(data, k, exclude_walls=exclude_walls,
                                         mask=None if keep is None else keep[contact_slice(data, k)])
                    for k in indices}
-        attrs = {"source": data.attrs.get("source"), "exclude_walls": exclude_walls,
-                 "exclude_rattlers": "rattler_criterion" in data.attrs, "mask": keep is not None}
-        if "rattler_criterion" in data.attrs:  # a backbone from gs.network.backbone
+        backbone = "rattler_criterion" in data.attrs  # a backbone from gs.network.backbone
+        attrs.update({"source": data.attrs.get("source"), "exclude_walls": exclude_walls,
+                      "exclude_rattlers": backbone, "mask": keep is not None})
+        if backbone:
             attrs["rattler_criterion"] = data.attrs["rattler_criterion"]
-        return FitInput(method, samples=samples, attrs=attrs)
+        contacts, reasons = {}, {}
+        before = np.atleast_1d(data.attrs.get("contacts_before_backbone", [])).astype(np.int64)
+        zmins = np.atleast_1d(data.attrs.get("rattler_zmin", [])).astype(np.int64)
+        for k in indices:
+            here = int(data["contact_count"].values[k]) if "contact_count" in data.variables else samples[k].size
+            contacts[k] = int(before[k]) if backbone and before.size == n else here
+            parts = []
+            if backbone:
+                parts.append(f"rattlers with zmin = {int(zmins[k])}" if zmins.size == n else "rattlers")
+            if exclude_walls:
+                parts.append("wall contacts")
+            if keep is not None:
+                parts.append("the contacts mask= leaves out")
+            if parts:
+                reasons[k] = " and ".join(parts)
+        return FitInput(method, samples=samples, attrs=attrs, contacts=contacts, left_out_reasons=reasons)
     if isinstance(data, tuple) and len(data) == 2:
         edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
         return FitInput("binned", binned={0: (edges, counts, n_total)})
     return FitInput(method, samples={0: np.asarray(data, dtype=np.float64)})
+
+
+def kept_contacts_text(samples: dict, contacts: dict, reasons: dict) -> str:
+    """"snapshot 0: kept 50 of 1850 contacts (2.7 %): left out rattlers with zmin = 3" for each snapshot of
+    a fit that left contacts out (the warning of :func:`fit`, the report's ``left_out`` attribute)."""
+    parts = []
+    for k, sample in samples.items():
+        total = contacts[k]
+        share = 100.0 * sample.size / total if total else 0.0
+        parts.append(f"snapshot {k}: kept {sample.size} of {total} contacts ({share:.3g} %): "
+                     f"left out {reasons.get(k, 'nothing')}")
+    if len(parts) > 4:  # many snapshots: the extremes, not a wall of text
+        sizes = [samples[k].size / max(contacts[k], 1) for k in samples]
+        low, high = int(np.argmin(sizes)), int(np.argmax(sizes))
+        parts = [f"{len(parts)} snapshots; fewest kept: {parts[low]}; most kept: {parts[high]}"]
+    return "; ".join(parts)
+
+
+def _refuse_small_samples(given: FitInput, needed: int) -> None:
+    """Refuse a fit whose exclusions leave a snapshot fewer contacts than its models can bear: ``needed``,
+    the larger of ``min_forces`` and the most free parameters of a model plus two."""
+    for k, sample in given.samples.items():
+        if sample.size >= needed or k not in given.left_out_reasons:
+            continue
+        reason = given.left_out_reasons[k]
+        change = []
+        if "rattlers" in reason:
+            change.append("a backbone of a lower zmin or the whole dataset")
+        if "wall contacts" in reason:
+            change.append("exclude_walls=False")
+        if "mask" in reason:
+            change.append("a mask that keeps more")
+        raise InputError(
+            f"snapshot {k}: leaving out {reason} keeps {sample.size} of {given.contacts[k]} contacts, fewer "
+            f"than the {needed} its models need (min_forces, or the free parameters + 2); use "
+            f"{' or '.join(change)}",
+            parameter="zmin" if "rattlers" in reason else "exclude_walls" if "wall" in reason else "mask")
 
 
 def _contact_mask(data: xr.Dataset, mask) -> np.ndarray | None:

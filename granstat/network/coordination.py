@@ -121,18 +121,24 @@ def backbone(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     the particle data stay.  The attribute ``rattler_criterion`` says which
     criterion ran (per snapshot where they differ).  ``gs.fit(gs.network.backbone(ds))``
     fits P(f) of the backbone, normalized by the backbone's own mean force, and
-    names the criterion in the report.
+    names the criterion in the report; ``contacts_before_backbone`` and
+    ``rattler_zmin`` (one per snapshot) let the fit say how many contacts it kept.
     """
     n = n_snapshots(ds)
     keep = np.zeros(int(ds.sizes.get("contact", 0)), dtype=bool)
     counts = np.zeros(n, dtype=np.int64)
+    before = np.zeros(n, dtype=np.int64)
+    zmins = np.zeros(n, dtype=np.int64)
     texts = {}
     for k in range(n):
-        _, mask, _, texts[k] = rattler_mask(ds, k, zmin)
+        _, mask, zmins[k], texts[k] = rattler_mask(ds, k, zmin)
         keep[contact_slice(ds, k)] = mask
         counts[k] = int(np.count_nonzero(mask))
+        before[k] = mask.size
     out = ds.isel(contact=np.flatnonzero(keep))
     out["contact_count"] = out["contact_count"].copy(data=counts)
+    out.attrs["contacts_before_backbone"] = before
+    out.attrs["rattler_zmin"] = zmins
     unique = set(texts.values())
     out.attrs["rattler_criterion"] = unique.pop() if len(unique) == 1 else "; ".join(
         f"snapshot {k}: {text}" for k, text in texts.items())
@@ -145,6 +151,8 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     Returns a Dataset with
 
     * ``contacts`` (snapshot, particle): z_p, contacts of each particle, walls included;
+    * ``pair_contacts`` (snapshot, particle): its particle-particle contacts only, what LAMMPS's
+      ``compute contact/atom`` counts (it does not see ``fix wall/gran`` contacts);
     * ``backbone_contacts`` (snapshot, particle): its contacts left after the rattler removal (0 for rattlers);
     * ``rattler`` (snapshot, particle): True for rattlers;
     * ``z_mean`` (snapshot): Z = (1/N_p) sum_p z_p = (2 N_pp + N_pw) / N_p over all particles;
@@ -166,6 +174,7 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     n_s = n_snapshots(ds)
     n_p = ids.size
     contacts = np.zeros((n_s, n_p), dtype=np.int64)
+    pair_contacts = np.zeros((n_s, n_p), dtype=np.int64)
     backbone = np.zeros((n_s, n_p), dtype=np.int64)
     rattler = np.zeros((n_s, n_p), dtype=bool)
     z_mean = np.full(n_s, np.nan)
@@ -180,6 +189,8 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         zmins[k] = z
         criteria.append(criterion_text(z, zmin_given is None, d))
         contacts[k], backbone[k], rattler[k], keep = peel(c, z)
+        if n_p and c.pair.any():
+            pair_contacts[k] = np.bincount(np.concatenate([c.i[c.pair], c.j[c.pair]]), minlength=n_p)
         if n_p:
             z_mean[k] = contacts[k].sum() / n_p
             r_frac[k] = rattler[k].sum() / n_p
@@ -200,6 +211,9 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         {
             "contacts": (("snapshot", "particle"), contacts,
                          {"units": "1", "long_name": "contacts per particle (walls included)"}),
+            "pair_contacts": (("snapshot", "particle"), pair_contacts,
+                              {"units": "1", "long_name": "particle-particle contacts per particle (LAMMPS "
+                               "compute contact/atom)"}),
             "backbone_contacts": (("snapshot", "particle"), backbone,
                                   {"units": "1", "long_name": "contacts per particle in the backbone", **common}),
             "rattler": (("snapshot", "particle"), rattler, {"units": "1", "long_name": "rattler", **common}),

@@ -15,12 +15,13 @@ import xarray as xr
 from granstat.dataset import n_snapshots
 from granstat.errors import InputError
 from granstat.network.chain_summary import add_chain_statistics
-from granstat.network.contacts import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
+from granstat.network.contacts import WALL_NAMES, axes_and_reason, particle_ids, snapshot_contacts, stress_units
 from granstat.network.coordination import check_zmin, criterion_text, default_zmin, peel
 from granstat.network.exponent import power_law_exponent
-from granstat.network.fabric import anisotropy_of, fabric_tensors
-from granstat.network.friction import friction_coefficient
-from granstat.network.stress import principal_stresses, snapshot_stress, volumes
+from granstat.network.fabric import anisotropy_of, fabric_tensors, q_over_p_fabric
+from granstat.network.friction import friction_coefficient, wall_friction_coefficient
+from granstat.network.stress import principal_stresses, snapshot_stress
+from granstat.network.volume import volume_attrs, volume_choice
 from granstat.network.subnetworks import split_one
 
 __all__ = ["summary", "SUMMARY_VARIABLES"]
@@ -45,7 +46,7 @@ SUMMARY_VARIABLES = {
     "anisotropy_tangential_force": ("1", "tangential-force anisotropy a_t"),
     "anisotropy_branch": ("1", "branch anisotropy a_l"),
     "direction_contact": ("degree", "direction of the contact anisotropy"),
-    "q_over_p_fabric": ("1", "q/p from the anisotropies (first order)"),
+    "q_over_p_fabric": ("1", "q/p from the anisotropies, added with their directions"),
     "stress_force_fabric_error": ("1", "relative error of the stress-force-fabric relation"),
     "strong_contact_fraction": ("1", "fraction of contacts in the strong network"),
     "strong_pressure_share": ("1", "share of the pressure carried by the strong network"),
@@ -58,17 +59,19 @@ SUMMARY_VARIABLES = {
     "theta_all": ("1", "small-force exponent theta (every contact)"),
     "theta_all_stderr": ("1", "standard error of theta (every contact)"),
 }
-for _name in ("bottom", "top", "left", "right", "other"):
+for _name in WALL_NAMES.values():
     SUMMARY_VARIABLES[f"load_{_name}"] = ("N", f"normal load on the {_name} wall")
 
 
-def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, threshold: float = 1.0,
+def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wall_mu=None, threshold: float = 1.0,
             fraction: float = 0.1, tolerance: float = 1e-3, chains: bool = False) -> xr.Dataset:
     """Every per-snapshot network scalar (``SUMMARY_VARIABLES``), as a Dataset along ``snapshot``.
 
     ``zmin``: the rattler criterion (:func:`~granstat.network.coordination`);
-    ``volume``: as in :func:`~granstat.network.stress` (default ``box_volume``);
-    ``mu``: friction coefficient (default the dataset's ``friction``);
+    ``volume``: as in :func:`~granstat.network.stress` (default the pack's volume; attributes
+    ``volume``, ``volume_method``, ``volume_bounds``);
+    ``mu``: friction coefficient (default the dataset's ``friction``); ``wall_mu``:
+    that of the wall contacts (default the dataset's ``wall_friction``, else ``mu``);
     ``threshold``: strong/weak split in f = F/<F>; ``fraction``: the range of
     the small-force exponent; ``tolerance``: sliding when m >= 1 - tolerance.
     Fabric and strong/weak statistics are over particle pairs; the stress
@@ -81,13 +84,13 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     take ~3x the time of all the others together (docs/benchmarks.md).
     """
     zmin_given = check_zmin(zmin)
-    axes = spatial_axes(ds)
+    axes, axes_reason = axes_and_reason(ds)
     d = len(axes)
     ids = particle_ids(ds)
     n_s = n_snapshots(ds)
     skipped = []
     try:
-        vol = volumes(ds, volume, d)
+        vol, volume_method, volume_detail = volume_choice(ds, volume, axes)
     except InputError as error:
         vol = None
         skipped.append(f"stress (pressure, q/p, pressure_pairs): {error.message}")
@@ -95,6 +98,8 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
         mu_value = friction_coefficient(ds, mu) if "tangential_force" in ds.variables else None
         if mu_value is None:
             skipped.append("friction mobilization: no tangential forces")
+        else:
+            wall_mu_value = wall_friction_coefficient(ds, mu_value, wall_mu)
     except InputError as error:
         mu_value = None
         skipped.append(f"friction mobilization: {error.message}")
@@ -125,8 +130,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
             if (~rattler).any():
                 v["z_backbone"][k] = backbone[~rattler].mean()
         for wid, name in WALL_NAMES.items():
-            if f"load_{name}" in v:  # the front and back walls of a 3D column: gs.network.walls
-                v[f"load_{name}"][k] = c.fn[c.wall == wid].sum()
+            v[f"load_{name}"][k] = c.fn[c.wall == wid].sum()
         if c.n == 0:
             continue
         v["rattler_contact_fraction"][k] = np.count_nonzero(~keep) / c.n
@@ -138,8 +142,9 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
             est = power_law_exponent(kept / kept.mean(), fraction=fraction)
             v["theta"][k], v["theta_stderr"][k], v["theta_n_used"][k] = est["theta"], est["theta_stderr"], est["n_used"]
         if mu_value is not None:
+            mu_c = np.where(c.pair, mu_value, wall_mu_value)
             with np.errstate(invalid="ignore", divide="ignore"):
-                m = np.where(c.fn > 0, c.ft / (mu_value * c.fn), np.nan)
+                m = np.where((c.fn > 0) & (mu_c > 0), c.ft / (mu_c * c.fn), np.nan)
             m = m[np.isfinite(m)]
             if m.size:
                 v["sliding_fraction"][k] = np.count_nonzero(m >= 1.0 - tolerance) / m.size
@@ -163,8 +168,7 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
                 v[f"anisotropy_{name}"][k] = a
                 if name == "contact":
                     v["direction_contact"][k] = theta
-            total = v["anisotropy_contact"][k] + v["anisotropy_normal_force"][k] + v["anisotropy_tangential_force"][k]
-            v["q_over_p_fabric"][k] = total / 2.0 if d == 2 else 0.4 * total
+            v["q_over_p_fabric"][k] = q_over_p_fabric(t, d)
             approx = t["n_contacts"] * t["mean_length"] * t["mean_normal_force"] * (
                 t["normal_force"] + t["tangential_force"])
             norm = np.linalg.norm(t["exact"])
@@ -198,11 +202,15 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
         f"snapshot {k}: {text}" for k, text in enumerate(criteria))
     if not criteria:
         criterion = "none (no snapshots)"
-    attrs = {"rattler_criterion": criterion, "spatial_axes": " ".join(axes), "dimension": d,
+    attrs = {"rattler_criterion": criterion, "spatial_axes": " ".join(axes), "spatial_axes_reason": axes_reason,
+             "dimension": d,
              "strong_threshold": float(threshold), "theta_fraction": float(fraction),
              "skipped": "; ".join(skipped) if skipped else "nothing"}
+    if vol is not None:
+        attrs.update(volume_attrs(vol, volume_method, volume_detail, d))
     if mu_value is not None:
         attrs["mu"] = mu_value
+        attrs["wall_mu"] = wall_mu_value
     for key in ("source", "material"):
         if key in ds.attrs:
             attrs[key] = ds.attrs[key]

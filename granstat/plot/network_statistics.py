@@ -18,6 +18,7 @@ from granstat.dataset import check_snapshot, contact_slice
 from granstat.errors import InputError
 from granstat.network.chains import force_chains
 from granstat.network.contacts import positions, spatial_axes, up_axis
+from granstat.network._grains import takes_grains
 from granstat.network.janssen import SIDE_WALLS, janssen, janssen_stress, wall_profile
 from granstat.plot.axes import label_from_attrs
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
@@ -174,7 +175,9 @@ def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None
     _start(path, format, style)
     k = check_snapshot(ds, snapshot)
     res = janssen(ds, bin_width=bin_width) if result is None else result
+    # the side walls the pack has (left/right; front/back too in a 3D box), as janssen pools them
     profiles = [wall_profile(ds, w, bin_width=bin_width) for w in SIDE_WALLS]
+    profiles = [p for p in profiles if p.contacts.values.sum() > 0] or profiles[:2]
     sn = sum(np.nan_to_num(p.normal_stress.values[k]) for p in profiles) / len(profiles)
     se = np.sqrt(sum(np.nan_to_num(p.normal_stress_stderr.values[k]) ** 2 for p in profiles)) / len(profiles)
     used = sum(p.contacts.values[k] for p in profiles) > 0
@@ -184,13 +187,23 @@ def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None
     with style_context(style):
         fig, ax = _axes(ax, (5, 4))
         ax.errorbar(depth[used], sn[used], yerr=se[used], fmt="o", label="side walls")
-        if np.isfinite(float(r.k_mu)):
+        if np.isfinite(float(r.janssen_K)):
             h = np.linspace(0, depth.max() + 0.5 * profiles[0].attrs["bin_width"], 200)
-            ax.plot(h, janssen_stress(h, float(r.janssen_K), float(r.saturation_length), float(r.top_stress),
-                                      float(r.unit_weight)),
-                    label=(f"Janssen: K mu = {float(r.k_mu):.3g} +- {float(r.k_mu_stderr):.2g}, "
-                           f"lambda = {float(r.saturation_length):.3g} m"))
+            lam = float(r.saturation_length)
+            if np.isfinite(lam):
+                curve = janssen_stress(h, float(r.janssen_K), lam, float(r.top_stress), float(r.unit_weight))
+                text = (f"Janssen: K = {float(r.janssen_K):.3g} +- {float(r.janssen_K_stderr):.2g}, "
+                        f"lambda = {lam:.3g} m")
+            else:  # lambda not determined: K with lambda -> infinity (no wall support within the errors)
+                curve = float(r.janssen_K) * (float(r.top_stress) + float(r.unit_weight) * h)
+                text = f"K (sigma_0 + gamma h): K = {float(r.janssen_K):.3g}, lambda not determined"
+            ax.plot(h, curve, label=text)
         ax.set_xlabel("depth below the top [m]")
         ax.set_ylabel(label_from_attrs(profiles[0].normal_stress).replace("left", "side"))
         ax.legend(fontsize="small")
     return finish_figure(fig, style, path, format, dpi, created=created)
+
+
+# grains only by default, as the network functions they draw: a piston of spheres is left out, with a warning
+plot_chains = takes_grains(plot_chains)
+plot_janssen = takes_grains(plot_janssen)

@@ -90,7 +90,9 @@ def contact_table(sim) -> dict:
 def take_snapshot(sim) -> dict:
     """The current state as a snapshot mapping (:func:`granstat_dem.snapshot.take_snapshot` in 3D).
 
-    ``box_volume`` is the column's volume walls to piston (m^3) once the piston is on.
+    ``box_volume`` is the column's volume walls to piston (m^3) once the piston is on; the box
+    (``box_lower``, ``box_upper``: x in [0, L_x], y in [0, L_y], z from the bottom to the piston, NaN
+    before it is placed; ``box_periodic``: the periodic sides).
     """
     c = contact_table(sim)
     rel = c.pop("relative_overlap")
@@ -108,6 +110,13 @@ def take_snapshot(sim) -> dict:
         volume = sim.params[L.P_BOX_X] * sim.params[L.P_BOX_Y] * (sim.wall[L.W_PISTON] - sim.wall[L.W_BOTTOM])
         snap["box_volume"] = (float(volume), {"units": "m^3", "long_name": "volume of the column (bottom to the "
                                               "piston)"})
+    # the box: the column x in [0, L_x], y in [0, L_y] (walls or periodic sides), z from the bottom to the
+    # piston (unknown before it is placed)
+    flags = int(sim.params[L.P_PERIODIC])
+    snap["box_lower"] = np.array([0.0, 0.0, float(sim.wall[L.W_BOTTOM])])
+    snap["box_upper"] = np.array([float(sim.params[L.P_BOX_X]), float(sim.params[L.P_BOX_Y]),
+                                  float(sim.wall[L.W_PISTON]) if on else np.nan])
+    snap["box_periodic"] = np.array([bool(flags & 1), bool(flags & 2), False])
     snap["dt"] = (sim.current_timestep, {"units": "s", "long_name": "integration time step"})
     snap["kinetic_energy"] = (float(sim.kinetic_energy()), {"units": "J",
                                                             "long_name": "kinetic energy of particles and piston"})

@@ -24,14 +24,14 @@ import numpy as np
 
 from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
-from granstat.sources import ForceSource
+from granstat.sources import SteppedSource
 from granstat_dem.materials import WALL_STEEL, get_material
 from granstat_dem.options import INITIAL_PROTOCOLS, check_periodic, memory_estimate, validate_options
 
 __all__ = ["DEMSource", "memory_estimate"]
 
 
-class DEMSource(ForceSource):
+class DEMSource(SteppedSource):
     """Soft-sphere DEM of the paper's compression test (Hertz-Mindlin, walls, piston).
 
     Options
@@ -346,47 +346,36 @@ class DEMSource(ForceSource):
     option_keywords = {"initial": INITIAL_PROTOCOLS}
 
     #: the option whose entries are the load steps: a scene runs (and resumes) them one by one
+    #: through :meth:`iter_steps` (:class:`granstat.SteppedSource`), bit for bit as one
+    #: uninterrupted :meth:`read` would.  A state is :meth:`Simulation.get_state`'s dict of
+    #: arrays and scalars and ``load_index``, never a pickled object.
     steps_option = "loads"
+    state_index_key = "load_index"
 
-    def iter_steps(self, state=None):
-        """Yield ``(one-snapshot dataset, state)`` per load step; ``state`` continues after its step.
+    def simulator(self):
+        return self.simulation()
 
-        With ``settled_snapshot`` the first dataset holds two snapshots: the settled pack's and the
-        first load's.
+    def begin(self, sim) -> list:
+        """Settle the pack under gravity before the first load.
 
-        ``iter_steps()`` settles the pack and runs the first load; ``iter_steps(state)`` with a
-        yielded state continues with the next load, bit for bit as one uninterrupted
-        :meth:`read` would.  A state is a dict of arrays and scalars
-        (:meth:`Simulation.get_state` and ``load_index``), never a pickled object: scenes
-        store it as ``.npz`` and use it to resume an interrupted member from its last
-        finished snapshot.
+        With ``settled_snapshot`` the settled pack's snapshot, taken before the piston is placed
+        (:func:`granstat_dem.protocol.settled_snapshot`), is returned: it leads the first load's
+        dataset (one dataset per load, as scenes step) and :meth:`read`'s.
         """
-        loads = self.options["loads"]
-        sim = self.simulation()
-        settled = []
-        if state is None:
-            sim.start_budget("settle")
-            start = 0
-            if self.options.get("settled_snapshot", False):
-                from granstat_dem.protocol import settled_snapshot  # the numba DEM: as in _read
+        sim.start_budget("settle")
+        if self.options.get("settled_snapshot", False):
+            from granstat_dem.protocol import settled_snapshot  # the numba DEM: as in _read
 
-                settled = [settled_snapshot(sim)]  # goes with the first load's: one yield per load
-            else:
-                sim.settle()
-        else:
-            state = dict(state)
-            try:
-                previous = int(state.pop("load_index"))
-            except (KeyError, TypeError, ValueError):
-                raise InputError("the stored DEM state has no load_index", parameter="loads") from None
-            sim.set_state(state)
-            start = previous + 1
-        for index in range(start, len(loads)):
-            sim.start_budget(f"load {loads[index]:g} N")
-            snapshots = settled + [sim.load_step(float(loads[index]))]
-            yield (self._dataset(sim, snapshots, sim.positions[-len(snapshots):], False),
-                   {**sim.get_state(), "load_index": index})
-            settled = []
+            return [settled_snapshot(sim)]
+        sim.settle()
+        return []
+
+    def advance(self, sim, load):
+        sim.start_budget(f"load {load:g} N")
+        return sim.load_step(float(load))
+
+    def dataset(self, sim, snapshots):
+        return self._dataset(sim, snapshots, sim.positions[-len(snapshots):], False)
 
     def _dataset(self, sim, snapshots, positions, interrupted):
         positions = np.stack(positions)
@@ -400,6 +389,8 @@ class DEMSource(ForceSource):
             "x": positions[:, :, 0],
             "y": np.zeros(pack.n_particles),
             "z": positions[:, :, 1],
+            # every particle is a grain: the piston (a plate, or spheres: piston="spheres") is the top wall (-2)
+            "particle_role": np.full(pack.n_particles, "grain"),
         }
         mat = pack.material
         attrs = {
@@ -428,7 +419,9 @@ class DEMSource(ForceSource):
         """The dataset of a 3D run: positions x, y, z per snapshot, the column's geometry in the attributes."""
         pack = sim.pack
         particles = {"particle_id": np.arange(1, pack.n_particles + 1), "radius": pack.radius, "mass": pack.mass,
-                     "x": positions[:, :, 0], "y": positions[:, :, 1], "z": positions[:, :, 2]}
+                     "x": positions[:, :, 0], "y": positions[:, :, 1], "z": positions[:, :, 2],
+                     # every particle is a grain: the piston (a plate, or a grid of spheres) is the top wall (-2)
+                     "particle_role": np.full(pack.n_particles, "grain")}
         mat = pack.material
         attrs = {
             "material": mat.name, "youngs_modulus": mat.youngs_modulus, "poisson_ratio": mat.poisson_ratio,

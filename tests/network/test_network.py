@@ -389,9 +389,9 @@ def test_orientation_of_the_square_lattice():
 def test_walls_carry_the_load():
     fv, fh = 2.0, 1.0
     w = gs.network.walls(square_lattice(fv, fh))
-    assert list(w.wall.values) == ["bottom", "top", "left", "right", "other"]
-    np.testing.assert_array_equal(w.contacts.values[0], [SQ, SQ, SQ, SQ, 0])
-    np.testing.assert_allclose(w.normal_load.values[0], [SQ * fv, SQ * fv, SQ * fh, SQ * fh, 0])
+    assert list(w.wall.values) == ["bottom", "top", "left", "right", "front", "back", "other"]
+    np.testing.assert_array_equal(w.contacts.values[0], [SQ, SQ, SQ, SQ, 0, 0, 0])
+    np.testing.assert_allclose(w.normal_load.values[0], [SQ * fv, SQ * fv, SQ * fh, SQ * fh, 0, 0, 0])
     assert val(w.force_y.sel(wall="bottom")) == pytest.approx(SQ * fv)  # pushes the particles up
     assert val(w.force_y.sel(wall="top")) == pytest.approx(-SQ * fv)
     assert val(w.force_x.sel(wall="left")) == pytest.approx(SQ * fh)
@@ -485,8 +485,10 @@ def test_bad_input_names_what_is_missing():
     for volume in (0.0, -1.0, np.inf):
         with pytest.raises(gs.InputError, match="volume"):
             gs.network.stress(ds, volume=volume)
+    with pytest.raises(gs.InputError, match="box_volume"):
+        gs.network.stress(ds.drop_vars("box_volume"), volume="box")
     with pytest.raises(gs.InputError, match="volume"):
-        gs.network.stress(ds.drop_vars("box_volume"))
+        gs.network.stress(ds, volume="hull")
     nan_force = ds.copy(deep=True)
     nan_force.force_x.values[3] = np.nan
     with pytest.raises(gs.InputError, match="NaN force"):
