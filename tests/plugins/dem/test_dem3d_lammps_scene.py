@@ -20,9 +20,9 @@ from scipy.stats import ks_2samp
 
 import granstat as gs
 
-from helpers import needs_jit
+from helpers import TESTS, needs_jit
 
-HERE = os.path.join(os.path.dirname(__file__), "data", "lammps_3d", "ci")
+HERE = os.path.join(TESTS, "data", "lammps_3d", "ci")
 SEEDS = (1, 2, 3, 4)
 LOADS = (25.0, 100.0)
 PISTON_MASS = 25 * 2500 * np.pi / 6 * 0.01**3

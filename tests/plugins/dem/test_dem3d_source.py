@@ -1,7 +1,6 @@
 """The ``dem`` source in 3D: options, initial states, the dataset, determinism, the command line."""
 
 import math
-import os
 
 import numpy as np
 import pytest
