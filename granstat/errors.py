@@ -8,9 +8,24 @@ line on stderr and exits with status 2.
 
 from __future__ import annotations
 
+import difflib
 import os
+from collections.abc import Iterable
 
-__all__ = ["InputError", "OutputError", "GranstatWarning"]
+__all__ = ["InputError", "OutputError", "GranstatWarning", "close_match"]
+
+
+def close_match(word: str, choices: Iterable[str]) -> str:
+    """``" (did you mean 'gaussian'?)"`` for the name in ``choices`` nearest to a typo ``word``, or ``""``.
+
+    The nearest by :func:`difflib.get_close_matches` (ratio >= 0.6), else the
+    first choice that starts with ``word`` (``gauss`` -> ``gaussian``).
+    """
+    choices = [str(c) for c in choices]
+    found = difflib.get_close_matches(str(word), choices, n=1, cutoff=0.6)
+    if not found:
+        found = [c for c in choices if str(word) and c.startswith(str(word))][:1]
+    return f" (did you mean {found[0]!r}?)" if found else ""
 
 
 class InputError(ValueError):

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from granstat.errors import InputError
+from granstat.errors import GranstatWarning, InputError
 from granstat.fitting.bootstrap import parametric_bootstrap
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
@@ -22,7 +22,7 @@ from granstat.fitting.report import FitReport
 from granstat.models import PAPER_MODELS, names as model_names
 from granstat.models import get as get_model
 
-__all__ = ["fit", "resolve_models", "check_fit_options"]
+__all__ = ["fit", "resolve_models", "check_fit_options", "kept_contacts_text"]
 
 
 def resolve_models(models) -> list[str]:
@@ -189,7 +189,8 @@ def fit(
     seed
         Seed of the subsample search and the bootstrap.
     progress
-        Show a progress bar (tqdm).
+        Show a progress bar (tqdm) over the fits: each (snapshot, model) and each bootstrap refit
+        (``granstat fit`` shows it in a terminal, not when piped or in CI; ``--quiet`` hides it).
     mean_one
         Fit the mean-one versions of the models (:func:`granstat.models.mean_one`): the
         parameter ``mean_one_parameter`` (the scale, Mueth's beta, the generalized form's d) fixed
@@ -231,6 +232,8 @@ def fit(
              "mean_one": bool(mean_one)}
     samples: dict = {}
     binned: dict = {}
+    contacts: dict = {}  # snapshot -> contacts before any was left out (the table's n_total)
+    labels: dict = {}  # snapshot -> its applied_load and timestep, where the dataset has them
     if isinstance(data, xr.Dataset) and _is_distribution(data):
         method_used = "binned"
         if method != "binned":
@@ -246,12 +249,21 @@ def fit(
             indices = [data.granstat.check_snapshot(snapshot)]
         else:
             indices = [data.granstat.check_snapshot(k) for k in snapshot]
-        criteria = {}
+        criteria, zmins = {}, {}
         for k in indices:
             if exclude_rattlers:
-                samples[k], criteria[k] = _backbone_forces(data, k, exclude_walls, zmin)
+                samples[k], criteria[k], zmins[k] = _backbone_forces(data, k, exclude_walls, zmin)
             else:
                 samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
+            contacts[k] = int(data.granstat.normal_forces(k).size)
+            labels[k] = {name: data[name].values[k].item() for name in ("applied_load", "timestep")
+                         if name in data and data[name].dims == ("snapshot",)}
+        if exclude_walls or exclude_rattlers:
+            needed = max(len(m.free_parameters) for m in instances) + 2  # k parameters need n > k + 1 (AICc)
+            left_out = kept_contacts_text(samples, contacts, exclude_walls, zmins)
+            attrs["left_out"] = left_out
+            _refuse_small_samples(samples, contacts, max(min_forces, needed), exclude_walls, exclude_rattlers, zmins)
+            warnings.warn(left_out, GranstatWarning, stacklevel=2)
         attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls,
                      exclude_rattlers=bool(exclude_rattlers))
         if exclude_rattlers:
@@ -270,20 +282,26 @@ def fit(
         samples[0] = np.asarray(data, dtype=np.float64)
     attrs["method"] = method_used
     jobs = [(k, m) for k in (samples or binned) for m in instances]
-    if progress:
-        from tqdm import tqdm
+    replicates = int(bootstrap) if method_used == "mle" else 0
+    bar = None
+    if progress:  # one unit per fit: each (snapshot, model) and each of its bootstrap refits
+        from tqdm.auto import tqdm
 
-        jobs = tqdm(jobs, desc="fit")
+        bar = tqdm(total=len(jobs) * (1 + replicates), desc="fit", unit="fit", mininterval=0.5)
     prepared = {}
     results = []
     report_data = {}
     for k, f in samples.items():
         prepared[k] = prepare_sample(f, zeros=zeros)
         sample = prepared[k][0]
-        report_data[k] = {"forces": sample, "n_zero": prepared[k][1]}
+        report_data[k] = {"forces": sample, "n_zero": prepared[k][1], "n_contacts": contacts.get(k, f.size),
+                          **labels.get(k, {})}
     for k, (edges, counts, total) in binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
+        if bar is not None:
+            bar.set_description(f"fit snapshot {k}: {model.name}", refresh=False)
+            bar_start = bar.n
         if model.name in refused:
             result = failed_result(model, method_used, 0, list(model.free_parameters), dict(model.fixed),
                              refused[model.name])
@@ -293,34 +311,84 @@ def fit(
             continue
         try:
             result = _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces,
-                              fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude)
+                              fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude,
+                              on_replicate=None if bar is None else (lambda: bar.update(1)))
         except InputError as error:
             if error.parameter in ("fix", "method", "intervals", "confidence", "bootstrap", "bins", "spacing"):
+                if bar is not None:
+                    bar.close()
                 raise
             result = _error_result(model, method_used, error)
         except Exception as error:  # a model's numerics failing must not lose the other fits
             result = _error_result(model, method_used, error)
+        if bar is not None:  # the fit and its replicates, also those a failed fit never ran
+            bar.update(bar_start + 1 + replicates - bar.n)
         result.snapshot = k
         result.info["mean_one"] = bool(mean_one)
         if mean_one and not result.success:
             result.message += ("; mean-one version: searched only where the mean is finite "
                                "(tail index > 1)") if "mean-one" not in result.message else ""
         results.append(result)
+    if bar is not None:
+        bar.close()
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 
 
+def _left_out_reason(exclude_walls: bool, zmins: dict, k) -> str:
+    """What a fit left out of snapshot ``k``: "rattlers with zmin = 3", "wall contacts" or both."""
+    parts = []
+    if k in zmins:
+        parts.append(f"rattlers with zmin = {zmins[k]}")
+    if exclude_walls:
+        parts.append("wall contacts")
+    return " and ".join(parts)
+
+
+def kept_contacts_text(samples: dict, contacts: dict, exclude_walls: bool, zmins: dict) -> str:
+    """"kept 50 of 1850 contacts (2.7 %): rattlers with zmin = 3" for each snapshot of a fit that left
+    contacts out (the warning of :func:`fit`, the report's ``left_out`` attribute)."""
+    parts = []
+    for k, sample in samples.items():
+        total = contacts[k]
+        share = 100.0 * sample.size / total if total else 0.0
+        parts.append(f"snapshot {k}: kept {sample.size} of {total} contacts ({share:.3g} %): "
+                     f"left out {_left_out_reason(exclude_walls, zmins, k)}")
+    if len(parts) > 4:  # many snapshots: the extremes, not a wall of text
+        sizes = [samples[k].size / max(contacts[k], 1) for k in samples]
+        low, high = int(np.argmin(sizes)), int(np.argmax(sizes))
+        parts = [f"{len(parts)} snapshots; fewest kept: {parts[low]}; most kept: {parts[high]}"]
+    return "; ".join(parts)
+
+
+def _refuse_small_samples(samples, contacts, needed, exclude_walls, exclude_rattlers, zmins) -> None:
+    """Refuse a fit whose exclusions leave a snapshot fewer contacts than its models can bear: ``needed``,
+    the larger of ``min_forces`` and the most free parameters of a model plus two."""
+    for k, sample in samples.items():
+        if sample.size >= needed:
+            continue
+        change = []
+        if exclude_rattlers:
+            change.append("a lower zmin or exclude_rattlers=False")
+        if exclude_walls:
+            change.append("exclude_walls=False")
+        raise InputError(
+            f"snapshot {k}: leaving out {_left_out_reason(exclude_walls, zmins, k)} keeps {sample.size} of "
+            f"{contacts[k]} contacts, fewer than the {needed} its models need (min_forces, or the free parameters + 2); use "
+            f"{' or '.join(change)}", parameter="zmin" if exclude_rattlers else "exclude_walls")
+
+
 def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):
-    """f = F/<F> of the backbone's contacts of snapshot ``k`` and the rattler criterion's text."""
+    """f = F/<F> of the backbone's contacts of snapshot ``k``, the rattler criterion's text and its zmin."""
     from granstat.network import rattler_mask  # the network sits beside fitting, not below it
 
-    _, keep, _, text = rattler_mask(data, k, zmin)
+    _, keep, z, text = rattler_mask(data, k, zmin)
     if exclude_walls:
         keep = keep & ~data.granstat.wall_mask(k)
     forces = data.granstat.normal_forces(k)[keep]
     if forces.size == 0 or not forces.mean() > 0:
-        raise InputError(f"snapshot {k}: no backbone contact with a force is left ({text})",
-                         parameter="exclude_rattlers")
-    return forces / forces.mean(), text
+        raise InputError(f"snapshot {k}: no backbone contact with a force is left ({text}); use a lower zmin, "
+                         f"or fit without exclude_rattlers", parameter="zmin")
+    return forces / forces.mean(), text, z
 
 
 def _error_result(model, method, error):
@@ -329,7 +397,7 @@ def _error_result(model, method, error):
 
 
 def _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces, fix, confidence,
-             intervals, seed, bootstrap, instances, free_amplitude):
+             intervals, seed, bootstrap, instances, free_amplitude, on_replicate=None):
     if k in samples:
         sample, n_zero = prepared[k]
         # the sample is checked already (zeros dropped or kept as asked): fit it as it is
@@ -339,7 +407,8 @@ def _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, ze
         result.n_zero = n_zero
         if bootstrap and method_used == "mle":
             rng_seed = None if seed is None else [seed, k, instances.index(model)]
-            parametric_bootstrap(model, result, int(bootstrap), seed=rng_seed, confidence=confidence)
+            parametric_bootstrap(model, result, int(bootstrap), seed=rng_seed, confidence=confidence,
+                                 on_replicate=on_replicate)
         return result
     edges, counts, total = binned[k]
     return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=free_amplitude,

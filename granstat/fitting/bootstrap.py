@@ -24,8 +24,11 @@ __all__ = ["parametric_bootstrap"]
 
 
 def parametric_bootstrap(model: ForceModel, result: FitResult, n_replicates: int, *,
-                         seed=None, confidence: float | None = None) -> FitResult:
-    """Add bootstrap ``ks_pvalue``, ``ad_pvalue`` and percentile intervals to an MLE ``result`` (in place)."""
+                         seed=None, confidence: float | None = None, on_replicate=None) -> FitResult:
+    """Add bootstrap ``ks_pvalue``, ``ad_pvalue`` and percentile intervals to an MLE ``result`` (in place).
+
+    ``on_replicate``, if given, is called with no argument after each replicate (a progress bar's update).
+    """
     if isinstance(n_replicates, bool) or int(n_replicates) != n_replicates or n_replicates < 2:
         raise InputError(f"bootstrap must be an integer >= 2 (or 0), got {n_replicates!r}", parameter="bootstrap")
     if not result.success or result.method != "mle":
@@ -40,6 +43,8 @@ def parametric_bootstrap(model: ForceModel, result: FitResult, n_replicates: int
     draws = {p: [] for p in free}
     failures = 0
     for b in range(int(n_replicates)):
+        if on_replicate is not None and b:
+            on_replicate()
         sample = model.rvs(n, result.params, seed=rng)
         sample = sample[sample > 0]  # a continuous law: exact zeros only from underflow
         if free:
@@ -58,6 +63,8 @@ def parametric_bootstrap(model: ForceModel, result: FitResult, n_replicates: int
         ad.append(gof.ad_statistic(cdf, sf))
         for p in free:
             draws[p].append(values[p])
+    if on_replicate is not None:
+        on_replicate()
     done = len(ks)
     if done < 2:
         result.message += f"; bootstrap: {failures} of {n_replicates} refits failed"

@@ -26,16 +26,17 @@ import xarray as xr
 from granstat.dataset import NETCDF_LOCK
 from granstat.errors import InputError
 from granstat.fitting.criteria import CRITERIA, FORMULAS
-from granstat.fitting.report_text import report_html, report_text
+from granstat.fitting.report_text import report_html, report_text, snapshot_label
 from granstat.fitting.result import FitResult
 
-__all__ = ["FitReport", "CRITERIA", "STAT_COLUMNS"]
+__all__ = ["FitReport", "CRITERIA", "STAT_COLUMNS", "SNAPSHOT_COLUMNS", "snapshot_label"]
 
 STAT_COLUMNS = ("nobs", "nvarys", "loglik", "aic", "bic", "chi2", "redchi", "chi2_dof", "ks_stat", "ks_pvalue",
                 "ad_stat", "ad_pvalue", "n_zero")
 
 _STAT_ATTRS = {
     "nobs": ("1", "number of observations n (forces, or the sum of the counts for a binned fit)"),
+    "n_total": ("1", "forces of the snapshot before any was left out (walls, rattlers, zero forces)"),
     "nvarys": ("1", "number of free (varied) parameters k; lmfit's nvarys (the key was nfree before)"),
     "loglik": ("1", "maximized log-likelihood ln L"),
     "aic": ("1", "Akaike information criterion 2k - 2 ln L (lower is better)"),
@@ -49,6 +50,19 @@ _STAT_ATTRS = {
     "ad_pvalue": ("1", "parametric-bootstrap p-value of A^2 (NaN without bootstrap)"),
     "n_zero": ("1", "zero forces in the sample (left out of the likelihood with zeros='drop')"),
 }
+
+#: Per-snapshot columns of the table where the dataset has them: the load (N) and the source's step counter.
+SNAPSHOT_COLUMNS = ("applied_load", "timestep")
+
+
+def _contacts_before(entry: dict, result: FitResult) -> float:
+    """The forces of a snapshot before any were left out (walls, rattlers, zeros): the table's ``n_total``."""
+    if entry.get("n_contacts") is not None:
+        return float(entry["n_contacts"])
+    if entry.get("n_total") is not None:  # a binned P(f): its N
+        return float(entry["n_total"])
+    return float(result.nobs + (result.n_zero or 0))
+
 
 def _rank(values: np.ndarray, direction: str) -> np.ndarray:
     out = np.full(values.shape, np.nan)
@@ -154,8 +168,14 @@ class FitReport:
         for r in self.results:
             row = {"snapshot": r.snapshot, "model": r.model, "method": r.method, "success": r.success,
                    "mean_one": bool(r.info.get("mean_one", False))}
+            entry = self.data.get(r.snapshot, {})
+            for name in SNAPSHOT_COLUMNS:
+                if name in entry:
+                    row[name] = entry[name]
             for name in STAT_COLUMNS:
                 row[name] = getattr(r, name)
+                if name == "nobs":
+                    row["n_total"] = int(_contacts_before(entry, r))
             for p, v in r.params.items():
                 row[p] = v
                 row[f"{p}_stderr"] = r.stderr.get(p) if r.stderr.get(p) is not None else math.nan
@@ -193,8 +213,9 @@ class FitReport:
                 weights = np.where(np.isfinite(delta), np.exp(-0.5 * np.nan_to_num(delta, nan=np.inf)), 0.0)
                 table.loc[index, "akaike_weight"] = np.where(np.isfinite(delta), weights / weights.sum(), np.nan)
         # order: identification, statistics, ranks, then parameters
-        first = ["snapshot", "model", "method", "success", "mean_one", *STAT_COLUMNS, *[f"rank_{c}" for c in CRITERIA],
-                 "delta_aic", "delta_bic", "akaike_weight"]
+        stats = [c for name in STAT_COLUMNS for c in ((name, "n_total") if name == "nobs" else (name,))]
+        first = ["snapshot", *[c for c in SNAPSHOT_COLUMNS if c in table], "model", "method", "success", "mean_one",
+                 *stats, *[f"rank_{c}" for c in CRITERIA], "delta_aic", "delta_bic", "akaike_weight"]
         rest = [c for c in table.columns if c not in first and c not in ("ci_method", "message")]
         table = table[first + rest + ["ci_method", "message"]]
         table.attrs.update(criteria=dict(CRITERIA), formulas=FORMULAS, **self.attrs)
@@ -246,6 +267,7 @@ class FitReport:
         kind = np.full((len(models), len(params)), "", dtype=object)
         shape2 = (len(snapshots), len(models))
         stats = {name: np.full(shape2, np.nan) for name in STAT_COLUMNS}
+        n_total = np.full(shape2, np.nan)
         ranks = {c: np.full(shape2, np.nan) for c in CRITERIA}
         success = np.zeros(shape2, dtype=np.int8)
         message = np.full(shape2, "", dtype=object)
@@ -270,6 +292,7 @@ class FitReport:
                 kind[b, c] = "derived"
             for name in STAT_COLUMNS:
                 stats[name][a, b] = getattr(r, name)
+            n_total[a, b] = table["n_total"].iloc[i]
             for crit in CRITERIA:
                 ranks[crit][a, b] = table[f"rank_{crit}"].iloc[i]
             success[a, b] = int(r.success)
@@ -291,6 +314,13 @@ class FitReport:
         for name in STAT_COLUMNS:
             units, long_name = _STAT_ATTRS[name]
             data[name] = (("snapshot", "model"), stats[name], {"units": units, "long_name": long_name})
+        units, long_name = _STAT_ATTRS["n_total"]
+        data["n_total"] = (("snapshot", "model"), n_total, {"units": units, "long_name": long_name})
+        for name, (units, long_name) in {"applied_load": ("N", "external load on the piston"),
+                                         "timestep": ("1", "step counter of the source")}.items():
+            if name in table:
+                values = [table.loc[table["snapshot"] == s, name].iloc[0] for s in self.snapshots]
+                data[name] = (("snapshot",), np.asarray(values), {"units": units, "long_name": long_name})
         for crit, direction in CRITERIA.items():
             data[f"rank_{crit}"] = (("snapshot", "model"), ranks[crit],
                                     {"units": "1", "long_name": f"rank by {crit} ({direction} is better; 1 = best)",
@@ -310,9 +340,18 @@ class FitReport:
                 ds.to_netcdf(tmp, engine="netcdf4")
 
     # ------------------------------------------------------------------ text
-    def format(self, criterion: str = "aic") -> str:
-        """A plain-text table, sorted by ``criterion`` within each snapshot, with the criteria's directions."""
-        return report_text(self, criterion)
+    def format(self, criterion: str = "aic", *, wide: bool = False) -> str:
+        """A plain-text table, sorted by ``criterion`` within each snapshot, with the criteria's directions.
+
+        Parameters
+        ----------
+        criterion : str
+            The criterion the models of a snapshot are ranked by (:data:`CRITERIA`).
+        wide : bool
+            One line per (snapshot, model) with every column (about 230 characters) instead of
+            the default: a block per snapshot, one row per model, within 120 characters.
+        """
+        return report_text(self, criterion, wide=wide)
 
     def __repr__(self) -> str:
         return f"<FitReport: {len(self.snapshots)} snapshot(s) x {len(self.models)} model(s)>\n{self.format()}"

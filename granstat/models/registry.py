@@ -31,7 +31,7 @@ import warnings
 from typing import Any
 
 from granstat._plugins import load_group, missing_modules, missing_modules_message
-from granstat.errors import InputError
+from granstat.errors import InputError, close_match
 from granstat.models.base import ForceModel
 
 __all__ = ["GROUP", "BUILTIN_MODELS", "PAPER_MODELS", "available", "names", "get", "get_model",
@@ -130,7 +130,8 @@ def _load_class(name: str) -> type[ForceModel]:
     if name in failures:
         raise InputError(f"model {name!r} is installed but cannot be used: {failures[name]}", parameter="model")
     if name not in found:
-        raise InputError(f"unknown model {name!r}; available: {', '.join(available()) or 'none'}", parameter="model")
+        raise InputError(f"unknown model {name!r}{close_match(name, available())}; available: "
+                         f"{', '.join(available()) or 'none'}", parameter="model")
     target = found[name]
     if isinstance(target, tuple):
         module, attr = target

@@ -19,7 +19,7 @@ from typing import Any
 import xarray as xr
 
 from granstat._plugins import load_group, missing_modules, missing_modules_message
-from granstat.errors import InputError
+from granstat.errors import InputError, close_match
 from granstat.sources.base import ForceSource
 
 __all__ = ["available", "refresh", "get_source", "open_source", "load", "broken"]
@@ -65,7 +65,8 @@ def get_source(source: str | type[ForceSource] | ForceSource) -> type[ForceSourc
             )
         if source not in sources:
             raise InputError(
-                f"unknown source {source!r}; available: {', '.join(sorted(sources)) or 'none'}",
+                f"unknown source {source!r}{close_match(source, sources)}; available: "
+                f"{', '.join(sorted(sources)) or 'none'}",
                 parameter="source",
             )
         cls = sources[source]
@@ -85,7 +86,8 @@ def open_source(
     if unknown:
         raise InputError(
             f"source {cls.name!r} has no option{'s' if len(unknown) > 1 else ''} "
-            f"{', '.join(map(repr, unknown))}; its options are: {', '.join(accepted) or 'none'}",
+            f"{', '.join(map(repr, unknown))}{close_match(unknown[0], accepted)}; its options are: "
+            f"{', '.join(accepted) or 'none'}",
             parameter=unknown[0],
         )
     return cls(path, **options) if path is not None or cls.requires_path else cls(**options)

@@ -63,6 +63,12 @@ def walk_frames(config: ReaderConfig, state: ReadState) -> Iterator[tuple[Frame,
     for frame in iter_frames(config.path, truncated=config.truncated):
         key = tuple(frame.columns)
         if key not in mapping_cache:
+            if frame.label.upper() == "ATOMS":  # a dump custom file where the contacts (dump local) belong
+                raise InputError(
+                    f"this is a 'dump custom' atom file (ITEM: ATOMS {' '.join(frame.columns[:6])}"
+                    f"{' ...' if len(frame.columns) > 6 else ''}), not the 'dump local' file of the contacts; "
+                    f"read the contacts file and pass this one with atoms={frame.file}",
+                    file=frame.file, line=frame.line, parameter="atoms")
             mapping_cache[key] = _columns.resolve_columns(
                 frame.columns,
                 pair_local=recipe.pair_local_words,

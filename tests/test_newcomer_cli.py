@@ -1,0 +1,177 @@
+"""A newcomer's first hour (issue 28): fits that say what they left out, help that shows defaults and
+examples, errors in the command line's words, a fit table within 120 columns."""
+
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+import granstat as gs
+from granstat.cli import build_parser, main
+from granstat.cli.words import EXAMPLES, cli_words
+from granstat.fitting.report_text import TABLE_WIDTH
+
+HERE = os.path.dirname(__file__)
+LAMMPS = os.path.join(HERE, "data", "lammps")
+CONTACTS = os.path.join(LAMMPS, "contacts.granular.dump.gz")
+ATOMS = os.path.join(LAMMPS, "atoms.granular.dump.gz")
+
+
+@pytest.fixture(scope="module")
+def pack():
+    return gs.load(CONTACTS, source="lammps", preset="lammps-granular", atoms=ATOMS)
+
+
+@pytest.fixture(scope="module")
+def pack_file(pack, tmp_path_factory):
+    path = tmp_path_factory.mktemp("pack") / "pack.nc"
+    gs.save(pack, path)
+    return str(path)
+
+
+# ---------------------------------------------------------------- 1. contacts left out are counted
+def test_a_fit_that_leaves_contacts_out_says_how_many_it_kept(pack):
+    total = pack.granstat.normal_forces(0).size
+    with pytest.warns(gs.GranstatWarning, match=rf"snapshot 0: kept \d+ of {total} contacts \([\d.]+ %\): "
+                                                r"left out rattlers with zmin = 2"):
+        report = gs.fit(pack, models="gaussian", snapshot=0, exclude_rattlers=True, zmin=2)
+    row = report.table.iloc[0]
+    assert row["n_total"] == total and row["nobs"] < total
+    assert list(report.table.columns).index("n_total") == list(report.table.columns).index("nobs") + 1
+    assert f"of {total} forces fitted" in report.format()
+    assert "left out: snapshot 0: kept" in report.format()
+    assert "n_total" in report._repr_html_()
+    assert report.to_xarray()["n_total"].values[0, 0] == total
+
+
+def test_a_fit_that_keeps_everything_does_not_warn(pack):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", gs.GranstatWarning)
+        report = gs.fit(pack, models="gaussian", snapshot=0)
+    assert report.table["n_total"].iloc[0] == pack.granstat.normal_forces(0).size
+    assert "left_out" not in report.attrs
+
+
+def test_a_fit_with_fewer_contacts_than_its_models_bear_is_refused_naming_the_option(pack):
+    with pytest.raises(gs.InputError, match=r"keeps \d+ of \d+ contacts, fewer than the 600 .*lower zmin"):
+        gs.fit(pack, models="gaussian", snapshot=0, exclude_rattlers=True, zmin=2, min_forces=600)
+    code = main(["fit", CONTACTS, "--option", "preset=lammps-granular", "--option", f"atoms={ATOMS}",
+                 "--exclude-rattlers", "--zmin", "3", "--snapshot", "0"])
+    assert code == 2
+
+
+def test_cli_refusal_of_the_backbone_names_the_cli_options(pack_file, capsys):
+    assert main(["fit", pack_file, "--exclude-rattlers", "--zmin", "3", "--snapshot", "0", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "--zmin" in err and "--exclude-rattlers" in err and "exclude_rattlers" not in err
+
+
+# ---------------------------------------------------------------- 2. help that teaches
+@pytest.mark.parametrize("command", sorted(EXAMPLES))
+def test_every_command_help_shows_examples_that_name_it(command):
+    text = build_parser().commands[command].format_help()
+    assert "examples:" in text
+    assert text.count(f"granstat {command}") >= 3  # the usage line and at least two examples
+
+
+def test_help_shows_defaults():
+    commands = build_parser().commands
+    simulate = commands["simulate"].format_help()
+    assert "(default: 1032)" in simulate and "(default: steel)" in simulate
+    fit = " ".join(commands["fit"].format_help().split())
+    for text in ("(default: 30)", "(default: all)", "(default: drop)", "(default: aic)", "(default: 0)"):
+        assert text in fit
+    plot = " ".join(commands["plot"].format_help().split())
+    assert "(default: paper)" in plot and "cannot be told apart" in plot  # why plot's default differs
+    assert "(default: 1.0)" in " ".join(commands["network"].format_help().split())
+
+
+def test_errors_use_the_command_lines_words():
+    parser = build_parser().commands["network"]
+    assert cli_words("friction mobilization needs mu: pass mu= (or friction)", parser) == \
+        "friction mobilization needs mu: use --mu (or friction)"
+    assert cli_words("parameter 'zmin': bad; use exclude_rattlers", parser).startswith("--zmin: bad")
+    fit = build_parser().commands["fit"]
+    assert cli_words("parameter 'zmin': x; fit without exclude_rattlers", fit) == "--zmin: x; fit without --exclude-rattlers"
+    assert cli_words("the cross-section is unknown: pass area=", fit) == "the cross-section is unknown: use --option area="
+
+
+def test_typos_get_the_nearest_name(pack_file, capsys):
+    assert main(["fit", pack_file, "--models", "gauss"]) == 2
+    assert "did you mean 'gaussian'?" in capsys.readouterr().err
+    assert main(["fit", pack_file, "--format", "tabel"]) == 2
+    assert "did you mean 'table'?" in capsys.readouterr().err
+    assert main(["fti", pack_file]) == 2
+    assert "did you mean 'fit'?" in capsys.readouterr().err
+    assert main(["describe", CONTACTS, "--option", "preset=lammps-granuler"]) == 2
+    assert main(["describe", CONTACTS, "--option", "atom=x"]) == 2
+    assert "did you mean 'atoms'?" in capsys.readouterr().err
+
+
+def test_option_on_a_dataset_says_options_apply_to_sources(pack_file, capsys):
+    assert main(["network", pack_file, "--option", "mu=0.3"]) == 2
+    err = capsys.readouterr().err
+    assert "options apply to sources" in err and "use --mu 0.3" in err
+    assert main(["describe", pack_file, "--option", "preset=x"]) == 2
+    assert "leave out --option" in capsys.readouterr().err
+
+
+def test_an_atom_dump_as_the_contacts_file_is_named(capsys):
+    assert main(["describe", ATOMS]) == 2
+    err = capsys.readouterr().err
+    assert "this is a 'dump custom' atom file" in err and f"--option atoms={ATOMS}" in err
+
+
+def test_network_takes_mu_and_the_network_options(pack_file, capsys):
+    assert main(["network", pack_file, "--mu", "0.5", "--threshold", "2", "--format", "csv"]) == 0
+    loose = capsys.readouterr().out
+    assert main(["network", pack_file, "--mu", "0.05", "--threshold", "2", "--format", "csv"]) == 0
+    assert capsys.readouterr().out != loose  # mu changes the mobilization
+
+
+def test_one_snapshot_is_singular(pack, tmp_path, capsys):
+    one = gs.dataset.from_snapshots([{k: pack[k].values[pack.granstat.contact_slice(0)]
+                                      for k in ("normal_force",)}], source="test")
+    gs.save(one, tmp_path / "one.nc")
+    assert main(["convert", str(tmp_path / "one.nc"), "-o", str(tmp_path / "two.nc")]) == 0
+    assert "1 snapshot," in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------- 3. a fit table a person can read
+def test_the_default_table_fits_120_columns_and_wide_keeps_every_column(pack):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        report = gs.fit(pack, models="all", snapshot=[0, 1], bootstrap=4)
+    text = report.format()
+    assert max(len(line) for line in text.splitlines()) <= TABLE_WIDTH
+    assert "pKS" in text and "pAD" in text  # bootstrap p-values in the table view
+    assert text.count("\nrank  model") == 2  # a block per snapshot
+    wide = report.format(wide=True)
+    assert max(len(line) for line in wide.splitlines()) > TABLE_WIDTH
+    assert "n_total" in wide.splitlines()[0] and "pKS" in wide.splitlines()[0]
+
+
+def test_parameters_at_a_bound_are_flagged_and_mean_inf_explained():
+    rng = np.random.default_rng(3)
+    f = rng.standard_cauchy(3000)
+    f = np.abs(f)[np.abs(f) > 0]
+    report = gs.fit(f / f.mean(), models="neutral-fractional,space-time-fractional")
+    text = report.format()
+    if np.isinf(report.table["mean"]).any():
+        assert "mean=inf: the fitted law's power-law tail" in " ".join(text.split())
+    bounded = [r for r in report if r.info.get("at_bound")]
+    for r in bounded:
+        assert f"{r.info['at_bound'][0]}=" in text and "(at bound)" in text
+    assert bounded or np.isinf(report.table["mean"]).any()
+
+
+def test_the_table_has_load_and_timestep(tmp_path):
+    ds = gs.dataset.from_snapshots(
+        [{"normal_force": np.random.default_rng(k).exponential(1.0, 300), "applied_load": load, "timestep": step}
+         for k, (load, step) in enumerate([(0.0, 100), (490.0, 200)])], source="test")
+    report = gs.fit(ds, models="exponential")
+    assert list(report.table["applied_load"]) == [0.0, 490.0]
+    assert list(report.table["timestep"]) == [100, 200]
+    assert "snapshot 1 (load 490 N, timestep 200)" in report.format()
+    assert "load 490 N" in report._repr_html_()
