@@ -9,6 +9,7 @@ one line, after a command succeeds.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import warnings
 from collections.abc import Sequence
@@ -26,7 +27,8 @@ from granstat.cli.data_commands import (
 from granstat.cli.fit_commands import add_fit_commands
 from granstat.cli.network_command import add_network_command
 from granstat.cli.scene_command import add_run_command
-from granstat.errors import InputError, OutputError
+from granstat.cli.words import EXAMPLES, HelpFormatter, cli_words
+from granstat.errors import InputError, OutputError, close_match
 
 __all__ = ["main", "build_parser", "EXIT_BAD_INPUT", "EXIT_IO_ERROR"]
 
@@ -47,7 +49,10 @@ def build_parser(simulator: str | type | None = DEFAULT_SIMULATOR) -> argparse.A
         plugin), as :func:`main` does for the other commands.
     """
     parser = _Parser(
-        prog="granstat", description="Statistics of contact forces in static granular packs."
+        prog="granstat", description="Statistics of contact forces in static granular packs.",
+        formatter_class=HelpFormatter,
+        epilog="examples:\n  granstat simulate -o pack.nc && granstat fit pack.nc   # the main job\n"
+               "  granstat COMMAND --help                                  # each command's options and examples",
     )
     parser.add_argument("--version", action="version", version=f"granstat {gs.__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -58,6 +63,10 @@ def build_parser(simulator: str | type | None = DEFAULT_SIMULATOR) -> argparse.A
     add_fit_commands(sub)
     add_network_command(sub)
     add_run_command(sub)
+    for name, command in sub.choices.items():  # every command: defaults in its --help, and examples
+        command.formatter_class = HelpFormatter
+        command.epilog = EXAMPLES.get(name, command.epilog)
+    parser.commands = dict(sub.choices)
     return parser
 
 
@@ -65,6 +74,9 @@ class _Parser(argparse.ArgumentParser):
     """argparse with its errors as one line (``granstat CMD: error: ...``, exit 2); --help keeps the usage."""
 
     def error(self, message):  # noqa: D401  (argparse's hook)
+        choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)$", message)
+        if choice:
+            message += close_match(choice.group(1), re.findall(r"'([^']*)'", choice.group(2)))
         print(f"{self.prog}: error: {message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_BAD_INPUT)
 
@@ -97,7 +109,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         _reissue(_unique(building + caught), args.command)  # after a success only: a refusal shows nothing but itself
         return code
     except InputError as error:
-        print(f"granstat {args.command}: error: {_one_line(error)}", file=sys.stderr)
+        text = cli_words(_one_line(error), parser.commands.get(args.command))
+        print(f"granstat {args.command}: error: {text}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as error:  # a real I/O failure (a full disk, an I/O error): still one line
         text = str(error) if isinstance(error, OutputError) else _os_error_text(error)

@@ -27,6 +27,9 @@ __all__ = [
     "load_input",
     "input_files",
     "check_outputs",
+    "add_progress_argument",
+    "show_progress",
+    "progress_wanted",
 ]
 
 
@@ -96,15 +99,59 @@ def option_converter(hint: Any) -> Callable[[str], Any]:
 
 def add_source_arguments(parser: argparse.ArgumentParser) -> None:
     """``--source NAME`` and ``--option KEY=VALUE`` of a command that reads an input."""
-    parser.add_argument("--source", help="source name (default: guessed from the file)")
+    parser.add_argument("--source", help="source name (default: guessed from the file; granstat sources)")
     parser.add_argument(
-        "--option", action="append", metavar="KEY=VALUE", help="a source option (repeatable), as in Python"
+        "--option", action="append", metavar="KEY=VALUE",
+        help="an option of the source that reads the input (repeatable), named as in Python; "
+             "granstat sources -v lists them; a granstat .nc dataset takes none"
     )
 
 
 def load_input(args: argparse.Namespace):
-    """The contact dataset of the command's input (:func:`granstat.load` with its source and options)."""
-    return gs.load(args.input, source=args.source, **parse_options(args.option))
+    """The contact dataset of the command's input (:func:`granstat.load` with its source and options).
+
+    A granstat netCDF dataset is read as it is: ``--option`` there is refused, since options
+    are what a source needs to read another format (``granstat sources -v`` lists them).
+    """
+    options = parse_options(args.option)
+    if options and args.source is None and _is_dataset(args.input):
+        own = [f"--{key.replace('_', '-')} {value}" for key, value in options.items() if key in vars(args)]
+        raise InputError(f"--option {', '.join(options)}: options apply to sources, which read other formats "
+                         f"(granstat sources -v); {args.input} is a granstat netCDF dataset and is read as it is: "
+                         + (f"use {' '.join(own)}" if own else "leave out --option"), file=args.input)
+    return gs.load(args.input, source=args.source, **options)
+
+
+def _is_dataset(path: str) -> bool:
+    """A netCDF file (by its suffix or its first bytes): what granstat.save writes."""
+    if str(path).endswith((".nc", ".nc4", ".netcdf")):
+        return True
+    try:
+        with open(path, "rb") as handle:
+            return handle.read(4) in (b"\x89HDF", b"CDF\x01", b"CDF\x02")
+    except OSError:
+        return False
+
+
+def add_progress_argument(parser: argparse.ArgumentParser) -> None:
+    """``--quiet``: no progress bar (shown by default in a terminal, never when piped or in CI)."""
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="no progress bar (one is shown on stderr when it is a terminal, and never in CI)")
+
+
+def show_progress(args: argparse.Namespace) -> bool:
+    """Whether the command shows progress: not ``--quiet``, stderr a terminal, not under CI."""
+    return not getattr(args, "quiet", True) and progress_wanted()
+
+
+def progress_wanted() -> bool:
+    """stderr is a terminal and the environment is not a CI run (``CI`` set) nor ``TERM=dumb``."""
+    import sys
+
+    if os.environ.get("CI", "").lower() not in ("", "0", "false") or os.environ.get("TERM") == "dumb":
+        return False
+    stream = sys.stderr
+    return bool(getattr(stream, "isatty", lambda: False)())
 
 
 def input_files(args: argparse.Namespace) -> list:

@@ -5,7 +5,17 @@ from __future__ import annotations
 import json
 
 import granstat as gs
-from granstat.cli.arguments import add_source_arguments, load_input, option_converter, parse_options
+import inspect
+
+from granstat.cli.arguments import (
+    add_progress_argument,
+    add_source_arguments,
+    load_input,
+    option_converter,
+    parse_options,
+    show_progress,
+)
+from granstat.cli.words import plural
 
 __all__ = [
     "DEFAULT_SIMULATOR",
@@ -37,7 +47,8 @@ def _cmd_sources(args) -> int:
 def _cmd_convert(args) -> int:
     ds = load_input(args)
     gs.save(ds, args.output)  # refuses an output that is one of the files ds was read from
-    print(f"wrote {args.output}: {ds.sizes.get('snapshot', 0)} snapshots, {ds.sizes.get('contact', 0)} contacts")
+    print(f"wrote {args.output}: {plural(ds.sizes.get('snapshot', 0), 'snapshot')}, "
+          f"{plural(ds.sizes.get('contact', 0), 'contact')}")
     return 0
 
 
@@ -85,11 +96,13 @@ def _cmd_simulate(args) -> int:
         value = getattr(args, key)
         if value is not None:
             options[key] = value
+    if "progress" not in options and show_progress(args) and "progress" in gs.sources.get_source(args.source).option_names():
+        options["progress"] = True
     ds = gs.open_source(args.source, **options).read()
     gs.save(ds, args.output)
     print(
-        f"wrote {args.output}: {ds.sizes.get('snapshot', 0)} snapshots, "
-        f"{ds.sizes.get('contact', 0)} contacts (source {args.source!r})"
+        f"wrote {args.output}: {plural(ds.sizes.get('snapshot', 0), 'snapshot')}, "
+        f"{plural(ds.sizes.get('contact', 0), 'contact')} (source {args.source!r})"
     )
     return 0
 
@@ -117,7 +130,7 @@ def add_describe_command(sub) -> None:
                        description="Snapshots, contacts, force range, mean force, units and provenance.")
     p.add_argument("input", help="a netCDF dataset or any input a source reads")
     add_source_arguments(p)
-    p.add_argument("--format", choices=("table", "json"), default="table")
+    p.add_argument("--format", choices=("table", "json"), default="table", help="a table, or JSON for scripts")
     p.set_defaults(func=_cmd_describe)
 
 
@@ -138,12 +151,33 @@ def add_simulate_command(sub, simulator: str | type | None = DEFAULT_SIMULATOR) 
     if simulator is not None:
         cls = gs.sources.get_source(simulator)
         types = cls.option_types()
+        defaults = _option_defaults(cls)
         for name, text in cls.option_help.items():
+            shown = defaults.get(name)
+            if shown is not None and "default" not in text:
+                text = f"{text} (default: {_default_text(shown)})"
             p.add_argument(f"--{name.replace('_', '-')}", dest=name, type=option_converter(types.get(name)), help=text)
             names.append(name)
-    p.add_argument("--option", action="append", metavar="KEY=VALUE", help="any other source option (repeatable)")
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="any other source option (repeatable; granstat sources -v lists them)")
     p.add_argument("-o", "--output", required=True, help="output netCDF file")
+    add_progress_argument(p)
     p.set_defaults(func=_cmd_simulate, outputs=("output",), simulator_options=tuple(names))
+
+
+def _option_defaults(cls) -> dict:
+    """A source's option -> its default, from the signature of its ``__init__`` (None where it has none)."""
+    try:
+        parameters = inspect.signature(cls.__init__).parameters
+    except (TypeError, ValueError):
+        return {}
+    return {name: p.default for name, p in parameters.items() if p.default is not inspect.Parameter.empty}
+
+
+def _default_text(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in value)
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def simulator_in(argv: list[str]) -> str | None:

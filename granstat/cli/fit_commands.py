@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import granstat as gs
-from granstat.cli.arguments import add_source_arguments, input_files, load_input
+from granstat.cli.arguments import add_progress_argument, add_source_arguments, input_files, load_input, show_progress
 
 __all__ = ["add_fit_commands", "add_fit_arguments"]
 
@@ -36,7 +36,7 @@ def _fit_from_args(args):
                   exclude_walls=args.exclude_walls, exclude_rattlers=args.exclude_rattlers, zmin=args.zmin,
                   bins=args.bins, bootstrap=args.bootstrap,
                   zeros=args.zeros, seed=args.seed, intervals=args.intervals,
-                  free_amplitude=args.free_amplitude)
+                  free_amplitude=args.free_amplitude, progress=show_progress(args))
 
 
 def _cmd_fit(args) -> int:
@@ -51,7 +51,7 @@ def _cmd_fit(args) -> int:
     elif args.format == "csv":
         print(report.table.to_csv(index=False), end="")
     else:
-        print(report.format(criterion=args.sort))
+        print(report.format(criterion=args.sort, wide=args.wide))
     return 0
 
 
@@ -72,24 +72,30 @@ def add_fit_arguments(p) -> None:
     """The input and the fit options that ``fit`` and ``plot`` share."""
     p.add_argument("input", help="a netCDF contact dataset or any input a source reads")
     add_source_arguments(p)
-    p.add_argument("--models", default="all", help="all, paper, or a comma-separated list (see granstat models)")
+    p.add_argument("--models", default="all",
+                   help="all, paper (the paper's six), or a comma-separated list (granstat models lists them)")
     p.add_argument("--method", choices=("mle", "binned"), default="mle",
                    help="unbinned maximum likelihood (default) or binned Poisson likelihood")
     p.add_argument("--snapshot", type=int, default=None, help="fit only this snapshot (default: all)")
-    p.add_argument("--exclude-walls", action="store_true", help="leave wall contacts out")
+    p.add_argument("--exclude-walls", action="store_true",
+                   help="leave wall contacts out (the fit says how many contacts it kept)")
     p.add_argument("--exclude-rattlers", action="store_true",
-                   help="fit the backbone only: leave out the contacts of rattlers (see granstat network)")
+                   help="fit the backbone only: leave out the contacts of rattlers (see granstat network); "
+                        "the fit says how many contacts it kept")
     p.add_argument("--zmin", type=int, default=None,
                    help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
-    p.add_argument("--bins", type=int, default=30, help="log bins of P(f) for chi2 and binned fits (30)")
-    p.add_argument("--bootstrap", type=int, default=0, help="parametric-bootstrap replicates for p-values (0)")
-    p.add_argument("--zeros", choices=("drop", "keep", "error"), default="drop", help="zero forces (drop)")
+    p.add_argument("--bins", type=int, default=30, help="log bins of P(f) for chi2 and binned fits")
+    p.add_argument("--bootstrap", type=int, default=0,
+                   help="parametric-bootstrap replicates for the p-values of KS and AD (0: none)")
+    p.add_argument("--zeros", choices=("drop", "keep", "error"), default="drop",
+                   help="zero forces: left out with a warning, kept, or refused")
     p.add_argument("--seed", type=int, default=0, help="seed of the subsample search and bootstrap")
     p.add_argument("--intervals", choices=("auto", "wald", "profile"), default="auto",
                    help="confidence intervals without bootstrap (auto: each model's choice from the coverage "
                         "study; every interval stays within the bounds)")
     p.add_argument("--free-amplitude", action="store_true",
                    help="binned fits: a free amplitude on top of the normalized density (the paper's Mueth fits)")
+    add_progress_argument(p)
 
 
 def add_fit_commands(sub) -> None:
@@ -103,15 +109,24 @@ def add_fit_commands(sub) -> None:
                        description="Fit distribution models to each snapshot's normalized forces; "
                                    "AIC = 2k - 2 lnL, BIC = k ln n - 2 lnL (lower is better).")
     add_fit_arguments(p)
-    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
-    p.add_argument("--sort", default="aic", choices=sorted(gs.fitting.CRITERIA), help="criterion to sort by (aic)")
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table",
+                   help="the table to read, CSV of every column, or JSON")
+    p.add_argument("--wide", action="store_true",
+                   help="the table with one line per (snapshot, model) and every column (~230 characters wide) "
+                        "instead of a block per snapshot within 120")
+    p.add_argument("--sort", default="aic", choices=sorted(gs.fitting.CRITERIA), help="criterion to sort by")
     p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc)")
     p.set_defaults(func=_cmd_fit, outputs=("output",))
 
     p = sub.add_parser("plot", help="plot P(f) with every fitted model and residuals",
                        description="Log-log and semilog P(f) with error bars, fitted curves and residuals.")
     add_fit_arguments(p)
+    # a figure keeps the paper's six models: ten curves on one panel cannot be told apart (fit and scenes fit all)
     p.set_defaults(models="paper")
+    for action in p._actions:
+        if action.dest == "models":
+            action.help = ("paper (the paper's six; fit and scenes fit all, but ten curves on one figure cannot be "
+                           "told apart), all, or a comma-separated list (granstat models)")
     p.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf, .svg)")
     p.add_argument("--format", dest="figure_format", choices=("png", "pdf", "svg"),
                    help="figure format (default: from the suffix of -o)")

@@ -9,13 +9,15 @@ import numpy as np
 
 import granstat as gs
 from granstat.cli.arguments import add_source_arguments, load_input
+from granstat.cli.words import plural
 
 __all__ = ["add_network_command"]
 
 
 def _cmd_network(args) -> int:
     ds = load_input(args)
-    summary = gs.network.summary(ds, zmin=args.zmin, chains=args.chains)
+    summary = gs.network.summary(ds, zmin=args.zmin, chains=args.chains, mu=args.mu, volume=args.volume,
+                                 threshold=args.threshold, fraction=args.fraction, tolerance=args.tolerance)
     frame = summary.to_dataframe()
     if args.format == "csv":
         print(frame.to_csv(), end="")
@@ -28,7 +30,7 @@ def _cmd_network(args) -> int:
                           "units": units, "snapshots": rows}, indent=2))
     else:
         print(f"network of {args.input}: {summary.attrs['dimension']}D ({summary.attrs['spatial_axes']}), "
-              f"{summary.sizes['snapshot']} snapshot(s)")
+              f"{plural(summary.sizes['snapshot'], 'snapshot')}")
         print(f"rattlers: {summary.attrs['rattler_criterion']}")
         if summary.attrs["skipped"] != "nothing":
             print(f"not computed: {summary.attrs['skipped']}")
@@ -68,7 +70,19 @@ def add_network_command(sub) -> None:
     add_source_arguments(p)
     p.add_argument("--zmin", type=int, default=None,
                    help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
+    p.add_argument("--mu", type=float, default=None,
+                   help="friction coefficient of the mobilization |F_t| / (mu F_n) (default: the dataset's friction)")
+    p.add_argument("--volume", type=float, default=None,
+                   help="volume of the pack for the stress, m^3 (the area, m^2, in 2D; default: the dataset's "
+                        "box_volume)")
+    p.add_argument("--threshold", type=float, default=1.0,
+                   help="strong/weak split of the contact network, in f = F/<F>")
+    p.add_argument("--fraction", type=float, default=0.1,
+                   help="share of the smallest forces that the small-force exponent theta is fitted to")
+    p.add_argument("--tolerance", type=float, default=1e-3,
+                   help="a contact slides when its mobilization is at least 1 - tolerance")
     p.add_argument("--chains", action="store_true",
                    help="also the force chains, the Janssen fit of the side walls and the force correlation length")
-    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table",
+                   help="a table to read, CSV or JSON for scripts")
     p.set_defaults(func=_cmd_network)

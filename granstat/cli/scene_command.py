@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from granstat.cli.arguments import add_progress_argument
+
 __all__ = ["add_run_command"]
 
 
 def _cmd_run(args) -> int:
     from granstat.scene import run_scene
 
-    run_scene(args.scene, scheduler=args.scheduler, workers=args.workers, force=args.force, dry_run=args.dry_run)
+    from granstat.cli.arguments import show_progress
+
+    run_scene(args.scene, scheduler=args.scheduler, workers=args.workers, force=args.force, dry_run=args.dry_run,
+              results=args.results, progress=show_progress(args))
     return 0
 
 
@@ -24,4 +29,7 @@ def add_run_command(sub) -> None:
     p.add_argument("--workers", type=int, help="workers of the LocalCluster (default: CPU count, one per member at most)")
     p.add_argument("--force", action="store_true", help="recompute every step")
     p.add_argument("--dry-run", action="store_true", help="only print what would be computed")
+    p.add_argument("--results", metavar="DIR",
+                   help="write the results into DIR (default: the scene's [output] dir, relative to the scene file)")
+    add_progress_argument(p)
     p.set_defaults(func=_cmd_run)

@@ -163,10 +163,21 @@ def run_scene(
     force: bool = False,
     dry_run: bool = False,
     out=None,
+    results: str | os.PathLike | None = None,
+    progress: bool = False,
 ) -> RunSummary:
-    """Read, validate and run the scene file ``path`` (see the module docstring and :func:`run`)."""
+    """Read, validate and run the scene file ``path`` (see the module docstring and :func:`run`).
+
+    ``results``: the folder of the outputs instead of the scene's ``[output] dir`` (which is relative
+    to the scene file, ``results/<name>`` by default, a folder git ignores in granstat's checkout).
+    """
+    import dataclasses
+
     scene = read_scene(path)
-    return run(scene, scheduler=scheduler, workers=workers, force=force, dry_run=dry_run, out=out)
+    if results is not None:
+        scene.output = dataclasses.replace(scene.output, dir=os.path.abspath(os.fspath(results)))
+    return run(scene, scheduler=scheduler, workers=workers, force=force, dry_run=dry_run, out=out,
+               progress=progress)
 
 
 def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None = "auto"):

@@ -60,6 +60,7 @@ def run(
     force: bool = False,
     dry_run: bool = False,
     out: Callable[[str], None] | None = None,
+    progress: bool = False,
 ) -> RunSummary:
     """Compute the steps of ``scene`` that are not up to date; print what was computed and skipped.
 
@@ -68,7 +69,8 @@ def run(
     address of a running dask scheduler (``"tcp://host:8786"``).  Default: the
     scene's ``[run] scheduler``, else a LocalCluster when at least two
     independent source or fit steps are to be computed, else serial.
-    ``force`` recomputes every step; ``dry_run`` only prints what would run.
+    ``force`` recomputes every step; ``dry_run`` only prints what would run; ``progress`` shows a
+    tqdm bar over the steps to compute (``granstat run`` shows it in a terminal).
     """
     started = time.perf_counter()
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -126,13 +128,23 @@ def run(
     records: list[dict] = []
     failed: dict[str, str] = {}
 
+    bar = None
+    if progress:  # a bar over the steps to compute, on stderr (the step lines go to stdout)
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(to_run) + len(post), desc=scene.name or "scene", unit="step", mininterval=0.5)
+
     def done(result) -> None:
         note = f", {result['note']}" if result.get("note") else ""
         say(f"computed  {result['id']}  ({result['seconds']:.2f} s{note})")
         computed.append(result["id"])
         records.append(dict(result))
+        if bar is not None:
+            bar.update(1)
 
     with contextlib.ExitStack() as stack:
+        if bar is not None:
+            stack.callback(bar.close)
         if prepared is not None:  # closed however the run ends (closing twice is harmless)
             stack.callback(prepared[0].close)
             if prepared[1] is not None:

@@ -95,12 +95,9 @@ def relax(sim, label: str) -> dict:
     piston0 = sim.wall[K.W_PWORK]
     t_end = sim.time + sim.max_time_per_load
     steps = 0
-    bar = None
-    if sim.progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=int(math.ceil(sim.max_time_per_load / sim.timestep)), desc=label, unit="step",
-                   leave=False, mininterval=0.5)
+    bar = getattr(sim, "progress_bar", None)  # run_protocol's bar over the load steps
+    if bar is not None:
+        bar.set_description(label, refresh=False)
     converged = False
     static_checks = 0
     try:
@@ -113,9 +110,10 @@ def relax(sim, label: str) -> dict:
             rattler = balance.rattlers(sim)
             ke = balance.load_bearing_kinetic_energy(sim, rattler)
             imbalance = balance.max_force_imbalance(sim, rattler)
-            if bar is not None:
-                bar.update(n)
-                bar.set_postfix(ke=f"{ke:.3g} J", imbalance=f"{imbalance:.2g}", refresh=False)
+            if bar is not None:  # the static criterion's progress: the worst imbalance against its tolerance
+                bar.set_postfix_str(f"imbalance {imbalance:.2g} (static below {sim.balance_tolerance:g}), "
+                                    f"t = {sim.max_time_per_load - (t_end - sim.time):.3g} of "
+                                    f"{sim.max_time_per_load:g} s")
             static = (ref > 0 and ke < sim.ke_threshold * ref
                       and imbalance < sim.balance_tolerance
                       and balance.vertical_force_residual(sim) < sim.balance_tolerance
@@ -126,8 +124,7 @@ def relax(sim, label: str) -> dict:
                 break
     finally:
         if bar is not None:
-            bar.set_postfix(ke=f"{getattr(sim, 'last_ke', 0.0):.3g} J", static=converged)  # final state
-            bar.close()
+            bar.update(1)
     if not converged:
         warnings.warn(
             f"DEM {label} not static after {sim.max_time_per_load:g} s of simulated time "
@@ -190,6 +187,10 @@ def run_protocol(sim, loads, *, settle=True) -> list:
     is raised carrying the snapshots finished so far.
     """
     snapshots = []
+    if sim.progress:  # one bar over the stages (settling, then each load), the static criterion in its text
+        from tqdm.auto import tqdm
+
+        sim.progress_bar = tqdm(total=int(bool(settle)) + len(loads), desc="DEM", unit="stage", mininterval=0.5)
     try:
         if settle:
             sim.start_budget("settle")
@@ -199,4 +200,8 @@ def run_protocol(sim, loads, *, settle=True) -> list:
             snapshots.append(sim.load_step(float(load)))
     except KeyboardInterrupt:
         raise SimulationInterrupted(snapshots) from None
+    finally:
+        bar = sim.__dict__.pop("progress_bar", None)
+        if bar is not None:
+            bar.close()
     return snapshots

@@ -125,7 +125,8 @@ class DEMSource(ForceSource):
     The memory a run needs (:func:`memory_estimate`) is checked against the
     available memory before anything is allocated.
     progress : bool
-        tqdm progress bar per load step (default False).
+        A tqdm bar over the stages (settling, then each load), showing the worst force imbalance
+        against ``balance_tolerance`` (default False; ``granstat simulate`` shows it in a terminal).
     """
 
     name = "dem"
@@ -135,12 +136,12 @@ class DEMSource(ForceSource):
     requires_path = False
     option_help = {
         "material": "material preset (steel, elastomer)",
-        "loads": "load steps in N, comma separated, e.g. 0,490,2000",
-        "particles": "number of particles",
+        "loads": "load steps in N, comma separated (default: the material's, steel 0,490,2000, elastomer 0,0.5,3)",
+        "particles": "number of spheres",
         "seed": "random seed of the packing",
-        "friction": "friction coefficient (overrides the preset)",
-        "youngs_modulus": "Young's modulus in Pa",
-        "relaxation": '"dynamics" or an accelerated quasi-static mode',
+        "friction": "friction coefficient (default: the material's; 0 runs frictionless kernels)",
+        "youngs_modulus": "Young's modulus in Pa (default: the material's)",
+        "relaxation": '"quasistatic" (Cundall local damping) or "dynamics" (physical damping only)',
     }
 
     def __init__(
