@@ -122,7 +122,10 @@ class GranstatAccessor:
         return stress(self.snapshot(k), volume=volume, walls=walls).isel(snapshot=0)
 
     def describe(self) -> dict:
-        """Summary: snapshots, contacts, force range and mean per snapshot, units, provenance."""
+        """Summary: snapshots, contacts, force range and mean per snapshot, units, provenance.
+
+        A ``dict`` (JSON-ready; :class:`granstat.notebook.Description`) that Jupyter shows as a table.
+        """
         ds = self._ds
         rows = []
         for k in range(self.n_snapshots):
@@ -146,7 +149,9 @@ class GranstatAccessor:
             options = json.loads(ds.attrs.get("source_options", "{}"))
         except ValueError:
             options = ds.attrs.get("source_options")
-        return {
+        from granstat.notebook import Description  # a dict that Jupyter shows as a table
+
+        return Description({
             "snapshots": self.n_snapshots,
             "contacts": int(ds.sizes.get("contact", 0)),
             "force_units": ds["normal_force"].attrs.get("units"),
@@ -156,7 +161,7 @@ class GranstatAccessor:
             "created": ds.attrs.get("created"),
             "history": ds.attrs.get("history"),
             "per_snapshot": rows,
-        }
+        })
 
 
 def _mean(forces: np.ndarray) -> float:

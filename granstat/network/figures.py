@@ -18,9 +18,9 @@ __all__ = ["plot_chains", "plot_stress_field", "plot_depth_profile", "plot_janss
 def _axes(ax, figsize=(5, 5)):
     if ax is not None:
         return ax.figure, ax
-    from matplotlib.figure import Figure
+    from granstat.plot.notebook import NotebookFigure  # shows itself in Jupyter
 
-    fig = Figure(figsize=figsize, layout="constrained")
+    fig = NotebookFigure(figsize=figsize, layout="constrained")
     return fig, fig.subplots()
 
 

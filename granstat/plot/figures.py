@@ -124,10 +124,11 @@ def root_figure(obj):
 
 
 def new_figure(figsize, dpi=None):
-    """A constrained-layout Figure of ``figsize`` (in, width x height) at ``dpi``, outside pyplot."""
-    from matplotlib.figure import Figure
+    """A constrained-layout Figure of ``figsize`` (in, width x height) at ``dpi``, outside pyplot
+    (a :class:`~granstat.plot.notebook.NotebookFigure`, which Jupyter shows without ``%matplotlib inline``)."""
+    from granstat.plot.notebook import NotebookFigure
 
-    return Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    return NotebookFigure(figsize=figsize, dpi=dpi, layout="constrained")
 
 
 def finish_figure(fig, style, path, format, dpi, created=True):
