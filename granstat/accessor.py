@@ -26,6 +26,15 @@ class GranstatAccessor:
         self._ds = ds
         self._offsets: np.ndarray | None = None
 
+    def _repr_html_(self) -> str:
+        """Jupyter's view of ``ds.granstat``: :meth:`describe` of a contact dataset as tables; a Dataset of
+        per-snapshot scalars (``gs.network.summary(ds).granstat``) as one table, a column per snapshot."""
+        from granstat.notebook import snapshot_table_html
+
+        if "normal_force" in self._ds and "contact_count" in self._ds:
+            return self.describe()._repr_html_()
+        return snapshot_table_html(self._ds)
+
     @property
     def offsets(self) -> np.ndarray:
         """Start of each snapshot along ``contact`` (length ``n_snapshots + 1``)."""

@@ -2,9 +2,10 @@
 
 * :class:`Description` is the ``dict`` of :meth:`ds.granstat.describe() <granstat.accessor.GranstatAccessor.describe>`
   (JSON-ready as before) that also renders as HTML: the provenance, then one row per snapshot;
-* :class:`NetworkSummary` is the :class:`xarray.Dataset` of :func:`granstat.network.summary`
-  (every xarray method works on it) that renders as one table, a row per variable with its units
-  and a column per snapshot, above xarray's own view.
+* :func:`snapshot_table_html` renders a Dataset of per-snapshot scalars, such as
+  :func:`granstat.network.summary`'s, as one table, a row per variable with its units and a column
+  per snapshot: ``summary.granstat`` shows it in Jupyter (``summary`` itself stays a plain
+  :class:`xarray.Dataset` with xarray's view).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import math
 
 import xarray as xr
 
-__all__ = ["Description", "NetworkSummary", "html_table"]
+__all__ = ["Description", "snapshot_table_html", "html_table"]
 
 _STYLE = ("<style>.gs-table table {border-collapse: collapse; font-size: 12px;} "
           ".gs-table th, .gs-table td {padding: 1px 8px; text-align: right; "
@@ -55,25 +56,21 @@ class Description(dict):
         return "".join(parts)
 
 
-class NetworkSummary(xr.Dataset):
-    """The per-snapshot network scalars (:func:`granstat.network.summary`): an :class:`xarray.Dataset`
-    that Jupyter shows as a table, a row per variable and a column per snapshot."""
-
-    __slots__ = ()
-
-    def _repr_html_(self) -> str:
-        snapshots = [str(int(k)) for k in (self["snapshot"].values if "snapshot" in self.coords
-                                           else range(self.sizes.get("snapshot", 0)))]
-        rows = []
-        for name, variable in self.data_vars.items():
-            if variable.dims != ("snapshot",):
-                continue
-            units = variable.attrs.get("units", "")
-            rows.append([name, "" if units in ("", "1") else units, *variable.values])
-        caption = (f"granstat network summary: {len(snapshots)} snapshot(s); rattlers: "
-                   f"{self.attrs.get('rattler_criterion', '?')}")
-        table = html_table(["variable", "units", *[f"snapshot {k}" for k in snapshots]], rows, caption=caption,
-                           left=2)
-        skipped = self.attrs.get("skipped")
-        note = (f"<div>not computed: {html.escape(str(skipped))}</div>" if skipped and skipped != "nothing" else "")
-        return table + note + f"<details><summary>xarray view</summary>{xr.Dataset._repr_html_(self)}</details>"
+def snapshot_table_html(ds: xr.Dataset) -> str:
+    """A Dataset of per-snapshot scalars (:func:`granstat.network.summary`) as one HTML table: a row
+    per variable with its units, a column per snapshot (what ``summary.granstat`` shows in Jupyter)."""
+    n = ds.sizes.get("snapshot", 0)
+    snapshots = [str(int(k)) for k in (ds["snapshot"].values if "snapshot" in ds.coords else range(n))]
+    rows = []
+    for name, variable in ds.data_vars.items():
+        if variable.dims != ("snapshot",):
+            continue
+        units = variable.attrs.get("units", "")
+        rows.append([name, "" if units in ("", "1") else units, *variable.values])
+    what = "network summary" if "rattler_criterion" in ds.attrs else "per-snapshot values"
+    caption = f"granstat {what}: {n} snapshot(s)" + (
+        f"; rattlers: {ds.attrs['rattler_criterion']}" if "rattler_criterion" in ds.attrs else "")
+    table = html_table(["variable", "units", *[f"snapshot {k}" for k in snapshots]], rows, caption=caption, left=2)
+    skipped = ds.attrs.get("skipped")
+    note = f"<div>not computed: {html.escape(str(skipped))}</div>" if skipped and skipped != "nothing" else ""
+    return table + note

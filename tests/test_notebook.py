@@ -14,8 +14,8 @@ CELLS = [
     "pack = gs.datasets.lammps_pack()\n"
     "ds = gs.load(pack / 'contacts.granular.dump.gz', preset='lammps-granular', atoms=pack / 'atoms.granular.dump.gz')",
     "report = gs.fit(ds, models='q,exponential', snapshot=0)\nfig = report.plot()\nfig",
-    "ds.granstat.describe()",
-    "gs.network.summary(ds)",
+    "ds.granstat",
+    "gs.network.summary(ds).granstat",
     "report",
     "gs.network.plot_chains(ds)",
 ]

@@ -212,6 +212,4 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
         from granstat.network.chain_summary import add_chain_statistics
 
         out = add_chain_statistics(ds, out)
-    from granstat.notebook import NetworkSummary  # the same Dataset, shown as a table in Jupyter
-
-    return NetworkSummary(out.data_vars, coords=out.coords, attrs=out.attrs)
+    return out
