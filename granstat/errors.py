@@ -31,16 +31,24 @@ def close_match(word: str, choices: Iterable[str]) -> str:
 class InputError(ValueError):
     """Bad input: a file, a value or an option that granstat refuses.
 
-    Parameters
-    ----------
-    message
-        What is wrong, in words a user can act on.
-    file, line, column, timestep, parameter
-        Where it is wrong, as far as known.  ``line`` is 1-based.
-
     The rendered message puts the location first, as ``file:line``, then the
     column, the message and the timestep (the parts that are known), so
     editors and terminals can jump to it.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in words a user can act on.
+    file : str or os.PathLike, optional
+        The file that is wrong.
+    line : int, optional
+        Its 1-based line.
+    column : str or int, optional
+        The column (a name, or a 1-based position).
+    timestep : int, optional
+        The timestep of the snapshot that is wrong.
+    parameter : str, optional
+        The option or keyword argument that is wrong.
     """
 
     def __init__(
@@ -95,6 +103,13 @@ class OutputError(OSError):
     The message names the file; the old file, if any, is unchanged and no
     temporary file is left (see :mod:`granstat._output`).  The command line
     prints it as one line and exits with status 1.
+
+    Parameters
+    ----------
+    message : str
+        What failed.
+    file : str or os.PathLike, optional
+        The output that could not be written.
     """
 
     def __init__(self, message: str, *, file: str | os.PathLike | None = None) -> None:

@@ -122,11 +122,14 @@ class DEMSource(ForceSource):
     max_wall_time_per_load : float, optional
         Wall-clock seconds one load step may take before the run is stopped
         (default: no bound).
-    The memory a run needs (:func:`memory_estimate`) is checked against the
-    available memory before anything is allocated.
     progress : bool
         A tqdm bar over the stages (settling, then each load), showing the worst force imbalance
         against ``balance_tolerance`` (default False; ``granstat simulate`` shows it in a terminal).
+
+    Notes
+    -----
+    The memory a run needs (:func:`memory_estimate`) is checked against the
+    available memory before anything is allocated.
     """
 
     name = "dem"
