@@ -36,7 +36,7 @@ from granstat.errors import InputError
 
 __all__ = [
     "OKABE_ITO", "DATA", "RATTLER_COLOR", "ROSE_COLOR", "PAPER_CURVE", "MODEL_STYLES", "STYLES", "BASE",
-    "model_style", "paper_curve_style", "register_model_style", "style_context", "check_style",
+    "SERIES", "series_style", "model_style", "paper_curve_style", "register_model_style", "style_context", "check_style",
 ]
 
 #: The Okabe-Ito palette (name -> hex), black first.
@@ -61,6 +61,24 @@ DATA = {
     "empty_color": "#777777",
     "empty_marker": "v",
 }
+
+#: Several samples on one panel (the load steps of a pack, the runs of an experiment): sample i gets
+#: ``series_style(i)``, an Okabe-Ito colour and a marker of its own (grey print keeps them apart).
+SERIES = (
+    {"color": "#000000", "marker": "o"},
+    {"color": "#0072B2", "marker": "s"},
+    {"color": "#D55E00", "marker": "^"},
+    {"color": "#009E73", "marker": "D"},
+    {"color": "#E69F00", "marker": "v"},
+    {"color": "#CC79A7", "marker": "P"},
+    {"color": "#56B4E9", "marker": "X"},
+)
+
+
+def series_style(index: int) -> dict:
+    """``{"color", "marker"}`` of the ``index``-th sample on a panel (cycling after seven)."""
+    return dict(SERIES[int(index) % len(SERIES)])
+
 
 #: Rattlers in a force network (filled discs) and the bars of a rose diagram.
 RATTLER_COLOR = _C["vermillion"]

@@ -175,3 +175,42 @@ def test_the_table_has_load_and_timestep(tmp_path):
     assert list(report.table["timestep"]) == [100, 200]
     assert "snapshot 1 (load 490 N, timestep 200)" in report.format()
     assert "load 490 N" in report._repr_html_()
+
+
+# ---------------------------------------------------------------- 4. progress by default in a terminal
+class _Terminal:
+    def isatty(self):
+        return True
+
+    def write(self, text):
+        return len(text)
+
+    def flush(self):
+        pass
+
+
+def test_progress_shows_on_a_terminal_only_outside_ci(monkeypatch):
+    from granstat.cli.arguments import progress_wanted
+
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.delenv("TERM", raising=False)
+    monkeypatch.setattr("sys.stderr", _Terminal())
+    assert progress_wanted()
+    monkeypatch.setenv("CI", "true")
+    assert not progress_wanted()
+    monkeypatch.delenv("CI")
+    monkeypatch.setattr("sys.stderr", open(os.devnull, "w"))  # piped / redirected
+    assert not progress_wanted()
+
+
+def test_the_fit_bar_counts_every_fit_and_bootstrap_refit(pack, capsys):
+    gs.fit(pack, models="q,exponential", snapshot=[0, 1], bootstrap=2, progress=True)
+    err = capsys.readouterr().err
+    assert "12/12" in err and "fit snapshot 1: exponential" in err  # 2 snapshots x 2 models x (1 + 2)
+
+
+def test_the_dem_bar_shows_the_load_steps_and_the_static_criterion(capsys):
+    gs.open_source("dem", particles=40, width_diameters=6, loads=[0, 50], seed=1, progress=True).read()
+    err = capsys.readouterr().err
+    assert "3/3" in err and "load 50 N" in err  # settling and two loads, not the step limit
+    assert "imbalance" in err and "static below 0.0001" in err

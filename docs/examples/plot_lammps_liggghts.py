@@ -19,12 +19,11 @@ import gzip
 import json
 import pathlib
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from matplotlib.collections import LineCollection
 
 import granstat as gs
+from granstat.plot_style import series_style
 
 lammps, liggghts = gs.datasets.lammps_pack(), gs.datasets.liggghts_pack()
 
@@ -89,35 +88,19 @@ print({key: pathlib.Path(value).name if key in ("path", "atoms") else value for 
 # A line between the centres of every pair in contact, its width proportional
 # to the normal force (the paper's Fig. 1), at the largest load.
 k = ligg.granstat.n_snapshots - 1
-snap = ligg.granstat.snapshot(k)
-index = {int(i): n for n, i in enumerate(ligg["particle_id"].values)}
-x, y = ligg["x"].values[k], ligg["y"].values[k]
-pairs = snap["particle_j"].values > 0
-i = np.array([index[int(p)] for p in snap["particle_i"].values[pairs]])
-j = np.array([index[int(p)] for p in snap["particle_j"].values[pairs]])
-force = snap["normal_force"].values[pairs]
-segments = np.stack([np.column_stack([x[i], y[i]]), np.column_stack([x[j], y[j]])], axis=1)
-fig, ax = plt.subplots(figsize=(4.2, 5))
-ax.add_collection(LineCollection(segments, linewidths=4 * force / force.max(), colors="k"))
-ax.set(xlim=(0, x.max() + 0.002), ylim=(0, y.max() + 0.002), aspect="equal", xlabel="x [m]", ylabel="y [m]",
-       title=f"LIGGGHTS, {float(ligg['applied_load'][k]):.2f} N on the piston")
-fig.tight_layout()
+fig = gs.plot.force_network(ligg, k, rattlers=True,
+                            title=f"LIGGGHTS, load {float(ligg['applied_load'][k]):.2f} N on the piston")
 
 # %%
 # P(f) of the three runs
 # ----------------------
-# At the largest load, normalized by each snapshot's mean force, with the wall
-# contacts (filled) and without them (open: ``exclude_walls=True``).
-fig, ax = plt.subplots(figsize=(5, 4))
+# At the largest load, normalized by each snapshot's mean force, one colour
+# and marker per run (``granstat.plot_style.series_style``); the error bars
+# are 68 % Poisson intervals.
+fig = None
 for n, (label, ds) in enumerate(runs.items()):
     k = ds.granstat.n_snapshots - 1
-    for exclude, style in ((False, "o-"), (True, "o--")):
-        pdf = gs.force_distribution(ds.granstat.normalized_forces(k, exclude_walls=exclude), bins=12)
-        keep = pdf["density"] > 0
-        ax.errorbar(pdf["center_geometric"][keep], pdf["density"][keep], yerr=pdf["density_error"][keep],
-                    fmt=style, ms=4, color=f"C{n}", mfc="none" if exclude else f"C{n}",
-                    label=label if not exclude else None)
-ax.set(xscale="log", yscale="log", xlabel="f = F / <F>", ylabel="P(f)", title="largest load (open: no walls)")
-ax.legend(fontsize=8)
-fig.tight_layout()
-plt.show()
+    fig = gs.plot.plot_distribution(ds.granstat.normalized_forces(k), bins=12, ax=None if fig is None else fig.axes[0],
+                                    label=f"{label}, {float(ds['applied_load'][k]):.2g} N", **series_style(n),
+                                    title="largest load of each run, wall contacts included")
+fig.axes[0].legend(loc="lower left", fontsize="small")

@@ -47,12 +47,14 @@ print(summary[["z_mean", "z_backbone", "rattler_fraction", "pressure", "q_over_p
 # %%
 # The force network with its rattlers
 # -----------------------------------
-# Segment widths are proportional to the normal force; rattlers (red) carry no
-# load path.  With ``zmin = 3`` (d + 1, the frictionless criterion) many more
+# Segment widths are proportional to the normal force; rattlers (the filled
+# vermillion discs, ``granstat.plot_style.RATTLER_COLOR``) carry no load path.  With ``zmin = 3`` (d + 1, the frictionless criterion) many more
 # spheres are rattlers than with 2: the criterion must be reported.
 fig, axes = plt.subplots(1, 2, figsize=(9, 4.5), layout="constrained")
-gs.plot.force_network(dem, 1, ax=axes[0], rattlers=True, title="DEM, 200 N, zmin = 2")
-gs.plot.force_network(lammps, 2, ax=axes[1], rattlers=3, title="LAMMPS, 0.4 N, zmin = 3")
+gs.plot.force_network(dem, 1, ax=axes[0], rattlers=True,
+                      title=f"DEM, load {float(dem.applied_load[1]):g} N, zmin = 2")
+gs.plot.force_network(lammps, 2, ax=axes[1], rattlers=3,
+                      title=f"LAMMPS, load {float(lammps.applied_load[2]):.2g} N, zmin = 3")
 for zmin in (2, 3):
     fraction = gs.network.coordination(dem, zmin=zmin).rattler_fraction.values
     print(f"zmin = {zmin}: rattler fraction per snapshot {np.round(fraction, 3)}")

@@ -7,8 +7,6 @@ the forces of each run by that run's mean, and plot the estimated
 distribution P(f) on logarithmic bins with Poisson error bars.
 """
 
-import matplotlib.pyplot as plt
-
 import granstat as gs
 
 # The example table ships with granstat (:mod:`granstat.datasets`; it says it is synthetic).
@@ -22,7 +20,10 @@ print(ds.granstat.describe()["per_snapshot"])
 f = ds.granstat.normalized_forces(0)
 pdf = gs.force_distribution(f, bins=20, spacing="log")
 
-fig, ax = plt.subplots(figsize=(5, 4))
-ax.errorbar(pdf["center_geometric"], pdf["density"], yerr=pdf["density_error"], fmt="o", ms=4)
-ax.set(xscale="log", yscale="log", xlabel="f = F / <F>", ylabel="P(f)", title=ds.attrs["runs"].split(",")[0])
-fig.tight_layout()
+run = ds.attrs["runs"].split(",")[0]
+fig = gs.plot.plot_distribution(pdf, label=f"run {run}", title=f"run {run}: {f.size} contacts")
+
+# %%
+# ``fig`` is a :class:`matplotlib.figure.Figure` built without pyplot: in a
+# Jupyter notebook it shows itself, no ``%matplotlib inline`` needed, and
+# ``gs.plot.save_figure(fig, "pf.pdf")`` writes it.

@@ -15,10 +15,10 @@ uncertain: the full study (ensembles of seeds) is the paper-reproduction scene,
 see :doc:`/scenes`.
 """
 
-import matplotlib.pyplot as plt
 import pandas as pd
 
 import granstat as gs
+from granstat.plot_style import series_style
 
 # %%
 # Simulate
@@ -42,17 +42,17 @@ print(ds[["normal_force", "particle_i", "particle_j", "contact_count", "applied_
 # -------------
 # Forces are normalized by the mean of their own snapshot; P(f) is estimated
 # on logarithmic bins with Poisson error bars.
-fig, ax = plt.subplots(figsize=(5, 4))
+# ``granstat.plot.plot_distribution`` draws each load into the same panel, in
+# the colours and markers of ``granstat.plot_style.series_style``; its error
+# bars are 68 % Poisson intervals, which never run to zero on a log axis.
+fig = None
 for k in range(ds.granstat.n_snapshots):
     f = ds.granstat.normalized_forces(k)
-    pdf = gs.force_distribution(f, bins=15, spacing="log")
-    keep = pdf["density"] > 0
     load = float(ds["applied_load"][k])
-    ax.errorbar(pdf["center_geometric"][keep], pdf["density"][keep], yerr=pdf["density_error"][keep],
-                fmt="o-", ms=4, capsize=2, label=f"{load:g} N ({f.size} contacts)")
-ax.set(xscale="log", yscale="log", xlabel="f = F / <F>", ylabel="P(f)", title="steel, 200 spheres")
-ax.legend()
-fig.tight_layout()
+    fig = gs.plot.plot_distribution(f, bins=15, ax=None if fig is None else fig.axes[0],
+                                    label=f"{load:g} N ({f.size} contacts)", **series_style(k),
+                                    title=f"steel, 200 spheres: loads {', '.join(f'{v:g}' for v in ds['applied_load'].values)} N")
+fig.axes[0].legend(loc="lower left", fontsize="small")
 
 # %%
 # Fit the paper's models

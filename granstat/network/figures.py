@@ -36,7 +36,7 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
 
     ``chains``: the result of :func:`granstat.network.force_chains` (computed
     with its defaults when None); ``rattlers`` as in
-    :func:`granstat.plot.force_network` (drawn filled in red).  The chain
+    :func:`granstat.plot.force_network` (drawn filled in vermillion, :data:`granstat.plot_style.RATTLER_COLOR`).  The chain
     links are drawn between the particle centres.  2D packs (x-z or x-y).
     """
     from matplotlib import colormaps

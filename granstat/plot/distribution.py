@@ -34,8 +34,13 @@ def garwood_interval(counts):
     return low, high
 
 
-def draw_density(ax, centres, counts, widths, n_total, *, label="data", empty=True):
-    """P(f) with Garwood intervals; single-count bins hollow, empty ones marked on the bottom edge."""
+def draw_density(ax, centres, counts, widths, n_total, *, label="data", empty=True, color=None, marker=None):
+    """P(f) with Garwood intervals; single-count bins hollow, empty ones marked on the bottom edge.
+
+    ``color`` and ``marker``: the data's (:data:`granstat.plot_style.DATA`) unless given, as for the
+    samples of a series (:func:`granstat.plot_style.series_style`).  The y range covers every sample
+    drawn on ``ax`` so far.
+    """
     import matplotlib as mpl
 
     density = counts / (n_total * widths)
@@ -43,39 +48,66 @@ def draw_density(ax, centres, counts, widths, n_total, *, label="data", empty=Tr
     lower = density - low / (n_total * widths)
     upper = high / (n_total * widths) - density
     ms = mpl.rcParams["lines.markersize"]
+    colour = DATA["color"] if color is None else color
+    ecolour = DATA["ecolor"] if color is None else color
+    mark = DATA["marker"] if marker is None else marker
     full = counts >= 2
     one = counts == 1
     handles = []
     if np.any(full):
-        h = ax.errorbar(centres[full], density[full], yerr=[lower[full], upper[full]], fmt=DATA["marker"], ms=ms,
-                        color=DATA["color"], ecolor=DATA["ecolor"], elinewidth=0.8, label=f"{label} (68 % Poisson)",
+        h = ax.errorbar(centres[full], density[full], yerr=[lower[full], upper[full]], fmt=mark, ms=ms,
+                        color=colour, ecolor=ecolour, elinewidth=0.8, label=f"{label} (68 % Poisson)",
                         zorder=4)
         handles.append(h)
     if np.any(one):
-        h = ax.errorbar(centres[one], density[one], yerr=[lower[one], upper[one]], fmt=DATA["marker"], ms=ms,
-                        mfc="white", mec=DATA["color"], color=DATA["color"], ecolor=DATA["ecolor"], elinewidth=0.8,
-                        label="1 contact in bin", zorder=4)
+        h = ax.errorbar(centres[one], density[one], yerr=[lower[one], upper[one]], fmt=mark, ms=ms,
+                        mfc="white", mec=colour, color=colour, ecolor=ecolour, elinewidth=0.8,
+                        label="1 contact in bin" if color is None else "_nolegend_", zorder=4)
         handles.append(h)
     if empty and np.any(counts == 0):
         h, = ax.plot(centres[counts == 0], np.zeros(int(np.sum(counts == 0))), ls="none",
                      marker=DATA["empty_marker"], ms=ms, mfc="none", mec=DATA["empty_color"], clip_on=False,
-                     transform=ax.get_xaxis_transform(), label="empty bin", zorder=4)
+                     transform=ax.get_xaxis_transform(), label="empty bin" if color is None else "_nolegend_",
+                     zorder=4)
         handles.append(h)
     positive = counts > 0
     if np.any(positive):
-        floor = np.min((low / (n_total * widths))[positive])
-        ceiling = np.max((high / (n_total * widths))[positive])
-        ax.set_ylim(floor / 2.0, ceiling * 2.0)
+        floor = np.min((low / (n_total * widths))[positive]) / 2.0
+        ceiling = np.max((high / (n_total * widths))[positive]) * 2.0
+        drawn = getattr(ax, "_granstat_density_range", None)  # the samples drawn on ax before this one
+        if drawn is not None:
+            floor, ceiling = min(floor, drawn[0]), max(ceiling, drawn[1])
+        ax._granstat_density_range = (floor, ceiling)
+        ax.set_ylim(floor, ceiling)
     return handles
 
 
 def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: str = "data", style=None,
-                      path=None, format: str | None = None, dpi: float | None = None):
+                      path=None, format: str | None = None, dpi: float | None = None, color=None, marker=None,
+                      title: str | None = None):
     """Log-log P(f) of a sample of normalized forces (or a ``force_distribution`` dataset).
 
     68 % Poisson (Garwood) intervals; single-count bins hollow, empty bins
     marked on the bottom edge (as in :func:`plot_fit`).  Returns the Figure
     (of ``ax`` when given).
+
+    Parameters
+    ----------
+    forces : array_like or xarray.Dataset
+        Normalized forces f = F/<F>, or the P(f) of :func:`granstat.stats.force_distribution`.
+    bins, spacing
+        The bins of P(f) when ``forces`` is a sample (as in ``force_distribution``).
+    ax : matplotlib.axes.Axes, optional
+        Draw into it (several samples on one panel: call once per sample, with ``color`` and
+        ``marker`` from :func:`granstat.plot_style.series_style`); default a new figure.
+    label : str
+        The legend entry of the sample.
+    color, marker : optional
+        Of the sample's points (default the data's black circles).
+    title : str, optional
+        The panel's title (say the load: ``"load 490 N"``).
+    style, path, format, dpi
+        As in :func:`plot_fit`.
     """
     import xarray as xr
 
@@ -100,7 +132,9 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
         n_total = float(dist.attrs.get("n_total", counts.sum()))
         log = dist.attrs.get("spacing", spacing) == "log"
         x = dist["center_geometric"].values if log else dist["center"].values
-        draw_density(ax, x, counts, np.diff(edges), n_total, label=label)
+        draw_density(ax, x, counts, np.diff(edges), n_total, label=label, color=color, marker=marker)
+        if title is not None:
+            ax.set_title(title, loc="left")
         ax.set_xscale("log" if log else "linear")
         ax.set_yscale("log")
         width = ax.get_position().width * fig.get_size_inches()[0]

@@ -75,15 +75,34 @@ def save_figure(fig, path, format: str | None = None, *, dpi: float | None = Non
                 fmt: str | None = None, **kwargs) -> str:
     """Write ``fig`` to ``path`` (PNG, PDF or SVG) atomically; return the path.
 
-    The format is ``format`` (or its alias ``fmt``), else that of ``path``'s
-    final suffix.  The figure goes through :func:`granstat._output.atomic_output`:
-    a unique temporary file in the target folder, renamed over ``path`` only
-    once it is complete; on any failure it is removed and ``path`` is
-    untouched; a path that is one of ``inputs`` is refused.  The files carry
-    no dates and SVG ids are salted with a fixed string, so the same figure
-    gives the same bytes.  ``style`` (default: the style the figure was drawn
-    with) is in effect while saving, for the settings matplotlib reads then
-    (``savefig.dpi``, PDF font type).  Further keywords go to ``savefig``.
+    The figure goes through :func:`granstat._output.atomic_output`: a unique
+    temporary file in the target folder, renamed over ``path`` only once it is
+    complete; on any failure it is removed and ``path`` is untouched.  The files
+    carry no dates and SVG ids are salted with a fixed string, so the same
+    figure gives the same bytes.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure or matplotlib.axes.Axes
+        The figure (or an Axes on it).
+    path : str or os.PathLike
+        The file to write.
+    format : {"png", "pdf", "svg"}, optional
+        Default: from ``path``'s final suffix (``fmt`` is an alias).
+    dpi : float, optional
+        Resolution of PNG output (default: the style's).
+    style : optional
+        In effect while saving, for the settings matplotlib reads then (``savefig.dpi``, PDF
+        font type); default the style the figure was drawn with.
+    inputs : sequence of paths
+        Files the output must not replace (refused).
+    **kwargs
+        Passed to ``savefig``.
+
+    Returns
+    -------
+    str
+        ``path``.
     """
     from granstat._output import atomic_output, check_output
 

@@ -14,18 +14,46 @@ __all__ = ["force_network", "rose"]
 
 def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None = None,
                   show_particles: bool = True, include_walls: bool = True, title: str | None = None, style=None,
-                  path=None, format: str | None = None, dpi: float | None = None, rattlers=None):
+                  path=None, format: str | None = None, dpi: float | None = None, rattlers=None,
+                  legend: bool = True):
     """Draw the force network of one snapshot, as the paper's Fig. 1: a segment between the centres
     of every two particles in contact, its width proportional to the normal force.
 
     Needs particle positions ``x`` and ``z`` (m; ``y`` is used when there is no ``z`` or every
-    ``z`` is the same, as in 2D LAMMPS packs), ``radius``
-    and the contact ids.  A wall contact is drawn from the particle centre to the contact point
-    (``contact_x``/``contact_z``) when the dataset has it.  Widths are ``max_linewidth * F / max F``
-    (default: 3 x the style's line width).
-    ``rattlers``: ``True`` (found by :func:`granstat.network.coordination` with its default
-    ``zmin``), an int (that ``zmin``) or a boolean per particle: rattlers are drawn filled in
-    vermillion.  Returns the Figure (of ``ax`` when given).
+    ``z`` is the same, as in 2D LAMMPS packs), ``radius`` and the contact ids.  A wall contact
+    is drawn from the particle centre to the contact point (``contact_x``/``contact_z``) when
+    the dataset has it.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A contact dataset with particle positions.
+    snapshot : int
+        The snapshot drawn.
+    ax : matplotlib.axes.Axes, optional
+        Draw into it; default a new figure.
+    max_linewidth : float, optional
+        Width (points) of the largest force; widths are ``max_linewidth * F / max F``
+        (default: 3 x the style's line width).
+    show_particles : bool
+        Draw the particles' outlines (grey).
+    include_walls : bool
+        Draw the wall contacts.
+    title : str, optional
+        Default: the applied load of the snapshot.
+    rattlers : bool, int or array of bool, optional
+        ``True`` (found by :func:`granstat.network.coordination` with its default ``zmin``), an
+        int (that ``zmin``) or a boolean per particle: rattlers are drawn filled in vermillion
+        (:data:`granstat.plot_style.RATTLER_COLOR`).
+    legend : bool
+        A legend under the pack: the line widths and the rattlers.
+    style, path, format, dpi
+        As in :func:`granstat.plot.plot_fit`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (of ``ax`` when given).
     """
     import matplotlib as mpl
     from matplotlib.collections import LineCollection, PatchCollection
@@ -100,6 +128,23 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
             ax.add_collection(PatchCollection(marked, facecolor=RATTLER_COLOR, edgecolor="none", alpha=0.6))
         ax.add_collection(LineCollection(segments, linewidths=max_linewidth * forces / fmax, colors=DATA["color"],
                                          capstyle="round"))
+        if legend:  # what the widths and the filled discs mean, under the pack (nothing over the data)
+            from matplotlib.lines import Line2D
+            from matplotlib.patches import Patch
+
+            units = ds["normal_force"].attrs.get("units", "N")
+            handles = [Line2D([], [], color=DATA["color"], linewidth=max_linewidth,
+                              label=f"contact, width ∝ F (max {fmax:.3g} {units})"),
+                       Line2D([], [], color=DATA["color"], linewidth=max_linewidth / 2,
+                              label=f"F = {fmax / 2:.3g} {units}")]
+            if mask is not None:
+                handles.append(Patch(facecolor=RATTLER_COLOR, alpha=0.6,
+                                     label=f"rattler ({int(mask.sum())} of {mask.size})"))
+            # under the x label, so the pack keeps its size: one column in a figure of its own, one row
+            # in a panel of the caller's figure
+            ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.2 if created else -0.16),
+                      ncol=1 if created else len(handles), fontsize="x-small", frameon=False, handlelength=1.5,
+                      columnspacing=1.0)
         ax.set_aspect("equal")
         ax.autoscale_view()
         ax.set_xlabel(label_from_attrs(ds["x"], "x"))
@@ -115,13 +160,31 @@ def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", a
          style=None, path=None, format: str | None = None, dpi: float | None = None):
     """A rose diagram (polar bars) of :func:`granstat.network.orientation` for one snapshot.
 
-    ``variable``: any (snapshot, angle) variable of it (``contact_density``,
-    ``mean_normal_force``, ``mean_tangential_force``, ...).  In 2D the angle is
-    the contact direction in the pack's plane (0 to 180 degrees, drawn with its
-    mirror image, since a contact has no sense); in 3D the angle from the
-    vertical, drawn in the four quadrants with 0 at the top.  ``ax`` must be
-    polar.  Bars in :data:`granstat.plot_style.ROSE_COLOR`.  Returns the Figure
-    (of ``ax`` when given; the polar axes are ``fig.axes[0]`` of a new one).
+    In 2D the angle is the contact direction in the pack's plane (0 to 180
+    degrees, drawn with its mirror image, since a contact has no sense); in 3D
+    the angle from the vertical, drawn in the four quadrants with 0 at the top.
+    Bars in :data:`granstat.plot_style.ROSE_COLOR`.
+
+    Parameters
+    ----------
+    orientation : xarray.Dataset
+        The result of :func:`granstat.network.orientation`.
+    snapshot : int
+        The snapshot drawn.
+    variable : str
+        Any (snapshot, angle) variable of ``orientation`` (``contact_density``,
+        ``mean_normal_force``, ``mean_tangential_force``, ...).
+    ax : matplotlib.axes.Axes, optional
+        A polar Axes to draw into; default a new figure.
+    title : str, optional
+        Default: the variable's long name and units.
+    style, path, format, dpi
+        As in :func:`granstat.plot.plot_fit`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (of ``ax`` when given; the polar axes are ``fig.axes[0]`` of a new one).
     """
     import matplotlib as mpl
 

@@ -168,8 +168,22 @@ def run_scene(
 ) -> RunSummary:
     """Read, validate and run the scene file ``path`` (see the module docstring and :func:`run`).
 
-    ``results``: the folder of the outputs instead of the scene's ``[output] dir`` (which is relative
-    to the scene file, ``results/<name>`` by default, a folder git ignores in granstat's checkout).
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scene file (TOML, docs/scenes.md).
+    scheduler, workers, force, dry_run, out
+        As in :func:`run`.
+    results : str or os.PathLike, optional
+        The folder of the outputs instead of the scene's ``[output] dir`` (which is relative to
+        the scene file, ``results/<name>`` by default, a folder git ignores in granstat's checkout).
+    progress : bool
+        A tqdm bar over the steps to compute (``granstat run`` shows it in a terminal).
+
+    Returns
+    -------
+    RunSummary
+        What was computed and skipped, and where.
     """
     import dataclasses
 

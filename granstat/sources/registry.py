@@ -79,7 +79,23 @@ def get_source(source: str | type[ForceSource] | ForceSource) -> type[ForceSourc
 def open_source(
     source: str | type[ForceSource], path: str | os.PathLike | None = None, **options: Any
 ) -> ForceSource:
-    """Construct a source by name (or class) with validated keyword options."""
+    """Construct a source by name (or class) with validated keyword options.
+
+    Parameters
+    ----------
+    source : str or ForceSource subclass
+        A registered name or a class.
+    path : str or os.PathLike, optional
+        What the source reads (none for a simulator such as ``dem``).
+    **options
+        Its keyword options; an unknown one is an :class:`~granstat.InputError` that names the
+        nearest option and lists them all.
+
+    Returns
+    -------
+    ForceSource
+        The source; ``.read()`` gives the contact dataset.
+    """
     cls = get_source(source)
     accepted = cls.option_names()
     unknown = sorted(set(options) - set(accepted))
@@ -117,10 +133,21 @@ def guess_source(path: str | os.PathLike) -> type[ForceSource]:
 def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None, **options: Any) -> xr.Dataset:
     """Read contact forces from ``path`` into the canonical dataset.
 
-    ``source`` is a registered name or a :class:`ForceSource` subclass; when
-    omitted it is guessed from the file, as xarray guesses engines.  ``path``
-    may be a list of files for sources that read several (``csv``).  The
-    netCDF files written by :func:`granstat.save` open directly.
+    Parameters
+    ----------
+    path : str, os.PathLike or list of them
+        The file (a glob pattern for file series), or a list of files for sources that read
+        several (``csv``).  The netCDF files written by :func:`granstat.save` open directly.
+    source : str or ForceSource subclass, optional
+        A registered name (``granstat sources``) or a class; default: guessed from the file, as
+        xarray guesses engines.
+    **options
+        The source's keyword options (``granstat sources -v`` lists them).
+
+    Returns
+    -------
+    xarray.Dataset
+        The canonical contact dataset (:mod:`granstat.dataset`).
     """
     if isinstance(path, (list, tuple)):  # several files, for sources that read a list (csv)
         if not path:
