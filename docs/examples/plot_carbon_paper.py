@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 import granstat as gs
+from granstat.plot_style import series_style
 from granstat.stats import pooled_force_distribution
 
 folder = gs.datasets.carbon_paper()
@@ -42,14 +43,25 @@ ax.legend()
 fig.tight_layout()
 
 # %%
-# P(f) averaged over the three runs; the band is the standard error across runs
+# P(f) of each run and their mean
+# --------------------------------
+# Each run drawn by ``granstat.plot.plot_distribution`` (68 % Poisson
+# intervals, which never run to zero on a log axis; one colour and marker per
+# run, ``granstat.plot_style.series_style``), and the mean of the three runs
+# as a line, with the run-to-run standard error as a band wherever it stays
+# above zero.
 pooled = pooled_force_distribution(ds, bins=10, spacing="log")
-fig, ax = plt.subplots(figsize=(5, 4))
-for k in range(pooled.sizes["run"]):
-    ax.plot(pooled["center_geometric"], pooled["run_density"][k], ".", alpha=0.4, label=ds.attrs["runs"].split(",")[k])
-ax.errorbar(pooled["center_geometric"], pooled["density"], yerr=pooled["density_error"], fmt="o-", color="k",
-            label="mean of 3 runs +- SEM")
-ax.set(xscale="log", yscale="log", xlabel="f = F / <F> (per run)", ylabel="P(f)")
-ax.legend(fontsize=8)
-fig.tight_layout()
-plt.show()
+fig = None
+for k, run in enumerate(ds.attrs["runs"].split(",")):
+    load = float(ds["applied_load"].values[k])
+    fig = gs.plot.plot_distribution(ds.granstat.normalized_forces(k), bins=10, ax=None if fig is None else fig.axes[0],
+                                    label=f"{run}, {load:g} N", **series_style(k),
+                                    title="carbon-paper marks, three runs")
+ax = fig.axes[0]
+x, mean, sem = pooled["center_geometric"].values, pooled["density"].values, pooled["density_error"].values
+shown = mean > 0
+ax.plot(x[shown], mean[shown], "-", color="0.4", lw=1.2, label="mean of 3 runs")
+band = shown & (mean - sem > 0)
+ax.fill_between(x[band], (mean - sem)[band], (mean + sem)[band], color="0.4", alpha=0.2, lw=0,
+                label="+- run-to-run SEM")
+ax.legend(loc="lower left", fontsize="small")
