@@ -66,10 +66,10 @@ def test_frictionless_elastomer_runs():
 
 
 @needs_jit
-def test_progress_bar_shows_kinetic_energy(capsys):
+def test_progress_bar_shows_the_static_criterion(capsys):
     gs.open_source("dem", loads=[0], progress=True, **SMALL).read()
     err = capsys.readouterr().err
-    assert "settle" in err and "ke=" in err
+    assert "settle" in err and "imbalance" in err
 
 
 @pytest.mark.parametrize(
