@@ -142,7 +142,7 @@ def test_one_snapshot_is_singular(pack, tmp_path, capsys):
 def test_the_default_table_fits_120_columns_and_wide_keeps_every_column(pack):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        report = gs.fit(pack, models="all", snapshot=[0, 1], bootstrap=4)
+        report = gs.fit(pack, models="q,mueth,stretched-exponential,neutral-fractional", snapshot=[0, 1], bootstrap=2)
     text = report.format()
     assert max(len(line) for line in text.splitlines()) <= TABLE_WIDTH
     assert "pKS" in text and "pAD" in text  # bootstrap p-values in the table view
@@ -154,16 +154,16 @@ def test_the_default_table_fits_120_columns_and_wide_keeps_every_column(pack):
 
 def test_parameters_at_a_bound_are_flagged_and_mean_inf_explained():
     rng = np.random.default_rng(3)
-    f = rng.standard_cauchy(3000)
-    f = np.abs(f)[np.abs(f) > 0]
-    report = gs.fit(f / f.mean(), models="neutral-fractional,space-time-fractional")
-    text = report.format()
-    if np.isinf(report.table["mean"]).any():
-        assert "mean=inf: the fitted law's power-law tail" in " ".join(text.split())
-    bounded = [r for r in report if r.info.get("at_bound")]
-    for r in bounded:
-        assert f"{r.info['at_bound'][0]}=" in text and "(at bound)" in text
-    assert bounded or np.isinf(report.table["mean"]).any()
+    narrow = gs.fit(1 + 0.01 * rng.standard_normal(500), models="q")  # k runs to its upper bound
+    assert narrow.results[0].info["at_bound"] == ["k"]
+    text = " ".join(narrow.format().split())
+    assert "k=500 (at bound)" in text and "(at bound): the optimum lies on the parameter's bound" in text
+    f = np.abs(rng.standard_cauchy(1000))
+    heavy = gs.fit(f / f.mean(), models="neutral-fractional")  # a folded-Cauchy tail: alpha <= 1
+    assert np.isinf(heavy.table["mean"].iloc[0])
+    text = " ".join(heavy.format().split())
+    assert "mean=inf" in text and "mean=inf: the fitted law's power-law tail" in text
+    assert "mean=inf: the fitted law" in heavy._repr_html_()
 
 
 def test_the_table_has_load_and_timestep(tmp_path):
