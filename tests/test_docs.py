@@ -23,3 +23,8 @@ def test_docs_build_without_warnings(tmp_path):
     )
     assert result.returncode == 0, result.stderr[-5000:]
     assert (tmp_path / "html" / "index.html").exists()
+    front = (tmp_path / "html" / "index.html").read_text(encoding="utf-8")
+    assert "pydata-sphinx-theme" in front.lower() or "pydata_sphinx_theme" in front  # the theme users know
+    assert "copybutton" in front and "the granstat developers" in front  # copy buttons; the copyright holder
+    gallery = (tmp_path / "html" / "auto_examples" / "plot_xarray_analysis.html").read_text(encoding="utf-8")
+    assert "plot_xarray_analysis.ipynb" in gallery  # the example downloads as a Jupyter notebook

@@ -242,6 +242,7 @@ class FitReport:
         table = self.table
         for i, r in enumerate(self.results):
             obj = r.as_json()
+            obj["n_total"] = int(table["n_total"].iloc[i])
             obj["rank"] = {c: (None if not np.isfinite(table[f"rank_{c}"].iloc[i]) else int(table[f"rank_{c}"].iloc[i]))
                            for c in CRITERIA}
             out.append(obj)

@@ -119,6 +119,9 @@ def _block_lines(report, table, pvalues, notes, width) -> list[str]:
         entry = report.data.get(first["snapshot"], {})
         n, total = int(first["nobs"]), int(first["n_total"])
         kept = f"{n} of {total} forces fitted ({100.0 * n / total:.3g} %)" if total and n != total else f"n = {n}"
+        zeros = int(first["n_zero"]) if np.isfinite(first["n_zero"]) else 0
+        if zeros and n != total:
+            kept += f"; {zeros} zero force{'s' if zeros > 1 else ''} left out"
         lines = []
         for _, row in rows.iterrows():
             r = report.result(row["model"], row["snapshot"])
