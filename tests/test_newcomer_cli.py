@@ -95,6 +95,10 @@ def test_errors_use_the_command_lines_words():
     fit = build_parser().commands["fit"]
     assert cli_words("parameter 'zmin': x; fit without exclude_rattlers", fit) == "--zmin: x; fit without --exclude-rattlers"
     assert cli_words("the cross-section is unknown: pass area=", fit) == "the cross-section is unknown: use --option area="
+    plot = build_parser().commands["plot"]
+    assert cli_words("parameter 'format': unknown", plot) == "--format: unknown"  # dest figure_format
+    assert cli_words("parameter '--output': cannot write", plot) == "--output: cannot write"
+    assert cli_words("x.csv: parameter 'path': empty", plot) == "x.csv: input: empty"
 
 
 def test_typos_get_the_nearest_name(pack_file, capsys):

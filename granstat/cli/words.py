@@ -50,10 +50,15 @@ def _flags(parser: argparse.ArgumentParser | None) -> dict[str, str]:
     for action in getattr(parser, "_actions", ()):
         longs = [s for s in action.option_strings if s.startswith("--")]
         if longs and action.dest not in ("help", "option"):
-            flags[action.dest] = longs[0]
+            for name in (action.dest, *(s[2:].replace("-", "_") for s in longs)):  # dest and spelling
+                flags.setdefault(name, longs[0])
     if "models" in flags:
         flags.setdefault("model", flags["models"])
     return flags
+
+
+#: The library's names of the input file: a refusal there names the file itself.
+INPUT_NAMES = ("path", "paths", "input")
 
 
 def cli_words(message: str, parser: argparse.ArgumentParser | None) -> str:
@@ -66,13 +71,17 @@ def cli_words(message: str, parser: argparse.ArgumentParser | None) -> str:
     """
     flags = _flags(parser)
 
-    def flag(name: str) -> str:
-        return flags.get(name, f"--option {name}")
-
     def parameter(match):
-        return flag(match.group(1))
+        name = match.group(1)
+        if name.startswith("--"):  # already an option
+            return name
+        if name in flags:
+            return flags[name]
+        if name in INPUT_NAMES:  # the file the message names already
+            return "input"
+        return f"--option {name}"
 
-    message = re.sub(r"parameter '([A-Za-z_][\w]*)'", parameter, message)
+    message = re.sub(r"parameter '(--[a-z][\w-]*|[A-Za-z_][\w]*)'", parameter, message)
 
     def keyword(match):
         verb, name = match.group(1), match.group(2)
