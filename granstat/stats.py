@@ -46,6 +46,20 @@ def check_bins(bins, spacing: str | None = None, parameter: str = "bins"):
     A count is an integer (not a bool, not a string) in ``[1, MAX_BINS]``;
     explicit edges are a strictly increasing, finite 1-D sequence of at least
     two values (positive for ``spacing="log"``).  Checked before any work.
+
+    Parameters
+    ----------
+    bins : int or array_like
+        The number of bins or the edges.
+    spacing : {"log", "linear"}, optional
+        With edges: ``"log"`` needs them positive.
+    parameter : str
+        The name a refusal gives (``"bins"``).
+
+    Returns
+    -------
+    int or numpy.ndarray
+        The count, or the edges as float64.
     """
     if spacing is not None and spacing not in ("log", "linear"):
         raise InputError(f"spacing must be 'log' or 'linear', got {spacing!r}", parameter="spacing")
@@ -118,6 +132,20 @@ def bin_edges(values: np.ndarray, bins: int | np.ndarray = 30, spacing: str = "l
     (exactly, so both are inside); when all positive values are equal a single
     bin of +-0.05 decades around them is used.  Linear edges run from 0 (or
     the minimum if negative values are allowed elsewhere) to the maximum.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The sample (normalized forces f, dimensionless).
+    bins : int or array_like
+        A number of bins, or explicit increasing edges (returned as they are, checked).
+    spacing : {"log", "linear"}
+        The spacing of a number of bins.
+
+    Returns
+    -------
+    numpy.ndarray
+        The ``bins + 1`` edges.
     """
     if spacing not in ("log", "linear"):
         raise InputError(f"spacing must be 'log' or 'linear', got {spacing!r}", parameter="spacing")
