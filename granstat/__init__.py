@@ -13,14 +13,12 @@ lazily (the values read when used), as the functions of the same names in
 xarray.
 """
 
-import warnings as _warnings
-
 from granstat import accessor as _accessor  # registers ds.granstat
-from granstat import dataset, datasets, sources, special, stats
+from granstat import data, dataset, sources, special, stats
 from granstat import models
 from granstat import fitting
 from granstat.fitting import fit
-from granstat import plot, plot_style
+from granstat import plot
 from granstat import network
 from granstat._version import __version__
 from granstat.dataset import from_snapshots, load_dataset, open_dataset, save, validate
@@ -36,7 +34,7 @@ __all__ = [
     "GranstatWarning",
     "InputError",
     "dataset",
-    "datasets",
+    "data",
     "fit",
     "fitting",
     "force_distribution",
@@ -49,7 +47,6 @@ __all__ = [
     "open_dataset",
     "open_source",
     "plot",
-    "plot_style",
     "run_scene",
     "save",
     "scene",
@@ -59,24 +56,3 @@ __all__ = [
     "validate",
 ]
 
-
-def __getattr__(name: str):
-    """``granstat.open``: the deprecated name of :func:`load_dataset` (kept out of ``__all__``).
-
-    Reached only for names the module does not define, so ``from granstat
-    import *`` never shadows the built-in :func:`open`.
-    """
-    if name == "open":
-        return _deprecated_open
-    raise AttributeError(f"module 'granstat' has no attribute {name!r}")
-
-
-def _deprecated_open(path):
-    """Read a contact dataset into memory: deprecated, use :func:`granstat.load_dataset`."""
-    _warnings.warn(
-        "granstat.open is deprecated: use granstat.load_dataset (eager, as xarray.load_dataset) "
-        "or granstat.open_dataset (lazy, backed by the file)",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    return load_dataset(path)

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 import granstat as gs
+from helpers import TESTS
 from granstat.cli import build_parser, main
 from granstat.cli.words import EXAMPLES, cli_words
 from granstat.fitting.report_text import TABLE_WIDTH
 
-HERE = os.path.dirname(__file__)
-LAMMPS = os.path.join(HERE, "data", "lammps")
+LAMMPS = os.path.join(TESTS, "data", "lammps")
 CONTACTS = os.path.join(LAMMPS, "contacts.granular.dump.gz")
 ATOMS = os.path.join(LAMMPS, "atoms.granular.dump.gz")
 
@@ -35,7 +35,7 @@ def test_a_fit_that_leaves_contacts_out_says_how_many_it_kept(pack):
     total = pack.granstat.normal_forces(0).size
     with pytest.warns(gs.GranstatWarning, match=rf"snapshot 0: kept \d+ of {total} contacts \([\d.]+ %\): "
                                                 r"left out rattlers with zmin = 2"):
-        report = gs.fit(pack, models="gaussian", snapshot=0, exclude_rattlers=True, zmin=2)
+        report = gs.fit(gs.network.backbone(pack, zmin=2), models="gaussian", snapshot=0)
     row = report.table.iloc[0]
     assert row["n_total"] == total and row["nobs"] < total
     assert list(report.table.columns).index("n_total") == list(report.table.columns).index("nobs") + 1
@@ -55,7 +55,7 @@ def test_a_fit_that_keeps_everything_does_not_warn(pack):
 
 def test_a_fit_with_fewer_contacts_than_its_models_bear_is_refused_naming_the_option(pack):
     with pytest.raises(gs.InputError, match=r"keeps \d+ of \d+ contacts, fewer than the 600 .*lower zmin"):
-        gs.fit(pack, models="gaussian", snapshot=0, exclude_rattlers=True, zmin=2, min_forces=600)
+        gs.fit(gs.network.backbone(pack, zmin=2), models="gaussian", snapshot=0, min_forces=600)
     code = main(["fit", CONTACTS, "--option", "preset=lammps-granular", "--option", f"atoms={ATOMS}",
                  "--exclude-rattlers", "--zmin", "3", "--snapshot", "0"])
     assert code == 2

@@ -11,13 +11,13 @@ pytest.importorskip("ipykernel")
 
 CELLS = [
     "import granstat as gs\n"
-    "pack = gs.datasets.lammps_pack()\n"
+    "pack = gs.data.lammps_pack()\n"
     "ds = gs.load(pack / 'contacts.granular.dump.gz', preset='lammps-granular', atoms=pack / 'atoms.granular.dump.gz')",
     "report = gs.fit(ds, models='q,exponential', snapshot=0)\nfig = report.plot()\nfig",
     "ds.granstat",
     "gs.network.summary(ds).granstat",
     "report",
-    "gs.network.plot_chains(ds)",
+    "gs.plot.plot_chains(ds)",
 ]
 
 

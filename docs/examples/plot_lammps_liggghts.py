@@ -7,8 +7,8 @@ Read the contact forces that LAMMPS (``compute pair/local``) and LIGGGHTS
 companion ``dump custom`` atom file to get the wall contacts, the load on the
 piston and the particle positions, and compare P(f) of the three files.
 
-The files ship with granstat (:func:`granstat.datasets.lammps_pack` and
-:func:`granstat.datasets.liggghts_pack`, copies of the test fixtures): the same 2D pack of 320 steel spheres, settled
+The files ship with granstat (:func:`granstat.data.lammps_pack` and
+:func:`granstat.data.liggghts_pack`, copies of the test fixtures): the same 2D pack of 320 steel spheres, settled
 under gravity and loaded by a piston at 0.05, 0.15 and 0.40 N, made by the
 real engines from the input scripts ``in.pack`` beside them (LAMMPS with
 ``pair_style granular`` and ``gran/hooke/history``, LIGGGHTS with Hertz
@@ -23,9 +23,9 @@ import numpy as np
 import pandas as pd
 
 import granstat as gs
-from granstat.plot_style import series_style
+from granstat.plot.style import series_style
 
-lammps, liggghts = gs.datasets.lammps_pack(), gs.datasets.liggghts_pack()
+lammps, liggghts = gs.data.lammps_pack(), gs.data.liggghts_pack()
 
 # %%
 # What a ``dump local`` file holds
@@ -95,7 +95,7 @@ fig = gs.plot.force_network(ligg, k, rattlers=True,
 # P(f) of the three runs
 # ----------------------
 # At the largest load, normalized by each snapshot's mean force, one colour
-# and marker per run (``granstat.plot_style.series_style``); the error bars
+# and marker per run (``granstat.plot.style.series_style``); the error bars
 # are 68 % Poisson intervals.
 fig = None
 for n, (label, ds) in enumerate(runs.items()):

@@ -9,8 +9,8 @@ distribution P(f) on logarithmic bins with Poisson error bars.
 
 import granstat as gs
 
-# The example table ships with granstat (:mod:`granstat.datasets`; it says it is synthetic).
-table = gs.datasets.synthetic_forces()
+# The example table ships with granstat (:mod:`granstat.data`; it says it is synthetic).
+table = gs.data.synthetic_forces()
 
 ds = gs.load(table, run_column="run")
 print(ds.granstat.describe()["per_snapshot"])

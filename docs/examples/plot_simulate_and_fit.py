@@ -18,7 +18,7 @@ see :doc:`/scenes`.
 import pandas as pd
 
 import granstat as gs
-from granstat.plot_style import series_style
+from granstat.plot.style import series_style
 
 # %%
 # Simulate
@@ -43,7 +43,7 @@ print(ds[["normal_force", "particle_i", "particle_j", "contact_count", "applied_
 # Forces are normalized by the mean of their own snapshot; P(f) is estimated
 # on logarithmic bins with Poisson error bars.
 # ``granstat.plot.plot_distribution`` draws each load into the same panel, in
-# the colours and markers of ``granstat.plot_style.series_style``; its error
+# the colours and markers of ``granstat.plot.style.series_style``; its error
 # bars are 68 % Poisson intervals, which never run to zero on a log axis.
 fig = None
 for k in range(ds.granstat.n_snapshots):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from granstat.dataset import describe
 import granstat as gs
 import inspect
 
@@ -82,7 +83,7 @@ def _cell(value) -> str:
 
 def _cmd_describe(args) -> int:
     ds = load_input(args)
-    summary = ds.granstat.describe()
+    summary = describe(ds)
     if args.format == "json":
         print(json.dumps(summary, indent=2, default=str))
     else:

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-from granstat.cli.arguments import add_progress_argument
+from granstat.cli.arguments import add_progress_argument, show_progress
+from granstat.scene import run_scene
 
 __all__ = ["add_run_command"]
 
 
 def _cmd_run(args) -> int:
-    from granstat.scene import run_scene
-
-    from granstat.cli.arguments import show_progress
-
     run_scene(args.scene, scheduler=args.scheduler, workers=args.workers, force=args.force, dry_run=args.dry_run,
               results=args.results, progress=show_progress(args))
     return 0

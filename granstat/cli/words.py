@@ -106,15 +106,15 @@ examples:
 """,
     "convert": """\
 examples:
-  granstat convert granstat/datasets/synthetic_forces.csv --option run_column=run -o forces.nc
-  granstat convert granstat/datasets/lammps/contacts.granular.dump.gz --option preset=lammps-granular \\
-      --option atoms=granstat/datasets/lammps/atoms.granular.dump.gz -o lammps.nc
+  granstat convert granstat/data/synthetic_forces.csv --option run_column=run -o forces.nc
+  granstat convert granstat/data/lammps/contacts.granular.dump.gz --option preset=lammps-granular \\
+      --option atoms=granstat/data/lammps/atoms.granular.dump.gz -o lammps.nc
 """,
     "describe": """\
 examples:
   granstat describe pack.nc                         # a dataset that granstat wrote
   granstat describe pack.nc --format json           # the same, for a script
-  granstat describe granstat/datasets/synthetic_forces.csv --option run_column=run
+  granstat describe granstat/data/synthetic_forces.csv --option run_column=run
 """,
     "simulate": """\
 examples:

@@ -8,13 +8,15 @@ functions folded onto f >= 0 (2 G), with the similarity variable
 zeta = f / scale, scale = (D z^beta)^(1/alpha) (paper Eqs. 5-12).
 
 Nothing here fits, validates or knows about the registry: these are the
-equations, checked against quadrature in ``tests/test_models_pdfs.py``.
+equations, checked against quadrature in ``tests/models/test_pdfs.py``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy import special as sc
+
+from granstat import special
 
 __all__ = [
     "gaussian", "gaussian_logpdf", "gaussian_cdf", "gaussian_ppf",
@@ -195,8 +197,6 @@ def mueth_cdf(f, b=0.75, beta=1.5):
 
 # --------------------------------------------------------------------------- fractional family
 def _special():
-    from granstat import special
-
     return special
 
 

@@ -29,8 +29,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import particle_ids, positions, radii, snapshot_contacts, spatial_axes
+from granstat.network.chains import snapshot_particle_stress
+from granstat.network.contacts import particle_ids, positions, radii, snapshot_contacts, spatial_axes
 from granstat.network.fields import kernel_width
 
 __all__ = ["correlation", "force_correlation", "correlation_length"]
@@ -126,7 +128,7 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
     centres = 0.5 * (edges[1:] + edges[:-1])
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     corr = np.full((n_s, centres.size), np.nan)
     pairs = np.zeros((n_s, centres.size), dtype=np.int64)
     length = np.full(n_s, np.nan)
@@ -139,8 +141,6 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
             points = _contact_points(ds, k, c, axes)[keep]
             values = c.fn[keep]
         else:
-            from granstat.network.chains import snapshot_particle_stress
-
             c = snapshot_contacts(ds, k, vectors=True, what="the particle-stress correlation", ids=ids, axes=axes)
             sigma = snapshot_particle_stress(ds, k, c, axes)
             pos = positions(ds, k, axes)

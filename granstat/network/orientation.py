@@ -13,14 +13,15 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes, unit_and_length, up_axis
+from granstat.network.contacts import particle_ids, snapshot_contacts, spatial_axes, unit_and_length, up_axis
 
 __all__ = ["orientation", "contact_angles"]
 
 
 def contact_angles(c) -> np.ndarray:
-    """Folded contact angles (degrees) of a :class:`~granstat.network._common.Contacts` with vectors."""
+    """Folded contact angles (degrees) of a :class:`~granstat.network.contacts.Contacts` with vectors."""
     unit, _ = unit_and_length(c.branch) if c.n else (np.zeros((0, c.d)), None)
     if c.d == 2:
         return np.degrees(np.arctan2(unit[:, 1], unit[:, 0])) % 180.0
@@ -50,7 +51,7 @@ def orientation(ds: xr.Dataset, bins: int = 18, force_bins=None, walls: bool = F
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     if d == 2:
         edges = np.linspace(0.0, 180.0, bins + 1)
         measure = np.diff(edges)  # degrees

@@ -12,7 +12,7 @@ component, column b the force component.  In 2D, V is the area and sigma is in
 N/m.  The pair terms are (1) over particle-particle contacts; with the walls,
 (1) also sums the wall contacts with their lever arms, and in a static pack
 ``sigma V = -sum_walls x_c (x) f_c - sum_p x_p (x) m_p g_vec`` (the moment of the
-external forces: the boundary check of ``tests/test_network_dem.py``).
+external forces: the boundary check of ``tests/network/test_network_dem.py``).
 """
 
 from __future__ import annotations
@@ -20,8 +20,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
-from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
+from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, volume_units)
 
 __all__ = ["stress", "particle_stress", "principal_stresses", "snapshot_stress", "volumes"]
@@ -29,7 +30,7 @@ __all__ = ["stress", "particle_stress", "principal_stresses", "snapshot_stress",
 
 def volumes(ds: xr.Dataset, volume=None, d: int | None = None) -> np.ndarray:
     """One volume (m^3; area in m^2 in 2D) per snapshot: ``volume`` (a number or one per snapshot) or ``box_volume``."""
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     if volume is None:
         if "box_volume" not in ds.variables:
             raise InputError("the stress needs a volume: pass volume= (m^3, or the area in m^2 in 2D) or use a "
@@ -52,7 +53,7 @@ def volumes(ds: xr.Dataset, volume=None, d: int | None = None) -> np.ndarray:
 
 
 def snapshot_stress(c, walls: bool = True) -> np.ndarray:
-    """(d, d) ``-sum_c l_c (x) f_c`` (N m; divide by V) of a :class:`~granstat.network._common.Contacts`."""
+    """(d, d) ``-sum_c l_c (x) f_c`` (N m; divide by V) of a :class:`~granstat.network.contacts.Contacts`."""
     if walls or c.pair.all():
         return -(c.branch.T @ c.force)
     sel = c.pair
@@ -85,7 +86,7 @@ def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
     d = len(axes)
     vol = volumes(ds, volume, d)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     out = np.full((n_s, d, d), np.nan)
     for k in range(n_s):
         c = snapshot_contacts(ds, k, vectors=True, what="the stress", ids=ids, axes=axes)
@@ -115,7 +116,7 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_p = ids.size
     out = np.zeros((n_s, n_p, d, d))
     for k in range(n_s):
@@ -123,7 +124,7 @@ def particle_stress(ds: xr.Dataset) -> xr.DataArray:
         r = radii(ds, k)
         if r is None:
             raise InputError("the particle stress needs the particle radii (radius)", parameter="radius")
-        sl = ds.granstat.contact_slice(k)
+        sl = contact_slice(ds, k)
         arm_i, arm_j = lever_arms(ds, k, sl, c, r, axes)
         pair = c.pair
         flat = np.empty((n_p, d, d))

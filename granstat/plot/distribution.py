@@ -16,10 +16,12 @@ edge (they cannot sit on a log axis, and are not hidden).
 from __future__ import annotations
 
 import numpy as np
+import xarray as xr
 
 from granstat.plot.axes import FORCE_LABEL, label_from_attrs, legend_note, thin_log_ticks
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
-from granstat.plot_style import DATA, resolve_style, style_context
+from granstat.plot.style import DATA, resolve_style, style_context
+from granstat.stats import force_distribution
 
 __all__ = ["garwood_interval", "draw_density", "plot_distribution"]
 
@@ -37,8 +39,8 @@ def garwood_interval(counts):
 def draw_density(ax, centres, counts, widths, n_total, *, label="data", empty=True, color=None, marker=None):
     """P(f) with Garwood intervals; single-count bins hollow, empty ones marked on the bottom edge.
 
-    ``color`` and ``marker``: the data's (:data:`granstat.plot_style.DATA`) unless given, as for the
-    samples of a series (:func:`granstat.plot_style.series_style`).  The y range covers every sample
+    ``color`` and ``marker``: the data's (:data:`granstat.plot.style.DATA`) unless given, as for the
+    samples of a series (:func:`granstat.plot.style.series_style`).  The y range covers every sample
     drawn on ``ax`` so far.
     """
     import matplotlib as mpl
@@ -99,7 +101,7 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
         The bins of P(f) when ``forces`` is a sample (as in ``force_distribution``).
     ax : matplotlib.axes.Axes, optional
         Draw into it (several samples on one panel: call once per sample, with ``color`` and
-        ``marker`` from :func:`granstat.plot_style.series_style`); default a new figure.
+        ``marker`` from :func:`granstat.plot.style.series_style`); default a new figure.
     label : str
         The legend entry of the sample.
     color, marker : optional
@@ -109,10 +111,6 @@ def plot_distribution(forces, *, bins=30, spacing: str = "log", ax=None, label: 
     style, path, format, dpi
         As in :func:`plot_fit`.
     """
-    import xarray as xr
-
-    from granstat.stats import force_distribution
-
     if path is not None:
         figure_format(path, format)
     resolve_style(style)

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from granstat.dataset import check_snapshot, contact_slice, select_snapshot
 from granstat.errors import InputError
+from granstat.network import coordination
 from granstat.plot.axes import label_from_attrs
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
-from granstat.plot_style import DATA, RATTLER_COLOR, ROSE_COLOR, resolve_style, style_context
+from granstat.plot.style import DATA, RATTLER_COLOR, ROSE_COLOR, resolve_style, style_context
 
 __all__ = ["force_network", "rose"]
 
@@ -44,7 +46,7 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
     rattlers : bool, int or array of bool, optional
         ``True`` (found by :func:`granstat.network.coordination` with its default ``zmin``), an
         int (that ``zmin``) or a boolean per particle: rattlers are drawn filled in vermillion
-        (:data:`granstat.plot_style.RATTLER_COLOR`).
+        (:data:`granstat.plot.style.RATTLER_COLOR`).
     legend : bool
         A legend under the pack: the line widths and the rattlers.
     style, path, format, dpi
@@ -62,12 +64,12 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
     if path is not None:
         figure_format(path, format)
     resolve_style(style)
-    k = ds.granstat.check_snapshot(snapshot)
+    k = check_snapshot(ds, snapshot)
     vertical = "z" if "z" in ds and np.ptp(np.nan_to_num(np.asarray(ds["z"].values))) > 0 else "y"
     for name in ("x", vertical, "particle_i", "particle_j"):
         if name not in ds:
             raise InputError(f"a force network needs {name!r} in the dataset", parameter="ds")
-    sl = ds.granstat.contact_slice(k)
+    sl = contact_slice(ds, k)
 
     def positions(name):
         values = ds[name].values
@@ -100,10 +102,8 @@ def force_network(ds, snapshot: int = 0, *, ax=None, max_linewidth: float | None
     mask = None
     if rattlers is not None and rattlers is not False:
         if rattlers is True or isinstance(rattlers, (int, np.integer)):
-            from granstat.network import coordination
-
             zmin = None if rattlers is True else int(rattlers)
-            mask = coordination(ds.granstat.snapshot(k), zmin=zmin)["rattler"].values[0]
+            mask = coordination(select_snapshot(ds, k), zmin=zmin)["rattler"].values[0]
         else:
             mask = np.asarray(rattlers, dtype=bool)
         if mask.shape != x.shape:
@@ -163,7 +163,7 @@ def rose(orientation, snapshot: int = 0, *, variable: str = "contact_density", a
     In 2D the angle is the contact direction in the pack's plane (0 to 180
     degrees, drawn with its mirror image, since a contact has no sense); in 3D
     the angle from the vertical, drawn in the four quadrants with 0 at the top.
-    Bars in :data:`granstat.plot_style.ROSE_COLOR`.
+    Bars in :data:`granstat.plot.style.ROSE_COLOR`.
 
     Parameters
     ----------
