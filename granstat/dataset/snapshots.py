@@ -17,6 +17,7 @@ import xarray as xr
 
 from granstat.dataset.schema import snapshot_offsets
 from granstat.errors import InputError
+from granstat.notebook import Description
 
 __all__ = ["n_snapshots", "check_snapshot", "contact_slice", "select_snapshot", "normal_forces", "wall_mask",
            "normalized_forces", "describe"]
@@ -105,7 +106,10 @@ def normalized_forces(ds: xr.Dataset, k: int, *, exclude_walls: bool = False, ma
 
 
 def describe(ds: xr.Dataset, *, offsets: np.ndarray | None = None) -> dict:
-    """Summary: snapshots, contacts, force range and mean per snapshot, units, provenance."""
+    """Summary: snapshots, contacts, force range and mean per snapshot, units, provenance.
+
+    A ``dict`` (JSON-ready; :class:`granstat.notebook.Description`) that Jupyter shows as a table.
+    """
     if offsets is None:
         offsets = snapshot_offsets(ds["contact_count"].values)
     rows = []
@@ -130,7 +134,7 @@ def describe(ds: xr.Dataset, *, offsets: np.ndarray | None = None) -> dict:
         options = json.loads(ds.attrs.get("source_options", "{}"))
     except ValueError:
         options = ds.attrs.get("source_options")
-    return {
+    return Description({
         "snapshots": n_snapshots(ds),
         "contacts": int(ds.sizes.get("contact", 0)),
         "force_units": ds["normal_force"].attrs.get("units"),
@@ -140,7 +144,7 @@ def describe(ds: xr.Dataset, *, offsets: np.ndarray | None = None) -> dict:
         "created": ds.attrs.get("created"),
         "history": ds.attrs.get("history"),
         "per_snapshot": rows,
-    }
+    })
 
 
 def _mean(forces: np.ndarray) -> float:

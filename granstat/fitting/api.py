@@ -160,7 +160,12 @@ def fit(
         ``contact``, True = kept), forces normalized by the mean of the kept ones.
         The backbone (rattlers left out, :func:`granstat.network.backbone`) is the
         dataset to fit for P(f) of the backbone: its ``rattler_criterion`` goes into
-        the report's attrs (also ``report.table.attrs``).
+        the report's attrs (also ``report.table.attrs``).  A fit that leaves contacts
+        out (walls, a mask, a backbone's rattlers) says how many it kept of how many:
+        a :class:`~granstat.GranstatWarning`, the table's ``n_total`` next to ``nobs``,
+        the report's ``left_out``; a snapshot left with fewer contacts than
+        ``min_forces`` or its models' free parameters + 2 is refused, naming the
+        option to change (``zmin`` for a backbone).
     bins, spacing
         The P(f) bins for chi2 and binned fits (as in ``force_distribution``).
     zeros
@@ -190,7 +195,8 @@ def fit(
     seed
         Seed of the subsample search and the bootstrap.
     progress
-        Show a progress bar (tqdm).
+        Show a progress bar (tqdm) over the fits: each (snapshot, model) and each bootstrap refit
+        (``granstat fit`` shows it in a terminal, not when piped or in CI; ``--quiet`` hides it).
     mean_one
         Fit the mean-one versions of the models (:func:`granstat.models.mean_one`): the
         parameter ``mean_one_parameter`` (the scale, Mueth's beta, the generalized form's d) fixed
@@ -239,33 +245,39 @@ def fit(
     given = fit_input(data, method, snapshot=snapshot, exclude_walls=exclude_walls, mask=mask, n_total=n_total,
                       grains_only=grains_only)
     method_used = given.method
+    if given.left_out:  # every fit that leaves contacts out says how many it kept, and refuses too few
+        needed = max(len(m.free_parameters) for m in instances) + 2  # k parameters need n > k + 1 (AICc)
+        _refuse_small_samples(given, max(min_forces, needed))
+        given.attrs["left_out"] = kept_contacts_text(given)
+        warnings.warn(given.attrs["left_out"], GranstatWarning, stacklevel=2)
     attrs = {"method": method_used, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
              "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence,
              "mean_one": bool(mean_one), **given.attrs}
-    if given.left_out_reasons:
-        needed = max(len(m.free_parameters) for m in instances) + 2  # k parameters need n > k + 1 (AICc)
-        attrs["left_out"] = kept_contacts_text(given.samples, given.contacts, given.left_out_reasons)
-        _refuse_small_samples(given, max(min_forces, needed))
-        warnings.warn(attrs["left_out"], GranstatWarning, stacklevel=2)
     attrs["platform"] = platform_json()  # where the fit ran (granstat.provenance)
     options = FitOptions(method=method_used, bins=bins, spacing=spacing, min_forces=min_forces,
                          confidence=confidence, intervals=intervals, seed=seed, bootstrap=int(bootstrap),
                          free_amplitude=free_amplitude)
     jobs = [(k, m) for k in (given.samples or given.binned) for m in instances]
-    if progress:
-        from tqdm import tqdm  # the progress bar only when asked for
+    replicates = int(bootstrap) if method_used == "mle" else 0
+    bar = None
+    if progress:  # one unit per fit: each (snapshot, model) and each of its bootstrap refits
+        from tqdm.auto import tqdm  # the progress bar only when asked for
 
-        jobs = tqdm(jobs, desc="fit")
+        bar = tqdm(total=len(jobs) * (1 + replicates), desc="fit", unit="fit", mininterval=0.5)
     prepared = {}
     results = []
     report_data = {}
     for k, f in given.samples.items():
         prepared[k] = prepare_sample(f, zeros=zeros)
         sample = prepared[k][0]
-        report_data[k] = {"forces": sample, "n_zero": prepared[k][1], "n_contacts": given.contacts.get(k, f.size)}
+        report_data[k] = {"forces": sample, "n_zero": prepared[k][1], "n_contacts": given.contacts.get(k, f.size),
+                          **given.labels.get(k, {})}
     for k, (edges, counts, total) in given.binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
+        if bar is not None:
+            bar.set_description(f"fit snapshot {k}: {model.name}", refresh=False)
+            bar_start = bar.n
         if model.name in refused:
             result = failed_result(model, method_used, 0, list(model.free_parameters), dict(model.fixed),
                              refused[model.name])
@@ -275,19 +287,26 @@ def fit(
             continue
         try:
             result = _fit_one(model, instances.index(model), k, prepared.get(k), given.binned.get(k),
-                              fix_for(model), options)
+                              fix_for(model), options,
+                              on_replicate=None if bar is None else (lambda: bar.update(1)))
         except InputError as error:
             if error.parameter in ("fix", "method", "intervals", "confidence", "bootstrap", "bins", "spacing"):
+                if bar is not None:
+                    bar.close()
                 raise
             result = _error_result(model, method_used, error)
         except Exception as error:  # a model's numerics failing must not lose the other fits
             result = _error_result(model, method_used, error)
+        if bar is not None:  # the fit and its replicates, also those a failed fit never ran
+            bar.update(bar_start + 1 + replicates - bar.n)
         result.snapshot = k
         result.info["mean_one"] = bool(mean_one)
         if mean_one and not result.success:
             result.message += ("; mean-one version: searched only where the mean is finite "
                                "(tail index > 1)") if "mean-one" not in result.message else ""
         results.append(result)
+    if bar is not None:
+        bar.close()
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 
 
@@ -303,10 +322,12 @@ class FitInput:
     binned: dict[int, tuple] = field(default_factory=dict)
     #: what the report's attrs add about the input
     attrs: dict = field(default_factory=dict)
-    #: snapshot -> its contacts before any was left out (a backbone's: before its rattlers left)
+    #: snapshot -> its contacts before any was left out (the table's ``n_total``)
     contacts: dict[int, int] = field(default_factory=dict)
-    #: snapshot -> what was left out of it ("rattlers with zmin = 3", "wall contacts"); empty: nothing
-    left_out_reasons: dict[int, str] = field(default_factory=dict)
+    #: snapshot -> its ``applied_load`` and ``timestep``, where the dataset has them
+    labels: dict[int, dict] = field(default_factory=dict)
+    #: snapshot -> what was left out of it ("rattlers with zmin = 3", "wall contacts", ...); empty: nothing
+    left_out: dict[int, str] = field(default_factory=dict)
 
 
 def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, mask=None,
@@ -348,48 +369,67 @@ def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, 
         else:
             indices = [check_snapshot(data, k) for k in snapshot]
         keep = _contact_mask(data, mask)
-        samples = {k: normalized_forces(data, k, exclude_walls=exclude_walls,
-                                        mask=None if keep is None else keep[contact_slice(data, k)])
-                   for k in indices}
-        backbone = "rattler_criterion" in data.attrs  # a backbone from gs.network.backbone
-        attrs.update({"source": data.attrs.get("source"), "exclude_walls": exclude_walls,
-                      "exclude_rattlers": backbone, "mask": keep is not None})
-        if backbone:
-            attrs["rattler_criterion"] = data.attrs["rattler_criterion"]
-        contacts, reasons = {}, {}
-        before = np.atleast_1d(data.attrs.get("contacts_before_backbone", [])).astype(np.int64)
-        zmins = np.atleast_1d(data.attrs.get("rattler_zmin", [])).astype(np.int64)
+        is_backbone = "rattler_criterion" in data.attrs  # a backbone from gs.network.backbone
+        given = FitInput(method, attrs={"source": data.attrs.get("source"), "exclude_walls": exclude_walls,
+                                        "exclude_rattlers": is_backbone, "mask": keep is not None})
+        if is_backbone:
+            given.attrs["rattler_criterion"] = data.attrs["rattler_criterion"]
         for k in indices:
-            here = int(data["contact_count"].values[k]) if "contact_count" in data.variables else samples[k].size
-            contacts[k] = int(before[k]) if backbone and before.size == n else here
-            parts = []
-            if backbone:
-                parts.append(f"rattlers with zmin = {int(zmins[k])}" if zmins.size == n else "rattlers")
-            if exclude_walls:
-                parts.append("wall contacts")
-            if keep is not None:
-                parts.append("the contacts mask= leaves out")
-            if parts:
-                reasons[k] = " and ".join(parts)
-        return FitInput(method, samples=samples, attrs=attrs, contacts=contacts, left_out_reasons=reasons)
+            part = None if keep is None else keep[contact_slice(data, k)]
+            try:
+                given.samples[k] = normalized_forces(data, k, exclude_walls=exclude_walls, mask=part)
+            except InputError:
+                if not is_backbone:
+                    raise
+                raise InputError(f"snapshot {k}: no backbone contact with a force is left "
+                                 f"({data.attrs['rattler_criterion']}); use a lower zmin, or fit the "
+                                 f"whole dataset (without exclude_rattlers)", parameter="zmin") from None
+            given.contacts[k] = _contacts_before(data, k)
+            given.labels[k] = {name: data[name].values[k].item() for name in ("applied_load", "timestep")
+                               if name in data and data[name].dims == ("snapshot",)}
+            if is_backbone or exclude_walls or keep is not None:
+                given.left_out[k] = _left_out_reason(data, k, exclude_walls, keep is not None)
+        return given
     if isinstance(data, tuple) and len(data) == 2:
         edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
         return FitInput("binned", binned={0: (edges, counts, n_total)})
     return FitInput(method, samples={0: np.asarray(data, dtype=np.float64)})
 
 
-def kept_contacts_text(samples: dict, contacts: dict, reasons: dict) -> str:
-    """"snapshot 0: kept 50 of 1850 contacts (2.7 %): left out rattlers with zmin = 3" for each snapshot of
-    a fit that left contacts out (the warning of :func:`fit`, the report's ``left_out`` attribute)."""
+def _contacts_before(data: xr.Dataset, k: int) -> int:
+    """Snapshot ``k``'s contacts before any was left out: a backbone's (:func:`granstat.network.backbone`)
+    ``contact_count_with_rattlers``, else the snapshot's contacts."""
+    if "contact_count_with_rattlers" in data:
+        return int(data["contact_count_with_rattlers"].values[k])
+    sl = contact_slice(data, k)
+    return sl.stop - sl.start
+
+
+def _left_out_reason(data: xr.Dataset, k: int, exclude_walls: bool, masked: bool) -> str:
+    """What a fit left out of snapshot ``k``: "rattlers with zmin = 3", "wall contacts", "the contacts
+    outside mask" or several of them."""
     parts = []
-    for k, sample in samples.items():
-        total = contacts[k]
-        share = 100.0 * sample.size / total if total else 0.0
-        parts.append(f"snapshot {k}: kept {sample.size} of {total} contacts ({share:.3g} %): "
-                     f"left out {reasons.get(k, 'nothing')}")
+    if "rattler_criterion" in data.attrs:
+        parts.append(f"rattlers with zmin = {int(data['rattler_zmin'].values[k])}" if "rattler_zmin" in data
+                     else f"rattlers ({data.attrs['rattler_criterion']})")
+    if exclude_walls:
+        parts.append("wall contacts")
+    if masked:
+        parts.append("the contacts outside mask")
+    return " and ".join(parts)
+
+
+def kept_contacts_text(given: FitInput) -> str:
+    """"snapshot 0: kept 50 of 1850 contacts (2.7 %): left out rattlers with zmin = 3" for each snapshot
+    of a fit that left contacts out (the warning of :func:`fit`, the report's ``left_out`` attribute)."""
+    parts = []
+    for k, reason in given.left_out.items():
+        kept, total = given.samples[k].size, given.contacts[k]
+        share = 100.0 * kept / total if total else 0.0
+        parts.append(f"snapshot {k}: kept {kept} of {total} contacts ({share:.3g} %): left out {reason}")
     if len(parts) > 4:  # many snapshots: the extremes, not a wall of text
-        sizes = [samples[k].size / max(contacts[k], 1) for k in samples]
-        low, high = int(np.argmin(sizes)), int(np.argmax(sizes))
+        shares = [given.samples[k].size / max(given.contacts[k], 1) for k in given.left_out]
+        low, high = int(np.argmin(shares)), int(np.argmax(shares))
         parts = [f"{len(parts)} snapshots; fewest kept: {parts[low]}; most kept: {parts[high]}"]
     return "; ".join(parts)
 
@@ -397,22 +437,23 @@ def kept_contacts_text(samples: dict, contacts: dict, reasons: dict) -> str:
 def _refuse_small_samples(given: FitInput, needed: int) -> None:
     """Refuse a fit whose exclusions leave a snapshot fewer contacts than its models can bear: ``needed``,
     the larger of ``min_forces`` and the most free parameters of a model plus two."""
-    for k, sample in given.samples.items():
-        if sample.size >= needed or k not in given.left_out_reasons:
+    backbone = bool(given.attrs.get("exclude_rattlers"))
+    for k, reason in given.left_out.items():
+        kept = given.samples[k].size
+        if kept >= needed:
             continue
-        reason = given.left_out_reasons[k]
         change = []
-        if "rattlers" in reason:
-            change.append("a backbone of a lower zmin or the whole dataset")
-        if "wall contacts" in reason:
+        if backbone:
+            change.append("a lower zmin")
+        if given.attrs.get("exclude_walls"):
             change.append("exclude_walls=False")
-        if "mask" in reason:
-            change.append("a mask that keeps more")
+        if given.attrs.get("mask"):
+            change.append("a mask that keeps more contacts")
         raise InputError(
-            f"snapshot {k}: leaving out {reason} keeps {sample.size} of {given.contacts[k]} contacts, fewer "
-            f"than the {needed} its models need (min_forces, or the free parameters + 2); use "
-            f"{' or '.join(change)}",
-            parameter="zmin" if "rattlers" in reason else "exclude_walls" if "wall" in reason else "mask")
+            f"snapshot {k}: leaving out {reason} keeps {kept} of {given.contacts[k]} contacts, fewer than the "
+            f"{needed} its models need (min_forces, or the free parameters + 2); use {' or '.join(change)}"
+            + (", or fit the whole dataset (without exclude_rattlers)" if backbone else ""),
+            parameter="zmin" if backbone else "exclude_walls" if given.attrs.get("exclude_walls") else "mask")
 
 
 def _contact_mask(data: xr.Dataset, mask) -> np.ndarray | None:
@@ -449,9 +490,9 @@ def _error_result(model, method, error):
 
 
 def _fit_one(model, model_index: int, k: int, prepared: tuple | None, binned: tuple | None, fix,
-             options: FitOptions):
+             options: FitOptions, on_replicate=None):
     """One model on snapshot ``k``: its checked sample ``prepared`` (sample, zeros dropped), else its
-    histogram ``binned`` (edges, counts, N)."""
+    histogram ``binned`` (edges, counts, N); ``on_replicate`` is called after each bootstrap replicate."""
     if prepared is not None:
         sample, n_zero = prepared
         # the sample is checked already (zeros dropped or kept as asked): fit it as it is
@@ -461,7 +502,8 @@ def _fit_one(model, model_index: int, k: int, prepared: tuple | None, binned: tu
         result.n_zero = n_zero
         if options.bootstrap and options.method == "mle":
             rng_seed = None if options.seed is None else [options.seed, k, model_index]
-            parametric_bootstrap(model, result, options.bootstrap, seed=rng_seed, confidence=options.confidence)
+            parametric_bootstrap(model, result, options.bootstrap, seed=rng_seed, confidence=options.confidence,
+                                 on_replicate=on_replicate)
         return result
     edges, counts, total = binned
     return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=options.free_amplitude,

@@ -119,26 +119,30 @@ def backbone(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     The contacts kept are those of :func:`rattler_mask` (between two backbone
     particles, or a backbone particle and a wall); ``contact_count`` follows,
     the particle data stay.  The attribute ``rattler_criterion`` says which
-    criterion ran (per snapshot where they differ).  ``gs.fit(gs.network.backbone(ds))``
-    fits P(f) of the backbone, normalized by the backbone's own mean force, and
-    names the criterion in the report; ``contacts_before_backbone`` and
-    ``rattler_zmin`` (one per snapshot) let the fit say how many contacts it kept.
+    criterion ran (per snapshot where they differ); the variables
+    ``contact_count_with_rattlers`` and ``rattler_zmin`` (snapshot) keep each
+    snapshot's contacts before the removal and the zmin it used.
+    ``gs.fit(gs.network.backbone(ds))`` fits P(f) of the backbone, normalized by
+    the backbone's own mean force, and says how many contacts it kept of how many
+    (a warning, the table's ``n_total``, the report).
     """
     n = n_snapshots(ds)
     keep = np.zeros(int(ds.sizes.get("contact", 0)), dtype=bool)
     counts = np.zeros(n, dtype=np.int64)
-    before = np.zeros(n, dtype=np.int64)
     zmins = np.zeros(n, dtype=np.int64)
     texts = {}
     for k in range(n):
         _, mask, zmins[k], texts[k] = rattler_mask(ds, k, zmin)
         keep[contact_slice(ds, k)] = mask
         counts[k] = int(np.count_nonzero(mask))
-        before[k] = mask.size
+    before = ds["contact_count"].values.astype(np.int64)
     out = ds.isel(contact=np.flatnonzero(keep))
     out["contact_count"] = out["contact_count"].copy(data=counts)
-    out.attrs["contacts_before_backbone"] = before
-    out.attrs["rattler_zmin"] = zmins
+    if "contact_count_with_rattlers" not in ds:  # a backbone of a backbone keeps the first count
+        out["contact_count_with_rattlers"] = (("snapshot",), before, {
+            "units": "1", "long_name": "contacts of the snapshot before its rattlers' were left out"})
+    out["rattler_zmin"] = (("snapshot",), zmins, {
+        "units": "1", "long_name": "zmin of the rattler removal: particles with fewer contacts are rattlers"})
     unique = set(texts.values())
     out.attrs["rattler_criterion"] = unique.pop() if len(unique) == 1 else "; ".join(
         f"snapshot {k}: {text}" for k, text in texts.items())

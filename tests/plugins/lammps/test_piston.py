@@ -106,9 +106,9 @@ def test_the_backbone_and_its_fit_take_the_grains_and_say_what_they_kept(pack):
     with pytest.warns(GranstatWarning, match="left out 15"):
         backbone = gs.network.backbone(pack, zmin=2)
     assert backbone.attrs["left_out_particles"] == 15
-    assert backbone.attrs["rattler_zmin"].tolist() == [2, 2]
+    assert backbone["rattler_zmin"].values.tolist() == [2, 2]
     grains, _ = gs.dataset.grains_only(pack)
-    assert backbone.attrs["contacts_before_backbone"].tolist() == grains.contact_count.values.tolist()
+    assert backbone["contact_count_with_rattlers"].values.tolist() == grains.contact_count.values.tolist()
     with pytest.warns(GranstatWarning) as record:
         report = gs.fit(backbone, models="gaussian", snapshot=1)
     kept = int(backbone.contact_count.values[1])
