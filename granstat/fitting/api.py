@@ -370,7 +370,7 @@ def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, 
             indices = [check_snapshot(data, k) for k in snapshot]
         keep = _contact_mask(data, mask)
         is_backbone = "rattler_criterion" in data.attrs  # a backbone from gs.network.backbone
-        given = FitInput(method, attrs={"source": data.attrs.get("source"), "exclude_walls": exclude_walls,
+        given = FitInput(method, attrs={**attrs, "source": data.attrs.get("source"), "exclude_walls": exclude_walls,
                                         "exclude_rattlers": is_backbone, "mask": keep is not None})
         if is_backbone:
             given.attrs["rattler_criterion"] = data.attrs["rattler_criterion"]
