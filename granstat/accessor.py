@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.dataset import snapshot_offsets, snapshots
+from granstat.notebook import snapshot_table_html
 
 __all__ = ["GranstatAccessor"]
 
@@ -25,6 +26,13 @@ class GranstatAccessor:
     def __init__(self, ds: xr.Dataset) -> None:
         self._ds = ds
         self._offsets: np.ndarray | None = None
+
+    def _repr_html_(self) -> str:
+        """Jupyter's view of ``ds.granstat``: :meth:`describe` of a contact dataset as tables; a Dataset of
+        per-snapshot scalars (``gs.network.summary(ds).granstat``) as one table, a column per snapshot."""
+        if "normal_force" in self._ds and "contact_count" in self._ds:
+            return self.describe()._repr_html_()
+        return snapshot_table_html(self._ds)
 
     @property
     def offsets(self) -> np.ndarray:
@@ -63,5 +71,8 @@ class GranstatAccessor:
         return snapshots.normalized_forces(self._ds, k, exclude_walls=exclude_walls, mask=mask, offsets=self.offsets)
 
     def describe(self) -> dict:
-        """Snapshots, contacts, force range and mean per snapshot, units, provenance (:func:`granstat.dataset.describe`)."""
+        """Snapshots, contacts, force range and mean per snapshot, units, provenance (:func:`granstat.dataset.describe`).
+
+        A ``dict`` (JSON-ready; :class:`granstat.notebook.Description`) that Jupyter shows as a table.
+        """
         return snapshots.describe(self._ds, offsets=self.offsets)

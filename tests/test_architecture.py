@@ -29,6 +29,9 @@ PACKAGES = ("granstat", *PLUGINS)
 INSIDE_FUNCTIONS = {
     # a user expects report.plot(), as xarray's Dataset.plot: the one hand-off from fitting up to the figures
     ("granstat.fitting.report", "granstat.plot"): "FitReport.plot",
+    # NotebookFigure subclasses matplotlib's Figure: matplotlib's drawing modules load when a figure is
+    # made (as main's new_figure imports matplotlib.figure there), not when granstat.plot is imported
+    ("granstat.plot.figures", "granstat.plot.notebook"): "new_figure",
     # the numba DEM (kernels, simulation) loads when a pack is built or run, not when the source class is
     # listed or its options checked (granstat sources, granstat simulate --help)
     ("granstat_dem.source", "granstat_dem.pack"): "DEMSource.pack",

@@ -149,6 +149,7 @@ lazily (dask-backed arrays) for sweeps larger than memory.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import os
 
@@ -173,10 +174,33 @@ def run_scene(
     force: bool = False,
     dry_run: bool = False,
     out=None,
+    results: str | os.PathLike | None = None,
+    progress: bool = False,
 ) -> RunSummary:
-    """Read, validate and run the scene file ``path`` (see the module docstring and :func:`run`)."""
+    """Read, validate and run the scene file ``path`` (see the module docstring and :func:`run`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scene file (TOML, docs/scenes.md).
+    scheduler, workers, force, dry_run, out
+        As in :func:`run`.
+    results : str or os.PathLike, optional
+        The folder of the outputs instead of the scene's ``[output] dir`` (which is relative to
+        the scene file, ``results/<name>`` by default, a folder git ignores in granstat's checkout).
+    progress : bool
+        A tqdm bar over the steps to compute (``granstat run`` shows it in a terminal).
+
+    Returns
+    -------
+    RunSummary
+        What was computed and skipped, and where.
+    """
     scene = read_scene(path)
-    return run(scene, scheduler=scheduler, workers=workers, force=force, dry_run=dry_run, out=out)
+    if results is not None:
+        scene.output = dataclasses.replace(scene.output, dir=os.path.abspath(os.fspath(results)))
+    return run(scene, scheduler=scheduler, workers=workers, force=force, dry_run=dry_run, out=out,
+               progress=progress)
 
 
 def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None = "auto"):

@@ -126,10 +126,9 @@ class DEMSource(SteppedSource):
     max_wall_time_per_load : float, optional
         Wall-clock seconds one load step may take before the run is stopped
         (default: no bound).
-    The memory a run needs (:func:`memory_estimate`) is checked against the
-    available memory before anything is allocated.
     progress : bool
-        tqdm progress bar per load step (default False).
+        A tqdm bar over the stages (settling, then each load), showing the worst force imbalance
+        against ``balance_tolerance`` (default False; ``granstat simulate`` shows it in a terminal).
     dimension : {2, 3}
         2 (default): the paper's one-particle-deep bed in the x-z plane; 3: spheres
         in a rectangular column with four side walls (x = 0, L; y = 0, L) and a
@@ -153,6 +152,11 @@ class DEMSource(SteppedSource):
     rolling_friction : float
         3D: rolling-resistance coefficient mu_r (default 0: none, as LAMMPS's
         scene; :mod:`granstat_dem._kernels.contact_law3d`).
+
+    Notes
+    -----
+    The memory a run needs (:func:`memory_estimate`) is checked against the
+    available memory before anything is allocated.
     """
 
     name = "dem"
@@ -162,12 +166,12 @@ class DEMSource(SteppedSource):
     requires_path = False
     option_help = {
         "material": "material preset (steel, elastomer)",
-        "loads": "load steps in N, comma separated, e.g. 0,490,2000",
-        "particles": "number of particles",
+        "loads": "load steps in N, comma separated (default: the material's, steel 0,490,2000, elastomer 0,0.5,3)",
+        "particles": "number of spheres",
         "seed": "random seed of the packing",
-        "friction": "friction coefficient (overrides the preset)",
-        "youngs_modulus": "Young's modulus in Pa",
-        "relaxation": '"dynamics" or an accelerated quasi-static mode',
+        "friction": "friction coefficient (default: the material's; 0 runs frictionless kernels)",
+        "youngs_modulus": "Young's modulus in Pa (default: the material's)",
+        "relaxation": '"quasistatic" (Cundall local damping) or "dynamics" (physical damping only)',
         "dimension": "2 (a bed in the x-z plane) or 3 (a column of spheres)",
         "settled_snapshot": "true: a first snapshot of the settled pack before the piston",
     }

@@ -67,11 +67,11 @@ def test_fit_takes_the_grains_and_refuses_a_mask_that_grains_only_would_shift():
     ds = _pack("points")
     with pytest.warns(gs.errors.GranstatWarning, match="left out 2"):
         given = fit_input(ds, "mle")
-    assert given.attrs["left_out_particles"] == 2 and given.contacts == {0: 3} and given.left_out_reasons == {}
+    assert given.attrs["left_out_particles"] == 2 and given.contacts == {0: 3} and given.left_out == {}
     np.testing.assert_allclose(given.samples[0], np.array([1.0, 2.0, 3.0]) / 2.0)  # the bond 4-5 dropped
     # one boolean per contact of the dataset as given: grains_only drops the bond, so the mask would shift
     with pytest.raises(gs.InputError, match="mask"):
         fit_input(ds, "mle", mask=np.array([True, True, False, True]))
     given = fit_input(ds, "mle", mask=np.array([True, True, False, True]), grains_only=False)
-    assert given.left_out_reasons == {0: "the contacts mask= leaves out"} and given.contacts == {0: 4}
+    assert given.left_out == {0: "the contacts outside mask"} and given.contacts == {0: 4}
     np.testing.assert_allclose(given.samples[0], np.array([1.0, 2.0, 4.0]) / (7.0 / 3.0))

@@ -178,6 +178,11 @@ def test_planted_rattlers_are_found_and_only_they():
     assert int(bb.contact_count.sum()) == bb.sizes["contact"] < ds.sizes["contact"]
     assert not set(bb.particle_i.values) & {100, 101, 102, 103} and not set(bb.particle_j.values) & {100, 101, 102, 103}
     assert "zmin = 3" in bb.attrs["rattler_criterion"]
+    # what the fit's "kept N of M contacts" counts against: the counts before, and the zmin used
+    assert (bb.contact_count_with_rattlers.values == ds.contact_count.values).all()
+    assert (bb.rattler_zmin.values == 3).all()
+    gs.validate(bb)
+    assert (gs.network.backbone(bb, zmin=3).contact_count_with_rattlers.values == ds.contact_count.values).all()
 
 
 def test_rattler_removal_is_iterative_along_a_dangling_chain():
