@@ -8,11 +8,18 @@ failure (an error of the writer, a full disk, ``KeyboardInterrupt``) the
 temporary file is removed and the old file, if any, is left as it was.
 
 Before anything is written the output path is checked (:func:`check_output`):
-an empty path, a folder, a missing folder, an unwritable folder or a path
-that is the same file as one of the inputs (after resolving links) is a
-:class:`granstat.InputError` naming the path.  A failure of the disk itself
-(no space left, a file-size limit, an I/O error) is an :class:`OutputError`,
-an :class:`OSError` whose message names the path.
+an empty path, a folder, a missing folder, an unwritable folder, a path that
+is the same file as one of the inputs (after resolving links), or a path that
+exists and is not a regular file (a character or block device such as
+``/dev/null``, a named pipe, a socket, or a symbolic link to one of them) is a
+:class:`granstat.InputError` naming the path and what it is: nothing is ever
+renamed over something that is not a regular file.  The path ``-`` is the
+standard output (:data:`STDOUT`): the writer writes a temporary file, which is
+then copied to ``sys.stdout`` and removed.  A failure of the disk itself
+(no space left, a file-size limit, an I/O error) and a refusal of the file
+system (a read-only or unwritable folder) is an :class:`OutputError`, an
+:class:`OSError` whose message names the path: an environment failure, exit
+status 1 on the command line (bad input is status 2; ``docs/errors.md``).
 """
 
 from __future__ import annotations
@@ -27,9 +34,51 @@ from collections.abc import Iterable, Iterator
 
 from granstat.errors import InputError, OutputError
 
-__all__ = ["atomic_output", "check_output", "input_files", "same_file"]
+__all__ = ["atomic_output", "check_output", "input_files", "same_file", "STDOUT", "is_stdout", "special_file_kind"]
 
 _PREFIX = ".granstat-"
+
+#: The output path that means the standard output (the Unix convention: ``-o -``).
+STDOUT = "-"
+
+
+def is_stdout(path) -> bool:
+    """True when ``path`` is :data:`STDOUT` (``"-"``): the output is streamed to ``sys.stdout``."""
+    return isinstance(path, str) and path == STDOUT
+
+
+def special_file_kind(path) -> str | None:
+    """What ``path`` is when it exists and is not a regular file (links followed), else None.
+
+    ``"a character device"`` (``/dev/null``, ``/dev/full``), ``"a block device"``,
+    ``"a named pipe (FIFO)"``, ``"a socket"``, or ``"not a regular file"``; a
+    missing path or a dangling link gives None (a new file will be created).
+    """
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return None
+    if stat.S_ISREG(mode) or stat.S_ISDIR(mode):
+        return None
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe (FIFO)"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def _refuse_special(text: str) -> None:
+    kind = special_file_kind(text)
+    if kind is not None:
+        link = f" (a symbolic link to {os.path.realpath(text)})" if os.path.islink(text) else ""
+        raise InputError(f"the output path is {kind}{link}, not a regular file: granstat writes regular files "
+                         f"only (use -o - to write to the standard output)", file=text)
 
 
 def _expand(paths: Iterable) -> list[str]:
@@ -114,6 +163,9 @@ def check_output(path, *, inputs: Iterable = (), parameter: str | None = "output
         text = os.fsdecode(text)
     if not text.strip():
         raise InputError("the output path is empty", parameter=parameter)
+    if is_stdout(text):
+        return text
+    _refuse_special(text)
     if os.path.isdir(text):
         raise InputError("the output path is a folder, not a file", file=text)
     if text.endswith(os.sep):
@@ -171,16 +223,20 @@ def atomic_output(path, *, inputs: Iterable = (), parameter: str | None = "outpu
     :class:`OutputError` naming ``path``.
     """
     target = check_output(path, inputs=inputs, parameter=parameter, makedirs=makedirs)
+    if is_stdout(target):
+        with _to_stdout() as tmp:
+            yield tmp
+        return
     folder = os.path.dirname(os.path.abspath(target))
     suffix = os.path.splitext(target)[1]
     try:
         fd, tmp = tempfile.mkstemp(prefix=_PREFIX, suffix=f".tmp{suffix}", dir=folder)
     except PermissionError:
-        raise InputError("cannot write into this folder (permission denied)", file=folder) from None
+        raise OutputError("cannot write into this folder (permission denied)", file=folder) from None
     except OSError as error:
         if _is_disk_failure(error):
             raise OutputError(f"cannot write: {error.strerror or error}", file=target) from None
-        raise InputError(f"cannot write into this folder: {error.strerror or error}", file=folder) from None
+        raise OutputError(f"cannot write into this folder: {error.strerror or error}", file=folder) from None
     try:
         try:
             mode = os.stat(target).st_mode & 0o7777
@@ -192,6 +248,7 @@ def atomic_output(path, *, inputs: Iterable = (), parameter: str | None = "outpu
         yield tmp
         with open(tmp, "rb+") as handle:
             os.fsync(handle.fileno())
+        _refuse_special(target)  # it may have appeared while the writer ran: never rename over a device
         os.replace(tmp, target)
         tmp = None
         with contextlib.suppress(OSError):  # make the rename itself durable
@@ -208,7 +265,7 @@ def atomic_output(path, *, inputs: Iterable = (), parameter: str | None = "outpu
             raise OutputError(f"cannot write: {strerror}; the old file, if any, is unchanged",
                               file=target) from error
         if isinstance(error, PermissionError):
-            raise InputError(f"cannot write: {error.strerror}", file=target) from None
+            raise OutputError(f"cannot write: {error.strerror} (permission denied)", file=target) from None
         raise
     finally:
         if fd >= 0:
@@ -217,3 +274,26 @@ def atomic_output(path, *, inputs: Iterable = (), parameter: str | None = "outpu
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
+
+
+@contextlib.contextmanager
+def _to_stdout() -> Iterator[str]:
+    """Yield a temporary file (in the temporary folder); on success its bytes are copied to ``sys.stdout``."""
+    import shutil
+    import sys
+
+    fd, tmp = tempfile.mkstemp(prefix=_PREFIX, suffix=".tmp")
+    os.close(fd)
+    try:
+        yield tmp
+        stream = getattr(sys.stdout, "buffer", None)
+        with open(tmp, "rb") as handle:
+            if stream is None:  # a text stream (captured output): decode what is text
+                sys.stdout.write(handle.read().decode("utf-8", errors="replace"))
+            else:
+                sys.stdout.flush()
+                shutil.copyfileobj(handle, stream)
+                stream.flush()
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)

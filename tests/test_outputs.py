@@ -232,7 +232,7 @@ def test_a_read_only_folder_is_one_line_and_leaves_nothing(tmp_path):
                                  str(folder / "out.nc")], capture_output=True, text=True, timeout=300)
     finally:
         folder.chmod(0o755)
-    assert result.returncode == 2, result.stderr
+    assert result.returncode == 1, result.stderr  # an environment failure (docs/errors.md)
     line = one_error_line(result.stderr, "convert")
     assert "permission denied" in line and str(folder) in line
     assert (folder / "out.nc").read_bytes() == b"the old file" and not temporaries(folder)

@@ -1,8 +1,9 @@
 """The ``granstat`` program: the parser of every command, and :func:`main`, which runs one.
 
 Every refusal of bad input is a :class:`granstat.InputError`, printed as one
-line on stderr with exit status 2; a failure of the disk is one line with
-status 1; no output file is left behind.  Warnings are printed once each, as
+line on stderr with exit status 2; an environment failure (the file system
+refuses: read-only, permission denied, a file in the way, a full disk) is one
+line with status 1; no output file is left behind (``docs/errors.md``).  Warnings are printed once each, as
 one line, after a command succeeds.
 """
 
@@ -32,7 +33,8 @@ __all__ = ["main", "build_parser", "EXIT_BAD_INPUT", "EXIT_IO_ERROR"]
 
 #: Exit status of a refusal of bad input (an :class:`InputError`, an argument error).
 EXIT_BAD_INPUT = 2
-#: Exit status of a failure to write or read the disk (an :class:`OSError`, out of memory).
+#: Exit status of an environment failure: the file system or the machine refused (an :class:`OSError`:
+#: a read-only or unwritable folder, a file in the way of a folder, a full disk, an I/O error; out of memory).
 EXIT_IO_ERROR = 1
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import granstat as gs
 from granstat.cli.arguments import add_source_arguments, load_input, option_converter, parse_options
@@ -37,7 +38,7 @@ def _cmd_sources(args) -> int:
 def _cmd_convert(args) -> int:
     ds = load_input(args)
     gs.save(ds, args.output)  # refuses an output that is one of the files ds was read from
-    print(f"wrote {args.output}: {ds.sizes.get('snapshot', 0)} snapshots, {ds.sizes.get('contact', 0)} contacts")
+    _wrote(args.output, f"{ds.sizes.get('snapshot', 0)} snapshots, {ds.sizes.get('contact', 0)} contacts")
     return 0
 
 
@@ -87,11 +88,17 @@ def _cmd_simulate(args) -> int:
             options[key] = value
     ds = gs.open_source(args.source, **options).read()
     gs.save(ds, args.output)
-    print(
-        f"wrote {args.output}: {ds.sizes.get('snapshot', 0)} snapshots, "
-        f"{ds.sizes.get('contact', 0)} contacts (source {args.source!r})"
-    )
+    _wrote(args.output, f"{ds.sizes.get('snapshot', 0)} snapshots, {ds.sizes.get('contact', 0)} contacts "
+                        f"(source {args.source!r})")
     return 0
+
+
+def _wrote(output: str, what: str) -> None:
+    """Say what was written: on stderr when the output itself went to stdout (``-o -``)."""
+    if output == "-":
+        print(f"wrote the standard output: {what}", file=sys.stderr)
+    else:
+        print(f"wrote {output}: {what}")
 
 
 def add_sources_command(sub) -> None:
@@ -107,7 +114,7 @@ def add_convert_command(sub) -> None:
                        description="Read contact forces from any source and write the canonical netCDF dataset.")
     p.add_argument("input", help="input file (or pattern, for file series)")
     add_source_arguments(p)
-    p.add_argument("-o", "--output", required=True, help="output netCDF file")
+    p.add_argument("-o", "--output", required=True, help="output netCDF file (- for stdout)")
     p.set_defaults(func=_cmd_convert, outputs=("output",))
 
 
@@ -142,7 +149,7 @@ def add_simulate_command(sub, simulator: str | type | None = DEFAULT_SIMULATOR) 
             p.add_argument(f"--{name.replace('_', '-')}", dest=name, type=option_converter(types.get(name)), help=text)
             names.append(name)
     p.add_argument("--option", action="append", metavar="KEY=VALUE", help="any other source option (repeatable)")
-    p.add_argument("-o", "--output", required=True, help="output netCDF file")
+    p.add_argument("-o", "--output", required=True, help="output netCDF file (- for stdout)")
     p.set_defaults(func=_cmd_simulate, outputs=("output",), simulator_options=tuple(names))
 
 

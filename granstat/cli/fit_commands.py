@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import granstat as gs
 from granstat.cli.arguments import add_source_arguments, input_files, load_input
@@ -41,6 +42,9 @@ def _fit_from_args(args):
 
 def _cmd_fit(args) -> int:
     report = _fit_from_args(args)
+    if args.output == "-":  # the table streamed to stdout is the output: nothing else goes there
+        report.to_csv(args.output)
+        return 0
     if args.output:
         if args.output.endswith(".nc"):
             report.to_netcdf(args.output, inputs=input_files(args))
@@ -64,7 +68,8 @@ def _cmd_plot(args) -> int:
     report = _fit_from_args(args)
     save_figure(report.plot(style=args.style), args.output, fmt, dpi=args.dpi, style=args.style,
                 inputs=input_files(args))
-    print(f"wrote {args.output} ({fmt}{', style ' + args.style if args.style else ''})")
+    print(f"wrote {'the standard output' if args.output == '-' else args.output} "
+          f"({fmt}{', style ' + args.style if args.style else ''})", file=sys.stderr if args.output == "-" else None)
     return 0
 
 
@@ -105,14 +110,14 @@ def add_fit_commands(sub) -> None:
     add_fit_arguments(p)
     p.add_argument("--format", choices=("table", "csv", "json"), default="table")
     p.add_argument("--sort", default="aic", choices=sorted(gs.fitting.CRITERIA), help="criterion to sort by (aic)")
-    p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc)")
+    p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc); - writes the CSV table to stdout (alone)")
     p.set_defaults(func=_cmd_fit, outputs=("output",))
 
     p = sub.add_parser("plot", help="plot P(f) with every fitted model and residuals",
                        description="Log-log and semilog P(f) with error bars, fitted curves and residuals.")
     add_fit_arguments(p)
     p.set_defaults(models="paper")
-    p.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf, .svg)")
+    p.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf, .svg); - writes it to stdout (with --format)")
     p.add_argument("--format", dest="figure_format", choices=("png", "pdf", "svg"),
                    help="figure format (default: from the suffix of -o)")
     p.add_argument("--style", help="paper, talk, a matplotlib style name or a .mplstyle file")

@@ -35,6 +35,9 @@ def figure_format(path, format: str | None = None, parameter: str | None = "path
         raise InputError("a figure needs a path to be written to", parameter=parameter)
     text = os.fspath(path)
     suffix = os.path.splitext(text)[1].lower().lstrip(".")
+    if text == "-" and format is None:  # the standard output has no suffix to go by
+        raise InputError("a figure written to the standard output (-) needs a format: pass --format png, pdf or svg",
+                         parameter=parameter)
     if format is not None:
         if not isinstance(format, str) or format.lower() not in FIGURE_FORMATS:
             raise InputError(f"unknown figure format {format!r}; use {', '.join(FIGURE_FORMATS)}", parameter="format")
