@@ -8,7 +8,9 @@ live in one place:
 
 * particles are the dataset's ``particle_id`` coordinate where it exists (so
   particles without contacts are known), else the positive ids that occur in
-  any contact;
+  any contact; without ``particle_id`` the particles *of a snapshot* are those
+  of its own contacts (:attr:`Contacts.present`): the snapshots of a pooled
+  sweep hold different packs, and one's particles are not another's;
 * the axes are the global attribute ``spatial_axes`` (``"x z"`` for the DEM),
   else those along which a branch vector or a particle position varies (2D
   LAMMPS packs lie in x-y); at least two are kept (x, y, z order);
@@ -120,6 +122,12 @@ class Contacts:
     ft: np.ndarray
     force: np.ndarray | None = None
     branch: np.ndarray | None = None
+    present: np.ndarray | None = None  # bool per row of ids: the particle belongs to this snapshot (None: all)
+
+    @property
+    def n_particles(self) -> int:
+        """The number of particles of this snapshot (rows of :attr:`ids` that are :attr:`present`)."""
+        return int(self.ids.size if self.present is None else np.count_nonzero(self.present))
 
     @property
     def n(self) -> int:
@@ -215,6 +223,12 @@ def snapshot_contacts(ds: xr.Dataset, k: int, *, vectors: bool = False, what: st
     wall = np.where(j_ids < 0, j_ids, 0)
     contacts = Contacts(k=k, ids=ids, axes=axes, i=_rows(ids, i_ids, k), j=_rows(ids, j_ids, k),
                         wall=wall, fn=fn, ft=ft)
+    if not ("particle_id" in ds.coords or "particle_id" in ds.variables):
+        # no list of particles: those of this snapshot are those in its contacts, not the union over snapshots
+        present = np.zeros(ids.size, dtype=bool)
+        present[contacts.i[contacts.i >= 0]] = True
+        present[contacts.j[contacts.j >= 0]] = True
+        contacts.present = present
     if vectors:
         sign = np.where(flip, -1.0, 1.0)[:, None]
         contacts.branch = _branch(ds, k, sl, contacts, what) * sign

@@ -61,7 +61,12 @@ def check_zmin(zmin):
 
 
 def peel(c, zmin):
-    return _peel_rows(c.ids.size, c.i, c.j, zmin)
+    """``(contacts, backbone, rattler, keep)`` of snapshot record ``c``; a particle not of this snapshot
+    (:attr:`~granstat.network._common.Contacts.present` False) is no rattler."""
+    contacts, backbone, rattler, keep = _peel_rows(c.ids.size, c.i, c.j, zmin)
+    if c.present is not None:
+        rattler &= c.present
+    return contacts, backbone, rattler, keep
 
 
 def _peel_rows(n_p, i, j, zmin):
@@ -146,6 +151,8 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     r_frac = np.full(n_s, np.nan)
     rc_frac = np.full(n_s, np.nan)
     zmins = np.zeros(n_s, dtype=np.int64)
+    n_here = np.zeros(n_s, dtype=np.int64)  # the particles of each snapshot (a pooled sweep's differ)
+    presents: list = []
     criteria = []
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="coordination", ids=ids, axes=axes)
@@ -153,10 +160,12 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         zmins[k] = z
         criteria.append(criterion_text(z, zmin_given is None, d))
         contacts[k], backbone[k], rattler[k], keep = peel(c, z)
-        if n_p:
-            z_mean[k] = contacts[k].sum() / n_p
-            r_frac[k] = rattler[k].sum() / n_p
-            alive = ~rattler[k]
+        n_here[k] = c.n_particles
+        presents.append(c.present)
+        if n_here[k]:
+            z_mean[k] = contacts[k].sum() / n_here[k]
+            r_frac[k] = rattler[k].sum() / n_here[k]
+            alive = ~rattler[k] if c.present is None else c.present & ~rattler[k]
             if alive.any():
                 z_back[k] = backbone[k][alive].sum() / alive.sum()
         if c.n:
@@ -164,8 +173,9 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     zmax = int(contacts.max(initial=0))
     dist = np.full((n_s, zmax + 1), np.nan)
     for k in range(n_s):
-        if n_p:
-            dist[k] = np.bincount(contacts[k], minlength=zmax + 1)[: zmax + 1] / n_p
+        if n_here[k]:
+            counted = contacts[k] if presents[k] is None else contacts[k][presents[k]]
+            dist[k] = np.bincount(counted, minlength=zmax + 1)[: zmax + 1] / n_here[k]
     criterion = criteria[0] if len(set(criteria)) == 1 else "; ".join(
         f"snapshot {k}: {text}" for k, text in enumerate(criteria))
     common = {"rattler_criterion": criterion}
@@ -184,7 +194,7 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
                                                                "fraction of contacts touching a rattler", **common}),
             "coordination_distribution": (("snapshot", "coordination_number"), dist,
                                           {"units": "1", "long_name": "fraction of particles with z contacts P(z)"}),
-            "particle_count": ("snapshot", np.full(n_s, n_p, dtype=np.int64),
+            "particle_count": ("snapshot", n_here,
                                {"units": "1", "long_name": "number of particles"}),
             "zmin": ("snapshot", zmins, {"units": "1", "long_name": "rattler criterion: fewest contacts kept",
                                          **common}),

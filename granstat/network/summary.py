@@ -114,14 +114,16 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
         v = {name: values[name] for name in values}
         v["contact_count"][k] = c.n
         v["wall_contact_count"][k] = np.count_nonzero(~c.pair)
-        v["particle_count"][k] = ids.size
+        n_particles = c.n_particles  # this snapshot's own (a pooled sweep's members differ)
+        v["particle_count"][k] = n_particles
         v["zmin"][k] = z
         contacts, backbone, rattler, keep = peel(c, z)
-        if ids.size:
-            v["z_mean"][k] = contacts.sum() / ids.size
-            v["rattler_fraction"][k] = rattler.mean()
-            if (~rattler).any():
-                v["z_backbone"][k] = backbone[~rattler].mean()
+        if n_particles:
+            v["z_mean"][k] = contacts.sum() / n_particles
+            v["rattler_fraction"][k] = rattler.sum() / n_particles
+            alive = ~rattler if c.present is None else c.present & ~rattler
+            if alive.any():
+                v["z_backbone"][k] = backbone[alive].mean()
         for wid, name in WALL_NAMES.items():
             v[f"load_{name}"][k] = c.fn[c.wall == wid].sum()
         if c.n == 0:

@@ -13,11 +13,12 @@ import os
 import sys
 
 from granstat._version import __version__
+from granstat.errors import InputError
 from granstat.scene._post import post_steps, relative_path
 from granstat.scene._spec import FILE_OPTIONS, Scene, is_file_option
 from granstat.scene._store import META_DIR, Step, digest, file_digest
 
-__all__ = ["plan", "source_identity", "fit_params", "figure_params", "figure_hash_params", "portable", "pool_groups"]
+__all__ = ["plan", "check_no_input_overwritten", "source_identity", "fit_params", "figure_params", "figure_hash_params", "portable", "pool_groups"]
 
 
 def source_identity(scene: Scene) -> dict:
@@ -186,6 +187,7 @@ def plan(scene: Scene) -> list[Step]:
         ))
     if scene.post:  # the [[post]] scripts: downstream of every other step
         steps += post_steps(scene.post, root=scene.output.dir, base=base, upstream=list(steps))
+    check_no_input_overwritten(scene, steps, base)
     by_id: dict[str, Step] = {}
     for step in steps:
         hashed = step.params if step.hash_params is None else step.hash_params
@@ -238,3 +240,68 @@ def pool_groups(scene: Scene) -> dict[str, tuple[dict, list[str]]]:
         label = "_".join(parts) or "all"
         groups.setdefault(label, (coords, []))[1].append(member.label)
     return groups
+
+
+def _scene_inputs(scene: Scene, base: str) -> list[tuple[str, str, tuple]]:
+    """Every file the scene reads: ``(path, what, key path for the line)`` (patterns expanded)."""
+    import glob
+
+    found: list[tuple[str, str, tuple]] = []
+    if scene.file:
+        found.append((os.path.abspath(scene.file), "the scene file", ()))
+    for member in scene.members:
+        for key, value in member.options.items():
+            values = value if isinstance(value, list) else [value]
+            for item in values:
+                if isinstance(item, str) and item and is_file_option(scene.source_class, key, item):
+                    matches = glob.glob(item) if glob.has_magic(item) else [item]
+                    for path in matches or [item]:
+                        found.append((os.path.abspath(path), f"the input {key} = {item!r} of member "
+                                      f"{member.label!r}", ("source", key)))
+    style = scene.output.figure_style
+    if isinstance(style, str) and os.path.isfile(style):
+        found.append((os.path.abspath(style), "the figure style", ("output", "figure_style")))
+    for spec in scene.post:
+        for item in (spec.script, *spec.inputs):
+            found.append((os.path.abspath(item), f"an input of post step {spec.name!r}", ()))
+    return found
+
+
+def _same(a: str, b: str) -> bool:
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def check_no_input_overwritten(scene: Scene, steps: list[Step], base: str) -> None:
+    """Refuse, before anything is computed, a scene whose steps would write over one of its own inputs.
+
+    Every output of every step (under ``[output] dir``, the ``.granstat`` cache
+    included, and the ``[[post]]`` outputs) is compared with every file the
+    scene reads: the scene file, each member's file options (``path``,
+    ``calibration``, ``atoms``, ``initial``, ...; patterns expanded), the
+    figure style and the post scripts and their ``inputs``.  Links are resolved.
+    """
+    root = scene.output.dir
+    inputs = _scene_inputs(scene, base)
+    if not inputs:
+        return
+    by_real = {}
+    for path, what, key in inputs:
+        by_real.setdefault(os.path.realpath(path), (path, what, key))
+    for step in steps:
+        for relative in step.outputs:
+            target = os.path.normpath(os.path.join(root, relative))
+            real = os.path.realpath(target)
+            hit = by_real.get(real)
+            if hit is None and os.path.exists(target):
+                hit = next((item for item in inputs if _same(target, item[0])), None)
+            if hit is not None:
+                path, what, key = hit
+                line = scene.lines.line(key) if key else None
+                raise InputError(f"step {step.id} would write {target}, which is {what}: refusing to overwrite "
+                                 f"an input (choose another [output] dir, or move the input)",
+                                 file=scene.file, line=line)

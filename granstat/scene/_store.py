@@ -2,7 +2,11 @@
 
 A step is *fresh* when its manifest ``DIR/.granstat/steps/<step>.json`` holds
 the hash of its current inputs and every output it recorded is still there
-with the size and modification time it had when the step finished.  The
+with the size, the modification time and the content (SHA-256) it had when
+the step finished.  The content hash is what catches a file damaged or edited
+in place with its size and timestamp kept: such a step is computed again,
+with a :class:`~granstat.GranstatWarning` naming the file (the cost of
+hashing: ``docs/benchmarks/scene_cache.md``).  The
 manifest is removed before a step starts and written only after all of its
 outputs are complete (each written to a temporary file and renamed), so an
 interrupted step is never mistaken for a finished one.
@@ -22,7 +26,7 @@ from typing import Any
 
 from granstat._version import __version__
 
-__all__ = ["Step", "digest", "file_digest", "atomic_path", "Store", "META_DIR"]
+__all__ = ["Step", "digest", "file_digest", "content_hash", "environment_error", "atomic_path", "Store", "META_DIR"]
 
 META_DIR = ".granstat"
 
@@ -79,12 +83,31 @@ def file_digest(path: str) -> dict[str, str]:
         if not os.path.isfile(item):
             result[item] = "missing"
             continue
-        sha = hashlib.sha256()
-        with open(item, "rb") as handle:
-            for block in iter(lambda: handle.read(1 << 20), b""):
-                sha.update(block)
-        result[item] = sha.hexdigest()
+        result[item] = content_hash(item)
     return result
+
+
+def content_hash(path: str) -> str:
+    """SHA-256 of the bytes of ``path`` (hex), read in 1 MiB blocks."""
+    sha = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            sha.update(block)
+    return sha.hexdigest()
+
+
+def environment_error(error: OSError, path: str, what: str):
+    """An :class:`~granstat.errors.OutputError` (exit status 1) for a failure of the file system at ``path``.
+
+    A read-only folder, a path that is a file where a folder is needed, a
+    permission refused: ``what`` happened, and why, in one line.
+    """
+    from granstat.errors import OutputError
+
+    reason = error.strerror or str(error)
+    if isinstance(error, (NotADirectoryError, FileExistsError)) or error.errno in (20, 17):
+        reason = f"{reason} (a file is in the way of a folder)"
+    return OutputError(f"{what}: {reason}", file=getattr(error, "filename", None) or path)
 
 
 @contextlib.contextmanager
@@ -121,30 +144,52 @@ class Store:
             return None
 
     def is_fresh(self, step: Step) -> bool:
+        """Whether ``step``'s recorded outputs are current: same input hash, and every output unchanged.
+
+        An output whose content hash differs from the one recorded (a file
+        damaged or edited in place) makes the step stale, with a warning.
+        """
         manifest = self.manifest(step.id)
         if not manifest or manifest.get("hash") != step.hash:
             return False
         recorded = manifest.get("outputs", {})
-        if set(recorded) != set(step.outputs):
+        if not isinstance(recorded, dict) or set(recorded) != set(step.outputs):
             return False
         for relative, info in recorded.items():
+            path = self.path(relative)
             try:
-                stat = os.stat(self.path(relative))
+                stat = os.stat(path)
             except OSError:
                 return False
-            if stat.st_size != info.get("size") or stat.st_mtime_ns != info.get("mtime_ns"):
+            if not isinstance(info, dict) or stat.st_size != info.get("size") or stat.st_mtime_ns != info.get("mtime_ns"):
+                return False
+            if not info.get("sha256"):  # a manifest of an older granstat: no content to compare with
+                return False
+            if content_hash(path) != info.get("sha256"):
+                import warnings
+
+                from granstat.errors import GranstatWarning
+
+                warnings.warn(f"{path}: the cached output of step {step.id} changed since it was written "
+                              f"(its content hash differs, its size and time do not): computing it again",
+                              GranstatWarning, stacklevel=2)
                 return False
         return True
 
     def forget(self, step_id: str) -> None:
-        with contextlib.suppress(FileNotFoundError):
+        try:
             os.unlink(self.manifest_path(step_id))
+        except FileNotFoundError:
+            pass
+        except OSError as error:
+            raise environment_error(error, self.manifest_path(step_id), "cannot update the scene's cache") from None
 
     def record(self, step: Step, seconds: float) -> None:
         outputs = {}
         for relative in step.outputs:
-            stat = os.stat(self.path(relative))
-            outputs[relative] = {"size": stat.st_size, "mtime_ns": stat.st_mtime_ns}
+            path = self.path(relative)
+            stat = os.stat(path)
+            outputs[relative] = {"size": stat.st_size, "mtime_ns": stat.st_mtime_ns, "sha256": content_hash(path)}
         manifest = {
             "step": step.id,
             "kind": step.kind,
@@ -156,7 +201,10 @@ class Store:
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "seconds": round(seconds, 3),
         }
-        os.makedirs(self.meta, exist_ok=True)
+        try:
+            os.makedirs(self.meta, exist_ok=True)
+        except OSError as error:
+            raise environment_error(error, self.meta, "cannot create the scene's cache folder") from None
         target = self.manifest_path(step.id)
         with atomic_path(target) as tmp:
             with open(tmp, "w", encoding="utf-8") as handle:
