@@ -14,6 +14,7 @@ import granstat as gs
 from granstat.dataset import from_snapshots
 from granstat.scene import run_scene
 from granstat.scene._state import load_state, save_state
+from granstat.scene._store import content_hash
 from granstat.sources import ForceSource
 
 
@@ -133,8 +134,10 @@ def test_a_planted_report_runs_no_code_and_the_figure_is_still_drawn(tmp_path):
                       ".granstat/state/scene/step-1.npz", ".granstat/state/scene/step-2.npz"]
     marker = tmp_path / "marker"
     plant(results / ".granstat" / "objects" / "fit-scene.npz", marker)
-    second = run_scene(scene(tmp_path, dpi=70), out=lambda text: None)  # only the figure reruns
-    assert second.computed == ["figure/scene"] and "fit/scene" in second.skipped
+    with pytest.warns(gs.GranstatWarning, match="content hash differs"):
+        second = run_scene(scene(tmp_path, dpi=70), out=lambda text: None)
+    # the planted file is caught by its content hash: the fit is computed again, the planted bytes never loaded
+    assert second.computed == ["fit/scene", "figure/scene"]
     assert not marker.exists()
     assert (results / "figures" / "scene.png").read_bytes().startswith(b"\x89PNG")
 
@@ -146,8 +149,17 @@ def test_a_planted_state_runs_no_code_and_the_step_names_the_file(tmp_path):
     marker = tmp_path / "marker"
     state = results / ".granstat" / "state" / "scene" / "step-1.npz"
     plant(state, marker)
-    with pytest.raises(gs.InputError) as info:  # the last load edited: step 2 resumes from step 1's state
-        run_scene(scene(tmp_path, loads="[0, 1, 3]"), out=lambda text: None)
+    with pytest.warns(gs.GranstatWarning, match="content hash differs"):  # the last load edited: step 2 resumes
+        edited = run_scene(scene(tmp_path, loads="[0, 1, 3]"), out=lambda text: None)  # from step 1's state
+    assert "source/scene/step-1" in edited.computed  # the planted state is caught by its content hash
+    assert not marker.exists()
+    plant(state, marker)  # behind the cache's back, manifest and all: load_state still refuses it
+    manifest = results / ".granstat" / "steps" / "source__scene__step-1.json"
+    record = json.loads(manifest.read_text())
+    record["outputs"][".granstat/state/scene/step-1.npz"]["sha256"] = content_hash(str(state))
+    manifest.write_text(json.dumps(record))
+    with pytest.raises(gs.InputError) as info:
+        run_scene(scene(tmp_path, loads="[0, 1, 4]"), out=lambda text: None)
     assert info.value.file == str(state) and "--force" in str(info.value)
     assert not marker.exists()
     forced = run_scene(scene(tmp_path, loads="[0, 1, 3]"), force=True, out=lambda text: None)

@@ -15,6 +15,7 @@ import threading
 
 import xarray as xr
 
+from granstat.dataset.units import to_si
 from granstat.dataset.validation import checked_blocks, is_lazy, validate
 from granstat.errors import InputError
 
@@ -121,6 +122,7 @@ def load_dataset(path: str | os.PathLike) -> xr.Dataset:
     for variable in ds.variables.values():
         variable.encoding = {}
     ds.encoding = {}
+    ds = to_si(ds, file=path)  # a file in kN or mm: SI numbers, or a refusal of a unit granstat does not know
     validate(ds, file=path)
     return ds
 
@@ -168,6 +170,7 @@ def open_dataset(path: str | os.PathLike, *, chunks: int | str | dict | None = N
         except OSError as error:
             raise InputError(f"not a readable netCDF file ({error})", file=path) from None
         try:
+            ds = to_si(ds, file=path)
             validate(ds, file=path, values=False)
         except InputError:
             ds.close()
