@@ -67,6 +67,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse with its errors as one line (``granstat CMD: error: ...``, exit 2); --help keeps the usage."""
 
     def error(self, message):  # noqa: D401  (argparse's hook)
+        message = _shorten(message)
         print(f"{self.prog}: error: {message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_BAD_INPUT)
 
@@ -132,6 +133,11 @@ def _unique(caught) -> list:
             seen.add(key)
             out.append(item)
     return out
+
+
+def _shorten(text: str, limit: int = 60) -> str:
+    """``text`` with every word longer than ``limit`` characters cut (a 5000-digit value is not echoed whole)."""
+    return " ".join(w if len(w) <= limit else f"{w[:limit // 2]}...({len(w)} characters)" for w in text.split(" "))
 
 
 def _one_line(error) -> str:

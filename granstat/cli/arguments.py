@@ -30,8 +30,20 @@ __all__ = [
 ]
 
 
+#: The most digits a whole number given on the command line may have (Python's own limit is 4300).
+MAX_DIGITS = 400
+
+
 def parse_value(text: str) -> Any:
-    """Interpret an option value: JSON (numbers, lists, true/false/null), a comma list, or a string."""
+    """Interpret an option value: JSON (numbers, lists, true/false/null), a comma list, or a string.
+
+    A number of more than :data:`MAX_DIGITS` digits is an :class:`InputError` (never Python's
+    int-conversion limit error, wherever the value is read).
+    """
+    digits = sum(ch.isdigit() for ch in text)
+    if digits > MAX_DIGITS and text.strip().lstrip("+-").replace(".", "", 1).replace("e", "", 1).isdigit():
+        raise InputError(f"a number of {digits} digits is not a value granstat takes (at most {MAX_DIGITS})",
+                         parameter="--option")
     try:
         return json.loads(text)
     except ValueError:

@@ -7,6 +7,7 @@ import sys
 
 import granstat as gs
 from granstat.cli.arguments import add_source_arguments, input_files, load_input
+from granstat.errors import InputError
 
 __all__ = ["add_fit_commands", "add_fit_arguments"]
 
@@ -33,11 +34,21 @@ def _fit_from_args(args):
 
     check_bins(args.bins)  # before reading the input
     ds = load_input(args)  # gs.load opens granstat's own .nc files directly
-    return gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
+    return _something_fitted(gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
                   exclude_walls=args.exclude_walls, exclude_rattlers=args.exclude_rattlers, zmin=args.zmin,
                   bins=args.bins, bootstrap=args.bootstrap,
                   zeros=args.zeros, seed=args.seed, intervals=args.intervals,
-                  free_amplitude=args.free_amplitude)
+                  free_amplitude=args.free_amplitude))
+
+
+def _something_fitted(report):
+    """``report``, or an InputError saying why when no row of it could be fitted (nothing is written)."""
+    table = report.table
+    if len(table) and not table["success"].astype(bool).any():
+        reasons = sorted({str(m) for m in table["message"] if isinstance(m, str) and m}) or ["no reason given"]
+        raise InputError(f"nothing could be fitted ({len(table)} fit(s) failed): {reasons[0]}"
+                         + (f"; and {len(reasons) - 1} other reason(s)" if len(reasons) > 1 else ""))
+    return report
 
 
 def _cmd_fit(args) -> int:

@@ -42,6 +42,7 @@ from granstat.dataset.schema import (
 from granstat.dataset.validation import validate
 from granstat.dataset.building import from_snapshots, to_jsonable
 from granstat.dataset.netcdf import NETCDF_LOCK, load_dataset, open_dataset, save
+from granstat.dataset.units import to_si
 
 __all__ = [
     "WALL_IDS",
@@ -58,5 +59,6 @@ __all__ = [
     "load_dataset",
     "open_dataset",
     "snapshot_offsets",
+    "to_si",
     "NETCDF_LOCK",
 ]

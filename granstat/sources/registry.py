@@ -128,7 +128,11 @@ def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None,
     text = os.fspath(path)
     if not glob.has_magic(text) and not os.path.exists(text):
         raise InputError("no such file", file=text)
-    if source is None and text.endswith(".nc") and not options:
+    if source is None and text.endswith(".nc"):
+        if options:
+            raise InputError(f"a granstat netCDF dataset is read as it is: source options "
+                             f"({', '.join(sorted(options))}) are for the raw inputs a source reads; leave them out "
+                             f"(its units are read from the file)", file=text, parameter=next(iter(sorted(options))))
         from granstat.dataset import load_dataset
 
         return load_dataset(text)

@@ -54,8 +54,20 @@ def sniff_delimiter(line: str) -> str:
 def _split(number: int, line: str, delimiter: str) -> tuple[int, list[str]]:
     text = line.rstrip("\r\n")
     if delimiter == "whitespace":
-        return number, text.split()
+        return number, _glue_units(text.split())
     return number, [field.strip() for field in next(csv.reader([text], delimiter=delimiter))]
+
+
+def _glue_units(fields: list[str]) -> list[str]:
+    """Whitespace-split fields with a unit in brackets joined to the name before it: ``force (kN)``, ``F [mN]``."""
+    out: list[str] = []
+    for field in fields:
+        if out and len(field) > 2 and field[0] in "([" and field[-1] == {"(": ")", "[": "]"}[field[0]] \
+                and not is_number(out[-1]):
+            out[-1] = f"{out[-1]} {field}"
+        else:
+            out.append(field)
+    return out
 
 
 def iter_rows(path: str, *, delimiter: str | None, comment: str) -> Iterator[tuple[int, list[str]]]:

@@ -114,7 +114,18 @@ class Calibration:
     def __post_init__(self) -> None:
         from scipy.interpolate import PchipInterpolator
 
-        self._interpolant = PchipInterpolator(self.measure, self.force, extrapolate=False)
+        with np.errstate(over="ignore", invalid="ignore"):
+            span = np.diff(self.measure)
+        if not np.all(np.isfinite(span)):  # scipy's "x must contain only finite values" otherwise
+            k = int(np.argmax(~np.isfinite(span)))
+            raise InputError(f"the calibration measures {self.measure[k]:g} and {self.measure[k + 1]:g} are too far "
+                             f"apart to interpolate between (their difference overflows): rescale the measure "
+                             f"column", file=self.path, line=int(self.lines[k + 1]), parameter="calibration")
+        try:
+            self._interpolant = PchipInterpolator(self.measure, self.force, extrapolate=False)
+        except ValueError as error:
+            raise InputError(f"the calibration curve cannot be interpolated ({error}): rescale the measure column",
+                             file=self.path, parameter="calibration") from None
         self._derivative = self._interpolant.derivative()
 
     @property
@@ -239,6 +250,9 @@ def read_calibration(path, *, comment: str = "#", force_factor: float = 1.0) -> 
         if force < 0:
             raise InputError(f"force {fields[1]!r} is negative", file=path, line=line_number, column=names[1])
         force *= force_factor
+        if not math.isfinite(force):
+            raise InputError(f"force {fields[1]!r} overflows when converted to N", file=path, line=line_number,
+                             column=names[1])
         if force not in levels:
             levels[force] = [[], line_number]
             order.append(force)
@@ -253,8 +267,13 @@ def read_calibration(path, *, comment: str = "#", force_factor: float = 1.0) -> 
             f"a calibration needs at least 2 distinct forces, found {len(levels)}", file=path, parameter="calibration"
         )
     forces = np.array(sorted(levels))
-    means = np.array([np.mean(levels[f][0]) for f in forces])
-    stds = np.array([np.std(levels[f][0], ddof=1) if len(levels[f][0]) > 1 else np.nan for f in forces])
+    with np.errstate(over="ignore", invalid="ignore"):
+        means = np.array([np.mean(levels[f][0]) for f in forces])
+        stds = np.array([np.std(levels[f][0], ddof=1) if len(levels[f][0]) > 1 else np.nan for f in forces])
+    for f, mean, std in zip(forces, means, stds):
+        if not math.isfinite(mean) or math.isinf(std):
+            raise InputError(f"the measures at force {f:g} N overflow when averaged (values near the largest "
+                             f"float): rescale the measure column", file=path, line=levels[f][1], column=names[0])
     repeats = np.array([len(levels[f][0]) for f in forces], dtype=np.int64)
     lines = np.array([levels[f][1] for f in forces], dtype=np.int64)
 

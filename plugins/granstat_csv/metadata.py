@@ -141,11 +141,12 @@ def read_sidecar(path: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
                     content = tomllib.load(handle)
     except json.JSONDecodeError as error:
         raise InputError(f"not valid JSON: {error.msg}", file=path, line=error.lineno) from None
+    except UnicodeDecodeError as error:  # a ValueError too: before the branch below
+        raise InputError(f"not UTF-8 text: {error}", file=path) from None
     except ValueError as error:  # tomllib.TOMLDecodeError is a ValueError; its message has the line
         line = re.search(r"line (\d+)", str(error))
-        raise InputError(f"not valid TOML: {error}", file=path, line=int(line.group(1)) if line else None) from None
-    except UnicodeDecodeError as error:
-        raise InputError(f"not UTF-8 text: {error}", file=path) from None
+        kind = "JSON" if path.endswith(".json") else "TOML"  # a JSON number past Python's digit limit, too
+        raise InputError(f"not valid {kind}: {error}", file=path, line=int(line.group(1)) if line else None) from None
     if not isinstance(content, dict):
         raise InputError("metadata must be a table of keys (a JSON object)", file=path)
     common: dict[str, Any] = {}

@@ -121,7 +121,7 @@ def run_snapshot(path: str, store: dict, calibration: Calibration | None, info: 
     values = np.asarray(store["value"], dtype=np.float64)
     snap: dict[str, Any] = {}
     if calibration is None:
-        snap["normal_force"] = values * factor
+        snap["normal_force"] = _in_newtons(values, factor, info, path, "normal_force")
     else:
         force = calibration.force_at(values)
         if not np.all(np.isfinite(force)):  # cannot happen after the range check; never pass NaN on
@@ -138,16 +138,17 @@ def run_snapshot(path: str, store: dict, calibration: Calibration | None, info: 
                 {"units": "N", "long_name": "one-sigma uncertainty of the calibration curve at the mark"},
             )
     if "tangential_force" in store:
-        snap["tangential_force"] = np.asarray(store["tangential_force"]) * factor
+        snap["tangential_force"] = _in_newtons(np.asarray(store["tangential_force"], dtype=np.float64), factor,
+                                               info, path, "tangential_force")
     if "particle_i" in store:
-        snap["particle_i"] = np.asarray(store["particle_i"]).astype(np.int64)
-        snap["particle_j"] = np.asarray(store["particle_j"]).astype(np.int64)
+        snap["particle_i"] = _ids(store["particle_i"], path, "particle_i")
+        snap["particle_j"] = _ids(store["particle_j"], path, "particle_j")
     for axis in ("contact_x", "contact_y", "contact_z", "branch_x", "branch_y", "branch_z"):
         if axis in store:
             snap[axis] = np.asarray(store[axis], dtype=np.float64)
     for axis in ("force_x", "force_y", "force_z"):
         if axis in store:
-            snap[axis] = np.asarray(store[axis], dtype=np.float64) * factor
+            snap[axis] = _in_newtons(np.asarray(store[axis], dtype=np.float64), factor, info, path, axis)
     if "applied_load" in store:
         loads = np.unique(store["applied_load"])
         if loads.size > 1:
@@ -200,3 +201,35 @@ def dataset_attrs(files: list[str], infos: list[dict], labels: list[str], snapsh
     if run_columns:
         attrs["run_column"] = ",".join(run_columns)
     return attrs
+
+
+def _in_newtons(values: np.ndarray, factor: float, info: dict, path: str, name: str) -> np.ndarray:
+    """``values * factor`` (N); a value that is finite in the file but overflows in newtons is refused as such."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = values * factor
+    overflow = np.isfinite(values) & ~np.isfinite(out)
+    if overflow.any():
+        first = int(np.argmax(overflow))
+        raise InputError(f"{int(overflow.sum())} {name} value(s) overflow when converted from "
+                         f"{info.get('unit', 'the file unit')} to N (the first: {float(values[first]):g}, row {first + 1} "
+                         f"of the run)", file=path, parameter=name)
+    return out
+
+
+def _ids(values, path: str, name: str) -> np.ndarray:
+    """Particle ids as int64; an id that does not fit in int64 is refused naming it (never wrapped round)."""
+    array = np.asarray(values)
+    if array.dtype.kind in "iu" and array.dtype.itemsize <= 8 and array.dtype != np.uint64:
+        return array.astype(np.int64)
+    if array.dtype.kind == "O":  # Python ints of any size
+        big = [v for v in array.tolist() if not (-2**63 <= int(v) < 2**63)]
+        if big:
+            raise InputError(f"{name}: the id {big[0]} does not fit in a 64-bit integer", file=path, parameter=name)
+        return array.astype(np.int64)
+    limit = float(2**63)
+    floats = array.astype(np.float64)
+    bad = ~np.isfinite(floats) | (floats >= limit) | (floats < -limit)
+    if bad.any():
+        raise InputError(f"{name}: the id {float(floats[int(np.argmax(bad))]):g} does not fit in a 64-bit integer",
+                         file=path, parameter=name)
+    return array.astype(np.int64)

@@ -145,13 +145,42 @@ def _contact_ids(frame: Frame, fields: _FrameFields, where: dict) -> tuple[np.nd
     return ids_i, ids_j
 
 
+def _all_finite(values: np.ndarray, frame: Frame, what: str) -> None:
+    """Refuse a NaN or infinite value the dump itself holds (never stored as "unknown"), naming its line."""
+    bad = ~np.all(np.isfinite(values), axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise InputError(f"non-finite {what} ({', '.join(f'{v:g}' for v in values[k])}) in row {k + 1}",
+                         file=frame.file, line=frame.data_line + k, timestep=frame.timestep)
+
+
+def _all_columns_finite(frame: Frame, mapping: dict[str, int]) -> None:
+    """Every column granstat reads from the frame holds finite numbers; else an InputError naming row and column."""
+    data = frame.data
+    if data.dtype.kind != "f" or not data.size:
+        return
+    columns = sorted(set(mapping.values()))
+    used = data[:, columns]
+    bad = ~np.isfinite(used)
+    if bad.any():
+        row, col = (int(v[0]) for v in np.nonzero(bad))
+        names = {index: name for name, index in mapping.items()}
+        column = columns[col]
+        raise InputError(f"non-finite value ({used[row, col]:g}) for {names[column]} in row {row + 1}",
+                         file=frame.file, line=frame.data_line + row, timestep=frame.timestep,
+                         column=frame.columns[column] if column < len(frame.columns) else column)
+
+
 def _branch(frame, fields, atoms, ids_i, ids_j, length) -> _Branch:
     """b = x_i - x_j (m): the branch columns, the pair's positions, or the atom file's positions."""
     branch = fields.vector("branch_")
     if branch is not None:
+        _all_finite(branch, frame, "branch vector")
         return _Branch(_scaled(branch, length))
     pos_i, pos_j = fields.vector(suffix="_i"), fields.vector(suffix="_j")
     if pos_i is not None and pos_j is not None:
+        _all_finite(pos_i, frame, "position of atom i")
+        _all_finite(pos_j, frame, "position of atom j")
         branch = (pos_i - pos_j) * length
         return _Branch(atoms.minimum_image(branch) if atoms is not None else branch)
     if atoms is not None:
@@ -366,6 +395,7 @@ def contact_snapshot(frame: Frame, mapping: dict[str, int], atoms: AtomFrame | N
     branch = _branch(frame, fields, atoms, ids_i, ids_j, length)
     normal, tangential, f_total = _forces(frame, fields, branch, force_unit, where)
     keep, normal = _kept_rows(frame, normal, tangential, ids_i, ids_j, tensile, state)
+    _all_columns_finite(frame, mapping)  # every number the dump supplies: a NaN is refused, never stored
 
     sel = slice(None) if keep.all() else keep  # no copies when every row is kept
     snap: dict = {"normal_force": normal[sel], "particle_i": ids_i[sel], "particle_j": ids_j[sel],
