@@ -179,8 +179,8 @@ def check_output(path, *, inputs: Iterable = (), parameter: str | None = "output
         if makedirs and not os.path.exists(folder):
             try:
                 os.makedirs(folder, exist_ok=True)
-            except OSError as error:
-                raise InputError(f"cannot create the output folder: {error.strerror}", file=folder) from None
+            except OSError as error:  # the file system refused: an environment failure (exit 1)
+                raise OutputError(f"cannot create the output folder: {error.strerror}", file=folder) from None
         elif os.path.exists(folder):
             raise InputError("the output's folder is a file, not a folder", file=folder)
         else:

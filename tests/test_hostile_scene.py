@@ -181,3 +181,78 @@ def test_each_snapshot_of_a_pooled_dataset_counts_only_its_own_particles(statist
         for name in ("particle_count", "z_mean", "rattler_fraction"):
             assert float(together[name][k]) == pytest.approx(float(alone[k][name][0])), (name, k)
     assert int(together["particle_count"][0]) == 30
+
+
+# -- the scene's own steps: post output, a cache in the way ---------------------------------------------
+
+
+def test_a_post_script_printing_bytes_that_are_not_utf8_does_not_crash_the_run(tmp_path):
+    write_csv(tmp_path / "forces.csv")
+    (tmp_path / "post.py").write_bytes(b"import sys\nsys.stdout.buffer.write(b'caf\\xe9 \\xff\\xfe\\n')\n"
+                                       b"sys.stderr.buffer.write(b'\\xe9t\\xe9\\n')\nopen('done.txt', 'w').write('x')\n")
+    scene = write_scene(tmp_path, """
+        [source]
+        name = "csv"
+        path = "forces.csv"
+        [output]
+        dir = "out"
+        [[post]]
+        script = "post.py"
+        outputs = ["done.txt"]
+        """)
+    summary = run_scene(scene, scheduler="serial", out=lambda text: None)
+    assert "post/post" in summary.computed
+    log = (tmp_path / "out" / ".granstat" / "post" / "post.log").read_text(encoding="utf-8")
+    assert "caf\ufffd" in log
+
+
+def _cli(argv):
+    from granstat.cli import main
+
+    return main(argv)
+
+
+@pytest.mark.parametrize("in_the_way", [".granstat", ".granstat/steps", "data"])
+def test_a_file_in_the_way_of_the_cache_is_one_line_with_exit_1(tmp_path, capsys, in_the_way):
+    scene = _scene(tmp_path)
+    blocker = tmp_path / "out" / in_the_way
+    blocker.parent.mkdir(parents=True, exist_ok=True)
+    blocker.write_text("not a folder")
+    assert _cli(["run", str(scene), "--scheduler", "serial"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("granstat run: error:") and "Traceback" not in err[0], err
+    assert "a file is in the way" in err[0] or "Not a directory" in err[0] or "File exists" in err[0]
+    assert blocker.read_text() == "not a folder"
+    with pytest.raises(OSError) as caught:  # from Python: an OutputError, never a bare OSError
+        run_scene(scene, scheduler="serial", out=lambda text: None)
+    from granstat.errors import OutputError
+
+    assert isinstance(caught.value, OutputError)
+
+
+def test_a_read_only_output_folder_is_one_line_with_exit_1(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+
+    prefix = []
+    if os.geteuid() == 0:
+        setpriv = shutil.which("setpriv")
+        if setpriv is None or subprocess.run([setpriv, "--inh-caps=-all", "--bounding-set=-all", "true"],
+                                             capture_output=True).returncode != 0:
+            pytest.skip("running as root without a way to drop CAP_DAC_OVERRIDE")
+        prefix = [setpriv, "--inh-caps=-all", "--bounding-set=-all"]
+    scene = _scene(tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    for folder in (out, tmp_path):
+        folder.chmod(0o555)
+    try:
+        result = subprocess.run([*prefix, sys.executable, "-m", "granstat.cli", "run", str(scene), "--scheduler",
+                                 "serial"], capture_output=True, text=True, timeout=300)
+    finally:
+        for folder in (out, tmp_path):
+            folder.chmod(0o755)
+    assert result.returncode == 1, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Permission denied" in lines[0] and "Traceback" not in result.stderr

@@ -203,8 +203,10 @@ def run_post(step: Step, store) -> str:
     context = step.context
     args = [substitute(a, output=store.root, scene_dir=context["base"]) for a in context["args"]]
     command = [sys.executable, context["script"], *args]
-    completed = subprocess.run(command, cwd=context["base"], capture_output=True, text=True,
-                               stdin=subprocess.DEVNULL)
+    # the script's output decoded as UTF-8 with undecodable bytes replaced: a script that prints Latin-1 or
+    # binary never crashes the run
+    completed = subprocess.run(command, cwd=context["base"], capture_output=True, text=True, encoding="utf-8",
+                               errors="replace", stdin=subprocess.DEVNULL)
     log = store.path(context["log"])
     with atomic_path(log) as tmp:
         with open(tmp, "w", encoding="utf-8") as handle:

@@ -14,7 +14,7 @@ from granstat.errors import InputError
 from granstat.scene._plan import plan
 from granstat.scene._post import PostStepFailed
 from granstat.scene._spec import Scene
-from granstat.scene._store import META_DIR, Step, Store
+from granstat.scene._store import META_DIR, Step, Store, environment_error
 
 __all__ = ["plan", "run", "RunSummary"]
 
@@ -121,7 +121,10 @@ def run(
                 raise InputError(f"run.scheduler: {error.message}", file=scene.file, line=line,
                                  parameter="scheduler") from None
             raise
-    os.makedirs(root, exist_ok=True)
+    try:
+        os.makedirs(root, exist_ok=True)
+    except OSError as error:
+        raise environment_error(error, root, "cannot create the output folder") from None
     computed: list[str] = []
     records: list[dict] = []
     failed: dict[str, str] = {}
@@ -165,7 +168,10 @@ def _lock(root: str):
     import socket
 
     folder = os.path.join(root, META_DIR)
-    os.makedirs(folder, exist_ok=True)
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as error:  # a read-only output folder, a .granstat that is a file: the environment's failure
+        raise environment_error(error, folder, "cannot create the scene's cache folder") from None
     path = os.path.join(folder, "lock")
     me = f"{socket.gethostname()} {os.getpid()}"
     for _ in range(2):
@@ -183,6 +189,8 @@ def _lock(root: str):
                 continue
             raise InputError(f"another granstat run ({host}, pid {pid}) is working in this folder; "
                              f"wait for it, or remove {path} if it is gone", file=root) from None
+        except OSError as error:
+            raise environment_error(error, path, "cannot take the scene's lock") from None
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(me)
         break

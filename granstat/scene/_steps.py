@@ -46,12 +46,12 @@ import os
 import time
 from typing import Any
 
-from granstat.errors import InputError
+from granstat.errors import InputError, OutputError
 from granstat.scene._pool_step import pool
 from granstat.scene._post import run_post
 from granstat.scene._report_state import fit_report, load_report, report_state
 from granstat.scene._state import load_state, save_state
-from granstat.scene._store import Step, Store, atomic_path
+from granstat.scene._store import Step, Store, atomic_path, environment_error
 
 __all__ = ["execute", "StepResult"]
 
@@ -69,7 +69,12 @@ def execute(step: Step, root: str, *upstream: Any) -> StepResult:
     store = Store(root)
     store.forget(step.id)
     start, cpu_start = time.perf_counter(), time.thread_time()
-    note = _KINDS[step.kind](step, store)
+    try:
+        note = _KINDS[step.kind](step, store)
+    except OutputError:
+        raise
+    except OSError as error:  # the file system refused (read-only, permission, a file in the way): exit 1, one line
+        raise environment_error(error, store.root, f"step {step.id}") from None
     seconds, cpu_seconds = time.perf_counter() - start, time.thread_time() - cpu_start
     store.record(step, seconds)
     return StepResult(id=step.id, kind=step.kind, seconds=seconds, cpu_seconds=cpu_seconds, note=note or "")
