@@ -89,7 +89,7 @@ def test_lammps_box_offsets_become_walls(tmp_path):
     # a box from xlo = -0.02 to xhi = 0.0305 (not a whole number of diameters), ylo = -0.01
     atoms = [(2, 1, 0.01, 7900, 0.0, 0.0, 0.0), (1, 1, 0.01, 7900, -0.015, -0.005, 0.0)]
     path = _data_file(tmp_path / "d", atoms, box="-0.02 0.0305 xlo xhi\n-0.01 0.1 ylo yhi\n-0.5 0.5 zlo zhi\n",
-                      extra="\nVelocities\n\n2 0.1 0.2 0 0 0 3.0\n")
+                      extra="\nVelocities\n\n2 0.1 0.2 0 0 0 3.0\n1 0 0 0 0 0 0\n")
     state = read_initial(path)
     assert state.width == pytest.approx(0.0505)
     np.testing.assert_allclose(state.position, [[0.005, 0.005], [0.02, 0.01]])  # sorted by id, shifted

@@ -227,7 +227,7 @@ def test_the_budget_options_reach_the_simulation():
 @needs_jit
 @pytest.mark.parametrize("options, parameter, words", [
     (dict(loads=[0], youngs_modulus=1e4), "youngs_modulus", "far outside the steel preset"),
-    (dict(loads=[0, 1e13]), "loads", "far above the steel preset's range"),
+    (dict(loads=[0, 1e13]), "loads", "overlaps the piston .*far above the steel preset's range"),
     (dict(loads=[0], timestep=2e-5), "timestep", "you set is above the stability limit"),
 ])
 def test_an_unstable_run_says_what_made_it_so(options, parameter, words):

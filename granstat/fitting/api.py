@@ -199,10 +199,14 @@ def fit(
     """
     bins = check_fit_options(method=method, bootstrap=bootstrap, min_forces=min_forces, bins=bins,
                              spacing=spacing, zeros=zeros, intervals=intervals)["bins"]
-    if not isinstance(mean_one, (bool, np.bool_)):
-        raise InputError(f"mean_one must be True or False, got {mean_one!r}", parameter="mean_one")
+    for name, flag in (("mean_one", mean_one), ("exclude_walls", exclude_walls),
+                       ("exclude_rattlers", exclude_rattlers), ("free_amplitude", free_amplitude),
+                       ("progress", progress)):
+        if not isinstance(flag, (bool, np.bool_)):  # "no" is a non-empty string: it would read as True
+            raise InputError(f"{name} must be True or False, got {flag!r}", parameter=name)
     items = resolve_models(models)
     instances = [get_model(m) for m in items]
+    _check_fix(fix, instances)
     refused: dict[str, str] = {}
     if mean_one:
         from granstat.models import mean_one as mean_one_version
@@ -263,11 +267,11 @@ def fit(
                          "from the contact network), not forces alone", parameter="exclude_rattlers")
     elif isinstance(data, tuple) and len(data) == 2:
         method_used = "binned"
-        edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
+        edges, counts = (_numbers(a, "data") for a in data)
         binned[0] = (edges, counts, n_total)
     else:
         method_used = method
-        samples[0] = np.asarray(data, dtype=np.float64)
+        samples[0] = _numbers(data, "data")
     attrs["method"] = method_used
     jobs = [(k, m) for k in (samples or binned) for m in instances]
     if progress:
@@ -307,6 +311,49 @@ def fit(
                                "(tail index > 1)") if "mean-one" not in result.message else ""
         results.append(result)
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
+
+
+def _numbers(values, parameter: str) -> np.ndarray:
+    """A 1-D float array of plain numbers (forces, edges, counts); an InputError saying what was passed otherwise."""
+    if isinstance(values, xr.DataArray):
+        raise InputError(f"fit got a DataArray ({values.name or 'unnamed'}): pass the contact dataset itself (each "
+                         f"snapshot is then normalized by its own mean), or .values for a plain sample of forces",
+                         parameter=parameter)
+    if isinstance(values, (str, bytes, dict, set)) or values is None:
+        raise InputError(f"fit needs a contact dataset, forces (a 1-D array of numbers) or (edges, counts); "
+                         f"got {type(values).__name__}", parameter=parameter)
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"fit needs numbers; {type(values).__name__} holds something that is not a number",
+                         parameter=parameter) from None
+    if array.ndim != 1:
+        raise InputError(f"fit needs a 1-D array of forces, got {array.ndim} dimension(s)", parameter=parameter)
+    return array
+
+
+def _check_fix(fix, instances) -> None:
+    """``fix``: None, {parameter: value} or {model: {parameter: value}}; every name known, every value a number."""
+    if fix is None:
+        return
+    if not isinstance(fix, dict):
+        raise InputError(f"fix must be a dict of parameter values, got {fix!r}", parameter="fix")
+    nested = [isinstance(v, dict) for v in fix.values()]
+    if any(nested) and not all(nested):
+        raise InputError("fix is either {parameter: value} or {model: {parameter: value}}, not both",
+                         parameter="fix")
+    by_model = fix if any(nested) else {None: fix}
+    for model_name, values in by_model.items():
+        models = [m for m in instances if model_name is None or m.name == model_name]
+        known = {p for m in models for p in m.parameters}
+        for name, value in values.items():
+            if name not in known:
+                where = f"model {model_name!r} does not have" if model_name is not None else "no model being fitted has"
+                raise InputError(f"fix names parameter {name!r}, which {where} (parameters: "
+                                 f"{', '.join(sorted(known)) or 'none'})", parameter="fix")
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                    or not np.isfinite(float(value)):
+                raise InputError(f"fix[{name!r}] must be a finite number, got {value!r}", parameter="fix")
 
 
 def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):

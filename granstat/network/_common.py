@@ -37,10 +37,11 @@ WALL_NAMES = {-1: "bottom", -2: "top", -3: "left", -4: "right", -5: "other"}
 
 def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
     """The axes the pack lives in: ``("x", "z")`` (DEM), ``("x", "y")`` (2D LAMMPS), ``("x", "y", "z")``."""
+    check_dataset(ds)
     given = ds.attrs.get("spatial_axes")
     if given is not None:
         axes = tuple(str(given).replace(",", " ").split())
-        if not axes or len(axes) > 3 or any(a not in AXES for a in axes) or len(set(axes)) != len(axes):
+        if len(axes) < 2 or len(axes) > 3 or any(a not in AXES for a in axes) or len(set(axes)) != len(axes):
             raise InputError(f"attribute spatial_axes must name 2 or 3 of x, y, z, got {given!r}",
                              parameter="spatial_axes")
         return tuple(a for a in AXES if a in axes)
@@ -63,6 +64,21 @@ def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
         if a not in varying:
             varying.append(a)
     return tuple(a for a in AXES if a in varying)
+
+
+def check_dataset(ds, what: str = "the network statistics") -> xr.Dataset:
+    """``ds`` itself when it is a contact dataset (an :class:`xarray.Dataset` with ``normal_force``), else an
+    InputError saying what was passed: the one type check of every public entry of :mod:`granstat.network`
+    (each calls :func:`spatial_axes` first)."""
+    if not isinstance(ds, xr.Dataset):
+        hint = (" (a DataArray: pass the whole dataset, not one of its variables)"
+                if isinstance(ds, xr.DataArray) else "")
+        raise InputError(f"{what} need a contact dataset (xarray.Dataset), got {type(ds).__name__}{hint}",
+                         parameter="ds")
+    if "normal_force" not in ds.variables or "contact_count" not in ds.variables:
+        raise InputError(f"{what} need a contact dataset: this Dataset has no normal_force / contact_count "
+                         f"(granstat.load reads one)", parameter="ds")
+    return ds
 
 
 def dimension_known(ds: xr.Dataset) -> bool:
@@ -186,16 +202,47 @@ def _particle_values(ds: xr.Dataset, name: str, k: int) -> np.ndarray | None:
     return np.asarray(var.values, dtype=np.float64)
 
 
+def _load_bearing(ds: xr.Dataset, k: int, n: int) -> np.ndarray:
+    """Boolean per particle row: the particle is in a contact of snapshot ``k`` (it bears load)."""
+    ids = particle_ids(ds)
+    if ids.size != n or "particle_i" not in ds.variables:
+        return np.ones(n, dtype=bool)
+    sl = ds.granstat.contact_slice(k)
+    touched = np.zeros(n, dtype=bool)
+    for name in ("particle_i", "particle_j"):
+        rows = _rows(ids, np.asarray(ds[name].values[sl], dtype=np.int64), k)
+        touched[rows[rows >= 0]] = True
+    return touched
+
+
+def _finite_where_loaded(ds: xr.Dataset, k: int, values: np.ndarray, what: str) -> np.ndarray:
+    """``values`` (per particle row), refused when one of a load-bearing particle is NaN or infinite.
+
+    A particle without contacts may have an unknown (NaN) position or radius: nothing uses it.
+    """
+    bad = ~np.isfinite(values) if values.ndim == 1 else ~np.all(np.isfinite(values), axis=1)
+    if bad.any():
+        bad &= _load_bearing(ds, k, values.shape[0])
+        if bad.any():
+            ids = particle_ids(ds)
+            first = int(ids[np.argmax(bad)]) if ids.size == bad.size else int(np.argmax(bad))
+            raise InputError(f"snapshot {k}: {int(bad.sum())} particle(s) in contact have a non-finite {what} "
+                             f"(the first: particle {first}); the network needs them finite", parameter=what)
+    return values
+
+
 def positions(ds: xr.Dataset, k: int, axes) -> np.ndarray | None:
-    """(N, d) particle positions of snapshot ``k`` (m), or None."""
+    """(N, d) particle positions of snapshot ``k`` (m), or None; non-finite ones of particles in contact refused."""
     cols = [_particle_values(ds, a, k) for a in axes]
     if any(c is None for c in cols):
         return None
-    return np.stack(cols, axis=1)
+    return _finite_where_loaded(ds, k, np.stack(cols, axis=1), "position")
 
 
 def radii(ds: xr.Dataset, k: int) -> np.ndarray | None:
-    return _particle_values(ds, "radius", k)
+    """Particle radii of snapshot ``k`` (m), or None; non-finite ones of particles in contact refused."""
+    values = _particle_values(ds, "radius", k)
+    return None if values is None else _finite_where_loaded(ds, k, values, "radius")
 
 
 def snapshot_contacts(ds: xr.Dataset, k: int, *, vectors: bool = False, what: str = "this statistic",

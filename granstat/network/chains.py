@@ -49,6 +49,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       unit_and_length, up_axis)
 
@@ -108,7 +109,7 @@ def _threshold(s1: np.ndarray, min_stress) -> float:
                              parameter="min_stress")
         finite = s1[np.isfinite(s1)]
         return float(finite.mean()) if finite.size else 0.0
-    value = float(min_stress)
+    value = check.number(min_stress, "min_stress")
     if not np.isfinite(value):
         raise InputError(f"min_stress must be finite, got {min_stress!r}", parameter="min_stress")
     return value
@@ -188,10 +189,8 @@ def chains_of(c, s1, v, pos, *, angle: float, s_min: float, min_length: int, up:
 
 
 def _check_chain_arguments(angle, min_length):
-    if not np.isfinite(angle) or not 0.0 <= float(angle) <= 90.0:
-        raise InputError(f"angle must be between 0 and 90 degrees, got {angle!r}", parameter="angle")
-    if isinstance(min_length, bool) or int(min_length) != min_length or min_length < 2:
-        raise InputError(f"min_length must be a whole number >= 2, got {min_length!r}", parameter="min_length")
+    check.number(angle, "angle", minimum=0.0, maximum=90.0)
+    check.whole(min_length, "min_length", minimum=2)
 
 
 def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_length: int = 3) -> xr.Dataset:
@@ -338,7 +337,8 @@ def percolation(ds: xr.Dataset, thresholds=None) -> xr.Dataset:
     vertical extent minus one mean diameter).  One sort and one union-find
     sweep per snapshot (O(N_c log N_c)) gives every threshold.
     """
-    t = np.arange(0.0, 3.0 + 1e-9, 0.05) if thresholds is None else np.sort(np.asarray(thresholds, dtype=float))
+    t = (np.arange(0.0, 3.0 + 1e-9, 0.05) if thresholds is None else
+         np.sort(check.number_list(thresholds, "thresholds", maximum_size=check.MAX_THRESHOLDS)))
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
         raise InputError("thresholds must be a non-empty list of finite numbers", parameter="thresholds")
     axes = spatial_axes(ds)

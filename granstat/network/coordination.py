@@ -21,6 +21,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network import _kernels
 from granstat.network._common import dimension_known, particle_ids, snapshot_contacts, spatial_axes
 
@@ -52,12 +53,16 @@ def criterion_text(zmin: int, default: bool, d: int) -> str:
     return f"iterative removal of particles with fewer than zmin = {zmin} contacts, walls counted{why}"
 
 
+#: The largest rattler criterion: more contacts than any particle of a pack can have (a 3D sphere has at most
+#: 12 touching neighbours of its size; a polydisperse pack's large ones a few dozen).
+MAX_ZMIN = 10_000
+
+
 def check_zmin(zmin):
+    """``zmin`` as an int in [0, MAX_ZMIN], None passing; an InputError naming it otherwise (never a numba error)."""
     if zmin is None:
         return None
-    if isinstance(zmin, bool) or int(zmin) != zmin or zmin < 0:
-        raise InputError(f"zmin must be a whole number >= 0, got {zmin!r}", parameter="zmin")
-    return int(zmin)
+    return check.whole(zmin, "zmin", minimum=0, maximum=MAX_ZMIN)
 
 
 def peel(c, zmin):

@@ -30,6 +30,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network._common import particle_ids, positions, radii, snapshot_contacts, spatial_axes
 from granstat.network.fields import kernel_width
 
@@ -122,6 +123,7 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
         raise InputError("max_distance must exceed bin_width", parameter="max_distance")
     if isinstance(max_points, bool) or int(max_points) < 2:
         raise InputError(f"max_points must be >= 2, got {max_points!r}", parameter="max_points")
+    check.cells(rmax, dr, "bin_width", "the force correlation")
     edges = np.arange(0.0, rmax + 0.5 * dr, dr)
     centres = 0.5 * (edges[1:] + edges[:-1])
     axes = spatial_axes(ds)

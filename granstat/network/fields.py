@@ -51,6 +51,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, up_axis)
 
@@ -81,11 +82,8 @@ def mean_diameter(ds: xr.Dataset) -> float:
 
 def kernel_width(ds: xr.Dataset, width, units: str = "diameter") -> float:
     """The kernel's standard deviation w in m: ``width`` in mean particle diameters (default) or in m."""
-    try:
-        value = float(width)
-    except (TypeError, ValueError):
-        raise InputError(f"width must be a number, got {width!r}", parameter="width") from None
-    if not np.isfinite(value) or value <= 0:
+    value = check.number(width, "width")
+    if value <= 0:
         raise InputError(f"the kernel width must be > 0, got {width!r}", parameter="width")
     if units == "m":
         return value
@@ -224,11 +222,14 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             raise InputError(f"bounds must be {d} pairs (lo, hi) in m, one per axis {', '.join(axes)}",
                              parameter="bounds")
         lo, hi = b[:, 0], b[:, 1]
-    n_cells = np.where(hi > lo, np.ceil((hi - lo) / h - 1e-9), 0).astype(np.int64)
-    if not np.isfinite(lo).all() or np.any(n_cells < 1):
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()) or np.any(hi <= lo):
         raise InputError(f"the grid has no cells: bounds {list(zip(lo.tolist(), hi.tolist()))} with spacing "
                          f"{h:g} m", parameter="bounds")
-    if int(np.prod(n_cells)) > 50_000_000:
+    with np.errstate(over="ignore"):
+        total = float(np.prod((hi - lo) / h))
+    check.cells(total * h, h, "spacing", "the grid")  # the product of the cells along every axis, capped
+    n_cells = np.array([check.cells(b - a, h, "spacing", "the grid") for a, b in zip(lo, hi)], dtype=np.int64)
+    if int(np.prod(n_cells)) > check.MAX_CELLS:
         raise InputError(f"the grid would have {int(np.prod(n_cells))} cells: choose a larger spacing",
                          parameter="spacing")
     from granstat.network._chain_kernels import deposit_lines
@@ -329,7 +330,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     h = w / 4.0 if spacing is None else kernel_width(ds, spacing, units)
     a_cs = cross_section(ds, axes, area)
     lo, hi = box_extent(ds, axes)
-    n_z = int(np.ceil((hi[up] - lo[up]) / h - 1e-9)) if hi[up] > lo[up] else 0
+    n_z = check.cells(hi[up] - lo[up], h, "spacing", "the depth profile") if hi[up] > lo[up] else 0
     if n_z < 1:
         raise InputError("the depth profile has no cells: the particles have no vertical extent",
                          parameter="spacing")

@@ -13,6 +13,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 
 __all__ = ["mobilization", "friction_coefficient"]
 
@@ -24,7 +25,7 @@ def friction_coefficient(ds: xr.Dataset, mu=None) -> float:
         if mu is None:
             raise InputError("friction mobilization needs the friction coefficient: pass mu= (the dataset has no "
                              "'friction' attribute)", parameter="mu")
-    mu = float(mu)
+    mu = check.number(mu, "mu")
     if not (np.isfinite(mu) and mu > 0):
         raise InputError(f"friction mobilization needs a friction coefficient mu > 0, got {mu} (frictionless data "
                          "has no mobilization)", parameter="mu")
@@ -47,6 +48,8 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
         raise InputError("friction mobilization needs the tangential forces (tangential_force)",
                          parameter="tangential_force")
     mu = friction_coefficient(ds, mu)
+    tolerance = check.number(tolerance, "tolerance")
+    bins = check.whole(bins, "bins", minimum=1, maximum=check.MAX_BINS)
     if not (0 <= tolerance < 1):
         raise InputError(f"tolerance must be in [0, 1), got {tolerance}", parameter="tolerance")
     fn = np.asarray(ds["normal_force"].values, dtype=np.float64)

@@ -43,6 +43,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network._common import WALL_NAMES, particle_ids, positions, snapshot_contacts, spatial_axes, up_axis
 from granstat.network.fields import box_extent, kernel_width
 from granstat.network.walls import walls
@@ -171,13 +172,13 @@ def wall_profile(ds: xr.Dataset, wall: str = "left", *, bin_width: float = 2.0, 
     if d == 2:
         length = 1.0
     elif wall_length is not None:
-        length = float(wall_length)
+        length = check.number(wall_length, "wall_length", minimum=0.0, strict_min=True)
     else:  # left/right walls face x: their length runs along the other horizontal axis (y), as the bins of bottom/top
         length = float(hi[horizontal[-1]] - lo[horizontal[-1]])
     if not length > 0:
         raise InputError("the wall's length out of the plane is unknown: pass wall_length=", parameter="wall_length")
     extent = hi[along] - lo[along]
-    n_bins = max(1, int(np.ceil(extent / dh - 1e-9)))
+    n_bins = check.cells(extent, dh, "bin_width", f"the {wall} wall profile")
     edges = np.arange(n_bins + 1) * dh
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots
@@ -247,6 +248,9 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
     fit values and ``side_wall_contacts`` = 0; without particle masses (``mass``) the fit is
     not made (NaN) and ``weight`` is NaN.
     """
+    g = check.number(g, "g", minimum=0.0)
+    hydraulic_radius = check.number(hydraulic_radius, "hydraulic_radius", minimum=0.0, strict_min=True,
+                                    optional=True)
     axes = spatial_axes(ds)
     d = len(axes)
     up = up_axis(axes)
@@ -348,8 +352,7 @@ def wall_force_distribution(ds: xr.Dataset, wall: str = "bottom", *, bins: int =
     """
     if wall not in _WALL_IDS:
         raise InputError(f"wall must be one of {', '.join(_WALL_IDS)}, got {wall!r}", parameter="wall")
-    if isinstance(bins, bool) or int(bins) != bins or bins < 1:
-        raise InputError(f"bins must be a whole number >= 1, got {bins!r}", parameter="bins")
+    bins = check.whole(bins, "bins", minimum=1, maximum=check.MAX_BINS)
     axes = spatial_axes(ds)
     ids = particle_ids(ds)
     n_s = ds.granstat.n_snapshots

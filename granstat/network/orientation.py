@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes, unit_and_length, up_axis
 
 __all__ = ["orientation", "contact_angles"]
@@ -41,10 +42,9 @@ def orientation(ds: xr.Dataset, bins: int = 18, force_bins=None, walls: bool = F
     edges (default 0 to 4 in 16 steps; forces above the last edge are not in
     the histogram but are in the counts).  ``walls``: include wall contacts.
     """
-    if isinstance(bins, bool) or int(bins) != bins or bins < 1:
-        raise InputError(f"bins must be a whole number >= 1, got {bins!r}", parameter="bins")
-    bins = int(bins)
-    edges_f = np.linspace(0.0, 4.0, 17) if force_bins is None else np.asarray(force_bins, dtype=np.float64)
+    bins = check.whole(bins, "bins", minimum=1, maximum=check.MAX_BINS)
+    edges_f = (np.linspace(0.0, 4.0, 17) if force_bins is None else
+               check.number_list(force_bins, "force_bins", minimum_size=2, maximum_size=check.MAX_BINS + 1))
     if edges_f.ndim != 1 or edges_f.size < 2 or np.any(np.diff(edges_f) <= 0):
         raise InputError("force_bins must be increasing bin edges", parameter="force_bins")
     axes = spatial_axes(ds)

@@ -21,6 +21,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network._common import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                       stress_units, volume_units)
 
@@ -40,6 +41,7 @@ def volumes(ds: xr.Dataset, volume=None, d: int | None = None) -> np.ndarray:
                              f"{', '.join(map(str, np.flatnonzero(np.isnan(values))[:5]))}: pass volume=",
                              parameter="volume")
     else:
+        check.number_list(volume, "volume", maximum_size=max(n_s, 1))
         values = np.broadcast_to(np.asarray(volume, dtype=np.float64), (n_s,)).copy() if np.ndim(volume) == 0 \
             else np.asarray(volume, dtype=np.float64)
         if values.shape != (n_s,):

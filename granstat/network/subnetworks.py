@@ -13,6 +13,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network._common import particle_ids, snapshot_contacts, spatial_axes
 from granstat.network._common import unit_and_length
 from granstat.network.fabric import as_scalar
@@ -32,8 +33,7 @@ def strong_weak(ds: xr.Dataset, threshold: float = 1.0, walls: bool = False) -> 
     include wall contacts (default: pairs only).  ``<F_n>`` is over the
     contacts used.
     """
-    if not (np.isfinite(threshold) and threshold >= 0):
-        raise InputError(f"threshold must be a finite f >= 0, got {threshold!r}", parameter="threshold")
+    threshold = check.number(threshold, "threshold", minimum=0.0)
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)

@@ -13,6 +13,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network._common import WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes, stress_units
 from granstat.network.coordination import check_zmin, peel, criterion_text, default_zmin
 from granstat.network.exponent import power_law_exponent
@@ -79,6 +80,9 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, th
     take ~3x the time of all the others together (docs/benchmarks.md).
     """
     zmin_given = check_zmin(zmin)
+    threshold = check.number(threshold, "threshold", minimum=0.0)
+    fraction = check.number(fraction, "fraction", minimum=0.0, maximum=1.0, strict_min=True)
+    tolerance = check.number(tolerance, "tolerance", minimum=0.0)
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)

@@ -81,13 +81,25 @@ def read_initial(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) ->
     return read_lammps_data(path, tolerance=tolerance)
 
 
+def _open_text(path):
+    """The text of ``path``, gzip-compressed or not, as UTF-8 with undecodable bytes (Latin-1 comments)
+    replaced: a byte that is not a number's is then refused with its line, never a UnicodeDecodeError."""
+    import gzip
+
+    with open(path, "rb") as f:
+        magic = f.read(2)
+    if magic == b"\x1f\x8b":
+        return gzip.open(path, "rt", encoding="utf-8", errors="replace")
+    return open(path, encoding="utf-8", errors="replace")
+
+
 def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
     """Read an ``atom_style sphere`` LAMMPS data file (module docstring)."""
     path = os.fspath(path)
     box, natoms = {}, None
     atoms, atom_lines, velocities = [], [], {}
     section, style = None, None
-    with open(path) as f:
+    with _open_text(path) as f:
         first = True
         for lineno, raw in enumerate(f, start=1):
             if first:  # the title line
@@ -135,9 +147,15 @@ def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialSt
                     raise _error(f"a sphere Velocities line has 7 columns 'id vx vy vz wx wy wz', got "
                                  f"{len(fields)}", path, lineno)
                 try:
-                    velocities[int(fields[0])] = ([float(v) for v in fields[1:]], lineno)
+                    atom, values = int(fields[0]), [float(v) for v in fields[1:]]
                 except ValueError:
                     raise _error(f"not a number in velocity line {text!r}", path, lineno) from None
+                if not all(math.isfinite(v) for v in values):
+                    raise _error(f"a velocity that is not finite in line {text!r}", path, lineno)
+                if atom in velocities:
+                    raise _error(f"a second velocity of atom {atom} (the first in line {velocities[atom][1]})",
+                                 path, lineno)
+                velocities[atom] = (values, lineno)
     for key in ("xlo xhi", "ylo yhi"):
         if key not in box:
             raise _error(f"the header has no '{key}' line (the walls come from the box)", path)
@@ -166,6 +184,12 @@ def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialSt
     position = np.column_stack([table[:, 4] - xlo, table[:, 5] - ylo])
     velocity = omega = None
     if velocities:
+        missing = [int(a) for a in ids if int(a) not in velocities]
+        if missing:  # a section cut short: the missing velocities would silently be zero
+            last = max(line for _, line in velocities.values())
+            raise _error(f"the Velocities section gives {len(velocities)} of {ids.size} atoms: atom {missing[0]}"
+                         f"{f' and {len(missing) - 1} more' if len(missing) > 1 else ''} have none (a file cut "
+                         f"short?); give every atom a velocity, or leave the section out", path, last)
         velocity = np.zeros((ids.size, 2))
         omega = np.zeros(ids.size)
         index = {int(a): k for k, a in enumerate(ids)}

@@ -249,8 +249,15 @@ def _check_steps_per_load(options: dict, preset) -> None:
     else:
         dt = timestep
         cause = f"timestep = {dt:.3g} s"
-    implied = options["max_time_per_load"] / dt if dt > 0 else math.inf
     limit = options["max_steps_per_load"]
+    ramp = options.get("load_ramp") or 0.0
+    implied = ramp / dt if dt > 0 else math.inf
+    if not implied <= limit:  # the ramp of one load alone (ramp_load runs it inside the load's budget)
+        raise InputError(f"{cause}: load_ramp = {ramp:g} s would take {implied:.3g} steps, more than "
+                         f"max_steps_per_load = {limit}: the ramp of one load must fit in the budget of a load "
+                         f"step; lower load_ramp (it is a time in s) or raise max_steps_per_load",
+                         parameter="load_ramp")
+    implied = options["max_time_per_load"] / dt if dt > 0 else math.inf
     if not implied <= limit:
         parameter = ("timestep" if timestep is not None else
                      "youngs_modulus" if options["youngs_modulus"] is not None else "max_time_per_load")

@@ -50,6 +50,13 @@ __all__ = ["Simulation", "SimulationInterrupted", "WALL_BITS"]
 WALL_BITS = {"left": 1, "right": 2, "bottom": 4, "piston": 8}
 
 
+
+#: The most steps one kernel call runs: the budgets of a load step (max_steps_per_load,
+#: max_wall_time_per_load) are checked between calls, so also inside a long ramp or relaxation.
+#: A call ends with a valid state (a pending neighbour rebuild done), so a run cut into calls is the
+#: same run.
+CHUNK_STEPS = 100_000
+
 class Simulation:
     """A DEM run of a :class:`~granstat_dem.pack.Pack`: state, neighbour list, histories and the protocol.
 
@@ -321,11 +328,14 @@ class Simulation:
         """
         done = 0
         ke_max = 0.0
+        chunked = False  # the last kernel call stopped at CHUNK_STEPS only: the time step is the same
         while done < nsteps:
-            self._check_budget()
-            self.limit_timestep()
+            self._check_budget()  # also inside a long run: the kernel runs CHUNK_STEPS at most per call
+            if not chunked:
+                self.limit_timestep()
             dt = self.params[K.P_DT]
-            status = K.run(nsteps - done, self.pos, self.vel, self.omega, self.force, self.torque,
+            chunk = min(nsteps - done, CHUNK_STEPS)
+            status = K.run(chunk, self.pos, self.vel, self.omega, self.force, self.torque,
                            self.radius, self.mass, self.inv_mass, self.inv_inertia, self.params, self.wall,
                            self.nbr_start, self.nbr_j, self.tangential_pair, self.normal_pair,
                            self.tangential_wall, self.normal_wall, self.tmp_start, self.tmp_j, self.tmp_t,
@@ -343,6 +353,7 @@ class Simulation:
                                f"(bound {self.params[K.P_OVERLAP]:.3g}) or a non-finite energy")
             if status == K.NEED_CAPACITY:
                 self.rebuild_neighbours()
+            chunked = status == K.OK and steps == chunk and done < nsteps
         budget = self.initial_energy + max(self.gravity_work, 0.0) + max(self.wall[K.W_PWORK], 0.0)
         ke = self.diag[K.D_KE]
         if not math.isfinite(ke) or ke > 2.0 * budget + 1e-300:

@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
+
 from granstat.errors import InputError
 from granstat_dem import _kernels as K
 from granstat_dem import materials
@@ -55,13 +57,97 @@ def contact_timestep(sim, relative_overlap: float) -> float:
     return sim.contact_safety / math.sqrt(omega2)
 
 
+_WALL_NAMES = ("the left wall", "the right wall", "the bottom wall", "the piston")
+
+
+def deepest_overlap(sim) -> tuple[float, str, int] | None:
+    """The deepest contact of ``sim`` now: ``(relative overlap, the body it is with, particle row)``, or None.
+
+    Relative as the kernel's bound: ``delta / (r_i + r_j)`` for a pair, ``delta / (2 r)`` for a wall
+    (the piston plate and the piston spheres included).  None when nothing overlaps or the state is not
+    finite (an exploded pack).
+    """
+    from granstat_dem import contacts
+
+    best: tuple[float, str, int] | None = None
+    try:
+        _, i, j, delta, _ = contacts.overlapping_pairs(sim)
+        if len(delta):
+            rel = delta / (sim.radius[i] + sim.radius[j])
+            k = int(np.nanargmax(rel)) if np.isfinite(rel).any() else -1
+            if k >= 0:
+                best = (float(rel[k]), f"particle {int(j[k])}", int(i[k]))
+        walls = contacts.wall_overlaps(sim)
+        rel = 0.5 * walls / sim.radius[:, None]
+        rel[~np.isfinite(rel)] = -1.0
+        row, col = np.unravel_index(int(np.argmax(rel)), rel.shape)
+        if rel[row, col] > 0 and (best is None or rel[row, col] > best[0]):
+            best = (float(rel[row, col]), _WALL_NAMES[col], int(row))
+        if sim.piston_x.size:
+            rows, _, d, _ = contacts.piston_sphere_contacts(sim)
+            if len(d):
+                rel = 0.5 * d / sim.radius[rows]
+                k = int(np.argmax(rel))
+                if best is None or rel[k] > best[0]:
+                    best = (float(rel[k]), "the piston", int(rows[k]))
+    except (ValueError, IndexError, FloatingPointError):
+        return None
+    return best if best is not None and math.isfinite(best[0]) and best[0] > 0 else None
+
+
+def _overlap_cause(sim, dt: float) -> tuple[str, str] | None:
+    """An overlap past the bound, with which body, and the option behind it; None if there is none."""
+    found = deepest_overlap(sim)
+    bound = float(sim.params[K.P_OVERLAP])
+    if found is None or found[0] <= bound:
+        return None
+    rel, body, row = found
+    what = f"particle {row} overlaps {body} by {rel:.3g} of its size (bound max_relative_overlap = {bound:.3g})"
+    mat = sim.pack.material
+    if body in _WALL_NAMES[:3]:
+        wall_e = getattr(getattr(sim.pack, "wall_material", None), "youngs_modulus", None)
+        if wall_e is not None and wall_e < 1e-2 * mat.youngs_modulus:
+            return (f"{what}: the wall is soft (wall_youngs_modulus = {wall_e:.3g} Pa, the particles' "
+                    f"{mat.youngs_modulus:.3g} Pa): the particles sink into it; raise wall_youngs_modulus",
+                    "wall_youngs_modulus")
+    weight = float(np.sum(sim.mass)) * float(sim.params[K.P_GRAVITY])
+    pmass = float(sim.wall[K.W_PMASS])
+    piston_weight = pmass * float(sim.params[K.P_GRAVITY])
+    load = float(sim.wall[K.W_LOAD])
+    if sim.wall[K.W_PFREE] > 0.5 and piston_weight > max(10.0 * weight, load):
+        return (f"{what}: the piston's weight ({pmass:.3g} kg, {piston_weight:.3g} N) is far above the "
+                f"pack's ({weight:.3g} N) and the load ({load:g} N); lower piston_mass", "piston_mass")
+    if body == "the piston":
+        try:
+            preset = materials.get_material(mat.name)
+            top = max([float(x) for x in preset.loads] + [0.0])
+        except Exception:  # a material that is not a preset
+            preset, top = None, 0.0
+        beyond = (f" (far above the {preset.name} preset's range, up to {top:g} N)"
+                  if preset is not None and top > 0 and load > 100 * top else "")
+        return (f"{what}: the load {load:g} N{beyond} presses the piston deeper than the contact law can "
+                f"follow; lower the load or raise youngs_modulus", "loads")
+    return None
+
+
 def instability_cause(sim) -> tuple[str, str]:
-    """What most likely made ``sim`` unstable, in words, and the option to change."""
+    """What most likely made ``sim`` unstable, in words, and the option to change.
+
+    In order: a time step set above the stability limit; an overlap past
+    ``max_relative_overlap``, naming the particle and the body (a particle, a
+    wall, the piston) and what drives it (a soft wall, a heavy piston, the
+    load); a Young's modulus or a load far outside the preset's; else the
+    time step.
+    """
     dt = sim.current_timestep
     limit = 0.5 * sim.rayleigh_time
     if sim.timestep_given and dt > limit:
         return (f"The time step {dt:.3g} s you set is above the stability limit: the Rayleigh time is "
                 f"{sim.rayleigh_time:.3g} s, use a time step below ~{limit:.3g} s", "timestep")
+    with np.errstate(all="ignore"):
+        overlap = _overlap_cause(sim, dt)
+    if overlap is not None:
+        return overlap
     mat = sim.pack.material
     try:
         preset = materials.get_material(mat.name)

@@ -1,0 +1,98 @@
+"""The checks of the user's numbers at the public entries of :mod:`granstat.network`, in one place.
+
+Each public function passes its arguments through these before any work:
+the type first (a string, None, a list or a boolean where a number is
+expected is refused by name, never a ``float()``/``int()``/``np.isfinite``
+error), then the range; an allocation that grows with a number (bins,
+thresholds) is capped, with a message naming the number.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from granstat.errors import InputError
+
+__all__ = ["MAX_BINS", "MAX_THRESHOLDS", "MAX_CELLS", "number", "whole", "number_list", "cells"]
+
+#: The most bins a histogram of the network may have (orientation, wall forces, mobilization).
+MAX_BINS = 100_000
+#: The most thresholds of a percolation sweep.
+MAX_THRESHOLDS = 100_000
+
+#: The most cells (bins) a profile, a correlation or a field grid may have: beyond, the memory runs out.
+MAX_CELLS = 50_000_000
+
+_REALS = (int, float, np.integer, np.floating)
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, _REALS) and not isinstance(value, (bool, np.bool_))
+
+
+def _shown(value) -> str:
+    if isinstance(value, (int, np.integer)) and abs(int(value)) > 10**15:
+        return f"{float(value):.3g}"
+    return repr(value)
+
+
+def number(value, name: str, *, minimum: float | None = None, maximum: float | None = None,
+           strict_min: bool = False, optional: bool = False) -> float | None:
+    """``value`` as a finite float in ``[minimum, maximum]`` (``strict_min``: above it); None if ``optional``."""
+    if value is None and optional:
+        return None
+    if not _is_real(value):
+        raise InputError(f"{name} must be a number, got {value!r}", parameter=name)
+    x = float(value) if abs(value) < 1e308 or isinstance(value, (float, np.floating)) else math.inf
+    low = "" if minimum is None else (f" > {minimum:g}" if strict_min else f" >= {minimum:g}")
+    high = "" if maximum is None else f" <= {maximum:g}"
+    if not math.isfinite(x) or (minimum is not None and (x <= minimum if strict_min else x < minimum)) \
+            or (maximum is not None and x > maximum):
+        raise InputError(f"{name} must be a finite number{low}{' and' if low and high else ''}{high}, "
+                         f"got {_shown(value)}", parameter=name)
+    return x
+
+
+def whole(value, name: str, *, minimum: int = 0, maximum: int | None = None, optional: bool = False) -> int | None:
+    """``value`` as an int in ``[minimum, maximum]`` (a whole float such as 3.0 passes); None if ``optional``."""
+    if value is None and optional:
+        return None
+    if not _is_real(value):
+        raise InputError(f"{name} must be a whole number, got {value!r}", parameter=name)
+    if isinstance(value, (float, np.floating)) and not (math.isfinite(value) and float(value).is_integer()):
+        raise InputError(f"{name} must be a whole number, got {value!r}", parameter=name)
+    n = int(value)
+    if n < minimum or (maximum is not None and n > maximum):
+        top = f" to {maximum}" if maximum is not None else " or more"
+        raise InputError(f"{name} must be a whole number from {minimum}{top}, got {_shown(value)}", parameter=name)
+    return n
+
+
+def number_list(values, name: str, *, maximum_size: int, minimum_size: int = 1) -> np.ndarray:
+    """A 1-D list of finite numbers (a single number is a list of one), at most ``maximum_size`` long."""
+    if isinstance(values, (str, bytes, dict)) or values is None:
+        raise InputError(f"{name} must be a list of numbers, got {values!r}", parameter=name)
+    items = list(values) if isinstance(values, (list, tuple, np.ndarray)) else [values]
+    if np.ndim(values) > 1:
+        raise InputError(f"{name} must be a flat list of numbers", parameter=name)
+    if not minimum_size <= len(items) <= maximum_size:
+        raise InputError(f"{name} must have {minimum_size} to {maximum_size} entries, got {len(items)}",
+                         parameter=name)
+    for item in items:
+        number(item, name)
+    return np.asarray([float(v) for v in items], dtype=np.float64)
+
+
+def cells(extent: float, step: float, name: str, what: str) -> int:
+    """``ceil(extent / step)`` cells (at least 1), refused above :data:`MAX_CELLS` naming ``name``.
+
+    Computed in floating point first, so a step of 1e-300 m is a refusal, not an int overflow or an
+    allocation that runs out of memory.
+    """
+    ratio = float(extent) / float(step) if extent > 0 else 0.0
+    if not ratio <= MAX_CELLS:  # also inf and NaN
+        raise InputError(f"{what} would have {ratio:.3g} cells (extent {extent:.3g} m over {step:.3g} m): "
+                         f"more than {MAX_CELLS}; choose a larger {name}", parameter=name)
+    return max(1, math.ceil(ratio - 1e-9))
