@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.dataset import snapshot_offsets
-from granstat.errors import InputError
+from granstat.errors import InputError, shown
 
 __all__ = ["GranstatAccessor"]
 
@@ -42,9 +42,9 @@ class GranstatAccessor:
         """``k`` as a snapshot position in ``0..n_snapshots-1`` (negative counts from the end), or an InputError."""
         n = self.n_snapshots
         if not isinstance(k, (int, np.integer)) or isinstance(k, bool):
-            raise InputError(f"snapshot index must be an integer, got {k!r}", parameter="snapshot")
+            raise InputError(f"snapshot index must be an integer, got {shown(k)}", parameter="snapshot")
         if not -n <= k < n:
-            raise InputError(f"snapshot {k} out of range: the dataset has {n}", parameter="snapshot")
+            raise InputError(f"snapshot {shown(k)} out of range: the dataset has {n}", parameter="snapshot")
         return int(k) % n
 
     def contact_slice(self, k: int) -> slice:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["InputError", "OutputError", "GranstatWarning"]
+__all__ = ["InputError", "OutputError", "GranstatWarning", "shown"]
 
 
 class InputError(ValueError):
@@ -100,3 +100,13 @@ def _rebuild_output_error(message, file):
 
 class GranstatWarning(UserWarning):
     """Something granstat did on the user's behalf that they should know about."""
+
+
+def shown(value, limit: int = 60) -> str:
+    """``repr(value)`` for an error message, short: a huge integer as its size (``repr`` of an int of more
+    than 4300 digits is itself an error in Python), a long text cut."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        digits = int(value.bit_length() * 0.30103) + 1
+        return f"an integer of about {digits} digits"
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit - 20]}... ({type(value).__name__})"

@@ -30,7 +30,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from granstat.errors import InputError
+from granstat.errors import InputError, shown
 
 __all__ = ["force_distribution", "pooled_force_distribution", "bin_edges", "geometric_bin_centres", "check_bins",
            "MAX_BINS"]
@@ -55,10 +55,11 @@ def check_bins(bins, spacing: str | None = None, parameter: str = "bins"):
     if np.isscalar(bins):
         try:
             number = float(bins)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             number = math.nan
         if not math.isfinite(number) or number != int(number) or not 1 <= number <= MAX_BINS:
-            raise InputError(f"bins must be an integer between 1 and {MAX_BINS}, got {bins!r}", parameter=parameter)
+            raise InputError(f"bins must be an integer between 1 and {MAX_BINS}, got {shown(bins)}",
+                             parameter=parameter)
         return int(number)
     try:
         edges = np.asarray(bins, dtype=np.float64)

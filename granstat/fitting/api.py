@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from granstat.errors import InputError
+from granstat.errors import InputError, shown
 from granstat.fitting.bootstrap import parametric_bootstrap
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
@@ -67,15 +67,21 @@ def _binned_arrays(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray, float]:
     return edges, counts, n_total
 
 
-def _whole(value, name, minimum, *, also=()):
-    if isinstance(value, (bool, str, bytes)) or value is None:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
+#: The most bootstrap replicates of a fit (each refits the model: more would run for days).
+MAX_BOOTSTRAP = 100_000
+
+
+def _whole(value, name, minimum, *, also=(), maximum=None):
+    top = f" and <= {maximum}" if maximum is not None else ""
+    if isinstance(value, (bool, str, bytes, np.bool_)) or value is None:
+        raise InputError(f"{name} must be an integer >= {minimum}{top}, got {shown(value)}", parameter=name)
     try:
         ok = float(value) == int(value) and (int(value) >= minimum or int(value) in also)
+        ok = ok and (maximum is None or int(value) <= maximum)
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
+        raise InputError(f"{name} must be an integer >= {minimum}{top}, got {shown(value)}", parameter=name)
     return int(value)
 
 
@@ -89,7 +95,7 @@ def check_fit_options(**options) -> dict:
     if "method" in options and options["method"] not in ("mle", "binned"):
         raise InputError(f"method must be 'mle' or 'binned', got {options['method']!r}", parameter="method")
     if "bootstrap" in options:
-        value = _whole(options["bootstrap"], "bootstrap", 2, also=(0,))
+        value = _whole(options["bootstrap"], "bootstrap", 2, also=(0,), maximum=MAX_BOOTSTRAP)
         out["bootstrap"] = value
     if "min_forces" in options:
         out["min_forces"] = _whole(options["min_forces"], "min_forces", 2)
@@ -203,7 +209,7 @@ def fit(
                        ("exclude_rattlers", exclude_rattlers), ("free_amplitude", free_amplitude),
                        ("progress", progress)):
         if not isinstance(flag, (bool, np.bool_)):  # "no" is a non-empty string: it would read as True
-            raise InputError(f"{name} must be True or False, got {flag!r}", parameter=name)
+            raise InputError(f"{name} must be True or False, got {shown(flag)}", parameter=name)
     items = resolve_models(models)
     instances = [get_model(m) for m in items]
     _check_fix(fix, instances)
@@ -352,8 +358,8 @@ def _check_fix(fix, instances) -> None:
                 raise InputError(f"fix names parameter {name!r}, which {where} (parameters: "
                                  f"{', '.join(sorted(known)) or 'none'})", parameter="fix")
             if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                    or not np.isfinite(float(value)):
-                raise InputError(f"fix[{name!r}] must be a finite number, got {value!r}", parameter="fix")
+                    or not (abs(value) < 1e308 and np.isfinite(float(value))):
+                raise InputError(f"fix[{name!r}] must be a finite number, got {shown(value)}", parameter="fix")
 
 
 def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):

@@ -33,9 +33,16 @@ def _is_real(value) -> bool:
 
 
 def _shown(value) -> str:
+    """``value`` for a message: a huge integer as its size (never Python's int-to-text limit error)."""
     if isinstance(value, (int, np.integer)) and abs(int(value)) > 10**15:
-        return f"{float(value):.3g}"
+        digits = int(abs(int(value)).bit_length() * 0.30103) + 1
+        return f"{float(value):.3g}" if digits < 300 else f"an integer of about {digits} digits"
     return repr(value)
+
+
+def _label(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:40]}... ({type(value).__name__})"
 
 
 def number(value, name: str, *, minimum: float | None = None, maximum: float | None = None,
@@ -44,7 +51,7 @@ def number(value, name: str, *, minimum: float | None = None, maximum: float | N
     if value is None and optional:
         return None
     if not _is_real(value):
-        raise InputError(f"{name} must be a number, got {value!r}", parameter=name)
+        raise InputError(f"{name} must be a number, got {_label(value)}", parameter=name)
     x = float(value) if abs(value) < 1e308 or isinstance(value, (float, np.floating)) else math.inf
     low = "" if minimum is None else (f" > {minimum:g}" if strict_min else f" >= {minimum:g}")
     high = "" if maximum is None else f" <= {maximum:g}"
@@ -60,12 +67,13 @@ def whole(value, name: str, *, minimum: int = 0, maximum: int | None = None, opt
     if value is None and optional:
         return None
     if not _is_real(value):
-        raise InputError(f"{name} must be a whole number, got {value!r}", parameter=name)
+        raise InputError(f"{name} must be a whole number, got {_label(value)}", parameter=name)
     if isinstance(value, (float, np.floating)) and not (math.isfinite(value) and float(value).is_integer()):
         raise InputError(f"{name} must be a whole number, got {value!r}", parameter=name)
     n = int(value)
-    if n < minimum or (maximum is not None and n > maximum):
-        top = f" to {maximum}" if maximum is not None else " or more"
+    maximum = 2**53 if maximum is None else maximum  # a count beyond any array: refused, never formatted whole
+    if n < minimum or n > maximum:
+        top = f" to {maximum}"
         raise InputError(f"{name} must be a whole number from {minimum}{top}, got {_shown(value)}", parameter=name)
     return n
 

@@ -94,6 +94,7 @@ def up_axis(axes: tuple[str, ...]) -> int:
 
 def particle_ids(ds: xr.Dataset) -> np.ndarray:
     """Sorted ids of the particles (the ``particle_id`` coordinate, else the ids seen in contacts)."""
+    check_dataset(ds)
     if "particle_id" in ds.coords or "particle_id" in ds.variables:
         ids = np.asarray(ds["particle_id"].values, dtype=np.int64)
         if np.any(np.diff(np.sort(ids)) == 0):

@@ -6,7 +6,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat.network._common import AXES, WALL_NAMES, particle_ids, snapshot_contacts, spatial_axes
+from granstat.network._common import AXES, WALL_NAMES, check_dataset, particle_ids, snapshot_contacts, spatial_axes
 
 __all__ = ["walls"]
 
@@ -23,6 +23,7 @@ def walls(ds: xr.Dataset) -> xr.Dataset:
     directions), ``force_x/y/z`` are left out and the attribute
     ``force_components`` says why.
     """
+    check_dataset(ds, "the wall loads")
     if "particle_i" not in ds.variables:
         raise InputError("the wall loads need the particle ids (particle_i, particle_j: walls are negative)",
                          parameter="particle_i")
