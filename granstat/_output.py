@@ -29,6 +29,9 @@ import errno
 import glob
 import json
 import os
+import shutil
+import stat
+import sys
 import tempfile
 from collections.abc import Iterable, Iterator
 
@@ -54,8 +57,6 @@ def special_file_kind(path) -> str | None:
     ``"a named pipe (FIFO)"``, ``"a socket"``, or ``"not a regular file"``; a
     missing path or a dangling link gives None (a new file will be created).
     """
-    import stat
-
     try:
         mode = os.stat(path).st_mode
     except (OSError, ValueError):
@@ -279,9 +280,6 @@ def atomic_output(path, *, inputs: Iterable = (), parameter: str | None = "outpu
 @contextlib.contextmanager
 def _to_stdout() -> Iterator[str]:
     """Yield a temporary file (in the temporary folder); on success its bytes are copied to ``sys.stdout``."""
-    import shutil
-    import sys
-
     fd, tmp = tempfile.mkstemp(prefix=_PREFIX, suffix=".tmp")
     os.close(fd)
     try:

@@ -30,6 +30,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import check_snapshot, n_snapshots, normalized_forces
 from granstat.errors import InputError, shown
 
 __all__ = ["force_distribution", "pooled_force_distribution", "bin_edges", "geometric_bin_centres", "check_bins",
@@ -46,6 +47,20 @@ def check_bins(bins, spacing: str | None = None, parameter: str = "bins"):
     A count is an integer (not a bool, not a string) in ``[1, MAX_BINS]``;
     explicit edges are a strictly increasing, finite 1-D sequence of at least
     two values (positive for ``spacing="log"``).  Checked before any work.
+
+    Parameters
+    ----------
+    bins : int or array_like
+        The number of bins or the edges.
+    spacing : {"log", "linear"}, optional
+        With edges: ``"log"`` needs them positive.
+    parameter : str
+        The name a refusal gives (``"bins"``).
+
+    Returns
+    -------
+    int or numpy.ndarray
+        The count, or the edges as float64.
     """
     if spacing is not None and spacing not in ("log", "linear"):
         raise InputError(f"spacing must be 'log' or 'linear', got {spacing!r}", parameter="spacing")
@@ -119,6 +134,20 @@ def bin_edges(values: np.ndarray, bins: int | np.ndarray = 30, spacing: str = "l
     (exactly, so both are inside); when all positive values are equal a single
     bin of +-0.05 decades around them is used.  Linear edges run from 0 (or
     the minimum if negative values are allowed elsewhere) to the maximum.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The sample (normalized forces f, dimensionless).
+    bins : int or array_like
+        A number of bins, or explicit increasing edges (returned as they are, checked).
+    spacing : {"log", "linear"}
+        The spacing of a number of bins.
+
+    Returns
+    -------
+    numpy.ndarray
+        The ``bins + 1`` edges.
     """
     if spacing not in ("log", "linear"):
         raise InputError(f"spacing must be 'log' or 'linear', got {spacing!r}", parameter="spacing")
@@ -298,17 +327,17 @@ def pooled_force_distribution(
         ``center_geometric``.  Attributes ``n_runs``, ``n_total``,
         ``spacing``, ``normalization``, ``error``.
     """
-    n_snapshots = ds.granstat.n_snapshots
+    count = n_snapshots(ds)
     if snapshots is None:
-        selected = list(range(n_snapshots))
+        selected = list(range(count))
     else:
         selected = [snapshots] if np.isscalar(snapshots) else list(snapshots)
-        selected = [ds.granstat.check_snapshot(k) for k in selected]
+        selected = [check_snapshot(ds, k) for k in selected]
         if len(set(selected)) != len(selected):
             raise InputError("a snapshot is selected twice (its run would count twice)", parameter="snapshots")
     if not selected:
         raise InputError("no snapshots (runs) to pool", parameter="snapshots")
-    samples = [ds.granstat.normalized_forces(k, exclude_walls=exclude_walls) for k in selected]
+    samples = [normalized_forces(ds, k, exclude_walls=exclude_walls) for k in selected]
     edges = bin_edges(np.concatenate(samples), bins, spacing)
     width = np.diff(edges)
     run_count = np.stack([_histogram(f, edges) for f in samples])

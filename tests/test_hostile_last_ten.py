@@ -4,16 +4,15 @@ never a silently wrong number."""
 from __future__ import annotations
 
 import gzip
-import os
 
 import numpy as np
 import pytest
 
 import granstat as gs
 from granstat.cli import main
+from helpers import TESTS
 
-HERE = os.path.dirname(__file__)
-GRANULAR = os.path.join(HERE, "data", "lammps", "contacts.granular.dump.gz")
+GRANULAR = str(TESTS / "data" / "lammps" / "contacts.granular.dump.gz")
 GRANULAR_OPTIONS = dict(pair_local="dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12")
 
 

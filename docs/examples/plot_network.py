@@ -8,7 +8,7 @@ fabric of the pack look, which contacts form the strong network, how far
 friction is mobilized and how P(f) behaves at small forces.  This example
 computes all of it with :mod:`granstat.network` for a small DEM pack and for
 the 2D LAMMPS pack that ships with granstat
-(:func:`granstat.datasets.lammps_pack`), draws the force network
+(:func:`granstat.data.lammps_pack`), draws the force network
 with its rattlers, the contact and force roses, checks the stress against
 what the walls carry, and measures the small-force exponent theta.
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 import granstat as gs
 
-data = gs.datasets.lammps_pack()
+data = gs.data.lammps_pack()
 
 # %%
 # Two packs
@@ -47,12 +47,14 @@ print(summary[["z_mean", "z_backbone", "rattler_fraction", "pressure", "q_over_p
 # %%
 # The force network with its rattlers
 # -----------------------------------
-# Segment widths are proportional to the normal force; rattlers (red) carry no
-# load path.  With ``zmin = 3`` (d + 1, the frictionless criterion) many more
+# Segment widths are proportional to the normal force; rattlers (the filled
+# vermillion discs, ``granstat.plot.style.RATTLER_COLOR``) carry no load path.  With ``zmin = 3`` (d + 1, the frictionless criterion) many more
 # spheres are rattlers than with 2: the criterion must be reported.
 fig, axes = plt.subplots(1, 2, figsize=(9, 4.5), layout="constrained")
-gs.plot.force_network(dem, 1, ax=axes[0], rattlers=True, title="DEM, 200 N, zmin = 2")
-gs.plot.force_network(lammps, 2, ax=axes[1], rattlers=3, title="LAMMPS, 0.4 N, zmin = 3")
+gs.plot.force_network(dem, 1, ax=axes[0], rattlers=True,
+                      title=f"DEM, load {float(dem.applied_load[1]):g} N, zmin = 2")
+gs.plot.force_network(lammps, 2, ax=axes[1], rattlers=3,
+                      title=f"LAMMPS, load {float(lammps.applied_load[2]):.2g} N, zmin = 3")
 for zmin in (2, 3):
     fraction = gs.network.coordination(dem, zmin=zmin).rattler_fraction.values
     print(f"zmin = {zmin}: rattler fraction per snapshot {np.round(fraction, 3)}")

@@ -6,8 +6,11 @@ import json
 import sys
 
 import granstat as gs
-from granstat.cli.arguments import add_source_arguments, input_files, load_input
+from granstat.cli.arguments import add_progress_argument, add_source_arguments, input_files, load_input, show_progress
 from granstat.errors import InputError
+from granstat.plot import figure_format, save_figure
+from granstat.plot.style import check_style
+from granstat.stats import check_bins
 
 __all__ = ["add_fit_commands", "add_fit_arguments"]
 
@@ -30,15 +33,14 @@ def _cmd_models(args) -> int:
 
 
 def _fit_from_args(args):
-    from granstat.stats import check_bins
-
     check_bins(args.bins)  # before reading the input
     ds = load_input(args)  # gs.load opens granstat's own .nc files directly
+    if args.exclude_rattlers:
+        ds = gs.network.backbone(ds, args.zmin)
     return _something_fitted(gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
-                  exclude_walls=args.exclude_walls, exclude_rattlers=args.exclude_rattlers, zmin=args.zmin,
-                  bins=args.bins, bootstrap=args.bootstrap,
-                  zeros=args.zeros, seed=args.seed, intervals=args.intervals,
-                  free_amplitude=args.free_amplitude))
+                                    exclude_walls=args.exclude_walls, bins=args.bins, bootstrap=args.bootstrap,
+                                    zeros=args.zeros, seed=args.seed, intervals=args.intervals,
+                                    free_amplitude=args.free_amplitude, progress=show_progress(args)))
 
 
 def _something_fitted(report):
@@ -66,14 +68,11 @@ def _cmd_fit(args) -> int:
     elif args.format == "csv":
         print(report.table.to_csv(index=False), end="")
     else:
-        print(report.format(criterion=args.sort))
+        print(report.format(criterion=args.sort, wide=args.wide))
     return 0
 
 
 def _cmd_plot(args) -> int:
-    from granstat.plot import figure_format, save_figure
-    from granstat.plot_style import check_style
-
     fmt = figure_format(args.output, args.figure_format)  # before any work: a bad name costs nothing
     check_style(args.style)
     report = _fit_from_args(args)
@@ -88,24 +87,30 @@ def add_fit_arguments(p) -> None:
     """The input and the fit options that ``fit`` and ``plot`` share."""
     p.add_argument("input", help="a netCDF contact dataset or any input a source reads")
     add_source_arguments(p)
-    p.add_argument("--models", default="all", help="all, paper, or a comma-separated list (see granstat models)")
+    p.add_argument("--models", default="all",
+                   help="all, paper (the paper's six), or a comma-separated list (granstat models lists them)")
     p.add_argument("--method", choices=("mle", "binned"), default="mle",
                    help="unbinned maximum likelihood (default) or binned Poisson likelihood")
     p.add_argument("--snapshot", type=int, default=None, help="fit only this snapshot (default: all)")
-    p.add_argument("--exclude-walls", action="store_true", help="leave wall contacts out")
+    p.add_argument("--exclude-walls", action="store_true",
+                   help="leave wall contacts out (the fit says how many contacts it kept)")
     p.add_argument("--exclude-rattlers", action="store_true",
-                   help="fit the backbone only: leave out the contacts of rattlers (see granstat network)")
+                   help="fit the backbone only: leave out the contacts of rattlers (see granstat network); "
+                        "the fit says how many contacts it kept")
     p.add_argument("--zmin", type=int, default=None,
                    help="rattler criterion: fewest contacts a particle keeps (default d+1 frictionless, 2 frictional)")
-    p.add_argument("--bins", type=int, default=30, help="log bins of P(f) for chi2 and binned fits (30)")
-    p.add_argument("--bootstrap", type=int, default=0, help="parametric-bootstrap replicates for p-values (0)")
-    p.add_argument("--zeros", choices=("drop", "keep", "error"), default="drop", help="zero forces (drop)")
+    p.add_argument("--bins", type=int, default=30, help="log bins of P(f) for chi2 and binned fits")
+    p.add_argument("--bootstrap", type=int, default=0,
+                   help="parametric-bootstrap replicates for the p-values of KS and AD (0: none)")
+    p.add_argument("--zeros", choices=("drop", "keep", "error"), default="drop",
+                   help="zero forces: left out with a warning, kept, or refused")
     p.add_argument("--seed", type=int, default=0, help="seed of the subsample search and bootstrap")
     p.add_argument("--intervals", choices=("auto", "wald", "profile"), default="auto",
                    help="confidence intervals without bootstrap (auto: each model's choice from the coverage "
                         "study; every interval stays within the bounds)")
     p.add_argument("--free-amplitude", action="store_true",
                    help="binned fits: a free amplitude on top of the normalized density (the paper's Mueth fits)")
+    add_progress_argument(p)
 
 
 def add_fit_commands(sub) -> None:
@@ -119,16 +124,27 @@ def add_fit_commands(sub) -> None:
                        description="Fit distribution models to each snapshot's normalized forces; "
                                    "AIC = 2k - 2 lnL, BIC = k ln n - 2 lnL (lower is better).")
     add_fit_arguments(p)
-    p.add_argument("--format", choices=("table", "csv", "json"), default="table")
-    p.add_argument("--sort", default="aic", choices=sorted(gs.fitting.CRITERIA), help="criterion to sort by (aic)")
-    p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc); - writes the CSV table to stdout (alone)")
+    p.add_argument("--format", choices=("table", "csv", "json"), default="table",
+                   help="the table to read, CSV of every column, or JSON")
+    p.add_argument("--wide", action="store_true",
+                   help="the table with one line per (snapshot, model) and every column (~230 characters wide) "
+                        "instead of a block per snapshot within 120")
+    p.add_argument("--sort", default="aic", choices=sorted(gs.fitting.CRITERIA), help="criterion to sort by")
+    p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc); "
+                                          "- writes the CSV table to stdout (alone)")
     p.set_defaults(func=_cmd_fit, outputs=("output",))
 
     p = sub.add_parser("plot", help="plot P(f) with every fitted model and residuals",
                        description="Log-log and semilog P(f) with error bars, fitted curves and residuals.")
     add_fit_arguments(p)
+    # a figure keeps the paper's six models: ten curves on one panel cannot be told apart (fit and scenes fit all)
     p.set_defaults(models="paper")
-    p.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf, .svg); - writes it to stdout (with --format)")
+    for action in p._actions:
+        if action.dest == "models":
+            action.help = ("paper (the paper's six; fit and scenes fit all, but ten curves on one figure cannot be "
+                           "told apart), all, or a comma-separated list (granstat models)")
+    p.add_argument("-o", "--output", required=True,
+                   help="figure file (.png, .pdf, .svg); - writes it to stdout (with --format)")
     p.add_argument("--format", dest="figure_format", choices=("png", "pdf", "svg"),
                    help="figure format (default: from the suffix of -o)")
     p.add_argument("--style", help="paper, talk, a matplotlib style name or a .mplstyle file")

@@ -8,21 +8,25 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
 
-from granstat.errors import InputError, shown
-from granstat.fitting.bootstrap import parametric_bootstrap
+from granstat.dataset import check_snapshot, contact_slice, grains_only as take_grains, n_snapshots, normalized_forces
+from granstat.dataset.bodies import describe as describe_left_out
+from granstat.errors import GranstatWarning, InputError, shown
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
+from granstat.fitting.report import FitReport
 from granstat.fitting.result import failed_result
 from granstat.fitting.sample import prepare_sample
-from granstat.fitting.report import FitReport
-from granstat.models import PAPER_MODELS, names as model_names
-from granstat.models import get as get_model
+from granstat.fitting.uncertainty import parametric_bootstrap
+from granstat.models import PAPER_MODELS, get as get_model, mean_one as mean_one_version, names as model_names
+from granstat.provenance import platform_json
+from granstat.stats import check_bins
 
-__all__ = ["fit", "resolve_models", "check_fit_options"]
+__all__ = ["fit", "fit_input", "FitInput", "FitOptions", "resolve_models", "check_fit_options", "kept_contacts_text"]
 
 
 def resolve_models(models) -> list[str]:
@@ -102,8 +106,6 @@ def check_fit_options(**options) -> dict:
     if "spacing" in options and options["spacing"] not in ("log", "linear"):
         raise InputError(f"spacing must be 'log' or 'linear', got {options['spacing']!r}", parameter="spacing")
     if "bins" in options:
-        from granstat.stats import check_bins
-
         out["bins"] = check_bins(options["bins"], options.get("spacing", "log"))
     if "zeros" in options and options["zeros"] not in ("drop", "keep", "error"):
         raise InputError(f"zeros must be 'drop', 'keep' or 'error', got {options['zeros']!r}", parameter="zeros")
@@ -124,8 +126,7 @@ def fit(
     method: str = "mle",
     snapshot: int | Sequence[int] | None = None,
     exclude_walls: bool = False,
-    exclude_rattlers: bool = False,
-    zmin: int | None = None,
+    mask=None,
     bins: int | np.ndarray = 30,
     spacing: str = "log",
     zeros: str = "drop",
@@ -139,16 +140,17 @@ def fit(
     seed: int | None = 0,
     progress: bool = False,
     mean_one: bool = False,
+    grains_only: bool = True,
 ) -> FitReport:
     """Fit distribution models to normalized contact forces; returns a :class:`FitReport`.
 
     Parameters
     ----------
     data
-        A contact dataset (every snapshot, or ``snapshot``), a 1-D array of
-        normalized forces, a P(f) dataset from
-        :func:`granstat.stats.force_distribution` (a binned fit), or a tuple
-        ``(edges, counts)`` of a published histogram (a binned fit).
+        A contact dataset (every snapshot, or ``snapshot``; the backbone's alone is
+        ``gs.network.backbone(ds, zmin)``), a 1-D array of normalized forces, a P(f)
+        dataset from :func:`granstat.stats.force_distribution` (a binned fit), or a
+        tuple ``(edges, counts)`` of a published histogram (a binned fit).
     models
         ``"all"`` (every registered model), ``"paper"`` (the paper's six), a
         comma-separated string, or a list of names / models.
@@ -159,13 +161,17 @@ def fit(
         One snapshot index or a list (default: all) of a contact dataset.
     exclude_walls
         Leave wall contacts out (forces normalized by the mean of the rest).
-    exclude_rattlers
-        Fit the backbone only: leave out every contact of a rattler (found
-        iteratively with ``zmin``, :func:`granstat.network.coordination`;
-        forces normalized by the mean of the rest).  The criterion is in the
-        report's attrs (``rattler_criterion``, also ``report.table.attrs``).
-    zmin
-        The rattler criterion (default: d + 1 for frictionless data, 2 with friction).
+    mask
+        A contact dataset's contacts to fit: one boolean per contact (along
+        ``contact``, True = kept), forces normalized by the mean of the kept ones.
+        The backbone (rattlers left out, :func:`granstat.network.backbone`) is the
+        dataset to fit for P(f) of the backbone: its ``rattler_criterion`` goes into
+        the report's attrs (also ``report.table.attrs``).  A fit that leaves contacts
+        out (walls, a mask, a backbone's rattlers) says how many it kept of how many:
+        a :class:`~granstat.GranstatWarning`, the table's ``n_total`` next to ``nobs``,
+        the report's ``left_out``; a snapshot left with fewer contacts than
+        ``min_forces`` or its models' free parameters + 2 is refused, naming the
+        option to change (``zmin`` for a backbone).
     bins, spacing
         The P(f) bins for chi2 and binned fits (as in ``force_distribution``).
     zeros
@@ -195,18 +201,30 @@ def fit(
     seed
         Seed of the subsample search and the bootstrap.
     progress
-        Show a progress bar (tqdm).
+        Show a progress bar (tqdm) over the fits: each (snapshot, model) and each bootstrap refit
+        (``granstat fit`` shows it in a terminal, not when piped or in CI; ``--quiet`` hides it).
     mean_one
         Fit the mean-one versions of the models (:func:`granstat.models.mean_one`): the
         parameter ``mean_one_parameter`` (the scale, Mueth's beta, the generalized form's d) fixed
         by <f> = 1, one free parameter fewer, searched only where the mean is finite.  A model
         without such a version gets a failed row that says so.  The table's ``mean`` column is
         each fitted law's implied mean in both modes; ``mean_one`` says which mode ran.
+    grains_only
+        A contact dataset whose ``particle_role`` names particles that are not
+        grains (a piston of spheres): fit the grains' contacts, the body's
+        contacts with grains counted as wall contacts (so ``exclude_walls``
+        leaves them out too) and the contacts inside the body dropped
+        (:func:`granstat.dataset.grains_only`), with a warning; the report's
+        attrs say ``left_out_particles``.  ``False`` fits every contact.
+
+    A fit that leaves contacts out (``exclude_walls``, ``mask``, a backbone) warns how
+    many of each snapshot's contacts it kept and why (the report's ``left_out``
+    attribute), and refuses a snapshot left with fewer contacts than its models bear.
     """
     bins = check_fit_options(method=method, bootstrap=bootstrap, min_forces=min_forces, bins=bins,
                              spacing=spacing, zeros=zeros, intervals=intervals)["bins"]
     for name, flag in (("mean_one", mean_one), ("exclude_walls", exclude_walls),
-                       ("exclude_rattlers", exclude_rattlers), ("free_amplitude", free_amplitude),
+                       ("grains_only", grains_only), ("free_amplitude", free_amplitude),
                        ("progress", progress)):
         if not isinstance(flag, (bool, np.bool_)):  # "no" is a non-empty string: it would read as True
             raise InputError(f"{name} must be True or False, got {shown(flag)}", parameter=name)
@@ -215,8 +233,6 @@ def fit(
     _check_fix(fix, instances)
     refused: dict[str, str] = {}
     if mean_one:
-        from granstat.models import mean_one as mean_one_version
-
         converted = []
         for model in instances:
             try:
@@ -230,70 +246,45 @@ def fit(
         if not fix:
             return None
         if any(isinstance(v, dict) for v in fix.values()):
-            unknown = sorted(set(fix) - {m.name for m in instances})
-            if unknown:
-                raise InputError(f"fix names model {unknown[0]!r}, which is not being fitted", parameter="fix")
-            return fix.get(model.name)
+            return fix.get(model.name)  # every model name checked by _check_fix
         return {p: v for p, v in fix.items() if p in model.parameters}
 
-    attrs = {"method": method, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
+    given = fit_input(data, method, snapshot=snapshot, exclude_walls=exclude_walls, mask=mask, n_total=n_total,
+                      grains_only=grains_only)
+    method_used = given.method
+    if given.left_out:  # every fit that leaves contacts out says how many it kept, and refuses too few
+        needed = max(len(m.free_parameters) for m in instances) + 2  # k parameters need n > k + 1 (AICc)
+        _refuse_small_samples(given, max(min_forces, needed))
+        given.attrs["left_out"] = kept_contacts_text(given)
+        warnings.warn(given.attrs["left_out"], GranstatWarning, stacklevel=2)
+    attrs = {"method": method_used, "bins": bins if np.isscalar(bins) else list(np.asarray(bins)),
              "spacing": spacing, "zeros": zeros, "bootstrap": int(bootstrap), "confidence": confidence,
-             "mean_one": bool(mean_one)}
-    samples: dict = {}
-    binned: dict = {}
-    if isinstance(data, xr.Dataset) and _is_distribution(data):
-        method_used = "binned"
-        if method != "binned":
-            warnings.warn("the data is a binned P(f): fitting with method='binned'", stacklevel=2)
-        edges, counts, total = _binned_arrays(data)
-        binned[0] = (edges, counts, total if n_total is None else n_total)
-    elif isinstance(data, xr.Dataset):
-        method_used = method
-        n = data.granstat.n_snapshots
-        if snapshot is None:
-            indices = list(range(n))
-        elif np.isscalar(snapshot):
-            indices = [data.granstat.check_snapshot(snapshot)]
-        else:
-            indices = [data.granstat.check_snapshot(k) for k in snapshot]
-        criteria = {}
-        for k in indices:
-            if exclude_rattlers:
-                samples[k], criteria[k] = _backbone_forces(data, k, exclude_walls, zmin)
-            else:
-                samples[k] = data.granstat.normalized_forces(k, exclude_walls=exclude_walls)
-        attrs.update(source=data.attrs.get("source"), exclude_walls=exclude_walls,
-                     exclude_rattlers=bool(exclude_rattlers))
-        if exclude_rattlers:
-            texts = set(criteria.values())
-            attrs["rattler_criterion"] = texts.pop() if len(texts) == 1 else "; ".join(
-                f"snapshot {k}: {t}" for k, t in criteria.items())
-    elif exclude_rattlers:
-        raise InputError("exclude_rattlers needs a contact dataset with particle ids (rattlers are found "
-                         "from the contact network), not forces alone", parameter="exclude_rattlers")
-    elif isinstance(data, tuple) and len(data) == 2:
-        method_used = "binned"
-        edges, counts = (_numbers(a, "data") for a in data)
-        binned[0] = (edges, counts, n_total)
-    else:
-        method_used = method
-        samples[0] = _numbers(data, "data")
-    attrs["method"] = method_used
-    jobs = [(k, m) for k in (samples or binned) for m in instances]
-    if progress:
-        from tqdm import tqdm
+             "mean_one": bool(mean_one), **given.attrs}
+    attrs["platform"] = platform_json()  # where the fit ran (granstat.provenance)
+    options = FitOptions(method=method_used, bins=bins, spacing=spacing, min_forces=min_forces,
+                         confidence=confidence, intervals=intervals, seed=seed, bootstrap=int(bootstrap),
+                         free_amplitude=free_amplitude)
+    jobs = [(k, m) for k in (given.samples or given.binned) for m in instances]
+    replicates = int(bootstrap) if method_used == "mle" else 0
+    bar = None
+    if progress:  # one unit per fit: each (snapshot, model) and each of its bootstrap refits
+        from tqdm.auto import tqdm  # the progress bar only when asked for
 
-        jobs = tqdm(jobs, desc="fit")
+        bar = tqdm(total=len(jobs) * (1 + replicates), desc="fit", unit="fit", mininterval=0.5)
     prepared = {}
     results = []
     report_data = {}
-    for k, f in samples.items():
+    for k, f in given.samples.items():
         prepared[k] = prepare_sample(f, zeros=zeros)
         sample = prepared[k][0]
-        report_data[k] = {"forces": sample, "n_zero": prepared[k][1]}
-    for k, (edges, counts, total) in binned.items():
+        report_data[k] = {"forces": sample, "n_zero": prepared[k][1], "n_contacts": given.contacts.get(k, f.size),
+                          **given.labels.get(k, {})}
+    for k, (edges, counts, total) in given.binned.items():
         report_data[k] = {"forces": None, "edges": edges, "counts": counts, "n_total": total}
     for k, model in jobs:
+        if bar is not None:
+            bar.set_description(f"fit snapshot {k}: {model.name}", refresh=False)
+            bar_start = bar.n
         if model.name in refused:
             result = failed_result(model, method_used, 0, list(model.free_parameters), dict(model.fixed),
                              refused[model.name])
@@ -302,20 +293,27 @@ def fit(
             results.append(result)
             continue
         try:
-            result = _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces,
-                              fix_for(model), confidence, intervals, seed, bootstrap, instances, free_amplitude)
+            result = _fit_one(model, instances.index(model), k, prepared.get(k), given.binned.get(k),
+                              fix_for(model), options,
+                              on_replicate=None if bar is None else (lambda: bar.update(1)))
         except InputError as error:
             if error.parameter in ("fix", "method", "intervals", "confidence", "bootstrap", "bins", "spacing"):
+                if bar is not None:
+                    bar.close()
                 raise
             result = _error_result(model, method_used, error)
         except Exception as error:  # a model's numerics failing must not lose the other fits
             result = _error_result(model, method_used, error)
+        if bar is not None:  # the fit and its replicates, also those a failed fit never ran
+            bar.update(bar_start + 1 + replicates - bar.n)
         result.snapshot = k
         result.info["mean_one"] = bool(mean_one)
         if mean_one and not result.success:
             result.message += ("; mean-one version: searched only where the mean is finite "
                                "(tail index > 1)") if "mean-one" not in result.message else ""
         results.append(result)
+    if bar is not None:
+        bar.close()
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
 
 
@@ -349,6 +347,9 @@ def _check_fix(fix, instances) -> None:
         raise InputError("fix is either {parameter: value} or {model: {parameter: value}}, not both",
                          parameter="fix")
     by_model = fix if any(nested) else {None: fix}
+    unknown = sorted(set(by_model) - {None} - {m.name for m in instances})
+    if unknown:
+        raise InputError(f"fix names model {unknown[0]!r}, which is not being fitted", parameter="fix")
     for model_name, values in by_model.items():
         models = [m for m in instances if model_name is None or m.name == model_name]
         known = {p for m in models for p in m.parameters}
@@ -362,18 +363,178 @@ def _check_fix(fix, instances) -> None:
                 raise InputError(f"fix[{name!r}] must be a finite number, got {shown(value)}", parameter="fix")
 
 
-def _backbone_forces(data: xr.Dataset, k: int, exclude_walls: bool, zmin):
-    """f = F/<F> of the backbone's contacts of snapshot ``k`` and the rattler criterion's text."""
-    from granstat.network import rattler_mask  # the network sits beside fitting, not below it
+@dataclass
+class FitInput:
+    """What :func:`fit` was given, as one of its two kinds of work: samples or histograms."""
 
-    _, keep, _, text = rattler_mask(data, k, zmin)
+    #: the method that runs: the one asked for, or ``"binned"`` for a histogram
+    method: str
+    #: snapshot -> normalized forces f (an unbinned sample)
+    samples: dict[int, np.ndarray] = field(default_factory=dict)
+    #: snapshot -> (bin edges, counts, N of E_j = N p_j)
+    binned: dict[int, tuple] = field(default_factory=dict)
+    #: what the report's attrs add about the input
+    attrs: dict = field(default_factory=dict)
+    #: snapshot -> its contacts before any was left out (the table's ``n_total``)
+    contacts: dict[int, int] = field(default_factory=dict)
+    #: snapshot -> its ``applied_load`` and ``timestep``, where the dataset has them
+    labels: dict[int, dict] = field(default_factory=dict)
+    #: snapshot -> what was left out of it ("rattlers with zmin = 3", "wall contacts", ...); empty: nothing
+    left_out: dict[int, str] = field(default_factory=dict)
+
+
+def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, mask=None,
+              n_total: float | None = None, grains_only: bool = True) -> FitInput:
+    """:func:`fit`'s four kinds of input, told apart in one place.
+
+    A P(f) dataset (``bin`` dimension, counts or densities) and a tuple
+    ``(edges, counts)`` are binned fits; a contact dataset gives each selected
+    snapshot's normalized forces (walls left out with ``exclude_walls``, only the
+    contacts of ``mask`` with one; the grains alone with ``grains_only``, a body's
+    contacts with grains counted as wall contacts); anything else is a sample of
+    normalized forces.
+    """
+    if mask is not None and not (isinstance(data, xr.Dataset) and not _is_distribution(data)):
+        raise InputError("mask selects contacts of a contact dataset, not of forces alone or a histogram",
+                         parameter="mask")
+    if isinstance(data, xr.Dataset) and _is_distribution(data):
+        if method != "binned":
+            warnings.warn("the data is a binned P(f): fitting with method='binned'", stacklevel=3)
+        edges, counts, total = _binned_arrays(data)
+        return FitInput("binned", binned={0: (edges, counts, total if n_total is None else n_total)})
+    if isinstance(data, xr.Dataset):
+        attrs = {}
+        if grains_only:
+            given_contacts = int(data.sizes.get("contact", 0))
+            data, record = take_grains(data)
+            if mask is not None and int(data.sizes.get("contact", 0)) != given_contacts:
+                raise InputError("mask selects contacts of the dataset as given, and grains_only dropped the "
+                                 "contacts inside a body: pass grains_only=False with this mask, or a mask of "
+                                 "gs.dataset.grains_only(ds)[0]", parameter="mask")
+            if record is not None:
+                warnings.warn(f"fit: {describe_left_out(record)}", GranstatWarning, stacklevel=3)
+                attrs["left_out_particles"] = record["left_out_particles"]
+        n = n_snapshots(data)
+        if snapshot is None:
+            indices = list(range(n))
+        elif np.isscalar(snapshot):
+            indices = [check_snapshot(data, snapshot)]
+        else:
+            indices = [check_snapshot(data, k) for k in snapshot]
+        keep = _contact_mask(data, mask)
+        is_backbone = "rattler_criterion" in data.attrs  # a backbone from gs.network.backbone
+        given = FitInput(method, attrs={**attrs, "source": data.attrs.get("source"), "exclude_walls": exclude_walls,
+                                        "exclude_rattlers": is_backbone, "mask": keep is not None})
+        if is_backbone:
+            given.attrs["rattler_criterion"] = data.attrs["rattler_criterion"]
+        for k in indices:
+            part = None if keep is None else keep[contact_slice(data, k)]
+            try:
+                given.samples[k] = normalized_forces(data, k, exclude_walls=exclude_walls, mask=part)
+            except InputError:
+                if not is_backbone:
+                    raise
+                raise InputError(f"snapshot {k}: no backbone contact with a force is left "
+                                 f"({data.attrs['rattler_criterion']}); use a lower zmin, or fit the "
+                                 f"whole dataset (without exclude_rattlers)", parameter="zmin") from None
+            given.contacts[k] = _contacts_before(data, k)
+            given.labels[k] = {name: data[name].values[k].item() for name in ("applied_load", "timestep")
+                               if name in data and data[name].dims == ("snapshot",)}
+            if is_backbone or exclude_walls or keep is not None:
+                given.left_out[k] = _left_out_reason(data, k, exclude_walls, keep is not None)
+        return given
+    if isinstance(data, tuple) and len(data) == 2:
+        edges, counts = (_numbers(a, "data") for a in data)
+        return FitInput("binned", binned={0: (edges, counts, n_total)})
+    return FitInput(method, samples={0: _numbers(data, "data")})
+
+
+def _contacts_before(data: xr.Dataset, k: int) -> int:
+    """Snapshot ``k``'s contacts before any was left out: a backbone's (:func:`granstat.network.backbone`)
+    ``contact_count_with_rattlers``, else the snapshot's contacts."""
+    if "contact_count_with_rattlers" in data:
+        return int(data["contact_count_with_rattlers"].values[k])
+    sl = contact_slice(data, k)
+    return sl.stop - sl.start
+
+
+def _left_out_reason(data: xr.Dataset, k: int, exclude_walls: bool, masked: bool) -> str:
+    """What a fit left out of snapshot ``k``: "rattlers with zmin = 3", "wall contacts", "the contacts
+    outside mask" or several of them."""
+    parts = []
+    if "rattler_criterion" in data.attrs:
+        parts.append(f"rattlers with zmin = {int(data['rattler_zmin'].values[k])}" if "rattler_zmin" in data
+                     else f"rattlers ({data.attrs['rattler_criterion']})")
     if exclude_walls:
-        keep = keep & ~data.granstat.wall_mask(k)
-    forces = data.granstat.normal_forces(k)[keep]
-    if forces.size == 0 or not forces.mean() > 0:
-        raise InputError(f"snapshot {k}: no backbone contact with a force is left ({text})",
-                         parameter="exclude_rattlers")
-    return forces / forces.mean(), text
+        parts.append("wall contacts")
+    if masked:
+        parts.append("the contacts outside mask")
+    return " and ".join(parts)
+
+
+def kept_contacts_text(given: FitInput) -> str:
+    """"snapshot 0: kept 50 of 1850 contacts (2.7 %): left out rattlers with zmin = 3" for each snapshot
+    of a fit that left contacts out (the warning of :func:`fit`, the report's ``left_out`` attribute)."""
+    parts = []
+    for k, reason in given.left_out.items():
+        kept, total = given.samples[k].size, given.contacts[k]
+        share = 100.0 * kept / total if total else 0.0
+        parts.append(f"snapshot {k}: kept {kept} of {total} contacts ({share:.3g} %): left out {reason}")
+    if len(parts) > 4:  # many snapshots: the extremes, not a wall of text
+        shares = [given.samples[k].size / max(given.contacts[k], 1) for k in given.left_out]
+        low, high = int(np.argmin(shares)), int(np.argmax(shares))
+        parts = [f"{len(parts)} snapshots; fewest kept: {parts[low]}; most kept: {parts[high]}"]
+    return "; ".join(parts)
+
+
+def _refuse_small_samples(given: FitInput, needed: int) -> None:
+    """Refuse a fit whose exclusions leave a snapshot fewer contacts than its models can bear: ``needed``,
+    the larger of ``min_forces`` and the most free parameters of a model plus two."""
+    backbone = bool(given.attrs.get("exclude_rattlers"))
+    for k, reason in given.left_out.items():
+        kept = given.samples[k].size
+        if kept >= needed:
+            continue
+        change = []
+        if backbone:
+            change.append("a lower zmin")
+        if given.attrs.get("exclude_walls"):
+            change.append("exclude_walls=False")
+        if given.attrs.get("mask"):
+            change.append("a mask that keeps more contacts")
+        raise InputError(
+            f"snapshot {k}: leaving out {reason} keeps {kept} of {given.contacts[k]} contacts, fewer than the "
+            f"{needed} its models need (min_forces, or the free parameters + 2); use {' or '.join(change)}"
+            + (", or fit the whole dataset (without exclude_rattlers)" if backbone else ""),
+            parameter="zmin" if backbone else "exclude_walls" if given.attrs.get("exclude_walls") else "mask")
+
+
+def _contact_mask(data: xr.Dataset, mask) -> np.ndarray | None:
+    """``mask`` as one boolean per contact of ``data`` (None: every contact), or an InputError."""
+    if mask is None:
+        return None
+    if isinstance(mask, xr.DataArray) and mask.dims != ("contact",):
+        raise InputError(f"mask must lie along 'contact', got dims {mask.dims}", parameter="mask")
+    keep = np.asarray(mask)
+    if keep.dtype != bool or keep.shape != (int(data.sizes.get("contact", 0)),):
+        raise InputError(f"mask must be one boolean per contact ({int(data.sizes.get('contact', 0))}), got "
+                         f"{keep.dtype} of shape {keep.shape}", parameter="mask")
+    return keep
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """What every (snapshot, model) fit of one :func:`fit` call shares (its arguments, checked)."""
+
+    method: str
+    bins: int | np.ndarray
+    spacing: str
+    min_forces: int
+    confidence: float
+    intervals: str
+    seed: int | None
+    bootstrap: int
+    free_amplitude: bool
 
 
 def _error_result(model, method, error):
@@ -381,19 +542,22 @@ def _error_result(model, method, error):
     return failed_result(model, method, 0, free, dict(model.fixed), f"error: {type(error).__name__}: {error}")
 
 
-def _fit_one(model, k, samples, binned, prepared, method_used, bins, spacing, zeros, min_forces, fix, confidence,
-             intervals, seed, bootstrap, instances, free_amplitude):
-    if k in samples:
-        sample, n_zero = prepared[k]
+def _fit_one(model, model_index: int, k: int, prepared: tuple | None, binned: tuple | None, fix,
+             options: FitOptions, on_replicate=None):
+    """One model on snapshot ``k``: its checked sample ``prepared`` (sample, zeros dropped), else its
+    histogram ``binned`` (edges, counts, N); ``on_replicate`` is called after each bootstrap replicate."""
+    if prepared is not None:
+        sample, n_zero = prepared
         # the sample is checked already (zeros dropped or kept as asked): fit it as it is
-        result = fit_sample(model, sample, method=method_used, bins=bins, spacing=spacing, zeros="keep",
-                            min_forces=min_forces, fix=fix, confidence=confidence,
-                            intervals=intervals, seed=0 if seed is None else seed)
+        result = fit_sample(model, sample, method=options.method, bins=options.bins, spacing=options.spacing,
+                            zeros="keep", min_forces=options.min_forces, fix=fix, confidence=options.confidence,
+                            intervals=options.intervals, seed=0 if options.seed is None else options.seed)
         result.n_zero = n_zero
-        if bootstrap and method_used == "mle":
-            rng_seed = None if seed is None else [seed, k, instances.index(model)]
-            parametric_bootstrap(model, result, int(bootstrap), seed=rng_seed, confidence=confidence)
+        if options.bootstrap and options.method == "mle":
+            rng_seed = None if options.seed is None else [options.seed, k, model_index]
+            parametric_bootstrap(model, result, options.bootstrap, seed=rng_seed, confidence=options.confidence,
+                                 on_replicate=on_replicate)
         return result
-    edges, counts, total = binned[k]
-    return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=free_amplitude,
-                         confidence=confidence, intervals=intervals)
+    edges, counts, total = binned
+    return fit_histogram(model, edges, counts, n_total=total, fix=fix, free_amplitude=options.free_amplitude,
+                         confidence=options.confidence, intervals=options.intervals)

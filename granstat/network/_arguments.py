@@ -82,7 +82,7 @@ def number_list(values, name: str, *, maximum_size: int, minimum_size: int = 1) 
     """A 1-D list of finite numbers (a single number is a list of one), at most ``maximum_size`` long."""
     if isinstance(values, (str, bytes, dict)) or values is None:
         raise InputError(f"{name} must be a list of numbers, got {values!r}", parameter=name)
-    items = list(values) if isinstance(values, (list, tuple, np.ndarray)) else [values]
+    items = list(values) if isinstance(values, (list, tuple, np.ndarray)) and np.ndim(values) else [values]
     if np.ndim(values) > 1:
         raise InputError(f"{name} must be a flat list of numbers", parameter=name)
     if not minimum_size <= len(items) <= maximum_size:

@@ -5,7 +5,7 @@ included (every contact the dataset lists counts, as LAMMPS ``compute
 contact/atom`` counts overlaps).  Rattlers are found iteratively: every
 particle with fewer than ``zmin`` contacts is removed with its contacts, which
 lowers its neighbours' z, and so on until no particle is left below ``zmin``
-(a peeling of the contact graph, O(N_p + N_c) in :mod:`granstat.network._kernels`).
+(a peeling of the contact graph, O(N_p + N_c) in :mod:`granstat.network._rattler_kernels`).
 Walls are never removed.  The backbone is what remains.
 
 Default ``zmin``, per snapshot: ``d + 1`` for frictionless data (no
@@ -20,12 +20,13 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
 from granstat.network import _arguments as check
-from granstat.network import _kernels
-from granstat.network._common import dimension_known, particle_ids, snapshot_contacts, spatial_axes
+from granstat.network import _rattler_kernels
+from granstat.network.contacts import dimension_known, particle_ids, snapshot_contacts, spatial_axes
 
-__all__ = ["coordination", "rattler_mask", "default_zmin", "criterion_text"]
+__all__ = ["coordination", "rattler_mask", "backbone", "default_zmin", "criterion_text"]
 
 
 def default_zmin(ds: xr.Dataset, k: int, d: int) -> int:
@@ -36,7 +37,7 @@ def default_zmin(ds: xr.Dataset, k: int, d: int) -> int:
     """
     frictional = False
     if "tangential_force" in ds.variables:
-        ft = np.asarray(ds["tangential_force"].values[ds.granstat.contact_slice(k)])
+        ft = np.asarray(ds["tangential_force"].values[contact_slice(ds, k)])
         frictional = bool(np.any(np.nan_to_num(ft) > 0))
     if frictional:
         return 2
@@ -67,7 +68,7 @@ def check_zmin(zmin):
 
 def peel(c, zmin):
     """``(contacts, backbone, rattler, keep)`` of snapshot record ``c``; a particle not of this snapshot
-    (:attr:`~granstat.network._common.Contacts.present` False) is no rattler."""
+    (:attr:`~granstat.network.contacts.Contacts.present` False) is no rattler."""
     contacts, backbone, rattler, keep = _peel_rows(c.ids.size, c.i, c.j, zmin)
     if c.present is not None:
         rattler &= c.present
@@ -80,7 +81,7 @@ def _peel_rows(n_p, i, j, zmin):
     backbone = np.zeros(n_p, dtype=np.int64)
     rattler = np.zeros(n_p, dtype=np.bool_)
     keep = np.zeros(n_c, dtype=np.bool_)
-    _kernels.remove_rattlers(n_p, i, j, zmin, contacts, backbone, rattler, keep,
+    _rattler_kernels.remove_rattlers(n_p, i, j, zmin, contacts, backbone, rattler, keep,
                              np.empty(n_p, dtype=np.int64), np.empty(n_p + 1, dtype=np.int64),
                              np.empty(2 * n_c, dtype=np.int64), np.empty(n_p, dtype=np.int64))
     return contacts, backbone, rattler, keep
@@ -112,7 +113,7 @@ def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):
     """Snapshot ``k``: ``(rattler per particle, backbone mask per contact, zmin used, criterion text)``.
 
     The contact mask is True for contacts between two backbone particles or a
-    backbone particle and a wall (the contacts ``gs.fit(..., exclude_rattlers=True)`` keeps).
+    backbone particle and a wall (the contacts :func:`backbone` keeps).
     """
     zmin = check_zmin(zmin)
     axes = spatial_axes(ds)
@@ -122,12 +123,50 @@ def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):
     return rattler, keep, z, criterion_text(z, zmin is None, len(axes))
 
 
+def backbone(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
+    """The backbone's contact dataset: ``ds`` without the contacts of its rattlers, every snapshot.
+
+    The contacts kept are those of :func:`rattler_mask` (between two backbone
+    particles, or a backbone particle and a wall); ``contact_count`` follows,
+    the particle data stay.  The attribute ``rattler_criterion`` says which
+    criterion ran (per snapshot where they differ); the variables
+    ``contact_count_with_rattlers`` and ``rattler_zmin`` (snapshot) keep each
+    snapshot's contacts before the removal and the zmin it used.
+    ``gs.fit(gs.network.backbone(ds))`` fits P(f) of the backbone, normalized by
+    the backbone's own mean force, and says how many contacts it kept of how many
+    (a warning, the table's ``n_total``, the report).
+    """
+    n = n_snapshots(ds)
+    keep = np.zeros(int(ds.sizes.get("contact", 0)), dtype=bool)
+    counts = np.zeros(n, dtype=np.int64)
+    zmins = np.zeros(n, dtype=np.int64)
+    texts = {}
+    for k in range(n):
+        _, mask, zmins[k], texts[k] = rattler_mask(ds, k, zmin)
+        keep[contact_slice(ds, k)] = mask
+        counts[k] = int(np.count_nonzero(mask))
+    before = ds["contact_count"].values.astype(np.int64)
+    out = ds.isel(contact=np.flatnonzero(keep))
+    out["contact_count"] = out["contact_count"].copy(data=counts)
+    if "contact_count_with_rattlers" not in ds:  # a backbone of a backbone keeps the first count
+        out["contact_count_with_rattlers"] = (("snapshot",), before, {
+            "units": "1", "long_name": "contacts of the snapshot before its rattlers' were left out"})
+    out["rattler_zmin"] = (("snapshot",), zmins, {
+        "units": "1", "long_name": "zmin of the rattler removal: particles with fewer contacts are rattlers"})
+    unique = set(texts.values())
+    out.attrs["rattler_criterion"] = unique.pop() if len(unique) == 1 else "; ".join(
+        f"snapshot {k}: {text}" for k, text in texts.items())
+    return out
+
+
 def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     """Contacts per particle, rattlers and the mean coordination of every snapshot.
 
     Returns a Dataset with
 
     * ``contacts`` (snapshot, particle): z_p, contacts of each particle, walls included;
+    * ``pair_contacts`` (snapshot, particle): its particle-particle contacts only, what LAMMPS's
+      ``compute contact/atom`` counts (it does not see ``fix wall/gran`` contacts);
     * ``backbone_contacts`` (snapshot, particle): its contacts left after the rattler removal (0 for rattlers);
     * ``rattler`` (snapshot, particle): True for rattlers;
     * ``z_mean`` (snapshot): Z = (1/N_p) sum_p z_p = (2 N_pp + N_pw) / N_p over all particles;
@@ -146,9 +185,10 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     axes = spatial_axes(ds)
     d = len(axes)
     ids = particle_ids(ds)
-    n_s = ds.granstat.n_snapshots
+    n_s = n_snapshots(ds)
     n_p = ids.size
     contacts = np.zeros((n_s, n_p), dtype=np.int64)
+    pair_contacts = np.zeros((n_s, n_p), dtype=np.int64)
     backbone = np.zeros((n_s, n_p), dtype=np.int64)
     rattler = np.zeros((n_s, n_p), dtype=bool)
     z_mean = np.full(n_s, np.nan)
@@ -165,6 +205,8 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         zmins[k] = z
         criteria.append(criterion_text(z, zmin_given is None, d))
         contacts[k], backbone[k], rattler[k], keep = peel(c, z)
+        if n_p and c.pair.any():
+            pair_contacts[k] = np.bincount(np.concatenate([c.i[c.pair], c.j[c.pair]]), minlength=n_p)
         n_here[k] = c.n_particles
         presents.append(c.present)
         if n_here[k]:
@@ -188,6 +230,9 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         {
             "contacts": (("snapshot", "particle"), contacts,
                          {"units": "1", "long_name": "contacts per particle (walls included)"}),
+            "pair_contacts": (("snapshot", "particle"), pair_contacts,
+                              {"units": "1", "long_name": "particle-particle contacts per particle (LAMMPS "
+                               "compute contact/atom)"}),
             "backbone_contacts": (("snapshot", "particle"), backbone,
                                   {"units": "1", "long_name": "contacts per particle in the backbone", **common}),
             "rattler": (("snapshot", "particle"), rattler, {"units": "1", "long_name": "rattler", **common}),

@@ -9,12 +9,14 @@ through :func:`save_figure` when a path is given.
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
+from granstat._output import atomic_output, check_output
 from granstat.errors import InputError
-from granstat.plot_style import style_context
+from granstat.plot.style import style_context
 
 __all__ = ["FIGURE_FORMATS", "MAX_DPI", "figure_format", "check_dpi", "save_figure", "root_figure", "new_figure",
            "finish_figure"]
@@ -23,7 +25,6 @@ __all__ = ["FIGURE_FORMATS", "MAX_DPI", "figure_format", "check_dpi", "save_figu
 FIGURE_FORMATS = ("png", "pdf", "svg")
 #: the largest resolution a figure is drawn at (dots per inch): 13 in x 2000 dpi is 26 000 pixels
 MAX_DPI = 2000
-FORCE_LABEL = "normalized force f = F/⟨F⟩"
 
 
 def figure_format(path, format: str | None = None, parameter: str | None = "path") -> str:
@@ -54,8 +55,6 @@ def figure_format(path, format: str | None = None, parameter: str | None = "path
 
 def check_dpi(dpi, parameter: str = "dpi") -> float:
     """A resolution in dots per inch: a number in [1, MAX_DPI]; anything else is an InputError."""
-    import math
-
     if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.integer, np.floating)):
         raise InputError(f"dpi must be a number of dots per inch, got {dpi!r}", parameter=parameter)
     if not (math.isfinite(dpi) and 1 <= dpi <= MAX_DPI):
@@ -78,18 +77,35 @@ def save_figure(fig, path, format: str | None = None, *, dpi: float | None = Non
                 fmt: str | None = None, **kwargs) -> str:
     """Write ``fig`` to ``path`` (PNG, PDF or SVG) atomically; return the path.
 
-    The format is ``format`` (or its alias ``fmt``), else that of ``path``'s
-    final suffix.  The figure goes through :func:`granstat._output.atomic_output`:
-    a unique temporary file in the target folder, renamed over ``path`` only
-    once it is complete; on any failure it is removed and ``path`` is
-    untouched; a path that is one of ``inputs`` is refused.  The files carry
-    no dates and SVG ids are salted with a fixed string, so the same figure
-    gives the same bytes.  ``style`` (default: the style the figure was drawn
-    with) is in effect while saving, for the settings matplotlib reads then
-    (``savefig.dpi``, PDF font type).  Further keywords go to ``savefig``.
-    """
-    from granstat._output import atomic_output, check_output
+    The figure goes through :func:`granstat._output.atomic_output`: a unique
+    temporary file in the target folder, renamed over ``path`` only once it is
+    complete; on any failure it is removed and ``path`` is untouched.  The files
+    carry no dates and SVG ids are salted with a fixed string, so the same
+    figure gives the same bytes.
 
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure or matplotlib.axes.Axes
+        The figure (or an Axes on it).
+    path : str or os.PathLike
+        The file to write.
+    format : {"png", "pdf", "svg"}, optional
+        Default: from ``path``'s final suffix (``fmt`` is an alias).
+    dpi : float, optional
+        Resolution of PNG output (default: the style's).
+    style : optional
+        In effect while saving, for the settings matplotlib reads then (``savefig.dpi``, PDF
+        font type); default the style the figure was drawn with.
+    inputs : sequence of paths
+        Files the output must not replace (refused).
+    **kwargs
+        Passed to ``savefig``.
+
+    Returns
+    -------
+    str
+        ``path``.
+    """
     if format is not None and fmt is not None and format != fmt:
         raise InputError(f"format={format!r} and fmt={fmt!r} disagree", parameter="format")
     fmt = figure_format(path, format or fmt)
@@ -127,10 +143,11 @@ def root_figure(obj):
 
 
 def new_figure(figsize, dpi=None):
-    """A constrained-layout Figure of ``figsize`` (in, width x height) at ``dpi``, outside pyplot."""
-    from matplotlib.figure import Figure
+    """A constrained-layout Figure of ``figsize`` (in, width x height) at ``dpi``, outside pyplot
+    (a :class:`~granstat.plot.notebook.NotebookFigure`, which Jupyter shows without ``%matplotlib inline``)."""
+    from granstat.plot.notebook import NotebookFigure
 
-    return Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    return NotebookFigure(figsize=figsize, dpi=dpi, layout="constrained")
 
 
 def finish_figure(fig, style, path, format, dpi, created=True):

@@ -17,11 +17,12 @@ example, is ``docs/scenes.md``.
     or ``"package.module:Class"`` for a :class:`~granstat.ForceSource`
     subclass that is not registered.
     ``path`` (string): the input file (or file pattern) of a file source,
-    relative to the scene file's folder.  ``calibration`` and ``atoms`` are
-    resolved the same way, and so are the options a source lists in its
-    ``file_options`` (the ``dem`` source's ``initial``) unless the value is one
-    of its keywords (``"lattice"``, ``"poured"``); the contents of these files
-    enter the hash.
+    relative to the scene file's folder.  The options a source declares in
+    its ``file_options`` (the ``csv`` source's ``calibration`` and
+    ``metadata``, the ``lammps`` source's ``atoms``, the ``dem`` source's
+    ``initial``) are resolved the same way unless the value is one of the
+    source's ``option_keywords`` (``"lattice"``, ``"poured"``); the contents of
+    these files enter the hash.
     Every other key is an option of the source, named and typed as in
     Python (``gs.open_source(name, **options)``; list them with
     ``granstat sources -v``).  A **list where the option takes a single
@@ -107,10 +108,14 @@ unfinished step.  A source that yields its snapshots one at a time resumes
 *within* a member, from its last finished snapshot: it declares the option
 that lists its steps and a generator over them::
 
-    class MySource(ForceSource):
+    class MySource(SteppedSource):         # granstat.SteppedSource
         steps_option = "loads"             # the list option whose entries are steps
-        def iter_steps(self, state=None):  # yields (one-snapshot dataset, state)
-            ...
+        def simulator(self): ...           # an object with get_state() / set_state(state)
+        def advance(self, simulator, load): ...   # one step: its snapshot
+
+(``docs/sources.md`` has the whole example).  :class:`~granstat.SteppedSource`
+turns the hooks into ``iter_steps(state=None)``, which yields
+``(one-snapshot dataset, state)``.
 
 ``iter_steps(None)`` starts at the first step; ``iter_steps(state)`` with a
 state it yielded continues with the step after the one that yielded it.
@@ -144,14 +149,20 @@ lazily (dask-backed arrays) for sweeps larger than memory.
 
 from __future__ import annotations
 
+import dataclasses
+import importlib.util
 import os
 
+import xarray as xr
+
+from granstat.dataset import load_dataset
+from granstat.errors import InputError
 from granstat.scene._combine import select
 from granstat.scene._post import PostStepFailed
 from granstat.scene._run import RunSummary, plan, run
-from granstat.scene._spec import FILE_OPTIONS, Member, Scene, read_scene
+from granstat.scene._spec import Member, Scene, read_scene
 
-__all__ = ["FILE_OPTIONS", "Member", "PostStepFailed", "RunSummary", "Scene", "open_results", "plan", "read_scene",
+__all__ = ["Member", "PostStepFailed", "RunSummary", "Scene", "open_results", "plan", "read_scene",
            "run", "run_scene", "select"]
 
 
@@ -163,10 +174,33 @@ def run_scene(
     force: bool = False,
     dry_run: bool = False,
     out=None,
+    results: str | os.PathLike | None = None,
+    progress: bool = False,
 ) -> RunSummary:
-    """Read, validate and run the scene file ``path`` (see the module docstring and :func:`run`)."""
+    """Read, validate and run the scene file ``path`` (see the module docstring and :func:`run`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scene file (TOML, docs/scenes.md).
+    scheduler, workers, force, dry_run, out
+        As in :func:`run`.
+    results : str or os.PathLike, optional
+        The folder of the outputs instead of the scene's ``[output] dir`` (which is relative to
+        the scene file, ``results/<name>`` by default, a folder git ignores in granstat's checkout).
+    progress : bool
+        A tqdm bar over the steps to compute (``granstat run`` shows it in a terminal).
+
+    Returns
+    -------
+    RunSummary
+        What was computed and skipped, and where.
+    """
     scene = read_scene(path)
-    return run(scene, scheduler=scheduler, workers=workers, force=force, dry_run=dry_run, out=out)
+    if results is not None:
+        scene.output = dataclasses.replace(scene.output, dir=os.path.abspath(os.fspath(results)))
+    return run(scene, scheduler=scheduler, workers=workers, force=force, dry_run=dry_run, out=out,
+               progress=progress)
 
 
 def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None = "auto"):
@@ -176,10 +210,6 @@ def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None 
     demand, so a sweep larger than memory can be analysed piece by piece;
     ``chunks=None`` loads it into memory (like :func:`granstat.load_dataset`).
     """
-    import xarray as xr
-
-    from granstat.dataset import load_dataset
-
     if isinstance(where, Scene):
         folder = where.output.dir
     else:
@@ -188,9 +218,6 @@ def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None 
     path = os.path.join(folder, "dataset.nc")
     if chunks is None:
         return load_dataset(path)
-    import importlib.util
-
-    from granstat.errors import InputError
 
     if not os.path.exists(path):
         raise InputError("no combined dataset: run the scene first (granstat run)", file=path)

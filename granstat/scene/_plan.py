@@ -9,13 +9,14 @@ the hashes of its upstream steps and the granstat version.
 
 from __future__ import annotations
 
+import glob
 import os
 import sys
 
 from granstat._version import __version__
 from granstat.errors import InputError
 from granstat.scene._post import post_steps, relative_path
-from granstat.scene._spec import FILE_OPTIONS, Scene, is_file_option
+from granstat.scene._spec import Scene, file_options, is_file_option, label_part
 from granstat.scene._store import META_DIR, Step, digest, file_digest
 
 __all__ = ["plan", "check_no_input_overwritten", "source_identity", "fit_params", "figure_params", "figure_hash_params", "portable", "pool_groups"]
@@ -51,7 +52,7 @@ def plan(scene: Scene) -> list[Step]:
     base = os.path.dirname(os.path.abspath(scene.file)) if scene.file else os.getcwd()
     for member in scene.members:
         files = {}
-        for key in FILE_OPTIONS + tuple(getattr(scene.source_class, "file_options", ())):
+        for key in file_options(scene.source_class):
             value = member.options.get(key)
             if isinstance(value, str) and is_file_option(scene.source_class, key, value):
                 files[key] = {relative_path(path, base): sha for path, sha in file_digest(value).items()}
@@ -227,8 +228,6 @@ def portable(options: dict, base: str, cls=None) -> dict:
 
 def pool_groups(scene: Scene) -> dict[str, tuple[dict, list[str]]]:
     """Members that differ only in the pooled coordinates: group label -> (shared coords, member labels)."""
-    from granstat.scene._spec import label_part
-
     groups: dict[str, tuple[dict, list[str]]] = {}
     for member in scene.members:
         coords = {k: v for k, v in member.coords.items() if k not in scene.fit.pool}
@@ -244,8 +243,6 @@ def pool_groups(scene: Scene) -> dict[str, tuple[dict, list[str]]]:
 
 def _scene_inputs(scene: Scene, base: str) -> list[tuple[str, str, tuple]]:
     """Every file the scene reads: ``(path, what, key path for the line)`` (patterns expanded)."""
-    import glob
-
     found: list[tuple[str, str, tuple]] = []
     if scene.file:
         found.append((os.path.abspath(scene.file), "the scene file", ()))

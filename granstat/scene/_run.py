@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import importlib.util
+import logging
 import os
+import socket
 import time
 import uuid
 from collections.abc import Callable
@@ -14,6 +17,7 @@ from granstat.errors import InputError
 from granstat.scene._plan import plan
 from granstat.scene._post import PostStepFailed
 from granstat.scene._spec import Scene
+from granstat.scene._steps import execute
 from granstat.scene._store import META_DIR, Step, Store, environment_error
 
 __all__ = ["plan", "run", "RunSummary"]
@@ -60,6 +64,7 @@ def run(
     force: bool = False,
     dry_run: bool = False,
     out: Callable[[str], None] | None = None,
+    progress: bool = False,
 ) -> RunSummary:
     """Compute the steps of ``scene`` that are not up to date; print what was computed and skipped.
 
@@ -68,7 +73,8 @@ def run(
     address of a running dask scheduler (``"tcp://host:8786"``).  Default: the
     scene's ``[run] scheduler``, else a LocalCluster when at least two
     independent source or fit steps are to be computed, else serial.
-    ``force`` recomputes every step; ``dry_run`` only prints what would run.
+    ``force`` recomputes every step; ``dry_run`` only prints what would run; ``progress`` shows a
+    tqdm bar over the steps to compute (``granstat run`` shows it in a terminal).
     """
     started = time.perf_counter()
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -92,8 +98,6 @@ def run(
     workers = workers if workers is not None else scene.run.workers
     heavy = [s for s in to_run if s.kind in HEAVY_KINDS]
     if scheduler is None:
-        import importlib.util
-
         independent = len({s.id.split("/")[1] for s in heavy})
         parallel = independent >= 2 and len(scene.members) >= 2
         if parallel and importlib.util.find_spec("distributed") is None:
@@ -129,13 +133,23 @@ def run(
     records: list[dict] = []
     failed: dict[str, str] = {}
 
+    bar = None
+    if progress:  # a bar over the steps to compute, on stderr (the step lines go to stdout)
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(to_run) + len(post), desc=scene.name or "scene", unit="step", mininterval=0.5)
+
     def done(result) -> None:
         note = f", {result['note']}" if result.get("note") else ""
         say(f"computed  {result['id']}  ({result['seconds']:.2f} s{note})")
         computed.append(result["id"])
         records.append(dict(result))
+        if bar is not None:
+            bar.update(1)
 
     with contextlib.ExitStack() as stack:
+        if bar is not None:
+            stack.callback(bar.close)
         if prepared is not None:  # closed however the run ends (closing twice is harmless)
             stack.callback(prepared[0].close)
             if prepared[1] is not None:
@@ -165,8 +179,6 @@ def run(
 @contextlib.contextmanager
 def _lock(root: str):
     """One ``granstat run`` at a time per output folder (``DIR/.granstat/lock`` holds host and pid)."""
-    import socket
-
     folder = os.path.join(root, META_DIR)
     try:
         os.makedirs(folder, exist_ok=True)
@@ -214,16 +226,12 @@ def _alive(pid: int) -> bool:
 
 
 def _run_serial(to_run: list[Step], root: str, done) -> None:
-    from granstat.scene._steps import execute
-
     for step in to_run:
         done(execute(step, root))
 
 
 def _run_post(post: list[Step], root: str, done, failed: dict[str, str], say) -> None:
     """Run the post steps in this process, one after the other; a failure is printed and kept in ``failed``."""
-    from granstat.scene._steps import execute
-
     for step in post:
         try:
             done(execute(step, root))
@@ -242,8 +250,6 @@ def _client_for(scheduler: str, workers: int | None, scene: Scene, n_tasks: int)
             parameter="scheduler",
         ) from None
     if scheduler == "local":
-        import logging
-
         n_workers = workers or _default_workers(n_tasks)
         cluster = LocalCluster(
             n_workers=n_workers,
@@ -264,8 +270,6 @@ def _client_for(scheduler: str, workers: int | None, scene: Scene, n_tasks: int)
 def _run_dask(to_run: list[Step], root: str, done, prepared, say) -> str:
     """Run the steps on the client of :func:`_client_for` (``prepared``), which it closes."""
     from distributed import as_completed
-
-    from granstat.scene._steps import execute
 
     client, cluster, description = prepared
     say(f"running on {description}")

@@ -22,9 +22,13 @@ import json
 import math
 import os
 import time
+import warnings
 from typing import Any
 
+from granstat._output import atomic_output
 from granstat._version import __version__
+from granstat.provenance import platform_info
+from granstat.errors import GranstatWarning, OutputError
 
 __all__ = ["Step", "digest", "file_digest", "content_hash", "environment_error", "atomic_path", "Store", "META_DIR"]
 
@@ -40,7 +44,6 @@ class Step:
     qualified name are in ``params``).  ``outputs`` are paths relative to the
     output folder.
     """
-
     id: str
     kind: str
     deps: tuple[str, ...]
@@ -102,8 +105,6 @@ def environment_error(error: OSError, path: str, what: str):
     A read-only folder, a path that is a file where a folder is needed, a
     permission refused: ``what`` happened, and why, in one line.
     """
-    from granstat.errors import OutputError
-
     reason = error.strerror or str(error)
     if isinstance(error, (NotADirectoryError, FileExistsError)) or error.errno in (20, 17):
         reason = f"{reason} (a file is in the way of a folder)"
@@ -117,15 +118,12 @@ def atomic_path(path: str):
     :func:`granstat._output.atomic_output` with the folder created: the scene's
     own output tree.
     """
-    from granstat._output import atomic_output
-
     with atomic_output(path, parameter=None, makedirs=True) as tmp:
         yield tmp
 
 
 class Store:
     """Manifests of finished steps under ``root/.granstat/steps``."""
-
     def __init__(self, root: str) -> None:
         self.root = os.path.abspath(root)
         self.meta = os.path.join(self.root, META_DIR, "steps")
@@ -166,10 +164,6 @@ class Store:
             if not info.get("sha256"):  # a manifest of an older granstat: no content to compare with
                 return False
             if content_hash(path) != info.get("sha256"):
-                import warnings
-
-                from granstat.errors import GranstatWarning
-
                 warnings.warn(f"{path}: the cached output of step {step.id} changed since it was written "
                               f"(its content hash differs, its size and time do not): computing it again",
                               GranstatWarning, stacklevel=2)
@@ -198,6 +192,7 @@ class Store:
             "params": step.params,
             "outputs": outputs,
             "granstat_version": __version__,
+            "platform": platform_info(),
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "seconds": round(seconds, 3),
         }

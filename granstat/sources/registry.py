@@ -19,7 +19,8 @@ from typing import Any
 import xarray as xr
 
 from granstat._plugins import load_group, missing_modules, missing_modules_message
-from granstat.errors import InputError
+from granstat.dataset import load_dataset
+from granstat.errors import InputError, close_match
 from granstat.sources.base import ForceSource
 
 __all__ = ["available", "refresh", "get_source", "open_source", "load", "broken"]
@@ -65,7 +66,8 @@ def get_source(source: str | type[ForceSource] | ForceSource) -> type[ForceSourc
             )
         if source not in sources:
             raise InputError(
-                f"unknown source {source!r}; available: {', '.join(sorted(sources)) or 'none'}",
+                f"unknown source {source!r}{close_match(source, sources)}; available: "
+                f"{', '.join(sorted(sources)) or 'none'}",
                 parameter="source",
             )
         cls = sources[source]
@@ -78,21 +80,39 @@ def get_source(source: str | type[ForceSource] | ForceSource) -> type[ForceSourc
 def open_source(
     source: str | type[ForceSource], path: str | os.PathLike | None = None, **options: Any
 ) -> ForceSource:
-    """Construct a source by name (or class) with validated keyword options."""
+    """Construct a source by name (or class) with validated keyword options.
+
+    Parameters
+    ----------
+    source : str or ForceSource subclass
+        A registered name or a class.
+    path : str or os.PathLike, optional
+        What the source reads (none for a simulator such as ``dem``).
+    **options
+        Its keyword options; an unknown one is an :class:`~granstat.InputError` that names the
+        nearest option and lists them all.
+
+    Returns
+    -------
+    ForceSource
+        The source; ``.read()`` gives the contact dataset.
+    """
     cls = get_source(source)
     accepted = cls.option_names()
     unknown = sorted(set(options) - set(accepted))
     if unknown:
         raise InputError(
             f"source {cls.name!r} has no option{'s' if len(unknown) > 1 else ''} "
-            f"{', '.join(map(repr, unknown))}; its options are: {', '.join(accepted) or 'none'}",
+            f"{', '.join(map(repr, unknown))}{close_match(unknown[0], accepted)}; its options are: "
+            f"{', '.join(accepted) or 'none'}",
             parameter=unknown[0],
         )
     return cls(path, **options) if path is not None or cls.requires_path else cls(**options)
 
 
 def guess_source(path: str | os.PathLike) -> type[ForceSource]:
-    """The first source (by name) whose ``guess_can_open`` accepts ``path``."""
+    """The first source (by name) whose ``guess_can_open`` accepts ``path``; sources that look at the
+    content (their own ``guess_can_open``) come before those that match the extension alone."""
     sources, _ = _discover()
     matches = []
     for name in sorted(sources):
@@ -109,16 +129,33 @@ def guess_source(path: str | os.PathLike) -> type[ForceSource]:
             f"no source recognises this file; pass source= (available: {', '.join(sorted(sources))})",
             file=os.fspath(path),
         )
-    return matches[0]
+    # a source that recognised the file by its content (its own guess_can_open) wins over one that
+    # accepts any file of the extension (the default): a DEM-Engine contact CSV is not a generic table
+    return sorted(matches, key=_by_extension_only)[0]
+
+
+def _by_extension_only(cls: type[ForceSource]) -> bool:
+    return getattr(cls.guess_can_open, "__func__", None) is ForceSource.guess_can_open.__func__
 
 
 def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None, **options: Any) -> xr.Dataset:
     """Read contact forces from ``path`` into the canonical dataset.
 
-    ``source`` is a registered name or a :class:`ForceSource` subclass; when
-    omitted it is guessed from the file, as xarray guesses engines.  ``path``
-    may be a list of files for sources that read several (``csv``).  The
-    netCDF files written by :func:`granstat.save` open directly.
+    Parameters
+    ----------
+    path : str, os.PathLike or list of them
+        The file (a glob pattern for file series), or a list of files for sources that read
+        several (``csv``).  The netCDF files written by :func:`granstat.save` open directly.
+    source : str or ForceSource subclass, optional
+        A registered name (``granstat sources``) or a class; default: guessed from the file, as
+        xarray guesses engines.
+    **options
+        The source's keyword options (``granstat sources -v`` lists them).
+
+    Returns
+    -------
+    xarray.Dataset
+        The canonical contact dataset (:mod:`granstat.dataset`).
     """
     if isinstance(path, (list, tuple)):  # several files, for sources that read a list (csv)
         if not path:
@@ -133,8 +170,6 @@ def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None,
             raise InputError(f"a granstat netCDF dataset is read as it is: source options "
                              f"({', '.join(sorted(options))}) are for the raw inputs a source reads; leave them out "
                              f"(its units are read from the file)", file=text, parameter=next(iter(sorted(options))))
-        from granstat.dataset import load_dataset
-
         return load_dataset(text)
     cls = guess_source(text) if source is None else get_source(source)
     return open_source(cls, text, **options).read()

@@ -25,12 +25,18 @@ and a 3D data file (``z`` not 0 for every atom).
 
 from __future__ import annotations
 
+import gzip
 import math
 import os
 import re
 from dataclasses import dataclass
 
 import numpy as np
+
+from granstat.dataset import load_dataset
+from granstat.errors import InputError
+from granstat_dem.materials import WALL_STEEL
+from granstat_dem.pack import Pack
 
 __all__ = ["InitialState", "read_initial", "pack_from_state", "read_lammps_data", "read_dataset_state",
            "OVERLAP_TOLERANCE"]
@@ -51,7 +57,6 @@ class InitialState:
     ``velocity`` (N, 2) m/s and ``omega`` (N,) rad/s are None when the file
     has none; ``ids`` are the file's ids (rows sorted by id); ``source`` the file.
     """
-
     position: np.ndarray
     radius: np.ndarray
     mass: np.ndarray
@@ -63,8 +68,6 @@ class InitialState:
 
 
 def _error(message, path, line=None):
-    from granstat.errors import InputError
-
     return InputError(message, file=str(path), line=line, parameter="initial")
 
 
@@ -84,8 +87,6 @@ def read_initial(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) ->
 def _open_text(path):
     """The text of ``path``, gzip-compressed or not, as UTF-8 with undecodable bytes (Latin-1 comments)
     replaced: a byte that is not a number's is then refused with its line, never a UnicodeDecodeError."""
-    import gzip
-
     with open(path, "rb") as f:
         magic = f.read(2)
     if magic == b"\x1f\x8b":
@@ -206,8 +207,6 @@ def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialSt
 
 def read_dataset_state(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
     """The last snapshot's spheres of a granstat dataset (module docstring)."""
-    from granstat.dataset import load_dataset
-
     path = os.fspath(path)
     ds = load_dataset(path)
     try:
@@ -278,9 +277,6 @@ def pack_from_state(state: InitialState, material, *, wall_material=None, piston
     the default piston mass is one layer of spheres, ``floor(width / d)``
     times the mean mass (``d`` the mean diameter).
     """
-    from granstat_dem.materials import WALL_STEEL
-    from granstat_dem.pack import Pack
-
     if piston_mass is None:
         layer = int(math.floor(state.width / (2.0 * float(np.mean(state.radius))) * (1.0 + 1e-9)))
         piston_mass = max(layer, 1) * float(np.mean(state.mass))
@@ -289,11 +285,3 @@ def pack_from_state(state: InitialState, material, *, wall_material=None, piston
                 wall_material=wall_material or WALL_STEEL, piston_mass=float(piston_mass),
                 velocity=state.velocity, piston=piston, omega=state.omega)
 
-
-def scene_from_state(*args, **kwargs):
-    """Deprecated name of :func:`pack_from_state`."""
-    import warnings
-
-    warnings.warn("granstat_dem.initial.scene_from_state is deprecated; use pack_from_state", DeprecationWarning,
-                  stacklevel=2)
-    return pack_from_state(*args, **kwargs)

@@ -6,7 +6,7 @@ wide, settles it under gravity, loads it through a force-controlled piston and
 returns one snapshot per load with every contact (particle pairs and the walls:
 -1 bottom, -2 piston, -3 left, -4 right).  The options are checked by
 :mod:`granstat_dem.options`; the pack is built by :class:`granstat_dem.pack.Pack`
-(a lattice or a poured column, laid out by :mod:`granstat_dem.packing`) or
+(a lattice or a poured column, laid out by :mod:`granstat_dem.placement`) or
 :mod:`granstat_dem.initial` (a given state), run by :mod:`granstat_dem.simulation` through the load
 protocol of :mod:`granstat_dem.protocol`; physics and defaults:
 :mod:`granstat_dem._kernels`, :mod:`granstat_dem.balance` (the static
@@ -20,14 +20,18 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
+
+from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
-from granstat.sources import ForceSource
+from granstat.sources import SteppedSource
+from granstat_dem.materials import WALL_STEEL, get_material
 from granstat_dem.options import INITIAL_PROTOCOLS, memory_estimate, validate_options
 
 __all__ = ["DEMSource", "memory_estimate"]
 
 
-class DEMSource(ForceSource):
+class DEMSource(SteppedSource):
     """Soft-sphere DEM of the paper's compression test (Hertz-Mindlin, walls, piston).
 
     Options
@@ -122,10 +126,14 @@ class DEMSource(ForceSource):
     max_wall_time_per_load : float, optional
         Wall-clock seconds one load step may take before the run is stopped
         (default: no bound).
+    progress : bool
+        A tqdm bar over the stages (settling, then each load), showing the worst force imbalance
+        against ``balance_tolerance`` (default False; ``granstat simulate`` shows it in a terminal).
+
+    Notes
+    -----
     The memory a run needs (:func:`memory_estimate`) is checked against the
     available memory before anything is allocated.
-    progress : bool
-        tqdm progress bar per load step (default False).
     """
 
     name = "dem"
@@ -135,12 +143,12 @@ class DEMSource(ForceSource):
     requires_path = False
     option_help = {
         "material": "material preset (steel, elastomer)",
-        "loads": "load steps in N, comma separated, e.g. 0,490,2000",
-        "particles": "number of particles",
+        "loads": "load steps in N, comma separated (default: the material's, steel 0,490,2000, elastomer 0,0.5,3)",
+        "particles": "number of spheres",
         "seed": "random seed of the packing",
-        "friction": "friction coefficient (overrides the preset)",
-        "youngs_modulus": "Young's modulus in Pa",
-        "relaxation": '"dynamics" or an accelerated quasi-static mode',
+        "friction": "friction coefficient (default: the material's; 0 runs frictionless kernels)",
+        "youngs_modulus": "Young's modulus in Pa (default: the material's)",
+        "relaxation": '"quasistatic" (Cundall local damping) or "dynamics" (physical damping only)',
     }
 
     def __init__(
@@ -192,8 +200,7 @@ class DEMSource(ForceSource):
 
     def pack(self):
         """The :class:`granstat_dem.pack.Pack` the options describe: a lattice, a poured column or a file's state."""
-        from granstat_dem.materials import WALL_STEEL, get_material
-        from granstat_dem.pack import Pack
+        from granstat_dem.pack import Pack  # the numba DEM loads when a pack is built, not with the source class
 
         o = self.options
         material = get_material(o["material"]).with_options(
@@ -221,14 +228,15 @@ class DEMSource(ForceSource):
             return Pack.poured(material, o["particles"], seed=o["seed"], width_diameters=o["width_diameters"],
                                size_spread=o["size_spread"], piston_mass=o["piston_mass"], wall_material=wall,
                                piston=piston)
-        from granstat_dem.initial import pack_from_state, read_initial
+
+        from granstat_dem.initial import pack_from_state, read_initial  # the numba DEM: as above
 
         state = read_initial(initial, density=material.density)
         return pack_from_state(state, material, wall_material=wall, piston=piston, piston_mass=o["piston_mass"])
 
     def simulation(self):
         """The configured :class:`granstat_dem.simulation.Simulation` (before any step)."""
-        from granstat_dem.simulation import Simulation
+        from granstat_dem.simulation import Simulation  # the numba DEM: as above
 
         o = self.options
         sim = Simulation(
@@ -250,7 +258,7 @@ class DEMSource(ForceSource):
         return sim
 
     def _read(self):
-        from granstat_dem.protocol import SimulationInterrupted
+        from granstat_dem.protocol import SimulationInterrupted  # the numba DEM: as above
 
         sim = self.simulation()
         interrupted = False
@@ -275,43 +283,28 @@ class DEMSource(ForceSource):
     option_keywords = {"initial": INITIAL_PROTOCOLS}
 
     #: the option whose entries are the load steps: a scene runs (and resumes) them one by one
+    #: through :meth:`iter_steps` (:class:`granstat.SteppedSource`), bit for bit as one
+    #: uninterrupted :meth:`read` would.  A state is :meth:`Simulation.get_state`'s dict of
+    #: arrays and scalars and ``load_index``, never a pickled object.
     steps_option = "loads"
+    state_index_key = "load_index"
 
-    def iter_steps(self, state=None):
-        """Yield ``(one-snapshot dataset, state)`` per load step; ``state`` continues after its step.
+    def simulator(self):
+        return self.simulation()
 
-        ``iter_steps()`` settles the pack and runs the first load; ``iter_steps(state)`` with a
-        yielded state continues with the next load, bit for bit as one uninterrupted
-        :meth:`read` would.  A state is a dict of arrays and scalars
-        (:meth:`Simulation.get_state` and ``load_index``), never a pickled object: scenes
-        store it as ``.npz`` and use it to resume an interrupted member from its last
-        finished snapshot.
-        """
-        loads = self.options["loads"]
-        sim = self.simulation()
-        if state is None:
-            sim.start_budget("settle")
-            sim.settle()
-            start = 0
-        else:
-            state = dict(state)
-            try:
-                previous = int(state.pop("load_index"))
-            except (KeyError, TypeError, ValueError):
-                raise InputError("the stored DEM state has no load_index", parameter="loads") from None
-            sim.set_state(state)
-            start = previous + 1
-        for index in range(start, len(loads)):
-            sim.start_budget(f"load {loads[index]:g} N")
-            snapshot = sim.load_step(float(loads[index]))
-            yield (self._dataset(sim, [snapshot], sim.positions[-1:], False),
-                   {**sim.get_state(), "load_index": index})
+    def begin(self, sim) -> None:
+        """Settle the pack under gravity before the first load."""
+        sim.start_budget("settle")
+        sim.settle()
+
+    def advance(self, sim, load):
+        sim.start_budget(f"load {load:g} N")
+        return sim.load_step(float(load))
+
+    def dataset(self, sim, snapshots):
+        return self._dataset(sim, snapshots, sim.positions[-len(snapshots):], False)
 
     def _dataset(self, sim, snapshots, positions, interrupted):
-        import numpy as np
-
-        from granstat.dataset import from_snapshots
-
         positions = np.stack(positions)
         pack = sim.pack
         particles = {
@@ -321,6 +314,8 @@ class DEMSource(ForceSource):
             "x": positions[:, :, 0],
             "y": np.zeros(pack.n_particles),
             "z": positions[:, :, 1],
+            # every particle is a grain: the piston (a plate, or spheres: piston="spheres") is the top wall (-2)
+            "particle_role": np.full(pack.n_particles, "grain"),
         }
         mat = pack.material
         attrs = {

@@ -25,6 +25,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat_dem import _kernels as K
+from granstat_dem import contacts
 from granstat_dem import materials
 
 __all__ = ["contact_timestep", "instability_cause", "unstable_error", "check_budget"]
@@ -67,8 +68,6 @@ def deepest_overlap(sim) -> tuple[float, str, int] | None:
     (the piston plate and the piston spheres included).  None when nothing overlaps or the state is not
     finite (an exploded pack).
     """
-    from granstat_dem import contacts
-
     best: tuple[float, str, int] | None = None
     try:
         _, i, j, delta, _ = contacts.overlapping_pairs(sim)

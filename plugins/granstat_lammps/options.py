@@ -16,14 +16,17 @@ default from the same words typed by the user, the default is the
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 from collections.abc import Mapping
 
 import numpy as np
 
 from granstat.dataset import WALL_IDS
+from granstat.dataset.schema import LOWEST_WALL_ID
 from granstat.errors import InputError
 from granstat_lammps import columns as _columns
+from granstat_lammps.dump import TRUNCATED_CHOICES
 
 __all__ = [
     "UNIT_SYSTEMS",
@@ -34,7 +37,9 @@ __all__ = [
     "ColumnRecipe",
     "column_recipe",
     "parse_walls",
+    "parse_roles",
     "ReaderConfig",
+    "reader_config",
 ]
 
 #: LAMMPS unit systems -> (metres per length unit, newtons per force unit, kg per mass unit, s per time unit).
@@ -170,8 +175,8 @@ def parse_walls(value) -> dict[str, int]:
     value : str or mapping or None
         ``"wb=bottom wt=top"`` (pairs separated by blanks or commas), or
         ``{"wb": "bottom", "wt": -2}``; a ``f_`` prefix of a fix id is dropped.
-        Walls are named (bottom, top, piston, left, right, other) or numbered
-        (-1 .. -5, the wall ids of the canonical dataset).
+        Walls are named (bottom, top, piston, left, right, front, back, other)
+        or numbered (-1 .. -7, the wall ids of the canonical dataset).
 
     Returns
     -------
@@ -202,11 +207,62 @@ def parse_walls(value) -> dict[str, int]:
         elif str(name).lower() in WALL_NAMES:
             wall = WALL_NAMES[str(name).lower()]
         else:
-            raise InputError(f"walls: unknown wall {name!r}; use bottom, top, piston, left, right, other or -1..-5",
+            raise InputError(f"walls: unknown wall {name!r}; use {', '.join(WALL_NAMES)} or -1..{LOWEST_WALL_ID}",
                              parameter="walls")
-        if not -5 <= wall <= -1:
-            raise InputError(f"walls: wall ids are -1..-5, got {wall}", parameter="walls")
+        if not LOWEST_WALL_ID <= wall <= -1:
+            raise InputError(f"walls: wall ids are -1..{LOWEST_WALL_ID}, got {wall}", parameter="walls")
         out[key] = wall
+    return out
+
+
+def parse_roles(value) -> dict[int, str]:
+    """The ``roles`` option -> {atom type: role}.
+
+    Parameters
+    ----------
+    value : str or mapping or None
+        ``"piston=2"`` or ``"piston=2,3 lid=4"`` (ROLE=TYPE[,TYPE...] pairs
+        separated by blanks), or ``{"piston": [2, 3]}`` / ``{"piston": 2}``.
+        Atom types not named are grains.
+
+    Returns
+    -------
+    dict
+        Atom type -> role (empty for None: every particle a grain).
+    """
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        items = []
+        for pair in (p for p in value.split() if p):
+            role, sep, types = pair.partition("=")
+            if not sep or not role or not types:
+                raise InputError(f"roles: expected ROLE=TYPE[,TYPE...] pairs (e.g. 'piston=2'), got {pair!r}",
+                                 parameter="roles")
+            items.append((role, types.split(",")))
+    elif isinstance(value, Mapping):
+        items = [(role, types if isinstance(types, (list, tuple, np.ndarray)) else [types])
+                 for role, types in value.items()]
+    else:
+        raise InputError("roles must be a mapping {role: atom type(s)} or a 'ROLE=TYPE,...' string",
+                         parameter="roles")
+    out: dict[int, str] = {}
+    for role, types in items:
+        role = str(role)
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", role):
+            raise InputError(f"roles: a role is a name (such as piston), got {role!r}", parameter="roles")
+        for t in types:
+            if isinstance(t, str) and not re.fullmatch(r"\d+", t.strip()):
+                raise InputError(f"roles: atom types are whole numbers >= 1, got {t!r} for {role!r}",
+                                 parameter="roles")
+            kind = int(t)
+            if kind < 1 or kind != float(t):
+                raise InputError(f"roles: atom types are whole numbers >= 1, got {t!r} for {role!r}",
+                                 parameter="roles")
+            if kind in out and out[kind] != role:
+                raise InputError(f"roles: atom type {kind} is given two roles ({out[kind]}, {role})",
+                                 parameter="roles")
+            out[kind] = role
     return out
 
 
@@ -232,6 +288,8 @@ class ReaderConfig:
         What a truncated last frame is.
     tensile : {"clip", "drop", "raise"}
         What a negative normal force is.
+    roles : dict
+        Atom type -> role, from :func:`parse_roles` (types not named: grains).
     """
 
     path: str
@@ -242,3 +300,48 @@ class ReaderConfig:
     units: str | None
     truncated: str
     tensile: str
+    roles: dict = dataclasses.field(default_factory=dict)
+
+
+def reader_config(
+    path: str | None,
+    *,
+    pair_local=None,
+    property_local=DEFAULT_PROPERTY_LOCAL,
+    pair_gran_local=None,
+    columns=None,
+    preset: str | None = None,
+    pair_style: str | None = None,
+    atoms: str | None = None,
+    walls=None,
+    units: str | None = None,
+    truncated: str = "raise",
+    tensile: str = "clip",
+    roles=None,
+) -> ReaderConfig:
+    """Every option of a reader checked, in one place: the list of options the ``lammps`` source and
+    :func:`granstat_lammps.lazy.open_dask` take (their meanings: :class:`~granstat_lammps.source.LammpsSource`).
+    ``path`` (the file or series) may be None while the source has not resolved it yet.
+
+    Raises
+    ------
+    InputError
+        Naming the parameter (see :func:`column_recipe`, :func:`parse_walls` and :func:`parse_roles`).
+    """
+    recipe = column_recipe(pair_local=pair_local, property_local=property_local,
+                           pair_gran_local=pair_gran_local, preset=preset, pair_style=pair_style)
+    if columns is not None and not isinstance(columns, Mapping):
+        raise InputError("columns must be a mapping {header name or number: keyword or field}",
+                         parameter="columns")
+    walls_by_fix = parse_walls(walls)
+    roles_by_type = parse_roles(roles)
+    if units is not None and units not in UNIT_SYSTEMS:
+        raise InputError(f"unknown units {units!r}; known: {', '.join(UNIT_SYSTEMS)}", parameter="units")
+    if truncated not in TRUNCATED_CHOICES:
+        raise InputError(f"truncated must be one of {', '.join(TRUNCATED_CHOICES)}, got {truncated!r}",
+                         parameter="truncated")
+    if tensile not in TENSILE_CHOICES:
+        raise InputError(f"tensile must be 'clip', 'drop' or 'raise', got {tensile!r}", parameter="tensile")
+    return ReaderConfig(path=path, recipe=recipe, columns=dict(columns) if columns is not None else None,
+                        atoms=os.fspath(atoms) if atoms is not None else None, walls=walls_by_fix, units=units,
+                        truncated=truncated, tensile=tensile, roles=roles_by_type)

@@ -1,0 +1,397 @@
+"""numba kernels of the MercuryDPM reader: whitespace-separated numbers of a block of rows into one array.
+
+:func:`parse_rows` takes the bytes of a block of text rows with the same number
+of fields (a frame of a ``.fstat`` or ``.data`` file) and returns them as a
+float64 array, with the row and field where a row has the wrong number of
+fields or a field is not a number.  Fields are decimal numbers (``-0.0123``,
+``1e-05``, ``7``) or ``nan`` / ``inf`` with a sign, as C++ streams write them.
+A value is the exactly rounded product of its integer mantissa (up to 19
+digits) and a power of ten, within one unit in the last place of
+``float(text)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+__all__ = ["parse_rows", "parse_rows_parallel", "parse_frame_rows", "count_rows", "comment_lines", "skip_lines", "count_newlines", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS"]
+
+OK, BAD_NUMBER, TOO_FEW, TOO_MANY, TOO_FEW_ROWS = 0, 1, 2, 3, 4
+
+_POW10 = np.array([10.0 ** k for k in range(23)])
+
+
+@njit(cache=True)
+def _scaled(mantissa, exponent, pow10):
+    value = float(mantissa)
+    if exponent == 0:
+        return value
+    if 0 < exponent <= 22:
+        return value * pow10[exponent]
+    if -22 <= exponent < 0:
+        return value / pow10[-exponent]
+    return value * 10.0 ** exponent
+
+
+@njit(cache=True)
+def _number(buf, pos, end, pow10):
+    """(value, end of the field, ok) of the field starting at ``pos``."""
+    negative = False
+    c = buf[pos]
+    if c == 45 or c == 43:  # - +
+        negative = c == 45
+        pos += 1
+    if pos < end and (buf[pos] | 32) == 110 and pos + 2 < end + 1:  # nan
+        if pos + 3 <= end and (buf[pos + 1] | 32) == 97 and (buf[pos + 2] | 32) == 110:
+            pos += 3
+            return np.nan, pos, pos >= end or buf[pos] <= 32
+        return 0.0, pos, False
+    if pos < end and (buf[pos] | 32) == 105:  # inf
+        if pos + 3 <= end and (buf[pos + 1] | 32) == 110 and (buf[pos + 2] | 32) == 102:
+            pos += 3
+            value = -np.inf if negative else np.inf
+            return value, pos, pos >= end or buf[pos] <= 32
+        return 0.0, pos, False
+    mantissa = 0
+    digits = 0
+    exponent = 0
+    seen = False
+    while pos < end and 48 <= buf[pos] <= 57:
+        if digits < 19:
+            mantissa = mantissa * 10 + (buf[pos] - 48)
+            if mantissa:
+                digits += 1
+        else:
+            exponent += 1
+        seen = True
+        pos += 1
+    if pos < end and buf[pos] == 46:  # .
+        pos += 1
+        while pos < end and 48 <= buf[pos] <= 57:
+            if digits < 19:
+                mantissa = mantissa * 10 + (buf[pos] - 48)
+                if mantissa:
+                    digits += 1
+                exponent -= 1
+            seen = True
+            pos += 1
+    if not seen:
+        return 0.0, pos, False
+    if pos < end and (buf[pos] | 32) == 101:  # e
+        pos += 1
+        sign = 1
+        if pos < end and (buf[pos] == 45 or buf[pos] == 43):
+            sign = -1 if buf[pos] == 45 else 1
+            pos += 1
+        power = 0
+        any_digit = False
+        while pos < end and 48 <= buf[pos] <= 57:
+            power = power * 10 + (buf[pos] - 48)
+            any_digit = True
+            pos += 1
+        if not any_digit:
+            return 0.0, pos, False
+        exponent += sign * power
+    value = _scaled(mantissa, exponent, pow10)
+    if negative:
+        value = -value
+    return value, pos, pos >= end or buf[pos] <= 32
+
+
+@njit(cache=True)
+def count_rows(buf, start, end):
+    """The number of non-blank lines in ``buf[start:end]``."""
+    rows = 0
+    blank = True
+    for pos in range(start, end):
+        c = buf[pos]
+        if c == 10:
+            if not blank:
+                rows += 1
+            blank = True
+        elif c > 32:
+            blank = False
+    if not blank:
+        rows += 1
+    return rows
+
+
+def _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, first_row, stop_at, chunk_row, until_comment):
+    """Parse rows ``first_row`` on of ``buf[start:end]`` into ``out`` until ``stop_at`` bytes or ``n_rows`` rows.
+
+    Plain decimal numbers are converted while they are scanned (one pass);
+    ``nan``/``inf`` and anything else go through :func:`_number`.  Writes the
+    outcome in ``status`` = (code, row, col, stop, newlines passed) and the rows reached in
+    ``chunk_row[0]``.  With ``until_comment``, a line starting with ``#`` or the
+    end of the data ends the rows without an error.
+    """
+    pow10 = _POW10
+    pos = start
+    row = first_row
+    while row < n_rows and pos < stop_at:
+        while pos < end and buf[pos] <= 32:
+            if buf[pos] == 10:
+                status[4] += 1
+            pos += 1
+        if until_comment and (pos >= end or buf[pos] == 35):
+            break
+        if pos >= end:
+            if row < n_rows and stop_at >= end:
+                status[0], status[1], status[2], status[3] = TOO_FEW_ROWS, row, 0, pos
+                return
+            break
+        col = 0
+        while True:
+            while pos < end and (buf[pos] == 32 or buf[pos] == 9 or buf[pos] == 13):
+                pos += 1
+            if pos >= end or buf[pos] == 10:
+                break
+            if col == n_cols:
+                status[0], status[1], status[2], status[3] = TOO_MANY, row, col, pos
+                return
+            begin = pos
+            negative = buf[pos] == 45
+            if negative or buf[pos] == 43:
+                pos += 1
+            mantissa = np.int64(0)
+            exponent = 0
+            digits = 0
+            while pos < end:
+                d = np.int64(buf[pos]) - 48
+                if d < 0 or d > 9:
+                    break
+                if digits < 18:
+                    mantissa = mantissa * 10 + d
+                else:
+                    exponent += 1
+                digits += 1
+                pos += 1
+            if pos < end and buf[pos] == 46:
+                pos += 1
+                while pos < end:
+                    d = np.int64(buf[pos]) - 48
+                    if d < 0 or d > 9:
+                        break
+                    if digits < 18:
+                        mantissa = mantissa * 10 + d
+                        exponent -= 1
+                    digits += 1
+                    pos += 1
+            good = digits > 0
+            if good and pos < end and (buf[pos] | 32) == 101:
+                pos += 1
+                sign = 1
+                if pos < end and (buf[pos] == 45 or buf[pos] == 43):
+                    sign = -1 if buf[pos] == 45 else 1
+                    pos += 1
+                e = 0
+                n_e = 0
+                while pos < end:
+                    d = np.int64(buf[pos]) - 48
+                    if d < 0 or d > 9:
+                        break
+                    if e < 100000:
+                        e = e * 10 + d
+                    n_e += 1
+                    pos += 1
+                good = n_e > 0
+                exponent += sign * e
+            if good and (pos >= end or buf[pos] <= 32):
+                value = _scaled(mantissa, exponent, pow10)
+                out[row, col] = -value if negative else value
+            else:
+                value, pos, ok = _number(buf, begin, end, pow10)  # nan, inf, or not a number
+                if not ok:
+                    status[0], status[1], status[2], status[3] = BAD_NUMBER, row, col, pos
+                    return
+                out[row, col] = value
+            col += 1
+        if col < n_cols:
+            status[0], status[1], status[2], status[3] = TOO_FEW, row, col, pos
+            return
+        row += 1
+    chunk_row[0] = row
+    status[3] = pos
+
+
+@njit(cache=True)
+def parse_rows(buf, start, end, n_rows, n_cols):
+    """Parse ``n_rows`` rows of ``n_cols`` fields from ``buf[start:end]`` (blank lines are skipped).
+
+    Returns ``(values, status, row, col, stop)``: ``values`` (n_rows, n_cols) float64;
+    ``status`` one of OK, BAD_NUMBER, TOO_FEW (fields in row ``row``), TOO_MANY,
+    TOO_FEW_ROWS (the block ends after ``row`` rows); ``row`` (0-based, counting
+    non-blank rows) and ``col`` (0-based field) of the first problem; ``stop`` the
+    byte after the last row read.
+    """
+    out = np.empty((n_rows, n_cols))
+    status = np.zeros(5, dtype=np.int64)
+    chunk_row = np.zeros(1, dtype=np.int64)
+    _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, 0, end, chunk_row, False)
+    if status[0] == OK and chunk_row[0] < n_rows:
+        return out, TOO_FEW_ROWS, chunk_row[0], 0, status[3]
+    return out, status[0], status[1], status[2], status[3]
+
+
+_parse_rows_impl = njit(cache=True)(_parse_rows_impl)
+
+
+@njit(cache=True, parallel=True)
+def parse_rows_parallel(buf, start, end, n_rows, n_cols, n_chunks):
+    """:func:`parse_rows` over ``n_chunks`` byte ranges cut at line starts, parsed by numba threads."""
+    out = np.empty((n_rows, n_cols))
+    size = (end - start + n_chunks - 1) // n_chunks
+    cuts = np.empty(n_chunks + 1, dtype=np.int64)
+    cuts[0] = start
+    cuts[n_chunks] = end
+    for t in range(1, n_chunks):
+        p = min(end, start + t * size)
+        while p < end and buf[p - 1] != 10:
+            p += 1
+        cuts[t] = max(p, cuts[t - 1])
+    counts = np.zeros(n_chunks + 1, dtype=np.int64)
+    for t in prange(n_chunks):
+        counts[t + 1] = count_rows(buf, cuts[t], cuts[t + 1])
+    for t in range(n_chunks):
+        counts[t + 1] += counts[t]
+    statuses = np.zeros((n_chunks, 5), dtype=np.int64)
+    rows = np.zeros((n_chunks, 1), dtype=np.int64)
+    for t in prange(n_chunks):
+        first = min(counts[t], n_rows)
+        _parse_rows_impl(buf, cuts[t], end, n_rows, n_cols, out, statuses[t], first,
+                         cuts[t + 1] if t + 1 < n_chunks else end, rows[t], False)
+    for t in range(n_chunks):
+        if statuses[t, 0] != OK:
+            return out, statuses[t, 0], statuses[t, 1], statuses[t, 2], statuses[t, 3]
+    if rows[n_chunks - 1, 0] < n_rows:
+        return out, TOO_FEW_ROWS, rows[n_chunks - 1, 0], 0, end
+    return out, OK, n_rows, 0, statuses[n_chunks - 1, 3]
+
+
+@njit(cache=True)
+def comment_lines(buf, start, end):
+    """Where the lines starting with ``#`` are: ``(starts, ends, line_numbers, rows_after)`` (ends at the
+    newline, line numbers 1-based, then the non-blank lines after each up to the next ``#`` line), from
+    ``buf[start:end]`` whose first byte starts line 1."""
+    starts = []
+    ends = []
+    lines = []
+    after = []
+    line = 1
+    pos = start
+    while pos < end:
+        if buf[pos] == 35:
+            eol = pos
+            while eol < end and buf[eol] != 10:
+                eol += 1
+            starts.append(pos)
+            ends.append(eol)
+            lines.append(line)
+            after.append(0)
+        else:
+            eol = pos
+            while eol < end and buf[eol] <= 32 and buf[eol] != 10:  # leading blanks
+                eol += 1
+            blank = eol >= end or buf[eol] == 10
+            while eol < end and buf[eol] != 10:
+                eol += 1
+            if not blank and len(after) > 0:
+                after[-1] += 1
+        line += 1
+        pos = eol + 1
+    return (np.array(starts, dtype=np.int64), np.array(ends, dtype=np.int64), np.array(lines, dtype=np.int64),
+            np.array(after, dtype=np.int64))
+
+
+@njit(cache=True)
+def skip_lines(buf, pos, end, n):
+    """The position after ``n`` more lines from ``pos`` (blank lines not counted), and how many were there."""
+    done = 0
+    while done < n and pos < end:
+        blank = True
+        while pos < end and buf[pos] != 10:
+            if buf[pos] > 32:
+                blank = False
+            pos += 1
+        pos += 1
+        if not blank:
+            done += 1
+    return min(pos, end), done
+
+
+@njit(cache=True)
+def count_newlines(buf, start, end):
+    """The newlines in ``buf[start:end]``."""
+    n = 0
+    for pos in range(start, end):
+        if buf[pos] == 10:
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def adjacent_pairs(i, j, fn, ft, tolerance):
+    """Keep mask of a frame's rows when each pair's two rows follow each other, as MercuryDPM writes them.
+
+    Returns ``(keep, partner)``: ``keep[k]`` for a wall row (j < 0), a pair row without its
+    mirror next to it, or the first row of a mirrored pair (i, j) (j, i); ``partner[k]`` the
+    mirror's row (-1 if none); ``mismatch`` the first mirror row whose ``fn`` or ``ft`` differs from
+    its pair's by more than ``tolerance`` relative (-1 if none), and ``column`` which (8 or 9).
+    Whether a pair is still kept twice (its rows not adjacent) is for the caller to check.
+    """
+    n = i.size
+    keep = np.zeros(n, dtype=np.bool_)
+    partner = np.full(n, -1, dtype=np.int64)
+    mismatch = -1
+    column = 0
+    k = 0
+    while k < n:
+        if j[k] < 0:
+            keep[k] = True
+            k += 1
+            continue
+        if k + 1 < n and j[k + 1] >= 0 and i[k + 1] == j[k] and j[k + 1] == i[k]:
+            keep[k] = True
+            partner[k] = k + 1
+            if mismatch < 0:
+                if abs(fn[k] - fn[k + 1]) > tolerance * max(abs(fn[k]), abs(fn[k + 1])) + 1e-300:
+                    mismatch, column = k + 1, 8
+                elif abs(ft[k] - ft[k + 1]) > tolerance * max(abs(ft[k]), abs(ft[k + 1])) + 1e-300:
+                    mismatch, column = k + 1, 9
+            k += 2
+            continue
+        keep[k] = True  # a partner that is fixed or a periodic ghost: one row only
+        k += 1
+    return keep, partner, mismatch, column
+
+
+@njit(cache=True)
+def parse_frame_rows(buf, start, end, n_cols, capacity):
+    """Parse the rows from ``start`` up to the next line starting with ``#`` (or ``end``), in one pass.
+
+    Returns ``(values, rows, status, row, col, stop, newlines)``: ``values`` has at least ``rows``
+    rows (grown by doubling from ``capacity``); ``stop`` is where the rows end (the next ``#``
+    line, or ``end``) and ``newlines`` how many line ends lie before it; ``status``, ``row`` and
+    ``col`` as for :func:`parse_rows`.
+    """
+    out = np.empty((max(capacity, 1), n_cols))
+    status = np.zeros(5, dtype=np.int64)
+    chunk_row = np.zeros(1, dtype=np.int64)
+    rows = 0
+    pos = start
+    newlines = 0
+    while True:
+        status[:] = 0
+        chunk_row[0] = rows
+        _parse_rows_impl(buf, pos, end, out.shape[0], n_cols, out, status, rows, end, chunk_row, True)
+        newlines += status[4]
+        if status[0] != OK:
+            return out, rows, status[0], status[1], status[2], status[3], newlines
+        rows = chunk_row[0]
+        pos = status[3]
+        if rows < out.shape[0]:
+            return out, rows, OK, rows, 0, pos, newlines
+        grown = np.empty((2 * out.shape[0], n_cols))  # full: the frame goes on
+        grown[:rows] = out[:rows]
+        out = grown
