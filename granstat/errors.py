@@ -12,7 +12,7 @@ import difflib
 import os
 from collections.abc import Iterable
 
-__all__ = ["InputError", "OutputError", "GranstatWarning", "close_match"]
+__all__ = ["InputError", "OutputError", "GranstatWarning", "close_match", "shown"]
 
 
 def close_match(word: str, choices: Iterable[str]) -> str:
@@ -130,3 +130,13 @@ def _rebuild_output_error(message, file):
 
 class GranstatWarning(UserWarning):
     """Something granstat did on the user's behalf that they should know about."""
+
+
+def shown(value, limit: int = 60) -> str:
+    """``repr(value)`` for an error message, short: a huge integer as its size (``repr`` of an int of more
+    than 4300 digits is itself an error in Python), a long text cut."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        digits = int(value.bit_length() * 0.30103) + 1
+        return f"an integer of about {digits} digits"
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit - 20]}... ({type(value).__name__})"

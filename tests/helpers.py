@@ -96,3 +96,24 @@ class ChainSource(ForceSource):
             k += 1
             yield (from_snapshots([snapshot], source=self.name, source_options=self.options),
                    {"next": k, "rng": rng.bit_generator.state})
+
+
+def small_pack_2d(seed=0):
+    """A small 2D pack (x-z) with positions, radii, masses, branch vectors and a box."""
+    rng = np.random.default_rng(seed)
+    n = 20
+    x = np.arange(n) % 5 * 2e-3 + 1e-3
+    z = np.arange(n) // 5 * 2e-3 + 1e-3
+    pairs = [(a, b) for a in range(n) for b in range(a + 1, n) if np.hypot(x[a] - x[b], z[a] - z[b]) < 2.1e-3]
+    pairs += [(a, -1) for a in range(5)]
+    i, j = (np.array(p) for p in zip(*pairs))
+    ids = np.arange(1, n + 1)
+    bx = np.where(j >= 0, x[np.maximum(j, 0)] - x[i], 0.0)
+    bz = np.where(j >= 0, z[np.maximum(j, 0)] - z[i], -1e-3)
+    snapshot = {"normal_force": rng.gamma(2.0, 0.5, i.size), "particle_i": ids[i],
+                "particle_j": np.where(j >= 0, ids[np.maximum(j, 0)], -1),
+                "branch_x": bx, "branch_y": np.zeros(i.size), "branch_z": bz, "box_volume": 1e-4}
+    particles = {"particle_id": ids, "x": x, "y": np.zeros(n), "z": z, "radius": np.full(n, 1e-3),
+                 "mass": np.full(n, 3e-5)}
+    return gs.dataset.from_snapshots([snapshot], particles=particles, source="test", source_options={},
+                                     attrs={"spatial_axes": "x z"})

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import granstat as gs
 from granstat.cli.arguments import add_progress_argument, add_source_arguments, input_files, load_input, show_progress
+from granstat.errors import InputError
 from granstat.plot import figure_format, save_figure
 from granstat.plot.style import check_style
 from granstat.stats import check_bins
@@ -35,14 +37,27 @@ def _fit_from_args(args):
     ds = load_input(args)  # gs.load opens granstat's own .nc files directly
     if args.exclude_rattlers:
         ds = gs.network.backbone(ds, args.zmin)
-    return gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
-                  exclude_walls=args.exclude_walls, bins=args.bins, bootstrap=args.bootstrap,
-                  zeros=args.zeros, seed=args.seed, intervals=args.intervals,
-                  free_amplitude=args.free_amplitude, progress=show_progress(args))
+    return _something_fitted(gs.fit(ds, models=args.models, method=args.method, snapshot=args.snapshot,
+                                    exclude_walls=args.exclude_walls, bins=args.bins, bootstrap=args.bootstrap,
+                                    zeros=args.zeros, seed=args.seed, intervals=args.intervals,
+                                    free_amplitude=args.free_amplitude, progress=show_progress(args)))
+
+
+def _something_fitted(report):
+    """``report``, or an InputError saying why when no row of it could be fitted (nothing is written)."""
+    table = report.table
+    if len(table) and not table["success"].astype(bool).any():
+        reasons = sorted({str(m) for m in table["message"] if isinstance(m, str) and m}) or ["no reason given"]
+        raise InputError(f"nothing could be fitted ({len(table)} fit(s) failed): {reasons[0]}"
+                         + (f"; and {len(reasons) - 1} other reason(s)" if len(reasons) > 1 else ""))
+    return report
 
 
 def _cmd_fit(args) -> int:
     report = _fit_from_args(args)
+    if args.output == "-":  # the table streamed to stdout is the output: nothing else goes there
+        report.to_csv(args.output)
+        return 0
     if args.output:
         if args.output.endswith(".nc"):
             report.to_netcdf(args.output, inputs=input_files(args))
@@ -63,7 +78,8 @@ def _cmd_plot(args) -> int:
     report = _fit_from_args(args)
     save_figure(report.plot(style=args.style), args.output, fmt, dpi=args.dpi, style=args.style,
                 inputs=input_files(args))
-    print(f"wrote {args.output} ({fmt}{', style ' + args.style if args.style else ''})")
+    print(f"wrote {'the standard output' if args.output == '-' else args.output} "
+          f"({fmt}{', style ' + args.style if args.style else ''})", file=sys.stderr if args.output == "-" else None)
     return 0
 
 
@@ -114,7 +130,8 @@ def add_fit_commands(sub) -> None:
                    help="the table with one line per (snapshot, model) and every column (~230 characters wide) "
                         "instead of a block per snapshot within 120")
     p.add_argument("--sort", default="aic", choices=sorted(gs.fitting.CRITERIA), help="criterion to sort by")
-    p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc)")
+    p.add_argument("-o", "--output", help="also write the table (.csv) or the xarray report (.nc); "
+                                          "- writes the CSV table to stdout (alone)")
     p.set_defaults(func=_cmd_fit, outputs=("output",))
 
     p = sub.add_parser("plot", help="plot P(f) with every fitted model and residuals",
@@ -126,7 +143,8 @@ def add_fit_commands(sub) -> None:
         if action.dest == "models":
             action.help = ("paper (the paper's six; fit and scenes fit all, but ten curves on one figure cannot be "
                            "told apart), all, or a comma-separated list (granstat models)")
-    p.add_argument("-o", "--output", required=True, help="figure file (.png, .pdf, .svg)")
+    p.add_argument("-o", "--output", required=True,
+                   help="figure file (.png, .pdf, .svg); - writes it to stdout (with --format)")
     p.add_argument("--format", dest="figure_format", choices=("png", "pdf", "svg"),
                    help="figure format (default: from the suffix of -o)")
     p.add_argument("--style", help="paper, talk, a matplotlib style name or a .mplstyle file")

@@ -68,6 +68,7 @@ from granstat.dataset.snapshots import (
     select_snapshot,
     wall_mask,
 )
+from granstat.dataset.units import to_si
 
 __all__ = [
     "WALL_IDS",
@@ -93,6 +94,7 @@ __all__ = [
     "load_dataset",
     "open_dataset",
     "snapshot_offsets",
+    "to_si",
     "NETCDF_LOCK",
     "n_snapshots",
     "check_snapshot",

@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.dataset.schema import snapshot_offsets
-from granstat.errors import InputError
+from granstat.errors import InputError, shown
 from granstat.notebook import Description
 
 __all__ = ["n_snapshots", "check_snapshot", "contact_slice", "select_snapshot", "normal_forces", "wall_mask",
@@ -32,9 +32,9 @@ def check_snapshot(ds: xr.Dataset, k: int) -> int:
     """``k`` as a snapshot position in ``0..n_snapshots-1`` (negative counts from the end), or an InputError."""
     n = n_snapshots(ds)
     if not isinstance(k, (int, np.integer)) or isinstance(k, bool):
-        raise InputError(f"snapshot index must be an integer, got {k!r}", parameter="snapshot")
+        raise InputError(f"snapshot index must be an integer, got {shown(k)}", parameter="snapshot")
     if not -n <= k < n:
-        raise InputError(f"snapshot {k} out of range: the dataset has {n}", parameter="snapshot")
+        raise InputError(f"snapshot {shown(k)} out of range: the dataset has {n}", parameter="snapshot")
     return int(k) % n
 
 

@@ -15,7 +15,7 @@ import xarray as xr
 
 from granstat.dataset import check_snapshot, contact_slice, grains_only as take_grains, n_snapshots, normalized_forces
 from granstat.dataset.bodies import describe as describe_left_out
-from granstat.errors import GranstatWarning, InputError
+from granstat.errors import GranstatWarning, InputError, shown
 from granstat.fitting.binned import fit_histogram
 from granstat.fitting.mle import fit_sample
 from granstat.fitting.report import FitReport
@@ -71,15 +71,21 @@ def _binned_arrays(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray, float]:
     return edges, counts, n_total
 
 
-def _whole(value, name, minimum, *, also=()):
-    if isinstance(value, (bool, str, bytes)) or value is None:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
+#: The most bootstrap replicates of a fit (each refits the model: more would run for days).
+MAX_BOOTSTRAP = 100_000
+
+
+def _whole(value, name, minimum, *, also=(), maximum=None):
+    top = f" and <= {maximum}" if maximum is not None else ""
+    if isinstance(value, (bool, str, bytes, np.bool_)) or value is None:
+        raise InputError(f"{name} must be an integer >= {minimum}{top}, got {shown(value)}", parameter=name)
     try:
         ok = float(value) == int(value) and (int(value) >= minimum or int(value) in also)
+        ok = ok and (maximum is None or int(value) <= maximum)
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", parameter=name)
+        raise InputError(f"{name} must be an integer >= {minimum}{top}, got {shown(value)}", parameter=name)
     return int(value)
 
 
@@ -93,7 +99,7 @@ def check_fit_options(**options) -> dict:
     if "method" in options and options["method"] not in ("mle", "binned"):
         raise InputError(f"method must be 'mle' or 'binned', got {options['method']!r}", parameter="method")
     if "bootstrap" in options:
-        value = _whole(options["bootstrap"], "bootstrap", 2, also=(0,))
+        value = _whole(options["bootstrap"], "bootstrap", 2, also=(0,), maximum=MAX_BOOTSTRAP)
         out["bootstrap"] = value
     if "min_forces" in options:
         out["min_forces"] = _whole(options["min_forces"], "min_forces", 2)
@@ -217,10 +223,14 @@ def fit(
     """
     bins = check_fit_options(method=method, bootstrap=bootstrap, min_forces=min_forces, bins=bins,
                              spacing=spacing, zeros=zeros, intervals=intervals)["bins"]
-    if not isinstance(mean_one, (bool, np.bool_)):
-        raise InputError(f"mean_one must be True or False, got {mean_one!r}", parameter="mean_one")
+    for name, flag in (("mean_one", mean_one), ("exclude_walls", exclude_walls),
+                       ("grains_only", grains_only), ("free_amplitude", free_amplitude),
+                       ("progress", progress)):
+        if not isinstance(flag, (bool, np.bool_)):  # "no" is a non-empty string: it would read as True
+            raise InputError(f"{name} must be True or False, got {shown(flag)}", parameter=name)
     items = resolve_models(models)
     instances = [get_model(m) for m in items]
+    _check_fix(fix, instances)
     refused: dict[str, str] = {}
     if mean_one:
         converted = []
@@ -236,10 +246,7 @@ def fit(
         if not fix:
             return None
         if any(isinstance(v, dict) for v in fix.values()):
-            unknown = sorted(set(fix) - {m.name for m in instances})
-            if unknown:
-                raise InputError(f"fix names model {unknown[0]!r}, which is not being fitted", parameter="fix")
-            return fix.get(model.name)
+            return fix.get(model.name)  # every model name checked by _check_fix
         return {p: v for p, v in fix.items() if p in model.parameters}
 
     given = fit_input(data, method, snapshot=snapshot, exclude_walls=exclude_walls, mask=mask, n_total=n_total,
@@ -308,6 +315,52 @@ def fit(
     if bar is not None:
         bar.close()
     return FitReport(results, report_data, attrs, model_objects={m.name: m for m in instances})
+
+
+def _numbers(values, parameter: str) -> np.ndarray:
+    """A 1-D float array of plain numbers (forces, edges, counts); an InputError saying what was passed otherwise."""
+    if isinstance(values, xr.DataArray):
+        raise InputError(f"fit got a DataArray ({values.name or 'unnamed'}): pass the contact dataset itself (each "
+                         f"snapshot is then normalized by its own mean), or .values for a plain sample of forces",
+                         parameter=parameter)
+    if isinstance(values, (str, bytes, dict, set)) or values is None:
+        raise InputError(f"fit needs a contact dataset, forces (a 1-D array of numbers) or (edges, counts); "
+                         f"got {type(values).__name__}", parameter=parameter)
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"fit needs numbers; {type(values).__name__} holds something that is not a number",
+                         parameter=parameter) from None
+    if array.ndim != 1:
+        raise InputError(f"fit needs a 1-D array of forces, got {array.ndim} dimension(s)", parameter=parameter)
+    return array
+
+
+def _check_fix(fix, instances) -> None:
+    """``fix``: None, {parameter: value} or {model: {parameter: value}}; every name known, every value a number."""
+    if fix is None:
+        return
+    if not isinstance(fix, dict):
+        raise InputError(f"fix must be a dict of parameter values, got {fix!r}", parameter="fix")
+    nested = [isinstance(v, dict) for v in fix.values()]
+    if any(nested) and not all(nested):
+        raise InputError("fix is either {parameter: value} or {model: {parameter: value}}, not both",
+                         parameter="fix")
+    by_model = fix if any(nested) else {None: fix}
+    unknown = sorted(set(by_model) - {None} - {m.name for m in instances})
+    if unknown:
+        raise InputError(f"fix names model {unknown[0]!r}, which is not being fitted", parameter="fix")
+    for model_name, values in by_model.items():
+        models = [m for m in instances if model_name is None or m.name == model_name]
+        known = {p for m in models for p in m.parameters}
+        for name, value in values.items():
+            if name not in known:
+                where = f"model {model_name!r} does not have" if model_name is not None else "no model being fitted has"
+                raise InputError(f"fix names parameter {name!r}, which {where} (parameters: "
+                                 f"{', '.join(sorted(known)) or 'none'})", parameter="fix")
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                    or not (abs(value) < 1e308 and np.isfinite(float(value))):
+                raise InputError(f"fix[{name!r}] must be a finite number, got {shown(value)}", parameter="fix")
 
 
 @dataclass
@@ -391,9 +444,9 @@ def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, 
                 given.left_out[k] = _left_out_reason(data, k, exclude_walls, keep is not None)
         return given
     if isinstance(data, tuple) and len(data) == 2:
-        edges, counts = (np.asarray(a, dtype=np.float64) for a in data)
+        edges, counts = (_numbers(a, "data") for a in data)
         return FitInput("binned", binned={0: (edges, counts, n_total)})
-    return FitInput(method, samples={0: np.asarray(data, dtype=np.float64)})
+    return FitInput(method, samples={0: _numbers(data, "data")})
 
 
 def _contacts_before(data: xr.Dataset, k: int) -> int:

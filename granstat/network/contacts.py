@@ -8,7 +8,9 @@ live in one place:
 
 * particles are the dataset's ``particle_id`` coordinate where it exists (so
   particles without contacts are known), else the positive ids that occur in
-  any contact;
+  any contact; without ``particle_id`` the particles *of a snapshot* are those
+  of its own contacts (:attr:`Contacts.present`): the snapshots of a pooled
+  sweep hold different packs, and one's particles are not another's;
 * the axes are the global attribute ``spatial_axes`` (``"x z"`` for the DEM),
   else those along which the pack extends by more than a mean radius (2D
   LAMMPS packs lie in x-y; a monolayer whose z varies a little is 2D); at
@@ -87,6 +89,7 @@ def axes_and_reason(ds: xr.Dataset) -> tuple[tuple[str, ...], str]:
     (LAMMPS ``dimension 2``, where a source knows it) drops the flattest of
     three.  At least two axes are kept (x, y, z order).
     """
+    check_dataset(ds)
     given = _given_axes(ds)
     if given is not None:
         return given, "given (attribute spatial_axes)"
@@ -130,6 +133,21 @@ def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
     return axes_and_reason(ds)[0]
 
 
+def check_dataset(ds, what: str = "the network statistics") -> xr.Dataset:
+    """``ds`` itself when it is a contact dataset (an :class:`xarray.Dataset` with ``normal_force``), else an
+    InputError saying what was passed: the one type check of every public entry of :mod:`granstat.network`
+    (each calls :func:`spatial_axes` first)."""
+    if not isinstance(ds, xr.Dataset):
+        hint = (" (a DataArray: pass the whole dataset, not one of its variables)"
+                if isinstance(ds, xr.DataArray) else "")
+        raise InputError(f"{what} need a contact dataset (xarray.Dataset), got {type(ds).__name__}{hint}",
+                         parameter="ds")
+    if "normal_force" not in ds.variables or "contact_count" not in ds.variables:
+        raise InputError(f"{what} need a contact dataset: this Dataset has no normal_force / contact_count "
+                         f"(granstat.load reads one)", parameter="ds")
+    return ds
+
+
 def dimension_known(ds: xr.Dataset) -> bool:
     """Whether the data says its dimension: ``spatial_axes``, branch vectors or particle positions."""
     return ("spatial_axes" in ds.attrs or any(f"branch_{a}" in ds.variables for a in AXES)
@@ -143,6 +161,7 @@ def up_axis(axes: tuple[str, ...]) -> int:
 
 def particle_ids(ds: xr.Dataset) -> np.ndarray:
     """Sorted ids of the particles (the ``particle_id`` coordinate, else the ids seen in contacts)."""
+    check_dataset(ds)
     if "particle_id" in ds.coords or "particle_id" in ds.variables:
         ids = np.asarray(ds["particle_id"].values, dtype=np.int64)
         if np.any(np.diff(np.sort(ids)) == 0):
@@ -187,6 +206,12 @@ class Contacts:
     ft: np.ndarray
     force: np.ndarray | None = None
     branch: np.ndarray | None = None
+    present: np.ndarray | None = None  # bool per row of ids: the particle belongs to this snapshot (None: all)
+
+    @property
+    def n_particles(self) -> int:
+        """The number of particles of this snapshot (rows of :attr:`ids` that are :attr:`present`)."""
+        return int(self.ids.size if self.present is None else np.count_nonzero(self.present))
 
     @property
     def n(self) -> int:
@@ -245,16 +270,52 @@ def _particle_values(ds: xr.Dataset, name: str, k: int) -> np.ndarray | None:
     return np.asarray(var.values, dtype=np.float64)
 
 
+def _load_bearing(ds: xr.Dataset, k: int, n: int) -> np.ndarray:
+    """Boolean per particle row: the particle is in a contact of snapshot ``k`` (it bears load)."""
+    ids = particle_ids(ds)
+    if ids.size != n or "particle_i" not in ds.variables:
+        return np.ones(n, dtype=bool)
+    sl = contact_slice(ds, k)
+    touched = np.zeros(n, dtype=bool)
+    for name in ("particle_i", "particle_j"):
+        rows = _rows(ids, np.asarray(ds[name].values[sl], dtype=np.int64), k)
+        touched[rows[rows >= 0]] = True
+    return touched
+
+
+#: the ``parameter`` of the refusal of a non-finite position or radius of a particle in contact: bad data,
+#: which a statistic that skips what it cannot compute (:func:`granstat.network.summary`) passes on
+BAD_PARTICLE_DATA = ("position", "radius")
+
+
+def _finite_where_loaded(ds: xr.Dataset, k: int, values: np.ndarray, what: str) -> np.ndarray:
+    """``values`` (per particle row), refused when one of a load-bearing particle is NaN or infinite.
+
+    A particle without contacts may have an unknown (NaN) position or radius: nothing uses it.
+    """
+    bad = ~np.isfinite(values) if values.ndim == 1 else ~np.all(np.isfinite(values), axis=1)
+    if bad.any():
+        bad &= _load_bearing(ds, k, values.shape[0])
+        if bad.any():
+            ids = particle_ids(ds)
+            first = int(ids[np.argmax(bad)]) if ids.size == bad.size else int(np.argmax(bad))
+            raise InputError(f"snapshot {k}: {int(bad.sum())} particle(s) in contact have a non-finite {what} "
+                             f"(the first: particle {first}); the network needs them finite", parameter=what)
+    return values
+
+
 def positions(ds: xr.Dataset, k: int, axes) -> np.ndarray | None:
-    """(N, d) particle positions of snapshot ``k`` (m), or None."""
+    """(N, d) particle positions of snapshot ``k`` (m), or None; non-finite ones of particles in contact refused."""
     cols = [_particle_values(ds, a, k) for a in axes]
     if any(c is None for c in cols):
         return None
-    return np.stack(cols, axis=1)
+    return _finite_where_loaded(ds, k, np.stack(cols, axis=1), "position")
 
 
 def radii(ds: xr.Dataset, k: int) -> np.ndarray | None:
-    return _particle_values(ds, "radius", k)
+    """Particle radii of snapshot ``k`` (m), or None; non-finite ones of particles in contact refused."""
+    values = _particle_values(ds, "radius", k)
+    return None if values is None else _finite_where_loaded(ds, k, values, "radius")
 
 
 def snapshot_contacts(ds: xr.Dataset, k: int, *, vectors: bool = False, what: str = "this statistic",
@@ -282,6 +343,12 @@ def snapshot_contacts(ds: xr.Dataset, k: int, *, vectors: bool = False, what: st
     wall = np.where(j_ids < 0, j_ids, 0)
     contacts = Contacts(k=k, ids=ids, axes=axes, i=_rows(ids, i_ids, k), j=_rows(ids, j_ids, k),
                         wall=wall, fn=fn, ft=ft)
+    if not ("particle_id" in ds.coords or "particle_id" in ds.variables):
+        # no list of particles: those of this snapshot are those in its contacts, not the union over snapshots
+        present = np.zeros(ids.size, dtype=bool)
+        present[contacts.i[contacts.i >= 0]] = True
+        present[contacts.j[contacts.j >= 0]] = True
+        contacts.present = present
     if vectors:
         sign = np.where(flip, -1.0, 1.0)[:, None]
         contacts.branch = _branch(ds, k, sl, contacts, what) * sign

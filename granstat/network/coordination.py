@@ -22,6 +22,7 @@ import xarray as xr
 
 from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network import _rattler_kernels
 from granstat.network.contacts import dimension_known, particle_ids, snapshot_contacts, spatial_axes
 
@@ -53,16 +54,25 @@ def criterion_text(zmin: int, default: bool, d: int) -> str:
     return f"iterative removal of particles with fewer than zmin = {zmin} contacts, walls counted{why}"
 
 
+#: The largest rattler criterion: more contacts than any particle of a pack can have (a 3D sphere has at most
+#: 12 touching neighbours of its size; a polydisperse pack's large ones a few dozen).
+MAX_ZMIN = 10_000
+
+
 def check_zmin(zmin):
+    """``zmin`` as an int in [0, MAX_ZMIN], None passing; an InputError naming it otherwise (never a numba error)."""
     if zmin is None:
         return None
-    if isinstance(zmin, bool) or int(zmin) != zmin or zmin < 0:
-        raise InputError(f"zmin must be a whole number >= 0, got {zmin!r}", parameter="zmin")
-    return int(zmin)
+    return check.whole(zmin, "zmin", minimum=0, maximum=MAX_ZMIN)
 
 
 def peel(c, zmin):
-    return _peel_rows(c.ids.size, c.i, c.j, zmin)
+    """``(contacts, backbone, rattler, keep)`` of snapshot record ``c``; a particle not of this snapshot
+    (:attr:`~granstat.network.contacts.Contacts.present` False) is no rattler."""
+    contacts, backbone, rattler, keep = _peel_rows(c.ids.size, c.i, c.j, zmin)
+    if c.present is not None:
+        rattler &= c.present
+    return contacts, backbone, rattler, keep
 
 
 def _peel_rows(n_p, i, j, zmin):
@@ -186,6 +196,8 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     r_frac = np.full(n_s, np.nan)
     rc_frac = np.full(n_s, np.nan)
     zmins = np.zeros(n_s, dtype=np.int64)
+    n_here = np.zeros(n_s, dtype=np.int64)  # the particles of each snapshot (a pooled sweep's differ)
+    presents: list = []
     criteria = []
     for k in range(n_s):
         c = snapshot_contacts(ds, k, what="coordination", ids=ids, axes=axes)
@@ -195,10 +207,12 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
         contacts[k], backbone[k], rattler[k], keep = peel(c, z)
         if n_p and c.pair.any():
             pair_contacts[k] = np.bincount(np.concatenate([c.i[c.pair], c.j[c.pair]]), minlength=n_p)
-        if n_p:
-            z_mean[k] = contacts[k].sum() / n_p
-            r_frac[k] = rattler[k].sum() / n_p
-            alive = ~rattler[k]
+        n_here[k] = c.n_particles
+        presents.append(c.present)
+        if n_here[k]:
+            z_mean[k] = contacts[k].sum() / n_here[k]
+            r_frac[k] = rattler[k].sum() / n_here[k]
+            alive = ~rattler[k] if c.present is None else c.present & ~rattler[k]
             if alive.any():
                 z_back[k] = backbone[k][alive].sum() / alive.sum()
         if c.n:
@@ -206,8 +220,9 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     zmax = int(contacts.max(initial=0))
     dist = np.full((n_s, zmax + 1), np.nan)
     for k in range(n_s):
-        if n_p:
-            dist[k] = np.bincount(contacts[k], minlength=zmax + 1)[: zmax + 1] / n_p
+        if n_here[k]:
+            counted = contacts[k] if presents[k] is None else contacts[k][presents[k]]
+            dist[k] = np.bincount(counted, minlength=zmax + 1)[: zmax + 1] / n_here[k]
     criterion = criteria[0] if len(set(criteria)) == 1 else "; ".join(
         f"snapshot {k}: {text}" for k, text in enumerate(criteria))
     common = {"rattler_criterion": criterion}
@@ -229,7 +244,7 @@ def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
                                                                "fraction of contacts touching a rattler", **common}),
             "coordination_distribution": (("snapshot", "coordination_number"), dist,
                                           {"units": "1", "long_name": "fraction of particles with z contacts P(z)"}),
-            "particle_count": ("snapshot", np.full(n_s, n_p, dtype=np.int64),
+            "particle_count": ("snapshot", n_here,
                                {"units": "1", "long_name": "number of particles"}),
             "zmin": ("snapshot", zmins, {"units": "1", "long_name": "rattler criterion: fewest contacts kept",
                                          **common}),

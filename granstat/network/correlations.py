@@ -42,6 +42,7 @@ import xarray as xr
 
 from granstat.dataset import n_snapshots
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network.chains import snapshot_particle_stress
 from granstat.network.contacts import (minimum_image, particle_ids, periods, positions, radii, snapshot_contacts,
                                        spatial_axes)
@@ -197,6 +198,7 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
         raise InputError("max_distance must exceed bin_width", parameter="max_distance")
     if isinstance(max_points, bool) or int(max_points) < 2:
         raise InputError(f"max_points must be >= 2, got {max_points!r}", parameter="max_points")
+    check.cells(rmax, dr, "bin_width", "the force correlation")
     edges = np.arange(0.0, rmax + 0.5 * dr, dr)
     centres = 0.5 * (edges[1:] + edges[:-1])
     axes = spatial_axes(ds)

@@ -51,6 +51,7 @@ import warnings
 import numpy as np
 import xarray as xr
 
+from granstat.network import _arguments as check
 from granstat.dataset import n_snapshots, snapshot_box
 from granstat.errors import GranstatWarning, InputError
 from granstat.network._chain_kernels import cdf_table, deposit_lines, line_profile
@@ -85,11 +86,8 @@ def mean_diameter(ds: xr.Dataset) -> float:
 
 def kernel_width(ds: xr.Dataset, width, units: str = "diameter") -> float:
     """The kernel's standard deviation w in m: ``width`` in mean particle diameters (default) or in m."""
-    try:
-        value = float(width)
-    except (TypeError, ValueError):
-        raise InputError(f"width must be a number, got {width!r}", parameter="width") from None
-    if not np.isfinite(value) or value <= 0:
+    value = check.number(width, "width")
+    if value <= 0:
         raise InputError(f"the kernel width must be > 0, got {width!r}", parameter="width")
     if units == "m":
         return value
@@ -109,6 +107,12 @@ def _discrete_kernel(kernel_id: int, w: float, h, d: int) -> np.ndarray:
     """
     h = np.broadcast_to(np.asarray(h, dtype=float), (d,))
     c = _cutoff(kernel_id, w, d)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        n_kernel = float(np.prod(2.0 * c / h + 1.0))
+    if not n_kernel <= check.MAX_CELLS:  # a width of 1e20 m is a refusal, not a crash (also inf and NaN)
+        raise InputError(f"the smoothing kernel would span {n_kernel:.3g} grid cells (cutoff {c:.3g} m over cells "
+                         f"of {np.min(h):.3g} m): more than {check.MAX_CELLS}; choose a smaller width",
+                         parameter="width")
     offsets = [np.arange(-int(math.ceil(c / ha)), int(math.ceil(c / ha)) + 1) * ha for ha in h]
     grids = np.meshgrid(*offsets, indexing="ij")
     r = np.sqrt(sum(g * g for g in grids))
@@ -367,12 +371,15 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
             raise InputError(f"bounds must be {d} pairs (lo, hi) in m, one per axis {', '.join(axes)}",
                              parameter="bounds")
         lo, hi = b[:, 0], b[:, 1]
-    n_cells = np.where(hi > lo, np.ceil((hi - lo) / h_max - 1e-9), 0).astype(np.int64)
-    if not np.isfinite(lo).all() or np.any(n_cells < 1):
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()) or np.any(hi <= lo):
         raise InputError(f"the grid has no cells: bounds {list(zip(lo.tolist(), hi.tolist()))} with spacing "
                          f"{h_max:g} m", parameter="bounds")
+    with np.errstate(over="ignore"):
+        total = float(np.prod((hi - lo) / h_max))
+    check.cells(total * h_max, h_max, "spacing", "the grid")  # the product of the cells along every axis, capped
+    n_cells = np.array([check.cells(b - a, h_max, "spacing", "the grid") for a, b in zip(lo, hi)], dtype=np.int64)
     h = (hi - lo) / n_cells  # per axis, <= h_max: the bounds are cell faces
-    if int(np.prod(n_cells)) > 50_000_000:
+    if int(np.prod(n_cells)) > check.MAX_CELLS:
         raise InputError(f"the grid would have {int(np.prod(n_cells))} cells: choose a larger spacing",
                          parameter="spacing")
 
@@ -459,7 +466,7 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
     h = w / 4.0 if spacing is None else kernel_width(ds, spacing, units)
     a_cs = cross_sections(ds, axes, area)
     lo, hi = box_extent(ds, axes)
-    n_z = int(np.ceil((hi[up] - lo[up]) / h - 1e-9)) if hi[up] > lo[up] else 0
+    n_z = check.cells(hi[up] - lo[up], h, "spacing", "the depth profile") if hi[up] > lo[up] else 0
     if n_z < 1:
         raise InputError("the depth profile has no cells: the particles have no vertical extent",
                          parameter="spacing")

@@ -16,6 +16,7 @@ import xarray as xr
 
 from granstat.dataset import contact_slice, n_snapshots, wall_mask
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 
 __all__ = ["mobilization", "friction_coefficient", "wall_friction_coefficient", "contact_friction"]
 
@@ -27,7 +28,7 @@ def friction_coefficient(ds: xr.Dataset, mu=None) -> float:
         if mu is None:
             raise InputError("friction mobilization needs the friction coefficient: pass mu= (the dataset has no "
                              "'friction' attribute)", parameter="mu")
-    mu = float(mu)
+    mu = check.number(mu, "mu")
     if not (np.isfinite(mu) and mu > 0):
         raise InputError(f"friction mobilization needs a friction coefficient mu > 0, got {mu} (frictionless data "
                          "has no mobilization)", parameter="mu")
@@ -40,13 +41,7 @@ def wall_friction_coefficient(ds: xr.Dataset, mu: float, wall_mu=None) -> float:
         wall_mu = ds.attrs.get("wall_friction")
         if wall_mu is None:
             return mu
-    try:
-        value = float(wall_mu)
-    except (TypeError, ValueError):
-        raise InputError(f"wall_mu must be a number, got {wall_mu!r}", parameter="wall_mu") from None
-    if not (np.isfinite(value) and value >= 0):
-        raise InputError(f"the wall friction coefficient must be >= 0, got {wall_mu!r}", parameter="wall_mu")
-    return value
+    return check.number(wall_mu, "wall_mu", minimum=0.0)
 
 
 def contact_friction(particle_i, particle_j, mu: float, wall_mu: float) -> np.ndarray:
@@ -74,6 +69,8 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
         raise InputError("friction mobilization needs the tangential forces (tangential_force)",
                          parameter="tangential_force")
     mu = friction_coefficient(ds, mu)
+    tolerance = check.number(tolerance, "tolerance")
+    bins = check.whole(bins, "bins", minimum=1, maximum=check.MAX_BINS)
     wall_mu = wall_friction_coefficient(ds, mu, wall_mu)
     if not (0 <= tolerance < 1):
         raise InputError(f"tolerance must be in [0, 1), got {tolerance}", parameter="tolerance")

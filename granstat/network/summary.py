@@ -14,8 +14,10 @@ import xarray as xr
 
 from granstat.dataset import n_snapshots
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network.chain_summary import add_chain_statistics
-from granstat.network.contacts import WALL_NAMES, axes_and_reason, particle_ids, snapshot_contacts, stress_units
+from granstat.network.contacts import (BAD_PARTICLE_DATA, WALL_NAMES, axes_and_reason, particle_ids,
+                                       snapshot_contacts, stress_units)
 from granstat.network.coordination import check_zmin, criterion_text, default_zmin, peel
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors, q_over_p_fabric
@@ -84,6 +86,9 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
     take ~3x the time of all the others together (docs/benchmarks.md).
     """
     zmin_given = check_zmin(zmin)
+    threshold = check.number(threshold, "threshold", minimum=0.0)
+    fraction = check.number(fraction, "fraction", minimum=0.0, maximum=1.0, strict_min=True)
+    tolerance = check.number(tolerance, "tolerance", minimum=0.0)
     axes, axes_reason = axes_and_reason(ds)
     d = len(axes)
     ids = particle_ids(ds)
@@ -92,6 +97,8 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
     try:
         vol, volume_method, volume_detail = volume_choice(ds, volume, axes)
     except InputError as error:
+        if error.parameter in BAD_PARTICLE_DATA:  # a NaN position of a particle in contact: bad data, not missing
+            raise
         vol = None
         skipped.append(f"stress (pressure, q/p, pressure_pairs): {error.message}")
     try:
@@ -112,6 +119,8 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
             try:
                 c = snapshot_contacts(ds, k, vectors=True, what="the summary", ids=ids, axes=axes)
             except InputError as error:
+                if error.parameter in BAD_PARTICLE_DATA:
+                    raise
                 vectors_ok = False
                 skipped.append(f"stress, fabric and strong/weak networks: {error.message}")
         if c is None:
@@ -121,14 +130,16 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
         v = {name: values[name] for name in values}
         v["contact_count"][k] = c.n
         v["wall_contact_count"][k] = np.count_nonzero(~c.pair)
-        v["particle_count"][k] = ids.size
+        n_particles = c.n_particles  # this snapshot's own (a pooled sweep's members differ)
+        v["particle_count"][k] = n_particles
         v["zmin"][k] = z
         contacts, backbone, rattler, keep = peel(c, z)
-        if ids.size:
-            v["z_mean"][k] = contacts.sum() / ids.size
-            v["rattler_fraction"][k] = rattler.mean()
-            if (~rattler).any():
-                v["z_backbone"][k] = backbone[~rattler].mean()
+        if n_particles:
+            v["z_mean"][k] = contacts.sum() / n_particles
+            v["rattler_fraction"][k] = rattler.sum() / n_particles
+            alive = ~rattler if c.present is None else c.present & ~rattler
+            if alive.any():
+                v["z_backbone"][k] = backbone[alive].mean()
         for wid, name in WALL_NAMES.items():
             v[f"load_{name}"][k] = c.fn[c.wall == wid].sum()
         if c.n == 0:

@@ -37,6 +37,7 @@ import xarray as xr
 from granstat.dataset import contact_slice, n_snapshots, snapshot_box
 from granstat.dataset.schema import BOX_AXES
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network.contacts import (particle_ids, positions, radii, snapshot_contacts, spatial_axes,
                                        up_axis, volume_units)
 
@@ -158,13 +159,8 @@ def volume_choice(ds: xr.Dataset, volume=None, axes=None) -> tuple[np.ndarray, s
                              f"{', '.join(map(str, np.flatnonzero(np.isnan(values))[:5]))}: pass volume=",
                              parameter="volume")
     elif method == "given":
-        if isinstance(volume, bool) or not (np.ndim(volume) in (0, 1)):
-            raise InputError(f"volume must be a number or one per snapshot, got {volume!r}", parameter="volume")
-        try:
-            array = np.asarray(volume, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InputError(f"volume must be a number or one per snapshot, got {volume!r}",
-                             parameter="volume") from None
+        check.number_list(volume, "volume", maximum_size=max(n_s, 1))  # numbers, finite, at most one per snapshot
+        array = np.asarray(volume, dtype=np.float64)
         values = np.broadcast_to(array, (n_s,)).copy() if array.ndim == 0 else array
         if values.shape != (n_s,):
             raise InputError(f"volume must be one number or one per snapshot ({n_s}), got shape {values.shape}",

@@ -53,7 +53,7 @@ import xarray as xr
 
 from granstat import network
 from granstat.dataset import NETCDF_LOCK, load_dataset, n_snapshots, save, write_netcdf
-from granstat.errors import InputError
+from granstat.errors import InputError, OutputError
 from granstat.plot import force_network, rose, save_figure
 from granstat.plot.style import style_context
 from granstat.scene._chain_steps import chains_and_fields
@@ -62,7 +62,7 @@ from granstat.scene._pool_step import pool
 from granstat.scene._post import run_post
 from granstat.scene._report_state import fit_report, load_report, report_state
 from granstat.scene._state import load_state, save_state
-from granstat.scene._store import Step, Store, atomic_path
+from granstat.scene._store import Step, Store, atomic_path, environment_error
 from granstat.sources import open_source
 
 __all__ = ["execute", "StepResult"]
@@ -81,7 +81,12 @@ def execute(step: Step, root: str, *upstream: Any) -> StepResult:
     store = Store(root)
     store.forget(step.id)
     start, cpu_start = time.perf_counter(), time.thread_time()
-    note = _KINDS[step.kind](step, store)
+    try:
+        note = _KINDS[step.kind](step, store)
+    except OutputError:
+        raise
+    except OSError as error:  # the file system refused (read-only, permission, a file in the way): exit 1, one line
+        raise environment_error(error, store.root, f"step {step.id}") from None
     seconds, cpu_seconds = time.perf_counter() - start, time.thread_time() - cpu_start
     store.record(step, seconds)
     return StepResult(id=step.id, kind=step.kind, seconds=seconds, cpu_seconds=cpu_seconds, note=note or "")

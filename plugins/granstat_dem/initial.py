@@ -25,6 +25,7 @@ and a 3D data file (``z`` not 0 for every atom).
 
 from __future__ import annotations
 
+import gzip
 import math
 import os
 import re
@@ -57,7 +58,6 @@ class InitialState:
     ``velocity`` (N, 2) m/s and ``omega`` (N,) rad/s are None when the file
     has none; ``ids`` are the file's ids (rows sorted by id); ``source`` the file.
     """
-
     position: np.ndarray
     radius: np.ndarray
     mass: np.ndarray
@@ -83,6 +83,16 @@ def read_initial(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) ->
     if magic[:3] == b"CDF" or magic == b"\x89HDF" or path.endswith((".nc", ".nc4")):
         return read_dataset_state(path, density=density, tolerance=tolerance)
     return read_lammps_data(path, tolerance=tolerance)
+
+
+def _open_text(path):
+    """The text of ``path``, gzip-compressed or not, as UTF-8 with undecodable bytes (Latin-1 comments)
+    replaced: a byte that is not a number's is then refused with its line, never a UnicodeDecodeError."""
+    with open(path, "rb") as f:
+        magic = f.read(2)
+    if magic == b"\x1f\x8b":
+        return gzip.open(path, "rt", encoding="utf-8", errors="replace")
+    return open(path, encoding="utf-8", errors="replace")
 
 
 def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:
@@ -122,7 +132,7 @@ def parse_lammps_data(path):
     box, natoms = {}, None
     atoms, atom_lines, velocities = [], [], {}
     section, style = None, None
-    with open(path) as f:
+    with _open_text(path) as f:
         first = True
         for lineno, raw in enumerate(f, start=1):
             if first:  # the title line
@@ -170,9 +180,15 @@ def parse_lammps_data(path):
                     raise _error(f"a sphere Velocities line has 7 columns 'id vx vy vz wx wy wz', got "
                                  f"{len(fields)}", path, lineno)
                 try:
-                    velocities[int(fields[0])] = ([float(v) for v in fields[1:]], lineno)
+                    atom, values = int(fields[0]), [float(v) for v in fields[1:]]
                 except ValueError:
                     raise _error(f"not a number in velocity line {text!r}", path, lineno) from None
+                if not all(math.isfinite(v) for v in values):
+                    raise _error(f"a velocity that is not finite in line {text!r}", path, lineno)
+                if atom in velocities:
+                    raise _error(f"a second velocity of atom {atom} (the first in line {velocities[atom][1]})",
+                                 path, lineno)
+                velocities[atom] = (values, lineno)
     for key in ("xlo xhi", "ylo yhi"):
         if key not in box:
             raise _error(f"the header has no '{key}' line (the walls come from the box)", path)
@@ -194,6 +210,12 @@ def parse_lammps_data(path):
         raise _error("diameter and density must be positive finite numbers", path, int(lines[bad[0]]))
     rows = {}
     if velocities:
+        missing = [int(a) for a in ids if int(a) not in velocities]
+        if missing:  # a section cut short: the missing velocities would silently be zero
+            last = max(line for _, line in velocities.values())
+            raise _error(f"the Velocities section gives {len(velocities)} of {ids.size} atoms: atom {missing[0]}"
+                         f"{f' and {len(missing) - 1} more' if len(missing) > 1 else ''} have none (a file cut "
+                         f"short?); give every atom a velocity, or leave the section out", path, last)
         index = {int(a): k for k, a in enumerate(ids)}
         for atom, (values, lineno) in velocities.items():
             if atom not in index:
