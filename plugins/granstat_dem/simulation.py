@@ -327,7 +327,8 @@ class Simulation:
             if not chunked:
                 self.limit_timestep()
             dt = self.params[K.P_DT]
-            status = self._run_kernel(min(nsteps - done, CHUNK_STEPS))
+            chunk = min(nsteps - done, CHUNK_STEPS)
+            status = self._run_kernel(chunk)
             steps = int(self.diag[K.D_STEPS])
             done += steps
             self.step_count += steps
