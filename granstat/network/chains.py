@@ -387,15 +387,27 @@ def _largest_clusters(n_p, order, i, j, height, spread, n_thresholds_at):
 def percolation(ds: xr.Dataset, thresholds=None) -> xr.Dataset:
     """The percolation view of the strong network: clusters of contacts with f = F_n/<F_n> > t.
 
-    For each threshold t (default 0 to 3 in steps of 0.05) the particle-particle
-    contacts with ``f > t`` (``<F_n>`` over the snapshot's particle-particle
-    contacts) connect particles into clusters (walls are not nodes).  Returns
-    a Dataset (snapshot, threshold): ``largest_cluster`` (particles),
-    ``largest_cluster_fraction`` (of all particles), ``cluster_count``
-    (clusters of >= 2 particles) and ``spanning`` (a cluster reaches from the
-    lowest to the highest particle layer: its centres span at least the pack's
-    vertical extent minus one mean diameter).  One sort and one union-find
-    sweep per snapshot (O(N_c log N_c)) gives every threshold.
+    For each threshold t the particle-particle contacts with ``f > t``
+    (``<F_n>`` over the snapshot's particle-particle contacts) connect particles
+    into clusters (walls are not nodes).  One sort and one union-find sweep per
+    snapshot (O(N_c log N_c)) gives every threshold.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    thresholds : array_like of float, optional
+        The thresholds t in f = F_n/<F_n> (dimensionless); default 0 to 3 in
+        steps of 0.05.
+
+    Returns
+    -------
+    xarray.Dataset
+        Along (snapshot, threshold): ``largest_cluster`` (particles),
+        ``largest_cluster_fraction`` (of all particles), ``cluster_count``
+        (clusters of >= 2 particles) and ``spanning`` (a cluster reaches from the
+        lowest to the highest particle layer: its centres span at least the pack's
+        vertical extent minus one mean diameter).
     """
     t = np.arange(0.0, 3.0 + 1e-9, 0.05) if thresholds is None else np.sort(np.asarray(thresholds, dtype=float))
     if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):

@@ -86,6 +86,18 @@ def axes_and_reason(ds: xr.Dataset) -> tuple[tuple[str, ...], str]:
     whose z varies a little is 2D) or not at all; the attribute ``dimension = 2``
     (LAMMPS ``dimension 2``, where a source knows it) drops the flattest of
     three.  At least two axes are kept (x, y, z order).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+
+    Returns
+    -------
+    axes : tuple of str
+        The axes, in x, y, z order: ``("x", "z")``, ``("x", "y")`` or ``("x", "y", "z")``.
+    reason : str
+        Why those axes (the attribute or the spread that decided).
     """
     given = _given_axes(ds)
     if given is not None:
@@ -126,6 +138,16 @@ def spatial_axes(ds: xr.Dataset) -> tuple[str, ...]:
 
     A user states them with ``ds.attrs["spatial_axes"] = "x y"``; else they are
     detected (:func:`axes_and_reason`, whose text every result carries).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+
+    Returns
+    -------
+    tuple of str
+        The axes, in x, y, z order.
     """
     return axes_and_reason(ds)[0]
 

@@ -80,13 +80,28 @@ def _peel_rows(n_p, i, j, zmin):
 def find_rattlers(n_particles: int, particle_i, particle_j, zmin: int):
     """Iterative rattler removal on bare arrays: ``(rattler per particle, backbone mask per contact)``.
 
-    ``particle_i``, ``particle_j`` are 0-based particle rows of each contact,
-    ``particle_j = -1`` for a wall (a wall counts as a contact and is never
-    removed).  A particle with fewer than ``zmin`` contacts is removed with its
+    A particle with fewer than ``zmin`` contacts is removed with its
     contacts, which may leave a neighbour below ``zmin``; this repeats until no
     particle is left below it.  O(N_p + N_c) (numba).  For simulations that
     check their own state (the DEM's stop criterion) without building a
     dataset; :func:`coordination` is the same on a dataset.
+
+    Parameters
+    ----------
+    n_particles : int
+        N_p, the number of particles.
+    particle_i, particle_j : array_like of int
+        The 0-based particle rows of each contact's two bodies, ``particle_j = -1``
+        for a wall (a wall counts as a contact and is never removed).
+    zmin : int
+        The least number of contacts a backbone particle has.
+
+    Returns
+    -------
+    rattler : numpy.ndarray of bool
+        True for each rattler, one per particle.
+    backbone : numpy.ndarray of bool
+        True for each contact the backbone keeps, one per contact.
     """
     i = np.ascontiguousarray(particle_i, dtype=np.int64)
     j = np.ascontiguousarray(particle_j, dtype=np.int64)
@@ -102,8 +117,27 @@ def find_rattlers(n_particles: int, particle_i, particle_j, zmin: int):
 def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):
     """Snapshot ``k``: ``(rattler per particle, backbone mask per contact, zmin used, criterion text)``.
 
-    The contact mask is True for contacts between two backbone particles or a
-    backbone particle and a wall (the contacts :func:`backbone` keeps).
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset.
+    k : int
+        The snapshot's position (0-based).
+    zmin : int, optional
+        The rattler criterion: a particle with fewer contacts is a rattler; default
+        d + 1 frictionless, 2 frictional (:func:`coordination`).
+
+    Returns
+    -------
+    rattler : numpy.ndarray of bool
+        True for each rattler, one per particle.
+    backbone : numpy.ndarray of bool
+        One per contact: True for contacts between two backbone particles or a
+        backbone particle and a wall (the contacts :func:`backbone` keeps).
+    zmin : int
+        The zmin used.
+    criterion : str
+        The criterion in words (the results' ``rattler_criterion``).
     """
     zmin = check_zmin(zmin)
     axes = spatial_axes(ds)
@@ -116,15 +150,27 @@ def rattler_mask(ds: xr.Dataset, k: int, zmin: int | None = None):
 def backbone(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     """The backbone's contact dataset: ``ds`` without the contacts of its rattlers, every snapshot.
 
-    The contacts kept are those of :func:`rattler_mask` (between two backbone
-    particles, or a backbone particle and a wall); ``contact_count`` follows,
-    the particle data stay.  The attribute ``rattler_criterion`` says which
-    criterion ran (per snapshot where they differ); the variables
-    ``contact_count_with_rattlers`` and ``rattler_zmin`` (snapshot) keep each
-    snapshot's contacts before the removal and the zmin it used.
     ``gs.fit(gs.network.backbone(ds))`` fits P(f) of the backbone, normalized by
     the backbone's own mean force, and says how many contacts it kept of how many
     (a warning, the table's ``n_total``, the report).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    zmin : int, optional
+        The rattler criterion (:func:`coordination`; default d + 1 frictionless,
+        2 frictional, per snapshot).
+
+    Returns
+    -------
+    xarray.Dataset
+        The contacts of :func:`rattler_mask` (between two backbone particles, or a
+        backbone particle and a wall); ``contact_count`` follows, the particle data
+        stay.  The attribute ``rattler_criterion`` says which criterion ran (per
+        snapshot where they differ); the variables ``contact_count_with_rattlers``
+        and ``rattler_zmin`` (snapshot) keep each snapshot's contacts before the
+        removal and the zmin it used.
     """
     n = n_snapshots(ds)
     keep = np.zeros(int(ds.sizes.get("contact", 0)), dtype=bool)
@@ -152,24 +198,33 @@ def backbone(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
 def coordination(ds: xr.Dataset, zmin: int | None = None) -> xr.Dataset:
     """Contacts per particle, rattlers and the mean coordination of every snapshot.
 
-    Returns a Dataset with
+    A snapshot without contacts gives NaN means and zero counts.
 
-    * ``contacts`` (snapshot, particle): z_p, contacts of each particle, walls included;
-    * ``pair_contacts`` (snapshot, particle): its particle-particle contacts only, what LAMMPS's
-      ``compute contact/atom`` counts (it does not see ``fix wall/gran`` contacts);
-    * ``backbone_contacts`` (snapshot, particle): its contacts left after the rattler removal (0 for rattlers);
-    * ``rattler`` (snapshot, particle): True for rattlers;
-    * ``z_mean`` (snapshot): Z = (1/N_p) sum_p z_p = (2 N_pp + N_pw) / N_p over all particles;
-    * ``z_backbone`` (snapshot): the same over the backbone (its particles and contacts);
-    * ``rattler_fraction`` (snapshot): N_rattlers / N_p;
-    * ``rattler_contact_fraction`` (snapshot): share of the contacts that touch a rattler;
-    * ``coordination_distribution`` (snapshot, coordination_number): P(z), the fraction of particles with z contacts;
-    * ``particle_count``, ``zmin`` (snapshot);
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    zmin : int, optional
+        The rattler criterion: particles with fewer contacts are removed, iteratively
+        (see the module docstring).  Default d + 1 frictionless, 2 frictional, per
+        snapshot; the criterion is in each variable's ``rattler_criterion`` attribute.
 
-    with coordinate ``particle_id``.  ``zmin``: see the module docstring (default
-    d + 1 frictionless, 2 frictional, per snapshot; the criterion is in each
-    variable's ``rattler_criterion`` attribute).  A snapshot without contacts
-    gives NaN means and zero counts.
+    Returns
+    -------
+    xarray.Dataset
+        With coordinate ``particle_id``:
+
+        * ``contacts`` (snapshot, particle): z_p, contacts of each particle, walls included;
+        * ``pair_contacts`` (snapshot, particle): its particle-particle contacts only, what LAMMPS's
+          ``compute contact/atom`` counts (it does not see ``fix wall/gran`` contacts);
+        * ``backbone_contacts`` (snapshot, particle): its contacts left after the rattler removal (0 for rattlers);
+        * ``rattler`` (snapshot, particle): True for rattlers;
+        * ``z_mean`` (snapshot): Z = (1/N_p) sum_p z_p = (2 N_pp + N_pw) / N_p over all particles;
+        * ``z_backbone`` (snapshot): the same over the backbone (its particles and contacts);
+        * ``rattler_fraction`` (snapshot): N_rattlers / N_p;
+        * ``rattler_contact_fraction`` (snapshot): share of the contacts that touch a rattler;
+        * ``coordination_distribution`` (snapshot, coordination_number): P(z), the fraction of particles with z contacts;
+        * ``particle_count``, ``zmin`` (snapshot).
     """
     zmin_given = check_zmin(zmin)
     axes = spatial_axes(ds)

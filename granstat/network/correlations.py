@@ -124,10 +124,23 @@ def correlated_bins(c: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.nd
 def correlation_length(edges: np.ndarray, c: np.ndarray, pairs: np.ndarray, method: str = "integral") -> float:
     """xi (m) of (2) from C on the bins ``edges`` (m) with ``pairs`` pairs per bin (module docstring).
 
-    ``method="integral"``: the integral of the measured C up to its first
-    zero; ``"exponential"``: the decay length of a weighted fit of ln C to the
-    correlated bins before it (NaN with fewer than two).  No bin correlated
-    before the first zero gives 0; no bin measured, NaN.
+    Parameters
+    ----------
+    edges : numpy.ndarray
+        The distance bins' edges (m), one more than the bins.
+    c : numpy.ndarray
+        The correlation C(r) of (1) per bin (dimensionless).
+    pairs : numpy.ndarray
+        The number of pairs in each bin.
+    method : {"integral", "exponential"}
+        ``"integral"`` (default): the integral of the measured C up to its first
+        zero; ``"exponential"``: the decay length of a weighted fit of ln C to the
+        correlated bins before it (NaN with fewer than two).
+
+    Returns
+    -------
+    float
+        xi (m).  No bin correlated before the first zero gives 0; no bin measured, NaN.
     """
     if method not in CORRELATION_METHODS:
         raise InputError(f"method must be one of {', '.join(CORRELATION_METHODS)}, got {method!r}",
@@ -177,14 +190,34 @@ def force_correlation(ds: xr.Dataset, *, of: str = "contacts", bin_width: float 
                       max_points: int = 20000, method: str = "integral") -> xr.Dataset:
     """C(r) of (1) and xi of (2) for each snapshot.
 
-    ``of="contacts"``: normal-force magnitudes at the contact points;
-    ``of="particles"``: particle pressures (trace of the particle stress / d)
-    at the centres, particles without contacts left out.  ``bin_width`` and
-    ``max_distance`` in mean diameters (``units="diameter"``) or m.  Returns a
-    Dataset with ``correlation`` (snapshot, distance), ``pair_count``
-    (snapshot, distance), ``correlation_length`` (snapshot, m) and
-    ``point_count`` (snapshot); a snapshot with fewer than two points gives
-    NaN and counts of 0.  ``method``: how xi is made from C (module docstring).
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    of : {"contacts", "particles"}
+        ``"contacts"`` (default): normal-force magnitudes at the contact points;
+        ``"particles"``: particle pressures (trace of the particle stress / d)
+        at the centres, particles without contacts left out.
+    bin_width : float
+        The width of the distance bins, default 0.5, in ``units``.
+    max_distance : float
+        The largest distance, default 10, in ``units``.
+    units : {"diameter", "m"}
+        Of ``bin_width`` and ``max_distance``: mean diameters (default) or m.
+    walls : bool
+        Include the wall contacts (default False).
+    max_points : int
+        The most points per snapshot (default 20000): beyond it a random subset of
+        that many (fixed seed) is used.
+    method : {"integral", "exponential"}
+        How xi is made from C (:func:`correlation_length`, module docstring).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``correlation`` (snapshot, distance), ``pair_count`` (snapshot, distance),
+        ``correlation_length`` (snapshot, m) and ``point_count`` (snapshot); a
+        snapshot with fewer than two points gives NaN and counts of 0.
     """
     if method not in CORRELATION_METHODS:
         raise InputError(f"method must be one of {', '.join(CORRELATION_METHODS)}, got {method!r}",

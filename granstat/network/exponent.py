@@ -34,7 +34,30 @@ __all__ = ["small_force_exponent", "power_law_exponent"]
 
 def power_law_exponent(f: np.ndarray, *, fraction: float = 0.1, fmax: float | None = None,
                        min_forces: int = 10) -> dict:
-    """theta, its standard error and the range used, from a 1-D sample of positive forces (any scale)."""
+    """theta, its standard error and the range used, from a 1-D sample of positive forces (any scale).
+
+    1 + theta = (k - 1) / S with S = sum ln(f_c / f_i) over the k smallest forces
+    below the cutoff f_c, stderr(theta) = (1 + theta) / sqrt(k - 2) (module docstring).
+
+    Parameters
+    ----------
+    f : numpy.ndarray
+        The forces, 1-D, in any unit (exact zeros are left out and counted).
+    fraction : float
+        The range is the smallest ``fraction`` of the forces, in (0, 1] (default
+        0.1, at least ``min_forces`` forces) ...
+    fmax : float, optional
+        ... or every force below ``fmax`` (> 0), when given.
+    min_forces : int
+        The fewest forces an estimate uses (default 10, and never fewer than 3).
+
+    Returns
+    -------
+    dict
+        ``theta``, ``theta_stderr``, ``n_used`` (k), ``f_low`` and ``f_high`` (the
+        range used: the smallest force and the cutoff, in the unit of ``f``);
+        too few forces give NaN with ``n_used`` 0.
+    """
     f = np.asarray(f, dtype=np.float64)
     f = f[f > 0]
     out = {"theta": math.nan, "theta_stderr": math.nan, "n_used": 0, "f_low": math.nan, "f_high": math.nan}
@@ -63,12 +86,31 @@ def power_law_exponent(f: np.ndarray, *, fraction: float = 0.1, fmax: float | No
 
 def small_force_exponent(ds: xr.Dataset, *, exclude_rattlers: bool = True, zmin: int | None = None,
                          fraction: float = 0.1, fmax: float | None = None, min_forces: int = 10) -> xr.Dataset:
-    """theta per snapshot: Dataset with ``theta``, ``theta_stderr``, ``n_used``, ``f_low``, ``f_high``, ``n_zero``.
+    """theta of P(f) ~ f^theta per snapshot, with f = F_n/<F_n> (module docstring).
 
-    ``f_low``/``f_high`` are the range of ``f = F_n/<F_n>`` used (``<F_n>`` over
-    the contacts kept); ``exclude_rattlers`` keeps the backbone's contacts (with
-    ``zmin``, the criterion in the attrs).  Too few forces give NaN with
-    ``n_used`` 0.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    exclude_rattlers : bool
+        Keep the backbone's contacts only (default True); ``<F_n>`` is over the contacts kept.
+    zmin : int, optional
+        The rattler criterion with ``exclude_rattlers`` (:func:`~granstat.network.coordination`;
+        the criterion is in the attrs).
+    fraction : float
+        The range is the smallest ``fraction`` of the forces, in (0, 1] (default
+        0.1, at least ``min_forces`` forces) ...
+    fmax : float, optional
+        ... or every force below ``fmax`` (> 0), when given.
+    min_forces : int
+        The fewest forces an estimate uses (default 10, and never fewer than 3).
+
+    Returns
+    -------
+    xarray.Dataset
+        Along ``snapshot``: ``theta``, ``theta_stderr``, ``n_used``, ``f_low``,
+        ``f_high`` (the range of ``f`` used) and ``n_zero`` (exact zeros left out).
+        Too few forces give NaN with ``n_used`` 0.
     """
     n_s = n_snapshots(ds)
     rows = {name: np.full(n_s, np.nan) for name in ("theta", "theta_stderr", "f_low", "f_high")}

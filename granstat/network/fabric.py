@@ -85,10 +85,20 @@ def _kind(kind):
 def fabric(ds: xr.Dataset, kind: str = "contact", walls: bool = False) -> xr.DataArray:
     """A fabric tensor of every snapshot: DataArray (snapshot, row, column), dimensionless.
 
-    ``kind``: ``"contact"`` (Satake, trace 1), ``"normal_force"``,
-    ``"tangential_force"``, ``"branch"`` (see the module docstring);
-    ``walls``: include the wall contacts (default False: particle pairs only).
-    An empty snapshot gives NaN.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    kind : {"contact", "normal_force", "tangential_force", "branch"}
+        ``"contact"`` (default: Satake's, trace 1), ``"normal_force"``,
+        ``"tangential_force"``, ``"branch"`` (see the module docstring).
+    walls : bool
+        Include the wall contacts (default False: particle pairs only).
+
+    Returns
+    -------
+    xarray.DataArray
+        (snapshot, row, column), dimensionless.  An empty snapshot gives NaN.
     """
     kind = _kind(kind)
     axes = spatial_axes(ds)
@@ -155,13 +165,23 @@ def q_over_p_fabric(tensors: dict, d: int) -> float:
 def anisotropy(ds: xr.Dataset, walls: bool = False) -> xr.Dataset:
     """Fabric anisotropies and the stress-force-fabric check of every snapshot.
 
-    Variables (snapshot): ``anisotropy_contact`` (a_c), ``anisotropy_normal_force``
-    (a_n), ``anisotropy_tangential_force`` (a_t), ``anisotropy_branch`` (a_l);
-    in 2D their directions ``direction_*`` (degrees from the first axis towards
-    the second, in [0, 180)); ``q_over_p_fabric``, the first-order estimate of
-    q/p from them; ``stress_force_fabric_error``, the relative Frobenius
-    distance between the stress and ``(N_c <l> <f_n>/V)(chi^n + chi^t)``
-    (independent of V), the measure of how well the relation holds.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    walls : bool
+        Include the wall contacts (default False: particle pairs only).
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables (snapshot): ``anisotropy_contact`` (a_c), ``anisotropy_normal_force``
+        (a_n), ``anisotropy_tangential_force`` (a_t), ``anisotropy_branch`` (a_l);
+        in 2D their directions ``direction_*`` (degrees from the first axis towards
+        the second, in [0, 180)); ``q_over_p_fabric``, the first-order estimate of
+        q/p from them; ``stress_force_fabric_error``, the relative Frobenius
+        distance between the stress and ``(N_c <l> <f_n>/V)(chi^n + chi^t)``
+        (independent of V), the measure of how well the relation holds.
     """
     axes = spatial_axes(ds)
     d = len(axes)

@@ -437,19 +437,38 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
                   spacing: float | None = None, walls: bool = True, area=None) -> xr.Dataset:
     """The fields (1), (2) averaged over the horizontal cross-section A, against height and depth.
 
-    ``width``, ``units``, ``spacing`` as in :func:`fields` (default spacing w/4),
-    1D kernel along the vertical (z, or y of a 2D x-y pack); the line integrals
-    are done through the kernel's CDF (module docstring).  ``area``: A in m^2 (m in 2D); default the
-    pack's horizontal bounds per snapshot (the side walls, else the particles' extent:
-    :func:`granstat.network.volume.cross_sections`, as the stress and the Janssen fit).
+    A 1D kernel along the vertical (z, or y of a 2D x-y pack); the line integrals
+    are done through the kernel's CDF (module docstring).
 
-    Returns a Dataset along the vertical axis (cell centres, m, from the
-    lowest particle bottom to the highest particle top) with coordinate
-    ``depth`` (m below the highest particle top): ``stress`` (snapshot, <up>,
-    row, column), ``vertical_stress`` (its <up><up> component) in Pa (N/m
-    in 2D), ``vertical_load`` = vertical_stress * A (N: what the contacts
-    across that height carry), and ``density`` (kg/m^3; kg/m^2 in 2D) with
-    masses.  Attribute ``area``.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    kernel : {"gaussian", "lucy"}
+        The coarse-graining kernel (default ``"gaussian"``), as in :func:`fields`.
+    width : float
+        The kernel's standard deviation w (> 0), default 1, in ``units``, as in :func:`fields`.
+    units : {"diameter", "m"}
+        Of ``width`` and ``spacing``: mean diameters (default) or m.
+    spacing : float, optional
+        The distance between cells, in ``units`` (default w/4).
+    walls : bool
+        Count the wall contacts (default True).
+    area : float or array_like, optional
+        A in m^2 (m in 2D); default the pack's horizontal bounds per snapshot (the
+        side walls, else the particles' extent:
+        :func:`granstat.network.volume.cross_sections`, as the stress and the Janssen fit).
+
+    Returns
+    -------
+    xarray.Dataset
+        Along the vertical axis (cell centres, m, from the lowest particle bottom
+        to the highest particle top) with coordinate ``depth`` (m below the
+        highest particle top): ``stress`` (snapshot, <up>, row, column),
+        ``vertical_stress`` (its <up><up> component) in Pa (N/m in 2D),
+        ``vertical_load`` = vertical_stress * A (N: what the contacts across that
+        height carry), and ``density`` (kg/m^3; kg/m^2 in 2D) with masses.
+        Attribute ``area``.
     """
     kernel_id = _check_kernel(kernel)
     axes = spatial_axes(ds)

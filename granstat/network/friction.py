@@ -59,16 +59,34 @@ def mobilization(ds: xr.Dataset, mu=None, tolerance: float = 1e-3, bins: int = 2
                  wall_mu=None) -> xr.Dataset:
     """Friction mobilization of every contact and its statistics per snapshot.
 
-    Returns a Dataset with ``mobilization`` (contact) m = f_t / (mu f_n);
-    ``mobilization_density`` (snapshot, mobilization_bin): its distribution on
-    [0, 1] (values above 1 by round-off go into the last bin);
-    ``sliding_fraction`` (snapshot): the share of contacts with m >= 1 - tolerance;
-    ``mean_mobilization`` (snapshot); and ``joint_density`` (snapshot,
-    fn_bin, ft_bin): the joint distribution of (f_n, f_t) / <f_n> on [0, 4] x
-    [0, 4 mu].  ``walls=False`` leaves the wall contacts out of the
-    per-snapshot statistics.  Wall contacts are measured against ``wall_mu``
-    (default the dataset's ``wall_friction``, else ``mu``): a frictionless wall
-    (0) gives them no mobilization (NaN).
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    mu : float, optional
+        The friction coefficient of the particle contacts (default the dataset's ``friction``).
+    tolerance : float
+        A contact slides when m >= 1 - tolerance (default 1e-3).
+    bins : int
+        The number of bins of ``mobilization_density`` on [0, 1] (default 20).
+    walls : bool
+        ``walls=False`` leaves the wall contacts out of the per-snapshot statistics
+        (default True: in).
+    wall_mu : float, optional
+        The friction coefficient the wall contacts are measured against (default the
+        dataset's ``wall_friction``, else ``mu``): a frictionless wall (0) gives
+        them no mobilization (NaN).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``mobilization`` (contact) m = f_t / (mu f_n);
+        ``mobilization_density`` (snapshot, mobilization_bin): its distribution on
+        [0, 1] (values above 1 by round-off go into the last bin);
+        ``sliding_fraction`` (snapshot): the share of contacts with m >= 1 - tolerance;
+        ``mean_mobilization`` (snapshot); and ``joint_density`` (snapshot,
+        fn_bin, ft_bin): the joint distribution of (f_n, f_t) / <f_n> on [0, 4] x
+        [0, 4 mu].
     """
     if "tangential_force" not in ds.variables:
         raise InputError("friction mobilization needs the tangential forces (tangential_force)",

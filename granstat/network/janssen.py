@@ -66,7 +66,26 @@ SIDE_WALLS = ("left", "right", "front", "back")
 
 
 def janssen_stress(depth, K, saturation_length, top_stress, unit_weight):
-    """The wall normal stress (1) at ``depth`` (m): K [gamma lambda + (sigma_0 - gamma lambda) e^(-h/lambda)]."""
+    """The wall normal stress (1) at ``depth``: K [gamma lambda + (sigma_0 - gamma lambda) e^(-h/lambda)].
+
+    Parameters
+    ----------
+    depth : float or numpy.ndarray
+        h, the depth below the top of the pack (m).
+    K : float
+        The Janssen coefficient (dimensionless).
+    saturation_length : float
+        lambda (m).
+    top_stress : float
+        sigma_0, the vertical stress at the top (Pa; N/m in 2D).
+    unit_weight : float
+        gamma = rho_b g (N/m^3; N/m^2 in 2D).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The wall's normal stress sigma_n (Pa; N/m in 2D), shaped as ``depth``.
+    """
     gl = unit_weight * saturation_length
     return K * (gl + (top_stress - gl) * np.exp(-np.asarray(depth, dtype=float) / saturation_length))
 
@@ -151,11 +170,6 @@ def janssen_fit(depth, stress, stress_err, *, unit_weight: float, hydraulic_radi
                 top_stress: float | None = None) -> dict:
     """Fit the Janssen profile (1) to a wall's normal stress against depth.
 
-    ``depth`` (m), ``stress`` and ``stress_err`` (its standard errors, > 0), as
-    many; ``unit_weight`` gamma = rho_b g (N/m^3; N/m^2 in 2D); ``hydraulic_radius``
-    R_h = A/P (m); ``top_stress`` sigma_0 given (0 for a pack under gravity
-    alone), else fitted.
-
     The fit profiles chi^2 over the saturation length lambda (the model is
     linear in K and K sigma_0 at fixed lambda: one weighted least squares per
     lambda on a grid from 0.003 to 10^4 depth spans, then refined), so no start
@@ -168,16 +182,34 @@ def janssen_fit(depth, stress, stress_err, *, unit_weight: float, hydraulic_radi
     covariance that is singular or ill-conditioned (scipy gives zero variance
     to directions the data cannot fix) leaves its parameters NaN, never 0.
 
-    Returns a dict: ``K``, ``saturation_length`` (m), ``top_stress`` and their
-    ``*_stderr``; ``K_interval`` and ``saturation_length_interval`` (the
-    profile-likelihood 68 % intervals, chi^2 + 1); ``K_saturation_length_correlation``
-    (from the covariance: K and lambda trade off, typically -0.8 to -0.9);
-    ``wall_coupling`` = R_h / lambda and ``wall_stress_ratio`` = R_h / (K lambda)
-    (the ratio of the wall's shear to normal stress that the fit implies: a
-    friction coefficient only where every wall contact slides) with errors;
-    ``chi2``, ``dof``, ``n_points``, ``success``, ``message`` and
-    ``not_determined`` (name -> reason).  Fewer points than free parameters + 1
-    give NaN values and ``success = False``.
+    Parameters
+    ----------
+    depth : array_like
+        h, depth below the top of the pack (m).
+    stress : array_like
+        The wall's normal stress at each depth (Pa; N/m in 2D), as many as ``depth``.
+    stress_err : array_like
+        Its standard errors (> 0), as many.
+    unit_weight : float
+        gamma = rho_b g (N/m^3; N/m^2 in 2D).
+    hydraulic_radius : float
+        R_h = A/P (m).
+    top_stress : float, optional
+        sigma_0 given (0 for a pack under gravity alone), else fitted.
+
+    Returns
+    -------
+    dict
+        ``K``, ``saturation_length`` (m), ``top_stress`` and their
+        ``*_stderr``; ``K_interval`` and ``saturation_length_interval`` (the
+        profile-likelihood 68 % intervals, chi^2 + 1); ``K_saturation_length_correlation``
+        (from the covariance: K and lambda trade off, typically -0.8 to -0.9);
+        ``wall_coupling`` = R_h / lambda and ``wall_stress_ratio`` = R_h / (K lambda)
+        (the ratio of the wall's shear to normal stress that the fit implies: a
+        friction coefficient only where every wall contact slides) with errors;
+        ``chi2``, ``dof``, ``n_points``, ``success``, ``message`` and
+        ``not_determined`` (name -> reason).  Fewer points than free parameters + 1
+        give NaN values and ``success = False``.
     """
     from scipy.optimize import minimize_scalar
 
@@ -388,18 +420,33 @@ def wall_profile(ds: xr.Dataset, wall: str = "left", *, bin_width: float = 2.0, 
                  wall_length: float | None = None) -> xr.Dataset:
     """Normal and tangential stress along one wall, binned (module docstring).
 
-    ``wall``: bottom, top, left, right, front, back or other; ``bin_width`` in
-    mean diameters (``units="diameter"``) or m; ``wall_length``: the wall's
-    length out of the plane in 3D (m; default the particles' extent along the
-    horizontal axis the wall runs along: y for left/right, the first
-    horizontal axis for front/back), 1 m in 2D.  Side walls (left, right,
-    front, back, other) are binned by depth below the top of the pack
-    (coordinate ``position`` = depth, the same bins for every side wall), the
-    bottom and top along the first horizontal axis.  Returns a Dataset (snapshot,
-    position): ``contacts``, ``normal_stress``, ``normal_stress_stderr``,
-    ``tangential_stress`` (vertical component of the wall's force for side
-    walls, along the wall for bottom/top), ``tangential_stress_stderr``.  A wall
-    with no contacts gives zero contacts and NaN stresses.
+    Side walls (left, right, front, back, other) are binned by depth below the
+    top of the pack (coordinate ``position`` = depth, the same bins for every
+    side wall), the bottom and top along the first horizontal axis.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    wall : {"left", "right", "front", "back", "bottom", "top", "other"}
+        The wall (default ``"left"``).
+    bin_width : float
+        The bins' width, default 2, in ``units``.
+    units : {"diameter", "m"}
+        Of ``bin_width``: mean diameters (default) or m.
+    wall_length : float, optional
+        The wall's length out of the plane in 3D (m; default the particles'
+        extent along the horizontal axis the wall runs along: y for left/right,
+        the first horizontal axis for front/back); 1 m in 2D.
+
+    Returns
+    -------
+    xarray.Dataset
+        (snapshot, position): ``contacts``, ``normal_stress``, ``normal_stress_stderr``,
+        ``tangential_stress`` (vertical component of the wall's force for side
+        walls, along the wall for bottom/top), ``tangential_stress_stderr``
+        (stresses in Pa; N/m in 2D).  A wall with no contacts gives zero contacts
+        and NaN stresses.
     """
     if wall not in WALL_IDS:
         raise InputError(f"wall must be one of {', '.join(WALL_IDS)}, got {wall!r}", parameter="wall")
@@ -504,36 +551,53 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
 
     The side walls' normal stress profiles (:func:`wall_profile`: left and
     right, and front and back where the data has them) are pooled (per bin the
-    walls' force over their area, errors in quadrature)
-    and fitted with ``gamma`` = the particles' weight over the volume they fill
-    (``volume`` as in :func:`~granstat.network.stress`: default the pack's, the
-    walls' box where walls bound it; N/m^3, N/m^2 in 2D), sigma_0 over the
-    pack's cross-section (the same bounds) and the
-    hydraulic radius A/P (2D: W/2 with W the pack's width; 3D: the horizontal
-    area over the length of the side walls the data has, attribute
-    ``side_walls``: two facing walls give A/(2 L), four the box's A/(2(Lx + Ly));
-    or ``hydraulic_radius``).
-    ``top_stress``: ``"load"`` (default: sigma_0 = the top wall's push, or the
-    applied load, over the cross-section; 0 under gravity alone), ``"fit"``
-    (sigma_0 free) or a number.
+    walls' force over their area, errors in quadrature) and fitted
+    (:func:`janssen_fit`) with ``gamma`` = the particles' weight over the volume
+    they fill, sigma_0 over the pack's cross-section (the same bounds) and the
+    hydraulic radius A/P.
 
-    Returns a Dataset along ``snapshot``: ``janssen_K``, ``saturation_length``
-    (m), ``top_stress``, ``wall_coupling`` (R_h / lambda) and
-    ``wall_stress_ratio`` (R_h / (K lambda)), each with ``*_stderr``;
-    ``janssen_K_interval`` and ``saturation_length_interval`` (snapshot,
-    bound: profile intervals), ``janssen_K_saturation_length_correlation``,
-    ``janssen_not_determined`` (what the fit could not determine and why:
-    lambda where the pack is too short to show saturation, then K is fitted
-    with sigma_0 given and lambda -> infinity), ``janssen_chi2``,
-    ``janssen_dof``; ``side_wall_load`` (N: the side walls' upward friction),
-    ``measured_wall_stress_ratio`` (that over their normal load),
-    ``side_wall_share`` (of weight + piston),
-    ``bottom_load`` (N: the bottom's vertical force on the pack),
-    ``weight`` (N), ``piston_load`` (N: the top wall's downward push, else the
-    applied load), and ``balance_residual`` = (bottom + side - weight - piston)
-    / (weight + piston).  Snapshots whose side walls have no contacts get NaN
-    fit values and ``side_wall_contacts`` = 0; without particle masses (``mass``) the fit is
-    not made (NaN) and ``weight`` is NaN.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    bin_width : float
+        The depth bins' width, default 2, in ``units`` (:func:`wall_profile`).
+    units : {"diameter", "m"}
+        Of ``bin_width``: mean diameters (default) or m.
+    g : float
+        The gravitational acceleration (m/s^2; default 9.81).
+    top_stress : "load", "fit" or float
+        ``"load"`` (default: sigma_0 = the top wall's push, or the applied load,
+        over the cross-section; 0 under gravity alone), ``"fit"`` (sigma_0 free)
+        or a number (Pa; N/m in 2D).
+    hydraulic_radius : float, optional
+        R_h (m); default 2D: W/2 with W the pack's width; 3D: the horizontal
+        area over the length of the side walls the data has, attribute
+        ``side_walls``: two facing walls give A/(2 L), four the box's A/(2(Lx + Ly)).
+    volume : optional
+        The volume gamma divides by, as in :func:`~granstat.network.stress`: default
+        the pack's, the walls' box where walls bound it (gamma in N/m^3, N/m^2 in 2D).
+
+    Returns
+    -------
+    xarray.Dataset
+        Along ``snapshot``: ``janssen_K``, ``saturation_length``
+        (m), ``top_stress``, ``wall_coupling`` (R_h / lambda) and
+        ``wall_stress_ratio`` (R_h / (K lambda)), each with ``*_stderr``;
+        ``janssen_K_interval`` and ``saturation_length_interval`` (snapshot,
+        bound: profile intervals), ``janssen_K_saturation_length_correlation``,
+        ``janssen_not_determined`` (what the fit could not determine and why:
+        lambda where the pack is too short to show saturation, then K is fitted
+        with sigma_0 given and lambda -> infinity), ``janssen_chi2``,
+        ``janssen_dof``; ``side_wall_load`` (N: the side walls' upward friction),
+        ``measured_wall_stress_ratio`` (that over their normal load),
+        ``side_wall_share`` (of weight + piston),
+        ``bottom_load`` (N: the bottom's vertical force on the pack),
+        ``weight`` (N), ``piston_load`` (N: the top wall's downward push, else the
+        applied load), and ``balance_residual`` = (bottom + side - weight - piston)
+        / (weight + piston).  Snapshots whose side walls have no contacts get NaN
+        fit values and ``side_wall_contacts`` = 0; without particle masses (``mass``) the fit is
+        not made (NaN) and ``weight`` is NaN.
     """
     axes = spatial_axes(ds)
     d = len(axes)
@@ -660,10 +724,21 @@ def janssen(ds: xr.Dataset, *, bin_width: float = 2.0, units: str = "diameter", 
 def wall_force_distribution(ds: xr.Dataset, wall: str = "bottom", *, bins: int = 20) -> xr.Dataset:
     """P(f) of one wall's contacts, f = F_n / <F_n> of that wall (the carbon-paper measurement for the bottom).
 
-    Returns a Dataset (snapshot, bin): ``pdf`` (probability density of f,
-    ``numpy.histogram(density=True)`` on ``bins`` equal bins over [0, max f]
-    of all snapshots), ``contacts`` and ``mean_force`` (snapshot, N); a wall with
-    no contacts gives counts of 0 and NaN densities.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    wall : str
+        The wall (default ``"bottom"``; the names of :func:`wall_profile`).
+    bins : int
+        The number of equal bins over [0, max f] of all snapshots (default 20).
+
+    Returns
+    -------
+    xarray.Dataset
+        (snapshot, bin): ``pdf`` (probability density of f,
+        ``numpy.histogram(density=True)``), ``contacts`` and ``mean_force``
+        (snapshot, N); a wall with no contacts gives counts of 0 and NaN densities.
     """
     if wall not in WALL_IDS:
         raise InputError(f"wall must be one of {', '.join(WALL_IDS)}, got {wall!r}", parameter="wall")

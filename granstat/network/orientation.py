@@ -32,15 +32,29 @@ def contact_angles(c) -> np.ndarray:
 def orientation(ds: xr.Dataset, bins: int = 18, force_bins=None, walls: bool = False) -> xr.Dataset:
     """Per snapshot and angle bin: contact density, mean forces and P(f | theta).
 
-    Returns a Dataset (snapshot, angle) with coordinates ``angle`` (bin centre,
-    degrees), ``angle_left``/``angle_right``: ``contact_density`` (2D: the
-    fraction of contacts per degree, 1/180 for an isotropic pack; 3D: the
-    fraction per unit cos theta, 1 for an isotropic pack), ``contact_fraction`` (share of the contacts in the bin),
-    ``mean_normal_force`` <f_n>(theta) and ``mean_tangential_force`` <f_t>(theta)
-    (N), ``count``; and (snapshot, angle, force) ``force_density``: P(f | theta)
-    of ``f = F_n / <F_n>`` (<F_n> over the whole snapshot), on ``force_bins``
-    edges (default 0 to 4 in 16 steps; forces above the last edge are not in
-    the histogram but are in the counts).  ``walls``: include wall contacts.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    bins : int
+        The number of angle bins (default 18).
+    force_bins : array_like, optional
+        The edges in f = F_n / <F_n> of ``force_density`` (default 0 to 4 in 16
+        steps; forces above the last edge are not in the histogram but are in the counts).
+    walls : bool
+        Include wall contacts (default False).
+
+    Returns
+    -------
+    xarray.Dataset
+        (snapshot, angle) with coordinates ``angle`` (bin centre, degrees),
+        ``angle_left``/``angle_right``: ``contact_density`` (2D: the fraction of
+        contacts per degree, 1/180 for an isotropic pack; 3D: the fraction per unit
+        cos theta, 1 for an isotropic pack), ``contact_fraction`` (share of the
+        contacts in the bin), ``mean_normal_force`` <f_n>(theta) and
+        ``mean_tangential_force`` <f_t>(theta) (N), ``count``; and (snapshot,
+        angle, force) ``force_density``: P(f | theta) of ``f = F_n / <F_n>``
+        (<F_n> over the whole snapshot).
     """
     if isinstance(bins, bool) or int(bins) != bins or bins < 1:
         raise InputError(f"bins must be a whole number >= 1, got {bins!r}", parameter="bins")

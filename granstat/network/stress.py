@@ -45,14 +45,15 @@ def _tensor(values, axes, units, long_name, attrs=None):
 def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
     """The Love-Weber stress tensor (1) of every snapshot: DataArray (snapshot, row, column).
 
-    Units Pa (N/m in 2D), compression positive; ``row``/``column`` are the axes
-    present.  Needs the force and branch vectors (or what makes them: positions,
-    and force vectors unless the data is frictionless), else :class:`InputError`
-    says what is missing.  A snapshot without contacts gives NaN.
+    Needs the force and branch vectors (or what makes them: positions, and
+    force vectors unless the data is frictionless), else :class:`InputError`
+    says what is missing.
 
     Parameters
     ----------
-    volume
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    volume : None, "pack", "box", "voronoi", float or array_like
         V (m^3, or the area in m^2 in 2D): default (None or ``"pack"``) the
         volume the particles occupy (the walls' box where walls bound it, per
         axis, else the particles' extent: :mod:`granstat.network.volume`);
@@ -60,9 +61,15 @@ def stress(ds: xr.Dataset, volume=None, walls: bool = True) -> xr.DataArray:
         ``"voronoi"``: the sum of the Laguerre cells; a number or one per
         snapshot.  The result's attributes ``volume``, ``volume_method`` and
         ``volume_bounds`` say which.
-    walls
+    walls : bool
         Include the wall contacts (default).  ``walls=False`` is the pair
         virial of LAMMPS's ``compute pressure NULL pair``.
+
+    Returns
+    -------
+    xarray.DataArray
+        (snapshot, row, column), units Pa (N/m in 2D), compression positive;
+        ``row``/``column`` are the axes present.  A snapshot without contacts gives NaN.
     """
     axes = spatial_axes(ds)
     d = len(axes)
@@ -86,20 +93,33 @@ def particle_stress(ds: xr.Dataset, volume: str = "sphere", lever_arm: str = "co
         sigma^p_ab = -(1/V_p) sum_{c in p} r^{pc}_a f^{pc}_b
 
     where ``f^{pc}`` is the force on p at contact c and ``r^{pc}`` the lever arm
-    from p's centre to the contact point: ``contact_x/y/z - x_p`` where known,
-    else ``(r_p - overlap/2) n`` along the line of centres (``n`` towards the
-    other body; overlap 0 where unknown); for a wall contact the branch vector.
-    ``lever_arm="overlap"`` takes ``(r_p - overlap/2) n`` always (Force-Chain
-    Finder's lever arm).  Differences of positions take the minimum image
-    across the box's periodic axes.
-    ``V_p = 4/3 pi r^3`` in 3D, ``pi r^2`` in 2D (``volume="sphere"``, default)
-    or the particle's radical Voronoi cell (``volume="voronoi"``: then
-    ``sum_p V_p sigma^p`` divided by the pack's volume is the pack's stress;
-    needs ``granstat[voronoi]``); units Pa, or N/m in 2D; compression
-    positive.  In a static pack ``sum_p V_p sigma^p`` is the pack's
-    ``sigma V`` of (1) with the walls counted (the body forces aside): the
-    pair terms of the two particles add up to ``-l (x) f``.
-    Particles without contacts have zero stress.
+    from p's centre to the contact point.  Differences of positions take the
+    minimum image across the box's periodic axes.  In a static pack
+    ``sum_p V_p sigma^p`` is the pack's ``sigma V`` of (1) with the walls counted
+    (the body forces aside): the pair terms of the two particles add up to
+    ``-l (x) f``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    volume : {"sphere", "voronoi"}
+        V_p: ``"sphere"`` (default) ``4/3 pi r^3`` in 3D, ``pi r^2`` in 2D; or
+        ``"voronoi"``, the particle's radical Voronoi cell (then
+        ``sum_p V_p sigma^p`` divided by the pack's volume is the pack's stress;
+        needs ``granstat[voronoi]``).
+    lever_arm : {"contact_point", "overlap"}
+        ``"contact_point"`` (default): ``contact_x/y/z - x_p`` where known, else
+        ``(r_p - overlap/2) n`` along the line of centres (``n`` towards the
+        other body; overlap 0 where unknown); for a wall contact the branch vector.
+        ``"overlap"`` takes ``(r_p - overlap/2) n`` always (Force-Chain Finder's
+        lever arm).
+
+    Returns
+    -------
+    xarray.DataArray
+        (snapshot, particle, row, column), units Pa, or N/m in 2D; compression
+        positive.  Particles without contacts have zero stress.
     """
     axes = spatial_axes(ds)
     d = len(axes)
@@ -174,11 +194,21 @@ def lever_arms(ds, k, sl, c, r, axes, lever_arm: str = "contact_point"):
 def principal_stresses(tensor: xr.DataArray) -> xr.Dataset:
     """Principal values and directions, pressure and q/p of a stress DataArray (..., row, column).
 
-    The symmetric part is diagonalised; ``principal_stress`` (..., principal) is
-    sorted from the most compressive (``principal = 0``) down, with unit
-    ``principal_direction`` (..., principal, component).  ``pressure`` p =
-    trace / d; deviatoric ``q`` = (sigma_1 - sigma_2)/2 in 2D and
-    sqrt(3/2 s:s) (von Mises) in 3D; ``q_over_p``.
+    The symmetric part is diagonalised.
+
+    Parameters
+    ----------
+    tensor : xarray.DataArray
+        A stress (..., row, column), as :func:`stress` or :func:`particle_stress` give.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``principal_stress`` (..., principal), sorted from the most compressive
+        (``principal = 0``) down, with unit ``principal_direction`` (..., principal,
+        component); ``pressure`` p = trace / d; deviatoric ``q`` =
+        (sigma_1 - sigma_2)/2 in 2D and sqrt(3/2 s:s) (von Mises) in 3D;
+        ``q_over_p``.  Stresses in the tensor's units.
     """
     values = np.asarray(tensor.values, dtype=np.float64)
     d = values.shape[-1]

@@ -24,14 +24,25 @@ __all__ = ["strong_weak", "split_one"]
 def strong_weak(ds: xr.Dataset, threshold: float = 1.0, walls: bool = False) -> xr.Dataset:
     """Fraction of contacts, share of the stress and fabric of the strong and weak networks.
 
-    Returns a Dataset (snapshot, network = ["strong", "weak"]): ``contact_fraction``,
-    ``pressure_share`` (p of the sub-network's contacts over p of all, from the
-    stress sums (1), so V cancels), ``deviatoric_share`` (the same for q),
-    ``q_over_p`` of the sub-network's stress, ``fabric`` (snapshot, network, row,
-    column: its contact fabric, trace 1), ``anisotropy_contact`` (a_c of that
-    fabric) and in 2D ``direction_contact`` (degrees).  ``walls``:
-    include wall contacts (default: pairs only).  ``<F_n>`` is over the
-    contacts used.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    threshold : float
+        The split in f = F_n/<F_n> (default 1: strong above the mean force);
+        ``<F_n>`` is over the contacts used.
+    walls : bool
+        Include wall contacts (default False: pairs only).
+
+    Returns
+    -------
+    xarray.Dataset
+        (snapshot, network = ["strong", "weak"]): ``contact_fraction``,
+        ``pressure_share`` (p of the sub-network's contacts over p of all, from the
+        stress sums (1), so V cancels), ``deviatoric_share`` (the same for q),
+        ``q_over_p`` of the sub-network's stress, ``fabric`` (snapshot, network, row,
+        column: its contact fabric, trace 1), ``anisotropy_contact`` (a_c of that
+        fabric) and in 2D ``direction_contact`` (degrees).
     """
     if not (np.isfinite(threshold) and threshold >= 0):
         raise InputError(f"threshold must be a finite f >= 0, got {threshold!r}", parameter="threshold")

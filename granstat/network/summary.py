@@ -67,21 +67,41 @@ def summary(ds: xr.Dataset, zmin: int | None = None, *, volume=None, mu=None, wa
             fraction: float = 0.1, tolerance: float = 1e-3, chains: bool = False) -> xr.Dataset:
     """Every per-snapshot network scalar (``SUMMARY_VARIABLES``), as a Dataset along ``snapshot``.
 
-    ``zmin``: the rattler criterion (:func:`~granstat.network.coordination`);
-    ``volume``: as in :func:`~granstat.network.stress` (default the pack's volume; attributes
-    ``volume``, ``volume_method``, ``volume_bounds``);
-    ``mu``: friction coefficient (default the dataset's ``friction``); ``wall_mu``:
-    that of the wall contacts (default the dataset's ``wall_friction``, else ``mu``);
-    ``threshold``: strong/weak split in f = F/<F>; ``fraction``: the range of
-    the small-force exponent; ``tolerance``: sliding when m >= 1 - tolerance.
     Fabric and strong/weak statistics are over particle pairs; the stress
     with the walls counted; theta over the backbone's contacts (``theta``) and
-    over all (``theta_all``).  A snapshot with no contacts gives NaN and counts of 0.
-    ``chains``: also the force-chain count and mean length, the Janssen K mu of
-    the side walls and the force correlation length
-    (:data:`granstat.network.chain_summary.CHAIN_SUMMARY_VARIABLES`).  Off by
-    default, like the scene's ``[network] chains``: these spatial statistics
-    take ~3x the time of all the others together (docs/benchmarks.md).
+    over all (``theta_all``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    zmin : int, optional
+        The rattler criterion (:func:`~granstat.network.coordination`).
+    volume : optional
+        As in :func:`~granstat.network.stress` (default the pack's volume; attributes
+        ``volume``, ``volume_method``, ``volume_bounds``).
+    mu : float, optional
+        The friction coefficient (default the dataset's ``friction``).
+    wall_mu : float, optional
+        That of the wall contacts (default the dataset's ``wall_friction``, else ``mu``).
+    threshold : float
+        The strong/weak split in f = F/<F> (default 1).
+    fraction : float
+        The range of the small-force exponent (default 0.1, :func:`small_force_exponent`).
+    tolerance : float
+        Sliding when m >= 1 - tolerance (default 1e-3).
+    chains : bool
+        Also the force-chain count and mean length, the Janssen K mu of
+        the side walls and the force correlation length
+        (:data:`granstat.network.chain_summary.CHAIN_SUMMARY_VARIABLES`).  Off by
+        default, like the scene's ``[network] chains``: these spatial statistics
+        take ~3x the time of all the others together (docs/benchmarks.md).
+
+    Returns
+    -------
+    xarray.Dataset
+        The variables of ``SUMMARY_VARIABLES`` along ``snapshot``.  A snapshot with
+        no contacts gives NaN and counts of 0.
     """
     zmin_given = check_zmin(zmin)
     axes, axes_reason = axes_and_reason(ds)

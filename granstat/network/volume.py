@@ -77,8 +77,25 @@ def pack_bounds(ds: xr.Dataset, k: int, axes=None, contacts=None) -> tuple[np.nd
     """(lo, hi) per axis (m) of the region the particles of snapshot ``k`` occupy, and how each was found.
 
     Module docstring: walls where they bound a side, the box along a
-    periodic axis, else the particles' extent.  ``contacts``: the snapshot's
-    :class:`~granstat.network.contacts.Contacts` with vectors, if already made.
+    periodic axis, else the particles' extent.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset.
+    k : int
+        The snapshot's position (0-based).
+    axes : tuple of str, optional
+        The axes (default :func:`~granstat.network.spatial_axes`).
+    contacts : Contacts, optional
+        The snapshot's :class:`~granstat.network.contacts.Contacts` with vectors, if already made.
+
+    Returns
+    -------
+    lo, hi : numpy.ndarray
+        The bounds per axis (m).
+    how : str
+        How each was found.
     """
     axes = spatial_axes(ds) if axes is None else tuple(axes)
     d = len(axes)
@@ -132,9 +149,25 @@ def _has_walls(ds: xr.Dataset, k: int) -> bool:
 def volume_choice(ds: xr.Dataset, volume=None, axes=None) -> tuple[np.ndarray, str, str]:
     """One volume per snapshot (m^3; m^2 in 2D), the method and how its bounds were found.
 
-    ``volume``: None or ``"pack"`` (default: :func:`pack_bounds`), ``"box"``
-    (the source's ``box_volume``), ``"voronoi"`` (the sum of the particles'
-    Laguerre cells: the pack's bounds tiled), or a number / one per snapshot.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset.
+    volume : None, "pack", "box", "voronoi", float or array_like
+        None or ``"pack"`` (default: :func:`pack_bounds`), ``"box"``
+        (the source's ``box_volume``), ``"voronoi"`` (the sum of the particles'
+        Laguerre cells: the pack's bounds tiled), or a number / one per snapshot.
+    axes : tuple of str, optional
+        The axes (default :func:`~granstat.network.spatial_axes`).
+
+    Returns
+    -------
+    volume : numpy.ndarray
+        One per snapshot (m^3; m^2 in 2D).
+    method : str
+        The method used.
+    bounds : str
+        How its bounds were found.
     """
     axes = spatial_axes(ds) if axes is None else tuple(axes)
     n_s = n_snapshots(ds)
@@ -246,9 +279,20 @@ def particle_volumes(ds: xr.Dataset, method: str = "voronoi") -> xr.DataArray:
     The cells of the particle centres weighted by their radii (voro++'s
     radical tessellation, as LAMMPS ``compute voronoi/atom radius`` and YADE's
     ``TesselationWrapper``), clipped to the pack's bounds (:func:`pack_bounds`)
-    and periodic along the box's periodic axes; particles without a finite
-    position get NaN.  ``method``: ``"voronoi"`` (the only one), or
-    ``"sphere"``: 4/3 pi r^3 (pi r^2 in 2D).  Needs ``granstat[voronoi]``.
+    and periodic along the box's periodic axes.  Needs ``granstat[voronoi]``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    method : {"voronoi", "sphere"}
+        ``"voronoi"`` (default, the only tessellation), or ``"sphere"``:
+        4/3 pi r^3 (pi r^2 in 2D).
+
+    Returns
+    -------
+    xarray.DataArray
+        (snapshot, particle), m^3 (m^2 in 2D); particles without a finite position get NaN.
     """
     if method not in ("voronoi", "sphere"):
         raise InputError(f"method must be 'voronoi' or 'sphere', got {method!r}", parameter="method")

@@ -16,14 +16,22 @@ WALL_ORDER = tuple(sorted(WALL_IDS, key=lambda name: (name == "other", -WALL_IDS
 
 
 def walls(ds: xr.Dataset) -> xr.Dataset:
-    """Dataset (snapshot, wall = bottom, top, left, right, front, back, other).
+    """What each wall carries: Dataset (snapshot, wall = bottom, top, left, right, front, back, other).
 
-    ``contacts`` (int): contacts with the wall; ``normal_load`` (N): the sum of
-    their normal forces; ``force_x/y/z`` (N): the total force the wall exerts on
-    the particles (sum of the force vectors, 0 along an axis the pack does not
-    use).  Where the force vectors cannot be had (tangential forces without
-    directions), ``force_x/y/z`` are left out and the attribute
-    ``force_components`` says why.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``contacts`` (int): contacts with the wall; ``normal_load`` (N): the sum of
+        their normal forces; ``force_x/y/z`` (N): the total force the wall exerts on
+        the particles (sum of the force vectors, 0 along an axis the pack does not
+        use).  Where the force vectors cannot be had (tangential forces without
+        directions), ``force_x/y/z`` are left out and the attribute
+        ``force_components`` says why.
     """
     if "particle_i" not in ds.variables:
         raise InputError("the wall loads need the particle ids (particle_i, particle_j: walls are negative)",
