@@ -11,7 +11,19 @@ FORCE_LABEL = "normalized force f = F/⟨F⟩"
 
 
 def label_from_attrs(da, fallback: str = "") -> str:
-    """``long_name [units]`` of a DataArray (units ``1`` left out), as xarray's plot labels."""
+    """``long_name [units]`` of a DataArray (units ``1`` left out), as xarray's plot labels.
+
+    Parameters
+    ----------
+    da : xarray.DataArray
+        Its ``long_name`` (else ``standard_name``, else its name) and ``units``.
+    fallback : str
+        The name where it has none of these (default ``""``).
+
+    Returns
+    -------
+    str
+    """
     attrs = getattr(da, "attrs", {}) or {}
     name = attrs.get("long_name") or attrs.get("standard_name") or getattr(da, "name", None) or fallback
     units = attrs.get("units")
@@ -25,6 +37,15 @@ def thin_log_ticks(ax, axis: str, width_in: float) -> None:
     (one decade label or none would be left): labels at 1, 2, 5 (or 1, 3, or
     1) times the powers of ten, written as plain numbers (0.2, 0.5, 1, 2, 5),
     as many as fit.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel.
+    axis : {"x", "y"}
+        The log axis.
+    width_in : float
+        The axis' length (in).
     """
     import matplotlib as mpl
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
@@ -51,6 +72,19 @@ def thin_log_ticks(ax, axis: str, width_in: float) -> None:
 
 
 def legend_note(ax, text):
-    """An entry without a mark, in the axes' legend handles (so ``ax.legend()`` shows it too)."""
+    """An entry without a mark, in the axes' legend handles (so ``ax.legend()`` shows it too).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel.
+    text : str
+        The entry's text.
+
+    Returns
+    -------
+    matplotlib.lines.Line2D
+        The (empty) line that carries it.
+    """
     line, = ax.plot([], [], ls="none", marker="none", label=text)
     return line

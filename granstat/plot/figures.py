@@ -28,9 +28,28 @@ MAX_DPI = 2000
 
 
 def figure_format(path, format: str | None = None, parameter: str | None = "path") -> str:
-    """The format a figure at ``path`` is written in: ``format``, else the final suffix; an InputError otherwise.
+    """The format a figure at ``path`` is written in: ``format``, else the final suffix.
 
     Called before any drawing, so a bad name costs nothing.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The figure's file.
+    format : {"png", "pdf", "svg"}, optional
+        The format (any case); it must agree with the suffix, where there is one.
+    parameter : str, optional
+        The parameter an error names (default ``"path"``).
+
+    Returns
+    -------
+    str
+        ``"png"``, ``"pdf"`` or ``"svg"``.
+
+    Raises
+    ------
+    InputError
+        No path, an unknown format, or a suffix that contradicts ``format``.
     """
     if path is None:
         raise InputError("a figure needs a path to be written to", parameter=parameter)
@@ -51,7 +70,19 @@ def figure_format(path, format: str | None = None, parameter: str | None = "path
 
 
 def check_dpi(dpi, parameter: str = "dpi") -> float:
-    """A resolution in dots per inch: a number in [1, MAX_DPI]; anything else is an InputError."""
+    """A resolution in dots per inch: a number in [1, MAX_DPI]; anything else is an InputError.
+
+    Parameters
+    ----------
+    dpi : float
+        The resolution (dots per inch).
+    parameter : str
+        The parameter an error names (default ``"dpi"``).
+
+    Returns
+    -------
+    float
+    """
     if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.integer, np.floating)):
         raise InputError(f"dpi must be a number of dots per inch, got {dpi!r}", parameter=parameter)
     if not (math.isfinite(dpi) and 1 <= dpi <= MAX_DPI):
@@ -125,7 +156,16 @@ def save_figure(fig, path, format: str | None = None, *, dpi: float | None = Non
 
 
 def root_figure(obj):
-    """The top-level Figure of an Axes, a SubFigure or a Figure (``obj`` itself when it has none)."""
+    """The top-level Figure of an Axes, a SubFigure or a Figure (``obj`` itself when it has none).
+
+    Parameters
+    ----------
+    obj : matplotlib.axes.Axes, matplotlib.figure.SubFigure or matplotlib.figure.Figure
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     get = getattr(obj, "get_figure", None)
     if get is not None:
         try:
@@ -140,8 +180,20 @@ def root_figure(obj):
 
 
 def new_figure(figsize, dpi=None):
-    """A constrained-layout Figure of ``figsize`` (in, width x height) at ``dpi``, outside pyplot
-    (a :class:`~granstat.plot.notebook.NotebookFigure`, which Jupyter shows without ``%matplotlib inline``)."""
+    """A constrained-layout Figure outside pyplot, which Jupyter shows without ``%matplotlib inline``.
+
+    Parameters
+    ----------
+    figsize : (float, float)
+        Width x height (in).
+    dpi : float, optional
+        The resolution (default matplotlib's).
+
+    Returns
+    -------
+    granstat.plot.notebook.NotebookFigure
+        A :class:`matplotlib.figure.Figure`.
+    """
     from granstat.plot.notebook import NotebookFigure
 
     return NotebookFigure(figsize=figsize, dpi=dpi, layout="constrained")
@@ -150,7 +202,26 @@ def new_figure(figsize, dpi=None):
 def finish_figure(fig, style, path, format, dpi, created=True):
     """Record the ``style`` ``fig`` was drawn with (for :func:`save_figure`), save it to ``path`` if given; return it.
 
-    A figure the caller brought (``created=False``) keeps the style it already records.
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure drawn.
+    style : str, dict or list, optional
+        The style it was drawn with (applied again when it is saved).
+    path : str or os.PathLike, optional
+        Where to write it (:func:`save_figure`); None writes nothing.
+    format : str, optional
+        The file format, default from the suffix of ``path``.
+    dpi : float, optional
+        The resolution of a PNG (dots per inch).
+    created : bool
+        Whether the figure was made by the caller's function (default True).  A
+        figure the caller brought (``created=False``) keeps the style it already records.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
     """
     if created or getattr(fig, "_granstat_style", None) is None:
         fig._granstat_style = style  # what save_figure applies later (PDF font type, dpi)

@@ -48,10 +48,42 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
                 style=None, path=None, format: str | None = None, dpi: float | None = None):
     """The force network (grey, width by force) with the force chains drawn over it, one colour per chain.
 
-    ``chains``: the result of :func:`granstat.network.force_chains` (computed
-    with its defaults when None); ``rattlers`` as in
-    :func:`granstat.plot.force_network` (drawn filled in vermillion, :data:`granstat.plot.style.RATTLER_COLOR`).  The chain
-    links are drawn between the particle centres.  2D packs (x-z or x-y).
+    The chain links are drawn between the particle centres.  2D packs (x-z or x-y).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A contact dataset with particle positions, 2D.
+    snapshot : int
+        The snapshot drawn (default 0).
+    chains : xarray.Dataset, optional
+        The result of :func:`granstat.network.force_chains` (computed with its
+        defaults when None).
+    ax : matplotlib.axes.Axes, optional
+        Draw into it; default a new figure.
+    rattlers : bool, int or array of bool
+        As in :func:`granstat.plot.force_network` (default True: found with the
+        default ``zmin``; drawn filled in vermillion, :data:`granstat.plot.style.RATTLER_COLOR`).
+    title : str, optional
+        Default: the number of chains and the snapshot.
+    cmap : str
+        The matplotlib colour map the chains' colours cycle through (default ``"tab20"``).
+    linewidth : float
+        Width of the chain links (points, default 3).
+    style : str, dict or list, optional
+        ``"paper"``, ``"talk"`` or any matplotlib style, in effect while drawing and
+        saving (:func:`granstat.plot.style.style_context`).
+    path : str or os.PathLike, optional
+        Write the figure there (:func:`~granstat.plot.save_figure`, atomic; PNG, PDF or SVG).
+    format : str, optional
+        The file format, default from the suffix of ``path``.
+    dpi : float, optional
+        The resolution of a PNG (dots per inch).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (of ``ax`` when given).
     """
     _start(path, format, style)
     axes_names = spatial_axes(ds)
@@ -99,8 +131,34 @@ def _draw_chains(ds, k, ch, ax, rattlers, title, cmap, linewidth):
 
 def plot_chain_lengths(chains: xr.Dataset, snapshot: int = 0, *, ax=None, style=None, path=None,
                        format: str | None = None, dpi: float | None = None):
-    """The number of force chains of each length (particles) in one snapshot, as bars: the chains' figure
-    of a 3D pack, where :func:`plot_chains` cannot draw the network in a plane."""
+    """The number of force chains of each length (particles) in one snapshot, as bars.
+
+    The chains' figure of a 3D pack, where :func:`plot_chains` cannot draw the
+    network in a plane.
+
+    Parameters
+    ----------
+    chains : xarray.Dataset
+        The result of :func:`granstat.network.force_chains`.
+    snapshot : int
+        The snapshot drawn (default 0).
+    ax : matplotlib.axes.Axes, optional
+        Draw into it; default a new figure.
+    style : str, dict or list, optional
+        ``"paper"``, ``"talk"`` or any matplotlib style, in effect while drawing and
+        saving (:func:`granstat.plot.style.style_context`).
+    path : str or os.PathLike, optional
+        Write the figure there (:func:`~granstat.plot.save_figure`, atomic; PNG, PDF or SVG).
+    format : str, optional
+        The file format, default from the suffix of ``path``.
+    dpi : float, optional
+        The resolution of a PNG (dots per inch).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (of ``ax`` when given).
+    """
     _start(path, format, style)
     n = chains.sizes["snapshot"]
     if not -n <= snapshot < n:
@@ -117,9 +175,38 @@ def plot_chain_lengths(chains: xr.Dataset, snapshot: int = 0, *, ax=None, style=
 def plot_stress_field(fields: xr.Dataset, snapshot: int = 0, *, component="pressure", ax=None, cmap="viridis",
                       slice_at: float | None = None, style=None, path=None, format: str | None = None,
                       dpi: float | None = None):
-    """A map of a coarse-grained field (:func:`granstat.network.fields`): ``component`` is ``"pressure"``,
-    ``"density"`` or a (row, column) pair such as ``("z", "z")``.  3D fields are cut at ``slice_at``
-    (m) along y (default its middle)."""
+    """A map of a coarse-grained field (:func:`granstat.network.fields`).
+
+    Parameters
+    ----------
+    fields : xarray.Dataset
+        The result of :func:`granstat.network.fields`.
+    snapshot : int
+        The snapshot drawn (default 0).
+    component : "pressure", "density" or (str, str)
+        ``"pressure"`` (default), ``"density"`` or a (row, column) pair of the
+        stress such as ``("z", "z")``.
+    ax : matplotlib.axes.Axes, optional
+        Draw into it; default a new figure.
+    cmap : str
+        The matplotlib colour map (default ``"viridis"``).
+    slice_at : float, optional
+        3D fields are cut at ``slice_at`` (m) along y (default its middle).
+    style : str, dict or list, optional
+        ``"paper"``, ``"talk"`` or any matplotlib style, in effect while drawing and
+        saving (:func:`granstat.plot.style.style_context`).
+    path : str or os.PathLike, optional
+        Write the figure there (:func:`~granstat.plot.save_figure`, atomic; PNG, PDF or SVG).
+    format : str, optional
+        The file format, default from the suffix of ``path``.
+    dpi : float, optional
+        The resolution of a PNG (dots per inch).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (of ``ax`` when given).
+    """
     _start(path, format, style)
     if component in ("pressure", "density"):
         if component not in fields:
@@ -150,8 +237,36 @@ def plot_stress_field(fields: xr.Dataset, snapshot: int = 0, *, component="press
 
 def plot_depth_profile(profile: xr.Dataset, snapshot=None, *, ax=None, variable: str = "vertical_stress",
                        style=None, path=None, format: str | None = None, dpi: float | None = None):
-    """``variable`` of :func:`granstat.network.depth_profile` against depth (down the page), every snapshot
-    or the ones given, labelled by the applied load where known."""
+    """``variable`` of :func:`granstat.network.depth_profile` against depth (down the page).
+
+    Parameters
+    ----------
+    profile : xarray.Dataset
+        The result of :func:`granstat.network.depth_profile`.
+    snapshot : int or sequence of int, optional
+        The snapshots drawn (default every one).  Each curve is labelled by its
+        applied load where ``profile`` has the variable ``applied_load`` (N; copy it
+        from the contact dataset), else by its snapshot.
+    ax : matplotlib.axes.Axes, optional
+        Draw into it; default a new figure.
+    variable : str
+        The variable drawn (default ``"vertical_stress"``; ``"vertical_load"``,
+        ``"density"``).
+    style : str, dict or list, optional
+        ``"paper"``, ``"talk"`` or any matplotlib style, in effect while drawing and
+        saving (:func:`granstat.plot.style.style_context`).
+    path : str or os.PathLike, optional
+        Write the figure there (:func:`~granstat.plot.save_figure`, atomic; PNG, PDF or SVG).
+    format : str, optional
+        The file format, default from the suffix of ``path``.
+    dpi : float, optional
+        The resolution of a PNG (dots per inch).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (of ``ax`` when given).
+    """
     _start(path, format, style)
     da = profile[variable]
     snaps = range(da.sizes["snapshot"]) if snapshot is None else np.atleast_1d(snapshot)
@@ -159,7 +274,9 @@ def plot_depth_profile(profile: xr.Dataset, snapshot=None, *, ax=None, variable:
     with style_context(style):
         fig, ax = _axes(ax, (4.5, 5))
         for k in snaps:
-            ax.plot(da.isel(snapshot=int(k)).values, profile["depth"].values, label=f"snapshot {int(k)}")
+            load = float(profile["applied_load"].values[int(k)]) if "applied_load" in profile else np.nan
+            label = f"applied load {load:g} N" if np.isfinite(load) else f"snapshot {int(k)}"
+            ax.plot(da.isel(snapshot=int(k)).values, profile["depth"].values, label=label)
         ax.invert_yaxis()
         ax.set_xlabel(label_from_attrs(da))
         ax.set_ylabel("depth below the top [m]")
@@ -170,8 +287,39 @@ def plot_depth_profile(profile: xr.Dataset, snapshot=None, *, ax=None, variable:
 def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None = None, ax=None,
                  bin_width: float = 2.0, style=None, path=None, format: str | None = None,
                  dpi: float | None = None):
-    """The side walls' normal stress against depth (points with error bars, both walls pooled) and the
-    Janssen fit (1) of :func:`granstat.network.janssen` (computed when ``result`` is None)."""
+    """The side walls' normal stress against depth and the Janssen fit (1) of :func:`granstat.network.janssen`.
+
+    Points with error bars, both walls pooled; the fit's curve
+    K [gamma lambda + (sigma_0 - gamma lambda) e^(-h/lambda)], or K (sigma_0 + gamma h)
+    where lambda is not determined.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A contact dataset with wall contacts.
+    snapshot : int
+        The snapshot drawn (default 0).
+    result : xarray.Dataset, optional
+        The result of :func:`granstat.network.janssen` (computed when None).
+    ax : matplotlib.axes.Axes, optional
+        Draw into it; default a new figure.
+    bin_width : float
+        The depth bins' width in mean diameters (default 2, :func:`granstat.network.wall_profile`).
+    style : str, dict or list, optional
+        ``"paper"``, ``"talk"`` or any matplotlib style, in effect while drawing and
+        saving (:func:`granstat.plot.style.style_context`).
+    path : str or os.PathLike, optional
+        Write the figure there (:func:`~granstat.plot.save_figure`, atomic; PNG, PDF or SVG).
+    format : str, optional
+        The file format, default from the suffix of ``path``.
+    dpi : float, optional
+        The resolution of a PNG (dots per inch).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (of ``ax`` when given).
+    """
     _start(path, format, style)
     k = check_snapshot(ds, snapshot)
     res = janssen(ds, bin_width=bin_width) if result is None else result

@@ -76,7 +76,17 @@ SERIES = (
 
 
 def series_style(index: int) -> dict:
-    """``{"color", "marker"}`` of the ``index``-th sample on a panel (cycling after seven)."""
+    """``{"color", "marker"}`` of the ``index``-th sample on a panel (cycling after seven).
+
+    Parameters
+    ----------
+    index : int
+        The sample's position on the panel (0-based).
+
+    Returns
+    -------
+    dict
+    """
     return dict(SERIES[int(index) % len(SERIES)])
 
 
@@ -109,7 +119,18 @@ PAPER_CURVE = {"linestyle": "-", "linewidth_scale": 3.0, "alpha": 0.38}
 
 
 def model_style(name: str) -> dict:
-    """``{"color", "linestyle", "marker"}`` of a model name (a copy; fixed for unlisted names too)."""
+    """``{"color", "linestyle", "marker"}`` of a model name (a copy; fixed for unlisted names too).
+
+    Parameters
+    ----------
+    name : str
+        The model's name (non-empty); an unlisted name gets a style derived from it,
+        the same in every run.
+
+    Returns
+    -------
+    dict
+    """
     if not isinstance(name, str) or not name:
         raise InputError(f"a model name must be a non-empty string, got {name!r}", parameter="name")
     if name in MODEL_STYLES:
@@ -123,7 +144,21 @@ def model_style(name: str) -> dict:
 
 
 def paper_curve_style(name: str, linewidth: float | None = None) -> dict:
-    """Line keywords of a model's curve drawn in the paper's convention (a pale band of its colour)."""
+    """Line keywords of a model's curve drawn in the paper's convention (a pale band of its colour).
+
+    Parameters
+    ----------
+    name : str
+        The model's name (:func:`model_style` gives the colour).
+    linewidth : float, optional
+        The base line width (points; default ``lines.linewidth``), scaled by
+        ``PAPER_CURVE["linewidth_scale"]``.
+
+    Returns
+    -------
+    dict
+        ``color``, ``linestyle``, ``linewidth``, ``alpha``, ``solid_capstyle``.
+    """
     import matplotlib as mpl
 
     width = float(mpl.rcParams["lines.linewidth"] if linewidth is None else linewidth)
@@ -133,7 +168,19 @@ def paper_curve_style(name: str, linewidth: float | None = None) -> dict:
 
 
 def register_model_style(name: str, *, color, linestyle="-", marker="o") -> None:
-    """Give the model ``name`` its colour, line style and marker in every granstat figure."""
+    """Give the model ``name`` its colour, line style and marker in every granstat figure.
+
+    Parameters
+    ----------
+    name : str
+        The model's name (non-empty).
+    color
+        Any matplotlib colour.
+    linestyle : str
+        A matplotlib line style (default ``"-"``).
+    marker : str
+        A matplotlib marker (default ``"o"``).
+    """
     import matplotlib.colors as mcolors
     from matplotlib.lines import Line2D
 
@@ -215,7 +262,18 @@ STYLES: dict[str, dict] = {
 
 
 def resolve_style(style):
-    """``style`` as something :func:`matplotlib.style.context` takes, or an InputError."""
+    """``style`` as something :func:`matplotlib.style.context` takes, or an InputError.
+
+    Parameters
+    ----------
+    style : str, os.PathLike, dict or list, optional
+        ``"paper"``, ``"talk"``, a matplotlib style name, a ``.mplstyle`` path, a
+        dotted package style, a dict of rcParams, or a list of them; None is none.
+
+    Returns
+    -------
+    list
+    """
     import matplotlib.style as mstyle
 
     if style is None:
@@ -250,14 +308,26 @@ def resolve_style(style):
 
 
 def check_style(style) -> None:
-    """Raise :class:`~granstat.InputError` (parameter ``style``) unless ``style`` can be applied."""
+    """Raise :class:`~granstat.InputError` (parameter ``style``) unless ``style`` can be applied.
+
+    Parameters
+    ----------
+    style : str, os.PathLike, dict or list, optional
+        As in :func:`resolve_style`.
+    """
     with style_context(style):
         pass
 
 
 @contextlib.contextmanager
 def style_context(style=None):
-    """Apply :data:`BASE`, then ``style`` (see the module docstring), for the duration of the block."""
+    """Apply :data:`BASE`, then ``style`` (see the module docstring), for the duration of the block.
+
+    Parameters
+    ----------
+    style : str, os.PathLike, dict or list, optional
+        As in :func:`resolve_style` (default none: granstat's base settings alone).
+    """
     import matplotlib as mpl
     import matplotlib.style as mstyle
 

@@ -204,11 +204,21 @@ def run_scene(
 
 
 def open_results(where: str | os.PathLike | Scene, *, chunks: dict | str | None = "auto"):
-    """The combined ``dataset.nc`` of a scene (a :class:`Scene`, a scene file or its output folder).
+    """The combined ``dataset.nc`` of a scene.
 
-    With ``chunks`` (default ``"auto"``) the arrays are dask-backed and read on
-    demand, so a sweep larger than memory can be analysed piece by piece;
-    ``chunks=None`` loads it into memory (like :func:`granstat.load_dataset`).
+    Parameters
+    ----------
+    where : str, os.PathLike or Scene
+        A :class:`Scene`, a scene file (``.toml``) or its output folder.
+    chunks : dict, str or None
+        With ``chunks`` (default ``"auto"``) the arrays are dask-backed and read on
+        demand, so a sweep larger than memory can be analysed piece by piece;
+        ``chunks=None`` loads it into memory (like :func:`granstat.load_dataset`).
+
+    Returns
+    -------
+    xarray.Dataset
+        The contact dataset of every member, with the sweep's coordinates.
     """
     if isinstance(where, Scene):
         folder = where.output.dir

@@ -210,9 +210,20 @@ def combine_members(
 def select(ds: xr.Dataset, **coords) -> xr.Dataset:
     """The snapshots of a combined dataset whose coordinates match, as a valid contact dataset.
 
-    ``select(ds, material="steel", seed=[1, 2])``: a value or a list of
-    values per coordinate (``member``, ``member_snapshot``, ``seed``, ...).
-    Contacts follow their snapshots (CF ragged layout kept).
+    ``select(ds, material="steel", seed=[1, 2])``.  Contacts follow their
+    snapshots (CF ragged layout kept).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A scene's combined dataset (:func:`open_results`).
+    **coords
+        A value or a list of values per coordinate (``member``, ``member_snapshot``,
+        ``seed``, ...).
+
+    Returns
+    -------
+    xarray.Dataset
     """
     keep = np.ones(int(ds.sizes.get("snapshot", 0)), dtype=bool)
     for name, wanted in coords.items():

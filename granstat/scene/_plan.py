@@ -41,7 +41,17 @@ def fit_params(fit) -> dict:
 
 
 def plan(scene: Scene) -> list[Step]:
-    """Every step of ``scene`` in an order where each comes after its upstream steps, hashed."""
+    """Every step of ``scene`` in an order where each comes after its upstream steps, hashed.
+
+    Parameters
+    ----------
+    scene : Scene
+        A scene, as :func:`read_scene` gives.
+
+    Returns
+    -------
+    list of Step
+    """
     steps: list[Step] = []
     identity = source_identity(scene)
     source_ids: dict[str, str] = {}

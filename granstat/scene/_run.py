@@ -68,13 +68,31 @@ def run(
 ) -> RunSummary:
     """Compute the steps of ``scene`` that are not up to date; print what was computed and skipped.
 
-    ``scheduler``: ``"serial"`` (in this process), ``"local"`` (a
-    :class:`distributed.LocalCluster` of ``workers`` processes), or the
-    address of a running dask scheduler (``"tcp://host:8786"``).  Default: the
-    scene's ``[run] scheduler``, else a LocalCluster when at least two
-    independent source or fit steps are to be computed, else serial.
-    ``force`` recomputes every step; ``dry_run`` only prints what would run; ``progress`` shows a
-    tqdm bar over the steps to compute (``granstat run`` shows it in a terminal).
+    Parameters
+    ----------
+    scene : Scene
+        A scene, as :func:`read_scene` gives.
+    scheduler : str, optional
+        ``"serial"`` (in this process), ``"local"`` (a
+        :class:`distributed.LocalCluster` of ``workers`` processes), or the
+        address of a running dask scheduler (``"tcp://host:8786"``).  Default: the
+        scene's ``[run] scheduler``, else a LocalCluster when at least two
+        independent source or fit steps are to be computed, else serial.
+    workers : int, optional
+        The number of worker processes of a local cluster.
+    force : bool
+        Recompute every step (default False: only those not up to date).
+    dry_run : bool
+        Only print what would run (default False).
+    out : callable, optional
+        Where the lines are printed (a function of one string; default ``print``).
+    progress : bool
+        A tqdm bar over the steps to compute (``granstat run`` shows it in a terminal).
+
+    Returns
+    -------
+    RunSummary
+        What was computed and skipped, in order, and where.
     """
     started = time.perf_counter()
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):

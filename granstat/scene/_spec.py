@@ -85,7 +85,30 @@ class Scene:
 
 
 def read_scene(path: str | os.PathLike | None = None, *, text: str | None = None, base_dir: str | None = None) -> Scene:
-    """Read and validate a scene file (or ``text``); see :mod:`granstat.scene` for the keys."""
+    """Read and validate a scene file (or ``text``); see :mod:`granstat.scene` for the keys.
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        The scene file (TOML, docs/scenes.md); needed unless ``text`` is given.
+    text : str, optional
+        The scene's TOML text instead of the file's.
+    base_dir : str, optional
+        The folder relative paths in the scene start from (default the scene file's
+        folder, else the working directory).
+
+    Returns
+    -------
+    Scene
+        The validated scene: its source, members (cases x sweep axes), fit,
+        network, post steps and output.
+
+    Raises
+    ------
+    InputError
+        A missing file or a key, table or value the scene cannot take, naming the
+        file, the line and the key.
+    """
     file = None if path is None else os.fspath(path)
     if text is None:
         if file is None:

@@ -121,7 +121,13 @@ def test_figures_take_ax_and_return_the_figure(pack):
     ax = parent.subplots()
     assert gs.plot.plot_stress_field(f, 1, ax=ax) is parent
     assert isinstance(gs.plot.plot_stress_field(f, 0, component=("y", "y")), Figure)
-    assert isinstance(gs.plot.plot_depth_profile(gs.network.depth_profile(pack)), Figure)
+    profile = gs.network.depth_profile(pack)
+    labels = [t.get_text() for t in gs.plot.plot_depth_profile(profile).axes[0].get_legend().get_texts()]
+    assert labels[0] == "snapshot 0"
+    loads = np.arange(1.0, profile.sizes["snapshot"] + 1.0) * 100.0
+    profile["applied_load"] = ("snapshot", loads)  # a profile that knows its loads is labelled by them
+    labels = [t.get_text() for t in gs.plot.plot_depth_profile(profile).axes[0].get_legend().get_texts()]
+    assert labels == [f"applied load {load:g} N" for load in loads]
     fig = gs.plot.plot_janssen(pack, 2)
     assert fig.axes[0].get_lines()  # the fit is drawn
     with pytest.raises(gs.InputError, match="component"):
