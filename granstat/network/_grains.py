@@ -52,10 +52,36 @@ def takes_grains(func):
     else:
         parameters.append(extra)
     wrapper.__signature__ = signature.replace(parameters=parameters)
-    wrapper.__doc__ = (func.__doc__ or "") + (
-        "\n\n    grains_only : bool, keyword\n        Take the grains alone (default): particles whose ``particle_role`` "
-        "is not\n        \"grain\" (a piston of spheres) are left out, their contacts with grains\n        counted as wall "
-        "contacts (:func:`granstat.dataset.grains_only`), with a\n        warning; the result's attribute "
-        "``left_out_particles`` is their count.\n")
+    wrapper.__doc__ = _with_grains_only(func.__doc__ or "")
     return wrapper
 
+
+
+_GRAINS_ONLY = (
+    "grains_only : bool, keyword",
+    "    Take the grains alone (default): particles whose ``particle_role`` is not",
+    "    \"grain\" (a piston of spheres) are left out, their contacts with grains",
+    "    counted as wall contacts (:func:`granstat.dataset.grains_only`), with a",
+    "    warning; the result's attribute ``left_out_particles`` is their count.",
+)
+
+
+def _with_grains_only(doc: str) -> str:
+    """``doc`` with ``grains_only`` as the last entry of its numpydoc Parameters section (made if it has none)."""
+    lines = doc.splitlines()
+
+    def header(n: int) -> bool:  # a section title: a line underlined by dashes of its length
+        return (n + 1 < len(lines) and lines[n].strip() != "" and set(lines[n + 1].strip()) == {"-"}
+                and len(lines[n + 1].strip()) == len(lines[n].strip()))
+
+    start = next((n for n in range(len(lines)) if lines[n].strip() == "Parameters" and header(n)), None)
+    if start is None:
+        indent = next((line[:len(line) - len(line.lstrip())] for line in lines[1:] if line.strip()), "    ")
+        body = [indent + "Parameters", indent + "----------"] + [indent + line for line in _GRAINS_ONLY]
+        return doc.rstrip() + "\n\n" + "\n".join(body) + "\n"
+    indent = lines[start][:len(lines[start]) - len(lines[start].lstrip())]
+    end = next((n for n in range(start + 2, len(lines)) if header(n)), len(lines))
+    while end > start + 2 and not lines[end - 1].strip():
+        end -= 1
+    entry = [indent + line for line in _GRAINS_ONLY]
+    return "\n".join(lines[:end] + entry + lines[end:]) + ("\n" if doc.endswith("\n") else "")

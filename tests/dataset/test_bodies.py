@@ -75,3 +75,13 @@ def test_fit_takes_the_grains_and_refuses_a_mask_that_grains_only_would_shift():
     given = fit_input(ds, "mle", mask=np.array([True, True, False, True]), grains_only=False)
     assert given.left_out == {0: "the contacts outside mask"} and given.contacts == {0: 4}
     np.testing.assert_allclose(given.samples[0], np.array([1.0, 2.0, 4.0]) / (7.0 / 3.0))
+
+
+def test_grains_only_is_listed_among_the_parameters():
+    """The wrapper's keyword joins the numpydoc Parameters section (before Returns), so Sphinx lists it there."""
+    import granstat as gs
+
+    for func in (gs.network.walls, gs.network.mobilization, gs.plot.plot_chains):
+        doc = func.__doc__
+        assert doc.count("grains_only : bool") == 1
+        assert doc.index("Parameters\n") < doc.index("grains_only : bool") < doc.index("Returns\n")
