@@ -9,15 +9,20 @@ example checks ``special.mwright`` against its closed forms (nu = 1/2 is a
 Gaussian, nu = 1/3 an Airy function), shows the neutral density for several
 orders, and compares accuracy and speed with the power series the paper
 writes down (Eq. 7), which is exact on paper and fails in floating point.
+granstat has no figure of its own for these curves: they are drawn on
+:func:`granstat.plot.figures.new_figure` in granstat's style
+(:func:`granstat.plot.style.style_context`, the colours and markers of
+:func:`granstat.plot.style.series_style`), so they look like its other figures.
 """
 
 import time
 
-import matplotlib.pyplot as plt
 import numpy as np
 from scipy import special as sc
 
 from granstat import special
+from granstat.plot.figures import new_figure
+from granstat.plot.style import series_style, style_context
 
 # %%
 # The series of Eq. 7, summed naively
@@ -46,27 +51,29 @@ exact = {
     0.5: np.exp(-(x**2) / 4) / np.sqrt(np.pi),                       # Gaussian
     1 / 3: 3 ** (2 / 3) * sc.airy(x / 3 ** (1 / 3))[0],              # Airy
 }
-fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
-for n, (nu, reference) in enumerate(exact.items()):
-    ok = reference > 1e-300
-    with np.errstate(divide="ignore", invalid="ignore"):
-        err_granstat = np.abs(special.mwright(x, nu) / reference - 1)
-        err_series = np.abs(mwright_series(x, nu) / reference - 1)
-    label = "1/2" if nu == 0.5 else "1/3"
-    ax1.semilogy(x[ok], np.maximum(err_granstat[ok], 1e-17), color=f"C{n}", label=f"special.mwright, nu = {label}")
-    ax1.semilogy(x[ok], np.maximum(err_series[ok], 1e-17), "--", color=f"C{n}", label=f"naive series, nu = {label}")
-    worst = float(np.max(err_granstat[ok]))
-    fails = x[ok][np.argmax(err_series[ok] > 1e-6)]
-    print(f"nu = {label}: special.mwright max relative error {worst:.1e} on x in [0, 20]; "
-          f"the series is off by more than 1e-6 from x = {fails:.2f} on")
-ax1.set(ylim=(1e-17, 1e3), xlabel="x", ylabel="relative error", title="against the closed forms")
-ax1.axhline(1e-12, color="k", lw=0.6)
-ax1.legend(fontsize=7)
-for nu in (0.1, 0.25, 0.5, 0.75, 0.9):
-    ax2.semilogy(x[:201], special.mwright(x[:201], nu), label=f"nu = {nu}")
-ax2.set(ylim=(1e-12, 10), xlabel="x", ylabel="M_nu(x)", title="M-Wright functions")
-ax2.legend(fontsize=8)
-fig.tight_layout()
+fig = new_figure((10, 4))
+with style_context():
+    ax1, ax2 = fig.subplots(1, 2)
+    for n, (nu, reference) in enumerate(exact.items()):
+        ok = reference > 1e-300
+        with np.errstate(divide="ignore", invalid="ignore"):
+            err_granstat = np.abs(special.mwright(x, nu) / reference - 1)
+            err_series = np.abs(mwright_series(x, nu) / reference - 1)
+        label = "1/2" if nu == 0.5 else "1/3"
+        colour = series_style(n)["color"]
+        ax1.semilogy(x[ok], np.maximum(err_granstat[ok], 1e-17), color=colour, label=f"special.mwright, nu = {label}")
+        ax1.semilogy(x[ok], np.maximum(err_series[ok], 1e-17), "--", color=colour, label=f"naive series, nu = {label}")
+        worst = float(np.max(err_granstat[ok]))
+        fails = x[ok][np.argmax(err_series[ok] > 1e-6)]
+        print(f"nu = {label}: special.mwright max relative error {worst:.1e} on x in [0, 20]; "
+              f"the series is off by more than 1e-6 from x = {fails:.2f} on")
+    ax1.set(ylim=(1e-17, 1e3), xlabel="x", ylabel="relative error", title="against the closed forms")
+    ax1.axhline(1e-12, color="0.4", lw=0.6, label="1e-12")
+    ax1.legend(fontsize=7)
+    for n, nu in enumerate((0.1, 0.25, 0.5, 0.75, 0.9)):
+        ax2.semilogy(x[:201], special.mwright(x[:201], nu), color=series_style(n)["color"], label=f"nu = {nu}")
+    ax2.set(ylim=(1e-12, 10), xlabel="x", ylabel="M_nu(x)", title="M-Wright functions")
+    ax2.legend(fontsize=8)
 
 # %%
 # Moments: integral_0^inf x^n M_nu(x) dx = n! / Gamma(nu n + 1), checked by
@@ -85,13 +92,14 @@ for nu in (0.25, 0.6):
 # alpha = 1 is the Cauchy density; as alpha -> 2 it narrows to a peak at
 # ``|x| = 1`` (the wave front); its tail falls like ``|x|^(-1-alpha)``.
 xs = np.geomspace(1e-3, 1e3, 600)
-fig, ax = plt.subplots(figsize=(5, 4))
-for alpha in (0.5, 1.0, 1.5, 1.8, 1.95):
-    ax.loglog(xs, special.neutral_density(xs, alpha), label=f"alpha = {alpha}")
-ax.loglog(xs, 1 / (np.pi * (1 + xs**2)), "k:", lw=2, label="Cauchy")
-ax.set(xlabel="x", ylabel="K_alpha(x)", ylim=(1e-10, 30), title="neutral-fractional density")
-ax.legend(fontsize=8)
-fig.tight_layout()
+fig = new_figure((5, 4))
+with style_context():
+    ax = fig.subplots()
+    for n, alpha in enumerate((0.5, 1.0, 1.5, 1.8, 1.95)):
+        ax.loglog(xs, special.neutral_density(xs, alpha), color=series_style(n)["color"], label=f"alpha = {alpha}")
+    ax.loglog(xs, 1 / (np.pi * (1 + xs**2)), color="0.2", ls=":", lw=2, label="Cauchy")
+    ax.set(xlabel="x", ylabel="K_alpha(x)", ylim=(1e-10, 30), title="neutral-fractional density")
+    ax.legend(fontsize=8)
 cauchy = np.max(np.abs(special.neutral_density(xs, 1.0) * np.pi * (1 + xs**2) - 1))
 print(f"alpha = 1 against Cauchy: max relative difference {cauchy:.1e}")
 for alpha in (0.5, 1.5, 1.95):
@@ -141,4 +149,3 @@ print(f"special.mwright, 1e5 points: first call {first * 1e3:.0f} ms (builds the
       f"then {t_granstat * 1e3:.1f} ms")
 print(f"naive series (160 terms):  {t_series * 1e3:.1f} ms  -> special.mwright is {t_series / t_granstat:.1f}x "
       f"the speed of the series, and accurate where the series is not")
-plt.show()
