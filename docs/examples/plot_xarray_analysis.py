@@ -18,11 +18,12 @@ import json
 import pathlib
 import tempfile
 
-import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
 import granstat as gs
+from granstat.plot.figures import new_figure
+from granstat.plot.style import series_style, style_context
 
 lammps, liggghts = gs.data.lammps_pack(), gs.data.liggghts_pack()
 pair_local = "dist force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12"
@@ -155,18 +156,26 @@ report
 # Plots labelled from the attributes
 # ----------------------------------
 # Per-snapshot reductions, reshaped to (run, step) with ``set_index`` and
-# ``unstack``: xarray writes the axis labels from ``long_name`` and ``units``.
+# ``unstack``: xarray writes the axis labels from ``long_name`` and ``units``,
+# on a figure in granstat's style (:func:`~granstat.plot.figures.new_figure`,
+# :func:`~granstat.plot.style.style_context`, one
+# :func:`~granstat.plot.style.series_style` per run).  On the right, P(f) of
+# the largest load for each run, drawn by :func:`granstat.plot.plot_distribution`:
+# 68 % Poisson intervals, which never run to zero on the log axis.
 with xr.set_options(keep_attrs=True):
     mean_force = back["normal_force"].groupby(back["snapshot_index"]).mean().rename(snapshot_index="snapshot")
 mean_force = mean_force.assign_coords(run=back["run"], step=back["step"], applied_load=back["applied_load"])
 table = mean_force.set_index(snapshot=["run", "step"]).unstack("snapshot")
-fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.8))
-for run in table["run"].values:
-    line = table.sel(run=run)
-    line.plot.line(x="applied_load", marker="o", ax=ax1, label=run)
-ax1.set_title("mean contact force against load")
-ax1.legend(fontsize=8)
-largest["normal_force"].plot.hist(bins=np.geomspace(1e-6, 0.2, 30), ax=ax2, histtype="step")
-ax2.set(xscale="log", yscale="log", title="largest load, all three runs")
-fig.tight_layout()
-plt.show()
+fig = new_figure((10, 3.8))
+with style_context():
+    ax1, ax2 = fig.subplots(1, 2)
+    for n, run in enumerate(table["run"].values):
+        table.sel(run=run).plot.line(x="applied_load", ax=ax1, label=run, **series_style(n))
+    ax1.set_title("mean contact force against load")
+    ax1.legend()
+load = " / ".join(sorted({f"{value:.3g}" for value in largest["applied_load"].values}))
+for n, run in enumerate(largest["run"].values):
+    gs.plot.plot_distribution(largest.granstat.normalized_forces(n), bins=20, ax=ax2, label=run,
+                              title=f"applied load {load} N, the three runs", **series_style(n))
+with style_context():
+    ax2.legend(fontsize="small")
