@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FORCE_LABEL", "label_from_attrs", "thin_log_ticks", "legend_note"]
+__all__ = ["FORCE_LABEL", "label_from_attrs", "load_text", "thin_log_ticks", "legend_note"]
 
 #: The label of a normalized-force axis.
 FORCE_LABEL = "normalized force f = F/⟨F⟩"
@@ -28,6 +28,27 @@ def label_from_attrs(da, fallback: str = "") -> str:
     name = attrs.get("long_name") or attrs.get("standard_name") or getattr(da, "name", None) or fallback
     units = attrs.get("units")
     return f"{name} [{units}]" if units and units != "1" else str(name)
+
+
+def load_text(ds, snapshot: int) -> str:
+    """``"applied load 200 N"`` of a snapshot where the data know it, else ``"snapshot 3"``: what a panel's title says.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A contact dataset (its ``applied_load``, N, along ``snapshot``) or any result along ``snapshot``.
+    snapshot : int
+        The snapshot's position.
+
+    Returns
+    -------
+    str
+    """
+    if "applied_load" in getattr(ds, "variables", {}):
+        load = float(np.asarray(ds["applied_load"].values)[snapshot])
+        if np.isfinite(load):
+            return f"applied load {load:.4g} N"
+    return f"snapshot {snapshot}"
 
 
 def thin_log_ticks(ax, axis: str, width_in: float) -> None:

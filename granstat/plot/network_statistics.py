@@ -20,7 +20,7 @@ from granstat.network.chains import force_chains
 from granstat.network.contacts import positions, spatial_axes, up_axis
 from granstat.network._grains import takes_grains
 from granstat.network.janssen import SIDE_WALLS, janssen, janssen_stress, wall_profile
-from granstat.plot.axes import label_from_attrs
+from granstat.plot.axes import label_from_attrs, load_text
 from granstat.plot.figures import figure_format, finish_figure, new_figure, root_figure
 from granstat.plot.networks import force_network
 from granstat.plot.style import resolve_style, style_context
@@ -65,7 +65,8 @@ def plot_chains(ds: xr.Dataset, snapshot: int = 0, *, chains: xr.Dataset | None 
         As in :func:`granstat.plot.force_network` (default True: found with the
         default ``zmin``; drawn filled in vermillion, :data:`granstat.plot.style.RATTLER_COLOR`).
     title : str, optional
-        Default: the number of chains and the snapshot.
+        Default: the number of chains and the snapshot's applied load where the
+        data know it (else the snapshot).
     cmap : str
         The matplotlib colour map the chains' colours cycle through (default ``"tab20"``).
     linewidth : float
@@ -126,7 +127,7 @@ def _draw_chains(ds, k, ch, ax, rattlers, title, cmap, linewidth):
     if segments:
         ax.add_collection(LineCollection(segments, colors=colours, linewidths=linewidth, zorder=3))
     n = int(ch.n_chains.values[k])
-    ax.set_title(title or f"{n} force chain{'s' if n != 1 else ''} (Peters et al. 2005), snapshot {k}")
+    ax.set_title(title or f"{n} force chain{'s' if n != 1 else ''} (Peters et al. 2005), {load_text(ds, k)}")
 
 
 def plot_chain_lengths(chains: xr.Dataset, snapshot: int = 0, *, ax=None, style=None, path=None,
@@ -274,9 +275,7 @@ def plot_depth_profile(profile: xr.Dataset, snapshot=None, *, ax=None, variable:
     with style_context(style):
         fig, ax = _axes(ax, (4.5, 5))
         for k in snaps:
-            load = float(profile["applied_load"].values[int(k)]) if "applied_load" in profile else np.nan
-            label = f"applied load {load:g} N" if np.isfinite(load) else f"snapshot {int(k)}"
-            ax.plot(da.isel(snapshot=int(k)).values, profile["depth"].values, label=label)
+            ax.plot(da.isel(snapshot=int(k)).values, profile["depth"].values, label=load_text(profile, int(k)))
         ax.invert_yaxis()
         ax.set_xlabel(label_from_attrs(da))
         ax.set_ylabel("depth below the top [m]")
@@ -285,7 +284,7 @@ def plot_depth_profile(profile: xr.Dataset, snapshot=None, *, ax=None, variable:
 
 
 def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None = None, ax=None,
-                 bin_width: float = 2.0, style=None, path=None, format: str | None = None,
+                 bin_width: float = 2.0, title: str | None = None, style=None, path=None, format: str | None = None,
                  dpi: float | None = None):
     """The side walls' normal stress against depth and the Janssen fit (1) of :func:`granstat.network.janssen`.
 
@@ -305,6 +304,8 @@ def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None
         Draw into it; default a new figure.
     bin_width : float
         The depth bins' width in mean diameters (default 2, :func:`granstat.network.wall_profile`).
+    title : str, optional
+        Default: the snapshot's applied load where the data know it, else the snapshot.
     style : str, dict or list, optional
         ``"paper"``, ``"talk"`` or any matplotlib style, in effect while drawing and
         saving (:func:`granstat.plot.style.style_context`).
@@ -349,6 +350,7 @@ def plot_janssen(ds: xr.Dataset, snapshot: int = 0, *, result: xr.Dataset | None
         ax.set_xlabel("depth below the top [m]")
         ax.set_ylabel(label_from_attrs(profiles[0].normal_stress).replace("left", "side"))
         ax.legend(fontsize="small")
+        ax.set_title(title or f"side walls, {load_text(ds, k)}")
     return finish_figure(fig, style, path, format, dpi, created=created)
 
 

@@ -127,9 +127,12 @@ def test_figures_take_ax_and_return_the_figure(pack):
     loads = np.arange(1.0, profile.sizes["snapshot"] + 1.0) * 100.0
     profile["applied_load"] = ("snapshot", loads)  # a profile that knows its loads is labelled by them
     labels = [t.get_text() for t in gs.plot.plot_depth_profile(profile).axes[0].get_legend().get_texts()]
-    assert labels == [f"applied load {load:g} N" for load in loads]
+    assert labels == [f"applied load {load:.4g} N" for load in loads]
     fig = gs.plot.plot_janssen(pack, 2)
     assert fig.axes[0].get_lines()  # the fit is drawn
+    load = float(pack.applied_load.values[2])
+    assert fig.axes[0].get_title("left") == f"side walls, applied load {load:.4g} N"
+    assert gs.plot.plot_chains(pack, 2).axes[0].get_title("left").endswith(f"applied load {load:.4g} N")
     with pytest.raises(gs.InputError, match="component"):
         gs.plot.plot_stress_field(f.drop_vars("density"), component="density")
 
