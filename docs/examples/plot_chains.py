@@ -8,13 +8,19 @@ that ships with granstat (:func:`granstat.data.liggghts_pack`), draws them over 
 the percolation of the strong contacts, coarse-grains the contact stress into a
 map and a depth profile (checked against the weight and the load), fits
 Janssen's law to the side walls and measures the spatial correlation of the
-contact forces.
+contact forces.  The figures are granstat's own (:mod:`granstat.plot`); the
+panels it has no figure for are drawn on
+:func:`~granstat.plot.figures.new_figure` in its style
+(:func:`~granstat.plot.style.style_context`, one
+:func:`~granstat.plot.style.series_style` per pack).
 """
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 import granstat as gs
+from granstat.plot.axes import load_text
+from granstat.plot.figures import new_figure
+from granstat.plot.style import series_style, style_context
 
 data = gs.data.liggghts_pack()
 
@@ -40,7 +46,9 @@ for name, ds in (("DEM", dem), ("LIGGGHTS", liggghts)):
     print(f"{name}: chains {ch.n_chains.values}, mean length {np.round(ch.mean_chain_length.values, 1)} particles, "
           f"they carry {np.round(100 * ch.chain_force_fraction.values, 1)} % of sum F_n "
           f"with {np.round(100 * ch.chain_contact_fraction.values, 1)} % of the contacts")
-fig, axes = plt.subplots(1, 2, figsize=(10, 5), layout="constrained")
+fig = new_figure((10, 5.6))
+with style_context():  # axes made in granstat's style take its colours
+    axes = fig.subplots(1, 2)
 gs.plot.plot_chains(dem, 1, ax=axes[0])
 gs.plot.plot_chains(liggghts, 2, ax=axes[1])
 
@@ -49,13 +57,18 @@ gs.plot.plot_chains(liggghts, 2, ax=axes[1])
 # ----------------------------------
 # The simpler view: keep the contacts with f = F/<F> above a threshold and
 # measure the largest cluster they connect.
-fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
-for name, ds, k in (("DEM 200 N", dem, 1), ("LIGGGHTS 0.4 N", liggghts, 2)):
-    p = gs.network.percolation(ds)
-    ax.plot(p.threshold, p.largest_cluster_fraction.isel(snapshot=k), label=name)
-ax.set_xlabel("threshold f = F / <F>")
-ax.set_ylabel("fraction of particles in the largest cluster")
-ax.legend()
+packs = (("DEM", dem, 1), ("LIGGGHTS", liggghts, 2))  # each at its largest load
+fig = new_figure((5, 3.5))
+with style_context():
+    ax = fig.subplots()
+    for n, (name, ds, k) in enumerate(packs):
+        p = gs.network.percolation(ds)
+        ax.plot(p.threshold, p.largest_cluster_fraction.isel(snapshot=k), label=f"{name}, {load_text(ds, k)}",
+                **series_style(n), markevery=6)
+    ax.set_xlabel("threshold f = F / <F>")
+    ax.set_ylabel("fraction of particles\nin the largest cluster")
+    ax.set_title("percolation of the strong contacts")
+    ax.legend()
 
 # %%
 # Coarse-grained stress: a map and a depth profile
@@ -66,10 +79,16 @@ ax.legend()
 # the load on the top plus the weight above, less what the side walls hold by
 # friction.
 grid = gs.network.fields(dem, width=1.0)
-fig, axes = plt.subplots(1, 2, figsize=(10, 4.5), layout="constrained")
+fig = new_figure((10, 4.5))
+with style_context():
+    axes = fig.subplots(1, 2)
 gs.plot.plot_stress_field(grid, 1, ax=axes[0])
 profile = gs.network.depth_profile(dem, width=1.0)
+profile["applied_load"] = dem["applied_load"]  # so that each curve is labelled by its load
 gs.plot.plot_depth_profile(profile, ax=axes[1], variable="vertical_load")
+with style_context():
+    axes[0].set_title(f"DEM, {load_text(dem, 1)}: pressure, Gaussian kernel w = 1 d")
+    axes[1].set_title("DEM: the vertical load across each height")
 # The map stops at the pack's edge, where part of the kernels' weight lies outside; on a grid
 # reaching 5 widths beyond, the integral is the Love-Weber sum to rounding:
 d = 2 * float(dem.radius.mean())
@@ -93,8 +112,7 @@ print("field integral / Love-Weber sum:", np.round(total / love_weber, 9).tolist
 # (docs/paper.md).
 j = gs.network.janssen(dem)
 print(j[["janssen_K", "janssen_K_stderr", "saturation_length", "side_wall_share", "balance_residual"]].to_dataframe())
-fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
-gs.plot.plot_janssen(dem, 1, result=j, ax=ax)
+fig = gs.plot.plot_janssen(dem, 1, result=j)
 bottom = gs.network.wall_force_distribution(dem, "bottom", bins=10)
 print("bottom wall: contacts", bottom.contacts.values, "mean force [N]", np.round(bottom.mean_force.values, 3))
 
@@ -103,14 +121,16 @@ print("bottom wall: contacts", bottom.contacts.values, "mean force [N]", np.roun
 # --------------------------
 # The Pearson correlation of the normal forces of contact pairs against their
 # distance, and the correlation length (its integral to the first zero).
-fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
-for name, ds, k in (("DEM 200 N", dem, 1), ("LIGGGHTS 0.4 N", liggghts, 2)):
-    corr = gs.network.force_correlation(ds, max_distance=6.0)
-    d = 2 * float(ds.radius.mean())
-    ax.plot(corr.distance / d, corr.correlation.isel(snapshot=k),
-            label=f"{name}: xi = {float(corr.correlation_length[k]) / d:.2f} d")
-ax.axhline(0, color="0.6", lw=0.8)
-ax.set_xlabel("distance [mean diameters]")
-ax.set_ylabel("C(r) of the normal forces")
-ax.legend()
-plt.show()
+fig = new_figure((5, 3.5))
+with style_context():
+    ax = fig.subplots()
+    for n, (name, ds, k) in enumerate(packs):
+        corr = gs.network.force_correlation(ds, max_distance=6.0)
+        d = 2 * float(ds.radius.mean())
+        ax.plot(corr.distance / d, corr.correlation.isel(snapshot=k), **series_style(n),
+                label=f"{name}, {load_text(ds, k)}: xi = {float(corr.correlation_length[k]) / d:.2f} d")
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.set_xlabel("distance [mean diameters]")
+    ax.set_ylabel("C(r) of the normal forces")
+    ax.set_title("spatial correlation of the normal forces")
+    ax.legend()
