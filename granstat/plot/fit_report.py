@@ -284,12 +284,14 @@ def _plot_row(axes, report, k, entry, chosen, bins, spacing, paper_curves, min_s
     ax_log.set_ylabel("P(f)")
     ax_semi.set_ylabel("P(f)")
     ax_res.set_ylabel("(n − μ) / √μ")
-    ax_log.set_title("log-log")
-    ax_semi.set_title("semilog")
-    ax_res.set_title("residuals (±2 shaded)")
+    load = entry.get("applied_load")  # the snapshot's load, where its dataset has one: in every panel's title
+    said = f", load {load:.4g} N" if load is not None and np.isfinite(load) else ""
+    ax_log.set_title(f"log-log{said}")
+    ax_semi.set_title(f"semilog{said}")
+    ax_res.set_title(f"residuals (±2 shaded){said}")
     if legend:
         ax_res.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.04, 1.0), borderaxespad=0.0,
-                      title=f"snapshot {k}, n = {int(n_total)}", alignment="left")
+                      title=f"snapshot {k}{said}, n = {int(n_total)}", alignment="left")
 
 
 def draw_residuals(ax, centres, edges, residuals, quantile):

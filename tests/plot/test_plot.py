@@ -403,3 +403,16 @@ def _network_dataset():
         contact_z=xr.DataArray(np.array([0, 0, 0, 0, -0.005]), dims="contact", attrs={"units": "m"}),
     )
     return ds
+
+
+def test_each_row_says_its_load_where_the_dataset_has_one():
+    rng = np.random.default_rng(2)
+    ds = gs.from_snapshots([{"normal_force": rng.gamma(3, 1 / 3, 400), "applied_load": 490.0},
+                            {"normal_force": rng.exponential(1, 400), "applied_load": 2000.0}], source="test")
+    fig = gs.fit(ds, models=["exponential"]).plot()
+    titles = [ax.get_title(loc="left") for ax in fig.axes]
+    assert titles[:3] == ["log-log, load 490 N", "semilog, load 490 N", "residuals (±2 shaded), load 490 N"]
+    assert titles[3] == "log-log, load 2000 N"
+    assert fig.axes[5].get_legend().get_title().get_text().startswith("snapshot 1, load 2000 N, n = 400")
+    bare = gs.fit(rng.exponential(size=300), models=["exponential"]).plot()  # no load: nothing said
+    assert bare.axes[0].get_title(loc="left") == "log-log"
