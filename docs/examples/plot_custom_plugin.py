@@ -204,23 +204,18 @@ report = gs.fit(ds, models=[LogNormal, "q", "exponential"], method="mle")
 print(report.format())
 
 # %%
-# The fitted model is a distribution like any other: draw the data and the
-# curves of the first snapshot, each model in its granstat colour and line
-# style (``granstat.plot.style.model_style``; an unregistered name such as
-# ``lognormal`` gets a fixed one of its own, the same in every figure).
-from granstat.plot import plot_distribution  # noqa: E402
-from granstat.plot.style import model_style  # noqa: E402
-
-fig = plot_distribution(ds.granstat.normalized_forces(0), bins=20)
-ax = fig.axes[0]
-grid = np.geomspace(0.03, 8, 200)
-for name in ("lognormal", "q", "exponential"):
-    fitted = report.result(name, snapshot=0)
-    curve = model.pdf(grid, fitted.params) if name == "lognormal" else gs.models.get(name).pdf(grid, fitted.params)
-    style = model_style(name)
-    ax.plot(grid, curve, color=style["color"], ls=style["linestyle"], label=f"{name} (AIC {fitted.aic:.0f})")
-ax.set_ylim(1e-4, 3)
-ax.legend(loc="lower left")
+# The fitted model is a distribution like any other: its density, mean and
+# quantiles at the fitted parameters.  ``report.plot()`` draws it with the
+# data and the built-in models, as for any model: P(f) with 68 % Poisson
+# intervals (none runs to zero on the log axis), the semilog panel and the
+# residuals, each model in its granstat colour, line style and marker
+# (``granstat.plot.style.model_style``; an unregistered name such as
+# ``lognormal`` gets a fixed one of its own, the same in every figure), the
+# legend beside the panels.
+fitted = report.result("lognormal", snapshot=0)
+print(f"lognormal at the fit: mean {model.mean(fitted.params):.3f}, "
+      f"median {float(model.ppf(0.5, fitted.params)):.3f}, P(1) = {float(model.pdf(1.0, fitted.params)):.3f}")
+fig = report.plot(snapshot=0)
 
 # %%
 # Registering both from your package
