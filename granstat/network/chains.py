@@ -243,12 +243,14 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
 
     Parameters
     ----------
-    tensor
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    tensor : {"symmetric", "raw"}
         ``"symmetric"`` (default): diagonalise the symmetric part of each
         particle stress; ``"raw"``: the raw (non-symmetric) tensor, its
         largest real eigenvalue and that eigenvector, as Force-Chain Finder
         does.
-    lever_arm
+    lever_arm : {"contact_point", "overlap"}
         ``"contact_point"`` (default): from the centre to the contact point
         where known, else ``(r - overlap/2)`` along the line of centres;
         ``"overlap"``: always ``(r - overlap/2)`` along the line of centres
@@ -257,15 +259,15 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
         or 22.5 degrees, the chains of Force-Chain Finder's own periodic
         LIGGGHTS pack are FCF's, particle for particle
         (``tests/network/test_fcf.py``).
-    angle
-        Largest angle (degrees) between a contact and the most compressive
+    angle : float
+        Largest angle (degrees, default 45) between a contact and the most compressive
         principal directions of both its particles for the contact to link them.
-    min_stress
-        ``"mean"`` (Peters: only particles whose most compressive principal
+    min_stress : "mean", float or None
+        ``"mean"`` (default; Peters: only particles whose most compressive principal
         stress exceeds the mean over all particles), a stress (Pa; N/m in 2D)
         or None (every particle in compression).
-    min_length
-        Fewest particles in a chain (>= 2).
+    min_length : int
+        Fewest particles in a chain (>= 2; default 3).
 
     Returns
     -------

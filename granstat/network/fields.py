@@ -304,17 +304,20 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
 
     Parameters
     ----------
-    kernel
-        ``"gaussian"`` or ``"lucy"`` (module docstring).
-    width
-        The kernel's standard deviation w, in mean particle diameters
-        (``units="diameter"``, default) or in m (``units="m"``); > 0.
-    spacing
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    kernel : {"gaussian", "lucy"}
+        ``"gaussian"`` (default) or ``"lucy"`` (module docstring).
+    width : float
+        The kernel's standard deviation w (default 2), in ``units``; > 0.
+    units : {"diameter", "m"}
+        Of ``width`` and ``spacing``: mean particle diameters (default) or m.
+    spacing : float, optional
         Cell size h (same units as ``width``); default w/2.  Along each axis
         the cells are made a little smaller where needed (at most h) so that
         the bounds are cell faces (along a periodic axis: the spacing divides
         the box's length).
-    bounds
+    bounds : sequence of (float, float), optional
         ``[(lo, hi), ...]`` per axis (m): the region of the grid; default the
         pack's bounds over all snapshots (the walls where walls bound it, else
         the particles' extent: :func:`granstat.network.volume.pack_bounds`, the
@@ -322,7 +325,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         there the kernel is periodic (a source's images across the faces
         count).  Sources outside the bounds still count (the grid is padded by
         the kernel's cutoff).  Given bounds make every axis bounded.
-    boundary
+    boundary : {"mirror", "truncate", "none"}
         What happens to the kernel across the bounded faces (MercuryCG's
         boundary-corrected kernels; a periodic axis has no faces): ``"mirror"``
         (default: the kernel's part beyond a face is reflected back, as if each
@@ -332,8 +335,8 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         field falls to about half).  With ``mirror`` and ``truncate`` the
         field's integral over the cells is the Love-Weber sum (and the total
         mass) of the sources inside.
-    walls
-        Include the wall contacts (with their lever arm to the contact point).
+    walls : bool
+        Include the wall contacts (default; with their lever arm to the contact point).
 
     Returns
     -------

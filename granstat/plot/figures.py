@@ -117,7 +117,7 @@ def save_figure(fig, path, format: str | None = None, *, dpi: float | None = Non
         The figure (or an Axes on it).
     path : str or os.PathLike
         The file to write.
-    format : {"png", "pdf", "svg"}, optional
+    format, fmt : {"png", "pdf", "svg"}, optional
         Default: from ``path``'s final suffix (``fmt`` is an alias).
     dpi : float, optional
         Resolution of PNG output (default: the style's).
