@@ -242,12 +242,14 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
 
     Parameters
     ----------
-    tensor
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    tensor : {"symmetric", "raw"}
         ``"symmetric"`` (default): diagonalise the symmetric part of each
         particle stress; ``"raw"``: the raw (non-symmetric) tensor, its
         largest real eigenvalue and that eigenvector, as Force-Chain Finder
         does.
-    lever_arm
+    lever_arm : {"contact_point", "overlap"}
         ``"contact_point"`` (default): from the centre to the contact point
         where known, else ``(r - overlap/2)`` along the line of centres;
         ``"overlap"``: always ``(r - overlap/2)`` along the line of centres
@@ -256,15 +258,15 @@ def force_chains(ds: xr.Dataset, angle: float = 45.0, min_stress="mean", min_len
         or 22.5 degrees, the chains of Force-Chain Finder's own periodic
         LIGGGHTS pack are FCF's, particle for particle
         (``tests/network/test_fcf.py``).
-    angle
-        Largest angle (degrees) between a contact and the most compressive
+    angle : float
+        Largest angle (degrees, default 45) between a contact and the most compressive
         principal directions of both its particles for the contact to link them.
-    min_stress
-        ``"mean"`` (Peters: only particles whose most compressive principal
+    min_stress : "mean", float or None
+        ``"mean"`` (default; Peters: only particles whose most compressive principal
         stress exceeds the mean over all particles), a stress (Pa; N/m in 2D)
         or None (every particle in compression).
-    min_length
-        Fewest particles in a chain (>= 2).
+    min_length : int
+        Fewest particles in a chain (>= 2; default 3).
 
     Returns
     -------
@@ -386,15 +388,27 @@ def _largest_clusters(n_p, order, i, j, height, spread, n_thresholds_at):
 def percolation(ds: xr.Dataset, thresholds=None) -> xr.Dataset:
     """The percolation view of the strong network: clusters of contacts with f = F_n/<F_n> > t.
 
-    For each threshold t (default 0 to 3 in steps of 0.05) the particle-particle
-    contacts with ``f > t`` (``<F_n>`` over the snapshot's particle-particle
-    contacts) connect particles into clusters (walls are not nodes).  Returns
-    a Dataset (snapshot, threshold): ``largest_cluster`` (particles),
-    ``largest_cluster_fraction`` (of all particles), ``cluster_count``
-    (clusters of >= 2 particles) and ``spanning`` (a cluster reaches from the
-    lowest to the highest particle layer: its centres span at least the pack's
-    vertical extent minus one mean diameter).  One sort and one union-find
-    sweep per snapshot (O(N_c log N_c)) gives every threshold.
+    For each threshold t the particle-particle contacts with ``f > t``
+    (``<F_n>`` over the snapshot's particle-particle contacts) connect particles
+    into clusters (walls are not nodes).  One sort and one union-find sweep per
+    snapshot (O(N_c log N_c)) gives every threshold.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    thresholds : array_like of float, optional
+        The thresholds t in f = F_n/<F_n> (dimensionless); default 0 to 3 in
+        steps of 0.05.
+
+    Returns
+    -------
+    xarray.Dataset
+        Along (snapshot, threshold): ``largest_cluster`` (particles),
+        ``largest_cluster_fraction`` (of all particles), ``cluster_count``
+        (clusters of >= 2 particles) and ``spanning`` (a cluster reaches from the
+        lowest to the highest particle layer: its centres span at least the pack's
+        vertical extent minus one mean diameter).
     """
     t = (np.arange(0.0, 3.0 + 1e-9, 0.05) if thresholds is None else
          np.sort(check.number_list(thresholds, "thresholds", maximum_size=check.MAX_THRESHOLDS)))

@@ -308,17 +308,20 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
 
     Parameters
     ----------
-    kernel
-        ``"gaussian"`` or ``"lucy"`` (module docstring).
-    width
-        The kernel's standard deviation w, in mean particle diameters
-        (``units="diameter"``, default) or in m (``units="m"``); > 0.
-    spacing
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    kernel : {"gaussian", "lucy"}
+        ``"gaussian"`` (default) or ``"lucy"`` (module docstring).
+    width : float
+        The kernel's standard deviation w (default 2), in ``units``; > 0.
+    units : {"diameter", "m"}
+        Of ``width`` and ``spacing``: mean particle diameters (default) or m.
+    spacing : float, optional
         Cell size h (same units as ``width``); default w/2.  Along each axis
         the cells are made a little smaller where needed (at most h) so that
         the bounds are cell faces (along a periodic axis: the spacing divides
         the box's length).
-    bounds
+    bounds : sequence of (float, float), optional
         ``[(lo, hi), ...]`` per axis (m): the region of the grid; default the
         pack's bounds over all snapshots (the walls where walls bound it, else
         the particles' extent: :func:`granstat.network.volume.pack_bounds`, the
@@ -326,7 +329,7 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         there the kernel is periodic (a source's images across the faces
         count).  Sources outside the bounds still count (the grid is padded by
         the kernel's cutoff).  Given bounds make every axis bounded.
-    boundary
+    boundary : {"mirror", "truncate", "none"}
         What happens to the kernel across the bounded faces (MercuryCG's
         boundary-corrected kernels; a periodic axis has no faces): ``"mirror"``
         (default: the kernel's part beyond a face is reflected back, as if each
@@ -336,8 +339,8 @@ def fields(ds: xr.Dataset, kernel: str = "gaussian", width: float = 2.0, *, unit
         field falls to about half).  With ``mirror`` and ``truncate`` the
         field's integral over the cells is the Love-Weber sum (and the total
         mass) of the sources inside.
-    walls
-        Include the wall contacts (with their lever arm to the contact point).
+    walls : bool
+        Include the wall contacts (default; with their lever arm to the contact point).
 
     Returns
     -------
@@ -444,19 +447,38 @@ def depth_profile(ds: xr.Dataset, kernel: str = "gaussian", width: float = 1.0, 
                   spacing: float | None = None, walls: bool = True, area=None) -> xr.Dataset:
     """The fields (1), (2) averaged over the horizontal cross-section A, against height and depth.
 
-    ``width``, ``units``, ``spacing`` as in :func:`fields` (default spacing w/4),
-    1D kernel along the vertical (z, or y of a 2D x-y pack); the line integrals
-    are done through the kernel's CDF (module docstring).  ``area``: A in m^2 (m in 2D); default the
-    pack's horizontal bounds per snapshot (the side walls, else the particles' extent:
-    :func:`granstat.network.volume.cross_sections`, as the stress and the Janssen fit).
+    A 1D kernel along the vertical (z, or y of a 2D x-y pack); the line integrals
+    are done through the kernel's CDF (module docstring).
 
-    Returns a Dataset along the vertical axis (cell centres, m, from the
-    lowest particle bottom to the highest particle top) with coordinate
-    ``depth`` (m below the highest particle top): ``stress`` (snapshot, <up>,
-    row, column), ``vertical_stress`` (its <up><up> component) in Pa (N/m
-    in 2D), ``vertical_load`` = vertical_stress * A (N: what the contacts
-    across that height carry), and ``density`` (kg/m^3; kg/m^2 in 2D) with
-    masses.  Attribute ``area``.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The canonical contact dataset (every snapshot is used).
+    kernel : {"gaussian", "lucy"}
+        The coarse-graining kernel (default ``"gaussian"``), as in :func:`fields`.
+    width : float
+        The kernel's standard deviation w (> 0), default 1, in ``units``, as in :func:`fields`.
+    units : {"diameter", "m"}
+        Of ``width`` and ``spacing``: mean diameters (default) or m.
+    spacing : float, optional
+        The distance between cells, in ``units`` (default w/4).
+    walls : bool
+        Count the wall contacts (default True).
+    area : float or array_like, optional
+        A in m^2 (m in 2D); default the pack's horizontal bounds per snapshot (the
+        side walls, else the particles' extent:
+        :func:`granstat.network.volume.cross_sections`, as the stress and the Janssen fit).
+
+    Returns
+    -------
+    xarray.Dataset
+        Along the vertical axis (cell centres, m, from the lowest particle bottom
+        to the highest particle top) with coordinate ``depth`` (m below the
+        highest particle top): ``stress`` (snapshot, <up>, row, column),
+        ``vertical_stress`` (its <up><up> component) in Pa (N/m in 2D),
+        ``vertical_load`` = vertical_stress * A (N: what the contacts across that
+        height carry), and ``density`` (kg/m^3; kg/m^2 in 2D) with masses.
+        Attribute ``area``.
     """
     kernel_id = _check_kernel(kernel)
     axes = spatial_axes(ds)
