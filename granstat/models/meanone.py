@@ -64,17 +64,54 @@ def solve_mean_one(model: ForceModel, values: dict[str, float]) -> float | None:
     hi = high if np.isfinite(high) else 1e6
     use_log = lo > 0
     grid = np.geomspace(lo, hi, 41) if use_log else np.linspace(lo, hi, 41)
-    with np.errstate(all="ignore"):
-        g = np.array([math.log(m) if (math.isfinite(m) and m > 0) else math.nan for m in map(mean_at, grid)])
-    for i in range(grid.size - 1):
-        if np.isfinite(g[i]) and np.isfinite(g[i + 1]) and g[i] * g[i + 1] <= 0:
-            if g[i] == 0:
-                return float(grid[i])
-            f = (lambda t: math.log(mean_at(math.exp(t)))) if use_log else (lambda t: math.log(mean_at(t)))
-            a, b = (math.log(grid[i]), math.log(grid[i + 1])) if use_log else (grid[i], grid[i + 1])
-            root = brentq(f, a, b, xtol=1e-13, rtol=1e-13)
-            return float(math.exp(root) if use_log else root)
-    return None
+    log_mean = {}
+
+    def g(i):
+        """ln E f at grid[i] (NaN where the mean is infinite or undefined), each computed once."""
+        if i not in log_mean:
+            with np.errstate(all="ignore"):
+                m = mean_at(grid[i])
+            log_mean[i] = math.log(m) if (math.isfinite(m) and m > 0) else math.nan
+        return log_mean[i]
+
+    bracket = _bisect_grid(g, grid.size)
+    if bracket is None:  # not monotone-looking (non-finite ends or interior): the first sign change of a scan
+        for i in range(grid.size - 1):
+            if np.isfinite(g(i)) and np.isfinite(g(i + 1)) and g(i) * g(i + 1) <= 0:
+                bracket = i
+                break
+    if bracket is None:
+        return None
+    i = bracket
+    if g(i) == 0:
+        return float(grid[i])
+    f = (lambda t: math.log(mean_at(math.exp(t)))) if use_log else (lambda t: math.log(mean_at(t)))
+    a, b = (math.log(grid[i]), math.log(grid[i + 1])) if use_log else (grid[i], grid[i + 1])
+    root = brentq(f, a, b, xtol=1e-13, rtol=1e-13)
+    return float(math.exp(root) if use_log else root)
+
+
+def _bisect_grid(g, size: int) -> int | None:
+    """Index i of the grid cell [i, i + 1] where ln E f = g changes sign, by bisection (~log2(size)
+    evaluations instead of ``size``); None where an evaluated point is not finite or the ends have
+    the same sign (the caller then scans the whole grid).
+
+    Where g is monotone (the built-ins) it has one sign change and this is the cell the scan finds.
+    """
+    lo, hi = 0, size - 1
+    if not (np.isfinite(g(lo)) and np.isfinite(g(hi))) or g(lo) * g(hi) > 0:
+        return None
+    if g(lo) == 0:
+        return lo
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if not np.isfinite(g(mid)):
+            return None
+        if g(lo) * g(mid) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    return lo
 
 
 def _with_signature(func, names, defaults):
