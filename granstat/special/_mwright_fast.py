@@ -16,8 +16,9 @@ interpolant serves scalar callers (:func:`log_m_scalar`, the integrands of
 Evaluation of arrays: every degree-16 piece is re-expanded, from its own
 Chebyshev series (no further calls to the accurate method), into dyadic
 sub-pieces of degree ``EVAL_DEGREE`` = 6 that meet the same tolerance, stored as
-monomials in the local variable t = x s_p + o_p (one row of ``EVAL_ROW`` = 9
-numbers per piece: s_p, o_p, a_0 .. a_6) and evaluated by Estrin's scheme:
+monomials in the local variable u = x - m_p (m_p the piece's midpoint; one row of
+``EVAL_ROW`` = 8 numbers per piece, m_p, a_0 .. a_6, 64 bytes: one cache line, the
+rows array aligned to 64 bytes) and evaluated by Estrin's scheme:
 depth 3 instead of a 16-step dependent recurrence, 7 coefficient loads
 instead of 17 (degree 6 measured 12 % faster than 7, with 3x the pieces,
 up to ~1100; degree 5, with up to 5600, no faster).  Where they cannot meet it (nu > ~0.998, near the spike) the
@@ -42,7 +43,7 @@ DEGREE = 16
 MAX_LEVEL = 14  # finest piece: (x_hi - 0) / 2**14
 EVAL_DEGREE = 6  # evaluation pieces: 7 monomial coefficients
 EVAL_MAX_LEVEL = 16  # finest evaluation piece: x_hi / 2**16
-EVAL_ROW = EVAL_DEGREE + 3  # per piece: s_p, o_p, a_0 .. a_6
+EVAL_ROW = EVAL_DEGREE + 2  # per piece: m_p, a_0 .. a_6 (8 doubles: one 64-byte cache line)
 LOG_FLOOR = -707.0  # exp(LOG_FLOOR) = 9.1e-308 is still a normal number
 UNCONVERGED_FACTOR = 4.0  # a piece at the finest level with a tail above this x its tolerance fails
 
@@ -202,16 +203,17 @@ def _log_m_piece(x, lookup, inv_cell, rows):
     """log M at 0 <= x < x_hi from the degree-6 pieces (Estrin's scheme).
 
     ``lookup`` (uint32, one entry per finest cell plus one) holds the offset of
-    the piece's row in ``rows``: [s_p, o_p, a_0 .. a_6], t = x s_p + o_p.
+    the piece's row in ``rows``: [m_p, a_0 .. a_6], u = x - m_p (8 loads from one
+    cache line; the form in t = x s_p + o_p needed a ninth number and an FMA more).
     Unsigned indices spare numba's negative-index wrap-around.
     """
     b = lookup[np.uint64(x * inv_cell)]
-    t = x * rows[b] + rows[b + np.uint32(1)]
-    t2 = t * t
-    b0 = rows[b + np.uint32(2)] + rows[b + np.uint32(3)] * t
-    b1 = rows[b + np.uint32(4)] + rows[b + np.uint32(5)] * t
-    b2 = rows[b + np.uint32(6)] + rows[b + np.uint32(7)] * t
-    return b0 + (b1 + (b2 + rows[b + np.uint32(8)] * t2) * t2) * t2
+    u = x - rows[b]
+    u2 = u * u
+    b0 = rows[b + np.uint32(1)] + rows[b + np.uint32(2)] * u
+    b1 = rows[b + np.uint32(3)] + rows[b + np.uint32(4)] * u
+    b2 = rows[b + np.uint32(5)] + rows[b + np.uint32(6)] * u
+    return b0 + (b1 + (b2 + rows[b + np.uint32(7)] * u2) * u2) * u2
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
@@ -242,35 +244,25 @@ def eval_log(xs, lookup, inv_cell, rows, x_hi, x_last, out):
 def eval_exp_argument(xs, lookup, inv_cell, rows, x_cut, out, keep):
     """Write max(log M_nu(|xs|), LOG_FLOOR) into ``out``, for NumPy's exp to finish.
 
-    ``keep[i]`` is 1 where |x| < x_cut, else 0.  Returns (n_over, n_nan): how
-    many |x| are not below ``x_cut`` (NaN included) and how many are NaN; after
-    the exp, :func:`apply_keep` zeroes the former and :func:`restore_nan` puts
-    the NaN back (each only when needed).
+    ``keep[i]`` is 1 where |x| < x_cut, else 0.  NaN input gives NaN in ``out``
+    (added, branch-free).  Returns how many |x| are not below ``x_cut`` (NaN
+    included); after the exp, :func:`apply_keep` zeroes those (NaN * 0 stays NaN),
+    only when there are any.
     """
     n_over = 0
-    n_nan = 0
     for i in range(xs.shape[0]):
         x = abs(xs[i])
         inside = x < x_cut
-        xc = x if inside else x_cut
+        xc = x if inside else x_cut  # also catches NaN: the lookup index stays valid
         y = _log_m_piece(xc, lookup, inv_cell, rows)
-        out[i] = max(y, LOG_FLOOR)
+        out[i] = max(y, LOG_FLOOR) + (0.0 if x == x else x)
         keep[i] = inside
         n_over += 0 if inside else 1
-        n_nan += 0 if x == x else 1
-    return n_over, n_nan
+    return n_over
 
 
 @njit(cache=True, error_model="numpy")
 def apply_keep(keep, out):
-    """out *= keep: M = 0 where |x| >= x_cut (M < exp(LOG_FLOOR) there); vectorizes."""
+    """out *= keep: M = 0 where |x| >= x_cut (M < exp(LOG_FLOOR) there), NaN stays NaN; vectorizes."""
     for i in range(out.shape[0]):
         out[i] *= keep[i]
-
-
-@njit(cache=True, error_model="numpy")
-def restore_nan(xs, out):
-    """NaN where x is NaN."""
-    for i in range(xs.shape[0]):
-        if xs[i] != xs[i]:
-            out[i] = xs[i]

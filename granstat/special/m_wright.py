@@ -113,8 +113,8 @@ class MWrightInterpolant:
 
     ``lookup``, ``inv_cell``, ``piece_lo``, ``piece_scale`` and ``coefs``: the
     degree-16 Chebyshev pieces (scalar callers); ``eval_lookup`` (row offsets
-    per finest cell, uint32), ``eval_inv_cell`` and ``eval_rows`` (flat, per
-    piece [s_p, o_p, a_0 .. a_6]: log M = sum a_j t^j, t = x s_p + o_p): the
+    per finest cell, uint32), ``eval_inv_cell`` and ``eval_rows`` (flat, 64-byte
+    aligned, per piece [m_p, a_0 .. a_6]: log M = sum a_j u^j, u = x - m_p): the
     degree-6 pieces that arrays are evaluated with; ``x_cut``: where log M_nu
     falls below ``LOG_FLOOR`` = -707 past the mode (M = 0 from there on);
     ``converged``: False when some degree-6 piece reached the finest level
@@ -166,12 +166,10 @@ class MWrightInterpolant:
                     out[idx] = mwright_tables(self.nu).log_direct(np.ascontiguousarray(x[idx]))
         else:
             keep = np.empty(x.shape[0], dtype=np.uint8)
-            n_over, n_nan = F.eval_exp_argument(x, *pieces, self.x_cut, out, keep)
+            n_over = F.eval_exp_argument(x, *pieces, self.x_cut, out, keep)
             np.exp(out, out=out)  # NumPy's SIMD exp: every argument >= LOG_FLOOR keeps it on its fast path
             if n_over:
                 F.apply_keep(keep, out)
-                if n_nan:
-                    F.restore_nan(x, out)
         return out
 
 
@@ -211,6 +209,17 @@ def _lookup_table(x_hi: float, levels: np.ndarray) -> tuple[np.ndarray, float]:
     return lookup, 2**finest / x_hi
 
 
+def _aligned_rows(values: np.ndarray, alignment: int = 64) -> np.ndarray:
+    """A copy of ``values`` (float64) whose first byte sits on an ``alignment``-byte boundary, so that
+    every 8-number row of the evaluation pieces fills one cache line."""
+    spare = alignment // values.itemsize
+    buffer = np.empty(values.size + spare)
+    start = (-buffer.ctypes.data % alignment) // values.itemsize
+    out = buffer[start:start + values.size]
+    out[:] = values
+    return out
+
+
 def _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, piece_level, coefs):
     """The degree-6 monomial pieces (lookup of row offsets, 1/cell, rows), x_cut, and whether all converged."""
     n1 = F.EVAL_DEGREE + 1
@@ -231,10 +240,13 @@ def _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, piece_level, coefs):
     pieces, inv_cell = _lookup_table(x_hi, level)
     # one more cell: x_last * inv_cell may round up to the cell count
     lookup = (np.append(pieces, pieces[-1]) * F.EVAL_ROW).astype(np.uint32)
-    scale = 2.0 / (hi - lo)
-    # monomials formed in extended precision: one rounding per coefficient
-    monomial = (out_chebyshev[:count].astype(np.longdouble) @ _TO_MONOMIAL_LD.T).astype(np.float64)
-    rows = np.ascontiguousarray(np.column_stack([scale, -lo * scale - 1.0, monomial]).ravel())
+    # monomials in u = x - m (m the midpoint, exact for dyadic pieces; t = u s, s = 2/(hi - lo)),
+    # formed in extended precision: one rounding per coefficient
+    middle = 0.5 * (lo + hi)
+    scale = (2.0 / (hi - lo)).astype(np.longdouble)
+    monomial = out_chebyshev[:count].astype(np.longdouble) @ _TO_MONOMIAL_LD.T
+    monomial *= scale[:, None] ** np.arange(F.EVAL_DEGREE + 1)
+    rows = _aligned_rows(np.column_stack([middle, monomial.astype(np.float64)]).ravel())
     # x_cut: log M = LOG_FLOOR past the mode; log M(0) = -log Gamma(1 - nu) > LOG_FLOOR and
     # log M decreases beyond the mode, so {log M > LOG_FLOOR} is [0, x_cut)
     x_last = np.nextafter(x_hi, 0.0)
