@@ -7,11 +7,18 @@ timed, for reference, ``numpy.exp(x, out=buffer)`` (no allocation) and
 script, which included the negation and its temporary array).  All are
 timed interleaved, best of ``--repeat`` runs each, and the ratios printed
 (target: mwright within 6x of exp, and >= 1e7 evaluations/s on one core).
-Also measured: the per-nu set-up (tables + interpolants, what a
+Also timed, the profile of one call: the kernel that writes log M
+(``eval_exp_argument``), NumPy's exp over its output and the zeroing past
+x_cut, each alone on preallocated arrays.  Also measured: the per-nu set-up (tables + interpolants, what a
 maximum-likelihood fit pays each time nu changes) and a fit-sized call of
 log_mwright with a fresh nu.
 
     python benchmarks/special_speed.py [--n 1000000] [--repeat 15] [--json]
+
+Against an older tree, run it alternately with that tree in a fresh process (the editable
+install's finder shadows PYTHONPATH, hence -S and the site-packages on the path):
+
+    PYTHONPATH=<old tree>:benchmarks:<venv site-packages> python -S benchmarks/special_speed.py
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import numpy as np
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 from granstat.special import log_mwright, mwright  # noqa: E402
+from granstat.special import _mwright_fast as _fast  # noqa: E402
 from granstat.special import m_wright as _mw  # noqa: E402
 from timing import best_of  # noqa: E402
 
@@ -43,16 +51,26 @@ def main(argv=None):
     results = {"machine": f"{platform.machine()} {os.cpu_count()} cpus", "n": args.n, "rows": []}
     for nu in (0.3, 0.5, 0.7, 0.75, 0.9):
         mwright(x[:3000], nu)  # compile + build the interpolant for this nu
-        t_m = t_e = t_o = t_n = np.inf
+        # the profile of one call: kernel, exp, zeroing, each alone (preallocated arrays)
+        interp = _mw.mwright_interpolant(nu)
+        pieces = (interp.eval_lookup, interp.eval_inv_cell, interp.eval_rows)
+        keep = np.empty(x.size, dtype=np.uint8)
+        log_m = np.empty_like(x)
+        t_m = t_e = t_o = t_n = t_k = t_x = t_z = np.inf
         for _ in range(args.repeat):  # interleaved
             t_m = min(t_m, best_of(lambda: mwright(x, nu), 1))
             t_e = min(t_e, best_of(lambda: np.exp(x), 1))
             t_o = min(t_o, best_of(lambda: np.exp(x, out=out), 1))
             t_n = min(t_n, best_of(lambda: np.exp(-x, out=out), 1))
+            t_k = min(t_k, best_of(lambda: _fast.eval_exp_argument(x, *pieces, interp.x_cut, log_m, keep), 1))
+            t_x = min(t_x, best_of(lambda: np.exp(log_m, out=out), 1))
+            t_z = min(t_z, best_of(lambda: _fast.apply_keep(keep, out), 1))
         results["rows"].append(
             {
                 "nu": nu, "mwright_s": t_m, "exp_s": t_e, "ratio": t_m / t_e, "evals_per_s": args.n / t_m,
                 "exp_out_s": t_o, "ratio_exp_out": t_m / t_o, "exp_neg_s": t_n, "ratio_exp_neg": t_m / t_n,
+                "kernel_s": t_k, "exp_of_log_s": t_x, "zeroing_s": t_z,
+                "beyond_x_cut": float(np.mean(x >= interp.x_cut)),
             }
         )
     # per-nu set-up, fresh nu values (not cached)
@@ -85,6 +103,12 @@ def main(argv=None):
             f" {r['evals_per_s']:.3g} | {1e3 * r['exp_out_s']:.2f} | {r['ratio_exp_out']:.2f} |"
             f" {1e3 * r['exp_neg_s']:.2f} | {r['ratio_exp_neg']:.2f} |"
         )
+    print("\n# profile of one call (each part alone, best of the repeats)")
+    print("| nu | kernel: log M (ms) | exp of it (ms) | zeroing past x_cut (ms) | share of x past x_cut |")
+    print("|---|---|---|---|---|")
+    for r in results["rows"]:
+        print(f"| {r['nu']} | {1e3 * r['kernel_s']:.2f} | {1e3 * r['exp_of_log_s']:.2f} | {1e3 * r['zeroing_s']:.2f} |"
+              f" {r['beyond_x_cut']:.2f} |")
     print(
         f"\nper-nu set-up (tables + interpolant, fresh nu): median {1e3 * results['setup_s']['median']:.2f} ms,"
         f" max {1e3 * results['setup_s']['max']:.2f} ms"
