@@ -2,9 +2,11 @@
 
 The forces are draws of the neutral-fractional law (alpha = 1.7, the paper's 2000 N steel pack),
 normalized by their mean.  Prints the six-model time and each model's time (best of R repeats).
-Compare with a baseline tree by running it with that tree first on PYTHONPATH, interleaved:
+Compare with a baseline tree by running it alternately with that tree in a fresh process; the
+editable install's finder shadows PYTHONPATH, hence -S and the site-packages on the path:
 
     python benchmarks/fit_paper_six.py [--repeats R]
+    PYTHONPATH=<old tree>:benchmarks:<venv site-packages> python -S benchmarks/fit_paper_six.py [--repeats R]
 """
 
 from __future__ import annotations
