@@ -242,10 +242,12 @@ def _evaluation_pieces(nu, x_hi, piece_lo, piece_hi, piece_level, coefs):
     lookup = (np.append(pieces, pieces[-1]) * F.EVAL_ROW).astype(np.uint32)
     # monomials in u = x - m (m the midpoint, exact for dyadic pieces; t = u s, s = 2/(hi - lo)),
     # formed in extended precision: one rounding per coefficient
+    # (the powers s^k by float64 products, <= 6 roundings: a longdouble ** took 4x the whole set-up)
     middle = 0.5 * (lo + hi)
-    scale = (2.0 / (hi - lo)).astype(np.longdouble)
+    powers = np.ones((count, F.EVAL_DEGREE + 1))
+    powers[:, 1:] = np.cumprod(np.repeat((2.0 / (hi - lo))[:, None], F.EVAL_DEGREE, axis=1), axis=1)
     monomial = out_chebyshev[:count].astype(np.longdouble) @ _TO_MONOMIAL_LD.T
-    monomial *= scale[:, None] ** np.arange(F.EVAL_DEGREE + 1)
+    monomial *= powers
     rows = _aligned_rows(np.column_stack([middle, monomial.astype(np.float64)]).ravel())
     # x_cut: log M = LOG_FLOOR past the mode; log M(0) = -log Gamma(1 - nu) > LOG_FLOOR and
     # log M decreases beyond the mode, so {log M > LOG_FLOOR} is [0, x_cut)
