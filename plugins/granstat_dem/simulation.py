@@ -239,19 +239,23 @@ class Simulation:
 
         self.normal_wall = np.zeros((n, K.N_WALL_SLOTS))
         self.tangential_wall = np.zeros((n, K.N_WALL_SLOTS)) if self.frictional else None
+        self._start_clock(n, K.N_DIAG)
+
+    def _start_clock(self, n: int, n_diag: int) -> None:
+        """The cell list, the neighbour list, the counters and the first forces of a new state (2D and 3D)."""
         self.cell_next = np.zeros(n, dtype=np.int64)
         self.cell_head = np.zeros(max(64, 4 * n), dtype=np.int64)
         self.pos_ref = self.pos.copy()
         self.nbr_start = np.zeros(n + 1, dtype=np.int64)
         self.tmp_start = np.zeros(n + 1, dtype=np.int64)
         self._allocate_pairs(max(16, 8 * n))
-        self.diag = np.zeros(K.N_DIAG)
+        self.diag = np.zeros(n_diag)
         self.step_count = 0
         self.time = 0.0
         self.rebuilds = 0
         # energy book-keeping for the blow-up check (J)
         self.gravity_work = 0.0
-        #: particle positions (N, 2) at each snapshot taken
+        #: particle positions at each snapshot taken
         self.positions = []
         self.rebuild_neighbours()
         self.max_overlap_seen = self.compute_forces()

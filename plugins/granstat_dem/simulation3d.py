@@ -157,21 +157,7 @@ class Simulation3D(Simulation):
 
         self.normal_wall = np.zeros((n, L.N_WALL_SLOTS3))
         self.tangential_wall = np.zeros((n, L.N_WALL_SLOTS3, 3))
-        self.cell_next = np.zeros(n, dtype=np.int64)
-        self.cell_head = np.zeros(max(64, 4 * n), dtype=np.int64)
-        self.pos_ref = self.pos.copy()
-        self.nbr_start = np.zeros(n + 1, dtype=np.int64)
-        self.tmp_start = np.zeros(n + 1, dtype=np.int64)
-        self._allocate_pairs(max(16, 8 * n))
-        self.diag = np.zeros(L.N_DIAG)
-        self.step_count = 0
-        self.time = 0.0
-        self.rebuilds = 0
-        self.gravity_work = 0.0
-        self.positions = []
-        self.rebuild_neighbours()
-        self.max_overlap_seen = self.compute_forces()
-        self.initial_energy = self.kinetic_energy() + self.elastic_energy()
+        self._start_clock(n, L.N_DIAG)
 
     # -- state arrays and the neighbour list ------------------------------------
     def _allocate_pairs(self, capacity, keep=0):
