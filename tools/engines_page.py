@@ -109,7 +109,7 @@ def page(rows, skipped, figure: str | None) -> str:
         "",
         "The same statistics of packs made by different DEM engines, each read by its granstat source",
         "(`gs.load`), computed by the same code: the network summary (`gs.network.summary`) and the",
-        "maximum-likelihood fits of three models of P(f), f = F/<F> (`gs.fit`, ranked by AIC). Each",
+        "maximum-likelihood fits of three models of P(f), f = F/⟨F⟩ (`gs.fit`, ranked by AIC). Each",
         "column is the last snapshot of the engine's own output files. This page is written by",
         "`python tools/engines_page.py`, which reads the packs with whatever sources are registered:",
         "run it again after installing a source and its column appears.",
@@ -138,7 +138,7 @@ def page(rows, skipped, figure: str | None) -> str:
     row("backbone coordination", lambda s: f"{s['z_backbone']:.3f}")
     row("rattler fraction (zmin)", lambda s: f"{s['rattlers']:.3f} ({s['zmin']})")
     row("normal load on the bottom wall", lambda s: f"{s['floor']:.4g}")
-    row("mean normal force <F> (N, or the run's unit)", lambda s: f"{s['mean_force']:.4g}")
+    row("mean normal force ⟨F⟩ (N, or the run's unit)", lambda s: f"{s['mean_force']:.4g}")
     row("share of f < 0.5", lambda s: f"{s['below_half']:.3f}")
     row("share of f > 2", lambda s: f"{s['above_two']:.3f}")
     row("distinct values of f", lambda s: str(s["distinct"]))
@@ -148,7 +148,7 @@ def page(rows, skipped, figure: str | None) -> str:
     row("KS statistic of the best", lambda s: f"{s['fits'][0][2]:.3f}")
     lines += [""]
     if figure:
-        lines += [f"![P(f) of each pack, f = F/<F>, on a log axis]({figure})", ""]
+        lines += [f"![P(f) of each pack, f = F/⟨F⟩, on a log axis]({figure})", ""]
     lines += ["## Reading it", ""]
     for label, engine, source, path, stats, note in rows:
         if stats["distinct"] <= 10:

@@ -81,7 +81,7 @@ def main(argv=None):
     lines = [
         "<!-- written by tools/paper_rattlers.py from the steel packs of docs/examples/scenes/paper.toml -->",
         "",
-        f"Steel, 1032 spheres, {len(members)} seeds; forces f = F/<F> of each seed's backbone, pooled; "
+        f"Steel, 1032 spheres, {len(members)} seeds; forces f = F/⟨F⟩ of each seed's backbone, pooled; "
         "rattlers removed iteratively (walls counted, never removed).",
         "",
         "| load (N) | rattler criterion | rattler fraction (seeds) | contacts kept (pooled) | share f < 0.01 | "
