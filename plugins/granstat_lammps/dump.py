@@ -57,6 +57,7 @@ __all__ = [
     "FrameInfo",
     "open_binary",
     "iter_frames",
+    "iter_frames_between",
     "index_frames",
     "read_frame_at",
     "expand_series",
@@ -146,14 +147,15 @@ class _FrameReader:
     """The item-driven state machine over one file."""
 
     def __init__(self, path: str, *, truncated: str = "raise", offset: int = 0, line: int = 1,
-                 parse: bool = True, mapped: bool = True):
+                 parse: bool = True, mapped: bool = True, stop: int | None = None, threads: bool = True):
         if truncated not in TRUNCATED_CHOICES:
             raise InputError(f"truncated must be one of {TRUNCATED_CHOICES}, got {truncated!r}",
                              parameter="truncated")
         self.path = path
         self.truncated = truncated
-        self.stream = ByteStream(path, offset=offset, line=line, mapped=mapped)
+        self.stream = ByteStream(path, offset=offset, line=line, mapped=mapped, stop=stop)
         self.parse = parse
+        self.threads = threads
         self.frames_read = 0
         self.last_timestep = None
 
@@ -328,7 +330,7 @@ class _FrameReader:
                                      line=lineno, timestep=timestep)
                 data_line = s.line
                 if self.parse:
-                    data, finite = _rows.read_rows(s, count, len(columns), timestep, label)
+                    data, finite = _rows.read_rows(s, count, len(columns), timestep, label, threads=self.threads)
                 else:
                     _rows.skip_rows(s, count, label)
                     data, finite = None, False
@@ -350,6 +352,20 @@ def iter_frames(path: str, *, truncated: str = "raise") -> Iterator[Frame]:
     files = expand_series(path)
     for name in files:
         yield from _FrameReader(name, truncated=truncated)
+
+
+def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "raise") -> Iterator[Frame]:
+    """Yield the frames of the bytes ``[start, stop)`` of one plain (uncompressed) dump file.
+
+    ``start`` must be where a frame begins and ``stop`` where one begins or
+    the file ends (:func:`granstat_lammps.parallel.frame_ranges`): the bytes
+    are read as if they were the whole file, so line numbers count from the
+    range's first line and a problem is reported as in a file of these bytes
+    alone (the parallel reader reads the file again serially to name it).
+    The rows are parsed by the serial kernel (no numba threads: the caller
+    runs in a worker process).
+    """
+    yield from _FrameReader(path, truncated=truncated, offset=start, stop=stop, threads=False)
 
 
 def index_frames(path: str, *, truncated: str = "raise") -> list[FrameInfo]:

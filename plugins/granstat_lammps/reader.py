@@ -11,7 +11,7 @@ snapshot again when its dask chunk is computed.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 import xarray as xr
@@ -28,7 +28,8 @@ from granstat_lammps.options import UNIT_SYSTEMS, ReaderConfig
 __all__ = ["walk_frames", "dataset_attrs", "build_dataset", "read_eager"]
 
 
-def walk_frames(config: ReaderConfig, state: ReadState) -> Iterator[tuple[Frame, dict, AtomFrame | None, tuple]]:
+def walk_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] | None = None
+                ) -> Iterator[tuple[Frame, dict, AtomFrame | None, tuple]]:
     """Yield ``(frame, mapping, atoms, units)`` for each snapshot of the files.
 
     One frame (and one atom frame) at a time: memory is bounded by a snapshot.
@@ -39,6 +40,9 @@ def walk_frames(config: ReaderConfig, state: ReadState) -> Iterator[tuple[Frame,
         The checked options.
     state : ReadState
         Updated: the previous timestep, the unit systems used, the units warning.
+    frames : iterable of Frame, optional
+        The contact frames to walk (default: every frame of ``config.path``;
+        a worker of :mod:`granstat_lammps.parallel` passes those of its byte range).
 
     Yields
     ------
@@ -61,7 +65,9 @@ def walk_frames(config: ReaderConfig, state: ReadState) -> Iterator[tuple[Frame,
     recipe = config.recipe
     atom_join = AtomFrameJoin(config.atoms, config.truncated) if config.atoms is not None else None
     mapping_cache: dict[tuple, dict[str, int]] = {}
-    for frame in iter_frames(config.path, truncated=config.truncated):
+    if frames is None:
+        frames = iter_frames(config.path, truncated=config.truncated)
+    for frame in frames:
         key = tuple(frame.columns)
         if key not in mapping_cache:
             if frame.label.upper() == "ATOMS":  # a dump custom file where the contacts (dump local) belong

@@ -48,7 +48,8 @@ def threads_allowed() -> bool:
         return False
 
 
-def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label: str) -> tuple[np.ndarray, bool]:
+def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label: str, *,
+              threads: bool = True) -> tuple[np.ndarray, bool]:
     """Parse the ``count`` rows of a frame that start at the stream's position.
 
     Parameters
@@ -61,6 +62,9 @@ def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label:
         For the error messages.
     label : str
         The word after ``NUMBER OF`` (ENTRIES, ATOMS, ...), for the messages.
+    threads : bool
+        Whether a large frame may be parsed by numba's threads (False in the
+        worker processes of :mod:`granstat_lammps.parallel`: one kernel each).
 
     Returns
     -------
@@ -81,7 +85,7 @@ def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label:
     s = stream
     if count == 0:
         return np.empty((0, n_cols), dtype=np.float64, order="F"), True
-    parallel = count >= PARALLEL_ROWS and numba.get_num_threads() > 1 and threads_allowed()
+    parallel = threads and count >= PARALLEL_ROWS and numba.get_num_threads() > 1 and threads_allowed()
     done = None
     if not parallel and s.eof and count * (2 * n_cols - 1) <= s.n - s.pos:
         done = _read_to_count(s, count, n_cols)  # one pass: rows parsed until ``count`` are

@@ -43,6 +43,7 @@ from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat_lammps.lazy import read_lazy
 from granstat_lammps.options import CHUNKS_CHOICES, DEFAULT_PROPERTY_LOCAL, UNIT_SYSTEMS, reader_config
+from granstat_lammps.parallel import check_workers, default_workers, parallel_possible, read_parallel
 from granstat_lammps.reader import read_eager
 from granstat_lammps.stream import expand_series, open_binary
 
@@ -96,6 +97,16 @@ class LammpsSource(ForceSource):
         counts and scalars; each chunk is read again from its offset when
         computed.  ``gs.save`` / ``granstat convert`` then write it snapshot
         by snapshot, in memory bounded by a few snapshots.
+    workers : int, optional
+        Processes that read the frames side by side (the in-memory read):
+        1 reads serially; None (default) one per 32 MB of text
+        (:data:`granstat_lammps.parallel.PARALLEL_BYTES`), at most the CPUs the
+        process may use and 8, so a file under 64 MB is read serially (a
+        worker's start costs about what 32 MB take to read).  The dataset is
+        the serial read's, value for value, and so is every error.  Compressed
+        files, an atom file (``atoms=``) and ``chunks="snapshot"`` are read
+        serially (:mod:`granstat_lammps.parallel`).  Not part of the
+        provenance (``source_options``): it does not change the result.
     roles : dict or str, optional
         Which atom types are bodies rather than grains: ``"piston=2"`` or
         ``{"piston": [2, 3]}``.  The dataset's ``particle_type`` is the atom
@@ -130,6 +141,7 @@ class LammpsSource(ForceSource):
         tensile: str = "clip",
         chunks: str | None = None,
         roles=None,
+        workers: int | None = None,
     ) -> None:
         config = reader_config(None, pair_local=pair_local,
                                property_local=property_local, pair_gran_local=pair_gran_local, columns=columns,
@@ -155,6 +167,8 @@ class LammpsSource(ForceSource):
             chunks=chunks,
             roles=roles,
         )
+        #: Reader processes (``workers=``, checked; None: :func:`granstat_lammps.parallel.default_workers`).
+        self.workers = check_workers(workers)
         expand_series(self.path)
         if atoms is not None:
             expand_series(os.fspath(atoms))
@@ -181,4 +195,7 @@ class LammpsSource(ForceSource):
     def _read(self):
         if self.options["chunks"] is not None:
             return read_lazy(self)
+        workers = self.workers if self.workers is not None else default_workers(self.config)
+        if workers > 1 and parallel_possible(self.config):
+            return read_parallel(self.config, workers, source=self.name, source_options=self.options)
         return read_eager(self.config, source=self.name, source_options=self.options)

@@ -90,9 +90,14 @@ class ByteStream:
     A mapped file that another process truncates while it is read kills the
     reader (SIGBUS), where a read just ends early; the lazy chunks, read
     while the user may rewrite the file, are therefore not mapped.
+
+    ``stop`` (a mapped file only) ends the stream at that file offset, as if
+    the file ended there: a worker of :mod:`granstat_lammps.parallel` reads
+    its byte range of whole frames so.
     """
 
-    def __init__(self, path: str, offset: int = 0, line: int = 1, *, mapped: bool = True):
+    def __init__(self, path: str, offset: int = 0, line: int = 1, *, mapped: bool = True,
+                 stop: int | None = None):
         self.path = path
         self.handle = open_binary(path)
         self.arr = np.empty(0, dtype=np.uint8)
@@ -115,10 +120,14 @@ class ByteStream:
                 self.mm = None
             if self.mm is not None:
                 self.arr = np.frombuffer(self.mm, dtype=np.uint8)
+                if stop is not None:
+                    self.arr = self.arr[:stop]
                 self.n = self.arr.size
                 self.eof = True
                 self.pos = min(offset, self.n)
                 return
+        if stop is not None:
+            raise ValueError("stop= needs a memory-mapped plain file")
         if offset:
             try:
                 self.handle.seek(offset)

@@ -115,7 +115,7 @@ def test_open_dask_takes_the_column_options_of_the_one_list_and_refuses_the_cano
     from granstat_lammps.source import LammpsSource
 
     path = dump_local(tmp_path)
-    source_options = set(inspect.signature(LammpsSource.__init__).parameters) - {"self", "path", "chunks"}
+    source_options = set(inspect.signature(LammpsSource.__init__).parameters) - {"self", "path", "chunks", "workers"}
     assert source_options == set(inspect.signature(reader_config).parameters) - {"path"}
     for name, value in (("units", "si"), ("tensile", "drop"), ("atoms", path), ("walls", {"1": "bottom"})):
         with pytest.raises(gs.InputError, match=f"{name} does not apply") as info:
