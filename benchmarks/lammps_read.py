@@ -29,7 +29,17 @@ peak RSS; ``--json`` prints one JSON object.
 (``NUMBA_NUM_THREADS=1``): their ratio is the speed-up of numba's threads (a
 frame of 20 000 rows or more is split into byte ranges parsed side by side).
 For a one-core comparison with OVITO, pin the whole run to one CPU
-(``NUMBA_NUM_THREADS=1 taskset -c 0 python benchmarks/lammps_read.py ...``).
+(``NUMBA_NUM_THREADS=1 taskset -c 0 python benchmarks/lammps_read.py ...``), or
+give ``--pin``: each reading runs on one CPU with one numba thread.
+
+``--parallel`` adds ``gs.load(..., workers=2)`` (the frames read by two
+processes, :mod:`granstat_lammps.parallel`; with ``--pin`` on two CPUs) and its
+ratio to ``workers=1`` (``granstat-load``, always serial here) in the same
+run; the CPU time counts the worker processes.  The issue's file (300
+snapshots x 1788 contacts, about 100 MB of ``%g`` rows), in well under a
+minute on two idle cores:
+
+    python benchmarks/lammps_read.py --rows 1788 --frames 300 --repeat 3 --pin --parallel
 
     python benchmarks/lammps_read.py --mb 200 --repeat 3
     python benchmarks/lammps_read.py --mb 100 --repeat 7 --baseline /path/to/granstat-main
@@ -54,8 +64,9 @@ OVITO_COLUMNS = ["Index", "Topology.A", "Topology.B", "Length", "Normal Force", 
     f"p{k}" for k in range(1, 13)]
 
 
-def make_file(path: str, target_mb: float, rows_per_frame: int, seed: int = 1) -> tuple[int, int]:
-    """Write the synthetic file; returns (frames, bytes)."""
+def make_file(path: str, target_mb: float, rows_per_frame: int, seed: int = 1,
+              frames: int | None = None) -> tuple[int, int]:
+    """Write the synthetic file (``frames`` snapshots, else as many as make ``target_mb``); returns (frames, bytes)."""
     rng = np.random.default_rng(seed)
     n = rows_per_frame
     ids = rng.integers(1, 200000, size=(n, 2))
@@ -76,7 +87,8 @@ def make_file(path: str, target_mb: float, rows_per_frame: int, seed: int = 1) -
     for k in range(n):
         lines.append(f"{k + 1} {ids[k, 0]} {ids[k, 1]} " + " ".join(f"{v:g}" for v in values[k]) + " \n")
     block = "".join(lines).encode()
-    frames = max(1, int(round(target_mb * 1e6 / len(block))))
+    if frames is None:
+        frames = max(1, int(round(target_mb * 1e6 / len(block))))
     with open(path, "wb") as handle:
         for frame in range(frames):
             head = (f"ITEM: TIMESTEP\n{1000 * frame}\nITEM: NUMBER OF ENTRIES\n{n}\n"
@@ -91,12 +103,14 @@ def make_file(path: str, target_mb: float, rows_per_frame: int, seed: int = 1) -
 _RUNNER = textwrap.dedent(r"""
     import json, resource, sys, time, os, tempfile
     kind, path = sys.argv[1], sys.argv[2]
+    workers = int(sys.argv[4]) if len(sys.argv) > 4 else None
     def rss_mb():  # VmHWM: this process image's peak RSS (ru_maxrss would carry the parent's over exec)
         with open("/proc/self/status") as status:
             return next(int(l.split()[1]) for l in status if l.startswith("VmHWM:")) / 1024.0
-    def cpu_s():
+    def cpu_s():  # this process and its finished children (the reader's worker processes)
         usage = resource.getrusage(resource.RUSAGE_SELF)
-        return usage.ru_utime + usage.ru_stime
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime + children.ru_utime + children.ru_stime
     if kind == "ovito":
         from ovito.io import import_file
         columns = json.loads(sys.argv[3])
@@ -143,31 +157,45 @@ _RUNNER = textwrap.dedent(r"""
                 rows += frame.data.shape[0]
                 n += 1
         else:
-            ds = gs.load(path, source="lammps", preset="lammps-granular")
+            extra = {} if workers is None else {"workers": workers}  # a --baseline tree may not know workers=
+            ds = gs.load(path, source="lammps", preset="lammps-granular", **extra)
             rows = int(ds.sizes["contact"])
             n = int(ds.sizes["snapshot"])
         elapsed = time.perf_counter() - t0
     code = None if kind == "ovito" else os.path.dirname(sys.modules["granstat_lammps"].__file__)
-    print(json.dumps({"kind": kind, "code": code, "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n,
+    print(json.dumps({"kind": kind, "code": code, "cpus": len(os.sched_getaffinity(0)), "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n,
                       "rows": rows,
                       "rss_before_mb": before, "peak_rss_mb": rss_mb()}))
 """)
 
 
-def run_one(kind: str, path: str, baseline: str | None = None) -> dict:
+def run_one(kind: str, path: str, baseline: str | None = None, pin: bool = False) -> dict:
     """One reading in a fresh process; ``granstat-load-baseline`` runs the tree ``baseline``; a kind ending in
-    ``-1thread`` runs with one numba thread (``NUMBA_NUM_THREADS=1``)."""
+    ``-1thread`` runs with one numba thread (``NUMBA_NUM_THREADS=1``); ``granstat-load`` reads serially
+    (``workers=1``) and ``granstat-load-2workers`` with two worker processes (``workers=2``).  ``pin``: the
+    process may run on one CPU (the first this script may use), the ``-2workers`` kind on two, with one
+    numba thread."""
     extra = json.dumps(OVITO_COLUMNS) if kind == "ovito" else HEADER
     env = dict(os.environ)
+    args = []
     if kind.endswith("-1thread"):
         env["NUMBA_NUM_THREADS"] = "1"
         kind = kind[: -len("-1thread")]
+    cpus = sorted(os.sched_getaffinity(0))
+    wanted = cpus[:2] if kind.endswith("-2workers") else cpus[:1]
+    if kind == "granstat-load":
+        args = ["1"]
+    elif kind == "granstat-load-2workers":
+        kind, args = "granstat-load", ["2"]
+    if pin:
+        env["NUMBA_NUM_THREADS"] = "1"
     if kind == "granstat-load-baseline":
         tree = os.path.abspath(baseline)
         env["PYTHONPATH"] = os.pathsep.join([tree, os.path.join(tree, "plugins")] +
                                             ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-    out = subprocess.run([sys.executable, "-c", _RUNNER, kind, path, extra], capture_output=True, text=True,
-                         check=False, timeout=1800, env=env)
+    out = subprocess.run([sys.executable, "-c", _RUNNER, kind, path, extra] + args, capture_output=True, text=True,
+                         check=False, timeout=1800, env=env,
+                         preexec_fn=(lambda: os.sched_setaffinity(0, wanted)) if pin else None)
     if out.returncode != 0:
         raise RuntimeError(f"{kind} failed:\n{out.stderr[-3000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -177,6 +205,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--mb", type=float, default=200.0, help="size of the synthetic file (MB)")
     parser.add_argument("--rows", type=int, default=100000, help="contacts per snapshot")
+    parser.add_argument("--frames", type=int, help="snapshots (default: as many as make --mb)")
+    parser.add_argument("--parallel", action="store_true",
+                        help="also time gs.load with workers=2 (frames read by two processes) against workers=1")
+    parser.add_argument("--pin", action="store_true",
+                        help="run each reading on one CPU (the --parallel one on two), one numba thread")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--keep", action="store_true", help="keep the synthetic file")
     parser.add_argument("--json", action="store_true")
@@ -191,34 +224,42 @@ def main(argv=None) -> int:
 
     folder = tempfile.mkdtemp(prefix="granstat-bench-", dir="/tmp")
     path = os.path.join(folder, "contacts.dump")
-    frames, size = make_file(path, args.mb, args.rows)
+    frames, size = make_file(path, args.mb, args.rows, frames=args.frames)
     size_mb = size / 1e6
     kinds = (["ovito"] if has_ovito else []) + ["granstat-parser"] + ([] if args.no_load else ["granstat-load"])
     if args.baseline is not None:
         kinds.append("granstat-load-baseline")
+    if args.parallel:
+        if args.no_load:
+            parser.error("--parallel compares gs.load: drop --no-load")
+        kinds.append("granstat-load-2workers")
     if args.one_thread:
-        kinds += [k + "-1thread" for k in kinds if k.startswith("granstat") and k != "granstat-load-baseline"]
+        kinds += [k + "-1thread" for k in kinds if k.startswith("granstat") and k not in (
+            "granstat-load-baseline", "granstat-load-2workers")]
     results: dict[str, list[dict]] = {k: [] for k in kinds}
     try:
         for _ in range(args.repeat):
             for kind in kinds:  # interleaved: the machine is shared and noisy
-                results[kind].append(run_one(kind, path, args.baseline))
+                results[kind].append(run_one(kind, path, args.baseline, args.pin))
     finally:
         if not args.keep:
             os.unlink(path)
             os.rmdir(folder)
     summary = {"file_mb": size_mb, "frames": frames, "rows_per_frame": args.rows, "columns": 20,
-               "repeat": args.repeat, "machine": "2-core x86_64 VM, shared with other jobs", "ovito": has_ovito}
+               "repeat": args.repeat, "machine": "2-core x86_64 VM, shared with other jobs", "ovito": has_ovito,
+               "pinned": args.pin, "load_average_before": os.getloadavg()}
     for kind, runs in results.items():
         seconds = [r["seconds"] for r in runs]
         codes = {r["code"] for r in runs}
         assert len(codes) == 1, (kind, codes)
         assert all(r["frames"] == frames for r in runs), (kind, runs)
         summary[kind] = {
+            "cpus": runs[0]["cpus"],
             "seconds_median": statistics.median(seconds),
             "seconds_all": seconds,
             "mb_per_s_median": size_mb / statistics.median(seconds),
             "mb_per_s_best": size_mb / min(seconds),
+            "contact_rows_per_s_median": runs[0]["rows"] / statistics.median(seconds),
             "cpu_seconds_median": statistics.median(r["cpu_seconds"] for r in runs),
             "mb_per_cpu_s_median": size_mb / statistics.median(r["cpu_seconds"] for r in runs),
             "peak_rss_mb": max(r["peak_rss_mb"] for r in runs),
@@ -236,27 +277,35 @@ def main(argv=None) -> int:
             pairs.append(("load", "granstat-load", "ovito"))
     if args.baseline is not None:
         pairs.append(("load_vs_baseline", "granstat-load", "granstat-load-baseline"))
+    if args.parallel:
+        pairs.append(("load_2workers_vs_1", "granstat-load-2workers", "granstat-load"))
+        if has_ovito:
+            pairs.append(("load_2workers", "granstat-load-2workers", "ovito"))
     if args.one_thread:
         pairs += [(f"{k[len('granstat-'):]}_threads_vs_1thread", k, k + "-1thread") for k in kinds
                   if k.startswith("granstat") and not k.endswith(("-1thread", "-baseline"))]
     for label, fast, slow in pairs:
-        name = label if label.startswith("load_vs") or "thread" in label else f"{label}_vs_ovito"
+        name = label if label.startswith("load_vs") or "thread" in label or "vs_1" in label else f"{label}_vs_ovito"
         summary[f"speed_ratio_{name}_median"] = ratio(fast, slow, "seconds")
         summary[f"cpu_ratio_{name}_median"] = ratio(fast, slow, "cpu_seconds")
     if args.json:
+        summary.setdefault("load_average_after", os.getloadavg())
         print(json.dumps(summary, indent=2))
         return 0
+    summary["load_average_after"] = os.getloadavg()
     print(f"file: {size_mb:.1f} MB, {frames} snapshots x {args.rows} contacts x 20 columns (%g), "
-          f"{args.repeat} interleaved runs, each in a fresh process")
+          f"{args.repeat} interleaved runs, each in a fresh process; load average before "
+          f"{' '.join(f'{x:.2f}' for x in summary['load_average_before'])}, after "
+          f"{' '.join(f'{x:.2f}' for x in summary['load_average_after'])}")
     for kind in kinds:
         s = summary[kind]
-        print(f"{kind:24s} {s['mb_per_s_median']:7.1f} MB/s median ({s['mb_per_s_best']:.1f} best), "
-              f"{s['mb_per_cpu_s_median']:.1f} MB per CPU-second  "
+        print(f"{kind:24s} ({s['cpus']} CPU) {s['mb_per_s_median']:7.1f} MB/s median ({s['mb_per_s_best']:.1f} best), "
+              f"{s['mb_per_cpu_s_median']:.1f} MB per CPU-second, {s['contact_rows_per_s_median'] / 1e6:.2f} M rows/s  "
               f"peak RSS {s['peak_rss_mb']:.0f} MB (before reading {s['rss_before_read_mb']:.0f} MB)")
     if not has_ovito:
         print("OVITO is not installed: no OVITO reading (pip install ovito)")
     for label, fast, slow in pairs:
-        name = label if label.startswith("load_vs") or "thread" in label else f"{label}_vs_ovito"
+        name = label if label.startswith("load_vs") or "thread" in label or "vs_1" in label else f"{label}_vs_ovito"
         print(f"ratio {fast} / {slow} (speed, median of per-run ratios): "
               f"{summary[f'speed_ratio_{name}_median']:.2f} wall clock, "
               f"{summary[f'cpu_ratio_{name}_median']:.2f} CPU time")

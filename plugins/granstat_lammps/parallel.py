@@ -38,12 +38,15 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import gc
 import mmap
 import multiprocessing
 import os
 import sys
+import tempfile
 import warnings
 
+import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
@@ -147,17 +150,97 @@ def frame_ranges(files: list[str], pieces: int) -> list[tuple[str, int, int]]:
 
 @dataclasses.dataclass
 class _Piece:
-    """What one worker read: the snapshots of its ranges, what it counted, its first and last timestep."""
+    """What one worker read: the snapshots of its ranges (packed), what it counted, its first and last timestep.
 
-    snapshots: list
+    The per-contact arrays of the snapshots travel joined, one array per
+    variable (:func:`_pack`): a few large arrays pickle and unpickle in a
+    fraction of the time of thousands of small ones.
+    """
+
+    snapshots: list | tuple
     state: ReadState
     first_timestep: int | None
     last_timestep: int | None
 
+    def unpacked(self) -> list[dict]:
+        return _unpack(self.snapshots) if isinstance(self.snapshots, tuple) else self.snapshots
 
-def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]]) -> _Piece | None:
-    """The snapshots of the ranges, in order; None where anything but a clean read happened (the caller then
-    reads serially, which names the problem)."""
+
+def _pack(snapshots: list[dict]) -> tuple:
+    """``(joined, rest)``: the 1-D per-contact arrays of the snapshots joined by variable, and per snapshot the
+    other values with, for each joined variable, its length (and its attributes, for a ``(values, attrs)``)."""
+    parts: dict[str, list] = {}
+    rest = []
+    for snap in snapshots:
+        count = np.asarray(snap["normal_force"]).size
+        kept = {}
+        for name, value in snap.items():
+            values, attrs = value if isinstance(value, tuple) and len(value) == 2 else (value, None)
+            if isinstance(values, np.ndarray) and values.ndim == 1 and values.size == count \
+                    and not name.startswith("box_"):
+                parts.setdefault(name, []).append(values)
+                kept[name] = ("joined", count, attrs)
+            else:
+                kept[name] = ("value", value, None)
+        rest.append(kept)
+    return _to_file({name: np.concatenate(arrays) for name, arrays in parts.items()}), rest
+
+
+def _to_file(joined: dict[str, np.ndarray]) -> tuple:
+    """The joined arrays written to one temporary file (in memory, /dev/shm, where there is one): a worker
+    hands its snapshots' arrays over so, one copy each way, not through the pool's pipe (pickled in pieces
+    of 64 kB: about three times the time).  Returns ``(path, [(name, dtype, size), ...])``."""
+    folder = "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else None
+    handle, path = tempfile.mkstemp(prefix="granstat-lammps-", suffix=".bin", dir=folder)
+    layout = []
+    try:
+        with os.fdopen(handle, "wb") as out:
+            for name, values in joined.items():
+                out.write(memoryview(np.ascontiguousarray(values)).cast("B"))
+                layout.append((name, values.dtype.str, values.size))
+    except BaseException:
+        os.unlink(path)
+        raise
+    return path, layout
+
+
+def _from_file(path: str, layout: list) -> dict[str, np.ndarray]:
+    """The arrays :func:`_to_file` wrote, read back (new arrays) and the file removed."""
+    joined = {}
+    try:
+        with open(path, "rb") as handle:
+            for name, dtype, size in layout:
+                values = np.empty(size, dtype=np.dtype(dtype))
+                handle.readinto(memoryview(values).cast("B"))
+                joined[name] = values
+    finally:
+        os.unlink(path)
+    return joined
+
+
+def _unpack(packed: tuple) -> list[dict]:
+    """The snapshots of :func:`_pack` again, their arrays views of the joined ones (the same values)."""
+    (path, layout), rest = packed
+    joined = _from_file(path, layout)
+    offsets = dict.fromkeys(joined, 0)
+    snapshots = []
+    for kept in rest:
+        snap = {}
+        for name, (how, value, attrs) in kept.items():
+            if how == "value":
+                snap[name] = value
+                continue
+            start = offsets[name]
+            offsets[name] = start + value
+            values = joined[name][start:start + value]
+            snap[name] = values if attrs is None else (values, attrs)
+        snapshots.append(snap)
+    return snapshots
+
+
+def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]], pack: bool = True) -> _Piece | None:
+    """The snapshots of the ranges, in order (packed for the trip to the calling process: :func:`_pack`); None
+    where anything but a clean read happened (the caller then reads serially, which names the problem)."""
     state = ReadState()
     snapshots = []
     first = None
@@ -178,7 +261,7 @@ def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]]) -> _P
         return None
     if caught:
         return None
-    return _Piece(snapshots, state, first, state.previous_timestep)
+    return _Piece(_pack(snapshots) if pack else snapshots, state, first, state.previous_timestep)
 
 
 def _merge(pieces: list[_Piece]) -> tuple[list, ReadState] | None:
@@ -198,7 +281,7 @@ def _merge(pieces: list[_Piece]) -> tuple[list, ReadState] | None:
         state.duplicates += piece.state.duplicates
         state.units_used |= piece.state.units_used
         state.previous_timestep = piece.last_timestep
-        snapshots.extend(piece.snapshots)
+        snapshots.extend(piece.unpacked())
     return snapshots, state
 
 
@@ -221,8 +304,12 @@ def read_parallel(config: ReaderConfig, workers: int, *, source: str, source_opt
     groups = _groups(ranges, workers)
     pieces: list[_Piece | None] = []
     with concurrent.futures.ProcessPoolExecutor(max_workers=len(groups) - 1, mp_context=_context()) as pool:
-        futures = [pool.submit(_read_ranges, config, group) for group in groups[1:]]
-        pieces.append(_read_ranges(config, groups[0]))  # this process reads the first range meanwhile
+        gc.freeze()  # the forked workers' garbage collector leaves this process's objects alone (no page copies)
+        try:
+            futures = [pool.submit(_read_ranges, config, group) for group in groups[1:]]
+        finally:
+            gc.unfreeze()
+        pieces.append(_read_ranges(config, groups[0], pack=False))  # this process reads the first range meanwhile
         if pieces[0] is None:
             for future in futures:
                 future.cancel()
