@@ -165,6 +165,14 @@ class _Piece:
     def unpacked(self) -> list[dict]:
         return _unpack(self.snapshots) if isinstance(self.snapshots, tuple) else self.snapshots
 
+    def discard(self) -> None:
+        """Remove the file of the packed arrays, if :meth:`unpacked` has not."""
+        if isinstance(self.snapshots, tuple):
+            try:
+                os.unlink(self.snapshots[0][0])
+            except FileNotFoundError:
+                pass
+
 
 def _pack(snapshots: list[dict]) -> tuple:
     """``(joined, rest)``: the 1-D per-contact arrays of the snapshots joined by variable, and per snapshot the
@@ -302,20 +310,27 @@ def read_parallel(config: ReaderConfig, workers: int, *, source: str, source_opt
     if workers < 2 or len(ranges) < 2:
         return read_eager(config, source=source, source_options=source_options)
     groups = _groups(ranges, workers)
+    if len(groups) < 2:
+        return read_eager(config, source=source, source_options=source_options)
     pieces: list[_Piece | None] = []
-    with concurrent.futures.ProcessPoolExecutor(max_workers=len(groups) - 1, mp_context=_context()) as pool:
-        gc.freeze()  # the forked workers' garbage collector leaves this process's objects alone (no page copies)
-        try:
-            futures = [pool.submit(_read_ranges, config, group) for group in groups[1:]]
-        finally:
-            gc.unfreeze()
-        pieces.append(_read_ranges(config, groups[0], pack=False))  # this process reads the first range meanwhile
-        if pieces[0] is None:
+    try:
+        with concurrent.futures.ProcessPoolExecutor(max_workers=len(groups) - 1, mp_context=_context()) as pool:
+            gc.freeze()  # the forked workers' garbage collector leaves this process's objects alone (no page copies)
+            try:
+                futures = [pool.submit(_read_ranges, config, group) for group in groups[1:]]
+            finally:
+                gc.unfreeze()
+            pieces.append(_read_ranges(config, groups[0], pack=False))  # this process reads the first range meanwhile
             for future in futures:
-                future.cancel()
-        else:
-            pieces.extend(future.result() for future in futures)
-    merged = _merge(pieces) if len(pieces) == len(groups) else None
+                try:
+                    pieces.append(future.result())
+                except Exception:  # noqa: BLE001 - a worker that died (killed, out of memory): read serially
+                    pieces.append(None)
+        merged = _merge(pieces)
+    finally:
+        for piece in pieces:
+            if piece is not None:
+                piece.discard()
     if merged is None:
         return read_eager(config, source=source, source_options=source_options)
     snapshots, state = merged
