@@ -307,8 +307,9 @@ def _parse_block_impl(buf, start, end, out, status, cols, flags, ends, n_chunks)
 
 #: Parse a block of rows in parallel over byte ranges (numba threads).
 parse_block_parallel = njit(cache=True, parallel=True)(_parse_block_impl)
-#: The same, serial (small frames, where threads cost more than they save).
-parse_block_serial = njit(cache=True)(_parse_block_impl)
+#: The same, serial (small frames, where threads cost more than they save); it releases the GIL, so that
+#: the reader threads of :mod:`granstat_lammps.parallel` parse their frames side by side.
+parse_block_serial = njit(cache=True, nogil=True)(_parse_block_impl)
 
 
 @njit(cache=True)

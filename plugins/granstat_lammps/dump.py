@@ -363,7 +363,7 @@ def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "r
     range's first line and a problem is reported as in a file of these bytes
     alone (the parallel reader reads the file again serially to name it).
     The rows are parsed by the serial kernel (no numba threads: the caller
-    runs in a worker process).
+    is one of the reader threads of :mod:`granstat_lammps.parallel`).
     """
     yield from _FrameReader(path, truncated=truncated, offset=start, stop=stop, threads=False)
 

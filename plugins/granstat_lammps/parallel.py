@@ -1,4 +1,4 @@
-"""Frames read in parallel: worker processes over byte ranges of whole frames, merged in frame order.
+"""Frames read in parallel: reader threads over byte ranges of whole frames, merged in frame order.
 
 ``gs.load(path, source="lammps", workers=2)`` (or the default, ``workers=None``:
 :func:`default_workers`) reads a ``dump local`` file (or ``*`` series) of plain
@@ -7,17 +7,25 @@ text like this:
 1. :func:`frame_ranges` cuts the files into ``workers`` byte ranges of about
    equal size, each starting where a frame starts (its ``ITEM: TIMESTEP``
    line, or the ``ITEM: UNITS`` / ``ITEM: TIME`` lines LAMMPS writes before
-   it) and ending where the next range starts; only the few bytes around each
+   it) and ending where the next range starts; only the bytes around each
    cut are looked at, nothing is scanned in full;
-2. each range is read by one process (the calling process takes the first,
-   ``workers - 1`` forked worker processes the others): the frames of the
-   range parsed (:func:`granstat_lammps.dump.iter_frames_between`, one numba
-   kernel each, no threads) and turned into snapshots exactly as the serial
-   reader does (:func:`granstat_lammps.reader.walk_frames`,
+2. each range is read by one thread (the calling thread takes the first):
+   its frames parsed (:func:`granstat_lammps.dump.iter_frames_between`, the
+   serial row kernel, which releases the GIL) and turned into snapshots
+   exactly as the serial reader does (:func:`granstat_lammps.reader.walk_frames`,
    :func:`granstat_lammps.contacts.contact_snapshot`);
 3. the snapshots are joined in frame order, what each range counted
    (:class:`~granstat_lammps.contacts.ReadState`) is added up, and the dataset
    is built once (:func:`granstat_lammps.reader.build_dataset`).
+
+Threads, not processes: the row kernel (about half of the reading) runs
+without the GIL, and the snapshots need no trip between processes.  Worker
+processes were tried (a fork per read, the snapshots handed back through a
+file in /dev/shm): they cost 44 % more CPU time than the serial read on the
+benchmark's file, threads 6 % (``docs/benchmarks/lammps.md``).  The Python
+half of the reading (headers, :func:`contact_snapshot`, the dataset) holds the
+GIL, so threads beyond two gain little: the default starts at most
+:data:`MAX_DEFAULT_WORKERS`.
 
 The result is the serial read's, value for value (the same kernels, on the
 same rows, in the same order).  Where a range is not read cleanly (an
@@ -38,15 +46,10 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
-import gc
 import mmap
-import multiprocessing
 import os
-import sys
-import tempfile
 import warnings
 
-import numpy as np
 import xarray as xr
 
 from granstat.errors import InputError
@@ -59,11 +62,11 @@ from granstat_lammps.stream import expand_series
 __all__ = ["PARALLEL_BYTES", "MAX_DEFAULT_WORKERS", "default_workers", "check_workers", "frame_ranges",
            "parallel_possible", "read_parallel"]
 
-#: Bytes of text per worker below which the default reads serially: a worker process costs a fork and the
-#: transfer of its snapshots (some 10-30 ms), about what 32 MB of rows take to read on one core.
+#: Bytes of text per reader thread below which the default reads serially (a thread and its share of the
+#: file's frames: a few ms of start-up and cutting, against some 70 ms of reading per 32 MB).
 PARALLEL_BYTES = 32 * 1024 * 1024
-#: The most workers the default (``workers=None``) starts.
-MAX_DEFAULT_WORKERS = 8
+#: The most reader threads the default (``workers=None``) starts (the Python half of a read holds the GIL).
+MAX_DEFAULT_WORKERS = 2
 _COMPRESSED = (".gz", ".zst", ".zstd")
 #: The first item lines a frame may start with (LAMMPS writes UNITS, then TIME, then TIMESTEP).
 _LEADING_ITEMS = (b"ITEM: UNITS", b"ITEM: TIME")
@@ -150,105 +153,17 @@ def frame_ranges(files: list[str], pieces: int) -> list[tuple[str, int, int]]:
 
 @dataclasses.dataclass
 class _Piece:
-    """What one worker read: the snapshots of its ranges (packed), what it counted, its first and last timestep.
+    """What one reader thread read: the snapshots of its ranges, what it counted, its first and last timestep."""
 
-    The per-contact arrays of the snapshots travel joined, one array per
-    variable (:func:`_pack`): a few large arrays pickle and unpickle in a
-    fraction of the time of thousands of small ones.
-    """
-
-    snapshots: list | tuple
+    snapshots: list
     state: ReadState
     first_timestep: int | None
     last_timestep: int | None
 
-    def unpacked(self) -> list[dict]:
-        return _unpack(self.snapshots) if isinstance(self.snapshots, tuple) else self.snapshots
 
-    def discard(self) -> None:
-        """Remove the file of the packed arrays, if :meth:`unpacked` has not."""
-        if isinstance(self.snapshots, tuple):
-            try:
-                os.unlink(self.snapshots[0][0])
-            except FileNotFoundError:
-                pass
-
-
-def _pack(snapshots: list[dict]) -> tuple:
-    """``(joined, rest)``: the 1-D per-contact arrays of the snapshots joined by variable, and per snapshot the
-    other values with, for each joined variable, its length (and its attributes, for a ``(values, attrs)``)."""
-    parts: dict[str, list] = {}
-    rest = []
-    for snap in snapshots:
-        count = np.asarray(snap["normal_force"]).size
-        kept = {}
-        for name, value in snap.items():
-            values, attrs = value if isinstance(value, tuple) and len(value) == 2 else (value, None)
-            if isinstance(values, np.ndarray) and values.ndim == 1 and values.size == count \
-                    and not name.startswith("box_"):
-                parts.setdefault(name, []).append(values)
-                kept[name] = ("joined", count, attrs)
-            else:
-                kept[name] = ("value", value, None)
-        rest.append(kept)
-    return _to_file({name: np.concatenate(arrays) for name, arrays in parts.items()}), rest
-
-
-def _to_file(joined: dict[str, np.ndarray]) -> tuple:
-    """The joined arrays written to one temporary file (in memory, /dev/shm, where there is one): a worker
-    hands its snapshots' arrays over so, one copy each way, not through the pool's pipe (pickled in pieces
-    of 64 kB: about three times the time).  Returns ``(path, [(name, dtype, size), ...])``."""
-    folder = "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else None
-    handle, path = tempfile.mkstemp(prefix="granstat-lammps-", suffix=".bin", dir=folder)
-    layout = []
-    try:
-        with os.fdopen(handle, "wb") as out:
-            for name, values in joined.items():
-                out.write(memoryview(np.ascontiguousarray(values)).cast("B"))
-                layout.append((name, values.dtype.str, values.size))
-    except BaseException:
-        os.unlink(path)
-        raise
-    return path, layout
-
-
-def _from_file(path: str, layout: list) -> dict[str, np.ndarray]:
-    """The arrays :func:`_to_file` wrote, read back (new arrays) and the file removed."""
-    joined = {}
-    try:
-        with open(path, "rb") as handle:
-            for name, dtype, size in layout:
-                values = np.empty(size, dtype=np.dtype(dtype))
-                handle.readinto(memoryview(values).cast("B"))
-                joined[name] = values
-    finally:
-        os.unlink(path)
-    return joined
-
-
-def _unpack(packed: tuple) -> list[dict]:
-    """The snapshots of :func:`_pack` again, their arrays views of the joined ones (the same values)."""
-    (path, layout), rest = packed
-    joined = _from_file(path, layout)
-    offsets = dict.fromkeys(joined, 0)
-    snapshots = []
-    for kept in rest:
-        snap = {}
-        for name, (how, value, attrs) in kept.items():
-            if how == "value":
-                snap[name] = value
-                continue
-            start = offsets[name]
-            offsets[name] = start + value
-            values = joined[name][start:start + value]
-            snap[name] = values if attrs is None else (values, attrs)
-        snapshots.append(snap)
-    return snapshots
-
-
-def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]], pack: bool = True) -> _Piece | None:
-    """The snapshots of the ranges, in order (packed for the trip to the calling process: :func:`_pack`); None
-    where anything but a clean read happened (the caller then reads serially, which names the problem)."""
+def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]]) -> _Piece | None:
+    """The snapshots of the ranges, in order; None at an InputError (the caller then reads serially, which
+    names it)."""
     state = ReadState()
     snapshots = []
     first = None
@@ -258,18 +173,14 @@ def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]], pack:
             yield from iter_frames_between(name, start, stop, truncated=config.truncated)
 
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            for frame, mapping, atoms, units in walk_frames(config, state, frames()):
-                if first is None:
-                    first = frame.timestep
-                snapshots.append(contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile,
-                                                  walls=config.walls))
+        for frame, mapping, atoms, units in walk_frames(config, state, frames()):
+            if first is None:
+                first = frame.timestep
+            snapshots.append(contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile,
+                                              walls=config.walls))
     except InputError:
         return None
-    if caught:
-        return None
-    return _Piece(_pack(snapshots) if pack else snapshots, state, first, state.previous_timestep)
+    return _Piece(snapshots, state, first, state.previous_timestep)
 
 
 def _merge(pieces: list[_Piece]) -> tuple[list, ReadState] | None:
@@ -289,48 +200,29 @@ def _merge(pieces: list[_Piece]) -> tuple[list, ReadState] | None:
         state.duplicates += piece.state.duplicates
         state.units_used |= piece.state.units_used
         state.previous_timestep = piece.last_timestep
-        snapshots.extend(piece.unpacked())
+        snapshots.extend(piece.snapshots)
     return snapshots, state
 
 
-def _context():
-    """``fork`` where it is safe and cheap (Linux: the workers inherit the compiled kernels), else ``spawn``."""
-    if sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods():
-        return multiprocessing.get_context("fork")
-    return multiprocessing.get_context("spawn")
-
-
 def read_parallel(config: ReaderConfig, workers: int, *, source: str, source_options: dict) -> xr.Dataset:
-    """The dataset of :func:`granstat_lammps.reader.read_eager`, its frames read by ``workers`` processes.
+    """The dataset of :func:`granstat_lammps.reader.read_eager`, its frames read by ``workers`` threads.
 
     See the module docstring; with one range (a small file, one frame) it is
     the serial read.
     """
     ranges = frame_ranges(expand_series(config.path), workers)
-    if workers < 2 or len(ranges) < 2:
-        return read_eager(config, source=source, source_options=source_options)
-    groups = _groups(ranges, workers)
+    groups = _groups(ranges, workers) if workers > 1 else []
     if len(groups) < 2:
         return read_eager(config, source=source, source_options=source_options)
-    pieces: list[_Piece | None] = []
-    try:
-        with concurrent.futures.ProcessPoolExecutor(max_workers=len(groups) - 1, mp_context=_context()) as pool:
-            gc.freeze()  # the forked workers' garbage collector leaves this process's objects alone (no page copies)
-            try:
-                futures = [pool.submit(_read_ranges, config, group) for group in groups[1:]]
-            finally:
-                gc.unfreeze()
-            pieces.append(_read_ranges(config, groups[0], pack=False))  # this process reads the first range meanwhile
-            for future in futures:
-                try:
-                    pieces.append(future.result())
-                except Exception:  # noqa: BLE001 - a worker that died (killed, out of memory): read serially
-                    pieces.append(None)
-        merged = _merge(pieces)
-    finally:
-        for piece in pieces:
-            if piece is not None:
-                piece.discard()
+    # the warnings of every thread: catch_warnings is process-wide (a reader warning means a serial read again)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with concurrent.futures.ThreadPoolExecutor(max_workers=len(groups) - 1,
+                                                   thread_name_prefix="granstat-lammps") as pool:
+            futures = [pool.submit(_read_ranges, config, group) for group in groups[1:]]
+            pieces = [_read_ranges(config, groups[0])]  # this thread reads the first range meanwhile
+            pieces.extend(future.result() for future in futures)
+    merged = None if caught else _merge(pieces)
     if merged is None:
         return read_eager(config, source=source, source_options=source_options)
     snapshots, state = merged

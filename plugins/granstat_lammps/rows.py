@@ -64,7 +64,7 @@ def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label:
         The word after ``NUMBER OF`` (ENTRIES, ATOMS, ...), for the messages.
     threads : bool
         Whether a large frame may be parsed by numba's threads (False in the
-        worker processes of :mod:`granstat_lammps.parallel`: one kernel each).
+        reader threads of :mod:`granstat_lammps.parallel`: one serial kernel each).
 
     Returns
     -------

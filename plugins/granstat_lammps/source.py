@@ -98,11 +98,11 @@ class LammpsSource(ForceSource):
         computed.  ``gs.save`` / ``granstat convert`` then write it snapshot
         by snapshot, in memory bounded by a few snapshots.
     workers : int, optional
-        Processes that read the frames side by side (the in-memory read):
-        1 reads serially; None (default) one per 32 MB of text
-        (:data:`granstat_lammps.parallel.PARALLEL_BYTES`), at most the CPUs the
-        process may use and 8, so a file under 64 MB is read serially (a
-        worker's start costs about what 32 MB take to read).  The dataset is
+        Threads that read the frames side by side (the in-memory read), each
+        a byte range of whole frames: 1 reads serially; None (default) one
+        per 32 MB of text (:data:`granstat_lammps.parallel.PARALLEL_BYTES`), at
+        most 2 and the CPUs the process may use, so a file under 64 MB is
+        read serially.  The dataset is
         the serial read's, value for value, and so is every error.  Compressed
         files, an atom file (``atoms=``) and ``chunks="snapshot"`` are read
         serially (:mod:`granstat_lammps.parallel`).  Not part of the

@@ -92,8 +92,8 @@ class ByteStream:
     while the user may rewrite the file, are therefore not mapped.
 
     ``stop`` (a mapped file only) ends the stream at that file offset, as if
-    the file ended there: a worker of :mod:`granstat_lammps.parallel` reads
-    its byte range of whole frames so.
+    the file ended there: a reader thread of :mod:`granstat_lammps.parallel` reads
+    its byte range of whole frames so (a reader thread).
     """
 
     def __init__(self, path: str, offset: int = 0, line: int = 1, *, mapped: bool = True,

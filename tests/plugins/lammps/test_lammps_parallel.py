@@ -12,7 +12,7 @@ import gzip
 import json
 import os
 import re
-import tempfile
+import threading
 import warnings
 
 import numpy as np
@@ -82,7 +82,16 @@ def test_parallel_read_is_the_serial_read(tmp_path, name, workers, monkeypatch):
     serial = gs.load(path, source="lammps", workers=1, **options)
     assert len(parallel.frame_ranges([path], workers)) == workers
     monkeypatch.setattr(parallel, "read_eager", lambda *a, **k: pytest.fail("fell back to the serial read"))
+    threads = []
+    read_ranges = parallel._read_ranges
+
+    def recorded(config, ranges):
+        threads.append(threading.current_thread().name)
+        return read_ranges(config, ranges)
+
+    monkeypatch.setattr(parallel, "_read_ranges", recorded)
     assert_same(serial, gs.load(path, source="lammps", workers=workers, **options))
+    assert len(threads) == workers and sum(name.startswith("granstat-lammps") for name in threads) == workers - 1
 
 
 def test_a_series_is_cut_into_its_files(tmp_path, no_fallback):
@@ -143,7 +152,6 @@ def _timesteps_back(text):  # the fifth frame's timestep below the fourth's, rig
 ])
 def test_errors_in_a_worker_are_the_serial_errors(tmp_path, transform, match):
     path = plain(tmp_path, CASES["granular"][0], repeat=2, transform=transform)
-    handed_over = set(_handover_files())
     with pytest.raises(gs.InputError, match=match) as serial:
         gs.load(path, source="lammps", workers=1, **GRANULAR)
     with pytest.raises(gs.InputError, match=match) as other:
@@ -154,12 +162,6 @@ def test_errors_in_a_worker_are_the_serial_errors(tmp_path, transform, match):
         assert getattr(other.value, key) == getattr(serial.value, key), key
     if "number" in match:
         assert other.value.column == 4
-    assert set(_handover_files()) <= handed_over  # the workers' arrays, handed over in files, are all removed
-
-
-def _handover_files():
-    folder = "/dev/shm" if os.path.isdir("/dev/shm") else tempfile.gettempdir()
-    return [name for name in os.listdir(folder) if name.startswith("granstat-lammps-")]
 
 
 def test_a_dropped_truncated_frame_warns_as_the_serial_read_does(tmp_path):
