@@ -35,7 +35,9 @@ types), the file is read again serially and the serial reader raises or
 warns: the error is the serial read's, with its file, line, column and
 timestep, the first one in the file.
 
-Read serially, whatever ``workers`` says: a compressed file (``.gz``,
+Read serially, whatever ``workers`` says: a read called from a thread other
+than the main one (the warnings of the ranges are caught process-wide), a
+compressed file (``.gz``,
 ``.zst``: no seeking into the stream), a read with an atom file (``atoms=``:
 the atom frames are joined to the contact frames in one walk), and the lazy
 read (``chunks="snapshot"``: its opening keeps only counts, and dask reads the
@@ -48,6 +50,7 @@ import concurrent.futures
 import dataclasses
 import mmap
 import os
+import threading
 import warnings
 
 import xarray as xr
@@ -210,6 +213,9 @@ def read_parallel(config: ReaderConfig, workers: int, *, source: str, source_opt
     See the module docstring; with one range (a small file, one frame) it is
     the serial read.
     """
+    if threading.current_thread() is not threading.main_thread():
+        # catch_warnings (how a range's warning is seen) is process-wide: not from threads of the caller's own
+        return read_eager(config, source=source, source_options=source_options)
     ranges = frame_ranges(expand_series(config.path), workers)
     groups = _groups(ranges, workers) if workers > 1 else []
     if len(groups) < 2:

@@ -211,3 +211,14 @@ def test_lazy_and_joined_reads_take_workers_and_read_serially(tmp_path):
     for name in serial.data_vars:
         assert np.array_equal(serial[name].values, lazy[name].values, equal_nan=serial[name].dtype.kind == "f")
     assert os.path.getsize(path) < parallel.PARALLEL_BYTES
+
+
+def test_a_read_from_another_thread_is_serial(tmp_path, monkeypatch):
+    path = plain(tmp_path, CASES["granular"][0], repeat=2)
+    serial = gs.load(path, source="lammps", workers=1, **GRANULAR)
+    monkeypatch.setattr(parallel, "_read_ranges", lambda *a: pytest.fail("read in parallel from a thread"))
+    out = {}
+    thread = threading.Thread(target=lambda: out.update(ds=gs.load(path, source="lammps", workers=2, **GRANULAR)))
+    thread.start()
+    thread.join()
+    assert_same(serial, out["ds"])
