@@ -37,8 +37,8 @@ timestep, the first one in the file.
 
 Read serially, whatever ``workers`` says: a read called from a thread other
 than the main one (the warnings of the ranges are caught process-wide), a
-compressed file (``.gz``,
-``.zst``: no seeking into the stream), a read with an atom file (``atoms=``:
+compressed file (``.gz``, ``.zst``: no seeking into the stream), a read with
+an atom file (``atoms=``:
 the atom frames are joined to the contact frames in one walk), and the lazy
 read (``chunks="snapshot"``: its opening keeps only counts, and dask reads the
 chunks side by side when they are computed).

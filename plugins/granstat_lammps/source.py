@@ -100,13 +100,13 @@ class LammpsSource(ForceSource):
     workers : int, optional
         Threads that read the frames side by side (the in-memory read), each
         a byte range of whole frames: 1 reads serially; None (default) one
-        per 32 MB of text (:data:`granstat_lammps.parallel.PARALLEL_BYTES`), at
-        most 2 and the CPUs the process may use, so a file under 64 MB is
-        read serially.  The dataset is
-        the serial read's, value for value, and so is every error.  Compressed
-        files, an atom file (``atoms=``) and ``chunks="snapshot"`` are read
-        serially (:mod:`granstat_lammps.parallel`).  Not part of the
-        provenance (``source_options``): it does not change the result.
+        per 32 MB of text (:data:`granstat_lammps.parallel.PARALLEL_BYTES`),
+        at most 2 and the CPUs the process may use, so a file under 64 MB is
+        read serially.  The dataset is the serial read's, value for value,
+        and so is every error.  Compressed files, an atom file (``atoms=``),
+        ``chunks="snapshot"`` and a read from a thread other than the main
+        one are read serially (:mod:`granstat_lammps.parallel`).  Not part of
+        the provenance (``source_options``): it does not change the result.
     roles : dict or str, optional
         Which atom types are bodies rather than grains: ``"piston=2"`` or
         ``{"piston": [2, 3]}``.  The dataset's ``particle_type`` is the atom
