@@ -158,9 +158,36 @@ class _FrameReader:
         self.threads = threads
         self.frames_read = 0
         self.last_timestep = None
+        #: (header item, label) -> its column names, checked: a file's frames mostly repeat one header
+        self.headers: dict[tuple[bytes, str], list[str]] = {}
 
     def close(self):
         self.stream.close()
+
+    def _header_columns(self, item: bytes, label: str, timestep, count, lineno: int) -> list[str]:
+        """The column names of the rows' header ``ITEM: ENTRIES c1 c2 ...``, checked (an InputError else)."""
+        path = self.path
+        words = item.split()
+        name = words[0].decode(errors="replace") if words else ""
+        if timestep is None:
+            raise InputError(f"ITEM: {name} before ITEM: TIMESTEP", file=path, line=lineno)
+        if count is None:
+            raise InputError(f"ITEM: {name} header without a preceding ITEM: NUMBER OF line",
+                             file=path, line=lineno, timestep=timestep)
+        expected = {label.upper(), "ENTRIES", "ATOMS"}
+        if name.upper() not in expected:
+            raise InputError(
+                f"unknown item ITEM: {name!r} (expected ITEM: {label}, the header of the rows)",
+                file=path, line=lineno, timestep=timestep)
+        columns = [w.decode(errors="replace") for w in words[1:]]
+        if not columns:
+            raise InputError(f"ITEM: {name} header names no columns", file=path, line=lineno,
+                             timestep=timestep)
+        if len(set(columns)) != len(columns):
+            dup = sorted({c for c in columns if columns.count(c) > 1})
+            raise InputError(f"ITEM: {name} header repeats column(s) {', '.join(dup)}", file=path,
+                             line=lineno, timestep=timestep)
+        return columns
 
     # each frame ------------------------------------------------------
     def __iter__(self) -> Iterator[Frame | FrameInfo]:
@@ -308,26 +335,9 @@ class _FrameReader:
                         tilt = np.asarray([r[2] for r in rows], dtype=np.float64)
             else:
                 # the header of the rows: "ITEM: ENTRIES c1 c2 ..." / "ITEM: ATOMS id ..."
-                words = item.split()
-                name = words[0].decode(errors="replace") if words else ""
-                if timestep is None:
-                    raise InputError(f"ITEM: {name} before ITEM: TIMESTEP", file=path, line=lineno)
-                if count is None:
-                    raise InputError(f"ITEM: {name} header without a preceding ITEM: NUMBER OF line",
-                                     file=path, line=lineno, timestep=timestep)
-                expected = {label.upper(), "ENTRIES", "ATOMS"}
-                if name.upper() not in expected:
-                    raise InputError(
-                        f"unknown item ITEM: {name!r} (expected ITEM: {label}, the header of the rows)",
-                        file=path, line=lineno, timestep=timestep)
-                columns = [w.decode(errors="replace") for w in words[1:]]
-                if not columns:
-                    raise InputError(f"ITEM: {name} header names no columns", file=path, line=lineno,
-                                     timestep=timestep)
-                if len(set(columns)) != len(columns):
-                    dup = sorted({c for c in columns if columns.count(c) > 1})
-                    raise InputError(f"ITEM: {name} header repeats column(s) {', '.join(dup)}", file=path,
-                                     line=lineno, timestep=timestep)
+                if timestep is None or count is None or (item, label) not in self.headers:
+                    self.headers[item, label] = self._header_columns(item, label, timestep, count, lineno)
+                columns = list(self.headers[item, label])  # every frame its own list (the header, checked once)
                 data_line = s.line
                 if self.parse:
                     data, finite = _rows.read_rows(s, count, len(columns), timestep, label, threads=self.threads)

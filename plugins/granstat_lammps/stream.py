@@ -236,6 +236,18 @@ class ByteStream:
 
     def readline(self) -> bytes | None:
         """The next line without its newline, or None at end of file."""
+        if self.mm is not None:  # a mapped file: the mapping's own search and slice (no kernel call, no copy
+            pos, n = self.pos, self.n  # through NumPy): the ITEM: lines of every frame come this way
+            nl = self.mm.find(b"\n", pos, n)
+            if nl >= 0:
+                self.pos = nl + 1
+                self.line += 1
+                return self.mm[pos:nl]
+            if pos < n:
+                self.pos = n
+                self.line += 1
+                return self.mm[pos:n]
+            return None
         while True:
             nl = find_byte(self.arr, self.pos, self.n, 10)
             if nl >= 0:
