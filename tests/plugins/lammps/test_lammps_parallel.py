@@ -222,3 +222,31 @@ def test_a_read_from_another_thread_is_serial(tmp_path, monkeypatch):
     thread.start()
     thread.join()
     assert_same(serial, out["ds"])
+
+
+def _counted_rows(text):
+    """In the second and the fifth frame (two ranges): a tensile row, a zero-force row and a repeated pair."""
+    lines = text.split("\n")
+    headers = [k for k, line in enumerate(lines) if line.startswith("ITEM: ENTRIES")]
+    for frame in (1, 4):
+        first = headers[frame] + 1
+        rows = [lines[first + k].split() for k in range(4)]
+        rows[0][4] = "-" + rows[0][4].lstrip("-")  # force < 0: tensile
+        rows[1][4] = rows[1][11] = "0"  # no normal, no tangential force: a neighbour pair, dropped
+        rows[3][1], rows[3][2] = rows[2][2], rows[2][1]  # the pair of the row before, the other way round
+        for k in range(4):
+            lines[first + k] = " ".join(rows[k]) + " "
+    return "\n".join(lines)
+
+
+def test_counts_and_the_tensile_warning_are_summed_over_the_ranges(tmp_path, monkeypatch):
+    path = plain(tmp_path, CASES["granular"][0], repeat=2, transform=_counted_rows)
+    with pytest.warns(GranstatWarning, match="2 contact") as serial_warnings:
+        serial = gs.load(path, source="lammps", workers=1, **GRANULAR)
+    monkeypatch.setattr(parallel, "read_eager", lambda *a, **k: pytest.fail("fell back to the serial read"))
+    with pytest.warns(GranstatWarning, match="2 contact") as other_warnings:
+        other = gs.load(path, source="lammps", workers=2, **GRANULAR)
+    assert [str(w.message) for w in serial_warnings] == [str(w.message) for w in other_warnings]
+    assert (serial.attrs["lammps_tensile_contacts"], serial.attrs["lammps_zero_force_rows_dropped"],
+            serial.attrs["lammps_duplicate_pairs_dropped"]) == (2, 2, 2)
+    assert_same(serial, other)
