@@ -179,6 +179,8 @@ def _contact_ids(frame: Frame, fields: _FrameFields, where: dict) -> tuple[np.nd
 
 def _all_finite(values: np.ndarray, frame: Frame, what: str) -> None:
     """Refuse a NaN or infinite value the dump itself holds (never stored as "unknown"), naming its line."""
+    if frame.finite:  # the parser saw no NaN or infinity in the frame: nothing to look for
+        return
     bad = ~np.all(np.isfinite(values), axis=1)
     if bad.any():
         k = int(np.argmax(bad))
