@@ -65,8 +65,8 @@ from granstat_lammps.stream import expand_series
 __all__ = ["PARALLEL_BYTES", "MAX_DEFAULT_WORKERS", "default_workers", "check_workers", "frame_ranges",
            "parallel_possible", "read_parallel"]
 
-#: Bytes of text per reader thread below which the default reads serially (a thread and its share of the
-#: file's frames: a few ms of start-up and cutting, against some 70 ms of reading per 32 MB).
+#: Bytes of text per reader thread below which the default reads serially: a conservative choice (the threads
+#: cost some 6 % more CPU time than a serial read, and gain nothing on a busy machine), not tuned on an idle one.
 PARALLEL_BYTES = 32 * 1024 * 1024
 #: The most reader threads the default (``workers=None``) starts (the Python half of a read holds the GIL).
 MAX_DEFAULT_WORKERS = 2
