@@ -33,7 +33,7 @@ CASES = {
 }
 GRANULAR = CASES["granular"][1]
 #: attributes that say when and where the dataset was made, not what it holds
-TIMING_ATTRS = {"created", "history", "platform"}
+TIMING_ATTRS = {"created", "history"}
 
 
 def plain(tmp_path, source, name="contacts.dump", repeat=1, transform=None):
