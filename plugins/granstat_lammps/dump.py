@@ -57,6 +57,7 @@ __all__ = [
     "FrameInfo",
     "open_binary",
     "iter_frames",
+    "iter_frames_between",
     "index_frames",
     "read_frame_at",
     "expand_series",
@@ -146,19 +147,47 @@ class _FrameReader:
     """The item-driven state machine over one file."""
 
     def __init__(self, path: str, *, truncated: str = "raise", offset: int = 0, line: int = 1,
-                 parse: bool = True, mapped: bool = True):
+                 parse: bool = True, mapped: bool = True, stop: int | None = None, threads: bool = True):
         if truncated not in TRUNCATED_CHOICES:
             raise InputError(f"truncated must be one of {TRUNCATED_CHOICES}, got {truncated!r}",
                              parameter="truncated")
         self.path = path
         self.truncated = truncated
-        self.stream = ByteStream(path, offset=offset, line=line, mapped=mapped)
+        self.stream = ByteStream(path, offset=offset, line=line, mapped=mapped, stop=stop)
         self.parse = parse
+        self.threads = threads
         self.frames_read = 0
         self.last_timestep = None
+        #: (header item, label) -> its column names, checked: a file's frames mostly repeat one header
+        self.headers: dict[tuple[bytes, str], list[str]] = {}
 
     def close(self):
         self.stream.close()
+
+    def _header_columns(self, item: bytes, label: str, timestep, count, lineno: int) -> list[str]:
+        """The column names of the rows' header ``ITEM: ENTRIES c1 c2 ...``, checked (an InputError else)."""
+        path = self.path
+        words = item.split()
+        name = words[0].decode(errors="replace") if words else ""
+        if timestep is None:
+            raise InputError(f"ITEM: {name} before ITEM: TIMESTEP", file=path, line=lineno)
+        if count is None:
+            raise InputError(f"ITEM: {name} header without a preceding ITEM: NUMBER OF line",
+                             file=path, line=lineno, timestep=timestep)
+        expected = {label.upper(), "ENTRIES", "ATOMS"}
+        if name.upper() not in expected:
+            raise InputError(
+                f"unknown item ITEM: {name!r} (expected ITEM: {label}, the header of the rows)",
+                file=path, line=lineno, timestep=timestep)
+        columns = [w.decode(errors="replace") for w in words[1:]]
+        if not columns:
+            raise InputError(f"ITEM: {name} header names no columns", file=path, line=lineno,
+                             timestep=timestep)
+        if len(set(columns)) != len(columns):
+            dup = sorted({c for c in columns if columns.count(c) > 1})
+            raise InputError(f"ITEM: {name} header repeats column(s) {', '.join(dup)}", file=path,
+                             line=lineno, timestep=timestep)
+        return columns
 
     # each frame ------------------------------------------------------
     def __iter__(self) -> Iterator[Frame | FrameInfo]:
@@ -306,29 +335,12 @@ class _FrameReader:
                         tilt = np.asarray([r[2] for r in rows], dtype=np.float64)
             else:
                 # the header of the rows: "ITEM: ENTRIES c1 c2 ..." / "ITEM: ATOMS id ..."
-                words = item.split()
-                name = words[0].decode(errors="replace") if words else ""
-                if timestep is None:
-                    raise InputError(f"ITEM: {name} before ITEM: TIMESTEP", file=path, line=lineno)
-                if count is None:
-                    raise InputError(f"ITEM: {name} header without a preceding ITEM: NUMBER OF line",
-                                     file=path, line=lineno, timestep=timestep)
-                expected = {label.upper(), "ENTRIES", "ATOMS"}
-                if name.upper() not in expected:
-                    raise InputError(
-                        f"unknown item ITEM: {name!r} (expected ITEM: {label}, the header of the rows)",
-                        file=path, line=lineno, timestep=timestep)
-                columns = [w.decode(errors="replace") for w in words[1:]]
-                if not columns:
-                    raise InputError(f"ITEM: {name} header names no columns", file=path, line=lineno,
-                                     timestep=timestep)
-                if len(set(columns)) != len(columns):
-                    dup = sorted({c for c in columns if columns.count(c) > 1})
-                    raise InputError(f"ITEM: {name} header repeats column(s) {', '.join(dup)}", file=path,
-                                     line=lineno, timestep=timestep)
+                if timestep is None or count is None or (item, label) not in self.headers:
+                    self.headers[item, label] = self._header_columns(item, label, timestep, count, lineno)
+                columns = list(self.headers[item, label])  # every frame its own list (the header, checked once)
                 data_line = s.line
                 if self.parse:
-                    data, finite = _rows.read_rows(s, count, len(columns), timestep, label)
+                    data, finite = _rows.read_rows(s, count, len(columns), timestep, label, threads=self.threads)
                 else:
                     _rows.skip_rows(s, count, label)
                     data, finite = None, False
@@ -350,6 +362,20 @@ def iter_frames(path: str, *, truncated: str = "raise") -> Iterator[Frame]:
     files = expand_series(path)
     for name in files:
         yield from _FrameReader(name, truncated=truncated)
+
+
+def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "raise") -> Iterator[Frame]:
+    """Yield the frames of the bytes ``[start, stop)`` of one plain (uncompressed) dump file.
+
+    ``start`` must be where a frame begins and ``stop`` where one begins or
+    the file ends (:func:`granstat_lammps.parallel.frame_ranges`): the bytes
+    are read as if they were the whole file, so line numbers count from the
+    range's first line and a problem is reported as in a file of these bytes
+    alone (the parallel reader reads the file again serially to name it).
+    The rows are parsed by the serial kernel (no numba threads: the caller
+    is one of the reader threads of :mod:`granstat_lammps.parallel`).
+    """
+    yield from _FrameReader(path, truncated=truncated, offset=start, stop=stop, threads=False)
 
 
 def index_frames(path: str, *, truncated: str = "raise") -> list[FrameInfo]:
