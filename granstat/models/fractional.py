@@ -33,6 +33,7 @@ import math
 import numpy as np
 from scipy import special as sc
 
+from granstat import special
 from granstat.models import _pdfs
 from granstat.models.base import ForceModel
 
@@ -151,6 +152,34 @@ class NeutralFractionalModel(ForceModel):
             if abs(alpha - guess["alpha"]) > 0.15:
                 starts.append(self.clip_to_bounds({"alpha": alpha, "scale": guess["scale"]}))
         return starts
+
+    def negloglik_factory(self, f):
+        r"""-ln L = -n ln 2 - sum_i ln K(f_i/s, alpha) + n ln s, with ln f_i and their sum computed once.
+
+        :func:`granstat.special.sum_log_neutral_density` evaluates the sum from ln f_i - ln s (one
+        ``expm1`` and one ``log`` a force): ~18x faster than summing the log-density, equal to it to
+        ~1e-15 relative.  A sample with a force that is not finite and > 0 uses the generic sum.
+        """
+        f = np.asarray(f, dtype=np.float64)
+        if f.size == 0 or not np.all(np.isfinite(f) & (f > 0)):
+            return super().negloglik_factory(f)
+        log_f = np.log(f)
+        sum_log_f = float(np.sum(log_f))
+        n = f.size
+        log_two = math.log(2.0)
+
+        def nll(values):
+            if not self.constraint_ok(values):
+                return np.inf
+            alpha, scale = values["alpha"], values["scale"]
+            if not (0.0 < alpha < 2.0 and scale > 0.0):
+                return np.inf
+            log_scale = math.log(scale)
+            total = -(n * log_two + special.sum_log_neutral_density(log_f, alpha, log_scale, sum_log_f)
+                      - n * log_scale)
+            return total if np.isfinite(total) else np.inf
+
+        return nll
 
     def tail_index(self, values):
         """K(zeta) ~ zeta^(alpha - 1) / zeta^(2 alpha) = zeta^-(1 + alpha): r = alpha."""

@@ -13,6 +13,7 @@ parameter.  This package imports nothing else of granstat but
   :mod:`._mwright_fast` (per-nu piecewise polynomial interpolants of log M_nu).
 * :func:`neutral_density`, :func:`log_neutral_density`, :func:`neutral_cdf`,
   :func:`neutral_sf`, :func:`neutral_ppf` -- the neutral-fractional density K_alpha,
+  and :func:`sum_log_neutral_density` (a likelihood's sum of log K from log x),
   0 < alpha <= 2 (Eq. 10), closed forms, module :mod:`.neutral`.
 * :func:`stfd_green` -- the space-time fractional Green function G_(alpha,beta)(x)
   (Fourier transform ``E_beta(-|k|^alpha)``), :func:`mittag_leffler` -- E_beta(z), z <= 0,
@@ -31,6 +32,7 @@ from granstat.special.neutral import (
     neutral_density,
     neutral_ppf,
     neutral_sf,
+    sum_log_neutral_density,
 )
 
 __all__ = [
@@ -44,4 +46,5 @@ __all__ = [
     "neutral_density",
     "neutral_ppf",
     "neutral_sf",
+    "sum_log_neutral_density",
 ]

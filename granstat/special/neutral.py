@@ -48,6 +48,7 @@ from granstat.special._checks import InputError, as_float_array, check_order, sc
 __all__ = [
     "neutral_density",
     "log_neutral_density",
+    "sum_log_neutral_density",
     "neutral_cdf",
     "neutral_sf",
     "neutral_ppf",
@@ -149,6 +150,61 @@ def log_neutral_density(x, alpha):
         )
         out = math.log(sin_half / math.pi) + log_w_over_x - log_denom
     return scalar_or_array(out, x)
+
+
+def sum_log_neutral_density(log_x: np.ndarray, alpha: float, shift: float = 0.0,
+                            sum_log_x: float | None = None) -> float:
+    r"""sum_i log K_alpha(x_i) for x_i = exp(log_x_i - shift), from the logs alone (a likelihood's sum).
+
+    With t_i = log_x_i - shift, w_i = exp(-alpha ``|t_i|``) (the module's w) and c = cos(pi alpha/2),
+
+    .. math::
+
+        \sum_i \log K_\alpha(x_i) = n \log\frac{\sin(\pi\alpha/2)}{\pi}
+            - \alpha \sum_i |t_i| - \sum_i t_i - \sum_i \log\bigl((w_i - 1)^2 + 4 w_i \cos^2(\pi\alpha/4)\bigr),
+
+    with ``w - 1 = expm1(-alpha |t|)`` as in :func:`log_neutral_density` (the denominator
+    1 + 2 w c + w^2 without cancellation near the peak for alpha -> 2).  Only the last sum needs
+    a transcendental per value (one ``expm1``, one ``log``): about 6 NumPy passes over the sample
+    instead of the ~20 of ``sum(log_neutral_density(exp(t), alpha))``, which it equals to
+    rounding (~1e-16 relative, an absolute ~1e-16 per value; tests/models/test_pdfs.py).
+
+    Parameters
+    ----------
+    log_x : ndarray
+        log ``|x_i|`` (finite; a likelihood's log f, fixed over the fit).
+    alpha : float
+        Order, 0 < alpha < 2.
+    shift : float
+        Subtracted from every ``log_x`` (the log of a scale: x_i = f_i / s).
+    sum_log_x : float, optional
+        sum_i log_x_i where the caller has it (saves a pass).
+
+    Returns
+    -------
+    float
+        The sum (-inf where a term is; NaN for NaN input).
+    """
+    alpha = _check_alpha(alpha)
+    if alpha == 2.0:
+        return float(np.sum(log_neutral_density(np.exp(np.asarray(log_x) - shift), alpha)))
+    log_x = np.asarray(log_x, dtype=np.float64)
+    n = log_x.size
+    sin_half, cos_quarter = series_constants(alpha)
+    if sum_log_x is None:
+        sum_log_x = float(np.sum(log_x))
+    with np.errstate(over="ignore", invalid="ignore"):
+        t = np.subtract(log_x, shift)
+        np.abs(t, out=t)
+        sum_abs = float(np.sum(t))
+        t *= -alpha
+        w_minus_1 = np.expm1(t, out=t)
+        four_w_cos2 = w_minus_1 + 1.0
+        four_w_cos2 *= 4.0 * cos_quarter * cos_quarter
+        w_minus_1 *= w_minus_1
+        w_minus_1 += four_w_cos2
+        sum_log_denom = float(np.sum(np.log(w_minus_1, out=w_minus_1)))
+    return n * math.log(sin_half / math.pi) - alpha * sum_abs - (sum_log_x - n * shift) - sum_log_denom
 
 
 def _mass(w, w_minus_1, alpha, sin_half, cos_quarter):

@@ -65,6 +65,29 @@ def test_density_integrates_to_one(name, params):
 
 
 @pytest.mark.parametrize("name,params", _cases())
+def test_negative_log_likelihood_is_the_sum_of_log_densities(name, params):
+    """A model's ``negloglik_factory`` (precomputed statistics, sums from ln f) is -sum ln P(f_i),
+    here and at nearby parameter values (a cache of a last value must follow a change), also for
+    its mean-one version."""
+    model = _model(name)
+    values = model.values(params)
+    f = model.rvs(300 if model.expensive else 4000, values, seed=11)  # the space-time law: ~0.2 ms a force
+    f = np.concatenate([f, [1e-12, 1e-6, 50.0 * model.scale_of(values)]])
+    nll = model.negloglik_factory(f)
+    for factor in (1.0, 1.003, 1.0, 0.97):
+        trial = {p: (v * factor if p not in model.fixed else v) for p, v in values.items()}
+        trial = model.clip_to_bounds(trial)
+        reference = -math.fsum(model.logpdf(f, trial))
+        assert nll(trial) == pytest.approx(reference, rel=1e-12, abs=1e-9), (trial, nll(trial), reference)
+    if model.mean_one_parameter is not None and not model.mean_is_one and len(model.free_parameters) > 1:
+        nested = gs.models.mean_one(model)
+        nested_values = {p: values[p] for p in nested.parameters}
+        if nested.constraint_ok(nested_values):
+            reference = -math.fsum(nested.logpdf(f, nested_values))
+            assert nested.negloglik_factory(f)(nested_values) == pytest.approx(reference, rel=1e-12, abs=1e-9)
+
+
+@pytest.mark.parametrize("name,params", _cases())
 def test_cdf_matches_quadrature_and_ppf_inverts_it(name, params):
     model = _model(name)
     values = model.values(params)

@@ -15,6 +15,7 @@ from granstat.special import (
     neutral_density,
     neutral_ppf,
     neutral_sf,
+    sum_log_neutral_density,
 )
 from helpers import special_reference
 
@@ -180,3 +181,19 @@ def test_monotone_tails(alpha, lo):
     assert np.all(np.diff(k) <= 0)
     c = neutral_cdf(x, alpha)
     assert np.all(np.diff(c) >= 0)
+
+
+@pytest.mark.parametrize("alpha", [0.05, 0.6, 1.0, 1.3, 1.7, 1.95, 1.995])
+def test_sum_log_density_equals_the_sum_of_log_densities(alpha):
+    """The likelihood's sum from log x equals sum(log K) to rounding, far out in both tails and at
+    the narrow peak (alpha -> 2), with and without a shift (the log of a scale)."""
+    rng = np.random.default_rng(7)
+    x = np.concatenate([np.exp(rng.uniform(-300.0, 300.0, 500)), 1.0 + rng.normal(0.0, 1e-3, 500),
+                        np.abs(neutral_ppf(rng.uniform(size=2000), alpha))])
+    x = x[x > 0]
+    for shift in (0.0, 0.7, -2.5):
+        terms = log_neutral_density(x * math.exp(-shift), alpha)
+        reference = math.fsum(terms)
+        got = sum_log_neutral_density(np.log(x), alpha, shift)
+        assert got == pytest.approx(reference, rel=1e-13, abs=1e-10 * x.size)
+        assert sum_log_neutral_density(np.log(x), alpha, shift, math.fsum(np.log(x))) == pytest.approx(got, rel=1e-14)
