@@ -343,7 +343,7 @@ def refine_minimum(
     search had found, often on a subsample or a surrogate: the maximum of ln L
     with that parameter on its bound was never sought.  Here the parameters on
     a bound are held, the others are minimized (Nelder-Mead from the current
-    point, then Newton), and a Nelder-Mead of every free parameter from that
+    point, or :func:`minimize_one` where one is left, then Newton), and a Nelder-Mead of every free parameter from that
     point may still leave the bound; the lowest ``nll`` wins.  ``scale`` is the
     number of observations (the optimizer's tolerances are per observation).
     """
@@ -357,7 +357,10 @@ def refine_minimum(
     here = {p: v for p, v in out.values.items() if p not in others}
     start = {p: out.values[p] for p in others}
     candidates = [out]
-    sub = minimize_nll(nll, others, here, bounds, [start], scale=scale, polish=False)
+    if len(others) == 1:  # one parameter left (a two-parameter model): Brent, ~1/3 of Nelder-Mead's evaluations
+        sub = minimize_one(nll, others[0], here, bounds, start[others[0]], scale=scale)
+    else:
+        sub = minimize_nll(nll, others, here, bounds, [start], scale=scale, polish=False)
     if sub.success:
         sub = newton_refine(nll, sub, others, bounds)
         candidates.append(sub)

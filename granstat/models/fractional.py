@@ -28,6 +28,7 @@ Samplers (no numerical inversion needed):
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -65,6 +66,15 @@ def symmetric_stable_variates(alpha: float, size: int, rng: np.random.Generator)
 def _quantile_ratio_grid(ppf, shapes):
     """q90/q50 of a standardized law over ``shapes`` (for data-driven shape guesses)."""
     return np.array([ppf(0.9, s) / ppf(0.5, s) for s in shapes])
+
+
+@functools.lru_cache(maxsize=1)
+def _neutral_ratio_grid() -> np.ndarray:
+    """q90/q50 of the standard neutral law at alpha = linspace(0.1, 1.99, 64) (fixed: computed once)."""
+    grid = _quantile_ratio_grid(lambda q, alpha: float(_pdfs.neutral_fractional_ppf(q, alpha, 1.0)),
+                                np.linspace(0.1, 1.99, 64))
+    grid.setflags(write=False)
+    return grid
 
 
 class TimeFractionalModel(ForceModel):
@@ -134,13 +144,10 @@ class NeutralFractionalModel(ForceModel):
     survival = staticmethod(_pdfs.neutral_fractional_sf)
     quantile = staticmethod(_pdfs.neutral_fractional_ppf)
 
-    def _standard_quantile(self, q, alpha):
-        return float(_pdfs.neutral_fractional_ppf(q, alpha, 1.0))
-
     def initial_guess(self, f):
         alphas = np.linspace(0.1, 1.99, 64)
         ratio = np.quantile(f, 0.9) / np.quantile(f, 0.5)
-        grid = _quantile_ratio_grid(self._standard_quantile, alphas)
+        grid = _neutral_ratio_grid()
         alpha = float(alphas[np.argmin(np.abs(np.log(grid / ratio)))])
         # the folded law has median s exactly (the density measure is invariant under x -> 1/x)
         return {"alpha": alpha, "scale": float(np.median(f))}

@@ -43,11 +43,22 @@ def solve_mean_one(model: ForceModel, values: dict[str, float]) -> float | None:
     name = model.mean_one_parameter
     low, high = model.bounds.get(name, (-np.inf, np.inf))
 
+    try:  # the other parameters checked once: each trial below changes ``name`` alone
+        checked = model.values(values)
+    except InputError:
+        checked = None
+
     def mean_at(x):
         trial = dict(values)
         trial[name] = float(x)
         if not model.constraint_ok(trial) or not model.tail_index(trial) > 1.0:
             return math.inf
+        if checked is not None and low <= trial[name] <= high:
+            # what model.mean(trial) computes, without checking the unchanged parameters again
+            # (~40 % of a solve's time, ~13 means a solve)
+            closed = model.mean_standard({**checked, name: trial[name]})
+            if closed is not None:
+                return float(closed)
         try:
             return float(model.mean(trial))
         except InputError:

@@ -61,20 +61,26 @@ class MuethGeneralizedModel(ForceModel):
         )]
 
     def negloglik_factory(self, f):
-        """NLL with sum f precomputed (exp(-c f^2) is evaluated once per c)."""
+        """NLL with sum f precomputed and exp(-c f^2) kept for the last c (Eq. 14's c = 1: always;
+        the generalized form: the steps in b and d of a finite-difference Newton step)."""
         sum_f = float(np.sum(f))
         f2 = f * f
         n = f.size
+        gauss = {}  # c -> exp(-c f^2), the last c only
 
         def nll(values):
             b, c, d = self._bcd(values)
             z = _pdfs.mueth_normalization(b, c, d)
             if not z > 0:
                 return np.inf
-            inner = 1.0 - b * np.exp(-c * f2)
-            if np.any(inner <= 0):
-                return np.inf
-            return float(-np.sum(np.log(inner)) + d * sum_f + n * np.log(z))
+            e = gauss.get(c)
+            if e is None:
+                gauss.clear()
+                e = gauss[c] = np.exp(-c * f2)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                # 1 - b e <= 0 somewhere (b > 1 out of the bounds): log gives -inf or NaN, the NLL inf
+                total = float(-np.sum(np.log(1.0 - b * e)) + d * sum_f + n * np.log(z))
+            return total if np.isfinite(total) else np.inf
 
         return nll
 
