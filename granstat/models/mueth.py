@@ -102,7 +102,8 @@ class MuethGeneralizedModel(ForceModel):
         """<f> = [1/d^2 - b (1 - d I(c, d)) / (2 c)] / Z, I(c, d) = int_0^inf exp(-c f^2 - d f) df."""
         b, c, d = self._bcd(values)
         integral = _pdfs.gauss_exp_integral(c, d)
-        return float((1.0 / d**2 - b * (1.0 - d * integral) / (2.0 * c)) / _pdfs.mueth_normalization(b, c, d))
+        z = 1.0 / d - b * integral  # _pdfs.mueth_normalization(b, c, d), its I(c, d) not computed twice
+        return float((1.0 / d**2 - b * (1.0 - d * integral) / (2.0 * c)) / z)
 
     def scale_of(self, values):
         return 1.0 / self._bcd(values)[2]
