@@ -61,22 +61,24 @@ class MuethGeneralizedModel(ForceModel):
         )]
 
     def negloglik_factory(self, f):
-        """NLL with sum f precomputed and exp(-c f^2) kept for the last c (Eq. 14's c = 1: always;
-        the generalized form: the steps in b and d of a finite-difference Newton step)."""
+        """NLL with sum f precomputed and exp(-c f^2) kept for the last three c (Eq. 14's c = 1: always
+        reused; the generalized form: a finite-difference Newton step evaluates c and c +- h only)."""
         sum_f = float(np.sum(f))
         f2 = f * f
         n = f.size
-        gauss = {}  # c -> exp(-c f^2), the last c only
+        gauss = {}  # c -> exp(-c f^2), the three last used
 
         def nll(values):
             b, c, d = self._bcd(values)
             z = _pdfs.mueth_normalization(b, c, d)
             if not z > 0:
                 return np.inf
-            e = gauss.get(c)
+            e = gauss.pop(c, None)
             if e is None:
-                gauss.clear()
-                e = gauss[c] = np.exp(-c * f2)
+                e = np.exp(-c * f2)
+                if len(gauss) >= 3:
+                    del gauss[next(iter(gauss))]  # the least recently used
+            gauss[c] = e
             with np.errstate(divide="ignore", invalid="ignore"):
                 # 1 - b e <= 0 somewhere (b > 1 out of the bounds): log gives -inf or NaN, the NLL inf
                 total = float(-np.sum(np.log(1.0 - b * e)) + d * sum_f + n * np.log(z))

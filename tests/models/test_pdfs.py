@@ -74,7 +74,7 @@ def test_negative_log_likelihood_is_the_sum_of_log_densities(name, params):
     f = model.rvs(300 if model.expensive else 4000, values, seed=11)  # the space-time law: ~0.2 ms a force
     f = np.concatenate([f, [1e-12, 1e-6, 50.0 * model.scale_of(values)]])
     nll = model.negloglik_factory(f)
-    for factor in (1.0, 1.003, 1.0, 0.97):
+    for factor in (1.0, 1.003, 1.0, 0.97, 1.01, 1.003, 1.0):  # four values of each: a cache evicts
         trial = {p: (v * factor if p not in model.fixed else v) for p, v in values.items()}
         trial = model.clip_to_bounds(trial)
         reference = -math.fsum(model.logpdf(f, trial))
