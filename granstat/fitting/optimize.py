@@ -313,6 +313,9 @@ def newton_refine(
         improved = False
         while t > 1e-3:
             trial = np.clip(x + t * step, lows + steps, highs - steps)
+            if np.array_equal(trial, x):  # clipped back onto x (a step into a bound): ln L is ``best`` there
+                t *= 0.5
+                continue
             value = at(trial)
             if value < best:
                 improved = True
