@@ -74,7 +74,7 @@ def solve_mean_one(model: ForceModel, values: dict[str, float]) -> float | None:
     lo = low if np.isfinite(low) else -1e6
     hi = high if np.isfinite(high) else 1e6
     use_log = lo > 0
-    grid = np.geomspace(lo, hi, 41) if use_log else np.linspace(lo, hi, 41)
+    grid = _root_grid(float(lo), float(hi), use_log)
     log_mean = {}
 
     def g(i):
@@ -100,6 +100,15 @@ def solve_mean_one(model: ForceModel, values: dict[str, float]) -> float | None:
     a, b = (math.log(grid[i]), math.log(grid[i + 1])) if use_log else (grid[i], grid[i + 1])
     root = brentq(f, a, b, xtol=1e-13, rtol=1e-13)
     return float(math.exp(root) if use_log else root)
+
+
+@functools.lru_cache(maxsize=64)
+def _root_grid(lo: float, hi: float, use_log: bool) -> np.ndarray:
+    """The 41 points of :func:`solve_mean_one`'s bracket search over [lo, hi] (geometric for lo > 0),
+    built once per parameter range (read-only)."""
+    grid = np.geomspace(lo, hi, 41) if use_log else np.linspace(lo, hi, 41)
+    grid.setflags(write=False)
+    return grid
 
 
 def _bisect_grid(g, size: int) -> int | None:
