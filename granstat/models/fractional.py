@@ -28,11 +28,13 @@ Samplers (no numerical inversion needed):
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from scipy import special as sc
 
+from granstat import special
 from granstat.models import _pdfs
 from granstat.models.base import ForceModel
 
@@ -64,6 +66,15 @@ def symmetric_stable_variates(alpha: float, size: int, rng: np.random.Generator)
 def _quantile_ratio_grid(ppf, shapes):
     """q90/q50 of a standardized law over ``shapes`` (for data-driven shape guesses)."""
     return np.array([ppf(0.9, s) / ppf(0.5, s) for s in shapes])
+
+
+@functools.lru_cache(maxsize=1)
+def _neutral_ratio_grid() -> np.ndarray:
+    """q90/q50 of the standard neutral law at alpha = linspace(0.1, 1.99, 64) (fixed: computed once)."""
+    grid = _quantile_ratio_grid(lambda q, alpha: float(_pdfs.neutral_fractional_ppf(q, alpha, 1.0)),
+                                np.linspace(0.1, 1.99, 64))
+    grid.setflags(write=False)
+    return grid
 
 
 class TimeFractionalModel(ForceModel):
@@ -133,13 +144,10 @@ class NeutralFractionalModel(ForceModel):
     survival = staticmethod(_pdfs.neutral_fractional_sf)
     quantile = staticmethod(_pdfs.neutral_fractional_ppf)
 
-    def _standard_quantile(self, q, alpha):
-        return float(_pdfs.neutral_fractional_ppf(q, alpha, 1.0))
-
     def initial_guess(self, f):
         alphas = np.linspace(0.1, 1.99, 64)
         ratio = np.quantile(f, 0.9) / np.quantile(f, 0.5)
-        grid = _quantile_ratio_grid(self._standard_quantile, alphas)
+        grid = _neutral_ratio_grid()
         alpha = float(alphas[np.argmin(np.abs(np.log(grid / ratio)))])
         # the folded law has median s exactly (the density measure is invariant under x -> 1/x)
         return {"alpha": alpha, "scale": float(np.median(f))}
@@ -151,6 +159,34 @@ class NeutralFractionalModel(ForceModel):
             if abs(alpha - guess["alpha"]) > 0.15:
                 starts.append(self.clip_to_bounds({"alpha": alpha, "scale": guess["scale"]}))
         return starts
+
+    def negloglik_factory(self, f):
+        r"""-ln L = -n ln 2 - sum_i ln K(f_i/s, alpha) + n ln s, with ln f_i and their sum computed once.
+
+        :func:`granstat.special.sum_log_neutral_density` evaluates the sum from ln f_i - ln s (one
+        ``expm1`` and one ``log`` a force): ~18x faster than summing the log-density, equal to it to
+        ~1e-15 relative.  A sample with a force that is not finite and > 0 uses the generic sum.
+        """
+        f = np.asarray(f, dtype=np.float64)
+        if f.size == 0 or not np.all(np.isfinite(f) & (f > 0)):
+            return super().negloglik_factory(f)
+        log_f = np.log(f)
+        sum_log_f = float(np.sum(log_f))
+        n = f.size
+        log_two = math.log(2.0)
+
+        def nll(values):
+            if not self.constraint_ok(values):
+                return np.inf
+            alpha, scale = values["alpha"], values["scale"]
+            if not (0.0 < alpha < 2.0 and scale > 0.0):
+                return np.inf
+            log_scale = math.log(scale)
+            total = -(n * log_two + special.sum_log_neutral_density(log_f, alpha, log_scale, sum_log_f)
+                      - n * log_scale)
+            return total if np.isfinite(total) else np.inf
+
+        return nll
 
     def tail_index(self, values):
         """K(zeta) ~ zeta^(alpha - 1) / zeta^(2 alpha) = zeta^-(1 + alpha): r = alpha."""

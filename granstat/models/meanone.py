@@ -43,11 +43,22 @@ def solve_mean_one(model: ForceModel, values: dict[str, float]) -> float | None:
     name = model.mean_one_parameter
     low, high = model.bounds.get(name, (-np.inf, np.inf))
 
+    try:  # the other parameters checked once: each trial below changes ``name`` alone
+        checked = model.values(values)
+    except InputError:
+        checked = None
+
     def mean_at(x):
         trial = dict(values)
         trial[name] = float(x)
         if not model.constraint_ok(trial) or not model.tail_index(trial) > 1.0:
             return math.inf
+        if checked is not None and low <= trial[name] <= high:
+            # what model.mean(trial) computes, without checking the unchanged parameters again
+            # (~40 % of a solve's time, ~13 means a solve)
+            closed = model.mean_standard({**checked, name: trial[name]})
+            if closed is not None:
+                return float(closed)
         try:
             return float(model.mean(trial))
         except InputError:
@@ -63,7 +74,7 @@ def solve_mean_one(model: ForceModel, values: dict[str, float]) -> float | None:
     lo = low if np.isfinite(low) else -1e6
     hi = high if np.isfinite(high) else 1e6
     use_log = lo > 0
-    grid = np.geomspace(lo, hi, 41) if use_log else np.linspace(lo, hi, 41)
+    grid = _root_grid(float(lo), float(hi), use_log)
     log_mean = {}
 
     def g(i):
@@ -89,6 +100,15 @@ def solve_mean_one(model: ForceModel, values: dict[str, float]) -> float | None:
     a, b = (math.log(grid[i]), math.log(grid[i + 1])) if use_log else (grid[i], grid[i + 1])
     root = brentq(f, a, b, xtol=1e-13, rtol=1e-13)
     return float(math.exp(root) if use_log else root)
+
+
+@functools.lru_cache(maxsize=64)
+def _root_grid(lo: float, hi: float, use_log: bool) -> np.ndarray:
+    """The 41 points of :func:`solve_mean_one`'s bracket search over [lo, hi] (geometric for lo > 0),
+    built once per parameter range (read-only)."""
+    grid = np.geomspace(lo, hi, 41) if use_log else np.linspace(lo, hi, 41)
+    grid.setflags(write=False)
+    return grid
 
 
 def _bisect_grid(g, size: int) -> int | None:

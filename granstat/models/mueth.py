@@ -61,20 +61,28 @@ class MuethGeneralizedModel(ForceModel):
         )]
 
     def negloglik_factory(self, f):
-        """NLL with sum f precomputed (exp(-c f^2) is evaluated once per c)."""
+        """NLL with sum f precomputed and exp(-c f^2) kept for the last three c (Eq. 14's c = 1: always
+        reused; the generalized form: a finite-difference Newton step evaluates c and c +- h only)."""
         sum_f = float(np.sum(f))
         f2 = f * f
         n = f.size
+        gauss = {}  # c -> exp(-c f^2), the three last used
 
         def nll(values):
             b, c, d = self._bcd(values)
             z = _pdfs.mueth_normalization(b, c, d)
             if not z > 0:
                 return np.inf
-            inner = 1.0 - b * np.exp(-c * f2)
-            if np.any(inner <= 0):
-                return np.inf
-            return float(-np.sum(np.log(inner)) + d * sum_f + n * np.log(z))
+            e = gauss.pop(c, None)
+            if e is None:
+                e = np.exp(-c * f2)
+                if len(gauss) >= 3:
+                    del gauss[next(iter(gauss))]  # the least recently used
+            gauss[c] = e
+            with np.errstate(divide="ignore", invalid="ignore"):
+                # 1 - b e <= 0 somewhere (b > 1 out of the bounds): log gives -inf or NaN, the NLL inf
+                total = float(-np.sum(np.log(1.0 - b * e)) + d * sum_f + n * np.log(z))
+            return total if np.isfinite(total) else np.inf
 
         return nll
 
@@ -96,7 +104,8 @@ class MuethGeneralizedModel(ForceModel):
         """<f> = [1/d^2 - b (1 - d I(c, d)) / (2 c)] / Z, I(c, d) = int_0^inf exp(-c f^2 - d f) df."""
         b, c, d = self._bcd(values)
         integral = _pdfs.gauss_exp_integral(c, d)
-        return float((1.0 / d**2 - b * (1.0 - d * integral) / (2.0 * c)) / _pdfs.mueth_normalization(b, c, d))
+        z = 1.0 / d - b * integral  # _pdfs.mueth_normalization(b, c, d), its I(c, d) not computed twice
+        return float((1.0 / d**2 - b * (1.0 - d * integral) / (2.0 * c)) / z)
 
     def scale_of(self, values):
         return 1.0 / self._bcd(values)[2]
