@@ -1,6 +1,7 @@
 """Where the steps to the first static snapshot go, and what a larger time step buys: same run, interleaved.
 
-    python benchmarks/dem_settle_steps.py [--particles 1032,4000] [--seeds 1,2,3] [--contact-safety 0.6] [--json]
+    python benchmarks/dem_settle_steps.py [--particles 1032,4000] [--seeds 1,2,3] [--contact-safety 0.6]
+                                          [--loads 0] [--json]
 
 For each particle count and seed, the paper's steel pack (2D, the ``dem``
 source's defaults: quasistatic, Cundall c = 0.3) is settled and given its 0 N
@@ -29,9 +30,12 @@ Printed per run: steps per stage and in all, the simulated time, the last time
 step, the CPU time of the process (``time.process_time``), whether every
 stage was static, the mean pair coordination ``Z = 2 N_pairs / N_bearing``, the
 mean particle-pair normal force and the Kolmogorov-Smirnov distance of P(f)
-(f = F/<F>, particle pairs, 0 N snapshot) to the default of the same seed;
+(f = F/<F>, particle pairs, the last snapshot) to the default of the same seed;
 then per variant the mean steps, their ratio to the default, and the KS
 distances to the other seeds' defaults against the default's seed spread.
+
+``--loads 0,490,2000`` runs the whole steel study instead (the phases then
+count the first load only; the later loads' steps are in the stage steps).
 
 Target (issue 26): steps to the first static snapshot at 4000 spheres <= 1/4
 of today's (the default), same criterion, P(f) within the seed spread.
@@ -61,8 +65,8 @@ def variants(contact_safety):
                                 for c in contact_safety]
 
 
-def run(particles, seed, options, trace=False):
-    """Settle and load 0 N; stage steps, costs, the 0 N pack's pair forces and (``trace``) the phases."""
+def run(particles, seed, options, trace=False, loads=(0.0,)):
+    """Settle and load ``loads`` (N); stage steps, costs, the last pack's pair forces and (``trace``) the phases."""
     from granstat_dem import balance, contacts
     from granstat_dem.materials import get_material
     from granstat_dem.pack import Pack
@@ -88,22 +92,25 @@ def run(particles, seed, options, trace=False):
         static = [sim.settle()["converged"]]
         settle_steps = sim.step_count
         stage[0] = "load"
-        sim.start_budget("load 0 N")
-        static.append(bool(sim.load_step(0.0)["converged"][0]))
+        stages = [settle_steps]
+        for load in loads:
+            sim.start_budget(f"load {load:g} N")
+            static.append(bool(sim.load_step(float(load))["converged"][0]))
+            stages.append(sim.step_count - sum(stages))
     cpu = time.process_time() - cpu0
     k = contacts.overlapping_pairs(sim)[0]
     normal = sim.normal_pair[k]
     normal = normal[normal > 0]
     bearing = int((~balance.rattlers(sim)).sum())
     row = {"particles": particles, "seed": seed, "options": options,
-           "stage_steps": [settle_steps, sim.step_count - settle_steps], "steps": sim.step_count,
+           "stage_steps": stages, "steps": sim.step_count,
            "simulated_time": sim.time, "timestep": sim.current_timestep, "cpu_seconds": cpu,
            "static": all(static), "z": 2.0 * normal.size / bearing, "mean_force": float(normal.mean()),
            "forces": normal}
     if trace:
         flowing = [step for name, step, imbalance in checks if name == "settle" and imbalance >= 0.1]
         flow = max(flowing) if flowing else 0
-        row["phases"] = {"flow": flow, "creep": settle_steps - flow, "0 N": sim.step_count - settle_steps}
+        row["phases"] = {"flow": flow, "creep": settle_steps - flow, f"{loads[0]:g} N": stages[1]}
     return row
 
 
@@ -120,6 +127,7 @@ def main(argv=None):
     parser.add_argument("--seeds", default="1,2,3")
     parser.add_argument("--contact-safety", default="0.6",
                         help="contact_safety of the variants whose step only the contact bound sets")
+    parser.add_argument("--loads", default="0", help="N, the load steps after the settling")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     sizes = [int(x) for x in args.particles.split(",")]
@@ -129,7 +137,9 @@ def main(argv=None):
         run(40, 1, options)
     print(f"# {platform.machine()} {platform.processor() or ''}, {os.cpu_count()} cores, "
           f"load average at start {os.getloadavg()[0]:.1f}")
-    print("| N | seed | variant | steps (settle / 0 N) | steps | simulated s | last dt (s) | CPU s | static | Z "
+    loads = [float(x) for x in args.loads.split(",")]
+    print(f"# loads {args.loads} N")
+    print(f"| N | seed | variant | steps (settle / {' / '.join(f'{x:g} N' for x in loads)}) | steps | simulated s | last dt (s) | CPU s | static | Z "
           "| <F_n> (N) | KS to default, same seed |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
@@ -137,7 +147,7 @@ def main(argv=None):
         by = {}
         for seed in seeds:
             for name, options in VARIANTS:
-                row = run(n, seed, options, trace=name == "default")
+                row = run(n, seed, options, trace=name == "default", loads=loads)
                 row["variant"] = name
                 by[seed, name] = row
                 base = by[seed, "default"]
