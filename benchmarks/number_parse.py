@@ -111,6 +111,22 @@ def main(argv=None) -> int:
         return read
 
     def table(module):
+        if hasattr(module, "parse_table_serial"):  # the one-pass kernel: bytes to columns
+            def read_columns(text, buf):
+                n = module.count_lines(buf, 0, buf.size)
+                numbers = np.empty((cols, n))
+                status, written, stopped = (np.zeros(1, np.int64) for _ in range(3))
+                module.parse_table_serial(buf, np.array([0, buf.size]), np.zeros(1, np.int64), 0, 0,
+                                          np.full(cols, module.NUMBER), np.arange(cols), numbers,
+                                          np.zeros((0, n), np.int64), status, written, stopped)
+                if status[0] == 1:  # what the reader did next: pandas' parser
+                    frame = pd.read_csv(io.BytesIO(text), header=None, sep=" ", dtype=np.float64, engine="c",
+                                        na_filter=False, index_col=False)
+                    return frame.to_numpy()
+                assert not status.any()
+                return numbers.T
+            return read_columns
+
         def read(text, buf):
             starts, ends = line_bounds(buf)
             out = np.empty((rows, cols))

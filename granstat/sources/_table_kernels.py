@@ -1,27 +1,41 @@
-"""Numba kernel of :func:`granstat.sources.tables.read_table`: a delimited table of numbers in one pass.
+"""Numba kernels of :func:`granstat.sources.tables.read_table`: a delimited table from bytes to typed columns in one pass.
 
-``parse_lines_*`` parse the lines of a table (their starts and ends found by
-the caller with NumPy), each into its own row, threads over the lines:
-each line is split at the delimiter byte (or at runs of blanks), blanks
-around each field are dropped (``\\r`` too) and the field converted; a blank
-line or one starting with the comment byte gets status -1.  A number is
-``[+-]digits[.digits][(e|E)[+-]digits]``, converted exactly (correctly
-rounded, what ``float(token)`` gives) by
-:func:`granstat.sources._number_kernels.scan_number` (Clinger's fast path,
-then Eisel-Lemire: 17-digit numbers as Python's ``repr`` writes them too).
-A number it cannot decide (more than 18 significant digits, about one such
-number in a hundred) is not guessed: the row is flagged and the caller
-converts the table with another, exact parser.  ``nan``, ``inf`` and numbers
-beyond the double's range are not finite numbers: status 4.  A text column
-(``is_text``) keeps its field's first 8 bytes as an integer code.  The
-``pow10`` argument is the converter's table of exact powers of ten
-(:data:`POW10`), kept in the signature for the callers; the converter reads
-its own.
+:func:`count_lines` counts the line ends of a byte range eight bytes at a
+time (SWAR), which sizes the output exactly.  :func:`parse_table_serial`
+(and :func:`parse_table_parallel`, numba threads over byte ranges, for large
+tables) then read the rows straight into their columns: one pass over the
+bytes, no table of line starts, each value written where the caller takes it
+(``numbers[slot, row]``: a column is a contiguous row of the 2-D array).
+Each line is split at the delimiter byte (or at runs of blanks); blanks
+around a field are dropped (``\\r`` too); a blank line, or one starting with
+the comment byte, is no row.  A number is
+``[+-]digits[.digits][(e|E)[+-]digits]``: its digits are accumulated in the
+row's loop (leading zeros passed over, the fraction eight digits at a time,
+SWAR, as the LAMMPS row kernel does) and converted exactly (correctly rounded, what ``float(token)``
+gives) by :func:`granstat.sources._number_kernels.decimal_to_double`
+(Clinger's fast path, then Eisel-Lemire: 17-digit numbers as Python's
+``repr`` writes them too); any other token goes through
+:func:`~granstat.sources._number_kernels.scan_number`, which decides what it
+is.
 
-Status per line (with the 0-based column where it applies): -1 blank or comment; 0 parsed; 1 a number of more
-than 18 digits that the converter cannot decide (use the exact parser);
-2 fewer fields than columns; 3 more; 4 a field that is not a (finite) number;
-5 a text field longer than 8 bytes (use the other parser).
+Each column has a kind (``kinds``): :data:`NUMBER` (converted into
+``numbers[slots[col]]``), :data:`TEXT` (its first 8 bytes as an integer code
+in ``codes[slots[col]]``) or :data:`SKIP` (a column the caller does not
+need: the field must be there, its bytes are passed over unconverted).
+
+A kernel stops at the first line it cannot read and says why (the caller
+then finds and names the bad cell, or hands the table to an exact parser):
+
+====  ==============================================================
+0     every line read
+1     a number of more than 18 digits that the converter cannot decide
+      (the caller's exact parser reads the table)
+2     a line with fewer fields than columns
+3     a line with more fields
+4     a field that is not a finite number (``nan``, ``inf`` and numbers
+      beyond the double's range included)
+5     a text field longer than 8 bytes (the caller's other parser)
+====  ==============================================================
 """
 
 from __future__ import annotations
@@ -29,80 +43,235 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from granstat.sources._number_kernels import POW10, scan_number
+from granstat.sources._number_kernels import (POW10, decimal_to_double, eight_digits, eight_digits_value, load8,
+                                               long_significand, scan_number)
 
-__all__ = ["parse_lines_parallel", "parse_lines_serial", "POW10"]
+__all__ = ["count_lines", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP", "POW10"]
+
+#: Column kinds.
+NUMBER = 0
+TEXT = 1
+SKIP = 2
+
+_LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
+_NEWLINES = np.uint64(0x0A0A0A0A0A0A0A0A)
+_ONES = np.uint64(0x0101010101010101)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _blank(c):
     return c == 32 or c == 9 or c == 13
 
 
 @njit(cache=True)
-def _parse_line(buf, pos, end, delimiter, comment, is_text, out, codes, row, pow10):
-    """Parse one line buf[pos:end] into row ``row``: (status, column); status -1 for a blank or comment line."""
-    n_cols = out.shape[1]
-    i = pos
-    while i < end and _blank(buf[i]):
+def count_lines(buf, a, b):
+    """The lines of ``buf[a:b]``: its newline bytes, plus one for a last line without one (SWAR, 8 bytes a step)."""
+    count = 0
+    i = a
+    while i < b and (i & 7) != 0:
+        if buf[i] == 10:
+            count += 1
         i += 1
-    if i >= end or (comment != 0 and buf[i] == comment):
-        return -1, 0
-    col = 0
-    while True:
-        while i < end and _blank(buf[i]):
-            i += 1
-        if col >= n_cols:
-            return 3, col
-        if is_text[col]:  # the field runs to the delimiter (or a blank, for runs of blanks)
-            j = i
-            if delimiter == 0:
-                while j < end and not _blank(buf[j]):
-                    j += 1
-            else:
-                while j < end and buf[j] != delimiter:
-                    j += 1
-            b = j
-            while b > i and _blank(buf[b - 1]):
-                b -= 1
-            if b - i > 8:
-                return 5, col
-            code = 0
-            for k in range(i, b):
-                code = code * 256 + buf[k]
-            codes[row, col] = code
-        else:
-            status, value, j = scan_number(buf, i, end)
-            if status == 4 or not np.isfinite(value):  # nan, inf and 1e999 are refused by the caller's scan
-                return 4, col
-            if status == 1:
-                return 1, col
-            out[row, col] = value
-            if j < end and not _blank(buf[j]) and buf[j] != delimiter:
-                return 4, col  # the field goes on after its number
-        col += 1
-        while j < end and _blank(buf[j]):
-            j += 1
-        if j >= end:
+    words = (b - i) // 8
+    for k in range(words):
+        v = load8(buf, i + 8 * k) ^ _NEWLINES  # a zero byte where buf had a newline
+        t = ~((((v & _LOW7) + _LOW7) | v) | _LOW7)  # the high bit of each zero byte
+        count += np.int64(((t >> np.uint64(7)) * _ONES) >> np.uint64(56))
+    i += 8 * words
+    while i < b:
+        if buf[i] == 10:
+            count += 1
+        i += 1
+    if b > a and buf[b - 1] != 10:
+        count += 1
+    return count
+
+
+@njit(cache=True, inline="always")
+def _number(buf, pos, end):
+    """``(status, value, stop)`` of the number at ``buf[pos]``: 0 a finite number, 1 undecidable, 4 none.
+
+    Plain decimals are scanned here (the fraction eight digits at a time);
+    anything else (``nan``, ``inf``, malformed tokens) goes to
+    :func:`scan_number`, which says what it is.  ``stop`` is the byte after
+    the number (the caller checks what follows).
+    """
+    t = pos
+    c = buf[pos]
+    negative = c == 45
+    if negative or c == 43:
+        pos += 1
+    digits_start = pos
+    mantissa = np.int64(0)
+    exponent = 0
+    zeros = 0  # leading zeros: not significant, so 0.0123... keeps its 17 digits within the 18 accumulated
+    while pos < end and buf[pos] == 48:
+        zeros += 1
+        pos += 1
+    n_digits = 0  # significant digits: more than 18 are counted again exactly
+    while pos < end:
+        d = np.int64(buf[pos]) - 48
+        if d < 0 or d > 9:
             break
-        if delimiter != 0:
-            if buf[j] != delimiter:
-                return 4, col - 1
-            j += 1
-        i = j
-    if col < n_cols:
-        return 2, col
-    return 0, col
+        if n_digits < 18:
+            mantissa = mantissa * 10 + d
+        else:
+            exponent += 1
+        n_digits += 1
+        pos += 1
+    if pos < end and buf[pos] == 46:
+        pos += 1
+        if n_digits == 0:
+            while pos < end and buf[pos] == 48:
+                zeros += 1
+                exponent -= 1
+                pos += 1
+        while n_digits <= 10 and pos + 8 <= end:  # eight digits at a time (SWAR)
+            word = load8(buf, pos)
+            if not eight_digits(word):
+                break
+            mantissa = mantissa * 100000000 + eight_digits_value(word)
+            exponent -= 8
+            n_digits += 8
+            pos += 8
+        while pos < end:
+            d = np.int64(buf[pos]) - 48
+            if d < 0 or d > 9:
+                break
+            if n_digits < 18:
+                mantissa = mantissa * 10 + d
+                exponent -= 1
+            n_digits += 1
+            pos += 1
+    digits_stop = pos
+    written = 0
+    good = n_digits > 0 or zeros > 0
+    if good and pos < end and (buf[pos] | 32) == 101:  # e or E
+        pos += 1
+        sign = 1
+        if pos < end and buf[pos] == 45:
+            sign = -1
+            pos += 1
+        elif pos < end and buf[pos] == 43:
+            pos += 1
+        e = 0
+        n_e = 0
+        while pos < end:
+            d = np.int64(buf[pos]) - 48
+            if d < 0 or d > 9:
+                break
+            if e < 100000:
+                e = e * 10 + d
+            n_e += 1
+            pos += 1
+        good = n_e > 0
+        written = sign * e
+    if not good:  # nan, inf or not a number: the core's scanner decides (the table refuses the non-finite)
+        status, value, stop = scan_number(buf, t, end)
+        if status == 0:
+            status = 4
+        return status, value, stop
+    truncated = False
+    if n_digits > 18:
+        mantissa, exponent, truncated = long_significand(buf, digits_start, digits_stop)
+    exponent += written
+    ok, value = decimal_to_double(mantissa, exponent, truncated, negative)
+    if not ok:
+        return 1, 0.0, pos
+    if exponent > 22 and np.isinf(value):  # only off Clinger's path can it overflow
+        return 4, value, pos
+    return 0, value, pos
 
 
-def _parse_lines_impl(buf, starts, ends, delimiter, comment, is_text, out, codes, status, columns, pow10):
-    for k in prange(starts.size):
-        status[k], columns[k] = _parse_line(buf, starts[k], ends[k], delimiter, comment, is_text, out, codes, k,
-                                            pow10)
+@njit(cache=True)
+def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, row):
+    """Read the lines starting in ``buf[a:b]`` into rows ``row, row + 1, ...``.
+
+    Returns ``(status, rows, line)``: the status of the module docstring,
+    the rows written and, for a status other than 0, the index (0-based,
+    from ``a``) of the line it stopped at.
+    """
+    n_cols = kinds.size
+    end = buf.size
+    pos = a
+    first_row = row
+    line = 0
+    while pos < b:
+        while pos < end and _blank(buf[pos]):
+            pos += 1
+        if pos >= end or buf[pos] == 10 or (comment != 0 and buf[pos] == comment):
+            while pos < end and buf[pos] != 10:  # a blank or comment line: no row
+                pos += 1
+            pos += 1
+            line += 1
+            continue
+        col = 0
+        while True:
+            if col >= n_cols:
+                return 3, row - first_row, line
+            kind = kinds[col]
+            if kind == NUMBER:
+                if pos >= end or buf[pos] == 10 or (delimiter != 0 and buf[pos] == delimiter):
+                    return 4, row - first_row, line  # an empty field
+                status, value, pos = _number(buf, pos, end)
+                if status != 0:
+                    return status, row - first_row, line
+                numbers[slots[col], row] = value
+                if pos < end:
+                    c = buf[pos]
+                    if not (c == 10 or _blank(c) or (delimiter != 0 and c == delimiter)):
+                        return 4, row - first_row, line  # the field goes on after its number
+            else:  # the field runs to the delimiter (or a blank, for runs of blanks)
+                i = pos
+                if delimiter == 0:
+                    while pos < end and buf[pos] != 10 and not _blank(buf[pos]):
+                        pos += 1
+                    stop = pos
+                else:
+                    while pos < end and buf[pos] != 10 and buf[pos] != delimiter:
+                        pos += 1
+                    stop = pos
+                    while stop > i and _blank(buf[stop - 1]):
+                        stop -= 1
+                if kind == TEXT:
+                    if stop - i > 8:
+                        return 5, row - first_row, line
+                    code = np.int64(0)
+                    for k in range(i, stop):
+                        code = code * 256 + buf[k]
+                    codes[slots[col], row] = code
+                elif stop == i and delimiter != 0:
+                    return 4, row - first_row, line  # an empty skipped field is still a missing number
+            col += 1
+            while pos < end and _blank(buf[pos]):
+                pos += 1
+            if pos >= end or buf[pos] == 10:
+                break
+            if delimiter != 0:
+                if buf[pos] != delimiter:
+                    return 4, row - first_row, line
+                pos += 1
+                while pos < end and _blank(buf[pos]):
+                    pos += 1
+        if col < n_cols:
+            return 2, row - first_row, line
+        row += 1
+        line += 1
+        pos += 1
+    return 0, row - first_row, line
 
 
-#: Each line into its own row (``out`` and ``codes`` have a row per line; blank and comment lines get
-#: status -1 and are dropped by the caller), numba threads over the lines.
-parse_lines_parallel = njit(cache=True, parallel=True)(_parse_lines_impl)
-#: The same, serial (small tables: no thread start-up).
-parse_lines_serial = njit(cache=True)(_parse_lines_impl)
+def _parse_table_impl(buf, starts, rows_before, delimiter, comment, kinds, slots, numbers, codes, status, rows,
+                      lines):
+    """Read the byte ranges ``buf[starts[t]:starts[t + 1]]`` (each starting at a line start) into the rows
+    from ``rows_before[t]``; their status, rows written and stopping line into ``status[t]``, ``rows[t]``,
+    ``lines[t]``."""
+    for t in prange(starts.size - 1):
+        status[t], rows[t], lines[t] = _parse_range(buf, starts[t], starts[t + 1], delimiter, comment, kinds, slots,
+                                                    numbers, codes, rows_before[t])
+
+
+#: The byte ranges read one after the other.
+parse_table_serial = njit(cache=True)(_parse_table_impl)
+#: The byte ranges read by numba's threads (large tables).
+parse_table_parallel = njit(cache=True, parallel=True)(_parse_table_impl)

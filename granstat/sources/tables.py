@@ -3,11 +3,14 @@
 Engine outputs (YADE's text exports, DEM-Engine and Chrono::GPU contact CSVs,
 PeGS2's adjacency lists) are rectangular tables of numbers, perhaps with a
 header line, comment lines and a few text columns.  :func:`read_table` reads
-one with pandas' C parser (the fast path: millions of rows per second) and,
-when that fails or leaves holes, scans the file again line by line
-(:func:`locate_bad_cell`) to say exactly where it is wrong: a row with the
-wrong number of columns (a truncated last line among them), or a cell that
-is not a number.  Nothing is dropped or filled in silently.
+one with granstat's numba kernel (:mod:`granstat.sources._table_kernels`: one
+pass from the bytes to the typed columns, numbers converted exactly) and
+hands to pandas' C parser only what that kernel cannot decide (a number of
+more than 18 digits off the converter's reach, a text field of more than 8
+bytes).  When a row is bad it scans the text again line by line
+(:func:`locate_bad_cell`) to say exactly where: a row with the wrong number
+of columns (a truncated last line among them), or a cell that is not a
+number.  Nothing is dropped or filled in silently.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from granstat.errors import InputError
-from granstat.sources._table_kernels import POW10, parse_lines_parallel, parse_lines_serial
+from granstat.sources._table_kernels import NUMBER, SKIP, TEXT, count_lines, parse_table_parallel, parse_table_serial
 from granstat.sources.reading import reading
 
 __all__ = ["read_table", "locate_bad_cell"]
@@ -77,7 +80,8 @@ def locate_bad_cell(path: str, names: Sequence[str], *, delimiter: str | None, c
 
 def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str | None = ",",
                comment: str | None = None, skip_lines: int = 0, text_columns: Sequence[str] = (),
-               span: tuple[int, int, int] | None = None, categorical: bool = False) -> dict[str, np.ndarray]:
+               span: tuple[int, int, int] | None = None, categorical: bool = False,
+               skip_columns: Sequence[str] = ()) -> dict[str, np.ndarray]:
     """Read a numeric text table into one array per column (float64; text columns as str arrays).
 
     Parameters
@@ -103,11 +107,14 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
         Text columns as :class:`pandas.Categorical` (their few distinct words
         and an integer code per row: ``column == "word"`` compares integers)
         instead of arrays of str objects.
+    skip_columns : sequence of str
+        Columns the caller does not need: each row must still have the
+        field, but it is passed over unconverted and not returned.
 
     Returns
     -------
     dict of str to numpy.ndarray
-        One array per name, all of the same length (zero when the table has no rows).
+        One array per name not skipped, all of the same length (zero when the table has no rows).
 
     Raises
     ------
@@ -119,7 +126,8 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
     path = os.fspath(path)
     names = list(names)
     text_set = set(text_columns)
-    dtype = {name: (object if name in text_set else np.float64) for name in names}
+    skip_set = frozenset(skip_columns) - text_set
+    dtype = {name: (object if name in text_set or name in skip_set else np.float64) for name in names}
     first_line = 1
     with reading(path) as _:
         with open(path, "rb") as handle:
@@ -129,12 +137,15 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
                 handle.seek(span[0])
                 data = handle.read(span[1] - span[0])
                 first_line = span[2]
-    fast = _read_fast(path, data, names, text_set, delimiter, comment, skip_lines, text_columns, first_line,
-                      categorical)
+    scanned_as_text = list(text_columns) + sorted(skip_set)  # what the bad-cell scan does not check as numbers
+    fast = _read_fast(path, data, names, text_set, delimiter, comment, skip_lines, scanned_as_text, first_line,
+                      categorical, skip_set)
     if fast is not None:
         return fast
-    columns = _read_pandas(path, data, names, text_set, dtype, delimiter, comment, skip_lines, text_columns,
-                           first_line)
+    columns = _read_pandas(path, data, names, text_set | skip_set, dtype, delimiter, comment, skip_lines,
+                           scanned_as_text, first_line)
+    for name in skip_set:
+        columns.pop(name, None)
     if categorical:
         for name in text_set:
             columns[name] = pd.Categorical(columns[name])
@@ -173,59 +184,96 @@ def _read_pandas(path, data, names, text_set, dtype, delimiter, comment, skip_li
     return columns
 
 
-#: Lines the kernel reads first, to send a table off its fast path to pandas before reading it all.
-_PROBE_LINES = 64
+#: Tables of at least this many bytes are read by numba's threads, in ranges of :data:`RANGE_BYTES`.
+PARALLEL_BYTES = 8 << 20
+#: Bytes of a table read by one task of the threaded kernel.
+RANGE_BYTES = 1 << 20
+
+
+def _line_starts(buf: np.ndarray, n_ranges: int) -> np.ndarray:
+    """``n_ranges + 1`` increasing offsets of ``buf`` cutting it at line starts (the first 0, the last its size)."""
+    cuts = [0]
+    for k in range(1, n_ranges):
+        at = max(cuts[-1], k * buf.size // n_ranges)
+        newline = data_find(buf, at)
+        if newline < 0:
+            break
+        if newline + 1 > cuts[-1] and newline + 1 < buf.size:
+            cuts.append(newline + 1)
+    cuts.append(buf.size)
+    return np.asarray(cuts, dtype=np.int64)
+
+
+def data_find(buf: np.ndarray, at: int) -> int:
+    """The offset of the first newline of ``buf`` at or after ``at``, -1 if none."""
+    found = buf[at:at + 65536].tobytes().find(b"\n")
+    if found >= 0:
+        return at + found
+    found = buf[at:].tobytes().find(b"\n")
+    return at + found if found >= 0 else -1
+
+
+def _body(data: bytes, skip_lines: int) -> int:
+    """The offset of the first byte after ``skip_lines`` lines (``len(data)`` when there are no more)."""
+    offset = 0
+    for _ in range(skip_lines):
+        newline = data.find(b"\n", offset)
+        if newline < 0:
+            return len(data)
+        offset = newline + 1
+    return offset
 
 
 def _read_fast(path, data: bytes, names, text_set, delimiter, comment, skip_lines, text_columns, first_line,
-               categorical=False):
-    """The table parsed by the numba kernel, or None where it cannot be exact (numbers off Clinger's fast path,
-    long text fields): then pandas' parser reads it.  A malformed row is the InputError naming it."""
-    buf = np.frombuffer(data, dtype=np.uint8)
-    ends = np.flatnonzero(buf == 10)
-    starts = np.concatenate([[0], ends + 1])
-    ends = np.concatenate([ends, [buf.size]])
-    if starts.size > 1 and starts[-1] == buf.size:  # the file ends with its line end
-        starts, ends = starts[:-1], ends[:-1]
-    starts, ends = starts[skip_lines:], ends[skip_lines:]
-    n_lines = starts.size
-    is_text = np.array([name in text_set for name in names], dtype=np.bool_)
-    out = np.empty((n_lines, len(names)), dtype=np.float64)
-    codes = np.zeros((n_lines, len(names)), dtype=np.int64)
-    status = np.empty(n_lines, dtype=np.int64)
-    where = np.empty(n_lines, dtype=np.int64)
+               categorical=False, skip_set=frozenset()):
+    """The table parsed by the numba kernel in one pass, or None where it cannot be exact (a number the converter
+    cannot decide, long text fields): then pandas' parser reads it.  A malformed row is the InputError naming it."""
+    buf = np.frombuffer(data, dtype=np.uint8)[_body(data, skip_lines):]
+    n_ranges = max(1, min(64, buf.size // RANGE_BYTES)) if buf.size >= PARALLEL_BYTES else 1
+    starts = _line_starts(buf, n_ranges)
+    n_ranges = starts.size - 1
+    if n_ranges == 1:
+        lines_in = np.array([count_lines(buf, 0, buf.size)], dtype=np.int64)
+    else:
+        lines_in = np.array([count_lines(buf, int(starts[t]), int(starts[t + 1])) for t in range(n_ranges)],
+                            dtype=np.int64)
+    rows_before = np.zeros(n_ranges, dtype=np.int64)
+    np.cumsum(lines_in[:-1], out=rows_before[1:])
+    n_lines = int(lines_in.sum())
+    kinds = np.array([TEXT if name in text_set else SKIP if name in skip_set else NUMBER for name in names],
+                     dtype=np.int64)
+    slots = np.zeros(len(names), dtype=np.int64)
+    for kind in (NUMBER, TEXT):
+        where = np.flatnonzero(kinds == kind)
+        slots[where] = np.arange(where.size)
+    numbers = np.empty((int((kinds == NUMBER).sum()), n_lines), dtype=np.float64)
+    codes = np.zeros((int((kinds == TEXT).sum()), n_lines), dtype=np.int64)
+    status = np.zeros(n_ranges, dtype=np.int64)
+    rows = np.zeros(n_ranges, dtype=np.int64)
+    stopped = np.zeros(n_ranges, dtype=np.int64)
     delimiter_byte, comment_byte = 0 if delimiter is None else ord(delimiter), 0 if comment is None else ord(comment)
-    if n_lines > _PROBE_LINES:  # the first lines first: a table of numbers off the fast path (17 digits) goes to
-        # pandas at once, not after a pass of the kernel over the whole file
-        head = slice(0, _PROBE_LINES)
-        parse_lines_serial(buf, starts[head], ends[head], delimiter_byte, comment_byte, is_text, out[head],
-                           codes[head], status[head], where[head], POW10)
-        if (status[head] == 1).any() or (status[head] == 5).any():
-            return None
-    kernel = parse_lines_parallel if n_lines > 20000 else parse_lines_serial
-    kernel(buf, starts, ends, delimiter_byte, comment_byte, is_text, out, codes, status, where, POW10)
-    kept = status >= 0
-    malformed = status > 1
-    malformed &= status != 5
-    if malformed.any():
+    kernel = parse_table_serial if n_ranges == 1 else parse_table_parallel
+    kernel(buf, starts, rows_before, delimiter_byte, comment_byte, kinds, slots, numbers, codes, status, rows,
+           stopped)
+    if ((status >= 2) & (status != 5)).any():
         error = _bad_cell(path, data, names, delimiter, comment, skip_lines, text_columns, first_line)
         if error.line is None:  # the kernel and the scan disagree: let pandas read it
             return None
         raise error
-    if (status == 1).any() or (status == 5).any():
-        return None  # exact numbers off the fast path, or long text fields: pandas' parser
-    rows = int(kept.sum())
-    if rows != n_lines:
-        out, codes = out[kept], codes[kept]
+    if status.any():
+        return None  # exact numbers off the converter's reach, or long text fields: pandas' parser
+    if (rows != lines_in).any():  # blank or comment lines: close the gaps they left
+        keep = np.concatenate([np.arange(b, b + r) for b, r in zip(rows_before, rows)])
+        numbers, codes = numbers[:, keep], codes[:, keep]
     columns = {}
-    for k, name in enumerate(names):
-        if name in text_set:
-            unique, inverse = np.unique(codes[:, k], return_inverse=True)
+    for name, kind, slot in zip(names, kinds, slots):
+        if kind == TEXT:
+            unique, inverse = np.unique(codes[slot], return_inverse=True)
             words = np.array([_word(int(code), path) for code in unique], dtype=object)
             columns[name] = (pd.Categorical.from_codes(inverse.reshape(-1), categories=words) if categorical
                              else words[inverse])
-        else:
-            columns[name] = np.ascontiguousarray(out[:, k])
+        elif kind == NUMBER:
+            columns[name] = numbers[slot]
     return columns
 
 

@@ -8,6 +8,8 @@ import pytest
 import granstat as gs
 from granstat.sources.tables import read_table
 
+hypothesis = pytest.importorskip("hypothesis")
+
 
 def _tokens(rng, n):
     values = np.concatenate([rng.normal(size=n) * 10.0 ** rng.integers(-30, 30, n), rng.integers(-10**6, 10**6, n),
@@ -20,7 +22,9 @@ def _tokens(rng, n):
 def test_every_value_is_float_of_its_token(tmp_path, delimiter, sep):
     rng = np.random.default_rng(7)
     tokens = _tokens(rng, 2000)
-    tokens += ["0", "-0.0", "007", "1e5", ".5", "5.", "-.25e-3", "1E+22", "9007199254740993", "1e-22", "1e23", "0.000"]
+    tokens += ["0", "-0.0", "007", "1e5", ".5", "5.", "-.25e-3", "1E+22", "9007199254740993", "1e-22", "1e23", "0.000",
+               "0.000000000000000000001234567890123456789", "-000.00012345678901234567", "00.00e-3", "-0",
+               "0.012345678901234567", "0.0123456789012345678", "000000000000000000000000012.5", "0.e1"]
     tokens = tokens[: len(tokens) // 4 * 4]
     rows = [tokens[k:k + 4] for k in range(0, len(tokens), 4)]
     path = tmp_path / "t.txt"
@@ -82,3 +86,49 @@ def test_categorical_text_columns_and_a_table_off_the_fast_path_after_its_first_
     path.write_text("".join(f"{v!r} {k}\n" for k, v in enumerate(values)))
     table = read_table(path, ["v", "k"], delimiter=None)
     assert table["v"].tobytes() == np.array(values).tobytes()
+
+
+@pytest.mark.parametrize("delimiter", [",", None])
+def test_skipped_columns_are_not_returned_but_must_be_there(tmp_path, delimiter):
+    sep = "," if delimiter else " "
+    path = tmp_path / "t.txt"
+    path.write_text("\n".join(sep.join(row) for row in [["1.5", "x", "2"], ["-3", "4e-3", "0.1"]]) + "\n")
+    table = read_table(path, ["a", "b", "c"], delimiter=delimiter, skip_columns=["b"])
+    assert list(table) == ["a", "c"]
+    assert table["a"].tolist() == [1.5, -3.0] and table["c"].tolist() == [2.0, 0.1]
+    path.write_text(sep.join(["1.5", "x", "2"]) + "\n" + sep.join(["1", "2"]) + "\n")
+    with pytest.raises(gs.InputError) as error:
+        read_table(path, ["a", "b", "c"], delimiter=delimiter, skip_columns=["b"])
+    assert error.value.line == 2
+
+
+def test_blank_and_comment_lines_inside_a_threaded_read(tmp_path, monkeypatch):
+    from granstat.sources import tables
+    monkeypatch.setattr(tables, "PARALLEL_BYTES", 1)
+    monkeypatch.setattr(tables, "RANGE_BYTES", 64)
+    rows = [f"{k},{k * 0.1!r}" for k in range(400)]
+    rows[37] = "# a comment"
+    rows[200] = ""
+    path = tmp_path / "t.csv"
+    path.write_text("\n".join(rows))  # the last line without its line end
+    table = read_table(path, ["k", "x"], delimiter=",", comment="#")
+    kept = [k for k in range(400) if k not in (37, 200)]
+    assert table["k"].tolist() == kept and table["x"].tolist() == [k * 0.1 for k in kept]
+    rows[300] = "300,"
+    path.write_text("\n".join(rows) + "\n")
+    with pytest.raises(gs.InputError) as error:
+        read_table(path, ["k", "x"], delimiter=",", comment="#")
+    assert error.value.line == 301
+
+
+@hypothesis.settings(max_examples=60, deadline=None)
+@hypothesis.given(hypothesis.strategies.lists(hypothesis.strategies.floats(allow_nan=False, allow_infinity=False),
+                                              min_size=3, max_size=3))
+def test_the_kernel_reads_every_double_as_float_does(tmp_path_factory, values):
+    """Leading zeros (``%.25f``), 17 digits (``repr``) and exponents: each read back as ``float(token)``."""
+    tokens = [f"{values[0]!r}", f"{values[1]:.25f}", f"{values[2]:.17e}"]
+    path = tmp_path_factory.mktemp("floats") / "t.txt"
+    path.write_text(" ".join(tokens) + "\n" + " ".join(tokens[::-1]) + "\n")
+    table = read_table(path, ["a", "b", "c"], delimiter=None)
+    got = np.array([table[n] for n in "abc"]).T
+    assert got.tobytes() == np.array([[float(t) for t in tokens], [float(t) for t in tokens[::-1]]]).tobytes()
