@@ -16,7 +16,9 @@ number.  Nothing is dropped or filled in silently.
 from __future__ import annotations
 
 import io
+import mmap
 import os
+import stat
 from collections.abc import Sequence
 
 import numpy as np
@@ -128,21 +130,15 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
     text_set = set(text_columns)
     skip_set = frozenset(skip_columns) - text_set
     dtype = {name: (object if name in text_set or name in skip_set else np.float64) for name in names}
-    first_line = 1
+    first_line = 1 if span is None else span[2]
     with reading(path) as _:
-        with open(path, "rb") as handle:
-            if span is None:
-                data = handle.read()
-            else:
-                handle.seek(span[0])
-                data = handle.read(span[1] - span[0])
-                first_line = span[2]
+        buf = _mapped(path, span)
     scanned_as_text = list(text_columns) + sorted(skip_set)  # what the bad-cell scan does not check as numbers
-    fast = _read_fast(path, data, names, text_set, delimiter, comment, skip_lines, scanned_as_text, first_line,
+    fast = _read_fast(path, buf, names, text_set, delimiter, comment, skip_lines, scanned_as_text, first_line,
                       categorical, skip_set)
     if fast is not None:
         return fast
-    columns = _read_pandas(path, data, names, text_set | skip_set, dtype, delimiter, comment, skip_lines,
+    columns = _read_pandas(path, buf.tobytes(), names, text_set | skip_set, dtype, delimiter, comment, skip_lines,
                            scanned_as_text, first_line)
     for name in skip_set:
         columns.pop(name, None)
@@ -150,6 +146,23 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
         for name in text_set:
             columns[name] = pd.Categorical(columns[name])
     return columns
+
+
+def _mapped(path: str, span) -> np.ndarray:
+    """The bytes of the file (or of its ``span``) as a uint8 array on a read-only memory map (no copy)."""
+    with open(path, "rb") as handle:
+        status = os.fstat(handle.fileno())
+        if not stat.S_ISREG(status.st_mode):  # a pipe or a device: read it
+            data = handle.read()
+            data = data if span is None else data[span[0]:span[1]]
+            return np.frombuffer(data, dtype=np.uint8)
+        size = status.st_size
+        start, stop = (0, size) if span is None else (min(span[0], size), min(span[1], size))
+        if stop <= start:
+            return np.zeros(0, dtype=np.uint8)
+        offset = start - start % mmap.ALLOCATIONGRANULARITY
+        mapped = mmap.mmap(handle.fileno(), stop - offset, access=mmap.ACCESS_READ, offset=offset)
+    return np.frombuffer(mapped, dtype=np.uint8)[start - offset:]
 
 
 def _read_pandas(path, data, names, text_set, dtype, delimiter, comment, skip_lines, text_columns, first_line):
@@ -195,7 +208,7 @@ def _line_starts(buf: np.ndarray, n_ranges: int) -> np.ndarray:
     cuts = [0]
     for k in range(1, n_ranges):
         at = max(cuts[-1], k * buf.size // n_ranges)
-        newline = data_find(buf, at)
+        newline = _newline_at(buf, at)
         if newline < 0:
             break
         if newline + 1 > cuts[-1] and newline + 1 < buf.size:
@@ -204,7 +217,7 @@ def _line_starts(buf: np.ndarray, n_ranges: int) -> np.ndarray:
     return np.asarray(cuts, dtype=np.int64)
 
 
-def data_find(buf: np.ndarray, at: int) -> int:
+def _newline_at(buf: np.ndarray, at: int) -> int:
     """The offset of the first newline of ``buf`` at or after ``at``, -1 if none."""
     found = buf[at:at + 65536].tobytes().find(b"\n")
     if found >= 0:
@@ -213,22 +226,22 @@ def data_find(buf: np.ndarray, at: int) -> int:
     return at + found if found >= 0 else -1
 
 
-def _body(data: bytes, skip_lines: int) -> int:
-    """The offset of the first byte after ``skip_lines`` lines (``len(data)`` when there are no more)."""
+def _body(buf: np.ndarray, skip_lines: int) -> int:
+    """The offset of the first byte after ``skip_lines`` lines (``buf.size`` when there are no more)."""
     offset = 0
     for _ in range(skip_lines):
-        newline = data.find(b"\n", offset)
+        newline = _newline_at(buf, offset)
         if newline < 0:
-            return len(data)
+            return buf.size
         offset = newline + 1
     return offset
 
 
-def _read_fast(path, data: bytes, names, text_set, delimiter, comment, skip_lines, text_columns, first_line,
+def _read_fast(path, whole: np.ndarray, names, text_set, delimiter, comment, skip_lines, text_columns, first_line,
                categorical=False, skip_set=frozenset()):
     """The table parsed by the numba kernel in one pass, or None where it cannot be exact (a number the converter
     cannot decide, long text fields): then pandas' parser reads it.  A malformed row is the InputError naming it."""
-    buf = np.frombuffer(data, dtype=np.uint8)[_body(data, skip_lines):]
+    buf = whole[_body(whole, skip_lines):]
     n_ranges = max(1, min(64, buf.size // RANGE_BYTES)) if buf.size >= PARALLEL_BYTES else 1
     starts = _line_starts(buf, n_ranges)
     n_ranges = starts.size - 1
@@ -256,7 +269,7 @@ def _read_fast(path, data: bytes, names, text_set, delimiter, comment, skip_line
     kernel(buf, starts, rows_before, delimiter_byte, comment_byte, kinds, slots, numbers, codes, status, rows,
            stopped)
     if ((status >= 2) & (status != 5)).any():
-        error = _bad_cell(path, data, names, delimiter, comment, skip_lines, text_columns, first_line)
+        error = _bad_cell(path, whole.tobytes(), names, delimiter, comment, skip_lines, text_columns, first_line)
         if error.line is None:  # the kernel and the scan disagree: let pandas read it
             return None
         raise error

@@ -48,7 +48,7 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
     if names not in HEADERS and names != ("bi", "bj", "n_mag"):
         raise InputError(f"not a Chrono::GPU contact file: the header is {', '.join(names)}, expected "
                          f"'bi, bj, n_mag, fx, fy, fz[, mx, my, mz]'", file=path, line=1)
-    table = read_table(path, names, delimiter=",", skip_lines=1)
+    table = read_table(path, names, delimiter=",", skip_lines=1, skip_columns=("mx", "my", "mz"))  # torques: unused
     bi = body_ids(path, table["bi"], "bi")
     bj = body_ids(path, table["bj"], "bj")
     lines = np.arange(bi.size) + 2
@@ -58,6 +58,8 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
         raise InputError(f"sphere {int(bi[k])} in contact with itself", file=path, line=int(lines[k]), column="bj")
     magnitude = table["n_mag"] * force_unit
     keep, normal, _ = apply_tensile(magnitude, tensile, file=path, lines=lines)
+    if keep.all():
+        keep = slice(None)  # every row: views, not copies
     snap = {"normal_force": normal, "particle_i": bi[keep] + ID_OFFSET, "particle_j": bj[keep] + ID_OFFSET}
     friction = (np.column_stack([table["fx"], table["fy"], table["fz"]]) * force_unit if "fx" in table else None)
     if friction is not None:

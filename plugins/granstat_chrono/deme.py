@@ -48,8 +48,17 @@ __all__ = ["DemeSource", "CONTACT_TYPES", "read_contacts"]
 CONTACT_TYPES = ("SS", "SM", "SA")
 
 
-def read_contacts(path: str) -> dict[str, np.ndarray]:
-    """The columns of a DEM-Engine contact CSV (every column of its header; ``contact_type`` a pandas Categorical)."""
+#: The columns :func:`deme_snapshot` uses (of geoA/geoB and A/B only the first pair the file has).
+USED_COLUMNS = frozenset({"contact_type", "geoA", "geoB", "A", "B", "f_x", "f_y", "f_z", "X", "Y", "Z", "n_x", "n_y",
+                          "n_z"})
+
+
+def read_contacts(path: str, columns=None) -> dict[str, np.ndarray]:
+    """The columns of a DEM-Engine contact CSV (``contact_type`` a pandas Categorical).
+
+    ``columns``: the names wanted (default every column of the header); the
+    others' fields must be there in every row but are passed over unconverted.
+    """
     names = header_of(path)
     if names[0] != "contact_type":
         raise InputError(f"a DEM-Engine contact file starts with the column contact_type; its header is "
@@ -63,8 +72,11 @@ def read_contacts(path: str) -> dict[str, np.ndarray]:
     if len(set(names)) != len(names):
         raise InputError(f"a column appears twice in the header {','.join(names)}", file=path, line=1)
     # every column but contact_type is numbers: ids, forces, points, normals, torques, and the contact
-    # wildcards (DEM-Engine keeps them as floats): a cell that is not a number is refused, naming it
-    table = read_table(path, names, delimiter=",", skip_lines=1, text_columns=("contact_type",), categorical=True)
+    # wildcards (DEM-Engine keeps them as floats): a cell of a column read that is not a number is refused,
+    # naming it
+    skipped = () if columns is None else [name for name in names if name not in columns and name != "contact_type"]
+    table = read_table(path, names, delimiter=",", skip_lines=1, text_columns=("contact_type",), categorical=True,
+                       skip_columns=skipped)
     kinds = table["contact_type"]  # a Categorical: a code per row, a word per kind
     unknown = [k for k, word in enumerate(kinds.categories) if word not in CONTACT_TYPES]
     if unknown:
@@ -77,13 +89,23 @@ def read_contacts(path: str) -> dict[str, np.ndarray]:
 def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, walls: dict) -> dict:
     """One snapshot of a DEM-Engine contact file (see the module docstring), in SI units."""
     length, force_unit = UNITS[units]
-    table = read_contacts(path)
+    names = header_of(path)
+    wanted = USED_COLUMNS - ({"A", "B"} if "geoA" in names and "geoB" in names else set())
+    table = read_contacts(path, wanted)
     m = table["contact_type"].size
     lines = np.arange(m) + 2
     geo = "geoA" in table
     id_a = body_ids(path, table["geoA" if geo else "A"], "geoA" if geo else "A")
     id_b = body_ids(path, table["geoB" if geo else "B"], "geoB" if geo else "B")
-    pair = np.asarray(table["contact_type"] == "SS")
+    kinds = table["contact_type"]
+    codes = np.asarray(kinds.codes)
+
+    def of_kind(word):  # the rows of one contact type, compared as integer codes
+        words = list(kinds.categories)
+        return codes == words.index(word) if word in words else np.zeros(m, dtype=bool)
+
+    pair = of_kind("SS")
+    all_pairs = bool(pair.all())
     f = np.column_stack([table["f_x"], table["f_y"], table["f_z"]]) * force_unit
     cp = (np.column_stack([table["X"], table["Y"], table["Z"]]) * length
           if all(c in table for c in "XYZ") else None)
@@ -110,6 +132,8 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
                          "NORMAL) and no sphere file was given (spheres=)", file=path, parameter="spheres")
     fn_signed = -np.einsum("ij,ij->i", f, n)
     keep, normal, _ = apply_tensile(fn_signed, tensile, file=path, lines=lines)
+    if keep.all():
+        keep = slice(None)  # every row: views, not copies
     tangential_vector = f + fn_signed[:, None] * n
     force = f.copy()
     if tensile == "clip":
@@ -117,13 +141,13 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
         force[negative] += fn_signed[negative, None] * n[negative]  # no normal force left: the tangential part
     particle_j = id_b.copy()
     inward = -n
-    for kind in ("SA", "SM"):
-        rows = np.asarray(table["contact_type"] == kind)
+    for kind in ("SA", "SM") if not all_pairs else ():
+        rows = of_kind(kind)
         for entity in np.unique(id_b[rows]):
             mask = rows & (id_b == entity)
             key = (kind, int(entity))
             particle_j[mask] = walls.get(key, wall_from_normal(inward[mask].mean(axis=0)))
-    particle_j = np.where(pair, particle_j + ID_OFFSET, particle_j)
+    particle_j = particle_j + ID_OFFSET if all_pairs else np.where(pair, particle_j + ID_OFFSET, particle_j)
     snap = {"normal_force": normal, "tangential_force": np.linalg.norm(tangential_vector, axis=1)[keep],
             "particle_i": id_a[keep] + ID_OFFSET, "particle_j": particle_j[keep],
             "force_x": force[keep, 0], "force_y": force[keep, 1], "force_z": force[keep, 2]}
@@ -131,14 +155,17 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
         snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])
     if xyz is not None:
         xa = xyz[id_a]
-        branch = np.where(pair[:, None], xyz[np.where(pair, id_b, 0)] - xa, np.nan)
-        if cp is not None:
+        id_b_spheres = id_b if all_pairs else np.where(pair, id_b, 0)
+        centres = xyz[id_b_spheres] - xa  # from sphere A to sphere B (row 0 for a wall contact)
+        branch = centres if all_pairs else np.where(pair[:, None], centres, np.nan)
+        if cp is not None and not all_pairs:
             branch[~pair] = cp[~pair] - xa[~pair]
         if not np.isnan(branch).any():
             snap.update(branch_x=branch[keep, 0], branch_y=branch[keep, 1], branch_z=branch[keep, 2])
         r = spheres["radius"]
-        overlap = np.where(pair, r[id_a] + r[np.where(pair, id_b, 0)] - np.linalg.norm(xyz[np.where(pair, id_b, 0)] - xa,
-                                                                                      axis=1), np.nan)
+        overlap = r[id_a] + r[id_b_spheres] - np.linalg.norm(centres, axis=1)
+        if not all_pairs:
+            overlap = np.where(pair, overlap, np.nan)
         snap["overlap"] = overlap[keep]
     top = snap["particle_j"] == WALL_IDS["top"]
     if top.any():
