@@ -119,13 +119,14 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
                 raise InputError(f"sphere {int(ids[k])} is not in the sphere file ({n_spheres} spheres)", file=path,
                                  line=int(lines[k]), column=name if geo else name[-1])
         xyz = np.column_stack([spheres["x"], spheres["y"], spheres["z"]])
+        xa = xyz[id_a]  # the centre of sphere A of each contact
     if all(f"n_{a}" in table for a in "xyz"):
         n = np.column_stack([table[f"n_{a}"] for a in "xyz"])
     elif xyz is not None and cp is not None:
-        n = cp - xyz[id_a]
+        n = cp - xa
         n /= np.linalg.norm(n, axis=1)[:, None]
     elif xyz is not None and not (~pair).any():
-        n = xyz[id_b] - xyz[id_a]
+        n = xyz[id_b] - xa
         n /= np.linalg.norm(n, axis=1)[:, None]
     else:
         raise InputError("the normal direction is unknown: the file has no n_x,n_y,n_z (SetContactOutputContent "
@@ -135,9 +136,10 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
     if keep.all():
         keep = slice(None)  # every row: views, not copies
     tangential_vector = f + fn_signed[:, None] * n
-    force = f.copy()
-    if tensile == "clip":
-        negative = fn_signed < 0
+    force = f
+    negative = fn_signed < 0
+    if tensile == "clip" and negative.any():
+        force = f.copy()
         force[negative] += fn_signed[negative, None] * n[negative]  # no normal force left: the tangential part
     particle_j = id_b.copy()
     inward = -n
@@ -154,7 +156,6 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
     if cp is not None:
         snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])
     if xyz is not None:
-        xa = xyz[id_a]
         id_b_spheres = id_b if all_pairs else np.where(pair, id_b, 0)
         centres = xyz[id_b_spheres] - xa  # from sphere A to sphere B (row 0 for a wall contact)
         branch = centres if all_pairs else np.where(pair[:, None], centres, np.nan)

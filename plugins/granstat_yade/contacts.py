@@ -151,16 +151,19 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
         raise InputError(f"an interaction between two bodies that are not spheres ({int(id1[k])}, {int(id2[k])})",
                          file=file, line=None if lines is None else int(lines[k]))
     flip = ~sphere2  # id2 is a boundary: particle_i is id1
+    flipped = bool(flip.any())
+    wall = ~(sphere1 & sphere2)
+    walled = bool(wall.any())
     x1 = bodies.positions[row1]
     x2 = bodies.positions[row2]
     n = table.get("n")
-    if n is None:
+    fn = table.get("fn")
+    if n is None and (fn is not None or walled):  # the normal, where it is needed: id1 -> id2
         n = x2 - x1
         with np.errstate(invalid="ignore", divide="ignore"):
             n = n / np.linalg.norm(n, axis=1)[:, None]
-    else:
+    elif n is not None:
         n = np.asarray(n, dtype=np.float64)
-    fn = table.get("fn")
     fs = table.get("fs")
     if fn is not None:
         fn = np.asarray(fn, dtype=np.float64)
@@ -174,17 +177,18 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
     keep, normal, count = apply_tensile(signed, tensile, file=file, lines=lines)
     if tensile_count is not None:
         tensile_count.append(count)
+    if keep.all():
+        keep = slice(None)  # every row: views, not copies
 
-    i_rows = np.where(flip, row1, row2)
-    j_rows = np.where(flip, row2, row1)
-    wall = ~(sphere1 & sphere2)
-    wall_rows = np.where(flip, row2, row1)
+    i_rows = np.where(flip, row1, row2) if flipped else row2
+    j_rows = np.where(flip, row2, row1) if flipped else row1
+    wall_rows = j_rows
     ids_i = bodies.ids[i_rows] + ID_OFFSET
     ids_j = bodies.ids[j_rows] + ID_OFFSET
     # the wall of each boundary body, named by its inward normal (from the wall into the pack)
-    inward = np.where(flip[:, None], -n, n)
+    inward = (np.where(flip[:, None], -n, n) if flipped else n) if walled else None
     planes = []  # (wall id, a point of its plane) of each plane boundary: the box
-    for body_row in np.unique(wall_rows[wall]):
+    for body_row in np.unique(wall_rows[wall]) if walled else ():
         body = int(bodies.ids[body_row])
         mask = wall & (wall_rows == body_row)
         if body in walls:
@@ -195,14 +199,14 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
         ids_j[mask] = wid
         if bodies.shape is None or bodies.shape[body_row] != "Box":  # a Box's state.pos is its centre, not a face
             planes.append((wid, bodies.positions[body_row]))
-    xi = bodies.positions[i_rows]
-    branch = bodies.positions[j_rows] - xi
+    xi = bodies.positions[i_rows] if flipped else x2
+    branch = (bodies.positions[j_rows] if flipped else x1) - xi
     shift = table.get("shift")
     if shift is not None:  # a periodic pair: id2 seen from id1 across the cell, x2 + hSize . cellDist
         branch[~wall] -= np.asarray(shift, dtype=np.float64)[~wall]
     cp = table.get("cp")
     depth = table.get("depth")
-    if wall.any():
+    if walled:
         if cp is not None:
             lever = np.asarray(cp, dtype=np.float64)[wall] - xi[wall]
         else:
@@ -214,7 +218,9 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
     if tangential is not None:
         snap["tangential_force"] = tangential[keep]
     if fn is not None and fs is not None:
-        force = np.where(flip[:, None], -1.0, 1.0) * (fn + np.asarray(fs, dtype=np.float64))
+        force = fn + np.asarray(fs, dtype=np.float64)
+        if flipped:
+            force = np.where(flip[:, None], -1.0, 1.0) * force
         if tensile == "clip" and count:  # a clipped contact carries no normal force
             negative = signed < 0
             force[negative] -= np.where(flip[negative, None], -1.0, 1.0) * fn[negative]
