@@ -14,9 +14,9 @@ row's loop (leading zeros passed over, the fraction eight digits at a time,
 SWAR, as the LAMMPS row kernel does) and converted exactly (correctly rounded, what ``float(token)``
 gives) by :func:`granstat.sources._number_kernels.decimal_to_double`
 (Clinger's fast path, then Eisel-Lemire: 17-digit numbers as Python's
-``repr`` writes them too); any other token goes through
-:func:`~granstat.sources._number_kernels.scan_number`, which decides what it
-is.
+``repr`` writes them too), in :func:`scan_decimal`, which the core's row
+kernel (:mod:`granstat.sources._row_kernels`, MercuryDPM's frames) uses too;
+any other token (``nan``, ``inf``, a word) is not a number of the table.
 
 Each column has a kind (``kinds``): :data:`NUMBER` (converted into
 ``numbers[slots[col]]``), :data:`TEXT` (its first 8 bytes as an integer code
@@ -44,9 +44,10 @@ import numpy as np
 from numba import njit, prange
 
 from granstat.sources._number_kernels import (POW10, decimal_to_double, eight_digits, eight_digits_value, load8,
-                                               long_significand, scan_number)
+                                               long_significand)
 
-__all__ = ["count_lines", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP", "POW10"]
+__all__ = ["count_lines", "scan_decimal", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP",
+           "DECIMAL", "UNDECIDABLE", "NOT_DECIMAL", "POW10"]
 
 #: Column kinds.
 NUMBER = 0
@@ -87,16 +88,26 @@ def count_lines(buf, a, b):
     return count
 
 
-@njit(cache=True, inline="always")
-def _number(buf, pos, end):
-    """``(status, value, stop)`` of the number at ``buf[pos]``: 0 a finite number, 1 undecidable, 4 none.
+#: :func:`scan_decimal`'s outcomes: a decimal number converted, one the converter cannot decide, no decimal number.
+DECIMAL, UNDECIDABLE, NOT_DECIMAL = 0, 1, 2
 
-    Plain decimals are scanned here (the fraction eight digits at a time);
-    anything else (``nan``, ``inf``, malformed tokens) goes to
-    :func:`scan_number`, which says what it is.  ``stop`` is the byte after
-    the number (the caller checks what follows).
+
+@njit(cache=True, inline="always")
+def scan_decimal(buf, pos, end):
+    """``(kind, value, stop)`` of the decimal number ``[+-]digits[.digits][(e|E)[+-]digits]`` at ``buf[pos]``.
+
+    ``kind`` :data:`DECIMAL`: ``value`` is the correctly rounded double
+    (``±inf`` beyond the double's range, as ``float`` gives); :data:`UNDECIDABLE`:
+    more than 18 significant digits whose dropped ones decide the rounding
+    (the caller's exact parser reads it); :data:`NOT_DECIMAL`: no such number
+    starts here (``nan``, ``inf``, a word: the caller decides).  ``stop`` is
+    the byte after the number (the caller checks what follows).  The digits
+    are accumulated as they are scanned: leading zeros passed over, the
+    fraction eight digits at a time (SWAR) while 18 digits have room, the rare
+    number of more than 18 significant digits counted again exactly
+    (:func:`~granstat.sources._number_kernels.long_significand`); the value is
+    :func:`~granstat.sources._number_kernels.decimal_to_double`'s.
     """
-    t = pos
     c = buf[pos]
     negative = c == 45
     if negative or c == 43:
@@ -166,21 +177,30 @@ def _number(buf, pos, end):
             pos += 1
         good = n_e > 0
         written = sign * e
-    if not good:  # nan, inf or not a number: the core's scanner decides (the table refuses the non-finite)
-        status, value, stop = scan_number(buf, t, end)
-        if status == 0:
-            status = 4
-        return status, value, stop
+    if not good:
+        return NOT_DECIMAL, 0.0, pos
     truncated = False
     if n_digits > 18:
         mantissa, exponent, truncated = long_significand(buf, digits_start, digits_stop)
-    exponent += written
-    ok, value = decimal_to_double(mantissa, exponent, truncated, negative)
+    ok, value = decimal_to_double(mantissa, exponent + written, truncated, negative)
     if not ok:
-        return 1, 0.0, pos
-    if exponent > 22 and np.isinf(value):  # only off Clinger's path can it overflow
-        return 4, value, pos
-    return 0, value, pos
+        return UNDECIDABLE, 0.0, pos
+    return DECIMAL, value, pos
+
+
+@njit(cache=True, inline="always")
+def _number(buf, pos, end):
+    """``(status, value, stop)`` of a table's number at ``buf[pos]``: 0 a finite number, 1 undecidable, 4 none.
+
+    ``nan``, ``inf``, words and numbers beyond the double's range are not
+    finite numbers: the table refuses them (4).
+    """
+    kind, value, stop = scan_decimal(buf, pos, end)
+    if kind == UNDECIDABLE:
+        return 1, value, stop
+    if kind == NOT_DECIMAL or np.isinf(value):
+        return 4, value, stop
+    return 0, value, stop
 
 
 @njit(cache=True)
