@@ -7,11 +7,9 @@ of fields (a frame of a ``.fstat`` or ``.data`` file) and returns them as a
 float64 array, with the row and field where a row has the wrong number of
 fields or a field is not a number.  Fields are decimal numbers (``-0.0123``,
 ``1e-05``, ``7``) or ``nan`` / ``inf`` with a sign, as C++ streams write them.
-A value is scanned and converted by the table kernel's
-:func:`granstat.sources._table_kernels.scan_decimal` (the fraction eight
-digits at a time; the core's one exact converter,
-:func:`granstat.sources._number_kernels.decimal_to_double`: Clinger's fast
-path, else Eisel-Lemire): exactly ``float(text)``; a number of
+A value is its first 18 significant digits and a power of ten, converted by
+the core's one exact converter (:func:`granstat.sources._number_kernels.decimal_to_double`:
+Clinger's fast path, else Eisel-Lemire): exactly ``float(text)``; a number of
 more than 18 digits whose dropped digits decide its rounding is UNDECIDED, and
 :func:`granstat.sources.rows.block_rows` reads that block with Python's ``float``.
 """
@@ -21,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from granstat.sources._table_kernels import DECIMAL, UNDECIDABLE, scan_decimal
+from granstat.sources._number_kernels import decimal_to_double
 
 __all__ = ["parse_rows", "parse_rows_parallel", "parse_frame_rows", "count_rows", "comment_lines", "skip_lines",
            "count_newlines", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS", "UNDECIDED"]
@@ -100,13 +98,67 @@ def _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, first_row, st
                 status[0], status[1], status[2], status[3] = TOO_MANY, row, col, pos
                 return
             begin = pos
-            kind, value, pos = scan_decimal(buf, pos, end)
-            ended = pos >= end or buf[pos] <= 32
-            if kind == DECIMAL and ended:
+            negative = buf[pos] == 45
+            if negative or buf[pos] == 43:
+                pos += 1
+            mantissa = np.int64(0)
+            exponent = 0
+            digits = 0  # significant digits (leading zeros do not count)
+            seen = False
+            truncated = False
+            while pos < end:
+                d = np.int64(buf[pos]) - 48
+                if d < 0 or d > 9:
+                    break
+                seen = True
+                if digits < 18:
+                    if mantissa != 0 or d != 0:
+                        mantissa = mantissa * 10 + d
+                        digits += 1
+                else:
+                    exponent += 1
+                    truncated = truncated or d != 0
+                pos += 1
+            if pos < end and buf[pos] == 46:
+                pos += 1
+                while pos < end:
+                    d = np.int64(buf[pos]) - 48
+                    if d < 0 or d > 9:
+                        break
+                    seen = True
+                    if digits < 18:
+                        if mantissa != 0 or d != 0:
+                            mantissa = mantissa * 10 + d
+                            digits += 1
+                        exponent -= 1
+                    else:
+                        truncated = truncated or d != 0
+                    pos += 1
+            good = seen
+            if good and pos < end and (buf[pos] | 32) == 101:
+                pos += 1
+                sign = 1
+                if pos < end and (buf[pos] == 45 or buf[pos] == 43):
+                    sign = -1 if buf[pos] == 45 else 1
+                    pos += 1
+                e = 0
+                n_e = 0
+                while pos < end:
+                    d = np.int64(buf[pos]) - 48
+                    if d < 0 or d > 9:
+                        break
+                    if e < 100000:
+                        e = e * 10 + d
+                    n_e += 1
+                    pos += 1
+                good = n_e > 0
+                exponent += sign * e
+            if good and (pos >= end or buf[pos] <= 32):
+                decided, value = decimal_to_double(mantissa, exponent, truncated, negative)
+                if not decided:  # more than 18 digits, and the dropped ones decide the rounding
+                    status[0], status[1], status[2], status[3] = UNDECIDED, row, col, pos
+                    return
                 out[row, col] = value
-            elif kind == UNDECIDABLE and ended:  # more than 18 digits, and the dropped ones decide the rounding
-                status[0], status[1], status[2], status[3] = UNDECIDED, row, col, pos
-                return
             else:
                 value, pos, ok = _special(buf, begin, end)  # nan, inf, or not a number
                 if not ok:

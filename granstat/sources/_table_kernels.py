@@ -14,9 +14,11 @@ row's loop (leading zeros passed over, the fraction eight digits at a time,
 SWAR, as the LAMMPS row kernel does) and converted exactly (correctly rounded, what ``float(token)``
 gives) by :func:`granstat.sources._number_kernels.decimal_to_double`
 (Clinger's fast path, then Eisel-Lemire: 17-digit numbers as Python's
-``repr`` writes them too), in :func:`scan_decimal`, which the core's row
-kernel (:mod:`granstat.sources._row_kernels`, MercuryDPM's frames) uses too;
-any other token (``nan``, ``inf``, a word) is not a number of the table.
+``repr`` writes them too), in :func:`scan_decimal`; any other token (``nan``,
+``inf``, a word) is not a number of the table.  (The core's row kernel,
+:mod:`granstat.sources._row_kernels`, keeps its own digit-by-digit scan: on
+MercuryDPM's 10-digit rows this scanner was 10 % slower there, 44 against 40
+ms on a 28 MB frame.)
 
 Each column has a kind (``kinds``): :data:`NUMBER` (converted into
 ``numbers[slots[col]]``), :data:`TEXT` (its first 8 bytes as an integer code
