@@ -48,7 +48,7 @@ from numba import njit, prange
 from granstat.sources._number_kernels import (POW10, decimal_to_double, eight_digits, eight_digits_value, load8,
                                                long_significand)
 
-__all__ = ["count_lines", "scan_decimal", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP",
+__all__ = ["count_lines", "count_range_lines", "scan_decimal", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP",
            "DECIMAL", "UNDECIDABLE", "NOT_DECIMAL", "POW10"]
 
 #: Column kinds.
@@ -88,6 +88,15 @@ def count_lines(buf, a, b):
     if b > a and buf[b - 1] != 10:
         count += 1
     return count
+
+
+@njit(cache=True)
+def count_range_lines(buf, starts):
+    """The lines of each byte range ``buf[starts[t]:starts[t + 1]]`` (:func:`count_lines`), int64."""
+    counts = np.empty(starts.size - 1, dtype=np.int64)
+    for t in range(starts.size - 1):
+        counts[t] = count_lines(buf, starts[t], starts[t + 1])
+    return counts
 
 
 #: :func:`scan_decimal`'s outcomes: a decimal number converted, one the converter cannot decide, no decimal number.

@@ -25,7 +25,8 @@ import numpy as np
 import pandas as pd
 
 from granstat.errors import InputError
-from granstat.sources._table_kernels import NUMBER, SKIP, TEXT, count_lines, parse_table_parallel, parse_table_serial
+from granstat.sources._table_kernels import (NUMBER, SKIP, TEXT, count_range_lines, parse_table_parallel,
+                                              parse_table_serial)
 from granstat.sources.reading import reading
 
 __all__ = ["read_table", "locate_bad_cell"]
@@ -245,11 +246,7 @@ def _read_fast(path, whole: np.ndarray, names, text_set, delimiter, comment, ski
     n_ranges = max(1, min(64, buf.size // RANGE_BYTES)) if buf.size >= PARALLEL_BYTES else 1
     starts = _line_starts(buf, n_ranges)
     n_ranges = starts.size - 1
-    if n_ranges == 1:
-        lines_in = np.array([count_lines(buf, 0, buf.size)], dtype=np.int64)
-    else:
-        lines_in = np.array([count_lines(buf, int(starts[t]), int(starts[t + 1])) for t in range(n_ranges)],
-                            dtype=np.int64)
+    lines_in = count_range_lines(buf, starts)
     rows_before = np.zeros(n_ranges, dtype=np.int64)
     np.cumsum(lines_in[:-1], out=rows_before[1:])
     n_lines = int(lines_in.sum())

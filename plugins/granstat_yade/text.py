@@ -114,7 +114,7 @@ def read_bodies(path: str) -> dict[str, np.ndarray]:
     _check_integers(path, table["id"], "id", skip)
     table["id"] = table["id"].astype(np.int64)
     if "shape" in table:
-        table["is_sphere"] = np.asarray([str(s) == "Sphere" for s in table["shape"]], dtype=bool)
+        table["is_sphere"] = np.asarray(table["shape"] == "Sphere", dtype=bool)  # one C loop, not a Python one
     else:
         table["is_sphere"] = table["radius"] > 0
     return table
