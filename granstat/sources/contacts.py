@@ -7,7 +7,9 @@
 * :func:`wall_from_normal`: the canonical wall id of a plane from its
   inward normal (the direction from the wall into the pack): +z bottom, -z
   top, +x left, -x right, +y front, -y back; any other direction is
-  "other" (-5).
+  "other" (-5);
+* :func:`lengths`: the length of each row of an ``(m, 3)`` array, bit for
+  bit ``np.linalg.norm(v, axis=1)`` in one numba pass.
 """
 
 from __future__ import annotations
@@ -16,13 +18,25 @@ import numpy as np
 
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
+from granstat.sources._vector_kernels import row_lengths
 
-__all__ = ["TENSILE_CHOICES", "check_tensile", "apply_tensile", "wall_from_normal", "AXIS_WALLS"]
+__all__ = ["TENSILE_CHOICES", "check_tensile", "apply_tensile", "wall_from_normal", "lengths", "AXIS_WALLS"]
 
 #: The values of the ``tensile`` option.
 TENSILE_CHOICES = ("clip", "drop", "raise")
 #: (axis, sign of the inward normal) -> wall name.
 AXIS_WALLS = {(2, 1): "bottom", (2, -1): "top", (0, 1): "left", (0, -1): "right", (1, 1): "front", (1, -1): "back"}
+
+
+def lengths(vectors) -> np.ndarray:
+    """The length of each row of ``vectors`` (m, 3): ``np.linalg.norm(vectors, axis=1)`` bit for bit, faster.
+
+    Other shapes go to NumPy itself.
+    """
+    vectors = np.asarray(vectors, dtype=np.float64)
+    if vectors.ndim != 2 or vectors.shape[1] != 3:
+        return np.linalg.norm(vectors, axis=1)
+    return row_lengths(vectors)
 
 
 def check_tensile(tensile: str) -> str:

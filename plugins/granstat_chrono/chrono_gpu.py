@@ -27,7 +27,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources import ForceSource
-from granstat.sources.contacts import apply_tensile, check_tensile
+from granstat.sources.contacts import apply_tensile, check_tensile, lengths
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option
 from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import read_table
@@ -63,7 +63,7 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
     snap = {"normal_force": normal, "particle_i": bi[keep] + ID_OFFSET, "particle_j": bj[keep] + ID_OFFSET}
     friction = (np.column_stack([table["fx"], table["fy"], table["fz"]]) * force_unit if "fx" in table else None)
     if friction is not None:
-        snap["tangential_force"] = np.linalg.norm(friction, axis=1)[keep]
+        snap["tangential_force"] = lengths(friction)[keep]
     if particles is not None:
         n_spheres = particles["radius"].size
         for ids, name in ((bi, "bi"), (bj, "bj")):
@@ -73,7 +73,7 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
                                  file=path, line=int(lines[k]), column=name)
         xyz = np.column_stack([particles["x"], particles["y"], particles["z"]])
         branch = xyz[bj] - xyz[bi]
-        distance = np.linalg.norm(branch, axis=1)
+        distance = lengths(branch)
         snap.update(branch_x=branch[keep, 0], branch_y=branch[keep, 1], branch_z=branch[keep, 2],
                     overlap=(particles["radius"][bi] + particles["radius"][bj] - distance)[keep])
         if friction is not None:

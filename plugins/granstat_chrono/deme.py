@@ -35,7 +35,7 @@ import numpy as np
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 from granstat.sources import ForceSource
-from granstat.sources.contacts import apply_tensile, check_tensile, wall_from_normal
+from granstat.sources.contacts import apply_tensile, check_tensile, lengths, wall_from_normal
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option, grain_roles
 from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import read_table
@@ -124,10 +124,10 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
         n = np.column_stack([table[f"n_{a}"] for a in "xyz"])
     elif xyz is not None and cp is not None:
         n = cp - xa
-        n /= np.linalg.norm(n, axis=1)[:, None]
+        n /= lengths(n)[:, None]
     elif xyz is not None and not (~pair).any():
         n = xyz[id_b] - xa
-        n /= np.linalg.norm(n, axis=1)[:, None]
+        n /= lengths(n)[:, None]
     else:
         raise InputError("the normal direction is unknown: the file has no n_x,n_y,n_z (SetContactOutputContent "
                          "NORMAL) and no sphere file was given (spheres=)", file=path, parameter="spheres")
@@ -150,7 +150,7 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
             key = (kind, int(entity))
             particle_j[mask] = walls.get(key, wall_from_normal(inward[mask].mean(axis=0)))
     particle_j = particle_j + ID_OFFSET if all_pairs else np.where(pair, particle_j + ID_OFFSET, particle_j)
-    snap = {"normal_force": normal, "tangential_force": np.linalg.norm(tangential_vector, axis=1)[keep],
+    snap = {"normal_force": normal, "tangential_force": lengths(tangential_vector)[keep],
             "particle_i": id_a[keep] + ID_OFFSET, "particle_j": particle_j[keep],
             "force_x": force[keep, 0], "force_y": force[keep, 1], "force_z": force[keep, 2]}
     if cp is not None:
@@ -164,7 +164,7 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
         if not np.isnan(branch).any():
             snap.update(branch_x=branch[keep, 0], branch_y=branch[keep, 1], branch_z=branch[keep, 2])
         r = spheres["radius"]
-        overlap = r[id_a] + r[id_b_spheres] - np.linalg.norm(centres, axis=1)
+        overlap = r[id_a] + r[id_b_spheres] - lengths(centres)
         if not all_pairs:
             overlap = np.where(pair, overlap, np.nan)
         snap["overlap"] = overlap[keep]

@@ -32,7 +32,7 @@ import numpy as np
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 from granstat.sources.boxes import box_entries, box_from_walls, grain_roles
-from granstat.sources.contacts import apply_tensile, wall_from_normal
+from granstat.sources.contacts import apply_tensile, lengths, wall_from_normal
 
 __all__ = ["Bodies", "contact_snapshot", "wall_names", "ID_OFFSET"]
 
@@ -161,7 +161,7 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
     if n is None and (fn is not None or walled):  # the normal, where it is needed: id1 -> id2
         n = x2 - x1
         with np.errstate(invalid="ignore", divide="ignore"):
-            n = n / np.linalg.norm(n, axis=1)[:, None]
+            n = n / lengths(n)[:, None]
     elif n is not None:
         n = np.asarray(n, dtype=np.float64)
     fs = table.get("fs")
@@ -169,10 +169,10 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
         fn = np.asarray(fn, dtype=np.float64)
         signed = np.einsum("ij,ij->i", fn, n)
         bad = ~np.isfinite(signed) & np.isfinite(fn).all(axis=1)  # no normal (a wall without n): |fn|
-        signed = np.where(bad, np.linalg.norm(fn, axis=1), signed)
+        signed = np.where(bad, lengths(fn), signed)
     else:
         signed = np.asarray(table["fn_norm"], dtype=np.float64)
-    tangential = (np.linalg.norm(np.asarray(fs, dtype=np.float64), axis=1) if fs is not None
+    tangential = (lengths(fs) if fs is not None
                   else np.asarray(table["fs_norm"], dtype=np.float64) if "fs_norm" in table else None)
     keep, normal, count = apply_tensile(signed, tensile, file=file, lines=lines)
     if tensile_count is not None:

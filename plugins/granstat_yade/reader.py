@@ -8,6 +8,7 @@ import re
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.contacts import lengths
 from granstat.sources.reading import reading
 from granstat_yade.contacts import Bodies, contact_snapshot
 from granstat_yade.files import VTK_EXTENSIONS, companion, step_of
@@ -143,7 +144,7 @@ def _vtk_contacts(contents) -> tuple[dict, dict]:
         data = contents.cell_data
         shear = data.get("absForceT")
         contacts = {"id1": pairs[:, 0], "id2": pairs[:, 1], "fn_norm": data["forceN"],
-                    "fs_norm": None if shear is None else np.linalg.norm(shear.reshape(len(pairs), -1), axis=1)}
+                    "fs_norm": None if shear is None else lengths(shear.reshape(len(pairs), -1))}
         known = (contents.points, np.arange(contents.points.shape[0], dtype=np.int64))  # a point per body, in order
         return contacts, known
     if kind in ("interactions", "contact_points"):
