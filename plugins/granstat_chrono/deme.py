@@ -106,9 +106,12 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
 
     pair = of_kind("SS")
     all_pairs = bool(pair.all())
-    f = np.column_stack([table["f_x"], table["f_y"], table["f_z"]]) * force_unit
-    cp = (np.column_stack([table["X"], table["Y"], table["Z"]]) * length
-          if all(c in table for c in "XYZ") else None)
+    f = np.column_stack([table["f_x"], table["f_y"], table["f_z"]])
+    if force_unit != 1.0:  # in place: the same products, no second array
+        f *= force_unit
+    cp = np.column_stack([table["X"], table["Y"], table["Z"]]) if all(c in table for c in "XYZ") else None
+    if cp is not None and length != 1.0:
+        cp *= length
     xyz = None
     if spheres is not None:
         n_spheres = spheres["radius"].size
