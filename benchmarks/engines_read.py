@@ -262,6 +262,7 @@ MAKERS = {"yade": make_yade, "yade-vtk": make_yade_vtk, "yade-vtp": make_yade_vt
 _RUNNER = textwrap.dedent(r"""
     import json, os, sys, time, resource
     import granstat as gs
+    from granstat.sources import get_source
     kind, path, options = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
     options.pop("header", None)
     gs.load(path, **options)  # warm up: imports, entry points, numba kernels, the file in the page cache
@@ -273,7 +274,9 @@ _RUNNER = textwrap.dedent(r"""
     ds = gs.load(path, **options)
     elapsed = time.perf_counter() - t0
     print(json.dumps({"kind": kind, "seconds": elapsed, "cpu_seconds": cpu_s() - c0,
-                      "rows": int(ds.sizes["contact"]), "snapshots": int(ds.sizes["snapshot"])}))
+                      "rows": int(ds.sizes["contact"]), "snapshots": int(ds.sizes["snapshot"]),
+                      "code": [os.path.dirname(os.path.dirname(m.__file__)) for m in
+                               (gs, sys.modules[get_source(options["source"]).__module__])]}))
 """)
 
 
@@ -281,11 +284,16 @@ def run_one(kind: str, path: str, options: dict, checkout: str | None = None) ->
     env = None
     if checkout:  # another checkout's granstat and plugins first on the path (its own code, this one's entry points)
         env = dict(os.environ, PYTHONPATH=os.pathsep.join([checkout, os.path.join(checkout, "plugins")]))
+    # run in the file's folder: ``python -c`` puts the working directory first on sys.path, which from the
+    # repository root would import this checkout's granstat ahead of the other checkout's
     out = subprocess.run([sys.executable, "-c", _RUNNER, kind, path, json.dumps(options)], capture_output=True,
-                         text=True, check=False, timeout=1800, env=env)
+                         text=True, check=False, timeout=1800, env=env, cwd=os.path.dirname(os.path.abspath(path)))
     if out.returncode != 0:
         raise RuntimeError(f"{kind} failed:\n{out.stderr[-3000:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    if checkout and not all(os.path.realpath(c).startswith(os.path.realpath(checkout)) for c in result["code"]):
+        raise RuntimeError(f"{kind}: the core or the plugin did not come from {checkout}: {result['code']}")
+    return result
 
 
 def main(argv=None) -> int:

@@ -107,6 +107,10 @@ def _particle_table(info, buf_cache) -> tuple[np.ndarray, np.ndarray, np.ndarray
     """(positions (n, 3), radii, species) of a ``.data`` frame or a restart."""
     if isinstance(info, Restart):
         return info.position, info.radius, info.particle_species
+    key = (info.file, info.start, info.end)
+    last = buf_cache.get("particle table")
+    if last is not None and last[0] == key:  # the frame parsed last (the snapshot's, then particle_data's: a
+        return last[1]  # one-frame read parses its .data once); only the last is kept, so memory stays one table
     buf = buf_cache.setdefault(info.file, open_bytes(info.file))
     rows = data_rows(info, buf)
     columns = particle_columns(info.dimension)
@@ -114,7 +118,9 @@ def _particle_table(info, buf_cache) -> tuple[np.ndarray, np.ndarray, np.ndarray
     for axis, name in enumerate("xyz"):
         if name in columns:
             position[:, axis] = rows[:, columns[name]]
-    return position, rows[:, columns["radius"]], rows[:, columns["species"]].astype(np.int64)
+    table = position, rows[:, columns["radius"]], rows[:, columns["species"]].astype(np.int64)
+    buf_cache["particle table"] = (key, table)
+    return table
 
 
 def _fstat_contacts(frame, config, buf, rows=None):
