@@ -72,7 +72,7 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
                 raise InputError(f"sphere {int(ids[k])} is not in the particle file ({n_spheres} spheres)",
                                  file=path, line=int(lines[k]), column=name)
         xyz = np.column_stack([particles["x"], particles["y"], particles["z"]])
-        branch = xyz[bj] - xyz[bi]
+        branch = xyz.take(bj, axis=0) - xyz.take(bi, axis=0)  # take: fancy indexing's rows, faster
         distance = lengths(branch)
         snap.update(branch_x=branch[keep, 0], branch_y=branch[keep, 1], branch_z=branch[keep, 2],
                     overlap=(particles["radius"][bi] + particles["radius"][bj] - distance)[keep])

@@ -122,14 +122,14 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
                 raise InputError(f"sphere {int(ids[k])} is not in the sphere file ({n_spheres} spheres)", file=path,
                                  line=int(lines[k]), column=name if geo else name[-1])
         xyz = np.column_stack([spheres["x"], spheres["y"], spheres["z"]])
-        xa = xyz[id_a]  # the centre of sphere A of each contact
+        xa = xyz.take(id_a, axis=0)  # the centre of sphere A of each contact (take: fancy indexing's rows, faster)
     if all(f"n_{a}" in table for a in "xyz"):
         n = np.column_stack([table[f"n_{a}"] for a in "xyz"])
     elif xyz is not None and cp is not None:
         n = cp - xa
         n /= lengths(n)[:, None]
     elif xyz is not None and not (~pair).any():
-        n = xyz[id_b] - xa
+        n = xyz.take(id_b, axis=0) - xa
         n /= lengths(n)[:, None]
     else:
         raise InputError("the normal direction is unknown: the file has no n_x,n_y,n_z (SetContactOutputContent "
@@ -160,7 +160,7 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
         snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])
     if xyz is not None:
         id_b_spheres = id_b if all_pairs else np.where(pair, id_b, 0)
-        centres = xyz[id_b_spheres] - xa  # from sphere A to sphere B (row 0 for a wall contact)
+        centres = xyz.take(id_b_spheres, axis=0) - xa  # from sphere A to sphere B (row 0 for a wall contact)
         branch = centres if all_pairs else np.where(pair[:, None], centres, np.nan)
         if cp is not None and not all_pairs:
             branch[~pair] = cp[~pair] - xa[~pair]
