@@ -93,7 +93,7 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
     wanted = USED_COLUMNS - ({"A", "B"} if "geoA" in names and "geoB" in names else set())
     table = read_contacts(path, wanted)
     m = table["contact_type"].size
-    lines = np.arange(m) + 2
+    lines = np.arange(2, m + 2)  # the file line of each row
     geo = "geoA" in table
     id_a = body_ids(path, table["geoA" if geo else "A"], "geoA" if geo else "A")
     id_b = body_ids(path, table["geoB" if geo else "B"], "geoB" if geo else "B")
@@ -134,18 +134,20 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
     else:
         raise InputError("the normal direction is unknown: the file has no n_x,n_y,n_z (SetContactOutputContent "
                          "NORMAL) and no sphere file was given (spheres=)", file=path, parameter="spheres")
-    fn_signed = -np.einsum("ij,ij->i", f, n)
+    fn_signed = np.einsum("ij,ij->i", f, n)
+    np.negative(fn_signed, out=fn_signed)  # in place: fewer new arrays, fewer first-touch page faults
     keep, normal, _ = apply_tensile(fn_signed, tensile, file=path, lines=lines)
     if keep.all():
         keep = slice(None)  # every row: views, not copies
-    tangential_vector = f + fn_signed[:, None] * n
+    tangential_vector = n * fn_signed[:, None]
+    tangential_vector += f  # f + fn n, the same sums (IEEE + and * commute)
     force = f
     negative = fn_signed < 0
     if tensile == "clip" and negative.any():
         force = f.copy()
         force[negative] += fn_signed[negative, None] * n[negative]  # no normal force left: the tangential part
-    particle_j = id_b.copy()
-    inward = -n
+    particle_j = id_b if all_pairs else id_b.copy()
+    inward = None if all_pairs else -n
     for kind in ("SA", "SM") if not all_pairs else ():
         rows = of_kind(kind)
         for entity in np.unique(id_b[rows]):
@@ -160,14 +162,17 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
         snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])
     if xyz is not None:
         id_b_spheres = id_b if all_pairs else np.where(pair, id_b, 0)
-        centres = xyz.take(id_b_spheres, axis=0) - xa  # from sphere A to sphere B (row 0 for a wall contact)
+        centres = xyz.take(id_b_spheres, axis=0)  # from sphere A to sphere B (row 0 for a wall contact)
+        centres -= xa
         branch = centres if all_pairs else np.where(pair[:, None], centres, np.nan)
         if cp is not None and not all_pairs:
             branch[~pair] = cp[~pair] - xa[~pair]
         if not np.isnan(branch).any():
             snap.update(branch_x=branch[keep, 0], branch_y=branch[keep, 1], branch_z=branch[keep, 2])
         r = spheres["radius"]
-        overlap = r[id_a] + r[id_b_spheres] - lengths(centres)
+        overlap = r.take(id_a)
+        overlap += r.take(id_b_spheres)
+        overlap -= lengths(centres)  # (r_a + r_b) - |centres|, as before, in one array
         if not all_pairs:
             overlap = np.where(pair, overlap, np.nan)
         snap["overlap"] = overlap[keep]
