@@ -272,7 +272,8 @@ def long_significand(buf, i, b):
 
     ``w``: the first 18 significant digits (leading zeros skipped), ``q`` the
     decimal exponent of its last digit, ``truncated`` whether a digit after
-    them is not 0.  The rare path of :func:`scan_number`, which counts leading
+    them is not 0.  The rare path of :func:`scan_number` (more than 18
+    significant digits) and of the LAMMPS row kernel, which counts leading
     zeros as digits to keep its loop short.
     """
     w = np.int64(0)
@@ -317,8 +318,12 @@ def scan_number(buf, i, b):
         i += 1
     start = i
     w = np.int64(0)
-    n = 0  # digits, leading zeros included: more than 18 takes the rare path
     q = 0  # decimal exponent of w's last digit
+    zeros = 0  # leading zeros, not significant: 0.0123... keeps 17 digits within the 18 accumulated
+    while i < b and buf[i] == 48:
+        zeros += 1
+        i += 1
+    n = 0  # significant digits: more than 18 takes the rare path
     while i < b:
         d = np.int64(buf[i]) - 48
         if d < 0 or d > 9:
@@ -331,6 +336,11 @@ def scan_number(buf, i, b):
         i += 1
     if i < b and buf[i] == 46:  # '.'
         i += 1
+        if n == 0:  # 0.000123: the fraction's leading zeros only move the exponent
+            while i < b and buf[i] == 48:
+                zeros += 1
+                q -= 1
+                i += 1
         while n <= 10 and i + 8 <= b:  # eight digits at a time while w has room for them (SWAR)
             word = load8(buf, i)
             if not eight_digits(word):
@@ -350,7 +360,7 @@ def scan_number(buf, i, b):
             i += 1
     status = 0
     value = 0.0
-    if n == 0:
+    if n == 0 and zeros == 0:
         status = 4
         if i == start:  # no digit and no point: nan, inf or not a number
             status, value, i = _special(buf, i, b, negative)
@@ -379,7 +389,7 @@ def scan_number(buf, i, b):
             e10 = sign * e
         if status == 0:
             truncated = False
-            if n > 18:  # leading zeros, or digits beyond the 18 kept: count them exactly
+            if n > 18:  # digits beyond the 18 kept: count them exactly
                 w, q, truncated = long_significand(buf, start, stop)
             ok, value = decimal_to_double(w, q + e10, truncated, negative)
             if not ok:

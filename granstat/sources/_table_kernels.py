@@ -9,16 +9,13 @@ bytes, no table of line starts, each value written where the caller takes it
 Each line is split at the delimiter byte (or at runs of blanks); blanks
 around a field are dropped (``\\r`` too); a blank line, or one starting with
 the comment byte, is no row.  A number is
-``[+-]digits[.digits][(e|E)[+-]digits]``: its digits are accumulated in the
-row's loop (leading zeros passed over, the fraction eight digits at a time,
-SWAR, as the LAMMPS row kernel does) and converted exactly (correctly rounded, what ``float(token)``
-gives) by :func:`granstat.sources._number_kernels.decimal_to_double`
-(Clinger's fast path, then Eisel-Lemire: 17-digit numbers as Python's
-``repr`` writes them too), in :func:`scan_decimal`; any other token (``nan``,
-``inf``, a word) is not a number of the table.  (The core's row kernel,
-:mod:`granstat.sources._row_kernels`, keeps its own digit-by-digit scan: on
-MercuryDPM's 10-digit rows this scanner was 10 % slower there, 44 against 40
-ms on a 28 MB frame.)
+``[+-]digits[.digits][(e|E)[+-]digits]``, read by the core's one scanner
+and converter, :func:`granstat.sources._number_kernels.scan_number`, inlined
+into the row's loop (leading zeros passed over, the fraction eight digits at
+a time, SWAR), converted exactly (correctly rounded, what ``float(token)``
+gives: Clinger's fast path, then Eisel-Lemire, 17-digit numbers as Python's
+``repr`` writes them too); ``nan``, ``inf`` or a word is not a number of the
+table.
 
 Each column has a kind (``kinds``): :data:`NUMBER` (converted into
 ``numbers[slots[col]]``), :data:`TEXT` (its first 8 bytes as an integer code
@@ -45,11 +42,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from granstat.sources._number_kernels import (POW10, decimal_to_double, eight_digits, eight_digits_value, load8,
-                                               long_significand)
+from granstat.sources._number_kernels import POW10, load8, scan_number
 
-__all__ = ["count_lines", "count_range_lines", "scan_decimal", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP",
-           "DECIMAL", "UNDECIDABLE", "NOT_DECIMAL", "POW10"]
+__all__ = ["count_lines", "count_range_lines", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP",
+           "POW10"]
 
 #: Column kinds.
 NUMBER = 0
@@ -99,119 +95,18 @@ def count_range_lines(buf, starts):
     return counts
 
 
-#: :func:`scan_decimal`'s outcomes: a decimal number converted, one the converter cannot decide, no decimal number.
-DECIMAL, UNDECIDABLE, NOT_DECIMAL = 0, 1, 2
-
-
-@njit(cache=True, inline="always")
-def scan_decimal(buf, pos, end):
-    """``(kind, value, stop)`` of the decimal number ``[+-]digits[.digits][(e|E)[+-]digits]`` at ``buf[pos]``.
-
-    ``kind`` :data:`DECIMAL`: ``value`` is the correctly rounded double
-    (``±inf`` beyond the double's range, as ``float`` gives); :data:`UNDECIDABLE`:
-    more than 18 significant digits whose dropped ones decide the rounding
-    (the caller's exact parser reads it); :data:`NOT_DECIMAL`: no such number
-    starts here (``nan``, ``inf``, a word: the caller decides).  ``stop`` is
-    the byte after the number (the caller checks what follows).  The digits
-    are accumulated as they are scanned: leading zeros passed over, the
-    fraction eight digits at a time (SWAR) while 18 digits have room, the rare
-    number of more than 18 significant digits counted again exactly
-    (:func:`~granstat.sources._number_kernels.long_significand`); the value is
-    :func:`~granstat.sources._number_kernels.decimal_to_double`'s.
-    """
-    c = buf[pos]
-    negative = c == 45
-    if negative or c == 43:
-        pos += 1
-    digits_start = pos
-    mantissa = np.int64(0)
-    exponent = 0
-    zeros = 0  # leading zeros: not significant, so 0.0123... keeps its 17 digits within the 18 accumulated
-    while pos < end and buf[pos] == 48:
-        zeros += 1
-        pos += 1
-    n_digits = 0  # significant digits: more than 18 are counted again exactly
-    while pos < end:
-        d = np.int64(buf[pos]) - 48
-        if d < 0 or d > 9:
-            break
-        if n_digits < 18:
-            mantissa = mantissa * 10 + d
-        else:
-            exponent += 1
-        n_digits += 1
-        pos += 1
-    if pos < end and buf[pos] == 46:
-        pos += 1
-        if n_digits == 0:
-            while pos < end and buf[pos] == 48:
-                zeros += 1
-                exponent -= 1
-                pos += 1
-        while n_digits <= 10 and pos + 8 <= end:  # eight digits at a time (SWAR)
-            word = load8(buf, pos)
-            if not eight_digits(word):
-                break
-            mantissa = mantissa * 100000000 + eight_digits_value(word)
-            exponent -= 8
-            n_digits += 8
-            pos += 8
-        while pos < end:
-            d = np.int64(buf[pos]) - 48
-            if d < 0 or d > 9:
-                break
-            if n_digits < 18:
-                mantissa = mantissa * 10 + d
-                exponent -= 1
-            n_digits += 1
-            pos += 1
-    digits_stop = pos
-    written = 0
-    good = n_digits > 0 or zeros > 0
-    if good and pos < end and (buf[pos] | 32) == 101:  # e or E
-        pos += 1
-        sign = 1
-        if pos < end and buf[pos] == 45:
-            sign = -1
-            pos += 1
-        elif pos < end and buf[pos] == 43:
-            pos += 1
-        e = 0
-        n_e = 0
-        while pos < end:
-            d = np.int64(buf[pos]) - 48
-            if d < 0 or d > 9:
-                break
-            if e < 100000:
-                e = e * 10 + d
-            n_e += 1
-            pos += 1
-        good = n_e > 0
-        written = sign * e
-    if not good:
-        return NOT_DECIMAL, 0.0, pos
-    truncated = False
-    if n_digits > 18:
-        mantissa, exponent, truncated = long_significand(buf, digits_start, digits_stop)
-    ok, value = decimal_to_double(mantissa, exponent + written, truncated, negative)
-    if not ok:
-        return UNDECIDABLE, 0.0, pos
-    return DECIMAL, value, pos
-
-
 @njit(cache=True, inline="always")
 def _number(buf, pos, end):
     """``(status, value, stop)`` of a table's number at ``buf[pos]``: 0 a finite number, 1 undecidable, 4 none.
 
+    :func:`~granstat.sources._number_kernels.scan_number` reads it (inlined);
     ``nan``, ``inf``, words and numbers beyond the double's range are not
     finite numbers: the table refuses them (4).
     """
-    kind, value, stop = scan_decimal(buf, pos, end)
-    if kind == UNDECIDABLE:
-        return 1, value, stop
-    if kind == NOT_DECIMAL or np.isinf(value):
-        return 4, value, stop
-    return 0, value, stop
+    status, value, stop = scan_number(buf, pos, end)
+    if status == 0 and not np.isfinite(value):
+        status = 4
+    return status, value, stop
 
 
 @njit(cache=True)
