@@ -27,7 +27,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources import ForceSource
-from granstat.sources.contacts import apply_tensile, check_tensile
+from granstat.sources.contacts import apply_tensile, check_tensile, lengths
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option
 from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import read_table
@@ -48,7 +48,7 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
     if names not in HEADERS and names != ("bi", "bj", "n_mag"):
         raise InputError(f"not a Chrono::GPU contact file: the header is {', '.join(names)}, expected "
                          f"'bi, bj, n_mag, fx, fy, fz[, mx, my, mz]'", file=path, line=1)
-    table = read_table(path, names, delimiter=",", skip_lines=1)
+    table = read_table(path, names, delimiter=",", skip_lines=1, skip_columns=("mx", "my", "mz"))  # torques: unused
     bi = body_ids(path, table["bi"], "bi")
     bj = body_ids(path, table["bj"], "bj")
     lines = np.arange(bi.size) + 2
@@ -58,10 +58,12 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
         raise InputError(f"sphere {int(bi[k])} in contact with itself", file=path, line=int(lines[k]), column="bj")
     magnitude = table["n_mag"] * force_unit
     keep, normal, _ = apply_tensile(magnitude, tensile, file=path, lines=lines)
+    if keep.all():
+        keep = slice(None)  # every row: views, not copies
     snap = {"normal_force": normal, "particle_i": bi[keep] + ID_OFFSET, "particle_j": bj[keep] + ID_OFFSET}
     friction = (np.column_stack([table["fx"], table["fy"], table["fz"]]) * force_unit if "fx" in table else None)
     if friction is not None:
-        snap["tangential_force"] = np.linalg.norm(friction, axis=1)[keep]
+        snap["tangential_force"] = lengths(friction)[keep]
     if particles is not None:
         n_spheres = particles["radius"].size
         for ids, name in ((bi, "bi"), (bj, "bj")):
@@ -70,8 +72,8 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
                 raise InputError(f"sphere {int(ids[k])} is not in the particle file ({n_spheres} spheres)",
                                  file=path, line=int(lines[k]), column=name)
         xyz = np.column_stack([particles["x"], particles["y"], particles["z"]])
-        branch = xyz[bj] - xyz[bi]
-        distance = np.linalg.norm(branch, axis=1)
+        branch = xyz.take(bj, axis=0) - xyz.take(bi, axis=0)  # take: fancy indexing's rows, faster
+        distance = lengths(branch)
         snap.update(branch_x=branch[keep, 0], branch_y=branch[keep, 1], branch_z=branch[keep, 2],
                     overlap=(particles["radius"][bi] + particles["radius"][bj] - distance)[keep])
         if friction is not None:
