@@ -201,6 +201,27 @@ def main(argv=None):
     return 0
 
 
+def settle_lines(members, seeds, options):
+    """The settle before the first load, per seed: static or stopped at the time limit (the datasets' attributes)."""
+    if any(ds.attrs.get("settle_converged", -1) < 0 for ds in members):
+        return ["The settle before the first load: not recorded in these datasets (made before granstat kept it)."]
+    capped = sum(int(ds.attrs["settle_converged"]) == 0 for ds in members)
+    limit = (f"stopped at the {options.get('max_time_per_load')} s time limit without reaching the static criterion"
+             " (the piston was placed on a pack not yet static, and the first load's relaxation started from there)")
+    if capped == 0:
+        summary = "every seed's settle reached the static criterion"
+    elif capped == len(members):
+        summary = f"every seed's settle {limit}"
+    else:
+        summary = f"{capped} of {len(members)} seeds' settles {limit}"
+    lines = [f"The settle under gravity before the piston is placed (no snapshot of it is kept): {summary}.", "",
+             "| seed | settle static | steps | simulated time (s) |", "|---|---|---|---|"]
+    for ds, seed in zip(members, seeds):
+        lines.append(f"| {seed} | {'yes' if int(ds.attrs['settle_converged']) else 'no (time limit)'} | "
+                     f"{int(ds.attrs['settle_steps'])} | {float(ds.attrs['settle_time']):.3g} |")
+    return lines
+
+
 def page(options, members, seeds, loads, rows, mueth_rows, compare_rows, status_rows, fits_by_load, pools_by_load,
          args):
     first = members[0]
@@ -246,6 +267,8 @@ def page(options, members, seeds, loads, rows, mueth_rows, compare_rows, status_
         "| load (N) | seed | converged | max imbalance | max overlap / (r_i + r_j) | bottom load (N) |",
         "|---|---|---|---|---|---|",
         *status_rows,
+        "",
+        *settle_lines(members, seeds, options),
         "",
         "## Which model: AIC differences",
         "",

@@ -138,8 +138,18 @@ def relax(sim, label: str) -> dict:
 
 
 def settle(sim) -> dict:
-    """Let the pack fall under gravity onto the bottom wall (piston held away) until static: :func:`relax`."""
-    return relax(sim, "settle")
+    """Let the pack fall under gravity onto the bottom wall (piston held away) until static: :func:`relax`.
+
+    The outcome is kept on ``sim`` (scalars, so that a scene's stored state keeps them):
+    ``settle_converged`` (1 static, 0 stopped at ``max_time_per_load``), ``settle_steps`` and
+    ``settle_time`` (s of simulated time); the datasets of :class:`granstat_dem.source.DEMSource` record them.
+    """
+    t0 = sim.time
+    info = relax(sim, "settle")
+    sim.settle_converged = int(info["converged"])
+    sim.settle_steps = int(info["steps"])
+    sim.settle_time = float(sim.time - t0)
+    return info
 
 
 def place_piston(sim) -> None:

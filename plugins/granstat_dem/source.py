@@ -31,6 +31,16 @@ from granstat_dem.options import INITIAL_PROTOCOLS, check_periodic, memory_estim
 __all__ = ["DEMSource", "memory_estimate"]
 
 
+def _settle_attrs(sim) -> dict:
+    """The settle's outcome (:func:`granstat_dem.protocol.settle`) as dataset attributes, -1 where there was none.
+
+    ``settle_converged`` 1 when the settled pack met the static criterion, 0 when the settle stopped at
+    ``max_time_per_load``; ``settle_steps``; ``settle_time`` (s of simulated time).
+    """
+    return {"settle_converged": int(getattr(sim, "settle_converged", -1)),
+            "settle_steps": int(getattr(sim, "settle_steps", -1)),
+            "settle_time": float(getattr(sim, "settle_time", -1.0))}
+
 class DEMSource(SteppedSource):
     """Soft-sphere DEM of the paper's compression test (Hertz-Mindlin, walls, piston).
 
@@ -419,6 +429,7 @@ class DEMSource(SteppedSource):
             "interrupted": int(interrupted),
             "geometry": "spheres in the vertical x-z plane (one particle deep), rotation about y",
             "spatial_axes": "x z",
+            **_settle_attrs(sim),
         }
         return from_snapshots(snapshots, particles=particles, source=self.name,
                               source_options=self.options, attrs=attrs)
@@ -443,6 +454,7 @@ class DEMSource(SteppedSource):
             "geometry": "spheres in a rectangular column (side walls x = 0, box_width and y = 0, box_depth unless "
                         "periodic; bottom z = 0), gravity along -z",
             "spatial_axes": "x y z",
+            **_settle_attrs(sim),
         }
         return from_snapshots(snapshots, particles=particles, source=self.name, source_options=self.options,
                               attrs=attrs)

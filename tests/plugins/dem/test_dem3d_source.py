@@ -34,6 +34,9 @@ def test_a_3d_column_gives_one_static_snapshot_per_load_with_3d_vectors(small3d)
     assert walls <= {-1, -2, -3, -4, -6, -7} and {-1, -2} <= walls and walls & {-6, -7}
     assert -2 not in set(ds["particle_j"].values[ds["snapshot_index"].values == 0])  # no piston when settled
     assert (ds["vertical_force_residual"].values < 1e-4).all()
+    # the settle's outcome is in the attributes whether or not its snapshot is kept
+    assert ds.attrs["settle_converged"] == 1 and ds.attrs["settle_steps"] > 0
+    assert ds.attrs["settle_time"] == pytest.approx(ds.attrs["settle_steps"] * ds.attrs["base_dt"], rel=0.5)
     w = gs.network.walls(ds)
     assert list(w.wall.values) == ["bottom", "top", "left", "right", "front", "back", "other"]
     # the box: the column's sides, the bottom, the piston once it is placed; no periodic side
@@ -71,6 +74,9 @@ def test_the_scene_resumes_a_3d_member_bit_for_bit(small3d):
     second, state = next(gs.open_source("dem", settled_snapshot=True, **SMALL3D).iter_steps(state))
     sel = small3d["snapshot_index"].values == 2
     np.testing.assert_array_equal(second["normal_force"].values, small3d["normal_force"].values[sel])
+    # the settle's outcome survives the stored state: the later load's dataset records it too
+    for name in ("settle_converged", "settle_steps", "settle_time"):
+        assert second.attrs[name] == first.attrs[name] == small3d.attrs[name]
 
 
 @needs_jit
