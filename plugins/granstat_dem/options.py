@@ -251,17 +251,21 @@ def memory_estimate(particles: int, snapshots: int, dimension: int = 2) -> int:
     the neighbour list at its initial capacity of 8 pairs per particle grown once by 1.5
     (5 arrays of 8 B: ~480 B), the lattice set-up (~150 B); per snapshot the positions
     (16 B) and about 3 contacts of 9 values, twice (the dataset is assembled from them).
-    3D (:class:`granstat_dem.simulation3d.Simulation3D`), per particle: six (N, 3) state
-    arrays and four (N,) ones (176 B), the cell list (40 B), the list's two row starts and
-    the flat walls' candidates (24 B), 9 wall columns of a normal force and a displacement
-    vector (288 B), the neighbour list of 8 pairs grown once by 1.5, each pair 96 B (j
-    twice, the normal force twice, the displacement vector twice, R* and m*: 1152 B), the
-    set-up (~150 B); per snapshot the positions (24 B) and about 4 contacts of 15 values, twice.
-    It errs high: a 10,000-sphere 3D column loaded twice needs 38 MB by it, its arrays
-    took 13 MB and its peak resident set grew by 21 MB (``benchmarks/dem3d_column10k.py``).
+
+    3D (:class:`granstat_dem.simulation3d.Simulation3D`), per particle: six (N, 3) state arrays
+    and four (N,) ones (176 B), the cell list (40 B), the list's two row starts and the flat
+    walls' candidates (24 B), 9 wall columns of a normal force and a displacement vector
+    (288 B), the neighbour list at its initial capacity of 8 entries of 96 B (j twice, the normal
+    force, the displacement vector twice, R* and m*, a scratch value: 768 B; a 3D half list holds
+    3-4 entries a sphere with the default skin, so it does not grow), the pack's positions,
+    radii and masses (40 B): 1336 B; per snapshot the positions (24 B) and 2.5 contacts of 14
+    values (280 B), kept and copied once more into the dataset (x 2).  Against the arrays
+    measured (``tests/plugins/dem/test_dem3d_memory.py``, settled packs of 300-1500 spheres
+    with 2.46 contacts a sphere: the simulation's arrays, the snapshots and the dataset) it
+    is within 10 %.
     """
     if dimension == 3:
-        per_particle = 176 + 40 + 24 + 288 + int(8 * 1.5 * 96) + 150 + snapshots * (24 + 2 * 4 * 15 * 8)
+        per_particle = 176 + 40 + 24 + 288 + 8 * 96 + 40 + snapshots * 2 * (24 + int(2.5 * 14 * 8))
         return int(particles) * per_particle
     per_particle = 232 + int(8 * 1.5 * 5 * 8) + 150 + snapshots * (16 + 2 * 3 * 9 * 8)
     return int(particles) * per_particle
