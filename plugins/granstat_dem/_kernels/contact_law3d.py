@@ -29,10 +29,19 @@ torque ``-min(mu_r R* F_n, (2/5) m* R*^2 |w_roll| / (2 dt)) w_roll / |w_roll|`` 
 two steps so that a resting contact does not chatter.
 
 ``dt = 0`` (a refresh of the forces) leaves the histories as they are.
+
+The pairs are computed in blocks of :data:`BLOCK` contacts (:func:`compute_forces3d`):
+their geometry, velocities and histories gathered from the neighbour list into the
+rows of one work array, the law over the block (:func:`pair_law_block`: the same
+operations as :func:`hertz_mindlin`, its branches as selects, so that LLVM runs it
+in SIMD lanes: no fast-math, every lane's result is the scalar code's, bit for bit),
+then the forces and torques added to the particles in the list's order.  The
+trajectory is that of the contact-by-contact loop, bit for bit, on any CPU.
 """
 
 import math
 
+import numpy as np
 from numba import njit
 
 from granstat_dem._kernels.layout3d import (
@@ -42,7 +51,16 @@ from granstat_dem._kernels.layout3d import (
 )
 from granstat_dem._kernels.neighbours3d import minimum_image
 
-__all__ = ["hertz_mindlin", "rolling_torque", "compute_forces3d"]
+__all__ = ["hertz_mindlin", "rolling_torque", "pair_law_block", "compute_forces3d", "BLOCK"]
+
+#: contacts per block of the pair law (its work array: ``N_ROWS`` x BLOCK doubles, 34 kB)
+BLOCK = 128
+# rows of the work array: gathered (the geometry, velocities, constants, history) ...
+R_DX, R_DY, R_DZ, R_RSQ, R_RI, R_RJ, R_VX, R_VY, R_VZ, R_WX, R_WY, R_WZ, R_REFF, R_MEFF, R_HX, R_HY, R_HZ = range(17)
+# ... and computed by pair_law_block: the normal, overlap, normal force, force on i, torques on i and j, history
+(R_NX, R_NY, R_NZ, R_DELTA, R_FN, R_FX, R_FY, R_FZ, R_TIX, R_TIY, R_TIZ, R_TJX, R_TJY, R_TJZ, R_OHX, R_OHY,
+ R_OHZ) = range(17, 34)
+N_ROWS = 34
 
 
 @njit(cache=True, inline="always")
@@ -96,6 +114,120 @@ def hertz_mindlin(nx, ny, nz, delta, vrx, vry, vrz, wrx, wry, wrz, reff, meff, e
             fsy = 0.0
             fsz = 0.0
     return fn, fsx, fsy, fsz, hx, hy, hz
+
+
+@njit(cache=True, error_model="numpy")
+def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt):
+    """The pair law over contacts ``0 .. m - 1`` of ``work`` (row ``R_X`` of contact c at ``R_X * BLOCK + c``).
+
+    What :func:`hertz_mindlin` computes, for a block of gathered contacts.
+
+    Reads the branch vector ``(dx, dy, dz)`` from j to i, ``|d|^2``, the radii,
+    ``v_r``, ``w_r = r_i omega_i + r_j omega_j``, R*, m* and the history; writes
+    ``n``, ``delta``, ``F_n``, the force on i ``F_n n + F_t``, the torques
+    ``(r_i - delta / 2) n x F_t`` and ``(r_j - delta / 2) n x F_t`` (both
+    subtracted by the caller) and the new history.  Branch-free (selects) with
+    numpy's error model (no ZeroDivisionError check) and rows at constant offsets
+    in one flat array (LLVM then proves the rows independent without run-time
+    checks), so that LLVM vectorizes it; every operation is the one
+    :func:`hertz_mindlin` does, in the same order.
+    """
+    advance = dt > 0.0
+    for c in range(m):
+        dist = math.sqrt(work[R_RSQ * BLOCK + c])
+        inverse = 1.0 / dist
+        nx = work[R_DX * BLOCK + c] * inverse
+        ny = work[R_DY * BLOCK + c] * inverse
+        nz = work[R_DZ * BLOCK + c] * inverse
+        ri = work[R_RI * BLOCK + c]
+        rj = work[R_RJ * BLOCK + c]
+        delta = (ri + rj) - dist
+        vrx = work[R_VX * BLOCK + c]
+        vry = work[R_VY * BLOCK + c]
+        vrz = work[R_VZ * BLOCK + c]
+        wrx = work[R_WX * BLOCK + c]
+        wry = work[R_WY * BLOCK + c]
+        wrz = work[R_WZ * BLOCK + c]
+        hx = work[R_HX * BLOCK + c]
+        hy = work[R_HY * BLOCK + c]
+        hz = work[R_HZ * BLOCK + c]
+        a = math.sqrt(work[R_REFF * BLOCK + c] * delta)
+        kn = (4.0 / 3.0) * estar * a
+        eta = alpha * math.sqrt(work[R_MEFF * BLOCK + c] * kn)
+        vn = vrx * nx + vry * ny + vrz * nz
+        fn = kn * delta - eta * vn
+        fn = 0.0 if fn < 0.0 else fn
+        vtx = vrx - vn * nx + (ny * wrz - nz * wry)
+        vty = vry - vn * ny + (nz * wrx - nx * wrz)
+        vtz = vrz - vn * nz + (nx * wry - ny * wrx)
+        kt = 8.0 * gstar * a
+        fscrit = mu * fn
+        # the history rotated into the tangent plane (its length kept), then advanced: hertz_mindlin's branches
+        rsht = hx * nx + hy * ny + hz * nz
+        rotate = advance & (abs(rsht) * kt > 1e-10 * fscrit)
+        before = hx * hx + hy * hy + hz * hz
+        px = hx - rsht * nx
+        py = hy - rsht * ny
+        pz = hz - rsht * nz
+        after = px * px + py * py + pz * pz
+        scale = math.sqrt(before / after)
+        scale = scale if after > 0.0 else 0.0
+        px = px * scale
+        py = py * scale
+        pz = pz * scale
+        px = px if rotate else hx
+        py = py if rotate else hy
+        pz = pz if rotate else hz
+        hx = px + vtx * dt if advance else hx
+        hy = py + vty * dt if advance else hy
+        hz = pz + vtz * dt if advance else hz
+        etat = tdamp * eta
+        fsx = -kt * hx - etat * vtx
+        fsy = -kt * hy - etat * vty
+        fsz = -kt * hz - etat * vtz
+        fs2 = fsx * fsx + fsy * fsy + fsz * fsz
+        # Coulomb: scaled to mu F_n (the history to match) where it slips and has a history, 0 where it has none
+        slip = fs2 > fscrit * fscrit
+        held = (hx != 0.0) | (hy != 0.0) | (hz != 0.0)
+        ratio = fscrit / math.sqrt(fs2)
+        gx = fsx * ratio if held else 0.0
+        gy = fsy * ratio if held else 0.0
+        gz = fsz * ratio if held else 0.0
+        reset = held & advance
+        qx = -(gx + etat * vtx) / kt
+        qy = -(gy + etat * vty) / kt
+        qz = -(gz + etat * vtz) / kt
+        qx = qx if reset else hx
+        qy = qy if reset else hy
+        qz = qz if reset else hz
+        fsx = gx if slip else fsx
+        fsy = gy if slip else fsy
+        fsz = gz if slip else fsz
+        hx = qx if slip else hx
+        hy = qy if slip else hy
+        hz = qz if slip else hz
+        t1 = ny * fsz - nz * fsy
+        t2 = nz * fsx - nx * fsz
+        t3 = nx * fsy - ny * fsx
+        li = ri - 0.5 * delta
+        lj = rj - 0.5 * delta
+        work[R_NX * BLOCK + c] = nx
+        work[R_NY * BLOCK + c] = ny
+        work[R_NZ * BLOCK + c] = nz
+        work[R_DELTA * BLOCK + c] = delta
+        work[R_FN * BLOCK + c] = fn
+        work[R_FX * BLOCK + c] = fn * nx + fsx
+        work[R_FY * BLOCK + c] = fn * ny + fsy
+        work[R_FZ * BLOCK + c] = fn * nz + fsz
+        work[R_TIX * BLOCK + c] = li * t1
+        work[R_TIY * BLOCK + c] = li * t2
+        work[R_TIZ * BLOCK + c] = li * t3
+        work[R_TJX * BLOCK + c] = lj * t1
+        work[R_TJY * BLOCK + c] = lj * t2
+        work[R_TJZ * BLOCK + c] = lj * t3
+        work[R_OHX * BLOCK + c] = hx
+        work[R_OHY * BLOCK + c] = hy
+        work[R_OHZ * BLOCK + c] = hz
 
 
 @njit(cache=True, inline="always")
@@ -204,6 +336,57 @@ def _piston_spheres(i, pos, vel, omega, radius, mass, params, wall, piston_xy, p
     return fup, rel_max
 
 
+@njit(cache=True, inline="always")
+def _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, normal_pair, tangential_pair, force,
+                 torque, rel_max):
+    """The law over a gathered block (:func:`pair_law_block`), then its forces, torques and histories stored.
+
+    In the order of the list, as the contact-by-contact loop did; returns the largest relative overlap so far.
+    """
+    pair_law_block(m, work, epp, gpp, mu, alpha, tdamp, dt)
+    for c in range(m):
+        i = which[0, c]
+        j = which[1, c]
+        k = which[2, c]
+        delta = work[R_DELTA * BLOCK + c]
+        rsum = work[R_RI * BLOCK + c] + work[R_RJ * BLOCK + c]
+        if delta > rel_max * rsum:  # rel_max < delta / rsum without a division per contact
+            rel_max = delta / rsum
+        fn = work[R_FN * BLOCK + c]
+        normal_pair[k] = fn
+        tangential_pair[k, 0] = work[R_OHX * BLOCK + c]
+        tangential_pair[k, 1] = work[R_OHY * BLOCK + c]
+        tangential_pair[k, 2] = work[R_OHZ * BLOCK + c]
+        fx = work[R_FX * BLOCK + c]
+        fy = work[R_FY * BLOCK + c]
+        fz = work[R_FZ * BLOCK + c]
+        force[i, 0] += fx
+        force[i, 1] += fy
+        force[i, 2] += fz
+        force[j, 0] -= fx
+        force[j, 1] -= fy
+        force[j, 2] -= fz
+        torque[i, 0] -= work[R_TIX * BLOCK + c]
+        torque[i, 1] -= work[R_TIY * BLOCK + c]
+        torque[i, 2] -= work[R_TIZ * BLOCK + c]
+        torque[j, 0] -= work[R_TJX * BLOCK + c]
+        torque[j, 1] -= work[R_TJY * BLOCK + c]
+        torque[j, 2] -= work[R_TJZ * BLOCK + c]
+        if mur > 0.0:
+            nx = work[R_NX * BLOCK + c]
+            ny = work[R_NY * BLOCK + c]
+            nz = work[R_NZ * BLOCK + c]
+            tx, ty, tz = rolling_torque(nx, ny, nz, omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1],
+                                        omega[i, 2] - omega[j, 2], fn, work[R_REFF * BLOCK + c], work[R_MEFF * BLOCK + c], mur, dt)
+            torque[i, 0] += tx
+            torque[i, 1] += ty
+            torque[i, 2] += tz
+            torque[j, 0] -= tx
+            torque[j, 1] -= ty
+            torque[j, 2] -= tz
+    return rel_max
+
+
 @njit(cache=True)
 def compute_forces3d(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j, pair_constants, tangential_pair,
                      normal_pair, tangential_wall, normal_wall, force, torque, piston_xy, piston_slot, candidates):
@@ -240,9 +423,11 @@ def compute_forces3d(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr
     lx = params[P_BOX_X]
     ly = params[P_BOX_Y]
     rel_max = 0.0
+    work = np.empty(N_ROWS * BLOCK)  # row R_X of contact c at R_X * BLOCK + c
+    which = np.empty((3, BLOCK), dtype=np.int64)  # i, j and the list entry of each contact of the block
+    m = 0
     for i in range(n):
         ri = radius[i]
-        mi = mass[i]
         for k in range(nbr_start[i], nbr_start[i + 1]):
             j = nbr_j[k]
             dx = minimum_image(pos[i, 0] - pos[j, 0], lx, px)
@@ -257,54 +442,34 @@ def compute_forces3d(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr
                 tangential_pair[k, 1] = 0.0
                 tangential_pair[k, 2] = 0.0
                 continue
-            dist = math.sqrt(rsq)
-            inverse = 1.0 / dist
-            nx = dx * inverse
-            ny = dy * inverse
-            nz = dz * inverse
-            delta = rsum - dist
-            if delta > rel_max * rsum:  # rel_max < delta / rsum without a division per contact
-                rel_max = delta / rsum
-            reff = pair_constants[k, 0]
-            meff = pair_constants[k, 1]
-            fn, fsx, fsy, fsz, hx, hy, hz = hertz_mindlin(
-                nx, ny, nz, delta, vel[i, 0] - vel[j, 0], vel[i, 1] - vel[j, 1], vel[i, 2] - vel[j, 2],
-                ri * omega[i, 0] + rj * omega[j, 0], ri * omega[i, 1] + rj * omega[j, 1],
-                ri * omega[i, 2] + rj * omega[j, 2], reff, meff, epp, gpp, mu, alpha, tdamp, dt,
-                tangential_pair[k, 0], tangential_pair[k, 1], tangential_pair[k, 2])
-            normal_pair[k] = fn
-            tangential_pair[k, 0] = hx
-            tangential_pair[k, 1] = hy
-            tangential_pair[k, 2] = hz
-            fx = fn * nx + fsx
-            fy = fn * ny + fsy
-            fz = fn * nz + fsz
-            force[i, 0] += fx
-            force[i, 1] += fy
-            force[i, 2] += fz
-            force[j, 0] -= fx
-            force[j, 1] -= fy
-            force[j, 2] -= fz
-            t1 = ny * fsz - nz * fsy
-            t2 = nz * fsx - nx * fsz
-            t3 = nx * fsy - ny * fsx
-            li = ri - 0.5 * delta
-            lj = rj - 0.5 * delta
-            torque[i, 0] -= li * t1
-            torque[i, 1] -= li * t2
-            torque[i, 2] -= li * t3
-            torque[j, 0] -= lj * t1
-            torque[j, 1] -= lj * t2
-            torque[j, 2] -= lj * t3
-            if mur > 0.0:
-                tx, ty, tz = rolling_torque(nx, ny, nz, omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1],
-                                            omega[i, 2] - omega[j, 2], fn, reff, meff, mur, dt)
-                torque[i, 0] += tx
-                torque[i, 1] += ty
-                torque[i, 2] += tz
-                torque[j, 0] -= tx
-                torque[j, 1] -= ty
-                torque[j, 2] -= tz
+            which[0, m] = i
+            which[1, m] = j
+            which[2, m] = k
+            work[R_DX * BLOCK + m] = dx
+            work[R_DY * BLOCK + m] = dy
+            work[R_DZ * BLOCK + m] = dz
+            work[R_RSQ * BLOCK + m] = rsq
+            work[R_RI * BLOCK + m] = ri
+            work[R_RJ * BLOCK + m] = rj
+            work[R_VX * BLOCK + m] = vel[i, 0] - vel[j, 0]
+            work[R_VY * BLOCK + m] = vel[i, 1] - vel[j, 1]
+            work[R_VZ * BLOCK + m] = vel[i, 2] - vel[j, 2]
+            work[R_WX * BLOCK + m] = ri * omega[i, 0] + rj * omega[j, 0]
+            work[R_WY * BLOCK + m] = ri * omega[i, 1] + rj * omega[j, 1]
+            work[R_WZ * BLOCK + m] = ri * omega[i, 2] + rj * omega[j, 2]
+            work[R_REFF * BLOCK + m] = pair_constants[k, 0]
+            work[R_MEFF * BLOCK + m] = pair_constants[k, 1]
+            work[R_HX * BLOCK + m] = tangential_pair[k, 0]
+            work[R_HY * BLOCK + m] = tangential_pair[k, 1]
+            work[R_HZ * BLOCK + m] = tangential_pair[k, 2]
+            m += 1
+            if m == BLOCK:
+                rel_max = _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, normal_pair,
+                                       tangential_pair, force, torque, rel_max)
+                m = 0
+    if m:
+        rel_max = _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, normal_pair,
+                               tangential_pair, force, torque, rel_max)
     mask = int(params[P_WALLS])
     fpiston = 0.0
     zp = wall[W_PISTON]
