@@ -1,6 +1,7 @@
 """A 10,000-sphere 3D column settled and loaded to two loads: CPU time on one core, and memory against memory_estimate.
 
     python benchmarks/dem3d_column10k.py --json                 # the issue's target: under 10 minutes on one core
+    python benchmarks/dem3d_column10k.py --max-time 0.3 --baseline db4815f --json   # cost per step, old and new
 
 The column: ``--particles`` spheres (default 10,000) of 9-11 mm, glass-like
 (density 2500 kg/m³, E = 1e9 Pa, nu = 0.22, friction 0.3, restitution 0.5,
@@ -25,6 +26,11 @@ the pack was made, and the bytes of the simulation's own arrays, against
 ``memory_estimate(particles, 2, dimension=3)``.  A run that is complete but whose
 stages did not all reach the static criterion (``--max-time`` too short) does
 not meet the target: its figures are the cost per particle-step.
+
+``--baseline REV`` runs the same column with the ``plugins/granstat_dem`` of git
+revision ``REV`` too (extracted with ``git archive``, as ``dem3d_speed.py``
+does), each code in a fresh process, this tree's first: the JSON then holds
+both results and the ratio of their CPU times per particle-step.
 """
 
 from __future__ import annotations
@@ -59,6 +65,39 @@ def column(particles, width, initial, max_time, loads, seed):
                           max_time_per_load=max_time, loads=loads, **GLASS)
 
 
+def compare_with_baseline(argv, args):
+    """This tree's run and the baseline revision's, each in a fresh process; both results and their ratio."""
+    import shutil
+    import subprocess
+
+    from dem3d_speed import baseline_plugins
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    k = argv.index("--baseline")
+    plain = argv[:k] + argv[k + 2:]
+    plain = plain + ["--json"] if "--json" not in plain else plain
+    base_dir = baseline_plugins(args.baseline)
+    runs = {}
+    try:
+        for label, extra in (("this tree", []), (args.baseline, ["--plugins", base_dir])):
+            out = subprocess.run([sys.executable, os.path.abspath(__file__), *plain, *extra], capture_output=True,
+                                 text=True, check=True).stdout
+            runs[label] = json.loads(out.strip().splitlines()[-1])
+    finally:
+        shutil.rmtree(os.path.dirname(base_dir), ignore_errors=True)
+    ours, base = runs["this tree"], runs[args.baseline]
+    result = {"benchmark": "dem3d_column10k", "baseline": args.baseline, "this_tree": ours, "baseline_run": base,
+              "speedup_per_particle_step": base["cpu_ns_per_particle_step"] / ours["cpu_ns_per_particle_step"]}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for label, r in runs.items():
+            print(f"{label}: {r['cpu_ns_per_particle_step']:.0f} ns per particle-step, {r['cpu_seconds']:.1f} CPU s, "
+                  f"stages {[(st['stage'], st['steps'], st['converged']) for st in r['stages']]}")
+        print(f"this tree {result['speedup_per_particle_step']:.2f}x the baseline per particle-step")
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--particles", type=int, default=10_000)
@@ -69,11 +108,21 @@ def main(argv=None):
     parser.add_argument("--budget", type=float, default=None, help="CPU seconds after which no new stage starts")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--baseline", default=None, help="git revision whose granstat_dem is timed too")
+    parser.add_argument("--plugins", default=None, help=argparse.SUPPRESS)  # import granstat_dem from there
     args = parser.parse_args(argv)
+    if args.baseline:
+        return compare_with_baseline(argv, args)
+    if args.plugins:
+        sys.path.insert(0, args.plugins)
     import numba
 
     numba.set_num_threads(1)
+    import granstat_dem
     from granstat_dem.options import memory_estimate
+
+    if args.plugins and not granstat_dem.__file__.startswith(args.plugins):
+        raise RuntimeError(f"granstat_dem came from {granstat_dem.__file__}, not {args.plugins}")
 
     warnings.simplefilter("ignore")  # a stage that ends unconverged is reported in the result
     warm = column(20, 3, "lattice", 0.01, [1.0], 1).simulation()  # compile or load the kernels
@@ -124,7 +173,7 @@ def main(argv=None):
         "met": done and all(s["converged"] for s in stages) and cpu < 600.0,
         "allocated_bytes": allocated,
         "peak_rss_bytes": peak, "rss_before_bytes": rss0, "run_rss_bytes": peak - rss0,
-        "memory_estimate_bytes": estimate, "estimate_over_measured": estimate / max(peak - rss0, 1),
+        "memory_estimate_bytes": estimate, "granstat_dem": os.path.dirname(granstat_dem.__file__), "estimate_over_measured": estimate / max(peak - rss0, 1),
         "machine": {"processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
                     "python": platform.python_version(), "numba": numba.__version__,
                     "load_average_start": load0, "load_average_end": os.getloadavg()[0]},

@@ -26,7 +26,7 @@ from granstat_dem import materials as _materials
 from granstat_dem.options import PISTONS, check, check_choice
 from granstat_dem.pack import sphere_sizes
 
-__all__ = ["Pack3D", "piston_grid", "cubic_sites", "poured_positions3d"]
+__all__ = ["Pack3D", "piston_grid", "cubic_sites", "poured_positions3d", "cell_order"]
 
 
 @dataclass
@@ -130,7 +130,10 @@ class Pack3D:
         """``particles`` spheres at random in a tall square column (:func:`poured_positions3d`), at rest.
 
         ``numpy.random.default_rng(seed)`` draws the radii, then the positions;
-        the pack forms when the settle step lets them fall.
+        the pack forms when the settle step lets them fall.  The spheres are
+        numbered in the order of their cells (:func:`cell_order`): they fall
+        together, so that neighbours in the pack stay near in memory (a 10,000-sphere
+        column in the drawing's order cost 3x the time a step of one in layer order).
         """
         if particles < 1:
             raise InputError(f"particles must be >= 1, got {particles}", parameter="particles")
@@ -139,12 +142,24 @@ class Pack3D:
         width = width_diameters * material.diameter * (1.0 + size_spread)
         radius, mass = sphere_sizes(material, particles, size_spread, rng)
         position = poured_positions3d(width, width, radius, rng)
+        order = cell_order(position, 2.0 * float(radius.max()))
+        position, radius, mass = np.ascontiguousarray(position[order]), radius[order], mass[order]
         if piston_mass is None:
             piston_mass = _layer_mass3d(material, width_diameters)
         return cls(position=position, radius=radius, mass=mass, box=(width, width),
                    periodic=tuple(bool(p) for p in periodic), material=material,
                    wall_material=wall_material or _materials.WALL_STEEL, piston_mass=float(piston_mass),
                    piston=piston)
+
+
+def cell_order(position: np.ndarray, cell: float) -> np.ndarray:
+    """The permutation that sorts centres ``(N, 3)`` (m) by cubic cells of side ``cell`` (m): z, then y, then x.
+
+    Stable: spheres of one cell keep their order.  Spheres near one another in
+    space get near indices, so that a contact's two spheres are near in memory.
+    """
+    cells = np.floor(np.asarray(position) / cell).astype(np.int64)
+    return np.lexsort((cells[:, 0], cells[:, 1], cells[:, 2]))
 
 
 def _layer_mass3d(material, width_diameters: float) -> float:

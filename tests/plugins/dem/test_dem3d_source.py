@@ -199,3 +199,13 @@ def test_janssen_counts_the_four_side_walls_of_a_3d_column(small3d):
     w = gs.network.walls(small3d)
     four = sum(w.force_z.sel(wall=name) for name in ("left", "right", "front", "back")).values
     np.testing.assert_allclose(j["side_wall_load"].values, four, rtol=1e-12)
+
+
+def test_a_poured_column_is_numbered_in_cell_order():
+    """Spheres near one another get near indices (z cell, then y, then x), each keeping its own radius and mass."""
+    pack = gs.open_source("dem", dimension=3, particles=300, width_diameters=5, size_spread=0.1, seed=2,
+                          initial="poured").pack()
+    cells = np.floor(pack.position / (2.0 * pack.radius.max())).astype(int)
+    key = (cells[:, 2] * 1000 + cells[:, 1]) * 1000 + cells[:, 0]
+    assert (np.diff(key) >= 0).all() and np.ptp(pack.radius) > 0
+    np.testing.assert_allclose(pack.mass, pack.material.density * math.pi / 6.0 * (2.0 * pack.radius) ** 3)
