@@ -53,14 +53,16 @@ from granstat_dem._kernels.neighbours3d import minimum_image
 
 __all__ = ["hertz_mindlin", "rolling_torque", "pair_law_block", "compute_forces3d", "BLOCK"]
 
-#: contacts per block of the pair law (its work array: ``N_ROWS`` x BLOCK doubles, 34 kB)
+#: contacts per block of the pair law (its work array: ``N_ROWS`` x BLOCK doubles, 40 kB)
 BLOCK = 128
 # rows of the work array: gathered (the geometry, velocities, constants, history) ...
 R_DX, R_DY, R_DZ, R_RSQ, R_RI, R_RJ, R_VX, R_VY, R_VZ, R_WX, R_WY, R_WZ, R_REFF, R_MEFF, R_HX, R_HY, R_HZ = range(17)
 # ... and computed by pair_law_block: the normal, overlap, normal force, force on i, torques on i and j, history
 (R_NX, R_NY, R_NZ, R_DELTA, R_FN, R_FX, R_FY, R_FZ, R_TIX, R_TIY, R_TIZ, R_TJX, R_TJY, R_TJZ, R_OHX, R_OHY,
  R_OHZ) = range(17, 34)
-N_ROWS = 34
+# ... and for rolling resistance: omega_i - omega_j (gathered), the rolling torque on i (computed)
+R_RWX, R_RWY, R_RWZ, R_RTX, R_RTY, R_RTZ = range(34, 40)
+N_ROWS = 40
 
 
 @njit(cache=True, inline="always")
@@ -117,7 +119,7 @@ def hertz_mindlin(nx, ny, nz, delta, vrx, vry, vrz, wrx, wry, wrz, reff, meff, e
 
 
 @njit(cache=True, error_model="numpy")
-def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt):
+def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt, mur):
     """The pair law over contacts ``0 .. m - 1`` of ``work`` (row ``R_X`` of contact c at ``R_X * BLOCK + c``).
 
     What :func:`hertz_mindlin` computes, for a block of gathered contacts.
@@ -126,13 +128,15 @@ def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt):
     ``v_r``, ``w_r = r_i omega_i + r_j omega_j``, R*, m* and the history; writes
     ``n``, ``delta``, ``F_n``, the force on i ``F_n n + F_t``, the torques
     ``(r_i - delta / 2) n x F_t`` and ``(r_j - delta / 2) n x F_t`` (both
-    subtracted by the caller) and the new history.  Branch-free (selects) with
+    subtracted by the caller), the new history and, with ``mur > 0``, the
+    rolling torque on i (:func:`rolling_torque`, from ``omega_i - omega_j``).  Branch-free (selects) with
     numpy's error model (no ZeroDivisionError check) and rows at constant offsets
     in one flat array (LLVM then proves the rows independent without run-time
     checks), so that LLVM vectorizes it; every operation is the one
     :func:`hertz_mindlin` does, in the same order.
     """
     advance = dt > 0.0
+    rolling = (mur > 0.0) & advance
     for c in range(m):
         dist = math.sqrt(work[R_RSQ * BLOCK + c])
         inverse = 1.0 / dist
@@ -228,6 +232,23 @@ def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt):
         work[R_OHX * BLOCK + c] = hx
         work[R_OHY * BLOCK + c] = hy
         work[R_OHZ * BLOCK + c] = hz
+        if rolling:  # the same for every contact: LLVM takes it out of the loop
+            rwx = work[R_RWX * BLOCK + c]
+            rwy = work[R_RWY * BLOCK + c]
+            rwz = work[R_RWZ * BLOCK + c]
+            reff = work[R_REFF * BLOCK + c]
+            dot = rwx * nx + rwy * ny + rwz * nz
+            ux = rwx - dot * nx
+            uy = rwy - dot * ny
+            uz = rwz - dot * nz
+            mag = math.sqrt(ux * ux + uy * uy + uz * uz)
+            cap = 0.4 * work[R_MEFF * BLOCK + c] * reff * reff * mag / (2.0 * dt)
+            limit = mur * reff * fn
+            roll = min(limit, cap)
+            turning = mag != 0.0
+            work[R_RTX * BLOCK + c] = -roll * ux / mag if turning else 0.0
+            work[R_RTY * BLOCK + c] = -roll * uy / mag if turning else 0.0
+            work[R_RTZ * BLOCK + c] = -roll * uz / mag if turning else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -343,7 +364,7 @@ def _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, nor
 
     In the order of the list, as the contact-by-contact loop did; returns the largest relative overlap so far.
     """
-    pair_law_block(m, work, epp, gpp, mu, alpha, tdamp, dt)
+    pair_law_block(m, work, epp, gpp, mu, alpha, tdamp, dt, mur)
     for c in range(m):
         i = which[0, c]
         j = which[1, c]
@@ -372,12 +393,10 @@ def _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, nor
         torque[j, 0] -= work[R_TJX * BLOCK + c]
         torque[j, 1] -= work[R_TJY * BLOCK + c]
         torque[j, 2] -= work[R_TJZ * BLOCK + c]
-        if mur > 0.0:
-            nx = work[R_NX * BLOCK + c]
-            ny = work[R_NY * BLOCK + c]
-            nz = work[R_NZ * BLOCK + c]
-            tx, ty, tz = rolling_torque(nx, ny, nz, omega[i, 0] - omega[j, 0], omega[i, 1] - omega[j, 1],
-                                        omega[i, 2] - omega[j, 2], fn, work[R_REFF * BLOCK + c], work[R_MEFF * BLOCK + c], mur, dt)
+        if mur > 0.0:  # rolling_torque's value (0 for a refresh, dt = 0), added as the contact loop did
+            tx = work[R_RTX * BLOCK + c] if dt > 0.0 else 0.0
+            ty = work[R_RTY * BLOCK + c] if dt > 0.0 else 0.0
+            tz = work[R_RTZ * BLOCK + c] if dt > 0.0 else 0.0
             torque[i, 0] += tx
             torque[i, 1] += ty
             torque[i, 2] += tz
@@ -462,6 +481,9 @@ def compute_forces3d(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr
             work[R_HX * BLOCK + m] = tangential_pair[k, 0]
             work[R_HY * BLOCK + m] = tangential_pair[k, 1]
             work[R_HZ * BLOCK + m] = tangential_pair[k, 2]
+            work[R_RWX * BLOCK + m] = omega[i, 0] - omega[j, 0]
+            work[R_RWY * BLOCK + m] = omega[i, 1] - omega[j, 1]
+            work[R_RWZ * BLOCK + m] = omega[i, 2] - omega[j, 2]
             m += 1
             if m == BLOCK:
                 rel_max = _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, normal_pair,

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from granstat_dem._kernels.contact_law3d import compute_forces3d
-from granstat_dem._kernels.integrator import cundall_damped, write_diagnostics
+from granstat_dem._kernels.integrator import write_diagnostics
 from granstat_dem._kernels.layout3d import (
     D_STEPS, NEED_CAPACITY, OK, P_BOX_X, P_BOX_Y, P_DT, P_GRAVITY, P_GRAVITY_X, P_LOCAL, P_OVERLAP, P_PERIODIC, P_SKIN, UNSTABLE,
     W_LOAD, W_PFORCE, W_PFREE, W_PISTON, W_PMASS, W_PVEL, W_PWORK,
@@ -27,6 +27,19 @@ from granstat_dem._kernels.layout3d import (
 from granstat_dem._kernels.neighbours3d import minimum_image, rebuild3d
 
 __all__ = ["run3d"]
+
+
+@njit(cache=True, inline="always")
+def cundall_damped3d(acceleration, velocity, local):
+    """:func:`granstat_dem._kernels.integrator.cundall_damped` as selects, not branches: the same value, bit for bit.
+
+    ``a - c |a| sign(v)``; the sign of a settled pack's velocities flips at random, so
+    that branches on it are mispredicted about half the time (a fifth of a step's cost).
+    """
+    d = local * abs(acceleration)
+    value = acceleration - d if velocity > 0.0 else acceleration
+    value = acceleration + d if velocity < 0.0 else value
+    return value if local > 0.0 else acceleration
 
 
 @njit(cache=True)
@@ -81,7 +94,7 @@ def run3d(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_in
                     a -= g
                 elif c == 0:
                     a += gx
-                v = vel[i, c] + half * cundall_damped(a, vel[i, c], local)
+                v = vel[i, c] + half * cundall_damped3d(a, vel[i, c], local)
                 vel[i, c] = v
                 pos[i, c] += dt * v
             grav_work += mass[i] * (gx * vel[i, 0] - g * vel[i, 2]) * dt
@@ -97,11 +110,11 @@ def run3d(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_in
                 disp2 = d2
             for c in range(3):
                 al = torque[i, c] * inv_inertia[i]
-                omega[i, c] += half * cundall_damped(al, omega[i, c], local)
+                omega[i, c] += half * cundall_damped3d(al, omega[i, c], local)
         if pfree:
             ap = (wall[W_PFORCE] - wall[W_LOAD]) / pmass - g
             vp = wall[W_PVEL]
-            vp += half * cundall_damped(ap, vp, local)
+            vp += half * cundall_damped3d(ap, vp, local)
             wall[W_PVEL] = vp
             wall[W_PISTON] += dt * vp
             wall[W_PWORK] -= (pmass * g + wall[W_LOAD]) * vp * dt
@@ -122,17 +135,17 @@ def run3d(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_in
                     a -= g
                 elif c == 0:
                     a += gx
-                v = vel[i, c] + half * cundall_damped(a, vel[i, c], local)
+                v = vel[i, c] + half * cundall_damped3d(a, vel[i, c], local)
                 vel[i, c] = v
                 ke += mass[i] * v * v
                 al = torque[i, c] * inv_inertia[i]
-                w = omega[i, c] + half * cundall_damped(al, omega[i, c], local)
+                w = omega[i, c] + half * cundall_damped3d(al, omega[i, c], local)
                 omega[i, c] = w
                 ke += w * w / inv_inertia[i]
         if pfree:
             ap = (wall[W_PFORCE] - wall[W_LOAD]) / pmass - g
             vp = wall[W_PVEL]
-            vp += half * cundall_damped(ap, vp, local)
+            vp += half * cundall_damped3d(ap, vp, local)
             wall[W_PVEL] = vp
             ke += pmass * vp * vp
         ke *= 0.5
