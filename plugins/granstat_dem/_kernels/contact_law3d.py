@@ -358,6 +358,17 @@ def _piston_spheres(i, pos, vel, omega, radius, mass, params, wall, piston_xy, p
 
 
 @njit(cache=True, inline="always")
+def _add_pair(vectors, i, j, x, y, z):
+    """``vectors[i] += (x, y, z)``, then ``vectors[j] -= (x, y, z)``: a contact's equal and opposite share."""
+    vectors[i, 0] += x
+    vectors[i, 1] += y
+    vectors[i, 2] += z
+    vectors[j, 0] -= x
+    vectors[j, 1] -= y
+    vectors[j, 2] -= z
+
+
+@njit(cache=True, inline="always")
 def _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, normal_pair, tangential_pair, force,
                  torque, rel_max):
     """The law over a gathered block (:func:`pair_law_block`), then its forces, torques and histories stored.
@@ -378,15 +389,7 @@ def _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, nor
         tangential_pair[k, 0] = work[R_OHX * BLOCK + c]
         tangential_pair[k, 1] = work[R_OHY * BLOCK + c]
         tangential_pair[k, 2] = work[R_OHZ * BLOCK + c]
-        fx = work[R_FX * BLOCK + c]
-        fy = work[R_FY * BLOCK + c]
-        fz = work[R_FZ * BLOCK + c]
-        force[i, 0] += fx
-        force[i, 1] += fy
-        force[i, 2] += fz
-        force[j, 0] -= fx
-        force[j, 1] -= fy
-        force[j, 2] -= fz
+        _add_pair(force, i, j, work[R_FX * BLOCK + c], work[R_FY * BLOCK + c], work[R_FZ * BLOCK + c])
         torque[i, 0] -= work[R_TIX * BLOCK + c]
         torque[i, 1] -= work[R_TIY * BLOCK + c]
         torque[i, 2] -= work[R_TIZ * BLOCK + c]
@@ -397,12 +400,7 @@ def _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, nor
             tx = work[R_RTX * BLOCK + c] if dt > 0.0 else 0.0
             ty = work[R_RTY * BLOCK + c] if dt > 0.0 else 0.0
             tz = work[R_RTZ * BLOCK + c] if dt > 0.0 else 0.0
-            torque[i, 0] += tx
-            torque[i, 1] += ty
-            torque[i, 2] += tz
-            torque[j, 0] -= tx
-            torque[j, 1] -= ty
-            torque[j, 2] -= tz
+            _add_pair(torque, i, j, tx, ty, tz)
     return rel_max
 
 
