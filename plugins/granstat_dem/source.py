@@ -41,6 +41,7 @@ def _settle_attrs(sim) -> dict:
             "settle_steps": int(getattr(sim, "settle_steps", -1)),
             "settle_time": float(getattr(sim, "settle_time", -1.0))}
 
+
 class DEMSource(SteppedSource):
     """Soft-sphere DEM of the paper's compression test (Hertz-Mindlin, walls, piston).
 
@@ -156,7 +157,9 @@ class DEMSource(SteppedSource):
     settled_snapshot : bool
         First snapshot of the settled pack before the piston is placed (as a
         LAMMPS user takes it; default False: the first snapshot is that of the
-        first load, with the piston's weight on the pack).
+        first load, with the piston's weight on the pack).  Either way the dataset's
+        attributes ``settle_converged`` (1 static, 0 stopped at ``max_time_per_load``),
+        ``settle_steps`` and ``settle_time`` (s) record how the settle ended.
     periodic : {"none", "x", "y", "xy"}
         3D: side boundaries that are periodic instead of walls (default none).
     lattice_jitter : float
