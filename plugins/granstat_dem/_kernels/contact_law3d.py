@@ -51,7 +51,7 @@ from granstat_dem._kernels.layout3d import (
 )
 from granstat_dem._kernels.neighbours3d import minimum_image
 
-__all__ = ["hertz_mindlin", "rolling_torque", "pair_law_block", "compute_forces3d", "BLOCK"]
+__all__ = ["hertz_mindlin", "rolling_torque", "pair_law_block", "rolling_block", "compute_forces3d", "BLOCK"]
 
 #: contacts per block of the pair law (its work array: ``N_ROWS`` x BLOCK doubles, 40 kB)
 BLOCK = 128
@@ -119,7 +119,7 @@ def hertz_mindlin(nx, ny, nz, delta, vrx, vry, vrz, wrx, wry, wrz, reff, meff, e
 
 
 @njit(cache=True, error_model="numpy")
-def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt, mur):
+def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt):
     """The pair law over contacts ``0 .. m - 1`` of ``work`` (row ``R_X`` of contact c at ``R_X * BLOCK + c``).
 
     What :func:`hertz_mindlin` computes, for a block of gathered contacts.
@@ -128,15 +128,13 @@ def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt, mur):
     ``v_r``, ``w_r = r_i omega_i + r_j omega_j``, R*, m* and the history; writes
     ``n``, ``delta``, ``F_n``, the force on i ``F_n n + F_t``, the torques
     ``(r_i - delta / 2) n x F_t`` and ``(r_j - delta / 2) n x F_t`` (both
-    subtracted by the caller), the new history and, with ``mur > 0``, the
-    rolling torque on i (:func:`rolling_torque`, from ``omega_i - omega_j``).  Branch-free (selects) with
+    subtracted by the caller) and the new history.  Branch-free (selects) with
     numpy's error model (no ZeroDivisionError check) and rows at constant offsets
     in one flat array (LLVM then proves the rows independent without run-time
     checks), so that LLVM vectorizes it; every operation is the one
     :func:`hertz_mindlin` does, in the same order.
     """
     advance = dt > 0.0
-    rolling = (mur > 0.0) & advance
     for c in range(m):
         dist = math.sqrt(work[R_RSQ * BLOCK + c])
         inverse = 1.0 / dist
@@ -232,23 +230,37 @@ def pair_law_block(m, work, estar, gstar, mu, alpha, tdamp, dt, mur):
         work[R_OHX * BLOCK + c] = hx
         work[R_OHY * BLOCK + c] = hy
         work[R_OHZ * BLOCK + c] = hz
-        if rolling:  # the same for every contact: LLVM takes it out of the loop
-            rwx = work[R_RWX * BLOCK + c]
-            rwy = work[R_RWY * BLOCK + c]
-            rwz = work[R_RWZ * BLOCK + c]
-            reff = work[R_REFF * BLOCK + c]
-            dot = rwx * nx + rwy * ny + rwz * nz
-            ux = rwx - dot * nx
-            uy = rwy - dot * ny
-            uz = rwz - dot * nz
-            mag = math.sqrt(ux * ux + uy * uy + uz * uz)
-            cap = 0.4 * work[R_MEFF * BLOCK + c] * reff * reff * mag / (2.0 * dt)
-            limit = mur * reff * fn
-            roll = min(limit, cap)
-            turning = mag != 0.0
-            work[R_RTX * BLOCK + c] = -roll * ux / mag if turning else 0.0
-            work[R_RTY * BLOCK + c] = -roll * uy / mag if turning else 0.0
-            work[R_RTZ * BLOCK + c] = -roll * uz / mag if turning else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def rolling_block(m, work, mur, dt):
+    """The rolling torque on i (:func:`rolling_torque`) of contacts ``0 .. m - 1`` of ``work``, after :func:`pair_law_block`.
+
+    Reads ``n``, ``F_n``, R*, m* and ``omega_i - omega_j``; writes the rows
+    ``R_RTX .. R_RTZ``.  A loop of its own (run only with ``mur > 0`` and ``dt > 0``)
+    so that the pair law's loop carries none of it; branch-free, as :func:`pair_law_block`.
+    """
+    for c in range(m):
+        nx = work[R_NX * BLOCK + c]
+        ny = work[R_NY * BLOCK + c]
+        nz = work[R_NZ * BLOCK + c]
+        fn = work[R_FN * BLOCK + c]
+        rwx = work[R_RWX * BLOCK + c]
+        rwy = work[R_RWY * BLOCK + c]
+        rwz = work[R_RWZ * BLOCK + c]
+        reff = work[R_REFF * BLOCK + c]
+        dot = rwx * nx + rwy * ny + rwz * nz
+        ux = rwx - dot * nx
+        uy = rwy - dot * ny
+        uz = rwz - dot * nz
+        mag = math.sqrt(ux * ux + uy * uy + uz * uz)
+        cap = 0.4 * work[R_MEFF * BLOCK + c] * reff * reff * mag / (2.0 * dt)
+        limit = mur * reff * fn
+        roll = min(limit, cap)
+        turning = mag != 0.0
+        work[R_RTX * BLOCK + c] = -roll * ux / mag if turning else 0.0
+        work[R_RTY * BLOCK + c] = -roll * uy / mag if turning else 0.0
+        work[R_RTZ * BLOCK + c] = -roll * uz / mag if turning else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -375,7 +387,9 @@ def _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, nor
 
     In the order of the list, as the contact-by-contact loop did; returns the largest relative overlap so far.
     """
-    pair_law_block(m, work, epp, gpp, mu, alpha, tdamp, dt, mur)
+    pair_law_block(m, work, epp, gpp, mu, alpha, tdamp, dt)
+    if mur > 0.0 and dt > 0.0:
+        rolling_block(m, work, mur, dt)
     for c in range(m):
         i = which[0, c]
         j = which[1, c]
@@ -479,9 +493,10 @@ def compute_forces3d(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr
             work[R_HX * BLOCK + m] = tangential_pair[k, 0]
             work[R_HY * BLOCK + m] = tangential_pair[k, 1]
             work[R_HZ * BLOCK + m] = tangential_pair[k, 2]
-            work[R_RWX * BLOCK + m] = omega[i, 0] - omega[j, 0]
-            work[R_RWY * BLOCK + m] = omega[i, 1] - omega[j, 1]
-            work[R_RWZ * BLOCK + m] = omega[i, 2] - omega[j, 2]
+            if mur > 0.0:
+                work[R_RWX * BLOCK + m] = omega[i, 0] - omega[j, 0]
+                work[R_RWY * BLOCK + m] = omega[i, 1] - omega[j, 1]
+                work[R_RWZ * BLOCK + m] = omega[i, 2] - omega[j, 2]
             m += 1
             if m == BLOCK:
                 rel_max = _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, mur, omega, normal_pair,

@@ -36,10 +36,11 @@ def cundall_damped3d(acceleration, velocity, local):
     ``a - c |a| sign(v)``; the sign of a settled pack's velocities flips at random, so
     that branches on it are mispredicted about half the time (a fifth of a step's cost).
     """
+    if local <= 0.0:  # the dynamics: the same for every call, predicted
+        return acceleration
     d = local * abs(acceleration)
     value = acceleration - d if velocity > 0.0 else acceleration
-    value = acceleration + d if velocity < 0.0 else value
-    return value if local > 0.0 else acceleration
+    return acceleration + d if velocity < 0.0 else value
 
 
 @njit(cache=True)
