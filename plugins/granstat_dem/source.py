@@ -31,6 +31,17 @@ from granstat_dem.options import INITIAL_PROTOCOLS, check_periodic, memory_estim
 __all__ = ["DEMSource", "memory_estimate"]
 
 
+def _settle_attrs(sim) -> dict:
+    """The settle's outcome (:func:`granstat_dem.protocol.settle`) as dataset attributes, -1 where there was none.
+
+    ``settle_converged`` 1 when the settled pack met the static criterion, 0 when the settle stopped at
+    ``max_time_per_load``; ``settle_steps``; ``settle_time`` (s of simulated time).
+    """
+    return {"settle_converged": int(getattr(sim, "settle_converged", -1)),
+            "settle_steps": int(getattr(sim, "settle_steps", -1)),
+            "settle_time": float(getattr(sim, "settle_time", -1.0))}
+
+
 class DEMSource(SteppedSource):
     """Soft-sphere DEM of the paper's compression test (Hertz-Mindlin, walls, piston).
 
@@ -146,7 +157,9 @@ class DEMSource(SteppedSource):
     settled_snapshot : bool
         First snapshot of the settled pack before the piston is placed (as a
         LAMMPS user takes it; default False: the first snapshot is that of the
-        first load, with the piston's weight on the pack).
+        first load, with the piston's weight on the pack).  Either way the dataset's
+        attributes ``settle_converged`` (1 static, 0 stopped at ``max_time_per_load``),
+        ``settle_steps`` and ``settle_time`` (s) record how the settle ended.
     periodic : {"none", "x", "y", "xy"}
         3D: side boundaries that are periodic instead of walls (default none).
     lattice_jitter : float
@@ -419,6 +432,7 @@ class DEMSource(SteppedSource):
             "interrupted": int(interrupted),
             "geometry": "spheres in the vertical x-z plane (one particle deep), rotation about y",
             "spatial_axes": "x z",
+            **_settle_attrs(sim),
         }
         return from_snapshots(snapshots, particles=particles, source=self.name,
                               source_options=self.options, attrs=attrs)
@@ -443,6 +457,7 @@ class DEMSource(SteppedSource):
             "geometry": "spheres in a rectangular column (side walls x = 0, box_width and y = 0, box_depth unless "
                         "periodic; bottom z = 0), gravity along -z",
             "spatial_axes": "x y z",
+            **_settle_attrs(sim),
         }
         return from_snapshots(snapshots, particles=particles, source=self.name, source_options=self.options,
                               attrs=attrs)

@@ -34,6 +34,9 @@ def test_a_3d_column_gives_one_static_snapshot_per_load_with_3d_vectors(small3d)
     assert walls <= {-1, -2, -3, -4, -6, -7} and {-1, -2} <= walls and walls & {-6, -7}
     assert -2 not in set(ds["particle_j"].values[ds["snapshot_index"].values == 0])  # no piston when settled
     assert (ds["vertical_force_residual"].values < 1e-4).all()
+    # the settle's outcome is in the attributes whether or not its snapshot is kept
+    assert ds.attrs["settle_converged"] == 1 and ds.attrs["settle_steps"] > 0
+    assert ds.attrs["settle_time"] == pytest.approx(ds.attrs["settle_steps"] * ds.attrs["base_dt"], rel=0.5)
     w = gs.network.walls(ds)
     assert list(w.wall.values) == ["bottom", "top", "left", "right", "front", "back", "other"]
     # the box: the column's sides, the bottom, the piston once it is placed; no periodic side
@@ -71,6 +74,9 @@ def test_the_scene_resumes_a_3d_member_bit_for_bit(small3d):
     second, state = next(gs.open_source("dem", settled_snapshot=True, **SMALL3D).iter_steps(state))
     sel = small3d["snapshot_index"].values == 2
     np.testing.assert_array_equal(second["normal_force"].values, small3d["normal_force"].values[sel])
+    # the settle's outcome survives the stored state: the later load's dataset records it too
+    for name in ("settle_converged", "settle_steps", "settle_time"):
+        assert second.attrs[name] == first.attrs[name] == small3d.attrs[name]
 
 
 @needs_jit
@@ -193,3 +199,13 @@ def test_janssen_counts_the_four_side_walls_of_a_3d_column(small3d):
     w = gs.network.walls(small3d)
     four = sum(w.force_z.sel(wall=name) for name in ("left", "right", "front", "back")).values
     np.testing.assert_allclose(j["side_wall_load"].values, four, rtol=1e-12)
+
+
+def test_a_poured_column_is_numbered_in_cell_order():
+    """Spheres near one another get near indices (z cell, then y, then x), each keeping its own radius and mass."""
+    pack = gs.open_source("dem", dimension=3, particles=300, width_diameters=5, size_spread=0.1, seed=2,
+                          initial="poured").pack()
+    cells = np.floor(pack.position / (2.0 * pack.radius.max())).astype(int)
+    key = (cells[:, 2] * 1000 + cells[:, 1]) * 1000 + cells[:, 0]
+    assert (np.diff(key) >= 0).all() and np.ptp(pack.radius) > 0
+    np.testing.assert_allclose(pack.mass, pack.material.density * math.pi / 6.0 * (2.0 * pack.radius) ** 3)
