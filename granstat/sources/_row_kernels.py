@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 from granstat.sources._number_kernels import decimal_to_double
+from granstat.sources._table_kernels import count_newlines  # re-exported: the row readers count line ends with it
 
 __all__ = ["parse_rows", "parse_rows_parallel", "parse_frame_rows", "count_rows", "comment_lines", "skip_lines",
            "count_newlines", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS", "UNDECIDED"]
@@ -277,16 +278,6 @@ def skip_lines(buf, pos, end, n):
         if not blank:
             done += 1
     return min(pos, end), done
-
-
-@njit(cache=True)
-def count_newlines(buf, start, end):
-    """The newlines in ``buf[start:end]``."""
-    n = 0
-    for pos in range(start, end):
-        if buf[pos] == 10:
-            n += 1
-    return n
 
 
 @njit(cache=True)

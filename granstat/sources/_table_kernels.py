@@ -63,8 +63,8 @@ def _blank(c):
 
 
 @njit(cache=True)
-def count_lines(buf, a, b):
-    """The lines of ``buf[a:b]``: its newline bytes, plus one for a last line without one (SWAR, 8 bytes a step)."""
+def count_newlines(buf, a, b):
+    """The newline bytes of ``buf[a:b]``: eight bytes a step (SWAR), the unaligned ends byte by byte."""
     count = 0
     i = a
     while i < b and (i & 7) != 0:
@@ -81,6 +81,13 @@ def count_lines(buf, a, b):
         if buf[i] == 10:
             count += 1
         i += 1
+    return count
+
+
+@njit(cache=True)
+def count_lines(buf, a, b):
+    """The lines of ``buf[a:b]``: its newline bytes (:func:`count_newlines`), plus one for a last line without one."""
+    count = count_newlines(buf, a, b)
     if b > a and buf[b - 1] != 10:
         count += 1
     return count

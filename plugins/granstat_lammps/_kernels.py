@@ -39,6 +39,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from granstat.sources._table_kernels import count_newlines
 from granstat.sources._number_kernels import (decimal_to_double, eight_digits, eight_digits_value, load8,
                                                long_significand, scan_number)
 
@@ -192,33 +193,6 @@ def _parse_row(buf, pos, end, out, row):
 
 
 @njit(cache=True)
-def _newlines_in(buf, a, b):
-    """Number of newline bytes in ``buf[a:b]``: eight bytes at a time (SWAR), the ends byte by byte."""
-    count = 0
-    i = a
-    while i < b and (i & 7) != 0:
-        if buf[i] == 10:
-            count += 1
-        i += 1
-    words = (b - i) // 8
-    if words > 0:
-        w = buf[i:i + 8 * words].view(np.uint64)
-        low7 = np.uint64(0x7F7F7F7F7F7F7F7F)
-        newline = np.uint64(0x0A0A0A0A0A0A0A0A)
-        ones = np.uint64(0x0101010101010101)
-        for k in range(words):
-            v = w[k] ^ newline  # a zero byte where buf had a newline
-            t = ~((((v & low7) + low7) | v) | low7)  # the high bit of each zero byte
-            count += np.int64(((t >> np.uint64(7)) * ones) >> np.uint64(56))
-        i += 8 * words
-    while i < b:
-        if buf[i] == 10:
-            count += 1
-        i += 1
-    return count
-
-
-@njit(cache=True)
 def find_line_ends_count(buf, pos, end, need):
     """Skip ``need`` newlines from ``pos`` (eight bytes at a time where it can).
 
@@ -279,7 +253,7 @@ def _parse_block_impl(buf, start, end, out, status, cols, flags, ends, n_chunks)
     for t in prange(n_chunks):
         if t > 0:
             a = min(end, start + t * size)
-            rows_before[t] = _newlines_in(buf, min(end, start + (t - 1) * size), a)
+            rows_before[t] = count_newlines(buf, min(end, start + (t - 1) * size), a)
     for t in range(1, n_chunks):
         rows_before[t] += rows_before[t - 1]
     for t in prange(n_chunks):
