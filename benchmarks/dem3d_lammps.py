@@ -5,9 +5,11 @@
 
 ``granstat`` runs ``gs.open_source("dem", dimension=3, initial=DIR/data.seed<S>.pack3d, ...)`` (the files
 ``../shared/lammps_3d/gen_pack3d.py`` writes) with the physics of ``../shared/lammps_3d/in.ensemble_3d.lmp``:
-E = 1e9 Pa, nu = 0.3, e = 0.5 (Tsuji), mu = 0.3 for grains and walls, walls of the grains' material, a
-piston of 10 x 10 touching spheres of 10 mm (``piston="spheres"``, mass 100 x 2500 pi/6 (0.01)^3 kg), the
-pushes ramped over 0.05 s, time step 5e-6 s, plain dynamics (``relaxation="dynamics"``), a snapshot of the
+E = 1e9 Pa, nu = 0.3, e = 0.5 (Tsuji), mu = 0.3 for grains and walls, walls of the grains' material with
+the constants of LAMMPS's ``fix wall/gran`` (``wall_law="lammps"``; ``--wall-law hertz``: granstat's
+default, the materials mixed as a pair), a piston of 10 x 10 touching spheres of 10 mm
+(``piston="spheres"``, mass 100 x 2500 pi/6 (0.01)^3 kg), the pushes ramped over 0.05 s, time step
+5e-6 s, plain dynamics (``relaxation="dynamics"``), a snapshot of the
 settled pack before the piston (``settled_snapshot=True``) and at each push (100 N, 400 N).  It writes the
 grain-grain normal forces to OUT/granstat.npz and the snapshot scalars (with the same names as
 ``tests/data/lammps_3d/reduce.py`` writes for LAMMPS) and the wall-clock times to OUT/granstat.json.
@@ -37,7 +39,7 @@ PISTON_DIAMETER = 0.01
 
 
 def scene_options(data, loads, piston_spheres, **extra):
-    """The ``dem`` options of the LAMMPS 3D scene for the data file ``data``."""
+    """The ``dem`` options of the LAMMPS 3D scene for the data file ``data`` (``wall_law`` in ``extra``)."""
     piston_mass = piston_spheres * DENSITY * np.pi / 6.0 * PISTON_DIAMETER**3
     return dict(dimension=3, initial=data, youngs_modulus=1e9, poisson_ratio=0.3, density=DENSITY,
                 restitution=0.5, friction=0.3, wall_youngs_modulus=1e9, wall_poisson_ratio=0.3, wall_friction=0.3,
@@ -73,7 +75,8 @@ def run_granstat(args):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             ds = gs.open_source("dem", **scene_options(data, args.loads, args.piston_spheres,
-                                                       max_time_per_load=args.max_time)).read()
+                                                       max_time_per_load=args.max_time,
+                                                       wall_law=args.wall_law)).read()
         times[str(seed)] = time.perf_counter() - t0
         for k, load in enumerate([0.0] + list(args.loads)):
             fn, scalars = snapshot_scalars(ds, k)
@@ -84,7 +87,8 @@ def run_granstat(args):
     os.makedirs(args.out, exist_ok=True)
     np.savez_compressed(os.path.join(args.out, "granstat.npz"), **arrays)
     with open(os.path.join(args.out, "granstat.json"), "w") as f:
-        json.dump({"seeds": args.seeds, "loads": [0.0] + list(args.loads), "snapshots": table, "wall_s": times},
+        json.dump({"seeds": args.seeds, "loads": [0.0] + list(args.loads), "snapshots": table, "wall_s": times,
+                   "wall_law": args.wall_law},
                   f, indent=1, sort_keys=True)
 
 
@@ -139,6 +143,9 @@ def main(argv=None):
     g.add_argument("--loads", type=float, nargs="+", default=[100.0, 400.0])
     g.add_argument("--piston-spheres", type=int, default=100)
     g.add_argument("--max-time", type=float, default=3.0, help="max_time_per_load (s), LAMMPS's 600000 steps")
+    g.add_argument("--wall-law", default="lammps", choices=("hertz", "lammps"),
+                   help="the flat walls' constants: LAMMPS's fix wall/gran (default, the same physics as LAMMPS's "
+                        "scene) or granstat's default, the materials mixed as a pair")
     g.add_argument("--out", required=True)
     c = sub.add_parser("compare")
     c.add_argument("--lammps", required=True)

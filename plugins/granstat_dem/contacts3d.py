@@ -103,5 +103,5 @@ def elastic_energy(sim) -> float:
     if pi.size:
         rp = sim.wall[L.W_PRADIUS]
         reff = sim.radius[pi] * rp / (sim.radius[pi] + rp)
-        u += float(np.sum(8.0 / 15.0 * sim.params[L.P_EPW] * np.sqrt(reff) * pdelta**2.5))
+        u += float(np.sum(8.0 / 15.0 * sim.params[L.P_EPS] * np.sqrt(reff) * pdelta**2.5))
     return u

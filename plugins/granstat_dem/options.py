@@ -25,6 +25,7 @@ __all__ = [
     "RELAXATION_MODES",
     "RELAXATION_MODES_2D",
     "PISTONS",
+    "WALL_LAWS",
     "DIMENSIONS",
     "PERIODIC_SIDES",
     "DEFAULT_WIDTH_DIAMETERS",
@@ -51,6 +52,9 @@ RELAXATION_MODES = ("dynamics", "quasistatic")
 RELAXATION_MODES_2D = RELAXATION_MODES + ("fire",)
 #: ``piston``: a flat rigid plate or a rigid row of spheres
 PISTONS = ("plate", "spheres")
+#: ``wall_law`` (3D): the flat walls' constants mixed from the grains' and the walls' materials as a pair's
+#: (Hertz-Mindlin), or LAMMPS 29 Sep 2021's ``fix wall/gran granular hertz/material ... mindlin NULL`` ones
+WALL_LAWS = ("hertz", "lammps")
 #: ``dimension``: the paper's one-particle-deep bed in the x-z plane, or a 3D column
 DIMENSIONS = (2, 3)
 #: ``periodic`` (3D): which side boundaries are periodic instead of walls
@@ -343,6 +347,10 @@ def validate_options(**options) -> dict:
     o["relaxation"] = check_choice(o["relaxation"], "relaxation",
                                    RELAXATION_MODES_2D if o["dimension"] == 2 else RELAXATION_MODES)
     o["piston"] = check_choice(o["piston"], "piston", PISTONS)
+    o["wall_law"] = check_choice(o.get("wall_law", "hertz"), "wall_law", WALL_LAWS)
+    if o["dimension"] == 2 and o["wall_law"] != "hertz":
+        raise InputError("wall_law = 'lammps' needs dimension = 3 (the 2D kernels mix the materials)",
+                         parameter="wall_law")
     for name in BOUNDS:
         if name in o:
             o[name] = check(name, o[name])

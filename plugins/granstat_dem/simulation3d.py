@@ -34,7 +34,7 @@ from granstat.errors import InputError
 from granstat_dem import balance, contacts3d, materials, snapshot3d
 from granstat_dem._kernels import contact_law3d, integrator3d, neighbours3d
 from granstat_dem._kernels import layout3d as L
-from granstat_dem.options import PISTONS, RELAXATION_MODES, check, check_choice
+from granstat_dem.options import PISTONS, RELAXATION_MODES, WALL_LAWS, check, check_choice
 from granstat_dem.pack3d import Pack3D, piston_grid
 from granstat_dem.simulation import Simulation
 
@@ -47,6 +47,13 @@ class Simulation3D(Simulation):
     Parameters as :class:`granstat_dem.simulation.Simulation`, and
     ``rolling_friction`` (mu_r, 0: off; :mod:`granstat_dem._kernels.contact_law3d`) and
     ``gravity_x`` (m/s^2, gravity's component along +x: 0, or an incline of the bottom wall).
+    ``wall_law`` (:data:`granstat_dem.options.WALL_LAWS`): ``"hertz"`` mixes the grains'
+    and the walls' materials for the flat walls as for a pair, E* = 1 / ((1 - nu^2) / E +
+    (1 - nu_w^2) / E_w), G* = 1 / (2 (2 - nu)(1 + nu) / E + 2 (2 - nu_w)(1 + nu_w) / E_w),
+    torque lever r - delta / 2; ``"lammps"`` takes LAMMPS 29 Sep 2021's ``fix wall/gran
+    granular hertz/material E_w e nu_w tangential mindlin NULL``: E* = E_w / (2 (1 - nu_w)),
+    8 G* = E_w (2 - nu_w)(1 + nu_w) / 4 (the wall's material alone), lever r (measured on
+    ``tests/data/lammps_3d/contact_law``).  The piston's spheres are mixed as a pair either way.
     The walls are those of the column that are not periodic: ``left``,
     ``right`` (x), ``front``, ``back`` (y), ``bottom`` and the ``piston``.
     """
@@ -59,7 +66,8 @@ class Simulation3D(Simulation):
                  force_tolerance=1e-3, balance_tolerance: float = 1e-4, check_interval: int = 500,
                  max_time_per_load: float = 5.0, max_relative_overlap: float = 0.2, skin: float = 0.2,
                  progress: bool = False, wall_friction=None, load_ramp: float = 0.0,
-                 rolling_friction: float = 0.0, walls=None, gravity_x: float = 0.0) -> None:
+                 rolling_friction: float = 0.0, walls=None, gravity_x: float = 0.0,
+                 wall_law: str = "hertz") -> None:
         self.pack = pack
         mat = pack.material
         wmat = pack.wall_material
@@ -108,10 +116,19 @@ class Simulation3D(Simulation):
                                                         mat.youngs_modulus, mat.poisson_ratio)
         p[L.P_GPP] = materials.effective_shear_modulus(mat.youngs_modulus, mat.poisson_ratio,
                                                        mat.youngs_modulus, mat.poisson_ratio)
-        p[L.P_EPW] = materials.effective_youngs_modulus(mat.youngs_modulus, mat.poisson_ratio,
+        p[L.P_EPS] = materials.effective_youngs_modulus(mat.youngs_modulus, mat.poisson_ratio,
                                                         wmat.youngs_modulus, wmat.poisson_ratio)
-        p[L.P_GPW] = materials.effective_shear_modulus(mat.youngs_modulus, mat.poisson_ratio,
+        p[L.P_GPS] = materials.effective_shear_modulus(mat.youngs_modulus, mat.poisson_ratio,
                                                        wmat.youngs_modulus, wmat.poisson_ratio)
+        self.wall_law = check_choice(wall_law, "wall_law", WALL_LAWS)
+        if self.wall_law == "lammps":
+            p[L.P_EPW] = wmat.youngs_modulus / (2.0 * (1.0 - wmat.poisson_ratio))
+            p[L.P_GPW] = wmat.youngs_modulus * (2.0 - wmat.poisson_ratio) * (1.0 + wmat.poisson_ratio) / 32.0
+            p[L.P_WALL_LEVER] = 0.0
+        else:
+            p[L.P_EPW] = p[L.P_EPS]
+            p[L.P_GPW] = p[L.P_GPS]
+            p[L.P_WALL_LEVER] = 0.5
         p[L.P_ALPHA] = 0.0 if self.restitution >= 1.0 else materials.tsuji_damping_factor(self.restitution)
         p[L.P_TDAMP] = tangential_damping
         p[L.P_MUPP] = self.friction

@@ -22,9 +22,8 @@ SLOT_WALL_IDS[[L.WALL_LEFT, L.WALL_RIGHT, L.WALL_BOTTOM, L.WALL_FRONT, L.WALL_BA
 _INWARD = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 0, 1.0], [0, 0, -1.0], [0, 1.0, 0], [0, -1.0, 0]])
 
 
-def _tangential(sim, h, reff, delta, estar_key):
-    """The spring part of the tangential force, ``-8 G* sqrt(R* delta) xi`` (N, (M, 3))."""
-    gstar = sim.params[L.P_GPP] if estar_key == "pair" else sim.params[L.P_GPW]
+def _tangential(sim, h, reff, delta, gstar):
+    """The spring part of the tangential force, ``-8 G* sqrt(R* delta) xi`` (N, (M, 3)); ``gstar`` (Pa) per row or one."""
     return -(8.0 * gstar * np.sqrt(reff * delta))[:, None] * h
 
 
@@ -41,7 +40,7 @@ def contact_table(sim) -> dict:
     k, i, j, delta, n = overlapping_pairs(sim)
     fn = sim.normal_pair[k]
     reff = sim.radius[i] * sim.radius[j] / (sim.radius[i] + sim.radius[j])
-    ft = _tangential(sim, sim.tangential_pair[k], reff, delta, "pair")
+    ft = _tangential(sim, sim.tangential_pair[k], reff, delta, sim.params[L.P_GPP])
     lever = (sim.radius[i] - 0.5 * delta)[:, None]
     point = sim.pos[i] - lever * n
     branch = -(sim.radius[i] + sim.radius[j] - delta)[:, None] * n
@@ -63,7 +62,9 @@ def contact_table(sim) -> dict:
         wreff = np.concatenate([wreff, sim.radius[pi] * rp / (sim.radius[pi] + rp)])
         wrel = np.concatenate([wrel, pdelta / (sim.radius[pi] + rp)])
     wfn = sim.normal_wall[wi, wslot]
-    wft = _tangential(sim, sim.tangential_wall[wi, wslot], wreff, wdelta, "wall")
+    wgstar = np.full(wdelta.size, sim.params[L.P_GPW])  # flat walls; the piston's spheres have their own
+    wgstar[wdelta.size - pi.size:] = sim.params[L.P_GPS]
+    wft = _tangential(sim, sim.tangential_wall[wi, wslot], wreff, wdelta, wgstar)
     wpoint = sim.pos[wi] - (sim.radius[wi] - 0.5 * wdelta)[:, None] * wn
     force = np.concatenate([fn[:, None] * n + ft, wfn[:, None] * wn + wft])
     branch = np.concatenate([branch, wpoint - sim.pos[wi]])

@@ -155,6 +155,11 @@ class DEMSource(SteppedSource):
     rolling_friction : float
         3D: rolling-resistance coefficient mu_r (default 0: none, as LAMMPS's
         scene; :mod:`granstat_dem._kernels.contact_law3d`).
+    wall_law : {"hertz", "lammps"}
+        3D: the flat walls' contact constants: ``"hertz"`` (default) mixes the
+        grains' and the walls' materials as for a pair; ``"lammps"`` takes those
+        of LAMMPS 29 Sep 2021's ``fix wall/gran granular hertz/material``
+        (:class:`granstat_dem.simulation3d.Simulation3D`), to compare with it.
 
     Notes
     -----
@@ -221,6 +226,7 @@ class DEMSource(SteppedSource):
         periodic: str = "none",
         lattice_jitter: float = 0.05,
         rolling_friction: float = 0.0,
+        wall_law: str = "hertz",
     ):
         super().__init__(path, **validate_options(
             material=material, loads=loads, particles=particles, seed=seed, friction=friction,
@@ -234,7 +240,7 @@ class DEMSource(SteppedSource):
             wall_poisson_ratio=wall_poisson_ratio, wall_friction=wall_friction, piston=piston,
             load_ramp=load_ramp, lattice_spacing=lattice_spacing, dimension=dimension, poisson_ratio=poisson_ratio,
             density=density, settled_snapshot=settled_snapshot, periodic=periodic, lattice_jitter=lattice_jitter,
-            rolling_friction=rolling_friction))
+            rolling_friction=rolling_friction, wall_law=wall_law))
 
     def _material(self):
         """The grains' material: the preset with the options' overrides."""
@@ -309,6 +315,7 @@ class DEMSource(SteppedSource):
             from granstat_dem.simulation3d import Simulation3D as Simulation  # the numba DEM: as above
 
             extra["rolling_friction"] = o["rolling_friction"]
+            extra["wall_law"] = o["wall_law"]
         sim = Simulation(
             self.pack(),
             tangential_damping=o["tangential_damping"],
@@ -439,6 +446,7 @@ class DEMSource(SteppedSource):
             "periodic": self.options.get("periodic", "none"), "piston_mass": pack.piston_mass, "piston": pack.piston,
             "wall_youngs_modulus": pack.wall_material.youngs_modulus,
             "wall_poisson_ratio": pack.wall_material.poisson_ratio, "wall_friction": sim.wall_friction,
+            "wall_law": sim.wall_law,
             "relaxation": sim.relaxation, "interrupted": int(interrupted), "dimension": 3,
             "geometry": "spheres in a rectangular column (side walls x = 0, box_width and y = 0, box_depth unless "
                         "periodic; bottom z = 0), gravity along -z",

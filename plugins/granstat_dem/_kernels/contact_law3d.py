@@ -19,7 +19,11 @@ the particle), overlap ``delta > 0``, ``v_r = v_i - v_j`` and
 rotated each step as LAMMPS does (``rsht = xi . n``; when
 ``|rsht| k_t > 1e-10 mu F_n``, ``xi -= rsht n`` rescaled to its former length).
 Sphere i receives ``F_n n + F_t`` and the torque ``-(r_i - delta / 2) n x F_t``;
-j the opposite force and ``-(r_j - delta / 2) n x F_t``.  The normal force is
+j the opposite force and ``-(r_j - delta / 2) n x F_t``.  A flat wall's E* and G* are
+``params[P_EPW]``, ``params[P_GPW]`` and its lever ``r_i - params[P_WALL_LEVER] delta``
+(the materials mixed and ``delta / 2``; or LAMMPS's ``fix wall/gran`` values and 0,
+:data:`granstat_dem.options.WALL_LAWS`); a piston sphere's are
+``params[P_EPS]``, ``params[P_GPS]`` and ``delta / 2``, as a pair.  The normal force is
 kept >= 0 (LAMMPS lets the damping pull; it matters only in collisions).
 
 Rolling resistance (``params[P_ROLLING] = mu_r > 0``, off by default): a
@@ -36,8 +40,8 @@ import math
 from numba import njit
 
 from granstat_dem._kernels.layout3d import (
-    P_ALPHA, P_BOX_X, P_BOX_Y, P_DT, P_EPP, P_EPW, P_GPP, P_GPW, P_MUPP, P_MUPW, P_PERIODIC, P_ROLLING, P_TDAMP,
-    P_WALLS, W_BACK, W_BOTTOM, W_FRONT, W_LEFT, W_PFORCE, W_PISTON, W_PMASS, W_PRADIUS, W_PVEL, W_RIGHT,
+    P_ALPHA, P_BOX_X, P_BOX_Y, P_DT, P_EPP, P_EPS, P_EPW, P_GPP, P_GPS, P_GPW, P_MUPP, P_MUPW, P_PERIODIC, P_ROLLING,
+    P_TDAMP, P_WALL_LEVER, P_WALLS, W_BACK, W_BOTTOM, W_FRONT, W_LEFT, W_PFORCE, W_PISTON, W_PMASS, W_PRADIUS, W_PVEL, W_RIGHT,
     WALL_BACK, WALL_BOTTOM, WALL_FRONT, WALL_LEFT, WALL_PISTON, WALL_RIGHT,
 )
 from granstat_dem._kernels.neighbours3d import minimum_image
@@ -116,16 +120,21 @@ def rolling_torque(nx, ny, nz, rwx, rwy, rwz, fn, reff, meff, mur, dt):
 
 @njit(cache=True, inline="always")
 def _body_contact(i, slot, delta, nx, ny, nz, vwz, reff, meff, vel, omega, radius, params, force, torque,
-                  tangential_wall, normal_wall):
+                  tangential_wall, normal_wall, sphere=False):
     """Contact of particle i with a body that does not rotate (a flat wall, a piston sphere) moving at (0, 0, vwz).
 
     ``n`` from the body into the particle; history column ``slot``.  Adds the
-    force and torque to i and returns the force on i (fx, fy, fz).
+    force and torque to i and returns the force on i (fx, fy, fz).  A flat
+    wall (``sphere`` False) has E*, G* = ``params[P_EPW]``, ``params[P_GPW]`` and
+    the lever ``r - params[P_WALL_LEVER] delta``; a piston sphere
+    ``params[P_EPS]``, ``params[P_GPS]`` and ``r - delta / 2``, as a pair.
     """
     r = radius[i]
+    estar = params[P_EPS] if sphere else params[P_EPW]
+    gstar = params[P_GPS] if sphere else params[P_GPW]
     fn, fsx, fsy, fsz, hx, hy, hz = hertz_mindlin(
         nx, ny, nz, delta, vel[i, 0], vel[i, 1], vel[i, 2] - vwz, r * omega[i, 0], r * omega[i, 1],
-        r * omega[i, 2], reff, meff, params[P_EPW], params[P_GPW], params[P_MUPW], params[P_ALPHA],
+        r * omega[i, 2], reff, meff, estar, gstar, params[P_MUPW], params[P_ALPHA],
         params[P_TDAMP], params[P_DT], tangential_wall[i, slot, 0], tangential_wall[i, slot, 1],
         tangential_wall[i, slot, 2])
     normal_wall[i, slot] = fn
@@ -138,7 +147,7 @@ def _body_contact(i, slot, delta, nx, ny, nz, vwz, reff, meff, vel, omega, radiu
     force[i, 0] += fx
     force[i, 1] += fy
     force[i, 2] += fz
-    lever = r - 0.5 * delta
+    lever = r - (0.5 if sphere else params[P_WALL_LEVER]) * delta
     torque[i, 0] -= lever * (ny * fsz - nz * fsy)
     torque[i, 1] -= lever * (nz * fsx - nx * fsz)
     torque[i, 2] -= lever * (nx * fsy - ny * fsx)
@@ -196,7 +205,7 @@ def _piston_spheres(i, pos, vel, omega, radius, mass, params, wall, piston_xy, p
             used |= 1 << piston_slot[k]
             fx, fy, fz = _body_contact(i, slot, delta, dx / dist, dy / dist, dz / dist, wall[W_PVEL], reff,
                                        meff, vel, omega, radius, params, force, torque, tangential_wall,
-                                       normal_wall)
+                                       normal_wall, True)
             fup -= fz
     for s in range(4):
         if not used & (1 << s):

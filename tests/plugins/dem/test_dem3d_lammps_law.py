@@ -117,3 +117,43 @@ def test_wall_law_is_lammps_fix_wall_gran_with_its_own_constants(frames):
     assert ours[0, 2] / theirs[0, 2] == pytest.approx((1.0 - NU) / (1.0 - NU * NU), rel=1e-12)  # static Hertz
     assert 8.0 * gstar / (E * (2.0 - NU) * (1.0 + NU) / 4.0) == pytest.approx(1.638, abs=1e-3)
     assert np.abs(ours - theirs).max() > 0.1 * np.abs(theirs).max()
+
+
+def _kernel_replay(frames, wall_law):
+    """The five spheres of the dump in a Simulation3D (bottom wall only), moved as LAMMPS moved them; its forces."""
+    from granstat_dem.pack3d import Pack3D
+    from granstat_dem.simulation3d import Simulation3D
+
+    grain = materials.Material("grain", DENSITY, E, NU, MU, RESTITUTION, 0.01)
+    shift = np.array([0.05, 0.05, 0.0])  # LAMMPS's box is [-0.05, 0.05]^2 in x, y; granstat's column [0, 0.1]^2
+    radius = np.array([DIAMETER[a] / 2 for a in range(1, 6)])
+    pack = Pack3D(position=frames[0, :, 1:4] + shift, radius=radius, mass=np.array([_mass(a) for a in range(1, 6)]),
+                  box=(0.1, 0.1), periodic=(False, False), material=grain, wall_material=grain, piston_mass=1.0,
+                  piston="plate")
+    sim = Simulation3D(pack, gravity=0.0, walls=("bottom",), relaxation="dynamics", timestep=DT, wall_law=wall_law)
+    sim.rebuild_neighbours()
+    forces, torques = [], []
+    for step, frame in enumerate(frames):
+        sim.pos[:] = frame[:, 1:4] + shift
+        sim.vel[:] = frame[:, 4:7]
+        sim.omega[:] = frame[:, 7:10]
+        if step == 0:
+            sim.refresh_forces()
+        else:
+            sim.compute_forces()
+        forces.append(sim.force.copy())
+        torques.append(sim.torque.copy())
+    return np.array(forces), np.array(torques)
+
+
+def test_the_3d_kernel_with_wall_law_lammps_computes_lammps_forces(frames):
+    forces, torques = _kernel_replay(frames, "lammps")
+    for atom in range(5):
+        f, t = frames[:, atom, 10:13], frames[:, atom, 13:16]
+        assert np.abs(forces[:, atom] - f).max() < 1e-12 * np.abs(f).max(), atom + 1
+        assert np.abs(torques[:, atom] - t).max() < 1e-12 * np.abs(t).max(), atom + 1
+    # the default wall mixes the materials as a pair (LAMMPS's pair_coeff): only the wall's sphere differs
+    forces_hertz, torques_hertz = _kernel_replay(frames, "hertz")
+    np.testing.assert_array_equal(forces_hertz[:, 1:], forces[:, 1:])
+    np.testing.assert_array_equal(torques_hertz[:, 1:], torques[:, 1:])
+    assert forces_hertz[0, 0, 2] / frames[0, 0, 12] == pytest.approx((1.0 - NU) / (1.0 - NU * NU), rel=1e-12)
