@@ -157,3 +157,15 @@ def test_the_3d_kernel_with_wall_law_lammps_computes_lammps_forces(frames):
     np.testing.assert_array_equal(forces_hertz[:, 1:], forces[:, 1:])
     np.testing.assert_array_equal(torques_hertz[:, 1:], torques[:, 1:])
     assert forces_hertz[0, 0, 2] / frames[0, 0, 12] == pytest.approx((1.0 - NU) / (1.0 - NU * NU), rel=1e-12)
+
+
+def test_wall_law_is_checked_and_recorded():
+    import granstat as gs
+    from granstat import InputError
+
+    for options in ({"dimension": 3, "wall_law": "liggghts"}, {"dimension": 2, "wall_law": "lammps"}):
+        with pytest.raises(InputError) as err:
+            gs.open_source("dem", **options)
+        assert err.value.parameter == "wall_law"
+    assert gs.open_source("dem", dimension=3, wall_law="lammps").options["wall_law"] == "lammps"
+    assert gs.open_source("dem").options["wall_law"] == "hertz"
