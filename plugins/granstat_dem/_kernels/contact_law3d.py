@@ -40,10 +40,11 @@ import math
 from numba import njit
 
 from granstat_dem._kernels.layout3d import (
-    P_ALPHA, P_BOX_X, P_BOX_Y, P_DT, P_EPP, P_EPS, P_EPW, P_GPP, P_GPS, P_GPW, P_MUPP, P_MUPW, P_PERIODIC, P_ROLLING,
-    P_TDAMP, P_WALL_LEVER, P_WALLS, W_BACK, W_BOTTOM, W_FRONT, W_LEFT, W_PFORCE, W_PISTON, W_PMASS, W_PRADIUS, W_PVEL, W_RIGHT,
+    P_ALPHA, P_BOX_X, P_BOX_Y, P_DT, P_EPP, P_EPW, P_GPP, P_GPW, P_MUPP, P_MUPW, P_PERIODIC, P_ROLLING, P_TDAMP,
+    P_WALLS, W_BACK, W_BOTTOM, W_FRONT, W_LEFT, W_PFORCE, W_PISTON, W_PMASS, W_PRADIUS, W_PVEL, W_RIGHT,
     WALL_BACK, WALL_BOTTOM, WALL_FRONT, WALL_LEFT, WALL_PISTON, WALL_RIGHT,
 )
+from granstat_dem._kernels.layout3d import P_EPS, P_GPS, P_WALL_LEVER
 from granstat_dem._kernels.neighbours3d import minimum_image
 
 __all__ = ["hertz_mindlin", "rolling_torque", "compute_forces3d"]
