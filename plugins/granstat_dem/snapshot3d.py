@@ -23,7 +23,7 @@ _INWARD = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 0, 1.0], [0, 0, -1.0], [0, 1.
 
 
 def _tangential(sim, h, reff, delta, gstar):
-    """The spring part of the tangential force, ``-8 G* sqrt(R* delta) xi`` (N, (M, 3)); ``gstar`` (Pa) per row or one."""
+    """The spring part of the tangential force, ``-8 G* sqrt(R* delta) xi`` (N, (M, 3)); G* (Pa) per row or one."""
     return -(8.0 * gstar * np.sqrt(reff * delta))[:, None] * h
 
 
