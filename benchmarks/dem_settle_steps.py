@@ -57,6 +57,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "plugins"))
 
+from dem_fire import ks  # noqa: E402  (the two-sample KS distance of f = F/<F>, one copy)
 
 
 def variants(contact_safety):
@@ -112,13 +113,6 @@ def run(particles, seed, options, trace=False, loads=(0.0,)):
         flow = max(flowing) if flowing else 0
         row["phases"] = {"flow": flow, "creep": settle_steps - flow, f"{loads[0]:g} N": stages[1]}
     return row
-
-
-def ks(a, b):
-    """Two-sample KS distance of the normalised forces f = F/<F> of two packs."""
-    from scipy.stats import ks_2samp
-
-    return float(ks_2samp(a / a.mean(), b / b.mean()).statistic)
 
 
 def main(argv=None):
