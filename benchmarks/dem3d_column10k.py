@@ -4,8 +4,11 @@
     python benchmarks/dem3d_column10k.py --max-time 0.3 --baseline db4815f --json   # cost per step, old and new
 
 The column: ``--particles`` spheres (default 10,000) of 9-11 mm, glass-like
-(density 2500 kg/m³, E = 1e9 Pa, nu = 0.22, friction 0.3, restitution 0.5,
-rolling friction 0.1: the grains of ``docs/examples/scenes/mueth3d.toml``), in a
+(density 2500 kg/m³, E = 1e9 Pa, nu = 0.22, friction 0.3, restitution 0.5: the
+grains of ``docs/examples/scenes/mueth3d.toml``, without its rolling friction 0.1
+unless ``--rolling-friction 0.1``: the constant-torque rolling resistance vanishes
+at rest, holds no torque in a static pack, and kept every poured settle tried
+from static, docs/benchmarks/dem3d.md; LAMMPS's scene has none either), in a
 square column ``--width`` mean diameters wide (default 25: 0.25 m, about 16
 layers), walls of the same material, a plate piston; ``--initial`` poured
 (default) or a lattice; settled, then loaded to the two ``--loads`` (default 625
@@ -48,7 +51,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "plugins"))
 
 GLASS = dict(dimension=3, piston="plate", relaxation="quasistatic", material="steel", density=2500.0,
-             poisson_ratio=0.22, youngs_modulus=1e9, friction=0.3, restitution=0.5, rolling_friction=0.1,
+             poisson_ratio=0.22, youngs_modulus=1e9, friction=0.3, restitution=0.5, rolling_friction=0.0,
              wall_youngs_modulus=1e9, wall_poisson_ratio=0.22, wall_friction=0.3, size_spread=0.1)
 
 
@@ -58,11 +61,11 @@ def rss_bytes():
         return int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-def column(particles, width, initial, max_time, loads, seed):
+def column(particles, width, initial, max_time, loads, seed, rolling_friction=GLASS["rolling_friction"]):
     import granstat as gs
 
     return gs.open_source("dem", particles=particles, width_diameters=width, initial=initial, seed=seed,
-                          max_time_per_load=max_time, loads=loads, **GLASS)
+                          max_time_per_load=max_time, loads=loads, **{**GLASS, "rolling_friction": rolling_friction})
 
 
 def compare_with_baseline(argv, args):
@@ -107,6 +110,8 @@ def main(argv=None):
     parser.add_argument("--max-time", type=float, default=3.0, help="simulated seconds per stage at most")
     parser.add_argument("--budget", type=float, default=None, help="CPU seconds after which no new stage starts")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--rolling-friction", type=float, default=GLASS["rolling_friction"],
+                        help="mu_r of the grains (default 0: none, as LAMMPS's scene; the Mueth scene's is 0.1)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--baseline", default=None, help="git revision whose granstat_dem is timed too")
     parser.add_argument("--plugins", default=None, help=argparse.SUPPRESS)  # import granstat_dem from there
@@ -132,7 +137,8 @@ def main(argv=None):
     rss0 = rss_bytes()
     load0 = os.getloadavg()[0]
     c0, w0 = time.process_time(), time.perf_counter()
-    source = column(args.particles, args.width, args.initial, args.max_time, list(args.loads), args.seed)
+    source = column(args.particles, args.width, args.initial, args.max_time, list(args.loads), args.seed,
+                    args.rolling_friction)
     sim = source.simulation()
     n = sim.pack.n_particles
     stages = []
@@ -166,6 +172,7 @@ def main(argv=None):
     estimate = memory_estimate(n, len(args.loads), 3)
     result = {
         "benchmark": "dem3d_column10k", "particles": n, "width_diameters": args.width, "initial": args.initial,
+        "rolling_friction": args.rolling_friction,
         "box_m": [float(v) for v in sim.pack.box], "timestep_s": sim.timestep, "loads_N": list(args.loads),
         "stages": stages, "complete": done, "cpu_seconds": cpu, "wall_seconds": wall,
         "projected_cpu_seconds": projected, "cpu_ns_per_particle_step": 1e9 * per_particle_step,
