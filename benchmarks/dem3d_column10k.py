@@ -107,7 +107,7 @@ def main(argv=None):
     parser.add_argument("--width", type=float, default=25.0, help="column width in mean diameters")
     parser.add_argument("--initial", default="poured", choices=["poured", "lattice"])
     parser.add_argument("--loads", type=float, nargs=2, default=[625.0, 2500.0])
-    parser.add_argument("--max-time", type=float, default=3.0, help="simulated seconds per stage at most")
+    parser.add_argument("--max-time", type=float, default=5.0, help="simulated seconds per stage at most (default 5: the settle needs 4.5)")
     parser.add_argument("--budget", type=float, default=None, help="CPU seconds after which no new stage starts")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--rolling-friction", type=float, default=GLASS["rolling_friction"],
