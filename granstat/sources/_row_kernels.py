@@ -99,6 +99,8 @@ def _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, first_row, st
                 status[0], status[1], status[2], status[3] = TOO_MANY, row, col, pos
                 return
             begin = pos
+            # The digits are scanned here, not by _number_kernels.scan_number: that scanner read MercuryDPM's
+            # 10-digit rows 10 % slower in this loop (44 against 40 ms a frame, docs/benchmarks/mercurydpm.md).
             negative = buf[pos] == 45
             if negative or buf[pos] == 43:
                 pos += 1
