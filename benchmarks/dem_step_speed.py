@@ -32,8 +32,9 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(ROOT, "plugins"))
 
 
-def worker(state_path, particles, steps):
-    """Time ``steps`` steps from the stored state with whichever granstat_dem is imported; print JSON."""
+def worker(state_path, plugins, particles, steps):
+    """Time ``steps`` steps from the stored state with the granstat_dem of ``plugins``; print JSON."""
+    sys.path.insert(0, plugins)  # before this tree's plugins (put first at import: every worker would run this tree)
     import numpy as np
 
     import granstat_dem
@@ -52,6 +53,8 @@ def worker(state_path, particles, steps):
     digest = hashlib.sha256()
     for array in (sim.pos, sim.force, sim.torque, sim.tangential_pair[: sim.n_pairs], sim.normal_pair[: sim.n_pairs]):
         digest.update(np.ascontiguousarray(array).tobytes())
+    if not os.path.abspath(granstat_dem.__file__).startswith(os.path.abspath(plugins) + os.sep):
+        raise RuntimeError(f"imported {granstat_dem.__file__}, not the granstat_dem of {plugins}")
     print(json.dumps({"module": granstat_dem.__file__, "cpu_seconds": cpu,
                       "particle_steps_per_second": particles * steps / cpu, "digest": digest.hexdigest()[:16]}))
 
@@ -62,10 +65,10 @@ def main(argv=None):
     parser.add_argument("--particles", type=int, default=1032)
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--worker", nargs=2, metavar=("STATE", "UNUSED"), help=argparse.SUPPRESS)
+    parser.add_argument("--worker", nargs=2, metavar=("STATE", "PLUGINS"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
-        worker(args.worker[0], args.particles, args.steps)
+        worker(args.worker[0], args.worker[1], args.particles, args.steps)
         return
     import warnings
 
@@ -95,7 +98,7 @@ def main(argv=None):
             for label, path in (("baseline", os.path.join(base, "plugins")), ("this tree", os.path.join(ROOT, "plugins"))):
                 env = dict(os.environ, PYTHONPATH=path + os.pathsep + os.environ.get("PYTHONPATH", ""))
                 out = subprocess.run([sys.executable, os.path.abspath(__file__), "--particles", str(args.particles),
-                                      "--steps", str(args.steps), "--worker", state_path, "-"], env=env,
+                                      "--steps", str(args.steps), "--worker", state_path, path], env=env,
                                      capture_output=True, text=True, check=True).stdout
                 row = json.loads(out.strip().splitlines()[-1])
                 results[label].append(row)
