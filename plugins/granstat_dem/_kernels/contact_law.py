@@ -19,10 +19,19 @@ torque ``r_i F_t``; j the opposite force and the torque ``r_j F_t``.
 
 A flat wall is a body of infinite radius and mass; a piston sphere follows
 the pair law with the wall material (:mod:`granstat_dem._kernels`).
+
+With friction the pairs are computed in blocks of :data:`BLOCK` contacts
+(:func:`_pairs_blocked`), as the 3D kernels do: the contacts of the list
+gathered into the rows of one work array, the law over the block
+(:func:`pair_law_block`: the operations above in the same order, the Coulomb
+branches as selects, so that LLVM runs it in SIMD lanes without fast-math),
+then the forces, torques and springs stored in the list's order.  The
+trajectory is that of the contact-by-contact loop, bit for bit, on any CPU.
 """
 
 import math
 
+import numpy as np
 from numba import njit
 
 from granstat_dem._kernels.layout import (
@@ -30,7 +39,7 @@ from granstat_dem._kernels.layout import (
     W_PISTON, W_PMASS, W_PRADIUS, W_PVEL, W_RIGHT, WALL_BOTTOM, WALL_LEFT, WALL_PISTON, WALL_RIGHT,
 )
 
-__all__ = ["clear_wall_history", "compute_forces"]
+__all__ = ["clear_wall_history", "compute_forces", "compute_forces_work", "pair_law_block", "BLOCK"]
 
 
 @njit(cache=True)
@@ -92,21 +101,123 @@ def _wall_contact(i, w, delta, nx, nz, vwx, vwz, reff, meff, pos, vel, omega, ra
     return -fx, -fz
 
 
-@njit(cache=True)
-def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j,
-                   tangential_pair, normal_pair, tangential_wall, normal_wall, force, torque, piston_x):
-    """Contact forces (N) and torques (N m) on every particle; returns max delta/(r_i + r_j).
+#: contacts per block of the pair law (its work array: ``N_ROWS`` x BLOCK doubles, 20 kB)
+BLOCK = 128
+# rows of the work array: gathered (the branch vector, |d|^2, radii, masses, v_j - v_i, r_i w_i + r_j w_j, spring) ...
+R_DX, R_DZ, R_D2, R_RI, R_RJ, R_MI, R_MJ, R_VX, R_VZ, R_W, R_H = range(11)
+# ... and computed by pair_law_block: delta / (r_i + r_j), F_n, the force on i, the torques' shares, the spring
+R_REL, R_FN, R_FX, R_FZ, R_TI, R_TJ, R_OH = range(11, 18)
+N_ROWS = 18
 
-    Also sets ``wall[W_PFORCE]``, the particles' upward force on the piston
-    (the plate, or the row of spheres at ``piston_x`` when it is not empty).
+
+@njit(cache=True, error_model="numpy")
+def pair_law_block(m, work, epp, gpp, mu, alpha, tdamp, dt):
+    """The pair law with friction over contacts ``0 .. m - 1`` of ``work`` (row ``R_X`` of contact c at ``R_X * BLOCK + c``).
+
+    The operations of the contact-by-contact loop (module docstring), in the
+    same order, its Coulomb branches as selects, with numpy's error model and
+    the rows at constant offsets in one flat array, so that LLVM runs it in
+    SIMD lanes without fast-math: every lane's result is the scalar code's,
+    bit for bit.  Writes the relative overlap, ``F_n``, the force on i
+    ``-F_n n + F_t t``, ``r_i F_t``, ``r_j F_t`` and the new spring.
     """
-    n = pos.shape[0]
-    for i in range(n):
-        force[i, 0] = 0.0
-        force[i, 1] = 0.0
-    if tangential_pair is not None:
-        for i in range(n):
-            torque[i] = 0.0
+    for c in range(m):
+        dx = work[R_DX * BLOCK + c]
+        dz = work[R_DZ * BLOCK + c]
+        ri = work[R_RI * BLOCK + c]
+        rj = work[R_RJ * BLOCK + c]
+        mi = work[R_MI * BLOCK + c]
+        mj = work[R_MJ * BLOCK + c]
+        rvx = work[R_VX * BLOCK + c]
+        rvz = work[R_VZ * BLOCK + c]
+        dist = math.sqrt(work[R_D2 * BLOCK + c])
+        nx = dx / dist
+        nz = dz / dist
+        rsum = ri + rj
+        delta = rsum - dist
+        rel = delta / rsum
+        reff = ri * rj / rsum
+        meff = mi * mj / (mi + mj)
+        a = math.sqrt(reff * delta)
+        kn = (4.0 / 3.0) * epp * a
+        eta = alpha * math.sqrt(meff * kn)
+        vn = rvx * nx + rvz * nz
+        fn = kn * delta - eta * vn
+        fn = 0.0 if fn < 0.0 else fn
+        fx = -fn * nx
+        fz = -fn * nz
+        tx = -nz
+        tz = nx
+        vt = rvx * tx + rvz * tz - work[R_W * BLOCK + c]
+        kt = 8.0 * gpp * a
+        spring = work[R_H * BLOCK + c] + kt * vt * dt
+        etat = tdamp * eta
+        ft = spring + etat * vt
+        lim = mu * fn
+        # Coulomb: F_t clipped to +-mu F_n, the spring then reset to match
+        above = ft > lim
+        below = ft < -lim
+        clipped = lim if above else -lim
+        ft = clipped if (above | below) else ft
+        spring = ft - etat * vt if (above | below) else spring
+        work[R_REL * BLOCK + c] = rel
+        work[R_FN * BLOCK + c] = fn
+        work[R_FX * BLOCK + c] = fx + ft * tx
+        work[R_FZ * BLOCK + c] = fz + ft * tz
+        work[R_TI * BLOCK + c] = ri * ft
+        work[R_TJ * BLOCK + c] = rj * ft
+        work[R_OH * BLOCK + c] = spring
+
+
+@njit(cache=True, inline="always")
+def _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, normal_pair, tangential_pair, force, torque,
+                 rel_max, row, fxi, fzi):
+    """The law over a gathered block (:func:`pair_law_block`), then its forces, torques and springs stored.
+
+    In the order of the list, as the contact-by-contact loop did: the force on
+    j subtracted at once, that on i summed over its row (``row``, ``fxi``,
+    ``fzi``, carried from block to block) and added when the next row begins.
+    Returns ``(rel_max, row, fxi, fzi)``.
+    """
+    pair_law_block(m, work, epp, gpp, mu, alpha, tdamp, dt)
+    for c in range(m):
+        i = which[0, c]
+        j = which[1, c]
+        k = which[2, c]
+        if i != row:
+            if row >= 0:
+                force[row, 0] += fxi
+                force[row, 1] += fzi
+            row = i
+            fxi = 0.0
+            fzi = 0.0
+        rel = work[R_REL * BLOCK + c]
+        if rel > rel_max:
+            rel_max = rel
+        normal_pair[k] = work[R_FN * BLOCK + c]
+        tangential_pair[k] = work[R_OH * BLOCK + c]
+        torque[i] += work[R_TI * BLOCK + c]
+        torque[j] += work[R_TJ * BLOCK + c]
+        fx = work[R_FX * BLOCK + c]
+        fz = work[R_FZ * BLOCK + c]
+        fxi += fx
+        fzi += fz
+        force[j, 0] -= fx
+        force[j, 1] -= fz
+    return rel_max, row, fxi, fzi
+
+
+@njit(cache=True)
+def _pairs_blocked(pos, vel, omega, radius, mass, params, nbr_start, nbr_j, tangential_pair, normal_pair, force,
+                   torque, work, which):
+    """The pairs with friction, in blocks of :data:`BLOCK` contacts; returns max delta/(r_i + r_j).
+
+    The contacts of the list are gathered into ``work`` (``N_ROWS * BLOCK``
+    doubles) and ``which`` (3 x BLOCK: i, j, list entry), the law computed
+    over each block (:func:`pair_law_block`) and its results added in the
+    list's order (:func:`_apply_block`).  A row with no contact adds 0 to
+    ``force[i]``, which cannot change it (it is never -0), and is skipped.
+    """
     epp = params[P_EPP]
     gpp = params[P_GPP]
     alpha = params[P_ALPHA]
@@ -114,6 +225,61 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
     mu = params[P_MUPP]
     dt = params[P_DT]
     rel_max = 0.0
+    row = -1
+    fxi = 0.0
+    fzi = 0.0
+    m = 0
+    n = pos.shape[0]
+    for i in range(n):
+        xi = pos[i, 0]
+        zi = pos[i, 1]
+        ri = radius[i]
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr_j[k]
+            dx = pos[j, 0] - xi
+            dz = pos[j, 1] - zi
+            rj = radius[j]
+            rsum = ri + rj
+            d2 = dx * dx + dz * dz
+            if d2 >= rsum * rsum:
+                normal_pair[k] = 0.0
+                tangential_pair[k] = 0.0
+                continue
+            which[0, m] = i
+            which[1, m] = j
+            which[2, m] = k
+            work[R_DX * BLOCK + m] = dx
+            work[R_DZ * BLOCK + m] = dz
+            work[R_D2 * BLOCK + m] = d2
+            work[R_RI * BLOCK + m] = ri
+            work[R_RJ * BLOCK + m] = rj
+            work[R_MI * BLOCK + m] = mass[i]
+            work[R_MJ * BLOCK + m] = mass[j]
+            work[R_VX * BLOCK + m] = vel[j, 0] - vel[i, 0]
+            work[R_VZ * BLOCK + m] = vel[j, 1] - vel[i, 1]
+            work[R_W * BLOCK + m] = omega[i] * ri + omega[j] * rj
+            work[R_H * BLOCK + m] = tangential_pair[k]
+            m += 1
+            if m == BLOCK:
+                rel_max, row, fxi, fzi = _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, normal_pair,
+                                                      tangential_pair, force, torque, rel_max, row, fxi, fzi)
+                m = 0
+    if m:
+        rel_max, row, fxi, fzi = _apply_block(m, work, which, epp, gpp, mu, alpha, tdamp, dt, normal_pair,
+                                              tangential_pair, force, torque, rel_max, row, fxi, fzi)
+    if row >= 0:
+        force[row, 0] += fxi
+        force[row, 1] += fzi
+    return rel_max
+
+
+@njit(cache=True)
+def _pairs_frictionless(pos, vel, radius, mass, params, nbr_start, nbr_j, normal_pair, force):
+    """The pairs without friction (normal forces only), contact by contact; returns max delta/(r_i + r_j)."""
+    epp = params[P_EPP]
+    alpha = params[P_ALPHA]
+    rel_max = 0.0
+    n = pos.shape[0]
     for i in range(n):
         xi = pos[i, 0]
         zi = pos[i, 1]
@@ -129,8 +295,6 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
             d2 = dx * dx + dz * dz
             if d2 >= rsum * rsum:
                 normal_pair[k] = 0.0
-                if tangential_pair is not None:
-                    tangential_pair[k] = 0.0
                 continue
             dist = math.sqrt(d2)
             nx = dx / dist
@@ -153,32 +317,50 @@ def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j
             normal_pair[k] = fn
             fx = -fn * nx
             fz = -fn * nz
-            if tangential_pair is not None:
-                tx = -nz
-                tz = nx
-                vt = rvx * tx + rvz * tz - (omega[i] * ri + omega[j] * radius[j])
-                kt = 8.0 * gpp * a
-                spring = tangential_pair[k] + kt * vt * dt
-                etat = tdamp * eta
-                ft = spring + etat * vt
-                lim = mu * fn
-                if ft > lim:
-                    ft = lim
-                    spring = ft - etat * vt
-                elif ft < -lim:
-                    ft = -lim
-                    spring = ft - etat * vt
-                tangential_pair[k] = spring
-                fx += ft * tx
-                fz += ft * tz
-                torque[i] += ri * ft
-                torque[j] += radius[j] * ft
             fxi += fx
             fzi += fz
             force[j, 0] -= fx
             force[j, 1] -= fz
         force[i, 0] += fxi
         force[i, 1] += fzi
+    return rel_max
+
+
+@njit(cache=True)
+def compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j,
+                   tangential_pair, normal_pair, tangential_wall, normal_wall, force, torque, piston_x):
+    """Contact forces (N) and torques (N m) on every particle; returns max delta/(r_i + r_j).
+
+    Also sets ``wall[W_PFORCE]``, the particles' upward force on the piston
+    (the plate, or the row of spheres at ``piston_x`` when it is not empty).
+    Allocates the pair law's work arrays (:func:`compute_forces_work` takes them).
+    """
+    work = np.empty(N_ROWS * BLOCK)
+    which = np.empty((3, BLOCK), dtype=np.int64)
+    return compute_forces_work(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j, tangential_pair,
+                               normal_pair, tangential_wall, normal_wall, force, torque, piston_x, work, which)
+
+
+@njit(cache=True)
+def compute_forces_work(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j, tangential_pair,
+                        normal_pair, tangential_wall, normal_wall, force, torque, piston_x, work, which):
+    """:func:`compute_forces` with the pair law's work arrays given (``N_ROWS * BLOCK`` doubles, 3 x BLOCK ints).
+
+    The pairs with friction in blocks (:func:`_pairs_blocked`), without it
+    contact by contact (:func:`_pairs_frictionless`); then the walls.
+    """
+    n = pos.shape[0]
+    for i in range(n):
+        force[i, 0] = 0.0
+        force[i, 1] = 0.0
+    if tangential_pair is not None:
+        for i in range(n):
+            torque[i] = 0.0
+    if tangential_pair is not None:
+        rel_max = _pairs_blocked(pos, vel, omega, radius, mass, params, nbr_start, nbr_j, tangential_pair,
+                                 normal_pair, force, torque, work, which)
+    else:
+        rel_max = _pairs_frictionless(pos, vel, radius, mass, params, nbr_start, nbr_j, normal_pair, force)
     # walls
     mask = int(params[P_WALLS])
     xl = wall[W_LEFT]

@@ -6,7 +6,7 @@ force component ``F`` by ``F - c |F| sign(v)`` (0 <= c < 1).
 Each step: first kick and drift of the particles (and rotation with
 friction) and of a free piston, a neighbour-list rebuild when a particle has
 moved more than 0.4 skin since the last one, the forces
-(:func:`granstat_dem._kernels.contact_law.compute_forces`), the second kick;
+(:func:`granstat_dem._kernels.contact_law.compute_forces_work`), the second kick;
 with a FIRE state (``relaxation = "fire"``) FIRE's velocity rule and its own
 time step (:mod:`granstat_dem._kernels.fire`).
 """
@@ -14,7 +14,7 @@ time step (:mod:`granstat_dem._kernels.fire`).
 import numpy as np
 from numba import njit
 
-from granstat_dem._kernels.contact_law import compute_forces
+from granstat_dem._kernels.contact_law import BLOCK, N_ROWS, compute_forces_work
 from granstat_dem._kernels.fire import F_DT, F_ELAPSED, fire_begin, fire_velocities
 from granstat_dem._kernels.layout import (
     D_GRAV_WORK, D_KE, D_KE_MAX, D_OVERLAP_MAX, D_REBUILDS, D_STEPS, NEED_CAPACITY, OK, P_DT, P_GRAVITY,
@@ -92,6 +92,8 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
     grav_work = 0.0
     need_rebuild = False
     diag[D_STEPS] = 0.0
+    work = np.empty(N_ROWS * BLOCK)  # the pair law's work arrays (compute_forces_work), once for all steps
+    which = np.empty((3, BLOCK), dtype=np.int64)
     for step in range(nsteps):
         if fire is not None:  # FIRE's own step: the contact law reads its dt from params
             dt = fire[F_DT]
@@ -144,9 +146,9 @@ def run(nsteps, pos, vel, omega, force, torque, radius, mass, inv_mass, inv_iner
             wall[W_PWORK] -= (pmass * g + wall[W_LOAD]) * vp * dt
         if disp2 > trigger2:
             need_rebuild = True
-        rel = compute_forces(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j,
-                             tangential_pair, normal_pair, tangential_wall, normal_wall, force, torque,
-                             piston_x)
+        rel = compute_forces_work(pos, vel, omega, radius, mass, params, wall, nbr_start, nbr_j,
+                                  tangential_pair, normal_pair, tangential_wall, normal_wall, force, torque,
+                                  piston_x, work, which)
         if rel > rel_seen:
             rel_seen = rel
         # second kick (repeated on purpose beside the first: that one also drifts and tracks the
