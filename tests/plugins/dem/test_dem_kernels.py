@@ -7,6 +7,7 @@ import pytest
 
 from granstat_dem import _kernels as K
 from granstat_dem import materials
+from granstat_dem._kernels.contact_law import BLOCK
 from granstat_dem.pack import Pack
 from granstat_dem.simulation import Simulation
 
@@ -155,6 +156,100 @@ def test_contact_forces_match_numpy_reference():
             assert sim.tangential_pair[k] == pytest.approx(hist.get((i, int(nbr[k])), 0.0), abs=1e-9)
     np.testing.assert_allclose(sim.tangential_wall[:, :4], wall_hist[:, :4], atol=1e-9)
     assert len(hist) > 20 and np.count_nonzero(wall_hist) > 5  # the test covers many contacts
+
+
+def _contact_by_contact(sim):
+    """The pair loop as the kernels computed it before the blocks, contact by contact, in Python floats.
+
+    The same operations in the same order (IEEE doubles, sqrt and division correctly rounded in both),
+    so the kernel's blocks must give these values bit for bit.  Returns (force, torque, springs,
+    normal forces, max delta/(r_i + r_j), contacts that slide).
+    """
+    p = sim.params
+    epp, gpp, alpha, tdamp, mu, dt = (float(p[K.P_EPP]), float(p[K.P_GPP]), float(p[K.P_ALPHA]),
+                                      float(p[K.P_TDAMP]), float(p[K.P_MUPP]), float(p[K.P_DT]))
+    pos, vel, omega, radius, mass = (a.tolist() for a in (sim.pos, sim.vel, sim.omega, sim.radius, sim.mass))
+    start, nbr = sim.nbr_start.tolist(), sim.nbr_j.tolist()
+    n = len(radius)
+    force = [[0.0, 0.0] for _ in range(n)]
+    torque = [0.0] * n
+    spring_out = sim.tangential_pair.tolist()
+    normal_out = sim.normal_pair.tolist()
+    rel_max = 0.0
+    slides = 0
+    for i in range(n):
+        xi, zi = pos[i]
+        ri, mi = radius[i], mass[i]
+        fxi = fzi = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = pos[j][0] - xi
+            dz = pos[j][1] - zi
+            rsum = ri + radius[j]
+            d2 = dx * dx + dz * dz
+            if d2 >= rsum * rsum:
+                normal_out[k] = 0.0
+                spring_out[k] = 0.0
+                continue
+            dist = math.sqrt(d2)
+            nx, nz = dx / dist, dz / dist
+            delta = rsum - dist
+            rel_max = max(rel_max, delta / rsum)
+            reff = ri * radius[j] / rsum
+            meff = mi * mass[j] / (mi + mass[j])
+            a = math.sqrt(reff * delta)
+            kn = (4.0 / 3.0) * epp * a
+            eta = alpha * math.sqrt(meff * kn)
+            rvx = vel[j][0] - vel[i][0]
+            rvz = vel[j][1] - vel[i][1]
+            fn = max(kn * delta - eta * (rvx * nx + rvz * nz), 0.0)
+            normal_out[k] = fn
+            vt = rvx * -nz + rvz * nx - (omega[i] * ri + omega[j] * radius[j])
+            spring = spring_out[k] + 8.0 * gpp * a * vt * dt
+            ft = spring + tdamp * eta * vt
+            lim = mu * fn
+            if ft > lim or ft < -lim:
+                ft = lim if ft > lim else -lim
+                spring = ft - tdamp * eta * vt
+                slides += 1
+            spring_out[k] = spring
+            fx = -fn * nx + ft * -nz
+            fz = -fn * nz + ft * nx
+            torque[i] += ri * ft
+            torque[j] += radius[j] * ft
+            fxi += fx
+            fzi += fz
+            force[j][0] -= fx
+            force[j][1] -= fz
+        force[i][0] += fxi
+        force[i][1] += fzi
+    return np.array(force), np.array(torque), np.array(spring_out), np.array(normal_out), rel_max, slides
+
+
+def test_pair_blocks_are_the_contact_by_contact_loop_bit_for_bit():
+    """Several blocks of BLOCK contacts, rows split between blocks, sliding and sticking contacts, gaps."""
+    rng = np.random.default_rng(11)
+    n = 400
+    r = rng.uniform(0.004, 0.006, n)
+    pos = np.column_stack([rng.uniform(0.0, 0.2, n), rng.uniform(0.0, 0.2, n)])
+    scene = Pack(pos, r, 7900 * 4 / 3 * np.pi * r**3, 0.2, materials.STEEL, materials.STEEL, 0.05)
+    sim = Simulation(scene, restitution=0.6, friction=0.4)
+    sim.params[K.P_WALLS] = 0  # the pairs alone
+    sim.vel[:] = rng.normal(0, 0.5, sim.vel.shape)
+    sim.omega[:] = rng.normal(0, 50.0, sim.omega.shape)
+    normal = _contact_by_contact(sim)[3][: sim.n_pairs]  # springs of the size of mu F_n: some slide, some stick
+    sim.tangential_pair[: sim.n_pairs] = rng.normal(0, 0.6, sim.n_pairs) * sim.params[K.P_MUPP] * normal
+    force, torque, spring, normal, rel_max, slides = _contact_by_contact(sim)
+    contacts = np.count_nonzero(normal[: sim.n_pairs])
+    assert contacts > 3 * BLOCK and contacts % BLOCK  # several blocks and a partial one
+    assert 10 < slides < contacts - 10  # some contacts slide, some stick
+    assert np.count_nonzero(normal[: sim.n_pairs] == 0.0) > 20  # pairs of the list out of contact
+    got = sim.compute_forces()
+    assert got == rel_max
+    np.testing.assert_array_equal(sim.force, force)
+    np.testing.assert_array_equal(sim.torque, torque)
+    np.testing.assert_array_equal(sim.tangential_pair, spring)
+    np.testing.assert_array_equal(sim.normal_pair, normal)
 
 
 def test_sphere_piston_and_wall_material_match_numpy_reference():
