@@ -17,7 +17,7 @@ nearest double, ties to even:
    product decide the double (Mushtak and Lemire, "Fast number parsing without
    fallback", SP&E 53, 1355, 2023, prove the 128-bit product always suffices
    for a 64-bit ``w``), with exact halfway cases rounded to even and
-   subnormals handled.  The 64x64 -> 128-bit products are done in 32-bit halves.
+   subnormals handled.  The 64x64 -> 128-bit products are one LLVM ``i128`` multiplication.
 3. More than 18 significant digits: ``w`` keeps the first 18 and the value lies
    between ``w * 10**q`` and ``(w + 1) * 10**q``; when both round to the same
    double that is the answer, otherwise (rare, about one such number in a
@@ -101,21 +101,22 @@ _INF_BITS = np.uint64(0x7FF0000000000000)
 _SIGN_BIT = np.uint64(1 << 63)
 
 
-@njit(cache=True)
-def _multiply(a, b):
-    """The 128-bit product of two uint64, as (high, low) uint64 halves (schoolbook on 32-bit halves)."""
-    a_lo = a & _MASK32
-    a_hi = a >> _U32
-    b_lo = b & _MASK32
-    b_hi = b >> _U32
-    p0 = a_lo * b_lo
-    p1 = a_lo * b_hi
-    p2 = a_hi * b_lo
-    p3 = a_hi * b_hi
-    middle = (p0 >> _U32) + (p1 & _MASK32) + (p2 & _MASK32)
-    low = (middle << _U32) | (p0 & _MASK32)
-    high = p3 + (p1 >> _U32) + (p2 >> _U32) + (middle >> _U32)
-    return high, low
+@intrinsic
+def _multiply(typingctx, a, b):
+    """The 128-bit product of two uint64, as (high, low) uint64 halves.
+
+    LLVM's ``mul i128`` of the two zero-extended operands: one 64x64 -> 128-bit
+    ``mul`` on x86-64 (``mulx``/``mul``, ``umulh`` on AArch64), the exact
+    product that the schoolbook sum of four 32-bit partial products gave
+    (numba has no 128-bit integer type, LLVM has).
+    """
+    def codegen(context, builder, signature, args):
+        wide = llvm_ir.IntType(128)
+        product = builder.mul(builder.zext(args[0], wide), builder.zext(args[1], wide))
+        low = builder.trunc(product, llvm_ir.IntType(64))
+        high = builder.trunc(builder.lshr(product, llvm_ir.Constant(wide, 64)), llvm_ir.IntType(64))
+        return context.make_tuple(builder, signature.return_type, (high, low))
+    return types.UniTuple(types.uint64, 2)(types.uint64, types.uint64), codegen
 
 
 @njit(cache=True)
