@@ -9,10 +9,12 @@ bytes, no table of line starts, each value written where the caller takes it
 Each line is split at the delimiter byte (or at runs of blanks); blanks
 around a field are dropped (``\\r`` too); a blank line, or one starting with
 the comment byte, is no row.  A number is
-``[+-]digits[.digits][(e|E)[+-]digits]``, read by the core's one scanner
-and converter, :func:`granstat.sources._number_kernels.scan_number`, inlined
-into the row's loop (leading zeros passed over, the fraction eight digits at
-a time, SWAR), converted exactly (correctly rounded, what ``float(token)``
+``[+-]digits[.digits][(e|E)[+-]digits]``, its digits scanned in the row's
+loop (:func:`granstat.sources._number_kernels.scan_number`'s digit loop,
+written there: inlined from ``scan_number`` it ran 20 % slower; leading zeros
+passed over, the fraction eight digits at a time, SWAR; numbers of more than
+18 digits and fields without a digit are read by ``scan_number`` itself),
+converted exactly by the core's one converter, ``decimal_to_double`` (correctly rounded, what ``float(token)``
 gives: Clinger's fast path, then Eisel-Lemire, 17-digit numbers as Python's
 ``repr`` writes them too); ``nan``, ``inf`` or a word is not a number of the
 table.
@@ -42,7 +44,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from granstat.sources._number_kernels import POW10, load8, scan_number
+from granstat.sources._number_kernels import (POW10, decimal_to_double, eight_digits, eight_digits_value, load8,
+                                               scan_number)
 
 __all__ = ["count_lines", "count_range_lines", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP",
            "POW10"]
@@ -102,13 +105,15 @@ def count_range_lines(buf, starts):
     return counts
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _number(buf, pos, end):
     """``(status, value, stop)`` of a table's number at ``buf[pos]``: 0 a finite number, 1 undecidable, 4 none.
 
-    :func:`~granstat.sources._number_kernels.scan_number` reads it (inlined);
+    :func:`~granstat.sources._number_kernels.scan_number` reads it;
     ``nan``, ``inf``, words and numbers beyond the double's range are not
-    finite numbers: the table refuses them (4).
+    finite numbers: the table refuses them (4).  The row loop of
+    :func:`_parse_range` scans the common numbers itself and calls this
+    only for the rare ones (more than 18 significant digits, no digit).
     """
     status, value, stop = scan_number(buf, pos, end)
     if status == 0 and not np.isfinite(value):
@@ -146,9 +151,79 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
             if kind == NUMBER:
                 if pos >= end or buf[pos] == 10 or (delimiter != 0 and buf[pos] == delimiter):
                     return 4, row - first_row, line  # an empty field
-                status, value, pos = _number(buf, pos, end)
-                if status != 0:
-                    return status, row - first_row, line
+                # scan_number's digit loop, written here: the same code inlined from scan_number (numba
+                # inline="always") runs the YADE benchmark's rows 20 % slower (docs/benchmarks/engines.md,
+                # round 20); the rare numbers (more than 18 digits, none) go to scan_number itself (_number)
+                begin = pos
+                negative = buf[pos] == 45
+                if negative or buf[pos] == 43:
+                    pos += 1
+                w = np.int64(0)
+                q = 0  # decimal exponent of w's last digit
+                zeros = 0  # leading zeros, not significant
+                while pos < end and buf[pos] == 48:
+                    zeros += 1
+                    pos += 1
+                n = 0  # significant digits (more than 18: the rare path, w has overflowed)
+                while pos < end:
+                    d = np.int64(buf[pos]) - 48
+                    if d < 0 or d > 9:
+                        break
+                    w = w * 10 + d
+                    n += 1
+                    pos += 1
+                if pos < end and buf[pos] == 46:  # '.'
+                    pos += 1
+                    if n == 0:  # 0.000123: the fraction's leading zeros only move the exponent
+                        while pos < end and buf[pos] == 48:
+                            zeros += 1
+                            q -= 1
+                            pos += 1
+                    while n <= 10 and pos + 8 <= end:  # eight digits at a time while w has room (SWAR)
+                        word = load8(buf, pos)
+                        if not eight_digits(word):
+                            break
+                        w = w * 100000000 + eight_digits_value(word)
+                        q -= 8
+                        n += 8
+                        pos += 8
+                    while pos < end:
+                        d = np.int64(buf[pos]) - 48
+                        if d < 0 or d > 9:
+                            break
+                        w = w * 10 + d
+                        q -= 1
+                        n += 1
+                        pos += 1
+                if n > 18 or (n == 0 and zeros == 0):
+                    status, value, pos = _number(buf, begin, end)
+                    if status != 0:
+                        return status, row - first_row, line
+                else:
+                    e10 = 0  # the written exponent
+                    if pos < end and (buf[pos] | 32) == 101:  # e E
+                        pos += 1
+                        sign = 1
+                        if pos < end and (buf[pos] == 45 or buf[pos] == 43):
+                            if buf[pos] == 45:
+                                sign = -1
+                            pos += 1
+                        e = 0
+                        n_e = 0
+                        while pos < end:
+                            d = np.int64(buf[pos]) - 48
+                            if d < 0 or d > 9:
+                                break
+                            if e < 100000:  # beyond any double's range either way; no overflow
+                                e = e * 10 + d
+                            n_e += 1
+                            pos += 1
+                        if n_e == 0:
+                            return 4, row - first_row, line
+                        e10 = sign * e
+                    _, value = decimal_to_double(w, q + e10, False, negative)  # <= 18 digits: always decided
+                    if not np.isfinite(value):
+                        return 4, row - first_row, line
                 numbers[slots[col], row] = value
                 if pos < end:
                     c = buf[pos]
