@@ -56,7 +56,8 @@ class Bodies:
         self.mass = None if mass is None else np.asarray(mass, dtype=np.float64)[order]
         self.is_sphere = (self.radius > 0) if is_sphere is None else np.asarray(is_sphere, dtype=bool)[order]
         #: the shape class of each body (``Sphere``, ``Wall``, ``Facet``, ``Box``...), or None where the file omits it
-        self.shape = None if shape is None else np.asarray(shape, dtype=str)[order]
+        self.shape = None if shape is None else np.asarray(shape)[order]  # as given (a table's str objects: no
+        # conversion to a fixed-width str array, which took 2.2 of Bodies' 2.4 ms on 20 000 bodies)
         #: the material id of each body (``matId``), or None
         self.material = None if material is None else np.asarray(material, dtype=np.int64)[order]
         self.file = file

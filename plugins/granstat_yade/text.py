@@ -101,8 +101,13 @@ def read_interactions(path: str) -> dict[str, np.ndarray]:
     return out
 
 
+#: The bodies columns the reader uses; the others (velocities, forces) must be there but are not converted.
+_USED_BODY_COLUMNS = frozenset(("id", "shape", "x", "y", "z", "radius", "mass"))
+
+
 def read_bodies(path: str) -> dict[str, np.ndarray]:
-    """The columns of a bodies file; ``is_sphere`` is True where ``shape`` is ``Sphere`` (else a boundary)."""
+    """The used columns of a bodies file (:data:`_USED_BODY_COLUMNS`); ``is_sphere`` is True where ``shape`` is
+    ``Sphere`` (else a boundary).  The other columns (``vx``... ``Fz``) must be in every row, unread."""
     header, skip = _header(path)
     names = _named_columns(header, "id") or list(BODY_COLUMNS)
     missing = [name for name in _REQUIRED_BODIES if name not in names]
@@ -110,7 +115,8 @@ def read_bodies(path: str) -> dict[str, np.ndarray]:
         raise InputError(f"the bodies header lacks {', '.join(missing)} (columns: {' '.join(names)})",
                          file=path, line=skip or None)
     table = read_table(path, names, delimiter=None, comment="#", skip_lines=skip,
-                       text_columns=("shape",) if "shape" in names else ())
+                       text_columns=("shape",) if "shape" in names else (),
+                       skip_columns=[name for name in names if name not in _USED_BODY_COLUMNS])
     _check_integers(path, table["id"], "id", skip)
     table["id"] = table["id"].astype(np.int64)
     if "shape" in table:
