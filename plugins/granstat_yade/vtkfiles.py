@@ -27,6 +27,7 @@ array read), ``vtkXMLPolyDataReader`` (``.vtp``) and
 
 from __future__ import annotations
 
+import mmap
 import os
 
 import numpy as np
@@ -156,8 +157,8 @@ def _check_legacy_complete(path: str, contents: VtkContents) -> None:
     declared number of values, the missing ones uninitialised.  The data
     lines of an ASCII file (after the four header lines, the lines that
     start like a number) must hold exactly the numbers of the points, the
-    lines' connectivity and every array (counted in one pass by
-    :func:`granstat_yade._kernels.count_data_numbers`).
+    lines' connectivity and every array (counted in one pass, eight bytes
+    a step, by :func:`granstat_yade._kernels.count_data_numbers`).
     """
     with open(path, "rb") as handle:
         head = handle.read(512).split(b"\n")
@@ -167,7 +168,9 @@ def _check_legacy_complete(path: str, contents: VtkContents) -> None:
     expected += sum(v.size for v in contents.cell_data.values())
     if contents.lines is not None:
         expected += contents.lines.size + contents.lines.shape[0]  # "2 a b" per line
-    found, last_line = count_data_numbers(np.fromfile(path, dtype=np.uint8), 4)
+    with open(path, "rb") as handle:  # mapped, not copied (read_vtk refused an empty file)
+        data = np.frombuffer(mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ), dtype=np.uint8)
+    found, last_line = count_data_numbers(data, 4)
     if found < expected:
         raise InputError(f"the file holds {found} numbers where its header declares {expected}: a file cut short",
                          file=path, line=max(4, int(last_line)) + 1)
