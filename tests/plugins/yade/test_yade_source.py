@@ -301,3 +301,21 @@ def test_count_data_numbers_kernel_against_the_line_rule():
             last = 4 + max((k for k, line in enumerate(lines, start=1) if line.strip()), default=0)
             found, last_line = count_data_numbers(np.frombuffer(data[:cut], np.uint8), 4)
             assert (found, max(4, last_line)) == (numbers, last)
+
+
+def test_count_data_numbers_kernel_on_random_texts():
+    """The eight-bytes-a-step count equals the rule by lines on random texts: keyword and blank lines anywhere,
+    lines across the kernel's eight-byte steps, tabs and CRs, a last line with or without its newline."""
+    from granstat_yade._kernels import count_data_numbers
+
+    rng = np.random.default_rng(23)
+    pieces = [b"SCALARS id double 1", b"", b"  1.5 -2 3e-3 ", b"\t+.5\r", b"LOOKUP_TABLE default", b"-0 .1"]
+    for trial in range(600):
+        lines = [pieces[k] if k < len(pieces) else b" ".join(b"%r" % v for v in rng.normal(size=int(rng.integers(1, 5))))
+                 for k in rng.integers(0, 9, int(rng.integers(0, 25)))]
+        data = b"\n".join(lines) + (b"\n" if trial % 2 else b"")
+        for header in (0, 1, 4):
+            body = data.split(b"\n")[header:]
+            numbers = sum(len(line.split()) for line in body if line[:1] and line[:1] in b"-+.0123456789")
+            last = max((k for k, line in enumerate(data.split(b"\n"), start=1) if line.strip()), default=0)
+            assert count_data_numbers(np.frombuffer(data, np.uint8), header) == (numbers, last)
