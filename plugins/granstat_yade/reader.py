@@ -162,7 +162,8 @@ def _vtk_contacts(contents) -> tuple[dict, dict]:
             contacts["fn_norm"] = data["fn"]
         known = None
         if kind == "interactions":
-            ends = contents.points[contents.lines]  # (m, 2, 3): the positions of id1 and id2
+            ends = contents.points.take(contents.lines, axis=0)  # (m, 2, 3): the positions of id1 and id2 (take: the
+            # rows fancy indexing gives, 6 -> 1 ms for 105 263 lines)
             contacts["positions1"], contacts["positions2"] = ends[:, 0], ends[:, 1]
             known = (np.concatenate([ends[:, 0], ends[:, 1]]), np.concatenate([id1, id2]))
         else:
