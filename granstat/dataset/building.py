@@ -1,4 +1,5 @@
-"""Building a canonical contact dataset from per-snapshot arrays (:func:`from_snapshots`).
+"""Building a canonical contact dataset from per-snapshot arrays (:func:`from_snapshots`), or from whole
+ragged columns (:func:`from_ragged`).
 
 A source hands one mapping per snapshot (``normal_force`` and whatever else
 it knows); :func:`from_snapshots` stacks the contacts along ``contact`` in
@@ -24,7 +25,7 @@ from granstat.dataset.schema import BOX_AXES, CONTACT_VARIABLES, PARTICLE_VARIAB
 from granstat.dataset.validation import validate
 from granstat.errors import InputError
 
-__all__ = ["from_snapshots", "to_jsonable"]
+__all__ = ["from_snapshots", "from_ragged", "to_jsonable"]
 
 
 def _split_value(name: str, value: Any, table: Mapping[str, tuple[str, str, str]]):
@@ -185,6 +186,69 @@ def from_snapshots(
             raise InputError("box_periodic must be booleans", parameter="box_periodic")
         data_vars.update(box_variables(np.stack(filled["box_lower"]).astype(np.float64),
                                        np.stack(filled["box_upper"]).astype(np.float64), periodic.astype(bool)))
+    coords: dict[str, xr.Variable] = {}
+    if boxes:
+        coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
+    return _assemble(data_vars, counts_arr, len(snapshots), coords, particles=particles, source=source,
+                     source_options=source_options, attrs=attrs, check=check)
+
+
+def from_ragged(
+    columns: Mapping[str, Any],
+    counts: Sequence[int] | np.ndarray,
+    *,
+    scalars: Mapping[str, Any] | None = None,
+    particles: Mapping[str, Any] | None = None,
+    source: str,
+    source_options: Mapping[str, Any] | None = None,
+    attrs: Mapping[str, Any] | None = None,
+    check: bool = True,
+) -> xr.Dataset:
+    """The dataset :func:`from_snapshots` builds, from whole columns already in the ragged layout.
+
+    For a source that reads every snapshot's contacts in one pass: no
+    mapping per snapshot, no copies.  ``columns`` are the contact variables
+    (``normal_force`` required; what a snapshot of :func:`from_snapshots`
+    holds per contact, extra variables as ``(values, attrs)``), each with
+    ``sum(counts)`` values, snapshot after snapshot; ``counts`` the contacts
+    of each snapshot; ``scalars`` one value per snapshot each (``timestep``,
+    ``applied_load``...; no box: use :func:`from_snapshots` for one).  The
+    arrays are kept as they are where their dtype is already the schema's
+    (the dataset may share their memory): pass contiguous arrays the caller
+    no longer changes.  ``particles``, ``source``, ``source_options``,
+    ``attrs`` and ``check`` as for :func:`from_snapshots`.
+    """
+    counts_arr = np.asarray(counts, dtype=np.int64).reshape(-1)
+    n_snapshots = counts_arr.size
+    total = int(counts_arr.sum())
+    if "normal_force" not in columns:
+        raise InputError("the columns have no 'normal_force'", parameter="normal_force")
+    data_vars: dict[str, xr.Variable] = {}
+    for name, value in columns.items():
+        array, var_attrs = _split_value(name, value, CONTACT_VARIABLES)
+        array = array.reshape(-1)
+        if array.size != total:
+            raise InputError(f"{name!r} has {array.size} values but the snapshots have {total} contacts",
+                             parameter=name)
+        if CONTACT_VARIABLES.get(name, ("f",))[0] == "i" or name in ("particle_i", "particle_j"):
+            array = _as_int64(array, name)
+        data_vars[name] = xr.Variable(("contact",), array, var_attrs)
+    for name, value in dict(scalars or {}).items():
+        if name in ("box_lower", "box_upper", "box_periodic"):
+            raise InputError(f"{name!r}: from_ragged takes no box (from_snapshots does)", parameter=name)
+        array, var_attrs = _split_value(name, value, SNAPSHOT_VARIABLES)
+        if array.shape != (n_snapshots,):
+            raise InputError(f"{name!r} needs one value per snapshot ({n_snapshots}), got shape {array.shape}",
+                             parameter=name)
+        array = _as_int64(array, name) if name == "timestep" else array.astype(np.float64, copy=False)
+        data_vars[name] = xr.Variable(("snapshot",), array, var_attrs)
+    return _assemble(data_vars, counts_arr, n_snapshots, {}, particles=particles, source=source,
+                     source_options=source_options, attrs=attrs, check=check)
+
+
+def _assemble(data_vars: dict, counts_arr: np.ndarray, n_snapshots: int, coords: dict, *, particles, source,
+              source_options, attrs, check: bool) -> xr.Dataset:
+    """The dataset of the contact and snapshot variables ``data_vars``: counts, index, particles, provenance."""
     if "normal_force" not in data_vars:  # no snapshots at all
         kind, units, long_name = CONTACT_VARIABLES["normal_force"]
         data_vars["normal_force"] = xr.Variable(
@@ -197,13 +261,10 @@ def from_snapshots(
     )
     data_vars["snapshot_index"] = xr.Variable(
         ("contact",),
-        np.repeat(np.arange(len(snapshots), dtype=np.int64), counts_arr),
+        np.repeat(np.arange(n_snapshots, dtype=np.int64), counts_arr),
         {"units": "1", "long_name": "snapshot of the contact", "instance_dimension": "snapshot"},
     )
 
-    coords: dict[str, xr.Variable] = {}
-    if boxes:
-        coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
     if particles:
         particles = dict(particles)
         ids = particles.pop("particle_id", None)
@@ -212,7 +273,7 @@ def from_snapshots(
             array, var_attrs = _split_value(name, value, PARTICLE_VARIABLES)
             if array.ndim == 1:
                 dims = ("particle",)
-            elif array.ndim == 2 and array.shape[0] == len(snapshots):
+            elif array.ndim == 2 and array.shape[0] == n_snapshots:
                 dims = ("snapshot", "particle")
             else:
                 raise InputError(

@@ -301,3 +301,31 @@ def test_forces_whose_sum_overflows_keep_their_normalized_values():
     assert report.table["success"].all()
     a, b = (report.result("gaussian", k).params for k in (0, 1))
     assert a == pytest.approx(b, rel=1e-9)
+
+
+@pytest.mark.parametrize("counts", [[3, 0, 5], [4], [0, 0]])
+def test_from_ragged_is_from_snapshots_of_the_same_contacts(counts):
+    rng = np.random.default_rng(3)
+    total = sum(counts)
+    columns = {"normal_force": rng.exponential(2.0, total), "tangential_force": rng.exponential(0.5, total),
+               "particle_i": rng.integers(1, 20, total), "particle_j": rng.integers(20, 40, total),
+               "branch_x": rng.normal(size=total), "branch_y": rng.normal(size=total), "branch_z": np.zeros(total),
+               "fit_disagreement": (rng.normal(size=total), {"units": "N", "long_name": "an extra"})}
+    scalars = {"timestep": np.arange(len(counts)) * 1000, "applied_load": np.arange(len(counts)) * 1.5}
+    particles = {"particle_id": np.arange(1, 40), "radius": np.full(39, 0.005), "x": rng.random((len(counts), 39))}
+    bounds = np.concatenate([[0], np.cumsum(counts)])
+    snapshots = [{**{name: (v[0][a:b], v[1]) if isinstance(v, tuple) else v[a:b] for name, v in columns.items()},
+                  **{name: v[k] for name, v in scalars.items()}}
+                 for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:]))]
+    expected = from_snapshots(snapshots, particles=particles, source="test", source_options={"a": 1}, attrs={"b": 2})
+    got = gs.dataset.from_ragged(columns, counts, scalars=scalars, particles=particles, source="test",
+                                 source_options={"a": 1}, attrs={"b": 2})
+    assert list(got.variables) == list(expected.variables)
+    for name in expected.variables:
+        assert got[name].dtype == expected[name].dtype and got[name].attrs == expected[name].attrs, name
+        np.testing.assert_array_equal(got[name].values, expected[name].values)
+    assert got.attrs.keys() == expected.attrs.keys()
+    with pytest.raises(gs.InputError, match="has 2 values"):
+        gs.dataset.from_ragged({"normal_force": np.ones(2)}, [3], source="test")
+    with pytest.raises(gs.InputError, match="one value per snapshot"):
+        gs.dataset.from_ragged({"normal_force": np.ones(3)}, [3], scalars={"timestep": [1, 2]}, source="test")
