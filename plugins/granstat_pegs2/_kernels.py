@@ -1,11 +1,11 @@
-"""numba kernel of the PeGS2 reader: the other fit of each pair of a frame's adjacency rows."""
+"""numba kernels of the PeGS2 reader: the other fit of each pair of a frame's rows, the particle rows of ids."""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-__all__ = ["pair_partners"]
+__all__ = ["pair_partners", "frame_partners", "frame_rows"]
 
 
 @njit(cache=True)
@@ -46,3 +46,51 @@ def pair_partners(id1, id2):
                 partner[k] = m
                 break
     return partner
+
+
+@njit(cache=True)
+def frame_partners(id1, id2, bounds):
+    """:func:`pair_partners` of each frame ``[bounds[t], bounds[t + 1])`` of the rows, as rows of the whole table."""
+    partner = np.full(id1.size, -1, dtype=np.int64)
+    for t in range(bounds.size - 1):
+        a, b = bounds[t], bounds[t + 1]
+        local = pair_partners(id1[a:b], id2[a:b])
+        for k in range(b - a):
+            if local[k] >= 0:
+                partner[a + k] = a + local[k]
+    return partner
+
+
+@njit(cache=True)
+def frame_rows(wanted, bounds, ids, particle_bounds, wall):
+    """The particle row of each ``wanted`` id among its frame's sorted ``ids``, and the first row not found (-1).
+
+    Frame ``t`` has the rows ``[bounds[t], bounds[t + 1])`` and the particles
+    ``[particle_bounds[t], particle_bounds[t + 1])`` (rows of the whole
+    particle table).  With ``wall``, an id of -1 (the boundary) takes the
+    frame's first particle row (its values are not used).  A frame whose ids
+    run in a row (PeGS2's 1..n) is looked up by subtraction, another by
+    bisection.
+    """
+    rows = np.zeros(wanted.size, dtype=np.int64)
+    for t in range(bounds.size - 1):
+        p, q = particle_bounds[t], particle_bounds[t + 1]
+        in_a_row = q > p and ids[q - 1] - ids[p] == q - p - 1
+        for k in range(bounds[t], bounds[t + 1]):
+            w = wanted[k]
+            if wall and w == -1:
+                rows[k] = p
+                continue
+            if q == p:
+                return rows, k
+            if in_a_row:
+                r = w - ids[p]
+                if r < 0 or r >= q - p:
+                    return rows, k
+                rows[k] = p + r
+            else:
+                r = p + np.searchsorted(ids[p:q], w)
+                if r >= q or ids[r] != w:
+                    return rows, k
+                rows[k] = r
+    return rows, -1

@@ -32,9 +32,9 @@ import numpy as np
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 from granstat.sources.contacts import apply_tensile
-from granstat_pegs2._kernels import pair_partners
+from granstat_pegs2._kernels import frame_partners, frame_rows, pair_partners
 
-__all__ = ["PAIRS_CHOICES", "EDGE_WALLS", "frame_snapshot", "frame_particles"]
+__all__ = ["PAIRS_CHOICES", "EDGE_WALLS", "frame_snapshot", "frame_particles", "frames_columns"]
 
 PAIRS_CHOICES = ("both", "mean")
 #: PeGS2 edge flag -> (wall id, outward direction (x, y) with y up)
@@ -125,3 +125,78 @@ def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, fil
             "branch_y": np.where(swap, -branch[:, 1], branch[:, 1])[first], "branch_z": np.zeros(int(first.sum())),
             "fit_disagreement": (gap[first], _DISAGREEMENT_MEAN),
             "fit_count": (np.where(two, 2, 1)[first].astype(np.float64), _FIT_COUNT), "timestep": frame}
+
+
+def frames_columns(rows: dict, bounds: np.ndarray, particles: list[dict], *, pairs: str,
+                   tensile: str) -> tuple[dict, np.ndarray] | None:
+    """The contact columns and counts of every frame at once: :func:`frame_snapshot` of each, concatenated.
+
+    ``rows``: the adjacency rows of all frames, frame after frame (frame
+    ``t`` the rows ``bounds[t]:bounds[t + 1]``); ``particles``: each frame's
+    :func:`frame_particles`.  The same values, each computed by the same
+    operations row by row, in one pass over the whole table (no per-frame
+    arrays, no copies to stack).  None where a frame is refused (a tensile
+    force under ``"raise"``, an id without a centre, an unknown edge flag):
+    the caller then reads frame by frame, which names the first bad row.
+    """
+    negative = rows["Fn"] < 0
+    if tensile == "raise" and negative.any():
+        return None
+    fn, id1, id2, ft = rows["Fn"], rows["id1"], rows["id2"], np.abs(rows["Ft"])
+    if negative.any():
+        if tensile == "drop":
+            keep = ~negative
+            kept = np.concatenate([[0], np.cumsum(keep)])
+            bounds = kept[bounds]
+            fn, id1, id2, ft = fn[keep], id1[keep], id2[keep], ft[keep]
+        else:  # clip
+            fn = np.where(negative, 0.0, fn)
+    bounds = np.asarray(bounds, dtype=np.int64)
+    sizes = [p["particle_id"].size for p in particles]
+    particle_bounds = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    ids = np.concatenate([p["particle_id"] for p in particles])
+    r1, bad = frame_rows(id1, bounds, ids, particle_bounds, False)
+    if bad >= 0:
+        return None
+    r2, bad = frame_rows(id2, bounds, ids, particle_bounds, True)
+    if bad >= 0:
+        return None
+    wall = id2 == -1
+    x = np.concatenate([p["x"] for p in particles])
+    y = np.concatenate([p["y"] for p in particles])
+    edge = np.concatenate([p["edge"] for p in particles]).take(r1)
+    known = (edge >= -2) & (edge <= 2) & (edge == np.round(edge))
+    if (wall & ~known).any():
+        return None
+    index = np.where(known, edge + 2, 2).astype(np.int64)
+    wall_id = _EDGE_IDS[index]
+    branch_x = x.take(r2) - x.take(r1)
+    branch_y = y.take(r2) - y.take(r1)
+    if wall.any():
+        outward = _EDGE_OUTWARD[index[wall]]
+        radius = np.concatenate([p["radius"] for p in particles]).take(r1[wall])
+        branch_x[wall] = radius * outward[:, 0]
+        branch_y[wall] = radius * outward[:, 1]
+    particle_j = np.where(wall, wall_id, id2)
+    partner = frame_partners(id1, id2, bounds)
+    counts = np.diff(bounds)
+    if pairs == "both":
+        disagreement = np.where(partner >= 0, fn - fn[np.maximum(partner, 0)], np.nan)
+        return {"normal_force": fn, "tangential_force": ft, "particle_i": id1, "particle_j": particle_j,
+                "branch_x": branch_x, "branch_y": branch_y, "branch_z": np.zeros(id1.size),
+                "fit_disagreement": (disagreement, _DISAGREEMENT)}, counts
+    first = (partner < 0) | (np.arange(id1.size) < partner)  # each pair once: its first row (a pair is in one frame)
+    other = np.maximum(partner, 0)
+    two = partner >= 0
+    mean_fn = np.where(two, (fn + fn[other]) / 2, fn)
+    mean_ft = np.where(two, (ft + ft[other]) / 2, ft)
+    gap = np.where(two, np.abs(fn - fn[other]), np.nan)
+    low = np.where(wall, id1, np.minimum(id1, id2))
+    swap = ~wall & (id1 > id2)
+    firsts = np.concatenate([[0], np.cumsum(first)])[bounds]
+    return {"normal_force": mean_fn[first], "tangential_force": mean_ft[first], "particle_i": low[first],
+            "particle_j": np.where(wall, wall_id, np.maximum(id1, id2))[first],
+            "branch_x": np.where(swap, -branch_x, branch_x)[first],
+            "branch_y": np.where(swap, -branch_y, branch_y)[first], "branch_z": np.zeros(int(firsts[-1])),
+            "fit_disagreement": (gap[first], _DISAGREEMENT_MEAN),
+            "fit_count": (np.where(two, 2, 1)[first].astype(np.float64), _FIT_COUNT)}, np.diff(firsts)

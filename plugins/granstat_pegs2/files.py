@@ -61,17 +61,21 @@ def read_adjacency(path: str, span: tuple[int, int, int] | None = None) -> dict[
     return table
 
 
-def frame_spans(path: str, table: dict[str, np.ndarray]) -> list[tuple[int, tuple[int, int, int], tuple[int, int]]]:
+def frame_spans(path: str, table: dict[str, np.ndarray], *,
+                offsets: bool = True) -> list[tuple[int, tuple[int, int, int], tuple[int, int]]]:
     """(frame, (first byte, end byte, first line), (first row, end row)) of each frame of an adjacency list.
 
     The frames must come in blocks (the master list is written frame by frame).
+    ``offsets=False``: the bytes are not looked up (the file is not read
+    again; the eager reader has every row already): ``(None, None, first line)``.
     """
     frames = table["frame"]
     if frames.size == 0:
         return []
-    with open(path, "rb") as handle:
-        data = np.frombuffer(handle.read(), dtype=np.uint8)
-    starts = np.concatenate([[0], np.flatnonzero(data == 10) + 1])
+    if offsets:
+        with open(path, "rb") as handle:
+            data = np.frombuffer(handle.read(), dtype=np.uint8)
+        starts = np.concatenate([[0], np.flatnonzero(data == 10) + 1])
     lines = table["line"]
     change = np.flatnonzero(np.diff(frames)) + 1
     bounds = np.concatenate([[0], change, [frames.size]])
@@ -84,6 +88,9 @@ def frame_spans(path: str, table: dict[str, np.ndarray]) -> list[tuple[int, tupl
                              file=path, line=int(lines[a]), column="frame")
         seen.add(frame)
         first_line, last_line = int(lines[a]), int(lines[b - 1])
+        if not offsets:
+            spans.append((frame, (None, None, first_line), (int(a), int(b))))
+            continue
         end = int(starts[last_line]) if last_line < starts.size else data.size
         spans.append((frame, (int(starts[first_line - 1]), end, first_line), (int(a), int(b))))
     return spans

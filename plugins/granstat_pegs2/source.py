@@ -18,12 +18,13 @@ import os
 
 import numpy as np
 
+from granstat.dataset import from_ragged
 from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.contacts import check_tensile
 from granstat.sources.boxes import BOX_ATTRIBUTE, grain_roles
 from granstat.sources.series import existing_files, file_token, series_dataset
-from granstat_pegs2.contacts import PAIRS_CHOICES, frame_particles, frame_snapshot
+from granstat_pegs2.contacts import PAIRS_CHOICES, frame_particles, frame_snapshot, frames_columns
 from granstat_pegs2.files import (expand, find_positions, frame_spans, meters_per_pixel_beside, read_adjacency,
                                   read_centers, read_positions)
 from granstat_pegs2.matfile import read_mat_adjacency
@@ -116,9 +117,11 @@ class PegsSource(ForceSource):
             scale = found[0]
         return by_frame, path, float(scale), single
 
-    def _frames(self):
-        """[(file, frame, span or None)] of every frame, in order, and the rows of the eager read."""
-        frames, cache = [], {}
+    def _frames(self, offsets: bool = True):
+        """[(file, frame, span or None)] of every frame, in order, the rows of the eager read, and the tables
+        read (path -> rows; the frames of a file are its rows' blocks, in order).  ``offsets=False`` (the eager
+        read): the spans have no byte offsets, only their first line."""
+        frames, cache, tables = [], {}, {}
         for path in self._files:
             if path.lower().endswith(".mat"):
                 frame = self.options["frame"]
@@ -128,7 +131,8 @@ class PegsSource(ForceSource):
                 frames.append((path, int(frame), None))
                 continue
             table = read_adjacency(path)
-            for frame, span, (a, b) in frame_spans(path, table):
+            tables[path] = table
+            for frame, span, (a, b) in frame_spans(path, table, offsets=offsets):
                 frames.append((path, frame, span))
                 cache[(path, frame)] = {k: v[a:b] for k, v in table.items()}
         seen = set()
@@ -136,11 +140,12 @@ class PegsSource(ForceSource):
             if frame in seen:
                 raise InputError(f"frame {frame} is in two files", file=path, line=span[2] if span else None)
             seen.add(frame)
-        return frames, cache
+        return frames, cache, tables
 
     def _read(self):
         by_frame, where, scale, single = self._positions()
-        frames, cache = self._frames()
+        lazy = self.options["chunks"] == "snapshot"
+        frames, cache, tables = self._frames(offsets=lazy)
         if not frames:
             raise InputError("no adjacency rows in the file", file=self._files[0])
         if single and len(frames) > 1:
@@ -153,7 +158,6 @@ class PegsSource(ForceSource):
                 raise InputError(f"frame {frame} has no centres in {where}", file=path, line=span[2] if span else None,
                                  column="frame")
         particles = {frame: frame_particles(by_frame[None if single else frame], scale) for _, frame, _ in frames}
-        lazy = self.options["chunks"] == "snapshot"
 
         def read_one(item):
             path, frame, span = item
@@ -166,8 +170,22 @@ class PegsSource(ForceSource):
         attrs = {"spatial_axes": "x y", "pegs2_pairs": self.options["pairs"], "pegs2_meters_per_pixel": scale, "pegs2_positions": where,
                  "pegs2_note": "2D; y up (image y reversed); the (i, j) and (j, i) rows are independent fits",
                  BOX_ATTRIBUTE: "none: PeGS2's files carry no box (the image's frame is not one)"}
+        order = [f for _, f, _ in frames]
+        if not lazy and len(tables) == len(self._files):  # every frame from text: all frames at once
+            rows = next(iter(tables.values())) if len(tables) == 1 else {
+                name: np.concatenate([t[name] for t in tables.values()]) for name in ("id1", "id2", "Ft", "Fn")}
+            sizes = [cache[(path, frame)]["frame"].size for path, frame, _ in frames]  # the blocks of the tables
+            bounds = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+            if int(bounds[-1]) == sum(table["frame"].size for table in tables.values()):
+                done = frames_columns(rows, bounds, [particles[f] for f in order], pairs=self.options["pairs"],
+                                      tensile=self.options["tensile"])
+                if done is not None:  # else a frame is refused: frame by frame below names its first bad row
+                    columns, counts = done
+                    return from_ragged(columns, counts, scalars={"timestep": np.asarray(order, dtype=np.int64)},
+                                       particles=_stack(particles, order), source=self.name,
+                                       source_options=self.options, attrs=attrs, check=False)
         return series_dataset(frames, read_one, source=self.name, source_options=self.options,
-                              particles=_stack(particles, [f for _, f, _ in frames]), attrs=attrs, lazy=lazy,
+                              particles=_stack(particles, order), attrs=attrs, lazy=lazy,
                               token=file_token(list(self._files) + [where]))
 
 
