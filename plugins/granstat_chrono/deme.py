@@ -28,17 +28,20 @@ the contact point minus the centre of A.
 
 from __future__ import annotations
 
+import functools
 import os
 
 import numpy as np
+import pandas as pd
 
-from granstat.dataset import WALL_IDS
+from granstat.dataset import SNAPSHOT_VARIABLES, WALL_IDS, from_ragged
 from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.contacts import apply_tensile, check_tensile, lengths, wall_from_normal
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option, grain_roles
 from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import read_table
+from granstat_chrono._kernels import NORMAL_COLUMNS, NORMAL_FROM_CENTRES, NORMAL_FROM_POINT, pair_contacts
 from granstat_chrono.files import (ID_OFFSET, UNITS, body_ids, check_units, expand, first_line_starts, header_of,
                                    read_spheres, step_of)
 
@@ -88,10 +91,25 @@ def read_contacts(path: str, columns=None) -> dict[str, np.ndarray]:
 
 def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, walls: dict) -> dict:
     """One snapshot of a DEM-Engine contact file (see the module docstring), in SI units."""
-    length, force_unit = UNITS[units]
     names = header_of(path)
     wanted = USED_COLUMNS - ({"A", "B"} if "geoA" in names and "geoB" in names else set())
-    table = read_contacts(path, wanted)
+    snap = table_snapshot(path, read_contacts(path, wanted), spheres, units=units, tensile=tensile, walls=walls)
+    step = step_of(path)
+    if step is not None:
+        snap["timestep"] = step
+    return snap
+
+
+def table_snapshot(path: str, table: dict, spheres: dict | None, *, units: str, tensile: str, walls: dict,
+                   fused: bool | None = None) -> dict:
+    """The snapshot of the columns ``table`` of a contact file (:func:`read_contacts`; its force and contact
+    columns may be changed in place).
+
+    A file of sphere-sphere contacts only, with its spheres, is computed by
+    the one-pass kernel (:func:`granstat_chrono._kernels.pair_contacts`)
+    where :func:`fused_matches` (default; ``fused`` forces the choice); any
+    other by NumPy, one array a step.  The same bits either way.
+    """
     m = table["contact_type"].size
     lines = np.arange(2, m + 2)  # the file line of each row
     geo = "geoA" in table
@@ -99,13 +117,74 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
     id_b = body_ids(path, table["geoB" if geo else "B"], "geoB" if geo else "B")
     kinds = table["contact_type"]
     codes = np.asarray(kinds.codes)
+    words = list(kinds.categories)
+    pair = codes == words.index("SS") if "SS" in words else np.zeros(m, dtype=bool)  # compared as integer codes
+    all_pairs = bool(pair.all())
+    if spheres is not None:
+        n_spheres = spheres["radius"].size
+        for ids, name, mask in ((id_a, "geoA", None), (id_b, "geoB", pair)):
+            outside = ids >= n_spheres if mask is None else mask & (ids >= n_spheres)
+            if outside.any():
+                k = int(np.flatnonzero(outside)[0])
+                raise InputError(f"sphere {int(ids[k])} is not in the sphere file ({n_spheres} spheres)", file=path,
+                                 line=int(lines[k]), column=name if geo else name[-1])
+    snap = None
+    if all_pairs and spheres is not None and (fused_matches() if fused is None else fused):
+        snap = _fused_snapshot(table, spheres, id_a, id_b, units=units, tensile=tensile)
+    if snap is None:
+        snap = _numpy_snapshot(path, table, spheres, id_a, id_b, kinds, pair, all_pairs, lines, units=units,
+                               tensile=tensile, walls=walls)
+    top = snap["particle_j"] == WALL_IDS["top"]
+    if top.any():
+        snap["applied_load"] = float(snap["normal_force"][top].sum())
+    return snap
+
+
+def _fused_snapshot(table, spheres, id_a, id_b, *, units, tensile) -> dict | None:
+    """:func:`_numpy_snapshot` of sphere-sphere contacts in one pass; None (the table untouched) where rows with
+    a tensile normal force are to be dropped or refused (the NumPy path does that)."""
+    length, force_unit = UNITS[units]
+    m = id_a.size
+    empty = np.empty(0)
+    cp = all(c in table for c in "XYZ")
+    columns = all(f"n_{a}" in table for a in "xyz")
+    mode = NORMAL_COLUMNS if columns else NORMAL_FROM_POINT if cp else NORMAL_FROM_CENTRES
+    f = [table[name] for name in ("f_x", "f_y", "f_z")]
+    c = [table[name] for name in "XYZ"] if cp else [empty] * 3
+    n = [table[f"n_{a}"] for a in "xyz"] if columns else [empty] * 3
+    clip = tensile == "clip"
+    # the outputs: the input columns themselves (a row is written with what was read from it, changed only by
+    # the clip, which never hands back to the NumPy path), or new columns where the units scale them
+    force = f if force_unit == 1.0 else [np.empty(m) for _ in range(3)]
+    contact = (c if length == 1.0 else [np.empty(m) for _ in range(3)]) if cp else [empty] * 3
+    normal, tangential, overlap = np.empty(m), np.empty(m), np.empty(m)
+    branch = [np.empty(m) for _ in range(3)]
+    negatives, nan_branch = pair_contacts(*f, *c, *n, spheres["x"], spheres["y"], spheres["z"], spheres["radius"],
+                                          id_a, id_b, mode, force_unit, length, clip, normal, tangential, *force,
+                                          *contact, *branch, overlap)
+    if negatives and not clip:
+        return None
+    snap = {"normal_force": normal, "tangential_force": tangential, "particle_i": id_a + ID_OFFSET,
+            "particle_j": id_b + ID_OFFSET, "force_x": force[0], "force_y": force[1], "force_z": force[2]}
+    if cp:
+        snap.update(contact_x=contact[0], contact_y=contact[1], contact_z=contact[2])
+    if not nan_branch:
+        snap.update(branch_x=branch[0], branch_y=branch[1], branch_z=branch[2])
+    snap["overlap"] = overlap
+    return snap
+
+
+def _numpy_snapshot(path, table, spheres, id_a, id_b, kinds, pair, all_pairs, lines, *, units, tensile,
+                    walls) -> dict:
+    """The snapshot by NumPy, one array a step (any contact types; the spheres' rows already checked)."""
+    length, force_unit = UNITS[units]
+    m = id_a.size
+    codes = np.asarray(kinds.codes)
 
     def of_kind(word):  # the rows of one contact type, compared as integer codes
         words = list(kinds.categories)
         return codes == words.index(word) if word in words else np.zeros(m, dtype=bool)
 
-    pair = of_kind("SS")
-    all_pairs = bool(pair.all())
     f = np.column_stack([table["f_x"], table["f_y"], table["f_z"]])
     if force_unit != 1.0:  # in place: the same products, no second array
         f *= force_unit
@@ -114,13 +193,6 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
         cp *= length
     xyz = None
     if spheres is not None:
-        n_spheres = spheres["radius"].size
-        for ids, name, mask in ((id_a, "geoA", np.ones(m, bool)), (id_b, "geoB", pair)):
-            outside = mask & (ids >= n_spheres)
-            if outside.any():
-                k = int(np.flatnonzero(outside)[0])
-                raise InputError(f"sphere {int(ids[k])} is not in the sphere file ({n_spheres} spheres)", file=path,
-                                 line=int(lines[k]), column=name if geo else name[-1])
         xyz = np.column_stack([spheres["x"], spheres["y"], spheres["z"]])
         xa = xyz.take(id_a, axis=0)  # the centre of sphere A of each contact (take: fancy indexing's rows, faster)
     if all(f"n_{a}" in table for a in "xyz"):
@@ -176,13 +248,53 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
         if not all_pairs:
             overlap = np.where(pair, overlap, np.nan)
         snap["overlap"] = overlap[keep]
-    top = snap["particle_j"] == WALL_IDS["top"]
-    if top.any():
-        snap["applied_load"] = float(snap["normal_force"][top].sum())
-    step = step_of(path)
-    if step is not None:
-        snap["timestep"] = step
     return snap
+
+
+@functools.lru_cache(maxsize=1)
+def fused_matches() -> bool:
+    """Whether the one-pass kernel gives the NumPy path's bits here (checked once per process, on a probe).
+
+    The probe has every kind of row the kernel distinguishes (zero and
+    signed-zero forces, tensile rows under the clip, a contact point on a
+    centre, each source of the normal, CGS units): every output of both
+    paths is compared byte for byte.  NumPy's ``einsum`` adds a row's three
+    products in an order of its own (SIMD-dependent); where it is not the
+    kernel's, the reader keeps to NumPy.
+    """
+    rng = np.random.default_rng(23)
+    m, n_spheres = 4096, 500
+    spheres = {"x": rng.uniform(0, 0.1, n_spheres), "y": rng.uniform(0, 0.1, n_spheres),
+               "z": rng.uniform(0, 0.1, n_spheres), "radius": rng.uniform(1e-3, 2e-3, n_spheres)}
+    id_a = rng.integers(0, n_spheres, m).astype(np.float64)
+    id_b = rng.integers(0, n_spheres, m).astype(np.float64)
+    columns = {name: rng.normal(scale=0.02, size=m) for name in ("f_x", "f_y", "f_z", "n_x", "n_y", "n_z")}
+    for name, axis in (("X", "x"), ("Y", "y"), ("Z", "z")):
+        columns[name] = rng.uniform(0, 0.1, m)
+    for name in ("f_x", "f_y", "f_z"):  # zero forces, signed zeros
+        columns[name][:64] = 0.0
+        columns[name][64:128] = -0.0
+        columns[name][128:160] = rng.choice([0.0, -0.0, 1e-300], 32)
+    for name, axis in (("X", "x"), ("Y", "y"), ("Z", "z")):  # a contact point on the centre of A
+        columns[name][200] = spheres[axis][int(id_a[200])]
+    kinds = pd.Categorical.from_codes(np.zeros(m, dtype=np.int8), categories=["SS"])
+    for units in UNITS:
+        for drop in ((), ("n_x", "n_y", "n_z"), ("n_x", "n_y", "n_z", "X", "Y", "Z")):
+            table = {"contact_type": kinds, "geoA": id_a, "geoB": id_b,
+                     **{k: v.copy() for k, v in columns.items() if k not in drop}}
+            twin = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in table.items()}
+            with np.errstate(invalid="ignore", divide="ignore"):
+                fast = table_snapshot("probe", table, spheres, units=units, tensile="clip", walls={}, fused=True)
+                slow = table_snapshot("probe", twin, spheres, units=units, tensile="clip", walls={}, fused=False)
+            if list(fast) != list(slow) or any(not _same_bits(fast[k], slow[k]) for k in fast):
+                return False
+    return True
+
+
+def _same_bits(a, b) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    return a.dtype == b.dtype and a.shape == b.shape and np.ascontiguousarray(a).tobytes() == np.ascontiguousarray(
+        b).tobytes()
 
 
 def parse_walls(value) -> dict:
@@ -282,12 +394,17 @@ class DemeSource(ForceSource):
 
     def _read(self):
         self.__dict__.pop("_sphere_cache", None)
+        attrs = {"deme_force_convention": "f is the force on A (particle_i = geoA + 1)",
+                 "particle_id_offset": ID_OFFSET, BOX_ATTRIBUTE: OPTION_BOX if self._box else NO_BOX}
+        lazy = self.options["chunks"] == "snapshot"
+        if not lazy and len(self._frames) == 1 and not self._box:  # one file: its columns are the dataset's
+            particles = particles_of(self._frames, self._spheres)  # first, as series_dataset's argument
+            snap = self._read_one(self._frames[0])
+            scalars = {name: np.asarray([snap.pop(name)]) for name in list(snap) if name in SNAPSHOT_VARIABLES}
+            return from_ragged(snap, [snap["normal_force"].size], scalars=scalars, source=self.name,
+                               source_options=self.options, particles=particles, attrs=attrs, check=False)
         return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
-                              particles=particles_of(self._frames, self._spheres),
-                              attrs={"deme_force_convention": "f is the force on A (particle_i = geoA + 1)",
-                                     "particle_id_offset": ID_OFFSET,
-                                     BOX_ATTRIBUTE: OPTION_BOX if self._box else NO_BOX},
-                              lazy=self.options["chunks"] == "snapshot",
+                              particles=particles_of(self._frames, self._spheres), attrs=attrs, lazy=lazy,
                               token=file_token([f for pair in self._frames for f in pair if f]))
 
 
