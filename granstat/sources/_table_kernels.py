@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 from granstat.sources._number_kernels import POW10, load8, scan_number
 
@@ -55,6 +56,7 @@ SKIP = 2
 _LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
 _NEWLINES = np.uint64(0x0A0A0A0A0A0A0A0A)
 _ONES = np.uint64(0x0101010101010101)
+_HIGH = np.uint64(0x8080808080808080)
 
 
 @njit(cache=True, inline="always")
@@ -100,6 +102,26 @@ def count_range_lines(buf, starts):
     for t in range(starts.size - 1):
         counts[t] = count_lines(buf, starts[t], starts[t + 1])
     return counts
+
+
+@njit(cache=True, inline="always")
+def _field_end(buf, pos, end, delimiter):
+    """The first newline or ``delimiter`` byte of ``buf[pos:end]`` (``end`` if none): eight bytes a step (SWAR:
+    the lowest byte of the word that is either), then byte by byte for the last few."""
+    spread = np.uint64(delimiter) * _ONES
+    while pos + 8 <= end:
+        word = load8(buf, pos)
+        x = word ^ spread
+        y = word ^ _NEWLINES
+        # the high bit of each zero byte of x or y (exact up to the lowest zero byte, the one wanted)
+        hit = ((x - _ONES) & ~x) | ((y - _ONES) & ~y)
+        hit &= _HIGH
+        if hit != 0:
+            return pos + (np.int64(trailing_zeros(hit)) >> 3)
+        pos += 8
+    while pos < end and buf[pos] != 10 and buf[pos] != delimiter:
+        pos += 1
+    return pos
 
 
 @njit(cache=True, inline="always")
@@ -161,8 +183,7 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
                         pos += 1
                     stop = pos
                 else:
-                    while pos < end and buf[pos] != 10 and buf[pos] != delimiter:
-                        pos += 1
+                    pos = _field_end(buf, pos, end, delimiter)
                     stop = pos
                     while stop > i and _blank(buf[stop - 1]):
                         stop -= 1

@@ -102,6 +102,30 @@ def test_skipped_columns_are_not_returned_but_must_be_there(tmp_path, delimiter)
     assert error.value.line == 2
 
 
+@pytest.mark.parametrize("last_newline", [True, False])
+def test_skipped_and_text_fields_of_every_length_end_at_their_delimiter(tmp_path, last_newline):
+    """The delimiter search (eight bytes a step) on fields of 0-20 bytes, blanks around them, at the file's end."""
+    rng = np.random.default_rng(5)
+    rows, expected = [], []
+    for k in range(400):
+        skipped = "".join(rng.choice(list("abc-e.9 "), int(rng.integers(1, 20)))).strip() or "z"
+        word = "".join(rng.choice(list("SMA"), int(rng.integers(1, 9))))
+        value = float(rng.normal()) * 10.0 ** int(rng.integers(-5, 5))
+        pad = " " * int(rng.integers(0, 3))
+        rows.append(f"{pad}{skipped}{pad},{word}{pad},{pad}{value!r}")
+        expected.append((word, value))
+    path = tmp_path / "t.csv"
+    path.write_text("\n".join(rows) + ("\n" if last_newline else ""))
+    table = read_table(path, ["s", "w", "v"], delimiter=",", text_columns=["w"], skip_columns=["s"])
+    assert list(table) == ["w", "v"]
+    assert table["w"].tolist() == [w for w, _ in expected]
+    assert table["v"].tobytes() == np.array([v for _, v in expected]).tobytes()
+    path.write_text("\n".join(rows[:-1] + [rows[-1].split(",")[0] + "," + rows[-1].split(",")[1]]))
+    with pytest.raises(gs.InputError) as error:  # the last row cut short inside its text field
+        read_table(path, ["s", "w", "v"], delimiter=",", text_columns=["w"], skip_columns=["s"])
+    assert error.value.line == len(rows)
+
+
 def test_blank_and_comment_lines_inside_a_threaded_read(tmp_path, monkeypatch):
     from granstat.sources import tables
     monkeypatch.setattr(tables, "PARALLEL_BYTES", 1)
