@@ -1,11 +1,12 @@
-"""numba kernel of the MercuryDPM reader: the two rows MercuryDPM writes of each pair of a ``.fstat`` frame."""
+"""numba kernels of the MercuryDPM reader: the two rows MercuryDPM writes of each pair of a ``.fstat`` frame, and
+the force and branch vector of each contact."""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-__all__ = ["adjacent_pairs"]
+__all__ = ["adjacent_pairs", "repeated_pair", "pair_vectors"]
 
 
 @njit(cache=True)
@@ -42,3 +43,68 @@ def adjacent_pairs(i, j, fn, ft, tolerance):
         keep[k] = True  # a partner that is fixed or a periodic ghost: one row only
         k += 1
     return keep, partner, mismatch, column
+
+
+@njit(cache=True)
+def repeated_pair(lo, hi):
+    """Whether a pair ``(lo[k], hi[k])`` (``0 <= lo``) is there twice: the rows put in buckets by ``lo`` (a
+    counting sort), each bucket's partners compared (a particle has a few contacts)."""
+    n = lo.size
+    if n < 2:
+        return False
+    span = 0
+    for k in range(n):
+        span = max(span, lo[k] + 1)
+    start = np.zeros(span + 1, dtype=np.int64)
+    for k in range(n):
+        start[lo[k] + 1] += 1
+    for d in range(span):
+        start[d + 1] += start[d]
+    fill = start[:-1].copy()
+    partners = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        partners[fill[lo[k]]] = hi[k]
+        fill[lo[k]] += 1
+    for d in range(span):
+        for a in range(start[d], start[d + 1]):
+            for b in range(a + 1, start[d + 1]):
+                if partners[a] == partners[b]:
+                    return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def pair_vectors(fn_signed, ft, normal, tangent, overlap, with_wall, i, j, radius, force_x, force_y, force_z,
+                 branch_x, branch_y, branch_z):
+    """The force on i and the branch vector of each contact of a ``.fstat`` frame (version >= 1), row by row.
+
+    The same operations, in the same order, as NumPy's one array a step in
+    :func:`granstat_mercurydpm.contacts.fstat_snapshot`: the force
+    ``s (fn n + ft t)`` (``s`` -1 for a wall row, whose force MercuryDPM writes
+    with the opposite sign), the branch vector ``arm n`` with ``arm`` =
+    ``r_i - overlap / 2`` for a wall, ``-(r_i + r_j - overlap)`` for a pair;
+    a radius NaN for an index outside ``radius``.
+    """
+    size = radius.size
+    for k in range(fn_signed.size):
+        wall = with_wall[k]
+        sign = -1.0 if wall else 1.0
+        n0 = normal[k, 0]
+        n1 = normal[k, 1]
+        n2 = normal[k, 2]
+        fs = fn_signed[k]
+        fk = ft[k]
+        force_x[k] = sign * (fs * n0 + fk * tangent[k, 0])
+        force_y[k] = sign * (fs * n1 + fk * tangent[k, 1])
+        force_z[k] = sign * (fs * n2 + fk * tangent[k, 2])
+        a = i[k]
+        r_i = radius[a] if 0 <= a < size else np.nan
+        if wall:
+            arm = r_i - 0.5 * overlap[k]
+        else:
+            b = j[k]
+            r_j = radius[b] if 0 <= b < size else np.nan
+            arm = -(r_i + r_j - overlap[k])
+        branch_x[k] = arm * n0
+        branch_y[k] = arm * n1
+        branch_z[k] = arm * n2

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from granstat.errors import InputError
-from granstat_mercurydpm._pairs import adjacent_pairs
+from granstat_mercurydpm._pairs import adjacent_pairs, pair_vectors, repeated_pair
 
 __all__ = ["ID_OFFSET", "TENSILE_CHOICES", "fstat_contacts", "fstat_snapshot", "restart_contacts", "restart_snapshot",
            "apply_tensile", "minimum_image"]
@@ -65,8 +65,7 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
     if (lo == hi).any():
         k = int(kept[np.flatnonzero(lo == hi)[0]])
         raise InputError(f"particle {i[k]} in contact with itself", file=frame.file, line=frame.line + k, column=3)
-    key = np.sort(lo * (int(hi.max(initial=0)) + 1) + hi)
-    if (key[1:] == key[:-1]).any():  # rows of a pair apart from each other: pair them by sorting
+    if repeated_pair(lo, hi):  # rows of a pair apart from each other: pair them by sorting
         return _sorted_contacts(rows, frame, i, j, wall)
     if mismatch >= 0:
         _check_mirrors(rows, frame, i, j, np.array([mismatch - 1]), np.array([mismatch]))  # raises, naming it
@@ -147,16 +146,16 @@ def fstat_snapshot(contacts: dict, version: int, radius: np.ndarray, position: n
     i, j, with_wall = contacts["i"], contacts["j"], contacts["with_wall"]
     n, t = contacts["normal"], contacts["tangent"]
     fn_signed = contacts.get("fn_signed", contacts["fn"])
-    sign = np.where(with_wall, -1.0, 1.0)[:, None]
-    force = sign * (fn_signed[:, None] * n + contacts["ft"][:, None] * t)
     overlap = contacts["overlap"]
-    r_i = _lookup(radius, i)
-    r_j = np.where(with_wall, 0.0, _lookup(radius, np.where(with_wall, 0, j)))
-    arm = np.where(with_wall, r_i - 0.5 * overlap, -(r_i + r_j - overlap))
-    branch = arm[:, None] * n
+    m = i.size
+    force = [np.empty(m) for _ in range(3)]
+    branch = [np.empty(m) for _ in range(3)]
+    pair_vectors(np.asarray(fn_signed, dtype=np.float64), np.asarray(contacts["ft"], dtype=np.float64), n, t,
+                 overlap, with_wall, i, j, np.asarray(radius, dtype=np.float64), *force, *branch)  # one pass
     if version >= 1:
         point = contacts["point"]
     else:  # the file's midpoint may be that of a periodic image: the point from i's centre instead
+        r_i = _lookup(radius, i)
         x_i = _lookup_rows(position, i) if position is not None else np.full((i.size, 3), np.nan)
         toward = np.where(with_wall, 1.0, -1.0)[:, None] * n
         point = x_i + (r_i - 0.5 * overlap)[:, None] * toward
@@ -167,8 +166,8 @@ def fstat_snapshot(contacts: dict, version: int, radius: np.ndarray, position: n
         "tangential_force": contacts["ft"].astype(np.float64),
         "particle_i": i + ID_OFFSET, "particle_j": particle_j,
         "overlap": overlap,
-        "force_x": force[:, 0], "force_y": force[:, 1], "force_z": force[:, 2],
-        "branch_x": branch[:, 0], "branch_y": branch[:, 1], "branch_z": branch[:, 2],
+        "force_x": force[0], "force_y": force[1], "force_z": force[2],
+        "branch_x": branch[0], "branch_y": branch[1], "branch_z": branch[2],
         "contact_x": point[:, 0], "contact_y": point[:, 1], "contact_z": point[:, 2],
         "wall_index": (contacts["wall_index"].astype(np.int64),
                        {"units": "1", "long_name": "MercuryDPM wall index of a wall contact (-1: a particle pair)"}),

@@ -157,7 +157,7 @@ def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "ra
     if size == 0:
         raise InputError("the file is empty", file=path)
     out = []
-    pos, line, capacity = 0, 1, 4096
+    pos, line, capacity = 0, 1, None
     while pos < size:
         while pos < size and buf[pos] <= 32:  # blank lines before a header
             line += int(buf[pos] == 10)
@@ -184,7 +184,12 @@ def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "ra
         _numbers(header[2], path, line + 2, 2)
         version = int(first[1]) if len(first) > 1 and math.isfinite(first[1]) else 0
         rows_line = line + 3
+        first_frame = capacity is None
+        if first_frame:  # room for every line left (the rows of a one-frame file, exactly): no growing, no copies;
+            capacity = int(K.count_newlines(buf, pos, size)) + 1  # the rows not written are pages never touched
         values, count, status, row, col, stop, newlines = K.parse_frame_rows(buf, pos, size, 16, capacity)
+        if first_frame and status == K.OK and values.shape[0] > 2 * int(count) + 4096:
+            values = values[:count].copy()  # the first of several frames: its own rows only
         if status == K.UNDECIDED:  # a number the kernel cannot decide: this frame's rows by Python's float
             stop = _frame_end(buf, pos, size)
             count = int(K.count_rows(buf, pos, stop))

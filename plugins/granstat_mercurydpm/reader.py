@@ -257,10 +257,10 @@ def snapshot_of(plan: Plan, k: int, contacts: dict | None = None, buf_cache: dic
         wall_ids = np.array([plan.wall_ids[int(w)] for w in contacts["wall_index"][walls]], dtype=np.int64)
         snap = fstat_snapshot(contacts, frame.version, radius, position, wall_ids)
     length, force = config.length_unit, config.force_unit
-    for name in LENGTH_NAMES:
-        snap[name] = snap[name] * length
-    for name in FORCE_NAMES:
-        snap[name] = snap[name] * force
+    for names, unit in ((LENGTH_NAMES, length), (FORCE_NAMES, force)):
+        if unit != 1.0:  # SI already: no copies
+            for name in names:
+                snap[name] = snap[name] * unit
     snap.update(snapshot_scalars(plan, k))
     return snap
 
