@@ -19,7 +19,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from granstat.sources._number_kernels import decimal_to_double
+from numba.cpython.unsafe.numbers import trailing_zeros
+
+from granstat.sources._number_kernels import decimal_to_double, load8
 from granstat.sources._table_kernels import count_newlines  # re-exported: the row readers count line ends with it
 
 __all__ = ["parse_rows", "parse_rows_parallel", "parse_frame_rows", "count_rows", "comment_lines", "skip_lines",
@@ -48,9 +50,52 @@ def _special(buf, pos, end):
     return 0.0, pos, False
 
 
+_NEWLINES = np.uint64(0x0A0A0A0A0A0A0A0A)
+_LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
+_HIGH = np.uint64(0x8080808080808080)
+
+
+@njit(cache=True)
+def _rows_by_newlines(buf, start, end):
+    """The lines of ``buf[start:end]`` if none of them starts with a blank byte (then none is blank), else -1.
+
+    The newlines are found eight bytes at a time (SWAR), and the byte after
+    each is looked at: at memory speed where a byte-by-byte count of
+    non-blank lines is several times slower.
+    """
+    if start >= end:
+        return 0
+    if buf[start] <= 32:
+        return -1
+    lines = 0
+    i = start
+    while i + 8 <= end:
+        v = load8(buf, i) ^ _NEWLINES
+        hits = ~((((v & _LOW7) + _LOW7) | v) | _LOW7) & _HIGH  # the high bit of each newline byte, exactly
+        while hits != 0:
+            at = i + (np.int64(trailing_zeros(hits)) >> 3) + 1  # the first byte of the next line
+            if at < end and buf[at] <= 32:
+                return -1
+            lines += 1
+            hits &= hits - np.uint64(1)
+        i += 8
+    while i < end:
+        if buf[i] == 10:
+            if i + 1 < end and buf[i + 1] <= 32:
+                return -1
+            lines += 1
+        i += 1
+    if buf[end - 1] != 10:
+        lines += 1  # a last line without its newline
+    return lines
+
+
 @njit(cache=True)
 def count_rows(buf, start, end):
     """The number of non-blank lines in ``buf[start:end]``."""
+    fast = _rows_by_newlines(buf, start, end)
+    if fast >= 0:
+        return fast
     rows = 0
     blank = True
     for pos in range(start, end):

@@ -34,3 +34,19 @@ def test_long_numbers_leading_zeros_and_undecidable_ones():
     assert out[1, 0] == 9007199254740994.0 and np.signbit(out[1, 1])
     with pytest.raises(InputError, match=r"frame.txt:2: .*'1\.5x' is not a number"):
         _parse("1 2 3\n9007199254740993.0000001 1.5x 3\n", 3)
+
+
+def test_count_rows_counts_the_non_blank_lines_of_any_bytes():
+    """The newline-based count (lines that do not start with a blank) and the byte-by-byte one agree."""
+    def reference(data: bytes) -> int:
+        return sum(1 for line in data.split(b"\n") if any(c > 32 for c in line))
+
+    rng = np.random.default_rng(0)
+    alphabet = np.frombuffer(b"1.e- \n\n\t\r#x", dtype=np.uint8)
+    for _ in range(3000):
+        data = rng.choice(alphabet, int(rng.integers(0, 60))).astype(np.uint8)
+        a = int(rng.integers(0, data.size + 1))
+        b = int(rng.integers(a, data.size + 1))
+        assert K.count_rows(data, a, b) == reference(data[a:b].tobytes()), (data.tobytes(), a, b)
+    rows = np.frombuffer(b"".join(b"1 2.5 -3e-4\n" for _ in range(1000)) + b"7 8 9", dtype=np.uint8)
+    assert K.count_rows(rows, 0, rows.size) == 1001 and K.count_rows(rows, 3, rows.size - 1) == 1001
