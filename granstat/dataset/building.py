@@ -64,6 +64,7 @@ def from_snapshots(
     source_options: Mapping[str, Any] | None = None,
     attrs: Mapping[str, Any] | None = None,
     check: bool = True,
+    copy: bool = True,
 ) -> xr.Dataset:
     """Build a validated canonical contact dataset from per-snapshot arrays.
 
@@ -103,6 +104,12 @@ def from_snapshots(
         ``False`` only where the caller validates it right after, as
         :meth:`ForceSource.read` does with what a source's ``_read`` returns
         (one validation, not two).
+    copy : bool
+        ``False``: the contact arrays of a single snapshot that are already
+        contiguous and of the schema's dtype are kept as they are, not copied
+        (the dataset may share their memory: for a caller that hands over
+        arrays it no longer changes).  Several snapshots are always
+        concatenated.
 
     Returns
     -------
@@ -165,7 +172,10 @@ def from_snapshots(
                 else:
                     part = np.full(counts[k], np.nan)
             filled.append(part)
-        values = np.concatenate(filled) if filled else np.zeros(0)
+        if not copy and len(filled) == 1:
+            values = np.ascontiguousarray(filled[0])  # the one snapshot's array itself where it is contiguous
+        else:
+            values = np.concatenate(filled) if filled else np.zeros(0)
         if kind == "i" or name in ("particle_i", "particle_j"):
             values = _as_int64(values, name)
         data_vars[name] = xr.Variable(("contact",), values, column_attrs[name])
@@ -212,7 +222,8 @@ def from_ragged(
     holds per contact, extra variables as ``(values, attrs)``), each with
     ``sum(counts)`` values, snapshot after snapshot; ``counts`` the contacts
     of each snapshot; ``scalars`` one value per snapshot each (``timestep``,
-    ``applied_load``...; no box: use :func:`from_snapshots` for one).  The
+    ``applied_load``...; ``box_lower``, ``box_upper``, ``box_periodic``: 3 a
+    snapshot, shape ``(snapshots, 3)``).  The
     arrays are kept as they are where their dtype is already the schema's
     (the dataset may share their memory): pass contiguous arrays the caller
     no longer changes.  ``particles``, ``source``, ``source_options``,
@@ -233,16 +244,32 @@ def from_ragged(
         if CONTACT_VARIABLES.get(name, ("f",))[0] == "i" or name in ("particle_i", "particle_j"):
             array = _as_int64(array, name)
         data_vars[name] = xr.Variable(("contact",), array, var_attrs)
-    for name, value in dict(scalars or {}).items():
-        if name in ("box_lower", "box_upper", "box_periodic"):
-            raise InputError(f"{name!r}: from_ragged takes no box (from_snapshots does)", parameter=name)
+    scalars = dict(scalars or {})
+    boxes = {name: np.asarray(scalars.pop(name)) for name in ("box_lower", "box_upper", "box_periodic")
+             if name in scalars}
+    for name, value in scalars.items():
         array, var_attrs = _split_value(name, value, SNAPSHOT_VARIABLES)
         if array.shape != (n_snapshots,):
             raise InputError(f"{name!r} needs one value per snapshot ({n_snapshots}), got shape {array.shape}",
                              parameter=name)
         array = _as_int64(array, name) if name == "timestep" else array.astype(np.float64, copy=False)
         data_vars[name] = xr.Variable(("snapshot",), array, var_attrs)
-    return _assemble(data_vars, counts_arr, n_snapshots, {}, particles=particles, source=source,
+    coords: dict[str, xr.Variable] = {}
+    if boxes:
+        if "box_lower" not in boxes or "box_upper" not in boxes:
+            raise InputError("the box needs both box_lower and box_upper", parameter="box_lower")
+        periodic = boxes.get("box_periodic", np.zeros((n_snapshots, 3)))
+        for name, value in (("box_lower", boxes["box_lower"]), ("box_upper", boxes["box_upper"]),
+                            ("box_periodic", periodic)):
+            if value.shape != (n_snapshots, 3):
+                raise InputError(f"{name!r} needs 3 values (x, y, z) per snapshot, got shape {value.shape}",
+                                 parameter=name)
+        if periodic.dtype.kind == "f" and np.any(np.isnan(periodic)):
+            raise InputError("box_periodic must be booleans", parameter="box_periodic")
+        data_vars.update(box_variables(boxes["box_lower"].astype(np.float64), boxes["box_upper"].astype(np.float64),
+                                       periodic.astype(bool)))
+        coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
+    return _assemble(data_vars, counts_arr, n_snapshots, coords, particles=particles, source=source,
                      source_options=source_options, attrs=attrs, check=check)
 
 

@@ -311,7 +311,10 @@ def test_from_ragged_is_from_snapshots_of_the_same_contacts(counts):
                "particle_i": rng.integers(1, 20, total), "particle_j": rng.integers(20, 40, total),
                "branch_x": rng.normal(size=total), "branch_y": rng.normal(size=total), "branch_z": np.zeros(total),
                "fit_disagreement": (rng.normal(size=total), {"units": "N", "long_name": "an extra"})}
-    scalars = {"timestep": np.arange(len(counts)) * 1000, "applied_load": np.arange(len(counts)) * 1.5}
+    scalars = {"timestep": np.arange(len(counts)) * 1000, "applied_load": np.arange(len(counts)) * 1.5,
+               "box_lower": np.zeros((len(counts), 3)),
+               "box_upper": np.ones((len(counts), 3)) + np.arange(len(counts))[:, None],
+               "box_periodic": np.tile([True, False, True], (len(counts), 1))}
     particles = {"particle_id": np.arange(1, 40), "radius": np.full(39, 0.005), "x": rng.random((len(counts), 39))}
     bounds = np.concatenate([[0], np.cumsum(counts)])
     snapshots = [{**{name: (v[0][a:b], v[1]) if isinstance(v, tuple) else v[a:b] for name, v in columns.items()},
@@ -322,10 +325,26 @@ def test_from_ragged_is_from_snapshots_of_the_same_contacts(counts):
                                  source_options={"a": 1}, attrs={"b": 2})
     assert list(got.variables) == list(expected.variables)
     for name in expected.variables:
-        assert got[name].dtype == expected[name].dtype and got[name].attrs == expected[name].attrs, name
+        assert got[name].dtype == expected[name].dtype and str(got[name].attrs) == str(expected[name].attrs), name
         np.testing.assert_array_equal(got[name].values, expected[name].values)
     assert got.attrs.keys() == expected.attrs.keys()
     with pytest.raises(gs.InputError, match="has 2 values"):
         gs.dataset.from_ragged({"normal_force": np.ones(2)}, [3], source="test")
     with pytest.raises(gs.InputError, match="one value per snapshot"):
         gs.dataset.from_ragged({"normal_force": np.ones(3)}, [3], scalars={"timestep": [1, 2]}, source="test")
+
+
+
+def test_from_snapshots_without_copies_keeps_one_snapshots_contiguous_arrays():
+    rng = np.random.default_rng(4)
+    block = rng.exponential(size=(6, 3))
+    snapshot = {"normal_force": rng.exponential(size=6), "tangential_force": block[:, 0],  # a strided view
+                "particle_i": np.arange(1, 7), "particle_j": np.arange(7, 13), "timestep": 5}
+    kept = from_snapshots([snapshot], source="t", copy=False)
+    copied = from_snapshots([snapshot], source="t")
+    for name in copied.variables:
+        assert kept[name].dtype == copied[name].dtype
+        np.testing.assert_array_equal(kept[name].values, copied[name].values)
+    assert np.shares_memory(kept["normal_force"].values, snapshot["normal_force"])
+    assert not np.shares_memory(copied["normal_force"].values, snapshot["normal_force"])
+    assert kept["tangential_force"].values.flags.c_contiguous
