@@ -372,8 +372,9 @@ def read_eager(config: Config, *, source: str, source_options: dict):
     plan, contacts = frame_plan(config, keep_contacts=True)
     cache: dict = {}
     snapshots = [snapshot_of(plan, k, contacts[k], cache) for k in range(len(plan.frames))]
+    # copy=False: a one-frame dataset keeps the snapshot's own new arrays (no second copy of each column)
     return from_snapshots(snapshots, particles=particle_data(plan, cache), source=source,
-                          source_options=source_options, attrs=attributes(plan), check=False)
+                          source_options=source_options, attrs=attributes(plan), check=False, copy=False)
 
 
 def input_kind(path: str) -> str:
