@@ -278,7 +278,11 @@ def _read_fast(path, whole: np.ndarray, names, text_set, delimiter, comment, ski
     columns = {}
     for name, kind, slot in zip(names, kinds, slots):
         if kind == TEXT:
-            unique, inverse = np.unique(codes[slot], return_inverse=True)
+            column = codes[slot]
+            if column.size and (column == column[0]).all():  # one word (DEM-Engine's SS): np.unique's answer, unsorted
+                unique, inverse = column[:1].copy(), np.zeros(column.size, dtype=np.intp)
+            else:
+                unique, inverse = np.unique(column, return_inverse=True)
             words = np.array([_word(int(code), path) for code in unique], dtype=object)
             columns[name] = (pd.Categorical.from_codes(inverse.reshape(-1), categories=words) if categorical
                              else words[inverse])
