@@ -1,4 +1,5 @@
-"""Building a canonical contact dataset from per-snapshot arrays (:func:`from_snapshots`).
+"""Building a canonical contact dataset from per-snapshot arrays (:func:`from_snapshots`), or from whole
+ragged columns (:func:`from_ragged`).
 
 A source hands one mapping per snapshot (``normal_force`` and whatever else
 it knows); :func:`from_snapshots` stacks the contacts along ``contact`` in
@@ -24,7 +25,7 @@ from granstat.dataset.schema import BOX_AXES, CONTACT_VARIABLES, PARTICLE_VARIAB
 from granstat.dataset.validation import validate
 from granstat.errors import InputError
 
-__all__ = ["from_snapshots", "to_jsonable"]
+__all__ = ["from_snapshots", "from_ragged", "to_jsonable"]
 
 
 def _split_value(name: str, value: Any, table: Mapping[str, tuple[str, str, str]]):
@@ -63,6 +64,7 @@ def from_snapshots(
     source_options: Mapping[str, Any] | None = None,
     attrs: Mapping[str, Any] | None = None,
     check: bool = True,
+    copy: bool = True,
 ) -> xr.Dataset:
     """Build a validated canonical contact dataset from per-snapshot arrays.
 
@@ -102,6 +104,12 @@ def from_snapshots(
         ``False`` only where the caller validates it right after, as
         :meth:`ForceSource.read` does with what a source's ``_read`` returns
         (one validation, not two).
+    copy : bool
+        ``False``: the contact arrays of a single snapshot that are already
+        contiguous and of the schema's dtype are kept as they are, not copied
+        (the dataset may share their memory: for a caller that hands over
+        arrays it no longer changes).  Several snapshots are always
+        concatenated.
 
     Returns
     -------
@@ -164,7 +172,10 @@ def from_snapshots(
                 else:
                     part = np.full(counts[k], np.nan)
             filled.append(part)
-        values = np.concatenate(filled) if filled else np.zeros(0)
+        if not copy and len(filled) == 1:
+            values = np.ascontiguousarray(filled[0])  # the one snapshot's array itself where it is contiguous
+        else:
+            values = np.concatenate(filled) if filled else np.zeros(0)
         if kind == "i" or name in ("particle_i", "particle_j"):
             values = _as_int64(values, name)
         data_vars[name] = xr.Variable(("contact",), values, column_attrs[name])
@@ -185,6 +196,86 @@ def from_snapshots(
             raise InputError("box_periodic must be booleans", parameter="box_periodic")
         data_vars.update(box_variables(np.stack(filled["box_lower"]).astype(np.float64),
                                        np.stack(filled["box_upper"]).astype(np.float64), periodic.astype(bool)))
+    coords: dict[str, xr.Variable] = {}
+    if boxes:
+        coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
+    return _assemble(data_vars, counts_arr, len(snapshots), coords, particles=particles, source=source,
+                     source_options=source_options, attrs=attrs, check=check)
+
+
+def from_ragged(
+    columns: Mapping[str, Any],
+    counts: Sequence[int] | np.ndarray,
+    *,
+    scalars: Mapping[str, Any] | None = None,
+    particles: Mapping[str, Any] | None = None,
+    source: str,
+    source_options: Mapping[str, Any] | None = None,
+    attrs: Mapping[str, Any] | None = None,
+    check: bool = True,
+) -> xr.Dataset:
+    """The dataset :func:`from_snapshots` builds, from whole columns already in the ragged layout.
+
+    For a source that reads every snapshot's contacts in one pass: no
+    mapping per snapshot, no copies.  ``columns`` are the contact variables
+    (``normal_force`` required; what a snapshot of :func:`from_snapshots`
+    holds per contact, extra variables as ``(values, attrs)``), each with
+    ``sum(counts)`` values, snapshot after snapshot; ``counts`` the contacts
+    of each snapshot; ``scalars`` one value per snapshot each (``timestep``,
+    ``applied_load``...; ``box_lower``, ``box_upper``, ``box_periodic``: 3 a
+    snapshot, shape ``(snapshots, 3)``).  The
+    arrays are kept as they are where their dtype is already the schema's
+    (the dataset may share their memory): pass contiguous arrays the caller
+    no longer changes.  ``particles``, ``source``, ``source_options``,
+    ``attrs`` and ``check`` as for :func:`from_snapshots`.
+    """
+    counts_arr = np.asarray(counts, dtype=np.int64).reshape(-1)
+    n_snapshots = counts_arr.size
+    total = int(counts_arr.sum())
+    if "normal_force" not in columns:
+        raise InputError("the columns have no 'normal_force'", parameter="normal_force")
+    data_vars: dict[str, xr.Variable] = {}
+    for name, value in columns.items():
+        array, var_attrs = _split_value(name, value, CONTACT_VARIABLES)
+        array = array.reshape(-1)
+        if array.size != total:
+            raise InputError(f"{name!r} has {array.size} values but the snapshots have {total} contacts",
+                             parameter=name)
+        if CONTACT_VARIABLES.get(name, ("f",))[0] == "i" or name in ("particle_i", "particle_j"):
+            array = _as_int64(array, name)
+        data_vars[name] = xr.Variable(("contact",), array, var_attrs)
+    scalars = dict(scalars or {})
+    boxes = {name: np.asarray(scalars.pop(name)) for name in ("box_lower", "box_upper", "box_periodic")
+             if name in scalars}
+    for name, value in scalars.items():
+        array, var_attrs = _split_value(name, value, SNAPSHOT_VARIABLES)
+        if array.shape != (n_snapshots,):
+            raise InputError(f"{name!r} needs one value per snapshot ({n_snapshots}), got shape {array.shape}",
+                             parameter=name)
+        array = _as_int64(array, name) if name == "timestep" else array.astype(np.float64, copy=False)
+        data_vars[name] = xr.Variable(("snapshot",), array, var_attrs)
+    coords: dict[str, xr.Variable] = {}
+    if boxes:
+        if "box_lower" not in boxes or "box_upper" not in boxes:
+            raise InputError("the box needs both box_lower and box_upper", parameter="box_lower")
+        periodic = boxes.get("box_periodic", np.zeros((n_snapshots, 3)))
+        for name, value in (("box_lower", boxes["box_lower"]), ("box_upper", boxes["box_upper"]),
+                            ("box_periodic", periodic)):
+            if value.shape != (n_snapshots, 3):
+                raise InputError(f"{name!r} needs 3 values (x, y, z) per snapshot, got shape {value.shape}",
+                                 parameter=name)
+        if periodic.dtype.kind == "f" and np.any(np.isnan(periodic)):
+            raise InputError("box_periodic must be booleans", parameter="box_periodic")
+        data_vars.update(box_variables(boxes["box_lower"].astype(np.float64), boxes["box_upper"].astype(np.float64),
+                                       periodic.astype(bool)))
+        coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
+    return _assemble(data_vars, counts_arr, n_snapshots, coords, particles=particles, source=source,
+                     source_options=source_options, attrs=attrs, check=check)
+
+
+def _assemble(data_vars: dict, counts_arr: np.ndarray, n_snapshots: int, coords: dict, *, particles, source,
+              source_options, attrs, check: bool) -> xr.Dataset:
+    """The dataset of the contact and snapshot variables ``data_vars``: counts, index, particles, provenance."""
     if "normal_force" not in data_vars:  # no snapshots at all
         kind, units, long_name = CONTACT_VARIABLES["normal_force"]
         data_vars["normal_force"] = xr.Variable(
@@ -197,13 +288,10 @@ def from_snapshots(
     )
     data_vars["snapshot_index"] = xr.Variable(
         ("contact",),
-        np.repeat(np.arange(len(snapshots), dtype=np.int64), counts_arr),
+        np.repeat(np.arange(n_snapshots, dtype=np.int64), counts_arr),
         {"units": "1", "long_name": "snapshot of the contact", "instance_dimension": "snapshot"},
     )
 
-    coords: dict[str, xr.Variable] = {}
-    if boxes:
-        coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
     if particles:
         particles = dict(particles)
         ids = particles.pop("particle_id", None)
@@ -212,7 +300,7 @@ def from_snapshots(
             array, var_attrs = _split_value(name, value, PARTICLE_VARIABLES)
             if array.ndim == 1:
                 dims = ("particle",)
-            elif array.ndim == 2 and array.shape[0] == len(snapshots):
+            elif array.ndim == 2 and array.shape[0] == n_snapshots:
                 dims = ("snapshot", "particle")
             else:
                 raise InputError(

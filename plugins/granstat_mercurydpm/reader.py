@@ -257,10 +257,10 @@ def snapshot_of(plan: Plan, k: int, contacts: dict | None = None, buf_cache: dic
         wall_ids = np.array([plan.wall_ids[int(w)] for w in contacts["wall_index"][walls]], dtype=np.int64)
         snap = fstat_snapshot(contacts, frame.version, radius, position, wall_ids)
     length, force = config.length_unit, config.force_unit
-    for name in LENGTH_NAMES:
-        snap[name] = snap[name] * length
-    for name in FORCE_NAMES:
-        snap[name] = snap[name] * force
+    for names, unit in ((LENGTH_NAMES, length), (FORCE_NAMES, force)):
+        if unit != 1.0:  # SI already: no copies
+            for name in names:
+                snap[name] = snap[name] * unit
     snap.update(snapshot_scalars(plan, k))
     return snap
 
@@ -372,8 +372,9 @@ def read_eager(config: Config, *, source: str, source_options: dict):
     plan, contacts = frame_plan(config, keep_contacts=True)
     cache: dict = {}
     snapshots = [snapshot_of(plan, k, contacts[k], cache) for k in range(len(plan.frames))]
+    # copy=False: a one-frame dataset keeps the snapshot's own new arrays (no second copy of each column)
     return from_snapshots(snapshots, particles=particle_data(plan, cache), source=source,
-                          source_options=source_options, attrs=attributes(plan), check=False)
+                          source_options=source_options, attrs=attributes(plan), check=False, copy=False)
 
 
 def input_kind(path: str) -> str:
