@@ -24,7 +24,7 @@ from granstat.dataset.schema import BOX_AXES, CONTACT_VARIABLES, PARTICLE_VARIAB
 from granstat.dataset.validation import validate
 from granstat.errors import InputError
 
-__all__ = ["from_snapshots", "to_jsonable"]
+__all__ = ["from_snapshots", "from_columns", "to_jsonable"]
 
 
 def _split_value(name: str, value: Any, table: Mapping[str, tuple[str, str, str]]):
@@ -185,6 +185,76 @@ def from_snapshots(
             raise InputError("box_periodic must be booleans", parameter="box_periodic")
         data_vars.update(box_variables(np.stack(filled["box_lower"]).astype(np.float64),
                                        np.stack(filled["box_upper"]).astype(np.float64), periodic.astype(bool)))
+    return _assemble(data_vars, counts_arr, bool(boxes), particles, source=source, source_options=source_options,
+                     attrs=attrs, check=check)
+
+
+def from_columns(
+    counts: Any,
+    contacts: Mapping[str, Any],
+    snapshots: Mapping[str, Any] | None = None,
+    *,
+    box: tuple[Any, Any, Any] | None = None,
+    particles: Mapping[str, Any] | None = None,
+    source: str,
+    source_options: Mapping[str, Any] | None = None,
+    attrs: Mapping[str, Any] | None = None,
+    check: bool = True,
+) -> xr.Dataset:
+    """Build the canonical dataset from whole-dataset columns: :func:`from_snapshots` without the snapshots.
+
+    For a source that holds the contacts of every snapshot in one array per
+    variable already (no per-snapshot mappings to join).  The dataset is the
+    one :func:`from_snapshots` makes of the snapshots these columns are cut
+    from (every snapshot with every variable), variable for variable, in the
+    same order.
+
+    Parameters
+    ----------
+    counts : array of int
+        The contacts of each snapshot.
+    contacts : mapping
+        Name -> the values of every contact, snapshot after snapshot
+        (``sum(counts)`` values), or ``(values, attrs)`` for an extra
+        variable; the names and units of :func:`from_snapshots`.
+    snapshots : mapping, optional
+        Name -> one value per snapshot (``timestep``, ``time``,
+        ``box_volume``, ...), or ``(values, attrs)``.
+    box : tuple, optional
+        ``(box_lower, box_upper, box_periodic)``, each ``(n_snapshots, 3)``.
+    particles, source, source_options, attrs, check
+        As for :func:`from_snapshots`.
+    """
+    counts_arr = np.asarray(counts, dtype=np.int64).reshape(-1)
+    total = int(counts_arr.sum())
+    data_vars: dict[str, xr.Variable] = {}
+    for name, value in contacts.items():
+        array, var_attrs = _split_value(name, value, CONTACT_VARIABLES)
+        array = array.reshape(-1)
+        if array.size != total:
+            raise InputError(f"{name!r} has {array.size} values but the snapshots have {total} contacts",
+                             parameter=name)
+        if CONTACT_VARIABLES.get(name, ("f",))[0] == "i" or name in ("particle_i", "particle_j"):
+            array = _as_int64(array, name)
+        data_vars[name] = xr.Variable(("contact",), array, var_attrs)
+    for name, value in dict(snapshots or {}).items():
+        array, var_attrs = _split_value(name, value, SNAPSHOT_VARIABLES)
+        array = array.reshape(-1)
+        if array.size != counts_arr.size:
+            raise InputError(f"{name!r} has {array.size} values for {counts_arr.size} snapshots", parameter=name)
+        array = _as_int64(array, name) if name == "timestep" else array.astype(np.float64, copy=False)
+        data_vars[name] = xr.Variable(("snapshot",), array, var_attrs)
+    if box is not None:
+        lower, upper, periodic = (np.asarray(part).reshape(counts_arr.size, 3) for part in box)
+        data_vars.update(box_variables(lower.astype(np.float64), upper.astype(np.float64), periodic.astype(bool)))
+    return _assemble(data_vars, counts_arr, box is not None, particles, source=source,
+                     source_options=source_options, attrs=attrs, check=check)
+
+
+def _assemble(data_vars: dict, counts_arr: np.ndarray, has_box: bool, particles, *, source, source_options, attrs,
+              check: bool) -> xr.Dataset:
+    """The dataset of the contact and snapshot variables: counts, snapshot index, particles, provenance."""
+    n_snapshots = counts_arr.size
     if "normal_force" not in data_vars:  # no snapshots at all
         kind, units, long_name = CONTACT_VARIABLES["normal_force"]
         data_vars["normal_force"] = xr.Variable(
@@ -197,12 +267,12 @@ def from_snapshots(
     )
     data_vars["snapshot_index"] = xr.Variable(
         ("contact",),
-        np.repeat(np.arange(len(snapshots), dtype=np.int64), counts_arr),
+        np.repeat(np.arange(n_snapshots, dtype=np.int64), counts_arr),
         {"units": "1", "long_name": "snapshot of the contact", "instance_dimension": "snapshot"},
     )
 
     coords: dict[str, xr.Variable] = {}
-    if boxes:
+    if has_box:
         coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
     if particles:
         particles = dict(particles)
@@ -212,7 +282,7 @@ def from_snapshots(
             array, var_attrs = _split_value(name, value, PARTICLE_VARIABLES)
             if array.ndim == 1:
                 dims = ("particle",)
-            elif array.ndim == 2 and array.shape[0] == len(snapshots):
+            elif array.ndim == 2 and array.shape[0] == n_snapshots:
                 dims = ("snapshot", "particle")
             else:
                 raise InputError(
