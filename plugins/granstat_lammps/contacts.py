@@ -41,7 +41,8 @@ from granstat_lammps.atoms import AtomFrame, particle_ids
 from granstat_lammps.dump import Frame
 from granstat_lammps.walls import wall_contacts
 
-__all__ = ["ReadState", "contact_snapshot", "check_overlaps", "frame_box", "minimum_image", "NEGATIVE_OVERLAP_SHARE"]
+__all__ = ["ReadState", "contact_snapshot", "check_overlaps", "frame_box", "box_volume_of", "minimum_image",
+           "NEGATIVE_OVERLAP_SHARE"]
 
 #: the share of contacts (with a force) whose particles do not overlap beyond which the columns are wrong
 NEGATIVE_OVERLAP_SHARE = 0.5
@@ -411,11 +412,16 @@ def _add_walls(snap, pieces, walls, keep, sel, atoms, frame, tensile, state: Rea
 
 def _box_volume(frame: Frame, atoms, branch: np.ndarray | None, length: float):
     """The box's volume (m^3), or its area (m^2, x-y) in a 2D run, with attributes."""
-    extent = np.diff(frame.box[:, :2], axis=1)[:, 0] * length
     if atoms is not None:
         two_d = atoms.vertical == 1  # every atom at the same z: dimension 2, in x-y
     else:
         two_d = branch is not None and branch.shape[0] > 0 and not branch[:, 2].any()
+    return box_volume_of(frame, two_d, length)
+
+
+def box_volume_of(frame: Frame, two_d: bool, length: float):
+    """The box's volume (m^3), or its area (m^2, x-y) where ``two_d``, with attributes."""
+    extent = np.diff(frame.box[:, :2], axis=1)[:, 0] * length
     if two_d:
         return float(extent[0] * extent[1]), {"units": "m^2", "long_name": "area of the simulation box (x-y)"}
     return float(np.prod(extent)), {"units": "m^3", "long_name": "volume of the simulation box"}

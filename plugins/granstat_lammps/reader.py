@@ -4,13 +4,17 @@ Both readers run the same steps: :func:`walk_frames` yields each contact frame
 with its column map, its atom frame (joined by timestep) and its unit system;
 :func:`granstat_lammps.contacts.contact_snapshot` turns it into a snapshot;
 :func:`build_dataset` makes the canonical dataset of the snapshots with the
-reading's ``lammps_*`` attributes.  :func:`read_eager` does it all in memory;
+reading's ``lammps_*`` attributes.  :func:`read_eager` does it all in memory,
+where it can without the snapshots: :func:`read_frames` writes the contacts of
+every frame into whole-file columns (:mod:`granstat_lammps.columnar`) and
+:func:`build_columns_dataset` makes the same dataset of them;
 :func:`granstat_lammps.lazy.read_lazy` keeps only the counts and builds each
 snapshot again when its dask chunk is computed.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable, Iterator
 
 import numpy as np
@@ -21,11 +25,13 @@ from granstat.errors import InputError
 from granstat_lammps import columns as _columns
 from granstat_lammps._warnings import warn_user
 from granstat_lammps.atoms import AtomFrame, AtomFrameJoin, particle_data
+from granstat_lammps.columnar import ContactColumns, Fallback, column_plan
 from granstat_lammps.contacts import ReadState, contact_snapshot
 from granstat_lammps.dump import Frame, iter_frames
 from granstat_lammps.options import UNIT_SYSTEMS, ReaderConfig
+from granstat_lammps.stream import expand_series
 
-__all__ = ["walk_frames", "dataset_attrs", "build_dataset", "read_eager"]
+__all__ = ["walk_frames", "dataset_attrs", "build_dataset", "build_columns_dataset", "read_frames", "read_eager"]
 
 
 def walk_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] | None = None
@@ -148,6 +154,16 @@ def _with_roles(particles: dict | None, config: ReaderConfig, state: ReadState) 
     return particles
 
 
+def _finish(particles: dict | None, config: ReaderConfig, state: ReadState) -> dict | None:
+    """The particle data with roles, and the tensile warning: what both dataset builders do first."""
+    particles = _with_roles(particles, config, state)
+    if state.tensile:
+        done = "set them to 0" if config.tensile == "clip" else "dropped them"
+        warn_user(f"{config.path}: {state.tensile} contact(s) had a negative (tensile) normal force; "
+                  f"tensile={config.tensile!r} {done}")
+    return particles
+
+
 def build_dataset(snapshots: list[dict], particles: dict | None, config: ReaderConfig, state: ReadState, *,
                   source: str, source_options: dict) -> xr.Dataset:
     """The canonical dataset of the snapshots (not validated: the source's ``read`` validates it once).
@@ -160,24 +176,83 @@ def build_dataset(snapshots: list[dict], particles: dict | None, config: ReaderC
     if any("applied_load" in s for s in snapshots):
         for s in snapshots:
             s.setdefault("applied_load", 0.0)
-    particles = _with_roles(particles, config, state)
-    if state.tensile:
-        done = "set them to 0" if config.tensile == "clip" else "dropped them"
-        warn_user(f"{config.path}: {state.tensile} contact(s) had a negative (tensile) normal force; "
-                  f"tensile={config.tensile!r} {done}")
+    particles = _finish(particles, config, state)
     return from_snapshots(snapshots, particles=particles, source=source, source_options=source_options,
                           attrs=dataset_attrs(config, state), check=False)
 
 
-def read_eager(config: ReaderConfig, *, source: str, source_options: dict) -> xr.Dataset:
-    """Every snapshot of the files, in memory, as the canonical dataset (not yet validated)."""
-    state = ReadState()
-    snapshots = []
-    atom_frames = []
-    for frame, mapping, atoms, units in walk_frames(config, state):
+def build_columns_dataset(columns: ContactColumns, config: ReaderConfig, state: ReadState, *, source: str,
+                          source_options: dict) -> xr.Dataset:
+    """:func:`build_dataset` of frames read into whole-file columns (:mod:`granstat_lammps.columnar`)."""
+    particles = _finish(None, config, state)
+    return columns.dataset(particles, source=source, source_options=source_options,
+                           attrs=dataset_attrs(config, state))
+
+
+def read_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] | None = None, *,
+                columnar: bool = True, total_bytes: int = 0, start: int = 0
+                ) -> tuple[ContactColumns | None, list[dict], list[AtomFrame]]:
+    """Read the frames into whole-file columns where it can, else into snapshots.
+
+    Returns ``(columns, snapshots, atom_frames)``: ``columns``
+    (:class:`granstat_lammps.columnar.ContactColumns`) holds every frame and
+    ``snapshots`` is empty, or ``columns`` is None and ``snapshots`` holds
+    one :func:`contact_snapshot` per frame.  The columns are taken where the
+    first frame's header has a :func:`~granstat_lammps.columnar.column_plan`
+    and there is no atom file (and ``columnar``); a frame they cannot hold
+    (another header, a time or a box where the others have none) turns the
+    frames read so far into their snapshots, and the walk goes on with
+    snapshots, reading no frame twice.  ``total_bytes`` and ``start``: the
+    bytes to be read and where in the first file (the columns' first guess
+    of their length).
+    """
+    snapshots: list[dict] = []
+    atom_frames: list[AtomFrame] = []
+    columns = None
+    columns_mapping = None
+    for frame, mapping, atoms, units in walk_frames(config, state, frames):
         if atoms is not None:
             atom_frames.append(atoms)
-        snapshots.append(contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile,
-                                          walls=config.walls))
+        if columnar and columns is None:
+            plan = column_plan(mapping) if atoms is None else None
+            if plan is None:
+                columnar = False
+            else:
+                columns = ContactColumns(plan, total_bytes, config.tensile, start)
+                columns_mapping = mapping
+        snap = None
+        if columns is not None:
+            try:
+                if mapping is not columns_mapping and mapping != columns_mapping:
+                    raise Fallback("another header")
+                if columns.add_frame(frame, units, state):
+                    continue
+                snap = contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile,
+                                        walls=config.walls)
+                columns.add_snapshot(snap, frame)
+                continue
+            except Fallback:
+                snapshots = columns.snapshots()
+                columns = None
+                columnar = False
+        if snap is None:
+            snap = contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile, walls=config.walls)
+        snapshots.append(snap)
+    return columns, snapshots, atom_frames
+
+
+def read_eager(config: ReaderConfig, *, source: str, source_options: dict, columnar: bool = True) -> xr.Dataset:
+    """Every snapshot of the files, in memory, as the canonical dataset (not yet validated).
+
+    ``columnar``: the frames into whole-file columns where they can be
+    (:func:`read_frames`); False: one :func:`contact_snapshot` per frame
+    joined by :func:`granstat.dataset.from_snapshots`, always (the same
+    dataset, the reference the tests compare with).
+    """
+    state = ReadState()
+    total = sum(os.path.getsize(name) for name in expand_series(config.path)) if columnar else 0
+    columns, snapshots, atom_frames = read_frames(config, state, columnar=columnar, total_bytes=total)
+    if columns is not None:
+        return build_columns_dataset(columns, config, state, source=source, source_options=source_options)
     particles = particle_data(atom_frames) if atom_frames else None
     return build_dataset(snapshots, particles, config, state, source=source, source_options=source_options)
