@@ -210,6 +210,8 @@ def check_forces(values: np.ndarray, name: str, file: str | None = None, start: 
     ``start`` is the ``contact`` position of ``values[0]`` (a block of a lazy
     variable), named in the error.
     """
+    if values.size and values.min() >= 0 and values.max() < np.inf:  # one pass each: no NaN, no inf, none < 0
+        return
     bad = ~np.isfinite(values)
     if name == "tangential_force":
         bad &= ~np.isnan(values)  # NaN marks "not known" for tangential forces
@@ -224,6 +226,8 @@ def check_forces(values: np.ndarray, name: str, file: str | None = None, start: 
 
 def check_vector(values: np.ndarray, name: str, file: str | None = None, start: int = 0) -> None:
     """A vector component: finite, or NaN where the source does not know it (never +-inf)."""
+    if values.size and np.isfinite(values.min()) and np.isfinite(values.max()):  # a NaN or an inf: the long way
+        return
     bad = np.isinf(values)
     if bad.any():
         raise InputError(f"{name!r} has {int(bad.sum())} infinite values (first at contact "
@@ -233,7 +237,17 @@ def check_vector(values: np.ndarray, name: str, file: str | None = None, start: 
 
 def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, file: str | None = None) -> None:
     """``snapshot_index`` of contacts ``start, start + 1, ...`` agrees with the offsets of ``contact_count``."""
-    expected = np.searchsorted(offsets, np.arange(start, start + values.size), side="right") - 1
+    offsets = np.asarray(offsets, dtype=np.int64)
+    n = values.size
+    if offsets.size and offsets[0] <= start and (offsets.size == 1 or np.all(offsets[1:] >= offsets[:-1])):
+        # searchsorted(offsets, c, "right") - 1 without the search: the count of offsets[1:] <= c, which is
+        # those at or before the block plus the running count of those inside it
+        later = offsets[1:] - start
+        inside = later[(later > 0) & (later < n)]
+        expected = np.cumsum(np.bincount(inside, minlength=n)[:n]) if inside.size else np.zeros(n, dtype=np.int64)
+        expected += int(np.count_nonzero(later <= 0))
+    else:
+        expected = np.searchsorted(offsets, np.arange(start, start + n), side="right") - 1
     if not np.array_equal(values, expected):
         raise InputError("'snapshot_index' disagrees with 'contact_count' (contacts must be ordered by snapshot)",
                          file=file, parameter="snapshot_index")
@@ -241,12 +255,14 @@ def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, fi
 
 def check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file: str | None = None) -> None:
     """Particle ids: walls -1..-7, never two walls in one contact, no particle in contact with itself."""
+    lowest = []
     for name, values in (("particle_i", particle_i), ("particle_j", particle_j)):
-        if (values < LOWEST_WALL_ID).any():
+        lowest.append(values.min() if values.size else 0)
+        if lowest[-1] < LOWEST_WALL_ID:
             raise InputError(f"{name!r} has ids below {LOWEST_WALL_ID} (walls are -1..{LOWEST_WALL_ID})", file=file,
                              parameter=name)
-    both_walls = (particle_i < 0) & (particle_j < 0)
-    if both_walls.any():
+    both_walls = (particle_i < 0) & (particle_j < 0) if max(lowest) < 0 else None  # a side without walls: no pair
+    if both_walls is not None and both_walls.any():
         raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")
     itself = particle_i == particle_j
     if itself.any():
