@@ -82,6 +82,7 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
 
     if not isinstance(ds, xr.Dataset):
         fail(f"expected an xarray.Dataset, got {type(ds).__name__}")
+    variables = ds.variables  # Variables, not DataArrays: the same dims, dtypes, values and attributes
     for name in REQUIRED_VARIABLES:
         if name not in ds.variables:
             fail(f"missing required variable {name!r}", name)
@@ -94,25 +95,25 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
         "contact_count": ("snapshot",),
     }
     for name, want in dims.items():
-        if name in ds.variables and ds[name].dims != want:
-            fail(f"{name!r} must have dims {want}, has {ds[name].dims}", name)
+        if name in ds.variables and variables[name].dims != want:
+            fail(f"{name!r} must have dims {want}, has {variables[name].dims}", name)
     for name in ("particle_i", "particle_j", "contact_count", "snapshot_index"):
-        if name in ds.variables and ds[name].dtype.kind not in "iu":
-            fail(f"{name!r} must be an integer variable, has dtype {ds[name].dtype}", name)
+        if name in ds.variables and variables[name].dtype.kind not in "iu":
+            fail(f"{name!r} must be an integer variable, has dtype {variables[name].dtype}", name)
     for vector, names in CONTACT_VECTORS.items():
         present = [name for name in names if name in ds.variables]
         if present and len(present) != 3:
             fail(f"the {vector} vector needs all of {', '.join(names)}; the dataset has only "
                  f"{', '.join(present)}", present[0])
         for name in present:
-            if ds[name].dims != ("contact",):
-                fail(f"{name!r} must have dims ('contact',), has {ds[name].dims}", name)
-            if ds[name].dtype.kind != "f":
-                fail(f"{name!r} must be a float variable, has dtype {ds[name].dtype}", name)
-            if not deferred(ds[name]):
-                check_vector(ds[name].values, name, file)
+            if variables[name].dims != ("contact",):
+                fail(f"{name!r} must have dims ('contact',), has {variables[name].dims}", name)
+            if variables[name].dtype.kind != "f":
+                fail(f"{name!r} must be a float variable, has dtype {variables[name].dtype}", name)
+            if not deferred(variables[name]):
+                check_vector(variables[name].values, name, file)
     if "box_volume" in ds.variables:
-        volume = ds["box_volume"]
+        volume = variables["box_volume"]
         if volume.dims != ("snapshot",):
             fail(f"'box_volume' must have dims ('snapshot',), has {volume.dims}", "box_volume")
         if not deferred(volume):
@@ -121,33 +122,33 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
                 fail("'box_volume' must be > 0 and finite (NaN where unknown)", "box_volume")
     _check_box(ds, fail, deferred)
     if "particle_role" in ds.variables:
-        role = ds["particle_role"]
+        role = variables["particle_role"]
         if role.dims != ("particle",) or role.dtype.kind not in "UO":
             fail(f"'particle_role' must be strings along ('particle',), has dims {role.dims} and dtype {role.dtype}",
                  "particle_role")
     for name in ("normal_force", "tangential_force"):
         if name in ds.variables:
-            if ds[name].dtype.kind != "f":
-                fail(f"{name!r} must be a float variable, has dtype {ds[name].dtype}", name)
-            if not deferred(ds[name]):  # dask-backed values: checked block by block as they are computed
-                check_forces(ds[name].values, name, file)
-    counts = ds["contact_count"].values
+            if variables[name].dtype.kind != "f":
+                fail(f"{name!r} must be a float variable, has dtype {variables[name].dtype}", name)
+            if not deferred(variables[name]):  # dask-backed values: checked block by block as they are computed
+                check_forces(variables[name].values, name, file)
+    counts = variables["contact_count"].values
     if (counts < 0).any():
         fail("'contact_count' has negative entries", "contact_count")
     n_contacts = ds.sizes.get("contact", 0)
     if int(counts.sum()) != n_contacts:
         fail(f"'contact_count' sums to {int(counts.sum())} but there are {n_contacts} contacts", "contact_count")
-    if ds["contact_count"].attrs.get("sample_dimension") != "contact":
+    if variables["contact_count"].attrs.get("sample_dimension") != "contact":
         fail("'contact_count' needs attribute sample_dimension = 'contact'", "contact_count")
-    if not deferred(ds["snapshot_index"]):
-        check_snapshot_index(ds["snapshot_index"].values, snapshot_offsets(counts), 0, file)
+    if not deferred(variables["snapshot_index"]):
+        check_snapshot_index(variables["snapshot_index"].values, snapshot_offsets(counts), 0, file)
     if ("particle_i" in ds.variables) != ("particle_j" in ds.variables):
         fail("'particle_i' and 'particle_j' come together", "particle_i")
-    if "particle_i" in ds.variables and not (deferred(ds["particle_i"]) or deferred(ds["particle_j"])):
-        check_ids(ds["particle_i"].values, ds["particle_j"].values, file)
+    if "particle_i" in ds.variables and not (deferred(variables["particle_i"]) or deferred(variables["particle_j"])):
+        check_ids(variables["particle_i"].values, variables["particle_j"].values, file)
     for name in ("radius", "mass"):
-        if name in ds.variables and ds[name].dtype.kind in "fiu" and not deferred(ds[name]):
-            data = ds[name].values
+        if name in ds.variables and variables[name].dtype.kind in "fiu" and not deferred(variables[name]):
+            data = variables[name].values
             bad = (data <= 0) | np.isinf(data) if data.dtype.kind == "f" else data <= 0  # NaN: unknown
             if bad.any():
                 value = data.ravel()[int(np.flatnonzero(bad.ravel())[0])]
@@ -171,20 +172,22 @@ def _check_box(ds: xr.Dataset, fail, deferred) -> None:
     present = [name for name in BOX_VARIABLES if name in ds.variables]
     if not present:
         return
+    variables = ds.variables
     if len(present) != len(BOX_VARIABLES):
         fail(f"the box needs all of {', '.join(BOX_VARIABLES)}; the dataset has only {', '.join(present)}", present[0])
     for name in BOX_VARIABLES:
-        if ds[name].dims != ("snapshot", "axis"):
-            fail(f"{name!r} must have dims ('snapshot', 'axis'), has {ds[name].dims}", name)
-    if "axis" not in ds.coords or [str(a) for a in ds["axis"].values] != list(BOX_AXES):
+        if variables[name].dims != ("snapshot", "axis"):
+            fail(f"{name!r} must have dims ('snapshot', 'axis'), has {variables[name].dims}", name)
+    if "axis" not in ds.coords or [str(a) for a in variables["axis"].values] != list(BOX_AXES):
         fail("the box needs the coordinate axis = x, y, z", "box_lower")
-    if ds["box_periodic"].dtype.kind not in "iub":
-        fail(f"'box_periodic' must be an integer flag variable, has dtype {ds['box_periodic'].dtype}", "box_periodic")
-    if any(deferred(ds[name]) for name in BOX_VARIABLES):
+    if variables["box_periodic"].dtype.kind not in "iub":
+        fail(f"'box_periodic' must be an integer flag variable, has dtype {variables['box_periodic'].dtype}",
+             "box_periodic")
+    if any(deferred(variables[name]) for name in BOX_VARIABLES):
         return
-    lower = np.asarray(ds["box_lower"].values, dtype=np.float64)
-    upper = np.asarray(ds["box_upper"].values, dtype=np.float64)
-    periodic = np.asarray(ds["box_periodic"].values)
+    lower = np.asarray(variables["box_lower"].values, dtype=np.float64)
+    upper = np.asarray(variables["box_upper"].values, dtype=np.float64)
+    periodic = np.asarray(variables["box_periodic"].values)
     if np.any(np.isinf(lower)) or np.any(np.isinf(upper)):
         fail("the box bounds must be finite (NaN where unknown)", "box_lower")
     both = np.isfinite(lower) & np.isfinite(upper)
@@ -240,12 +243,12 @@ def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, fi
     offsets = np.asarray(offsets, dtype=np.int64)
     n = values.size
     if offsets.size and offsets[0] <= start and (offsets.size == 1 or np.all(offsets[1:] >= offsets[:-1])):
-        # searchsorted(offsets, c, "right") - 1 without the search: the count of offsets[1:] <= c, which is
-        # those at or before the block plus the running count of those inside it
-        later = offsets[1:] - start
-        inside = later[(later > 0) & (later < n)]
-        expected = np.cumsum(np.bincount(inside, minlength=n)[:n]) if inside.size else np.zeros(n, dtype=np.int64)
-        expected += int(np.count_nonzero(later <= 0))
+        # searchsorted(offsets, c, "right") - 1 without the search: snapshot s for the contacts from
+        # offsets[s] to offsets[s + 1] (the offsets clipped to the block), len(offsets) - 1 past the last
+        bounds = np.clip(offsets, start, start + n) - start
+        expected = np.repeat(np.arange(offsets.size - 1, dtype=np.int64), np.diff(bounds))
+        if expected.size < n:
+            expected = np.concatenate([expected, np.full(n - expected.size, offsets.size - 1, dtype=np.int64)])
     else:
         expected = np.searchsorted(offsets, np.arange(start, start + n), side="right") - 1
     if not np.array_equal(values, expected):

@@ -401,7 +401,11 @@ _INT64_MAX = np.int64(9223372036854775807)
 
 @njit(cache=True, inline="always")
 def _whole_id(v):
-    """``(ok, id)``: :func:`whole_ids`' test and value for one float."""
+    """``(ok, id)``: :func:`whole_ids`' test and value for one float (a whole number is taken at once)."""
+    if v >= 1.0 and v < 4.611686018427388e18:
+        a = np.int64(v)
+        if np.float64(a) == v:
+            return True, a
     r = np.rint(v)
     if not (r >= 1.0 and r < 4.611686018427388e18 and abs(v - r) <= 1e-6 * max(1.0, abs(v))):
         return False, np.int64(0)
@@ -409,7 +413,7 @@ def _whole_id(v):
 
 
 @njit(cache=True, nogil=True)
-def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, iout, offset, keep, table, stats):
+def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, iout, offset, table, stats):
     """The kept contacts of one parsed frame, written straight into whole-file columns.
 
     What :func:`granstat_lammps.contacts.contact_snapshot` makes of a frame
@@ -421,6 +425,7 @@ def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, io
     one kept) dropped, and per kept row the total force ``(a + b) *
     force_unit`` (``b`` absent: ``a * force_unit``), the branch vector
     ``-(b * length)``, the overlap and the contact point ``* length``.
+    One pass over the rows: whether a row is kept is known at that row.
 
     Parameters
     ----------
@@ -437,8 +442,9 @@ def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, io
         0 clip, 1 drop, 2 raise.
     fout, iout : (k, capacity) float64, (2, capacity) int64
         The whole-file columns; the kept rows go to ``offset``, ``offset + 1``, ...
-    keep : bool[n], table : int64[2, 2**m] with 2**m >= 2 n
-        Scratch.
+        (written also where the frame is declined: the caller then ignores them).
+    table : int64[2, 2**m] with 2**m >= 2 n
+        Scratch (the pairs seen).
     stats : int64[6]
         Written: status (0: done; 1: the frame is the per-snapshot reader's
         to read: an id that is not a positive whole number, an atom in contact
@@ -453,6 +459,16 @@ def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, io
     cn = cols[COL_NORMAL]
     ct = cols[COL_TANGENTIAL]
     cb = cols[COL_BRANCH]
+    ca = cols[COL_FORCE_A]
+    cf = cols[COL_FORCE_B]
+    co = cols[COL_OVERLAP]
+    cc = cols[COL_CONTACT]
+    s_n = slots[SLOT_NORMAL]
+    s_t = slots[SLOT_TANGENTIAL]
+    s_f = slots[SLOT_FORCE]
+    s_b = slots[SLOT_BRANCH]
+    s_o = slots[SLOT_OVERLAP]
+    s_c = slots[SLOT_CONTACT]
     has_t = ct >= 0
     size = table.shape[1]
     bits = 1
@@ -469,6 +485,7 @@ def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, io
     hi_max = np.int64(0)
     z_nonzero = 0
     stats[0] = 1
+    m = offset
     for k in range(n):
         ok_i, a = _whole_id(data[k, ci])
         ok_j, b = _whole_id(data[k, cj])
@@ -490,6 +507,8 @@ def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, io
                 return
             if tensile_mode == 1:
                 kept = False
+            else:
+                f = 0.0
         lo = min(a, b)
         hi = max(a, b)
         lo_max = max(lo_max, lo)
@@ -506,29 +525,11 @@ def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, io
                 kept = False
                 break
             h = (h + 1) & mask
-        keep[k] = kept
-    if lo_max > (_INT64_MAX - hi_max) // (hi_max + 1):
-        return  # the per-snapshot reader's pair key lo * (max + 1) + hi would wrap: its answer, not this one
-    s_n = slots[SLOT_NORMAL]
-    s_t = slots[SLOT_TANGENTIAL]
-    s_f = slots[SLOT_FORCE]
-    s_b = slots[SLOT_BRANCH]
-    s_o = slots[SLOT_OVERLAP]
-    s_c = slots[SLOT_CONTACT]
-    ca = cols[COL_FORCE_A]
-    cf = cols[COL_FORCE_B]
-    co = cols[COL_OVERLAP]
-    cc = cols[COL_CONTACT]
-    m = offset
-    for k in range(n):
-        if not keep[k]:
+        if not kept:
             continue
-        f = data[k, cn] * force_unit
-        if f < 0.0 and tensile_mode == 0:
-            f = 0.0
         fout[s_n, m] = f
         if s_t >= 0:
-            fout[s_t, m] = data[k, ct] * force_unit
+            fout[s_t, m] = t
         if s_f >= 0:
             for axis in range(3):
                 if cf >= 0:
@@ -543,9 +544,11 @@ def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, io
         if s_c >= 0:
             for axis in range(3):
                 fout[s_c + axis, m] = data[k, cc + axis] * length
-        iout[0, m] = np.int64(np.rint(data[k, ci]))
-        iout[1, m] = np.int64(np.rint(data[k, cj]))
+        iout[0, m] = a
+        iout[1, m] = b
         m += 1
+    if lo_max > (_INT64_MAX - hi_max) // (hi_max + 1):
+        return  # the per-snapshot reader's pair key lo * (max + 1) + hi would wrap: its answer, not this one
     stats[0] = 0
     stats[1] = m - offset
     stats[2] = zeros

@@ -153,10 +153,15 @@ class ContactColumns:
         As for the source.
     start : int
         The offset in the first file where the reading starts.
+    mapping : dict, optional
+        The header's column map the plan is of (kept to compare readers' columns).
     """
 
-    def __init__(self, plan: ColumnPlan, total_bytes: int, tensile: str, start: int = 0):
+    def __init__(self, plan: ColumnPlan, total_bytes: int, tensile: str, start: int = 0, *,
+                 mapping: dict | None = None):
         self.plan = plan
+        #: the column map of the frames' header
+        self.mapping = mapping
         self.total_bytes = max(1, int(total_bytes))
         self.tensile = tensile
         self._mode = _TENSILE_MODES[tensile]
@@ -178,7 +183,6 @@ class ContactColumns:
         self._file: str | None = None
         self._start = start  # the file offset the reading starts at (a byte range of the parallel reader)
         self._stats = np.zeros(6, dtype=np.int64)
-        self._keep = np.empty(0, dtype=np.bool_)
         self._table = np.empty((2, 2), dtype=np.int64)
         self._boxes: dict = {}
 
@@ -207,13 +211,8 @@ class ContactColumns:
         self.fout, self.iout, self.capacity = fout, iout, capacity
 
     def _scratch(self, rows: int) -> None:
-        if self._keep.size < rows:
-            self._keep = np.empty(rows, dtype=np.bool_)
-        size = 2
-        while size < 2 * rows:
-            size *= 2
-        if self._table.shape[1] != size:
-            self._table = np.empty((2, size), dtype=np.int64)
+        if self._table.shape[1] < 2 * rows or self._table.shape[1] > 4 * rows + 4:
+            self._table = np.empty((2, 1 << max(1, (2 * rows - 1).bit_length())), dtype=np.int64)
 
     # ------------------------------------------------------------------ frames
     def _scalars(self, frame: Frame, units, z_nonzero: bool, rows: int) -> None:
@@ -252,7 +251,7 @@ class ContactColumns:
             self._reserve(frame, rows)
             self._scratch(rows)
             _k.frame_contacts(data, self.plan.cols, self.plan.slots, float(units[0]), float(units[1]), self._mode,
-                              self.fout, self.iout, self.n, self._keep, self._table, stats)
+                              self.fout, self.iout, self.n, self._table, stats)
             if stats[0]:
                 return False
             kept, zeros, tensile, dups, z_nonzero = (int(v) for v in stats[1:])
