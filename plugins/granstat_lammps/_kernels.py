@@ -43,8 +43,8 @@ from granstat.sources._table_kernels import count_newlines
 from granstat.sources._number_kernels import (decimal_to_double, eight_digits, eight_digits_value, load8,
                                                long_significand, scan_number)
 
-__all__ = ["parse_block_parallel", "parse_block_serial", "find_line_ends_count", "find_byte", "first_nonfinite",
-           "frame_contacts", "DECIDED", "NONFINITE"]
+__all__ = ["parse_block_parallel", "parse_block_serial", "parse_rows_serial", "find_line_ends_count", "find_byte",
+           "first_nonfinite", "frame_contacts", "DECIDED", "NONFINITE"]
 
 #: Bit 0 of a row's flags: every number of the row was converted (none left to ``strtod``).
 DECIDED = 1
@@ -284,6 +284,39 @@ parse_block_parallel = njit(cache=True, parallel=True)(_parse_block_impl)
 #: The same, serial (small frames, where threads cost more than they save); it releases the GIL, so that
 #: the reader threads of :mod:`granstat_lammps.parallel` parse their frames side by side.
 parse_block_serial = njit(cache=True, nogil=True)(_parse_block_impl)
+
+
+@njit(cache=True, nogil=True)
+def parse_rows_serial(buf, start, end, out):
+    """Parse the ``out.shape[0]`` rows that start at ``buf[start]``, row after row, until they are parsed.
+
+    The one-pass read of :func:`granstat_lammps.rows.read_rows`: what
+    :func:`parse_block_serial` does with one range over ``buf[start:end]``,
+    stopping at the first row that does not parse, with the per-row status,
+    flags and line ends folded into four numbers (nothing the size of the
+    rows is allocated for them).  Returns ``(rows, decided, nonfinite,
+    newline)``: the rows parsed cleanly (``out.shape[0]`` unless a row did
+    not parse or the bytes ended first: the caller then reads the frame the
+    counted way, which names the error), whether every number was converted
+    (:data:`DECIDED`), whether one was a NaN or an infinity
+    (:data:`NONFINITE`), and the position of the newline ending the last row
+    (``end`` for a last row without one).
+    """
+    count = out.shape[0]
+    decided = True
+    nonfinite = False
+    p = start
+    q = start
+    row = 0
+    while row < count and p <= end:
+        status, _col, flags, q = _parse_row(buf, p, end, out, row)
+        if status != 0:
+            return row, decided, nonfinite, q
+        decided = decided and (flags & DECIDED) != 0
+        nonfinite = nonfinite or (flags & NONFINITE) != 0
+        row += 1
+        p = q + 1
+    return row, decided, nonfinite, q
 
 
 @njit(cache=True)

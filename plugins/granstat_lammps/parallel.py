@@ -11,21 +11,23 @@ text like this:
    cut are looked at, nothing is scanned in full;
 2. each range is read by one thread (the calling thread takes the first):
    its frames parsed (:func:`granstat_lammps.dump.iter_frames_between`, the
-   serial row kernel, which releases the GIL) and turned into snapshots
-   exactly as the serial reader does (:func:`granstat_lammps.reader.walk_frames`,
-   :func:`granstat_lammps.contacts.contact_snapshot`);
-3. the snapshots are joined in frame order, what each range counted
-   (:class:`~granstat_lammps.contacts.ReadState`) is added up, and the dataset
-   is built once (:func:`granstat_lammps.reader.build_dataset`).
+   serial row kernel, which releases the GIL) and read exactly as the serial
+   reader does (:func:`granstat_lammps.reader.read_frames`: whole-file
+   columns, by a kernel that releases the GIL too, or snapshots);
+3. the frames are joined in frame order (the other ranges' columns appended
+   to the first range's, or every range's snapshots), what each range
+   counted (:class:`~granstat_lammps.contacts.ReadState`) is added up, and
+   the dataset is built once (:func:`granstat_lammps.reader.build_columns_dataset`
+   or :func:`~granstat_lammps.reader.build_dataset`).
 
 Threads, not processes: the row kernel (about half of the reading) runs
 without the GIL, and the snapshots need no trip between processes.  Worker
 processes were tried (a fork per read, the snapshots handed back through a
 file in /dev/shm): they cost 44 % more CPU time than the serial read on the
 benchmark's file, threads 6 % (``docs/benchmarks/lammps.md``).  The Python
-half of the reading (headers, :func:`contact_snapshot`, the dataset) holds the
-GIL, so threads beyond two gain little: the default starts at most
-:data:`MAX_DEFAULT_WORKERS`.
+part of the reading (the headers, the frames declined by the columns, the
+dataset) holds the GIL, so threads beyond two gain little: the default starts
+at most :data:`MAX_DEFAULT_WORKERS`.
 
 The result is the serial read's, value for value (the same kernels, on the
 same rows, in the same order).  Where a range is not read cleanly (an
@@ -56,10 +58,11 @@ import warnings
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat_lammps.contacts import ReadState, contact_snapshot
+from granstat_lammps.columnar import ContactColumns
+from granstat_lammps.contacts import ReadState
 from granstat_lammps.dump import iter_frames_between
 from granstat_lammps.options import ReaderConfig
-from granstat_lammps.reader import build_dataset, read_eager, walk_frames
+from granstat_lammps.reader import build_columns_dataset, build_dataset, read_eager, read_frames
 from granstat_lammps.stream import expand_series
 
 __all__ = ["PARALLEL_BYTES", "MAX_DEFAULT_WORKERS", "default_workers", "check_workers", "frame_ranges",
@@ -156,8 +159,10 @@ def frame_ranges(files: list[str], pieces: int) -> list[tuple[str, int, int]]:
 
 @dataclasses.dataclass
 class _Piece:
-    """What one reader thread read: the snapshots of its ranges, what it counted, its first and last timestep."""
+    """What one reader thread read: its frames (whole-file columns, or snapshots), what it counted, its first
+    and last timestep."""
 
+    columns: ContactColumns | None
     snapshots: list
     state: ReadState
     first_timestep: int | None
@@ -165,31 +170,36 @@ class _Piece:
 
 
 def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]]) -> _Piece | None:
-    """The snapshots of the ranges, in order; None at an InputError (the caller then reads serially, which
-    names it)."""
+    """The frames of the ranges, in order (:func:`granstat_lammps.reader.read_frames`); None at an InputError
+    (the caller then reads serially, which names it).
+
+    Each range's columns expect the rows of the whole reading (a guess from
+    their rows per byte): the first range's then take the others' without
+    growing, and the pages a range's columns do not fill are never touched.
+    """
+    total_bytes = sum(os.path.getsize(name) for name in expand_series(config.path))
     state = ReadState()
-    snapshots = []
-    first = None
+    first = []
 
     def frames():
         for name, start, stop in ranges:
-            yield from iter_frames_between(name, start, stop, truncated=config.truncated)
+            for frame in iter_frames_between(name, start, stop, truncated=config.truncated):
+                if not first:
+                    first.append(frame.timestep)
+                yield frame
 
     try:
-        for frame, mapping, atoms, units in walk_frames(config, state, frames()):
-            if first is None:
-                first = frame.timestep
-            snapshots.append(contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile,
-                                              walls=config.walls))
+        columns, snapshots, _atoms = read_frames(config, state, frames(), total_bytes=total_bytes,
+                                                 start=ranges[0][1])
     except InputError:
         return None
-    return _Piece(snapshots, state, first, state.previous_timestep)
+    return _Piece(columns, snapshots, state, first[0] if first else None, state.previous_timestep)
 
 
-def _merge(pieces: list[_Piece]) -> tuple[list, ReadState] | None:
-    """The snapshots in frame order and the summed state; None where the pieces disagree (serial read then)."""
+def _merge(pieces: list[_Piece]) -> tuple[ContactColumns | None, list, ReadState] | None:
+    """The frames in order (the columns of all, or the snapshots of all) and the summed state; None where the
+    pieces disagree (serial read then)."""
     state = ReadState()
-    snapshots = []
     for piece in pieces:
         if piece is None or piece.first_timestep is None:
             return None
@@ -203,8 +213,16 @@ def _merge(pieces: list[_Piece]) -> tuple[list, ReadState] | None:
         state.duplicates += piece.state.duplicates
         state.units_used |= piece.state.units_used
         state.previous_timestep = piece.last_timestep
-        snapshots.extend(piece.snapshots)
-    return snapshots, state
+    columns = pieces[0].columns
+    if columns is not None and all(p.columns is not None and p.columns.mapping == columns.mapping
+                                   and p.columns.kind == columns.kind for p in pieces[1:]):
+        for piece in pieces[1:]:
+            columns.extend(piece.columns)
+        return columns, [], state
+    snapshots = []
+    for piece in pieces:
+        snapshots.extend(piece.columns.snapshots() if piece.columns is not None else piece.snapshots)
+    return None, snapshots, state
 
 
 def read_parallel(config: ReaderConfig, workers: int, *, source: str, source_options: dict) -> xr.Dataset:
@@ -231,7 +249,9 @@ def read_parallel(config: ReaderConfig, workers: int, *, source: str, source_opt
     merged = None if caught else _merge(pieces)
     if merged is None:
         return read_eager(config, source=source, source_options=source_options)
-    snapshots, state = merged
+    columns, snapshots, state = merged
+    if columns is not None:
+        return build_columns_dataset(columns, config, state, source=source, source_options=source_options)
     return build_dataset(snapshots, None, config, state, source=source, source_options=source_options)
 
 

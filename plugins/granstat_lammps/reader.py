@@ -218,7 +218,7 @@ def read_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] 
             if plan is None:
                 columnar = False
             else:
-                columns = ContactColumns(plan, total_bytes, config.tensile, start)
+                columns = ContactColumns(plan, total_bytes, config.tensile, start, mapping=mapping)
                 columns_mapping = mapping
         snap = None
         if columns is not None:

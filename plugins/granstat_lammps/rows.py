@@ -90,24 +90,26 @@ def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label:
     if not parallel and s.eof and count * (2 * n_cols - 1) <= s.n - s.pos:
         done = _read_to_count(s, count, n_cols)  # one pass: rows parsed until ``count`` are
     if done is not None:
-        out, flags, ends, status, cols, block_start = done
+        out, decided, nonfinite, last, block_start = done
     else:
         out, flags, ends, status, cols, block_start = _read_counted(s, count, n_cols, label, parallel)
-    bad = np.flatnonzero(status)
-    if bad.size:
-        row = int(bad[0])
-        start = block_start if row == 0 else int(ends[row - 1]) + 1
-        _row_error(s.path, int(status[row]), int(cols[row]), row, s.tail_bytes(start, int(ends[row])),
-                   s.line + row, count, n_cols, timestep, label)
-    last = int(ends[-1])
+        bad = np.flatnonzero(status)
+        if bad.size:
+            row = int(bad[0])
+            start = block_start if row == 0 else int(ends[row - 1]) + 1
+            _row_error(s.path, int(status[row]), int(cols[row]), row, s.tail_bytes(start, int(ends[row])),
+                       s.line + row, count, n_cols, timestep, label)
+        last = int(ends[-1])
+        decided = bool((flags & _kernels.DECIDED).all())
+        nonfinite = bool((flags & _kernels.NONFINITE).any())
     s.pos = last + 1 if last < s.n else last
     s.line += count
     s.release()
-    if not (flags & _kernels.DECIDED).all():  # a number of 19+ digits the converter left open: strtod
+    if not decided:  # a number of 19+ digits the converter left open: strtod
         values = np.fromstring(s.tail_bytes(block_start, s.pos), sep=" ")
         if values.size == count * n_cols:
             out[...] = values.reshape(count, n_cols)
-    return out, not (flags & _kernels.NONFINITE).any()
+    return out, not nonfinite
 
 
 def _read_to_count(s: ByteStream, count: int, n_cols: int):
@@ -120,17 +122,15 @@ def _read_to_count(s: ByteStream, count: int, n_cols: int):
     ``count`` rows): :func:`_read_counted` then reads the frame again and names
     the error exactly as it always has.  Called only where ``count`` rows of
     ``n_cols`` numbers fit in the bytes left (at least ``2 * n_cols - 1`` bytes
-    a row), so a header claiming 10^12 rows allocates nothing.
+    a row), so a header claiming 10^12 rows allocates nothing.  Returns
+    ``(out, decided, nonfinite, newline, block_start)``
+    (:func:`granstat_lammps._kernels.parse_rows_serial`).
     """
     out = np.empty((count, n_cols), dtype=np.float64, order="F")  # columns contiguous: read by column after
-    status = np.full(count, -1, dtype=np.int8)  # -1: not reached
-    cols = np.empty(count, dtype=np.int64)
-    flags = np.empty(count, dtype=np.int8)
-    ends = np.empty(count, dtype=np.int64)
-    _kernels.parse_block_serial(s.arr, s.pos, s.n, out, status, cols, flags, ends, 1)
-    if status.any():
+    rows, decided, nonfinite, last = _kernels.parse_rows_serial(s.arr, s.pos, s.n, out)
+    if rows < count:
         return None
-    return out, flags, ends, status, cols, s.pos
+    return out, decided, nonfinite, int(last), s.pos
 
 
 def _read_counted(s: ByteStream, count: int, n_cols: int, label: str, parallel: bool):
