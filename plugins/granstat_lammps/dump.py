@@ -143,6 +143,33 @@ def _floats(text: bytes, n: tuple[int, ...], what: str, path: str, line: int, ti
                          file=path, line=line, timestep=timestep) from None
 
 
+@dataclasses.dataclass
+class _Template:
+    """The nine header lines of a frame read the long way (``ITEM: TIMESTEP``, its value, ``ITEM: NUMBER OF``,
+    its value, ``ITEM: BOX BOUNDS`` and its three lines, the rows' header) and what they said."""
+
+    number: bytes
+    box_item: bytes
+    box_lines: list[bytes]
+    header: bytes
+    label: str
+    columns: list[str]
+    boundary: list[str] | None
+    box: np.ndarray
+
+    @classmethod
+    def of(cls, text: bytes, label, columns, boundary, box) -> "_Template | None":
+        lines = text.split(b"\n")
+        if len(lines) != 10 or lines[9] or lines[0] != b"ITEM: TIMESTEP" \
+                or not lines[2].startswith(b"ITEM: NUMBER OF") or not lines[4].startswith(b"ITEM: BOX BOUNDS") \
+                or not lines[8].startswith(b"ITEM:"):
+            return None
+        box = box.copy()
+        box.flags.writeable = False  # shared by the frames whose bounds are these lines
+        return cls(lines[2], lines[4], lines[5:8], lines[8], label, list(columns),
+                   None if boundary is None else list(boundary), box)
+
+
 class _FrameReader:
     """The item-driven state machine over one file."""
 
@@ -160,6 +187,8 @@ class _FrameReader:
         self.last_timestep = None
         #: (header item, label) -> its column names, checked: a file's frames mostly repeat one header
         self.headers: dict[tuple[bytes, str], list[str]] = {}
+        #: the header lines of the last frame read the long way, where it was the usual nine (see _repeat_frame)
+        self.template: _Template | None = None
 
     def close(self):
         self.stream.close()
@@ -233,11 +262,62 @@ class _FrameReader:
             if line.strip():
                 return line
 
+    def _repeat_frame(self, state) -> Frame | None:
+        """The next frame, where its item lines are the last long-read frame's (the usual nine); else None, the
+        stream where it was (the long way then reads the frame, and names any problem).
+
+        Only the values are read anew (the timestep, the row count, and the
+        bounds where their lines differ); the rows are parsed as the long way
+        parses them, so their errors are its errors.
+        """
+        s = self.stream
+        t = self.template
+        pos, line = s.pos, s.line
+        lines = []
+        for _ in range(9):
+            text = s.readline()
+            if text is None:
+                break
+            lines.append(text)
+        if len(lines) != 9 or lines[0] != b"ITEM: TIMESTEP" or lines[2] != t.number or lines[4] != t.box_item \
+                or lines[8] != t.header:
+            s.pos, s.line = pos, line
+            return None
+        path = self.path
+        try:
+            timestep = _as_int(lines[1], "TIMESTEP", path, line + 1)
+            count = _as_int(lines[3], f"NUMBER OF {t.label}", path, line + 3, timestep)
+            if count < 0:
+                raise InputError("negative count")
+            if lines[5:8] == t.box_lines:
+                box = t.box
+            else:
+                box = np.asarray([_floats(text, (2, 3), "a BOX BOUNDS line", path, line + 5 + k, timestep)[:2]
+                                  for k, text in enumerate(lines[5:8])], dtype=np.float64)
+        except InputError:
+            s.pos, s.line = pos, line
+            return None
+        offset = s.base + pos
+        state["line"] = line
+        state["timestep"] = timestep
+        state["offset"] = offset
+        columns = list(t.columns)
+        data, finite = _rows.read_rows(s, count, len(columns), timestep, t.label, threads=self.threads)
+        self.last_timestep = timestep
+        return Frame(path, timestep, columns, data, label=t.label, box=box,
+                     boundary=None if t.boundary is None else list(t.boundary), tilt=None, time=None, units=None,
+                     line=line, data_line=line + 9, offset=offset, finite=finite)
+
     def _read_frame(self, state):
         s = self.stream
+        if self.template is not None:
+            frame = self._repeat_frame(state)
+            if frame is not None:
+                return frame
         path = self.path
         first_offset = s.offset
         first_line = s.line
+        first_pos = s.pos
         line = self._item_line(state)
         if line is None:
             if self.frames_read == 0:
@@ -339,6 +419,7 @@ class _FrameReader:
                     self.headers[item, label] = self._header_columns(item, label, timestep, count, lineno)
                 columns = list(self.headers[item, label])  # every frame its own list (the header, checked once)
                 data_line = s.line
+                data_pos = s.pos
                 if self.parse:
                     data, finite = _rows.read_rows(s, count, len(columns), timestep, label, threads=self.threads)
                 else:
@@ -348,9 +429,13 @@ class _FrameReader:
                 if data is None:
                     return FrameInfo(path, state.get("offset", first_offset), state.get("line", first_line),
                                      timestep, count, columns, label)
-                return Frame(path, timestep, columns, data, label=label, box=box, boundary=boundary, tilt=tilt,
-                             time=time, units=units, line=state.get("line", first_line), data_line=data_line,
-                             offset=state.get("offset", first_offset), finite=finite)
+                frame = Frame(path, timestep, columns, data, label=label, box=box, boundary=boundary, tilt=tilt,
+                              time=time, units=units, line=state.get("line", first_line), data_line=data_line,
+                              offset=state.get("offset", first_offset), finite=finite)
+                if s.mm is not None and data_line - first_line == 9 and units is None and time is None \
+                        and tilt is None and box is not None and box.shape == (3, 2):
+                    self.template = _Template.of(bytes(s.mm[first_pos:data_pos]), label, columns, boundary, box)
+                return frame
             line = self._item_line(state)
             if line is None:
                 raise TruncatedInput("file ends before the rows of the frame")

@@ -10,6 +10,7 @@ tensile rows, frames without a box), with the same errors.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import warnings
 
@@ -221,3 +222,75 @@ def test_a_frame_the_kernel_declines_is_appended_from_its_snapshot(tmp_path, mon
     old, new = _both(_write(tmp_path / "big_ids.dump", frames), **GRANULAR)
     assert added == [100]
     assert new["particle_i"].values.max() > 4_000_000_000
+
+
+@pytest.mark.parametrize("boxes", [[True] * 6, [True, True, True, False, False, False]])
+def test_parallel_ranges_join_their_columns_or_their_snapshots(tmp_path, monkeypatch, boxes):
+    """Two reader threads: the second range's columns appended to the first's, or (ranges of other kinds of
+    frames) every range's frames as snapshots: the serial read's dataset either way."""
+    from granstat_lammps import parallel
+
+    rng = np.random.default_rng(11)
+    path = _write(tmp_path / "halves.dump", [_rows(rng, 400) for _ in range(6)], box=boxes)
+    serial = gs.load(path, source="lammps", workers=1, **GRANULAR)
+    monkeypatch.setattr(parallel, "read_eager", lambda *a, **k: pytest.fail("fell back to the serial read"))
+    assert_same(serial, gs.load(path, source="lammps", workers=2, **GRANULAR))
+
+
+def _frames(path, monkeypatch, fast):
+    from granstat_lammps import dump
+
+    with monkeypatch.context() as patch:
+        if not fast:
+            patch.setattr(dump._Template, "of", classmethod(lambda cls, *a: None))
+        try:
+            return [dataclasses.asdict(f) for f in dump.iter_frames(str(path), truncated="drop")], None
+        except InputError as error:
+            return None, str(error)
+
+
+def _same_frames(a, b):
+    assert (a[1], a[0] is None) == (b[1], b[0] is None)
+    if a[0] is None:
+        return
+    assert len(a[0]) == len(b[0])
+    for x, y in zip(a[0], b[0]):
+        assert x.keys() == y.keys()
+        for key in x:
+            if isinstance(x[key], np.ndarray):
+                assert x[key].dtype == y[key].dtype and np.array_equal(x[key], y[key], equal_nan=True), key
+            else:
+                assert x[key] == y[key], key
+
+
+@pytest.mark.parametrize("edit", ["none", "box", "count", "timestep", "blank", "time", "truncated", "rows",
+                                  "header", "triclinic"])
+def test_repeated_headers_read_the_long_way_too(tmp_path, monkeypatch, edit):
+    """The frames whose nine header lines repeat the last frame's are read by a short way: the same frames (every
+    field) and the same errors as the long way, whatever changes from one frame to the next."""
+    rng = np.random.default_rng(12)
+    text = open(_write(tmp_path / "a.dump", [_rows(rng, 6) for _ in range(5)])).read()
+    frames = re.split(r"(?=ITEM: TIMESTEP\n)", text)[1:]
+    k = 3
+    if edit == "box":
+        frames[k] = frames[k].replace("0 0.4\n", "0 0.5\n")
+    elif edit == "count":
+        frames[k] = frames[k].replace("ENTRIES\n6\n", "ENTRIES\n5\n")
+    elif edit == "timestep":
+        frames[k] = frames[k].replace("TIMESTEP\n300\n", "TIMESTEP\n3x0\n")
+    elif edit == "blank":
+        frames[k] = "\n" + frames[k]
+    elif edit == "time":
+        frames[k] = "ITEM: TIME\n1.5\n" + frames[k]
+    elif edit == "truncated":
+        frames[-1] = frames[-1][: len(frames[-1]) // 2]
+    elif edit == "rows":
+        frames[k] = frames[k].replace("\n3 ", "\n3 x ", 1)
+    elif edit == "header":
+        frames[k] = frames[k].replace("ITEM: ENTRIES index", "ITEM: ENTRIES  index")
+    elif edit == "triclinic":
+        frames[k] = frames[k].replace("ITEM: BOX BOUNDS pp ff pp\n0 0.4\n0 0.7\n-0.001 0.001\n",
+                                      "ITEM: BOX BOUNDS xy xz yz pp ff pp\n0 0.4 0\n0 0.7 0\n-0.001 0.001 0\n")
+    path = tmp_path / "edited.dump"
+    path.write_text("".join(frames))
+    _same_frames(_frames(path, monkeypatch, False), _frames(path, monkeypatch, True))
