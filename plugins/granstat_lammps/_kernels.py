@@ -38,9 +38,10 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 from granstat.sources._table_kernels import count_newlines
-from granstat.sources._number_kernels import (decimal_to_double, eight_digits, eight_digits_value, load8,
+from granstat.sources._number_kernels import (decimal_to_double, eight_digits_value, load8,
                                                long_significand, scan_number)
 
 __all__ = ["parse_block_parallel", "parse_block_serial", "parse_rows_serial", "find_line_ends_count", "find_byte",
@@ -51,9 +52,37 @@ DECIDED = 1
 #: Bit 1 of a row's flags: the row holds a NaN or an infinity.
 NONFINITE = 2
 
-@njit(cache=True)
+_ZEROS8 = np.uint64(0x3030303030303030)
+_PLUS_46 = np.uint64(0x4646464646464646)
+_HIGH_BITS = np.uint64(0x8080808080808080)
+#: 10**k, k = 0..8, as integers (the scale of a run of k digits)
+_POW10_INT = np.array([10**k for k in range(9)], dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def _digit_run(word):
+    """``(k, value)``: the ASCII digits that ``word`` (eight bytes, the first in the low byte) starts with.
+
+    ``k`` (0..8) is the count of leading digit bytes (fast_float's digit test
+    per byte: a byte below the first non-digit never carries into it) and
+    ``value`` the number they write.  No loop, no branch per digit: the digits
+    are shifted to the top of the word and the bytes below filled with
+    ``'0'``, then read eight at a time.
+    """
+    bad = ((word + _PLUS_46) | (word - _ZEROS8)) & _HIGH_BITS
+    if bad == np.uint64(0):
+        return 8, eight_digits_value(word)
+    k = np.int64(trailing_zeros(bad)) >> 3
+    if k == 0:
+        return 0, np.int64(0)
+    filled = (word << np.uint64(64 - 8 * k)) | (_ZEROS8 >> np.uint64(8 * k))
+    return k, eight_digits_value(filled)
+
+
+@njit(cache=True, inline="always")
 def _is_blank(c):
-    return c == 32 or c == 9 or c == 13 or c == 11 or c == 12
+    """Space, tab, CR, VT or FF (not the newline); a digit or a letter is told by its first comparison."""
+    return c <= 32 and (c == 32 or (c >= 9 and c <= 13 and c != 10))
 
 
 @njit(cache=True)
@@ -68,8 +97,8 @@ def _parse_row(buf, pos, end, out, row):
     infinity), and the position of the newline ending the row (``end`` when
     the row runs to ``end``).
 
-    Plain decimal numbers are scanned here, in the row's loop (a fraction
-    eight digits at a time), and converted by the core's
+    Plain decimal numbers are scanned here, in the row's loop (a fraction up
+    to eight digits at a time, :func:`_digit_run`), and converted by the core's
     :func:`~granstat.sources._number_kernels.decimal_to_double`; anything else
     (``nan``, ``inf``, malformed tokens) goes through
     :func:`~granstat.sources._number_kernels.scan_number`.  The scan is not
@@ -107,14 +136,16 @@ def _parse_row(buf, pos, end, out, row):
             pos += 1
         if pos < end and buf[pos] == 46:
             pos += 1
-            while n_digits <= 10 and pos + 8 <= end:  # eight digits at a time (SWAR)
-                word = load8(buf, pos)
-                if not eight_digits(word):
+            while pos + 8 <= end:  # up to eight digits at a time (SWAR)
+                k, run = _digit_run(load8(buf, pos))
+                if n_digits + k > 18:
                     break
-                mantissa = mantissa * 100000000 + eight_digits_value(word)
-                exponent -= 8
-                n_digits += 8
-                pos += 8
+                mantissa = mantissa * _POW10_INT[k] + run
+                exponent -= k
+                n_digits += k
+                pos += k
+                if k < 8:
+                    break
             while pos < end:
                 d = np.int64(buf[pos]) - 48
                 if d < 0 or d > 9:
