@@ -252,9 +252,9 @@ class ContactColumns:
             self._scratch(rows)
             _k.frame_contacts(data, self.plan.cols, self.plan.slots, float(units[0]), float(units[1]), self._mode,
                               self.fout, self.iout, self.n, self._table, stats)
-            if stats[0]:
+            status, kept, zeros, tensile, dups, z_nonzero = stats.tolist()
+            if status:
                 return False
-            kept, zeros, tensile, dups, z_nonzero = (int(v) for v in stats[1:])
         else:
             kept = zeros = tensile = dups = z_nonzero = 0
         self._scalars(frame, units, bool(z_nonzero), rows)

@@ -272,17 +272,16 @@ class _FrameReader:
         """
         s = self.stream
         t = self.template
-        pos, line = s.pos, s.line
-        lines = []
-        for _ in range(9):
-            text = s.readline()
-            if text is None:
-                break
-            lines.append(text)
-        if len(lines) != 9 or lines[0] != b"ITEM: TIMESTEP" or lines[2] != t.number or lines[4] != t.box_item \
-                or lines[8] != t.header:
-            s.pos, s.line = pos, line
+        mm, pos, line, n = s.mm, s.pos, s.line, s.n
+        stop = pos
+        for _ in range(9):  # the nine lines: found by the mapping, cut in one slice
+            stop = mm.find(b"\n", stop, n) + 1
+            if not stop:
+                return None
+        lines = mm[pos:stop].split(b"\n")
+        if lines[0] != b"ITEM: TIMESTEP" or lines[2] != t.number or lines[4] != t.box_item or lines[8] != t.header:
             return None
+        s.pos, s.line = stop, line + 9
         path = self.path
         try:
             timestep = _as_int(lines[1], "TIMESTEP", path, line + 1)
