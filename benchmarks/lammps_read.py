@@ -33,9 +33,9 @@ For a one-core comparison with OVITO, pin the whole run to one CPU
 give ``--pin``: each reading runs on one CPU with one numba thread.
 
 ``--parallel`` adds ``gs.load(..., workers=2)`` (the frames read by two
-processes, :mod:`granstat_lammps.parallel`; with ``--pin`` on two CPUs) and its
+threads, :mod:`granstat_lammps.parallel`; with ``--pin`` on two CPUs) and its
 ratio to ``workers=1`` (``granstat-load``, always serial here) in the same
-run; the CPU time counts the worker processes.  The issue's file (300
+run; the CPU time counts both threads.  The issue's file (300
 snapshots x 1788 contacts, about 100 MB of ``%g`` rows), in well under a
 minute on two idle cores:
 
@@ -207,7 +207,7 @@ def main(argv=None) -> int:
     parser.add_argument("--rows", type=int, default=100000, help="contacts per snapshot")
     parser.add_argument("--frames", type=int, help="snapshots (default: as many as make --mb)")
     parser.add_argument("--parallel", action="store_true",
-                        help="also time gs.load with workers=2 (frames read by two processes) against workers=1")
+                        help="also time gs.load with workers=2 (frames read by two threads) against workers=1")
     parser.add_argument("--pin", action="store_true",
                         help="run each reading on one CPU (the --parallel one on two), one numba thread")
     parser.add_argument("--repeat", type=int, default=3)

@@ -197,14 +197,19 @@ class ContactColumns:
                 self.bytes_before += max(0, os.path.getsize(self._file) - self._start)
                 self._start = 0
             self._file = frame.file
-        done = self.bytes_before + frame.offset - self._start
-        if self.rows_read and done > 0:  # rows per byte so far, times the bytes of the reading
-            guess = int(self.rows_read * self.total_bytes / done * 1.02) + rows
-        else:  # the first frame: room for a few, the guess then
+        done = self.bytes_before + max(frame.end, frame.offset) - self._start  # the bytes up to this frame's end
+        if done > 0:  # rows per byte so far, times the bytes of the reading (pages never written cost nothing)
+            guess = int((self.rows_read + rows) * self.total_bytes / done * 1.02)
+        else:
             guess = 4 * rows
         capacity = max(need, guess, int(self.capacity * 1.5))
-        fout = np.empty((self.plan.n_float, capacity))
-        iout = np.empty((2, capacity), dtype=np.int64)
+        try:
+            fout = np.empty((self.plan.n_float, capacity))
+            iout = np.empty((2, capacity), dtype=np.int64)
+        except MemoryError:  # a guess far too large (a small first frame of a huge file): grow as we go
+            capacity = max(need, int(self.capacity * 1.5), 2 * need)
+            fout = np.empty((self.plan.n_float, capacity))
+            iout = np.empty((2, capacity), dtype=np.int64)
         if self.n:
             fout[:, :self.n] = self.fout[:, :self.n]
             iout[:, :self.n] = self.iout[:, :self.n]
@@ -345,10 +350,7 @@ class ContactColumns:
     def columns(self) -> tuple[dict, dict, tuple | None]:
         """``(contact columns, snapshot columns, box)`` for :func:`granstat.dataset.from_columns`."""
         n = self.n
-        if self.capacity > n + n // 8 + 1024:  # a guess well over the mark: no idle tail kept alive
-            fout, iout = self.fout[:, :n].copy(), self.iout[:, :n].copy()
-        else:
-            fout, iout = self.fout, self.iout
+        fout, iout = self.fout, self.iout  # views: the pages past ``n`` were never written, never resident
         contacts: dict = {}
         for name, row in self.plan.names:
             if row < 0:

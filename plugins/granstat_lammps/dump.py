@@ -78,7 +78,8 @@ class Frame:
     (e.g. ``["ff", "ff", "pp"]``); ``label`` the word after ``NUMBER OF``;
     ``line`` the 1-based line of its ``ITEM: TIMESTEP`` and ``data_line``
     that of its first row; ``finite`` True when the parser saw only finite
-    numbers (False: not known, the readers check).
+    numbers (False: not known, the readers check); ``offset`` the byte offset
+    of its first line in the file and ``end`` that just past its rows.
     """
 
     file: str
@@ -95,6 +96,7 @@ class Frame:
     data_line: int = 0
     offset: int = 0
     finite: bool = False
+    end: int = 0
 
     def column(self, name: str) -> np.ndarray:
         return self.data[:, self.columns.index(name)]
@@ -305,7 +307,7 @@ class _FrameReader:
         self.last_timestep = timestep
         return Frame(path, timestep, columns, data, label=t.label, box=box,
                      boundary=None if t.boundary is None else list(t.boundary), tilt=None, time=None, units=None,
-                     line=line, data_line=line + 9, offset=offset, finite=finite)
+                     line=line, data_line=line + 9, offset=offset, finite=finite, end=s.offset)
 
     def _read_frame(self, state):
         s = self.stream
@@ -430,7 +432,7 @@ class _FrameReader:
                                      timestep, count, columns, label)
                 frame = Frame(path, timestep, columns, data, label=label, box=box, boundary=boundary, tilt=tilt,
                               time=time, units=units, line=state.get("line", first_line), data_line=data_line,
-                              offset=state.get("offset", first_offset), finite=finite)
+                              offset=state.get("offset", first_offset), finite=finite, end=s.offset)
                 if s.mm is not None and data_line - first_line == 9 and units is None and time is None \
                         and tilt is None and box is not None and box.shape == (3, 2):
                     self.template = _Template.of(bytes(s.mm[first_pos:data_pos]), label, columns, boundary, box)

@@ -243,14 +243,17 @@ def _frames(path, monkeypatch, fast):
     with monkeypatch.context() as patch:
         if not fast:
             patch.setattr(dump._Template, "of", classmethod(lambda cls, *a: None))
-        try:
-            return [dataclasses.asdict(f) for f in dump.iter_frames(str(path), truncated="drop")], None
-        except InputError as error:
-            return None, str(error)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                frames = [dataclasses.asdict(f) for f in dump.iter_frames(str(path), truncated="drop")]
+            except InputError as error:
+                return None, str(error)
+        return frames, [str(w.message) for w in caught]
 
 
 def _same_frames(a, b):
-    assert (a[1], a[0] is None) == (b[1], b[0] is None)
+    assert (a[1], a[0] is None) == (b[1], b[0] is None)  # the same error, or the same warnings
     if a[0] is None:
         return
     assert len(a[0]) == len(b[0])
