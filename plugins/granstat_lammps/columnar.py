@@ -16,12 +16,16 @@ the total force as a column or as normal + tangential vectors, branch
 vectors, overlap, contact point; no atom file.  Anything else is the
 per-snapshot reader's.  A frame the kernel declines (a bad id, an atom in
 contact with itself, a NaN or infinity anywhere in the frame, a tensile force
-with ``tensile="raise"``) is read by ``contact_snapshot`` itself, which raises
-the error it always raised or gives the snapshot, appended to the columns
-(:meth:`ContactColumns.add_snapshot`); a frame that has or lacks a time or a
-box where the first frame did not (:class:`Fallback`) makes the caller read
-the whole file the per-snapshot way.  The dataset is the per-snapshot
-reader's, value for value (``tests/plugins/lammps/test_lammps_columnar.py``).
+with ``tensile="raise"``, ids so large that the per-snapshot pair key would
+wrap) is read by ``contact_snapshot`` itself, which raises the error it always
+raised or gives the snapshot, appended to the columns
+(:meth:`ContactColumns.add_snapshot`).  A frame the columns cannot hold (another
+header, a time or a box where the first frame had none: :class:`Fallback`)
+turns the frames read so far into their snapshots
+(:meth:`ContactColumns.snapshots`) and the reading goes on per snapshot
+(:func:`granstat_lammps.reader.read_frames`); no frame is read twice.  The
+dataset is the per-snapshot reader's, value for value, and so are the errors
+and warnings (``tests/plugins/lammps/test_lammps_columnar.py``).
 """
 
 from __future__ import annotations
@@ -44,7 +48,8 @@ _XYZ = ("x", "y", "z")
 
 
 class Fallback(Exception):
-    """The frames are not all of one kind (a time or a box in some only): read them the per-snapshot way."""
+    """A frame the columns cannot hold (another header, a time or a box in some frames only): the reading goes on
+    per snapshot."""
 
 
 @dataclasses.dataclass(frozen=True)
