@@ -37,8 +37,9 @@ Status codes written per row (with the column, 0-based, where it applies):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
 from numba.cpython.unsafe.numbers import trailing_zeros
+from numba.extending import intrinsic
 
 from granstat.sources._table_kernels import count_newlines
 from granstat.sources._number_kernels import (decimal_to_double, eight_digits_value, load8,
@@ -79,6 +80,16 @@ def _digit_run(word):
     return k, eight_digits_value(filled)
 
 
+@intrinsic
+def _at(typingctx, buf, i):
+    """``buf[i]`` of a uint8 array for ``0 <= i < buf.size`` (the caller's bounds), without the negative-index
+    check numba's indexing makes (the row loop reads about two bytes a byte of text)."""
+    def codegen(context, builder, signature, args):
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        return builder.load(builder.gep(array.data, [args[1]]))
+    return types.uint8(buf, i), codegen
+
+
 @njit(cache=True, inline="always")
 def _is_blank(c):
     """Space, tab, CR, VT or FF (not the newline); a digit or a letter is told by its first comparison."""
@@ -87,7 +98,7 @@ def _is_blank(c):
 
 @njit(cache=True)
 def _parse_row(buf, pos, end, out, row):
-    """Parse the row starting at ``buf[pos]`` into ``out[row]``; it ends at a newline or at ``end``.
+    """Parse the row starting at ``_at(buf, pos)`` into ``out[row]``; it ends at a newline or at ``end``.
 
     Returns ``(status, col, flags, newline)``: the status codes of the module
     docstring (0, 2, 3, 4 or 5) with the 0-based column where it applies
@@ -111,12 +122,12 @@ def _parse_row(buf, pos, end, out, row):
     col = 0
     status = 0
     while True:
-        while pos < end and _is_blank(buf[pos]):
+        while pos < end and _is_blank(_at(buf, pos)):
             pos += 1
-        if pos >= end or buf[pos] == 10:
+        if pos >= end or _at(buf, pos) == 10:
             break
         t = pos
-        c = buf[pos]
+        c = _at(buf, pos)
         negative = c == 45
         if negative or c == 43:
             pos += 1
@@ -125,7 +136,7 @@ def _parse_row(buf, pos, end, out, row):
         exponent = 0
         n_digits = 0  # leading zeros included: more than 18 are counted again exactly
         while pos < end:
-            d = np.int64(buf[pos]) - 48
+            d = np.int64(_at(buf, pos)) - 48
             if d < 0 or d > 9:
                 break
             if n_digits < 18:
@@ -134,7 +145,7 @@ def _parse_row(buf, pos, end, out, row):
                 exponent += 1
             n_digits += 1
             pos += 1
-        if pos < end and buf[pos] == 46:
+        if pos < end and _at(buf, pos) == 46:
             pos += 1
             while pos + 8 <= end:  # up to eight digits at a time (SWAR)
                 k, run = _digit_run(load8(buf, pos))
@@ -147,7 +158,7 @@ def _parse_row(buf, pos, end, out, row):
                 if k < 8:
                     break
             while pos < end:
-                d = np.int64(buf[pos]) - 48
+                d = np.int64(_at(buf, pos)) - 48
                 if d < 0 or d > 9:
                     break
                 if n_digits < 18:
@@ -158,18 +169,18 @@ def _parse_row(buf, pos, end, out, row):
         digits_stop = pos
         written = 0
         good = n_digits > 0
-        if good and pos < end and (buf[pos] | 32) == 101:  # e or E
+        if good and pos < end and (_at(buf, pos) | 32) == 101:  # e or E
             pos += 1
             sign = 1
-            if pos < end and buf[pos] == 45:
+            if pos < end and _at(buf, pos) == 45:
                 sign = -1
                 pos += 1
-            elif pos < end and buf[pos] == 43:
+            elif pos < end and _at(buf, pos) == 43:
                 pos += 1
             e = 0
             n_e = 0
             while pos < end:
-                d = np.int64(buf[pos]) - 48
+                d = np.int64(_at(buf, pos)) - 48
                 if d < 0 or d > 9:
                     break
                 if e < 100000:
@@ -179,7 +190,7 @@ def _parse_row(buf, pos, end, out, row):
             good = n_e > 0
             written = sign * e
         if good and pos < end:
-            c = buf[pos]
+            c = _at(buf, pos)
             good = c == 10 or _is_blank(c)
         if good:
             if col >= n_cols:
@@ -198,7 +209,7 @@ def _parse_row(buf, pos, end, out, row):
         else:
             pos = t
             while pos < end:
-                c = buf[pos]
+                c = _at(buf, pos)
                 if c == 10 or _is_blank(c):
                     break
                 pos += 1
@@ -218,7 +229,7 @@ def _parse_row(buf, pos, end, out, row):
         col += 1
     if status == 0 and col < n_cols:
         status = 2
-    while pos < end and buf[pos] != 10:
+    while pos < end and _at(buf, pos) != 10:
         pos += 1
     return status, col, flags, pos
 
