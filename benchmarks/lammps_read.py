@@ -237,6 +237,7 @@ def main(argv=None) -> int:
         kinds += [k + "-1thread" for k in kinds if k.startswith("granstat") and k not in (
             "granstat-load-baseline", "granstat-load-2workers")]
     results: dict[str, list[dict]] = {k: [] for k in kinds}
+    load_before = os.getloadavg()
     try:
         for _ in range(args.repeat):
             for kind in kinds:  # interleaved: the machine is shared and noisy
@@ -247,7 +248,7 @@ def main(argv=None) -> int:
             os.rmdir(folder)
     summary = {"file_mb": size_mb, "frames": frames, "rows_per_frame": args.rows, "columns": 20,
                "repeat": args.repeat, "machine": "2-core x86_64 VM, shared with other jobs", "ovito": has_ovito,
-               "pinned": args.pin, "load_average_before": os.getloadavg()}
+               "pinned": args.pin, "load_average_before": load_before}
     for kind, runs in results.items():
         seconds = [r["seconds"] for r in runs]
         codes = {r["code"] for r in runs}
