@@ -229,7 +229,9 @@ def check_forces(values: np.ndarray, name: str, file: str | None = None, start: 
 
 def check_vector(values: np.ndarray, name: str, file: str | None = None, start: int = 0) -> None:
     """A vector component: finite, or NaN where the source does not know it (never +-inf)."""
-    if values.size and np.isfinite(values.min()) and np.isfinite(values.max()):  # a NaN or an inf: the long way
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = np.add.reduce(values, axis=None)
+    if np.isfinite(total):  # one pass: a NaN or an inf (or a sum beyond the double's range) goes the long way
         return
     bad = np.isinf(values)
     if bad.any():

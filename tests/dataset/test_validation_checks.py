@@ -77,3 +77,14 @@ def test_vector_rule(bad):
 ])
 def test_ids_rule(i, j, ok):
     assert _passes(check_ids, np.array(i, dtype=np.int64), np.array(j, dtype=np.int64)) == ok
+
+
+def test_vector_rule_on_values_whose_sum_overflows():
+    import warnings
+
+    values = np.array([1e308, 1e308, -1e308])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the short way warns of nothing
+        check_vector(values, "force_x")
+        with pytest.raises(InputError):
+            check_vector(np.array([np.inf, -np.inf]), "force_x")
