@@ -21,7 +21,7 @@ One job per module:
 
 * :mod:`granstat.dataset.schema`: the variables, their units and long names,
   the wall ids, :func:`snapshot_offsets`;
-* :mod:`granstat.dataset.building`: :func:`from_snapshots`, :func:`from_columns`, :func:`to_jsonable`;
+* :mod:`granstat.dataset.building`: :func:`from_snapshots`, :func:`from_ragged`, :func:`to_jsonable`;
 * :mod:`granstat.dataset.box`: :class:`Box`, :func:`snapshot_box`, :func:`minimum_image`;
 * :mod:`granstat.dataset.bodies`: :func:`grains_only` (the pack without its
   pistons and rigid bodies made of particles, ``particle_role``);
@@ -56,7 +56,7 @@ from granstat.dataset.schema import (
 from granstat.dataset.validation import validate
 from granstat.dataset.box import Box, minimum_image, snapshot_box
 from granstat.dataset.bodies import grains_only
-from granstat.dataset.building import from_columns, from_snapshots, to_jsonable
+from granstat.dataset.building import from_ragged, from_snapshots, to_jsonable
 from granstat.dataset.netcdf import NETCDF_LOCK, load_dataset, open_dataset, save, write_netcdf
 from granstat.dataset.snapshots import (
     check_snapshot,
@@ -87,7 +87,7 @@ __all__ = [
     "REQUIRED_VARIABLES",
     "PROVENANCE_ATTRIBUTES",
     "from_snapshots",
-    "from_columns",
+    "from_ragged",
     "to_jsonable",
     "validate",
     "save",

@@ -1,4 +1,5 @@
-"""Building a canonical contact dataset from per-snapshot arrays (:func:`from_snapshots`).
+"""Building a canonical contact dataset from per-snapshot arrays (:func:`from_snapshots`), or from whole
+ragged columns (:func:`from_ragged`).
 
 A source hands one mapping per snapshot (``normal_force`` and whatever else
 it knows); :func:`from_snapshots` stacks the contacts along ``contact`` in
@@ -24,7 +25,7 @@ from granstat.dataset.schema import BOX_AXES, CONTACT_VARIABLES, PARTICLE_VARIAB
 from granstat.dataset.validation import validate
 from granstat.errors import InputError
 
-__all__ = ["from_snapshots", "from_columns", "to_jsonable"]
+__all__ = ["from_snapshots", "from_ragged", "to_jsonable"]
 
 
 def _split_value(name: str, value: Any, table: Mapping[str, tuple[str, str, str]]):
@@ -189,46 +190,40 @@ def from_snapshots(
                      attrs=attrs, check=check)
 
 
-def from_columns(
-    counts: Any,
-    contacts: Mapping[str, Any],
-    snapshots: Mapping[str, Any] | None = None,
+def from_ragged(
+    columns: Mapping[str, Any],
+    counts: Sequence[int] | np.ndarray,
     *,
-    box: tuple[Any, Any, Any] | None = None,
+    scalars: Mapping[str, Any] | None = None,
     particles: Mapping[str, Any] | None = None,
     source: str,
     source_options: Mapping[str, Any] | None = None,
     attrs: Mapping[str, Any] | None = None,
     check: bool = True,
 ) -> xr.Dataset:
-    """Build the canonical dataset from whole-dataset columns: :func:`from_snapshots` without the snapshots.
+    """The dataset :func:`from_snapshots` builds, from whole columns already in the ragged layout.
 
     For a source that holds the contacts of every snapshot in one array per
-    variable already (no per-snapshot mappings to join).  The dataset is the
-    one :func:`from_snapshots` makes of the snapshots these columns are cut
-    from (every snapshot with every variable), variable for variable, in the
-    same order.
-
-    Parameters
-    ----------
-    counts : array of int
-        The contacts of each snapshot.
-    contacts : mapping
-        Name -> the values of every contact, snapshot after snapshot
-        (``sum(counts)`` values), or ``(values, attrs)`` for an extra
-        variable; the names and units of :func:`from_snapshots`.
-    snapshots : mapping, optional
-        Name -> one value per snapshot (``timestep``, ``time``,
-        ``box_volume``, ...), or ``(values, attrs)``.
-    box : tuple, optional
-        ``(box_lower, box_upper, box_periodic)``, each ``(n_snapshots, 3)``.
-    particles, source, source_options, attrs, check
-        As for :func:`from_snapshots`.
+    variable already (no per-snapshot mappings to join).  ``columns`` are
+    the contact variables (``normal_force`` required; the names and units of
+    :func:`from_snapshots`, extra variables as ``(values, attrs)``), each
+    with ``sum(counts)`` values, snapshot after snapshot; ``counts`` the
+    contacts of each snapshot; ``scalars`` one value per snapshot each
+    (``timestep``, ``time``, ``box_volume``, ...; ``box_lower``,
+    ``box_upper``, ``box_periodic``: shape ``(snapshots, 3)``).  The dataset
+    is the one :func:`from_snapshots` makes of the snapshots these columns
+    are cut from (every snapshot with every variable), variable for
+    variable, in the same order; arrays already of the schema's dtype are
+    kept, not copied.  ``particles``, ``source``, ``source_options``,
+    ``attrs`` and ``check`` as for :func:`from_snapshots`.
     """
     counts_arr = np.asarray(counts, dtype=np.int64).reshape(-1)
+    n_snapshots = counts_arr.size
     total = int(counts_arr.sum())
+    if "normal_force" not in columns:
+        raise InputError("the columns have no 'normal_force'", parameter="normal_force")
     data_vars: dict[str, xr.Variable] = {}
-    for name, value in contacts.items():
+    for name, value in columns.items():
         array, var_attrs = _split_value(name, value, CONTACT_VARIABLES)
         array = array.reshape(-1)
         if array.size != total:
@@ -237,17 +232,30 @@ def from_columns(
         if CONTACT_VARIABLES.get(name, ("f",))[0] == "i" or name in ("particle_i", "particle_j"):
             array = _as_int64(array, name)
         data_vars[name] = xr.Variable(("contact",), array, var_attrs)
-    for name, value in dict(snapshots or {}).items():
+    scalars = dict(scalars or {})
+    boxes = {name: np.asarray(scalars.pop(name)) for name in ("box_lower", "box_upper", "box_periodic")
+             if name in scalars}
+    for name, value in scalars.items():
         array, var_attrs = _split_value(name, value, SNAPSHOT_VARIABLES)
-        array = array.reshape(-1)
-        if array.size != counts_arr.size:
-            raise InputError(f"{name!r} has {array.size} values for {counts_arr.size} snapshots", parameter=name)
+        if array.shape != (n_snapshots,):
+            raise InputError(f"{name!r} needs one value per snapshot ({n_snapshots}), got shape {array.shape}",
+                             parameter=name)
         array = _as_int64(array, name) if name == "timestep" else array.astype(np.float64, copy=False)
         data_vars[name] = xr.Variable(("snapshot",), array, var_attrs)
-    if box is not None:
-        lower, upper, periodic = (np.asarray(part).reshape(counts_arr.size, 3) for part in box)
-        data_vars.update(box_variables(lower.astype(np.float64), upper.astype(np.float64), periodic.astype(bool)))
-    return _assemble(data_vars, counts_arr, box is not None, particles, source=source,
+    if boxes:
+        if "box_lower" not in boxes or "box_upper" not in boxes:
+            raise InputError("the box needs both box_lower and box_upper", parameter="box_lower")
+        periodic = boxes.get("box_periodic", np.zeros((n_snapshots, 3)))
+        for name, value in (("box_lower", boxes["box_lower"]), ("box_upper", boxes["box_upper"]),
+                            ("box_periodic", periodic)):
+            if value.shape != (n_snapshots, 3):
+                raise InputError(f"{name!r} needs 3 values (x, y, z) per snapshot, got shape {value.shape}",
+                                 parameter=name)
+        if periodic.dtype.kind == "f" and np.any(np.isnan(periodic)):
+            raise InputError("box_periodic must be booleans", parameter="box_periodic")
+        data_vars.update(box_variables(boxes["box_lower"].astype(np.float64), boxes["box_upper"].astype(np.float64),
+                                       periodic.astype(bool)))
+    return _assemble(data_vars, counts_arr, bool(boxes), particles, source=source,
                      source_options=source_options, attrs=attrs, check=check)
 
 

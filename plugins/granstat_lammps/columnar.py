@@ -8,7 +8,7 @@ per frame costs a third of the read.  Here one numba pass per frame
 ``contact_snapshot`` does to the rows (ids, forces, zero, tensile and repeated
 rows, the vectors in SI units) and writes the kept contacts into columns of
 the whole file; the dataset is then made of those columns at once
-(:func:`granstat.dataset.from_columns`).
+(:func:`granstat.dataset.from_ragged`).
 
 Only for the column layouts whose snapshot depends on nothing but each row
 (:func:`column_plan`): ids, a signed normal force, a tangential magnitude,
@@ -36,7 +36,7 @@ import os
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import from_columns
+from granstat.dataset import from_ragged
 from granstat_lammps import _kernels as _k
 from granstat_lammps.contacts import ReadState, box_volume_of, frame_box
 from granstat_lammps.dump import Frame
@@ -352,8 +352,8 @@ class ContactColumns:
         return out
 
     # ------------------------------------------------------------------ the dataset
-    def columns(self) -> tuple[dict, dict, tuple | None]:
-        """``(contact columns, snapshot columns, box)`` for :func:`granstat.dataset.from_columns`."""
+    def columns(self) -> tuple[dict, dict]:
+        """``(contact columns, snapshot columns)`` for :func:`granstat.dataset.from_ragged`."""
         n = self.n
         fout, iout = self.fout, self.iout  # views: the pages past ``n`` were never written, never resident
         contacts: dict = {}
@@ -367,18 +367,19 @@ class ContactColumns:
         snapshots: dict = {"timestep": np.asarray(self.timesteps)}
         if self.kind is not None and self.kind[0]:
             snapshots["time"] = np.asarray(self.times, dtype=np.float64)
-        box = None
         if self.kind is not None and self.kind[1]:
             snapshots["box_volume"] = (np.asarray(self.volumes, dtype=np.float64), self.volume_attrs[-1])
-            box = (np.stack(self.lower), np.stack(self.upper), np.stack(self.periodic))
-        return contacts, snapshots, box
+            snapshots["box_lower"] = np.stack(self.lower)
+            snapshots["box_upper"] = np.stack(self.upper)
+            snapshots["box_periodic"] = np.stack(self.periodic)
+        return contacts, snapshots
 
     def dataset(self, particles, *, source: str, source_options: dict, attrs: dict) -> xr.Dataset:
         """The canonical dataset of the columns (not validated: the source's ``read`` validates it)."""
-        contacts, snapshots, box = self.columns()
-        return from_columns(np.asarray(self.counts, dtype=np.int64), contacts, snapshots, box=box,
-                            particles=particles, source=source, source_options=source_options, attrs=attrs,
-                            check=False)
+        contacts, snapshots = self.columns()
+        return from_ragged(contacts, np.asarray(self.counts, dtype=np.int64), scalars=snapshots,
+                           particles=particles, source=source, source_options=source_options, attrs=attrs,
+                           check=False)
 
     def extend(self, other: "ContactColumns") -> None:
         """Append the frames of another reader of the same plan (the next byte range of the file)."""
