@@ -33,9 +33,9 @@ For a one-core comparison with OVITO, pin the whole run to one CPU
 give ``--pin``: each reading runs on one CPU with one numba thread.
 
 ``--parallel`` adds ``gs.load(..., workers=2)`` (the frames read by two
-processes, :mod:`granstat_lammps.parallel`; with ``--pin`` on two CPUs) and its
+threads, :mod:`granstat_lammps.parallel`; with ``--pin`` on two CPUs) and its
 ratio to ``workers=1`` (``granstat-load``, always serial here) in the same
-run; the CPU time counts the worker processes.  The issue's file (300
+run; the CPU time counts both threads.  The issue's file (300
 snapshots x 1788 contacts, about 100 MB of ``%g`` rows), in well under a
 minute on two idle cores:
 
@@ -207,7 +207,7 @@ def main(argv=None) -> int:
     parser.add_argument("--rows", type=int, default=100000, help="contacts per snapshot")
     parser.add_argument("--frames", type=int, help="snapshots (default: as many as make --mb)")
     parser.add_argument("--parallel", action="store_true",
-                        help="also time gs.load with workers=2 (frames read by two processes) against workers=1")
+                        help="also time gs.load with workers=2 (frames read by two threads) against workers=1")
     parser.add_argument("--pin", action="store_true",
                         help="run each reading on one CPU (the --parallel one on two), one numba thread")
     parser.add_argument("--repeat", type=int, default=3)
@@ -237,6 +237,7 @@ def main(argv=None) -> int:
         kinds += [k + "-1thread" for k in kinds if k.startswith("granstat") and k not in (
             "granstat-load-baseline", "granstat-load-2workers")]
     results: dict[str, list[dict]] = {k: [] for k in kinds}
+    load_before = os.getloadavg()
     try:
         for _ in range(args.repeat):
             for kind in kinds:  # interleaved: the machine is shared and noisy
@@ -247,7 +248,7 @@ def main(argv=None) -> int:
             os.rmdir(folder)
     summary = {"file_mb": size_mb, "frames": frames, "rows_per_frame": args.rows, "columns": 20,
                "repeat": args.repeat, "machine": "2-core x86_64 VM, shared with other jobs", "ovito": has_ovito,
-               "pinned": args.pin, "load_average_before": os.getloadavg()}
+               "pinned": args.pin, "load_average_before": load_before}
     for kind, runs in results.items():
         seconds = [r["seconds"] for r in runs]
         codes = {r["code"] for r in runs}

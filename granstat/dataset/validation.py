@@ -82,6 +82,7 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
 
     if not isinstance(ds, xr.Dataset):
         fail(f"expected an xarray.Dataset, got {type(ds).__name__}")
+    variables = ds.variables  # Variables, not DataArrays: the same dims, dtypes, values and attributes
     for name in REQUIRED_VARIABLES:
         if name not in ds.variables:
             fail(f"missing required variable {name!r}", name)
@@ -94,25 +95,25 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
         "contact_count": ("snapshot",),
     }
     for name, want in dims.items():
-        if name in ds.variables and ds[name].dims != want:
-            fail(f"{name!r} must have dims {want}, has {ds[name].dims}", name)
+        if name in ds.variables and variables[name].dims != want:
+            fail(f"{name!r} must have dims {want}, has {variables[name].dims}", name)
     for name in ("particle_i", "particle_j", "contact_count", "snapshot_index"):
-        if name in ds.variables and ds[name].dtype.kind not in "iu":
-            fail(f"{name!r} must be an integer variable, has dtype {ds[name].dtype}", name)
+        if name in ds.variables and variables[name].dtype.kind not in "iu":
+            fail(f"{name!r} must be an integer variable, has dtype {variables[name].dtype}", name)
     for vector, names in CONTACT_VECTORS.items():
         present = [name for name in names if name in ds.variables]
         if present and len(present) != 3:
             fail(f"the {vector} vector needs all of {', '.join(names)}; the dataset has only "
                  f"{', '.join(present)}", present[0])
         for name in present:
-            if ds[name].dims != ("contact",):
-                fail(f"{name!r} must have dims ('contact',), has {ds[name].dims}", name)
-            if ds[name].dtype.kind != "f":
-                fail(f"{name!r} must be a float variable, has dtype {ds[name].dtype}", name)
-            if not deferred(ds[name]):
-                check_vector(ds[name].values, name, file)
+            if variables[name].dims != ("contact",):
+                fail(f"{name!r} must have dims ('contact',), has {variables[name].dims}", name)
+            if variables[name].dtype.kind != "f":
+                fail(f"{name!r} must be a float variable, has dtype {variables[name].dtype}", name)
+            if not deferred(variables[name]):
+                check_vector(variables[name].values, name, file)
     if "box_volume" in ds.variables:
-        volume = ds["box_volume"]
+        volume = variables["box_volume"]
         if volume.dims != ("snapshot",):
             fail(f"'box_volume' must have dims ('snapshot',), has {volume.dims}", "box_volume")
         if not deferred(volume):
@@ -121,33 +122,33 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
                 fail("'box_volume' must be > 0 and finite (NaN where unknown)", "box_volume")
     _check_box(ds, fail, deferred)
     if "particle_role" in ds.variables:
-        role = ds["particle_role"]
+        role = variables["particle_role"]
         if role.dims != ("particle",) or role.dtype.kind not in "UO":
             fail(f"'particle_role' must be strings along ('particle',), has dims {role.dims} and dtype {role.dtype}",
                  "particle_role")
     for name in ("normal_force", "tangential_force"):
         if name in ds.variables:
-            if ds[name].dtype.kind != "f":
-                fail(f"{name!r} must be a float variable, has dtype {ds[name].dtype}", name)
-            if not deferred(ds[name]):  # dask-backed values: checked block by block as they are computed
-                check_forces(ds[name].values, name, file)
-    counts = ds["contact_count"].values
+            if variables[name].dtype.kind != "f":
+                fail(f"{name!r} must be a float variable, has dtype {variables[name].dtype}", name)
+            if not deferred(variables[name]):  # dask-backed values: checked block by block as they are computed
+                check_forces(variables[name].values, name, file)
+    counts = variables["contact_count"].values
     if (counts < 0).any():
         fail("'contact_count' has negative entries", "contact_count")
     n_contacts = ds.sizes.get("contact", 0)
     if int(counts.sum()) != n_contacts:
         fail(f"'contact_count' sums to {int(counts.sum())} but there are {n_contacts} contacts", "contact_count")
-    if ds["contact_count"].attrs.get("sample_dimension") != "contact":
+    if variables["contact_count"].attrs.get("sample_dimension") != "contact":
         fail("'contact_count' needs attribute sample_dimension = 'contact'", "contact_count")
-    if not deferred(ds["snapshot_index"]):
-        check_snapshot_index(ds["snapshot_index"].values, snapshot_offsets(counts), 0, file)
+    if not deferred(variables["snapshot_index"]):
+        check_snapshot_index(variables["snapshot_index"].values, snapshot_offsets(counts), 0, file)
     if ("particle_i" in ds.variables) != ("particle_j" in ds.variables):
         fail("'particle_i' and 'particle_j' come together", "particle_i")
-    if "particle_i" in ds.variables and not (deferred(ds["particle_i"]) or deferred(ds["particle_j"])):
-        check_ids(ds["particle_i"].values, ds["particle_j"].values, file)
+    if "particle_i" in ds.variables and not (deferred(variables["particle_i"]) or deferred(variables["particle_j"])):
+        check_ids(variables["particle_i"].values, variables["particle_j"].values, file)
     for name in ("radius", "mass"):
-        if name in ds.variables and ds[name].dtype.kind in "fiu" and not deferred(ds[name]):
-            data = ds[name].values
+        if name in ds.variables and variables[name].dtype.kind in "fiu" and not deferred(variables[name]):
+            data = variables[name].values
             bad = (data <= 0) | np.isinf(data) if data.dtype.kind == "f" else data <= 0  # NaN: unknown
             if bad.any():
                 value = data.ravel()[int(np.flatnonzero(bad.ravel())[0])]
@@ -171,20 +172,22 @@ def _check_box(ds: xr.Dataset, fail, deferred) -> None:
     present = [name for name in BOX_VARIABLES if name in ds.variables]
     if not present:
         return
+    variables = ds.variables
     if len(present) != len(BOX_VARIABLES):
         fail(f"the box needs all of {', '.join(BOX_VARIABLES)}; the dataset has only {', '.join(present)}", present[0])
     for name in BOX_VARIABLES:
-        if ds[name].dims != ("snapshot", "axis"):
-            fail(f"{name!r} must have dims ('snapshot', 'axis'), has {ds[name].dims}", name)
-    if "axis" not in ds.coords or [str(a) for a in ds["axis"].values] != list(BOX_AXES):
+        if variables[name].dims != ("snapshot", "axis"):
+            fail(f"{name!r} must have dims ('snapshot', 'axis'), has {variables[name].dims}", name)
+    if "axis" not in ds.coords or [str(a) for a in variables["axis"].values] != list(BOX_AXES):
         fail("the box needs the coordinate axis = x, y, z", "box_lower")
-    if ds["box_periodic"].dtype.kind not in "iub":
-        fail(f"'box_periodic' must be an integer flag variable, has dtype {ds['box_periodic'].dtype}", "box_periodic")
-    if any(deferred(ds[name]) for name in BOX_VARIABLES):
+    if variables["box_periodic"].dtype.kind not in "iub":
+        fail(f"'box_periodic' must be an integer flag variable, has dtype {variables['box_periodic'].dtype}",
+             "box_periodic")
+    if any(deferred(variables[name]) for name in BOX_VARIABLES):
         return
-    lower = np.asarray(ds["box_lower"].values, dtype=np.float64)
-    upper = np.asarray(ds["box_upper"].values, dtype=np.float64)
-    periodic = np.asarray(ds["box_periodic"].values)
+    lower = np.asarray(variables["box_lower"].values, dtype=np.float64)
+    upper = np.asarray(variables["box_upper"].values, dtype=np.float64)
+    periodic = np.asarray(variables["box_periodic"].values)
     if np.any(np.isinf(lower)) or np.any(np.isinf(upper)):
         fail("the box bounds must be finite (NaN where unknown)", "box_lower")
     both = np.isfinite(lower) & np.isfinite(upper)
@@ -210,6 +213,8 @@ def check_forces(values: np.ndarray, name: str, file: str | None = None, start: 
     ``start`` is the ``contact`` position of ``values[0]`` (a block of a lazy
     variable), named in the error.
     """
+    if values.size and values.min() >= 0 and values.max() < np.inf:  # one pass each: no NaN, no inf, none < 0
+        return
     bad = ~np.isfinite(values)
     if name == "tangential_force":
         bad &= ~np.isnan(values)  # NaN marks "not known" for tangential forces
@@ -224,6 +229,10 @@ def check_forces(values: np.ndarray, name: str, file: str | None = None, start: 
 
 def check_vector(values: np.ndarray, name: str, file: str | None = None, start: int = 0) -> None:
     """A vector component: finite, or NaN where the source does not know it (never +-inf)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = np.add.reduce(values, axis=None)
+    if np.isfinite(total):  # one pass: a NaN or an inf (or a sum beyond the double's range) goes the long way
+        return
     bad = np.isinf(values)
     if bad.any():
         raise InputError(f"{name!r} has {int(bad.sum())} infinite values (first at contact "
@@ -233,7 +242,17 @@ def check_vector(values: np.ndarray, name: str, file: str | None = None, start: 
 
 def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, file: str | None = None) -> None:
     """``snapshot_index`` of contacts ``start, start + 1, ...`` agrees with the offsets of ``contact_count``."""
-    expected = np.searchsorted(offsets, np.arange(start, start + values.size), side="right") - 1
+    offsets = np.asarray(offsets, dtype=np.int64)
+    n = values.size
+    if offsets.size and offsets[0] <= start and (offsets.size == 1 or np.all(offsets[1:] >= offsets[:-1])):
+        # searchsorted(offsets, c, "right") - 1 without the search: snapshot s for the contacts from
+        # offsets[s] to offsets[s + 1] (the offsets clipped to the block), len(offsets) - 1 past the last
+        bounds = np.clip(offsets, start, start + n) - start
+        expected = np.repeat(np.arange(offsets.size - 1, dtype=np.int64), np.diff(bounds))
+        if expected.size < n:
+            expected = np.concatenate([expected, np.full(n - expected.size, offsets.size - 1, dtype=np.int64)])
+    else:
+        expected = np.searchsorted(offsets, np.arange(start, start + n), side="right") - 1
     if not np.array_equal(values, expected):
         raise InputError("'snapshot_index' disagrees with 'contact_count' (contacts must be ordered by snapshot)",
                          file=file, parameter="snapshot_index")
@@ -241,12 +260,14 @@ def check_snapshot_index(values: np.ndarray, offsets: np.ndarray, start: int, fi
 
 def check_ids(particle_i: np.ndarray, particle_j: np.ndarray, file: str | None = None) -> None:
     """Particle ids: walls -1..-7, never two walls in one contact, no particle in contact with itself."""
+    lowest = []
     for name, values in (("particle_i", particle_i), ("particle_j", particle_j)):
-        if (values < LOWEST_WALL_ID).any():
+        lowest.append(values.min() if values.size else 0)
+        if lowest[-1] < LOWEST_WALL_ID:
             raise InputError(f"{name!r} has ids below {LOWEST_WALL_ID} (walls are -1..{LOWEST_WALL_ID})", file=file,
                              parameter=name)
-    both_walls = (particle_i < 0) & (particle_j < 0)
-    if both_walls.any():
+    both_walls = (particle_i < 0) & (particle_j < 0) if max(lowest) < 0 else None  # a side without walls: no pair
+    if both_walls is not None and both_walls.any():
         raise InputError(f"{int(both_walls.sum())} contacts are between two walls", file=file, parameter="particle_i")
     itself = particle_i == particle_j
     if itself.any():

@@ -37,28 +37,68 @@ Status codes written per row (with the column, 0-based, where it applies):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.cpython.unsafe.numbers import trailing_zeros
+from numba.extending import intrinsic
 
 from granstat.sources._table_kernels import count_newlines
-from granstat.sources._number_kernels import (decimal_to_double, eight_digits, eight_digits_value, load8,
+from granstat.sources._number_kernels import (decimal_to_double, eight_digits_value, load8,
                                                long_significand, scan_number)
 
-__all__ = ["parse_block_parallel", "parse_block_serial", "find_line_ends_count", "find_byte", "first_nonfinite",
-           "DECIDED", "NONFINITE"]
+__all__ = ["parse_block_parallel", "parse_block_serial", "parse_rows_serial", "find_line_ends_count", "find_byte",
+           "first_nonfinite", "frame_contacts", "DECIDED", "NONFINITE"]
 
 #: Bit 0 of a row's flags: every number of the row was converted (none left to ``strtod``).
 DECIDED = 1
 #: Bit 1 of a row's flags: the row holds a NaN or an infinity.
 NONFINITE = 2
 
-@njit(cache=True)
+_ZEROS8 = np.uint64(0x3030303030303030)
+_PLUS_46 = np.uint64(0x4646464646464646)
+_HIGH_BITS = np.uint64(0x8080808080808080)
+#: 10**k, k = 0..8, as integers (the scale of a run of k digits)
+_POW10_INT = np.array([10**k for k in range(9)], dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def _digit_run(word):
+    """``(k, value)``: the ASCII digits that ``word`` (eight bytes, the first in the low byte) starts with.
+
+    ``k`` (0..8) is the count of leading digit bytes (fast_float's digit test
+    per byte: a byte below the first non-digit never carries into it) and
+    ``value`` the number they write.  No loop, no branch per digit: the digits
+    are shifted to the top of the word and the bytes below filled with
+    ``'0'``, then read eight at a time.
+    """
+    bad = ((word + _PLUS_46) | (word - _ZEROS8)) & _HIGH_BITS
+    if bad == np.uint64(0):
+        return 8, eight_digits_value(word)
+    k = np.int64(trailing_zeros(bad)) >> 3
+    if k == 0:
+        return 0, np.int64(0)
+    filled = (word << np.uint64(64 - 8 * k)) | (_ZEROS8 >> np.uint64(8 * k))
+    return k, eight_digits_value(filled)
+
+
+@intrinsic
+def _at(typingctx, buf, i):
+    """``buf[i]`` of a uint8 array for ``0 <= i < buf.size`` (the caller's bounds), without the negative-index
+    check numba's indexing makes (the row loop reads about two bytes a byte of text)."""
+    def codegen(context, builder, signature, args):
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        return builder.load(builder.gep(array.data, [args[1]]))
+    return types.uint8(buf, i), codegen
+
+
+@njit(cache=True, inline="always")
 def _is_blank(c):
-    return c == 32 or c == 9 or c == 13 or c == 11 or c == 12
+    """Space, tab, CR, VT or FF (not the newline); a digit or a letter is told by its first comparison."""
+    return c <= 32 and (c == 32 or (c >= 9 and c <= 13 and c != 10))
 
 
 @njit(cache=True)
 def _parse_row(buf, pos, end, out, row):
-    """Parse the row starting at ``buf[pos]`` into ``out[row]``; it ends at a newline or at ``end``.
+    """Parse the row starting at ``_at(buf, pos)`` into ``out[row]``; it ends at a newline or at ``end``.
 
     Returns ``(status, col, flags, newline)``: the status codes of the module
     docstring (0, 2, 3, 4 or 5) with the 0-based column where it applies
@@ -68,8 +108,8 @@ def _parse_row(buf, pos, end, out, row):
     infinity), and the position of the newline ending the row (``end`` when
     the row runs to ``end``).
 
-    Plain decimal numbers are scanned here, in the row's loop (a fraction
-    eight digits at a time), and converted by the core's
+    Plain decimal numbers are scanned here, in the row's loop (a fraction up
+    to eight digits at a time, :func:`_digit_run`), and converted by the core's
     :func:`~granstat.sources._number_kernels.decimal_to_double`; anything else
     (``nan``, ``inf``, malformed tokens) goes through
     :func:`~granstat.sources._number_kernels.scan_number`.  The scan is not
@@ -82,12 +122,12 @@ def _parse_row(buf, pos, end, out, row):
     col = 0
     status = 0
     while True:
-        while pos < end and _is_blank(buf[pos]):
+        while pos < end and _is_blank(_at(buf, pos)):
             pos += 1
-        if pos >= end or buf[pos] == 10:
+        if pos >= end or _at(buf, pos) == 10:
             break
         t = pos
-        c = buf[pos]
+        c = _at(buf, pos)
         negative = c == 45
         if negative or c == 43:
             pos += 1
@@ -96,7 +136,7 @@ def _parse_row(buf, pos, end, out, row):
         exponent = 0
         n_digits = 0  # leading zeros included: more than 18 are counted again exactly
         while pos < end:
-            d = np.int64(buf[pos]) - 48
+            d = np.int64(_at(buf, pos)) - 48
             if d < 0 or d > 9:
                 break
             if n_digits < 18:
@@ -105,18 +145,20 @@ def _parse_row(buf, pos, end, out, row):
                 exponent += 1
             n_digits += 1
             pos += 1
-        if pos < end and buf[pos] == 46:
+        if pos < end and _at(buf, pos) == 46:
             pos += 1
-            while n_digits <= 10 and pos + 8 <= end:  # eight digits at a time (SWAR)
-                word = load8(buf, pos)
-                if not eight_digits(word):
+            while pos + 8 <= end:  # up to eight digits at a time (SWAR)
+                k, run = _digit_run(load8(buf, pos))
+                if n_digits + k > 18:
                     break
-                mantissa = mantissa * 100000000 + eight_digits_value(word)
-                exponent -= 8
-                n_digits += 8
-                pos += 8
+                mantissa = mantissa * _POW10_INT[k] + run
+                exponent -= k
+                n_digits += k
+                pos += k
+                if k < 8:
+                    break
             while pos < end:
-                d = np.int64(buf[pos]) - 48
+                d = np.int64(_at(buf, pos)) - 48
                 if d < 0 or d > 9:
                     break
                 if n_digits < 18:
@@ -127,18 +169,18 @@ def _parse_row(buf, pos, end, out, row):
         digits_stop = pos
         written = 0
         good = n_digits > 0
-        if good and pos < end and (buf[pos] | 32) == 101:  # e or E
+        if good and pos < end and (_at(buf, pos) | 32) == 101:  # e or E
             pos += 1
             sign = 1
-            if pos < end and buf[pos] == 45:
+            if pos < end and _at(buf, pos) == 45:
                 sign = -1
                 pos += 1
-            elif pos < end and buf[pos] == 43:
+            elif pos < end and _at(buf, pos) == 43:
                 pos += 1
             e = 0
             n_e = 0
             while pos < end:
-                d = np.int64(buf[pos]) - 48
+                d = np.int64(_at(buf, pos)) - 48
                 if d < 0 or d > 9:
                     break
                 if e < 100000:
@@ -148,7 +190,7 @@ def _parse_row(buf, pos, end, out, row):
             good = n_e > 0
             written = sign * e
         if good and pos < end:
-            c = buf[pos]
+            c = _at(buf, pos)
             good = c == 10 or _is_blank(c)
         if good:
             if col >= n_cols:
@@ -167,7 +209,7 @@ def _parse_row(buf, pos, end, out, row):
         else:
             pos = t
             while pos < end:
-                c = buf[pos]
+                c = _at(buf, pos)
                 if c == 10 or _is_blank(c):
                     break
                 pos += 1
@@ -187,7 +229,7 @@ def _parse_row(buf, pos, end, out, row):
         col += 1
     if status == 0 and col < n_cols:
         status = 2
-    while pos < end and buf[pos] != 10:
+    while pos < end and _at(buf, pos) != 10:
         pos += 1
     return status, col, flags, pos
 
@@ -284,6 +326,39 @@ parse_block_parallel = njit(cache=True, parallel=True)(_parse_block_impl)
 #: The same, serial (small frames, where threads cost more than they save); it releases the GIL, so that
 #: the reader threads of :mod:`granstat_lammps.parallel` parse their frames side by side.
 parse_block_serial = njit(cache=True, nogil=True)(_parse_block_impl)
+
+
+@njit(cache=True, nogil=True)
+def parse_rows_serial(buf, start, end, out):
+    """Parse the ``out.shape[0]`` rows that start at ``buf[start]``, row after row, until they are parsed.
+
+    The one-pass read of :func:`granstat_lammps.rows.read_rows`: what
+    :func:`parse_block_serial` does with one range over ``buf[start:end]``,
+    stopping at the first row that does not parse, with the per-row status,
+    flags and line ends folded into four numbers (nothing the size of the
+    rows is allocated for them).  Returns ``(rows, decided, nonfinite,
+    newline)``: the rows parsed cleanly (``out.shape[0]`` unless a row did
+    not parse or the bytes ended first: the caller then reads the frame the
+    counted way, which names the error), whether every number was converted
+    (:data:`DECIDED`), whether one was a NaN or an infinity
+    (:data:`NONFINITE`), and the position of the newline ending the last row
+    (``end`` for a last row without one).
+    """
+    count = out.shape[0]
+    decided = True
+    nonfinite = False
+    p = start
+    q = start
+    row = 0
+    while row < count and p <= end:
+        status, _col, flags, q = _parse_row(buf, p, end, out, row)
+        if status != 0:
+            return row, decided, nonfinite, q
+        decided = decided and (flags & DECIDED) != 0
+        nonfinite = nonfinite or (flags & NONFINITE) != 0
+        row += 1
+        p = q + 1
+    return row, decided, nonfinite, q
 
 
 @njit(cache=True)
@@ -386,3 +461,172 @@ def classify_contacts(normal, tangential, has_tangential, tensile_mode, keep, no
                 keep[k] = False
         normal_out[k] = f
     return first_bad, zeros, tensile, first_tensile
+
+
+# --------------------------------------------------------------------- a frame's contacts, straight into columns
+#: Positions in the ``cols`` argument of :func:`frame_contacts` (each the frame's column index, -1 where absent).
+COL_I, COL_J, COL_NORMAL, COL_TANGENTIAL, COL_FORCE_A, COL_FORCE_B, COL_BRANCH, COL_OVERLAP, COL_CONTACT = \
+    0, 1, 2, 3, 4, 7, 10, 13, 14
+#: Positions in the ``slots`` argument of :func:`frame_contacts` (each a row of ``fout``, -1 where not made).
+SLOT_NORMAL, SLOT_TANGENTIAL, SLOT_FORCE, SLOT_BRANCH, SLOT_OVERLAP, SLOT_CONTACT = 0, 1, 2, 3, 4, 5
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX = np.uint64(0xC2B2AE3D27D4EB4F)
+_INT64_MAX = np.int64(9223372036854775807)
+
+
+@njit(cache=True, inline="always")
+def _whole_id(v):
+    """``(ok, id)``: :func:`whole_ids`' test and value for one float (a whole number is taken at once)."""
+    if v >= 1.0 and v < 4.611686018427388e18:
+        a = np.int64(v)
+        if np.float64(a) == v:
+            return True, a
+    r = np.rint(v)
+    if not (r >= 1.0 and r < 4.611686018427388e18 and abs(v - r) <= 1e-6 * max(1.0, abs(v))):
+        return False, np.int64(0)
+    return True, np.int64(r)
+
+
+@njit(cache=True, nogil=True)
+def frame_contacts(data, cols, slots, length, force_unit, tensile_mode, fout, iout, offset, table, stats):
+    """The kept contacts of one parsed frame, written straight into whole-file columns.
+
+    What :func:`granstat_lammps.contacts.contact_snapshot` makes of a frame
+    without an atom file, for the column layouts it covers
+    (:func:`granstat_lammps.columnar.column_plan`), value for value: the ids
+    (:func:`whole_ids`' rule), the normal force ``F * force_unit`` and the
+    tangential one, zero-force rows dropped, tensile rows clipped or dropped
+    (:func:`classify_contacts`), repeated pairs (either order, the first
+    one kept) dropped, and per kept row the total force ``(a + b) *
+    force_unit`` (``b`` absent: ``a * force_unit``), the branch vector
+    ``-(b * length)``, the overlap and the contact point ``* length``.
+    One pass over the rows: whether a row is kept is known at that row.
+
+    Parameters
+    ----------
+    data : (n, n_cols) float64
+        The frame's rows (finite: the caller takes only frames the parser
+        saw no NaN or infinity in).
+    cols : int64[17]
+        The frame's column of each input (-1: absent): ``COL_I``, ``COL_J``,
+        ``COL_NORMAL``, ``COL_TANGENTIAL``, ``COL_FORCE_A`` (3), ``COL_FORCE_B``
+        (3), ``COL_BRANCH`` (3), ``COL_OVERLAP``, ``COL_CONTACT`` (3).
+    slots : int64[6]
+        The row of ``fout`` of each output (``SLOT_*``; a vector takes three rows); -1: not made.
+    tensile_mode : int
+        0 clip, 1 drop, 2 raise.
+    fout, iout : (k, capacity) float64, (2, capacity) int64
+        The whole-file columns; the kept rows go to ``offset``, ``offset + 1``, ...
+        (written also where the frame is declined: the caller then ignores them).
+    table : int64[2, 2**m] with 2**m >= 2 n
+        Scratch (the pairs seen).
+    stats : int64[6]
+        Written: status (0: done; 1: the frame is the per-snapshot reader's
+        to read: an id that is not a positive whole number, an atom in contact
+        with itself, a non-finite force, a tensile force with ``tensile_mode``
+        2, a pair key beyond int64), rows kept, zero-force rows, tensile
+        rows, repeated pairs dropped, and whether some branch vector has a
+        nonzero z (after the unit).
+    """
+    n = data.shape[0]
+    ci = cols[COL_I]
+    cj = cols[COL_J]
+    cn = cols[COL_NORMAL]
+    ct = cols[COL_TANGENTIAL]
+    cb = cols[COL_BRANCH]
+    ca = cols[COL_FORCE_A]
+    cf = cols[COL_FORCE_B]
+    co = cols[COL_OVERLAP]
+    cc = cols[COL_CONTACT]
+    s_n = slots[SLOT_NORMAL]
+    s_t = slots[SLOT_TANGENTIAL]
+    s_f = slots[SLOT_FORCE]
+    s_b = slots[SLOT_BRANCH]
+    s_o = slots[SLOT_OVERLAP]
+    s_c = slots[SLOT_CONTACT]
+    has_t = ct >= 0
+    size = table.shape[1]
+    bits = 1
+    while (1 << bits) < size:
+        bits += 1
+    shift = np.uint64(64 - bits)
+    mask = size - 1
+    for h in range(size):
+        table[0, h] = 0
+    zeros = 0
+    tensile = 0
+    dups = 0
+    lo_max = np.int64(0)
+    hi_max = np.int64(0)
+    z_nonzero = 0
+    stats[0] = 1
+    m = offset
+    for k in range(n):
+        ok_i, a = _whole_id(data[k, ci])
+        ok_j, b = _whole_id(data[k, cj])
+        if not (ok_i and ok_j) or a == b:
+            return
+        f = data[k, cn] * force_unit
+        t = data[k, ct] * force_unit if has_t else 0.0
+        if not (np.isfinite(f) and np.isfinite(t)):
+            return
+        if cb >= 0 and data[k, cb + 2] * length != 0.0:
+            z_nonzero = 1
+        kept = True
+        if f == 0.0 and t == 0.0:
+            kept = False
+            zeros += 1
+        elif f < 0.0:
+            tensile += 1
+            if tensile_mode == 2:
+                return
+            if tensile_mode == 1:
+                kept = False
+            else:
+                f = 0.0
+        lo = min(a, b)
+        hi = max(a, b)
+        lo_max = max(lo_max, lo)
+        hi_max = max(hi_max, hi)
+        h = np.int64(((np.uint64(lo) * _GOLDEN) ^ (np.uint64(hi) * _MIX)) >> shift)
+        while True:
+            if table[0, h] == 0:
+                table[0, h] = lo
+                table[1, h] = hi
+                break
+            if table[0, h] == lo and table[1, h] == hi:  # a repeat: the first of the pair is kept
+                if kept:
+                    dups += 1
+                kept = False
+                break
+            h = (h + 1) & mask
+        if not kept:
+            continue
+        fout[s_n, m] = f
+        if s_t >= 0:
+            fout[s_t, m] = t
+        if s_f >= 0:
+            for axis in range(3):
+                if cf >= 0:
+                    fout[s_f + axis, m] = (data[k, ca + axis] + data[k, cf + axis]) * force_unit
+                else:
+                    fout[s_f + axis, m] = data[k, ca + axis] * force_unit
+        if s_b >= 0:
+            for axis in range(3):
+                fout[s_b + axis, m] = -(data[k, cb + axis] * length)
+        if s_o >= 0:
+            fout[s_o, m] = data[k, co] * length
+        if s_c >= 0:
+            for axis in range(3):
+                fout[s_c + axis, m] = data[k, cc + axis] * length
+        iout[0, m] = a
+        iout[1, m] = b
+        m += 1
+    if lo_max > (_INT64_MAX - hi_max) // (hi_max + 1):
+        return  # the per-snapshot reader's pair key lo * (max + 1) + hi would wrap: its answer, not this one
+    stats[0] = 0
+    stats[1] = m - offset
+    stats[2] = zeros
+    stats[3] = tensile
+    stats[4] = dups
+    stats[5] = z_nonzero
