@@ -102,16 +102,29 @@ def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, fil
     outward = _EDGE_OUTWARD[index]
     branch = xy[r2] - xy[r1]
     branch[wall] = particles["radius"][r1][wall, None] * outward[wall]
-    particle_j = np.where(wall, wall_id, id2)
     # the other fit of each pair: row of (id2, id1)
     partner = pair_partners(id1, id2)
+    columns, _ = _pair_columns(fn, ft, id1, id2, wall, wall_id, branch[:, 0], branch[:, 1], partner, pairs)
+    columns["timestep"] = frame
+    return columns
+
+
+def _pair_columns(fn, ft, id1, id2, wall, wall_id, branch_x, branch_y, partner,
+                  pairs: str) -> tuple[dict, np.ndarray | None]:
+    """The contact columns of adjacency rows whose other fit is row ``partner`` (-1: none), and the rows kept.
+
+    ``pairs="both"``: every row, with the difference of its two fits
+    (``fit_disagreement``), and None for the rows kept (all).  ``"mean"``:
+    each pair once, at its first row (particle_i the lower id, the branch
+    vector turned with it), the mean of its two fits, their absolute
+    difference and their count; returns that first-row mask too.
+    """
     if pairs == "both":
         disagreement = np.where(partner >= 0, fn - fn[np.maximum(partner, 0)], np.nan)
-        return {"normal_force": fn, "tangential_force": ft, "particle_i": id1, "particle_j": particle_j,
-                "branch_x": branch[:, 0], "branch_y": branch[:, 1], "branch_z": np.zeros(id1.size),
-                "fit_disagreement": (disagreement, _DISAGREEMENT),
-                "timestep": frame}
-    first = (partner < 0) | (np.arange(id1.size) < partner)  # each pair once: its first row
+        return {"normal_force": fn, "tangential_force": ft, "particle_i": id1,
+                "particle_j": np.where(wall, wall_id, id2), "branch_x": branch_x, "branch_y": branch_y,
+                "branch_z": np.zeros(id1.size), "fit_disagreement": (disagreement, _DISAGREEMENT)}, None
+    first = (partner < 0) | (np.arange(id1.size) < partner)  # each pair once: its first row (a pair is in one frame)
     other = np.maximum(partner, 0)
     two = partner >= 0
     mean_fn = np.where(two, (fn + fn[other]) / 2, fn)
@@ -121,10 +134,10 @@ def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, fil
     swap = ~wall & (id1 > id2)
     return {"normal_force": mean_fn[first], "tangential_force": mean_ft[first], "particle_i": low[first],
             "particle_j": np.where(wall, wall_id, np.maximum(id1, id2))[first],
-            "branch_x": np.where(swap, -branch[:, 0], branch[:, 0])[first],
-            "branch_y": np.where(swap, -branch[:, 1], branch[:, 1])[first], "branch_z": np.zeros(int(first.sum())),
+            "branch_x": np.where(swap, -branch_x, branch_x)[first],
+            "branch_y": np.where(swap, -branch_y, branch_y)[first], "branch_z": np.zeros(int(first.sum())),
             "fit_disagreement": (gap[first], _DISAGREEMENT_MEAN),
-            "fit_count": (np.where(two, 2, 1)[first].astype(np.float64), _FIT_COUNT), "timestep": frame}
+            "fit_count": (np.where(two, 2, 1)[first].astype(np.float64), _FIT_COUNT)}, first
 
 
 def frames_columns(rows: dict, bounds: np.ndarray, particles: list[dict], *, pairs: str,
@@ -177,26 +190,8 @@ def frames_columns(rows: dict, bounds: np.ndarray, particles: list[dict], *, pai
         radius = np.concatenate([p["radius"] for p in particles]).take(r1[wall])
         branch_x[wall] = radius * outward[:, 0]
         branch_y[wall] = radius * outward[:, 1]
-    particle_j = np.where(wall, wall_id, id2)
     partner = frame_partners(id1, id2, bounds)
-    counts = np.diff(bounds)
-    if pairs == "both":
-        disagreement = np.where(partner >= 0, fn - fn[np.maximum(partner, 0)], np.nan)
-        return {"normal_force": fn, "tangential_force": ft, "particle_i": id1, "particle_j": particle_j,
-                "branch_x": branch_x, "branch_y": branch_y, "branch_z": np.zeros(id1.size),
-                "fit_disagreement": (disagreement, _DISAGREEMENT)}, counts
-    first = (partner < 0) | (np.arange(id1.size) < partner)  # each pair once: its first row (a pair is in one frame)
-    other = np.maximum(partner, 0)
-    two = partner >= 0
-    mean_fn = np.where(two, (fn + fn[other]) / 2, fn)
-    mean_ft = np.where(two, (ft + ft[other]) / 2, ft)
-    gap = np.where(two, np.abs(fn - fn[other]), np.nan)
-    low = np.where(wall, id1, np.minimum(id1, id2))
-    swap = ~wall & (id1 > id2)
-    firsts = np.concatenate([[0], np.cumsum(first)])[bounds]
-    return {"normal_force": mean_fn[first], "tangential_force": mean_ft[first], "particle_i": low[first],
-            "particle_j": np.where(wall, wall_id, np.maximum(id1, id2))[first],
-            "branch_x": np.where(swap, -branch_x, branch_x)[first],
-            "branch_y": np.where(swap, -branch_y, branch_y)[first], "branch_z": np.zeros(int(firsts[-1])),
-            "fit_disagreement": (gap[first], _DISAGREEMENT_MEAN),
-            "fit_count": (np.where(two, 2, 1)[first].astype(np.float64), _FIT_COUNT)}, np.diff(firsts)
+    columns, first = _pair_columns(fn, ft, id1, id2, wall, wall_id, branch_x, branch_y, partner, pairs)
+    if first is None:
+        return columns, np.diff(bounds)
+    return columns, np.diff(np.concatenate([[0], np.cumsum(first)])[bounds])
