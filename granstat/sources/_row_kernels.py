@@ -19,13 +19,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from numba.cpython.unsafe.numbers import trailing_zeros
-
 from granstat.sources._number_kernels import decimal_to_double, load8
 from granstat.sources._table_kernels import count_newlines  # re-exported: the row readers count line ends with it
 
-__all__ = ["parse_rows", "parse_rows_parallel", "parse_frame_rows", "count_rows", "comment_lines", "skip_lines",
-           "count_newlines", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS", "UNDECIDED"]
+__all__ = ["parse_rows", "parse_rows_parallel", "parse_block_parallel", "parse_frame_rows", "frame_rows_end", "count_rows",
+           "comment_lines", "skip_lines", "count_newlines", "OK", "BAD_NUMBER", "TOO_FEW", "TOO_MANY", "TOO_FEW_ROWS",
+           "UNDECIDED"]
 
 OK, BAD_NUMBER, TOO_FEW, TOO_MANY, TOO_FEW_ROWS, UNDECIDED = 0, 1, 2, 3, 4, 5
 
@@ -51,34 +50,78 @@ def _special(buf, pos, end):
 
 
 _NEWLINES = np.uint64(0x0A0A0A0A0A0A0A0A)
+_HASHES = np.uint64(0x2323232323232323)
+_B33 = np.uint64(0x2121212121212121)
+_ONES = np.uint64(0x0101010101010101)
 _LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
 _HIGH = np.uint64(0x8080808080808080)
+
+
+@njit(cache=True)
+def frame_rows_end(buf, start, end):
+    """Where the rows from ``start`` end as :func:`parse_frame_rows` finds it: the first ``#`` byte that only
+    blanks separate from the start of its line (or from ``start``), else ``end``; -1 if the first ``#`` byte
+    is inside a line (not a number: for the serial parse to name).
+
+    The ``#`` bytes are found 64 bytes a step (SWAR): a frame's rows hold none.
+    """
+    i = start
+    found = -1
+    while i + 64 <= end:  # 64 bytes a step, without branches inside (vectorised)
+        seen = np.uint64(0)
+        for k in range(8):
+            v = load8(buf, i + 8 * k) ^ _HASHES
+            seen |= ~((((v & _LOW7) + _LOW7) | v) | _LOW7) & _HIGH  # the high bit of each '#' byte, exactly
+        if seen != 0:
+            break
+        i += 64
+    while i < end:
+        if buf[i] == 35:
+            found = i
+            break
+        i += 1
+    if found < 0:
+        return end
+    p = found
+    while p > start and buf[p - 1] <= 32 and buf[p - 1] != 10:
+        p -= 1
+    if p == start or buf[p - 1] == 10:
+        return found
+    return -1
+
+
+@njit(cache=True)
+def _blanks(x):
+    """The high bit of each byte of the word ``x`` that is a blank (a byte <= 32), exactly (no borrow: each byte
+    has its high bit set before 33 is taken from it)."""
+    return ~((x | _HIGH) - _B33) & ~x & _HIGH
 
 
 @njit(cache=True)
 def _rows_by_newlines(buf, start, end):
     """The lines of ``buf[start:end]`` if none of them starts with a blank byte (then none is blank), else -1.
 
-    The newlines are found eight bytes at a time (SWAR), and the byte after
-    each is looked at: at memory speed where a byte-by-byte count of
-    non-blank lines is several times slower.
+    The newlines are found eight bytes at a time (SWAR), with the byte after
+    each (the same word loaded one byte on): a loop without branches that LLVM
+    vectorises, at memory speed where a byte-by-byte count of non-blank lines
+    is several times slower.
     """
     if start >= end:
         return 0
     if buf[start] <= 32:
         return -1
     lines = 0
-    i = start
-    while i + 8 <= end:
+    bad = np.uint64(0)
+    words = (end - 1 - start) // 8  # the word one byte on stays inside ``buf[start:end]``
+    for k in range(words):
+        i = start + 8 * k
         v = load8(buf, i) ^ _NEWLINES
         hits = ~((((v & _LOW7) + _LOW7) | v) | _LOW7) & _HIGH  # the high bit of each newline byte, exactly
-        while hits != 0:
-            at = i + (np.int64(trailing_zeros(hits)) >> 3) + 1  # the first byte of the next line
-            if at < end and buf[at] <= 32:
-                return -1
-            lines += 1
-            hits &= hits - np.uint64(1)
-        i += 8
+        bad |= hits & _blanks(load8(buf, i + 1))  # a newline followed by a blank
+        lines += np.int64(((hits >> np.uint64(7)) * _ONES) >> np.uint64(56))
+    if bad != 0:
+        return -1
+    i = start + 8 * words
     while i < end:
         if buf[i] == 10:
             if i + 1 < end and buf[i + 1] <= 32:
@@ -93,14 +136,22 @@ def _rows_by_newlines(buf, start, end):
 @njit(cache=True)
 def count_rows(buf, start, end):
     """The number of non-blank lines in ``buf[start:end]``."""
+    return _rows_and_newlines(buf, start, end)[0]
+
+
+@njit(cache=True)
+def _rows_and_newlines(buf, start, end):
+    """(non-blank lines, newline bytes) of ``buf[start:end]``."""
     fast = _rows_by_newlines(buf, start, end)
     if fast >= 0:
-        return fast
+        return fast, fast - (1 if end > start and buf[end - 1] != 10 else 0)
     rows = 0
+    newlines = 0
     blank = True
     for pos in range(start, end):
         c = buf[pos]
         if c == 10:
+            newlines += 1
             if not blank:
                 rows += 1
             blank = True
@@ -108,7 +159,7 @@ def count_rows(buf, start, end):
             blank = False
     if not blank:
         rows += 1
-    return rows
+    return rows, newlines
 
 
 def _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, first_row, stop_at, chunk_row, until_comment):
@@ -242,6 +293,55 @@ def parse_rows(buf, start, end, n_rows, n_cols):
 
 
 _parse_rows_impl = njit(cache=True)(_parse_rows_impl)
+
+
+@njit(cache=True)
+def _cuts(buf, start, end, n_chunks):
+    """``n_chunks + 1`` positions from ``start`` to ``end``, each (but the last) at a line start."""
+    size = (end - start + n_chunks - 1) // n_chunks
+    cuts = np.empty(n_chunks + 1, dtype=np.int64)
+    cuts[0] = start
+    cuts[n_chunks] = end
+    for t in range(1, n_chunks):
+        p = min(end, start + t * size)
+        while p < end and buf[p - 1] != 10:
+            p += 1
+        cuts[t] = max(p, cuts[t - 1])
+    return cuts
+
+
+@njit(cache=True, parallel=True)
+def parse_block_parallel(buf, start, end, n_cols, n_chunks):
+    """Every row of ``buf[start:end]`` (a frame's rows, no ``#`` line among them), by numba threads.
+
+    The block is cut into ``n_chunks`` byte ranges at line starts; each range's
+    rows are counted (:func:`count_rows`, in parallel), then each range is parsed
+    into its own rows of one array (in parallel: many ranges, so that a thread
+    slowed by the machine's other work leaves its share to the others).
+    Returns ``(values, rows, status, row, col, stop, newlines)`` as :func:`parse_frame_rows`
+    (``stop`` the byte after the last row; on an error, that of the first range's
+    error, and ``newlines`` 0): the same values, row by row, as the serial parse.
+    """
+    cuts = _cuts(buf, start, end, n_chunks)
+    counts = np.zeros(n_chunks + 1, dtype=np.int64)
+    newlines = np.zeros(n_chunks, dtype=np.int64)
+    for t in prange(n_chunks):
+        counts[t + 1], newlines[t] = _rows_and_newlines(buf, cuts[t], cuts[t + 1])
+    for t in range(n_chunks):
+        counts[t + 1] += counts[t]
+    n_rows = counts[n_chunks]
+    out = np.empty((n_rows, n_cols))
+    statuses = np.zeros((n_chunks, 5), dtype=np.int64)
+    rows = np.zeros((n_chunks, 1), dtype=np.int64)
+    for t in prange(n_chunks):
+        _parse_rows_impl(buf, cuts[t], cuts[t + 1], counts[t + 1], n_cols, out, statuses[t], counts[t],
+                         cuts[t + 1], rows[t], False)
+    for t in range(n_chunks):
+        if statuses[t, 0] != OK:
+            return out, n_rows, statuses[t, 0], statuses[t, 1], statuses[t, 2], statuses[t, 3], 0
+        if rows[t, 0] != counts[t + 1]:
+            return out, n_rows, TOO_FEW_ROWS, rows[t, 0], 0, cuts[t + 1], 0
+    return out, n_rows, OK, n_rows, 0, end, newlines.sum()
 
 
 @njit(cache=True, parallel=True)

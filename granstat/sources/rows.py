@@ -15,19 +15,38 @@ import mmap
 import os
 import threading
 
+import numba
 import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources.reading import reading
 from granstat.sources import _row_kernels as K
 
-__all__ = ["open_bytes", "block_rows", "line_of", "is_number", "PARALLEL_ROWS"]
+__all__ = ["open_bytes", "block_rows", "line_of", "is_number", "threads_allowed", "chunks_of", "PARALLEL_ROWS",
+           "PARALLEL_BYTES", "CHUNK_BYTES"]
 
 #: Blocks of at least this many rows are parsed by numba's threads (in the main thread only: the lazy
 #: reader's chunks run in dask's threads, where a second numba thread pool is not safe with every
 #: threading layer).  On the shared 2-core VM of docs/benchmarks/mercurydpm.md two threads read a
 #: 92 000-row frame 1.5x slower than one, so only very large frames use them.
 PARALLEL_ROWS = 200_000
+#: A frame's rows of at least this many bytes (~11 000 MercuryDPM rows) are parsed by numba's threads when the
+#: reader finds their end first (:func:`granstat.sources._row_kernels.parse_block_parallel`), as the LAMMPS
+#: reader parses its frames of 20 000 rows or more.
+PARALLEL_BYTES = 1 << 21
+#: Bytes of one task of the threaded parse: many tasks a frame (at most 64), so that a thread slowed by the
+#: machine's other work leaves its share to the others (two halves wait for the slower one).
+CHUNK_BYTES = 1 << 19
+
+
+def threads_allowed() -> bool:
+    """Whether this thread may launch numba's threaded kernels: the main thread, and numba has more than one."""
+    return threading.current_thread() is threading.main_thread() and numba.get_num_threads() > 1
+
+
+def chunks_of(nbytes: int) -> int:
+    """The tasks of a threaded parse of ``nbytes`` bytes: one per :data:`CHUNK_BYTES`, 2 to 64."""
+    return int(min(64, max(2, nbytes // CHUNK_BYTES)))
 
 
 def open_bytes(path: str) -> np.ndarray:

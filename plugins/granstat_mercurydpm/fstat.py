@@ -25,7 +25,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources import _row_kernels as K
-from granstat.sources.rows import block_rows, is_number, open_bytes
+from granstat.sources.rows import PARALLEL_BYTES, block_rows, chunks_of, is_number, open_bytes, threads_allowed
 
 __all__ = ["FSTAT_COLUMNS", "FstatFrame", "index_fstat", "fstat_rows", "looks_like_fstat"]
 
@@ -144,13 +144,15 @@ def _header_line(buf, pos: int) -> tuple[int, int]:
     return pos, end
 
 
-def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "raise"):
+def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "raise", threads: bool = True):
     """Every frame of a ``.fstat`` with its rows, in one pass over the file: ``[(FstatFrame, rows)]``.
 
     The same frames and rows as :func:`index_fstat` then :func:`fstat_rows`, read as the eager
     reader needs them: each frame's rows are parsed while its end is found.  With
     ``truncated="drop"`` a last frame cut short is left out: then the second value is the
-    refusal it would have been (the caller warns), else None.
+    refusal it would have been (the caller warns), else None.  With ``threads`` (in the main thread only), a
+    frame of :data:`~granstat.sources.rows.PARALLEL_BYTES` or more is parsed by numba's threads once its end is
+    found (the same rows; an error is found again by the serial parse, which names it).
     """
     buf = open_bytes(path) if buf is None else buf
     size = buf.size
@@ -158,6 +160,7 @@ def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "ra
         raise InputError("the file is empty", file=path)
     out = []
     pos, line, capacity = 0, 1, None
+    threaded = threads and size >= PARALLEL_BYTES and threads_allowed()
     while pos < size:
         while pos < size and buf[pos] <= 32:  # blank lines before a header
             line += int(buf[pos] == 10)
@@ -184,12 +187,21 @@ def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "ra
         _numbers(header[2], path, line + 2, 2)
         version = int(first[1]) if len(first) > 1 and math.isfinite(first[1]) else 0
         rows_line = line + 3
-        first_frame = capacity is None
-        if first_frame:  # room for every line left (the rows of a one-frame file, exactly): no growing, no copies;
-            capacity = int(K.count_newlines(buf, pos, size)) + 1  # the rows not written are pages never touched
-        values, count, status, row, col, stop, newlines = K.parse_frame_rows(buf, pos, size, 16, capacity)
-        if first_frame and status == K.OK and values.shape[0] > 2 * int(count) + 4096:
-            values = values[:count].copy()  # the first of several frames: its own rows only
+        status = None
+        if threaded:  # a large frame: its end found first (a SWAR search for '#'), then its rows by numba's threads
+            stop = int(K.frame_rows_end(buf, pos, size))
+            if stop - pos >= PARALLEL_BYTES:
+                values, count, status, row, col, _, newlines = K.parse_block_parallel(buf, pos, stop, 16,
+                                                                                 chunks_of(stop - pos))
+                if status != K.OK:
+                    status = None  # an error or a number Python's float decides: the serial parse names it
+        if status is None:
+            first_frame = capacity is None
+            if first_frame:  # room for every line left (the rows of a one-frame file, exactly): no growing, no
+                capacity = int(K.count_newlines(buf, pos, size)) + 1  # copies; rows not written: pages never touched
+            values, count, status, row, col, stop, newlines = K.parse_frame_rows(buf, pos, size, 16, capacity)
+            if first_frame and status == K.OK and values.shape[0] > 2 * int(count) + 4096:
+                values = values[:count].copy()  # the first of several frames: its own rows only
         if status == K.UNDECIDED:  # a number the kernel cannot decide: this frame's rows by Python's float
             stop = _frame_end(buf, pos, size)
             count = int(K.count_rows(buf, pos, stop))
