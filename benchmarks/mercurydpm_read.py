@@ -17,7 +17,9 @@ warm-up read of each (numba compiled, imports done):
 
 Prints the file rows per second of each (rows of the ``.fstat``: both rows of
 a pair count, as both are parsed) and the ratio mercurydpm / LAMMPS (median
-of the per-repetition ratios); ``--json`` prints one JSON object.
+of the per-repetition ratios), on wall-clock time and on CPU time (every
+thread's: what threads cost where the machine's cores are taken by other
+work); ``--json`` prints one JSON object.
 
     python benchmarks/mercurydpm_read.py --mb 60 --repeat 5
 """
@@ -31,6 +33,7 @@ import platform
 import statistics
 import sys
 import tempfile
+import time
 
 import numpy as np
 
@@ -120,10 +123,14 @@ def main(argv=None) -> int:
         for read, _ in readers.values():  # warm-up: imports, numba compilation
             read()
         speeds = {name: [] for name in readers}
+        cpu_speeds = {name: [] for name in readers}
         for _ in range(args.repeat):
             for name, (read, rows) in readers.items():
+                cpu = time.process_time()
                 speeds[name].append(rows / best_of(read))
+                cpu_speeds[name].append(rows / (time.process_time() - cpu))  # every thread's CPU time
         ratios = [m / lmp for m, lmp in zip(speeds["mercurydpm"], speeds["lammps"])]
+        cpu_ratios = [m / lmp for m, lmp in zip(cpu_speeds["mercurydpm"], cpu_speeds["lammps"])]
         result = {
             "machine": f"{platform.machine()} {os.cpu_count()} CPUs, {platform.python_implementation()} "
                        f"{platform.python_version()}",
@@ -132,6 +139,9 @@ def main(argv=None) -> int:
             "mercurydpm_rows_per_s": statistics.median(speeds["mercurydpm"]),
             "lammps_rows_per_s": statistics.median(speeds["lammps"]),
             "ratio_median": statistics.median(ratios), "ratios": ratios, "repeat": args.repeat,
+            "mercurydpm_cpu_rows_per_s": statistics.median(cpu_speeds["mercurydpm"]),
+            "lammps_cpu_rows_per_s": statistics.median(cpu_speeds["lammps"]),
+            "cpu_ratio_median": statistics.median(cpu_ratios), "load_average": os.getloadavg()[0],
         }
     if args.json:
         print(json.dumps(result))
@@ -143,6 +153,8 @@ def main(argv=None) -> int:
               f"{result['lammps_rows_per_s']:.3g} rows/s")
         print(f"ratio mercurydpm / lammps: {result['ratio_median']:.2f} (median; each: "
               f"{', '.join(f'{r:.2f}' for r in ratios)})")
+        print(f"on CPU time (every thread's): {result['mercurydpm_cpu_rows_per_s']:.3g} against "
+              f"{result['lammps_cpu_rows_per_s']:.3g} rows/s, ratio {result['cpu_ratio_median']:.2f}")
     return 0
 
 

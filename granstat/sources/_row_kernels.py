@@ -412,8 +412,41 @@ def comment_lines(buf, start, end):
 
 
 @njit(cache=True)
+def _skip_by_newlines(buf, pos, end, n):
+    """The position after ``n`` (>= 1) more lines from ``pos`` if none of them starts with a blank byte and the
+    ``n``-th ends with a newline, else -1: the newlines counted eight bytes at a time (SWAR)."""
+    if pos >= end or buf[pos] <= 32:
+        return -1
+    done = 0
+    i = pos
+    while i + 9 <= end:
+        v = load8(buf, i) ^ _NEWLINES
+        hits = ~((((v & _LOW7) + _LOW7) | v) | _LOW7) & _HIGH  # the high bit of each newline byte, exactly
+        here = np.int64(((hits >> np.uint64(7)) * _ONES) >> np.uint64(56))
+        if done + here >= n:
+            break  # the n-th newline is in this word: found byte by byte
+        if hits & _blanks(load8(buf, i + 1)) != 0:
+            return -1  # a line that starts with a blank (perhaps a blank line)
+        done += here
+        i += 8
+    while i < end:
+        if buf[i] == 10:
+            done += 1
+            if done == n:
+                return i + 1
+            if i + 1 < end and buf[i + 1] <= 32:
+                return -1
+        i += 1
+    return -1
+
+
+@njit(cache=True)
 def skip_lines(buf, pos, end, n):
     """The position after ``n`` more lines from ``pos`` (blank lines not counted), and how many were there."""
+    if n > 0:
+        fast = _skip_by_newlines(buf, pos, end, n)
+        if fast >= 0:
+            return fast, n
     done = 0
     while done < n and pos < end:
         blank = True

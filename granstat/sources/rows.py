@@ -30,10 +30,10 @@ __all__ = ["open_bytes", "block_rows", "line_of", "is_number", "threads_allowed"
 #: threading layer).  On the shared 2-core VM of docs/benchmarks/mercurydpm.md two threads read a
 #: 92 000-row frame 1.5x slower than one, so only very large frames use them.
 PARALLEL_ROWS = 200_000
-#: A frame's rows of at least this many bytes (~11 000 MercuryDPM rows) are parsed by numba's threads when the
-#: reader finds their end first (:func:`granstat.sources._row_kernels.parse_block_parallel`), as the LAMMPS
-#: reader parses its frames of 20 000 rows or more.
-PARALLEL_BYTES = 1 << 21
+#: A frame's rows of at least this many bytes (~5 800 ``.fstat`` rows, ~7 000 ``.data`` rows) are parsed by
+#: numba's threads when the reader knows their end (:func:`granstat.sources._row_kernels.parse_block_parallel`),
+#: as the LAMMPS reader parses its frames of 20 000 rows (~2 MB) or more.
+PARALLEL_BYTES = 1 << 20
 #: Bytes of one task of the threaded parse: many tasks a frame (at most 64), so that a thread slowed by the
 #: machine's other work leaves its share to the others (two halves wait for the slower one).
 CHUNK_BYTES = 1 << 19

@@ -19,7 +19,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources import _row_kernels as K
-from granstat.sources.rows import block_rows, line_of, open_bytes
+from granstat.sources.rows import PARALLEL_BYTES, block_rows, chunks_of, line_of, open_bytes, threads_allowed
 
 __all__ = ["DataFrameInfo", "index_data", "data_rows", "particle_columns"]
 
@@ -92,5 +92,10 @@ def data_rows(frame: DataFrameInfo, buf: np.ndarray | None = None) -> np.ndarray
     """The particle rows of one frame, ``(particles, 8 or 14)``."""
     buf = open_bytes(frame.file) if buf is None else buf
     width = particle_columns(frame.dimension)["width"]
+    if frame.end - frame.start >= PARALLEL_BYTES and threads_allowed():  # numba's threads; an error: named below
+        values, rows, status, *_ = K.parse_block_parallel(buf, frame.start, frame.end, width,
+                                                          chunks_of(frame.end - frame.start))
+        if status == K.OK and rows == frame.particles:
+            return values
     return block_rows(buf, frame.start, frame.end, frame.particles, width, file=frame.file, first_line=frame.line,
                       what=f"{frame.dimension}D .data")

@@ -50,3 +50,41 @@ def test_count_rows_counts_the_non_blank_lines_of_any_bytes():
         assert K.count_rows(data, a, b) == reference(data[a:b].tobytes()), (data.tobytes(), a, b)
     rows = np.frombuffer(b"".join(b"1 2.5 -3e-4\n" for _ in range(1000)) + b"7 8 9", dtype=np.uint8)
     assert K.count_rows(rows, 0, rows.size) == 1001 and K.count_rows(rows, 3, rows.size - 1) == 1001
+
+
+_ROW = st.lists(st.sampled_from(["1", "-0.5", "2.25e-3", "nan", "7x", "", "\t"]), min_size=0, max_size=4)
+_LINES = st.lists(st.one_of(_ROW.map(" ".join), st.sampled_from(["", "  ", "# 1 2", "  # 3", "1 2 #"])), max_size=12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_LINES, st.integers(1, 5))
+def test_threaded_frame_parse_agrees_with_the_serial_one_pass_parse(lines, n_chunks):
+    """Where the rows end (frame_rows_end) and the rows parsed by threads are those of parse_frame_rows."""
+    buf = np.frombuffer("\n".join(lines).encode(), dtype=np.uint8)
+    serial = K.parse_frame_rows(buf, 0, buf.size, 2, 4)
+    stop = K.frame_rows_end(buf, 0, buf.size)
+    if stop < 0:  # a '#' inside a row: the serial parse refuses the frame
+        assert serial[2] != K.OK
+        return
+    threaded = K.parse_block_parallel(buf, 0, stop, 2, n_chunks)
+    if serial[2] == K.OK:
+        assert serial[5] == stop and threaded[2] == K.OK
+        assert threaded[1] == serial[1] and threaded[6] == serial[6]  # rows, newlines before the end
+        np.testing.assert_array_equal(threaded[0], serial[0][: serial[1]])
+    else:
+        assert threaded[2] != K.OK
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.sampled_from(["1 2", "", "  ", " 3", "4\t5", "66666666 7"]), max_size=20), st.integers(0, 8))
+def test_skip_lines_by_newlines_agrees_with_the_byte_loop(lines, n):
+    buf = np.frombuffer("\n".join(lines).encode(), dtype=np.uint8)
+    pos, done = 0, 0
+    while done < n and pos < buf.size:  # the byte loop's definition
+        blank = True
+        while pos < buf.size and buf[pos] != 10:
+            blank = blank and buf[pos] <= 32
+            pos += 1
+        pos += 1
+        done += not blank
+    assert K.skip_lines(buf, 0, buf.size, n) == (min(pos, buf.size), done)
