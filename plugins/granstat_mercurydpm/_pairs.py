@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["adjacent_pairs", "repeated_pair", "pair_vectors"]
+__all__ = ["adjacent_pairs", "repeated_pair", "pair_vectors", "frame_contacts"]
 
 
 @njit(cache=True)
@@ -108,3 +108,80 @@ def pair_vectors(fn_signed, ft, normal, tangent, overlap, with_wall, i, j, radiu
         branch_x[k] = arm * n0
         branch_y[k] = arm * n1
         branch_z[k] = arm * n2
+
+
+#: The columns of a ``.fstat`` row that :func:`frame_contacts` gathers, in its order: fn ft delta, the contact
+#: point, the normal, the tangent.
+GATHERED = (8, 9, 6, 3, 4, 5, 10, 11, 12, 13, 14, 15)
+
+
+@njit(cache=True)
+def _index(value):
+    """Whether a column-2/3 value (``i`` or ``j``) is a whole number the NumPy path would cast as it is."""
+    return abs(value) < 4.6e18 and value == np.floor(value)
+
+
+@njit(cache=True)
+def frame_contacts(rows, tolerance):
+    """The contacts of a ``.fstat`` frame's ``(n, 16)`` rows in one pass over them, when nothing needs a word.
+
+    Returns ``(ok, keep, i, j, wall, columns)``: the rows that
+    :func:`adjacent_pairs` keeps, their particle index and partner, whether the
+    partner is a wall, and ``columns`` (12, m) the kept rows' columns of
+    :data:`GATHERED`, each contiguous.  ``ok`` is False (and the arrays empty)
+    where :func:`granstat_mercurydpm.contacts.fstat_contacts`'s NumPy path has
+    something to say or to do: an ``i`` or ``j`` that is not a whole number (or
+    beyond 2**62), a negative ``i``, a particle in contact with itself, a pair
+    whose two rows disagree or are kept twice (not next to each other).
+    """
+    n = rows.shape[0]
+    width = len(GATHERED)
+    empty = np.zeros(0, dtype=np.int64)
+    nothing = (False, empty, empty, empty, np.zeros(0, dtype=np.bool_), np.zeros((width, 0)))
+    columns = np.empty((width, n))  # the rows not kept: pages never touched
+    kept = np.empty(n, dtype=np.int64)
+    i_kept = np.empty(n, dtype=np.int64)
+    j_kept = np.empty(n, dtype=np.int64)
+    wall = np.empty(n, dtype=np.bool_)
+    lo = np.empty(n, dtype=np.int64)
+    hi = np.empty(n, dtype=np.int64)
+    m = 0
+    pairs = 0
+    k = 0
+    while k < n:
+        a = rows[k, 1]
+        b = rows[k, 2]
+        if not (a >= 0.0 and _index(a) and _index(b)):
+            return nothing
+        ik = np.int64(a)
+        jk = np.int64(b)
+        step = 1
+        if jk >= 0:
+            if ik == jk:
+                return nothing
+            if k + 1 < n:
+                a2 = rows[k + 1, 1]
+                b2 = rows[k + 1, 2]
+                if not (a2 >= 0.0 and _index(a2) and _index(b2)):
+                    return nothing
+                if b2 >= 0.0 and np.int64(a2) == jk and np.int64(b2) == ik:  # its mirror: the same test as
+                    for c in (8, 9):  # adjacent_pairs, fn then ft
+                        x = rows[k, c]
+                        y = rows[k + 1, c]
+                        if abs(x - y) > tolerance * max(abs(x), abs(y)) + 1e-300:
+                            return nothing
+                    step = 2
+            lo[pairs] = min(ik, jk)
+            hi[pairs] = max(ik, jk)
+            pairs += 1
+        kept[m] = k
+        i_kept[m] = ik
+        j_kept[m] = jk
+        wall[m] = jk < 0
+        for c in range(width):
+            columns[c, m] = rows[k, GATHERED[c]]
+        m += 1
+        k += step
+    if repeated_pair(lo[:pairs], hi[:pairs]):
+        return nothing
+    return True, kept[:m], i_kept[:m], j_kept[:m], wall[:m], columns[:, :m]

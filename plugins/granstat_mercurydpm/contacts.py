@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from granstat.errors import InputError
-from granstat_mercurydpm._pairs import adjacent_pairs, pair_vectors, repeated_pair
+from granstat_mercurydpm._pairs import adjacent_pairs, frame_contacts, pair_vectors, repeated_pair
 
 __all__ = ["ID_OFFSET", "TENSILE_CHOICES", "fstat_contacts", "fstat_snapshot", "restart_contacts", "restart_snapshot",
            "apply_tensile", "minimum_image"]
@@ -48,6 +48,14 @@ PAIR_TOLERANCE = 1e-8
 
 def fstat_contacts(rows: np.ndarray, frame) -> dict:
     """The contacts of one ``.fstat`` frame, one row per contact (see the module docstring)."""
+    ok, keep, i, j, with_wall, columns = frame_contacts(rows, PAIR_TOLERANCE)
+    if ok:  # one numba pass: the same contacts as below, each column contiguous
+        return {
+            "row": keep, "i": i, "j": j, "with_wall": with_wall, "wall_index": np.where(with_wall, -j - 1, -1),
+            "fn": columns[0], "ft": columns[1], "overlap": columns[2], "point": columns[3:6].T,
+            "normal": columns[6:9].T, "tangent": columns[9:12].T,
+        }
+    # something to refuse, or a pair's rows apart: the NumPy path, which names the row
     i_float, j_float = rows[:, 1], rows[:, 2]
     whole = (i_float == np.round(i_float)) & (j_float == np.round(j_float)) & (i_float >= 0)
     if not whole.all():
