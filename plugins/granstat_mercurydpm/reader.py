@@ -108,18 +108,27 @@ def _particle_table(info, buf_cache) -> tuple[np.ndarray, np.ndarray, np.ndarray
     if isinstance(info, Restart):
         return info.position, info.radius, info.particle_species
     key = (info.file, info.start, info.end)
+    every = buf_cache.get("particle tables")  # the eager read's: each frame's table, made once (the snapshot's,
+    if every is not None and key in every:  # then particle_data's), as its dataset holds them all anyway
+        return every[key]
     last = buf_cache.get("particle table")
-    if last is not None and last[0] == key:  # the frame parsed last (the snapshot's, then particle_data's: a
-        return last[1]  # one-frame read parses its .data once); only the last is kept, so memory stays one table
-    buf = buf_cache.setdefault(info.file, open_bytes(info.file))
+    if last is not None and last[0] == key:  # else the frame parsed last only, so that memory stays one table
+        return last[1]
+    buf = buf_cache.get(info.file)
+    if buf is None:
+        buf = buf_cache[info.file] = open_bytes(info.file)
     rows = data_rows(info, buf)
     columns = particle_columns(info.dimension)
     position = np.zeros((info.particles, 3))
     for axis, name in enumerate("xyz"):
         if name in columns:
             position[:, axis] = rows[:, columns[name]]
-    table = position, rows[:, columns["radius"]], rows[:, columns["species"]].astype(np.int64)
-    buf_cache["particle table"] = (key, table)
+    # the radii copied: a table does not hold its frame's rows
+    table = position, rows[:, columns["radius"]].copy(), rows[:, columns["species"]].astype(np.int64)
+    if every is not None:
+        every[key] = table
+    else:
+        buf_cache["particle table"] = (key, table)
     return table
 
 
@@ -246,7 +255,9 @@ def snapshot_of(plan: Plan, k: int, contacts: dict | None = None, buf_cache: dic
                                                    dtype=np.int64))
     else:
         if contacts is None:
-            buf = buf_cache.setdefault(frame.file, open_bytes(frame.file))
+            buf = buf_cache.get(frame.file)
+            if buf is None:
+                buf = buf_cache[frame.file] = open_bytes(frame.file)
             contacts, _ = _fstat_contacts(frame, config, buf)
             if contacts["fn"].size != plan.counts[k]:
                 raise InputError(f"the file changed since it was opened: {contacts['fn'].size} contacts at "
@@ -370,7 +381,7 @@ def attributes(plan: Plan) -> dict:
 def read_eager(config: Config, *, source: str, source_options: dict):
     """The whole dataset in memory."""
     plan, contacts = frame_plan(config, keep_contacts=True)
-    cache: dict = {}
+    cache: dict = {"particle tables": {}}  # each .data frame parsed once
     snapshots = [snapshot_of(plan, k, contacts[k], cache) for k in range(len(plan.frames))]
     # copy=False: a one-frame dataset keeps the snapshot's own new arrays (no second copy of each column)
     return from_snapshots(snapshots, particles=particle_data(plan, cache), source=source,
