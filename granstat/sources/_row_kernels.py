@@ -200,39 +200,62 @@ def _parse_rows_impl(buf, start, end, n_rows, n_cols, out, status, first_row, st
             negative = buf[pos] == 45
             if negative or buf[pos] == 43:
                 pos += 1
+            # Every digit into the mantissa, without a test a digit (a number of at most 18 digits, leading
+            # zeros included, has the mantissa and exponent of the loop below, which counts significant digits)
+            first = pos
             mantissa = np.int64(0)
-            exponent = 0
-            digits = 0  # significant digits (leading zeros do not count)
-            seen = False
-            truncated = False
             while pos < end:
                 d = np.int64(buf[pos]) - 48
                 if d < 0 or d > 9:
                     break
-                seen = True
-                if digits < 18:
-                    if mantissa != 0 or d != 0:
-                        mantissa = mantissa * 10 + d
-                        digits += 1
-                else:
-                    exponent += 1
-                    truncated = truncated or d != 0
+                mantissa = mantissa * 10 + d
                 pos += 1
+            whole = pos - first
+            fraction = 0
             if pos < end and buf[pos] == 46:
                 pos += 1
+                point = pos
                 while pos < end:
                     d = np.int64(buf[pos]) - 48
                     if d < 0 or d > 9:
                         break
-                    seen = True
+                    mantissa = mantissa * 10 + d
+                    pos += 1
+                fraction = pos - point
+            exponent = -fraction
+            seen = whole + fraction > 0
+            truncated = False
+            if whole + fraction > 18:  # more digits: again, counting the significant ones (the first 18 kept)
+                pos = first
+                mantissa = np.int64(0)
+                exponent = 0
+                digits = 0
+                while pos < end:
+                    d = np.int64(buf[pos]) - 48
+                    if d < 0 or d > 9:
+                        break
                     if digits < 18:
                         if mantissa != 0 or d != 0:
                             mantissa = mantissa * 10 + d
                             digits += 1
-                        exponent -= 1
                     else:
+                        exponent += 1
                         truncated = truncated or d != 0
                     pos += 1
+                if pos < end and buf[pos] == 46:
+                    pos += 1
+                    while pos < end:
+                        d = np.int64(buf[pos]) - 48
+                        if d < 0 or d > 9:
+                            break
+                        if digits < 18:
+                            if mantissa != 0 or d != 0:
+                                mantissa = mantissa * 10 + d
+                                digits += 1
+                            exponent -= 1
+                        else:
+                            truncated = truncated or d != 0
+                        pos += 1
             good = seen
             if good and pos < end and (buf[pos] | 32) == 101:
                 pos += 1

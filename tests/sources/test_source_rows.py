@@ -88,3 +88,14 @@ def test_skip_lines_by_newlines_agrees_with_the_byte_loop(lines, n):
         pos += 1
         done += not blank
     assert K.skip_lines(buf, 0, buf.size, n) == (min(pos, buf.size), done)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 22), st.integers(1, 21), st.integers(0, 10**21), st.sampled_from(["", "e-7", "E+3", "e0"]))
+def test_numbers_around_eighteen_digits_with_leading_zeros_read_as_float_does(zeros, point, digits, suffix):
+    """The row loop puts every digit of a number of at most 18 digits (leading zeros included) in its mantissa,
+    and counts the significant ones of a longer number: both exactly float(text)."""
+    text = "0" * zeros + str(digits)
+    word = (text[:point] + "." + text[point:] if point < len(text) else text) + suffix
+    out = _parse(f"{word} -{word}\n", 2)
+    assert out[0, 0] == float(word) and out[0, 1] == float("-" + word)
