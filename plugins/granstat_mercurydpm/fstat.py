@@ -144,7 +144,8 @@ def _header_line(buf, pos: int) -> tuple[int, int]:
     return pos, end
 
 
-def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "raise", threads: bool = True):
+def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "raise", threads: bool = True,
+               consume=None):
     """Every frame of a ``.fstat`` with its rows, in one pass over the file: ``[(FstatFrame, rows)]``.
 
     The same frames and rows as :func:`index_fstat` then :func:`fstat_rows`, read as the eager
@@ -152,7 +153,9 @@ def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "ra
     ``truncated="drop"`` a last frame cut short is left out: then the second value is the
     refusal it would have been (the caller warns), else None.  With ``threads`` (in the main thread only), a
     frame of :data:`~granstat.sources.rows.PARALLEL_BYTES` or more is parsed by numba's threads once its end is
-    found (the same rows; an error is found again by the serial parse, which names it).
+    found (the same rows; an error is found again by the serial parse, which names it).  With ``consume``,
+    each frame's rows go to ``consume(frame, rows)`` as soon as they are parsed, and the list holds
+    ``(frame, None)``: a frame's rows are freed before the next frame's are made (their memory used again).
     """
     buf = open_bytes(path) if buf is None else buf
     size = buf.size
@@ -216,7 +219,12 @@ def read_fstat(path: str, buf: np.ndarray | None = None, *, truncated: str = "ra
                     return out, error.message
                 raise
         frame = FstatFrame(path, first[0], version, tuple(box[:6]), pos, int(stop), rows_line, int(count), line)
-        out.append((frame, values[:count]))
+        if consume is None:
+            out.append((frame, values[:count]))
+        else:
+            out.append((frame, None))
+            consume(frame, values[:count])
+            del values
         capacity = max(4096, int(count) + 1)
         line = rows_line + int(newlines)
         pos = int(stop)

@@ -171,13 +171,25 @@ def frame_plan(config: Config, *, keep_contacts: bool = False) -> tuple[Plan, li
         _find_periodic(plan)
         return plan, [contacts]
     buf = open_bytes(config.fstat)
+    made = {}  # an .fstat read: each frame's contacts made as soon as its rows are parsed, its rows then freed
+    refusal = []  # the first refusal of a frame's contacts, given once every frame has parsed (as before)
+
+    def consume(frame, rows):
+        if refusal:
+            return
+        try:
+            made[id(frame)] = _fstat_contacts(frame, config, buf, rows)
+        except InputError as error:
+            refusal.append(error)
+
     if keep_contacts:  # the eager read: each frame's rows parsed as its end is found (one pass)
-        pairs, dropped = read_fstat(config.fstat, buf, truncated=config.truncated)
+        pairs, dropped = read_fstat(config.fstat, buf, truncated=config.truncated,
+                                    consume=consume if config.kind == "fstat" else None)
         if dropped is not None:
             warnings.warn(f"{config.fstat}: the last frame is cut short and is left out ({dropped})",
                           GranstatWarning, stacklevel=3)
         frames = [frame for frame, _ in pairs]
-        parsed = {id(frame): rows for frame, rows in pairs}
+        parsed = {id(frame): rows for frame, rows in pairs if rows is not None}
     else:
         frames = _usable(index_fstat(config.fstat, buf, truncated=config.truncated), config, buf)
         parsed = {}
@@ -200,7 +212,11 @@ def frame_plan(config: Config, *, keep_contacts: bool = False) -> tuple[Plan, li
     names = WallNames(dimension)
     counts, kept, tensile = [], [], 0
     for frame in frames:
-        contacts, clipped = _fstat_contacts(frame, config, buf, parsed.pop(id(frame), None))
+        if refusal and id(frame) not in made:
+            raise refusal[0]
+        done = made.pop(id(frame), None)
+        contacts, clipped = done if done is not None else _fstat_contacts(frame, config, buf,
+                                                                           parsed.pop(id(frame), None))
         tensile += clipped
         walls = contacts["with_wall"]
         names.add(contacts["wall_index"][walls], contacts["normal"][walls])
