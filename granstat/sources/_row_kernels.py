@@ -371,15 +371,7 @@ def parse_block_parallel(buf, start, end, n_cols, n_chunks):
 def parse_rows_parallel(buf, start, end, n_rows, n_cols, n_chunks):
     """:func:`parse_rows` over ``n_chunks`` byte ranges cut at line starts, parsed by numba threads."""
     out = np.empty((n_rows, n_cols))
-    size = (end - start + n_chunks - 1) // n_chunks
-    cuts = np.empty(n_chunks + 1, dtype=np.int64)
-    cuts[0] = start
-    cuts[n_chunks] = end
-    for t in range(1, n_chunks):
-        p = min(end, start + t * size)
-        while p < end and buf[p - 1] != 10:
-            p += 1
-        cuts[t] = max(p, cuts[t - 1])
+    cuts = _cuts(buf, start, end, n_chunks)
     counts = np.zeros(n_chunks + 1, dtype=np.int64)
     for t in prange(n_chunks):
         counts[t + 1] = count_rows(buf, cuts[t], cuts[t + 1])
