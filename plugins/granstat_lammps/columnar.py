@@ -4,7 +4,7 @@
 arrays per frame and :func:`granstat.dataset.from_snapshots` joins them: on a
 file of many small frames (300 x 1 788 contacts) that Python and NumPy work
 per frame costs a third of the read.  Here one numba pass per frame
-(:func:`granstat_lammps._kernels.frame_contacts`, without the GIL) does what
+(:func:`granstat_lammps._column_kernels.frame_contacts`, without the GIL) does what
 ``contact_snapshot`` does to the rows (ids, forces, zero, tensile and repeated
 rows, the vectors in SI units) and writes the kept contacts into columns of
 the whole file; the dataset is then made of those columns at once
@@ -37,7 +37,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.dataset import from_ragged
-from granstat_lammps import _kernels as _k
+from granstat_lammps import _column_kernels as _k
 from granstat_lammps.contacts import ReadState, box_volume_of, frame_box
 from granstat_lammps.dump import Frame
 
