@@ -280,7 +280,10 @@ def _read_fast(path, whole: np.ndarray, names, text_set, delimiter, comment, ski
         if kind == TEXT:
             column = codes[slot]
             if column.size and (column == column[0]).all():  # one word (DEM-Engine's SS): np.unique's answer, unsorted
-                unique, inverse = column[:1].copy(), np.zeros(column.size, dtype=np.intp)
+                # (int8 codes: what pd.Categorical keeps for fewer than 128 words, so from_codes takes them as
+                # they are; an intp array would be 8x the memory, converted)
+                unique = column[:1].copy()
+                inverse = np.zeros(column.size, dtype=np.int8 if categorical else np.intp)
             else:
                 unique, inverse = np.unique(column, return_inverse=True)
             words = np.array([_word(int(code), path) for code in unique], dtype=object)

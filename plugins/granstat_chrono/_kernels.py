@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["pair_contacts"]
+__all__ = ["pair_ids", "pair_contacts"]
 
 #: Where the normal of a contact comes from (``mode``).
 NORMAL_COLUMNS = 0
@@ -25,16 +25,33 @@ NORMAL_FROM_POINT = 1
 NORMAL_FROM_CENTRES = 2
 
 
+@njit(cache=True)
+def pair_ids(geo_a, geo_b, n_spheres, id_offset, particle_i, particle_j):
+    """The particle ids of each row (``geo + id_offset``, int64) where every id of both columns is a sphere row
+    (a whole number from 0 to ``n_spheres - 1``); returns False at the first that is not (the caller's NumPy
+    checks then name it): the rows ``body_ids`` and the sphere-range check of ``table_snapshot`` accept, as
+    ``values.astype(np.int64)`` converts them."""
+    for k in range(geo_a.size):
+        a = geo_a[k]
+        b = geo_b[k]
+        if not (a >= 0.0 and a < n_spheres and np.floor(a) == a and b >= 0.0 and b < n_spheres
+                and np.floor(b) == b):  # NaN fails every test
+            return False
+        particle_i[k] = np.int64(a) + id_offset
+        particle_j[k] = np.int64(b) + id_offset
+    return True
+
+
 @njit(cache=True, error_model="numpy")  # IEEE division: 0 / 0 is NaN, as in NumPy
-def pair_contacts(fx, fy, fz, cx, cy, cz, nx, ny, nz, sx, sy, sz, radius, id_a, id_b, mode, force_unit, length,
-                  clip, normal, tangential, force_x, force_y, force_z, contact_x, contact_y, contact_z, branch_x,
+def pair_contacts(fx, fy, fz, cx, cy, cz, nx, ny, nz, sx, sy, sz, radius, id_a, id_b, id_offset, mode, force_unit,
+                  length, clip, normal, tangential, force_x, force_y, force_z, contact_x, contact_y, contact_z, branch_x,
                   branch_y, branch_z, overlap):
     """Fill the output columns of a snapshot whose rows are all sphere-sphere contacts.
 
     ``f*`` the forces on A, ``c*`` the contact points (empty without them),
     ``n*`` the normal columns (empty unless ``mode`` is
     :data:`NORMAL_COLUMNS`), ``s*`` and ``radius`` the spheres, ``id_a``,
-    ``id_b`` their rows; ``force_unit`` and ``length`` the units' factors
+    ``id_b`` their rows plus ``id_offset`` (:func:`pair_ids`'s particle ids); ``force_unit`` and ``length`` the units' factors
     (applied only when not 1, as the NumPy path does).  ``clip``: a negative
     signed normal force is written as 0 and the force keeps only its
     tangential part.  The force and contact outputs may be the input
@@ -45,8 +62,8 @@ def pair_contacts(fx, fy, fz, cx, cy, cz, nx, ny, nz, sx, sy, sz, radius, id_a, 
     negatives = 0
     nan_branch = False
     for k in range(fx.size):
-        a = id_a[k]
-        b = id_b[k]
+        a = id_a[k] - id_offset
+        b = id_b[k] - id_offset
         f0 = fx[k]
         f1 = fy[k]
         f2 = fz[k]

@@ -41,7 +41,7 @@ from granstat.sources.contacts import apply_tensile, check_tensile, lengths, wal
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option, grain_roles
 from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import read_table
-from granstat_chrono._kernels import NORMAL_COLUMNS, NORMAL_FROM_CENTRES, NORMAL_FROM_POINT, pair_contacts
+from granstat_chrono._kernels import NORMAL_COLUMNS, NORMAL_FROM_CENTRES, NORMAL_FROM_POINT, pair_contacts, pair_ids
 from granstat_chrono.files import (ID_OFFSET, UNITS, body_ids, check_units, expand, first_line_starts, header_of,
                                    read_spheres, step_of)
 
@@ -111,27 +111,28 @@ def table_snapshot(path: str, table: dict, spheres: dict | None, *, units: str, 
     other by NumPy, one array a step.  The same bits either way.
     """
     m = table["contact_type"].size
-    lines = np.arange(2, m + 2)  # the file line of each row
     geo = "geoA" in table
-    id_a = body_ids(path, table["geoA" if geo else "A"], "geoA" if geo else "A")
-    id_b = body_ids(path, table["geoB" if geo else "B"], "geoB" if geo else "B")
     kinds = table["contact_type"]
     codes = np.asarray(kinds.codes)
     words = list(kinds.categories)
     pair = codes == words.index("SS") if "SS" in words else np.zeros(m, dtype=bool)  # compared as integer codes
     all_pairs = bool(pair.all())
-    if spheres is not None:
-        n_spheres = spheres["radius"].size
-        for ids, name, mask in ((id_a, "geoA", None), (id_b, "geoB", pair)):
-            outside = ids >= n_spheres if mask is None else mask & (ids >= n_spheres)
-            if outside.any():
-                k = int(np.flatnonzero(outside)[0])
-                raise InputError(f"sphere {int(ids[k])} is not in the sphere file ({n_spheres} spheres)", file=path,
-                                 line=int(lines[k]), column=name if geo else name[-1])
     snap = None
     if all_pairs and spheres is not None and (fused_matches() if fused is None else fused):
-        snap = _fused_snapshot(table, spheres, id_a, id_b, units=units, tensile=tensile)
-    if snap is None:
+        snap = _fused_snapshot(table, spheres, table["geoA" if geo else "A"], table["geoB" if geo else "B"],
+                               units=units, tensile=tensile)
+    if snap is None:  # the NumPy path, which also names a bad id
+        lines = np.arange(2, m + 2)  # the file line of each row
+        id_a = body_ids(path, table["geoA" if geo else "A"], "geoA" if geo else "A")
+        id_b = body_ids(path, table["geoB" if geo else "B"], "geoB" if geo else "B")
+        if spheres is not None:
+            n_spheres = spheres["radius"].size
+            for ids, name, mask in ((id_a, "geoA", None), (id_b, "geoB", pair)):
+                outside = ids >= n_spheres if mask is None else mask & (ids >= n_spheres)
+                if outside.any():
+                    k = int(np.flatnonzero(outside)[0])
+                    raise InputError(f"sphere {int(ids[k])} is not in the sphere file ({n_spheres} spheres)",
+                                     file=path, line=int(lines[k]), column=name if geo else name[-1])
         snap = _numpy_snapshot(path, table, spheres, id_a, id_b, kinds, pair, all_pairs, lines, units=units,
                                tensile=tensile, walls=walls)
     top = snap["particle_j"] == WALL_IDS["top"]
@@ -140,11 +141,21 @@ def table_snapshot(path: str, table: dict, spheres: dict | None, *, units: str, 
     return snap
 
 
-def _fused_snapshot(table, spheres, id_a, id_b, *, units, tensile) -> dict | None:
-    """:func:`_numpy_snapshot` of sphere-sphere contacts in one pass; None (the table untouched) where rows with
-    a tensile normal force are to be dropped or refused (the NumPy path does that)."""
+def _fused_snapshot(table, spheres, geo_a, geo_b, *, units, tensile) -> dict | None:
+    """:func:`_numpy_snapshot` of sphere-sphere contacts in one pass; None (the table untouched) where an id is
+    not a sphere's row (the NumPy path names it) or where rows with a tensile normal force are to be dropped or
+    refused (the NumPy path does that).
+
+    The new columns are the rows of two blocks (floats, the two ids), the
+    ``(n, m)`` layout of the LAMMPS reader's columns: a few large allocations
+    instead of one per column (fewer first-touch page faults; numpy asks for
+    huge pages on blocks of 4 MiB or more).
+    """
     length, force_unit = UNITS[units]
-    m = id_a.size
+    m = geo_a.size
+    ids = np.empty((2, m), dtype=np.int64)
+    if not pair_ids(geo_a, geo_b, spheres["radius"].size, ID_OFFSET, ids[0], ids[1]):
+        return None
     empty = np.empty(0)
     cp = all(c in table for c in "XYZ")
     columns = all(f"n_{a}" in table for a in "xyz")
@@ -155,17 +166,18 @@ def _fused_snapshot(table, spheres, id_a, id_b, *, units, tensile) -> dict | Non
     clip = tensile == "clip"
     # the outputs: the input columns themselves (a row is written with what was read from it, changed only by
     # the clip, which never hands back to the NumPy path), or new columns where the units scale them
-    force = f if force_unit == 1.0 else [np.empty(m) for _ in range(3)]
-    contact = (c if length == 1.0 else [np.empty(m) for _ in range(3)]) if cp else [empty] * 3
-    normal, tangential, overlap = np.empty(m), np.empty(m), np.empty(m)
-    branch = [np.empty(m) for _ in range(3)]
+    scaled_force, scaled_contact = force_unit != 1.0, cp and length != 1.0
+    block = np.empty((6 + 3 * scaled_force + 3 * scaled_contact, m))
+    normal, tangential, overlap, *branch = block[:6]
+    force = list(block[6:9]) if scaled_force else f
+    contact = (list(block[-3:]) if scaled_contact else c) if cp else [empty] * 3
     negatives, nan_branch = pair_contacts(*f, *c, *n, spheres["x"], spheres["y"], spheres["z"], spheres["radius"],
-                                          id_a, id_b, mode, force_unit, length, clip, normal, tangential, *force,
-                                          *contact, *branch, overlap)
+                                          ids[0], ids[1], ID_OFFSET, mode, force_unit, length, clip, normal,
+                                          tangential, *force, *contact, *branch, overlap)
     if negatives and not clip:
         return None
-    snap = {"normal_force": normal, "tangential_force": tangential, "particle_i": id_a + ID_OFFSET,
-            "particle_j": id_b + ID_OFFSET, "force_x": force[0], "force_y": force[1], "force_z": force[2]}
+    snap = {"normal_force": normal, "tangential_force": tangential, "particle_i": ids[0], "particle_j": ids[1],
+            "force_x": force[0], "force_y": force[1], "force_z": force[2]}
     if cp:
         snap.update(contact_x=contact[0], contact_y=contact[1], contact_z=contact[2])
     if not nan_branch:

@@ -87,9 +87,10 @@ def read_spheres(path: str, *, length: float, radius: float | None = None) -> di
 
 
 def body_ids(path: str, values: np.ndarray, name: str) -> np.ndarray:
-    """Ids of a column of numbers (row k at line k + 2), refusing a fraction or a negative number."""
-    if np.any(values != np.round(values)) or np.any(values < 0):
-        k = int(np.flatnonzero((values != np.round(values)) | (values < 0))[0])
+    """Ids of a column of numbers (row k at line k + 2), refusing a fraction, a negative number or one beyond
+    int64 (from 2**63: ``astype`` would wrap it)."""
+    if np.any(values != np.round(values)) or np.any(values < 0) or np.any(values >= 2.0 ** 63):
+        k = int(np.flatnonzero((values != np.round(values)) | (values < 0) | (values >= 2.0 ** 63))[0])
         raise InputError(f"{values[k]!r} is not an id (a non-negative integer)", file=path, line=k + 2, column=name)
     return values.astype(np.int64)
 

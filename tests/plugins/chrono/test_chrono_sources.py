@@ -11,6 +11,7 @@ from __future__ import annotations
 
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import granstat as gs
@@ -234,3 +235,41 @@ def test_a_domain_given_as_options_is_the_box(deme_files, tmp_path):
                                  (None, "x", "need the box"), ([0, 1, 0, 1, 0, 1], "w", "among x, y, z")):
         with pytest.raises(gs.InputError, match=match):
             gs.load(contacts, spheres=spheres, box=box, periodic=periodic)
+
+
+def test_deme_id_beyond_int64_is_refused(tmp_path, deme_files):
+    contacts, spheres = deme_files
+    lines = contacts.read_text().splitlines()
+    fields = lines[2].split(",")
+    fields[3] = "1e30"  # geoA: whole and positive, but no int64 (astype would wrap it to a negative id)
+    (tmp_path / "huge.csv").write_text("\n".join(lines[:2] + [",".join(fields)] + lines[3:]) + "\n")
+    for tensile in ("clip", "drop"):  # the one-pass kernel's path and the NumPy path
+        with pytest.raises(gs.InputError, match=r"huge.csv:3: column 'geoA': .*1e\+30.* is not an id"):
+            gs.load(tmp_path / "huge.csv", spheres=spheres, tensile=tensile)
+
+
+def test_deme_one_pass_kernel_gives_the_numpy_paths_bits():
+    from granstat_chrono import deme
+
+    rng = np.random.default_rng(7)
+    m, n_spheres = 3000, 300
+    spheres = {"x": rng.uniform(0, 1, n_spheres), "y": rng.uniform(0, 1, n_spheres),
+               "z": rng.uniform(0, 1, n_spheres), "radius": rng.uniform(0.01, 0.02, n_spheres)}
+    kinds = pd.Categorical.from_codes(np.zeros(m, dtype=np.int8), categories=["SS"])
+    table = {"contact_type": kinds, "geoA": rng.integers(0, n_spheres, m).astype(float),
+             "geoB": rng.integers(0, n_spheres, m).astype(float),
+             **{name: rng.normal(size=m) for name in ("f_x", "f_y", "f_z", "X", "Y", "Z")}}
+    if not deme.fused_matches():  # this machine's einsum adds in another order: the reader keeps to NumPy
+        pytest.skip("the one-pass kernel is not used here")
+    for units in ("si", "cgs"):
+        for tensile in ("clip", "drop"):
+            fast_table = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in table.items()}
+            slow_table = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in table.items()}
+            with np.errstate(invalid="ignore", divide="ignore"):
+                fast = deme.table_snapshot("t", fast_table, spheres, units=units, tensile=tensile, walls={}, fused=True)
+                slow = deme.table_snapshot("t", slow_table, spheres, units=units, tensile=tensile, walls={},
+                                           fused=False)
+            assert list(fast) == list(slow)
+            for name in fast:
+                a, b = np.asarray(fast[name]), np.asarray(slow[name])
+                assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
