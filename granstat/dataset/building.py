@@ -162,8 +162,8 @@ def from_snapshots(
 
     counts_arr = np.asarray(counts, dtype=np.int64)
     data_vars: dict[str, xr.Variable] = {}
-    filled_columns = {}
     for name, parts in columns.items():
+        kind = CONTACT_VARIABLES.get(name, ("f",))[0]
         filled = []
         for k, part in enumerate(parts):
             if part is None:
@@ -172,13 +172,7 @@ def from_snapshots(
                 else:
                     part = np.full(counts[k], np.nan)
             filled.append(part)
-        filled_columns[name] = filled
-    rows = _block_rows(filled_columns, int(counts_arr.sum())) if copy or len(snapshots) > 1 else {}
-    for name, filled in filled_columns.items():
-        kind = CONTACT_VARIABLES.get(name, ("f",))[0]
-        if name in rows:
-            values = np.concatenate(filled, out=rows[name])
-        elif not copy and len(filled) == 1:
+        if not copy and len(filled) == 1:
             values = np.ascontiguousarray(filled[0])  # the one snapshot's array itself where it is contiguous
         else:
             values = np.concatenate(filled) if filled else np.zeros(0)
@@ -207,26 +201,6 @@ def from_snapshots(
         coords["axis"] = xr.Variable(("axis",), np.asarray(BOX_AXES), {"units": "1", "long_name": "axis of the box"})
     return _assemble(data_vars, counts_arr, len(snapshots), coords, particles=particles, source=source,
                      source_options=source_options, attrs=attrs, check=check)
-
-
-def _block_rows(filled: Mapping[str, list], total: int) -> dict[str, np.ndarray]:
-    """For the contact columns whose parts are all float64 or all int64: one row each of one new block.
-
-    ``np.concatenate(parts)`` of each into its row gives the same values as
-    into a new array; one allocation instead of one per column (the LAMMPS
-    reader's ``(n, m)`` layout): fewer first-touch page faults, and numpy
-    asks for huge pages on a block of 4 MiB or more.
-    """
-    kinds = {}
-    for name, parts in filled.items():
-        dtypes = {np.asarray(part).dtype for part in parts}
-        if len(dtypes) == 1 and next(iter(dtypes)) in (np.dtype(np.float64), np.dtype(np.int64)):
-            kinds[name] = next(iter(dtypes))
-    if len(kinds) < 2:
-        return {}
-    block = np.empty((len(kinds), total), dtype=np.int64)  # the float rows viewed as float64 (8 bytes too)
-    return {name: block[k] if dtype == np.int64 else block[k].view(np.float64)
-            for k, (name, dtype) in enumerate(kinds.items())}
 
 
 def from_ragged(

@@ -146,14 +146,14 @@ def _fused_snapshot(table, spheres, geo_a, geo_b, *, units, tensile) -> dict | N
     not a sphere's row (the NumPy path names it) or where rows with a tensile normal force are to be dropped or
     refused (the NumPy path does that).
 
-    The new columns are the rows of two blocks (floats, the two ids), the
-    ``(n, m)`` layout of the LAMMPS reader's columns: a few large allocations
-    instead of one per column (fewer first-touch page faults; numpy asks for
-    huge pages on blocks of 4 MiB or more).
+    New memory is only the dataset's new columns (no id, file-line or
+    ``(m, 3)`` temporaries): each is a separate array, which reuses the
+    memory of arrays freed before it (a block of them all, 7 MB, took 37 %
+    more first-touch page faults in a fresh process, where the benchmark reads).
     """
     length, force_unit = UNITS[units]
     m = geo_a.size
-    ids = np.empty((2, m), dtype=np.int64)
+    ids = [np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)]
     if not pair_ids(geo_a, geo_b, spheres["radius"].size, ID_OFFSET, ids[0], ids[1]):
         return None
     empty = np.empty(0)
@@ -167,10 +167,10 @@ def _fused_snapshot(table, spheres, geo_a, geo_b, *, units, tensile) -> dict | N
     # the outputs: the input columns themselves (a row is written with what was read from it, changed only by
     # the clip, which never hands back to the NumPy path), or new columns where the units scale them
     scaled_force, scaled_contact = force_unit != 1.0, cp and length != 1.0
-    block = np.empty((6 + 3 * scaled_force + 3 * scaled_contact, m))
-    normal, tangential, overlap, *branch = block[:6]
-    force = list(block[6:9]) if scaled_force else f
-    contact = (list(block[-3:]) if scaled_contact else c) if cp else [empty] * 3
+    new = [np.empty(m) for _ in range(6 + 3 * scaled_force + 3 * scaled_contact)]
+    normal, tangential, overlap, *branch = new[:6]
+    force = new[6:9] if scaled_force else f
+    contact = (new[-3:] if scaled_contact else c) if cp else [empty] * 3
     negatives, nan_branch = pair_contacts(*f, *c, *n, spheres["x"], spheres["y"], spheres["z"], spheres["radius"],
                                           ids[0], ids[1], ID_OFFSET, mode, force_unit, length, clip, normal,
                                           tangential, *force, *contact, *branch, overlap)

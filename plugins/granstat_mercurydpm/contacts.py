@@ -156,7 +156,8 @@ def fstat_snapshot(contacts: dict, version: int, radius: np.ndarray, position: n
     fn_signed = contacts.get("fn_signed", contacts["fn"])
     overlap = contacts["overlap"]
     m = i.size
-    force, branch = np.split(np.empty((6, m)), [3])  # one block: fewer allocations, fewer page faults
+    force = [np.empty(m) for _ in range(3)]
+    branch = [np.empty(m) for _ in range(3)]
     pair_vectors(np.asarray(fn_signed, dtype=np.float64), np.asarray(contacts["ft"], dtype=np.float64), n, t,
                  overlap, with_wall, i, j, np.asarray(radius, dtype=np.float64), *force, *branch)  # one pass
     if version >= 1:
@@ -166,14 +167,12 @@ def fstat_snapshot(contacts: dict, version: int, radius: np.ndarray, position: n
         x_i = _lookup_rows(position, i) if position is not None else np.full((i.size, 3), np.nan)
         toward = np.where(with_wall, 1.0, -1.0)[:, None] * n
         point = x_i + (r_i - 0.5 * overlap)[:, None] * toward
-    ids = np.empty((2, m), dtype=np.int64)
-    np.add(i, ID_OFFSET, out=ids[0])
-    particle_j = np.add(j, 1, out=ids[1])  # granstat's ids are positive: MercuryDPM's index + 1 (ID_OFFSET)
+    particle_j = j + 1  # granstat's ids are positive: MercuryDPM's index + 1 (ID_OFFSET)
     particle_j[with_wall] = wall_ids
-    return {  # float64 already (the rows' columns): no copies
+    return {  # float64 and int64 already (the rows' columns, the kernel's): no copies
         "normal_force": contacts["fn"].astype(np.float64, copy=False),
         "tangential_force": contacts["ft"].astype(np.float64, copy=False),
-        "particle_i": ids[0], "particle_j": particle_j,
+        "particle_i": i + ID_OFFSET, "particle_j": particle_j,
         "overlap": overlap,
         "force_x": force[0], "force_y": force[1], "force_z": force[2],
         "branch_x": branch[0], "branch_y": branch[1], "branch_z": branch[2],
