@@ -111,10 +111,20 @@ _RUNNER = textwrap.dedent(r"""
         usage = resource.getrusage(resource.RUSAGE_SELF)
         children = resource.getrusage(resource.RUSAGE_CHILDREN)
         return usage.ru_utime + usage.ru_stime + children.ru_utime + children.ru_stime
+    def usage():  # user s, system s, minor and major page faults, involuntary context switches
+        u = resource.getrusage(resource.RUSAGE_SELF)
+        return [u.ru_utime, u.ru_stime, u.ru_minflt, u.ru_majflt, u.ru_nivcsw]
+    def touch_probe(mb=32):  # after the clock: ms per MB to write fresh memory (the VM's cost of a first touch)
+        import numpy as np
+        t = time.perf_counter()
+        block = np.empty(mb * 131072)
+        block[::512] = 1.0  # one write per 4 KiB page
+        return (time.perf_counter() - t) * 1e3 / mb
     if kind == "ovito":
         from ovito.io import import_file
         columns = json.loads(sys.argv[3])
         before = rss_mb()
+        u0 = usage()
         c0 = cpu_s()
         t0 = time.perf_counter()
         pipeline = import_file(path, columns=columns)
@@ -149,6 +159,7 @@ _RUNNER = textwrap.dedent(r"""
         if kind.startswith("granstat-load"):  # xarray imports its duck-array modules on first use
             gs.load(tiny, source="lammps", preset="lammps-granular")
         before = rss_mb()
+        u0 = usage()
         c0 = cpu_s()
         t0 = time.perf_counter()
         n = rows = 0
@@ -162,10 +173,14 @@ _RUNNER = textwrap.dedent(r"""
             rows = int(ds.sizes["contact"])
             n = int(ds.sizes["snapshot"])
         elapsed = time.perf_counter() - t0
+    cpu = cpu_s() - c0
+    user, system, minflt, majflt, nivcsw = [b - a for a, b in zip(u0, usage())]
+    peak = rss_mb()
     code = None if kind == "ovito" else os.path.dirname(sys.modules["granstat_lammps"].__file__)
-    print(json.dumps({"kind": kind, "code": code, "cpus": len(os.sched_getaffinity(0)), "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n,
-                      "rows": rows,
-                      "rss_before_mb": before, "peak_rss_mb": rss_mb()}))
+    print(json.dumps({"kind": kind, "code": code, "cpus": len(os.sched_getaffinity(0)), "seconds": elapsed,
+                      "cpu_seconds": cpu, "user_seconds": user, "system_seconds": system, "minor_faults": minflt,
+                      "major_faults": majflt, "involuntary_switches": nivcsw, "frames": n, "rows": rows,
+                      "rss_before_mb": before, "peak_rss_mb": peak, "touch_ms_per_mb": touch_probe()}))
 """)
 
 
@@ -262,6 +277,14 @@ def main(argv=None) -> int:
             "mb_per_s_best": size_mb / min(seconds),
             "contact_rows_per_s_median": runs[0]["rows"] / statistics.median(seconds),
             "cpu_seconds_median": statistics.median(r["cpu_seconds"] for r in runs),
+            "cpu_seconds_all": [r["cpu_seconds"] for r in runs],
+            "cpu_seconds_worst": max(r["cpu_seconds"] for r in runs),
+            "seconds_worst": max(seconds),
+            "system_seconds_median": statistics.median(r["system_seconds"] for r in runs),
+            "system_seconds_all": [r["system_seconds"] for r in runs],
+            "minor_faults_median": statistics.median(r["minor_faults"] for r in runs),
+            "major_faults_max": max(r["major_faults"] for r in runs),
+            "touch_ms_per_mb_all": [r["touch_ms_per_mb"] for r in runs],
             "mb_per_cpu_s_median": size_mb / statistics.median(r["cpu_seconds"] for r in runs),
             "peak_rss_mb": max(r["peak_rss_mb"] for r in runs),
             "rss_before_read_mb": min(r["rss_before_mb"] for r in runs),
@@ -270,6 +293,9 @@ def main(argv=None) -> int:
 
     def ratio(fast: str, slow: str, key: str) -> float:  # speed of `fast` over `slow`, median of per-run ratios
         return statistics.median([s[key] / f[key] for f, s in zip(results[fast], results[slow])])
+
+    def ratio_of_medians(fast: str, slow: str, key: str) -> float:  # median time of `slow` / median time of `fast`
+        return statistics.median(r[key] for r in results[slow]) / statistics.median(r[key] for r in results[fast])
 
     pairs = []
     if has_ovito:
@@ -289,6 +315,8 @@ def main(argv=None) -> int:
         name = label if label.startswith("load_vs") or "thread" in label or "vs_1" in label else f"{label}_vs_ovito"
         summary[f"speed_ratio_{name}_median"] = ratio(fast, slow, "seconds")
         summary[f"cpu_ratio_{name}_median"] = ratio(fast, slow, "cpu_seconds")
+        summary[f"speed_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "seconds")
+        summary[f"cpu_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "cpu_seconds")
     if args.json:
         summary.setdefault("load_average_after", os.getloadavg())
         print(json.dumps(summary, indent=2))
@@ -303,13 +331,19 @@ def main(argv=None) -> int:
         print(f"{kind:24s} ({s['cpus']} CPU) {s['mb_per_s_median']:7.1f} MB/s median ({s['mb_per_s_best']:.1f} best), "
               f"{s['mb_per_cpu_s_median']:.1f} MB per CPU-second, {s['contact_rows_per_s_median'] / 1e6:.2f} M rows/s  "
               f"peak RSS {s['peak_rss_mb']:.0f} MB (before reading {s['rss_before_read_mb']:.0f} MB)")
+        print(f"{'':24s}   per process: CPU s median {s['cpu_seconds_median']:.3f}, worst {s['cpu_seconds_worst']:.3f} "
+              f"(system median {s['system_seconds_median']:.3f}, worst {max(s['system_seconds_all']):.3f}); "
+              f"wall median {s['seconds_median']:.3f}, worst {s['seconds_worst']:.3f}; minor faults "
+              f"{s['minor_faults_median']:.0f}, major {s['major_faults_max']}; first touch of fresh memory "
+              f"{statistics.median(s['touch_ms_per_mb_all']):.2f} ms/MB median, {max(s['touch_ms_per_mb_all']):.2f} worst")
+        print(f"{'':24s}   CPU s of each run: {' '.join(f'{x:.3f}' for x in s['cpu_seconds_all'])}")
     if not has_ovito:
         print("OVITO is not installed: no OVITO reading (pip install ovito)")
     for label, fast, slow in pairs:
         name = label if label.startswith("load_vs") or "thread" in label or "vs_1" in label else f"{label}_vs_ovito"
-        print(f"ratio {fast} / {slow} (speed, median of per-run ratios): "
-              f"{summary[f'speed_ratio_{name}_median']:.2f} wall clock, "
-              f"{summary[f'cpu_ratio_{name}_median']:.2f} CPU time")
+        print(f"ratio {fast} / {slow} (speed): median times {summary[f'cpu_ratio_{name}_of_medians']:.2f} CPU time, "
+              f"{summary[f'speed_ratio_{name}_of_medians']:.2f} wall clock; median of per-run ratios "
+              f"{summary[f'cpu_ratio_{name}_median']:.2f} CPU time, {summary[f'speed_ratio_{name}_median']:.2f} wall clock")
     return 0
 
 
