@@ -30,8 +30,10 @@ and warnings (``tests/plugins/lammps/test_lammps_columnar.py``).
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import os
+import threading
 
 import numpy as np
 import xarray as xr
@@ -41,7 +43,7 @@ from granstat_lammps import _column_kernels as _k
 from granstat_lammps.contacts import ReadState, box_volume_of, frame_box
 from granstat_lammps.dump import Frame
 
-__all__ = ["Fallback", "ColumnPlan", "column_plan", "ContactColumns"]
+__all__ = ["Fallback", "ColumnPlan", "column_plan", "ContactColumns", "SharedColumns"]
 
 _TENSILE_MODES = {"clip": 0, "drop": 1, "raise": 2}
 _XYZ = ("x", "y", "z")
@@ -141,8 +143,79 @@ def column_plan(mapping: dict[str, int]) -> ColumnPlan | None:
     return ColumnPlan(cols, slots, tuple(names), rows)
 
 
+def _stack(arrays: list[np.ndarray]) -> np.ndarray:
+    """``np.stack(arrays)``, each distinct array stacked once (the frames of one box share its arrays)."""
+    first: dict[int, int] = {}
+    index = [first.setdefault(id(a), len(first)) for a in arrays]
+    if len(first) == len(arrays):
+        return np.stack(arrays)
+    distinct = [None] * len(first)
+    for a in arrays:
+        distinct[first[id(a)]] = a
+    return np.stack(distinct)[np.asarray(index, dtype=np.intp)]
+
+
 def _force_attrs(c: str) -> dict:
     return {"units": "N", "long_name": f"contact force on particle_i, {c} component"}
+
+
+class SharedColumns:
+    """Whole-file columns that several readers (the threads of :mod:`granstat_lammps.parallel`) write into.
+
+    Reader ``k`` of byte range ``k`` (``range_bytes[k]`` bytes of text) is
+    given the same arrays as the others and a start of its own: the rows
+    guessed for the ranges before it (rows per byte of its first frame, times
+    their bytes, with 2 % to spare).  It writes its contacts from there
+    (:class:`ContactColumns` with ``shared=``) and takes arrays of its own
+    only where its contacts outgrow the room before the next reader's start.
+    The merge then moves each reader's block down to the end of the one
+    before, in place (:meth:`ContactColumns.extend`): no columns of the
+    second range written twice into fresh memory, and no pages touched that
+    the dataset does not keep.
+    """
+
+    def __init__(self, range_bytes: list[int]):
+        self.range_bytes = [max(0, int(b)) for b in range_bytes]
+        self.fout: np.ndarray | None = None
+        self.iout: np.ndarray | None = None
+        self.starts: list[int] = []
+        self.n_float = -1
+        self._claimed: set[int] = set()
+        self._lock = threading.Lock()
+
+    def claim(self, slot: int, n_float: int, rows_per_byte: float, rows: int):
+        """``(fout, iout, start, limit)`` for reader ``slot`` (its contacts go to ``start`` .. ``limit``), or None
+        (arrays of its own: another layout than the first claim's, or a slot claimed twice)."""
+        with self._lock:
+            if slot in self._claimed or not 0 <= slot < len(self.range_bytes):
+                return None
+            if self.fout is None:
+                starts = [0]
+                for size in self.range_bytes:  # each range's guess, plus one frame of room
+                    starts.append(starts[-1] + int(rows_per_byte * size * 1.02) + rows)
+                try:
+                    fout = np.empty((n_float, starts[-1]))
+                    iout = np.empty((2, starts[-1]), dtype=np.int64)
+                except MemoryError:
+                    return None
+                self.fout, self.iout, self.starts, self.n_float = fout, iout, starts, n_float
+            elif n_float != self.n_float:
+                return None
+            self._claimed.add(slot)
+            return self.fout, self.iout, self.starts[slot], self.starts[slot + 1]
+
+
+def _move(array: np.ndarray, dst: int, src: int, count: int) -> None:
+    """``array[:, dst:dst + count] = array[:, src:src + count]`` in place, row by row (``memmove``: the two may
+    overlap; no temporary copy)."""
+    if count <= 0 or dst == src:
+        return
+    assert array.flags.c_contiguous
+    item = array.itemsize
+    address = array.ctypes.data
+    for row in range(array.shape[0]):
+        origin = address + row * array.strides[0]
+        ctypes.memmove(origin + dst * item, origin + src * item, count * item)
 
 
 class ContactColumns:
@@ -160,10 +233,13 @@ class ContactColumns:
         The offset in the first file where the reading starts.
     mapping : dict, optional
         The header's column map the plan is of (kept to compare readers' columns).
+    shared : (SharedColumns, int), optional
+        Whole-file columns shared with other readers and this reader's slot in them: its contacts are
+        written there, from the slot's start, while they fit.
     """
 
     def __init__(self, plan: ColumnPlan, total_bytes: int, tensile: str, start: int = 0, *,
-                 mapping: dict | None = None):
+                 mapping: dict | None = None, shared: tuple[SharedColumns, int] | None = None):
         self.plan = plan
         #: the column map of the frames' header
         self.mapping = mapping
@@ -171,7 +247,10 @@ class ContactColumns:
         self.tensile = tensile
         self._mode = _TENSILE_MODES[tensile]
         self.n = 0
-        self.capacity = 0
+        #: the position of the first contact in ``fout`` / ``iout`` (nonzero in shared columns)
+        self.base = 0
+        self.capacity = 0  # contacts that fit from ``base``
+        self._shared = shared
         self.fout = np.empty((plan.n_float, 0))
         self.iout = np.empty((2, 0), dtype=np.int64)
         self.counts: list[int] = []
@@ -203,6 +282,16 @@ class ContactColumns:
                 self._start = 0
             self._file = frame.file
         done = self.bytes_before + max(frame.end, frame.offset) - self._start  # the bytes up to this frame's end
+        if self._shared is not None:
+            shared, slot = self._shared
+            self._shared = None  # claimed once: outgrown, the contacts move to arrays of their own
+            if done > 0 and not self.n:
+                got = shared.claim(slot, self.plan.n_float, (self.rows_read + rows) / done, rows)
+                if got is not None:
+                    self.fout, self.iout, self.base, limit = got
+                    self.capacity = limit - self.base
+                    if need <= self.capacity:
+                        return
         if done > 0:  # rows per byte so far, times the bytes of the reading (pages never written cost nothing)
             guess = int((self.rows_read + rows) * self.total_bytes / done * 1.02)
         else:
@@ -216,9 +305,10 @@ class ContactColumns:
             fout = np.empty((self.plan.n_float, capacity))
             iout = np.empty((2, capacity), dtype=np.int64)
         if self.n:
-            fout[:, :self.n] = self.fout[:, :self.n]
-            iout[:, :self.n] = self.iout[:, :self.n]
-        self.fout, self.iout, self.capacity = fout, iout, capacity
+            b = self.base
+            fout[:, :self.n] = self.fout[:, b:b + self.n]
+            iout[:, :self.n] = self.iout[:, b:b + self.n]
+        self.fout, self.iout, self.capacity, self.base = fout, iout, capacity, 0
 
     def _scratch(self, rows: int) -> None:
         if self._table.shape[1] < 2 * rows or self._table.shape[1] > 4 * rows + 4:
@@ -261,7 +351,7 @@ class ContactColumns:
             self._reserve(frame, rows)
             self._scratch(rows)
             _k.frame_contacts(data, self.plan.cols, self.plan.slots, float(units[0]), float(units[1]), self._mode,
-                              self.fout, self.iout, self.n, self._table, stats)
+                              self.fout, self.iout, self.base + self.n, self._table, stats)
             status, kept, zeros, tensile, dups, z_nonzero = stats.tolist()
             if status:
                 return False
@@ -293,13 +383,14 @@ class ContactColumns:
             raise Fallback("frames with and without a time or a box")
         rows = int(np.asarray(snap["normal_force"]).size)
         self._reserve(frame, rows)
+        at = self.base + self.n
         for name, row in names:
             value = snap[name]
             values = value[0] if isinstance(value, tuple) else value
             if row < 0:
-                self.iout[0 if name == "particle_i" else 1, self.n:self.n + rows] = values
+                self.iout[0 if name == "particle_i" else 1, at:at + rows] = values
             else:
-                self.fout[row, self.n:self.n + rows] = values
+                self.fout[row, at:at + rows] = values
         self.timesteps.append(snap["timestep"])
         if "time" in snap:
             self.times.append(snap["time"])
@@ -319,7 +410,7 @@ class ContactColumns:
         takes over from here."""
         names = dict(self.plan.names)
         out = []
-        start = 0
+        start = self.base
         for k, count in enumerate(self.counts):
             stop = start + count
 
@@ -354,24 +445,24 @@ class ContactColumns:
     # ------------------------------------------------------------------ the dataset
     def columns(self) -> tuple[dict, dict]:
         """``(contact columns, snapshot columns)`` for :func:`granstat.dataset.from_ragged`."""
-        n = self.n
+        b, n = self.base, self.base + self.n
         fout, iout = self.fout, self.iout  # views: the pages past ``n`` were never written, never resident
         contacts: dict = {}
         for name, row in self.plan.names:
             if row < 0:
-                contacts[name] = iout[0 if name == "particle_i" else 1, :n]
+                contacts[name] = iout[0 if name == "particle_i" else 1, b:n]
             elif name.startswith("force_"):
-                contacts[name] = (fout[row, :n], _force_attrs(name[-1]))
+                contacts[name] = (fout[row, b:n], _force_attrs(name[-1]))
             else:
-                contacts[name] = fout[row, :n]
+                contacts[name] = fout[row, b:n]
         snapshots: dict = {"timestep": np.asarray(self.timesteps)}
         if self.kind is not None and self.kind[0]:
             snapshots["time"] = np.asarray(self.times, dtype=np.float64)
         if self.kind is not None and self.kind[1]:
             snapshots["box_volume"] = (np.asarray(self.volumes, dtype=np.float64), self.volume_attrs[-1])
-            snapshots["box_lower"] = np.stack(self.lower)
-            snapshots["box_upper"] = np.stack(self.upper)
-            snapshots["box_periodic"] = np.stack(self.periodic)
+            snapshots["box_lower"] = _stack(self.lower)
+            snapshots["box_upper"] = _stack(self.upper)
+            snapshots["box_periodic"] = _stack(self.periodic)
         return contacts, snapshots
 
     def dataset(self, particles, *, source: str, source_options: dict, attrs: dict) -> xr.Dataset:
@@ -386,14 +477,22 @@ class ContactColumns:
         if other.kind is not None and self.kind is not None and other.kind != self.kind:
             raise Fallback("frames with and without a time or a box")
         need = self.n + other.n
-        if need > self.capacity:
-            fout = np.empty((self.plan.n_float, need))
-            iout = np.empty((2, need), dtype=np.int64)
-            fout[:, :self.n] = self.fout[:, :self.n]
-            iout[:, :self.n] = self.iout[:, :self.n]
-            self.fout, self.iout, self.capacity = fout, iout, need
-        self.fout[:, self.n:need] = other.fout[:, :other.n]
-        self.iout[:, self.n:need] = other.iout[:, :other.n]
+        at = self.base + self.n
+        if other.fout is self.fout and other.iout is self.iout and other.base >= at and other.fout.size:
+            # the same shared columns, the other's block after this one's: moved down in place
+            _move(self.fout, at, other.base, other.n)
+            _move(self.iout, at, other.base, other.n)
+            self.capacity = self.fout.shape[1] - self.base
+        else:
+            if need > self.capacity:
+                fout = np.empty((self.plan.n_float, need))
+                iout = np.empty((2, need), dtype=np.int64)
+                fout[:, :self.n] = self.fout[:, self.base:at]
+                iout[:, :self.n] = self.iout[:, self.base:at]
+                self.fout, self.iout, self.capacity, self.base = fout, iout, need, 0
+                at = self.n
+            self.fout[:, at:at + other.n] = other.fout[:, other.base:other.base + other.n]
+            self.iout[:, at:at + other.n] = other.iout[:, other.base:other.base + other.n]
         self.n = need
         self.kind = self.kind if self.kind is not None else other.kind
         self.counts += other.counts

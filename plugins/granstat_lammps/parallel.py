@@ -14,8 +14,11 @@ text like this:
    serial row kernel, which releases the GIL) and read exactly as the serial
    reader does (:func:`granstat_lammps.reader.read_frames`: whole-file
    columns, by a kernel that releases the GIL too, or snapshots);
-3. the frames are joined in frame order (the other ranges' columns appended
-   to the first range's, or every range's snapshots), what each range
+3. the frames are joined in frame order (the ranges write their contacts
+   into one set of whole-file columns, each from a start of its own, and
+   each range's block is moved down in place to the end of the one before:
+   :class:`~granstat_lammps.columnar.SharedColumns`; or every range's
+   snapshots), what each range
    counted (:class:`~granstat_lammps.contacts.ReadState`) is added up, and
    the dataset is built once (:func:`granstat_lammps.reader.build_columns_dataset`
    or :func:`~granstat_lammps.reader.build_dataset`).
@@ -58,7 +61,7 @@ import warnings
 import xarray as xr
 
 from granstat.errors import InputError
-from granstat_lammps.columnar import ContactColumns
+from granstat_lammps.columnar import ContactColumns, SharedColumns
 from granstat_lammps.contacts import ReadState
 from granstat_lammps.dump import iter_frames_between
 from granstat_lammps.options import ReaderConfig
@@ -169,13 +172,18 @@ class _Piece:
     last_timestep: int | None
 
 
-def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]]) -> _Piece | None:
+def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]],
+                 shared: tuple[SharedColumns, int] | None = None) -> _Piece | None:
     """The frames of the ranges, in order (:func:`granstat_lammps.reader.read_frames`); None at an InputError
     (the caller then reads serially, which names it).
 
-    Each range's columns expect the rows of the whole reading (a guess from
-    their rows per byte): the first range's then take the others' without
-    growing, and the pages a range's columns do not fill are never touched.
+    With ``shared`` (the whole-file columns of all the readers and this
+    reader's slot in them, :class:`~granstat_lammps.columnar.SharedColumns`)
+    the contacts go there, from the slot's start; otherwise (or where they
+    outgrow the slot) into columns of the reader's own, which expect the rows
+    of the whole reading (a guess from their rows per byte), so that the first
+    range's take the others' without growing.  The pages the columns do not
+    fill are never touched.
     """
     total_bytes = sum(os.path.getsize(name) for name in expand_series(config.path))
     state = ReadState()
@@ -190,7 +198,7 @@ def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]]) -> _P
 
     try:
         columns, snapshots, _atoms = read_frames(config, state, frames(), total_bytes=total_bytes,
-                                                 start=ranges[0][1])
+                                                 start=ranges[0][1], shared=shared)
     except InputError:
         return None
     return _Piece(columns, snapshots, state, first[0] if first else None, state.previous_timestep)
@@ -238,13 +246,16 @@ def read_parallel(config: ReaderConfig, workers: int, *, source: str, source_opt
     groups = _groups(ranges, workers) if workers > 1 else []
     if len(groups) < 2:
         return read_eager(config, source=source, source_options=source_options)
+    # the contacts of all the ranges in one set of whole-file columns, each range from its own start
+    shared = SharedColumns([sum(stop - start for _, start, stop in group) for group in groups])
     # the warnings of every thread: catch_warnings is process-wide (a reader warning means a serial read again)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         with concurrent.futures.ThreadPoolExecutor(max_workers=len(groups) - 1,
                                                    thread_name_prefix="granstat-lammps") as pool:
-            futures = [pool.submit(_read_ranges, config, group) for group in groups[1:]]
-            pieces = [_read_ranges(config, groups[0])]  # this thread reads the first range meanwhile
+            futures = [pool.submit(_read_ranges, config, group, (shared, k))
+                       for k, group in enumerate(groups[1:], start=1)]
+            pieces = [_read_ranges(config, groups[0], (shared, 0))]  # this thread reads the first range meanwhile
             pieces.extend(future.result() for future in futures)
     merged = None if caught else _merge(pieces)
     if merged is None:

@@ -25,7 +25,7 @@ from granstat.errors import InputError
 from granstat_lammps import columns as _columns
 from granstat_lammps._warnings import warn_user
 from granstat_lammps.atoms import AtomFrame, AtomFrameJoin, particle_data
-from granstat_lammps.columnar import ContactColumns, Fallback, column_plan
+from granstat_lammps.columnar import ContactColumns, Fallback, SharedColumns, column_plan
 from granstat_lammps.contacts import ReadState, contact_snapshot
 from granstat_lammps.dump import Frame, iter_frames
 from granstat_lammps.options import UNIT_SYSTEMS, ReaderConfig
@@ -190,7 +190,8 @@ def build_columns_dataset(columns: ContactColumns, config: ReaderConfig, state: 
 
 
 def read_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] | None = None, *,
-                columnar: bool = True, total_bytes: int = 0, start: int = 0
+                columnar: bool = True, total_bytes: int = 0, start: int = 0,
+                shared: tuple[SharedColumns, int] | None = None
                 ) -> tuple[ContactColumns | None, list[dict], list[AtomFrame]]:
     """Read the frames into whole-file columns where it can, else into snapshots.
 
@@ -204,7 +205,9 @@ def read_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] 
     frames read so far into their snapshots, and the walk goes on with
     snapshots, reading no frame twice.  ``total_bytes`` and ``start``: the
     bytes to be read and where in the first file (the columns' first guess
-    of their length).
+    of their length).  ``shared``: whole-file columns shared with the other
+    reader threads and this reader's slot in them
+    (:class:`~granstat_lammps.columnar.SharedColumns`).
     """
     snapshots: list[dict] = []
     atom_frames: list[AtomFrame] = []
@@ -218,7 +221,7 @@ def read_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] 
             if plan is None:
                 columnar = False
             else:
-                columns = ContactColumns(plan, total_bytes, config.tensile, start, mapping=mapping)
+                columns = ContactColumns(plan, total_bytes, config.tensile, start, mapping=mapping, shared=shared)
                 columns_mapping = mapping
         snap = None
         if columns is not None:

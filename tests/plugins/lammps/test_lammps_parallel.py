@@ -85,9 +85,9 @@ def test_parallel_read_is_the_serial_read(tmp_path, name, workers, monkeypatch):
     threads = []
     read_ranges = parallel._read_ranges
 
-    def recorded(config, ranges):
+    def recorded(config, ranges, *shared):
         threads.append(threading.current_thread().name)
-        return read_ranges(config, ranges)
+        return read_ranges(config, ranges, *shared)
 
     monkeypatch.setattr(parallel, "_read_ranges", recorded)
     assert_same(serial, gs.load(path, source="lammps", workers=workers, **options))
@@ -250,3 +250,32 @@ def test_counts_and_the_tensile_warning_are_summed_over_the_ranges(tmp_path, mon
     assert (serial.attrs["lammps_tensile_contacts"], serial.attrs["lammps_zero_force_rows_dropped"],
             serial.attrs["lammps_duplicate_pairs_dropped"]) == (2, 2, 2)
     assert_same(serial, other)
+
+
+@pytest.mark.parametrize("room", [1.0, 0.0, "first"])
+@pytest.mark.parametrize("workers", [2, 3])
+def test_shared_columns_moved_in_place_or_copied(tmp_path, room, workers, monkeypatch, no_fallback):
+    """The ranges write into one set of whole-file columns and are moved down in place; a range whose contacts
+    outgrow its room (``room`` 0: a frame's rows of room; "first": the first range only) takes columns of its
+    own and is copied: the serial read's dataset either way."""
+    from granstat_lammps import columnar
+
+    source, options = CASES["granular"]
+    path = plain(tmp_path, source, repeat=3)
+    serial = gs.load(path, source="lammps", workers=1, **options)
+    claim = columnar.SharedColumns.claim
+
+    def claimed(self, slot, n_float, rows_per_byte, rows):
+        scale = room if not isinstance(room, str) else (0.0 if slot == 0 else 1.0)
+        return claim(self, slot, n_float, rows_per_byte * scale, rows)
+
+    moves = []
+    move = columnar._move
+    monkeypatch.setattr(columnar.SharedColumns, "claim", claimed)
+    monkeypatch.setattr(columnar, "_move", lambda *a: (moves.append(a[1:]), move(*a)))
+    assert_same(serial, gs.load(path, source="lammps", workers=workers, **options))
+    if room == 1.0:
+        assert len(moves) == 2 * (workers - 1)  # fout and iout of each range after the first
+        assert all(dst <= src for dst, src, _ in moves)
+    elif room == 0.0:
+        assert not moves
