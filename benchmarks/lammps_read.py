@@ -16,7 +16,13 @@ blanks) in /tmp (never in the repository), then reads every snapshot with
 OVITO is skipped when it is not installed.  ``--baseline DIR`` adds a fourth
 reading: ``gs.load`` of another granstat tree (e.g. a ``git worktree`` of
 ``main``), run with ``DIR`` and ``DIR/plugins`` first on ``PYTHONPATH``, so a
-change to the reader is measured against the code before it in the same run.
+change to the reader is measured against the code before it in the same run
+(with ``--parallel`` also its ``workers=2`` read).  Every run prints, per
+reading, the CPU time of each fresh process (median and worst; user and
+system time, page faults, and the time to write 32 MB of fresh memory after
+the clock, which tells a process the VM gave slow memory: see
+``benchmarks/lammps_fresh_memory.py``), and the ratios both as the ratio of
+the median times and as the median of the per-run ratios.
 
 Each reading runs in its own fresh Python process (so peak RSS is that
 reader's), interleaved over the repetitions, with the numba kernels compiled
@@ -202,6 +208,8 @@ def run_one(kind: str, path: str, baseline: str | None = None, pin: bool = False
         args = ["1"]
     elif kind == "granstat-load-2workers":
         kind, args = "granstat-load", ["2"]
+    elif kind == "granstat-load-baseline-2workers":
+        kind, args = "granstat-load-baseline", ["2"]
     if pin:
         env["NUMBA_NUM_THREADS"] = "1"
     if kind == "granstat-load-baseline":
@@ -248,9 +256,11 @@ def main(argv=None) -> int:
         if args.no_load:
             parser.error("--parallel compares gs.load: drop --no-load")
         kinds.append("granstat-load-2workers")
+        if args.baseline is not None:
+            kinds.append("granstat-load-baseline-2workers")
     if args.one_thread:
         kinds += [k + "-1thread" for k in kinds if k.startswith("granstat") and k not in (
-            "granstat-load-baseline", "granstat-load-2workers")]
+            "granstat-load-baseline", "granstat-load-2workers", "granstat-load-baseline-2workers")]
     results: dict[str, list[dict]] = {k: [] for k in kinds}
     load_before = os.getloadavg()
     try:
@@ -306,13 +316,17 @@ def main(argv=None) -> int:
         pairs.append(("load_vs_baseline", "granstat-load", "granstat-load-baseline"))
     if args.parallel:
         pairs.append(("load_2workers_vs_1", "granstat-load-2workers", "granstat-load"))
+        if args.baseline is not None:
+            pairs.append(("load_2workers_vs_baseline_2workers", "granstat-load-2workers",
+                          "granstat-load-baseline-2workers"))
+            pairs.append(("load_baseline_2workers_vs_1", "granstat-load-baseline-2workers", "granstat-load-baseline"))
         if has_ovito:
             pairs.append(("load_2workers", "granstat-load-2workers", "ovito"))
     if args.one_thread:
         pairs += [(f"{k[len('granstat-'):]}_threads_vs_1thread", k, k + "-1thread") for k in kinds
                   if k.startswith("granstat") and not k.endswith(("-1thread", "-baseline"))]
     for label, fast, slow in pairs:
-        name = label if label.startswith("load_vs") or "thread" in label or "vs_1" in label else f"{label}_vs_ovito"
+        name = label if "_vs_" in label else f"{label}_vs_ovito"
         summary[f"speed_ratio_{name}_median"] = ratio(fast, slow, "seconds")
         summary[f"cpu_ratio_{name}_median"] = ratio(fast, slow, "cpu_seconds")
         summary[f"speed_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "seconds")
@@ -340,7 +354,7 @@ def main(argv=None) -> int:
     if not has_ovito:
         print("OVITO is not installed: no OVITO reading (pip install ovito)")
     for label, fast, slow in pairs:
-        name = label if label.startswith("load_vs") or "thread" in label or "vs_1" in label else f"{label}_vs_ovito"
+        name = label if "_vs_" in label else f"{label}_vs_ovito"
         print(f"ratio {fast} / {slow} (speed): median times {summary[f'cpu_ratio_{name}_of_medians']:.2f} CPU time, "
               f"{summary[f'speed_ratio_{name}_of_medians']:.2f} wall clock; median of per-run ratios "
               f"{summary[f'cpu_ratio_{name}_median']:.2f} CPU time, {summary[f'speed_ratio_{name}_median']:.2f} wall clock")
