@@ -331,6 +331,8 @@ def main(argv=None) -> int:
         summary[f"cpu_ratio_{name}_median"] = ratio(fast, slow, "cpu_seconds")
         summary[f"speed_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "seconds")
         summary[f"cpu_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "cpu_seconds")
+        # user time alone: the code's own work, without the system time of the VM's slow fresh memory
+        summary[f"user_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "user_seconds")
     if args.json:
         summary.setdefault("load_average_after", os.getloadavg())
         print(json.dumps(summary, indent=2))
@@ -356,7 +358,8 @@ def main(argv=None) -> int:
     for label, fast, slow in pairs:
         name = label if "_vs_" in label else f"{label}_vs_ovito"
         print(f"ratio {fast} / {slow} (speed): median times {summary[f'cpu_ratio_{name}_of_medians']:.2f} CPU time, "
-              f"{summary[f'speed_ratio_{name}_of_medians']:.2f} wall clock; median of per-run ratios "
+              f"{summary[f'speed_ratio_{name}_of_medians']:.2f} wall clock, "
+              f"{summary[f'user_ratio_{name}_of_medians']:.2f} user time; median of per-run ratios "
               f"{summary[f'cpu_ratio_{name}_median']:.2f} CPU time, {summary[f'speed_ratio_{name}_median']:.2f} wall clock")
     return 0
 
