@@ -19,6 +19,9 @@ the dataset, so it is exposed; a reader that keeps one frame at a time
 
     python benchmarks/lammps_fresh_memory.py --processes 10
     python benchmarks/lammps_fresh_memory.py --processes 10 --pause 4
+
+``--kind touch`` runs no reader: each process only writes 64 MB of fresh
+memory and prints how long that took (the effect alone, without the file).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -34,12 +38,36 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from lammps_read import make_file, run_one  # noqa: E402
 
 
+_TOUCH = r"""
+import resource, time, numpy as np
+r0 = resource.getrusage(resource.RUSAGE_SELF)
+t0 = time.perf_counter()
+block = np.empty(64 * 131072)
+block[::512] = 1.0  # one write per 4 KiB page of 64 MB
+t1 = time.perf_counter()
+r1 = resource.getrusage(resource.RUSAGE_SELF)
+print(f"64 MB written in {(t1 - t0) * 1e3:.1f} ms (system {(r1.ru_stime - r0.ru_stime) * 1e3:.1f} ms), "
+      f"{r1.ru_minflt - r0.ru_minflt} minor faults")
+"""
+
+
+def touch_only(args) -> int:
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}; 64 MB of fresh memory, pause {args.pause} s")
+    for _ in range(args.processes):
+        if args.pause:
+            time.sleep(args.pause)
+        print(subprocess.run([sys.executable, "-c", _TOUCH], capture_output=True, text=True, check=True).stdout.strip())
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--processes", type=int, default=10)
     parser.add_argument("--pause", type=float, default=0.0, help="seconds between the processes")
-    parser.add_argument("--kind", default="granstat-load", choices=["granstat-load", "granstat-parser", "ovito"])
+    parser.add_argument("--kind", default="granstat-load", choices=["granstat-load", "granstat-parser", "ovito", "touch"])
     args = parser.parse_args(argv)
+    if args.kind == "touch":
+        return touch_only(args)
     folder = tempfile.mkdtemp(prefix="granstat-bench-", dir="/tmp")
     path = os.path.join(folder, "contacts.dump")
     make_file(path, 100, 1788, frames=300)
