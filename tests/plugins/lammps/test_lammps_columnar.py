@@ -297,3 +297,25 @@ def test_repeated_headers_read_the_long_way_too(tmp_path, monkeypatch, edit):
     path = tmp_path / "edited.dump"
     path.write_text("".join(frames))
     _same_frames(_frames(path, monkeypatch, False), _frames(path, monkeypatch, True))
+
+
+@pytest.mark.parametrize("workers", [2, 3])
+@pytest.mark.parametrize("declined", [0, 4, 5])
+def test_parallel_ranges_with_a_declined_frame_in_shared_columns(tmp_path, monkeypatch, workers, declined):
+    """A frame the kernel declines (ids so large that the per-snapshot pair key would wrap: read by
+    contact_snapshot and appended) in the first or a later range of the shared whole-file columns: the serial
+    read's dataset."""
+    from granstat_lammps import parallel
+
+    rng = np.random.default_rng(12)
+    frames = [_rows(rng, 300) for _ in range(6)]
+    frames[declined][0][3] = (4_000_000_000, 5_000_000_000)
+    path = _write(tmp_path / "declined.dump", frames)
+    serial = gs.load(path, source="lammps", workers=1, **GRANULAR)
+    monkeypatch.setattr(parallel, "read_eager", lambda *a, **k: pytest.fail("fell back to the serial read"))
+    appended = []
+    add_snapshot = columnar.ContactColumns.add_snapshot
+    monkeypatch.setattr(columnar.ContactColumns, "add_snapshot",
+                        lambda self, snap, frame: (appended.append(self.base), add_snapshot(self, snap, frame)))
+    assert_same(serial, gs.load(path, source="lammps", workers=workers, **GRANULAR))
+    assert len(appended) == 1 and (appended[0] > 0) == (declined > 0)  # a later range: from its own start
