@@ -25,7 +25,7 @@ the clock, which tells a process the VM gave slow memory: see
 the median times and as the median of the per-run ratios.
 
 Each reading runs in its own fresh Python process (so peak RSS is that
-reader's), interleaved over the repetitions (the order rotated each time), with the numba kernels compiled
+reader's), interleaved over the repetitions (in a new order each time), with the numba kernels compiled
 and the imports done before the clock starts.  Prints MB/s (wall clock) and
 MB per CPU-second (user + system time of the process: steadier than the wall
 clock on a shared machine) for each, the ratios granstat / OVITO, and the
@@ -57,6 +57,7 @@ import argparse
 import importlib.util
 import json
 import os
+import random
 import statistics
 import subprocess
 import sys
@@ -265,11 +266,12 @@ def main(argv=None) -> int:
     load_before = os.getloadavg()
     try:
         for repetition in range(args.repeat):
-            # interleaved (the machine is shared and noisy), in an order rotated each repetition: each reading
-            # follows each other one as often (the VM hands a process the memory the last one freed, hot or
-            # cold by how long ago: in a fixed order one reading drew cold memory 3x as often as the next)
-            shift = repetition % len(kinds)
-            for kind in kinds[shift:] + kinds[:shift]:
+            # interleaved (the machine is shared and noisy), in a new order each repetition (a seeded shuffle), so
+            # that no reading always follows the same one: the VM hands a process memory the last ones freed, hot
+            # or cold by how long ago (in a fixed order one reading drew cold memory 3x as often as the next)
+            order = list(kinds)
+            random.Random(repetition).shuffle(order)
+            for kind in order:
                 results[kind].append(run_one(kind, path, args.baseline, args.pin))
     finally:
         if not args.keep:
