@@ -16,10 +16,16 @@ blanks) in /tmp (never in the repository), then reads every snapshot with
 OVITO is skipped when it is not installed.  ``--baseline DIR`` adds a fourth
 reading: ``gs.load`` of another granstat tree (e.g. a ``git worktree`` of
 ``main``), run with ``DIR`` and ``DIR/plugins`` first on ``PYTHONPATH``, so a
-change to the reader is measured against the code before it in the same run.
+change to the reader is measured against the code before it in the same run
+(with ``--parallel`` also its ``workers=2`` read).  Every run prints, per
+reading, the CPU time of each fresh process (median and worst; user and
+system time, page faults, and the time to write 32 MB of fresh memory after
+the clock, which tells a process the VM gave slow memory: see
+``benchmarks/lammps_fresh_memory.py``), and the ratios both as the ratio of
+the median times and as the median of the per-run ratios.
 
 Each reading runs in its own fresh Python process (so peak RSS is that
-reader's), interleaved over the repetitions, with the numba kernels compiled
+reader's), interleaved over the repetitions (in a new order each time), with the numba kernels compiled
 and the imports done before the clock starts.  Prints MB/s (wall clock) and
 MB per CPU-second (user + system time of the process: steadier than the wall
 clock on a shared machine) for each, the ratios granstat / OVITO, and the
@@ -51,6 +57,7 @@ import argparse
 import importlib.util
 import json
 import os
+import random
 import statistics
 import subprocess
 import sys
@@ -111,10 +118,20 @@ _RUNNER = textwrap.dedent(r"""
         usage = resource.getrusage(resource.RUSAGE_SELF)
         children = resource.getrusage(resource.RUSAGE_CHILDREN)
         return usage.ru_utime + usage.ru_stime + children.ru_utime + children.ru_stime
+    def usage():  # user s, system s, minor and major page faults, involuntary context switches
+        u = resource.getrusage(resource.RUSAGE_SELF)
+        return [u.ru_utime, u.ru_stime, u.ru_minflt, u.ru_majflt, u.ru_nivcsw]
+    def touch_probe(mb=32):  # after the clock: ms per MB to write fresh memory (the VM's cost of a first touch)
+        import numpy as np
+        t = time.perf_counter()
+        block = np.empty(mb * 131072)
+        block[::512] = 1.0  # one write per 4 KiB page
+        return (time.perf_counter() - t) * 1e3 / mb
     if kind == "ovito":
         from ovito.io import import_file
         columns = json.loads(sys.argv[3])
         before = rss_mb()
+        u0 = usage()
         c0 = cpu_s()
         t0 = time.perf_counter()
         pipeline = import_file(path, columns=columns)
@@ -149,6 +166,7 @@ _RUNNER = textwrap.dedent(r"""
         if kind.startswith("granstat-load"):  # xarray imports its duck-array modules on first use
             gs.load(tiny, source="lammps", preset="lammps-granular")
         before = rss_mb()
+        u0 = usage()
         c0 = cpu_s()
         t0 = time.perf_counter()
         n = rows = 0
@@ -162,10 +180,14 @@ _RUNNER = textwrap.dedent(r"""
             rows = int(ds.sizes["contact"])
             n = int(ds.sizes["snapshot"])
         elapsed = time.perf_counter() - t0
+    cpu = cpu_s() - c0
+    user, system, minflt, majflt, nivcsw = [b - a for a, b in zip(u0, usage())]
+    peak = rss_mb()
     code = None if kind == "ovito" else os.path.dirname(sys.modules["granstat_lammps"].__file__)
-    print(json.dumps({"kind": kind, "code": code, "cpus": len(os.sched_getaffinity(0)), "seconds": elapsed, "cpu_seconds": cpu_s() - c0, "frames": n,
-                      "rows": rows,
-                      "rss_before_mb": before, "peak_rss_mb": rss_mb()}))
+    print(json.dumps({"kind": kind, "code": code, "cpus": len(os.sched_getaffinity(0)), "seconds": elapsed,
+                      "cpu_seconds": cpu, "user_seconds": user, "system_seconds": system, "minor_faults": minflt,
+                      "major_faults": majflt, "involuntary_switches": nivcsw, "frames": n, "rows": rows,
+                      "rss_before_mb": before, "peak_rss_mb": peak, "touch_ms_per_mb": touch_probe()}))
 """)
 
 
@@ -187,6 +209,8 @@ def run_one(kind: str, path: str, baseline: str | None = None, pin: bool = False
         args = ["1"]
     elif kind == "granstat-load-2workers":
         kind, args = "granstat-load", ["2"]
+    elif kind == "granstat-load-baseline-2workers":
+        kind, args = "granstat-load-baseline", ["2"]
     if pin:
         env["NUMBA_NUM_THREADS"] = "1"
     if kind == "granstat-load-baseline":
@@ -233,14 +257,21 @@ def main(argv=None) -> int:
         if args.no_load:
             parser.error("--parallel compares gs.load: drop --no-load")
         kinds.append("granstat-load-2workers")
+        if args.baseline is not None:
+            kinds.append("granstat-load-baseline-2workers")
     if args.one_thread:
         kinds += [k + "-1thread" for k in kinds if k.startswith("granstat") and k not in (
-            "granstat-load-baseline", "granstat-load-2workers")]
+            "granstat-load-baseline", "granstat-load-2workers", "granstat-load-baseline-2workers")]
     results: dict[str, list[dict]] = {k: [] for k in kinds}
     load_before = os.getloadavg()
     try:
-        for _ in range(args.repeat):
-            for kind in kinds:  # interleaved: the machine is shared and noisy
+        for repetition in range(args.repeat):
+            # interleaved (the machine is shared and noisy), in a new order each repetition (a seeded shuffle), so
+            # that no reading always follows the same one: the VM hands a process memory the last ones freed, hot
+            # or cold by how long ago (in a fixed order one reading drew cold memory 3x as often as the next)
+            order = list(kinds)
+            random.Random(repetition).shuffle(order)
+            for kind in order:
                 results[kind].append(run_one(kind, path, args.baseline, args.pin))
     finally:
         if not args.keep:
@@ -262,6 +293,14 @@ def main(argv=None) -> int:
             "mb_per_s_best": size_mb / min(seconds),
             "contact_rows_per_s_median": runs[0]["rows"] / statistics.median(seconds),
             "cpu_seconds_median": statistics.median(r["cpu_seconds"] for r in runs),
+            "cpu_seconds_all": [r["cpu_seconds"] for r in runs],
+            "cpu_seconds_worst": max(r["cpu_seconds"] for r in runs),
+            "seconds_worst": max(seconds),
+            "system_seconds_median": statistics.median(r["system_seconds"] for r in runs),
+            "system_seconds_all": [r["system_seconds"] for r in runs],
+            "minor_faults_median": statistics.median(r["minor_faults"] for r in runs),
+            "major_faults_max": max(r["major_faults"] for r in runs),
+            "touch_ms_per_mb_all": [r["touch_ms_per_mb"] for r in runs],
             "mb_per_cpu_s_median": size_mb / statistics.median(r["cpu_seconds"] for r in runs),
             "peak_rss_mb": max(r["peak_rss_mb"] for r in runs),
             "rss_before_read_mb": min(r["rss_before_mb"] for r in runs),
@@ -270,6 +309,9 @@ def main(argv=None) -> int:
 
     def ratio(fast: str, slow: str, key: str) -> float:  # speed of `fast` over `slow`, median of per-run ratios
         return statistics.median([s[key] / f[key] for f, s in zip(results[fast], results[slow])])
+
+    def ratio_of_medians(fast: str, slow: str, key: str) -> float:  # median time of `slow` / median time of `fast`
+        return statistics.median(r[key] for r in results[slow]) / statistics.median(r[key] for r in results[fast])
 
     pairs = []
     if has_ovito:
@@ -280,15 +322,23 @@ def main(argv=None) -> int:
         pairs.append(("load_vs_baseline", "granstat-load", "granstat-load-baseline"))
     if args.parallel:
         pairs.append(("load_2workers_vs_1", "granstat-load-2workers", "granstat-load"))
+        if args.baseline is not None:
+            pairs.append(("load_2workers_vs_baseline_2workers", "granstat-load-2workers",
+                          "granstat-load-baseline-2workers"))
+            pairs.append(("load_baseline_2workers_vs_1", "granstat-load-baseline-2workers", "granstat-load-baseline"))
         if has_ovito:
             pairs.append(("load_2workers", "granstat-load-2workers", "ovito"))
     if args.one_thread:
         pairs += [(f"{k[len('granstat-'):]}_threads_vs_1thread", k, k + "-1thread") for k in kinds
                   if k.startswith("granstat") and not k.endswith(("-1thread", "-baseline"))]
     for label, fast, slow in pairs:
-        name = label if label.startswith("load_vs") or "thread" in label or "vs_1" in label else f"{label}_vs_ovito"
+        name = label if "_vs_" in label else f"{label}_vs_ovito"
         summary[f"speed_ratio_{name}_median"] = ratio(fast, slow, "seconds")
         summary[f"cpu_ratio_{name}_median"] = ratio(fast, slow, "cpu_seconds")
+        summary[f"speed_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "seconds")
+        summary[f"cpu_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "cpu_seconds")
+        # user time alone: the code's own work, without the system time of the VM's slow fresh memory
+        summary[f"user_ratio_{name}_of_medians"] = ratio_of_medians(fast, slow, "user_seconds")
     if args.json:
         summary.setdefault("load_average_after", os.getloadavg())
         print(json.dumps(summary, indent=2))
@@ -303,13 +353,20 @@ def main(argv=None) -> int:
         print(f"{kind:24s} ({s['cpus']} CPU) {s['mb_per_s_median']:7.1f} MB/s median ({s['mb_per_s_best']:.1f} best), "
               f"{s['mb_per_cpu_s_median']:.1f} MB per CPU-second, {s['contact_rows_per_s_median'] / 1e6:.2f} M rows/s  "
               f"peak RSS {s['peak_rss_mb']:.0f} MB (before reading {s['rss_before_read_mb']:.0f} MB)")
+        print(f"{'':24s}   per process: CPU s median {s['cpu_seconds_median']:.3f}, worst {s['cpu_seconds_worst']:.3f} "
+              f"(system median {s['system_seconds_median']:.3f}, worst {max(s['system_seconds_all']):.3f}); "
+              f"wall median {s['seconds_median']:.3f}, worst {s['seconds_worst']:.3f}; minor faults "
+              f"{s['minor_faults_median']:.0f}, major {s['major_faults_max']}; first touch of fresh memory "
+              f"{statistics.median(s['touch_ms_per_mb_all']):.2f} ms/MB median, {max(s['touch_ms_per_mb_all']):.2f} worst")
+        print(f"{'':24s}   CPU s of each run: {' '.join(f'{x:.3f}' for x in s['cpu_seconds_all'])}")
     if not has_ovito:
         print("OVITO is not installed: no OVITO reading (pip install ovito)")
     for label, fast, slow in pairs:
-        name = label if label.startswith("load_vs") or "thread" in label or "vs_1" in label else f"{label}_vs_ovito"
-        print(f"ratio {fast} / {slow} (speed, median of per-run ratios): "
-              f"{summary[f'speed_ratio_{name}_median']:.2f} wall clock, "
-              f"{summary[f'cpu_ratio_{name}_median']:.2f} CPU time")
+        name = label if "_vs_" in label else f"{label}_vs_ovito"
+        print(f"ratio {fast} / {slow} (speed): median times {summary[f'cpu_ratio_{name}_of_medians']:.2f} CPU time, "
+              f"{summary[f'speed_ratio_{name}_of_medians']:.2f} wall clock, "
+              f"{summary[f'user_ratio_{name}_of_medians']:.2f} user time; median of per-run ratios "
+              f"{summary[f'cpu_ratio_{name}_median']:.2f} CPU time, {summary[f'speed_ratio_{name}_median']:.2f} wall clock")
     return 0
 
 
