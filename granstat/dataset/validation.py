@@ -204,6 +204,9 @@ def _check_box(ds: xr.Dataset, fail, deferred) -> None:
 
 def is_lazy(variable: xr.Variable | xr.DataArray) -> bool:
     """Whether a variable's values are a lazy (dask) array, computed on demand."""
+    data = getattr(variable.variable if isinstance(variable, xr.DataArray) else variable, "_data", None)
+    if type(data) is np.ndarray:  # in memory: skips ``chunks``' isinstance on a typing Protocol (0.1 ms a call)
+        return False
     return variable.chunks is not None
 
 

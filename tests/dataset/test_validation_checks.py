@@ -88,3 +88,19 @@ def test_vector_rule_on_values_whose_sum_overflows():
         check_vector(values, "force_x")
         with pytest.raises(InputError):
             check_vector(np.array([np.inf, -np.inf]), "force_x")
+
+
+def test_is_lazy_short_way_agrees_with_chunks(tmp_path):
+    import dask.array as da
+    import xarray as xr
+
+    from granstat.dataset.validation import is_lazy
+
+    in_memory = xr.Variable(("contact",), np.arange(4.0))
+    dask_backed = xr.Variable(("contact",), da.arange(4.0, chunks=2))
+    xr.Dataset({"a": in_memory}).to_netcdf(tmp_path / "a.nc")
+    with xr.open_dataset(tmp_path / "a.nc", cache=False) as on_file:  # lazily indexed, not dask: values read on demand
+        cases = [in_memory, dask_backed, xr.DataArray(in_memory), xr.DataArray(dask_backed), on_file["a"].variable,
+                 on_file["a"], in_memory.astype(np.float32)]
+        assert [is_lazy(v) for v in cases] == [v.chunks is not None for v in cases]
+        assert [is_lazy(v) for v in cases][:4] == [False, True, False, True]
