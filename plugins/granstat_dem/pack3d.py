@@ -25,6 +25,7 @@ from granstat.errors import InputError
 from granstat_dem import materials as _materials
 from granstat_dem.options import PISTONS, check, check_choice
 from granstat_dem.pack import sphere_sizes
+from granstat_dem.placement import cell_order
 
 __all__ = ["Pack3D", "piston_grid", "cubic_sites", "poured_positions3d", "cell_order"]
 
@@ -150,16 +151,6 @@ class Pack3D:
                    periodic=tuple(bool(p) for p in periodic), material=material,
                    wall_material=wall_material or _materials.WALL_STEEL, piston_mass=float(piston_mass),
                    piston=piston)
-
-
-def cell_order(position: np.ndarray, cell: float) -> np.ndarray:
-    """The permutation that sorts centres ``(N, 3)`` (m) by cubic cells of side ``cell`` (m): z, then y, then x.
-
-    Stable: spheres of one cell keep their order.  Spheres near one another in
-    space get near indices, so that a contact's two spheres are near in memory.
-    """
-    cells = np.floor(np.asarray(position) / cell).astype(np.int64)
-    return np.lexsort((cells[:, 0], cells[:, 1], cells[:, 2]))
 
 
 def _layer_mass3d(material, width_diameters: float) -> float:

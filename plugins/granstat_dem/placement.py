@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-__all__ = ["hexagonal_sites", "lattice_rows", "poured_positions", "write_lammps_data"]
+__all__ = ["cell_order", "hexagonal_sites", "lattice_rows", "poured_positions", "write_lammps_data"]
 
 
 def lattice_rows(width: float, diameter: float, spacing: float) -> int:
@@ -129,3 +129,16 @@ def poured_positions(width: float, radius: np.ndarray, rng, *, fraction: float =
         count += 1
     return placed
 
+
+
+def cell_order(position: np.ndarray, cell: float) -> np.ndarray:
+    """The permutation that sorts centres ``(N, d)`` (m) by square or cubic cells of side ``cell`` (m).
+
+    The last coordinate (z, the height) slowest, the first (x) fastest: row
+    by row of cells in 2D, layer by layer in 3D.  Stable: spheres of one cell
+    keep their order.  Spheres near one another in space get near indices, so
+    that a contact's two spheres are near in memory (the 3D poured column is
+    numbered so; the 2D simulation sorts its state so, ``sort_by_cell``).
+    """
+    cells = np.floor(np.asarray(position) / cell).astype(np.int64)
+    return np.lexsort(cells.T)

@@ -42,7 +42,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat_dem import _kernels as K
-from granstat_dem import balance, contacts, materials, protocol, snapshot, stability
+from granstat_dem import balance, contacts, materials, placement, protocol, snapshot, stability
 from granstat_dem import state as state_module
 from granstat_dem._kernels.fire import F_ELAPSED, fire_restart, fire_state
 from granstat_dem.options import PISTONS, RELAXATION_MODES_2D, check, check_choice
@@ -61,6 +61,8 @@ WALL_BITS = {"left": 1, "right": 2, "bottom": 4, "piston": 8}
 #: A call ends with a valid state (a pending neighbour rebuild done), so a run cut into calls is the
 #: same run.
 CHUNK_STEPS = 100_000
+#: the fewest steps of a kernel call that ``sort_by_cell`` renumbers the particles for (a shorter call runs as numbered)
+SORT_MIN_STEPS = 64
 
 class Simulation:
     """A DEM run of a :class:`~granstat_dem.pack.Pack`: state, neighbour list, histories and the protocol.
@@ -124,6 +126,13 @@ class Simulation:
         s; each load step approaches its load linearly from the previous one
         over this time (:func:`granstat_dem.protocol.ramp_load`) before the
         static criterion is checked; 0 (default) applies it at once.
+    sort_by_cell : bool
+        Run each kernel call on the particles renumbered in the order of
+        their cells (:meth:`_run_kernel`), so that the spheres of a contact
+        sit near each other in memory however the pack has mixed; every array
+        outside the kernel call, and so every output, stays in the pack's order.
+        The trajectory differs from an unsorted run's in the last bits only
+        (the forces are summed in another order).  Default False.
 
     Bad arguments raise :class:`granstat.InputError` naming them, with the
     bounds of :data:`granstat_dem.options.BOUNDS`.
@@ -153,6 +162,7 @@ class Simulation:
         progress: bool = False,
         wall_friction: float | None = None,
         load_ramp: float = 0.0,
+        sort_by_cell: bool = False,
     ) -> None:
         self.pack = pack
         mat = pack.material
@@ -170,6 +180,7 @@ class Simulation:
             raise InputError("wall_friction > 0 needs friction > 0 (frictionless kernels have no tangential "
                              "forces)", parameter="wall_friction")
         self.load_ramp = check("load_ramp", load_ramp)
+        self.sort_by_cell = bool(sort_by_cell)
         check_choice(pack.piston, "piston", PISTONS)
         self.force_tolerance = None if force_tolerance is None else float(force_tolerance)
         self.check_interval = int(check_interval)
@@ -363,7 +374,38 @@ class Simulation:
         return ke_max
 
     def _run_kernel(self, nsteps: int) -> int:
-        """The time loop's kernel on the state arrays (:func:`granstat_dem._kernels.run`): its status."""
+        """The time loop's kernel on the state arrays (:func:`granstat_dem._kernels.run`): its status.
+
+        With ``sort_by_cell`` the kernel runs on the particles renumbered in
+        the order of their cells (:meth:`_renumber`), and they are numbered
+        back in the pack's order when it returns.
+        """
+        if not self.sort_by_cell or nsteps < SORT_MIN_STEPS:
+            return self._run_kernel_now(nsteps)
+        order = placement.cell_order(self.pos, 2.0 * float(self.radius.max()) + self.params[K.P_SKIN])
+        back = np.empty_like(order)
+        back[order] = np.arange(order.size)
+        self._renumber(order, back)
+        try:
+            return self._run_kernel_now(nsteps)
+        finally:
+            self._renumber(back, order)
+
+    #: the per-particle state arrays (rows in particle order) that :meth:`_renumber` permutes
+    PARTICLE_ARRAYS = ("pos", "vel", "omega", "force", "torque", "radius", "mass", "inv_mass", "inv_inertia",
+                       "pos_ref", "normal_wall", "tangential_wall")
+
+    def _renumber(self, order: np.ndarray, new_index: np.ndarray) -> None:
+        """Particle ``order[k]`` becomes particle ``k`` (``new_index`` the inverse): rows, list and histories."""
+        for name in self.PARTICLE_ARRAYS:
+            array = getattr(self, name)
+            if array is not None:
+                array[...] = array[order]
+        K.renumber_pairs(new_index, self.nbr_start, self.nbr_j, self.tangential_pair, self.normal_pair,
+                         self.tmp_start, self.tmp_j, self.tmp_t, np.empty_like(self.normal_pair))
+
+    def _run_kernel_now(self, nsteps: int) -> int:
+        """:func:`granstat_dem._kernels.run` on the state arrays as they are numbered: its status."""
         return K.run(nsteps, self.pos, self.vel, self.omega, self.force, self.torque, self.radius, self.mass,
                      self.inv_mass, self.inv_inertia, self.params, self.wall, self.nbr_start, self.nbr_j,
                      self.tangential_pair, self.normal_pair, self.tangential_wall, self.normal_wall, self.tmp_start,

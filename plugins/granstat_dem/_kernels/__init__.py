@@ -51,7 +51,7 @@ from granstat_dem._kernels import layout
 from granstat_dem._kernels.contact_law import clear_wall_history, compute_forces
 from granstat_dem._kernels.integrator import cundall_damped, run, write_diagnostics
 from granstat_dem._kernels.layout import *  # noqa: F401,F403  the indices: K.W_LOAD, K.P_DT, ...
-from granstat_dem._kernels.neighbours import build_neighbours, merge_history, rebuild
+from granstat_dem._kernels.neighbours import build_neighbours, merge_history, rebuild, renumber_pairs
 
-__all__ = ["build_neighbours", "merge_history", "rebuild", "clear_wall_history", "compute_forces",
+__all__ = ["build_neighbours", "merge_history", "rebuild", "renumber_pairs", "clear_wall_history", "compute_forces",
            "cundall_damped", "write_diagnostics", "run", *layout.__all__]

@@ -5,13 +5,15 @@ Neighbour list: a Verlet list of pairs i < j closer than
 each row, rebuilt (from a cell grid) when a particle has moved more than
 ``skin / 2`` since the last build; the tangential history is carried over to
 the new list by a sorted merge.  No array is allocated inside the time loop.
+:func:`renumber_pairs` carries the list and its histories over to a new
+numbering of the particles (the 2D simulation's sort by cell).
 """
 
 from numba import njit
 
 from granstat_dem._kernels.layout import P_SKIN
 
-__all__ = ["build_neighbours", "merge_history", "rebuild"]
+__all__ = ["build_neighbours", "merge_history", "rebuild", "renumber_pairs"]
 
 
 @njit(cache=True)
@@ -155,3 +157,58 @@ def rebuild(pos, radius, params, nbr_start, nbr_j, tangential_pair, normal_pair,
         pos_ref[i, 1] = pos[i, 1]
     return npairs
 
+
+
+
+@njit(cache=True)
+def renumber_pairs(new_index, nbr_start, nbr_j, tangential_pair, normal_pair, tmp_start, tmp_j, tmp_t, tmp_n):
+    """Renumber the list in place: particle ``i`` becomes ``new_index[i]``, its pairs' histories going along.
+
+    Each pair ``(i, j)`` becomes ``(min, max)`` of the new numbers, the rows
+    sorted by j again (a counting sort of the rows, an insertion sort within
+    each), so that the list is the one the new numbering would have built.
+    A pair's tangential spring and normal force keep their sign: swapping i
+    and j flips both ``n`` and ``t``, and the law's ``v_t``, ``F_n`` and
+    ``F_t`` are symmetric under that.  ``tmp_*`` are scratch arrays of the
+    list's size (``tmp_n`` for the normal forces); ``tangential_pair`` is None
+    without friction.  Returns the number of pairs.
+    """
+    n = nbr_start.shape[0] - 1
+    npairs = nbr_start[n]
+    for i in range(n + 1):
+        tmp_start[i] = 0
+    for i in range(n):
+        a = new_index[i]
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            b = new_index[nbr_j[k]]
+            tmp_start[min(a, b) + 1] += 1
+    for i in range(n):
+        tmp_start[i + 1] += tmp_start[i]
+    fill = tmp_start[:n].copy()
+    for i in range(n):
+        a = new_index[i]
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            b = new_index[nbr_j[k]]
+            lo = min(a, b)
+            hi = max(a, b)
+            q = fill[lo]
+            fill[lo] += 1
+            while q > tmp_start[lo] and tmp_j[q - 1] > hi:
+                tmp_j[q] = tmp_j[q - 1]
+                tmp_n[q] = tmp_n[q - 1]
+                if tangential_pair is not None:
+                    tmp_t[q] = tmp_t[q - 1]
+                q -= 1
+            tmp_j[q] = hi
+            tmp_n[q] = normal_pair[k]
+            if tangential_pair is not None:
+                tmp_t[q] = tangential_pair[k]
+    for i in range(n + 1):
+        nbr_start[i] = tmp_start[i]
+    for k in range(npairs):
+        nbr_j[k] = tmp_j[k]
+        normal_pair[k] = tmp_n[k]
+    if tangential_pair is not None:
+        for k in range(npairs):
+            tangential_pair[k] = tmp_t[k]
+    return npairs

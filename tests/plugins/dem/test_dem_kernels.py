@@ -332,3 +332,78 @@ def test_neighbour_capacity_grows_on_demand():
     sim.rebuild_neighbours()  # NEED_CAPACITY: reallocates and builds again
     assert sim.nbr_j.size >= sim.n_pairs > 4
     np.testing.assert_array_equal(sim.nbr_j[: sim.n_pairs], expected)
+
+
+def _sliding_scene(seed, n=400):
+    """A touching lattice numbered at random (not in the cells' order), the spheres in motion."""
+    rng = np.random.default_rng(seed)
+    lattice = Pack.hexagonal(materials.STEEL, n, seed=seed, width_diameters=20, initial_speed=0.0)
+    shuffle = rng.permutation(n)
+    scene = Pack(lattice.position[shuffle], lattice.radius[shuffle], lattice.mass[shuffle], lattice.width,
+                 materials.STEEL, materials.STEEL, lattice.piston_mass)
+    vel = rng.normal(0, 0.05, (n, 2))
+    omega = rng.normal(0, 5.0, n)
+    return scene, vel, omega
+
+
+def test_renumbered_list_is_the_list_of_the_renumbered_particles():
+    scene, vel, omega = _sliding_scene(12)
+    sim = Simulation(scene, restitution=0.6, friction=0.4)
+    n, npairs = scene.n_particles, sim.n_pairs
+    rng = np.random.default_rng(3)
+    sim.tangential_pair[:npairs] = rng.normal(0, 1.0, npairs)
+    sim.normal_pair[:npairs] = rng.uniform(0, 1.0, npairs)
+    before = [a[: npairs].copy() for a in (sim.nbr_j, sim.tangential_pair, sim.normal_pair)] + [sim.nbr_start.copy()]
+    pairs = {(i, int(sim.nbr_j[k])): (sim.tangential_pair[k], sim.normal_pair[k])
+             for i in range(n) for k in range(sim.nbr_start[i], sim.nbr_start[i + 1])}
+    order = rng.permutation(n)
+    new_index = np.empty_like(order)
+    new_index[order] = np.arange(n)
+    scratch = np.empty_like(sim.normal_pair)
+    assert K.renumber_pairs(new_index, sim.nbr_start, sim.nbr_j, sim.tangential_pair, sim.normal_pair,
+                            sim.tmp_start, sim.tmp_j, sim.tmp_t, scratch) == npairs
+    # the list that the renumbered particles build, rows sorted by j ...
+    start = np.zeros(n + 1, dtype=np.int64)
+    nbr = np.zeros(sim.nbr_j.size, dtype=np.int64)
+    K.build_neighbours(scene.position[order], scene.radius[order], sim.params[K.P_SKIN], start, nbr,
+                       np.zeros(4 * n, dtype=np.int64), np.zeros(n, dtype=np.int64))
+    np.testing.assert_array_equal(sim.nbr_start, start)
+    np.testing.assert_array_equal(sim.nbr_j[:npairs], nbr[:npairs])
+    # ... each pair with its own histories
+    for (i, j), values in pairs.items():
+        a, b = sorted((new_index[i], new_index[j]))
+        k = sim.nbr_start[a] + int(np.searchsorted(sim.nbr_j[sim.nbr_start[a]:sim.nbr_start[a + 1]], b))
+        assert sim.nbr_j[k] == b and (sim.tangential_pair[k], sim.normal_pair[k]) == values
+    # and numbered back, the list is the old one bit for bit
+    K.renumber_pairs(order, sim.nbr_start, sim.nbr_j, sim.tangential_pair, sim.normal_pair,
+                     sim.tmp_start, sim.tmp_j, sim.tmp_t, scratch)
+    after = [a[: npairs] for a in (sim.nbr_j, sim.tangential_pair, sim.normal_pair)] + [sim.nbr_start]
+    for x, y in zip(before, after):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_sort_by_cell_changes_only_the_summation_order():
+    """A kernel call on the cell-sorted particles: the same state, to rounding, in the pack's order."""
+    from granstat_dem.simulation import SORT_MIN_STEPS
+
+    runs = []
+    for sort in (False, True):
+        scene, vel, omega = _sliding_scene(13)
+        sim = Simulation(scene, restitution=0.6, friction=0.4, gravity=9.81, sort_by_cell=sort)
+        sim.set_velocities(vel, omega)
+        sim.advance(SORT_MIN_STEPS + 16)
+        runs.append(sim)
+    plain, sorted_ = runs
+    assert not np.array_equal(plain.force, sorted_.force)  # another summation order: not bit for bit ...
+    np.testing.assert_allclose(sorted_.pos, plain.pos, rtol=1e-13)  # ... but the same state, in the pack's order
+    np.testing.assert_allclose(sorted_.vel, plain.vel, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(sorted_.omega, plain.omega, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(sorted_.force, plain.force, rtol=1e-8, atol=1e-9 * np.abs(plain.force).max())
+    np.testing.assert_array_equal(sorted_.radius, plain.radius)
+    np.testing.assert_array_equal(sorted_.nbr_start, plain.nbr_start)
+    np.testing.assert_array_equal(sorted_.nbr_j[: plain.n_pairs], plain.nbr_j[: plain.n_pairs])
+    np.testing.assert_allclose(sorted_.tangential_pair, plain.tangential_pair, rtol=1e-8, atol=1e-12)
+    a, b = plain.contacts(), sorted_.contacts()
+    np.testing.assert_array_equal(a["particle_i"], b["particle_i"])
+    np.testing.assert_array_equal(a["particle_j"], b["particle_j"])
+    assert np.count_nonzero(a["normal_force"]) > 100
