@@ -1,7 +1,7 @@
 """Where the steps to the first static snapshot go, and what a larger time step buys: same run, interleaved.
 
     python benchmarks/dem_settle_steps.py [--particles 1032,4000] [--seeds 1,2,3] [--contact-safety 0.6]
-                                          [--loads 0] [--json]
+                                          [--loads 0] [--sort-by-cell] [--json]
 
 For each particle count and seed, the paper's steel pack (2D, the ``dem``
 source's defaults: quasistatic, Cundall c = 0.3) is settled and given its 0 N
@@ -14,7 +14,10 @@ interleaved seed by seed:
 - ``contact C`` for each C of ``--contact-safety``: ``safety_factor`` 2, so that
   the contact bound alone sets the step (the Rayleigh time is a bound for waves
   in a sphere, not for Hertz contacts deformed by 1e-5 of a diameter), with
-  ``contact_safety`` C (0.6 is the default's).
+  ``contact_safety`` C (0.6 is the default's);
+- ``sort_by_cell`` with ``--sort-by-cell``: the default with
+  ``Simulation(sort_by_cell=True)`` (each kernel call on the particles
+  renumbered in the order of their cells; the forces summed in another order).
 
 Every run ends each stage on the same static criterion
 (:mod:`granstat_dem.balance`).  The default's steps are split in phases from
@@ -60,10 +63,11 @@ sys.path.insert(0, os.path.join(os.path.dirname(HERE), "plugins"))
 from dem_fire import ks  # noqa: E402  (the two-sample KS distance of f = F/<F>, one copy)
 
 
-def variants(contact_safety):
+def variants(contact_safety, sort_by_cell=False):
     """(name, Simulation options) of each variant, the default first."""
-    return [("default", {})] + [(f"contact {c:g}", {"safety_factor": 2.0, "contact_safety": c})
-                                for c in contact_safety]
+    return ([("default", {})] + [(f"contact {c:g}", {"safety_factor": 2.0, "contact_safety": c})
+                                 for c in contact_safety]
+            + ([("sort_by_cell", {"sort_by_cell": True})] if sort_by_cell else []))
 
 
 def run(particles, seed, options, trace=False, loads=(0.0,)):
@@ -122,13 +126,15 @@ def main(argv=None):
     parser.add_argument("--contact-safety", default="0.6",
                         help="contact_safety of the variants whose step only the contact bound sets")
     parser.add_argument("--loads", default="0", help="N, the load steps after the settling")
+    parser.add_argument("--sort-by-cell", action="store_true", help="add the variant with sort_by_cell=True")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     sizes = [int(x) for x in args.particles.split(",")]
     seeds = [int(x) for x in args.seeds.split(",")]
-    VARIANTS = variants([float(x) for x in args.contact_safety.split(",") if x.strip()])  # "": the default only
+    VARIANTS = variants([float(x) for x in args.contact_safety.split(",") if x.strip()],  # "": the default only
+                        args.sort_by_cell)
     for _, options in VARIANTS:  # compile (or load the cache) outside the timing
-        run(40, 1, options)
+        run(100, 1, options)
     print(f"# {platform.machine()} {platform.processor() or ''}, {os.cpu_count()} cores, "
           f"load average at start {os.getloadavg()[0]:.1f}")
     loads = [float(x) for x in args.loads.split(",")]
