@@ -40,7 +40,7 @@ from numba import njit, types
 from numba.cpython.unsafe.numbers import leading_zeros
 from numba.extending import intrinsic
 
-__all__ = ["scan_number", "decimal_to_double", "eisel_lemire", "long_significand", "load8", "eight_digits",
+__all__ = ["scan_number", "decimal_to_double", "eisel_lemire", "long_significand", "load8", "byte_at", "eight_digits",
            "eight_digits_value", "POW10", "POW5_HI", "POW5_LO", "SMALLEST_POWER",
            "LARGEST_POWER", "DIGITS_KEPT"]
 
@@ -250,6 +250,21 @@ def load8(typingctx, buf, i):
         word = builder.bitcast(address, llvm_ir.IntType(64).as_pointer())
         return builder.load(word, align=1)
     return types.uint64(buf, i), codegen
+
+
+@intrinsic
+def byte_at(typingctx, buf, i):
+    """``buf[i]`` of a uint8 array, ``0 <= i < buf.size``: one byte load, without numba's negative-index fix-up.
+
+    numba's ``buf[i]`` for a signed ``i`` adds ``i + buf.size`` where ``i < 0``
+    (a compare and a select at each byte, which LLVM cannot drop when ``i``
+    comes from an argument); the byte loops of the text kernels read every
+    byte this way and keep ``i`` in bounds themselves.
+    """
+    def codegen(context, builder, signature, args):
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        return builder.load(builder.gep(array.data, [args[1]]))
+    return types.uint8(buf, i), codegen
 
 
 @njit(cache=True, inline="always")

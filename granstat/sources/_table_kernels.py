@@ -17,7 +17,9 @@ passed over, the fraction eight digits at a time, SWAR; numbers of more than
 converted exactly by the core's one converter, ``decimal_to_double`` (correctly rounded, what ``float(token)``
 gives: Clinger's fast path, then Eisel-Lemire, 17-digit numbers as Python's
 ``repr`` writes them too); ``nan``, ``inf`` or a word is not a number of the
-table.
+table.  Every byte is read with ``byte_at`` (one load, without numba's
+negative-index fix-up: the positions stay in ``0..buf.size - 1``): 21 % off
+the YADE benchmark's kernel time (docs/benchmarks/engines.md, round 21).
 
 Each column has a kind (``kinds``): :data:`NUMBER` (converted into
 ``numbers[slots[col]]``), :data:`TEXT` (its first 8 bytes as an integer code
@@ -45,8 +47,8 @@ import numpy as np
 from numba import njit, prange
 from numba.cpython.unsafe.numbers import trailing_zeros
 
-from granstat.sources._number_kernels import (POW10, decimal_to_double, eight_digits, eight_digits_value, load8,
-                                               scan_number)
+from granstat.sources._number_kernels import (POW10, byte_at, decimal_to_double, eight_digits, eight_digits_value,
+                                               load8, scan_number)
 
 __all__ = ["count_lines", "count_range_lines", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP",
            "POW10"]
@@ -157,10 +159,10 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
     first_row = row
     line = 0
     while pos < b:
-        while pos < end and _blank(buf[pos]):
+        while pos < end and _blank(byte_at(buf, pos)):
             pos += 1
-        if pos >= end or buf[pos] == 10 or (comment != 0 and buf[pos] == comment):
-            while pos < end and buf[pos] != 10:  # a blank or comment line: no row
+        if pos >= end or byte_at(buf, pos) == 10 or (comment != 0 and byte_at(buf, pos) == comment):
+            while pos < end and byte_at(buf, pos) != 10:  # a blank or comment line: no row
                 pos += 1
             pos += 1
             line += 1
@@ -171,33 +173,33 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
                 return 3, row - first_row, line
             kind = kinds[col]
             if kind == NUMBER:
-                if pos >= end or buf[pos] == 10 or (delimiter != 0 and buf[pos] == delimiter):
+                if pos >= end or byte_at(buf, pos) == 10 or (delimiter != 0 and byte_at(buf, pos) == delimiter):
                     return 4, row - first_row, line  # an empty field
                 # scan_number's digit loop, written here: the same code inlined from scan_number (numba
                 # inline="always") runs the YADE benchmark's rows 20 % slower (docs/benchmarks/engines.md,
                 # round 20); the rare numbers (more than 18 digits, none) go to scan_number itself (_number)
                 begin = pos
-                negative = buf[pos] == 45
-                if negative or buf[pos] == 43:
+                negative = byte_at(buf, pos) == 45
+                if negative or byte_at(buf, pos) == 43:
                     pos += 1
                 w = np.int64(0)
                 q = 0  # decimal exponent of w's last digit
                 zeros = 0  # leading zeros, not significant
-                while pos < end and buf[pos] == 48:
+                while pos < end and byte_at(buf, pos) == 48:
                     zeros += 1
                     pos += 1
                 n = 0  # significant digits (more than 18: the rare path, w has overflowed)
                 while pos < end:
-                    d = np.int64(buf[pos]) - 48
+                    d = np.int64(byte_at(buf, pos)) - 48
                     if d < 0 or d > 9:
                         break
                     w = w * 10 + d
                     n += 1
                     pos += 1
-                if pos < end and buf[pos] == 46:  # '.'
+                if pos < end and byte_at(buf, pos) == 46:  # '.'
                     pos += 1
                     if n == 0:  # 0.000123: the fraction's leading zeros only move the exponent
-                        while pos < end and buf[pos] == 48:
+                        while pos < end and byte_at(buf, pos) == 48:
                             zeros += 1
                             q -= 1
                             pos += 1
@@ -210,7 +212,7 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
                         n += 8
                         pos += 8
                     while pos < end:
-                        d = np.int64(buf[pos]) - 48
+                        d = np.int64(byte_at(buf, pos)) - 48
                         if d < 0 or d > 9:
                             break
                         w = w * 10 + d
@@ -223,17 +225,17 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
                         return status, row - first_row, line
                 else:
                     e10 = 0  # the written exponent
-                    if pos < end and (buf[pos] | 32) == 101:  # e E
+                    if pos < end and (byte_at(buf, pos) | 32) == 101:  # e E
                         pos += 1
                         sign = 1
-                        if pos < end and (buf[pos] == 45 or buf[pos] == 43):
-                            if buf[pos] == 45:
+                        if pos < end and (byte_at(buf, pos) == 45 or byte_at(buf, pos) == 43):
+                            if byte_at(buf, pos) == 45:
                                 sign = -1
                             pos += 1
                         e = 0
                         n_e = 0
                         while pos < end:
-                            d = np.int64(buf[pos]) - 48
+                            d = np.int64(byte_at(buf, pos)) - 48
                             if d < 0 or d > 9:
                                 break
                             if e < 100000:  # beyond any double's range either way; no overflow
@@ -248,39 +250,39 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
                         return 4, row - first_row, line
                 numbers[slots[col], row] = value
                 if pos < end:
-                    c = buf[pos]
+                    c = byte_at(buf, pos)
                     if not (c == 10 or _blank(c) or (delimiter != 0 and c == delimiter)):
                         return 4, row - first_row, line  # the field goes on after its number
             else:  # the field runs to the delimiter (or a blank, for runs of blanks)
                 i = pos
                 if delimiter == 0:
-                    while pos < end and buf[pos] != 10 and not _blank(buf[pos]):
+                    while pos < end and byte_at(buf, pos) != 10 and not _blank(byte_at(buf, pos)):
                         pos += 1
                     stop = pos
                 else:
                     pos = _field_end(buf, pos, end, delimiter)
                     stop = pos
-                    while stop > i and _blank(buf[stop - 1]):
+                    while stop > i and _blank(byte_at(buf, stop - 1)):
                         stop -= 1
                 if kind == TEXT:
                     if stop - i > 8:
                         return 5, row - first_row, line
                     code = np.int64(0)
                     for k in range(i, stop):
-                        code = code * 256 + buf[k]
+                        code = code * 256 + byte_at(buf, k)
                     codes[slots[col], row] = code
                 elif stop == i and delimiter != 0:
                     return 4, row - first_row, line  # an empty skipped field is still a missing number
             col += 1
-            while pos < end and _blank(buf[pos]):
+            while pos < end and _blank(byte_at(buf, pos)):
                 pos += 1
-            if pos >= end or buf[pos] == 10:
+            if pos >= end or byte_at(buf, pos) == 10:
                 break
             if delimiter != 0:
-                if buf[pos] != delimiter:
+                if byte_at(buf, pos) != delimiter:
                     return 4, row - first_row, line
                 pos += 1
-                while pos < end and _blank(buf[pos]):
+                while pos < end and _blank(byte_at(buf, pos)):
                     pos += 1
         if col < n_cols:
             return 2, row - first_row, line
