@@ -218,14 +218,17 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
             "branch_x": branch[keep, 0], "branch_y": branch[keep, 1], "branch_z": branch[keep, 2]}
     if tangential is not None:
         snap["tangential_force"] = tangential[keep]
-    if fn is not None and fs is not None:
-        force = fn + np.asarray(fs, dtype=np.float64)
-        if flipped:
-            force = np.where(flip[:, None], -1.0, 1.0) * force
-        if tensile == "clip" and count:  # a clipped contact carries no normal force
-            negative = signed < 0
-            force[negative] -= np.where(flip[negative, None], -1.0, 1.0) * fn[negative]
-        snap.update(force_x=force[keep, 0], force_y=force[keep, 1], force_z=force[keep, 2])
+    if fn is not None and fs is not None:  # fn + fs, column by column (each a contiguous array, no (m, 3) one)
+        fs = np.asarray(fs, dtype=np.float64)
+        sign = np.where(flip, -1.0, 1.0) if flipped else None
+        negative = signed < 0 if tensile == "clip" and count else None  # a clipped contact carries no normal force
+        for axis, name in enumerate(("force_x", "force_y", "force_z")):
+            force = fn[:, axis] + fs[:, axis]
+            if flipped:
+                force = sign * force
+            if negative is not None:
+                force[negative] -= np.where(flip[negative], -1.0, 1.0) * fn[negative, axis]
+            snap[name] = force[keep]
     if cp is not None:
         cp = np.asarray(cp, dtype=np.float64)
         snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])

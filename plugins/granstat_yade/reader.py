@@ -106,8 +106,8 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
             raise InputError("the interactions text needs the bodies file (bodies=, or '<base>-bodies.txt' beside it)",
                              file=path, parameter="bodies")
         contacts = {"id1": table["id1"], "id2": table["id2"], "line": table["line"],
-                    "fn": _vector(table, "fn"), "fs": _vector(table, "fs"), "n": _vector(table, "n"),
-                    "cp": _vector(table, "cp"), "depth": table.get("penetrationDepth")}
+                    "fn": _vector(table, "fn"), "fs": _vector(table, "fs", view=True), "n": _vector(table, "n"),
+                    "cp": _vector(table, "cp", view=True), "depth": table.get("penetrationDepth")}
         bodies = _with_boundaries(read_particles(particles, first_id=first_id), contacts, None)
         step, time = _header_step(path)
     else:
@@ -128,11 +128,31 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
     return snap, bodies
 
 
-def _vector(table, stem):
+def _vector(table, stem, view=False):
+    """The (m, 3) vector of the columns ``<stem>_x``, ``_y``, ``_z`` (None without them).
+
+    ``view``: where the three are consecutive rows of one block (the table's
+    ``numbers[slot]``, the file's column order), that block's rows seen as
+    (m, 3) columns (Fortran order), not copied: for the vectors whose
+    operations go element by element or through the layout-blind
+    ``lengths`` (``fs``, ``cp``), so that no fresh 1.6 MB array a file of
+    66 666 rows is written and faulted in.  ``fn`` and ``n`` stay C-ordered
+    copies: ``np.einsum``'s sum order follows the layout.
+    """
     names = [f"{stem}_{axis}" for axis in "xyz"]
-    if all(name in table for name in names):
-        return np.column_stack([table[name] for name in names])
-    return None
+    if not all(name in table for name in names):
+        return None
+    columns = [table[name] for name in names]
+    if view:
+        block = columns[0].base
+        if (isinstance(block, np.ndarray) and block.ndim == 2 and block.dtype == np.float64
+                and block.flags.c_contiguous and all(c.base is block for c in columns)):
+            row = block.strides[0]
+            start = (columns[0].__array_interface__["data"][0] - block.__array_interface__["data"][0]) // row
+            if all(c.__array_interface__["data"][0] == block.__array_interface__["data"][0] + (start + k) * row
+                   for k, c in enumerate(columns)):
+                return block[start:start + 3].T
+    return np.column_stack(columns)
 
 
 def _vtk_contacts(contents) -> tuple[dict, dict]:
