@@ -155,9 +155,14 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
     flipped = bool(flip.any())
     wall = ~(sphere1 & sphere2)
     walled = bool(wall.any())
-    x1 = bodies.positions.take(row1, axis=0)  # take: the rows NumPy's fancy indexing gives, 4x faster
-    x2 = bodies.positions.take(row2, axis=0)
     n = table.get("n")
+    shift = table.get("shift")
+    # sphere-sphere pairs only, the normal given, no periodic shift: the branch vector is all the positions are
+    # needed for, x1 - x2 written column by column (the same subtractions, no (m, 3) arrays to fault in)
+    columns_only = n is not None and not walled and shift is None
+    if not columns_only:
+        x1 = bodies.positions.take(row1, axis=0)  # take: the rows NumPy's fancy indexing gives, 4x faster
+        x2 = bodies.positions.take(row2, axis=0)
     fn = table.get("fn")
     if n is None and (fn is not None or walled):  # the normal, where it is needed: id1 -> id2
         n = x2 - x1
@@ -200,11 +205,14 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
         ids_j[mask] = wid
         if bodies.shape is None or bodies.shape[body_row] != "Box":  # a Box's state.pos is its centre, not a face
             planes.append((wid, bodies.positions[body_row]))
-    xi = bodies.positions.take(i_rows, axis=0) if flipped else x2
-    branch = (bodies.positions.take(j_rows, axis=0) if flipped else x1) - xi
-    shift = table.get("shift")
-    if shift is not None:  # a periodic pair: id2 seen from id1 across the cell, x2 + hSize . cellDist
-        branch[~wall] -= np.asarray(shift, dtype=np.float64)[~wall]
+    if columns_only:  # not walled, so not flipped: branch = x1 - x2
+        branch = [bodies.positions[:, axis].take(row1) - bodies.positions[:, axis].take(row2) for axis in range(3)]
+    else:
+        xi = bodies.positions.take(i_rows, axis=0) if flipped else x2
+        branch = (bodies.positions.take(j_rows, axis=0) if flipped else x1) - xi
+        if shift is not None:  # a periodic pair: id2 seen from id1 across the cell, x2 + hSize . cellDist
+            branch[~wall] -= np.asarray(shift, dtype=np.float64)[~wall]
+        branch = [branch[:, axis] for axis in range(3)]
     cp = table.get("cp")
     depth = table.get("depth")
     if walled:
@@ -213,9 +221,10 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
         else:
             overlap = np.zeros(int(wall.sum())) if depth is None else np.asarray(depth, dtype=np.float64)[wall]
             lever = -(bodies.radius[i_rows][wall] - overlap / 2)[:, None] * inward[wall]
-        branch[wall] = lever
+        for axis in range(3):
+            branch[axis][wall] = lever[:, axis]
     snap = {"normal_force": normal, "particle_i": ids_i[keep], "particle_j": ids_j[keep],
-            "branch_x": branch[keep, 0], "branch_y": branch[keep, 1], "branch_z": branch[keep, 2]}
+            "branch_x": branch[0][keep], "branch_y": branch[1][keep], "branch_z": branch[2][keep]}
     if tangential is not None:
         snap["tangential_force"] = tangential[keep]
     if fn is not None and fs is not None:  # fn + fs, column by column (each a contiguous array, no (m, 3) one)
