@@ -146,7 +146,8 @@ def _vector(table, stem, view=False):
     if view:
         block = columns[0].base
         if (isinstance(block, np.ndarray) and block.ndim == 2 and block.dtype == np.float64
-                and block.flags.c_contiguous and all(c.base is block for c in columns)):
+                and block.flags.c_contiguous and block.shape[1] == columns[0].size
+                and all(c.base is block and c.flags.c_contiguous for c in columns)):
             row = block.strides[0]
             start = (columns[0].__array_interface__["data"][0] - block.__array_interface__["data"][0]) // row
             if all(c.__array_interface__["data"][0] == block.__array_interface__["data"][0] + (start + k) * row

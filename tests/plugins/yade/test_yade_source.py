@@ -319,3 +319,31 @@ def test_count_data_numbers_kernel_on_random_texts():
             numbers = sum(len(line.split()) for line in body if line[:1] and line[:1] in b"-+.0123456789")
             last = max((k for k, line in enumerate(data.split(b"\n"), start=1) if line.strip()), default=0)
             assert count_data_numbers(np.frombuffer(data, np.uint8), header) == (numbers, last)
+
+
+def test_vectors_seen_in_the_table_equal_the_stacked_columns(tmp_path):
+    """``_vector(view=True)`` is the table's rows seen as (m, 3) where the columns are consecutive, in order;
+    the stacked copy otherwise (columns swapped, comment lines in the middle); the same numbers either way."""
+    from granstat_yade.reader import _vector
+    from granstat_yade.text import read_interactions
+
+    lines = open(BASE + "-interactions.txt").read().splitlines(keepends=True)
+    header = [line for line in lines if line.startswith("#")]
+    rows = [line for line in lines if not line.startswith("#")]
+    names = header[-1][1:].split()
+    order = list(range(len(names)))
+    order[9], order[10] = 10, 9  # cp_y and cp_z swapped
+    swapped = tmp_path / "swapped-interactions.txt"
+    swapped.write_text("".join(header[:-1]) + "# " + " ".join(names[k] for k in order) + "\n"
+                       + "".join(" ".join(row.split()[k] for k in order) + "\n" for row in rows))
+    middle = tmp_path / "middle-interactions.txt"
+    middle.write_text("".join(header) + "".join(rows[:5]) + "# a comment\n" + "".join(rows[5:]))
+    for path, views in ((BASE + "-interactions.txt", {"fn", "fs", "cp", "n"}), (str(swapped), {"fn", "fs", "n"}),
+                        (str(middle), set())):
+        table = read_interactions(path)
+        for stem in ("fn", "fs", "cp", "n"):
+            is_view = stem in views
+            stacked = np.column_stack([table[f"{stem}_{axis}"] for axis in "xyz"])
+            seen = _vector(table, stem, view=True)
+            assert seen.shape == stacked.shape and seen.tobytes() == stacked.tobytes()
+            assert np.shares_memory(seen, table[f"{stem}_x"]) == is_view, (path, stem)
