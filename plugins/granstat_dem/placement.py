@@ -130,7 +130,6 @@ def poured_positions(width: float, radius: np.ndarray, rng, *, fraction: float =
     return placed
 
 
-
 def cell_order(position: np.ndarray, cell: float) -> np.ndarray:
     """The permutation that sorts centres ``(N, d)`` (m) by square or cubic cells of side ``cell`` (m).
 

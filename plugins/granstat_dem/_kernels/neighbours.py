@@ -158,8 +158,6 @@ def rebuild(pos, radius, params, nbr_start, nbr_j, tangential_pair, normal_pair,
     return npairs
 
 
-
-
 @njit(cache=True)
 def renumber_pairs(new_index, nbr_start, nbr_j, tangential_pair, normal_pair, tmp_start, tmp_j, tmp_t, tmp_n):
     """Renumber the list in place: particle ``i`` becomes ``new_index[i]``, its pairs' histories going along.
