@@ -176,7 +176,8 @@ class _FrameReader:
     """The item-driven state machine over one file."""
 
     def __init__(self, path: str, *, truncated: str = "raise", offset: int = 0, line: int = 1,
-                 parse: bool = True, mapped: bool = True, stop: int | None = None, threads: bool = True):
+                 parse: bool = True, mapped: bool = True, stop: int | None = None, threads: bool = True,
+                 buffer: _rows.RowBuffer | None = None):
         if truncated not in TRUNCATED_CHOICES:
             raise InputError(f"truncated must be one of {TRUNCATED_CHOICES}, got {truncated!r}",
                              parameter="truncated")
@@ -185,6 +186,7 @@ class _FrameReader:
         self.stream = ByteStream(path, offset=offset, line=line, mapped=mapped, stop=stop)
         self.parse = parse
         self.threads = threads
+        self.buffer = buffer
         self.frames_read = 0
         self.last_timestep = None
         #: (header item, label) -> its column names, checked: a file's frames mostly repeat one header
@@ -303,7 +305,8 @@ class _FrameReader:
         state["timestep"] = timestep
         state["offset"] = offset
         columns = list(t.columns)
-        data, finite = _rows.read_rows(s, count, len(columns), timestep, t.label, threads=self.threads)
+        data, finite = _rows.read_rows(s, count, len(columns), timestep, t.label, threads=self.threads,
+                                        buffer=self.buffer)
         self.last_timestep = timestep
         return Frame(path, timestep, columns, data, label=t.label, box=box,
                      boundary=None if t.boundary is None else list(t.boundary), tilt=None, time=None, units=None,
@@ -422,7 +425,8 @@ class _FrameReader:
                 data_line = s.line
                 data_pos = s.pos
                 if self.parse:
-                    data, finite = _rows.read_rows(s, count, len(columns), timestep, label, threads=self.threads)
+                    data, finite = _rows.read_rows(s, count, len(columns), timestep, label, threads=self.threads,
+                                                   buffer=self.buffer)
                 else:
                     _rows.skip_rows(s, count, label)
                     data, finite = None, False
@@ -443,14 +447,20 @@ class _FrameReader:
 
 
 # --------------------------------------------------------------------- public
-def iter_frames(path: str, *, truncated: str = "raise") -> Iterator[Frame]:
-    """Yield the frames of one dump file (or of a ``*`` series), one at a time."""
+def iter_frames(path: str, *, truncated: str = "raise", buffer: _rows.RowBuffer | None = None) -> Iterator[Frame]:
+    """Yield the frames of one dump file (or of a ``*`` series), one at a time.
+
+    ``buffer``: a :class:`~granstat_lammps.rows.RowBuffer` the frames' rows
+    are parsed into, for a caller that releases each frame's rows before it
+    asks for the next (default: every frame an array of its own).
+    """
     files = expand_series(path)
     for name in files:
-        yield from _FrameReader(name, truncated=truncated)
+        yield from _FrameReader(name, truncated=truncated, buffer=buffer)
 
 
-def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "raise") -> Iterator[Frame]:
+def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "raise",
+                        buffer: _rows.RowBuffer | None = None) -> Iterator[Frame]:
     """Yield the frames of the bytes ``[start, stop)`` of one plain (uncompressed) dump file.
 
     ``start`` must be where a frame begins and ``stop`` where one begins or
@@ -460,8 +470,9 @@ def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "r
     alone (the parallel reader reads the file again serially to name it).
     The rows are parsed by the serial kernel (no numba threads: the caller
     is one of the reader threads of :mod:`granstat_lammps.parallel`).
+    ``buffer``: as for :func:`iter_frames`.
     """
-    yield from _FrameReader(path, truncated=truncated, offset=start, stop=stop, threads=False)
+    yield from _FrameReader(path, truncated=truncated, offset=start, stop=stop, threads=False, buffer=buffer)
 
 
 def index_frames(path: str, *, truncated: str = "raise") -> list[FrameInfo]:

@@ -66,6 +66,7 @@ from granstat_lammps.contacts import ReadState
 from granstat_lammps.dump import iter_frames_between
 from granstat_lammps.options import ReaderConfig
 from granstat_lammps.reader import build_columns_dataset, build_dataset, read_eager, read_frames
+from granstat_lammps.rows import RowBuffer
 from granstat_lammps.stream import expand_series
 
 __all__ = ["PARALLEL_BYTES", "MAX_DEFAULT_WORKERS", "default_workers", "check_workers", "frame_ranges",
@@ -188,17 +189,18 @@ def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]],
     total_bytes = sum(os.path.getsize(name) for name in expand_series(config.path))
     state = ReadState()
     first = []
+    buffer = RowBuffer()  # one frame's rows at a time, its memory reused (see RowBuffer: per-thread arenas)
 
     def frames():
         for name, start, stop in ranges:
-            for frame in iter_frames_between(name, start, stop, truncated=config.truncated):
+            for frame in iter_frames_between(name, start, stop, truncated=config.truncated, buffer=buffer):
                 if not first:
                     first.append(frame.timestep)
                 yield frame
 
     try:
         columns, snapshots, _atoms = read_frames(config, state, frames(), total_bytes=total_bytes,
-                                                 start=ranges[0][1], shared=shared)
+                                                 start=ranges[0][1], shared=shared, buffer=buffer)
     except InputError:
         return None
     return _Piece(columns, snapshots, state, first[0] if first else None, state.previous_timestep)
