@@ -120,7 +120,7 @@ def read_vtk(path: str) -> VtkContents:
     if errors.messages or output is None:
         text = " ".join(" ".join(errors.messages).split())[:300] or "no data set in the file"
         raise InputError(f"not a readable VTK file: {text}", file=path)
-    points_vtk = output.GetPoints()
+    points_vtk = output.GetPoints() if hasattr(output, "GetPoints") else None  # a bare vtkDataObject: no data
     points = (np.asarray(vtk_to_numpy(points_vtk.GetData()), dtype=np.float64).reshape(-1, 3)
               if points_vtk is not None else np.zeros((0, 3)))
     if points.shape[0] == 0:

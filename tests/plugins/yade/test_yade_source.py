@@ -185,6 +185,19 @@ def test_vtk_cut_short_is_refused(tmp_path):
         gs.load(tmp_path / "r-intrs.342000.vtp", source="yade", spheres=BASE + "-vtkrec-spheres.342000.vtu")
 
 
+@needs_vtk
+def test_vtk_cut_in_its_header_is_refused(tmp_path):
+    """A legacy file cut before its DATASET (VTK then gives a bare vtkDataObject) is an InputError naming it."""
+    text = open(BASE + "-intrs-00000000.vtk", "rb").read()
+    path = tmp_path / "p-intrs-00000000.vtk"
+    shutil.copy(BASE + "-spheres-00000000.vtk", tmp_path / "p-spheres-00000000.vtk")
+    for cut in (0, 20, 40, 60, text.index(b"DATASET") + 3):
+        path.write_bytes(text[:cut])
+        with pytest.raises(gs.InputError) as error:
+            gs.load(path, source="yade")
+        assert str(path) in str(error.value) and "\n" not in str(error.value)
+
+
 def test_without_vtk_the_error_says_what_to_install(monkeypatch):
     import builtins
 
