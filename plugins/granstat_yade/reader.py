@@ -7,15 +7,19 @@ import re
 
 import numpy as np
 
+from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat.sources.contacts import lengths
+from granstat.sources.boxes import box_entries, box_from_walls
+from granstat.sources.contacts import lengths, wall_from_normal
 from granstat.sources.reading import reading
-from granstat_yade.contacts import Bodies, contact_snapshot
+from granstat_yade._snapshot_kernels import (BRANCH, CONTACT, FORCE, NORMAL, OVERLAP, PARTICLE_I, PARTICLE_J,
+                                             TANGENTIAL, text_snapshot, whole_ids)
+from granstat_yade.contacts import ID_OFFSET, Bodies, contact_snapshot
 from granstat_yade.files import VTK_EXTENSIONS, companion, step_of
-from granstat_yade.text import read_bodies, read_interactions, read_textext, sniff_text
+from granstat_yade.text import interaction_columns, interactions_table, read_bodies, read_textext, sniff_text
 from granstat_yade.vtkfiles import read_vtk
 
-__all__ = ["read_snapshot", "read_particles", "contact_kind"]
+__all__ = ["read_snapshot", "read_particles", "contact_kind", "Snapshot"]
 
 _ITER = re.compile(r"\biter\s+(\d+)(?:\s+time\s+(\S+))?")
 
@@ -101,15 +105,24 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
     """(snapshot mapping, the bodies) of one interactions file and its particles file."""
     kind = contact_kind(path)
     if kind == "text":
-        table = read_interactions(path)
+        table, skip = interactions_table(path)
+        if not whole_ids(table["id1"], table["id2"]):
+            interaction_columns(path, table, skip)  # raises, naming the id
         if particles is None:
             raise InputError("the interactions text needs the bodies file (bodies=, or '<base>-bodies.txt' beside it)",
                              file=path, parameter="bodies")
+        bodies = read_particles(particles, first_id=first_id)
+        if not bodies.complete:
+            bodies = _with_boundaries(bodies, {"id1": table["id1"].astype(np.int64),
+                                               "id2": table["id2"].astype(np.int64)}, None)
+        snap = _text_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count)
+        step, time = _header_step(path)
+        if snap is not None:
+            return _stamped(snap, step, time), bodies
+        table = interaction_columns(path, table, skip)  # off the common case: NumPy's way, which names the errors
         contacts = {"id1": table["id1"], "id2": table["id2"], "line": table["line"],
                     "fn": _vector(table, "fn"), "fs": _vector(table, "fs", view=True), "n": _vector(table, "n"),
                     "cp": _vector(table, "cp", view=True), "depth": table.get("penetrationDepth")}
-        bodies = _with_boundaries(read_particles(particles, first_id=first_id), contacts, None)
-        step, time = _header_step(path)
     else:
         contents = read_vtk(path)
         contacts, known = _vtk_contacts(contents)
@@ -121,11 +134,77 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
         step, time = step_of(path), None
     snap = contact_snapshot({k: v for k, v in contacts.items() if v is not None}, bodies, tensile=tensile,
                             walls=walls, file=path, tensile_count=tensile_count)
+    return _stamped(snap, step, time), bodies
+
+
+def _stamped(snap: dict, step, time) -> dict:
     if step is not None:
         snap["timestep"] = step
     if time is not None:
         snap["time"] = time
-    return snap, bodies
+    return snap
+
+
+class Snapshot(dict):
+    """A snapshot whose contact arrays are rows of one block of its own, held by nothing else (the dataset may
+    keep them as they are, not copied: :func:`granstat.dataset.from_ragged`)."""
+
+
+#: The columns :func:`_text_snapshot` needs (besides the ids; ``penetrationDepth`` optional).
+_STANDARD = ("fn_x", "fn_y", "fn_z", "fs_x", "fs_y", "fs_z", "cp_x", "cp_y", "cp_z", "n_x", "n_y", "n_z")
+
+
+def _text_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None):
+    """:func:`contact_snapshot` of an interactions table with the standard columns, bit for bit, in one kernel
+    pass (:mod:`granstat_yade._snapshot_kernels`) into one block; None where the table needs NumPy's way (other
+    columns, an id that is not a body, two boundaries, a tensile contact under ``drop`` or ``raise``)."""
+    if not all(name in table for name in _STANDARD):
+        return None
+    m = table["id1"].size
+    has_depth = "penetrationDepth" in table
+    block = np.empty((OVERLAP + has_depth, m))  # every variable a row: one allocation (huge pages), no copies
+    ids = block.view(np.int64)
+    wall_rows, wall_body, wall_flip = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.uint8)
+    status, n_walls, negative = text_snapshot(
+        table["id1"], table["id2"], *(table[name] for name in _STANDARD),
+        table["penetrationDepth"] if has_depth else np.zeros(0), has_depth, bodies.ids, bodies.contiguous,
+        bodies.positions, bodies.is_sphere, tensile == "clip", ID_OFFSET, block, ids, wall_rows, wall_body, wall_flip)
+    if status != 0:
+        return None
+    if tensile_count is not None:
+        tensile_count.append(negative)
+    particle_j = ids[PARTICLE_J]
+    planes = []  # (wall id, a point of its plane) of each plane boundary: the box
+    if n_walls:  # each boundary named by its inward normal (from the wall into the pack), as contact_snapshot does
+        rows, body_rows = wall_rows[:n_walls], wall_body[:n_walls]
+        n = np.column_stack([table["n_x"][rows], table["n_y"][rows], table["n_z"][rows]])
+        inward = np.where(wall_flip[:n_walls].astype(bool)[:, None], -n, n)
+        for body_row in np.unique(body_rows):
+            mask = body_rows == body_row
+            body = int(bodies.ids[body_row])
+            if body in walls:
+                wid = walls[body]
+            else:
+                mean = np.nanmean(inward[mask], axis=0) if np.isfinite(inward[mask]).any() else np.full(3, np.nan)
+                wid = wall_from_normal(mean)
+            particle_j[rows[mask]] = wid
+            if bodies.shape is None or bodies.shape[body_row] != "Box":  # a Box's state.pos is its centre
+                planes.append((wid, bodies.positions[body_row]))
+    snap = Snapshot(normal_force=block[NORMAL], particle_i=ids[PARTICLE_I], particle_j=particle_j,
+                    branch_x=block[BRANCH], branch_y=block[BRANCH + 1], branch_z=block[BRANCH + 2],
+                    tangential_force=block[TANGENTIAL], force_x=block[FORCE], force_y=block[FORCE + 1],
+                    force_z=block[FORCE + 2], contact_x=block[CONTACT], contact_y=block[CONTACT + 1],
+                    contact_z=block[CONTACT + 2])
+    if has_depth:
+        snap["overlap"] = block[OVERLAP]
+    top = particle_j == WALL_IDS["top"]
+    if top.any():
+        snap["applied_load"] = float(snap["normal_force"][top].sum())
+    if planes:
+        lower, upper = box_from_walls(planes)
+        if np.isfinite(lower).any() or np.isfinite(upper).any():  # boundaries whose positions the file gives
+            snap.update(box_entries(lower, upper))
+    return snap
 
 
 def _vector(table, stem, view=False):

@@ -26,6 +26,7 @@ import os
 
 import numpy as np
 
+from granstat.dataset import SNAPSHOT_VARIABLES, from_ragged
 from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.boxes import BOX_ATTRIBUTE
@@ -33,7 +34,7 @@ from granstat.sources.contacts import check_tensile
 from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat_yade.contacts import wall_names
 from granstat_yade.files import VTK_EXTENSIONS, expand
-from granstat_yade.reader import particles_path, read_particles, read_snapshot
+from granstat_yade.reader import Snapshot, particles_path, read_particles, read_snapshot
 from granstat_yade.text import sniff_text
 
 __all__ = ["YadeSource"]
@@ -129,12 +130,21 @@ class YadeSource(ForceSource):
         snap, bodies = read_snapshot(path, particles, first_id=self.options["first_id"],
                                      tensile=self.options["tensile"], walls=self._walls,
                                      tensile_count=self.tensile_counts)
-        if not lazy:
+        if not lazy and len(self._frames) > 1:
             self._first = (self._frames[0], snap)
         attrs = {"yade_force_convention": "YADE's i.phys forces are on id2; particle_i is id2 (or id1 when id2 is a "
                                           "boundary, the force then reversed)",
                  "particle_id_offset": 1, "particle_id_note": "particle_id = YADE body id + 1",
                  BOX_ATTRIBUTE: YADE_BOX if "box_lower" in snap else YADE_NO_BOX}
+        if not lazy and len(self._frames) == 1:  # one file: the snapshot's columns are the dataset's
+            if not isinstance(snap, Snapshot):  # arrays that may share memory with the table's: copied
+                return series_dataset(self._frames, lambda _: snap, source=self.name, source_options=self.options,
+                                      particles=self._particles(bodies), attrs=attrs)
+            scalars = {name: np.asarray([snap.pop(name)]) for name in list(snap)
+                       if name in SNAPSHOT_VARIABLES or name.startswith("box_")}
+            return from_ragged(snap, [snap["normal_force"].size], scalars=scalars, source=self.name,
+                               source_options=self.options, particles=self._particles(bodies), attrs=attrs,
+                               check=False)
         return series_dataset(self._frames, self._read_one, source=self.name, source_options=self.options,
                               particles=self._particles(bodies), attrs=attrs,
                               lazy=lazy, token=file_token([f for pair in self._frames for f in pair if f]))

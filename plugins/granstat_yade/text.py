@@ -29,8 +29,8 @@ from granstat.errors import InputError
 from granstat.sources.reading import reading
 from granstat.sources.tables import read_table
 
-__all__ = ["INTERACTION_COLUMNS", "BODY_COLUMNS", "read_interactions", "read_bodies", "read_textext",
-           "sniff_text"]
+__all__ = ["INTERACTION_COLUMNS", "BODY_COLUMNS", "read_interactions", "interactions_table", "interaction_columns",
+           "read_bodies", "read_textext", "sniff_text"]
 
 INTERACTION_COLUMNS = ("id1", "id2", "fn_x", "fn_y", "fn_z", "fs_x", "fs_y", "fs_z", "cp_x", "cp_y", "cp_z",
                        "n_x", "n_y", "n_z", "penetrationDepth")
@@ -86,13 +86,23 @@ def sniff_text(path: str) -> str | None:
 
 def read_interactions(path: str) -> dict[str, np.ndarray]:
     """The columns of an interactions file (ids int64, the rest float64, SI), plus ``line`` (file lines)."""
+    return interaction_columns(path, *interactions_table(path))
+
+
+def interactions_table(path: str) -> tuple[dict[str, np.ndarray], int]:
+    """The table of an interactions file as :func:`read_table` gives it (every column float64) and its header
+    lines; :func:`interaction_columns` makes :func:`read_interactions`' columns of it."""
     header, skip = _header(path)
     names = _named_columns(header, "id1") or list(INTERACTION_COLUMNS)
     missing = [name for name in _REQUIRED_INTERACTIONS if name not in names]
     if missing:
         raise InputError(f"the interactions header lacks {', '.join(missing)} (columns: {' '.join(names)})",
                          file=path, line=skip or None)
-    table = read_table(path, names, delimiter=None, comment="#", skip_lines=skip)
+    return read_table(path, names, delimiter=None, comment="#", skip_lines=skip), skip
+
+
+def interaction_columns(path: str, table: dict[str, np.ndarray], skip: int) -> dict[str, np.ndarray]:
+    """:func:`read_interactions`' columns of the table :func:`interactions_table` read (ids checked, int64)."""
     out = {name: values for name, values in table.items()}
     for name in ("id1", "id2"):
         _check_integers(path, out[name], name, skip)
