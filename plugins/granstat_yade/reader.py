@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import threading
 
 import numpy as np
 
@@ -105,13 +106,21 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
     """(snapshot mapping, the bodies) of one interactions file and its particles file."""
     kind = contact_kind(path)
     if kind == "text":
-        table, skip = interactions_table(path)
-        if not whole_ids(table["id1"], table["id2"]):
-            interaction_columns(path, table, skip)  # raises, naming the id
+        beside = None  # the bodies read meanwhile by a thread (their kernels hold no GIL), for a large table
+        if particles is not None and _size(path) >= THREAD_BYTES:
+            beside = _Beside(read_particles, particles, first_id=first_id)
+        try:
+            table, skip = interactions_table(path)
+            if not whole_ids(table["id1"], table["id2"]):
+                interaction_columns(path, table, skip)  # raises, naming the id
+        except BaseException:
+            if beside is not None:
+                beside.join()  # its result or error no longer matters: the interactions' error is the one
+            raise
         if particles is None:
             raise InputError("the interactions text needs the bodies file (bodies=, or '<base>-bodies.txt' beside it)",
                              file=path, parameter="bodies")
-        bodies = read_particles(particles, first_id=first_id)
+        bodies = beside.result() if beside is not None else read_particles(particles, first_id=first_id)
         if not bodies.complete:
             bodies = _with_boundaries(bodies, {"id1": table["id1"].astype(np.int64),
                                                "id2": table["id2"].astype(np.int64)}, None)
@@ -135,6 +144,44 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
     snap = contact_snapshot({k: v for k, v in contacts.items() if v is not None}, bodies, tensile=tensile,
                             walls=walls, file=path, tensile_count=tensile_count)
     return _stamped(snap, step, time), bodies
+
+
+#: Interactions files from this size on are read while a thread reads the bodies file.
+THREAD_BYTES = 1 << 20
+
+
+def _size(path: str) -> int:
+    try:
+        return os.path.getsize(path)
+    except OSError:
+        return 0
+
+
+class _Beside:
+    """``function(*args, **kwargs)`` run in a thread: :meth:`result` joins it and gives its value or raises its
+    error."""
+
+    def __init__(self, function, *args, **kwargs):
+        self._outcome = None
+
+        def run():
+            try:
+                self._outcome = (True, function(*args, **kwargs))
+            except BaseException as error:  # handed to the caller's thread
+                self._outcome = (False, error)
+
+        self._thread = threading.Thread(target=run, name="granstat-yade-bodies", daemon=True)
+        self._thread.start()
+
+    def join(self) -> None:
+        self._thread.join()
+
+    def result(self):
+        self.join()
+        done, value = self._outcome
+        if not done:
+            raise value
+        return value
 
 
 def _stamped(snap: dict, step, time) -> dict:
