@@ -39,11 +39,13 @@ def contact_kind(path: str) -> str:
                      "export.VTKExporter / VTKRecorder", file=path, line=1)
 
 
-def read_particles(path: str, *, first_id: int | None, known_positions: tuple | None = None) -> Bodies:
+def read_particles(path: str, *, first_id: int | None, known_positions: tuple | None = None, block=None) -> Bodies:
     """The bodies of a bodies table, a textExt file or a VTK spheres file (``.vtk``/``.vtu``).
 
     ``known_positions``: ``(points (m, 3), body ids (m,))`` an interactions
     file gives, which name spheres listed without ids (matched only then).
+    ``block``: where a bodies table's numbers are parsed (as for
+    :func:`granstat.sources.tables.read_table`; the bodies copy them).
     """
     if path.lower().endswith(VTK_EXTENSIONS):
         contents = read_vtk(path)
@@ -57,7 +59,7 @@ def read_particles(path: str, *, first_id: int | None, known_positions: tuple | 
         return Bodies(ids, positions, radius, mass, np.ones(ids.size, dtype=bool), file=path, complete=False)
     kind = sniff_text(path)
     if kind == "bodies":
-        table = read_bodies(path)
+        table = read_bodies(path, block=block)
         positions = np.column_stack([table["x"], table["y"], table["z"]])
         return Bodies(table["id"], positions, table["radius"], table.get("mass"), table["is_sphere"], file=path,
                       shape=table.get("shape"))
@@ -108,9 +110,10 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
     if kind == "text":
         beside = None  # the bodies read meanwhile by a thread (their kernels hold no GIL), for a large table
         if particles is not None and _size(path) >= THREAD_BYTES:
-            beside = _Beside(read_particles, particles, first_id=first_id)
+            beside = _Beside(_bodies, particles, first_id)
+        scratch = _Scratch()  # the table's numbers: scratch memory, reused reading after reading
         try:
-            table, skip = interactions_table(path)
+            table, skip = interactions_table(path, block=scratch)
             if not whole_ids(table["id1"], table["id2"]):
                 interaction_columns(path, table, skip)  # raises, naming the id
         except BaseException:
@@ -120,15 +123,20 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
         if particles is None:
             raise InputError("the interactions text needs the bodies file (bodies=, or '<base>-bodies.txt' beside it)",
                              file=path, parameter="bodies")
-        bodies = beside.result() if beside is not None else read_particles(particles, first_id=first_id)
+        bodies = beside.result() if beside is not None else _bodies(particles, first_id)
         if not bodies.complete:
             bodies = _with_boundaries(bodies, {"id1": table["id1"].astype(np.int64),
                                                "id2": table["id2"].astype(np.int64)}, None)
         snap = _text_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count)
         step, time = _header_step(path)
-        if snap is not None:
+        if snap is not None:  # its arrays are its own block's: the table is no longer needed
+            del table
+            scratch.release()
             return _stamped(snap, step, time), bodies
-        table = interaction_columns(path, table, skip)  # off the common case: NumPy's way, which names the errors
+        if scratch.used:  # off the common case, NumPy's way (which names the errors) on columns of their own
+            table = {name: values.copy() for name, values in table.items()}
+            scratch.release()
+        table = interaction_columns(path, table, skip)
         contacts = {"id1": table["id1"], "id2": table["id2"], "line": table["line"],
                     "fn": _vector(table, "fn"), "fs": _vector(table, "fs", view=True), "n": _vector(table, "n"),
                     "cp": _vector(table, "cp", view=True), "depth": table.get("penetrationDepth")}
@@ -182,6 +190,52 @@ class _Beside:
         if not done:
             raise value
         return value
+
+
+def _bodies(path: str, first_id) -> Bodies:
+    """:func:`read_particles` of the particles file, a bodies table parsed into scratch memory (Bodies copies it)."""
+    scratch = _Scratch()
+    bodies = read_particles(path, first_id=first_id, block=scratch)
+    scratch.release()
+    return bodies
+
+
+#: Scratch buffers (1-D float64) of past readings, free for the next: their pages stay in memory, so a reading
+#: writes its table into memory already faulted in (a fresh array of a few MB is faulted in again page by page).
+_POOL: list[np.ndarray] = []
+_POOL_LOCK = threading.Lock()
+#: The pool keeps at most this many buffers (the interactions' and the bodies'), each of at most POOL_BYTES.
+POOL_SIZE = 2
+POOL_BYTES = 64 << 20
+
+
+class _Scratch:
+    """The ``block`` of :func:`~granstat.sources.tables.read_table` from the pool (or new);
+    :meth:`release` hands it back once nothing refers to the table any more."""
+
+    def __init__(self):
+        self._buffer = None
+
+    @property
+    def used(self) -> bool:
+        return self._buffer is not None
+
+    def __call__(self, shape):
+        size = shape[0] * shape[1]
+        with _POOL_LOCK:
+            fits = [k for k, buffer in enumerate(_POOL) if buffer.size >= size]
+            buffer = _POOL.pop(min(fits, key=lambda k: _POOL[k].size)) if fits else None
+        self._buffer = np.empty(size) if buffer is None else buffer
+        return self._buffer[:size].reshape(shape)
+
+    def release(self) -> None:
+        buffer, self._buffer = self._buffer, None
+        if buffer is None or buffer.nbytes > POOL_BYTES:
+            return
+        with _POOL_LOCK:
+            _POOL.append(buffer)
+            if len(_POOL) > POOL_SIZE:  # the smallest goes
+                _POOL.pop(min(range(len(_POOL)), key=lambda k: _POOL[k].size))
 
 
 def _stamped(snap: dict, step, time) -> dict:

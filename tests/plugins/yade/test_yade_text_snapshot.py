@@ -81,3 +81,47 @@ def test_the_kernel_hands_the_unusual_to_numpy():
         assert _text_snapshot(other, bodies, tensile="clip", walls={}, tensile_count=None) is None
     missing = {name: values for name, values in table.items() if name != "cp_z"}
     assert _text_snapshot(missing, bodies, tensile="clip", walls={}, tensile_count=None) is None
+
+
+def test_readings_share_no_memory_with_the_scratch_pool(tmp_path, monkeypatch):
+    """The table's numbers go to reused scratch memory and the bodies are read by a thread (forced here for the
+    small fixture): a later reading of another file changes nothing in an earlier dataset, and both equal the
+    reading without the thread."""
+    import shutil
+
+    import granstat as gs
+    import granstat_yade.reader as reader
+    from helpers import TESTS
+
+    base = str(TESTS / "data" / "yade" / "yade_settled_s1")
+    lines = open(base + "-interactions.txt").read().splitlines(keepends=True)
+    rows = [line for line in lines if not line.startswith("#")]
+    other = tmp_path / "o-interactions.txt"
+    other.write_text("".join(line for line in lines if line.startswith("#")) + "".join(rows[::-1]))
+    shutil.copy(base + "-bodies.txt", tmp_path / "o-bodies.txt")
+    serial = gs.load(base + "-interactions.txt", source="yade")
+    monkeypatch.setattr(reader, "THREAD_BYTES", 0)
+    first = gs.load(base + "-interactions.txt", source="yade")
+    kept = {name: first[name].values.copy() for name in first.data_vars}
+    second = gs.load(other, source="yade")
+    for name in first.data_vars:
+        assert first[name].values.tobytes() == kept[name].tobytes() == serial[name].values.tobytes(), name
+    assert second["normal_force"].values.tobytes() == serial["normal_force"].values[::-1].tobytes()
+    assert all(not np.shares_memory(buffer, first[name].values) for buffer in reader._POOL
+               for name in first.data_vars)
+
+
+def test_the_interactions_error_comes_first_with_the_bodies_thread(tmp_path, monkeypatch):
+    """A bad interactions file and a bad bodies file: the interactions' error, as without the thread."""
+    import granstat as gs
+    import granstat_yade.reader as reader
+    from granstat.errors import InputError
+
+    (tmp_path / "b-interactions.txt").write_text("# id1 id2 fn_x fn_y fn_z\n0 1.5 1 2 3\n")
+    (tmp_path / "b-bodies.txt").write_text("# id shape x y z radius mass vx vy vz Fx Fy Fz\n0 Sphere 1 2\n")
+    monkeypatch.setattr(reader, "THREAD_BYTES", 0)
+    with pytest.raises(InputError, match="not an integer"):
+        gs.load(tmp_path / "b-interactions.txt", source="yade")
+    (tmp_path / "b-interactions.txt").write_text("# id1 id2 fn_x fn_y fn_z\n0 1 1 2 3\n")
+    with pytest.raises(InputError, match="b-bodies.txt"):
+        gs.load(tmp_path / "b-interactions.txt", source="yade")
