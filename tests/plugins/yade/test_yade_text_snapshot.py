@@ -125,3 +125,18 @@ def test_the_interactions_error_comes_first_with_the_bodies_thread(tmp_path, mon
     (tmp_path / "b-interactions.txt").write_text("# id1 id2 fn_x fn_y fn_z\n0 1 1 2 3\n")
     with pytest.raises(InputError, match="b-bodies.txt"):
         gs.load(tmp_path / "b-interactions.txt", source="yade")
+
+
+def test_an_interactions_file_without_rows_is_a_snapshot_without_contacts(tmp_path):
+    """(main raised ZeroDivisionError here: the (m, 3) view of a table of no rows.)"""
+    import shutil
+
+    import granstat as gs
+    from helpers import TESTS
+
+    base = str(TESTS / "data" / "yade" / "yade_settled_s1")
+    header = [line for line in open(base + "-interactions.txt") if line.startswith("#")]
+    (tmp_path / "e-interactions.txt").write_text("".join(header))
+    shutil.copy(base + "-bodies.txt", tmp_path / "e-bodies.txt")
+    ds = gs.load(tmp_path / "e-interactions.txt", source="yade")
+    assert ds.sizes["contact"] == 0 and ds.sizes["snapshot"] == 1 and ds["normal_force"].dtype == np.float64
