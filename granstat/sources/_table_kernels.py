@@ -100,9 +100,11 @@ def count_lines(buf, a, b):
     return count
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def count_range_lines(buf, starts):
-    """The lines of each byte range ``buf[starts[t]:starts[t + 1]]`` (:func:`count_lines`), int64."""
+    """The lines of each byte range ``buf[starts[t]:starts[t + 1]]`` (:func:`count_lines`), int64 (no GIL held:
+    a reader may read another file meanwhile; one thread: the count is the first touch of a mapped file's
+    pages, and numba's threads faulting them in together were no faster, docs/benchmarks/engines.md round 22)."""
     counts = np.empty(starts.size - 1, dtype=np.int64)
     for t in range(starts.size - 1):
         counts[t] = count_lines(buf, starts[t], starts[t + 1])
@@ -302,7 +304,7 @@ def _parse_table_impl(buf, starts, rows_before, delimiter, comment, kinds, slots
                                                     numbers, codes, rows_before[t])
 
 
-#: The byte ranges read one after the other.
-parse_table_serial = njit(cache=True)(_parse_table_impl)
+#: The byte ranges read one after the other (no GIL held: a reader may read another file meanwhile).
+parse_table_serial = njit(cache=True, nogil=True)(_parse_table_impl)
 #: The byte ranges read by numba's threads (large tables).
-parse_table_parallel = njit(cache=True, parallel=True)(_parse_table_impl)
+parse_table_parallel = njit(cache=True, nogil=True, parallel=True)(_parse_table_impl)

@@ -4,18 +4,23 @@ from __future__ import annotations
 
 import os
 import re
+import threading
 
 import numpy as np
 
+from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat.sources.contacts import lengths
+from granstat.sources.boxes import box_entries, box_from_walls
+from granstat.sources.contacts import lengths, wall_from_normal
 from granstat.sources.reading import reading
-from granstat_yade.contacts import Bodies, contact_snapshot
+from granstat_yade._snapshot_kernels import (BRANCH, CONTACT, FORCE, NORMAL, OVERLAP, PARTICLE_I, PARTICLE_J,
+                                             TANGENTIAL, text_snapshot, whole_ids)
+from granstat_yade.contacts import ID_OFFSET, Bodies, contact_snapshot
 from granstat_yade.files import VTK_EXTENSIONS, companion, step_of
-from granstat_yade.text import read_bodies, read_interactions, read_textext, sniff_text
+from granstat_yade.text import interaction_columns, interactions_table, read_bodies, read_textext, sniff_text
 from granstat_yade.vtkfiles import read_vtk
 
-__all__ = ["read_snapshot", "read_particles", "contact_kind"]
+__all__ = ["read_snapshot", "read_particles", "contact_kind", "Snapshot"]
 
 _ITER = re.compile(r"\biter\s+(\d+)(?:\s+time\s+(\S+))?")
 
@@ -34,11 +39,13 @@ def contact_kind(path: str) -> str:
                      "export.VTKExporter / VTKRecorder", file=path, line=1)
 
 
-def read_particles(path: str, *, first_id: int | None, known_positions: tuple | None = None) -> Bodies:
+def read_particles(path: str, *, first_id: int | None, known_positions: tuple | None = None, block=None) -> Bodies:
     """The bodies of a bodies table, a textExt file or a VTK spheres file (``.vtk``/``.vtu``).
 
     ``known_positions``: ``(points (m, 3), body ids (m,))`` an interactions
     file gives, which name spheres listed without ids (matched only then).
+    ``block``: where a bodies table's numbers are parsed (as for
+    :func:`granstat.sources.tables.read_table`; the bodies copy them).
     """
     if path.lower().endswith(VTK_EXTENSIONS):
         contents = read_vtk(path)
@@ -52,7 +59,7 @@ def read_particles(path: str, *, first_id: int | None, known_positions: tuple | 
         return Bodies(ids, positions, radius, mass, np.ones(ids.size, dtype=bool), file=path, complete=False)
     kind = sniff_text(path)
     if kind == "bodies":
-        table = read_bodies(path)
+        table = read_bodies(path, block=block)
         positions = np.column_stack([table["x"], table["y"], table["z"]])
         return Bodies(table["id"], positions, table["radius"], table.get("mass"), table["is_sphere"], file=path,
                       shape=table.get("shape"))
@@ -101,15 +108,38 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
     """(snapshot mapping, the bodies) of one interactions file and its particles file."""
     kind = contact_kind(path)
     if kind == "text":
-        table = read_interactions(path)
+        beside = None  # the bodies read meanwhile by a thread (their kernels hold no GIL), for a large table
+        if particles is not None and _size(path) >= THREAD_BYTES:
+            beside = _Beside(_bodies, particles, first_id)
+        scratch = _Scratch()  # the table's numbers: scratch memory, reused reading after reading
+        try:
+            table, skip = interactions_table(path, block=scratch)
+            if not whole_ids(table["id1"], table["id2"]):
+                interaction_columns(path, table, skip)  # raises, naming the id
+        except BaseException:
+            if beside is not None:
+                beside.join()  # its result or error no longer matters: the interactions' error is the one
+            raise
         if particles is None:
             raise InputError("the interactions text needs the bodies file (bodies=, or '<base>-bodies.txt' beside it)",
                              file=path, parameter="bodies")
+        bodies = beside.result() if beside is not None else _bodies(particles, first_id)
+        if not bodies.complete:
+            bodies = _with_boundaries(bodies, {"id1": table["id1"].astype(np.int64),
+                                               "id2": table["id2"].astype(np.int64)}, None)
+        snap = _text_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count)
+        step, time = _header_step(path)
+        if snap is not None:  # its arrays are its own block's: the table is no longer needed
+            del table
+            scratch.release()
+            return _stamped(snap, step, time), bodies
+        if scratch.used:  # off the common case, NumPy's way (which names the errors) on columns of their own
+            table = {name: values.copy() for name, values in table.items()}
+            scratch.release()
+        table = interaction_columns(path, table, skip)
         contacts = {"id1": table["id1"], "id2": table["id2"], "line": table["line"],
                     "fn": _vector(table, "fn"), "fs": _vector(table, "fs", view=True), "n": _vector(table, "n"),
                     "cp": _vector(table, "cp", view=True), "depth": table.get("penetrationDepth")}
-        bodies = _with_boundaries(read_particles(particles, first_id=first_id), contacts, None)
-        step, time = _header_step(path)
     else:
         contents = read_vtk(path)
         contacts, known = _vtk_contacts(contents)
@@ -121,11 +151,161 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
         step, time = step_of(path), None
     snap = contact_snapshot({k: v for k, v in contacts.items() if v is not None}, bodies, tensile=tensile,
                             walls=walls, file=path, tensile_count=tensile_count)
+    return _stamped(snap, step, time), bodies
+
+
+#: Interactions files from this size on are read while a thread reads the bodies file.
+THREAD_BYTES = 1 << 20
+
+
+def _size(path: str) -> int:
+    try:
+        return os.path.getsize(path)
+    except OSError:
+        return 0
+
+
+class _Beside:
+    """``function(*args, **kwargs)`` run in a thread: :meth:`result` joins it and gives its value or raises its
+    error."""
+
+    def __init__(self, function, *args, **kwargs):
+        self._outcome = None
+
+        def run():
+            try:
+                self._outcome = (True, function(*args, **kwargs))
+            except BaseException as error:  # handed to the caller's thread
+                self._outcome = (False, error)
+
+        self._thread = threading.Thread(target=run, name="granstat-yade-bodies", daemon=True)
+        self._thread.start()
+
+    def join(self) -> None:
+        self._thread.join()
+
+    def result(self):
+        self.join()
+        done, value = self._outcome
+        if not done:
+            raise value
+        return value
+
+
+def _bodies(path: str, first_id) -> Bodies:
+    """:func:`read_particles` of the particles file, a bodies table parsed into scratch memory (Bodies copies it)."""
+    scratch = _Scratch()
+    bodies = read_particles(path, first_id=first_id, block=scratch)
+    scratch.release()
+    return bodies
+
+
+#: Scratch buffers (1-D float64) of past readings, free for the next: their pages stay in memory, so a reading
+#: writes its table into memory already faulted in (a fresh array of a few MB is faulted in again page by page).
+_POOL: list[np.ndarray] = []
+_POOL_LOCK = threading.Lock()
+#: The pool keeps at most this many buffers (the interactions' and the bodies'), each of at most POOL_BYTES.
+POOL_SIZE = 2
+POOL_BYTES = 64 << 20
+
+
+class _Scratch:
+    """The ``block`` of :func:`~granstat.sources.tables.read_table` from the pool (or new);
+    :meth:`release` hands it back once nothing refers to the table any more."""
+
+    def __init__(self):
+        self._buffer = None
+
+    @property
+    def used(self) -> bool:
+        return self._buffer is not None
+
+    def __call__(self, shape):
+        size = shape[0] * shape[1]
+        with _POOL_LOCK:
+            fits = [k for k, buffer in enumerate(_POOL) if buffer.size >= size]
+            buffer = _POOL.pop(min(fits, key=lambda k: _POOL[k].size)) if fits else None
+        self._buffer = np.empty(size) if buffer is None else buffer
+        return self._buffer[:size].reshape(shape)
+
+    def release(self) -> None:
+        buffer, self._buffer = self._buffer, None
+        if buffer is None or buffer.nbytes > POOL_BYTES:
+            return
+        with _POOL_LOCK:
+            _POOL.append(buffer)
+            if len(_POOL) > POOL_SIZE:  # the smallest goes
+                _POOL.pop(min(range(len(_POOL)), key=lambda k: _POOL[k].size))
+
+
+def _stamped(snap: dict, step, time) -> dict:
     if step is not None:
         snap["timestep"] = step
     if time is not None:
         snap["time"] = time
-    return snap, bodies
+    return snap
+
+
+class Snapshot(dict):
+    """A snapshot whose contact arrays are rows of one block of its own, held by nothing else (the dataset may
+    keep them as they are, not copied: :func:`granstat.dataset.from_ragged`)."""
+
+
+#: The columns :func:`_text_snapshot` needs (besides the ids; ``penetrationDepth`` optional).
+_STANDARD = ("fn_x", "fn_y", "fn_z", "fs_x", "fs_y", "fs_z", "cp_x", "cp_y", "cp_z", "n_x", "n_y", "n_z")
+
+
+def _text_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None):
+    """:func:`contact_snapshot` of an interactions table with the standard columns, bit for bit, in one kernel
+    pass (:mod:`granstat_yade._snapshot_kernels`) into one block; None where the table needs NumPy's way (other
+    columns, an id that is not a body, two boundaries, a tensile contact under ``drop`` or ``raise``)."""
+    if not all(name in table for name in _STANDARD):
+        return None
+    m = table["id1"].size
+    has_depth = "penetrationDepth" in table
+    block = np.empty((OVERLAP + has_depth, m))  # every variable a row: one allocation (huge pages), no copies
+    ids = block.view(np.int64)
+    wall_rows, wall_body, wall_flip = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.uint8)
+    status, n_walls, negative = text_snapshot(
+        table["id1"], table["id2"], *(table[name] for name in _STANDARD),
+        table["penetrationDepth"] if has_depth else np.zeros(0), has_depth, bodies.ids, bodies.contiguous,
+        bodies.positions, bodies.is_sphere, tensile == "clip", ID_OFFSET, block, ids, wall_rows, wall_body, wall_flip)
+    if status != 0:
+        return None
+    if tensile_count is not None:
+        tensile_count.append(negative)
+    particle_j = ids[PARTICLE_J]
+    planes = []  # (wall id, a point of its plane) of each plane boundary: the box
+    if n_walls:  # each boundary named by its inward normal (from the wall into the pack), as contact_snapshot does
+        rows, body_rows = wall_rows[:n_walls], wall_body[:n_walls]
+        n = np.column_stack([table["n_x"][rows], table["n_y"][rows], table["n_z"][rows]])
+        inward = np.where(wall_flip[:n_walls].astype(bool)[:, None], -n, n)
+        for body_row in np.unique(body_rows):
+            mask = body_rows == body_row
+            body = int(bodies.ids[body_row])
+            if body in walls:
+                wid = walls[body]
+            else:
+                mean = np.nanmean(inward[mask], axis=0) if np.isfinite(inward[mask]).any() else np.full(3, np.nan)
+                wid = wall_from_normal(mean)
+            particle_j[rows[mask]] = wid
+            if bodies.shape is None or bodies.shape[body_row] != "Box":  # a Box's state.pos is its centre
+                planes.append((wid, bodies.positions[body_row]))
+    snap = Snapshot(normal_force=block[NORMAL], particle_i=ids[PARTICLE_I], particle_j=particle_j,
+                    branch_x=block[BRANCH], branch_y=block[BRANCH + 1], branch_z=block[BRANCH + 2],
+                    tangential_force=block[TANGENTIAL], force_x=block[FORCE], force_y=block[FORCE + 1],
+                    force_z=block[FORCE + 2], contact_x=block[CONTACT], contact_y=block[CONTACT + 1],
+                    contact_z=block[CONTACT + 2])
+    if has_depth:
+        snap["overlap"] = block[OVERLAP]
+    top = particle_j == WALL_IDS["top"]
+    if top.any():
+        snap["applied_load"] = float(snap["normal_force"][top].sum())
+    if planes:
+        lower, upper = box_from_walls(planes)
+        if np.isfinite(lower).any() or np.isfinite(upper).any():  # boundaries whose positions the file gives
+            snap.update(box_entries(lower, upper))
+    return snap
 
 
 def _vector(table, stem, view=False):
