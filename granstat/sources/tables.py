@@ -84,7 +84,7 @@ def locate_bad_cell(path: str, names: Sequence[str], *, delimiter: str | None, c
 def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str | None = ",",
                comment: str | None = None, skip_lines: int = 0, text_columns: Sequence[str] = (),
                span: tuple[int, int, int] | None = None, categorical: bool = False,
-               skip_columns: Sequence[str] = (), block=None) -> dict[str, np.ndarray]:
+               skip_columns: Sequence[str] = ()) -> dict[str, np.ndarray]:
     """Read a numeric text table into one array per column (float64; text columns as str arrays).
 
     Parameters
@@ -113,11 +113,6 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
     skip_columns : sequence of str
         Columns the caller does not need: each row must still have the
         field, but it is passed over unconverted and not returned.
-    block : callable, optional
-        ``block((columns, rows))``: the C-contiguous float64 array the
-        number columns are written into (each a row of it), for a caller
-        that reuses its memory from one table to the next (and copies what
-        it keeps).  Default a new array.
 
     Returns
     -------
@@ -141,7 +136,7 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
         buf = _mapped(path, span)
     scanned_as_text = list(text_columns) + sorted(skip_set)  # what the bad-cell scan does not check as numbers
     fast = _read_fast(path, buf, names, text_set, delimiter, comment, skip_lines, scanned_as_text, first_line,
-                      categorical, skip_set, block)
+                      categorical, skip_set)
     if fast is not None:
         return fast
     columns = _read_pandas(path, buf.tobytes(), names, text_set | skip_set, dtype, delimiter, comment, skip_lines,
@@ -244,7 +239,7 @@ def _body(buf: np.ndarray, skip_lines: int) -> int:
 
 
 def _read_fast(path, whole: np.ndarray, names, text_set, delimiter, comment, skip_lines, text_columns, first_line,
-               categorical=False, skip_set=frozenset(), block=None):
+               categorical=False, skip_set=frozenset()):
     """The table parsed by the numba kernel in one pass, or None where it cannot be exact (a number the converter
     cannot decide, long text fields): then pandas' parser reads it.  A malformed row is the InputError naming it."""
     buf = whole[_body(whole, skip_lines):]
@@ -261,8 +256,7 @@ def _read_fast(path, whole: np.ndarray, names, text_set, delimiter, comment, ski
     for kind in (NUMBER, TEXT):
         where = np.flatnonzero(kinds == kind)
         slots[where] = np.arange(where.size)
-    shape = (int((kinds == NUMBER).sum()), n_lines)
-    numbers = np.empty(shape, dtype=np.float64) if block is None else block(shape)
+    numbers = np.empty((int((kinds == NUMBER).sum()), n_lines), dtype=np.float64)
     codes = np.zeros((int((kinds == TEXT).sum()), n_lines), dtype=np.int64)
     status = np.zeros(n_ranges, dtype=np.int64)
     rows = np.zeros(n_ranges, dtype=np.int64)

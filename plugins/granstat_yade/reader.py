@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import threading
@@ -39,13 +40,11 @@ def contact_kind(path: str) -> str:
                      "export.VTKExporter / VTKRecorder", file=path, line=1)
 
 
-def read_particles(path: str, *, first_id: int | None, known_positions: tuple | None = None, block=None) -> Bodies:
+def read_particles(path: str, *, first_id: int | None, known_positions: tuple | None = None) -> Bodies:
     """The bodies of a bodies table, a textExt file or a VTK spheres file (``.vtk``/``.vtu``).
 
     ``known_positions``: ``(points (m, 3), body ids (m,))`` an interactions
     file gives, which name spheres listed without ids (matched only then).
-    ``block``: where a bodies table's numbers are parsed (as for
-    :func:`granstat.sources.tables.read_table`; the bodies copy them).
     """
     if path.lower().endswith(VTK_EXTENSIONS):
         contents = read_vtk(path)
@@ -59,7 +58,7 @@ def read_particles(path: str, *, first_id: int | None, known_positions: tuple | 
         return Bodies(ids, positions, radius, mass, np.ones(ids.size, dtype=bool), file=path, complete=False)
     kind = sniff_text(path)
     if kind == "bodies":
-        table = read_bodies(path, block=block)
+        table = read_bodies(path)
         positions = np.column_stack([table["x"], table["y"], table["z"]])
         return Bodies(table["id"], positions, table["radius"], table.get("mass"), table["is_sphere"], file=path,
                       shape=table.get("shape"))
@@ -110,10 +109,9 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
     if kind == "text":
         beside = None  # the bodies read meanwhile by a thread (their kernels hold no GIL), for a large table
         if particles is not None and _size(path) >= THREAD_BYTES:
-            beside = _Beside(_bodies, particles, first_id)
-        scratch = _Scratch()  # the table's numbers: scratch memory, reused reading after reading
+            beside = _Beside(read_particles, particles, first_id=first_id)
         try:
-            table, skip = interactions_table(path, block=scratch)
+            table, skip = interactions_table(path)
             if not whole_ids(table["id1"], table["id2"]):
                 interaction_columns(path, table, skip)  # raises, naming the id
         except BaseException:
@@ -123,20 +121,15 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
         if particles is None:
             raise InputError("the interactions text needs the bodies file (bodies=, or '<base>-bodies.txt' beside it)",
                              file=path, parameter="bodies")
-        bodies = beside.result() if beside is not None else _bodies(particles, first_id)
+        bodies = beside.result() if beside is not None else read_particles(particles, first_id=first_id)
         if not bodies.complete:
             bodies = _with_boundaries(bodies, {"id1": table["id1"].astype(np.int64),
                                                "id2": table["id2"].astype(np.int64)}, None)
         snap = _text_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count)
         step, time = _header_step(path)
-        if snap is not None:  # its arrays are its own block's: the table is no longer needed
-            del table
-            scratch.release()
+        if snap is not None:
             return _stamped(snap, step, time), bodies
-        if scratch.used:  # off the common case, NumPy's way (which names the errors) on columns of their own
-            table = {name: values.copy() for name, values in table.items()}
-            scratch.release()
-        table = interaction_columns(path, table, skip)
+        table = interaction_columns(path, table, skip)  # off the common case: NumPy's way, which names the errors
         contacts = {"id1": table["id1"], "id2": table["id2"], "line": table["line"],
                     "fn": _vector(table, "fn"), "fs": _vector(table, "fs", view=True), "n": _vector(table, "n"),
                     "cp": _vector(table, "cp", view=True), "depth": table.get("penetrationDepth")}
@@ -192,52 +185,6 @@ class _Beside:
         return value
 
 
-def _bodies(path: str, first_id) -> Bodies:
-    """:func:`read_particles` of the particles file, a bodies table parsed into scratch memory (Bodies copies it)."""
-    scratch = _Scratch()
-    bodies = read_particles(path, first_id=first_id, block=scratch)
-    scratch.release()
-    return bodies
-
-
-#: Scratch buffers (1-D float64) of past readings, free for the next: their pages stay in memory, so a reading
-#: writes its table into memory already faulted in (a fresh array of a few MB is faulted in again page by page).
-_POOL: list[np.ndarray] = []
-_POOL_LOCK = threading.Lock()
-#: The pool keeps at most this many buffers (the interactions' and the bodies'), each of at most POOL_BYTES.
-POOL_SIZE = 2
-POOL_BYTES = 64 << 20
-
-
-class _Scratch:
-    """The ``block`` of :func:`~granstat.sources.tables.read_table` from the pool (or new);
-    :meth:`release` hands it back once nothing refers to the table any more."""
-
-    def __init__(self):
-        self._buffer = None
-
-    @property
-    def used(self) -> bool:
-        return self._buffer is not None
-
-    def __call__(self, shape):
-        size = shape[0] * shape[1]
-        with _POOL_LOCK:
-            fits = [k for k, buffer in enumerate(_POOL) if buffer.size >= size]
-            buffer = _POOL.pop(min(fits, key=lambda k: _POOL[k].size)) if fits else None
-        self._buffer = np.empty(size) if buffer is None else buffer
-        return self._buffer[:size].reshape(shape)
-
-    def release(self) -> None:
-        buffer, self._buffer = self._buffer, None
-        if buffer is None or buffer.nbytes > POOL_BYTES:
-            return
-        with _POOL_LOCK:
-            _POOL.append(buffer)
-            if len(_POOL) > POOL_SIZE:  # the smallest goes
-                _POOL.pop(min(range(len(_POOL)), key=lambda k: _POOL[k].size))
-
-
 def _stamped(snap: dict, step, time) -> dict:
     if step is not None:
         snap["timestep"] = step
@@ -258,9 +205,52 @@ _STANDARD = ("fn_x", "fn_y", "fn_z", "fs_x", "fs_y", "fs_z", "cp_x", "cp_y", "cp
 def _text_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None):
     """:func:`contact_snapshot` of an interactions table with the standard columns, bit for bit, in one kernel
     pass (:mod:`granstat_yade._snapshot_kernels`) into one block; None where the table needs NumPy's way (other
-    columns, an id that is not a body, two boundaries, a tensile contact under ``drop`` or ``raise``)."""
-    if not all(name in table for name in _STANDARD):
+    columns, an id that is not a body, two boundaries, a tensile contact under ``drop`` or ``raise``, or a
+    machine whose ``np.einsum`` adds in another order than the kernel: :func:`kernel_matches`)."""
+    if not all(name in table for name in _STANDARD) or not kernel_matches():
         return None
+    return _kernel_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count)
+
+
+@functools.lru_cache(maxsize=1)
+def kernel_matches() -> bool:
+    """Whether the one-pass kernel gives :func:`contact_snapshot`'s bits here (checked once per process).
+
+    The one sum whose order NumPy does not fix is ``np.einsum("ij,ij->i")``'s
+    (the normal force ``fn . n``; SIMD-dependent), which the kernel follows as
+    it is on x86-64.  The probe, a table of 512 random interactions with
+    boundaries on either side, signed zeros and numbers over 16 decades,
+    compares every variable of both ways byte for byte; where any differs the
+    reader keeps to NumPy.
+    """
+    rng = np.random.default_rng(29)
+    m, spheres, boundaries = 512, 60, 2
+    ids = np.arange(boundaries + spheres)
+    is_sphere = ids >= boundaries
+    bodies = Bodies(ids, rng.normal(size=(ids.size, 3)), np.where(is_sphere, 1e-3, 0.0), None, is_sphere,
+                    shape=np.where(is_sphere, "Sphere", "Wall").astype(object))
+    first, second = rng.integers(0, ids.size, m), rng.integers(boundaries, ids.size, m)
+    swap = rng.random(m) < 0.3  # boundaries as id2 too
+    columns = {"id1": np.where(swap, second, first).astype(np.float64),
+               "id2": np.where(swap, first, second).astype(np.float64)}
+    for name in _STANDARD + ("penetrationDepth",):
+        values = rng.normal(size=m) * 10.0 ** rng.integers(-12, 4, m)
+        values[:16], values[16:32] = 0.0, -0.0
+        columns[name] = values
+    block = np.vstack(list(columns.values()))  # the table's layout: each column a row of one block
+    table = {name: block[k] for k, name in enumerate(columns)}
+    fast = _kernel_snapshot(table, bodies, tensile="clip", walls={}, tensile_count=None)
+    contacts = {"id1": table["id1"].astype(np.int64), "id2": table["id2"].astype(np.int64),
+                "fn": _vector(table, "fn"), "fs": _vector(table, "fs", view=True), "n": _vector(table, "n"),
+                "cp": _vector(table, "cp", view=True), "depth": table["penetrationDepth"]}
+    slow = contact_snapshot(contacts, bodies, tensile="clip", walls={})
+    return fast is not None and list(fast) == list(slow) and all(
+        np.asarray(fast[name]).dtype == np.asarray(slow[name]).dtype
+        and np.asarray(fast[name]).tobytes() == np.asarray(slow[name]).tobytes() for name in slow)
+
+
+def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None):
+    """:func:`_text_snapshot`'s kernel pass, on any machine (the probe's and the tests' way in)."""
     m = table["id1"].size
     has_depth = "penetrationDepth" in table
     block = np.empty((OVERLAP + has_depth, m))  # every variable a row: one allocation (huge pages), no copies

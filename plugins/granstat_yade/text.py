@@ -89,16 +89,16 @@ def read_interactions(path: str) -> dict[str, np.ndarray]:
     return interaction_columns(path, *interactions_table(path))
 
 
-def interactions_table(path: str, *, block=None) -> tuple[dict[str, np.ndarray], int]:
-    """The table of an interactions file as :func:`read_table` gives it (every column float64; ``block`` as
-    there) and its header lines; :func:`interaction_columns` makes :func:`read_interactions`' columns of it."""
+def interactions_table(path: str) -> tuple[dict[str, np.ndarray], int]:
+    """The table of an interactions file as :func:`read_table` gives it (every column float64) and its header
+    lines; :func:`interaction_columns` makes :func:`read_interactions`' columns of it."""
     header, skip = _header(path)
     names = _named_columns(header, "id1") or list(INTERACTION_COLUMNS)
     missing = [name for name in _REQUIRED_INTERACTIONS if name not in names]
     if missing:
         raise InputError(f"the interactions header lacks {', '.join(missing)} (columns: {' '.join(names)})",
                          file=path, line=skip or None)
-    return read_table(path, names, delimiter=None, comment="#", skip_lines=skip, block=block), skip
+    return read_table(path, names, delimiter=None, comment="#", skip_lines=skip), skip
 
 
 def interaction_columns(path: str, table: dict[str, np.ndarray], skip: int) -> dict[str, np.ndarray]:
@@ -115,10 +115,9 @@ def interaction_columns(path: str, table: dict[str, np.ndarray], skip: int) -> d
 _USED_BODY_COLUMNS = frozenset(("id", "shape", "x", "y", "z", "radius", "mass"))
 
 
-def read_bodies(path: str, *, block=None) -> dict[str, np.ndarray]:
+def read_bodies(path: str) -> dict[str, np.ndarray]:
     """The used columns of a bodies file (:data:`_USED_BODY_COLUMNS`); ``is_sphere`` is True where ``shape`` is
-    ``Sphere`` (else a boundary).  The other columns (``vx``... ``Fz``) must be in every row, unread.  ``block``
-    as for :func:`read_table`."""
+    ``Sphere`` (else a boundary).  The other columns (``vx``... ``Fz``) must be in every row, unread."""
     header, skip = _header(path)
     names = _named_columns(header, "id") or list(BODY_COLUMNS)
     missing = [name for name in _REQUIRED_BODIES if name not in names]
@@ -127,7 +126,7 @@ def read_bodies(path: str, *, block=None) -> dict[str, np.ndarray]:
                          file=path, line=skip or None)
     table = read_table(path, names, delimiter=None, comment="#", skip_lines=skip,
                        text_columns=("shape",) if "shape" in names else (),
-                       skip_columns=[name for name in names if name not in _USED_BODY_COLUMNS], block=block)
+                       skip_columns=[name for name in names if name not in _USED_BODY_COLUMNS])
     _check_integers(path, table["id"], "id", skip)
     table["id"] = table["id"].astype(np.int64)
     if "shape" in table:

@@ -9,7 +9,7 @@ import pytest
 
 from granstat.dataset import WALL_IDS
 from granstat_yade.contacts import Bodies, contact_snapshot
-from granstat_yade.reader import _STANDARD, Snapshot, _text_snapshot, _vector
+from granstat_yade.reader import _STANDARD, Snapshot, _text_snapshot, _vector, kernel_matches
 
 
 def _scene(seed, m=4000, walls=3, tensile=0.0, contiguous=True):
@@ -56,6 +56,8 @@ def test_the_kernel_gives_contact_snapshots_bits(seed, tensile):
     table, bodies = _scene(seed, walls=3 if seed % 3 else 0, tensile=0.1 if seed % 2 else 0.0,
                            contiguous=seed < 4)
     walls = {int(bodies.ids[1]): WALL_IDS["top"]} if seed == 2 else {}  # as wall_names gives them
+    if not kernel_matches():  # this machine's einsum adds in another order: the reader keeps to NumPy
+        pytest.skip("the one-pass kernel is not used here")
     counts, reference_counts = [], []
     fast = _text_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=counts)
     reference = _numpy_way(table, bodies, tensile, walls, reference_counts)
@@ -71,6 +73,25 @@ def test_the_kernel_gives_contact_snapshots_bits(seed, tensile):
         assert got.tobytes() == value.tobytes(), name
 
 
+def test_the_probe_sees_an_einsum_of_another_order(monkeypatch):
+    """Where np.einsum adds a row's products in another order, the probe says so (and the reader keeps to NumPy)."""
+    einsum = np.einsum
+
+    def other_order(subscripts, a, b, **kwargs):
+        if subscripts == "ij,ij->i" and a.shape[1:] == (3,):
+            return (a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]) + a[:, 2] * b[:, 2]
+        return einsum(subscripts, a, b, **kwargs)
+
+    monkeypatch.setattr(np, "einsum", other_order)
+    assert not kernel_matches.__wrapped__()
+    table, bodies = _scene(1, m=200)
+    kernel_matches.cache_clear()
+    try:
+        assert _text_snapshot(table, bodies, tensile="clip", walls={}, tensile_count=None) is None
+    finally:
+        kernel_matches.cache_clear()
+
+
 def test_the_kernel_hands_the_unusual_to_numpy():
     """An id that is not a body, or two boundaries in one interaction: None (the NumPy way names the error)."""
     table, bodies = _scene(0, m=50)
@@ -83,10 +104,9 @@ def test_the_kernel_hands_the_unusual_to_numpy():
     assert _text_snapshot(missing, bodies, tensile="clip", walls={}, tensile_count=None) is None
 
 
-def test_readings_share_no_memory_with_the_scratch_pool(tmp_path, monkeypatch):
-    """The table's numbers go to reused scratch memory and the bodies are read by a thread (forced here for the
-    small fixture): a later reading of another file changes nothing in an earlier dataset, and both equal the
-    reading without the thread."""
+def test_the_bodies_thread_gives_the_serial_reading(tmp_path, monkeypatch):
+    """The bodies read by a thread (forced here for the small fixture): the dataset of the reading without the
+    thread, and a later reading of another file changes nothing in an earlier dataset."""
     import shutil
 
     import granstat as gs
@@ -107,8 +127,6 @@ def test_readings_share_no_memory_with_the_scratch_pool(tmp_path, monkeypatch):
     for name in first.data_vars:
         assert first[name].values.tobytes() == kept[name].tobytes() == serial[name].values.tobytes(), name
     assert second["normal_force"].values.tobytes() == serial["normal_force"].values[::-1].tobytes()
-    assert all(not np.shares_memory(buffer, first[name].values) for buffer in reader._POOL
-               for name in first.data_vars)
 
 
 def test_the_interactions_error_comes_first_with_the_bodies_thread(tmp_path, monkeypatch):
