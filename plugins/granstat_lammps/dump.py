@@ -176,8 +176,7 @@ class _FrameReader:
     """The item-driven state machine over one file."""
 
     def __init__(self, path: str, *, truncated: str = "raise", offset: int = 0, line: int = 1,
-                 parse: bool = True, mapped: bool = True, stop: int | None = None, threads: bool = True,
-                 buffer: _rows.RowBuffer | None = None):
+                 parse: bool = True, mapped: bool = True, stop: int | None = None, threads: bool = True):
         if truncated not in TRUNCATED_CHOICES:
             raise InputError(f"truncated must be one of {TRUNCATED_CHOICES}, got {truncated!r}",
                              parameter="truncated")
@@ -186,7 +185,6 @@ class _FrameReader:
         self.stream = ByteStream(path, offset=offset, line=line, mapped=mapped, stop=stop)
         self.parse = parse
         self.threads = threads
-        self.buffer = buffer
         self.frames_read = 0
         self.last_timestep = None
         #: (header item, label) -> its column names, checked: a file's frames mostly repeat one header
@@ -305,8 +303,7 @@ class _FrameReader:
         state["timestep"] = timestep
         state["offset"] = offset
         columns = list(t.columns)
-        data, finite = _rows.read_rows(s, count, len(columns), timestep, t.label, threads=self.threads,
-                                        buffer=self.buffer)
+        data, finite = _rows.read_rows(s, count, len(columns), timestep, t.label, threads=self.threads)
         self.last_timestep = timestep
         return Frame(path, timestep, columns, data, label=t.label, box=box,
                      boundary=None if t.boundary is None else list(t.boundary), tilt=None, time=None, units=None,
@@ -425,8 +422,7 @@ class _FrameReader:
                 data_line = s.line
                 data_pos = s.pos
                 if self.parse:
-                    data, finite = _rows.read_rows(s, count, len(columns), timestep, label, threads=self.threads,
-                                                   buffer=self.buffer)
+                    data, finite = _rows.read_rows(s, count, len(columns), timestep, label, threads=self.threads)
                 else:
                     _rows.skip_rows(s, count, label)
                     data, finite = None, False
@@ -447,20 +443,14 @@ class _FrameReader:
 
 
 # --------------------------------------------------------------------- public
-def iter_frames(path: str, *, truncated: str = "raise", buffer: _rows.RowBuffer | None = None) -> Iterator[Frame]:
-    """Yield the frames of one dump file (or of a ``*`` series), one at a time.
-
-    ``buffer``: a :class:`~granstat_lammps.rows.RowBuffer` the frames' rows
-    are parsed into, for a caller that releases each frame's rows before it
-    asks for the next (default: every frame an array of its own).
-    """
+def iter_frames(path: str, *, truncated: str = "raise") -> Iterator[Frame]:
+    """Yield the frames of one dump file (or of a ``*`` series), one at a time."""
     files = expand_series(path)
     for name in files:
-        yield from _FrameReader(name, truncated=truncated, buffer=buffer)
+        yield from _FrameReader(name, truncated=truncated)
 
 
-def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "raise",
-                        buffer: _rows.RowBuffer | None = None) -> Iterator[Frame]:
+def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "raise") -> Iterator[Frame]:
     """Yield the frames of the bytes ``[start, stop)`` of one plain (uncompressed) dump file.
 
     ``start`` must be where a frame begins and ``stop`` where one begins or
@@ -470,9 +460,8 @@ def iter_frames_between(path: str, start: int, stop: int, *, truncated: str = "r
     alone (the parallel reader reads the file again serially to name it).
     The rows are parsed by the serial kernel (no numba threads: the caller
     is one of the reader threads of :mod:`granstat_lammps.parallel`).
-    ``buffer``: as for :func:`iter_frames`.
     """
-    yield from _FrameReader(path, truncated=truncated, offset=start, stop=stop, threads=False, buffer=buffer)
+    yield from _FrameReader(path, truncated=truncated, offset=start, stop=stop, threads=False)
 
 
 def index_frames(path: str, *, truncated: str = "raise") -> list[FrameInfo]:

@@ -66,7 +66,6 @@ from granstat_lammps.contacts import ReadState
 from granstat_lammps.dump import iter_frames_between
 from granstat_lammps.options import ReaderConfig
 from granstat_lammps.reader import build_columns_dataset, build_dataset, read_eager, read_frames
-from granstat_lammps.rows import RowBuffer
 from granstat_lammps.stream import expand_series
 
 __all__ = ["PARALLEL_BYTES", "MAX_DEFAULT_WORKERS", "default_workers", "check_workers", "frame_ranges",
@@ -189,18 +188,17 @@ def _read_ranges(config: ReaderConfig, ranges: list[tuple[str, int, int]],
     total_bytes = sum(os.path.getsize(name) for name in expand_series(config.path))
     state = ReadState()
     first = []
-    buffer = RowBuffer()  # one frame's rows at a time, its memory reused (see RowBuffer: per-thread arenas)
 
     def frames():
         for name, start, stop in ranges:
-            for frame in iter_frames_between(name, start, stop, truncated=config.truncated, buffer=buffer):
+            for frame in iter_frames_between(name, start, stop, truncated=config.truncated):
                 if not first:
                     first.append(frame.timestep)
                 yield frame
 
     try:
         columns, snapshots, _atoms = read_frames(config, state, frames(), total_bytes=total_bytes,
-                                                 start=ranges[0][1], shared=shared, buffer=buffer)
+                                                 start=ranges[0][1], shared=shared)
     except InputError:
         return None
     return _Piece(columns, snapshots, state, first[0] if first else None, state.previous_timestep)

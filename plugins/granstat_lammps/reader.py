@@ -29,7 +29,6 @@ from granstat_lammps.columnar import ContactColumns, Fallback, SharedColumns, co
 from granstat_lammps.contacts import ReadState, contact_snapshot
 from granstat_lammps.dump import Frame, iter_frames
 from granstat_lammps.options import UNIT_SYSTEMS, ReaderConfig
-from granstat_lammps.rows import RowBuffer
 from granstat_lammps.stream import expand_series
 
 __all__ = ["walk_frames", "dataset_attrs", "build_dataset", "build_columns_dataset", "read_frames", "read_eager"]
@@ -192,7 +191,7 @@ def build_columns_dataset(columns: ContactColumns, config: ReaderConfig, state: 
 
 def read_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] | None = None, *,
                 columnar: bool = True, total_bytes: int = 0, start: int = 0,
-                shared: tuple[SharedColumns, int] | None = None, buffer: RowBuffer | None = None
+                shared: tuple[SharedColumns, int] | None = None
                 ) -> tuple[ContactColumns | None, list[dict], list[AtomFrame]]:
     """Read the frames into whole-file columns where it can, else into snapshots.
 
@@ -208,18 +207,12 @@ def read_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] 
     bytes to be read and where in the first file (the columns' first guess
     of their length).  ``shared``: whole-file columns shared with the other
     reader threads and this reader's slot in them
-    (:class:`~granstat_lammps.columnar.SharedColumns`).  ``buffer``: the
-    :class:`~granstat_lammps.rows.RowBuffer` that ``frames`` parse their rows
-    into, released once the columns hold a frame (with ``frames`` None the
-    files' frames are read into a buffer of this reading's own).
+    (:class:`~granstat_lammps.columnar.SharedColumns`).
     """
     snapshots: list[dict] = []
     atom_frames: list[AtomFrame] = []
     columns = None
     columns_mapping = None
-    if frames is None:
-        buffer = RowBuffer()
-        frames = iter_frames(config.path, truncated=config.truncated, buffer=buffer)
     for frame, mapping, atoms, units in walk_frames(config, state, frames):
         if atoms is not None:
             atom_frames.append(atoms)
@@ -236,8 +229,6 @@ def read_frames(config: ReaderConfig, state: ReadState, frames: Iterable[Frame] 
                 if mapping is not columns_mapping and mapping != columns_mapping:
                     raise Fallback("another header")
                 if columns.add_frame(frame, units, state):
-                    if buffer is not None:
-                        buffer.release()  # the columns hold the frame's contacts: its rows are not read again
                     continue
                 snap = contact_snapshot(frame, mapping, atoms, units, state, tensile=config.tensile,
                                         walls=config.walls)

@@ -24,52 +24,12 @@ from granstat.errors import InputError
 from granstat_lammps import _kernels
 from granstat_lammps.stream import ByteStream, TruncatedInput
 
-__all__ = ["PARALLEL_ROWS", "CHUNK_BYTES", "RowBuffer", "threads_allowed", "read_rows", "skip_rows"]
+__all__ = ["PARALLEL_ROWS", "CHUNK_BYTES", "threads_allowed", "read_rows", "skip_rows"]
 
 #: Frames with at least this many rows are parsed by several numba threads.
 PARALLEL_ROWS = 20000
 #: Bytes of a frame's block parsed by one task of the threaded kernel (at most 64 tasks a frame).
 CHUNK_BYTES = 1 << 19
-
-
-class RowBuffer:
-    """The rows array of one frame at a time, its memory reused from frame to frame of one reading.
-
-    A reader that is done with a frame's rows before it asks for the next
-    frame (the whole-file columns of :mod:`granstat_lammps.columnar` copy
-    them out) gives the array back with :meth:`release`, and the next
-    frame's rows are parsed into the same memory.  Without it every frame
-    allocates an array of its own (286 KB for 1788 rows of 20 columns): in a
-    thread other than the main one, glibc's per-thread malloc arena returns
-    the freed array's pages to the system and the next frame faults them in
-    again, so a reader thread of :mod:`granstat_lammps.parallel` took 1.45x
-    the main thread's CPU time for the same bytes.  An array not released
-    (a frame that is kept, e.g. turned into a snapshot) stays that frame's:
-    the next :meth:`take` allocates new memory.
-    """
-
-    def __init__(self):
-        self._memory: np.ndarray | None = None  # flat float64
-        self._free = False
-
-    def take(self, count: int, n_cols: int) -> np.ndarray:
-        """An uninitialised ``(count, n_cols)`` float64 array in Fortran order (lent until :meth:`release`)."""
-        need = count * n_cols
-        if not self._free or self._memory is None or self._memory.size < need:
-            self._memory = np.empty(need, dtype=np.float64)
-        self._free = False
-        return self._memory[:need].reshape((count, n_cols), order="F")
-
-    def release(self) -> None:
-        """The array last taken is no longer read: the next :meth:`take` may reuse its memory."""
-        self._free = self._memory is not None
-
-
-def _rows_array(buffer: RowBuffer | None, count: int, n_cols: int) -> np.ndarray:
-    """The array a frame's rows are parsed into: the reading's buffer, else a new one."""
-    if buffer is not None:
-        return buffer.take(count, n_cols)
-    return np.empty((count, n_cols), dtype=np.float64, order="F")  # columns contiguous: read by column after
 
 
 def threads_allowed() -> bool:
@@ -89,7 +49,7 @@ def threads_allowed() -> bool:
 
 
 def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label: str, *,
-              threads: bool = True, buffer: RowBuffer | None = None) -> tuple[np.ndarray, bool]:
+              threads: bool = True) -> tuple[np.ndarray, bool]:
     """Parse the ``count`` rows of a frame that start at the stream's position.
 
     Parameters
@@ -105,8 +65,6 @@ def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label:
     threads : bool
         Whether a large frame may be parsed by numba's threads (False in the
         reader threads of :mod:`granstat_lammps.parallel`: one serial kernel each).
-    buffer : RowBuffer, optional
-        Where the rows go (the reading's reused memory); default a new array.
 
     Returns
     -------
@@ -130,11 +88,11 @@ def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label:
     parallel = threads and count >= PARALLEL_ROWS and numba.get_num_threads() > 1 and threads_allowed()
     done = None
     if not parallel and s.eof and count * (2 * n_cols - 1) <= s.n - s.pos:
-        done = _read_to_count(s, count, n_cols, buffer)  # one pass: rows parsed until ``count`` are
+        done = _read_to_count(s, count, n_cols)  # one pass: rows parsed until ``count`` are
     if done is not None:
         out, decided, nonfinite, last, block_start = done
     else:
-        out, flags, ends, status, cols, block_start = _read_counted(s, count, n_cols, label, parallel, buffer)
+        out, flags, ends, status, cols, block_start = _read_counted(s, count, n_cols, label, parallel)
         bad = np.flatnonzero(status)
         if bad.size:
             row = int(bad[0])
@@ -154,7 +112,7 @@ def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label:
     return out, not nonfinite
 
 
-def _read_to_count(s: ByteStream, count: int, n_cols: int, buffer: RowBuffer | None = None):
+def _read_to_count(s: ByteStream, count: int, n_cols: int):
     """Parse rows from the stream's position until ``count`` are, in one serial pass, the file all in memory.
 
     The rows are not counted first (the line-end scan of :func:`_read_counted`
@@ -168,15 +126,14 @@ def _read_to_count(s: ByteStream, count: int, n_cols: int, buffer: RowBuffer | N
     ``(out, decided, nonfinite, newline, block_start)``
     (:func:`granstat_lammps._kernels.parse_rows_serial`).
     """
-    out = _rows_array(buffer, count, n_cols)
+    out = np.empty((count, n_cols), dtype=np.float64, order="F")  # columns contiguous: read by column after
     rows, decided, nonfinite, last = _kernels.parse_rows_serial(s.arr, s.pos, s.n, out)
     if rows < count:
         return None
     return out, decided, nonfinite, int(last), s.pos
 
 
-def _read_counted(s: ByteStream, count: int, n_cols: int, label: str, parallel: bool,
-                  buffer: RowBuffer | None = None):
+def _read_counted(s: ByteStream, count: int, n_cols: int, label: str, parallel: bool):
     """Find the ``count`` line ends of the rows first (eight bytes at a time), then parse the block.
 
     Returns ``(out, flags, ends, status, cols, block_start)``; raises
@@ -205,7 +162,7 @@ def _read_counted(s: ByteStream, count: int, n_cols: int, label: str, parallel: 
         block_start = s.grow(block_start)
         scan -= old - block_start
     view = s.arr
-    out = _rows_array(buffer, count, n_cols)
+    out = np.empty((count, n_cols), dtype=np.float64, order="F")  # columns contiguous: read by column after
     status = np.empty(count, dtype=np.int8)
     cols = np.empty(count, dtype=np.int64)
     flags = np.empty(count, dtype=np.int8)

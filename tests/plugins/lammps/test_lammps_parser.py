@@ -523,36 +523,3 @@ def test_one_pass_read_equals_the_counted_read(tmp_path, tail):
             return (type(error), str(error).replace(path, "PATH"), error.line)
 
     assert read(plain) == read(packed)
-
-
-def test_row_buffer_lends_its_memory_again_only_after_release():
-    """A released frame's memory holds the next frame's rows; a frame that is kept keeps its own."""
-    from granstat_lammps.rows import RowBuffer
-
-    buffer = RowBuffer()
-    first = buffer.take(30, 5)
-    assert first.shape == (30, 5) and first.flags.f_contiguous and first.dtype == np.float64
-    first[...] = 1.0
-    kept = buffer.take(30, 5)  # not released: the first frame's rows are still someone's
-    assert not np.shares_memory(first, kept) and (first == 1.0).all()
-    buffer.release()
-    again = buffer.take(20, 5)  # fewer rows fit in the released memory
-    assert np.shares_memory(again, kept) and again.flags.f_contiguous and again.shape == (20, 5)
-    buffer.release()
-    larger = buffer.take(31, 5)  # more rows than it holds: new memory
-    assert not np.shares_memory(larger, kept)
-
-
-def test_frames_read_through_a_row_buffer_are_the_frames(tmp_path):
-    """iter_frames with a buffer released after each frame gives every frame's rows as without one."""
-    from granstat_lammps.rows import RowBuffer
-
-    text = "".join(frame_text(t, rows(60 - 7 * t, seed=t)) for t in range(5))
-    path = write(tmp_path, text)
-    expected = [f.data.copy() for f in iter_frames(path)]
-    buffer = RowBuffer()
-    got = []
-    for frame in iter_frames(path, buffer=buffer):
-        got.append(frame.data.copy())
-        buffer.release()
-    assert len(got) == len(expected) and all(np.array_equal(a, b) for a, b in zip(got, expected))
