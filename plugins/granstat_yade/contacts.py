@@ -34,7 +34,7 @@ from granstat.errors import InputError
 from granstat.sources.boxes import box_entries, box_from_walls, grain_roles
 from granstat.sources.contacts import apply_tensile, lengths, wall_from_normal
 
-__all__ = ["Bodies", "contact_snapshot", "wall_names", "ID_OFFSET"]
+__all__ = ["Bodies", "contact_snapshot", "boundary_walls", "load_and_box", "wall_names", "ID_OFFSET"]
 
 #: granstat's particle ids are positive (ids <= 0 are walls): a YADE body's particle id is its id + 1.
 ID_OFFSET = 1
@@ -194,17 +194,8 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
     # the wall of each boundary body, named by its inward normal (from the wall into the pack)
     inward = (np.where(flip[:, None], -n, n) if flipped else n) if walled else None
     planes = []  # (wall id, a point of its plane) of each plane boundary: the box
-    for body_row in np.unique(wall_rows[wall]) if walled else ():
-        body = int(bodies.ids[body_row])
-        mask = wall & (wall_rows == body_row)
-        if body in walls:
-            wid = walls[body]
-        else:
-            mean = np.nanmean(inward[mask], axis=0) if np.isfinite(inward[mask]).any() else np.full(3, np.nan)
-            wid = wall_from_normal(mean)
-        ids_j[mask] = wid
-        if bodies.shape is None or bodies.shape[body_row] != "Box":  # a Box's state.pos is its centre, not a face
-            planes.append((wid, bodies.positions[body_row]))
+    if walled:
+        ids_j[wall], planes = boundary_walls(bodies, wall_rows[wall], inward[wall], walls)
     if columns_only:  # not walled, so not flipped: branch = x1 - x2
         branch = [bodies.positions[:, axis].take(row1) - bodies.positions[:, axis].take(row2) for axis in range(3)]
     else:
@@ -243,14 +234,48 @@ def contact_snapshot(table: Mapping[str, np.ndarray], bodies: Bodies, *, tensile
         snap.update(contact_x=cp[keep, 0], contact_y=cp[keep, 1], contact_z=cp[keep, 2])
     if depth is not None:
         snap["overlap"] = np.asarray(depth, dtype=np.float64)[keep]
+    return load_and_box(snap, planes, table.get("cell"))
+
+
+def boundary_walls(bodies: Bodies, body_rows: np.ndarray, inward: np.ndarray,
+                   walls: Mapping[int, int]) -> tuple[np.ndarray, list]:
+    """The wall id of each boundary contact, and the planes of the boundaries.
+
+    ``body_rows``: the row in ``bodies`` of each contact's boundary body;
+    ``inward`` (k, 3): its unit normal from the wall into the pack.  A body
+    named in ``walls`` (body id -> wall id) is that wall; any other is named
+    by the mean of its contacts' inward normals
+    (:func:`granstat.sources.contacts.wall_from_normal`).  Returns the wall
+    ids (k,) and ``(wall id, a point of its plane)`` of each boundary that
+    is a plane (a ``Box`` body's ``state.pos`` is its centre, not a face).
+    """
+    wall_ids = np.empty(body_rows.size, dtype=np.int64)
+    planes = []
+    for body_row in np.unique(body_rows):
+        body = int(bodies.ids[body_row])
+        mask = body_rows == body_row
+        if body in walls:
+            wid = walls[body]
+        else:
+            mean = np.nanmean(inward[mask], axis=0) if np.isfinite(inward[mask]).any() else np.full(3, np.nan)
+            wid = wall_from_normal(mean)
+        wall_ids[mask] = wid
+        if bodies.shape is None or bodies.shape[body_row] != "Box":
+            planes.append((wid, bodies.positions[body_row]))
+    return wall_ids, planes
+
+
+def load_and_box(snap: dict, planes: list, cell=None) -> dict:
+    """``snap`` with its ``applied_load`` (the normal forces on the top wall, N) and its box: a periodic
+    ``cell`` (O.cell.hSize: axis-aligned, from the origin to its diagonal), else the bounds the plane
+    boundaries give where the file gives their positions."""
     top = snap["particle_j"] == WALL_IDS["top"]
     if top.any():
         snap["applied_load"] = float(snap["normal_force"][top].sum())
-    cell = table.get("cell")
-    if cell is not None:  # a periodic cell (O.cell.hSize): axis-aligned, from the origin to its diagonal
+    if cell is not None:
         snap.update(box_entries(np.zeros(3), np.diag(cell), np.ones(3, dtype=bool)))
     elif planes:
         lower, upper = box_from_walls(planes)
-        if np.isfinite(lower).any() or np.isfinite(upper).any():  # boundaries whose positions the file gives
+        if np.isfinite(lower).any() or np.isfinite(upper).any():
             snap.update(box_entries(lower, upper))
     return snap

@@ -9,14 +9,12 @@ import threading
 
 import numpy as np
 
-from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat.sources.boxes import box_entries, box_from_walls
-from granstat.sources.contacts import lengths, wall_from_normal
+from granstat.sources.contacts import lengths
 from granstat.sources.reading import reading
 from granstat_yade._snapshot_kernels import (BRANCH, CONTACT, FORCE, NORMAL, OVERLAP, PARTICLE_I, PARTICLE_J,
                                              TANGENTIAL, text_snapshot, whole_ids)
-from granstat_yade.contacts import ID_OFFSET, Bodies, contact_snapshot
+from granstat_yade.contacts import ID_OFFSET, Bodies, boundary_walls, contact_snapshot, load_and_box
 from granstat_yade.files import VTK_EXTENSIONS, companion, step_of
 from granstat_yade.text import interaction_columns, interactions_table, read_bodies, read_textext, sniff_text
 from granstat_yade.vtkfiles import read_vtk
@@ -267,20 +265,10 @@ def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, 
     particle_j = ids[PARTICLE_J]
     planes = []  # (wall id, a point of its plane) of each plane boundary: the box
     if n_walls:  # each boundary named by its inward normal (from the wall into the pack), as contact_snapshot does
-        rows, body_rows = wall_rows[:n_walls], wall_body[:n_walls]
+        rows = wall_rows[:n_walls]
         n = np.column_stack([table["n_x"][rows], table["n_y"][rows], table["n_z"][rows]])
         inward = np.where(wall_flip[:n_walls].astype(bool)[:, None], -n, n)
-        for body_row in np.unique(body_rows):
-            mask = body_rows == body_row
-            body = int(bodies.ids[body_row])
-            if body in walls:
-                wid = walls[body]
-            else:
-                mean = np.nanmean(inward[mask], axis=0) if np.isfinite(inward[mask]).any() else np.full(3, np.nan)
-                wid = wall_from_normal(mean)
-            particle_j[rows[mask]] = wid
-            if bodies.shape is None or bodies.shape[body_row] != "Box":  # a Box's state.pos is its centre
-                planes.append((wid, bodies.positions[body_row]))
+        particle_j[rows], planes = boundary_walls(bodies, wall_body[:n_walls], inward, walls)
     snap = Snapshot(normal_force=block[NORMAL], particle_i=ids[PARTICLE_I], particle_j=particle_j,
                     branch_x=block[BRANCH], branch_y=block[BRANCH + 1], branch_z=block[BRANCH + 2],
                     tangential_force=block[TANGENTIAL], force_x=block[FORCE], force_y=block[FORCE + 1],
@@ -288,14 +276,7 @@ def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, 
                     contact_z=block[CONTACT + 2])
     if has_depth:
         snap["overlap"] = block[OVERLAP]
-    top = particle_j == WALL_IDS["top"]
-    if top.any():
-        snap["applied_load"] = float(snap["normal_force"][top].sum())
-    if planes:
-        lower, upper = box_from_walls(planes)
-        if np.isfinite(lower).any() or np.isfinite(upper).any():  # boundaries whose positions the file gives
-            snap.update(box_entries(lower, upper))
-    return snap
+    return load_and_box(snap, planes)
 
 
 def _vector(table, stem, view=False):
