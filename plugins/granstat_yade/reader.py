@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import concurrent.futures
 import functools
 import os
 import re
-import threading
 
 import numpy as np
 
@@ -107,14 +107,16 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
     if kind == "text":
         beside = None  # the bodies read meanwhile by a thread (their kernels hold no GIL), for a large table
         if particles is not None and _size(path) >= THREAD_BYTES:
-            beside = _Beside(read_particles, particles, first_id=first_id)
+            pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="granstat-yade-bodies")
+            beside = pool.submit(read_particles, particles, first_id=first_id)
+            pool.shutdown(wait=False)  # no more tasks: the thread ends with this one, while the table is parsed
         try:
             table, skip = interactions_table(path)
             if not whole_ids(table["id1"], table["id2"]):
                 interaction_columns(path, table, skip)  # raises, naming the id
         except BaseException:
             if beside is not None:
-                beside.join()  # its result or error no longer matters: the interactions' error is the one
+                concurrent.futures.wait([beside])  # its outcome no longer matters: the interactions' error is the one
             raise
         if particles is None:
             raise InputError("the interactions text needs the bodies file (bodies=, or '<base>-bodies.txt' beside it)",
@@ -154,33 +156,6 @@ def _size(path: str) -> int:
         return os.path.getsize(path)
     except OSError:
         return 0
-
-
-class _Beside:
-    """``function(*args, **kwargs)`` run in a thread: :meth:`result` joins it and gives its value or raises its
-    error."""
-
-    def __init__(self, function, *args, **kwargs):
-        self._outcome = None
-
-        def run():
-            try:
-                self._outcome = (True, function(*args, **kwargs))
-            except BaseException as error:  # handed to the caller's thread
-                self._outcome = (False, error)
-
-        self._thread = threading.Thread(target=run, name="granstat-yade-bodies", daemon=True)
-        self._thread.start()
-
-    def join(self) -> None:
-        self._thread.join()
-
-    def result(self):
-        self.join()
-        done, value = self._outcome
-        if not done:
-            raise value
-        return value
 
 
 def _stamped(snap: dict, step, time) -> dict:
