@@ -47,6 +47,7 @@ import numpy as np
 from numba import njit, prange
 from numba.cpython.unsafe.numbers import trailing_zeros
 
+from granstat.sources._kernel_variants import njit_variant
 from granstat.sources._number_kernels import (POW10, byte_at, decimal_to_double, eight_digits, eight_digits_value,
                                                load8, scan_number)
 
@@ -305,6 +306,6 @@ def _parse_table_impl(buf, starts, rows_before, delimiter, comment, kinds, slots
 
 
 #: The byte ranges read one after the other (no GIL held: a reader may read another file meanwhile).
-parse_table_serial = njit(cache=True, nogil=True)(_parse_table_impl)
+parse_table_serial = njit_variant(_parse_table_impl, "serial", nogil=True)
 #: The byte ranges read by numba's threads (large tables).
-parse_table_parallel = njit(cache=True, nogil=True, parallel=True)(_parse_table_impl)
+parse_table_parallel = njit_variant(_parse_table_impl, "parallel", nogil=True, parallel=True)

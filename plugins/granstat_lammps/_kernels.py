@@ -41,6 +41,7 @@ from numba import njit, prange, types
 from numba.cpython.unsafe.numbers import trailing_zeros
 from numba.extending import intrinsic
 
+from granstat.sources._kernel_variants import njit_variant
 from granstat.sources._table_kernels import count_newlines
 from granstat.sources._number_kernels import (decimal_to_double, eight_digits_value, load8,
                                                long_significand, scan_number)
@@ -322,10 +323,10 @@ def _parse_block_impl(buf, start, end, out, status, cols, flags, ends, n_chunks)
 
 
 #: Parse a block of rows in parallel over byte ranges (numba threads).
-parse_block_parallel = njit(cache=True, parallel=True)(_parse_block_impl)
+parse_block_parallel = njit_variant(_parse_block_impl, "parallel", parallel=True)
 #: The same, serial (small frames, where threads cost more than they save); it releases the GIL, so that
 #: the reader threads of :mod:`granstat_lammps.parallel` parse their frames side by side.
-parse_block_serial = njit(cache=True, nogil=True)(_parse_block_impl)
+parse_block_serial = njit_variant(_parse_block_impl, "serial", nogil=True)
 
 
 @njit(cache=True, nogil=True)
