@@ -51,8 +51,8 @@ from granstat.sources._kernel_variants import njit_variant
 from granstat.sources._number_kernels import (POW10, byte_at, decimal_to_double, eight_digits, eight_digits_value,
                                                load8, scan_number)
 
-__all__ = ["count_lines", "count_range_lines", "parse_table_serial", "parse_table_parallel", "NUMBER", "TEXT", "SKIP",
-           "POW10"]
+__all__ = ["count_lines", "count_range_lines", "count_range_lines_parallel", "parse_table_serial", "parse_table_parallel",
+           "NUMBER", "TEXT", "SKIP", "POW10"]
 
 #: Column kinds.
 NUMBER = 0
@@ -101,15 +101,18 @@ def count_lines(buf, a, b):
     return count
 
 
-@njit(cache=True, nogil=True)
-def count_range_lines(buf, starts):
-    """The lines of each byte range ``buf[starts[t]:starts[t + 1]]`` (:func:`count_lines`), int64 (no GIL held:
-    a reader may read another file meanwhile; one thread: the count is the first touch of a mapped file's
-    pages, and numba's threads faulting them in together were no faster, docs/benchmarks/engines.md round 22)."""
+def _count_range_lines_impl(buf, starts):
+    """The lines of each byte range ``buf[starts[t]:starts[t + 1]]`` (:func:`count_lines`), int64."""
     counts = np.empty(starts.size - 1, dtype=np.int64)
-    for t in range(starts.size - 1):
+    for t in prange(starts.size - 1):
         counts[t] = count_lines(buf, starts[t], starts[t + 1])
     return counts
+
+
+#: The lines of each byte range, one range after the other (no GIL held: a reader may read another file meanwhile).
+count_range_lines = njit_variant(_count_range_lines_impl, "serial", nogil=True)
+#: The same by numba's threads (large tables; the count is the first touch of a mapped file's pages).
+count_range_lines_parallel = njit_variant(_count_range_lines_impl, "parallel", nogil=True, parallel=True)
 
 
 @njit(cache=True, inline="always")

@@ -25,8 +25,8 @@ import numpy as np
 import pandas as pd
 
 from granstat.errors import InputError
-from granstat.sources._table_kernels import (NUMBER, SKIP, TEXT, count_range_lines, parse_table_parallel,
-                                              parse_table_serial)
+from granstat.sources._table_kernels import (NUMBER, SKIP, TEXT, count_range_lines, count_range_lines_parallel,
+                                              parse_table_parallel, parse_table_serial)
 from granstat.sources.reading import reading
 
 __all__ = ["read_table", "locate_bad_cell"]
@@ -246,7 +246,7 @@ def _read_fast(path, whole: np.ndarray, names, text_set, delimiter, comment, ski
     n_ranges = max(1, min(64, buf.size // RANGE_BYTES)) if buf.size >= PARALLEL_BYTES else 1
     starts = _line_starts(buf, n_ranges)
     n_ranges = starts.size - 1
-    lines_in = count_range_lines(buf, starts)
+    lines_in = (count_range_lines if n_ranges == 1 else count_range_lines_parallel)(buf, starts)
     rows_before = np.zeros(n_ranges, dtype=np.int64)
     np.cumsum(lines_in[:-1], out=rows_before[1:])
     n_lines = int(lines_in.sum())

@@ -26,9 +26,11 @@ names the error or applies the policy.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-__all__ = ["text_snapshot", "whole_ids", "NORMAL", "TANGENTIAL", "PARTICLE_I", "PARTICLE_J", "BRANCH", "FORCE",
+from granstat.sources._kernel_variants import njit_variant
+
+__all__ = ["text_snapshot", "text_snapshot_parallel", "whole_ids", "NORMAL", "TANGENTIAL", "PARTICLE_I", "PARTICLE_J", "BRANCH", "FORCE",
            "CONTACT", "OVERLAP"]
 
 #: Rows of the output block (``BRANCH``, ``FORCE``, ``CONTACT``: the first of three, x y z).
@@ -63,41 +65,56 @@ def _row(ids, contiguous, body):
     return row if ids[row] == body else -1
 
 
-@njit(cache=True)
-def text_snapshot(id1, id2, fnx, fny, fnz, fsx, fsy, fsz, cpx, cpy, cpz, nx, ny, nz, depth, has_depth, ids,
-                  contiguous, positions, is_sphere, clip, offset, out, out_ids, wall_rows, wall_body, wall_flip):
+def _text_snapshot_impl(id1, id2, fnx, fny, fnz, fsx, fsy, fsz, cpx, cpy, cpz, nx, ny, nz, depth, has_depth, ids,
+                        contiguous, positions, is_sphere, clip, offset, out, out_ids, wall_rows, wall_body, wall_flip,
+                        wall_kind):
     """Fill ``out`` (float64 rows) and ``out_ids`` (the same block as int64) with one snapshot (module docstring).
 
     Returns ``(status, walls, negative)``: status 0 done, 1 an id that is
     not a body, 2 two boundaries, 3 a tensile contact and ``clip`` False;
     ``walls`` the boundary contacts (their rows, body rows and flips in
     ``wall_rows``, ``wall_body``, ``wall_flip``, in row order); ``negative``
-    the tensile contacts (clipped).
+    the tensile contacts (clipped).  ``wall_kind`` (uint8, one per row) is
+    scratch: 0 two spheres, 1 a boundary as ``id1``, 2 a boundary as ``id2``.
+    Each row is computed on its own (the rows split among numba's threads in
+    :data:`text_snapshot_parallel`), the boundary rows gathered in order
+    between the two passes.
     """
     m = id1.size
-    walls = 0
-    negative = 0
-    for k in range(m):  # the rows and roles first: a boundary anywhere changes the branch vectors
+    unknown = 0
+    two_boundaries = 0
+    for k in prange(m):  # the rows and roles first: a boundary anywhere changes the branch vectors
         r1 = _row(ids, contiguous, np.int64(id1[k]))
         r2 = _row(ids, contiguous, np.int64(id2[k]))
         if r1 < 0 or r2 < 0:
-            return 1, walls, negative
+            unknown += 1
+            continue
         s1 = is_sphere[r1]
         s2 = is_sphere[r2]
         if not s1 and not s2:
-            return 2, walls, negative
+            two_boundaries += 1
+            continue
         flip = not s2
         i_row = r1 if flip else r2
         j_row = r2 if flip else r1
         out_ids[PARTICLE_I, k] = ids[i_row] + offset
         out_ids[PARTICLE_J, k] = ids[j_row] + offset
-        if not (s1 and s2):
+        wall_kind[k] = 0 if s1 and s2 else 2 if flip else 1
+    if unknown:
+        return 1, 0, 0
+    if two_boundaries:
+        return 2, 0, 0
+    walls = 0
+    for k in range(m):
+        if wall_kind[k] != 0:
+            flip = wall_kind[k] == 2
             wall_rows[walls] = k
-            wall_body[walls] = j_row
+            wall_body[walls] = _row(ids, contiguous, np.int64(id2[k] if flip else id1[k]))
             wall_flip[walls] = flip
             walls += 1
-    w = 0
-    for k in range(m):
+    negative = 0
+    refused = 0
+    for k in prange(m):
         a = fnx[k]
         b = fny[k]
         c = fnz[k]
@@ -113,13 +130,14 @@ def text_snapshot(id1, id2, fnx, fny, fnz, fsx, fsy, fsz, cpx, cpy, cpz, nx, ny,
         tensile = signed < 0
         if tensile:
             if not clip:
-                return 3, walls, negative
+                refused += 1
+                continue
             negative += 1
             out[NORMAL, k] = 0.0
         else:
             out[NORMAL, k] = signed
-        is_wall = w < walls and wall_rows[w] == k
-        flip = is_wall and wall_flip[w] != 0
+        is_wall = wall_kind[k] != 0
+        flip = wall_kind[k] == 2
         sign = -1.0 if flip else 1.0
         for axis in range(3):
             f = (a if axis == 0 else b if axis == 1 else c)
@@ -142,10 +160,17 @@ def text_snapshot(id1, id2, fnx, fny, fnz, fsx, fsy, fsz, cpx, cpy, cpz, nx, ny,
             out[BRANCH, k] = cp0 - positions[i_row, 0]
             out[BRANCH + 1, k] = cp1 - positions[i_row, 1]
             out[BRANCH + 2, k] = cp2 - positions[i_row, 2]
-            w += 1
         else:
             for axis in range(3):
                 out[BRANCH + axis, k] = positions[j_row, axis] - positions[i_row, axis]
         if has_depth:
             out[OVERLAP, k] = depth[k]
+    if refused:
+        return 3, walls, negative
     return 0, walls, negative
+
+
+#: :func:`_text_snapshot_impl` row after row (small tables: no threads to start).
+text_snapshot = njit_variant(_text_snapshot_impl, "serial")
+#: The same, its two row passes split among numba's threads (large tables).
+text_snapshot_parallel = njit_variant(_text_snapshot_impl, "parallel", parallel=True)

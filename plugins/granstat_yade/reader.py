@@ -13,7 +13,7 @@ from granstat.errors import InputError
 from granstat.sources.contacts import lengths
 from granstat.sources.reading import reading
 from granstat_yade._snapshot_kernels import (BRANCH, CONTACT, FORCE, NORMAL, OVERLAP, PARTICLE_I, PARTICLE_J,
-                                             TANGENTIAL, text_snapshot, whole_ids)
+                                             TANGENTIAL, text_snapshot, text_snapshot_parallel, whole_ids)
 from granstat_yade.contacts import ID_OFFSET, Bodies, boundary_walls, contact_snapshot, load_and_box
 from granstat_yade.files import VTK_EXTENSIONS, companion, step_of
 from granstat_yade.text import interaction_columns, interactions_table, read_bodies, read_textext, sniff_text
@@ -222,6 +222,10 @@ def kernel_matches() -> bool:
         and np.asarray(fast[name]).tobytes() == np.asarray(slow[name]).tobytes() for name in slow)
 
 
+#: Tables of at least this many interactions get their snapshot from numba's threads (:data:`text_snapshot_parallel`).
+PARALLEL_ROWS = 1 << 15
+
+
 def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None):
     """:func:`_text_snapshot`'s kernel pass, on any machine (the probe's and the tests' way in)."""
     m = table["id1"].size
@@ -229,10 +233,12 @@ def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, 
     block = np.empty((OVERLAP + has_depth, m))  # every variable a row: one allocation (huge pages), no copies
     ids = block.view(np.int64)
     wall_rows, wall_body, wall_flip = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.uint8)
-    status, n_walls, negative = text_snapshot(
+    kernel = text_snapshot_parallel if m >= PARALLEL_ROWS else text_snapshot
+    status, n_walls, negative = kernel(
         table["id1"], table["id2"], *(table[name] for name in _STANDARD),
         table["penetrationDepth"] if has_depth else np.zeros(0), has_depth, bodies.ids, bodies.contiguous,
-        bodies.positions, bodies.is_sphere, tensile == "clip", ID_OFFSET, block, ids, wall_rows, wall_body, wall_flip)
+        bodies.positions, bodies.is_sphere, tensile == "clip", ID_OFFSET, block, ids, wall_rows, wall_body, wall_flip,
+        np.empty(m, np.uint8))
     if status != 0:
         return None
     if tensile_count is not None:

@@ -52,7 +52,12 @@ def _numpy_way(table, bodies, tensile, walls, count):
 
 @pytest.mark.parametrize("seed", range(6))
 @pytest.mark.parametrize("tensile", ["clip", "drop"])
-def test_the_kernel_gives_contact_snapshots_bits(seed, tensile):
+@pytest.mark.parametrize("threads", [False, True])
+def test_the_kernel_gives_contact_snapshots_bits(seed, tensile, threads, monkeypatch):
+    """Both variants, serial and threaded (the benchmark's size takes the threads; forced here)."""
+    import granstat_yade.reader as reader
+
+    monkeypatch.setattr(reader, "PARALLEL_ROWS", 0 if threads else 1 << 62)
     table, bodies = _scene(seed, walls=3 if seed % 3 else 0, tensile=0.1 if seed % 2 else 0.0,
                            contiguous=seed < 4)
     walls = {int(bodies.ids[1]): WALL_IDS["top"]} if seed == 2 else {}  # as wall_names gives them
@@ -92,8 +97,12 @@ def test_the_probe_sees_an_einsum_of_another_order(monkeypatch):
         kernel_matches.cache_clear()
 
 
-def test_the_kernel_hands_the_unusual_to_numpy():
+@pytest.mark.parametrize("threads", [False, True])
+def test_the_kernel_hands_the_unusual_to_numpy(threads, monkeypatch):
     """An id that is not a body, or two boundaries in one interaction: None (the NumPy way names the error)."""
+    import granstat_yade.reader as reader
+
+    monkeypatch.setattr(reader, "PARALLEL_ROWS", 0 if threads else 1 << 62)
     table, bodies = _scene(0, m=50)
     for column, value in (("id1", 1e6), ("id2", float(bodies.ids[0]))):
         other = {name: values.copy() for name, values in table.items()}
