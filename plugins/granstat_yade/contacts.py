@@ -46,7 +46,8 @@ class Bodies:
     def __init__(self, ids, positions, radius, mass=None, is_sphere=None, *, file: str | None = None,
                  complete: bool = True, shape=None, material=None):
         ids = np.asarray(ids, dtype=np.int64)
-        order = np.argsort(ids, kind="stable")
+        # in body order already (YADE's files list them so): the arrays as they are, not gathered
+        order = slice(None) if ids.size < 2 or bool(np.all(ids[1:] > ids[:-1])) else np.argsort(ids, kind="stable")
         self.ids = ids[order]
         if self.ids.size and np.any(np.diff(self.ids) == 0):
             k = int(np.flatnonzero(np.diff(self.ids) == 0)[0])
