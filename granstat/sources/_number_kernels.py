@@ -37,11 +37,11 @@ from __future__ import annotations
 import numpy as np
 from llvmlite import ir as llvm_ir
 from numba import njit, types
-from numba.cpython.unsafe.numbers import leading_zeros
+from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 from numba.extending import intrinsic
 
 __all__ = ["scan_number", "decimal_to_double", "eisel_lemire", "long_significand", "load8", "byte_at", "eight_digits",
-           "eight_digits_value", "POW10", "POW5_HI", "POW5_LO", "SMALLEST_POWER",
+           "eight_digits_value", "leading_digits", "leading_zeros_bytes", "digits_value", "POW10", "POW5_HI", "POW5_LO", "SMALLEST_POWER",
            "LARGEST_POWER", "DIGITS_KEPT"]
 
 #: Exact powers of ten 1e0 .. 1e22 (all exactly representable in float64).
@@ -280,6 +280,29 @@ def eight_digits_value(word):
     word = word * _TEN + (word >> _B8)
     word = (((word & _BYTE_PAIRS) * _MUL_1) + (((word >> _B16) & _BYTE_PAIRS) * _MUL_2)) >> _U32
     return np.int64(word & _MASK32)
+
+
+@njit(cache=True, inline="always")
+def leading_digits(word):
+    """How many of the eight bytes of ``word``, from its first (the low byte), are ASCII digits before any other
+    byte: 0..8 (SWAR: :func:`eight_digits`' test, exact up to the first byte that is not a digit)."""
+    other = (((word + _PLUS_46) | (word - _ASCII_ZEROS)) & _HIGH_BITS)
+    return 8 if other == np.uint64(0) else np.int64(trailing_zeros(other)) >> 3
+
+
+@njit(cache=True, inline="always")
+def leading_zeros_bytes(word):
+    """How many of the eight bytes of ``word``, from its first, are ASCII ``0`` before any other byte: 0..8."""
+    other = word ^ _ASCII_ZEROS
+    return 8 if other == np.uint64(0) else np.int64(trailing_zeros(other)) >> 3
+
+
+@njit(cache=True, inline="always")
+def digits_value(word, k):
+    """The number written by the first ``k`` bytes of ``word`` (ASCII digits), ``1 <= k <= 7``: the digits
+    moved to the word's top, the bytes below filled with ``0``, valued by :func:`eight_digits_value`."""
+    shift = np.uint64(8 * (8 - k))
+    return eight_digits_value((word << shift) | (_ASCII_ZEROS >> np.uint64(8 * k)))
 
 
 @njit(cache=True)

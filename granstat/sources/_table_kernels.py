@@ -48,8 +48,9 @@ from numba import njit, prange
 from numba.cpython.unsafe.numbers import trailing_zeros
 
 from granstat.sources._kernel_variants import njit_variant
-from granstat.sources._number_kernels import (POW10, byte_at, decimal_to_double, eight_digits, eight_digits_value,
-                                               load8, scan_number)
+from granstat.sources._number_kernels import (POW10, byte_at, decimal_to_double, digits_value, eight_digits,
+                                               eight_digits_value, leading_digits, leading_zeros_bytes, load8,
+                                               scan_number)
 
 __all__ = ["count_lines", "count_range_lines", "count_range_lines_parallel", "parse_table_serial", "parse_table_parallel",
            "NUMBER", "TEXT", "SKIP", "POW10"]
@@ -59,6 +60,8 @@ NUMBER = 0
 TEXT = 1
 SKIP = 2
 
+#: 10**k as int64, k = 0..8 (a significand's scale for k more digits).
+_POWERS_OF_TEN = np.array([10**k for k in range(9)], dtype=np.int64)
 _LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
 _NEWLINES = np.uint64(0x0A0A0A0A0A0A0A0A)
 _ONES = np.uint64(0x0101010101010101)
@@ -205,6 +208,11 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
                 if pos < end and byte_at(buf, pos) == 46:  # '.'
                     pos += 1
                     if n == 0:  # 0.000123: the fraction's leading zeros only move the exponent
+                        if pos + 8 <= end:  # up to eight of them at once (SWAR), no loop exit to predict
+                            k = leading_zeros_bytes(load8(buf, pos))
+                            zeros += k
+                            q -= k
+                            pos += k
                         while pos < end and byte_at(buf, pos) == 48:
                             zeros += 1
                             q -= 1
@@ -217,6 +225,14 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
                         q -= 8
                         n += 8
                         pos += 8
+                    if pos + 8 <= end:  # the last one to seven digits at once (SWAR)
+                        word = load8(buf, pos)
+                        k = leading_digits(word)
+                        if 0 < k < 8:
+                            w = w * _POWERS_OF_TEN[k] + digits_value(word, k)
+                            q -= k
+                            n += k
+                            pos += k
                     while pos < end:
                         d = np.int64(byte_at(buf, pos)) - 48
                         if d < 0 or d > 9:
