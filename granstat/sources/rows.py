@@ -40,8 +40,22 @@ CHUNK_BYTES = 1 << 19
 
 
 def threads_allowed() -> bool:
-    """Whether this thread may launch numba's threaded kernels: the main thread, and numba has more than one."""
-    return threading.current_thread() is threading.main_thread() and numba.get_num_threads() > 1
+    """Whether this thread may launch numba's threaded kernels now (numba having more than one thread).
+
+    Always from the main thread.  From other threads (dask's workers reading
+    lazy chunks side by side, a reader's helper thread) only when numba's
+    threading layer is already chosen and is one that allows concurrent
+    launches (tbb, omp): the ``workqueue`` layer aborts the process when two
+    threads launch threaded kernels at once.
+    """
+    if numba.get_num_threads() < 2:
+        return False
+    if threading.current_thread() is threading.main_thread():
+        return True
+    try:
+        return numba.threading_layer() in ("tbb", "omp")
+    except (ValueError, ImportError):  # no threaded kernel has run yet: do not choose the layer from here
+        return False
 
 
 def chunks_of(nbytes: int) -> int:

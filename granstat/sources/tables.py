@@ -28,6 +28,7 @@ from granstat.errors import InputError
 from granstat.sources._table_kernels import (NUMBER, SKIP, TEXT, count_range_lines, count_range_lines_parallel,
                                               parse_table_parallel, parse_table_serial)
 from granstat.sources.reading import reading
+from granstat.sources.rows import threads_allowed
 
 __all__ = ["read_table", "locate_bad_cell"]
 
@@ -243,7 +244,9 @@ def _read_fast(path, whole: np.ndarray, names, text_set, delimiter, comment, ski
     """The table parsed by the numba kernel in one pass, or None where it cannot be exact (a number the converter
     cannot decide, long text fields): then pandas' parser reads it.  A malformed row is the InputError naming it."""
     buf = whole[_body(whole, skip_lines):]
-    n_ranges = max(1, min(64, buf.size // RANGE_BYTES)) if buf.size >= PARALLEL_BYTES else 1
+    # numba's threads for a large table, where this thread may launch them (rows.threads_allowed: never two
+    # threads at once under the workqueue layer, which aborts the process then)
+    n_ranges = max(1, min(64, buf.size // RANGE_BYTES)) if buf.size >= PARALLEL_BYTES and threads_allowed() else 1
     starts = _line_starts(buf, n_ranges)
     n_ranges = starts.size - 1
     lines_in = (count_range_lines if n_ranges == 1 else count_range_lines_parallel)(buf, starts)

@@ -15,37 +15,19 @@ timestep; rows missing at the end of the file raise
 
 from __future__ import annotations
 
-import threading
-
-import numba
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.rows import threads_allowed
 from granstat_lammps import _kernels
 from granstat_lammps.stream import ByteStream, TruncatedInput
 
-__all__ = ["PARALLEL_ROWS", "CHUNK_BYTES", "threads_allowed", "read_rows", "skip_rows"]
+__all__ = ["PARALLEL_ROWS", "CHUNK_BYTES", "read_rows", "skip_rows"]
 
 #: Frames with at least this many rows are parsed by several numba threads.
 PARALLEL_ROWS = 20000
 #: Bytes of a frame's block parsed by one task of the threaded kernel (at most 64 tasks a frame).
 CHUNK_BYTES = 1 << 19
-
-
-def threads_allowed() -> bool:
-    """Whether this thread may launch numba's threaded kernel.
-
-    Always from the main thread.  From other threads (dask's workers reading
-    lazy chunks side by side) only when numba's threading layer is already
-    chosen and is one that allows concurrent launches (tbb, omp): the
-    ``workqueue`` layer aborts the process on concurrent parallel calls.
-    """
-    if threading.current_thread() is threading.main_thread():
-        return True
-    try:
-        return numba.threading_layer() in ("tbb", "omp")
-    except (ValueError, ImportError):  # no threaded kernel has run yet: do not choose the layer from here
-        return False
 
 
 def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label: str, *,
@@ -85,7 +67,7 @@ def read_rows(stream: ByteStream, count: int, n_cols: int, timestep: int, label:
     s = stream
     if count == 0:
         return np.empty((0, n_cols), dtype=np.float64, order="F"), True
-    parallel = threads and count >= PARALLEL_ROWS and numba.get_num_threads() > 1 and threads_allowed()
+    parallel = threads and count >= PARALLEL_ROWS and threads_allowed()
     done = None
     if not parallel and s.eof and count * (2 * n_cols - 1) <= s.n - s.pos:
         done = _read_to_count(s, count, n_cols)  # one pass: rows parsed until ``count`` are

@@ -12,6 +12,7 @@ import numpy as np
 from granstat.errors import InputError
 from granstat.sources.contacts import lengths
 from granstat.sources.reading import reading
+from granstat.sources.rows import threads_allowed
 from granstat_yade._snapshot_kernels import (BRANCH, CONTACT, FORCE, NORMAL, OVERLAP, PARTICLE_I, PARTICLE_J,
                                              TANGENTIAL, text_snapshot, text_snapshot_parallel, whole_ids)
 from granstat_yade.contacts import ID_OFFSET, Bodies, boundary_walls, contact_snapshot, load_and_box
@@ -233,7 +234,7 @@ def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, 
     block = np.empty((OVERLAP + has_depth, m))  # every variable a row: one allocation (huge pages), no copies
     ids = block.view(np.int64)
     wall_rows, wall_body, wall_flip = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.uint8)
-    kernel = text_snapshot_parallel if m >= PARALLEL_ROWS else text_snapshot
+    kernel = text_snapshot_parallel if m >= PARALLEL_ROWS and threads_allowed() else text_snapshot
     status, n_walls, negative = kernel(
         table["id1"], table["id2"], *(table[name] for name in _STANDARD),
         table["penetrationDepth"] if has_depth else np.zeros(0), has_depth, bodies.ids, bodies.contiguous,

@@ -99,3 +99,34 @@ def test_numbers_around_eighteen_digits_with_leading_zeros_read_as_float_does(ze
     word = (text[:point] + "." + text[point:] if point < len(text) else text) + suffix
     out = _parse(f"{word} -{word}\n", 2)
     assert out[0, 0] == float(word) and out[0, 1] == float("-" + word)
+
+
+def test_threaded_kernels_only_from_threads_where_numba_allows_it(monkeypatch):
+    """The main thread always (with two numba threads or more); another thread only under a threading layer that
+    takes concurrent launches (tbb, omp), and not before any layer is chosen."""
+    import threading
+
+    import numba
+
+    from granstat.sources import rows as rows_module
+
+    seen = {}
+
+    def probe(layer):
+        def threading_layer():
+            if layer is None:
+                raise ValueError("Threading layer is not initialized.")
+            return layer
+
+        monkeypatch.setattr(numba, "threading_layer", threading_layer)
+        thread = threading.Thread(target=lambda: seen.__setitem__(layer, rows_module.threads_allowed()))
+        thread.start()
+        thread.join()
+
+    for layer in ("workqueue", "tbb", "omp", None):
+        probe(layer)
+    assert seen == {"workqueue": False, "tbb": True, "omp": True, None: False}
+    monkeypatch.setattr(numba, "get_num_threads", lambda: 2)
+    assert rows_module.threads_allowed()  # the main thread always may
+    monkeypatch.setattr(numba, "get_num_threads", lambda: 1)
+    assert not rows_module.threads_allowed()  # one numba thread: nothing to launch

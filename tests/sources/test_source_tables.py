@@ -156,3 +156,42 @@ def test_the_kernel_reads_every_double_as_float_does(tmp_path_factory, values):
     table = read_table(path, ["a", "b", "c"], delimiter=None)
     got = np.array([table[n] for n in "abc"]).T
     assert got.tobytes() == np.array([[float(t) for t in tokens], [float(t) for t in tokens[::-1]]]).tobytes()
+
+
+def test_tables_read_by_two_threads_at_once_under_the_workqueue_layer(tmp_path):
+    """numba's workqueue layer aborts the process when two threads launch threaded kernels at once: a table read
+    by a thread other than the main one then takes the serial kernels (the YADE reader reads its bodies file so,
+    beside the interactions; dask's workers read lazy chunks so)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    rng = np.random.default_rng(3)
+    path = tmp_path / "t.txt"
+    path.write_text("".join(" ".join(repr(float(v)) for v in row) + "\n" for row in rng.normal(size=(3000, 5))))
+    script = textwrap.dedent(f"""
+        import threading
+        import numba
+        import granstat.sources.tables as tables
+        tables.PARALLEL_BYTES, tables.RANGE_BYTES = 1, 4096  # threads for this small table
+        reference = tables.read_table({str(path)!r}, list("abcde"), delimiter=None)
+        same = []
+        def read():
+            for _ in range(10):
+                table = tables.read_table({str(path)!r}, list("abcde"), delimiter=None)
+                same.append(all((table[name] == reference[name]).all() for name in "abcde"))
+        workers = [threading.Thread(target=read) for _ in range(2)]
+        for worker in workers:
+            worker.start()
+        read()
+        for worker in workers:
+            worker.join()
+        print(numba.threading_layer(), len(same), all(same))
+    """)
+    import os
+
+    environment = dict(os.environ, NUMBA_THREADING_LAYER="workqueue", NUMBA_NUM_THREADS="2")
+    run = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=environment, capture_output=True,
+                         text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.split() == ["workqueue", "30", "True"]

@@ -480,27 +480,6 @@ def test_parallel_kernel_reports_the_first_bad_row(tmp_path, monkeypatch):
     assert_input_error(path, line=9 + 51, timestep=3, match="says 60 rows but the frame has only 50")
 
 
-def test_threaded_kernel_only_from_threads_where_numba_allows_it(monkeypatch):
-    import threading
-
-    import numba
-
-    import granstat_lammps.rows as rows_module
-
-    seen = {}
-
-    def probe(layer):
-        monkeypatch.setattr(numba, "threading_layer", lambda: layer)
-        thread = threading.Thread(target=lambda: seen.__setitem__(layer, rows_module.threads_allowed()))
-        thread.start()
-        thread.join()
-
-    for layer in ("workqueue", "tbb", "omp"):
-        probe(layer)
-    assert seen == {"workqueue": False, "tbb": True, "omp": True}
-    assert rows_module.threads_allowed()  # the main thread always may
-
-
 @pytest.mark.parametrize("tail", ["", "no newline", "short", "item"])
 def test_one_pass_read_equals_the_counted_read(tmp_path, tail):
     """A mapped plain file is parsed in one pass (rows until the count); a .gz stream counts line ends first.
