@@ -41,8 +41,8 @@ from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 from numba.extending import intrinsic
 
 __all__ = ["scan_number", "decimal_to_double", "eisel_lemire", "long_significand", "load8", "byte_at", "eight_digits",
-           "eight_digits_value", "leading_digits", "leading_zeros_bytes", "digits_value", "POW10", "POW5_HI", "POW5_LO", "SMALLEST_POWER",
-           "LARGEST_POWER", "DIGITS_KEPT"]
+           "eight_digits_value", "leading_digits", "leading_zeros_bytes", "digits_value", "POW10", "POW5_HI", "POW5_LO",
+           "SMALLEST_POWER", "LARGEST_POWER", "DIGITS_KEPT"]
 
 #: Exact powers of ten 1e0 .. 1e22 (all exactly representable in float64).
 POW10 = np.array([10.0**k for k in range(23)], dtype=np.float64)

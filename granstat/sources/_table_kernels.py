@@ -1,10 +1,13 @@
 """Numba kernels of :func:`granstat.sources.tables.read_table`: a delimited table from bytes to typed columns in one pass.
 
 :func:`count_lines` counts the line ends of a byte range eight bytes at a
-time (SWAR), which sizes the output exactly.  :func:`parse_table_serial`
-(and :func:`parse_table_parallel`, numba threads over byte ranges, for large
-tables) then read the rows straight into their columns: one pass over the
-bytes, no table of line starts, each value written where the caller takes it
+time (SWAR), which sizes the output exactly (:func:`count_range_lines`, or
+by numba's threads :func:`count_range_lines_parallel`).
+:func:`parse_table_serial` (and :func:`parse_table_parallel`, numba threads
+over byte ranges, for large tables; each variant with a numba cache file of
+its own, :func:`granstat.sources._kernel_variants.njit_variant`) then read
+the rows straight into their columns: one pass over the bytes, no table of
+line starts, each value written where the caller takes it
 (``numbers[slot, row]``: a column is a contiguous row of the 2-D array).
 Each line is split at the delimiter byte (or at runs of blanks); blanks
 around a field are dropped (``\\r`` too); a blank line, or one starting with
@@ -12,8 +15,9 @@ the comment byte, is no row.  A number is
 ``[+-]digits[.digits][(e|E)[+-]digits]``, its digits scanned in the row's
 loop (:func:`granstat.sources._number_kernels.scan_number`'s digit loop,
 written there: inlined from ``scan_number`` it ran 20 % slower; leading zeros
-passed over, the fraction eight digits at a time, SWAR; numbers of more than
-18 digits and fields without a digit are read by ``scan_number`` itself),
+passed over, the fraction's eight at a time, its digits eight at a time and
+its last one to seven at once, SWAR; numbers of more than 18 digits and
+fields without a digit are read by ``scan_number`` itself),
 converted exactly by the core's one converter, ``decimal_to_double`` (correctly rounded, what ``float(token)``
 gives: Clinger's fast path, then Eisel-Lemire, 17-digit numbers as Python's
 ``repr`` writes them too); ``nan``, ``inf`` or a word is not a number of the
@@ -52,8 +56,8 @@ from granstat.sources._number_kernels import (POW10, byte_at, decimal_to_double,
                                                eight_digits_value, leading_digits, leading_zeros_bytes, load8,
                                                scan_number)
 
-__all__ = ["count_lines", "count_range_lines", "count_range_lines_parallel", "parse_table_serial", "parse_table_parallel",
-           "NUMBER", "TEXT", "SKIP", "POW10"]
+__all__ = ["count_lines", "count_range_lines", "count_range_lines_parallel", "parse_table_serial",
+           "parse_table_parallel", "NUMBER", "TEXT", "SKIP", "POW10"]
 
 #: Column kinds.
 NUMBER = 0

@@ -30,8 +30,8 @@ from numba import njit, prange
 
 from granstat.sources._kernel_variants import njit_variant
 
-__all__ = ["text_snapshot", "text_snapshot_parallel", "whole_ids", "NORMAL", "TANGENTIAL", "PARTICLE_I", "PARTICLE_J", "BRANCH", "FORCE",
-           "CONTACT", "OVERLAP"]
+__all__ = ["text_snapshot", "text_snapshot_parallel", "whole_ids", "NORMAL", "TANGENTIAL", "PARTICLE_I", "PARTICLE_J",
+           "BRANCH", "FORCE", "CONTACT", "OVERLAP"]
 
 #: Rows of the output block (``BRANCH``, ``FORCE``, ``CONTACT``: the first of three, x y z).
 NORMAL, TANGENTIAL, PARTICLE_I, PARTICLE_J, BRANCH, FORCE, CONTACT, OVERLAP = 0, 1, 2, 3, 4, 7, 10, 13
