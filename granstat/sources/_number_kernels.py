@@ -41,11 +41,13 @@ from numba.cpython.unsafe.numbers import leading_zeros, trailing_zeros
 from numba.extending import intrinsic
 
 __all__ = ["scan_number", "decimal_to_double", "eisel_lemire", "long_significand", "load8", "byte_at", "eight_digits",
-           "eight_digits_value", "leading_digits", "leading_zeros_bytes", "digits_value", "POW10", "POW5_HI", "POW5_LO",
+           "eight_digits_value", "digit_run", "leading_zeros_bytes", "POW10", "POW10_INT", "POW5_HI", "POW5_LO",
            "SMALLEST_POWER", "LARGEST_POWER", "DIGITS_KEPT"]
 
 #: Exact powers of ten 1e0 .. 1e22 (all exactly representable in float64).
 POW10 = np.array([10.0**k for k in range(23)], dtype=np.float64)
+#: 10**k, k = 0..8, as integers (the scale of a run of k digits, :func:`digit_run`).
+POW10_INT = np.array([10**k for k in range(9)], dtype=np.int64)
 #: The decimal exponents of the table: below, every significand of 18 digits gives 0; above, inf.
 SMALLEST_POWER = -342
 LARGEST_POWER = 308
@@ -283,11 +285,23 @@ def eight_digits_value(word):
 
 
 @njit(cache=True, inline="always")
-def leading_digits(word):
-    """How many of the eight bytes of ``word``, from its first (the low byte), are ASCII digits before any other
-    byte: 0..8 (SWAR: :func:`eight_digits`' test, exact up to the first byte that is not a digit)."""
-    other = (((word + _PLUS_46) | (word - _ASCII_ZEROS)) & _HIGH_BITS)
-    return 8 if other == np.uint64(0) else np.int64(trailing_zeros(other)) >> 3
+def digit_run(word):
+    """``(k, value)``: the ASCII digits that ``word`` (eight bytes, the first in the low byte) starts with.
+
+    ``k`` (0..8) is the count of leading digit bytes (fast_float's digit test
+    per byte: a byte below the first non-digit never carries into it) and
+    ``value`` the number they write.  No loop, no branch per digit: the digits
+    are shifted to the top of the word and the bytes below filled with
+    ``'0'``, then read eight at a time.
+    """
+    bad = ((word + _PLUS_46) | (word - _ASCII_ZEROS)) & _HIGH_BITS
+    if bad == np.uint64(0):
+        return 8, eight_digits_value(word)
+    k = np.int64(trailing_zeros(bad)) >> 3
+    if k == 0:
+        return 0, np.int64(0)
+    filled = (word << np.uint64(64 - 8 * k)) | (_ASCII_ZEROS >> np.uint64(8 * k))
+    return k, eight_digits_value(filled)
 
 
 @njit(cache=True, inline="always")
@@ -295,14 +309,6 @@ def leading_zeros_bytes(word):
     """How many of the eight bytes of ``word``, from its first, are ASCII ``0`` before any other byte: 0..8."""
     other = word ^ _ASCII_ZEROS
     return 8 if other == np.uint64(0) else np.int64(trailing_zeros(other)) >> 3
-
-
-@njit(cache=True, inline="always")
-def digits_value(word, k):
-    """The number written by the first ``k`` bytes of ``word`` (ASCII digits), ``1 <= k <= 7``: the digits
-    moved to the word's top, the bytes below filled with ``0``, valued by :func:`eight_digits_value`."""
-    shift = np.uint64(8 * (8 - k))
-    return eight_digits_value((word << shift) | (_ASCII_ZEROS >> np.uint64(8 * k)))
 
 
 @njit(cache=True)

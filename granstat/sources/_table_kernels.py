@@ -52,9 +52,8 @@ from numba import njit, prange
 from numba.cpython.unsafe.numbers import trailing_zeros
 
 from granstat.sources._kernel_variants import njit_variant
-from granstat.sources._number_kernels import (POW10, byte_at, decimal_to_double, digits_value, eight_digits,
-                                               eight_digits_value, leading_digits, leading_zeros_bytes, load8,
-                                               scan_number)
+from granstat.sources._number_kernels import (POW10, POW10_INT, byte_at, decimal_to_double, digit_run, eight_digits,
+                                               eight_digits_value, leading_zeros_bytes, load8, scan_number)
 
 __all__ = ["count_lines", "count_range_lines", "count_range_lines_parallel", "parse_table_serial",
            "parse_table_parallel", "NUMBER", "TEXT", "SKIP", "POW10"]
@@ -64,8 +63,6 @@ NUMBER = 0
 TEXT = 1
 SKIP = 2
 
-#: 10**k as int64, k = 0..8 (a significand's scale for k more digits).
-_POWERS_OF_TEN = np.array([10**k for k in range(9)], dtype=np.int64)
 _LOW7 = np.uint64(0x7F7F7F7F7F7F7F7F)
 _NEWLINES = np.uint64(0x0A0A0A0A0A0A0A0A)
 _ONES = np.uint64(0x0101010101010101)
@@ -230,10 +227,9 @@ def _parse_range(buf, a, b, delimiter, comment, kinds, slots, numbers, codes, ro
                         n += 8
                         pos += 8
                     if pos + 8 <= end:  # the last one to seven digits at once (SWAR)
-                        word = load8(buf, pos)
-                        k = leading_digits(word)
+                        k, run = digit_run(load8(buf, pos))
                         if 0 < k < 8:
-                            w = w * _POWERS_OF_TEN[k] + digits_value(word, k)
+                            w = w * POW10_INT[k] + run
                             q -= k
                             n += k
                             pos += k

@@ -38,13 +38,12 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange, types
-from numba.cpython.unsafe.numbers import trailing_zeros
 from numba.extending import intrinsic
 
 from granstat.sources._kernel_variants import njit_variant
 from granstat.sources._table_kernels import count_newlines
-from granstat.sources._number_kernels import (decimal_to_double, eight_digits_value, load8,
-                                               long_significand, scan_number)
+from granstat.sources._number_kernels import (POW10_INT, decimal_to_double, digit_run, load8, long_significand,
+                                               scan_number)
 
 __all__ = ["parse_block_parallel", "parse_block_serial", "parse_rows_serial", "find_line_ends_count", "find_byte",
            "first_nonfinite", "whole_id", "whole_ids", "classify_contacts", "DECIDED", "NONFINITE"]
@@ -53,32 +52,6 @@ __all__ = ["parse_block_parallel", "parse_block_serial", "parse_rows_serial", "f
 DECIDED = 1
 #: Bit 1 of a row's flags: the row holds a NaN or an infinity.
 NONFINITE = 2
-
-_ZEROS8 = np.uint64(0x3030303030303030)
-_PLUS_46 = np.uint64(0x4646464646464646)
-_HIGH_BITS = np.uint64(0x8080808080808080)
-#: 10**k, k = 0..8, as integers (the scale of a run of k digits)
-_POW10_INT = np.array([10**k for k in range(9)], dtype=np.int64)
-
-
-@njit(cache=True, inline="always")
-def _digit_run(word):
-    """``(k, value)``: the ASCII digits that ``word`` (eight bytes, the first in the low byte) starts with.
-
-    ``k`` (0..8) is the count of leading digit bytes (fast_float's digit test
-    per byte: a byte below the first non-digit never carries into it) and
-    ``value`` the number they write.  No loop, no branch per digit: the digits
-    are shifted to the top of the word and the bytes below filled with
-    ``'0'``, then read eight at a time.
-    """
-    bad = ((word + _PLUS_46) | (word - _ZEROS8)) & _HIGH_BITS
-    if bad == np.uint64(0):
-        return 8, eight_digits_value(word)
-    k = np.int64(trailing_zeros(bad)) >> 3
-    if k == 0:
-        return 0, np.int64(0)
-    filled = (word << np.uint64(64 - 8 * k)) | (_ZEROS8 >> np.uint64(8 * k))
-    return k, eight_digits_value(filled)
 
 
 @intrinsic
@@ -110,7 +83,7 @@ def _parse_row(buf, pos, end, out, row):
     the row runs to ``end``).
 
     Plain decimal numbers are scanned here, in the row's loop (a fraction up
-    to eight digits at a time, :func:`_digit_run`), and converted by the core's
+    to eight digits at a time, :func:`~granstat.sources._number_kernels.digit_run`), and converted by the core's
     :func:`~granstat.sources._number_kernels.decimal_to_double`; anything else
     (``nan``, ``inf``, malformed tokens) goes through
     :func:`~granstat.sources._number_kernels.scan_number`.  The scan is not
@@ -149,10 +122,10 @@ def _parse_row(buf, pos, end, out, row):
         if pos < end and _at(buf, pos) == 46:
             pos += 1
             while pos + 8 <= end:  # up to eight digits at a time (SWAR)
-                k, run = _digit_run(load8(buf, pos))
+                k, run = digit_run(load8(buf, pos))
                 if n_digits + k > 18:
                     break
-                mantissa = mantissa * _POW10_INT[k] + run
+                mantissa = mantissa * POW10_INT[k] + run
                 exponent -= k
                 n_digits += k
                 pos += k
