@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["adjacent_pairs", "repeated_pair", "pair_vectors", "frame_contacts"]
+__all__ = ["INDEX_LIMIT", "adjacent_pairs", "repeated_pair", "pair_vectors", "frame_contacts"]
 
 
 @njit(cache=True)
@@ -55,6 +55,17 @@ def repeated_pair(lo, hi):
     span = 0
     for k in range(n):
         span = max(span, lo[k] + 1)
+    if span > 4 * n + 1024:  # indices far beyond the rows' count (a file's stray number): sorted, not bucketed
+        order = np.argsort(lo)
+        first = 0
+        for k in range(1, n + 1):
+            if k == n or lo[order[k]] != lo[order[first]]:
+                for a in range(first, k):
+                    for b in range(a + 1, k):
+                        if hi[order[a]] == hi[order[b]]:
+                            return True
+                first = k
+        return False
     start = np.zeros(span + 1, dtype=np.int64)
     for k in range(n):
         start[lo[k] + 1] += 1
@@ -115,10 +126,14 @@ def pair_vectors(fn_signed, ft, normal, tangent, overlap, with_wall, i, j, radiu
 GATHERED = (8, 9, 6, 3, 4, 5, 10, 11, 12, 13, 14, 15)
 
 
+#: The largest magnitude of a column-2/3 value (``i`` or ``j``) read as an index: below 2**62, exact in an int64.
+INDEX_LIMIT = 4.6e18
+
+
 @njit(cache=True)
 def _index(value):
     """Whether a column-2/3 value (``i`` or ``j``) is a whole number the NumPy path would cast as it is."""
-    return abs(value) < 4.6e18 and value == np.floor(value)
+    return abs(value) < INDEX_LIMIT and value == np.floor(value)
 
 
 @njit(cache=True)

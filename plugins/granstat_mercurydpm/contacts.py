@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from granstat.errors import InputError
-from granstat_mercurydpm._pairs import adjacent_pairs, frame_contacts, pair_vectors, repeated_pair
+from granstat_mercurydpm._pairs import INDEX_LIMIT, adjacent_pairs, frame_contacts, pair_vectors, repeated_pair
 
 __all__ = ["ID_OFFSET", "TENSILE_CHOICES", "fstat_contacts", "fstat_snapshot", "restart_contacts", "restart_snapshot",
            "apply_tensile", "minimum_image"]
@@ -57,7 +57,9 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
         }
     # something to refuse, or a pair's rows apart: the NumPy path, which names the row
     i_float, j_float = rows[:, 1], rows[:, 2]
-    whole = (i_float == np.round(i_float)) & (j_float == np.round(j_float)) & (i_float >= 0)
+    # whole numbers that an int64 holds (inf and nan are not): _pairs._index's test
+    whole = (i_float == np.round(i_float)) & (j_float == np.round(j_float)) & (i_float >= 0) \
+        & (np.abs(i_float) < INDEX_LIMIT) & (np.abs(j_float) < INDEX_LIMIT)
     if not whole.all():
         k = int(np.flatnonzero(~whole)[0])
         raise InputError(f"columns 2-3 (i, j) must be a particle index and a partner, not {i_float[k]:g} "

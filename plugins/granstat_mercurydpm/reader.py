@@ -211,12 +211,13 @@ def frame_plan(config: Config, *, keep_contacts: bool = False) -> tuple[Plan, li
         n_particles = max((d.particles for d in particles_of), default=0)
     names = WallNames(dimension)
     counts, kept, tensile = [], [], 0
-    for frame in frames:
+    for frame, info in zip(frames, particles_of):
         if refusal and id(frame) not in made:
             raise refusal[0]
         done = made.pop(id(frame), None)
         contacts, clipped = done if done is not None else _fstat_contacts(frame, config, buf,
                                                                            parsed.pop(id(frame), None))
+        _check_particles(frame, contacts, info)
         tensile += clipped
         walls = contacts["with_wall"]
         names.add(contacts["wall_index"][walls], contacts["normal"][walls])
@@ -227,6 +228,20 @@ def frame_plan(config: Config, *, keep_contacts: bool = False) -> tuple[Plan, li
     _name_walls(plan, names)
     _find_periodic(plan)
     return plan, kept
+
+
+def _check_particles(frame: FstatFrame, contacts: dict, info) -> None:
+    """Every particle index of a frame's contacts is one of its ``.data`` frame's (or restart's) particles."""
+    count = info.particle_id.size if isinstance(info, Restart) else info.particles
+    i, j, wall = contacts["i"], contacts["j"], contacts["with_wall"]
+    beyond = (i >= count) | (~wall & (j >= count))
+    if beyond.any():
+        k = int(np.flatnonzero(beyond)[0])
+        column = 2 if i[k] >= count else 3
+        index = int(i[k] if column == 2 else j[k])
+        raise InputError(f"particle index {index} is not one of the {count} particles of {info.file} at "
+                         f"t = {frame.time:.10g} (indices 0..{count - 1})", file=frame.file,
+                         line=frame.line + int(contacts["row"][k]), column=column)
 
 
 def _find_periodic(plan: Plan) -> None:

@@ -195,6 +195,31 @@ def test_bad_fstat_rows_are_refused_naming_file_line_and_column(pair):
         gs.load(alone)
 
 
+@pytest.mark.parametrize("index, message", [
+    ("inf", r"column 2: columns 2-3 \(i, j\) must be a particle index and a partner, not inf 1"),
+    ("nan", r"column 2: columns 2-3 \(i, j\) must be a particle index and a partner, not nan 1"),
+    ("1e19", r"column 2: columns 2-3 \(i, j\) must be a particle index and a partner, not 1e\+19 1"),
+    ("2", r"column 2: particle index 2 is not one of the 2 particles of .*run.data at t = 0 \(indices 0..1\)"),
+    ("1e15", r"column 2: particle index 1000000000000000 is not one of the 2 particles"),
+])
+def test_a_particle_index_outside_the_data_is_refused(pair, index, message):
+    # found by mutating files: inf was cast to int64's lowest value and written out of bounds (a crash), and
+    # indices near 1e15 made a table that large (MemoryError) or were kept as unknown particles
+    tmp_path, fstat = pair
+    path = _copy(tmp_path, "run.fstat", fstat.replace("0 0 1 0.5 0.4995", f"0 {index} 1 0.5 0.4995", 1))
+    with pytest.raises(InputError, match=r"run.fstat:4: " + message):
+        gs.load(path)
+
+
+def test_the_repeated_pair_check_with_indices_far_apart():
+    from granstat_mercurydpm._pairs import repeated_pair
+    lo = np.array([3, 10**15, 3, 7], dtype=np.int64)
+    assert not repeated_pair(lo, np.array([5, 10**16, 6, 8], dtype=np.int64))  # sorted, not bucketed
+    assert repeated_pair(lo, np.array([5, 10**16, 5, 8], dtype=np.int64))
+    assert repeated_pair(np.array([10**15, 2, 10**15]), np.array([10**16, 3, 10**16]))
+    assert repeated_pair(np.array([3, 2, 3]), np.array([5, 3, 5]))  # bucketed
+
+
 def test_a_data_file_cut_short_or_at_other_times_is_refused(pair):
     tmp_path, fstat = pair
     data = open(TWO + ".data").read().splitlines(keepends=True)
