@@ -118,7 +118,8 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
     Returns
     -------
     dict of str to numpy.ndarray
-        One array per name not skipped, all of the same length (zero when the table has no rows).
+        One array per name not skipped, all of the same length (zero when the table has no rows), each
+        the caller's own (writable).
 
     Raises
     ------
@@ -185,7 +186,8 @@ def _read_pandas(path, data, names, text_set, dtype, delimiter, comment, skip_li
             raise error
     except (ValueError, pd.errors.ParserError):
         raise _bad_cell(path, data, names, delimiter, comment, skip_lines, text_columns, first_line) from None
-    columns = {name: frame[name].to_numpy() for name in names}
+    # copies: pandas' copy-on-write hands out read-only views, and a caller may write into its columns
+    columns = {name: frame[name].to_numpy(copy=True) for name in names}
     numeric = [name for name in names if name not in text_set]
     holes = np.isnan(frame[numeric].to_numpy(dtype=np.float64)).any(axis=1) if numeric else np.zeros(len(frame), bool)
     for name in text_set:

@@ -48,14 +48,14 @@ _DISAGREEMENT_MEAN = {"units": "N", "long_name": "absolute difference of the two
 _FIT_COUNT = {"units": "1", "long_name": "number of PeGS2 fits averaged into the contact (1 or 2)"}
 
 
-def frame_particles(positions: dict, scale: float) -> dict:
-    """Ids, x, y (m, y up) and radius (m) of one frame's discs, sorted by id."""
+def frame_particles(positions: dict, scale: float, file: str) -> dict:
+    """Ids, x, y (m, y up) and radius (m) of one frame's discs, sorted by id; ``file`` the positions' file."""
     order = np.argsort(positions["id"], kind="stable")
     ids = positions["id"][order]
     if np.any(np.diff(ids) == 0):
         k = int(np.flatnonzero(np.diff(ids) == 0)[0])
-        raise InputError(f"particle {int(ids[k])} has two centres", line=int(positions["line"][order][k + 1]),
-                         column="id")
+        raise InputError(f"particle {int(ids[k])} has two centres", file=file,
+                         line=int(positions["line"][order][k + 1]), column="id")
     return {"particle_id": ids, "x": positions["x"][order] * scale, "y": -positions["y"][order] * scale,
             "radius": positions["r"][order] * scale, "edge": positions["edge"][order]}
 

@@ -108,12 +108,14 @@ class PegsSource(ForceSource):
             by_frame, single = {None: centers}, True
         else:
             by_frame, single = read_positions(path), False
+        if not any(positions["id"].size for positions in by_frame.values()):
+            raise InputError("the positions file holds no centres", file=path, parameter="centers")
         if scale is None or not np.isfinite(scale):
             found = meters_per_pixel_beside(path) or meters_per_pixel_beside(self._files[0])
             if found is None:
                 raise InputError("the metres per pixel are unknown: pass meters_per_pixel= (contactDetect's "
-                                 "metersperpixel); no *_params.txt was found beside the files",
-                                 parameter="meters_per_pixel")
+                                 "metersperpixel); no *_params.txt beside the files gives metersperpixel",
+                                 file=path, parameter="meters_per_pixel")
             scale = found[0]
         return by_frame, path, float(scale), single
 
@@ -157,7 +159,8 @@ class PegsSource(ForceSource):
             if not single and frame not in by_frame:
                 raise InputError(f"frame {frame} has no centres in {where}", file=path, line=span[2] if span else None,
                                  column="frame")
-        particles = {frame: frame_particles(by_frame[None if single else frame], scale) for _, frame, _ in frames}
+        particles = {frame: frame_particles(by_frame[None if single else frame], scale, where)
+                     for _, frame, _ in frames}
 
         def read_one(item):
             path, frame, span = item

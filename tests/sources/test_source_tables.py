@@ -88,6 +88,19 @@ def test_categorical_text_columns_and_a_table_off_the_fast_path_after_its_first_
     assert table["v"].tobytes() == np.array(values).tobytes()
 
 
+def test_every_column_is_the_callers_own_on_both_parsers(tmp_path):
+    # pandas' copy-on-write hands out read-only views: the DEM-Engine reader, which writes its forces into
+    # the columns it read, failed in numba's typing on a table that went to pandas (found by mutating files)
+    path = tmp_path / "t.csv"
+    names = ["kind", "x", "y", "z"]
+    path.write_text("kind,x,y,z\nSS,1.5,0,1\nSA,-2,3,4\n")
+    fast = read_table(path, names, delimiter=",", skip_lines=1, text_columns=["kind"])
+    path.write_text("kind,x,y,z\nSphereSphere,1.5,0,1\nSA,-2,3,4\n")  # a word longer than 8 bytes: pandas
+    slow = read_table(path, names, delimiter=",", skip_lines=1, text_columns=["kind"])
+    for table in (fast, slow):
+        assert table["x"].tolist() == [1.5, -2.0] and all(column.flags.writeable for column in table.values())
+
+
 @pytest.mark.parametrize("delimiter", [",", None])
 def test_skipped_columns_are_not_returned_but_must_be_there(tmp_path, delimiter):
     sep = "," if delimiter else " "

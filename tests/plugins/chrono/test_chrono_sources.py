@@ -102,6 +102,21 @@ def test_deme_family_column_is_the_particle_type(deme_files):
     np.testing.assert_array_equal(ds.particle_type.values, [0, 1, 0])
 
 
+def test_deme_table_read_by_pandas_gives_the_same_contacts(deme_files):
+    # an empty owner field (the owners are not read where geoA/geoB are there): the table kernel refuses an
+    # empty field and pandas reads the table; its read-only columns had failed the fused kernel, which writes
+    # the forces into the columns it read (found by mutating files)
+    contacts, spheres = deme_files
+    _write_deme(contacts, _deme_rows()[:3])  # sphere pairs only: the fused kernel's table
+    expected = gs.load(contacts, spheres=spheres)
+    lines = contacts.read_text().splitlines()
+    fields = lines[1].split(",")
+    contacts.write_text("\n".join(lines[:1] + [",".join(fields[:1] + [""] + fields[2:])] + lines[2:]) + "\n")
+    ds = gs.load(contacts, spheres=spheres)
+    for name in ("normal_force", "force_x", "force_z", "branch_x", "particle_j"):
+        np.testing.assert_array_equal(ds[name].values, expected[name].values)
+
+
 def test_deme_normal_columns_and_no_owner_columns(tmp_path):
     _write_deme(tmp_path / "c.csv", _deme_rows(), normals=True, owners=False)
     ds = gs.load(tmp_path / "c.csv", source="deme")  # the normals alone are enough for the forces

@@ -112,6 +112,26 @@ def test_bad_input_names_file_line_and_column(tmp_path):
     assert gs.load(path, meters_per_pixel=SCALE).sizes["contact"] == 16
 
 
+def test_bad_positions_and_params_are_refused_naming_their_file(tmp_path):
+    # found by mutating files: the error of a disc with two centres named no file, an empty positions file
+    # raised an IndexError, and a params file without metersperpixel was said not to be there
+    path = _write_small(tmp_path)
+    positions = tmp_path / "particle_positions.txt"
+    lines = positions.read_text().splitlines()
+    positions.write_text("\n".join(lines[:2] + [lines[1]] + lines[2:]) + "\n")
+    with pytest.raises(gs.InputError, match=r"particle_positions.txt:3: column 'id': particle 2 has two centres"):
+        gs.load(path)
+    positions.write_text("")
+    with pytest.raises(gs.InputError, match=r"particle_positions.txt: parameter 'centers': the positions file holds no "
+                                            r"centres"):
+        gs.load(path)
+    positions.write_text("\n".join(lines) + "\n")
+    (tmp_path / "contactDetect_params.txt").write_text("")
+    with pytest.raises(gs.InputError, match=r"particle_positions.txt: parameter 'meters_per_pixel': .* no "
+                                            r"\*_params.txt beside the files gives metersperpixel"):
+        gs.load(path)
+
+
 def test_one_frame_centers_file_refuses_a_second_frame(tmp_path):
     path = _write_small(tmp_path)
     (tmp_path / "Step09-0001_centers.txt").write_text("50,950,50,2\n150,950,50,2\n250,950,50,2\n150,850,50,0\n")
