@@ -225,6 +225,12 @@ def _read_keywords(path, lines, version) -> Restart:
             inverse_mass[k] = inverse[0]
         kind = _values(words, "indSpecies", 1, path, line_no, required=False)
         species[k] = int(kind[0]) if kind is not None else 0
+    order = np.argsort(ids, kind="stable")
+    twice = np.flatnonzero(np.diff(ids[order]) == 0)
+    if twice.size:
+        first, again = int(order[twice[0]]), int(order[twice[0] + 1])
+        raise InputError(f"particle id {int(ids[again])} is written twice (first on line {rows[first][0]})",
+                         file=path, line=rows[again][0], column="id")
     restart.particle_id, restart.position, restart.velocity = ids, position, velocity
     restart.radius, restart.inverse_mass, restart.particle_species = radius, inverse_mass, species
     rows = _block(path, lines, sections, "Interactions")

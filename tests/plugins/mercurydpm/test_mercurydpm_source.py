@@ -232,6 +232,25 @@ def test_a_data_file_cut_short_or_at_other_times_is_refused(pair):
         gs.load(path)
 
 
+def test_a_particle_written_twice_is_refused(tmp_path):
+    # found by mutating files: a restart whose particle line was repeated made a dataset with one id twice,
+    # which only the network refused, naming no file
+    lines = open(TWO + "_v10.restart").read().splitlines(keepends=True)
+    twice = _copy(tmp_path, "twice.restart", "".join(lines[:17] + lines[16:17] + lines[17:]).replace(
+        "Particles 2", "Particles 3"))
+    with pytest.raises(InputError, match=r"twice.restart:18: column 'id': particle id 0 is written twice \(first on "
+                                         r"line 17\)"):
+        gs.load(twice)
+
+
+def test_the_dataset_refuses_a_particle_id_listed_twice():
+    ds = gs.load(TWO + "_v10.restart")
+    ids = ds["particle_id"].values.copy()
+    ids[1] = ids[0]
+    with pytest.raises(InputError, match=r"parameter 'particle_id': 'particle_id' lists 1 id\(s\) twice"):
+        gs.validate(ds.assign_coords(particle_id=("particle", ids)))
+
+
 def test_a_restart_cut_short_or_of_an_unknown_version_is_refused(tmp_path):
     lines = open(CUBIC).read().splitlines(keepends=True)
     cut = _copy(tmp_path, "cut.restart", "".join(lines[:100]))
