@@ -151,7 +151,24 @@ def _block(path, lines, sections, name, *, until=None):
     if index + count >= len(lines) + 0 and index + count > len(lines) - 1:
         raise InputError(f"{name} {count}: the file ends after {len(lines) - index - 1} of them (a file cut "
                          f"short?)", file=path, line=len(lines))
-    return [(k + 1, lines[k]) for k in range(index + 1, index + 1 + count)]
+    block = [(k + 1, lines[k]) for k in range(index + 1, index + 1 + count)]
+    after = index + 1 + count
+    words = lines[after].split() if after < len(lines) else []
+    if words and words[0] not in SECTIONS:  # the line after the count's lines is one more of them: never skipped
+        kinds = {text.split()[0] for _, text in block if text.split()}
+        if words[0] in kinds or _SECTION_LINE[name](words):
+            raise InputError(f"{name} {count}, but line {after + 1} is one more of them (a wrong count, or lines "
+                             f"added)", file=path, line=after + 1)
+    return block
+
+
+#: Whether the words of a line are a line of each counted section (a wall, a boundary, a particle, an interaction).
+_SECTION_LINE = {
+    "Walls": lambda words: "Wall" in words[0],
+    "Boundaries": lambda words: "Boundary" in words[0],
+    "Particles": lambda words: "position" in words and "radius" in words,
+    "Interactions": lambda words: "particleIds" in words or "particleWallIds" in words,
+}
 
 
 def _header(path, lines) -> tuple[dict, int]:

@@ -243,6 +243,18 @@ def test_a_particle_written_twice_is_refused(tmp_path):
         gs.load(twice)
 
 
+@pytest.mark.parametrize("version", ["v10", "v014"])
+@pytest.mark.parametrize("written, wrong, line", [("Interactions 3", "Interactions 2", 22), ("Walls 2", "Walls 1", 14),
+                                                  ("Walls 2", "Walls 0", 13), ("Particles 2", "Particles 1", 18)])
+def test_a_section_count_short_of_its_lines_is_refused(tmp_path, version, written, wrong, line):
+    # found by mutating files: "Interactions 2" above three interaction lines read two and dropped the third
+    text = open(f"{TWO}_{version}.restart").read()
+    assert written in text
+    path = _copy(tmp_path, "count.restart", text.replace(written, wrong, 1))
+    with pytest.raises(InputError, match=rf"count.restart:{line}: {wrong}, but line {line} is one more of them"):
+        gs.load(path)
+
+
 def test_the_dataset_refuses_a_particle_id_listed_twice():
     ds = gs.load(TWO + "_v10.restart")
     ids = ds["particle_id"].values.copy()
