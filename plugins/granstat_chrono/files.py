@@ -19,6 +19,7 @@ import os
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.ids import integer_ids
 from granstat.sources.reading import reading
 from granstat.sources.series import expand_pattern as expand
 from granstat.sources.series import step_of
@@ -87,12 +88,8 @@ def read_spheres(path: str, *, length: float, radius: float | None = None) -> di
 
 
 def body_ids(path: str, values: np.ndarray, name: str) -> np.ndarray:
-    """Ids of a column of numbers (row k at line k + 2), refusing a fraction, a negative number or one beyond
-    int64 (from 2**63: ``astype`` would wrap it)."""
-    if np.any(values != np.round(values)) or np.any(values < 0) or np.any(values >= 2.0 ** 63):
-        k = int(np.flatnonzero((values != np.round(values)) | (values < 0) | (values >= 2.0 ** 63))[0])
-        raise InputError(f"{values[k]!r} is not an id (a non-negative integer)", file=path, line=k + 2, column=name)
-    return values.astype(np.int64)
+    """Non-negative ids of a column of a CSV with one header line (row k at line k + 2)."""
+    return integer_ids(values, name, file=path, lines=np.arange(np.size(values)) + 2, minimum=0)
 
 
 def first_line_starts(path, prefix: str) -> bool:

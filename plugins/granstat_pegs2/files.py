@@ -24,6 +24,7 @@ import re
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.ids import integer_ids
 from granstat.sources.reading import reading
 from granstat.sources.series import expand_pattern as expand
 from granstat.sources.tables import read_table
@@ -38,13 +39,6 @@ CENTER_COLUMNS = ("x", "y", "r", "edge")
 _STEM = re.compile(r"^(?P<stem>.+?)_Adjacency\.txt$", re.IGNORECASE)
 
 
-def _integers(path: str, values: np.ndarray, name: str, lines: np.ndarray) -> np.ndarray:
-    bad = values != np.round(values)
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise InputError(f"{values[k]!r} is not an integer", file=path, line=int(lines[k]), column=name)
-    return values.astype(np.int64)
-
 
 def read_adjacency(path: str, span: tuple[int, int, int] | None = None) -> dict[str, np.ndarray]:
     """The rows of an adjacency list (or of one frame of it): frame, id1, id2 (int), Ft, Fn (N), line."""
@@ -52,7 +46,7 @@ def read_adjacency(path: str, span: tuple[int, int, int] | None = None) -> dict[
     first = 1 if span is None else span[2]
     table["line"] = first + np.arange(table["frame"].size)
     for name in ("frame", "id1", "id2"):
-        table[name] = _integers(path, table[name], name, table["line"])
+        table[name] = integer_ids(table[name], name, file=path, lines=table["line"], what="an integer")
     bad = (table["id1"] <= 0) | ((table["id2"] <= 0) & (table["id2"] != -1))
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
@@ -100,9 +94,9 @@ def read_positions(path: str) -> dict[int, dict[str, np.ndarray]]:
     """particleTrack's ``particle_positions.txt``: frame -> {id, x, y, r (px), edge, line}."""
     table = read_table(path, POSITION_COLUMNS, delimiter=",")
     lines = 1 + np.arange(table["frame"].size)
-    frames = _integers(path, table["frame"], "frame", lines)
-    ids = _integers(path, table["id"], "id", lines)
-    edge = _integers(path, table["edge"], "edge", lines)
+    frames = integer_ids(table["frame"], "frame", file=path, lines=lines, what="an integer")
+    ids = integer_ids(table["id"], "id", file=path, lines=lines, what="an integer")
+    edge = integer_ids(table["edge"], "edge", file=path, lines=lines, what="an integer")
     order = np.argsort(frames, kind="stable")
     unique, first = np.unique(frames[order], return_index=True)
     bounds = np.concatenate([first, [frames.size]])
@@ -121,7 +115,8 @@ def read_centers(path: str) -> dict[str, np.ndarray]:
     table = read_table(path, CENTER_COLUMNS, delimiter=",")
     lines = 1 + np.arange(table["x"].size)
     return {"id": np.arange(1, table["x"].size + 1, dtype=np.int64), "x": table["x"], "y": table["y"],
-            "r": table["r"], "edge": _integers(path, table["edge"], "edge", lines), "line": lines}
+            "r": table["r"], "edge": integer_ids(table["edge"], "edge", file=path, lines=lines, what="an integer"),
+            "line": lines}
 
 
 def _params(path: str) -> dict[str, list[str]]:

@@ -11,6 +11,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources.contacts import lengths
+from granstat.sources.ids import integer_ids
 from granstat.sources.reading import reading
 from granstat.sources.rows import threads_allowed
 from granstat_yade._snapshot_kernels import (BRANCH, CONTACT, FORCE, NORMAL, OVERLAP, PARTICLE_I, PARTICLE_J,
@@ -73,10 +74,7 @@ def read_particles(path: str, *, first_id: int | None, known_positions: tuple | 
 def _sphere_ids(path, ids, positions, first_id, known_positions) -> np.ndarray:
     """The ids of spheres listed in body order: from the file, ``first_id``, or the positions the contacts give."""
     if ids is not None:
-        ids = np.asarray(ids)
-        if np.any(ids != np.round(ids)):
-            raise InputError("sphere ids are not integers", file=path, column="id")
-        return ids.astype(np.int64)
+        return integer_ids(ids, "id", file=path, what="a sphere id")
     if first_id is not None:
         return first_id + np.arange(positions.shape[0], dtype=np.int64)
     if known_positions is not None and len(known_positions[1]):
@@ -308,8 +306,8 @@ def _vtk_contacts(contents) -> tuple[dict, dict]:
             raise InputError(f"YADE interactions need id1, id2 and normalForce (or fn) arrays; this file has "
                              f"{contents.arrays()} (exportInteractions(what=dict(id1='i.id1', id2='i.id2', ...)))",
                              file=path)
-        id1 = _ids(path, data["id1"], "id1")
-        id2 = _ids(path, data["id2"], "id2")
+        id1 = integer_ids(data["id1"], "id1", file=path, what="a body id")
+        id2 = integer_ids(data["id2"], "id2", file=path, what="a body id")
         contacts = {"id1": id1, "id2": id2, "fn": data.get("normalForce"), "fs": data.get("shearForce"),
                     "n": data.get("normal"), "depth": data.get("penetrationDepth")}
         if contacts["fn"] is None:
@@ -326,11 +324,6 @@ def _vtk_contacts(contents) -> tuple[dict, dict]:
     raise InputError(f"not a YADE interactions VTK file (it holds {contents.arrays()})", file=path)
 
 
-def _ids(path, values, name) -> np.ndarray:
-    values = np.asarray(values)
-    if np.any(values != np.round(values)):
-        raise InputError(f"{name} values are not integers", file=path, column=name)
-    return values.astype(np.int64)
 
 
 def _with_boundaries(bodies: Bodies, contacts: dict, contents) -> Bodies:

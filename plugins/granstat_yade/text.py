@@ -26,6 +26,7 @@ import re
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.ids import integer_ids
 from granstat.sources.reading import reading
 from granstat.sources.tables import read_table
 
@@ -104,10 +105,9 @@ def interactions_table(path: str) -> tuple[dict[str, np.ndarray], int]:
 def interaction_columns(path: str, table: dict[str, np.ndarray], skip: int) -> dict[str, np.ndarray]:
     """:func:`read_interactions`' columns of the table :func:`interactions_table` read (ids checked, int64)."""
     out = {name: values for name, values in table.items()}
-    for name in ("id1", "id2"):
-        _check_integers(path, out[name], name, skip)
-        out[name] = out[name].astype(np.int64)
     out["line"] = skip + 1 + np.arange(out["id1"].size)
+    for name in ("id1", "id2"):
+        out[name] = integer_ids(out[name], name, file=path, lines=out["line"], what="a body id")
     return out
 
 
@@ -127,8 +127,7 @@ def read_bodies(path: str) -> dict[str, np.ndarray]:
     table = read_table(path, names, delimiter=None, comment="#", skip_lines=skip,
                        text_columns=("shape",) if "shape" in names else (),
                        skip_columns=[name for name in names if name not in _USED_BODY_COLUMNS])
-    _check_integers(path, table["id"], "id", skip)
-    table["id"] = table["id"].astype(np.int64)
+    table["id"] = integer_ids(table["id"], "id", file=path, what="a body id")
     if "shape" in table:
         table["is_sphere"] = np.asarray(table["shape"] == "Sphere", dtype=bool)  # one C loop, not a Python one
     else:
@@ -154,15 +153,8 @@ def read_textext(path: str) -> dict[str, np.ndarray]:
     table = read_table(path, words, delimiter=None, comment="#", skip_lines=skip)
     out = {"x": table["x"], "y": table["y"], "z": table["z"], "radius": table["r"]}
     if "id" in table:
-        _check_integers(path, table["id"], "id", skip)
-        out["id"] = table["id"].astype(np.int64)
+        out["id"] = integer_ids(table["id"], "id", file=path, what="a body id")
     if "matId" in table:
-        out["matId"] = table["matId"].astype(np.int64)
+        out["matId"] = integer_ids(table["matId"], "matId", file=path, what="a material id")
     return out
 
-
-def _check_integers(path: str, values: np.ndarray, name: str, skip: int) -> None:
-    bad = values != np.round(values)
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise InputError(f"body id {values[k]!r} is not an integer", file=path, line=None, column=name)

@@ -147,7 +147,7 @@ def test_the_interactions_error_comes_first_with_the_bodies_thread(tmp_path, mon
     (tmp_path / "b-interactions.txt").write_text("# id1 id2 fn_x fn_y fn_z\n0 1.5 1 2 3\n")
     (tmp_path / "b-bodies.txt").write_text("# id shape x y z radius mass vx vy vz Fx Fy Fz\n0 Sphere 1 2\n")
     monkeypatch.setattr(reader, "THREAD_BYTES", 0)
-    with pytest.raises(InputError, match="not an integer"):
+    with pytest.raises(InputError, match=r"b-interactions.txt:2: column 'id2': 1.5 is not a body id"):
         gs.load(tmp_path / "b-interactions.txt", source="yade")
     (tmp_path / "b-interactions.txt").write_text("# id1 id2 fn_x fn_y fn_z\n0 1 1 2 3\n")
     with pytest.raises(InputError, match="b-bodies.txt"):
