@@ -35,6 +35,7 @@ import numpy as np
 
 from granstat.dataset import load_dataset
 from granstat.errors import InputError
+from granstat.sources.ids import integer_ids
 from granstat_dem.materials import WALL_STEEL
 from granstat_dem.pack import Pack
 
@@ -200,7 +201,10 @@ def parse_lammps_data(path):
     lines = np.asarray(atom_lines)
     order = np.argsort(table[:, 0], kind="stable")
     table, lines = table[order], lines[order]
-    ids = table[:, 0].astype(np.int64)
+    try:
+        ids = integer_ids(table[:, 0], "atom-ID", file=path, lines=lines, what="an atom id")
+    except InputError as error:  # the initial file's error, as every other of this reader
+        raise _error(error.message, path, error.line) from None
     dup = np.flatnonzero(np.diff(ids) == 0)
     if dup.size:
         raise _error(f"atom id {ids[dup[0]]} appears twice", path, int(lines[dup[0] + 1]))

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.ids import integer_ids
 
 __all__ = ["read_mat_particles", "read_mat_adjacency"]
 
@@ -49,9 +50,9 @@ def read_mat_particles(path: str) -> dict[str, np.ndarray]:
         for name in out:
             out[name].append(float(np.asarray(_field(path, p, name, k)).reshape(-1)[0]))
     arrays = {name: np.asarray(values) for name, values in out.items()}
-    arrays["id"] = arrays["id"].astype(np.int64)
-    arrays["edge"] = arrays["edge"].astype(np.int64)
-    arrays["line"] = np.arange(1, arrays["id"].size + 1)
+    arrays["line"] = np.arange(1, arrays["id"].size + 1)  # a disc's entry in the struct array
+    arrays["id"] = integer_ids(arrays["id"], "id", file=path, lines=arrays["line"], what="a particle id")
+    arrays["edge"] = integer_ids(arrays["edge"], "edge", file=path, lines=arrays["line"], what="an edge flag")
     scale = arrays.pop("rm") / arrays["r"]
     if scale.size and not np.allclose(scale, scale[0], rtol=1e-9):
         raise InputError("rm / r differs between the discs: no single metres per pixel", file=path, column="rm")
@@ -67,22 +68,23 @@ def read_mat_adjacency(path: str, frame: int) -> dict[str, np.ndarray]:
         forces = np.atleast_1d(np.asarray(_field(path, p, "forces", k), dtype=np.float64))
         alphas = np.atleast_1d(np.asarray(_field(path, p, "alphas", k), dtype=np.float64))
         neighbours = np.atleast_1d(np.asarray(_field(path, p, "neighbours", k)))
-        z = int(np.asarray(_field(path, p, "z", k)).reshape(-1)[0])
+        z = float(np.asarray(_field(path, p, "z", k)).reshape(-1)[0])
         if z and forces.size == 0:
             raise InputError("the discs have no forces: this is contactDetect's output; read diskSolve's "
                              "<image>_solved.mat (or the adjacency list)", file=path, column="forces")
         if not (forces.size == alphas.size == neighbours.size):
             raise InputError(f"particle {k + 1}: {forces.size} forces, {alphas.size} alphas, {neighbours.size} "
                              f"neighbours", file=path, column="forces")
-        pid = int(np.asarray(p.id).reshape(-1)[0])
+        pid = float(np.asarray(p.id).reshape(-1)[0])  # made ids below, where a bad one is named
         rows["id1"] += [pid] * forces.size
-        rows["id2"] += [int(v) for v in neighbours]
+        rows["id2"] += [float(v) for v in neighbours]
         rows["Ft"] += list(forces * np.sin(alphas))
         rows["Fn"] += list(forces * np.cos(alphas))
         rows["line"] += [k + 1] * forces.size
     out = {name: np.asarray(values) for name, values in rows.items()}
-    out["id1"] = out["id1"].astype(np.int64)
-    out["id2"] = out["id2"].astype(np.int64)
+    out["id1"] = integer_ids(out["id1"].astype(np.float64), "id", file=path, lines=out["line"], what="a particle id")
+    out["id2"] = integer_ids(out["id2"].astype(np.float64), "neighbours", file=path, lines=out["line"],
+                             what="a particle id")
     out["Ft"] = out["Ft"].astype(np.float64)
     out["Fn"] = out["Fn"].astype(np.float64)
     out["frame"] = np.full(out["id1"].size, frame, dtype=np.int64)

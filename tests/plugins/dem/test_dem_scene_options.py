@@ -106,6 +106,7 @@ def test_lammps_box_offsets_become_walls(tmp_path):
     ([(1, 1, 0.02, 0.02, 0.0)], "", None, 12, "unknown atom style"),
     ([(1, 1, 0.01, 7900, 0.02, 0.02, 0.01)], "", None, 12, "2D"),
     ([(1, 1, 0.01, 7900, 0.02, 0.02, 0.0)], "", "0 0.05 xlo xhi\n", None, "ylo yhi"),
+    ([(1.5, 1, 0.01, 7900, 0.02, 0.02, 0.0)], "", None, 12, "1.5 is not an atom id"),  # had been read as atom 1
 ])
 def test_bad_data_files_name_file_and_line(tmp_path, atoms, style, box, line, words):
     kwargs = {"style": style}
