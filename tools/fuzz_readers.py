@@ -1,0 +1,268 @@
+"""Mutation fuzzing of the engine readers: every outcome must be a dataset or an InputError naming its file.
+
+Each case is a real or synthetic input (the engines' fixtures in
+``tests/data`` and ``../shared/fixtures``, the benchmark's synthetic files of
+``benchmarks/engines_read.py``).  A trial copies the case's folder, mutates
+one of its files (cut short, a token replaced by ``nan``/``inf``/``1e999``/a
+word/nothing, a field dropped or added, a line doubled, swapped or blanked,
+binary bytes, CRLF line ends, a header count changed, emptied), loads it with
+``gs.load``, and, when that gives a dataset, fits it, summarizes its network
+and writes and reads it back as netCDF.  A defect is:
+
+* any exception other than :class:`granstat.InputError` (a crash of the
+  process too: each case runs in a child process);
+* an :class:`InputError` of the load that names no file, or spans lines;
+* a change that must not change the contacts (CRLF line ends, a blank line)
+  that does.
+
+    python tools/fuzz_readers.py --seeds 1,2,3 --trials 30
+    python tools/fuzz_readers.py --cases yade,mercury-fstat --seeds 7 --trials 100 --verbose
+
+It prints the outcomes per case and every defect, and exits 1 if there is one.
+Found so far: see docs/benchmarks/engines.md ("Mutation fuzzing").
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import os
+import random
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import traceback
+import warnings
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED = os.path.join(os.path.dirname(ROOT), "shared", "fixtures")
+DATA = os.path.join(ROOT, "tests", "data")
+#: Options naming a companion file of the case's folder.
+COMPANIONS = ("spheres", "particles", "bodies", "centers", "atoms")
+
+# name -> (how the folder is made, the main file, the load options)
+CASES = {
+    "yade": ("synthetic", "yade", {}),
+    "deme": ("synthetic", "deme", {}),
+    "chrono": ("synthetic", "chrono", {}),
+    "pegs2": ("synthetic", "pegs2", {}),
+    "yade-fixture": (os.path.join(SHARED, "yade"), "yade_settled_s1-interactions.txt", {"source": "yade"}),
+    "yade-vtk": (os.path.join(SHARED, "yade"), "yade_settled_s1-intrs-00000000.vtk", {"source": "yade"}),
+    "yade-vtp": (os.path.join(SHARED, "yade"), "yade_settled_s1-vtkrec-intrs.342000.vtp",
+                 {"source": "yade", "spheres": "yade_settled_s1-vtkrec-spheres.342000.vtu"}),
+    "pegs2-fixture": (os.path.join(SHARED, "pegs2"), "Step09-0002_Adjacency.txt", {"source": "pegs2"}),
+    "mercury-restart": (os.path.join(DATA, "mercurydpm"), "PolydisperseInsertionBoundarySelfTest.restart",
+                        {"source": "mercurydpm"}),
+    "mercury-fstat": (os.path.join(DATA, "mercurydpm"), "PolydisperseInsertionBoundarySelfTest.fstat",
+                      {"source": "mercurydpm"}),
+    "mercury-two": (os.path.join(DATA, "mercurydpm"), "two_spheres.fstat", {"source": "mercurydpm"}),
+    "mercury-v014": (os.path.join(DATA, "mercurydpm"), "two_spheres_v014.restart", {"source": "mercurydpm"}),
+    "mercury-v10": (os.path.join(DATA, "mercurydpm"), "two_spheres_v10.restart", {"source": "mercurydpm"}),
+    "mercury-chute": (os.path.join(DATA, "mercurydpm"), "chute_periodic.restart", {"source": "mercurydpm"}),
+    "lammps-granular": (("gzip", os.path.join(DATA, "lammps"), ["contacts.granular.dump", "atoms.granular.dump"]),
+                        "contacts.granular.dump",
+                        {"source": "lammps", "preset": "lammps-granular", "atoms": "atoms.granular.dump"}),
+    "lammps-network": (("gzip", os.path.join(DATA, "lammps", "network"), ["contacts.2d.dump", "atoms.2d.dump"]),
+                       "contacts.2d.dump", {"source": "lammps", "preset": "lammps-granular", "atoms": "atoms.2d.dump"}),
+    "liggghts": (("gzip", os.path.join(DATA, "liggghts"), ["contacts.dump", "atoms.dump"]), "contacts.dump",
+                 {"source": "lammps", "pair_gran_local": "pos id force delta", "atoms": "atoms.dump"}),
+}
+KINDS = ["header_token", "truncate", "token", "drop_token", "dup_line", "binary", "crlf", "empty", "extra_token",
+         "blank_lines", "swap_lines"]
+REPLACEMENTS = [b"nan", b"inf", b"-inf", b"1e999", b"abc", b"--1", b"1.2.3", b"0x10", b"1e", b"", b"+", b".",
+                b"99999999999999999999999", b"-0", b"1,5", b"\xff\xfe", b"1e-400", b"1e19"]
+BENIGN = ("crlf", "blank_lines")
+
+
+def make_case(name: str, folder: str) -> tuple[str, dict]:
+    """Fill ``folder`` with the case's files; its main file and load options (companions as paths)."""
+    how, main, options = CASES[name]
+    options = dict(options)
+    if how == "synthetic":
+        sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
+        import numpy as np
+        import engines_read
+        os.makedirs(folder)
+        path, options = engines_read.MAKERS[main](folder, 0.03, np.random.default_rng(0))
+        return os.path.basename(path), {k: os.path.basename(v) if k in COMPANIONS else v for k, v in options.items()}
+    if isinstance(how, tuple):  # gzip fixtures, unpacked to text
+        _, source, files = how
+        os.makedirs(folder)
+        for file in files:
+            with gzip.open(os.path.join(source, file + ".gz")) as handle, open(os.path.join(folder, file), "wb") as out:
+                out.write(handle.read())
+        return main, options
+    shutil.copytree(how, folder)
+    return main, options
+
+
+def _tokens(line: bytes):
+    return [(m.start(), m.end()) for m in re.finditer(rb"[^\s,]+", line)]
+
+
+def mutate(data: bytes, rng: random.Random) -> tuple[str, bytes]:
+    """One random change of ``data``: (what it was, the new bytes)."""
+    lines = data.split(b"\n")
+    body = [k for k, line in enumerate(lines) if line and not line.startswith((b"#", b"%"))]
+    kind = rng.choice(KINDS)
+    if kind == "truncate":
+        return kind, data[:rng.randrange(max(1, len(data)))]
+    if kind == "empty":
+        return kind, b""
+    if kind == "crlf":
+        return kind, data.replace(b"\n", b"\r\n")
+    if kind == "binary":
+        at = rng.randrange(max(1, len(data)))
+        return kind, data[:at] + bytes(rng.randrange(256) for _ in range(rng.randint(1, 4))) + data[at:]
+    if kind == "header_token":
+        heads = [k for k, line in enumerate(lines) if k < 2 or line.startswith(
+            (b"#", b"ITEM", b"Particles", b"Walls", b"Interactions")) or (k and lines[k - 1].startswith(b"ITEM"))]
+        numbers = [(k, a, b) for k in heads for a, b in _tokens(lines[k])
+                   if re.fullmatch(rb"-?\d+(\.\d*)?", lines[k][a:b])]
+        if not numbers:
+            return "none", data
+        k, a, b = rng.choice(numbers)
+        old = lines[k][a:b]
+        new = str(int(old) + rng.choice([-1, 1, 1000])).encode() if old.lstrip(b"-").isdigit() else b"nan"
+        lines[k] = lines[k][:a] + new + lines[k][b:]
+        return f"header_token:{lines[k][:50]!r}", b"\n".join(lines)
+    if not body:
+        return "none", data
+    k = rng.choice(body)
+    line = lines[k]
+    tokens = _tokens(line)
+    if kind == "token" and tokens:
+        a, b = rng.choice(tokens)
+        new = rng.choice(REPLACEMENTS)
+        lines[k] = line[:a] + new + line[b:]
+        return f"token:{new.decode('latin1')}", b"\n".join(lines)
+    if kind == "drop_token" and tokens:
+        a, b = rng.choice(tokens)
+        lines[k] = line[:a] + line[b:]
+    elif kind == "extra_token":
+        lines[k] = line + rng.choice([b" 1.0", b",1.0", b" x"])
+    elif kind == "dup_line":
+        lines.insert(k, line)
+    elif kind == "swap_lines" and len(body) > 1:
+        j = rng.choice(body)
+        lines[k], lines[j] = lines[j], lines[k]
+    elif kind == "blank_lines":
+        lines.insert(k, b"")
+    else:
+        return "none", data
+    return kind, b"\n".join(lines)
+
+
+def _load(folder: str, main: str, options: dict):
+    import granstat as gs
+    options = {k: os.path.join(folder, v) if k in COMPANIONS else v for k, v in options.items()}
+    return gs.load(os.path.join(folder, main), **options)
+
+
+def run_case(name: str, seed: int, trials: int, verbose: bool = False) -> dict:
+    """The trials of one case: {"outcomes": {outcome: count}, "defects": [...]}."""
+    import numpy as np
+    import granstat as gs
+    rng = random.Random(f"{name}:{seed}")
+    base = tempfile.mkdtemp(prefix="granstat-fuzz-")
+    outcomes, defects = {}, []
+    try:
+        folder = os.path.join(base, "case")
+        main, options = make_case(name, folder)
+        try:
+            expected = np.sort(_load(folder, main, options)["normal_force"].values)
+        except Exception as error:  # the case itself must read
+            return {"outcomes": {}, "defects": [f"{name}: the unchanged case fails: {error!r}"]}
+        files = sorted(f for f in os.listdir(folder) if os.path.isfile(os.path.join(folder, f))
+                       and not f.endswith((".md", ".py", ".json", ".mat", ".txt.gz")))
+        for trial in range(trials):
+            work = os.path.join(base, f"trial{trial}")
+            shutil.copytree(folder, work)
+            target = main if rng.random() < 0.6 else rng.choice(files)
+            with open(os.path.join(work, target), "rb") as handle:
+                data = handle.read()
+            kind, changed = mutate(data, rng)
+            with open(os.path.join(work, target), "wb") as handle:
+                handle.write(changed)
+            what = f"{name} {target} {kind}"
+            if verbose:
+                print("TRY", what, flush=True)
+            stage = "load"
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    ds = _load(work, main, options)
+                    stage = "use"
+                    ds.load()
+                    if int(ds.contact_count.sum()):
+                        gs.fit(ds, models=["gaussian"], snapshot=int(np.argmax(ds.contact_count.values)))
+                    gs.network.summary(ds)
+                    gs.save(ds, os.path.join(work, "out.nc"))
+                    gs.load_dataset(os.path.join(work, "out.nc"))
+                outcome = "read"
+                if kind in BENIGN and not np.array_equal(np.sort(ds["normal_force"].values), expected):
+                    defects.append(f"{what}: a change that must not change the forces did")
+            except gs.InputError as error:
+                outcome = "refused" if stage == "load" else "refused later"
+                text = str(error)
+                if stage == "load" and (error.file is None or "\n" in text.strip()):
+                    defects.append(f"{what}: an InputError without its file: {text[:300]}")
+            except Exception as error:
+                outcome = type(error).__name__
+                where = traceback.extract_tb(error.__traceback__)[-1]
+                defects.append(f"{what}: {type(error).__name__}: {str(error)[:300]} "
+                               f"({os.path.basename(where.filename)}:{where.lineno})")
+            outcomes[outcome] = outcomes.get(outcome, 0) + 1
+            shutil.rmtree(work)
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
+    return {"outcomes": outcomes, "defects": defects}
+
+
+def source_folder(name: str) -> str | None:
+    """The folder a case's files come from (None: made by the benchmark's writers)."""
+    how = CASES[name][0]
+    return None if how == "synthetic" else how[1] if isinstance(how, tuple) else how
+
+
+def available_cases() -> list[str]:
+    """The cases whose files are here (the ../shared fixtures may be absent)."""
+    return [name for name in CASES if source_folder(name) is None or os.path.isdir(source_folder(name))]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--cases", default=",".join(available_cases()), help="comma-separated: " + ", ".join(CASES))
+    parser.add_argument("--seeds", default="1", help="comma-separated integers")
+    parser.add_argument("--trials", type=int, default=20, help="mutations per case and seed")
+    parser.add_argument("--verbose", action="store_true", help="print each trial before it runs")
+    parser.add_argument("--child", nargs=2, metavar=("CASE", "SEED"), help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child:
+        print(json.dumps(run_case(args.child[0], int(args.child[1]), args.trials, args.verbose)))
+        return 0
+    failed = False
+    for seed in [int(s) for s in args.seeds.split(",")]:
+        for name in args.cases.split(","):
+            child = subprocess.run([sys.executable, __file__, "--child", name, str(seed), "--trials", str(args.trials)]
+                                   + (["--verbose"] if args.verbose else []), capture_output=True, text=True)
+            lines = child.stdout.strip().splitlines()
+            if child.returncode != 0 or not lines or not lines[-1].startswith("{"):
+                tried = [line for line in lines if line.startswith("TRY")]
+                print(f"{name} seed {seed}: the child process ended with {child.returncode}"
+                      f"{' after ' + tried[-1] if tried else ''}: {child.stderr.strip()[-500:]}")
+                failed = True
+                continue
+            result = json.loads(lines[-1])
+            print(f"{name} seed {seed}: " + ", ".join(f"{k} {v}" for k, v in sorted(result["outcomes"].items())))
+            for defect in result["defects"]:
+                print("  DEFECT", defect)
+            failed |= bool(result["defects"])
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
