@@ -137,7 +137,7 @@ def load_dataset(path: str | os.PathLike) -> xr.Dataset:
     try:
         with NETCDF_LOCK, xr.open_dataset(path, engine="netcdf4", decode_times=False) as handle:
             ds = handle.load()
-    except OSError as error:
+    except (OSError, RuntimeError) as error:  # netCDF4 raises RuntimeError for HDF5 errors met reading the values
         raise InputError(f"not a readable netCDF file ({error})", file=path) from None
     for variable in ds.variables.values():
         variable.encoding = {}

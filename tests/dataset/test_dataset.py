@@ -101,6 +101,20 @@ def test_open_refuses_missing_and_garbage(tmp_path):
         gs.load_dataset(tmp_path / "junk.nc")
 
 
+def test_values_that_fail_the_files_own_checks_are_refused_naming_it(tmp_path):
+    # a file written by another tool with HDF5's Fletcher-32 checksums, one byte of its forces changed: the
+    # netCDF library raises a RuntimeError while reading the values, which had come out as that traceback
+    ds = _dataset([3, 2])
+    ds.to_netcdf(tmp_path / "a.nc", engine="netcdf4", encoding={"normal_force": {"fletcher32": True}})
+    data = bytearray((tmp_path / "a.nc").read_bytes())
+    at = bytes(data).find(ds["normal_force"].values.astype("<f8").tobytes())
+    assert at > 0
+    data[at + 3] ^= 0x10
+    (tmp_path / "a.nc").write_bytes(bytes(data))
+    with pytest.raises(gs.InputError, match=r"a.nc: not a readable netCDF file \(NetCDF: HDF error\)"):
+        gs.load_dataset(tmp_path / "a.nc")
+
+
 def _broken(mutate):
     ds = _dataset([3, 2]).copy(deep=True)
     mutate(ds)
