@@ -13,4 +13,5 @@ from granstat.sources.registry import (
     refresh,
 )
 
-__all__ = ["ForceSource", "SteppedSource", "integer_ids", "reading", "available", "broken", "get_source", "guess_source", "load", "open_source", "refresh"]
+__all__ = ["ForceSource", "SteppedSource", "integer_ids", "reading", "available", "broken", "get_source", "guess_source",
+           "load", "open_source", "refresh"]

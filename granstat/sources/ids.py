@@ -63,8 +63,8 @@ def integer_ids(values, name: str, *, file: str | None, lines=None, minimum: int
         k = int(np.flatnonzero(bad)[0])
         value = array.reshape(-1)[k]
         shown = repr(float(value)) if array.dtype.kind == "f" else str(value)
-        bound = f" (ids start at {minimum})" if minimum is not None else ""
-        raise InputError(f"{shown} is not {what}: ids are whole numbers below 2**63 in magnitude{bound}",
+        bound = f", from {minimum}" if minimum is not None else ""
+        raise InputError(f"{shown} is not {what} (a whole number below 2**63 in magnitude{bound})",
                          file=file, line=None if lines is None else int(np.asarray(lines).reshape(-1)[k]),
                          column=name)
     return array.astype(np.int64)

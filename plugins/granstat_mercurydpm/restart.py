@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.ids import integer_ids
 from granstat.sources import reading
 from granstat.sources.rows import is_number
 
@@ -103,6 +104,12 @@ def _values(words, key, count, file, line, *, required=True):
         raise InputError(f"{key} needs {count} numbers, the line ends after {len(values)} (a file cut short?)",
                          file=file, line=line)
     return values
+
+
+def _whole(value: float, key: str, file: str, line: int | None) -> int:
+    """A number of the file that must be whole (an id, a count, a species), as an int; else the InputError."""
+    return int(integer_ids(np.array([value]), key, file=file, lines=None if line is None else [line],
+                           what=f"a valid {key}")[0])
 
 
 def read_restart(path: str) -> Restart:
@@ -201,7 +208,7 @@ def _read_keywords(path, lines, version) -> Restart:
     name = name_words[name_words.index("name") + 1] if "name" in name_words[:-1] else ""
     box_min = np.array([number("xMin")[0], number("yMin")[0], number("zMin")[0]])
     box_max = np.array([number("xMax")[0], number("yMax")[0], number("zMax")[0]])
-    dimension = int(number("systemDimensions")[0])
+    dimension = _whole(number("systemDimensions")[0], "systemDimensions", path, None)
     gravity = np.array(number("gravity", 3))
     time = number("time")[0]
     sections = _section_starts(path, lines, first)
@@ -219,7 +226,8 @@ def _read_keywords(path, lines, version) -> Restart:
             raise InputError("an empty line among the walls", file=path, line=line_no)
         wall_id = _values(words, "id", 1, path, line_no)[0]
         force = _values(words, "force", 3, path, line_no, required=False)
-        restart.walls.append({"id": int(wall_id), "type": words[0], "force": force, "line": line_no})
+        restart.walls.append({"id": _whole(wall_id, "id", path, line_no), "type": words[0], "force": force,
+                              "line": line_no})
     restart.periodic_shifts, restart.periodic_axes = _periodic_boundaries(path, lines, sections)
     rows = _block(path, lines, sections, "Particles")
     n = len(rows)
@@ -231,7 +239,7 @@ def _read_keywords(path, lines, version) -> Restart:
     species = np.zeros(n, dtype=np.int64)
     for k, (line_no, text) in enumerate(rows):
         words = text.split()
-        ids[k] = int(_values(words, "id", 1, path, line_no)[0])
+        ids[k] = _whole(_values(words, "id", 1, path, line_no)[0], "id", path, line_no)
         position[k] = _values(words, "position", 3, path, line_no)
         radius[k] = _values(words, "radius", 1, path, line_no)[0]
         moving = _values(words, "velocity", 3, path, line_no, required=False)
@@ -241,7 +249,7 @@ def _read_keywords(path, lines, version) -> Restart:
         if inverse is not None:
             inverse_mass[k] = inverse[0]
         kind = _values(words, "indSpecies", 1, path, line_no, required=False)
-        species[k] = int(kind[0]) if kind is not None else 0
+        species[k] = _whole(kind[0], "indSpecies", path, line_no) if kind is not None else 0
     order = np.argsort(ids, kind="stable")
     twice = np.flatnonzero(np.diff(ids[order]) == 0)
     if twice.size:
@@ -266,7 +274,8 @@ def _read_keywords(path, lines, version) -> Restart:
             pair = _values(words, "particleIds", 2, path, line_no)
         else:
             raise InputError("an interaction line has particleIds or particleWallIds", file=path, line=line_no)
-        first_ids[k], partner[k] = int(pair[0]), int(pair[1])
+        key = "particleWallIds" if with_wall[k] else "particleIds"
+        first_ids[k], partner[k] = _whole(pair[0], key, path, line_no), _whole(pair[1], key, path, line_no)
         contact[k] = _values(words, "contactPoint", 3, path, line_no)
         force[k] = _values(words, "force", 3, path, line_no)
         restart.interaction_types.append(words[0])
@@ -359,7 +368,7 @@ def _read_version3(path, lines) -> Restart:
 
     name_words = " ".join(lines[:first]).split()
     name = name_words[name_words.index("name") + 1] if "name" in name_words else ""
-    restart = Restart(path, "3", name, number("t"), int(number("dim")),
+    restart = Restart(path, "3", name, number("t"), _whole(number("dim"), "dim", path, None),
                       np.array([number("xmin"), number("ymin"), number("zmin")]),
                       np.array([number("xmax"), number("ymax"), number("zmax")]),
                       np.array(number("gravity", 3)))
@@ -394,13 +403,13 @@ def _read_version3(path, lines) -> Restart:
         if len(numbers) < 16:
             raise InputError(f"a version-3 particle line has at least 16 numbers (x y z vx vy vz r ex ey ez wx wy "
                              f"wz invMass invInertia nContacts), this one {len(numbers)}", file=path, line=line_no)
-        contacts = int(numbers[15])
+        contacts = _whole(numbers[15], "nContacts", path, line_no)
         if len(numbers) < 17 + 12 * contacts:
             raise InputError(f"a particle line with {contacts} contacts has {17 + 12 * contacts} numbers, this "
                              f"one {len(numbers)}", file=path, line=line_no)
         position[k], velocity[k], radius[k] = numbers[0:3], numbers[3:6], numbers[6]
         inverse_mass[k] = numbers[13]
-        species[k] = int(numbers[16 + 12 * contacts])
+        species[k] = _whole(numbers[16 + 12 * contacts], "indSpecies", path, line_no)
     restart.particle_id = np.arange(n, dtype=np.int64)  # old files number particles by their order
     restart.position, restart.velocity, restart.radius = position, velocity, radius
     restart.inverse_mass, restart.particle_species = inverse_mass, species

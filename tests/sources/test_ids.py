@@ -24,7 +24,7 @@ def test_a_value_int64_cannot_hold_is_refused_at_its_line(value, shown):
 
 
 def test_a_minimum():
-    with pytest.raises(gs.InputError, match=r"f.csv:3: column 'bi': -1.0 is not an id: .*\(ids start at 0\)"):
+    with pytest.raises(gs.InputError, match=r"f.csv:3: column 'bi': -1.0 is not an id \(a whole number below 2\*\*63 in magnitude, from 0\)"):
         integer_ids(np.array([0.0, -1.0]), "bi", file="f.csv", lines=[2, 3], minimum=0)
     with pytest.raises(gs.InputError, match=r"column 'bi': -2 is not an id"):
         integer_ids(np.array([-2]), "bi", file=None, minimum=0)

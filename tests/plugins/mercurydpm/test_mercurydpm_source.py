@@ -255,6 +255,18 @@ def test_a_section_count_short_of_its_lines_is_refused(tmp_path, version, writte
         gs.load(path)
 
 
+@pytest.mark.parametrize("written, bad, line, column", [
+    ("particleIds 0 1", "particleIds nan 1", 20, "particleIds"),
+    ("BaseParticle id 0", "BaseParticle id 1e19", 17, "id"),
+    ("indSpecies 0 position 0.5 0.5", "indSpecies 1.5 position 0.5 0.5", 17, "indSpecies"),
+])
+def test_a_restart_id_that_is_no_whole_number_is_refused(tmp_path, written, bad, line, column):
+    # found by mutating files: int(nan) raised a ValueError; 1e19 and 1.5 were cast
+    path = _copy(tmp_path, "ids.restart", open(f"{TWO}_v10.restart").read().replace(written, bad, 1))
+    with pytest.raises(InputError, match=rf"ids.restart:{line}: column '{column}': .* is not a valid {column}"):
+        gs.load(path)
+
+
 def test_the_dataset_refuses_a_particle_id_listed_twice():
     ds = gs.load(TWO + "_v10.restart")
     ids = ds["particle_id"].values.copy()
