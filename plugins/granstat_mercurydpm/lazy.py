@@ -20,6 +20,7 @@ import xarray as xr
 
 from granstat.dataset import from_snapshots
 from granstat.errors import InputError
+from granstat.sources.ids import integer_ids
 from granstat.sources.boxes import grain_roles
 from granstat.sources.series import contact_arrays, lazy_dataset, snapshot_schema
 from granstat_mercurydpm.contacts import ID_OFFSET
@@ -51,7 +52,9 @@ def read_lazy(source) -> xr.Dataset:
                  "mercurydpm_id": (np.arange(n, dtype=np.int64),
                                    {"units": "1", "long_name": "MercuryDPM's own particle id (index in a .fstat)"}),
                  "radius": rows[:, columns["radius"]] * config.length_unit,
-                 **grain_roles(n, rows[:, columns["species"]].astype(np.int64))}
+                 **grain_roles(n, integer_ids(rows[:, columns["species"]], "indSpecies", file=widest.file,
+                                              lines=widest.line + np.arange(rows.shape[0]),
+                                              what="a species index"))}
     for name in axes:
         particles[name] = np.broadcast_to(np.float64(0.0), (n_snapshots, n))  # shape only; lazy below
     template = from_snapshots(schemas, particles=particles, source=source.name, source_options=source.options,

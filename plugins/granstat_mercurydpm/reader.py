@@ -27,6 +27,7 @@ import numpy as np
 
 from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
+from granstat.sources.ids import integer_ids
 from granstat.sources import reading
 from granstat.sources.boxes import BOX_ATTRIBUTE, box_entries, grain_roles
 from granstat_mercurydpm.contacts import (
@@ -124,7 +125,9 @@ def _particle_table(info, buf_cache) -> tuple[np.ndarray, np.ndarray, np.ndarray
         if name in columns:
             position[:, axis] = rows[:, columns[name]]
     # the radii copied: a table does not hold its frame's rows
-    table = position, rows[:, columns["radius"]].copy(), rows[:, columns["species"]].astype(np.int64)
+    species = integer_ids(rows[:, columns["species"]], "indSpecies", file=info.file,
+                          lines=info.line + np.arange(rows.shape[0]), what="a species index")
+    table = position, rows[:, columns["radius"]].copy(), species
     if every is not None:
         every[key] = table
     else:

@@ -267,6 +267,17 @@ def test_a_restart_id_that_is_no_whole_number_is_refused(tmp_path, written, bad,
         gs.load(path)
 
 
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_a_data_species_that_is_no_whole_number_is_refused(pair, chunks):
+    tmp_path, fstat = pair
+    data = open(TWO + ".data").read().splitlines(keepends=True)
+    data[5] = data[5].replace(" 0 0 0 0 1\n", " 0 0 0 0 nan\n")  # the last particle of the second frame
+    _copy(tmp_path, "run.data", "".join(data))
+    path = _copy(tmp_path, "run.fstat", fstat)
+    with pytest.raises(InputError, match=r"run.data:6: column 'indSpecies': nan is not a species index"):
+        gs.load(path, chunks=chunks).load()
+
+
 def test_the_dataset_refuses_a_particle_id_listed_twice():
     ds = gs.load(TWO + "_v10.restart")
     ids = ds["particle_id"].values.copy()
