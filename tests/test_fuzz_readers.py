@@ -21,7 +21,7 @@ LOCAL = [name for name in fuzz.CASES if not (fuzz.source_folder(name) or "").sta
 
 def test_the_local_cases_cover_every_engine_reader():
     sources = {fuzz.CASES[name][2].get("source", name) for name in LOCAL}
-    assert {"yade", "deme", "chrono", "pegs2", "mercurydpm", "lammps"} <= sources
+    assert {"yade", "deme", "chrono", "pegs2", "mercurydpm", "lammps", "csv"} <= sources
 
 
 @pytest.mark.parametrize("name", LOCAL)

@@ -49,6 +49,7 @@ CASES = {
     "deme": ("synthetic", "deme", {}),
     "chrono": ("synthetic", "chrono", {}),
     "pegs2": ("synthetic", "pegs2", {}),
+    "csv": ("csv", "forces.csv", {"source": "csv"}),
     "yade-fixture": (os.path.join(SHARED, "yade"), "yade_settled_s1-interactions.txt", {"source": "yade"}),
     "yade-vtk": (os.path.join(SHARED, "yade"), "yade_settled_s1-intrs-00000000.vtk", {"source": "yade"}),
     "yade-vtp": (os.path.join(SHARED, "yade"), "yade_settled_s1-vtkrec-intrs.342000.vtp",
@@ -88,6 +89,13 @@ def make_case(name: str, folder: str) -> tuple[str, dict]:
         os.makedirs(folder)
         path, options = engines_read.MAKERS[main](folder, 0.03, np.random.default_rng(0))
         return os.path.basename(path), {k: os.path.basename(v) if k in COMPANIONS else v for k, v in options.items()}
+    if how == "csv":  # an experiment's table: an id and a force (N) per row
+        import numpy as np
+        os.makedirs(folder)
+        rng = np.random.default_rng(0)
+        with open(os.path.join(folder, main), "w") as handle:
+            handle.write("id,F\n" + "".join(f"{k + 1},{f:.6g}\n" for k, f in enumerate(rng.gamma(2.0, 0.5, 300))))
+        return main, options
     if isinstance(how, tuple):  # gzip fixtures, unpacked to text
         _, source, files = how
         os.makedirs(folder)
@@ -225,7 +233,7 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False) -> dict:
 def source_folder(name: str) -> str | None:
     """The folder a case's files come from (None: made by the benchmark's writers)."""
     how = CASES[name][0]
-    return None if how == "synthetic" else how[1] if isinstance(how, tuple) else how
+    return None if how in ("synthetic", "csv") else how[1] if isinstance(how, tuple) else how
 
 
 def available_cases() -> list[str]:
