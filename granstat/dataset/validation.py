@@ -45,8 +45,8 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
     upper where both are known, periodic flags 0 or 1 and known bounds along
     every periodic axis; ``particle_role`` (where given) is strings along
     ``particle``; particle ids are integers, walls negative from -1 to -7, no particle in
-    contact with itself, no ``particle_id`` listed twice; ``radius`` and ``mass`` (where given) are positive
-    (NaN where unknown); every variable has ``units`` and ``long_name``; the
+    contact with itself, no ``particle_id`` listed twice; ``radius`` and ``mass`` (where given) are
+    positive (NaN where unknown); every variable has ``units`` and ``long_name``; the
     provenance attributes are present.
 
     Parameters
@@ -148,10 +148,11 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
         check_ids(variables["particle_i"].values, variables["particle_j"].values, file)
     if "particle_id" in ds.variables and not deferred(variables["particle_id"]):
         ids = np.asarray(variables["particle_id"].values).reshape(-1)
-        step = np.diff(ids)
-        if not (step > 0).all() and (np.diff(np.sort(ids)) == 0).any():  # in order, the common case: no sort
-            twice = np.sort(ids)[1:][np.diff(np.sort(ids)) == 0]
-            fail(f"'particle_id' lists {twice.size} id(s) twice (the first: {int(twice[0])})", "particle_id")
+        if not (np.diff(ids) > 0).all():  # ids in increasing order, the common case, need no sort
+            ordered = np.sort(ids)
+            twice = ordered[1:][np.diff(ordered) == 0]
+            if twice.size:
+                fail(f"'particle_id' lists {twice.size} id(s) twice (the first: {int(twice[0])})", "particle_id")
     for name in ("radius", "mass"):
         if name in ds.variables and variables[name].dtype.kind in "fiu" and not deferred(variables[name]):
             data = variables[name].values

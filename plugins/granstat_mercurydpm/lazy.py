@@ -20,8 +20,8 @@ import xarray as xr
 
 from granstat.dataset import from_snapshots
 from granstat.errors import InputError
-from granstat.sources.ids import integer_ids
 from granstat.sources.boxes import grain_roles
+from granstat.sources.ids import integer_ids
 from granstat.sources.series import contact_arrays, lazy_dataset, snapshot_schema
 from granstat_mercurydpm.contacts import ID_OFFSET
 from granstat_mercurydpm.datafile import data_rows, particle_columns

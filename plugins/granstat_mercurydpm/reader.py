@@ -27,8 +27,8 @@ import numpy as np
 
 from granstat.dataset import from_snapshots
 from granstat.errors import GranstatWarning, InputError
-from granstat.sources.ids import integer_ids
 from granstat.sources import reading
+from granstat.sources.ids import integer_ids
 from granstat.sources.boxes import BOX_ATTRIBUTE, box_entries, grain_roles
 from granstat_mercurydpm.contacts import (
     ID_OFFSET,

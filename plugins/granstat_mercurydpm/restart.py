@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from granstat.errors import InputError
-from granstat.sources.ids import integer_ids
 from granstat.sources import reading
+from granstat.sources.ids import integer_ids
 from granstat.sources.rows import is_number
 
 __all__ = ["Restart", "read_restart", "restart_version", "periodic_axes_of"]

@@ -39,7 +39,6 @@ CENTER_COLUMNS = ("x", "y", "r", "edge")
 _STEM = re.compile(r"^(?P<stem>.+?)_Adjacency\.txt$", re.IGNORECASE)
 
 
-
 def read_adjacency(path: str, span: tuple[int, int, int] | None = None) -> dict[str, np.ndarray]:
     """The rows of an adjacency list (or of one frame of it): frame, id1, id2 (int), Ft, Fn (N), line."""
     table = read_table(path, ADJACENCY_COLUMNS, delimiter=",", span=span)

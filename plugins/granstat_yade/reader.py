@@ -324,8 +324,6 @@ def _vtk_contacts(contents) -> tuple[dict, dict]:
     raise InputError(f"not a YADE interactions VTK file (it holds {contents.arrays()})", file=path)
 
 
-
-
 def _with_boundaries(bodies: Bodies, contacts: dict, contents) -> Bodies:
     """The spheres plus the boundary bodies the contacts name (positions from the file where it has them)."""
     if bodies.complete:
