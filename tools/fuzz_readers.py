@@ -247,6 +247,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", default="1", help="comma-separated integers")
     parser.add_argument("--trials", type=int, default=20, help="mutations per case and seed")
     parser.add_argument("--verbose", action="store_true", help="print each trial before it runs")
+    parser.add_argument("--timeout", type=float, default=900, help="seconds a case may take (a hang is a finding)")
     parser.add_argument("--child", nargs=2, metavar=("CASE", "SEED"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -255,13 +256,22 @@ def main(argv=None) -> int:
     failed = False
     for seed in [int(s) for s in args.seeds.split(",")]:
         for name in args.cases.split(","):
-            child = subprocess.run([sys.executable, __file__, "--child", name, str(seed), "--trials", str(args.trials)]
-                                   + (["--verbose"] if args.verbose else []), capture_output=True, text=True)
-            lines = child.stdout.strip().splitlines()
-            if child.returncode != 0 or not lines or not lines[-1].startswith("{"):
-                tried = [line for line in lines if line.startswith("TRY")]
-                print(f"{name} seed {seed}: the child process ended with {child.returncode}"
-                      f"{' after ' + tried[-1] if tried else ''}: {child.stderr.strip()[-500:]}")
+            # the child prints each trial before it runs it: the last one names a crash's or a hang's input
+            command = [sys.executable, __file__, "--child", name, str(seed), "--trials", str(args.trials), "--verbose"]
+            try:
+                child = subprocess.run(command, capture_output=True, text=True, timeout=args.timeout)
+                output, ended = child.stdout, child.returncode
+            except subprocess.TimeoutExpired as stopped:  # a reader (or a library under it) that never returns
+                output = stopped.stdout.decode() if isinstance(stopped.stdout, bytes) else stopped.stdout or ""
+                ended = None
+            lines = output.strip().splitlines()
+            tried = [line for line in lines if line.startswith("TRY")]
+            if args.verbose:
+                print("\n".join(tried))
+            if ended != 0 or not lines or not lines[-1].startswith("{"):
+                why = f"stopped after {args.timeout:g} s" if ended is None else f"the child process ended with {ended}"
+                print(f"{name} seed {seed}: {why}{' in ' + tried[-1][4:] if tried else ''}"
+                      f"{': ' + child.stderr.strip()[-500:] if ended is not None else ''}")
                 failed = True
                 continue
             result = json.loads(lines[-1])
