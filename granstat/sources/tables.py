@@ -25,8 +25,8 @@ import numpy as np
 import pandas as pd
 
 from granstat.errors import InputError
-from granstat.sources._table_kernels import (NUMBER, SKIP, TEXT, count_range_lines, count_range_lines_parallel,
-                                              parse_table_parallel, parse_table_serial)
+from granstat.sources._table_kernels import (NUMBER, SKIP, TEXT, count_lines, count_range_lines,
+                                              count_range_lines_parallel, parse_table_parallel, parse_table_serial)
 from granstat.sources.reading import reading
 from granstat.sources.rows import threads_allowed
 
@@ -85,7 +85,7 @@ def locate_bad_cell(path: str, names: Sequence[str], *, delimiter: str | None, c
 def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str | None = ",",
                comment: str | None = None, skip_lines: int = 0, text_columns: Sequence[str] = (),
                span: tuple[int, int, int] | None = None, categorical: bool = False,
-               skip_columns: Sequence[str] = ()) -> dict[str, np.ndarray]:
+               skip_columns: Sequence[str] = (), line_numbers: bool = False) -> dict[str, np.ndarray]:
     """Read a numeric text table into one array per column (float64; text columns as str arrays).
 
     Parameters
@@ -114,6 +114,9 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
     skip_columns : sequence of str
         Columns the caller does not need: each row must still have the
         field, but it is passed over unconverted and not returned.
+    line_numbers : bool
+        Also return ``"line"``: the file line (from 1) of each row, blank
+        and comment lines between rows counted.
 
     Returns
     -------
@@ -137,18 +140,33 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
     with reading(path) as _:
         buf = _mapped(path, span)
     scanned_as_text = list(text_columns) + sorted(skip_set)  # what the bad-cell scan does not check as numbers
-    fast = _read_fast(path, buf, names, text_set, delimiter, comment, skip_lines, scanned_as_text, first_line,
-                      categorical, skip_set)
-    if fast is not None:
-        return fast
-    columns = _read_pandas(path, buf.tobytes(), names, text_set | skip_set, dtype, delimiter, comment, skip_lines,
-                           scanned_as_text, first_line)
-    for name in skip_set:
-        columns.pop(name, None)
-    if categorical:
-        for name in text_set:
-            columns[name] = pd.Categorical(columns[name])
+    columns = _read_fast(path, buf, names, text_set, delimiter, comment, skip_lines, scanned_as_text, first_line,
+                         categorical, skip_set)
+    if columns is None:
+        columns = _read_pandas(path, buf.tobytes(), names, text_set | skip_set, dtype, delimiter, comment,
+                               skip_lines, scanned_as_text, first_line)
+        for name in skip_set:
+            columns.pop(name, None)
+        if categorical:
+            for name in text_set:
+                columns[name] = pd.Categorical(columns[name])
+    if line_numbers:
+        rows = len(next(iter(columns.values()))) if columns else 0
+        columns["line"] = _row_lines(buf, rows, skip_lines, comment, first_line)
     return columns
+
+
+def _row_lines(buf: np.ndarray, rows: int, skip_lines: int, comment: str | None, first_line: int) -> np.ndarray:
+    """The file line of each of the ``rows`` rows of ``buf``: where it has no blank or comment line among them
+    (its lines, counted by the SWAR kernel, are the rows) one after the other, else found line by line."""
+    body = _body(buf, skip_lines)
+    first = first_line + skip_lines
+    if count_lines(buf, body, buf.size) == rows:
+        return first + np.arange(rows, dtype=np.int64)
+    marker = comment.encode() if comment else None
+    kept = [k for k, line in enumerate(buf[body:].tobytes().split(b"\n"))
+            if line.strip() and not (marker and line.lstrip().startswith(marker))]
+    return first + np.asarray(kept[:rows], dtype=np.int64)
 
 
 def _mapped(path: str, span) -> np.ndarray:

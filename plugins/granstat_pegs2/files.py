@@ -41,9 +41,7 @@ _STEM = re.compile(r"^(?P<stem>.+?)_Adjacency\.txt$", re.IGNORECASE)
 
 def read_adjacency(path: str, span: tuple[int, int, int] | None = None) -> dict[str, np.ndarray]:
     """The rows of an adjacency list (or of one frame of it): frame, id1, id2 (int), Ft, Fn (N), line."""
-    table = read_table(path, ADJACENCY_COLUMNS, delimiter=",", span=span)
-    first = 1 if span is None else span[2]
-    table["line"] = first + np.arange(table["frame"].size)
+    table = read_table(path, ADJACENCY_COLUMNS, delimiter=",", span=span, line_numbers=True)
     for name in ("frame", "id1", "id2"):
         table[name] = integer_ids(table[name], name, file=path, lines=table["line"], what="an integer")
     bad = (table["id1"] <= 0) | ((table["id2"] <= 0) & (table["id2"] != -1))
@@ -91,8 +89,8 @@ def frame_spans(path: str, table: dict[str, np.ndarray], *,
 
 def read_positions(path: str) -> dict[int, dict[str, np.ndarray]]:
     """particleTrack's ``particle_positions.txt``: frame -> {id, x, y, r (px), edge, line}."""
-    table = read_table(path, POSITION_COLUMNS, delimiter=",")
-    lines = 1 + np.arange(table["frame"].size)
+    table = read_table(path, POSITION_COLUMNS, delimiter=",", line_numbers=True)
+    lines = table["line"]
     frames = integer_ids(table["frame"], "frame", file=path, lines=lines, what="an integer")
     ids = integer_ids(table["id"], "id", file=path, lines=lines, what="an integer")
     edge = integer_ids(table["edge"], "edge", file=path, lines=lines, what="an integer")
@@ -111,8 +109,8 @@ def read_centers(path: str) -> dict[str, np.ndarray]:
     """particleDetect's ``<image>_centers.txt`` (x, y, r in px, edge); ids are the row numbers 1, 2, ..."""
     if path.lower().endswith(".mat"):
         return read_mat_particles(path)
-    table = read_table(path, CENTER_COLUMNS, delimiter=",")
-    lines = 1 + np.arange(table["x"].size)
+    table = read_table(path, CENTER_COLUMNS, delimiter=",", line_numbers=True)
+    lines = table["line"]
     return {"id": np.arange(1, table["x"].size + 1, dtype=np.int64), "x": table["x"], "y": table["y"],
             "r": table["r"], "edge": integer_ids(table["edge"], "edge", file=path, lines=lines, what="an integer"),
             "line": lines}

@@ -101,6 +101,15 @@ def test_every_column_is_the_callers_own_on_both_parsers(tmp_path):
         assert table["x"].tolist() == [1.5, -2.0] and all(column.flags.writeable for column in table.values())
 
 
+def test_line_numbers_count_the_blank_and_comment_lines(tmp_path):
+    path = tmp_path / "t.txt"
+    path.write_text("a b\n1 2\n3 4\n")
+    assert read_table(path, ["a", "b"], delimiter=None, skip_lines=1, line_numbers=True)["line"].tolist() == [2, 3]
+    path.write_text("a b\n1 2\n\n# note\n  \n3 4\n5 6")
+    table = read_table(path, ["a", "b"], delimiter=None, comment="#", skip_lines=1, line_numbers=True)
+    assert table["line"].tolist() == [2, 6, 7] and table["a"].tolist() == [1, 3, 5]
+
+
 @pytest.mark.parametrize("delimiter", [",", None])
 def test_skipped_columns_are_not_returned_but_must_be_there(tmp_path, delimiter):
     sep = "," if delimiter else " "

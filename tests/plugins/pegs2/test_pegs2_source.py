@@ -132,6 +132,22 @@ def test_bad_positions_and_params_are_refused_naming_their_file(tmp_path):
         gs.load(path)
 
 
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_blank_lines_change_neither_the_contacts_nor_the_lines_named(tmp_path, chunks):
+    # found by mutating files: the rows' lines were counted as if the file had no blank line, so the lazy
+    # frames' byte spans cut a frame's last row off, and errors named the line above the bad one
+    path = _write_small(tmp_path)
+    expected = gs.load(path, chunks=chunks).load()
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[:2] + ["", "  "] + lines[2:]) + "\n")
+    ds = gs.load(path, chunks=chunks).load()
+    for name in ("normal_force", "particle_i", "particle_j", "snapshot_index"):
+        np.testing.assert_array_equal(ds[name].values, expected[name].values)
+    path.write_text("\n".join(lines[:2] + [""] + lines[2:4] + ["1,0,2,0.0,0.01"] + lines[4:]) + "\n")
+    with pytest.raises(gs.InputError, match=r"Adjacency_list.txt:6: column 'id1': particle ids are positive"):
+        gs.load(path, chunks=chunks).load()
+
+
 def test_one_frame_centers_file_refuses_a_second_frame(tmp_path):
     path = _write_small(tmp_path)
     (tmp_path / "Step09-0001_centers.txt").write_text("50,950,50,2\n150,950,50,2\n250,950,50,2\n150,850,50,0\n")
