@@ -156,6 +156,37 @@ def read_table(path: str | os.PathLike, names: Sequence[str], *, delimiter: str 
     return columns
 
 
+class RowLines:
+    """The file line of each row of a table :func:`read_table` read, found the first time one is asked for.
+
+    Readers index it where an error names a row (``int(lines[k])``): the
+    lines, blank and comment lines counted, cost a pass over the file only
+    then.  The same arguments as :func:`read_table`'s.
+    """
+
+    def __init__(self, path: str | os.PathLike, rows: int, *, skip_lines: int = 0, comment: str | None = None,
+                 span: tuple[int, int, int] | None = None):
+        self.path, self.rows, self.skip_lines, self.comment, self.span = os.fspath(path), rows, skip_lines, comment, span
+        self._lines = None
+
+    def _found(self) -> np.ndarray:
+        if self._lines is None:
+            with reading(self.path):
+                buf = _mapped(self.path, self.span)
+            first_line = 1 if self.span is None else self.span[2]
+            self._lines = _row_lines(buf, self.rows, self.skip_lines, self.comment, first_line)
+        return self._lines
+
+    def __getitem__(self, key):
+        return self._found()[key]
+
+    def __len__(self) -> int:
+        return self.rows
+
+    def __array__(self, dtype=None, copy=None):
+        return np.asarray(self._found(), dtype=dtype)
+
+
 def _row_lines(buf: np.ndarray, rows: int, skip_lines: int, comment: str | None, first_line: int) -> np.ndarray:
     """The file line of each of the ``rows`` rows of ``buf``: where it has no blank or comment line among them
     (its lines, counted by the SWAR kernel, are the rows) one after the other, else found line by line."""

@@ -21,8 +21,6 @@ In the dataset ``particle_i`` is bi + 1, ``particle_j`` bj + 1 (granstat's ids a
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
 from granstat.errors import InputError
@@ -30,7 +28,7 @@ from granstat.sources import ForceSource
 from granstat.sources.contacts import apply_tensile, check_tensile, lengths
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option
 from granstat.sources.series import existing_files, file_token, series_dataset
-from granstat.sources.tables import read_table
+from granstat.sources.tables import RowLines, read_table
 from granstat_chrono.deme import particles_of
 from granstat_chrono.files import (ID_OFFSET, UNITS, body_ids, check_units, expand, first_line_starts, header_of,
                                    read_spheres, step_of)
@@ -51,7 +49,7 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
     table = read_table(path, names, delimiter=",", skip_lines=1, skip_columns=("mx", "my", "mz"))  # torques: unused
     bi = body_ids(path, table["bi"], "bi")
     bj = body_ids(path, table["bj"], "bj")
-    lines = np.arange(bi.size) + 2
+    lines = RowLines(path, bi.size, skip_lines=1)
     same = bi == bj
     if same.any():
         k = int(np.flatnonzero(same)[0])

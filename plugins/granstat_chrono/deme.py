@@ -29,7 +29,6 @@ the contact point minus the centre of A.
 from __future__ import annotations
 
 import functools
-import os
 
 import numpy as np
 import pandas as pd
@@ -40,7 +39,7 @@ from granstat.sources import ForceSource
 from granstat.sources.contacts import apply_tensile, check_tensile, lengths, wall_from_normal
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option, grain_roles
 from granstat.sources.series import existing_files, file_token, series_dataset
-from granstat.sources.tables import read_table
+from granstat.sources.tables import RowLines, read_table
 from granstat_chrono._kernels import NORMAL_COLUMNS, NORMAL_FROM_CENTRES, NORMAL_FROM_POINT, pair_contacts, pair_ids
 from granstat_chrono.files import (ID_OFFSET, UNITS, body_ids, check_units, expand, first_line_starts, header_of,
                                    read_spheres, step_of)
@@ -84,8 +83,8 @@ def read_contacts(path: str, columns=None) -> dict[str, np.ndarray]:
     unknown = [k for k, word in enumerate(kinds.categories) if word not in CONTACT_TYPES]
     if unknown:
         k = int(np.flatnonzero(np.isin(kinds.codes, unknown))[0])
-        raise InputError(f"unknown contact_type {str(kinds[k])!r} (DEM-Engine writes SS, SM, SA)", file=path, line=k + 2,
-                         column="contact_type")
+        raise InputError(f"unknown contact_type {str(kinds[k])!r} (DEM-Engine writes SS, SM, SA)", file=path,
+                         line=int(RowLines(path, kinds.size, skip_lines=1)[k]), column="contact_type")
     return table
 
 
@@ -122,7 +121,7 @@ def table_snapshot(path: str, table: dict, spheres: dict | None, *, units: str, 
         snap = _fused_snapshot(table, spheres, table["geoA" if geo else "A"], table["geoB" if geo else "B"],
                                units=units, tensile=tensile)
     if snap is None:  # the NumPy path, which also names a bad id
-        lines = np.arange(2, m + 2)  # the file line of each row
+        lines = RowLines(path, m, skip_lines=1)  # the file line of each row, found if an error names one
         id_a = body_ids(path, table["geoA" if geo else "A"], "geoA" if geo else "A")
         id_b = body_ids(path, table["geoB" if geo else "B"], "geoB" if geo else "B")
         if spheres is not None:

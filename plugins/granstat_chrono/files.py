@@ -23,7 +23,7 @@ from granstat.sources.ids import integer_ids
 from granstat.sources.reading import reading
 from granstat.sources.series import expand_pattern as expand
 from granstat.sources.series import step_of
-from granstat.sources.tables import read_table
+from granstat.sources.tables import RowLines, read_table
 
 __all__ = ["ID_OFFSET", "UNITS", "check_units", "expand", "step_of", "header_of", "read_spheres", "body_ids", "first_line_starts"]
 
@@ -78,7 +78,8 @@ def read_spheres(path: str, *, length: float, radius: float | None = None) -> di
     r = table[radius_name] * length if radius_name else np.full(xyz.shape[0], float(radius) * length)
     if np.any(r <= 0):
         k = int(np.flatnonzero(r <= 0)[0])
-        raise InputError(f"sphere {k} has radius {r[k] / length:g} (must be > 0)", file=path, line=k + 2,
+        raise InputError(f"sphere {k} has radius {r[k] / length:g} (must be > 0)", file=path,
+                         line=int(RowLines(path, r.size, skip_lines=1)[k]),
                          column=radius_name or "radius")
     out = {"x": xyz[:, 0], "y": xyz[:, 1], "z": xyz[:, 2], "radius": r,
            "particle_id": np.arange(xyz.shape[0], dtype=np.int64) + ID_OFFSET}
@@ -88,8 +89,8 @@ def read_spheres(path: str, *, length: float, radius: float | None = None) -> di
 
 
 def body_ids(path: str, values: np.ndarray, name: str) -> np.ndarray:
-    """Non-negative ids of a column of a CSV with one header line (row k at line k + 2)."""
-    return integer_ids(values, name, file=path, lines=np.arange(np.size(values)) + 2, minimum=0)
+    """Non-negative ids of a column of a CSV with one header line."""
+    return integer_ids(values, name, file=path, lines=RowLines(path, np.size(values), skip_lines=1), minimum=0)
 
 
 def first_line_starts(path, prefix: str) -> bool:

@@ -28,7 +28,7 @@ import numpy as np
 from granstat.errors import InputError
 from granstat.sources.ids import integer_ids
 from granstat.sources.reading import reading
-from granstat.sources.tables import read_table
+from granstat.sources.tables import RowLines, read_table
 
 __all__ = ["INTERACTION_COLUMNS", "BODY_COLUMNS", "read_interactions", "interactions_table", "interaction_columns",
            "read_bodies", "read_textext", "sniff_text"]
@@ -105,7 +105,7 @@ def interactions_table(path: str) -> tuple[dict[str, np.ndarray], int]:
 def interaction_columns(path: str, table: dict[str, np.ndarray], skip: int) -> dict[str, np.ndarray]:
     """:func:`read_interactions`' columns of the table :func:`interactions_table` read (ids checked, int64)."""
     out = {name: values for name, values in table.items()}
-    out["line"] = skip + 1 + np.arange(out["id1"].size)
+    out["line"] = RowLines(path, out["id1"].size, skip_lines=skip, comment="#")
     for name in ("id1", "id2"):
         out[name] = integer_ids(out[name], name, file=path, lines=out["line"], what="a body id")
     return out

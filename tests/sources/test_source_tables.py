@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -217,3 +219,32 @@ def test_tables_read_by_two_threads_at_once_under_the_workqueue_layer(tmp_path):
                          text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     assert run.stdout.split() == ["workqueue", "30", "True"]
+
+
+@pytest.mark.parametrize("name, text, options, message", [
+    ("DEMdemo_contact_0001.csv", "contact_type,A,B,geoA,geoB,f_x,f_y,f_z,X,Y,Z\nSS,0,1,0,1,1,0,0,0,0,0\n\n"
+     "XX,0,1,0,1,1,0,0,0,0,0\n", {"source": "deme"}, r":4: column 'contact_type': unknown contact_type 'XX'"),
+    ("contact000001.csv", "bi, bj, n_mag, fx, fy, fz\n0, 1, 1, 0, 0, 0\n\n2, 2, 1, 0, 0, 0\n",
+     {"source": "chrono", "units": "si"}, r":4: column 'bj': sphere 2 in contact with itself"),
+    ("b-interactions.txt", "# id1 id2 fn_x fn_y fn_z\n0 1 1 2 3\n\n0 1.5 1 2 3\n", {"source": "yade"},
+     r":4: column 'id2': 1.5 is not a body id"),
+])
+def test_a_readers_error_names_the_line_below_a_blank_one(tmp_path, name, text, options, message):
+    # the readers had counted the rows' lines as if the file had no blank line, naming the line above (line 3)
+    (tmp_path / "b-bodies.txt").write_text("# id shape x y z radius mass vx vy vz Fx Fy Fz\n"
+                                           "0 Sphere 0 0 0 1 1 0 0 0 0 0 0\n1 Sphere 0 0 2 1 1 0 0 0 0 0 0\n")
+    (tmp_path / name).write_text(text)
+    with pytest.raises(gs.InputError, match=re.escape(name) + message):
+        gs.load(tmp_path / name, **options)
+
+
+def test_row_lines_are_found_only_when_asked(tmp_path):
+    from granstat.sources.tables import RowLines
+    path = tmp_path / "t.txt"
+    path.write_text("a\n1\n\n2\n")
+    lines = RowLines(path, 2, skip_lines=1)
+    path.unlink()  # nothing is read until a line is asked for
+    with pytest.raises(gs.InputError, match="t.txt"):
+        lines[0]
+    path.write_text("a\n1\n\n2\n")
+    assert RowLines(path, 2, skip_lines=1)[1] == 4 and len(lines) == 2 and np.asarray(lines).tolist() == [2, 4]
