@@ -71,6 +71,10 @@ CASES = {
     "liggghts": (("gzip", os.path.join(DATA, "liggghts"), ["contacts.dump", "atoms.dump"]), "contacts.dump",
                  {"source": "lammps", "pair_gran_local": "pos id force delta", "atoms": "atoms.dump"}),
 }
+#: The same cases read lazily (one dask chunk per snapshot): the readers' other path through the frames.
+CASES.update({f"{name}-lazy": (CASES[name][0], CASES[name][1], {**CASES[name][2], "chunks": "snapshot"})
+              for name in ("deme", "chrono", "pegs2", "yade-fixture", "pegs2-fixture", "mercury-fstat",
+                           "lammps-granular", "liggghts")})
 KINDS = ["header_token", "truncate", "token", "drop_token", "dup_line", "binary", "crlf", "empty", "extra_token",
          "blank_lines", "swap_lines"]
 REPLACEMENTS = [b"nan", b"inf", b"-inf", b"1e999", b"abc", b"--1", b"1.2.3", b"0x10", b"1e", b"", b"+", b".",
