@@ -32,7 +32,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources import reading
-from granstat.sources.ids import integer_ids
+from granstat.sources.ids import ID_LIMIT, integer_ids
 from granstat.sources.rows import is_number
 
 __all__ = ["Restart", "read_restart", "restart_version", "periodic_axes_of"]
@@ -107,9 +107,14 @@ def _values(words, key, count, file, line, *, required=True):
 
 
 def _whole(value: float, key: str, file: str, line: int | None) -> int:
-    """A number of the file that must be whole (an id, a count, a species), as an int; else the InputError."""
+    """A number of the file that must be whole (an id, a count, a species), as an int; else the InputError.
+
+    Called for each particle and interaction line: the common case is tested in Python (0.2 us, not the
+    10 us of an array), and :func:`integer_ids` words the refusal."""
+    if abs(value) < ID_LIMIT and value == int(value):  # NaN fails the first test
+        return int(value)
     return int(integer_ids(np.array([value]), key, file=file, lines=None if line is None else [line],
-                           what=f"a valid {key}")[0])
+                           what=f"a valid {key}")[0])  # the same test: it raises, naming the value
 
 
 def read_restart(path: str) -> Restart:
