@@ -59,10 +59,19 @@ from lammps_read import HEADER, make_file as make_lammps  # noqa: E402
 N_PARTICLES = 20000
 
 
-def _pairs(rng, n):
-    i = rng.integers(0, N_PARTICLES, n)
-    j = (i + rng.integers(1, N_PARTICLES, n)) % N_PARTICLES
-    return i, j
+def _pairs(rng, n, particles=N_PARTICLES, ordered=False):
+    """``n`` distinct pairs of particles 0 .. particles - 1 (i != j), in random order: an engine lists each
+    interaction once (``ordered``: (i, j) and (j, i) differ, PeGS2's two fits of a pair)."""
+    i = rng.integers(0, particles, n)
+    j = (i + rng.integers(1, particles, n)) % particles
+    while True:
+        key = i * particles + j if ordered else np.minimum(i, j) * particles + np.maximum(i, j)
+        _, first = np.unique(key, return_index=True)
+        if first.size == n:
+            return i, j
+        repeat = np.setdiff1d(np.arange(n), first)  # drawn again until every pair differs
+        i[repeat] = rng.integers(0, particles, repeat.size)
+        j[repeat] = (i[repeat] + rng.integers(1, particles, repeat.size)) % particles
 
 
 def _rows_for(target_mb: float, bytes_per_row: float) -> int:
@@ -219,8 +228,8 @@ def make_pegs2(folder, target_mb, rng):
     path = os.path.join(folder, "Adjacency_list.txt")
     with open(path, "w") as h:
         for frame in range(1, frames + 1):
-            i = rng.integers(1, discs + 1, n)
-            j = (i % discs) + 1
+            i, j = _pairs(rng, n, discs, ordered=True)
+            i, j = i + 1, j + 1  # PeGS2's ids start at 1
             ft, fn = rng.normal(scale=0.002, size=n), rng.gamma(2.0, 0.01, n)
             h.write("".join(f"{frame},{i[k]},{j[k]},{ft[k]:.15g},{fn[k]:.15g}\n" for k in range(n)))
     return path, {"source": "pegs2"}

@@ -13,7 +13,9 @@ and writes and reads it back as netCDF.  A defect is:
   process too: each case runs in a child process);
 * an :class:`InputError` of the load that names no file, or spans lines;
 * a change that must not change the contacts (CRLF line ends, a blank line)
-  that does.
+  that does;
+* a line of the contacts file written twice, read as one more contact (an
+  engine lists each contact once; csv tables are the user's).
 
     python tools/fuzz_readers.py --seeds 1,2,3 --trials 30
     python tools/fuzz_readers.py --cases yade,mercury-fstat --seeds 7 --trials 100 --verbose
@@ -70,6 +72,21 @@ CASES = {
                        "contacts.2d.dump", {"source": "lammps", "preset": "lammps-granular", "atoms": "atoms.2d.dump"}),
     "liggghts": (("gzip", os.path.join(DATA, "liggghts"), ["contacts.dump", "atoms.dump"]), "contacts.dump",
                  {"source": "lammps", "pair_gran_local": "pos id force delta", "atoms": "atoms.dump"}),
+    "lammps-piston": (("gzip", os.path.join(DATA, "lammps_piston"), ["contacts.0.dump", "atoms.0.dump"]),
+                      "contacts.0.dump",
+                      {"source": "lammps", "pair_local": "force fx fy fz p1 p2 p3 p4 p5 p6 p7 p8 p9 p10 p11 p12",
+                       "property_local": "patom1 patom2 ptype1 ptype2", "atoms": "atoms.0.dump"}),
+    "lammps-3d": (("gzip", os.path.join(DATA, "lammps", "network"), ["contacts.3d.dump", "atoms.3d.dump"]),
+                  "contacts.3d.dump", {"source": "lammps", "preset": "lammps-granular", "atoms": "atoms.3d.dump"}),
+    "csv-pfc": ("csv-pfc", "contacts.csv", {"source": "csv", "preset": "pfc"}),
+    "mercury-cubic": (os.path.join(SHARED, "mercurydpm"), "CubicPackingSelfTest.restart", {"source": "mercurydpm"}),
+    "yade-textext": (os.path.join(SHARED, "yade"), "yade_settled_s1-intrs-00000000.vtk",
+                     {"source": "yade", "spheres": "yade_settled_s1-spheres-id_x_y_z_r_matId.txt"}),
+    "yade-textext-bodies": (os.path.join(SHARED, "yade"), "yade_settled_s1-interactions.txt",
+                            {"source": "yade", "bodies": "yade_settled_s1-spheres-id_x_y_z_r_matId.txt"}),
+    # the DEM's initial states (``initial=`` of the dem source): read, then made a pack
+    "dem-initial": (os.path.join(DATA, "lammps_piston"), "data.lattice.1", {"reader": "initial"}),
+    "dem-initial3d": (os.path.join(DATA, "lammps_3d", "ci"), "data.seed1.column", {"reader": "initial3d"}),
 }
 #: The same cases read lazily (one dask chunk per snapshot): the readers' other path through the frames.
 CASES.update({f"{name}-lazy": (CASES[name][0], CASES[name][1], {**CASES[name][2], "chunks": "snapshot"})
@@ -99,6 +116,20 @@ def make_case(name: str, folder: str) -> tuple[str, dict]:
         rng = np.random.default_rng(0)
         with open(os.path.join(folder, main), "w") as handle:
             handle.write("id,F\n" + "".join(f"{k + 1},{f:.6g}\n" for k, f in enumerate(rng.gamma(2.0, 0.5, 300))))
+        return main, options
+    if how == "csv-pfc":  # PFC's contact list through the pfc preset (docs/sources_engines.md): ends, forces, position
+        import numpy as np
+        os.makedirs(folder)
+        rng = np.random.default_rng(0)
+        rows = []
+        for k in range(300):
+            end1 = int(rng.integers(1, 120))
+            end2 = int(rng.choice([-1, -3, -4])) if k % 10 == 0 else int((end1 + rng.integers(1, 119)) % 120 + 1)
+            position = rng.uniform(0.0, 0.1, 3)
+            rows.append(f"{end1},{end2},{rng.gamma(2.0, 0.5):.6g},{rng.gamma(1.0, 0.1):.6g},"
+                        + ",".join(f"{v:.6g}" for v in position) + "\n")
+        with open(os.path.join(folder, main), "w") as handle:
+            handle.write("end1,end2,force_normal,force_shear,pos_x,pos_y,pos_z\n" + "".join(rows))
         return main, options
     if isinstance(how, tuple):  # gzip fixtures, unpacked to text
         _, source, files = how
@@ -169,9 +200,53 @@ def mutate(data: bytes, rng: random.Random) -> tuple[str, bytes]:
 
 
 def _load(folder: str, main: str, options: dict):
+    """The case's dataset (``gs.load``), or for a ``reader`` case the DEM's initial state of the file."""
     import granstat as gs
     options = {k: os.path.join(folder, v) if k in COMPANIONS else v for k, v in options.items()}
+    reader = options.pop("reader", None)
+    if reader == "initial":
+        from granstat_dem.initial import read_initial
+        return read_initial(os.path.join(folder, main))
+    if reader == "initial3d":
+        from granstat_dem.initial3d import read_lammps_data3d
+        return read_lammps_data3d(os.path.join(folder, main))
     return gs.load(os.path.join(folder, main), **options)
+
+
+def _forces(loaded):
+    """What a case's outcome is compared by: the sorted normal forces, or an initial state's sorted radii."""
+    import numpy as np
+    values = loaded["normal_force"].values if hasattr(loaded, "data_vars") else loaded.radius
+    return np.sort(np.asarray(values, dtype=np.float64).reshape(-1))
+
+
+def _use(loaded, work: str) -> None:
+    """What a user does next with a read dataset (fit, network summary, netCDF round trip); an initial state is
+    made the DEM's pack.  Either way, numbers a reader let through must be finite (and radii, masses positive)."""
+    import numpy as np
+    import granstat as gs
+    if not hasattr(loaded, "data_vars"):  # a DEM initial state
+        for name in ("position", "radius", "mass"):
+            if not np.isfinite(getattr(loaded, name)).all():
+                raise AssertionError(f"the initial state's {name} is not finite")
+        if not ((loaded.radius > 0).all() and (loaded.mass > 0).all()):
+            raise AssertionError("the initial state has a radius or mass <= 0")
+        if hasattr(loaded, "width"):
+            from granstat_dem.initial import pack_from_state
+            from granstat_dem.materials import STEEL
+            pack_from_state(loaded, STEEL)
+        return
+    loaded.load()
+    if not np.isfinite(loaded["normal_force"].values).all():  # the contract (granstat.dataset.validate)
+        raise AssertionError("a normal force is not finite")
+    for name in ("force_x", "force_y", "force_z", "branch_x", "branch_y", "branch_z"):  # NaN: unknown; never inf
+        if name in loaded and np.isinf(loaded[name].values).any():
+            raise AssertionError(f"{name} is infinite")
+    if int(loaded.contact_count.sum()):
+        gs.fit(loaded, models=["gaussian"], snapshot=int(np.argmax(loaded.contact_count.values)))
+    gs.network.summary(loaded)
+    gs.save(loaded, os.path.join(work, "out.nc"))
+    gs.load_dataset(os.path.join(work, "out.nc"))
 
 
 def run_case(name: str, seed: int, trials: int, verbose: bool = False) -> dict:
@@ -185,7 +260,7 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False) -> dict:
         folder = os.path.join(base, "case")
         main, options = make_case(name, folder)
         try:
-            expected = np.sort(_load(folder, main, options)["normal_force"].values)
+            expected = _forces(_load(folder, main, options))
         except Exception as error:  # the case itself must read
             return {"outcomes": {}, "defects": [f"{name}: the unchanged case fails: {error!r}"]}
         files = sorted(f for f in os.listdir(folder) if os.path.isfile(os.path.join(folder, f))
@@ -206,17 +281,15 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False) -> dict:
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    ds = _load(work, main, options)
+                    loaded = _load(work, main, options)
                     stage = "use"
-                    ds.load()
-                    if int(ds.contact_count.sum()):
-                        gs.fit(ds, models=["gaussian"], snapshot=int(np.argmax(ds.contact_count.values)))
-                    gs.network.summary(ds)
-                    gs.save(ds, os.path.join(work, "out.nc"))
-                    gs.load_dataset(os.path.join(work, "out.nc"))
+                    _use(loaded, work)
                 outcome = "read"
-                if kind in BENIGN and not np.array_equal(np.sort(ds["normal_force"].values), expected):
+                if kind in BENIGN and not np.array_equal(_forces(loaded), expected):
                     defects.append(f"{what}: a change that must not change the forces did")
+                if kind == "dup_line" and target == main and options.get("source") != "csv" \
+                        and _forces(loaded).size > expected.size:  # (a csv table's rows are the user's to repeat)
+                    defects.append(f"{what}: a contact line written twice was read as two contacts")
             except gs.InputError as error:
                 outcome = "refused" if stage == "load" else "refused later"
                 text = str(error)
@@ -237,7 +310,7 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False) -> dict:
 def source_folder(name: str) -> str | None:
     """The folder a case's files come from (None: made by the benchmark's writers)."""
     how = CASES[name][0]
-    return None if how in ("synthetic", "csv") else how[1] if isinstance(how, tuple) else how
+    return None if how in ("synthetic", "csv", "csv-pfc") else how[1] if isinstance(how, tuple) else how
 
 
 def available_cases() -> list[str]:

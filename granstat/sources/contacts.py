@@ -9,7 +9,9 @@
   top, +x left, -x right, +y front, -y back; any other direction is
   "other" (-5);
 * :func:`lengths`: the length of each row of an ``(m, 3)`` array, bit for
-  bit ``np.linalg.norm(v, axis=1)`` in one numba pass.
+  bit ``np.linalg.norm(v, axis=1)`` in one numba pass;
+* :func:`refuse_repeated_pair`: a snapshot that lists one pair of particles
+  twice (a line doubled, frames run together) is refused, naming both lines.
 """
 
 from __future__ import annotations
@@ -18,9 +20,11 @@ import numpy as np
 
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
+from granstat.sources._pair_kernels import has_repeated_pair
 from granstat.sources._vector_kernels import row_lengths
 
-__all__ = ["TENSILE_CHOICES", "check_tensile", "apply_tensile", "wall_from_normal", "lengths", "AXIS_WALLS"]
+__all__ = ["TENSILE_CHOICES", "check_tensile", "apply_tensile", "wall_from_normal", "lengths", "AXIS_WALLS",
+           "repeated_pair", "refuse_repeated_pair"]
 
 #: The values of the ``tensile`` option.
 TENSILE_CHOICES = ("clip", "drop", "raise")
@@ -81,3 +85,54 @@ def wall_from_normal(normal, *, tolerance: float = 1e-3) -> int:
     if abs(abs(n[axis]) - 1.0) > tolerance:
         return WALL_IDS["other"]
     return WALL_IDS[AXIS_WALLS[(axis, 1 if n[axis] > 0 else -1)]]
+
+
+def repeated_pair(first, second, *, ordered: bool = False) -> tuple[int, int] | None:
+    """The rows ``(earlier, later)`` of the first pair of particles listed twice, in either order (the one whose
+    second listing comes first), or None.  ``ordered``: ``(i, j)`` and ``(j, i)`` are two listings (PeGS2's two
+    fits of a pair), only the same order twice is a repeat.  Rows with a negative id (a wall: one sphere may touch
+    a wall at two points, or two facets of one wall) are not compared.
+
+    The check is a numba pass (:func:`granstat.sources._pair_kernels.has_repeated_pair`, O(n)); the rows are
+    found by sorting only where it finds a repeat.
+    """
+    first = np.ascontiguousarray(first, dtype=np.int64)
+    second = np.ascontiguousarray(second, dtype=np.int64)
+    if first.shape != second.shape or first.ndim != 1:
+        raise ValueError("repeated_pair takes two id arrays of one length")
+    if not has_repeated_pair(first, second, ordered):
+        return None
+    rows = np.flatnonzero((first >= 0) & (second >= 0))
+    lo, hi = first[rows], second[rows]
+    if not ordered:
+        lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+    order = np.lexsort((rows, hi, lo))  # by pair, then by row
+    same = (lo[order][1:] == lo[order][:-1]) & (hi[order][1:] == hi[order][:-1])
+    later = rows[order][1:][same]
+    k = int(np.argmin(later))
+    return int(rows[order][:-1][same][k]), int(later[k])
+
+
+def refuse_repeated_pair(first, second, *, file: str | None = None, lines=None, what: str = "contact",
+                         id_offset: int = 0, ordered: bool = False) -> None:
+    """Raise :class:`InputError` where a pair of particles is listed twice (:func:`repeated_pair`).
+
+    ``lines`` (indexable: the file line of each row, e.g. a
+    :class:`granstat.sources.tables.RowLines`) names the second listing's
+    line and the first's; without it the rows are named (from 0).  For the
+    engines that list each interaction once a snapshot (YADE, DEM-Engine by
+    geometry ids, Chrono::GPU); not for sources whose rows repeat a pair on
+    purpose (PeGS2's two directions, DEM-Engine's clumps by owner).
+    ``id_offset``: the ids given are the file's plus this (the message names
+    the file's); ``ordered``: as :func:`repeated_pair`'s.
+    """
+    found = repeated_pair(first, second, ordered=ordered)
+    if found is None:
+        return
+    earlier, later = found
+    a, b = int(np.asarray(first)[later]) - id_offset, int(np.asarray(second)[later]) - id_offset
+    twice = f"the {what} of particles {a} and {b} is listed twice{' in this order' if ordered else ''}"
+    if lines is None:
+        raise InputError(f"{twice} (rows {earlier} and {later}); the engine lists each once", file=file)
+    raise InputError(f"{twice} (also at line {int(lines[earlier])}); the engine lists each once", file=file,
+                     line=int(lines[later]))

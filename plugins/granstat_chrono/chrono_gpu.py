@@ -25,7 +25,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources import ForceSource
-from granstat.sources.contacts import apply_tensile, check_tensile, lengths
+from granstat.sources.contacts import apply_tensile, check_tensile, lengths, refuse_repeated_pair
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option
 from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import RowLines, read_table
@@ -54,6 +54,7 @@ def chrono_snapshot(path: str, particles: dict | None, *, units: str, tensile: s
     if same.any():
         k = int(np.flatnonzero(same)[0])
         raise InputError(f"sphere {int(bi[k])} in contact with itself", file=path, line=int(lines[k]), column="bj")
+    refuse_repeated_pair(bi, bj, file=path, lines=lines)
     magnitude = table["n_mag"] * force_unit
     keep, normal, _ = apply_tensile(magnitude, tensile, file=path, lines=lines)
     if keep.all():

@@ -36,7 +36,7 @@ import pandas as pd
 from granstat.dataset import SNAPSHOT_VARIABLES, WALL_IDS, from_ragged
 from granstat.errors import InputError
 from granstat.sources import ForceSource
-from granstat.sources.contacts import apply_tensile, check_tensile, lengths, wall_from_normal
+from granstat.sources.contacts import apply_tensile, check_tensile, lengths, refuse_repeated_pair, wall_from_normal
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option, grain_roles
 from granstat.sources.series import existing_files, file_token, series_dataset
 from granstat.sources.tables import RowLines, read_table
@@ -91,8 +91,15 @@ def read_contacts(path: str, columns=None) -> dict[str, np.ndarray]:
 def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, walls: dict) -> dict:
     """One snapshot of a DEM-Engine contact file (see the module docstring), in SI units."""
     names = header_of(path)
-    wanted = USED_COLUMNS - ({"A", "B"} if "geoA" in names and "geoB" in names else set())
-    snap = table_snapshot(path, read_contacts(path, wanted), spheres, units=units, tensile=tensile, walls=walls)
+    geo = "geoA" in names and "geoB" in names
+    wanted = USED_COLUMNS - ({"A", "B"} if geo else set())
+    table = read_contacts(path, wanted)
+    m = table["contact_type"].size
+    snap = table_snapshot(path, table, spheres, units=units, tensile=tensile, walls=walls)
+    if geo:  # spheres by their geometry ids: a pair is one contact (by owners, two clumps may touch at several)
+        refuse_repeated_pair(snap["particle_i"], snap["particle_j"], file=path,
+                             lines=RowLines(path, m, skip_lines=1) if snap["particle_i"].size == m else None,
+                             id_offset=ID_OFFSET)
     step = step_of(path)
     if step is not None:
         snap["timestep"] = step

@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["INDEX_LIMIT", "adjacent_pairs", "repeated_pair", "pair_vectors", "frame_contacts"]
+from granstat.sources._pair_kernels import has_repeated_pair
+
+__all__ = ["INDEX_LIMIT", "adjacent_pairs", "pair_vectors", "frame_contacts"]
 
 
 @njit(cache=True)
@@ -43,45 +45,6 @@ def adjacent_pairs(i, j, fn, ft, tolerance):
         keep[k] = True  # a partner that is fixed or a periodic ghost: one row only
         k += 1
     return keep, partner, mismatch, column
-
-
-@njit(cache=True)
-def repeated_pair(lo, hi):
-    """Whether a pair ``(lo[k], hi[k])`` (``0 <= lo``) is there twice: the rows put in buckets by ``lo`` (a
-    counting sort), each bucket's partners compared (a particle has a few contacts)."""
-    n = lo.size
-    if n < 2:
-        return False
-    span = 0
-    for k in range(n):
-        span = max(span, lo[k] + 1)
-    if span > 4 * n + 1024:  # indices far beyond the rows' count (a file's stray number): sorted, not bucketed
-        order = np.argsort(lo)
-        first = 0
-        for k in range(1, n + 1):
-            if k == n or lo[order[k]] != lo[order[first]]:
-                for a in range(first, k):
-                    for b in range(a + 1, k):
-                        if hi[order[a]] == hi[order[b]]:
-                            return True
-                first = k
-        return False
-    start = np.zeros(span + 1, dtype=np.int64)
-    for k in range(n):
-        start[lo[k] + 1] += 1
-    for d in range(span):
-        start[d + 1] += start[d]
-    fill = start[:-1].copy()
-    partners = np.empty(n, dtype=np.int64)
-    for k in range(n):
-        partners[fill[lo[k]]] = hi[k]
-        fill[lo[k]] += 1
-    for d in range(span):
-        for a in range(start[d], start[d + 1]):
-            for b in range(a + 1, start[d + 1]):
-                if partners[a] == partners[b]:
-                    return True
-    return False
 
 
 @njit(cache=True, error_model="numpy")
@@ -197,6 +160,6 @@ def frame_contacts(rows, tolerance):
             columns[c, m] = rows[k, GATHERED[c]]
         m += 1
         k += step
-    if repeated_pair(lo[:pairs], hi[:pairs]):
+    if has_repeated_pair(lo[:pairs], hi[:pairs], False):
         return nothing
     return True, kept[:m], i_kept[:m], j_kept[:m], wall[:m], columns[:, :m]

@@ -34,7 +34,8 @@ from __future__ import annotations
 import numpy as np
 
 from granstat.errors import InputError
-from granstat_mercurydpm._pairs import INDEX_LIMIT, adjacent_pairs, frame_contacts, pair_vectors, repeated_pair
+from granstat.sources._pair_kernels import has_repeated_pair
+from granstat_mercurydpm._pairs import INDEX_LIMIT, adjacent_pairs, frame_contacts, pair_vectors
 
 __all__ = ["ID_OFFSET", "TENSILE_CHOICES", "fstat_contacts", "fstat_snapshot", "restart_contacts", "restart_snapshot",
            "apply_tensile", "minimum_image"]
@@ -50,6 +51,7 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
     """The contacts of one ``.fstat`` frame, one row per contact (see the module docstring)."""
     ok, keep, i, j, with_wall, columns = frame_contacts(rows, PAIR_TOLERANCE)
     if ok:  # one numba pass: the same contacts as below, each column contiguous
+        _refuse_doubled_wall_rows(rows, frame)
         return {
             "row": keep, "i": i, "j": j, "with_wall": with_wall, "wall_index": np.where(with_wall, -j - 1, -1),
             "fn": columns[0], "ft": columns[1], "overlap": columns[2], "point": columns[3:6].T,
@@ -64,6 +66,7 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
         k = int(np.flatnonzero(~whole)[0])
         raise InputError(f"columns 2-3 (i, j) must be a particle index and a partner, not {i_float[k]:g} "
                          f"{j_float[k]:g}", file=frame.file, line=frame.line + k, column=2)
+    _refuse_doubled_wall_rows(rows, frame)
     i = i_float.astype(np.int64)
     j = j_float.astype(np.int64)
     wall = j < 0
@@ -75,11 +78,30 @@ def fstat_contacts(rows: np.ndarray, frame) -> dict:
     if (lo == hi).any():
         k = int(kept[np.flatnonzero(lo == hi)[0]])
         raise InputError(f"particle {i[k]} in contact with itself", file=frame.file, line=frame.line + k, column=3)
-    if repeated_pair(lo, hi):  # rows of a pair apart from each other: pair them by sorting
+    if has_repeated_pair(lo, hi, False):  # rows of a pair apart from each other: pair them by sorting
         return _sorted_contacts(rows, frame, i, j, wall)
     if mismatch >= 0:
         _check_mirrors(rows, frame, i, j, np.array([mismatch - 1]), np.array([mismatch]))  # raises, naming it
     return _contacts(rows, np.flatnonzero(keep), i, j, wall)
+
+
+def _refuse_doubled_wall_rows(rows: np.ndarray, frame) -> None:
+    """Refuse a wall row written twice: the same particle, wall and contact point (columns 2-6).  A particle has
+    one interaction with a wall, or with a non-convex one several at other points, never two at one point; the
+    particle-wall pairs are bucketed first (O(n)), their rows compared only where one repeats."""
+    wall = np.flatnonzero(rows[:, 2] < 0)
+    if wall.size < 2 or not has_repeated_pair(rows[wall, 1].astype(np.int64), (-rows[wall, 2]).astype(np.int64),
+                                              True):
+        return
+    key = rows[wall, 1:6]
+    order = np.lexsort(key.T[::-1])
+    same = np.all(key[order][1:] == key[order][:-1], axis=1)
+    if same.any():
+        later = wall[order][1:][same]
+        k = int(np.argmin(later))
+        a, b = int(wall[order][:-1][same][k]), int(later[k])
+        raise InputError(f"the contact of particle {rows[b, 1]:g} with wall {-rows[b, 2] - 1:g} at one point is "
+                         f"written twice (also at line {frame.line + a})", file=frame.file, line=frame.line + b)
 
 
 def _check_mirrors(rows, frame, i, j, a, b) -> None:

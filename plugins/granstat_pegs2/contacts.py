@@ -31,7 +31,8 @@ import numpy as np
 
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat.sources.contacts import apply_tensile
+from granstat.sources._pair_kernels import has_repeated_pair
+from granstat.sources.contacts import apply_tensile, refuse_repeated_pair
 from granstat_pegs2._kernels import frame_partners, frame_rows, pair_partners
 
 __all__ = ["PAIRS_CHOICES", "EDGE_WALLS", "frame_snapshot", "frame_particles", "frames_columns"]
@@ -84,6 +85,7 @@ def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, fil
     id1, id2 = rows["id1"][keep], rows["id2"][keep]
     ft = np.abs(rows["Ft"][keep])
     lines = rows["line"][keep]
+    refuse_repeated_pair(id1, id2, file=file, lines=lines, what="fit", ordered=True)  # (j, i) is the other fit
     ids = particles["particle_id"]
     r1 = _rows_of(ids, id1, file=file, lines=lines, column="id1", frame=frame, where=where)
     wall = id2 == -1
@@ -165,6 +167,8 @@ def frames_columns(rows: dict, bounds: np.ndarray, particles: list[dict], *, pai
         else:  # clip
             fn = np.where(negative, 0.0, fn)
     bounds = np.asarray(bounds, dtype=np.int64)
+    if any(has_repeated_pair(id1[a:b], id2[a:b], True) for a, b in zip(bounds[:-1], bounds[1:])):
+        return None  # a fit listed twice in one frame: frame_snapshot names it
     sizes = [p["particle_id"].size for p in particles]
     particle_bounds = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     ids = np.concatenate([p["particle_id"] for p in particles])

@@ -10,7 +10,7 @@ import re
 import numpy as np
 
 from granstat.errors import InputError
-from granstat.sources.contacts import lengths
+from granstat.sources.contacts import lengths, refuse_repeated_pair
 from granstat.sources.ids import integer_ids
 from granstat.sources.reading import reading
 from granstat.sources.rows import threads_allowed
@@ -18,7 +18,8 @@ from granstat_yade._snapshot_kernels import (BRANCH, CONTACT, FORCE, NORMAL, OVE
                                              TANGENTIAL, text_snapshot, text_snapshot_parallel, whole_ids)
 from granstat_yade.contacts import ID_OFFSET, Bodies, boundary_walls, contact_snapshot, load_and_box
 from granstat_yade.files import VTK_EXTENSIONS, companion, step_of
-from granstat_yade.text import interaction_columns, interactions_table, read_bodies, read_textext, sniff_text
+from granstat_yade.text import (interaction_columns, interactions_table, read_bodies, read_textext,
+                               refuse_repeated_interactions, sniff_text)
 from granstat_yade.vtkfiles import read_vtk
 
 __all__ = ["read_snapshot", "read_particles", "contact_kind", "Snapshot"]
@@ -113,6 +114,7 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
             table, skip = interactions_table(path)
             if not whole_ids(table["id1"], table["id2"]):
                 interaction_columns(path, table, skip)  # raises, naming the id
+            refuse_repeated_interactions(path, table, skip)
         except BaseException:
             if beside is not None:
                 concurrent.futures.wait([beside])  # its outcome no longer matters: the interactions' error is the one
@@ -293,6 +295,7 @@ def _vtk_contacts(contents) -> tuple[dict, dict]:
     kind = contents.kind
     if kind == "intr":  # VTKRecorder: a point per body, a line per sphere-sphere interaction
         pairs = contents.lines
+        refuse_repeated_pair(pairs[:, 0], pairs[:, 1], file=path, what="interaction")
         data = contents.cell_data
         shear = data.get("absForceT")
         contacts = {"id1": pairs[:, 0], "id2": pairs[:, 1], "fn_norm": data["forceN"],
@@ -308,6 +311,7 @@ def _vtk_contacts(contents) -> tuple[dict, dict]:
                              file=path)
         id1 = integer_ids(data["id1"], "id1", file=path, what="a body id")
         id2 = integer_ids(data["id2"], "id2", file=path, what="a body id")
+        refuse_repeated_pair(id1, id2, file=path, what="interaction")
         contacts = {"id1": id1, "id2": id2, "fn": data.get("normalForce"), "fs": data.get("shearForce"),
                     "n": data.get("normal"), "depth": data.get("penetrationDepth")}
         if contacts["fn"] is None:

@@ -26,12 +26,13 @@ import re
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.contacts import refuse_repeated_pair
 from granstat.sources.ids import integer_ids
 from granstat.sources.reading import reading
 from granstat.sources.tables import RowLines, read_table
 
 __all__ = ["INTERACTION_COLUMNS", "BODY_COLUMNS", "read_interactions", "interactions_table", "interaction_columns",
-           "read_bodies", "read_textext", "sniff_text"]
+           "refuse_repeated_interactions", "read_bodies", "read_textext", "sniff_text"]
 
 INTERACTION_COLUMNS = ("id1", "id2", "fn_x", "fn_y", "fn_z", "fs_x", "fs_y", "fs_z", "cp_x", "cp_y", "cp_z",
                        "n_x", "n_y", "n_z", "penetrationDepth")
@@ -109,6 +110,13 @@ def interaction_columns(path: str, table: dict[str, np.ndarray], skip: int) -> d
     for name in ("id1", "id2"):
         out[name] = integer_ids(out[name], name, file=path, lines=out["line"], what="a body id")
     return out
+
+
+def refuse_repeated_interactions(path: str, table: dict[str, np.ndarray], skip: int) -> None:
+    """Refuse a table that lists one pair of bodies twice (YADE keeps one interaction per pair, walls included),
+    naming both lines; the ids are whole numbers already (:func:`interaction_columns`)."""
+    refuse_repeated_pair(table["id1"].astype(np.int64), table["id2"].astype(np.int64), file=path,
+                         lines=RowLines(path, table["id1"].size, skip_lines=skip, comment="#"), what="interaction")
 
 
 #: The bodies columns the reader uses; the others (velocities, forces) must be there but are not converted.

@@ -153,6 +153,23 @@ def test_deme_bad_input(tmp_path, deme_files):
         gs.load(contacts, source="deme", units="imperial")
 
 
+def test_deme_a_sphere_pair_listed_twice_is_refused_not_a_clump_by_owners(tmp_path, deme_files):
+    contacts, spheres = deme_files
+    rows = _deme_rows()
+    _write_deme(tmp_path / "twice.csv", rows + rows[1:2])  # spheres 0 and 2 again, at line 8
+    with pytest.raises(gs.InputError, match=r"twice.csv:8: the contact of particles 0 and 2 is listed twice "
+                                            r"\(also at line 3\)"):
+        gs.load(tmp_path / "twice.csv", source="deme", spheres=spheres)
+    # one sphere on a plane at two points is two contacts (the wall rows are not compared)
+    _write_deme(tmp_path / "plane.csv", rows + rows[3:4])
+    assert gs.load(tmp_path / "plane.csv", source="deme", spheres=spheres).sizes["contact"] == len(rows) + 1
+    # by owners only (no geometry ids) two clumps may touch at several points: kept
+    header = "contact_type,A,B,f_x,f_y,f_z,X,Y,Z,n_x,n_y,n_z\n"
+    body = "".join(f"SS,0,1,{_g(-1e-3 * k)},0,0,0.02,0.02,{_g(0.01 * k)},1,0,0\n" for k in (1, 2))
+    (tmp_path / "clumps.csv").write_text(header + body)
+    assert gs.load(tmp_path / "clumps.csv", source="deme").sizes["contact"] == 2
+
+
 def test_deme_series_lazy_equals_eager(tmp_path):
     for k in (0, 5, 10):
         _write_deme(tmp_path / f"DEMdemo_contact_{k:04d}.csv", _deme_rows())
@@ -223,6 +240,10 @@ def test_chrono_refusals(tmp_path):
     (tmp_path / "self.csv").write_text(text[0] + "\n2, 2, 1, 0, 0, 0\n")
     with pytest.raises(gs.InputError, match=r"self.csv:2: column 'bj': sphere 2 in contact with itself"):
         gs.load(tmp_path / "self.csv", source="chrono", units="cgs")
+    (tmp_path / "twice.csv").write_text("\n".join(text + [text[1].replace("0, 1,", "1, 0,", 1)]) + "\n")
+    with pytest.raises(gs.InputError, match=rf"twice.csv:{len(text) + 1}: the contact of particles 1 and 0 is listed "
+                                            r"twice \(also at line 2\)"):
+        gs.load(tmp_path / "twice.csv", source="chrono", units="cgs")
 
 
 def test_check_source_when_the_contract_has_it(deme_files, tmp_path):

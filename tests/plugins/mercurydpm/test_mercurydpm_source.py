@@ -211,15 +211,6 @@ def test_a_particle_index_outside_the_data_is_refused(pair, index, message):
         gs.load(path)
 
 
-def test_the_repeated_pair_check_with_indices_far_apart():
-    from granstat_mercurydpm._pairs import repeated_pair
-    lo = np.array([3, 10**15, 3, 7], dtype=np.int64)
-    assert not repeated_pair(lo, np.array([5, 10**16, 6, 8], dtype=np.int64))  # sorted, not bucketed
-    assert repeated_pair(lo, np.array([5, 10**16, 5, 8], dtype=np.int64))
-    assert repeated_pair(np.array([10**15, 2, 10**15]), np.array([10**16, 3, 10**16]))
-    assert repeated_pair(np.array([3, 2, 3]), np.array([5, 3, 5]))  # bucketed
-
-
 def test_a_data_file_cut_short_or_at_other_times_is_refused(pair):
     tmp_path, fstat = pair
     data = open(TWO + ".data").read().splitlines(keepends=True)
@@ -380,3 +371,15 @@ def test_the_box_periodic_axes_and_roles_come_from_the_run(tmp_path):
     two = gs.load(TWO + ".fstat")
     assert "periodic axes unknown" in two.attrs["box_source"]
     assert not gs.dataset.snapshot_box(two, 0).periodic.any()
+
+
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_a_wall_row_written_twice_is_refused(tmp_path, chunks):
+    # found by mutating files: a doubled particle-wall line was read as a second contact (the pair rows were refused)
+    lines = open(POLY + ".fstat").read().split("\n")
+    assert lines[8].split()[1:3] == ["27", "-3"]
+    path = _copy(tmp_path, "run.fstat", "\n".join(lines[:9] + lines[8:]))
+    _copy(tmp_path, "run.data", open(POLY + ".data").read())
+    with pytest.raises(InputError, match=r"run.fstat:10: the contact of particle 27 with wall 2 at one point is "
+                                         r"written twice \(also at line 9\)"):
+        gs.load(path, chunks=chunks).load()

@@ -112,6 +112,20 @@ def test_bad_input_names_file_line_and_column(tmp_path):
     assert gs.load(path, meters_per_pixel=SCALE).sizes["contact"] == 16
 
 
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_a_fit_listed_twice_in_one_frame_is_refused_the_two_directions_are_not(tmp_path, chunks):
+    path = _write_small(tmp_path)
+    lines = path.read_text().splitlines()  # lines 1-2: the two fits of 1-2; a third, of 2 on 1 again, at line 9
+    path.write_text("\n".join(lines[:8] + ["1,2,1,0.0,0.02"] + lines[8:]) + "\n")
+    with pytest.raises(gs.InputError, match=r"Adjacency_list.txt:9: the fit of particles 2 and 1 is listed twice in "
+                                            r"this order \(also at line 1\)"):
+        gs.load(path, chunks=chunks).load()
+    path.write_text("\n".join(lines + ["2,2,1,0.0,0.02"]) + "\n")  # the same fit in another frame: a frame of its own
+    with pytest.raises(gs.InputError, match=r"Adjacency_list.txt:17: the fit of particles 2 and 1 is listed twice in "
+                                            r"this order \(also at line 9\)"):
+        gs.load(path, chunks=chunks).load()
+
+
 def test_bad_positions_and_params_are_refused_naming_their_file(tmp_path):
     # found by mutating files: the error of a disc with two centres named no file, an empty positions file
     # raised an IndexError, and a params file without metersperpixel was said not to be there

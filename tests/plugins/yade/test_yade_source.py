@@ -172,6 +172,41 @@ def test_missing_bodies_and_unknown_body_are_refused(tmp_path):
         gs.load(tmp_path / "alone-interactions.txt")
 
 
+def test_an_interaction_listed_twice_is_refused_naming_both_lines(tmp_path):
+    # YADE keeps one interaction per pair of bodies; a line written twice (or files run together) was read as two
+    lines = open(BASE + "-interactions.txt").read().splitlines(keepends=True)
+    id1, id2 = lines[9].split()[:2]
+    lines.append(lines[9].replace(f"{id1} {id2} ", f"{id2} {id1} ", 1))  # the same pair, the other way round
+    (tmp_path / "twice-interactions.txt").write_text("".join(lines))
+    shutil.copy(BASE + "-bodies.txt", tmp_path / "twice-bodies.txt")
+    with pytest.raises(gs.InputError, match=rf"twice-interactions.txt:{len(lines)}: the interaction of particles "
+                                            rf"{id2} and {id1} is listed twice \(also at line 10\)"):
+        gs.load(tmp_path / "twice-interactions.txt")
+
+
+@needs_vtk
+def test_a_vtk_interaction_listed_twice_is_refused(tmp_path):
+    import vtk
+    reader = vtk.vtkXMLPolyDataReader()
+    reader.SetFileName(BASE + "-vtkrec-intrs.342000.vtp")
+    reader.Update()
+    data = reader.GetOutput()
+    cells = data.GetLines()
+    first = vtk.vtkIdList()
+    cells.GetCellAtId(0, first)
+    cells.InsertNextCell(first)  # the first interaction again, with its cell data
+    for k in range(data.GetCellData().GetNumberOfArrays()):
+        array = data.GetCellData().GetArray(k)
+        array.InsertNextTuple(array.GetTuple(0))
+    writer = vtk.vtkXMLPolyDataWriter()
+    writer.SetFileName(str(tmp_path / "r-intrs.342000.vtp"))
+    writer.SetInputData(data)
+    writer.Write()
+    with pytest.raises(gs.InputError, match=r"r-intrs.342000.vtp: the interaction of particles \d+ and \d+ is listed "
+                                            r"twice \(rows 0 and \d+\)"):
+        gs.load(tmp_path / "r-intrs.342000.vtp", source="yade", spheres=BASE + "-vtkrec-spheres.342000.vtu")
+
+
 @needs_vtk
 def test_vtk_cut_short_is_refused(tmp_path):
     text = open(BASE + "-intrs-00000000.vtk").read()
