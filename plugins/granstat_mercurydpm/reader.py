@@ -156,6 +156,18 @@ def _usable(frames, config, buf):
     return frames
 
 
+def _refuse_times_out_of_order(frames) -> None:
+    """The frames of an ``.fstat`` come in increasing output times: a time again or earlier is a run restarted
+    into the same file (its restart frame written twice), or files run together, whose contacts would count
+    twice."""
+    for before, frame in zip(frames, frames[1:]):
+        if not frame.time > before.time:
+            raise InputError(f"the frame at t = {frame.time:.10g} follows the frame at t = {before.time:.10g} (line "
+                             f"{before.header_line}): the frames of a .fstat come in increasing times (a run restarted "
+                             f"into the same file writes its restart time twice; cut the file there)",
+                             file=frame.file, line=frame.header_line)
+
+
 def frame_plan(config: Config, *, keep_contacts: bool = False) -> tuple[Plan, list]:
     """Read every frame once: the joins, the walls' normals, the contact counts (and, if asked, the contacts)."""
     restart = None
@@ -196,6 +208,7 @@ def frame_plan(config: Config, *, keep_contacts: bool = False) -> tuple[Plan, li
     else:
         frames = _usable(index_fstat(config.fstat, buf, truncated=config.truncated), config, buf)
         parsed = {}
+    _refuse_times_out_of_order(frames)
     if config.kind == "restart3":
         times = np.array([f.time for f in frames])
         match = np.flatnonzero(np.abs(times - restart.time) <= TIME_TOLERANCE * max(1.0, abs(restart.time)))

@@ -383,3 +383,14 @@ def test_a_wall_row_written_twice_is_refused(tmp_path, chunks):
     with pytest.raises(InputError, match=r"run.fstat:10: the contact of particle 27 with wall 2 at one point is "
                                          r"written twice \(also at line 9\)"):
         gs.load(path, chunks=chunks).load()
+
+
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_a_frame_at_an_earlier_or_the_same_time_is_refused(tmp_path, chunks):
+    # a run restarted into the same .fstat writes its restart time again; its contacts would count twice
+    text = open(TWO + ".fstat").read()
+    first = "".join(text.splitlines(keepends=True)[:7])  # the frame at t = 0: three header lines, four rows
+    path = _copy(tmp_path, "run.fstat", text + first)
+    _copy(tmp_path, "run.data", open(TWO + ".data").read())
+    with pytest.raises(InputError, match=r"run.fstat:15: the frame at t = 0 follows the frame at t = 1 \(line 8\)"):
+        gs.load(path, chunks=chunks)
