@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["has_repeated_pair"]
+__all__ = ["has_repeated_pair", "has_repeated_pair_in_frames"]
 
 #: A group of rows with one smaller id up to this size has its partners compared pair by pair, a larger one sorted.
 _SMALL_GROUP = 16
@@ -50,17 +50,20 @@ def has_repeated_pair(first, second, ordered=False):
     two points, or two facets of it) are not compared.
 
     The rows are put in buckets by their smaller (``ordered``: first) id (a
-    counting sort), and the other ids of each bucket compared: pair by pair in a small bucket (a
-    sphere has a few contacts), sorted in a large one.  O(n + largest id):
-    about 6 ns a row.  Where the ids are far beyond the rows' count (a stray
-    1e15), the same groups come from an argsort, O(n log n).
+    counting sort), and the other ids of each bucket marked in a stamp array
+    (:func:`_bucketed`): O(n + largest id).  Where the ids are far beyond the
+    rows' count (a stray 1e15), the same groups come from an argsort and
+    their partners are compared, O(n log n).
     """
     n = first.size
     span = 0
+    largest = 0
     for k in range(n):
         a, b = first[k], second[k]
         if a >= 0 and b >= 0:
-            span = max(span, _ends(a, b, ordered)[0] + 1)
+            low, high = _ends(a, b, ordered)
+            span = max(span, low + 1)
+            largest = max(largest, high)
     if span == 0:
         return False
     if span > 4 * n + 1024:
@@ -79,6 +82,47 @@ def has_repeated_pair(first, second, ordered=False):
                     return True
                 group = k
         return False
+    if largest < (1 << 31) - 1 and largest <= 4 * n + 1024:
+        return _bucketed(first, second, ordered, span, largest)
+    return _bucketed_sorted(first, second, ordered, span)  # partners far apart: sorted in each bucket instead
+
+
+@njit(cache=True)
+def _bucketed(first, second, ordered, span, largest):
+    """:func:`has_repeated_pair` for ids below ``span`` (bucket ids) and dense partner ids: the rows put in buckets
+    by their bucket id (a counting sort, int32), then each bucket's partners marked in a stamp array indexed by
+    partner id (the bucket's number): a partner met twice in one bucket is the repeat.  O(n + largest id)."""
+    n = first.size
+    start = np.zeros(span + 1, dtype=np.int32)
+    for k in range(n):
+        a, b = first[k], second[k]
+        if a >= 0 and b >= 0:
+            start[_ends(a, b, ordered)[0] + 1] += 1
+    for d in range(span):
+        start[d + 1] += start[d]
+    fill = start[:span].copy()
+    partners = np.empty(start[span], dtype=np.int32)
+    for k in range(n):
+        a, b = first[k], second[k]
+        if a >= 0 and b >= 0:
+            low, high = _ends(a, b, ordered)
+            partners[fill[low]] = high
+            fill[low] += 1
+    stamp = np.zeros(largest + 1, dtype=np.int32)
+    for d in range(span):
+        mark = d + 1
+        for k in range(start[d], start[d + 1]):
+            if stamp[partners[k]] == mark:
+                return True
+            stamp[partners[k]] = mark
+    return False
+
+
+@njit(cache=True)
+def _bucketed_sorted(first, second, ordered, span):
+    """:func:`_bucketed` where the partner ids are too far apart for a stamp array: each bucket's partners
+    compared pair by pair (a few) or sorted (many)."""
+    n = first.size
     start = np.zeros(span + 1, dtype=np.int64)
     for k in range(n):
         a, b = first[k], second[k]
@@ -96,5 +140,16 @@ def has_repeated_pair(first, second, ordered=False):
             fill[low] += 1
     for d in range(span):
         if start[d + 1] - start[d] > 1 and _repeat_in(partners, start[d], start[d + 1]):
+            return True
+    return False
+
+
+@njit(cache=True)
+def has_repeated_pair_in_frames(first, second, bounds, ordered=False):
+    """:func:`has_repeated_pair` of each frame of a table whose frame ``t`` is the rows ``bounds[t]:bounds[t + 1]``
+    (a pair in two frames is two contacts): one frame at a time, each frame's buckets small enough for the cache."""
+    for t in range(bounds.size - 1):
+        if bounds[t + 1] - bounds[t] > 1 and has_repeated_pair(first[bounds[t]:bounds[t + 1]],
+                                                               second[bounds[t]:bounds[t + 1]], ordered):
             return True
     return False

@@ -31,7 +31,7 @@ import numpy as np
 
 from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
-from granstat.sources._pair_kernels import has_repeated_pair
+from granstat.sources._pair_kernels import has_repeated_pair_in_frames
 from granstat.sources.contacts import apply_tensile, refuse_repeated_pair
 from granstat_pegs2._kernels import frame_partners, frame_rows, pair_partners
 
@@ -167,7 +167,7 @@ def frames_columns(rows: dict, bounds: np.ndarray, particles: list[dict], *, pai
         else:  # clip
             fn = np.where(negative, 0.0, fn)
     bounds = np.asarray(bounds, dtype=np.int64)
-    if any(has_repeated_pair(id1[a:b], id2[a:b], True) for a, b in zip(bounds[:-1], bounds[1:])):
+    if has_repeated_pair_in_frames(id1, id2, bounds, True):
         return None  # a fit listed twice in one frame: frame_snapshot names it
     sizes = [p["particle_id"].size for p in particles]
     particle_bounds = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
