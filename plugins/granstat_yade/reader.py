@@ -114,7 +114,6 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
             table, skip = interactions_table(path)
             if not whole_ids(table["id1"], table["id2"]):
                 interaction_columns(path, table, skip)  # raises, naming the id
-            refuse_repeated_interactions(path, table, skip)
         except BaseException:
             if beside is not None:
                 concurrent.futures.wait([beside])  # its outcome no longer matters: the interactions' error is the one
@@ -126,10 +125,13 @@ def read_snapshot(path: str, particles: str | None, *, first_id: int | None, ten
         if not bodies.complete:
             bodies = _with_boundaries(bodies, {"id1": table["id1"].astype(np.int64),
                                                "id2": table["id2"].astype(np.int64)}, None)
-        snap = _text_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count)
+        snap = _text_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count,
+                              repeated=lambda first, second: refuse_repeated_interactions(
+                                  path, table, skip, first, second, id_offset=ID_OFFSET))
         step, time = _header_step(path)
         if snap is not None:
             return _stamped(snap, step, time), bodies
+        refuse_repeated_interactions(path, table, skip)
         table = interaction_columns(path, table, skip)  # off the common case: NumPy's way, which names the errors
         contacts = {"id1": table["id1"], "id2": table["id2"], "line": table["line"],
                     "fn": _vector(table, "fn"), "fs": _vector(table, "fs", view=True), "n": _vector(table, "n"),
@@ -176,14 +178,16 @@ class Snapshot(dict):
 _STANDARD = ("fn_x", "fn_y", "fn_z", "fs_x", "fs_y", "fs_z", "cp_x", "cp_y", "cp_z", "n_x", "n_y", "n_z")
 
 
-def _text_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None):
+def _text_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None,
+                   repeated=None):
     """:func:`contact_snapshot` of an interactions table with the standard columns, bit for bit, in one kernel
     pass (:mod:`granstat_yade._snapshot_kernels`) into one block; None where the table needs NumPy's way (other
     columns, an id that is not a body, two boundaries, a tensile contact under ``drop`` or ``raise``, or a
     machine whose ``np.einsum`` adds in another order than the kernel: :func:`kernel_matches`)."""
     if not all(name in table for name in _STANDARD) or not kernel_matches():
         return None
-    return _kernel_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count)
+    return _kernel_snapshot(table, bodies, tensile=tensile, walls=walls, tensile_count=tensile_count,
+                            repeated=repeated)
 
 
 @functools.lru_cache(maxsize=1)
@@ -227,8 +231,13 @@ def kernel_matches() -> bool:
 PARALLEL_ROWS = 1 << 15
 
 
-def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None):
-    """:func:`_text_snapshot`'s kernel pass, on any machine (the probe's and the tests' way in)."""
+def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, tensile_count: list | None,
+                     repeated=None):
+    """:func:`_text_snapshot`'s kernel pass, on any machine (the probe's and the tests' way in).
+
+    ``repeated(first, second)``: called with the rows' body ids (int64, each pair's as in the file, boundaries
+    still bodies) once the kernel has written them; it raises where a pair is there twice.
+    """
     m = table["id1"].size
     has_depth = "penetrationDepth" in table
     block = np.empty((OVERLAP + has_depth, m))  # every variable a row: one allocation (huge pages), no copies
@@ -242,6 +251,8 @@ def _kernel_snapshot(table: dict, bodies: Bodies, *, tensile: str, walls: dict, 
         np.empty(m, np.uint8))
     if status != 0:
         return None
+    if repeated is not None:  # before the boundaries become walls: a sphere and a wall body interact once too
+        repeated(ids[PARTICLE_I], ids[PARTICLE_J])
     if tensile_count is not None:
         tensile_count.append(negative)
     particle_j = ids[PARTICLE_J]

@@ -112,10 +112,14 @@ def interaction_columns(path: str, table: dict[str, np.ndarray], skip: int) -> d
     return out
 
 
-def refuse_repeated_interactions(path: str, table: dict[str, np.ndarray], skip: int) -> None:
+def refuse_repeated_interactions(path: str, table: dict[str, np.ndarray], skip: int, first=None, second=None,
+                                 id_offset: int = 0) -> None:
     """Refuse a table that lists one pair of bodies twice (YADE keeps one interaction per pair, walls included),
-    naming both lines; the ids are whole numbers already (:func:`interaction_columns`)."""
-    refuse_repeated_pair(table["id1"].astype(np.int64), table["id2"].astype(np.int64), file=path,
+    naming both lines; the ids are whole numbers already (:func:`interaction_columns`).  ``first``, ``second``:
+    the rows' ids as int64 where the caller has them (the snapshot kernel's, ``id_offset`` above the file's)."""
+    if first is None:
+        first, second = table["id1"].astype(np.int64), table["id2"].astype(np.int64)
+    refuse_repeated_pair(first, second, file=path, id_offset=id_offset,
                          lines=RowLines(path, table["id1"].size, skip_lines=skip, comment="#"), what="interaction")
 
 
