@@ -35,7 +35,7 @@ from granstat.dataset import WALL_IDS, from_snapshots
 from granstat.errors import InputError
 
 __all__ = ["series_dataset", "lazy_dataset", "contact_arrays", "snapshot_schema", "template_contact_names",
-           "file_token", "expand_pattern", "step_of", "existing_files"]
+           "file_token", "expand_pattern", "step_of", "existing_files", "pair_by_step"]
 
 _NUMBER = re.compile(r"(\d+)(?!.*\d)")
 
@@ -223,3 +223,32 @@ def existing_files(value, parameter: str) -> list[str]:
             raise InputError("is a folder, not a file" if os.path.isdir(path) else "no such file", file=path,
                              parameter=parameter)
     return files
+
+
+def pair_by_step(files: Sequence[str], companions: Sequence[str], *, parameter: str,
+                 what: str = "contact files") -> list[tuple[str, str]]:
+    """Each file of a series with its companion (the particle file of the same frame), checked.
+
+    One companion is every file's (the particles do not move).  Otherwise
+    there must be one per file, and where the names of both carry step numbers
+    (:func:`step_of`; :func:`expand_pattern` sorts both by them) each pair must
+    have the same: ``contact_0002.csv`` with ``spheres_0003.csv`` would give
+    one frame's contacts the positions of another, so it is refused, naming
+    both files.  Names without numbers pair in their order.
+    """
+    files, companions = list(files), list(companions)
+    if len(companions) == 1:
+        return [(f, companions[0]) for f in files]
+    if len(companions) != len(files):
+        raise InputError(f"{len(companions)} {parameter} files for {len(files)} {what}", parameter=parameter)
+    steps = [step_of(f) for f in files]
+    their = [step_of(c) for c in companions]
+    if None not in steps and None not in their:
+        for file, companion, step, other in zip(files, companions, steps, their):
+            if step != other:
+                missing = sorted(set(steps) - set(their))
+                raise InputError(f"is step {other}, paired with {os.path.basename(file)} of step {step}: the "
+                                 f"files given as {parameter}= must be those of the same steps"
+                                 + (f" (none of step {missing[0]})" if missing else ""),
+                                 file=companion, parameter=parameter)
+    return list(zip(files, companions))

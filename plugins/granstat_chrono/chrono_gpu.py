@@ -27,7 +27,7 @@ from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.contacts import apply_tensile, check_tensile, lengths, refuse_repeated_pair
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option
-from granstat.sources.series import existing_files, file_token, series_dataset
+from granstat.sources.series import existing_files, file_token, pair_by_step, series_dataset
 from granstat.sources.tables import RowLines, read_table
 from granstat_chrono.deme import particles_of
 from granstat_chrono.files import (ID_OFFSET, UNITS, body_ids, check_units, expand, first_line_starts, header_of,
@@ -136,14 +136,9 @@ class ChronoSource(ForceSource):
                          chunks=chunks, box=box, periodic=periodic)
         files = expand(self.path)
         if particles is None:
-            others = [None] * len(files)
+            self._frames = [(f, None) for f in files]
         else:
-            others = existing_files(particles, "particles")
-            if len(others) == 1:
-                others = others * len(files)
-            elif len(others) != len(files):
-                raise InputError(f"{len(others)} particle files for {len(files)} contact files", parameter="particles")
-        self._frames = list(zip(files, others))
+            self._frames = pair_by_step(files, existing_files(particles, "particles"), parameter="particles")
 
     @classmethod
     def guess_can_open(cls, path) -> bool:

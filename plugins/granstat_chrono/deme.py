@@ -38,7 +38,7 @@ from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.contacts import apply_tensile, check_tensile, lengths, refuse_repeated_pair, wall_from_normal
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option, grain_roles
-from granstat.sources.series import existing_files, file_token, series_dataset
+from granstat.sources.series import existing_files, file_token, pair_by_step, series_dataset
 from granstat.sources.tables import RowLines, read_table
 from granstat_chrono._kernels import NORMAL_COLUMNS, NORMAL_FROM_CENTRES, NORMAL_FROM_POINT, pair_contacts, pair_ids
 from granstat_chrono.files import (ID_OFFSET, UNITS, body_ids, check_units, expand, first_line_starts, header_of,
@@ -382,15 +382,9 @@ class DemeSource(ForceSource):
         self._walls = parse_walls(walls)
         files = expand(self.path)
         if spheres is None:
-            sphere_files = [None] * len(files)
+            self._frames = [(f, None) for f in files]
         else:
-            sphere_files = existing_files(spheres, "spheres")
-            if len(sphere_files) == 1:
-                sphere_files = sphere_files * len(files)
-            elif len(sphere_files) != len(files):
-                raise InputError(f"{len(sphere_files)} sphere files for {len(files)} contact files",
-                                 parameter="spheres")
-        self._frames = list(zip(files, sphere_files))
+            self._frames = pair_by_step(files, existing_files(spheres, "spheres"), parameter="spheres")
 
     @classmethod
     def guess_can_open(cls, path) -> bool:

@@ -31,7 +31,7 @@ from granstat.errors import InputError
 from granstat.sources import ForceSource
 from granstat.sources.boxes import BOX_ATTRIBUTE
 from granstat.sources.contacts import check_tensile
-from granstat.sources.series import existing_files, file_token, series_dataset
+from granstat.sources.series import existing_files, file_token, pair_by_step, series_dataset
 from granstat_yade.contacts import wall_names
 from granstat_yade.files import VTK_EXTENSIONS, expand
 from granstat_yade.reader import Snapshot, particles_path, read_particles, read_snapshot
@@ -94,12 +94,11 @@ class YadeSource(ForceSource):
             existing_files(given, parameter)
         if given is not None and any(c in os.fspath(given) for c in "*?["):
             particles = expand(os.fspath(given), parameter=parameter)
-            if len(particles) != len(self._files):
-                raise InputError(f"{len(particles)} particle files for {len(self._files)} interactions files",
-                                 parameter=parameter)
+            if len(particles) == 1 and len(self._files) > 1:  # one bodies file for many frames: not YADE's output
+                raise InputError(f"1 {parameter} file for {len(self._files)} interactions files", parameter=parameter)
+            self._frames = pair_by_step(self._files, particles, parameter=parameter, what="interactions files")
         else:
-            particles = [particles_path(f, given) for f in self._files]
-        self._frames = list(zip(self._files, particles))
+            self._frames = [(f, particles_path(f, given)) for f in self._files]
         #: Tensile contacts met (clipped or dropped), per snapshot read.
         self.tensile_counts: list[int] = []
 

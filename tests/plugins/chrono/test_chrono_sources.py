@@ -170,6 +170,17 @@ def test_deme_a_sphere_pair_listed_twice_is_refused_not_a_clump_by_owners(tmp_pa
     assert gs.load(tmp_path / "clumps.csv", source="deme").sizes["contact"] == 2
 
 
+def test_deme_sphere_files_of_other_steps_are_refused(tmp_path):
+    # a series' contact files were paired with the sphere files in their order: step 2's contacts got step 3's spheres
+    for k in (1, 2):
+        _write_deme(tmp_path / f"DEMdemo_contact_{k:04d}.csv", _deme_rows())
+    for k in (1, 3):
+        _write_spheres(tmp_path / f"DEMdemo_output_{k:04d}.csv")
+    with pytest.raises(gs.InputError, match=r"DEMdemo_output_0003.csv: parameter 'spheres': is step 3, paired with "
+                                            r"DEMdemo_contact_0002.csv of step 2"):
+        gs.load(str(tmp_path / "DEMdemo_contact_*.csv"), source="deme", spheres=str(tmp_path / "DEMdemo_output_*.csv"))
+
+
 def test_deme_series_lazy_equals_eager(tmp_path):
     for k in (0, 5, 10):
         _write_deme(tmp_path / f"DEMdemo_contact_{k:04d}.csv", _deme_rows())
@@ -240,6 +251,13 @@ def test_chrono_refusals(tmp_path):
     (tmp_path / "self.csv").write_text(text[0] + "\n2, 2, 1, 0, 0, 0\n")
     with pytest.raises(gs.InputError, match=r"self.csv:2: column 'bj': sphere 2 in contact with itself"):
         gs.load(tmp_path / "self.csv", source="chrono", units="cgs")
+    for k in (5, 7):  # a series with particle files of other steps
+        _write_chrono(tmp_path / f"series{k:06d}.csv", rolling=False)
+        _write_particles(tmp_path / f"step{k + (k == 7):06d}.csv")
+    with pytest.raises(gs.InputError, match=r"step000008.csv: parameter 'particles': is step 8, paired with "
+                                            r"series000007.csv of step 7"):
+        gs.load(str(tmp_path / "series*.csv"), source="chrono", units="cgs", particles=str(tmp_path / "step*.csv"),
+                radius=1.0)
     (tmp_path / "twice.csv").write_text("\n".join(text + [text[1].replace("0, 1,", "1, 0,", 1)]) + "\n")
     with pytest.raises(gs.InputError, match=rf"twice.csv:{len(text) + 1}: the contact of particles 1 and 0 is listed "
                                             r"twice \(also at line 2\)"):

@@ -184,6 +184,19 @@ def test_an_interaction_listed_twice_is_refused_naming_both_lines(tmp_path):
         gs.load(tmp_path / "twice-interactions.txt")
 
 
+def test_a_series_with_bodies_files_of_other_steps_is_refused(tmp_path):
+    for k in (1, 2):
+        shutil.copy(BASE + "-interactions.txt", tmp_path / f"run{k}-interactions.txt")
+    for k in (1, 3):
+        shutil.copy(BASE + "-bodies.txt", tmp_path / f"run{k}-bodies.txt")
+    with pytest.raises(gs.InputError, match=r"run3-bodies.txt: parameter 'bodies': is step 3, paired with "
+                                            r"run2-interactions.txt of step 2"):
+        gs.load(str(tmp_path / "run*-interactions.txt"), source="yade", bodies=str(tmp_path / "run*-bodies.txt"))
+    shutil.move(tmp_path / "run3-bodies.txt", tmp_path / "run2-bodies.txt")
+    ds = gs.load(str(tmp_path / "run*-interactions.txt"), source="yade", bodies=str(tmp_path / "run*-bodies.txt"))
+    assert ds.sizes["snapshot"] == 2
+
+
 @needs_vtk
 def test_a_vtk_interaction_listed_twice_is_refused(tmp_path):
     import vtk
