@@ -88,26 +88,33 @@ def has_repeated_pair(first, second, ordered=False):
 
 
 @njit(cache=True)
-def _bucketed(first, second, ordered, span, largest):
-    """:func:`has_repeated_pair` for ids below ``span`` (bucket ids) and dense partner ids: the rows put in buckets
-    by their bucket id (a counting sort, int32), then each bucket's partners marked in a stamp array indexed by
-    partner id (the bucket's number): a partner met twice in one bucket is the repeat.  O(n + largest id)."""
-    n = first.size
-    start = np.zeros(span + 1, dtype=np.int32)
-    for k in range(n):
+def _fill_buckets(first, second, ordered, span, partners):
+    """The rows' partner ids put in ``partners`` bucket by bucket (a counting sort by bucket id, below ``span``);
+    returns each bucket's start (``span + 1`` offsets)."""
+    start = np.zeros(span + 1, dtype=np.int64)
+    for k in range(first.size):
         a, b = first[k], second[k]
         if a >= 0 and b >= 0:
             start[_ends(a, b, ordered)[0] + 1] += 1
     for d in range(span):
         start[d + 1] += start[d]
     fill = start[:span].copy()
-    partners = np.empty(start[span], dtype=np.int32)
-    for k in range(n):
+    for k in range(first.size):
         a, b = first[k], second[k]
         if a >= 0 and b >= 0:
             low, high = _ends(a, b, ordered)
             partners[fill[low]] = high
             fill[low] += 1
+    return start
+
+
+@njit(cache=True)
+def _bucketed(first, second, ordered, span, largest):
+    """:func:`has_repeated_pair` for ids below ``span`` (bucket ids) and dense partner ids: the rows put in buckets
+    (:func:`_fill_buckets`, int32 partners), then each bucket's partners marked in a stamp array indexed by partner
+    id (the bucket's number): a partner met twice in one bucket is the repeat.  O(n + largest id)."""
+    partners = np.empty(first.size, dtype=np.int32)
+    start = _fill_buckets(first, second, ordered, span, partners)
     stamp = np.zeros(largest + 1, dtype=np.int32)
     for d in range(span):
         mark = d + 1
@@ -122,22 +129,8 @@ def _bucketed(first, second, ordered, span, largest):
 def _bucketed_sorted(first, second, ordered, span):
     """:func:`_bucketed` where the partner ids are too far apart for a stamp array: each bucket's partners
     compared pair by pair (a few) or sorted (many)."""
-    n = first.size
-    start = np.zeros(span + 1, dtype=np.int64)
-    for k in range(n):
-        a, b = first[k], second[k]
-        if a >= 0 and b >= 0:
-            start[_ends(a, b, ordered)[0] + 1] += 1
-    for d in range(span):
-        start[d + 1] += start[d]
-    fill = start[:span].copy()
-    partners = np.empty(start[span], dtype=np.int64)
-    for k in range(n):
-        a, b = first[k], second[k]
-        if a >= 0 and b >= 0:
-            low, high = _ends(a, b, ordered)
-            partners[fill[low]] = high
-            fill[low] += 1
+    partners = np.empty(first.size, dtype=np.int64)
+    start = _fill_buckets(first, second, ordered, span, partners)
     for d in range(span):
         if start[d + 1] - start[d] > 1 and _repeat_in(partners, start[d], start[d + 1]):
             return True
