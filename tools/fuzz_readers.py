@@ -4,8 +4,9 @@ Each case is a real or synthetic input (the engines' fixtures in
 ``tests/data`` and ``../shared/fixtures``, the benchmark's synthetic files of
 ``benchmarks/engines_read.py``).  A trial copies the case's folder, mutates
 one of its files (cut short, a token replaced by ``nan``/``inf``/``1e999``/a
-word/nothing, a field dropped or added, a line doubled, swapped or blanked,
-binary bytes, CRLF line ends, a header count changed, emptied), loads it with
+word/nothing, a number negated, zeroed or scaled by 1e-12 to 1e300, a field
+dropped or added, a line doubled, swapped or blanked, binary bytes, CRLF line
+ends, a header count changed, emptied), loads it with
 ``gs.load``, and, when that gives a dataset, fits it, summarizes its network
 and writes and reads it back as netCDF.  A defect is:
 
@@ -93,7 +94,9 @@ CASES.update({f"{name}-lazy": (CASES[name][0], CASES[name][1], {**CASES[name][2]
               for name in ("deme", "chrono", "pegs2", "yade-fixture", "pegs2-fixture", "mercury-fstat",
                            "lammps-granular", "liggghts")})
 KINDS = ["header_token", "truncate", "token", "drop_token", "dup_line", "binary", "crlf", "empty", "extra_token",
-         "blank_lines", "swap_lines"]
+         "blank_lines", "swap_lines", "scale"]
+#: What "scale" multiplies a number by: a sign flipped, zero, or far outside the file's range (still a number).
+SCALES = [-1.0, 0.0, 1e-12, 1e12, 1e300, -1e300]
 REPLACEMENTS = [b"nan", b"inf", b"-inf", b"1e999", b"abc", b"--1", b"1.2.3", b"0x10", b"1e", b"", b"+", b".",
                 b"99999999999999999999999", b"-0", b"1,5", b"\xff\xfe", b"1e-400", b"1e19"]
 BENIGN = ("crlf", "blank_lines")
@@ -182,6 +185,14 @@ def mutate(data: bytes, rng: random.Random) -> tuple[str, bytes]:
         new = rng.choice(REPLACEMENTS)
         lines[k] = line[:a] + new + line[b:]
         return f"token:{new.decode('latin1')}", b"\n".join(lines)
+    if kind == "scale":
+        numbers = [(a, b) for a, b in tokens if re.fullmatch(rb"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", line[a:b])]
+        if not numbers:
+            return "none", data
+        a, b = rng.choice(numbers)
+        factor = rng.choice(SCALES)
+        lines[k] = line[:a] + repr(float(line[a:b]) * factor).encode() + line[b:]
+        return f"scale:{factor:g}", b"\n".join(lines)
     if kind == "drop_token" and tokens:
         a, b = rng.choice(tokens)
         lines[k] = line[:a] + line[b:]

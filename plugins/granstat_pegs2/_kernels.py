@@ -1,11 +1,12 @@
-"""numba kernels of the PeGS2 reader: the other fit of each pair of a frame's rows, the particle rows of ids."""
+"""numba kernels of the PeGS2 reader: the other fit of each pair of a frame's rows, the particle rows of ids, a
+boundary row written twice."""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-__all__ = ["pair_partners", "frame_partners", "frame_rows"]
+__all__ = ["pair_partners", "frame_partners", "frame_rows", "doubled_wall_rows"]
 
 
 @njit(cache=True)
@@ -94,3 +95,29 @@ def frame_rows(wanted, bounds, ids, particle_bounds, wall):
                     return rows, k
                 rows[k] = r
     return rows, -1
+
+
+@njit(cache=True)
+def doubled_wall_rows(id1, id2, ft, fn, bounds):
+    """``(earlier, later)``: the first boundary row (``id2 = -1``) of a frame that repeats an earlier one of the
+    same frame exactly (the same disc, ``Ft`` and ``Fn``), or ``(-1, -1)``.  A disc in a corner has two boundary
+    rows, each fitted on its own; two with the same fitted forces are one line written twice."""
+    best_earlier, best_later = -1, -1
+    for t in range(bounds.size - 1):
+        a, b = bounds[t], bounds[t + 1]
+        walls = np.flatnonzero(id2[a:b] == -1) + a
+        if walls.size < 2:
+            continue
+        order = walls[np.argsort(id1[walls], kind="mergesort")]  # stable: each disc's rows in file order
+        group = 0
+        for k in range(1, order.size + 1):
+            if k == order.size or id1[order[k]] != id1[order[group]]:
+                for p in range(group, k):
+                    for q in range(p + 1, k):
+                        r, s = order[p], order[q]
+                        if ft[r] == ft[s] and fn[r] == fn[s] and (best_later < 0 or s < best_later):
+                            best_earlier, best_later = r, s
+                group = k
+        if best_later >= 0:
+            return best_earlier, best_later
+    return best_earlier, best_later

@@ -33,7 +33,7 @@ from granstat.dataset import WALL_IDS
 from granstat.errors import InputError
 from granstat.sources._pair_kernels import has_repeated_pair_in_frames
 from granstat.sources.contacts import apply_tensile, refuse_repeated_pair
-from granstat_pegs2._kernels import frame_partners, frame_rows, pair_partners
+from granstat_pegs2._kernels import doubled_wall_rows, frame_partners, frame_rows, pair_partners
 
 __all__ = ["PAIRS_CHOICES", "EDGE_WALLS", "frame_snapshot", "frame_particles", "frames_columns"]
 
@@ -81,11 +81,17 @@ def _rows_of(ids: np.ndarray, wanted: np.ndarray, *, file, lines, column, frame,
 def frame_snapshot(rows: dict, particles: dict, *, pairs: str, tensile: str, file: str, frame: int,
                    where: str) -> dict:
     """The snapshot of one frame's adjacency ``rows`` with the frame's ``particles`` (see the module docstring)."""
+    refuse_repeated_pair(rows["id1"], rows["id2"], file=file, lines=rows["line"], what="fit",
+                         ordered=True)  # (j, i) is the other fit
+    earlier, later = doubled_wall_rows(rows["id1"], rows["id2"], rows["Ft"], rows["Fn"],
+                                       np.array([0, rows["id1"].size], dtype=np.int64))
+    if later >= 0:
+        raise InputError(f"the boundary fit of particle {int(rows['id1'][later])} is written twice (also at line "
+                         f"{int(rows['line'][earlier])}: the same Ft and Fn)", file=file, line=int(rows["line"][later]))
     keep, fn, _ = apply_tensile(rows["Fn"], tensile, file=file, lines=rows["line"])
     id1, id2 = rows["id1"][keep], rows["id2"][keep]
     ft = np.abs(rows["Ft"][keep])
     lines = rows["line"][keep]
-    refuse_repeated_pair(id1, id2, file=file, lines=lines, what="fit", ordered=True)  # (j, i) is the other fit
     ids = particles["particle_id"]
     r1 = _rows_of(ids, id1, file=file, lines=lines, column="id1", frame=frame, where=where)
     wall = id2 == -1
@@ -154,6 +160,10 @@ def frames_columns(rows: dict, bounds: np.ndarray, particles: list[dict], *, pai
     force under ``"raise"``, an id without a centre, an unknown edge flag):
     the caller then reads frame by frame, which names the first bad row.
     """
+    bounds = np.asarray(bounds, dtype=np.int64)
+    if has_repeated_pair_in_frames(rows["id1"], rows["id2"], bounds, True) \
+            or doubled_wall_rows(rows["id1"], rows["id2"], rows["Ft"], rows["Fn"], bounds)[1] >= 0:
+        return None  # a fit written twice in one frame: frame_snapshot names it
     negative = rows["Fn"] < 0
     if tensile == "raise" and negative.any():
         return None
@@ -167,8 +177,6 @@ def frames_columns(rows: dict, bounds: np.ndarray, particles: list[dict], *, pai
         else:  # clip
             fn = np.where(negative, 0.0, fn)
     bounds = np.asarray(bounds, dtype=np.int64)
-    if has_repeated_pair_in_frames(id1, id2, bounds, True):
-        return None  # a fit listed twice in one frame: frame_snapshot names it
     sizes = [p["particle_id"].size for p in particles]
     particle_bounds = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     ids = np.concatenate([p["particle_id"] for p in particles])

@@ -126,6 +126,18 @@ def test_a_fit_listed_twice_in_one_frame_is_refused_the_two_directions_are_not(t
         gs.load(path, chunks=chunks).load()
 
 
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_a_boundary_fit_written_twice_is_refused_a_corner_discs_two_are_not(tmp_path, chunks):
+    path = _write_small(tmp_path)
+    lines = path.read_text().splitlines()  # line 6: disc 1 on the boundary
+    path.write_text("\n".join(lines[:8] + [lines[5]] + lines[8:]) + "\n")
+    with pytest.raises(gs.InputError, match=r"Adjacency_list.txt:9: the boundary fit of particle 1 is written twice "
+                                            r"\(also at line 6: the same Ft and Fn\)"):
+        gs.load(path, chunks=chunks).load()
+    path.write_text("\n".join(lines[:8] + ["1,1,-1,0.0005,0.002"] + lines[8:]) + "\n")  # a second wall: its own fit
+    assert gs.load(path, chunks=chunks).load().contact_count.values.tolist() == [9, 8]
+
+
 def test_bad_positions_and_params_are_refused_naming_their_file(tmp_path):
     # found by mutating files: the error of a disc with two centres named no file, an empty positions file
     # raised an IndexError, and a params file without metersperpixel was said not to be there
