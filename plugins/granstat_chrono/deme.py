@@ -36,7 +36,7 @@ import pandas as pd
 from granstat.dataset import SNAPSHOT_VARIABLES, WALL_IDS, from_ragged
 from granstat.errors import InputError
 from granstat.sources import ForceSource
-from granstat.sources.contacts import apply_tensile, check_tensile, lengths, refuse_repeated_pair, wall_from_normal
+from granstat.sources.contacts import apply_tensile, check_tensile, lengths, repeated_pair, wall_from_normal
 from granstat.sources.boxes import BOX_ATTRIBUTE, NO_BOX, OPTION_BOX, box_option, grain_roles
 from granstat.sources.series import existing_files, file_token, pair_by_step, series_dataset
 from granstat.sources.tables import RowLines, read_table
@@ -97,13 +97,34 @@ def deme_snapshot(path: str, spheres: dict | None, *, units: str, tensile: str, 
     m = table["contact_type"].size
     snap = table_snapshot(path, table, spheres, units=units, tensile=tensile, walls=walls)
     if geo:  # spheres by their geometry ids: a pair is one contact (by owners, two clumps may touch at several)
-        refuse_repeated_pair(snap["particle_i"], snap["particle_j"], file=path,
-                             lines=RowLines(path, m, skip_lines=1) if snap["particle_i"].size == m else None,
-                             id_offset=ID_OFFSET)
+        _refuse_repeated_contacts(path, table, m)
     step = step_of(path)
     if step is not None:
         snap["timestep"] = step
     return snap
+
+
+def _refuse_repeated_contacts(path: str, table: dict, m: int) -> None:
+    """Refuse a contact listed twice: a sphere with one sphere (SS, either order), one analytical entity (SA) or
+    one mesh triangle (SM), by geometry ids (checked whole and >= 0 by the snapshot), naming both lines."""
+    kinds = table["contact_type"]
+    codes = np.asarray(kinds.codes, dtype=np.int64)
+    words = list(kinds.categories)
+    a, b = table["geoA"].astype(np.int64), table["geoB"].astype(np.int64)
+    big = int(max(a.max(), b.max())) + 1 if m else 0
+    if big * (len(words) + 1) >= 2**62:  # ids too large to shift apart by kind (DEM-Engine writes none)
+        return
+    pair = codes == (words.index("SS") if "SS" in words else -1)
+    found = repeated_pair(a, np.where(pair, b, b + big * (codes + 1)))  # each kind's bodies apart from spheres
+    if found is None:
+        return
+    earlier, later = found
+    lines = RowLines(path, m, skip_lines=1)
+    kind = words[int(codes[later])]
+    other = "sphere" if pair[later] else "triangle" if kind == "SM" else "entity"
+    raise InputError(f"the {kind} contact of sphere {int(a[later])} with {other} {int(b[later])} is listed twice "
+                     f"(also at line {int(lines[earlier])}); DEM-Engine writes each once", file=path,
+                     line=int(lines[later]))
 
 
 def table_snapshot(path: str, table: dict, spheres: dict | None, *, units: str, tensile: str, walls: dict,

@@ -157,12 +157,15 @@ def test_deme_a_sphere_pair_listed_twice_is_refused_not_a_clump_by_owners(tmp_pa
     contacts, spheres = deme_files
     rows = _deme_rows()
     _write_deme(tmp_path / "twice.csv", rows + rows[1:2])  # spheres 0 and 2 again, at line 8
-    with pytest.raises(gs.InputError, match=r"twice.csv:8: the contact of particles 0 and 2 is listed twice "
+    with pytest.raises(gs.InputError, match=r"twice.csv:8: the SS contact of sphere 0 with sphere 2 is listed twice "
                                             r"\(also at line 3\)"):
         gs.load(tmp_path / "twice.csv", source="deme", spheres=spheres)
-    # one sphere on a plane at two points is two contacts (the wall rows are not compared)
-    _write_deme(tmp_path / "plane.csv", rows + rows[3:4])
-    assert gs.load(tmp_path / "plane.csv", source="deme", spheres=spheres).sizes["contact"] == len(rows) + 1
+    _write_deme(tmp_path / "plane.csv", rows + rows[3:4])  # sphere 0 on the floor (entity 0) again
+    with pytest.raises(gs.InputError, match=r"plane.csv:8: the SA contact of sphere 0 with entity 0 is listed twice "
+                                            r"\(also at line 5\)"):
+        gs.load(tmp_path / "plane.csv", source="deme", spheres=spheres)
+    # sphere 0 with the floor and with the side wall (entities 0 and 1), and with sphere 1: three contacts
+    assert gs.load(tmp_path / "DEMdemo_contact_0003.csv", spheres=spheres).sizes["contact"] == len(rows)
     # by owners only (no geometry ids) two clumps may touch at several points: kept
     header = "contact_type,A,B,f_x,f_y,f_z,X,Y,Z,n_x,n_y,n_z\n"
     body = "".join(f"SS,0,1,{_g(-1e-3 * k)},0,0,0.02,0.02,{_g(0.01 * k)},1,0,0\n" for k in (1, 2))
