@@ -101,7 +101,8 @@ def frame_rows(wanted, bounds, ids, particle_bounds, wall):
 def doubled_wall_rows(id1, id2, ft, fn, bounds):
     """``(earlier, later)``: the first boundary row (``id2 = -1``) of a frame that repeats an earlier one of the
     same frame exactly (the same disc, ``Ft`` and ``Fn``), or ``(-1, -1)``.  A disc in a corner has two boundary
-    rows, each fitted on its own; two with the same fitted forces are one line written twice."""
+    rows, each fitted on its own; two with the same fitted forces are one line written twice.  Rows whose two
+    forces are both 0 are not compared: two unloaded boundary contacts of one disc would look the same."""
     best_earlier, best_later = -1, -1
     for t in range(bounds.size - 1):
         a, b = bounds[t], bounds[t + 1]
@@ -115,7 +116,8 @@ def doubled_wall_rows(id1, id2, ft, fn, bounds):
                 for p in range(group, k):
                     for q in range(p + 1, k):
                         r, s = order[p], order[q]
-                        if ft[r] == ft[s] and fn[r] == fn[s] and (best_later < 0 or s < best_later):
+                        if ft[r] == ft[s] and fn[r] == fn[s] and (ft[r] != 0 or fn[r] != 0) \
+                                and (best_later < 0 or s < best_later):
                             best_earlier, best_later = r, s
                 group = k
         if best_later >= 0:

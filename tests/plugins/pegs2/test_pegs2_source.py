@@ -136,6 +136,8 @@ def test_a_boundary_fit_written_twice_is_refused_a_corner_discs_two_are_not(tmp_
         gs.load(path, chunks=chunks).load()
     path.write_text("\n".join(lines[:8] + ["1,1,-1,0.0005,0.002"] + lines[8:]) + "\n")  # a second wall: its own fit
     assert gs.load(path, chunks=chunks).load().contact_count.values.tolist() == [9, 8]
+    path.write_text("\n".join(lines[:8] + ["1,1,-1,0,0", "1,1,-1,-0,0"] + lines[8:]) + "\n")  # two unloaded: kept
+    assert gs.load(path, chunks=chunks).load().contact_count.values.tolist() == [10, 8]
 
 
 def test_bad_positions_and_params_are_refused_naming_their_file(tmp_path):
