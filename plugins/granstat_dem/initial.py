@@ -18,6 +18,9 @@ of the spheres and the box width, from
 
 Refused with :class:`granstat.InputError` naming the file (and line): an
 atom style other than ``sphere``, a malformed or missing section or header,
+box bounds that are not finite or not lo < hi, an atom whose centre lies
+outside them (LAMMPS's own rule; also where the walls leave the top open),
+lengths from :data:`LENGTH_LIMIT`,
 spheres that cross a wall by more than ``tolerance`` of their diameter,
 pairs of spheres overlapping by more than ``tolerance`` of ``r_i + r_j``,
 and a 3D data file (``z`` not 0 for every atom).
@@ -212,6 +215,7 @@ def parse_lammps_data(path):
     bad = np.flatnonzero(~((diameter > 0) & (density > 0) & np.isfinite(table).all(axis=1)))
     if bad.size:
         raise _error("diameter and density must be positive finite numbers", path, int(lines[bad[0]]))
+    _check_box(box, table, lines, path)
     rows = {}
     if velocities:
         missing = [int(a) for a in ids if int(a) not in velocities]
@@ -226,6 +230,32 @@ def parse_lammps_data(path):
                 raise _error(f"velocity of atom {atom}, which is not in the Atoms section", path, lineno)
             rows[index[atom]] = values
     return box, table, lines, ids, rows
+
+
+#: Lengths (m) from which a data file is refused: the neighbour search squares distances, which overflow beyond
+#: about 1e154 m, and no pack is a tenth of that.
+LENGTH_LIMIT = 1e100
+
+
+def _check_box(box: dict, table: np.ndarray, lines: np.ndarray, path) -> None:
+    """The box's bounds are finite with lo < hi, and every atom's centre lies inside them (LAMMPS's own rule for
+    a data file), diameters included within :data:`LENGTH_LIMIT`."""
+    for column, key in ((4, "xlo xhi"), (5, "ylo yhi"), (6, "zlo zhi")):
+        if key not in box:
+            continue
+        lo, hi = box[key]
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and hi - lo < LENGTH_LIMIT):
+            raise _error(f"the box's '{key}' must be finite bounds lo < hi less than {LENGTH_LIMIT:g} m apart, got "
+                         f"{lo:g} {hi:g}", path)
+        outside = np.flatnonzero((table[:, column] < lo) | (table[:, column] > hi))
+        if outside.size:
+            k = int(outside[0])
+            raise _error(f"atom {table[k, 0]:.0f} is outside the box: {key[0]} = {table[k, column]:.6g} m, the box "
+                         f"{lo:.6g} to {hi:.6g} m (LAMMPS keeps every atom inside it)", path, int(lines[k]))
+    big = np.flatnonzero(table[:, 2] >= LENGTH_LIMIT)
+    if big.size:
+        raise _error(f"a diameter of {table[big[0], 2]:g} m: lengths from {LENGTH_LIMIT:g} m are refused", path,
+                     int(lines[big[0]]))
 
 
 def read_dataset_state(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:

@@ -107,6 +107,11 @@ def test_lammps_box_offsets_become_walls(tmp_path):
     ([(1, 1, 0.01, 7900, 0.02, 0.02, 0.01)], "", None, 12, "2D"),
     ([(1, 1, 0.01, 7900, 0.02, 0.02, 0.0)], "", "0 0.05 xlo xhi\n", None, "ylo yhi"),
     ([(1.5, 1, 0.01, 7900, 0.02, 0.02, 0.0)], "", None, 12, "1.5 is not an atom id"),  # had been read as atom 1
+    # found by mutating files: y = 1e300 (above the open top) overflowed the neighbour search, a ValueError
+    ([(1, 1, 0.01, 7900, 0.02, 1e300, 0.0)], "", None, 12, "outside the box: y = 1e+300 m"),
+    ([(1, 1, 0.01, 7900, 0.02, 0.2, 0.0)], "", None, 12, "outside the box: y = 0.2 m, the box 0 to 0.1 m"),
+    ([(1, 1, 0.01, 7900, 0.02, 0.02, 0.0)], "", "0 1e999 xlo xhi\n0 0.1 ylo yhi\n", None, "must be finite bounds"),
+    ([(1, 1, 1e300, 7900, 0.02, 0.02, 0.0)], "", None, 12, "lengths from 1e+100 m are refused"),
 ])
 def test_bad_data_files_name_file_and_line(tmp_path, atoms, style, box, line, words):
     kwargs = {"style": style}
