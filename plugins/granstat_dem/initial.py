@@ -20,7 +20,7 @@ Refused with :class:`granstat.InputError` naming the file (and line): an
 atom style other than ``sphere``, a malformed or missing section or header,
 box bounds that are not finite or not lo < hi, an atom whose centre lies
 outside them (LAMMPS's own rule; also where the walls leave the top open),
-lengths from :data:`LENGTH_LIMIT`,
+coordinates and diameters from :data:`LENGTH_LIMIT`,
 spheres that cross a wall by more than ``tolerance`` of their diameter,
 pairs of spheres overlapping by more than ``tolerance`` of ``r_i + r_j``,
 and a 3D data file (``z`` not 0 for every atom).
@@ -42,9 +42,8 @@ from granstat.sources.ids import integer_ids
 from granstat_dem.materials import WALL_STEEL
 from granstat_dem.pack import Pack
 
-__all__ = ["InitialState", "read_initial", "pack_from_state", "read_lammps_data", "parse_lammps_data",
-           "read_dataset_state",
-           "OVERLAP_TOLERANCE"]
+__all__ = ["InitialState", "read_initial", "pack_from_state", "read_lammps_data", "parse_lammps_data", "check_inside",
+           "read_dataset_state", "OVERLAP_TOLERANCE", "LENGTH_LIMIT"]
 
 #: default bound on overlaps (relative to r_i + r_j for pairs, to the diameter for walls)
 OVERLAP_TOLERANCE = 1e-3
@@ -107,6 +106,7 @@ def read_lammps_data(path, *, tolerance: float = OVERLAP_TOLERANCE) -> InitialSt
     if flat.size:
         raise _error(f"atom {ids[flat[0]]} has z = {table[flat[0], 6]:g}: initial reads 2D packs (z = 0)",
                      path, int(lines[flat[0]]))
+    check_inside(box, table, lines, path, axes=("x", "y"))
     (xlo, xhi), (ylo, _) = box["xlo xhi"], box["ylo yhi"]
     diameter, density = table[:, 2], table[:, 3]
     radius = 0.5 * diameter
@@ -238,24 +238,32 @@ LENGTH_LIMIT = 1e100
 
 
 def _check_box(box: dict, table: np.ndarray, lines: np.ndarray, path) -> None:
-    """The box's bounds are finite with lo < hi, and every atom's centre lies inside them (LAMMPS's own rule for
-    a data file), diameters included within :data:`LENGTH_LIMIT`."""
+    """The box's bounds are finite with lo < hi, and no coordinate or diameter reaches :data:`LENGTH_LIMIT`."""
+    for key in ("xlo xhi", "ylo yhi", "zlo zhi"):
+        if key in box:
+            lo, hi = box[key]
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and max(abs(lo), abs(hi)) < LENGTH_LIMIT):
+                raise _error(f"the box's '{key}' must be finite bounds lo < hi within {LENGTH_LIMIT:g} m, got "
+                             f"{lo:g} {hi:g}", path)
+    big = np.flatnonzero((np.abs(table[:, 4:7]) >= LENGTH_LIMIT).any(axis=1) | (table[:, 2] >= LENGTH_LIMIT))
+    if big.size:
+        raise _error(f"atom {table[big[0], 0]:.0f}: a length of {np.abs(table[big[0], 2:7]).max():g} m (lengths from "
+                     f"{LENGTH_LIMIT:g} m are refused)", path, int(lines[big[0]]))
+
+
+def check_inside(box: dict, table: np.ndarray, lines: np.ndarray, path, axes=("x", "y", "z")) -> None:
+    """Every atom's centre inside the box along ``axes`` (those with walls; along a periodic axis LAMMPS maps an
+    atom outside back in): LAMMPS's own rule for a data file, which keeps a stray coordinate from being read as a
+    sphere far above an open top."""
     for column, key in ((4, "xlo xhi"), (5, "ylo yhi"), (6, "zlo zhi")):
-        if key not in box:
+        if key not in box or key[0] not in axes:
             continue
         lo, hi = box[key]
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and hi - lo < LENGTH_LIMIT):
-            raise _error(f"the box's '{key}' must be finite bounds lo < hi less than {LENGTH_LIMIT:g} m apart, got "
-                         f"{lo:g} {hi:g}", path)
         outside = np.flatnonzero((table[:, column] < lo) | (table[:, column] > hi))
         if outside.size:
             k = int(outside[0])
             raise _error(f"atom {table[k, 0]:.0f} is outside the box: {key[0]} = {table[k, column]:.6g} m, the box "
                          f"{lo:.6g} to {hi:.6g} m (LAMMPS keeps every atom inside it)", path, int(lines[k]))
-    big = np.flatnonzero(table[:, 2] >= LENGTH_LIMIT)
-    if big.size:
-        raise _error(f"a diameter of {table[big[0], 2]:g} m: lengths from {LENGTH_LIMIT:g} m are refused", path,
-                     int(lines[big[0]]))
 
 
 def read_dataset_state(path, *, density=None, tolerance: float = OVERLAP_TOLERANCE) -> InitialState:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granstat.errors import InputError
-from granstat_dem.initial import OVERLAP_TOLERANCE, parse_lammps_data
+from granstat_dem.initial import OVERLAP_TOLERANCE, check_inside, parse_lammps_data
 from granstat_dem.materials import WALL_STEEL
 from granstat_dem.pack3d import Pack3D
 
@@ -53,6 +53,7 @@ def read_lammps_data3d(path, *, periodic=(False, False), tolerance: float = OVER
 
     path = os.fspath(path)
     box, table, lines, ids, velocities = parse_lammps_data(path)
+    check_inside(box, table, lines, path, axes=[a for a, wrapped in zip("xyz", (*periodic, False)) if not wrapped])
     (xlo, xhi), (ylo, yhi) = box["xlo xhi"], box["ylo yhi"]
     zlo = box.get("zlo zhi", (0.0, 0.0))[0]
     lengths = (float(xhi - xlo), float(yhi - ylo))

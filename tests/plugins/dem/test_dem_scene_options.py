@@ -108,10 +108,10 @@ def test_lammps_box_offsets_become_walls(tmp_path):
     ([(1, 1, 0.01, 7900, 0.02, 0.02, 0.0)], "", "0 0.05 xlo xhi\n", None, "ylo yhi"),
     ([(1.5, 1, 0.01, 7900, 0.02, 0.02, 0.0)], "", None, 12, "1.5 is not an atom id"),  # had been read as atom 1
     # found by mutating files: y = 1e300 (above the open top) overflowed the neighbour search, a ValueError
-    ([(1, 1, 0.01, 7900, 0.02, 1e300, 0.0)], "", None, 12, "outside the box: y = 1e+300 m"),
+    ([(1, 1, 0.01, 7900, 0.02, 1e300, 0.0)], "", None, 12, "atom 1: a length of 1e+300 m"),
     ([(1, 1, 0.01, 7900, 0.02, 0.2, 0.0)], "", None, 12, "outside the box: y = 0.2 m, the box 0 to 0.1 m"),
     ([(1, 1, 0.01, 7900, 0.02, 0.02, 0.0)], "", "0 1e999 xlo xhi\n0 0.1 ylo yhi\n", None, "must be finite bounds"),
-    ([(1, 1, 1e300, 7900, 0.02, 0.02, 0.0)], "", None, 12, "lengths from 1e+100 m are refused"),
+    ([(1, 1, 1e300, 7900, 0.02, 0.02, 0.0)], "", None, 12, "atom 1: a length of 1e+300 m (lengths from 1e+100 m"),
 ])
 def test_bad_data_files_name_file_and_line(tmp_path, atoms, style, box, line, words):
     kwargs = {"style": style}
@@ -307,3 +307,16 @@ def test_scene_resolves_initial_files_and_hashes_them(tmp_path):
     labels = [m.label for m in scene.members]
     assert any(labels[0] in k for k in changed)  # the member started from the edited file reruns
     assert not any(labels[1] in k or labels[2] in k for k in changed if k.startswith("source"))
+
+
+def test_a_3d_atom_outside_a_periodic_side_is_wrapped_outside_a_wall_refused(tmp_path):
+    from granstat_dem.initial3d import read_lammps_data3d
+    box = "0 0.04 xlo xhi\n0 0.04 ylo yhi\n0 0.1 zlo zhi\n"
+    path = _data_file(tmp_path / "d3", [(1, 1, 0.01, 2500, 0.045, 0.02, 0.01)], box=box)
+    state = read_lammps_data3d(path, periodic=(True, False))  # LAMMPS maps it back into a periodic box
+    np.testing.assert_allclose(state.position[0], [0.005, 0.02, 0.01], atol=1e-15)
+    with pytest.raises(InputError, match=r"d3:12: parameter 'initial': atom 1 is outside the box: x = 0.045 m"):
+        read_lammps_data3d(path)
+    path = _data_file(tmp_path / "d3", [(1, 1, 0.01, 2500, 0.02, 0.02, 0.3)], box=box)  # above the open top
+    with pytest.raises(InputError, match=r"d3:12: parameter 'initial': atom 1 is outside the box: z = 0.3 m"):
+        read_lammps_data3d(path, periodic=(True, True))
