@@ -24,7 +24,7 @@ from granstat.sources._pair_kernels import has_repeated_pair
 from granstat.sources._vector_kernels import row_lengths
 
 __all__ = ["TENSILE_CHOICES", "check_tensile", "apply_tensile", "wall_from_normal", "lengths", "AXIS_WALLS",
-           "repeated_pair", "refuse_repeated_pair"]
+           "repeated_row", "repeated_pair", "refuse_repeated_pair"]
 
 #: The values of the ``tensile`` option.
 TENSILE_CHOICES = ("clip", "drop", "raise")
@@ -87,6 +87,21 @@ def wall_from_normal(normal, *, tolerance: float = 1e-3) -> int:
     return WALL_IDS[AXIS_WALLS[(axis, 1 if n[axis] > 0 else -1)]]
 
 
+def repeated_row(columns) -> tuple[int, int] | None:
+    """The rows ``(earlier, later)`` of the first row of ``columns`` (n, k) equal in every column to an earlier one
+    (the one whose repeat comes first in the table), or None: one stable sort of the rows."""
+    columns = np.asarray(columns)
+    if columns.shape[0] < 2:
+        return None
+    order = np.lexsort(columns.T[::-1])  # stable: equal rows stay in table order
+    same = np.all(columns[order][1:] == columns[order][:-1], axis=1)
+    if not same.any():
+        return None
+    later = order[1:][same]
+    k = int(np.argmin(later))
+    return int(order[:-1][same][k]), int(later[k])
+
+
 def repeated_pair(first, second, *, ordered: bool = False) -> tuple[int, int] | None:
     """The rows ``(earlier, later)`` of the first pair of particles listed twice, in either order (the one whose
     second listing comes first), or None.  ``ordered``: ``(i, j)`` and ``(j, i)`` are two listings (PeGS2's two
@@ -94,7 +109,7 @@ def repeated_pair(first, second, *, ordered: bool = False) -> tuple[int, int] | 
     a wall at two points, or two facets of one wall) are not compared.
 
     The check is a numba pass (:func:`granstat.sources._pair_kernels.has_repeated_pair`, O(n)); the rows are
-    found by sorting only where it finds a repeat.
+    found by :func:`repeated_row` only where it finds a repeat.
     """
     first = np.ascontiguousarray(first, dtype=np.int64)
     second = np.ascontiguousarray(second, dtype=np.int64)
@@ -106,11 +121,8 @@ def repeated_pair(first, second, *, ordered: bool = False) -> tuple[int, int] | 
     lo, hi = first[rows], second[rows]
     if not ordered:
         lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
-    order = np.lexsort((rows, hi, lo))  # by pair, then by row
-    same = (lo[order][1:] == lo[order][:-1]) & (hi[order][1:] == hi[order][:-1])
-    later = rows[order][1:][same]
-    k = int(np.argmin(later))
-    return int(rows[order][:-1][same][k]), int(later[k])
+    earlier, later = repeated_row(np.column_stack([lo, hi]))
+    return int(rows[earlier]), int(rows[later])
 
 
 def refuse_repeated_pair(first, second, *, file: str | None = None, lines=None, what: str = "contact",

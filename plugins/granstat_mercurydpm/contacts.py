@@ -35,6 +35,7 @@ import numpy as np
 
 from granstat.errors import InputError
 from granstat.sources._pair_kernels import has_repeated_pair
+from granstat.sources.contacts import repeated_row
 from granstat_mercurydpm._pairs import INDEX_LIMIT, adjacent_pairs, frame_contacts, pair_vectors
 
 __all__ = ["ID_OFFSET", "TENSILE_CHOICES", "fstat_contacts", "fstat_snapshot", "restart_contacts", "restart_snapshot",
@@ -93,13 +94,9 @@ def _refuse_doubled_wall_rows(rows: np.ndarray, frame) -> None:
     if wall.size < 2 or not has_repeated_pair(rows[wall, 1].astype(np.int64), (-rows[wall, 2]).astype(np.int64),
                                               True):
         return
-    key = rows[wall, 1:6]
-    order = np.lexsort(key.T[::-1])
-    same = np.all(key[order][1:] == key[order][:-1], axis=1)
-    if same.any():
-        later = wall[order][1:][same]
-        k = int(np.argmin(later))
-        a, b = int(wall[order][:-1][same][k]), int(later[k])
+    found = repeated_row(rows[wall, 1:6])
+    if found is not None:
+        a, b = int(wall[found[0]]), int(wall[found[1]])
         raise InputError(f"the contact of particle {rows[b, 1]:g} with wall {-rows[b, 2] - 1:g} at one point is "
                          f"written twice (also at line {frame.line + a})", file=frame.file, line=frame.line + b)
 
