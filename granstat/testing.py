@@ -35,6 +35,9 @@ What :func:`check_source` checks:
   truncated copy of the sample (cut in the middle of a line, its companions
   copied beside it) are :class:`granstat.InputError` naming the option or
   the file; a file option given a missing file is refused naming that file;
+  a copy of the sample that starts with a UTF-8 byte-order mark reads the
+  same where the source declares ``byte_order_mark``, else is refused naming
+  the file;
 * for a source that runs step by step (``steps_option``): ``iter_steps()``
   yields one snapshot per step, the same as ``read()``, each recording its
   ``platform``, and resumes from the state it yields;
@@ -255,6 +258,32 @@ def check_empty_and_truncated_file(cls, sample_path=None, options=None) -> None:
         assert copy in str(error), f"the refusal of a truncated file does not name it ({error})"
 
 
+def check_byte_order_mark(cls, sample_path=None, options=None) -> None:
+    """A copy of the sample that starts with a UTF-8 byte-order mark reads as the sample where the source declares
+    ``byte_order_mark``, and is refused naming the file where it does not."""
+    if not cls.requires_path or sample_path is None or isinstance(sample_path, (list, tuple)):
+        return
+    options = dict(options or {})
+    with tempfile.TemporaryDirectory() as folder:
+        copy = _copy_beside(os.fspath(sample_path), folder)
+        with open(copy, "rb") as handle:
+            data = handle.read()
+        with open(copy, "wb") as handle:
+            handle.write(b"\xef\xbb\xbf" + data)
+        if not cls.byte_order_mark:
+            error = _input_error(lambda: _open(cls, copy, options).read(), "a file starting with a byte-order mark")
+            assert copy in str(error), f"the refusal of a file with a byte-order mark does not name it ({error})"
+            return
+        try:
+            marked = _open(cls, copy, options).read()
+        except InputError as error:
+            raise AssertionError(f"the source declares byte_order_mark, and refuses a copy of the sample that starts "
+                                 f"with one ({error})") from None
+        plain = _open(cls, sample_path, options).read()
+        assert np.array_equal(marked.normal_force.values, plain.normal_force.values), \
+            "a byte-order mark at the top changes the normal forces read"
+
+
 def _cut_point(data: bytes) -> int:
     """A byte in the middle of a line (between two fields of it) in the last third of the data."""
     if data[:2] == b"\x1f\x8b":  # compressed: any cut ends the stream early
@@ -307,8 +336,8 @@ def check_lazy(cls, sample_path=None, options=None) -> None:
 
 
 SOURCE_CHECKS = (check_declarations, check_dataset, check_provenance, check_detection, check_unknown_option,
-                 check_missing_file, check_empty_and_truncated_file, check_file_options_are_paths, check_steps,
-                 check_lazy)
+                 check_missing_file, check_empty_and_truncated_file, check_byte_order_mark, check_file_options_are_paths,
+                 check_steps, check_lazy)
 
 
 def source_checks(cls, sample_path=None, **options) -> Iterator[tuple[str, Callable[[], None]]]:

@@ -73,6 +73,52 @@ def test_check_source_catches_a_source_that_accepts_bad_input(tmp_path):
         check_source(Lenient, str(sample))
 
 
+class MarkBlind(ForceSource):
+    """Claims to read a byte-order mark, and reads it as part of the first number.
+
+    Options
+    -------
+    scale : float
+        Multiplies the forces.
+    """
+
+    name = "mark-blind"
+    description = "a source that says it reads a byte-order mark and does not"
+    byte_order_mark = True
+
+    def __init__(self, path=None, *, scale: float = 1.0):
+        super().__init__(path, scale=scale)
+
+    def _read(self):
+        with gs.sources.reading(self.path) as where, open(self.path, encoding="utf-8") as handle:
+            forces = []
+            for where.line, line in enumerate(handle, start=1):
+                try:
+                    forces.append(float(line))
+                except ValueError:
+                    raise InputError(f"not a number: {line!r}", file=self.path, line=where.line) from None
+        if not forces:
+            raise InputError("no forces", file=self.path)
+        return gs.from_snapshots([{"normal_force": np.array(forces) * self.options["scale"]}],
+                                 source=self.name, source_options=self.options, check=False)
+
+
+def test_check_source_catches_a_source_that_misreads_a_byte_order_mark(tmp_path):
+    sample = tmp_path / "run.txt"
+    sample.write_text("1.0\n2.0\n3.5\n" * 20)
+    check = dict(source_checks(MarkBlind, str(sample)))["check_byte_order_mark"]
+    with pytest.raises(AssertionError, match=r"declares byte_order_mark, and refuses .*not a number: '\\ufeff1\.0"):
+        check()
+    MarkBlind.byte_order_mark = False  # then the base refuses the file, naming it, before _read
+    try:
+        check()
+        with pytest.raises(InputError, match=r"run.txt:1: the file starts with a UTF-8 byte-order mark"):
+            sample.write_bytes(b"\xef\xbb\xbf" + sample.read_bytes())
+            MarkBlind(str(sample)).read()
+    finally:
+        MarkBlind.byte_order_mark = True
+
+
 class Undocumented(ForceSource):
     """A source whose option is not described."""
 

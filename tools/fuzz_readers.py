@@ -6,15 +6,17 @@ Each case is a real or synthetic input (the engines' fixtures in
 one of its files (cut short, a token replaced by ``nan``/``inf``/``1e999``/a
 word/nothing, a number negated, zeroed or scaled by 1e-12 to 1e300, a field
 dropped or added, a line doubled, swapped or blanked, binary bytes, CRLF line
-ends, a header count changed, emptied), loads it with
+ends, a UTF-8 byte-order mark, a tab for a blank, blanks at a line's end, a
+header count changed, emptied), loads it with
 ``gs.load``, and, when that gives a dataset, fits it, summarizes its network
 and writes and reads it back as netCDF.  A defect is:
 
 * any exception other than :class:`granstat.InputError` (a crash of the
   process too: each case runs in a child process);
 * an :class:`InputError` of the load that names no file, or spans lines;
-* a change that must not change the contacts (CRLF line ends, a blank line)
-  that does;
+* a change that must not change the contacts (CRLF line ends, a blank line,
+  a byte-order mark, a tab for a blank between fields, blanks at a line's end)
+  that does, where the file still reads;
 * a line of the contacts file written twice, read as one more contact (an
   engine lists each contact once; csv tables are the user's).
 
@@ -94,12 +96,14 @@ CASES.update({f"{name}-lazy": (CASES[name][0], CASES[name][1], {**CASES[name][2]
               for name in ("deme", "chrono", "pegs2", "yade-fixture", "pegs2-fixture", "mercury-fstat",
                            "lammps-granular", "liggghts")})
 KINDS = ["header_token", "truncate", "token", "drop_token", "dup_line", "binary", "crlf", "empty", "extra_token",
-         "blank_lines", "swap_lines", "scale"]
+         "blank_lines", "swap_lines", "scale", "bom", "tab", "trailing_blanks"]
 #: What "scale" multiplies a number by: a sign flipped, zero, or far outside the file's range (still a number).
 SCALES = [-1.0, 0.0, 1e-12, 1e12, 1e300, -1e300]
 REPLACEMENTS = [b"nan", b"inf", b"-inf", b"1e999", b"abc", b"--1", b"1.2.3", b"0x10", b"1e", b"", b"+", b".",
                 b"99999999999999999999999", b"-0", b"1,5", b"\xff\xfe", b"1e-400", b"1e19"]
-BENIGN = ("crlf", "blank_lines")
+#: Changes that must not change the contacts where the file still reads: line ends, blank lines, a UTF-8 byte-order
+#: mark (what Windows editors write at the top), a tab for a blank between two fields, blanks at a line's end.
+BENIGN = ("crlf", "blank_lines", "bom", "tab", "trailing_blanks")
 
 
 def make_case(name: str, folder: str) -> tuple[str, dict]:
@@ -149,17 +153,19 @@ def _tokens(line: bytes):
     return [(m.start(), m.end()) for m in re.finditer(rb"[^\s,]+", line)]
 
 
-def mutate(data: bytes, rng: random.Random) -> tuple[str, bytes]:
-    """One random change of ``data``: (what it was, the new bytes)."""
+def mutate(data: bytes, rng: random.Random, kinds=KINDS) -> tuple[str, bytes]:
+    """One random change of ``data`` of one of ``kinds``: (what it was, the new bytes)."""
     lines = data.split(b"\n")
     body = [k for k, line in enumerate(lines) if line and not line.startswith((b"#", b"%"))]
-    kind = rng.choice(KINDS)
+    kind = rng.choice(kinds)
     if kind == "truncate":
         return kind, data[:rng.randrange(max(1, len(data)))]
     if kind == "empty":
         return kind, b""
     if kind == "crlf":
         return kind, data.replace(b"\n", b"\r\n")
+    if kind == "bom":
+        return kind, b"\xef\xbb\xbf" + data
     if kind == "binary":
         at = rng.randrange(max(1, len(data)))
         return kind, data[:at] + bytes(rng.randrange(256) for _ in range(rng.randint(1, 4))) + data[at:]
@@ -205,6 +211,14 @@ def mutate(data: bytes, rng: random.Random) -> tuple[str, bytes]:
         lines[k], lines[j] = lines[j], lines[k]
     elif kind == "blank_lines":
         lines.insert(k, b"")
+    elif kind == "tab":  # one blank between two fields becomes a tab (a whitespace-separated format reads the same)
+        blanks = [m.start() for m in re.finditer(rb"(?<=\S) (?=\S)", line)]
+        if not blanks:
+            return "none", data
+        at = rng.choice(blanks)
+        lines[k] = line[:at] + b"\t" + line[at + 1:]
+    elif kind == "trailing_blanks":
+        lines[k] = line + rng.choice([b" ", b"  ", b"\t", b" \t "])
     else:
         return "none", data
     return kind, b"\n".join(lines)
@@ -260,8 +274,8 @@ def _use(loaded, work: str) -> None:
     gs.load_dataset(os.path.join(work, "out.nc"))
 
 
-def run_case(name: str, seed: int, trials: int, verbose: bool = False) -> dict:
-    """The trials of one case: {"outcomes": {outcome: count}, "defects": [...]}."""
+def run_case(name: str, seed: int, trials: int, verbose: bool = False, kinds=KINDS) -> dict:
+    """The trials of one case (changes of ``kinds``): {"outcomes": {outcome: count}, "defects": [...]}."""
     import numpy as np
     import granstat as gs
     rng = random.Random(f"{name}:{seed}")
@@ -282,7 +296,7 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False) -> dict:
             target = main if rng.random() < 0.6 else rng.choice(files)
             with open(os.path.join(work, target), "rb") as handle:
                 data = handle.read()
-            kind, changed = mutate(data, rng)
+            kind, changed = mutate(data, rng, kinds)
             with open(os.path.join(work, target), "wb") as handle:
                 handle.write(changed)
             what = f"{name} {target} {kind}"
@@ -336,16 +350,23 @@ def main(argv=None) -> int:
     parser.add_argument("--trials", type=int, default=20, help="mutations per case and seed")
     parser.add_argument("--verbose", action="store_true", help="print each trial before it runs")
     parser.add_argument("--timeout", type=float, default=900, help="seconds a case may take (a hang is a finding)")
+    parser.add_argument("--kinds", default=",".join(KINDS), help="the changes tried, comma-separated: "
+                        + ", ".join(KINDS))
     parser.add_argument("--child", nargs=2, metavar=("CASE", "SEED"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    kinds = args.kinds.split(",")
+    unknown = sorted(set(kinds) - set(KINDS))
+    if unknown:
+        parser.error(f"unknown kinds {', '.join(unknown)} (known: {', '.join(KINDS)})")
     if args.child:
-        print(json.dumps(run_case(args.child[0], int(args.child[1]), args.trials, args.verbose)))
+        print(json.dumps(run_case(args.child[0], int(args.child[1]), args.trials, args.verbose, kinds)))
         return 0
     failed = False
     for seed in [int(s) for s in args.seeds.split(",")]:
         for name in args.cases.split(","):
             # the child prints each trial before it runs it: the last one names a crash's or a hang's input
-            command = [sys.executable, __file__, "--child", name, str(seed), "--trials", str(args.trials), "--verbose"]
+            command = [sys.executable, __file__, "--child", name, str(seed), "--trials", str(args.trials), "--verbose",
+                       "--kinds", args.kinds]
             try:
                 child = subprocess.run(command, capture_output=True, text=True, timeout=args.timeout)
                 output, ended = child.stdout, child.returncode

@@ -44,8 +44,13 @@ import xarray as xr
 from granstat.dataset import from_snapshots, to_jsonable, validate
 from granstat.errors import InputError
 from granstat.provenance import platform_json
+from granstat.sources.reading import not_a_file, reading
 
 __all__ = ["ForceSource", "SteppedSource"]
+
+
+#: The UTF-8 byte-order mark.
+UTF8_BOM = b"\xef\xbb\xbf"
 
 
 class ForceSource:
@@ -80,6 +85,11 @@ class ForceSource:
     #: (a scene stores each step and resumes an interrupted run from the last one), or None: the
     #: source makes its whole dataset in one :meth:`read`.  Set by :class:`SteppedSource`.
     steps_option: ClassVar[str | None] = None
+    #: Whether the source reads a file that starts with a UTF-8 byte-order mark (the bytes EF BB BF, which
+    #: spreadsheets and some Windows editors write at the top of a text file) as the same file without it.
+    #: False (the engines' readers: no engine writes one): the base refuses such a ``path``, or an option naming
+    #: such a file, before reading it, with one line naming the file; True: the source skips the mark itself.
+    byte_order_mark: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs) -> None:
         super().__init_subclass__(**kwargs)
@@ -127,6 +137,7 @@ class ForceSource:
             self.paths = () if path is None else (_fspath(path),)
         self.path = self.paths[0] if self.paths else None
         self.options = dict(options)
+        refuse_unreadable_files(self.paths, self.options, byte_order_mark=self.byte_order_mark)
 
     @classmethod
     def option_names(cls) -> list[str]:
@@ -302,3 +313,28 @@ class SteppedSource(ForceSource):
         snapshots = list(self.begin(simulator) or [])
         snapshots += [self.advance(simulator, value) for value in self.step_values()]
         return self.dataset(simulator, snapshots)
+
+
+def refuse_unreadable_files(paths, options, *, byte_order_mark: bool = True) -> None:
+    """Refuse, before any reader opens it, a path (or an option naming one) that is a device, a named pipe or a
+    socket (readers map and seek their files, and a pipe that no one writes to would hold them for ever), or,
+    unless ``byte_order_mark``, a file that starts with a UTF-8 byte-order mark.  Folders, missing files and
+    ``*`` patterns are each source's to word."""
+    named = [("path", p) for p in paths] + [(key, value) for key, value in options.items()
+                                            if isinstance(value, (str, os.PathLike))]
+    for key, value in named:
+        text = os.fspath(value)
+        if not os.path.exists(text) or os.path.isdir(text):
+            continue
+        parameter = None if key == "path" else key
+        problem = not_a_file(text)
+        if problem is not None:
+            raise InputError(f"{problem}: granstat reads files it can seek in; write the data to a file first",
+                             file=text, parameter=parameter)
+        if not byte_order_mark:
+            with reading(text, line=1), open(text, "rb") as handle:
+                start = handle.read(3)
+            if start == UTF8_BOM:
+                raise InputError("the file starts with a UTF-8 byte-order mark (bytes EF BB BF, which spreadsheets "
+                                 "and some editors write): save it as UTF-8 without the mark, as the engine wrote it",
+                                 file=text, line=1, parameter=parameter)

@@ -25,7 +25,7 @@ from collections.abc import Iterator
 
 from granstat.errors import InputError
 
-__all__ = ["reading", "Where"]
+__all__ = ["reading", "Where", "not_a_file"]
 
 
 class Where:
@@ -36,6 +36,20 @@ class Where:
     def __init__(self, file: str, line: int | None = None) -> None:
         self.file = file
         self.line = line
+
+
+def not_a_file(path) -> str | None:
+    """Why ``path`` is not a file a reader can read, in words (None where it is one): the words of an
+    :class:`InputError` naming it, before anything is opened.  A device, a pipe or a socket is refused too: a named
+    pipe would hold the reader until something writes to it."""
+    path = os.fspath(path)
+    if os.path.isfile(path):
+        return None
+    if os.path.isdir(path):
+        return "is a folder, not a file"
+    if os.path.exists(path):
+        return "is not a regular file (a device, a pipe or a socket)"
+    return "no such file"
 
 
 def _one_line(text) -> str:

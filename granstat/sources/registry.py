@@ -21,7 +21,7 @@ import xarray as xr
 from granstat._plugins import load_group, missing_modules, missing_modules_message
 from granstat.dataset import load_dataset
 from granstat.errors import InputError, close_match
-from granstat.sources.base import ForceSource
+from granstat.sources.base import ForceSource, refuse_unreadable_files
 
 __all__ = ["available", "refresh", "get_source", "open_source", "load", "broken"]
 
@@ -165,11 +165,19 @@ def load(path: str | os.PathLike, source: str | type[ForceSource] | None = None,
     text = os.fspath(path)
     if not glob.has_magic(text) and not os.path.exists(text):
         raise InputError("no such file", file=text)
+    refuse_unreadable_files((text,), {})  # before a source's sniffing opens it (a pipe would hold it)
     if source is None and text.endswith(".nc"):
         if options:
             raise InputError(f"a granstat netCDF dataset is read as it is: source options "
                              f"({', '.join(sorted(options))}) are for the raw inputs a source reads; leave them out "
                              f"(its units are read from the file)", file=text, parameter=next(iter(sorted(options))))
         return load_dataset(text)
-    cls = guess_source(text) if source is None else get_source(source)
+    if source is None:
+        try:
+            cls = guess_source(text)
+        except InputError:
+            refuse_unreadable_files((text,), {}, byte_order_mark=False)  # a byte-order mark, where it is the reason
+            raise
+    else:
+        cls = get_source(source)
     return open_source(cls, text, **options).read()

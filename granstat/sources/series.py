@@ -33,6 +33,7 @@ import xarray as xr
 
 from granstat.dataset import WALL_IDS, from_snapshots
 from granstat.errors import InputError
+from granstat.sources.reading import not_a_file
 
 __all__ = ["series_dataset", "lazy_dataset", "contact_arrays", "snapshot_schema", "template_contact_names",
            "file_token", "expand_pattern", "step_of", "existing_files", "pair_by_step"]
@@ -219,9 +220,9 @@ def existing_files(value, parameter: str) -> list[str]:
     """The files a file option names (a path or a ``*`` pattern); one that does not exist is an InputError."""
     files = expand_pattern(os.fspath(value), parameter=parameter)
     for path in files:
-        if not os.path.isfile(path):
-            raise InputError("is a folder, not a file" if os.path.isdir(path) else "no such file", file=path,
-                             parameter=parameter)
+        problem = not_a_file(path)
+        if problem is not None:
+            raise InputError(problem, file=path, parameter=parameter)
     return files
 
 

@@ -119,6 +119,8 @@ class CSVSource(ForceSource):
     file_extensions = (".csv", ".tsv", ".csv.gz", ".tsv.gz")
     several_paths = True
     file_options = ("calibration", "metadata")
+    #: Spreadsheets save CSV with a byte-order mark ("CSV UTF-8"): the tables are read with or without one.
+    byte_order_mark = True
 
     def __init__(
         self,

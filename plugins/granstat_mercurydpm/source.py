@@ -25,6 +25,7 @@ import os
 
 from granstat.errors import InputError
 from granstat.sources import ForceSource
+from granstat.sources.reading import not_a_file
 from granstat_mercurydpm.contacts import TENSILE_CHOICES
 from granstat_mercurydpm.fstat import looks_like_fstat
 from granstat_mercurydpm.lazy import read_lazy
@@ -99,8 +100,9 @@ class MercuryDPMSource(ForceSource):
                          truncated=truncated, length_unit=float(length_unit), force_unit=float(force_unit),
                          chunks=chunks)
         for option, given in (("path", self.path), ("data", self.options["data"]), ("fstat", self.options["fstat"])):
-            if given is not None and not os.path.isfile(given):
-                raise InputError("no such file" if option == "path" else f"no such file (the {option} option)",
+            problem = None if given is None else not_a_file(given)
+            if problem is not None:
+                raise InputError(problem if option == "path" else f"{problem} (the {option} option)",
                                  file=given, parameter=None if option == "path" else option)
         kind = input_kind(self.path)
         if kind == "fstat" and data is None and fstat is None and self.path.endswith(".data"):

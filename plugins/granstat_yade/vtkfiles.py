@@ -33,6 +33,7 @@ import os
 import numpy as np
 
 from granstat.errors import InputError
+from granstat.sources.reading import not_a_file
 from granstat_yade._kernels import count_data_numbers
 
 __all__ = ["read_vtk", "VtkContents"]
@@ -91,8 +92,9 @@ def _arrays(data, vtk_to_numpy) -> dict[str, np.ndarray]:
 def read_vtk(path: str) -> VtkContents:
     """Read one legacy ``.vtk``, ``.vtp`` or ``.vtu`` file; an unreadable or empty file is an InputError."""
     path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise InputError("no such file" if not os.path.exists(path) else "is a folder, not a file", file=path)
+    problem = not_a_file(path)
+    if problem is not None:
+        raise InputError(problem, file=path)
     if os.path.getsize(path) == 0:
         raise InputError("the file is empty", file=path)
     vtk, vtk_to_numpy = _vtk()
