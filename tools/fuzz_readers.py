@@ -4,10 +4,11 @@ Each case is a real or synthetic input (the engines' fixtures in
 ``tests/data`` and ``../shared/fixtures``, the benchmark's synthetic files of
 ``benchmarks/engines_read.py``).  A trial copies the case's folder, mutates
 one of its files (cut short, a token replaced by ``nan``/``inf``/``1e999``/a
-word/nothing, a number negated, zeroed or scaled by 1e-12 to 1e300, a field
+word/nothing, a number negated, zeroed or scaled by 1e-12 to 1e300, a header's
+count or step off by one or a thousand, beyond 64 bits, zero or negative, a field
 dropped or added, a line doubled, swapped or blanked, binary bytes, CRLF line
-ends, a UTF-8 byte-order mark, a tab for a blank, blanks at a line's end, a
-header count changed, emptied), loads it with
+ends, a UTF-8 byte-order mark, a tab for a blank, blanks at a line's end,
+emptied), loads it with
 ``gs.load``, and, when that gives a dataset, fits it, summarizes its network
 and writes and reads it back as netCDF.  A defect is:
 
@@ -178,7 +179,11 @@ def mutate(data: bytes, rng: random.Random, kinds=KINDS) -> tuple[str, bytes]:
             return "none", data
         k, a, b = rng.choice(numbers)
         old = lines[k][a:b]
-        new = str(int(old) + rng.choice([-1, 1, 1000])).encode() if old.lstrip(b"-").isdigit() else b"nan"
+        if old.lstrip(b"-").isdigit():  # a count or a step one off, far off, beyond 64 bits, zero or negative
+            new = rng.choice([str(int(old) + rng.choice([-1, 1, 1000])).encode(), b"99999999999999999999",
+                              b"9223372036854775808", b"0", b"-1"])
+        else:
+            new = b"nan"
         lines[k] = lines[k][:a] + new + lines[k][b:]
         return f"header_token:{lines[k][:50]!r}", b"\n".join(lines)
     if not body:

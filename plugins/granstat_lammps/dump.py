@@ -116,21 +116,29 @@ class FrameInfo:
 
 
 # --------------------------------------------------------------------- parsing
+#: The largest timestep or count of a dump: LAMMPS writes them as 64-bit integers (``bigint``).
+_LARGEST = 2**63 - 1
+
+
 def _as_int(text: bytes, what: str, path: str, line: int, timestep=None) -> int:
+    """A header's whole number (a timestep, a count): ``int``, or a float that is whole; within 64 bits."""
     word = text.strip()
     try:
-        return int(word)
+        value = int(word)
     except ValueError:
-        pass
-    try:
-        value = float(word)
-    except ValueError:
-        raise InputError(f"{what} must be a whole number, got {word.decode(errors='replace')!r}",
-                         file=path, line=line, timestep=timestep) from None
-    if not np.isfinite(value) or value != round(value):
-        raise InputError(f"{what} must be a whole number, got {word.decode(errors='replace')!r}",
-                         file=path, line=line, timestep=timestep)
-    return int(value)
+        try:
+            number = float(word)
+        except ValueError:
+            raise InputError(f"{what} must be a whole number, got {word.decode(errors='replace')!r}",
+                             file=path, line=line, timestep=timestep) from None
+        if not np.isfinite(number) or number != round(number):
+            raise InputError(f"{what} must be a whole number, got {word.decode(errors='replace')!r}",
+                             file=path, line=line, timestep=timestep)
+        value = int(number)
+    if abs(value) > _LARGEST:
+        raise InputError(f"{what} {word.decode(errors='replace')[:40]} does not fit in 64 bits (LAMMPS writes it "
+                         f"as a 64-bit integer)", file=path, line=line, timestep=timestep)
+    return value
 
 
 def _floats(text: bytes, n: tuple[int, ...], what: str, path: str, line: int, timestep) -> list[float]:

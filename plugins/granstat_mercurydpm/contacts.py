@@ -237,10 +237,9 @@ def restart_contacts(restart) -> dict:
     sorted_ids = ids[order]
 
     def rows_of(values, what):
-        at = np.searchsorted(sorted_ids, values)
-        at = np.minimum(at, max(sorted_ids.size - 1, 0))
-        found = sorted_ids.size > 0
-        bad = ~(found & (sorted_ids[at] == values)) if values.size else np.zeros(0, dtype=bool)
+        # (no particles, Particles 0: every interaction names a missing one)
+        at = np.minimum(np.searchsorted(sorted_ids, values), max(sorted_ids.size - 1, 0))
+        bad = sorted_ids[at] != values if sorted_ids.size else np.ones(values.size, dtype=bool)
         if bad.any():
             raise InputError(f"an interaction names {what} {int(values[np.flatnonzero(bad)[0]])}, which is not "
                              f"among the Particles", file=file)

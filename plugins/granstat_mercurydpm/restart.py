@@ -144,10 +144,13 @@ def _section_starts(path, lines, first) -> dict[str, tuple[int, int]]:
         words = lines[index].split()
         if len(words) == 2 and words[0] in SECTIONS and words[0] not in found:
             try:
-                found[words[0]] = (index, int(words[1]))
+                count = int(words[1])
             except ValueError:
                 raise InputError(f"{words[0]} must be followed by a count, not {words[1]!r}", file=path,
                                  line=index + 1) from None
+            if count < 0:
+                raise InputError(f"{words[0]} {words[1]}: a count is not negative", file=path, line=index + 1)
+            found[words[0]] = (index, count)
     return found
 
 

@@ -92,11 +92,15 @@ def _sphere_ids(path, ids, positions, first_id, known_positions) -> np.ndarray:
 
 
 def _header_step(path: str) -> tuple[int | None, float | None]:
+    """The ``iter`` and ``time`` of the header's first five lines (None where it names none)."""
     with reading(path), open(path, encoding="utf-8") as handle:
-        for _, line in zip(range(5), handle):
+        for number, line in zip(range(1, 6), handle):
             match = _ITER.search(line) if line.startswith("#") else None
             if match:
-                return int(match.group(1)), float(match.group(2)) if match.group(2) else None
+                step = int(match.group(1))
+                if step > 2**63 - 1:  # YADE's iteration counter is a 64-bit integer
+                    raise InputError(f"iter {match.group(1)[:40]} does not fit in 64 bits", file=path, line=number)
+                return step, float(match.group(2)) if match.group(2) else None
     return None, None
 
 

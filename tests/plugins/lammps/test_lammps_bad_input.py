@@ -54,6 +54,18 @@ def test_a_header_claiming_1e12_entries_is_refused_before_allocating(tmp_path):
         assert peak < 50 * 2**20 and info.value.file == str(path) and info.value.timestep == 0
 
 
+@pytest.mark.parametrize("timestep, count, line, what", [
+    (0, 2**63, 4, "NUMBER OF ENTRIES 9223372036854775808"), (0, 10**20, 4, "NUMBER OF ENTRIES 100000000000000000000"),
+    (-10**20, 2, 2, "TIMESTEP -100000000000000000000"), (0, "1e30", 4, "NUMBER OF ENTRIES 1e30")])
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_a_count_or_timestep_beyond_64_bits_is_refused_with_its_line(tmp_path, timestep, count, line, what, chunks):
+    """LAMMPS writes both as 64-bit integers; 2**63 reached numba's row kernel as a Python int (a TypingError)."""
+    path = write(tmp_path, "big.local", frame(timestep, HEADER, CONTACTS, count=count))
+    with pytest.raises(gs.InputError, match=f"{what} does not fit in 64 bits") as info:
+        gs.load(path, source="lammps", chunks=chunks, **OPTIONS).load()
+    assert info.value.file == path and info.value.line == line
+
+
 @pytest.mark.parametrize("timesteps, words", [((0, 0), "same frame twice"), ((100, 50), "go backwards")])
 def test_repeated_or_backward_timesteps_are_refused(tmp_path, timesteps, words):
     path = write(tmp_path, "c.local", "".join(frame(t, HEADER, CONTACTS) for t in timesteps))

@@ -246,6 +246,21 @@ def test_a_section_count_short_of_its_lines_is_refused(tmp_path, version, writte
         gs.load(path)
 
 
+@pytest.mark.parametrize("version", ["v10", "v014"])
+def test_a_negative_or_empty_particles_section_is_refused(tmp_path, version):
+    # found by mutating files (a header count set to -1): an IndexError in the contacts
+    text = open(f"{TWO}_{version}.restart").read()
+    path = _copy(tmp_path, "count.restart", text.replace("Particles 2", "Particles -1", 1))
+    with pytest.raises(InputError, match=r"count.restart:16: Particles -1: a count is not negative"):
+        gs.load(path)
+    lines = text.splitlines()
+    first = lines.index("Particles 2")
+    path = _copy(tmp_path, "none.restart", "\n".join(lines[:first] + ["Particles 0"]
+                                                      + lines[lines.index("Interactions 3"):]) + "\n")
+    with pytest.raises(InputError, match=r"none.restart: an interaction names particle 0, which is not among"):
+        gs.load(path)
+
+
 @pytest.mark.parametrize("written, bad, line, column", [
     ("particleIds 0 1", "particleIds nan 1", 20, "particleIds"),
     ("BaseParticle id 0", "BaseParticle id 1e19", 17, "id"),

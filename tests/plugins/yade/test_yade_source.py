@@ -162,6 +162,16 @@ def test_truncated_last_line_and_wrong_columns_are_refused(tmp_path):
         gs.load(tmp_path / "word-interactions.txt", bodies=tmp_path / "word-interactions-bodies.txt")
 
 
+def test_an_iteration_beyond_64_bits_is_refused_with_its_line(tmp_path):
+    # found by mutating files: the header's "iter" reached the dataset as a Python int (an error without the file)
+    text = open(BASE + "-interactions.txt").read()
+    assert text.startswith("# YADE 2023.02a static pack, yade_settled_s1; iter 342000 time")
+    (tmp_path / "big-interactions.txt").write_text(text.replace("iter 342000", "iter 99999999999999999999", 1))
+    shutil.copy(BASE + "-bodies.txt", tmp_path / "big-bodies.txt")
+    with pytest.raises(gs.InputError, match=r"big-interactions.txt:1: iter 99999999999999999999 does not fit in 64"):
+        gs.load(tmp_path / "big-interactions.txt")
+
+
 def test_missing_bodies_and_unknown_body_are_refused(tmp_path):
     shutil.copy(BASE + "-interactions.txt", tmp_path / "alone-interactions.txt")
     with pytest.raises(gs.InputError, match="needs the bodies file"):
