@@ -8,7 +8,8 @@ word/nothing, a number negated, zeroed or scaled by 1e-12 to 1e300, a header's
 count or step off by one or a thousand, beyond 64 bits, zero or negative, a field
 dropped or added, a line doubled, swapped or blanked, binary bytes, CRLF line
 ends, a UTF-8 byte-order mark, a tab for a blank, blanks at a line's end,
-emptied), loads it with
+emptied; a saved dataset's variables dropped, given NaN, inf, negative or extreme
+values, other units, dtypes or strings, shuffled, or a dimension emptied), loads it with
 ``gs.load``, and, when that gives a dataset, fits it, summarizes its network
 and writes and reads it back as netCDF.  A defect is:
 
@@ -89,6 +90,7 @@ CASES = {
     "yade-textext-bodies": (os.path.join(SHARED, "yade"), "yade_settled_s1-interactions.txt",
                             {"source": "yade", "bodies": "yade_settled_s1-spheres-id_x_y_z_r_matId.txt"}),
     # the DEM's initial states (``initial=`` of the dem source): read, then made a pack
+    "netcdf": ("netcdf", "pack.nc", {}),
     "dem-initial": (os.path.join(DATA, "lammps_piston"), "data.lattice.1", {"reader": "initial"}),
     "dem-initial3d": (os.path.join(DATA, "lammps_3d", "ci"), "data.seed1.column", {"reader": "initial3d"}),
 }
@@ -118,6 +120,17 @@ def make_case(name: str, folder: str) -> tuple[str, dict]:
         os.makedirs(folder)
         path, options = engines_read.MAKERS[main](folder, 0.03, np.random.default_rng(0))
         return os.path.basename(path), {k: os.path.basename(v) if k in COMPANIONS else v for k, v in options.items()}
+    if how == "netcdf":  # a saved granstat dataset (the benchmark's YADE pack: particles, box, vectors)
+        import numpy as np
+        import granstat as gs
+        sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
+        import engines_read
+        made = os.path.join(folder, "made")
+        os.makedirs(made)
+        path, made_options = engines_read.MAKERS["yade"](made, 0.03, np.random.default_rng(0))
+        gs.save(gs.load(path, **made_options), os.path.join(folder, main))
+        shutil.rmtree(made)
+        return main, options
     if how == "csv":  # an experiment's table: an id and a force (N) per row
         import numpy as np
         os.makedirs(folder)
@@ -229,6 +242,56 @@ def mutate(data: bytes, rng: random.Random, kinds=KINDS) -> tuple[str, bytes]:
     return kind, b"\n".join(lines)
 
 
+#: The changes of a saved dataset (a ``.nc`` file), made on its variables through xarray and written back.
+DATASET_KINDS = ["drop_variable", "nan", "inf", "negative", "extreme", "units", "dtype", "shuffle", "drop_attribute",
+                 "empty_dimension", "strings"]
+
+
+def mutate_dataset(path: str, rng: random.Random) -> str:
+    """One random change of the dataset saved at ``path``, written back there: what it was ("none" where the change
+    does not apply or netCDF cannot hold it)."""
+    import numpy as np
+    import xarray as xr
+    ds = xr.load_dataset(path)
+    name = rng.choice(sorted(ds.variables))
+    kind = rng.choice(DATASET_KINDS)
+    variable = ds[name]
+    numeric = variable.dtype.kind in "fiu" and variable.size > 0
+    if kind == "drop_variable":
+        ds = ds.drop_vars(name)
+    elif kind in ("nan", "inf", "negative", "extreme") and numeric:
+        values = variable.values.astype(np.float64) if kind in ("nan", "inf") else variable.values.copy()
+        flat = values.reshape(-1)
+        at = rng.randrange(flat.size)
+        extreme = np.iinfo(values.dtype).max if values.dtype.kind in "iu" else 1e300
+        flat[at] = {"nan": np.nan, "inf": np.inf, "negative": -abs(flat[at]) - 1, "extreme": extreme}[kind]
+        ds[name] = (variable.dims, values, variable.attrs)
+    elif kind == "units":
+        ds[name].attrs["units"] = rng.choice(["furlong", "", "kN", "mm", "N m"])
+    elif kind == "dtype" and numeric:
+        ds[name] = variable.astype(rng.choice([np.int8, np.float32, np.uint64, np.int64]))
+    elif kind == "shuffle" and variable.ndim == 1 and variable.size > 1:
+        values = variable.values.copy()
+        np.random.default_rng(rng.randrange(2**32)).shuffle(values)
+        ds[name] = (variable.dims, values, variable.attrs)
+    elif kind == "drop_attribute" and ds.attrs:
+        ds.attrs.pop(rng.choice(sorted(ds.attrs)))
+    elif kind == "empty_dimension":
+        ds = ds.isel({rng.choice(sorted(ds.dims)): slice(0, 0)})
+    elif kind == "strings" and variable.ndim == 1:
+        ds[name] = (variable.dims, np.array(["x"] * variable.size), variable.attrs)
+    else:
+        return "none"
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ds.to_netcdf(path + ".new")
+    except Exception:  # netCDF cannot hold it (an index of another length, say): not a test of granstat
+        return "none"
+    os.replace(path + ".new", path)
+    return f"{kind}:{name}"
+
+
 def _load(folder: str, main: str, options: dict):
     """The case's dataset (``gs.load``), or for a ``reader`` case the DEM's initial state of the file."""
     import granstat as gs
@@ -299,11 +362,14 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False, kinds=KIN
             work = os.path.join(base, f"trial{trial}")
             shutil.copytree(folder, work)
             target = main if rng.random() < 0.6 else rng.choice(files)
-            with open(os.path.join(work, target), "rb") as handle:
-                data = handle.read()
-            kind, changed = mutate(data, rng, kinds)
-            with open(os.path.join(work, target), "wb") as handle:
-                handle.write(changed)
+            if target.endswith(".nc"):  # a saved dataset: its variables changed, not its bytes
+                kind = mutate_dataset(os.path.join(work, target), rng)
+            else:
+                with open(os.path.join(work, target), "rb") as handle:
+                    data = handle.read()
+                kind, changed = mutate(data, rng, kinds)
+                with open(os.path.join(work, target), "wb") as handle:
+                    handle.write(changed)
             what = f"{name} {target} {kind}"
             if verbose:
                 print("TRY", what, flush=True)
@@ -340,7 +406,7 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False, kinds=KIN
 def source_folder(name: str) -> str | None:
     """The folder a case's files come from (None: made by the benchmark's writers)."""
     how = CASES[name][0]
-    return None if how in ("synthetic", "csv", "csv-pfc") else how[1] if isinstance(how, tuple) else how
+    return None if how in ("synthetic", "csv", "csv-pfc", "netcdf") else how[1] if isinstance(how, tuple) else how
 
 
 def available_cases() -> list[str]:

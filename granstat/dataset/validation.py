@@ -15,8 +15,9 @@ import json
 import numpy as np
 import xarray as xr
 
-from granstat.dataset.schema import (BOX_AXES, BOX_VARIABLES, CONTACT_VECTORS, LOWEST_WALL_ID, PROVENANCE_ATTRIBUTES,
-                                     REQUIRED_VARIABLES, snapshot_offsets)
+from granstat.dataset.schema import (BOX_AXES, BOX_VARIABLES, CONTACT_VARIABLES, CONTACT_VECTORS, LOWEST_WALL_ID,
+                                     PARTICLE_VARIABLES, PROVENANCE_ATTRIBUTES, REQUIRED_VARIABLES, SNAPSHOT_VARIABLES,
+                                     snapshot_offsets)
 from granstat.errors import InputError
 
 __all__ = [
@@ -121,6 +122,7 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
             if np.any(~np.isnan(data) & ~(data > 0)) or np.any(np.isinf(data)):
                 fail("'box_volume' must be > 0 and finite (NaN where unknown)", "box_volume")
     _check_box(ds, fail, deferred)
+    _check_schema_variables(ds, fail)
     if "particle_role" in ds.variables:
         role = variables["particle_role"]
         if role.dims != ("particle",) or role.dtype.kind not in "UO":
@@ -173,6 +175,30 @@ def validate(ds: xr.Dataset, *, file: str | None = None, values: bool = True) ->
     except (TypeError, ValueError):
         fail("global attribute 'source_options' must be a JSON string", "source_options")
     return ds
+
+
+#: The dims each table of the schema's variables may have (``particle_id``: the coordinate of ``particle``).
+_SCHEMA_DIMS = ((CONTACT_VARIABLES, (("contact",),)), (SNAPSHOT_VARIABLES, (("snapshot",),)),
+                (PARTICLE_VARIABLES, (("particle",), ("snapshot", "particle"))),
+                ({"particle_id": ("i", "1", "particle id")}, (("particle",),)))
+#: The dtype kinds (numpy's) a schema kind accepts: a number where a float is declared, an integer where an id.
+_SCHEMA_KINDS = {"f": "fiu", "i": "iu", "b": "iub", "s": "UOS"}
+_KIND_WORDS = {"f": "numbers", "i": "integers", "b": "integer flags", "s": "strings"}
+
+
+def _check_schema_variables(ds: xr.Dataset, fail) -> None:
+    """The schema's per-contact, per-snapshot and per-particle variables, where present, have its dims and hold its
+    kind of values (positions that are strings reached the network's arithmetic before)."""
+    variables = ds.variables
+    for table, allowed in _SCHEMA_DIMS:
+        for name, (kind, _, _) in table.items():
+            if name not in variables:
+                continue
+            variable = variables[name]
+            if variable.dims not in allowed:
+                fail(f"{name!r} must have dims {' or '.join(map(str, allowed))}, has {variable.dims}", name)
+            if variable.dtype.kind not in _SCHEMA_KINDS[kind]:
+                fail(f"{name!r} must hold {_KIND_WORDS[kind]}, has dtype {variable.dtype}", name)
 
 
 def _check_box(ds: xr.Dataset, fail, deferred) -> None:

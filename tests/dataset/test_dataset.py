@@ -166,6 +166,23 @@ def test_validate_dtypes_and_required():
         validate("nope")
 
 
+@pytest.mark.parametrize("name, values, dims, message", [
+    ("x", lambda ds: np.full(ds["x"].shape, "a"), None, "'x' must hold numbers, has dtype <U1"),
+    ("particle_id", lambda ds: np.array(["p"] * ds.sizes["particle"]), None, "'particle_id' must hold integers"),
+    ("timestep", lambda ds: ds["timestep"].values + 0.5, None, "'timestep' must hold integers"),
+    ("overlap", lambda ds: np.zeros((ds.sizes["snapshot"], 2)), ("snapshot", "two"), "'overlap' must have dims"),
+    ("radius", lambda ds: np.full(ds.sizes["snapshot"], 0.005), ("snapshot",), "'radius' must have dims"),
+])
+def test_validate_refuses_schema_variables_of_another_kind_or_shape(name, values, dims, message):
+    """Found by changing the variables of a saved dataset: positions written as strings reached the network's
+    arithmetic (a ValueError), string particle ids the validation's own np.diff (a UFuncTypeError)."""
+    ds = _dataset([3, 2], particles=True)
+    attrs = dict(ds[name].attrs) if name in ds else {"units": "m", "long_name": name}
+    ds[name] = (dims or ds[name].dims, values(ds), attrs)
+    with pytest.raises(gs.InputError, match=message):
+        validate(ds)
+
+
 def test_from_snapshots_errors():
     with pytest.raises(gs.InputError, match="has 2 values but normal_force has 3"):
         from_snapshots([{"normal_force": [1, 2, 3], "particle_i": [1, 2]}], source="t")
