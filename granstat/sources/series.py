@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import WALL_IDS, from_snapshots
+from granstat.dataset import WALL_IDS, from_snapshots, validate
 from granstat.errors import InputError
 from granstat.sources.reading import not_a_file
 
@@ -58,13 +58,15 @@ def snapshot_schema(snapshot: Mapping[str, Any]) -> dict[str, Any]:
     return {name: value if name in _BOX else _schema_only(value) for name, value in snapshot.items()}
 
 
-def contact_arrays(snapshot: Mapping[str, Any], template: xr.Dataset, *, source: str) -> dict[str, np.ndarray]:
-    """One snapshot validated (``from_snapshots(check=True)``) and its per-contact arrays in ``template``'s dtypes.
+def contact_arrays(snapshot: Mapping[str, Any], template: xr.Dataset, *, source: str,
+                   file: str | None = None) -> dict[str, np.ndarray]:
+    """One snapshot validated (:func:`granstat.validate`, its refusals naming ``file``) and its per-contact arrays in
+    ``template``'s dtypes.
 
     A variable of the template that this snapshot lacks is filled: ids with
     -5 ("other"), the rest with NaN.  What a dask chunk of :func:`lazy_dataset` computes.
     """
-    one = from_snapshots([snapshot], source=source, check=True)
+    one = validate(from_snapshots([snapshot], source=source, check=False), file=file)
     count = one.sizes.get("contact", 0)
     out = {}
     for name in template_contact_names(template):
@@ -180,7 +182,8 @@ def series_dataset(frames: Sequence[Any], read_snapshot: Callable[[Any], Mapping
         if count != counts[k]:
             raise InputError(f"the input changed since it was opened: {count} contacts in snapshot {k}, "
                              f"{counts[k]} before", parameter="path")
-        return contact_arrays(snapshot, template, source=source)
+        return contact_arrays(snapshot, template, source=source,
+                              file=os.fspath(frames[k]) if isinstance(frames[k], (str, os.PathLike)) else None)
 
     key = dask.base.tokenize(source, repr(frames) if token is None else token, repr(dict(source_options or {})))
     return lazy_dataset(template, counts, snapshot_arrays, key=f"{source}-snapshot-{key}")

@@ -217,7 +217,8 @@ def read_lazy(source) -> xr.Dataset:
         if count != plan["count"]:
             raise InputError(f"the file changed since it was opened: {count} contacts at this timestep, "
                              f"{plan['count']} before", file=frame.file, line=frame.line, timestep=frame.timestep)
-        out = contact_arrays(snap, template, source=source.name)  # this snapshot, validated, in the template's dtypes
+        # this snapshot, validated (naming the contact file), in the template's dtypes
+        out = contact_arrays(snap, template, source=source.name, file=frame.file)
         if plan["has_xyz"]:
             xyz = atoms.xyz[atoms.order]
             for axis, c in enumerate("xyz"):

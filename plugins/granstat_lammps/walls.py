@@ -90,6 +90,12 @@ def wall_contacts(atoms: AtomFrame, walls: dict[str, int], wall_info: dict) -> d
                               "contact", "overlap", "branch")}
     for fix, (layout, positions) in groups.items():
         block = data[:, positions]
+        finite = np.isfinite(block)
+        if not finite.all():  # a wall fix's NaN would become a wall contact's force, its line lost
+            row, column = (int(k) for k in np.argwhere(~finite)[0])
+            raise InputError(f"atom {int(atoms.ids[row])}'s wall contact ({fix}) has a non-finite value "
+                             f"({float(block[row, column])!r})", file=frame.file, line=frame.data_line + row,
+                             timestep=frame.timestep, column=frame.columns[positions[column]], parameter="atoms")
         if layout == "lammps-contacts":
             in_contact = block[:, 0] != 0
             force = block[in_contact, 1:4] * atoms.force_unit

@@ -61,7 +61,7 @@ def read_lazy(source) -> xr.Dataset:
                               attrs=attributes(plan), check=False)
 
     def arrays(k):
-        out = contact_arrays(snapshot_of(plan, k), template, source=source.name)
+        out = contact_arrays(snapshot_of(plan, k), template, source=source.name, file=config.fstat)
         info = plan.particles_of[k]
         xyz = data_rows(info)
         for name in axes:

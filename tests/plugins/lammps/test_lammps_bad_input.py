@@ -134,6 +134,27 @@ def test_a_nan_in_the_atom_file_names_the_atom_file(tmp_path):
     assert info.value.file == atom_file and info.value.line == 12
 
 
+@pytest.mark.parametrize("chunks", [None, "snapshot"])
+def test_a_nan_in_a_wall_fix_column_is_refused_at_its_line(tmp_path, chunks):
+    """Found by mutating files: a NaN in an atom's ``f_wb[3]`` (fix wall/gran's contact force) became a wall
+    contact's normal force, refused by the dataset's check without its line (lazily, without its file)."""
+    folder = TESTS / "data" / "lammps"
+    contacts = tmp_path / "contacts.dump"
+    contacts.write_bytes(gzip.decompress((folder / "contacts.granular.dump.gz").read_bytes()))
+    lines = gzip.decompress((folder / "atoms.granular.dump.gz").read_bytes()).decode().splitlines(keepends=True)
+    header = next(k for k, line in enumerate(lines) if line.startswith("ITEM: ATOMS"))
+    column = lines[header].split()[2:].index("f_wb[3]")
+    row = next(k for k in range(header + 1, len(lines)) if lines[k].split()[column - 2] != "0")  # a wall contact
+    words = lines[row].split()
+    words[column] = "nan"
+    lines[row] = " ".join(words) + "\n"
+    atom_file = tmp_path / "atoms.dump"
+    atom_file.write_text("".join(lines))
+    with pytest.raises(gs.InputError, match=r"wall contact \(wb\) has a non-finite value \(nan\)") as info:
+        gs.load(str(contacts), source="lammps", preset="lammps-granular", atoms=str(atom_file), chunks=chunks).load()
+    assert info.value.file == str(atom_file) and info.value.line == row + 1 and info.value.column == "f_wb[3]"
+
+
 def test_a_non_finite_tangential_force_is_reported_with_its_own_value(tmp_path):
     path = write(tmp_path, "c.local", frame(0, HEADER, [[1, 2, 0.0019, 1.5, 0.1], [2, 3, 0.0019, 2.5, "inf"]]))
     with pytest.raises(gs.InputError, match=r"non-finite tangential force \(inf\) in row 2") as info:
