@@ -15,7 +15,7 @@ and writes and reads it back as netCDF.  A defect is:
 
 * any exception other than :class:`granstat.InputError` (a crash of the
   process too: each case runs in a child process);
-* an :class:`InputError` of the load that names no file, or spans lines;
+* an :class:`InputError` of the load (or of computing a lazy read's values) that names no file, or spans lines;
 * a change that must not change the contacts (CRLF line ends, a blank line,
   a byte-order mark, a tab for a blank between fields, blanks at a line's end)
   that does, where the file still reads;
@@ -378,6 +378,9 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False, kinds=KIN
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
                     loaded = _load(work, main, options)
+                    stage = "compute"  # a lazy read's values, computed: its refusals name the file as the load's do
+                    if hasattr(loaded, "data_vars"):
+                        loaded.load()
                     stage = "use"
                     _use(loaded, work)
                 outcome = "read"
@@ -389,8 +392,9 @@ def run_case(name: str, seed: int, trials: int, verbose: bool = False, kinds=KIN
             except gs.InputError as error:
                 outcome = "refused" if stage == "load" else "refused later"
                 text = str(error)
-                if stage == "load" and (error.file is None or "\n" in text.strip()):
-                    defects.append(f"{what}: an InputError without its file: {text[:300]}")
+                if stage in ("load", "compute") and (error.file is None or "\n" in text.strip()):
+                    defects.append(f"{what}: an InputError without its file{' (computed)' * (stage == 'compute')}: "
+                                   f"{text[:300]}")
             except Exception as error:
                 outcome = type(error).__name__
                 where = traceback.extract_tb(error.__traceback__)[-1]
