@@ -49,7 +49,7 @@ def prepare_sample(forces, *, zeros: str = "drop", parameter: str = "forces") ->
 def degenerate_reason(f: np.ndarray, min_forces: int) -> str | None:
     """Why no density can be fitted to ``f`` (too few forces, or all equal), or None."""
     if f.size < min_forces:
-        return f"only {f.size} forces: fewer than min_forces = {min_forces}"
+        return f"only {f.size} force{'' if f.size == 1 else 's'}: fewer than min_forces = {min_forces}"
     if np.ptp(f) == 0:
         return f"all {f.size} forces are equal ({f[0]:g}): no spread to fit a density to"
     return None
