@@ -42,7 +42,10 @@ class LineMap:
 
 
 def parse(text: str, file: str | None = None) -> tuple[dict[str, Any], LineMap]:
-    """Parse TOML ``text``; syntax errors become :class:`InputError` with line and column."""
+    """Parse TOML ``text``; syntax errors become :class:`InputError` with line and column.  A UTF-8 byte-order mark
+    at the top (what some Windows editors save) is no part of the scene: tomllib alone reads it as an "Invalid
+    statement" at line 1."""
+    text = text.removeprefix("\ufeff")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:

@@ -131,12 +131,14 @@ def read_sidecar(path: str) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
         raise InputError("metadata file does not exist", file=path, parameter="metadata")
     try:
         with reading(path):
+            # utf-8-sig: a byte-order mark at the top (what spreadsheets and some editors save) is read as none,
+            # as the tables beside the sidecar are (the csv source's byte_order_mark)
             if path.endswith(".json"):
-                with open(path, encoding="utf-8") as handle:
+                with open(path, encoding="utf-8-sig") as handle:
                     content = json.load(handle)
             else:
-                with open(path, "rb") as handle:
-                    content = tomllib.load(handle)
+                with open(path, encoding="utf-8-sig") as handle:
+                    content = tomllib.loads(handle.read())
     except json.JSONDecodeError as error:
         raise InputError(f"not valid JSON: {error.msg}", file=path, line=error.lineno) from None
     except UnicodeDecodeError as error:  # a ValueError too: before the branch below

@@ -156,6 +156,18 @@ def test_bad_scene_names_key_and_line(tmp_path, csv_runs, text, line, words):
     assert str(error).startswith(f"{path}:{line}:")
 
 
+def test_a_scene_saved_with_a_byte_order_mark_reads_and_keeps_its_lines(tmp_path, csv_runs):
+    """tomllib alone reads the mark some Windows editors save as an 'Invalid statement' at line 1."""
+    text = '[source]\nname = "csv"\npath = "run1.csv"\n[fit]\nmethod = "chi-by-eye"\n'
+    path = tmp_path / "scene.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    with pytest.raises(gs.InputError, match=r"scene.toml:5: .*fit.method") as info:
+        read_scene(path)  # past the mark, to the scene's own error on its own line
+    assert "not valid TOML" not in str(info.value)
+    path.write_bytes(b"\xef\xbb\xbf" + text.replace("chi-by-eye", "mle").encode())
+    assert read_scene(path).fit.method == "mle"
+
+
 def test_unknown_model_is_refused_with_its_line(tmp_path, csv_runs):
     path = write(tmp_path / "scene.toml", '''
         [source]

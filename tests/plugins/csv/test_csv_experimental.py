@@ -234,6 +234,14 @@ def test_sidecar_metadata_toml_and_json(tmp_path, calibration):
     np.testing.assert_array_equal(back["normal_force_uncertainty"], ds["normal_force_uncertainty"])
 
 
+@pytest.mark.parametrize("suffix, text", [(".meta.toml", 'material = "glass"\n'), (".meta.json", '{"material": "glass"}')])
+def test_a_sidecar_saved_with_a_byte_order_mark_reads(tmp_path, suffix, text):
+    """The csv source reads tables with the mark (spreadsheets save one); JSON refused it ("Unexpected UTF-8 BOM")."""
+    table = write(tmp_path / "run.csv", "F\n1\n2\n")
+    (tmp_path / ("run.csv" + suffix)).write_bytes(b"\xef\xbb\xbf" + text.encode())
+    assert gs.load(table).attrs["material"] == "glass"
+
+
 def test_metadata_option_per_run_tables_and_conflicts(tmp_path, calibration):
     path = marks(tmp_path, "runs.csv", ["r1,0.5", "r2,1.0", "r3,1.5"], header="run,area")
     meta = write(tmp_path / "exp.toml",
