@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.dataset import check_snapshot, contact_slice, grains_only as take_grains, n_snapshots, normalized_forces
+from granstat.dataset.snapshots import normal_forces, wall_mask
 from granstat.dataset.bodies import describe as describe_left_out
 from granstat.errors import GranstatWarning, InputError, shown
 from granstat.fitting.binned import fit_histogram
@@ -158,7 +159,9 @@ def fit(
         ``"mle"`` (unbinned maximum likelihood; the default) or ``"binned"``
         (Poisson likelihood of the histogram counts).
     snapshot
-        One snapshot index or a list (default: all) of a contact dataset.
+        One snapshot index or a list (default: all) of a contact dataset.  Of all of them, a snapshot with no
+        contact left (or only zero forces) gets failed rows that say why ("only 0 forces"); named, it is an
+        :class:`~granstat.InputError`.
     exclude_walls
         Leave wall contacts out (forces normalized by the mean of the rest).
     mask
@@ -432,14 +435,20 @@ def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, 
             try:
                 given.samples[k] = normalized_forces(data, k, exclude_walls=exclude_walls, mask=part)
             except InputError:
+                if snapshot is None and not is_backbone:
+                    # every snapshot asked for: one with no contact (or only zero forces) is its own failed rows,
+                    # "only 0 forces" or "all forces are equal (0)", and the others are fitted
+                    given.samples[k] = _unnormalized(data, k, exclude_walls, part)
+                    given.contacts[k] = _contacts_before(data, k)
+                    given.labels[k] = _labels(data, k)
+                    continue
                 if not is_backbone:
                     raise
                 raise InputError(f"snapshot {k}: no backbone contact with a force is left "
                                  f"({data.attrs['rattler_criterion']}); use a lower zmin, or fit the "
                                  f"whole dataset (without exclude_rattlers)", parameter="zmin") from None
             given.contacts[k] = _contacts_before(data, k)
-            given.labels[k] = {name: data[name].values[k].item() for name in ("applied_load", "timestep")
-                               if name in data and data[name].dims == ("snapshot",)}
+            given.labels[k] = _labels(data, k)
             if is_backbone or exclude_walls or keep is not None:
                 given.left_out[k] = _left_out_reason(data, k, exclude_walls, keep is not None)
         return given
@@ -447,6 +456,23 @@ def fit_input(data, method: str, *, snapshot=None, exclude_walls: bool = False, 
         edges, counts = (_numbers(a, "data") for a in data)
         return FitInput("binned", binned={0: (edges, counts, n_total)})
     return FitInput(method, samples={0: _numbers(data, "data")})
+
+
+def _labels(data: xr.Dataset, k: int) -> dict:
+    """Snapshot ``k``'s applied load and timestep, where the dataset has them (the fit table's labels)."""
+    return {name: data[name].values[k].item() for name in ("applied_load", "timestep")
+            if name in data and data[name].dims == ("snapshot",)}
+
+
+def _unnormalized(data: xr.Dataset, k: int, exclude_walls: bool, part) -> np.ndarray:
+    """The forces (N) of a snapshot that cannot be normalized: none, or only zeros (the fit says why per model)."""
+    forces = normal_forces(data, k)
+    if part is not None:
+        forces = forces[part]
+    if exclude_walls:
+        walls = wall_mask(data, k)
+        forces = forces[~(walls if part is None else walls[part])]
+    return np.asarray(forces, dtype=np.float64)
 
 
 def _contacts_before(data: xr.Dataset, k: int) -> int:

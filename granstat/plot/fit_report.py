@@ -15,11 +15,12 @@ with N the number of contacts and p the fitted density (times its
 from __future__ import annotations
 
 import os
+import warnings
 
 import numpy as np
 
 from granstat._output import check_output
-from granstat.errors import InputError
+from granstat.errors import GranstatWarning, InputError
 from granstat.fitting import bin_probabilities
 from granstat.models import get as get_model
 from granstat.plot.axes import FORCE_LABEL, legend_note, thin_log_ticks
@@ -29,6 +30,15 @@ from granstat.plot.style import model_style, paper_curve_style, resolve_style, s
 from granstat.stats import bin_edges, check_bins, geometric_bin_centres
 
 __all__ = ["plot_fit", "draw_residuals"]
+
+
+def _has_positive_forces(entry) -> bool:
+    """Whether a report entry has something to draw: a positive force, or a binned count."""
+    if entry is None:
+        return True  # the loop below names it
+    if entry.get("forces") is not None:
+        return bool(np.any(np.asarray(entry["forces"], dtype=float) > 0))
+    return bool(np.any(np.asarray(entry["counts"], dtype=float) > 0))
 
 
 def _log_bins(entry: dict, bins, spacing):
@@ -185,6 +195,12 @@ def plot_fit(report, snapshot: int | None = None, *, models=None, bins=None, spa
     snapshots = report.snapshots if snapshot is None else [snapshot]
     if snapshot is not None and snapshot not in report.snapshots:
         raise InputError(f"the report has no snapshot {snapshot}; it has {report.snapshots}", parameter="snapshot")
+    if snapshot is None:  # every snapshot: those without a positive force (no contact at all, say) are not drawn
+        empty = [k for k in snapshots if not _has_positive_forces(report.data.get(k))]
+        if empty and len(empty) < len(snapshots):
+            warnings.warn(f"plot_fit: snapshot(s) {', '.join(map(str, empty))} have no positive force: not drawn",
+                          GranstatWarning, stacklevel=2)
+            snapshots = [k for k in snapshots if k not in empty]
     if len(snapshots) > 8:
         raise InputError(f"{len(snapshots)} snapshots: pick one (snapshot=K) or fit fewer", parameter="snapshot")
     if not 0 <= semilog_min_share < 1:

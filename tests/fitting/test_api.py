@@ -62,3 +62,27 @@ def test_fit_sample_and_fit_histogram_take_no_private_keywords():
 
     for function in (gs.fitting.fit_sample, gs.fitting.fit_histogram, maximize_likelihood):
         assert not [p for p in inspect.signature(function).parameters if p.startswith("_")], function.__name__
+
+
+def _series_with_an_empty_snapshot():
+    rng = np.random.default_rng(3)
+    return gs.from_snapshots([{"normal_force": rng.exponential(1.0, 300)}, {"normal_force": np.zeros(0)},
+                              {"normal_force": np.zeros(12)}, {"normal_force": rng.exponential(2.0, 300)}],
+                             source="test")
+
+
+def test_every_snapshot_is_fitted_past_one_without_contacts():
+    """A series with a snapshot of no contacts (a frame before they form) or of zero forces only was refused whole
+    ('snapshot 1 has no contacts to normalize'); now those are failed rows that say why, and the others are fitted.
+    Asked for by name, such a snapshot is still refused."""
+    ds = _series_with_an_empty_snapshot()
+    with pytest.warns(gs.GranstatWarning, match="12 zero forces left out of the fit"):  # zeros="drop"
+        table = gs.fit(ds, models=["gaussian", "q"]).table
+    by = {k: table[table["snapshot"] == k] for k in range(4)}
+    assert by[0]["success"].all() and by[3]["success"].all()
+    for k in (1, 2):
+        assert not by[k]["success"].any() and (by[k]["message"] == "only 0 forces: fewer than min_forces = 10").all()
+    with pytest.raises(gs.InputError, match="snapshot 1 has no contacts to normalize"):
+        gs.fit(ds, models=["gaussian"], snapshot=1)
+    with pytest.raises(gs.InputError, match="snapshot 2: mean normal force is 0.0"):
+        gs.fit(ds, models=["gaussian"], snapshot=2)

@@ -416,3 +416,15 @@ def test_each_row_says_its_load_where_the_dataset_has_one():
     assert fig.axes[5].get_legend().get_title().get_text().startswith("snapshot 1, load 2000 N, n = 400")
     bare = gs.fit(rng.exponential(size=300), models=["exponential"]).plot()  # no load: nothing said
     assert bare.axes[0].get_title(loc="left") == "log-log"
+
+
+def test_a_snapshot_without_a_positive_force_is_left_out_of_the_figure_with_a_warning():
+    rng = np.random.default_rng(4)
+    ds = gs.from_snapshots([{"normal_force": rng.exponential(1.0, 200)}, {"normal_force": np.zeros(0)},
+                            {"normal_force": rng.exponential(1.0, 200)}], source="test")
+    report = gs.fit(ds, models=["gaussian"])
+    with pytest.warns(gs.GranstatWarning, match=r"snapshot\(s\) 1 have no positive force: not drawn"):
+        fig = gs.plot.plot_fit(report)
+    assert len(fig.axes) == 6  # two rows of three panels
+    with pytest.raises(gs.InputError, match="no positive forces to plot"):
+        gs.plot.plot_fit(report, snapshot=1)
