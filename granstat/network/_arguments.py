@@ -12,10 +12,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import xarray as xr
 
 from granstat.errors import InputError
 
-__all__ = ["MAX_BINS", "MAX_THRESHOLDS", "MAX_CELLS", "number", "whole", "number_list", "cells"]
+__all__ = ["MAX_BINS", "MAX_THRESHOLDS", "MAX_CELLS", "number", "whole", "number_list", "cells", "sample",
+           "tensor"]
 
 #: The most bins a histogram of the network may have (orientation, wall forces, mobilization).
 MAX_BINS = 100_000
@@ -91,6 +93,36 @@ def number_list(values, name: str, *, maximum_size: int, minimum_size: int = 1) 
     for item in items:
         number(item, name)
     return np.asarray([float(v) for v in items], dtype=np.float64)
+
+
+def sample(values, name: str, *, instead: str = "") -> np.ndarray:
+    """A 1-D float array of numbers (a DataArray's values too); a dataset, text, a mapping or None is refused by name
+    (``instead``: what to call with a contact dataset)."""
+    if isinstance(values, xr.Dataset):
+        raise InputError(f"{name} is a 1-D sample of numbers, not a contact dataset: pass ds.normal_force.values"
+                         f"{', or ' + instead if instead else ''}", parameter=name)
+    if isinstance(values, (str, bytes, dict, set)) or values is None:
+        raise InputError(f"{name} must be a 1-D array of numbers, got {_label(values)}", parameter=name)
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{name} must be a 1-D array of numbers; it holds something else", parameter=name) from None
+    if array.ndim != 1:
+        raise InputError(f"{name} must be a 1-D array of numbers, got {array.ndim} dimension(s)", parameter=name)
+    return array
+
+
+def tensor(value, name: str) -> np.ndarray:
+    """The float values (..., d, d) of a DataArray of tensors (d = 2 or 3), as :func:`granstat.network.stress` gives."""
+    if not isinstance(value, xr.DataArray):
+        raise InputError(f"{name} must be a DataArray of (..., row, column) tensors, as gs.network.stress or "
+                         f"particle_stress give, got {type(value).__name__}", parameter=name)
+    if value.ndim < 2 or value.shape[-1] != value.shape[-2] or value.shape[-1] not in (2, 3):
+        raise InputError(f"{name} must end in two dims of size 2 or 3 (row, column), has shape {value.shape}",
+                         parameter=name)
+    if value.dtype.kind not in "fiu":
+        raise InputError(f"{name} must hold numbers, has dtype {value.dtype}", parameter=name)
+    return np.asarray(value.values, dtype=np.float64)
 
 
 def cells(extent: float, step: float, name: str, what: str) -> int:

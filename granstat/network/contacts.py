@@ -261,7 +261,7 @@ def _rows(ids: np.ndarray, values: np.ndarray, k: int) -> np.ndarray:
         return out
     wanted = values[particle]
     n = ids.size
-    lo, hi = (int(wanted.min()), int(wanted.max()))
+    hi = int(wanted.max())
     if n and ids[0] + n - 1 == ids[-1] and np.all(np.diff(ids) == 1):
         rows = wanted - ids[0]
         bad = (rows < 0) | (rows >= n)
@@ -389,7 +389,7 @@ def _branch(ds, k, sl, c: Contacts, what) -> np.ndarray:
     """Branch vectors in the dataset's own orientation (before turning wall-first contacts round)."""
     branch = _components(ds, "branch", sl, c.axes)
     missing = np.ones(c.n, dtype=bool) if branch is None else ~np.all(np.isfinite(branch), axis=1)
-    if not missing.any():
+    if branch is not None and not missing.any():  # (a snapshot without contacts and without branch_x: made below)
         return branch
     if branch is None:
         branch = np.full((c.n, c.d), np.nan)

@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from granstat.dataset import n_snapshots, normal_forces
-from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network.coordination import rattler_mask
 
 __all__ = ["small_force_exponent", "power_law_exponent"]
@@ -58,17 +58,16 @@ def power_law_exponent(f: np.ndarray, *, fraction: float = 0.1, fmax: float | No
         range used: the smallest force and the cutoff, in the unit of ``f``);
         too few forces give NaN with ``n_used`` 0.
     """
-    f = np.asarray(f, dtype=np.float64)
+    f = check.sample(f, "f", instead="small_force_exponent(ds) for each snapshot")
+    fmax = check.number(fmax, "fmax", minimum=0.0, strict_min=True, optional=True)
+    fraction = check.number(fraction, "fraction", minimum=0.0, maximum=1.0, strict_min=True)
+    min_forces = check.whole(min_forces, "min_forces")
     f = f[f > 0]
     out = {"theta": math.nan, "theta_stderr": math.nan, "n_used": 0, "f_low": math.nan, "f_high": math.nan}
     if fmax is not None:
-        if not fmax > 0:
-            raise InputError(f"fmax must be > 0, got {fmax}", parameter="fmax")
         low = np.sort(f[f < fmax])
         k, cut = low.size, float(fmax)
     else:
-        if not 0 < fraction <= 1:
-            raise InputError(f"fraction must be in (0, 1], got {fraction}", parameter="fraction")
         k = max(int(min_forces), int(math.ceil(fraction * f.size)))
         if k >= f.size:
             return out

@@ -22,6 +22,7 @@ import xarray as xr
 
 from granstat.dataset import contact_slice, n_snapshots
 from granstat.errors import InputError
+from granstat.network import _arguments as check
 from granstat.network.contacts import (minimum_image, particle_ids, periods, positions, radii, snapshot_contacts,
                                        spatial_axes, stress_units)
 from granstat.network.volume import particle_volumes, volume_attrs, volume_choice
@@ -210,7 +211,7 @@ def principal_stresses(tensor: xr.DataArray) -> xr.Dataset:
         (sigma_1 - sigma_2)/2 in 2D and sqrt(3/2 s:s) (von Mises) in 3D;
         ``q_over_p``.  Stresses in the tensor's units.
     """
-    values = np.asarray(tensor.values, dtype=np.float64)
+    values = check.tensor(tensor, "tensor")
     d = values.shape[-1]
     sym = 0.5 * (values + np.swapaxes(values, -1, -2))
     finite = np.all(np.isfinite(sym), axis=(-1, -2))

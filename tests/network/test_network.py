@@ -571,3 +571,34 @@ def test_find_rattlers_on_bare_arrays_matches_the_reference_sweep():
         gs.network.find_rattlers(3, np.array([0]), np.array([5]), 2)
     with pytest.raises(gs.InputError, match="same length"):
         gs.network.find_rattlers(3, np.array([0, 1]), np.array([2]), 2)
+
+
+def test_a_snapshot_without_contacts_in_a_series_has_its_chains_and_summary():
+    """Found by running every network function on a series whose middle snapshot has no contact: force_chains (and
+    `granstat network --chains`) reached its numba kernel with object arrays (a TypingError)."""
+    rng = np.random.default_rng(0)
+    n = 30
+    snapshots = []
+    for k, m in enumerate([40, 0, 40]):
+        i = rng.integers(1, n, m)
+        j = np.where(i % (n - 1) + 1 == i, (i + 1) % (n - 1) + 1, i % (n - 1) + 1)
+        snapshots.append({"normal_force": rng.exponential(1.0, m), "particle_i": i, "particle_j": j,
+                          "applied_load": 10.0 * k})
+    particles = {"particle_id": np.arange(1, n + 1), "radius": np.full(n, 0.005), "x": rng.random((3, n)),
+                 "y": rng.random((3, n)), "z": np.zeros((3, n))}
+    ds = gs.from_snapshots(snapshots, source="test", particles=particles)
+    chains = gs.network.force_chains(ds)
+    assert chains.n_chains.values[1] == 0 and chains.n_chains.values[0] >= 1
+    summary = gs.network.summary(ds, chains=True)
+    assert summary.sizes["snapshot"] == 3
+
+
+def test_the_sample_and_tensor_functions_refuse_a_dataset_by_name():
+    ds = gs.from_snapshots([{"normal_force": np.ones(20), "particle_i": np.arange(1, 21),
+                             "particle_j": np.arange(2, 22)}], source="test")
+    with pytest.raises(gs.InputError, match="not a contact dataset: pass ds.normal_force.values"):
+        gs.network.power_law_exponent(ds)
+    with pytest.raises(gs.InputError, match="fraction must be a number"):
+        gs.network.power_law_exponent(np.ones(50), fraction="a")
+    with pytest.raises(gs.InputError, match=r"tensor must be a DataArray .* got Dataset"):
+        gs.network.principal_stresses(ds)
