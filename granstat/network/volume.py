@@ -32,6 +32,9 @@ the bounds, so their sum is the pack's volume.
 
 from __future__ import annotations
 
+import contextlib
+import io
+
 import numpy as np
 import xarray as xr
 
@@ -141,6 +144,12 @@ def pack_bounds(ds: xr.Dataset, k: int, axes=None, contacts=None) -> tuple[np.nd
                 how[a][side] = "wall"
     text = "; ".join(f"{axes[a]}: {how[a][0]}" + ("" if how[a][0] == how[a][1] else f"/{how[a][1]}")
                      for a in range(d))
+    for a in range(d):
+        if not hi[a] > lo[a]:  # walls found where their contacts put them, on the wrong sides of each other
+            raise InputError(f"snapshot {k}: the pack's bounds along {axes[a]} are not in order (lower {lo[a]:.6g} "
+                             f"m from the {how[a][0]}, upper {hi[a]:.6g} m from the {how[a][1]}): the wall contacts "
+                             f"disagree with the positions (wall ids of other walls?); pass volume= (a number, or "
+                             f"'box')", parameter="volume")
     return lo, hi, text
 
 
@@ -327,6 +336,34 @@ def _voronoi_module():
     return pyvoro
 
 
+def _largest_diameter(r: np.ndarray) -> float:
+    """The largest diameter of ``r`` (0 where no radius is known): how far a centre may stand past a wall."""
+    return float(2.0 * np.nanmax(r)) if np.isfinite(r).any() else 0.0
+
+
+def _bounds_text(lo, hi, axes) -> str:
+    return ", ".join(f"{a} {low:.6g} to {high:.6g} m" for a, low, high in zip(axes, lo, hi))
+
+
+def _tessellate(pyvoro, k: int, d: int, points, limits, spread: float, radii, periodic) -> list:
+    """voro++'s cells of snapshot ``k``'s points; a tessellation that loses cells is an InputError naming the
+    snapshot (voro++ prints the missing cells and raises its own error: the print is kept out of the output)."""
+    printed = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(printed):
+            if d == 3:
+                return pyvoro.compute_voronoi(points.tolist(), limits, spread, radii=radii.tolist(), periodic=periodic)
+            return pyvoro.compute_2d_voronoi(points.tolist(), limits, spread, radii=radii.tolist(), periodic=periodic)
+    except Exception as error:  # pyvoro's VoronoiPlusPlusError (voro++ found fewer cells than points)
+        if type(error).__name__ != "VoronoiPlusPlusError":
+            raise
+        missing = " ".join(printed.getvalue().split()[2:])[:80]
+        raise InputError(f"snapshot {k}: voro++ found fewer Voronoi cells than particles ({error}; missing: {missing}"
+                         f"): centres outside the pack's bounds are pressed onto them and may coincide, and a cell "
+                         f"may be swallowed by larger neighbours; check the positions, or use volume='pack'",
+                         parameter="volume") from None
+
+
 def particle_volumes(ds: xr.Dataset, method: str = "voronoi") -> xr.DataArray:
     """Each particle's radical (Laguerre) Voronoi cell, DataArray (snapshot, particle), m^3 (m^2 in 2D).
 
@@ -372,14 +409,16 @@ def particle_volumes(ds: xr.Dataset, method: str = "voronoi") -> xr.DataArray:
         points = pos[ok]
         if any(periodic):  # a centre past a periodic face is its image inside the box
             points = snapshot_box(ds, k).wrap(points, axes)
+        margin = _largest_diameter(r)
+        outside = int(np.count_nonzero(np.any((points < lo - margin) | (points > hi + margin), axis=1)))
         points = np.clip(points, lo, hi)  # a centre pressed a hair into a wall stays in the cell container
+        if outside:  # far outside, pressed onto the bounds: voro++ would lose the cells of centres that coincide
+            raise InputError(f"snapshot {k}: {outside} particle centre(s) lie more than a diameter outside the pack's "
+                             f"bounds ({_bounds_text(lo, hi, axes)}): check the positions and the wall contacts, or "
+                             f"use volume='pack'", parameter="volume")
         limits = [[float(a), float(b)] for a, b in zip(lo, hi)]
         spread = float(4.0 * np.nanmax(r)) if np.isfinite(r).any() else float(np.max(hi - lo))
-        if d == 3:
-            cells = pyvoro.compute_voronoi(points.tolist(), limits, spread, radii=r[ok].tolist(), periodic=periodic)
-        else:
-            cells = pyvoro.compute_2d_voronoi(points.tolist(), limits, spread, radii=r[ok].tolist(),
-                                              periodic=periodic)
+        cells = _tessellate(pyvoro, k, d, points, limits, spread, r[ok], periodic)
         out[k, ok] = [cell["volume"] for cell in cells]
     units = volume_units(d)
     return xr.DataArray(out, dims=("snapshot", "particle"),

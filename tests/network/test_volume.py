@@ -121,3 +121,46 @@ def test_hull_volume_of_disks_in_a_line_and_without_positions():
                                "particle_j": np.array([2, 3])}], source="test")
     with pytest.raises(gs.InputError, match="positions"):
         gs.network.volume_choice(bare, "hull")
+
+
+def test_walls_on_the_wrong_sides_of_each_other_are_refused(walled):
+    """Found by running the network on random walls-only data: the pack's bounds came out inverted (the left wall
+    right of the right one), and voro++ then lost 25 of 30 cells."""
+    bad = walled.copy(deep=True)
+    pi, pj = bad.particle_i.values, bad.particle_j.values
+    left, right = gs.dataset.WALL_IDS["left"], gs.dataset.WALL_IDS["right"]
+    for ids in (pi, pj):  # every left-wall contact called a right-wall one, and the other way round
+        swap = ids == left
+        ids[ids == right] = left
+        ids[swap] = right
+    with pytest.raises(gs.InputError, match=r"snapshot 0: the pack's bounds along x are not in order .* wall "
+                                            r"contacts disagree with the positions"):
+        gs.network.stress(bad)
+
+
+def test_centres_far_outside_the_pack_are_refused_before_voro_plus_plus(walled):
+    pytest.importorskip("pyvoro")
+    moved = walled.copy(deep=True)
+    moved["x"].values[0, :5] = 10.0  # five centres 10 m away, past the right wall
+    with pytest.raises(gs.InputError, match=r"snapshot 0: 5 particle centre\(s\) lie more than a diameter outside"):
+        gs.network.particle_volumes(moved)
+
+
+def test_a_tessellation_that_loses_cells_is_an_input_error(walled, monkeypatch):
+    """voro++ raises its own VoronoiPlusPlusError (and prints the missing cells): it becomes one line naming the
+    snapshot."""
+    from granstat.network import volume
+
+    class VoronoiPlusPlusError(RuntimeError):
+        pass
+
+    class FakeVoro:
+        @staticmethod
+        def compute_2d_voronoi(*args, **kwargs):
+            print("missing cells: 3 4")
+            raise VoronoiPlusPlusError("number of cells found was not equal to the number of particles.")
+
+    monkeypatch.setattr(volume, "_voronoi_module", lambda: FakeVoro)
+    with pytest.raises(gs.InputError, match=r"snapshot 0: voro\+\+ found fewer Voronoi cells than particles .*"
+                                            r"missing: 3 4"):
+        gs.network.particle_volumes(walled)
