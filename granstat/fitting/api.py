@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import check_snapshot, contact_slice, grains_only as take_grains, n_snapshots, normalized_forces
-from granstat.dataset.snapshots import normal_forces, wall_mask
+from granstat.dataset import (check_snapshot, contact_slice, grains_only as take_grains, n_snapshots, normal_forces,
+                              normalized_forces, wall_mask)
 from granstat.dataset.bodies import describe as describe_left_out
 from granstat.errors import GranstatWarning, InputError, shown
 from granstat.fitting.binned import fit_histogram

@@ -32,9 +32,6 @@ the bounds, so their sum is the pack's volume.
 
 from __future__ import annotations
 
-import contextlib
-import io
-
 import numpy as np
 import xarray as xr
 
@@ -346,22 +343,18 @@ def _bounds_text(lo, hi, axes) -> str:
 
 
 def _tessellate(pyvoro, k: int, d: int, points, limits, spread: float, radii, periodic) -> list:
-    """voro++'s cells of snapshot ``k``'s points; a tessellation that loses cells is an InputError naming the
-    snapshot (voro++ prints the missing cells and raises its own error: the print is kept out of the output)."""
-    printed = io.StringIO()
+    """voro++'s cells of snapshot ``k``'s points; a tessellation that loses cells (pyvoro's own
+    ``VoronoiPlusPlusError``, after voro++ prints the missing cells from C++) is an InputError naming the snapshot."""
     try:
-        with contextlib.redirect_stdout(printed):
-            if d == 3:
-                return pyvoro.compute_voronoi(points.tolist(), limits, spread, radii=radii.tolist(), periodic=periodic)
-            return pyvoro.compute_2d_voronoi(points.tolist(), limits, spread, radii=radii.tolist(), periodic=periodic)
-    except Exception as error:  # pyvoro's VoronoiPlusPlusError (voro++ found fewer cells than points)
+        if d == 3:
+            return pyvoro.compute_voronoi(points.tolist(), limits, spread, radii=radii.tolist(), periodic=periodic)
+        return pyvoro.compute_2d_voronoi(points.tolist(), limits, spread, radii=radii.tolist(), periodic=periodic)
+    except Exception as error:
         if type(error).__name__ != "VoronoiPlusPlusError":
             raise
-        missing = " ".join(printed.getvalue().split()[2:])[:80]
-        raise InputError(f"snapshot {k}: voro++ found fewer Voronoi cells than particles ({error}; missing: {missing}"
-                         f"): centres outside the pack's bounds are pressed onto them and may coincide, and a cell "
-                         f"may be swallowed by larger neighbours; check the positions, or use volume='pack'",
-                         parameter="volume") from None
+        raise InputError(f"snapshot {k}: voro++ found fewer Voronoi cells than particles ({error}): centres that "
+                         f"coincide, or a cell swallowed by larger neighbours; check the positions, or use "
+                         f"volume='pack'", parameter="volume") from None
 
 
 def particle_volumes(ds: xr.Dataset, method: str = "voronoi") -> xr.DataArray:

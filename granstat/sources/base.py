@@ -138,7 +138,9 @@ class ForceSource:
             self.paths = () if path is None else (_fspath(path),)
         self.path = self.paths[0] if self.paths else None
         self.options = dict(options)
-        refuse_unreadable_files(self.paths, self.options, byte_order_mark=self.byte_order_mark)
+        refuse_unreadable_files(self.paths, {key: value for key, value in self.options.items()
+                                             if key != "path" and self.is_file_option(key, value)},
+                                byte_order_mark=self.byte_order_mark)
 
     @classmethod
     def option_names(cls) -> list[str]:
@@ -320,13 +322,12 @@ class SteppedSource(ForceSource):
         return self.dataset(simulator, snapshots)
 
 
-def refuse_unreadable_files(paths, options, *, byte_order_mark: bool = True) -> None:
-    """Refuse, before any reader opens it, a path (or an option naming one) that is a device, a named pipe or a
-    socket (readers map and seek their files, and a pipe that no one writes to would hold them for ever), or,
-    unless ``byte_order_mark``, a file that starts with a UTF-8 byte-order mark.  Folders, missing files and
-    ``*`` patterns are each source's to word."""
-    named = [("path", p) for p in paths] + [(key, value) for key, value in options.items()
-                                            if isinstance(value, (str, os.PathLike))]
+def refuse_unreadable_files(paths, file_options, *, byte_order_mark: bool = True) -> None:
+    """Refuse, before any reader opens it, a path (or a file option's file: ``file_options``, name -> value) that is
+    a device, a named pipe or a socket (readers map and seek their files, and a pipe that no one writes to would
+    hold them for ever), or, unless ``byte_order_mark``, a file that starts with a UTF-8 byte-order mark.  Folders,
+    missing files and ``*`` patterns are each source's to word."""
+    named = [("path", p) for p in paths] + list(file_options.items())
     for key, value in named:
         text = os.fspath(value)
         if not os.path.exists(text) or os.path.isdir(text):

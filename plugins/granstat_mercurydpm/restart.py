@@ -149,7 +149,8 @@ def _section_starts(path, lines, first) -> dict[str, tuple[int, int]]:
                 raise InputError(f"{words[0]} must be followed by a count, not {words[1]!r}", file=path,
                                  line=index + 1) from None
             if count < 0:
-                raise InputError(f"{words[0]} {words[1]}: a count is not negative", file=path, line=index + 1)
+                raise InputError(f"{words[0]} {words[1]}: a section's count cannot be negative", file=path,
+                                 line=index + 1)
             found[words[0]] = (index, count)
     return found
 

@@ -147,8 +147,7 @@ def test_centres_far_outside_the_pack_are_refused_before_voro_plus_plus(walled):
 
 
 def test_a_tessellation_that_loses_cells_is_an_input_error(walled, monkeypatch):
-    """voro++ raises its own VoronoiPlusPlusError (and prints the missing cells): it becomes one line naming the
-    snapshot."""
+    """pyvoro raises its own VoronoiPlusPlusError: it becomes one line naming the snapshot."""
     from granstat.network import volume
 
     class VoronoiPlusPlusError(RuntimeError):
@@ -157,10 +156,9 @@ def test_a_tessellation_that_loses_cells_is_an_input_error(walled, monkeypatch):
     class FakeVoro:
         @staticmethod
         def compute_2d_voronoi(*args, **kwargs):
-            print("missing cells: 3 4")
             raise VoronoiPlusPlusError("number of cells found was not equal to the number of particles.")
 
     monkeypatch.setattr(volume, "_voronoi_module", lambda: FakeVoro)
-    with pytest.raises(gs.InputError, match=r"snapshot 0: voro\+\+ found fewer Voronoi cells than particles .*"
-                                            r"missing: 3 4"):
+    with pytest.raises(gs.InputError, match=r"snapshot 0: voro\+\+ found fewer Voronoi cells than particles "
+                                            r"\(number of cells found"):
         gs.network.particle_volumes(walled)

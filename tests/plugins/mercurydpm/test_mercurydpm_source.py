@@ -251,7 +251,7 @@ def test_a_negative_or_empty_particles_section_is_refused(tmp_path, version):
     # found by mutating files (a header count set to -1): an IndexError in the contacts
     text = open(f"{TWO}_{version}.restart").read()
     path = _copy(tmp_path, "count.restart", text.replace("Particles 2", "Particles -1", 1))
-    with pytest.raises(InputError, match=r"count.restart:16: Particles -1: a count is not negative"):
+    with pytest.raises(InputError, match=r"count.restart:16: Particles -1: a section's count cannot be negative"):
         gs.load(path)
     lines = text.splitlines()
     first = lines.index("Particles 2")
