@@ -89,8 +89,9 @@ CASES = {
                      {"source": "yade", "spheres": "yade_settled_s1-spheres-id_x_y_z_r_matId.txt"}),
     "yade-textext-bodies": (os.path.join(SHARED, "yade"), "yade_settled_s1-interactions.txt",
                             {"source": "yade", "bodies": "yade_settled_s1-spheres-id_x_y_z_r_matId.txt"}),
-    # the DEM's initial states (``initial=`` of the dem source): read, then made a pack
+    # a saved granstat dataset, its variables changed (DATASET_KINDS)
     "netcdf": ("netcdf", "pack.nc", {}),
+    # the DEM's initial states (``initial=`` of the dem source): read, then made a pack
     "dem-initial": (os.path.join(DATA, "lammps_piston"), "data.lattice.1", {"reader": "initial"}),
     "dem-initial3d": (os.path.join(DATA, "lammps_3d", "ci"), "data.seed1.column", {"reader": "initial3d"}),
 }
