@@ -251,13 +251,14 @@ def property_local_fields(words: list[str]) -> list[str]:
     return fields
 
 
-def pair_gran_local_fields(words: list[str], n_columns: int) -> list[str]:
-    """Fields of a LIGGGHTS ``compute pair/gran/local`` with the groups ``words`` and ``n_columns`` columns."""
+def pair_gran_local_fields(words: list[str], n_columns: int, file: str | None = None) -> list[str]:
+    """Fields of a LIGGGHTS ``compute pair/gran/local`` with the groups ``words`` and ``n_columns`` columns (the
+    refusals name ``file``, the dump whose header has those columns)."""
     unknown = [w for w in words if w not in PAIR_GRAN_LOCAL_GROUPS]
     if unknown:
         raise InputError(
             f"unknown compute pair/gran/local group(s) {', '.join(map(repr, unknown))}; "
-            f"known: {', '.join(PAIR_GRAN_LOCAL_GROUPS)}", parameter="pair_gran_local")
+            f"known: {', '.join(PAIR_GRAN_LOCAL_GROUPS)}", file=file, parameter="pair_gran_local")
     chosen = set(words)
     fixed = sum(len(PAIR_GRAN_LOCAL_GROUPS[g]) for g in chosen if PAIR_GRAN_LOCAL_GROUPS[g] is not None)
     fields: list[str] = []
@@ -269,7 +270,7 @@ def pair_gran_local_fields(words: list[str], n_columns: int) -> list[str]:
             if n_history < 1:
                 raise InputError(
                     f"the groups {' '.join(words)} need at least {fixed + 1} columns with 'history', "
-                    f"the compute has {n_columns}", parameter="pair_gran_local")
+                    f"the compute has {n_columns}", file=file, parameter="pair_gran_local")
             fields.extend(f"history_{k}" for k in range(1, n_history + 1))
         else:
             fields.extend(names)
@@ -277,7 +278,7 @@ def pair_gran_local_fields(words: list[str], n_columns: int) -> list[str]:
         raise InputError(
             f"the groups {' '.join(words)} make {len(fields)} columns but the compute has {n_columns} "
             f"(groups are written in the order {', '.join(PAIR_GRAN_LOCAL_GROUPS)})",
-            parameter="pair_gran_local")
+            file=file, parameter="pair_gran_local")
     return fields
 
 
@@ -374,7 +375,7 @@ def resolve_columns(
                     f"{', '.join(candidates) or 'none'}; give columns=", file=file, parameter="pair_gran_local")
             candidates = big
         group = candidates[0]
-        assign(pair_gran_local_fields(pair_gran_local, len(groups[group])), group)
+        assign(pair_gran_local_fields(pair_gran_local, len(groups[group]), file), group)
     # 3. LAMMPS pair/local + property/local: property/local first when the counts differ
     prop_fields = property_local_fields(property_local) if property_local else None
     pair_fields = pair_local_fields(pair_local, pair_style) if pair_local else None

@@ -208,8 +208,9 @@ def test_every_liggghts_group_and_contact_point_from_a_real_dump():
     mid = 0.5 * (raw[:, 0:3] + raw[:, 3:6])
     assert np.abs(raw[:, 32:35] - mid).max() < 2e-5
     np.testing.assert_allclose(ds["normal_force"].values, np.linalg.norm(raw[:, 18:21], axis=1), rtol=1e-6)
-    with pytest.raises(gs.InputError, match="make 32 columns but the compute has 35"):
+    with pytest.raises(gs.InputError, match="make 32 columns but the compute has 35") as info:
         gs.load(path, source="lammps", pair_gran_local=groups.replace("history ", ""))
+    assert info.value.file == path  # found by the fuzzing tool (seed 231, lazy): the refusal named no file
     with pytest.raises(gs.InputError, match="known: .*contactPoint"):
         gs.load(path, source="lammps", pair_gran_local="pos contactpoint")
 
