@@ -42,7 +42,6 @@ from typing import Any, ClassVar
 import xarray as xr
 
 from granstat.dataset import from_snapshots, to_jsonable, validate
-from granstat.dataset.validation import checked_blocks, is_lazy
 from granstat.errors import InputError
 from granstat.provenance import platform_json
 from granstat.sources.reading import not_a_file, reading
@@ -222,11 +221,7 @@ class ForceSource:
             options = {"path": list(self.paths) if self._several else self.path, **options}
         ds.attrs["source_options"] = json.dumps(to_jsonable(options), sort_keys=True)
         ds.attrs["platform"] = platform_json()  # CPU, its features, numpy/numba versions (granstat.provenance)
-        validate(ds, file=self.path)
-        if any(is_lazy(variable) for variable in ds.variables.values()):
-            # a lazy read (chunks=): the value rules run on each block as it is computed, naming the file
-            ds = checked_blocks(ds, self.path)
-        return ds
+        return validate(ds, file=self.path)
 
     def __repr__(self) -> str:
         options = ", ".join(f"{k}={v!r}" for k, v in self.options.items())

@@ -58,27 +58,16 @@ def test_a_folder_is_named_as_a_folder(tmp_path, source):
         gs.load(str(folder), source=source)
 
 
-class _LazyNaN(gs.ForceSource):
-    """A source whose lazy dataset holds a NaN force, found only when computed."""
 
-    name = "lazy-nan"
-    description = "a lazy read with a NaN in its second chunk"
+def test_a_lazy_chunk_refused_when_computed_names_its_file():
+    """A lazy reader's chunk (``contact_arrays``, what dask computes) is validated naming the file: the refusal
+    came without it (found by the fuzzing tool's compute stage, seed 182, a LAMMPS dump read lazily)."""
+    import numpy as np
+    from granstat.sources.series import contact_arrays, snapshot_schema
 
-    def __init__(self, path=None):
-        super().__init__(path)
-
-    def _read(self):
-        import dask.array as da
-        import numpy as np
-        ds = gs.from_snapshots([{"normal_force": [1.0, 2.0]}, {"normal_force": [3.0, 4.0]}], source=self.name)
-        forces = np.array([1.0, 2.0, np.nan, 4.0])
-        return ds.assign(normal_force=("contact", da.from_array(forces, chunks=2), ds.normal_force.attrs))
-
-
-def test_a_lazy_read_checks_each_block_as_it_is_computed_naming_the_file(tmp_path):
-    path = tmp_path / "run.lazy"
-    path.write_text("two snapshots\n")
-    ds = _LazyNaN(str(path)).read()  # nothing computed yet
-    with pytest.raises(gs.InputError, match=r"run.lazy: parameter 'normal_force': 'normal_force' has 1 non-finite "
-                                            r"values \(first at contact 2\)"):
-        ds.load()
+    good = {"normal_force": np.array([1.0, 2.0]), "particle_i": np.array([1, 2]), "particle_j": np.array([2, 3])}
+    template = gs.from_snapshots([snapshot_schema(good)], source="test", check=False)
+    assert contact_arrays(good, template, source="test", file="run.dump")["normal_force"].tolist() == [1.0, 2.0]
+    bad = {**good, "normal_force": np.array([1.0, np.nan])}
+    with pytest.raises(gs.InputError, match=r"^run.dump: parameter 'normal_force': 'normal_force' has 1 non-finite"):
+        contact_arrays(bad, template, source="test", file="run.dump")
