@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import WALL_NAMES, check_snapshot, contact_slice, minimum_image, snapshot_box
+from granstat.dataset import check_snapshot, contact_slice, minimum_image, snapshot_box
 from granstat.errors import InputError
 
 AXES = ("x", "y", "z")

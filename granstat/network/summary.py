@@ -12,12 +12,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from granstat.dataset import n_snapshots
+from granstat.dataset import WALL_NAMES, n_snapshots
 from granstat.errors import InputError
 from granstat.network import _arguments as check
 from granstat.network.chain_summary import add_chain_statistics
-from granstat.network.contacts import (BAD_PARTICLE_DATA, WALL_NAMES, axes_and_reason, particle_ids,
-                                       snapshot_contacts, stress_units)
+from granstat.network.contacts import (BAD_PARTICLE_DATA, axes_and_reason, particle_ids, snapshot_contacts,
+                                       stress_units)
 from granstat.network.coordination import check_zmin, criterion_text, default_zmin, peel
 from granstat.network.exponent import power_law_exponent
 from granstat.network.fabric import anisotropy_of, fabric_tensors, q_over_p_fabric
