@@ -144,7 +144,9 @@ def series_dataset(frames: Sequence[Any], read_snapshot: Callable[[Any], Mapping
     Parameters
     ----------
     frames : sequence
-        What ``read_snapshot`` takes, one per snapshot (a path, a frame number...).
+        What ``read_snapshot`` takes, one per snapshot (a path, a frame number...).  A path, or a tuple whose
+        first item is one (``(contacts file, particle file)``), is the file a lazily computed snapshot's refusal
+        names.
     read_snapshot : callable
         ``frame -> mapping`` of one snapshot's arrays and scalars (from_snapshots' input).
     source, source_options, particles, attrs
@@ -182,11 +184,20 @@ def series_dataset(frames: Sequence[Any], read_snapshot: Callable[[Any], Mapping
         if count != counts[k]:
             raise InputError(f"the input changed since it was opened: {count} contacts in snapshot {k}, "
                              f"{counts[k]} before", parameter="path")
-        return contact_arrays(snapshot, template, source=source,
-                              file=os.fspath(frames[k]) if isinstance(frames[k], (str, os.PathLike)) else None)
+        return contact_arrays(snapshot, template, source=source, file=_frame_file(frames[k]))
 
     key = dask.base.tokenize(source, repr(frames) if token is None else token, repr(dict(source_options or {})))
     return lazy_dataset(template, counts, snapshot_arrays, key=f"{source}-snapshot-{key}")
+
+
+def _frame_file(frame) -> str | None:
+    """The file a frame's refusal names: the frame itself where it is a path, else the first item of a tuple
+    (``(contacts file, particle file)``, or PeGS2's ``(file, frame number, ...)``) where that is one."""
+    if isinstance(frame, (str, os.PathLike)):
+        return os.fspath(frame)
+    if isinstance(frame, tuple) and frame and isinstance(frame[0], (str, os.PathLike)):
+        return os.fspath(frame[0])
+    return None
 
 
 def file_token(paths: Sequence[str]) -> tuple:

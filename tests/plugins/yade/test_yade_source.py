@@ -285,6 +285,23 @@ def test_series_read_lazily_equals_eager(tmp_path, pack):
     assert eager.x.dims == ("snapshot", "particle")
 
 
+def test_a_lazy_series_refusal_names_the_interactions_file(tmp_path):
+    """Found by the fuzzing tool (seed 251): a shear force scaled to -1e300 (its magnitude then overflows) in a series
+    read lazily was refused when computed without the file; the frames are (interactions, bodies) pairs."""
+    for k in (1000, 2000):
+        _copy_pair(tmp_path, f"s{k}")
+    bad = tmp_path / "s2000-interactions.txt"
+    lines = bad.read_text().splitlines(keepends=True)
+    words = lines[5].split()
+    words[5] = "-1e300"  # fs_x
+    lines[5] = " ".join(words) + "\n"
+    bad.write_text("".join(lines))
+    lazy = gs.load(str(tmp_path / "s*-interactions.txt"), source="yade", chunks="snapshot")
+    with pytest.raises(gs.InputError, match=r"s2000-interactions.txt: parameter 'tangential_force'") as info:
+        lazy.load()
+    assert info.value.file == str(bad)
+
+
 def test_tensile_policy(tmp_path):
     lines = open(BASE + "-interactions.txt").read().splitlines(keepends=True)
     p = lines[2].split()
