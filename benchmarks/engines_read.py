@@ -28,6 +28,11 @@ once on the clock; the repetitions are interleaved; the median
 rows per second of each reader and its ratio to the LAMMPS reader's (the
 median of the per-repetition ratios) are printed, ``--json`` as one object.
 
+``--ceiling`` adds, for ``yade-vtk`` and ``yade-vtp``, the ``vtk`` package's
+own readers alone on the same files (``vtkGenericDataObjectReader`` with every
+array, or the XML readers), counted by the rows of the reading they stand for:
+the rows per second that no reader built on ``vtk`` can pass.
+
 ``--lammps-repr`` adds the LAMMPS reader on its own layout written with
 17-digit numbers, the number format of YADE's text: what a reader pays for
 exact decimal conversion off the fast path.  ``--compare CHECKOUT`` times
@@ -274,13 +279,25 @@ _RUNNER = textwrap.dedent(r"""
     from granstat.sources import get_source
     kind, path, options = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
     options.pop("header", None)
-    gs.load(path, **options)  # warm up: imports, entry points, numba kernels, the file in the page cache
+    ceiling = options.pop("ceiling", None)
+    ds = gs.load(path, **options)  # warm up: imports, entry points, numba kernels, the file in the page cache
     def cpu_s():
         usage = resource.getrusage(resource.RUSAGE_SELF)
         return usage.ru_utime + usage.ru_stime
     c0 = cpu_s()
     t0 = time.perf_counter()
-    ds = gs.load(path, **options)
+    if ceiling:  # the vtk package's own readers alone, on the same files: what no reader built on them can beat
+        import vtk
+        for name in ceiling:
+            reader = (vtk.vtkXMLPolyDataReader() if name.endswith(".vtp") else vtk.vtkXMLUnstructuredGridReader()
+                      if name.endswith(".vtu") else vtk.vtkGenericDataObjectReader())
+            if not name.endswith((".vtp", ".vtu")):
+                reader.ReadAllScalarsOn()
+                reader.ReadAllVectorsOn()
+            reader.SetFileName(name)
+            reader.Update()
+    else:
+        ds = gs.load(path, **options)
     elapsed = time.perf_counter() - t0
     print(json.dumps({"kind": kind, "seconds": elapsed, "cpu_seconds": cpu_s() - c0,
                       "rows": int(ds.sizes["contact"]), "snapshots": int(ds.sizes["snapshot"]),
@@ -313,6 +330,9 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--lammps-repr", action="store_true",
                         help="also time the LAMMPS reader on its layout written with 17-digit numbers (YADE's format)")
+    parser.add_argument("--ceiling", action="store_true",
+                        help="also time the vtk package's own readers alone on the YADE VTK files, as "
+                             "'<reader>:vtk' (the contacts counted by the reading they stand for)")
     parser.add_argument("--compare", metavar="CHECKOUT",
                         help="also time every engine reader with the code of another checkout (e.g. `git archive "
                              "main` unpacked), interleaved, as '<reader>@compare'")
@@ -335,6 +355,12 @@ def main(argv=None) -> int:
             files["lammps-repr"] = make_lammps_repr(os.path.join(folder, "repr.dump"), args.mb, rng)
         sizes = {k: os.path.getsize(p) / 1e6 for k, (p, _) in files.items()}
         runs = [(kind, path, options, None) for kind, (path, options) in files.items()]
+        if args.ceiling:
+            for kind in [r for r in readers if r in ("yade-vtk", "yade-vtp")]:
+                sub = os.path.join(folder, kind)
+                names = sorted(os.path.join(sub, n) for n in os.listdir(sub) if n.endswith((".vtk", ".vtp", ".vtu")))
+                runs.append((f"{kind}:vtk", files[kind][0], dict(files[kind][1], ceiling=names), None))
+                sizes[f"{kind}:vtk"] = sizes[kind]
         if args.compare:
             runs += [(f"{kind}@compare", files[kind][0], files[kind][1], args.compare) for kind in readers]
             sizes.update({f"{kind}@compare": sizes[kind] for kind in readers})
@@ -360,10 +386,10 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(summary, indent=1))
         return 0
-    print(f"{'reader':10} {'MB':>6} {'rows':>9} {'rows/s':>10} {'rows/CPU-s':>11} {'MB/s':>6} {'ratio':>6} "
+    print(f"{'reader':12} {'MB':>6} {'rows':>9} {'rows/s':>10} {'rows/CPU-s':>11} {'MB/s':>6} {'ratio':>6} "
           f"{'CPU ratio':>9}")
     for kind, s in summary["readers"].items():
-        print(f"{kind:10} {s['mb']:6.1f} {s['rows']:9d} {s['rows_per_second']:10.0f} {s['rows_per_cpu_second']:11.0f} "
+        print(f"{kind:12} {s['mb']:6.1f} {s['rows']:9d} {s['rows_per_second']:10.0f} {s['rows_per_cpu_second']:11.0f} "
               f"{s['mb_per_second']:6.1f} {s['ratio_to_lammps']:6.2f} {s['cpu_ratio_to_lammps']:9.2f}")
     return 0
 
