@@ -100,6 +100,45 @@ def test_an_unreachable_scheduler_names_the_scene_line_and_leaves_no_folder(tmp_
     assert not (tmp_path / "results").exists()
 
 
+@pytest.mark.parametrize("scheduler, words", [("inf", "missing port"), ("tcp://host", "missing port"),
+                                               ("nope://host:1", "unknown scheme 'nope'"), (" ", "must be")])
+def test_a_dry_run_refuses_a_scheduler_that_is_no_address(tmp_path, scheduler, words, capsys):
+    """What the run refuses at once, its dry run refuses too (the dry run had said "would run")."""
+    pytest.importorskip("distributed")
+    (tmp_path / "run.csv").write_text("F\n1\n2\n3\n")
+    write(tmp_path / "scene.toml", '[source]\nname = "csv"\npath = "run.csv"\n')
+    for dry in (["--dry-run"], []):
+        assert main(["run", str(tmp_path / "scene.toml"), "--scheduler", scheduler, *dry]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("granstat run: error: --scheduler: ") and words in err and err.count("\n") == 1
+    assert not (tmp_path / "results").exists()
+
+
+def test_a_dry_run_names_the_scene_line_of_a_bad_scheduler(tmp_path):
+    pytest.importorskip("distributed")
+    from granstat.scene import run_scene
+
+    (tmp_path / "run.csv").write_text("F\n1\n2\n3\n")
+    path = write(tmp_path / "scene.toml", '[source]\nname = "csv"\npath = "run.csv"\n'
+                 '[run]\nscheduler = "10.0.0.5"\n')
+    with pytest.raises(gs.InputError, match="run.scheduler: '10.0.0.5' is not a dask scheduler address") as info:
+        run_scene(path, dry_run=True, out=lambda text: None)
+    assert info.value.file == str(path) and info.value.line == 5
+
+
+@pytest.mark.parametrize("scheduler", ["local", "tcp://127.0.0.1:9", "127.0.0.1:9", "inproc://here", "serial"])
+def test_a_dry_run_takes_every_form_of_address_and_connects_to_none(tmp_path, scheduler):
+    pytest.importorskip("distributed")
+    from granstat.scene import run_scene
+
+    (tmp_path / "run.csv").write_text("F\n1\n2\n3\n")
+    path = write(tmp_path / "scene.toml", '[source]\nname = "csv"\npath = "run.csv"\n')
+    lines = []
+    summary = run_scene(path, scheduler=scheduler, dry_run=True, out=lines.append)
+    assert summary.computed == [] and any(line.startswith("dry run:") for line in lines)
+    assert not (tmp_path / "results").exists()
+
+
 @pytest.mark.parametrize("name", [":Class", "module:", ".rel:Class"])
 def test_a_plugin_source_path_without_a_module_is_refused(tmp_path, name):
     path = write(tmp_path / "scene.toml", f'[source]\nname = "{name}"\n')

@@ -24,6 +24,8 @@ __all__ = ["plan", "run", "RunSummary"]
 
 #: kinds whose steps are worth a worker of their own (the rest are quick).
 HEAVY_KINDS = ("source", "source-step", "fit")
+#: Schedulers that run the steps in this process, one after the other (no dask).
+SERIAL_NAMES = ("serial", "none", "sync", "synchronous")
 
 
 @dataclasses.dataclass
@@ -125,6 +127,8 @@ def run(
     if not to_run:
         say(f"up to date: nothing to do ({len(skipped)} step(s) skipped) in {root}")
         return RunSummary(root, [], skipped, "none", time.perf_counter() - started)
+    if scheduler not in SERIAL_NAMES:
+        _scene_line(scene, scheduler, check_scheduler_address)  # a dry run refuses what the run would refuse at once
     if dry_run:
         for step in to_run:
             say(f"would run {step.id}")
@@ -133,16 +137,9 @@ def run(
     post = [s for s in to_run if s.kind == "post"]  # run in this process after the others
     to_run = [s for s in to_run if s.kind != "post"]
     prepared = None
-    if to_run and scheduler not in ("serial", "none", "sync", "synchronous"):
+    if to_run and scheduler not in SERIAL_NAMES:
         # reach the scheduler before anything is written: a wrong address leaves no empty state folder
-        try:
-            prepared = _client_for(scheduler, workers, scene, len(heavy))
-        except InputError as error:
-            line = scene.lines.line(("run", "scheduler")) if scene.run.scheduler == scheduler else None
-            if line is not None and scene.file is not None:
-                raise InputError(f"run.scheduler: {error.message}", file=scene.file, line=line,
-                                 parameter="scheduler") from None
-            raise
+        prepared = _scene_line(scene, scheduler, lambda address: _client_for(address, workers, scene, len(heavy)))
     try:
         os.makedirs(root, exist_ok=True)
     except OSError as error:
@@ -256,6 +253,48 @@ def _run_post(post: list[Step], root: str, done, failed: dict[str, str], say) ->
         except PostStepFailed as error:
             failed.update(error.failures)
             say(f"FAILED    {step.id}  ({error.failures[step.id]})")
+
+
+def _scene_line(scene: Scene, scheduler: str, call):
+    """``call(scheduler)``; its InputError names the scene file's ``[run] scheduler`` line where the address is it."""
+    try:
+        return call(scheduler)
+    except InputError as error:
+        line = scene.lines.line(("run", "scheduler")) if scene.run.scheduler == scheduler else None
+        if line is not None and scene.file is not None:
+            raise InputError(f"run.scheduler: {error.message}", file=scene.file, line=line,
+                             parameter="scheduler") from None
+        raise
+
+
+def check_scheduler_address(scheduler: str) -> None:
+    """Refuse a ``scheduler`` that is no dask address, without connecting: ``"local"``, or ``[scheme://]host:port``.
+
+    The scheme must be one of dask's comm backends (``tcp``, ``tls``, ``ws``,
+    ``wss``, ``ucx``, ``inproc``; default ``tcp``) and a network address needs
+    its port (``tcp://10.0.0.5:8786``).  Whether anything listens there is only
+    known by connecting (:func:`_client_for`).  Without ``distributed`` the
+    address is not checked here: the run says the package is missing.
+    """
+    if scheduler == "local":
+        return
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise InputError(f"the scheduler must be 'serial', 'local' or a dask address such as "
+                         f"'tcp://host:8786', got {scheduler!r}", parameter="scheduler")
+    try:
+        from distributed.comm.addressing import parse_address, parse_host_port
+        from distributed.comm.registry import backends
+    except ImportError:
+        return
+    try:
+        scheme, location = parse_address(scheduler, strict=False)
+        if scheme not in backends:
+            raise ValueError(f"unknown scheme {scheme!r} (dask's: {', '.join(sorted(backends))})")
+        if scheme != "inproc":
+            parse_host_port(location)
+    except ValueError as error:
+        raise InputError(f"{scheduler!r} is not a dask scheduler address ('serial', 'local' or "
+                         f"'tcp://host:8786'): {error}", parameter="scheduler") from None
 
 
 def _client_for(scheduler: str, workers: int | None, scene: Scene, n_tasks: int):
