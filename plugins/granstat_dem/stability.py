@@ -8,7 +8,8 @@ matters for soft, strongly deformed particles such as the elastomer).  A run
 whose relative overlap exceeds ``max_relative_overlap`` or whose kinetic
 energy exceeds twice all the energy ever put in raises
 :class:`granstat.InputError` naming the option most likely at fault
-(:func:`instability_cause`: ``timestep``, ``youngs_modulus`` or ``loads``)
+(:func:`instability_cause`: ``timestep``, ``safety_factor``, ``youngs_modulus``,
+``loads``, ``initial_speed``...)
 and produces no snapshot.
 
 Budgets (LAMMPS users know them as ``fix halt``): a settle or load step that
@@ -132,17 +133,24 @@ def _overlap_cause(sim, dt: float) -> tuple[str, str] | None:
 def instability_cause(sim) -> tuple[str, str]:
     """What most likely made ``sim`` unstable, in words, and the option to change.
 
-    In order: a time step set above the stability limit; an overlap past
+    In order: a time step set (or a ``safety_factor`` chosen) above the stability limit; an overlap past
     ``max_relative_overlap``, naming the particle and the body (a particle, a
     wall, the piston) and what drives it (a soft wall, a heavy piston, the
-    load); a Young's modulus or a load far outside the preset's; else the
-    time step.
+    load); a Young's modulus or a load far outside the preset's; initial
+    velocities whose head-on Hertz impact overlaps past the bound
+    (:func:`_impact_overlap`); else the time step, said to be above the bound
+    only where it is.
     """
     dt = sim.current_timestep
     limit = 0.5 * sim.rayleigh_time
     if sim.timestep_given and dt > limit:
         return (f"The time step {dt:.3g} s you set is above the stability limit: the Rayleigh time is "
                 f"{sim.rayleigh_time:.3g} s, use a time step below ~{limit:.3g} s", "timestep")
+    if not sim.timestep_given and sim.timestep > limit * (1.0 + 1e-9):
+        factor = sim.timestep / sim.rayleigh_time
+        return (f"The time step {sim.timestep:.3g} s (safety_factor = {factor:.3g} times the Rayleigh time "
+                f"{sim.rayleigh_time:.3g} s) is above the stability limit of ~0.5 of it; the contacts' own bound "
+                f"(contact_safety) caps it only once they overlap: lower safety_factor", "safety_factor")
     with np.errstate(all="ignore"):
         overlap = _overlap_cause(sim, dt)
     if overlap is not None:
@@ -163,8 +171,41 @@ def instability_cause(sim) -> tuple[str, str]:
         if top > 0 and load > 100 * top:
             return (f"the load {load:g} N is far above the {preset.name} preset's range (up to {top:g} N): "
                     f"the particles overlap beyond what the contact law can follow", "loads")
-    return (f"The time step {dt:.3g} s is above the stability limit; the Rayleigh time is "
-            f"{sim.rayleigh_time:.3g} s, use a time step below ~0.5 of it", "timestep")
+    impact = _impact_overlap(sim)
+    bound = float(sim.params[K.P_OVERLAP])
+    if impact is not None and impact[0] > bound:
+        return (f"the initial velocities (up to {impact[1]:.3g} m/s) make spheres collide head-on with a Hertz "
+                f"overlap of {impact[0]:.3g} of their size (bound max_relative_overlap = {bound:.3g}); lower "
+                f"initial_speed", "initial_speed")
+    parameter = "timestep" if sim.timestep_given else "safety_factor"
+    if dt > limit:
+        return (f"The time step {dt:.3g} s is above the stability limit; the Rayleigh time is "
+                f"{sim.rayleigh_time:.3g} s, use a time step below ~0.5 of it", parameter)
+    return (f"no option stands out: the time step {dt:.3g} s is {dt / sim.rayleigh_time:.3g} of the Rayleigh time "
+            f"{sim.rayleigh_time:.3g} s (the bound is ~0.5); lower {parameter} or contact_safety, or check the "
+            f"options that put energy into the pack (loads, piston_mass, initial_speed)", parameter)
+
+
+def _impact_overlap(sim) -> tuple[float, float] | None:
+    """The relative overlap ``delta / (2 r)`` of a head-on Hertz impact at twice the largest initial speed, and that speed.
+
+    Two of the smallest spheres meeting at ``v = 2 max |v_0|`` (the pack's initial
+    velocities) compress to ``delta = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5)``
+    (Hertz's impact, no damping), ``m* = m/2``, ``R* = r/2`` and the pairs' ``E*``.
+    None when the pack started at rest.
+    """
+    velocity = getattr(sim.pack, "velocity", None)
+    if velocity is None or not np.size(velocity):
+        return None
+    with np.errstate(all="ignore"):
+        speed = float(np.max(np.sqrt(np.sum(np.square(np.asarray(velocity, dtype=np.float64)), axis=-1))))
+    estar = float(sim.params[K.P_EPP])
+    if not (math.isfinite(speed) and speed > 0 and estar > 0):
+        return None
+    r = float(sim.radius.min())
+    m = float(sim.mass.min())
+    delta = (15.0 * 0.5 * m * (2.0 * speed) ** 2 / (16.0 * estar * math.sqrt(0.5 * r))) ** 0.4
+    return delta / (2.0 * r), speed
 
 
 def unstable_error(sim, what: str) -> InputError:

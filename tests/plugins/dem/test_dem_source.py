@@ -229,8 +229,32 @@ def test_the_budget_options_reach_the_simulation():
     (dict(loads=[0], youngs_modulus=1e4), "youngs_modulus", "far outside the steel preset"),
     (dict(loads=[0, 1e13]), "loads", "overlaps the piston .*far above the steel preset's range"),
     (dict(loads=[0], timestep=2e-5), "timestep", "you set is above the stability limit"),
+    # these two had been blamed on "timestep", an option the user never gave, "above the stability limit"
+    # even where the step was at the bound
+    (dict(loads=[0], safety_factor=100), "safety_factor", "safety_factor = 100 times the Rayleigh time"),
+    (dict(loads=[0], initial_speed=1e6), "initial_speed", "collide head-on with a Hertz overlap"),
 ])
 def test_an_unstable_run_says_what_made_it_so(options, parameter, words):
     with pytest.raises(InputError, match=words) as info:
         gs.open_source("dem", **SMALL, **options).read()
     assert info.value.parameter == parameter
+
+
+def test_an_instability_no_option_explains_does_not_say_the_step_is_above_its_bound():
+    from granstat_dem import stability
+
+    sim = gs.open_source("dem", loads=[0], initial_speed=0, **SMALL).simulation()
+    cause, parameter = stability.instability_cause(sim)
+    assert parameter == "safety_factor" and "no option stands out" in cause and "above" not in cause
+    assert stability._impact_overlap(sim) is None  # at rest
+
+
+def test_the_head_on_impact_overlap_follows_hertz():
+    """delta = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5): at 4x the speed, 4^(4/5) the overlap."""
+    from granstat_dem import stability
+
+    slow = gs.open_source("dem", loads=[0], initial_speed=0.1, **SMALL).simulation()
+    fast = gs.open_source("dem", loads=[0], initial_speed=0.4, **SMALL).simulation()
+    (a, va), (b, vb) = stability._impact_overlap(slow), stability._impact_overlap(fast)
+    assert vb == pytest.approx(4 * va) and b == pytest.approx(a * 4 ** 0.8)
+    assert 1e-4 < a < 1e-2  # 0.1 m/s (up to ~0.4 m/s drawn) on steel: well inside the 0.2 bound
