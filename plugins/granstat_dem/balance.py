@@ -27,7 +27,9 @@ steps apart; :func:`granstat_dem.protocol.relax`), all of these hold:
   (:func:`vertical_force_residual`, which includes the rattlers), is below
   ``balance_tolerance`` too;
 - **rest**: the kinetic energy of the load-bearing particles and of the
-  piston (:func:`load_bearing_kinetic_energy`) is below ``ke_threshold``
+  piston (:func:`load_bearing_kinetic_energy`; in 3D without a sphere's spin
+  about the one axis all its contact normals lie on, a motion no contact
+  resists, damps or feels: :func:`free_spin_axes`) is below ``ke_threshold``
   times the reference energy ``E_ref = max(W, U)``, where ``W`` is the work
   done by gravity and the load during the step and ``U`` the elastic energy
   stored in the contacts;
@@ -49,7 +51,7 @@ import numpy as np
 from granstat.network import find_rattlers
 from granstat_dem import _kernels as K
 
-__all__ = ["backbone_contacts", "rattlers", "load_bearing_kinetic_energy", "mean_contact_force",
+__all__ = ["backbone_contacts", "rattlers", "load_bearing_kinetic_energy", "free_spin_axes", "mean_contact_force",
            "reference_force", "net_forces", "force_imbalance", "max_force_imbalance", "unbalanced_force_ratio",
            "vertical_force_residual", "piston_balanced"]
 
@@ -79,15 +81,60 @@ def rattlers(sim) -> np.ndarray:
 def load_bearing_kinetic_energy(sim, rattler=None) -> float:
     """Kinetic energy (J) of the particles that are not rattlers, and of the piston.
 
+    In 3D a sphere's spin about the axis of :func:`free_spin_axes` is left
+    out: no contact resists it, so nothing damps it, and no force depends on
+    it (a sphere between the floor and the piston, spinning about the
+    vertical, spins for ever at a static state).
     ``rattler``: :func:`rattlers`, when the caller has it already.
     """
     keep = ~(rattlers(sim) if rattler is None else rattler)
     ke = 0.5 * float(np.sum(sim.mass[keep] * np.sum(sim.vel[keep] ** 2, axis=1)))
-    spin = sim.omega[keep] ** 2
-    if spin.ndim == 2:  # 3D: angular velocity vectors
+    omega = sim.omega
+    if omega.ndim == 2:  # 3D: angular velocity vectors, less their free spin
+        axes = free_spin_axes(sim)
+        free = np.flatnonzero(np.any(axes != 0.0, axis=1))
+        if free.size:
+            omega = omega.copy()
+            omega[free] -= np.sum(omega[free] * axes[free], axis=1)[:, None] * axes[free]
+    spin = omega[keep] ** 2
+    if spin.ndim == 2:
         spin = np.sum(spin, axis=1)
     ke += 0.5 * float(np.sum(spin / sim.inv_inertia[keep]))
     return ke + 0.5 * sim.wall[K.W_PMASS] * sim.wall[K.W_PVEL] ** 2
+
+
+#: Contact normals this close to parallel (|cos| above it, an angle below 4.5e-5 rad) share one axis.
+COLLINEAR = 1.0 - 1e-9
+
+
+def free_spin_axes(sim) -> np.ndarray:
+    """(N, 3): the unit axis about which each sphere of a 3D ``sim`` spins freely, zeros where none.
+
+    A sphere's rotation about a unit axis ``a`` through its centre moves the
+    point of a contact of normal ``n`` at ``omega R (a x n)``: not at all where
+    ``n`` is parallel to ``a``.  So a sphere whose contact normals all lie on one
+    axis (one contact, or two facing ones: the floor and the piston, a sphere
+    above and one below) can spin about it with no tangential force, no torque
+    and no damping.  That axis is returned (the first contact's normal), for
+    spheres with at least one contact.
+    """
+    from granstat_dem import contacts3d
+
+    n = sim.pack.n_particles
+    axes = np.zeros((n, 3))
+    rows, normals = contacts3d.contact_normals(sim)
+    if not rows.size:
+        return axes
+    order = np.argsort(rows, kind="stable")
+    rows, normals = rows[order], normals[order]
+    touched, first = np.unique(rows, return_index=True)
+    reference = np.zeros((n, 3))
+    reference[touched] = normals[first]
+    collinear = np.abs(np.sum(normals * reference[rows], axis=1)) >= COLLINEAR
+    other = np.bincount(rows[~collinear], minlength=n) > 0
+    free = touched[~other[touched]]
+    axes[free] = reference[free]
+    return axes
 
 
 def mean_contact_force(sim) -> float:

@@ -8,6 +8,7 @@ read its arrays and change nothing), as :mod:`granstat_dem.contacts` in 2D:
 - :func:`piston_sphere_contacts`: the contacts with a sphere piston's grid;
 - :func:`contact_rows`: who touches whom, walls included (``sim.contact_counts()`` counts them with
   :func:`granstat_dem.contacts.contact_counts`);
+- :func:`contact_normals`: the normal of every contact, seen from each particle it touches;
 - :func:`elastic_energy`: the Hertz energy stored in all of them.
 """
 
@@ -18,11 +19,14 @@ import numpy as np
 from granstat_dem._kernels import layout3d as L
 
 __all__ = ["FLAT_WALL_SLOTS", "minimum_image", "overlapping_pairs", "wall_overlaps", "piston_sphere_contacts",
-           "contact_rows", "elastic_energy"]
+           "contact_rows", "contact_normals", "elastic_energy"]
 
 #: the flat walls' history columns and their unit normals into the particle (left, right, bottom, plate, front, back)
 FLAT_WALL_SLOTS = np.array([L.WALL_LEFT, L.WALL_RIGHT, L.WALL_BOTTOM, L.WALL_PISTON, L.WALL_FRONT, L.WALL_BACK])
 _BITS = (1, 2, 4, 8, 16, 32)
+#: the axis of each flat wall's normal, in the order of :func:`wall_overlaps`' columns
+_WALL_AXES = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0],
+                       [0.0, 1.0, 0.0]])
 
 
 def minimum_image(sim, d: np.ndarray) -> np.ndarray:
@@ -90,6 +94,20 @@ def contact_rows(sim):
     rows, _ = np.nonzero(wall_overlaps(sim) > 0)
     rows = np.concatenate([rows, piston_sphere_contacts(sim)[0]])
     return np.concatenate([i, rows]), np.concatenate([j, np.full(rows.size, -1)])
+
+
+def contact_normals(sim):
+    """``(rows, normals)``: for every contact, the row of a particle it touches and the unit normal (M, 3).
+
+    A pair gives two entries, one for each of its particles; a flat wall and a
+    piston sphere one.  The normals' signs differ between these entries and are of
+    no use here: only their axes are (:func:`granstat_dem.balance.free_spin_axes`).
+    """
+    _, i, j, _, n = overlapping_pairs(sim)
+    rows, columns = np.nonzero(wall_overlaps(sim) > 0)
+    piston_rows, _, _, piston_n = piston_sphere_contacts(sim)
+    return (np.concatenate([i, j, rows, piston_rows]).astype(np.int64),
+            np.concatenate([n, n, _WALL_AXES[columns], piston_n]).reshape(-1, 3))
 
 
 def elastic_energy(sim) -> float:

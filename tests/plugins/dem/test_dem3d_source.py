@@ -209,3 +209,48 @@ def test_a_poured_column_is_numbered_in_cell_order():
     key = (cells[:, 2] * 1000 + cells[:, 1]) * 1000 + cells[:, 0]
     assert (np.diff(key) >= 0).all() and np.ptp(pack.radius) > 0
     np.testing.assert_allclose(pack.mass, pack.material.density * math.pi / 6.0 * (2.0 * pack.radius) ** 3)
+
+
+#: 20 spheres on the floor of a 30-diameter box, under the piston: a monolayer, each sphere between two contacts
+MONOLAYER3D = dict(dimension=3, particles=20, youngs_modulus=1e8, loads=[0.0, 5.0])
+
+
+@needs_jit
+def test_a_monolayer_under_the_piston_is_static_though_its_spheres_spin_about_the_vertical():
+    """Between the floor and the piston a sphere's spin about z meets no contact force, so nothing damps it:
+    the criterion's rest leaves it out (before, every load ran to max_time_per_load and was marked not static)."""
+    ds = gs.open_source("dem", **MONOLAYER3D).read()
+    assert list(ds["converged"].values) == [1, 1]
+
+
+@needs_jit
+def test_only_the_spin_about_the_one_axis_of_a_spheres_contacts_is_free():
+    from granstat_dem import balance
+
+    sim = gs.open_source("dem", **MONOLAYER3D).simulation()
+    sim.run_protocol([0.0])
+    axes = balance.free_spin_axes(sim)
+    rattler = balance.rattlers(sim)
+    assert not rattler.any()
+    np.testing.assert_array_equal(np.abs(axes), np.tile([0.0, 0.0, 1.0], (20, 1)))  # floor and piston: z
+    sim.vel[:] = 0.0
+    piston = balance.load_bearing_kinetic_energy(sim, rattler)
+    sim.omega[:] = [0.0, 0.0, 3.0]
+    assert balance.load_bearing_kinetic_energy(sim, rattler) == pytest.approx(piston, abs=1e-30)
+    sim.omega[:] = [3.0, 0.0, 0.0]  # rolling on the floor: counted, 0.5 I w^2 each
+    spin = 0.5 * np.sum(9.0 / sim.inv_inertia)
+    assert balance.load_bearing_kinetic_energy(sim, rattler) == pytest.approx(piston + spin, rel=1e-12)
+
+
+@needs_jit
+def test_a_sphere_with_contacts_on_two_axes_has_no_free_spin():
+    from granstat_dem import balance
+
+    sim = gs.open_source("dem", **SMALL3D).simulation()
+    sim.run_protocol([5.0])
+    axes = balance.free_spin_axes(sim)
+    i, j = sim.contact_rows()
+    counts = np.bincount(np.concatenate([i, j[j >= 0]]), minlength=sim.pack.n_particles)
+    assert (counts >= 3).sum() >= 20
+    free = np.any(axes != 0.0, axis=1)
+    assert not free[counts >= 3].any()  # three contacts of a column's sphere never lie on one axis here
