@@ -125,10 +125,20 @@ def guess_source(path: str | os.PathLike) -> type[ForceSource]:
         except Exception as error:  # a plugin's sniffing must not break guessing
             warnings.warn(f"source {name!r} failed in guess_can_open({path!r}): {error}", RuntimeWarning, stacklevel=2)
     if not matches:
-        raise InputError(
-            f"no source recognises this file; pass source= (available: {', '.join(sorted(sources))})",
-            file=os.fspath(path),
-        )
+        # sources that sniff the content turned it down; one whose extension it has can say what is wrong
+        owners = [name for name in sorted(sources) if sources[name].requires_path
+                  and ForceSource.guess_can_open.__func__(sources[name], path)]
+        available = ", ".join(sorted(sources))
+        if len(owners) == 1:
+            text = (f"no source recognises this file by its content; source {owners[0]!r} reads files of its extension: "
+                    f"pass source='{owners[0]}' to see what that reader finds wrong (available: {available})")
+        elif owners:
+            text = (f"no source recognises this file by its content; sources {' and '.join(map(repr, owners))} "
+                    f"read files of its extension: pass source= one of them to see what its reader finds wrong "
+                    f"(available: {available})")
+        else:
+            text = f"no source recognises this file; pass source= (available: {available})"
+        raise InputError(text, file=os.fspath(path))
     # a source that recognised the file by its content (its own guess_can_open) wins over one that
     # accepts any file of the extension (the default): a DEM-Engine contact CSV is not a generic table
     return sorted(matches, key=_by_extension_only)[0]

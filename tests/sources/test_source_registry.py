@@ -88,6 +88,30 @@ def test_guess_failure_lists_sources(tmp_path):
         gs.load(tmp_path / "missing.csv")
 
 
+def test_a_file_turned_down_by_its_content_names_the_source_of_its_extension(tmp_path):
+    """A .fstat whose header the sniffing turns down: the source that reads .fstat files is named, and given
+    that source, the reader says what it finds wrong, at its line (it had been only "no source recognises")."""
+    import os
+    import shutil
+
+    from helpers import ROOT
+
+    shutil.copy(os.path.join(ROOT, "tests", "data", "mercurydpm", "two_spheres.data"), tmp_path / "run.data")
+    fstat = tmp_path / "run.fstat"
+    fstat.write_text("# 0 1\n# 0 0 0 abc 1 2\n# 0.5 0.5 0 0 0 0\n")
+    with pytest.raises(gs.InputError, match="source 'mercurydpm' reads files of its extension: "
+                                            "pass source='mercurydpm'") as info:
+        gs.load(fstat)
+    assert info.value.file == str(fstat)
+    with pytest.raises(gs.InputError, match="'abc' is not a number") as info:
+        gs.load(fstat, source="mercurydpm")
+    assert info.value.line == 2
+    shared = tmp_path / "notes.txt"  # two sources read .txt files: both named, neither chosen
+    shared.write_text("1 2\n")
+    with pytest.raises(gs.InputError, match="sources 'pegs2' and 'yade' read files of its extension"):
+        gs.load(shared)
+
+
 PLUGIN_SETUP = """
 [build-system]
 requires = ["setuptools"]
