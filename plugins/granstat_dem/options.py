@@ -96,7 +96,7 @@ BOUNDS: dict[str, Bound] = {
     "vacancy_fraction": Bound(0.0, 0.9, strict_max=True),
     "size_spread": Bound(0.0, 0.5, strict_max=True),
     "initial_speed": Bound(0.0),
-    "width_diameters": Bound(2.0),
+    "width_diameters": Bound(2.0, 1e6),  # a box a million diameters wide (a row of the lattice: 8 MB)
     "lattice_spacing": Bound(1.0, 10.0, strict_max=True),
     "wall_youngs_modulus": Bound(0.0, strict_min=True, optional=True),
     "wall_poisson_ratio": Bound(-1.0, 0.5, strict_min=True, optional=True),
@@ -289,12 +289,12 @@ def _check_steps_per_load(options: dict, preset) -> None:
     material = preset.with_options(youngs_modulus=options["youngs_modulus"], friction=options["friction"],
                                    restitution=options["restitution"], poisson_ratio=options.get("poisson_ratio"),
                                    density=options.get("density"))
+    culprit = "timestep"
     if timestep is None:
         rmin = 0.5 * material.diameter * (1.0 - options["size_spread"])
         dt = options["safety_factor"] * rayleigh_timestep(rmin, material.density, material.youngs_modulus,
                                                           material.poisson_ratio)
-        cause = (f"youngs_modulus = {material.youngs_modulus:.3g} Pa (the {preset.name} preset's is "
-                 f"{preset.youngs_modulus:.3g} Pa) gives a time step of {dt:.3g} s")
+        culprit, cause = _time_step_cause(options, material, preset, dt)
     else:
         dt = timestep
         cause = f"timestep = {dt:.3g} s"
@@ -308,11 +308,36 @@ def _check_steps_per_load(options: dict, preset) -> None:
                          parameter="load_ramp")
     implied = options["max_time_per_load"] / dt if dt > 0 else math.inf
     if not implied <= limit:
-        parameter = ("timestep" if timestep is not None else
-                     "youngs_modulus" if options["youngs_modulus"] is not None else "max_time_per_load")
+        parameter = culprit or "max_time_per_load"
         raise InputError(f"{cause}: max_time_per_load = {options['max_time_per_load']:g} s would take "
                          f"{implied:.3g} steps per load, more than max_steps_per_load = {limit}; check the "
                          f"value, or lower max_time_per_load or raise max_steps_per_load", parameter=parameter)
+
+
+def _time_step_cause(options: dict, material, preset, dt: float) -> tuple[str | None, str]:
+    """Of the options given, the one that moved the Rayleigh-bound time step ``dt`` most from the preset's, in words.
+
+    ``safety_factor x pi R sqrt(rho / G) / (0.1631 nu + 0.8766)``: a density
+    moves it by ``sqrt(rho / rho_0)``, a Young's modulus by ``sqrt(E_0 / E)``,
+    the safety factor by ``s / 0.5``.  ``(None, ...)`` when none of them was
+    given (then the budget itself is what to change).
+    """
+    moved = {}
+    if options.get("density") is not None:
+        moved["density"] = (math.sqrt(material.density / preset.density),
+                            f"density = {material.density:.3g} kg/m^3 (the {preset.name} preset's is "
+                            f"{preset.density:.3g} kg/m^3)")
+    if options.get("youngs_modulus") is not None:
+        moved["youngs_modulus"] = (math.sqrt(preset.youngs_modulus / material.youngs_modulus),
+                                   f"youngs_modulus = {material.youngs_modulus:.3g} Pa (the {preset.name} "
+                                   f"preset's is {preset.youngs_modulus:.3g} Pa)")
+    if options["safety_factor"] != 0.5:
+        moved["safety_factor"] = (options["safety_factor"] / 0.5,
+                                  f"safety_factor = {options['safety_factor']:.3g} (default 0.5)")
+    if not moved:
+        return None, f"the {preset.name} preset's time step of {dt:.3g} s"
+    name = max(moved, key=lambda key: abs(math.log(moved[key][0])) if moved[key][0] > 0 else math.inf)
+    return name, f"{moved[name][1]} gives a time step of {dt:.3g} s"
 
 
 def validate_options(**options) -> dict:

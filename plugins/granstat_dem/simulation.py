@@ -351,7 +351,10 @@ class Simulation:
                 self.limit_timestep()
             dt = self.params[K.P_DT]
             chunk = min(nsteps - done, CHUNK_STEPS)
-            status = self._run_kernel(chunk)
+            try:
+                status = self._run_kernel(chunk)
+            except ZeroDivisionError:  # numba's kernels raise it where a value underflowed to 0: an extreme option
+                self._unstable("a division by zero in the kernels (a value beyond double precision)")
             steps = int(self.diag[K.D_STEPS])
             done += steps
             self.step_count += steps

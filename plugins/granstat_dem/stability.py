@@ -27,6 +27,7 @@ import numpy as np
 from granstat.errors import InputError
 from granstat_dem import _kernels as K
 from granstat_dem import contacts
+from granstat_dem import contacts3d
 from granstat_dem import materials
 
 __all__ = ["contact_timestep", "instability_cause", "unstable_error", "check_budget"]
@@ -56,10 +57,13 @@ def contact_timestep(sim, relative_overlap: float) -> float:
         omega2 = max(omega2, 2.0 * estar * a / meff)
         if sim.frictional:
             omega2 = max(omega2, 3.5 * 8.0 * gstar * a / meff)
+    if not omega2 > 0.0:  # no frequency (it underflowed: a density or mass beyond any material's): no bound
+        return math.inf
     return sim.contact_safety / math.sqrt(omega2)
 
 
-_WALL_NAMES = ("the left wall", "the right wall", "the bottom wall", "the piston")
+#: The bodies of :func:`wall_overlaps`' columns, 2D (left, right, bottom, piston) and 3D (then front, back).
+_WALL_NAMES = ("the left wall", "the right wall", "the bottom wall", "the piston", "the front wall", "the back wall")
 
 
 def deepest_overlap(sim) -> tuple[float, str, int] | None:
@@ -70,26 +74,26 @@ def deepest_overlap(sim) -> tuple[float, str, int] | None:
     finite (an exploded pack).
     """
     best: tuple[float, str, int] | None = None
+    module = contacts3d if np.ndim(sim.pos) == 2 and np.shape(sim.pos)[1] == 3 else contacts
     try:
-        _, i, j, delta, _ = contacts.overlapping_pairs(sim)
+        _, i, j, delta, _ = module.overlapping_pairs(sim)
         if len(delta):
             rel = delta / (sim.radius[i] + sim.radius[j])
             k = int(np.nanargmax(rel)) if np.isfinite(rel).any() else -1
             if k >= 0:
                 best = (float(rel[k]), f"particle {int(j[k])}", int(i[k]))
-        walls = contacts.wall_overlaps(sim)
+        walls = module.wall_overlaps(sim)
         rel = 0.5 * walls / sim.radius[:, None]
         rel[~np.isfinite(rel)] = -1.0
         row, col = np.unravel_index(int(np.argmax(rel)), rel.shape)
         if rel[row, col] > 0 and (best is None or rel[row, col] > best[0]):
             best = (float(rel[row, col]), _WALL_NAMES[col], int(row))
-        if sim.piston_x.size:
-            rows, _, d, _ = contacts.piston_sphere_contacts(sim)
-            if len(d):
-                rel = 0.5 * d / sim.radius[rows]
-                k = int(np.argmax(rel))
-                if best is None or rel[k] > best[0]:
-                    best = (float(rel[k]), "the piston", int(rows[k]))
+        rows, _, d, _ = module.piston_sphere_contacts(sim)  # none without a piston of spheres
+        if len(d):
+            rel = 0.5 * d / sim.radius[rows]
+            k = int(np.argmax(rel))
+            if best is None or rel[k] > best[0]:
+                best = (float(rel[k]), "the piston", int(rows[k]))
     except (ValueError, IndexError, FloatingPointError):
         return None
     return best if best is not None and math.isfinite(best[0]) and best[0] > 0 else None
@@ -104,7 +108,7 @@ def _overlap_cause(sim, dt: float) -> tuple[str, str] | None:
     rel, body, row = found
     what = f"particle {row} overlaps {body} by {rel:.3g} of its size (bound max_relative_overlap = {bound:.3g})"
     mat = sim.pack.material
-    if body in _WALL_NAMES[:3]:
+    if body in _WALL_NAMES:  # the side walls, the bottom and the piston: bodies of the wall material
         wall_e = getattr(getattr(sim.pack, "wall_material", None), "youngs_modulus", None)
         if wall_e is not None and wall_e < 1e-2 * mat.youngs_modulus:
             return (f"{what}: the wall is soft (wall_youngs_modulus = {wall_e:.3g} Pa, the particles' "
@@ -125,6 +129,10 @@ def _overlap_cause(sim, dt: float) -> tuple[str, str] | None:
             preset, top = None, 0.0
         beyond = (f" (far above the {preset.name} preset's range, up to {top:g} N)"
                   if preset is not None and top > 0 and load > 100 * top else "")
+        if preset is not None and not beyond and mat.youngs_modulus < 1e-2 * preset.youngs_modulus:
+            return (f"{what}: youngs_modulus = {mat.youngs_modulus:.3g} Pa, far below the {preset.name} preset's "
+                    f"{preset.youngs_modulus:.3g} Pa, is too soft for the load {load:g} N, which is in the "
+                    f"preset's range (up to {top:g} N); raise youngs_modulus or lower the load", "youngs_modulus")
         return (f"{what}: the load {load:g} N{beyond} presses the piston deeper than the contact law can "
                 f"follow; lower the load or raise youngs_modulus", "loads")
     return None
@@ -136,8 +144,11 @@ def instability_cause(sim) -> tuple[str, str]:
     In order: a time step set (or a ``safety_factor`` chosen) above the stability limit; an overlap past
     ``max_relative_overlap``, naming the particle and the body (a particle, a
     wall, the piston) and what drives it (a soft wall, a heavy piston, the
-    load); a Young's modulus or a load far outside the preset's; initial
-    velocities whose head-on Hertz impact overlaps past the bound
+    load, a Young's modulus too soft for a load in the preset's range); a
+    Young's modulus or a load far outside the preset's; a free piston far
+    lighter than a sphere; a tangential damping far above LAMMPS's; initial
+    velocities whose head-on Hertz impact overlaps past the bound (a
+    density far outside the preset's comes before the impact)
     (:func:`_impact_overlap`); else the time step, said to be above the bound
     only where it is.
     """
@@ -166,11 +177,26 @@ def instability_cause(sim) -> tuple[str, str]:
             return (f"youngs_modulus = {mat.youngs_modulus:.3g} Pa is far outside the {preset.name} preset's "
                     f"{preset.youngs_modulus:.3g} Pa (x{ratio:.3g}): the pack deforms beyond what the contact "
                     f"law and the time step ({dt:.3g} s) can follow", "youngs_modulus")
+        ratio = mat.density / preset.density
+        if not 1e-2 <= ratio <= 1e2:
+            return (f"density = {mat.density:.3g} kg/m^3 is far outside the {preset.name} preset's "
+                    f"{preset.density:.3g} kg/m^3 (x{ratio:.3g}): the spheres' weight and inertia are beyond what "
+                    f"the contact law and the time step ({dt:.3g} s) can follow", "density")
         load = float(sim.wall[K.W_LOAD])
         top = max([float(x) for x in preset.loads] + [0.0])
         if top > 0 and load > 100 * top:
             return (f"the load {load:g} N is far above the {preset.name} preset's range (up to {top:g} N): "
                     f"the particles overlap beyond what the contact law can follow", "loads")
+    pmass = float(sim.wall[K.W_PMASS])
+    if sim.wall[K.W_PFREE] > 0.5 and pmass < 1e-3 * float(sim.mass.min()):
+        return (f"the piston's mass {pmass:.3g} kg is far below a sphere's ({float(sim.mass.min()):.3g} kg): its "
+                f"contacts vibrate faster than the time step {dt:.3g} s can follow; raise piston_mass (default: "
+                f"a layer of spheres)", "piston_mass")
+    tdamp = float(sim.params[K.P_TDAMP])
+    if tdamp > 100.0:
+        return (f"tangential_damping = {tdamp:.3g} (eta_t / eta_n; LAMMPS's mindlin default is 1) damps the "
+                f"tangential springs faster than the time step {dt:.3g} s can follow; lower tangential_damping",
+                "tangential_damping")
     impact = _impact_overlap(sim)
     bound = float(sim.params[K.P_OVERLAP])
     if impact is not None and impact[0] > bound:
@@ -200,6 +226,8 @@ def _impact_overlap(sim) -> tuple[float, float] | None:
     with np.errstate(all="ignore"):
         speed = float(np.max(np.sqrt(np.sum(np.square(np.asarray(velocity, dtype=np.float64)), axis=-1))))
     estar = float(sim.params[K.P_EPP])
+    if speed == math.inf or (math.isnan(speed) and not np.isfinite(velocity).all()):
+        return math.inf, speed  # velocities beyond any float: any impact overlaps past the bound
     if not (math.isfinite(speed) and speed > 0 and estar > 0):
         return None
     r = float(sim.radius.min())

@@ -113,3 +113,31 @@ def test_an_instability_names_its_actual_cause(options, parameter, words):
     for word in words:
         assert word in str(caught.value)
     assert "use a time step below" not in str(caught.value)
+
+
+#: Found by the option sweep of round 27 (every DEM option at 0, -1, 1e-300, 1e308, nan, inf, 1e6, 0.999): each
+#: of these had raised a traceback (the 3D diagnosis called the 2D contact functions: AttributeError; an
+#: underflow: ZeroDivisionError), or named another option than the one at fault.
+@needs_jit
+@pytest.mark.parametrize("dimension, options, parameter, words", [
+    (3, dict(initial_speed=1e6), "initial_speed", ["collide head-on"]),
+    (3, dict(piston_mass=1e6), "piston_mass", ["piston's weight"]),
+    (3, dict(tangential_damping=1e308), "tangential_damping", ["eta_t / eta_n"]),
+    (2, dict(density=1e308), "density", ["far outside the steel preset's"]),
+    (3, dict(density=1e308), "density", ["far outside the steel preset's"]),
+    (2, dict(density=1e-300), "density", ["density = 1e-300 kg/m^3", "steps per load"]),
+    (2, dict(safety_factor=1e-300), "safety_factor", ["safety_factor = 1e-300", "steps per load"]),
+    (2, dict(piston_mass=1e-300), "piston_mass", ["far below a sphere's"]),
+    (2, dict(tangential_damping=1e308), "tangential_damping", ["eta_t / eta_n"]),
+    (2, dict(wall_youngs_modulus=1e6), "wall_youngs_modulus", ["wall is soft", "overlaps the piston"]),
+    (2, dict(youngs_modulus=1e6), "youngs_modulus", ["too soft for the load 490 N"]),
+    (2, dict(width_diameters=1e308), "width_diameters", ["must be <= 1e+06"]),
+])
+def test_an_extreme_option_is_refused_naming_it(dimension, options, parameter, words):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(InputError) as caught:
+            gs.open_source("dem", dimension=dimension, particles=20, **options).read()
+    assert caught.value.parameter == parameter, str(caught.value)
+    for word in words:
+        assert word in str(caught.value), str(caught.value)
