@@ -100,7 +100,6 @@ def compare(args):
     lf = np.load(os.path.join(args.lammps, "lammps.npz"))
     gf = np.load(os.path.join(args.granstat, "granstat.npz"))
     seeds = [s for s in ours["seeds"] if s in lam["seeds"]]
-    pushes = {0.0: 0.0}
     print(f"seeds {seeds}")
     print("| load (N) | pooled KS | LAMMPS seed-to-seed KS (max) | mean F: granstat / LAMMPS - 1 | contacts: "
           "granstat / LAMMPS - 1 | bottom share granstat, LAMMPS | side-wall friction share granstat, LAMMPS |")

@@ -17,7 +17,6 @@ import json
 import re
 from collections import defaultdict
 
-import numpy as np
 
 import granstat as gs
 

@@ -106,8 +106,6 @@ def figure_pooled(results: pathlib.Path, case: str, folder: pathlib.Path) -> tup
 
 
 def figure_largest_load(reports: dict, folder: pathlib.Path) -> None:
-    from matplotlib.lines import Line2D
-
     from granstat.plot.style import model_style, paper_curve_style
 
     with style_context(STYLE):

@@ -13,7 +13,6 @@ import numpy as np
 import xarray as xr
 
 from granstat.dataset import n_snapshots
-from granstat.errors import InputError
 from granstat.network import _arguments as check
 from granstat.network.contacts import particle_ids, snapshot_contacts, spatial_axes
 from granstat.network.contacts import unit_and_length

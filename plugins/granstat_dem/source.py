@@ -23,7 +23,7 @@ import warnings
 import numpy as np
 
 from granstat.dataset import from_snapshots
-from granstat.errors import GranstatWarning, InputError
+from granstat.errors import GranstatWarning
 from granstat.sources import SteppedSource
 from granstat_dem.materials import WALL_STEEL, get_material
 from granstat_dem.options import INITIAL_PROTOCOLS, check_periodic, memory_estimate, validate_options
@@ -320,8 +320,6 @@ class DEMSource(SteppedSource):
 
     def simulation(self):
         """The configured :class:`granstat_dem.simulation.Simulation` (``Simulation3D`` in 3D; before any step)."""
-        from granstat_dem.simulation import Simulation  # the numba DEM: as above
-
         o = self.options
         extra = {}
         if o.get("dimension", 2) == 3:
@@ -329,6 +327,8 @@ class DEMSource(SteppedSource):
 
             extra["rolling_friction"] = o["rolling_friction"]
             extra["wall_law"] = o["wall_law"]
+        else:
+            from granstat_dem.simulation import Simulation  # the numba DEM: as above
         sim = Simulation(
             self.pack(),
             tangential_damping=o["tangential_damping"],

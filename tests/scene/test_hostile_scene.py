@@ -152,8 +152,6 @@ def test_a_manifest_without_content_hashes_is_not_trusted(tmp_path):
 
 def _pack(n_particles, seed):
     """A dataset of one snapshot whose ids run 1..n_particles (a chain with extra contacts), no particle_id."""
-    import granstat as gs
-
     rng = np.random.default_rng(seed)
     pairs = [(p, p + 1) for p in range(1, n_particles)] + [(p, p + 2) for p in range(1, n_particles - 1, 2)]
     pairs += [(1, -1), (n_particles, -2)]
