@@ -69,3 +69,19 @@ def test_a_call_past_the_time_limit_is_a_hang():
 
     code, _ = fuzz.run_call(lambda argv: time.sleep(5), ["fit"], timeout=0.2)
     assert "hang" in fuzz.defect_of(["fit"], code, "", False, False)
+
+
+def test_the_sweep_calls_every_simulator_option_at_every_value():
+    from granstat.sources import get_source
+
+    calls = []
+
+    def record(argv):
+        calls.append(argv)
+        return 0
+
+    assert fuzz.sweep(dimensions=(2,), main=record) == []
+    names = {argv[argv.index("--option") + 1].split("=", 1)[0] for argv in calls}
+    assert names == set(get_source("dem").option_names()) - set(fuzz.SWEEP_FIXED)
+    assert len(calls) == len(names) * len(fuzz.SWEEP_VALUES)
+    assert all(argv[:3] == ["simulate", "--particles", "20"] for argv in calls)

@@ -31,8 +31,15 @@ write one. A defect is:
   output file is left behind);
 * a call that runs past ``--timeout`` seconds (a hang).
 
+``--sweep`` runs instead every option of the default simulator (``granstat
+sources -v``) at each of :data:`SWEEP_VALUES`, in 2D and 3D, on 20 spheres:
+``granstat simulate --particles 20 --dimension D --option KEY=VALUE``, with the
+same rule. Its first run found the defects that
+``tests/plugins/dem/test_hostile_dem.py`` names ("the option sweep of round 27").
+
     python tools/fuzz_cli.py --seeds 1,2 --calls 200
     python tools/fuzz_cli.py --seeds 7 --calls 50 --verbose
+    python tools/fuzz_cli.py --sweep
 
 It prints the exit statuses counted per command and every defect, and exits 1
 if there is one.
@@ -107,6 +114,12 @@ models = ["gaussian", "q"]
 [output]
 dir = "results"
 """
+
+
+#: The values of ``--sweep``: bounds, zero, a sign, beyond any material, not numbers.
+SWEEP_VALUES = ("0", "-1", "1e-300", "1e308", "nan", "inf", "1e6", "0.999", "abc", "")
+#: Options the sweep leaves as they are (the pack's size; a bar).
+SWEEP_FIXED = ("particles", "dimension", "progress")
 
 
 class Hang(Exception):
@@ -280,6 +293,40 @@ def fuzz(seed: int, calls: int, *, timeout: float = 120.0, verbose: bool = False
     return defects, statuses
 
 
+def sweep(*, timeout: float = 300.0, verbose: bool = False, main=None, dimensions=(2, 3)) -> list:
+    """Every option of the default simulator at each of :data:`SWEEP_VALUES` (module docstring): the defects."""
+    from granstat.cli.data_commands import DEFAULT_SIMULATOR
+    from granstat.sources import get_source
+    if main is None:
+        from granstat.cli import main
+    names = [n for n in get_source(DEFAULT_SIMULATOR).option_names() if n not in SWEEP_FIXED]
+    defects = []
+    home = os.getcwd()
+    folder = tempfile.mkdtemp(prefix="granstat-sweep-")
+    try:
+        os.chdir(folder)
+        for dimension in dimensions:
+            for name in names:
+                for value in SWEEP_VALUES:
+                    argv = ["simulate", "--particles", "20", "--dimension", str(dimension), "--option",
+                            f"{name}={value}", "--quiet", "-o", "out.nc"]
+                    if os.path.isfile("out.nc"):
+                        os.remove("out.nc")
+                    code, stderr = run_call(main, argv, timeout)
+                    problem = defect_of(argv, code, stderr, False, os.path.isfile("out.nc"))
+                    if verbose:
+                        last = stderr.strip().split("\n")[-1][:200] if stderr.strip() else ""
+                        print(f"{dimension}D {name}={value!r}: {code if isinstance(code, int) else code!r} {last}",
+                              flush=True)
+                    if problem:
+                        defects.append((argv, problem))
+                        print(f"DEFECT {argv}: {problem}", flush=True)
+    finally:
+        os.chdir(home)
+        shutil.rmtree(folder, ignore_errors=True)
+    return defects
+
+
 def main_(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", default="1", help="comma-separated integers")
@@ -287,7 +334,13 @@ def main_(argv=None) -> int:
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds a call may take (a hang is a defect)")
     parser.add_argument("--verbose", action="store_true", help="print each call before it runs")
     parser.add_argument("--simulate", action="store_true", help="also fuzz granstat simulate (small packs, seconds a call)")
+    parser.add_argument("--sweep", action="store_true",
+                        help="every simulator option at each extreme value, 2D and 3D, instead of random calls")
     args = parser.parse_args(argv)
+    if args.sweep:
+        defects = sweep(timeout=args.timeout, verbose=args.verbose)
+        print(f"sweep: {len(defects)} defects", flush=True)
+        return 1 if defects else 0
     found = 0
     for seed in [int(s) for s in args.seeds.split(",") if s.strip()]:
         defects, statuses = fuzz(seed, args.calls, timeout=args.timeout, verbose=args.verbose, simulate=args.simulate)

@@ -61,6 +61,8 @@ DIMENSIONS = (2, 3)
 PERIODIC_SIDES = ("none", "x", "y", "xy")
 #: default ``width_diameters`` per dimension (a 2D box 30 diameters wide; a 3D column 10 x 10)
 DEFAULT_WIDTH_DIAMETERS = {2: 30, 3: 10}
+#: The most sites a layer of the 3D lattice may have (its sites are built whole: 24 B each, a few copies)
+MAX_LAYER_SITES_3D = 10_000_000
 #: ``initial`` keywords (anything else is a file: a LAMMPS data file or a granstat dataset)
 INITIAL_PROTOCOLS = ("lattice", "poured")
 
@@ -159,7 +161,8 @@ def check_integer(value, name: str, *, minimum: int) -> int:
 
 
 def check_boolean(value, name: str) -> bool:
-    """``value`` as a bool; the strings 1/true/yes/on and 0/false/no/off are accepted too."""
+    """``value`` as a bool; the strings 1/true/yes/on and 0/false/no/off, the numbers 0 and 1, and None (false)
+    are accepted too; any other number (``-1``, ``0.999``: what ``--option KEY=-1`` gives) is refused."""
     if isinstance(value, str):
         text = value.strip().lower()
         if text in ("1", "true", "yes", "on"):
@@ -167,7 +170,14 @@ def check_boolean(value, name: str) -> bool:
         if text in ("0", "false", "no", "off"):
             return False
         raise InputError(f"{name} must be true or false, got {value!r}", parameter=name)
-    return bool(value)
+    if value is None:
+        return False
+    try:
+        if value == bool(value):  # True, False, numpy's bools, 0, 1, 0.0, 1.0
+            return bool(value)
+    except (TypeError, ValueError):  # an array, or what has no truth value
+        pass
+    raise InputError(f"{name} must be true or false, got {value!r}", parameter=name)
 
 
 def check_choice(value, name: str, choices) -> str:
@@ -390,6 +400,11 @@ def validate_options(**options) -> dict:
     elif o["lattice_spacing"] > o["width_diameters"]:
         raise InputError(f"lattice_spacing {o['lattice_spacing']:g} leaves no site in a column "
                          f"{o['width_diameters']:g} diameters wide", parameter="lattice_spacing")
+    elif (o["width_diameters"] / o["lattice_spacing"]) ** 2 > MAX_LAYER_SITES_3D:
+        raise InputError(f"a 3D column {o['width_diameters']:g} diameters wide has layers of about "
+                         f"{(o['width_diameters'] / o['lattice_spacing']) ** 2:.3g} lattice sites, more than "
+                         f"{MAX_LAYER_SITES_3D:.0e}: at most {math.sqrt(MAX_LAYER_SITES_3D):.0f} spacings wide",
+                         parameter="width_diameters")
     o["initial"] = check_initial(o["initial"])
     o["max_steps_per_load"] = check_integer(o["max_steps_per_load"], "max_steps_per_load", minimum=1)
     o["progress"] = check_boolean(o["progress"], "progress")

@@ -132,6 +132,9 @@ def test_an_instability_names_its_actual_cause(options, parameter, words):
     (2, dict(wall_youngs_modulus=1e6), "wall_youngs_modulus", ["wall is soft", "overlaps the piston"]),
     (2, dict(youngs_modulus=1e6), "youngs_modulus", ["too soft for the load 490 N"]),
     (2, dict(width_diameters=1e308), "width_diameters", ["must be <= 1e+06"]),
+    (3, dict(width_diameters=1e6), "width_diameters", ["layers of about 1e+12 lattice sites"]),  # was MemoryError
+    (2, dict(settled_snapshot=-1), "settled_snapshot", ["must be true or false"]),  # bool(-1): had run as True
+    (2, dict(settled_snapshot=0.999), "settled_snapshot", ["must be true or false"]),
 ])
 def test_an_extreme_option_is_refused_naming_it(dimension, options, parameter, words):
     with warnings.catch_warnings():
