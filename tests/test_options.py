@@ -57,6 +57,18 @@ def test_plot_refuses_bad_dpi_and_bins(forces):
         report.plot(bins=0)
 
 
+@pytest.mark.parametrize("dpi", ["1", "5", "9.9"])
+def test_a_resolution_too_low_for_any_font_is_refused_in_one_line(tmp_path, dpi, capsys):
+    """Below 6-8 dpi matplotlib's FreeType refused the fonts ("invalid ppem value"): a traceback, exit 1
+    (found by tools/fuzz_cli.py, seed 41: granstat plot --dpi 1)."""
+    (tmp_path / "run.csv").write_text("F\n" + "\n".join(str(v) for v in np.linspace(0.1, 3, 40)) + "\n")
+    assert main(["plot", str(tmp_path / "run.csv"), "--dpi", dpi, "-q", "-o", str(tmp_path / "f.png")]) == 2
+    err = capsys.readouterr().err
+    assert "dpi must be between 10 and 2000" in err and err.count("\n") == 1
+    assert not (tmp_path / "f.png").exists()
+    assert main(["plot", str(tmp_path / "run.csv"), "--dpi", "10", "-q", "-o", str(tmp_path / "f.png")]) == 0
+
+
 def write(path, text):
     path.write_text(text)
     return path

@@ -49,7 +49,7 @@ The package, one job per module:
 
 from granstat.plot.axes import label_from_attrs
 from granstat.plot.distribution import plot_distribution
-from granstat.plot.figures import FIGURE_FORMATS, MAX_DPI, check_dpi, figure_format, save_figure
+from granstat.plot.figures import FIGURE_FORMATS, MAX_DPI, MIN_DPI, check_dpi, figure_format, save_figure
 from granstat.plot.fit_report import plot_fit
 from granstat.plot.network_statistics import (
     plot_chain_lengths,
@@ -62,4 +62,4 @@ from granstat.plot.networks import force_network, rose
 
 __all__ = ["plot_fit", "plot_distribution", "force_network", "rose", "plot_chains", "plot_chain_lengths",
            "plot_stress_field", "plot_depth_profile", "plot_janssen", "label_from_attrs", "save_figure",
-           "figure_format", "check_dpi", "FIGURE_FORMATS", "MAX_DPI"]
+           "figure_format", "check_dpi", "FIGURE_FORMATS", "MIN_DPI", "MAX_DPI"]

@@ -18,13 +18,16 @@ from granstat._output import atomic_output, check_output
 from granstat.errors import InputError
 from granstat.plot.style import style_context
 
-__all__ = ["FIGURE_FORMATS", "MAX_DPI", "figure_format", "check_dpi", "save_figure", "root_figure", "new_figure",
+__all__ = ["FIGURE_FORMATS", "MIN_DPI", "MAX_DPI", "figure_format", "check_dpi", "save_figure", "root_figure", "new_figure",
            "finish_figure"]
 
 #: The formats :func:`save_figure` writes.
 FIGURE_FORMATS = ("png", "pdf", "svg")
 #: the largest resolution a figure is drawn at (dots per inch): 13 in x 2000 dpi is 26 000 pixels
 MAX_DPI = 2000
+#: the smallest (dots per inch): below it a small font is less than a pixel high, and FreeType refuses to draw it
+#: (matplotlib's "invalid ppem value" below 6-8 dpi)
+MIN_DPI = 10
 
 
 def figure_format(path, format: str | None = None, parameter: str | None = "path") -> str:
@@ -73,7 +76,7 @@ def figure_format(path, format: str | None = None, parameter: str | None = "path
 
 
 def check_dpi(dpi, parameter: str = "dpi") -> float:
-    """A resolution in dots per inch: a number in [1, MAX_DPI]; anything else is an InputError.
+    """A resolution in dots per inch: a number in [MIN_DPI, MAX_DPI]; anything else is an InputError.
 
     Parameters
     ----------
@@ -88,8 +91,8 @@ def check_dpi(dpi, parameter: str = "dpi") -> float:
     """
     if isinstance(dpi, bool) or not isinstance(dpi, (int, float, np.integer, np.floating)):
         raise InputError(f"dpi must be a number of dots per inch, got {dpi!r}", parameter=parameter)
-    if not (math.isfinite(dpi) and 1 <= dpi <= MAX_DPI):
-        raise InputError(f"dpi must be between 1 and {MAX_DPI}, got {dpi!r}", parameter=parameter)
+    if not (math.isfinite(dpi) and MIN_DPI <= dpi <= MAX_DPI):
+        raise InputError(f"dpi must be between {MIN_DPI} and {MAX_DPI}, got {dpi!r}", parameter=parameter)
     return float(dpi)
 
 

@@ -18,7 +18,7 @@ from granstat.errors import InputError
 from granstat.fitting import fit
 from granstat.fitting.api import check_fit_options
 from granstat.network.fields import KERNELS
-from granstat.plot import MAX_DPI
+from granstat.plot import MAX_DPI, MIN_DPI
 from granstat.plot.style import STYLES, check_style
 from granstat.scene._checks import Checker, resolve_path
 
@@ -243,8 +243,8 @@ def read_output(check: Checker, table, base: str, has_fit: bool) -> OutputSpec:
             raise check.error("figures show the fits: they need a [fit] table", path + ("figures",))
     dpi = check.typed(table, path, "dpi", int, 150, "a whole number")
 
-    if dpi < 10 or dpi > MAX_DPI:
-        raise check.error(f"must be between 10 and {MAX_DPI}, got {dpi}", path + ("dpi",))
+    if dpi < MIN_DPI or dpi > MAX_DPI:
+        raise check.error(f"must be between {MIN_DPI} and {MAX_DPI}, got {dpi}", path + ("dpi",))
     resolved = resolve_path(folder, base)
     if os.path.exists(resolved) and not os.path.isdir(resolved):
         raise check.error(f"{resolved} is a file, not a folder", path + ("dir",))
