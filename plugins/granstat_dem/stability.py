@@ -141,14 +141,15 @@ def _overlap_cause(sim, dt: float) -> tuple[str, str] | None:
 def instability_cause(sim) -> tuple[str, str]:
     """What most likely made ``sim`` unstable, in words, and the option to change.
 
-    In order: a time step set (or a ``safety_factor`` chosen) above the stability limit; an overlap past
+    In order: a time step set above the stability limit; an overlap past
     ``max_relative_overlap``, naming the particle and the body (a particle, a
     wall, the piston) and what drives it (a soft wall, a heavy piston, the
     load, a Young's modulus too soft for a load in the preset's range); a
-    Young's modulus or a load far outside the preset's; a free piston far
+    Young's modulus, a density or a load far outside the preset's; a
+    ``safety_factor`` above the stability limit (the contacts' bound caps the
+    step only once they overlap); a free piston far
     lighter than a sphere; a tangential damping far above LAMMPS's; initial
-    velocities whose head-on Hertz impact overlaps past the bound (a
-    density far outside the preset's comes before the impact)
+    velocities whose head-on Hertz impact overlaps past the bound
     (:func:`_impact_overlap`); else the time step, said to be above the bound
     only where it is.
     """
@@ -157,11 +158,6 @@ def instability_cause(sim) -> tuple[str, str]:
     if sim.timestep_given and dt > limit:
         return (f"The time step {dt:.3g} s you set is above the stability limit: the Rayleigh time is "
                 f"{sim.rayleigh_time:.3g} s, use a time step below ~{limit:.3g} s", "timestep")
-    if not sim.timestep_given and sim.timestep > limit * (1.0 + 1e-9):
-        factor = sim.timestep / sim.rayleigh_time
-        return (f"The time step {sim.timestep:.3g} s (safety_factor = {factor:.3g} times the Rayleigh time "
-                f"{sim.rayleigh_time:.3g} s) is above the stability limit of ~0.5 of it; the contacts' own bound "
-                f"(contact_safety) caps it only once they overlap: lower safety_factor", "safety_factor")
     with np.errstate(all="ignore"):
         overlap = _overlap_cause(sim, dt)
     if overlap is not None:
@@ -187,6 +183,11 @@ def instability_cause(sim) -> tuple[str, str]:
         if top > 0 and load > 100 * top:
             return (f"the load {load:g} N is far above the {preset.name} preset's range (up to {top:g} N): "
                     f"the particles overlap beyond what the contact law can follow", "loads")
+    if not sim.timestep_given and sim.timestep > limit * (1.0 + 1e-9):
+        factor = sim.timestep / sim.rayleigh_time
+        return (f"The time step {sim.timestep:.3g} s (safety_factor = {factor:.3g} times the Rayleigh time "
+                f"{sim.rayleigh_time:.3g} s) is above the stability limit of ~0.5 of it; the contacts' own bound "
+                f"(contact_safety) caps it only once they overlap: lower safety_factor", "safety_factor")
     pmass = float(sim.wall[K.W_PMASS])
     if sim.wall[K.W_PFREE] > 0.5 and pmass < 1e-3 * float(sim.mass.min()):
         return (f"the piston's mass {pmass:.3g} kg is far below a sphere's ({float(sim.mass.min()):.3g} kg): its "

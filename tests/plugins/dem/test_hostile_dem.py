@@ -101,6 +101,8 @@ def test_the_wall_time_is_checked_inside_a_long_kernel_run():
     (dict(wall_youngs_modulus=1e3), "wall_youngs_modulus", ["wall is soft", "overlaps the bottom wall"]),
     (dict(piston_mass=1e6), "piston_mass", ["piston's weight"]),
     (dict(piston_mass=1e6, piston="spheres"), "piston_mass", ["piston's weight"]),
+    # a safety_factor above 0.5 (the contacts' bound caps the step) does not hide the heavy piston
+    (dict(piston_mass=1e6, safety_factor=2), "piston_mass", ["piston's weight"]),
     (dict(loads=[0, 1e9]), "loads", ["overlaps the piston", "load"]),
 ])
 def test_an_instability_names_its_actual_cause(options, parameter, words):
