@@ -256,6 +256,19 @@ def defect_of(argv: list[str], code, stderr: str, output_before: bool, output_af
     return None
 
 
+@contextlib.contextmanager
+def work_folder(prefix: str):
+    """A fresh temporary folder, the working directory while the block runs, removed after it."""
+    home = os.getcwd()
+    folder = tempfile.mkdtemp(prefix=prefix)
+    try:
+        os.chdir(folder)
+        yield folder
+    finally:
+        os.chdir(home)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def fuzz(seed: int, calls: int, *, timeout: float = 120.0, verbose: bool = False, main=None,
          simulate: bool = False) -> tuple[list, dict]:
     """Run ``calls`` calls drawn with ``seed`` in a fresh folder: (the defects, the exit statuses per command)."""
@@ -265,11 +278,8 @@ def fuzz(seed: int, calls: int, *, timeout: float = 120.0, verbose: bool = False
     rng = random.Random(seed)
     commands = options_of(build_parser())  # the default simulator's options on simulate
     defects, statuses = [], {}
-    home = os.getcwd()
-    folder = tempfile.mkdtemp(prefix="granstat-fuzz-cli-")
-    try:
+    with work_folder("granstat-fuzz-cli-") as folder:
         make_inputs(folder)
-        os.chdir(folder)
         for _ in range(calls):
             argv = draw_call(commands, rng, simulate=simulate)
             output = _output_of(argv)
@@ -287,9 +297,6 @@ def fuzz(seed: int, calls: int, *, timeout: float = 120.0, verbose: bool = False
             if problem:
                 defects.append((argv, problem))
                 print(f"DEFECT seed {seed}: {argv}: {problem}", flush=True)
-    finally:
-        os.chdir(home)
-        shutil.rmtree(folder, ignore_errors=True)
     return defects, statuses
 
 
@@ -301,10 +308,7 @@ def sweep(*, timeout: float = 300.0, verbose: bool = False, main=None, dimension
         from granstat.cli import main
     names = [n for n in get_source(DEFAULT_SIMULATOR).option_names() if n not in SWEEP_FIXED]
     defects = []
-    home = os.getcwd()
-    folder = tempfile.mkdtemp(prefix="granstat-sweep-")
-    try:
-        os.chdir(folder)
+    with work_folder("granstat-sweep-"):
         for dimension in dimensions:
             for name in names:
                 for value in SWEEP_VALUES:
@@ -321,9 +325,6 @@ def sweep(*, timeout: float = 300.0, verbose: bool = False, main=None, dimension
                     if problem:
                         defects.append((argv, problem))
                         print(f"DEFECT {argv}: {problem}", flush=True)
-    finally:
-        os.chdir(home)
-        shutil.rmtree(folder, ignore_errors=True)
     return defects
 
 
