@@ -50,6 +50,7 @@ import numpy as np
 
 from granstat.network import find_rattlers
 from granstat_dem import _kernels as K
+from granstat_dem import contacts3d
 
 __all__ = ["backbone_contacts", "rattlers", "load_bearing_kinetic_energy", "free_spin_axes", "mean_contact_force",
            "reference_force", "net_forces", "force_imbalance", "max_force_imbalance", "unbalanced_force_ratio",
@@ -118,8 +119,6 @@ def free_spin_axes(sim) -> np.ndarray:
     and no damping.  That axis is returned (the first contact's normal), for
     spheres with at least one contact.
     """
-    from granstat_dem import contacts3d
-
     n = sim.pack.n_particles
     axes = np.zeros((n, 3))
     rows, normals = contacts3d.contact_normals(sim)
