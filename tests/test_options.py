@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -157,3 +159,48 @@ def test_a_plugin_source_path_without_a_module_is_refused(tmp_path, name):
     with pytest.raises(gs.InputError, match="package.module:Class") as info:
         read_scene(path)
     assert info.value.line == 2
+
+
+@pytest.mark.parametrize("source, options", [
+    ("lammps", {"pair_style": [0, 1]}), ("lammps", {"units": [0, 1]}),
+    ("csv", {"preset": [1, 2]}), ("csv", {"units": ["N"]}),
+    ("yade", {"first_id": "abc"}), ("yade", {"first_id": float("nan")}), ("yade", {"first_id": [1]}),
+])
+def test_a_list_or_a_word_where_a_choice_or_a_number_goes_is_refused(tmp_path, source, options):
+    """``--option units=0,1`` gives a list, which a lookup in a dict of choices turned into a TypeError
+    ("unhashable type"), and ``first_id=abc`` a ValueError from int(): found by sweeping every reader option."""
+    from helpers import ROOT
+
+    data = os.path.join(ROOT, "tests", "data")
+    if source == "lammps":
+        path, extra = os.path.join(data, "lammps", "contacts.granular.dump.gz"), {"preset": "lammps-granular"}
+    elif source == "csv":
+        (tmp_path / "f.csv").write_text("F\n1\n2\n")
+        path, extra = str(tmp_path / "f.csv"), {}
+    else:
+        folder = os.path.join(data, "yade")
+        path = os.path.join(folder, "yade_settled_s1-interactions.txt")
+        extra = {"bodies": os.path.join(folder, "yade_settled_s1-bodies.txt")}
+    with pytest.raises(gs.InputError) as info:
+        gs.load(path, source=source, **{**extra, **options})
+    assert info.value.parameter == next(iter(options))
+
+
+@pytest.mark.parametrize("source, options", [
+    ("deme", {"units": [0, 1]}), ("deme", {"walls": 0}), ("deme", {"walls": [1e6, 1e6]}),
+    ("chrono", {"units": ["si"]}), ("pegs2", {"centers": 1e6}), ("pegs2", {"centers": [0, 1]}),
+])
+def test_a_number_or_a_list_where_a_word_a_mapping_or_a_file_goes_is_refused(tmp_path, source, options):
+    """The same sweep: dict(0) and os.fspath(1e6) had been TypeErrors (walls=, centers=, units=)."""
+    import sys
+
+    from helpers import ROOT
+
+    sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
+    from engines_read import make_chrono, make_deme, make_pegs2
+
+    maker = {"deme": make_deme, "chrono": make_chrono, "pegs2": make_pegs2}[source]
+    path, extra = maker(str(tmp_path), 0.01, np.random.default_rng(1))
+    with pytest.raises(gs.InputError) as info:
+        gs.load(path, **{**extra, **options})
+    assert info.value.parameter == next(iter(options))

@@ -232,6 +232,8 @@ def expand_pattern(path, *, parameter: str = "path") -> list[str]:
 
 def existing_files(value, parameter: str) -> list[str]:
     """The files a file option names (a path or a ``*`` pattern); one that does not exist is an InputError."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise InputError(f"{parameter} must be a file's path (or a '*' pattern), got {value!r}", parameter=parameter)
     files = expand_pattern(os.fspath(value), parameter=parameter)
     for path in files:
         problem = not_a_file(path)

@@ -29,6 +29,7 @@ the contact point minus the centre of A.
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
@@ -345,6 +346,9 @@ def parse_walls(value) -> dict:
         if any(len(p) != 2 or ":" not in p[0] for p in pairs):
             raise InputError("walls is 'SA:ID=NAME ...', e.g. 'SA:0=bottom SM:12=other'", parameter="walls")
         value = {tuple(k.split(":", 1)): v for k, v in pairs}
+    if not isinstance(value, Mapping):
+        raise InputError(f"walls is 'SA:ID=NAME ...' or a mapping {{('SA', 0): 'bottom'}}, got {value!r}",
+                         parameter="walls")
     out = {}
     for key, name in dict(value).items():
         kind, entity = (key.split(":", 1) if isinstance(key, str) else key)

@@ -39,7 +39,7 @@ def check_units(units, *, required: bool = False) -> str | None:
     if units is None and required:
         raise InputError("Chrono::GPU files carry no units: pass units='cgs' (the demos' cm, g, s) or 'si'",
                          parameter="units")
-    if units is not None and units not in UNITS:
+    if units is not None and (not isinstance(units, str) or units not in UNITS):
         raise InputError(f"units must be one of {', '.join(UNITS)}, got {units!r}", parameter="units")
     return units
 

@@ -30,6 +30,6 @@ def preset_options(preset: str | None) -> dict[str, str]:
     """The column options of ``preset`` (empty for None); an unknown preset is an InputError."""
     if preset is None:
         return {}
-    if preset not in PRESETS:
+    if not isinstance(preset, str) or preset not in PRESETS:
         raise InputError(f"unknown csv preset {preset!r}; known: {', '.join(PRESETS)}", parameter="preset")
     return dict(PRESETS[preset])

@@ -155,7 +155,7 @@ class CSVSource(ForceSource):
         x_column = recipe.get("x_column") if x_column is None else x_column
         y_column = recipe.get("y_column") if y_column is None else y_column
         z_column = recipe.get("z_column") if z_column is None else z_column
-        if units is not None and units not in FORCE_UNITS:
+        if units is not None and (not isinstance(units, str) or units not in FORCE_UNITS):
             raise InputError(
                 f"unknown force units {units!r}; use one of {', '.join(FORCE_UNITS)}", parameter="units"
             )

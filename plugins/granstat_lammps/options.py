@@ -141,7 +141,7 @@ def column_recipe(
         pair_style = _given_or_preset(pair_style, recipe, "pair_style")
     if pair_style is None:
         pair_style = "granular"
-    if pair_style not in _columns.PAIR_STYLE_EXTRAS:
+    if not isinstance(pair_style, str) or pair_style not in _columns.PAIR_STYLE_EXTRAS:
         raise InputError(f"unknown pair_style {pair_style!r}; known: {', '.join(_columns.PAIR_STYLE_EXTRAS)}",
                          parameter="pair_style")
     pair_words = _columns.split_keywords(pair_local, "pair_local") if pair_local is not None else None
@@ -335,7 +335,7 @@ def reader_config(
                          parameter="columns")
     walls_by_fix = parse_walls(walls)
     roles_by_type = parse_roles(roles)
-    if units is not None and units not in UNIT_SYSTEMS:
+    if units is not None and (not isinstance(units, str) or units not in UNIT_SYSTEMS):
         raise InputError(f"unknown units {units!r}; known: {', '.join(UNIT_SYSTEMS)}", parameter="units")
     if truncated not in TRUNCATED_CHOICES:
         raise InputError(f"truncated must be one of {', '.join(TRUNCATED_CHOICES)}, got {truncated!r}",

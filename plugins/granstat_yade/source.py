@@ -80,7 +80,7 @@ class YadeSource(ForceSource):
                  first_id: int | None = None, walls=None, tensile: str = "clip", chunks: str | None = None) -> None:
         if bodies is not None and spheres is not None:
             raise InputError("give bodies= or spheres=, not both (they name the same file)", parameter="spheres")
-        if first_id is not None and (isinstance(first_id, bool) or int(first_id) != first_id or first_id < 0):
+        if first_id is not None and not _is_body_id(first_id):
             raise InputError(f"first_id must be a body id (an integer >= 0), got {first_id!r}", parameter="first_id")
         if chunks not in (None, "snapshot"):
             raise InputError(f"chunks must be None or 'snapshot', got {chunks!r}", parameter="chunks")
@@ -184,3 +184,14 @@ def _yade_comment(path: str) -> bool:
     except OSError:
         return False
     return head.startswith(b"# vtk DataFile") and b"YADE" in head.split(b"\n", 2)[1] if b"\n" in head else False
+
+
+def _is_body_id(value) -> bool:
+    """Whether ``value`` is a whole number >= 0 (not a bool): ``first_id``'s values; anything else, a word or NaN
+    included, is not."""
+    if isinstance(value, bool):
+        return False
+    try:
+        return int(value) == value and value >= 0
+    except (TypeError, ValueError, OverflowError):
+        return False
