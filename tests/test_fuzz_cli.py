@@ -85,3 +85,22 @@ def test_the_sweep_calls_every_simulator_option_at_every_value():
     assert names == set(get_source("dem").option_names()) - set(fuzz.SWEEP_FIXED)
     assert len(calls) == len(names) * len(fuzz.SWEEP_VALUES)
     assert all(argv[:3] == ["simulate", "--particles", "20"] for argv in calls)
+
+
+def test_the_reader_sweep_calls_every_reader_option_at_every_value():
+    from granstat.sources import get_source
+
+    calls = []
+
+    def record(argv):
+        calls.append(argv)
+        return 0
+
+    assert fuzz.sweep_readers(main=record, sources=("mercurydpm", "deme")) == []
+    for source in ("mercurydpm", "deme"):
+        mine = [argv for argv in calls if argv[3] == source]
+        names = {argv[-1].split("=", 1)[0] for argv in mine}
+        assert names == set(get_source(source).option_names())
+        assert len(mine) == 2 * len(names) * (len(fuzz.SWEEP_VALUES) + len(fuzz.READER_VALUES))
+    deme = next(argv for argv in calls if argv[3] == "deme")
+    assert any(item.startswith("spheres=") for item in deme)  # the case's other options go with each call

@@ -36,10 +36,17 @@ sources -v``) at each of :data:`SWEEP_VALUES`, in 2D and 3D, on 20 spheres:
 ``granstat simulate --particles 20 --dimension D --option KEY=VALUE``, with the
 same rule. Its first run found the defects that
 ``tests/plugins/dem/test_hostile_dem.py`` names ("the option sweep of round 27").
+``--sweep-readers`` does the same for every option of every reader
+(:data:`READER_CASES`: the fixtures of ``tests/data`` and the synthetic files of
+``benchmarks/engines_read.py``) with ``describe`` and ``fit``, the values
+:data:`SWEEP_VALUES` and :data:`READER_VALUES` (words, lists, paths), the other
+options of the case as they are; its first run found those of
+``tests/test_options.py`` ("found by sweeping every reader option").
 
     python tools/fuzz_cli.py --seeds 1,2 --calls 200
     python tools/fuzz_cli.py --seeds 7 --calls 50 --verbose
     python tools/fuzz_cli.py --sweep
+    python tools/fuzz_cli.py --sweep-readers
 
 It prints the exit statuses counted per command and every defect, and exits 1
 if there is one.
@@ -120,6 +127,18 @@ dir = "results"
 SWEEP_VALUES = ("0", "-1", "1e-300", "1e308", "nan", "inf", "1e6", "0.999", "abc", "")
 #: Options the sweep leaves as they are (the pack's size; a bar).
 SWEEP_FIXED = ("particles", "dimension", "progress")
+#: More values for the readers' options: policies, words, lists (``a,b``), files that are not the one wanted.
+READER_VALUES = ("x y", "yes", "none", "raise", "drop", "clip", "snapshot", "folder", "missing.nc", "pack.nc", "0,1",
+                 "1e6,1e6,1e6,1e6,1e6,1e6")
+#: The readers' cases of ``--sweep-readers``: source -> (file, its other options), in the work folder
+#: (``deme``, ``chrono``, ``pegs2``: made by ``benchmarks/engines_read.py``, 1000 rows).
+READER_CASES = {
+    "lammps": ("contacts.granular.dump", {"atoms": "atoms.granular.dump", "preset": "lammps-granular"}),
+    "mercurydpm": ("two_spheres.fstat", {}),
+    "yade": ("yade_settled_s1-interactions.txt", {"bodies": "yade_settled_s1-bodies.txt"}),
+    "csv": ("bom.csv", {}),
+    "deme": None, "chrono": None, "pegs2": None,
+}
 
 
 class Hang(Exception):
@@ -328,6 +347,57 @@ def sweep(*, timeout: float = 300.0, verbose: bool = False, main=None, dimension
     return defects
 
 
+def reader_cases(folder: str) -> dict:
+    """:data:`READER_CASES` with their files in ``folder`` (after :func:`make_inputs`): source -> (file, options)."""
+    import numpy as np
+
+    sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
+    import engines_read
+
+    for name in os.listdir(os.path.join(DATA, "yade")):
+        if name.startswith("yade_settled_s1-") and name.endswith(".txt"):
+            shutil.copy(os.path.join(DATA, "yade", name), folder)
+    cases = {}
+    for source, case in READER_CASES.items():
+        if case is None:
+            sub = os.path.join(folder, source)
+            os.mkdir(sub)
+            path, options = engines_read.MAKERS[source](sub, 0.01, np.random.default_rng(1))
+            case = (path, {k: v for k, v in options.items() if k != "source"})
+        cases[source] = case
+    return cases
+
+
+def sweep_readers(*, timeout: float = 120.0, verbose: bool = False, main=None, sources=None) -> list:
+    """Every option of every reader at each of :data:`SWEEP_VALUES` and :data:`READER_VALUES` (module docstring)."""
+    from granstat.sources import get_source
+    if main is None:
+        from granstat.cli import main
+    defects = []
+    with work_folder("granstat-sweep-readers-") as folder:
+        make_inputs(folder)
+        for source, (path, others) in reader_cases(folder).items():
+            if sources is not None and source not in sources:
+                continue
+            for name in get_source(source).option_names():
+                for value in SWEEP_VALUES + READER_VALUES:
+                    for command in ("describe", "fit"):
+                        argv = [command, path, "--source", source]
+                        for key, given in others.items():
+                            if key != name:
+                                argv += ["--option", f"{key}={given}"]
+                        argv += ["--option", f"{name}={value}"]
+                        code, stderr = run_call(main, argv, timeout)
+                        problem = defect_of(argv, code, stderr, False, False)
+                        if verbose:
+                            print(f"{source} {name}={value!r} {command}: {code if isinstance(code, int) else code!r}",
+                                  flush=True)
+                        if problem:
+                            defects.append((argv, problem))
+                            print(f"DEFECT {argv}: {problem}", flush=True)
+    return defects
+
+
 def main_(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", default="1", help="comma-separated integers")
@@ -337,7 +407,13 @@ def main_(argv=None) -> int:
     parser.add_argument("--simulate", action="store_true", help="also fuzz granstat simulate (small packs, seconds a call)")
     parser.add_argument("--sweep", action="store_true",
                         help="every simulator option at each extreme value, 2D and 3D, instead of random calls")
+    parser.add_argument("--sweep-readers", action="store_true",
+                        help="every reader option at each extreme value, word and list, instead of random calls")
     args = parser.parse_args(argv)
+    if args.sweep_readers:
+        defects = sweep_readers(timeout=args.timeout, verbose=args.verbose)
+        print(f"sweep of the readers: {len(defects)} defects", flush=True)
+        return 1 if defects else 0
     if args.sweep:
         defects = sweep(timeout=args.timeout, verbose=args.verbose)
         print(f"sweep: {len(defects)} defects", flush=True)
