@@ -104,3 +104,9 @@ def test_the_reader_sweep_calls_every_reader_option_at_every_value():
         assert len(mine) == 2 * len(names) * (len(fuzz.SWEEP_VALUES) + len(fuzz.READER_VALUES))
     deme = next(argv for argv in calls if argv[3] == "deme")
     assert any(item.startswith("spheres=") for item in deme)  # the case's other options go with each call
+
+
+def test_the_sweeps_report_what_main_lets_out():
+    assert all("ValueError" in problem for _, problem in fuzz.sweep(dimensions=(2,), main=_raises))
+    defects = fuzz.sweep_readers(main=_raises, sources=("csv",))
+    assert defects and all("a bug" in problem for _, problem in defects)

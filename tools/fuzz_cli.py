@@ -319,6 +319,20 @@ def fuzz(seed: int, calls: int, *, timeout: float = 120.0, verbose: bool = False
     return defects, statuses
 
 
+def checked_call(main, argv: list[str], timeout: float, defects: list, *, output: str | None = None,
+                 label: str | None = None) -> None:
+    """One call of a sweep (no output there before it): its defect, if any, appended to ``defects`` and printed;
+    with a ``label``, the call's status and last line of stderr printed too."""
+    code, stderr = run_call(main, argv, timeout)
+    problem = defect_of(argv, code, stderr, False, output is not None and os.path.isfile(output))
+    if label is not None:
+        last = stderr.strip().split("\n")[-1][:200] if stderr.strip() else ""
+        print(f"{label}: {code if isinstance(code, int) else code!r} {last}", flush=True)
+    if problem:
+        defects.append((argv, problem))
+        print(f"DEFECT {argv}: {problem}", flush=True)
+
+
 def sweep(*, timeout: float = 300.0, verbose: bool = False, main=None, dimensions=(2, 3)) -> list:
     """Every option of the default simulator at each of :data:`SWEEP_VALUES` (module docstring): the defects."""
     from granstat.cli.data_commands import DEFAULT_SIMULATOR
@@ -335,15 +349,8 @@ def sweep(*, timeout: float = 300.0, verbose: bool = False, main=None, dimension
                             f"{name}={value}", "--quiet", "-o", "out.nc"]
                     if os.path.isfile("out.nc"):
                         os.remove("out.nc")
-                    code, stderr = run_call(main, argv, timeout)
-                    problem = defect_of(argv, code, stderr, False, os.path.isfile("out.nc"))
-                    if verbose:
-                        last = stderr.strip().split("\n")[-1][:200] if stderr.strip() else ""
-                        print(f"{dimension}D {name}={value!r}: {code if isinstance(code, int) else code!r} {last}",
-                              flush=True)
-                    if problem:
-                        defects.append((argv, problem))
-                        print(f"DEFECT {argv}: {problem}", flush=True)
+                    checked_call(main, argv, timeout, defects, output="out.nc",
+                                 label=f"{dimension}D {name}={value!r}" if verbose else None)
     return defects
 
 
@@ -387,14 +394,8 @@ def sweep_readers(*, timeout: float = 120.0, verbose: bool = False, main=None, s
                             if key != name:
                                 argv += ["--option", f"{key}={given}"]
                         argv += ["--option", f"{name}={value}"]
-                        code, stderr = run_call(main, argv, timeout)
-                        problem = defect_of(argv, code, stderr, False, False)
-                        if verbose:
-                            print(f"{source} {name}={value!r} {command}: {code if isinstance(code, int) else code!r}",
-                                  flush=True)
-                        if problem:
-                            defects.append((argv, problem))
-                            print(f"DEFECT {argv}: {problem}", flush=True)
+                        checked_call(main, argv, timeout, defects,
+                                     label=f"{source} {name}={value!r} {command}" if verbose else None)
     return defects
 
 
