@@ -107,6 +107,7 @@ def test_the_reader_sweep_calls_every_reader_option_at_every_value():
 
 
 def test_the_sweeps_report_what_main_lets_out():
-    assert all("ValueError" in problem for _, problem in fuzz.sweep(dimensions=(2,), main=_raises))
+    defects = fuzz.sweep(dimensions=(2,), main=_raises)
+    assert len(defects) > 100 and all("ValueError" in problem for _, problem in defects)
     defects = fuzz.sweep_readers(main=_raises, sources=("csv",))
     assert defects and all("a bug" in problem for _, problem in defects)
