@@ -38,7 +38,7 @@ same rule. Its first run found the defects that
 ``tests/plugins/dem/test_hostile_dem.py`` names ("the option sweep of round 27").
 ``--sweep-readers`` does the same for every option of every reader
 (:data:`READER_CASES`: the fixtures of ``tests/data`` and the synthetic files of
-``benchmarks/engines_read.py``) with ``describe`` and ``fit``, the values
+``benchmarks/engines_read.py``) with ``describe`` and ``fit --models gaussian``, the values
 :data:`SWEEP_VALUES` and :data:`READER_VALUES` (words, lists, paths), the other
 options of the case as they are; its first run found those of
 ``tests/test_options.py`` ("found by sweeping every reader option").
@@ -390,6 +390,8 @@ def sweep_readers(*, timeout: float = 120.0, verbose: bool = False, main=None, s
                 for value in SWEEP_VALUES + READER_VALUES:
                     for command in ("describe", "fit"):
                         argv = [command, path, "--source", source]
+                        if command == "fit":  # one model: the options' handling is what is swept, not the fits
+                            argv += ["--models", "gaussian"]
                         for key, given in others.items():
                             if key != name:
                                 argv += ["--option", f"{key}={given}"]
