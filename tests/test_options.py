@@ -162,7 +162,8 @@ def test_a_plugin_source_path_without_a_module_is_refused(tmp_path, name):
 
 
 @pytest.mark.parametrize("source, options", [
-    ("lammps", {"pair_style": [0, 1]}), ("lammps", {"units": [0, 1]}),
+    ("lammps", {"pair_style": [0, 1]}), ("lammps", {"units": [0, 1]}), ("lammps", {"preset": [0, 1]}),
+    ("lammps", {"atoms": 0}), ("lammps", {"atoms": [1e6, 1e6]}),
     ("csv", {"preset": [1, 2]}), ("csv", {"units": ["N"]}),
     ("yade", {"first_id": "abc"}), ("yade", {"first_id": float("nan")}), ("yade", {"first_id": [1]}),
 ])
@@ -174,6 +175,8 @@ def test_a_list_or_a_word_where_a_choice_or_a_number_goes_is_refused(tmp_path, s
     data = os.path.join(ROOT, "tests", "data")
     if source == "lammps":
         path, extra = os.path.join(data, "lammps", "contacts.granular.dump.gz"), {"preset": "lammps-granular"}
+        if "preset" in options:
+            extra = {}
     elif source == "csv":
         (tmp_path / "f.csv").write_text("F\n1\n2\n")
         path, extra = str(tmp_path / "f.csv"), {}
@@ -188,7 +191,8 @@ def test_a_list_or_a_word_where_a_choice_or_a_number_goes_is_refused(tmp_path, s
 
 @pytest.mark.parametrize("source, options", [
     ("deme", {"units": [0, 1]}), ("deme", {"walls": 0}), ("deme", {"walls": [1e6, 1e6]}),
-    ("chrono", {"units": ["si"]}), ("pegs2", {"centers": 1e6}), ("pegs2", {"centers": [0, 1]}),
+    ("chrono", {"units": ["si"]}), ("chrono", {"radius": "abc"}), ("chrono", {"radius": [0, 1]}),
+    ("pegs2", {"centers": 1e6}), ("pegs2", {"centers": [0, 1]}),
 ])
 def test_a_number_or_a_list_where_a_word_a_mapping_or_a_file_goes_is_refused(tmp_path, source, options):
     """The same sweep: dict(0) and os.fspath(1e6) had been TypeErrors (walls=, centers=, units=)."""

@@ -125,7 +125,7 @@ class ChronoSource(ForceSource):
                  box: list[float] | None = None, periodic: str = "") -> None:
         check_units(units, required=True)
         self._box = box_option(box, periodic, length=UNITS[units][0])
-        if radius is not None and (isinstance(radius, bool) or not np.isfinite(float(radius)) or float(radius) <= 0):
+        if radius is not None and not _positive_number(radius):
             raise InputError(f"radius must be a positive length, got {radius!r}", parameter="radius")
         if particles is not None and radius is None:
             raise InputError("Chrono::GPU's particle file has no radii: pass radius= (file units) with particles=",
@@ -167,3 +167,14 @@ class ChronoSource(ForceSource):
                                      BOX_ATTRIBUTE: OPTION_BOX if self._box else NO_BOX},
                               lazy=self.options["chunks"] == "snapshot",
                               token=file_token([f for pair in self._frames for f in pair if f]))
+
+
+def _positive_number(value) -> bool:
+    """Whether ``value`` is a finite number > 0 (not a bool, a word or a list)."""
+    if isinstance(value, bool):
+        return False
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return False
+    return bool(np.isfinite(number) and number > 0)

@@ -131,7 +131,7 @@ def column_recipe(
         or both ``pair_local`` and ``pair_gran_local``.
     """
     if preset is not None:
-        if preset not in _columns.PRESETS:
+        if not isinstance(preset, str) or preset not in _columns.PRESETS:
             raise InputError(f"unknown preset {preset!r}; known: {', '.join(_columns.PRESETS)}",
                              parameter="preset")
         recipe = _columns.PRESETS[preset]
@@ -342,6 +342,9 @@ def reader_config(
                          parameter="truncated")
     if tensile not in TENSILE_CHOICES:
         raise InputError(f"tensile must be 'clip', 'drop' or 'raise', got {tensile!r}", parameter="tensile")
+    if atoms is not None and not isinstance(atoms, (str, os.PathLike)):
+        raise InputError(f"atoms must be the path of a LAMMPS atom dump (or a '*' pattern), got {atoms!r}",
+                         parameter="atoms")
     return ReaderConfig(path=path, recipe=recipe, columns=dict(columns) if columns is not None else None,
                         atoms=os.fspath(atoms) if atoms is not None else None, walls=walls_by_fix, units=units,
                         truncated=truncated, tensile=tensile, roles=roles_by_type)
