@@ -17,7 +17,6 @@ import json
 import re
 from collections import defaultdict
 
-
 import granstat as gs
 
 PAPER = "gaussian,time-fractional,neutral-fractional,q,mueth,mueth-generalized"
